@@ -1,0 +1,143 @@
+//! Frame checks: intensity statistics, saturation, texture and a front/side view guess.
+//!
+//! Texture is the squared intensity gradient by central differences,
+//! `f_x = (f(x+1, y) − f(x−1, y))/2` (full-scale units per px), averaged over the image and over
+//! square tiles of the subset size. A tile whose mean `min(f_x², f_y²)` is below
+//! [`LOW_TEXTURE_MSG`] (an rms gradient of 1 % of full scale per px) is called low-texture: DIC
+//! cannot measure there. A frame that is mostly low-texture (a strip on a plain background) is
+//! guessed to be a side view; one that is mostly textured, a speckle front view.
+
+use crate::image::Image;
+use serde::Serialize;
+
+/// Mean squared gradient (full scale² / px²) below which a subset is too plain to correlate.
+pub const LOW_TEXTURE_MSG: f64 = 1e-4;
+
+/// What kind of frame this looks like.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ViewGuess {
+    /// Speckle over most of the frame.
+    Front,
+    /// A feature on a plain background over most of the frame.
+    Side,
+    /// Neither clearly.
+    Unknown,
+}
+
+/// Statistics of a normalised frame.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrameStats {
+    pub min: f64,
+    pub max: f64,
+    pub mean: f64,
+    /// Fraction of pixels at the top code (value 1.0).
+    pub saturated_fraction: f64,
+    /// Mean of `f_x² + f_y²` over the frame (full scale² / px²).
+    pub mean_sq_gradient: f64,
+    /// Tile size used for the texture fraction (px).
+    pub tile: usize,
+    /// Fraction of tiles with mean `min(f_x², f_y²)` below [`LOW_TEXTURE_MSG`].
+    pub low_texture_fraction: f64,
+    pub view: ViewGuess,
+}
+
+/// Squared-gradient sums `(Σ f_x², Σ f_y²)` over the `size x size` square with top-left (x0, y0);
+/// pixels on the image border use one-sided differences.
+pub fn gradient_energy(img: &Image, x0: usize, y0: usize, size: usize) -> (f64, f64) {
+    let (w, h) = (img.width(), img.height());
+    let d = img.data();
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for y in y0..(y0 + size).min(h) {
+        let (ya, yb) = (y.saturating_sub(1), (y + 1).min(h - 1));
+        let dy = (yb - ya).max(1) as f64;
+        for x in x0..(x0 + size).min(w) {
+            let (xa, xb) = (x.saturating_sub(1), (x + 1).min(w - 1));
+            let dx = (xb - xa).max(1) as f64;
+            let gx = f64::from(d[y * w + xb] - d[y * w + xa]) / dx;
+            let gy = f64::from(d[yb * w + x] - d[ya * w + x]) / dy;
+            sx += gx * gx;
+            sy += gy * gy;
+        }
+    }
+    (sx, sy)
+}
+
+/// Statistics, texture and view guess; `tile` is the subset size (15 by default in the CLI).
+pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
+    let d = img.data();
+    let n = d.len() as f64;
+    let (mut min, mut max, mut sum, mut sat) = (f64::MAX, f64::MIN, 0.0, 0usize);
+    for &p in d {
+        let p = f64::from(p);
+        min = min.min(p);
+        max = max.max(p);
+        sum += p;
+        if p >= 1.0 {
+            sat += 1;
+        }
+    }
+    let tile = tile.max(3);
+    let (w, h) = (img.width(), img.height());
+    let (tx, ty) = (w / tile, h / tile);
+    let mut total = 0.0;
+    let mut low = 0usize;
+    for j in 0..ty {
+        for i in 0..tx {
+            let (sx, sy) = gradient_energy(img, i * tile, j * tile, tile);
+            total += sx + sy;
+            if sx.min(sy) / ((tile * tile) as f64) < LOW_TEXTURE_MSG {
+                low += 1;
+            }
+        }
+    }
+    let tiles = tx * ty;
+    let covered = (tiles * tile * tile) as f64;
+    let low_fraction = if tiles > 0 {
+        low as f64 / tiles as f64
+    } else {
+        1.0
+    };
+    let view = if tiles == 0 {
+        ViewGuess::Unknown
+    } else if low_fraction >= 0.8 {
+        ViewGuess::Side
+    } else if low_fraction <= 0.5 {
+        ViewGuess::Front
+    } else {
+        ViewGuess::Unknown
+    };
+    FrameStats {
+        min,
+        max,
+        mean: sum / n,
+        saturated_fraction: sat as f64 / n,
+        mean_sq_gradient: if covered > 0.0 { total / covered } else { 0.0 },
+        tile,
+        low_texture_fraction: low_fraction,
+        view,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flat_image_is_all_low_texture() {
+        let img = Image::filled(60, 45, 0.3).unwrap();
+        let s = frame_stats(&img, 15);
+        assert_eq!(s.low_texture_fraction, 1.0);
+        assert_eq!(s.mean_sq_gradient, 0.0);
+        assert_eq!(s.view, ViewGuess::Side);
+        assert_eq!(s.saturated_fraction, 0.0);
+    }
+
+    #[test]
+    fn gradient_energy_of_a_ramp() {
+        let data = (0..20 * 20).map(|i| (i % 20) as f32 * 0.01).collect();
+        let img = Image::new(20, 20, data).unwrap();
+        let (sx, sy) = gradient_energy(&img, 2, 2, 15);
+        assert!((sx - 225.0 * 1e-4).abs() < 1e-9 && sy == 0.0);
+    }
+}

@@ -1,0 +1,17 @@
+//! dicurve: digital image correlation and side-view curvature for soft dielectric-elastomer
+//! actuators.
+//!
+//! Front views of a speckled surface give in-plane displacement and Green–Lagrange strain; side
+//! views of the bent actuator give its curvature from chord and dome height. Every stage is a
+//! plain function on plain data ([`image::Image`], ...); only [`io`] and the binary touch files.
+//! [`synth`] renders analytic images with exact ground truth, against which everything is tested.
+
+pub mod error;
+pub mod image;
+pub mod inspect;
+pub mod io;
+pub mod kinematics;
+pub mod rng;
+pub mod synth;
+
+pub use error::{Error, Result};

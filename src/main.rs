@@ -1,0 +1,364 @@
+//! The `dicurve` command line: parses arguments, calls the library, prints.
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use dicurve::image::{quantise, DepthOverride, OutputFormat};
+use dicurve::inspect::frame_stats;
+use dicurve::io::{create_dir, read_frame, write_atomic};
+use dicurve::synth::{
+    add_noise, render_side_view, Axis, Component, Deformation, SideViewParams, SpeckleCase,
+    SpeckleParams,
+};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "dicurve",
+    version,
+    about = "Digital image correlation and side-view curvature for dielectric-elastomer actuators"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print size, bit depth, intensity statistics, saturation, texture and a view guess per frame.
+    Info {
+        /// Frames to inspect (TIFF, PNG, PGM/PPM, BMP, JPEG).
+        #[arg(required = true)]
+        images: Vec<PathBuf>,
+        /// Bit depth: auto, N (as-is) or Nmsb (MSB-aligned), e.g. 14msb.
+        #[arg(long, default_value = "auto")]
+        bit_depth: String,
+        /// Subset size for the texture measure (px).
+        #[arg(long, default_value_t = 15)]
+        subset: usize,
+        /// Print one JSON object per frame instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Render analytic synthetic images with exact ground truth (truth.json).
+    Synth(SynthArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Case {
+    /// Rigid translation by --shift.
+    Translation,
+    /// Uniform stretch --strain SX,SY plus --shift.
+    Strain,
+    /// Rigid rotation by --rotation degrees about the centre, plus --shift.
+    Rotation,
+    /// Stiffener boundary layer (band along x at mid-height).
+    Layer,
+    /// Sinusoidal v(x) of --period and --amplitude.
+    Sine,
+    /// Side view of a bent strip with a clamp block.
+    Side,
+}
+
+#[derive(clap::Args)]
+struct SynthArgs {
+    /// What to render.
+    #[arg(long, value_enum, default_value = "translation")]
+    case: Case,
+    /// Output directory.
+    #[arg(short, long, default_value = "synth")]
+    output: PathBuf,
+    #[arg(long, default_value_t = 1624)]
+    width: usize,
+    #[arg(long, default_value_t = 1224)]
+    height: usize,
+    /// Supersampling per axis (each pixel is the mean of N x N exact samples).
+    #[arg(long, default_value_t = 4)]
+    supersample: usize,
+    /// Gaussian noise σ as a fraction of full scale, independent per image.
+    #[arg(long, default_value_t = 0.0)]
+    noise: f64,
+    /// Output bit depth (8, 14 or 16).
+    #[arg(long, default_value_t = 14)]
+    bits: u8,
+    /// Store codes MSB-aligned in 16-bit words (14-bit data x 4).
+    #[arg(long)]
+    msb: bool,
+    /// Output container.
+    #[arg(long, default_value = "tiff")]
+    format: String,
+    /// Random seed of the speckle pattern and noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Mean speckle blob σ (px).
+    #[arg(long, default_value_t = 2.0)]
+    sigma: f64,
+    /// Mean optical density of the speckle (sets the blob count).
+    #[arg(long, default_value_t = 0.8)]
+    coverage: f64,
+    /// Displacement U,V (px).
+    #[arg(long, value_parser = parse_pair, default_value = "0.5,0.25", allow_hyphen_values = true)]
+    shift: (f64, f64),
+    /// Displacement gradients u_x,v_y of the strain case.
+    #[arg(long, value_parser = parse_pair, default_value = "0.004,0.012", allow_hyphen_values = true)]
+    strain: (f64, f64),
+    /// Rotation angle (degrees) of the rotation case.
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+    rotation: f64,
+    /// Boundary layer: band width (px).
+    #[arg(long, default_value_t = 165.0)]
+    band_width: f64,
+    /// Boundary layer: far-field E_yy.
+    #[arg(long, default_value_t = 0.01)]
+    e_far: f64,
+    /// Boundary layer: peak-to-far ratio k.
+    #[arg(long, default_value_t = 3.0)]
+    peak_ratio: f64,
+    /// Boundary layer: decay length δ (px).
+    #[arg(long, default_value_t = 55.0)]
+    decay: f64,
+    /// Sine: period (px) and amplitude (px).
+    #[arg(long, default_value_t = 100.0)]
+    period: f64,
+    #[arg(long, default_value_t = 0.5)]
+    amplitude: f64,
+    /// Side view: signed radius of curvature (px; positive bows toward the top; 0 = flat).
+    #[arg(long, default_value_t = 2000.0, allow_hyphen_values = true)]
+    radius: f64,
+    /// Side view: curvature rate dκ/ds (1/px²) for a non-circular (clothoid) strip.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    curvature_rate: f64,
+    /// Side view: strip thickness and arc length (px).
+    #[arg(long, default_value_t = 22.0)]
+    thickness: f64,
+    #[arg(long, default_value_t = 1375.0)]
+    arc_length: f64,
+}
+
+fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    match parts.as_slice() {
+        [a, b] => Ok((
+            a.trim()
+                .parse()
+                .map_err(|_| format!("'{a}' is not a number"))?,
+            b.trim()
+                .parse()
+                .map_err(|_| format!("'{b}' is not a number"))?,
+        )),
+        _ => Err(format!("expected two comma-separated numbers, got '{s}'")),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Info {
+            images,
+            bit_depth,
+            subset,
+            json,
+        } => cmd_info(&images, &bit_depth, subset, json),
+        Command::Synth(args) => cmd_synth(&args).map(|_| true),
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Returns Ok(false) when some file could not be read (the others are still reported).
+fn cmd_info(images: &[PathBuf], bit_depth: &str, subset: usize, json: bool) -> Result<bool> {
+    let depth: DepthOverride = bit_depth.parse()?;
+    if !(3..=301).contains(&subset) {
+        bail!("--subset {subset}: expected 3..301 px");
+    }
+    let mut all_ok = true;
+    for path in images {
+        let frame = match read_frame(path, depth) {
+            Ok(f) => f,
+            Err(e) => {
+                eprintln!("error: {e}");
+                all_ok = false;
+                continue;
+            }
+        };
+        let stats = frame_stats(&frame.image, subset);
+        if json {
+            let v = serde_json::json!({
+                "file": path.display().to_string(),
+                "frame": frame.info,
+                "stats": stats,
+            });
+            println!("{v}");
+            continue;
+        }
+        let i = &frame.info;
+        println!("{}", path.display());
+        println!(
+            "  size            {} x {} px, {} {}-bit words",
+            i.width,
+            i.height,
+            i.container.name(),
+            i.word_bits
+        );
+        println!(
+            "  bit depth       {} ({}, from {})",
+            i.bit_depth,
+            match i.storage {
+                dicurve::image::Storage::AsIs => "as-is",
+                dicurve::image::Storage::MsbAligned => "MSB-aligned",
+            },
+            match i.depth_source {
+                dicurve::image::DepthSource::User => "--bit-depth",
+                dicurve::image::DepthSource::Metadata => "file metadata",
+                dicurve::image::DepthSource::Values => "pixel values",
+                dicurve::image::DepthSource::WordSize => "word size",
+            }
+        );
+        for n in &i.notes {
+            println!("  note            {n}");
+        }
+        let fs = f64::from(i.max_code);
+        println!(
+            "  intensity       min {:.0}  max {:.0}  mean {:.1} (codes of {})",
+            stats.min * fs,
+            stats.max * fs,
+            stats.mean * fs,
+            i.max_code
+        );
+        println!(
+            "  saturated       {:.4} % of pixels at code {}",
+            100.0 * stats.saturated_fraction,
+            i.max_code
+        );
+        println!(
+            "  texture         mean squared gradient {:.3e} (full scale/px)^2; {:.1} % of {}x{} subsets below {:.0e}",
+            stats.mean_sq_gradient,
+            100.0 * stats.low_texture_fraction,
+            stats.tile,
+            stats.tile,
+            dicurve::inspect::LOW_TEXTURE_MSG
+        );
+        println!(
+            "  view guess      {}",
+            match stats.view {
+                dicurve::inspect::ViewGuess::Front => "front (speckle)",
+                dicurve::inspect::ViewGuess::Side => "side (feature on plain background)",
+                dicurve::inspect::ViewGuess::Unknown => "unclear",
+            }
+        );
+    }
+    Ok(all_ok)
+}
+
+fn cmd_synth(a: &SynthArgs) -> Result<()> {
+    if ![8u8, 14, 16].contains(&a.bits) {
+        bail!("--bits {}: expected 8, 14 or 16", a.bits);
+    }
+    if a.msb && a.bits != 14 {
+        bail!("--msb applies to 14-bit output only");
+    }
+    let format: OutputFormat = a.format.parse()?;
+    create_dir(&a.output)?;
+    let max_sample = (a.bits == 14 && !a.msb).then_some(16383u16);
+    let save = |name: &str, img: &dicurve::image::Image| -> Result<PathBuf> {
+        let stored = quantise(img, a.bits, a.msb)?;
+        let bytes = dicurve::image::encode(&stored, format, max_sample)?;
+        let path = a.output.join(format!("{name}.{}", format.extension()));
+        write_atomic(&path, &bytes)?;
+        Ok(path)
+    };
+    let truth = if let Case::Side = a.case {
+        let p = SideViewParams {
+            width: a.width,
+            height: a.height,
+            thickness: a.thickness,
+            arc_length: a.arc_length,
+            curvature: if a.radius == 0.0 { 0.0 } else { 1.0 / a.radius },
+            curvature_rate: a.curvature_rate,
+            supersample: a.supersample,
+            ..Default::default()
+        };
+        let mut img = render_side_view(&p)?;
+        add_noise(&mut img, a.noise, a.seed)?;
+        let path = save("side", &img)?;
+        println!("wrote {}", path.display());
+        serde_json::json!({ "case": "side", "bits": a.bits, "msb_aligned": a.msb, "noise": a.noise,
+            "params": p, "truth": p.truth()? })
+    } else {
+        let (cx, cy) = (0.5 * (a.width as f64 - 1.0), 0.5 * (a.height as f64 - 1.0));
+        let shift = [a.shift.0, a.shift.1];
+        let deformation = match a.case {
+            Case::Translation => Deformation::translation(shift[0], shift[1]),
+            Case::Strain => Deformation::uniform_strain(a.strain.0, a.strain.1, shift, [cx, cy]),
+            Case::Rotation => Deformation::rotation(a.rotation, shift, [cx, cy]),
+            Case::Layer => Deformation::BoundaryLayer {
+                band_centre_y: cy,
+                band_width: a.band_width,
+                e_band: 0.0,
+                e_far: a.e_far,
+                peak_ratio: a.peak_ratio,
+                decay_length: a.decay,
+                e_xx: 0.0,
+                cx,
+            },
+            Case::Sine => Deformation::Sinusoid {
+                component: Component::V,
+                along: Axis::X,
+                amplitude: a.amplitude,
+                period: a.period,
+                phase: 0.0,
+            },
+            Case::Side => unreachable!("handled above"),
+        };
+        let case = SpeckleCase {
+            width: a.width,
+            height: a.height,
+            supersample: a.supersample,
+            speckle: SpeckleParams {
+                sigma: a.sigma,
+                coverage: a.coverage,
+                seed: a.seed,
+                ..Default::default()
+            },
+            deformation,
+            noise: a.noise,
+        };
+        let t0 = std::time::Instant::now();
+        let (reference, deformed) = case.render()?;
+        let r = save("ref", &reference)?;
+        let d = save("def", &deformed)?;
+        println!(
+            "wrote {} and {} ({:.2} s)",
+            r.display(),
+            d.display(),
+            t0.elapsed().as_secs_f64()
+        );
+        let centre = case.deformation.strain(cx, cy);
+        let [u, v] = case.deformation.displacement(cx, cy);
+        serde_json::json!({ "case": case_name(a.case), "bits": a.bits, "msb_aligned": a.msb,
+            "units": "px; strains dimensionless Green-Lagrange; noise fraction of full scale",
+            "render": case, "at_centre": { "x": cx, "y": cy, "u": u, "v": v, "strain": centre } })
+    };
+    let path = a.output.join("truth.json");
+    write_atomic(&path, serde_json::to_string_pretty(&truth)?.as_bytes())
+        .with_context(|| "writing truth.json")?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+fn case_name(c: Case) -> &'static str {
+    match c {
+        Case::Translation => "translation",
+        Case::Strain => "strain",
+        Case::Rotation => "rotation",
+        Case::Layer => "layer",
+        Case::Sine => "sine",
+        Case::Side => "side",
+    }
+}

@@ -1,0 +1,534 @@
+//! Known displacement fields (ground truth) and the inverse map used to render them.
+//!
+//! A field gives the displacement `u(X) = (u, v)` at reference position `X` and its exact
+//! gradient; Green–Lagrange strain follows from the gradient ([`crate::kinematics`]). Rendering a
+//! deformed image needs, for every pixel `x`, the reference point `X` with `X + u(X) = x`; it is
+//! found by Newton's method `X ← X − (I + ∇u(X))⁻¹ (X + u(X) − x)` from `X₀ = x − u(x)`.
+//!
+//! Fields:
+//! - translation and affine maps `u = t + A·(X − c)` (uniform strain, shear, rotation about c);
+//! - the stiffener boundary layer: a band `|Y − y_b| ≤ w/2` along x with `E_yy = e_band`, and
+//!   outside it `E_yy(d) = e_far·(1 + (k − 1)·exp(−d/δ))` at distance `d` from the band edge,
+//!   `v` depending on `Y` only (`v_y = √(1 + 2E_yy) − 1`, integrated in closed form) and a uniform
+//!   `E_xx` from `u = (√(1 + 2 e_xx) − 1)(X − c_x)`; `E_xy = 0`;
+//! - a sinusoid: one displacement component `A·sin(2π s / P + φ)` along x or y.
+
+use crate::error::{Error, Result};
+use crate::kinematics::{Gradient, GreenLagrange};
+use serde::{Deserialize, Serialize};
+
+/// Which displacement component a sinusoid moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Component {
+    U,
+    V,
+}
+
+/// The coordinate a sinusoid varies along.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    X,
+    Y,
+}
+
+/// A displacement field with a closed form, in px, over reference coordinates.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Deformation {
+    /// `u = t + A·(X − c)` with `A = [[ux, uy], [vx, vy]]`.
+    Affine {
+        u0: f64,
+        v0: f64,
+        ux: f64,
+        uy: f64,
+        vx: f64,
+        vy: f64,
+        cx: f64,
+        cy: f64,
+    },
+    /// The stiffener boundary layer (see module docs).
+    BoundaryLayer {
+        band_centre_y: f64,
+        band_width: f64,
+        e_band: f64,
+        e_far: f64,
+        peak_ratio: f64,
+        decay_length: f64,
+        e_xx: f64,
+        cx: f64,
+    },
+    /// One component `A·sin(2π·s/P + φ)` with `s` the X or Y coordinate.
+    Sinusoid {
+        component: Component,
+        along: Axis,
+        amplitude: f64,
+        period: f64,
+        phase: f64,
+    },
+}
+
+impl Deformation {
+    /// A rigid translation.
+    pub fn translation(u: f64, v: f64) -> Self {
+        Self::affine([u, v], [[0.0; 2]; 2], [0.0, 0.0])
+    }
+    /// `u = t + A·(X − c)`.
+    pub fn affine(t: [f64; 2], a: [[f64; 2]; 2], c: [f64; 2]) -> Self {
+        Deformation::Affine {
+            u0: t[0],
+            v0: t[1],
+            ux: a[0][0],
+            uy: a[0][1],
+            vx: a[1][0],
+            vy: a[1][1],
+            cx: c[0],
+            cy: c[1],
+        }
+    }
+    /// Uniform stretch with displacement gradients `u_x = sx`, `v_y = sy`, plus a shift, about `c`.
+    pub fn uniform_strain(sx: f64, sy: f64, shift: [f64; 2], c: [f64; 2]) -> Self {
+        Self::affine(shift, [[sx, 0.0], [0.0, sy]], c)
+    }
+    /// Rigid rotation by `degrees` (counter-clockwise on screen is negative, y points down) about `c`.
+    pub fn rotation(degrees: f64, shift: [f64; 2], c: [f64; 2]) -> Self {
+        let (s, co) = degrees.to_radians().sin_cos();
+        Self::affine(shift, [[co - 1.0, -s], [s, co - 1.0]], c)
+    }
+
+    /// Checks parameters for sense (finite, positive lengths, no folding).
+    pub fn validate(&self) -> Result<()> {
+        let finite = |vals: &[f64]| vals.iter().all(|v| v.is_finite());
+        match *self {
+            Deformation::Affine {
+                u0,
+                v0,
+                ux,
+                uy,
+                vx,
+                vy,
+                cx,
+                cy,
+            } => {
+                if !finite(&[u0, v0, ux, uy, vx, vy, cx, cy]) {
+                    return Err(Error::param("affine field: non-finite parameter"));
+                }
+                let g = Gradient { ux, uy, vx, vy };
+                if g.jacobian() <= 0.05 {
+                    return Err(Error::param("affine field folds or collapses the image"));
+                }
+            }
+            Deformation::BoundaryLayer {
+                band_centre_y,
+                band_width,
+                e_band,
+                e_far,
+                peak_ratio,
+                decay_length,
+                e_xx,
+                cx,
+            } => {
+                if !finite(&[
+                    band_centre_y,
+                    band_width,
+                    e_band,
+                    e_far,
+                    peak_ratio,
+                    decay_length,
+                    e_xx,
+                    cx,
+                ]) || band_width < 0.0
+                    || decay_length <= 0.0
+                    || peak_ratio <= 0.0
+                {
+                    return Err(Error::param(
+                        "boundary layer: width >= 0, decay length > 0 and peak ratio > 0 needed",
+                    ));
+                }
+                let lo = e_band.min(e_far).min(e_far * peak_ratio).min(e_xx);
+                if lo <= -0.45 {
+                    return Err(Error::param(
+                        "boundary layer: strain below -0.45 folds the image",
+                    ));
+                }
+            }
+            Deformation::Sinusoid {
+                amplitude,
+                period,
+                phase,
+                ..
+            } => {
+                if !finite(&[amplitude, period, phase]) || period <= 0.0 {
+                    return Err(Error::param("sinusoid: period must be > 0"));
+                }
+                if amplitude.abs() * std::f64::consts::TAU / period >= 0.9 {
+                    return Err(Error::param(
+                        "sinusoid: amplitude·2π/period >= 0.9 would fold the image",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// True when the inverse map splits: `X` depends on `x` only and `Y` on `y` only, so a renderer
+    /// may solve it once per sample column and row.
+    pub fn separable(&self) -> bool {
+        match *self {
+            Deformation::Affine { uy, vx, .. } => uy == 0.0 && vx == 0.0,
+            Deformation::BoundaryLayer { .. } => true,
+            Deformation::Sinusoid {
+                component, along, ..
+            } => matches!(
+                (component, along),
+                (Component::U, Axis::X) | (Component::V, Axis::Y)
+            ),
+        }
+    }
+
+    /// Displacement (u, v) in px at reference point (x, y).
+    pub fn displacement(&self, x: f64, y: f64) -> [f64; 2] {
+        match *self {
+            Deformation::Affine {
+                u0,
+                v0,
+                ux,
+                uy,
+                vx,
+                vy,
+                cx,
+                cy,
+            } => {
+                let (dx, dy) = (x - cx, y - cy);
+                [u0 + ux * dx + uy * dy, v0 + vx * dx + vy * dy]
+            }
+            Deformation::BoundaryLayer { e_xx, cx, .. } => {
+                let gx = (1.0 + 2.0 * e_xx).sqrt() - 1.0;
+                [gx * (x - cx), self.layer_v(y).0]
+            }
+            Deformation::Sinusoid {
+                component,
+                along,
+                amplitude,
+                period,
+                phase,
+            } => {
+                let s = if along == Axis::X { x } else { y };
+                let d = amplitude * (std::f64::consts::TAU * s / period + phase).sin();
+                match component {
+                    Component::U => [d, 0.0],
+                    Component::V => [0.0, d],
+                }
+            }
+        }
+    }
+
+    /// Displacement gradient at reference point (x, y).
+    pub fn gradient(&self, x: f64, y: f64) -> Gradient {
+        match *self {
+            Deformation::Affine { ux, uy, vx, vy, .. } => Gradient { ux, uy, vx, vy },
+            Deformation::BoundaryLayer { e_xx, .. } => Gradient {
+                ux: (1.0 + 2.0 * e_xx).sqrt() - 1.0,
+                uy: 0.0,
+                vx: 0.0,
+                vy: self.layer_v(y).1,
+            },
+            Deformation::Sinusoid {
+                component,
+                along,
+                amplitude,
+                period,
+                phase,
+            } => {
+                let w = std::f64::consts::TAU / period;
+                let s = if along == Axis::X { x } else { y };
+                let d = amplitude * w * (w * s + phase).cos();
+                let mut g = Gradient::default();
+                match (component, along) {
+                    (Component::U, Axis::X) => g.ux = d,
+                    (Component::U, Axis::Y) => g.uy = d,
+                    (Component::V, Axis::X) => g.vx = d,
+                    (Component::V, Axis::Y) => g.vy = d,
+                }
+                g
+            }
+        }
+    }
+
+    /// Exact Green–Lagrange strain at reference point (x, y).
+    pub fn strain(&self, x: f64, y: f64) -> GreenLagrange {
+        self.gradient(x, y).green_lagrange()
+    }
+
+    /// Boundary layer: v(Y) and v_y(Y).
+    fn layer_v(&self, y: f64) -> (f64, f64) {
+        let Deformation::BoundaryLayer {
+            band_centre_y,
+            band_width,
+            e_band,
+            e_far,
+            peak_ratio,
+            decay_length,
+            ..
+        } = *self
+        else {
+            return (0.0, 0.0);
+        };
+        let gb = (1.0 + 2.0 * e_band).sqrt() - 1.0;
+        let half = 0.5 * band_width;
+        let dy = y - band_centre_y;
+        if dy.abs() <= half {
+            return (gb * dy, gb);
+        }
+        let d = dy.abs() - half;
+        let (vd, g) = layer_integral(d, e_far, peak_ratio, decay_length);
+        let v = gb * half + vd;
+        if dy > 0.0 {
+            (v, g)
+        } else {
+            (-v, g)
+        }
+    }
+
+    /// The Green–Lagrange E_yy of the boundary layer in closed form (the defining profile).
+    pub fn layer_eyy(&self, y: f64) -> Option<f64> {
+        let Deformation::BoundaryLayer {
+            band_centre_y,
+            band_width,
+            e_band,
+            e_far,
+            peak_ratio,
+            decay_length,
+            ..
+        } = *self
+        else {
+            return None;
+        };
+        let d = (y - band_centre_y).abs() - 0.5 * band_width;
+        Some(if d <= 0.0 {
+            e_band
+        } else {
+            e_far * (1.0 + (peak_ratio - 1.0) * (-d / decay_length).exp())
+        })
+    }
+
+    /// Largest |u| or |v| over the rectangle [0, width] x [0, height], sampled on a 17 x 17 lattice
+    /// (used to size the pattern margin).
+    pub fn max_displacement(&self, width: f64, height: f64) -> f64 {
+        let mut m: f64 = 0.0;
+        for i in 0..=16 {
+            for j in 0..=16 {
+                let [u, v] = self.displacement(width * i as f64 / 16.0, height * j as f64 / 16.0);
+                m = m.max(u.abs()).max(v.abs());
+            }
+        }
+        m
+    }
+
+    /// Solves `X + u(X) = x` for the reference point `X` of image point `x`.
+    /// Returns `X` and the final residual |X + u(X) − x| in px.
+    pub fn inverse(&self, x: f64, y: f64) -> Result<([f64; 2], f64)> {
+        if let Deformation::Affine {
+            u0,
+            v0,
+            ux,
+            uy,
+            vx,
+            vy,
+            cx,
+            cy,
+        } = *self
+        {
+            // (I + A)(X − c) = x − c − t
+            let (a, b, c, d) = (1.0 + ux, uy, vx, 1.0 + vy);
+            let det = a * d - b * c;
+            let (rx, ry) = (x - cx - u0, y - cy - v0);
+            let xs = [cx + (d * rx - b * ry) / det, cy + (a * ry - c * rx) / det];
+            let [u, v] = self.displacement(xs[0], xs[1]);
+            let res = ((xs[0] + u - x).powi(2) + (xs[1] + v - y).powi(2)).sqrt();
+            return Ok((xs, res));
+        }
+        let [u, v] = self.displacement(x, y);
+        self.inverse_from(x, y, [x - u, y - v])
+    }
+
+    /// Newton iteration for the inverse map from a starting guess.
+    pub fn inverse_from(&self, x: f64, y: f64, start: [f64; 2]) -> Result<([f64; 2], f64)> {
+        let mut p = start;
+        let mut res = f64::INFINITY;
+        for _ in 0..50 {
+            let [u, v] = self.displacement(p[0], p[1]);
+            let (fx, fy) = (p[0] + u - x, p[1] + v - y);
+            res = (fx * fx + fy * fy).sqrt();
+            if res < 1e-11 {
+                return Ok((p, res));
+            }
+            let g = self.gradient(p[0], p[1]);
+            let (a, b, c, d) = (1.0 + g.ux, g.uy, g.vx, 1.0 + g.vy);
+            let det = a * d - b * c;
+            if det.abs() < 1e-12 || !det.is_finite() {
+                break;
+            }
+            p[0] -= (d * fx - b * fy) / det;
+            p[1] -= (a * fy - c * fx) / det;
+        }
+        if res < 1e-9 {
+            Ok((p, res))
+        } else {
+            Err(Error::Measurement(format!(
+                "inverse map did not converge at ({x:.3}, {y:.3}): residual {res:.3e} px"
+            )))
+        }
+    }
+}
+
+/// ∫₀ᵈ (√(1 + 2E(s)) − 1) ds and its integrand at d, for `E(s) = e·(1 + (k−1)e^{−s/δ})`.
+///
+/// With `a = 1 + 2e`, `b = 2e(k − 1)`, `t = s/δ` and `q = √(a + b e^{−t})`:
+/// `∫ q dt = −2q − √a·ln(|q − √a| / (q + √a))`, where `|q − √a| = |b| e^{−t} / (q + √a)`
+/// is used to avoid cancellation.
+fn layer_integral(d: f64, e: f64, k: f64, delta: f64) -> (f64, f64) {
+    let a = 1.0 + 2.0 * e;
+    let b = 2.0 * e * (k - 1.0);
+    let q_at = |t: f64| (a + b * (-t).exp()).sqrt();
+    let t = d / delta;
+    let g = q_at(t) - 1.0;
+    if b.abs() < 1e-300 {
+        return ((a.sqrt() - 1.0) * d, g);
+    }
+    let ra = a.sqrt();
+    // antiderivative without its constant ln|b| (it cancels between the limits)
+    let f = |t: f64| {
+        let q = q_at(t);
+        let lnq = -t - 2.0 * (q + ra).ln();
+        -2.0 * q - ra * lnq
+    };
+    (delta * (f(t) - f(0.0)) - d, g)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layer() -> Deformation {
+        Deformation::BoundaryLayer {
+            band_centre_y: 600.0,
+            band_width: 165.0,
+            e_band: 0.0005,
+            e_far: 0.01,
+            peak_ratio: 3.0,
+            decay_length: 55.0,
+            e_xx: 0.002,
+            cx: 812.0,
+        }
+    }
+
+    #[test]
+    fn boundary_layer_strain_matches_its_closed_form_by_finite_differences() {
+        let f = layer();
+        let h = 1e-3;
+        let mut worst: f64 = 0.0;
+        for i in 0..400 {
+            let y = 3.0 * i as f64 + 0.37;
+            let x = 100.0 + i as f64;
+            // central differences of u, v (not the analytic gradient)
+            let du_dx = (f.displacement(x + h, y)[0] - f.displacement(x - h, y)[0]) / (2.0 * h);
+            let du_dy = (f.displacement(x, y + h)[0] - f.displacement(x, y - h)[0]) / (2.0 * h);
+            let dv_dx = (f.displacement(x + h, y)[1] - f.displacement(x - h, y)[1]) / (2.0 * h);
+            let dv_dy = (f.displacement(x, y + h)[1] - f.displacement(x, y - h)[1]) / (2.0 * h);
+            let g = Gradient {
+                ux: du_dx,
+                uy: du_dy,
+                vx: dv_dx,
+                vy: dv_dy,
+            };
+            let e = g.green_lagrange();
+            let band_edge = ((y - 600.0).abs() - 82.5).abs();
+            if band_edge < 2.0 * h {
+                continue; // the strain jumps at the band edge
+            }
+            worst = worst.max((e.eyy - f.layer_eyy(y).unwrap()).abs());
+            worst = worst.max((e.exx - 0.002).abs()).max(e.exy.abs());
+        }
+        assert!(worst < 1e-6, "worst finite-difference mismatch {worst:e}");
+    }
+
+    #[test]
+    fn boundary_layer_is_continuous_and_antisymmetric() {
+        let f = layer();
+        for y in [600.0 - 82.5, 600.0 + 82.5] {
+            let a = f.displacement(0.0, y - 1e-9)[1];
+            let b = f.displacement(0.0, y + 1e-9)[1];
+            assert!((a - b).abs() < 1e-8);
+        }
+        let vp = f.displacement(0.0, 900.0)[1];
+        let vm = f.displacement(0.0, 300.0)[1];
+        assert!((vp + vm).abs() < 1e-9);
+        // far from the band the gradient tends to sqrt(1 + 2 e_far) - 1
+        let g = f.gradient(0.0, 600.0 + 82.5 + 2000.0).vy;
+        assert!((g - ((1.02f64).sqrt() - 1.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn inverse_map_converges_for_gradients_up_to_0_3() {
+        let fields = [
+            Deformation::affine([3.0, -2.0], [[0.3, -0.3], [0.3, 0.3]], [50.0, 50.0]),
+            Deformation::rotation(17.0, [1.0, 2.0], [40.0, 60.0]),
+            Deformation::Sinusoid {
+                component: Component::U,
+                along: Axis::X,
+                amplitude: 0.3 * 40.0 / std::f64::consts::TAU,
+                period: 40.0,
+                phase: 0.3,
+            },
+            Deformation::Sinusoid {
+                component: Component::V,
+                along: Axis::X,
+                amplitude: 0.3 * 40.0 / std::f64::consts::TAU,
+                period: 40.0,
+                phase: 0.0,
+            },
+            Deformation::BoundaryLayer {
+                band_centre_y: 50.0,
+                band_width: 20.0,
+                e_band: 0.0,
+                e_far: 0.1,
+                peak_ratio: 3.0,
+                decay_length: 10.0,
+                e_xx: 0.3,
+                cx: 0.0,
+            },
+        ];
+        for f in &fields {
+            f.validate().unwrap();
+            for i in 0..50 {
+                for j in 0..50 {
+                    let (x, y) = (i as f64 * 2.1, j as f64 * 2.3);
+                    let (p, res) = f.inverse(x, y).unwrap();
+                    assert!(res < 1e-9, "{f:?} residual {res}");
+                    let [u, v] = f.displacement(p[0], p[1]);
+                    assert!((p[0] + u - x).abs() < 1e-9 && (p[1] + v - y).abs() < 1e-9);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn validate_rejects_nonsense() {
+        assert!(
+            Deformation::affine([0.0; 2], [[-1.0, 0.0], [0.0, 0.0]], [0.0; 2])
+                .validate()
+                .is_err()
+        );
+        assert!(Deformation::Sinusoid {
+            component: Component::U,
+            along: Axis::X,
+            amplitude: 10.0,
+            period: 0.0,
+            phase: 0.0
+        }
+        .validate()
+        .is_err());
+    }
+}
