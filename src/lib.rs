@@ -6,9 +6,12 @@
 //! plain function on plain data ([`image::Image`], ...); only [`io`] and the binary touch files.
 //! [`synth`] renders analytic images with exact ground truth, against which everything is tested.
 
+pub mod correlate;
 pub mod error;
+pub mod field;
 pub mod image;
 pub mod inspect;
+pub mod interp;
 pub mod io;
 pub mod kinematics;
 pub mod rng;

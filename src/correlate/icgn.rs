@@ -1,0 +1,175 @@
+//! Inverse-compositional Gauss–Newton (IC-GN) with a first-order shape function and the ZNSSD
+//! criterion (Pan et al., Exp. Mech. 2013).
+//!
+//! Warp of subset offset ξ = (dx, dy): `W(ξ; p) = (dx + u + u_x dx + u_y dy,
+//! dy + v + v_x dx + v_y dy)`, as the 3 x 3 matrix `[[1+u_x, u_y, u], [v_x, 1+v_y, v], [0,0,1]]`.
+//! Criterion: `C = Σ [ f̃/Δf − (g − g_m)/Δg ]²` with `g = g(x + W(ξ; p))` read from the deformed
+//! frame's B-spline; `ZNCC = 1 − C/2`. Each iteration solves
+//! `Δp = −H⁻¹ Σ Jᵀ [ f̃ − (Δf/Δg)(g − g_m) ]` with the precomputed reference Hessian and updates
+//! `W(p) ← W(p) ∘ W(Δp)⁻¹`. It stops when the update moves the subset edge by less than the
+//! tolerance, `√(Δu² + Δv² + h²(Δu_x² + Δu_y² + Δv_x² + Δv_y²)) < tol` (h = half-size), or at the
+//! iteration cap. One pass over the subset per iteration accumulates `Σg, Σg², Σ f̃ g` and
+//! `Σ J g`, so no per-pixel buffer is needed.
+
+use super::subset::Subset;
+use crate::field::{Point, Status, Warp};
+use crate::interp::{cubic_weights, quintic_weights, BSpline, Kernel};
+
+/// IC-GN stopping rules.
+#[derive(Clone, Copy, Debug)]
+pub struct Stopping {
+    pub tolerance: f64,
+    pub max_iterations: u32,
+    pub min_zncc: f64,
+}
+
+fn compose_inverse(p: &Warp, d: &[f64; 6]) -> Option<Warp> {
+    // M(p) · M(Δp)⁻¹
+    let (a, b, c) = (1.0 + d[1], d[2], d[0]);
+    let (e, f, g) = (d[4], 1.0 + d[5], d[3]);
+    let det = a * f - b * e;
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let ia = f / det;
+    let ib = -b / det;
+    let ie = -e / det;
+    let iff = a / det;
+    let ic = -(ia * c + ib * g);
+    let ig = -(ie * c + iff * g);
+    let (pa, pb, pc) = (1.0 + p.ux, p.uy, p.u);
+    let (pe, pf, pg) = (p.vx, 1.0 + p.vy, p.v);
+    Some(Warp {
+        ux: pa * ia + pb * ie - 1.0,
+        uy: pa * ib + pb * iff,
+        u: pa * ic + pb * ig + pc,
+        vx: pe * ia + pf * ie,
+        vy: pe * ib + pf * iff - 1.0,
+        v: pe * ic + pf * ig + pg,
+    })
+}
+
+/// Runs IC-GN for the loaded subset from the initial warp `p0`.
+pub fn solve(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+    match g.kernel() {
+        Kernel::CubicBSpline => run::<4>(s, g, p0, stop, 1, cubic_weights),
+        Kernel::QuinticBSpline => run::<6>(s, g, p0, stop, 2, quintic_weights),
+    }
+}
+
+#[inline(always)]
+fn run<const T: usize>(
+    s: &Subset,
+    g: &BSpline,
+    p0: Warp,
+    stop: &Stopping,
+    back: usize,
+    weights: fn(f64) -> [f64; T],
+) -> Point {
+    let h = s.half as f64;
+    let side = 2 * s.half + 1;
+    let n = s.n as f64;
+    // the last pixel centre plus half a pixel: the sensor area the frame covers
+    let (wmax, hmax) = (g.width() as f64 - 0.5, g.height() as f64 - 0.5);
+    let (cx, cy) = (s.cx as f64, s.cy as f64);
+    let mut p = p0;
+    let mut zncc = f64::NAN;
+    for it in 1..=stop.max_iterations {
+        if !p.is_finite() {
+            return fail(Status::Diverged, it);
+        }
+        let (a, b) = (1.0 + p.ux, p.uy);
+        let (c, d) = (p.vx, 1.0 + p.vy);
+        // corners of the warped subset must stay inside the interpolation range
+        for (sx, sy) in [(-h, -h), (h, -h), (-h, h), (h, h)] {
+            let x = cx + p.u + a * sx + b * sy;
+            let y = cy + p.v + c * sx + d * sy;
+            if !(x >= -0.5 && y >= -0.5 && x <= wmax && y <= hmax) {
+                return fail(Status::LeavesImage, it);
+            }
+        }
+        let (mut sg, mut sgg, mut sfg) = (0.0, 0.0, 0.0);
+        let mut sjg = [0.0f64; 6];
+        for j in 0..side {
+            let dy = j as f64 - h;
+            let mut x = cx + p.u - a * h + b * dy;
+            let mut y = cy + p.v - c * h + d * dy;
+            let o = j * side;
+            let f0 = &s.f0[o..o + side];
+            let fxr = &s.fx[o..o + side];
+            let fyr = &s.fy[o..o + side];
+            let (mut rx, mut rxx, mut ry, mut ryx) = (0.0, 0.0, 0.0, 0.0);
+            for i in 0..side {
+                let gv = g.eval_taps::<T>(x, y, back, weights);
+                let dx = i as f64 - h;
+                sg += gv;
+                sgg += gv * gv;
+                sfg += f0[i] * gv;
+                let ax = fxr[i] * gv;
+                let ay = fyr[i] * gv;
+                rx += ax;
+                rxx += ax * dx;
+                ry += ay;
+                ryx += ay * dx;
+                x += a;
+                y += c;
+            }
+            sjg[0] += rx;
+            sjg[1] += rxx;
+            sjg[2] += rx * dy;
+            sjg[3] += ry;
+            sjg[4] += ryx;
+            sjg[5] += ry * dy;
+        }
+        let gm = sg / n;
+        let dg2 = sgg - n * gm * gm;
+        if !(dg2 > 1e-18) {
+            return fail(Status::Diverged, it);
+        }
+        let dg = dg2.sqrt();
+        zncc = sfg / (s.df * dg);
+        let ratio = s.df / dg;
+        let mut rhs = [0.0; 6];
+        for k in 0..6 {
+            rhs[k] = -(s.sum_jf[k] - ratio * (sjg[k] - gm * s.sum_j[k]));
+        }
+        let dp = s.solve(&rhs);
+        let Some(next) = compose_inverse(&p, &dp) else {
+            return fail(Status::Diverged, it);
+        };
+        p = next;
+        let norm = (dp[0] * dp[0]
+            + dp[3] * dp[3]
+            + h * h * (dp[1] * dp[1] + dp[2] * dp[2] + dp[4] * dp[4] + dp[5] * dp[5]))
+            .sqrt();
+        if norm < stop.tolerance {
+            if !p.is_finite() || !zncc.is_finite() {
+                return fail(Status::Diverged, it);
+            }
+            let status = if zncc < stop.min_zncc {
+                Status::LowCorrelation
+            } else {
+                Status::Ok
+            };
+            return Point {
+                warp: if status == Status::Ok { p } else { Warp::NAN },
+                zncc,
+                iterations: it,
+                status,
+            };
+        }
+    }
+    Point {
+        warp: Warp::NAN,
+        zncc,
+        iterations: stop.max_iterations,
+        status: Status::Diverged,
+    }
+}
+
+fn fail(status: Status, it: u32) -> Point {
+    Point {
+        iterations: it,
+        ..Point::invalid(status)
+    }
+}

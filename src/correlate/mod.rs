@@ -1,0 +1,703 @@
+//! Subset DIC: displacement fields from a reference and a deformed frame.
+//!
+//! Pipeline per frame pair:
+//! 1. B-spline prefilter of both frames ([`crate::interp`]); reference gradients at pixels.
+//! 2. The grid of points (step, ROI, mask) and, before any solving, each point's texture and
+//!    saturation check ([`subset`]).
+//! 3. Reliability-guided IC-GN ([`icgn`]) in fixed tiles of grid points, solved in parallel:
+//!    in each tile a seed gets its integer guess from FFT cross-correlation ([`fftcc`]) (or
+//!    every point from a supplied initial field), then the best-correlated solved point hands
+//!    its warp, extrapolated, to its unsolved 4-neighbours (Pan 2009).
+//! 4. A global fill of points no tile reached, then a consistency pass: a point whose
+//!    displacement disagrees with what its neighbours predict (or that failed next to solved
+//!    neighbours) is re-solved from the neighbours' prediction and kept only if it then agrees.
+//! 5. Deformed-subset saturation check.
+//!
+//! Tiles, seeds and passes are fixed by the grid alone, so the field is identical for any
+//! thread count.
+
+pub mod fftcc;
+pub mod icgn;
+pub mod subset;
+
+use crate::error::{Error, Result};
+use crate::field::{Field, Grid, Point, Status, Warp};
+use crate::image::Image;
+use crate::interp::{BSpline, Kernel};
+use fftcc::FftCc;
+use icgn::Stopping;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BinaryHeap;
+use std::time::Instant;
+use subset::{Reference, Subset};
+
+/// A rectangle of the reference frame, `x0 <= x < x1`, `y0 <= y < y1` (px).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Roi {
+    pub x0: usize,
+    pub y0: usize,
+    pub x1: usize,
+    pub y1: usize,
+}
+
+/// Which pixels of the reference frame may be measured (`true` = inside).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mask {
+    pub width: usize,
+    pub height: usize,
+    pub inside: Vec<bool>,
+}
+
+impl Mask {
+    /// Pixels brighter than half scale are inside.
+    pub fn from_image(img: &Image) -> Mask {
+        Mask {
+            width: img.width(),
+            height: img.height(),
+            inside: img.data().iter().map(|&v| v > 0.5).collect(),
+        }
+    }
+}
+
+/// Correlation settings.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CorrelateOptions {
+    /// Subset side (px, odd, 7..=61).
+    pub subset: usize,
+    /// Grid step (px).
+    pub step: usize,
+    pub roi: Option<Roi>,
+    pub kernel: Kernel,
+    /// Convergence: largest displacement of the subset edge by the last update (px).
+    pub tolerance: f64,
+    pub max_iterations: u32,
+    /// Points with a lower ZNCC are reported as low-correlation.
+    pub min_zncc: f64,
+    /// Mean squared gradient (full scale²/px²) a subset needs in both x and y.
+    pub min_texture: f64,
+    /// Largest disagreement (px) with the neighbours' prediction before a point is re-solved.
+    pub max_mismatch: f64,
+    /// FFT window for seeds (px, power of two); finds shifts up to a quarter of it.
+    pub seed_window: usize,
+    /// Tile side in grid points.
+    pub tile: usize,
+}
+
+impl Default for CorrelateOptions {
+    fn default() -> Self {
+        CorrelateOptions {
+            subset: 15,
+            step: 7,
+            roi: None,
+            kernel: Kernel::CubicBSpline,
+            tolerance: 1e-3,
+            max_iterations: 30,
+            min_zncc: 0.9,
+            min_texture: crate::inspect::LOW_TEXTURE_MSG,
+            max_mismatch: 0.25,
+            seed_window: 128,
+            tile: 32,
+        }
+    }
+}
+
+impl CorrelateOptions {
+    pub fn validate(&self) -> Result<()> {
+        if self.subset % 2 == 0 || !(7..=61).contains(&self.subset) {
+            return Err(Error::param(format!(
+                "subset {}: must be odd, 7..61 px",
+                self.subset
+            )));
+        }
+        if self.step == 0 || self.step > 1000 {
+            return Err(Error::param(format!("step {}: must be 1..1000 px", self.step)));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(Error::param(format!(
+                "tolerance {}: must be in (0, 1) px",
+                self.tolerance
+            )));
+        }
+        if self.max_iterations == 0 || self.max_iterations > 1000 {
+            return Err(Error::param("max iterations must be 1..1000"));
+        }
+        if !(-1.0..=1.0).contains(&self.min_zncc) {
+            return Err(Error::param("min ZNCC must be in [-1, 1]"));
+        }
+        if !(self.min_texture >= 0.0) || !(self.max_mismatch > 0.0) {
+            return Err(Error::param("texture threshold must be >= 0 and mismatch > 0"));
+        }
+        if !(16..=1024).contains(&self.seed_window) || !self.seed_window.is_power_of_two() {
+            return Err(Error::param("seed window must be a power of two, 16..1024"));
+        }
+        if self.tile == 0 {
+            return Err(Error::param("tile must be >= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Wall-clock seconds per stage, and CPU seconds inside the solver split by kind.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Timings {
+    pub prefilter_s: f64,
+    pub solve_s: f64,
+    pub total_s: f64,
+    /// CPU seconds (summed over threads) in FFT seeding and in IC-GN.
+    pub guess_cpu_s: f64,
+    pub icgn_cpu_s: f64,
+}
+
+/// A correlation result.
+#[derive(Clone, Debug)]
+pub struct Correlation {
+    pub field: Field,
+    pub timings: Timings,
+    pub seeds_tried: usize,
+    pub resolved: usize,
+}
+
+/// The grid of points whose subsets fit inside the image and the ROI.
+pub fn make_grid(width: usize, height: usize, opts: &CorrelateOptions) -> Result<Grid> {
+    let half = opts.subset / 2;
+    let roi = opts.roi.unwrap_or(Roi {
+        x0: 0,
+        y0: 0,
+        x1: width,
+        y1: height,
+    });
+    if roi.x0 >= roi.x1 || roi.y0 >= roi.y1 || roi.x1 > width || roi.y1 > height {
+        return Err(Error::param(format!(
+            "ROI {},{},{},{} is empty or outside the {width} x {height} image",
+            roi.x0, roi.y0, roi.x1, roi.y1
+        )));
+    }
+    let lo_x = roi.x0.max(half);
+    let lo_y = roi.y0.max(half);
+    let hi_x = (roi.x1 - 1).min(width.saturating_sub(half + 1));
+    let hi_y = (roi.y1 - 1).min(height.saturating_sub(half + 1));
+    if width < opts.subset || height < opts.subset || hi_x < lo_x || hi_y < lo_y {
+        return Err(Error::param(format!(
+            "no {0} x {0} subset fits in the {width} x {height} image and ROI",
+            opts.subset
+        )));
+    }
+    Ok(Grid {
+        x0: lo_x,
+        y0: lo_y,
+        step: opts.step,
+        nx: (hi_x - lo_x) / opts.step + 1,
+        ny: (hi_y - lo_y) / opts.step + 1,
+    })
+}
+
+/// Everything the per-point work reads.
+struct Ctx<'a> {
+    reference: &'a Image,
+    deformed: &'a Image,
+    refs: Reference<'a>,
+    spline: &'a BSpline,
+    grid: Grid,
+    opts: &'a CorrelateOptions,
+    stop: Stopping,
+}
+
+/// Per-thread solver with timing.
+struct Worker {
+    subset: Subset,
+    fft: Option<FftCc>,
+    guess_s: f64,
+    icgn_s: f64,
+    seeds: usize,
+}
+
+impl Worker {
+    fn new(ctx: &Ctx) -> Self {
+        Worker {
+            subset: Subset::new(ctx.opts.subset / 2),
+            fft: None,
+            guess_s: 0.0,
+            icgn_s: 0.0,
+            seeds: 0,
+        }
+    }
+
+    /// Solves point k from warp `p0` (the subset passed its pre-check).
+    fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
+        let t = Instant::now();
+        let (cx, cy) = ctx.grid.position_of(k);
+        let pt = match self.subset.load(&ctx.refs, cx, cy, ctx.opts.min_texture) {
+            Ok(()) => icgn::solve(&self.subset, ctx.spline, p0, &ctx.stop),
+            Err(s) => Point::invalid(s),
+        };
+        self.icgn_s += t.elapsed().as_secs_f64();
+        pt
+    }
+
+    /// FFT seed at point k, then IC-GN.
+    fn seed(&mut self, ctx: &Ctx, k: usize) -> Option<Point> {
+        let t = Instant::now();
+        self.seeds += 1;
+        let fft = self
+            .fft
+            .get_or_insert_with(|| FftCc::new(ctx.opts.seed_window));
+        let (cx, cy) = ctx.grid.position_of(k);
+        let shift = fft.estimate(ctx.reference, ctx.deformed, cx, cy);
+        self.guess_s += t.elapsed().as_secs_f64();
+        let s = shift?;
+        let pt = self.solve(ctx, k, Warp::translation(s.u as f64, s.v as f64));
+        pt.is_ok().then_some(pt)
+    }
+}
+
+/// Pre-check of point k before solving: mask, reference saturation, texture.
+fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> Option<Status> {
+    let (cx, cy) = ctx.grid.position_of(k);
+    if let Some(m) = mask {
+        if !m.inside[cy * m.width + cx] {
+            return Some(Status::OutsideMask);
+        }
+    }
+    let h = ctx.opts.subset / 2;
+    let w = ctx.refs.width;
+    let (mut ex, mut ey) = (0.0f64, 0.0f64);
+    for y in cy - h..=cy + h {
+        let o = y * w;
+        for x in cx - h..=cx + h {
+            if ctx.refs.f[o + x] >= 1.0 {
+                return Some(Status::Saturated);
+            }
+            let (a, b) = (f64::from(ctx.refs.fx[o + x]), f64::from(ctx.refs.fy[o + x]));
+            ex += a * a;
+            ey += b * b;
+        }
+    }
+    let n = (ctx.opts.subset * ctx.opts.subset) as f64;
+    (ex.min(ey) / n < ctx.opts.min_texture).then_some(Status::NoTexture)
+}
+
+/// Priority-queue entry: higher ZNCC first, then lower index (deterministic).
+#[derive(PartialEq)]
+struct Entry(f64, usize);
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0
+            .total_cmp(&o.0)
+            .then_with(|| o.1.cmp(&self.1))
+    }
+}
+
+/// State of a point during propagation.
+#[derive(Clone, Copy)]
+enum Slot {
+    /// Not yet tried (and allowed to be).
+    Pending,
+    /// Tried `n` times and failed with status.
+    Failed(Status, u8),
+    /// Excluded before solving.
+    Blocked(Status),
+    Done(Point),
+}
+
+const MAX_TRIES: u8 = 3;
+
+/// Neighbours (4-connected) of grid index k inside the index rectangle.
+fn neighbours4(grid: &Grid, k: usize, rect: [usize; 4]) -> impl Iterator<Item = usize> {
+    let (i, j) = (k % grid.nx, k / grid.nx);
+    let nx = grid.nx;
+    [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)]
+        .into_iter()
+        .filter_map(move |(di, dj)| {
+            let (a, b) = (i as i64 + di, j as i64 + dj);
+            (a >= rect[0] as i64 && a < rect[2] as i64 && b >= rect[1] as i64 && b < rect[3] as i64)
+                .then(|| b as usize * nx + a as usize)
+        })
+}
+
+/// Reliability-guided propagation over the points of `rect` (i0, j0, i1, j1 in grid indices).
+/// `slots` holds the rectangle's points row-major (local indexing). Seeds come from `initial`
+/// where given, else (when `allow_seeds`) from FFT cross-correlation.
+fn propagate(
+    ctx: &Ctx,
+    worker: &mut Worker,
+    slots: &mut [Slot],
+    rect: [usize; 4],
+    initial: Option<&Field>,
+    allow_seeds: bool,
+) {
+    let nx = ctx.grid.nx;
+    let rw = rect[2] - rect[0];
+    let loc = |k: usize| (k / nx - rect[1]) * rw + (k % nx - rect[0]);
+    let step = ctx.grid.step as f64;
+    let mut heap = BinaryHeap::new();
+    let idx: Vec<usize> = (rect[1]..rect[3])
+        .flat_map(|j| (rect[0]..rect[2]).map(move |i| j * nx + i))
+        .collect();
+    for &k in &idx {
+        if let Slot::Done(p) = slots[loc(k)] {
+            heap.push(Entry(p.zncc, k));
+        }
+    }
+    if let Some(init) = initial {
+        for &k in &idx {
+            if let (Slot::Pending, Some(ip)) = (slots[loc(k)], init.points.get(k)) {
+                if ip.is_ok() {
+                    let p = worker.solve(ctx, k, ip.warp);
+                    slots[loc(k)] = record(p, 1);
+                    if p.is_ok() {
+                        heap.push(Entry(p.zncc, k));
+                    }
+                }
+            }
+        }
+    }
+    // seed candidates: pending points ordered by distance from the rectangle's centre
+    let (ci, cj) = (
+        (rect[0] + rect[2]) as f64 / 2.0,
+        (rect[1] + rect[3]) as f64 / 2.0,
+    );
+    let mut candidates: Vec<usize> = if allow_seeds {
+        idx.iter()
+            .copied()
+            .filter(|&k| matches!(slots[loc(k)], Slot::Pending))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    candidates.sort_by(|&a, &b| {
+        let da = ((a % nx) as f64 - ci).powi(2) + ((a / nx) as f64 - cj).powi(2);
+        let db = ((b % nx) as f64 - ci).powi(2) + ((b / nx) as f64 - cj).powi(2);
+        da.total_cmp(&db).then(a.cmp(&b))
+    });
+    let mut next_candidate = 0;
+    let mut seeds_left = 12;
+    loop {
+        while let Some(Entry(_, k)) = heap.pop() {
+            let Slot::Done(src) = slots[loc(k)] else {
+                continue;
+            };
+            for nb in neighbours4(&ctx.grid, k, rect) {
+                let tries = match slots[loc(nb)] {
+                    Slot::Pending => 0,
+                    Slot::Failed(_, t) if t < MAX_TRIES => t,
+                    _ => continue,
+                };
+                let di = (nb % nx) as f64 - (k % nx) as f64;
+                let dj = (nb / nx) as f64 - (k / nx) as f64;
+                let p = worker.solve(ctx, nb, src.warp.shifted(di * step, dj * step));
+                slots[loc(nb)] = record(p, tries + 1);
+                if p.is_ok() {
+                    heap.push(Entry(p.zncc, nb));
+                }
+            }
+        }
+        if !allow_seeds || seeds_left == 0 {
+            break;
+        }
+        // a new seed among points never tried
+        let mut seeded = false;
+        while next_candidate < candidates.len() && seeds_left > 0 {
+            let k = candidates[next_candidate];
+            next_candidate += 1;
+            if !matches!(slots[loc(k)], Slot::Pending) {
+                continue;
+            }
+            seeds_left -= 1;
+            if let Some(p) = worker.seed(ctx, k) {
+                slots[loc(k)] = Slot::Done(p);
+                heap.push(Entry(p.zncc, k));
+                seeded = true;
+                break;
+            }
+        }
+        if !seeded {
+            break;
+        }
+    }
+}
+
+fn record(p: Point, tries: u8) -> Slot {
+    if p.is_ok() {
+        Slot::Done(p)
+    } else {
+        Slot::Failed(p.status, tries)
+    }
+}
+
+/// Correlates `deformed` against `reference`. `mask` restricts the points; `initial` (e.g. the
+/// previous frame's field on the same grid) supplies starting warps where it is valid.
+pub fn correlate(
+    reference: &Image,
+    deformed: &Image,
+    opts: &CorrelateOptions,
+    mask: Option<&Mask>,
+    initial: Option<&Field>,
+) -> Result<Correlation> {
+    opts.validate()?;
+    let t0 = Instant::now();
+    let (w, h) = (reference.width(), reference.height());
+    if deformed.width() != w || deformed.height() != h {
+        return Err(Error::Mismatch(format!(
+            "reference is {w} x {h} px but the deformed frame is {} x {} px",
+            deformed.width(),
+            deformed.height()
+        )));
+    }
+    if let Some(m) = mask {
+        if m.width != w || m.height != h || m.inside.len() != w * h {
+            return Err(Error::Mismatch(format!(
+                "mask is {} x {} px but the frames are {w} x {h} px",
+                m.width, m.height
+            )));
+        }
+    }
+    let grid = make_grid(w, h, opts)?;
+    let initial = match initial {
+        Some(f) if f.grid == grid => Some(f),
+        Some(_) => {
+            return Err(Error::Mismatch(
+                "the initial field's grid differs from this correlation's grid".into(),
+            ))
+        }
+        None => None,
+    };
+    let (spline, (fx, fy)) = rayon::join(
+        || BSpline::new(deformed, opts.kernel),
+        || BSpline::new(reference, opts.kernel).gradients_at_pixels(),
+    );
+    let prefilter_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let ctx = Ctx {
+        reference,
+        deformed,
+        refs: Reference {
+            width: w,
+            height: h,
+            f: reference.data(),
+            fx: &fx,
+            fy: &fy,
+        },
+        spline: &spline,
+        grid,
+        opts,
+        stop: Stopping {
+            tolerance: opts.tolerance,
+            max_iterations: opts.max_iterations,
+            min_zncc: opts.min_zncc,
+        },
+    };
+    let n = grid.len();
+    // pre-checks
+    let mut slots: Vec<Slot> = (0..n)
+        .into_par_iter()
+        .map(|k| match precheck(&ctx, mask, k) {
+            Some(s) => Slot::Blocked(s),
+            None => Slot::Pending,
+        })
+        .collect();
+    // tiles in parallel, each on its own copy of its slots
+    let t = opts.tile;
+    let rects: Vec<[usize; 4]> = (0..grid.ny.div_ceil(t))
+        .flat_map(|tj| {
+            (0..grid.nx.div_ceil(t)).map(move |ti| {
+                [
+                    ti * t,
+                    tj * t,
+                    ((ti + 1) * t).min(grid.nx),
+                    ((tj + 1) * t).min(grid.ny),
+                ]
+            })
+        })
+        .collect();
+    let tile_results: Vec<(Vec<(usize, Slot)>, f64, f64, usize)> = rects
+        .par_iter()
+        .map(|&rect| {
+            let mut worker = Worker::new(&ctx);
+            let keys: Vec<usize> = (rect[1]..rect[3])
+                .flat_map(|j| (rect[0]..rect[2]).map(move |i| j * grid.nx + i))
+                .collect();
+            let mut local: Vec<Slot> = keys.iter().map(|&k| slots[k]).collect();
+            propagate(&ctx, &mut worker, &mut local, rect, initial, true);
+            let out = keys.into_iter().zip(local).collect();
+            (out, worker.guess_s, worker.icgn_s, worker.seeds)
+        })
+        .collect();
+    let mut timings = Timings {
+        prefilter_s,
+        ..Default::default()
+    };
+    let mut seeds_tried = 0;
+    for (out, g, i, s) in tile_results {
+        timings.guess_cpu_s += g;
+        timings.icgn_cpu_s += i;
+        seeds_tried += s;
+        for (k, slot) in out {
+            slots[k] = slot;
+        }
+    }
+    // global fill of points no tile reached (sequential, rare)
+    let mut worker = Worker::new(&ctx);
+    let unreached = slots
+        .iter()
+        .any(|s| matches!(s, Slot::Pending | Slot::Failed(_, _)));
+    if unreached {
+        propagate(
+            &ctx,
+            &mut worker,
+            &mut slots,
+            [0, 0, grid.nx, grid.ny],
+            None,
+            false,
+        );
+    }
+    let mut points: Vec<Point> = slots
+        .iter()
+        .map(|s| match *s {
+            Slot::Done(p) => p,
+            Slot::Blocked(st) | Slot::Failed(st, _) => Point::invalid(st),
+            Slot::Pending => Point::invalid(Status::Unreached),
+        })
+        .collect();
+    timings.guess_cpu_s += worker.guess_s;
+    timings.icgn_cpu_s += worker.icgn_s;
+    seeds_tried += worker.seeds;
+    // consistency passes
+    let mut resolved = 0;
+    for _ in 0..2 {
+        let (next, changed, icgn_s) = consistency_pass(&ctx, &points);
+        timings.icgn_cpu_s += icgn_s;
+        resolved += changed;
+        points = next;
+        if changed == 0 {
+            break;
+        }
+    }
+    // deformed-subset saturation
+    points.par_iter_mut().enumerate().for_each(|(k, p)| {
+        if p.is_ok() && deformed_saturated(&ctx, k, &p.warp) {
+            *p = Point::invalid(Status::Saturated);
+        }
+    });
+    timings.solve_s = t1.elapsed().as_secs_f64();
+    timings.total_s = t0.elapsed().as_secs_f64();
+    Ok(Correlation {
+        field: Field { grid, points },
+        timings,
+        seeds_tried,
+        resolved,
+    })
+}
+
+/// Median of a small slice (sorted in place).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
+/// One Jacobi-style pass: checks every point against its 8-neighbours' predictions.
+fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, f64) {
+    let grid = ctx.grid;
+    let step = grid.step as f64;
+    let tol = ctx.opts.max_mismatch;
+    let results: Vec<(Point, bool, f64)> = (0..points.len())
+        .into_par_iter()
+        .map_init(
+            || Worker::new(ctx),
+            |worker, k| {
+                let p = points[k];
+                let retry = matches!(
+                    p.status,
+                    Status::Ok | Status::Diverged | Status::LowCorrelation | Status::Unreached
+                );
+                if !retry {
+                    return (p, false, 0.0);
+                }
+                let (i, j) = ((k % grid.nx) as i64, (k / grid.nx) as i64);
+                let mut preds: Vec<(Warp, f64)> = Vec::with_capacity(8);
+                for dj in -1..=1i64 {
+                    for di in -1..=1i64 {
+                        let (a, b) = (i + di, j + dj);
+                        if (di, dj) == (0, 0)
+                            || a < 0
+                            || b < 0
+                            || a >= grid.nx as i64
+                            || b >= grid.ny as i64
+                        {
+                            continue;
+                        }
+                        let q = points[b as usize * grid.nx + a as usize];
+                        if q.is_ok() {
+                            preds.push((q.warp.shifted(-di as f64 * step, -dj as f64 * step), q.zncc));
+                        }
+                    }
+                }
+                if preds.len() < 2 {
+                    return (p, false, 0.0);
+                }
+                let mu = median(&mut preds.iter().map(|(w, _)| w.u).collect::<Vec<_>>());
+                let mv = median(&mut preds.iter().map(|(w, _)| w.v).collect::<Vec<_>>());
+                let agrees = |w: &Warp| (w.u - mu).abs() <= tol && (w.v - mv).abs() <= tol;
+                if p.is_ok() && agrees(&p.warp) {
+                    return (p, false, 0.0);
+                }
+                // re-solve from the neighbour prediction closest to the median
+                let guess = preds
+                    .iter()
+                    .min_by(|a, b| {
+                        let da = (a.0.u - mu).abs() + (a.0.v - mv).abs();
+                        let db = (b.0.u - mu).abs() + (b.0.v - mv).abs();
+                        da.total_cmp(&db)
+                    })
+                    .map(|(w, _)| *w)
+                    .unwrap_or(Warp::translation(mu, mv));
+                let before = worker.icgn_s;
+                let q = worker.solve(ctx, k, guess);
+                let spent = worker.icgn_s - before;
+                if q.is_ok() && agrees(&q.warp) {
+                    (q, true, spent)
+                } else if p.is_ok() {
+                    (Point::invalid(Status::Inconsistent), true, spent)
+                } else {
+                    (p, false, spent)
+                }
+            },
+        )
+        .collect();
+    let changed = results.iter().filter(|r| r.1).count();
+    let spent = results.iter().map(|r| r.2).sum();
+    (results.into_iter().map(|r| r.0).collect(), changed, spent)
+}
+
+/// True when the bounding box of the warped subset touches a saturated deformed pixel.
+fn deformed_saturated(ctx: &Ctx, k: usize, p: &Warp) -> bool {
+    let (cx, cy) = ctx.grid.position_of(k);
+    let h = (ctx.opts.subset / 2) as f64;
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for (sx, sy) in [(-h, -h), (h, -h), (-h, h), (h, h)] {
+        let x = cx as f64 + p.u + (1.0 + p.ux) * sx + p.uy * sy;
+        let y = cy as f64 + p.v + p.vx * sx + (1.0 + p.vy) * sy;
+        x0 = x0.min(x);
+        y0 = y0.min(y);
+        x1 = x1.max(x);
+        y1 = y1.max(y);
+    }
+    let (w, hh) = (ctx.deformed.width(), ctx.deformed.height());
+    let xa = (x0.floor().max(0.0)) as usize;
+    let ya = (y0.floor().max(0.0)) as usize;
+    let xb = (x1.ceil() as usize).min(w - 1);
+    let yb = (y1.ceil() as usize).min(hh - 1);
+    let d = ctx.deformed.data();
+    (ya..=yb).any(|y| d[y * w + xa..=y * w + xb].iter().any(|&v| v >= 1.0))
+}

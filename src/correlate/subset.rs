@@ -1,0 +1,226 @@
+//! The reference subset of one grid point, precomputed once for IC-GN.
+//!
+//! For a square subset of side `2h + 1` centred on pixel (cx, cy), with offsets `(dx, dy)` and
+//! reference intensities `f`: the zero-mean values `f̃ = f − f_m`, their norm
+//! `Δf = √Σ f̃²`, the steepest-descent rows `J = ∇f · ∂W/∂p = (f_x, f_x dx, f_x dy, f_y, f_y dx,
+//! f_y dy)` for the first-order warp `p = (u, u_x, u_y, v, v_x, v_y)`, the Gauss–Newton Hessian
+//! `H = Σ J Jᵀ` (factorised once by Cholesky), `Σ J` and `Σ J f̃`. `∇f` is the gradient of the
+//! reference's B-spline interpolant at the pixel centres.
+//!
+//! Texture is judged here, before any solving: the subset is rejected when
+//! `min(Σ f_x², Σ f_y²) / N` is below the texture threshold (plain or one-directional texture)
+//! or when `H` is not safely positive definite.
+
+use crate::field::Status;
+
+/// Gradient images and intensities of the reference frame.
+#[derive(Clone, Copy)]
+pub struct Reference<'a> {
+    pub width: usize,
+    pub height: usize,
+    pub f: &'a [f32],
+    pub fx: &'a [f32],
+    pub fy: &'a [f32],
+}
+
+/// A reference subset with everything IC-GN needs (scratch reused between points).
+#[derive(Clone, Debug)]
+pub struct Subset {
+    pub half: usize,
+    pub n: usize,
+    pub cx: usize,
+    pub cy: usize,
+    /// `f − f_m`, `f_x`, `f_y` row-major over the subset.
+    pub f0: Vec<f64>,
+    pub fx: Vec<f64>,
+    pub fy: Vec<f64>,
+    pub df: f64,
+    /// `Σ J` and `Σ J f̃`.
+    pub sum_j: [f64; 6],
+    pub sum_jf: [f64; 6],
+    /// Lower Cholesky factor of `H`.
+    pub chol: [[f64; 6]; 6],
+    /// `Σ f_x²` and `Σ f_y²`.
+    pub energy: (f64, f64),
+}
+
+impl Subset {
+    pub fn new(half: usize) -> Self {
+        let n = (2 * half + 1) * (2 * half + 1);
+        Subset {
+            half,
+            n,
+            cx: 0,
+            cy: 0,
+            f0: vec![0.0; n],
+            fx: vec![0.0; n],
+            fy: vec![0.0; n],
+            df: 0.0,
+            sum_j: [0.0; 6],
+            sum_jf: [0.0; 6],
+            chol: [[0.0; 6]; 6],
+            energy: (0.0, 0.0),
+        }
+    }
+
+    /// Loads the subset at (cx, cy), which must lie `half` px inside the image. Returns the
+    /// status that forbids solving (saturated, no texture), if any.
+    pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Result<(), Status> {
+        let h = self.half;
+        debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
+        self.cx = cx;
+        self.cy = cy;
+        let side = 2 * h + 1;
+        let mut sum = 0.0;
+        let (mut ex, mut ey) = (0.0, 0.0);
+        for j in 0..side {
+            let row = (cy + j - h) * r.width + cx - h;
+            let (fr, gxr, gyr) = (&r.f[row..row + side], &r.fx[row..row + side], &r.fy[row..row + side]);
+            let o = j * side;
+            for i in 0..side {
+                let v = f64::from(fr[i]);
+                if v >= 1.0 {
+                    return Err(Status::Saturated);
+                }
+                sum += v;
+                self.f0[o + i] = v;
+                let (a, b) = (f64::from(gxr[i]), f64::from(gyr[i]));
+                self.fx[o + i] = a;
+                self.fy[o + i] = b;
+                ex += a * a;
+                ey += b * b;
+            }
+        }
+        self.energy = (ex, ey);
+        if ex.min(ey) / (self.n as f64) < min_texture {
+            return Err(Status::NoTexture);
+        }
+        let fm = sum / self.n as f64;
+        let mut ss = 0.0;
+        let mut hm = [[0.0f64; 6]; 6];
+        let mut sj = [0.0f64; 6];
+        let mut sjf = [0.0f64; 6];
+        for j in 0..side {
+            let dy = j as f64 - h as f64;
+            for i in 0..side {
+                let dx = i as f64 - h as f64;
+                let k = j * side + i;
+                let f0 = self.f0[k] - fm;
+                self.f0[k] = f0;
+                ss += f0 * f0;
+                let (a, b) = (self.fx[k], self.fy[k]);
+                let jr = [a, a * dx, a * dy, b, b * dx, b * dy];
+                for p in 0..6 {
+                    sj[p] += jr[p];
+                    sjf[p] += jr[p] * f0;
+                    for q in 0..=p {
+                        hm[p][q] += jr[p] * jr[q];
+                    }
+                }
+            }
+        }
+        self.df = ss.sqrt();
+        self.sum_j = sj;
+        self.sum_jf = sjf;
+        if !(self.df > 1e-9) {
+            return Err(Status::NoTexture);
+        }
+        match cholesky(&hm) {
+            Some(l) => {
+                self.chol = l;
+                Ok(())
+            }
+            None => Err(Status::NoTexture),
+        }
+    }
+
+    /// Solves `H x = b` with the stored factor.
+    #[inline]
+    pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
+        let l = &self.chol;
+        let mut y = [0.0; 6];
+        for i in 0..6 {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * y[k];
+            }
+            y[i] = s / l[i][i];
+        }
+        let mut x = [0.0; 6];
+        for i in (0..6).rev() {
+            let mut s = y[i];
+            for k in i + 1..6 {
+                s -= l[k][i] * x[k];
+            }
+            x[i] = s / l[i][i];
+        }
+        x
+    }
+}
+
+/// Cholesky factor of a symmetric matrix given by its lower triangle; `None` when a pivot falls
+/// below 1e-10 of the largest diagonal entry (numerically singular).
+fn cholesky(a: &[[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
+    let dmax = (0..6).map(|i| a[i][i]).fold(0.0, f64::max);
+    if !(dmax > 0.0) || !dmax.is_finite() {
+        return None;
+    }
+    let mut l = [[0.0; 6]; 6];
+    for i in 0..6 {
+        for j in 0..=i {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                if s <= 1e-10 * dmax {
+                    return None;
+                }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    Some(l)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_a_known_system() {
+        let mut a = [[0.0; 6]; 6];
+        let m = [
+            [4.0, 1.0, 0.5, 0.0, 0.2, 0.1],
+            [1.0, 3.0, 0.3, 0.1, 0.0, 0.2],
+            [0.5, 0.3, 5.0, 0.4, 0.1, 0.0],
+            [0.0, 0.1, 0.4, 2.0, 0.3, 0.1],
+            [0.2, 0.0, 0.1, 0.3, 6.0, 0.5],
+            [0.1, 0.2, 0.0, 0.1, 0.5, 3.5],
+        ];
+        for i in 0..6 {
+            for j in 0..=i {
+                a[i][j] = m[i][j];
+            }
+        }
+        let mut s = Subset::new(1);
+        s.chol = cholesky(&a).unwrap();
+        let x_true = [1.0, -2.0, 0.5, 3.0, -1.0, 0.25];
+        let mut b = [0.0; 6];
+        for i in 0..6 {
+            for j in 0..6 {
+                b[i] += m[i][j] * x_true[j];
+            }
+        }
+        let x = s.solve(&b);
+        for i in 0..6 {
+            assert!((x[i] - x_true[i]).abs() < 1e-12);
+        }
+        let mut sing = a;
+        sing[5][5] = 0.0;
+        sing[5] = [0.0; 6];
+        assert!(cholesky(&sing).is_none());
+    }
+}

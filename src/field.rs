@@ -1,0 +1,183 @@
+//! The data every stage after correlation shares: the grid of points and the displacement field.
+//!
+//! Grid point (i, j) sits at reference pixel `(x0 + i·step, y0 + j·step)`; values are stored
+//! row-major (`j · nx + i`). A point that could not be measured carries a [`Status`] other than
+//! `Ok` and NaN values: it is never a zero.
+
+use serde::Serialize;
+
+/// A regular grid of points of interest, in reference pixel coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Grid {
+    pub x0: usize,
+    pub y0: usize,
+    pub step: usize,
+    pub nx: usize,
+    pub ny: usize,
+}
+
+impl Grid {
+    pub fn len(&self) -> usize {
+        self.nx * self.ny
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Pixel position of point (i, j).
+    pub fn position(&self, i: usize, j: usize) -> (usize, usize) {
+        (self.x0 + i * self.step, self.y0 + j * self.step)
+    }
+    /// Pixel position of point with row-major index k.
+    pub fn position_of(&self, k: usize) -> (usize, usize) {
+        self.position(k % self.nx, k / self.nx)
+    }
+}
+
+/// Why a grid point has (or has no) a measurement.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Status {
+    /// Measured and trusted.
+    Ok,
+    /// Outside the region of interest or the mask.
+    OutsideMask,
+    /// Too little texture in the reference subset (judged before solving).
+    NoTexture,
+    /// The reference or deformed subset holds saturated pixels.
+    Saturated,
+    /// The subset (reference or deformed position) leaves the image.
+    LeavesImage,
+    /// IC-GN did not converge within the iteration cap, or produced a non-finite value.
+    Diverged,
+    /// Converged with a ZNCC below the threshold.
+    LowCorrelation,
+    /// Disagrees with its neighbours and could not be re-solved consistently.
+    Inconsistent,
+    /// No seed or converged neighbour reached this point.
+    Unreached,
+}
+
+impl Status {
+    pub const ALL: [Status; 9] = [
+        Status::Ok,
+        Status::OutsideMask,
+        Status::NoTexture,
+        Status::Saturated,
+        Status::LeavesImage,
+        Status::Diverged,
+        Status::LowCorrelation,
+        Status::Inconsistent,
+        Status::Unreached,
+    ];
+    /// Stable numeric code (written to files).
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::OutsideMask => "outside-mask",
+            Status::NoTexture => "no-texture",
+            Status::Saturated => "saturated",
+            Status::LeavesImage => "leaves-image",
+            Status::Diverged => "diverged",
+            Status::LowCorrelation => "low-correlation",
+            Status::Inconsistent => "inconsistent",
+            Status::Unreached => "unreached",
+        }
+    }
+}
+
+/// The first-order shape-function parameters of one point: displacement (px) and its gradient.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Warp {
+    pub u: f64,
+    pub ux: f64,
+    pub uy: f64,
+    pub v: f64,
+    pub vx: f64,
+    pub vy: f64,
+}
+
+impl Warp {
+    pub const ZERO: Warp = Warp {
+        u: 0.0,
+        ux: 0.0,
+        uy: 0.0,
+        v: 0.0,
+        vx: 0.0,
+        vy: 0.0,
+    };
+    pub const NAN: Warp = Warp {
+        u: f64::NAN,
+        ux: f64::NAN,
+        uy: f64::NAN,
+        v: f64::NAN,
+        vx: f64::NAN,
+        vy: f64::NAN,
+    };
+    pub fn translation(u: f64, v: f64) -> Warp {
+        Warp {
+            u,
+            v,
+            ..Warp::ZERO
+        }
+    }
+    /// The same affine map seen from a point offset by (dx, dy): displacement extrapolated.
+    pub fn shifted(&self, dx: f64, dy: f64) -> Warp {
+        Warp {
+            u: self.u + self.ux * dx + self.uy * dy,
+            v: self.v + self.vx * dx + self.vy * dy,
+            ..*self
+        }
+    }
+    pub fn is_finite(&self) -> bool {
+        [self.u, self.ux, self.uy, self.v, self.vx, self.vy]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+}
+
+/// The result at one grid point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Point {
+    pub warp: Warp,
+    /// Zero-normalised cross-correlation of the final match (1 = perfect); NaN if not solved.
+    pub zncc: f64,
+    pub iterations: u32,
+    pub status: Status,
+}
+
+impl Point {
+    pub fn invalid(status: Status) -> Point {
+        Point {
+            warp: Warp::NAN,
+            zncc: f64::NAN,
+            iterations: 0,
+            status,
+        }
+    }
+    pub fn is_ok(&self) -> bool {
+        self.status == Status::Ok
+    }
+}
+
+/// A displacement field on a grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    pub grid: Grid,
+    pub points: Vec<Point>,
+}
+
+impl Field {
+    /// Number of points with each status, in [`Status::ALL`] order.
+    pub fn status_counts(&self) -> Vec<(Status, usize)> {
+        Status::ALL
+            .iter()
+            .map(|&s| (s, self.points.iter().filter(|p| p.status == s).count()))
+            .collect()
+    }
+    pub fn valid_count(&self) -> usize {
+        self.points.iter().filter(|p| p.is_ok()).count()
+    }
+}

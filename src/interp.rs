@@ -1,0 +1,475 @@
+//! Interpolation of an image by tensor-product B-splines (cubic or quintic), with gradients.
+//!
+//! The interpolant is `g(x, y) = Σ_{i,j} c_{ij} β(x − i) β(y − j)` with `β` the centred B-spline
+//! of degree 3 or 5. The coefficients `c` are chosen so that `g` passes through every pixel
+//! value (`g(i, j) = I_{ij}`): a separable recursive prefilter (Unser; Thévenaz, Blu & Unser
+//! 2000) with poles `z = √3 − 2` (cubic) or `z₁ ≈ −0.4306, z₂ ≈ −0.0431` (quintic) and
+//! mirror-symmetric boundaries, computed once per frame. Evaluation at (x, y) costs 16 (36)
+//! coefficient reads; points are valid in `[0, w − 1] x [0, h − 1]`.
+//!
+//! Coefficients are stored as `f32` with a mirrored margin of [`MARGIN`] px so that evaluation in
+//! the valid range needs no bounds logic; the prefilter and evaluation run in `f64`.
+
+use crate::image::Image;
+use rayon::prelude::*;
+
+/// Width of the mirrored coefficient margin on each side (enough for the quintic kernel).
+pub const MARGIN: usize = 3;
+
+/// The B-spline degree used for interpolation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kernel {
+    /// Bicubic B-spline (4 x 4 support), the default.
+    #[default]
+    CubicBSpline,
+    /// Biquintic B-spline (6 x 6 support): less interpolation bias, about twice the cost.
+    QuinticBSpline,
+}
+
+impl Kernel {
+    fn poles(self) -> &'static [f64] {
+        match self {
+            Kernel::CubicBSpline => &[-0.267_949_192_431_122_7],
+            Kernel::QuinticBSpline => &[-0.430_575_347_099_973_8, -0.043_096_288_203_264_65],
+        }
+    }
+    /// Number of coefficient taps per axis.
+    pub fn taps(self) -> usize {
+        match self {
+            Kernel::CubicBSpline => 4,
+            Kernel::QuinticBSpline => 6,
+        }
+    }
+}
+
+/// Cubic B-spline weights for taps at offsets −1..=2 from `floor(x)`, `t = x − floor(x)`.
+#[inline(always)]
+pub fn cubic_weights(t: f64) -> [f64; 4] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    let s = 1.0 - t;
+    [
+        s * s * s * (1.0 / 6.0),
+        (0.5 * t3 - t2) + (2.0 / 3.0),
+        (-0.5 * t3 + 0.5 * t2 + 0.5 * t) + (1.0 / 6.0),
+        t3 * (1.0 / 6.0),
+    ]
+}
+
+/// Derivatives of [`cubic_weights`] with respect to t.
+#[inline(always)]
+pub fn cubic_weight_derivs(t: f64) -> [f64; 4] {
+    let t2 = t * t;
+    let s = 1.0 - t;
+    [
+        -0.5 * s * s,
+        1.5 * t2 - 2.0 * t,
+        -1.5 * t2 + t + 0.5,
+        0.5 * t2,
+    ]
+}
+
+/// Quintic B-spline weights for taps at offsets −2..=3 from `floor(x)`.
+#[inline(always)]
+pub fn quintic_weights(t: f64) -> [f64; 6] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    let t4 = t3 * t;
+    let t5 = t4 * t;
+    let s = 1.0 - t;
+    let s2 = s * s;
+    const K: f64 = 1.0 / 120.0;
+    [
+        s2 * s2 * s * K,
+        (26.0 - 50.0 * t + 20.0 * t2 + 20.0 * t3 - 20.0 * t4 + 5.0 * t5) * K,
+        (66.0 - 60.0 * t2 + 30.0 * t4 - 10.0 * t5) * K,
+        (26.0 + 50.0 * t + 20.0 * t2 - 20.0 * t3 - 20.0 * t4 + 10.0 * t5) * K,
+        (1.0 + 5.0 * t + 10.0 * t2 + 10.0 * t3 + 5.0 * t4 - 5.0 * t5) * K,
+        t5 * K,
+    ]
+}
+
+/// Derivatives of [`quintic_weights`] with respect to t.
+#[inline(always)]
+pub fn quintic_weight_derivs(t: f64) -> [f64; 6] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    let t4 = t3 * t;
+    let s = 1.0 - t;
+    let s2 = s * s;
+    const K: f64 = 1.0 / 120.0;
+    [
+        -5.0 * s2 * s2 * K,
+        (-50.0 + 40.0 * t + 60.0 * t2 - 80.0 * t3 + 25.0 * t4) * K,
+        (-120.0 * t + 120.0 * t3 - 50.0 * t4) * K,
+        (50.0 + 40.0 * t - 60.0 * t2 - 80.0 * t3 + 50.0 * t4) * K,
+        (5.0 + 20.0 * t + 30.0 * t2 + 20.0 * t3 - 25.0 * t4) * K,
+        5.0 * t4 * K,
+    ]
+}
+
+/// B-spline coefficients of an image, ready for evaluation.
+#[derive(Clone, Debug)]
+pub struct BSpline {
+    kernel: Kernel,
+    width: usize,
+    height: usize,
+    stride: usize,
+    coeffs: Vec<f32>,
+}
+
+/// Recursive B-spline prefilter of one line in place (mirror boundaries).
+fn prefilter_line(line: &mut [f64], poles: &[f64]) {
+    let n = line.len();
+    if n < 2 {
+        return;
+    }
+    let gain: f64 = poles.iter().map(|&z| (1.0 - z) * (1.0 - 1.0 / z)).product();
+    for v in line.iter_mut() {
+        *v *= gain;
+    }
+    for &z in poles {
+        line[0] = causal_init(line, z);
+        for k in 1..n {
+            line[k] += z * line[k - 1];
+        }
+        line[n - 1] = (z / (z * z - 1.0)) * (line[n - 1] + z * line[n - 2]);
+        for k in (0..n - 1).rev() {
+            line[k] = z * (line[k + 1] - line[k]);
+        }
+    }
+}
+
+/// Initial causal coefficient for mirror-symmetric extension.
+fn causal_init(s: &[f64], z: f64) -> f64 {
+    let n = s.len();
+    let horizon = ((1e-12f64).ln() / z.abs().ln()).ceil() as usize;
+    if horizon < n {
+        let mut zn = z;
+        let mut sum = s[0];
+        for &v in &s[1..horizon] {
+            sum += zn * v;
+            zn *= z;
+        }
+        sum
+    } else {
+        // exact: mirror extension with period 2n − 2
+        let iz = 1.0 / z;
+        let mut zn = z;
+        let mut z2n = z.powi(n as i32 - 1);
+        let mut sum = s[0] + z2n * s[n - 1];
+        z2n *= z2n * iz;
+        for &v in &s[1..n - 1] {
+            sum += (zn + z2n) * v;
+            zn *= z;
+            z2n *= iz;
+        }
+        sum / (1.0 - zn * zn)
+    }
+}
+
+/// Mirror index for the symmetric extension `… 2 1 | 0 1 2 … n−1 | n−2 …`.
+fn mirror(i: isize, n: usize) -> usize {
+    if n == 1 {
+        return 0;
+    }
+    let p = 2 * (n as isize - 1);
+    let mut k = i.rem_euclid(p);
+    if k >= n as isize {
+        k = p - k;
+    }
+    k as usize
+}
+
+impl BSpline {
+    /// Prefilters an image (once per frame).
+    pub fn new(img: &Image, kernel: Kernel) -> Self {
+        let (w, h) = (img.width(), img.height());
+        let poles = kernel.poles();
+        // rows
+        let mut tmp: Vec<f64> = img.data().iter().map(|&v| f64::from(v)).collect();
+        tmp.par_chunks_mut(w).for_each(|row| prefilter_line(row, poles));
+        // columns, in strips of 16 columns (each strip gathered into lines)
+        const STRIP: usize = 16;
+        let strips: Vec<(usize, Vec<f64>)> = (0..w.div_ceil(STRIP))
+            .into_par_iter()
+            .map(|s| {
+                let x0 = s * STRIP;
+                let x1 = (x0 + STRIP).min(w);
+                let mut out = vec![0.0; (x1 - x0) * h];
+                let mut line = vec![0.0; h];
+                for (ci, x) in (x0..x1).enumerate() {
+                    for y in 0..h {
+                        line[y] = tmp[y * w + x];
+                    }
+                    prefilter_line(&mut line, poles);
+                    out[ci * h..(ci + 1) * h].copy_from_slice(&line);
+                }
+                (x0, out)
+            })
+            .collect();
+        for (x0, out) in &strips {
+            let nc = out.len() / h;
+            for ci in 0..nc {
+                for y in 0..h {
+                    tmp[y * w + x0 + ci] = out[ci * h + y];
+                }
+            }
+        }
+        let stride = w + 2 * MARGIN;
+        let rows = h + 2 * MARGIN;
+        let mut coeffs = vec![0f32; stride * rows];
+        coeffs.par_chunks_mut(stride).enumerate().for_each(|(r, row)| {
+            let y = mirror(r as isize - MARGIN as isize, h);
+            for (c, v) in row.iter_mut().enumerate() {
+                let x = mirror(c as isize - MARGIN as isize, w);
+                *v = tmp[y * w + x] as f32;
+            }
+        });
+        BSpline {
+            kernel,
+            width: w,
+            height: h,
+            stride,
+            coeffs,
+        }
+    }
+
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+    pub fn width(&self) -> usize {
+        self.width
+    }
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// True when (x, y) lies in the valid range `[0, w − 1] x [0, h − 1]`.
+    #[inline(always)]
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        x >= 0.0 && y >= 0.0 && x <= (self.width - 1) as f64 && y <= (self.height - 1) as f64
+    }
+
+    /// Interpolated value at (x, y); `None` outside the valid range.
+    pub fn value(&self, x: f64, y: f64) -> Option<f64> {
+        self.contains(x, y).then(|| self.value_unchecked(x, y))
+    }
+
+    /// Interpolated value and gradient (g, g_x, g_y) at (x, y); `None` outside the valid range.
+    pub fn value_gradient(&self, x: f64, y: f64) -> Option<(f64, f64, f64)> {
+        if !self.contains(x, y) {
+            return None;
+        }
+        Some(match self.kernel {
+            Kernel::CubicBSpline => {
+                self.eval_grad::<4>(x, y, 1, cubic_weights, cubic_weight_derivs)
+            }
+            Kernel::QuinticBSpline => {
+                self.eval_grad::<6>(x, y, 2, quintic_weights, quintic_weight_derivs)
+            }
+        })
+    }
+
+    /// Interpolated value at a point the caller has checked with [`BSpline::contains`].
+    /// Outside the valid range (but within the margin) it evaluates the mirrored extension.
+    #[inline(always)]
+    pub fn value_unchecked(&self, x: f64, y: f64) -> f64 {
+        match self.kernel {
+            Kernel::CubicBSpline => self.eval::<4>(x, y, 1, cubic_weights),
+            Kernel::QuinticBSpline => self.eval::<6>(x, y, 2, quintic_weights),
+        }
+    }
+
+    #[inline(always)]
+    fn base(&self, x: f64, y: f64, back: usize) -> (usize, f64, f64) {
+        let fx = x.floor();
+        let fy = y.floor();
+        // clamp keeps the index inside the margin even for slightly out-of-range callers
+        let ix = (fx as isize).clamp(-1, self.width as isize) + MARGIN as isize - back as isize;
+        let iy = (fy as isize).clamp(-1, self.height as isize) + MARGIN as isize - back as isize;
+        (iy as usize * self.stride + ix as usize, x - fx, y - fy)
+    }
+
+    /// Evaluation kernel for callers that monomorphise on the kernel (IC-GN's inner loop):
+    /// `T` taps from `back` before `floor(x)`, weights from `weights`. The point must be valid.
+    #[inline(always)]
+    pub fn eval_taps<const T: usize>(
+        &self,
+        x: f64,
+        y: f64,
+        back: usize,
+        weights: fn(f64) -> [f64; T],
+    ) -> f64 {
+        self.eval::<T>(x, y, back, weights)
+    }
+
+    #[inline(always)]
+    fn eval<const T: usize>(
+        &self,
+        x: f64,
+        y: f64,
+        back: usize,
+        weights: fn(f64) -> [f64; T],
+    ) -> f64 {
+        let (start, tx, ty) = self.base(x, y, back);
+        let wx = weights(tx);
+        let wy = weights(ty);
+        let mut acc = 0.0;
+        for (j, wyj) in wy.iter().enumerate() {
+            let off = start + j * self.stride;
+            let row: &[f32; T] = match self.coeffs.get(off..off + T).and_then(|s| s.try_into().ok())
+            {
+                Some(r) => r,
+                None => return f64::NAN,
+            };
+            let mut s = 0.0;
+            for i in 0..T {
+                s += wx[i] * f64::from(row[i]);
+            }
+            acc += wyj * s;
+        }
+        acc
+    }
+
+    #[inline(always)]
+    fn eval_grad<const T: usize>(
+        &self,
+        x: f64,
+        y: f64,
+        back: usize,
+        weights: fn(f64) -> [f64; T],
+        derivs: fn(f64) -> [f64; T],
+    ) -> (f64, f64, f64) {
+        let (start, tx, ty) = self.base(x, y, back);
+        let (wx, dx) = (weights(tx), derivs(tx));
+        let (wy, dy) = (weights(ty), derivs(ty));
+        let (mut v, mut gx, mut gy) = (0.0, 0.0, 0.0);
+        for j in 0..T {
+            let off = start + j * self.stride;
+            let Some(row) = self.coeffs.get(off..off + T) else {
+                return (f64::NAN, f64::NAN, f64::NAN);
+            };
+            let (mut s, mut sd) = (0.0, 0.0);
+            for i in 0..T {
+                let c = f64::from(row[i]);
+                s += wx[i] * c;
+                sd += dx[i] * c;
+            }
+            v += wy[j] * s;
+            gx += wy[j] * sd;
+            gy += dy[j] * s;
+        }
+        (v, gx, gy)
+    }
+
+    /// Gradient images (g_x, g_y) of the interpolant at every pixel centre.
+    pub fn gradients_at_pixels(&self) -> (Vec<f32>, Vec<f32>) {
+        let (w, h) = (self.width, self.height);
+        let mut gx = vec![0f32; w * h];
+        let mut gy = vec![0f32; w * h];
+        gx.par_chunks_mut(w)
+            .zip(gy.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, (rx, ry))| {
+                for x in 0..w {
+                    let (_, a, b) = match self.kernel {
+                        Kernel::CubicBSpline => self.eval_grad::<4>(
+                            x as f64,
+                            y as f64,
+                            1,
+                            cubic_weights,
+                            cubic_weight_derivs,
+                        ),
+                        Kernel::QuinticBSpline => self.eval_grad::<6>(
+                            x as f64,
+                            y as f64,
+                            2,
+                            quintic_weights,
+                            quintic_weight_derivs,
+                        ),
+                    };
+                    rx[x] = a as f32;
+                    ry[x] = b as f32;
+                }
+            });
+        (gx, gy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn test_image(w: usize, h: usize) -> Image {
+        let data = (0..w * h)
+            .map(|k| {
+                let (x, y) = ((k % w) as f64, (k / w) as f64);
+                (0.5 + 0.3 * (0.37 * x).sin() * (0.23 * y + 0.4).cos() + 0.01 * ((k * 7919) % 13) as f64)
+                    as f32
+            })
+            .collect();
+        Image::new(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn interpolates_pixel_values_exactly() {
+        for kernel in [Kernel::CubicBSpline, Kernel::QuinticBSpline] {
+            for (w, h) in [(37, 23), (5, 4), (200, 3)] {
+                let img = test_image(w, h);
+                let s = BSpline::new(&img, kernel);
+                for y in 0..h {
+                    for x in 0..w {
+                        let v = s.value(x as f64, y as f64).unwrap();
+                        let p = f64::from(img.get(x, y).unwrap());
+                        assert!((v - p).abs() < 2e-6, "{kernel:?} {w}x{h} at ({x},{y}): {v} vs {p}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn gradient_matches_finite_difference_of_the_interpolant() {
+        for kernel in [Kernel::CubicBSpline, Kernel::QuinticBSpline] {
+            let img = test_image(40, 30);
+            let s = BSpline::new(&img, kernel);
+            let h = 1e-4;
+            for k in 0..50 {
+                let (x, y) = (3.0 + 0.61 * k as f64, 2.0 + 0.47 * k as f64);
+                let (v, gx, gy) = s.value_gradient(x, y).unwrap();
+                let fx = (s.value(x + h, y).unwrap() - s.value(x - h, y).unwrap()) / (2.0 * h);
+                let fy = (s.value(x, y + h).unwrap() - s.value(x, y - h).unwrap()) / (2.0 * h);
+                assert!((v - s.value(x, y).unwrap()).abs() < 1e-12);
+                assert!((gx - fx).abs() < 1e-5 && (gy - fy).abs() < 1e-5, "{kernel:?} {gx} {fx} {gy} {fy}");
+            }
+        }
+    }
+
+    #[test]
+    fn reproduces_low_order_polynomials() {
+        // B-splines of degree >= 1 reproduce linear functions exactly (away from borders).
+        let (w, h) = (64, 48);
+        let data = (0..w * h)
+            .map(|k| (0.1 + 0.004 * (k % w) as f64 + 0.003 * (k / w) as f64) as f32)
+            .collect();
+        let img = Image::new(w, h, data).unwrap();
+        for kernel in [Kernel::CubicBSpline, Kernel::QuinticBSpline] {
+            let s = BSpline::new(&img, kernel);
+            for k in 0..40 {
+                let (x, y) = (20.0 + 0.577 * k as f64, 15.0 + 0.31 * k as f64);
+                let want = 0.1 + 0.004 * x + 0.003 * y;
+                assert!((s.value(x, y).unwrap() - want).abs() < 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn outside_is_none() {
+        let s = BSpline::new(&test_image(10, 10), Kernel::CubicBSpline);
+        assert!(s.value(-0.01, 3.0).is_none());
+        assert!(s.value(9.0, 9.0).is_some());
+        assert!(s.value(9.0001, 2.0).is_none());
+    }
+}
