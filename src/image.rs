@@ -795,7 +795,8 @@ pub fn encode(
                 let data: Vec<u8> = stored.words.iter().map(|&v| v.min(255) as u8).collect();
                 enc.write_image(&data, w as u32, h as u32, image::ExtendedColorType::L8)
             } else {
-                let data: Vec<u8> = stored.words.iter().flat_map(|v| v.to_be_bytes()).collect();
+                // `write_image` takes 16-bit samples in native byte order (it converts to big endian).
+                let data: Vec<u8> = stored.words.iter().flat_map(|v| v.to_ne_bytes()).collect();
                 enc.write_image(&data, w as u32, h as u32, image::ExtendedColorType::L16)
             }
             .map_err(|e| enc_err(e.to_string()))?;
