@@ -753,3 +753,222 @@ fn every_truncation_of_a_valid_file_is_an_error_or_the_whole_image() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// command line
+
+#[test]
+fn cli_info_reports_bad_files_on_stderr_and_still_prints_the_good_ones() {
+    let dir = scratch("info");
+    let img = speckle_image(64, 48);
+    let good14 = dir.join("good14.tif");
+    let st14 = quantise(&img, 14, false).unwrap();
+    std::fs::write(
+        &good14,
+        encode(&st14, OutputFormat::Tiff, Some(16383)).unwrap(),
+    )
+    .unwrap();
+    let good8 = dir.join("good8.png");
+    let st8 = quantise(&img, 8, false).unwrap();
+    std::fs::write(&good8, encode(&st8, OutputFormat::Png, None).unwrap()).unwrap();
+
+    let mut args: Vec<PathBuf> = vec![PathBuf::from("info"), good14.clone()];
+    args.extend(BAD_FIXTURES.iter().map(|(n, _)| fixtures().join(n)));
+    args.push(good8.clone());
+    let os: Vec<&std::ffi::OsStr> = args.iter().map(|p| p.as_os_str()).collect();
+    let out = run_cli(&os);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "stdout:\n{stdout}\nstderr:\n{stderr}"
+    );
+    // the good files are reported, with their detected depth
+    assert!(stdout.contains(&good14.display().to_string()), "{stdout}");
+    assert!(stdout.contains(&good8.display().to_string()), "{stdout}");
+    assert!(
+        stdout.contains("bit depth       14 (as-is, from file metadata)"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("bit depth       8 (as-is, from word size)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("64 x 48 px"), "{stdout}");
+    // every bad file has one error line on stderr naming it and the problem, none on stdout
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), BAD_FIXTURES.len(), "{stderr}");
+    for (name, words) in BAD_FIXTURES {
+        let path = fixtures().join(name).display().to_string();
+        let line = lines
+            .iter()
+            .find(|l| l.contains(&path))
+            .unwrap_or_else(|| panic!("no error for {name}:\n{stderr}"));
+        assert!(line.starts_with("error: "), "{line}");
+        for w in words {
+            assert!(line.contains(w), "{name}: '{w}' missing in {line}");
+        }
+        assert!(!stdout.contains(&path), "{name} on stdout");
+    }
+
+    // JSON mode: one parseable object per good file
+    let out = run_cli(&[
+        "info".as_ref(),
+        "--json".as_ref(),
+        good14.as_os_str(),
+        fixtures().join("empty.tif").as_os_str(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let objs: Vec<serde_json::Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(objs.len(), 1, "{stdout}");
+    assert_eq!(objs[0]["frame"]["bit_depth"], 14);
+    assert_eq!(objs[0]["frame"]["storage"], "as-is");
+    assert_eq!(objs[0]["frame"]["depth_source"], "metadata");
+    assert_eq!(objs[0]["stats"]["saturated_fraction"], 0.0);
+
+    // all good: success
+    let out = run_cli(&["info".as_ref(), good14.as_os_str(), good8.as_os_str()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.stderr.is_empty());
+}
+
+fn synth(dir: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args: Vec<&std::ffi::OsStr> = vec!["synth".as_ref(), "-o".as_ref(), dir.as_os_str()];
+    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
+    let out = run_cli(&args);
+    assert!(
+        out.status.success(),
+        "dicurve synth {extra:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("truth.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn cli_synth_writes_images_and_a_truth_file_that_match_the_request() {
+    let common = [
+        "--case",
+        "strain",
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--strain",
+        "0.01,0.02",
+        "--shift",
+        "0.3,-0.7",
+        "--seed",
+        "7",
+        "--noise",
+        "0.002",
+    ];
+    let d_as_is = scratch("synth-as-is");
+    let truth = synth(&d_as_is, &common);
+    let close = |v: &serde_json::Value, want: f64| {
+        let got = v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"));
+        assert!((got - want).abs() < 1e-12, "{got} != {want}");
+    };
+    assert_eq!(truth["case"], "strain");
+    assert_eq!(truth["bits"], 14);
+    assert_eq!(truth["msb_aligned"], false);
+    let r = &truth["render"];
+    assert_eq!(
+        (r["width"].as_u64(), r["height"].as_u64()),
+        (Some(64), Some(48))
+    );
+    assert_eq!(r["supersample"], 4);
+    assert_eq!(r["speckle"]["seed"], 7);
+    close(&r["noise"], 0.002);
+    let d = &r["deformation"];
+    assert_eq!(d["kind"], "affine");
+    for (k, want) in [
+        ("u0", 0.3),
+        ("v0", -0.7),
+        ("ux", 0.01),
+        ("vy", 0.02),
+        ("uy", 0.0),
+        ("vx", 0.0),
+        ("cx", 31.5),
+        ("cy", 23.5),
+    ] {
+        close(&d[k], want);
+    }
+    let c = &truth["at_centre"];
+    close(&c["u"], 0.3);
+    close(&c["v"], -0.7);
+    close(&c["strain"]["exx"], 0.01 + 0.5 * 0.01 * 0.01);
+    close(&c["strain"]["eyy"], 0.02 + 0.5 * 0.02 * 0.02);
+    close(&c["strain"]["exy"], 0.0);
+
+    // exactly the three outputs, no temporary files left behind
+    let mut names: Vec<String> = std::fs::read_dir(&d_as_is)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["def.tif", "ref.tif", "truth.json"]);
+
+    // the truth file suffices to reproduce both images exactly
+    let case = SpeckleCase {
+        width: 64,
+        height: 48,
+        supersample: 4,
+        speckle: serde_json::from_value(r["speckle"].clone()).unwrap(),
+        deformation: serde_json::from_value(d.clone()).unwrap(),
+        noise: 0.002,
+    };
+    let (reference, deformed) = case.render().unwrap();
+    let read = |p: PathBuf| dicurve::io::read_frame(&p, DepthOverride::Auto).unwrap();
+    for (name, img) in [("ref", &reference), ("def", &deformed)] {
+        let f = read(d_as_is.join(format!("{name}.tif")));
+        assert_eq!(
+            (f.info.bit_depth, f.info.storage, f.info.depth_source),
+            (14, Storage::AsIs, DepthSource::Metadata),
+            "{name}"
+        );
+        assert_eq!(
+            quantise(&f.image, 14, false).unwrap(),
+            quantise(img, 14, false).unwrap(),
+            "{name}.tif codes"
+        );
+    }
+
+    // the same request MSB-aligned, and as PNG, load to the identical images
+    let d_msb = scratch("synth-msb");
+    let t_msb = synth(&d_msb, &[&common[..], &["--msb"]].concat());
+    assert_eq!(t_msb["msb_aligned"], true);
+    let d_png = scratch("synth-png");
+    synth(&d_png, &[&common[..], &["--format", "png"]].concat());
+    for name in ["ref", "def"] {
+        let a = read(d_as_is.join(format!("{name}.tif")));
+        let m = read(d_msb.join(format!("{name}.tif")));
+        let p = read(d_png.join(format!("{name}.png")));
+        assert_eq!(m.info.storage, Storage::MsbAligned);
+        assert_eq!((p.info.bit_depth, p.info.storage), (14, Storage::AsIs));
+        assert_same(m.image.data(), a.image.data(), &format!("{name} msb"));
+        assert_same(p.image.data(), a.image.data(), &format!("{name} png"));
+    }
+
+    // an invalid request fails with a message and writes nothing
+    let d_bad = scratch("synth-bad");
+    let out = run_cli(&[
+        "synth".as_ref(),
+        "-o".as_ref(),
+        d_bad.join("out").as_os_str(),
+        "--bits".as_ref(),
+        "12".as_ref(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--bits 12"));
+    assert!(!d_bad.join("out").exists());
+}
