@@ -501,7 +501,7 @@ fn colour_files_load_as_grey_with_a_note() {
             f.info.notes
         );
         assert_eq!(f.info.bit_depth, 8, "{name}");
-        assert_same(f.image.data(), &want8, &format!("{name}"));
+        assert_same(f.image.data(), &want8, name);
         // grey pixels are unchanged by the conversion
         assert_eq!(
             f.image.get(5, 2),
@@ -843,7 +843,7 @@ fn cli_info_reports_bad_files_on_stderr_and_still_prints_the_good_ones() {
 
 fn synth(dir: &Path, extra: &[&str]) -> serde_json::Value {
     let mut args: Vec<&std::ffi::OsStr> = vec!["synth".as_ref(), "-o".as_ref(), dir.as_os_str()];
-    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
     let out = run_cli(&args);
     assert!(
         out.status.success(),
