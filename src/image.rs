@@ -505,10 +505,12 @@ fn decode_tiff(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Cont
     let (w, h) = dec.dimensions().map_err(|e| tiff_err(name, e))?;
     let (w, h) = (w as usize, h as usize);
     let ct = dec.colortype().map_err(|e| tiff_err(name, e))?;
+    // One value per sample (e.g. three for RGB); read them all and use the first.
     let sample_format = dec
-        .find_tag_unsigned::<u16>(Tag::SampleFormat)
+        .find_tag_unsigned_vec::<u16>(Tag::SampleFormat)
         .ok()
         .flatten()
+        .and_then(|v| v.first().copied())
         .unwrap_or(1);
     if sample_format == 3 {
         return Err(Error::unsupported(
