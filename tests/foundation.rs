@@ -972,3 +972,44 @@ fn cli_synth_writes_images_and_a_truth_file_that_match_the_request() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--bits 12"));
     assert!(!d_bad.join("out").exists());
 }
+
+#[test]
+fn other_unsupported_tiff_sample_formats_are_named() {
+    use tiff::encoder::{colortype, TiffEncoder};
+    let (w, h) = (8u32, 4u32);
+    let n = (w * h) as usize;
+    let mut files: Vec<(&str, Vec<u8>, &[&str])> = Vec::new();
+    let mut c = std::io::Cursor::new(Vec::new());
+    TiffEncoder::new(&mut c)
+        .unwrap()
+        .write_image::<colortype::RGB32Float>(w, h, &vec![0.5f32; 3 * n])
+        .unwrap();
+    files.push(("rgb-float.tif", c.into_inner(), &["floating-point"]));
+    let mut c = std::io::Cursor::new(Vec::new());
+    TiffEncoder::new(&mut c)
+        .unwrap()
+        .write_image::<colortype::Gray64Float>(w, h, &vec![0.5f64; n])
+        .unwrap();
+    files.push(("gray-f64.tif", c.into_inner(), &["floating-point"]));
+    let mut c = std::io::Cursor::new(Vec::new());
+    TiffEncoder::new(&mut c)
+        .unwrap()
+        .write_image::<colortype::GrayI16>(w, h, &vec![-3i16; n])
+        .unwrap();
+    files.push(("gray-i16.tif", c.into_inner(), &["signed"]));
+    let mut c = std::io::Cursor::new(Vec::new());
+    TiffEncoder::new(&mut c)
+        .unwrap()
+        .write_image::<colortype::Gray32>(w, h, &vec![7u32; n])
+        .unwrap();
+    files.push(("gray-u32.tif", c.into_inner(), &["32 bits per sample"]));
+    for (name, bytes, words) in files {
+        let e = decode(name, &bytes, DepthOverride::Auto)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(name) && e.contains("unsupported"), "{e}");
+        for w in words {
+            assert!(e.contains(w), "{name}: '{w}' missing: {e}");
+        }
+    }
+}
