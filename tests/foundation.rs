@@ -114,6 +114,7 @@ fn translation_render_equals_render_of_translated_pattern() {
         let deformed = render(&pattern, &shift, w, h, 4).unwrap();
         let moved = render(&pattern.translated(u, v).unwrap(), &zero, w, h, 4).unwrap();
         let d = max_abs_diff(&deformed, &moved);
+        eprintln!("translation ({u}, {v}): max difference {d:e}");
         assert!(
             d < 1e-6,
             "shift ({u}, {v}): max difference {d:e} of full scale"
@@ -141,6 +142,7 @@ fn integer_translation_moves_pixels_exactly() {
             worst = worst.max((f64::from(a) - f64::from(b)).abs());
         }
     }
+    eprintln!("integer translation: max difference {worst:e}");
     assert!(worst < 1e-6, "max difference {worst:e}");
 }
 
@@ -235,6 +237,7 @@ fn affine_render_equals_sum_of_transformed_blobs() {
             .zip(&expected)
             .map(|(&p, &e)| (f64::from(p) - e).abs())
             .fold(0.0, f64::max);
+        eprintln!("affine F = {f:?}: max difference {worst:e}");
         assert!(worst < 1e-6, "F = {f:?}: max difference {worst:e}");
         // The evaluation is sensitive: the transposed deformation gradient gives another image.
         let ft = [[f[0][0], f[1][0]], [f[0][1], f[1][1]]];
@@ -246,6 +249,7 @@ fn affine_render_equals_sum_of_transformed_blobs() {
                 .zip(&wrong)
                 .map(|(&p, &e)| (f64::from(p) - e).abs())
                 .fold(0.0, f64::max);
+            eprintln!("  with Fᵀ instead of F: max difference {off:e}");
             assert!(off > 1e-3, "transposed F agrees too well ({off:e})");
         }
     }
