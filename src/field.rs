@@ -117,11 +117,7 @@ impl Warp {
         vy: f64::NAN,
     };
     pub fn translation(u: f64, v: f64) -> Warp {
-        Warp {
-            u,
-            v,
-            ..Warp::ZERO
-        }
+        Warp { u, v, ..Warp::ZERO }
     }
     /// The same affine map seen from a point offset by (dx, dy): displacement extrapolated.
     pub fn shifted(&self, dx: f64, dy: f64) -> Warp {

@@ -189,7 +189,8 @@ impl BSpline {
         let poles = kernel.poles();
         // rows
         let mut tmp: Vec<f64> = img.data().iter().map(|&v| f64::from(v)).collect();
-        tmp.par_chunks_mut(w).for_each(|row| prefilter_line(row, poles));
+        tmp.par_chunks_mut(w)
+            .for_each(|row| prefilter_line(row, poles));
         // columns, in strips of 16 columns (each strip gathered into lines)
         const STRIP: usize = 16;
         let strips: Vec<(usize, Vec<f64>)> = (0..w.div_ceil(STRIP))
@@ -220,13 +221,16 @@ impl BSpline {
         let stride = w + 2 * MARGIN;
         let rows = h + 2 * MARGIN;
         let mut coeffs = vec![0f32; stride * rows];
-        coeffs.par_chunks_mut(stride).enumerate().for_each(|(r, row)| {
-            let y = mirror(r as isize - MARGIN as isize, h);
-            for (c, v) in row.iter_mut().enumerate() {
-                let x = mirror(c as isize - MARGIN as isize, w);
-                *v = tmp[y * w + x] as f32;
-            }
-        });
+        coeffs
+            .par_chunks_mut(stride)
+            .enumerate()
+            .for_each(|(r, row)| {
+                let y = mirror(r as isize - MARGIN as isize, h);
+                for (c, v) in row.iter_mut().enumerate() {
+                    let x = mirror(c as isize - MARGIN as isize, w);
+                    *v = tmp[y * w + x] as f32;
+                }
+            });
         BSpline {
             kernel,
             width: w,
@@ -319,7 +323,10 @@ impl BSpline {
         let mut acc = 0.0;
         for (j, wyj) in wy.iter().enumerate() {
             let off = start + j * self.stride;
-            let row: &[f32; T] = match self.coeffs.get(off..off + T).and_then(|s| s.try_into().ok())
+            let row: &[f32; T] = match self
+                .coeffs
+                .get(off..off + T)
+                .and_then(|s| s.try_into().ok())
             {
                 Some(r) => r,
                 None => return f64::NAN,
@@ -406,8 +413,8 @@ mod tests {
         let data = (0..w * h)
             .map(|k| {
                 let (x, y) = ((k % w) as f64, (k / w) as f64);
-                (0.5 + 0.3 * (0.37 * x).sin() * (0.23 * y + 0.4).cos() + 0.01 * ((k * 7919) % 13) as f64)
-                    as f32
+                (0.5 + 0.3 * (0.37 * x).sin() * (0.23 * y + 0.4).cos()
+                    + 0.01 * ((k * 7919) % 13) as f64) as f32
             })
             .collect();
         Image::new(w, h, data).unwrap()
@@ -423,7 +430,10 @@ mod tests {
                     for x in 0..w {
                         let v = s.value(x as f64, y as f64).unwrap();
                         let p = f64::from(img.get(x, y).unwrap());
-                        assert!((v - p).abs() < 2e-6, "{kernel:?} {w}x{h} at ({x},{y}): {v} vs {p}");
+                        assert!(
+                            (v - p).abs() < 2e-6,
+                            "{kernel:?} {w}x{h} at ({x},{y}): {v} vs {p}"
+                        );
                     }
                 }
             }
@@ -442,7 +452,10 @@ mod tests {
                 let fx = (s.value(x + h, y).unwrap() - s.value(x - h, y).unwrap()) / (2.0 * h);
                 let fy = (s.value(x, y + h).unwrap() - s.value(x, y - h).unwrap()) / (2.0 * h);
                 assert!((v - s.value(x, y).unwrap()).abs() < 1e-12);
-                assert!((gx - fx).abs() < 1e-5 && (gy - fy).abs() < 1e-5, "{kernel:?} {gx} {fx} {gy} {fy}");
+                assert!(
+                    (gx - fx).abs() < 1e-5 && (gy - fy).abs() < 1e-5,
+                    "{kernel:?} {gx} {fx} {gy} {fy}"
+                );
             }
         }
     }

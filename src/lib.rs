@@ -8,6 +8,7 @@
 
 pub mod correlate;
 pub mod error;
+pub mod export;
 pub mod field;
 pub mod image;
 pub mod inspect;
@@ -15,6 +16,7 @@ pub mod interp;
 pub mod io;
 pub mod kinematics;
 pub mod rng;
+pub mod smooth;
 pub mod synth;
 
 pub use error::{Error, Result};

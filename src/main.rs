@@ -42,6 +42,49 @@ enum Command {
     },
     /// Render analytic synthetic images with exact ground truth (truth.json).
     Synth(SynthArgs),
+    /// Correlate a deformed frame against a reference: displacement field on a grid.
+    Correlate(CorrelateArgs),
+}
+
+#[derive(clap::Args)]
+struct CorrelateArgs {
+    /// Reference (undeformed) frame.
+    reference: PathBuf,
+    /// Deformed frame.
+    deformed: PathBuf,
+    /// Output directory (field.csv and field.json are written there).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Subset side (px, odd, 7..61).
+    #[arg(long, default_value_t = 15)]
+    subset: usize,
+    /// Grid step (px).
+    #[arg(long, default_value_t = 7)]
+    step: usize,
+    /// Region of interest X0,Y0,X1,Y1 (px, X1/Y1 exclusive).
+    #[arg(long)]
+    roi: Option<String>,
+    /// Mask image (same size; pixels brighter than half scale are measured).
+    #[arg(long)]
+    mask: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Interpolation: cubic or quintic B-spline.
+    #[arg(long, default_value = "cubic")]
+    interp: String,
+    /// Gaussian pre-filter σ applied to both frames (px; 0 = off).
+    #[arg(long, default_value_t = 0.7)]
+    prefilter: f64,
+    /// Convergence tolerance: largest move of the subset edge by the last update (px).
+    #[arg(long, default_value_t = 1e-3)]
+    tolerance: f64,
+    /// Points with a lower ZNCC are reported invalid.
+    #[arg(long, default_value_t = 0.9)]
+    min_zncc: f64,
+    /// Bit depth of both frames: auto, N or Nmsb.
+    #[arg(long, default_value = "auto")]
+    bit_depth: String,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -160,6 +203,7 @@ fn main() -> ExitCode {
             json,
         } => cmd_info(&images, &bit_depth, subset, json),
         Command::Synth(args) => cmd_synth(&args).map(|_| true),
+        Command::Correlate(args) => with_threads(args.threads, || cmd_correlate(&args)),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
@@ -254,6 +298,121 @@ fn cmd_info(images: &[PathBuf], bit_depth: &str, subset: usize, json: bool) -> R
         );
     }
     Ok(all_ok)
+}
+
+/// Runs `f` in a rayon pool of `threads` workers (or the global pool).
+fn with_threads(threads: Option<usize>, f: impl FnOnce() -> Result<bool> + Send) -> Result<bool> {
+    match threads {
+        None => f(),
+        Some(0) => bail!("--threads 0: need at least one thread"),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .context("creating the thread pool")?
+            .install(f),
+    }
+}
+
+fn parse_roi(s: &str) -> Result<dicurve::correlate::Roi> {
+    let v: Vec<usize> = s
+        .split(',')
+        .map(|t| t.trim().parse::<usize>())
+        .collect::<std::result::Result<_, _>>()
+        .with_context(|| format!("--roi '{s}': expected X0,Y0,X1,Y1 in px"))?;
+    match v.as_slice() {
+        [x0, y0, x1, y1] => Ok(dicurve::correlate::Roi {
+            x0: *x0,
+            y0: *y0,
+            x1: *x1,
+            y1: *y1,
+        }),
+        _ => bail!("--roi '{s}': expected four numbers X0,Y0,X1,Y1"),
+    }
+}
+
+fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
+    use dicurve::correlate::{correlate, CorrelateOptions, Mask};
+    let t0 = std::time::Instant::now();
+    let depth: DepthOverride = a.bit_depth.parse()?;
+    let opts = CorrelateOptions {
+        subset: a.subset,
+        step: a.step,
+        roi: a.roi.as_deref().map(parse_roi).transpose()?,
+        kernel: match a.interp.as_str() {
+            "cubic" => dicurve::interp::Kernel::CubicBSpline,
+            "quintic" => dicurve::interp::Kernel::QuinticBSpline,
+            other => bail!("--interp '{other}': expected cubic or quintic"),
+        },
+        tolerance: a.tolerance,
+        min_zncc: a.min_zncc,
+        prefilter_sigma: a.prefilter,
+        ..Default::default()
+    };
+    opts.validate()?;
+    let (r, d) = rayon::join(
+        || read_frame(&a.reference, depth),
+        || read_frame(&a.deformed, depth),
+    );
+    let (r, d) = (r?, d?);
+    let mask = match &a.mask {
+        Some(p) => Some(Mask::from_image(&read_frame(p, DepthOverride::Auto)?.image)),
+        None => None,
+    };
+    let load_s = t0.elapsed().as_secs_f64();
+    let c = correlate(&r.image, &d.image, &opts, mask.as_ref(), None).with_context(|| {
+        format!(
+            "correlating {} against {}",
+            a.deformed.display(),
+            a.reference.display()
+        )
+    })?;
+    let t1 = std::time::Instant::now();
+    create_dir(&a.output)?;
+    let csv = dicurve::export::field_csv(&c.field, None);
+    write_atomic(&a.output.join("field.csv"), csv.as_bytes())?;
+    let n = c.field.points.len();
+    let valid = c.field.valid_count();
+    let counts: serde_json::Map<String, serde_json::Value> = c
+        .field
+        .status_counts()
+        .into_iter()
+        .map(|(s, k)| (s.name().to_string(), k.into()))
+        .collect();
+    let write_s = t1.elapsed().as_secs_f64();
+    let sidecar = serde_json::json!({
+        "dicurve_version": env!("CARGO_PKG_VERSION"),
+        "reference": { "file": a.reference.display().to_string(), "frame": r.info,
+                       "stats": frame_stats(&r.image, a.subset) },
+        "deformed": { "file": a.deformed.display().to_string(), "frame": d.info,
+                      "stats": frame_stats(&d.image, a.subset) },
+        "mask": a.mask.as_ref().map(|p| p.display().to_string()),
+        "settings": opts,
+        "grid": c.field.grid,
+        "units": { "positions": "px (reference frame)", "displacements": "px", "strain": "dimensionless Green-Lagrange (tensor shear)", "times": "s" },
+        "points": n,
+        "valid": valid,
+        "status_counts": counts,
+        "seeds_tried": c.seeds_tried,
+        "re_solved": c.resolved,
+        "timings": { "load_s": load_s, "correlation": c.timings, "write_s": write_s,
+                     "points_per_s": n as f64 / c.timings.total_s.max(1e-12),
+                     "threads": rayon::current_num_threads() },
+    });
+    write_atomic(
+        &a.output.join("field.json"),
+        serde_json::to_string_pretty(&sidecar)?.as_bytes(),
+    )?;
+    println!(
+        "{} of {} points valid ({:.1} %); correlation {:.3} s ({:.0} points/s, {} threads); wrote {}",
+        valid,
+        n,
+        100.0 * valid as f64 / n.max(1) as f64,
+        c.timings.total_s,
+        n as f64 / c.timings.total_s.max(1e-12),
+        rayon::current_num_threads(),
+        a.output.join("field.csv").display()
+    );
+    Ok(true)
 }
 
 fn cmd_synth(a: &SynthArgs) -> Result<()> {

@@ -69,7 +69,13 @@ impl FftCc {
 
     /// Best integer shift of the deformed image relative to the reference at pixel (cx, cy).
     /// `None` when the windows leave the images or either window is flat.
-    pub fn estimate(&mut self, reference: &Image, deformed: &Image, cx: usize, cy: usize) -> Option<Shift> {
+    pub fn estimate(
+        &mut self,
+        reference: &Image,
+        deformed: &Image,
+        cx: usize,
+        cy: usize,
+    ) -> Option<Shift> {
         let n = self.n;
         let m = n / 2;
         let (w, h) = (reference.width(), reference.height());

@@ -69,8 +69,9 @@ fn run<const T: usize>(
     let h = s.half as f64;
     let side = 2 * s.half + 1;
     let n = s.n as f64;
-    // the last pixel centre plus half a pixel: the sensor area the frame covers
-    let (wmax, hmax) = (g.width() as f64 - 0.5, g.height() as f64 - 0.5);
+    // pixel centres 1..=w−2 (the outermost pixel's interpolant depends on the mirror boundary),
+    // with a slack of 0.01 px for updates at the noise level
+    let (wmax, hmax) = (g.width() as f64 - 1.99, g.height() as f64 - 1.99);
     let (cx, cy) = (s.cx as f64, s.cy as f64);
     let mut p = p0;
     let mut zncc = f64::NAN;
@@ -84,7 +85,7 @@ fn run<const T: usize>(
         for (sx, sy) in [(-h, -h), (h, -h), (-h, h), (h, h)] {
             let x = cx + p.u + a * sx + b * sy;
             let y = cy + p.v + c * sx + d * sy;
-            if !(x >= -0.5 && y >= -0.5 && x <= wmax && y <= hmax) {
+            if !(x >= 0.99 && y >= 0.99 && x <= wmax && y <= hmax) {
                 return fail(Status::LeavesImage, it);
             }
         }

@@ -82,6 +82,8 @@ pub struct CorrelateOptions {
     pub seed_window: usize,
     /// Tile side in grid points.
     pub tile: usize,
+    /// Gaussian pre-filter σ (px) applied to both frames before interpolation; 0 = off.
+    pub prefilter_sigma: f64,
 }
 
 impl Default for CorrelateOptions {
@@ -98,6 +100,7 @@ impl Default for CorrelateOptions {
             max_mismatch: 0.25,
             seed_window: 128,
             tile: 32,
+            prefilter_sigma: 0.7,
         }
     }
 }
@@ -111,7 +114,10 @@ impl CorrelateOptions {
             )));
         }
         if self.step == 0 || self.step > 1000 {
-            return Err(Error::param(format!("step {}: must be 1..1000 px", self.step)));
+            return Err(Error::param(format!(
+                "step {}: must be 1..1000 px",
+                self.step
+            )));
         }
         if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
             return Err(Error::param(format!(
@@ -126,10 +132,15 @@ impl CorrelateOptions {
             return Err(Error::param("min ZNCC must be in [-1, 1]"));
         }
         if !(self.min_texture >= 0.0) || !(self.max_mismatch > 0.0) {
-            return Err(Error::param("texture threshold must be >= 0 and mismatch > 0"));
+            return Err(Error::param(
+                "texture threshold must be >= 0 and mismatch > 0",
+            ));
         }
         if !(16..=1024).contains(&self.seed_window) || !self.seed_window.is_power_of_two() {
             return Err(Error::param("seed window must be a power of two, 16..1024"));
+        }
+        if !(0.0..=5.0).contains(&self.prefilter_sigma) {
+            return Err(Error::param("pre-filter sigma must be 0..5 px"));
         }
         if self.tile == 0 {
             return Err(Error::param("tile must be >= 1"));
@@ -158,7 +169,10 @@ pub struct Correlation {
     pub resolved: usize,
 }
 
-/// The grid of points whose subsets fit inside the image and the ROI.
+/// Distance (px) a reference subset keeps from the image edge.
+pub const BORDER: usize = 2;
+
+/// The grid of points whose subsets fit inside the image (BORDER px from its edge) and the ROI.
 pub fn make_grid(width: usize, height: usize, opts: &CorrelateOptions) -> Result<Grid> {
     let half = opts.subset / 2;
     let roi = opts.roi.unwrap_or(Roi {
@@ -173,11 +187,18 @@ pub fn make_grid(width: usize, height: usize, opts: &CorrelateOptions) -> Result
             roi.x0, roi.y0, roi.x1, roi.y1
         )));
     }
-    let lo_x = roi.x0.max(half);
-    let lo_y = roi.y0.max(half);
-    let hi_x = (roi.x1 - 1).min(width.saturating_sub(half + 1));
-    let hi_y = (roi.y1 - 1).min(height.saturating_sub(half + 1));
-    if width < opts.subset || height < opts.subset || hi_x < lo_x || hi_y < lo_y {
+    // subsets keep BORDER px from the image edge: the outermost pixel's interpolant depends on
+    // the boundary rule, and one more pixel leaves room for updates at the noise level
+    let b = half + BORDER;
+    let lo_x = roi.x0.max(b);
+    let lo_y = roi.y0.max(b);
+    let hi_x = (roi.x1 - 1).min(width.saturating_sub(b + 1));
+    let hi_y = (roi.y1 - 1).min(height.saturating_sub(b + 1));
+    if width < opts.subset + 2 * BORDER
+        || height < opts.subset + 2 * BORDER
+        || hi_x < lo_x
+        || hi_y < lo_y
+    {
         return Err(Error::param(format!(
             "no {0} x {0} subset fits in the {width} x {height} image and ROI",
             opts.subset
@@ -194,8 +215,12 @@ pub fn make_grid(width: usize, height: usize, opts: &CorrelateOptions) -> Result
 
 /// Everything the per-point work reads.
 struct Ctx<'a> {
+    /// The frames as correlated (pre-filtered when asked).
     reference: &'a Image,
     deformed: &'a Image,
+    /// The frames as given, for saturation checks.
+    saturation_ref: &'a [f32],
+    saturation_def: &'a Image,
     refs: Reference<'a>,
     spline: &'a BSpline,
     grid: Grid,
@@ -265,7 +290,7 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> Option<Status> {
     for y in cy - h..=cy + h {
         let o = y * w;
         for x in cx - h..=cx + h {
-            if ctx.refs.f[o + x] >= 1.0 {
+            if ctx.saturation_ref[o + x] >= 1.0 {
                 return Some(Status::Saturated);
             }
             let (a, b) = (f64::from(ctx.refs.fx[o + x]), f64::from(ctx.refs.fy[o + x]));
@@ -288,9 +313,7 @@ impl PartialOrd for Entry {
 }
 impl Ord for Entry {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        self.0
-            .total_cmp(&o.0)
-            .then_with(|| o.1.cmp(&self.1))
+        self.0.total_cmp(&o.0).then_with(|| o.1.cmp(&self.1))
     }
 }
 
@@ -468,19 +491,29 @@ pub fn correlate(
         }
         None => None,
     };
+    let (sref, sdef) = if opts.prefilter_sigma > 0.0 {
+        rayon::join(
+            || crate::smooth::gaussian(reference, opts.prefilter_sigma),
+            || crate::smooth::gaussian(deformed, opts.prefilter_sigma),
+        )
+    } else {
+        (reference.clone(), deformed.clone())
+    };
     let (spline, (fx, fy)) = rayon::join(
-        || BSpline::new(deformed, opts.kernel),
-        || BSpline::new(reference, opts.kernel).gradients_at_pixels(),
+        || BSpline::new(&sdef, opts.kernel),
+        || BSpline::new(&sref, opts.kernel).gradients_at_pixels(),
     );
     let prefilter_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let ctx = Ctx {
-        reference,
-        deformed,
+        reference: &sref,
+        deformed: &sdef,
+        saturation_ref: reference.data(),
+        saturation_def: deformed,
         refs: Reference {
             width: w,
             height: h,
-            f: reference.data(),
+            f: sref.data(),
             fx: &fx,
             fy: &fy,
         },
@@ -639,7 +672,10 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, f64) {
                         }
                         let q = points[b as usize * grid.nx + a as usize];
                         if q.is_ok() {
-                            preds.push((q.warp.shifted(-di as f64 * step, -dj as f64 * step), q.zncc));
+                            preds.push((
+                                q.warp.shifted(-di as f64 * step, -dj as f64 * step),
+                                q.zncc,
+                            ));
                         }
                     }
                 }
@@ -693,11 +729,11 @@ fn deformed_saturated(ctx: &Ctx, k: usize, p: &Warp) -> bool {
         x1 = x1.max(x);
         y1 = y1.max(y);
     }
-    let (w, hh) = (ctx.deformed.width(), ctx.deformed.height());
+    let (w, hh) = (ctx.saturation_def.width(), ctx.saturation_def.height());
     let xa = (x0.floor().max(0.0)) as usize;
     let ya = (y0.floor().max(0.0)) as usize;
     let xb = (x1.ceil() as usize).min(w - 1);
     let yb = (y1.ceil() as usize).min(hh - 1);
-    let d = ctx.deformed.data();
+    let d = ctx.saturation_def.data();
     (ya..=yb).any(|y| d[y * w + xa..=y * w + xb].iter().any(|&v| v >= 1.0))
 }

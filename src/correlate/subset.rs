@@ -65,7 +65,13 @@ impl Subset {
 
     /// Loads the subset at (cx, cy), which must lie `half` px inside the image. Returns the
     /// status that forbids solving (saturated, no texture), if any.
-    pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Result<(), Status> {
+    pub fn load(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+    ) -> Result<(), Status> {
         let h = self.half;
         debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
         self.cx = cx;
@@ -75,7 +81,11 @@ impl Subset {
         let (mut ex, mut ey) = (0.0, 0.0);
         for j in 0..side {
             let row = (cy + j - h) * r.width + cx - h;
-            let (fr, gxr, gyr) = (&r.f[row..row + side], &r.fx[row..row + side], &r.fy[row..row + side]);
+            let (fr, gxr, gyr) = (
+                &r.f[row..row + side],
+                &r.fx[row..row + side],
+                &r.fy[row..row + side],
+            );
             let o = j * side;
             for i in 0..side {
                 let v = f64::from(fr[i]);

@@ -1,0 +1,87 @@
+//! Separable Gaussian smoothing of an image (optional DIC pre-filter).
+//!
+//! `g = I * G_σ` with the sampled kernel `G(k) ∝ exp(−k²/(2σ²))`, `|k| ≤ ⌈3σ⌉`, normalised to
+//! sum 1, applied along rows then columns with mirror-symmetric borders. Smoothing both frames
+//! with the same kernel suppresses the near-Nyquist content that bicubic interpolation
+//! reproduces worst (and that aliasing puts there), at a small cost in noise sensitivity.
+
+use crate::image::Image;
+use rayon::prelude::*;
+
+/// Mirror index `… 1 0 | 0 1 … n−1 | n−1 n−2 …` clamped to the image (half-sample symmetric).
+fn reflect(i: isize, n: usize) -> usize {
+    let n = n as isize;
+    let mut i = i;
+    while i < 0 || i >= n {
+        if i < 0 {
+            i = -i - 1;
+        }
+        if i >= n {
+            i = 2 * n - i - 1;
+        }
+    }
+    i as usize
+}
+
+/// Smooths `img` with a Gaussian of standard deviation `sigma` px (returns a copy if σ <= 0).
+pub fn gaussian(img: &Image, sigma: f64) -> Image {
+    if !(sigma > 0.0) {
+        return img.clone();
+    }
+    let r = (3.0 * sigma).ceil() as isize;
+    let mut k: Vec<f64> = (-r..=r)
+        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp())
+        .collect();
+    let s: f64 = k.iter().sum();
+    for v in &mut k {
+        *v /= s;
+    }
+    let (w, h) = (img.width(), img.height());
+    let src = img.data();
+    let mut tmp = vec![0f32; w * h];
+    tmp.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let line = &src[y * w..(y + 1) * w];
+        for (x, out) in row.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for (t, kv) in k.iter().enumerate() {
+                acc += kv * f64::from(line[reflect(x as isize + t as isize - r, w)]);
+            }
+            *out = acc as f32;
+        }
+    });
+    let mut out = vec![0f32; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let rows: Vec<&[f32]> = (0..k.len())
+            .map(|t| {
+                let yy = reflect(y as isize + t as isize - r, h);
+                &tmp[yy * w..(yy + 1) * w]
+            })
+            .collect();
+        for (x, o) in row.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for (t, kv) in k.iter().enumerate() {
+                acc += kv * f64::from(rows[t][x]);
+            }
+            *o = acc as f32;
+        }
+    });
+    Image::new(w, h, out).unwrap_or_else(|_| img.clone())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn preserves_constants_and_linear_ramps_in_the_interior() {
+        let (w, h) = (40, 30);
+        let data = (0..w * h).map(|k| 0.2 + 0.01 * (k % w) as f32).collect();
+        let img = Image::new(w, h, data).unwrap();
+        let s = gaussian(&img, 1.0);
+        for y in 0..h {
+            for x in 5..w - 5 {
+                assert!((s.get(x, y).unwrap() - img.get(x, y).unwrap()).abs() < 1e-6);
+            }
+        }
+    }
+}
