@@ -6,6 +6,7 @@
 //! plain function on plain data ([`image::Image`], ...); only [`io`] and the binary touch files.
 //! [`synth`] renders analytic images with exact ground truth, against which everything is tested.
 
+pub mod curvature;
 pub mod error;
 pub mod image;
 pub mod inspect;

@@ -1,0 +1,284 @@
+//! Side-view curvature: the bent strip (the actuator seen edge-on) measured from one image.
+//!
+//! Conventions: image coordinates in px, pixel (i, j) centred at (i, j), y down; intensities
+//! are fractions of full scale. **Positive curvature = the strip bows toward the top of the
+//! image** (the dome lies above the chord), as in [`crate::synth::side`].
+//!
+//! Steps (each in its own file):
+//! 1. [`segment`]: Otsu threshold (or the user's), connected bright regions; exactly one strip
+//!    must remain, or the image is refused with [`Error::Measurement`] saying why.
+//! 2. [`profile`]: a coarse centre line from geodesic distances inside the region, then
+//!    intensity profiles normal to it; the half-level crossings of the two edges (sub-pixel) and
+//!    their mid-points, the centre line. A second pass repeats the profiles along the smoothed
+//!    mid-points.
+//! 3. Ends ([`ends`]): the clamp (or electrode block) at the root is where the profile width
+//!    exceeds [`THICK_RATIO`] times the strip's median thickness; the root side can be forced
+//!    ([`RootSide`], a root region). The centre line near each end is extended by a local
+//!    quadratic fit; the free end is the half-level crossing along it, the root is the clamp
+//!    face, found as the half-level crossing along lines parallel to the strip just outside it
+//!    (the clamp is wider than the strip there). Centre-line points closer than the end margin
+//!    `max(8, 0.6 t)` px (t the strip thickness) to either end are not used for the fits.
+//! 4. Chord and dome: `c = |tip − root|`; the dome `h` is the largest distance of the centre line
+//!    from the chord line, signed positive toward the top (the chord is oriented left to right,
+//!    as in [`crate::synth::SideViewTruth`]); it is read from a quadratic fit of the distance
+//!    against arc length over ±[`DOME_WINDOW`] px around the farthest point, so noise does not
+//!    bias the maximum. Then `R = c²/(8h) + h/2` (signed like h) and
+//!    `κ = 1/R = 8h/(c² + 4h²)`, which is exactly 0 for a flat strip (R reported as infinite).
+//! 5. [`circle`]: least-squares circle (algebraic, then geometric Levenberg–Marquardt) through
+//!    the centre line, with its rms residual; `non_circular` flags a residual above
+//!    [`CurvatureOptions::max_circle_rms_px`] (default [`DEFAULT_MAX_CIRCLE_RMS_PX`]: the
+//!    mid-point noise of a well-focused strip is a few hundredths of a px, so an rms of half a
+//!    pixel means the strip is not bent uniformly).
+//!
+//! A strip touching the image border is refused; the clamp block may touch it.
+
+pub mod circle;
+mod ends;
+pub mod overlay;
+pub mod profile;
+pub mod report;
+pub mod segment;
+
+use crate::error::{Error, Result};
+use crate::image::Image;
+use serde::Serialize;
+
+/// Width over median strip thickness above which a profile is taken to cross the clamp.
+pub const THICK_RATIO: f64 = 1.5;
+/// Half-width of the quadratic fit at the dome (px of arc length).
+pub const DOME_WINDOW: f64 = 50.0;
+/// Default rms circle residual (px) above which the strip is flagged non-circular.
+pub const DEFAULT_MAX_CIRCLE_RMS_PX: f64 = 0.5;
+
+/// Which side of the image the clamped end (root) is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RootSide {
+    Left,
+    Right,
+    Top,
+    Bottom,
+}
+
+impl std::str::FromStr for RootSide {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "left" => Ok(RootSide::Left),
+            "right" => Ok(RootSide::Right),
+            "top" => Ok(RootSide::Top),
+            "bottom" => Ok(RootSide::Bottom),
+            _ => Err(Error::param(format!(
+                "root side '{s}': expected left, right, top or bottom"
+            ))),
+        }
+    }
+}
+
+/// Options of [`measure_side_view`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurvatureOptions {
+    /// Segmentation threshold (fraction of full scale); `None` = Otsu.
+    pub threshold: Option<f64>,
+    /// Force the root to the strip end on this side.
+    pub root_side: Option<RootSide>,
+    /// Force the root to the strip end nearest this rectangle `[x0, y0, x1, y1]` (px).
+    pub root_region: Option<[f64; 4]>,
+    /// RMS circle-fit residual (px) above which `non_circular` is set.
+    pub max_circle_rms_px: f64,
+    /// Least area (px) of a bright region to count as a strip.
+    pub min_strip_area_px: usize,
+}
+
+impl Default for CurvatureOptions {
+    fn default() -> Self {
+        CurvatureOptions {
+            threshold: None,
+            root_side: None,
+            root_region: None,
+            max_circle_rms_px: DEFAULT_MAX_CIRCLE_RMS_PX,
+            min_strip_area_px: 200,
+        }
+    }
+}
+
+/// Least-squares circle through the centre line.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CircleFit {
+    /// Centre (px); `None` when the best fit is a straight line.
+    pub centre: Option<[f64; 2]>,
+    /// Signed radius (px), infinite for a straight line.
+    pub radius_px: f64,
+    /// Signed curvature (1/px), positive bowing toward the top.
+    pub curvature_per_px: f64,
+    /// RMS geometric distance of the centre-line points from the circle (px).
+    pub rms_residual_px: f64,
+    pub iterations: usize,
+}
+
+/// The measured geometry of one side view.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Curvature {
+    /// Chord between root and free end (px).
+    pub chord_px: f64,
+    /// Dome height, signed positive toward the top of the image (px).
+    pub dome_px: f64,
+    /// `c²/(8h) + h/2`, signed like the dome; infinite when flat.
+    pub radius_px: f64,
+    /// `1/R` (1/px); 0 when flat.
+    pub curvature_per_px: f64,
+    pub circle: CircleFit,
+    /// The circle fit's residual exceeds [`CurvatureOptions::max_circle_rms_px`].
+    pub non_circular: bool,
+    /// Centre-line points at the clamp face and at the free end (px).
+    pub root: [f64; 2],
+    pub tip: [f64; 2],
+    /// Centre-line point farthest from the chord.
+    pub dome_point: [f64; 2],
+    /// A clamp block was found at the root (else the root is just the chosen strip end).
+    pub clamp_found: bool,
+    /// Median strip thickness (px).
+    pub thickness_px: f64,
+    /// Threshold used (fraction of full scale).
+    pub threshold: f64,
+    /// Centre-line points used for the fits, root to tip.
+    pub centre_line: Vec<[f64; 2]>,
+    /// The two edges at the same stations (one side, other side).
+    pub edges: [Vec<[f64; 2]>; 2],
+}
+
+impl CurvatureOptions {
+    fn validate(&self) -> Result<()> {
+        if let Some(t) = self.threshold {
+            if !t.is_finite() {
+                return Err(Error::param(format!("threshold {t}: expected a number")));
+            }
+        }
+        if !(self.max_circle_rms_px > 0.0 && self.max_circle_rms_px.is_finite()) {
+            return Err(Error::param(format!(
+                "circle rms limit {}: expected a positive number of px",
+                self.max_circle_rms_px
+            )));
+        }
+        if let Some(r) = self.root_region {
+            if !r.iter().all(|v| v.is_finite()) || r[2] < r[0] || r[3] < r[1] {
+                return Err(Error::param(format!(
+                    "root region {r:?}: expected x0,y0,x1,y1 with x0 <= x1, y0 <= y1"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Measures chord, dome height, curvature and a circle fit of the one strip in a side view.
+pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvature> {
+    opts.validate()?;
+    let th = segment::threshold(img, opts.threshold)?;
+    let region = segment::strip_region(img, th.value, opts.min_strip_area_px.max(1))?;
+    let line = ends::trace(img, &region, &th, opts)?;
+    let (root, tip) = (line.root, line.tip);
+    let pts = &line.centre;
+    let (cx, cy) = (tip[0] - root[0], tip[1] - root[1]);
+    let chord = (cx * cx + cy * cy).sqrt();
+    if !(chord > 0.0 && chord.is_finite()) {
+        return Err(Error::Measurement(
+            "the strip's root and free end coincide: no chord".into(),
+        ));
+    }
+    let (ux, uy) = (cx / chord, cy / chord);
+    let sgn = if ux >= 0.0 { 1.0 } else { -1.0 };
+    let toward_top = [sgn * uy, -sgn * ux];
+    let dist = |q: &[f64; 2]| (q[0] - root[0]) * toward_top[0] + (q[1] - root[1]) * toward_top[1];
+    let (dome, dome_idx) = dome_height(pts, &line.s, &dist)?;
+    let radius = if dome == 0.0 {
+        f64::INFINITY
+    } else {
+        (chord * chord / (8.0 * dome.abs()) + 0.5 * dome.abs()) * dome.signum()
+    };
+    let kappa = 8.0 * dome / (chord * chord + 4.0 * dome * dome);
+    let dome_point = pts[dome_idx];
+    let fit = circle::fit(pts).ok_or_else(|| {
+        Error::Measurement("circle fit failed on the centre line (degenerate points)".into())
+    })?;
+    let g = fit.gradient(dome_point);
+    let side = g[0] * toward_top[0] + g[1] * toward_top[1];
+    let ck = if side == 0.0 {
+        0.0
+    } else {
+        fit.curvature_abs() * (fit.abcd[0] * side).signum()
+    };
+    let circle = CircleFit {
+        centre: fit.centre(),
+        radius_px: if ck == 0.0 { f64::INFINITY } else { 1.0 / ck },
+        curvature_per_px: ck,
+        rms_residual_px: fit.rms,
+        iterations: fit.iterations,
+    };
+    let finite = [chord, dome, kappa, ck, fit.rms, line.thickness]
+        .iter()
+        .all(|v| v.is_finite());
+    if !finite {
+        return Err(Error::Measurement(
+            "the measurement produced a non-finite number".into(),
+        ));
+    }
+    Ok(Curvature {
+        chord_px: chord,
+        dome_px: dome,
+        radius_px: radius,
+        curvature_per_px: kappa,
+        non_circular: circle.rms_residual_px > opts.max_circle_rms_px,
+        circle,
+        root,
+        tip,
+        dome_point,
+        clamp_found: line.clamp_found,
+        thickness_px: line.thickness,
+        threshold: th.value,
+        centre_line: line.centre,
+        edges: line.edges,
+    })
+}
+
+/// Dome height from a quadratic fit of the distance around its extreme; returns (h, index).
+fn dome_height(
+    pts: &[[f64; 2]],
+    s: &[f64],
+    dist: &dyn Fn(&[f64; 2]) -> f64,
+) -> Result<(f64, usize)> {
+    let d: Vec<f64> = pts.iter().map(dist).collect();
+    let Some(k) = (0..d.len()).max_by(|&a, &b| d[a].abs().total_cmp(&d[b].abs())) else {
+        return Err(Error::Measurement("empty centre line".into()));
+    };
+    let len = s.last().copied().unwrap_or(0.0) - s.first().copied().unwrap_or(0.0);
+    let w = DOME_WINDOW.min(0.25 * len).max(3.0);
+    let s0 = s[k];
+    // least squares d = a + b t + c t², t = s − s0
+    let mut m = [[0.0f64; 3]; 3];
+    let mut r = [0.0f64; 3];
+    for (i, &si) in s.iter().enumerate() {
+        let t = si - s0;
+        if t.abs() > w {
+            continue;
+        }
+        let b = [1.0, t / w, (t / w) * (t / w)];
+        for a in 0..3 {
+            r[a] += b[a] * d[i];
+            for c in 0..3 {
+                m[a][c] += b[a] * b[c];
+            }
+        }
+    }
+    let q = ends::solve3(m, r);
+    let h = match q {
+        Some([a, b, c]) if c != 0.0 && (-b / (2.0 * c)).abs() <= 1.0 => {
+            let t = -b / (2.0 * c);
+            a + b * t + c * t * t
+        }
+        Some([a, _, _]) => a,
+        None => d[k],
+    };
+    // index of the point nearest the vertex is not needed for h; keep the extreme point
+    Ok((h, k))
+}

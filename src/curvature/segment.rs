@@ -1,0 +1,285 @@
+//! Strip segmentation: automatic threshold (Otsu) and connected bright regions.
+//!
+//! Otsu: the pixel values are binned into [`BINS`] bins over `[min, max]`; the threshold `T`
+//! maximises the between-class variance `w₀ w₁ (μ₁ − μ₀)²` of the two classes below and above
+//! it. A strip is present only if the classes separate clearly: `(μ₁ − μ₀) / σ₀ >=`
+//! [`MIN_SEPARATION`] (σ₀ the spread of the background class), so that noise alone is never
+//! split into a "strip". A user threshold skips that test.
+//!
+//! Regions: pixels `>= T` are grouped into 8-connected components by run-length labelling (runs
+//! of bright pixels per row, joined with a union–find when they touch a run of the previous
+//! row). Components smaller than `max(min_area, MIN_AREA_FRACTION · largest)` are dust and are
+//! ignored; more than one remaining component means more than one strip.
+
+use crate::error::{Error, Result};
+use crate::image::Image;
+
+/// Histogram bins of the Otsu threshold.
+pub const BINS: usize = 4096;
+/// Least `(μ₁ − μ₀)/σ₀` of an automatic threshold for a strip to count as present.
+pub const MIN_SEPARATION: f64 = 6.0;
+/// Components below this fraction of the largest are ignored as dust.
+pub const MIN_AREA_FRACTION: f64 = 0.2;
+
+/// The chosen threshold and the class statistics around it (fractions of full scale).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Threshold {
+    pub value: f64,
+    pub background: f64,
+    pub foreground: f64,
+}
+
+/// The strip's pixels: a mask over the bounding box of its component.
+#[derive(Clone, Debug)]
+pub(crate) struct Region {
+    /// Bounding box origin (px) and size.
+    pub x0: usize,
+    pub y0: usize,
+    pub w: usize,
+    pub h: usize,
+    /// `w * h` flags, row-major.
+    pub mask: Vec<bool>,
+    pub area: usize,
+    /// Mask pixels on the image border (image coordinates).
+    pub border_pixels: Vec<[usize; 2]>,
+}
+
+/// Otsu threshold (or the user's), with the class means.
+pub(crate) fn threshold(img: &Image, user: Option<f64>) -> Result<Threshold> {
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for &p in img.data() {
+        if p.is_finite() {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(Error::Measurement(
+            "no strip found: the image has no finite pixel values".into(),
+        ));
+    }
+    let (lo, hi) = (f64::from(lo), f64::from(hi));
+    if let Some(t) = user {
+        if !t.is_finite() {
+            return Err(Error::param(format!("threshold {t}: expected a number")));
+        }
+    }
+    if hi - lo < 1e-6 {
+        return Err(Error::Measurement(format!(
+            "no strip found: the image is uniform (all pixels {lo:.4} of full scale)"
+        )));
+    }
+    let scale = BINS as f64 / (hi - lo);
+    let mut hist = vec![0u64; BINS];
+    for &p in img.data() {
+        if p.is_finite() {
+            let b = ((f64::from(p) - lo) * scale) as usize;
+            hist[b.min(BINS - 1)] += 1;
+        }
+    }
+    let centre = |b: usize| lo + (b as f64 + 0.5) / scale;
+    let n: f64 = hist.iter().map(|&c| c as f64).sum();
+    let total: f64 = hist
+        .iter()
+        .enumerate()
+        .map(|(b, &c)| c as f64 * centre(b))
+        .sum();
+    // split index k: class 0 = bins < k
+    let split = match user {
+        Some(t) => (((t - lo) * scale).ceil().max(0.0) as usize).min(BINS),
+        None => {
+            let (mut w0, mut s0, mut best, mut best_k) = (0.0, 0.0, -1.0, 1);
+            for (k, &c) in hist.iter().enumerate().take(BINS - 1) {
+                w0 += c as f64;
+                s0 += c as f64 * centre(k);
+                let w1 = n - w0;
+                if w0 == 0.0 || w1 == 0.0 {
+                    continue;
+                }
+                let d = s0 / w0 - (total - s0) / w1;
+                let between = w0 * w1 * d * d;
+                if between > best {
+                    best = between;
+                    best_k = k + 1;
+                }
+            }
+            best_k
+        }
+    };
+    let stats = |range: std::ops::Range<usize>| {
+        let (mut w, mut s, mut s2) = (0.0, 0.0, 0.0);
+        for b in range {
+            let (c, x) = (hist[b] as f64, centre(b));
+            w += c;
+            s += c * x;
+            s2 += c * x * x;
+        }
+        if w == 0.0 {
+            return None;
+        }
+        let m = s / w;
+        Some((m, (s2 / w - m * m).max(0.0).sqrt()))
+    };
+    let value = match user {
+        Some(t) => t,
+        None => lo + split as f64 / scale,
+    };
+    let (bg, fg) = match (stats(0..split), stats(split..BINS)) {
+        (Some(b), Some(f)) => (b, f),
+        _ => {
+            return Err(Error::Measurement(format!(
+                "no strip found: no pixel on one side of the threshold {value:.4}"
+            )))
+        }
+    };
+    if user.is_none() {
+        let sep = (fg.0 - bg.0) / bg.1.max(1e-9);
+        if sep < MIN_SEPARATION {
+            return Err(Error::Measurement(format!(
+                "no strip found: nothing stands out from the background (Otsu classes \
+                 {:.4} and {:.4} of full scale are only {sep:.1} background σ apart, \
+                 {MIN_SEPARATION} needed)",
+                bg.0, fg.0
+            )));
+        }
+    }
+    Ok(Threshold {
+        value,
+        background: bg.0,
+        foreground: fg.0,
+    })
+}
+
+/// A horizontal run of bright pixels `[x0, x1)` in row `y`.
+#[derive(Clone, Copy)]
+struct Run {
+    y: u32,
+    x0: u32,
+    x1: u32,
+}
+
+fn find(parent: &mut [u32], mut a: u32) -> u32 {
+    while parent[a as usize] != a {
+        let p = parent[parent[a as usize] as usize];
+        parent[a as usize] = p;
+        a = p;
+    }
+    a
+}
+
+/// The single strip region above `t`; errors when there is none or more than one.
+pub(crate) fn strip_region(img: &Image, t: f64, min_area: usize) -> Result<Region> {
+    let (w, h) = (img.width(), img.height());
+    let tf = t as f32;
+    let mut runs: Vec<Run> = Vec::new();
+    let mut parent: Vec<u32> = Vec::new();
+    let mut prev = 0..0; // runs of the previous row
+    for y in 0..h {
+        let row = img.row(y);
+        let start = runs.len();
+        let mut x = 0;
+        while x < w {
+            if row[x] >= tf {
+                let x0 = x;
+                while x < w && row[x] >= tf {
+                    x += 1;
+                }
+                let id = runs.len() as u32;
+                runs.push(Run {
+                    y: y as u32,
+                    x0: x0 as u32,
+                    x1: x as u32,
+                });
+                parent.push(id);
+            } else {
+                x += 1;
+            }
+        }
+        // join with touching runs of the previous row (8-connectivity)
+        let cur = start..runs.len();
+        let mut k = prev.start;
+        for i in cur.clone() {
+            let r = runs[i];
+            while k < prev.end && runs[k].x1 < r.x0 {
+                k += 1;
+            }
+            let mut m = k;
+            while m < prev.end && runs[m].x0 <= r.x1 {
+                let (a, b) = (find(&mut parent, i as u32), find(&mut parent, m as u32));
+                if a != b {
+                    parent[a.max(b) as usize] = a.min(b);
+                }
+                m += 1;
+            }
+        }
+        prev = cur;
+    }
+    // component areas
+    let mut area = vec![0usize; runs.len()];
+    for i in 0..runs.len() {
+        let r = find(&mut parent, i as u32) as usize;
+        area[r] += (runs[i].x1 - runs[i].x0) as usize;
+    }
+    let largest = area.iter().copied().max().unwrap_or(0);
+    let floor = (min_area as f64).max(MIN_AREA_FRACTION * largest as f64);
+    let big: Vec<usize> = (0..runs.len())
+        .filter(|&i| parent[i] as usize == i && area[i] > 0 && area[i] as f64 >= floor)
+        .collect();
+    match big.as_slice() {
+        [] => Err(Error::Measurement(format!(
+            "no strip found: no bright region above the threshold {t:.4} of full scale \
+             (largest {largest} px, at least {min_area} px needed)"
+        ))),
+        [one] => Ok(region_of(&runs, &mut parent, *one as u32, area[*one], w, h)),
+        many => {
+            let sizes: Vec<String> = many.iter().map(|&i| area[i].to_string()).collect();
+            Err(Error::Measurement(format!(
+                "{} strips found (separate bright regions of {} px): expected one strip per image",
+                many.len(),
+                sizes.join(", ")
+            )))
+        }
+    }
+}
+
+fn region_of(
+    runs: &[Run],
+    parent: &mut [u32],
+    label: u32,
+    area: usize,
+    w: usize,
+    h: usize,
+) -> Region {
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0usize, 0usize);
+    let mine: Vec<Run> = (0..runs.len())
+        .filter(|&i| find(parent, i as u32) == label)
+        .map(|i| runs[i])
+        .collect();
+    for r in &mine {
+        x0 = x0.min(r.x0 as usize);
+        x1 = x1.max(r.x1 as usize);
+        y0 = y0.min(r.y as usize);
+        y1 = y1.max(r.y as usize + 1);
+    }
+    let (bw, bh) = (x1 - x0, y1 - y0);
+    let mut mask = vec![false; bw * bh];
+    let mut border_pixels = Vec::new();
+    for r in &mine {
+        let y = r.y as usize;
+        for x in r.x0 as usize..r.x1 as usize {
+            mask[(y - y0) * bw + x - x0] = true;
+            if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
+                border_pixels.push([x, y]);
+            }
+        }
+    }
+    Region {
+        x0,
+        y0,
+        w: bw,
+        h: bh,
+        mask,
+        area,
+        border_pixels,
+    }
+}
