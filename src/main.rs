@@ -42,6 +42,27 @@ enum Command {
     },
     /// Render analytic synthetic images with exact ground truth (truth.json).
     Synth(SynthArgs),
+    /// Measure chord, dome height and curvature of the strip in side views; writes CSV.
+    Curvature {
+        /// Side-view frames.
+        #[arg(required = true)]
+        images: Vec<PathBuf>,
+        /// Image scale (px per mm) for the mm columns.
+        #[arg(long)]
+        px_per_mm: Option<f64>,
+        /// Output CSV file (default: stdout).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Segmentation threshold, fraction of full scale (default: Otsu).
+        #[arg(long)]
+        threshold: Option<f64>,
+        /// Side of the image holding the clamped end: left, right, top or bottom.
+        #[arg(long)]
+        root_side: Option<dicurve::curvature::RootSide>,
+        /// Directory for one overlay PNG per image.
+        #[arg(long)]
+        overlay: Option<PathBuf>,
+    },
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -160,6 +181,21 @@ fn main() -> ExitCode {
             json,
         } => cmd_info(&images, &bit_depth, subset, json),
         Command::Synth(args) => cmd_synth(&args).map(|_| true),
+        Command::Curvature {
+            images,
+            px_per_mm,
+            output,
+            threshold,
+            root_side,
+            overlay,
+        } => cmd_curvature(
+            &images,
+            px_per_mm,
+            output.as_deref(),
+            threshold,
+            root_side,
+            overlay.as_deref(),
+        ),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
@@ -252,6 +288,64 @@ fn cmd_info(images: &[PathBuf], bit_depth: &str, subset: usize, json: bool) -> R
                 dicurve::inspect::ViewGuess::Unknown => "unclear",
             }
         );
+    }
+    Ok(all_ok)
+}
+
+/// Returns Ok(false) when some image could not be measured (its row carries the error).
+fn cmd_curvature(
+    images: &[PathBuf],
+    px_per_mm: Option<f64>,
+    output: Option<&std::path::Path>,
+    threshold: Option<f64>,
+    root_side: Option<dicurve::curvature::RootSide>,
+    overlay: Option<&std::path::Path>,
+) -> Result<bool> {
+    use dicurve::curvature::{measure_side_view, overlay::overlay_png, report, CurvatureOptions};
+    if let Some(s) = px_per_mm {
+        if !(s > 0.0 && s.is_finite()) {
+            bail!("--px-per-mm {s}: expected a positive number");
+        }
+    }
+    if let Some(dir) = overlay {
+        create_dir(dir)?;
+    }
+    let opts = CurvatureOptions {
+        threshold,
+        root_side,
+        ..Default::default()
+    };
+    let mut csv = format!("{}\n", report::HEADER);
+    let mut all_ok = true;
+    let mut used = std::collections::HashSet::new();
+    for path in images {
+        let name = path.display().to_string();
+        let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+        let mut png = format!("{stem}.overlay.png");
+        for k in 2.. {
+            if used.insert(png.clone()) {
+                break;
+            }
+            png = format!("{stem}-{k}.overlay.png");
+        }
+        let result = read_frame(path, DepthOverride::Auto).and_then(|f| {
+            let m = measure_side_view(&f.image, &opts)?;
+            if let Some(dir) = overlay {
+                write_atomic(&dir.join(&png), &overlay_png(&f.image, &m)?)?;
+            }
+            Ok(m)
+        });
+        if let Err(e) = &result {
+            eprintln!("error: {name}: {e}");
+            all_ok = false;
+        }
+        let row = report::csv_row(&name, &result.map_err(|e| e.to_string()), px_per_mm);
+        csv.push_str(&row);
+        csv.push('\n');
+    }
+    match output {
+        Some(p) => write_atomic(p, csv.as_bytes()).with_context(|| "writing the CSV")?,
+        None => print!("{csv}"),
     }
     Ok(all_ok)
 }
