@@ -103,7 +103,7 @@ pub(crate) fn trace(
         Error::Measurement("no strip found: no edges found across the bright region".into())
     })?;
     let length = st1.len() as f64 * profile::STATION_STEP;
-    if !(t > 0.5) || length < 4.0 * t {
+    if t.is_nan() || t <= 0.5 || length < 4.0 * t {
         return Err(Error::Measurement(format!(
             "no strip found: the bright region is not a strip ({length:.0} px long, {t:.1} px thick)"
         )));

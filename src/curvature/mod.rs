@@ -176,7 +176,19 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
     opts.validate()?;
     let th = segment::threshold(img, opts.threshold)?;
     let region = segment::strip_region(img, th.value, opts.min_strip_area_px.max(1))?;
-    let line = ends::trace(img, &region, &th, opts)?;
+    let line = ends::trace(img, &region, &th, opts).map_err(|e| {
+        // a strip cut by the border confuses the tracing; say so rather than what broke
+        match region.border_pixels.first() {
+            Some(p) if !matches!(&e, Error::Measurement(m) if m.contains("border")) => {
+                Error::Measurement(format!(
+                    "the strip touches the image border (near x = {}, y = {}): the whole strip \
+                     must be in view ({e})",
+                    p[0], p[1]
+                ))
+            }
+            _ => e,
+        }
+    })?;
     let (root, tip) = (line.root, line.tip);
     let pts = &line.centre;
     let (cx, cy) = (tip[0] - root[0], tip[1] - root[1]);

@@ -216,9 +216,9 @@ pub(crate) fn strip_region(img: &Image, t: f64, min_area: usize) -> Result<Regio
     }
     // component areas
     let mut area = vec![0usize; runs.len()];
-    for i in 0..runs.len() {
+    for (i, run) in runs.iter().enumerate() {
         let r = find(&mut parent, i as u32) as usize;
-        area[r] += (runs[i].x1 - runs[i].x0) as usize;
+        area[r] += (run.x1 - run.x0) as usize;
     }
     let largest = area.iter().copied().max().unwrap_or(0);
     let floor = (min_area as f64).max(MIN_AREA_FRACTION * largest as f64);
