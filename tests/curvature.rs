@@ -355,3 +355,18 @@ fn cli_measures_the_good_images_and_reports_the_bad_ones() {
     assert!(row[5].is_empty() && row[6].is_empty() && row[7].is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn clamp_block_may_run_off_the_image() {
+    let p = SideViewParams {
+        root: Some([35.0, 200.0]),
+        root_angle_deg: Some(0.0),
+        ..small()
+    };
+    let t = p.truth().unwrap();
+    let m = measure(&noisy(&p, 12));
+    assert!(m.clamp_found);
+    let k = 1.0 / t.chord_dome_radius;
+    assert!((m.curvature_per_px - k).abs() / k <= 0.005);
+    check_geometry(&m, &t, "clamp cut by the border");
+}

@@ -11,7 +11,7 @@
 //!    intensity profiles normal to it; the half-level crossings of the two edges (sub-pixel) and
 //!    their mid-points, the centre line. A second pass repeats the profiles along the smoothed
 //!    mid-points.
-//! 3. Ends ([`ends`]): the clamp (or electrode block) at the root is where the profile width
+//! 3. Ends (`ends.rs`): the clamp (or electrode block) at the root is where the profile width
 //!    exceeds [`THICK_RATIO`] times the strip's median thickness; the root side can be forced
 //!    ([`RootSide`], a root region). The centre line near each end is extended by a local
 //!    quadratic fit; the free end is the half-level crossing along it, the root is the clamp
@@ -283,14 +283,18 @@ fn dome_height(
         }
     }
     let q = ends::solve3(m, r);
-    let h = match q {
+    let (h, t_vertex) = match q {
         Some([a, b, c]) if c != 0.0 && (-b / (2.0 * c)).abs() <= 1.0 => {
             let t = -b / (2.0 * c);
-            a + b * t + c * t * t
+            (a + b * t + c * t * t, t * w)
         }
-        Some([a, _, _]) => a,
-        None => d[k],
+        Some([a, _, _]) => (a, 0.0),
+        None => (d[k], 0.0),
     };
-    // index of the point nearest the vertex is not needed for h; keep the extreme point
-    Ok((h, k))
+    // the centre-line point nearest the vertex marks the dome
+    let sv = s0 + t_vertex;
+    let idx = (0..s.len())
+        .min_by(|&a, &b| (s[a] - sv).abs().total_cmp(&(s[b] - sv).abs()))
+        .unwrap_or(k);
+    Ok((h, idx))
 }
