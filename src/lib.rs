@@ -7,6 +7,7 @@
 //! [`synth`] renders analytic images with exact ground truth, against which everything is tested.
 
 pub mod correlate;
+pub mod curvature;
 pub mod error;
 pub mod export;
 pub mod field;
