@@ -93,7 +93,7 @@ fn main() {
         let it = ok.iter().map(|p| p.iterations as f64).sum::<f64>() / n;
         println!("{}", counts(&c));
         println!("shift ({u},{v}) valid {}/{} bias ({mu:.5},{mv:.5}) std ({su:.5},{sv:.5}) iters {it:.2} render {tr:.2}s corr {:.3}s pre {:.3} solve {:.3} guess_cpu {:.3} icgn_cpu {:.3} seeds {}",
-            ok.len(), c.field.points.len(), c.timings.total_s, c.timings.prefilter_s, c.timings.solve_s, c.timings.guess_cpu_s, c.timings.icgn_cpu_s, c.seeds_tried);
+            ok.len(), c.field.points.len(), c.timings.total_s, c.timings.prefilter_s, c.timings.solve_s, c.timings.guess_cpu_s, c.timings.icgn_cpu_s, c.stats.seeds_tried);
     }
 }
 #[allow(dead_code)]

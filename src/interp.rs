@@ -57,6 +57,20 @@ pub fn cubic_weights(t: f64) -> [f64; 4] {
     ]
 }
 
+/// [`cubic_weights`] in `f32`, written lane-wise (`w = ((a₃t + a₂)t + a₁)t + a₀` per tap).
+#[inline(always)]
+pub fn cubic_weights_f32(t: f32) -> [f32; 4] {
+    const A3: [f32; 4] = [-1.0 / 6.0, 0.5, -0.5, 1.0 / 6.0];
+    const A2: [f32; 4] = [0.5, -1.0, 0.5, 0.0];
+    const A1: [f32; 4] = [-0.5, 0.0, 0.5, 0.0];
+    const A0: [f32; 4] = [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0, 0.0];
+    let mut w = [0f32; 4];
+    for i in 0..4 {
+        w[i] = ((A3[i] * t + A2[i]) * t + A1[i]) * t + A0[i];
+    }
+    w
+}
+
 /// Derivatives of [`cubic_weights`] with respect to t.
 #[inline(always)]
 pub fn cubic_weight_derivs(t: f64) -> [f64; 4] {
@@ -296,6 +310,43 @@ impl BSpline {
         (iy as usize * self.stride + ix as usize, x - fx, y - fy)
     }
 
+    /// Bicubic value at (x, y) without range checks: the IC-GN inner loop. The 4 x 4 taps are
+    /// combined in `f32` lanes (rows weighted first, then the column weights), which the
+    /// compiler maps onto SIMD registers; the rounding error (~1e-7 of full scale) is far below
+    /// 14-bit quantisation.
+    ///
+    /// # Safety
+    /// The kernel must be [`Kernel::CubicBSpline`] and `0 <= x <= w − 1`, `0 <= y <= h − 1`
+    /// (the caller checks the corners of its convex sample region once).
+    #[inline(always)]
+    pub(crate) unsafe fn cubic_unchecked(&self, x: f64, y: f64) -> f64 {
+        debug_assert!(self.kernel == Kernel::CubicBSpline && self.contains(x, y));
+        // x, y >= 0 and finite, so truncation is floor: a single conversion instruction
+        // (no libm floor call, no saturation checks)
+        // SAFETY: the precondition bounds x and y to [0, w − 1] x [0, h − 1], within i32.
+        let (ix, iy) = unsafe { (x.to_int_unchecked::<i32>(), y.to_int_unchecked::<i32>()) };
+        let wx = cubic_weights_f32((x - f64::from(ix)) as f32);
+        let wy = cubic_weights_f32((y - f64::from(iy)) as f32);
+        let (ix, iy) = (ix as usize, iy as usize);
+        let stride = self.stride;
+        let base = (iy + MARGIN - 1) * stride + ix + MARGIN - 1;
+        debug_assert!(base + 3 * stride + 3 < self.coeffs.len());
+        let mut acc = [0f32; 4];
+        for (r, w) in wy.iter().enumerate() {
+            // SAFETY: by the precondition the 4 x 4 taps lie inside the margin-padded
+            // coefficients (rows iy−1..=iy+2, columns ix−1..=ix+2, MARGIN >= 2).
+            let row: [f32; 4] = unsafe {
+                std::ptr::read_unaligned(
+                    self.coeffs.as_ptr().add(base + r * stride) as *const [f32; 4]
+                )
+            };
+            for i in 0..4 {
+                acc[i] += w * row[i];
+            }
+        }
+        f64::from((acc[0] * wx[0] + acc[1] * wx[1]) + (acc[2] * wx[2] + acc[3] * wx[3]))
+    }
+
     /// Evaluation kernel for callers that monomorphise on the kernel (IC-GN's inner loop):
     /// `T` taps from `back` before `floor(x)`, weights from `weights`. The point must be valid.
     #[inline(always)]
@@ -372,33 +423,54 @@ impl BSpline {
     }
 
     /// Gradient images (g_x, g_y) of the interpolant at every pixel centre.
+    ///
+    /// At integer positions the B-spline weights are fixed stencils (applied in `f32`): value `v = (1, 4, 1)/6`
+    /// (cubic) or `(1, 26, 66, 26, 1)/120` (quintic) and derivative `d = (−1, 0, 1)/2` or
+    /// `(−5, −50, 0, 50, 5)/120`, so `g_x = v_y * (d_x * c)` and `g_y = d_y * (v_x * c)`.
     pub fn gradients_at_pixels(&self) -> (Vec<f32>, Vec<f32>) {
+        match self.kernel {
+            Kernel::CubicBSpline => {
+                self.stencil_gradients([1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0], [-0.5, 0.0, 0.5])
+            }
+            Kernel::QuinticBSpline => self.stencil_gradients(
+                [1.0, 26.0, 66.0, 26.0, 1.0].map(|v| v / 120.0),
+                [-5.0, -50.0, 0.0, 50.0, 5.0].map(|v| v / 120.0),
+            ),
+        }
+    }
+
+    fn stencil_gradients<const N: usize>(
+        &self,
+        vs: [f32; N],
+        ds: [f32; N],
+    ) -> (Vec<f32>, Vec<f32>) {
         let (w, h) = (self.width, self.height);
+        let r = N / 2;
+        let stride = self.stride;
         let mut gx = vec![0f32; w * h];
         let mut gy = vec![0f32; w * h];
         gx.par_chunks_mut(w)
             .zip(gy.par_chunks_mut(w))
             .enumerate()
             .for_each(|(y, (rx, ry))| {
-                for x in 0..w {
-                    let (_, a, b) = match self.kernel {
-                        Kernel::CubicBSpline => self.eval_grad::<4>(
-                            x as f64,
-                            y as f64,
-                            1,
-                            cubic_weights,
-                            cubic_weight_derivs,
-                        ),
-                        Kernel::QuinticBSpline => self.eval_grad::<6>(
-                            x as f64,
-                            y as f64,
-                            2,
-                            quintic_weights,
-                            quintic_weight_derivs,
-                        ),
-                    };
-                    rx[x] = a as f32;
-                    ry[x] = b as f32;
+                rx.fill(0.0);
+                ry.fill(0.0);
+                for t in 0..N {
+                    let row = &self.coeffs[(y + MARGIN + t - r) * stride..][..stride];
+                    for x in 0..w {
+                        let c: &[f32; N] = match row[x + MARGIN - r..x + MARGIN - r + N].try_into()
+                        {
+                            Ok(c) => c,
+                            Err(_) => continue,
+                        };
+                        let (mut a, mut b) = (0f32, 0f32);
+                        for i in 0..N {
+                            a += vs[i] * c[i];
+                            b += ds[i] * c[i];
+                        }
+                        rx[x] += vs[t] * b;
+                        ry[x] += ds[t] * a;
+                    }
                 }
             });
         (gx, gy)
@@ -475,6 +547,34 @@ mod tests {
                 let want = 0.1 + 0.004 * x + 0.003 * y;
                 assert!((s.value(x, y).unwrap() - want).abs() < 1e-6);
             }
+        }
+    }
+
+    #[test]
+    fn pixel_gradients_match_general_evaluation() {
+        for kernel in [Kernel::CubicBSpline, Kernel::QuinticBSpline] {
+            let img = test_image(23, 17);
+            let s = BSpline::new(&img, kernel);
+            let (gx, gy) = s.gradients_at_pixels();
+            for y in 0..17 {
+                for x in 0..23 {
+                    let (_, a, b) = s.value_gradient(x as f64, y as f64).unwrap();
+                    assert!((f64::from(gx[y * 23 + x]) - a).abs() < 1e-6);
+                    assert!((f64::from(gy[y * 23 + x]) - b).abs() < 1e-6);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn unchecked_cubic_matches_checked_evaluation() {
+        let img = test_image(30, 20);
+        let s = BSpline::new(&img, Kernel::CubicBSpline);
+        for k in 0..200 {
+            let (x, y) = ((k as f64 * 0.1377) % 29.0, (k as f64 * 0.0913) % 19.0);
+            // SAFETY: (x, y) is inside the valid range and the kernel is cubic.
+            let fast = unsafe { s.cubic_unchecked(x, y) };
+            assert!((fast - s.value(x, y).unwrap()).abs() < 1e-6);
         }
     }
 

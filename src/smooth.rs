@@ -1,7 +1,8 @@
 //! Separable Gaussian smoothing of an image (optional DIC pre-filter).
 //!
 //! `g = I * G_σ` with the sampled kernel `G(k) ∝ exp(−k²/(2σ²))`, `|k| ≤ ⌈3σ⌉`, normalised to
-//! sum 1, applied along rows then columns with mirror-symmetric borders. Smoothing both frames
+//! sum 1 (accumulated in `f32`, ~1e-7 of full scale), applied along rows then columns with
+//! mirror-symmetric borders. Smoothing both frames
 //! with the same kernel suppresses the near-Nyquist content that bicubic interpolation
 //! reproduces worst (and that aliasing puts there), at a small cost in noise sensitivity.
 
@@ -38,31 +39,33 @@ pub fn gaussian(img: &Image, sigma: f64) -> Image {
     }
     let (w, h) = (img.width(), img.height());
     let src = img.data();
+    let kf: Vec<f32> = k.iter().map(|&v| v as f32).collect();
+    let ru = r as usize;
     let mut tmp = vec![0f32; w * h];
     tmp.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         let line = &src[y * w..(y + 1) * w];
         for (x, out) in row.iter_mut().enumerate() {
-            let mut acc = 0.0;
-            for (t, kv) in k.iter().enumerate() {
-                acc += kv * f64::from(line[reflect(x as isize + t as isize - r, w)]);
+            let mut acc = 0f32;
+            if x >= ru && x + ru < w {
+                for (kv, v) in kf.iter().zip(&line[x - ru..=x + ru]) {
+                    acc += kv * v;
+                }
+            } else {
+                for (t, kv) in kf.iter().enumerate() {
+                    acc += kv * line[reflect(x as isize + t as isize - r, w)];
+                }
             }
-            *out = acc as f32;
+            *out = acc;
         }
     });
     let mut out = vec![0f32; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let rows: Vec<&[f32]> = (0..k.len())
-            .map(|t| {
-                let yy = reflect(y as isize + t as isize - r, h);
-                &tmp[yy * w..(yy + 1) * w]
-            })
-            .collect();
-        for (x, o) in row.iter_mut().enumerate() {
-            let mut acc = 0.0;
-            for (t, kv) in k.iter().enumerate() {
-                acc += kv * f64::from(rows[t][x]);
+        for (t, kv) in kf.iter().enumerate() {
+            let yy = reflect(y as isize + t as isize - r, h);
+            let src_row = &tmp[yy * w..(yy + 1) * w];
+            for (o, v) in row.iter_mut().zip(src_row) {
+                *o += kv * v;
             }
-            *o = acc as f32;
         }
     });
     Image::new(w, h, out).unwrap_or_else(|_| img.clone())

@@ -13,7 +13,7 @@
 
 use super::subset::Subset;
 use crate::field::{Point, Status, Warp};
-use crate::interp::{cubic_weights, quintic_weights, BSpline, Kernel};
+use crate::interp::{quintic_weights, BSpline, Kernel};
 
 /// IC-GN stopping rules.
 #[derive(Clone, Copy, Debug)]
@@ -52,19 +52,21 @@ fn compose_inverse(p: &Warp, d: &[f64; 6]) -> Option<Warp> {
 /// Runs IC-GN for the loaded subset from the initial warp `p0`.
 pub fn solve(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     match g.kernel() {
-        Kernel::CubicBSpline => run::<4>(s, g, p0, stop, 1, cubic_weights),
-        Kernel::QuinticBSpline => run::<6>(s, g, p0, stop, 2, quintic_weights),
+        // SAFETY: `run` evaluates only inside the checked corners, on a cubic spline.
+        Kernel::CubicBSpline => run(s, g, p0, stop, |x, y| unsafe { g.cubic_unchecked(x, y) }),
+        Kernel::QuinticBSpline => run(s, g, p0, stop, |x, y| {
+            g.eval_taps::<6>(x, y, 2, quintic_weights)
+        }),
     }
 }
 
 #[inline(always)]
-fn run<const T: usize>(
+fn run(
     s: &Subset,
     g: &BSpline,
     p0: Warp,
     stop: &Stopping,
-    back: usize,
-    weights: fn(f64) -> [f64; T],
+    interp: impl Fn(f64, f64) -> f64,
 ) -> Point {
     let h = s.half as f64;
     let side = 2 * s.half + 1;
@@ -89,6 +91,7 @@ fn run<const T: usize>(
                 return fail(Status::LeavesImage, it);
             }
         }
+        // one pass: Σg, Σg², Σ f g and Σ J g (J rows built from f_x, f_y and the offsets)
         let (mut sg, mut sgg, mut sfg) = (0.0, 0.0, 0.0);
         let mut sjg = [0.0f64; 6];
         for j in 0..side {
@@ -100,9 +103,9 @@ fn run<const T: usize>(
             let fxr = &s.fx[o..o + side];
             let fyr = &s.fy[o..o + side];
             let (mut rx, mut rxx, mut ry, mut ryx) = (0.0, 0.0, 0.0, 0.0);
+            let mut dx = -h;
             for i in 0..side {
-                let gv = g.eval_taps::<T>(x, y, back, weights);
-                let dx = i as f64 - h;
+                let gv = interp(x, y);
                 sg += gv;
                 sgg += gv * gv;
                 sfg += f0[i] * gv;
@@ -114,6 +117,7 @@ fn run<const T: usize>(
                 ryx += ay * dx;
                 x += a;
                 y += c;
+                dx += 1.0;
             }
             sjg[0] += rx;
             sjg[1] += rxx;
@@ -128,6 +132,8 @@ fn run<const T: usize>(
             return fail(Status::Diverged, it);
         }
         let dg = dg2.sqrt();
+        // Σ f̃ g = Σ f g − f_m Σ g
+        let sfg = sfg - s.fm * sg;
         zncc = sfg / (s.df * dg);
         let ratio = s.df / dg;
         let mut rhs = [0.0; 6];

@@ -160,13 +160,43 @@ pub struct Timings {
     pub icgn_cpu_s: f64,
 }
 
+/// Counters of the solver's work.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SolverStats {
+    /// FFT seeds tried.
+    pub seeds_tried: usize,
+    /// IC-GN runs (including retries and re-solves) and their total iterations.
+    pub solves: usize,
+    pub iterations: usize,
+    /// Points changed by the consistency passes.
+    pub re_solved: usize,
+    pub guess_cpu_s: f64,
+    pub icgn_cpu_s: f64,
+}
+
+impl SolverStats {
+    fn add(&mut self, w: &Worker) {
+        self.seeds_tried += w.seeds;
+        self.solves += w.solves;
+        self.iterations += w.iterations;
+        self.guess_cpu_s += w.guess_s;
+        self.icgn_cpu_s += w.icgn_s;
+    }
+    fn merge(&mut self, o: &SolverStats) {
+        self.seeds_tried += o.seeds_tried;
+        self.solves += o.solves;
+        self.iterations += o.iterations;
+        self.guess_cpu_s += o.guess_cpu_s;
+        self.icgn_cpu_s += o.icgn_cpu_s;
+    }
+}
+
 /// A correlation result.
 #[derive(Clone, Debug)]
 pub struct Correlation {
     pub field: Field,
     pub timings: Timings,
-    pub seeds_tried: usize,
-    pub resolved: usize,
+    pub stats: SolverStats,
 }
 
 /// Distance (px) a reference subset keeps from the image edge.
@@ -235,6 +265,8 @@ struct Worker {
     guess_s: f64,
     icgn_s: f64,
     seeds: usize,
+    solves: usize,
+    iterations: usize,
 }
 
 impl Worker {
@@ -245,6 +277,8 @@ impl Worker {
             guess_s: 0.0,
             icgn_s: 0.0,
             seeds: 0,
+            solves: 0,
+            iterations: 0,
         }
     }
 
@@ -257,6 +291,8 @@ impl Worker {
             Err(s) => Point::invalid(s),
         };
         self.icgn_s += t.elapsed().as_secs_f64();
+        self.solves += 1;
+        self.iterations += pt.iterations as usize;
         pt
     }
 
@@ -549,7 +585,7 @@ pub fn correlate(
             })
         })
         .collect();
-    let tile_results: Vec<(Vec<(usize, Slot)>, f64, f64, usize)> = rects
+    let tile_results: Vec<(Vec<(usize, Slot)>, Worker)> = rects
         .par_iter()
         .map(|&rect| {
             let mut worker = Worker::new(&ctx);
@@ -559,18 +595,16 @@ pub fn correlate(
             let mut local: Vec<Slot> = keys.iter().map(|&k| slots[k]).collect();
             propagate(&ctx, &mut worker, &mut local, rect, initial, true);
             let out = keys.into_iter().zip(local).collect();
-            (out, worker.guess_s, worker.icgn_s, worker.seeds)
+            (out, worker)
         })
         .collect();
     let mut timings = Timings {
         prefilter_s,
         ..Default::default()
     };
-    let mut seeds_tried = 0;
-    for (out, g, i, s) in tile_results {
-        timings.guess_cpu_s += g;
-        timings.icgn_cpu_s += i;
-        seeds_tried += s;
+    let mut stats = SolverStats::default();
+    for (out, w) in tile_results {
+        stats.add(&w);
         for (k, slot) in out {
             slots[k] = slot;
         }
@@ -598,15 +632,12 @@ pub fn correlate(
             Slot::Pending => Point::invalid(Status::Unreached),
         })
         .collect();
-    timings.guess_cpu_s += worker.guess_s;
-    timings.icgn_cpu_s += worker.icgn_s;
-    seeds_tried += worker.seeds;
+    stats.add(&worker);
     // consistency passes
-    let mut resolved = 0;
     for _ in 0..2 {
-        let (next, changed, icgn_s) = consistency_pass(&ctx, &points);
-        timings.icgn_cpu_s += icgn_s;
-        resolved += changed;
+        let (next, changed, pass) = consistency_pass(&ctx, &points);
+        stats.merge(&pass);
+        stats.re_solved += changed;
         points = next;
         if changed == 0 {
             break;
@@ -620,11 +651,12 @@ pub fn correlate(
     });
     timings.solve_s = t1.elapsed().as_secs_f64();
     timings.total_s = t0.elapsed().as_secs_f64();
+    timings.guess_cpu_s = stats.guess_cpu_s;
+    timings.icgn_cpu_s = stats.icgn_cpu_s;
     Ok(Correlation {
         field: Field { grid, points },
         timings,
-        seeds_tried,
-        resolved,
+        stats,
     })
 }
 
@@ -640,11 +672,11 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// One Jacobi-style pass: checks every point against its 8-neighbours' predictions.
-fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, f64) {
+fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverStats) {
     let grid = ctx.grid;
     let step = grid.step as f64;
     let tol = ctx.opts.max_mismatch;
-    let results: Vec<(Point, bool, f64)> = (0..points.len())
+    let results: Vec<(Point, bool, [usize; 2], f64)> = (0..points.len())
         .into_par_iter()
         .map_init(
             || Worker::new(ctx),
@@ -655,7 +687,7 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, f64) {
                     Status::Ok | Status::Diverged | Status::LowCorrelation | Status::Unreached
                 );
                 if !retry {
-                    return (p, false, 0.0);
+                    return (p, false, [0, 0], 0.0);
                 }
                 let (i, j) = ((k % grid.nx) as i64, (k / grid.nx) as i64);
                 let mut preds: Vec<(Warp, f64)> = Vec::with_capacity(8);
@@ -680,13 +712,13 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, f64) {
                     }
                 }
                 if preds.len() < 2 {
-                    return (p, false, 0.0);
+                    return (p, false, [0, 0], 0.0);
                 }
                 let mu = median(&mut preds.iter().map(|(w, _)| w.u).collect::<Vec<_>>());
                 let mv = median(&mut preds.iter().map(|(w, _)| w.v).collect::<Vec<_>>());
                 let agrees = |w: &Warp| (w.u - mu).abs() <= tol && (w.v - mv).abs() <= tol;
                 if p.is_ok() && agrees(&p.warp) {
-                    return (p, false, 0.0);
+                    return (p, false, [0, 0], 0.0);
                 }
                 // re-solve from the neighbour prediction closest to the median
                 let guess = preds
@@ -701,19 +733,25 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, f64) {
                 let before = worker.icgn_s;
                 let q = worker.solve(ctx, k, guess);
                 let spent = worker.icgn_s - before;
+                let work = [1, q.iterations as usize];
                 if q.is_ok() && agrees(&q.warp) {
-                    (q, true, spent)
+                    (q, true, work, spent)
                 } else if p.is_ok() {
-                    (Point::invalid(Status::Inconsistent), true, spent)
+                    (Point::invalid(Status::Inconsistent), true, work, spent)
                 } else {
-                    (p, false, spent)
+                    (p, false, work, spent)
                 }
             },
         )
         .collect();
     let changed = results.iter().filter(|r| r.1).count();
-    let spent = results.iter().map(|r| r.2).sum();
-    (results.into_iter().map(|r| r.0).collect(), changed, spent)
+    let stats = SolverStats {
+        solves: results.iter().map(|r| r.2[0]).sum(),
+        iterations: results.iter().map(|r| r.2[1]).sum(),
+        icgn_cpu_s: results.iter().map(|r| r.3).sum(),
+        ..Default::default()
+    };
+    (results.into_iter().map(|r| r.0).collect(), changed, stats)
 }
 
 /// True when the bounding box of the warped subset touches a saturated deformed pixel.

@@ -1,7 +1,7 @@
 //! The reference subset of one grid point, precomputed once for IC-GN.
 //!
 //! For a square subset of side `2h + 1` centred on pixel (cx, cy), with offsets `(dx, dy)` and
-//! reference intensities `f`: the zero-mean values `f̃ = f − f_m`, their norm
+//! reference intensities `f`: the mean `f_m`, the norm of the zero-mean values `f̃ = f − f_m`,
 //! `Δf = √Σ f̃²`, the steepest-descent rows `J = ∇f · ∂W/∂p = (f_x, f_x dx, f_x dy, f_y, f_y dx,
 //! f_y dy)` for the first-order warp `p = (u, u_x, u_y, v, v_x, v_y)`, the Gauss–Newton Hessian
 //! `H = Σ J Jᵀ` (factorised once by Cholesky), `Σ J` and `Σ J f̃`. `∇f` is the gradient of the
@@ -30,10 +30,12 @@ pub struct Subset {
     pub n: usize,
     pub cx: usize,
     pub cy: usize,
-    /// `f − f_m`, `f_x`, `f_y` row-major over the subset.
+    /// `f` (raw intensities), `f_x`, `f_y` row-major over the subset, and the mean `f_m`.
     pub f0: Vec<f64>,
+    pub fm: f64,
     pub fx: Vec<f64>,
     pub fy: Vec<f64>,
+
     pub df: f64,
     /// `Σ J` and `Σ J f̃`.
     pub sum_j: [f64; 6],
@@ -53,8 +55,10 @@ impl Subset {
             cx: 0,
             cy: 0,
             f0: vec![0.0; n],
+            fm: 0.0,
             fx: vec![0.0; n],
             fy: vec![0.0; n],
+
             df: 0.0,
             sum_j: [0.0; 6],
             sum_jf: [0.0; 6],
@@ -65,6 +69,10 @@ impl Subset {
 
     /// Loads the subset at (cx, cy), which must lie `half` px inside the image. Returns the
     /// status that forbids solving (saturated, no texture), if any.
+    ///
+    /// One pass accumulates, per subset row (offset dy), the sums of `q ∈ {f_x², f_x f_y, f_y²}`
+    /// times `1, dx, dx²` and of `J`-terms times `f`; the Hessian entries are the moments
+    /// `Σ q dxᵐ dyⁿ` (m + n <= 2) assembled from them.
     pub fn load(
         &mut self,
         r: &Reference,
@@ -77,9 +85,14 @@ impl Subset {
         self.cx = cx;
         self.cy = cy;
         let side = 2 * h + 1;
-        let mut sum = 0.0;
-        let (mut ex, mut ey) = (0.0, 0.0);
+        let (mut sf, mut sff) = (0.0, 0.0);
+        // moments [aa, ab, bb] x [(0,0), (1,0), (0,1), (2,0), (1,1), (0,2)]
+        let mut m = [[0.0f64; 6]; 3];
+        // Σ J and Σ J f as [a, a dx, a dy, b, b dx, b dy]
+        let mut sj = [0.0f64; 6];
+        let mut sjf = [0.0f64; 6];
         for j in 0..side {
+            let dy = j as f64 - h as f64;
             let row = (cy + j - h) * r.width + cx - h;
             let (fr, gxr, gyr) = (
                 &r.f[row..row + side],
@@ -87,54 +100,105 @@ impl Subset {
                 &r.fy[row..row + side],
             );
             let o = j * side;
-            for i in 0..side {
-                let v = f64::from(fr[i]);
-                if v >= 1.0 {
-                    return Err(Status::Saturated);
-                }
-                sum += v;
-                self.f0[o + i] = v;
-                let (a, b) = (f64::from(gxr[i]), f64::from(gyr[i]));
-                self.fx[o + i] = a;
-                self.fy[o + i] = b;
-                ex += a * a;
-                ey += b * b;
-            }
-        }
-        self.energy = (ex, ey);
-        if ex.min(ey) / (self.n as f64) < min_texture {
-            return Err(Status::NoTexture);
-        }
-        let fm = sum / self.n as f64;
-        let mut ss = 0.0;
-        let mut hm = [[0.0f64; 6]; 6];
-        let mut sj = [0.0f64; 6];
-        let mut sjf = [0.0f64; 6];
-        for j in 0..side {
-            let dy = j as f64 - h as f64;
+            let (dst_f, dst_x, dst_y) = (
+                &mut self.f0[o..o + side],
+                &mut self.fx[o..o + side],
+                &mut self.fy[o..o + side],
+            );
+            let mut q = [[0.0f64; 3]; 3]; // [aa, ab, bb] x [1, dx, dx²]
+            let mut t = [0.0f64; 8]; // Σ a, a dx, b, b dx, a f, a f dx, b f, b f dx
             for i in 0..side {
                 let dx = i as f64 - h as f64;
-                let k = j * side + i;
-                let f0 = self.f0[k] - fm;
-                self.f0[k] = f0;
-                ss += f0 * f0;
-                let (a, b) = (self.fx[k], self.fy[k]);
-                let jr = [a, a * dx, a * dy, b, b * dx, b * dy];
-                for p in 0..6 {
-                    sj[p] += jr[p];
-                    sjf[p] += jr[p] * f0;
-                    for q in 0..=p {
-                        hm[p][q] += jr[p] * jr[q];
-                    }
-                }
+                let f = f64::from(fr[i]);
+                let (a, b) = (f64::from(gxr[i]), f64::from(gyr[i]));
+                dst_f[i] = f;
+                dst_x[i] = a;
+                dst_y[i] = b;
+
+                sf += f;
+                sff += f * f;
+                let (aa, ab, bb) = (a * a, a * b, b * b);
+                let dx2 = dx * dx;
+                q[0][0] += aa;
+                q[0][1] += aa * dx;
+                q[0][2] += aa * dx2;
+                q[1][0] += ab;
+                q[1][1] += ab * dx;
+                q[1][2] += ab * dx2;
+                q[2][0] += bb;
+                q[2][1] += bb * dx;
+                q[2][2] += bb * dx2;
+                let (af, bf) = (a * f, b * f);
+                t[0] += a;
+                t[1] += a * dx;
+                t[2] += b;
+                t[3] += b * dx;
+                t[4] += af;
+                t[5] += af * dx;
+                t[6] += bf;
+                t[7] += bf * dx;
             }
+            for (mq, qq) in m.iter_mut().zip(q.iter()) {
+                mq[0] += qq[0];
+                mq[1] += qq[1];
+                mq[2] += dy * qq[0];
+                mq[3] += qq[2];
+                mq[4] += dy * qq[1];
+                mq[5] += dy * dy * qq[0];
+            }
+            sj[0] += t[0];
+            sj[1] += t[1];
+            sj[2] += dy * t[0];
+            sj[3] += t[2];
+            sj[4] += t[3];
+            sj[5] += dy * t[2];
+            sjf[0] += t[4];
+            sjf[1] += t[5];
+            sjf[2] += dy * t[4];
+            sjf[3] += t[6];
+            sjf[4] += t[7];
+            sjf[5] += dy * t[6];
         }
-        self.df = ss.sqrt();
+        let n = self.n as f64;
+        self.energy = (m[0][0], m[2][0]);
+        if m[0][0].min(m[2][0]) / n < min_texture {
+            return Err(Status::NoTexture);
+        }
+        let fm = sf / n;
+        self.fm = fm;
+        self.df = (sff - n * fm * fm).max(0.0).sqrt();
+        for k in 0..6 {
+            sjf[k] -= fm * sj[k];
+        }
         self.sum_j = sj;
         self.sum_jf = sjf;
         if !(self.df > 1e-9) {
             return Err(Status::NoTexture);
         }
+        let [aa, ab, bb] = m;
+        // moment indices: 0 (0,0), 1 (1,0), 2 (0,1), 3 (2,0), 4 (1,1), 5 (0,2)
+        let mut hm = [[0.0f64; 6]; 6];
+        hm[0][0] = aa[0];
+        hm[1][0] = aa[1];
+        hm[1][1] = aa[3];
+        hm[2][0] = aa[2];
+        hm[2][1] = aa[4];
+        hm[2][2] = aa[5];
+        hm[3][0] = ab[0];
+        hm[3][1] = ab[1];
+        hm[3][2] = ab[2];
+        hm[3][3] = bb[0];
+        hm[4][0] = ab[1];
+        hm[4][1] = ab[3];
+        hm[4][2] = ab[4];
+        hm[4][3] = bb[1];
+        hm[4][4] = bb[3];
+        hm[5][0] = ab[2];
+        hm[5][1] = ab[4];
+        hm[5][2] = ab[5];
+        hm[5][3] = bb[2];
+        hm[5][4] = bb[4];
+        hm[5][5] = bb[5];
         match cholesky(&hm) {
             Some(l) => {
                 self.chol = l;
