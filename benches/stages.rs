@@ -1,4 +1,5 @@
-//! Stage timings on full camera-size frames (1624 x 1224): decoding and synthetic rendering.
+//! Stage timings on full camera-size frames (1624 x 1224): decoding, synthetic rendering and
+//! correlation (1 and 2 threads, with the split between pre-filter, seeds and IC-GN).
 //!
 //! `cargo bench --bench stages` prints, per stage, the median, min and max wall time over
 //! repeated runs (after one warm-up run), and the ratio of dicurve's decode to plain
@@ -131,4 +132,84 @@ fn main() {
         pattern.blobs().len(),
         tif16.len()
     );
+
+    correlation_bench();
+}
+
+/// Peak resident memory of this process so far (kB), from /proc/self/status.
+fn peak_rss_kb() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn correlation_bench() {
+    use dicurve::correlate::{correlate, CorrelateOptions};
+    println!();
+    let (cx, cy) = (0.5 * (WIDTH as f64 - 1.0), 0.5 * (HEIGHT as f64 - 1.0));
+    let mut case = SpeckleCase::new(
+        WIDTH,
+        HEIGHT,
+        Deformation::uniform_strain(0.004, 0.012, [0.37, -0.21], [cx, cy]),
+    );
+    case.noise = 0.005;
+    let (r, d) = case.render().expect("render");
+    let before = peak_rss_kb();
+    let opts = CorrelateOptions::default();
+    println!(
+        "correlation, default settings (subset {}, step {}, cubic B-spline, pre-filter σ {} px), 0.4 %/1.2 % strain + shift, 0.5 % noise",
+        opts.subset, opts.step, opts.prefilter_sigma
+    );
+    println!(
+        "{:<8} {:>5} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9} {:>8}",
+        "threads", "runs", "median s", "min s", "max s", "points/s", "prefilt s", "solve s", "iters/pt", "valid %"
+    );
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        let mut runs = Vec::new();
+        let mut last = None;
+        pool.install(|| {
+            black_box(correlate(&r, &d, &opts, None, None).expect("correlate"));
+            for _ in 0..5 {
+                let c = correlate(&r, &d, &opts, None, None).expect("correlate");
+                runs.push(c.timings.clone());
+                last = Some(c);
+            }
+        });
+        let mut tot: Vec<f64> = runs.iter().map(|t| t.total_s).collect();
+        tot.sort_by(f64::total_cmp);
+        let mut pre: Vec<f64> = runs.iter().map(|t| t.prefilter_s).collect();
+        pre.sort_by(f64::total_cmp);
+        let mut sol: Vec<f64> = runs.iter().map(|t| t.solve_s).collect();
+        sol.sort_by(f64::total_cmp);
+        let c = last.expect("a run");
+        let n = c.field.points.len();
+        println!(
+            "{:<8} {:>5} {:>9.3} {:>9.3} {:>9.3} {:>10.0} {:>10.3} {:>10.3} {:>9.2} {:>8.2}",
+            threads,
+            tot.len(),
+            median(&tot),
+            tot[0],
+            tot[tot.len() - 1],
+            n as f64 / median(&tot),
+            median(&pre),
+            median(&sol),
+            c.stats.iterations as f64 / n as f64,
+            100.0 * c.field.valid_count() as f64 / n as f64
+        );
+        println!(
+            "         {} points; CPU split inside solve: seeds {:.3} s, IC-GN {:.3} s ({} solves)",
+            n, c.stats.guess_cpu_s, c.stats.icgn_cpu_s, c.stats.solves
+        );
+    }
+    if let (Some(b), Some(a)) = (before, peak_rss_kb()) {
+        println!(
+            "peak resident memory: {:.0} MB before correlating (renderer, frames), {:.0} MB after",
+            b as f64 / 1024.0,
+            a as f64 / 1024.0
+        );
+    }
 }
