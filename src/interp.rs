@@ -173,7 +173,7 @@ fn causal_init(s: &[f64], z: f64) -> f64 {
         let mut zn = z;
         let mut z2n = z.powi(n as i32 - 1);
         let mut sum = s[0] + z2n * s[n - 1];
-        z2n *= z2n * iz;
+        z2n = z2n * z2n * iz;
         for &v in &s[1..n - 1] {
             sum += (zn + z2n) * v;
             zn *= z;

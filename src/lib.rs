@@ -6,6 +6,9 @@
 //! plain function on plain data ([`image::Image`], ...); only [`io`] and the binary touch files.
 //! [`synth`] renders analytic images with exact ground truth, against which everything is tested.
 
+// `!(x > t)` is used on purpose: it is true for NaN, which must fail every such check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod correlate;
 pub mod curvature;
 pub mod error;

@@ -243,8 +243,8 @@ fn cholesky(a: &[[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
     for i in 0..6 {
         for j in 0..=i {
             let mut s = a[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
+            for (lik, ljk) in l[i][..j].iter().zip(&l[j][..j]) {
+                s -= lik * ljk;
             }
             if i == j {
                 if s <= 1e-10 * dmax {
