@@ -30,6 +30,9 @@ pub enum Error {
     /// A measurement could not be made on this input (no strip found, nothing valid, ...).
     #[error("{0}")]
     Measurement(String),
+    /// A text input (e.g. field.csv) is malformed; `line` is 1-based.
+    #[error("line {line}: {reason}")]
+    Parse { line: usize, reason: String },
     /// Encoding an output failed.
     #[error("cannot encode {what}: {reason}")]
     Encode { what: String, reason: String },

@@ -5,9 +5,19 @@
 //! dimensionless (Green–Lagrange, tensor shear), `valid` 1 for status ok and 0 otherwise, with
 //! `NaN` in every value column of an invalid point (why a point is invalid is in the JSON
 //! sidecar's counts and the status array exports).
+//!
+//! NumPy arrays (`x.npy`, `y.npy`, `u.npy`, `v.npy`, `exx.npy`, `eyy.npy`, `exy.npy`, `zncc.npy`
+//! as `<f8`; `status.npy`, `strain_status.npy` as `|u1`), each of shape (ny, nx), C order, row
+//! j = grid row (y), column i = grid column (x); legacy ASCII VTK structured grid `field.vtk`;
+//! PNG strain maps ([`crate::strainmap`]).
 
+use crate::error::{Error, Result};
 use crate::field::Field;
+use crate::image::Image;
 use crate::kinematics::GreenLagrange;
+use crate::strain::{StrainField, StrainStatus};
+use crate::strainmap::{strain_map_png, StrainComponent};
+use serde::Serialize;
 use std::fmt::Write;
 
 /// The CSV header of `field.csv`.
@@ -51,4 +61,262 @@ pub fn field_csv(field: &Field, strain: Option<&[GreenLagrange]>) -> String {
         );
     }
     s
+}
+
+/// A NumPy `.npy` file (format version 1.0, C order) of `shape` from its dtype descriptor and
+/// little-endian element bytes.
+fn npy(descr: &str, shape: (usize, usize), data: &[u8]) -> Vec<u8> {
+    let mut header = format!(
+        "{{'descr': '{descr}', 'fortran_order': False, 'shape': ({}, {}), }}",
+        shape.0, shape.1
+    );
+    // magic (6) + version (2) + header length (2) + header, padded to a multiple of 64, '\n' last
+    let total = 10 + header.len() + 1;
+    header.push_str(&" ".repeat((64 - total % 64) % 64));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + data.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    out.extend_from_slice(data);
+    out
+}
+
+/// `.npy` bytes of a `(ny, nx)` array of little-endian f64 (`<f8`).
+pub fn npy_f64(shape: (usize, usize), values: &[f64]) -> Vec<u8> {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    npy("<f8", shape, &bytes)
+}
+
+/// `.npy` bytes of a `(ny, nx)` array of bytes (`|u1`).
+pub fn npy_u8(shape: (usize, usize), values: &[u8]) -> Vec<u8> {
+    npy("|u1", shape, values)
+}
+
+/// One named per-point array of the exports.
+pub struct Column {
+    pub name: &'static str,
+    pub values: Vec<f64>,
+}
+
+/// The per-point value arrays shared by the NPY and VTK writers, row-major: positions `x`, `y`
+/// (px), displacements `u`, `v` (px), strains `exx`, `eyy`, `exy` (dimensionless), `zncc`. NaN
+/// where the point (or its strain) is not ok.
+pub fn columns(field: &Field, strain: Option<&StrainField>) -> Vec<Column> {
+    let g = field.grid;
+    let n = g.len();
+    let ok = |k: usize| field.points.get(k).is_some_and(|p| p.is_ok());
+    let take = |f: &dyn Fn(&crate::field::Point) -> f64| -> Vec<f64> {
+        (0..n)
+            .map(|k| if ok(k) { f(&field.points[k]) } else { f64::NAN })
+            .collect()
+    };
+    let st = |f: &dyn Fn(&GreenLagrange) -> f64| -> Vec<f64> {
+        (0..n)
+            .map(|k| match strain {
+                Some(s) if s.status.get(k) == Some(&StrainStatus::Ok) => {
+                    s.values.get(k).map_or(f64::NAN, f)
+                }
+                _ => f64::NAN,
+            })
+            .collect()
+    };
+    vec![
+        Column {
+            name: "x",
+            values: (0..n).map(|k| g.position_of(k).0 as f64).collect(),
+        },
+        Column {
+            name: "y",
+            values: (0..n).map(|k| g.position_of(k).1 as f64).collect(),
+        },
+        Column {
+            name: "u",
+            values: take(&|p| p.warp.u),
+        },
+        Column {
+            name: "v",
+            values: take(&|p| p.warp.v),
+        },
+        Column {
+            name: "exx",
+            values: st(&|e| e.exx),
+        },
+        Column {
+            name: "eyy",
+            values: st(&|e| e.eyy),
+        },
+        Column {
+            name: "exy",
+            values: st(&|e| e.exy),
+        },
+        Column {
+            name: "zncc",
+            values: take(&|p| p.zncc),
+        },
+    ]
+}
+
+/// Strain status codes per point ([`StrainStatus::code`]; no-displacement when no strain given).
+fn strain_codes(field: &Field, strain: Option<&StrainField>) -> Vec<u8> {
+    (0..field.grid.len())
+        .map(|k| match strain.and_then(|s| s.status.get(k)) {
+            Some(s) => s.code(),
+            None => StrainStatus::NoDisplacement.code(),
+        })
+        .collect()
+}
+
+/// The NPY exports as (file name, bytes): `x, y, u, v, exx, eyy, exy, zncc` (`<f8`) and
+/// `status` (field status code, [`crate::field::Status::code`]), `strain_status`
+/// ([`StrainStatus::code`]) (`|u1`), each of shape (ny, nx), C order.
+pub fn npy_files(field: &Field, strain: Option<&StrainField>) -> Vec<(String, Vec<u8>)> {
+    let shape = (field.grid.ny, field.grid.nx);
+    let mut out: Vec<(String, Vec<u8>)> = columns(field, strain)
+        .into_iter()
+        .map(|c| (format!("{}.npy", c.name), npy_f64(shape, &c.values)))
+        .collect();
+    let status: Vec<u8> = field.points.iter().map(|p| p.status.code()).collect();
+    out.push(("status.npy".into(), npy_u8(shape, &status)));
+    out.push((
+        "strain_status.npy".into(),
+        npy_u8(shape, &strain_codes(field, strain)),
+    ));
+    out
+}
+
+fn vtk_num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        "nan".to_string()
+    }
+}
+
+/// Legacy ASCII VTK (`.vtk`, version 3.0) STRUCTURED_GRID of dimensions `nx ny 1` with points
+/// at the reference pixel positions (z = 0) and POINT_DATA scalars `u, v, exx, eyy, exy, zncc`
+/// (double; `nan` where not ok), `status`, `strain_status` (int codes) and the vector
+/// `displacement` (u, v, 0).
+pub fn vtk_structured_grid(field: &Field, strain: Option<&StrainField>) -> Vec<u8> {
+    let g = field.grid;
+    let n = g.len();
+    let cols = columns(field, strain);
+    let mut s = String::with_capacity(n * 120);
+    let _ = write!(
+        s,
+        "# vtk DataFile Version 3.0\ndicurve displacement and Green-Lagrange strain (px, dimensionless)\nASCII\nDATASET STRUCTURED_GRID\nDIMENSIONS {} {} 1\nPOINTS {n} double\n",
+        g.nx, g.ny
+    );
+    for k in 0..n {
+        let (x, y) = g.position_of(k);
+        let _ = writeln!(s, "{x} {y} 0");
+    }
+    let _ = writeln!(s, "POINT_DATA {n}");
+    for c in cols.iter().filter(|c| c.name != "x" && c.name != "y") {
+        let _ = writeln!(s, "SCALARS {} double 1\nLOOKUP_TABLE default", c.name);
+        for v in &c.values {
+            s.push_str(&vtk_num(*v));
+            s.push('\n');
+        }
+    }
+    let status: Vec<u8> = field.points.iter().map(|p| p.status.code()).collect();
+    for (name, codes) in [
+        ("status", status),
+        ("strain_status", strain_codes(field, strain)),
+    ] {
+        let _ = writeln!(s, "SCALARS {name} int 1\nLOOKUP_TABLE default");
+        for c in codes {
+            let _ = writeln!(s, "{c}");
+        }
+    }
+    let _ = writeln!(s, "VECTORS displacement double");
+    for (u, v) in cols[2].values.iter().zip(&cols[3].values) {
+        let _ = writeln!(s, "{} {} 0", vtk_num(*u), vtk_num(*v));
+    }
+    s.into_bytes()
+}
+
+/// Output formats of `correlate` and `strain`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    Csv,
+    Npy,
+    Vtk,
+    Png,
+}
+
+impl Format {
+    pub const ALL: [Format; 4] = [Format::Csv, Format::Npy, Format::Vtk, Format::Png];
+    /// Parses a comma-separated list such as `csv,npy,vtk,png` (or `all`).
+    pub fn parse_list(s: &str) -> Result<Vec<Format>> {
+        let mut out = Vec::new();
+        for t in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+            let f = match t {
+                "all" => {
+                    out.extend(Format::ALL);
+                    continue;
+                }
+                "csv" => Format::Csv,
+                "npy" => Format::Npy,
+                "vtk" => Format::Vtk,
+                "png" => Format::Png,
+                other => {
+                    return Err(Error::param(format!(
+                        "format '{other}': expected csv, npy, vtk or png"
+                    )))
+                }
+            };
+            out.push(f);
+        }
+        if out.is_empty() {
+            return Err(Error::param("no output format given"));
+        }
+        out.sort_by_key(|f| *f as u8);
+        out.dedup();
+        Ok(out)
+    }
+}
+
+/// What to export.
+pub struct Outputs<'a> {
+    pub field: &'a Field,
+    pub strain: Option<&'a StrainField>,
+    /// Reference image for the PNG maps (required for PNG).
+    pub reference: Option<&'a Image>,
+    pub px_per_mm: Option<f64>,
+    pub formats: &'a [Format],
+}
+
+/// All requested outputs as (file name, bytes): `field.csv`, the NPY arrays, `field.vtk` and
+/// `exx.png`, `eyy.png`, `exy.png` (PNG needs the strain and the reference image).
+pub fn render_outputs(o: &Outputs) -> Result<Vec<(String, Vec<u8>)>> {
+    let mut out = Vec::new();
+    for f in o.formats {
+        match f {
+            Format::Csv => out.push((
+                "field.csv".to_string(),
+                field_csv(o.field, o.strain.map(|s| s.values.as_slice())).into_bytes(),
+            )),
+            Format::Npy => out.extend(npy_files(o.field, o.strain)),
+            Format::Vtk => out.push((
+                "field.vtk".to_string(),
+                vtk_structured_grid(o.field, o.strain),
+            )),
+            Format::Png => {
+                let (Some(s), Some(img)) = (o.strain, o.reference) else {
+                    return Err(Error::param(
+                        "PNG strain maps need the strain and the reference image",
+                    ));
+                };
+                for c in StrainComponent::ALL {
+                    out.push((
+                        format!("{}.png", c.name()),
+                        strain_map_png(img, s, c, o.px_per_mm)?,
+                    ));
+                }
+            }
+        }
+    }
+    Ok(out)
 }

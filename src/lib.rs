@@ -11,13 +11,18 @@ pub mod curvature;
 pub mod error;
 pub mod export;
 pub mod field;
+pub mod fieldio;
+pub mod font;
 pub mod image;
 pub mod inspect;
 pub mod interp;
 pub mod io;
 pub mod kinematics;
+pub mod profile;
 pub mod rng;
 pub mod smooth;
+pub mod strain;
+pub mod strainmap;
 pub mod synth;
 
 pub use error::{Error, Result};

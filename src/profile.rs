@@ -1,0 +1,228 @@
+//! Line profiles of a grid field: values sampled along a segment, averaged across a band.
+//!
+//! Stations lie every `step/2` px along the segment from `(x0, y0)` to `(x1, y1)` (px, reference
+//! frame), the last at the end point. At each station the field is sampled bilinearly at points
+//! every `step/2` px across the band of width `W` (perpendicular to the line, centred on it; one
+//! sample on the line when `W < step/2`). Bilinear sampling ignores invalid (NaN) grid points by
+//! renormalising the weights of the valid corners; a sample with no valid corner, or outside the
+//! grid, is skipped. The station value is the mean of its samples, NaN when there are none.
+
+use crate::error::{Error, Result};
+use crate::field::{Field, Grid};
+use crate::strain::StrainField;
+
+/// A field component a profile can follow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProfileComponent {
+    U,
+    V,
+    Exx,
+    Eyy,
+    Exy,
+    Zncc,
+}
+
+impl std::str::FromStr for ProfileComponent {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Ok(match s {
+            "u" => ProfileComponent::U,
+            "v" => ProfileComponent::V,
+            "exx" => ProfileComponent::Exx,
+            "eyy" => ProfileComponent::Eyy,
+            "exy" => ProfileComponent::Exy,
+            "zncc" => ProfileComponent::Zncc,
+            other => {
+                return Err(Error::param(format!(
+                    "component '{other}': expected u, v, exx, eyy, exy or zncc"
+                )))
+            }
+        })
+    }
+}
+
+impl ProfileComponent {
+    /// The component's values per grid point (NaN where invalid); strain values come from
+    /// `strain` (per point, e.g. the columns of a parsed field.csv).
+    pub fn values(self, field: &Field, strain: &[crate::kinematics::GreenLagrange]) -> Vec<f64> {
+        field
+            .points
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                if !p.is_ok() {
+                    return f64::NAN;
+                }
+                let e = strain.get(k);
+                match self {
+                    ProfileComponent::U => p.warp.u,
+                    ProfileComponent::V => p.warp.v,
+                    ProfileComponent::Zncc => p.zncc,
+                    ProfileComponent::Exx => e.map_or(f64::NAN, |e| e.exx),
+                    ProfileComponent::Eyy => e.map_or(f64::NAN, |e| e.eyy),
+                    ProfileComponent::Exy => e.map_or(f64::NAN, |e| e.exy),
+                }
+            })
+            .collect()
+    }
+
+    /// The component's values from a computed strain field (NaN where not ok).
+    pub fn values_from_strain(self, field: &Field, strain: &StrainField) -> Vec<f64> {
+        let e: Vec<_> = strain
+            .values
+            .iter()
+            .zip(&strain.status)
+            .map(|(v, s)| {
+                if *s == crate::strain::StrainStatus::Ok {
+                    *v
+                } else {
+                    crate::kinematics::GreenLagrange {
+                        exx: f64::NAN,
+                        eyy: f64::NAN,
+                        exy: f64::NAN,
+                    }
+                }
+            })
+            .collect();
+        self.values(field, &e)
+    }
+}
+
+/// Bilinear sample of `values` on `grid` at pixel (x, y), ignoring NaN corners.
+pub fn sample(grid: &Grid, values: &[f64], x: f64, y: f64) -> f64 {
+    let s = grid.step as f64;
+    let gx = (x - grid.x0 as f64) / s;
+    let gy = (y - grid.y0 as f64) / s;
+    let (mx, my) = ((grid.nx - 1) as f64, (grid.ny - 1) as f64);
+    if !(gx >= -1e-9 && gy >= -1e-9 && gx <= mx + 1e-9 && gy <= my + 1e-9) {
+        return f64::NAN;
+    }
+    let (gx, gy) = (gx.clamp(0.0, mx), gy.clamp(0.0, my));
+    let (i0, j0) = (gx.floor() as usize, gy.floor() as usize);
+    let (fx, fy) = (gx - i0 as f64, gy - j0 as f64);
+    let (mut sw, mut sv) = (0.0, 0.0);
+    for (di, wx) in [(0, 1.0 - fx), (1, fx)] {
+        for (dj, wy) in [(0, 1.0 - fy), (1, fy)] {
+            let wgt = wx * wy;
+            if wgt <= 0.0 {
+                continue;
+            }
+            let (i, j) = (i0 + di, j0 + dj);
+            if i >= grid.nx || j >= grid.ny {
+                continue;
+            }
+            let v = values.get(j * grid.nx + i).copied().unwrap_or(f64::NAN);
+            if v.is_finite() {
+                sw += wgt;
+                sv += wgt * v;
+            }
+        }
+    }
+    if sw > 1e-12 {
+        sv / sw
+    } else {
+        f64::NAN
+    }
+}
+
+/// (distance along the line in px, band-averaged value) pairs; see the module docs.
+pub fn line_profile(
+    grid: &Grid,
+    values: &[f64],
+    from: (f64, f64),
+    to: (f64, f64),
+    width: f64,
+) -> Result<Vec<(f64, f64)>> {
+    if values.len() != grid.len() {
+        return Err(Error::Mismatch(format!(
+            "{} values for a grid of {} points",
+            values.len(),
+            grid.len()
+        )));
+    }
+    if ![from.0, from.1, to.0, to.1, width]
+        .iter()
+        .all(|v| v.is_finite())
+        || width < 0.0
+    {
+        return Err(Error::param(
+            "profile: finite end points and width >= 0 needed",
+        ));
+    }
+    if grid.step == 0 || grid.is_empty() {
+        return Err(Error::param("profile: empty grid"));
+    }
+    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+    let len = (dx * dx + dy * dy).sqrt();
+    if len == 0.0 {
+        return Err(Error::param("profile: the line has zero length"));
+    }
+    let h = grid.step as f64 / 2.0;
+    let stations = (len / h).floor() as usize + 1;
+    if stations > 10_000_000 {
+        return Err(Error::param("profile: line too long"));
+    }
+    let (tx, ty) = (dx / len, dy / len);
+    let (nx, ny) = (-ty, tx);
+    let across = (width / 2.0 / h).floor() as i64;
+    let mut out = Vec::with_capacity(stations + 1);
+    let mut dists: Vec<f64> = (0..stations).map(|k| k as f64 * h).collect();
+    if len - dists[stations - 1] > 1e-9 {
+        dists.push(len);
+    }
+    for d in dists {
+        let (px, py) = (from.0 + tx * d, from.1 + ty * d);
+        let (mut n, mut s) = (0usize, 0.0);
+        for a in -across..=across {
+            let o = a as f64 * h;
+            let v = sample(grid, values, px + nx * o, py + ny * o);
+            if v.is_finite() {
+                n += 1;
+                s += v;
+            }
+        }
+        out.push((d, if n > 0 { s / n as f64 } else { f64::NAN }));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_field_is_reproduced_and_holes_are_ignored() {
+        let grid = Grid {
+            x0: 5,
+            y0: 5,
+            step: 4,
+            nx: 10,
+            ny: 8,
+        };
+        let mut vals: Vec<f64> = (0..grid.len())
+            .map(|k| {
+                let (x, y) = grid.position_of(k);
+                0.5 * x as f64 - 0.25 * y as f64
+            })
+            .collect();
+        let p = line_profile(&grid, &vals, (5.0, 9.0), (37.0, 9.0), 6.0).unwrap();
+        assert_eq!(p.len(), 17);
+        for (d, v) in &p {
+            assert!(
+                (v - (0.5 * (5.0 + d) - 0.25 * 9.0)).abs() < 1e-12,
+                "{d} {v}"
+            );
+        }
+        vals[grid.nx * 2 + 3] = f64::NAN;
+        let q = line_profile(&grid, &vals, (5.0, 13.0), (37.0, 13.0), 0.0).unwrap();
+        // only the station exactly on the hole has no valid corner with weight
+        let nan: Vec<f64> = q
+            .iter()
+            .filter(|(_, v)| v.is_nan())
+            .map(|(d, _)| *d)
+            .collect();
+        assert_eq!(nan, vec![12.0]);
+        let r = line_profile(&grid, &vals, (100.0, 100.0), (120.0, 100.0), 0.0).unwrap();
+        assert!(r.iter().all(|(_, v)| v.is_nan()));
+    }
+}

@@ -1,0 +1,266 @@
+//! PNG strain maps: one strain component as a colour map over the grey reference image.
+//!
+//! The reference is drawn in grey (`round(255 · p)`, clipped). Each grid point with ok strain
+//! paints the `step x step` square centred on it with the colour of its value (viridis-like
+//! ramp, 65 % opaque over the grey); invalid points leave the reference visible. The colour
+//! range is the 1st to 99th percentile of the valid values. A panel on the right holds the
+//! colour bar with its title (`EXX (%)` etc.: strain in percent, Green–Lagrange, tensor shear)
+//! and five labelled ticks; with a known scale (px/mm) a white scale bar with its length in mm
+//! is drawn in the bottom-left corner. Text uses the built-in bitmap font ([`crate::font`]).
+
+use crate::error::{Error, Result};
+use crate::font::{draw_text, text_height, text_width};
+use crate::image::Image;
+use crate::kinematics::GreenLagrange;
+use crate::strain::{StrainField, StrainStatus};
+
+/// A strain component.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StrainComponent {
+    Exx,
+    Eyy,
+    Exy,
+}
+
+impl StrainComponent {
+    pub const ALL: [StrainComponent; 3] = [
+        StrainComponent::Exx,
+        StrainComponent::Eyy,
+        StrainComponent::Exy,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            StrainComponent::Exx => "exx",
+            StrainComponent::Eyy => "eyy",
+            StrainComponent::Exy => "exy",
+        }
+    }
+    fn title(self) -> &'static str {
+        match self {
+            StrainComponent::Exx => "EXX (%)",
+            StrainComponent::Eyy => "EYY (%)",
+            StrainComponent::Exy => "EXY (%)",
+        }
+    }
+    pub fn of(self, e: &GreenLagrange) -> f64 {
+        match self {
+            StrainComponent::Exx => e.exx,
+            StrainComponent::Eyy => e.eyy,
+            StrainComponent::Exy => e.exy,
+        }
+    }
+}
+
+const RAMP: [[f64; 3]; 5] = [
+    [68.0, 1.0, 84.0],
+    [59.0, 82.0, 139.0],
+    [33.0, 145.0, 140.0],
+    [94.0, 201.0, 98.0],
+    [253.0, 231.0, 37.0],
+];
+
+/// Colour of `t` in [0, 1] on the ramp.
+pub fn colour(t: f64) -> [u8; 3] {
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let s = t * (RAMP.len() - 1) as f64;
+    let i = (s.floor() as usize).min(RAMP.len() - 2);
+    let f = s - i as f64;
+    let mut c = [0u8; 3];
+    for k in 0..3 {
+        c[k] = (RAMP[i][k] + f * (RAMP[i + 1][k] - RAMP[i][k])).round() as u8;
+    }
+    c
+}
+
+/// The 1st and 99th percentile of the finite values, widened when (nearly) equal; None if none.
+pub fn colour_range(values: &[f64]) -> Option<(f64, f64)> {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    let (mut lo, mut hi) = (at(0.01), at(0.99));
+    if hi - lo < 1e-9 {
+        let d = (0.1 * lo.abs()).max(1e-6);
+        lo -= d;
+        hi += d;
+    }
+    Some((lo, hi))
+}
+
+/// Decimals that resolve a fifth of `range`.
+fn decimals(range: f64) -> usize {
+    let d = 1.0 - (range / 4.0).log10().floor();
+    if d.is_finite() {
+        d.clamp(0.0, 6.0) as usize
+    } else {
+        2
+    }
+}
+
+fn fill(
+    rgb: &mut [u8],
+    w: usize,
+    x: std::ops::Range<usize>,
+    y: std::ops::Range<usize>,
+    c: [u8; 3],
+) {
+    let h = rgb.len() / (3 * w.max(1));
+    for py in y.start.min(h)..y.end.min(h) {
+        for px in x.start.min(w)..x.end.min(w) {
+            let k = 3 * (py * w + px);
+            rgb[k..k + 3].copy_from_slice(&c);
+        }
+    }
+}
+
+const PANEL: usize = 170;
+const SCALE: usize = 2;
+const WHITE: [u8; 3] = [255, 255, 255];
+const BLACK: [u8; 3] = [0, 0, 0];
+
+/// The map as RGB bytes; returns (width, height, bytes).
+pub fn strain_map_rgb(
+    reference: &Image,
+    strain: &StrainField,
+    component: StrainComponent,
+    px_per_mm: Option<f64>,
+) -> Result<(usize, usize, Vec<u8>)> {
+    let (iw, ih) = (reference.width(), reference.height());
+    let g = strain.grid;
+    if strain.values.len() != g.len() || strain.status.len() != g.len() {
+        return Err(Error::Mismatch(
+            "strain arrays do not match the grid".into(),
+        ));
+    }
+    let w = iw + PANEL;
+    let h = ih.max(260);
+    let mut rgb = vec![40u8; 3 * w * h];
+    for y in 0..ih {
+        for (x, &p) in reference.row(y).iter().enumerate() {
+            let v = (f64::from(p) * 255.0).round().clamp(0.0, 255.0) as u8;
+            let k = 3 * (y * w + x);
+            rgb[k..k + 3].copy_from_slice(&[v, v, v]);
+        }
+    }
+    let vals: Vec<f64> = (0..g.len())
+        .map(|k| {
+            if strain.status[k] == StrainStatus::Ok {
+                component.of(&strain.values[k])
+            } else {
+                f64::NAN
+            }
+        })
+        .collect();
+    let range = colour_range(&vals);
+    if let Some((lo, hi)) = range {
+        let half = g.step / 2;
+        for (k, &v) in vals.iter().enumerate() {
+            if !v.is_finite() {
+                continue;
+            }
+            let c = colour((v - lo) / (hi - lo));
+            let (cx, cy) = g.position_of(k);
+            let x0 = cx.saturating_sub(half);
+            let y0 = cy.saturating_sub(half);
+            let x1 = (cx + g.step - half).min(iw);
+            let y1 = (cy + g.step - half).min(ih);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let q = 3 * (y * w + x);
+                    for ch in 0..3 {
+                        let a = f64::from(rgb[q + ch]);
+                        rgb[q + ch] = (0.35 * a + 0.65 * f64::from(c[ch])).round() as u8;
+                    }
+                }
+            }
+        }
+    }
+    // colour bar panel
+    let bx = iw + 16;
+    let (by0, by1) = (40, h - 30);
+    draw_text(
+        &mut rgb,
+        w,
+        h,
+        (iw + 10, 12),
+        component.title(),
+        SCALE,
+        WHITE,
+    );
+    match range {
+        Some((lo, hi)) => {
+            let n = by1 - by0;
+            for y in by0..by1 {
+                let t = 1.0 - (y - by0) as f64 / (n - 1).max(1) as f64;
+                fill(&mut rgb, w, bx..bx + 20, y..y + 1, colour(t));
+            }
+            let dec = decimals(100.0 * (hi - lo));
+            for i in 0..5 {
+                let t = i as f64 / 4.0;
+                let y = by1 - 1 - ((n - 1) as f64 * t).round() as usize;
+                fill(&mut rgb, w, bx + 20..bx + 26, y..y + 1, WHITE);
+                let label = format!("{:+.*}", dec, 100.0 * (lo + t * (hi - lo)));
+                let ty = y.saturating_sub(text_height(SCALE) / 2);
+                draw_text(&mut rgb, w, h, (bx + 30, ty), &label, SCALE, WHITE);
+            }
+        }
+        None => draw_text(&mut rgb, w, h, (bx, by0), "-", SCALE, WHITE),
+    }
+    // scale bar
+    if let Some(ppm) = px_per_mm.filter(|s| *s > 0.0 && s.is_finite()) {
+        let target = iw as f64 / 5.0 / ppm;
+        let p10 = 10f64.powf(target.log10().floor());
+        let nice = [5.0, 2.0, 1.0]
+            .iter()
+            .map(|m| m * p10)
+            .find(|&v| v <= target)
+            .unwrap_or(p10);
+        let len = (nice * ppm).round() as usize;
+        if len >= 4 && len + 20 < iw && ih > 40 {
+            let (x0, y0) = (10, ih - 16);
+            fill(&mut rgb, w, x0 - 1..x0 + len + 1, y0 - 1..y0 + 7, BLACK);
+            fill(&mut rgb, w, x0..x0 + len, y0..y0 + 6, WHITE);
+            let label = if nice >= 1.0 {
+                format!("{nice:.0} mm")
+            } else {
+                format!("{nice} mm")
+            };
+            let ty = y0 - 4 - text_height(SCALE);
+            let tw = text_width(&label, SCALE);
+            fill(
+                &mut rgb,
+                w,
+                x0 - 2..x0 + tw + 2,
+                ty - 2..ty + text_height(SCALE) + 2,
+                BLACK,
+            );
+            draw_text(&mut rgb, w, h, (x0, ty), &label, SCALE, WHITE);
+        }
+    }
+    Ok((w, h, rgb))
+}
+
+/// The map encoded as an 8-bit RGB PNG.
+pub fn strain_map_png(
+    reference: &Image,
+    strain: &StrainField,
+    component: StrainComponent,
+    px_per_mm: Option<f64>,
+) -> Result<Vec<u8>> {
+    use image::ImageEncoder;
+    let (w, h, rgb) = strain_map_rgb(reference, strain, component, px_per_mm)?;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(&rgb, w as u32, h as u32, image::ExtendedColorType::Rgb8)
+        .map_err(|e| Error::Encode {
+            what: format!("{} strain map PNG", component.name()),
+            reason: e.to_string(),
+        })?;
+    Ok(out)
+}
