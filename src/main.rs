@@ -2,9 +2,12 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
+use dicurve::export::{render_outputs, Format, Outputs};
+use dicurve::fieldio::parse_field_table;
 use dicurve::image::{quantise, DepthOverride, OutputFormat};
 use dicurve::inspect::frame_stats;
 use dicurve::io::{create_dir, read_frame, write_atomic};
+use dicurve::strain::{compute_strain, StrainField};
 use dicurve::synth::{
     add_noise, render_side_view, Axis, Component, Deformation, SideViewParams, SpeckleCase,
     SpeckleParams,
@@ -44,6 +47,10 @@ enum Command {
     Synth(SynthArgs),
     /// Correlate a deformed frame against a reference: displacement field on a grid.
     Correlate(CorrelateArgs),
+    /// Recompute strain from an existing field.csv; writes the exports to OUTDIR.
+    Strain(StrainCmdArgs),
+    /// Sample a field component along a line (CSV distance_px,value on stdout).
+    Profile(ProfileArgs),
     /// Measure chord, dome height and curvature of the strip in side views; writes CSV.
     Curvature {
         /// Side-view frames.
@@ -73,7 +80,7 @@ struct CorrelateArgs {
     reference: PathBuf,
     /// Deformed frame.
     deformed: PathBuf,
-    /// Output directory (field.csv and field.json are written there).
+    /// Output directory (field.csv, field.json and the other exports are written there).
     #[arg(short, long)]
     output: PathBuf,
     /// Subset side (px, odd, 7..61).
@@ -106,6 +113,80 @@ struct CorrelateArgs {
     /// Bit depth of both frames: auto, N or Nmsb.
     #[arg(long, default_value = "auto")]
     bit_depth: String,
+    #[command(flatten)]
+    strain: StrainArgs,
+    /// Outputs to write: comma-separated csv, npy, vtk, png (or all).
+    #[arg(long, default_value = "all")]
+    formats: String,
+    /// Image scale (px per mm): VSG in mm and a scale bar on the PNG maps.
+    #[arg(long)]
+    px_per_mm: Option<f64>,
+}
+
+#[derive(clap::Args)]
+struct StrainArgs {
+    /// Strain window side in grid points (odd, 3..15).
+    #[arg(long, default_value_t = 5)]
+    strain_window: usize,
+    /// Order of the polynomial fitted over the window (1, 2 or 3).
+    #[arg(long, default_value_t = 3)]
+    strain_order: usize,
+}
+
+impl StrainArgs {
+    fn options(&self) -> dicurve::strain::StrainOptions {
+        dicurve::strain::StrainOptions {
+            window: self.strain_window,
+            order: self.strain_order,
+        }
+    }
+}
+
+#[derive(clap::Args)]
+struct StrainCmdArgs {
+    /// A field.csv written by `dicurve correlate`.
+    field: PathBuf,
+    /// Output directory.
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    strain: StrainArgs,
+    /// Grid step (px): auto (inferred from the positions) or a number.
+    #[arg(long, default_value = "auto")]
+    step: String,
+    /// Subset size used for the correlation (px; enters the reported VSG only).
+    #[arg(long, default_value_t = 15)]
+    subset: usize,
+    /// Outputs: comma-separated csv, npy, vtk, png (png needs --reference).
+    #[arg(long, default_value = "csv,npy,vtk")]
+    formats: String,
+    /// Reference image for the PNG maps.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Image scale (px per mm).
+    #[arg(long)]
+    px_per_mm: Option<f64>,
+}
+
+#[derive(clap::Args)]
+struct ProfileArgs {
+    /// A field.csv written by `dicurve correlate` or `dicurve strain`.
+    field: PathBuf,
+    /// Start point X0,Y0 (px).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    from: (f64, f64),
+    /// End point X1,Y1 (px).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    to: (f64, f64),
+    /// Band width across the line over which values are averaged (px).
+    #[arg(long, default_value_t = 0.0)]
+    width: f64,
+    /// Component: u, v, exx, eyy, exy or zncc.
+    #[arg(long, default_value = "eyy")]
+    component: String,
+    /// Image scale (px per mm): adds a distance_mm column.
+    #[arg(long)]
+    px_per_mm: Option<f64>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -225,6 +306,8 @@ fn main() -> ExitCode {
         } => cmd_info(&images, &bit_depth, subset, json),
         Command::Synth(args) => cmd_synth(&args).map(|_| true),
         Command::Correlate(args) => with_threads(args.threads, || cmd_correlate(&args)),
+        Command::Strain(args) => cmd_strain(&args),
+        Command::Profile(args) => cmd_profile(&args),
         Command::Curvature {
             images,
             px_per_mm,
@@ -402,10 +485,24 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
             a.reference.display()
         )
     })?;
+    let formats = Format::parse_list(&a.formats)?;
+    let sopts = a.strain.options();
+    check_scale(a.px_per_mm)?;
+    let t1 = std::time::Instant::now();
+    let strain = compute_strain(&c.field, &sopts, a.subset)?;
+    let strain_s = t1.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
     create_dir(&a.output)?;
-    let csv = dicurve::export::field_csv(&c.field, None);
-    write_atomic(&a.output.join("field.csv"), csv.as_bytes())?;
+    write_outputs(
+        &a.output,
+        &Outputs {
+            field: &c.field,
+            strain: Some(&strain),
+            reference: Some(&r.image),
+            px_per_mm: a.px_per_mm,
+            formats: &formats,
+        },
+    )?;
     let n = c.field.points.len();
     let valid = c.field.valid_count();
     let counts: serde_json::Map<String, serde_json::Value> = c
@@ -428,9 +525,11 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         "points": n,
         "valid": valid,
         "status_counts": counts,
+        "strain": strain_json(&strain, a.px_per_mm),
+        "formats": formats,
         "seeds_tried": c.seeds_tried,
         "re_solved": c.resolved,
-        "timings": { "load_s": load_s, "correlation": c.timings, "write_s": write_s,
+        "timings": { "load_s": load_s, "correlation": c.timings, "strain_s": strain_s, "write_s": write_s,
                      "points_per_s": n as f64 / c.timings.total_s.max(1e-12),
                      "threads": rayon::current_num_threads() },
     });
@@ -446,8 +545,122 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         c.timings.total_s,
         n as f64 / c.timings.total_s.max(1e-12),
         rayon::current_num_threads(),
-        a.output.join("field.csv").display()
+        a.output.display()
     );
+    Ok(true)
+}
+
+fn check_scale(px_per_mm: Option<f64>) -> Result<()> {
+    if let Some(s) = px_per_mm {
+        if !(s > 0.0 && s.is_finite()) {
+            bail!("--px-per-mm {s}: expected a positive number");
+        }
+    }
+    Ok(())
+}
+
+fn write_outputs(dir: &std::path::Path, o: &Outputs) -> Result<()> {
+    for (name, bytes) in render_outputs(o)? {
+        write_atomic(&dir.join(&name), &bytes).with_context(|| format!("writing {name}"))?;
+    }
+    Ok(())
+}
+
+fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> serde_json::Value {
+    let counts: serde_json::Map<String, serde_json::Value> = s
+        .status_counts()
+        .into_iter()
+        .map(|(st, k)| (st.name().to_string(), k.into()))
+        .collect();
+    serde_json::json!({
+        "window": s.window, "order": s.order,
+        "method": "least-squares polynomial over window x window grid points, derivative at the centre; Green-Lagrange",
+        "vsg_px": s.vsg_px, "vsg_mm": px_per_mm.map(|p| s.vsg_px / p), "px_per_mm": px_per_mm,
+        "status_counts": counts,
+    })
+}
+
+fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
+    let step = match a.step.as_str() {
+        "auto" => None,
+        s => Some(
+            s.parse::<usize>()
+                .with_context(|| format!("--step '{s}': expected auto or a number of px"))?,
+        ),
+    };
+    let formats = Format::parse_list(&a.formats)?;
+    check_scale(a.px_per_mm)?;
+    let text = std::fs::read_to_string(&a.field)
+        .with_context(|| format!("reading {}", a.field.display()))?;
+    let table =
+        parse_field_table(&text, step).with_context(|| format!("parsing {}", a.field.display()))?;
+    let strain = compute_strain(&table.field, &a.strain.options(), a.subset)?;
+    let reference = match &a.reference {
+        Some(p) => Some(read_frame(p, DepthOverride::Auto)?.image),
+        None => None,
+    };
+    create_dir(&a.output)?;
+    write_outputs(
+        &a.output,
+        &Outputs {
+            field: &table.field,
+            strain: Some(&strain),
+            reference: reference.as_ref(),
+            px_per_mm: a.px_per_mm,
+            formats: &formats,
+        },
+    )?;
+    let json = serde_json::json!({
+        "dicurve_version": env!("CARGO_PKG_VERSION"),
+        "field": a.field.display().to_string(),
+        "grid": table.field.grid,
+        "subset_px": a.subset,
+        "strain": strain_json(&strain, a.px_per_mm),
+        "formats": formats,
+    });
+    write_atomic(
+        &a.output.join("strain.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    let ok = strain.status_counts()[0].1;
+    println!(
+        "strain at {ok} of {} points (window {}, order {}, VSG {:.0} px); wrote {}",
+        strain.status.len(),
+        strain.window,
+        strain.order,
+        strain.vsg_px,
+        a.output.display()
+    );
+    Ok(true)
+}
+
+fn cmd_profile(a: &ProfileArgs) -> Result<bool> {
+    use dicurve::profile::{line_profile, ProfileComponent};
+    check_scale(a.px_per_mm)?;
+    let comp: ProfileComponent = a.component.parse()?;
+    let text = std::fs::read_to_string(&a.field)
+        .with_context(|| format!("reading {}", a.field.display()))?;
+    let table =
+        parse_field_table(&text, None).with_context(|| format!("parsing {}", a.field.display()))?;
+    let values = comp.values(&table.field, &table.strain);
+    let prof = line_profile(&table.field.grid, &values, a.from, a.to, a.width)?;
+    let mut out = String::from(if a.px_per_mm.is_some() {
+        "distance_px,distance_mm,value\n"
+    } else {
+        "distance_px,value\n"
+    });
+    for (d, v) in prof {
+        let v = if v.is_finite() {
+            format!("{v:.8}")
+        } else {
+            "NaN".into()
+        };
+        match a.px_per_mm {
+            Some(s) => out.push_str(&format!("{d:.3},{:.5},{v}\n", d / s)),
+            None => out.push_str(&format!("{d:.3},{v}\n")),
+        }
+    }
+    print!("{out}");
     Ok(true)
 }
 

@@ -228,12 +228,14 @@ impl Basis {
         let mut l = [[0.0f64; MAX_TERMS]; MAX_TERMS];
         for i in 0..t {
             for j in 0..=i {
-                let mut s = m[i][j];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
-                }
+                let s = m[i][j]
+                    - l[i][..j]
+                        .iter()
+                        .zip(&l[j][..j])
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>();
                 if i == j {
-                    if !(s > MIN_PIVOT * m[i][i]) {
+                    if s.is_nan() || s <= MIN_PIVOT * m[i][i] {
                         return false;
                     }
                     l[i][i] = s.sqrt();
