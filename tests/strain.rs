@@ -1,6 +1,8 @@
 //! Strain stage and exports against analytic ground truth: synthetic speckle pairs correlated
 //! with the reference settings (subset 15 px, step 7 px, 5 x 5 cubic fit, VSG 43 px).
 
+#![allow(clippy::needless_range_loop)] // parallel arrays indexed by grid point
+
 use dicurve::correlate::{correlate, CorrelateOptions};
 use dicurve::export::{field_csv, npy_files, vtk_structured_grid};
 use dicurve::field::{Field, Grid, Point, Status, Warp};
