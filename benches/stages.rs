@@ -162,7 +162,16 @@ fn correlation_bench() {
     );
     println!(
         "{:<8} {:>5} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9} {:>8}",
-        "threads", "runs", "median s", "min s", "max s", "points/s", "prefilt s", "solve s", "iters/pt", "valid %"
+        "threads",
+        "runs",
+        "median s",
+        "min s",
+        "max s",
+        "points/s",
+        "prefilt s",
+        "solve s",
+        "iters/pt",
+        "valid %"
     );
     for threads in [1usize, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
