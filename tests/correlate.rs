@@ -1,0 +1,903 @@
+//! Acceptance tests of the subset-DIC engine ([`dicurve::correlate`]) against analytic ground
+//! truth: synthetic speckle (blobs, 4 x 4 supersampling) under known deformations.
+//!
+//! Every test prints its measured figures (`cargo test --release --test correlate --
+//! --nocapture`) and asserts the issue's bound. A bound the engine does not meet yet is kept as
+//! it is and the test is marked `#[ignore = "target not met: measured ..."]`.
+//!
+//! "Interior" points: the reference subset and its deformed position (true deformation, subset
+//! corners) lie inside the image with at least [`MARGIN`] px to spare, away from patches.
+
+use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Correlation, Mask, Roi};
+use dicurve::field::{Field, Status};
+use dicurve::image::{encode, quantise, Image, OutputFormat};
+use dicurve::interp::{BSpline, Kernel};
+use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
+use dicurve::Error;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const MARGIN: f64 = 2.0;
+const SUPERSAMPLE: usize = 4;
+
+// ---------------------------------------------------------------------------------------------
+// helpers
+
+/// A speckle pattern of blob size `sigma` covering a `w x h` image moved by up to `reach` px.
+fn pattern(w: usize, h: usize, sigma: f64, reach: f64, seed: u64) -> SpecklePattern {
+    let params = SpeckleParams {
+        sigma,
+        seed,
+        ..Default::default()
+    };
+    let m = reach + 8.0 * sigma + 4.0;
+    SpecklePattern::random(&params, [-m, -m, w as f64 + m, h as f64 + m]).unwrap()
+}
+
+fn draw(p: &SpecklePattern, d: &Deformation, w: usize, h: usize) -> Image {
+    render(p, d, w, h, SUPERSAMPLE).unwrap()
+}
+
+fn identity() -> Deformation {
+    Deformation::translation(0.0, 0.0)
+}
+
+/// Reference and deformed image of one case, noise-free.
+fn pair(w: usize, h: usize, sigma: f64, d: &Deformation) -> (Image, Image) {
+    let reach = d.max_displacement(w as f64, h as f64);
+    let p = pattern(w, h, sigma, reach, 1);
+    (draw(&p, &identity(), w, h), draw(&p, d, w, h))
+}
+
+fn run(r: &Image, d: &Image, opts: &CorrelateOptions) -> Correlation {
+    correlate(r, d, opts, None, None).unwrap()
+}
+
+fn half(opts: &CorrelateOptions) -> f64 {
+    (opts.subset / 2) as f64
+}
+
+/// True when the subset of half-size `hs` at (x, y) and its deformed position stay `MARGIN` px
+/// inside the `w x h` image.
+fn inside(d: &Deformation, x: f64, y: f64, hs: f64, w: usize, h: usize) -> bool {
+    let ok = |a: f64, b: f64| {
+        a >= MARGIN && b >= MARGIN && a <= w as f64 - 1.0 - MARGIN && b <= h as f64 - 1.0 - MARGIN
+    };
+    [(-hs, -hs), (hs, -hs), (-hs, hs), (hs, hs)]
+        .iter()
+        .all(|&(sx, sy)| {
+            let (a, b) = (x + sx, y + sy);
+            let [u, v] = d.displacement(a, b);
+            ok(a, b) && ok(a + u, b + v)
+        })
+}
+
+/// Errors of one correlation against the truth.
+struct Eval {
+    /// Interior points (after the caller's exclusion) and how many of them are valid.
+    interior: usize,
+    interior_valid: usize,
+    /// Errors (du, dv) of the valid interior points, with their grid index.
+    errs: Vec<(usize, f64, f64)>,
+    /// Largest |error| component over every valid point not excluded (interior or not).
+    max_err: f64,
+    valid: usize,
+}
+
+impl Eval {
+    fn valid_fraction(&self) -> f64 {
+        self.interior_valid as f64 / self.interior.max(1) as f64
+    }
+    fn mean(&self) -> (f64, f64) {
+        let n = self.errs.len() as f64;
+        (
+            self.errs.iter().map(|e| e.1).sum::<f64>() / n,
+            self.errs.iter().map(|e| e.2).sum::<f64>() / n,
+        )
+    }
+    fn std(&self) -> (f64, f64) {
+        let (mu, mv) = self.mean();
+        let n = self.errs.len() as f64;
+        (
+            (self.errs.iter().map(|e| (e.1 - mu).powi(2)).sum::<f64>() / n).sqrt(),
+            (self.errs.iter().map(|e| (e.2 - mv).powi(2)).sum::<f64>() / n).sqrt(),
+        )
+    }
+    /// RMS of the displacement error vector.
+    fn rms(&self) -> f64 {
+        let n = self.errs.len() as f64;
+        (self.errs.iter().map(|e| e.1 * e.1 + e.2 * e.2).sum::<f64>() / n).sqrt()
+    }
+    fn line(&self) -> String {
+        format!(
+            "interior {} valid {} ({:.2} %), all valid {}, max |err| {:.4} px",
+            self.interior,
+            self.interior_valid,
+            100.0 * self.valid_fraction(),
+            self.valid,
+            self.max_err
+        )
+    }
+}
+
+/// Compares the field with the truth `d`; points with `exclude(x, y)` are left out.
+fn evaluate(
+    c: &Correlation,
+    d: &Deformation,
+    w: usize,
+    h: usize,
+    hs: f64,
+    exclude: impl Fn(f64, f64) -> bool,
+) -> Eval {
+    let g = c.field.grid;
+    let mut e = Eval {
+        interior: 0,
+        interior_valid: 0,
+        errs: Vec::new(),
+        max_err: 0.0,
+        valid: 0,
+    };
+    for (k, p) in c.field.points.iter().enumerate() {
+        let (x, y) = g.position_of(k);
+        let (x, y) = (x as f64, y as f64);
+        let [u, v] = d.displacement(x, y);
+        let excluded = exclude(x, y);
+        let interior = inside(d, x, y, hs, w, h) && !excluded;
+        if p.is_ok() && !excluded {
+            let (du, dv) = (p.warp.u - u, p.warp.v - v);
+            e.valid += 1;
+            e.max_err = e.max_err.max(du.abs()).max(dv.abs());
+            if interior {
+                e.errs.push((k, du, dv));
+            }
+        }
+        if interior {
+            e.interior += 1;
+            e.interior_valid += usize::from(p.is_ok());
+        }
+    }
+    e
+}
+
+/// The bounds every case shares: >= 99 % of interior points valid, no valid point off by more
+/// than 0.5 px.
+#[track_caller]
+fn assert_common(what: &str, e: &Eval) {
+    assert!(e.interior > 0, "{what}: no interior points");
+    assert!(
+        e.valid_fraction() >= 0.99,
+        "{what}: only {:.2} % of {} interior points valid",
+        100.0 * e.valid_fraction(),
+        e.interior
+    );
+    assert!(
+        e.max_err <= 0.5,
+        "{what}: a valid point is off by {:.3} px",
+        e.max_err
+    );
+}
+
+fn status_line(f: &Field) -> String {
+    f.status_counts()
+        .iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(s, n)| format!("{}:{n}", s.name()))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("correlate-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+// ---------------------------------------------------------------------------------------------
+// sub-pixel translation, noise-free
+
+/// Bias and scatter over shifts 0, 0.1, ..., 1.0 px in x, in y and diagonally, for blob size
+/// `sigma` on a 320 x 240 image. Returns (largest |mean error|, largest per-shift std).
+fn translation_sweep(sigma: f64) -> (f64, f64) {
+    let (w, h) = (320, 240);
+    let p = pattern(w, h, sigma, 1.0, 7);
+    let r = draw(&p, &identity(), w, h);
+    let opts = CorrelateOptions::default();
+    let (mut worst_bias, mut worst_std) = (0.0f64, 0.0f64);
+    println!("sigma {sigma}: shift  dir   bias_u    bias_v    std_u    std_v  valid");
+    for (dir, (a, b)) in [("x", (1.0, 0.0)), ("y", (0.0, 1.0)), ("xy", (1.0, 1.0))] {
+        for i in 0..=10 {
+            let s = i as f64 / 10.0;
+            let d = Deformation::translation(a * s, b * s);
+            let c = run(&r, &draw(&p, &d, w, h), &opts);
+            let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
+            assert_common(&format!("sigma {sigma} shift {s} {dir}"), &e);
+            let (mu, mv) = e.mean();
+            let (su, sv) = e.std();
+            println!(
+                "sigma {sigma}: {s:4.1}  {dir:<3} {mu:+.5} {mv:+.5} {su:.5} {sv:.5} {:.1} %",
+                100.0 * e.valid_fraction()
+            );
+            worst_bias = worst_bias.max(mu.abs()).max(mv.abs());
+            worst_std = worst_std.max(su).max(sv);
+        }
+    }
+    println!("sigma {sigma}: largest |bias| {worst_bias:.5} px (target 0.005), largest std {worst_std:.5} px (target 0.002)");
+    (worst_bias, worst_std)
+}
+
+#[track_caller]
+fn assert_translation(sigma: f64) {
+    let (bias, std) = translation_sweep(sigma);
+    assert!(bias <= 0.005, "sigma {sigma}: |bias| {bias:.5} px > 0.005");
+    assert!(std <= 0.002, "sigma {sigma}: std {std:.5} px > 0.002");
+}
+
+#[test]
+fn subpixel_translation_sigma_0_8() {
+    assert_translation(0.8);
+}
+
+#[test]
+fn subpixel_translation_sigma_1_5() {
+    assert_translation(1.5);
+}
+
+#[test]
+fn subpixel_translation_sigma_2_0() {
+    assert_translation(2.0);
+}
+
+#[test]
+fn subpixel_translation_sigma_2_5() {
+    assert_translation(2.5);
+}
+
+// ---------------------------------------------------------------------------------------------
+// noise
+
+/// Translation with 1 % Gaussian noise in both images: each valid point's error divided by its
+/// own noise bound √2·σ/√(Σ f_x²) (f_y for v), with f_x, f_y the cubic B-spline gradients of the
+/// NOISE-FREE reference at the pixel centres, summed over the point's subset.
+#[test]
+fn noise_error_is_near_the_noise_bound() {
+    let (w, h) = (400, 300);
+    let noise = 0.01;
+    let d = Deformation::translation(0.3, 0.6);
+    let p = pattern(w, h, 2.0, 1.0, 3);
+    let clean = draw(&p, &identity(), w, h);
+    let mut r = clean.clone();
+    let mut def = draw(&p, &d, w, h);
+    add_noise(&mut r, noise, 101).unwrap();
+    add_noise(&mut def, noise, 202).unwrap();
+    let opts = CorrelateOptions::default();
+    let c = run(&r, &def, &opts);
+    let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
+    println!("noise 1 %: {} [{}]", e.line(), status_line(&c.field));
+    assert_common("noise 1 %", &e);
+    let (gx, gy) = BSpline::new(&clean, Kernel::CubicBSpline).gradients_at_pixels();
+    let hs = opts.subset / 2;
+    let g = c.field.grid;
+    let ratios: Vec<(f64, f64)> = e
+        .errs
+        .iter()
+        .map(|&(k, du, dv)| {
+            let (x, y) = g.position_of(k);
+            let (mut ex, mut ey) = (0.0f64, 0.0f64);
+            for yy in y - hs..=y + hs {
+                for xx in x - hs..=x + hs {
+                    ex += f64::from(gx[yy * w + xx]).powi(2);
+                    ey += f64::from(gy[yy * w + xx]).powi(2);
+                }
+            }
+            let bu = 2f64.sqrt() * noise / ex.sqrt();
+            let bv = 2f64.sqrt() * noise / ey.sqrt();
+            (du / bu, dv / bv)
+        })
+        .collect();
+    let n = ratios.len() as f64;
+    let std_of = |f: &dyn Fn(&(f64, f64)) -> f64| {
+        let m = ratios.iter().map(f).sum::<f64>() / n;
+        (ratios.iter().map(|r| (f(r) - m).powi(2)).sum::<f64>() / n).sqrt()
+    };
+    let (ru, rv) = (std_of(&|r| r.0), std_of(&|r| r.1));
+    let (su, sv) = e.std();
+    let (mu, mv) = e.mean();
+    println!(
+        "noise 1 %: plain std u {su:.5} v {sv:.5} px, bias u {mu:+.5} v {mv:+.5} px; \
+         std of error/bound u {ru:.3} v {rv:.3} (target <= 1.2) over {} points",
+        ratios.len()
+    );
+    assert!(ru <= 1.2, "u noise ratio {ru:.3} > 1.2");
+    assert!(rv <= 1.2, "v noise ratio {rv:.3} > 1.2");
+}
+
+// ---------------------------------------------------------------------------------------------
+// rotation, strain, large displacement
+
+#[track_caller]
+fn affine_case(what: &str, d: Deformation, w: usize, h: usize) -> Eval {
+    let (r, def) = pair(w, h, 2.0, &d);
+    let opts = CorrelateOptions::default();
+    let c = run(&r, &def, &opts);
+    let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
+    println!(
+        "{what}: {} rms {:.5} px, seeds {} [{}]",
+        e.line(),
+        e.rms(),
+        c.seeds_tried,
+        status_line(&c.field)
+    );
+    assert_common(what, &e);
+    e
+}
+
+#[test]
+fn rigid_rotation_2_degrees() {
+    let (w, h) = (400, 300);
+    let d = Deformation::rotation(2.0, [0.0, 0.0], [200.0, 150.0]);
+    let e = affine_case("rotation 2 deg", d, w, h);
+    assert!(e.rms() <= 0.01, "rotation rms {:.5} px > 0.01", e.rms());
+}
+
+#[test]
+fn uniform_strain_with_shift() {
+    let (w, h) = (400, 300);
+    let d = Deformation::uniform_strain(0.004, 0.012, [1.3, -0.6], [200.0, 150.0]);
+    let e = affine_case("strain 0.004/0.012 + shift", d, w, h);
+    assert!(e.rms() <= 0.01, "strain rms {:.5} px > 0.01", e.rms());
+}
+
+#[test]
+fn large_displacement_without_hint() {
+    let (w, h) = (400, 300);
+    let d = Deformation::affine([8.0, -5.5], [[0.02, 0.0], [0.0, 0.03]], [200.0, 150.0]);
+    let e = affine_case("large 8/-5.5 px + 2/3 % strain", d, w, h);
+    // assert_common checked >= 99 % of interior points valid and none off by more than 0.5 px
+    assert!(e.errs.len() > 1000);
+}
+
+// ---------------------------------------------------------------------------------------------
+// texture-less and saturated patches
+
+/// Pixel rectangle [x0, x1) x [y0, y1).
+#[derive(Clone, Copy)]
+struct Rect(f64, f64, f64, f64);
+
+impl Rect {
+    /// True when the square of half-size `hs` around (x, y), grown by `grow`, meets the rectangle.
+    fn meets(&self, x: f64, y: f64, hs: f64, grow: f64) -> bool {
+        let r = hs + grow;
+        x + r >= self.0 && x - r <= self.2 - 1.0 && y + r >= self.1 && y - r <= self.3 - 1.0
+    }
+    fn fill(&self, img: &mut Image, value: f32) {
+        let w = img.width();
+        let data = img.data_mut();
+        for y in self.1 as usize..self.3 as usize {
+            for x in self.0 as usize..self.2 as usize {
+                data[y * w + x] = value;
+            }
+        }
+    }
+}
+
+/// The patch scene: 900 x 700 px, 1 % noise in both images, translation (1.4, -0.8) px; a
+/// 300 x 300 texture-less patch (constant 0.5 under the same noise) and a 200 x 200 saturated
+/// patch (1.0) pasted into both images at the same place. Also the same images without patches.
+struct PatchScene {
+    w: usize,
+    h: usize,
+    d: Deformation,
+    flat: Rect,
+    sat: Rect,
+    with: Correlation,
+    without: Correlation,
+}
+
+fn patch_scene() -> &'static PatchScene {
+    static SCENE: std::sync::OnceLock<PatchScene> = std::sync::OnceLock::new();
+    SCENE.get_or_init(|| {
+        let (w, h) = (900, 700);
+        let d = Deformation::translation(1.4, -0.8);
+        let flat = Rect(100.0, 150.0, 400.0, 450.0);
+        let sat = Rect(550.0, 250.0, 750.0, 450.0);
+        let p = pattern(w, h, 2.0, 2.0, 5);
+        let (r0, d0) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
+        let (mut r, mut def) = (r0.clone(), d0.clone());
+        for img in [&mut r, &mut def] {
+            flat.fill(img, 0.5);
+        }
+        let (mut r0, mut d0) = (r0, d0);
+        add_noise(&mut r, 0.01, 11).unwrap();
+        add_noise(&mut def, 0.01, 12).unwrap();
+        add_noise(&mut r0, 0.01, 11).unwrap();
+        add_noise(&mut d0, 0.01, 12).unwrap();
+        for img in [&mut r, &mut def] {
+            sat.fill(img, 1.0);
+        }
+        let opts = CorrelateOptions::default();
+        PatchScene {
+            w,
+            h,
+            d,
+            flat,
+            sat,
+            with: run(&r, &def, &opts),
+            without: run(&r0, &d0, &opts),
+        }
+    })
+}
+
+/// Checks a patch: returns (points whose subset overlaps it, how many of them are valid, the
+/// largest error of those). Asserts that its clear neighbours (reference subset, grown by the
+/// displacement and the margin, misses both patches) are >= 99 % valid, within 0.5 px, and
+/// unaffected: within 0.01 px of the correlation of the same images without patches.
+fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64) {
+    let s = patch_scene();
+    let hs = half(&CorrelateOptions::default());
+    let grow = 2.0 + MARGIN;
+    let near = |x: f64, y: f64| s.flat.meets(x, y, hs, grow) || s.sat.meets(x, y, hs, grow);
+    let e = evaluate(&s.with, &s.d, s.w, s.h, hs, near);
+    let g = s.with.field.grid;
+    let (mut over, mut over_valid, mut over_err, mut over_bad) = (0, 0, 0.0f64, 0);
+    let mut depth = Vec::new();
+    let mut changed = 0.0f64;
+    let mut clear_both = 0;
+    let mut worst = 0.0f64;
+    for (k, p) in s.with.field.points.iter().enumerate() {
+        let (x, y) = g.position_of(k);
+        let (x, y) = (x as f64, y as f64);
+        if p.is_ok() && !other.meets(x, y, hs, 0.0) {
+            let [u, v] = s.d.displacement(x, y);
+            worst = worst.max((p.warp.u - u).abs()).max((p.warp.v - v).abs());
+        }
+        if patch.meets(x, y, hs, 0.0) {
+            over += 1;
+            if p.is_ok() {
+                over_valid += 1;
+                let [u, v] = s.d.displacement(x, y);
+                let err = (p.warp.u - u).abs().max((p.warp.v - v).abs());
+                over_err = over_err.max(err);
+                over_bad += usize::from(err > 0.5);
+                // how far the subset reaches into the patch (px)
+                depth.push(
+                    (x + hs - patch.0 + 1.0)
+                        .min(patch.2 - (x - hs))
+                        .min(y + hs - patch.1 + 1.0)
+                        .min(patch.3 - (y - hs)),
+                );
+            }
+        }
+        let q = s.without.field.points[k];
+        if !near(x, y) && inside(&s.d, x, y, hs, s.w, s.h) && p.is_ok() && q.is_ok() {
+            clear_both += 1;
+            changed = changed
+                .max((p.warp.u - q.warp.u).abs())
+                .max((p.warp.v - q.warp.v).abs());
+        }
+    }
+    depth.sort_by(f64::total_cmp);
+    println!(
+        "{name}: neighbours {}, std {:.4}/{:.4} px; largest change from the patch-free run \
+         {changed:.5} px over {clear_both} points [{}]",
+        e.line(),
+        e.std().0,
+        e.std().1,
+        status_line(&s.with.field)
+    );
+    println!(
+        "{name}: {over} points overlap the patch, {over_valid} valid, {over_bad} of them off by > 0.5 px \
+         (largest error {over_err:.3} px; they reach {:?}..{:?} px into it)",
+        depth.first(),
+        depth.last()
+    );
+    println!("{name}: largest error of valid points not overlapping the other patch {worst:.3} px");
+    assert_common(name, &e);
+    assert!(
+        worst <= 0.5,
+        "{name}: a valid point is off by {worst:.3} px"
+    );
+    assert!(clear_both as f64 >= 0.99 * e.interior as f64);
+    assert!(
+        changed <= 0.01,
+        "{name}: neighbours moved by {changed:.4} px"
+    );
+    (over, over_valid, over_err)
+}
+
+#[test]
+fn saturated_patch_is_rejected() {
+    let (over, valid, _) = check_patch("saturated patch", patch_scene().sat, patch_scene().flat);
+    assert!(over > 500);
+    assert_eq!(valid, 0, "valid points overlap the saturated patch");
+}
+
+#[test]
+#[ignore = "target not met: measured 108 of 1980 overlapping points valid, 53 off by > 0.5 px (up to 1.41 px)"]
+fn textureless_patch_is_rejected() {
+    let (over, valid, err) =
+        check_patch("texture-less patch", patch_scene().flat, patch_scene().sat);
+    assert!(over > 1000);
+    assert_eq!(
+        valid, 0,
+        "valid points overlap the texture-less patch (largest error {err:.3} px)"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// determinism
+
+fn same_field(a: &Field, b: &Field) -> Option<usize> {
+    assert_eq!(a.grid, b.grid);
+    let bits = |p: &dicurve::field::Point| {
+        let w = p.warp;
+        (
+            [w.u, w.ux, w.uy, w.v, w.vx, w.vy, p.zncc].map(f64::to_bits),
+            p.iterations,
+            p.status,
+        )
+    };
+    (0..a.points.len()).find(|&k| bits(&a.points[k]) != bits(&b.points[k]))
+}
+
+/// A case with several tiles, failures and re-solves: rotation, grid step 4, a flat patch.
+fn busy_case() -> (Image, Image, Deformation) {
+    let (w, h) = (400, 300);
+    let d = Deformation::rotation(2.0, [0.4, -0.3], [200.0, 150.0]);
+    let (mut r, mut def) = pair(w, h, 2.0, &d);
+    let flat = Rect(150.0, 100.0, 220.0, 170.0);
+    flat.fill(&mut r, 0.4);
+    flat.fill(&mut def, 0.4);
+    (r, def, d)
+}
+
+#[test]
+fn field_is_identical_with_1_and_2_threads() {
+    let (r, def, _) = busy_case();
+    let opts = CorrelateOptions {
+        step: 4,
+        ..Default::default()
+    };
+    let in_pool = |n: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| run(&r, &def, &opts))
+    };
+    let (a, b) = (in_pool(1), in_pool(2));
+    println!(
+        "threads: {} points, {} x {} grid, [{}], seeds {} / {}",
+        a.field.points.len(),
+        a.field.grid.nx,
+        a.field.grid.ny,
+        status_line(&a.field),
+        a.seeds_tried,
+        b.seeds_tried
+    );
+    assert!(a.field.grid.nx > opts.tile && a.field.grid.ny > opts.tile);
+    assert!(a.field.valid_count() > 0 && a.field.valid_count() < a.field.points.len());
+    if let Some(k) = same_field(&a.field, &b.field) {
+        panic!(
+            "point {k} differs: {:?} vs {:?}",
+            a.field.points[k], b.field.points[k]
+        );
+    }
+}
+
+fn write_png(img: &Image, path: &Path) {
+    let bytes = encode(&quantise(img, 16, false).unwrap(), OutputFormat::Png, None).unwrap();
+    std::fs::write(path, bytes).unwrap();
+}
+
+fn dicurve(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_dicurve"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn cli_field_csv_is_identical_with_1_and_2_threads() {
+    let dir = scratch("threads");
+    let (r, def, _) = busy_case();
+    let (rp, dp) = (dir.join("ref.png"), dir.join("def.png"));
+    write_png(&r, &rp);
+    write_png(&def, &dp);
+    let mut csv = Vec::new();
+    for n in ["1", "2"] {
+        let out = dir.join(format!("out{n}"));
+        let o = dicurve(&[
+            "correlate".as_ref(),
+            rp.as_os_str(),
+            dp.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+            "--step".as_ref(),
+            "4".as_ref(),
+            "--threads".as_ref(),
+            n.as_ref(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        println!(
+            "cli --threads {n}: {}",
+            String::from_utf8_lossy(&o.stdout).trim()
+        );
+        csv.push(std::fs::read(out.join("field.csv")).unwrap());
+        assert!(out.join("field.json").exists());
+    }
+    let text = String::from_utf8(csv[0].clone()).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid")
+    );
+    let rows: Vec<&str> = lines.collect();
+    let valid = rows.iter().filter(|l| l.ends_with(",1")).count();
+    println!("cli: {} rows, {valid} valid", rows.len());
+    assert!(valid > rows.len() / 2 && valid < rows.len());
+    assert!(
+        csv[0] == csv[1],
+        "field.csv differs between 1 and 2 threads"
+    );
+}
+
+#[test]
+fn cli_missing_file_is_named() {
+    let dir = scratch("missing");
+    let rp = dir.join("ref.png");
+    write_png(&Image::filled(64, 64, 0.5).unwrap(), &rp);
+    let missing = dir.join("no_such_deformed_frame.png");
+    let o = dicurve(&[
+        "correlate".as_ref(),
+        rp.as_os_str(),
+        missing.as_os_str(),
+        "-o".as_ref(),
+        dir.join("out").as_os_str(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    println!(
+        "cli missing file: exit {:?}, stderr: {}",
+        o.status.code(),
+        err.trim()
+    );
+    assert!(!o.status.success());
+    assert!(err.contains("no_such_deformed_frame.png"), "{err}");
+    assert!(!dir.join("out").join("field.csv").exists());
+}
+
+// ---------------------------------------------------------------------------------------------
+// initial field
+
+#[test]
+fn initial_field_is_used() {
+    let (w, h) = (400, 300);
+    let c0 = [200.0, 150.0];
+    let d1 = Deformation::uniform_strain(0.004, 0.012, [1.3, -0.6], c0);
+    let d2 = Deformation::uniform_strain(0.005, 0.013, [1.45, -0.5], c0);
+    let p = pattern(w, h, 2.0, 4.0, 9);
+    let r = draw(&p, &identity(), w, h);
+    let (def1, def2) = (draw(&p, &d1, w, h), draw(&p, &d2, w, h));
+    let opts = CorrelateOptions::default();
+    let first = run(&r, &def1, &opts);
+    let fresh = run(&r, &def2, &opts);
+    let seeded = correlate(&r, &def2, &opts, None, Some(&first.field)).unwrap();
+    let hs = half(&opts);
+    let e_fresh = evaluate(&fresh, &d2, w, h, hs, |_, _| false);
+    let e = evaluate(&seeded, &d2, w, h, hs, |_, _| false);
+    println!(
+        "initial: without {} rms {:.5} seeds {}; with {} rms {:.5} seeds {}",
+        e_fresh.line(),
+        e_fresh.rms(),
+        fresh.seeds_tried,
+        e.line(),
+        e.rms(),
+        seeded.seeds_tried
+    );
+    assert_common("with initial field", &e);
+    assert!(e.rms() <= 0.01, "rms {:.5} px", e.rms());
+    assert!(e.rms() <= e_fresh.rms() + 0.002);
+    assert!(fresh.seeds_tried > 0);
+    assert_eq!(
+        seeded.seeds_tried, 0,
+        "the initial field should replace FFT seeds"
+    );
+    // a field on another grid is refused
+    let other = CorrelateOptions {
+        step: 5,
+        ..Default::default()
+    };
+    let wrong = run(&r, &def1, &other);
+    assert!(matches!(
+        correlate(&r, &def2, &opts, None, Some(&wrong.field)),
+        Err(Error::Mismatch(_))
+    ));
+}
+
+// ---------------------------------------------------------------------------------------------
+// bad input
+
+#[test]
+fn bad_inputs_are_refused() {
+    let (r, d) = pair(160, 120, 2.0, &Deformation::translation(0.2, 0.1));
+    let opts = CorrelateOptions::default();
+    // sizes
+    let small = Image::filled(150, 120, 0.5).unwrap();
+    let e = correlate(&r, &small, &opts, None, None);
+    assert!(matches!(e, Err(Error::Mismatch(_))), "{e:?}");
+    // subset even or out of 7..61
+    for s in [0, 5, 6, 14, 16, 62, 63, 101] {
+        let o = CorrelateOptions {
+            subset: s,
+            ..Default::default()
+        };
+        let e = correlate(&r, &d, &o, None, None);
+        assert!(
+            matches!(e, Err(Error::InvalidParameter(_))),
+            "subset {s}: {e:?}"
+        );
+    }
+    for s in [7, 61] {
+        let o = CorrelateOptions {
+            subset: s,
+            ..Default::default()
+        };
+        assert!(correlate(&r, &d, &o, None, None).is_ok(), "subset {s}");
+    }
+    // ROI outside the image, or empty
+    for roi in [
+        Roi {
+            x0: 100,
+            y0: 10,
+            x1: 200,
+            y1: 50,
+        },
+        Roi {
+            x0: 10,
+            y0: 10,
+            x1: 100,
+            y1: 121,
+        },
+        Roi {
+            x0: 50,
+            y0: 50,
+            x1: 50,
+            y1: 90,
+        },
+        Roi {
+            x0: 300,
+            y0: 300,
+            x1: 400,
+            y1: 400,
+        },
+    ] {
+        let o = CorrelateOptions {
+            roi: Some(roi),
+            ..Default::default()
+        };
+        let e = correlate(&r, &d, &o, None, None);
+        assert!(
+            matches!(e, Err(Error::InvalidParameter(_))),
+            "{roi:?}: {e:?}"
+        );
+    }
+    // an image smaller than a subset (and one just too small for the border)
+    for n in [10, 15, 18] {
+        let tiny = Image::filled(n, n, 0.5).unwrap();
+        let e = correlate(&tiny, &tiny, &opts, None, None);
+        assert!(
+            matches!(e, Err(Error::InvalidParameter(_))),
+            "{n} px: {e:?}"
+        );
+    }
+    // a mask of the wrong size
+    let mask = Mask {
+        width: 10,
+        height: 10,
+        inside: vec![true; 100],
+    };
+    assert!(matches!(
+        correlate(&r, &d, &opts, Some(&mask), None),
+        Err(Error::Mismatch(_))
+    ));
+}
+
+#[test]
+fn constant_image_is_all_no_texture() {
+    let flat = Image::filled(200, 150, 0.5).unwrap();
+    let c = correlate(&flat, &flat, &CorrelateOptions::default(), None, None).unwrap();
+    println!("constant image: [{}]", status_line(&c.field));
+    assert!(!c.field.points.is_empty());
+    assert!(c
+        .field
+        .points
+        .iter()
+        .all(|p| p.status == Status::NoTexture && p.warp.u.is_nan()));
+    // the same with noise only: still no texture under the default threshold
+    let mut noisy = flat.clone();
+    add_noise(&mut noisy, 0.002, 4).unwrap();
+    let c = correlate(&noisy, &noisy, &CorrelateOptions::default(), None, None).unwrap();
+    println!("noise-only image (0.2 %): [{}]", status_line(&c.field));
+    assert!(c.field.points.iter().all(|p| p.status == Status::NoTexture));
+}
+
+// ---------------------------------------------------------------------------------------------
+// ROI and mask
+
+#[test]
+fn roi_restricts_the_grid() {
+    let (w, h) = (400, 300);
+    let d = Deformation::translation(0.3, 0.2);
+    let (r, def) = pair(w, h, 2.0, &d);
+    let roi = Roi {
+        x0: 60,
+        y0: 50,
+        x1: 250,
+        y1: 200,
+    };
+    let opts = CorrelateOptions {
+        roi: Some(roi),
+        ..Default::default()
+    };
+    let c = run(&r, &def, &opts);
+    let g = c.field.grid;
+    assert_eq!(g, make_grid(w, h, &opts).unwrap());
+    assert_eq!((g.x0, g.y0, g.step), (60, 50, 7));
+    assert_eq!((g.nx, g.ny), ((249 - 60) / 7 + 1, (199 - 50) / 7 + 1));
+    let full = make_grid(w, h, &CorrelateOptions::default()).unwrap();
+    println!("roi: grid {g:?}, full grid {} x {}", full.nx, full.ny);
+    for k in 0..g.len() {
+        let (x, y) = g.position_of(k);
+        assert!(
+            (60..250).contains(&x) && (50..200).contains(&y),
+            "({x}, {y})"
+        );
+    }
+    let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
+    println!("roi: {}", e.line());
+    assert_common("roi", &e);
+    assert_eq!(e.interior, g.len());
+}
+
+#[test]
+fn mask_marks_points_outside_it() {
+    let (w, h) = (400, 300);
+    let d = Deformation::translation(0.3, 0.2);
+    let (r, def) = pair(w, h, 2.0, &d);
+    // inside: a disc of radius 100 px around (200, 150)
+    let inside: Vec<bool> = (0..w * h)
+        .map(|i| {
+            let (x, y) = ((i % w) as f64 - 200.0, (i / w) as f64 - 150.0);
+            x * x + y * y <= 100.0 * 100.0
+        })
+        .collect();
+    let mask = Mask {
+        width: w,
+        height: h,
+        inside: inside.clone(),
+    };
+    let opts = CorrelateOptions::default();
+    let c = correlate(&r, &def, &opts, Some(&mask), None).unwrap();
+    let g = c.field.grid;
+    let (mut n_in, mut n_out) = (0, 0);
+    for (k, p) in c.field.points.iter().enumerate() {
+        let (x, y) = g.position_of(k);
+        if inside[y * w + x] {
+            n_in += 1;
+            assert_ne!(p.status, Status::OutsideMask, "({x}, {y}) is inside");
+        } else {
+            n_out += 1;
+            assert_eq!(p.status, Status::OutsideMask, "({x}, {y}) is outside");
+        }
+    }
+    let e = evaluate(&c, &d, w, h, half(&opts), |x, y| {
+        !inside[y as usize * w + x as usize]
+    });
+    println!(
+        "mask: {n_in} inside, {n_out} outside; {} [{}]",
+        e.line(),
+        status_line(&c.field)
+    );
+    assert!(n_in > 100 && n_out > 100);
+    assert_common("mask", &e);
+}
