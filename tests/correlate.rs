@@ -441,6 +441,8 @@ fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64) {
     let g = s.with.field.grid;
     let (mut over, mut over_valid, mut over_err, mut over_bad) = (0, 0, 0.0f64, 0);
     let mut depth = Vec::new();
+    // valid overlapping points (and those off by > 0.5 px) by reach into the patch (px)
+    let mut by_depth = [(0usize, 0usize); 16];
     let mut changed = 0.0f64;
     let mut clear_both = 0;
     let mut worst = 0.0f64;
@@ -460,12 +462,14 @@ fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64) {
                 over_err = over_err.max(err);
                 over_bad += usize::from(err > 0.5);
                 // how far the subset reaches into the patch (px)
-                depth.push(
-                    (x + hs - patch.0 + 1.0)
-                        .min(patch.2 - (x - hs))
-                        .min(y + hs - patch.1 + 1.0)
-                        .min(patch.3 - (y - hs)),
-                );
+                let reach = (x + hs - patch.0 + 1.0)
+                    .min(patch.2 - (x - hs))
+                    .min(y + hs - patch.1 + 1.0)
+                    .min(patch.3 - (y - hs));
+                depth.push(reach);
+                let b = (reach as usize).min(15);
+                by_depth[b].0 += 1;
+                by_depth[b].1 += usize::from(err > 0.5);
             }
         }
         let q = s.without.field.points[k];
@@ -491,6 +495,16 @@ fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64) {
         depth.first(),
         depth.last()
     );
+    let hist: Vec<String> = by_depth
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.0 > 0)
+        .map(|(d, n)| format!("{d} px: {}/{}", n.1, n.0))
+        .collect();
+    println!(
+        "{name}: valid overlapping points by reach, off by > 0.5 px / valid: {}",
+        hist.join(", ")
+    );
     println!("{name}: largest error of valid points not overlapping the other patch {worst:.3} px");
     assert_common(name, &e);
     assert!(
@@ -513,7 +527,7 @@ fn saturated_patch_is_rejected() {
 }
 
 #[test]
-#[ignore = "target not met: measured 108 of 1980 overlapping points valid, 53 off by > 0.5 px (up to 1.41 px)"]
+#[ignore = "target not met: measured 108 of 1980 overlapping points valid (subsets 7-8 px into the patch), 53 off by > 0.5 px (up to 1.41 px)"]
 fn textureless_patch_is_rejected() {
     let (over, valid, err) =
         check_patch("texture-less patch", patch_scene().flat, patch_scene().sat);
