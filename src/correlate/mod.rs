@@ -226,6 +226,9 @@ struct Ctx<'a> {
     grid: Grid,
     opts: &'a CorrelateOptions,
     stop: Stopping,
+    /// FFT seed window: the option, shrunk to fit the frame (largest power of two <= its
+    /// smaller side, at least 16).
+    seed_window: usize,
 }
 
 /// Per-thread solver with timing.
@@ -264,9 +267,7 @@ impl Worker {
     fn seed(&mut self, ctx: &Ctx, k: usize) -> Option<Point> {
         let t = Instant::now();
         self.seeds += 1;
-        let fft = self
-            .fft
-            .get_or_insert_with(|| FftCc::new(ctx.opts.seed_window));
+        let fft = self.fft.get_or_insert_with(|| FftCc::new(ctx.seed_window));
         let (cx, cy) = ctx.grid.position_of(k);
         let shift = fft.estimate(ctx.reference, ctx.deformed, cx, cy);
         self.guess_s += t.elapsed().as_secs_f64();
@@ -524,6 +525,11 @@ pub fn correlate(
             tolerance: opts.tolerance,
             max_iterations: opts.max_iterations,
             min_zncc: opts.min_zncc,
+        },
+        seed_window: {
+            let side = w.min(h);
+            let fit = 1usize << (usize::BITS - 1 - side.leading_zeros());
+            opts.seed_window.min(fit).max(16)
         },
     };
     let n = grid.len();
