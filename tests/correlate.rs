@@ -756,7 +756,8 @@ fn bad_inputs_are_refused() {
             subset: s,
             ..Default::default()
         };
-        assert!(correlate(&r, &d, &o, None, None).is_ok(), "subset {s}");
+        let c = correlate(&r, &d, &o, None, None).unwrap();
+        assert!(c.field.valid_count() > 0, "subset {s}: nothing valid");
     }
     // ROI outside the image, or empty
     for roi in [
@@ -914,4 +915,59 @@ fn mask_marks_points_outside_it() {
     );
     assert!(n_in > 100 && n_out > 100);
     assert_common("mask", &e);
+}
+
+#[test]
+fn smallest_images_and_extreme_settings_are_measured() {
+    // the smallest image a subset fits in (subset + 2 x border), and a few near it, with
+    // extreme subset, step and seed-window settings
+    for (n, subset, step, window) in [
+        (19, 15, 7, 128),
+        (20, 15, 1, 16),
+        (24, 7, 1, 1024),
+        (65, 61, 1, 16),
+        (70, 61, 1000, 128),
+        (40, 31, 3, 64),
+    ] {
+        let d = Deformation::translation(0.3, 0.2);
+        let (r, def) = pair(n, n + 3, 2.0, &d);
+        let opts = CorrelateOptions {
+            subset,
+            step,
+            seed_window: window,
+            ..Default::default()
+        };
+        let c = correlate(&r, &def, &opts, None, None).unwrap();
+        let e = evaluate(&c, &d, n, n + 3, half(&opts), |_, _| false);
+        println!(
+            "{n} x {} px, subset {subset}, step {step}, window {window}: {} [{}]",
+            n + 3,
+            e.line(),
+            status_line(&c.field)
+        );
+        assert!(!c.field.points.is_empty());
+        assert_eq!(c.field.valid_count(), c.field.points.len());
+        assert!(e.max_err <= 0.5);
+    }
+}
+
+/// An image smaller than the default FFT seed window (128 px) is still measured.
+#[test]
+fn image_smaller_than_the_seed_window_is_measured() {
+    for (w, h) in [(120, 100), (300, 90), (40, 43)] {
+        let d = Deformation::translation(0.3, 0.2);
+        let (r, def) = pair(w, h, 2.0, &d);
+        let opts = CorrelateOptions {
+            step: 3,
+            ..Default::default()
+        };
+        let c = run(&r, &def, &opts);
+        let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
+        println!(
+            "{w} x {h} px, default seed window: {} [{}]",
+            e.line(),
+            status_line(&c.field)
+        );
+        assert_common(&format!("{w} x {h}"), &e);
+    }
 }
