@@ -110,10 +110,18 @@ fn oht_cfrp_agrees_with_opencorr() {
     let frac = within as f64 / n as f64;
     let (mu, mv) = (percentile(&mut du, 0.5), percentile(&mut dv, 0.5));
     let (pu, pv) = (percentile(&mut du, 0.95), percentile(&mut dv, 0.95));
+    let statuses: Vec<String> = c
+        .field
+        .status_counts()
+        .iter()
+        .filter(|(_, k)| *k > 0)
+        .map(|(s, k)| format!("{}:{k}", s.name()))
+        .collect();
     println!(
-        "real: {} points, ours valid {}, reference ZNCC >= 0.9: {}; compared {n}",
+        "real: {} points, ours valid {} [{}], reference ZNCC >= 0.9: {}; compared {n}",
         reference.len(),
         c.field.valid_count(),
+        statuses.join(" "),
         reference.len() - low_ref
     );
     println!("real: |du| median {mu:.4} p95 {pu:.4}; |dv| median {mv:.4} p95 {pv:.4} px");
