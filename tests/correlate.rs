@@ -325,7 +325,7 @@ fn affine_case(what: &str, d: Deformation, w: usize, h: usize) -> Eval {
         "{what}: {} rms {:.5} px, seeds {} [{}]",
         e.line(),
         e.rms(),
-        c.seeds_tried,
+        c.stats.seeds_tried,
         status_line(&c.field)
     );
     assert_common(what, &e);
@@ -586,8 +586,8 @@ fn field_is_identical_with_1_and_2_threads() {
         a.field.grid.nx,
         a.field.grid.ny,
         status_line(&a.field),
-        a.seeds_tried,
-        b.seeds_tried
+        a.stats.seeds_tried,
+        b.stats.seeds_tried
     );
     assert!(a.field.grid.nx > opts.tile && a.field.grid.ny > opts.tile);
     assert!(a.field.valid_count() > 0 && a.field.valid_count() < a.field.points.len());
@@ -703,17 +703,17 @@ fn initial_field_is_used() {
         "initial: without {} rms {:.5} seeds {}; with {} rms {:.5} seeds {}",
         e_fresh.line(),
         e_fresh.rms(),
-        fresh.seeds_tried,
+        fresh.stats.seeds_tried,
         e.line(),
         e.rms(),
-        seeded.seeds_tried
+        seeded.stats.seeds_tried
     );
     assert_common("with initial field", &e);
     assert!(e.rms() <= 0.01, "rms {:.5} px", e.rms());
     assert!(e.rms() <= e_fresh.rms() + 0.002);
-    assert!(fresh.seeds_tried > 0);
+    assert!(fresh.stats.seeds_tried > 0);
     assert_eq!(
-        seeded.seeds_tried, 0,
+        seeded.stats.seeds_tried, 0,
         "the initial field should replace FFT seeds"
     );
     // a field on another grid is refused
