@@ -313,7 +313,10 @@ impl Worker {
     }
 }
 
-/// Pre-check of point k before solving: mask, reference saturation, texture.
+/// Pre-check of point k before solving: mask, reference saturation, texture. Texture needs
+/// `min(Σ f_x², Σ f_y²)/N` above the threshold over the subset *and* a mean `f_x² + f_y²`
+/// above it in each quadrant, so a subset half on a plain region (whose edge does not move with
+/// the speckle) is not solved.
 fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> Option<Status> {
     let (cx, cy) = ctx.grid.position_of(k);
     if let Some(m) = mask {
@@ -324,6 +327,8 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> Option<Status> {
     let h = ctx.opts.subset / 2;
     let w = ctx.refs.width;
     let (mut ex, mut ey) = (0.0f64, 0.0f64);
+    // gradient energy per quadrant (the centre row and column belong to none)
+    let mut quad = [0.0f64; 4];
     for y in cy - h..=cy + h {
         let o = y * w;
         for x in cx - h..=cx + h {
@@ -331,12 +336,19 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> Option<Status> {
                 return Some(Status::Saturated);
             }
             let (a, b) = (f64::from(ctx.refs.fx[o + x]), f64::from(ctx.refs.fy[o + x]));
-            ex += a * a;
-            ey += b * b;
+            let (a2, b2) = (a * a, b * b);
+            ex += a2;
+            ey += b2;
+            let e = a2 + b2;
+            if x != cx && y != cy {
+                quad[usize::from(x > cx) + 2 * usize::from(y > cy)] += e;
+            }
         }
     }
     let n = (ctx.opts.subset * ctx.opts.subset) as f64;
-    (ex.min(ey) / n < ctx.opts.min_texture).then_some(Status::NoTexture)
+    let nq = (h * h) as f64;
+    let plain_quadrant = quad.iter().any(|&q| q / nq < ctx.opts.min_texture);
+    (ex.min(ey) / n < ctx.opts.min_texture || plain_quadrant).then_some(Status::NoTexture)
 }
 
 /// Priority-queue entry: higher ZNCC first, then lower index (deterministic).
@@ -650,10 +662,12 @@ pub fn correlate(
             break;
         }
     }
-    // deformed-subset saturation
+    // deformed-subset saturation, and local agreement of unevenly textured subsets
     points.par_iter_mut().enumerate().for_each(|(k, p)| {
         if p.is_ok() && deformed_saturated(&ctx, k, &p.warp) {
             *p = Point::invalid(Status::Saturated);
+        } else if p.is_ok() && !quadrants_agree(&ctx, k, &p.warp) {
+            *p = Point::invalid(Status::LowCorrelation);
         }
     });
     timings.solve_s = t1.elapsed().as_secs_f64();
@@ -697,7 +711,8 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverSt
                     return (p, false, [0, 0], 0.0);
                 }
                 let (i, j) = ((k % grid.nx) as i64, (k / grid.nx) as i64);
-                let mut preds: Vec<(Warp, f64)> = Vec::with_capacity(8);
+                // ok 8-neighbours and their offsets (px) from this point
+                let mut nbs: Vec<(Warp, f64, f64)> = Vec::with_capacity(8);
                 for dj in -1..=1i64 {
                     for di in -1..=1i64 {
                         let (a, b) = (i + di, j + dj);
@@ -711,16 +726,35 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverSt
                         }
                         let q = points[b as usize * grid.nx + a as usize];
                         if q.is_ok() {
-                            preds.push((
-                                q.warp.shifted(-di as f64 * step, -dj as f64 * step),
-                                q.zncc,
-                            ));
+                            nbs.push((q.warp, di as f64 * step, dj as f64 * step));
                         }
                     }
                 }
-                if preds.len() < 2 {
+                if nbs.is_empty() {
                     return (p, false, [0, 0], 0.0);
                 }
+                // predictions extrapolate each neighbour with the neighbours' median gradient
+                // (robust to one neighbour's gradient being wrong)
+                let mg = |f: fn(&Warp) -> f64| {
+                    median(&mut nbs.iter().map(|n| f(&n.0)).collect::<Vec<_>>())
+                };
+                let (gux, guy, gvx, gvy) = (mg(|w| w.ux), mg(|w| w.uy), mg(|w| w.vx), mg(|w| w.vy));
+                let preds: Vec<(Warp, f64)> = nbs
+                    .iter()
+                    .map(|(w, ox, oy)| {
+                        (
+                            Warp {
+                                u: w.u - gux * ox - guy * oy,
+                                v: w.v - gvx * ox - gvy * oy,
+                                ux: gux,
+                                uy: guy,
+                                vx: gvx,
+                                vy: gvy,
+                            },
+                            0.0,
+                        )
+                    })
+                    .collect();
                 let mu = median(&mut preds.iter().map(|(w, _)| w.u).collect::<Vec<_>>());
                 let mv = median(&mut preds.iter().map(|(w, _)| w.v).collect::<Vec<_>>());
                 let agrees = |w: &Warp| (w.u - mu).abs() <= tol && (w.v - mv).abs() <= tol;
@@ -759,6 +793,68 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverSt
         ..Default::default()
     };
     (results.into_iter().map(|r| r.0).collect(), changed, stats)
+}
+
+/// Quadrant energy ratio below which a solved subset's quadrants are checked one by one.
+const QUADRANT_RATIO: f64 = 0.25;
+
+/// Quadrant check of a solved point. A subset whose quadrants differ strongly in texture (one
+/// holds less than a quarter of another's gradient energy: e.g. it straddles the edge of a plain
+/// region) can match a compromise of two motions with a high overall ZNCC. For such subsets the
+/// ZNCC of each quadrant (centre row and column excluded) at the solved warp must also reach
+/// the threshold.
+fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
+    let (cx, cy) = ctx.grid.position_of(k);
+    let h = (ctx.opts.subset / 2) as i64;
+    let w = ctx.refs.width;
+    let mut energy = [0.0f64; 4];
+    let quadrant = |dx: i64, dy: i64| usize::from(dx > 0) + 2 * usize::from(dy > 0);
+    for dy in -h..=h {
+        for dx in -h..=h {
+            if dx == 0 || dy == 0 {
+                continue;
+            }
+            let o = (cy as i64 + dy) as usize * w + (cx as i64 + dx) as usize;
+            let (a, b) = (f64::from(ctx.refs.fx[o]), f64::from(ctx.refs.fy[o]));
+            energy[quadrant(dx, dy)] += a * a + b * b;
+        }
+    }
+    let (lo, hi) = energy
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(l, u), &e| (l.min(e), u.max(e)));
+    if lo >= QUADRANT_RATIO * hi {
+        return true;
+    }
+    // per-quadrant sums of f, f², g, g², f g
+    let mut acc = [[0.0f64; 5]; 4];
+    for dy in -h..=h {
+        for dx in -h..=h {
+            if dx == 0 || dy == 0 {
+                continue;
+            }
+            let (fdx, fdy) = (dx as f64, dy as f64);
+            let x = cx as f64 + p.u + (1.0 + p.ux) * fdx + p.uy * fdy;
+            let y = cy as f64 + p.v + p.vx * fdx + (1.0 + p.vy) * fdy;
+            let Some(g) = ctx.spline.value(x, y) else {
+                return false;
+            };
+            let o = (cy as i64 + dy) as usize * w + (cx as i64 + dx) as usize;
+            let f = f64::from(ctx.refs.f[o]);
+            let a = &mut acc[quadrant(dx, dy)];
+            a[0] += f;
+            a[1] += f * f;
+            a[2] += g;
+            a[3] += g * g;
+            a[4] += f * g;
+        }
+    }
+    let n = (h * h) as f64;
+    acc.iter().all(|a| {
+        let vf = a[1] - a[0] * a[0] / n;
+        let vg = a[3] - a[2] * a[2] / n;
+        let cov = a[4] - a[0] * a[2] / n;
+        vf > 0.0 && vg > 0.0 && cov / (vf * vg).sqrt() >= ctx.opts.min_zncc
+    })
 }
 
 /// True when the bounding box of the warped subset touches a saturated deformed pixel.
