@@ -52,12 +52,34 @@ fn compose_inverse(p: &Warp, d: &[f64; 6]) -> Option<Warp> {
 /// Runs IC-GN for the loaded subset from the initial warp `p0`.
 pub fn solve(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     match g.kernel() {
-        // SAFETY: `run` evaluates only inside the checked corners, on a cubic spline.
-        Kernel::CubicBSpline => run(s, g, p0, stop, |x, y| unsafe { g.cubic_unchecked(x, y) }),
+        Kernel::CubicBSpline => {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked above).
+                return unsafe { solve_cubic_avx2(s, g, p0, stop) };
+            }
+            solve_cubic(s, g, p0, stop)
+        }
         Kernel::QuinticBSpline => run(s, g, p0, stop, |x, y| {
             g.eval_taps::<6>(x, y, 2, quintic_weights)
         }),
     }
+}
+
+/// The cubic path, compiled for the baseline target.
+fn solve_cubic(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+    // SAFETY: `run` evaluates only inside the checked corners, on a cubic spline.
+    run(s, g, p0, stop, |x, y| unsafe { g.cubic_unchecked(x, y) })
+}
+
+/// The same code compiled with AVX2 enabled (wider registers, three-operand forms). No fused
+/// multiply-add is introduced (Rust does not contract `a * b + c`), so both paths compute
+/// bit-identical results.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn solve_cubic_avx2(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+    // SAFETY: `run` evaluates only inside the checked corners, on a cubic spline.
+    run(s, g, p0, stop, |x, y| unsafe { g.cubic_unchecked(x, y) })
 }
 
 #[inline(always)]
@@ -178,5 +200,66 @@ fn fail(status: Status, it: u32) -> Point {
     Point {
         iterations: it,
         ..Point::invalid(status)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::correlate::subset::{Reference, Subset};
+    use crate::interp::BSpline;
+    use crate::synth::{Deformation, SpeckleCase};
+
+    #[test]
+    fn vector_and_baseline_paths_agree_bit_for_bit() {
+        let case = SpeckleCase::new(
+            120,
+            100,
+            Deformation::affine(
+                [0.37, -0.61],
+                [[0.01, -0.004], [0.006, -0.008]],
+                [60.0, 50.0],
+            ),
+        );
+        let (r, d) = case.render().unwrap();
+        let rs = BSpline::new(&r, Kernel::CubicBSpline);
+        let (fx, fy) = rs.gradients_at_pixels();
+        let ds = BSpline::new(&d, Kernel::CubicBSpline);
+        let refs = Reference {
+            width: 120,
+            height: 100,
+            f: r.data(),
+            fx: &fx,
+            fy: &fy,
+        };
+        let stop = Stopping {
+            tolerance: 1e-4,
+            max_iterations: 60,
+            min_zncc: 0.9,
+        };
+        let mut s = Subset::new(7);
+        let mut checked = 0;
+        for cy in (20..80).step_by(9) {
+            for cx in (20..100).step_by(11) {
+                s.load(&refs, cx, cy, 1e-4).unwrap();
+                let a = solve_cubic(&s, &ds, Warp::ZERO, &stop);
+                let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
+                assert!(
+                    a.is_ok() && (a.warp.u - u).abs() < 0.01 && (a.warp.v - v).abs() < 0.01,
+                    "{a:?} vs ({u}, {v})"
+                );
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: AVX2 is available.
+                    let b = unsafe { solve_cubic_avx2(&s, &ds, Warp::ZERO, &stop) };
+                    assert_eq!(a.warp.u.to_bits(), b.warp.u.to_bits());
+                    assert_eq!(a.warp.vy.to_bits(), b.warp.vy.to_bits());
+                    assert_eq!(a.zncc.to_bits(), b.zncc.to_bits());
+                    assert_eq!(a.iterations, b.iterations);
+                    checked += 1;
+                }
+            }
+        }
+        eprintln!("{checked} subsets compared bit for bit");
     }
 }
