@@ -155,6 +155,70 @@ fn prefilter_line(line: &mut [f64], poles: &[f64]) {
     }
 }
 
+/// [`prefilter_line`] applied to every column of a row-major `sw x h` block at once.
+fn prefilter_columns(block: &mut [f64], sw: usize, h: usize, poles: &[f64]) {
+    if h < 2 {
+        return;
+    }
+    let horizon = poles
+        .iter()
+        .map(|&z| ((1e-12f64).ln() / z.abs().ln()).ceil() as usize)
+        .max()
+        .unwrap_or(h);
+    if horizon >= h {
+        // short columns: the exact per-line filter
+        let mut line = vec![0.0; h];
+        for x in 0..sw {
+            for y in 0..h {
+                line[y] = block[y * sw + x];
+            }
+            prefilter_line(&mut line, poles);
+            for y in 0..h {
+                block[y * sw + x] = line[y];
+            }
+        }
+        return;
+    }
+    let gain: f64 = poles.iter().map(|&z| (1.0 - z) * (1.0 - 1.0 / z)).product();
+    for v in block.iter_mut() {
+        *v *= gain;
+    }
+    let mut init = vec![0.0; sw];
+    for &z in poles {
+        let hz = ((1e-12f64).ln() / z.abs().ln()).ceil() as usize;
+        // causal initialisation (truncated sum, as in causal_init)
+        init.copy_from_slice(&block[..sw]);
+        let mut zn = z;
+        for k in 1..hz {
+            let row = &block[k * sw..(k + 1) * sw];
+            for (a, b) in init.iter_mut().zip(row) {
+                *a += zn * b;
+            }
+            zn *= z;
+        }
+        block[..sw].copy_from_slice(&init);
+        for y in 1..h {
+            let (prev, cur) = block[(y - 1) * sw..(y + 1) * sw].split_at_mut(sw);
+            for (c, p) in cur.iter_mut().zip(prev.iter()) {
+                *c += z * p;
+            }
+        }
+        let k = z / (z * z - 1.0);
+        {
+            let (prev, last) = block[(h - 2) * sw..h * sw].split_at_mut(sw);
+            for (l, p) in last.iter_mut().zip(prev.iter()) {
+                *l = k * (*l + z * p);
+            }
+        }
+        for y in (0..h - 1).rev() {
+            let (cur, next) = block[y * sw..(y + 2) * sw].split_at_mut(sw);
+            for (c, n) in cur.iter_mut().zip(next.iter()) {
+                *c = z * (n - *c);
+            }
+        }
+    }
+}
+
 /// Initial causal coefficient for mirror-symmetric extension.
 fn causal_init(s: &[f64], z: f64) -> f64 {
     let n = s.len();
@@ -205,31 +269,26 @@ impl BSpline {
         let mut tmp: Vec<f64> = img.data().iter().map(|&v| f64::from(v)).collect();
         tmp.par_chunks_mut(w)
             .for_each(|row| prefilter_line(row, poles));
-        // columns, in strips of 16 columns (each strip gathered into lines)
-        const STRIP: usize = 16;
+        // columns: strips of columns copied into contiguous blocks, filtered with whole-row
+        // operations (the recursion runs down the rows, every column of the strip at once)
+        const STRIP: usize = 64;
         let strips: Vec<(usize, Vec<f64>)> = (0..w.div_ceil(STRIP))
             .into_par_iter()
-            .map(|s| {
-                let x0 = s * STRIP;
-                let x1 = (x0 + STRIP).min(w);
-                let mut out = vec![0.0; (x1 - x0) * h];
-                let mut line = vec![0.0; h];
-                for (ci, x) in (x0..x1).enumerate() {
-                    for y in 0..h {
-                        line[y] = tmp[y * w + x];
-                    }
-                    prefilter_line(&mut line, poles);
-                    out[ci * h..(ci + 1) * h].copy_from_slice(&line);
+            .map(|si| {
+                let x0 = si * STRIP;
+                let sw = (x0 + STRIP).min(w) - x0;
+                let mut block = vec![0.0; sw * h];
+                for y in 0..h {
+                    block[y * sw..(y + 1) * sw].copy_from_slice(&tmp[y * w + x0..y * w + x0 + sw]);
                 }
-                (x0, out)
+                prefilter_columns(&mut block, sw, h, poles);
+                (x0, block)
             })
             .collect();
-        for (x0, out) in &strips {
-            let nc = out.len() / h;
-            for ci in 0..nc {
-                for y in 0..h {
-                    tmp[y * w + x0 + ci] = out[ci * h + y];
-                }
+        for (x0, block) in &strips {
+            let sw = block.len() / h;
+            for y in 0..h {
+                tmp[y * w + x0..y * w + x0 + sw].copy_from_slice(&block[y * sw..(y + 1) * sw]);
             }
         }
         let stride = w + 2 * MARGIN;
@@ -240,9 +299,13 @@ impl BSpline {
             .enumerate()
             .for_each(|(r, row)| {
                 let y = mirror(r as isize - MARGIN as isize, h);
-                for (c, v) in row.iter_mut().enumerate() {
-                    let x = mirror(c as isize - MARGIN as isize, w);
-                    *v = tmp[y * w + x] as f32;
+                let src = &tmp[y * w..(y + 1) * w];
+                for (v, &c) in row[MARGIN..MARGIN + w].iter_mut().zip(src) {
+                    *v = c as f32;
+                }
+                for m in 0..MARGIN {
+                    row[m] = src[mirror(m as isize - MARGIN as isize, w)] as f32;
+                    row[MARGIN + w + m] = src[mirror((w + m) as isize, w)] as f32;
                 }
             });
         BSpline {
