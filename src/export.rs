@@ -291,32 +291,56 @@ pub struct Outputs<'a> {
 /// All requested outputs as (file name, bytes): `field.csv`, the NPY arrays, `field.vtk` and
 /// `exx.png`, `eyy.png`, `exy.png` (PNG needs the strain and the reference image).
 pub fn render_outputs(o: &Outputs) -> Result<Vec<(String, Vec<u8>)>> {
-    let mut out = Vec::new();
-    for f in o.formats {
-        match f {
-            Format::Csv => out.push((
-                "field.csv".to_string(),
-                field_csv(o.field, o.strain.map(|s| s.values.as_slice())).into_bytes(),
-            )),
-            Format::Npy => out.extend(npy_files(o.field, o.strain)),
-            Format::Vtk => out.push((
-                "field.vtk".to_string(),
-                vtk_structured_grid(o.field, o.strain),
-            )),
-            Format::Png => {
-                let (Some(s), Some(img)) = (o.strain, o.reference) else {
-                    return Err(Error::param(
-                        "PNG strain maps need the strain and the reference image",
-                    ));
-                };
-                for c in StrainComponent::ALL {
-                    out.push((
+    use rayon::prelude::*;
+    if o.formats.contains(&Format::Png) && (o.strain.is_none() || o.reference.is_none()) {
+        return Err(Error::param(
+            "PNG strain maps need the strain and the reference image",
+        ));
+    }
+    // one job per file, run in parallel; the output order follows `formats`
+    #[derive(Clone, Copy)]
+    enum Job {
+        Csv,
+        Npy,
+        Vtk,
+        Png(StrainComponent),
+    }
+    let jobs: Vec<Job> = o
+        .formats
+        .iter()
+        .flat_map(|f| match f {
+            Format::Csv => vec![Job::Csv],
+            Format::Npy => vec![Job::Npy],
+            Format::Vtk => vec![Job::Vtk],
+            Format::Png => StrainComponent::ALL.iter().map(|&c| Job::Png(c)).collect(),
+        })
+        .collect();
+    let parts: Vec<Result<Vec<(String, Vec<u8>)>>> = jobs
+        .par_iter()
+        .map(|job| -> Result<Vec<(String, Vec<u8>)>> {
+            Ok(match *job {
+                Job::Csv => vec![(
+                    "field.csv".to_string(),
+                    field_csv(o.field, o.strain.map(|s| s.values.as_slice())).into_bytes(),
+                )],
+                Job::Npy => npy_files(o.field, o.strain),
+                Job::Vtk => vec![(
+                    "field.vtk".to_string(),
+                    vtk_structured_grid(o.field, o.strain),
+                )],
+                Job::Png(c) => match (o.strain, o.reference) {
+                    (Some(s), Some(img)) => vec![(
                         format!("{}.png", c.name()),
                         strain_map_png(img, s, c, o.px_per_mm)?,
-                    ));
-                }
-            }
-        }
+                    )],
+                    _ => Vec::new(),
+                },
+            })
+        })
+        .collect();
+    let mut out = Vec::new();
+    for p in parts {
+        out.extend(p?);
     }
     Ok(out)
 }

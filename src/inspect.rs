@@ -8,6 +8,7 @@
 //! guessed to be a side view; one that is mostly textured, a speckle front view.
 
 use crate::image::Image;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Mean squared gradient (full scale² / px²) below which a subset is too plain to correlate.
@@ -80,17 +81,23 @@ pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
     let tile = tile.max(3);
     let (w, h) = (img.width(), img.height());
     let (tx, ty) = (w / tile, h / tile);
-    let mut total = 0.0;
-    let mut low = 0usize;
-    for j in 0..ty {
-        for i in 0..tx {
-            let (sx, sy) = gradient_energy(img, i * tile, j * tile, tile);
-            total += sx + sy;
-            if sx.min(sy) / ((tile * tile) as f64) < LOW_TEXTURE_MSG {
-                low += 1;
+    // tile rows in parallel; per-row sums combined in row order (thread-count independent)
+    let rows: Vec<(f64, usize)> = (0..ty)
+        .into_par_iter()
+        .map(|j| {
+            let (mut total, mut low) = (0.0, 0usize);
+            for i in 0..tx {
+                let (sx, sy) = gradient_energy(img, i * tile, j * tile, tile);
+                total += sx + sy;
+                if sx.min(sy) / ((tile * tile) as f64) < LOW_TEXTURE_MSG {
+                    low += 1;
+                }
             }
-        }
-    }
+            (total, low)
+        })
+        .collect();
+    let total: f64 = rows.iter().map(|r| r.0).sum();
+    let low: usize = rows.iter().map(|r| r.1).sum();
     let tiles = tx * ty;
     let covered = (tiles * tile * tile) as f64;
     let low_fraction = if tiles > 0 {
