@@ -288,9 +288,13 @@ pub struct Outputs<'a> {
     pub formats: &'a [Format],
 }
 
+/// Named output files as bytes.
+pub type Files = Vec<(String, Vec<u8>)>;
+
 /// All requested outputs as (file name, bytes): `field.csv`, the NPY arrays, `field.vtk` and
-/// `exx.png`, `eyy.png`, `exy.png` (PNG needs the strain and the reference image).
-pub fn render_outputs(o: &Outputs) -> Result<Vec<(String, Vec<u8>)>> {
+/// `exx.png`, `eyy.png`, `exy.png` (PNG needs the strain and the reference image), each file
+/// rendered as its own parallel job.
+pub fn render_outputs(o: &Outputs) -> Result<Files> {
     use rayon::prelude::*;
     if o.formats.contains(&Format::Png) && (o.strain.is_none() || o.reference.is_none()) {
         return Err(Error::param(
@@ -315,9 +319,9 @@ pub fn render_outputs(o: &Outputs) -> Result<Vec<(String, Vec<u8>)>> {
             Format::Png => StrainComponent::ALL.iter().map(|&c| Job::Png(c)).collect(),
         })
         .collect();
-    let parts: Vec<Result<Vec<(String, Vec<u8>)>>> = jobs
+    let parts: Vec<Result<Files>> = jobs
         .par_iter()
-        .map(|job| -> Result<Vec<(String, Vec<u8>)>> {
+        .map(|job| -> Result<Files> {
             Ok(match *job {
                 Job::Csv => vec![(
                     "field.csv".to_string(),
