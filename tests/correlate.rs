@@ -527,7 +527,7 @@ fn saturated_patch_is_rejected() {
 }
 
 #[test]
-#[ignore = "target not met: measured 56 of 1980 overlapping points valid, 22 off by > 0.5 px (up to 0.77 px); all have the subset centre one row/column outside the patch, so 7 px of the subset lie on it"]
+#[ignore = "target not met: measured 37 of 1980 overlapping points valid, 22 off by > 0.5 px (up to 0.77 px); all have the subset centre one row or column outside the patch, so 7 px of the subset lie on it"]
 fn textureless_patch_is_rejected() {
     let (over, valid, err) =
         check_patch("texture-less patch", patch_scene().flat, patch_scene().sat);

@@ -313,10 +313,8 @@ impl Worker {
     }
 }
 
-/// Pre-check of point k before solving: mask, reference saturation, texture. Texture needs
-/// `min(Σ f_x², Σ f_y²)/N` above the threshold over the subset *and* a mean `f_x² + f_y²`
-/// above it in each quadrant, so a subset half on a plain region (whose edge does not move with
-/// the speckle) is not solved.
+/// Pre-check of point k before solving: mask, reference saturation, texture
+/// (`min(Σ f_x², Σ f_y²)/N` above the threshold; plain or one-directional subsets fail).
 fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> Option<Status> {
     let (cx, cy) = ctx.grid.position_of(k);
     if let Some(m) = mask {
@@ -327,8 +325,6 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> Option<Status> {
     let h = ctx.opts.subset / 2;
     let w = ctx.refs.width;
     let (mut ex, mut ey) = (0.0f64, 0.0f64);
-    // gradient energy per quadrant (the centre row and column belong to none)
-    let mut quad = [0.0f64; 4];
     for y in cy - h..=cy + h {
         let o = y * w;
         for x in cx - h..=cx + h {
@@ -336,19 +332,12 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> Option<Status> {
                 return Some(Status::Saturated);
             }
             let (a, b) = (f64::from(ctx.refs.fx[o + x]), f64::from(ctx.refs.fy[o + x]));
-            let (a2, b2) = (a * a, b * b);
-            ex += a2;
-            ey += b2;
-            let e = a2 + b2;
-            if x != cx && y != cy {
-                quad[usize::from(x > cx) + 2 * usize::from(y > cy)] += e;
-            }
+            ex += a * a;
+            ey += b * b;
         }
     }
     let n = (ctx.opts.subset * ctx.opts.subset) as f64;
-    let nq = (h * h) as f64;
-    let plain_quadrant = quad.iter().any(|&q| q / nq < ctx.opts.min_texture);
-    (ex.min(ey) / n < ctx.opts.min_texture || plain_quadrant).then_some(Status::NoTexture)
+    (ex.min(ey) / n < ctx.opts.min_texture).then_some(Status::NoTexture)
 }
 
 /// Priority-queue entry: higher ZNCC first, then lower index (deterministic).
