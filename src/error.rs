@@ -33,6 +33,16 @@ pub enum Error {
     /// A text input (e.g. field.csv) is malformed; `line` is 1-based.
     #[error("line {line}: {reason}")]
     Parse { line: usize, reason: String },
+    /// The capture manifest (`capture.toml`) is malformed; `line` is 1-based (0 = not located).
+    #[error("capture.toml line {line}, key `{key}`: {reason}")]
+    Manifest {
+        line: usize,
+        key: String,
+        reason: String,
+    },
+    /// The capture folder cannot be processed as a whole (no frames, no reference, ...).
+    #[error("{0}")]
+    Capture(String),
     /// Encoding an output failed.
     #[error("cannot encode {what}: {reason}")]
     Encode { what: String, reason: String },

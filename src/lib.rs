@@ -9,7 +9,11 @@
 // `!(x > t)` is used on purpose: it is true for NaN, which must fail every such check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod capture;
+pub mod compare;
 pub mod correlate;
+pub mod demo;
+
 pub mod curvature;
 pub mod error;
 pub mod export;
@@ -21,7 +25,11 @@ pub mod inspect;
 pub mod interp;
 pub mod io;
 pub mod kinematics;
+pub mod model;
+pub mod pipeline;
+
 pub mod profile;
+pub mod report;
 pub mod rng;
 pub mod smooth;
 pub mod strain;

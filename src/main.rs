@@ -51,6 +51,29 @@ enum Command {
     Strain(StrainCmdArgs),
     /// Sample a field component along a line (CSV distance_px,value on stdout).
     Profile(ProfileArgs),
+    /// Process a capture folder: DIC on front frames, curvature on side frames, model fit,
+    /// FE comparison, summary.json and report.html.
+    Process(ProcessArgs),
+    /// Synthesise a realistic capture with known truth into DIR, then process it.
+    Demo {
+        /// Where to write the capture (the results go to DIR/out).
+        #[arg(default_value = "dicurve-demo")]
+        dir: PathBuf,
+        /// A 400 x 300 px capture (quick).
+        #[arg(long)]
+        small: bool,
+        /// Only synthesise, do not process.
+        #[arg(long)]
+        no_process: bool,
+        #[command(flatten)]
+        progress: ProgressArgs,
+    },
+    /// Join the outputs of `process --shard` runs into one summary and report.
+    Merge {
+        /// Shard output folders; the first receives the merged results.
+        #[arg(required = true)]
+        outputs: Vec<PathBuf>,
+    },
     /// Measure chord, dome height and curvature of the strip in side views; writes CSV.
     Curvature {
         /// Side-view frames.
@@ -72,6 +95,54 @@ enum Command {
         #[arg(long)]
         overlay: Option<PathBuf>,
     },
+}
+
+#[derive(clap::Args)]
+struct ProgressArgs {
+    /// No progress on stderr.
+    #[arg(long)]
+    quiet: bool,
+    /// Progress as one JSON object per line on stderr.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+struct ProcessArgs {
+    /// The capture folder.
+    dir: PathBuf,
+    /// Output folder (default DIR/out).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Recompute every frame, even when its outputs are up to date.
+    #[arg(long)]
+    force: bool,
+    /// Process only share K of N (1-based), e.g. 2/8; join with `dicurve merge`.
+    #[arg(long, value_parser = parse_shard)]
+    shard: Option<(usize, usize)>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    #[command(flatten)]
+    progress: ProgressArgs,
+}
+
+fn parse_shard(s: &str) -> std::result::Result<(usize, usize), String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("'{s}': expected K/N, e.g. 1/4"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': K is not a number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': N is not a number"))?;
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("'{s}': expected 1 <= K <= N"));
+    }
+    Ok((k, n))
 }
 
 #[derive(clap::Args)]
@@ -308,6 +379,14 @@ fn main() -> ExitCode {
         Command::Correlate(args) => with_threads(args.threads, || cmd_correlate(&args)),
         Command::Strain(args) => cmd_strain(&args),
         Command::Profile(args) => cmd_profile(&args),
+        Command::Process(args) => with_threads(args.threads, || cmd_process(&args)),
+        Command::Demo {
+            dir,
+            small,
+            no_process,
+            progress,
+        } => cmd_demo(&dir, small, no_process, &progress),
+        Command::Merge { outputs } => cmd_merge(&outputs),
         Command::Curvature {
             images,
             px_per_mm,
@@ -332,6 +411,136 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn progress_printer(p: &ProgressArgs) -> impl FnMut(&dicurve::pipeline::Progress) + '_ {
+    move |e| {
+        if p.quiet {
+            return;
+        }
+        if p.json {
+            if let Ok(s) = serde_json::to_string(e) {
+                eprintln!("{s}");
+            }
+            return;
+        }
+        if e.stage == "finalise" {
+            eprintln!("summary, curvature table and report ...");
+            return;
+        }
+        let t = e
+            .seconds
+            .map(|s| format!(" ({s:.2} s)"))
+            .unwrap_or_default();
+        let m = e
+            .message
+            .as_deref()
+            .map(|m| format!(": {m}"))
+            .unwrap_or_default();
+        eprintln!(
+            "[{}/{}] {} {} {} {}{t}{m}",
+            e.index,
+            e.total,
+            e.view.name(),
+            e.file,
+            e.stage,
+            e.state
+        );
+    }
+}
+
+fn run_process(
+    dir: &std::path::Path,
+    o: &dicurve::pipeline::ProcessOptions,
+    p: &ProgressArgs,
+) -> Result<bool> {
+    let capture = dicurve::capture::resolve(dir)?;
+    if !p.quiet && !p.json {
+        for w in &capture.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    let mut printer = progress_printer(p);
+    let s = dicurve::pipeline::process(&capture, o, &mut printer)?;
+    println!(
+        "{} frames ({} computed, {} failed) in {:.2} s; summary {}{}",
+        s.frames,
+        s.recomputed,
+        s.failed,
+        s.total_s,
+        s.summary.display(),
+        s.report
+            .as_ref()
+            .map(|r| format!(", report {}", r.display()))
+            .unwrap_or_default()
+    );
+    Ok(s.failed == 0)
+}
+
+fn cmd_process(a: &ProcessArgs) -> Result<bool> {
+    let o = dicurve::pipeline::ProcessOptions {
+        out: a.output.clone().unwrap_or_else(|| a.dir.join("out")),
+        force: a.force,
+        shard: a.shard,
+    };
+    run_process(&a.dir, &o, &a.progress)
+}
+
+fn cmd_demo(
+    dir: &std::path::Path,
+    small: bool,
+    no_process: bool,
+    p: &ProgressArgs,
+) -> Result<bool> {
+    let opts = if small {
+        dicurve::demo::DemoOptions::small()
+    } else {
+        dicurve::demo::DemoOptions::full()
+    };
+    let t0 = std::time::Instant::now();
+    if !p.quiet {
+        eprintln!(
+            "synthesising a {} x {} capture into {} ...",
+            opts.width,
+            opts.height,
+            dir.display()
+        );
+    }
+    dicurve::demo::synthesise(dir, &opts)?;
+    println!(
+        "synthesised {} in {:.1} s",
+        dir.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    if no_process {
+        return Ok(true);
+    }
+    let o = dicurve::pipeline::ProcessOptions {
+        out: dir.join("out"),
+        force: false,
+        shard: None,
+    };
+    let ok = run_process(dir, &o, p)?;
+    println!(
+        "open {} in a browser",
+        dir.join("out").join("report.html").display()
+    );
+    Ok(ok)
+}
+
+fn cmd_merge(outputs: &[PathBuf]) -> Result<bool> {
+    let s = dicurve::pipeline::merge(&outputs[0], &outputs[1..])?;
+    println!(
+        "{} frames ({} failed); summary {}{}",
+        s.frames,
+        s.failed,
+        s.summary.display(),
+        s.report
+            .as_ref()
+            .map(|r| format!(", report {}", r.display()))
+            .unwrap_or_default()
+    );
+    Ok(s.failed == 0)
 }
 
 /// Returns Ok(false) when some file could not be read (the others are still reported).

@@ -1,0 +1,156 @@
+//! DIC versus FE along a stiffener line: localisation metrics of an E_yy profile.
+//!
+//! A profile is `(d, E_yy)` with `d` the distance (mm, or px when no scale is known) from the
+//! line start on the stiffener edge, running away from the stiffener. Metrics:
+//! - far field `E_far` = mean of the finite values with `d ≥ d_far`;
+//! - peak `E_peak` = largest finite value, at `d_peak`; peak-to-far ratio `E_peak / E_far`;
+//! - boundary-layer decay length δ: least-squares fit of `ln(E − E_far) = a − d/δ` over the
+//!   points beyond the peak and before `d_far` whose excess `E − E_far` is at least 10 % of the
+//!   peak excess (the exponential `E_far(1 + (k − 1) e^{−d/δ})` of the boundary layer);
+//! - RMS difference between two profiles: the second interpolated linearly at the first's
+//!   distances, over the distances both cover.
+
+use serde::{Deserialize, Serialize};
+
+/// Localisation metrics of one profile (NaN where undefined).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProfileMetrics {
+    pub peak: f64,
+    pub peak_at: f64,
+    pub far: f64,
+    pub peak_to_far: f64,
+    pub decay_length: f64,
+    /// Points used for the decay fit.
+    pub decay_points: usize,
+}
+
+/// Metrics of `profile` with the far field beyond `far_from` (same unit as the distances).
+pub fn metrics(profile: &[(f64, f64)], far_from: f64) -> ProfileMetrics {
+    let fin: Vec<(f64, f64)> = profile
+        .iter()
+        .copied()
+        .filter(|(d, v)| d.is_finite() && v.is_finite())
+        .collect();
+    let far_v: Vec<f64> = fin
+        .iter()
+        .filter(|(d, _)| *d >= far_from)
+        .map(|p| p.1)
+        .collect();
+    let far = if far_v.is_empty() {
+        f64::NAN
+    } else {
+        far_v.iter().sum::<f64>() / far_v.len() as f64
+    };
+    let (peak_at, peak) = fin
+        .iter()
+        .copied()
+        .fold((f64::NAN, f64::NAN), |(pd, pv), (d, v)| {
+            if !(v <= pv) {
+                (d, v)
+            } else {
+                (pd, pv)
+            }
+        });
+    let excess = peak - far;
+    let pts: Vec<(f64, f64)> = fin
+        .iter()
+        .filter(|(d, v)| *d >= peak_at && *d < far_from && v - far >= 0.1 * excess)
+        .map(|&(d, v)| (d, (v - far).ln()))
+        .collect();
+    let decay_length = if pts.len() >= 3 && excess > 0.0 {
+        let n = pts.len() as f64;
+        let (mx, my) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / n,
+            pts.iter().map(|p| p.1).sum::<f64>() / n,
+        );
+        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+        let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+        let slope = sxy / sxx;
+        if slope < 0.0 {
+            -1.0 / slope
+        } else {
+            f64::NAN
+        }
+    } else {
+        f64::NAN
+    };
+    ProfileMetrics {
+        peak,
+        peak_at,
+        far,
+        peak_to_far: peak / far,
+        decay_length,
+        decay_points: pts.len(),
+    }
+}
+
+/// Linear interpolation of a profile sorted by distance (NaN outside its range).
+pub fn interpolate(profile: &[(f64, f64)], d: f64) -> f64 {
+    if profile.is_empty() || !(d >= profile[0].0) || !(d <= profile[profile.len() - 1].0) {
+        return f64::NAN;
+    }
+    let k = profile.partition_point(|p| p.0 < d);
+    if k == 0 {
+        return profile[0].1;
+    }
+    let (a, b) = (profile[k - 1], profile[k]);
+    if b.0 == a.0 {
+        return b.1;
+    }
+    a.1 + (b.1 - a.1) * (d - a.0) / (b.0 - a.0)
+}
+
+/// RMS of `a − b` at the distances of `a` that `b` covers; (rms, points).
+pub fn rms_difference(a: &[(f64, f64)], b: &[(f64, f64)]) -> (f64, usize) {
+    let mut b = b.to_vec();
+    b.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let diffs: Vec<f64> = a
+        .iter()
+        .map(|&(d, v)| v - interpolate(&b, d))
+        .filter(|x| x.is_finite())
+        .collect();
+    if diffs.is_empty() {
+        return (f64::NAN, 0);
+    }
+    (
+        (diffs.iter().map(|x| x * x).sum::<f64>() / diffs.len() as f64).sqrt(),
+        diffs.len(),
+    )
+}
+
+/// DIC and FE side by side on one line.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    pub line: String,
+    pub fe_file: String,
+    /// The front frame compared (its id) and fields of both.
+    pub frame: String,
+    pub frame_field_mv_per_m: Option<f64>,
+    pub fe_field_mv_per_m: Option<f64>,
+    pub dic: ProfileMetrics,
+    pub fe: ProfileMetrics,
+    pub rms_difference: f64,
+    pub rms_points: usize,
+    /// Unit of distances and decay lengths: "mm" or "px".
+    pub distance_unit: String,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exponential_layer_metrics() {
+        let p: Vec<(f64, f64)> = (0..400)
+            .map(|k| {
+                let d = k as f64 * 0.02;
+                (d, 0.01 * (1.0 + 2.0 * (-d / 1.0).exp()))
+            })
+            .collect();
+        let m = metrics(&p, 6.0);
+        assert!((m.peak_to_far - 3.0).abs() < 0.01, "{m:?}");
+        assert!((m.decay_length - 1.0).abs() < 0.02, "{m:?}");
+        let (r, n) = rms_difference(&p, &p);
+        assert!(r < 1e-15 && n == 400);
+    }
+}

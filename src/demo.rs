@@ -1,0 +1,273 @@
+//! A synthetic capture with known truth, for `dicurve demo` and the tests.
+//!
+//! A 3-cell actuator (the default [`Actuator`]) seen at `scale` px/mm:
+//! - front frames (speckle, 14-bit TIFF, noise 0.5 % of full scale) at 0, 0.8, 1.6 and
+//!   2.24 kV; the 0 kV frame is the reference. The deformation is the stiffener boundary layer
+//!   ([`Deformation::BoundaryLayer`]): a 3 mm stiffener band along x at mid-height with
+//!   `E_yy = 0` under it and `E_yy(d) = e_far (1 + 2 e^{−d/δ})` beside it (peak ratio 3,
+//!   δ = 1 mm), `e_far = 0.01 · ε_el(Φ0)/ε_el(22.4 MV/m)`, and a uniform `E_xx = e_far / 2`;
+//! - side frames (strip, noise 1 %) at six voltages, bent to the model curvature with
+//!   α = [`DEMO_ALPHA`]: `κ_px = κ_model(Φ0) / scale`;
+//! - `capture.toml` listing every frame, two stiffener lines (from the band edges outward), an
+//!   FE-like profile (`fe/eyy_2.24kV.rpt`, the closed-form layer as an ABAQUS-style report)
+//!   and an FE-like curvature table (`fe/curvature.csv`, the model at α = 0.6);
+//! - `truth.json` with the exact curvatures and layer parameters.
+//!
+//! Rendering is deterministic (fixed seeds per frame).
+
+use crate::error::Result;
+use crate::image::{encode, quantise, Image, OutputFormat};
+use crate::io::{create_dir, write_atomic};
+use crate::model::{Actuator, WidthModel};
+use crate::synth::speckle::{render, SpecklePattern};
+use crate::synth::{add_noise, render_side_view, Deformation, SideViewParams, SpeckleParams};
+use serde::Serialize;
+use std::path::Path;
+
+/// The knock-down factor the demo's side views follow.
+pub const DEMO_ALPHA: f64 = 0.55;
+
+/// What to synthesise.
+#[derive(Clone, Debug, Serialize)]
+pub struct DemoOptions {
+    pub width: usize,
+    pub height: usize,
+    pub scale_px_per_mm: f64,
+    pub front_kv: Vec<f64>,
+    pub side_kv: Vec<f64>,
+    pub strip_thickness_px: f64,
+    pub supersample: usize,
+    pub front_noise: f64,
+    pub side_noise: f64,
+    pub seed: u64,
+}
+
+impl DemoOptions {
+    /// The full-size capture: 1624 x 1224 px at 55 px/mm.
+    pub fn full() -> Self {
+        DemoOptions {
+            width: 1624,
+            height: 1224,
+            scale_px_per_mm: 55.0,
+            front_kv: vec![0.0, 0.8, 1.6, 2.24],
+            side_kv: vec![0.8, 1.2, 1.6, 1.8, 2.0, 2.24],
+            strip_thickness_px: 22.0,
+            supersample: 4,
+            front_noise: 0.005,
+            side_noise: 0.01,
+            seed: 7,
+        }
+    }
+    /// A 400 x 300 px capture at 13.75 px/mm (for tests).
+    pub fn small() -> Self {
+        DemoOptions {
+            width: 400,
+            height: 300,
+            scale_px_per_mm: 13.75,
+            side_kv: vec![0.8, 1.6, 2.24],
+            strip_thickness_px: 8.0,
+            supersample: 2,
+            ..Self::full()
+        }
+    }
+}
+
+/// The exact values of a synthesised capture.
+#[derive(Clone, Debug, Serialize)]
+pub struct DemoTruth {
+    pub alpha: f64,
+    pub scale_px_per_mm: f64,
+    /// (voltage kV, field MV/m, κ 1/mm) of each side frame.
+    pub side: Vec<(f64, f64, f64)>,
+    /// (voltage kV, e_far) of each front frame.
+    pub front: Vec<(f64, f64)>,
+    pub band_centre_y: f64,
+    pub band_width_px: f64,
+    pub decay_length_px: f64,
+    pub peak_ratio: f64,
+}
+
+/// The boundary layer of a front frame at `kv`.
+pub fn layer(o: &DemoOptions, act: &Actuator, kv: f64) -> Deformation {
+    let e_far = 0.01 * act.electrical_strain(act.field_of_voltage(kv))
+        / act.electrical_strain(act.field_of_voltage(2.24));
+    Deformation::BoundaryLayer {
+        band_centre_y: 0.5 * (o.height as f64 - 1.0),
+        band_width: 3.0 * o.scale_px_per_mm,
+        e_band: 0.0,
+        e_far,
+        peak_ratio: 3.0,
+        decay_length: o.scale_px_per_mm,
+        e_xx: 0.5 * e_far,
+        cx: 0.5 * (o.width as f64 - 1.0),
+    }
+}
+
+fn save(dir: &Path, name: &str, img: &Image) -> Result<()> {
+    let stored = quantise(img, 14, false)?;
+    write_atomic(
+        &dir.join(name),
+        &encode(&stored, OutputFormat::Tiff, Some(16383))?,
+    )
+}
+
+fn kv_name(kv: f64) -> String {
+    format!("{kv:.2}kV")
+}
+
+/// Writes the capture into `dir`; returns the truth (also written as `truth.json`).
+pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
+    let act = Actuator::default();
+    create_dir(&dir.join("front"))?;
+    create_dir(&dir.join("side"))?;
+    create_dir(&dir.join("fe"))?;
+    let (w, h) = (o.width as f64, o.height as f64);
+    let s = o.scale_px_per_mm;
+    let last = layer(o, &act, o.front_kv.iter().copied().fold(0.0, f64::max));
+    let margin = last.max_displacement(w, h) + 20.0;
+    let sp = SpeckleParams {
+        seed: o.seed,
+        ..Default::default()
+    };
+    let pattern = SpecklePattern::random(&sp, [-margin, -margin, w + margin, h + margin])?;
+    let mut front = Vec::new();
+    for (k, &kv) in o.front_kv.iter().enumerate() {
+        let d = layer(o, &act, kv);
+        let def = if kv == 0.0 {
+            Deformation::translation(0.0, 0.0)
+        } else {
+            d.clone()
+        };
+        let mut img = render(&pattern, &def, o.width, o.height, o.supersample)?;
+        add_noise(&mut img, o.front_noise, o.seed * 1000 + k as u64)?;
+        save(
+            &dir.join("front"),
+            &format!("front_{}.tif", kv_name(kv)),
+            &img,
+        )?;
+        if let Deformation::BoundaryLayer { e_far, .. } = d {
+            front.push((kv, if kv == 0.0 { 0.0 } else { e_far }));
+        }
+    }
+    let mut side = Vec::new();
+    let t = o.strip_thickness_px;
+    for (k, &kv) in o.side_kv.iter().enumerate() {
+        let phi = act.field_of_voltage(kv);
+        let kappa = act.curvature(phi, DEMO_ALPHA, WidthModel::Actuator);
+        let p = SideViewParams {
+            width: o.width,
+            height: o.height,
+            thickness: t,
+            arc_length: act.width_mm * s,
+            curvature: kappa / s,
+            clamp_length: 5.0 * t,
+            clamp_height: 4.0 * t,
+            supersample: o.supersample,
+            ..Default::default()
+        };
+        let mut img = render_side_view(&p)?;
+        add_noise(&mut img, o.side_noise, o.seed * 2000 + k as u64)?;
+        save(
+            &dir.join("side"),
+            &format!("side_{}.tif", kv_name(kv)),
+            &img,
+        )?;
+        side.push((kv, phi, kappa));
+    }
+    // FE-like files
+    let Deformation::BoundaryLayer {
+        band_centre_y,
+        band_width,
+        ..
+    } = last
+    else {
+        return Err(crate::error::Error::param("demo: no boundary layer"));
+    };
+    let edge = band_centre_y + 0.5 * band_width;
+    let line_end = h - 1.0 - 0.05 * h;
+    let mut rpt = String::from(
+        "********************************************************************************\n\
+         Report: synthetic FE result (closed-form boundary layer), load case 2.24 kV\n\
+         ********************************************************************************\n\n\
+         \x20          X         E22 (path: lower stiffener edge, normal)\n\n",
+    );
+    let len_mm = (line_end - edge) / s;
+    let n = (len_mm / 0.05).floor() as usize;
+    for k in 0..=n {
+        let d = k as f64 * 0.05;
+        let e = last.layer_eyy(edge + d * s + 1e-9).unwrap_or(f64::NAN);
+        rpt.push_str(&format!("{d:14.6e}  {e:14.6e}\n"));
+    }
+    write_atomic(&dir.join("fe/eyy_2.24kV.rpt"), rpt.as_bytes())?;
+    let mut fc = String::from("field_mv_per_m,kappa_per_mm\n");
+    for k in 0..=8 {
+        let phi = 22.4 * k as f64 / 8.0;
+        fc.push_str(&format!(
+            "{phi:.2},{:.6}\n",
+            act.curvature(phi, 0.6, WidthModel::Actuator)
+        ));
+    }
+    write_atomic(&dir.join("fe/curvature.csv"), fc.as_bytes())?;
+    // manifest
+    let cx = 0.5 * (w - 1.0);
+    let top_edge = band_centre_y - 0.5 * band_width;
+    let mut m = format!(
+        "# dicurve capture manifest (written by `dicurve demo`)\n\
+         scale_px_per_mm = {s}\n\n\
+         [dic]\nsubset = 15\nstep = 7\nstrain_window = 5\nstrain_order = 3\n\
+         formats = [\"csv\", \"npy\", \"vtk\", \"png\"]\n\n\
+         [actuator]\ncells = {}\ncell_thickness_mm = {}\ncover_thickness_mm = {}\nwidth_mm = {}\n\
+         elastomer_modulus_mpa = {}\npermittivity = {}\nstiffener_thickness_mm = {}\n\
+         stiffener_width_mm = {}\nstiffener_modulus_mpa = {}\nstiffener_segments = 1\n\
+         width_model = \"actuator\"\n\n\
+         [[stiffener_lines]]\nname = \"lower\"\nfrom = [{cx:.1}, {edge:.1}]\nto = [{cx:.1}, {line_end:.1}]\n\
+         width_px = {:.0}\n\n\
+         [[stiffener_lines]]\nname = \"upper\"\nfrom = [{cx:.1}, {top_edge:.1}]\nto = [{cx:.1}, {:.1}]\n\
+         width_px = {:.0}\n\n\
+         [fe]\ncurvature = \"fe/curvature.csv\"\n\n\
+         [[fe.profiles]]\nline = \"lower\"\nfile = \"fe/eyy_2.24kV.rpt\"\nvoltage_kv = 2.24\n\n",
+        act.cells,
+        act.cell_thickness_mm,
+        act.cover_thickness_mm,
+        act.width_mm,
+        act.elastomer_modulus_mpa,
+        act.permittivity,
+        act.stiffener_thickness_mm,
+        act.stiffener_width_mm,
+        act.stiffener_modulus_mpa,
+        0.4 * w,
+        0.05 * h,
+        0.4 * w,
+    );
+    for &kv in &o.front_kv {
+        m.push_str(&format!(
+            "[[frames]]\nfile = \"front/front_{}.tif\"\nview = \"front\"\nvoltage_kv = {kv}\n{}\n",
+            kv_name(kv),
+            if kv == 0.0 { "reference = true\n" } else { "" }
+        ));
+    }
+    for &kv in &o.side_kv {
+        m.push_str(&format!(
+            "[[frames]]\nfile = \"side/side_{}.tif\"\nview = \"side\"\nvoltage_kv = {kv}\n\n",
+            kv_name(kv)
+        ));
+    }
+    write_atomic(&dir.join("capture.toml"), m.as_bytes())?;
+    let truth = DemoTruth {
+        alpha: DEMO_ALPHA,
+        scale_px_per_mm: s,
+        side,
+        front,
+        band_centre_y,
+        band_width_px: band_width,
+        decay_length_px: s,
+        peak_ratio: 3.0,
+    };
+    let tj = serde_json::to_vec_pretty(&serde_json::json!({ "options": o, "truth": truth }))
+        .map_err(|e| crate::error::Error::Encode {
+            what: "truth.json".into(),
+            reason: e.to_string(),
+        })?;
+    write_atomic(&dir.join("truth.json"), &tj)?;
+    Ok(truth)
+}

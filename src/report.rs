@@ -1,0 +1,435 @@
+//! `report.html`: one self-contained page from plain data.
+//!
+//! Images are inline `data:image/png;base64,` URIs (base64 written here, RFC 4648 with
+//! padding); charts are inline SVG drawn here: linear axes with "nice" ticks (1, 2, 5 x 10^k),
+//! data mapped to a fixed plot box, y up. The page references no external resource (no
+//! scripts, fonts, style sheets or links), so a browser shows it offline.
+
+use crate::compare::Comparison;
+use crate::error::Result;
+
+/// A measured curvature point: field (MV/m), chord/dome and circle-fit κ (1/mm).
+#[derive(Clone, Debug)]
+pub struct KappaPoint {
+    pub field: f64,
+    pub chord_dome: f64,
+    pub circle: f64,
+}
+
+/// An inline image.
+#[derive(Clone, Debug)]
+pub struct MapImage {
+    pub title: String,
+    pub png: Vec<u8>,
+}
+
+/// A DIC profile with an optional FE overlay.
+#[derive(Clone, Debug)]
+pub struct ProfilePlot {
+    pub title: String,
+    pub unit: String,
+    pub dic: Vec<(f64, f64)>,
+    pub fe: Option<Vec<(f64, f64)>>,
+}
+
+/// A row of the frame table.
+#[derive(Clone, Debug)]
+pub struct FrameRow {
+    pub file: String,
+    pub view: String,
+    pub voltage_kv: Option<f64>,
+    pub field_mv_per_m: Option<f64>,
+    pub status: String,
+    pub detail: String,
+}
+
+/// Everything the report shows.
+#[derive(Clone, Debug)]
+pub struct ReportData {
+    pub title: String,
+    pub settings: Vec<(String, String)>,
+    pub measured: Vec<KappaPoint>,
+    /// (field MV/m, κ 1/mm) of the model at the fitted α.
+    pub model_curve: Vec<(f64, f64)>,
+    /// (α, σ_α, width model).
+    pub fit: Option<(f64, f64, String)>,
+    pub fe_curvature: Vec<(f64, f64)>,
+    pub comparisons: Vec<Comparison>,
+    pub maps: Vec<MapImage>,
+    pub profiles: Vec<ProfilePlot>,
+    pub frames: Vec<FrameRow>,
+    pub warnings: Vec<String>,
+}
+
+/// Standard base64 with padding.
+pub fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for ch in bytes.chunks(3) {
+        let b = [ch[0], *ch.get(1).unwrap_or(&0), *ch.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= ch.len() {
+                s.push(A[((n >> (18 - 6 * k)) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+/// HTML-escapes text.
+pub fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn nice_ticks(lo: f64, hi: f64) -> (f64, f64, Vec<f64>) {
+    let (lo, hi) = if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 1.0, lo + 1.0)
+    };
+    let raw = (hi - lo) / 5.0;
+    let p = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * p);
+    let a = (lo / step).floor() * step;
+    let b = (hi / step).ceil() * step;
+    let n = ((b - a) / step).round() as usize;
+    (a, b, (0..=n).map(|k| a + k as f64 * step).collect())
+}
+
+fn fmt_tick(v: f64) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// A series on a chart.
+struct Series<'a> {
+    name: &'a str,
+    points: &'a [(f64, f64)],
+    colour: &'a str,
+    line: bool,
+    marker: bool,
+}
+
+fn chart(title: &str, xlabel: &str, ylabel: &str, series: &[Series]) -> String {
+    let (w, h) = (720.0, 380.0);
+    let (l, r, t, b) = (80.0, 20.0, 30.0, 50.0);
+    let all: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    let mut svg = format!(
+        "<svg width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" \
+         font-family=\"sans-serif\" font-size=\"12\"><rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\
+         <text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"14\">{}</text>",
+        w / 2.0,
+        esc(title)
+    );
+    if all.is_empty() {
+        svg.push_str("<text x=\"360\" y=\"190\" text-anchor=\"middle\">no data</text></svg>");
+        return svg;
+    }
+    let fold = |f: fn(&(f64, f64)) -> f64, init: f64, m: fn(f64, f64) -> f64| {
+        all.iter().map(f).fold(init, m)
+    };
+    let (x0, x1, xt) = nice_ticks(
+        fold(|p| p.0, f64::INFINITY, f64::min),
+        fold(|p| p.0, f64::NEG_INFINITY, f64::max),
+    );
+    let (y0, y1, yt) = nice_ticks(
+        fold(|p| p.1, f64::INFINITY, f64::min).min(0.0),
+        fold(|p| p.1, f64::NEG_INFINITY, f64::max),
+    );
+    let px = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
+    let py = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
+    for &x in &xt {
+        svg.push_str(&format!(
+            "<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"#ddd\"/>\
+             <text x=\"{0:.1}\" y=\"{3}\" text-anchor=\"middle\">{4}</text>",
+            px(x),
+            t,
+            h - b,
+            h - b + 16.0,
+            fmt_tick(x)
+        ));
+    }
+    for &y in &yt {
+        svg.push_str(&format!(
+            "<line x1=\"{0}\" y1=\"{1:.1}\" x2=\"{2}\" y2=\"{1:.1}\" stroke=\"#ddd\"/>\
+             <text x=\"{3}\" y=\"{4:.1}\" text-anchor=\"end\">{5}</text>",
+            l,
+            py(y),
+            w - r,
+            l - 6.0,
+            py(y) + 4.0,
+            fmt_tick(y)
+        ));
+    }
+    svg.push_str(&format!(
+        "<rect x=\"{l}\" y=\"{t}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#333\"/>\
+         <text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\
+         <text transform=\"translate(18 {}) rotate(-90)\" text-anchor=\"middle\">{}</text>",
+        w - l - r,
+        h - t - b,
+        l + (w - l - r) / 2.0,
+        h - 10.0,
+        esc(xlabel),
+        t + (h - t - b) / 2.0,
+        esc(ylabel)
+    ));
+    for (k, s) in series.iter().enumerate() {
+        let fin: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .collect();
+        if s.line && fin.len() > 1 {
+            let d: Vec<String> = fin
+                .iter()
+                .map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
+                .collect();
+            svg.push_str(&format!(
+                "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"2\" points=\"{}\"/>",
+                s.colour,
+                d.join(" ")
+            ));
+        }
+        if s.marker {
+            for &(x, y) in &fin {
+                svg.push_str(&format!(
+                    "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"/>",
+                    px(x),
+                    py(y),
+                    s.colour
+                ));
+            }
+        }
+        let ly = t + 14.0 + 16.0 * k as f64;
+        svg.push_str(&format!(
+            "<line x1=\"{}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{}\" stroke-width=\"2\"/>\
+             <text x=\"{}\" y=\"{}\">{}</text>",
+            l + 10.0,
+            l + 30.0,
+            s.colour,
+            l + 36.0,
+            ly + 4.0,
+            esc(s.name)
+        ));
+    }
+    svg.push_str("</svg>");
+    svg
+}
+
+fn num(v: f64, d: usize) -> String {
+    if v.is_finite() {
+        format!("{v:.d$}")
+    } else {
+        "–".into()
+    }
+}
+
+/// The whole page.
+pub fn render(d: &ReportData) -> Result<String> {
+    let mut h = String::new();
+    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>");
+    h.push_str(&esc(&d.title));
+    h.push_str(
+        "</title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1200px;color:#222}\
+         table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;\
+         text-align:left;font-size:13px}th{background:#eee}.failed{color:#b00;font-weight:bold}\
+         .ok{color:#070}img{max-width:100%;border:1px solid #ccc}figure{margin:1em 0}\
+         .warn{color:#a60}</style>\n</head>\n<body>\n",
+    );
+    h.push_str(&format!("<h1>{}</h1>\n", esc(&d.title)));
+    let failed = d.frames.iter().filter(|f| f.status == "failed").count();
+    h.push_str(&format!(
+        "<p>{} frames, {} failed.</p>\n<table>",
+        d.frames.len(),
+        failed
+    ));
+    for (k, v) in &d.settings {
+        h.push_str(&format!("<tr><th>{}</th><td>{}</td></tr>", esc(k), esc(v)));
+    }
+    h.push_str("</table>\n");
+    if !d.warnings.is_empty() {
+        h.push_str("<h2>Warnings</h2>\n<ul>");
+        for w in &d.warnings {
+            h.push_str(&format!("<li class=\"warn\">{}</li>", esc(w)));
+        }
+        h.push_str("</ul>\n");
+    }
+    // curvature
+    h.push_str("<h2>Curvature versus nominal field</h2>\n");
+    let cd: Vec<(f64, f64)> = d.measured.iter().map(|p| (p.field, p.chord_dome)).collect();
+    let ci: Vec<(f64, f64)> = d.measured.iter().map(|p| (p.field, p.circle)).collect();
+    let model_name = match &d.fit {
+        Some((a, s, m)) => format!("Timoshenko model ({m} width), fitted α = {a:.4} ± {s:.4}"),
+        None => "model".into(),
+    };
+    let mut series = vec![
+        Series {
+            name: "measured κ (chord/dome)",
+            points: &cd,
+            colour: "#1f77b4",
+            line: false,
+            marker: true,
+        },
+        Series {
+            name: "measured κ (circle fit)",
+            points: &ci,
+            colour: "#2ca02c",
+            line: false,
+            marker: true,
+        },
+        Series {
+            name: &model_name,
+            points: &d.model_curve,
+            colour: "#d62728",
+            line: true,
+            marker: false,
+        },
+    ];
+    if !d.fe_curvature.is_empty() {
+        series.push(Series {
+            name: "FE",
+            points: &d.fe_curvature,
+            colour: "#9467bd",
+            line: true,
+            marker: true,
+        });
+    }
+    h.push_str(&chart(
+        "κ(Φ0)",
+        "nominal field Φ0 (MV/m)",
+        "curvature κ (1/mm)",
+        &series,
+    ));
+    h.push('\n');
+    match &d.fit {
+        Some((a, s, m)) => h.push_str(&format!(
+            "<p>Least-squares knock-down factor α = <b>{a:.4}</b> ± {s:.4} ({m} width model, \
+             {} side frames).</p>\n",
+            d.measured.len()
+        )),
+        None => h.push_str("<p>No model fit (no side frames with a field and a scale).</p>\n"),
+    }
+    // comparisons
+    if !d.comparisons.is_empty() {
+        h.push_str(
+            "<h2>DIC versus FE</h2>\n<table><tr><th>line</th><th>frame</th><th>FE file</th>\
+             <th>peak/far DIC</th><th>peak/far FE</th><th>decay DIC</th><th>decay FE</th>\
+             <th>RMS difference</th></tr>",
+        );
+        for c in &d.comparisons {
+            h.push_str(&format!(
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} {u}</td>\
+                 <td>{} {u}</td><td>{}</td></tr>",
+                esc(&c.line),
+                esc(&c.frame),
+                esc(&c.fe_file),
+                num(c.dic.peak_to_far, 3),
+                num(c.fe.peak_to_far, 3),
+                num(c.dic.decay_length, 3),
+                num(c.fe.decay_length, 3),
+                num(c.rms_difference, 5),
+                u = esc(&c.distance_unit)
+            ));
+        }
+        h.push_str("</table>\n");
+    }
+    // profiles
+    if !d.profiles.is_empty() {
+        h.push_str("<h2>E_yy profiles normal to the stiffener</h2>\n");
+        for p in &d.profiles {
+            let mut s = vec![Series {
+                name: "DIC",
+                points: &p.dic,
+                colour: "#1f77b4",
+                line: true,
+                marker: false,
+            }];
+            if let Some(fe) = &p.fe {
+                s.push(Series {
+                    name: "FE",
+                    points: fe,
+                    colour: "#d62728",
+                    line: true,
+                    marker: false,
+                });
+            }
+            h.push_str(&chart(
+                &p.title,
+                &format!("distance from the stiffener edge ({})", p.unit),
+                "E_yy",
+                &s,
+            ));
+            h.push('\n');
+        }
+    }
+    // maps
+    if !d.maps.is_empty() {
+        h.push_str("<h2>E_yy maps</h2>\n");
+        for m in &d.maps {
+            h.push_str(&format!(
+                "<figure><img alt=\"{0}\" src=\"data:image/png;base64,{1}\"><figcaption>{0}</figcaption></figure>\n",
+                esc(&m.title),
+                base64(&m.png)
+            ));
+        }
+    }
+    // frames
+    h.push_str(
+        "<h2>Frames</h2>\n<table><tr><th>file</th><th>view</th><th>V (kV)</th>\
+         <th>Φ0 (MV/m)</th><th>status</th><th>result</th></tr>",
+    );
+    for f in &d.frames {
+        let cls = if f.status == "failed" { "failed" } else { "ok" };
+        h.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{cls}\">{}</td><td>{}</td></tr>",
+            esc(&f.file),
+            esc(&f.view),
+            f.voltage_kv.map_or("–".into(), |v| format!("{v:.3}")),
+            f.field_mv_per_m.map_or("–".into(), |v| format!("{v:.2}")),
+            esc(&f.status),
+            esc(&f.detail)
+        ));
+    }
+    h.push_str("</table>\n</body>\n</html>\n");
+    Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_rfc4648_vectors() {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(i.as_bytes()), o);
+        }
+    }
+}
