@@ -209,6 +209,14 @@ pub fn find_key(text: &str, table: &str, key: &str) -> usize {
     0
 }
 
+/// The message of a library error without its kind prefix.
+fn bare(e: &Error) -> String {
+    match e {
+        Error::InvalidParameter(s) => s.clone(),
+        e => e.to_string(),
+    }
+}
+
 fn manifest_err(text: &str, table: &str, key: &str, reason: impl Into<String>) -> Error {
     Error::Manifest {
         line: find_key(text, table, key),
@@ -259,7 +267,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
             s if s.contains("sigma") => "prefilter",
             _ => "min_zncc",
         };
-        return Err(manifest_err(text, "dic", key, e.to_string()));
+        return Err(manifest_err(text, "dic", key, bare(&e)));
     }
     let so = crate::strain::StrainOptions {
         window: d.strain_window,
@@ -271,7 +279,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
         } else {
             "strain_window"
         };
-        return Err(manifest_err(text, "dic", key, e.to_string()));
+        return Err(manifest_err(text, "dic", key, bare(&e)));
     }
     if let Some(r) = d.roi {
         if r[0] >= r[2] || r[1] >= r[3] {
@@ -284,10 +292,10 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
         }
     }
     if let Err(e) = crate::export::Format::parse_list(&d.formats.join(",")) {
-        return Err(manifest_err(text, "dic", "formats", e.to_string()));
+        return Err(manifest_err(text, "dic", "formats", bare(&e)));
     }
     if let Err(e) = m.actuator.validate() {
-        let s = e.to_string();
+        let s = bare(&e);
         let key = s
             .split("actuator.")
             .nth(1)

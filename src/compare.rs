@@ -12,13 +12,35 @@
 
 use serde::{Deserialize, Serialize};
 
+/// JSON has no NaN: serde_json writes it as `null`. These read `null` back as NaN, so records
+/// with undefined values round-trip.
+pub mod serde_nan {
+    use serde::{Deserialize, Deserializer};
+
+    pub fn f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+
+    pub fn pairs<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<(f64, f64)>, D::Error> {
+        Ok(Vec::<(Option<f64>, Option<f64>)>::deserialize(d)?
+            .into_iter()
+            .map(|(a, b)| (a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN)))
+            .collect())
+    }
+}
+
 /// Localisation metrics of one profile (NaN where undefined).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ProfileMetrics {
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub peak: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub peak_at: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub far: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub peak_to_far: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub decay_length: f64,
     /// Points used for the decay fit.
     pub decay_points: usize,
@@ -129,6 +151,7 @@ pub struct Comparison {
     pub fe_field_mv_per_m: Option<f64>,
     pub dic: ProfileMetrics,
     pub fe: ProfileMetrics,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub rms_difference: f64,
     pub rms_points: usize,
     /// Unit of distances and decay lengths: "mm" or "px".

@@ -25,7 +25,7 @@
 //! front frame of the same shard.
 
 use crate::capture::{Capture, CaptureFrame, View};
-use crate::compare::{metrics, rms_difference, Comparison, ProfileMetrics};
+use crate::compare::{metrics, rms_difference, serde_nan, Comparison, ProfileMetrics};
 use crate::correlate::{correlate, CorrelateOptions, Mask, Roi};
 use crate::curvature::{measure_side_view, overlay::overlay_png, CurvatureOptions};
 use crate::error::{Error, Result};
@@ -100,9 +100,12 @@ pub struct FrontResult {
     pub valid: usize,
     pub strain_ok: usize,
     pub status_counts: Vec<(String, usize)>,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub vsg_px: f64,
     /// Median E_yy and E_xx over the points with strain.
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub median_eyy: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub median_exx: f64,
     /// The frame whose displacement seeded this one.
     pub guess_from: Option<String>,
@@ -117,6 +120,7 @@ pub struct LineProfile {
     /// "mm" with a scale, else "px".
     pub unit: String,
     /// (distance, E_yy) in `unit`.
+    #[serde(deserialize_with = "serde_nan::pairs")]
     pub points: Vec<(f64, f64)>,
     pub metrics: ProfileMetrics,
 }
@@ -124,12 +128,18 @@ pub struct LineProfile {
 /// Results of a side frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SideResult {
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub chord_px: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub dome_px: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub curvature_per_px: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub circle_curvature_per_px: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub circle_rms_px: f64,
     pub non_circular: bool,
+    #[serde(deserialize_with = "serde_nan::f64")]
     pub thickness_px: f64,
 }
 
@@ -643,7 +653,12 @@ pub fn process(
                 if let Some((b, _)) = &shared.reference {
                     h.part(b);
                 }
-                return Ok((base_record(f, "reference", &h.hex()), None, false));
+                let rec = base_record(f, "reference", &h.hex());
+                if o.force || up_to_date(&dir, &rec.hash).is_none() {
+                    create_dir(&dir)?;
+                    write_atomic(&dir.join("done.json"), &js(&rec)?)?;
+                }
+                return Ok((rec, None, false));
             }
             let bytes = read_bytes(&c.dir.join(&f.file))?;
             let mut h = Fnv::default();

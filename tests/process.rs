@@ -1,0 +1,441 @@
+//! `dicurve process` / `demo` / `merge` end to end on small synthetic captures.
+
+use dicurve::capture::{parse_manifest, resolve, View};
+use dicurve::demo::{synthesise, DemoOptions, DEMO_ALPHA};
+use dicurve::pipeline::{process, ProcessOptions};
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dicurve-process-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn small_capture(name: &str) -> PathBuf {
+    let d = tmp(name);
+    synthesise(&d, &DemoOptions::small()).unwrap();
+    d
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dicurve"))
+}
+
+fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Every file under `root` except timings (summary.json, timings.json), by relative path.
+fn files(root: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut m = BTreeMap::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+                continue;
+            }
+            let rel = p.strip_prefix(root).unwrap().to_string_lossy().to_string();
+            let n = p.file_name().unwrap().to_string_lossy().to_string();
+            if n == "summary.json" || n == "timings.json" {
+                continue;
+            }
+            m.insert(rel, std::fs::read(&p).unwrap());
+        }
+    }
+    m
+}
+
+#[test]
+fn small_demo_fits_alpha_and_curvature_and_reruns_nothing() {
+    let dir = small_capture("demo");
+    let c = resolve(&dir).unwrap();
+    assert_eq!(c.frames.len(), 7);
+    assert_eq!(
+        c.reference.map(|r| c.frames[r].file.as_str()),
+        Some("front/front_0.00kV.tif")
+    );
+    let out = dir.join("out");
+    let o = ProcessOptions {
+        out: out.clone(),
+        ..Default::default()
+    };
+    let s = process(&c, &o, &mut |_| {}).unwrap();
+    assert_eq!((s.frames, s.failed, s.recomputed), (7, 0, 6));
+    let j = summary(&out);
+    let fit = &j["model"]["fits"][0];
+    let alpha = fit["alpha"].as_f64().unwrap();
+    println!(
+        "small demo: fitted alpha {alpha:.5} ± {:.5}",
+        fit["alpha_sigma"]
+    );
+    assert!((alpha / DEMO_ALPHA - 1.0).abs() < 0.02, "alpha {alpha}");
+    // every side κ within 1 % of the truth
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("truth.json")).unwrap()).unwrap();
+    let side = truth["truth"]["side"].as_array().unwrap();
+    let rows = j["curvature"].as_array().unwrap();
+    assert_eq!(rows.len(), side.len());
+    for (r, t) in rows.iter().zip(side) {
+        let k = r["kappa_per_mm"].as_f64().unwrap();
+        let kt = t[2].as_f64().unwrap();
+        println!(
+            "  {}: κ {k:.6} vs {kt:.6} 1/mm ({:+.3} %)",
+            r["file"],
+            100.0 * (k / kt - 1.0)
+        );
+        assert!((k / kt - 1.0).abs() < 0.01, "{r}");
+    }
+    // curvature.csv has the model and residual columns
+    let csv = std::fs::read_to_string(out.join("curvature.csv")).unwrap();
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .contains("kappa_model_per_mm,residual_per_mm"));
+    assert_eq!(csv.lines().count(), 1 + side.len());
+    // the guess chain: each deformed front frame seeded by the previous one
+    let frames = j["frames"].as_array().unwrap();
+    assert_eq!(
+        frames[2]["record"]["front"]["guess_from"].as_str(),
+        Some("front_0.80kV")
+    );
+    // FE comparison present
+    assert_eq!(j["comparisons"].as_array().unwrap().len(), 1);
+    // report: well formed, self-contained
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    check_report(&html);
+    // rerun: nothing recomputed, fast, identical files
+    let before = files(&out);
+    let t = Instant::now();
+    let c2 = resolve(&dir).unwrap();
+    let s2 = process(&c2, &o, &mut |_| {}).unwrap();
+    let rerun = t.elapsed().as_secs_f64();
+    println!("rerun without changes: {rerun:.3} s");
+    assert_eq!(s2.recomputed, 0);
+    assert!(rerun < 1.0, "rerun took {rerun} s");
+    assert_eq!(before, files(&out));
+    // force recomputes all, same results
+    let s3 = process(
+        &c2,
+        &ProcessOptions {
+            force: true,
+            ..o.clone()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(s3.recomputed, 6);
+    assert_eq!(before, files(&out));
+    // changing a setting recomputes the front frames only
+    let m = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
+    std::fs::write(dir.join("capture.toml"), m.replace("step = 7", "step = 8")).unwrap();
+    let s4 = process(&resolve(&dir).unwrap(), &o, &mut |_| {}).unwrap();
+    assert_eq!(s4.recomputed, 3);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn check_report(html: &str) {
+    // base64 payloads may contain "//": check the page with them cut out
+    let mut text = String::new();
+    let mut rest = html;
+    while let Some(k) = rest.find("base64,") {
+        text.push_str(&rest[..k + 7]);
+        rest = &rest[k + 7..];
+        let end = rest.find('"').unwrap();
+        rest = &rest[end..];
+    }
+    text.push_str(rest);
+    let html = text.as_str();
+    assert!(html.starts_with("<!DOCTYPE html>"));
+    assert!(html.trim_end().ends_with("</html>"));
+    for bad in [
+        "http:", "https:", "//", "<script", "<link", "@import", "url(",
+    ] {
+        assert!(!html.contains(bad), "report contains {bad}");
+    }
+    // every src= is an inline data URI
+    for (k, _) in html.match_indices("src=") {
+        assert!(
+            html[k..].starts_with("src=\"data:image/png;base64,"),
+            "{}",
+            &html[k..k + 40]
+        );
+    }
+    // balanced tags for the containers used
+    for t in ["html", "body", "table", "svg", "figure", "h2", "ul"] {
+        let open =
+            html.matches(&format!("<{t}>")).count() + html.matches(&format!("<{t} ")).count();
+        let close = html.matches(&format!("</{t}>")).count();
+        assert_eq!(open, close, "<{t}> {open} opened, {close} closed");
+    }
+    assert!(html.contains("<svg") && html.contains("fitted α"));
+    assert!(
+        html.matches("data:image/png;base64,").count() >= 3,
+        "E_yy maps"
+    );
+}
+
+#[test]
+fn killed_run_then_rerun_matches_an_uninterrupted_run() {
+    let dir = small_capture("kill");
+    let full = dir.join("full");
+    let st = bin()
+        .args(["process", "--quiet"])
+        .arg(&dir)
+        .arg("-o")
+        .arg(&full)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let want = files(&full);
+    // kill after the n-th progress event (mid-frame, between frames, in the side frames)
+    for n in [1usize, 2, 4, 6, 9, 12] {
+        let out = dir.join(format!("killed{n}"));
+        let mut child = bin()
+            .args(["process", "--json"])
+            .arg(&dir)
+            .arg("-o")
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+        for _ in 0..n {
+            lines.next();
+        }
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        assert!(
+            !out.join("summary.json").exists(),
+            "the run after {n} events was not interrupted"
+        );
+        let st = bin()
+            .args(["process", "--quiet"])
+            .arg(&dir)
+            .arg("-o")
+            .arg(&out)
+            .stdout(Stdio::null())
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let got = files(&out);
+        assert_eq!(
+            got.keys().collect::<Vec<_>>(),
+            want.keys().collect::<Vec<_>>(),
+            "kill after {n} events"
+        );
+        for (name, bytes) in &want {
+            assert!(got[name] == *bytes, "kill after {n} events: {name} differs");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_and_mismatched_frames_are_reported_and_the_rest_processed() {
+    let dir = small_capture("bad");
+    // an unreadable front frame and a front frame of another size
+    std::fs::write(dir.join("front/front_1.20kV.tif"), b"not a tiff").unwrap();
+    let img = dicurve::image::Image::filled(200, 100, 0.5).unwrap();
+    let st = dicurve::image::quantise(&img, 14, false).unwrap();
+    std::fs::write(
+        dir.join("front/front_1.80kV.tif"),
+        dicurve::image::encode(&st, dicurve::image::OutputFormat::Tiff, Some(16383)).unwrap(),
+    )
+    .unwrap();
+    // use discovery (no frames list) so the new files are found
+    let m = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
+    let cut = m.find("[[frames]]").unwrap();
+    std::fs::write(dir.join("capture.toml"), &m[..cut]).unwrap();
+    let out = dir.join("out");
+    let o = bin()
+        .arg("process")
+        .arg(&dir)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let j = summary(&out);
+    assert_eq!(j["failed"].as_u64(), Some(2));
+    let frames = j["frames"].as_array().unwrap();
+    let err = |f: &str| {
+        frames
+            .iter()
+            .find(|r| r["record"]["file"] == f)
+            .and_then(|r| r["record"]["error"].as_str())
+            .unwrap_or("")
+            .to_string()
+    };
+    assert!(
+        err("front/front_1.20kV.tif").contains("cannot decode"),
+        "{}",
+        err("front/front_1.20kV.tif")
+    );
+    let e = err("front/front_1.80kV.tif");
+    assert!(
+        e.contains("200 x 100 px but the reference front/front_0.00kV.tif is 400 x 300 px"),
+        "{e}"
+    );
+    let ok = frames
+        .iter()
+        .filter(|r| r["record"]["status"] == "ok")
+        .count();
+    assert_eq!(ok, 6);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn discovery_from_folders_names_and_content() {
+    let dir = small_capture("discover");
+    std::fs::remove_file(dir.join("capture.toml")).unwrap();
+    let c = resolve(&dir).unwrap();
+    assert_eq!(c.frames.len(), 7);
+    assert!(c.frames.iter().all(|f| f.field_source == "file name"));
+    assert_eq!(
+        c.frames[c.reference.unwrap()].file,
+        "front/front_0.00kV.tif"
+    );
+    assert_eq!(c.frames[3].field_mv_per_m, Some(22.400000000000002));
+    // flat folder: views from content, names in other patterns
+    let flat = tmp("flat");
+    for (from, to) in [
+        ("front/front_0.00kV.tif", "a_V0.tif"),
+        ("front/front_0.80kV.tif", "a_800V.tif"),
+        ("side/side_1.60kV.tif", "b_E16.0.tif"),
+    ] {
+        std::fs::copy(dir.join(from), flat.join(to)).unwrap();
+    }
+    let c = resolve(&flat).unwrap();
+    let v: Vec<(&str, View, Option<f64>)> = c
+        .frames
+        .iter()
+        .map(|f| (f.file.as_str(), f.view, f.field_mv_per_m))
+        .collect();
+    assert_eq!(
+        v,
+        vec![
+            ("a_V0.tif", View::Front, Some(0.0)),
+            ("a_800V.tif", View::Front, Some(8.0)),
+            ("b_E16.0.tif", View::Side, Some(16.0)),
+        ]
+    );
+    assert_eq!(c.reference, Some(0));
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&flat);
+}
+
+#[test]
+fn clear_messages_for_manifest_errors_missing_reference_and_empty_folder() {
+    // manifest errors: line and key
+    let e = parse_manifest("scale_px_per_mm = 55\n\n[dic]\nsubset = 15\nstpe = 7\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("line 5") && e.contains("dic.stpe") && e.contains("unknown field"),
+        "{e}"
+    );
+    let e = parse_manifest("[actuator]\ncells = 3\nstiffener_modulus_mpa = -5\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("line 3") && e.contains("actuator.stiffener_modulus_mpa"),
+        "{e}"
+    );
+    let e = parse_manifest("[[frames]]\nfile = \"a.tif\"\nview = \"top\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 3") && e.contains("frames[0].view"), "{e}");
+    let e = parse_manifest("scale_px_per_mm = 0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 1") && e.contains("scale_px_per_mm"), "{e}");
+    // through the CLI: exit code 2 and one line
+    let dir = tmp("errors");
+    std::fs::write(dir.join("capture.toml"), "[dic]\nsubset = 16\n").unwrap();
+    let o = bin().arg("process").arg(&dir).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("capture.toml line 2, key `dic.subset`: subset 16"),
+        "{err}"
+    );
+    // missing reference
+    std::fs::write(
+        dir.join("capture.toml"),
+        "[[frames]]\nfile = \"front/ref.tif\"\nreference = true\n",
+    )
+    .unwrap();
+    let err = resolve(&dir).unwrap_err().to_string();
+    assert!(
+        err.contains("reference frame front/ref.tif") && err.contains("does not exist"),
+        "{err}"
+    );
+    // empty folder
+    std::fs::remove_file(dir.join("capture.toml")).unwrap();
+    let err = resolve(&dir).unwrap_err().to_string();
+    assert!(err.starts_with("no frames found in"), "{err}");
+    let o = bin().arg("process").arg(&dir).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn shards_merge_into_one_summary_and_json_progress_parses() {
+    let dir = small_capture("shard");
+    let out = dir.join("sharded");
+    for k in 1..=2 {
+        let o = bin()
+            .arg("process")
+            .arg(&dir)
+            .arg("-o")
+            .arg(&out)
+            .args(["--json", "--shard", &format!("{k}/2")])
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        let lines: Vec<&str> = err.lines().collect();
+        assert!(!lines.is_empty());
+        for l in lines {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            assert!(v["stage"].is_string() && v["state"].is_string());
+        }
+        assert!(out.join(format!("shard-{k}-of-2.json")).is_file());
+    }
+    assert!(!out.join("summary.json").exists());
+    let o = bin().arg("merge").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j = summary(&out);
+    assert_eq!(j["frames"].as_array().unwrap().len(), 7);
+    assert_eq!(j["failed"].as_u64(), Some(0));
+    // side results do not depend on the sharding
+    let single = dir.join("single");
+    let st = bin()
+        .args(["process", "--quiet"])
+        .arg(&dir)
+        .arg("-o")
+        .arg(&single)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert_eq!(
+        std::fs::read(out.join("curvature.csv")).unwrap(),
+        std::fs::read(single.join("curvature.csv")).unwrap()
+    );
+    check_report(&std::fs::read_to_string(out.join("report.html")).unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
