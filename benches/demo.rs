@@ -142,6 +142,52 @@ fn main() {
         metrics(&smooth, far_from),
         metrics(&exact, far_from),
     );
+    // the exact equivalent filter: the true displacement averaged over the subset's 15 px
+    // along y, then the same strain fit and the same profile
+    let filtered = {
+        use dicurve::field::{Field, Point, Status, Warp};
+        let opts = dicurve::pipeline::correlate_options(&c);
+        let grid = dicurve::correlate::make_grid(o.width, o.height, &opts).expect("grid");
+        let half = (opts.subset / 2) as i64;
+        let points = (0..grid.len())
+            .map(|k| {
+                let (x, y) = grid.position_of(k);
+                let (mut su, mut sv) = (0.0, 0.0);
+                for t in -half..=half {
+                    let [u, v] = def.displacement(x as f64, y as f64 + t as f64);
+                    su += u;
+                    sv += v;
+                }
+                let n = (2 * half + 1) as f64;
+                Point {
+                    warp: Warp::translation(su / n, sv / n),
+                    zncc: 1.0,
+                    iterations: 0,
+                    status: Status::Ok,
+                }
+            })
+            .collect();
+        let f = Field { grid, points };
+        let st =
+            dicurve::strain::compute_strain(&f, &Default::default(), opts.subset).expect("strain");
+        let eyy = dicurve::profile::ProfileComponent::Eyy.values_from_strain(&f, &st);
+        let p = dicurve::profile::line_profile(
+            &grid,
+            &eyy,
+            (line.from[0], line.from[1]),
+            (line.to[0], line.to[1]),
+            line.width_px,
+        )
+        .expect("profile");
+        let pts: Vec<(f64, f64)> = p.iter().map(|&(d, v)| (d / sc, v)).collect();
+        metrics(&pts, far_from)
+    };
+    println!(
+        "     E_yy peak-to-far: DIC {:.3} vs subset+fit filtered truth {:.3} ({:+.1} %)",
+        md.peak_to_far,
+        filtered.peak_to_far,
+        100.0 * (md.peak_to_far / filtered.peak_to_far - 1.0)
+    );
     let e = md.peak_to_far / ms.peak_to_far - 1.0;
     check(
         e.abs() < 0.10,

@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// Vacuum permittivity (F/m).
-pub const EPSILON_0: f64 = 8.854_187_8128e-12;
+pub const EPSILON_0: f64 = 8.854_187_812_8e-12;
 
 /// Which elastomer width enters the model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]

@@ -320,7 +320,7 @@ fn load_guess(p: &Path) -> Option<Field> {
     Some(Field { grid, points })
 }
 
-/// A PNG of the E_yy map reduced to at most ~800 px wide (box average), for the report.
+/// A PNG of the E_yy map reduced to at most 1000 px wide (box average), for the report.
 fn preview_png(
     reference: &Image,
     s: &crate::strain::StrainField,
@@ -328,7 +328,7 @@ fn preview_png(
 ) -> Result<Vec<u8>> {
     use image::ImageEncoder;
     let (w, h, rgb) = strain_map_rgb(reference, s, StrainComponent::Eyy, scale)?;
-    let f = w.div_ceil(800).max(1);
+    let f = w.div_ceil(1000).max(1);
     let (ow, oh) = (w / f, h / f);
     let mut out = vec![0u8; ow * oh * 3];
     for j in 0..oh {
@@ -384,6 +384,9 @@ fn base_record(f: &CaptureFrame, status: &str, hash: &str) -> FrameRecord {
     }
 }
 
+/// Stage progress callback: (stage, state, seconds, message).
+type Emit<'a> = dyn FnMut(&str, &str, Option<f64>, Option<String>) + 'a;
+
 struct Shared {
     reference: Option<(Vec<u8>, Option<Image>)>,
     mask: Option<(Vec<u8>, Mask)>,
@@ -398,7 +401,7 @@ fn front_frame(
     shared: &mut Shared,
     guess: Option<(&str, &Path)>,
     hash: &str,
-    emit: &mut dyn FnMut(&str, &str, Option<f64>, Option<String>),
+    emit: &mut Emit,
 ) -> Result<(FrameRecord, serde_json::Value)> {
     let t0 = Instant::now();
     let reference_file = c
@@ -1132,24 +1135,47 @@ fn report_data(
             });
         }
         for p in &fr.profiles {
-            let fe = c
-                .fe_profiles
-                .iter()
-                .find(|fe| {
-                    fe.line == p.line
-                        && comparisons
-                            .iter()
-                            .any(|cm| cm.fe_file == fe.file && cm.frame == r.file)
-                })
-                .map(|fe| fe.points.clone());
-            profiles.push(ProfilePlot {
-                title: format!(
-                    "{}: E_yy along '{}' (ratio {:.2}, decay {:.3} {})",
-                    r.file, p.line, p.metrics.peak_to_far, p.metrics.decay_length, p.unit
+            let k = match profiles.iter().position(|q: &ProfilePlot| q.line == p.line) {
+                Some(k) => k,
+                None => {
+                    profiles.push(ProfilePlot {
+                        line: p.line.clone(),
+                        title: format!("E_yy along '{}'", p.line),
+                        unit: p.unit.clone(),
+                        series: Vec::new(),
+                    });
+                    profiles.len() - 1
+                }
+            };
+            profiles[k].series.push(ProfileSeries {
+                name: format!(
+                    "{} kV: peak/far {:.2}, decay {:.3} {}",
+                    fmt_opt(r.voltage_kv, 2),
+                    p.metrics.peak_to_far,
+                    p.metrics.decay_length,
+                    p.unit
                 ),
-                unit: p.unit.clone(),
-                dic: p.points.clone(),
-                fe,
+                points: p.points.clone(),
+                fe: false,
+            });
+        }
+    }
+    for cm in comparisons {
+        if let (Some(k), Some(fe)) = (
+            profiles.iter().position(|q| q.line == cm.line),
+            c.fe_profiles.iter().find(|f| f.file == cm.fe_file),
+        ) {
+            profiles[k].series.push(ProfileSeries {
+                name: format!(
+                    "FE {} ({} MV/m): peak/far {:.2}, decay {:.3} {}",
+                    fe.file,
+                    fmt_opt(fe.field_mv_per_m, 1),
+                    cm.fe.peak_to_far,
+                    cm.fe.decay_length,
+                    cm.distance_unit
+                ),
+                points: fe.points.clone(),
+                fe: true,
             });
         }
     }

@@ -23,14 +23,27 @@ pub struct MapImage {
     pub png: Vec<u8>,
 }
 
-/// A DIC profile with an optional FE overlay.
+/// One curve of a profile chart.
+#[derive(Clone, Debug)]
+pub struct ProfileSeries {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    /// FE curves are drawn dashed.
+    pub fe: bool,
+}
+
+/// The DIC profiles of one line (one curve per frame) with FE overlays.
 #[derive(Clone, Debug)]
 pub struct ProfilePlot {
+    pub line: String,
     pub title: String,
     pub unit: String,
-    pub dic: Vec<(f64, f64)>,
-    pub fe: Option<Vec<(f64, f64)>>,
+    pub series: Vec<ProfileSeries>,
 }
+
+const PALETTE: [&str; 8] = [
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#17becf",
+];
 
 /// A row of the frame table.
 #[derive(Clone, Debug)]
@@ -123,9 +136,10 @@ struct Series<'a> {
     colour: &'a str,
     line: bool,
     marker: bool,
+    dashed: bool,
 }
 
-fn chart(title: &str, xlabel: &str, ylabel: &str, series: &[Series]) -> String {
+fn chart(title: &str, xlabel: &str, ylabel: &str, series: &[Series], legend_right: bool) -> String {
     let (w, h) = (720.0, 380.0);
     let (l, r, t, b) = (80.0, 20.0, 30.0, 50.0);
     let all: Vec<(f64, f64)> = series
@@ -205,8 +219,13 @@ fn chart(title: &str, xlabel: &str, ylabel: &str, series: &[Series]) -> String {
                 .map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
                 .collect();
             svg.push_str(&format!(
-                "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"2\" points=\"{}\"/>",
+                "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"2\"{} points=\"{}\"/>",
                 s.colour,
+                if s.dashed {
+                    " stroke-dasharray=\"6 3\""
+                } else {
+                    ""
+                },
                 d.join(" ")
             ));
         }
@@ -221,19 +240,35 @@ fn chart(title: &str, xlabel: &str, ylabel: &str, series: &[Series]) -> String {
             }
         }
         let ly = t + 14.0 + 16.0 * k as f64;
+        let (lx0, anchor, tx) = if legend_right {
+            (w - r - 40.0, "end", w - r - 46.0)
+        } else {
+            (l + 10.0, "start", l + 36.0)
+        };
         svg.push_str(&format!(
-            "<line x1=\"{}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{}\" stroke-width=\"2\"/>\
-             <text x=\"{}\" y=\"{}\">{}</text>",
-            l + 10.0,
-            l + 30.0,
+            "<line x1=\"{lx0}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{}\" stroke-width=\"2\"{}/>\
+             <text x=\"{tx}\" y=\"{}\" text-anchor=\"{anchor}\">{}</text>",
+            lx0 + 20.0,
             s.colour,
-            l + 36.0,
+            if s.dashed { " stroke-dasharray=\"6 3\"" } else { "" },
             ly + 4.0,
             esc(s.name)
         ));
     }
     svg.push_str("</svg>");
     svg
+}
+
+/// Two significant digits.
+fn sig(v: f64) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let d = (1 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.d$}")
 }
 
 fn num(v: f64, d: usize) -> String {
@@ -254,7 +289,7 @@ pub fn render(d: &ReportData) -> Result<String> {
          table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;\
          text-align:left;font-size:13px}th{background:#eee}.failed{color:#b00;font-weight:bold}\
          .ok{color:#070}img{max-width:100%;border:1px solid #ccc}figure{margin:1em 0}\
-         .warn{color:#a60}</style>\n</head>\n<body>\n",
+         .warn{color:#a60}.maps{display:flex;flex-wrap:wrap;gap:1em}.maps figure{width:48%;margin:0}</style>\n</head>\n<body>\n",
     );
     h.push_str(&format!("<h1>{}</h1>\n", esc(&d.title)));
     let failed = d.frames.iter().filter(|f| f.status == "failed").count();
@@ -275,11 +310,14 @@ pub fn render(d: &ReportData) -> Result<String> {
         h.push_str("</ul>\n");
     }
     // curvature
-    h.push_str("<h2>Curvature versus nominal field</h2>\n");
+    h.push_str("<h2 id=\"curvature\">Curvature versus nominal field</h2>\n");
     let cd: Vec<(f64, f64)> = d.measured.iter().map(|p| (p.field, p.chord_dome)).collect();
     let ci: Vec<(f64, f64)> = d.measured.iter().map(|p| (p.field, p.circle)).collect();
     let model_name = match &d.fit {
-        Some((a, s, m)) => format!("Timoshenko model ({m} width), fitted α = {a:.4} ± {s:.4}"),
+        Some((a, s, m)) => format!(
+            "Timoshenko model ({m} width), fitted α = {a:.4} ± {}",
+            sig(*s)
+        ),
         None => "model".into(),
     };
     let mut series = vec![
@@ -289,6 +327,7 @@ pub fn render(d: &ReportData) -> Result<String> {
             colour: "#1f77b4",
             line: false,
             marker: true,
+            dashed: false,
         },
         Series {
             name: "measured κ (circle fit)",
@@ -296,6 +335,7 @@ pub fn render(d: &ReportData) -> Result<String> {
             colour: "#2ca02c",
             line: false,
             marker: true,
+            dashed: false,
         },
         Series {
             name: &model_name,
@@ -303,6 +343,7 @@ pub fn render(d: &ReportData) -> Result<String> {
             colour: "#d62728",
             line: true,
             marker: false,
+            dashed: false,
         },
     ];
     if !d.fe_curvature.is_empty() {
@@ -312,6 +353,7 @@ pub fn render(d: &ReportData) -> Result<String> {
             colour: "#9467bd",
             line: true,
             marker: true,
+            dashed: true,
         });
     }
     h.push_str(&chart(
@@ -319,12 +361,14 @@ pub fn render(d: &ReportData) -> Result<String> {
         "nominal field Φ0 (MV/m)",
         "curvature κ (1/mm)",
         &series,
+        false,
     ));
     h.push('\n');
     match &d.fit {
         Some((a, s, m)) => h.push_str(&format!(
-            "<p>Least-squares knock-down factor α = <b>{a:.4}</b> ± {s:.4} ({m} width model, \
+            "<p>Least-squares knock-down factor α = <b>{a:.4}</b> ± {} ({m} width model, \
              {} side frames).</p>\n",
+            sig(*s),
             d.measured.len()
         )),
         None => h.push_str("<p>No model fit (no side frames with a field and a scale).</p>\n"),
@@ -332,7 +376,7 @@ pub fn render(d: &ReportData) -> Result<String> {
     // comparisons
     if !d.comparisons.is_empty() {
         h.push_str(
-            "<h2>DIC versus FE</h2>\n<table><tr><th>line</th><th>frame</th><th>FE file</th>\
+            "<h2 id=\"fe\">DIC versus FE</h2>\n<table><tr><th>line</th><th>frame</th><th>FE file</th>\
              <th>peak/far DIC</th><th>peak/far FE</th><th>decay DIC</th><th>decay FE</th>\
              <th>RMS difference</th></tr>",
         );
@@ -355,36 +399,38 @@ pub fn render(d: &ReportData) -> Result<String> {
     }
     // profiles
     if !d.profiles.is_empty() {
-        h.push_str("<h2>E_yy profiles normal to the stiffener</h2>\n");
+        h.push_str("<h2 id=\"profiles\">E_yy profiles normal to the stiffener</h2>\n");
         for p in &d.profiles {
-            let mut s = vec![Series {
-                name: "DIC",
-                points: &p.dic,
-                colour: "#1f77b4",
-                line: true,
-                marker: false,
-            }];
-            if let Some(fe) = &p.fe {
-                s.push(Series {
-                    name: "FE",
-                    points: fe,
-                    colour: "#d62728",
+            let s: Vec<Series> = p
+                .series
+                .iter()
+                .enumerate()
+                .map(|(k, q)| Series {
+                    name: &q.name,
+                    points: &q.points,
+                    colour: if q.fe {
+                        "#d62728"
+                    } else {
+                        PALETTE[k % PALETTE.len()]
+                    },
                     line: true,
                     marker: false,
-                });
-            }
+                    dashed: q.fe,
+                })
+                .collect();
             h.push_str(&chart(
                 &p.title,
                 &format!("distance from the stiffener edge ({})", p.unit),
                 "E_yy",
                 &s,
+                true,
             ));
             h.push('\n');
         }
     }
     // maps
     if !d.maps.is_empty() {
-        h.push_str("<h2>E_yy maps</h2>\n");
+        h.push_str("<h2 id=\"maps\">E_yy maps</h2>\n<div class=\"maps\">\n");
         for m in &d.maps {
             h.push_str(&format!(
                 "<figure><img alt=\"{0}\" src=\"data:image/png;base64,{1}\"><figcaption>{0}</figcaption></figure>\n",
@@ -392,10 +438,11 @@ pub fn render(d: &ReportData) -> Result<String> {
                 base64(&m.png)
             ));
         }
+        h.push_str("</div>\n");
     }
     // frames
     h.push_str(
-        "<h2>Frames</h2>\n<table><tr><th>file</th><th>view</th><th>V (kV)</th>\
+        "<h2 id=\"frames\">Frames</h2>\n<table><tr><th>file</th><th>view</th><th>V (kV)</th>\
          <th>Φ0 (MV/m)</th><th>status</th><th>result</th></tr>",
     );
     for f in &d.frames {

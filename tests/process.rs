@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("dicurve-process-{}-{name}", std::process::id()));
@@ -429,6 +429,7 @@ fn shards_merge_into_one_summary_and_json_progress_parses() {
         .arg(&dir)
         .arg("-o")
         .arg(&single)
+        .stdout(Stdio::null())
         .status()
         .unwrap();
     assert!(st.success());
