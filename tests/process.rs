@@ -440,3 +440,15 @@ fn shards_merge_into_one_summary_and_json_progress_parses() {
     check_report(&std::fs::read_to_string(out.join("report.html")).unwrap());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn readme_manifest_example_parses() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let start = readme.find("```toml\n").expect("a toml block in README") + 8;
+    let end = start + readme[start..].find("```").unwrap();
+    let m = parse_manifest(&readme[start..end]).unwrap();
+    assert_eq!(m.frames.len(), 3);
+    assert_eq!(m.stiffener_lines[0].far_from_mm, Some(5.0));
+    assert_eq!(m.fe.profiles.len(), 1);
+}
