@@ -9,7 +9,8 @@
 //!
 //! Every frame's outputs go to `OUT/<view>/<id>/`, each written atomically, then `timings.json`,
 //! then the completion record `done.json` last, holding the frame's results and a 64-bit
-//! FNV-1a hash of the settings (as JSON) and the input bytes (frame, reference, mask). A frame
+//! FNV-1a hash of the settings (as JSON) and the input bytes (frame, reference, mask, and the
+//! `guess.bin` it was seeded from, so a changed previous frame recomputes the next). A frame
 //! whose record exists with the same hash and all listed outputs present is not recomputed
 //! (unless `force`). A killed run therefore leaves only complete frames behind, and a rerun
 //! finishes the rest. A frame that fails leaves `failed.json` (never trusted for skipping).
@@ -281,8 +282,7 @@ fn guess_bytes(f: &Field) -> Vec<u8> {
     b
 }
 
-fn load_guess(p: &Path) -> Option<Field> {
-    let b = std::fs::read(p).ok()?;
+fn load_guess(b: &[u8]) -> Option<Field> {
     if b.len() < 48 || &b[..8] != b"DCGUESS1" {
         return None;
     }
@@ -399,7 +399,7 @@ fn front_frame(
     f: &CaptureFrame,
     dir: &Path,
     shared: &mut Shared,
-    guess: Option<(&str, &Path)>,
+    guess: Option<(&str, &[u8])>,
     hash: &str,
     emit: &mut Emit,
 ) -> Result<(FrameRecord, serde_json::Value)> {
@@ -435,7 +435,7 @@ fn front_frame(
     let read_s = t0.elapsed().as_secs_f64();
     emit("correlate", "start", None, None);
     let opts = correlate_options(c);
-    let init = guess.and_then(|(id, p)| load_guess(p).map(|g| (id.to_string(), g)));
+    let init = guess.and_then(|(id, b)| load_guess(b).map(|g| (id.to_string(), g)));
     let mask = shared.mask.as_ref().map(|m| &m.1);
     let init = init.filter(|(_, g)| {
         crate::correlate::make_grid(img.width(), img.height(), &opts)
@@ -664,6 +664,10 @@ pub fn process(
                 return Ok((rec, None, false));
             }
             let bytes = read_bytes(&c.dir.join(&f.file))?;
+            let guess: Option<(String, Vec<u8>)> = match (&last_ok_front, f.view) {
+                (Some((id, p)), View::Front) => std::fs::read(p).ok().map(|b| (id.clone(), b)),
+                _ => None,
+            };
             let mut h = Fnv::default();
             match f.view {
                 View::Front => {
@@ -673,6 +677,15 @@ pub fn process(
                     }
                     if let Some((b, _)) = &shared.mask {
                         h.part(b);
+                    }
+                    // the initial guess is an input too: a changed previous frame recomputes
+                    // this one
+                    match &guess {
+                        Some((id, g)) => {
+                            h.part(id.as_bytes());
+                            h.part(g);
+                        }
+                        None => h.part(b"no guess"),
                     }
                 }
                 View::Side => h.part(&ss),
@@ -692,9 +705,7 @@ pub fn process(
             let _ = std::fs::remove_file(dir.join("failed.json"));
             let (mut rec, timings) = match f.view {
                 View::Front => {
-                    let g = last_ok_front
-                        .as_ref()
-                        .map(|(id, p)| (id.as_str(), p.as_path()));
+                    let g = guess.as_ref().map(|(id, b)| (id.as_str(), b.as_slice()));
                     front_frame(c, f, &dir, &mut shared, g, &hash, &mut emit)?
                 }
                 View::Side => {

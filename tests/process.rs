@@ -138,6 +138,14 @@ fn small_demo_fits_alpha_and_curvature_and_reruns_nothing() {
     std::fs::write(dir.join("capture.toml"), m.replace("step = 7", "step = 8")).unwrap();
     let s4 = process(&resolve(&dir).unwrap(), &o, &mut |_| {}).unwrap();
     assert_eq!(s4.recomputed, 3);
+    // a changed front frame recomputes it and, through the guess chain, the frames after it
+    std::fs::copy(
+        dir.join("front/front_2.24kV.tif"),
+        dir.join("front/front_1.60kV.tif"),
+    )
+    .unwrap();
+    let s5 = process(&resolve(&dir).unwrap(), &o, &mut |_| {}).unwrap();
+    assert_eq!(s5.recomputed, 2);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
