@@ -146,8 +146,7 @@ pub struct Manifest {
 
 /// Line (1-based) of byte `offset` and the dotted key path in effect there.
 fn locate(text: &str, offset: usize) -> (usize, String) {
-    let offset = offset.min(text.len());
-    let before = &text[..offset];
+    let before = text.get(..offset.min(text.len())).unwrap_or(text);
     let line_no = before.matches('\n').count() + 1;
     let mut table = String::new();
     let mut counts: std::collections::HashMap<String, usize> = Default::default();

@@ -3,8 +3,14 @@
 //!
 //! Front views of a speckled surface give in-plane displacement and Green–Lagrange strain; side
 //! views of the bent actuator give its curvature from chord and dome height. Every stage is a
-//! plain function on plain data ([`image::Image`], ...); only [`io`] and the binary touch files.
+//! plain function on plain data ([`image::Image`], ...); only [`io`], [`capture`], [`pipeline`],
+//! [`demo`] and the binary touch files.
 //! [`synth`] renders analytic images with exact ground truth, against which everything is tested.
+//!
+//! A whole capture folder is handled by [`capture`] (frames, manifest, fields from file names)
+//! and [`pipeline`] (DIC on front frames, curvature on side frames, the [`model`] fit, the FE
+//! [`compare`]ison, resumable per-frame records, `summary.json` and the [`report`]);
+//! [`demo`] synthesises such a folder with known truth.
 
 // `!(x > t)` is used on purpose: it is true for NaN, which must fail every such check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

@@ -2,8 +2,9 @@
 //!
 //! Order of work (the capture order, [`crate::capture`]): front frames by field, each
 //! correlated against the reference with the displacement of the previous successful front
-//! frame as the initial guess (read back from that frame's `guess.bin`, so the guess is the
-//! same whether that frame was computed in this run or an earlier one), then strain, the
+//! frame as the initial guess, scaled by `(Φ0/Φ0_prev)²` since strain grows with ε_el ∝ Φ0²
+//! (read back from that frame's `guess.bin`, so the guess is the same whether that frame was
+//! computed in this run or an earlier one), then strain, the
 //! exports, E_yy profiles along the stiffener lines; then side frames (curvature). Side views
 //! never enter DIC and front views never enter the curvature path.
 //!
@@ -263,7 +264,8 @@ fn up_to_date(dir: &Path, hash: &str) -> Option<FrameRecord> {
 }
 
 /// `guess.bin`: magic, x0, y0, step, nx, ny (u64 LE), then u, v (f64 LE) per point, NaN where
-/// invalid.
+/// invalid. Read back ([`load_guess`]) scaled, with the displacement gradient of each point from
+/// differences of its grid neighbours.
 fn guess_bytes(f: &Field) -> Vec<u8> {
     let g = f.grid;
     let mut b = b"DCGUESS1".to_vec();
@@ -282,7 +284,7 @@ fn guess_bytes(f: &Field) -> Vec<u8> {
     b
 }
 
-fn load_guess(b: &[u8]) -> Option<Field> {
+fn load_guess(b: &[u8], scale: f64) -> Option<Field> {
     if b.len() < 48 || &b[..8] != b"DCGUESS1" {
         return None;
     }
@@ -301,19 +303,49 @@ fn load_guess(b: &[u8]) -> Option<Field> {
     if b.len() != 48 + 16 * grid.len() {
         return None;
     }
-    let points = (0..grid.len())
+    let uv: Vec<(f64, f64)> = (0..grid.len())
         .map(|k| {
             let u = f64::from_le_bytes(rd(48 + 16 * k).unwrap_or([0; 8]));
             let v = f64::from_le_bytes(rd(56 + 16 * k).unwrap_or([0; 8]));
-            if u.is_finite() && v.is_finite() {
-                Point {
-                    warp: Warp::translation(u, v),
-                    zncc: 1.0,
-                    iterations: 0,
-                    status: Status::Ok,
-                }
-            } else {
-                Point::invalid(Status::Unreached)
+            (u * scale, v * scale)
+        })
+        .collect();
+    let (nx, ny, st) = (grid.nx, grid.ny, grid.step as f64);
+    // gradient by differences of the neighbours (central where both exist, else one-sided)
+    let diff = |k: usize, lo: Option<usize>, hi: Option<usize>, comp: fn(&(f64, f64)) -> f64| {
+        let c = comp(&uv[k]);
+        let l = lo.map(|i| comp(&uv[i])).filter(|x| x.is_finite());
+        let h = hi.map(|i| comp(&uv[i])).filter(|x| x.is_finite());
+        match (l, h) {
+            (Some(l), Some(h)) => (h - l) / (2.0 * st),
+            (Some(l), None) => (c - l) / st,
+            (None, Some(h)) => (h - c) / st,
+            (None, None) => 0.0,
+        }
+    };
+    let points = (0..grid.len())
+        .map(|k| {
+            let (u, v) = uv[k];
+            if !(u.is_finite() && v.is_finite()) {
+                return Point::invalid(Status::Unreached);
+            }
+            let (i, j) = (k % nx, k / nx);
+            let xl = (i > 0).then(|| k - 1);
+            let xh = (i + 1 < nx).then(|| k + 1);
+            let yl = (j > 0).then(|| k - nx);
+            let yh = (j + 1 < ny).then(|| k + nx);
+            Point {
+                warp: Warp {
+                    u,
+                    ux: diff(k, xl, xh, |p| p.0),
+                    uy: diff(k, yl, yh, |p| p.0),
+                    v,
+                    vx: diff(k, xl, xh, |p| p.1),
+                    vy: diff(k, yl, yh, |p| p.1),
+                },
+                zncc: 1.0,
+                iterations: 0,
+                status: Status::Ok,
             }
         })
         .collect();
@@ -352,6 +384,17 @@ fn preview_png(
             reason: e.to_string(),
         })?;
     Ok(png)
+}
+
+/// The factor the previous frame's displacement is scaled by as this frame's guess: strains
+/// grow with ε_el ∝ Φ0², so `(Φ0 / Φ0_prev)²` when both fields are known and positive, else 1.
+pub fn guess_ratio(prev: Option<f64>, this: Option<f64>) -> f64 {
+    match (prev, this) {
+        (Some(p), Some(t)) if p > 0.0 && t >= 0.0 && p.is_finite() && t.is_finite() => {
+            (t / p).powi(2).clamp(0.0, 100.0)
+        }
+        _ => 1.0,
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -399,7 +442,7 @@ fn front_frame(
     f: &CaptureFrame,
     dir: &Path,
     shared: &mut Shared,
-    guess: Option<(&str, &[u8])>,
+    guess: Option<(&str, &[u8], f64)>,
     hash: &str,
     emit: &mut Emit,
 ) -> Result<(FrameRecord, serde_json::Value)> {
@@ -435,7 +478,7 @@ fn front_frame(
     let read_s = t0.elapsed().as_secs_f64();
     emit("correlate", "start", None, None);
     let opts = correlate_options(c);
-    let init = guess.and_then(|(id, b)| load_guess(b).map(|g| (id.to_string(), g)));
+    let init = guess.and_then(|(id, b, r)| load_guess(b, r).map(|g| (id.to_string(), g)));
     let mask = shared.mask.as_ref().map(|m| &m.1);
     let init = init.filter(|(_, g)| {
         crate::correlate::make_grid(img.width(), img.height(), &opts)
@@ -629,7 +672,7 @@ pub fn process(
         }
     }
     let mut runs: Vec<FrameRun> = Vec::new();
-    let mut last_ok_front: Option<(String, PathBuf)> = None;
+    let mut last_ok_front: Option<(String, PathBuf, Option<f64>)> = None;
     for (pos, &i) in mine.iter().enumerate() {
         let f = &c.frames[i];
         let dir = frame_dir(&o.out, f);
@@ -664,8 +707,10 @@ pub fn process(
                 return Ok((rec, None, false));
             }
             let bytes = read_bytes(&c.dir.join(&f.file))?;
-            let guess: Option<(String, Vec<u8>)> = match (&last_ok_front, f.view) {
-                (Some((id, p)), View::Front) => std::fs::read(p).ok().map(|b| (id.clone(), b)),
+            let guess: Option<(String, Vec<u8>, f64)> = match (&last_ok_front, f.view) {
+                (Some((id, p, prev)), View::Front) => std::fs::read(p)
+                    .ok()
+                    .map(|b| (id.clone(), b, guess_ratio(*prev, f.field_mv_per_m))),
                 _ => None,
             };
             let mut h = Fnv::default();
@@ -681,9 +726,10 @@ pub fn process(
                     // the initial guess is an input too: a changed previous frame recomputes
                     // this one
                     match &guess {
-                        Some((id, g)) => {
+                        Some((id, g, r)) => {
                             h.part(id.as_bytes());
                             h.part(g);
+                            h.part(&r.to_le_bytes());
                         }
                         None => h.part(b"no guess"),
                     }
@@ -705,7 +751,9 @@ pub fn process(
             let _ = std::fs::remove_file(dir.join("failed.json"));
             let (mut rec, timings) = match f.view {
                 View::Front => {
-                    let g = guess.as_ref().map(|(id, b)| (id.as_str(), b.as_slice()));
+                    let g = guess
+                        .as_ref()
+                        .map(|(id, b, r)| (id.as_str(), b.as_slice(), *r));
                     front_frame(c, f, &dir, &mut shared, g, &hash, &mut emit)?
                 }
                 View::Side => {
@@ -722,7 +770,8 @@ pub fn process(
         match result {
             Ok((rec, timings, recomputed)) => {
                 if rec.view == View::Front && rec.status == "ok" {
-                    last_ok_front = Some((rec.id.clone(), dir.join("guess.bin")));
+                    last_ok_front =
+                        Some((rec.id.clone(), dir.join("guess.bin"), rec.field_mv_per_m));
                 }
                 let state = if recomputed || rec.status == "reference" {
                     "done"
