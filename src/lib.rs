@@ -9,6 +9,7 @@
 // `!(x > t)` is used on purpose: it is true for NaN, which must fail every such check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod chart;
 pub mod correlate;
 pub mod curvature;
 pub mod error;
@@ -26,6 +27,7 @@ pub mod rng;
 pub mod smooth;
 pub mod strain;
 pub mod strainmap;
+pub mod sweep;
 pub mod synth;
 
 pub use error::{Error, Result};

@@ -51,6 +51,23 @@ enum Command {
     Strain(StrainCmdArgs),
     /// Sample a field component along a line (CSV distance_px,value on stdout).
     Profile(ProfileArgs),
+    /// Run time versus error of the settings on analytic images: sweep.csv, charts, summary.md.
+    Sweep {
+        /// Output directory.
+        #[arg(short, long, default_value = "sweep")]
+        output: PathBuf,
+        /// The reduced grid on 400 x 300 px frames (under a minute) instead of the default
+        /// grid on 800 x 600 px frames.
+        #[arg(long)]
+        quick: bool,
+        /// Render the cases from a speckle model fitted to this reference frame (blob size,
+        /// coverage, intensities); the frame itself is not warped.
+        #[arg(long)]
+        like: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Measure chord, dome height and curvature of the strip in side views; writes CSV.
     Curvature {
         /// Side-view frames.
@@ -308,6 +325,12 @@ fn main() -> ExitCode {
         Command::Correlate(args) => with_threads(args.threads, || cmd_correlate(&args)),
         Command::Strain(args) => cmd_strain(&args),
         Command::Profile(args) => cmd_profile(&args),
+        Command::Sweep {
+            output,
+            quick,
+            like,
+            threads,
+        } => with_threads(threads, || cmd_sweep(&output, quick, like.as_deref())),
         Command::Curvature {
             images,
             px_per_mm,
@@ -335,6 +358,48 @@ fn main() -> ExitCode {
 }
 
 /// Returns Ok(false) when some file could not be read (the others are still reported).
+fn cmd_sweep(dir: &std::path::Path, quick: bool, like: Option<&std::path::Path>) -> Result<bool> {
+    use dicurve::sweep;
+    let mut grid = if quick {
+        sweep::SweepGrid::quick()
+    } else {
+        sweep::SweepGrid::full()
+    };
+    if let Some(path) = like {
+        let frame = read_frame(path, DepthOverride::Auto)?.image;
+        let fit = sweep::fit_speckle(&frame)
+            .with_context(|| format!("fitting a speckle model to {}", path.display()))?;
+        let p = &fit.params;
+        println!(
+            "speckle fitted to {}: blob sigma {:.2} px, coverage {:.2}, low {:.3}, high {:.3}",
+            path.display(),
+            p.sigma,
+            p.coverage,
+            p.low,
+            p.high
+        );
+        grid.speckle = fit.params;
+    }
+    create_dir(dir)?;
+    let report = sweep::run_sweep(&grid, |line| eprintln!("{line}"))?;
+    write_atomic(
+        &dir.join("sweep.csv"),
+        sweep::sweep_csv(&report.rows).as_bytes(),
+    )?;
+    for (name, png) in sweep::charts(&report.rows)? {
+        write_atomic(&dir.join(name), &png)?;
+    }
+    let summary = sweep::summary_markdown(&report);
+    write_atomic(&dir.join("summary.md"), summary.as_bytes())?;
+    write_atomic(
+        &dir.join("sweep.json"),
+        serde_json::to_string_pretty(&report)?.as_bytes(),
+    )?;
+    println!("{summary}");
+    println!("wrote {}", dir.display());
+    Ok(true)
+}
+
 fn cmd_info(images: &[PathBuf], bit_depth: &str, subset: usize, json: bool) -> Result<bool> {
     let depth: DepthOverride = bit_depth.parse()?;
     if !(3..=301).contains(&subset) {

@@ -1,0 +1,1324 @@
+//! Run time versus error of the DIC settings, measured on analytic images.
+//!
+//! **Design of the sweep.** The full product of the settings is too large, so the grid varies one
+//! factor at a time around the defaults (subset, step, interpolation, Gaussian pre-filter σ,
+//! convergence tolerance, strain window, strain order) plus the two pairs that interact:
+//! subset x step (both set the spatial resolution and the point count) and strain window x order
+//! (together they set the strain filter). Every strain setting reuses the default correlation.
+//! The shape function is first order only (the engine has no second order).
+//!
+//! **Cases** (all rendered exactly from one speckle pattern, [`crate::synth`]; the reference
+//! image is rendered once):
+//! - sub-pixel translations `(s, s)`, noise-free: displacement bias `b = max_s max(|ē_u|, |ē_v|)`
+//!   with `ē` the mean error over valid points;
+//! - translation (0.3, 0.6) px with noise 0.5 % and 2 % of full scale in both images:
+//!   displacement noise `√((σ_u² + σ_v²)/2)` of the errors;
+//! - uniform strain (u_x = 0.004, v_y = 0.012), noise 0.5 %: strain noise
+//!   `√((σ²_Exx + σ²_Eyy + σ²_Exy)/3)` and bias `max |mean error|` against the exact
+//!   Green–Lagrange strain;
+//! - the stiffener boundary layer (`E_yy` = 0 in a band, `e_far·(1 + 2·exp(−d/δ))` outside,
+//!   e_far = 0.01, δ = 55 px), noise 0.5 %: peak error `100·(max_y median_x E_yy − 3·e_far)/(3·e_far)` %;
+//! - sinusoids `v = A·sin(2πy/P)` with strain amplitude `A·2π/P` = 2 %, noise-free, periods
+//!   40–200 px: the measured amplitude is the least-squares fit of `a·cos + b·sin + c` at the known
+//!   frequency to `v_y` (strain) or to `v` (displacement); the amplitude ratio is
+//!   `√(a² + b²)` over the true amplitude. The smallest resolved period is where the ratio
+//!   crosses 0.9 (≤ 10 % loss), linearly interpolated between the tested periods, scanning
+//!   down from the longest; NaN when even the longest loses more than 10 %.
+//!
+//! **Run time** per frame is the median of the wall-clock correlation time over the setting's
+//! frames (all the same size), plus for strain the median strain time; points per second is the
+//! median of valid points / correlation time.
+//!
+//! **Pareto front** in (time, error), both minimised: a point is on the front when no other point
+//! has time ≤ and error ≤ with at least one strictly smaller; ties (identical points) are all on
+//! the front; points with a non-finite coordinate are never on it. The *gap* of a point is its
+//! time over the least time of a front point with error ≤ its error (1 on the front).
+//!
+//! **Pattern fit** ([`fit_speckle`]): the renderer's intensity is `I = lo + (hi − lo)(1 − Z)`,
+//! `Z = e^{−S}` with `S` a Poisson shot-noise sum of Gaussian blobs (amplitude a uniform in
+//! [0.5, 1.5]). Campbell's theorem gives `E[Z^k] = exp(−c·q_k)`, `q_k = E_a[Ein(k·a)]`,
+//! `Ein(x) = ∫₀ˣ (1 − e^{−t})/t dt`, c the coverage. So the skewness of I (= −skew Z, blobs
+//! brighter than the background) fixes c, the standard deviation fixes `hi − lo`, the mean fixes
+//! `lo`; blob σ comes from the gradient-to-variance ratio `⟨|∇I|²⟩/Var I` (= 1/σ² for S).
+//! A few rounds of rendering a pattern with the fitted parameters and correcting each quantity by
+//! the ratio of the frame's statistic to the rendered one absorb pixel integration and the
+//! non-linear response. The frame itself is never warped.
+
+use crate::chart::{render_png, Chart, ChartPoint, Series, PALETTE};
+use crate::correlate::{correlate, CorrelateOptions, Correlation};
+use crate::error::{Error, Result};
+use crate::field::Field;
+use crate::image::Image;
+use crate::interp::Kernel;
+use crate::strain::{compute_strain, StrainField, StrainOptions, StrainStatus};
+use crate::synth::{
+    add_noise, render, Axis, Component, Deformation, SpeckleParams, SpecklePattern,
+};
+use serde::Serialize;
+use std::time::Instant;
+
+/// The levels of each factor and the images they are measured on.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepGrid {
+    pub width: usize,
+    pub height: usize,
+    pub supersample: usize,
+    pub speckle: SpeckleParams,
+    pub subsets: Vec<usize>,
+    pub steps: Vec<usize>,
+    pub windows: Vec<usize>,
+    pub orders: Vec<usize>,
+    pub kernels: Vec<Kernel>,
+    pub prefilters: Vec<f64>,
+    pub tolerances: Vec<f64>,
+    /// Diagonal sub-pixel shifts (px) of the bias cases.
+    pub shifts: Vec<f64>,
+    /// Sinusoid periods (px) of the spatial-resolution cases.
+    pub periods: Vec<f64>,
+    /// Band width of the boundary-layer case (px).
+    pub band_width: f64,
+}
+
+impl SweepGrid {
+    /// The default grid: 800 x 600 px frames, all levels of the issue.
+    pub fn full() -> Self {
+        SweepGrid {
+            width: 800,
+            height: 600,
+            supersample: 4,
+            speckle: SpeckleParams::default(),
+            subsets: vec![11, 15, 21, 31],
+            steps: vec![3, 7, 15],
+            windows: vec![3, 5, 7, 9],
+            orders: vec![1, 2, 3],
+            kernels: vec![Kernel::CubicBSpline, Kernel::QuinticBSpline],
+            prefilters: vec![0.0, 0.7, 1.0],
+            tolerances: vec![1e-2, 1e-3, 1e-4],
+            shifts: vec![0.1, 0.25, 0.4],
+            periods: vec![40.0, 50.0, 60.0, 80.0, 100.0, 140.0, 200.0],
+            band_width: 60.0,
+        }
+    }
+
+    /// A reduced grid on 400 x 300 px frames (under a minute; what the tests run).
+    pub fn quick() -> Self {
+        SweepGrid {
+            width: 400,
+            height: 300,
+            subsets: vec![11, 15, 21],
+            steps: vec![7, 15],
+            windows: vec![3, 5, 7],
+            orders: vec![1, 3],
+            prefilters: vec![0.0, 0.7],
+            tolerances: vec![1e-2, 1e-3],
+            shifts: vec![0.25],
+            periods: vec![40.0, 60.0, 100.0, 200.0],
+            band_width: 40.0,
+            ..Self::full()
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let empty = self.subsets.is_empty()
+            || self.steps.is_empty()
+            || self.windows.is_empty()
+            || self.orders.is_empty()
+            || self.kernels.is_empty()
+            || self.prefilters.is_empty()
+            || self.tolerances.is_empty()
+            || self.shifts.is_empty()
+            || self.periods.is_empty();
+        if empty {
+            return Err(Error::param(
+                "sweep grid: every factor needs at least one level",
+            ));
+        }
+        if self.width < 100 || self.height < 100 || self.supersample == 0 {
+            return Err(Error::param(
+                "sweep grid: frames must be at least 100 x 100 px",
+            ));
+        }
+        if self.periods.iter().any(|&p| !(p >= 4.0)) || !(self.band_width > 0.0) {
+            return Err(Error::param("sweep grid: periods >= 4 px, band width > 0"));
+        }
+        self.speckle.validate()
+    }
+}
+
+/// One measured setting (a CSV row).
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    /// Which factor this row varies: `default`, `subset`, `step`, `subset x step`, `interp`,
+    /// `prefilter`, `tolerance`, `strain window`, `strain order`, `window x order`.
+    pub factor: String,
+    pub subset_px: usize,
+    pub step_px: usize,
+    pub strain_window: usize,
+    pub strain_order: usize,
+    pub interp: Kernel,
+    pub prefilter_sigma_px: f64,
+    pub tolerance_px: f64,
+    /// Shape-function order (1: the engine has no second order).
+    pub shape_order: usize,
+    pub vsg_px: f64,
+    pub is_default: bool,
+    pub grid_points: usize,
+    pub valid_fraction: f64,
+    pub time_correlate_s: f64,
+    pub time_strain_s: f64,
+    pub time_per_frame_s: f64,
+    pub points_per_s: f64,
+    pub disp_bias_px: f64,
+    pub disp_noise_05_px: f64,
+    pub disp_noise_2_px: f64,
+    pub strain_bias_ustrain: f64,
+    pub strain_noise_ustrain: f64,
+    pub layer_peak_err_pct: f64,
+    pub min_period_strain_px: f64,
+    pub min_period_disp_px: f64,
+}
+
+/// An error measure charted against run time.
+#[derive(Clone, Copy, Debug)]
+pub struct Metric {
+    /// CSV column and chart file stem.
+    pub key: &'static str,
+    /// Axis label (with unit).
+    pub label: &'static str,
+    /// Strain metrics are charted against correlation + strain time over every row;
+    /// displacement metrics against correlation time over the rows with default strain.
+    pub needs_strain: bool,
+    /// The value minimised (absolute value of a signed error).
+    pub value: fn(&Row) -> f64,
+}
+
+/// The charted error measures.
+pub const METRICS: [Metric; 6] = [
+    Metric {
+        key: "disp_bias_px",
+        label: "displacement bias (px)",
+        needs_strain: false,
+        value: |r| r.disp_bias_px.abs(),
+    },
+    Metric {
+        key: "disp_noise_05_px",
+        label: "displacement noise at 0.5 % noise (px)",
+        needs_strain: false,
+        value: |r| r.disp_noise_05_px,
+    },
+    Metric {
+        key: "disp_noise_2_px",
+        label: "displacement noise at 2 % noise (px)",
+        needs_strain: false,
+        value: |r| r.disp_noise_2_px,
+    },
+    Metric {
+        key: "strain_noise_ustrain",
+        label: "strain noise (1e-6)",
+        needs_strain: true,
+        value: |r| r.strain_noise_ustrain,
+    },
+    Metric {
+        key: "layer_peak_err_pct",
+        label: "boundary-layer peak error (%)",
+        needs_strain: true,
+        value: |r| r.layer_peak_err_pct.abs(),
+    },
+    Metric {
+        key: "min_period_strain_px",
+        label: "smallest period resolved in strain (px)",
+        needs_strain: true,
+        value: |r| r.min_period_strain_px,
+    },
+];
+
+impl Metric {
+    /// The (time, error) points of this metric and the row index of each.
+    pub fn points(&self, rows: &[Row]) -> Vec<(usize, (f64, f64))> {
+        let d = StrainOptions::default();
+        rows.iter()
+            .enumerate()
+            .filter(|(_, r)| {
+                self.needs_strain || (r.strain_window == d.window && r.strain_order == d.order)
+            })
+            .map(|(k, r)| {
+                let t = if self.needs_strain {
+                    r.time_per_frame_s
+                } else {
+                    r.time_correlate_s
+                };
+                (k, (t, (self.value)(r)))
+            })
+            .collect()
+    }
+}
+
+/// Where the defaults sit relative to the front of one metric.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrontCheck {
+    pub metric: &'static str,
+    pub on_front: bool,
+    /// Default time / least time of a front point at equal or lower error.
+    pub time_gap: f64,
+    /// That front point's row.
+    pub best_row: Option<usize>,
+}
+
+/// The sweep's result.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepReport {
+    pub grid: SweepGrid,
+    pub rows: Vec<Row>,
+    pub threads: usize,
+    pub elapsed_s: f64,
+    /// Settings that could not be measured and why.
+    pub not_available: Vec<String>,
+    pub front: Vec<FrontCheck>,
+}
+
+/// Non-dominated points of `(time, error)`, both minimised (see the module docs).
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<bool> {
+    points
+        .iter()
+        .map(|&(t, e)| {
+            t.is_finite()
+                && e.is_finite()
+                && !points.iter().any(|&(t2, e2)| {
+                    t2.is_finite() && e2.is_finite() && t2 <= t && e2 <= e && (t2 < t || e2 < e)
+                })
+        })
+        .collect()
+}
+
+/// Time of point `k` over the least time of a front point with error ≤ its error, and that
+/// point's index; `None` when point k is not finite.
+pub fn front_gap(points: &[(f64, f64)], k: usize) -> Option<(f64, usize)> {
+    let (t, e) = *points.get(k)?;
+    if !(t.is_finite() && e.is_finite()) {
+        return None;
+    }
+    let front = pareto_front(points);
+    points
+        .iter()
+        .enumerate()
+        .filter(|&(i, p)| front[i] && p.1 <= e)
+        .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
+        .map(|(i, p)| (t / p.0, i))
+}
+
+/// A correlation setting and the factor it varies.
+struct CorrSetting {
+    factor: &'static str,
+    opts: CorrelateOptions,
+}
+
+fn corr_settings(g: &SweepGrid) -> Vec<CorrSetting> {
+    let base = CorrelateOptions::default();
+    let mut out = vec![CorrSetting {
+        factor: "default",
+        opts: base.clone(),
+    }];
+    let mut push = |factor, opts: CorrelateOptions| out.push(CorrSetting { factor, opts });
+    for &s in g.subsets.iter().filter(|&&s| s != base.subset) {
+        push(
+            "subset",
+            CorrelateOptions {
+                subset: s,
+                ..base.clone()
+            },
+        );
+    }
+    for &st in g.steps.iter().filter(|&&s| s != base.step) {
+        push(
+            "step",
+            CorrelateOptions {
+                step: st,
+                ..base.clone()
+            },
+        );
+    }
+    for &s in g.subsets.iter().filter(|&&s| s != base.subset) {
+        for &st in g.steps.iter().filter(|&&s| s != base.step) {
+            push(
+                "subset x step",
+                CorrelateOptions {
+                    subset: s,
+                    step: st,
+                    ..base.clone()
+                },
+            );
+        }
+    }
+    for &k in g.kernels.iter().filter(|&&k| k != base.kernel) {
+        push(
+            "interp",
+            CorrelateOptions {
+                kernel: k,
+                ..base.clone()
+            },
+        );
+    }
+    for &p in g.prefilters.iter().filter(|&&p| p != base.prefilter_sigma) {
+        push(
+            "prefilter",
+            CorrelateOptions {
+                prefilter_sigma: p,
+                ..base.clone()
+            },
+        );
+    }
+    for &t in g.tolerances.iter().filter(|&&t| t != base.tolerance) {
+        push(
+            "tolerance",
+            CorrelateOptions {
+                tolerance: t,
+                ..base.clone()
+            },
+        );
+    }
+    out
+}
+
+/// Strain settings measured on the default correlation (besides the default), with their factor;
+/// and the combinations that are not valid.
+fn strain_settings(g: &SweepGrid) -> (Vec<(&'static str, StrainOptions)>, Vec<String>) {
+    let d = StrainOptions::default();
+    let (mut out, mut bad) = (Vec::new(), Vec::new());
+    for &w in &g.windows {
+        for &o in &g.orders {
+            let s = StrainOptions {
+                window: w,
+                order: o,
+            };
+            if s == d {
+                continue;
+            }
+            if let Err(e) = s.validate() {
+                bad.push(format!("strain window {w} order {o}: {e}"));
+                continue;
+            }
+            let factor = if o == d.order {
+                "strain window"
+            } else if w == d.window {
+                "strain order"
+            } else {
+                "window x order"
+            };
+            out.push((factor, s));
+        }
+    }
+    (out, bad)
+}
+
+/// Number of rows the sweep of `g` produces.
+pub fn expected_rows(g: &SweepGrid) -> usize {
+    corr_settings(g).len() + strain_settings(g).0.len()
+}
+
+/// What a case measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    Bias,
+    Noise05,
+    Noise2,
+    Uniform,
+    Layer,
+    Sine(f64),
+}
+
+/// A rendered analytic case.
+struct Case {
+    kind: Kind,
+    deformation: Deformation,
+    reference: usize,
+    deformed: Image,
+}
+
+/// Rendered frames: the references (clean, 0.5 %, 2 % noise) and every case.
+struct Frames {
+    references: [Image; 3],
+    cases: Vec<Case>,
+}
+
+fn layer(g: &SweepGrid) -> Deformation {
+    Deformation::BoundaryLayer {
+        band_centre_y: 0.5 * (g.height as f64 - 1.0),
+        band_width: g.band_width,
+        e_band: 0.0,
+        e_far: 0.01,
+        peak_ratio: 3.0,
+        decay_length: 55.0,
+        e_xx: 0.0,
+        cx: 0.5 * (g.width as f64 - 1.0),
+    }
+}
+
+const LAYER_PEAK: f64 = 0.03;
+const SINE_STRAIN: f64 = 0.02;
+
+fn render_frames(g: &SweepGrid) -> Result<Frames> {
+    let (w, h) = (g.width as f64, g.height as f64);
+    let centre = [0.5 * (w - 1.0), 0.5 * (h - 1.0)];
+    let mut defs: Vec<(Kind, Deformation, usize)> = Vec::new();
+    for &s in &g.shifts {
+        defs.push((Kind::Bias, Deformation::translation(s, s), 0));
+    }
+    defs.push((Kind::Noise05, Deformation::translation(0.3, 0.6), 1));
+    defs.push((Kind::Noise2, Deformation::translation(0.3, 0.6), 2));
+    defs.push((
+        Kind::Uniform,
+        Deformation::uniform_strain(0.004, 0.012, [0.5, 0.25], centre),
+        1,
+    ));
+    defs.push((Kind::Layer, layer(g), 1));
+    for &p in &g.periods {
+        defs.push((
+            Kind::Sine(p),
+            Deformation::Sinusoid {
+                component: Component::V,
+                along: Axis::Y,
+                amplitude: SINE_STRAIN * p / std::f64::consts::TAU,
+                period: p,
+                phase: 0.0,
+            },
+            0,
+        ));
+    }
+    let reach = defs
+        .iter()
+        .map(|d| d.1.max_displacement(w, h))
+        .fold(0.0, f64::max);
+    let m = reach + 8.0 * g.speckle.sigma + 4.0;
+    let pattern = SpecklePattern::random(&g.speckle, [-m, -m, w + m, h + m])?;
+    let clean = render(
+        &pattern,
+        &Deformation::translation(0.0, 0.0),
+        g.width,
+        g.height,
+        g.supersample,
+    )?;
+    let seed = g.speckle.seed.wrapping_mul(1000);
+    let noisy = |img: &Image, sigma: f64, s: u64| -> Result<Image> {
+        let mut out = img.clone();
+        add_noise(&mut out, sigma, s)?;
+        Ok(out)
+    };
+    let references = [
+        clean.clone(),
+        noisy(&clean, 0.005, seed + 1)?,
+        noisy(&clean, 0.02, seed + 2)?,
+    ];
+    let mut cases = Vec::with_capacity(defs.len());
+    for (n, (kind, deformation, reference)) in defs.into_iter().enumerate() {
+        let img = render(&pattern, &deformation, g.width, g.height, g.supersample)?;
+        let sigma = [0.0, 0.005, 0.02][reference];
+        let deformed = noisy(&img, sigma, seed + 10 + n as u64)?;
+        cases.push(Case {
+            kind,
+            deformation,
+            reference,
+            deformed,
+        });
+    }
+    Ok(Frames { references, cases })
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    (
+        m,
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt(),
+    )
+}
+
+/// Median of a list (NaN when empty).
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.retain(|x| x.is_finite());
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => v[n / 2],
+        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// Displacement errors (du, dv) of the valid points.
+fn disp_errors(f: &Field, d: &Deformation) -> (Vec<f64>, Vec<f64>) {
+    let (mut eu, mut ev) = (Vec::new(), Vec::new());
+    for (k, p) in f.points.iter().enumerate() {
+        if p.is_ok() {
+            let (x, y) = f.grid.position_of(k);
+            let [u, v] = d.displacement(x as f64, y as f64);
+            eu.push(p.warp.u - u);
+            ev.push(p.warp.v - v);
+        }
+    }
+    (eu, ev)
+}
+
+/// Least-squares amplitude of `a·cos(ωy) + b·sin(ωy) + c` fitted to (y, value) pairs.
+fn sine_amplitude(pts: &[(f64, f64)], period: f64) -> f64 {
+    let w = std::f64::consts::TAU / period;
+    let mut ata = nalgebra::Matrix3::<f64>::zeros();
+    let mut atb = nalgebra::Vector3::<f64>::zeros();
+    for &(y, val) in pts {
+        let r = nalgebra::Vector3::new((w * y).cos(), (w * y).sin(), 1.0);
+        ata += r * r.transpose();
+        atb += r * val;
+    }
+    match ata.cholesky() {
+        Some(c) => {
+            let x = c.solve(&atb);
+            x[0].hypot(x[1])
+        }
+        None => f64::NAN,
+    }
+}
+
+/// Smallest period with amplitude ratio ≥ 0.9 (module docs); `ratios` sorted by period.
+fn resolved_period(ratios: &[(f64, f64)]) -> f64 {
+    let mut prev: Option<(f64, f64)> = None;
+    for &(p, r) in ratios.iter().rev() {
+        if !(r >= 0.9) {
+            return match prev {
+                None => f64::NAN,
+                Some((pp, rp)) => {
+                    if r.is_finite() && rp > r {
+                        p + (0.9 - r) / (rp - r) * (pp - p)
+                    } else {
+                        pp
+                    }
+                }
+            };
+        }
+        prev = Some((p, r));
+    }
+    prev.map_or(f64::NAN, |p| p.0)
+}
+
+/// Strain metrics of one strain setting over the strain cases.
+#[derive(Clone, Copy)]
+struct StrainMetrics {
+    bias: f64,
+    noise: f64,
+    layer_peak_pct: f64,
+    min_period: f64,
+}
+
+fn strain_metrics(cases: &[(&Case, &StrainField)]) -> StrainMetrics {
+    let mut m = StrainMetrics {
+        bias: f64::NAN,
+        noise: f64::NAN,
+        layer_peak_pct: f64::NAN,
+        min_period: f64::NAN,
+    };
+    let mut ratios = Vec::new();
+    for &(case, s) in cases {
+        let g = s.grid;
+        let ok = |k: usize| s.status[k] == StrainStatus::Ok;
+        match case.kind {
+            Kind::Uniform => {
+                let mut e: [Vec<f64>; 3] = Default::default();
+                for k in (0..g.len()).filter(|&k| ok(k)) {
+                    let (x, y) = g.position_of(k);
+                    let t = case.deformation.strain(x as f64, y as f64);
+                    let v = s.values[k];
+                    e[0].push(v.exx - t.exx);
+                    e[1].push(v.eyy - t.eyy);
+                    e[2].push(v.exy - t.exy);
+                }
+                let st = [mean_std(&e[0]), mean_std(&e[1]), mean_std(&e[2])];
+                m.bias = 1e6 * st.iter().map(|x| x.0.abs()).fold(0.0, f64::max);
+                m.noise = 1e6 * (st.iter().map(|x| x.1 * x.1).sum::<f64>() / 3.0).sqrt();
+                if e[0].is_empty() {
+                    m.bias = f64::NAN;
+                    m.noise = f64::NAN;
+                }
+            }
+            Kind::Layer => {
+                let peak = (0..g.ny)
+                    .filter_map(|j| {
+                        let vals: Vec<f64> = (0..g.nx)
+                            .map(|i| j * g.nx + i)
+                            .filter(|&k| ok(k))
+                            .map(|k| s.values[k].eyy)
+                            .collect();
+                        (vals.len() >= g.nx / 2 && !vals.is_empty()).then(|| median(vals))
+                    })
+                    .fold(f64::NAN, f64::max);
+                m.layer_peak_pct = 100.0 * (peak - LAYER_PEAK) / LAYER_PEAK;
+            }
+            Kind::Sine(p) => {
+                let pts: Vec<(f64, f64)> = (0..g.len())
+                    .filter(|&k| ok(k))
+                    .map(|k| (g.position_of(k).1 as f64, s.gradients[k].vy))
+                    .collect();
+                let r = if pts.len() < 10 {
+                    f64::NAN
+                } else {
+                    sine_amplitude(&pts, p) / SINE_STRAIN
+                };
+                ratios.push((p, r));
+            }
+            _ => {}
+        }
+    }
+    ratios.sort_by(|a, b| a.0.total_cmp(&b.0));
+    m.min_period = resolved_period(&ratios);
+    m
+}
+
+/// Everything measured for one correlation setting.
+struct Measured {
+    results: Vec<Correlation>,
+    time_s: f64,
+    points_per_s: f64,
+    grid_points: usize,
+    valid_fraction: f64,
+    bias: f64,
+    noise05: f64,
+    noise2: f64,
+    min_period_disp: f64,
+}
+
+fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measured> {
+    let mut results = Vec::with_capacity(frames.cases.len());
+    let (mut times, mut rates, mut fractions) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut bias, mut noise05, mut noise2) = (f64::NAN, f64::NAN, f64::NAN);
+    let mut ratios = Vec::new();
+    for case in &frames.cases {
+        let t = Instant::now();
+        let c = correlate(
+            &frames.references[case.reference],
+            &case.deformed,
+            opts,
+            None,
+            None,
+        )?;
+        let dt = t.elapsed().as_secs_f64();
+        let n = c.field.points.len();
+        let valid = c.field.valid_count();
+        times.push(dt);
+        rates.push(valid as f64 / dt);
+        fractions.push(valid as f64 / n.max(1) as f64);
+        let (eu, ev) = disp_errors(&c.field, &case.deformation);
+        let ((mu, su), (mv, sv)) = (mean_std(&eu), mean_std(&ev));
+        let pooled = ((su * su + sv * sv) / 2.0).sqrt();
+        match case.kind {
+            Kind::Bias => {
+                bias = mu
+                    .abs()
+                    .max(mv.abs())
+                    .max(if bias.is_nan() { 0.0 } else { bias })
+            }
+            Kind::Noise05 => noise05 = pooled,
+            Kind::Noise2 => noise2 = pooled,
+            Kind::Sine(p) => {
+                let pts: Vec<(f64, f64)> = c
+                    .field
+                    .points
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, q)| q.is_ok())
+                    .map(|(k, q)| (c.field.grid.position_of(k).1 as f64, q.warp.v))
+                    .collect();
+                let amp = SINE_STRAIN * p / std::f64::consts::TAU;
+                let r = if pts.len() < 10 {
+                    f64::NAN
+                } else {
+                    sine_amplitude(&pts, p) / amp
+                };
+                ratios.push((p, r));
+            }
+            _ => {}
+        }
+        results.push(c);
+    }
+    ratios.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let grid_points = results.first().map_or(0, |c| c.field.points.len());
+    Ok(Measured {
+        results,
+        time_s: median(times),
+        points_per_s: median(rates),
+        grid_points,
+        valid_fraction: fractions.iter().sum::<f64>() / fractions.len().max(1) as f64,
+        bias,
+        noise05,
+        noise2,
+        min_period_disp: resolved_period(&ratios),
+    })
+}
+
+/// Strain of every strain case of a correlation, and the median strain time.
+fn strain_of(
+    frames: &Frames,
+    m: &Measured,
+    s: &StrainOptions,
+    subset: usize,
+) -> Result<(StrainMetrics, f64)> {
+    let mut fields = Vec::new();
+    let mut times = Vec::new();
+    for (case, c) in frames.cases.iter().zip(&m.results) {
+        if matches!(case.kind, Kind::Uniform | Kind::Layer | Kind::Sine(_)) {
+            let t = Instant::now();
+            let sf = compute_strain(&c.field, s, subset)?;
+            times.push(t.elapsed().as_secs_f64());
+            fields.push((case, sf));
+        }
+    }
+    let refs: Vec<(&Case, &StrainField)> = fields.iter().map(|(c, f)| (*c, f)).collect();
+    Ok((strain_metrics(&refs), median(times)))
+}
+
+fn row(
+    factor: &str,
+    opts: &CorrelateOptions,
+    s: &StrainOptions,
+    m: &Measured,
+    sm: StrainMetrics,
+    strain_s: f64,
+) -> Row {
+    let d = CorrelateOptions::default();
+    let is_default = *s == StrainOptions::default()
+        && opts.subset == d.subset
+        && opts.step == d.step
+        && opts.kernel == d.kernel
+        && opts.prefilter_sigma == d.prefilter_sigma
+        && opts.tolerance == d.tolerance;
+    Row {
+        factor: factor.to_string(),
+        subset_px: opts.subset,
+        step_px: opts.step,
+        strain_window: s.window,
+        strain_order: s.order,
+        interp: opts.kernel,
+        prefilter_sigma_px: opts.prefilter_sigma,
+        tolerance_px: opts.tolerance,
+        shape_order: 1,
+        vsg_px: s.vsg_px(opts.step, opts.subset),
+        is_default,
+        grid_points: m.grid_points,
+        valid_fraction: m.valid_fraction,
+        time_correlate_s: m.time_s,
+        time_strain_s: strain_s,
+        time_per_frame_s: m.time_s + strain_s,
+        points_per_s: m.points_per_s,
+        disp_bias_px: m.bias,
+        disp_noise_05_px: m.noise05,
+        disp_noise_2_px: m.noise2,
+        strain_bias_ustrain: sm.bias,
+        strain_noise_ustrain: sm.noise,
+        layer_peak_err_pct: sm.layer_peak_pct,
+        min_period_strain_px: sm.min_period,
+        min_period_disp_px: m.min_period_disp,
+    }
+}
+
+/// Runs the sweep; `progress` receives one line per measured setting.
+pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepReport> {
+    g.validate()?;
+    let t0 = Instant::now();
+    let frames = render_frames(g)?;
+    progress(&format!(
+        "rendered {} cases of {} x {} px in {:.1} s",
+        frames.cases.len(),
+        g.width,
+        g.height,
+        t0.elapsed().as_secs_f64()
+    ));
+    let (strains, mut not_available) = strain_settings(g);
+    not_available
+        .push("shape function order 2: not available in the engine (first order only)".into());
+    let sd = StrainOptions::default();
+    let mut rows = Vec::new();
+    for cs in corr_settings(g) {
+        let m = measure_correlation(&frames, &cs.opts)?;
+        let (sm, st) = strain_of(&frames, &m, &sd, cs.opts.subset)?;
+        rows.push(row(cs.factor, &cs.opts, &sd, &m, sm, st));
+        progress(&format!(
+            "{:<14} subset {:>2} step {:>2} {:?} prefilter {} tol {:e}: {:.3} s/frame",
+            cs.factor,
+            cs.opts.subset,
+            cs.opts.step,
+            cs.opts.kernel,
+            cs.opts.prefilter_sigma,
+            cs.opts.tolerance,
+            m.time_s
+        ));
+        if cs.factor == "default" {
+            for (factor, s) in &strains {
+                let (sm, st) = strain_of(&frames, &m, s, cs.opts.subset)?;
+                rows.push(row(factor, &cs.opts, s, &m, sm, st));
+            }
+        }
+    }
+    let front = front_checks(&rows);
+    Ok(SweepReport {
+        grid: g.clone(),
+        rows,
+        threads: rayon::current_num_threads(),
+        elapsed_s: t0.elapsed().as_secs_f64(),
+        not_available,
+        front,
+    })
+}
+
+/// The defaults' position relative to each metric's front.
+pub fn front_checks(rows: &[Row]) -> Vec<FrontCheck> {
+    METRICS
+        .iter()
+        .filter_map(|m| {
+            let pts = m.points(rows);
+            let d = pts.iter().position(|(k, _)| rows[*k].is_default)?;
+            let xy: Vec<(f64, f64)> = pts.iter().map(|p| p.1).collect();
+            let front = pareto_front(&xy);
+            let gap = front_gap(&xy, d);
+            Some(FrontCheck {
+                metric: m.key,
+                on_front: front[d],
+                time_gap: gap.map_or(f64::NAN, |g| g.0),
+                best_row: gap.map(|g| pts[g.1].0),
+            })
+        })
+        .collect()
+}
+
+/// The CSV columns, units in the names.
+pub const CSV_COLUMNS: [&str; 25] = [
+    "factor",
+    "subset_px",
+    "step_px",
+    "strain_window_points",
+    "strain_order",
+    "interp",
+    "prefilter_sigma_px",
+    "tolerance_px",
+    "shape_order",
+    "vsg_px",
+    "is_default",
+    "grid_points",
+    "valid_fraction",
+    "time_correlate_s",
+    "time_strain_s",
+    "time_per_frame_s",
+    "points_per_s",
+    "disp_bias_px",
+    "disp_noise_05pct_px",
+    "disp_noise_2pct_px",
+    "strain_bias_1e-6",
+    "strain_noise_1e-6",
+    "layer_peak_err_pct",
+    "min_period_strain_px",
+    "min_period_disp_px",
+];
+
+/// Kernel name as on the command line.
+pub fn kernel_name(k: Kernel) -> &'static str {
+    match k {
+        Kernel::CubicBSpline => "cubic",
+        Kernel::QuinticBSpline => "quintic",
+    }
+}
+
+/// `sweep.csv`: a header of [`CSV_COLUMNS`] and one line per row (`NaN` where not measured).
+pub fn sweep_csv(rows: &[Row]) -> String {
+    let mut s = CSV_COLUMNS.join(",");
+    s.push('\n');
+    let f = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.6e}")
+        } else {
+            "NaN".to_string()
+        }
+    };
+    for r in rows {
+        let cells = [
+            r.factor.clone(),
+            r.subset_px.to_string(),
+            r.step_px.to_string(),
+            r.strain_window.to_string(),
+            r.strain_order.to_string(),
+            kernel_name(r.interp).to_string(),
+            r.prefilter_sigma_px.to_string(),
+            r.tolerance_px.to_string(),
+            r.shape_order.to_string(),
+            r.vsg_px.to_string(),
+            u8::from(r.is_default).to_string(),
+            r.grid_points.to_string(),
+            format!("{:.4}", r.valid_fraction),
+            f(r.time_correlate_s),
+            f(r.time_strain_s),
+            f(r.time_per_frame_s),
+            f(r.points_per_s),
+            f(r.disp_bias_px),
+            f(r.disp_noise_05_px),
+            f(r.disp_noise_2_px),
+            f(r.strain_bias_ustrain),
+            f(r.strain_noise_ustrain),
+            f(r.layer_peak_err_pct),
+            f(r.min_period_strain_px),
+            f(r.min_period_disp_px),
+        ];
+        s.push_str(&cells.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// A compact Markdown summary: the table and where the defaults sit on each front.
+pub fn summary_markdown(rep: &SweepReport) -> String {
+    let g = &rep.grid;
+    let mut s = format!(
+        "{} x {} px frames, {} rows, {} threads, {:.0} s in all.\n\n",
+        g.width,
+        g.height,
+        rep.rows.len(),
+        rep.threads,
+        rep.elapsed_s
+    );
+    s.push_str("| factor | subset | step | window | order | interp | pre-filter σ | tol | VSG px | ms/frame | kpts/s | bias px | noise 0.5 % px | noise 2 % px | strain noise 1e-6 | layer peak % | min period px |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let f = |v: f64, d: usize| {
+        if v.is_finite() {
+            format!("{v:.d$}")
+        } else {
+            "–".into()
+        }
+    };
+    for r in &rep.rows {
+        let name = if r.is_default {
+            "**default**".to_string()
+        } else {
+            r.factor.clone()
+        };
+        s.push_str(&format!(
+            "| {name} | {} | {} | {} | {} | {} | {} | {:e} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            r.subset_px,
+            r.step_px,
+            r.strain_window,
+            r.strain_order,
+            kernel_name(r.interp),
+            r.prefilter_sigma_px,
+            r.tolerance_px,
+            r.vsg_px,
+            f(1e3 * r.time_per_frame_s, 0),
+            f(1e-3 * r.points_per_s, 0),
+            f(r.disp_bias_px, 4),
+            f(r.disp_noise_05_px, 4),
+            f(r.disp_noise_2_px, 4),
+            f(r.strain_noise_ustrain, 0),
+            f(r.layer_peak_err_pct, 1),
+            f(r.min_period_strain_px, 0),
+        ));
+    }
+    s.push_str("\n| metric | defaults on the front | time gap (default / fastest front point at ≤ its error) | that point |\n|---|---|---|---|\n");
+    for c in &rep.front {
+        let best = c
+            .best_row
+            .and_then(|k| rep.rows.get(k))
+            .map_or("–".to_string(), |r| {
+                format!(
+                    "{} (subset {}, step {}, window {}, order {}, {}, pre-filter {}, tol {:e})",
+                    r.factor,
+                    r.subset_px,
+                    r.step_px,
+                    r.strain_window,
+                    r.strain_order,
+                    kernel_name(r.interp),
+                    r.prefilter_sigma_px,
+                    r.tolerance_px
+                )
+            });
+        s.push_str(&format!(
+            "| {} | {} | {} | {best} |\n",
+            c.metric,
+            if c.on_front { "yes" } else { "no" },
+            f(c.time_gap, 2)
+        ));
+    }
+    if !rep.not_available.is_empty() {
+        s.push_str("\nNot measured: ");
+        s.push_str(&rep.not_available.join("; "));
+        s.push_str(".\n");
+    }
+    s
+}
+
+/// The factor names, in legend order.
+pub const FACTORS: [&str; 10] = [
+    "default",
+    "subset",
+    "step",
+    "subset x step",
+    "interp",
+    "prefilter",
+    "tolerance",
+    "strain window",
+    "strain order",
+    "window x order",
+];
+
+/// One chart per metric of [`METRICS`]: run time against the error, the front marked and the
+/// defaults highlighted. Returns `(file name, PNG bytes)`.
+pub fn charts(rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>> {
+    let series: Vec<Series> = FACTORS
+        .iter()
+        .enumerate()
+        .map(|(k, f)| Series {
+            name: f.to_string(),
+            colour: if k == 0 { [0, 0, 0] } else { PALETTE[k - 1] },
+        })
+        .collect();
+    METRICS
+        .iter()
+        .map(|m| {
+            let pts = m.points(rows);
+            let xy: Vec<(f64, f64)> = pts.iter().map(|p| p.1).collect();
+            let front = pareto_front(&xy);
+            let points = pts
+                .iter()
+                .zip(&front)
+                .map(|(&(k, (x, y)), &on)| ChartPoint {
+                    x,
+                    y,
+                    series: FACTORS
+                        .iter()
+                        .position(|f| *f == rows[k].factor)
+                        .unwrap_or(0),
+                    front: on,
+                    highlight: rows[k].is_default,
+                })
+                .collect();
+            let time = if m.needs_strain {
+                "run time per frame, correlation + strain (s)"
+            } else {
+                "run time per frame, correlation (s)"
+            };
+            let chart = Chart {
+                title: format!(
+                    "run time vs {}",
+                    m.label.split(" (").next().unwrap_or(m.label)
+                ),
+                x_label: time.into(),
+                y_label: m.label.into(),
+                series: series.clone(),
+                points,
+                highlight_label: "defaults".into(),
+            };
+            Ok((format!("time_vs_{}.png", m.key), render_png(&chart)?))
+        })
+        .collect()
+}
+
+/// Statistics of a frame used by the pattern fit.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct PatternStats {
+    pub mean: f64,
+    pub std: f64,
+    pub skewness: f64,
+    /// `⟨|∇I|²⟩ / Var I` (1/px²), central differences.
+    pub gradient_ratio: f64,
+}
+
+/// Statistics of the central (at most 1024 x 1024 px) part of an image.
+pub fn pattern_stats(img: &Image) -> Result<PatternStats> {
+    let (w, h) = (img.width(), img.height());
+    if w < 16 || h < 16 {
+        return Err(Error::param(format!(
+            "pattern fit: frame {w} x {h} px is too small (16 x 16 at least)"
+        )));
+    }
+    let (cw, ch) = (w.min(1024), h.min(1024));
+    let (x0, y0) = ((w - cw) / 2, (h - ch) / 2);
+    let d = img.data();
+    let at = |x: usize, y: usize| f64::from(d[y * w + x]);
+    let (mut n, mut s1) = (0.0, 0.0);
+    for y in y0..y0 + ch {
+        for x in x0..x0 + cw {
+            s1 += at(x, y);
+            n += 1.0;
+        }
+    }
+    let mean = s1 / n;
+    let (mut s2, mut s3) = (0.0, 0.0);
+    for y in y0..y0 + ch {
+        for x in x0..x0 + cw {
+            let e = at(x, y) - mean;
+            s2 += e * e;
+            s3 += e * e * e;
+        }
+    }
+    let var = s2 / n;
+    let (mut g2, mut ng) = (0.0, 0.0);
+    for y in y0 + 1..y0 + ch - 1 {
+        for x in x0 + 1..x0 + cw - 1 {
+            let gx = 0.5 * (at(x + 1, y) - at(x - 1, y));
+            let gy = 0.5 * (at(x, y + 1) - at(x, y - 1));
+            g2 += gx * gx + gy * gy;
+            ng += 1.0;
+        }
+    }
+    if !(var > 1e-10) || !var.is_finite() {
+        return Err(Error::Measurement(
+            "pattern fit: the frame has no texture (constant intensity)".into(),
+        ));
+    }
+    Ok(PatternStats {
+        mean,
+        std: var.sqrt(),
+        skewness: s3 / n / var.powf(1.5),
+        gradient_ratio: g2 / ng / var,
+    })
+}
+
+/// `Ein(x) = ∫₀ˣ (1 − e^{−t})/t dt` (power series; x ≤ 30).
+fn ein(x: f64) -> f64 {
+    let (mut term, mut sum) = (1.0, 0.0);
+    for k in 1..200 {
+        term *= x / k as f64; // x^k / k!
+        let t = term / k as f64;
+        sum += if k % 2 == 1 { t } else { -t };
+        if t.abs() < 1e-17 * sum.abs().max(1e-300) {
+            break;
+        }
+    }
+    sum
+}
+
+/// `q_k = E_a[Ein(k·a)]` for a uniform in [0.5, 1.5] (Simpson, 64 intervals).
+fn q(k: f64) -> f64 {
+    let n = 64;
+    let h = 1.0 / n as f64;
+    (0..=n)
+        .map(|i| {
+            let wgt = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            wgt * ein(k * (0.5 + i as f64 * h))
+        })
+        .sum::<f64>()
+        * h
+        / 3.0
+}
+
+/// Moments `E[Z]`, `E[Z²]`, `E[Z³]` of `Z = e^{−S}` at coverage c.
+fn z_moments(c: f64) -> [f64; 3] {
+    [
+        (-c * q(1.0)).exp(),
+        (-c * q(2.0)).exp(),
+        (-c * q(3.0)).exp(),
+    ]
+}
+
+/// Skewness of I (bright blobs) at coverage c, and the std of Z.
+fn model_skew(c: f64) -> (f64, f64) {
+    let [m1, m2, m3] = z_moments(c);
+    let var = (m2 - m1 * m1).max(1e-300);
+    (
+        -(m3 - 3.0 * m1 * m2 + 2.0 * m1.powi(3)) / var.powf(1.5),
+        var.sqrt(),
+    )
+}
+
+/// Coverage whose model skewness is `target` (bisection on ln c over [0.02, 20]).
+fn coverage_for_skew(target: f64) -> f64 {
+    let (mut lo, mut hi) = (0.02f64.ln(), 20f64.ln());
+    // skewness decreases with coverage
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if model_skew(mid.exp()).0 > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (0.5 * (lo + hi)).exp()
+}
+
+/// A fitted speckle model and the statistics it matches.
+#[derive(Clone, Debug, Serialize)]
+pub struct SpeckleFit {
+    pub params: SpeckleParams,
+    pub frame: PatternStats,
+    /// Statistics of a pattern rendered with `params` (the last check).
+    pub rendered: PatternStats,
+}
+
+fn render_stats(p: &SpeckleParams) -> Result<PatternStats> {
+    let n = 320usize;
+    let m = 8.0 * p.sigma + 4.0;
+    let pat = SpecklePattern::random(p, [-m, -m, n as f64 + m, n as f64 + m])?;
+    let img = render(&pat, &Deformation::translation(0.0, 0.0), n, n, 4)?;
+    pattern_stats(&img)
+}
+
+/// Fits blob σ, coverage and the low/high intensities of the speckle model to a frame (module
+/// docs). Blobs are taken brighter than the background.
+pub fn fit_speckle(frame: &Image) -> Result<SpeckleFit> {
+    let st = pattern_stats(frame)?;
+    let base = SpeckleParams::default();
+    let mut skew_target = st.skewness;
+    let mut sigma = (1.0 / st.gradient_ratio).sqrt().clamp(0.3, 50.0);
+    let mut contrast_scale = 1.0;
+    let mut params = base.clone();
+    let mut rendered = st;
+    for round in 0..4 {
+        let c = coverage_for_skew(skew_target).clamp(0.02, 20.0);
+        let (_, zstd) = model_skew(c);
+        let [m1, _, _] = z_moments(c);
+        let contrast = (contrast_scale * st.std / zstd).min(1.0);
+        let low = (st.mean - contrast * (1.0 - m1)).clamp(0.0, 1.0);
+        let high = (low + contrast).clamp(0.0, 1.0);
+        params = SpeckleParams {
+            sigma,
+            coverage: c,
+            low,
+            high,
+            ..base.clone()
+        };
+        if round == 3 {
+            break;
+        }
+        rendered = render_stats(&params)?;
+        // correct each quantity by the frame / rendered ratio of its statistic
+        sigma = (sigma * (rendered.gradient_ratio / st.gradient_ratio).sqrt()).clamp(0.3, 50.0);
+        contrast_scale *= st.std / rendered.std;
+        skew_target += st.skewness - rendered.skewness;
+    }
+    params.validate()?;
+    Ok(SpeckleFit {
+        params,
+        frame: st,
+        rendered,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ein_matches_known_values() {
+        // Ein(1) = γ + ln 1 + E1(1) = 0.5772156649 + 0.2193839344
+        assert!((ein(1.0) - 0.796_599_599_3).abs() < 1e-9);
+        assert!((ein(1e-3) - (1e-3 - 0.25e-6)).abs() < 1e-10);
+    }
+
+    #[test]
+    fn resolved_period_interpolates_the_crossing() {
+        let r = [(40.0, 0.5), (60.0, 0.8), (100.0, 1.0), (200.0, 1.0)];
+        // crossing between 60 (0.8) and 100 (1.0): 60 + 0.1/0.2·40 = 80
+        assert!((resolved_period(&r) - 80.0).abs() < 1e-9);
+        assert!(resolved_period(&[(40.0, 0.5), (200.0, 0.6)]).is_nan());
+        assert_eq!(resolved_period(&[(40.0, 0.95), (200.0, 1.0)]), 40.0);
+    }
+}
