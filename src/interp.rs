@@ -1,4 +1,5 @@
-//! Interpolation of an image by tensor-product B-splines (cubic or quintic), with gradients.
+//! Interpolation of an image by tensor-product B-splines (cubic or quintic), with gradients;
+//! plus plain bilinear interpolation (the degree-1 B-spline, no prefilter) as a cheap option.
 //!
 //! The interpolant is `g(x, y) = Σ_{i,j} c_{ij} β(x − i) β(y − j)` with `β` the centred B-spline
 //! of degree 3 or 5. The coefficients `c` are chosen so that `g` passes through every pixel
@@ -9,6 +10,10 @@
 //!
 //! Coefficients are stored as `f32` with a mirrored margin of [`MARGIN`] px so that evaluation in
 //! the valid range needs no bounds logic; the prefilter and evaluation run in `f64`.
+//!
+//! Bilinear: `g(x, y) = Σ c_{ij} Λ(x − i) Λ(y − j)` with the hat `Λ(t) = max(0, 1 − |t|)` and
+//! `c = I` (no poles); 2 x 2 taps. Its gradient is discontinuous at pixel lines; at pixel centres
+//! [`BSpline::gradients_at_pixels`] gives central differences `(I_{i+1} − I_{i−1})/2`.
 
 use crate::image::Image;
 use rayon::prelude::*;
@@ -25,6 +30,8 @@ pub enum Kernel {
     CubicBSpline,
     /// Biquintic B-spline (6 x 6 support): less interpolation bias, about twice the cost.
     QuinticBSpline,
+    /// Bilinear (2 x 2 support): cheapest, with the largest interpolation bias.
+    Bilinear,
 }
 
 impl Kernel {
@@ -32,6 +39,7 @@ impl Kernel {
         match self {
             Kernel::CubicBSpline => &[-0.267_949_192_431_122_7],
             Kernel::QuinticBSpline => &[-0.430_575_347_099_973_8, -0.043_096_288_203_264_65],
+            Kernel::Bilinear => &[],
         }
     }
     /// Number of coefficient taps per axis.
@@ -39,6 +47,7 @@ impl Kernel {
         match self {
             Kernel::CubicBSpline => 4,
             Kernel::QuinticBSpline => 6,
+            Kernel::Bilinear => 2,
         }
     }
 }
@@ -82,6 +91,18 @@ pub fn cubic_weight_derivs(t: f64) -> [f64; 4] {
         -1.5 * t2 + t + 0.5,
         0.5 * t2,
     ]
+}
+
+/// Linear (hat) weights for taps at offsets 0, 1 from `floor(x)`.
+#[inline(always)]
+pub fn linear_weights(t: f64) -> [f64; 2] {
+    [1.0 - t, t]
+}
+
+/// Derivatives of [`linear_weights`] with respect to t.
+#[inline(always)]
+pub fn linear_weight_derivs(_t: f64) -> [f64; 2] {
+    [-1.0, 1.0]
 }
 
 /// Quintic B-spline weights for taps at offsets −2..=3 from `floor(x)`.
@@ -287,6 +308,7 @@ impl BSpline {
             Kernel::QuinticBSpline => {
                 self.eval_grad::<6>(x, y, 2, quintic_weights, quintic_weight_derivs)
             }
+            Kernel::Bilinear => self.eval_grad::<2>(x, y, 0, linear_weights, linear_weight_derivs),
         })
     }
 
@@ -297,6 +319,7 @@ impl BSpline {
         match self.kernel {
             Kernel::CubicBSpline => self.eval::<4>(x, y, 1, cubic_weights),
             Kernel::QuinticBSpline => self.eval::<6>(x, y, 2, quintic_weights),
+            Kernel::Bilinear => self.eval::<2>(x, y, 0, linear_weights),
         }
     }
 
@@ -345,6 +368,29 @@ impl BSpline {
             }
         }
         f64::from((acc[0] * wx[0] + acc[1] * wx[1]) + (acc[2] * wx[2] + acc[3] * wx[3]))
+    }
+
+    /// Bilinear value at (x, y) without range checks (IC-GN's inner loop), in `f32`.
+    ///
+    /// # Safety
+    /// The kernel must be [`Kernel::Bilinear`] and `0 <= x <= w − 1`, `0 <= y <= h − 1`.
+    #[inline(always)]
+    pub(crate) unsafe fn linear_unchecked(&self, x: f64, y: f64) -> f64 {
+        debug_assert!(self.kernel == Kernel::Bilinear && self.contains(x, y));
+        // SAFETY: the precondition bounds x and y to [0, w − 1] x [0, h − 1], within i32.
+        let (ix, iy) = unsafe { (x.to_int_unchecked::<i32>(), y.to_int_unchecked::<i32>()) };
+        let tx = (x - f64::from(ix)) as f32;
+        let ty = (y - f64::from(iy)) as f32;
+        let base = (iy as usize + MARGIN) * self.stride + ix as usize + MARGIN;
+        debug_assert!(base + self.stride + 1 < self.coeffs.len());
+        // SAFETY: taps (ix, iy)..=(ix + 1, iy + 1) lie inside the margin-padded coefficients.
+        let (c00, c01, c10, c11) = unsafe {
+            let c = self.coeffs.as_ptr().add(base);
+            (*c, *c.add(1), *c.add(self.stride), *c.add(self.stride + 1))
+        };
+        let top = c00 + tx * (c01 - c00);
+        let bottom = c10 + tx * (c11 - c10);
+        f64::from(top + ty * (bottom - top))
     }
 
     /// Evaluation kernel for callers that monomorphise on the kernel (IC-GN's inner loop):
@@ -436,6 +482,7 @@ impl BSpline {
                 [1.0, 26.0, 66.0, 26.0, 1.0].map(|v| v / 120.0),
                 [-5.0, -50.0, 0.0, 50.0, 5.0].map(|v| v / 120.0),
             ),
+            Kernel::Bilinear => self.stencil_gradients([0.0, 1.0, 0.0], [-0.5, 0.0, 0.5]),
         }
     }
 
@@ -490,6 +537,38 @@ mod tests {
             })
             .collect();
         Image::new(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn bilinear_interpolates_pixels_and_planes_and_uses_central_differences() {
+        let img = test_image(31, 17);
+        let s = BSpline::new(&img, Kernel::Bilinear);
+        for (x, y) in [(0usize, 0usize), (30, 16), (7, 9)] {
+            let v = s.value(x as f64, y as f64).unwrap();
+            assert!((v - f64::from(img.get(x, y).unwrap())).abs() < 1e-6);
+        }
+        // midpoint of four pixels is their mean
+        let m = (0..4)
+            .map(|k| f64::from(img.get(7 + k % 2, 9 + k / 2).unwrap()))
+            .sum::<f64>()
+            / 4.0;
+        assert!((s.value(7.5, 9.5).unwrap() - m).abs() < 1e-6);
+        let plane = Image::new(
+            20,
+            10,
+            (0..200)
+                .map(|k| (0.1 + 0.01 * (k % 20) as f64 + 0.02 * (k / 20) as f64) as f32)
+                .collect(),
+        )
+        .unwrap();
+        let p = BSpline::new(&plane, Kernel::Bilinear);
+        let (v, gx, gy) = p.value_gradient(3.3, 4.6).unwrap();
+        assert!((v - (0.1 + 0.033 + 0.092)).abs() < 1e-6);
+        assert!((gx - 0.01).abs() < 1e-6 && (gy - 0.02).abs() < 1e-6);
+        let (fx, fy) = s.gradients_at_pixels();
+        let c = |x: usize, y: usize| f64::from(img.get(x, y).unwrap());
+        assert!((f64::from(fx[9 * 31 + 7]) - 0.5 * (c(8, 9) - c(6, 9))).abs() < 1e-6);
+        assert!((f64::from(fy[9 * 31 + 7]) - 0.5 * (c(7, 10) - c(7, 8))).abs() < 1e-6);
     }
 
     #[test]
@@ -563,6 +642,16 @@ mod tests {
                     assert!((f64::from(gy[y * 23 + x]) - b).abs() < 1e-6);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn unchecked_linear_matches_checked_evaluation() {
+        let s = BSpline::new(&test_image(23, 19), Kernel::Bilinear);
+        for (x, y) in [(0.0, 0.0), (22.0, 18.0), (3.7, 11.2), (21.99, 0.5)] {
+            // SAFETY: the points are inside [0, w − 1] x [0, h − 1] of a bilinear spline
+            let a = unsafe { s.linear_unchecked(x, y) };
+            assert!((a - s.value(x, y).unwrap()).abs() < 1e-6, "{x} {y}");
         }
     }
 

@@ -115,7 +115,7 @@ struct CorrelateArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Interpolation: cubic or quintic B-spline.
+    /// Interpolation: cubic or quintic B-spline, or bilinear.
     #[arg(long, default_value = "cubic")]
     interp: String,
     /// Gaussian pre-filter σ applied to both frames (px; 0 = off).
@@ -525,7 +525,8 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         kernel: match a.interp.as_str() {
             "cubic" => dicurve::interp::Kernel::CubicBSpline,
             "quintic" => dicurve::interp::Kernel::QuinticBSpline,
-            other => bail!("--interp '{other}': expected cubic or quintic"),
+            "bilinear" => dicurve::interp::Kernel::Bilinear,
+            other => bail!("--interp '{other}': expected cubic, quintic or bilinear"),
         },
         tolerance: a.tolerance,
         min_zncc: a.min_zncc,

@@ -91,7 +91,11 @@ impl SweepGrid {
             steps: vec![3, 7, 15],
             windows: vec![3, 5, 7, 9],
             orders: vec![1, 2, 3],
-            kernels: vec![Kernel::CubicBSpline, Kernel::QuinticBSpline],
+            kernels: vec![
+                Kernel::Bilinear,
+                Kernel::CubicBSpline,
+                Kernel::QuinticBSpline,
+            ],
             prefilters: vec![0.0, 0.7, 1.0],
             tolerances: vec![1e-2, 1e-3, 1e-4],
             shifts: vec![0.1, 0.25, 0.4],
@@ -262,6 +266,11 @@ pub struct FrontCheck {
     pub time_gap: f64,
     /// That front point's row.
     pub best_row: Option<usize>,
+    /// The same among the rows at the default step only (step changes the point density, not
+    /// the per-point displacement error).
+    pub on_front_same_step: bool,
+    pub time_gap_same_step: f64,
+    pub best_row_same_step: Option<usize>,
 }
 
 /// The sweep's result.
@@ -873,16 +882,34 @@ pub fn front_checks(rows: &[Row]) -> Vec<FrontCheck> {
     METRICS
         .iter()
         .filter_map(|m| {
+            let check = |pts: &[(usize, (f64, f64))]| {
+                let d = pts.iter().position(|(k, _)| rows[*k].is_default)?;
+                let xy: Vec<(f64, f64)> = pts.iter().map(|p| p.1).collect();
+                let front = pareto_front(&xy);
+                let gap = front_gap(&xy, d);
+                Some((
+                    front[d],
+                    gap.map_or(f64::NAN, |g| g.0),
+                    gap.map(|g| pts[g.1].0),
+                ))
+            };
             let pts = m.points(rows);
-            let d = pts.iter().position(|(k, _)| rows[*k].is_default)?;
-            let xy: Vec<(f64, f64)> = pts.iter().map(|p| p.1).collect();
-            let front = pareto_front(&xy);
-            let gap = front_gap(&xy, d);
+            let step = CorrelateOptions::default().step;
+            let same: Vec<(usize, (f64, f64))> = pts
+                .iter()
+                .copied()
+                .filter(|(k, _)| rows[*k].step_px == step)
+                .collect();
+            let (on_front, time_gap, best_row) = check(&pts)?;
+            let (on2, gap2, best2) = check(&same)?;
             Some(FrontCheck {
                 metric: m.key,
-                on_front: front[d],
-                time_gap: gap.map_or(f64::NAN, |g| g.0),
-                best_row: gap.map(|g| pts[g.1].0),
+                on_front,
+                time_gap,
+                best_row,
+                on_front_same_step: on2,
+                time_gap_same_step: gap2,
+                best_row_same_step: best2,
             })
         })
         .collect()
@@ -922,6 +949,7 @@ pub fn kernel_name(k: Kernel) -> &'static str {
     match k {
         Kernel::CubicBSpline => "cubic",
         Kernel::QuinticBSpline => "quintic",
+        Kernel::Bilinear => "bilinear",
     }
 }
 
@@ -1016,11 +1044,13 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
             f(r.min_period_strain_px, 0),
         ));
     }
-    s.push_str("\n| metric | defaults on the front | time gap (default / fastest front point at ≤ its error) | that point |\n|---|---|---|---|\n");
-    for c in &rep.front {
-        let best = c
-            .best_row
-            .and_then(|k| rep.rows.get(k))
+    s.push_str(
+        "\n| metric | defaults on the front | time gap (default / fastest front point at ≤ its \
+         error) | that point | on the front among step-7 rows | gap among step-7 rows | that point |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    let name = |k: Option<usize>| {
+        k.and_then(|k| rep.rows.get(k))
             .map_or("–".to_string(), |r| {
                 format!(
                     "{} (subset {}, step {}, window {}, order {}, {}, pre-filter {}, tol {:e})",
@@ -1033,12 +1063,19 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
                     r.prefilter_sigma_px,
                     r.tolerance_px
                 )
-            });
+            })
+    };
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    for c in &rep.front {
         s.push_str(&format!(
-            "| {} | {} | {} | {best} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
             c.metric,
-            if c.on_front { "yes" } else { "no" },
-            f(c.time_gap, 2)
+            yes(c.on_front),
+            f(c.time_gap, 2),
+            name(c.best_row),
+            yes(c.on_front_same_step),
+            f(c.time_gap_same_step, 2),
+            name(c.best_row_same_step)
         ));
     }
     if !rep.not_available.is_empty() {

@@ -55,10 +55,10 @@ fn quick_sweep_writes_the_csv_and_valid_charts() {
         assert!(header.contains(&h), "{h}");
     }
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    // quick grid: default + 2 subsets + 1 step + 2 subset x step + quintic + 1 pre-filter
-    // + 1 tolerance = 9 correlations; strain 3 windows x 2 orders minus the default and the
-    // invalid 3 x 3 cubic = 4
-    assert_eq!(rows.len(), 13);
+    // quick grid: default + 2 subsets + 1 step + 2 subset x step + bilinear + quintic
+    // + 1 pre-filter + 1 tolerance = 10 correlations; strain 3 windows x 2 orders minus the
+    // default and the invalid 3 x 3 cubic = 4
+    assert_eq!(rows.len(), 14);
     assert_eq!(rows.len(), expected_rows(&SweepGrid::quick()));
     assert!(rows.iter().all(|r| r.len() == header.len()));
     let num = |r: &Vec<&str>, c: &str| -> f64 { r[col(&header, c)].parse().unwrap() };
@@ -95,6 +95,8 @@ fn quick_sweep_writes_the_csv_and_valid_charts() {
     assert!(num(d, "disp_noise_2pct_px") > 3.0 * num(d, "disp_noise_05pct_px"));
     let quintic = find(&|r| r[col(&header, "interp")] == "quintic");
     assert!(num(quintic, "disp_bias_px") <= num(d, "disp_bias_px"));
+    let bilinear = find(&|r| r[col(&header, "interp")] == "bilinear");
+    assert!(num(bilinear, "disp_bias_px") > 2.0 * num(d, "disp_bias_px"));
     // a wider strain window averages noise away and resolves less
     let w7 = find(&|r| num(r, "strain_window_points") == 7.0 && num(r, "strain_order") == 3.0);
     assert!(num(w7, "strain_noise_1e-6") < num(d, "strain_noise_1e-6"));

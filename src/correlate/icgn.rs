@@ -57,6 +57,8 @@ pub fn solve(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
         Kernel::QuinticBSpline => run(s, g, p0, stop, |x, y| {
             g.eval_taps::<6>(x, y, 2, quintic_weights)
         }),
+        // SAFETY: as above, on a bilinear spline.
+        Kernel::Bilinear => run(s, g, p0, stop, |x, y| unsafe { g.linear_unchecked(x, y) }),
     }
 }
 
