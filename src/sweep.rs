@@ -25,9 +25,10 @@
 //!   crosses 0.9 (≤ 10 % loss), linearly interpolated between the tested periods, scanning
 //!   down from the longest; NaN when even the longest loses more than 10 %.
 //!
-//! **Run time** per frame is the median of the wall-clock correlation time over the setting's
-//! frames (all the same size), plus for strain the median strain time; points per second is the
-//! median of valid points / correlation time.
+//! **Run time** per frame is the median wall-clock time of correlating the 0.5 %-noise frame
+//! over interleaved rounds (each round runs every setting once, so load from other processes
+//! falls evenly on all settings), plus for strain the median strain time over the strain cases;
+//! points per second is that frame's valid points over the median time.
 //!
 //! **Pareto front** in (time, error), both minimised: a point is on the front when no other point
 //! has time ≤ and error ≤ with at least one strictly smaller; ties (identical points) are all on
@@ -77,6 +78,10 @@ pub struct SweepGrid {
     pub periods: Vec<f64>,
     /// Band width of the boundary-layer case (px).
     pub band_width: f64,
+    /// Interleaved timing rounds: each round correlates the 0.5 %-noise frame once with every
+    /// setting; the run time is the median over rounds (spreads other load on the machine
+    /// evenly over the settings).
+    pub timing_rounds: usize,
 }
 
 impl SweepGrid {
@@ -101,6 +106,7 @@ impl SweepGrid {
             shifts: vec![0.1, 0.25, 0.4],
             periods: vec![40.0, 50.0, 60.0, 80.0, 100.0, 140.0, 200.0],
             band_width: 60.0,
+            timing_rounds: 5,
         }
     }
 
@@ -118,6 +124,7 @@ impl SweepGrid {
             shifts: vec![0.25],
             periods: vec![40.0, 60.0, 100.0, 200.0],
             band_width: 40.0,
+            timing_rounds: 3,
             ..Self::full()
         }
     }
@@ -137,7 +144,8 @@ impl SweepGrid {
                 "sweep grid: every factor needs at least one level",
             ));
         }
-        if self.width < 100 || self.height < 100 || self.supersample == 0 {
+        if self.width < 100 || self.height < 100 || self.supersample == 0 || self.timing_rounds == 0
+        {
             return Err(Error::param(
                 "sweep grid: frames must be at least 100 x 100 px",
             ));
@@ -693,6 +701,8 @@ struct Measured {
     noise05: f64,
     noise2: f64,
     min_period_disp: f64,
+    /// Valid points on the timing (0.5 % noise) frame.
+    timing_valid: f64,
 }
 
 fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measured> {
@@ -700,6 +710,7 @@ fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measu
     let (mut times, mut rates, mut fractions) = (Vec::new(), Vec::new(), Vec::new());
     let (mut bias, mut noise05, mut noise2) = (f64::NAN, f64::NAN, f64::NAN);
     let mut ratios = Vec::new();
+    let mut timing_valid = f64::NAN;
     for case in &frames.cases {
         let t = Instant::now();
         let c = correlate(
@@ -725,7 +736,10 @@ fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measu
                     .max(mv.abs())
                     .max(if bias.is_nan() { 0.0 } else { bias })
             }
-            Kind::Noise05 => noise05 = pooled,
+            Kind::Noise05 => {
+                noise05 = pooled;
+                timing_valid = valid as f64;
+            }
             Kind::Noise2 => noise2 = pooled,
             Kind::Sine(p) => {
                 let pts: Vec<(f64, f64)> = c
@@ -760,6 +774,7 @@ fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measu
         noise05,
         noise2,
         min_period_disp: resolved_period(&ratios),
+        timing_valid,
     })
 }
 
@@ -845,12 +860,16 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
         .push("shape function order 2: not available in the engine (first order only)".into());
     let sd = StrainOptions::default();
     let mut rows = Vec::new();
-    for cs in corr_settings(g) {
+    let settings = corr_settings(g);
+    // rows of each correlation setting, and its valid points on the timing frame
+    let mut owned: Vec<(Vec<usize>, f64)> = Vec::new();
+    for cs in &settings {
         let m = measure_correlation(&frames, &cs.opts)?;
+        let first = rows.len();
         let (sm, st) = strain_of(&frames, &m, &sd, cs.opts.subset)?;
         rows.push(row(cs.factor, &cs.opts, &sd, &m, sm, st));
         progress(&format!(
-            "{:<14} subset {:>2} step {:>2} {:?} prefilter {} tol {:e}: {:.3} s/frame",
+            "{:<14} subset {:>2} step {:>2} {:?} prefilter {} tol {:e}: {:.3} s/frame (first pass)",
             cs.factor,
             cs.opts.subset,
             cs.opts.step,
@@ -864,6 +883,40 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
                 let (sm, st) = strain_of(&frames, &m, s, cs.opts.subset)?;
                 rows.push(row(factor, &cs.opts, s, &m, sm, st));
             }
+        }
+        owned.push(((first..rows.len()).collect(), m.timing_valid));
+    }
+    let timing = frames
+        .cases
+        .iter()
+        .find(|c| c.kind == Kind::Noise05)
+        .ok_or_else(|| Error::Measurement("sweep: no timing frame".into()))?;
+    let mut times = vec![Vec::new(); settings.len()];
+    for round in 0..g.timing_rounds {
+        for (k, cs) in settings.iter().enumerate() {
+            let t = Instant::now();
+            correlate(
+                &frames.references[timing.reference],
+                &timing.deformed,
+                &cs.opts,
+                None,
+                None,
+            )?;
+            times[k].push(t.elapsed().as_secs_f64());
+        }
+        progress(&format!(
+            "timing round {} of {}",
+            round + 1,
+            g.timing_rounds
+        ));
+    }
+    for ((idx, valid), t) in owned.iter().zip(times) {
+        let t = median(t);
+        for &r in idx {
+            let row = &mut rows[r];
+            row.time_correlate_s = t;
+            row.time_per_frame_s = t + row.time_strain_s;
+            row.points_per_s = valid / t;
         }
     }
     let front = front_checks(&rows);
