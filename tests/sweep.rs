@@ -208,3 +208,65 @@ fn like_fit_rejects_a_blank_frame() {
     let tiny = Image::filled(8, 8, 0.4).unwrap();
     assert!(fit_speckle(&tiny).is_err());
 }
+
+#[test]
+fn cli_like_fits_a_frame_and_runs_the_quick_sweep_on_it() {
+    let dir = tmp_dir("like");
+    std::fs::create_dir_all(&dir).unwrap();
+    let truth = SpeckleParams {
+        sigma: 2.5,
+        coverage: 1.0,
+        low: 0.2,
+        high: 0.7,
+        seed: 11,
+        ..Default::default()
+    };
+    let img = frame(&truth, 400, 300, 0.005);
+    let buf = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(400, 300, |x, y| {
+        let v = f64::from(img.get(x as usize, y as usize).unwrap());
+        image::Luma([(v.clamp(0.0, 1.0) * 65535.0).round() as u16])
+    });
+    let path = dir.join("frame.png");
+    buf.save(&path).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_dicurve"))
+        .args(["sweep", "--quick", "--like"])
+        .arg(&path)
+        .arg("-o")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("speckle fitted to"))
+        .unwrap();
+    // "... blob sigma S px, coverage C, low L, high H"
+    let sigma: f64 = line
+        .split("blob sigma ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((sigma / truth.sigma - 1.0).abs() <= 0.10, "{line}");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("out/sweep.json")).unwrap()).unwrap();
+    let fitted = json["grid"]["speckle"]["sigma"].as_f64().unwrap();
+    assert!((fitted - sigma).abs() < 0.01, "the sweep used the fitted pattern");
+    assert!(dir.join("out/sweep.csv").exists());
+    // a missing frame is an error, not a panic
+    let bad = Command::new(env!("CARGO_BIN_EXE_dicurve"))
+        .args(["sweep", "--quick", "--like"])
+        .arg(dir.join("missing.png"))
+        .arg("-o")
+        .arg(dir.join("out2"))
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
