@@ -257,7 +257,10 @@ fn cli_like_fits_a_frame_and_runs_the_quick_sweep_on_it() {
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("out/sweep.json")).unwrap()).unwrap();
     let fitted = json["grid"]["speckle"]["sigma"].as_f64().unwrap();
-    assert!((fitted - sigma).abs() < 0.01, "the sweep used the fitted pattern");
+    assert!(
+        (fitted - sigma).abs() < 0.01,
+        "the sweep used the fitted pattern"
+    );
     assert!(dir.join("out/sweep.csv").exists());
     // a missing frame is an error, not a panic
     let bad = Command::new(env!("CARGO_BIN_EXE_dicurve"))
