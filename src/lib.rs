@@ -16,6 +16,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod capture;
+pub mod chart;
 pub mod compare;
 pub mod correlate;
 pub mod demo;
@@ -40,6 +41,7 @@ pub mod rng;
 pub mod smooth;
 pub mod strain;
 pub mod strainmap;
+pub mod sweep;
 pub mod synth;
 
 pub use error::{Error, Result};
