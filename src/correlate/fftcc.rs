@@ -52,6 +52,11 @@ impl FftCc {
         }
     }
 
+    /// The deformed window side (px).
+    pub fn window(&self) -> usize {
+        self.n
+    }
+
     /// Largest shift this window can find (px).
     pub fn reach(&self) -> usize {
         self.n / 4

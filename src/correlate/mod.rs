@@ -305,7 +305,18 @@ impl Worker {
         self.seeds += 1;
         let fft = self.fft.get_or_insert_with(|| FftCc::new(ctx.seed_window));
         let (cx, cy) = ctx.grid.position_of(k);
-        let shift = fft.estimate(ctx.reference, ctx.deformed, cx, cy);
+        // near the border the window is moved inward until it fits: the guess is the
+        // displacement a little further in, which IC-GN then refines at the point itself
+        let n = fft.window();
+        let fit = |c: usize, len: usize| {
+            if len >= n {
+                c.clamp(n / 2, len - n / 2)
+            } else {
+                c
+            }
+        };
+        let (wx, wy) = (fit(cx, ctx.refs.width), fit(cy, ctx.refs.height));
+        let shift = fft.estimate(ctx.reference, ctx.deformed, wx, wy);
         self.guess_s += t.elapsed().as_secs_f64();
         let s = shift?;
         let pt = self.solve(ctx, k, Warp::translation(s.u as f64, s.v as f64));
@@ -315,29 +326,44 @@ impl Worker {
 
 /// Pre-check of point k before solving: mask, reference saturation, texture
 /// (`min(Σ f_x², Σ f_y²)/N` above the threshold; plain or one-directional subsets fail).
-fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> Option<Status> {
+/// On success it tells whether the subset's texture is uneven across its quadrants (one holds
+/// less than [`QUADRANT_RATIO`] of another's gradient energy), which earns a quadrant check
+/// after solving.
+fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<bool, Status> {
     let (cx, cy) = ctx.grid.position_of(k);
     if let Some(m) = mask {
         if !m.inside[cy * m.width + cx] {
-            return Some(Status::OutsideMask);
+            return Err(Status::OutsideMask);
         }
     }
     let h = ctx.opts.subset / 2;
     let w = ctx.refs.width;
     let (mut ex, mut ey) = (0.0f64, 0.0f64);
+    let mut quad = [0.0f64; 4];
     for y in cy - h..=cy + h {
         let o = y * w;
+        let qy = 2 * usize::from(y > cy);
         for x in cx - h..=cx + h {
             if ctx.saturation_ref[o + x] >= 1.0 {
-                return Some(Status::Saturated);
+                return Err(Status::Saturated);
             }
             let (a, b) = (f64::from(ctx.refs.fx[o + x]), f64::from(ctx.refs.fy[o + x]));
-            ex += a * a;
-            ey += b * b;
+            let (a2, b2) = (a * a, b * b);
+            ex += a2;
+            ey += b2;
+            if x != cx && y != cy {
+                quad[qy + usize::from(x > cx)] += a2 + b2;
+            }
         }
     }
     let n = (ctx.opts.subset * ctx.opts.subset) as f64;
-    (ex.min(ey) / n < ctx.opts.min_texture).then_some(Status::NoTexture)
+    if ex.min(ey) / n < ctx.opts.min_texture {
+        return Err(Status::NoTexture);
+    }
+    let (lo, hi) = quad
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(l, u), &e| (l.min(e), u.max(e)));
+    Ok(lo < QUADRANT_RATIO * hi)
 }
 
 /// Priority-queue entry: higher ZNCC first, then lower index (deterministic).
@@ -403,7 +429,15 @@ fn propagate(
         .collect();
     for &k in &idx {
         if let Slot::Done(p) = slots[loc(k)] {
-            heap.push(Entry(p.zncc, k));
+            // only solved points with something left to reach seed the queue
+            let open = neighbours4(&ctx.grid, k, rect).any(|nb| match slots[loc(nb)] {
+                Slot::Pending => true,
+                Slot::Failed(_, t) => allow_seeds && t < MAX_TRIES,
+                _ => false,
+            });
+            if open {
+                heap.push(Entry(p.zncc, k));
+            }
         }
     }
     if let Some(init) = initial {
@@ -447,7 +481,9 @@ fn propagate(
             for nb in neighbours4(&ctx.grid, k, rect) {
                 let tries = match slots[loc(nb)] {
                     Slot::Pending => 0,
-                    Slot::Failed(_, t) if t < MAX_TRIES => t,
+                    // failed points are retried within their tile only; the global fill
+                    // (no seeds) reaches points no tile reached
+                    Slot::Failed(_, t) if allow_seeds && t < MAX_TRIES => t,
                     _ => continue,
                 };
                 let di = (nb % nx) as f64 - (k % nx) as f64;
@@ -571,11 +607,15 @@ pub fn correlate(
     };
     let n = grid.len();
     // pre-checks
-    let mut slots: Vec<Slot> = (0..n)
+    let checks: Vec<std::result::Result<bool, Status>> = (0..n)
         .into_par_iter()
-        .map(|k| match precheck(&ctx, mask, k) {
-            Some(s) => Slot::Blocked(s),
-            None => Slot::Pending,
+        .map(|k| precheck(&ctx, mask, k))
+        .collect();
+    let mut slots: Vec<Slot> = checks
+        .iter()
+        .map(|c| match c {
+            Err(s) => Slot::Blocked(*s),
+            Ok(_) => Slot::Pending,
         })
         .collect();
     // tiles in parallel, each on its own copy of its slots
@@ -619,9 +659,7 @@ pub fn correlate(
     }
     // global fill of points no tile reached (sequential, rare)
     let mut worker = Worker::new(&ctx);
-    let unreached = slots
-        .iter()
-        .any(|s| matches!(s, Slot::Pending | Slot::Failed(_, _)));
+    let unreached = slots.iter().any(|s| matches!(s, Slot::Pending));
     if unreached {
         propagate(
             &ctx,
@@ -655,7 +693,7 @@ pub fn correlate(
     points.par_iter_mut().enumerate().for_each(|(k, p)| {
         if p.is_ok() && deformed_saturated(&ctx, k, &p.warp) {
             *p = Point::invalid(Status::Saturated);
-        } else if p.is_ok() && !quadrants_agree(&ctx, k, &p.warp) {
+        } else if p.is_ok() && checks[k] == Ok(true) && !quadrants_agree(&ctx, k, &p.warp) {
             *p = Point::invalid(Status::LowCorrelation);
         }
     });
@@ -787,33 +825,15 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverSt
 /// Quadrant energy ratio below which a solved subset's quadrants are checked one by one.
 const QUADRANT_RATIO: f64 = 0.25;
 
-/// Quadrant check of a solved point. A subset whose quadrants differ strongly in texture (one
-/// holds less than a quarter of another's gradient energy: e.g. it straddles the edge of a plain
-/// region) can match a compromise of two motions with a high overall ZNCC. For such subsets the
-/// ZNCC of each quadrant (centre row and column excluded) at the solved warp must also reach
-/// the threshold.
+/// Quadrant check of a solved point with uneven texture ([`precheck`]). Such a subset (e.g.
+/// one straddling the edge of a plain region) can match a compromise of two motions with a high
+/// overall ZNCC, so the ZNCC of each quadrant (centre row and column excluded) at the solved
+/// warp must also reach the threshold.
 fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
     let (cx, cy) = ctx.grid.position_of(k);
     let h = (ctx.opts.subset / 2) as i64;
     let w = ctx.refs.width;
-    let mut energy = [0.0f64; 4];
     let quadrant = |dx: i64, dy: i64| usize::from(dx > 0) + 2 * usize::from(dy > 0);
-    for dy in -h..=h {
-        for dx in -h..=h {
-            if dx == 0 || dy == 0 {
-                continue;
-            }
-            let o = (cy as i64 + dy) as usize * w + (cx as i64 + dx) as usize;
-            let (a, b) = (f64::from(ctx.refs.fx[o]), f64::from(ctx.refs.fy[o]));
-            energy[quadrant(dx, dy)] += a * a + b * b;
-        }
-    }
-    let (lo, hi) = energy
-        .iter()
-        .fold((f64::MAX, 0.0f64), |(l, u), &e| (l.min(e), u.max(e)));
-    if lo >= QUADRANT_RATIO * hi {
-        return true;
-    }
     // per-quadrant sums of f, f², g, g², f g
     let mut acc = [[0.0f64; 5]; 4];
     for dy in -h..=h {
