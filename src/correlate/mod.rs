@@ -739,7 +739,9 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverSt
                 }
                 let (i, j) = ((k % grid.nx) as i64, (k / grid.nx) as i64);
                 // ok 8-neighbours and their offsets (px) from this point
-                let mut nbs: Vec<(Warp, f64, f64)> = Vec::with_capacity(8);
+                // fixed-size buffers: no allocation per point
+                let mut nbs = [(Warp::ZERO, 0.0f64, 0.0f64); 8];
+                let mut count = 0;
                 for dj in -1..=1i64 {
                     for di in -1..=1i64 {
                         let (a, b) = (i + di, j + dj);
@@ -753,37 +755,48 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverSt
                         }
                         let q = points[b as usize * grid.nx + a as usize];
                         if q.is_ok() {
-                            nbs.push((q.warp, di as f64 * step, dj as f64 * step));
+                            nbs[count] = (q.warp, di as f64 * step, dj as f64 * step);
+                            count += 1;
                         }
                     }
                 }
-                if nbs.is_empty() {
+                if count == 0 {
                     return (p, false, [0, 0], 0.0);
                 }
+                let nbs = &nbs[..count];
+                let mut buf = [0.0f64; 8];
                 // predictions extrapolate each neighbour with the neighbours' median gradient
                 // (robust to one neighbour's gradient being wrong)
-                let mg = |f: fn(&Warp) -> f64| {
-                    median(&mut nbs.iter().map(|n| f(&n.0)).collect::<Vec<_>>())
+                let mut mg = |f: fn(&Warp) -> f64| {
+                    for (b, n) in buf.iter_mut().zip(nbs) {
+                        *b = f(&n.0);
+                    }
+                    median(&mut buf[..count])
                 };
                 let (gux, guy, gvx, gvy) = (mg(|w| w.ux), mg(|w| w.uy), mg(|w| w.vx), mg(|w| w.vy));
-                let preds: Vec<(Warp, f64)> = nbs
-                    .iter()
-                    .map(|(w, ox, oy)| {
-                        (
-                            Warp {
-                                u: w.u - gux * ox - guy * oy,
-                                v: w.v - gvx * ox - gvy * oy,
-                                ux: gux,
-                                uy: guy,
-                                vx: gvx,
-                                vy: gvy,
-                            },
-                            0.0,
-                        )
-                    })
-                    .collect();
-                let mu = median(&mut preds.iter().map(|(w, _)| w.u).collect::<Vec<_>>());
-                let mv = median(&mut preds.iter().map(|(w, _)| w.v).collect::<Vec<_>>());
+                let mut preds = [(Warp::ZERO, 0.0f64); 8];
+                for (pr, (w, ox, oy)) in preds.iter_mut().zip(nbs) {
+                    *pr = (
+                        Warp {
+                            u: w.u - gux * ox - guy * oy,
+                            v: w.v - gvx * ox - gvy * oy,
+                            ux: gux,
+                            uy: guy,
+                            vx: gvx,
+                            vy: gvy,
+                        },
+                        0.0,
+                    );
+                }
+                let preds = &preds[..count];
+                let med = |f: fn(&Warp) -> f64| {
+                    let mut b = [0.0f64; 8];
+                    for (x, pr) in b.iter_mut().zip(preds) {
+                        *x = f(&pr.0);
+                    }
+                    median(&mut b[..count])
+                };
+                let (mu, mv) = (med(|w| w.u), med(|w| w.v));
                 let agrees = |w: &Warp| (w.u - mu).abs() <= tol && (w.v - mv).abs() <= tol;
                 if p.is_ok() && agrees(&p.warp) {
                     return (p, false, [0, 0], 0.0);
