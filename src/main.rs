@@ -486,16 +486,12 @@ fn run_process(
     let mut printer = progress_printer(p);
     let s = dicurve::pipeline::process(&capture, o, &mut printer)?;
     println!(
-        "{} frames ({} computed, {} failed) in {:.2} s; summary {}{}",
+        "{} frames ({} computed, {} failed) in {:.2} s; {}",
         s.frames,
         s.recomputed,
         s.failed,
         s.total_s,
-        s.summary.display(),
-        s.report
-            .as_ref()
-            .map(|r| format!(", report {}", r.display()))
-            .unwrap_or_default()
+        where_written(&s)
     );
     Ok(s.failed == 0)
 }
@@ -551,17 +547,23 @@ fn cmd_demo(
     Ok(ok)
 }
 
+/// "summary PATH[, report PATH]" for a run's closing line.
+fn where_written(s: &dicurve::pipeline::RunSummary) -> String {
+    let report = s
+        .report
+        .as_ref()
+        .map(|r| format!(", report {}", r.display()))
+        .unwrap_or_default();
+    format!("summary {}{report}", s.summary.display())
+}
+
 fn cmd_merge(outputs: &[PathBuf]) -> Result<bool> {
     let s = dicurve::pipeline::merge(&outputs[0], &outputs[1..])?;
     println!(
-        "{} frames ({} failed); summary {}{}",
+        "{} frames ({} failed); {}",
         s.frames,
         s.failed,
-        s.summary.display(),
-        s.report
-            .as_ref()
-            .map(|r| format!(", report {}", r.display()))
-            .unwrap_or_default()
+        where_written(&s)
     );
     Ok(s.failed == 0)
 }
