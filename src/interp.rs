@@ -347,6 +347,15 @@ impl BSpline {
     pub fn height(&self) -> usize {
         self.height
     }
+    /// The margin-padded coefficients, row-major with [`BSpline::stride`]: pixel (x, y) is at
+    /// `(y + MARGIN) * stride + x + MARGIN`.
+    pub(crate) fn coefficients(&self) -> &[f32] {
+        &self.coeffs
+    }
+    /// Row length of [`BSpline::coefficients`].
+    pub(crate) fn stride(&self) -> usize {
+        self.stride
+    }
 
     /// True when (x, y) lies in the valid range `[0, w − 1] x [0, h − 1]`.
     #[inline(always)]

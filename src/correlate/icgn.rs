@@ -11,9 +11,21 @@
 //! iteration cap. One pass over the subset per iteration accumulates `Σg, Σg², Σ f̃ g` and
 //! `Σ J g`, so no per-pixel buffer is needed.
 
+#[cfg(target_arch = "x86_64")]
+use super::icgn_simd;
 use super::subset::Subset;
 use crate::field::{Point, Status, Warp};
 use crate::interp::{quintic_weights, BSpline, Kernel};
+
+/// The sums of one pass over the subset for a warp, with `g' = g − f_m`: `Σ g'`, `Σ g'²`,
+/// `Σ f̃ g'` and `Σ J g'`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sums {
+    pub sg: f64,
+    pub sgg: f64,
+    pub sfg: f64,
+    pub sjg: [f64; 6],
+}
 
 /// IC-GN stopping rules.
 #[derive(Clone, Copy, Debug)]
@@ -54,46 +66,116 @@ pub fn solve(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     match g.kernel() {
         Kernel::CubicBSpline => {
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked above).
-                return unsafe { solve_cubic_avx2(s, g, p0, stop) };
+            {
+                if icgn_simd::available() {
+                    // SAFETY: AVX-512F is available and `iterate` calls the pass only with the
+                    // warped corners inside the checked range, on this cubic spline.
+                    return iterate(s, g, p0, stop, |p| unsafe {
+                        icgn_simd::pass(s, g, p, None)
+                    });
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2 (checked above).
+                    return unsafe { solve_cubic_avx2(s, g, p0, stop) };
+                }
             }
             solve_cubic(s, g, p0, stop)
         }
-        Kernel::QuinticBSpline => run(s, g, p0, stop, |x, y| {
-            g.eval_taps::<6>(x, y, 2, quintic_weights)
+        Kernel::QuinticBSpline => iterate(s, g, p0, stop, |p| {
+            scalar_pass(s, p, |x, y| g.eval_taps::<6>(x, y, 2, quintic_weights))
         }),
         // SAFETY: as above, on a bilinear spline.
-        Kernel::Bilinear => run(s, g, p0, stop, |x, y| unsafe { g.linear_unchecked(x, y) }),
+        Kernel::Bilinear => iterate(s, g, p0, stop, |p| {
+            scalar_pass(s, p, |x, y| unsafe { g.linear_unchecked(x, y) })
+        }),
     }
 }
 
-/// The cubic path, compiled for the baseline target.
-fn solve_cubic(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
-    // SAFETY: `run` evaluates only inside the checked corners, on a cubic spline.
-    run(s, g, p0, stop, |x, y| unsafe { g.cubic_unchecked(x, y) })
+/// The scalar cubic path, compiled for the baseline target.
+pub(super) fn solve_cubic(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+    // SAFETY: `iterate` calls the pass only with the warped corners inside the checked range,
+    // on a cubic spline.
+    iterate(s, g, p0, stop, |p| {
+        scalar_pass(s, p, |x, y| unsafe { g.cubic_unchecked(x, y) })
+    })
 }
 
-/// The same code compiled with AVX2 enabled (wider registers, three-operand forms). No fused
-/// multiply-add is introduced (Rust does not contract `a * b + c`), so both paths compute
+/// The same scalar code compiled with AVX2 enabled (wider registers, three-operand forms). No
+/// fused multiply-add is introduced (Rust does not contract `a * b + c`), so both paths compute
 /// bit-identical results.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn solve_cubic_avx2(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
-    // SAFETY: `run` evaluates only inside the checked corners, on a cubic spline.
-    run(s, g, p0, stop, |x, y| unsafe { g.cubic_unchecked(x, y) })
+fn solve_cubic_avx2(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+    // SAFETY: as in `solve_cubic`.
+    iterate(s, g, p0, stop, |p| {
+        scalar_pass(s, p, |x, y| unsafe { g.cubic_unchecked(x, y) })
+    })
 }
 
+/// One pass over the subset in `f64` with a scalar interpolant: the [`Sums`] of
+/// [`icgn_simd`]'s convention (`g' = g − f_m`), accumulated from raw sums.
 #[inline(always)]
-fn run(
+pub(super) fn scalar_pass(s: &Subset, p: &Warp, interp: impl Fn(f64, f64) -> f64) -> Sums {
+    let h = s.half as f64;
+    let side = 2 * s.half + 1;
+    let n = s.n as f64;
+    let (a, b) = (1.0 + p.ux, p.uy);
+    let (c, d) = (p.vx, 1.0 + p.vy);
+    let (cx, cy) = (s.cx as f64, s.cy as f64);
+    // Σg, Σg², Σ f g and Σ J g (J rows built from f_x, f_y and the offsets)
+    let (mut sg, mut sgg, mut sfg) = (0.0, 0.0, 0.0);
+    let mut sjg = [0.0f64; 6];
+    for j in 0..side {
+        let dy = j as f64 - h;
+        let mut x = cx + p.u - a * h + b * dy;
+        let mut y = cy + p.v - c * h + d * dy;
+        let o = j * side;
+        let f0 = &s.f0[o..o + side];
+        let fxr = &s.fx[o..o + side];
+        let fyr = &s.fy[o..o + side];
+        let (mut rx, mut rxx, mut ry, mut ryx) = (0.0, 0.0, 0.0, 0.0);
+        let mut dx = -h;
+        for i in 0..side {
+            let gv = interp(x, y);
+            sg += gv;
+            sgg += gv * gv;
+            sfg += f0[i] * gv;
+            let ax = fxr[i] * gv;
+            let ay = fyr[i] * gv;
+            rx += ax;
+            rxx += ax * dx;
+            ry += ay;
+            ryx += ay * dx;
+            x += a;
+            y += c;
+            dx += 1.0;
+        }
+        sjg[0] += rx;
+        sjg[1] += rxx;
+        sjg[2] += rx * dy;
+        sjg[3] += ry;
+        sjg[4] += ryx;
+        sjg[5] += ry * dy;
+    }
+    let fm = s.fm;
+    Sums {
+        sg: sg - n * fm,
+        sgg: sgg - 2.0 * fm * sg + n * fm * fm,
+        sfg: sfg - fm * sg,
+        sjg: std::array::from_fn(|k| sjg[k] - fm * s.sum_j[k]),
+    }
+}
+
+/// The Gauss–Newton iterations around a pass that returns the [`Sums`] for a warp.
+#[inline(always)]
+fn iterate(
     s: &Subset,
     g: &BSpline,
     p0: Warp,
     stop: &Stopping,
-    interp: impl Fn(f64, f64) -> f64,
+    pass: impl Fn(&Warp) -> Sums,
 ) -> Point {
     let h = s.half as f64;
-    let side = 2 * s.half + 1;
     let n = s.n as f64;
     // pixel centres 1..=w−2 (the outermost pixel's interpolant depends on the mirror boundary),
     // with a slack of 0.01 px for updates at the noise level
@@ -115,54 +197,20 @@ fn run(
                 return fail(Status::LeavesImage, it);
             }
         }
-        // one pass: Σg, Σg², Σ f g and Σ J g (J rows built from f_x, f_y and the offsets)
-        let (mut sg, mut sgg, mut sfg) = (0.0, 0.0, 0.0);
-        let mut sjg = [0.0f64; 6];
-        for j in 0..side {
-            let dy = j as f64 - h;
-            let mut x = cx + p.u - a * h + b * dy;
-            let mut y = cy + p.v - c * h + d * dy;
-            let o = j * side;
-            let f0 = &s.f0[o..o + side];
-            let fxr = &s.fx[o..o + side];
-            let fyr = &s.fy[o..o + side];
-            let (mut rx, mut rxx, mut ry, mut ryx) = (0.0, 0.0, 0.0, 0.0);
-            let mut dx = -h;
-            for i in 0..side {
-                let gv = interp(x, y);
-                sg += gv;
-                sgg += gv * gv;
-                sfg += f0[i] * gv;
-                let ax = fxr[i] * gv;
-                let ay = fyr[i] * gv;
-                rx += ax;
-                rxx += ax * dx;
-                ry += ay;
-                ryx += ay * dx;
-                x += a;
-                y += c;
-                dx += 1.0;
-            }
-            sjg[0] += rx;
-            sjg[1] += rxx;
-            sjg[2] += rx * dy;
-            sjg[3] += ry;
-            sjg[4] += ryx;
-            sjg[5] += ry * dy;
-        }
-        let gm = sg / n;
-        let dg2 = sgg - n * gm * gm;
+        let sums = pass(&p);
+        // with g' = g − f_m: g_m − f_m = Σg'/N, Δg² = Σg'² − N (g_m − f_m)²,
+        // Σ f̃ g = Σ f̃ g', Σ J (g − g_m) = Σ J g' − (g_m − f_m) Σ J
+        let gm = sums.sg / n;
+        let dg2 = sums.sgg - n * gm * gm;
         if !(dg2 > 1e-18) {
             return fail(Status::Diverged, it);
         }
         let dg = dg2.sqrt();
-        // Σ f̃ g = Σ f g − f_m Σ g
-        let sfg = sfg - s.fm * sg;
-        zncc = sfg / (s.df * dg);
+        zncc = sums.sfg / (s.df * dg);
         let ratio = s.df / dg;
         let mut rhs = [0.0; 6];
         for k in 0..6 {
-            rhs[k] = -(s.sum_jf[k] - ratio * (sjg[k] - gm * s.sum_j[k]));
+            rhs[k] = -(s.sum_jf[k] - ratio * (sums.sjg[k] - gm * s.sum_j[k]));
         }
         let dp = s.solve(&rhs);
         let Some(next) = compose_inverse(&p, &dp) else {

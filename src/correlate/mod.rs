@@ -18,6 +18,7 @@
 
 pub mod fftcc;
 pub mod icgn;
+pub mod icgn_simd;
 pub mod subset;
 
 use crate::error::{Error, Result};

@@ -44,11 +44,19 @@ pub struct Subset {
     pub chol: [[f64; 6]; 6],
     /// `Σ f_x²` and `Σ f_y²`.
     pub energy: (f64, f64),
+    /// Lane-packed `f32` copies for the vector pass ([`super::icgn_simd`]): `f̃ = f − f_m`,
+    /// `f_x`, `f_y`, each subset row padded with zeros to `lanes` (a multiple of 16) entries.
+    pub lanes: usize,
+    pub vf: Vec<f32>,
+    pub vfx: Vec<f32>,
+    pub vfy: Vec<f32>,
 }
 
 impl Subset {
     pub fn new(half: usize) -> Self {
-        let n = (2 * half + 1) * (2 * half + 1);
+        let side = 2 * half + 1;
+        let n = side * side;
+        let lanes = side.div_ceil(16) * 16;
         Subset {
             half,
             n,
@@ -64,6 +72,24 @@ impl Subset {
             sum_jf: [0.0; 6],
             chol: [[0.0; 6]; 6],
             energy: (0.0, 0.0),
+            lanes,
+            vf: vec![0.0; side * lanes],
+            vfx: vec![0.0; side * lanes],
+            vfy: vec![0.0; side * lanes],
+        }
+    }
+
+    /// Fills the lane-packed copies from `f0`, `fx`, `fy` and `f_m` (padding stays zero).
+    fn pack_lanes(&mut self) {
+        let side = 2 * self.half + 1;
+        let fm = self.fm;
+        for j in 0..side {
+            let (src, dst) = (j * side..(j + 1) * side, j * self.lanes);
+            for (k, i) in src.enumerate() {
+                self.vf[dst + k] = (self.f0[i] - fm) as f32;
+                self.vfx[dst + k] = self.fx[i] as f32;
+                self.vfy[dst + k] = self.fy[i] as f32;
+            }
         }
     }
 
@@ -202,6 +228,7 @@ impl Subset {
         match cholesky(&hm) {
             Some(l) => {
                 self.chol = l;
+                self.pack_lanes();
                 Ok(())
             }
             None => Err(Status::NoTexture),

@@ -1,0 +1,342 @@
+//! The per-iteration pass of IC-GN on a cubic B-spline, written with AVX-512 intrinsics: up to
+//! 16 pixels of one subset row per vector.
+//!
+//! For the warp `p` the pass evaluates `g` at every warped pixel of the subset and returns, with
+//! `g' = g − f_m` (the reference mean, which keeps the `f32` sums free of cancellation),
+//! `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for the six steepest-descent rows
+//! `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)` ([`super::subset`]). Each lane sums one
+//! pixel column of the subset (at most one term per row) in `f32`; lanes are added at the end.
+//!
+//! Positions are offsets from the subset centre, `x = dx + (u_x dx + u_y dy + u)` and
+//! `y = dy + (v_x dx + v_y dy + v)`, in `f32`: for offsets below 64 px the rounding is under
+//! 4e-6 px. The tap reads use the structure of a near-identity warp: along a row, lane `l` has
+//! `floor(x) = e₀ + l + e_l` and `floor(y) = f₀ + f_l`. When every `e_l` and `f_l` is 0 each of the
+//! 16 taps is one contiguous 16-wide load; when they are 0 or 1 the 5 x 5 contiguous loads around
+//! the row are blended per lane; larger spreads (strong rotation or strain) use gathers. The
+//! three give bit-identical values: every lane combines its own 16 coefficients in the same order,
+//! `Σ_r w_y[r] (Σ_c w_x[c] c_rc)`, with fused multiply-adds.
+
+#![cfg(target_arch = "x86_64")]
+
+use super::icgn::Sums;
+use super::subset::Subset;
+use crate::field::Warp;
+use crate::interp::{BSpline, MARGIN};
+use std::arch::x86_64::*;
+
+/// Which tap-read strategy a row chunk used (for tests and counters).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reads {
+    Contiguous,
+    Blended,
+    Gathered,
+}
+
+/// True when the CPU runs this pass.
+pub fn available() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+}
+
+const A3: [f32; 4] = [-1.0 / 6.0, 0.5, -0.5, 1.0 / 6.0];
+const A2: [f32; 4] = [0.5, -1.0, 0.5, 0.0];
+const A1: [f32; 4] = [-0.5, 0.0, 0.5, 0.0];
+const A0: [f32; 4] = [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0, 0.0];
+
+/// Cubic B-spline weights of the taps −1..=2 for fractional parts `t`.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn weights(t: __m512) -> [__m512; 4] {
+    let mut w = [_mm512_setzero_ps(); 4];
+    for i in 0..4 {
+        let a = _mm512_fmadd_ps(_mm512_set1_ps(A3[i]), t, _mm512_set1_ps(A2[i]));
+        let a = _mm512_fmadd_ps(a, t, _mm512_set1_ps(A1[i]));
+        w[i] = _mm512_fmadd_ps(a, t, _mm512_set1_ps(A0[i]));
+    }
+    w
+}
+
+/// `Σ_c w[c] v[c]` in a fixed order.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn dot4(w: &[__m512; 4], v: [__m512; 4]) -> __m512 {
+    let s = _mm512_mul_ps(w[0], v[0]);
+    let s = _mm512_fmadd_ps(w[1], v[1], s);
+    let s = _mm512_fmadd_ps(w[2], v[2], s);
+    _mm512_fmadd_ps(w[3], v[3], s)
+}
+
+/// One IC-GN pass for the warp `p`; `reads` counts the strategies used, if given.
+///
+/// # Safety
+/// AVX-512F must be available ([`available`]), the spline must be cubic, and the corners of the
+/// warped subset must lie in `[0.99, w − 1.99] x [0.99, h − 1.99]` (then every pixel of it does,
+/// and all taps, including the blend's extra row and column, fall inside the coefficient margin).
+#[target_feature(enable = "avx512f")]
+pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [usize; 3]>) -> Sums {
+    debug_assert!(MARGIN >= 3);
+    let h = s.half as i32;
+    let side = 2 * s.half + 1;
+    let coeffs = g.coefficients();
+    let stride = g.stride();
+    let stride_i = stride as i32;
+    let ptr = coeffs.as_ptr();
+    // index of tap (−1, −1) of the pixel at offset (ix, iy) from the centre: base + iy·stride + ix
+    let base = ((s.cy + MARGIN - 1) * stride + s.cx + MARGIN - 1) as i32;
+    let iota = _mm512_setr_ps(
+        0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
+    );
+    let iota_i = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    let (ux, vx) = (_mm512_set1_ps(p.ux as f32), _mm512_set1_ps(p.vx as f32));
+    let fm = _mm512_set1_ps(s.fm as f32);
+    let zero = _mm512_setzero_ps();
+    let mut acc = [zero; 9];
+    for j in 0..side {
+        let dy = j as i32 - h;
+        let dyv = _mm512_set1_ps(dy as f32);
+        let row_u = _mm512_set1_ps((p.u + p.uy * f64::from(dy)) as f32);
+        let row_v = _mm512_set1_ps((p.v + p.vy * f64::from(dy)) as f32);
+        let mut k0 = 0;
+        while k0 < side {
+            let m = (side - k0).min(16);
+            let mask: __mmask16 = if m == 16 { 0xffff } else { (1u16 << m) - 1 };
+            let dxv = _mm512_add_ps(iota, _mm512_set1_ps((k0 as i32 - h) as f32));
+            let ox = _mm512_add_ps(dxv, _mm512_fmadd_ps(ux, dxv, row_u));
+            let oy = _mm512_add_ps(dyv, _mm512_fmadd_ps(vx, dxv, row_v));
+            let ixv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(ox);
+            let iyv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(oy);
+            let wx = weights(_mm512_sub_ps(ox, _mm512_cvtepi32_ps(ixv)));
+            let wy = weights(_mm512_sub_ps(oy, _mm512_cvtepi32_ps(iyv)));
+            // column of lane l's first tap, minus l: constant along a row of a pure shift
+            let ex = _mm512_sub_epi32(ixv, _mm512_add_epi32(iota_i, _mm512_set1_epi32(k0 as i32)));
+            let (emin, emax) = (
+                _mm512_mask_reduce_min_epi32(mask, ex),
+                _mm512_mask_reduce_max_epi32(mask, ex),
+            );
+            let (fmin, fmax) = (
+                _mm512_mask_reduce_min_epi32(mask, iyv),
+                _mm512_mask_reduce_max_epi32(mask, iyv),
+            );
+            let val;
+            let kind;
+            if emax - emin <= 1 && fmax - fmin <= 1 {
+                // lane l reads row0 + r·stride + c + l (+1 column where esel, +1 row where fsel)
+                let off = base + fmin * stride_i + emin + k0 as i32;
+                // SAFETY: off + l is lane l's tap (−1, −1) or one column/row before it, inside the
+                // margin by the corner precondition.
+                let row0 = unsafe { ptr.offset(off as isize) };
+                let esel = _mm512_mask_cmpgt_epi32_mask(mask, ex, _mm512_set1_epi32(emin));
+                let fsel = _mm512_mask_cmpgt_epi32_mask(mask, iyv, _mm512_set1_epi32(fmin));
+                if esel == 0 && fsel == 0 {
+                    let mut rows = [zero; 4];
+                    for (r, row) in rows.iter_mut().enumerate() {
+                        // SAFETY: masked lanes read nothing; the others are taps (see above).
+                        let q = unsafe { row0.add(r * stride) };
+                        let l = unsafe {
+                            [
+                                _mm512_maskz_loadu_ps(mask, q),
+                                _mm512_maskz_loadu_ps(mask, q.add(1)),
+                                _mm512_maskz_loadu_ps(mask, q.add(2)),
+                                _mm512_maskz_loadu_ps(mask, q.add(3)),
+                            ]
+                        };
+                        *row = dot4(&wx, l);
+                    }
+                    val = dot4(&wy, rows);
+                    kind = Reads::Contiguous;
+                } else {
+                    let mut rows = [zero; 5];
+                    for (r, row) in rows.iter_mut().enumerate() {
+                        // SAFETY: as above; the extra column and row stay within the 5 x 5
+                        // neighbourhood of each lane's taps, inside the margin.
+                        let q = unsafe { row0.add(r * stride) };
+                        let l = unsafe {
+                            [
+                                _mm512_maskz_loadu_ps(mask, q),
+                                _mm512_maskz_loadu_ps(mask, q.add(1)),
+                                _mm512_maskz_loadu_ps(mask, q.add(2)),
+                                _mm512_maskz_loadu_ps(mask, q.add(3)),
+                                _mm512_maskz_loadu_ps(mask, q.add(4)),
+                            ]
+                        };
+                        let x = [
+                            _mm512_mask_blend_ps(esel, l[0], l[1]),
+                            _mm512_mask_blend_ps(esel, l[1], l[2]),
+                            _mm512_mask_blend_ps(esel, l[2], l[3]),
+                            _mm512_mask_blend_ps(esel, l[3], l[4]),
+                        ];
+                        *row = dot4(&wx, x);
+                    }
+                    let y = [
+                        _mm512_mask_blend_ps(fsel, rows[0], rows[1]),
+                        _mm512_mask_blend_ps(fsel, rows[1], rows[2]),
+                        _mm512_mask_blend_ps(fsel, rows[2], rows[3]),
+                        _mm512_mask_blend_ps(fsel, rows[3], rows[4]),
+                    ];
+                    val = dot4(&wy, y);
+                    kind = Reads::Blended;
+                }
+            } else {
+                let idx = _mm512_add_epi32(
+                    _mm512_set1_epi32(base),
+                    _mm512_add_epi32(_mm512_mullo_epi32(iyv, _mm512_set1_epi32(stride_i)), ixv),
+                );
+                let mut rows = [zero; 4];
+                for (r, row) in rows.iter_mut().enumerate() {
+                    let mut l = [zero; 4];
+                    for (c, lc) in l.iter_mut().enumerate() {
+                        let o = _mm512_add_epi32(
+                            idx,
+                            _mm512_set1_epi32(r as i32 * stride_i + c as i32),
+                        );
+                        // SAFETY: unmasked lanes index their own taps, inside the margin.
+                        *lc = unsafe { _mm512_mask_i32gather_ps::<4>(zero, mask, o, ptr) };
+                    }
+                    *row = dot4(&wx, l);
+                }
+                val = dot4(&wy, rows);
+                kind = Reads::Gathered;
+            }
+            if let Some(r) = reads.as_deref_mut() {
+                r[kind as usize] += 1;
+            }
+            let gp = _mm512_maskz_sub_ps(mask, val, fm);
+            let o = j * s.lanes + k0;
+            debug_assert!(o + 16 <= s.vf.len());
+            // SAFETY: rows are padded to `lanes`, a multiple of 16, so o..o + 16 is in bounds.
+            let (fv, fxv, fyv) = unsafe {
+                (
+                    _mm512_loadu_ps(s.vf.as_ptr().add(o)),
+                    _mm512_loadu_ps(s.vfx.as_ptr().add(o)),
+                    _mm512_loadu_ps(s.vfy.as_ptr().add(o)),
+                )
+            };
+            acc[0] = _mm512_add_ps(acc[0], gp);
+            acc[1] = _mm512_fmadd_ps(gp, gp, acc[1]);
+            acc[2] = _mm512_fmadd_ps(fv, gp, acc[2]);
+            let ax = _mm512_mul_ps(fxv, gp);
+            acc[3] = _mm512_add_ps(acc[3], ax);
+            acc[4] = _mm512_fmadd_ps(ax, dxv, acc[4]);
+            acc[5] = _mm512_fmadd_ps(ax, dyv, acc[5]);
+            let ay = _mm512_mul_ps(fyv, gp);
+            acc[6] = _mm512_add_ps(acc[6], ay);
+            acc[7] = _mm512_fmadd_ps(ay, dxv, acc[7]);
+            acc[8] = _mm512_fmadd_ps(ay, dyv, acc[8]);
+            k0 += 16;
+        }
+    }
+    let r = acc.map(|v| f64::from(_mm512_reduce_add_ps(v)));
+    Sums {
+        sg: r[0],
+        sgg: r[1],
+        sfg: r[2],
+        sjg: [r[3], r[4], r[5], r[6], r[7], r[8]],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::correlate::icgn::{scalar_pass, solve, Stopping};
+    use crate::correlate::subset::Reference;
+    use crate::interp::Kernel;
+    use crate::synth::{Deformation, SpeckleCase};
+
+    /// The vector pass against the scalar `f64` pass, for warps that use each read strategy:
+    /// sums agree to `f32` precision and the solved displacements to 2e-5 px.
+    #[test]
+    fn vector_pass_matches_the_scalar_pass() {
+        if !available() {
+            eprintln!("AVX-512F not available: vector pass not tested on this CPU");
+            return;
+        }
+        let case = SpeckleCase::new(
+            140,
+            120,
+            Deformation::affine(
+                [0.37, -0.61],
+                [[0.01, -0.004], [0.006, -0.008]],
+                [70.0, 60.0],
+            ),
+        );
+        let (r, d) = case.render().unwrap();
+        let rs = BSpline::new(&r, Kernel::CubicBSpline);
+        let (fx, fy) = rs.gradients_at_pixels();
+        let ds = BSpline::new(&d, Kernel::CubicBSpline);
+        let refs = Reference {
+            width: 140,
+            height: 120,
+            f: r.data(),
+            fx: &fx,
+            fy: &fy,
+        };
+        let shift = |u, v| Warp { u, v, ..Warp::ZERO };
+        let rot = |deg: f64| {
+            let (s, c) = deg.to_radians().sin_cos();
+            Warp {
+                u: 0.2,
+                v: -0.3,
+                ux: c - 1.0,
+                uy: -s,
+                vx: s,
+                vy: c - 1.0,
+            }
+        };
+        let warps = [
+            shift(0.0, 0.0),
+            shift(0.37, -0.61),
+            shift(-3.49, 2.02),
+            Warp {
+                u: 0.4,
+                v: -0.6,
+                ux: 0.012,
+                uy: -0.004,
+                vx: 0.006,
+                vy: 0.009,
+            },
+            rot(2.0),
+            rot(15.0),
+        ];
+        let mut reads = [0usize; 3];
+        let mut worst: f64 = 0.0;
+        for half in [3, 7, 10, 16] {
+            let mut s = Subset::new(half);
+            for (cx, cy) in [(40, 40), (70, 60), (95, 75)] {
+                s.load(&refs, cx, cy, 1e-5).unwrap();
+                for w in &warps {
+                    // SAFETY: AVX-512F checked; every warp keeps the subset well inside.
+                    let a = unsafe { pass(&s, &ds, w, Some(&mut reads)) };
+                    let b = scalar_pass(&s, w, |x, y| unsafe { ds.cubic_unchecked(x, y) });
+                    let scale = b.sgg.max(1e-3);
+                    let mut diff = (a.sg - b.sg).abs().max((a.sgg - b.sgg).abs());
+                    diff = diff.max((a.sfg - b.sfg).abs());
+                    for k in 0..6 {
+                        diff = diff.max((a.sjg[k] - b.sjg[k]).abs() / (1.0 + half as f64));
+                    }
+                    worst = worst.max(diff / scale);
+                }
+            }
+        }
+        eprintln!("read strategies used {reads:?}; worst relative sum difference {worst:.2e}");
+        assert!(reads.iter().all(|&n| n > 0), "{reads:?}");
+        assert!(worst < 2e-5, "{worst}");
+        // solved displacements: vector path (through `solve`) against the scalar path
+        let stop = Stopping {
+            tolerance: 1e-5,
+            max_iterations: 60,
+            min_zncc: 0.9,
+        };
+        let mut s = Subset::new(7);
+        for cy in (20..100).step_by(13) {
+            for cx in (20..120).step_by(11) {
+                s.load(&refs, cx, cy, 1e-4).unwrap();
+                let a = solve(&s, &ds, Warp::ZERO, &stop);
+                let b = crate::correlate::icgn::solve_cubic(&s, &ds, Warp::ZERO, &stop);
+                assert!(a.is_ok() && b.is_ok());
+                assert!(
+                    (a.warp.u - b.warp.u).abs() < 2e-5 && (a.warp.v - b.warp.v).abs() < 2e-5,
+                    "{a:?} vs {b:?}"
+                );
+            }
+        }
+    }
+}
