@@ -208,10 +208,8 @@ fn iterate(
         let dg = dg2.sqrt();
         zncc = sums.sfg / (s.df * dg);
         let ratio = s.df / dg;
-        let mut rhs = [0.0; 6];
-        for k in 0..6 {
-            rhs[k] = -(s.sum_jf[k] - ratio * (sums.sjg[k] - gm * s.sum_j[k]));
-        }
+        let rhs: [f64; 6] =
+            std::array::from_fn(|k| -(s.sum_jf[k] - ratio * (sums.sjg[k] - gm * s.sum_j[k])));
         let dp = s.solve(&rhs);
         let Some(next) = compose_inverse(&p, &dp) else {
             return fail(Status::Diverged, it);
