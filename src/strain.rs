@@ -79,7 +79,7 @@ impl StrainOptions {
     }
 
     pub fn validate(&self) -> Result<()> {
-        if self.window % 2 == 0 || !(3..=15).contains(&self.window) {
+        if self.window.is_multiple_of(2) || !(3..=15).contains(&self.window) {
             return Err(Error::param(format!(
                 "strain window {}: must be odd, 3..15 grid points",
                 self.window

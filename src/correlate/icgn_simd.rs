@@ -73,7 +73,7 @@ fn dot4(w: &[__m512; 4], v: [__m512; 4]) -> __m512 {
 /// and all taps, including the blend's extra row and column, fall inside the coefficient margin).
 #[target_feature(enable = "avx512f")]
 pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [usize; 3]>) -> Sums {
-    debug_assert!(MARGIN >= 3);
+    const { assert!(MARGIN >= 3) };
     let h = s.half as i32;
     let side = 2 * s.half + 1;
     let coeffs = g.coefficients();

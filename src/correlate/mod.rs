@@ -108,7 +108,7 @@ impl Default for CorrelateOptions {
 
 impl CorrelateOptions {
     pub fn validate(&self) -> Result<()> {
-        if self.subset % 2 == 0 || !(7..=61).contains(&self.subset) {
+        if self.subset.is_multiple_of(2) || !(7..=61).contains(&self.subset) {
             return Err(Error::param(format!(
                 "subset {}: must be odd, 7..61 px",
                 self.subset
