@@ -19,7 +19,7 @@
 #![cfg(target_arch = "x86_64")]
 
 use super::icgn::Sums;
-use super::subset::Subset;
+use super::subset::{Moments, Reference, Subset};
 use crate::field::Warp;
 use crate::interp::{BSpline, MARGIN};
 use std::arch::x86_64::*;
@@ -53,6 +53,29 @@ fn weights(t: __m512) -> [__m512; 4] {
         w[i] = _mm512_fmadd_ps(a, t, _mm512_set1_ps(A0[i]));
     }
     w
+}
+
+/// The spread of the lanes' integer values `v` (under `mask`) about lane 0: `Some((min, sel))`
+/// when they take at most two consecutive values, `min` and `min + 1`, with `sel` the lanes at
+/// `min + 1`; `None` for a wider spread.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn spread(mask: __mmask16, v: __m512i) -> Option<(i32, __mmask16)> {
+    let v0 = _mm_cvtsi128_si32(_mm512_castsi512_si128(v));
+    let d = _mm512_sub_epi32(v, _mm512_set1_epi32(v0));
+    let at0 = _mm512_mask_cmpeq_epi32_mask(mask, d, _mm512_setzero_si512());
+    if at0 == mask {
+        return Some((v0, 0));
+    }
+    let up = _mm512_mask_cmpeq_epi32_mask(mask, d, _mm512_set1_epi32(1));
+    if at0 | up == mask {
+        return Some((v0, up));
+    }
+    let down = _mm512_mask_cmpeq_epi32_mask(mask, d, _mm512_set1_epi32(-1));
+    if at0 | down == mask {
+        return Some((v0 - 1, at0));
+    }
+    None
 }
 
 /// `Σ_c w[c] v[c]` in a fixed order.
@@ -108,24 +131,16 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
             let wy = weights(_mm512_sub_ps(oy, _mm512_cvtepi32_ps(iyv)));
             // column of lane l's first tap, minus l: constant along a row of a pure shift
             let ex = _mm512_sub_epi32(ixv, _mm512_add_epi32(iota_i, _mm512_set1_epi32(k0 as i32)));
-            let (emin, emax) = (
-                _mm512_mask_reduce_min_epi32(mask, ex),
-                _mm512_mask_reduce_max_epi32(mask, ex),
-            );
-            let (fmin, fmax) = (
-                _mm512_mask_reduce_min_epi32(mask, iyv),
-                _mm512_mask_reduce_max_epi32(mask, iyv),
-            );
+            let ex_sel = spread(mask, ex);
+            let ey_sel = spread(mask, iyv);
             let val;
             let kind;
-            if emax - emin <= 1 && fmax - fmin <= 1 {
+            if let (Some((emin, esel)), Some((fmin, fsel))) = (ex_sel, ey_sel) {
                 // lane l reads row0 + r·stride + c + l (+1 column where esel, +1 row where fsel)
                 let off = base + fmin * stride_i + emin + k0 as i32;
                 // SAFETY: off + l is lane l's tap (−1, −1) or one column/row before it, inside the
                 // margin by the corner precondition.
                 let row0 = unsafe { ptr.offset(off as isize) };
-                let esel = _mm512_mask_cmpgt_epi32_mask(mask, ex, _mm512_set1_epi32(emin));
-                let fsel = _mm512_mask_cmpgt_epi32_mask(mask, iyv, _mm512_set1_epi32(fmin));
                 if esel == 0 && fsel == 0 {
                     let mut rows = [zero; 4];
                     for (r, row) in rows.iter_mut().enumerate() {
@@ -233,6 +248,114 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
     }
 }
 
+/// The vector counterpart of [`Subset::moments`] for the subset at `(s.cx, s.cy)`: fills the
+/// lane-packed arrays with raw `f`, `f_x`, `f_y` (the caller turns `f` into `f̃` once `f_m` is
+/// known) and the `f64` copies, and returns the moments. Lanes sum in `f32`; `f` enters the
+/// sums as `f − f_c` (`f_c` the centre pixel) so that `Σ f²` and `Σ J f` keep their precision.
+///
+/// # Safety
+/// AVX-512F must be available and the subset must lie inside the frame.
+#[target_feature(enable = "avx512f")]
+pub unsafe fn load(s: &mut Subset, r: &Reference) -> Moments {
+    let h = s.half;
+    let side = 2 * h + 1;
+    assert!(s.cx >= h && s.cy >= h && s.cx + h < r.width && s.cy + h < r.height);
+    assert!(r.f.len() >= r.width * r.height && r.fx.len() == r.f.len() && r.fy.len() == r.f.len());
+    let iota = _mm512_setr_ps(
+        0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
+    );
+    let fc = r.f[s.cy * r.width + s.cx];
+    let fcv = _mm512_set1_ps(fc);
+    let zero = _mm512_setzero_ps();
+    // [Σf', Σf'²], [q][moment], Σ J, Σ J f'
+    let mut sf = [zero; 2];
+    let mut mq = [[zero; 6]; 3];
+    let mut sj = [zero; 6];
+    let mut sjf = [zero; 6];
+    for j in 0..side {
+        let dy = j as f32 - h as f32;
+        let (dyv, dy2v) = (_mm512_set1_ps(dy), _mm512_set1_ps(dy * dy));
+        let row = (s.cy + j - h) * r.width + s.cx - h;
+        let mut k0 = 0;
+        while k0 < side {
+            let m = (side - k0).min(16);
+            let mask: __mmask16 = if m == 16 { 0xffff } else { (1u16 << m) - 1 };
+            // SAFETY: lanes below m read pixels row + k0 .. row + side of this subset row.
+            let (f, a, b) = unsafe {
+                (
+                    _mm512_maskz_loadu_ps(mask, r.f.as_ptr().add(row + k0)),
+                    _mm512_maskz_loadu_ps(mask, r.fx.as_ptr().add(row + k0)),
+                    _mm512_maskz_loadu_ps(mask, r.fy.as_ptr().add(row + k0)),
+                )
+            };
+            let o = j * s.lanes + k0;
+            let o64 = j * side + k0;
+            debug_assert!(o + 16 <= s.vf.len() && o64 + m <= s.f0.len());
+            // SAFETY: rows are padded to `lanes` (a multiple of 16); the f64 copies take the m
+            // lanes of this chunk, inside the row of `side` entries.
+            unsafe {
+                _mm512_storeu_ps(s.vf.as_mut_ptr().add(o), f);
+                _mm512_storeu_ps(s.vfx.as_mut_ptr().add(o), a);
+                _mm512_storeu_ps(s.vfy.as_mut_ptr().add(o), b);
+                let (lo, hi) = ((mask & 0xff) as u8, (mask >> 8) as u8);
+                for (dst, v) in [(&mut s.f0, f), (&mut s.fx, a), (&mut s.fy, b)] {
+                    let p = dst.as_mut_ptr().add(o64);
+                    _mm512_mask_storeu_pd(p, lo, _mm512_cvtps_pd(_mm512_castps512_ps256(v)));
+                    let upper = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(v)));
+                    _mm512_mask_storeu_pd(p.add(8), hi, _mm512_cvtps_pd(upper));
+                }
+            }
+            let dx = _mm512_add_ps(iota, _mm512_set1_ps(k0 as f32 - h as f32));
+            let dx2 = _mm512_mul_ps(dx, dx);
+            let dxdy = _mm512_mul_ps(dx, dyv);
+            let fp = _mm512_maskz_sub_ps(mask, f, fcv);
+            sf[0] = _mm512_add_ps(sf[0], fp);
+            sf[1] = _mm512_fmadd_ps(fp, fp, sf[1]);
+            for (q, acc) in [
+                _mm512_mul_ps(a, a),
+                _mm512_mul_ps(a, b),
+                _mm512_mul_ps(b, b),
+            ]
+            .into_iter()
+            .zip(mq.iter_mut())
+            {
+                acc[0] = _mm512_add_ps(acc[0], q);
+                acc[1] = _mm512_fmadd_ps(q, dx, acc[1]);
+                acc[2] = _mm512_fmadd_ps(q, dyv, acc[2]);
+                acc[3] = _mm512_fmadd_ps(q, dx2, acc[3]);
+                acc[4] = _mm512_fmadd_ps(q, dxdy, acc[4]);
+                acc[5] = _mm512_fmadd_ps(q, dy2v, acc[5]);
+            }
+            let (af, bf) = (_mm512_mul_ps(a, fp), _mm512_mul_ps(b, fp));
+            for (t, (acc, accf)) in [(a, af), (b, bf)]
+                .into_iter()
+                .zip(sj.chunks_exact_mut(3).zip(sjf.chunks_exact_mut(3)))
+            {
+                acc[0] = _mm512_add_ps(acc[0], t.0);
+                acc[1] = _mm512_fmadd_ps(t.0, dx, acc[1]);
+                acc[2] = _mm512_fmadd_ps(t.0, dyv, acc[2]);
+                accf[0] = _mm512_add_ps(accf[0], t.1);
+                accf[1] = _mm512_fmadd_ps(t.1, dx, accf[1]);
+                accf[2] = _mm512_fmadd_ps(t.1, dyv, accf[2]);
+            }
+            k0 += 16;
+        }
+    }
+    let red = |v: __m512| f64::from(_mm512_reduce_add_ps(v));
+    let n = s.n as f64;
+    let fc = f64::from(fc);
+    let (s1, s2) = (red(sf[0]), red(sf[1]));
+    let sj = sj.map(red);
+    let sjf_shifted = sjf.map(red);
+    Moments {
+        sf: s1 + n * fc,
+        sff: s2 + 2.0 * fc * s1 + n * fc * fc,
+        m: mq.map(|q| q.map(red)),
+        sj,
+        sjf: std::array::from_fn(|k| sjf_shifted[k] + fc * sj[k]),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -325,6 +448,42 @@ mod tests {
             max_iterations: 60,
             min_zncc: 0.9,
         };
+        // the vector load against the scalar moments, all subset sizes in use
+        let mut worst: f64 = 0.0;
+        for half in [3, 7, 10, 15, 30] {
+            let mut s = Subset::new(half);
+            for (cx, cy) in [(31, 31), (70, 60), (100, 88)] {
+                s.cx = cx;
+                s.cy = cy;
+                let b = s.moments(&refs);
+                let (f0, fx) = (s.f0.clone(), s.fx.clone());
+                // SAFETY: AVX-512F checked; the subset lies inside the frame.
+                let a = unsafe { load(&mut s, &refs) };
+                assert_eq!(f0, s.f0);
+                assert_eq!(fx, s.fx);
+                let rel = |x: f64, y: f64, scale: f64| (x - y).abs() / scale;
+                let scale_m = b.m[0][0].max(b.m[2][0]) * (half * half) as f64;
+                worst = worst.max(rel(a.sf, b.sf, b.sf.abs()));
+                worst = worst.max(rel(
+                    a.sff - a.sf * a.sf / s.n as f64,
+                    b.sff - b.sf * b.sf / s.n as f64,
+                    b.sff - b.sf * b.sf / s.n as f64,
+                ));
+                for q in 0..3 {
+                    for k in 0..6 {
+                        worst = worst.max(rel(a.m[q][k], b.m[q][k], scale_m));
+                    }
+                }
+                let fm = b.sf / s.n as f64;
+                for k in 0..6 {
+                    let scale = b.sj[0].abs().max(b.m[0][0]) * half as f64;
+                    worst = worst.max(rel(a.sj[k], b.sj[k], scale));
+                    worst = worst.max(rel(a.sjf[k] - fm * a.sj[k], b.sjf[k] - fm * b.sj[k], scale));
+                }
+            }
+        }
+        eprintln!("worst relative moment difference {worst:.2e}");
+        assert!(worst < 1e-5, "{worst}");
         let mut s = Subset::new(7);
         for cy in (20..100).step_by(13) {
             for cx in (20..120).step_by(11) {

@@ -23,6 +23,18 @@ pub struct Reference<'a> {
     pub fy: &'a [f32],
 }
 
+/// Raw sums over a subset: `Σ f`, `Σ f²`, the gradient moments `Σ q dxᵐ dyⁿ` for
+/// `q ∈ {f_x², f_x f_y, f_y²}` and `(m, n)` in `(0,0), (1,0), (0,1), (2,0), (1,1), (0,2)`, `Σ J`
+/// and `Σ J f`, with `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Moments {
+    pub sf: f64,
+    pub sff: f64,
+    pub m: [[f64; 6]; 3],
+    pub sj: [f64; 6],
+    pub sjf: [f64; 6],
+}
+
 /// A reference subset with everything IC-GN needs (scratch reused between points).
 #[derive(Clone, Debug)]
 pub struct Subset {
@@ -93,23 +105,9 @@ impl Subset {
         }
     }
 
-    /// Loads the subset at (cx, cy), which must lie `half` px inside the image. Returns the
-    /// status that forbids solving (saturated, no texture), if any.
-    ///
-    /// One pass accumulates, per subset row (offset dy), the sums of `q ∈ {f_x², f_x f_y, f_y²}`
-    /// times `1, dx, dx²` and of `J`-terms times `f`; the Hessian entries are the moments
-    /// `Σ q dxᵐ dyⁿ` (m + n <= 2) assembled from them.
-    pub fn load(
-        &mut self,
-        r: &Reference,
-        cx: usize,
-        cy: usize,
-        min_texture: f64,
-    ) -> Result<(), Status> {
-        let h = self.half;
-        debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
-        self.cx = cx;
-        self.cy = cy;
+    /// The moments of the subset at (`cx`, `cy`) in `f64`, filling `f0`, `fx`, `fy`.
+    pub(super) fn moments(&mut self, r: &Reference) -> Moments {
+        let (h, cx, cy) = (self.half, self.cx, self.cy);
         let side = 2 * h + 1;
         let (mut sf, mut sff) = (0.0, 0.0);
         // moments [aa, ab, bb] x [(0,0), (1,0), (0,1), (2,0), (1,1), (0,2)]
@@ -185,6 +183,53 @@ impl Subset {
             sjf[4] += t[7];
             sjf[5] += dy * t[6];
         }
+        Moments {
+            sf,
+            sff,
+            m,
+            sj,
+            sjf,
+        }
+    }
+
+    /// Loads the subset at (cx, cy), which must lie `half` px inside the image. Returns the
+    /// status that forbids solving (saturated, no texture), if any.
+    ///
+    /// One pass accumulates, per subset row (offset dy), the sums of `q ∈ {f_x², f_x f_y, f_y²}`
+    /// times `1, dx, dx²` and of `J`-terms times `f`; the Hessian entries are the moments
+    /// `Σ q dxᵐ dyⁿ` (m + n <= 2) assembled from them.
+    pub fn load(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+    ) -> Result<(), Status> {
+        let h = self.half;
+        debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
+        self.cx = cx;
+        self.cy = cy;
+        #[cfg(target_arch = "x86_64")]
+        let packed = super::icgn_simd::available();
+        #[cfg(not(target_arch = "x86_64"))]
+        let packed = false;
+        let Moments {
+            sf,
+            sff,
+            m,
+            sj,
+            mut sjf,
+        } = if packed {
+            // SAFETY: AVX-512F is available; the subset lies inside the frame (precondition).
+            #[cfg(target_arch = "x86_64")]
+            unsafe {
+                super::icgn_simd::load(self, r)
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            unreachable!()
+        } else {
+            self.moments(r)
+        };
         let n = self.n as f64;
         self.energy = (m[0][0], m[2][0]);
         if m[0][0].min(m[2][0]) / n < min_texture {
@@ -228,7 +273,17 @@ impl Subset {
         match cholesky(&hm) {
             Some(l) => {
                 self.chol = l;
-                self.pack_lanes();
+                if packed {
+                    // the vector load stored raw f: make it f̃ (padding stays zero)
+                    let side = 2 * self.half + 1;
+                    for j in 0..side {
+                        for v in &mut self.vf[j * self.lanes..j * self.lanes + side] {
+                            *v -= fm as f32;
+                        }
+                    }
+                } else {
+                    self.pack_lanes();
+                }
                 Ok(())
             }
             None => Err(Status::NoTexture),
