@@ -129,6 +129,8 @@ struct Eval {
     max_err: f64,
     /// Valid points off by more than 0.5 px: (x, y, error, zncc, ok 8-neighbours).
     wrong: Vec<(usize, usize, f64, f64, usize)>,
+    /// Valid points without a valid 8-neighbour (printed: what a neighbour check would drop).
+    isolated: usize,
     statuses: String,
 }
 
@@ -138,11 +140,12 @@ impl Eval {
     }
     fn print(&self) {
         println!(
-            "{:<44} interior {:>5}  valid {:>6.2} %  (all valid {:>5})  rms {:.5}  max {:.4} px  [{}]",
+            "{:<44} interior {:>5}  valid {:>6.2} %  (all valid {:>5}, isolated {})  rms {:.5}  max {:.4} px  [{}]",
             self.name,
             self.interior,
             100.0 * self.valid_fraction(),
             self.valid,
+            self.isolated,
             self.rms,
             self.max_err,
             self.statuses
@@ -207,6 +210,7 @@ fn evaluate(name: &str, c: &Correlation, d: &Deformation, opts: &CorrelateOption
     let (mut interior, mut interior_valid, mut valid) = (0, 0, 0);
     let (mut sq, mut max_err) = (0.0f64, 0.0f64);
     let mut wrong = Vec::new();
+    let mut isolated = 0;
     for (k, p) in f.points.iter().enumerate() {
         let (x, y) = g.position_of(k);
         let int = inside(d, x as f64, y as f64, hs);
@@ -221,23 +225,24 @@ fn evaluate(name: &str, c: &Correlation, d: &Deformation, opts: &CorrelateOption
         sq += du * du + dv * dv;
         let e = du.abs().max(dv.abs());
         max_err = max_err.max(e);
-        if e > 0.5 {
-            let (i, j) = ((k % g.nx) as i64, (k / g.nx) as i64);
-            let mut ok_nb = 0;
-            for dj in -1..=1i64 {
-                for di in -1..=1i64 {
-                    let (a, b) = (i + di, j + dj);
-                    if (di, dj) != (0, 0)
-                        && a >= 0
-                        && b >= 0
-                        && a < g.nx as i64
-                        && b < g.ny as i64
-                        && f.points[b as usize * g.nx + a as usize].is_ok()
-                    {
-                        ok_nb += 1;
-                    }
+        let (i, j) = ((k % g.nx) as i64, (k / g.nx) as i64);
+        let mut ok_nb = 0;
+        for dj in -1..=1i64 {
+            for di in -1..=1i64 {
+                let (a, b) = (i + di, j + dj);
+                if (di, dj) != (0, 0)
+                    && a >= 0
+                    && b >= 0
+                    && a < g.nx as i64
+                    && b < g.ny as i64
+                    && f.points[b as usize * g.nx + a as usize].is_ok()
+                {
+                    ok_nb += 1;
                 }
             }
+        }
+        isolated += usize::from(ok_nb == 0);
+        if e > 0.5 {
             wrong.push((x, y, e, p.zncc, ok_nb));
         }
     }
@@ -249,6 +254,7 @@ fn evaluate(name: &str, c: &Correlation, d: &Deformation, opts: &CorrelateOption
         rms: (sq / valid.max(1) as f64).sqrt(),
         max_err,
         wrong,
+        isolated,
         statuses: status_line(f),
     }
 }
@@ -822,4 +828,23 @@ fn mismatched_inputs_are_errors() {
         correlate(&r, &r, &defaults(), Some(&mask), None),
         &["mask", "10 x 10"],
     );
+}
+
+/// A non-finite pixel is not rejected by `Image::new` or `correlate`; the field must still be
+/// sound (no panic, no non-finite value in an ok point). Measured: one NaN or infinite pixel in
+/// either frame leaves every point `unreached` (README "Limits").
+#[test]
+fn non_finite_pixels_do_not_panic() {
+    for (what, in_ref, v) in [
+        ("NaN in reference", true, f32::NAN),
+        ("NaN in deformed", false, f32::NAN),
+        ("infinity in deformed", false, f32::INFINITY),
+    ] {
+        let (mut r, mut d) = speckle_pair(120, 90);
+        let img = if in_ref { &mut r } else { &mut d };
+        img.data_mut()[45 * 120 + 60] = v;
+        let c = correlate(&r, &d, &defaults(), None, None).unwrap();
+        println!("{what}: [{}]", status_line(&c.field));
+        assert_statuses_sound(what, &c.field);
+    }
 }
