@@ -13,7 +13,7 @@
 
 #![allow(clippy::needless_range_loop)] // parallel arrays indexed by grid point
 
-use dicurve::correlate::{correlate, CorrelateOptions, Correlation, Mask};
+use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Correlation, Mask};
 use dicurve::export::{field_csv, npy_files};
 use dicurve::field::{Field, Grid, Point, Status, Warp};
 use dicurve::image::{decode, encode, quantise, DepthOverride, Image, OutputFormat, Storage};
@@ -350,5 +350,201 @@ proptest! {
         let (a, b) = (run(&plain[0], &plain[1], &opts), run(&msb[0], &msb[1], &opts));
         prop_assert!(a.field.valid_count() > a.field.points.len() / 2);
         prop_assert_eq!(first_difference(&a.field, &b.field), None);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. equivariance
+
+/// Distance (px) that the subsets compared by the shift property keep from the image edge in
+/// both runs: the B-spline prefilter's boundary rule reaches about 14 px into the image (its
+/// pole 0.268 decays to 1e-8 there), so nearer points see different edge content in the two
+/// frames.
+const EDGE: f64 = 16.0;
+
+static SHIFT: Worst = Worst::new();
+static SHIFT_PLAIN: Worst = Worst::new();
+static SWAP: Worst = Worst::new();
+
+proptest! {
+    #![proptest_config(config(10))]
+
+    /// Adding an integer shift s to the deformation adds s to every displacement measured away
+    /// from the edges (both subsets EDGE px inside in both runs). Started from the same warps
+    /// (the true field, plus s in the shifted run, as the `initial` field) IC-GN takes the same
+    /// path and the result moves by s within 1e-6 px (the floating-point level). Without a hint
+    /// each run finds its own integer seeds and paths, and the results, each within the
+    /// stopping tolerance of the optimum, agree within that tolerance (1e-3 px).
+    #[test]
+    fn integer_shift_is_added_to_the_result(
+        seed in 1u64..1_000_000,
+        t in (-1.0f64..1.0, -1.0f64..1.0),
+        e in (-0.01f64..0.01, -0.01f64..0.01),
+        rot in -1.0f64..1.0,
+        s in (-5i32..=5, -5i32..=5),
+    ) {
+        let (w, h) = (176, 168);
+        let d1 = affine([t.0, t.1], [e.0, e.1], rot, w, h);
+        let (sx, sy) = (f64::from(s.0), f64::from(s.1));
+        let d2 = affine([t.0 + sx, t.1 + sy], [e.0, e.1], rot, w, h);
+        let p = pattern(w, h, 2.0, (0.1, 0.9), d2.max_displacement(w as f64, h as f64) + 2.0, seed);
+        let r = draw(&p, &identity(), w, h);
+        let (g1, g2) = (draw(&p, &d1, w, h), draw(&p, &d2, w, h));
+        let opts = CorrelateOptions::default();
+        let grid = make_grid(w, h, &opts).unwrap();
+        let truth = |d: &Deformation| Field {
+            grid,
+            points: (0..grid.len())
+                .map(|k| {
+                    let (x, y) = grid.position_of(k);
+                    let [u, v] = d.displacement(x as f64, y as f64);
+                    let gr = d.gradient(x as f64, y as f64);
+                    Point {
+                        warp: Warp { u, ux: gr.ux, uy: gr.uy, v, vx: gr.vx, vy: gr.vy },
+                        zncc: 1.0,
+                        iterations: 0,
+                        status: Status::Ok,
+                    }
+                })
+                .collect(),
+        };
+        let hinted = [
+            correlate(&r, &g1, &opts, None, Some(&truth(&d1))).unwrap().field,
+            correlate(&r, &g2, &opts, None, Some(&truth(&d2))).unwrap().field,
+        ];
+        let plain = [run(&r, &g1, &opts).field, run(&r, &g2, &opts).field];
+        let hs = (opts.subset / 2) as f64;
+        let mut n = 0;
+        let mut worst = [0.0f64; 2];
+        for k in 0..grid.len() {
+            let (x, y) = grid.position_of(k);
+            let (x, y) = (x as f64, y as f64);
+            if !(inside(&d1, x, y, hs, EDGE, w, h) && inside(&d2, x, y, hs, EDGE, w, h)) {
+                continue;
+            }
+            for (pair, wst) in [&hinted, &plain].iter().zip(worst.iter_mut()) {
+                let (p1, p2) = (pair[0].points[k], pair[1].points[k]);
+                prop_assert_eq!(p1.status, p2.status, "point ({}, {})", x, y);
+                if p1.is_ok() {
+                    *wst = wst
+                        .max((p2.warp.u - p1.warp.u - sx).abs())
+                        .max((p2.warp.v - p1.warp.v - sy).abs());
+                }
+            }
+            n += usize::from(hinted[0].points[k].is_ok());
+        }
+        println!("shift {s:?}: {n} points compared");
+        SHIFT.update("shift (same start) max |u2 - u1 - s| (px)", worst[0]);
+        SHIFT_PLAIN.update("shift (own seeds) max |u2 - u1 - s| (px)", worst[1]);
+        prop_assert!(n >= 20, "only {} points compared", n);
+        prop_assert!(worst[0] <= 1e-6, "shift not added: off by {:.3e} px", worst[0]);
+        prop_assert!(worst[1] <= opts.tolerance, "without a hint off by {:.3e} px", worst[1]);
+    }
+
+    /// Swapping the frames gives the inverse map at the mapped points: for a valid X with result
+    /// u(X), the swapped field interpolated (bilinearly, exact for the affine inverse map) at
+    /// X + u(X) is −u(X) within 0.01 px — twice the 0.005 px bias bound of one noise-free run.
+    #[test]
+    fn swapping_the_frames_gives_the_inverse_map(
+        seed in 1u64..1_000_000,
+        t in (-3.0f64..3.0, -3.0f64..3.0),
+        e in (-0.01f64..0.01, -0.01f64..0.01),
+        rot in -1.0f64..1.0,
+    ) {
+        let (w, h) = (160, 152);
+        let d = affine([t.0, t.1], [e.0, e.1], rot, w, h);
+        let p = pattern(w, h, 2.0, (0.1, 0.9), d.max_displacement(w as f64, h as f64), seed);
+        let (r, g) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
+        let opts = CorrelateOptions::default();
+        let fwd = run(&r, &g, &opts).field;
+        let back = run(&g, &r, &opts).field;
+        let grid = back.grid;
+        let step = grid.step as f64;
+        let (mut n, mut worst) = (0, 0.0f64);
+        for (k, q) in fwd.points.iter().enumerate() {
+            if !q.is_ok() {
+                continue;
+            }
+            let (x, y) = grid.position_of(k);
+            let (mx, my) = (x as f64 + q.warp.u, y as f64 + q.warp.v);
+            // grid cell holding the mapped point, its four corners valid
+            let fi = (mx - grid.x0 as f64) / step;
+            let fj = (my - grid.y0 as f64) / step;
+            if fi < 0.0 || fj < 0.0 {
+                continue;
+            }
+            let (i0, j0) = (fi.floor() as usize, fj.floor() as usize);
+            if i0 + 1 >= grid.nx || j0 + 1 >= grid.ny {
+                continue;
+            }
+            let corner = |di: usize, dj: usize| back.points[(j0 + dj) * grid.nx + i0 + di];
+            let cs = [corner(0, 0), corner(1, 0), corner(0, 1), corner(1, 1)];
+            if !cs.iter().all(Point::is_ok) {
+                continue;
+            }
+            let (ax, ay) = (fi - i0 as f64, fj - j0 as f64);
+            let wts = [(1.0 - ax) * (1.0 - ay), ax * (1.0 - ay), (1.0 - ax) * ay, ax * ay];
+            let bu: f64 = cs.iter().zip(wts).map(|(c, wt)| wt * c.warp.u).sum();
+            let bv: f64 = cs.iter().zip(wts).map(|(c, wt)| wt * c.warp.v).sum();
+            n += 1;
+            worst = worst.max((bu + q.warp.u).abs()).max((bv + q.warp.v).abs());
+        }
+        println!("swap t {t:?}: {n} mapped points checked");
+        SWAP.update("swap max |w(X + u) + u| (px)", worst);
+        prop_assert!(n >= 100, "only {} mapped points", n);
+        prop_assert!(worst <= 0.01, "swapped run off by {:.4} px", worst);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. determinism
+
+proptest! {
+    #![proptest_config(config(8))]
+
+    /// Field, strain and their export bytes (field.csv, NPY) are identical for 1 and 2 threads
+    /// and from run to run, with several tiles, noise and a masked corner.
+    #[test]
+    fn results_do_not_depend_on_threads_or_runs(
+        seed in 1u64..1_000_000,
+        t in (-3.0f64..3.0, -3.0f64..3.0),
+        rot in -2.0f64..2.0,
+        noise in 0.0f64..0.02,
+        tile in 3usize..9,
+        step in 3usize..8,
+        masked in any::<bool>(),
+    ) {
+        let (w, h) = (160, 144);
+        let d = affine([t.0, t.1], [0.004, -0.003], rot, w, h);
+        let p = pattern(w, h, 2.0, (0.1, 0.9), d.max_displacement(w as f64, h as f64), seed);
+        let (mut r, mut g) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
+        add_noise(&mut r, noise, seed ^ 3).unwrap();
+        add_noise(&mut g, noise, seed ^ 4).unwrap();
+        let mask = masked.then(|| Mask {
+            width: w,
+            height: h,
+            inside: (0..w * h).map(|k| k % w < 110 || k / w < 90).collect(),
+        });
+        let opts = CorrelateOptions { tile, step, ..Default::default() };
+        let sopts = StrainOptions::default();
+        let once = |n: usize| {
+            in_pool(n, || {
+                let c = correlate(&r, &g, &opts, mask.as_ref(), None).unwrap();
+                let s = compute_strain(&c.field, &sopts, opts.subset).unwrap();
+                let csv = field_csv(&c.field, Some(&s.values));
+                let npy = npy_files(&c.field, Some(&s));
+                (c.field, s, csv, npy)
+            })
+        };
+        let runs = [once(1), once(2), once(2)];
+        let f = &runs[0].0;
+        println!("threads: {} x {} grid, tile {tile} [{}]", f.grid.nx, f.grid.ny, status_line(f));
+        prop_assert!(f.grid.nx > tile && f.valid_count() > f.points.len() / 3);
+        for other in &runs[1..] {
+            prop_assert_eq!(first_difference(f, &other.0), None);
+            prop_assert!(format!("{:?}", runs[0].1) == format!("{:?}", other.1), "strain differs");
+            prop_assert!(runs[0].2 == other.2, "field.csv differs");
+            prop_assert!(runs[0].3 == other.3, "NPY files differ");
+        }
     }
 }
