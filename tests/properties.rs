@@ -548,3 +548,241 @@ proptest! {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// 5. window fits
+
+/// How the valid points of a strain test field are chosen.
+#[derive(Clone, Copy, Debug)]
+enum Holes {
+    /// Each point valid with this probability.
+    Random(f64),
+    /// Only the points on one line `a·i + b·j = c` of the grid (collinear in every window).
+    Line(i64, i64, i64),
+}
+
+/// An independent fit of u and v over the present points of the window around (i, j): dense
+/// least squares by nalgebra's SVD on the raw monomials `di^a dj^b` of the grid-index offsets.
+/// Returns the points used, σmin/σmax of the design matrix and (u_x, u_y, v_x, v_y) (1/px).
+fn dense_fit(field: &Field, i: usize, j: usize, w: usize, order: usize) -> (usize, f64, [f64; 4]) {
+    let g = field.grid;
+    let h = (w / 2) as i64;
+    let exps: Vec<(i32, i32)> = (0..=order as i32)
+        .flat_map(|d| (0..=d).map(move |b| (d - b, b)))
+        .collect();
+    let (mut rows, mut us, mut vs) = (Vec::new(), Vec::new(), Vec::new());
+    for dj in -h..=h {
+        for di in -h..=h {
+            let (x, y) = (i as i64 + di, j as i64 + dj);
+            if x < 0 || y < 0 || x >= g.nx as i64 || y >= g.ny as i64 {
+                continue;
+            }
+            let p = field.points[y as usize * g.nx + x as usize];
+            if p.is_ok() {
+                rows.extend(
+                    exps.iter()
+                        .map(|&(a, b)| (di as f64).powi(a) * (dj as f64).powi(b)),
+                );
+                us.push(p.warp.u);
+                vs.push(p.warp.v);
+            }
+        }
+    }
+    let n = us.len();
+    if n == 0 {
+        return (0, 0.0, [f64::NAN; 4]);
+    }
+    let a = DMatrix::from_row_slice(n, exps.len(), &rows);
+    let svd = a.svd(true, true);
+    let sv = &svd.singular_values;
+    let cond = if n < exps.len() {
+        0.0
+    } else {
+        sv.min() / sv.max()
+    };
+    let solve = |b: &Vec<f64>| svd.solve(&DVector::from_column_slice(b), 0.0).unwrap();
+    let (cu, cv) = (solve(&us), solve(&vs));
+    let s = 1.0 / g.step as f64;
+    (n, cond, [cu[1] * s, cu[2] * s, cv[1] * s, cv[2] * s])
+}
+
+proptest! {
+    #![proptest_config(config(24))]
+
+    /// Random windows (3–9, orders 1–3) over fields with random missing points: every fitted
+    /// point agrees with the dense solve to 1e-10; a window with fewer than terms + 2 points or
+    /// with collinear points is reported too-few-neighbours (NaN values), never solved; a
+    /// well-conditioned window (σmin/σmax >= 1e-2) with enough points is always fitted.
+    #[test]
+    fn window_fits_agree_with_dense_least_squares(
+        w in prop_oneof![Just(3usize), Just(5), Just(7), Just(9)],
+        order in 1usize..=3,
+        extra in (0usize..7, 0usize..7),
+        step in 2usize..12,
+        holes in prop_oneof![
+            3 => (0.3f64..1.0).prop_map(Holes::Random),
+            1 => (-2i64..=2, -2i64..=2, -3i64..=3)
+                .prop_map(|(a, b, c)| if (a, b) == (0, 0) { Holes::Line(1, 1, c) } else { Holes::Line(a, b, c) }),
+        ],
+        seed in any::<u64>(),
+    ) {
+        let order = if w == 3 { order.min(2) } else { order };
+        let terms = (order + 1) * (order + 2) / 2;
+        let grid = Grid { x0: 5, y0: 7, step, nx: w + extra.0, ny: w + extra.1 };
+        let mut rng = dicurve::rng::Rng::new(seed);
+        let (ci, cj) = (grid.nx as i64 / 2, grid.ny as i64 / 2);
+        let points: Vec<Point> = (0..grid.len())
+            .map(|k| {
+                let (u, v) = (4.0 * rng.uniform() - 2.0, 4.0 * rng.uniform() - 2.0);
+                let (i, j) = ((k % grid.nx) as i64 - ci, (k / grid.nx) as i64 - cj);
+                let keep = match holes {
+                    Holes::Random(p) => rng.uniform() < p,
+                    Holes::Line(a, b, c) => a * i + b * j == c,
+                };
+                if keep {
+                    Point { warp: Warp::translation(u, v), zncc: 1.0, iterations: 1, status: Status::Ok }
+                } else {
+                    Point::invalid(Status::LowCorrelation)
+                }
+            })
+            .collect();
+        let field = Field { grid, points };
+        let s = compute_strain(&field, &StrainOptions { window: w, order }, 15).unwrap();
+        let (mut fitted, mut reported, mut worst) = (0, 0, 0.0f64);
+        for k in 0..grid.len() {
+            let (i, j) = (k % grid.nx, k / grid.nx);
+            if !field.points[k].is_ok() {
+                prop_assert_eq!(s.status[k], StrainStatus::NoDisplacement);
+                continue;
+            }
+            let (n, cond, d) = dense_fit(&field, i, j, w, order);
+            let collinear = matches!(holes, Holes::Line(..));
+            match s.status[k] {
+                StrainStatus::Ok => {
+                    prop_assert!(!collinear, "collinear window ({}, {}) was solved", i, j);
+                    prop_assert!(n >= terms + 2, "window ({}, {}) solved from {} points", i, j, n);
+                    let g = s.gradients[k];
+                    for (a, b) in [g.ux, g.uy, g.vx, g.vy].iter().zip(d) {
+                        worst = worst.max((a - b).abs());
+                        prop_assert!((a - b).abs() <= 1e-10, "({}, {}) n {} cond {:.2e}: {} vs {}", i, j, n, cond, a, b);
+                    }
+                    fitted += 1;
+                }
+                StrainStatus::TooFewNeighbours => {
+                    prop_assert!(
+                        n < terms + 2 || cond < 1e-2,
+                        "({}, {}): {} points, σmin/σmax {:.2e}, yet not fitted", i, j, n, cond
+                    );
+                    prop_assert!(s.values[k].exx.is_nan() && s.gradients[k].ux.is_nan());
+                    reported += 1;
+                }
+                StrainStatus::NoDisplacement => prop_assert!(false, "valid point without strain"),
+            }
+        }
+        println!("fits w {w} p {order} {holes:?}: {fitted} fitted, {reported} reported, max |Δ| {worst:.2e}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. finite values
+
+/// Pixel rectangle [x0, x1) x [y0, y1).
+#[derive(Clone, Copy, Debug)]
+struct Rect(usize, usize, usize, usize);
+
+impl Rect {
+    fn contains(&self, x: usize, y: usize) -> bool {
+        x >= self.0 && x < self.2 && y >= self.1 && y < self.3
+    }
+    fn fill(&self, img: &mut Image, value: f32) {
+        let w = img.width();
+        for y in self.1..self.3.min(img.height()) {
+            for x in self.0..self.2.min(w) {
+                img.data_mut()[y * w + x] = value;
+            }
+        }
+    }
+}
+
+/// A rectangle of at least `min` px a side inside a `w x h` image.
+fn rect(min: usize, w: usize, h: usize) -> impl Strategy<Value = Rect> {
+    (0..w - min, 0..h - min, min..w, min..h)
+        .prop_map(move |(x0, y0, sw, sh)| Rect(x0, y0, (x0 + sw).min(w), (y0 + sh).min(h)))
+}
+
+proptest! {
+    #![proptest_config(config(16))]
+
+    /// No ok point ever carries a non-finite displacement, gradient, ZNCC or strain, whatever
+    /// the noise, mask, plain or saturated patches, kernel and settings; points that are not ok
+    /// carry NaN.
+    #[test]
+    fn ok_points_are_finite(
+        seed in 1u64..1_000_000,
+        noise in prop_oneof![Just(0.0), 0.0f64..0.05],
+        t in (-3.0f64..3.0, -3.0f64..3.0),
+        e in (-0.02f64..0.02, -0.02f64..0.02),
+        rot in -3.0f64..3.0,
+        mask in proptest::option::of(rect(40, 136, 128)),
+        plain in proptest::option::of((rect(10, 136, 128), 0.0f32..1.0)),
+        saturated in proptest::option::of((rect(5, 136, 128), any::<bool>())),
+        subset in prop_oneof![Just(11usize), Just(15), Just(21)],
+        step in 3usize..9,
+        kernel in prop_oneof![
+            Just(dicurve::interp::Kernel::CubicBSpline),
+            Just(dicurve::interp::Kernel::QuinticBSpline),
+            Just(dicurve::interp::Kernel::Bilinear),
+        ],
+        prefilter in prop_oneof![Just(0.0), Just(0.7), 0.3f64..1.5],
+        strain in prop_oneof![Just((5usize, 3usize)), Just((3, 1)), Just((7, 2)), Just((9, 3))],
+    ) {
+        let (w, h) = (136, 128);
+        let d = affine([t.0, t.1], [e.0, e.1], rot, w, h);
+        let p = pattern(w, h, 2.0, (0.1, 0.9), d.max_displacement(w as f64, h as f64), seed);
+        let (mut r, mut g) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
+        if let Some((pr, value)) = plain {
+            pr.fill(&mut r, value);
+            pr.fill(&mut g, value);
+        }
+        add_noise(&mut r, noise, seed ^ 5).unwrap();
+        add_noise(&mut g, noise, seed ^ 6).unwrap();
+        if let Some((sr, both)) = saturated {
+            sr.fill(&mut g, 1.0);
+            if both {
+                sr.fill(&mut r, 1.0);
+            }
+        }
+        let mask = mask.map(|m| Mask {
+            width: w,
+            height: h,
+            inside: (0..w * h).map(|k| m.contains(k % w, k / w)).collect(),
+        });
+        let opts = CorrelateOptions {
+            subset,
+            step,
+            kernel,
+            prefilter_sigma: prefilter,
+            ..Default::default()
+        };
+        let c = correlate(&r, &g, &opts, mask.as_ref(), None).unwrap();
+        let sopts = StrainOptions { window: strain.0, order: strain.1 };
+        let s = compute_strain(&c.field, &sopts, subset).unwrap();
+        println!("finite: [{}]", status_line(&c.field));
+        for (k, q) in c.field.points.iter().enumerate() {
+            if q.is_ok() {
+                prop_assert!(q.warp.is_finite() && q.zncc.is_finite(), "point {}: {:?}", k, q);
+                prop_assert!(q.zncc <= 1.0 + 1e-9, "point {}: ZNCC {}", k, q.zncc);
+            } else {
+                prop_assert!(q.warp.u.is_nan() && q.warp.v.is_nan(), "point {}: {:?}", k, q);
+            }
+            let (e, gr) = (s.values[k], s.gradients[k]);
+            let all = [e.exx, e.eyy, e.exy, gr.ux, gr.uy, gr.vx, gr.vy];
+            if s.status[k] == StrainStatus::Ok {
+                prop_assert!(q.is_ok(), "strain at a point without displacement");
+                prop_assert!(all.iter().all(|v| v.is_finite()), "point {}: {:?}", k, all);
+            } else {
+                prop_assert!(all.iter().all(|v| v.is_nan()), "point {}: {:?}", k, all);
+            }
+        }
+    }
+}
