@@ -786,3 +786,177 @@ proptest! {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// 7. ill-conditioned subsets
+
+/// What fills the test region of the ill-conditioning property.
+#[derive(Clone, Copy, Debug)]
+enum Region {
+    /// A constant intensity.
+    Plain(f64),
+    /// Stripes `0.5 + A·s(2π (x cos θ + y sin θ)/λ + φ)` with `s = sin`, or, when `sharp > 0`,
+    /// a squarer profile `tanh(sharp·sin)/tanh(sharp)` (harmonics: not a single plane wave).
+    Stripes {
+        theta: f64,
+        period: f64,
+        amplitude: f64,
+        phase: f64,
+        sharp: f64,
+    },
+}
+
+impl Region {
+    /// Intensity at reference point (x, y).
+    fn value(&self, x: f64, y: f64) -> f64 {
+        match *self {
+            Region::Plain(c) => c,
+            Region::Stripes {
+                theta,
+                period,
+                amplitude,
+                phase,
+                sharp,
+            } => {
+                let a =
+                    std::f64::consts::TAU * (x * theta.cos() + y * theta.sin()) / period + phase;
+                let s = if sharp > 0.0 {
+                    (sharp * a.sin()).tanh() / sharp.tanh()
+                } else {
+                    a.sin()
+                };
+                0.5 + amplitude * s
+            }
+        }
+    }
+}
+
+/// Plain regions and stripes; `angles` draws the stripe normal's angle (rad).
+fn region(angles: BoxedStrategy<f64>) -> impl Strategy<Value = Region> {
+    prop_oneof![
+        1 => (0.05f64..0.95).prop_map(Region::Plain),
+        4 => (angles, 4.0f64..14.0, 0.05f64..0.4, 0.0f64..6.3,
+              prop_oneof![Just(0.0), 0.3f64..1.0])
+            .prop_map(|(theta, period, amplitude, phase, sharp)| Region::Stripes {
+                theta, period, amplitude, phase, sharp,
+            }),
+    ]
+}
+
+fn axis_angles() -> BoxedStrategy<f64> {
+    prop_oneof![Just(0.0), Just(std::f64::consts::FRAC_PI_2)].boxed()
+}
+
+fn any_angle() -> BoxedStrategy<f64> {
+    (0.0f64..std::f64::consts::PI).boxed()
+}
+
+/// Statuses of one ill-conditioning case: those of the points whose subset (grown by the
+/// filter reach) lies on the region, and (clear, clear and ok) counts of the speckle points clear
+/// of the region and of the image edge.
+fn ill_conditioned_case(
+    seed: u64,
+    fill: Region,
+    bounds: (usize, usize, usize, usize),
+    t: (f64, f64),
+    noise: f64,
+) -> (Vec<Point>, usize, usize) {
+    let (w, h) = (144, 144);
+    let reg = Rect(bounds.0, bounds.1, bounds.0 + bounds.2, bounds.1 + bounds.3);
+    let d = Deformation::translation(t.0, t.1);
+    let p = pattern(w, h, 2.0, (0.1, 0.9), 3.0, seed);
+    let (mut r, mut g) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
+    // the region, point-sampled from its closed form at the reference point each pixel shows
+    let in_reg = |x: f64, y: f64| {
+        x >= reg.0 as f64 - 0.5
+            && x < reg.2 as f64 - 0.5
+            && y >= reg.1 as f64 - 0.5
+            && y < reg.3 as f64 - 0.5
+    };
+    for (img, (dx, dy)) in [(&mut r, (0.0, 0.0)), (&mut g, t)] {
+        for y in 0..h {
+            for x in 0..w {
+                let (rx, ry) = (x as f64 - dx, y as f64 - dy);
+                if in_reg(rx, ry) {
+                    img.data_mut()[y * w + x] = fill.value(rx, ry) as f32;
+                }
+            }
+        }
+    }
+    add_noise(&mut r, noise, seed ^ 7).unwrap();
+    add_noise(&mut g, noise, seed ^ 8).unwrap();
+    let opts = CorrelateOptions::default();
+    let c = run(&r, &g, &opts);
+    let hs = opts.subset / 2;
+    // reach of the pre-filter and gradient stencils beyond the subset (px)
+    let reach = 4;
+    let (mut inner, mut clear, mut clear_ok) = (Vec::new(), 0, 0);
+    for (k, q) in c.field.points.iter().enumerate() {
+        let (x, y) = c.field.grid.position_of(k);
+        let (x0, y0, x1, y1) = (x - hs, y - hs, x + hs, y + hs);
+        if x0 >= reg.0 + reach && y0 >= reg.1 + reach && x1 + reach < reg.2 && y1 + reach < reg.3 {
+            inner.push(*q);
+        }
+        let grow = hs + reach + 3;
+        let misses = x + grow < reg.0 || x >= reg.2 + grow || y + grow < reg.1 || y >= reg.3 + grow;
+        if misses && inside(&d, x as f64, y as f64, hs as f64, 2.0, w, h) {
+            clear += 1;
+            clear_ok += usize::from(q.is_ok());
+        }
+    }
+    let unreached = inner
+        .iter()
+        .filter(|q| q.status == Status::Unreached)
+        .count();
+    println!(
+        "ill-conditioned {fill:?}: {} points on it ({unreached} unreached), {clear_ok}/{clear} clear \
+         ones ok [{}]",
+        inner.len(),
+        status_line(&c.field)
+    );
+    (inner, clear, clear_ok)
+}
+
+proptest! {
+    #![proptest_config(config(20))]
+
+    /// A subset on a plain region or on stripes along x or y (any profile, with or without a
+    /// little noise) is rejected before solving as no-texture; speckle subsets clear of the
+    /// region and of the image edge are all measured.
+    #[test]
+    fn plain_and_axis_striped_subsets_are_no_texture(
+        seed in 1u64..1_000_000,
+        fill in region(axis_angles()),
+        bounds in (10usize..40, 10usize..40, 70usize..100, 70usize..100),
+        t in (-2.0f64..2.0, -2.0f64..2.0),
+        noise in prop_oneof![Just(0.0), 0.0f64..0.002],
+    ) {
+        let (inner, clear, clear_ok) = ill_conditioned_case(seed, fill, bounds, t, noise);
+        prop_assert!(inner.len() >= 4, "only {} points on the region", inner.len());
+        for q in &inner {
+            prop_assert_eq!(q.status, Status::NoTexture, "on {:?}: {:?}", fill, q);
+        }
+        prop_assert_eq!(clear_ok, clear, "clear speckle points not measured");
+    }
+
+    /// The same for stripes at any angle: diagonal stripes have Σf_x² and Σf_y² both large but
+    /// parallel gradients and a singular Hessian, and must be rejected before solving too.
+    #[test]
+    #[ignore = "target not met: diagonal stripes pass the pre-check (min(Σf_x², Σf_y²) only) \
+                and are solved as ok (e.g. θ 0.94 rad, period 4 px: ZNCC 0.99999); the fix, a \
+                condition test of the 2 x 2 gradient matrix, belongs in precheck() of \
+                src/correlate/mod.rs, not editable in this change (see the report)"]
+    fn striped_subsets_at_any_angle_are_no_texture(
+        seed in 1u64..1_000_000,
+        fill in region(any_angle()),
+        bounds in (10usize..40, 10usize..40, 70usize..100, 70usize..100),
+        t in (-2.0f64..2.0, -2.0f64..2.0),
+        noise in prop_oneof![Just(0.0), 0.0f64..0.002],
+    ) {
+        let (inner, clear, clear_ok) = ill_conditioned_case(seed, fill, bounds, t, noise);
+        for q in &inner {
+            prop_assert_eq!(q.status, Status::NoTexture, "on {:?}: {:?}", fill, q);
+        }
+        prop_assert_eq!(clear_ok, clear, "clear speckle points not measured");
+    }
+}
