@@ -945,7 +945,7 @@ proptest! {
     #[ignore = "target not met: diagonal stripes pass the pre-check (min(Σf_x², Σf_y²) only) \
                 and are solved as ok (e.g. θ 0.94 rad, period 4 px: ZNCC 0.99999); the fix, a \
                 condition test of the 2 x 2 gradient matrix, belongs in precheck() of \
-                src/correlate/mod.rs, not editable in this change (see the report)"]
+                src/correlate/mod.rs (λ_min < 0.01·λ_max of [Σf_x², Σf_x f_y; Σf_x f_y, Σf_y²])"]
     fn striped_subsets_at_any_angle_are_no_texture(
         seed in 1u64..1_000_000,
         fill in region(any_angle()),
