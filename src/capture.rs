@@ -58,6 +58,8 @@ pub struct DicSettings {
     /// Gaussian pre-filter σ (px).
     pub prefilter: f64,
     pub min_zncc: f64,
+    /// Texture threshold ((full scale/px)², see `CorrelateOptions::min_texture`).
+    pub min_texture: f64,
     /// Per-frame exports: csv, npy, vtk, png.
     pub formats: Vec<String>,
 }
@@ -73,6 +75,7 @@ impl Default for DicSettings {
             mask: None,
             prefilter: 0.7,
             min_zncc: 0.9,
+            min_texture: crate::inspect::LOW_TEXTURE_MSG,
             formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
         }
     }
@@ -257,10 +260,12 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
         step: d.step,
         prefilter_sigma: d.prefilter,
         min_zncc: d.min_zncc,
+        min_texture: d.min_texture,
         ..Default::default()
     };
     if let Err(e) = opts.validate() {
         let key = match e.to_string() {
+            s if s.contains("texture") => "min_texture",
             s if s.contains("subset") => "subset",
             s if s.contains("step") => "step",
             s if s.contains("sigma") => "prefilter",

@@ -198,6 +198,10 @@ struct CorrelateArgs {
     /// Points with a lower ZNCC are reported invalid.
     #[arg(long, default_value_t = 0.9)]
     min_zncc: f64,
+    /// Texture threshold: subsets whose mean squared gradient in x or y is below it are
+    /// `no-texture` ((full scale/px)²; lower it in proportion to contrast² for faint speckle).
+    #[arg(long, default_value_t = dicurve::inspect::LOW_TEXTURE_MSG)]
+    min_texture: f64,
     /// Bit depth of both frames: auto, N or Nmsb.
     #[arg(long, default_value = "auto")]
     bit_depth: String,
@@ -741,6 +745,7 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         },
         tolerance: a.tolerance,
         min_zncc: a.min_zncc,
+        min_texture: a.min_texture,
         prefilter_sigma: a.prefilter,
         ..Default::default()
     };

@@ -211,6 +211,7 @@ pub fn correlate_options(c: &Capture) -> CorrelateOptions {
         }),
         prefilter_sigma: c.dic.prefilter,
         min_zncc: c.dic.min_zncc,
+        min_texture: c.dic.min_texture,
         ..Default::default()
     }
 }

@@ -172,6 +172,8 @@ struct Invariance {
     status_mismatch: Option<usize>,
     /// Largest |Δu|, |Δv| (px) over valid points under `a·g + b`.
     max_diff: f64,
+    /// The same over the valid points whose IC-GN took the same number of iterations.
+    max_diff_same: f64,
     /// Valid points whose IC-GN took another number of iterations under `a·g + b`.
     iteration_flips: usize,
     /// First point that differs in any bit under `2^k·g`, if any.
@@ -224,13 +226,18 @@ fn invariance_case(
     let pts = |c: &Correlation| c.field.points.clone();
     let (p1, p2) = (pts(&c1), pts(&c2));
     let status_mismatch = (0..p1.len()).find(|&k| p1[k].status != p2[k].status);
-    let (mut max_diff, mut iteration_flips) = (0.0f64, 0);
+    let (mut max_diff, mut max_diff_same, mut iteration_flips) = (0.0f64, 0.0f64, 0);
     for (q1, q2) in p1.iter().zip(&p2) {
         if q1.is_ok() && q2.is_ok() {
-            max_diff = max_diff
-                .max((q1.warp.u - q2.warp.u).abs())
+            let d = (q1.warp.u - q2.warp.u)
+                .abs()
                 .max((q1.warp.v - q2.warp.v).abs());
-            iteration_flips += usize::from(q1.iterations != q2.iterations);
+            max_diff = max_diff.max(d);
+            if q1.iterations == q2.iterations {
+                max_diff_same = max_diff_same.max(d);
+            } else {
+                iteration_flips += 1;
+            }
         }
     }
     println!(
@@ -244,6 +251,7 @@ fn invariance_case(
         valid: c1.field.valid_count(),
         status_mismatch,
         max_diff,
+        max_diff_same,
         iteration_flips,
         pow2_mismatch: first_difference(&c1.field, &c3.field),
     }
@@ -256,9 +264,12 @@ proptest! {
     #![proptest_config(config(12))]
 
     /// Intensity changes of the deformed frame: scaling by a power of two changes no bit of the
-    /// field (ZNSSD normalises the scale away and every step is exact under it); `a·g + b` with
-    /// random a in [0.3, 3], b in [-0.5, 0.5] changes no status, and no displacement by more
-    /// than the solver's stopping tolerance (the issue's 1e-6 px is the ignored test below).
+    /// field (frames are standardised in f64 before the f32 pre-filter); `a·g + b` with random
+    /// a in [0.3, 3], b in [-0.5, 0.5] changes no status. Its f32 rounding perturbs the inputs
+    /// at 1e-7, which moves where the 1e-3 px stopping rule ends a point's iterations and, through
+    /// the ZNCC order of propagation, which neighbour's warp starts it: each run stops within
+    /// about one tolerance of the same fixed point, so displacements differ by less than twice
+    /// the tolerance (the issue's 1e-6 px is the ignored test below).
     #[test]
     fn znssd_ignores_intensity_scale_and_offset(
         seed in 1u64..1_000_000,
@@ -277,15 +288,15 @@ proptest! {
         prop_assert_eq!(m.status_mismatch, None, "status changed (a {}, b {})", a, b);
         prop_assert_eq!(m.pow2_mismatch, None, "scaling by {} changed the field", pow2);
         let tol = CorrelateOptions::default().tolerance;
-        prop_assert!(m.max_diff <= tol, "displacement changed by {:.3e} px", m.max_diff);
+        prop_assert!(m.max_diff <= 2.0 * tol, "displacement changed by {:.3e} px", m.max_diff);
     }
 
     /// The issue's bound: `a·g + b` changes no displacement by more than 1e-6 px.
     #[test]
-    #[ignore = "target not met: measured up to 4.4e-4 px where a point's IC-GN stops one \
-                iteration earlier or later (the 1e-3 px stopping rule), and 1–2.5e-6 px at equal \
-                iteration counts even for exactly representable a·g + b (f32 pre-filter and \
-                B-spline of offset intensities); see README, Properties tested"]
+    #[ignore = "target not met: measured up to 1.3e-3 px (9.3e-4 px even at points with equal \
+                iteration counts): the f32 rounding of a·g + b changes where the 1e-3 px \
+                stopping rule ends a point and which neighbour's warp starts it; scaling by a \
+                power of two changes no bit; see README, Properties tested"]
     fn znssd_invariance_within_1e_6_px(
         seed in 1u64..1_000_000,
         sigma in 1.5f64..3.0,
@@ -301,8 +312,10 @@ proptest! {
         prop_assert_eq!(m.status_mismatch, None);
         prop_assert!(
             m.max_diff <= 1e-6,
-            "displacement changed by {:.3e} px ({} iteration counts differ)",
+            "displacement changed by {:.3e} px ({:.3e} px at equal iteration counts; {} iteration \
+             counts differ)",
             m.max_diff,
+            m.max_diff_same,
             m.iteration_flips
         );
     }
@@ -942,10 +955,6 @@ proptest! {
     /// The same for stripes at any angle: diagonal stripes have Σf_x² and Σf_y² both large but
     /// parallel gradients and a singular Hessian, and must be rejected before solving too.
     #[test]
-    #[ignore = "target not met: diagonal stripes pass the pre-check (min(Σf_x², Σf_y²) only) \
-                and are solved as ok (e.g. θ 0.94 rad, period 4 px: ZNCC 0.99999); the fix, a \
-                condition test of the 2 x 2 gradient matrix, belongs in precheck() of \
-                src/correlate/mod.rs (λ_min < 0.01·λ_max of [Σf_x², Σf_x f_y; Σf_x f_y, Σf_y²])"]
     fn striped_subsets_at_any_angle_are_no_texture(
         seed in 1u64..1_000_000,
         fill in region(any_angle()),

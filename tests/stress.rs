@@ -417,19 +417,20 @@ fn rotation_up_to_12_degrees() {
     check_all(&cases, &defaults());
 }
 
-/// Beyond about 12 degrees the FFT seeds start to fail: a frame then comes out with no valid
-/// point at all (unreached), or a seed converges to a wrong, strongly distorted match (ZNCC just
-/// above 0.9) that none of its neighbours can continue from, and that point stays valid: the
-/// consistency pass skips points without an ok neighbour. The limits are those of 5–12 degrees.
+/// Beyond about 12 degrees the FFT seeds (pure translation) start to fail, and a frame may
+/// come out with few or no valid points; a seed that converged to a wrong, strongly distorted
+/// match (ZNCC just above 0.9) with no ok 8-neighbour among tried ones is reported
+/// `inconsistent` by the consistency pass. So every valid point must still be accurate, but
+/// none needs to be valid.
 #[test]
-#[ignore = "defect: an isolated seed is kept valid unchecked. Measured: 15 deg pattern 1, one \
-            valid point at (30, 289) off by 17.6 px (ZNCC 0.9005, no ok 8-neighbour); 25 deg \
-            pattern 2, the only 2 valid points off by 60.8 and 24.8 px; 30 deg pattern 1, the \
-            only valid point off by 37.7 px; 30 deg pattern 2, no valid point"]
 fn rotation_15_to_30_degrees() {
+    let limit = Limit {
+        min_valid: 0.0,
+        ..ROTATION
+    };
     let cases: Vec<(Scene, Limit)> = [15.0, 20.0, 25.0, 30.0]
         .iter()
-        .flat_map(|&a| (1..=2).map(move |seed| (rotation(a, seed), ROTATION)))
+        .flat_map(|&a| (1..=2).map(move |seed| (rotation(a, seed), limit)))
         .collect();
     check_all(&cases, &defaults());
 }
@@ -830,11 +831,11 @@ fn mismatched_inputs_are_errors() {
     );
 }
 
-/// A non-finite pixel is not rejected by `Image::new` or `correlate`; the field must still be
-/// sound (no panic, no non-finite value in an ok point). Measured: one NaN or infinite pixel in
-/// either frame leaves every point `unreached` (README "Limits").
+/// A non-finite pixel (possible only through `Image::new`, not from decoded files) is an error
+/// of `correlate` naming the frame and the count, never a field (it would spread through the
+/// recursive spline pre-filter to every point).
 #[test]
-fn non_finite_pixels_do_not_panic() {
+fn non_finite_pixels_are_an_error() {
     for (what, in_ref, v) in [
         ("NaN in reference", true, f32::NAN),
         ("NaN in deformed", false, f32::NAN),
@@ -843,8 +844,14 @@ fn non_finite_pixels_do_not_panic() {
         let (mut r, mut d) = speckle_pair(120, 90);
         let img = if in_ref { &mut r } else { &mut d };
         img.data_mut()[45 * 120 + 60] = v;
-        let c = correlate(&r, &d, &defaults(), None, None).unwrap();
-        println!("{what}: [{}]", status_line(&c.field));
-        assert_statuses_sound(what, &c.field);
+        let e = correlate(&r, &d, &defaults(), None, None)
+            .unwrap_err()
+            .to_string();
+        println!("{what}: {e}");
+        let frame = if in_ref { "reference" } else { "deformed" };
+        assert!(
+            e.contains(frame) && e.contains("1 non-finite pixel"),
+            "{what}: {e}"
+        );
     }
 }

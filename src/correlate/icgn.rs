@@ -206,7 +206,8 @@ fn iterate(
             return fail(Status::Diverged, it);
         }
         let dg = dg2.sqrt();
-        zncc = sums.sfg / (s.df * dg);
+        // (rounding in the f32 sums can push a perfect match a few 1e-8 above 1)
+        zncc = (sums.sfg / (s.df * dg)).min(1.0);
         let ratio = s.df / dg;
         let rhs: [f64; 6] =
             std::array::from_fn(|k| -(s.sum_jf[k] - ratio * (sums.sjg[k] - gm * s.sum_j[k])));

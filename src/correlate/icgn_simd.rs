@@ -7,9 +7,9 @@
 //! `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)` ([`super::subset`]). Each lane sums one
 //! pixel column of the subset (at most one term per row) in `f32`; lanes are added at the end.
 //!
-//! Positions are offsets from the subset centre, `x = dx + (u_x dx + u_y dy + u)` and
-//! `y = dy + (v_x dx + v_y dy + v)`, in `f32`: for offsets below 64 px the rounding is under
-//! 4e-6 px. The tap reads use the structure of a near-identity warp: along a row, lane `l` has
+//! Positions are offsets from the subset centre moved by the integer parts `⌊u⌋, ⌊v⌋`,
+//! `x = dx + (u_x dx + u_y dy + {u})` and `y = dy + (v_x dx + v_y dy + {v})`, in `f32`: the
+//! rounding is under 4e-6 px for subsets up to 61 px and does not depend on the integer shift. The tap reads use the structure of a near-identity warp: along a row, lane `l` has
 //! `floor(x) = e₀ + l + e_l` and `floor(y) = f₀ + f_l`. When every `e_l` and `f_l` is 0 each of the
 //! 16 taps is one contiguous 16-wide load; when they are 0 or 1 the 5 x 5 contiguous loads around
 //! the row are blended per lane; larger spreads (strong rotation or strain) use gathers. The
@@ -103,8 +103,14 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
     let stride = g.stride();
     let stride_i = stride as i32;
     let ptr = coeffs.as_ptr();
-    // index of tap (−1, −1) of the pixel at offset (ix, iy) from the centre: base + iy·stride + ix
-    let base = ((s.cy + MARGIN - 1) * stride + s.cx + MARGIN - 1) as i32;
+    // offsets are taken from the centre moved by the integer part of (u, v), so that the f32
+    // positions (and the result) do not depend on it: base is the index of tap (−1, −1) of the
+    // pixel at offset (ix, iy) from that point, less iy·stride + ix
+    let (iu, iv) = (p.u.floor(), p.v.floor());
+    let (fu, fv) = (p.u - iu, p.v - iv);
+    let base = ((s.cy + MARGIN - 1) * stride + s.cx + MARGIN - 1) as i32
+        + iv as i32 * stride_i
+        + iu as i32;
     let iota = _mm512_setr_ps(
         0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
     );
@@ -116,8 +122,8 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
     for j in 0..side {
         let dy = j as i32 - h;
         let dyv = _mm512_set1_ps(dy as f32);
-        let row_u = _mm512_set1_ps((p.u + p.uy * f64::from(dy)) as f32);
-        let row_v = _mm512_set1_ps((p.v + p.vy * f64::from(dy)) as f32);
+        let row_u = _mm512_set1_ps((fu + p.uy * f64::from(dy)) as f32);
+        let row_v = _mm512_set1_ps((fv + p.vy * f64::from(dy)) as f32);
         let mut k0 = 0;
         while k0 < side {
             let m = (side - k0).min(16);

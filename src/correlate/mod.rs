@@ -132,10 +132,14 @@ impl CorrelateOptions {
         if !(-1.0..=1.0).contains(&self.min_zncc) {
             return Err(Error::param("min ZNCC must be in [-1, 1]"));
         }
-        if !(self.min_texture >= 0.0) || !(self.max_mismatch > 0.0) {
-            return Err(Error::param(
-                "texture threshold must be >= 0 and mismatch > 0",
-            ));
+        if !(self.min_texture >= 0.0 && self.min_texture.is_finite()) {
+            return Err(Error::param(format!(
+                "min texture {}: expected a finite number >= 0 ((full scale/px)²)",
+                self.min_texture
+            )));
+        }
+        if !(self.max_mismatch > 0.0) {
+            return Err(Error::param("mismatch tolerance must be > 0"));
         }
         if !(16..=1024).contains(&self.seed_window) || !self.seed_window.is_power_of_two() {
             return Err(Error::param("seed window must be a power of two, 16..1024"));
@@ -260,6 +264,9 @@ struct Ctx<'a> {
     /// FFT seed window: the option, shrunk to fit the frame (largest power of two <= its
     /// smaller side, at least 16).
     seed_window: usize,
+    /// The texture threshold in the units of the standardised reference ([`standardise`]):
+    /// `min_texture / s²` for the reference's standard deviation `s`.
+    min_texture: f64,
 }
 
 /// Per-thread solver with timing.
@@ -290,7 +297,7 @@ impl Worker {
     fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
         let t = Instant::now();
         let (cx, cy) = ctx.grid.position_of(k);
-        let pt = match self.subset.load(&ctx.refs, cx, cy, ctx.opts.min_texture) {
+        let pt = match self.subset.load(&ctx.refs, cx, cy, ctx.min_texture) {
             Ok(()) => icgn::solve(&self.subset, ctx.spline, p0, &ctx.stop),
             Err(s) => Point::invalid(s),
         };
@@ -339,7 +346,7 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<boo
     }
     let h = ctx.opts.subset / 2;
     let w = ctx.refs.width;
-    let (mut ex, mut ey) = (0.0f64, 0.0f64);
+    let (mut ex, mut ey, mut exy) = (0.0f64, 0.0f64, 0.0f64);
     let mut quad = [0.0f64; 4];
     for y in cy - h..=cy + h {
         let o = y * w;
@@ -352,19 +359,54 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<boo
             let (a2, b2) = (a * a, b * b);
             ex += a2;
             ey += b2;
+            exy += a * b;
             if x != cx && y != cy {
                 quad[qy + usize::from(x > cx)] += a2 + b2;
             }
         }
     }
     let n = (ctx.opts.subset * ctx.opts.subset) as f64;
-    if ex.min(ey) / n < ctx.opts.min_texture {
+    // eigenvalues mean ± r of the gradient matrix [ex, exy; exy, ey]: a one-directional
+    // texture at any angle (stripes) has a near-zero smaller eigenvalue
+    let (mean, r) = (
+        0.5 * (ex + ey),
+        (0.25 * (ex - ey).powi(2) + exy * exy).sqrt(),
+    );
+    if ex.min(ey) / n < ctx.min_texture || !(mean - r >= MIN_ISOTROPY * (mean + r)) {
         return Err(Status::NoTexture);
     }
     let (lo, hi) = quad
         .iter()
         .fold((f64::MAX, 0.0f64), |(l, u), &e| (l.min(e), u.max(e)));
     Ok(lo < QUADRANT_RATIO * hi)
+}
+
+/// Smallest accepted ratio of the gradient matrix's eigenvalues in the pre-check. Speckle
+/// subsets of 15 px measure 0.03 and more (blob σ 0.8–3 px); sampled sine stripes at any angle
+/// stay below 1e-4, stripes with mild harmonics below 2e-3.
+const MIN_ISOTROPY: f64 = 0.01;
+
+/// Frame standardised for correlation, `(I − mean) / s` with the frame's standard deviation
+/// `s` (1 for a constant frame), computed in `f64`. ZNSSD is blind to gain and offset; doing
+/// this before the `f32` pre-filter and spline makes the stored values blind to them too, so
+/// `a·I + b` gives the same field as `I`. Returns the image and `s`.
+fn standardise(img: &Image) -> (Image, f64) {
+    let n = img.data().len().max(1) as f64;
+    let mean = img.data().iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+    let var = img
+        .data()
+        .iter()
+        .map(|&v| (f64::from(v) - mean).powi(2))
+        .sum::<f64>()
+        / n;
+    let s = if var > 0.0 { var.sqrt() } else { 1.0 };
+    let data = img
+        .data()
+        .iter()
+        .map(|&v| ((f64::from(v) - mean) / s) as f32)
+        .collect();
+    let out = Image::new(img.width(), img.height(), data).expect("same size as the input");
+    (out, s)
 }
 
 /// Priority-queue entry: higher ZNCC first, then lower index (deterministic).
@@ -556,6 +598,14 @@ pub fn correlate(
             )));
         }
     }
+    for (name, img) in [("reference", reference), ("deformed", deformed)] {
+        let bad = img.data().iter().filter(|v| !v.is_finite()).count();
+        if bad > 0 {
+            return Err(Error::Measurement(format!(
+                "cannot correlate: the {name} frame has {bad} non-finite pixel(s) (NaN or infinity)"
+            )));
+        }
+    }
     let grid = make_grid(w, h, opts)?;
     let initial = match initial {
         Some(f) if f.grid == grid => Some(f),
@@ -566,14 +616,15 @@ pub fn correlate(
         }
         None => None,
     };
-    let (sref, sdef) = if opts.prefilter_sigma > 0.0 {
-        rayon::join(
-            || crate::smooth::gaussian(reference, opts.prefilter_sigma),
-            || crate::smooth::gaussian(deformed, opts.prefilter_sigma),
-        )
-    } else {
-        (reference.clone(), deformed.clone())
+    let prepare = |img: &Image| {
+        let (std, s) = standardise(img);
+        if opts.prefilter_sigma > 0.0 {
+            (crate::smooth::gaussian(&std, opts.prefilter_sigma), s)
+        } else {
+            (std, s)
+        }
     };
+    let ((sref, ref_scale), (sdef, _)) = rayon::join(|| prepare(reference), || prepare(deformed));
     let (spline, (fx, fy)) = rayon::join(
         || BSpline::new(&sdef, opts.kernel),
         || BSpline::new(&sref, opts.kernel).gradients_at_pixels(),
@@ -605,6 +656,7 @@ pub fn correlate(
             let fit = 1usize << (usize::BITS - 1 - side.leading_zeros());
             opts.seed_window.min(fit).max(16)
         },
+        min_texture: opts.min_texture / (ref_scale * ref_scale),
     };
     let n = grid.len();
     // pre-checks
@@ -762,6 +814,28 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverSt
                     }
                 }
                 if count == 0 {
+                    // an ok point none of whose tried neighbours converged is a lone match
+                    // nothing confirms (e.g. a seed locked onto a wrong, distorted match)
+                    let tried = (-1..=1i64).any(|dj| {
+                        (-1..=1i64).any(|di| {
+                            let (a, b) = (i + di, j + dj);
+                            (di, dj) != (0, 0)
+                                && a >= 0
+                                && b >= 0
+                                && a < grid.nx as i64
+                                && b < grid.ny as i64
+                                && matches!(
+                                    points[b as usize * grid.nx + a as usize].status,
+                                    Status::Diverged
+                                        | Status::LowCorrelation
+                                        | Status::Inconsistent
+                                        | Status::Unreached
+                                )
+                        })
+                    });
+                    if p.is_ok() && tried {
+                        return (Point::invalid(Status::Inconsistent), true, [0, 0], 0.0);
+                    }
                     return (p, false, [0, 0], 0.0);
                 }
                 let nbs = &nbs[..count];
