@@ -333,10 +333,12 @@ impl Worker {
 }
 
 /// Pre-check of point k before solving: mask, reference saturation, texture
-/// (`min(Σ f_x², Σ f_y²)/N` above the threshold; plain or one-directional subsets fail).
-/// On success it tells whether the subset's texture is uneven across its quadrants (one holds
-/// less than [`QUADRANT_RATIO`] of another's gradient energy), which earns a quadrant check
-/// after solving.
+/// (`min(Σ f_x², Σ f_y²)/N` above the threshold; plain or one-directional subsets fail, and so
+/// do subsets with a plain edge or quadrant: the mean `f_x² + f_y²` over one of the four outer
+/// strips 3 px wide, or, for subsets of 11 px and more, over one of the quadrants (the two
+/// central rows and columns excluded), below the threshold). On success it tells whether the subset's
+/// texture is uneven across its quadrants (one holds less than [`QUADRANT_RATIO`] of another's
+/// gradient energy), which earns a quadrant check after solving.
 fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<bool, Status> {
     let (cx, cy) = ctx.grid.position_of(k);
     if let Some(m) = mask {
@@ -348,6 +350,8 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<boo
     let w = ctx.refs.width;
     let (mut ex, mut ey, mut exy) = (0.0f64, 0.0f64, 0.0f64);
     let mut quad = [0.0f64; 4];
+    let mut strip = [0.0f64; 4];
+    let mut outer_quad = [0.0f64; 4];
     for y in cy - h..=cy + h {
         let o = y * w;
         let qy = 2 * usize::from(y > cy);
@@ -362,6 +366,25 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<boo
             exy += a * b;
             if x != cx && y != cy {
                 quad[qy + usize::from(x > cx)] += a2 + b2;
+            }
+            let e2 = a2 + b2;
+            // quadrants without the two central rows and columns (the edge of a plain region
+            // that ends there carries gradient energy of its own)
+            if x.abs_diff(cx) >= 2 && y.abs_diff(cy) >= 2 {
+                outer_quad[qy + usize::from(x > cx)] += e2;
+            }
+            // outer strips, 3 px wide: left, right, top, bottom
+            if x <= cx - h + 2 {
+                strip[0] += e2;
+            }
+            if x >= cx + h - 2 {
+                strip[1] += e2;
+            }
+            if y <= cy - h + 2 {
+                strip[2] += e2;
+            }
+            if y >= cy + h - 2 {
+                strip[3] += e2;
             }
         }
     }
@@ -378,6 +401,18 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<boo
     let (lo, hi) = quad
         .iter()
         .fold((f64::MAX, 0.0f64), |(l, u), &e| (l.min(e), u.max(e)));
+    // a plain outer strip or quadrant: the subset reaches at least 3 px (a corner: h px) into a
+    // plain region, whose edge (static, or moving unlike the speckle) would pull the match to
+    // a compromise
+    let ns = (3 * ctx.opts.subset) as f64;
+    if strip.iter().any(|&e| e / ns < ctx.min_texture)
+        || (h >= 5
+            && outer_quad
+                .iter()
+                .any(|&e| e / (((h - 1) * (h - 1)) as f64) < ctx.min_texture))
+    {
+        return Err(Status::NoTexture);
+    }
     Ok(lo < QUADRANT_RATIO * hi)
 }
 
