@@ -690,6 +690,9 @@ pub fn process(
         };
         let tf = Instant::now();
         let result: Result<(FrameRecord, Option<serde_json::Value>, bool)> = (|| {
+            // temporary files of a killed run, also in folders whose frame is not recomputed
+            // (the reference's done.json cut short is rewritten, not recomputed)
+            clean_temps(&dir);
             if let Some(e) = &f.error {
                 return Err(Error::Capture(e.clone()));
             }

@@ -1,0 +1,196 @@
+//! Nothing lost: `dicurve process` killed (SIGKILL) at random moments, once or several times in
+//! a row, then run again, always ends with the same files as an uninterrupted run (byte for
+//! byte, wall-clock timings aside), no temporary or half-written file, and the capture's input
+//! files unchanged. The kill delays come from a seeded generator, so a failing trial can be
+//! replayed; they are drawn over the duration of an uninterrupted run measured first (only to
+//! spread the kills, nothing is asserted about time).
+
+use dicurve::demo::{synthesise, DemoOptions};
+use dicurve::pipeline::Fnv;
+use dicurve::rng::Rng;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("interrupt-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Every file under `root` by relative path (hidden temporary files included).
+fn files(root: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut m = BTreeMap::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_string_lossy().to_string();
+                m.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    m
+}
+
+fn hashes(root: &Path) -> BTreeMap<String, String> {
+    files(root)
+        .into_iter()
+        .map(|(k, v)| {
+            let mut h = Fnv::default();
+            h.write(&v);
+            (k, h.hex())
+        })
+        .collect()
+}
+
+/// The outputs with wall-clock timings removed: `timings.json` files are dropped, and
+/// `summary.json` loses its `timings` and each frame's `timings` and `recomputed` (whether this
+/// run or an earlier one computed it).
+fn comparable(out: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut m = files(out);
+    m.retain(|k, _| !k.ends_with("timings.json"));
+    if let Some(b) = m.get_mut("summary.json") {
+        let mut j: serde_json::Value = serde_json::from_slice(b).expect("summary.json parses");
+        j.as_object_mut().unwrap().remove("timings");
+        for f in j["frames"].as_array_mut().unwrap() {
+            let f = f.as_object_mut().unwrap();
+            f.remove("timings");
+            f.remove("recomputed");
+        }
+        *b = serde_json::to_vec_pretty(&j).unwrap();
+    }
+    m
+}
+
+fn process(cap: &Path, out: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_dicurve"));
+    c.arg("process")
+        .arg(cap)
+        .arg("-o")
+        .arg(out)
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    c
+}
+
+/// What a kill left behind: (frames with `done.json`, summary written).
+fn state(out: &Path) -> (usize, bool) {
+    let done = files(out)
+        .keys()
+        .filter(|k| k.ends_with("done.json"))
+        .count();
+    (done, out.join("summary.json").is_file())
+}
+
+#[test]
+fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
+    let root = scratch("loop");
+    let cap = root.join("capture");
+    synthesise(&cap, &DemoOptions::small()).unwrap();
+    let inputs_before = hashes(&cap);
+
+    let want_dir = root.join("uninterrupted");
+    let t0 = Instant::now();
+    assert!(process(&cap, &want_dir).status().unwrap().success());
+    let full = t0.elapsed();
+    let want = comparable(&want_dir);
+    let frames = want.keys().filter(|k| k.ends_with("done.json")).count();
+    assert!(frames >= 5 && want.contains_key("report.html"), "{want:?}");
+
+    let mut rng = Rng::new(0x5EED_0008);
+    let (mut trials, mut kills, mut mid_run, mut partial) = (0, 0, 0, 0);
+    // at least 20 trials, and on until 20 kills have hit a running process
+    while trials < 20 || (mid_run < 20 && trials < 60) {
+        trials += 1;
+        let out = root.join(format!("trial{trials}"));
+        let interruptions = 1 + (rng.next_u64() % 3) as usize;
+        let mut log = Vec::new();
+        for k in 0..interruptions {
+            // a resumed run has less left to do: kill it sooner
+            let span = if k == 0 { 0.9 } else { 0.5 };
+            let delay = full.mul_f64(rng.uniform() * span);
+            let mut child = process(&cap, &out).spawn().unwrap();
+            std::thread::sleep(delay);
+            kills += 1;
+            let running = child.try_wait().unwrap().is_none();
+            let _ = child.kill(); // SIGKILL
+            let _ = child.wait();
+            let (done, summary) = state(&out);
+            if running {
+                mid_run += 1;
+                if done < frames && !summary {
+                    partial += 1;
+                }
+            }
+            log.push(format!(
+                "kill after {:.0} ms ({}), {done}/{frames} frames done{}",
+                delay.as_secs_f64() * 1e3,
+                if running { "running" } else { "had finished" },
+                if summary { ", summary written" } else { "" }
+            ));
+        }
+        let st = process(&cap, &out).status().unwrap();
+        assert!(st.success(), "trial {trials} ({log:?}): rerun failed");
+        let got = comparable(&out);
+        assert_eq!(
+            got.keys().collect::<Vec<_>>(),
+            want.keys().collect::<Vec<_>>(),
+            "trial {trials} ({log:?}): different files"
+        );
+        for (name, bytes) in &want {
+            assert!(
+                got[name] == *bytes,
+                "trial {trials} ({log:?}): {name} differs"
+            );
+        }
+        eprintln!("trial {trials}: {}; rerun identical", log.join("; "));
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    eprintln!(
+        "{trials} trials, {kills} kills, {mid_run} while running ({partial} with some frames \
+         done and others not), uninterrupted run {:.2} s",
+        full.as_secs_f64()
+    );
+    assert!(mid_run >= 20, "only {mid_run} kills hit a running process");
+    assert!(partial >= 1, "no kill left a partly processed capture");
+    assert_eq!(hashes(&cap), inputs_before, "the capture's files changed");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// A temporary file left by a killed run next to an output that is not recomputed (the
+/// reference's record, a finished frame) is removed by the next run.
+#[test]
+fn stale_temporary_files_are_removed_on_rerun() {
+    let root = scratch("stale");
+    let cap = root.join("capture");
+    synthesise(&cap, &DemoOptions::small()).unwrap();
+    let want_dir = root.join("want");
+    assert!(process(&cap, &want_dir).status().unwrap().success());
+    let want = comparable(&want_dir);
+    let out = root.join("out");
+    assert!(process(&cap, &out).status().unwrap().success());
+    // as if killed while writing: the reference's done.json (rewritten without recomputing)
+    // and a finished frame's field.csv under an earlier run's process id
+    let reference = out.join("front").join("front_0.00kV");
+    assert!(reference.join("done.json").is_file(), "{reference:?}");
+    std::fs::remove_file(reference.join("done.json")).unwrap();
+    std::fs::write(reference.join(".done.json.tmp-1"), b"{\"fi").unwrap();
+    let finished = out.join("front").join("front_2.24kV");
+    assert!(finished.join("done.json").is_file(), "{finished:?}");
+    std::fs::write(finished.join(".field.csv.tmp-1"), b"x_px,y").unwrap();
+    std::fs::write(out.join(".summary.json.tmp-1"), b"{").unwrap();
+    assert!(process(&cap, &out).status().unwrap().success());
+    let got = comparable(&out);
+    assert_eq!(
+        got.keys().collect::<Vec<_>>(),
+        want.keys().collect::<Vec<_>>()
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
