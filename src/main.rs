@@ -430,9 +430,36 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_line(&e));
             ExitCode::from(2)
         }
+    }
+}
+
+/// The error and its causes on one line, `context: error: cause`, leaving out a cause whose text
+/// the line already holds (library I/O errors show their OS error as part of the message).
+fn one_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if line.contains(&s) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&s);
+    }
+    line
+}
+
+/// `name: message`, unless the message already starts with the name (decoding and I/O errors do).
+fn named(name: &str, e: &dicurve::Error) -> String {
+    let m = e.to_string();
+    if m.starts_with(name) {
+        m
+    } else {
+        format!("{name}: {m}")
     }
 }
 
@@ -984,7 +1011,7 @@ fn cmd_curvature(
             Ok(m)
         });
         if let Err(e) = &result {
-            eprintln!("error: {name}: {e}");
+            eprintln!("error: {}", named(&name, e));
             all_ok = false;
         }
         let row = report::csv_row(&name, &result.map_err(|e| e.to_string()), px_per_mm);

@@ -1,0 +1,348 @@
+//! Bad input through the command line: each class of bad file or unwritable output gives one
+//! error line on stderr naming the file and the problem, and the documented exit code (README,
+//! "Exit codes"): 1 when a multi-input command reports the failure and goes on, 2 when the
+//! command stops. The bad-file fixtures themselves live in `fixtures/` (see tests/foundation.rs);
+//! the files made here are the classes a fixture cannot hold (permissions, sizes, folders).
+
+use dicurve::image::{encode, quantise, Image, OutputFormat};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(name)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    // under the system temporary folder (TMPDIR), so that the test can also be run by an
+    // unprivileged user where permissions apply
+    let d = std::env::temp_dir().join(format!("dicurve-bad-input-{}-{name}", std::process::id()));
+    if d.exists() {
+        make_writable(&d);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[cfg(unix)]
+fn set_mode(p: &Path, mode: u32) {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).unwrap();
+}
+
+fn make_writable(d: &Path) {
+    #[cfg(unix)]
+    for e in walk(d) {
+        set_mode(&e, if e.is_dir() { 0o755 } else { 0o644 });
+    }
+}
+
+fn walk(d: &Path) -> Vec<PathBuf> {
+    let mut v = vec![d.to_path_buf()];
+    if let Ok(rd) = std::fs::read_dir(d) {
+        for e in rd.flatten() {
+            v.extend(walk(&e.path()));
+        }
+    }
+    v
+}
+
+fn run(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dicurve"))
+        .args(args)
+        .output()
+        .expect("run dicurve")
+}
+
+fn os<P: AsRef<std::ffi::OsStr> + ?Sized>(p: &P) -> &std::ffi::OsStr {
+    p.as_ref()
+}
+
+/// A deterministic speckle-like 14-bit TIFF of `w` x `h` px.
+fn frame(path: &Path, w: usize, h: usize, seed: u64) {
+    let mut r = dicurve::rng::Rng::new(seed);
+    let img = Image::new(w, h, (0..w * h).map(|_| r.uniform() as f32).collect()).unwrap();
+    let st = quantise(&img, 14, false).unwrap();
+    std::fs::write(path, encode(&st, OutputFormat::Tiff, Some(16383)).unwrap()).unwrap();
+}
+
+/// Asserts stderr is exactly one `error: ` line that names `path` once and holds every word.
+#[track_caller]
+fn one_error(out: &Output, path: &Path, words: &[&str]) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "expected one error line, got:\n{err}");
+    let line = lines[0];
+    assert!(line.starts_with("error: "), "{line}");
+    let p = path.display().to_string();
+    assert_eq!(line.matches(&p).count(), 1, "{p} not named once: {line}");
+    for w in words {
+        assert!(line.contains(w), "'{w}' missing: {line}");
+    }
+    line.to_string()
+}
+
+#[track_caller]
+fn code(out: &Output, want: i32) {
+    assert_eq!(
+        out.status.code(),
+        Some(want),
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// True when the OS lets this process read a file with mode 000 (root, CAP_DAC_OVERRIDE):
+/// then permission classes cannot be tested and are skipped with a printed reason.
+#[cfg(unix)]
+fn permissions_are_bypassed(dir: &Path) -> bool {
+    let p = dir.join("probe");
+    std::fs::write(&p, b"x").unwrap();
+    set_mode(&p, 0o000);
+    let bypassed = std::fs::read(&p).is_ok();
+    set_mode(&p, 0o644);
+    std::fs::remove_file(&p).unwrap();
+    bypassed
+}
+
+/// Each bad input file: `info` (reports it, exit 1), `curvature` (reports it in its row and on
+/// stderr, exit 1) and `correlate` with a good reference (stops, exit 2, writes nothing).
+#[test]
+fn bad_input_files_give_one_message_naming_the_file_and_the_problem() {
+    let dir = scratch("files");
+    let good = dir.join("good.tif");
+    frame(&good, 64, 48, 1);
+    let mut cases: Vec<(&str, PathBuf, Vec<&str>)> = vec![
+        (
+            "0-byte",
+            fixture("empty.tif"),
+            vec!["cannot decode image", "empty (0 bytes)"],
+        ),
+        (
+            "truncated TIFF",
+            fixture("truncated.tif"),
+            vec!["cannot decode image", "truncated"],
+        ),
+        (
+            "truncated PNG",
+            fixture("truncated.png"),
+            vec!["cannot decode image", "truncated"],
+        ),
+        (
+            "wrong magic",
+            fixture("not_an_image.tif"),
+            vec!["cannot decode image", "unrecognised file signature"],
+        ),
+        (
+            "32-bit float TIFF",
+            fixture("float32.tif"),
+            vec!["unsupported image format", "floating-point"],
+        ),
+        (
+            "missing",
+            dir.join("no_such_frame.tif"),
+            vec!["No such file or directory"],
+        ),
+        ("a folder", dir.clone(), vec!["Is a directory"]),
+    ];
+    #[cfg(unix)]
+    {
+        let locked = dir.join("locked.tif");
+        frame(&locked, 64, 48, 2);
+        set_mode(&locked, 0o000);
+        if permissions_are_bypassed(&dir) {
+            eprintln!(
+                "skipped the unreadable-file class: this process reads files of mode 000 \
+                 (running as root), so chmod cannot make a file unreadable"
+            );
+        } else {
+            cases.push(("unreadable", locked, vec!["Permission denied"]));
+        }
+    }
+    for (class, path, words) in &cases {
+        let o = run(&[os("info"), path.as_os_str()]);
+        code(&o, 1);
+        let line = one_error(&o, path, words);
+        assert!(o.stdout.is_empty(), "{class}: info printed a report");
+        eprintln!("{class}: info exit 1: {line}");
+
+        let o = run(&[os("curvature"), path.as_os_str()]);
+        code(&o, 1);
+        one_error(&o, path, words);
+
+        let out = dir.join(format!("out-{}", class.replace(' ', "_")));
+        let o = run(&[
+            os("correlate"),
+            good.as_os_str(),
+            path.as_os_str(),
+            os("-o"),
+            out.as_os_str(),
+        ]);
+        code(&o, 2);
+        let line = one_error(&o, path, words);
+        assert!(!out.exists(), "{class}: correlate wrote {}", out.display());
+        eprintln!("{class}: correlate exit 2: {line}");
+    }
+    make_writable(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn colour_frames_are_accepted_with_a_note() {
+    let dir = scratch("colour");
+    let p = dir.join("colour.png");
+    image::RgbImage::from_fn(40, 30, |x, y| {
+        image::Rgb([(x * 6) as u8, (y * 8) as u8, 200])
+    })
+    .save(&p)
+    .unwrap();
+    let o = run(&[os("info"), p.as_os_str()]);
+    code(&o, 0);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("note            colour frame converted to grey (Rec. 709 luma)"),
+        "{stdout}"
+    );
+    assert!(o.stderr.is_empty());
+}
+
+#[test]
+fn mismatched_reference_and_deformed_sizes_stop_correlate() {
+    let dir = scratch("sizes");
+    let (r, d) = (dir.join("ref.tif"), dir.join("def.tif"));
+    frame(&r, 64, 48, 1);
+    frame(&d, 60, 48, 2);
+    let out = dir.join("out");
+    let o = run(&[
+        os("correlate"),
+        r.as_os_str(),
+        d.as_os_str(),
+        os("-o"),
+        out.as_os_str(),
+    ]);
+    code(&o, 2);
+    let line = one_error(&o, &d, &["mismatched inputs", "64 x 48", "60 x 48"]);
+    assert!(line.contains(&r.display().to_string()), "{line}");
+    assert!(!out.exists());
+    eprintln!("mismatched sizes: exit 2: {line}");
+}
+
+#[test]
+fn unwritable_output_folders_stop_the_command_naming_the_folder() {
+    let dir = scratch("output");
+    let (r, d) = (dir.join("ref.tif"), dir.join("def.tif"));
+    frame(&r, 64, 48, 1);
+    frame(&d, 64, 48, 1);
+    let cap = dir.join("capture");
+    let o = run(&[
+        os("demo"),
+        cap.as_os_str(),
+        os("--small"),
+        os("--no-process"),
+        os("--quiet"),
+    ]);
+    code(&o, 0);
+    // a path under a regular file: ENOTDIR, whoever runs the test
+    let file = dir.join("a_file");
+    std::fs::write(&file, b"not a folder").unwrap();
+    let mut targets = vec![(file.join("out"), "Not a directory")];
+    #[cfg(unix)]
+    {
+        let ro = dir.join("read_only");
+        std::fs::create_dir(&ro).unwrap();
+        set_mode(&ro, 0o555);
+        if std::fs::write(ro.join("probe"), b"x").is_ok() {
+            eprintln!(
+                "skipped the read-only-folder class: this process writes into a folder of \
+                 mode 555 (running as root)"
+            );
+        } else {
+            targets.push((ro.join("out"), "Permission denied"));
+        }
+    }
+    for (out, why) in &targets {
+        let o = run(&[
+            os("correlate"),
+            r.as_os_str(),
+            d.as_os_str(),
+            os("-o"),
+            out.as_os_str(),
+        ]);
+        code(&o, 2);
+        let line = one_error(&o, out, &[why]);
+        eprintln!("correlate -o {}: exit 2: {line}", out.display());
+        let o = run(&[
+            os("process"),
+            cap.as_os_str(),
+            os("-o"),
+            out.as_os_str(),
+            os("--quiet"),
+        ]);
+        code(&o, 2);
+        let line = one_error(&o, out, &[why]);
+        eprintln!("process -o {}: exit 2: {line}", out.display());
+        let o = run(&[
+            os("synth"),
+            os("--width"),
+            os("32"),
+            os("--height"),
+            os("32"),
+            os("-o"),
+            out.as_os_str(),
+        ]);
+        code(&o, 2);
+        one_error(&o, out, &[why]);
+    }
+    make_writable(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn exit_codes_follow_the_readme() {
+    let dir = scratch("codes");
+    let good = dir.join("good.tif");
+    frame(&good, 64, 48, 1);
+    // 0: success
+    let o = run(&[os("info"), good.as_os_str()]);
+    code(&o, 0);
+    assert!(o.stderr.is_empty());
+    let o = run(&[os("--help")]);
+    code(&o, 0);
+    // 1: the command ran and reported the good file, but one input failed
+    let o = run(&[
+        os("info"),
+        good.as_os_str(),
+        fixture("empty.tif").as_os_str(),
+    ]);
+    code(&o, 1);
+    assert!(String::from_utf8_lossy(&o.stdout).contains(&good.display().to_string()));
+    one_error(&o, &fixture("empty.tif"), &["empty"]);
+    // 2: usage errors (clap) and bad options
+    for args in [
+        vec!["frobnicate"],
+        vec!["correlate"],
+        vec!["info"],
+        vec!["info", "--no-such-flag", "x.tif"],
+        vec!["process"],
+    ] {
+        let o = run(&args.iter().map(os).collect::<Vec<_>>());
+        code(&o, 2);
+        assert!(!o.stderr.is_empty(), "{args:?}");
+    }
+    let o = run(&[os("info"), os("--bit-depth"), os("99"), good.as_os_str()]);
+    code(&o, 2);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.starts_with("error: ") && e.contains("bit depth '99'"),
+        "{e}"
+    );
+    // 2: the capture cannot be processed at all
+    let empty = dir.join("empty_capture");
+    std::fs::create_dir(&empty).unwrap();
+    let o = run(&[os("process"), empty.as_os_str()]);
+    code(&o, 2);
+    one_error(&o, &empty, &["no frames found"]);
+}
