@@ -68,7 +68,7 @@ fn frame(path: &Path, w: usize, h: usize, seed: u64) {
     std::fs::write(path, encode(&st, OutputFormat::Tiff, Some(16383)).unwrap()).unwrap();
 }
 
-/// Asserts stderr is exactly one `error: ` line that names `path` once and holds every word.
+/// Asserts stderr is exactly one `error: ` line that names `path` once and holds every word once.
 #[track_caller]
 fn one_error(out: &Output, path: &Path, words: &[&str]) -> String {
     let err = String::from_utf8_lossy(&out.stderr).to_string();
@@ -78,8 +78,10 @@ fn one_error(out: &Output, path: &Path, words: &[&str]) -> String {
     assert!(line.starts_with("error: "), "{line}");
     let p = path.display().to_string();
     assert_eq!(line.matches(&p).count(), 1, "{p} not named once: {line}");
+    // each word once outside the file name: a cause repeated after the message is noise
+    let rest = line.replacen(&p, "", 1);
     for w in words {
-        assert!(line.contains(w), "'{w}' missing: {line}");
+        assert_eq!(rest.matches(w).count(), 1, "'{w}' not once: {line}");
     }
     line.to_string()
 }
