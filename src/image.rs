@@ -632,7 +632,9 @@ fn decode_pnm(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Conta
         .filter(|&n| n <= (1 << 30))
         .ok_or_else(|| Error::decode(name, "PNM header: image too large"))?;
     let wide = maxval > 255;
-    let mut samples = Vec::with_capacity(n);
+    // reserve no more than the bytes can hold (an ASCII sample takes at least two bytes), so a
+    // short file claiming a huge size fails without a large allocation
+    let mut samples = Vec::with_capacity(n.min(bytes.len() / 2 + 1));
     if ascii {
         for _ in 0..n {
             let v = pnm_token(bytes, &mut pos)
