@@ -125,7 +125,7 @@ fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
             let (done, summary) = state(&out);
             if running {
                 mid_run += 1;
-                if done < frames && !summary {
+                if done > 0 && done < frames && !summary {
                     partial += 1;
                 }
             }
