@@ -24,6 +24,14 @@ use crate::field::Warp;
 use crate::interp::{BSpline, MARGIN};
 use std::arch::x86_64::*;
 
+/// Floating-point operations per subset pixel and iteration of [`pass`] (contiguous reads),
+/// counted from the code with a fused multiply-add as 2: positions 6 (`x`, `y`: an FMA and an
+/// add each), fractional parts 2, cubic weights 48 (8 weights, 3 FMAs each), interpolation 35
+/// (5 four-term dot products: a multiply and 3 FMAs), `g − f_m` 1, sums 17 (`Σg'`, `Σg'²`,
+/// `Σf̃g'` and the six `Σ J g'`). The 6 x 6 solve and the warp update add about 150 per
+/// iteration and point, under 1 % for a 15 px subset.
+pub const FLOPS_PER_PIXEL: usize = 109;
+
 /// Which tap-read strategy a row chunk used (for tests and counters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Reads {
