@@ -336,7 +336,8 @@ impl Worker {
 /// (`min(Σ f_x², Σ f_y²)/N` above the threshold; plain or one-directional subsets fail, and so
 /// do subsets with a plain edge or quadrant: the mean `f_x² + f_y²` over one of the four outer
 /// strips 3 px wide, or, for subsets of 11 px and more, over one of the quadrants (the two
-/// central rows and columns excluded), below the threshold). On success it tells whether the subset's
+/// central rows and columns excluded), below the threshold and below [`PART_RATIO`] of the
+/// subset's mean). On success it tells whether the subset's
 /// texture is uneven across its quadrants (one holds less than [`QUADRANT_RATIO`] of another's
 /// gradient energy), which earns a quadrant check after solving.
 fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<bool, Status> {
@@ -405,16 +406,24 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<boo
     // plain region, whose edge (static, or moving unlike the speckle) would pull the match to
     // a compromise
     let ns = (3 * ctx.opts.subset) as f64;
-    if strip.iter().any(|&e| e / ns < ctx.min_texture)
+    // plain: below the texture threshold and below 5 % of the subset's own mean (faint or
+    // coarse speckle is uniformly weak, not plain in part)
+    let limit = ctx.min_texture.min(PART_RATIO * (ex + ey) / n);
+    if strip.iter().any(|&e| e / ns < limit)
         || (h >= 5
             && outer_quad
                 .iter()
-                .any(|&e| e / (((h - 1) * (h - 1)) as f64) < ctx.min_texture))
+                .any(|&e| e / (((h - 1) * (h - 1)) as f64) < limit))
     {
         return Err(Status::NoTexture);
     }
     Ok(lo < QUADRANT_RATIO * hi)
 }
+
+/// A strip or quadrant of a subset counts as plain in the pre-check when its mean `f_x² + f_y²`
+/// is below the texture threshold and below this fraction of the whole subset's (uniformly
+/// faint or coarse speckle is weak everywhere, not plain in part).
+const PART_RATIO: f64 = 0.05;
 
 /// Smallest accepted ratio of the gradient matrix's eigenvalues in the pre-check. Speckle
 /// subsets of 15 px measure 0.03 and more (blob σ 0.8–3 px); sampled sine stripes at any angle
@@ -426,20 +435,33 @@ const MIN_ISOTROPY: f64 = 0.01;
 /// this before the `f32` pre-filter and spline makes the stored values blind to them too, so
 /// `a·I + b` gives the same field as `I`. Returns the image and `s`.
 fn standardise(img: &Image) -> (Image, f64) {
-    let n = img.data().len().max(1) as f64;
-    let mean = img.data().iter().map(|&v| f64::from(v)).sum::<f64>() / n;
-    let var = img
+    let w = img.width().max(1);
+    // per-row sums in parallel, added in row order: the same result for any thread count
+    let rows: Vec<(f64, f64)> = img
         .data()
-        .iter()
-        .map(|&v| (f64::from(v) - mean).powi(2))
-        .sum::<f64>()
-        / n;
-    let s = if var > 0.0 { var.sqrt() } else { 1.0 };
-    let data = img
-        .data()
-        .iter()
-        .map(|&v| ((f64::from(v) - mean) / s) as f32)
+        .par_chunks(w)
+        .map(|r| {
+            r.iter().fold((0.0, 0.0), |(s, q), &v| {
+                let v = f64::from(v);
+                (s + v, q + v * v)
+            })
+        })
         .collect();
+    let (sum, sq) = rows
+        .iter()
+        .fold((0.0, 0.0), |(s, q), &(a, b)| (s + a, q + b));
+    let n = img.data().len().max(1) as f64;
+    let mean = sum / n;
+    let var = (sq / n - mean * mean).max(0.0);
+    let s = if var > 1e-24 { var.sqrt() } else { 1.0 };
+    let mut data = vec![0f32; img.data().len()];
+    data.par_chunks_mut(w)
+        .zip(img.data().par_chunks(w))
+        .for_each(|(o, r)| {
+            for (o, &v) in o.iter_mut().zip(r) {
+                *o = ((f64::from(v) - mean) / s) as f32;
+            }
+        });
     let out = Image::new(img.width(), img.height(), data).expect("same size as the input");
     (out, s)
 }
