@@ -253,9 +253,9 @@ struct Ctx<'a> {
     /// The frames as correlated (pre-filtered when asked).
     reference: &'a Image,
     deformed: &'a Image,
-    /// The frames as given, for saturation checks.
-    saturation_ref: &'a [f32],
-    saturation_def: &'a Image,
+    /// The frames as given, for saturation checks; `None` when the frame has no saturated pixel.
+    saturation_ref: Option<&'a [f32]>,
+    saturation_def: Option<&'a Image>,
     refs: Reference<'a>,
     spline: &'a BSpline,
     grid: Grid,
@@ -353,40 +353,55 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<boo
     let mut quad = [0.0f64; 4];
     let mut strip = [0.0f64; 4];
     let mut outer_quad = [0.0f64; 4];
+    if let Some(sat) = ctx.saturation_ref {
+        if (cy - h..=cy + h).any(|y| {
+            sat[y * w + cx - h..=y * w + cx + h]
+                .iter()
+                .any(|&v| v >= 1.0)
+        }) {
+            return Err(Status::Saturated);
+        }
+    }
+    let side = 2 * h + 1;
     for y in cy - h..=cy + h {
-        let o = y * w;
+        let o = y * w + cx - h;
+        let (fx, fy) = (&ctx.refs.fx[o..o + side], &ctx.refs.fy[o..o + side]);
+        // per-row sums over column ranges (i = x − cx + h): a vectorisable pass, then ranges
+        let (mut rx, mut ry, mut rxy) = (0.0f64, 0.0f64, 0.0f64);
+        let mut e = [0.0f64; 61];
+        for (i, (&a, &b)) in fx.iter().zip(fy).enumerate() {
+            let (a, b) = (f64::from(a), f64::from(b));
+            rx += a * a;
+            ry += b * b;
+            rxy += a * b;
+            e[i] = a * a + b * b;
+        }
+        ex += rx;
+        ey += ry;
+        exy += rxy;
+        let e = &e[..side];
+        let sum = |r: std::ops::Range<usize>| e[r].iter().sum::<f64>();
+        let (left, right) = (sum(0..h), sum(h + 1..side));
+        let row_total = left + right + e[h];
         let qy = 2 * usize::from(y > cy);
-        for x in cx - h..=cx + h {
-            if ctx.saturation_ref[o + x] >= 1.0 {
-                return Err(Status::Saturated);
-            }
-            let (a, b) = (f64::from(ctx.refs.fx[o + x]), f64::from(ctx.refs.fy[o + x]));
-            let (a2, b2) = (a * a, b * b);
-            ex += a2;
-            ey += b2;
-            exy += a * b;
-            if x != cx && y != cy {
-                quad[qy + usize::from(x > cx)] += a2 + b2;
-            }
-            let e2 = a2 + b2;
-            // quadrants without the two central rows and columns (the edge of a plain region
-            // that ends there carries gradient energy of its own)
-            if x.abs_diff(cx) >= 2 && y.abs_diff(cy) >= 2 {
-                outer_quad[qy + usize::from(x > cx)] += e2;
-            }
-            // outer strips, 3 px wide: left, right, top, bottom
-            if x <= cx - h + 2 {
-                strip[0] += e2;
-            }
-            if x >= cx + h - 2 {
-                strip[1] += e2;
-            }
-            if y <= cy - h + 2 {
-                strip[2] += e2;
-            }
-            if y >= cy + h - 2 {
-                strip[3] += e2;
-            }
+        if y != cy {
+            quad[qy] += left;
+            quad[qy + 1] += right;
+        }
+        // quadrants without the two central rows and columns (the edge of a plain region
+        // that ends there carries gradient energy of its own)
+        if y.abs_diff(cy) >= 2 && h >= 2 {
+            outer_quad[qy] += sum(0..h - 1);
+            outer_quad[qy + 1] += sum(h + 2..side);
+        }
+        // outer strips, 3 px wide: left, right, top, bottom
+        strip[0] += sum(0..3.min(side));
+        strip[1] += sum(side.saturating_sub(3)..side);
+        if y <= cy - h + 2 {
+            strip[2] += row_total;
+        }
+        if y >= cy + h - 2 {
+            strip[3] += row_total;
         }
     }
     let n = (ctx.opts.subset * ctx.opts.subset) as f64;
@@ -429,6 +444,13 @@ const PART_RATIO: f64 = 0.05;
 /// subsets of 15 px measure 0.03 and more (blob σ 0.8–3 px); sampled sine stripes at any angle
 /// stay below 1e-4, stripes with mild harmonics below 2e-3.
 const MIN_ISOTROPY: f64 = 0.01;
+
+/// True when some pixel of the frame is at full scale (saturated), checked in parallel rows.
+fn has_saturated(img: &Image) -> bool {
+    img.data()
+        .par_chunks(img.width().max(1))
+        .any(|r| r.iter().any(|&v| v >= 1.0))
+}
 
 /// Frame standardised for correlation, `(I − mean) / s` with the frame's standard deviation
 /// `s` (1 for a constant frame), computed in `f64`. ZNSSD is blind to gain and offset; doing
@@ -691,8 +713,8 @@ pub fn correlate(
     let ctx = Ctx {
         reference: &sref,
         deformed: &sdef,
-        saturation_ref: reference.data(),
-        saturation_def: deformed,
+        saturation_ref: has_saturated(reference).then_some(reference.data()),
+        saturation_def: has_saturated(deformed).then_some(deformed),
         refs: Reference {
             width: w,
             height: h,
@@ -1013,6 +1035,9 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
 
 /// True when the bounding box of the warped subset touches a saturated deformed pixel.
 fn deformed_saturated(ctx: &Ctx, k: usize, p: &Warp) -> bool {
+    let Some(def) = ctx.saturation_def else {
+        return false;
+    };
     let (cx, cy) = ctx.grid.position_of(k);
     let h = (ctx.opts.subset / 2) as f64;
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
@@ -1024,11 +1049,11 @@ fn deformed_saturated(ctx: &Ctx, k: usize, p: &Warp) -> bool {
         x1 = x1.max(x);
         y1 = y1.max(y);
     }
-    let (w, hh) = (ctx.saturation_def.width(), ctx.saturation_def.height());
+    let (w, hh) = (def.width(), def.height());
     let xa = (x0.floor().max(0.0)) as usize;
     let ya = (y0.floor().max(0.0)) as usize;
     let xb = (x1.ceil() as usize).min(w - 1);
     let yb = (y1.ceil() as usize).min(hh - 1);
-    let d = ctx.saturation_def.data();
+    let d = def.data();
     (ya..=yb).any(|y| d[y * w + xa..=y * w + xb].iter().any(|&v| v >= 1.0))
 }
