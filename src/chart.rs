@@ -51,7 +51,7 @@ const BOTTOM: usize = 520;
 const SCALE: usize = 2;
 
 /// A distinguishable palette (Tableau 10).
-pub const PALETTE: [[u8; 3]; 10] = [
+pub const PALETTE: [[u8; 3]; 11] = [
     [31, 119, 180],
     [255, 127, 14],
     [44, 160, 44],
@@ -61,6 +61,7 @@ pub const PALETTE: [[u8; 3]; 10] = [
     [23, 190, 207],
     [188, 189, 34],
     [127, 127, 127],
+    [0, 0, 128],
     [214, 39, 40],
 ];
 
@@ -282,7 +283,7 @@ pub fn render_rgb(chart: &Chart) -> Vec<u8> {
             cv.ring(at, 6.0, 1.5, black);
         }
         if p.highlight {
-            cv.ring(at, 10.0, 2.5, PALETTE[9]);
+            cv.ring(at, 10.0, 2.5, PALETTE[10]);
         }
     }
     // legend
@@ -308,7 +309,7 @@ pub fn render_rgb(chart: &Chart) -> Vec<u8> {
     cv.ring((lx as f64 + 6.0, ly as f64 + 7.0), 6.0, 1.5, black);
     cv.text((lx + 20, ly), "ON THE FRONT", black);
     ly += step;
-    cv.ring((lx as f64 + 6.0, ly as f64 + 7.0), 9.0, 2.5, PALETTE[9]);
+    cv.ring((lx as f64 + 6.0, ly as f64 + 7.0), 9.0, 2.5, PALETTE[10]);
     cv.text((lx + 24, ly), &chart.highlight_label.to_uppercase(), black);
     cv.rgb
 }

@@ -198,6 +198,10 @@ struct CorrelateArgs {
     /// Points with a lower ZNCC are reported invalid.
     #[arg(long, default_value_t = 0.9)]
     min_zncc: f64,
+    /// Shape function order: 1 (affine subsets) or 2 (adds second derivatives of the
+    /// displacement, for curved fields; about 4x the correlation time).
+    #[arg(long, default_value_t = 1)]
+    shape_order: u8,
     /// Texture threshold: subsets whose mean squared gradient in x or y is below it are
     /// `no-texture` ((full scale/px)²; lower it in proportion to contrast² for faint speckle).
     #[arg(long, default_value_t = dicurve::inspect::LOW_TEXTURE_MSG)]
@@ -773,6 +777,7 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         tolerance: a.tolerance,
         min_zncc: a.min_zncc,
         min_texture: a.min_texture,
+        shape_order: a.shape_order,
         prefilter_sigma: a.prefilter,
         ..Default::default()
     };

@@ -5,7 +5,7 @@
 //! convergence tolerance, strain window, strain order) plus the two pairs that interact:
 //! subset x step (both set the spatial resolution and the point count) and strain window x order
 //! (together they set the strain filter). Every strain setting reuses the default correlation.
-//! The shape function is first order only (the engine has no second order).
+//! The shape function is varied too (order 1, the default, and order 2).
 //!
 //! **Cases** (all rendered exactly from one speckle pattern, [`crate::synth`]; the reference
 //! image is rendered once):
@@ -72,6 +72,8 @@ pub struct SweepGrid {
     pub kernels: Vec<Kernel>,
     pub prefilters: Vec<f64>,
     pub tolerances: Vec<f64>,
+    /// Shape-function orders (1, 2).
+    pub shape_orders: Vec<u8>,
     /// Diagonal sub-pixel shifts (px) of the bias cases.
     pub shifts: Vec<f64>,
     /// Sinusoid periods (px) of the spatial-resolution cases.
@@ -103,6 +105,7 @@ impl SweepGrid {
             ],
             prefilters: vec![0.0, 0.7, 1.0],
             tolerances: vec![1e-2, 1e-3, 1e-4],
+            shape_orders: vec![1, 2],
             shifts: vec![0.1, 0.25, 0.4],
             periods: vec![40.0, 50.0, 60.0, 80.0, 100.0, 140.0, 200.0],
             band_width: 60.0,
@@ -121,6 +124,7 @@ impl SweepGrid {
             orders: vec![1, 3],
             prefilters: vec![0.0, 0.7],
             tolerances: vec![1e-2, 1e-3],
+            shape_orders: vec![1, 2],
             shifts: vec![0.25],
             periods: vec![40.0, 60.0, 100.0, 200.0],
             band_width: 40.0,
@@ -161,7 +165,7 @@ impl SweepGrid {
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
     /// Which factor this row varies: `default`, `subset`, `step`, `subset x step`, `interp`,
-    /// `prefilter`, `tolerance`, `strain window`, `strain order`, `window x order`.
+    /// `prefilter`, `tolerance`, `shape order`, `strain window`, `strain order`, `window x order`.
     pub factor: String,
     pub subset_px: usize,
     pub step_px: usize,
@@ -170,7 +174,7 @@ pub struct Row {
     pub interp: Kernel,
     pub prefilter_sigma_px: f64,
     pub tolerance_px: f64,
-    /// Shape-function order (1: the engine has no second order).
+    /// Shape-function order (1 or 2).
     pub shape_order: usize,
     pub vsg_px: f64,
     pub is_default: bool,
@@ -389,6 +393,15 @@ fn corr_settings(g: &SweepGrid) -> Vec<CorrSetting> {
             "tolerance",
             CorrelateOptions {
                 tolerance: t,
+                ..base.clone()
+            },
+        );
+    }
+    for &o in g.shape_orders.iter().filter(|&&o| o != base.shape_order) {
+        push(
+            "shape order",
+            CorrelateOptions {
+                shape_order: o,
                 ..base.clone()
             },
         );
@@ -813,7 +826,8 @@ fn row(
         && opts.step == d.step
         && opts.kernel == d.kernel
         && opts.prefilter_sigma == d.prefilter_sigma
-        && opts.tolerance == d.tolerance;
+        && opts.tolerance == d.tolerance
+        && opts.shape_order == d.shape_order;
     Row {
         factor: factor.to_string(),
         subset_px: opts.subset,
@@ -823,7 +837,7 @@ fn row(
         interp: opts.kernel,
         prefilter_sigma_px: opts.prefilter_sigma,
         tolerance_px: opts.tolerance,
-        shape_order: 1,
+        shape_order: usize::from(opts.shape_order),
         vsg_px: s.vsg_px(opts.step, opts.subset),
         is_default,
         grid_points: m.grid_points,
@@ -855,9 +869,7 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
         g.height,
         t0.elapsed().as_secs_f64()
     ));
-    let (strains, mut not_available) = strain_settings(g);
-    not_available
-        .push("shape function order 2: not available in the engine (first order only)".into());
+    let (strains, not_available) = strain_settings(g);
     let sd = StrainOptions::default();
     let mut rows = Vec::new();
     let settings = corr_settings(g);
@@ -1140,7 +1152,7 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
 }
 
 /// The factor names, in legend order.
-pub const FACTORS: [&str; 10] = [
+pub const FACTORS: [&str; 11] = [
     "default",
     "subset",
     "step",
@@ -1148,6 +1160,7 @@ pub const FACTORS: [&str; 10] = [
     "interp",
     "prefilter",
     "tolerance",
+    "shape order",
     "strain window",
     "strain order",
     "window x order",

@@ -357,6 +357,56 @@ fn large_displacement_without_hint() {
     assert!(e.errs.len() > 1000);
 }
 
+/// Second-order shape function: on a sinusoidal field whose curvature a 21 px subset sees
+/// (v = 0.5 px · sin(2πx / 60 px), v'' up to 0.0055 /px), it removes most of the first order's
+/// error; on an affine field it is as accurate as the first order.
+#[test]
+fn second_order_shape_function_follows_curvature() {
+    let (w, h) = (300, 200);
+    let d = Deformation::Sinusoid {
+        component: dicurve::synth::Component::V,
+        along: dicurve::synth::Axis::X,
+        amplitude: 0.5,
+        period: 60.0,
+        phase: 0.3,
+    };
+    let (r, def) = pair(w, h, 2.0, &d);
+    let rms = |order: u8| {
+        let opts = CorrelateOptions {
+            subset: 21,
+            shape_order: order,
+            ..Default::default()
+        };
+        let c = run(&r, &def, &opts);
+        let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
+        println!(
+            "sinusoid, shape order {order}: {} rms {:.5} px [{}]",
+            e.line(),
+            e.rms(),
+            status_line(&c.field)
+        );
+        assert_common("sinusoid", &e);
+        e.rms()
+    };
+    let (first, second) = (rms(1), rms(2));
+    assert!(
+        second < 0.25 * first,
+        "second order rms {second:.5} px vs first order {first:.5} px"
+    );
+    // affine field: the second-order terms must come out zero, not add error
+    let d = Deformation::uniform_strain(0.004, 0.012, [1.3, -0.6], [150.0, 100.0]);
+    let (r, def) = pair(w, h, 2.0, &d);
+    let opts = CorrelateOptions {
+        shape_order: 2,
+        ..Default::default()
+    };
+    let c = run(&r, &def, &opts);
+    let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
+    println!("strain, shape order 2: {} rms {:.5} px", e.line(), e.rms());
+    assert_common("strain, shape order 2", &e);
+    assert!(e.rms() <= 0.002, "rms {:.5}", e.rms());
+}
+
 // ---------------------------------------------------------------------------------------------
 // texture-less and saturated patches
 

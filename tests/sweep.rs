@@ -56,9 +56,9 @@ fn quick_sweep_writes_the_csv_and_valid_charts() {
     }
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     // quick grid: default + 2 subsets + 1 step + 2 subset x step + bilinear + quintic
-    // + 1 pre-filter + 1 tolerance = 10 correlations; strain 3 windows x 2 orders minus the
-    // default and the invalid 3 x 3 cubic = 4
-    assert_eq!(rows.len(), 14);
+    // + 1 pre-filter + 1 tolerance + shape order 2 = 11 correlations; strain 3 windows x 2
+    // orders minus the default and the invalid 3 x 3 cubic = 4
+    assert_eq!(rows.len(), 15);
     assert_eq!(rows.len(), expected_rows(&SweepGrid::quick()));
     assert!(rows.iter().all(|r| r.len() == header.len()));
     let num = |r: &Vec<&str>, c: &str| -> f64 { r[col(&header, c)].parse().unwrap() };

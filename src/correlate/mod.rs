@@ -18,6 +18,7 @@
 
 pub mod fftcc;
 pub mod icgn;
+pub mod icgn2;
 pub mod icgn_simd;
 pub mod subset;
 
@@ -85,6 +86,9 @@ pub struct CorrelateOptions {
     pub tile: usize,
     /// Gaussian pre-filter σ (px) applied to both frames before interpolation; 0 = off.
     pub prefilter_sigma: f64,
+    /// Shape function order: 1 (affine subsets, the vector path) or 2 (adds the second
+    /// derivatives of the displacement, [`icgn2`]).
+    pub shape_order: u8,
 }
 
 impl Default for CorrelateOptions {
@@ -102,12 +106,19 @@ impl Default for CorrelateOptions {
             seed_window: 128,
             tile: 32,
             prefilter_sigma: 0.7,
+            shape_order: 1,
         }
     }
 }
 
 impl CorrelateOptions {
     pub fn validate(&self) -> Result<()> {
+        if !(1..=2).contains(&self.shape_order) {
+            return Err(Error::param(format!(
+                "shape function order {}: expected 1 or 2",
+                self.shape_order
+            )));
+        }
         if self.subset.is_multiple_of(2) || !(7..=61).contains(&self.subset) {
             return Err(Error::param(format!(
                 "subset {}: must be odd, 7..61 px",
@@ -272,6 +283,8 @@ struct Ctx<'a> {
 /// Per-thread solver with timing.
 struct Worker {
     subset: Subset,
+    /// The second-order subset, when the options ask for it.
+    subset2: Option<icgn2::Subset2>,
     fft: Option<FftCc>,
     guess_s: f64,
     icgn_s: f64,
@@ -284,6 +297,7 @@ impl Worker {
     fn new(ctx: &Ctx) -> Self {
         Worker {
             subset: Subset::new(ctx.opts.subset / 2),
+            subset2: (ctx.opts.shape_order == 2).then(|| icgn2::Subset2::new(ctx.opts.subset / 2)),
             fft: None,
             guess_s: 0.0,
             icgn_s: 0.0,
@@ -297,9 +311,16 @@ impl Worker {
     fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
         let t = Instant::now();
         let (cx, cy) = ctx.grid.position_of(k);
-        let pt = match self.subset.load(&ctx.refs, cx, cy, ctx.min_texture) {
-            Ok(()) => icgn::solve(&self.subset, ctx.spline, p0, &ctx.stop),
-            Err(s) => Point::invalid(s),
+        let pt = if let Some(s2) = self.subset2.as_mut() {
+            match s2.load(&ctx.refs, cx, cy, ctx.min_texture) {
+                Ok(()) => icgn2::solve(s2, ctx.spline, p0, &ctx.stop),
+                Err(s) => Point::invalid(s),
+            }
+        } else {
+            match self.subset.load(&ctx.refs, cx, cy, ctx.min_texture) {
+                Ok(()) => icgn::solve(&self.subset, ctx.spline, p0, &ctx.stop),
+                Err(s) => Point::invalid(s),
+            }
         };
         self.icgn_s += t.elapsed().as_secs_f64();
         self.solves += 1;

@@ -316,13 +316,13 @@ impl Subset {
 
 /// Cholesky factor of a symmetric matrix given by its lower triangle; `None` when a pivot falls
 /// below 1e-10 of the largest diagonal entry (numerically singular).
-fn cholesky(a: &[[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
-    let dmax = (0..6).map(|i| a[i][i]).fold(0.0, f64::max);
+pub(crate) fn cholesky<const N: usize>(a: &[[f64; N]; N]) -> Option<[[f64; N]; N]> {
+    let dmax = (0..N).map(|i| a[i][i]).fold(0.0, f64::max);
     if !(dmax > 0.0) || !dmax.is_finite() {
         return None;
     }
-    let mut l = [[0.0; 6]; 6];
-    for i in 0..6 {
+    let mut l = [[0.0; N]; N];
+    for i in 0..N {
         for j in 0..=i {
             let mut s = a[i][j];
             for (lik, ljk) in l[i][..j].iter().zip(&l[j][..j]) {
