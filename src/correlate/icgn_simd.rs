@@ -40,9 +40,14 @@ pub enum Reads {
     Gathered,
 }
 
-/// True when the CPU runs this pass.
+/// True when the CPU runs this pass and the environment variable `DICURVE_SCALAR` is not set
+/// (it forces the scalar path, e.g. to test it on an AVX-512 machine); read once per process.
 pub fn available() -> bool {
-    std::arch::is_x86_feature_detected!("avx512f")
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        std::arch::is_x86_feature_detected!("avx512f")
+            && std::env::var_os("DICURVE_SCALAR").is_none()
+    })
 }
 
 const A3: [f32; 4] = [-1.0 / 6.0, 0.5, -0.5, 1.0 / 6.0];
