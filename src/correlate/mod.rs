@@ -1022,6 +1022,7 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
     let h = (ctx.opts.subset / 2) as i64;
     let w = ctx.refs.width;
     let quadrant = |dx: i64, dy: i64| usize::from(dx > 0) + 2 * usize::from(dy > 0);
+    let cubic = ctx.spline.kernel() == Kernel::CubicBSpline;
     // per-quadrant sums of f, f², g, g², f g
     let mut acc = [[0.0f64; 5]; 4];
     for dy in -h..=h {
@@ -1032,8 +1033,14 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
             let (fdx, fdy) = (dx as f64, dy as f64);
             let x = cx as f64 + p.u + (1.0 + p.ux) * fdx + p.uy * fdy;
             let y = cy as f64 + p.v + p.vx * fdx + (1.0 + p.vy) * fdy;
-            let Some(g) = ctx.spline.value(x, y) else {
-                return false;
+            let g = if cubic && ctx.spline.contains(x, y) {
+                // SAFETY: a cubic spline and a point inside its valid range.
+                unsafe { ctx.spline.cubic_unchecked(x, y) }
+            } else {
+                match ctx.spline.value(x, y) {
+                    Some(g) => g,
+                    None => return false,
+                }
             };
             let o = (cy as i64 + dy) as usize * w + (cx as i64 + dx) as usize;
             let f = f64::from(ctx.refs.f[o]);
