@@ -17,7 +17,7 @@
 //! time of the first-order vector path (1.1 s against 0.25 s, 2 threads).
 
 use super::icgn::Stopping;
-use super::subset::{cholesky, Reference};
+use super::subset::{cholesky, cholesky_solve, Reference};
 use crate::field::{Point, Status, Warp};
 use crate::interp::{quintic_weights, BSpline, Kernel};
 
@@ -129,27 +129,6 @@ impl Subset2 {
         self.sum_jf = sjf;
         self.chol = cholesky(&hm).ok_or(Status::NoTexture)?;
         Ok(())
-    }
-
-    fn solve_h(&self, b: &[f64; P]) -> [f64; P] {
-        let l = &self.chol;
-        let mut y = [0.0; P];
-        for i in 0..P {
-            let mut s = b[i];
-            for k in 0..i {
-                s -= l[i][k] * y[k];
-            }
-            y[i] = s / l[i][i];
-        }
-        let mut x = [0.0; P];
-        for i in (0..P).rev() {
-            let mut s = y[i];
-            for k in i + 1..P {
-                s -= l[k][i] * x[k];
-            }
-            x[i] = s / l[i][i];
-        }
-        x
     }
 }
 
@@ -270,7 +249,7 @@ fn run(
         let ratio = s.df / dg;
         let rhs: [f64; P] =
             std::array::from_fn(|k| -(s.sum_jf[k] - ratio * (sjg[k] - gm * s.sum_j[k])));
-        let dp = s.solve_h(&rhs);
+        let dp = cholesky_solve(&s.chol, &rhs);
         p = compose(&p, &dp);
         let h2 = h * h;
         let lin = dp[1] * dp[1] + dp[2] * dp[2] + dp[7] * dp[7] + dp[8] * dp[8];

@@ -497,15 +497,12 @@ fn standardise(img: &Image) -> (Image, f64) {
     let mean = sum / n;
     let var = (sq / n - mean * mean).max(0.0);
     let s = if var > 1e-24 { var.sqrt() } else { 1.0 };
-    let mut data = vec![0f32; img.data().len()];
-    data.par_chunks_mut(w)
-        .zip(img.data().par_chunks(w))
-        .for_each(|(o, r)| {
-            for (o, &v) in o.iter_mut().zip(r) {
-                *o = ((f64::from(v) - mean) / s) as f32;
-            }
-        });
-    let out = Image::new(img.width(), img.height(), data).expect("same size as the input");
+    let mut out = img.clone();
+    out.data_mut().par_chunks_mut(w).for_each(|r| {
+        for v in r {
+            *v = ((f64::from(*v) - mean) / s) as f32;
+        }
+    });
     (out, s)
 }
 

@@ -293,25 +293,30 @@ impl Subset {
     /// Solves `H x = b` with the stored factor.
     #[inline]
     pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
-        let l = &self.chol;
-        let mut y = [0.0; 6];
-        for i in 0..6 {
-            let mut s = b[i];
-            for k in 0..i {
-                s -= l[i][k] * y[k];
-            }
-            y[i] = s / l[i][i];
-        }
-        let mut x = [0.0; 6];
-        for i in (0..6).rev() {
-            let mut s = y[i];
-            for k in i + 1..6 {
-                s -= l[k][i] * x[k];
-            }
-            x[i] = s / l[i][i];
-        }
-        x
+        cholesky_solve(&self.chol, b)
     }
+}
+
+/// Solves `L Lᵀ x = b` for a lower Cholesky factor `L` (forward, then back substitution).
+#[inline]
+pub(crate) fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
+    let mut y = [0.0; N];
+    for i in 0..N {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * y[k];
+        }
+        y[i] = s / l[i][i];
+    }
+    let mut x = [0.0; N];
+    for i in (0..N).rev() {
+        let mut s = y[i];
+        for k in i + 1..N {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s / l[i][i];
+    }
+    x
 }
 
 /// Cholesky factor of a symmetric matrix given by its lower triangle; `None` when a pivot falls
