@@ -185,55 +185,65 @@ pub fn npy_files(field: &Field, strain: Option<&StrainField>) -> Vec<(String, Ve
     out
 }
 
-fn vtk_num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else {
-        "nan".to_string()
-    }
-}
-
-/// Legacy ASCII VTK (`.vtk`, version 3.0) STRUCTURED_GRID of dimensions `nx ny 1` with points
+/// Legacy binary VTK (`.vtk`, version 3.0, `BINARY`: big-endian arrays, each after its
+/// header line and followed by a newline) STRUCTURED_GRID of dimensions `nx ny 1` with points
 /// at the reference pixel positions (z = 0) and POINT_DATA scalars `u, v, exx, eyy, exy, zncc`
-/// (double; `nan` where not ok), `status`, `strain_status` (int codes) and the vector
-/// `displacement` (u, v, 0).
+/// (double; NaN where not ok), `status`, `strain_status` (int codes) and the vector
+/// `displacement` (u, v, 0). Binary keeps every double exactly and is what ParaView reads
+/// fastest.
 pub fn vtk_structured_grid(field: &Field, strain: Option<&StrainField>) -> Vec<u8> {
     let g = field.grid;
     let n = g.len();
     let cols = columns(field, strain);
-    let mut s = String::with_capacity(n * 120);
-    let _ = write!(
-        s,
-        "# vtk DataFile Version 3.0\ndicurve displacement and Green-Lagrange strain (px, dimensionless)\nASCII\nDATASET STRUCTURED_GRID\nDIMENSIONS {} {} 1\nPOINTS {n} double\n",
-        g.nx, g.ny
-    );
-    for k in 0..n {
-        let (x, y) = g.position_of(k);
-        let _ = writeln!(s, "{x} {y} 0");
-    }
-    let _ = writeln!(s, "POINT_DATA {n}");
-    for c in cols.iter().filter(|c| c.name != "x" && c.name != "y") {
-        let _ = writeln!(s, "SCALARS {} double 1\nLOOKUP_TABLE default", c.name);
-        for v in &c.values {
-            s.push_str(&vtk_num(*v));
-            s.push('\n');
+    let mut s: Vec<u8> = Vec::with_capacity(n * 8 * 12 + 1024);
+    let doubles = |s: &mut Vec<u8>, vals: &mut dyn Iterator<Item = f64>| {
+        for v in vals {
+            s.extend_from_slice(&v.to_be_bytes());
         }
+        s.push(b'\n');
+    };
+    s.extend_from_slice(
+        format!(
+            "# vtk DataFile Version 3.0\ndicurve displacement and Green-Lagrange strain (px, dimensionless)\nBINARY\nDATASET STRUCTURED_GRID\nDIMENSIONS {} {} 1\nPOINTS {n} double\n",
+            g.nx, g.ny
+        )
+        .as_bytes(),
+    );
+    doubles(
+        &mut s,
+        &mut (0..n).flat_map(|k| {
+            let (x, y) = g.position_of(k);
+            [x as f64, y as f64, 0.0]
+        }),
+    );
+    s.extend_from_slice(format!("POINT_DATA {n}\n").as_bytes());
+    for c in cols.iter().filter(|c| c.name != "x" && c.name != "y") {
+        s.extend_from_slice(
+            format!("SCALARS {} double 1\nLOOKUP_TABLE default\n", c.name).as_bytes(),
+        );
+        doubles(&mut s, &mut c.values.iter().copied());
     }
     let status: Vec<u8> = field.points.iter().map(|p| p.status.code()).collect();
     for (name, codes) in [
         ("status", status),
         ("strain_status", strain_codes(field, strain)),
     ] {
-        let _ = writeln!(s, "SCALARS {name} int 1\nLOOKUP_TABLE default");
+        s.extend_from_slice(format!("SCALARS {name} int 1\nLOOKUP_TABLE default\n").as_bytes());
         for c in codes {
-            let _ = writeln!(s, "{c}");
+            s.extend_from_slice(&i32::from(c).to_be_bytes());
         }
+        s.push(b'\n');
     }
-    let _ = writeln!(s, "VECTORS displacement double");
-    for (u, v) in cols[2].values.iter().zip(&cols[3].values) {
-        let _ = writeln!(s, "{} {} 0", vtk_num(*u), vtk_num(*v));
-    }
-    s.into_bytes()
+    s.extend_from_slice(b"VECTORS displacement double\n");
+    doubles(
+        &mut s,
+        &mut cols[2]
+            .values
+            .iter()
+            .zip(&cols[3].values)
+            .flat_map(|(&u, &v)| [u, v, 0.0]),
+    );
+    s
 }
 
 /// Output formats of `correlate` and `strain`.

@@ -51,12 +51,14 @@ pub fn gradient_energy(img: &Image, x0: usize, y0: usize, size: usize) -> (f64, 
     let (mut sx, mut sy) = (0.0, 0.0);
     for y in y0..(y0 + size).min(h) {
         let (ya, yb) = (y.saturating_sub(1), (y + 1).min(h - 1));
-        let dy = (yb - ya).max(1) as f64;
+        // 1/1 or 1/2: multiplying by it is exact, as dividing would be
+        let iy = 1.0 / (yb - ya).max(1) as f64;
+        let (above, row, below) = (&d[ya * w..][..w], &d[y * w..][..w], &d[yb * w..][..w]);
         for x in x0..(x0 + size).min(w) {
             let (xa, xb) = (x.saturating_sub(1), (x + 1).min(w - 1));
-            let dx = (xb - xa).max(1) as f64;
-            let gx = f64::from(d[y * w + xb] - d[y * w + xa]) / dx;
-            let gy = f64::from(d[yb * w + x] - d[ya * w + x]) / dy;
+            let ix = 1.0 / (xb - xa).max(1) as f64;
+            let gx = f64::from(row[xb] - row[xa]) * ix;
+            let gy = f64::from(below[x] - above[x]) * iy;
             sx += gx * gx;
             sy += gy * gy;
         }
@@ -68,15 +70,26 @@ pub fn gradient_energy(img: &Image, x0: usize, y0: usize, size: usize) -> (f64, 
 pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
     let d = img.data();
     let n = d.len() as f64;
+    // per-row (min, max, sum, saturated) in parallel, combined in row order
+    let per_row: Vec<(f32, f32, f64, usize)> = d
+        .par_chunks(img.width().max(1))
+        .map(|r| {
+            let (mut lo, mut hi, mut s, mut k) = (f32::MAX, f32::MIN, 0.0f64, 0usize);
+            for &p in r {
+                lo = lo.min(p);
+                hi = hi.max(p);
+                s += f64::from(p);
+                k += usize::from(p >= 1.0);
+            }
+            (lo, hi, s, k)
+        })
+        .collect();
     let (mut min, mut max, mut sum, mut sat) = (f64::MAX, f64::MIN, 0.0, 0usize);
-    for &p in d {
-        let p = f64::from(p);
-        min = min.min(p);
-        max = max.max(p);
-        sum += p;
-        if p >= 1.0 {
-            sat += 1;
-        }
+    for &(lo, hi, s, k) in &per_row {
+        min = min.min(f64::from(lo));
+        max = max.max(f64::from(hi));
+        sum += s;
+        sat += k;
     }
     let tile = tile.max(3);
     let (w, h) = (img.width(), img.height());

@@ -9,7 +9,9 @@
 //! coefficient reads; points are valid in `[0, w − 1] x [0, h − 1]`.
 //!
 //! Coefficients are stored as `f32` with a mirrored margin of [`MARGIN`] px so that evaluation in
-//! the valid range needs no bounds logic; the prefilter and evaluation run in `f64`.
+//! the valid range needs no bounds logic. The row prefilter runs in `f64`, the column
+//! prefilter in `f32` in place (its causal initialisation in `f64`), evaluation in `f64`; the
+//! interpolant reproduces the pixel values to ~1e-7 of their range.
 //!
 //! Bilinear: `g(x, y) = Σ c_{ij} Λ(x − i) Λ(y − j)` with the hat `Λ(t) = max(0, 1 − |t|)` and
 //! `c = I` (no poles); 2 x 2 taps. Its gradient is discontinuous at pixel lines; at pixel centres
@@ -176,65 +178,76 @@ fn prefilter_line(line: &mut [f64], poles: &[f64]) {
     }
 }
 
-/// [`prefilter_line`] applied to every column of a row-major `sw x h` block at once.
-fn prefilter_columns(block: &mut [f64], sw: usize, h: usize, poles: &[f64]) {
+/// [`prefilter_line`] applied to every column of a strip at once: `rows[y]` is row `y` of the
+/// strip (all the same width), and the recursion runs down the rows, a whole row per step.
+/// Long columns use the truncated causal initialisation of [`causal_init`]; columns shorter
+/// than its horizon are filtered one by one with the exact one.
+fn prefilter_columns(rows: &mut [&mut [f32]], poles: &[f64], line: &mut Vec<f64>) {
+    let h = rows.len();
     if h < 2 {
         return;
     }
+    let sw = rows[0].len();
     let horizon = poles
         .iter()
         .map(|&z| ((1e-12f64).ln() / z.abs().ln()).ceil() as usize)
         .max()
         .unwrap_or(h);
     if horizon >= h {
-        // short columns: the exact per-line filter
-        let mut line = vec![0.0; h];
+        line.resize(h, 0.0);
         for x in 0..sw {
-            for y in 0..h {
-                line[y] = block[y * sw + x];
+            for (l, r) in line.iter_mut().zip(rows.iter()) {
+                *l = f64::from(r[x]);
             }
-            prefilter_line(&mut line, poles);
-            for y in 0..h {
-                block[y * sw + x] = line[y];
+            prefilter_line(line, poles);
+            for (l, r) in line.iter().zip(rows.iter_mut()) {
+                r[x] = *l as f32;
             }
         }
         return;
     }
     let gain: f64 = poles.iter().map(|&z| (1.0 - z) * (1.0 - 1.0 / z)).product();
-    for v in block.iter_mut() {
-        *v *= gain;
+    let gain = gain as f32;
+    for r in rows.iter_mut() {
+        for v in r.iter_mut() {
+            *v *= gain;
+        }
     }
-    let mut init = vec![0.0; sw];
+    line.resize(sw, 0.0);
     for &z in poles {
         let hz = ((1e-12f64).ln() / z.abs().ln()).ceil() as usize;
-        // causal initialisation (truncated sum, as in causal_init)
-        init.copy_from_slice(&block[..sw]);
+        // causal initialisation (truncated sum, as in causal_init), accumulated in f64
+        for (a, &b) in line.iter_mut().zip(rows[0].iter()) {
+            *a = f64::from(b);
+        }
         let mut zn = z;
-        for k in 1..hz {
-            let row = &block[k * sw..(k + 1) * sw];
-            for (a, b) in init.iter_mut().zip(row) {
-                *a += zn * b;
+        for r in &rows[1..hz] {
+            for (a, &b) in line.iter_mut().zip(r.iter()) {
+                *a += zn * f64::from(b);
             }
             zn *= z;
         }
-        block[..sw].copy_from_slice(&init);
+        for (c, &a) in rows[0].iter_mut().zip(line.iter()) {
+            *c = a as f32;
+        }
+        let zf = z as f32;
         for y in 1..h {
-            let (prev, cur) = block[(y - 1) * sw..(y + 1) * sw].split_at_mut(sw);
-            for (c, p) in cur.iter_mut().zip(prev.iter()) {
-                *c += z * p;
+            let (prev, cur) = rows.split_at_mut(y);
+            for (c, p) in cur[0].iter_mut().zip(prev[y - 1].iter()) {
+                *c += zf * p;
             }
         }
-        let k = z / (z * z - 1.0);
+        let k = (z / (z * z - 1.0)) as f32;
         {
-            let (prev, last) = block[(h - 2) * sw..h * sw].split_at_mut(sw);
-            for (l, p) in last.iter_mut().zip(prev.iter()) {
-                *l = k * (*l + z * p);
+            let (prev, last) = rows.split_at_mut(h - 1);
+            for (l, p) in last[0].iter_mut().zip(prev[h - 2].iter()) {
+                *l = k * (*l + zf * p);
             }
         }
         for y in (0..h - 1).rev() {
-            let (cur, next) = block[y * sw..(y + 2) * sw].split_at_mut(sw);
-            for (c, n) in cur.iter_mut().zip(next.iter()) {
-                *c = z * (n - *c);
+            let (cur, next) = rows.split_at_mut(y + 1);
+            for (c, n) in cur[y].iter_mut().zip(next[0].iter()) {
+                *c = zf * (n - *c);
             }
         }
     }
@@ -283,52 +296,60 @@ fn mirror(i: isize, n: usize) -> usize {
 
 impl BSpline {
     /// Prefilters an image (once per frame).
+    ///
+    /// Rows are filtered in `f64` (one line buffer per thread) and stored as `f32` straight
+    /// into the coefficient array; columns are then filtered in place, in strips of
+    /// [`STRIP`](Self::STRIP) columns that fit in cache; last, the margins are mirrored in. No
+    /// frame-sized temporary is allocated besides the result.
     pub fn new(img: &Image, kernel: Kernel) -> Self {
         let (w, h) = (img.width(), img.height());
         let poles = kernel.poles();
-        // rows
-        let mut tmp: Vec<f64> = img.data().iter().map(|&v| f64::from(v)).collect();
-        tmp.par_chunks_mut(w)
-            .for_each(|row| prefilter_line(row, poles));
-        // columns: strips of columns copied into contiguous blocks, filtered with whole-row
-        // operations (the recursion runs down the rows, every column of the strip at once)
-        const STRIP: usize = 64;
-        let strips: Vec<(usize, Vec<f64>)> = (0..w.div_ceil(STRIP))
-            .into_par_iter()
-            .map(|si| {
-                let x0 = si * STRIP;
-                let sw = (x0 + STRIP).min(w) - x0;
-                let mut block = vec![0.0; sw * h];
-                for y in 0..h {
-                    block[y * sw..(y + 1) * sw].copy_from_slice(&tmp[y * w + x0..y * w + x0 + sw]);
-                }
-                prefilter_columns(&mut block, sw, h, poles);
-                (x0, block)
-            })
-            .collect();
-        for (x0, block) in &strips {
-            let sw = block.len() / h;
-            for y in 0..h {
-                tmp[y * w + x0..y * w + x0 + sw].copy_from_slice(&block[y * sw..(y + 1) * sw]);
-            }
-        }
         let stride = w + 2 * MARGIN;
         let rows = h + 2 * MARGIN;
         let mut coeffs = vec![0f32; stride * rows];
-        coeffs
+        let interior = &mut coeffs[MARGIN * stride..(MARGIN + h) * stride];
+        interior
             .par_chunks_mut(stride)
-            .enumerate()
-            .for_each(|(r, row)| {
-                let y = mirror(r as isize - MARGIN as isize, h);
-                let src = &tmp[y * w..(y + 1) * w];
-                for (v, &c) in row[MARGIN..MARGIN + w].iter_mut().zip(src) {
-                    *v = c as f32;
+            .zip(img.data().par_chunks(w.max(1)))
+            .for_each_init(
+                || vec![0f64; w],
+                |line, (row, src)| {
+                    for (l, &v) in line.iter_mut().zip(src) {
+                        *l = f64::from(v);
+                    }
+                    prefilter_line(line, poles);
+                    for (c, &l) in row[MARGIN..MARGIN + w].iter_mut().zip(line.iter()) {
+                        *c = l as f32;
+                    }
+                },
+            );
+        if !poles.is_empty() {
+            // columns: strip s holds columns [s·STRIP, (s+1)·STRIP) of every interior row
+            let mut strips: Vec<Vec<&mut [f32]>> = (0..w.div_ceil(Self::STRIP))
+                .map(|_| Vec::with_capacity(h))
+                .collect();
+            for row in interior.chunks_mut(stride) {
+                for (s, part) in row[MARGIN..MARGIN + w].chunks_mut(Self::STRIP).enumerate() {
+                    strips[s].push(part);
                 }
-                for m in 0..MARGIN {
-                    row[m] = src[mirror(m as isize - MARGIN as isize, w)] as f32;
-                    row[MARGIN + w + m] = src[mirror((w + m) as isize, w)] as f32;
-                }
-            });
+            }
+            strips
+                .par_iter_mut()
+                .for_each_init(Vec::new, |line, strip| {
+                    prefilter_columns(strip, poles, line)
+                });
+        }
+        // mirrored margins: columns within each interior row, then whole rows
+        interior.par_chunks_mut(stride).for_each(|row| {
+            for m in 0..MARGIN {
+                row[m] = row[MARGIN + mirror(m as isize - MARGIN as isize, w)];
+                row[MARGIN + w + m] = row[MARGIN + mirror((w + m) as isize, w)];
+            }
+        });
+        for r in (0..MARGIN).chain(MARGIN + h..rows) {
+            let y = mirror(r as isize - MARGIN as isize, h) + MARGIN;
+            coeffs.copy_within(y * stride..(y + 1) * stride, r * stride);
+        }
         BSpline {
             kernel,
             width: w,
@@ -337,6 +358,9 @@ impl BSpline {
             coeffs,
         }
     }
+
+    /// Columns per strip of the column prefilter (a strip of a full-height frame fits in L2).
+    const STRIP: usize = 64;
 
     pub fn kernel(&self) -> Kernel {
         self.kernel
@@ -646,7 +670,8 @@ mod tests {
     #[test]
     fn interpolates_pixel_values_exactly() {
         for kernel in [Kernel::CubicBSpline, Kernel::QuinticBSpline] {
-            for (w, h) in [(37, 23), (5, 4), (200, 3)] {
+            // (150, 70): several column strips, columns longer than both kernels' horizons
+            for (w, h) in [(37, 23), (5, 4), (200, 3), (150, 70)] {
                 let img = test_image(w, h);
                 let s = BSpline::new(&img, kernel);
                 for y in 0..h {

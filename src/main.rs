@@ -391,7 +391,26 @@ fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {
     }
 }
 
+/// Asks glibc's allocator to keep 64 MB of slack at the top of its heaps instead of handing freed
+/// memory back at once. The correlation allocates and frees frame-sized buffers (8–16 MB
+/// each) in sequence; without the slack every one of them is faulted in afresh, which on this
+/// kind of virtual machine costs about as much as the pre-filter itself (BENCHMARKS.md: 50k
+/// against 30k page faults, 0.13 against 0.06 s of pre-filter per `correlate`). Resident
+/// memory grows by what is reused, not by the slack.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn keep_heap_slack() {
+    // SAFETY: mallopt only sets an allocator parameter; it is called before any other thread
+    // exists. A refusal (return value 0) leaves the default, which is merely slower.
+    unsafe {
+        libc::mallopt(libc::M_TOP_PAD, 64 << 20);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn keep_heap_slack() {}
+
 fn main() -> ExitCode {
+    keep_heap_slack();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info {
@@ -826,12 +845,16 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         .map(|(s, k)| (s.name().to_string(), k.into()))
         .collect();
     let write_s = t1.elapsed().as_secs_f64();
+    let (ref_stats, def_stats) = rayon::join(
+        || frame_stats(&r.image, a.subset),
+        || frame_stats(&d.image, a.subset),
+    );
     let sidecar = serde_json::json!({
         "dicurve_version": env!("CARGO_PKG_VERSION"),
         "reference": { "file": a.reference.display().to_string(), "frame": r.info,
-                       "stats": frame_stats(&r.image, a.subset) },
+                       "stats": ref_stats },
         "deformed": { "file": a.deformed.display().to_string(), "frame": d.info,
-                      "stats": frame_stats(&d.image, a.subset) },
+                      "stats": def_stats },
         "mask": a.mask.as_ref().map(|p| p.display().to_string()),
         "settings": opts,
         "grid": c.field.grid,

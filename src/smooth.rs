@@ -26,8 +26,16 @@ fn reflect(i: isize, n: usize) -> usize {
 
 /// Smooths `img` with a Gaussian of standard deviation `sigma` px (returns a copy if σ <= 0).
 pub fn gaussian(img: &Image, sigma: f64) -> Image {
+    let mut out = img.clone();
+    gaussian_in_place(&mut out, sigma);
+    out
+}
+
+/// [`gaussian`] in place (nothing happens if σ <= 0): the row pass goes into one temporary
+/// frame, the column pass back into `img`.
+pub fn gaussian_in_place(img: &mut Image, sigma: f64) {
     if !(sigma > 0.0) {
-        return img.clone();
+        return;
     }
     let r = (3.0 * sigma).ceil() as isize;
     let mut k: Vec<f64> = (-r..=r)
@@ -38,37 +46,42 @@ pub fn gaussian(img: &Image, sigma: f64) -> Image {
         *v /= s;
     }
     let (w, h) = (img.width(), img.height());
-    let src = img.data();
     let kf: Vec<f32> = k.iter().map(|&v| v as f32).collect();
     let ru = r as usize;
     let mut tmp = vec![0f32; w * h];
-    tmp.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let line = &src[y * w..(y + 1) * w];
-        for (x, out) in row.iter_mut().enumerate() {
-            let mut acc = 0f32;
-            if x >= ru && x + ru < w {
-                for (kv, v) in kf.iter().zip(&line[x - ru..=x + ru]) {
-                    acc += kv * v;
+    {
+        let src = img.data();
+        tmp.par_chunks_mut(w.max(1))
+            .zip(src.par_chunks(w.max(1)))
+            .for_each(|(row, line)| {
+                for (x, out) in row.iter_mut().enumerate() {
+                    let mut acc = 0f32;
+                    if x >= ru && x + ru < w {
+                        for (kv, v) in kf.iter().zip(&line[x - ru..=x + ru]) {
+                            acc += kv * v;
+                        }
+                    } else {
+                        for (t, kv) in kf.iter().enumerate() {
+                            acc += kv * line[reflect(x as isize + t as isize - r, w)];
+                        }
+                    }
+                    *out = acc;
                 }
-            } else {
-                for (t, kv) in kf.iter().enumerate() {
-                    acc += kv * line[reflect(x as isize + t as isize - r, w)];
+            });
+    }
+    img.data_mut()
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            row.fill(0.0);
+            for (t, kv) in kf.iter().enumerate() {
+                let yy = reflect(y as isize + t as isize - r, h);
+                let src_row = &tmp[yy * w..(yy + 1) * w];
+                for (o, v) in row.iter_mut().zip(src_row) {
+                    *o += kv * v;
                 }
             }
-            *out = acc;
-        }
-    });
-    let mut out = vec![0f32; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (t, kv) in kf.iter().enumerate() {
-            let yy = reflect(y as isize + t as isize - r, h);
-            let src_row = &tmp[yy * w..(yy + 1) * w];
-            for (o, v) in row.iter_mut().zip(src_row) {
-                *o += kv * v;
-            }
-        }
-    });
-    Image::new(w, h, out).unwrap_or_else(|_| img.clone())
+        });
 }
 
 #[cfg(test)]

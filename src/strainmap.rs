@@ -82,8 +82,11 @@ pub fn colour_range(values: &[f64]) -> Option<(f64, f64)> {
     if v.is_empty() {
         return None;
     }
-    v.sort_by(f64::total_cmp);
-    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    // order statistics by selection (linear time), the same values a full sort gives
+    let mut at = |q: f64| {
+        let k = ((v.len() - 1) as f64 * q).round() as usize;
+        *v.select_nth_unstable_by(k, f64::total_cmp).1
+    };
     let (mut lo, mut hi) = (at(0.01), at(0.99));
     if hi - lo < 1e-9 {
         let d = (0.1 * lo.abs()).max(1e-6);
@@ -141,11 +144,11 @@ pub fn strain_map_rgb(
     let w = iw + PANEL;
     let h = ih.max(260);
     let mut rgb = vec![40u8; 3 * w * h];
-    for y in 0..ih {
-        for (x, &p) in reference.row(y).iter().enumerate() {
-            let v = (f64::from(p) * 255.0).round().clamp(0.0, 255.0) as u8;
-            let k = 3 * (y * w + x);
-            rgb[k..k + 3].copy_from_slice(&[v, v, v]);
+    for (y, line) in rgb.chunks_exact_mut(3 * w).take(ih).enumerate() {
+        for (px, &p) in line.chunks_exact_mut(3).zip(reference.row(y)) {
+            // round half up; the cast saturates, so out-of-range values clamp to 0 or 255
+            let v = (f64::from(p) * 255.0 + 0.5) as u8;
+            px.copy_from_slice(&[v, v, v]);
         }
     }
     let vals: Vec<f64> = (0..g.len())
@@ -168,14 +171,14 @@ pub fn strain_map_rgb(
             let (cx, cy) = g.position_of(k);
             let x0 = cx.saturating_sub(half);
             let y0 = cy.saturating_sub(half);
-            let x1 = (cx + g.step - half).min(iw);
+            let x1 = (cx + g.step - half).min(iw).max(x0);
             let y1 = (cy + g.step - half).min(ih);
+            // 35 % image, 65 % colour, rounded half up, in integers
+            let c65 = c.map(|v| 65 * u32::from(v) + 50);
             for y in y0..y1 {
-                for x in x0..x1 {
-                    let q = 3 * (y * w + x);
-                    for ch in 0..3 {
-                        let a = f64::from(rgb[q + ch]);
-                        rgb[q + ch] = (0.35 * a + 0.65 * f64::from(c[ch])).round() as u8;
+                for px in rgb[3 * (y * w + x0)..3 * (y * w + x1)].chunks_exact_mut(3) {
+                    for (a, &cc) in px.iter_mut().zip(&c65) {
+                        *a = ((35 * u32::from(*a) + cc) / 100) as u8;
                     }
                 }
             }

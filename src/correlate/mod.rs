@@ -714,12 +714,9 @@ pub fn correlate(
         None => None,
     };
     let prepare = |img: &Image| {
-        let (std, s) = standardise(img);
-        if opts.prefilter_sigma > 0.0 {
-            (crate::smooth::gaussian(&std, opts.prefilter_sigma), s)
-        } else {
-            (std, s)
-        }
+        let (mut std, s) = standardise(img);
+        crate::smooth::gaussian_in_place(&mut std, opts.prefilter_sigma);
+        (std, s)
     };
     let ((sref, ref_scale), (sdef, _)) = rayon::join(|| prepare(reference), || prepare(deformed));
     let (spline, (fx, fy)) = rayon::join(
