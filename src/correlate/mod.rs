@@ -598,20 +598,11 @@ fn propagate(
         (rect[0] + rect[2]) as f64 / 2.0,
         (rect[1] + rect[3]) as f64 / 2.0,
     );
-    let mut candidates: Vec<usize> = if allow_seeds {
-        idx.iter()
-            .copied()
-            .filter(|&k| matches!(slots[loc(k)], Slot::Pending))
-            .collect()
-    } else {
-        Vec::new()
-    };
-    candidates.sort_by(|&a, &b| {
-        let da = ((a % nx) as f64 - ci).powi(2) + ((a / nx) as f64 - cj).powi(2);
-        let db = ((b % nx) as f64 - ci).powi(2) + ((b / nx) as f64 - cj).powi(2);
-        da.total_cmp(&db).then(a.cmp(&b))
-    });
-    let mut next_candidate = 0;
+    // (a point once solved or failed never becomes pending again, so taking the nearest
+    // pending point not yet tried as a seed visits the points in that order without sorting
+    // them all)
+    let distance = |k: usize| ((k % nx) as f64 - ci).powi(2) + ((k / nx) as f64 - cj).powi(2);
+    let mut seed_tried: Vec<usize> = Vec::new();
     let mut seeds_left = 12;
     loop {
         while let Some(Entry(_, k)) = heap.pop() {
@@ -640,12 +631,16 @@ fn propagate(
         }
         // a new seed among points never tried
         let mut seeded = false;
-        while next_candidate < candidates.len() && seeds_left > 0 {
-            let k = candidates[next_candidate];
-            next_candidate += 1;
-            if !matches!(slots[loc(k)], Slot::Pending) {
-                continue;
-            }
+        while seeds_left > 0 {
+            let nearest = idx
+                .iter()
+                .copied()
+                .filter(|&k| matches!(slots[loc(k)], Slot::Pending) && !seed_tried.contains(&k))
+                .min_by(|&a, &b| distance(a).total_cmp(&distance(b)).then(a.cmp(&b)));
+            let Some(k) = nearest else {
+                break;
+            };
+            seed_tried.push(k);
             seeds_left -= 1;
             if let Some(p) = worker.seed(ctx, k) {
                 slots[loc(k)] = Slot::Done(p);
@@ -855,9 +850,18 @@ pub fn correlate(
     })
 }
 
-/// Median of a small slice (sorted in place).
+/// Median of a small slice of finite values (sorted in place by insertion, which is what the
+/// at most 8 values of a neighbourhood want).
 fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
+    for i in 1..v.len() {
+        let x = v[i];
+        let mut j = i;
+        while j > 0 && v[j - 1] > x {
+            v[j] = v[j - 1];
+            j -= 1;
+        }
+        v[j] = x;
+    }
     let m = v.len() / 2;
     if v.len() % 2 == 1 {
         v[m]
