@@ -75,22 +75,17 @@ enum Command {
         outputs: Vec<PathBuf>,
     },
     /// Run time versus error of the settings on analytic images: sweep.csv, charts, summary.md.
-    Sweep {
-        /// Output directory.
-        #[arg(short, long, default_value = "sweep")]
-        output: PathBuf,
-        /// The reduced grid on 400 x 300 px frames (under a minute) instead of the default
-        /// grid on 800 x 600 px frames.
-        #[arg(long)]
-        quick: bool,
-        /// Render the cases from a speckle model fitted to this reference frame (blob size,
-        /// coverage, intensities); the frame itself is not warped.
-        #[arg(long)]
-        like: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-    },
+    ///
+    /// The lists replace the levels of the chosen grid (the default grid, or --quick); each
+    /// factor is varied one at a time around the defaults (subset 15 px, step 7 px, cubic,
+    /// pre-filter 0.7 px, tolerance 1e-3 px, shape order 1, strain window 5, order 3), plus
+    /// subset x step and window x order. The defaults row is always measured, listed or not; a
+    /// level equal to the default adds no row, every other level adds one. The timing rounds
+    /// correlate the 0.5 %-noise translation frame, which is rendered and timed even when
+    /// --cases leaves `noise` out (its errors are then not reported). Metrics of cases not run
+    /// are NaN in sweep.csv and get no column, front check or chart in summary.md and no PNG;
+    /// with no strain case (strain, layer, sine) the strain window and order are not swept.
+    Sweep(SweepArgs),
     /// Measure chord, dome height and curvature of the strip in side views; writes CSV.
     Curvature {
         /// Side-view frames.
@@ -112,6 +107,99 @@ enum Command {
         #[arg(long)]
         overlay: Option<PathBuf>,
     },
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// Output directory.
+    #[arg(short, long, default_value = "sweep")]
+    output: PathBuf,
+    /// The reduced grid on 400 x 300 px frames (under a minute) instead of the default
+    /// grid on 800 x 600 px frames.
+    #[arg(long)]
+    quick: bool,
+    /// Render the cases from a speckle model fitted to this reference frame (blob size,
+    /// coverage, intensities); the frame itself is not warped.
+    #[arg(long)]
+    like: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',',
+          help = sweep_help("subsets", "Subset sizes (px, odd, 7..61)"))]
+    subsets: Option<Vec<usize>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',',
+          help = sweep_help("steps", "Grid steps (px, 1..1000)"))]
+    steps: Option<Vec<usize>>,
+    #[arg(long, value_name = "N,...", value_delimiter = ',',
+          help = sweep_help("windows", "Strain windows (grid points, odd, 3..15)"))]
+    windows: Option<Vec<usize>>,
+    #[arg(long, value_name = "N,...", value_delimiter = ',',
+          help = sweep_help("orders", "Strain fit orders (1, 2 or 3)"))]
+    orders: Option<Vec<usize>>,
+    #[arg(long, value_name = "NAME,...", value_delimiter = ',', value_parser = parse_kernel,
+          help = sweep_help("kernels", "Interpolation kernels (bilinear, cubic, quintic; as correlate --interp)"))]
+    kernels: Option<Vec<dicurve::interp::Kernel>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
+          help = sweep_help("prefilters", "Gaussian pre-filter σ (px, 0..5; 0 = off)"))]
+    prefilters: Option<Vec<f64>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
+          help = sweep_help("tolerances", "Convergence tolerances (px, in (0, 1))"))]
+    tolerances: Option<Vec<f64>>,
+    #[arg(long, value_name = "N,...", value_delimiter = ',',
+          help = sweep_help("shape-orders", "Shape-function orders (1 or 2)"))]
+    shape_orders: Option<Vec<u8>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
+          help = sweep_help("shifts", "Diagonal shifts (s, s) of the bias cases (px, -1..1)"))]
+    shifts: Option<Vec<f64>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
+          help = sweep_help("periods", "Periods of the sinusoid cases (px, >= 4)"))]
+    periods: Option<Vec<f64>>,
+    #[arg(long, value_name = "PX", allow_hyphen_values = true,
+          help = sweep_help("band-width", "Band width of the boundary-layer case (px, > 0, below the frame height)"))]
+    band_width: Option<f64>,
+    #[arg(long, value_name = "WxH", value_parser = parse_size,
+          help = sweep_help("size", "Frame size (px, 100..10000 a side)"))]
+    size: Option<(usize, usize)>,
+    #[arg(long, value_name = "N",
+          help = sweep_help("rounds", "Interleaved timing rounds (the time is the median, >= 1)"))]
+    rounds: Option<usize>,
+    #[arg(long, value_name = "NAME,...", value_delimiter = ',',
+          help = sweep_help("cases", "Analytic cases: bias (sub-pixel shifts), noise (0.5 % and 2 % noise), strain (uniform), layer (boundary layer), sine (periods)"))]
+    cases: Option<Vec<dicurve::sweep::CaseKind>>,
+}
+
+/// Help of a sweep option: `text` and the levels of both presets.
+fn sweep_help(option: &str, text: &str) -> String {
+    use dicurve::sweep::SweepGrid;
+    let levels = |g: SweepGrid| {
+        g.option_levels()
+            .into_iter()
+            .find(|(o, _)| *o == option)
+            .map_or_else(String::new, |(_, v)| v)
+    };
+    format!(
+        "{text} [default grid: {}; --quick: {}]",
+        levels(SweepGrid::full()),
+        levels(SweepGrid::quick())
+    )
+}
+
+fn parse_kernel(s: &str) -> std::result::Result<dicurve::interp::Kernel, String> {
+    dicurve::sweep::kernel_from_name(s.trim())
+        .ok_or_else(|| format!("'{s}': expected cubic, quintic or bilinear"))
+}
+
+fn parse_size(s: &str) -> std::result::Result<(usize, usize), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}': expected WxH in px, e.g. 800x600"))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("'{s}': expected WxH in px, e.g. 800x600"))
+    };
+    Ok((num(w)?, num(h)?))
 }
 
 #[derive(clap::Args)]
@@ -431,12 +519,7 @@ fn main() -> ExitCode {
             progress,
         } => cmd_demo(&dir, small, no_process, &progress),
         Command::Merge { outputs } => cmd_merge(&outputs),
-        Command::Sweep {
-            output,
-            quick,
-            like,
-            threads,
-        } => with_threads(threads, || cmd_sweep(&output, quick, like.as_deref())),
+        Command::Sweep(args) => with_threads(args.threads, || cmd_sweep(&args)),
         Command::Curvature {
             images,
             px_per_mm,
@@ -622,15 +705,43 @@ fn cmd_merge(outputs: &[PathBuf]) -> Result<bool> {
     Ok(s.failed == 0)
 }
 
-/// Returns Ok(false) when some file could not be read (the others are still reported).
-fn cmd_sweep(dir: &std::path::Path, quick: bool, like: Option<&std::path::Path>) -> Result<bool> {
-    use dicurve::sweep;
-    let mut grid = if quick {
-        sweep::SweepGrid::quick()
+/// The sweep's grid: the preset with the levels given on the command line.
+fn sweep_grid(a: &SweepArgs) -> dicurve::sweep::SweepGrid {
+    let mut g = if a.quick {
+        dicurve::sweep::SweepGrid::quick()
     } else {
-        sweep::SweepGrid::full()
+        dicurve::sweep::SweepGrid::full()
     };
-    if let Some(path) = like {
+    fn set<T: Clone>(level: &Option<T>, field: &mut T) {
+        if let Some(v) = level {
+            *field = v.clone();
+        }
+    }
+    set(&a.subsets, &mut g.subsets);
+    set(&a.steps, &mut g.steps);
+    set(&a.windows, &mut g.windows);
+    set(&a.orders, &mut g.orders);
+    set(&a.kernels, &mut g.kernels);
+    set(&a.prefilters, &mut g.prefilters);
+    set(&a.tolerances, &mut g.tolerances);
+    set(&a.shape_orders, &mut g.shape_orders);
+    set(&a.shifts, &mut g.shifts);
+    set(&a.periods, &mut g.periods);
+    set(&a.band_width, &mut g.band_width);
+    set(&a.rounds, &mut g.timing_rounds);
+    set(&a.cases, &mut g.cases);
+    if let Some((w, h)) = a.size {
+        (g.width, g.height) = (w, h);
+    }
+    g
+}
+
+fn cmd_sweep(a: &SweepArgs) -> Result<bool> {
+    use dicurve::sweep;
+    let dir = a.output.as_path();
+    let mut grid = sweep_grid(a);
+    grid.validate()?;
+    if let Some(path) = &a.like {
         let frame = read_frame(path, DepthOverride::Auto)?.image;
         let fit = sweep::fit_speckle(&frame)
             .with_context(|| format!("fitting a speckle model to {}", path.display()))?;
@@ -651,7 +762,21 @@ fn cmd_sweep(dir: &std::path::Path, quick: bool, like: Option<&std::path::Path>)
         &dir.join("sweep.csv"),
         sweep::sweep_csv(&report.rows).as_bytes(),
     )?;
-    for (name, png) in sweep::charts(&report.rows)? {
+    let charts = sweep::charts(&report.rows)?;
+    for m in &sweep::METRICS {
+        // a chart of an earlier run that this one does not measure would be stale
+        let name = m.chart_file();
+        if !charts.iter().any(|(n, _)| *n == name) {
+            match std::fs::remove_file(dir.join(&name)) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(e)
+                        .with_context(|| format!("removing {}", dir.join(&name).display()))
+                }
+                _ => {}
+            }
+        }
+    }
+    for (name, png) in charts {
         write_atomic(&dir.join(name), &png)?;
     }
     let summary = sweep::summary_markdown(&report);
@@ -787,11 +912,12 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         subset: a.subset,
         step: a.step,
         roi: a.roi.as_deref().map(parse_roi).transpose()?,
-        kernel: match a.interp.as_str() {
-            "cubic" => dicurve::interp::Kernel::CubicBSpline,
-            "quintic" => dicurve::interp::Kernel::QuinticBSpline,
-            "bilinear" => dicurve::interp::Kernel::Bilinear,
-            other => bail!("--interp '{other}': expected cubic, quintic or bilinear"),
+        kernel: match dicurve::sweep::kernel_from_name(&a.interp) {
+            Some(k) => k,
+            None => bail!(
+                "--interp '{}': expected cubic, quintic or bilinear",
+                a.interp
+            ),
         },
         tolerance: a.tolerance,
         min_zncc: a.min_zncc,

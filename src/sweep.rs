@@ -7,6 +7,22 @@
 //! (together they set the strain filter). Every strain setting reuses the default correlation.
 //! The shape function is varied too (order 1, the default, and order 2).
 //!
+//! **Levels and the defaults row.** Every row is a variation of the defaults
+//! ([`CorrelateOptions::default`], [`StrainOptions::default`]: subset 15 px, step 7 px, cubic
+//! B-spline, pre-filter σ 0.7 px, tolerance 1e-3 px, shape order 1, strain window 5, order 3), so
+//! the default level of every factor is always measured, whether or not a factor's list holds it:
+//! the defaults row is always there, a level equal to the default adds no row of its own, and
+//! every other level adds one row (subset x step and window x order cross their non-default
+//! levels, window x order with the default levels added). [`expected_rows`] counts them.
+//!
+//! **Selected cases** ([`SweepGrid::cases`], [`CaseKind`]): only the selected cases are rendered
+//! and measured; the metrics of the others are NaN in every row, absent from the summary's tables,
+//! front checks and charts. With no strain case (`strain`, `layer`, `sine`) selected the strain
+//! window and order are not swept (no strain rows) and the strain time is NaN. The timing frame
+//! (the 0.5 %-noise translation, below) is always rendered and timed; when `noise` is not
+//! selected it is correlated once more per setting, untimed, to count its valid points, and its
+//! errors are not reported.
+//!
 //! **Cases** (all rendered exactly from one speckle pattern, [`crate::synth`]; the reference
 //! image is rendered once):
 //! - sub-pixel translations `(s, s)`, noise-free: displacement bias `b = max_s max(|ē_u|, |ē_v|)`
@@ -84,6 +100,109 @@ pub struct SweepGrid {
     /// setting; the run time is the median over rounds (spreads other load on the machine
     /// evenly over the settings).
     pub timing_rounds: usize,
+    /// The analytic cases rendered and measured (module docs); the timing frame is rendered
+    /// whatever this holds.
+    pub cases: Vec<CaseKind>,
+}
+
+/// A group of analytic cases, named as `dicurve sweep --cases` takes them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CaseKind {
+    /// Noise-free sub-pixel translations ([`SweepGrid::shifts`]): displacement bias.
+    Bias,
+    /// Translation (0.3, 0.6) px at 0.5 % and 2 % image noise: displacement noise.
+    Noise,
+    /// Uniform strain at 0.5 % noise: strain bias and noise.
+    Strain,
+    /// The stiffener boundary layer at 0.5 % noise: peak error.
+    Layer,
+    /// Noise-free sinusoids ([`SweepGrid::periods`]): smallest period resolved.
+    Sine,
+}
+
+impl CaseKind {
+    /// Every case group, in the order the cases are rendered.
+    pub const ALL: [CaseKind; 5] = [
+        CaseKind::Bias,
+        CaseKind::Noise,
+        CaseKind::Strain,
+        CaseKind::Layer,
+        CaseKind::Sine,
+    ];
+
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            CaseKind::Bias => "bias",
+            CaseKind::Noise => "noise",
+            CaseKind::Strain => "strain",
+            CaseKind::Layer => "layer",
+            CaseKind::Sine => "sine",
+        }
+    }
+
+    /// True for the cases measured through the strain (strain rows need one of them).
+    pub fn needs_strain(self) -> bool {
+        matches!(self, CaseKind::Strain | CaseKind::Layer | CaseKind::Sine)
+    }
+}
+
+impl std::str::FromStr for CaseKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        let t = s.trim().to_ascii_lowercase();
+        CaseKind::ALL
+            .into_iter()
+            .find(|c| c.name() == t)
+            .ok_or_else(|| {
+                Error::param(format!(
+                    "case '{s}': expected bias, noise, strain, layer or sine"
+                ))
+            })
+    }
+}
+
+/// The message of a parameter error without the "invalid parameter: " its Display adds.
+fn message(e: Error) -> String {
+    match e {
+        Error::InvalidParameter(m) => m,
+        e => e.to_string(),
+    }
+}
+
+/// Levels of one option: at least one, none listed twice.
+fn check_levels<T: PartialEq + std::fmt::Display>(option: &str, levels: &[T]) -> Result<()> {
+    if levels.is_empty() {
+        return Err(Error::param(format!(
+            "sweep --{option}: needs at least one level"
+        )));
+    }
+    for (k, v) in levels.iter().enumerate() {
+        if levels[..k].contains(v) {
+            return Err(Error::param(format!(
+                "sweep --{option}: {v} is listed twice"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Levels of a real-valued option: as [`check_levels`], and finite.
+fn check_real_levels(option: &str, levels: &[f64]) -> Result<()> {
+    if let Some(v) = levels.iter().find(|v| !v.is_finite()) {
+        return Err(Error::param(format!(
+            "sweep --{option}: {v} is not a finite number"
+        )));
+    }
+    check_levels(option, levels)
+}
+
+/// Each level checked by `f`, its error prefixed with the option.
+fn check_each<T: Copy>(option: &str, levels: &[T], f: impl Fn(T) -> Result<()>) -> Result<()> {
+    levels.iter().try_for_each(|&v| {
+        f(v).map_err(|e| Error::param(format!("sweep --{option}: {}", message(e))))
+    })
 }
 
 impl SweepGrid {
@@ -110,6 +229,7 @@ impl SweepGrid {
             periods: vec![40.0, 50.0, 60.0, 80.0, 100.0, 140.0, 200.0],
             band_width: 60.0,
             timing_rounds: 5,
+            cases: CaseKind::ALL.to_vec(),
         }
     }
 
@@ -133,31 +253,144 @@ impl SweepGrid {
         }
     }
 
-    fn validate(&self) -> Result<()> {
-        let empty = self.subsets.is_empty()
-            || self.steps.is_empty()
-            || self.windows.is_empty()
-            || self.orders.is_empty()
-            || self.kernels.is_empty()
-            || self.prefilters.is_empty()
-            || self.tolerances.is_empty()
-            || self.shifts.is_empty()
-            || self.periods.is_empty();
-        if empty {
+    /// Checks every level; the messages name the `dicurve sweep` option of the field. The
+    /// correlation and strain levels are checked by the engine's own rules
+    /// ([`CorrelateOptions::validate`], [`StrainOptions::validate`]); a window x order pair that
+    /// is valid level by level but too small for its fit (3 x 3 at order 3) is no error: it is
+    /// reported as not available.
+    pub fn validate(&self) -> Result<()> {
+        if !(100..=10_000).contains(&self.width) || !(100..=10_000).contains(&self.height) {
+            return Err(Error::param(format!(
+                "sweep --size {}x{}: frames must be 100..10000 px on each side",
+                self.width, self.height
+            )));
+        }
+        if self.supersample == 0 {
+            return Err(Error::param("sweep grid: supersample must be >= 1"));
+        }
+        if self.timing_rounds == 0 {
             return Err(Error::param(
-                "sweep grid: every factor needs at least one level",
+                "sweep --rounds 0: at least one timing round is needed",
             ));
         }
-        if self.width < 100 || self.height < 100 || self.supersample == 0 || self.timing_rounds == 0
-        {
-            return Err(Error::param(
-                "sweep grid: frames must be at least 100 x 100 px",
-            ));
+        let names: Vec<&str> = self.cases.iter().map(|c| c.name()).collect();
+        check_levels("cases", &names)?;
+        let base = CorrelateOptions::default();
+        check_levels("subsets", &self.subsets)?;
+        check_each("subsets", &self.subsets, |subset| {
+            CorrelateOptions {
+                subset,
+                ..base.clone()
+            }
+            .validate()
+        })?;
+        check_levels("steps", &self.steps)?;
+        check_each("steps", &self.steps, |step| {
+            CorrelateOptions {
+                step,
+                ..base.clone()
+            }
+            .validate()
+        })?;
+        let kernels: Vec<&str> = self.kernels.iter().map(|&k| kernel_name(k)).collect();
+        check_levels("kernels", &kernels)?;
+        check_real_levels("prefilters", &self.prefilters)?;
+        if let Some(p) = self.prefilters.iter().find(|p| !(0.0..=5.0).contains(*p)) {
+            return Err(Error::param(format!(
+                "sweep --prefilters: σ {p} px is outside 0..5 px"
+            )));
         }
-        if self.periods.iter().any(|&p| !(p >= 4.0)) || !(self.band_width > 0.0) {
-            return Err(Error::param("sweep grid: periods >= 4 px, band width > 0"));
+        check_each("prefilters", &self.prefilters, |prefilter_sigma| {
+            CorrelateOptions {
+                prefilter_sigma,
+                ..base.clone()
+            }
+            .validate()
+        })?;
+        check_real_levels("tolerances", &self.tolerances)?;
+        check_each("tolerances", &self.tolerances, |tolerance| {
+            CorrelateOptions {
+                tolerance,
+                ..base.clone()
+            }
+            .validate()
+        })?;
+        check_levels("shape-orders", &self.shape_orders)?;
+        check_each("shape-orders", &self.shape_orders, |shape_order| {
+            CorrelateOptions {
+                shape_order,
+                ..base.clone()
+            }
+            .validate()
+        })?;
+        // each level on its own: a window with the plainest fit, an order with the widest window
+        check_levels("windows", &self.windows)?;
+        check_each("windows", &self.windows, |window| {
+            StrainOptions { window, order: 1 }.validate()
+        })?;
+        check_levels("orders", &self.orders)?;
+        check_each("orders", &self.orders, |order| {
+            StrainOptions { window: 15, order }.validate()
+        })?;
+        check_real_levels("shifts", &self.shifts)?;
+        if let Some(s) = self.shifts.iter().find(|s| s.abs() > 1.0) {
+            return Err(Error::param(format!(
+                "sweep --shifts: {s} px is not sub-pixel (expected -1..1 px; the bias repeats \
+                 with a period of 1 px)"
+            )));
+        }
+        check_real_levels("periods", &self.periods)?;
+        if let Some(p) = self.periods.iter().find(|&&p| p < 4.0) {
+            return Err(Error::param(format!(
+                "sweep --periods: {p} px is below 4 px"
+            )));
+        }
+        if !(self.band_width > 0.0 && self.band_width < self.height as f64) {
+            return Err(Error::param(format!(
+                "sweep --band-width {}: must be > 0 and less than the frame height ({} px)",
+                self.band_width, self.height
+            )));
         }
         self.speckle.validate()
+    }
+
+    /// The levels of each `dicurve sweep` option in this grid as the command line writes them:
+    /// `(option, levels)`, e.g. `("subsets", "11,15,21,31")`.
+    pub fn option_levels(&self) -> Vec<(&'static str, String)> {
+        fn list<T: std::fmt::Display>(v: &[T]) -> String {
+            v.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        }
+        let kernels: Vec<&str> = self.kernels.iter().map(|&k| kernel_name(k)).collect();
+        let cases: Vec<&str> = self.cases.iter().map(|c| c.name()).collect();
+        vec![
+            ("subsets", list(&self.subsets)),
+            ("steps", list(&self.steps)),
+            ("windows", list(&self.windows)),
+            ("orders", list(&self.orders)),
+            ("kernels", list(&kernels)),
+            ("prefilters", list(&self.prefilters)),
+            ("tolerances", list(&self.tolerances)),
+            ("shape-orders", list(&self.shape_orders)),
+            ("shifts", list(&self.shifts)),
+            ("periods", list(&self.periods)),
+            ("band-width", self.band_width.to_string()),
+            ("size", format!("{}x{}", self.width, self.height)),
+            ("rounds", self.timing_rounds.to_string()),
+            ("cases", list(&cases)),
+        ]
+    }
+
+    /// True when the case group is selected.
+    pub fn runs(&self, case: CaseKind) -> bool {
+        self.cases.contains(&case)
+    }
+
+    /// True when some strain case is selected (and so the strain settings are swept).
+    pub fn runs_strain(&self) -> bool {
+        self.cases.iter().any(|c| c.needs_strain())
     }
 }
 
@@ -204,6 +437,8 @@ pub struct Metric {
     /// Strain metrics are charted against correlation + strain time over every row;
     /// displacement metrics against correlation time over the rows with default strain.
     pub needs_strain: bool,
+    /// The case group it is measured on.
+    pub case: CaseKind,
     /// The value minimised (absolute value of a signed error).
     pub value: fn(&Row) -> f64,
 }
@@ -214,41 +449,67 @@ pub const METRICS: [Metric; 6] = [
         key: "disp_bias_px",
         label: "displacement bias (px)",
         needs_strain: false,
+        case: CaseKind::Bias,
         value: |r| r.disp_bias_px.abs(),
     },
     Metric {
         key: "disp_noise_05_px",
         label: "displacement noise at 0.5 % noise (px)",
         needs_strain: false,
+        case: CaseKind::Noise,
         value: |r| r.disp_noise_05_px,
     },
     Metric {
         key: "disp_noise_2_px",
         label: "displacement noise at 2 % noise (px)",
         needs_strain: false,
+        case: CaseKind::Noise,
         value: |r| r.disp_noise_2_px,
     },
     Metric {
         key: "strain_noise_ustrain",
         label: "strain noise (1e-6)",
         needs_strain: true,
+        case: CaseKind::Strain,
         value: |r| r.strain_noise_ustrain,
     },
     Metric {
         key: "layer_peak_err_pct",
         label: "boundary-layer peak error (%)",
         needs_strain: true,
+        case: CaseKind::Layer,
         value: |r| r.layer_peak_err_pct.abs(),
     },
     Metric {
         key: "min_period_strain_px",
         label: "smallest period resolved in strain (px)",
         needs_strain: true,
+        case: CaseKind::Sine,
         value: |r| r.min_period_strain_px,
     },
 ];
 
 impl Metric {
+    /// The chart's file name.
+    pub fn chart_file(&self) -> String {
+        format!("time_vs_{}.png", self.key)
+    }
+
+    /// True when some point has a finite time and error (something to compare).
+    pub fn has_values(&self, rows: &[Row]) -> bool {
+        self.points(rows)
+            .iter()
+            .any(|(_, (t, e))| t.is_finite() && e.is_finite())
+    }
+
+    /// True when some point can be drawn on the log-log chart (finite and positive time and
+    /// error); [`charts`] writes no chart otherwise.
+    pub fn chartable(&self, rows: &[Row]) -> bool {
+        self.points(rows)
+            .iter()
+            .any(|(_, (t, e))| t.is_finite() && e.is_finite() && *t > 0.0 && *e > 0.0)
+    }
+
     /// The (time, error) points of this metric and the row index of each.
     pub fn points(&self, rows: &[Row]) -> Vec<(usize, (f64, f64))> {
         let d = StrainOptions::default();
@@ -409,13 +670,26 @@ fn corr_settings(g: &SweepGrid) -> Vec<CorrSetting> {
     out
 }
 
+/// `levels` with `default` put first when it is not among them.
+fn with_default(levels: &[usize], default: usize) -> Vec<usize> {
+    let mut v = levels.to_vec();
+    if !v.contains(&default) {
+        v.insert(0, default);
+    }
+    v
+}
+
 /// Strain settings measured on the default correlation (besides the default), with their factor;
-/// and the combinations that are not valid.
+/// and the combinations that are not valid; both empty when no strain case is selected. The default
+/// window and order are added to the levels (module docs).
 fn strain_settings(g: &SweepGrid) -> (Vec<(&'static str, StrainOptions)>, Vec<String>) {
     let d = StrainOptions::default();
     let (mut out, mut bad) = (Vec::new(), Vec::new());
-    for &w in &g.windows {
-        for &o in &g.orders {
+    if !g.runs_strain() {
+        return (out, bad);
+    }
+    for &w in &with_default(&g.windows, d.window) {
+        for &o in &with_default(&g.orders, d.order) {
             let s = StrainOptions {
                 window: w,
                 order: o,
@@ -440,7 +714,9 @@ fn strain_settings(g: &SweepGrid) -> (Vec<(&'static str, StrainOptions)>, Vec<St
     (out, bad)
 }
 
-/// Number of rows the sweep of `g` produces.
+/// Number of rows the sweep of `g` produces: the defaults row, one per non-default level of each
+/// correlation factor, the subset x step pairs of non-default levels, and (when a strain case is
+/// selected) one per valid window x order pair other than the default.
 pub fn expected_rows(g: &SweepGrid) -> usize {
     corr_settings(g).len() + strain_settings(g).0.len()
 }
@@ -456,6 +732,18 @@ enum Kind {
     Sine(f64),
 }
 
+impl Kind {
+    fn group(self) -> CaseKind {
+        match self {
+            Kind::Bias => CaseKind::Bias,
+            Kind::Noise05 | Kind::Noise2 => CaseKind::Noise,
+            Kind::Uniform => CaseKind::Strain,
+            Kind::Layer => CaseKind::Layer,
+            Kind::Sine(_) => CaseKind::Sine,
+        }
+    }
+}
+
 /// A rendered analytic case.
 struct Case {
     kind: Kind,
@@ -464,10 +752,22 @@ struct Case {
     deformed: Image,
 }
 
-/// Rendered frames: the references (clean, 0.5 %, 2 % noise) and every case.
+/// Rendered frames: the references (clean, 0.5 %, 2 % noise), the selected cases and, when the
+/// noise cases are not selected, the timing frame on its own.
 struct Frames {
     references: [Image; 3],
     cases: Vec<Case>,
+    timing_only: Option<Case>,
+}
+
+impl Frames {
+    /// The frame the timing rounds correlate (0.5 %-noise translation).
+    fn timing(&self) -> Option<&Case> {
+        self.cases
+            .iter()
+            .find(|c| c.kind == Kind::Noise05)
+            .or(self.timing_only.as_ref())
+    }
 }
 
 fn layer(g: &SweepGrid) -> Deformation {
@@ -538,23 +838,43 @@ fn render_frames(g: &SweepGrid) -> Result<Frames> {
         noisy(&clean, 0.005, seed + 1)?,
         noisy(&clean, 0.02, seed + 2)?,
     ];
+    // every case keeps its place in `defs` (its noise seed) and the pattern covers the reach of
+    // all cases, so a case's frame is the same whichever cases are selected
     let mut cases = Vec::with_capacity(defs.len());
+    let mut timing_only = None;
     for (n, (kind, deformation, reference)) in defs.into_iter().enumerate() {
+        let selected = g.runs(kind.group());
+        if !selected && kind != Kind::Noise05 {
+            continue;
+        }
         let img = render(&pattern, &deformation, g.width, g.height, g.supersample)?;
         let sigma = [0.0, 0.005, 0.02][reference];
         let deformed = noisy(&img, sigma, seed + 10 + n as u64)?;
-        cases.push(Case {
+        let case = Case {
             kind,
             deformation,
             reference,
             deformed,
-        });
+        };
+        if selected {
+            cases.push(case);
+        } else {
+            timing_only = Some(case);
+        }
     }
-    Ok(Frames { references, cases })
+    Ok(Frames {
+        references,
+        cases,
+        timing_only,
+    })
 }
 
+/// Fewest valid points a mean, standard deviation or sinusoid fit is taken over (NaN below);
+/// only a tiny frame or a step near the frame size leaves fewer.
+const MIN_POINTS: usize = 10;
+
 fn mean_std(v: &[f64]) -> (f64, f64) {
-    if v.is_empty() {
+    if v.len() < MIN_POINTS {
         return (f64::NAN, f64::NAN);
     }
     let n = v.len() as f64;
@@ -665,7 +985,7 @@ fn strain_metrics(cases: &[(&Case, &StrainField)]) -> StrainMetrics {
                 let st = [mean_std(&e[0]), mean_std(&e[1]), mean_std(&e[2])];
                 m.bias = 1e6 * st.iter().map(|x| x.0.abs()).fold(0.0, f64::max);
                 m.noise = 1e6 * (st.iter().map(|x| x.1 * x.1).sum::<f64>() / 3.0).sqrt();
-                if e[0].is_empty() {
+                if e[0].len() < MIN_POINTS {
                     m.bias = f64::NAN;
                     m.noise = f64::NAN;
                 }
@@ -688,7 +1008,7 @@ fn strain_metrics(cases: &[(&Case, &StrainField)]) -> StrainMetrics {
                     .filter(|&k| ok(k))
                     .map(|k| (g.position_of(k).1 as f64, s.gradients[k].vy))
                     .collect();
-                let r = if pts.len() < 10 {
+                let r = if pts.len() < MIN_POINTS {
                     f64::NAN
                 } else {
                     sine_amplitude(&pts, p) / SINE_STRAIN
@@ -721,7 +1041,9 @@ struct Measured {
 fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measured> {
     let mut results = Vec::with_capacity(frames.cases.len());
     let (mut times, mut rates, mut fractions) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut bias, mut noise05, mut noise2) = (f64::NAN, f64::NAN, f64::NAN);
+    let (mut noise05, mut noise2) = (f64::NAN, f64::NAN);
+    // |mean error| of each shift (NaN where too few points were valid)
+    let mut biases = Vec::new();
     let mut ratios = Vec::new();
     let mut timing_valid = f64::NAN;
     for case in &frames.cases {
@@ -743,12 +1065,7 @@ fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measu
         let ((mu, su), (mv, sv)) = (mean_std(&eu), mean_std(&ev));
         let pooled = ((su * su + sv * sv) / 2.0).sqrt();
         match case.kind {
-            Kind::Bias => {
-                bias = mu
-                    .abs()
-                    .max(mv.abs())
-                    .max(if bias.is_nan() { 0.0 } else { bias })
-            }
+            Kind::Bias => biases.push(mu.abs().max(mv.abs())),
             Kind::Noise05 => {
                 noise05 = pooled;
                 timing_valid = valid as f64;
@@ -764,7 +1081,7 @@ fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measu
                     .map(|(k, q)| (c.field.grid.position_of(k).1 as f64, q.warp.v))
                     .collect();
                 let amp = SINE_STRAIN * p / std::f64::consts::TAU;
-                let r = if pts.len() < 10 {
+                let r = if pts.len() < MIN_POINTS {
                     f64::NAN
                 } else {
                     sine_amplitude(&pts, p) / amp
@@ -775,6 +1092,23 @@ fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measu
         }
         results.push(c);
     }
+    if let Some(case) = &frames.timing_only {
+        // not measured, only counted: the valid points of the timing frame
+        let c = correlate(
+            &frames.references[case.reference],
+            &case.deformed,
+            opts,
+            None,
+            None,
+        )?;
+        timing_valid = c.field.valid_count() as f64;
+    }
+    // the largest over the shifts, NaN when some shift could not be measured
+    let bias = if biases.is_empty() || biases.iter().any(|b| b.is_nan()) {
+        f64::NAN
+    } else {
+        biases.iter().copied().fold(0.0, f64::max)
+    };
     ratios.sort_by(|a, b| a.0.total_cmp(&b.0));
     let grid_points = results.first().map_or(0, |c| c.field.points.len());
     Ok(Measured {
@@ -864,7 +1198,7 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
     let frames = render_frames(g)?;
     progress(&format!(
         "rendered {} cases of {} x {} px in {:.1} s",
-        frames.cases.len(),
+        frames.cases.len() + usize::from(frames.timing_only.is_some()),
         g.width,
         g.height,
         t0.elapsed().as_secs_f64()
@@ -899,9 +1233,7 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
         owned.push(((first..rows.len()).collect(), m.timing_valid));
     }
     let timing = frames
-        .cases
-        .iter()
-        .find(|c| c.kind == Kind::Noise05)
+        .timing()
         .ok_or_else(|| Error::Measurement("sweep: no timing frame".into()))?;
     let mut times = vec![Vec::new(); settings.len()];
     for round in 0..g.timing_rounds {
@@ -942,10 +1274,12 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
     })
 }
 
-/// The defaults' position relative to each metric's front.
+/// The defaults' position relative to each metric's front; metrics without a single finite
+/// (time, error) point (their case was not run) are left out.
 pub fn front_checks(rows: &[Row]) -> Vec<FrontCheck> {
     METRICS
         .iter()
+        .filter(|m| m.has_values(rows))
         .filter_map(|m| {
             let check = |pts: &[(usize, (f64, f64))]| {
                 let d = pts.iter().position(|(k, _)| rows[*k].is_default)?;
@@ -1018,6 +1352,18 @@ pub fn kernel_name(k: Kernel) -> &'static str {
     }
 }
 
+/// The kernel of a command-line name (`correlate --interp`, `sweep --kernels`): the inverse of
+/// [`kernel_name`].
+pub fn kernel_from_name(name: &str) -> Option<Kernel> {
+    [
+        Kernel::CubicBSpline,
+        Kernel::QuinticBSpline,
+        Kernel::Bilinear,
+    ]
+    .into_iter()
+    .find(|&k| kernel_name(k) == name)
+}
+
 /// `sweep.csv`: a header of [`CSV_COLUMNS`] and one line per row (`NaN` where not measured).
 pub fn sweep_csv(rows: &[Row]) -> String {
     let mut s = CSV_COLUMNS.join(",");
@@ -1074,8 +1420,48 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
         rep.threads,
         rep.elapsed_s
     );
-    s.push_str("| factor | subset | step | window | order | interp | pre-filter σ | tol | VSG px | ms/frame | kpts/s | bias px | noise 0.5 % px | noise 2 % px | strain noise 1e-6 | layer peak % | min period px |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    // the metric columns of the cases run; the time with strain only when strain was measured
+    let (time_head, time): (&str, fn(&Row) -> f64) = if g.runs_strain() {
+        ("ms/frame", |r| r.time_per_frame_s)
+    } else {
+        ("ms/frame (correlation only)", |r| r.time_correlate_s)
+    };
+    type Column = (&'static str, CaseKind, fn(&Row) -> f64, usize);
+    let metric_columns: [Column; 6] = [
+        ("bias px", CaseKind::Bias, |r| r.disp_bias_px, 4),
+        ("noise 0.5 % px", CaseKind::Noise, |r| r.disp_noise_05_px, 4),
+        ("noise 2 % px", CaseKind::Noise, |r| r.disp_noise_2_px, 4),
+        (
+            "strain noise 1e-6",
+            CaseKind::Strain,
+            |r| r.strain_noise_ustrain,
+            0,
+        ),
+        ("layer peak %", CaseKind::Layer, |r| r.layer_peak_err_pct, 1),
+        (
+            "min period px",
+            CaseKind::Sine,
+            |r| r.min_period_strain_px,
+            0,
+        ),
+    ];
+    let columns: Vec<&Column> = metric_columns.iter().filter(|c| g.runs(c.1)).collect();
+    let mut head = vec![
+        "factor",
+        "subset",
+        "step",
+        "window",
+        "order",
+        "interp",
+        "pre-filter σ",
+        "tol",
+        "VSG px",
+        time_head,
+        "kpts/s",
+    ];
+    head.extend(columns.iter().map(|c| c.0));
+    s.push_str(&format!("| {} |\n", head.join(" | ")));
+    s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
     let f = |v: f64, d: usize| {
         if v.is_finite() {
             format!("{v:.d$}")
@@ -1089,31 +1475,29 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
         } else {
             r.factor.clone()
         };
-        s.push_str(&format!(
-            "| {name} | {} | {} | {} | {} | {} | {} | {:e} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            r.subset_px,
-            r.step_px,
-            r.strain_window,
-            r.strain_order,
-            kernel_name(r.interp),
-            r.prefilter_sigma_px,
-            r.tolerance_px,
-            r.vsg_px,
-            f(1e3 * r.time_per_frame_s, 0),
+        let mut cells = vec![
+            name,
+            r.subset_px.to_string(),
+            r.step_px.to_string(),
+            r.strain_window.to_string(),
+            r.strain_order.to_string(),
+            kernel_name(r.interp).to_string(),
+            r.prefilter_sigma_px.to_string(),
+            format!("{:e}", r.tolerance_px),
+            r.vsg_px.to_string(),
+            f(1e3 * time(r), 0),
             f(1e-3 * r.points_per_s, 0),
-            f(r.disp_bias_px, 4),
-            f(r.disp_noise_05_px, 4),
-            f(r.disp_noise_2_px, 4),
-            f(r.strain_noise_ustrain, 0),
-            f(r.layer_peak_err_pct, 1),
-            f(r.min_period_strain_px, 0),
-        ));
+        ];
+        cells.extend(columns.iter().map(|c| f((c.2)(r), c.3)));
+        s.push_str(&format!("| {} |\n", cells.join(" | ")));
     }
-    s.push_str(
-        "\n| metric | defaults on the front | time gap (default / fastest front point at ≤ its \
-         error) | that point | on the front among step-7 rows | gap among step-7 rows | that point |\n\
-         |---|---|---|---|---|---|---|\n",
-    );
+    if !rep.front.is_empty() {
+        s.push_str(
+            "\n| metric | defaults on the front | time gap (default / fastest front point at ≤ its \
+             error) | that point | on the front among step-7 rows | gap among step-7 rows | that point |\n\
+             |---|---|---|---|---|---|---|\n",
+        );
+    }
     let name = |k: Option<usize>| {
         k.and_then(|k| rep.rows.get(k))
             .map_or("–".to_string(), |r| {
@@ -1148,6 +1532,57 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
         s.push_str(&rep.not_available.join("; "));
         s.push_str(".\n");
     }
+    let names = |cases: Vec<CaseKind>| {
+        cases
+            .iter()
+            .map(|c| c.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let skipped: Vec<CaseKind> = CaseKind::ALL.into_iter().filter(|c| !g.runs(*c)).collect();
+    if !skipped.is_empty() {
+        let unmeasured: Vec<&str> = METRICS
+            .iter()
+            .filter(|m| !g.runs(m.case))
+            .map(|m| m.key)
+            .collect();
+        s.push_str(&format!(
+            "\nCases run: {}. Not run: {}, so not measured: {} (NaN in sweep.csv; no column, \
+             front check or chart here). The timing frame (translation (0.3, 0.6) px at 0.5 % \
+             noise) was rendered and timed all the same.\n",
+            names(g.cases.clone()),
+            names(skipped),
+            unmeasured.join(", ")
+        ));
+    }
+    if !g.runs_strain() {
+        s.push_str(
+            "\nNo strain case run: the strain window and order were not swept and the strain \
+             time was not measured (times are correlation only).\n",
+        );
+    }
+    let no_front: Vec<&str> = METRICS
+        .iter()
+        .filter(|m| g.runs(m.case) && !m.has_values(&rep.rows))
+        .map(|m| m.key)
+        .collect();
+    if !no_front.is_empty() {
+        s.push_str(&format!(
+            "\nNo finite value, so no front check: {}.\n",
+            no_front.join(", ")
+        ));
+    }
+    let no_chart: Vec<&str> = METRICS
+        .iter()
+        .filter(|m| g.runs(m.case) && !m.chartable(&rep.rows))
+        .map(|m| m.key)
+        .collect();
+    if !no_chart.is_empty() {
+        s.push_str(&format!(
+            "\nNo chart (no point with a finite, positive time and error): {}.\n",
+            no_chart.join(", ")
+        ));
+    }
     s
 }
 
@@ -1166,7 +1601,8 @@ pub const FACTORS: [&str; 11] = [
     "window x order",
 ];
 
-/// One chart per metric of [`METRICS`]: run time against the error, the front marked and the
+/// One chart per metric of [`METRICS`] that has a point to draw ([`Metric::chartable`]; the
+/// metrics of cases not run have none): run time against the error, the front marked and the
 /// defaults highlighted. Returns `(file name, PNG bytes)`.
 pub fn charts(rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>> {
     let series: Vec<Series> = FACTORS
@@ -1179,6 +1615,7 @@ pub fn charts(rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>> {
         .collect();
     METRICS
         .iter()
+        .filter(|m| m.chartable(rows))
         .map(|m| {
             let pts = m.points(rows);
             let xy: Vec<(f64, f64)> = pts.iter().map(|p| p.1).collect();
@@ -1213,7 +1650,7 @@ pub fn charts(rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>> {
                 points,
                 highlight_label: "defaults".into(),
             };
-            Ok((format!("time_vs_{}.png", m.key), render_png(&chart)?))
+            Ok((m.chart_file(), render_png(&chart)?))
         })
         .collect()
 }
@@ -1414,6 +1851,22 @@ mod tests {
         // Ein(1) = γ + ln 1 + E1(1) = 0.5772156649 + 0.2193839344
         assert!((ein(1.0) - 0.796_599_599_3).abs() < 1e-9);
         assert!((ein(1e-3) - (1e-3 - 0.25e-6)).abs() < 1e-10);
+    }
+
+    #[test]
+    fn names_parse_back() {
+        for k in [
+            Kernel::CubicBSpline,
+            Kernel::QuinticBSpline,
+            Kernel::Bilinear,
+        ] {
+            assert_eq!(kernel_from_name(kernel_name(k)), Some(k));
+        }
+        assert_eq!(kernel_from_name("lanczos"), None);
+        for c in CaseKind::ALL {
+            assert_eq!(c.name().parse::<CaseKind>().unwrap(), c);
+        }
+        assert!("Noise".parse::<CaseKind>().is_ok() && "rotation".parse::<CaseKind>().is_err());
     }
 
     #[test]
