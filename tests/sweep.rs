@@ -1,10 +1,12 @@
 //! The settings sweep: the quick grid through the CLI (CSV columns and rows, valid PNG charts,
-//! sane trends), the Pareto front on hand-made points, and the `--like` speckle fit on frames
-//! rendered with known parameters.
+//! sane trends), the Pareto front on hand-made points, the `--like` speckle fit on frames
+//! rendered with known parameters, and the level and case options on tiny grids (bad lists
+//! rejected, cases not run left unmeasured and uncharted, the rows an override gives).
 
 use dicurve::image::Image;
+use dicurve::interp::Kernel;
 use dicurve::sweep::{
-    expected_rows, fit_speckle, front_gap, pareto_front, SweepGrid, CSV_COLUMNS, METRICS,
+    expected_rows, fit_speckle, front_gap, pareto_front, CaseKind, SweepGrid, CSV_COLUMNS, METRICS,
 };
 use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
 use std::path::PathBuf;
@@ -271,5 +273,321 @@ fn cli_like_fits_a_frame_and_runs_the_quick_sweep_on_it() {
         .output()
         .unwrap();
     assert!(!bad.status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs `dicurve sweep` with `args` and one thread.
+fn sweep(args: &[&str], dir: &std::path::Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_dicurve"))
+        .arg("sweep")
+        .args(args)
+        .args(["--threads", "1", "-o"])
+        .arg(dir)
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .unwrap()
+}
+
+/// A tiny grid: 200 x 150 px frames, one timing round, only the default correlation levels.
+const TINY: [&str; 18] = [
+    "--size",
+    "200x150",
+    "--rounds",
+    "1",
+    "--subsets",
+    "15",
+    "--steps",
+    "7",
+    "--kernels",
+    "cubic",
+    "--prefilters",
+    "0.7",
+    "--tolerances",
+    "1e-3",
+    "--shape-orders",
+    "1",
+    "--shifts",
+    "0.25",
+];
+
+fn read_csv(dir: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    (header, rows)
+}
+
+fn cell(header: &[String], row: &[String], name: &str) -> f64 {
+    let k = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("column {name} missing"));
+    row[k]
+        .parse()
+        .unwrap_or_else(|_| panic!("{name} = '{}' is not a number", row[k]))
+}
+
+#[test]
+fn cli_rejects_bad_levels_naming_the_option() {
+    let bad: [(&[&str], &str); 21] = [
+        (&["--subsets", "12"], "--subsets"),
+        (&["--subsets", "5"], "--subsets"),
+        (&["--subsets", "11,11"], "--subsets"),
+        (&["--subsets", "eleven"], "--subsets"),
+        (&["--steps", "0"], "--steps"),
+        (&["--windows", "4"], "--windows"),
+        (&["--windows", "1"], "--windows"),
+        (&["--orders", "4"], "--orders"),
+        (&["--kernels", "cubic,lanczos"], "--kernels"),
+        (&["--prefilters", "-1"], "--prefilters"),
+        (&["--tolerances", "0"], "--tolerances"),
+        (&["--tolerances", "1e-3,0.001"], "--tolerances"),
+        (&["--tolerances", "NaN"], "--tolerances"),
+        (&["--shape-orders", "3"], "--shape-orders"),
+        (&["--shifts", "2.5"], "--shifts"),
+        (&["--periods", "2"], "--periods"),
+        (&["--band-width", "0"], "--band-width"),
+        (&["--size", "50x50"], "--size"),
+        (&["--size", "800"], "--size"),
+        (&["--rounds", "0"], "--rounds"),
+        (&["--cases", "bias,foo"], "--cases"),
+    ];
+    for (k, (args, option)) in bad.iter().enumerate() {
+        let dir = tmp_dir(&format!("bad{k}"));
+        let mut all = vec!["--quick"];
+        all.extend_from_slice(args);
+        let out = sweep(&all, &dir);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        let first = err.lines().next().unwrap_or("");
+        assert!(
+            first.starts_with("error: ") && first.contains(option),
+            "{args:?}: the first line does not name {option}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        // checked before anything is rendered or written
+        assert!(!dir.exists(), "{args:?} created {}", dir.display());
+    }
+    // the library's own message names the option, on one line
+    let g = SweepGrid {
+        windows: vec![5, 6],
+        ..SweepGrid::quick()
+    };
+    let e = g.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("--windows") && e.contains('6') && !e.contains('\n'),
+        "{e}"
+    );
+    let g = SweepGrid {
+        cases: vec![],
+        ..SweepGrid::quick()
+    };
+    assert!(g.validate().unwrap_err().to_string().contains("--cases"));
+    assert!(SweepGrid::quick().validate().is_ok() && SweepGrid::full().validate().is_ok());
+}
+
+#[test]
+fn cases_not_run_are_not_measured_and_not_charted() {
+    let dir = tmp_dir("cases");
+    std::fs::create_dir_all(&dir).unwrap();
+    // a chart left by an earlier run of a metric this run does not measure
+    let stale = dir.join("time_vs_strain_noise_ustrain.png");
+    std::fs::write(&stale, b"stale").unwrap();
+    let mut args = TINY.to_vec();
+    args.extend(["--cases", "bias,noise", "--windows", "3,7", "--orders", "1"]);
+    let out = sweep(&args, &dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (h, rows) = read_csv(&dir);
+    // no strain case: the strain levels are not swept, only the defaults row is left
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    for c in [
+        "strain_bias_1e-6",
+        "strain_noise_1e-6",
+        "layer_peak_err_pct",
+        "min_period_strain_px",
+        "min_period_disp_px",
+        "time_strain_s",
+        "time_per_frame_s",
+    ] {
+        assert!(cell(&h, r, c).is_nan(), "{c} = {}", cell(&h, r, c));
+    }
+    for c in [
+        "disp_bias_px",
+        "disp_noise_05pct_px",
+        "disp_noise_2pct_px",
+        "time_correlate_s",
+        "points_per_s",
+    ] {
+        let v = cell(&h, r, c);
+        assert!(v.is_finite() && v > 0.0, "{c} = {v}");
+    }
+    for m in METRICS {
+        let path = dir.join(m.chart_file());
+        let measured = ["disp_bias_px", "disp_noise_05_px", "disp_noise_2_px"].contains(&m.key);
+        assert_eq!(path.exists(), measured, "{}", path.display());
+        if measured {
+            image::open(&path).unwrap();
+        }
+    }
+    let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(summary.contains("noise 2 % px |") && !summary.contains("strain noise 1e-6"));
+    assert!(summary.contains("ms/frame (correlation only)"));
+    assert!(summary
+        .contains("not measured: strain_noise_ustrain, layer_peak_err_pct, min_period_strain_px"));
+    assert!(!summary.contains("| strain_noise_ustrain |"));
+    assert!(summary.contains("| disp_noise_2_px |"));
+
+    // the other way round: only the uniform-strain case; the timing frame is still timed and its
+    // valid points counted
+    let mut args = TINY.to_vec();
+    args.extend(["--cases", "strain", "--windows", "5", "--orders", "3"]);
+    let out = sweep(&args, &dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (h, rows) = read_csv(&dir);
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    for c in ["disp_bias_px", "disp_noise_05pct_px", "disp_noise_2pct_px"] {
+        assert!(cell(&h, r, c).is_nan(), "{c}");
+    }
+    for c in [
+        "strain_noise_1e-6",
+        "time_strain_s",
+        "time_per_frame_s",
+        "points_per_s",
+    ] {
+        let v = cell(&h, r, c);
+        assert!(v.is_finite() && v > 0.0, "{c} = {v}");
+    }
+    for m in METRICS {
+        let path = dir.join(m.chart_file());
+        assert_eq!(
+            path.exists(),
+            m.key == "strain_noise_ustrain",
+            "{}",
+            path.display()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn overridden_levels_give_exactly_the_expected_rows() {
+    let dir = tmp_dir("levels");
+    let out = sweep(
+        &[
+            "--quick",
+            "--size",
+            "200x150",
+            "--rounds",
+            "1",
+            "--cases",
+            "noise,strain",
+            "--subsets",
+            "11,21",
+            "--steps",
+            "15",
+            "--windows",
+            "7",
+            "--orders",
+            "1",
+            "--kernels",
+            "quintic",
+            "--prefilters",
+            "0.7",
+            "--tolerances",
+            "1e-2",
+            "--shape-orders",
+            "1",
+        ],
+        &dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (h, rows) = read_csv(&dir);
+    let key = |r: &Vec<String>| -> String {
+        [
+            "factor",
+            "subset_px",
+            "step_px",
+            "strain_window_points",
+            "strain_order",
+            "interp",
+            "prefilter_sigma_px",
+            "tolerance_px",
+            "shape_order",
+        ]
+        .iter()
+        .map(|c| r[h.iter().position(|x| x == c).unwrap()].clone())
+        .collect::<Vec<_>>()
+        .join(" ")
+    };
+    let mut got: Vec<String> = rows.iter().map(key).collect();
+    got.sort();
+    // the defaults row is always there; the default levels (pre-filter 0.7, shape order 1, and
+    // the unlisted cubic kernel, step 7, window 5, order 3) add no row of their own
+    let mut want = vec![
+        "default 15 7 5 3 cubic 0.7 0.001 1",
+        "subset 11 7 5 3 cubic 0.7 0.001 1",
+        "subset 21 7 5 3 cubic 0.7 0.001 1",
+        "step 15 15 5 3 cubic 0.7 0.001 1",
+        "subset x step 11 15 5 3 cubic 0.7 0.001 1",
+        "subset x step 21 15 5 3 cubic 0.7 0.001 1",
+        "interp 15 7 5 3 quintic 0.7 0.001 1",
+        "tolerance 15 7 5 3 cubic 0.7 0.01 1",
+        "strain order 15 7 5 1 cubic 0.7 0.001 1",
+        "strain window 15 7 7 3 cubic 0.7 0.001 1",
+        "window x order 15 7 7 1 cubic 0.7 0.001 1",
+    ];
+    want.sort();
+    assert_eq!(got, want);
+    let defaults = rows
+        .iter()
+        .filter(|r| cell(&h, r, "is_default") == 1.0)
+        .count();
+    assert_eq!(defaults, 1);
+    // the library counts the same
+    let g = SweepGrid {
+        width: 200,
+        height: 150,
+        timing_rounds: 1,
+        cases: vec![CaseKind::Noise, CaseKind::Strain],
+        subsets: vec![11, 21],
+        steps: vec![15],
+        windows: vec![7],
+        orders: vec![1],
+        kernels: vec![Kernel::QuinticBSpline],
+        prefilters: vec![0.7],
+        tolerances: vec![1e-2],
+        shape_orders: vec![1],
+        ..SweepGrid::quick()
+    };
+    assert_eq!(expected_rows(&g), 11);
+    // without a strain case the three strain rows go
+    let g = SweepGrid {
+        cases: vec![CaseKind::Noise],
+        ..g
+    };
+    assert_eq!(expected_rows(&g), 8);
     let _ = std::fs::remove_dir_all(&dir);
 }
