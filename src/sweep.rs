@@ -41,10 +41,16 @@
 //!   crosses 0.9 (≤ 10 % loss), linearly interpolated between the tested periods, scanning
 //!   down from the longest; NaN when even the longest loses more than 10 %.
 //!
-//! **Run time** per frame is the median wall-clock time of correlating the 0.5 %-noise frame
+//! **Run time** per frame is the least wall-clock time of correlating the 0.5 %-noise frame
 //! over interleaved rounds (each round runs every setting once, so load from other processes
-//! falls evenly on all settings), plus for strain the median strain time over the strain cases;
-//! points per second is that frame's valid points over the median time.
+//! falls evenly on all settings, and the least time is the one least disturbed by it), plus for
+//! strain the median strain time over the strain cases; points per second is that frame's
+//! valid points over that time.
+//!
+//! **Convergence** is an error too: the solver stops when its update is below the tolerance,
+//! so its result depends on where it started (the propagation path, the seed) by up to about
+//! the tolerance. [`Row::disp_converge_px`] measures it as the distance from the fixed point
+//! (the same setting run to [`CONVERGED_TOLERANCE`]); the sweep's other errors do not see it.
 //!
 //! **Pareto front** in (time, error), both minimised: a point is on the front when no other point
 //! has time ≤ and error ≤ with at least one strictly smaller; ties (identical points) are all on
@@ -97,8 +103,8 @@ pub struct SweepGrid {
     /// Band width of the boundary-layer case (px).
     pub band_width: f64,
     /// Interleaved timing rounds: each round correlates the 0.5 %-noise frame once with every
-    /// setting; the run time is the median over rounds (spreads other load on the machine
-    /// evenly over the settings).
+    /// setting; the run time is the least over rounds (other load on the machine is spread
+    /// evenly over the settings, and the least time is the least disturbed).
     pub timing_rounds: usize,
     /// The analytic cases rendered and measured (module docs); the timing frame is rendered
     /// whatever this holds.
@@ -228,7 +234,7 @@ impl SweepGrid {
             shifts: vec![0.1, 0.25, 0.4],
             periods: vec![40.0, 50.0, 60.0, 80.0, 100.0, 140.0, 200.0],
             band_width: 60.0,
-            timing_rounds: 5,
+            timing_rounds: 7,
             cases: CaseKind::ALL.to_vec(),
         }
     }
@@ -425,7 +431,17 @@ pub struct Row {
     pub layer_peak_err_pct: f64,
     pub min_period_strain_px: f64,
     pub min_period_disp_px: f64,
+    /// 99th percentile over the 0.5 %-noise frame's points of the distance (max of |Δu|, |Δv|)
+    /// from the solver's fixed point: the same setting run to [`CONVERGED_TOLERANCE`].
+    pub disp_converge_px: f64,
 }
+
+/// The tolerance (px) of the reference run that stands in for the solver's fixed point in
+/// [`Row::disp_converge_px`] (with up to [`CONVERGED_MAX_ITERATIONS`] iterations): below it
+/// the `f32` sums stop the updates from shrinking.
+pub const CONVERGED_TOLERANCE: f64 = 1e-5;
+/// Iteration cap of the fixed-point run.
+pub const CONVERGED_MAX_ITERATIONS: u32 = 100;
 
 /// An error measure charted against run time.
 #[derive(Clone, Copy, Debug)]
@@ -444,7 +460,7 @@ pub struct Metric {
 }
 
 /// The charted error measures.
-pub const METRICS: [Metric; 6] = [
+pub const METRICS: [Metric; 7] = [
     Metric {
         key: "disp_bias_px",
         label: "displacement bias (px)",
@@ -465,6 +481,13 @@ pub const METRICS: [Metric; 6] = [
         needs_strain: false,
         case: CaseKind::Noise,
         value: |r| r.disp_noise_2_px,
+    },
+    Metric {
+        key: "disp_converge_px",
+        label: "distance from the converged solution, 99th percentile (px)",
+        needs_strain: false,
+        case: CaseKind::Noise,
+        value: |r| r.disp_converge_px,
     },
     Metric {
         key: "strain_noise_ustrain",
@@ -556,6 +579,25 @@ pub struct SweepReport {
     /// Settings that could not be measured and why.
     pub not_available: Vec<String>,
     pub front: Vec<FrontCheck>,
+    /// The defaults against every measured error at once ([`joint_check`]).
+    pub joint: Option<JointCheck>,
+}
+
+/// Where the defaults sit when all errors are compared at once: a row is *at ≤ the defaults'
+/// error* when every error measured for the defaults is ≤ theirs in that row too.
+#[derive(Clone, Debug, Serialize)]
+pub struct JointCheck {
+    /// The errors compared ([`Metric::key`]; those with a finite value for the defaults).
+    pub metrics: Vec<&'static str>,
+    /// No row at ≤ the defaults' error is faster.
+    pub on_front: bool,
+    /// Default time / least time of a row at ≤ the defaults' error (1 on the front).
+    pub time_gap: f64,
+    pub best_row: Option<usize>,
+    /// The same among the rows at the default step.
+    pub on_front_same_step: bool,
+    pub time_gap_same_step: f64,
+    pub best_row_same_step: Option<usize>,
 }
 
 /// Non-dominated points of `(time, error)`, both minimised (see the module docs).
@@ -1034,8 +1076,27 @@ struct Measured {
     noise05: f64,
     noise2: f64,
     min_period_disp: f64,
+    /// See [`Row::disp_converge_px`].
+    converge: f64,
     /// Valid points on the timing (0.5 % noise) frame.
     timing_valid: f64,
+}
+
+/// 99th percentile of `max(|Δu|, |Δv|)` between `a` and `b` over the points valid in both
+/// (NaN when fewer than [`MIN_POINTS`]).
+fn distance_p99(a: &Field, b: &Field) -> f64 {
+    let mut d: Vec<f64> = a
+        .points
+        .iter()
+        .zip(&b.points)
+        .filter(|(p, q)| p.is_ok() && q.is_ok())
+        .map(|(p, q)| (p.warp.u - q.warp.u).abs().max((p.warp.v - q.warp.v).abs()))
+        .collect();
+    if d.len() < MIN_POINTS {
+        return f64::NAN;
+    }
+    let k = ((d.len() - 1) as f64 * 0.99).round() as usize;
+    *d.select_nth_unstable_by(k, f64::total_cmp).1
 }
 
 fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measured> {
@@ -1046,6 +1107,7 @@ fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measu
     let mut biases = Vec::new();
     let mut ratios = Vec::new();
     let mut timing_valid = f64::NAN;
+    let mut converge = f64::NAN;
     for case in &frames.cases {
         let t = Instant::now();
         let c = correlate(
@@ -1069,6 +1131,19 @@ fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measu
             Kind::Noise05 => {
                 noise05 = pooled;
                 timing_valid = valid as f64;
+                let fixed = CorrelateOptions {
+                    tolerance: CONVERGED_TOLERANCE.min(opts.tolerance),
+                    max_iterations: CONVERGED_MAX_ITERATIONS,
+                    ..opts.clone()
+                };
+                let f = correlate(
+                    &frames.references[case.reference],
+                    &case.deformed,
+                    &fixed,
+                    None,
+                    None,
+                )?;
+                converge = distance_p99(&c.field, &f.field);
             }
             Kind::Noise2 => noise2 = pooled,
             Kind::Sine(p) => {
@@ -1121,6 +1196,7 @@ fn measure_correlation(frames: &Frames, opts: &CorrelateOptions) -> Result<Measu
         noise05,
         noise2,
         min_period_disp: resolved_period(&ratios),
+        converge,
         timing_valid,
     })
 }
@@ -1188,6 +1264,7 @@ fn row(
         layer_peak_err_pct: sm.layer_peak_pct,
         min_period_strain_px: sm.min_period,
         min_period_disp_px: m.min_period_disp,
+        disp_converge_px: m.converge,
     }
 }
 
@@ -1255,7 +1332,7 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
         ));
     }
     for ((idx, valid), t) in owned.iter().zip(times) {
-        let t = median(t);
+        let t = t.iter().copied().fold(f64::INFINITY, f64::min);
         for &r in idx {
             let row = &mut rows[r];
             row.time_correlate_s = t;
@@ -1264,6 +1341,7 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
         }
     }
     let front = front_checks(&rows);
+    let joint = joint_check(&rows, g.runs_strain());
     Ok(SweepReport {
         grid: g.clone(),
         rows,
@@ -1271,6 +1349,48 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
         elapsed_s: t0.elapsed().as_secs_f64(),
         not_available,
         front,
+        joint,
+    })
+}
+
+/// [`JointCheck`] of the default row over all rows (time = correlation + strain when strain
+/// was measured, else correlation only); `None` without a default row or a finite default
+/// error.
+pub fn joint_check(rows: &[Row], with_strain: bool) -> Option<JointCheck> {
+    let d = rows.iter().position(|r| r.is_default)?;
+    let time = |r: &Row| {
+        if with_strain {
+            r.time_per_frame_s
+        } else {
+            r.time_correlate_s
+        }
+    };
+    let metrics: Vec<&Metric> = METRICS
+        .iter()
+        .filter(|m| (m.value)(&rows[d]).is_finite())
+        .collect();
+    if metrics.is_empty() || !time(&rows[d]).is_finite() {
+        return None;
+    }
+    let at_most = |r: &Row| metrics.iter().all(|m| (m.value)(r) <= (m.value)(&rows[d]));
+    let best = |same_step: bool| {
+        rows.iter()
+            .enumerate()
+            .filter(|(_, r)| !same_step || r.step_px == rows[d].step_px)
+            .filter(|(_, r)| time(r).is_finite() && at_most(r))
+            .min_by(|a, b| time(a.1).total_cmp(&time(b.1)).then(a.0.cmp(&b.0)))
+            .map(|(k, r)| (time(&rows[d]) / time(r), k))
+    };
+    let (gap, row) = best(false)?;
+    let (gap2, row2) = best(true)?;
+    Some(JointCheck {
+        metrics: metrics.iter().map(|m| m.key).collect(),
+        on_front: gap <= 1.0,
+        time_gap: gap,
+        best_row: Some(row),
+        on_front_same_step: gap2 <= 1.0,
+        time_gap_same_step: gap2,
+        best_row_same_step: Some(row2),
     })
 }
 
@@ -1315,7 +1435,7 @@ pub fn front_checks(rows: &[Row]) -> Vec<FrontCheck> {
 }
 
 /// The CSV columns, units in the names.
-pub const CSV_COLUMNS: [&str; 25] = [
+pub const CSV_COLUMNS: [&str; 26] = [
     "factor",
     "subset_px",
     "step_px",
@@ -1341,6 +1461,7 @@ pub const CSV_COLUMNS: [&str; 25] = [
     "layer_peak_err_pct",
     "min_period_strain_px",
     "min_period_disp_px",
+    "disp_converge_p99_px",
 ];
 
 /// Kernel name as on the command line.
@@ -1402,6 +1523,7 @@ pub fn sweep_csv(rows: &[Row]) -> String {
             f(r.layer_peak_err_pct),
             f(r.min_period_strain_px),
             f(r.min_period_disp_px),
+            f(r.disp_converge_px),
         ];
         s.push_str(&cells.join(","));
         s.push('\n');
@@ -1427,10 +1549,16 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
         ("ms/frame (correlation only)", |r| r.time_correlate_s)
     };
     type Column = (&'static str, CaseKind, fn(&Row) -> f64, usize);
-    let metric_columns: [Column; 6] = [
+    let metric_columns: [Column; 7] = [
         ("bias px", CaseKind::Bias, |r| r.disp_bias_px, 4),
         ("noise 0.5 % px", CaseKind::Noise, |r| r.disp_noise_05_px, 4),
         ("noise 2 % px", CaseKind::Noise, |r| r.disp_noise_2_px, 4),
+        (
+            "converged p99 px",
+            CaseKind::Noise,
+            |r| r.disp_converge_px,
+            4,
+        ),
         (
             "strain noise 1e-6",
             CaseKind::Strain,
@@ -1525,6 +1653,18 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
             yes(c.on_front_same_step),
             f(c.time_gap_same_step, 2),
             name(c.best_row_same_step)
+        ));
+    }
+    if let Some(j) = &rep.joint {
+        s.push_str(&format!(
+            "| all errors at once ({}) | {} | {} | {} | {} | {} | {} |\n",
+            j.metrics.join(", "),
+            yes(j.on_front),
+            f(j.time_gap, 2),
+            name(j.best_row),
+            yes(j.on_front_same_step),
+            f(j.time_gap_same_step, 2),
+            name(j.best_row_same_step)
         ));
     }
     if !rep.not_available.is_empty() {
@@ -1845,6 +1985,130 @@ pub fn fit_speckle(frame: &Image) -> Result<SpeckleFit> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A row whose time and seven metric values are given (everything else default-like).
+    fn row_of(time: f64, e: [f64; 7], is_default: bool, step: usize) -> Row {
+        Row {
+            factor: "test".into(),
+            subset_px: 15,
+            step_px: step,
+            strain_window: 5,
+            strain_order: 3,
+            interp: Kernel::CubicBSpline,
+            prefilter_sigma_px: 0.7,
+            tolerance_px: 1e-3,
+            shape_order: 1,
+            vsg_px: 43.0,
+            is_default,
+            grid_points: 100,
+            valid_fraction: 1.0,
+            time_correlate_s: time,
+            time_strain_s: 0.0,
+            time_per_frame_s: time,
+            points_per_s: 100.0 / time,
+            disp_bias_px: e[0],
+            disp_noise_05_px: e[1],
+            disp_noise_2_px: e[2],
+            disp_converge_px: e[3],
+            strain_bias_ustrain: 0.0,
+            strain_noise_ustrain: e[4],
+            layer_peak_err_pct: e[5],
+            min_period_strain_px: e[6],
+            min_period_disp_px: f64::NAN,
+        }
+    }
+
+    #[test]
+    fn joint_check_needs_every_error_at_most_the_defaults() {
+        let d = [1.0; 7];
+        let mut worse_conv = d;
+        worse_conv[3] = 5.0;
+        let mut better = d;
+        better[1] = 0.5;
+        let mut unmeasured = d;
+        unmeasured[6] = f64::NAN;
+        // a faster row worse on one error does not count; NaN where the defaults are finite
+        // does not count either
+        let rows = vec![
+            row_of(1.0, d, true, 7),
+            row_of(0.5, worse_conv, false, 7),
+            row_of(0.6, unmeasured, false, 7),
+        ];
+        let j = joint_check(&rows, true).unwrap();
+        assert!(j.on_front && j.time_gap == 1.0 && j.best_row == Some(0));
+        assert_eq!(j.metrics.len(), 7);
+        // a faster row at <= every error: gap 1/0.8; at another step it only counts over all
+        let rows = vec![
+            row_of(1.0, d, true, 7),
+            row_of(0.8, better, false, 7),
+            row_of(0.5, d, false, 15),
+        ];
+        let j = joint_check(&rows, true).unwrap();
+        assert!(!j.on_front && j.time_gap == 2.0 && j.best_row == Some(2));
+        assert!(!j.on_front_same_step && j.time_gap_same_step == 1.25);
+        assert_eq!(j.best_row_same_step, Some(1));
+        // an error the defaults lack is not compared
+        let mut nd = d;
+        nd[0] = f64::NAN;
+        let mut fast = d;
+        fast[0] = 9.0;
+        let rows = vec![row_of(1.0, nd, true, 7), row_of(0.5, fast, false, 7)];
+        let j = joint_check(&rows, true).unwrap();
+        assert_eq!(j.metrics.len(), 6);
+        assert_eq!(j.best_row, Some(1));
+        // no default row: no check
+        assert!(joint_check(&[row_of(1.0, d, false, 7)], true).is_none());
+    }
+
+    #[test]
+    fn distance_to_the_fixed_point_is_the_99th_percentile() {
+        use crate::field::{Grid, Point, Status, Warp};
+        let grid = Grid {
+            x0: 0,
+            y0: 0,
+            nx: 200,
+            ny: 1,
+            step: 1,
+        };
+        let pt = |u: f64, v: f64| Point {
+            warp: Warp::translation(u, v),
+            zncc: 1.0,
+            iterations: 1,
+            status: Status::Ok,
+        };
+        let a = Field {
+            grid,
+            points: (0..200).map(|_| pt(0.0, 0.0)).collect(),
+        };
+        // distances k·1e-4 (k = 0..199) in u or v alternately; point 0 invalid in b
+        let mut b = Field {
+            grid,
+            points: (0..200)
+                .map(|k| {
+                    let e = k as f64 * 1e-4;
+                    if k % 2 == 0 {
+                        pt(-e, 0.5 * e)
+                    } else {
+                        pt(0.25 * e, e)
+                    }
+                })
+                .collect(),
+        };
+        b.points[0] = Point::invalid(Status::Diverged);
+        // 199 valid distances 1..=199 (x 1e-4): index round(198 · 0.99) = 196 → 197e-4
+        assert!((distance_p99(&a, &b) - 197e-4).abs() < 1e-15);
+        let few = Field {
+            grid,
+            points: b
+                .points
+                .iter()
+                .take(5)
+                .copied()
+                .chain((5..200).map(|_| Point::invalid(Status::Diverged)))
+                .collect(),
+        };
+        assert!(distance_p99(&a, &few).is_nan());
+    }
 
     #[test]
     fn ein_matches_known_values() {

@@ -103,6 +103,17 @@ fn quick_sweep_writes_the_csv_and_valid_charts() {
     let w7 = find(&|r| num(r, "strain_window_points") == 7.0 && num(r, "strain_order") == 3.0);
     assert!(num(w7, "strain_noise_1e-6") < num(d, "strain_noise_1e-6"));
     assert!(num(w7, "min_period_strain_px") > num(d, "min_period_strain_px"));
+    // the stopping rule leaves the result a fraction of the tolerance from the fixed point
+    // (measured 6.6e-4 px at 1e-3), and a 10x looser tolerance leaves it much further (4.0e-3)
+    let loose = find(&|r| num(r, "tolerance_px") == 1e-2);
+    let conv = |r: &Vec<&str>| num(r, "disp_converge_p99_px");
+    assert!(conv(d) > 0.0 && conv(d) < 1e-3, "default {}", conv(d));
+    assert!(
+        conv(loose) > 3.0 * conv(d),
+        "{} vs {}",
+        conv(loose),
+        conv(d)
+    );
 
     for m in METRICS {
         let path = dir.join(format!("time_vs_{}.png", m.key));
@@ -115,6 +126,7 @@ fn quick_sweep_writes_the_csv_and_valid_charts() {
     }
     let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
     assert!(summary.contains("| **default** | 15 | 7 | 5 | 3 | cubic |"));
+    assert!(summary.contains("| all errors at once (disp_bias_px, "));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -429,6 +441,7 @@ fn cases_not_run_are_not_measured_and_not_charted() {
         "disp_bias_px",
         "disp_noise_05pct_px",
         "disp_noise_2pct_px",
+        "disp_converge_p99_px",
         "time_correlate_s",
         "points_per_s",
     ] {
@@ -437,7 +450,13 @@ fn cases_not_run_are_not_measured_and_not_charted() {
     }
     for m in METRICS {
         let path = dir.join(m.chart_file());
-        let measured = ["disp_bias_px", "disp_noise_05_px", "disp_noise_2_px"].contains(&m.key);
+        let measured = [
+            "disp_bias_px",
+            "disp_noise_05_px",
+            "disp_noise_2_px",
+            "disp_converge_px",
+        ]
+        .contains(&m.key);
         assert_eq!(path.exists(), measured, "{}", path.display());
         if measured {
             image::open(&path).unwrap();
@@ -464,7 +483,12 @@ fn cases_not_run_are_not_measured_and_not_charted() {
     let (h, rows) = read_csv(&dir);
     assert_eq!(rows.len(), 1);
     let r = &rows[0];
-    for c in ["disp_bias_px", "disp_noise_05pct_px", "disp_noise_2pct_px"] {
+    for c in [
+        "disp_bias_px",
+        "disp_noise_05pct_px",
+        "disp_noise_2pct_px",
+        "disp_converge_p99_px",
+    ] {
         assert!(cell(&h, r, c).is_nan(), "{c}");
     }
     for c in [
