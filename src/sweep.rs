@@ -484,7 +484,7 @@ pub const METRICS: [Metric; 7] = [
     },
     Metric {
         key: "disp_converge_px",
-        label: "distance from the converged solution, 99th percentile (px)",
+        label: "convergence error, 99th percentile (px)",
         needs_strain: false,
         case: CaseKind::Noise,
         value: |r| r.disp_converge_px,
@@ -1314,7 +1314,9 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
         .ok_or_else(|| Error::Measurement("sweep: no timing frame".into()))?;
     let mut times = vec![Vec::new(); settings.len()];
     for round in 0..g.timing_rounds {
-        for (k, cs) in settings.iter().enumerate() {
+        // each round starts one setting later, so no setting always follows the same one
+        for k in (0..settings.len()).map(|i| (i + round) % settings.len()) {
+            let cs = &settings[k];
             let t = Instant::now();
             correlate(
                 &frames.references[timing.reference],
