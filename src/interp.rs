@@ -178,6 +178,51 @@ fn prefilter_line(line: &mut [f64], poles: &[f64]) {
     }
 }
 
+/// [`prefilter_line`] on `L` lines of length `n` at once, interleaved: `buf[k·L + j]` is
+/// sample `k` of line `j`. Each line sees exactly the operations of [`prefilter_line`] in the
+/// same order (so the same values), but the `L` recursions run side by side, which turns a
+/// latency-bound loop into a vectorised one. The lines must be longer than every pole's
+/// horizon (the truncated causal initialisation of [`causal_init`]).
+fn prefilter_lines_interleaved<const L: usize>(buf: &mut [f64], n: usize, poles: &[f64]) {
+    let buf = &mut buf[..n * L];
+    let gain: f64 = poles.iter().map(|&z| (1.0 - z) * (1.0 - 1.0 / z)).product();
+    for v in buf.iter_mut() {
+        *v *= gain;
+    }
+    for &z in poles {
+        let horizon = ((1e-12f64).ln() / z.abs().ln()).ceil() as usize;
+        let mut sum = [0.0f64; L];
+        sum.copy_from_slice(&buf[..L]);
+        let mut zn = z;
+        for k in 1..horizon {
+            for (s, &v) in sum.iter_mut().zip(&buf[k * L..(k + 1) * L]) {
+                *s += zn * v;
+            }
+            zn *= z;
+        }
+        buf[..L].copy_from_slice(&sum);
+        for k in 1..n {
+            let (prev, cur) = buf[(k - 1) * L..(k + 1) * L].split_at_mut(L);
+            for (c, &p) in cur.iter_mut().zip(prev.iter()) {
+                *c += z * p;
+            }
+        }
+        let c = z / (z * z - 1.0);
+        {
+            let (prev, last) = buf[(n - 2) * L..n * L].split_at_mut(L);
+            for (l, &p) in last.iter_mut().zip(prev.iter()) {
+                *l = c * (*l + z * p);
+            }
+        }
+        for k in (0..n - 1).rev() {
+            let (cur, next) = buf[k * L..(k + 2) * L].split_at_mut(L);
+            for (c, &nx) in cur.iter_mut().zip(next.iter()) {
+                *c = z * (nx - *c);
+            }
+        }
+    }
+}
+
 /// [`prefilter_line`] applied to every column of a strip at once: `rows[y]` is row `y` of the
 /// strip (all the same width), and the recursion runs down the rows, a whole row per step.
 /// Long columns use the truncated causal initialisation of [`causal_init`]; columns shorter
@@ -308,21 +353,55 @@ impl BSpline {
         let rows = h + 2 * MARGIN;
         let mut coeffs = vec![0f32; stride * rows];
         let interior = &mut coeffs[MARGIN * stride..(MARGIN + h) * stride];
-        interior
-            .par_chunks_mut(stride)
-            .zip(img.data().par_chunks(w.max(1)))
-            .for_each_init(
-                || vec![0f64; w],
-                |line, (row, src)| {
-                    for (l, &v) in line.iter_mut().zip(src) {
-                        *l = f64::from(v);
-                    }
-                    prefilter_line(line, poles);
-                    for (c, &l) in row[MARGIN..MARGIN + w].iter_mut().zip(line.iter()) {
-                        *c = l as f32;
-                    }
-                },
-            );
+        let horizon = poles
+            .iter()
+            .map(|&z| ((1e-12f64).ln() / z.abs().ln()).ceil() as usize)
+            .max()
+            .unwrap_or(0);
+        if w > horizon.max(2) {
+            // groups of ROWS rows, filtered side by side (interleaved)
+            const ROWS: usize = 8;
+            interior
+                .par_chunks_mut(ROWS * stride)
+                .zip(img.data().par_chunks(ROWS * w))
+                .for_each_init(
+                    || vec![0f64; ROWS * w],
+                    |buf, (rows, src)| {
+                        let m = src.len() / w;
+                        for (k, b) in buf.chunks_exact_mut(ROWS).enumerate() {
+                            for (j, v) in b.iter_mut().enumerate() {
+                                *v = if j < m {
+                                    f64::from(src[j * w + k])
+                                } else {
+                                    0.0
+                                };
+                            }
+                        }
+                        prefilter_lines_interleaved::<ROWS>(buf, w, poles);
+                        for (j, row) in rows.chunks_mut(stride).enumerate() {
+                            for (k, c) in row[MARGIN..MARGIN + w].iter_mut().enumerate() {
+                                *c = buf[k * ROWS + j] as f32;
+                            }
+                        }
+                    },
+                );
+        } else {
+            interior
+                .par_chunks_mut(stride)
+                .zip(img.data().par_chunks(w.max(1)))
+                .for_each_init(
+                    || vec![0f64; w],
+                    |line, (row, src)| {
+                        for (l, &v) in line.iter_mut().zip(src) {
+                            *l = f64::from(v);
+                        }
+                        prefilter_line(line, poles);
+                        for (c, &l) in row[MARGIN..MARGIN + w].iter_mut().zip(line.iter()) {
+                            *c = l as f32;
+                        }
+                    },
+                );
+        }
         if !poles.is_empty() {
             // columns: strip s holds columns [s·STRIP, (s+1)·STRIP) of every interior row
             let mut strips: Vec<Vec<&mut [f32]>> = (0..w.div_ceil(Self::STRIP))
@@ -592,30 +671,37 @@ impl BSpline {
         let stride = self.stride;
         let mut gx = vec![0f32; w * h];
         let mut gy = vec![0f32; w * h];
-        gx.par_chunks_mut(w)
-            .zip(gy.par_chunks_mut(w))
+        // per output row: for each of the N coefficient rows, the row filtered by v and by d
+        // (one pass per tap over the whole row, which vectorises), then combined across rows;
+        // the sums run in the same order as a per-pixel evaluation, so the values are the same
+        gx.par_chunks_mut(w.max(1))
+            .zip(gy.par_chunks_mut(w.max(1)))
             .enumerate()
-            .for_each(|(y, (rx, ry))| {
-                rx.fill(0.0);
-                ry.fill(0.0);
-                for t in 0..N {
-                    let row = &self.coeffs[(y + MARGIN + t - r) * stride..][..stride];
-                    for x in 0..w {
-                        let c: &[f32; N] = match row[x + MARGIN - r..x + MARGIN - r + N].try_into()
-                        {
-                            Ok(c) => c,
-                            Err(_) => continue,
-                        };
-                        let (mut a, mut b) = (0f32, 0f32);
+            .for_each_init(
+                || (vec![0f32; w], vec![0f32; w]),
+                |(a, b), (y, (rx, ry))| {
+                    rx.fill(0.0);
+                    ry.fill(0.0);
+                    for t in 0..N {
+                        let row = &self.coeffs[(y + MARGIN + t - r) * stride..][..stride];
+                        a.fill(0.0);
+                        b.fill(0.0);
                         for i in 0..N {
-                            a += vs[i] * c[i];
-                            b += ds[i] * c[i];
+                            let src = &row[MARGIN - r + i..][..w];
+                            for ((a, b), &c) in a.iter_mut().zip(b.iter_mut()).zip(src) {
+                                *a += vs[i] * c;
+                                *b += ds[i] * c;
+                            }
                         }
-                        rx[x] += vs[t] * b;
-                        ry[x] += ds[t] * a;
+                        for (((gx, gy), &a), &b) in
+                            rx.iter_mut().zip(ry.iter_mut()).zip(&*a).zip(&*b)
+                        {
+                            *gx += vs[t] * b;
+                            *gy += ds[t] * a;
+                        }
                     }
-                }
-            });
+                },
+            );
         (gx, gy)
     }
 }

@@ -162,7 +162,7 @@ struct SweepArgs {
           help = sweep_help("size", "Frame size (px, 100..10000 a side)"))]
     size: Option<(usize, usize)>,
     #[arg(long, value_name = "N",
-          help = sweep_help("rounds", "Interleaved timing rounds (the time is the median, >= 1)"))]
+          help = sweep_help("rounds", "Interleaved timing rounds (the least time is kept, >= 1)"))]
     rounds: Option<usize>,
     #[arg(long, value_name = "NAME,...", value_delimiter = ',',
           help = sweep_help("cases", "Analytic cases: bias (sub-pixel shifts), noise (0.5 % and 2 % noise), strain (uniform), layer (boundary layer), sine (periods)"))]

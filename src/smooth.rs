@@ -54,18 +54,23 @@ pub fn gaussian_in_place(img: &mut Image, sigma: f64) {
         tmp.par_chunks_mut(w.max(1))
             .zip(src.par_chunks(w.max(1)))
             .for_each(|(row, line)| {
-                for (x, out) in row.iter_mut().enumerate() {
-                    let mut acc = 0f32;
-                    if x >= ru && x + ru < w {
-                        for (kv, v) in kf.iter().zip(&line[x - ru..=x + ru]) {
-                            acc += kv * v;
-                        }
-                    } else {
-                        for (t, kv) in kf.iter().enumerate() {
-                            acc += kv * line[reflect(x as isize + t as isize - r, w)];
+                // interior: one pass per tap over the row (vectorises), the taps added in the
+                // same order as at the borders
+                if w > 2 * ru {
+                    let inner = &mut row[ru..w - ru];
+                    inner.fill(0.0);
+                    for (t, kv) in kf.iter().enumerate() {
+                        for (o, v) in inner.iter_mut().zip(&line[t..]) {
+                            *o += kv * v;
                         }
                     }
-                    *out = acc;
+                }
+                for x in (0..ru.min(w)).chain(ru.max(w.saturating_sub(ru))..w) {
+                    let mut acc = 0f32;
+                    for (t, kv) in kf.iter().enumerate() {
+                        acc += kv * line[reflect(x as isize + t as isize - r, w)];
+                    }
+                    row[x] = acc;
                 }
             });
     }
@@ -87,6 +92,47 @@ pub fn gaussian_in_place(img: &mut Image, sigma: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn matches_a_direct_evaluation_of_the_definition() {
+        // borders (mirror), narrow images (all border) and the vectorised interior alike
+        for (w, h, sigma) in [
+            (40, 30, 0.7),
+            (9, 5, 1.0),
+            (3, 4, 1.3),
+            (1, 6, 0.7),
+            (25, 1, 2.0),
+        ] {
+            let data: Vec<f32> = (0..w * h)
+                .map(|k| ((k * 7919) % 101) as f32 / 101.0)
+                .collect();
+            let img = Image::new(w, h, data.clone()).unwrap();
+            let out = gaussian(&img, sigma);
+            let r = (3.0 * sigma).ceil() as isize;
+            let g: Vec<f64> = (-r..=r)
+                .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp())
+                .collect();
+            let sum: f64 = g.iter().sum();
+            for y in 0..h {
+                for x in 0..w {
+                    let mut want = 0.0;
+                    for (j, gy) in g.iter().enumerate() {
+                        for (i, gx) in g.iter().enumerate() {
+                            let xx = reflect(x as isize + i as isize - r, w);
+                            let yy = reflect(y as isize + j as isize - r, h);
+                            want += gx * gy * f64::from(data[yy * w + xx]);
+                        }
+                    }
+                    want /= sum * sum;
+                    let got = f64::from(out.get(x, y).unwrap());
+                    assert!(
+                        (got - want).abs() < 1e-6,
+                        "{w}x{h} σ {sigma} at ({x},{y}): {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn preserves_constants_and_linear_ramps_in_the_interior() {
