@@ -52,7 +52,7 @@ pub struct Subset {
     /// `Σ J` and `Σ J f̃`.
     pub sum_j: [f64; 6],
     pub sum_jf: [f64; 6],
-    /// Lower Cholesky factor of `H`.
+    /// Lower Cholesky factor of `H` (reciprocal diagonal, [`cholesky`]).
     pub chol: [[f64; 6]; 6],
     /// `Σ f_x²` and `Σ f_y²`.
     pub energy: (f64, f64),
@@ -297,7 +297,8 @@ impl Subset {
     }
 }
 
-/// Solves `L Lᵀ x = b` for a lower Cholesky factor `L` (forward, then back substitution).
+/// Solves `L Lᵀ x = b` for a lower Cholesky factor `L` as [`cholesky`] stores it (reciprocal
+/// diagonal): forward, then back substitution.
 #[inline]
 pub(crate) fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
     let mut y = [0.0; N];
@@ -306,7 +307,7 @@ pub(crate) fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], b: &[f64; N]) ->
         for k in 0..i {
             s -= l[i][k] * y[k];
         }
-        y[i] = s / l[i][i];
+        y[i] = s * l[i][i];
     }
     let mut x = [0.0; N];
     for i in (0..N).rev() {
@@ -314,13 +315,14 @@ pub(crate) fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], b: &[f64; N]) ->
         for k in i + 1..N {
             s -= l[k][i] * x[k];
         }
-        x[i] = s / l[i][i];
+        x[i] = s * l[i][i];
     }
     x
 }
 
-/// Cholesky factor of a symmetric matrix given by its lower triangle; `None` when a pivot falls
-/// below 1e-10 of the largest diagonal entry (numerically singular).
+/// Cholesky factor `L` of a symmetric matrix given by its lower triangle, stored with `1/L_ii`
+/// on the diagonal (for [`cholesky_solve`]); `None` when a pivot falls below 1e-10 of the
+/// largest diagonal entry (numerically singular).
 pub(crate) fn cholesky<const N: usize>(a: &[[f64; N]; N]) -> Option<[[f64; N]; N]> {
     let dmax = (0..N).map(|i| a[i][i]).fold(0.0, f64::max);
     if !(dmax > 0.0) || !dmax.is_finite() {
@@ -342,6 +344,10 @@ pub(crate) fn cholesky<const N: usize>(a: &[[f64; N]; N]) -> Option<[[f64; N]; N
                 l[i][j] = s / l[j][j];
             }
         }
+    }
+    // the solves multiply by the reciprocal diagonal: no division per iteration
+    for (i, row) in l.iter_mut().enumerate() {
+        row[i] = 1.0 / row[i];
     }
     Some(l)
 }
