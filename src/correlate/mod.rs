@@ -169,7 +169,14 @@ impl CorrelateOptions {
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Timings {
     pub prefilter_s: f64,
+    /// Everything after the pre-filter: the next four parts and the bookkeeping between them.
     pub solve_s: f64,
+    /// Wall seconds of the solve's parts: pre-checks, seeded propagation over the tiles (and
+    /// the global fill), consistency passes, final saturation and quadrant checks.
+    pub precheck_s: f64,
+    pub propagate_s: f64,
+    pub consistency_s: f64,
+    pub final_checks_s: f64,
     pub total_s: f64,
     /// CPU seconds (summed over threads) in FFT seeding and in IC-GN.
     pub guess_cpu_s: f64,
@@ -384,12 +391,13 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<boo
         }
     }
     let side = 2 * h + 1;
+    // f_x² + f_y² of one row (written before it is read: no clearing per row)
+    let mut e = [0.0f64; 61];
     for y in cy - h..=cy + h {
         let o = y * w + cx - h;
         let (fx, fy) = (&ctx.refs.fx[o..o + side], &ctx.refs.fy[o..o + side]);
         // per-row sums over column ranges (i = x − cx + h): a vectorisable pass, then ranges
         let (mut rx, mut ry, mut rxy) = (0.0f64, 0.0f64, 0.0f64);
-        let mut e = [0.0f64; 61];
         for (i, (&a, &b)) in fx.iter().zip(fy).enumerate() {
             let (a, b) = (f64::from(a), f64::from(b));
             rx += a * a;
@@ -749,6 +757,7 @@ pub fn correlate(
     };
     let n = grid.len();
     // pre-checks
+    let tp = Instant::now();
     let checks: Vec<std::result::Result<bool, Status>> = (0..n)
         .into_par_iter()
         .map(|k| precheck(&ctx, mask, k))
@@ -760,6 +769,8 @@ pub fn correlate(
             Ok(_) => Slot::Pending,
         })
         .collect();
+    let precheck_s = tp.elapsed().as_secs_f64();
+    let tp = Instant::now();
     // tiles in parallel, each on its own copy of its slots
     let t = opts.tile;
     let rects: Vec<[usize; 4]> = (0..grid.ny.div_ceil(t))
@@ -790,6 +801,7 @@ pub fn correlate(
         .collect();
     let mut timings = Timings {
         prefilter_s,
+        precheck_s,
         ..Default::default()
     };
     let mut stats = SolverStats::default();
@@ -821,6 +833,8 @@ pub fn correlate(
         })
         .collect();
     stats.add(&worker);
+    timings.propagate_s = tp.elapsed().as_secs_f64();
+    let tp = Instant::now();
     // consistency passes
     for _ in 0..2 {
         let (next, changed, pass) = consistency_pass(&ctx, &points);
@@ -831,6 +845,8 @@ pub fn correlate(
             break;
         }
     }
+    timings.consistency_s = tp.elapsed().as_secs_f64();
+    let tp = Instant::now();
     // deformed-subset saturation, and local agreement of unevenly textured subsets
     points.par_iter_mut().enumerate().for_each(|(k, p)| {
         if p.is_ok() && deformed_saturated(&ctx, k, &p.warp) {
@@ -839,6 +855,7 @@ pub fn correlate(
             *p = Point::invalid(Status::LowCorrelation);
         }
     });
+    timings.final_checks_s = tp.elapsed().as_secs_f64();
     timings.solve_s = t1.elapsed().as_secs_f64();
     timings.total_s = t0.elapsed().as_secs_f64();
     timings.guess_cpu_s = stats.guess_cpu_s;
