@@ -211,6 +211,20 @@ fn check_each<T: Copy>(option: &str, levels: &[T], f: impl Fn(T) -> Result<()>) 
     })
 }
 
+/// Each level set into the default correlation options by `set` and checked by their
+/// [`CorrelateOptions::validate`], the error prefixed with the option.
+fn check_option<T: Copy>(
+    option: &str,
+    levels: &[T],
+    set: impl Fn(&mut CorrelateOptions, T),
+) -> Result<()> {
+    check_each(option, levels, |v| {
+        let mut o = CorrelateOptions::default();
+        set(&mut o, v);
+        o.validate()
+    })
+}
+
 impl SweepGrid {
     /// The default grid: 800 x 600 px frames, all levels of the issue.
     pub fn full() -> Self {
@@ -281,23 +295,10 @@ impl SweepGrid {
         }
         let names: Vec<&str> = self.cases.iter().map(|c| c.name()).collect();
         check_levels("cases", &names)?;
-        let base = CorrelateOptions::default();
         check_levels("subsets", &self.subsets)?;
-        check_each("subsets", &self.subsets, |subset| {
-            CorrelateOptions {
-                subset,
-                ..base.clone()
-            }
-            .validate()
-        })?;
+        check_option("subsets", &self.subsets, |o, v| o.subset = v)?;
         check_levels("steps", &self.steps)?;
-        check_each("steps", &self.steps, |step| {
-            CorrelateOptions {
-                step,
-                ..base.clone()
-            }
-            .validate()
-        })?;
+        check_option("steps", &self.steps, |o, v| o.step = v)?;
         let kernels: Vec<&str> = self.kernels.iter().map(|&k| kernel_name(k)).collect();
         check_levels("kernels", &kernels)?;
         check_real_levels("prefilters", &self.prefilters)?;
@@ -306,29 +307,11 @@ impl SweepGrid {
                 "sweep --prefilters: σ {p} px is outside 0..5 px"
             )));
         }
-        check_each("prefilters", &self.prefilters, |prefilter_sigma| {
-            CorrelateOptions {
-                prefilter_sigma,
-                ..base.clone()
-            }
-            .validate()
-        })?;
+        check_option("prefilters", &self.prefilters, |o, v| o.prefilter_sigma = v)?;
         check_real_levels("tolerances", &self.tolerances)?;
-        check_each("tolerances", &self.tolerances, |tolerance| {
-            CorrelateOptions {
-                tolerance,
-                ..base.clone()
-            }
-            .validate()
-        })?;
+        check_option("tolerances", &self.tolerances, |o, v| o.tolerance = v)?;
         check_levels("shape-orders", &self.shape_orders)?;
-        check_each("shape-orders", &self.shape_orders, |shape_order| {
-            CorrelateOptions {
-                shape_order,
-                ..base.clone()
-            }
-            .validate()
-        })?;
+        check_option("shape-orders", &self.shape_orders, |o, v| o.shape_order = v)?;
         // each level on its own: a window with the plainest fit, an order with the widest window
         check_levels("windows", &self.windows)?;
         check_each("windows", &self.windows, |window| {

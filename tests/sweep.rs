@@ -549,22 +549,14 @@ fn overridden_levels_give_exactly_the_expected_rows() {
         String::from_utf8_lossy(&out.stderr)
     );
     let (h, rows) = read_csv(&dir);
+    // the setting columns: the first nine
+    assert_eq!(CSV_COLUMNS[8], "shape_order");
     let key = |r: &Vec<String>| -> String {
-        [
-            "factor",
-            "subset_px",
-            "step_px",
-            "strain_window_points",
-            "strain_order",
-            "interp",
-            "prefilter_sigma_px",
-            "tolerance_px",
-            "shape_order",
-        ]
-        .iter()
-        .map(|c| r[h.iter().position(|x| x == c).unwrap()].clone())
-        .collect::<Vec<_>>()
-        .join(" ")
+        CSV_COLUMNS[..9]
+            .iter()
+            .map(|c| r[h.iter().position(|x| x == c).unwrap()].clone())
+            .collect::<Vec<_>>()
+            .join(" ")
     };
     let mut got: Vec<String> = rows.iter().map(key).collect();
     got.sort();
