@@ -835,15 +835,20 @@ pub fn correlate(
     stats.add(&worker);
     timings.propagate_s = tp.elapsed().as_secs_f64();
     let tp = Instant::now();
-    // consistency passes
+    // consistency passes; a point's check depends only on itself and its 8-neighbours, so
+    // the second pass re-checks only the points changed by the first and their neighbours
+    // (the others would come out unchanged again)
+    let mut dirty: Option<Vec<bool>> = None;
     for _ in 0..2 {
-        let (next, changed, pass) = consistency_pass(&ctx, &points);
+        let (next, changed, pass) = consistency_pass(&ctx, &points, dirty.as_deref());
         stats.merge(&pass);
-        stats.re_solved += changed;
+        let count = changed.iter().filter(|&&c| c).count();
+        stats.re_solved += count;
         points = next;
-        if changed == 0 {
+        if count == 0 {
             break;
         }
+        dirty = Some(dilate8(&grid, &changed));
     }
     timings.consistency_s = tp.elapsed().as_secs_f64();
     let tp = Instant::now();
@@ -887,8 +892,26 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// One Jacobi-style pass: checks every point against its 8-neighbours' predictions.
-fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverStats) {
+/// Grid points that are set in `marks` or have a set 8-neighbour.
+fn dilate8(grid: &Grid, marks: &[bool]) -> Vec<bool> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    (0..marks.len())
+        .map(|k| {
+            let (i, j) = (k % nx, k / nx);
+            (j.saturating_sub(1)..(j + 2).min(ny))
+                .any(|b| (i.saturating_sub(1)..(i + 2).min(nx)).any(|a| marks[b * nx + a]))
+        })
+        .collect()
+}
+
+/// One Jacobi-style pass: checks every point (only those set in `only`, when given) against
+/// its 8-neighbours' predictions; returns the new points, which of them changed, and the
+/// solver work.
+fn consistency_pass(
+    ctx: &Ctx,
+    points: &[Point],
+    only: Option<&[bool]>,
+) -> (Vec<Point>, Vec<bool>, SolverStats) {
     let grid = ctx.grid;
     let step = grid.step as f64;
     let tol = ctx.opts.max_mismatch;
@@ -898,6 +921,9 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverSt
             || Worker::new(ctx),
             |worker, k| {
                 let p = points[k];
+                if only.is_some_and(|o| !o[k]) {
+                    return (p, false, [0, 0], 0.0);
+                }
                 let retry = matches!(
                     p.status,
                     Status::Ok | Status::Diverged | Status::LowCorrelation | Status::Unreached
@@ -1015,7 +1041,7 @@ fn consistency_pass(ctx: &Ctx, points: &[Point]) -> (Vec<Point>, usize, SolverSt
             },
         )
         .collect();
-    let changed = results.iter().filter(|r| r.1).count();
+    let changed = results.iter().map(|r| r.1).collect();
     let stats = SolverStats {
         solves: results.iter().map(|r| r.2[0]).sum(),
         iterations: results.iter().map(|r| r.2[1]).sum(),
