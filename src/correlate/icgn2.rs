@@ -13,8 +13,12 @@
 //! `√(Δu² + Δv² + h²|Δ∇u|² + h⁴(¼Δu_xx² + Δu_xy² + ¼Δu_yy²) + (the same for v))`. Every warped
 //! pixel is checked against the interpolation range (a quadratic map need not keep its extremes
 //! at the corners). The field keeps the first-order part at the centre (`u`, `v` and their
-//! gradients), which is exact there. Scalar `f64` code: a full frame correlates in about 4x the
-//! time of the first-order vector path (1.1 s against 0.25 s, 2 threads).
+//! gradients), which is exact there.
+//!
+//! One pass over the subset per iteration returns the [`Sums2`] (`Σ g'`, `Σ g'²`, `Σ f̃ g'`,
+//! `Σ J g'` with `g' = g − f_m`). On the cubic spline it is the AVX-512 pass of
+//! [`super::icgn2_simd`] (`f32` lanes) when [`super::icgn_simd::available`] (`DICURVE_SCALAR`
+//! forces the scalar one); otherwise, and for the other kernels, a scalar `f64` pass.
 
 use super::icgn::Stopping;
 use super::subset::{cholesky, cholesky_solve, Reference};
@@ -27,16 +31,34 @@ const P: usize = 12;
 #[derive(Clone, Debug)]
 pub struct Subset2 {
     pub half: usize,
-    cx: usize,
-    cy: usize,
-    /// `f̃ = f − f_m`, `f_x`, `f_y` row-major over the subset.
+    pub(super) cx: usize,
+    pub(super) cy: usize,
+    /// `f̃ = f − f_m`, `f_x`, `f_y` row-major over the subset, and the mean `f_m`.
     f: Vec<f64>,
     fx: Vec<f64>,
     fy: Vec<f64>,
+    pub(super) fm: f64,
     df: f64,
     sum_j: [f64; P],
     sum_jf: [f64; P],
     chol: [[f64; P]; P],
+    /// Lane-packed `f32` copies of `f̃`, `f_x`, `f_y` for the vector pass
+    /// ([`super::icgn2_simd`]), each subset row padded with zeros to `lanes` (a multiple of 16).
+    pub(super) lanes: usize,
+    pub(super) vf: Vec<f32>,
+    pub(super) vfx: Vec<f32>,
+    pub(super) vfy: Vec<f32>,
+}
+
+/// The sums of one pass over the subset for a warp, with `g' = g − f_m` (as in
+/// [`super::icgn::Sums`]): `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for the 12 rows
+/// `J = (f_x q, f_y q)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sums2 {
+    pub sg: f64,
+    pub sgg: f64,
+    pub sfg: f64,
+    pub sjg: [f64; P],
 }
 
 #[inline(always)]
@@ -46,7 +68,9 @@ fn q_terms(dx: f64, dy: f64) -> [f64; 6] {
 
 impl Subset2 {
     pub fn new(half: usize) -> Self {
-        let n = (2 * half + 1) * (2 * half + 1);
+        let side = 2 * half + 1;
+        let n = side * side;
+        let lanes = side.div_ceil(16) * 16;
         Subset2 {
             half,
             cx: 0,
@@ -54,10 +78,15 @@ impl Subset2 {
             f: vec![0.0; n],
             fx: vec![0.0; n],
             fy: vec![0.0; n],
+            fm: 0.0,
             df: 0.0,
             sum_j: [0.0; P],
             sum_jf: [0.0; P],
             chol: [[0.0; P]; P],
+            lanes,
+            vf: vec![0.0; side * lanes],
+            vfx: vec![0.0; side * lanes],
+            vfy: vec![0.0; side * lanes],
         }
     }
 
@@ -100,6 +129,8 @@ impl Subset2 {
                 let k = j * side + i;
                 self.f[k] -= fm;
                 let (f, a, b) = (self.f[k], self.fx[k], self.fy[k]);
+                let o = j * self.lanes + i;
+                (self.vf[o], self.vfx[o], self.vfy[o]) = (f as f32, a as f32, b as f32);
                 sff += f * f;
                 ex += a * a;
                 ey += b * b;
@@ -121,6 +152,7 @@ impl Subset2 {
         if ex.min(ey) / n < min_texture {
             return Err(Status::NoTexture);
         }
+        self.fm = fm;
         self.df = sff.max(0.0).sqrt();
         if !(self.df > 1e-9) {
             return Err(Status::NoTexture);
@@ -177,32 +209,108 @@ fn first_order(p: &[f64; P]) -> Warp {
 }
 
 /// Runs second-order IC-GN for the loaded subset from the first-order warp `p0` (second
-/// derivatives start at zero).
+/// derivatives start at zero). On the cubic spline the pass is the AVX-512 one
+/// ([`super::icgn2_simd`]) when [`super::icgn_simd::available`], else scalar.
 pub fn solve(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     match g.kernel() {
-        // SAFETY: `run` checks every warped pixel against the valid range before evaluating.
-        Kernel::CubicBSpline => run(s, g, p0, stop, |x, y| unsafe { g.cubic_unchecked(x, y) }),
-        Kernel::QuinticBSpline => run(s, g, p0, stop, |x, y| {
-            g.eval_taps::<6>(x, y, 2, quintic_weights)
+        Kernel::CubicBSpline => {
+            #[cfg(target_arch = "x86_64")]
+            if super::icgn_simd::available() {
+                // SAFETY: AVX-512F is available and the spline is cubic; the pass checks every
+                // warped pixel against the valid range before reading its taps.
+                return iterate(s, p0, stop, |p| unsafe {
+                    super::icgn2_simd::pass(s, g, p, None)
+                });
+            }
+            solve_cubic(s, g, p0, stop)
+        }
+        Kernel::QuinticBSpline => iterate(s, p0, stop, |p| {
+            scalar_pass(s, g, p, |x, y| g.eval_taps::<6>(x, y, 2, quintic_weights))
         }),
-        // SAFETY: as above.
-        Kernel::Bilinear => run(s, g, p0, stop, |x, y| unsafe { g.linear_unchecked(x, y) }),
+        // SAFETY: `scalar_pass` checks every warped pixel against the valid range before
+        // evaluating, on a bilinear spline.
+        Kernel::Bilinear => iterate(s, p0, stop, |p| {
+            scalar_pass(s, g, p, |x, y| unsafe { g.linear_unchecked(x, y) })
+        }),
     }
 }
 
+/// The scalar cubic path (the fallback, and the reference of the vector one in tests).
+pub(super) fn solve_cubic(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+    // SAFETY: `scalar_pass` checks every warped pixel against the valid range before
+    // evaluating, on a cubic spline.
+    iterate(s, p0, stop, |p| {
+        scalar_pass(s, g, p, |x, y| unsafe { g.cubic_unchecked(x, y) })
+    })
+}
+
+/// Pixel centres `[0.99, w − 1.99] x [0.99, h − 1.99]`: the valid interpolation range less the
+/// outermost pixel (its interpolant depends on the mirror boundary), with 0.01 px of slack.
+pub(super) fn warp_range(g: &BSpline) -> (f64, f64, f64) {
+    (0.99, g.width() as f64 - 1.99, g.height() as f64 - 1.99)
+}
+
+/// One pass over the subset in `f64` with a scalar interpolant: the [`Sums2`] for the warp `p`,
+/// accumulated from raw sums; `None` when a warped pixel leaves [`warp_range`].
 #[inline(always)]
-fn run(
+pub(super) fn scalar_pass(
     s: &Subset2,
     g: &BSpline,
+    p: &[f64; P],
+    interp: impl Fn(f64, f64) -> f64,
+) -> Option<Sums2> {
+    let h = s.half as f64;
+    let side = 2 * s.half + 1;
+    let n = (side * side) as f64;
+    let (lo, wmax, hmax) = warp_range(g);
+    let (cx, cy) = (s.cx as f64, s.cy as f64);
+    let (mut sg, mut sgg, mut sfg) = (0.0, 0.0, 0.0);
+    let mut sjg = [0.0f64; P];
+    for j in 0..side {
+        let dy = j as f64 - h;
+        for i in 0..side {
+            let dx = i as f64 - h;
+            let q = q_terms(dx, dy);
+            let du: f64 = (0..6).map(|t| p[t] * q[t]).sum();
+            let dv: f64 = (0..6).map(|t| p[6 + t] * q[t]).sum();
+            let (x, y) = (cx + dx + du, cy + dy + dv);
+            if !(x >= lo && y >= lo && x <= wmax && y <= hmax) {
+                return None;
+            }
+            let gv = interp(x, y);
+            let k = j * side + i;
+            sg += gv;
+            sgg += gv * gv;
+            sfg += s.f[k] * gv;
+            let (a, b) = (s.fx[k] * gv, s.fy[k] * gv);
+            for t in 0..6 {
+                sjg[t] += a * q[t];
+                sjg[6 + t] += b * q[t];
+            }
+        }
+    }
+    // g' = g − f_m; Σ f̃ g' = Σ f̃ g since Σ f̃ = 0
+    let fm = s.fm;
+    Some(Sums2 {
+        sg: sg - n * fm,
+        sgg: sgg - 2.0 * fm * sg + n * fm * fm,
+        sfg,
+        sjg: std::array::from_fn(|k| sjg[k] - fm * s.sum_j[k]),
+    })
+}
+
+/// The Gauss–Newton iterations around a pass that returns the [`Sums2`] for a warp, or `None`
+/// when the warped subset leaves the interpolation range.
+#[inline(always)]
+fn iterate(
+    s: &Subset2,
     p0: Warp,
     stop: &Stopping,
-    interp: impl Fn(f64, f64) -> f64,
+    pass: impl Fn(&[f64; P]) -> Option<Sums2>,
 ) -> Point {
     let h = s.half as f64;
     let side = 2 * s.half + 1;
     let n = (side * side) as f64;
-    let (wmax, hmax) = (g.width() as f64 - 1.99, g.height() as f64 - 1.99);
-    let (cx, cy) = (s.cx as f64, s.cy as f64);
     let mut p = [0.0f64; P];
     (p[0], p[1], p[2], p[6], p[7], p[8]) = (p0.u, p0.ux, p0.uy, p0.v, p0.vx, p0.vy);
     let fail = |status, it| Point {
@@ -214,41 +322,22 @@ fn run(
         if p.iter().any(|v| !v.is_finite()) {
             return fail(Status::Diverged, it);
         }
-        let (mut sg, mut sgg, mut sfg) = (0.0, 0.0, 0.0);
-        let mut sjg = [0.0f64; P];
-        for j in 0..side {
-            let dy = j as f64 - h;
-            for i in 0..side {
-                let dx = i as f64 - h;
-                let q = q_terms(dx, dy);
-                let du: f64 = (0..6).map(|t| p[t] * q[t]).sum();
-                let dv: f64 = (0..6).map(|t| p[6 + t] * q[t]).sum();
-                let (x, y) = (cx + dx + du, cy + dy + dv);
-                if !(x >= 0.99 && y >= 0.99 && x <= wmax && y <= hmax) {
-                    return fail(Status::LeavesImage, it);
-                }
-                let gv = interp(x, y);
-                let k = j * side + i;
-                sg += gv;
-                sgg += gv * gv;
-                sfg += s.f[k] * gv;
-                let (a, b) = (s.fx[k] * gv, s.fy[k] * gv);
-                for t in 0..6 {
-                    sjg[t] += a * q[t];
-                    sjg[6 + t] += b * q[t];
-                }
-            }
-        }
-        let gm = sg / n;
-        let dg2 = sgg - n * gm * gm;
+        let Some(sums) = pass(&p) else {
+            return fail(Status::LeavesImage, it);
+        };
+        // with g' = g − f_m: g_m − f_m = Σg'/N, Δg² = Σg'² − N (g_m − f_m)²,
+        // Σ J (g − g_m) = Σ J g' − (g_m − f_m) Σ J
+        let gm = sums.sg / n;
+        let dg2 = sums.sgg - n * gm * gm;
         if !(dg2 > 1e-18) {
             return fail(Status::Diverged, it);
         }
         let dg = dg2.sqrt();
-        zncc = (sfg / (s.df * dg)).min(1.0);
+        // (rounding in the f32 sums can push a perfect match a few 1e-8 above 1)
+        zncc = (sums.sfg / (s.df * dg)).min(1.0);
         let ratio = s.df / dg;
         let rhs: [f64; P] =
-            std::array::from_fn(|k| -(s.sum_jf[k] - ratio * (sjg[k] - gm * s.sum_j[k])));
+            std::array::from_fn(|k| -(s.sum_jf[k] - ratio * (sums.sjg[k] - gm * s.sum_j[k])));
         let dp = cholesky_solve(&s.chol, &rhs);
         p = compose(&p, &dp);
         let h2 = h * h;
@@ -289,6 +378,227 @@ fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(target_arch = "x86_64")]
+    mod vector {
+        use super::super::*;
+        use crate::correlate::icgn_simd::{available, Reads};
+        use crate::correlate::{icgn2_simd, subset::Reference};
+        use crate::rng::Rng;
+        use crate::synth::{Axis, Component, Deformation, SpeckleCase};
+
+        /// A curved field (v = 0.5 px · sin(2πx/60 + 0.3)), rendered analytically.
+        fn frames(w: usize, h: usize) -> (SpeckleCase, Vec<f32>, Vec<f32>, BSpline, Vec<f32>) {
+            let case = SpeckleCase::new(
+                w,
+                h,
+                Deformation::Sinusoid {
+                    component: Component::V,
+                    along: Axis::X,
+                    amplitude: 0.5,
+                    period: 60.0,
+                    phase: 0.3,
+                },
+            );
+            let (r, d) = case.render().unwrap();
+            let rs = BSpline::new(&r, Kernel::CubicBSpline);
+            let (fx, fy) = rs.gradients_at_pixels();
+            let ds = BSpline::new(&d, Kernel::CubicBSpline);
+            let f = r.data().to_vec();
+            (case, fx, fy, ds, f)
+        }
+
+        /// `Σ J_k²` of the loaded subset (the Cauchy–Schwarz scale of `Σ J_k g'`).
+        fn sum_j2(s: &Subset2) -> [f64; P] {
+            let (h, side) = (s.half as f64, 2 * s.half + 1);
+            let mut out = [0.0; P];
+            for j in 0..side {
+                for i in 0..side {
+                    let q = q_terms(i as f64 - h, j as f64 - h);
+                    let k = j * side + i;
+                    for t in 0..6 {
+                        out[t] += (s.fx[k] * q[t]).powi(2);
+                        out[6 + t] += (s.fy[k] * q[t]).powi(2);
+                    }
+                }
+            }
+            out
+        }
+
+        /// The vector pass against the scalar `f64` pass on random 12-parameter warps (shifts up
+        /// to ±4 px, gradients up to ±0.03 or a rotation up to 20°, curvatures with
+        /// `|u_xx| h² ≤ 1.5` px), subsets 7..61 px. Each sum's difference is taken relative
+        /// to its Cauchy–Schwarz bound (`√(N Σg'²)` for `Σg'`, `Σg'²`, `Δf √Σg'²` for `Σ f̃ g'`,
+        /// `√(Σ J_k² Σ g'²)` for `Σ J_k g'`). Bound 5e-6: a lane adds up to 61 row terms and
+        /// then 16 lanes and 4 chunks are added, ~80 sequential `f32` roundings of 6e-8 (half an
+        /// ulp) each on partial sums bounded by that scale, 4.8e-6 in the worst case; the `f32`
+        /// positions (a few 1e-6 px times the gradient) and the interpolant's own `f32` rounding
+        /// (both paths combine `f32` taps, in different orders) add errors of order 1e-7 of
+        /// the same scale. Measured worst, printed: about 4e-7 (the roundings are not aligned).
+        #[test]
+        fn vector_pass_matches_the_scalar_pass() {
+            if !available() {
+                eprintln!("AVX-512F not available (or DICURVE_SCALAR set): vector pass not tested");
+                return;
+            }
+            let (_, fx, fy, ds, f) = frames(200, 180);
+            let refs = Reference {
+                width: 200,
+                height: 180,
+                f: &f,
+                fx: &fx,
+                fy: &fy,
+            };
+            let mut rng = Rng::new(7);
+            let mut uni = |a: f64| a * (2.0 * rng.uniform() - 1.0);
+            let mut reads = [0usize; 3];
+            let (mut worst, mut compared) = (0.0f64, 0);
+            for half in [3, 7, 10, 16, 30] {
+                let mut s = Subset2::new(half);
+                let hh = (half * half) as f64;
+                for (cx, cy) in [(45, 45), (100, 90), (150, 130)] {
+                    s.load(&refs, cx, cy, 1e-5).unwrap();
+                    let j2 = sum_j2(&s);
+                    for trial in 0..24 {
+                        let mut p = [0.0; P];
+                        p[0] = uni(4.0);
+                        p[6] = uni(4.0);
+                        if trial % 6 == 5 {
+                            // rotation: wide lane spreads, gathered reads
+                            let (sn, cs) = uni(20.0).to_radians().sin_cos();
+                            (p[1], p[2], p[7], p[8]) = (cs - 1.0, -sn, sn, cs - 1.0);
+                        } else {
+                            for k in [1, 2, 7, 8] {
+                                p[k] = uni(0.03);
+                            }
+                        }
+                        if trial % 3 != 0 {
+                            for k in [3, 4, 5, 9, 10, 11] {
+                                p[k] = uni(1.5) / hh;
+                            }
+                        }
+                        // SAFETY: AVX-512F checked, cubic spline.
+                        let a = unsafe { icgn2_simd::pass(&s, &ds, &p, Some(&mut reads)) };
+                        // SAFETY: scalar_pass checks the range, cubic spline.
+                        let b =
+                            scalar_pass(&s, &ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
+                        let (Some(a), Some(b)) = (a, b) else {
+                            assert_eq!(a.is_some(), b.is_some(), "{p:?}");
+                            continue;
+                        };
+                        let n = ((2 * half + 1) * (2 * half + 1)) as f64;
+                        let g2 = b.sgg.max(1e-12);
+                        let mut rel = ((a.sg - b.sg).abs() / (n * g2).sqrt())
+                            .max((a.sgg - b.sgg).abs() / g2)
+                            .max((a.sfg - b.sfg).abs() / (s.df * g2.sqrt()));
+                        for (k, j2k) in j2.iter().enumerate() {
+                            rel = rel.max((a.sjg[k] - b.sjg[k]).abs() / (j2k * g2).sqrt());
+                        }
+                        worst = worst.max(rel);
+                        compared += 1;
+                    }
+                }
+            }
+            eprintln!(
+                "{compared} passes; read strategies {reads:?} (contiguous, blended, gathered); \
+                 worst relative sum difference {worst:.2e}"
+            );
+            assert!(compared > 300, "{compared}");
+            assert!(reads[Reads::Blended as usize] > 0 && reads[Reads::Gathered as usize] > 0);
+            assert!(reads[Reads::Contiguous as usize] > 0, "{reads:?}");
+            assert!(worst < 5e-6, "{worst:e}");
+        }
+
+        /// A quadratic warp that bends the middle of the subset's bottom edge out of the frame
+        /// while the corners stay inside: both passes refuse it; moved 2 px up, both accept.
+        #[test]
+        fn every_pixel_is_checked_against_the_range() {
+            if !available() {
+                return;
+            }
+            let (_, fx, fy, ds, f) = frames(120, 100);
+            let refs = Reference {
+                width: 120,
+                height: 100,
+                f: &f,
+                fx: &fx,
+                fy: &fy,
+            };
+            let mut s = Subset2::new(10);
+            // bottom row at y = 98 + v(dx), v(dx) = v0 + 2 − 0.02 dx²: the corners at 98 + v0,
+            // the middle at 100 + v0, against the limit 98.01
+            s.load(&refs, 60, 88, 1e-5).unwrap();
+            for (v0, ok) in [(-1.0, false), (-3.0, true)] {
+                let mut p = [0.0; P];
+                p[6] = v0 + 2.0;
+                p[9] = -0.04;
+                // SAFETY: AVX-512F checked, cubic spline.
+                let a = unsafe { icgn2_simd::pass(&s, &ds, &p, None) };
+                let b = scalar_pass(&s, &ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
+                assert_eq!(a.is_some(), ok, "vector, v0 {v0}");
+                assert_eq!(b.is_some(), ok, "scalar, v0 {v0}");
+            }
+        }
+
+        /// Full solves through `solve` (vector) against the scalar path on the curved field, all
+        /// points of a grid, subsets 15..31 px: displacements agree to 1e-5 px (measured 2e-6;
+        /// at the 1e-5 px tolerance both stop within the same iteration or next to it), and both
+        /// find the true field.
+        #[test]
+        fn vector_and_scalar_solves_agree() {
+            if !available() {
+                eprintln!(
+                    "AVX-512F not available (or DICURVE_SCALAR set): vector solve not tested"
+                );
+                return;
+            }
+            let (case, fx, fy, ds, f) = frames(200, 160);
+            let refs = Reference {
+                width: 200,
+                height: 160,
+                f: &f,
+                fx: &fx,
+                fy: &fy,
+            };
+            let stop = Stopping {
+                tolerance: 1e-5,
+                max_iterations: 60,
+                min_zncc: 0.9,
+            };
+            let (mut worst, mut worst_truth, mut n) = (0.0f64, 0.0f64, 0);
+            for half in [7, 10, 15] {
+                let mut s = Subset2::new(half);
+                for cy in (30..130).step_by(17) {
+                    for cx in (30..170).step_by(13) {
+                        s.load(&refs, cx, cy, 1e-4).unwrap();
+                        let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
+                        let p0 = Warp {
+                            u: u.round(),
+                            v: v.round(),
+                            ..Warp::ZERO
+                        };
+                        let a = solve(&s, &ds, p0, &stop);
+                        let b = solve_cubic(&s, &ds, p0, &stop);
+                        assert!(a.is_ok() && b.is_ok(), "{a:?} {b:?}");
+                        let d = (a.warp.u - b.warp.u).abs().max((a.warp.v - b.warp.v).abs());
+                        worst = worst.max(d);
+                        let e = (b.warp.u - u).abs().max((b.warp.v - v).abs());
+                        worst_truth = worst_truth.max(e);
+                        assert!((a.zncc - b.zncc).abs() < 1e-6, "{a:?} {b:?}");
+                        n += 1;
+                    }
+                }
+            }
+            eprintln!(
+                "{n} solves: worst vector-scalar difference {worst:.2e} px, \
+                 scalar against the truth {worst_truth:.2e} px"
+            );
+            assert!(worst < 1e-5, "{worst:e}");
+            // (the quadratic model's error on a sinusoid, third derivative times h³/6, plus
+            // interpolation bias)
+            assert!(worst_truth < 0.05, "{worst_truth}");
+        }
+    }
 
     /// The composed warp applied to ξ against W(p)(W(Δp)⁻¹(ξ)) with a numerical inverse: its
     /// error is under a tenth of that of the naive update `p − Δp` (both are first order in Δp;

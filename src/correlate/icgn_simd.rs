@@ -14,7 +14,8 @@
 //! 16 taps is one contiguous 16-wide load; when they are 0 or 1 the 5 x 5 contiguous loads around
 //! the row are blended per lane; larger spreads (strong rotation or strain) use gathers. The
 //! three give bit-identical values: every lane combines its own 16 coefficients in the same order,
-//! `Σ_r w_y[r] (Σ_c w_x[c] c_rc)`, with fused multiply-adds.
+//! `Σ_r w_y[r] (Σ_c w_x[c] c_rc)`, with fused multiply-adds. The reads are the macro `sample!`,
+//! shared with the second-order pass ([`super::icgn2_simd`]).
 
 #![cfg(target_arch = "x86_64")]
 
@@ -58,7 +59,7 @@ const A0: [f32; 4] = [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0, 0.0];
 /// Cubic B-spline weights of the taps −1..=2 for fractional parts `t`.
 #[inline]
 #[target_feature(enable = "avx512f")]
-fn weights(t: __m512) -> [__m512; 4] {
+pub(crate) fn weights(t: __m512) -> [__m512; 4] {
     let mut w = [_mm512_setzero_ps(); 4];
     for i in 0..4 {
         let a = _mm512_fmadd_ps(_mm512_set1_ps(A3[i]), t, _mm512_set1_ps(A2[i]));
@@ -73,7 +74,7 @@ fn weights(t: __m512) -> [__m512; 4] {
 /// `min + 1`; `None` for a wider spread.
 #[inline]
 #[target_feature(enable = "avx512f")]
-fn spread(mask: __mmask16, v: __m512i) -> Option<(i32, __mmask16)> {
+pub(crate) fn spread(mask: __mmask16, v: __m512i) -> Option<(i32, __mmask16)> {
     let v0 = _mm_cvtsi128_si32(_mm512_castsi512_si128(v));
     let d = _mm512_sub_epi32(v, _mm512_set1_epi32(v0));
     let at0 = _mm512_mask_cmpeq_epi32_mask(mask, d, _mm512_setzero_si512());
@@ -94,12 +95,113 @@ fn spread(mask: __mmask16, v: __m512i) -> Option<(i32, __mmask16)> {
 /// `Σ_c w[c] v[c]` in a fixed order.
 #[inline]
 #[target_feature(enable = "avx512f")]
-fn dot4(w: &[__m512; 4], v: [__m512; 4]) -> __m512 {
+pub(crate) fn dot4(w: &[__m512; 4], v: [__m512; 4]) -> __m512 {
     let s = _mm512_mul_ps(w[0], v[0]);
     let s = _mm512_fmadd_ps(w[1], v[1], s);
     let s = _mm512_fmadd_ps(w[2], v[2], s);
     _mm512_fmadd_ps(w[3], v[3], s)
 }
+
+/// The cubic B-spline interpolant at the lanes' positions `(ox, oy)` under `mask` (offsets from
+/// the point whose tap (−1, −1) has coefficient index `base`, lane `l` of the chunk starting at
+/// subset column `k0`), and the read strategy used ([module docs](self)); masked-off lanes are
+/// 0. A macro, so that it is expanded inside each pass (a shared `#[target_feature]` function is
+/// not reliably inlined, and a call per chunk costs the first-order pass several per cent).
+///
+/// Safety: to be expanded only inside an AVX-512F function; `ptr` (`*const f32`) must point to
+/// cubic coefficients of row length `stride` (`usize`), and for every lane under `mask` the taps
+/// of its position, and the 5 x 5 neighbourhood a blend reads (the union of the lanes' taps
+/// extended by one column and row), must lie inside the coefficients: true for positions in
+/// `[0.99, w − 1.99] x [0.99, h − 1.99]` with the margin of 3.
+macro_rules! sample {
+    ($ptr:expr, $base:expr, $stride:expr, $k0:expr, $mask:expr, $ox:expr, $oy:expr) => {{
+        use ::std::arch::x86_64::*;
+        let (ptr, base, stride, k0, mask, ox, oy): (*const f32, i32, usize, usize, __mmask16, __m512, __m512) =
+            ($ptr, $base, $stride, $k0, $mask, $ox, $oy);
+            let zero = _mm512_setzero_ps();
+            let stride_i = stride as i32;
+            let iota_i = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+            let ixv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(ox);
+            let iyv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(oy);
+            let wx = $crate::correlate::icgn_simd::weights(_mm512_sub_ps(ox, _mm512_cvtepi32_ps(ixv)));
+            let wy = $crate::correlate::icgn_simd::weights(_mm512_sub_ps(oy, _mm512_cvtepi32_ps(iyv)));
+            // column of lane l's first tap, minus l: constant along a row of a pure shift
+            let ex = _mm512_sub_epi32(ixv, _mm512_add_epi32(iota_i, _mm512_set1_epi32(k0 as i32)));
+            let ex_sel = $crate::correlate::icgn_simd::spread(mask, ex);
+            let ey_sel = $crate::correlate::icgn_simd::spread(mask, iyv);
+            if let (Some((emin, esel)), Some((fmin, fsel))) = (ex_sel, ey_sel) {
+                // lane l reads row0 + r·stride + c + l (+1 column where esel, +1 row where fsel)
+                let off = base + fmin * stride_i + emin + k0 as i32;
+                // SAFETY: off + l is lane l's tap (−1, −1) or one column/row before it, inside the
+                // coefficients by the precondition.
+                let row0 = unsafe { ptr.offset(off as isize) };
+                if esel == 0 && fsel == 0 {
+                    let mut rows = [zero; 4];
+                    for (r, row) in rows.iter_mut().enumerate() {
+                        // SAFETY: masked lanes read nothing; the others are taps (see above).
+                        let q = unsafe { row0.add(r * stride) };
+                        let l = unsafe {
+                            [
+                                _mm512_maskz_loadu_ps(mask, q),
+                                _mm512_maskz_loadu_ps(mask, q.add(1)),
+                                _mm512_maskz_loadu_ps(mask, q.add(2)),
+                                _mm512_maskz_loadu_ps(mask, q.add(3)),
+                            ]
+                        };
+                        *row = $crate::correlate::icgn_simd::dot4(&wx, l);
+                    }
+                    ($crate::correlate::icgn_simd::dot4(&wy, rows), $crate::correlate::icgn_simd::Reads::Contiguous)
+                } else {
+                    let mut rows = [zero; 5];
+                    for (r, row) in rows.iter_mut().enumerate() {
+                        // SAFETY: as above; the extra column and row stay within the 5 x 5
+                        // neighbourhood of each lane's taps, inside the margin.
+                        let q = unsafe { row0.add(r * stride) };
+                        let l = unsafe {
+                            [
+                                _mm512_maskz_loadu_ps(mask, q),
+                                _mm512_maskz_loadu_ps(mask, q.add(1)),
+                                _mm512_maskz_loadu_ps(mask, q.add(2)),
+                                _mm512_maskz_loadu_ps(mask, q.add(3)),
+                                _mm512_maskz_loadu_ps(mask, q.add(4)),
+                            ]
+                        };
+                        let x = [
+                            _mm512_mask_blend_ps(esel, l[0], l[1]),
+                            _mm512_mask_blend_ps(esel, l[1], l[2]),
+                            _mm512_mask_blend_ps(esel, l[2], l[3]),
+                            _mm512_mask_blend_ps(esel, l[3], l[4]),
+                        ];
+                        *row = $crate::correlate::icgn_simd::dot4(&wx, x);
+                    }
+                    let y = [
+                        _mm512_mask_blend_ps(fsel, rows[0], rows[1]),
+                        _mm512_mask_blend_ps(fsel, rows[1], rows[2]),
+                        _mm512_mask_blend_ps(fsel, rows[2], rows[3]),
+                        _mm512_mask_blend_ps(fsel, rows[3], rows[4]),
+                    ];
+                    ($crate::correlate::icgn_simd::dot4(&wy, y), $crate::correlate::icgn_simd::Reads::Blended)
+                }
+            } else {
+                let idx = _mm512_add_epi32(
+                    _mm512_set1_epi32(base),
+                    _mm512_add_epi32(_mm512_mullo_epi32(iyv, _mm512_set1_epi32(stride_i)), ixv),
+                );
+                let mut rows = [zero; 4];
+                for (r, row) in rows.iter_mut().enumerate() {
+                    let mut l = [zero; 4];
+                    for (c, lc) in l.iter_mut().enumerate() {
+                        let o = _mm512_add_epi32(idx, _mm512_set1_epi32(r as i32 * stride_i + c as i32));
+                        // SAFETY: unmasked lanes index their own taps, inside the coefficients (precondition).
+                        *lc = unsafe { _mm512_mask_i32gather_ps::<4>(zero, mask, o, ptr) };
+                    }
+                    *row = $crate::correlate::icgn_simd::dot4(&wx, l);
+                }
+                ($crate::correlate::icgn_simd::dot4(&wy, rows), $crate::correlate::icgn_simd::Reads::Gathered)
+            }
+    }};
+}
+pub(crate) use sample;
 
 /// One IC-GN pass for the warp `p`; `reads` counts the strategies used, if given.
 ///
@@ -127,7 +229,6 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
     let iota = _mm512_setr_ps(
         0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
     );
-    let iota_i = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
     let (ux, vx) = (_mm512_set1_ps(p.ux as f32), _mm512_set1_ps(p.vx as f32));
     let fm = _mm512_set1_ps(s.fm as f32);
     let zero = _mm512_setzero_ps();
@@ -144,92 +245,8 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
             let dxv = _mm512_add_ps(iota, _mm512_set1_ps((k0 as i32 - h) as f32));
             let ox = _mm512_add_ps(dxv, _mm512_fmadd_ps(ux, dxv, row_u));
             let oy = _mm512_add_ps(dyv, _mm512_fmadd_ps(vx, dxv, row_v));
-            let ixv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(ox);
-            let iyv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(oy);
-            let wx = weights(_mm512_sub_ps(ox, _mm512_cvtepi32_ps(ixv)));
-            let wy = weights(_mm512_sub_ps(oy, _mm512_cvtepi32_ps(iyv)));
-            // column of lane l's first tap, minus l: constant along a row of a pure shift
-            let ex = _mm512_sub_epi32(ixv, _mm512_add_epi32(iota_i, _mm512_set1_epi32(k0 as i32)));
-            let ex_sel = spread(mask, ex);
-            let ey_sel = spread(mask, iyv);
-            let val;
-            let kind;
-            if let (Some((emin, esel)), Some((fmin, fsel))) = (ex_sel, ey_sel) {
-                // lane l reads row0 + r·stride + c + l (+1 column where esel, +1 row where fsel)
-                let off = base + fmin * stride_i + emin + k0 as i32;
-                // SAFETY: off + l is lane l's tap (−1, −1) or one column/row before it, inside the
-                // margin by the corner precondition.
-                let row0 = unsafe { ptr.offset(off as isize) };
-                if esel == 0 && fsel == 0 {
-                    let mut rows = [zero; 4];
-                    for (r, row) in rows.iter_mut().enumerate() {
-                        // SAFETY: masked lanes read nothing; the others are taps (see above).
-                        let q = unsafe { row0.add(r * stride) };
-                        let l = unsafe {
-                            [
-                                _mm512_maskz_loadu_ps(mask, q),
-                                _mm512_maskz_loadu_ps(mask, q.add(1)),
-                                _mm512_maskz_loadu_ps(mask, q.add(2)),
-                                _mm512_maskz_loadu_ps(mask, q.add(3)),
-                            ]
-                        };
-                        *row = dot4(&wx, l);
-                    }
-                    val = dot4(&wy, rows);
-                    kind = Reads::Contiguous;
-                } else {
-                    let mut rows = [zero; 5];
-                    for (r, row) in rows.iter_mut().enumerate() {
-                        // SAFETY: as above; the extra column and row stay within the 5 x 5
-                        // neighbourhood of each lane's taps, inside the margin.
-                        let q = unsafe { row0.add(r * stride) };
-                        let l = unsafe {
-                            [
-                                _mm512_maskz_loadu_ps(mask, q),
-                                _mm512_maskz_loadu_ps(mask, q.add(1)),
-                                _mm512_maskz_loadu_ps(mask, q.add(2)),
-                                _mm512_maskz_loadu_ps(mask, q.add(3)),
-                                _mm512_maskz_loadu_ps(mask, q.add(4)),
-                            ]
-                        };
-                        let x = [
-                            _mm512_mask_blend_ps(esel, l[0], l[1]),
-                            _mm512_mask_blend_ps(esel, l[1], l[2]),
-                            _mm512_mask_blend_ps(esel, l[2], l[3]),
-                            _mm512_mask_blend_ps(esel, l[3], l[4]),
-                        ];
-                        *row = dot4(&wx, x);
-                    }
-                    let y = [
-                        _mm512_mask_blend_ps(fsel, rows[0], rows[1]),
-                        _mm512_mask_blend_ps(fsel, rows[1], rows[2]),
-                        _mm512_mask_blend_ps(fsel, rows[2], rows[3]),
-                        _mm512_mask_blend_ps(fsel, rows[3], rows[4]),
-                    ];
-                    val = dot4(&wy, y);
-                    kind = Reads::Blended;
-                }
-            } else {
-                let idx = _mm512_add_epi32(
-                    _mm512_set1_epi32(base),
-                    _mm512_add_epi32(_mm512_mullo_epi32(iyv, _mm512_set1_epi32(stride_i)), ixv),
-                );
-                let mut rows = [zero; 4];
-                for (r, row) in rows.iter_mut().enumerate() {
-                    let mut l = [zero; 4];
-                    for (c, lc) in l.iter_mut().enumerate() {
-                        let o = _mm512_add_epi32(
-                            idx,
-                            _mm512_set1_epi32(r as i32 * stride_i + c as i32),
-                        );
-                        // SAFETY: unmasked lanes index their own taps, inside the margin.
-                        *lc = unsafe { _mm512_mask_i32gather_ps::<4>(zero, mask, o, ptr) };
-                    }
-                    *row = dot4(&wx, l);
-                }
-                val = dot4(&wy, rows);
-                kind = Reads::Gathered;
-            }
+            // SAFETY: the corner precondition keeps every lane's taps inside the margin.
+            let (val, kind) = sample!(ptr, base, stride, k0, mask, ox, oy);
             if let Some(r) = reads.as_deref_mut() {
                 r[kind as usize] += 1;
             }

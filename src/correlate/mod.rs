@@ -19,6 +19,7 @@
 pub mod fftcc;
 pub mod icgn;
 pub mod icgn2;
+pub mod icgn2_simd;
 pub mod icgn_simd;
 pub mod subset;
 

@@ -1,0 +1,186 @@
+//! The per-iteration pass of second-order IC-GN ([`super::icgn2`]) on a cubic B-spline, written
+//! with AVX-512 intrinsics: up to 16 pixels of one subset row per vector.
+//!
+//! For the 12-parameter warp `p` the pass evaluates `g` at every warped pixel and returns the
+//! [`Sums2`] of the scalar pass: with `g' = g − f_m` (the reference mean, which keeps the `f32`
+//! sums free of cancellation), `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for the rows
+//! `J = (f_x q, f_y q)`, `q = (1, dx, dy, ½dx², dx dy, ½dy²)`.
+//!
+//! Positions are offsets from the subset centre moved by the integer parts `⌊u⌋, ⌊v⌋`, in `f32`,
+//! evaluated per row as a quadratic in `dx` by Horner's rule:
+//! `x = dx + ((½u_xx dx + (u_x + u_xy dy)) dx + ({u} + u_y dy + ½u_yy dy²))` (the row terms in
+//! `f64`, rounded once), and the same for `y` with `v`. The rounding is a few 1e-6 px for
+//! subsets up to 61 px. Every lane's position is checked against the interpolation range
+//! `[0.99, w − 1.99] x [0.99, h − 1.99]` before its taps are read (a quadratic map need not keep
+//! its extremes at the corners); any pixel outside ends the pass with `None`.
+//!
+//! Taps are read by [`super::icgn_simd`]'s sampler: along a row the integer parts of the lanes
+//! are compared with those of a pure shift, and the chunk uses contiguous loads when they all
+//! agree, per-lane blends of a 5 x 5 neighbourhood when they spread over two consecutive values
+//! in x and in y, and gathers otherwise. The quadratic terms bend the lanes' positions along a
+//! row, but for the curvatures a subset can follow (`|u_xx| h² ≲ 1` px) the spread stays within
+//! two values, so the blends carry most chunks, as under first-order strain.
+//!
+//! Sums are `f32` lanes, each lane one pixel column of a 16-column chunk (at most one term per
+//! row): the chunk's rows are accumulated with the per-row weights `1, dy, dy²` only, as
+//! `S_k = Σ_rows (f_x g') dyᵏ` (and the same for `f_y`), and at the chunk's end the column
+//! weights are applied once per lane: `Σ f_x g' q = (ΣS₀, Σ dx S₀, ΣS₁, ½Σ dx² S₀, Σ dx S₁,
+//! ½ΣS₂)`. Lanes are added at the end.
+
+#![cfg(target_arch = "x86_64")]
+
+use super::icgn2::{warp_range, Subset2, Sums2};
+use super::icgn_simd::sample;
+use crate::interp::{BSpline, MARGIN};
+use std::arch::x86_64::*;
+
+/// Floating-point operations per subset pixel and iteration of [`pass`] (blended reads, the
+/// common case under curvature), counted from the code with a fused multiply-add as 2:
+/// positions 10 (`x`, `y`: two FMAs and an add each), range check 0 (compares), fractional parts
+/// 2, cubic weights 48, interpolation 45 (4 row dot products of 4 columns, 1 of 4 rows: a
+/// multiply and 3 FMAs each = 7 each, 35; blends counted as 0), `g − f_m` 1, sums 17 (`Σg'`,
+/// `Σg'²`, `Σf̃g'`, `f_x g'`, `f_y g'` and the six row-weighted sums); the per-chunk column
+/// weights and the 12 x 12 solve are under 2 % for a 15 px subset.
+pub const FLOPS_PER_PIXEL: usize = 113;
+
+/// One second-order IC-GN pass for the warp `p`; `None` when a warped pixel leaves the
+/// interpolation range. `reads` counts the read strategies used, if given.
+///
+/// # Safety
+/// AVX-512F must be available ([`super::icgn_simd::available`]) and the spline must be cubic.
+/// (Positions are checked here, so no condition on the warp.)
+#[target_feature(enable = "avx512f")]
+pub unsafe fn pass(
+    s: &Subset2,
+    g: &BSpline,
+    p: &[f64; 12],
+    mut reads: Option<&mut [usize; 3]>,
+) -> Option<Sums2> {
+    const { assert!(MARGIN >= 3) };
+    let h = s.half as i32;
+    let side = 2 * s.half + 1;
+    let coeffs = g.coefficients();
+    let stride = g.stride();
+    let ptr = coeffs.as_ptr();
+    // offsets from the centre moved by ⌊u⌋, ⌊v⌋ (as in the first-order pass); base is the index
+    // of tap (−1, −1) of the pixel at offset (ix, iy) from that point, less iy·stride + ix
+    let (iu, iv) = (p[0].floor(), p[6].floor());
+    // (a shift beyond 2^16 px cannot keep a subset inside a frame the i32 indices address;
+    // bounding it keeps the f32 range limits below within 0.004 px)
+    if !(iu.abs() <= 65536.0 && iv.abs() <= 65536.0) {
+        return None;
+    }
+    let (fu, fv) = (p[0] - iu, p[6] - iv);
+    let base = ((s.cy + MARGIN - 1) * stride + s.cx + MARGIN - 1) as i64
+        + iv as i64 * stride as i64
+        + iu as i64;
+    let base = i32::try_from(base).ok()?;
+    // the range in offsets from (x0, y0); a lane passes when its f32 offset does, so the taps
+    // read are those of a position within 0.004 px of the range (MARGIN covers it)
+    let (lo, wmax, hmax) = warp_range(g);
+    let (x0, y0) = (s.cx as f64 + iu, s.cy as f64 + iv);
+    let (lox, hix) = (
+        _mm512_set1_ps((lo - x0) as f32),
+        _mm512_set1_ps((wmax - x0) as f32),
+    );
+    let (loy, hiy) = (
+        _mm512_set1_ps((lo - y0) as f32),
+        _mm512_set1_ps((hmax - y0) as f32),
+    );
+    let iota = _mm512_setr_ps(
+        0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
+    );
+    let (uxx, vxx) = (
+        _mm512_set1_ps((0.5 * p[3]) as f32),
+        _mm512_set1_ps((0.5 * p[9]) as f32),
+    );
+    let fm = _mm512_set1_ps(s.fm as f32);
+    let zero = _mm512_setzero_ps();
+    // Σg', Σg'², Σf̃g', then [f_x, f_y] x q over all chunks
+    let mut tot = [zero; 15];
+    let mut k0 = 0;
+    while k0 < side {
+        let m = (side - k0).min(16);
+        let mask: __mmask16 = if m == 16 { 0xffff } else { (1u16 << m) - 1 };
+        let dxv = _mm512_add_ps(iota, _mm512_set1_ps((k0 as i32 - h) as f32));
+        // Σg', Σg'², Σf̃g', then f_x g' and f_y g' weighted by 1, dy, dy²
+        let mut acc = [zero; 9];
+        for j in 0..side {
+            let dy = f64::from(j as i32 - h);
+            let dyv = _mm512_set1_ps(dy as f32);
+            let dy2v = _mm512_set1_ps((dy * dy) as f32);
+            let row_u = _mm512_set1_ps((fu + p[2] * dy + 0.5 * p[5] * dy * dy) as f32);
+            let row_ux = _mm512_set1_ps((p[1] + p[4] * dy) as f32);
+            let row_v = _mm512_set1_ps((fv + p[8] * dy + 0.5 * p[11] * dy * dy) as f32);
+            let row_vx = _mm512_set1_ps((p[7] + p[10] * dy) as f32);
+            let ox = _mm512_add_ps(
+                dxv,
+                _mm512_fmadd_ps(_mm512_fmadd_ps(uxx, dxv, row_ux), dxv, row_u),
+            );
+            let oy = _mm512_add_ps(
+                dyv,
+                _mm512_fmadd_ps(_mm512_fmadd_ps(vxx, dxv, row_vx), dxv, row_v),
+            );
+            // ordered comparisons: a NaN position fails too
+            let inside = _mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(mask, ox, lox);
+            let inside = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(inside, ox, hix);
+            let inside = _mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(inside, oy, loy);
+            let inside = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(inside, oy, hiy);
+            if inside != mask {
+                return None;
+            }
+            // SAFETY: every lane under `mask` lies in the range checked above, so its taps and
+            // the blend's neighbourhood are inside the margin-padded coefficients (MARGIN >= 3).
+            let (val, kind) = sample!(ptr, base, stride, k0, mask, ox, oy);
+            if let Some(r) = reads.as_deref_mut() {
+                r[kind as usize] += 1;
+            }
+            let gp = _mm512_maskz_sub_ps(mask, val, fm);
+            let o = j * s.lanes + k0;
+            debug_assert!(o + 16 <= s.vf.len());
+            // SAFETY: rows are padded to `lanes`, a multiple of 16, so o..o + 16 is in bounds.
+            let (fv, fxv, fyv) = unsafe {
+                (
+                    _mm512_loadu_ps(s.vf.as_ptr().add(o)),
+                    _mm512_loadu_ps(s.vfx.as_ptr().add(o)),
+                    _mm512_loadu_ps(s.vfy.as_ptr().add(o)),
+                )
+            };
+            acc[0] = _mm512_add_ps(acc[0], gp);
+            acc[1] = _mm512_fmadd_ps(gp, gp, acc[1]);
+            acc[2] = _mm512_fmadd_ps(fv, gp, acc[2]);
+            let ax = _mm512_mul_ps(fxv, gp);
+            acc[3] = _mm512_add_ps(acc[3], ax);
+            acc[4] = _mm512_fmadd_ps(ax, dyv, acc[4]);
+            acc[5] = _mm512_fmadd_ps(ax, dy2v, acc[5]);
+            let ay = _mm512_mul_ps(fyv, gp);
+            acc[6] = _mm512_add_ps(acc[6], ay);
+            acc[7] = _mm512_fmadd_ps(ay, dyv, acc[7]);
+            acc[8] = _mm512_fmadd_ps(ay, dy2v, acc[8]);
+        }
+        // column weights per lane: q = (1, dx, dy, ½dx², dx dy, ½dy²)
+        let hdx2 = _mm512_mul_ps(_mm512_set1_ps(0.5), _mm512_mul_ps(dxv, dxv));
+        let half = _mm512_set1_ps(0.5);
+        for k in 0..3 {
+            tot[k] = _mm512_add_ps(tot[k], acc[k]);
+        }
+        for c in 0..2 {
+            let (s0, s1, s2) = (acc[3 + 3 * c], acc[4 + 3 * c], acc[5 + 3 * c]);
+            let t = &mut tot[3 + 6 * c..9 + 6 * c];
+            t[0] = _mm512_add_ps(t[0], s0);
+            t[1] = _mm512_fmadd_ps(s0, dxv, t[1]);
+            t[2] = _mm512_add_ps(t[2], s1);
+            t[3] = _mm512_fmadd_ps(s0, hdx2, t[3]);
+            t[4] = _mm512_fmadd_ps(s1, dxv, t[4]);
+            t[5] = _mm512_fmadd_ps(s2, half, t[5]);
+        }
+        k0 += 16;
+    }
+    let r = tot.map(|v| f64::from(_mm512_reduce_add_ps(v)));
+    Some(Sums2 {
+        sg: r[0],
+        sgg: r[1],
+        sfg: r[2],
+        sjg: std::array::from_fn(|k| r[3 + k]),
+    })
+}
