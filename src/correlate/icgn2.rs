@@ -118,12 +118,17 @@ impl Subset2 {
             }
         }
         let fm = sf / n;
-        let mut hm = [[0.0f64; P]; P];
-        let (mut ex, mut ey, mut sff) = (0.0, 0.0, 0.0);
-        let mut sj = [0.0; P];
-        let mut sjf = [0.0; P];
+        // Moments instead of per-pixel products: every entry of H, Σ J and Σ J f̃ is a
+        // monomial moment Σ w dxᵐ dyⁿ (m + n <= 4 for H, <= 2 for the others) of
+        // w ∈ {f_x², f_x f_y, f_y²} resp. {f_x, f_y} and {f_x f̃, f_y f̃}. Each row sums its
+        // dx powers, which are then weighted by the dy powers once per row.
+        let mut mq = [[[0.0f64; 5]; 5]; 3]; // [aa, ab, bb][m][n], m + n <= 4
+        let mut mj = [[[0.0f64; 3]; 3]; 4]; // [a, b, a f̃, b f̃][m][n], m + n <= 2
+        let mut sff = 0.0;
         for j in 0..side {
             let dy = j as f64 - h as f64;
+            let mut rq = [[0.0f64; 5]; 3];
+            let mut rj = [[0.0f64; 3]; 4];
             for i in 0..side {
                 let dx = i as f64 - h as f64;
                 let k = j * side + i;
@@ -132,23 +137,50 @@ impl Subset2 {
                 let o = j * self.lanes + i;
                 (self.vf[o], self.vfx[o], self.vfy[o]) = (f as f32, a as f32, b as f32);
                 sff += f * f;
-                ex += a * a;
-                ey += b * b;
-                let q = q_terms(dx, dy);
-                let mut jr = [0.0; P];
-                for t in 0..6 {
-                    jr[t] = a * q[t];
-                    jr[t + 6] = b * q[t];
+                let x = [1.0, dx, dx * dx, dx * dx * dx, dx * dx * dx * dx];
+                for (r, w) in rq.iter_mut().zip([a * a, a * b, b * b]) {
+                    for m in 0..5 {
+                        r[m] += w * x[m];
+                    }
                 }
-                for r1 in 0..P {
-                    sj[r1] += jr[r1];
-                    sjf[r1] += jr[r1] * f;
-                    for c1 in 0..=r1 {
-                        hm[r1][c1] += jr[r1] * jr[c1];
+                for (r, w) in rj.iter_mut().zip([a, b, a * f, b * f]) {
+                    for m in 0..3 {
+                        r[m] += w * x[m];
+                    }
+                }
+            }
+            let y = [1.0, dy, dy * dy, dy * dy * dy, dy * dy * dy * dy];
+            for (acc, r) in mq.iter_mut().zip(&rq) {
+                for m in 0..5 {
+                    for n in 0..5 - m {
+                        acc[m][n] += r[m] * y[n];
+                    }
+                }
+            }
+            for (acc, r) in mj.iter_mut().zip(&rj) {
+                for m in 0..3 {
+                    for n in 0..3 - m {
+                        acc[m][n] += r[m] * y[n];
                     }
                 }
             }
         }
+        // q_t = c_t dx^m_t dy^n_t
+        const C: [f64; 6] = [1.0, 1.0, 1.0, 0.5, 1.0, 0.5];
+        const E: [(usize, usize); 6] = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)];
+        let mut hm = [[0.0f64; P]; P];
+        for (r1, row) in hm.iter_mut().enumerate() {
+            for (c1, e) in row.iter_mut().enumerate().take(r1 + 1) {
+                // blocks: (x, x) f_x², (y, x) f_x f_y, (y, y) f_y²
+                let w = (r1 >= 6) as usize + (c1 >= 6) as usize;
+                let (t, u) = (r1 % 6, c1 % 6);
+                *e = C[t] * C[u] * mq[w][E[t].0 + E[u].0][E[t].1 + E[u].1];
+            }
+        }
+        let sj: [f64; P] = std::array::from_fn(|k| C[k % 6] * mj[k / 6][E[k % 6].0][E[k % 6].1]);
+        let sjf: [f64; P] =
+            std::array::from_fn(|k| C[k % 6] * mj[2 + k / 6][E[k % 6].0][E[k % 6].1]);
+        let (ex, ey) = (mq[0][0][0], mq[2][0][0]);
         if ex.min(ey) / n < min_texture {
             return Err(Status::NoTexture);
         }
@@ -597,6 +629,60 @@ mod tests {
             // (the quadratic model's error on a sinusoid, third derivative times h³/6, plus
             // interpolation bias)
             assert!(worst_truth < 0.05, "{worst_truth}");
+        }
+    }
+
+    /// The moment form of [`Subset2::load`] against the per-pixel products `Σ J Jᵀ`, `Σ J`,
+    /// `Σ J f̃` (the same sums in another order): Cholesky factors and sums agree to 1e-10 of
+    /// their scale.
+    #[test]
+    fn load_moments_match_the_direct_sums() {
+        use crate::synth::{Deformation, SpeckleCase};
+        let case = SpeckleCase::new(100, 90, Deformation::translation(0.0, 0.0));
+        let (r, _) = case.render().unwrap();
+        let rs = BSpline::new(&r, Kernel::CubicBSpline);
+        let (fx, fy) = rs.gradients_at_pixels();
+        let refs = Reference {
+            width: 100,
+            height: 90,
+            f: r.data(),
+            fx: &fx,
+            fy: &fy,
+        };
+        for half in [3, 7, 15, 30] {
+            let mut s = Subset2::new(half);
+            s.load(&refs, 50, 45, 1e-5).unwrap();
+            let (side, h) = (2 * half + 1, half as f64);
+            let mut hm = [[0.0f64; P]; P];
+            let (mut sj, mut sjf) = ([0.0f64; P], [0.0f64; P]);
+            for j in 0..side {
+                for i in 0..side {
+                    let k = j * side + i;
+                    let q = q_terms(i as f64 - h, j as f64 - h);
+                    let jr: [f64; P] =
+                        std::array::from_fn(|t| [s.fx[k], s.fy[k]][t / 6] * q[t % 6]);
+                    for r1 in 0..P {
+                        sj[r1] += jr[r1];
+                        sjf[r1] += jr[r1] * s.f[k];
+                        for c1 in 0..=r1 {
+                            hm[r1][c1] += jr[r1] * jr[c1];
+                        }
+                    }
+                }
+            }
+            let chol = cholesky(&hm).unwrap();
+            for r1 in 0..P {
+                let scale = hm[r1][r1].sqrt();
+                assert!((s.sum_j[r1] - sj[r1]).abs() <= 1e-10 * scale * side as f64);
+                assert!((s.sum_jf[r1] - sjf[r1]).abs() <= 1e-10 * scale * s.df);
+                for (c1, &b) in chol[r1].iter().enumerate().take(r1 + 1) {
+                    let a = s.chol[r1][c1];
+                    assert!(
+                        (a - b).abs() <= 1e-10 * a.abs().max(b.abs()),
+                        "{half} {r1} {c1}"
+                    );
+                }
+            }
         }
     }
 

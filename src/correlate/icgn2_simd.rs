@@ -176,7 +176,11 @@ pub unsafe fn pass(
         }
         k0 += 16;
     }
-    let r = tot.map(|v| f64::from(_mm512_reduce_add_ps(v)));
+    // (a loop, not `map`: a closure would not inherit the target feature)
+    let mut r = [0.0f64; 15];
+    for (r, v) in r.iter_mut().zip(tot) {
+        *r = f64::from(_mm512_reduce_add_ps(v));
+    }
     Some(Sums2 {
         sg: r[0],
         sgg: r[1],
