@@ -34,9 +34,9 @@ pub struct Subset2 {
     pub(super) cx: usize,
     pub(super) cy: usize,
     /// `f̃ = f − f_m`, `f_x`, `f_y` row-major over the subset, and the mean `f_m`.
-    f: Vec<f64>,
-    fx: Vec<f64>,
-    fy: Vec<f64>,
+    pub(super) f: Vec<f64>,
+    pub(super) fx: Vec<f64>,
+    pub(super) fy: Vec<f64>,
     pub(super) fm: f64,
     df: f64,
     sum_j: [f64; P],
@@ -92,7 +92,9 @@ impl Subset2 {
 
     /// Loads the subset at (cx, cy), which must lie `half` px inside the image; the texture
     /// rules are those of [`super::subset::Subset::load`] (`min(Σf_x², Σf_y²)/N` against
-    /// `min_texture`, a non-zero `Δf`, a positive definite Hessian).
+    /// `min_texture`, a non-zero `Δf`, a positive definite Hessian). `H`, `Σ J` and `Σ J f̃` are
+    /// assembled from the subset's [`Moments2`] (in `f64`, AVX-512 lanes when
+    /// [`super::icgn_simd::available`]).
     pub fn load(
         &mut self,
         r: &Reference,
@@ -106,65 +108,46 @@ impl Subset2 {
         self.cy = cy;
         let side = 2 * h + 1;
         let n = (side * side) as f64;
+        // (row slices and iterators: no bounds checks, the copies vectorise)
         let mut sf = 0.0;
         for j in 0..side {
             let row = (cy + j - h) * r.width + cx - h;
-            for i in 0..side {
-                let k = j * side + i;
-                self.f[k] = f64::from(r.f[row + i]);
-                self.fx[k] = f64::from(r.fx[row + i]);
-                self.fy[k] = f64::from(r.fy[row + i]);
-                sf += self.f[k];
+            let (src, dst) = (row..row + side, j * side..(j + 1) * side);
+            let lanes = j * self.lanes..j * self.lanes + side;
+            for (d, &v) in self.f[dst.clone()].iter_mut().zip(&r.f[src.clone()]) {
+                *d = f64::from(v);
             }
+            for (d, &v) in self.fx[dst.clone()].iter_mut().zip(&r.fx[src.clone()]) {
+                *d = f64::from(v);
+            }
+            for (d, &v) in self.fy[dst.clone()].iter_mut().zip(&r.fy[src.clone()]) {
+                *d = f64::from(v);
+            }
+            self.vfx[lanes.clone()].copy_from_slice(&r.fx[src.clone()]);
+            self.vfy[lanes].copy_from_slice(&r.fy[src]);
+            sf += self.f[dst].iter().sum::<f64>();
         }
         let fm = sf / n;
-        // Moments instead of per-pixel products: every entry of H, Σ J and Σ J f̃ is a
-        // monomial moment Σ w dxᵐ dyⁿ (m + n <= 4 for H, <= 2 for the others) of
-        // w ∈ {f_x², f_x f_y, f_y²} resp. {f_x, f_y} and {f_x f̃, f_y f̃}. Each row sums its
-        // dx powers, which are then weighted by the dy powers once per row.
-        let mut mq = [[[0.0f64; 5]; 5]; 3]; // [aa, ab, bb][m][n], m + n <= 4
-        let mut mj = [[[0.0f64; 3]; 3]; 4]; // [a, b, a f̃, b f̃][m][n], m + n <= 2
-        let mut sff = 0.0;
         for j in 0..side {
-            let dy = j as f64 - h as f64;
-            let mut rq = [[0.0f64; 5]; 3];
-            let mut rj = [[0.0f64; 3]; 4];
-            for i in 0..side {
-                let dx = i as f64 - h as f64;
-                let k = j * side + i;
-                self.f[k] -= fm;
-                let (f, a, b) = (self.f[k], self.fx[k], self.fy[k]);
-                let o = j * self.lanes + i;
-                (self.vf[o], self.vfx[o], self.vfy[o]) = (f as f32, a as f32, b as f32);
-                sff += f * f;
-                let x = [1.0, dx, dx * dx, dx * dx * dx, dx * dx * dx * dx];
-                for (r, w) in rq.iter_mut().zip([a * a, a * b, b * b]) {
-                    for m in 0..5 {
-                        r[m] += w * x[m];
-                    }
-                }
-                for (r, w) in rj.iter_mut().zip([a, b, a * f, b * f]) {
-                    for m in 0..3 {
-                        r[m] += w * x[m];
-                    }
-                }
-            }
-            let y = [1.0, dy, dy * dy, dy * dy * dy, dy * dy * dy * dy];
-            for (acc, r) in mq.iter_mut().zip(&rq) {
-                for m in 0..5 {
-                    for n in 0..5 - m {
-                        acc[m][n] += r[m] * y[n];
-                    }
-                }
-            }
-            for (acc, r) in mj.iter_mut().zip(&rj) {
-                for m in 0..3 {
-                    for n in 0..3 - m {
-                        acc[m][n] += r[m] * y[n];
-                    }
-                }
+            let (dst, lanes) = (
+                j * side..(j + 1) * side,
+                j * self.lanes..j * self.lanes + side,
+            );
+            for (v, d) in self.f[dst].iter_mut().zip(&mut self.vf[lanes]) {
+                *v -= fm;
+                *d = *v as f32;
             }
         }
+        #[cfg(target_arch = "x86_64")]
+        let m = if super::icgn_simd::available() {
+            // SAFETY: AVX-512F is available (checked just above).
+            unsafe { super::icgn2_simd::moments(self) }
+        } else {
+            self.moments()
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let m = self.moments();
+        let Moments2 { q: mq, j: mj, sff } = m;
         // q_t = c_t dx^m_t dy^n_t
         const C: [f64; 6] = [1.0, 1.0, 1.0, 0.5, 1.0, 0.5];
         const E: [(usize, usize); 6] = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)];
@@ -194,6 +177,67 @@ impl Subset2 {
         self.chol = cholesky(&hm).ok_or(Status::NoTexture)?;
         Ok(())
     }
+}
+
+impl Subset2 {
+    /// The [`Moments2`] of the loaded subset (`f̃`, `f_x`, `f_y` filled), in scalar `f64`:
+    /// each row sums its dx powers, which are then weighted by the dy powers once per row.
+    pub(super) fn moments(&self) -> Moments2 {
+        let h = self.half as f64;
+        let side = 2 * self.half + 1;
+        let mut mq = [[[0.0f64; 5]; 5]; 3];
+        let mut mj = [[[0.0f64; 3]; 3]; 4];
+        let mut sff = 0.0;
+        for j in 0..side {
+            let dy = j as f64 - h;
+            let mut rq = [[0.0f64; 5]; 3];
+            let mut rj = [[0.0f64; 3]; 4];
+            for i in 0..side {
+                let dx = i as f64 - h;
+                let k = j * side + i;
+                let (f, a, b) = (self.f[k], self.fx[k], self.fy[k]);
+                sff += f * f;
+                let x = [1.0, dx, dx * dx, dx * dx * dx, dx * dx * dx * dx];
+                for (r, w) in rq.iter_mut().zip([a * a, a * b, b * b]) {
+                    for m in 0..5 {
+                        r[m] += w * x[m];
+                    }
+                }
+                for (r, w) in rj.iter_mut().zip([a, b, a * f, b * f]) {
+                    for m in 0..3 {
+                        r[m] += w * x[m];
+                    }
+                }
+            }
+            let y = [1.0, dy, dy * dy, dy * dy * dy, dy * dy * dy * dy];
+            for (acc, r) in mq.iter_mut().zip(&rq) {
+                for m in 0..5 {
+                    for n in 0..5 - m {
+                        acc[m][n] += r[m] * y[n];
+                    }
+                }
+            }
+            for (acc, r) in mj.iter_mut().zip(&rj) {
+                for m in 0..3 {
+                    for n in 0..3 - m {
+                        acc[m][n] += r[m] * y[n];
+                    }
+                }
+            }
+        }
+        Moments2 { q: mq, j: mj, sff }
+    }
+}
+
+/// Monomial moments of a subset, `Σ w dxᵐ dyⁿ`: every entry of `H`, `Σ J` and `Σ J f̃` is one
+/// (times the constants of `q`). `q[w][m][n]` for `w ∈ {f_x², f_x f_y, f_y²}` and `m + n <= 4`,
+/// `j[w][m][n]` for `w ∈ {f_x, f_y, f_x f̃, f_y f̃}` and `m + n <= 2` (other entries 0), and
+/// `Σ f̃²`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Moments2 {
+    pub q: [[[f64; 5]; 5]; 3],
+    pub j: [[[f64; 3]; 3]; 4],
+    pub sff: f64,
 }
 
 /// `W(p) ∘ W(Δp)⁻¹` to first order in `Δp` (see the module docs), on the 12 parameters.
@@ -683,6 +727,73 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// The vector moments against the scalar ones (both `f64`, different summation order):
+    /// to 1e-12 of each moment's scale `Σ |w| |dx|ᵐ |dy|ⁿ` bound `Σ|w| hᵐ⁺ⁿ`.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_moments_match_the_scalar_moments() {
+        use crate::synth::{Deformation, SpeckleCase};
+        if !crate::correlate::icgn_simd::available() {
+            eprintln!("AVX-512F not available (or DICURVE_SCALAR set): vector moments not tested");
+            return;
+        }
+        let case = SpeckleCase::new(100, 90, Deformation::translation(0.0, 0.0));
+        let (r, _) = case.render().unwrap();
+        let rs = BSpline::new(&r, Kernel::CubicBSpline);
+        let (fx, fy) = rs.gradients_at_pixels();
+        let refs = Reference {
+            width: 100,
+            height: 90,
+            f: r.data(),
+            fx: &fx,
+            fy: &fy,
+        };
+        for half in [3, 4, 7, 15, 30] {
+            let mut s = Subset2::new(half);
+            s.load(&refs, 50, 45, 1e-5).unwrap();
+            let a = s.moments();
+            // SAFETY: AVX-512F checked.
+            let b = unsafe { crate::correlate::icgn2_simd::moments(&s) };
+            let h = half as f64;
+            let sq = [
+                s.fx.iter().map(|v| v * v).sum::<f64>(),
+                s.fx.iter().zip(&s.fy).map(|(u, v)| (u * v).abs()).sum(),
+                s.fy.iter().map(|v| v * v).sum(),
+            ];
+            for (w, sw) in sq.iter().enumerate() {
+                for m in 0..5 {
+                    for n in 0..5 {
+                        let scale = sw * h.powi((m + n) as i32);
+                        let d = (a.q[w][m][n] - b.q[w][m][n]).abs();
+                        assert!(
+                            d <= 1e-12 * scale,
+                            "{half} q {w} {m} {n}: {d:e} of {scale:e}"
+                        );
+                    }
+                }
+            }
+            let sj = [
+                s.fx.iter().map(|v| v.abs()).sum::<f64>(),
+                s.fy.iter().map(|v| v.abs()).sum(),
+                s.fx.iter().zip(&s.f).map(|(u, v)| (u * v).abs()).sum(),
+                s.fy.iter().zip(&s.f).map(|(u, v)| (u * v).abs()).sum(),
+            ];
+            for (w, sw) in sj.iter().enumerate() {
+                for m in 0..3 {
+                    for n in 0..3 {
+                        let scale = sw * h.powi((m + n) as i32);
+                        let d = (a.j[w][m][n] - b.j[w][m][n]).abs();
+                        assert!(
+                            d <= 1e-12 * scale,
+                            "{half} j {w} {m} {n}: {d:e} of {scale:e}"
+                        );
+                    }
+                }
+            }
+            assert!((a.sff - b.sff).abs() <= 1e-12 * a.sff);
         }
     }
 

@@ -29,18 +29,18 @@
 
 #![cfg(target_arch = "x86_64")]
 
-use super::icgn2::{warp_range, Subset2, Sums2};
+use super::icgn2::{warp_range, Moments2, Subset2, Sums2};
 use super::icgn_simd::sample;
 use crate::interp::{BSpline, MARGIN};
 use std::arch::x86_64::*;
 
-/// Floating-point operations per subset pixel and iteration of [`pass`] (blended reads, the
-/// common case under curvature), counted from the code with a fused multiply-add as 2:
+/// Floating-point operations per subset pixel and iteration of [`pass`] (contiguous reads, as
+/// [`super::icgn_simd::FLOPS_PER_PIXEL`]), counted from the code with a fused multiply-add as 2:
 /// positions 10 (`x`, `y`: two FMAs and an add each), range check 0 (compares), fractional parts
-/// 2, cubic weights 48, interpolation 45 (4 row dot products of 4 columns, 1 of 4 rows: a
-/// multiply and 3 FMAs each = 7 each, 35; blends counted as 0), `g − f_m` 1, sums 17 (`Σg'`,
-/// `Σg'²`, `Σf̃g'`, `f_x g'`, `f_y g'` and the six row-weighted sums); the per-chunk column
-/// weights and the 12 x 12 solve are under 2 % for a 15 px subset.
+/// 2, cubic weights 48, interpolation 35 (5 four-term dot products; a blended chunk adds a sixth,
+/// 7 more), `g − f_m` 1, sums 17 (`Σg'`, `Σg'²`, `Σf̃g'`, `f_x g'`, `f_y g'` and their sums
+/// weighted by 1, dy, dy²). The per-chunk column weights and the 12 x 12 solve and update add
+/// under 2 % for a 15 px subset.
 pub const FLOPS_PER_PIXEL: usize = 113;
 
 /// One second-order IC-GN pass for the warp `p`; `None` when a warped pixel leaves the
@@ -187,4 +187,111 @@ pub unsafe fn pass(
         sfg: r[2],
         sjg: std::array::from_fn(|k| r[3 + k]),
     })
+}
+
+/// The [`Moments2`] of the loaded subset (`f̃`, `f_x`, `f_y` filled) in `f64` lanes: 8 pixel
+/// columns per vector, the chunk's rows accumulated with the row weights `dyⁿ`, the column
+/// weights `dxᵐ` applied per lane at the chunk's end (the order of the scalar
+/// [`Subset2::moments`] transposed; the same sums to `f64` rounding).
+///
+/// # Safety
+/// AVX-512F must be available.
+#[target_feature(enable = "avx512f")]
+pub unsafe fn moments(s: &Subset2) -> Moments2 {
+    let h = s.half as i32;
+    let side = 2 * s.half + 1;
+    assert!(s.f.len() >= side * side && s.fx.len() == s.f.len() && s.fy.len() == s.f.len());
+    let zero = _mm512_setzero_pd();
+    let iota = _mm512_setr_pd(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+    let mut tq = [[[zero; 5]; 5]; 3];
+    let mut tj = [[[zero; 3]; 3]; 4];
+    let mut tff = zero;
+    let mut k0 = 0;
+    while k0 < side {
+        let m = (side - k0).min(8);
+        let mask: __mmask8 = if m == 8 { 0xff } else { (1u8 << m) - 1 };
+        let mut aq = [[zero; 5]; 3];
+        let mut aj = [[zero; 3]; 4];
+        for j in 0..side {
+            let dy = f64::from(j as i32 - h);
+            let y = [
+                _mm512_set1_pd(1.0),
+                _mm512_set1_pd(dy),
+                _mm512_set1_pd(dy * dy),
+                _mm512_set1_pd(dy * dy * dy),
+                _mm512_set1_pd(dy * dy * dy * dy),
+            ];
+            let o = j * side + k0;
+            // SAFETY: the lanes under `mask` read o..o + m, inside row j (k0 + m <= side) of
+            // the side x side arrays (asserted above).
+            let (f, a, b) = unsafe {
+                (
+                    _mm512_maskz_loadu_pd(mask, s.f.as_ptr().add(o)),
+                    _mm512_maskz_loadu_pd(mask, s.fx.as_ptr().add(o)),
+                    _mm512_maskz_loadu_pd(mask, s.fy.as_ptr().add(o)),
+                )
+            };
+            tff = _mm512_fmadd_pd(f, f, tff);
+            let wq = [
+                _mm512_mul_pd(a, a),
+                _mm512_mul_pd(a, b),
+                _mm512_mul_pd(b, b),
+            ];
+            for (acc, w) in aq.iter_mut().zip(wq) {
+                for (an, yn) in acc.iter_mut().zip(y) {
+                    *an = _mm512_fmadd_pd(w, yn, *an);
+                }
+            }
+            let wj = [a, b, _mm512_mul_pd(a, f), _mm512_mul_pd(b, f)];
+            for (acc, w) in aj.iter_mut().zip(wj) {
+                for (an, yn) in acc.iter_mut().zip(y) {
+                    *an = _mm512_fmadd_pd(w, yn, *an);
+                }
+            }
+        }
+        let dx = _mm512_add_pd(iota, _mm512_set1_pd(f64::from(k0 as i32 - h)));
+        let dx2 = _mm512_mul_pd(dx, dx);
+        let x = [
+            _mm512_set1_pd(1.0),
+            dx,
+            dx2,
+            _mm512_mul_pd(dx2, dx),
+            _mm512_mul_pd(dx2, dx2),
+        ];
+        for (t, a) in tq.iter_mut().zip(&aq) {
+            for (mi, tm) in t.iter_mut().enumerate() {
+                for (tmn, an) in tm.iter_mut().zip(a).take(5 - mi) {
+                    *tmn = _mm512_fmadd_pd(*an, x[mi], *tmn);
+                }
+            }
+        }
+        for (t, a) in tj.iter_mut().zip(&aj) {
+            for (mi, tm) in t.iter_mut().enumerate() {
+                for (tmn, an) in tm.iter_mut().zip(a).take(3 - mi) {
+                    *tmn = _mm512_fmadd_pd(*an, x[mi], *tmn);
+                }
+            }
+        }
+        k0 += 8;
+    }
+    // (loops, not `map`: a closure would not inherit the target feature)
+    let mut out = Moments2 {
+        sff: _mm512_reduce_add_pd(tff),
+        ..Moments2::default()
+    };
+    for (o, t) in out.q.iter_mut().zip(&tq) {
+        for (om, tm) in o.iter_mut().zip(t) {
+            for (omn, tmn) in om.iter_mut().zip(tm) {
+                *omn = _mm512_reduce_add_pd(*tmn);
+            }
+        }
+    }
+    for (o, t) in out.j.iter_mut().zip(&tj) {
+        for (om, tm) in o.iter_mut().zip(t) {
+            for (omn, tmn) in om.iter_mut().zip(tm) {
+                *omn = _mm512_reduce_add_pd(*tmn);
+            }
+        }
+    }
+    out
 }
