@@ -192,7 +192,7 @@ pub unsafe fn pass(
 /// The [`Moments2`] of the loaded subset (`f̃`, `f_x`, `f_y` filled) in `f64` lanes: 8 pixel
 /// columns per vector, the chunk's rows accumulated with the row weights `dyⁿ`, the column
 /// weights `dxᵐ` applied per lane at the chunk's end (the order of the scalar
-/// [`Subset2::moments`] transposed; the same sums to `f64` rounding).
+/// `Subset2::moments` transposed; the same sums to `f64` rounding).
 ///
 /// # Safety
 /// AVX-512F must be available.
