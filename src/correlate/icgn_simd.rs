@@ -275,7 +275,11 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
             k0 += 16;
         }
     }
-    let r = acc.map(|v| f64::from(_mm512_reduce_add_ps(v)));
+    // lane sums in a plain loop: a closure would not inherit this function's target feature
+    let mut r = [0.0f64; 9];
+    for (r, &v) in r.iter_mut().zip(&acc) {
+        *r = f64::from(_mm512_reduce_add_ps(v));
+    }
     Sums {
         sg: r[0],
         sgg: r[1],
@@ -377,18 +381,23 @@ pub unsafe fn load(s: &mut Subset, r: &Reference) -> Moments {
             k0 += 16;
         }
     }
-    let red = |v: __m512| f64::from(_mm512_reduce_add_ps(v));
+    // lane sums in plain loops: a closure would not inherit this function's target feature
+    let mut sums = [0.0f64; 32];
+    let lanes = sf.iter().chain(mq.iter().flatten()).chain(&sj).chain(&sjf);
+    for (r, &v) in sums.iter_mut().zip(lanes) {
+        *r = f64::from(_mm512_reduce_add_ps(v));
+    }
     let n = s.n as f64;
     let fc = f64::from(fc);
-    let (s1, s2) = (red(sf[0]), red(sf[1]));
-    let sj = sj.map(red);
-    let sjf_shifted = sjf.map(red);
+    let (s1, s2) = (sums[0], sums[1]);
+    let m: [[f64; 6]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| sums[2 + 6 * i + j]));
+    let sj: [f64; 6] = std::array::from_fn(|k| sums[20 + k]);
     Moments {
         sf: s1 + n * fc,
         sff: s2 + 2.0 * fc * s1 + n * fc * fc,
-        m: mq.map(|q| q.map(red)),
+        m,
         sj,
-        sjf: std::array::from_fn(|k| sjf_shifted[k] + fc * sj[k]),
+        sjf: std::array::from_fn(|k| sums[26 + k] + fc * sj[k]),
     }
 }
 
