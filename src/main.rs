@@ -287,7 +287,7 @@ struct CorrelateArgs {
     #[arg(long, default_value_t = 0.9)]
     min_zncc: f64,
     /// Shape function order: 1 (affine subsets) or 2 (adds second derivatives of the
-    /// displacement, for curved fields; about 4x the correlation time).
+    /// displacement, for curved fields; about 1.3x the correlation time with AVX-512).
     #[arg(long, default_value_t = 1)]
     shape_order: u8,
     /// Texture threshold: subsets whose mean squared gradient in x or y is below it are
