@@ -34,6 +34,8 @@
 //! its own is [`StrainStatus::NoDisplacement`]. Values of points that are not ok are NaN.
 //! (A cubic needs four distinct offsets in each direction, so with a 5 x 5 cubic fit the
 //! outermost row and column of the grid, whose windows hold only three, get no strain.)
+//! A partial window's kernels depend only on which positions are present, so each worker keeps
+//! them for up to [`KERNEL_CACHE`] patterns (the grid edges repeat a few patterns many times).
 //!
 //! The virtual strain gauge (the length over which strain is averaged) is
 //! `VSG = (w − 1)·step + subset` px.
@@ -50,6 +52,9 @@ use serde::Serialize;
 /// Largest polynomial order supported (10 terms).
 pub const MAX_ORDER: usize = 3;
 const MAX_TERMS: usize = 10;
+
+/// Partial-window kernels kept per worker (each at most 2 x 225 values).
+const KERNEL_CACHE: usize = 1024;
 
 /// Smallest accepted Cholesky pivot of the normal matrix relative to its diagonal entry.
 pub const MIN_PIVOT: f64 = 1e-6;
@@ -336,64 +341,87 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
         vx: f64::NAN,
         vy: f64::NAN,
     };
+    // kernels of partial windows by their pattern of present positions (a bit set over the
+    // at most 15 x 15 window): edges and hole borders repeat a few patterns many times, and a
+    // pattern's kernels are a pure function of it, so caching changes no value
+    type Kernels = Option<(Vec<f64>, Vec<f64>)>;
     let rows: Vec<Vec<(Gradient, StrainStatus)>> = (0..ny)
         .into_par_iter()
-        .map(|j| {
-            let mut present = Vec::with_capacity(w * w);
-            let mut vals: Vec<(f64, f64)> = Vec::with_capacity(w * w);
-            let (mut kx, mut ky) = (Vec::new(), Vec::new());
-            (0..nx)
-                .map(|i| {
-                    if uv[j * nx + i].0.is_nan() {
-                        return (nan_g, StrainStatus::NoDisplacement);
-                    }
-                    present.clear();
-                    vals.clear();
-                    for dj in 0..w {
-                        let y = j as i64 + dj as i64 - h;
-                        if y < 0 || y >= ny as i64 {
-                            continue;
+        .map_init(
+            || (std::collections::HashMap::<[u64; 4], Kernels>::new(), None),
+            |(cache, scratch), j| {
+                let mut present = Vec::with_capacity(w * w);
+                let mut vals: Vec<(f64, f64)> = Vec::with_capacity(w * w);
+                (0..nx)
+                    .map(|i| {
+                        if uv[j * nx + i].0.is_nan() {
+                            return (nan_g, StrainStatus::NoDisplacement);
                         }
-                        for di in 0..w {
-                            let x = i as i64 + di as i64 - h;
-                            if x < 0 || x >= nx as i64 {
+                        present.clear();
+                        vals.clear();
+                        for dj in 0..w {
+                            let y = j as i64 + dj as i64 - h;
+                            if y < 0 || y >= ny as i64 {
                                 continue;
                             }
-                            let q = uv[y as usize * nx + x as usize];
-                            if q.0.is_nan() {
-                                continue;
+                            for di in 0..w {
+                                let x = i as i64 + di as i64 - h;
+                                if x < 0 || x >= nx as i64 {
+                                    continue;
+                                }
+                                let q = uv[y as usize * nx + x as usize];
+                                if q.0.is_nan() {
+                                    continue;
+                                }
+                                present.push(dj * w + di);
+                                vals.push(q);
                             }
-                            present.push(dj * w + di);
-                            vals.push(q);
                         }
-                    }
-                    let (ax, ay) = if present.len() == w * w {
-                        (&fkx, &fky)
-                    } else {
-                        if !basis.kernels(&present, &mut kx, &mut ky) {
-                            return (nan_g, StrainStatus::TooFewNeighbours);
+                        let (ax, ay) = if present.len() == w * w {
+                            (&fkx, &fky)
+                        } else {
+                            let mut key = [0u64; 4];
+                            for &p in &present {
+                                key[p / 64] |= 1 << (p % 64);
+                            }
+                            let fit = || {
+                                let (mut kx, mut ky) = (Vec::new(), Vec::new());
+                                basis
+                                    .kernels(&present, &mut kx, &mut ky)
+                                    .then_some((kx, ky))
+                            };
+                            // bounded: a field full of random holes would make every window new
+                            let entry = if cache.len() < KERNEL_CACHE || cache.contains_key(&key) {
+                                cache.entry(key).or_insert_with(fit)
+                            } else {
+                                *scratch = fit();
+                                &mut *scratch
+                            };
+                            match entry {
+                                Some((kx, ky)) => (&*kx, &*ky),
+                                None => return (nan_g, StrainStatus::TooFewNeighbours),
+                            }
+                        };
+                        let (mut ux, mut uy, mut vx, mut vy) = (0.0, 0.0, 0.0, 0.0);
+                        for (k, &(u, v)) in vals.iter().enumerate() {
+                            ux += ax[k] * u;
+                            uy += ay[k] * u;
+                            vx += ax[k] * v;
+                            vy += ay[k] * v;
                         }
-                        (&kx, &ky)
-                    };
-                    let (mut ux, mut uy, mut vx, mut vy) = (0.0, 0.0, 0.0, 0.0);
-                    for (k, &(u, v)) in vals.iter().enumerate() {
-                        ux += ax[k] * u;
-                        uy += ay[k] * u;
-                        vx += ax[k] * v;
-                        vy += ay[k] * v;
-                    }
-                    (
-                        Gradient {
-                            ux: ux * scale,
-                            uy: uy * scale,
-                            vx: vx * scale,
-                            vy: vy * scale,
-                        },
-                        StrainStatus::Ok,
-                    )
-                })
-                .collect()
-        })
+                        (
+                            Gradient {
+                                ux: ux * scale,
+                                uy: uy * scale,
+                                vx: vx * scale,
+                                vy: vy * scale,
+                            },
+                            StrainStatus::Ok,
+                        )
+                    })
+                    .collect()
+            },
+        )
         .collect();
     let n = grid.len();
     let mut gradients = Vec::with_capacity(n);
@@ -433,6 +461,94 @@ mod tests {
             })
             .collect();
         Field { grid, points }
+    }
+
+    #[test]
+    fn cached_partial_window_kernels_give_the_fits_of_each_window() {
+        // random holes: more distinct window patterns than the cache keeps, so both the cached
+        // and the uncached path run; every gradient must equal its own window's direct fit
+        let grid = Grid {
+            x0: 0,
+            y0: 0,
+            step: 5,
+            nx: 120,
+            ny: 120,
+        };
+        let mut f = field_from(grid, |x, y| {
+            (1e-3 * x + 2e-6 * x * y, -4e-3 * y + 1e-6 * x * x)
+        });
+        let mut state = 12345u64;
+        for p in &mut f.points {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            if (state >> 33) % 5 == 0 {
+                *p = Point::invalid(Status::Diverged);
+            }
+        }
+        let opts = StrainOptions::default();
+        // one thread: one cache sees every pattern and overflows; two threads: the same values
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let s = one.install(|| compute_strain(&f, &opts, 15).unwrap());
+        let s2 = compute_strain(&f, &opts, 15).unwrap();
+        let bits = |s: &StrainField| -> Vec<[u64; 4]> {
+            s.gradients
+                .iter()
+                .map(|g| [g.ux, g.uy, g.vx, g.vy].map(f64::to_bits))
+                .collect()
+        };
+        assert!(bits(&s) == bits(&s2), "1 and 2 threads differ");
+        let basis = Basis::new(&opts);
+        let (w, h) = (basis.w, basis.h as i64);
+        let mut patterns = std::collections::HashSet::new();
+        let (mut kx, mut ky) = (Vec::new(), Vec::new());
+        let mut checked = 0;
+        for j in 0..grid.ny {
+            for i in 0..grid.nx {
+                if !f.points[j * grid.nx + i].is_ok() {
+                    continue;
+                }
+                let (mut present, mut vals) = (Vec::new(), Vec::new());
+                for dj in 0..w {
+                    for di in 0..w {
+                        let (x, y) = (i as i64 + di as i64 - h, j as i64 + dj as i64 - h);
+                        if x < 0 || y < 0 || x >= grid.nx as i64 || y >= grid.ny as i64 {
+                            continue;
+                        }
+                        let q = f.points[y as usize * grid.nx + x as usize];
+                        if q.is_ok() {
+                            present.push(dj * w + di);
+                            vals.push((q.warp.u, q.warp.v));
+                        }
+                    }
+                }
+                patterns.insert(present.clone());
+                let k = j * grid.nx + i;
+                if !basis.kernels(&present, &mut kx, &mut ky) {
+                    assert_eq!(s.status[k], StrainStatus::TooFewNeighbours);
+                    continue;
+                }
+                let (mut ux, mut vy) = (0.0, 0.0);
+                for (n, &(u, v)) in vals.iter().enumerate() {
+                    ux += kx[n] * u;
+                    vy += ky[n] * v;
+                }
+                let scale = 1.0 / (basis.h as f64 * grid.step as f64);
+                assert_eq!(s.status[k], StrainStatus::Ok);
+                assert_eq!(s.gradients[k].ux.to_bits(), (ux * scale).to_bits());
+                assert_eq!(s.gradients[k].vy.to_bits(), (vy * scale).to_bits());
+                checked += 1;
+            }
+        }
+        assert!(checked > 10_000);
+        assert!(
+            patterns.len() > 2 * KERNEL_CACHE,
+            "{} patterns",
+            patterns.len()
+        );
     }
 
     #[test]
