@@ -344,7 +344,7 @@ impl BSpline {
     ///
     /// Rows are filtered in `f64` (one line buffer per thread) and stored as `f32` straight
     /// into the coefficient array; columns are then filtered in place, in strips of
-    /// [`STRIP`](Self::STRIP) columns that fit in cache; last, the margins are mirrored in. No
+    /// `STRIP` (64) columns that fit in cache; last, the margins are mirrored in. No
     /// frame-sized temporary is allocated besides the result.
     pub fn new(img: &Image, kernel: Kernel) -> Self {
         let (w, h) = (img.width(), img.height());

@@ -35,7 +35,7 @@
 //! (A cubic needs four distinct offsets in each direction, so with a 5 x 5 cubic fit the
 //! outermost row and column of the grid, whose windows hold only three, get no strain.)
 //! A partial window's kernels depend only on which positions are present, so each worker keeps
-//! them for up to [`KERNEL_CACHE`] patterns (the grid edges repeat a few patterns many times).
+//! them for up to `KERNEL_CACHE` (1,024) patterns (the grid edges repeat a few patterns many times).
 //!
 //! The virtual strain gauge (the length over which strain is averaged) is
 //! `VSG = (w − 1)·step + subset` px.
@@ -482,7 +482,7 @@ mod tests {
             state = state
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            if (state >> 33) % 5 == 0 {
+            if (state >> 33).is_multiple_of(5) {
                 *p = Point::invalid(Status::Diverged);
             }
         }

@@ -288,7 +288,7 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
     }
 }
 
-/// The vector counterpart of [`Subset::moments`] for the subset at `(s.cx, s.cy)`: fills the
+/// The vector counterpart of `Subset::moments` for the subset at `(s.cx, s.cy)`: fills the
 /// lane-packed arrays with raw `f`, `f_x`, `f_y` (the caller turns `f` into `f̃` once `f_m` is
 /// known) and the `f64` copies, and returns the moments. Lanes sum in `f32`; `f` enters the
 /// sums as `f − f_c` (`f_c` the centre pixel) so that `Σ f²` and `Σ J f` keep their precision.

@@ -52,7 +52,7 @@ pub struct Subset {
     /// `Σ J` and `Σ J f̃`.
     pub sum_j: [f64; 6],
     pub sum_jf: [f64; 6],
-    /// Lower Cholesky factor of `H` (reciprocal diagonal, [`cholesky`]).
+    /// Lower Cholesky factor of `H` (reciprocal diagonal, as `cholesky` stores it).
     pub chol: [[f64; 6]; 6],
     /// `Σ f_x²` and `Σ f_y²`.
     pub energy: (f64, f64),
