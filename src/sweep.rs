@@ -1686,28 +1686,25 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
              time was not measured (times are correlation only).\n",
         );
     }
-    let no_front: Vec<&str> = METRICS
-        .iter()
-        .filter(|m| g.runs(m.case) && !m.has_values(&rep.rows))
-        .map(|m| m.key)
-        .collect();
-    if !no_front.is_empty() {
-        s.push_str(&format!(
-            "\nNo finite value, so no front check: {}.\n",
-            no_front.join(", ")
-        ));
-    }
-    let no_chart: Vec<&str> = METRICS
-        .iter()
-        .filter(|m| g.runs(m.case) && !m.chartable(&rep.rows))
-        .map(|m| m.key)
-        .collect();
-    if !no_chart.is_empty() {
-        s.push_str(&format!(
-            "\nNo chart (no point with a finite, positive time and error): {}.\n",
-            no_chart.join(", ")
-        ));
-    }
+    // metrics of cases that ran but lack what a front check or a chart needs
+    let lacking = |s: &mut String, what: &str, has: &dyn Fn(&Metric) -> bool| {
+        let keys: Vec<&str> = METRICS
+            .iter()
+            .filter(|m| g.runs(m.case) && !has(m))
+            .map(|m| m.key)
+            .collect();
+        if !keys.is_empty() {
+            s.push_str(&format!("\n{what}: {}.\n", keys.join(", ")));
+        }
+    };
+    lacking(&mut s, "No finite value, so no front check", &|m| {
+        m.has_values(&rep.rows)
+    });
+    lacking(
+        &mut s,
+        "No chart (no point with a finite, positive time and error)",
+        &|m| m.chartable(&rep.rows),
+    );
     s
 }
 
