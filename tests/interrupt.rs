@@ -80,8 +80,12 @@ fn process(cap: &Path, out: &Path) -> Command {
     c
 }
 
-/// What a kill left behind: (frames with `done.json`, summary written).
+/// What a kill left behind: (frames with `done.json`, summary written). A kill that came
+/// before the output folder was created left nothing.
 fn state(out: &Path) -> (usize, bool) {
+    if !out.exists() {
+        return (0, false);
+    }
     let done = files(out)
         .keys()
         .filter(|k| k.ends_with("done.json"))
