@@ -156,6 +156,11 @@ pub struct BSpline {
     coeffs: Vec<f32>,
 }
 
+/// Terms of the causal initialisation sum for pole `z`: where `|z|ⁿ` falls below 1e-12.
+fn pole_horizon(z: f64) -> usize {
+    ((1e-12f64).ln() / z.abs().ln()).ceil() as usize
+}
+
 /// Recursive B-spline prefilter of one line in place (mirror boundaries).
 fn prefilter_line(line: &mut [f64], poles: &[f64]) {
     let n = line.len();
@@ -190,7 +195,7 @@ fn prefilter_lines_interleaved<const L: usize>(buf: &mut [f64], n: usize, poles:
         *v *= gain;
     }
     for &z in poles {
-        let horizon = ((1e-12f64).ln() / z.abs().ln()).ceil() as usize;
+        let horizon = pole_horizon(z);
         let mut sum = [0.0f64; L];
         sum.copy_from_slice(&buf[..L]);
         let mut zn = z;
@@ -233,11 +238,7 @@ fn prefilter_columns(rows: &mut [&mut [f32]], poles: &[f64], line: &mut Vec<f64>
         return;
     }
     let sw = rows[0].len();
-    let horizon = poles
-        .iter()
-        .map(|&z| ((1e-12f64).ln() / z.abs().ln()).ceil() as usize)
-        .max()
-        .unwrap_or(h);
+    let horizon = poles.iter().map(|&z| pole_horizon(z)).max().unwrap_or(h);
     if horizon >= h {
         line.resize(h, 0.0);
         for x in 0..sw {
@@ -260,7 +261,7 @@ fn prefilter_columns(rows: &mut [&mut [f32]], poles: &[f64], line: &mut Vec<f64>
     }
     line.resize(sw, 0.0);
     for &z in poles {
-        let hz = ((1e-12f64).ln() / z.abs().ln()).ceil() as usize;
+        let hz = pole_horizon(z);
         // causal initialisation (truncated sum, as in causal_init), accumulated in f64
         for (a, &b) in line.iter_mut().zip(rows[0].iter()) {
             *a = f64::from(b);
@@ -301,7 +302,7 @@ fn prefilter_columns(rows: &mut [&mut [f32]], poles: &[f64], line: &mut Vec<f64>
 /// Initial causal coefficient for mirror-symmetric extension.
 fn causal_init(s: &[f64], z: f64) -> f64 {
     let n = s.len();
-    let horizon = ((1e-12f64).ln() / z.abs().ln()).ceil() as usize;
+    let horizon = pole_horizon(z);
     if horizon < n {
         let mut zn = z;
         let mut sum = s[0];
@@ -353,11 +354,7 @@ impl BSpline {
         let rows = h + 2 * MARGIN;
         let mut coeffs = vec![0f32; stride * rows];
         let interior = &mut coeffs[MARGIN * stride..(MARGIN + h) * stride];
-        let horizon = poles
-            .iter()
-            .map(|&z| ((1e-12f64).ln() / z.abs().ln()).ceil() as usize)
-            .max()
-            .unwrap_or(0);
+        let horizon = poles.iter().map(|&z| pole_horizon(z)).max().unwrap_or(0);
         if w > horizon.max(2) {
             // groups of ROWS rows, filtered side by side (interleaved)
             const ROWS: usize = 8;

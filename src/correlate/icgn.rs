@@ -221,34 +221,46 @@ fn iterate(
             + h * h * (dp[1] * dp[1] + dp[2] * dp[2] + dp[4] * dp[4] + dp[5] * dp[5]))
             .sqrt();
         if norm < stop.tolerance {
-            if !p.is_finite() || !zncc.is_finite() {
-                return fail(Status::Diverged, it);
-            }
-            let status = if zncc < stop.min_zncc {
-                Status::LowCorrelation
-            } else {
-                Status::Ok
-            };
-            return Point {
-                warp: if status == Status::Ok { p } else { Warp::NAN },
-                zncc,
-                iterations: it,
-                status,
-            };
+            return converged(p.is_finite().then_some(p), zncc, it, stop);
         }
     }
-    Point {
-        warp: Warp::NAN,
-        zncc,
-        iterations: stop.max_iterations,
-        status: Status::Diverged,
-    }
+    capped(zncc, stop)
 }
 
-fn fail(status: Status, it: u32) -> Point {
+/// A solve that ended early with `status` after `it` iterations.
+pub(super) fn fail(status: Status, it: u32) -> Point {
     Point {
         iterations: it,
         ..Point::invalid(status)
+    }
+}
+
+/// The verdict on a solve whose update fell below the tolerance at iteration `it`: diverged
+/// when the warp (`None`: not finite) or the ZNCC is not finite, low correlation below the
+/// threshold, else ok with `warp`.
+pub(super) fn converged(warp: Option<Warp>, zncc: f64, it: u32, stop: &Stopping) -> Point {
+    let Some(warp) = warp.filter(|_| zncc.is_finite()) else {
+        return fail(Status::Diverged, it);
+    };
+    if zncc < stop.min_zncc {
+        return Point {
+            zncc,
+            ..fail(Status::LowCorrelation, it)
+        };
+    }
+    Point {
+        warp,
+        zncc,
+        iterations: it,
+        status: Status::Ok,
+    }
+}
+
+/// A solve that reached the iteration cap without converging.
+pub(super) fn capped(zncc: f64, stop: &Stopping) -> Point {
+    Point {
+        zncc,
+        ..fail(Status::Diverged, stop.max_iterations)
     }
 }
 

@@ -20,7 +20,7 @@
 //! [`super::icgn2_simd`] (`f32` lanes) when [`super::icgn_simd::available`] (`DICURVE_SCALAR`
 //! forces the scalar one); otherwise, and for the other kernels, a scalar `f64` pass.
 
-use super::icgn::Stopping;
+use super::icgn::{capped, converged, fail, Stopping};
 use super::subset::{cholesky, cholesky_solve, Reference};
 use crate::field::{Point, Status, Warp};
 use crate::interp::{quintic_weights, BSpline, Kernel};
@@ -389,10 +389,6 @@ fn iterate(
     let n = (side * side) as f64;
     let mut p = [0.0f64; P];
     (p[0], p[1], p[2], p[6], p[7], p[8]) = (p0.u, p0.ux, p0.uy, p0.v, p0.vx, p0.vy);
-    let fail = |status, it| Point {
-        iterations: it,
-        ..Point::invalid(status)
-    };
     let mut zncc = f64::NAN;
     for it in 1..=stop.max_iterations {
         if p.iter().any(|v| !v.is_finite()) {
@@ -423,32 +419,11 @@ fn iterate(
             + dp[10] * dp[10];
         let norm = (dp[0] * dp[0] + dp[6] * dp[6] + h2 * lin + h2 * h2 * quad).sqrt();
         if norm < stop.tolerance {
-            if p.iter().any(|v| !v.is_finite()) || !zncc.is_finite() {
-                return fail(Status::Diverged, it);
-            }
-            let status = if zncc < stop.min_zncc {
-                Status::LowCorrelation
-            } else {
-                Status::Ok
-            };
-            return Point {
-                warp: if status == Status::Ok {
-                    first_order(&p)
-                } else {
-                    Warp::NAN
-                },
-                zncc,
-                iterations: it,
-                status,
-            };
+            let finite = p.iter().all(|v| v.is_finite());
+            return converged(finite.then(|| first_order(&p)), zncc, it, stop);
         }
     }
-    Point {
-        warp: Warp::NAN,
-        zncc,
-        iterations: stop.max_iterations,
-        status: Status::Diverged,
-    }
+    capped(zncc, stop)
 }
 
 #[cfg(test)]
