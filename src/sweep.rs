@@ -572,16 +572,13 @@ pub struct SweepReport {
 pub struct JointCheck {
     /// The errors compared ([`Metric::key`]; those with a finite value for the defaults).
     pub metrics: Vec<&'static str>,
-    /// No row at ≤ the defaults' error is faster.
-    pub on_front: bool,
-    /// Default time / least time of a row at ≤ the defaults' error (1 on the front).
-    pub time_gap: f64,
-    pub best_row: Option<usize>,
-    /// The same among the rows at the default step.
-    pub on_front_same_step: bool,
-    pub time_gap_same_step: f64,
-    pub best_row_same_step: Option<usize>,
+    /// The check itself (`metric` = [`JOINT`]): on the front when no row at ≤ the defaults'
+    /// error is faster; the gap is default time / least time of such a row.
+    pub check: FrontCheck,
 }
+
+/// The `metric` name of the all-errors check.
+pub const JOINT: &str = "all errors at once";
 
 /// Non-dominated points of `(time, error)`, both minimised (see the module docs).
 pub fn pareto_front(points: &[(f64, f64)]) -> Vec<bool> {
@@ -1370,12 +1367,15 @@ pub fn joint_check(rows: &[Row], with_strain: bool) -> Option<JointCheck> {
     let (gap2, row2) = best(true)?;
     Some(JointCheck {
         metrics: metrics.iter().map(|m| m.key).collect(),
-        on_front: gap <= 1.0,
-        time_gap: gap,
-        best_row: Some(row),
-        on_front_same_step: gap2 <= 1.0,
-        time_gap_same_step: gap2,
-        best_row_same_step: Some(row2),
+        check: FrontCheck {
+            metric: JOINT,
+            on_front: gap <= 1.0,
+            time_gap: gap,
+            best_row: Some(row),
+            on_front_same_step: gap2 <= 1.0,
+            time_gap_same_step: gap2,
+            best_row_same_step: Some(row2),
+        },
     })
 }
 
@@ -1628,28 +1628,21 @@ pub fn summary_markdown(rep: &SweepReport) -> String {
             })
     };
     let yes = |b: bool| if b { "yes" } else { "no" };
-    for c in &rep.front {
+    let joint = rep
+        .joint
+        .as_ref()
+        .map(|j| (format!("{JOINT} ({})", j.metrics.join(", ")), &j.check));
+    let singles = rep.front.iter().map(|c| (c.metric.to_string(), c));
+    for (label, c) in singles.chain(joint) {
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} |\n",
-            c.metric,
+            label,
             yes(c.on_front),
             f(c.time_gap, 2),
             name(c.best_row),
             yes(c.on_front_same_step),
             f(c.time_gap_same_step, 2),
             name(c.best_row_same_step)
-        ));
-    }
-    if let Some(j) = &rep.joint {
-        s.push_str(&format!(
-            "| all errors at once ({}) | {} | {} | {} | {} | {} | {} |\n",
-            j.metrics.join(", "),
-            yes(j.on_front),
-            f(j.time_gap, 2),
-            name(j.best_row),
-            yes(j.on_front_same_step),
-            f(j.time_gap_same_step, 2),
-            name(j.best_row_same_step)
         ));
     }
     if !rep.not_available.is_empty() {
@@ -2017,7 +2010,7 @@ mod tests {
             row_of(0.6, unmeasured, false, 7),
         ];
         let j = joint_check(&rows, true).unwrap();
-        assert!(j.on_front && j.time_gap == 1.0 && j.best_row == Some(0));
+        assert!(j.check.on_front && j.check.time_gap == 1.0 && j.check.best_row == Some(0));
         assert_eq!(j.metrics.len(), 7);
         // a faster row at <= every error: gap 1/0.8; at another step it only counts over all
         let rows = vec![
@@ -2026,9 +2019,9 @@ mod tests {
             row_of(0.5, d, false, 15),
         ];
         let j = joint_check(&rows, true).unwrap();
-        assert!(!j.on_front && j.time_gap == 2.0 && j.best_row == Some(2));
-        assert!(!j.on_front_same_step && j.time_gap_same_step == 1.25);
-        assert_eq!(j.best_row_same_step, Some(1));
+        assert!(!j.check.on_front && j.check.time_gap == 2.0 && j.check.best_row == Some(2));
+        assert!(!j.check.on_front_same_step && j.check.time_gap_same_step == 1.25);
+        assert_eq!(j.check.best_row_same_step, Some(1));
         // an error the defaults lack is not compared
         let mut nd = d;
         nd[0] = f64::NAN;
@@ -2037,7 +2030,7 @@ mod tests {
         let rows = vec![row_of(1.0, nd, true, 7), row_of(0.5, fast, false, 7)];
         let j = joint_check(&rows, true).unwrap();
         assert_eq!(j.metrics.len(), 6);
-        assert_eq!(j.best_row, Some(1));
+        assert_eq!(j.check.best_row, Some(1));
         // no default row: no check
         assert!(joint_check(&[row_of(1.0, d, false, 7)], true).is_none());
     }
