@@ -422,9 +422,28 @@ struct SynthArgs {
     /// Mean speckle blob σ (px).
     #[arg(long, default_value_t = 2.0)]
     sigma: f64,
-    /// Mean optical density of the speckle (sets the blob count).
+    /// Mean optical density of the speckle (sets the blob count); with --dots the area
+    /// fraction covered by dots (0 < coverage < 1).
     #[arg(long, default_value_t = 0.8)]
     coverage: f64,
+    /// Speckle intensity where there is no blob (fraction of full scale): the background.
+    #[arg(long, default_value_t = SpeckleParams::default().low, allow_hyphen_values = true)]
+    low: f64,
+    /// Intensity under dense blobs; the dot intensity with --dots (below --low: dark dots).
+    #[arg(long, default_value_t = SpeckleParams::default().high, allow_hyphen_values = true)]
+    high: f64,
+    /// Sparse flat-topped dots (sprayed pattern) on a flat background instead of dense speckle.
+    #[arg(long)]
+    dots: bool,
+    /// Bright saturating spots on the surface: the area fraction of saturated pixels (0 = none).
+    #[arg(long, default_value_t = SpeckleParams::default().spots, allow_hyphen_values = true)]
+    spots: f64,
+    /// Spot σ (px).
+    #[arg(long, default_value_t = SpeckleParams::default().spot_sigma, allow_hyphen_values = true)]
+    spot_sigma: f64,
+    /// Spot peak as a fraction of full scale (> 1; 2 = twice full scale).
+    #[arg(long, default_value_t = SpeckleParams::default().spot_peak, allow_hyphen_values = true)]
+    spot_peak: f64,
     /// Displacement U,V (px).
     #[arg(long, value_parser = parse_pair, default_value = "0.5,0.25", allow_hyphen_values = true)]
     shift: (f64, f64),
@@ -1192,6 +1211,28 @@ fn cmd_synth(a: &SynthArgs) -> Result<()> {
         bail!("--msb applies to 14-bit output only");
     }
     let format: OutputFormat = a.format.parse()?;
+    let speckle = SpeckleParams {
+        sigma: a.sigma,
+        coverage: a.coverage,
+        low: a.low,
+        high: a.high,
+        seed: a.seed,
+        dots: a.dots,
+        spots: a.spots,
+        spot_sigma: a.spot_sigma,
+        spot_peak: a.spot_peak,
+        ..Default::default()
+    };
+    if let Case::Side = a.case {
+        if a.dots || a.spots != 0.0 {
+            bail!("--dots and --spots apply to the speckle cases, not to --case side");
+        }
+    } else {
+        speckle.validate().with_context(|| {
+            "speckle options (--sigma, --coverage, --low, --high, --dots, --spots, \
+             --spot-sigma, --spot-peak)"
+        })?;
+    }
     create_dir(&a.output)?;
     let max_sample = (a.bits == 14 && !a.msb).then_some(16383u16);
     let save = |name: &str, img: &dicurve::image::Image| -> Result<PathBuf> {
@@ -1248,12 +1289,7 @@ fn cmd_synth(a: &SynthArgs) -> Result<()> {
             width: a.width,
             height: a.height,
             supersample: a.supersample,
-            speckle: SpeckleParams {
-                sigma: a.sigma,
-                coverage: a.coverage,
-                seed: a.seed,
-                ..Default::default()
-            },
+            speckle,
             deformation,
             noise: a.noise,
         };
