@@ -9,12 +9,14 @@
 //! NumPy arrays (`x.npy`, `y.npy`, `u.npy`, `v.npy`, `exx.npy`, `eyy.npy`, `exy.npy`, `zncc.npy`
 //! as `<f8`; `status.npy`, `strain_status.npy` as `|u1`), each of shape (ny, nx), C order, row
 //! j = grid row (y), column i = grid column (x); legacy ASCII VTK structured grid `field.vtk`;
-//! PNG strain maps ([`crate::strainmap`]).
+//! PNG strain maps ([`crate::strainmap`]) and the status map `status.png`
+//! ([`crate::statusmap`]).
 
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::image::Image;
 use crate::kinematics::GreenLagrange;
+use crate::statusmap::status_map_png;
 use crate::strain::{StrainField, StrainStatus};
 use crate::strainmap::{strain_map_png, StrainComponent};
 use serde::Serialize;
@@ -302,8 +304,8 @@ pub struct Outputs<'a> {
 pub type Files = Vec<(String, Vec<u8>)>;
 
 /// All requested outputs as (file name, bytes): `field.csv`, the NPY arrays, `field.vtk` and
-/// `exx.png`, `eyy.png`, `exy.png` (PNG needs the strain and the reference image), each file
-/// rendered as its own parallel job.
+/// the PNG maps `exx.png`, `eyy.png`, `exy.png`, `status.png` (PNG needs the strain and the
+/// reference image), each file rendered as its own parallel job.
 pub fn render_outputs(o: &Outputs) -> Result<Files> {
     use rayon::prelude::*;
     if o.formats.contains(&Format::Png) && (o.strain.is_none() || o.reference.is_none()) {
@@ -318,6 +320,7 @@ pub fn render_outputs(o: &Outputs) -> Result<Files> {
         Npy,
         Vtk,
         Png(StrainComponent),
+        StatusPng,
     }
     let jobs: Vec<Job> = o
         .formats
@@ -326,7 +329,11 @@ pub fn render_outputs(o: &Outputs) -> Result<Files> {
             Format::Csv => vec![Job::Csv],
             Format::Npy => vec![Job::Npy],
             Format::Vtk => vec![Job::Vtk],
-            Format::Png => StrainComponent::ALL.iter().map(|&c| Job::Png(c)).collect(),
+            Format::Png => StrainComponent::ALL
+                .iter()
+                .map(|&c| Job::Png(c))
+                .chain([Job::StatusPng])
+                .collect(),
         })
         .collect();
     let parts: Vec<Result<Files>> = jobs
@@ -348,6 +355,13 @@ pub fn render_outputs(o: &Outputs) -> Result<Files> {
                         strain_map_png(img, s, c, o.px_per_mm)?,
                     )],
                     _ => Vec::new(),
+                },
+                Job::StatusPng => match o.reference {
+                    Some(img) => vec![(
+                        "status.png".to_string(),
+                        status_map_png(img, o.field, o.px_per_mm)?,
+                    )],
+                    None => Vec::new(),
                 },
             })
         })

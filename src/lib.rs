@@ -39,6 +39,7 @@ pub mod profile;
 pub mod report;
 pub mod rng;
 pub mod smooth;
+pub mod statusmap;
 pub mod strain;
 pub mod strainmap;
 pub mod sweep;

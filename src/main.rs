@@ -299,7 +299,7 @@ struct CorrelateArgs {
     bit_depth: String,
     #[command(flatten)]
     strain: StrainArgs,
-    /// Outputs to write: comma-separated csv, npy, vtk, png (or all).
+    /// Outputs to write: comma-separated csv, npy, vtk, png (the strain and status maps) or all.
     #[arg(long, default_value = "all")]
     formats: String,
     /// Image scale (px per mm): VSG in mm and a scale bar on the PNG maps.
@@ -341,7 +341,7 @@ struct StrainCmdArgs {
     /// Subset size used for the correlation (px; enters the reported VSG only).
     #[arg(long, default_value_t = 15)]
     subset: usize,
-    /// Outputs: comma-separated csv, npy, vtk, png (png needs --reference).
+    /// Outputs: comma-separated csv, npy, vtk, png (strain and status maps; needs --reference).
     #[arg(long, default_value = "csv,npy,vtk")]
     formats: String,
     /// Reference image for the PNG maps.

@@ -9,6 +9,7 @@
 //! is drawn in the bottom-left corner. Text uses the built-in bitmap font ([`crate::font`]).
 
 use crate::error::{Error, Result};
+use crate::field::Grid;
 use crate::font::{draw_text, text_height, text_width};
 use crate::image::Image;
 use crate::kinematics::GreenLagrange;
@@ -106,7 +107,8 @@ fn decimals(range: f64) -> usize {
     }
 }
 
-fn fill(
+/// Paints the pixels of `x x y` (clipped to the buffer) with `c`.
+pub(crate) fn fill(
     rgb: &mut [u8],
     w: usize,
     x: std::ops::Range<usize>,
@@ -143,14 +145,7 @@ pub fn strain_map_rgb(
     }
     let w = iw + PANEL;
     let h = ih.max(260);
-    let mut rgb = vec![40u8; 3 * w * h];
-    for (y, line) in rgb.chunks_exact_mut(3 * w).take(ih).enumerate() {
-        for (px, &p) in line.chunks_exact_mut(3).zip(reference.row(y)) {
-            // round half up; the cast saturates, so out-of-range values clamp to 0 or 255
-            let v = (f64::from(p) * 255.0 + 0.5) as u8;
-            px.copy_from_slice(&[v, v, v]);
-        }
-    }
+    let mut rgb = grey_canvas(reference, w, h);
     let vals: Vec<f64> = (0..g.len())
         .map(|k| {
             if strain.status[k] == StrainStatus::Ok {
@@ -162,20 +157,16 @@ pub fn strain_map_rgb(
         .collect();
     let range = colour_range(&vals);
     if let Some((lo, hi)) = range {
-        let half = g.step / 2;
         for (k, &v) in vals.iter().enumerate() {
             if !v.is_finite() {
                 continue;
             }
             let c = colour((v - lo) / (hi - lo));
-            let (cx, cy) = g.position_of(k);
-            let x0 = cx.saturating_sub(half);
-            let y0 = cy.saturating_sub(half);
-            let x1 = (cx + g.step - half).min(iw).max(x0);
-            let y1 = (cy + g.step - half).min(ih);
+            let (xs, ys) = footprint(&g, k, iw, ih);
+            let (x0, x1) = (xs.start, xs.end);
             // 35 % image, 65 % colour, rounded half up, in integers
             let c65 = c.map(|v| 65 * u32::from(v) + 50);
-            for y in y0..y1 {
+            for y in ys {
                 for px in rgb[3 * (y * w + x0)..3 * (y * w + x1)].chunks_exact_mut(3) {
                     for (a, &cc) in px.iter_mut().zip(&c65) {
                         *a = ((35 * u32::from(*a) + cc) / 100) as u8;
@@ -215,7 +206,51 @@ pub fn strain_map_rgb(
         }
         None => draw_text(&mut rgb, w, h, (bx, by0), "-", SCALE, WHITE),
     }
-    // scale bar
+    draw_scale_bar(&mut rgb, w, h, (iw, ih), px_per_mm);
+    Ok((w, h, rgb))
+}
+
+/// A `w x h` RGB canvas of dark grey (40) with the reference drawn in grey in its top-left
+/// corner (`round(255 · p)`, clipped).
+pub(crate) fn grey_canvas(reference: &Image, w: usize, h: usize) -> Vec<u8> {
+    let ih = reference.height();
+    let mut rgb = vec![40u8; 3 * w * h];
+    for (y, line) in rgb.chunks_exact_mut(3 * w).take(ih).enumerate() {
+        for (px, &p) in line.chunks_exact_mut(3).zip(reference.row(y)) {
+            // round half up; the cast saturates, so out-of-range values clamp to 0 or 255
+            let v = (f64::from(p) * 255.0 + 0.5) as u8;
+            px.copy_from_slice(&[v, v, v]);
+        }
+    }
+    rgb
+}
+
+/// The pixels grid point `k` paints: the `step x step` square centred on its position (an even
+/// step has the extra pixel left of and above the centre), clipped to the `iw x ih` image.
+pub(crate) fn footprint(
+    g: &Grid,
+    k: usize,
+    iw: usize,
+    ih: usize,
+) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+    let half = g.step / 2;
+    let (cx, cy) = g.position_of(k);
+    let x0 = cx.saturating_sub(half).min(iw);
+    let y0 = cy.saturating_sub(half).min(ih);
+    let x1 = (cx + g.step - half).min(iw).max(x0);
+    let y1 = (cy + g.step - half).min(ih).max(y0);
+    (x0..x1, y0..y1)
+}
+
+/// With a known scale (px/mm), a white bar of a round length in mm and its label in the
+/// bottom-left corner of the `iw x ih` image inside the `w x h` buffer.
+pub(crate) fn draw_scale_bar(
+    rgb: &mut [u8],
+    w: usize,
+    h: usize,
+    (iw, ih): (usize, usize),
+    px_per_mm: Option<f64>,
+) {
     if let Some(ppm) = px_per_mm.filter(|s| *s > 0.0 && s.is_finite()) {
         let target = iw as f64 / 5.0 / ppm;
         let p10 = 10f64.powf(target.log10().floor());
@@ -227,8 +262,8 @@ pub fn strain_map_rgb(
         let len = (nice * ppm).round() as usize;
         if len >= 4 && len + 20 < iw && ih > 40 {
             let (x0, y0) = (10, ih - 16);
-            fill(&mut rgb, w, x0 - 1..x0 + len + 1, y0 - 1..y0 + 7, BLACK);
-            fill(&mut rgb, w, x0..x0 + len, y0..y0 + 6, WHITE);
+            fill(rgb, w, x0 - 1..x0 + len + 1, y0 - 1..y0 + 7, BLACK);
+            fill(rgb, w, x0..x0 + len, y0..y0 + 6, WHITE);
             let label = if nice >= 1.0 {
                 format!("{nice:.0} mm")
             } else {
@@ -237,16 +272,28 @@ pub fn strain_map_rgb(
             let ty = y0 - 4 - text_height(SCALE);
             let tw = text_width(&label, SCALE);
             fill(
-                &mut rgb,
+                rgb,
                 w,
                 x0 - 2..x0 + tw + 2,
                 ty - 2..ty + text_height(SCALE) + 2,
                 BLACK,
             );
-            draw_text(&mut rgb, w, h, (x0, ty), &label, SCALE, WHITE);
+            draw_text(rgb, w, h, (x0, ty), &label, SCALE, WHITE);
         }
     }
-    Ok((w, h, rgb))
+}
+
+/// `w x h` RGB bytes encoded as an 8-bit RGB PNG; `what` names the image in the error.
+pub(crate) fn encode_rgb_png(w: usize, h: usize, rgb: &[u8], what: &str) -> Result<Vec<u8>> {
+    use image::ImageEncoder;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(rgb, w as u32, h as u32, image::ExtendedColorType::Rgb8)
+        .map_err(|e| Error::Encode {
+            what: what.to_string(),
+            reason: e.to_string(),
+        })?;
+    Ok(out)
 }
 
 /// The map encoded as an 8-bit RGB PNG.
@@ -256,14 +303,6 @@ pub fn strain_map_png(
     component: StrainComponent,
     px_per_mm: Option<f64>,
 ) -> Result<Vec<u8>> {
-    use image::ImageEncoder;
     let (w, h, rgb) = strain_map_rgb(reference, strain, component, px_per_mm)?;
-    let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(&rgb, w as u32, h as u32, image::ExtendedColorType::Rgb8)
-        .map_err(|e| Error::Encode {
-            what: format!("{} strain map PNG", component.name()),
-            reason: e.to_string(),
-        })?;
-    Ok(out)
+    encode_rgb_png(w, h, &rgb, &format!("{} strain map PNG", component.name()))
 }
