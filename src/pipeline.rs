@@ -37,6 +37,7 @@ use crate::image::{DepthOverride, Image};
 use crate::io::{create_dir, write_atomic};
 use crate::model::{fit_alpha, AlphaFit, WidthModel};
 use crate::profile::{line_profile, ProfileComponent};
+use crate::statusmap::status_map_rgb;
 use crate::strain::{compute_strain, StrainOptions, StrainStatus};
 use crate::strainmap::{strain_map_rgb, StrainComponent};
 use serde::{Deserialize, Serialize};
@@ -353,14 +354,9 @@ fn load_guess(b: &[u8], scale: f64) -> Option<Field> {
     Some(Field { grid, points })
 }
 
-/// A PNG of the E_yy map reduced to at most 1000 px wide (box average), for the report.
-fn preview_png(
-    reference: &Image,
-    s: &crate::strain::StrainField,
-    scale: Option<f64>,
-) -> Result<Vec<u8>> {
-    use image::ImageEncoder;
-    let (w, h, rgb) = strain_map_rgb(reference, s, StrainComponent::Eyy, scale)?;
+/// A map's RGB bytes reduced to at most 1000 px wide (box average) as a PNG, for the report;
+/// `what` names it in the error.
+fn preview_png((w, h, rgb): (usize, usize, Vec<u8>), what: &str) -> Result<Vec<u8>> {
     let f = w.div_ceil(1000).max(1);
     let (ow, oh) = (w / f, h / f);
     let mut out = vec![0u8; ow * oh * 3];
@@ -377,14 +373,7 @@ fn preview_png(
             }
         }
     }
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&out, ow as u32, oh as u32, image::ExtendedColorType::Rgb8)
-        .map_err(|e| Error::Encode {
-            what: "E_yy preview PNG".into(),
-            reason: e.to_string(),
-        })?;
-    Ok(png)
+    crate::strainmap::encode_rgb_png(ow, oh, &out, what)
 }
 
 /// The factor the previous frame's displacement is scaled by as this frame's guess: strains
@@ -510,7 +499,18 @@ fn front_frame(
     }
     put(
         "eyy_preview.png",
-        &preview_png(reference, &strain, c.scale_px_per_mm)?,
+        &preview_png(
+            strain_map_rgb(reference, &strain, StrainComponent::Eyy, c.scale_px_per_mm)?,
+            "E_yy preview PNG",
+        )?,
+        &mut outputs,
+    )?;
+    put(
+        "status_preview.png",
+        &preview_png(
+            status_map_rgb(reference, &cor.field, c.scale_px_per_mm)?,
+            "status preview PNG",
+        )?,
         &mut outputs,
     )?;
     put("guess.bin", &guess_bytes(&cor.field), &mut outputs)?;
@@ -1187,15 +1187,24 @@ fn report_data(
             },
         );
         if let Ok(png) = std::fs::read(dir.join("eyy_preview.png")) {
-            maps.push(MapImage {
-                title: format!(
-                    "{} ({} kV, {} MV/m): E_yy, median {:.4}",
-                    r.file,
-                    fmt_opt(r.voltage_kv, 2),
-                    fmt_opt(r.field_mv_per_m, 1),
-                    fr.median_eyy
-                ),
-                png,
+            let status = std::fs::read(dir.join("status_preview.png"))
+                .ok()
+                .map(|png| MapImage {
+                    title: format!("{}: point status, {}", r.file, counts_text(fr)),
+                    png,
+                });
+            maps.push(FrameMaps {
+                eyy: MapImage {
+                    title: format!(
+                        "{} ({} kV, {} MV/m): E_yy, median {:.4}",
+                        r.file,
+                        fmt_opt(r.voltage_kv, 2),
+                        fmt_opt(r.field_mv_per_m, 1),
+                        fr.median_eyy
+                    ),
+                    png,
+                },
+                status,
             });
         }
         for p in &fr.profiles {
@@ -1269,6 +1278,12 @@ fn report_data(
                 },
                 _ => String::new(),
             },
+            status_counts: r
+                .record
+                .front
+                .as_ref()
+                .map(|f| f.status_counts.clone())
+                .unwrap_or_default(),
         })
         .collect();
     ReportData {
@@ -1323,6 +1338,21 @@ fn report_data(
         profiles,
         frames,
         warnings: warnings.to_vec(),
+    }
+}
+
+/// The nonzero point-status counts of a front frame: `ok 1196, no-texture 104`.
+fn counts_text(f: &FrontResult) -> String {
+    let parts: Vec<String> = f
+        .status_counts
+        .iter()
+        .filter(|(_, k)| *k > 0)
+        .map(|(n, k)| format!("{n} {k}"))
+        .collect();
+    if parts.is_empty() {
+        "no points".into()
+    } else {
+        parts.join(", ")
     }
 }
 

@@ -23,6 +23,14 @@ pub struct MapImage {
     pub png: Vec<u8>,
 }
 
+/// The maps of one front frame, shown side by side: E_yy and the point status
+/// ([`crate::statusmap`]; none for a frame processed before status maps were written).
+#[derive(Clone, Debug)]
+pub struct FrameMaps {
+    pub eyy: MapImage,
+    pub status: Option<MapImage>,
+}
+
 /// One curve of a profile chart.
 #[derive(Clone, Debug)]
 pub struct ProfileSeries {
@@ -54,6 +62,9 @@ pub struct FrameRow {
     pub field_mv_per_m: Option<f64>,
     pub status: String,
     pub detail: String,
+    /// Grid points per point status ([`crate::field::Status::name`], count) of a front frame;
+    /// empty for other frames.
+    pub status_counts: Vec<(String, usize)>,
 }
 
 /// Everything the report shows.
@@ -68,7 +79,7 @@ pub struct ReportData {
     pub fit: Option<(f64, f64, String)>,
     pub fe_curvature: Vec<(f64, f64)>,
     pub comparisons: Vec<Comparison>,
-    pub maps: Vec<MapImage>,
+    pub maps: Vec<FrameMaps>,
     pub profiles: Vec<ProfilePlot>,
     pub frames: Vec<FrameRow>,
     pub warnings: Vec<String>,
@@ -279,6 +290,46 @@ fn num(v: f64, d: usize) -> String {
     }
 }
 
+/// Width in px of a PNG from its header (IHDR), if the bytes are a PNG.
+fn png_width(png: &[u8]) -> Option<u32> {
+    let head = png.get(..24)?;
+    if head[..8] != *b"\x89PNG\r\n\x1a\n" || head[12..16] != *b"IHDR" {
+        return None;
+    }
+    Some(u32::from_be_bytes([head[16], head[17], head[18], head[19]]))
+}
+
+/// A figure whose flex grow is the image's pixel width, so that the maps of a row are drawn at
+/// one scale.
+fn figure(m: &MapImage) -> String {
+    format!(
+        "<figure style=\"flex:{2} 1 0\"><img alt=\"{0}\" src=\"data:image/png;base64,{1}\">\
+         <figcaption>{0}</figcaption></figure>",
+        esc(&m.title),
+        base64(&m.png),
+        png_width(&m.png).unwrap_or(1).max(1)
+    )
+}
+
+/// The point statuses that occur in any frame, in [`crate::field::Status::ALL`] order (names
+/// this build does not know last, in order of appearance).
+fn occurring_statuses(frames: &[FrameRow]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for (n, k) in frames.iter().flat_map(|f| &f.status_counts) {
+        if *k > 0 && !names.contains(n) {
+            names.push(n.clone());
+        }
+    }
+    let rank = |n: &String| {
+        crate::field::Status::ALL
+            .iter()
+            .position(|s| s.name() == n)
+            .unwrap_or(usize::MAX)
+    };
+    names.sort_by_key(rank); // stable: unknown names keep their order
+    names
+}
+
 /// The whole page.
 pub fn render(d: &ReportData) -> Result<String> {
     let mut h = String::new();
@@ -289,7 +340,10 @@ pub fn render(d: &ReportData) -> Result<String> {
          table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;\
          text-align:left;font-size:13px}th{background:#eee}.failed{color:#b00;font-weight:bold}\
          .ok{color:#070}img{max-width:100%;border:1px solid #ccc}figure{margin:1em 0}\
-         .warn{color:#a60}.maps{display:flex;flex-wrap:wrap;gap:1em}.maps figure{width:48%;margin:0}</style>\n</head>\n<body>\n",
+         .warn{color:#a60}.maps{display:flex;gap:1em;align-items:flex-start;margin:1em 0}\
+         .maps figure{margin:0;min-width:0}td.n{text-align:right}td.zero{color:#aaa}\
+         .sw{display:inline-block;width:10px;height:10px;margin-right:4px;border:1px solid #666;\
+         vertical-align:-1px}</style>\n</head>\n<body>\n",
     );
     h.push_str(&format!("<h1>{}</h1>\n", esc(&d.title)));
     let failed = d.frames.iter().filter(|f| f.status == "failed").count();
@@ -430,32 +484,83 @@ pub fn render(d: &ReportData) -> Result<String> {
     }
     // maps
     if !d.maps.is_empty() {
-        h.push_str("<h2 id=\"maps\">E_yy maps</h2>\n<div class=\"maps\">\n");
+        h.push_str(
+            "<h2 id=\"maps\">E_yy and point-status maps</h2>\n<p>Left: E_yy in % over the grey \
+             reference (points without strain show the reference). Right: the status of every grid \
+             point (why it has or has no measurement), with the count of each.</p>\n",
+        );
         for m in &d.maps {
-            h.push_str(&format!(
-                "<figure><img alt=\"{0}\" src=\"data:image/png;base64,{1}\"><figcaption>{0}</figcaption></figure>\n",
-                esc(&m.title),
-                base64(&m.png)
-            ));
+            h.push_str("<div class=\"maps\">");
+            h.push_str(&figure(&m.eyy));
+            match &m.status {
+                Some(s) => h.push_str(&figure(s)),
+                None => h.push_str(&format!(
+                    "<figure style=\"flex:{} 1 0\"><figcaption>no status map: this frame was \
+                     processed before status maps were written (process --force redraws it)\
+                     </figcaption></figure>",
+                    png_width(&m.eyy.png).unwrap_or(1).max(1)
+                )),
+            }
+            h.push_str("</div>\n");
         }
-        h.push_str("</div>\n");
     }
     // frames
-    h.push_str(
-        "<h2 id=\"frames\">Frames</h2>\n<table><tr><th>file</th><th>view</th><th>V (kV)</th>\
-         <th>Φ0 (MV/m)</th><th>status</th><th>result</th></tr>",
-    );
+    let statuses = occurring_statuses(&d.frames);
+    let rs = if statuses.is_empty() {
+        ""
+    } else {
+        " rowspan=\"2\""
+    };
+    h.push_str(&format!(
+        "<h2 id=\"frames\">Frames</h2>\n<table><tr><th{rs}>file</th><th{rs}>view</th>\
+         <th{rs}>V (kV)</th><th{rs}>Φ0 (MV/m)</th><th{rs}>status</th>"
+    ));
+    if !statuses.is_empty() {
+        h.push_str(&format!(
+            "<th colspan=\"{}\">grid points by status</th>",
+            statuses.len()
+        ));
+    }
+    h.push_str(&format!("<th{rs}>result</th></tr>"));
+    if !statuses.is_empty() {
+        h.push_str("<tr>");
+        for n in &statuses {
+            let swatch = crate::statusmap::status_named(n).map_or(String::new(), |s| {
+                format!(
+                    "<span class=\"sw\" style=\"background:{}\"></span>",
+                    crate::statusmap::css_colour(s)
+                )
+            });
+            h.push_str(&format!("<th>{swatch}{}</th>", esc(n)));
+        }
+        h.push_str("</tr>");
+    }
     for f in &d.frames {
         let cls = if f.status == "failed" { "failed" } else { "ok" };
         h.push_str(&format!(
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{cls}\">{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{cls}\">{}</td>",
             esc(&f.file),
             esc(&f.view),
             f.voltage_kv.map_or("–".into(), |v| format!("{v:.3}")),
             f.field_mv_per_m.map_or("–".into(), |v| format!("{v:.2}")),
             esc(&f.status),
-            esc(&f.detail)
         ));
+        if !statuses.is_empty() {
+            if f.status_counts.is_empty() {
+                h.push_str(&format!("<td colspan=\"{}\"></td>", statuses.len()));
+            } else {
+                for n in &statuses {
+                    let k = f
+                        .status_counts
+                        .iter()
+                        .find(|(m, _)| m == n)
+                        .map_or(0, |(_, k)| *k);
+                    let cls = if k == 0 { "n zero" } else { "n" };
+                    h.push_str(&format!("<td class=\"{cls}\">{k}</td>"));
+                }
+            }
+        }
+        h.push_str(&format!("<td>{}</td></tr>", esc(&f.detail)));
     }
     h.push_str("</table>\n</body>\n</html>\n");
     Ok(h)

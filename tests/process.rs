@@ -111,6 +111,7 @@ fn small_demo_fits_alpha_and_curvature_and_reruns_nothing() {
     // report: well formed, self-contained
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     check_report(&html);
+    check_status_maps(&out, frames, &html);
     // rerun: nothing recomputed, fast, identical files
     let before = files(&out);
     let t = Instant::now();
@@ -147,6 +148,99 @@ fn small_demo_fits_alpha_and_curvature_and_reruns_nothing() {
     let s5 = process(&resolve(&dir).unwrap(), &o, &mut |_| {}).unwrap();
     assert_eq!(s5.recomputed, 2);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every front frame has `status.png` (with the PNG maps) and `status_preview.png` (the
+/// report's), both decodable and listed in its record; the report shows one status map per
+/// front frame and its point-status counts in the frame table.
+fn check_status_maps(out: &Path, frames: &[serde_json::Value], html: &str) {
+    let fronts: Vec<&serde_json::Value> = frames
+        .iter()
+        .map(|f| &f["record"])
+        .filter(|r| !r["front"].is_null())
+        .collect();
+    assert_eq!(fronts.len(), 3, "deformed front frames");
+    let counts = |r: &serde_json::Value| -> Vec<(String, u64)> {
+        r["front"]["status_counts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| (c[0].as_str().unwrap().to_string(), c[1].as_u64().unwrap()))
+            .collect()
+    };
+    // the statuses that occur in any frame, in the order of the records (Status::ALL)
+    let mut occurring: Vec<String> = Vec::new();
+    for r in &fronts {
+        for (n, k) in counts(r) {
+            if k > 0 && !occurring.contains(&n) {
+                occurring.push(n);
+            }
+        }
+    }
+    assert_eq!(occurring.first().map(String::as_str), Some("ok"));
+    assert!(html.contains("grid points by status"));
+    for n in &occurring {
+        assert!(html.contains(&format!("</span>{n}</th>")), "column {n}");
+    }
+    for r in &fronts {
+        let dir = out.join("front").join(r["id"].as_str().unwrap());
+        let outputs: Vec<&str> = r["outputs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|o| o.as_str())
+            .collect();
+        for name in ["status.png", "status_preview.png"] {
+            assert!(outputs.contains(&name), "{name} not in {outputs:?}");
+            let img = image::open(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+            // the 400 x 300 frame plus the 230 px legend panel
+            assert_eq!((img.width(), img.height()), (630, 300), "{name}");
+        }
+        let c = counts(r);
+        assert_eq!(
+            c.iter().map(|x| x.1).sum::<u64>(),
+            r["front"]["points"].as_u64().unwrap()
+        );
+        // the frame's row: one count cell per occurring status, in the header's order
+        let file = r["file"].as_str().unwrap();
+        let start = html
+            .find(&format!("<tr><td>{file}</td>"))
+            .unwrap_or_else(|| panic!("no row for {file}"));
+        let row = &html[start..start + html[start..].find("</tr>").unwrap()];
+        let cells: Vec<&str> = row
+            .match_indices("<td class=\"n")
+            .map(|(k, _)| {
+                let cell = &row[k..];
+                &cell[cell.find('>').unwrap() + 1..cell.find("</td>").unwrap()]
+            })
+            .collect();
+        let want: Vec<String> = occurring
+            .iter()
+            .map(|n| {
+                let k = c.iter().find(|x| &x.0 == n).map_or(0, |x| x.1);
+                k.to_string()
+            })
+            .collect();
+        assert_eq!(cells, want, "status counts of {file}");
+        // the status map's caption lists the same counts
+        let caption: Vec<String> = c
+            .iter()
+            .filter(|x| x.1 > 0)
+            .map(|(n, k)| format!("{n} {k}"))
+            .collect();
+        assert!(
+            html.contains(&format!(
+                "{file}: point status, {}</figcaption>",
+                caption.join(", ")
+            )),
+            "status map caption of {file}"
+        );
+    }
+    assert_eq!(
+        html.matches("<div class=\"maps\">").count(),
+        fronts.len(),
+        "one row of maps per front frame"
+    );
 }
 
 fn check_report(html: &str) {
