@@ -357,10 +357,7 @@ pub fn render_outputs(o: &Outputs) -> Result<Files> {
                     _ => Vec::new(),
                 },
                 Job::StatusPng => match o.reference {
-                    Some(img) => vec![(
-                        "status.png".to_string(),
-                        status_map_png(img, o.field, o.px_per_mm)?,
-                    )],
+                    Some(img) => vec![("status.png".to_string(), status_map_png(img, o.field)?)],
                     None => Vec::new(),
                 },
             })

@@ -507,10 +507,7 @@ fn front_frame(
     )?;
     put(
         "status_preview.png",
-        &preview_png(
-            status_map_rgb(reference, &cor.field, c.scale_px_per_mm)?,
-            "status preview PNG",
-        )?,
+        &preview_png(status_map_rgb(reference, &cor.field)?, "status preview PNG")?,
         &mut outputs,
     )?;
     put("guess.bin", &guess_bytes(&cor.field), &mut outputs)?;

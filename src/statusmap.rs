@@ -8,7 +8,7 @@
 //! outside the grid. A panel on the right holds the title `STATUS` and the legend: one swatch
 //! per status that occurs, in [`Status::ALL`] order, with its name (upper case, as the bitmap
 //! font [`crate::font`] has capitals only) and below it the count and share of all grid points.
-//! With a known scale (px/mm) the same scale bar as on the strain maps is drawn bottom left.
+//! There is no scale bar, so that no point is hidden.
 //!
 //! The colours are the Okabe–Ito palette (told apart with the common colour-vision deficiencies)
 //! plus grey; ok is the palette's bluish green and no invalid status shares a hue with it:
@@ -29,7 +29,7 @@ use crate::error::{Error, Result};
 use crate::field::{Field, Status};
 use crate::font::{draw_text, text_height};
 use crate::image::Image;
-use crate::strainmap::{draw_scale_bar, encode_rgb_png, fill, footprint, grey_canvas};
+use crate::strainmap::{encode_rgb_png, fill, footprint, grey_canvas};
 
 /// The colour of a status on the map (see the table in the module documentation).
 pub fn colour_of(s: Status) -> [u8; 3] {
@@ -81,6 +81,18 @@ pub fn legend(field: &Field) -> Vec<LegendEntry> {
         .collect()
 }
 
+/// A share in percent with one decimal, never rounded to look like none or all: `<0.1%`,
+/// `>99.9%`.
+fn share(percent: f64) -> String {
+    if percent > 0.0 && percent < 0.05 {
+        "<0.1%".into()
+    } else if percent < 100.0 && percent >= 99.95 {
+        ">99.9%".into()
+    } else {
+        format!("{percent:.1}%")
+    }
+}
+
 /// Width of the legend panel: the longest name (`LOW-CORRELATION`, 15 characters at scale 2 is
 /// 178 px) after the swatch, with margins.
 const PANEL: usize = 230;
@@ -101,11 +113,7 @@ fn swatch_origin(iw: usize, row: usize) -> (usize, usize) {
 
 /// The map as RGB bytes; returns (width, height, bytes). Width is the reference width plus the
 /// legend panel; height the reference height, or more when the legend needs it.
-pub fn status_map_rgb(
-    reference: &Image,
-    field: &Field,
-    px_per_mm: Option<f64>,
-) -> Result<(usize, usize, Vec<u8>)> {
+pub fn status_map_rgb(reference: &Image, field: &Field) -> Result<(usize, usize, Vec<u8>)> {
     let (iw, ih) = (reference.width(), reference.height());
     let g = field.grid;
     if field.points.len() != g.len() {
@@ -124,7 +132,6 @@ pub fn status_map_rgb(
         let (xs, ys) = footprint(&g, k, iw, ih);
         fill(&mut rgb, w, xs, ys, colour_of(p.status));
     }
-    draw_scale_bar(&mut rgb, w, h, (iw, ih), px_per_mm);
     draw_text(&mut rgb, w, h, (iw + 10, 12), "STATUS", SCALE, TEXT);
     if entries.is_empty() {
         draw_text(&mut rgb, w, h, (iw + 10, LEGEND_TOP), "-", SCALE, TEXT);
@@ -143,7 +150,7 @@ pub fn status_map_rgb(
         let ty = y + 1;
         let name = e.status.name().to_uppercase();
         draw_text(&mut rgb, w, h, (tx, ty), &name, SCALE, TEXT);
-        let count = format!("{} ({:.1}%)", e.count, e.percent);
+        let count = format!("{} ({})", e.count, share(e.percent));
         let cy = ty + text_height(SCALE) + 5;
         draw_text(&mut rgb, w, h, (tx, cy), &count, SCALE, SUBTEXT);
     }
@@ -151,8 +158,8 @@ pub fn status_map_rgb(
 }
 
 /// The map encoded as an 8-bit RGB PNG.
-pub fn status_map_png(reference: &Image, field: &Field, px_per_mm: Option<f64>) -> Result<Vec<u8>> {
-    let (w, h, rgb) = status_map_rgb(reference, field, px_per_mm)?;
+pub fn status_map_png(reference: &Image, field: &Field) -> Result<Vec<u8>> {
+    let (w, h, rgb) = status_map_rgb(reference, field)?;
     encode_rgb_png(w, h, &rgb, "status map PNG")
 }
 
@@ -200,7 +207,7 @@ mod tests {
     fn each_grid_point_has_its_status_colour_and_the_size_is_image_plus_panel() {
         let pick = |k: usize| Status::ALL[k % Status::ALL.len()];
         let (img, field) = setup(pick);
-        let (w, h, rgb) = status_map_rgb(&img, &field, None).unwrap();
+        let (w, h, rgb) = status_map_rgb(&img, &field).unwrap();
         assert_eq!(w, 60 + PANEL);
         // nine legend entries need more than the 50 px image and the 260 px minimum
         assert_eq!(h, LEGEND_TOP + 9 * PITCH + 10);
@@ -215,16 +222,17 @@ mod tests {
         // outside the grid the grey reference shows (round(255 · 0.5) = 128)
         assert_eq!(pixel(&rgb, w, (2, 2)), [128, 128, 128]);
         // the PNG decodes to the same size
-        let png = status_map_png(&img, &field, Some(2.0)).unwrap();
+        let png = status_map_png(&img, &field).unwrap();
         let d = image::load_from_memory(&png).unwrap();
         assert_eq!((d.width() as usize, d.height() as usize), (w, h));
     }
 
     #[test]
     fn legend_lists_exactly_the_occurring_statuses_with_counts() {
-        // 20 points: 14 ok, 4 no-texture, 2 diverged
+        // 20 points: 14 ok, 3 no-texture, 1 saturated, 2 diverged
         let pick = |k: usize| match k {
-            0..=3 => Status::NoTexture,
+            0..=2 => Status::NoTexture,
+            3 => Status::Saturated,
             17 | 19 => Status::Diverged,
             _ => Status::Ok,
         };
@@ -235,12 +243,13 @@ mod tests {
             got,
             [
                 (Status::Ok, 14),
-                (Status::NoTexture, 4),
+                (Status::NoTexture, 3),
+                (Status::Saturated, 1),
                 (Status::Diverged, 2)
             ]
         );
-        assert!((l[1].percent - 20.0).abs() < 1e-12);
-        let (w, h, rgb) = status_map_rgb(&img, &field, None).unwrap();
+        assert!((l[1].percent - 15.0).abs() < 1e-12);
+        let (w, h, rgb) = status_map_rgb(&img, &field).unwrap();
         assert_eq!(h, 260);
         for (row, e) in l.iter().enumerate() {
             let (x, y) = swatch_origin(60, row);
@@ -263,8 +272,8 @@ mod tests {
                 "count of row {row}"
             );
         }
-        // no swatch for a fourth entry, and no colour of an absent status in the panel
-        let (x, y) = swatch_origin(60, 3);
+        // no swatch for a fifth entry, and no colour of an absent status in the panel
+        let (x, y) = swatch_origin(60, 4);
         assert_eq!(
             pixel(&rgb, w, (x + SWATCH / 2, y + SWATCH / 2)),
             [40, 40, 40]
@@ -278,6 +287,15 @@ mod tests {
                 .any(|p| pixel(&rgb, w, p) == colour_of(*s));
             assert!(!found, "{s:?} is in the panel but not in the field");
         }
+    }
+
+    #[test]
+    fn shares_never_round_to_none_or_all() {
+        assert_eq!(share(100.0 / 2255.0), "<0.1%");
+        assert_eq!(share(100.0 * 2254.0 / 2255.0), ">99.9%");
+        assert_eq!(share(0.0), "0.0%");
+        assert_eq!(share(100.0), "100.0%");
+        assert_eq!(share(12.34), "12.3%");
     }
 
     #[test]
@@ -296,7 +314,6 @@ mod tests {
                 grid,
                 points: Vec::new(),
             },
-            None,
         )
         .unwrap();
         assert_eq!((w, h), (30 + PANEL, 260));
@@ -309,7 +326,7 @@ mod tests {
             points: vec![Point::invalid(Status::Ok)],
         };
         assert!(matches!(
-            status_map_rgb(&img, &bad, None),
+            status_map_rgb(&img, &bad),
             Err(Error::Mismatch(_))
         ));
     }
@@ -329,7 +346,7 @@ mod tests {
             grid,
             points: vec![Point::invalid(Status::Saturated); grid.len()],
         };
-        let (w, h, rgb) = status_map_rgb(&img, &field, None).unwrap();
+        let (w, h, rgb) = status_map_rgb(&img, &field).unwrap();
         assert_eq!(pixel(&rgb, w, (24, 24)), colour_of(Status::Saturated));
         // right of the image up to the legend swatches (at x = 35), and below the image
         let outside = (0..h)

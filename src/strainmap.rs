@@ -244,7 +244,7 @@ pub(crate) fn footprint(
 
 /// With a known scale (px/mm), a white bar of a round length in mm and its label in the
 /// bottom-left corner of the `iw x ih` image inside the `w x h` buffer.
-pub(crate) fn draw_scale_bar(
+fn draw_scale_bar(
     rgb: &mut [u8],
     w: usize,
     h: usize,
