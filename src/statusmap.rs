@@ -86,7 +86,7 @@ pub fn legend(field: &Field) -> Vec<LegendEntry> {
 fn share(percent: f64) -> String {
     if percent > 0.0 && percent < 0.05 {
         "<0.1%".into()
-    } else if percent < 100.0 && percent >= 99.95 {
+    } else if (99.95..100.0).contains(&percent) {
         ">99.9%".into()
     } else {
         format!("{percent:.1}%")
