@@ -57,9 +57,13 @@ pub struct DicSettings {
     pub mask: Option<PathBuf>,
     /// Gaussian pre-filter σ (px).
     pub prefilter: f64,
-    pub min_zncc: f64,
-    /// Texture threshold ((full scale/px)², see `CorrelateOptions::min_texture`).
-    pub min_texture: f64,
+    /// Fixed minimum ZNCC; absent: each match is judged against the noise of the frames.
+    pub min_zncc: Option<f64>,
+    /// Share of a subset's pixels that must remain when saturated pixels are left out.
+    pub min_valid_share: f64,
+    /// Texture threshold ((full scale/px)², see `CorrelateOptions::min_texture`); absent:
+    /// derived from the frames' noise.
+    pub min_texture: Option<f64>,
     /// Per-frame exports: csv, npy, vtk, png.
     pub formats: Vec<String>,
 }
@@ -74,8 +78,9 @@ impl Default for DicSettings {
             roi: None,
             mask: None,
             prefilter: 0.7,
-            min_zncc: 0.9,
-            min_texture: crate::inspect::LOW_TEXTURE_MSG,
+            min_zncc: None,
+            min_valid_share: 0.75,
+            min_texture: None,
             formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
         }
     }
@@ -260,6 +265,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
         step: d.step,
         prefilter_sigma: d.prefilter,
         min_zncc: d.min_zncc,
+        min_valid_share: d.min_valid_share,
         min_texture: d.min_texture,
         ..Default::default()
     };
@@ -269,6 +275,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
             s if s.contains("subset") => "subset",
             s if s.contains("step") => "step",
             s if s.contains("sigma") => "prefilter",
+            s if s.contains("valid share") => "min_valid_share",
             _ => "min_zncc",
         };
         return Err(manifest_err(text, "dic", key, bare(&e)));

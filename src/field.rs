@@ -142,6 +142,10 @@ pub struct Point {
     pub zncc: f64,
     pub iterations: u32,
     pub status: Status,
+    /// Predicted standard deviation of `u` and `v` (px) from the frames' noise and the subset's
+    /// Gauss–Newton matrix ([`crate::correlate::uncertainty`]); NaN when not measured.
+    pub sigma_u: f64,
+    pub sigma_v: f64,
 }
 
 impl Point {
@@ -151,6 +155,8 @@ impl Point {
             zncc: f64::NAN,
             iterations: 0,
             status,
+            sigma_u: f64::NAN,
+            sigma_v: f64::NAN,
         }
     }
     pub fn is_ok(&self) -> bool {

@@ -180,6 +180,8 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
                 zncc: r.vals[5],
                 iterations: 0,
                 status: Status::Ok,
+                sigma_u: f64::NAN,
+                sigma_v: f64::NAN,
             };
             strain[k] = GreenLagrange {
                 exx: r.vals[2],

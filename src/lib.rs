@@ -33,6 +33,7 @@ pub mod interp;
 pub mod io;
 pub mod kinematics;
 pub mod model;
+pub mod noise;
 pub mod pipeline;
 
 pub mod profile;

@@ -283,17 +283,24 @@ struct CorrelateArgs {
     /// Convergence tolerance: largest move of the subset edge by the last update (px).
     #[arg(long, default_value_t = 1e-3)]
     tolerance: f64,
-    /// Points with a lower ZNCC are reported invalid.
-    #[arg(long, default_value_t = 0.9)]
-    min_zncc: f64,
+    /// Fixed minimum ZNCC: points with a lower one are reported invalid. Default: each match
+    /// is judged against the residual the frames' estimated noise predicts (at least ZNCC 0.9
+    /// is always accepted).
+    #[arg(long)]
+    min_zncc: Option<f64>,
+    /// Share of a subset's pixels that must remain once saturated pixels (either frame) are
+    /// left out; below it the point is `saturated`.
+    #[arg(long, default_value_t = 0.75)]
+    min_valid_share: f64,
     /// Shape function order: 1 (affine subsets) or 2 (adds second derivatives of the
     /// displacement, for curved fields; about 1.3x the correlation time with AVX-512).
     #[arg(long, default_value_t = 1)]
     shape_order: u8,
-    /// Texture threshold: subsets whose mean squared gradient in x or y is below it are
-    /// `no-texture` ((full scale/px)²; lower it in proportion to contrast² for faint speckle).
-    #[arg(long, default_value_t = dicurve::inspect::LOW_TEXTURE_MSG)]
-    min_texture: f64,
+    /// Fixed texture threshold: subsets whose mean squared gradient in x or y is below it are
+    /// `no-texture` ((full scale/px)²). Default: derived from the frames' estimated noise, so
+    /// that a subset's predicted displacement σ stays below 0.1 px.
+    #[arg(long)]
+    min_texture: Option<f64>,
     /// Bit depth of both frames: auto, N or Nmsb.
     #[arg(long, default_value = "auto")]
     bit_depth: String,
@@ -940,6 +947,7 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         },
         tolerance: a.tolerance,
         min_zncc: a.min_zncc,
+        min_valid_share: a.min_valid_share,
         min_texture: a.min_texture,
         shape_order: a.shape_order,
         prefilter_sigma: a.prefilter,

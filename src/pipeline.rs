@@ -212,6 +212,7 @@ pub fn correlate_options(c: &Capture) -> CorrelateOptions {
         }),
         prefilter_sigma: c.dic.prefilter,
         min_zncc: c.dic.min_zncc,
+        min_valid_share: c.dic.min_valid_share,
         min_texture: c.dic.min_texture,
         ..Default::default()
     }
@@ -348,6 +349,8 @@ fn load_guess(b: &[u8], scale: f64) -> Option<Field> {
                 zncc: 1.0,
                 iterations: 0,
                 status: Status::Ok,
+                sigma_u: f64::NAN,
+                sigma_v: f64::NAN,
             }
         })
         .collect();

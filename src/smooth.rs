@@ -24,6 +24,22 @@ fn reflect(i: isize, n: usize) -> usize {
     i as usize
 }
 
+/// The normalised sampled kernel `G(k)`, `k = −⌈3σ⌉..=⌈3σ⌉` (`[1]` for σ <= 0).
+pub fn kernel(sigma: f64) -> Vec<f64> {
+    if !(sigma > 0.0) {
+        return vec![1.0];
+    }
+    let r = (3.0 * sigma).ceil() as isize;
+    let mut k: Vec<f64> = (-r..=r)
+        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp())
+        .collect();
+    let s: f64 = k.iter().sum();
+    for v in &mut k {
+        *v /= s;
+    }
+    k
+}
+
 /// Smooths `img` with a Gaussian of standard deviation `sigma` px (returns a copy if σ <= 0).
 pub fn gaussian(img: &Image, sigma: f64) -> Image {
     let mut out = img.clone();
@@ -37,14 +53,8 @@ pub fn gaussian_in_place(img: &mut Image, sigma: f64) {
     if !(sigma > 0.0) {
         return;
     }
-    let r = (3.0 * sigma).ceil() as isize;
-    let mut k: Vec<f64> = (-r..=r)
-        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp())
-        .collect();
-    let s: f64 = k.iter().sum();
-    for v in &mut k {
-        *v /= s;
-    }
+    let k = kernel(sigma);
+    let r = (k.len() / 2) as isize;
     let (w, h) = (img.width(), img.height());
     let kf: Vec<f32> = k.iter().map(|&v| v as f32).collect();
     let ru = r as usize;

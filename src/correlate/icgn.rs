@@ -116,9 +116,24 @@ fn solve_cubic_avx2(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point
 /// [`icgn_simd`]'s convention (`g' = g − f_m`), accumulated from raw sums.
 #[inline(always)]
 pub(super) fn scalar_pass(s: &Subset, p: &Warp, interp: impl Fn(f64, f64) -> f64) -> Sums {
+    if s.weighted {
+        scalar_pass_w::<true>(s, p, interp)
+    } else {
+        scalar_pass_w::<false>(s, p, interp)
+    }
+}
+
+/// [`scalar_pass`] with or without the pixel weights (a pixel of weight 0 reads as `g = 0`, and
+/// its `f_x`, `f_y` are 0 in the subset).
+#[inline(always)]
+fn scalar_pass_w<const WEIGHTED: bool>(
+    s: &Subset,
+    p: &Warp,
+    interp: impl Fn(f64, f64) -> f64,
+) -> Sums {
     let h = s.half as f64;
     let side = 2 * s.half + 1;
-    let n = s.n as f64;
+    let n = s.count;
     let (a, b) = (1.0 + p.ux, p.uy);
     let (c, d) = (p.vx, 1.0 + p.vy);
     let (cx, cy) = (s.cx as f64, s.cy as f64);
@@ -134,9 +149,14 @@ pub(super) fn scalar_pass(s: &Subset, p: &Warp, interp: impl Fn(f64, f64) -> f64
         let fxr = &s.fx[o..o + side];
         let fyr = &s.fy[o..o + side];
         let (mut rx, mut rxx, mut ry, mut ryx) = (0.0, 0.0, 0.0, 0.0);
+        let wr = &s.w[o..o + side];
         let mut dx = -h;
         for i in 0..side {
-            let gv = interp(x, y);
+            let gv = if WEIGHTED {
+                interp(x, y) * wr[i]
+            } else {
+                interp(x, y)
+            };
             sg += gv;
             sgg += gv * gv;
             sfg += f0[i] * gv;
@@ -176,7 +196,7 @@ fn iterate(
     pass: impl Fn(&Warp) -> Sums,
 ) -> Point {
     let h = s.half as f64;
-    let n = s.n as f64;
+    let n = s.count;
     // pixel centres 1..=w−2 (the outermost pixel's interpolant depends on the mirror boundary),
     // with a slack of 0.01 px for updates at the noise level
     let (wmax, hmax) = (g.width() as f64 - 1.99, g.height() as f64 - 1.99);
@@ -253,6 +273,8 @@ pub(super) fn converged(warp: Option<Warp>, zncc: f64, it: u32, stop: &Stopping)
         zncc,
         iterations: it,
         status: Status::Ok,
+        sigma_u: f64::NAN,
+        sigma_v: f64::NAN,
     }
 }
 

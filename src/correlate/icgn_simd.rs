@@ -233,15 +233,17 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
     let fm = _mm512_set1_ps(s.fm as f32);
     let zero = _mm512_setzero_ps();
     let mut acc = [zero; 9];
+    let chunks = side.div_ceil(16);
     for j in 0..side {
         let dy = j as i32 - h;
         let dyv = _mm512_set1_ps(dy as f32);
         let row_u = _mm512_set1_ps((fu + p.uy * f64::from(dy)) as f32);
         let row_v = _mm512_set1_ps((fv + p.vy * f64::from(dy)) as f32);
         let mut k0 = 0;
+        let masks = &s.lane_masks[j * chunks..(j + 1) * chunks];
         while k0 < side {
-            let m = (side - k0).min(16);
-            let mask: __mmask16 = if m == 16 { 0xffff } else { (1u16 << m) - 1 };
+            // the chunk's pixels of weight 1 (all inside the row unless some are excluded)
+            let mask: __mmask16 = masks[k0 / 16];
             let dxv = _mm512_add_ps(iota, _mm512_set1_ps((k0 as i32 - h) as f32));
             let ox = _mm512_add_ps(dxv, _mm512_fmadd_ps(ux, dxv, row_u));
             let oy = _mm512_add_ps(dyv, _mm512_fmadd_ps(vx, dxv, row_v));
@@ -500,7 +502,7 @@ mod tests {
             for (cx, cy) in [(31, 31), (70, 60), (100, 88)] {
                 s.cx = cx;
                 s.cy = cy;
-                let b = s.moments(&refs);
+                let b = s.moments::<false>(&refs);
                 let (f0, fx) = (s.f0.clone(), s.fx.clone());
                 // SAFETY: AVX-512F checked; the subset lies inside the frame.
                 let a = unsafe { load(&mut s, &refs) };

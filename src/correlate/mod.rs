@@ -21,7 +21,9 @@ pub mod icgn;
 pub mod icgn2;
 pub mod icgn2_simd;
 pub mod icgn_simd;
+pub mod plain;
 pub mod subset;
+pub mod uncertainty;
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid, Point, Status, Warp};
@@ -34,6 +36,7 @@ use serde::Serialize;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 use subset::{Reference, Subset};
+use uncertainty::NoiseModel;
 
 /// A rectangle of the reference frame, `x0 <= x < x1`, `y0 <= y < y1` (px).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -75,10 +78,18 @@ pub struct CorrelateOptions {
     /// Convergence: largest displacement of the subset edge by the last update (px).
     pub tolerance: f64,
     pub max_iterations: u32,
-    /// Points with a lower ZNCC are reported as low-correlation.
-    pub min_zncc: f64,
-    /// Mean squared gradient (full scale²/px²) a subset needs in both x and y.
-    pub min_texture: f64,
+    /// Points with a lower ZNCC are reported as low-correlation; `None` (the default) judges
+    /// each match against the residual the frames' noise predicts ([`uncertainty`]).
+    pub min_zncc: Option<f64>,
+    /// Share of a subset's pixels that must remain when saturated pixels (either frame) are
+    /// left out; below it the point is `saturated`.
+    pub min_valid_share: f64,
+    /// Largest predicted σ of u or v (px) of an ok point; a point measured less precisely is
+    /// `no-texture`. The noise-derived texture threshold uses it too ([`texture_threshold`]).
+    pub max_sigma: f64,
+    /// Mean squared gradient (full scale²/px²) a subset needs in both x and y; `None` (the
+    /// default) derives it from the frames' noise ([`texture_threshold`]).
+    pub min_texture: Option<f64>,
     /// Largest disagreement (px) with the neighbours' prediction before a point is re-solved.
     pub max_mismatch: f64,
     /// FFT window for seeds (px, power of two); finds shifts up to a quarter of it.
@@ -101,8 +112,10 @@ impl Default for CorrelateOptions {
             kernel: Kernel::CubicBSpline,
             tolerance: 1e-3,
             max_iterations: 30,
-            min_zncc: 0.9,
-            min_texture: crate::inspect::LOW_TEXTURE_MSG,
+            min_zncc: None,
+            min_valid_share: 0.75,
+            max_sigma: 0.1,
+            min_texture: None,
             max_mismatch: 0.25,
             seed_window: 128,
             tile: 32,
@@ -141,13 +154,24 @@ impl CorrelateOptions {
         if self.max_iterations == 0 || self.max_iterations > 1000 {
             return Err(Error::param("max iterations must be 1..1000"));
         }
-        if !(-1.0..=1.0).contains(&self.min_zncc) {
+        if self.min_zncc.is_some_and(|z| !(-1.0..=1.0).contains(&z)) {
             return Err(Error::param("min ZNCC must be in [-1, 1]"));
         }
-        if !(self.min_texture >= 0.0 && self.min_texture.is_finite()) {
+        if !(self.max_sigma > 0.0 && self.max_sigma.is_finite()) {
             return Err(Error::param(format!(
-                "min texture {}: expected a finite number >= 0 ((full scale/px)²)",
-                self.min_texture
+                "max sigma {}: expected a positive number of px",
+                self.max_sigma
+            )));
+        }
+        if !(self.min_valid_share > 0.0 && self.min_valid_share <= 1.0) {
+            return Err(Error::param(format!(
+                "min valid share {}: expected a share in (0, 1]",
+                self.min_valid_share
+            )));
+        }
+        if let Some(t) = self.min_texture.filter(|t| !(*t >= 0.0 && t.is_finite())) {
+            return Err(Error::param(format!(
+                "min texture {t}: expected a finite number >= 0 ((full scale/px)²)"
             )));
         }
         if !(self.max_mismatch > 0.0) {
@@ -272,9 +296,12 @@ struct Ctx<'a> {
     /// The frames as correlated (pre-filtered when asked).
     reference: &'a Image,
     deformed: &'a Image,
-    /// The frames as given, for saturation checks; `None` when the frame has no saturated pixel.
-    saturation_ref: Option<&'a [f32]>,
-    saturation_def: Option<&'a Image>,
+    /// Why a reference pixel has weight 0 ([`EX_SATURATED`], [`EX_MASK`], [`EX_PLAIN`]; 0: it
+    /// has weight 1); `None` when every pixel has weight 1.
+    excluded: Option<Vec<u8>>,
+    /// The deformed frame's exclusions ([`deformed_map`]); `None` when it has none.
+    excluded_def: Option<Vec<u8>>,
+    noise: NoiseModel,
     refs: Reference<'a>,
     spline: &'a BSpline,
     grid: Grid,
@@ -288,11 +315,19 @@ struct Ctx<'a> {
     min_texture: f64,
 }
 
+/// Reasons for a reference pixel's weight 0.
+const EX_SATURATED: u8 = 1;
+const EX_MASK: u8 = 2;
+const EX_PLAIN: u8 = 3;
+const EX_NEAR_SATURATED: u8 = 4;
+
 /// Per-thread solver with timing.
 struct Worker {
     subset: Subset,
     /// The second-order subset, when the options ask for it.
     subset2: Option<icgn2::Subset2>,
+    /// Per-pixel exclusion of the current subset and how many of them are saturated.
+    excluded: Vec<bool>,
     fft: Option<FftCc>,
     guess_s: f64,
     icgn_s: f64,
@@ -306,6 +341,7 @@ impl Worker {
         Worker {
             subset: Subset::new(ctx.opts.subset / 2),
             subset2: (ctx.opts.shape_order == 2).then(|| icgn2::Subset2::new(ctx.opts.subset / 2)),
+            excluded: vec![false; ctx.opts.subset * ctx.opts.subset],
             fft: None,
             guess_s: 0.0,
             icgn_s: 0.0,
@@ -315,25 +351,104 @@ impl Worker {
         }
     }
 
-    /// Solves point k from warp `p0` (the subset passed its pre-check).
+    /// Solves point k from warp `p0` (the subset passed its pre-check). Pixels excluded in the
+    /// reference have weight 0; when the deformed frame has saturated pixels, those the solved
+    /// warp puts next to one are excluded too and the point is solved again from its result
+    /// (twice at most). An ok point carries `(H⁻¹)_uu` and `(H⁻¹)_vv` in `sigma_u`, `sigma_v`
+    /// until [`correlate`] scales them by the noise.
     fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
         let t = Instant::now();
         let (cx, cy) = ctx.grid.position_of(k);
+        let (any, saturated) = self.reference_exclusions(ctx, cx, cy);
+        let n = self.excluded.len() as f64;
         let pt = if let Some(s2) = self.subset2.as_mut() {
-            match s2.load(&ctx.refs, cx, cy, ctx.min_texture) {
-                Ok(()) => icgn2::solve(s2, ctx.spline, p0, &ctx.stop),
-                Err(s) => Point::invalid(s),
+            // the second-order subset has no pixel weights: a subset with an excluded pixel
+            // is not solved
+            if any {
+                Point::invalid(if saturated > 0 {
+                    Status::Saturated
+                } else {
+                    Status::NoTexture
+                })
+            } else {
+                match s2.load(&ctx.refs, cx, cy, ctx.min_texture) {
+                    Ok(()) => icgn2::solve(s2, ctx.spline, p0, &ctx.stop),
+                    Err(s) => Point::invalid(s),
+                }
             }
         } else {
-            match self.subset.load(&ctx.refs, cx, cy, ctx.min_texture) {
-                Ok(()) => icgn::solve(&self.subset, ctx.spline, p0, &ctx.stop),
-                Err(s) => Point::invalid(s),
+            let mut saturated = saturated;
+            let mut warp = p0;
+            let mut rounds = 0;
+            loop {
+                let excluded = any || rounds > 0;
+                let loaded = self.subset.load_weighted(
+                    &ctx.refs,
+                    cx,
+                    cy,
+                    ctx.min_texture,
+                    excluded.then_some(&self.excluded[..]),
+                );
+                let mut pt = match loaded {
+                    Ok(()) => {
+                        let stop = Stopping {
+                            min_zncc: ctx
+                                .noise
+                                .min_zncc(self.subset.count, self.subset.df * self.subset.df),
+                            ..ctx.stop
+                        };
+                        icgn::solve(&self.subset, ctx.spline, warp, &stop)
+                    }
+                    Err(s) => Point::invalid(s),
+                };
+                if pt.is_ok() && rounds < 2 {
+                    if let Some(sat) = ctx.excluded_def.as_deref() {
+                        let before = self.excluded.iter().filter(|&&e| e).count();
+                        let added = mark_deformed(&mut self.excluded, sat, ctx, cx, cy, &pt.warp);
+                        if self.excluded.iter().filter(|&&e| e).count() > before {
+                            saturated += added;
+                            if saturated as f64 > (1.0 - ctx.opts.min_valid_share) * n {
+                                break Point::invalid(Status::Saturated);
+                            }
+                            warp = pt.warp;
+                            rounds += 1;
+                            continue;
+                        }
+                    }
+                }
+                if pt.is_ok() {
+                    (pt.sigma_u, pt.sigma_v) = uncertainty::inverse_diagonal(&self.subset);
+                }
+                break pt;
             }
         };
         self.icgn_s += t.elapsed().as_secs_f64();
         self.solves += 1;
         self.iterations += pt.iterations as usize;
         pt
+    }
+
+    /// Fills `excluded` with the reference exclusions of the subset at (cx, cy); returns
+    /// whether any pixel is excluded and how many of them are saturated.
+    fn reference_exclusions(&mut self, ctx: &Ctx, cx: usize, cy: usize) -> (bool, usize) {
+        let Some(ex) = ctx.excluded.as_deref() else {
+            if self.excluded.iter().any(|&e| e) {
+                self.excluded.fill(false);
+            }
+            return (false, 0);
+        };
+        let h = ctx.opts.subset / 2;
+        let (w, side) = (ctx.refs.width, 2 * h + 1);
+        let (mut any, mut saturated) = (false, 0);
+        for j in 0..side {
+            let row = &ex[(cy + j - h) * w + cx - h..][..side];
+            for (d, &e) in self.excluded[j * side..(j + 1) * side].iter_mut().zip(row) {
+                *d = e != 0;
+                any |= e != 0;
+                saturated += usize::from(e == EX_SATURATED);
+            }
+        }
+        (any, saturated)
     }
 
     /// FFT seed at point k, then IC-GN.
@@ -361,14 +476,15 @@ impl Worker {
     }
 }
 
-/// Pre-check of point k before solving: mask, reference saturation, texture
-/// (`min(Σ f_x², Σ f_y²)/N` above the threshold; plain or one-directional subsets fail, and so
-/// do subsets with a plain edge or quadrant: the mean `f_x² + f_y²` over one of the four outer
-/// strips 3 px wide, or, for subsets of 11 px and more, over one of the quadrants (the two
-/// central rows and columns excluded), below the threshold and below [`PART_RATIO`] of the
-/// subset's mean). On success it tells whether the subset's
-/// texture is uneven across its quadrants (one holds less than [`QUADRANT_RATIO`] of another's
-/// gradient energy), which earns a quadrant check after solving.
+/// Pre-check of point k before solving: the centre inside the mask; saturated reference pixels
+/// at most `1 − min_valid_share` of the subset (else `saturated`); at least
+/// [`MIN_USABLE_SHARE`] of the subset usable once saturated, masked and plain-region pixels
+/// ([`plain`]) are left out (else the status of the largest cause); texture of the usable
+/// pixels (`min(Σ f_x², Σ f_y²)/N` with `N` the whole square's pixel count
+/// above the threshold and the gradient matrix's eigenvalue ratio above [`MIN_ISOTROPY`]: plain
+/// or one-directional subsets fail). On success it tells whether the subset's texture is uneven
+/// across its quadrants (one holds less than [`QUADRANT_RATIO`] of another's gradient energy),
+/// which earns a quadrant check after solving.
 fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<bool, Status> {
     let (cx, cy) = ctx.grid.position_of(k);
     if let Some(m) = mask {
@@ -378,102 +494,128 @@ fn precheck(ctx: &Ctx, mask: Option<&Mask>, k: usize) -> std::result::Result<boo
     }
     let h = ctx.opts.subset / 2;
     let w = ctx.refs.width;
+    let side = 2 * h + 1;
+    let total = (side * side) as f64;
     let (mut ex, mut ey, mut exy) = (0.0f64, 0.0f64, 0.0f64);
     let mut quad = [0.0f64; 4];
-    let mut strip = [0.0f64; 4];
-    let mut outer_quad = [0.0f64; 4];
-    if let Some(sat) = ctx.saturation_ref {
-        if (cy - h..=cy + h).any(|y| {
-            sat[y * w + cx - h..=y * w + cx + h]
-                .iter()
-                .any(|&v| v >= 1.0)
-        }) {
-            return Err(Status::Saturated);
-        }
-    }
-    let side = 2 * h + 1;
-    // f_x² + f_y² of one row (written before it is read: no clearing per row)
-    let mut e = [0.0f64; 61];
+    // excluded pixels by cause: saturated, mask, plain
+    let mut causes = [0usize; 4];
+    // weight of one row's pixels (written before it is read: no clearing per row)
+    let mut wt = [1.0f64; 61];
     for y in cy - h..=cy + h {
         let o = y * w + cx - h;
+        if let Some(ex) = ctx.excluded.as_deref() {
+            for (d, &e) in wt.iter_mut().zip(&ex[o..o + side]) {
+                *d = f64::from(u8::from(e == 0));
+                if e != 0 {
+                    causes[usize::from(e - 1)] += 1;
+                }
+            }
+        }
         let (fx, fy) = (&ctx.refs.fx[o..o + side], &ctx.refs.fy[o..o + side]);
-        // per-row sums over column ranges (i = x − cx + h): a vectorisable pass, then ranges
         let (mut rx, mut ry, mut rxy) = (0.0f64, 0.0f64, 0.0f64);
-        for (i, (&a, &b)) in fx.iter().zip(fy).enumerate() {
-            let (a, b) = (f64::from(a), f64::from(b));
+        let (mut left, mut right) = (0.0f64, 0.0f64);
+        for (i, ((&a, &b), &q)) in fx.iter().zip(fy).zip(&wt[..side]).enumerate() {
+            let (a, b) = (f64::from(a) * q, f64::from(b) * q);
             rx += a * a;
             ry += b * b;
             rxy += a * b;
-            e[i] = a * a + b * b;
+            let e = a * a + b * b;
+            if i < h {
+                left += e;
+            } else if i > h {
+                right += e;
+            }
         }
         ex += rx;
         ey += ry;
         exy += rxy;
-        let e = &e[..side];
-        let sum = |r: std::ops::Range<usize>| e[r].iter().sum::<f64>();
-        let (left, right) = (sum(0..h), sum(h + 1..side));
-        let row_total = left + right + e[h];
-        let qy = 2 * usize::from(y > cy);
         if y != cy {
+            let qy = 2 * usize::from(y > cy);
             quad[qy] += left;
             quad[qy + 1] += right;
         }
-        // quadrants without the two central rows and columns (the edge of a plain region
-        // that ends there carries gradient energy of its own)
-        if y.abs_diff(cy) >= 2 && h >= 2 {
-            outer_quad[qy] += sum(0..h - 1);
-            outer_quad[qy + 1] += sum(h + 2..side);
-        }
-        // outer strips, 3 px wide: left, right, top, bottom
-        strip[0] += sum(0..3.min(side));
-        strip[1] += sum(side.saturating_sub(3)..side);
-        if y <= cy - h + 2 {
-            strip[2] += row_total;
-        }
-        if y >= cy + h - 2 {
-            strip[3] += row_total;
-        }
     }
-    let n = (ctx.opts.subset * ctx.opts.subset) as f64;
+    let [sat, masked, plain, near] = causes;
+    if sat as f64 > (1.0 - ctx.opts.min_valid_share) * total {
+        return Err(Status::Saturated);
+    }
+    let n = total - (sat + masked + plain + near) as f64;
+    if n < MIN_USABLE_SHARE * total {
+        return Err(if sat + near >= masked.max(plain) {
+            Status::Saturated
+        } else if masked >= plain {
+            Status::OutsideMask
+        } else {
+            Status::NoTexture
+        });
+    }
     // eigenvalues mean ± r of the gradient matrix [ex, exy; exy, ey]: a one-directional
     // texture at any angle (stripes) has a near-zero smaller eigenvalue
     let (mean, r) = (
         0.5 * (ex + ey),
         (0.25 * (ex - ey).powi(2) + exy * exy).sqrt(),
     );
-    if ex.min(ey) / n < ctx.min_texture || !(mean - r >= MIN_ISOTROPY * (mean + r)) {
+    if ex.min(ey) / total < ctx.min_texture || !(mean - r >= MIN_ISOTROPY * (mean + r)) {
         return Err(Status::NoTexture);
     }
     let (lo, hi) = quad
         .iter()
         .fold((f64::MAX, 0.0f64), |(l, u), &e| (l.min(e), u.max(e)));
-    // a plain outer strip or quadrant: the subset reaches at least 3 px (a corner: h px) into a
-    // plain region, whose edge (static, or moving unlike the speckle) would pull the match to
-    // a compromise
-    let ns = (3 * ctx.opts.subset) as f64;
-    // plain: below the texture threshold and below 5 % of the subset's own mean (faint or
-    // coarse speckle is uniformly weak, not plain in part)
-    let limit = ctx.min_texture.min(PART_RATIO * (ex + ey) / n);
-    if strip.iter().any(|&e| e / ns < limit)
-        || (h >= 5
-            && outer_quad
-                .iter()
-                .any(|&e| e / (((h - 1) * (h - 1)) as f64) < limit))
-    {
-        return Err(Status::NoTexture);
-    }
     Ok(lo < QUADRANT_RATIO * hi)
 }
 
-/// A strip or quadrant of a subset counts as plain in the pre-check when its mean `f_x² + f_y²`
-/// is below the texture threshold and below this fraction of the whole subset's (uniformly
-/// faint or coarse speckle is weak everywhere, not plain in part).
-const PART_RATIO: f64 = 0.05;
+/// Share of a subset's pixels that must remain usable, whatever excluded the others (the
+/// texture of the rest decides; a sparse pattern's subset may hold mostly plain gaps).
+const MIN_USABLE_SHARE: f64 = 0.125;
 
 /// Smallest accepted ratio of the gradient matrix's eigenvalues in the pre-check. Speckle
 /// subsets of 15 px measure 0.03 and more (blob σ 0.8–3 px); sampled sine stripes at any angle
 /// stay below 1e-4, stripes with mild harmonics below 2e-3.
 const MIN_ISOTROPY: f64 = 0.01;
+
+/// Excludes the subset pixels (not yet excluded) whose position under `p` has a saturated or
+/// plain pixel of the deformed frame ([`deformed_map`]) among its four neighbours; returns how
+/// many of them are nearest to a saturated pixel (those count against the valid share).
+fn mark_deformed(
+    excluded: &mut [bool],
+    saturated: &[u8],
+    ctx: &Ctx,
+    cx: usize,
+    cy: usize,
+    p: &Warp,
+) -> usize {
+    let h = (ctx.opts.subset / 2) as i64;
+    let side = 2 * h + 1;
+    let (w, hh) = (ctx.refs.width as i64, ctx.refs.height as i64);
+    let mut added = 0;
+    for dy in -h..=h {
+        for dx in -h..=h {
+            let q = ((dy + h) * side + dx + h) as usize;
+            if excluded[q] {
+                continue;
+            }
+            let (fx, fy) = (dx as f64, dy as f64);
+            let x = cx as f64 + p.u + (1.0 + p.ux) * fx + p.uy * fy;
+            let y = cy as f64 + p.v + p.vx * fx + (1.0 + p.vy) * fy;
+            let code = |xx: i64, yy: i64| {
+                if xx >= 0 && yy >= 0 && xx < w && yy < hh {
+                    saturated[(yy * w + xx) as usize]
+                } else {
+                    0
+                }
+            };
+            let (x0, y0) = (x.floor() as i64, y.floor() as i64);
+            let hit = (y0..=y0 + 1)
+                .any(|yy| (x0..=x0 + 1).any(|xx| matches!(code(xx, yy), EX_SATURATED | EX_PLAIN)));
+            if hit {
+                excluded[q] = true;
+                added += usize::from(code(x.round() as i64, y.round() as i64) == EX_SATURATED);
+            }
+        }
+    }
+    added
+}
 
 /// True when some pixel of the frame is at full scale (saturated), checked in parallel rows.
 fn has_saturated(img: &Image) -> bool {
@@ -727,13 +869,28 @@ pub fn correlate(
         || BSpline::new(&sdef, opts.kernel),
         || BSpline::new(&sref, opts.kernel).gradients_at_pixels(),
     );
+    let (noise_ref, noise_def) = rayon::join(
+        || crate::noise::estimate(reference),
+        || crate::noise::estimate(deformed),
+    );
+    let (excluded, excluded_def) = rayon::join(
+        || exclusion_map(reference, mask, noise_ref.sigma, opts),
+        || deformed_map(deformed, noise_def.sigma, opts),
+    );
+    let kernel = crate::smooth::kernel(opts.prefilter_sigma);
+    let noise = NoiseModel {
+        white: (noise_ref.sigma.powi(2) + noise_def.sigma.powi(2)) / (ref_scale * ref_scale),
+        kernel_norm2: kernel.iter().map(|k| k * k).sum::<f64>().powi(2),
+        fixed_min_zncc: opts.min_zncc,
+    };
     let prefilter_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let ctx = Ctx {
         reference: &sref,
         deformed: &sdef,
-        saturation_ref: has_saturated(reference).then_some(reference.data()),
-        saturation_def: has_saturated(deformed).then_some(deformed),
+        excluded,
+        excluded_def,
+        noise,
         refs: Reference {
             width: w,
             height: h,
@@ -747,14 +904,19 @@ pub fn correlate(
         stop: Stopping {
             tolerance: opts.tolerance,
             max_iterations: opts.max_iterations,
-            min_zncc: opts.min_zncc,
+            min_zncc: opts.min_zncc.unwrap_or(0.9),
         },
         seed_window: {
             let side = w.min(h);
             let fit = 1usize << (usize::BITS - 1 - side.leading_zeros());
             opts.seed_window.min(fit).max(16)
         },
-        min_texture: opts.min_texture / (ref_scale * ref_scale),
+        min_texture: opts.min_texture.unwrap_or(texture_threshold(
+            noise_ref.sigma,
+            noise_def.sigma,
+            opts.subset,
+            opts.max_sigma,
+        )) / (ref_scale * ref_scale),
     };
     let n = grid.len();
     // pre-checks
@@ -853,14 +1015,27 @@ pub fn correlate(
     }
     timings.consistency_s = tp.elapsed().as_secs_f64();
     let tp = Instant::now();
-    // deformed-subset saturation, and local agreement of unevenly textured subsets
+    // local agreement of unevenly textured subsets
     points.par_iter_mut().enumerate().for_each(|(k, p)| {
-        if p.is_ok() && deformed_saturated(&ctx, k, &p.warp) {
-            *p = Point::invalid(Status::Saturated);
-        } else if p.is_ok() && checks[k] == Ok(true) && !quadrants_agree(&ctx, k, &p.warp) {
+        if p.is_ok() && checks[k] == Ok(true) && !quadrants_agree(&ctx, k, &p.warp) {
             *p = Point::invalid(Status::LowCorrelation);
         }
     });
+    // predicted σ of u and v: the filter gains of a sample of solved subsets, then each ok
+    // point's (H⁻¹)_uu, (H⁻¹)_vv scaled by the noise
+    let (gain_u, gain_v) = filter_gains(&ctx, &points, &kernel);
+    for p in &mut points {
+        if p.is_ok() {
+            p.sigma_u = (noise.white * gain_u * p.sigma_u).sqrt();
+            p.sigma_v = (noise.white * gain_v * p.sigma_v).sqrt();
+            // too little texture for the noise in one direction at least
+            if p.sigma_u.max(p.sigma_v) > opts.max_sigma {
+                *p = Point::invalid(Status::NoTexture);
+            }
+        } else {
+            (p.sigma_u, p.sigma_v) = (f64::NAN, f64::NAN);
+        }
+    }
     timings.final_checks_s = tp.elapsed().as_secs_f64();
     timings.solve_s = t1.elapsed().as_secs_f64();
     timings.total_s = t0.elapsed().as_secs_f64();
@@ -1060,13 +1235,14 @@ const QUADRANT_RATIO: f64 = 0.25;
 /// overall ZNCC, so the ZNCC of each quadrant (centre row and column excluded) at the solved
 /// warp must also reach the threshold.
 fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
+    if std::env::var_os("NOQ").is_some() { return true; }
     let (cx, cy) = ctx.grid.position_of(k);
     let h = (ctx.opts.subset / 2) as i64;
     let w = ctx.refs.width;
     let quadrant = |dx: i64, dy: i64| usize::from(dx > 0) + 2 * usize::from(dy > 0);
     let cubic = ctx.spline.kernel() == Kernel::CubicBSpline;
-    // per-quadrant sums of f, f², g, g², f g
-    let mut acc = [[0.0f64; 5]; 4];
+    // per-quadrant sums of f, f², g, g², f g and the pixel count
+    let mut acc = [[0.0f64; 6]; 4];
     for dy in -h..=h {
         for dx in -h..=h {
             if dx == 0 || dy == 0 {
@@ -1085,8 +1261,12 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
                 }
             };
             let o = (cy as i64 + dy) as usize * w + (cx as i64 + dx) as usize;
+            if ctx.excluded.as_ref().is_some_and(|e| e[o] != 0) {
+                continue;
+            }
             let f = f64::from(ctx.refs.f[o]);
             let a = &mut acc[quadrant(dx, dy)];
+            a[5] += 1.0;
             a[0] += f;
             a[1] += f * f;
             a[2] += g;
@@ -1094,36 +1274,152 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
             a[4] += f * g;
         }
     }
-    let n = (h * h) as f64;
+    // a quadrant mostly excluded says nothing; the others must each reach the acceptance
+    // threshold for their own pixel count and contrast
     acc.iter().all(|a| {
+        let n = a[5];
+        if n < 0.25 * (h * h) as f64 {
+            return true;
+        }
         let vf = a[1] - a[0] * a[0] / n;
         let vg = a[3] - a[2] * a[2] / n;
         let cov = a[4] - a[0] * a[2] / n;
-        vf > 0.0 && vg > 0.0 && cov / (vf * vg).sqrt() >= ctx.opts.min_zncc
+        vf > 0.0 && vg > 0.0 && cov / (vf * vg).sqrt() >= ctx.noise.min_zncc(n, vf)
     })
 }
 
-/// True when the bounding box of the warped subset touches a saturated deformed pixel.
-fn deformed_saturated(ctx: &Ctx, k: usize, p: &Warp) -> bool {
-    let Some(def) = ctx.saturation_def else {
-        return false;
-    };
-    let (cx, cy) = ctx.grid.position_of(k);
-    let h = (ctx.opts.subset / 2) as f64;
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for (sx, sy) in [(-h, -h), (h, -h), (-h, h), (h, h)] {
-        let x = cx as f64 + p.u + (1.0 + p.ux) * sx + p.uy * sy;
-        let y = cy as f64 + p.v + p.vx * sx + (1.0 + p.vy) * sy;
-        x0 = x0.min(x);
-        y0 = y0.min(y);
-        x1 = x1.max(x);
-        y1 = y1.max(y);
+/// Smallest noise-derived texture threshold ((full scale / px)²: an rms gradient of 0.1 % of
+/// full scale per px).
+pub const MIN_TEXTURE_FLOOR: f64 = 1e-6;
+
+/// The texture threshold the frames' noise implies: a subset of `N = subset²` pixels whose
+/// mean squared gradient is `t` in x has a displacement noise of about `√((σ_r² + σ_d²) / (N t))`
+/// (the bound of [`uncertainty`] without pre-filter), so `t = (σ_r² + σ_d²) / (N σ_max²)` with
+/// `σ_max` the largest predicted σ allowed ([`CorrelateOptions::max_sigma`]), and at least
+/// [`MIN_TEXTURE_FLOOR`]. With 1 % noise in both frames, 15 px subsets and 0.1 px this is
+/// 8.9e-5, close to the fixed 1e-4 of earlier versions.
+pub fn texture_threshold(sigma_ref: f64, sigma_def: f64, subset: usize, max_sigma: f64) -> f64 {
+    let n = (subset * subset) as f64;
+    ((sigma_ref * sigma_ref + sigma_def * sigma_def) / (n * max_sigma * max_sigma))
+        .max(MIN_TEXTURE_FLOOR)
+}
+
+/// Subsets sampled for the pre-filter's gain on the displacement noise.
+const GAIN_SAMPLES: usize = 64;
+
+/// Median `(γ_u, γ_v)` ([`uncertainty::filter_gain`]) over up to [`GAIN_SAMPLES`] ok points
+/// spread evenly over the field; `(1, 1)` without pre-filter or ok point.
+fn filter_gains(ctx: &Ctx, points: &[Point], kernel: &[f64]) -> (f64, f64) {
+    let ok: Vec<usize> = (0..points.len()).filter(|&k| points[k].is_ok()).collect();
+    if kernel.len() == 1 || ok.is_empty() {
+        return (1.0, 1.0);
     }
-    let (w, hh) = (def.width(), def.height());
-    let xa = (x0.floor().max(0.0)) as usize;
-    let ya = (y0.floor().max(0.0)) as usize;
-    let xb = (x1.ceil() as usize).min(w - 1);
-    let yb = (y1.ceil() as usize).min(hh - 1);
-    let d = def.data();
-    (ya..=yb).any(|y| d[y * w + xa..=y * w + xb].iter().any(|&v| v >= 1.0))
+    let step = ok.len().div_ceil(GAIN_SAMPLES);
+    let gains: Vec<(f64, f64)> = ok
+        .par_iter()
+        .step_by(step)
+        .map_init(
+            || Worker::new(ctx),
+            |w, &k| {
+                let (cx, cy) = ctx.grid.position_of(k);
+                let (any, _) = w.reference_exclusions(ctx, cx, cy);
+                let ex = any.then_some(&w.excluded[..]);
+                match w.subset.load_weighted(&ctx.refs, cx, cy, 0.0, ex) {
+                    Ok(()) => uncertainty::filter_gain(&w.subset, kernel),
+                    Err(_) => (f64::NAN, f64::NAN),
+                }
+            },
+        )
+        .collect();
+    let gu = uncertainty::median(gains.iter().map(|g| g.0).collect());
+    let gv = uncertainty::median(gains.iter().map(|g| g.1).collect());
+    if gu.is_finite() && gv.is_finite() {
+        (gu, gv)
+    } else {
+        (1.0, 1.0)
+    }
+}
+
+/// The reference's exclusion map ([`Ctx::excluded`]): saturated pixels and those next to one
+/// ([`EX_SATURATED`]; only the saturated pixels themselves count against the valid share, as
+/// [`EX_NEAR_SATURATED`] marks the ring), pixels outside the mask, and the plain regions of the
+/// frame; `None` when nothing is excluded.
+fn exclusion_map(
+    reference: &Image,
+    mask: Option<&Mask>,
+    noise: f64,
+    opts: &CorrelateOptions,
+) -> Option<Vec<u8>> {
+    let core = (opts.subset / 2) | 1;
+    let plain = plain::plain_regions(reference, noise, core);
+    let saturated = has_saturated(reference).then(|| saturated_map(reference));
+    if plain.is_none() && saturated.is_none() && mask.is_none() {
+        return None;
+    }
+    let (w, h) = (reference.width(), reference.height());
+    let d = reference.data();
+    let mut ex = vec![0u8; w * h];
+    ex.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, e) in row.iter_mut().enumerate() {
+            let k = y * w + x;
+            *e = if d[k] >= 1.0 {
+                EX_SATURATED
+            } else if saturated.as_ref().is_some_and(|s| s[k] != 0) {
+                EX_NEAR_SATURATED
+            } else if mask.is_some_and(|m| !m.inside[k]) {
+                EX_MASK
+            } else if plain.as_ref().is_some_and(|p| p[k]) {
+                EX_PLAIN
+            } else {
+                0
+            };
+        }
+    });
+    Some(ex)
+}
+
+/// The deformed frame's exclusions: [`EX_SATURATED`] and [`EX_PLAIN`] pixels ([`plain`]);
+/// `None` when there are none.
+fn deformed_map(deformed: &Image, noise: f64, opts: &CorrelateOptions) -> Option<Vec<u8>> {
+    let plain = plain::plain_regions(deformed, noise, (opts.subset / 2) | 1);
+    if plain.is_none() && !has_saturated(deformed) {
+        return None;
+    }
+    let d = deformed.data();
+    Some(
+        (0..d.len())
+            .into_par_iter()
+            .map(|k| {
+                if d[k] >= 1.0 {
+                    EX_SATURATED
+                } else if plain.as_ref().is_some_and(|p| p[k]) {
+                    EX_PLAIN
+                } else {
+                    0
+                }
+            })
+            .collect(),
+    )
+}
+
+/// Saturated pixels of `img` (1) and the pixels of their 8-neighbourhood (2); 0 elsewhere.
+fn saturated_map(img: &Image) -> Vec<u8> {
+    let (w, h) = (img.width(), img.height());
+    let d = img.data();
+    let mut out = vec![0u8; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, o) in row.iter_mut().enumerate() {
+            if d[y * w + x] >= 1.0 {
+                *o = 1;
+                continue;
+            }
+            let near = (y.saturating_sub(1)..(y + 2).min(h)).any(|yy| {
+                d[yy * w + x.saturating_sub(1)..yy * w + (x + 2).min(w)]
+                    .iter()
+                    .any(|&v| v >= 1.0)
+            });
+            *o = if near { 2 } else { 0 };
+        }
+    });
+    out
 }

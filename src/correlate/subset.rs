@@ -10,6 +10,11 @@
 //! Texture is judged here, before any solving: the subset is rejected when
 //! `min(Σ f_x², Σ f_y²) / N` is below the texture threshold (plain or one-directional texture)
 //! or when `H` is not safely positive definite.
+//!
+//! A subset is a set of weighted pixels: pixels excluded by the caller (saturated in either
+//! frame, outside the mask, in a plain region) get weight 0, and every sum above, `N` included
+//! (then the count of the remaining pixels), runs over the others only. The lane-packed copies
+//! hold zeros there and the per-chunk lane masks leave them out of the vector pass.
 
 use crate::field::Status;
 
@@ -39,7 +44,16 @@ pub struct Moments {
 #[derive(Clone, Debug)]
 pub struct Subset {
     pub half: usize,
+    /// Pixels of the square (`(2h + 1)²`).
     pub n: usize,
+    /// Pixels with weight 1 (all `n` unless some are excluded), as `f64`.
+    pub count: f64,
+    /// Per-pixel weights (1 or 0, row-major) and whether any is 0.
+    pub w: Vec<f64>,
+    pub weighted: bool,
+    /// Per subset row, one 16-lane mask per chunk of 16 columns: the pixels of the chunk with
+    /// weight 1 ([`super::icgn_simd`]).
+    pub lane_masks: Vec<u16>,
     pub cx: usize,
     pub cy: usize,
     /// `f` (raw intensities), `f_x`, `f_y` row-major over the subset, and the mean `f_m`.
@@ -69,9 +83,16 @@ impl Subset {
         let side = 2 * half + 1;
         let n = side * side;
         let lanes = side.div_ceil(16) * 16;
+        let chunks = side.div_ceil(16);
         Subset {
             half,
             n,
+            count: n as f64,
+            w: vec![1.0; n],
+            weighted: false,
+            lane_masks: (0..side * chunks)
+                .map(|c| chunk_mask(side, c % chunks))
+                .collect(),
             cx: 0,
             cy: 0,
             f0: vec![0.0; n],
@@ -91,22 +112,24 @@ impl Subset {
         }
     }
 
-    /// Fills the lane-packed copies from `f0`, `fx`, `fy` and `f_m` (padding stays zero).
+    /// Fills the lane-packed copies from `f0`, `fx`, `fy` and `f_m` (padding stays zero, and so
+    /// do pixels of weight 0).
     fn pack_lanes(&mut self) {
         let side = 2 * self.half + 1;
         let fm = self.fm;
         for j in 0..side {
             let (src, dst) = (j * side..(j + 1) * side, j * self.lanes);
             for (k, i) in src.enumerate() {
-                self.vf[dst + k] = (self.f0[i] - fm) as f32;
+                self.vf[dst + k] = ((self.f0[i] - fm) * self.w[i]) as f32;
                 self.vfx[dst + k] = self.fx[i] as f32;
                 self.vfy[dst + k] = self.fy[i] as f32;
             }
         }
     }
 
-    /// The moments of the subset at (`cx`, `cy`) in `f64`, filling `f0`, `fx`, `fy`.
-    pub(super) fn moments(&mut self, r: &Reference) -> Moments {
+    /// The moments of the subset at (`cx`, `cy`) in `f64`, filling `f0`, `fx`, `fy`; with
+    /// `WEIGHTED`, pixels of weight 0 add nothing and get `f_x = f_y = 0`.
+    pub(super) fn moments<const WEIGHTED: bool>(&mut self, r: &Reference) -> Moments {
         let (h, cx, cy) = (self.half, self.cx, self.cy);
         let side = 2 * h + 1;
         let (mut sf, mut sff) = (0.0, 0.0);
@@ -131,16 +154,22 @@ impl Subset {
             );
             let mut q = [[0.0f64; 3]; 3]; // [aa, ab, bb] x [1, dx, dx²]
             let mut t = [0.0f64; 8]; // Σ a, a dx, b, b dx, a f, a f dx, b f, b f dx
+            let wr = &self.w[o..o + side];
             for i in 0..side {
                 let dx = i as f64 - h as f64;
                 let f = f64::from(fr[i]);
-                let (a, b) = (f64::from(gxr[i]), f64::from(gyr[i]));
+                let (mut a, mut b) = (f64::from(gxr[i]), f64::from(gyr[i]));
+                let wt = if WEIGHTED { wr[i] } else { 1.0 };
+                if WEIGHTED {
+                    a *= wt;
+                    b *= wt;
+                }
                 dst_f[i] = f;
                 dst_x[i] = a;
                 dst_y[i] = b;
 
-                sf += f;
-                sff += f * f;
+                sf += wt * f;
+                sff += wt * f * f;
                 let (aa, ab, bb) = (a * a, a * b, b * b);
                 let dx2 = dx * dx;
                 q[0][0] += aa;
@@ -192,8 +221,8 @@ impl Subset {
         }
     }
 
-    /// Loads the subset at (cx, cy), which must lie `half` px inside the image. Returns the
-    /// status that forbids solving (saturated, no texture), if any.
+    /// Loads the subset at (cx, cy), which must lie `half` px inside the image, with every pixel
+    /// of weight 1. Returns the status that forbids solving (no texture), if any.
     ///
     /// One pass accumulates, per subset row (offset dy), the sums of `q ∈ {f_x², f_x f_y, f_y²}`
     /// times `1, dx, dx²` and of `J`-terms times `f`; the Hessian entries are the moments
@@ -205,12 +234,56 @@ impl Subset {
         cy: usize,
         min_texture: f64,
     ) -> Result<(), Status> {
+        self.load_weighted(r, cx, cy, min_texture, None)
+    }
+
+    /// [`Subset::load`] with the pixels where `excluded` (row-major over the subset, `n`
+    /// entries) is true given weight 0; `None` keeps them all.
+    pub fn load_weighted(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+        excluded: Option<&[bool]>,
+    ) -> Result<(), Status> {
         let h = self.half;
+        let side = 2 * h + 1;
         debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
         self.cx = cx;
         self.cy = cy;
+        let chunks = side.div_ceil(16);
+        match excluded.filter(|e| e.iter().any(|&x| x)) {
+            Some(e) => {
+                self.weighted = true;
+                for (w, &x) in self.w.iter_mut().zip(e) {
+                    *w = if x { 0.0 } else { 1.0 };
+                }
+                self.count = self.w.iter().sum();
+                for j in 0..side {
+                    for c in 0..chunks {
+                        let mut m = 0u16;
+                        for l in 0..(side - 16 * c).min(16) {
+                            if !e[j * side + 16 * c + l] {
+                                m |= 1 << l;
+                            }
+                        }
+                        self.lane_masks[j * chunks + c] = m;
+                    }
+                }
+            }
+            None if self.weighted => {
+                self.weighted = false;
+                self.w.fill(1.0);
+                self.count = self.n as f64;
+                for (i, m) in self.lane_masks.iter_mut().enumerate() {
+                    *m = chunk_mask(side, i % chunks);
+                }
+            }
+            None => {}
+        }
         #[cfg(target_arch = "x86_64")]
-        let packed = super::icgn_simd::available();
+        let packed = super::icgn_simd::available() && !self.weighted;
         #[cfg(not(target_arch = "x86_64"))]
         let packed = false;
         let Moments {
@@ -227,12 +300,18 @@ impl Subset {
             }
             #[cfg(not(target_arch = "x86_64"))]
             unreachable!()
+        } else if self.weighted {
+            self.moments::<true>(r)
         } else {
-            self.moments(r)
+            self.moments::<false>(r)
         };
-        let n = self.n as f64;
+        let n = self.count;
+        if !(n >= 7.0) {
+            return Err(Status::NoTexture);
+        }
         self.energy = (m[0][0], m[2][0]);
-        if m[0][0].min(m[2][0]) / n < min_texture {
+        // texture per pixel of the whole square: the information, not its density, decides
+        if m[0][0].min(m[2][0]) / (self.n as f64) < min_texture {
             return Err(Status::NoTexture);
         }
         let fm = sf / n;
@@ -294,6 +373,16 @@ impl Subset {
     #[inline]
     pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
         cholesky_solve(&self.chol, b)
+    }
+}
+
+/// The lanes of chunk `c` (columns `16c..`) that lie inside a subset row of `side` pixels.
+fn chunk_mask(side: usize, c: usize) -> u16 {
+    let m = (side - 16 * c).min(16);
+    if m == 16 {
+        0xffff
+    } else {
+        (1u16 << m) - 1
     }
 }
 

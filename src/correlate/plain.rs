@@ -1,0 +1,187 @@
+//! Plain regions of a frame: connected areas at noise level, large compared with the gaps of a
+//! speckle pattern, whose pixels carry no motion information and whose edges (a static patch,
+//! the background beside the specimen) would pull a match to a compromise.
+//!
+//! With central differences `f_x = (f(x+1) − f(x−1))/2` (full-scale units), independent noise
+//! of σ gives `E[f_x² + f_y²] = σ²`. A pixel is *quiet* when the mean of `f_x² + f_y²` over the
+//! 5 x 5 box around it is below `max(`[`NOISE_FACTOR`]`·σ², `[`QUIET_FLOOR`]`)`.
+//! A *plain region* is what survives a morphological opening of the quiet pixels by a square of
+//! side `core` (px, odd): only quiet areas that hold a whole `core x core` square count, so the
+//! ordinary small gaps between the dots of a pattern do not. The opening is then dilated by
+//! [`EDGE_MARGIN`] px, which reaches over the box's own 2 px blur and 1 px further. Pixels of
+//! the result get weight 0 in the subsets that reach them (in the reference at their own
+//! position, in the deformed frame at their warped position): they carry no motion
+//! information, and a plain region's edge that does not move with the speckle (a static patch)
+//! then pulls no match to a compromise. A sparse pattern's large gaps are excluded as well,
+//! which costs nothing: the information of a subset is in its dots.
+
+use crate::image::Image;
+use rayon::prelude::*;
+
+/// Quiet threshold in units of the noise's expected gradient energy σ².
+pub const NOISE_FACTOR: f64 = 4.0;
+
+/// Quiet threshold floor ((full scale / px)²: an rms gradient of 0.1 % of full scale per px),
+/// for noise-free frames.
+pub const QUIET_FLOOR: f64 = 1e-6;
+
+/// Dilation (px) of the opened region.
+pub const EDGE_MARGIN: usize = 3;
+
+/// The plain-region map of `img` (`true` = plain), or `None` when the frame has none.
+/// `sigma` is the frame's noise (fraction of full scale), `core` the side of the square a plain
+/// region must hold (px, odd).
+pub fn plain_regions(img: &Image, sigma: f64, core: usize) -> Option<Vec<bool>> {
+    let (w, h) = (img.width(), img.height());
+    if w < 3 || h < 3 {
+        return None;
+    }
+    let d = img.data();
+    // f_x² + f_y² (0 on the outermost pixels), rows in parallel
+    let mut e = vec![0.0f64; w * h];
+    e.par_chunks_mut(w)
+        .enumerate()
+        .skip(1)
+        .take(h - 2)
+        .for_each(|(y, row)| {
+            for x in 1..w - 1 {
+                let gx = 0.5 * (f64::from(d[y * w + x + 1]) - f64::from(d[y * w + x - 1]));
+                let gy = 0.5 * (f64::from(d[(y + 1) * w + x]) - f64::from(d[(y - 1) * w + x]));
+                row[x] = gx * gx + gy * gy;
+            }
+        });
+    let threshold = (NOISE_FACTOR * sigma * sigma).max(QUIET_FLOOR) * 25.0;
+    let sums = box_sum(&e, w, h, 2);
+    let quiet: Vec<bool> = sums.iter().map(|&s| s < threshold).collect();
+    let r = core / 2;
+    let opened = dilate(&erode(&quiet, w, h, r), w, h, r + EDGE_MARGIN);
+    opened.iter().any(|&p| p).then_some(opened)
+}
+
+/// Sums over the `(2r + 1)²` box around each pixel (the box clipped at the frame's edge).
+fn box_sum(v: &[f64], w: usize, h: usize, r: usize) -> Vec<f64> {
+    // rows, then columns, each by a running sum
+    let mut rows = vec![0.0f64; w * h];
+    rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        let src = &v[y * w..(y + 1) * w];
+        for (x, o) in out.iter_mut().enumerate() {
+            *o = src[x.saturating_sub(r)..(x + r + 1).min(w)].iter().sum();
+        }
+    });
+    let mut out = vec![0.0f64; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
+        for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+            for (a, &b) in o.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
+                *a += b;
+            }
+        }
+    });
+    out
+}
+
+/// Pixels whose whole `(2r + 1)²` square lies inside the frame and in `m`.
+fn erode(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
+    // run lengths: a row pass keeps pixels with r set pixels on each side, then a column pass
+    let side = 2 * r + 1;
+    let mut rows = vec![false; w * h];
+    rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        let src = &m[y * w..(y + 1) * w];
+        let mut run = 0usize;
+        for x in 0..w {
+            run = if src[x] { run + 1 } else { 0 };
+            if run >= side {
+                out[x - r] = true;
+            }
+        }
+    });
+    let mut out = vec![false; w * h];
+    // columns: count set pixels in each column window of `side` rows
+    out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
+        if y < r || y + r >= h {
+            return;
+        }
+        for (x, px) in o.iter_mut().enumerate() {
+            *px = (y - r..=y + r).all(|yy| rows[yy * w + x]);
+        }
+    });
+    out
+}
+
+/// Pixels within Chebyshev distance `r` of a set pixel of `m`.
+fn dilate(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
+    let mut rows = vec![false; w * h];
+    rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        let src = &m[y * w..(y + 1) * w];
+        // distance to the last set pixel on the left and the next on the right
+        let mut last: Option<usize> = None;
+        for x in 0..w {
+            if src[x] {
+                last = Some(x);
+            }
+            if last.is_some_and(|l| x - l <= r) {
+                out[x] = true;
+            }
+        }
+        let mut next: Option<usize> = None;
+        for x in (0..w).rev() {
+            if src[x] {
+                next = Some(x);
+            }
+            if next.is_some_and(|n| n - x <= r) {
+                out[x] = true;
+            }
+        }
+    });
+    let mut out = vec![false; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
+        for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+            for (a, &b) in o.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
+                *a |= b;
+            }
+        }
+    });
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn disk_count(m: &[bool]) -> usize {
+        m.iter().filter(|&&p| p).count()
+    }
+
+    #[test]
+    fn opening_keeps_large_plain_areas_only() {
+        // textured checker everywhere except a 40 x 40 plain square and a 4 x 4 plain gap
+        let (w, h) = (120, 100);
+        let mut data: Vec<f32> = (0..w * h)
+            .map(|i| if ((i % w) / 2 + (i / w) / 2) % 2 == 0 { 0.3 } else { 0.7 })
+            .collect();
+        for y in 30..70 {
+            for x in 20..60 {
+                data[y * w + x] = 0.5;
+            }
+        }
+        for y in 40..44 {
+            for x in 90..94 {
+                data[y * w + x] = 0.5;
+            }
+        }
+        let img = Image::new(w, h, data).unwrap();
+        let m = plain_regions(&img, 0.0, 7).unwrap();
+        // the square's centre is plain, the small gap is not, nor is texture far from both
+        assert!(m[50 * w + 40]);
+        assert!(!m[42 * w + 92]);
+        assert!(!m[10 * w + 100]);
+        // the margin reaches EDGE_MARGIN px beyond the square's edge (minus the box blur)
+        assert!(m[50 * w + 60 + EDGE_MARGIN - 3]);
+        assert!(!m[50 * w + 60 + EDGE_MARGIN + 1]);
+        assert!(disk_count(&m) < 60 * 60);
+        // a fully textured frame has no plain region
+        let checker: Vec<f32> = (0..w * h)
+            .map(|i| if ((i % w) / 2 + (i / w) / 2) % 2 == 0 { 0.3 } else { 0.7 })
+            .collect();
+        assert!(plain_regions(&Image::new(w, h, checker).unwrap(), 0.0, 7).is_none());
+    }
+}

@@ -1,0 +1,162 @@
+//! What image noise does to a match: the residual a correct match is expected to leave, and the
+//! standard deviation of the measured displacement.
+//!
+//! Both frames carry independent noise of σ_r and σ_d (fraction of full scale, estimated from
+//! each frame by [`crate::noise`]). The correlation sees the frames standardised by the
+//! reference's standard deviation `s` and smoothed by the pre-filter kernel `K` (2-D,
+//! separable, `‖K‖² = (Σ k²)²`), so in its units the residual `f − g` of a correct match has
+//! per-pixel variance `ν = (σ_r² + σ_d²)·‖K‖² / s²`.
+//!
+//! **Acceptance.** The ZNSSD of a correct match over `N` usable pixels is then about
+//! `C_exp = N ν / Δf²` (`Δf² = Σ f̃²`). A converged point is accepted when
+//! `C = 2(1 − ZNCC) <= max(`[`C_FLOOR`]`, `[`NOISE_MARGIN`]` · C_exp)`, capped at [`C_CAP`]:
+//! a faint or noisy subset is not rejected for the residual its own noise leaves, and a clean
+//! one keeps the floor's allowance for interpolation and shape-function error. An explicit
+//! minimum ZNCC replaces the rule.
+//!
+//! **Uncertainty.** Linearised at the solution, IC-GN moves `p` by `H⁻¹ Σ J r` for a residual
+//! `r`; with `r = K n` (`n` white, variance `σ_r² + σ_d²` per pixel, in standardised units)
+//! `Var(u) = (σ_r² + σ_d²)/s² · ‖Kᵀ a‖²` with `a = J H⁻¹ e_u`, and `‖a‖² = (H⁻¹)_uu`. The gain
+//! `γ_u = ‖Kᵀ a‖² / ‖a‖²` (the share of `a`'s energy the pre-filter passes) depends on the
+//! pattern's spectrum, not on the point: it is measured on a sample of solved subsets of the
+//! frame ([`filter_gain`], the median is used), and `σ_u = √((σ_r² + σ_d²) γ_u (H⁻¹)_uu) / s`,
+//! likewise `σ_v`. Without pre-filter `γ = 1`; the smoothing that interpolation at a sub-pixel
+//! position gives the deformed frame's noise is neglected (the prediction is then slightly
+//! conservative).
+
+use super::subset::Subset;
+
+/// Smallest residual allowance (ZNSSD): that of ZNCC 0.9.
+pub const C_FLOOR: f64 = 0.2;
+
+/// Multiple of the expected residual a correct match may leave.
+pub const NOISE_MARGIN: f64 = 3.0;
+
+/// Largest residual ever accepted (ZNCC 0.5).
+pub const C_CAP: f64 = 1.0;
+
+/// Noise model of a frame pair, in the correlation's units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseModel {
+    /// `(σ_r² + σ_d²) / s²`: white noise variance of the residual before the pre-filter.
+    pub white: f64,
+    /// `‖K‖²` of the 2-D pre-filter kernel.
+    pub kernel_norm2: f64,
+    /// An explicit minimum ZNCC, replacing the noise rule.
+    pub fixed_min_zncc: Option<f64>,
+}
+
+impl NoiseModel {
+    /// The minimum ZNCC for a subset of `count` usable pixels and `Δf² = df2`.
+    pub fn min_zncc(&self, count: f64, df2: f64) -> f64 {
+        if let Some(z) = self.fixed_min_zncc {
+            return z;
+        }
+        let expected = count * self.white * self.kernel_norm2 / df2.max(1e-300);
+        let allowed = (NOISE_MARGIN * expected).max(C_FLOOR).min(C_CAP);
+        1.0 - 0.5 * allowed
+    }
+}
+
+/// `(γ_u, γ_v)` of a loaded subset for the separable kernel `k` (odd length, sum 1).
+pub fn filter_gain(s: &Subset, k: &[f64]) -> (f64, f64) {
+    let side = 2 * s.half + 1;
+    let r = k.len() / 2;
+    let big = side + 2 * r;
+    let mut out = [0.0f64; 2];
+    let mut a = vec![0.0f64; side * side];
+    let mut rows = vec![0.0f64; side * big];
+    let mut full = vec![0.0f64; big * big];
+    for (o, e) in out.iter_mut().zip([0usize, 3]) {
+        let mut unit = [0.0f64; 6];
+        unit[e] = 1.0;
+        let c = s.solve(&unit);
+        let h = s.half as f64;
+        for j in 0..side {
+            let dy = j as f64 - h;
+            for i in 0..side {
+                let dx = i as f64 - h;
+                let q = j * side + i;
+                a[q] = s.fx[q] * (c[0] + c[1] * dx + c[2] * dy)
+                    + s.fy[q] * (c[3] + c[4] * dx + c[5] * dy);
+            }
+        }
+        let norm: f64 = a.iter().map(|v| v * v).sum();
+        if !(norm > 0.0) {
+            *o = 1.0;
+            continue;
+        }
+        // rows: side x big, then columns: big x big (full convolution)
+        rows.fill(0.0);
+        for j in 0..side {
+            for i in 0..side {
+                let v = a[j * side + i];
+                for (t, kv) in k.iter().enumerate() {
+                    rows[j * big + i + t] += kv * v;
+                }
+            }
+        }
+        full.fill(0.0);
+        for j in 0..side {
+            for x in 0..big {
+                let v = rows[j * big + x];
+                for (t, kv) in k.iter().enumerate() {
+                    full[(j + t) * big + x] += kv * v;
+                }
+            }
+        }
+        *o = full.iter().map(|v| v * v).sum::<f64>() / norm;
+    }
+    (out[0], out[1])
+}
+
+/// `((H⁻¹)_uu, (H⁻¹)_vv)` of a loaded subset.
+pub fn inverse_diagonal(s: &Subset) -> (f64, f64) {
+    let mut e = [0.0f64; 6];
+    e[0] = 1.0;
+    let cu = s.solve(&e);
+    e = [0.0; 6];
+    e[3] = 1.0;
+    let cv = s.solve(&e);
+    (cu[0], cv[3])
+}
+
+/// Median of finite values (NaN for none).
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noise_rule_relaxes_with_noise_and_keeps_the_floor() {
+        let m = NoiseModel {
+            white: 0.0,
+            kernel_norm2: 0.16,
+            fixed_min_zncc: None,
+        };
+        assert!((m.min_zncc(225.0, 50.0) - 0.9).abs() < 1e-12);
+        let noisy = NoiseModel { white: 0.02, ..m };
+        // expected C = 225·0.02·0.16/2 = 0.36: allowed 1.0 (capped) -> 0.5
+        assert!((noisy.min_zncc(225.0, 2.0) - 0.5).abs() < 1e-12);
+        // expected 0.108 -> allowed 0.324 -> 0.838
+        assert!((noisy.min_zncc(225.0, 6.666_666_666_666_667) - 0.838).abs() < 1e-9);
+        let fixed = NoiseModel {
+            fixed_min_zncc: Some(0.95),
+            ..noisy
+        };
+        assert_eq!(fixed.min_zncc(225.0, 2.0), 0.95);
+    }
+}
