@@ -55,6 +55,8 @@ fn synthetic_field() -> Field {
                 zncc: 0.99,
                 iterations: 3,
                 status: Status::Ok,
+                sigma_u: f64::NAN,
+                sigma_v: f64::NAN,
             }
         })
         .collect();

@@ -10,8 +10,9 @@
 //! `κ`, where `κ` (< 1) is the expected ratio of that low mean to the overall mean for pure noise
 //! (the blocks' `r²` means are scaled χ² variables; `κ` follows from their spread, computed here
 //! for the block size). Pixels whose 3 x 3 neighbourhood touches the top code (saturated) or
-//! zero are left out (clipping removes noise there), and so are blocks with fewer than half
-//! their pixels left. Values are fractions of full scale.
+//! is exactly zero are left out (clipping removes noise there), and so are blocks with fewer
+//! than half their pixels left. Values are fractions of full scale. The estimate is linear in
+//! the frame: `a·I + b` gives `|a|·σ`.
 
 use crate::image::Image;
 use rayon::prelude::*;
@@ -53,13 +54,25 @@ pub fn estimate(img: &Image) -> NoiseEstimate {
             (0..bx).map(move |i| {
                 let (mut s, mut n) = (0.0f64, 0usize);
                 for y in 1 + j * BLOCK..1 + (j + 1) * BLOCK {
-                    let (a, b, c) = (&d[(y - 1) * w..y * w], &d[y * w..(y + 1) * w], &d[(y + 1) * w..(y + 2) * w]);
+                    let (a, b, c) = (
+                        &d[(y - 1) * w..y * w],
+                        &d[y * w..(y + 1) * w],
+                        &d[(y + 1) * w..(y + 2) * w],
+                    );
                     for x in 1 + i * BLOCK..1 + (i + 1) * BLOCK {
                         let win = [
-                            a[x - 1], a[x], a[x + 1], b[x - 1], b[x], b[x + 1], c[x - 1], c[x],
+                            a[x - 1],
+                            a[x],
+                            a[x + 1],
+                            b[x - 1],
+                            b[x],
+                            b[x + 1],
+                            c[x - 1],
+                            c[x],
                             c[x + 1],
                         ];
-                        if win.iter().any(|&v| !(v > 0.0 && v < 1.0)) {
+                        // clipped at the top code or at zero
+                        if win.iter().any(|&v| v >= 1.0 || v == 0.0) {
                             continue;
                         }
                         let row = |r: &[f32]| {
@@ -99,12 +112,12 @@ pub fn estimate(img: &Image) -> NoiseEstimate {
 /// Expected ratio of the mean of the lowest [`LOW_SHARE`] of block means to the overall mean,
 /// for pure noise in blocks of `n` pixels. The residuals of neighbouring pixels are correlated
 /// (the 3 x 3 kernels overlap), so a block's mean `r²` behaves as a χ² variable with
-/// `ν = n / 2.0` degrees of freedom (the kernel's effective correlation area: Σρ² over lags,
-/// ρ the residual's autocorrelation, is (1 + 2(16/36)² + 2(1/36)²)² ≈ 1.97, close to 2). In the
+/// `ν = n / 3.78` degrees of freedom (the kernel's effective correlation area: Σρ² over lags,
+/// ρ the residual's autocorrelation, is (1 + 2(4/6)² + 2(1/6)²)² ≈ 3.78). In the
 /// normal approximation the lowest share `q` of a variable of relative spread `s = √(2/ν)` has
 /// mean `1 − s·φ(z_q)/q` with `z_q` the q-quantile of the standard normal.
 fn low_share_ratio(n: usize) -> f64 {
-    let nu = n as f64 / 1.97;
+    let nu = n as f64 / 3.78;
     let s = (2.0 / nu).sqrt();
     // z_0.25 = −0.6745; φ(z) = exp(−z²/2)/√(2π)
     let z = 0.674_489_75f64;

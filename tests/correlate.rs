@@ -484,7 +484,7 @@ fn patch_scene() -> &'static PatchScene {
 /// unaffected: within 0.01 px of the correlation of the same images without patches.
 /// Returns the points whose subset overlaps `patch`, how many of them are valid, their largest
 /// error and how far the deepest valid one reaches into the patch (px).
-fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64, f64) {
+fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64, f64, f64) {
     let s = patch_scene();
     let hs = half(&CorrelateOptions::default());
     let grow = 2.0 + MARGIN;
@@ -492,6 +492,8 @@ fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64, f64)
     let e = evaluate(&s.with, &s.d, s.w, s.h, hs, near);
     let g = s.with.field.grid;
     let (mut over, mut over_valid, mut over_err, mut over_bad) = (0, 0, 0.0f64, 0);
+    // largest |error| / predicted σ of the valid overlapping points
+    let mut over_z = 0.0f64;
     let mut depth = Vec::new();
     // valid overlapping points (and those off by > 0.5 px) by reach into the patch (px)
     let mut by_depth = [(0usize, 0usize); 16];
@@ -512,6 +514,9 @@ fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64, f64)
                 let [u, v] = s.d.displacement(x, y);
                 let err = (p.warp.u - u).abs().max((p.warp.v - v).abs());
                 over_err = over_err.max(err);
+                over_z = over_z
+                    .max((p.warp.u - u).abs() / p.sigma_u)
+                    .max((p.warp.v - v).abs() / p.sigma_v);
                 over_bad += usize::from(err > 0.5);
                 // how far the subset reaches into the patch (px)
                 let reach = (x + hs - patch.0 + 1.0)
@@ -543,7 +548,7 @@ fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64, f64)
     );
     println!(
         "{name}: {over} points overlap the patch, {over_valid} valid, {over_bad} of them off by > 0.5 px \
-         (largest error {over_err:.3} px; they reach {:?}..{:?} px into it)",
+         (largest error {over_err:.3} px, {over_z:.1} predicted σ; they reach {:?}..{:?} px into it)",
         depth.first(),
         depth.last()
     );
@@ -573,29 +578,60 @@ fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64, f64)
         over_valid,
         over_err,
         depth.last().copied().unwrap_or(0.0),
+        over_z,
     )
 }
 
+/// Saturated pixels are left out one by one: a subset keeps its point while at least 75 % of
+/// its pixels are not saturated (a corner of the 200 x 200 saturated patch), and is measured
+/// from them within 6 predicted σ; a subset reaching further in, or lying on the patch, is
+/// `saturated`.
 #[test]
 fn saturated_patch_is_rejected() {
-    let (over, valid, _, _) = check_patch("saturated patch", patch_scene().sat, patch_scene().flat);
+    let s = patch_scene();
+    let (over, valid, err, reach, z) = check_patch("saturated patch", s.sat, s.flat);
     assert!(over > 500);
-    assert_eq!(valid, 0, "valid points overlap the saturated patch");
+    assert!(
+        valid > 0,
+        "no subset overlapping the saturated patch is measured"
+    );
+    assert!(
+        z <= 6.0,
+        "a point overlapping the saturated patch is {z:.1} σ off ({err:.3} px)"
+    );
+    // a corner overlap of reach r covers r² pixels: at most a quarter of 15 x 15
+    assert!(
+        reach * reach <= 0.25 * 225.0,
+        "a valid subset reaches {reach} px into it"
+    );
+    let g = s.with.field.grid;
+    let sat = (0..g.len())
+        .filter(|&k| {
+            let (x, y) = g.position_of(k);
+            let (x, y) = (x as f64, y as f64);
+            x >= s.sat.0 && x < s.sat.2 && y >= s.sat.1 && y < s.sat.3
+        })
+        .map(|k| s.with.field.points[k].status)
+        .collect::<Vec<_>>();
+    assert!(!sat.is_empty());
+    assert!(sat.iter().all(|&st| st == Status::Saturated));
+    println!("saturated patch: {valid} of {over} overlapping subsets measured, worst {err:.3} px ({z:.1} σ)");
 }
 
-/// No point inside the plain patch is valid, and no subset reaching 3 px or more into it across
-/// a side: the pre-check rejects a subset whose outer 3 px strip or one of whose quadrants is
-/// plain (such a subset lets the patch's static edge pull the match to a compromise: up to
-/// 0.77 px off before this check). Subsets reaching 1–2 px into the patch are measured, within
-/// 0.5 px (`check_patch`), and the neighbours are unaffected.
+/// The static texture-less patch (constant under noise) next to moving speckle: its pixels and
+/// a 3 px band past its edge get weight 0 in both frames ([`dicurve::correlate::plain`]), so a
+/// subset reaching into it is measured from its speckle without being pulled to a compromise
+/// by the patch's static edge (before pixel weights, subsets reaching 3 px or more in were
+/// rejected outright, and earlier still a subset 7 rows in was up to 0.77 px off). Every valid
+/// overlapping point is within 6 predicted σ; no point inside the patch is valid.
 #[test]
 fn textureless_patch_is_rejected() {
     let s = patch_scene();
-    let (over, valid, err, reach) = check_patch("texture-less patch", s.flat, s.sat);
+    let (over, valid, err, reach, z) = check_patch("texture-less patch", s.flat, s.sat);
     assert!(over > 1000);
     assert!(
-        reach < 3.0,
-        "a valid subset reaches {reach} px into the texture-less patch (error {err:.3} px)"
+        z <= 6.0,
+        "a valid subset reaching {reach} px in is {z:.1} σ off ({err:.3} px)"
     );
     let g = s.with.field.grid;
     let inside = (0..g.len())
@@ -610,7 +646,11 @@ fn textureless_patch_is_rejected() {
         })
         .count();
     assert_eq!(inside, 0, "valid points inside the texture-less patch");
-    println!("texture-less patch: {valid} valid subsets reach at most {reach} px into it");
+    println!(
+        "texture-less patch: {valid} of {over} overlapping subsets measured (reaching up to \
+         {reach} px in), worst {err:.3} px ({z:.1} σ); {} rejected",
+        over - valid
+    );
 }
 
 // ---------------------------------------------------------------------------------------------

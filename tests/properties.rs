@@ -417,6 +417,8 @@ proptest! {
                         zncc: 1.0,
                         iterations: 0,
                         status: Status::Ok,
+                        sigma_u: f64::NAN,
+                        sigma_v: f64::NAN,
                     }
                 })
                 .collect(),
@@ -653,7 +655,7 @@ proptest! {
                     Holes::Line(a, b, c) => a * i + b * j == c,
                 };
                 if keep {
-                    Point { warp: Warp::translation(u, v), zncc: 1.0, iterations: 1, status: Status::Ok }
+                    Point { warp: Warp::translation(u, v), zncc: 1.0, iterations: 1, status: Status::Ok, sigma_u: f64::NAN, sigma_v: f64::NAN }
                 } else {
                     Point::invalid(Status::LowCorrelation)
                 }

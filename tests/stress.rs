@@ -461,6 +461,8 @@ fn rotation_30_degrees_with_initial_field() {
                 zncc: 1.0,
                 iterations: 0,
                 status: Status::Ok,
+                sigma_u: f64::NAN,
+                sigma_v: f64::NAN,
             }
         })
         .collect();
@@ -569,7 +571,7 @@ fn low_contrast_down_to_2_percent_with_scaled_threshold() {
         s.bits = Some(bits);
         s.noise = noise;
         let opts = CorrelateOptions {
-            min_texture: 1e-4 * (c / 0.8f64).powi(2),
+            min_texture: Some(1e-4 * (c / 0.8f64).powi(2)),
             ..defaults()
         };
         (s, l, opts)

@@ -864,7 +864,8 @@ pub fn correlate(
         crate::smooth::gaussian_in_place(&mut std, opts.prefilter_sigma);
         (std, s)
     };
-    let ((sref, ref_scale), (sdef, _)) = rayon::join(|| prepare(reference), || prepare(deformed));
+    let ((sref, ref_scale), (sdef, def_scale)) =
+        rayon::join(|| prepare(reference), || prepare(deformed));
     let (spline, (fx, fy)) = rayon::join(
         || BSpline::new(&sdef, opts.kernel),
         || BSpline::new(&sref, opts.kernel).gradients_at_pixels(),
@@ -879,7 +880,7 @@ pub fn correlate(
     );
     let kernel = crate::smooth::kernel(opts.prefilter_sigma);
     let noise = NoiseModel {
-        white: (noise_ref.sigma.powi(2) + noise_def.sigma.powi(2)) / (ref_scale * ref_scale),
+        white: (noise_ref.sigma / ref_scale).powi(2) + (noise_def.sigma / def_scale).powi(2),
         kernel_norm2: kernel.iter().map(|k| k * k).sum::<f64>().powi(2),
         fixed_min_zncc: opts.min_zncc,
     };
@@ -911,9 +912,10 @@ pub fn correlate(
             let fit = 1usize << (usize::BITS - 1 - side.leading_zeros());
             opts.seed_window.min(fit).max(16)
         },
+        // the deformed frame's noise in the reference's units (its own scale undone)
         min_texture: opts.min_texture.unwrap_or(texture_threshold(
             noise_ref.sigma,
-            noise_def.sigma,
+            noise_def.sigma * ref_scale / def_scale,
             opts.subset,
             opts.max_sigma,
         )) / (ref_scale * ref_scale),
@@ -1235,7 +1237,6 @@ const QUADRANT_RATIO: f64 = 0.25;
 /// overall ZNCC, so the ZNCC of each quadrant (centre row and column excluded) at the solved
 /// warp must also reach the threshold.
 fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
-    if std::env::var_os("NOQ").is_some() { return true; }
     let (cx, cy) = ctx.grid.position_of(k);
     let h = (ctx.opts.subset / 2) as i64;
     let w = ctx.refs.width;
@@ -1284,6 +1285,11 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
         let vf = a[1] - a[0] * a[0] / n;
         let vg = a[3] - a[2] * a[2] / n;
         let cov = a[4] - a[0] * a[2] / n;
+        // a quadrant whose contrast is near its noise (a sparse pattern's empty corner) cannot
+        // be judged: a correct match leaves it a residual like a wrong one's
+        if ctx.noise.expected_residual(n, vf) > 0.5 * uncertainty::C_CAP {
+            return true;
+        }
         vf > 0.0 && vg > 0.0 && cov / (vf * vg).sqrt() >= ctx.noise.min_zncc(n, vf)
     })
 }
@@ -1350,8 +1356,7 @@ fn exclusion_map(
     noise: f64,
     opts: &CorrelateOptions,
 ) -> Option<Vec<u8>> {
-    let core = (opts.subset / 2) | 1;
-    let plain = plain::plain_regions(reference, noise, core);
+    let plain = plain::plain_regions(reference, noise, (opts.subset / 2) | 1, opts.subset);
     let saturated = has_saturated(reference).then(|| saturated_map(reference));
     if plain.is_none() && saturated.is_none() && mask.is_none() {
         return None;
@@ -1381,7 +1386,7 @@ fn exclusion_map(
 /// The deformed frame's exclusions: [`EX_SATURATED`] and [`EX_PLAIN`] pixels ([`plain`]);
 /// `None` when there are none.
 fn deformed_map(deformed: &Image, noise: f64, opts: &CorrelateOptions) -> Option<Vec<u8>> {
-    let plain = plain::plain_regions(deformed, noise, (opts.subset / 2) | 1);
+    let plain = plain::plain_regions(deformed, noise, (opts.subset / 2) | 1, opts.subset);
     if plain.is_none() && !has_saturated(deformed) {
         return None;
     }

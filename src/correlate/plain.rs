@@ -4,16 +4,20 @@
 //!
 //! With central differences `f_x = (f(x+1) − f(x−1))/2` (full-scale units), independent noise
 //! of σ gives `E[f_x² + f_y²] = σ²`. A pixel is *quiet* when the mean of `f_x² + f_y²` over the
-//! 5 x 5 box around it is below `max(`[`NOISE_FACTOR`]`·σ², `[`QUIET_FLOOR`]`)`.
-//! A *plain region* is what survives a morphological opening of the quiet pixels by a square of
-//! side `core` (px, odd): only quiet areas that hold a whole `core x core` square count, so the
-//! ordinary small gaps between the dots of a pattern do not. The opening is then dilated by
-//! [`EDGE_MARGIN`] px, which reaches over the box's own 2 px blur and 1 px further. Pixels of
-//! the result get weight 0 in the subsets that reach them (in the reference at their own
-//! position, in the deformed frame at their warped position): they carry no motion
-//! information, and a plain region's edge that does not move with the speckle (a static patch)
-//! then pulls no match to a compromise. A sparse pattern's large gaps are excluded as well,
-//! which costs nothing: the information of a subset is in its dots.
+//! 5 x 5 box around it is below `max(`[`NOISE_FACTOR`]`·σ², `[`QUIET_SHARE`]` · mean)`, with
+//! `mean` the frame's mean `f_x² + f_y²` (the floor matters for noise-free frames and scales
+//! with the frame's contrast). A *plain region* is what survives a morphological opening of
+//! the quiet pixels by a square: only quiet areas that hold a whole square count, so the
+//! ordinary small gaps between the dots of a pattern do not. Two sizes are used:
+//! - gap-sized (side `core`, about half a subset): the opening is dilated by 2 px (the box's
+//!   own blur), so the region ends where texture begins; its pixels carry no motion
+//!   information and leaving them out costs nothing (a sparse pattern's large gaps);
+//! - subset-sized (side `large`, a whole subset: a static patch, the background beside the
+//!   specimen): dilated by [`EDGE_MARGIN`] px, 3 px past where texture begins, so that the
+//!   region's edge, which need not move with the speckle, pulls no match to a compromise.
+//!
+//! Pixels of the result get weight 0 in the subsets that reach them (in the reference at their
+//! own position, in the deformed frame at their warped position).
 
 use crate::image::Image;
 use rayon::prelude::*;
@@ -21,17 +25,16 @@ use rayon::prelude::*;
 /// Quiet threshold in units of the noise's expected gradient energy σ².
 pub const NOISE_FACTOR: f64 = 4.0;
 
-/// Quiet threshold floor ((full scale / px)²: an rms gradient of 0.1 % of full scale per px),
-/// for noise-free frames.
-pub const QUIET_FLOOR: f64 = 1e-6;
+/// Quiet threshold floor as a share of the frame's mean gradient energy.
+pub const QUIET_SHARE: f64 = 1e-3;
 
-/// Dilation (px) of the opened region.
-pub const EDGE_MARGIN: usize = 3;
+/// Dilation (px) of a subset-sized opened region.
+pub const EDGE_MARGIN: usize = 5;
 
 /// The plain-region map of `img` (`true` = plain), or `None` when the frame has none.
-/// `sigma` is the frame's noise (fraction of full scale), `core` the side of the square a plain
-/// region must hold (px, odd).
-pub fn plain_regions(img: &Image, sigma: f64, core: usize) -> Option<Vec<bool>> {
+/// `sigma` is the frame's noise (fraction of full scale), `core` and `large` the sides of the
+/// gap-sized and subset-sized squares (px, odd).
+pub fn plain_regions(img: &Image, sigma: f64, core: usize, large: usize) -> Option<Vec<bool>> {
     let (w, h) = (img.width(), img.height());
     if w < 3 || h < 3 {
         return None;
@@ -50,12 +53,17 @@ pub fn plain_regions(img: &Image, sigma: f64, core: usize) -> Option<Vec<bool>> 
                 row[x] = gx * gx + gy * gy;
             }
         });
-    let threshold = (NOISE_FACTOR * sigma * sigma).max(QUIET_FLOOR) * 25.0;
+    let mean = e.iter().sum::<f64>() / (w * h) as f64;
+    let threshold = (NOISE_FACTOR * sigma * sigma).max(QUIET_SHARE * mean) * 25.0;
     let sums = box_sum(&e, w, h, 2);
     let quiet: Vec<bool> = sums.iter().map(|&s| s < threshold).collect();
-    let r = core / 2;
-    let opened = dilate(&erode(&quiet, w, h, r), w, h, r + EDGE_MARGIN);
-    opened.iter().any(|&p| p).then_some(opened)
+    let (r, big) = (core / 2, large / 2);
+    let mut gaps = dilate(&erode(&quiet, w, h, r), w, h, r + 2);
+    let patches = dilate(&erode(&quiet, w, h, big), w, h, big + EDGE_MARGIN);
+    for (g, p) in gaps.iter_mut().zip(&patches) {
+        *g |= *p;
+    }
+    gaps.iter().any(|&p| p).then_some(gaps)
 }
 
 /// Sums over the `(2r + 1)²` box around each pixel (the box clipped at the frame's edge).
@@ -156,7 +164,13 @@ mod tests {
         // textured checker everywhere except a 40 x 40 plain square and a 4 x 4 plain gap
         let (w, h) = (120, 100);
         let mut data: Vec<f32> = (0..w * h)
-            .map(|i| if ((i % w) / 2 + (i / w) / 2) % 2 == 0 { 0.3 } else { 0.7 })
+            .map(|i| {
+                if ((i % w) / 2 + (i / w) / 2) % 2 == 0 {
+                    0.3
+                } else {
+                    0.7
+                }
+            })
             .collect();
         for y in 30..70 {
             for x in 20..60 {
@@ -169,19 +183,26 @@ mod tests {
             }
         }
         let img = Image::new(w, h, data).unwrap();
-        let m = plain_regions(&img, 0.0, 7).unwrap();
+        let m = plain_regions(&img, 0.0, 7, 15).unwrap();
         // the square's centre is plain, the small gap is not, nor is texture far from both
         assert!(m[50 * w + 40]);
         assert!(!m[42 * w + 92]);
         assert!(!m[10 * w + 100]);
-        // the margin reaches EDGE_MARGIN px beyond the square's edge (minus the box blur)
-        assert!(m[50 * w + 60 + EDGE_MARGIN - 3]);
-        assert!(!m[50 * w + 60 + EDGE_MARGIN + 1]);
+        // the square holds a subset-sized square: its region reaches EDGE_MARGIN − 2 = 3 px
+        // past the first textured pixel (x = 60 sees texture in its 5 x 5 box from x = 58 on)
+        assert!(m[50 * w + 57 + EDGE_MARGIN - 2]);
+        assert!(!m[50 * w + 57 + EDGE_MARGIN]);
         assert!(disk_count(&m) < 60 * 60);
         // a fully textured frame has no plain region
         let checker: Vec<f32> = (0..w * h)
-            .map(|i| if ((i % w) / 2 + (i / w) / 2) % 2 == 0 { 0.3 } else { 0.7 })
+            .map(|i| {
+                if ((i % w) / 2 + (i / w) / 2) % 2 == 0 {
+                    0.3
+                } else {
+                    0.7
+                }
+            })
             .collect();
-        assert!(plain_regions(&Image::new(w, h, checker).unwrap(), 0.0, 7).is_none());
+        assert!(plain_regions(&Image::new(w, h, checker).unwrap(), 0.0, 7, 15).is_none());
     }
 }

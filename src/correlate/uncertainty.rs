@@ -47,12 +47,17 @@ pub struct NoiseModel {
 }
 
 impl NoiseModel {
+    /// `C_exp`, the ZNSSD a correct match of `count` usable pixels and `Δf² = df2` leaves.
+    pub fn expected_residual(&self, count: f64, df2: f64) -> f64 {
+        count * self.white * self.kernel_norm2 / df2.max(1e-300)
+    }
+
     /// The minimum ZNCC for a subset of `count` usable pixels and `Δf² = df2`.
     pub fn min_zncc(&self, count: f64, df2: f64) -> f64 {
         if let Some(z) = self.fixed_min_zncc {
             return z;
         }
-        let expected = count * self.white * self.kernel_norm2 / df2.max(1e-300);
+        let expected = self.expected_residual(count, df2);
         let allowed = (NOISE_MARGIN * expected).max(C_FLOOR).min(C_CAP);
         1.0 - 0.5 * allowed
     }
