@@ -16,6 +16,14 @@ const SIZE: (usize, usize) = (600, 450);
 
 fn main() {
     let opts = CorrelateOptions::default();
+    let only_sigma = std::env::args().any(|a| a == "sigma");
+    if !only_sigma {
+        coverage_table(&opts);
+    }
+    sigma_table(&opts);
+}
+
+fn coverage_table(opts: &CorrelateOptions) {
     println!("## Coverage (600 x 450 px, 14-bit, default settings, subset 15 px)\n");
     println!("| pattern | noise | motion | ok / interior | not ok | RMS error px | worst px | worst / σ | > 0.5 px | > 6σ |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
@@ -24,7 +32,7 @@ fn main() {
     for p in &patterns {
         for noise in [0.0, 0.005, 0.01] {
             for m in Motion::ALL {
-                let o = run(p, m, noise, 7, SIZE, &opts);
+                let o = run(p, m, noise, 7, SIZE, opts);
                 println!(
                     "| {} | {:.1} % | {} | {}/{} ({:.2} %) | {} | {:.4} | {:.3} | {:.1} | {} | {} |",
                     p.name,
@@ -43,6 +51,9 @@ fn main() {
             }
         }
     }
+}
+
+fn sigma_table(opts: &CorrelateOptions) {
     println!(
         "\n## Predicted σ_u against the empirical RMS error (translation, 4 bins of equal count)\n"
     );
@@ -63,7 +74,7 @@ fn main() {
     ];
     for p in &kinds {
         for noise in [0.0025, 0.005, 0.01, 0.02] {
-            let o = run(p, Motion::Translation, noise, 9, SIZE, &opts);
+            let o = run(p, Motion::Translation, noise, 9, SIZE, opts);
             let bins = sigma_bins(&o.pairs, 4);
             let mut ratios: Vec<f64> = bins.iter().map(|b| b.1 / b.0).collect();
             let text: Vec<String> = bins

@@ -1,15 +1,17 @@
 //! Image noise estimated from the frame itself.
 //!
-//! The high-pass residual is the separable second difference in x and in y,
-//! `r = f ⊛ ([1, −2, 1]ᵀ [1, −2, 1])` (Immerkær 1996), which annihilates every polynomial of
-//! degree 1 in x or y and responds to independent Gaussian noise of σ with a residual of standard
-//! deviation `6σ` (the kernel's squared weights sum to 36). Smooth speckle leaks into `r` through
-//! its fourth mixed derivative; to keep that out, the frame is cut into blocks of
-//! [`BLOCK`] x [`BLOCK`] px, each block's mean `r²` is taken, and the noise is read off the
-//! blocks with the least residual: σ² = (mean `r²` of the lowest [`LOW_SHARE`] of blocks) / 36 /
-//! `κ`, where `κ` (< 1) is the expected ratio of that low mean to the overall mean for pure noise
-//! (the blocks' `r²` means are scaled χ² variables; `κ` follows from their spread, computed here
-//! for the block size). Pixels whose 3 x 3 neighbourhood touches the top code (saturated) or
+//! The high-pass residual is the separable fourth difference in x and in y,
+//! `r = f ⊛ (kᵀ k)`, `k = [1, −4, 6, −4, 1]` (the second difference of Immerkær 1996 applied
+//! twice), which annihilates every polynomial of degree 3 in x or y and responds to independent
+//! Gaussian noise of σ with a residual of standard deviation `70σ` (the kernel's squared weights
+//! sum to 70² in 2-D); its power response grows as `ω⁸` per axis from low frequencies, so
+//! smooth speckle leaks into it far less than into a second difference. To keep the rest out,
+//! the frame is cut into blocks of [`BLOCK`] x [`BLOCK`] px, each block's mean `r²` is taken,
+//! and the noise is read off the blocks with the least residual: σ² = (mean `r²` of the lowest
+//! [`LOW_SHARE`] of blocks) / 70² / `κ`, where `κ` (< 1) is the expected ratio of that low mean
+//! to the overall mean for pure noise (the blocks' means are scaled χ² variables,
+//! [`low_share_ratio`]). Measured: within +2 % on speckle of blob σ 1.5–3 px at 0.25–2 % noise;
+//! finer speckle (σ 0.8 px) leaks and is over-estimated (σ 0.013 of full scale without noise). Pixels whose 5 x 5 neighbourhood touches the top code (saturated) or
 //! is exactly zero are left out (clipping removes noise there), and so are blocks with fewer
 //! than half their pixels left. Values are fractions of full scale. The estimate is linear in
 //! the frame: `a·I + b` gives `|a|·σ`.
@@ -17,6 +19,13 @@
 use crate::image::Image;
 use rayon::prelude::*;
 use serde::Serialize;
+
+/// The fourth difference `[1, −4, 6, −4, 1]`, applied along x and along y; its squared weights
+/// sum to [`K2`].
+const K: [f64; 5] = [1.0, -4.0, 6.0, -4.0, 1.0];
+const K2: f64 = 70.0;
+/// Half-width of the kernel.
+const R: usize = 2;
 
 /// Block side (px) for the low-residual selection.
 pub const BLOCK: usize = 16;
@@ -38,7 +47,7 @@ pub struct NoiseEstimate {
 /// no usable block, gets σ = 0 and zero blocks.
 pub fn estimate(img: &Image) -> NoiseEstimate {
     let (w, h) = (img.width(), img.height());
-    if w < BLOCK + 2 || h < BLOCK + 2 {
+    if w < BLOCK + 2 * R || h < BLOCK + 2 * R {
         return NoiseEstimate {
             sigma: 0.0,
             blocks_used: 0,
@@ -46,39 +55,31 @@ pub fn estimate(img: &Image) -> NoiseEstimate {
         };
     }
     let d = img.data();
-    let (bx, by) = ((w - 2) / BLOCK, (h - 2) / BLOCK);
+    let (bx, by) = ((w - 2 * R) / BLOCK, (h - 2 * R) / BLOCK);
     // per block: (Σ r², usable pixels); block rows in parallel, results in block order
     let blocks: Vec<(f64, usize)> = (0..by)
         .into_par_iter()
         .flat_map_iter(|j| {
             (0..bx).map(move |i| {
                 let (mut s, mut n) = (0.0f64, 0usize);
-                for y in 1 + j * BLOCK..1 + (j + 1) * BLOCK {
-                    let (a, b, c) = (
-                        &d[(y - 1) * w..y * w],
-                        &d[y * w..(y + 1) * w],
-                        &d[(y + 1) * w..(y + 2) * w],
-                    );
-                    for x in 1 + i * BLOCK..1 + (i + 1) * BLOCK {
-                        let win = [
-                            a[x - 1],
-                            a[x],
-                            a[x + 1],
-                            b[x - 1],
-                            b[x],
-                            b[x + 1],
-                            c[x - 1],
-                            c[x],
-                            c[x + 1],
-                        ];
+                for y in R + j * BLOCK..R + (j + 1) * BLOCK {
+                    let rows: [&[f32]; 5] = std::array::from_fn(|t| &d[(y + t - R) * w..][..w]);
+                    for x in R + i * BLOCK..R + (i + 1) * BLOCK {
                         // clipped at the top code or at zero
-                        if win.iter().any(|&v| v >= 1.0 || v == 0.0) {
+                        if rows
+                            .iter()
+                            .any(|r| r[x - R..=x + R].iter().any(|&v| v >= 1.0 || v == 0.0))
+                        {
                             continue;
                         }
-                        let row = |r: &[f32]| {
-                            f64::from(r[x - 1]) - 2.0 * f64::from(r[x]) + f64::from(r[x + 1])
-                        };
-                        let r = row(a) - 2.0 * row(b) + row(c);
+                        let mut r = 0.0f64;
+                        for (ky, row) in K.iter().zip(&rows) {
+                            let mut t = 0.0f64;
+                            for (kx, &v) in K.iter().zip(&row[x - R..=x + R]) {
+                                t += kx * f64::from(v);
+                            }
+                            r += ky * t;
+                        }
                         s += r * r;
                         n += 1;
                     }
@@ -103,7 +104,7 @@ pub fn estimate(img: &Image) -> NoiseEstimate {
     let k = ((means.len() as f64 * LOW_SHARE).ceil() as usize).clamp(1, means.len());
     let low = means[..k].iter().sum::<f64>() / k as f64;
     NoiseEstimate {
-        sigma: (low / 36.0 / low_share_ratio(BLOCK * BLOCK)).sqrt(),
+        sigma: (low / (K2 * K2) / low_share_ratio(BLOCK * BLOCK)).sqrt(),
         blocks_used: k,
         blocks: means.len(),
     }
@@ -111,18 +112,38 @@ pub fn estimate(img: &Image) -> NoiseEstimate {
 
 /// Expected ratio of the mean of the lowest [`LOW_SHARE`] of block means to the overall mean,
 /// for pure noise in blocks of `n` pixels. The residuals of neighbouring pixels are correlated
-/// (the 3 x 3 kernels overlap), so a block's mean `r²` behaves as a χ² variable with
-/// `ν = n / 3.78` degrees of freedom (the kernel's effective correlation area: Σρ² over lags,
-/// ρ the residual's autocorrelation, is (1 + 2(4/6)² + 2(1/6)²)² ≈ 3.78). In the
-/// normal approximation the lowest share `q` of a variable of relative spread `s = √(2/ν)` has
-/// mean `1 − s·φ(z_q)/q` with `z_q` the q-quantile of the standard normal.
+/// (the 5 x 5 kernels overlap), so a block's mean `r²` behaves as a χ² variable with
+/// `ν = n / 6.9` degrees of freedom (the kernel's effective correlation area: Σρ² over lags,
+/// ρ the residual's autocorrelation `(70, −56, 28, −8, 1)/70` per axis, is 2.626² ≈ 6.9). For a
+/// χ²_ν variable below its q-quantile `x_q`, `E[X; X < x_q] = ν P(χ²_{ν+2} < x_q)`, so the ratio
+/// is `P(χ²_{ν+2} < x_q) / q`; quantile and distribution function by the Wilson–Hilferty
+/// normal approximation.
 fn low_share_ratio(n: usize) -> f64 {
-    let nu = n as f64 / 3.78;
-    let s = (2.0 / nu).sqrt();
-    // z_0.25 = −0.6745; φ(z) = exp(−z²/2)/√(2π)
-    let z = 0.674_489_75f64;
-    let phi = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
-    1.0 - s * phi / LOW_SHARE
+    let nu = n as f64 / 6.9;
+    // Wilson–Hilferty: (X/ν)^(1/3) ≈ normal with mean 1 − 2/(9ν), variance 2/(9ν)
+    let wh = |k: f64| (1.0 - 2.0 / (9.0 * k), (2.0 / (9.0 * k)).sqrt());
+    let (m, s) = wh(nu);
+    // z_0.25 = −0.6745
+    let xq = nu * (m - 0.674_489_75 * s).powi(3);
+    let (m2, s2) = wh(nu + 2.0);
+    let z = ((xq / (nu + 2.0)).cbrt() - m2) / s2;
+    normal_cdf(z) / LOW_SHARE
+}
+
+/// Φ(z), from the complementary error function of Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7).
+fn normal_cdf(z: f64) -> f64 {
+    let x = z.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.327_591_1 * x);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let erfc = poly * (-x * x).exp();
+    if z >= 0.0 {
+        1.0 - 0.5 * erfc
+    } else {
+        0.5 * erfc
+    }
 }
 
 #[cfg(test)]
@@ -143,6 +164,22 @@ mod tests {
             );
         }
         assert_eq!(estimate(&Image::filled(320, 240, 0.5).unwrap()).sigma, 0.0);
+    }
+
+    #[test]
+    fn normal_cdf_matches_known_values() {
+        for (z, p) in [
+            (0.0, 0.5),
+            (-0.674_489_75, 0.25),
+            (1.959_964, 0.975),
+            (-3.0, 0.001_349_9),
+        ] {
+            assert!(
+                (normal_cdf(z) - p).abs() < 1e-6,
+                "Φ({z}) = {}",
+                normal_cdf(z)
+            );
+        }
     }
 
     #[test]

@@ -1046,10 +1046,13 @@ fn smallest_images_and_extreme_settings_are_measured() {
     ] {
         let d = Deformation::translation(0.3, 0.2);
         let (r, def) = pair(n, n + 3, 2.0, &d);
+        // (geometry at its limits, not precision: the tiny frames' noise estimate is mostly
+        // texture, which would flag 7 px subsets as imprecise)
         let opts = CorrelateOptions {
             subset,
             step,
             seed_window: window,
+            max_sigma: 1.0,
             ..Default::default()
         };
         let c = correlate(&r, &def, &opts, None, None).unwrap();

@@ -518,10 +518,12 @@ fn blurred_and_coarse_speckle() {
 // ---------------------------------------------------------------------------------------------
 // contrast and bit depth
 
-/// With the default texture threshold (an absolute 1e-4 full scale²/px²) low-contrast speckle is
-/// reported `no-texture` as a whole; 20 % contrast mostly passes.
+/// The default texture threshold follows the frames' noise: noise-free low-contrast speckle down
+/// to 2 % is measured (it was `no-texture` as a whole under the fixed 1e-4 full scale²/px² of
+/// earlier versions, which an explicit `min_texture` still gives), while the same speckle under
+/// 1 % noise, whose subsets would be measured to no better than 0.1 px, is `no-texture`.
 #[test]
-fn low_contrast_with_default_threshold_is_reported_no_texture() {
+fn low_contrast_with_default_threshold_follows_the_noise() {
     let t = Deformation::translation(0.37, -0.21);
     let mut s = Scene::new("contrast 20 %, 14-bit", t.clone());
     s.speckle = contrast(0.2, 1);
@@ -541,15 +543,36 @@ fn low_contrast_with_default_threshold_is_reported_no_texture() {
         let mut s = Scene::new(format!("contrast {} %, 14-bit", 100.0 * c), t.clone());
         s.speckle = contrast(c, 1);
         s.bits = Some(14);
-        let (r, d) = s.render();
-        let c = correlate(&r, &d, &defaults(), None, None).unwrap();
-        evaluate(&s.name, &c, &s.deformation, &defaults()).print();
-        assert!(
-            c.field.points.iter().all(|p| p.status == Status::NoTexture),
-            "{}: [{}]",
-            s.name,
-            status_line(&c.field)
+        check_all(
+            &[(
+                s.clone(),
+                Limit {
+                    min_valid: 0.99,
+                    max_err: 0.01,
+                    max_rms: 0.002,
+                },
+            )],
+            &defaults(),
         );
+        let fixed = CorrelateOptions {
+            min_texture: Some(1e-4),
+            ..defaults()
+        };
+        s.noise = 0.01;
+        s.name = format!("{}, noise 1 %", s.name);
+        for opts in [fixed, defaults()] {
+            let (r, d) = s.render();
+            let c = correlate(&r, &d, &opts, None, None).unwrap();
+            evaluate(&s.name, &c, &s.deformation, &opts).print();
+            // (a lone subset above the fixed threshold may stay unreached)
+            assert!(
+                c.field.points.iter().all(|p| !p.is_ok()),
+                "{} (min texture {:?}): [{}]",
+                s.name,
+                opts.min_texture,
+                status_line(&c.field)
+            );
+        }
     }
 }
 
@@ -572,6 +595,7 @@ fn low_contrast_down_to_2_percent_with_scaled_threshold() {
         s.noise = noise;
         let opts = CorrelateOptions {
             min_texture: Some(1e-4 * (c / 0.8f64).powi(2)),
+            max_sigma: if bits == 8 { 0.5 } else { 0.1 },
             ..defaults()
         };
         (s, l, opts)
@@ -587,7 +611,8 @@ fn low_contrast_down_to_2_percent_with_scaled_threshold() {
         max_err: 0.1,
         max_rms: 0.025,
     };
-    // 8 bits: the 2 % contrast spans 5 codes; quantisation acts as noise
+    // 8 bits: the 2 % contrast spans 5 codes; quantisation acts as noise (predicted σ above the
+    // default 0.1 px limit: the case raises it, below)
     let coarse = Limit {
         min_valid: 0.98,
         max_err: 0.5,
@@ -619,11 +644,12 @@ fn low_contrast_down_to_2_percent_with_scaled_threshold() {
 // noise
 
 /// Noise σ of full scale in both images: RMS <= 2.5·σ px, no valid point off by more than
-/// 10·σ px (0.5 px at 5 %).
+/// 10·σ px (0.5 px at 5 %). At 5 % the predicted σ of some subsets exceeds the default 0.1 px
+/// limit (they are `no-texture`, 12 % here); with the limit raised to 0.5 px they are measured.
 #[test]
 fn noise_up_to_5_percent() {
     let t = Deformation::translation(0.37, -0.21);
-    let cases: Vec<(Scene, Limit)> = [(0.01, 0.99), (0.02, 0.98), (0.05, 0.90)]
+    let cases: Vec<(Scene, Limit)> = [(0.01, 0.99), (0.02, 0.98)]
         .iter()
         .map(|&(n, min_valid)| {
             let mut s = Scene::new(format!("noise {} %", 100.0 * n), t.clone());
@@ -639,6 +665,31 @@ fn noise_up_to_5_percent() {
         })
         .collect();
     check_all(&cases, &defaults());
+    let mut s = Scene::new("noise 5 %, max σ 0.5 px", t.clone());
+    s.noise = 0.05;
+    let permissive = CorrelateOptions {
+        max_sigma: 0.5,
+        ..defaults()
+    };
+    check_all(
+        &[(
+            s.clone(),
+            Limit {
+                min_valid: 0.90,
+                max_err: 0.5,
+                max_rms: 0.125,
+            },
+        )],
+        &permissive,
+    );
+    let (r, d) = s.render();
+    let c = correlate(&r, &d, &defaults(), None, None).unwrap();
+    evaluate("noise 5 %, default max σ", &c, &s.deformation, &defaults()).print();
+    assert!(c
+        .field
+        .points
+        .iter()
+        .all(|p| !p.is_ok() || p.sigma_u.max(p.sigma_v) <= 0.1));
 }
 
 // ---------------------------------------------------------------------------------------------

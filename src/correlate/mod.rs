@@ -302,6 +302,8 @@ struct Ctx<'a> {
     /// The deformed frame's exclusions ([`deformed_map`]); `None` when it has none.
     excluded_def: Option<Vec<u8>>,
     noise: NoiseModel,
+    /// Noise variance of one reference gradient value in the standardised units.
+    gradient_noise: f64,
     refs: Reference<'a>,
     spline: &'a BSpline,
     grid: Grid,
@@ -417,7 +419,11 @@ impl Worker {
                     }
                 }
                 if pt.is_ok() {
-                    (pt.sigma_u, pt.sigma_v) = uncertainty::inverse_diagonal(&self.subset);
+                    let (du, dv) = uncertainty::inverse_diagonal(&self.subset);
+                    let (ex, ey) = self.subset.energy;
+                    let noise = self.subset.count * ctx.gradient_noise;
+                    pt.sigma_u = du * uncertainty::signal_share(ex, noise);
+                    pt.sigma_v = dv * uncertainty::signal_share(ey, noise);
                 }
                 break pt;
             }
@@ -892,6 +898,8 @@ pub fn correlate(
         excluded,
         excluded_def,
         noise,
+        gradient_noise: (noise_ref.sigma / ref_scale).powi(2)
+            * uncertainty::gradient_noise_gain(opts.prefilter_sigma, opts.kernel),
         refs: Reference {
             width: w,
             height: h,
@@ -1294,9 +1302,9 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
     })
 }
 
-/// Smallest noise-derived texture threshold ((full scale / px)²: an rms gradient of 0.1 % of
-/// full scale per px).
-pub const MIN_TEXTURE_FLOOR: f64 = 1e-6;
+/// Smallest noise-derived texture threshold ((full scale / px)²: an rms gradient of 0.01 % of
+/// full scale per px, 1.6 codes per px at 14 bits).
+pub const MIN_TEXTURE_FLOOR: f64 = 1e-8;
 
 /// The texture threshold the frames' noise implies: a subset of `N = subset²` pixels whose
 /// mean squared gradient is `t` in x has a displacement noise of about `√((σ_r² + σ_d²) / (N t))`

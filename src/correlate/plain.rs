@@ -23,7 +23,7 @@ use crate::image::Image;
 use rayon::prelude::*;
 
 /// Quiet threshold in units of the noise's expected gradient energy σ².
-pub const NOISE_FACTOR: f64 = 4.0;
+pub const NOISE_FACTOR: f64 = 2.5;
 
 /// Quiet threshold floor as a share of the frame's mean gradient energy.
 pub const QUIET_SHARE: f64 = 1e-3;

@@ -23,6 +23,13 @@
 //! likewise `σ_v`. Without pre-filter `γ = 1`; the smoothing that interpolation at a sub-pixel
 //! position gives the deformed frame's noise is neglected (the prediction is then slightly
 //! conservative).
+//!
+//! The Gauss–Newton matrix is built from the reference's own noisy gradients: each pixel's
+//! `f_x²` carries the gradient noise variance `ν_g = (σ_r / s)² Σ d²` (`d` the impulse response
+//! of the pre-filter and the spline gradient, [`gradient_noise_gain`]), so `Σ f_x²` over `n`
+//! pixels overstates the signal by `n ν_g`. `(H⁻¹)_uu` is scaled by `Σf_x² / (Σf_x² − n ν_g)`
+//! ([`signal_share`]; likewise v with `Σ f_y²`): without it faint or noisy subsets were predicted
+//! up to 16 % too precise at 2 % noise.
 
 use super::subset::Subset;
 
@@ -113,6 +120,30 @@ pub fn filter_gain(s: &Subset, k: &[f64]) -> (f64, f64) {
         *o = full.iter().map(|v| v * v).sum::<f64>() / norm;
     }
     (out[0], out[1])
+}
+
+/// `Σ d²` of the gradient `f_x` at pixel centres after the pre-filter of σ `prefilter` and the
+/// interpolation `kernel`, from the response to a unit impulse.
+pub fn gradient_noise_gain(prefilter: f64, kernel: crate::interp::Kernel) -> f64 {
+    let n = 41;
+    let mut data = vec![0.0f32; n * n];
+    data[(n / 2) * n + n / 2] = 1.0;
+    let Ok(mut img) = crate::image::Image::new(n, n, data) else {
+        return 0.0;
+    };
+    crate::smooth::gaussian_in_place(&mut img, prefilter);
+    let (fx, _) = crate::interp::BSpline::new(&img, kernel).gradients_at_pixels();
+    fx.iter().map(|&v| f64::from(v).powi(2)).sum()
+}
+
+/// The factor `e / (e − noise)` by which gradient noise energy `noise` in a gradient energy `e`
+/// understates `(H⁻¹)`; infinite when noise makes up half of `e` or more.
+pub fn signal_share(e: f64, noise: f64) -> f64 {
+    if e > 2.0 * noise {
+        e / (e - noise)
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// `((H⁻¹)_uu, (H⁻¹)_vv)` of a loaded subset.
