@@ -6,7 +6,8 @@
 //! Gaussian noise of σ with a residual of standard deviation `70σ` (the kernel's squared weights
 //! sum to 70² in 2-D); its power response grows as `ω⁸` per axis from low frequencies, so
 //! smooth speckle leaks into it far less than into a second difference. To keep the rest out,
-//! the frame is cut into blocks of [`BLOCK`] x [`BLOCK`] px, each block's mean `r²` is taken,
+//! the frame is cut into blocks of [`BLOCK`] x [`BLOCK`] px (at most [`MAX_BLOCKS`] of them,
+//! evenly spaced, are used), each block's mean `r²` is taken,
 //! and the noise is read off the blocks with the least residual: σ² = (mean `r²` of the lowest
 //! [`LOW_SHARE`] of blocks) / 70² / `κ`, where `κ` (< 1) is the expected ratio of that low mean
 //! to the overall mean for pure noise (the blocks' means are scaled χ² variables,
@@ -29,6 +30,9 @@ const R: usize = 2;
 
 /// Block side (px) for the low-residual selection.
 pub const BLOCK: usize = 16;
+
+/// Most blocks examined (evenly spaced over the frame).
+pub const MAX_BLOCKS: usize = 1536;
 
 /// Share of blocks (lowest mean residual) from which the noise is read.
 pub const LOW_SHARE: f64 = 0.25;
@@ -56,11 +60,15 @@ pub fn estimate(img: &Image) -> NoiseEstimate {
     }
     let d = img.data();
     let (bx, by) = ((w - 2 * R) / BLOCK, (h - 2 * R) / BLOCK);
-    // per block: (Σ r², usable pixels); block rows in parallel, results in block order
-    let blocks: Vec<(f64, usize)> = (0..by)
+    // at most MAX_BLOCKS blocks, evenly spaced in block order
+    let stride = (bx * by).div_ceil(MAX_BLOCKS).max(1);
+    // per block: (Σ r², usable pixels); blocks in parallel, results in block order
+    let blocks: Vec<(f64, usize)> = (0..bx * by)
         .into_par_iter()
-        .flat_map_iter(|j| {
-            (0..bx).map(move |i| {
+        .step_by(stride)
+        .map(|b| {
+            let (i, j) = (b % bx, b / bx);
+            {
                 let (mut s, mut n) = (0.0f64, 0usize);
                 for y in R + j * BLOCK..R + (j + 1) * BLOCK {
                     let rows: [&[f32]; 5] = std::array::from_fn(|t| &d[(y + t - R) * w..][..w]);
@@ -85,7 +93,7 @@ pub fn estimate(img: &Image) -> NoiseEstimate {
                     }
                 }
                 (s, n)
-            })
+            }
         })
         .collect();
     let mut means: Vec<f64> = blocks

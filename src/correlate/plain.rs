@@ -41,42 +41,68 @@ pub fn plain_regions(img: &Image, sigma: f64, core: usize, large: usize) -> Opti
     }
     let d = img.data();
     // f_x² + f_y² (0 on the outermost pixels), rows in parallel
-    let mut e = vec![0.0f64; w * h];
+    let mut e = vec![0.0f32; w * h];
     e.par_chunks_mut(w)
         .enumerate()
         .skip(1)
         .take(h - 2)
         .for_each(|(y, row)| {
+            let (up, mid, down) = (
+                &d[(y - 1) * w..y * w],
+                &d[y * w..(y + 1) * w],
+                &d[(y + 1) * w..(y + 2) * w],
+            );
             for x in 1..w - 1 {
-                let gx = 0.5 * (f64::from(d[y * w + x + 1]) - f64::from(d[y * w + x - 1]));
-                let gy = 0.5 * (f64::from(d[(y + 1) * w + x]) - f64::from(d[(y - 1) * w + x]));
+                let gx = 0.5 * (mid[x + 1] - mid[x - 1]);
+                let gy = 0.5 * (down[x] - up[x]);
                 row[x] = gx * gx + gy * gy;
             }
         });
-    let mean = e.iter().sum::<f64>() / (w * h) as f64;
-    let threshold = (NOISE_FACTOR * sigma * sigma).max(QUIET_SHARE * mean) * 25.0;
+    let mean = e
+        .par_chunks(w)
+        .map(|r| r.iter().map(|&v| f64::from(v)).sum::<f64>())
+        .sum::<f64>()
+        / (w * h) as f64;
+    let threshold = ((NOISE_FACTOR * sigma * sigma).max(QUIET_SHARE * mean) * 25.0) as f32;
     let sums = box_sum(&e, w, h, 2);
-    let quiet: Vec<bool> = sums.iter().map(|&s| s < threshold).collect();
-    let (r, big) = (core / 2, large / 2);
-    let mut gaps = dilate(&erode(&quiet, w, h, r), w, h, r + 2);
-    let patches = dilate(&erode(&quiet, w, h, big), w, h, big + EDGE_MARGIN);
-    for (g, p) in gaps.iter_mut().zip(&patches) {
-        *g |= *p;
+    let quiet: Vec<bool> = sums.par_iter().map(|&s| s < threshold).collect();
+    if !quiet.par_iter().any(|&q| q) {
+        return None;
     }
-    gaps.iter().any(|&p| p).then_some(gaps)
+    let (r, big) = (core / 2, large / 2);
+    let cores = erode(&quiet, w, h, r);
+    if !cores.par_iter().any(|&p| p) {
+        return None;
+    }
+    let mut gaps = dilate(&cores, w, h, r + 2);
+    let large_cores = erode(&quiet, w, h, big);
+    if large_cores.par_iter().any(|&p| p) {
+        let patches = dilate(&large_cores, w, h, big + EDGE_MARGIN);
+        gaps.par_iter_mut()
+            .zip(&patches)
+            .for_each(|(g, p)| *g |= *p);
+    }
+    Some(gaps)
 }
 
-/// Sums over the `(2r + 1)²` box around each pixel (the box clipped at the frame's edge).
-fn box_sum(v: &[f64], w: usize, h: usize, r: usize) -> Vec<f64> {
-    // rows, then columns, each by a running sum
-    let mut rows = vec![0.0f64; w * h];
+/// Sums over the `(2r + 1)²` box around each pixel (the box clipped at the frame's edge), by
+/// running sums along rows, then along columns.
+fn box_sum(v: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
+    let mut rows = vec![0.0f32; w * h];
     rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
         let src = &v[y * w..(y + 1) * w];
-        for (x, o) in out.iter_mut().enumerate() {
-            *o = src[x.saturating_sub(r)..(x + r + 1).min(w)].iter().sum();
+        let mut acc: f32 = src[..r.min(w)].iter().sum();
+        for x in 0..w {
+            if x + r < w {
+                acc += src[x + r];
+            }
+            if x > r {
+                acc -= src[x - r - 1];
+            }
+            out[x] = acc;
         }
     });
-    let mut out = vec![0.0f64; w * h];
+    let mut out = vec![0.0f32; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
         for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
             for (a, &b) in o.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
@@ -102,16 +128,47 @@ fn erode(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
             }
         }
     });
+    // columns: a running count of set pixels over `side` rows, per column (in column strips,
+    // in parallel)
     let mut out = vec![false; w * h];
-    // columns: count set pixels in each column window of `side` rows
-    out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
-        if y < r || y + r >= h {
-            return;
+    if h < side {
+        return out;
+    }
+    let strip = 64;
+    let cols: Vec<(usize, Vec<bool>)> = (0..w.div_ceil(strip))
+        .into_par_iter()
+        .map(|s| {
+            let (x0, x1) = (s * strip, ((s + 1) * strip).min(w));
+            let n = x1 - x0;
+            let mut count = vec![0usize; n];
+            let mut col = vec![false; n * h];
+            for y in 0..h {
+                let row = &rows[y * w + x0..y * w + x1];
+                for (c, &p) in count.iter_mut().zip(row) {
+                    *c += usize::from(p);
+                }
+                if y >= side {
+                    let old = &rows[(y - side) * w + x0..(y - side) * w + x1];
+                    for (c, &p) in count.iter_mut().zip(old) {
+                        *c -= usize::from(p);
+                    }
+                }
+                if y + 1 >= side {
+                    let dst = &mut col[(y - r) * n..(y - r + 1) * n];
+                    for (o, &c) in dst.iter_mut().zip(&count) {
+                        *o = c == side;
+                    }
+                }
+            }
+            (x0, col)
+        })
+        .collect();
+    for (x0, col) in cols {
+        let n = col.len() / h;
+        for y in 0..h {
+            out[y * w + x0..y * w + x0 + n].copy_from_slice(&col[y * n..(y + 1) * n]);
         }
-        for (x, px) in o.iter_mut().enumerate() {
-            *px = (y - r..=y + r).all(|yy| rows[yy * w + x]);
-        }
-    });
+    }
     out
 }
 
