@@ -164,6 +164,8 @@ fn main() {
                     zncc: 1.0,
                     iterations: 0,
                     status: Status::Ok,
+                    sigma_u: f64::NAN,
+                    sigma_v: f64::NAN,
                 }
             })
             .collect();

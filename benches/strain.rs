@@ -55,6 +55,8 @@ fn synthetic_field() -> Field {
                 zncc: 0.99,
                 iterations: 3,
                 status: Status::Ok,
+                sigma_u: 0.01,
+                sigma_v: 0.01,
             }
         })
         .collect();

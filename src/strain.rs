@@ -457,6 +457,8 @@ mod tests {
                     zncc: 1.0,
                     iterations: 1,
                     status: Status::Ok,
+                    sigma_u: f64::NAN,
+                    sigma_v: f64::NAN,
                 }
             })
             .collect();

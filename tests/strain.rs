@@ -186,6 +186,8 @@ fn stiffener_boundary_layer_peak_and_decay() {
             zncc: 1.0,
             iterations: 0,
             status: Status::Ok,
+            sigma_u: f64::NAN,
+            sigma_v: f64::NAN,
         };
     }
     let sf = compute_strain(&filtered, &StrainOptions::default(), SUBSET).unwrap();
@@ -277,6 +279,8 @@ fn random_field(grid: Grid, holes: f64, seed: u64) -> Field {
                     zncc: 1.0,
                     iterations: 1,
                     status: Status::Ok,
+                    sigma_u: f64::NAN,
+                    sigma_v: f64::NAN,
                 }
             }
         })

@@ -461,6 +461,8 @@ fn rotation_30_degrees_with_initial_field() {
                 zncc: 1.0,
                 iterations: 0,
                 status: Status::Ok,
+                sigma_u: f64::NAN,
+                sigma_v: f64::NAN,
             }
         })
         .collect();
