@@ -10,6 +10,21 @@
 //! ```
 //!
 //! It is zero for any rigid rotation, unlike the small-strain tensor.
+//!
+//! **Uncertainty** ([`Gradient::green_lagrange_sigma`]): the strain's standard deviation follows
+//! from the (co)variances of the gradient components ([`GradientVariance`]) by linearising the
+//! formulas above about the measured gradient (first-order error propagation), with the noise of
+//! u independent of the noise of v:
+//!
+//! ```text
+//! σ²(E_xx) = (1 + u_x)² V(u_x) + v_x² V(v_x)
+//! σ²(E_yy) = u_y² V(u_y) + (1 + v_y)² V(v_y)
+//! σ²(E_xy) = ¼ [ u_y² V(u_x) + (1 + u_x)² V(u_y) + 2 u_y (1 + u_x) C(u_x, u_y)
+//!              + (1 + v_y)² V(v_x) + v_x² V(v_y) + 2 v_x (1 + v_y) C(v_x, v_y) ]
+//! ```
+//!
+//! For small gradients this is `σ(E_xx) = σ(u_x)`, `σ(E_yy) = σ(v_y)`,
+//! `σ(E_xy) = ½ √(V(u_y) + V(v_x))`.
 
 use serde::Serialize;
 
@@ -30,6 +45,19 @@ pub struct GreenLagrange {
     pub exy: f64,
 }
 
+/// Variances and covariances of the gradient components (dimensionless²): `V(u_x)`, `V(u_y)`,
+/// `C(u_x, u_y)` from the noise of u and `V(v_x)`, `V(v_y)`, `C(v_x, v_y)` from the noise of v
+/// (u and v noise taken as independent, so no u–v covariance).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct GradientVariance {
+    pub ux: f64,
+    pub uy: f64,
+    pub ux_uy: f64,
+    pub vx: f64,
+    pub vy: f64,
+    pub vx_vy: f64,
+}
+
 impl Gradient {
     /// The Green–Lagrange strain of this gradient.
     pub fn green_lagrange(&self) -> GreenLagrange {
@@ -38,6 +66,34 @@ impl Gradient {
             exx: ux + 0.5 * (ux * ux + vx * vx),
             eyy: vy + 0.5 * (uy * uy + vy * vy),
             exy: 0.5 * (uy + vx + ux * uy + vx * vy),
+        }
+    }
+    /// Standard deviation of each Green–Lagrange component given the (co)variances of this
+    /// gradient, by first-order propagation about this gradient (module docs). NaN in, NaN out.
+    pub fn green_lagrange_sigma(&self, var: &GradientVariance) -> GreenLagrange {
+        let Gradient { ux, uy, vx, vy } = *self;
+        let (ax, ay) = (1.0 + ux, 1.0 + vy);
+        let exx = ax * ax * var.ux + vx * vx * var.vx;
+        let eyy = uy * uy * var.uy + ay * ay * var.vy;
+        let exy = 0.25
+            * (uy * uy * var.ux
+                + ax * ax * var.uy
+                + 2.0 * uy * ax * var.ux_uy
+                + ay * ay * var.vx
+                + vx * vx * var.vy
+                + 2.0 * vx * ay * var.vx_vy);
+        // a negative sum can only come from rounding (the quadratic forms are non-negative)
+        let sd = |v: f64| {
+            if v.is_nan() {
+                f64::NAN
+            } else {
+                v.max(0.0).sqrt()
+            }
+        };
+        GreenLagrange {
+            exx: sd(exx),
+            eyy: sd(eyy),
+            exy: sd(exy),
         }
     }
     /// Determinant of the deformation gradient `F = I + ∇u`.
@@ -63,6 +119,76 @@ mod tests {
         assert!(e.exx.abs() < 1e-15 && e.eyy.abs() < 1e-15 && e.exy.abs() < 1e-15);
         // the small-strain value would be cos(t) - 1 = -6.1e-4
         assert!((g.ux + 6.09e-4).abs() < 1e-6);
+    }
+
+    #[test]
+    fn strain_sigma_is_the_linearised_propagation() {
+        let var = GradientVariance {
+            ux: 4e-6,
+            uy: 1e-6,
+            ux_uy: 5e-7,
+            vx: 9e-6,
+            vy: 2.5e-5,
+            vx_vy: -3e-6,
+        };
+        // zero gradient: σ(E_xx) = σ(u_x), σ(E_yy) = σ(v_y), σ(E_xy) = ½√(V(u_y) + V(v_x))
+        let s = Gradient::default().green_lagrange_sigma(&var);
+        assert!((s.exx - 2e-3).abs() < 1e-15);
+        assert!((s.eyy - 5e-3).abs() < 1e-15);
+        assert!((s.exy - 0.5 * 1e-5f64.sqrt()).abs() < 1e-15);
+        // at a large gradient: against a numerical Jacobian J of E(g), σ² = diag(J Σ Jᵀ)
+        let g = Gradient {
+            ux: 0.2,
+            uy: -0.1,
+            vx: 0.15,
+            vy: 0.3,
+        };
+        let cov = [
+            [var.ux, var.ux_uy, 0.0, 0.0],
+            [var.ux_uy, var.uy, 0.0, 0.0],
+            [0.0, 0.0, var.vx, var.vx_vy],
+            [0.0, 0.0, var.vx_vy, var.vy],
+        ];
+        let e = |g: [f64; 4]| {
+            let e = Gradient {
+                ux: g[0],
+                uy: g[1],
+                vx: g[2],
+                vy: g[3],
+            }
+            .green_lagrange();
+            [e.exx, e.eyy, e.exy]
+        };
+        let g0 = [g.ux, g.uy, g.vx, g.vy];
+        let mut jac = [[0.0; 4]; 3];
+        for c in 0..4 {
+            let (mut a, mut b) = (g0, g0);
+            a[c] += 1e-6;
+            b[c] -= 1e-6;
+            let (ea, eb) = (e(a), e(b));
+            for r in 0..3 {
+                jac[r][c] = (ea[r] - eb[r]) / 2e-6;
+            }
+        }
+        let got = g.green_lagrange_sigma(&var);
+        for (r, got) in [got.exx, got.eyy, got.exy].into_iter().enumerate() {
+            let mut v = 0.0;
+            for a in 0..4 {
+                for b in 0..4 {
+                    v += jac[r][a] * cov[a][b] * jac[r][b];
+                }
+            }
+            assert!(
+                (got - v.sqrt()).abs() < 1e-9 * v.sqrt(),
+                "{r}: {got} vs {}",
+                v.sqrt()
+            );
+        }
+        let nan = GradientVariance {
+            vy: f64::NAN,
+            ..var
+        };
+        assert!(g.green_lagrange_sigma(&nan).eyy.is_nan());
     }
 
     #[test]

@@ -40,6 +40,7 @@ pub mod profile;
 pub mod report;
 pub mod rng;
 pub mod smooth;
+pub mod stats;
 pub mod statusmap;
 pub mod strain;
 pub mod strainmap;

@@ -40,14 +40,42 @@
 //! The virtual strain gauge (the length over which strain is averaged) is
 //! `VSG = (w − 1)·step + subset` px.
 //!
+//! **Predicted uncertainty** ([`StrainField::sigma`]): every fit is linear in the displacements,
+//! so the gradient at the centre is `u_x = Σ_i k^x_i u_i`, `u_y = Σ_i k^y_i u_i` (and likewise
+//! for v) with `k^x`, `k^y` the window's derivative kernels in px⁻¹ (the full-window kernels, or
+//! the partial window's own). With the points' predicted standard deviations `σ_u,i`, `σ_v,i`
+//! ([`crate::field::Point::sigma_u`]) and **independent noise from point to point** (and between
+//! u and v):
+//!
+//! ```text
+//! V(u_x) = Σ_i (k^x_i)² σ_u,i²,  V(u_y) = Σ_i (k^y_i)² σ_u,i²,  C(u_x, u_y) = Σ_i k^x_i k^y_i σ_u,i²
+//! ```
+//!
+//! (v alike with `σ_v,i`): for full windows a correlation of `σ²` with the squared (and the
+//! product) kernels, done in the same pass as the gradient. The strain's standard deviation is the
+//! first-order propagation of these through the Green–Lagrange formulas about the measured
+//! gradient ([`Gradient::green_lagrange_sigma`]); for small gradients
+//! `σ(E_xx) = σ(u_x)`, `σ(E_yy) = σ(v_y)`, `σ(E_xy) = ½ √(V(u_y) + V(v_x))`. It is NaN where the
+//! strain is not ok or any point of the window lacks a finite σ.
+//!
+//! The independence assumption holds when the grid step is at least the subset size. With a
+//! smaller step, neighbouring subsets share pixels and their noise is positively correlated.
+//! Across the derivative direction the kernel is a difference (`k^x` changes sign with ξ), which
+//! cancels part of that correlated noise, but along it the weights share their sign (`k^x` on
+//! the columns next to the centre, ξ = ±1/h, has one sign for every η), which adds to it. For the 5 x 5 cubic fit the
+//! second effect wins: on synthetic speckle with the reference setting (subset 15 px, step 7 px)
+//! the measured strain scatter is about 1.3x the prediction, while with step = subset the two
+//! agree to a few percent. Read the σ as a lower bound of the noise when step < subset.
+//!
 //! Each point is computed independently from its window in a fixed order, so results are
 //! identical for any thread count (rows run in parallel with rayon).
 
+use crate::compare::serde_nan;
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid};
-use crate::kinematics::{Gradient, GreenLagrange};
+use crate::kinematics::{Gradient, GradientVariance, GreenLagrange};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Largest polynomial order supported (10 terms).
 pub const MAX_ORDER: usize = 3;
@@ -157,6 +185,10 @@ pub struct StrainField {
     pub values: Vec<GreenLagrange>,
     /// Displacement gradient per point (NaN where the status is not ok).
     pub gradients: Vec<Gradient>,
+    /// Predicted standard deviation of each strain component per point (dimensionless), from
+    /// the points' `sigma_u`, `sigma_v` under independent point noise (module docs); NaN where
+    /// the status is not ok or a point of the window has no finite σ.
+    pub sigma: Vec<GreenLagrange>,
     pub status: Vec<StrainStatus>,
 }
 
@@ -167,6 +199,63 @@ impl StrainField {
             .iter()
             .map(|&s| (s, self.status.iter().filter(|&&t| t == s).count()))
             .collect()
+    }
+}
+
+/// Medians of the predicted uncertainties of a result, for the JSON sidecars: `σ_u`, `σ_v` (px)
+/// over the points whose displacement is ok, `σ(E_xx)`, `σ(E_yy)`, `σ(E_xy)` (dimensionless)
+/// over the points whose strain is ok; points without a finite σ are left out, NaN (`null` in
+/// JSON) when none remains.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UncertaintySummary {
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub median_sigma_u_px: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub median_sigma_v_px: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub median_sigma_exx: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub median_sigma_eyy: f64,
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub median_sigma_exy: f64,
+}
+
+impl Default for UncertaintySummary {
+    /// All NaN: nothing known (e.g. a record written before the uncertainties existed).
+    fn default() -> Self {
+        UncertaintySummary {
+            median_sigma_u_px: f64::NAN,
+            median_sigma_v_px: f64::NAN,
+            median_sigma_exx: f64::NAN,
+            median_sigma_eyy: f64::NAN,
+            median_sigma_exy: f64::NAN,
+        }
+    }
+}
+
+impl UncertaintySummary {
+    /// The medians of `field`'s point σ and of `strain`'s σ (see the type).
+    pub fn of(field: &Field, strain: &StrainField) -> UncertaintySummary {
+        use crate::stats::median;
+        let ok = || field.points.iter().filter(|p| p.is_ok());
+        let st = |f: fn(&GreenLagrange) -> f64| -> f64 {
+            median(
+                strain
+                    .sigma
+                    .iter()
+                    .zip(&strain.status)
+                    .filter(|(_, &s)| s == StrainStatus::Ok)
+                    .map(|(e, _)| f(e))
+                    .collect(),
+            )
+        };
+        UncertaintySummary {
+            median_sigma_u_px: median(ok().map(|p| p.sigma_u).collect()),
+            median_sigma_v_px: median(ok().map(|p| p.sigma_v).collect()),
+            median_sigma_exx: st(|e| e.exx),
+            median_sigma_eyy: st(|e| e.eyy),
+            median_sigma_exy: st(|e| e.exy),
+        }
     }
 }
 
@@ -297,6 +386,14 @@ pub fn full_window_kernels(opts: &StrainOptions) -> Result<(Vec<f64>, Vec<f64>)>
     ))
 }
 
+/// `acc[t] += k · x[t]` over the common length (one tap of a row correlation).
+#[inline(always)]
+fn axpy(acc: &mut [f64], k: f64, x: &[f64]) {
+    for (a, &x) in acc.iter_mut().zip(x) {
+        *a += k * x;
+    }
+}
+
 /// Strain of a displacement field; `subset` (px) only enters the reported VSG.
 pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Result<StrainField> {
     opts.validate()?;
@@ -320,20 +417,30 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
         return Err(Error::param("full window fit is singular"));
     }
     let scale = 1.0 / (basis.h as f64 * grid.step as f64);
-    // displacements with NaN where invalid
-    let uv: Vec<(f64, f64)> = field
-        .points
-        .iter()
-        .map(|p| {
-            if p.is_ok() && p.warp.u.is_finite() && p.warp.v.is_finite() {
-                (p.warp.u, p.warp.v)
-            } else {
-                (f64::NAN, f64::NAN)
-            }
-        })
-        .collect();
+    // displacements (NaN where invalid) and variances σ_u², σ_v² (NaN where σ is not finite),
+    // one array each so that full windows run as contiguous correlations
+    let n = grid.len();
+    let (mut us, mut vs) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut su2, mut sv2) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for p in &field.points {
+        let ok = p.is_ok() && p.warp.u.is_finite() && p.warp.v.is_finite();
+        us.push(if ok { p.warp.u } else { f64::NAN });
+        vs.push(if ok { p.warp.v } else { f64::NAN });
+        let known = p.sigma_u.is_finite() && p.sigma_v.is_finite();
+        su2.push(if known {
+            p.sigma_u * p.sigma_u
+        } else {
+            f64::NAN
+        });
+        sv2.push(if known {
+            p.sigma_v * p.sigma_v
+        } else {
+            f64::NAN
+        });
+    }
     let (nx, ny) = (grid.nx, grid.ny);
-    let h = basis.h as i64;
+    let hu = basis.h;
+    let h = hu as i64;
     let w = basis.w;
     let nan_g = Gradient {
         ux: f64::NAN,
@@ -341,93 +448,178 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
         vx: f64::NAN,
         vy: f64::NAN,
     };
+    let nan_e = GreenLagrange {
+        exx: f64::NAN,
+        eyy: f64::NAN,
+        exy: f64::NAN,
+    };
+    let scale2 = scale * scale;
+    // the point's result from its 10 window sums: Σk^x u, Σk^y u, Σk^x v, Σk^y v and
+    // Σ(k^x)²σ_u², Σ(k^y)²σ_u², Σk^x k^y σ_u², Σ(k^x)²σ_v², Σ(k^y)²σ_v², Σk^x k^y σ_v²
+    let finish = |a: [f64; 10]| -> (Gradient, GreenLagrange, StrainStatus) {
+        let g = Gradient {
+            ux: a[0] * scale,
+            uy: a[1] * scale,
+            vx: a[2] * scale,
+            vy: a[3] * scale,
+        };
+        let var = GradientVariance {
+            ux: a[4] * scale2,
+            uy: a[5] * scale2,
+            ux_uy: a[6] * scale2,
+            vx: a[7] * scale2,
+            vy: a[8] * scale2,
+            vx_vy: a[9] * scale2,
+        };
+        (g, g.green_lagrange_sigma(&var), StrainStatus::Ok)
+    };
+    // full windows of a row: interior columns lo..hi of interior rows
+    let (lo, hi) = (hu, nx.saturating_sub(hu));
+    let m = hi.saturating_sub(lo);
     // kernels of partial windows by their pattern of present positions (a bit set over the
     // at most 15 x 15 window): edges and hole borders repeat a few patterns many times, and a
     // pattern's kernels are a pure function of it, so caching changes no value
     type Kernels = Option<(Vec<f64>, Vec<f64>)>;
-    let rows: Vec<Vec<(Gradient, StrainStatus)>> = (0..ny)
+    let rows: Vec<Vec<(Gradient, GreenLagrange, StrainStatus)>> = (0..ny)
         .into_par_iter()
         .map_init(
-            || (std::collections::HashMap::<[u64; 4], Kernels>::new(), None),
-            |(cache, scratch), j| {
-                let mut present = Vec::with_capacity(w * w);
-                let mut vals: Vec<(f64, f64)> = Vec::with_capacity(w * w);
-                (0..nx)
-                    .map(|i| {
-                        if uv[j * nx + i].0.is_nan() {
-                            return (nan_g, StrainStatus::NoDisplacement);
+            || {
+                (
+                    std::collections::HashMap::<[u64; 4], Kernels>::new(),
+                    None,
+                    std::array::from_fn::<Vec<f64>, 10, _>(|_| vec![0.0; m]),
+                )
+            },
+            |(cache, scratch, acc), j| {
+                // The full windows of the row as a correlation with the fixed kernels: the 10
+                // sums of every interior point, tap by tap in the window's row-major order (the
+                // order of the per-window sums below, so either way gives the same bits). A
+                // missing point makes its windows' sums NaN (NaN·k = NaN for every k), which
+                // sends those points to the per-window path.
+                let conv = j >= hu && j + hu < ny && m > 0;
+                if conv {
+                    for a in acc.iter_mut() {
+                        a.fill(0.0);
+                    }
+                    let [aux, auy, avx, avy, sux, suy, suxy, svx, svy, svxy] = acc;
+                    for dj in 0..w {
+                        let row = (j + dj - hu) * nx;
+                        for di in 0..w {
+                            let tap = dj * w + di;
+                            let (kx, ky) = (fkx[tap], fky[tap]);
+                            let (kxx, kyy, kxy) = (kx * kx, ky * ky, kx * ky);
+                            // output column lo + t reads column lo + t + di - h = t + di
+                            let r = row + di..row + di + m;
+                            let (u, v) = (&us[r.clone()], &vs[r.clone()]);
+                            let (a, b) = (&su2[r.clone()], &sv2[r]);
+                            axpy(aux, kx, u);
+                            axpy(auy, ky, u);
+                            axpy(avx, kx, v);
+                            axpy(avy, ky, v);
+                            axpy(sux, kxx, a);
+                            axpy(suy, kyy, a);
+                            axpy(suxy, kxy, a);
+                            axpy(svx, kxx, b);
+                            axpy(svy, kyy, b);
+                            axpy(svxy, kxy, b);
                         }
-                        present.clear();
-                        vals.clear();
-                        for dj in 0..w {
-                            let y = j as i64 + dj as i64 - h;
-                            if y < 0 || y >= ny as i64 {
+                    }
+                }
+                let mut present = Vec::with_capacity(w * w);
+                let mut at: Vec<usize> = Vec::with_capacity(w * w);
+                let mut out = Vec::with_capacity(nx);
+                for i in 0..nx {
+                    if us[j * nx + i].is_nan() {
+                        out.push((nan_g, nan_e, StrainStatus::NoDisplacement));
+                        continue;
+                    }
+                    if conv && (lo..hi).contains(&i) {
+                        let t = i - lo;
+                        if !(acc[0][t].is_nan() || acc[2][t].is_nan()) {
+                            out.push(finish(std::array::from_fn(|c| acc[c][t])));
+                            continue;
+                        }
+                    }
+                    present.clear();
+                    at.clear();
+                    for dj in 0..w {
+                        let y = j as i64 + dj as i64 - h;
+                        if y < 0 || y >= ny as i64 {
+                            continue;
+                        }
+                        for di in 0..w {
+                            let x = i as i64 + di as i64 - h;
+                            if x < 0 || x >= nx as i64 {
                                 continue;
                             }
-                            for di in 0..w {
-                                let x = i as i64 + di as i64 - h;
-                                if x < 0 || x >= nx as i64 {
-                                    continue;
-                                }
-                                let q = uv[y as usize * nx + x as usize];
-                                if q.0.is_nan() {
-                                    continue;
-                                }
-                                present.push(dj * w + di);
-                                vals.push(q);
+                            let q = y as usize * nx + x as usize;
+                            if us[q].is_nan() {
+                                continue;
                             }
+                            present.push(dj * w + di);
+                            at.push(q);
                         }
-                        let (ax, ay) = if present.len() == w * w {
-                            (&fkx, &fky)
-                        } else {
-                            let mut key = [0u64; 4];
-                            for &p in &present {
-                                key[p / 64] |= 1 << (p % 64);
-                            }
-                            let fit = || {
-                                let (mut kx, mut ky) = (Vec::new(), Vec::new());
-                                basis
-                                    .kernels(&present, &mut kx, &mut ky)
-                                    .then_some((kx, ky))
-                            };
-                            // bounded: a field full of random holes would make every window new
-                            let entry = if cache.len() < KERNEL_CACHE || cache.contains_key(&key) {
-                                cache.entry(key).or_insert_with(fit)
-                            } else {
-                                *scratch = fit();
-                                &mut *scratch
-                            };
-                            match entry {
-                                Some((kx, ky)) => (&*kx, &*ky),
-                                None => return (nan_g, StrainStatus::TooFewNeighbours),
-                            }
+                    }
+                    let (ax, ay) = if present.len() == w * w {
+                        (&fkx, &fky)
+                    } else {
+                        let mut key = [0u64; 4];
+                        for &p in &present {
+                            key[p / 64] |= 1 << (p % 64);
+                        }
+                        let fit = || {
+                            let (mut kx, mut ky) = (Vec::new(), Vec::new());
+                            basis
+                                .kernels(&present, &mut kx, &mut ky)
+                                .then_some((kx, ky))
                         };
-                        let (mut ux, mut uy, mut vx, mut vy) = (0.0, 0.0, 0.0, 0.0);
-                        for (k, &(u, v)) in vals.iter().enumerate() {
-                            ux += ax[k] * u;
-                            uy += ay[k] * u;
-                            vx += ax[k] * v;
-                            vy += ay[k] * v;
+                        // bounded: a field full of random holes would make every window new
+                        let entry = if cache.len() < KERNEL_CACHE || cache.contains_key(&key) {
+                            cache.entry(key).or_insert_with(fit)
+                        } else {
+                            *scratch = fit();
+                            &mut *scratch
+                        };
+                        match entry {
+                            Some((kx, ky)) => (&*kx, &*ky),
+                            None => {
+                                out.push((nan_g, nan_e, StrainStatus::TooFewNeighbours));
+                                continue;
+                            }
                         }
-                        (
-                            Gradient {
-                                ux: ux * scale,
-                                uy: uy * scale,
-                                vx: vx * scale,
-                                vy: vy * scale,
-                            },
-                            StrainStatus::Ok,
-                        )
-                    })
-                    .collect()
+                    };
+                    // the same 10 sums over the points present, with this window's kernels
+                    let mut a = [0.0f64; 10];
+                    for (k, &q) in at.iter().enumerate() {
+                        let (u, v) = (us[q], vs[q]);
+                        a[0] += ax[k] * u;
+                        a[1] += ay[k] * u;
+                        a[2] += ax[k] * v;
+                        a[3] += ay[k] * v;
+                    }
+                    for (k, &q) in at.iter().enumerate() {
+                        let (kx, ky) = (ax[k], ay[k]);
+                        let (kxx, kyy, kxy) = (kx * kx, ky * ky, kx * ky);
+                        let (s, t) = (su2[q], sv2[q]);
+                        a[4] += kxx * s;
+                        a[5] += kyy * s;
+                        a[6] += kxy * s;
+                        a[7] += kxx * t;
+                        a[8] += kyy * t;
+                        a[9] += kxy * t;
+                    }
+                    out.push(finish(a));
+                }
+                out
             },
         )
         .collect();
-    let n = grid.len();
     let mut gradients = Vec::with_capacity(n);
+    let mut sigma = Vec::with_capacity(n);
     let mut status = Vec::with_capacity(n);
-    for (g, s) in rows.into_iter().flatten() {
+    for (g, e, s) in rows.into_iter().flatten() {
         gradients.push(g);
+        sigma.push(e);
         status.push(s);
     }
     let values = gradients.iter().map(Gradient::green_lagrange).collect();
@@ -438,6 +630,7 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
         vsg_px: opts.vsg_px(grid.step, subset),
         values,
         gradients,
+        sigma,
         status,
     })
 }

@@ -8,7 +8,9 @@ use dicurve::export::{field_csv, npy_files, vtk_structured_grid};
 use dicurve::field::{Field, Grid, Point, Status, Warp};
 use dicurve::fieldio::parse_field_table;
 use dicurve::rng::Rng;
-use dicurve::strain::{compute_strain, StrainField, StrainOptions, StrainStatus};
+use dicurve::strain::{
+    compute_strain, full_window_kernels, StrainField, StrainOptions, StrainStatus,
+};
 use dicurve::synth::{Deformation, SpeckleCase};
 use nalgebra::{DMatrix, DVector};
 
@@ -264,7 +266,8 @@ fn stiffener_boundary_layer_peak_and_decay() {
     assert!((dm / decay - 1.0).abs() <= 0.15, "decay {dm} vs {decay}");
 }
 
-/// A random field (values uniform in ±1 px) with about `holes` of its points invalid.
+/// A random field (values uniform in ±1 px) with about `holes` of its points invalid; the
+/// points' σ_u, σ_v vary with u, v (0.01–0.015 px).
 fn random_field(grid: Grid, holes: f64, seed: u64) -> Field {
     let mut rng = Rng::new(seed);
     let points = (0..grid.len())
@@ -279,13 +282,261 @@ fn random_field(grid: Grid, holes: f64, seed: u64) -> Field {
                     zncc: 1.0,
                     iterations: 1,
                     status: Status::Ok,
-                    sigma_u: f64::NAN,
-                    sigma_v: f64::NAN,
+                    sigma_u: 0.01 + 0.005 * u.abs(),
+                    sigma_v: 0.01 + 0.005 * v.abs(),
                 }
             }
         })
         .collect();
     Field { grid, points }
+}
+
+/// Every point ok, displacement `f(x, y)`, σ_u = σ_v = `sigma` px.
+fn field_with_sigma(grid: Grid, sigma: f64, f: impl Fn(f64, f64) -> (f64, f64)) -> Field {
+    let points = (0..grid.len())
+        .map(|k| {
+            let (x, y) = grid.position_of(k);
+            let (u, v) = f(x as f64, y as f64);
+            Point {
+                warp: Warp::translation(u, v),
+                zncc: 1.0,
+                iterations: 1,
+                status: Status::Ok,
+                sigma_u: sigma,
+                sigma_v: sigma,
+            }
+        })
+        .collect();
+    Field { grid, points }
+}
+
+#[test]
+fn uniform_point_sigma_gives_the_kernel_norm_in_full_windows() {
+    let grid = Grid {
+        x0: 5,
+        y0: 8,
+        step: 7,
+        nx: 12,
+        ny: 10,
+    };
+    let s = 0.013;
+    // a translation: zero gradient, so σ(E_xx) = σ(u_x) = s·‖k^x‖ exactly
+    let f = field_with_sigma(grid, s, |_, _| (0.4, -0.7));
+    let sf = compute_strain(&f, &StrainOptions::default(), SUBSET).unwrap();
+    let (kx, ky) = full_window_kernels(&StrainOptions::default()).unwrap();
+    let step = grid.step as f64;
+    let nx_ = kx.iter().map(|k| k * k).sum::<f64>().sqrt() / step;
+    let ny_ = ky.iter().map(|k| k * k).sum::<f64>().sqrt() / step;
+    let want = [s * nx_, s * ny_, 0.5 * s * (nx_ * nx_ + ny_ * ny_).sqrt()];
+    let mut checked = 0;
+    for j in 2..grid.ny - 2 {
+        for i in 2..grid.nx - 2 {
+            let k = j * grid.nx + i;
+            assert_eq!(sf.status[k], StrainStatus::Ok);
+            let e = sf.sigma[k];
+            for (got, want) in [e.exx, e.eyy, e.exy].into_iter().zip(want) {
+                assert!(
+                    (got / want - 1.0).abs() < 1e-12,
+                    "({i}, {j}): {got} vs {want}"
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 8 * 6);
+}
+
+/// Correlation of the uniform case (noise 0.5 %) at grid step `step`: the measured scatter of
+/// E_xx, E_yy, E_xy about the truth and the medians of their predicted σ.
+fn measured_and_predicted(step: usize) -> ([f64; 3], [f64; 3]) {
+    let case = uniform_case();
+    let (r, d) = case.render().unwrap();
+    let opts = CorrelateOptions {
+        step,
+        ..Default::default()
+    };
+    let c = correlate(&r, &d, &opts, None, None).unwrap();
+    let s = compute_strain(&c.field, &StrainOptions::default(), SUBSET).unwrap();
+    let e = strain_errors(&case.deformation, &s);
+    assert!(e[0].len() > 200, "{} ok points", e[0].len());
+    let ok: Vec<usize> = (0..s.grid.len())
+        .filter(|&k| s.status[k] == StrainStatus::Ok)
+        .collect();
+    let pred = [
+        median(ok.iter().map(|&k| s.sigma[k].exx).collect()),
+        median(ok.iter().map(|&k| s.sigma[k].eyy).collect()),
+        median(ok.iter().map(|&k| s.sigma[k].exy).collect()),
+    ];
+    (
+        [mean_std(&e[0]).1, mean_std(&e[1]).1, mean_std(&e[2]).1],
+        pred,
+    )
+}
+
+#[test]
+fn predicted_strain_sigma_matches_correlated_speckle_without_overlap() {
+    // step = subset: neighbouring subsets share no pixel, point noise is independent as the
+    // propagation assumes, and the prediction (from the frames' estimated noise) holds
+    let (meas, pred) = measured_and_predicted(SUBSET);
+    for n in 0..3 {
+        let r = meas[n] / pred[n];
+        println!(
+            "step 15: component {n}: measured {:.3e}, predicted {:.3e}, ratio {r:.3}",
+            meas[n], pred[n]
+        );
+        assert!(
+            (r - 1.0).abs() < 0.15,
+            "component {n}: measured/predicted {r}"
+        );
+    }
+    // step 7 < subset 15: overlapping subsets correlate the noise of vertically (horizontally)
+    // neighbouring points, where the ∂/∂x (∂/∂y) kernel has the same sign, so the scatter
+    // exceeds the independent-noise prediction (the documented limitation, about 1.3x here)
+    let (meas, pred) = measured_and_predicted(7);
+    for n in 0..3 {
+        let r = meas[n] / pred[n];
+        println!(
+            "step 7: component {n}: measured {:.3e}, predicted {:.3e}, ratio {r:.3}",
+            meas[n], pred[n]
+        );
+        assert!(r > 1.05 && r < 1.6, "component {n}: measured/predicted {r}");
+    }
+}
+
+#[test]
+fn predicted_strain_sigma_matches_monte_carlo() {
+    // a linear field plus independent Gaussian noise of σ on every u and v, 200 draws; 16 test
+    // points whose 5 x 5 windows do not overlap (independent samples), one of them with a hole
+    // in its window (a partial-window kernel)
+    let grid = Grid {
+        x0: 0,
+        y0: 0,
+        step: 7,
+        nx: 22,
+        ny: 22,
+    };
+    let sigma = 0.02;
+    let lin = |x: f64, y: f64| (0.5 + 0.01 * x - 0.004 * y, -0.3 + 0.003 * x + 0.02 * y);
+    let mut clean = field_with_sigma(grid, sigma, lin);
+    let hole = 8 * grid.nx + 9; // (9, 8): inside the window of (8, 8)
+    clean.points[hole] = Point::invalid(Status::LowCorrelation);
+    let opts = StrainOptions::default();
+    let pred = compute_strain(&clean, &opts, SUBSET).unwrap();
+    let centres: Vec<usize> = [3, 8, 13, 18]
+        .iter()
+        .flat_map(|&j| [3, 8, 13, 18].map(|i| j * grid.nx + i))
+        .collect();
+    let partial = 8 * grid.nx + 8;
+    assert!(centres.contains(&partial));
+    let draws = 200;
+    let mut samples = vec![<[Vec<f64>; 3]>::default(); centres.len()];
+    let mut rng = Rng::new(20_240_611);
+    for _ in 0..draws {
+        let mut f = clean.clone();
+        for p in f.points.iter_mut().filter(|p| p.is_ok()) {
+            p.warp.u += sigma * rng.normal();
+            p.warp.v += sigma * rng.normal();
+        }
+        let s = compute_strain(&f, &opts, SUBSET).unwrap();
+        for (c, &k) in centres.iter().enumerate() {
+            assert_eq!(s.status[k], StrainStatus::Ok);
+            let e = s.values[k];
+            for (n, v) in [e.exx, e.eyy, e.exy].into_iter().enumerate() {
+                samples[c][n].push(v);
+            }
+        }
+    }
+    // per point: empirical / predicted std within 10 % for E_xx at the interior full point
+    // (13, 13) and at the partial one; pooled over the 16 points (3,200 samples): within 5 %
+    let ratio = |c: usize, n: usize| {
+        let k = centres[c];
+        let p = pred.sigma[k];
+        let want = [p.exx, p.eyy, p.exy][n];
+        mean_std(&samples[c][n]).1 / want
+    };
+    for k in [13 * grid.nx + 13, partial] {
+        let c = centres.iter().position(|&q| q == k).unwrap();
+        let r = ratio(c, 0);
+        println!("E_xx at point {k}: empirical/predicted std {r:.3}");
+        assert!(
+            (r - 1.0).abs() < 0.10,
+            "E_xx at {k}: empirical/predicted {r}"
+        );
+    }
+    for n in 0..3 {
+        let pooled = ((0..centres.len()).map(|c| ratio(c, n).powi(2)).sum::<f64>()
+            / centres.len() as f64)
+            .sqrt();
+        println!("component {n}: pooled empirical/predicted std {pooled:.3}");
+        assert!(
+            (pooled - 1.0).abs() < 0.05,
+            "component {n}: pooled empirical/predicted {pooled}"
+        );
+    }
+    // the partial window's prediction is its own (larger) one
+    assert!(pred.sigma[partial].exx > pred.sigma[13 * grid.nx + 13].exx * 1.001);
+}
+
+#[test]
+fn missing_neighbours_raise_sigma_and_invalid_points_have_none() {
+    let grid = Grid {
+        x0: 0,
+        y0: 0,
+        step: 7,
+        nx: 15,
+        ny: 15,
+    };
+    let lin = |x: f64, y: f64| (0.01 * x, -0.02 * y + 0.001 * x);
+    let mut f = field_with_sigma(grid, 0.01, lin);
+    let at = |i: usize, j: usize| j * grid.nx + i;
+    f.points[at(8, 7)] = Point::invalid(Status::NoTexture);
+    let s = compute_strain(&f, &StrainOptions::default(), SUBSET).unwrap();
+    let full = s.sigma[at(11, 11)];
+    let part = s.sigma[at(7, 7)]; // its right-hand neighbour is missing
+    assert_eq!(s.status[at(7, 7)], StrainStatus::Ok);
+    assert!(part.exx > 1.001 * full.exx, "{part:?} vs {full:?}");
+    assert!(part.exy > 1.001 * full.exy, "{part:?} vs {full:?}");
+    // the missing point is on the centre row, where the ∂/∂y kernel is zero: σ(E_yy) may stay
+    assert!(part.eyy >= full.eyy * (1.0 - 1e-9), "{part:?} vs {full:?}");
+    // no point whose window holds the hole is more certain than a full window
+    for j in 5..=9 {
+        for i in 6..=10 {
+            if (i, j) != (8, 7) {
+                let e = s.sigma[at(i, j)];
+                assert!(e.exx >= full.exx * (1.0 - 1e-9), "({i}, {j})");
+                assert!(e.eyy >= full.eyy * (1.0 - 1e-9), "({i}, {j})");
+            }
+        }
+    }
+    // NaN wherever the strain is not ok (the hole, the rim), finite elsewhere
+    for k in 0..grid.len() {
+        let e = s.sigma[k];
+        let fin = [e.exx, e.eyy, e.exy].iter().all(|v| v.is_finite());
+        let nan = [e.exx, e.eyy, e.exy].iter().all(|v| v.is_nan());
+        match s.status[k] {
+            StrainStatus::Ok => assert!(fin, "{k}"),
+            _ => assert!(nan, "{k}"),
+        }
+    }
+    assert_eq!(s.status[at(8, 7)], StrainStatus::NoDisplacement);
+    assert_eq!(s.status[at(0, 7)], StrainStatus::TooFewNeighbours);
+    // an ok point without a σ: the strain of every window that holds it stays, its σ is NaN
+    f.points[at(3, 3)].sigma_v = f64::NAN;
+    let s2 = compute_strain(&f, &StrainOptions::default(), SUBSET).unwrap();
+    assert_eq!(format!("{:?}", s2.values), format!("{:?}", s.values));
+    for j in 1..grid.ny - 1 {
+        for i in 1..grid.nx - 1 {
+            let k = at(i, j);
+            if s2.status[k] != StrainStatus::Ok {
+                continue;
+            }
+            let near = i.abs_diff(3) <= 2 && j.abs_diff(3) <= 2;
+            let e = s2.sigma[k];
+            assert_eq!(e.exx.is_nan(), near, "({i}, {j})");
+            assert_eq!(e.eyy.is_nan(), near, "({i}, {j})");
+            assert_eq!(e.exy.is_nan(), near, "({i}, {j})");
+        }
+    }
 }
 
 /// Independent dense least-squares fit with nalgebra QR: (ux, uy, vx, vy, n points, σmin/σmax).
