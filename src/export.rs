@@ -1,16 +1,31 @@
 //! Writers of results to bytes (the caller writes them atomically, [`crate::io`]).
 //!
-//! `field.csv`: one row per grid point, row-major, reference coordinates:
-//! `x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid` — positions and displacements in px, strains
-//! dimensionless (Green–Lagrange, tensor shear), `valid` 1 for status ok and 0 otherwise, with
-//! `NaN` in every value column of an invalid point (why a point is invalid is in the JSON
-//! sidecar's counts and the status array exports).
+//! `field.csv`: one row per grid point, row-major, reference coordinates ([`FIELD_CSV_HEADER`]):
 //!
-//! NumPy arrays (`x.npy`, `y.npy`, `u.npy`, `v.npy`, `exx.npy`, `eyy.npy`, `exy.npy`, `zncc.npy`
-//! as `<f8`; `status.npy`, `strain_status.npy` as `|u1`), each of shape (ny, nx), C order, row
-//! j = grid row (y), column i = grid column (x); legacy ASCII VTK structured grid `field.vtk`;
-//! PNG strain maps ([`crate::strainmap`]) and the status map `status.png`
-//! ([`crate::statusmap`]).
+//! | column | unit | meaning |
+//! |---|---|---|
+//! | `x_px`, `y_px` | px | reference position of the grid point |
+//! | `u_px`, `v_px` | px | displacement |
+//! | `exx`, `eyy`, `exy` | 1 | Green–Lagrange strain (tensor shear) |
+//! | `zncc` | 1 | zero-normalised cross-correlation of the match |
+//! | `valid` | 0/1 | 1 for status ok, else 0 |
+//! | `status` | name | the point's status ([`crate::field::Status::name`]: `ok`, `no-texture`, ...) |
+//! | `sigma_u_px`, `sigma_v_px` | px | predicted standard deviation of u, v from the frames' estimated noise ([`crate::field::Point::sigma_u`]) |
+//! | `sigma_exx`, `sigma_eyy`, `sigma_exy` | 1 | predicted standard deviation of the strains, propagated from the points' σ under independent point noise ([`crate::strain`]) |
+//!
+//! Every value column of an invalid point is `NaN`, the strain columns also where the strain is
+//! not ok, the σ columns also where no σ is known. Displacements, strains and ZNCC are written
+//! with 6 decimals, the σ columns in scientific notation with 7 significant digits (a strain σ
+//! is often below 1e-4).
+//! Files with the earlier header `x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid` are still read
+//! ([`crate::fieldio`]).
+//!
+//! NumPy arrays (`x.npy`, `y.npy`, `u.npy`, `v.npy`, `exx.npy`, `eyy.npy`, `exy.npy`,
+//! `zncc.npy`, `sigma_u.npy`, `sigma_v.npy` (px), `sigma_exx.npy`, `sigma_eyy.npy`,
+//! `sigma_exy.npy` as `<f8`; `status.npy`, `strain_status.npy` as `|u1`), each of shape
+//! (ny, nx), C order, row j = grid row (y), column i = grid column (x); legacy binary VTK
+//! structured grid `field.vtk` with the same arrays; PNG strain maps ([`crate::strainmap`]) and
+//! the status map `status.png` ([`crate::statusmap`]).
 
 use crate::error::{Error, Result};
 use crate::field::Field;
@@ -22,8 +37,8 @@ use crate::strainmap::{strain_map_png, StrainComponent};
 use serde::Serialize;
 use std::fmt::Write;
 
-/// The CSV header of `field.csv`.
-pub const FIELD_CSV_HEADER: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid";
+/// The CSV header of `field.csv` (columns and units in the module docs).
+pub const FIELD_CSV_HEADER: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid,status,sigma_u_px,sigma_v_px,sigma_exx,sigma_eyy,sigma_exy";
 
 fn num(v: f64) -> String {
     if v.is_finite() {
@@ -33,33 +48,55 @@ fn num(v: f64) -> String {
     }
 }
 
-/// `field.csv` text; `strain` (same length as the field's points) fills the strain columns.
-pub fn field_csv(field: &Field, strain: Option<&[GreenLagrange]>) -> String {
-    let mut s = String::with_capacity(field.points.len() * 80);
+/// A σ value: scientific notation with 7 significant digits, or `NaN`.
+fn sig(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.6e}")
+    } else {
+        "NaN".to_string()
+    }
+}
+
+const NAN_STRAIN: GreenLagrange = GreenLagrange {
+    exx: f64::NAN,
+    eyy: f64::NAN,
+    exy: f64::NAN,
+};
+
+/// `field.csv` text (module docs); `strain` (on the field's grid) fills the strain and strain-σ
+/// columns where its status is ok.
+pub fn field_csv(field: &Field, strain: Option<&StrainField>) -> String {
+    let mut s = String::with_capacity(field.points.len() * 150);
     s.push_str(FIELD_CSV_HEADER);
     s.push('\n');
     for (k, p) in field.points.iter().enumerate() {
         let (x, y) = field.grid.position_of(k);
-        let e = strain
-            .and_then(|st| st.get(k))
-            .copied()
-            .unwrap_or(GreenLagrange {
-                exx: f64::NAN,
-                eyy: f64::NAN,
-                exy: f64::NAN,
-            });
+        let (e, se) = match strain {
+            Some(st) if st.status.get(k) == Some(&StrainStatus::Ok) => (
+                st.values.get(k).copied().unwrap_or(NAN_STRAIN),
+                st.sigma.get(k).copied().unwrap_or(NAN_STRAIN),
+            ),
+            _ => (NAN_STRAIN, NAN_STRAIN),
+        };
         let ok = p.is_ok();
         let val = |v: f64| if ok { num(v) } else { "NaN".to_string() };
+        let sg = |v: f64| if ok { sig(v) } else { "NaN".to_string() };
         let _ = writeln!(
             s,
-            "{x},{y},{},{},{},{},{},{},{}",
+            "{x},{y},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             val(p.warp.u),
             val(p.warp.v),
             val(e.exx),
             val(e.eyy),
             val(e.exy),
             val(p.zncc),
-            u8::from(ok)
+            u8::from(ok),
+            p.status.name(),
+            sg(p.sigma_u),
+            sg(p.sigma_v),
+            sg(se.exx),
+            sg(se.eyy),
+            sg(se.exy),
         );
     }
     s
@@ -102,8 +139,10 @@ pub struct Column {
 }
 
 /// The per-point value arrays shared by the NPY and VTK writers, row-major: positions `x`, `y`
-/// (px), displacements `u`, `v` (px), strains `exx`, `eyy`, `exy` (dimensionless), `zncc`. NaN
-/// where the point (or its strain) is not ok.
+/// (px), displacements `u`, `v` (px), strains `exx`, `eyy`, `exy` (dimensionless), `zncc`, the
+/// predicted standard deviations `sigma_u`, `sigma_v` (px) of the displacement and `sigma_exx`,
+/// `sigma_eyy`, `sigma_exy` (dimensionless) of the strain. NaN where the point (or its strain)
+/// is not ok, or no σ is known.
 pub fn columns(field: &Field, strain: Option<&StrainField>) -> Vec<Column> {
     let g = field.grid;
     let n = g.len();
@@ -113,16 +152,21 @@ pub fn columns(field: &Field, strain: Option<&StrainField>) -> Vec<Column> {
             .map(|k| if ok(k) { f(&field.points[k]) } else { f64::NAN })
             .collect()
     };
-    let st = |f: &dyn Fn(&GreenLagrange) -> f64| -> Vec<f64> {
+    // strain values or their σ, NaN where the strain is not ok
+    let st = |values: fn(&StrainField) -> &[GreenLagrange],
+              f: &dyn Fn(&GreenLagrange) -> f64|
+     -> Vec<f64> {
         (0..n)
             .map(|k| match strain {
                 Some(s) if s.status.get(k) == Some(&StrainStatus::Ok) => {
-                    s.values.get(k).map_or(f64::NAN, f)
+                    values(s).get(k).map_or(f64::NAN, f)
                 }
                 _ => f64::NAN,
             })
             .collect()
     };
+    let val: fn(&StrainField) -> &[GreenLagrange] = |s| &s.values;
+    let sig: fn(&StrainField) -> &[GreenLagrange] = |s| &s.sigma;
     vec![
         Column {
             name: "x",
@@ -142,19 +186,39 @@ pub fn columns(field: &Field, strain: Option<&StrainField>) -> Vec<Column> {
         },
         Column {
             name: "exx",
-            values: st(&|e| e.exx),
+            values: st(val, &|e| e.exx),
         },
         Column {
             name: "eyy",
-            values: st(&|e| e.eyy),
+            values: st(val, &|e| e.eyy),
         },
         Column {
             name: "exy",
-            values: st(&|e| e.exy),
+            values: st(val, &|e| e.exy),
         },
         Column {
             name: "zncc",
             values: take(&|p| p.zncc),
+        },
+        Column {
+            name: "sigma_u",
+            values: take(&|p| p.sigma_u),
+        },
+        Column {
+            name: "sigma_v",
+            values: take(&|p| p.sigma_v),
+        },
+        Column {
+            name: "sigma_exx",
+            values: st(sig, &|e| e.exx),
+        },
+        Column {
+            name: "sigma_eyy",
+            values: st(sig, &|e| e.eyy),
+        },
+        Column {
+            name: "sigma_exy",
+            values: st(sig, &|e| e.exy),
         },
     ]
 }
@@ -169,7 +233,8 @@ fn strain_codes(field: &Field, strain: Option<&StrainField>) -> Vec<u8> {
         .collect()
 }
 
-/// The NPY exports as (file name, bytes): `x, y, u, v, exx, eyy, exy, zncc` (`<f8`) and
+/// The NPY exports as (file name, bytes): one `<name>.npy` per [`columns`] entry (`x, y, u, v,
+/// exx, eyy, exy, zncc, sigma_u, sigma_v, sigma_exx, sigma_eyy, sigma_exy`, `<f8`) and
 /// `status` (field status code, [`crate::field::Status::code`]), `strain_status`
 /// ([`StrainStatus::code`]) (`|u1`), each of shape (ny, nx), C order.
 pub fn npy_files(field: &Field, strain: Option<&StrainField>) -> Vec<(String, Vec<u8>)> {
@@ -189,8 +254,9 @@ pub fn npy_files(field: &Field, strain: Option<&StrainField>) -> Vec<(String, Ve
 
 /// Legacy binary VTK (`.vtk`, version 3.0, `BINARY`: big-endian arrays, each after its
 /// header line and followed by a newline) STRUCTURED_GRID of dimensions `nx ny 1` with points
-/// at the reference pixel positions (z = 0) and POINT_DATA scalars `u, v, exx, eyy, exy, zncc`
-/// (double; NaN where not ok), `status`, `strain_status` (int codes) and the vector
+/// at the reference pixel positions (z = 0) and POINT_DATA scalars: every [`columns`] entry but
+/// `x`, `y` (`u, v, exx, eyy, exy, zncc, sigma_u, sigma_v, sigma_exx, sigma_eyy, sigma_exy`,
+/// double; NaN where not ok), `status`, `strain_status` (int codes) and the vector
 /// `displacement` (u, v, 0). Binary keeps every double exactly and is what ParaView reads
 /// fastest.
 pub fn vtk_structured_grid(field: &Field, strain: Option<&StrainField>) -> Vec<u8> {
@@ -206,7 +272,7 @@ pub fn vtk_structured_grid(field: &Field, strain: Option<&StrainField>) -> Vec<u
     };
     s.extend_from_slice(
         format!(
-            "# vtk DataFile Version 3.0\ndicurve displacement and Green-Lagrange strain (px, dimensionless)\nBINARY\nDATASET STRUCTURED_GRID\nDIMENSIONS {} {} 1\nPOINTS {n} double\n",
+            "# vtk DataFile Version 3.0\ndicurve displacement, Green-Lagrange strain and their predicted sigma (px, dimensionless)\nBINARY\nDATASET STRUCTURED_GRID\nDIMENSIONS {} {} 1\nPOINTS {n} double\n",
             g.nx, g.ny
         )
         .as_bytes(),
@@ -237,12 +303,16 @@ pub fn vtk_structured_grid(field: &Field, strain: Option<&StrainField>) -> Vec<u
         s.push(b'\n');
     }
     s.extend_from_slice(b"VECTORS displacement double\n");
+    let col = |name: &str| -> &[f64] {
+        cols.iter()
+            .find(|c| c.name == name)
+            .map_or(&[], |c| c.values.as_slice())
+    };
     doubles(
         &mut s,
-        &mut cols[2]
-            .values
+        &mut col("u")
             .iter()
-            .zip(&cols[3].values)
+            .zip(col("v"))
             .flat_map(|(&u, &v)| [u, v, 0.0]),
     );
     s
@@ -342,7 +412,7 @@ pub fn render_outputs(o: &Outputs) -> Result<Files> {
             Ok(match *job {
                 Job::Csv => vec![(
                     "field.csv".to_string(),
-                    field_csv(o.field, o.strain.map(|s| s.values.as_slice())).into_bytes(),
+                    field_csv(o.field, o.strain).into_bytes(),
                 )],
                 Job::Npy => npy_files(o.field, o.strain),
                 Job::Vtk => vec![(

@@ -86,6 +86,10 @@ impl Status {
             Status::Unreached => "unreached",
         }
     }
+    /// The status whose [`Status::name`] is `name`; None for an unknown name.
+    pub fn from_name(name: &str) -> Option<Status> {
+        Status::ALL.into_iter().find(|s| s.name() == name)
+    }
 }
 
 /// The first-order shape-function parameters of one point: displacement (px) and its gradient.

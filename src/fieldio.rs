@@ -2,14 +2,24 @@
 //!
 //! The grid is inferred from the `x_px`, `y_px` columns: origin at the smallest x and y, step the
 //! greatest common divisor of the coordinate offsets (or the step given), size from the largest.
-//! Rows may come in any order; grid points without a row, and rows with `valid = 0`, become
-//! invalid points. The CSV does not store *why* a point is invalid, so those points get the
-//! status [`Status::Unreached`]. The strain columns are read too ([`FieldTable::strain`]).
+//! Rows may come in any order; grid points without a row become invalid points of status
+//! [`Status::Unreached`]. Rows with `valid = 0` become invalid points of the status named in
+//! the `status` column ([`Status::name`]; it must agree with `valid`, and an unknown name is an
+//! error naming the line). The points' `sigma_u_px`, `sigma_v_px` are read into
+//! [`Point::sigma_u`], [`Point::sigma_v`] (NaN or non-negative), the strain columns into
+//! [`FieldTable::strain`] and the strain σ columns into [`FieldTable::strain_sigma`].
+//!
+//! Files with the earlier header [`FIELD_CSV_HEADER_V1`] (no status, no σ) are read too: their
+//! invalid points get the status [`Status::Unreached`] (that file does not store why a point is
+//! invalid) and every σ is NaN.
 
 use crate::error::{Error, Result};
 use crate::export::FIELD_CSV_HEADER;
 use crate::field::{Field, Grid, Point, Status, Warp};
 use crate::kinematics::GreenLagrange;
+
+/// The header of `field.csv` before the status and σ columns: still read.
+pub const FIELD_CSV_HEADER_V1: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid";
 
 /// A parsed `field.csv`: the displacement field and the strain columns as stored (NaN where
 /// absent or invalid).
@@ -17,6 +27,9 @@ use crate::kinematics::GreenLagrange;
 pub struct FieldTable {
     pub field: Field,
     pub strain: Vec<GreenLagrange>,
+    /// Predicted standard deviation of the strain components as stored (NaN where absent,
+    /// invalid, or the file has the earlier header).
+    pub strain_sigma: Vec<GreenLagrange>,
 }
 
 fn perr(line: usize, reason: impl Into<String>) -> Error {
@@ -49,21 +62,28 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
             None => return Err(perr(1, "empty file: no header")),
         }
     };
-    if header.1 != FIELD_CSV_HEADER {
+    // the current header has the 9 earlier columns first, then status and the 5 σ columns
+    let ncols = if header.1 == FIELD_CSV_HEADER {
+        15
+    } else if header.1 == FIELD_CSV_HEADER_V1 {
+        9
+    } else {
         return Err(perr(
             header.0,
             format!(
-                "expected the header '{FIELD_CSV_HEADER}', found '{}'",
+                "expected the header '{FIELD_CSV_HEADER}' (or the earlier '{FIELD_CSV_HEADER_V1}'), found '{}'",
                 header.1
             ),
         ));
-    }
+    };
     struct Row {
         line: usize,
         x: usize,
         y: usize,
         vals: [f64; 6],
         valid: bool,
+        status: Status,
+        sigma: [f64; 5],
     }
     let mut rows = Vec::new();
     for (n, l) in lines {
@@ -73,10 +93,13 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
             continue;
         }
         let cols: Vec<&str> = l.split(',').map(str::trim).collect();
-        if cols.len() != 9 {
+        if cols.len() != ncols {
             return Err(perr(
                 line,
-                format!("expected 9 comma-separated columns, found {}", cols.len()),
+                format!(
+                    "expected {ncols} comma-separated columns, found {}",
+                    cols.len()
+                ),
             ));
         }
         let coord = |c: &str, name: &str| -> Result<usize> {
@@ -107,12 +130,62 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
         if valid && !(vals[0].is_finite() && vals[1].is_finite()) {
             return Err(perr(line, "valid point without a finite displacement"));
         }
+        let mut sigma = [f64::NAN; 5];
+        let status = if ncols == 9 {
+            if valid {
+                Status::Ok
+            } else {
+                Status::Unreached
+            }
+        } else {
+            let status = Status::from_name(cols[9]).ok_or_else(|| {
+                let names: Vec<&str> = Status::ALL.iter().map(|s| s.name()).collect();
+                perr(
+                    line,
+                    format!("status '{}' is not one of {}", cols[9], names.join(", ")),
+                )
+            })?;
+            if valid != (status == Status::Ok) {
+                return Err(perr(
+                    line,
+                    format!(
+                        "valid {} disagrees with status '{}'",
+                        cols[8],
+                        status.name()
+                    ),
+                ));
+            }
+            for (k, name) in [
+                "sigma_u_px",
+                "sigma_v_px",
+                "sigma_exx",
+                "sigma_eyy",
+                "sigma_exy",
+            ]
+            .iter()
+            .enumerate()
+            {
+                let c = cols[10 + k];
+                sigma[k] = match c.parse::<f64>() {
+                    Ok(v) if v.is_nan() || (v.is_finite() && v >= 0.0) => v,
+                    _ => {
+                        return Err(perr(
+                            line,
+                            format!("{name} '{c}' is not NaN or a non-negative number"),
+                        ))
+                    }
+                };
+            }
+            status
+        };
         rows.push(Row {
             line,
             x,
             y,
             vals,
             valid,
+            status,
+            sigma,
         });
     }
     if rows.is_empty() {
@@ -155,6 +228,7 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
         exy: f64::NAN,
     };
     let mut strain = vec![nan; grid.len()];
+    let mut strain_sigma = vec![nan; grid.len()];
     let mut seen = vec![false; grid.len()];
     for r in &rows {
         if (r.x - x0) % step != 0 || (r.y - y0) % step != 0 {
@@ -180,19 +254,27 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
                 zncc: r.vals[5],
                 iterations: 0,
                 status: Status::Ok,
-                sigma_u: f64::NAN,
-                sigma_v: f64::NAN,
+                sigma_u: r.sigma[0],
+                sigma_v: r.sigma[1],
             };
             strain[k] = GreenLagrange {
                 exx: r.vals[2],
                 eyy: r.vals[3],
                 exy: r.vals[4],
             };
+            strain_sigma[k] = GreenLagrange {
+                exx: r.sigma[2],
+                eyy: r.sigma[3],
+                exy: r.sigma[4],
+            };
+        } else {
+            points[k] = Point::invalid(r.status);
         }
     }
     Ok(FieldTable {
         field: Field { grid, points },
         strain,
+        strain_sigma,
     })
 }
 
@@ -203,6 +285,40 @@ mod tests {
     #[test]
     fn errors_name_the_line() {
         let h = FIELD_CSV_HEADER;
+        let ok = "1,2,0,0,0,0,0,1,1,ok,0.01,0.01,1e-4,1e-4,1e-4";
+        let bad = [
+            // unknown status, status against valid, bad and negative σ, old column count
+            (
+                &format!("{h}\n{ok}\n3,2,0,0,0,0,0,1,1,fine,1,1,1,1,1\n") as &str,
+                3,
+            ),
+            (&format!("{h}\n1,2,0,0,0,0,0,1,1,no-texture,1,1,1,1,1\n"), 2),
+            (
+                &format!("{h}\n1,2,NaN,NaN,NaN,NaN,NaN,NaN,0,ok,NaN,NaN,NaN,NaN,NaN\n"),
+                2,
+            ),
+            (&format!("{h}\n{ok}\n8,2,0,0,0,0,0,1,1,ok,x,1,1,1,1\n"), 3),
+            (&format!("{h}\n1,2,0,0,0,0,0,1,1,ok,-0.1,1,1,1,1\n"), 2),
+            (&format!("{h}\n1,2,0,0,0,0,0,1,1,ok,0.1,1,1,1,inf\n"), 2),
+            (&format!("{h}\n1,2,0,0,0,0,0,1,1\n"), 2),
+            (&format!("{FIELD_CSV_HEADER_V1}\n{ok}\n"), 2),
+        ];
+        for (text, line) in bad {
+            match parse_field_csv(text) {
+                Err(Error::Parse { line: l, reason }) => {
+                    assert_eq!(l, line, "{text}");
+                    assert!(!reason.is_empty());
+                }
+                other => panic!("{text}: {other:?}"),
+            }
+        }
+        let unknown = parse_field_csv(&format!("{h}\n1,2,0,0,0,0,0,1,0,fine,1,1,1,1,1\n"));
+        let msg = unknown.unwrap_err().to_string();
+        assert!(
+            msg.contains("line 2") && msg.contains("'fine'") && msg.contains("no-texture"),
+            "{msg}"
+        );
+        let h = FIELD_CSV_HEADER_V1;
         let bad = [
             ("x,y\n", 1),
             (&format!("{h}\n1,2,3\n") as &str, 2),
@@ -220,5 +336,129 @@ mod tests {
                 other => panic!("{text}: {other:?}"),
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod round_trip {
+    use super::*;
+    use crate::export::field_csv;
+    use crate::strain::{compute_strain, StrainOptions, StrainStatus};
+
+    /// A 9 x 8 field with every status, varying σ, and strain with its σ.
+    fn sample() -> (Field, crate::strain::StrainField) {
+        let grid = Grid {
+            x0: 3,
+            y0: 4,
+            step: 5,
+            nx: 9,
+            ny: 8,
+        };
+        let points = (0..grid.len())
+            .map(|k| {
+                let (x, y) = grid.position_of(k);
+                let (x, y) = (x as f64, y as f64);
+                match [10, 20, 30, 40, 50, 60, 64, 70]
+                    .iter()
+                    .position(|&b| b == k)
+                {
+                    Some(n) => Point::invalid(Status::ALL[n + 1]),
+                    None => Point {
+                        warp: Warp::translation(0.01 * x - 0.3, 0.02 * y + 1e-4 * x * y),
+                        zncc: 0.99,
+                        iterations: 4,
+                        status: Status::Ok,
+                        sigma_u: 0.004 + 1e-5 * x,
+                        sigma_v: if k == 22 { f64::NAN } else { 0.006 + 1e-5 * y },
+                    },
+                }
+            })
+            .collect();
+        let f = Field { grid, points };
+        let opts = StrainOptions {
+            window: 3,
+            order: 1,
+        };
+        let s = compute_strain(&f, &opts, 15).unwrap();
+        (f, s)
+    }
+
+    #[test]
+    fn statuses_and_sigmas_survive_write_then_parse() {
+        let (f, s) = sample();
+        assert!(s.status.contains(&StrainStatus::Ok));
+        let t = parse_field_table(&field_csv(&f, Some(&s)), None).unwrap();
+        assert_eq!(t.field.grid, f.grid);
+        let close = |a: f64, b: f64| (a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-6 * a.abs();
+        let mut seen = std::collections::BTreeSet::new();
+        let mut finite_strain_sigma = 0;
+        for k in 0..f.grid.len() {
+            let (a, b) = (f.points[k], t.field.points[k]);
+            assert_eq!(a.status, b.status, "{k}");
+            seen.insert(b.status);
+            if a.is_ok() {
+                assert!(
+                    close(a.sigma_u, b.sigma_u),
+                    "{k}: {} {}",
+                    a.sigma_u,
+                    b.sigma_u
+                );
+                assert!(
+                    close(a.sigma_v, b.sigma_v),
+                    "{k}: {} {}",
+                    a.sigma_v,
+                    b.sigma_v
+                );
+                assert!((a.warp.u - b.warp.u).abs() <= 5e-7);
+            } else {
+                assert!(b.sigma_u.is_nan() && b.sigma_v.is_nan() && b.warp.u.is_nan());
+            }
+            let (ea, eb) = (s.sigma[k], t.strain_sigma[k]);
+            if s.status[k] == StrainStatus::Ok && a.is_ok() {
+                for (x, y) in [(ea.exx, eb.exx), (ea.eyy, eb.eyy), (ea.exy, eb.exy)] {
+                    assert!(close(x, y), "{k}: {x} {y}");
+                }
+                finite_strain_sigma += usize::from(ea.exx.is_finite());
+            } else {
+                assert!(eb.exx.is_nan() && eb.eyy.is_nan() && eb.exy.is_nan());
+            }
+        }
+        assert_eq!(
+            seen.len(),
+            Status::ALL.len(),
+            "every status written and read"
+        );
+        assert!(finite_strain_sigma > 5, "{finite_strain_sigma}");
+        // writing the parsed table again gives the same text (σ to 7 significant digits)
+        let again = field_csv(&t.field, Some(&s));
+        assert_eq!(again, field_csv(&f, Some(&s)));
+    }
+
+    #[test]
+    fn the_earlier_header_still_loads() {
+        let (f, s) = sample();
+        // the earlier format: the first 9 columns of each row under the earlier header
+        let text = field_csv(&f, Some(&s));
+        let old: String = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').take(9).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        let t = parse_field_table(&format!("{FIELD_CSV_HEADER_V1}\n{old}"), None).unwrap();
+        assert_eq!(t.field.grid, f.grid);
+        for k in 0..f.grid.len() {
+            let (a, b) = (f.points[k], t.field.points[k]);
+            if a.is_ok() {
+                assert!(b.is_ok() && (a.warp.v - b.warp.v).abs() <= 5e-7);
+                assert!((a.zncc - b.zncc).abs() <= 5e-7);
+            } else {
+                assert_eq!(b.status, Status::Unreached, "{k}");
+            }
+            assert!(b.sigma_u.is_nan() && b.sigma_v.is_nan());
+            assert!(t.strain_sigma[k].exx.is_nan());
+        }
+        let st = |t: &FieldTable| t.strain.iter().filter(|e| e.exx.is_finite()).count();
+        let t_new = parse_field_table(&text, None).unwrap();
+        assert_eq!(st(&t), st(&t_new));
     }
 }

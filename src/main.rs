@@ -7,7 +7,7 @@ use dicurve::fieldio::parse_field_table;
 use dicurve::image::{quantise, DepthOverride, OutputFormat};
 use dicurve::inspect::frame_stats;
 use dicurve::io::{create_dir, read_frame, write_atomic};
-use dicurve::strain::{compute_strain, StrainField};
+use dicurve::strain::{compute_strain, StrainField, UncertaintySummary};
 use dicurve::synth::{
     add_noise, render_side_view, Axis, Component, Deformation, SideViewParams, SpeckleCase,
     SpeckleParams,
@@ -1011,11 +1011,13 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         "mask": a.mask.as_ref().map(|p| p.display().to_string()),
         "settings": opts,
         "grid": c.field.grid,
-        "units": { "positions": "px (reference frame)", "displacements": "px", "strain": "dimensionless Green-Lagrange (tensor shear)", "times": "s" },
+        "units": { "positions": "px (reference frame)", "displacements": "px", "strain": "dimensionless Green-Lagrange (tensor shear)", "times": "s",
+                   "uncertainty": "predicted standard deviations from the frames' estimated noise: sigma_u, sigma_v in px; strain sigmas dimensionless, assuming independent point noise" },
         "points": n,
         "valid": valid,
         "status_counts": counts,
         "strain": strain_json(&strain, a.px_per_mm),
+        "uncertainty": UncertaintySummary::of(&c.field, &strain),
         "formats": formats,
         "solver": c.stats,
         "timings": { "load_s": load_s, "correlation": c.timings, "strain_s": strain_s, "write_s": write_s,
@@ -1105,6 +1107,7 @@ fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
         "grid": table.field.grid,
         "subset_px": a.subset,
         "strain": strain_json(&strain, a.px_per_mm),
+        "uncertainty": UncertaintySummary::of(&table.field, &strain),
         "formats": formats,
     });
     write_atomic(

@@ -37,8 +37,9 @@ use crate::image::{DepthOverride, Image};
 use crate::io::{create_dir, write_atomic};
 use crate::model::{fit_alpha, AlphaFit, WidthModel};
 use crate::profile::{line_profile, ProfileComponent};
+use crate::stats::median;
 use crate::statusmap::status_map_rgb;
-use crate::strain::{compute_strain, StrainOptions, StrainStatus};
+use crate::strain::{compute_strain, StrainOptions, StrainStatus, UncertaintySummary};
 use crate::strainmap::{strain_map_rgb, StrainComponent};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -110,6 +111,10 @@ pub struct FrontResult {
     pub median_eyy: f64,
     #[serde(deserialize_with = "serde_nan::f64")]
     pub median_exx: f64,
+    /// Medians of the predicted σ of u, v (px) and of the strains (all NaN in a record written
+    /// before they existed).
+    #[serde(default)]
+    pub uncertainty: UncertaintySummary,
     /// The frame whose displacement seeded this one.
     pub guess_from: Option<String>,
     pub profiles: Vec<LineProfile>,
@@ -390,20 +395,6 @@ pub fn guess_ratio(prev: Option<f64>, this: Option<f64>) -> f64 {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 fn base_record(f: &CaptureFrame, status: &str, hash: &str) -> FrameRecord {
     FrameRecord {
         file: f.file.clone(),
@@ -576,6 +567,7 @@ fn front_frame(
         vsg_px: strain.vsg_px,
         median_eyy: median(ok.iter().map(|&k| strain.values[k].eyy).collect()),
         median_exx: median(ok.iter().map(|&k| strain.values[k].exx).collect()),
+        uncertainty: UncertaintySummary::of(&cor.field, &strain),
         guess_from: init.map(|g| g.0),
         profiles,
     });

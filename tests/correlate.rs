@@ -717,12 +717,12 @@ fn cli_field_csv_is_identical_with_1_and_2_threads() {
     }
     let text = String::from_utf8(csv[0].clone()).unwrap();
     let mut lines = text.lines();
-    assert_eq!(
-        lines.next(),
-        Some("x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid")
-    );
+    assert_eq!(lines.next(), Some(dicurve::export::FIELD_CSV_HEADER));
     let rows: Vec<&str> = lines.collect();
-    let valid = rows.iter().filter(|l| l.ends_with(",1")).count();
+    let valid = rows
+        .iter()
+        .filter(|l| l.split(',').nth(8) == Some("1"))
+        .count();
     println!("cli: {} rows, {valid} valid", rows.len());
     assert!(valid > rows.len() / 2 && valid < rows.len());
     assert!(

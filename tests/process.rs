@@ -106,6 +106,16 @@ fn small_demo_fits_alpha_and_curvature_and_reruns_nothing() {
         frames[2]["record"]["front"]["guess_from"].as_str(),
         Some("front_0.80kV")
     );
+    // each front record has the medians of the predicted σ (px for u, v; strains dimensionless)
+    let unc = &frames[2]["record"]["front"]["uncertainty"];
+    for key in ["median_sigma_u_px", "median_sigma_v_px"] {
+        let v = unc[key].as_f64().unwrap_or(f64::NAN);
+        assert!(v > 0.0 && v < 0.5, "{key}: {unc}");
+    }
+    for key in ["median_sigma_exx", "median_sigma_eyy", "median_sigma_exy"] {
+        let v = unc[key].as_f64().unwrap_or(f64::NAN);
+        assert!(v > 0.0 && v < 0.05, "{key}: {unc}");
+    }
     // FE comparison present
     assert_eq!(j["comparisons"].as_array().unwrap().len(), 1);
     // report: well formed, self-contained

@@ -546,7 +546,7 @@ proptest! {
             in_pool(n, || {
                 let c = correlate(&r, &g, &opts, mask.as_ref(), None).unwrap();
                 let s = compute_strain(&c.field, &sopts, opts.subset).unwrap();
-                let csv = field_csv(&c.field, Some(&s.values));
+                let csv = field_csv(&c.field, Some(&s));
                 let npy = npy_files(&c.field, Some(&s));
                 (c.field, s, csv, npy)
             })
@@ -655,7 +655,7 @@ proptest! {
                     Holes::Line(a, b, c) => a * i + b * j == c,
                 };
                 if keep {
-                    Point { warp: Warp::translation(u, v), zncc: 1.0, iterations: 1, status: Status::Ok }
+                    Point { warp: Warp::translation(u, v), zncc: 1.0, iterations: 1, status: Status::Ok, sigma_u: f64::NAN, sigma_v: f64::NAN }
                 } else {
                     Point::invalid(Status::LowCorrelation)
                 }

@@ -786,6 +786,11 @@ fn npy_files_have_the_documented_shapes_and_dtypes() {
             "eyy.npy",
             "exy.npy",
             "zncc.npy",
+            "sigma_u.npy",
+            "sigma_v.npy",
+            "sigma_exx.npy",
+            "sigma_eyy.npy",
+            "sigma_exy.npy",
             "status.npy",
             "strain_status.npy"
         ]
@@ -822,10 +827,17 @@ fn npy_files_have_the_documented_shapes_and_dtypes() {
                 "u.npy" => p.warp.u,
                 "v.npy" => p.warp.v,
                 "zncc.npy" => p.zncc,
+                "sigma_u.npy" => p.sigma_u,
+                "sigma_v.npy" => p.sigma_v,
                 "exx.npy" if ok => s.values[k].exx,
                 "eyy.npy" if ok => s.values[k].eyy,
                 "exy.npy" if ok => s.values[k].exy,
-                _ => f64::NAN,
+                "sigma_exx.npy" if ok => s.sigma[k].exx,
+                "sigma_eyy.npy" if ok => s.sigma[k].eyy,
+                "sigma_exy.npy" if ok => s.sigma[k].exy,
+                "exx.npy" | "eyy.npy" | "exy.npy" | "sigma_exx.npy" | "sigma_eyy.npy"
+                | "sigma_exy.npy" => f64::NAN,
+                other => panic!("unexpected {other}"),
             };
             assert!(
                 want.to_bits() == vals[k].to_bits() || (want.is_nan() && vals[k].is_nan()),
@@ -936,6 +948,11 @@ fn vtk_file_parses_back_to_the_arrays() {
             "exx",
             "exy",
             "eyy",
+            "sigma_exx",
+            "sigma_exy",
+            "sigma_eyy",
+            "sigma_u",
+            "sigma_v",
             "status",
             "strain_status",
             "u",
@@ -966,6 +983,16 @@ fn vtk_file_parses_back_to_the_arrays() {
             arrays["exy"][k],
             if ok { s.values[k].exy } else { nan }
         ));
+        for (name, want) in [("sigma_u", p.sigma_u), ("sigma_v", p.sigma_v)] {
+            assert!(same(arrays[name][k], if p.is_ok() { want } else { nan }));
+        }
+        for (name, want) in [
+            ("sigma_exx", s.sigma[k].exx),
+            ("sigma_eyy", s.sigma[k].eyy),
+            ("sigma_exy", s.sigma[k].exy),
+        ] {
+            assert!(same(arrays[name][k], if ok { want } else { nan }), "{name}");
+        }
         assert_eq!(arrays["status"][k], f64::from(p.status.code()));
         assert_eq!(arrays["strain_status"][k], f64::from(s.status[k].code()));
     }
@@ -974,16 +1001,19 @@ fn vtk_file_parses_back_to_the_arrays() {
 #[test]
 fn field_csv_round_trips_through_the_parser() {
     let (f, s) = smooth_field();
-    let text = field_csv(&f, Some(&s.values));
+    let text = field_csv(&f, Some(&s));
     let t = parse_field_table(&text, None).unwrap();
     assert_eq!(t.field.grid, f.grid);
     for k in 0..f.grid.len() {
         let (a, b) = (f.points[k], t.field.points[k]);
         assert_eq!(a.is_ok(), b.is_ok(), "{k}");
+        // the status of every point is kept (the invalid ones here are low-correlation)
+        assert_eq!(a.status, b.status, "{k}");
         if !a.is_ok() {
-            assert_eq!(b.status, Status::Unreached);
             continue;
         }
+        assert!((a.sigma_u / b.sigma_u - 1.0).abs() < 1e-6, "{k}");
+        assert!((a.sigma_v / b.sigma_v - 1.0).abs() < 1e-6, "{k}");
         assert!((a.warp.u - b.warp.u).abs() <= 5e-7 && (a.warp.v - b.warp.v).abs() <= 5e-7);
         let (ea, eb) = (s.values[k], t.strain[k]);
         if s.status[k] == StrainStatus::Ok {
@@ -992,9 +1022,16 @@ fn field_csv_round_trips_through_the_parser() {
             assert!(eb.exx.is_nan());
         }
     }
-    // the recomputed strain from the parsed field matches to the CSV's rounding
+    // the recomputed strain from the parsed field matches to the CSV's rounding, σ included
     let s2 = compute_strain(&t.field, &StrainOptions::default(), SUBSET).unwrap();
     assert_eq!(s2.status, s.status);
+    assert!(f.points.iter().any(|p| p.status == Status::LowCorrelation));
+    for k in 0..f.grid.len() {
+        if s.status[k] == StrainStatus::Ok {
+            assert!((s2.sigma[k].exx / s.sigma[k].exx - 1.0).abs() < 1e-5, "{k}");
+            assert!((s2.sigma[k].exy / s.sigma[k].exy - 1.0).abs() < 1e-5, "{k}");
+        }
+    }
     // a given step that does not fit the positions is an error naming a line
     let err = parse_field_table(&text, Some(5)).unwrap_err().to_string();
     assert!(err.starts_with("line "), "{err}");
@@ -1006,7 +1043,7 @@ fn cli_strain_and_profile_work_on_a_field_csv() {
     let dir = std::env::temp_dir().join(format!("dicurve-strain-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let csv = dir.join("field.csv");
-    std::fs::write(&csv, field_csv(&f, Some(&s.values))).unwrap();
+    std::fs::write(&csv, field_csv(&f, Some(&s))).unwrap();
     let out = dir.join("out");
     let exe = env!("CARGO_BIN_EXE_dicurve");
     let r = std::process::Command::new(exe)
@@ -1018,6 +1055,8 @@ fn cli_strain_and_profile_work_on_a_field_csv() {
         "field.csv",
         "field.vtk",
         "eyy.npy",
+        "sigma_u.npy",
+        "sigma_exx.npy",
         "strain_status.npy",
         "strain.json",
     ] {
@@ -1026,6 +1065,31 @@ fn cli_strain_and_profile_work_on_a_field_csv() {
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("strain.json")).unwrap()).unwrap();
     assert_eq!(json["strain"]["vsg_px"], 43.0);
+    // the medians of the predicted σ: of the points' σ_u as read back, and of the strain σ
+    let unc = &json["uncertainty"];
+    let want = median(
+        f.points
+            .iter()
+            .filter(|p| p.is_ok())
+            .map(|p| p.sigma_u)
+            .collect(),
+    );
+    let got = unc["median_sigma_u_px"].as_f64().unwrap();
+    assert!((got / want - 1.0).abs() < 1e-6, "{got} vs {want}");
+    let sx: Vec<f64> = (0..s.grid.len())
+        .filter(|&k| s.status[k] == StrainStatus::Ok)
+        .map(|k| s.sigma[k].exx)
+        .collect();
+    let got = unc["median_sigma_exx"].as_f64().unwrap();
+    assert!(got > 0.0 && (got / median(sx) - 1.0).abs() < 1e-5, "{got}");
+    for key in ["median_sigma_v_px", "median_sigma_eyy", "median_sigma_exy"] {
+        assert!(unc[key].as_f64().is_some_and(|v| v > 0.0), "{key}");
+    }
+    // the rewritten field.csv keeps why points are invalid
+    let rewritten = std::fs::read_to_string(out.join("field.csv")).unwrap();
+    let bad = f.points.iter().filter(|p| !p.is_ok()).count();
+    assert!(bad > 0);
+    assert_eq!(rewritten.matches(",0,low-correlation,").count(), bad);
     let r = std::process::Command::new(exe)
         .args([
             "profile",

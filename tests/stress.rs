@@ -571,7 +571,7 @@ fn low_contrast_down_to_2_percent_with_scaled_threshold() {
         s.bits = Some(bits);
         s.noise = noise;
         let opts = CorrelateOptions {
-            min_texture: 1e-4 * (c / 0.8f64).powi(2),
+            min_texture: Some(1e-4 * (c / 0.8f64).powi(2)),
             ..defaults()
         };
         (s, l, opts)
