@@ -546,7 +546,7 @@ proptest! {
             in_pool(n, || {
                 let c = correlate(&r, &g, &opts, mask.as_ref(), None).unwrap();
                 let s = compute_strain(&c.field, &sopts, opts.subset).unwrap();
-                let csv = field_csv(&c.field, Some(&s.values));
+                let csv = field_csv(&c.field, Some(&s));
                 let npy = npy_files(&c.field, Some(&s));
                 (c.field, s, csv, npy)
             })
