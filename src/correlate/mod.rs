@@ -85,7 +85,8 @@ pub struct CorrelateOptions {
     /// left out; below it the point is `saturated`.
     pub min_valid_share: f64,
     /// Largest predicted σ of u or v (px) of an ok point; a point measured less precisely is
-    /// `no-texture`. The noise-derived texture threshold uses it too ([`texture_threshold`]).
+    /// `no-texture` (judged at no less than [`ACCEPTANCE_NOISE`]). The noise-derived texture
+    /// threshold uses it too ([`texture_threshold`]).
     pub max_sigma: f64,
     /// Mean squared gradient (full scale²/px²) a subset needs in both x and y; `None` (the
     /// default) derives it from the frames' noise ([`texture_threshold`]).
@@ -1034,12 +1035,18 @@ pub fn correlate(
     // predicted σ of u and v: the filter gains of a sample of solved subsets, then each ok
     // point's (H⁻¹)_uu, (H⁻¹)_vv scaled by the noise
     let (gain_u, gain_v) = filter_gains(&ctx, &points, &kernel);
+    // the precision rule assumes at least ACCEPTANCE_NOISE in each frame: an ill-conditioned
+    // subset (one dot, whose shift trades off against its stretch) is not trusted on a
+    // noise-free frame either
+    let floor = (ACCEPTANCE_NOISE / ref_scale).powi(2) + (ACCEPTANCE_NOISE / def_scale).powi(2);
+    let judged = noise.white.max(floor);
     for p in &mut points {
         if p.is_ok() {
+            let worst = (judged * (gain_u * p.sigma_u).max(gain_v * p.sigma_v)).sqrt();
             p.sigma_u = (noise.white * gain_u * p.sigma_u).sqrt();
             p.sigma_v = (noise.white * gain_v * p.sigma_v).sqrt();
             // too little texture for the noise in one direction at least
-            if p.sigma_u.max(p.sigma_v) > opts.max_sigma {
+            if !(worst <= opts.max_sigma) {
                 *p = Point::invalid(Status::NoTexture);
             }
         } else {
@@ -1301,6 +1308,10 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
         vf > 0.0 && vg > 0.0 && cov / (vf * vg).sqrt() >= ctx.noise.min_zncc(n, vf)
     })
 }
+
+/// Least noise (fraction of full scale, each frame) the precision rule assumes: a point is
+/// `no-texture` when its predicted σ at `max(estimated noise, this)` exceeds `max_sigma`.
+pub const ACCEPTANCE_NOISE: f64 = 1e-3;
 
 /// Smallest noise-derived texture threshold ((full scale / px)²: an rms gradient of 0.01 % of
 /// full scale per px, 1.6 codes per px at 14 bits).

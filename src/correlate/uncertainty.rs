@@ -65,7 +65,13 @@ impl NoiseModel {
             return z;
         }
         let expected = self.expected_residual(count, df2);
-        let allowed = (NOISE_MARGIN * expected).max(C_FLOOR).min(C_CAP);
+        // (a NaN expectation falls back to the floor)
+        let wanted = NOISE_MARGIN * expected;
+        let allowed = if !(wanted > C_FLOOR) {
+            C_FLOOR
+        } else {
+            wanted.min(C_CAP)
+        };
         1.0 - 0.5 * allowed
     }
 }

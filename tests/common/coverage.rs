@@ -99,6 +99,8 @@ pub struct Outcome {
     /// (predicted σ_u, error u) of the ok interior points.
     pub pairs: Vec<(f64, f64)>,
     pub correlation: Correlation,
+    /// The reference frame as correlated (14-bit), when rendered by [`run`].
+    pub reference: Option<Image>,
 }
 
 impl Outcome {
@@ -141,7 +143,10 @@ pub fn run(
     quantise14(&mut r);
     quantise14(&mut d);
     let c = correlate(&r, &d, opts, None, None).expect("correlate");
-    evaluate(c, &case.deformation, w, h, opts.subset)
+    Outcome {
+        reference: Some(r),
+        ..evaluate(c, &case.deformation, w, h, opts.subset)
+    }
 }
 
 /// The outcome of a correlation against the exact deformation.
@@ -171,6 +176,7 @@ pub fn evaluate(c: Correlation, d: &Deformation, w: usize, h: usize, subset: usi
         failed: Status::ALL.iter().map(|&s| (s, 0)).collect(),
         pairs: Vec::new(),
         correlation: c.clone(),
+        reference: None,
     };
     let mut se = 0.0;
     for (k, p) in c.field.points.iter().enumerate() {
