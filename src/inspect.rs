@@ -38,9 +38,14 @@ pub struct FrameStats {
     pub mean_sq_gradient: f64,
     /// Tile size used for the texture fraction (px).
     pub tile: usize,
-    /// Fraction of tiles with mean `min(f_x², f_y²)` below [`LOW_TEXTURE_MSG`].
+    /// Fraction of tiles with mean `min(f_x², f_y²)` below `texture_threshold`.
     pub low_texture_fraction: f64,
+    /// The texture threshold the correlation derives from this noise for subsets of `tile` px
+    /// ([`crate::correlate::texture_threshold`], the same noise assumed in both frames).
+    pub texture_threshold: f64,
     pub view: ViewGuess,
+    /// Pixel noise estimated from the frame ([`crate::noise`]; fraction of full scale).
+    pub noise: crate::noise::NoiseEstimate,
 }
 
 /// Squared-gradient sums `(Σ f_x², Σ f_y²)` over the `size x size` square with top-left (x0, y0);
@@ -92,6 +97,13 @@ pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
         sat += k;
     }
     let tile = tile.max(3);
+    let noise = crate::noise::estimate(img);
+    let threshold = crate::correlate::texture_threshold(
+        noise.sigma,
+        noise.sigma,
+        tile,
+        crate::correlate::CorrelateOptions::default().max_sigma,
+    );
     let (w, h) = (img.width(), img.height());
     let (tx, ty) = (w / tile, h / tile);
     // tile rows in parallel; per-row sums combined in row order (thread-count independent)
@@ -102,7 +114,7 @@ pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
             for i in 0..tx {
                 let (sx, sy) = gradient_energy(img, i * tile, j * tile, tile);
                 total += sx + sy;
-                if sx.min(sy) / ((tile * tile) as f64) < LOW_TEXTURE_MSG {
+                if sx.min(sy) / ((tile * tile) as f64) < threshold {
                     low += 1;
                 }
             }
@@ -136,6 +148,8 @@ pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
         tile,
         low_texture_fraction: low_fraction,
         view,
+        texture_threshold: threshold,
+        noise,
     }
 }
 

@@ -881,12 +881,19 @@ fn cmd_info(images: &[PathBuf], bit_depth: &str, subset: usize, json: bool) -> R
             i.max_code
         );
         println!(
-            "  texture         mean squared gradient {:.3e} (full scale/px)^2; {:.1} % of {}x{} subsets below {:.0e}",
+            "  texture         mean squared gradient {:.3e} (full scale/px)^2; {:.1} % of {}x{} subsets below {:.1e} (noise-derived)",
             stats.mean_sq_gradient,
             100.0 * stats.low_texture_fraction,
             stats.tile,
             stats.tile,
-            dicurve::inspect::LOW_TEXTURE_MSG
+            stats.texture_threshold
+        );
+        println!(
+            "  noise           σ {:.4} % of full scale ({:.1} codes), from {} of {} blocks",
+            100.0 * stats.noise.sigma,
+            stats.noise.sigma * fs,
+            stats.noise.blocks_used,
+            stats.noise.blocks
         );
         println!(
             "  view guess      {}",
@@ -1010,6 +1017,7 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
                       "stats": def_stats },
         "mask": a.mask.as_ref().map(|p| p.display().to_string()),
         "settings": opts,
+        "frames": c.frames,
         "grid": c.field.grid,
         "units": { "positions": "px (reference frame)", "displacements": "px", "strain": "dimensionless Green-Lagrange (tensor shear)", "times": "s",
                    "uncertainty": "predicted standard deviations from the frames' estimated noise: sigma_u, sigma_v in px; strain sigmas dimensionless, assuming independent point noise" },

@@ -246,6 +246,19 @@ pub struct Correlation {
     pub field: Field,
     pub timings: Timings,
     pub stats: SolverStats,
+    /// What the frames themselves told: their noise, and the texture threshold in force.
+    pub frames: FrameFacts,
+}
+
+/// Facts the correlation read off the frames.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct FrameFacts {
+    pub noise_reference: crate::noise::NoiseEstimate,
+    pub noise_deformed: crate::noise::NoiseEstimate,
+    /// Texture threshold used ((full scale / px)², given or noise-derived).
+    pub min_texture: f64,
+    /// Share of the reference's pixels excluded as plain region, saturated or masked.
+    pub excluded_share: f64,
 }
 
 /// Distance (px) a reference subset keeps from the image edge.
@@ -1058,10 +1071,19 @@ pub fn correlate(
     timings.total_s = t0.elapsed().as_secs_f64();
     timings.guess_cpu_s = stats.guess_cpu_s;
     timings.icgn_cpu_s = stats.icgn_cpu_s;
+    let excluded_share = ctx.excluded.as_ref().map_or(0.0, |e| {
+        e.iter().filter(|&&x| x != 0).count() as f64 / e.len().max(1) as f64
+    });
     Ok(Correlation {
         field: Field { grid, points },
         timings,
         stats,
+        frames: FrameFacts {
+            noise_reference: noise_ref,
+            noise_deformed: noise_def,
+            min_texture: ctx.min_texture * ref_scale * ref_scale,
+            excluded_share,
+        },
     })
 }
 
