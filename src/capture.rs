@@ -61,6 +61,8 @@ pub struct DicSettings {
     pub min_zncc: Option<f64>,
     /// Share of a subset's pixels that must remain when saturated pixels are left out.
     pub min_valid_share: f64,
+    /// Largest predicted σ (px) of an ok point.
+    pub max_sigma: f64,
     /// Texture threshold ((full scale/px)², see `CorrelateOptions::min_texture`); absent:
     /// derived from the frames' noise.
     pub min_texture: Option<f64>,
@@ -80,6 +82,7 @@ impl Default for DicSettings {
             prefilter: 0.7,
             min_zncc: None,
             min_valid_share: 0.75,
+            max_sigma: 0.1,
             min_texture: None,
             formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
         }
@@ -266,6 +269,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
         prefilter_sigma: d.prefilter,
         min_zncc: d.min_zncc,
         min_valid_share: d.min_valid_share,
+        max_sigma: d.max_sigma,
         min_texture: d.min_texture,
         ..Default::default()
     };
@@ -276,6 +280,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
             s if s.contains("step") => "step",
             s if s.contains("sigma") => "prefilter",
             s if s.contains("valid share") => "min_valid_share",
+            s if s.contains("max sigma") => "max_sigma",
             _ => "min_zncc",
         };
         return Err(manifest_err(text, "dic", key, bare(&e)));

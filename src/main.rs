@@ -292,6 +292,10 @@ struct CorrelateArgs {
     /// left out; below it the point is `saturated`.
     #[arg(long, default_value_t = 0.75)]
     min_valid_share: f64,
+    /// Largest predicted σ of u or v (px) of a point reported ok; less precise points are
+    /// `no-texture`.
+    #[arg(long, default_value_t = 0.1)]
+    max_sigma: f64,
     /// Shape function order: 1 (affine subsets) or 2 (adds second derivatives of the
     /// displacement, for curved fields; about 1.3x the correlation time with AVX-512).
     #[arg(long, default_value_t = 1)]
@@ -955,6 +959,7 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         tolerance: a.tolerance,
         min_zncc: a.min_zncc,
         min_valid_share: a.min_valid_share,
+        max_sigma: a.max_sigma,
         min_texture: a.min_texture,
         shape_order: a.shape_order,
         prefilter_sigma: a.prefilter,

@@ -218,6 +218,7 @@ pub fn correlate_options(c: &Capture) -> CorrelateOptions {
         prefilter_sigma: c.dic.prefilter,
         min_zncc: c.dic.min_zncc,
         min_valid_share: c.dic.min_valid_share,
+        max_sigma: c.dic.max_sigma,
         min_texture: c.dic.min_texture,
         ..Default::default()
     }

@@ -42,6 +42,8 @@ pub struct Subset2 {
     sum_j: [f64; P],
     sum_jf: [f64; P],
     chol: [[f64; P]; P],
+    /// `Σ f_x²` and `Σ f_y²`.
+    pub(super) energy: (f64, f64),
     /// Lane-packed `f32` copies of `f̃`, `f_x`, `f_y` for the vector pass
     /// ([`super::icgn2_simd`]), each subset row padded with zeros to `lanes` (a multiple of 16).
     pub(super) lanes: usize,
@@ -83,6 +85,7 @@ impl Subset2 {
             sum_j: [0.0; P],
             sum_jf: [0.0; P],
             chol: [[0.0; P]; P],
+            energy: (0.0, 0.0),
             lanes,
             vf: vec![0.0; side * lanes],
             vfx: vec![0.0; side * lanes],
@@ -164,6 +167,7 @@ impl Subset2 {
         let sjf: [f64; P] =
             std::array::from_fn(|k| C[k % 6] * mj[2 + k / 6][E[k % 6].0][E[k % 6].1]);
         let (ex, ey) = (mq[0][0][0], mq[2][0][0]);
+        self.energy = (ex, ey);
         if ex.min(ey) / n < min_texture {
             return Err(Status::NoTexture);
         }
@@ -180,6 +184,16 @@ impl Subset2 {
 }
 
 impl Subset2 {
+    /// `((H⁻¹)_uu, (H⁻¹)_vv)` of the loaded subset (as [`super::uncertainty::inverse_diagonal`]).
+    pub(super) fn inverse_diagonal(&self) -> (f64, f64) {
+        let mut e = [0.0f64; P];
+        e[0] = 1.0;
+        let u = cholesky_solve(&self.chol, &e)[0];
+        e = [0.0; P];
+        e[6] = 1.0;
+        (u, cholesky_solve(&self.chol, &e)[6])
+    }
+
     /// The [`Moments2`] of the loaded subset (`f̃`, `f_x`, `f_y` filled), in scalar `f64`:
     /// each row sums its dx powers, which are then weighted by the dy powers once per row.
     pub(super) fn moments(&self) -> Moments2 {

@@ -388,7 +388,18 @@ impl Worker {
                 })
             } else {
                 match s2.load(&ctx.refs, cx, cy, ctx.min_texture) {
-                    Ok(()) => icgn2::solve(s2, ctx.spline, p0, &ctx.stop),
+                    Ok(()) => {
+                        let mut pt = icgn2::solve(s2, ctx.spline, p0, &ctx.stop);
+                        if pt.is_ok() {
+                            let (du, dv) = s2.inverse_diagonal();
+                            let (ex, ey) = s2.energy;
+                            let noise =
+                                (ctx.opts.subset * ctx.opts.subset) as f64 * ctx.gradient_noise;
+                            pt.sigma_u = du * uncertainty::signal_share(ex, noise);
+                            pt.sigma_v = dv * uncertainty::signal_share(ey, noise);
+                        }
+                        pt
+                    }
                     Err(s) => Point::invalid(s),
                 }
             }
