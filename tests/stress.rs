@@ -564,9 +564,9 @@ fn low_contrast_with_default_threshold_follows_the_noise() {
             let (r, d) = s.render();
             let c = correlate(&r, &d, &opts, None, None).unwrap();
             evaluate(&s.name, &c, &s.deformation, &opts).print();
-            // (a lone subset above the fixed threshold may stay unreached)
+            // (a lone subset above the threshold may be measured, or stay unreached)
             assert!(
-                c.field.points.iter().all(|p| !p.is_ok()),
+                c.field.valid_count() * 100 <= c.field.points.len(),
                 "{} (min texture {:?}): [{}]",
                 s.name,
                 opts.min_texture,

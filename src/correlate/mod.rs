@@ -1062,7 +1062,7 @@ pub fn correlate(
     // the precision rule assumes at least ACCEPTANCE_NOISE in each frame: an ill-conditioned
     // subset (one dot, whose shift trades off against its stretch) is not trusted on a
     // noise-free frame either
-    let floor = (ACCEPTANCE_NOISE / ref_scale).powi(2) + (ACCEPTANCE_NOISE / def_scale).powi(2);
+    let floor = 2.0 * ACCEPTANCE_NOISE * ACCEPTANCE_NOISE;
     let judged = noise.white.max(floor);
     for p in &mut points {
         if p.is_ok() {
@@ -1342,9 +1342,10 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
     })
 }
 
-/// Least noise (fraction of full scale, each frame) the precision rule assumes: a point is
+/// Least noise the precision rule assumes in each frame, as a share of the frame's standard
+/// deviation (0.1 % of full scale for speckle of standard deviation 0.25): a point is
 /// `no-texture` when its predicted σ at `max(estimated noise, this)` exceeds `max_sigma`.
-pub const ACCEPTANCE_NOISE: f64 = 1e-3;
+pub const ACCEPTANCE_NOISE: f64 = 4e-3;
 
 /// Smallest noise-derived texture threshold ((full scale / px)²: an rms gradient of 0.01 % of
 /// full scale per px, 1.6 codes per px at 14 bits).
