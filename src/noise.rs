@@ -32,7 +32,7 @@ const R: usize = 2;
 pub const BLOCK: usize = 16;
 
 /// Most blocks examined (evenly spaced over the frame).
-pub const MAX_BLOCKS: usize = 1536;
+pub const MAX_BLOCKS: usize = 512;
 
 /// Share of blocks (lowest mean residual) from which the noise is read.
 pub const LOW_SHARE: f64 = 0.25;
@@ -70,24 +70,29 @@ pub fn estimate(img: &Image) -> NoiseEstimate {
             let (i, j) = (b % bx, b / bx);
             {
                 let (mut s, mut n) = (0.0f64, 0usize);
-                for y in R + j * BLOCK..R + (j + 1) * BLOCK {
-                    let rows: [&[f32]; 5] = std::array::from_fn(|t| &d[(y + t - R) * w..][..w]);
-                    for x in R + i * BLOCK..R + (i + 1) * BLOCK {
+                let (x0, y0) = (i * BLOCK, j * BLOCK);
+                // the x pass over the block's rows and the 2R rows around it, then the y pass
+                let mut rows = [[0.0f64; BLOCK]; BLOCK + 2 * R];
+                let mut clipped = [[false; BLOCK]; BLOCK + 2 * R];
+                for (t, (row, clip)) in rows.iter_mut().zip(clipped.iter_mut()).enumerate() {
+                    let src = &d[(y0 + t) * w + x0..][..BLOCK + 2 * R];
+                    for (c, (o, k)) in row.iter_mut().zip(clip.iter_mut()).enumerate() {
+                        let win = &src[c..c + 2 * R + 1];
                         // clipped at the top code or at zero
-                        if rows
-                            .iter()
-                            .any(|r| r[x - R..=x + R].iter().any(|&v| v >= 1.0 || v == 0.0))
-                        {
+                        *k = win.iter().any(|&v| v >= 1.0 || v == 0.0);
+                        *o = K.iter().zip(win).map(|(kx, &v)| kx * f64::from(v)).sum();
+                    }
+                }
+                for y in 0..BLOCK {
+                    for x in 0..BLOCK {
+                        if (y..y + 2 * R + 1).any(|t| clipped[t][x]) {
                             continue;
                         }
-                        let mut r = 0.0f64;
-                        for (ky, row) in K.iter().zip(&rows) {
-                            let mut t = 0.0f64;
-                            for (kx, &v) in K.iter().zip(&row[x - R..=x + R]) {
-                                t += kx * f64::from(v);
-                            }
-                            r += ky * t;
-                        }
+                        let r: f64 = K
+                            .iter()
+                            .enumerate()
+                            .map(|(t, ky)| ky * rows[y + t][x])
+                            .sum();
                         s += r * r;
                         n += 1;
                     }

@@ -1418,19 +1418,28 @@ fn exclusion_map(
     let d = reference.data();
     let mut ex = vec![0u8; w * h];
     ex.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, e) in row.iter_mut().enumerate() {
-            let k = y * w + x;
-            *e = if d[k] >= 1.0 {
-                EX_SATURATED
-            } else if saturated.as_ref().is_some_and(|s| s[k] != 0) {
-                EX_NEAR_SATURATED
-            } else if mask.is_some_and(|m| !m.inside[k]) {
-                EX_MASK
-            } else if plain.as_ref().is_some_and(|p| p[k]) {
-                EX_PLAIN
-            } else {
-                0
-            };
+        let k0 = y * w;
+        // lowest priority first: plain, mask, near-saturated, saturated
+        if let Some(p) = plain.as_ref() {
+            for (e, &q) in row.iter_mut().zip(&p[k0..k0 + w]) {
+                *e = if q { EX_PLAIN } else { 0 };
+            }
+        }
+        if let Some(m) = mask {
+            for (e, &inside) in row.iter_mut().zip(&m.inside[k0..k0 + w]) {
+                if !inside {
+                    *e = EX_MASK;
+                }
+            }
+        }
+        if let Some(sat) = saturated.as_ref() {
+            for ((e, &c), &v) in row.iter_mut().zip(&sat[k0..k0 + w]).zip(&d[k0..k0 + w]) {
+                if v >= 1.0 {
+                    *e = EX_SATURATED;
+                } else if c != 0 {
+                    *e = EX_NEAR_SATURATED;
+                }
+            }
         }
     });
     Some(ex)
@@ -1443,21 +1452,24 @@ fn deformed_map(deformed: &Image, noise: f64, opts: &CorrelateOptions) -> Option
     if plain.is_none() && !has_saturated(deformed) {
         return None;
     }
-    let d = deformed.data();
-    Some(
-        (0..d.len())
-            .into_par_iter()
-            .map(|k| {
-                if d[k] >= 1.0 {
-                    EX_SATURATED
-                } else if plain.as_ref().is_some_and(|p| p[k]) {
-                    EX_PLAIN
-                } else {
-                    0
+    let (w, d) = (deformed.width(), deformed.data());
+    let mut ex = vec![0u8; d.len()];
+    ex.par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            let k0 = y * w;
+            if let Some(p) = plain.as_ref() {
+                for (e, &q) in row.iter_mut().zip(&p[k0..k0 + w]) {
+                    *e = if q { EX_PLAIN } else { 0 };
                 }
-            })
-            .collect(),
-    )
+            }
+            for (e, &v) in row.iter_mut().zip(&d[k0..k0 + w]) {
+                if v >= 1.0 {
+                    *e = EX_SATURATED;
+                }
+            }
+        });
+    Some(ex)
 }
 
 /// Saturated pixels of `img` (1) and the pixels of their 8-neighbourhood (2); 0 elsewhere.
