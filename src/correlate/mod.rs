@@ -1343,9 +1343,9 @@ fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
 }
 
 /// Least noise the precision rule assumes in each frame, as a share of the frame's standard
-/// deviation (0.1 % of full scale for speckle of standard deviation 0.25): a point is
+/// deviation (0.3 % of full scale for speckle of standard deviation 0.25): a point is
 /// `no-texture` when its predicted σ at `max(estimated noise, this)` exceeds `max_sigma`.
-pub const ACCEPTANCE_NOISE: f64 = 4e-3;
+pub const ACCEPTANCE_NOISE: f64 = 1.2e-2;
 
 /// Smallest noise-derived texture threshold ((full scale / px)²: an rms gradient of 0.01 % of
 /// full scale per px, 1.6 codes per px at 14 bits).
