@@ -907,17 +907,7 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     )
 }
 
-/// Median of a list (NaN when empty).
-pub fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    match n {
-        0 => f64::NAN,
-        _ if n % 2 == 1 => v[n / 2],
-        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
-    }
-}
+pub use crate::stats::median;
 
 /// Displacement errors (du, dv) of the valid points.
 fn disp_errors(f: &Field, d: &Deformation) -> (Vec<f64>, Vec<f64>) {

@@ -1390,8 +1390,8 @@ fn filter_gains(ctx: &Ctx, points: &[Point], kernel: &[f64]) -> (f64, f64) {
             },
         )
         .collect();
-    let gu = uncertainty::median(gains.iter().map(|g| g.0).collect());
-    let gv = uncertainty::median(gains.iter().map(|g| g.1).collect());
+    let gu = crate::stats::median(gains.iter().map(|g| g.0).collect());
+    let gv = crate::stats::median(gains.iter().map(|g| g.1).collect());
     if gu.is_finite() && gv.is_finite() {
         (gu, gv)
     } else {

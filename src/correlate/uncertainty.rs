@@ -163,21 +163,6 @@ pub fn inverse_diagonal(s: &Subset) -> (f64, f64) {
     (cu[0], cv[3])
 }
 
-/// Median of finite values (NaN for none).
-pub fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let m = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
