@@ -21,6 +21,7 @@ pub mod icgn;
 pub mod icgn2;
 pub mod icgn2_simd;
 pub mod icgn_simd;
+pub mod occupancy;
 pub mod plain;
 pub mod subset;
 pub mod uncertainty;
@@ -315,6 +316,9 @@ struct Ctx<'a> {
     excluded: Option<Vec<u8>>,
     /// The deformed frame's exclusions ([`deformed_map`]); `None` when it has none.
     excluded_def: Option<Vec<u8>>,
+    /// Summed-area tables of the two maps (which subsets meet an excluded pixel at all).
+    occupancy: Option<occupancy::Occupancy>,
+    occupancy_def: Option<occupancy::Occupancy>,
     noise: NoiseModel,
     /// Noise variance of one reference gradient value in the standardised units.
     gradient_noise: f64,
@@ -429,7 +433,11 @@ impl Worker {
                     Err(s) => Point::invalid(s),
                 };
                 if pt.is_ok() && rounds < 2 {
-                    if let Some(sat) = ctx.excluded_def.as_deref() {
+                    let meets = ctx
+                        .occupancy_def
+                        .as_ref()
+                        .is_some_and(|o| warped_box(ctx, cx, cy, &pt.warp, o));
+                    if let (true, Some(sat)) = (meets, ctx.excluded_def.as_deref()) {
                         let before = self.excluded.iter().filter(|&&e| e).count();
                         let added = mark_deformed(&mut self.excluded, sat, ctx, cx, cy, &pt.warp);
                         if self.excluded.iter().filter(|&&e| e).count() > before {
@@ -470,6 +478,17 @@ impl Worker {
         };
         let h = ctx.opts.subset / 2;
         let (w, side) = (ctx.refs.width, 2 * h + 1);
+        let (x, y, hi) = (cx as i64, cy as i64, h as i64);
+        if ctx
+            .occupancy
+            .as_ref()
+            .is_some_and(|o| !o.any(x - hi, y - hi, x + hi, y + hi))
+        {
+            if self.excluded.iter().any(|&e| e) {
+                self.excluded.fill(false);
+            }
+            return (false, 0);
+        }
         let (mut any, mut saturated) = (false, 0);
         for j in 0..side {
             let row = &ex[(cy + j - h) * w + cx - h..][..side];
@@ -604,6 +623,30 @@ const MIN_USABLE_SHARE: f64 = 0.125;
 /// subsets of 15 px measure 0.03 and more (blob σ 0.8–3 px); sampled sine stripes at any angle
 /// stay below 1e-4, stripes with mild harmonics below 2e-3.
 const MIN_ISOTROPY: f64 = 0.01;
+
+/// True when the bounding box of the subset at (cx, cy) warped by `p`, grown by 2 px, meets a
+/// set pixel of `o`.
+fn warped_box(ctx: &Ctx, cx: usize, cy: usize, p: &Warp, o: &occupancy::Occupancy) -> bool {
+    let h = (ctx.opts.subset / 2) as f64;
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for (sx, sy) in [(-h, -h), (h, -h), (-h, h), (h, h)] {
+        let x = cx as f64 + p.u + (1.0 + p.ux) * sx + p.uy * sy;
+        let y = cy as f64 + p.v + p.vx * sx + (1.0 + p.vy) * sy;
+        x0 = x0.min(x);
+        y0 = y0.min(y);
+        x1 = x1.max(x);
+        y1 = y1.max(y);
+    }
+    if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite()) {
+        return true;
+    }
+    o.any(
+        x0.floor() as i64 - 2,
+        y0.floor() as i64 - 2,
+        x1.ceil() as i64 + 2,
+        y1.ceil() as i64 + 2,
+    )
+}
 
 /// Excludes the subset pixels (not yet excluded) whose position under `p` has a saturated or
 /// plain pixel of the deformed frame ([`deformed_map`]) among its four neighbours; returns how
@@ -920,6 +963,12 @@ pub fn correlate(
     let ctx = Ctx {
         reference: &sref,
         deformed: &sdef,
+        occupancy: excluded
+            .as_deref()
+            .map(|e| occupancy::Occupancy::new(e, w, h)),
+        occupancy_def: excluded_def
+            .as_deref()
+            .map(|e| occupancy::Occupancy::new(e, w, h)),
         excluded,
         excluded_def,
         noise,

@@ -1,0 +1,75 @@
+//! Whether a rectangle of a per-pixel map holds any set pixel, in constant time.
+//!
+//! Summed-area table `S(x, y) = #{set pixels (i, j) : i < x, j < y}` of size (w + 1) x (h + 1);
+//! the count in `[x0, x1] x [y0, y1]` (inclusive) is
+//! `S(x1+1, y1+1) − S(x0, y1+1) − S(x1+1, y0) + S(x0, y0)`. Used to skip the per-pixel scans of
+//! the exclusion maps for subsets that meet no excluded pixel (the common case).
+
+use rayon::prelude::*;
+
+/// The summed-area table of the non-zero entries of a `w` x `h` map.
+#[derive(Clone, Debug)]
+pub struct Occupancy {
+    w: usize,
+    h: usize,
+    sums: Vec<u32>,
+}
+
+impl Occupancy {
+    pub fn new(map: &[u8], w: usize, h: usize) -> Occupancy {
+        let stride = w + 1;
+        // per-row prefix counts in parallel, then the column accumulation row by row
+        let mut sums = vec![0u32; stride * (h + 1)];
+        sums[stride..]
+            .par_chunks_mut(stride)
+            .zip(map.par_chunks(w.max(1)))
+            .for_each(|(out, row)| {
+                let mut acc = 0u32;
+                for (o, &v) in out[1..].iter_mut().zip(row) {
+                    acc += u32::from(v != 0);
+                    *o = acc;
+                }
+            });
+        for y in 1..=h {
+            let (above, rest) = sums.split_at_mut(y * stride);
+            let prev = &above[(y - 1) * stride..];
+            for (o, &p) in rest[..stride].iter_mut().zip(prev) {
+                *o += p;
+            }
+        }
+        Occupancy { w, h, sums }
+    }
+
+    /// True when some pixel of `[x0, x1] x [y0, y1]` (inclusive, clipped to the map) is set.
+    pub fn any(&self, x0: i64, y0: i64, x1: i64, y1: i64) -> bool {
+        let cx = |x: i64| x.clamp(0, self.w as i64) as usize;
+        let cy = |y: i64| y.clamp(0, self.h as i64) as usize;
+        let (a, b) = (cx(x0), cx(x1 + 1));
+        let (c, d) = (cy(y0), cy(y1 + 1));
+        if a >= b || c >= d {
+            return false;
+        }
+        let s = |x: usize, y: usize| self.sums[y * (self.w + 1) + x];
+        s(b, d) + s(a, c) > s(a, d) + s(b, c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rectangles_see_exactly_their_pixels() {
+        let (w, h) = (13, 9);
+        let mut m = vec![0u8; w * h];
+        m[4 * w + 7] = 3;
+        let o = Occupancy::new(&m, w, h);
+        assert!(o.any(7, 4, 7, 4));
+        assert!(o.any(0, 0, 12, 8));
+        assert!(o.any(-5, -5, 7, 4));
+        assert!(!o.any(8, 0, 20, 20));
+        assert!(!o.any(0, 5, 12, 8));
+        assert!(!o.any(0, 0, 6, 8));
+        assert!(!o.any(9, 9, 3, 3));
+    }
+}
