@@ -346,7 +346,7 @@ struct Worker {
     subset: Subset,
     /// The second-order subset, when the options ask for it.
     subset2: Option<icgn2::Subset2>,
-    /// Per-pixel exclusion of the current subset and how many of them are saturated.
+    /// Per-pixel exclusion of the current subset (row-major, `subset²` entries).
     excluded: Vec<bool>,
     fft: Option<FftCc>,
     guess_s: f64,
@@ -437,9 +437,9 @@ impl Worker {
                         .occupancy_def
                         .as_ref()
                         .is_some_and(|o| warped_box(ctx, cx, cy, &pt.warp, o));
-                    if let (true, Some(sat)) = (meets, ctx.excluded_def.as_deref()) {
+                    if let (true, Some(map)) = (meets, ctx.excluded_def.as_deref()) {
                         let before = self.excluded.iter().filter(|&&e| e).count();
-                        let added = mark_deformed(&mut self.excluded, sat, ctx, cx, cy, &pt.warp);
+                        let added = mark_deformed(&mut self.excluded, map, ctx, cx, cy, &pt.warp);
                         if self.excluded.iter().filter(|&&e| e).count() > before {
                             saturated += added;
                             if saturated as f64 > (1.0 - ctx.opts.min_valid_share) * n {
@@ -653,7 +653,7 @@ fn warped_box(ctx: &Ctx, cx: usize, cy: usize, p: &Warp, o: &occupancy::Occupanc
 /// many of them are nearest to a saturated pixel (those count against the valid share).
 fn mark_deformed(
     excluded: &mut [bool],
-    saturated: &[u8],
+    map: &[u8],
     ctx: &Ctx,
     cx: usize,
     cy: usize,
@@ -674,7 +674,7 @@ fn mark_deformed(
             let y = cy as f64 + p.v + p.vx * fx + (1.0 + p.vy) * fy;
             let code = |xx: i64, yy: i64| {
                 if xx >= 0 && yy >= 0 && xx < w && yy < hh {
-                    saturated[(yy * w + xx) as usize]
+                    map[(yy * w + xx) as usize]
                 } else {
                     0
                 }
