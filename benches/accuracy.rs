@@ -7,8 +7,8 @@
 //! stay 2 px inside the image.
 
 use dicurve::correlate::{correlate, CorrelateOptions, Correlation};
+use dicurve::image::interp::{BSpline, Kernel};
 use dicurve::image::Image;
-use dicurve::interp::{BSpline, Kernel};
 use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
 use std::time::Instant;
 

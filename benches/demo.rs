@@ -6,11 +6,11 @@
 //! (same stations, same metric); the processing time under 20 s; a rerun recomputing nothing in
 //! under 1 s; `force` recomputing all. Exits non-zero when a check fails.
 
-use dicurve::capture::resolve;
 use dicurve::compare::metrics;
 use dicurve::demo::{layer, synthesise, DemoOptions, DEMO_ALPHA};
 use dicurve::model::Actuator;
-use dicurve::pipeline::{process, ProcessOptions};
+use dicurve::process::capture::resolve;
+use dicurve::process::{process, ProcessOptions};
 use std::time::Instant;
 
 fn main() {
@@ -146,7 +146,7 @@ fn main() {
     // along y, then the same strain fit and the same profile
     let filtered = {
         use dicurve::field::{Field, Point, Status, Warp};
-        let opts = dicurve::pipeline::correlate_options(&c);
+        let opts = dicurve::process::correlate_options(&c);
         let grid = dicurve::correlate::make_grid(o.width, o.height, &opts).expect("grid");
         let half = (opts.subset / 2) as i64;
         let points = (0..grid.len())
@@ -172,8 +172,8 @@ fn main() {
         let f = Field { grid, points };
         let st =
             dicurve::strain::compute_strain(&f, &Default::default(), opts.subset).expect("strain");
-        let eyy = dicurve::profile::ProfileComponent::Eyy.values_from_strain(&f, &st);
-        let p = dicurve::profile::line_profile(
+        let eyy = dicurve::strain::profile::ProfileComponent::Eyy.values_from_strain(&f, &st);
+        let p = dicurve::strain::profile::line_profile(
             &grid,
             &eyy,
             (line.from[0], line.from[1]),

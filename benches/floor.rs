@@ -5,11 +5,11 @@
 //!
 //! `cargo bench --bench floor` prints the table. Times are minima over repeats (robust to a busy
 //! machine), one thread.
-use dicurve::correlate::icgn::{solve, Stopping};
+use dicurve::correlate::icgn::first_order::{solve, Stopping};
 use dicurve::correlate::subset::{Reference, Subset};
 use dicurve::field::Warp;
-use dicurve::interp::{BSpline, Kernel};
-use dicurve::smooth::gaussian;
+use dicurve::image::interp::{BSpline, Kernel};
+use dicurve::image::smooth::gaussian;
 use dicurve::synth::{Deformation, SpeckleCase};
 use std::hint::black_box;
 use std::time::Instant;
@@ -140,8 +140,8 @@ fn main() {
     let per_px = (best_all - best_load) / pixels;
     #[cfg(target_arch = "x86_64")]
     let (flops, simd) = (
-        dicurve::correlate::icgn_simd::FLOPS_PER_PIXEL as f64,
-        dicurve::correlate::icgn_simd::available(),
+        dicurve::correlate::simd::first_order::FLOPS_PER_PIXEL as f64,
+        dicurve::correlate::simd::first_order::available(),
     );
     #[cfg(not(target_arch = "x86_64"))]
     let (flops, simd) = (f64::NAN, false);

@@ -21,9 +21,15 @@ pub enum Error {
     /// The file decodes but holds a pixel format dicurve does not measure on.
     #[error("{name}: unsupported image format: {reason}")]
     Unsupported { name: String, reason: String },
-    /// An option or parameter is out of its valid range.
-    #[error("invalid parameter: {0}")]
-    InvalidParameter(String),
+    /// An option or parameter is out of its valid range. `key` names the setting when the
+    /// check is about one: the field of the options struct (`subset`, `prefilter_sigma`,
+    /// `strain_window`, ...), so that a caller can point at its own name for it (a manifest
+    /// key, a command-line flag) without reading the message.
+    #[error("invalid parameter: {reason}")]
+    InvalidParameter {
+        key: Option<&'static str>,
+        reason: String,
+    },
     /// Two inputs that must agree (e.g. reference and deformed frame sizes) do not.
     #[error("mismatched inputs: {0}")]
     Mismatch(String),
@@ -71,6 +77,23 @@ impl Error {
         }
     }
     pub(crate) fn param(msg: impl Into<String>) -> Self {
-        Error::InvalidParameter(msg.into())
+        Error::InvalidParameter {
+            key: None,
+            reason: msg.into(),
+        }
+    }
+    /// An out-of-range value of the setting `key` (see [`Error::InvalidParameter`]).
+    pub(crate) fn setting(key: &'static str, msg: impl Into<String>) -> Self {
+        Error::InvalidParameter {
+            key: Some(key),
+            reason: msg.into(),
+        }
+    }
+    /// The setting an [`Error::InvalidParameter`] is about, if any.
+    pub fn key(&self) -> Option<&'static str> {
+        match self {
+            Error::InvalidParameter { key, .. } => *key,
+            _ => None,
+        }
     }
 }

@@ -3,47 +3,34 @@
 //!
 //! Front views of a speckled surface give in-plane displacement and Green–Lagrange strain; side
 //! views of the bent actuator give its curvature from chord and dome height. Every stage is a
-//! plain function on plain data ([`image::Image`], ...); only [`io`], [`capture`], [`pipeline`],
+//! plain function on plain data ([`image::Image`], ...); only [`io`], [`process`], [`sweep`],
 //! [`demo`] and the binary touch files.
 //! [`synth`] renders analytic images with exact ground truth, against which everything is tested.
 //!
-//! A whole capture folder is handled by [`capture`] (frames, manifest, fields from file names)
-//! and [`pipeline`] (DIC on front frames, curvature on side frames, the [`model`] fit, the FE
+//! A whole capture folder is handled by [`process::capture`] (frames, manifest, fields from file
+//! names) and [`process`] (DIC on front frames, curvature on side frames, the [`model`] fit, the FE
 //! [`compare`]ison, resumable per-frame records, `summary.json` and the [`report`]);
 //! [`demo`] synthesises such a folder with known truth.
 
 // `!(x > t)` is used on purpose: it is true for NaN, which must fail every such check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod capture;
-pub mod chart;
 pub mod compare;
 pub mod correlate;
-pub mod demo;
-
 pub mod curvature;
+pub mod demo;
 pub mod error;
-pub mod export;
 pub mod field;
-pub mod fieldio;
-pub mod font;
 pub mod image;
-pub mod inspect;
-pub mod interp;
 pub mod io;
-pub mod kinematics;
 pub mod model;
-pub mod noise;
-pub mod pipeline;
-
-pub mod profile;
+pub mod output;
+pub mod process;
+pub mod render;
 pub mod report;
 pub mod rng;
-pub mod smooth;
 pub mod stats;
-pub mod statusmap;
 pub mod strain;
-pub mod strainmap;
 pub mod sweep;
 pub mod synth;
 

@@ -10,8 +10,8 @@
 
 use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Correlation, Mask, Roi};
 use dicurve::field::{Field, Status};
+use dicurve::image::interp::{BSpline, Kernel};
 use dicurve::image::{encode, quantise, Image, OutputFormat};
-use dicurve::interp::{BSpline, Kernel};
 use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
 use dicurve::Error;
 use std::path::{Path, PathBuf};
@@ -757,7 +757,10 @@ fn cli_field_csv_is_identical_with_1_and_2_threads() {
     }
     let text = String::from_utf8(csv[0].clone()).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some(dicurve::export::FIELD_CSV_HEADER));
+    assert_eq!(
+        lines.next(),
+        Some(dicurve::output::export::FIELD_CSV_HEADER)
+    );
     let rows: Vec<&str> = lines.collect();
     let valid = rows
         .iter()
@@ -862,7 +865,7 @@ fn bad_inputs_are_refused() {
         };
         let e = correlate(&r, &d, &o, None, None);
         assert!(
-            matches!(e, Err(Error::InvalidParameter(_))),
+            matches!(e, Err(Error::InvalidParameter { .. })),
             "subset {s}: {e:?}"
         );
     }
@@ -907,7 +910,7 @@ fn bad_inputs_are_refused() {
         };
         let e = correlate(&r, &d, &o, None, None);
         assert!(
-            matches!(e, Err(Error::InvalidParameter(_))),
+            matches!(e, Err(Error::InvalidParameter { .. })),
             "{roi:?}: {e:?}"
         );
     }
@@ -916,7 +919,7 @@ fn bad_inputs_are_refused() {
         let tiny = Image::filled(n, n, 0.5).unwrap();
         let e = correlate(&tiny, &tiny, &opts, None, None);
         assert!(
-            matches!(e, Err(Error::InvalidParameter(_))),
+            matches!(e, Err(Error::InvalidParameter { .. })),
             "{n} px: {e:?}"
         );
     }

@@ -576,7 +576,7 @@ fn top_code_normalises_to_one_and_is_counted_as_saturated() {
         assert_eq!(at_one, n_hot, "{what}: only the hot pixels are at 1.0");
         assert!(f.image.data().iter().all(|&p| p <= 1.0), "{what}");
         assert!(f.image.data()[5] < 1.0, "{what}");
-        let stats = dicurve::inspect::frame_stats(&f.image, 15);
+        let stats = dicurve::image::inspect::frame_stats(&f.image, 15);
         assert_eq!(
             stats.saturated_fraction,
             n_hot as f64 / (w * h) as f64,

@@ -67,7 +67,7 @@ fn check_decode(name: &str, data: &[u8]) -> bool {
 /// What `fuzz/fuzz_targets/parse_manifest.rs` checks. Returns whether it parsed.
 fn check_manifest(name: &str, data: &[u8]) -> bool {
     let text = String::from_utf8_lossy(data);
-    match dicurve::capture::parse_manifest(&text) {
+    match dicurve::process::capture::parse_manifest(&text) {
         Ok(_) => true,
         Err(e) => {
             assert!(!e.to_string().trim().is_empty(), "{name}: empty message");

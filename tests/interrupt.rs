@@ -6,7 +6,7 @@
 //! spread the kills, nothing is asserted about time).
 
 use dicurve::demo::{synthesise, DemoOptions};
-use dicurve::pipeline::Fnv;
+use dicurve::process::Fnv;
 use dicurve::rng::Rng;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

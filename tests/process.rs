@@ -1,8 +1,8 @@
 //! `dicurve process` / `demo` / `merge` end to end on small synthetic captures.
 
-use dicurve::capture::{parse_manifest, resolve, View};
 use dicurve::demo::{synthesise, DemoOptions, DEMO_ALPHA};
-use dicurve::pipeline::{process, ProcessOptions};
+use dicurve::process::capture::{parse_manifest, resolve, View};
+use dicurve::process::{process, ProcessOptions};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};

@@ -14,9 +14,9 @@
 #![allow(clippy::needless_range_loop)] // parallel arrays indexed by grid point
 
 use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Correlation, Mask};
-use dicurve::export::{field_csv, npy_files};
 use dicurve::field::{Field, Grid, Point, Status, Warp};
 use dicurve::image::{decode, encode, quantise, DepthOverride, Image, OutputFormat, Storage};
+use dicurve::output::export::{field_csv, npy_files};
 use dicurve::strain::{compute_strain, StrainOptions, StrainStatus};
 use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
 use nalgebra::{DMatrix, DVector};
@@ -744,9 +744,9 @@ proptest! {
         subset in prop_oneof![Just(11usize), Just(15), Just(21)],
         step in 3usize..9,
         kernel in prop_oneof![
-            Just(dicurve::interp::Kernel::CubicBSpline),
-            Just(dicurve::interp::Kernel::QuinticBSpline),
-            Just(dicurve::interp::Kernel::Bilinear),
+            Just(dicurve::image::interp::Kernel::CubicBSpline),
+            Just(dicurve::image::interp::Kernel::QuinticBSpline),
+            Just(dicurve::image::interp::Kernel::Bilinear),
         ],
         prefilter in prop_oneof![Just(0.0), Just(0.7), 0.3f64..1.5],
         strain in prop_oneof![Just((5usize, 3usize)), Just((3, 1)), Just((7, 2)), Just((9, 3))],

@@ -4,9 +4,9 @@
 #![allow(clippy::needless_range_loop)] // parallel arrays indexed by grid point
 
 use dicurve::correlate::{correlate, CorrelateOptions};
-use dicurve::export::{field_csv, npy_files, vtk_structured_grid};
 use dicurve::field::{Field, Grid, Point, Status, Warp};
-use dicurve::fieldio::parse_field_table;
+use dicurve::output::export::{field_csv, npy_files, vtk_structured_grid};
+use dicurve::output::fieldio::parse_field_table;
 use dicurve::rng::Rng;
 use dicurve::strain::{
     compute_strain, full_window_kernels, StrainField, StrainOptions, StrainStatus,

@@ -3,8 +3,8 @@
 //! rendered with known parameters, and the level and case options on tiny grids (bad lists
 //! rejected, cases not run left unmeasured and uncharted, the rows an override gives).
 
+use dicurve::image::interp::Kernel;
 use dicurve::image::Image;
-use dicurve::interp::Kernel;
 use dicurve::sweep::{
     expected_rows, fit_speckle, front_gap, pareto_front, CaseKind, SweepGrid, CSV_COLUMNS, METRICS,
 };

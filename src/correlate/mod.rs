@@ -1,7 +1,7 @@
 //! Subset DIC: displacement fields from a reference and a deformed frame.
 //!
 //! Pipeline per frame pair:
-//! 1. B-spline prefilter of both frames ([`crate::interp`]); reference gradients at pixels.
+//! 1. B-spline prefilter of both frames ([`crate::image::interp`]); reference gradients at pixels.
 //! 2. The grid of points (step, ROI, mask) and, before any solving, each point's texture and
 //!    saturation check ([`subset`]).
 //! 3. Reliability-guided IC-GN ([`icgn`]) in fixed tiles of grid points, solved in parallel:
@@ -18,20 +18,18 @@
 
 pub mod fftcc;
 pub mod icgn;
-pub mod icgn2;
-pub mod icgn2_simd;
-pub mod icgn_simd;
 pub mod occupancy;
 pub mod plain;
+pub mod simd;
 pub mod subset;
 pub mod uncertainty;
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid, Point, Status, Warp};
+use crate::image::interp::{BSpline, Kernel};
 use crate::image::Image;
-use crate::interp::{BSpline, Kernel};
 use fftcc::FftCc;
-use icgn::Stopping;
+use icgn::first_order::Stopping;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BinaryHeap;
@@ -101,92 +99,115 @@ pub struct CorrelateOptions {
     /// Gaussian pre-filter σ (px) applied to both frames before interpolation; 0 = off.
     pub prefilter_sigma: f64,
     /// Shape function order: 1 (affine subsets, the vector path) or 2 (adds the second
-    /// derivatives of the displacement, [`icgn2`]).
+    /// derivatives of the displacement, [`icgn::second_order`]).
     pub shape_order: u8,
 }
 
 impl Default for CorrelateOptions {
     fn default() -> Self {
-        CorrelateOptions {
-            subset: 15,
-            step: 7,
-            roi: None,
-            kernel: Kernel::CubicBSpline,
-            tolerance: 1e-3,
-            max_iterations: 30,
-            min_zncc: None,
-            min_valid_share: 0.75,
-            max_sigma: 0.1,
-            min_texture: None,
-            max_mismatch: 0.25,
-            seed_window: 128,
-            tile: 32,
-            prefilter_sigma: 0.7,
-            shape_order: 1,
-        }
+        Self::DEFAULT
     }
 }
 
 impl CorrelateOptions {
+    /// The defaults: the one place every caller (the library, `capture.toml`, the command
+    /// line, the sweep) takes them from.
+    pub const DEFAULT: CorrelateOptions = CorrelateOptions {
+        subset: 15,
+        step: 7,
+        roi: None,
+        kernel: Kernel::CubicBSpline,
+        tolerance: 1e-3,
+        max_iterations: 30,
+        min_zncc: None,
+        min_valid_share: 0.75,
+        max_sigma: 0.1,
+        min_texture: None,
+        max_mismatch: 0.25,
+        seed_window: 128,
+        tile: 32,
+        prefilter_sigma: 0.7,
+        shape_order: 1,
+    };
+
     pub fn validate(&self) -> Result<()> {
         if !(1..=2).contains(&self.shape_order) {
-            return Err(Error::param(format!(
-                "shape function order {}: expected 1 or 2",
-                self.shape_order
-            )));
+            return Err(Error::setting(
+                "shape_order",
+                format!("shape function order {}: expected 1 or 2", self.shape_order),
+            ));
         }
         if self.subset.is_multiple_of(2) || !(7..=61).contains(&self.subset) {
-            return Err(Error::param(format!(
-                "subset {}: must be odd, 7..61 px",
-                self.subset
-            )));
+            return Err(Error::setting(
+                "subset",
+                format!("subset {}: must be odd, 7..61 px", self.subset),
+            ));
         }
         if self.step == 0 || self.step > 1000 {
-            return Err(Error::param(format!(
-                "step {}: must be 1..1000 px",
-                self.step
-            )));
+            return Err(Error::setting(
+                "step",
+                format!("step {}: must be 1..1000 px", self.step),
+            ));
         }
         if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
-            return Err(Error::param(format!(
-                "tolerance {}: must be in (0, 1) px",
-                self.tolerance
-            )));
+            return Err(Error::setting(
+                "tolerance",
+                format!("tolerance {}: must be in (0, 1) px", self.tolerance),
+            ));
         }
         if self.max_iterations == 0 || self.max_iterations > 1000 {
-            return Err(Error::param("max iterations must be 1..1000"));
+            return Err(Error::setting(
+                "max_iterations",
+                "max iterations must be 1..1000",
+            ));
         }
         if self.min_zncc.is_some_and(|z| !(-1.0..=1.0).contains(&z)) {
-            return Err(Error::param("min ZNCC must be in [-1, 1]"));
+            return Err(Error::setting("min_zncc", "min ZNCC must be in [-1, 1]"));
         }
         if !(self.max_sigma > 0.0 && self.max_sigma.is_finite()) {
-            return Err(Error::param(format!(
-                "max sigma {}: expected a positive number of px",
-                self.max_sigma
-            )));
+            return Err(Error::setting(
+                "max_sigma",
+                format!(
+                    "max sigma {}: expected a positive number of px",
+                    self.max_sigma
+                ),
+            ));
         }
         if !(self.min_valid_share > 0.0 && self.min_valid_share <= 1.0) {
-            return Err(Error::param(format!(
-                "min valid share {}: expected a share in (0, 1]",
-                self.min_valid_share
-            )));
+            return Err(Error::setting(
+                "min_valid_share",
+                format!(
+                    "min valid share {}: expected a share in (0, 1]",
+                    self.min_valid_share
+                ),
+            ));
         }
         if let Some(t) = self.min_texture.filter(|t| !(*t >= 0.0 && t.is_finite())) {
-            return Err(Error::param(format!(
-                "min texture {t}: expected a finite number >= 0 ((full scale/px)²)"
-            )));
+            return Err(Error::setting(
+                "min_texture",
+                format!("min texture {t}: expected a finite number >= 0 ((full scale/px)²)"),
+            ));
         }
         if !(self.max_mismatch > 0.0) {
-            return Err(Error::param("mismatch tolerance must be > 0"));
+            return Err(Error::setting(
+                "max_mismatch",
+                "mismatch tolerance must be > 0",
+            ));
         }
         if !(16..=1024).contains(&self.seed_window) || !self.seed_window.is_power_of_two() {
-            return Err(Error::param("seed window must be a power of two, 16..1024"));
+            return Err(Error::setting(
+                "seed_window",
+                "seed window must be a power of two, 16..1024",
+            ));
         }
         if !(0.0..=5.0).contains(&self.prefilter_sigma) {
-            return Err(Error::param("pre-filter sigma must be 0..5 px"));
+            return Err(Error::setting(
+                "prefilter_sigma",
+                "pre-filter sigma must be 0..5 px",
+            ));
         }
         if self.tile == 0 {
-            return Err(Error::param("tile must be >= 1"));
+            return Err(Error::setting("tile", "tile must be >= 1"));
         }
         Ok(())
     }
@@ -254,8 +275,8 @@ pub struct Correlation {
 /// Facts the correlation read off the frames.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct FrameFacts {
-    pub noise_reference: crate::noise::NoiseEstimate,
-    pub noise_deformed: crate::noise::NoiseEstimate,
+    pub noise_reference: crate::image::noise::NoiseEstimate,
+    pub noise_deformed: crate::image::noise::NoiseEstimate,
     /// Texture threshold used ((full scale / px)², given or noise-derived).
     pub min_texture: f64,
     /// Share of the reference's pixels excluded as plain region, saturated or masked.
@@ -345,7 +366,7 @@ const EX_NEAR_SATURATED: u8 = 4;
 struct Worker {
     subset: Subset,
     /// The second-order subset, when the options ask for it.
-    subset2: Option<icgn2::Subset2>,
+    subset2: Option<icgn::second_order::Subset2>,
     /// Per-pixel exclusion of the current subset (row-major, `subset²` entries).
     excluded: Vec<bool>,
     fft: Option<FftCc>,
@@ -360,7 +381,8 @@ impl Worker {
     fn new(ctx: &Ctx) -> Self {
         Worker {
             subset: Subset::new(ctx.opts.subset / 2),
-            subset2: (ctx.opts.shape_order == 2).then(|| icgn2::Subset2::new(ctx.opts.subset / 2)),
+            subset2: (ctx.opts.shape_order == 2)
+                .then(|| icgn::second_order::Subset2::new(ctx.opts.subset / 2)),
             excluded: vec![false; ctx.opts.subset * ctx.opts.subset],
             fft: None,
             guess_s: 0.0,
@@ -393,7 +415,7 @@ impl Worker {
             } else {
                 match s2.load(&ctx.refs, cx, cy, ctx.min_texture) {
                     Ok(()) => {
-                        let mut pt = icgn2::solve(s2, ctx.spline, p0, &ctx.stop);
+                        let mut pt = icgn::second_order::solve(s2, ctx.spline, p0, &ctx.stop);
                         if pt.is_ok() {
                             let (du, dv) = s2.inverse_diagonal();
                             let (ex, ey) = s2.energy;
@@ -428,7 +450,7 @@ impl Worker {
                                 .min_zncc(self.subset.count, self.subset.df * self.subset.df),
                             ..ctx.stop
                         };
-                        icgn::solve(&self.subset, ctx.spline, warp, &stop)
+                        icgn::first_order::solve(&self.subset, ctx.spline, warp, &stop)
                     }
                     Err(s) => Point::invalid(s),
                 };
@@ -935,7 +957,7 @@ pub fn correlate(
     };
     let prepare = |img: &Image| {
         let (mut std, s) = standardise(img);
-        crate::smooth::gaussian_in_place(&mut std, opts.prefilter_sigma);
+        crate::image::smooth::gaussian_in_place(&mut std, opts.prefilter_sigma);
         (std, s)
     };
     let ((sref, ref_scale), (sdef, def_scale)) =
@@ -945,14 +967,14 @@ pub fn correlate(
         || BSpline::new(&sref, opts.kernel).gradients_at_pixels(),
     );
     let (noise_ref, noise_def) = rayon::join(
-        || crate::noise::estimate(reference),
-        || crate::noise::estimate(deformed),
+        || crate::image::noise::estimate(reference),
+        || crate::image::noise::estimate(deformed),
     );
     let (excluded, excluded_def) = rayon::join(
         || exclusion_map(reference, mask, noise_ref.sigma, opts),
         || deformed_map(deformed, noise_def.sigma, opts),
     );
-    let kernel = crate::smooth::kernel(opts.prefilter_sigma);
+    let kernel = crate::image::smooth::kernel(opts.prefilter_sigma);
     let noise = NoiseModel {
         white: (noise_ref.sigma / ref_scale).powi(2) + (noise_def.sigma / def_scale).powi(2),
         kernel_norm2: kernel.iter().map(|k| k * k).sum::<f64>().powi(2),

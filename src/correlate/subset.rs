@@ -52,7 +52,7 @@ pub struct Subset {
     pub w: Vec<f64>,
     pub weighted: bool,
     /// Per subset row, one 16-lane mask per chunk of 16 columns: the pixels of the chunk with
-    /// weight 1 ([`super::icgn_simd`]).
+    /// weight 1 ([`crate::correlate::simd::first_order`]).
     pub lane_masks: Vec<u16>,
     pub cx: usize,
     pub cy: usize,
@@ -70,7 +70,7 @@ pub struct Subset {
     pub chol: [[f64; 6]; 6],
     /// `Σ f_x²` and `Σ f_y²`.
     pub energy: (f64, f64),
-    /// Lane-packed `f32` copies for the vector pass ([`super::icgn_simd`]): `f̃ = f − f_m`,
+    /// Lane-packed `f32` copies for the vector pass ([`crate::correlate::simd::first_order`]): `f̃ = f − f_m`,
     /// `f_x`, `f_y`, each subset row padded with zeros to `lanes` (a multiple of 16) entries.
     pub lanes: usize,
     pub vf: Vec<f32>,
@@ -283,7 +283,7 @@ impl Subset {
             None => {}
         }
         #[cfg(target_arch = "x86_64")]
-        let packed = super::icgn_simd::available() && !self.weighted;
+        let packed = crate::correlate::simd::first_order::available() && !self.weighted;
         #[cfg(not(target_arch = "x86_64"))]
         let packed = false;
         let Moments {
@@ -296,7 +296,7 @@ impl Subset {
             // SAFETY: AVX-512F is available; the subset lies inside the frame (precondition).
             #[cfg(target_arch = "x86_64")]
             unsafe {
-                super::icgn_simd::load(self, r)
+                crate::correlate::simd::first_order::load(self, r)
             }
             #[cfg(not(target_arch = "x86_64"))]
             unreachable!()

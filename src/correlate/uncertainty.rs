@@ -2,7 +2,7 @@
 //! standard deviation of the measured displacement.
 //!
 //! Both frames carry independent noise of σ_r and σ_d (fraction of full scale, estimated from
-//! each frame by [`crate::noise`]). The correlation sees the frames standardised by the
+//! each frame by [`crate::image::noise`]). The correlation sees the frames standardised by the
 //! reference's standard deviation `s` and smoothed by the pre-filter kernel `K` (2-D,
 //! separable, `‖K‖² = (Σ k²)²`), so in its units the residual `f − g` of a correct match has
 //! per-pixel variance `ν = (σ_r² + σ_d²)·‖K‖² / s²`.
@@ -130,15 +130,15 @@ pub fn filter_gain(s: &Subset, k: &[f64]) -> (f64, f64) {
 
 /// `Σ d²` of the gradient `f_x` at pixel centres after the pre-filter of σ `prefilter` and the
 /// interpolation `kernel`, from the response to a unit impulse.
-pub fn gradient_noise_gain(prefilter: f64, kernel: crate::interp::Kernel) -> f64 {
+pub fn gradient_noise_gain(prefilter: f64, kernel: crate::image::interp::Kernel) -> f64 {
     let n = 41;
     let mut data = vec![0.0f32; n * n];
     data[(n / 2) * n + n / 2] = 1.0;
     let Ok(mut img) = crate::image::Image::new(n, n, data) else {
         return 0.0;
     };
-    crate::smooth::gaussian_in_place(&mut img, prefilter);
-    let (fx, _) = crate::interp::BSpline::new(&img, kernel).gradients_at_pixels();
+    crate::image::smooth::gaussian_in_place(&mut img, prefilter);
+    let (fx, _) = crate::image::interp::BSpline::new(&img, kernel).gradients_at_pixels();
     fx.iter().map(|&v| f64::from(v).powi(2)).sum()
 }
 

@@ -16,7 +16,7 @@
 //! extreme of the walk, then with the level from the means of the samples 3–8 px either side of
 //! the first estimate.
 
-use super::profile::{self, Cut, Edge};
+use super::centreline::{self as profile, Cut, Edge};
 use super::segment::{Region, Threshold};
 use super::{CurvatureOptions, RootSide, THICK_RATIO};
 use crate::error::{Error, Result};

@@ -7,7 +7,7 @@
 //! Steps (each in its own file):
 //! 1. [`segment`]: Otsu threshold (or the user's), connected bright regions; exactly one strip
 //!    must remain, or the image is refused with [`Error::Measurement`] saying why.
-//! 2. [`profile`]: a coarse centre line from geodesic distances inside the region, then
+//! 2. [`centreline`]: a coarse centre line from geodesic distances inside the region, then
 //!    intensity profiles normal to it; the half-level crossings of the two edges (sub-pixel) and
 //!    their mid-points, the centre line. A second pass repeats the profiles along the smoothed
 //!    mid-points.
@@ -32,11 +32,10 @@
 //!
 //! A strip touching the image border is refused; the clamp block may touch it.
 
+pub mod centreline;
 pub mod circle;
 mod ends;
 pub mod overlay;
-pub mod profile;
-pub mod report;
 pub mod segment;
 
 use crate::error::{Error, Result};

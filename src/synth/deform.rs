@@ -1,7 +1,7 @@
 //! Known displacement fields (ground truth) and the inverse map used to render them.
 //!
 //! A field gives the displacement `u(X) = (u, v)` at reference position `X` and its exact
-//! gradient; Green–Lagrange strain follows from the gradient ([`crate::kinematics`]). Rendering a
+//! gradient; Green–Lagrange strain follows from the gradient ([`crate::strain::kinematics`]). Rendering a
 //! deformed image needs, for every pixel `x`, the reference point `X` with `X + u(X) = x`; it is
 //! found by Newton's method `X ← X − (I + ∇u(X))⁻¹ (X + u(X) − x)` from `X₀ = x − u(x)`.
 //!
@@ -14,7 +14,7 @@
 //! - a sinusoid: one displacement component `A·sin(2π s / P + φ)` along x or y.
 
 use crate::error::{Error, Result};
-use crate::kinematics::{Gradient, GreenLagrange};
+use crate::strain::kinematics::{Gradient, GreenLagrange};
 use serde::{Deserialize, Serialize};
 
 /// Which displacement component a sinusoid moves.

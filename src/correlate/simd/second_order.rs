@@ -1,4 +1,4 @@
-//! The per-iteration pass of second-order IC-GN ([`super::icgn2`]) on a cubic B-spline, written
+//! The per-iteration pass of second-order IC-GN ([`crate::correlate::icgn::second_order`]) on a cubic B-spline, written
 //! with AVX-512 intrinsics: up to 16 pixels of one subset row per vector.
 //!
 //! For the 12-parameter warp `p` the pass evaluates `g` at every warped pixel and returns the
@@ -14,7 +14,7 @@
 //! `[0.99, w − 1.99] x [0.99, h − 1.99]` before its taps are read (a quadratic map need not keep
 //! its extremes at the corners); any pixel outside ends the pass with `None`.
 //!
-//! Taps are read by [`super::icgn_simd`]'s sampler: along a row the integer parts of the lanes
+//! Taps are read by [`crate::correlate::simd::first_order`]'s sampler: along a row the integer parts of the lanes
 //! are compared with those of a pure shift, and the chunk uses contiguous loads when they all
 //! agree, per-lane blends of a 5 x 5 neighbourhood when they spread over two consecutive values
 //! in x and in y, and gathers otherwise. The quadratic terms bend the lanes' positions along a
@@ -29,13 +29,13 @@
 
 #![cfg(target_arch = "x86_64")]
 
-use super::icgn2::{warp_range, Moments2, Subset2, Sums2};
-use super::icgn_simd::sample;
-use crate::interp::{BSpline, MARGIN};
+use crate::correlate::icgn::second_order::{warp_range, Moments2, Subset2, Sums2};
+use crate::correlate::simd::first_order::sample;
+use crate::image::interp::{BSpline, MARGIN};
 use std::arch::x86_64::*;
 
 /// Floating-point operations per subset pixel and iteration of [`pass`] (contiguous reads, as
-/// [`super::icgn_simd::FLOPS_PER_PIXEL`]), counted from the code with a fused multiply-add as 2:
+/// [`crate::correlate::simd::first_order::FLOPS_PER_PIXEL`]), counted from the code with a fused multiply-add as 2:
 /// positions 10 (`x`, `y`: two FMAs and an add each), range check 0 (compares), fractional parts
 /// 2, cubic weights 48, interpolation 35 (5 four-term dot products; a blended chunk adds a sixth,
 /// 7 more), `g − f_m` 1, sums 17 (`Σg'`, `Σg'²`, `Σf̃g'`, `f_x g'`, `f_y g'` and their sums
@@ -47,7 +47,7 @@ pub const FLOPS_PER_PIXEL: usize = 113;
 /// interpolation range. `reads` counts the read strategies used, if given.
 ///
 /// # Safety
-/// AVX-512F must be available ([`super::icgn_simd::available`]) and the spline must be cubic.
+/// AVX-512F must be available ([`crate::correlate::simd::first_order::available`]) and the spline must be cubic.
 /// (Positions are checked here, so no condition on the warp.)
 #[target_feature(enable = "avx512f")]
 pub unsafe fn pass(

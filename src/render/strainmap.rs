@@ -6,13 +6,13 @@
 //! range is the 1st to 99th percentile of the valid values. A panel on the right holds the
 //! colour bar with its title (`EXX (%)` etc.: strain in percent, Green–Lagrange, tensor shear)
 //! and five labelled ticks; with a known scale (px/mm) a white scale bar with its length in mm
-//! is drawn in the bottom-left corner. Text uses the built-in bitmap font ([`crate::font`]).
+//! is drawn in the bottom-left corner. Text uses the built-in bitmap font ([`crate::render::font`]).
 
 use crate::error::{Error, Result};
 use crate::field::Grid;
-use crate::font::{draw_text, text_height, text_width};
 use crate::image::Image;
-use crate::kinematics::GreenLagrange;
+use crate::render::font::{draw_text, text_height, text_width};
+use crate::strain::kinematics::GreenLagrange;
 use crate::strain::{StrainField, StrainStatus};
 
 /// A strain component.

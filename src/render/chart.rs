@@ -6,11 +6,11 @@
 //! the range spans more than two decades). Non-positive or non-finite values are not drawn.
 //! Points marked as on the Pareto front are joined by a staircase in increasing x (the region the
 //! front dominates lies above and to its right) and ringed in black; highlighted points get a
-//! red ring. Text uses the 5 x 7 bitmap font ([`crate::font`]), upper case; the y label is drawn
+//! red ring. Text uses the 5 x 7 bitmap font ([`crate::render::font`]), upper case; the y label is drawn
 //! rotated by 90°.
 
 use crate::error::{Error, Result};
-use crate::font::{draw_text, text_height, text_width};
+use crate::render::font::{draw_text, text_height, text_width};
 
 /// A named colour group of points.
 #[derive(Clone, Debug)]

@@ -15,6 +15,11 @@
 //!
 //! Decoding works on bytes; opening files is the caller's business (see [`crate::io`]).
 
+pub mod inspect;
+pub mod interp;
+pub mod noise;
+pub mod smooth;
+
 use crate::error::{Error, Result};
 use serde::Serialize;
 

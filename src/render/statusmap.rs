@@ -1,13 +1,13 @@
 //! PNG status map: why each grid point has (or has no) a measurement, one colour per [`Status`].
 //!
-//! Drawn like the strain maps ([`crate::strainmap`]): the reference in grey (`round(255 · p)`,
+//! Drawn like the strain maps ([`crate::render::strainmap`]): the reference in grey (`round(255 · p)`,
 //! clipped), and each grid point `k` paints the `step x step` square centred on its reference
 //! pixel `grid.position_of(k)` (pixel centres, x right, y down; an even step has the extra pixel
 //! left of and above the centre). Unlike the strain maps the squares are opaque, so a status reads as
 //! exactly its colour. Every point is painted, whatever its status; the reference shows only
 //! outside the grid. A panel on the right holds the title `STATUS` and the legend: one swatch
 //! per status that occurs, in [`Status::ALL`] order, with its name (upper case, as the bitmap
-//! font [`crate::font`] has capitals only) and below it the count and share of all grid points.
+//! font [`crate::render::font`] has capitals only) and below it the count and share of all grid points.
 //! There is no scale bar, so that no point is hidden.
 //!
 //! The colours are the Okabe–Ito palette (told apart with the common colour-vision deficiencies)
@@ -27,9 +27,9 @@
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Status};
-use crate::font::{draw_text, text_height};
 use crate::image::Image;
-use crate::strainmap::{encode_rgb_png, fill, footprint, grey_canvas};
+use crate::render::font::{draw_text, text_height};
+use crate::render::strainmap::{encode_rgb_png, fill, footprint, grey_canvas};
 
 /// The colour of a status on the map (see the table in the module documentation).
 pub fn colour_of(s: Status) -> [u8; 3] {

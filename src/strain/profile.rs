@@ -44,7 +44,11 @@ impl std::str::FromStr for ProfileComponent {
 impl ProfileComponent {
     /// The component's values per grid point (NaN where invalid); strain values come from
     /// `strain` (per point, e.g. the columns of a parsed field.csv).
-    pub fn values(self, field: &Field, strain: &[crate::kinematics::GreenLagrange]) -> Vec<f64> {
+    pub fn values(
+        self,
+        field: &Field,
+        strain: &[crate::strain::kinematics::GreenLagrange],
+    ) -> Vec<f64> {
         field
             .points
             .iter()
@@ -76,7 +80,7 @@ impl ProfileComponent {
                 if *s == crate::strain::StrainStatus::Ok {
                     *v
                 } else {
-                    crate::kinematics::GreenLagrange {
+                    crate::strain::kinematics::GreenLagrange {
                         exx: f64::NAN,
                         eyy: f64::NAN,
                         exy: f64::NAN,

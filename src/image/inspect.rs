@@ -44,8 +44,8 @@ pub struct FrameStats {
     /// ([`crate::correlate::texture_threshold`], the same noise assumed in both frames).
     pub texture_threshold: f64,
     pub view: ViewGuess,
-    /// Pixel noise estimated from the frame ([`crate::noise`]; fraction of full scale).
-    pub noise: crate::noise::NoiseEstimate,
+    /// Pixel noise estimated from the frame ([`crate::image::noise`]; fraction of full scale).
+    pub noise: crate::image::noise::NoiseEstimate,
 }
 
 /// Squared-gradient sums `(Σ f_x², Σ f_y²)` over the `size x size` square with top-left (x0, y0);
@@ -97,7 +97,7 @@ pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
         sat += k;
     }
     let tile = tile.max(3);
-    let noise = crate::noise::estimate(img);
+    let noise = crate::image::noise::estimate(img);
     let threshold = crate::correlate::texture_threshold(
         noise.sigma,
         noise.sigma,

@@ -4,7 +4,7 @@
 //! example) or, without one (or without `[[frames]]` in it), by discovery:
 //! - images in `front/` and `side/` subfolders take their view from the folder;
 //! - otherwise the images at the top of the folder are classified by content
-//!   ([`crate::inspect::frame_stats`]: speckle = front, a strip on a plain background = side).
+//!   ([`crate::image::inspect::frame_stats`]: speckle = front, a strip on a plain background = side).
 //!
 //! The applied voltage or nominal field of a frame comes from the manifest or its file name
 //! ([`parse_field_from_name`]): `0.80kV` (kV), `V800` or `1600V` (volts), `E16.0` (MV/m).
@@ -72,18 +72,20 @@ pub struct DicSettings {
 
 impl Default for DicSettings {
     fn default() -> Self {
+        let c = crate::correlate::CorrelateOptions::DEFAULT;
+        let s = crate::strain::StrainOptions::DEFAULT;
         DicSettings {
-            subset: 15,
-            step: 7,
-            strain_window: 5,
-            strain_order: 3,
+            subset: c.subset,
+            step: c.step,
+            strain_window: s.window,
+            strain_order: s.order,
             roi: None,
             mask: None,
-            prefilter: 0.7,
-            min_zncc: None,
-            min_valid_share: 0.75,
-            max_sigma: 0.1,
-            min_texture: None,
+            prefilter: c.prefilter_sigma,
+            min_zncc: c.min_zncc,
+            min_valid_share: c.min_valid_share,
+            max_sigma: c.max_sigma,
+            min_texture: c.min_texture,
             formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
         }
     }
@@ -222,8 +224,18 @@ pub fn find_key(text: &str, table: &str, key: &str) -> usize {
 /// The message of a library error without its kind prefix.
 fn bare(e: &Error) -> String {
     match e {
-        Error::InvalidParameter(s) => s.clone(),
+        Error::InvalidParameter { reason, .. } => reason.clone(),
         e => e.to_string(),
+    }
+}
+
+/// The `[dic]` key of a settings error: the manifest names the options' fields the same,
+/// except the pre-filter.
+fn dic_key(e: &Error) -> &'static str {
+    match e.key() {
+        Some("prefilter_sigma") => "prefilter",
+        Some(k) => k,
+        None => "dic",
     }
 }
 
@@ -274,28 +286,14 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
         ..Default::default()
     };
     if let Err(e) = opts.validate() {
-        let key = match e.to_string() {
-            s if s.contains("texture") => "min_texture",
-            s if s.contains("subset") => "subset",
-            s if s.contains("step") => "step",
-            s if s.contains("sigma") => "prefilter",
-            s if s.contains("valid share") => "min_valid_share",
-            s if s.contains("max sigma") => "max_sigma",
-            _ => "min_zncc",
-        };
-        return Err(manifest_err(text, "dic", key, bare(&e)));
+        return Err(manifest_err(text, "dic", dic_key(&e), bare(&e)));
     }
     let so = crate::strain::StrainOptions {
         window: d.strain_window,
         order: d.strain_order,
     };
     if let Err(e) = so.validate() {
-        let key = if e.to_string().contains("order") && !e.to_string().contains("window") {
-            "strain_order"
-        } else {
-            "strain_window"
-        };
-        return Err(manifest_err(text, "dic", key, bare(&e)));
+        return Err(manifest_err(text, "dic", dic_key(&e), bare(&e)));
     }
     if let Some(r) = d.roi {
         if r[0] >= r[2] || r[1] >= r[3] {
@@ -307,7 +305,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
             ));
         }
     }
-    if let Err(e) = crate::export::Format::parse_list(&d.formats.join(",")) {
+    if let Err(e) = crate::output::export::Format::parse_list(&d.formats.join(",")) {
         return Err(manifest_err(text, "dic", "formats", bare(&e)));
     }
     if let Err(e) = m.actuator.validate() {
@@ -660,10 +658,10 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
         .filter(|r| r.view.is_none() && r.error.is_none())
     {
         match crate::io::read_frame(&r.path, crate::image::DepthOverride::Auto) {
-            Ok(f) => match crate::inspect::frame_stats(&f.image, m.dic.subset).view {
-                crate::inspect::ViewGuess::Front => r.view = Some(View::Front),
-                crate::inspect::ViewGuess::Side => r.view = Some(View::Side),
-                crate::inspect::ViewGuess::Unknown => {
+            Ok(f) => match crate::image::inspect::frame_stats(&f.image, m.dic.subset).view {
+                crate::image::inspect::ViewGuess::Front => r.view = Some(View::Front),
+                crate::image::inspect::ViewGuess::Side => r.view = Some(View::Side),
+                crate::image::inspect::ViewGuess::Unknown => {
                     r.error = Some(
                         "cannot tell whether this is a front or a side view: put it in front/ \
                          or side/, or give its view in capture.toml"

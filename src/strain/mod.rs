@@ -12,7 +12,7 @@
 //! offsets from the centre and `h = (w − 1)/2`, so every coordinate lies in [−1, 1] and the fit
 //! stays well conditioned. The derivatives at the centre are the first-order coefficients:
 //! `∂f/∂x = c_10 / (h · step)`, `∂f/∂y = c_01 / (h · step)` (step in px), giving the displacement
-//! gradient `u_x, u_y, v_x, v_y` and from it the Green–Lagrange strain ([`crate::kinematics`]):
+//! gradient `u_x, u_y, v_x, v_y` and from it the Green–Lagrange strain ([`crate::strain::kinematics`]):
 //!
 //! ```text
 //! E_xx = u_x + ½(u_x² + v_x²),  E_yy = v_y + ½(u_y² + v_y²),  E_xy = ½(u_y + v_x + u_x·u_y + v_x·v_y)
@@ -70,10 +70,13 @@
 //! Each point is computed independently from its window in a fixed order, so results are
 //! identical for any thread count (rows run in parallel with rayon).
 
+pub mod kinematics;
+pub mod profile;
+
 use crate::compare::serde_nan;
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid};
-use crate::kinematics::{Gradient, GradientVariance, GreenLagrange};
+use crate::strain::kinematics::{Gradient, GradientVariance, GreenLagrange};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -98,14 +101,17 @@ pub struct StrainOptions {
 
 impl Default for StrainOptions {
     fn default() -> Self {
-        StrainOptions {
-            window: 5,
-            order: 3,
-        }
+        Self::DEFAULT
     }
 }
 
 impl StrainOptions {
+    /// The defaults (see [`crate::correlate::CorrelateOptions::DEFAULT`]).
+    pub const DEFAULT: StrainOptions = StrainOptions {
+        window: 5,
+        order: 3,
+    };
+
     /// Number of polynomial terms, `(p + 1)(p + 2)/2`.
     pub fn terms(&self) -> usize {
         (self.order + 1) * (self.order + 2) / 2
@@ -113,19 +119,22 @@ impl StrainOptions {
 
     pub fn validate(&self) -> Result<()> {
         if self.window.is_multiple_of(2) || !(3..=15).contains(&self.window) {
-            return Err(Error::param(format!(
-                "strain window {}: must be odd, 3..15 grid points",
-                self.window
-            )));
+            return Err(Error::setting(
+                "strain_window",
+                format!(
+                    "strain window {}: must be odd, 3..15 grid points",
+                    self.window
+                ),
+            ));
         }
         if !(1..=MAX_ORDER).contains(&self.order) {
-            return Err(Error::param(format!(
-                "strain order {}: must be 1, 2 or 3",
-                self.order
-            )));
+            return Err(Error::setting(
+                "strain_order",
+                format!("strain order {}: must be 1, 2 or 3", self.order),
+            ));
         }
         if self.window * self.window < self.terms() + 2 {
-            return Err(Error::param(format!(
+            return Err(Error::setting("strain_window", format!(
                 "strain window {0} x {0} is too small for an order-{1} fit ({2} terms need at least {3} points)",
                 self.window,
                 self.order,

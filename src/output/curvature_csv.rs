@@ -6,7 +6,7 @@
 //! without one; a failed image has empty numbers and the message in `error`. Radii of a flat
 //! strip are written `inf`. Fields holding commas, quotes or line breaks are quoted (RFC 4180).
 
-use super::Curvature;
+use crate::curvature::Curvature;
 
 /// The header line (without newline).
 pub const HEADER: &str = "file,chord_px,dome_px,radius_px,curvature_per_px,chord_mm,dome_mm,\

@@ -1,4 +1,4 @@
-//! Reading `field.csv` (as written by [`crate::export::field_csv`]) back into a [`Field`].
+//! Reading `field.csv` (as written by [`crate::output::export::field_csv`]) back into a [`Field`].
 //!
 //! The grid is inferred from the `x_px`, `y_px` columns: origin at the smallest x and y, step the
 //! greatest common divisor of the coordinate offsets (or the step given), size from the largest.
@@ -14,9 +14,9 @@
 //! invalid) and every σ is NaN.
 
 use crate::error::{Error, Result};
-use crate::export::FIELD_CSV_HEADER;
 use crate::field::{Field, Grid, Point, Status, Warp};
-use crate::kinematics::GreenLagrange;
+use crate::output::export::FIELD_CSV_HEADER;
+use crate::strain::kinematics::GreenLagrange;
 
 /// The header of `field.csv` before the status and σ columns: still read.
 pub const FIELD_CSV_HEADER_V1: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid";
@@ -342,7 +342,7 @@ mod tests {
 #[cfg(test)]
 mod round_trip {
     use super::*;
-    use crate::export::field_csv;
+    use crate::output::export::field_csv;
     use crate::strain::{compute_strain, StrainOptions, StrainStatus};
 
     /// A 9 x 8 field with every status, varying σ, and strain with its σ.

@@ -67,12 +67,12 @@
 //! the ratio of the frame's statistic to the rendered one absorb pixel integration and the
 //! non-linear response. The frame itself is never warped.
 
-use crate::chart::{render_png, Chart, ChartPoint, Series, PALETTE};
 use crate::correlate::{correlate, CorrelateOptions, Correlation};
 use crate::error::{Error, Result};
 use crate::field::Field;
+use crate::image::interp::Kernel;
 use crate::image::Image;
-use crate::interp::Kernel;
+use crate::render::chart::{render_png, Chart, ChartPoint, Series, PALETTE};
 use crate::strain::{compute_strain, StrainField, StrainOptions, StrainStatus};
 use crate::synth::{
     add_noise, render, Axis, Component, Deformation, SpeckleParams, SpecklePattern,
@@ -172,7 +172,7 @@ impl std::str::FromStr for CaseKind {
 /// The message of a parameter error without the "invalid parameter: " its Display adds.
 fn message(e: Error) -> String {
     match e {
-        Error::InvalidParameter(m) => m,
+        Error::InvalidParameter { reason, .. } => reason,
         e => e.to_string(),
     }
 }

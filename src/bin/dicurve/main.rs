@@ -2,11 +2,11 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use dicurve::export::{render_outputs, Format, Outputs};
-use dicurve::fieldio::parse_field_table;
+use dicurve::image::inspect::frame_stats;
 use dicurve::image::{quantise, DepthOverride, OutputFormat};
-use dicurve::inspect::frame_stats;
 use dicurve::io::{create_dir, read_frame, write_atomic};
+use dicurve::output::export::{render_outputs, Format, Outputs};
+use dicurve::output::fieldio::parse_field_table;
 use dicurve::strain::{compute_strain, StrainField, UncertaintySummary};
 use dicurve::synth::{
     add_noise, render_side_view, Axis, Component, Deformation, SideViewParams, SpeckleCase,
@@ -139,7 +139,7 @@ struct SweepArgs {
     orders: Option<Vec<usize>>,
     #[arg(long, value_name = "NAME,...", value_delimiter = ',', value_parser = parse_kernel,
           help = sweep_help("kernels", "Interpolation kernels (bilinear, cubic, quintic; as correlate --interp)"))]
-    kernels: Option<Vec<dicurve::interp::Kernel>>,
+    kernels: Option<Vec<dicurve::image::interp::Kernel>>,
     #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
           help = sweep_help("prefilters", "Gaussian pre-filter σ (px, 0..5; 0 = off)"))]
     prefilters: Option<Vec<f64>>,
@@ -185,7 +185,7 @@ fn sweep_help(option: &str, text: &str) -> String {
     )
 }
 
-fn parse_kernel(s: &str) -> std::result::Result<dicurve::interp::Kernel, String> {
+fn parse_kernel(s: &str) -> std::result::Result<dicurve::image::interp::Kernel, String> {
     dicurve::sweep::kernel_from_name(s.trim())
         .ok_or_else(|| format!("'{s}': expected cubic, quintic or bilinear"))
 }
@@ -603,7 +603,7 @@ fn named(name: &str, e: &dicurve::Error) -> String {
     }
 }
 
-fn progress_printer(p: &ProgressArgs) -> impl FnMut(&dicurve::pipeline::Progress) + '_ {
+fn progress_printer(p: &ProgressArgs) -> impl FnMut(&dicurve::process::Progress) + '_ {
     move |e| {
         if p.quiet {
             return;
@@ -641,17 +641,17 @@ fn progress_printer(p: &ProgressArgs) -> impl FnMut(&dicurve::pipeline::Progress
 
 fn run_process(
     dir: &std::path::Path,
-    o: &dicurve::pipeline::ProcessOptions,
+    o: &dicurve::process::ProcessOptions,
     p: &ProgressArgs,
 ) -> Result<bool> {
-    let capture = dicurve::capture::resolve(dir)?;
+    let capture = dicurve::process::capture::resolve(dir)?;
     if !p.quiet && !p.json {
         for w in &capture.warnings {
             eprintln!("warning: {w}");
         }
     }
     let mut printer = progress_printer(p);
-    let s = dicurve::pipeline::process(&capture, o, &mut printer)?;
+    let s = dicurve::process::process(&capture, o, &mut printer)?;
     println!(
         "{} frames ({} computed, {} failed) in {:.2} s; {}",
         s.frames,
@@ -664,7 +664,7 @@ fn run_process(
 }
 
 fn cmd_process(a: &ProcessArgs) -> Result<bool> {
-    let o = dicurve::pipeline::ProcessOptions {
+    let o = dicurve::process::ProcessOptions {
         out: a.output.clone().unwrap_or_else(|| a.dir.join("out")),
         force: a.force,
         shard: a.shard,
@@ -701,7 +701,7 @@ fn cmd_demo(
     if no_process {
         return Ok(true);
     }
-    let o = dicurve::pipeline::ProcessOptions {
+    let o = dicurve::process::ProcessOptions {
         out: dir.join("out"),
         force: false,
         shard: None,
@@ -715,7 +715,7 @@ fn cmd_demo(
 }
 
 /// "summary PATH[, report PATH]" for a run's closing line.
-fn where_written(s: &dicurve::pipeline::RunSummary) -> String {
+fn where_written(s: &dicurve::process::RunSummary) -> String {
     let report = s
         .report
         .as_ref()
@@ -725,7 +725,7 @@ fn where_written(s: &dicurve::pipeline::RunSummary) -> String {
 }
 
 fn cmd_merge(outputs: &[PathBuf]) -> Result<bool> {
-    let s = dicurve::pipeline::merge(&outputs[0], &outputs[1..])?;
+    let s = dicurve::process::merge(&outputs[0], &outputs[1..])?;
     println!(
         "{} frames ({} failed); {}",
         s.frames,
@@ -902,9 +902,9 @@ fn cmd_info(images: &[PathBuf], bit_depth: &str, subset: usize, json: bool) -> R
         println!(
             "  view guess      {}",
             match stats.view {
-                dicurve::inspect::ViewGuess::Front => "front (speckle)",
-                dicurve::inspect::ViewGuess::Side => "side (feature on plain background)",
-                dicurve::inspect::ViewGuess::Unknown => "unclear",
+                dicurve::image::inspect::ViewGuess::Front => "front (speckle)",
+                dicurve::image::inspect::ViewGuess::Side => "side (feature on plain background)",
+                dicurve::image::inspect::ViewGuess::Unknown => "unclear",
             }
         );
     }
@@ -1141,7 +1141,7 @@ fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
 }
 
 fn cmd_profile(a: &ProfileArgs) -> Result<bool> {
-    use dicurve::profile::{line_profile, ProfileComponent};
+    use dicurve::strain::profile::{line_profile, ProfileComponent};
     check_scale(a.px_per_mm)?;
     let comp: ProfileComponent = a.component.parse()?;
     let text = std::fs::read_to_string(&a.field)
@@ -1179,7 +1179,8 @@ fn cmd_curvature(
     root_side: Option<dicurve::curvature::RootSide>,
     overlay: Option<&std::path::Path>,
 ) -> Result<bool> {
-    use dicurve::curvature::{measure_side_view, overlay::overlay_png, report, CurvatureOptions};
+    use dicurve::curvature::{measure_side_view, overlay::overlay_png, CurvatureOptions};
+    use dicurve::output::curvature_csv as report;
     if let Some(s) = px_per_mm {
         if !(s > 0.0 && s.is_finite()) {
             bail!("--px-per-mm {s}: expected a positive number");

@@ -4,7 +4,7 @@
 //! For the warp `p` the pass evaluates `g` at every warped pixel of the subset and returns, with
 //! `g' = g − f_m` (the reference mean, which keeps the `f32` sums free of cancellation),
 //! `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for the six steepest-descent rows
-//! `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)` ([`super::subset`]). Each lane sums one
+//! `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)` ([`crate::correlate::subset`]). Each lane sums one
 //! pixel column of the subset (at most one term per row) in `f32`; lanes are added at the end.
 //!
 //! Positions are offsets from the subset centre moved by the integer parts `⌊u⌋, ⌊v⌋`,
@@ -15,14 +15,14 @@
 //! the row are blended per lane; larger spreads (strong rotation or strain) use gathers. The
 //! three give bit-identical values: every lane combines its own 16 coefficients in the same order,
 //! `Σ_r w_y[r] (Σ_c w_x[c] c_rc)`, with fused multiply-adds. The reads are the macro `sample!`,
-//! shared with the second-order pass ([`super::icgn2_simd`]).
+//! shared with the second-order pass ([`crate::correlate::simd::second_order`]).
 
 #![cfg(target_arch = "x86_64")]
 
-use super::icgn::Sums;
-use super::subset::{Moments, Reference, Subset};
+use crate::correlate::icgn::first_order::Sums;
+use crate::correlate::subset::{Moments, Reference, Subset};
 use crate::field::Warp;
-use crate::interp::{BSpline, MARGIN};
+use crate::image::interp::{BSpline, MARGIN};
 use std::arch::x86_64::*;
 
 /// Floating-point operations per subset pixel and iteration of [`pass`] (contiguous reads),
@@ -123,12 +123,12 @@ macro_rules! sample {
             let iota_i = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
             let ixv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(ox);
             let iyv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(oy);
-            let wx = $crate::correlate::icgn_simd::weights(_mm512_sub_ps(ox, _mm512_cvtepi32_ps(ixv)));
-            let wy = $crate::correlate::icgn_simd::weights(_mm512_sub_ps(oy, _mm512_cvtepi32_ps(iyv)));
+            let wx = $crate::correlate::simd::first_order::weights(_mm512_sub_ps(ox, _mm512_cvtepi32_ps(ixv)));
+            let wy = $crate::correlate::simd::first_order::weights(_mm512_sub_ps(oy, _mm512_cvtepi32_ps(iyv)));
             // column of lane l's first tap, minus l: constant along a row of a pure shift
             let ex = _mm512_sub_epi32(ixv, _mm512_add_epi32(iota_i, _mm512_set1_epi32(k0 as i32)));
-            let ex_sel = $crate::correlate::icgn_simd::spread(mask, ex);
-            let ey_sel = $crate::correlate::icgn_simd::spread(mask, iyv);
+            let ex_sel = $crate::correlate::simd::first_order::spread(mask, ex);
+            let ey_sel = $crate::correlate::simd::first_order::spread(mask, iyv);
             if let (Some((emin, esel)), Some((fmin, fsel))) = (ex_sel, ey_sel) {
                 // lane l reads row0 + r·stride + c + l (+1 column where esel, +1 row where fsel)
                 let off = base + fmin * stride_i + emin + k0 as i32;
@@ -148,9 +148,9 @@ macro_rules! sample {
                                 _mm512_maskz_loadu_ps(mask, q.add(3)),
                             ]
                         };
-                        *row = $crate::correlate::icgn_simd::dot4(&wx, l);
+                        *row = $crate::correlate::simd::first_order::dot4(&wx, l);
                     }
-                    ($crate::correlate::icgn_simd::dot4(&wy, rows), $crate::correlate::icgn_simd::Reads::Contiguous)
+                    ($crate::correlate::simd::first_order::dot4(&wy, rows), $crate::correlate::simd::first_order::Reads::Contiguous)
                 } else {
                     let mut rows = [zero; 5];
                     for (r, row) in rows.iter_mut().enumerate() {
@@ -172,7 +172,7 @@ macro_rules! sample {
                             _mm512_mask_blend_ps(esel, l[2], l[3]),
                             _mm512_mask_blend_ps(esel, l[3], l[4]),
                         ];
-                        *row = $crate::correlate::icgn_simd::dot4(&wx, x);
+                        *row = $crate::correlate::simd::first_order::dot4(&wx, x);
                     }
                     let y = [
                         _mm512_mask_blend_ps(fsel, rows[0], rows[1]),
@@ -180,7 +180,7 @@ macro_rules! sample {
                         _mm512_mask_blend_ps(fsel, rows[2], rows[3]),
                         _mm512_mask_blend_ps(fsel, rows[3], rows[4]),
                     ];
-                    ($crate::correlate::icgn_simd::dot4(&wy, y), $crate::correlate::icgn_simd::Reads::Blended)
+                    ($crate::correlate::simd::first_order::dot4(&wy, y), $crate::correlate::simd::first_order::Reads::Blended)
                 }
             } else {
                 let idx = _mm512_add_epi32(
@@ -195,9 +195,9 @@ macro_rules! sample {
                         // SAFETY: unmasked lanes index their own taps, inside the coefficients (precondition).
                         *lc = unsafe { _mm512_mask_i32gather_ps::<4>(zero, mask, o, ptr) };
                     }
-                    *row = $crate::correlate::icgn_simd::dot4(&wx, l);
+                    *row = $crate::correlate::simd::first_order::dot4(&wx, l);
                 }
-                ($crate::correlate::icgn_simd::dot4(&wy, rows), $crate::correlate::icgn_simd::Reads::Gathered)
+                ($crate::correlate::simd::first_order::dot4(&wy, rows), $crate::correlate::simd::first_order::Reads::Gathered)
             }
     }};
 }
@@ -406,9 +406,9 @@ pub unsafe fn load(s: &mut Subset, r: &Reference) -> Moments {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::correlate::icgn::{scalar_pass, solve, Stopping};
+    use crate::correlate::icgn::first_order::{scalar_pass, solve, Stopping};
     use crate::correlate::subset::Reference;
-    use crate::interp::Kernel;
+    use crate::image::interp::Kernel;
     use crate::synth::{Deformation, SpeckleCase};
 
     /// The vector pass against the scalar `f64` pass, for warps that use each read strategy:
@@ -536,7 +536,8 @@ mod tests {
             for cx in (20..120).step_by(11) {
                 s.load(&refs, cx, cy, 1e-4).unwrap();
                 let a = solve(&s, &ds, Warp::ZERO, &stop);
-                let b = crate::correlate::icgn::solve_cubic(&s, &ds, Warp::ZERO, &stop);
+                let b =
+                    crate::correlate::icgn::first_order::solve_cubic(&s, &ds, Warp::ZERO, &stop);
                 assert!(a.is_ok() && b.is_ok());
                 assert!(
                     (a.warp.u - b.warp.u).abs() < 2e-5 && (a.warp.v - b.warp.v).abs() < 2e-5,

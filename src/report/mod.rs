@@ -24,7 +24,7 @@ pub struct MapImage {
 }
 
 /// The maps of one front frame, shown side by side: E_yy and the point status
-/// ([`crate::statusmap`]; none for a frame processed before status maps were written).
+/// ([`crate::render::statusmap`]; none for a frame processed before status maps were written).
 #[derive(Clone, Debug)]
 pub struct FrameMaps {
     pub eyy: MapImage,
@@ -525,10 +525,10 @@ pub fn render(d: &ReportData) -> Result<String> {
     if !statuses.is_empty() {
         h.push_str("<tr>");
         for n in &statuses {
-            let swatch = crate::statusmap::status_named(n).map_or(String::new(), |s| {
+            let swatch = crate::render::statusmap::status_named(n).map_or(String::new(), |s| {
                 format!(
                     "<span class=\"sw\" style=\"background:{}\"></span>",
-                    crate::statusmap::css_colour(s)
+                    crate::render::statusmap::css_colour(s)
                 )
             });
             h.push_str(&format!("<th>{swatch}{}</th>", esc(n)));

@@ -1,6 +1,6 @@
 //! `process`: every result of a capture folder, resumable and reproducible.
 //!
-//! Order of work (the capture order, [`crate::capture`]): front frames by field, each
+//! Order of work (the capture order, [`crate::process::capture`]): front frames by field, each
 //! correlated against the reference with the displacement of the previous successful front
 //! frame as the initial guess, scaled by `(Φ0/Φ0_prev)²` since strain grows with ε_el ∝ Φ0²
 //! (read back from that frame's `guess.bin`, so the guess is the same whether that frame was
@@ -26,21 +26,23 @@
 //! and [`merge`] joins shard outputs. Within a shard the initial guess comes from the previous
 //! front frame of the same shard.
 
-use crate::capture::{Capture, CaptureFrame, View};
+pub mod capture;
+
 use crate::compare::{metrics, rms_difference, serde_nan, Comparison, ProfileMetrics};
 use crate::correlate::{correlate, CorrelateOptions, Mask, Roi};
 use crate::curvature::{measure_side_view, overlay::overlay_png, CurvatureOptions};
 use crate::error::{Error, Result};
-use crate::export::{render_outputs, Format, Outputs};
 use crate::field::{Field, Grid, Point, Status, Warp};
 use crate::image::{DepthOverride, Image};
 use crate::io::{create_dir, write_atomic};
 use crate::model::{fit_alpha, AlphaFit, WidthModel};
-use crate::profile::{line_profile, ProfileComponent};
+use crate::output::export::{render_outputs, Format, Outputs};
+use crate::process::capture::{Capture, CaptureFrame, View};
+use crate::render::statusmap::status_map_rgb;
+use crate::render::strainmap::{strain_map_rgb, StrainComponent};
 use crate::stats::median;
-use crate::statusmap::status_map_rgb;
+use crate::strain::profile::{line_profile, ProfileComponent};
 use crate::strain::{compute_strain, StrainOptions, StrainStatus, UncertaintySummary};
-use crate::strainmap::{strain_map_rgb, StrainComponent};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -382,7 +384,7 @@ fn preview_png((w, h, rgb): (usize, usize, Vec<u8>), what: &str) -> Result<Vec<u
             }
         }
     }
-    crate::strainmap::encode_rgb_png(ow, oh, &out, what)
+    crate::render::strainmap::encode_rgb_png(ow, oh, &out, what)
 }
 
 /// The factor the previous frame's displacement is scaled by as this frame's guess: strains

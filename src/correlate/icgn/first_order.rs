@@ -12,10 +12,9 @@
 //! `Σ J g`, so no per-pixel buffer is needed.
 
 #[cfg(target_arch = "x86_64")]
-use super::icgn_simd;
-use super::subset::Subset;
+use crate::correlate::subset::Subset;
 use crate::field::{Point, Status, Warp};
-use crate::interp::{quintic_weights, BSpline, Kernel};
+use crate::image::interp::{quintic_weights, BSpline, Kernel};
 
 /// The sums of one pass over the subset for a warp, with `g' = g − f_m`: `Σ g'`, `Σ g'²`,
 /// `Σ f̃ g'` and `Σ J g'`.
@@ -67,11 +66,11 @@ pub fn solve(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
         Kernel::CubicBSpline => {
             #[cfg(target_arch = "x86_64")]
             {
-                if icgn_simd::available() {
+                if crate::correlate::simd::first_order::available() {
                     // SAFETY: AVX-512F is available and `iterate` calls the pass only with the
                     // warped corners inside the checked range, on this cubic spline.
                     return iterate(s, g, p0, stop, |p| unsafe {
-                        icgn_simd::pass(s, g, p, None)
+                        crate::correlate::simd::first_order::pass(s, g, p, None)
                     });
                 }
                 if std::arch::is_x86_feature_detected!("avx2") {
@@ -92,7 +91,7 @@ pub fn solve(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
 }
 
 /// The scalar cubic path, compiled for the baseline target.
-pub(super) fn solve_cubic(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+pub(crate) fn solve_cubic(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     // SAFETY: `iterate` calls the pass only with the warped corners inside the checked range,
     // on a cubic spline.
     iterate(s, g, p0, stop, |p| {
@@ -113,9 +112,9 @@ fn solve_cubic_avx2(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point
 }
 
 /// One pass over the subset in `f64` with a scalar interpolant: the [`Sums`] of
-/// [`icgn_simd`]'s convention (`g' = g − f_m`), accumulated from raw sums.
+/// [`crate::correlate::simd::first_order`]'s convention (`g' = g − f_m`), accumulated from raw sums.
 #[inline(always)]
-pub(super) fn scalar_pass(s: &Subset, p: &Warp, interp: impl Fn(f64, f64) -> f64) -> Sums {
+pub(crate) fn scalar_pass(s: &Subset, p: &Warp, interp: impl Fn(f64, f64) -> f64) -> Sums {
     if s.weighted {
         scalar_pass_w::<true>(s, p, interp)
     } else {
@@ -248,7 +247,7 @@ fn iterate(
 }
 
 /// A solve that ended early with `status` after `it` iterations.
-pub(super) fn fail(status: Status, it: u32) -> Point {
+pub(crate) fn fail(status: Status, it: u32) -> Point {
     Point {
         iterations: it,
         ..Point::invalid(status)
@@ -258,7 +257,7 @@ pub(super) fn fail(status: Status, it: u32) -> Point {
 /// The verdict on a solve whose update fell below the tolerance at iteration `it`: diverged
 /// when the warp (`None`: not finite) or the ZNCC is not finite, low correlation below the
 /// threshold, else ok with `warp`.
-pub(super) fn converged(warp: Option<Warp>, zncc: f64, it: u32, stop: &Stopping) -> Point {
+pub(crate) fn converged(warp: Option<Warp>, zncc: f64, it: u32, stop: &Stopping) -> Point {
     let Some(warp) = warp.filter(|_| zncc.is_finite()) else {
         return fail(Status::Diverged, it);
     };
@@ -279,7 +278,7 @@ pub(super) fn converged(warp: Option<Warp>, zncc: f64, it: u32, stop: &Stopping)
 }
 
 /// A solve that reached the iteration cap without converging.
-pub(super) fn capped(zncc: f64, stop: &Stopping) -> Point {
+pub(crate) fn capped(zncc: f64, stop: &Stopping) -> Point {
     Point {
         zncc,
         ..fail(Status::Diverged, stop.max_iterations)
@@ -290,7 +289,7 @@ pub(super) fn capped(zncc: f64, stop: &Stopping) -> Point {
 mod tests {
     use super::*;
     use crate::correlate::subset::{Reference, Subset};
-    use crate::interp::BSpline;
+    use crate::image::interp::BSpline;
     use crate::synth::{Deformation, SpeckleCase};
 
     #[test]

@@ -3,7 +3,7 @@
 //! `W(ξ; p) = ξ + d(ξ)`, `d = (u + u_x dx + u_y dy + ½u_xx dx² + u_xy dx dy + ½u_yy dy², v + …)`
 //! with `p = (u, u_x, u_y, u_xx, u_xy, u_yy, v, v_x, v_y, v_xx, v_xy, v_yy)`.
 //!
-//! The criterion is ZNSSD as in [`super::icgn`]; the steepest-descent rows are
+//! The criterion is ZNSSD as in [`crate::correlate::icgn::first_order`]; the steepest-descent rows are
 //! `J = ∇f · ∂W/∂p = (f_x q, f_y q)` with `q = (1, dx, dy, ½dx², dx dy, ½dy²)`, the 12 x 12
 //! Hessian `Σ J Jᵀ` comes from the reference and is factorised once per point. The update
 //! `W(p) ← W(p) ∘ W(Δp)⁻¹` is taken to first order in `Δp`: with `δ` the displacement of
@@ -17,13 +17,13 @@
 //!
 //! One pass over the subset per iteration returns the [`Sums2`] (`Σ g'`, `Σ g'²`, `Σ f̃ g'`,
 //! `Σ J g'` with `g' = g − f_m`). On the cubic spline it is the AVX-512 pass of
-//! [`super::icgn2_simd`] (`f32` lanes) when [`super::icgn_simd::available`] (`DICURVE_SCALAR`
+//! [`crate::correlate::simd::second_order`] (`f32` lanes) when [`crate::correlate::simd::first_order::available`] (`DICURVE_SCALAR`
 //! forces the scalar one); otherwise, and for the other kernels, a scalar `f64` pass.
 
-use super::icgn::{capped, converged, fail, Stopping};
-use super::subset::{cholesky, cholesky_solve, Reference};
+use crate::correlate::icgn::first_order::{capped, converged, fail, Stopping};
+use crate::correlate::subset::{cholesky, cholesky_solve, Reference};
 use crate::field::{Point, Status, Warp};
-use crate::interp::{quintic_weights, BSpline, Kernel};
+use crate::image::interp::{quintic_weights, BSpline, Kernel};
 
 const P: usize = 12;
 
@@ -31,29 +31,29 @@ const P: usize = 12;
 #[derive(Clone, Debug)]
 pub struct Subset2 {
     pub half: usize,
-    pub(super) cx: usize,
-    pub(super) cy: usize,
+    pub(crate) cx: usize,
+    pub(crate) cy: usize,
     /// `f̃ = f − f_m`, `f_x`, `f_y` row-major over the subset, and the mean `f_m`.
-    pub(super) f: Vec<f64>,
-    pub(super) fx: Vec<f64>,
-    pub(super) fy: Vec<f64>,
-    pub(super) fm: f64,
+    pub(crate) f: Vec<f64>,
+    pub(crate) fx: Vec<f64>,
+    pub(crate) fy: Vec<f64>,
+    pub(crate) fm: f64,
     df: f64,
     sum_j: [f64; P],
     sum_jf: [f64; P],
     chol: [[f64; P]; P],
     /// `Σ f_x²` and `Σ f_y²`.
-    pub(super) energy: (f64, f64),
+    pub(crate) energy: (f64, f64),
     /// Lane-packed `f32` copies of `f̃`, `f_x`, `f_y` for the vector pass
-    /// ([`super::icgn2_simd`]), each subset row padded with zeros to `lanes` (a multiple of 16).
-    pub(super) lanes: usize,
-    pub(super) vf: Vec<f32>,
-    pub(super) vfx: Vec<f32>,
-    pub(super) vfy: Vec<f32>,
+    /// ([`crate::correlate::simd::second_order`]), each subset row padded with zeros to `lanes` (a multiple of 16).
+    pub(crate) lanes: usize,
+    pub(crate) vf: Vec<f32>,
+    pub(crate) vfx: Vec<f32>,
+    pub(crate) vfy: Vec<f32>,
 }
 
 /// The sums of one pass over the subset for a warp, with `g' = g − f_m` (as in
-/// [`super::icgn::Sums`]): `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for the 12 rows
+/// [`crate::correlate::icgn::first_order::Sums`]): `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for the 12 rows
 /// `J = (f_x q, f_y q)`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sums2 {
@@ -94,10 +94,10 @@ impl Subset2 {
     }
 
     /// Loads the subset at (cx, cy), which must lie `half` px inside the image; the texture
-    /// rules are those of [`super::subset::Subset::load`] (`min(Σf_x², Σf_y²)/N` against
+    /// rules are those of [`crate::correlate::subset::Subset::load`] (`min(Σf_x², Σf_y²)/N` against
     /// `min_texture`, a non-zero `Δf`, a positive definite Hessian). `H`, `Σ J` and `Σ J f̃` are
     /// assembled from the subset's [`Moments2`] (in `f64`, AVX-512 lanes when
-    /// [`super::icgn_simd::available`]).
+    /// [`crate::correlate::simd::first_order::available`]).
     pub fn load(
         &mut self,
         r: &Reference,
@@ -142,9 +142,9 @@ impl Subset2 {
             }
         }
         #[cfg(target_arch = "x86_64")]
-        let m = if super::icgn_simd::available() {
+        let m = if crate::correlate::simd::first_order::available() {
             // SAFETY: AVX-512F is available (checked just above).
-            unsafe { super::icgn2_simd::moments(self) }
+            unsafe { crate::correlate::simd::second_order::moments(self) }
         } else {
             self.moments()
         };
@@ -184,8 +184,8 @@ impl Subset2 {
 }
 
 impl Subset2 {
-    /// `((H⁻¹)_uu, (H⁻¹)_vv)` of the loaded subset (as [`super::uncertainty::inverse_diagonal`]).
-    pub(super) fn inverse_diagonal(&self) -> (f64, f64) {
+    /// `((H⁻¹)_uu, (H⁻¹)_vv)` of the loaded subset (as [`crate::correlate::uncertainty::inverse_diagonal`]).
+    pub(crate) fn inverse_diagonal(&self) -> (f64, f64) {
         let mut e = [0.0f64; P];
         e[0] = 1.0;
         let u = cholesky_solve(&self.chol, &e)[0];
@@ -196,7 +196,7 @@ impl Subset2 {
 
     /// The [`Moments2`] of the loaded subset (`f̃`, `f_x`, `f_y` filled), in scalar `f64`:
     /// each row sums its dx powers, which are then weighted by the dy powers once per row.
-    pub(super) fn moments(&self) -> Moments2 {
+    pub(crate) fn moments(&self) -> Moments2 {
         let h = self.half as f64;
         let side = 2 * self.half + 1;
         let mut mq = [[[0.0f64; 5]; 5]; 3];
@@ -300,16 +300,16 @@ fn first_order(p: &[f64; P]) -> Warp {
 
 /// Runs second-order IC-GN for the loaded subset from the first-order warp `p0` (second
 /// derivatives start at zero). On the cubic spline the pass is the AVX-512 one
-/// ([`super::icgn2_simd`]) when [`super::icgn_simd::available`], else scalar.
+/// ([`crate::correlate::simd::second_order`]) when [`crate::correlate::simd::first_order::available`], else scalar.
 pub fn solve(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     match g.kernel() {
         Kernel::CubicBSpline => {
             #[cfg(target_arch = "x86_64")]
-            if super::icgn_simd::available() {
+            if crate::correlate::simd::first_order::available() {
                 // SAFETY: AVX-512F is available and the spline is cubic; the pass checks every
                 // warped pixel against the valid range before reading its taps.
                 return iterate(s, p0, stop, |p| unsafe {
-                    super::icgn2_simd::pass(s, g, p, None)
+                    crate::correlate::simd::second_order::pass(s, g, p, None)
                 });
             }
             solve_cubic(s, g, p0, stop)
@@ -326,7 +326,7 @@ pub fn solve(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
 }
 
 /// The scalar cubic path (the fallback, and the reference of the vector one in tests).
-pub(super) fn solve_cubic(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+pub(crate) fn solve_cubic(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     // SAFETY: `scalar_pass` checks every warped pixel against the valid range before
     // evaluating, on a cubic spline.
     iterate(s, p0, stop, |p| {
@@ -336,14 +336,14 @@ pub(super) fn solve_cubic(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -
 
 /// Pixel centres `[0.99, w − 1.99] x [0.99, h − 1.99]`: the valid interpolation range less the
 /// outermost pixel (its interpolant depends on the mirror boundary), with 0.01 px of slack.
-pub(super) fn warp_range(g: &BSpline) -> (f64, f64, f64) {
+pub(crate) fn warp_range(g: &BSpline) -> (f64, f64, f64) {
     (0.99, g.width() as f64 - 1.99, g.height() as f64 - 1.99)
 }
 
 /// One pass over the subset in `f64` with a scalar interpolant: the [`Sums2`] for the warp `p`,
 /// accumulated from raw sums; `None` when a warped pixel leaves [`warp_range`].
 #[inline(always)]
-pub(super) fn scalar_pass(
+pub(crate) fn scalar_pass(
     s: &Subset2,
     g: &BSpline,
     p: &[f64; P],
@@ -447,8 +447,8 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     mod vector {
         use super::super::*;
-        use crate::correlate::icgn_simd::{available, Reads};
-        use crate::correlate::{icgn2_simd, subset::Reference};
+        use crate::correlate::simd::first_order::{available, Reads};
+        use crate::correlate::subset::Reference;
         use crate::rng::Rng;
         use crate::synth::{Axis, Component, Deformation, SpeckleCase};
 
@@ -543,7 +543,14 @@ mod tests {
                             }
                         }
                         // SAFETY: AVX-512F checked, cubic spline.
-                        let a = unsafe { icgn2_simd::pass(&s, &ds, &p, Some(&mut reads)) };
+                        let a = unsafe {
+                            crate::correlate::simd::second_order::pass(
+                                &s,
+                                &ds,
+                                &p,
+                                Some(&mut reads),
+                            )
+                        };
                         // SAFETY: scalar_pass checks the range, cubic spline.
                         let b =
                             scalar_pass(&s, &ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
@@ -598,7 +605,7 @@ mod tests {
                 p[6] = v0 + 2.0;
                 p[9] = -0.04;
                 // SAFETY: AVX-512F checked, cubic spline.
-                let a = unsafe { icgn2_simd::pass(&s, &ds, &p, None) };
+                let a = unsafe { crate::correlate::simd::second_order::pass(&s, &ds, &p, None) };
                 let b = scalar_pass(&s, &ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
                 assert_eq!(a.is_some(), ok, "vector, v0 {v0}");
                 assert_eq!(b.is_some(), ok, "scalar, v0 {v0}");
@@ -725,7 +732,7 @@ mod tests {
     #[test]
     fn vector_moments_match_the_scalar_moments() {
         use crate::synth::{Deformation, SpeckleCase};
-        if !crate::correlate::icgn_simd::available() {
+        if !crate::correlate::simd::first_order::available() {
             eprintln!("AVX-512F not available (or DICURVE_SCALAR set): vector moments not tested");
             return;
         }
@@ -745,7 +752,7 @@ mod tests {
             s.load(&refs, 50, 45, 1e-5).unwrap();
             let a = s.moments();
             // SAFETY: AVX-512F checked.
-            let b = unsafe { crate::correlate::icgn2_simd::moments(&s) };
+            let b = unsafe { crate::correlate::simd::second_order::moments(&s) };
             let h = half as f64;
             let sq = [
                 s.fx.iter().map(|v| v * v).sum::<f64>(),

@@ -18,22 +18,22 @@
 //! with 6 decimals, the σ columns in scientific notation with 7 significant digits (a strain σ
 //! is often below 1e-4).
 //! Files with the earlier header `x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid` are still read
-//! ([`crate::fieldio`]).
+//! ([`crate::output::fieldio`]).
 //!
 //! NumPy arrays (`x.npy`, `y.npy`, `u.npy`, `v.npy`, `exx.npy`, `eyy.npy`, `exy.npy`,
 //! `zncc.npy`, `sigma_u.npy`, `sigma_v.npy` (px), `sigma_exx.npy`, `sigma_eyy.npy`,
 //! `sigma_exy.npy` as `<f8`; `status.npy`, `strain_status.npy` as `|u1`), each of shape
 //! (ny, nx), C order, row j = grid row (y), column i = grid column (x); legacy binary VTK
-//! structured grid `field.vtk` with the same arrays; PNG strain maps ([`crate::strainmap`]) and
-//! the status map `status.png` ([`crate::statusmap`]).
+//! structured grid `field.vtk` with the same arrays; PNG strain maps ([`crate::render::strainmap`]) and
+//! the status map `status.png` ([`crate::render::statusmap`]).
 
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::image::Image;
-use crate::kinematics::GreenLagrange;
-use crate::statusmap::status_map_png;
+use crate::render::statusmap::status_map_png;
+use crate::render::strainmap::{strain_map_png, StrainComponent};
+use crate::strain::kinematics::GreenLagrange;
 use crate::strain::{StrainField, StrainStatus};
-use crate::strainmap::{strain_map_png, StrainComponent};
 use serde::Serialize;
 use std::fmt::Write;
 

@@ -1,0 +1,6 @@
+//! Pictures: line charts, strain and status maps as PNG, and the bitmap font they label with.
+
+pub mod chart;
+pub mod font;
+pub mod statusmap;
+pub mod strainmap;
