@@ -6,8 +6,10 @@ use dicurve::image::inspect::frame_stats;
 use dicurve::image::{quantise, DepthOverride, OutputFormat};
 use dicurve::io::{create_dir, read_frame, write_atomic};
 use dicurve::output::export::{render_outputs, Format, Outputs};
+use dicurve::output::sidecar::{FieldRun, Source};
+use dicurve::output::write::write_field_set;
 use dicurve::output::fieldio::parse_field_table;
-use dicurve::strain::{compute_strain, StrainField, UncertaintySummary};
+use dicurve::strain::{compute_strain, UncertaintySummary};
 use dicurve::synth::{
     add_noise, render_side_view, Axis, Component, Deformation, SideViewParams, SpeckleCase,
     SpeckleParams,
@@ -984,64 +986,28 @@ fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         )
     })?;
     let formats = Format::parse_list(&a.formats)?;
-    let sopts = a.strain.options();
     check_scale(a.px_per_mm)?;
     let t1 = std::time::Instant::now();
-    let strain = compute_strain(&c.field, &sopts, a.subset)?;
+    let strain = compute_strain(&c.field, &a.strain.options(), a.subset)?;
     let strain_s = t1.elapsed().as_secs_f64();
-    let t1 = std::time::Instant::now();
-    create_dir(&a.output)?;
-    write_outputs(
-        &a.output,
-        &Outputs {
-            field: &c.field,
-            strain: Some(&strain),
-            reference: Some(&r.image),
-            px_per_mm: a.px_per_mm,
-            formats: &formats,
+    let run = FieldRun {
+        reference: Source {
+            file: a.reference.display().to_string(),
+            frame: &r,
         },
-    )?;
-    let n = c.field.points.len();
-    let valid = c.field.valid_count();
-    let counts: serde_json::Map<String, serde_json::Value> = c
-        .field
-        .status_counts()
-        .into_iter()
-        .map(|(s, k)| (s.name().to_string(), k.into()))
-        .collect();
-    let write_s = t1.elapsed().as_secs_f64();
-    let (ref_stats, def_stats) = rayon::join(
-        || frame_stats(&r.image, a.subset),
-        || frame_stats(&d.image, a.subset),
-    );
-    let sidecar = serde_json::json!({
-        "dicurve_version": env!("CARGO_PKG_VERSION"),
-        "reference": { "file": a.reference.display().to_string(), "frame": r.info,
-                       "stats": ref_stats },
-        "deformed": { "file": a.deformed.display().to_string(), "frame": d.info,
-                      "stats": def_stats },
-        "mask": a.mask.as_ref().map(|p| p.display().to_string()),
-        "settings": opts,
-        "frames": c.frames,
-        "grid": c.field.grid,
-        "units": { "positions": "px (reference frame)", "displacements": "px", "strain": "dimensionless Green-Lagrange (tensor shear)", "times": "s",
-                   "uncertainty": "predicted standard deviations from the frames' estimated noise: sigma_u, sigma_v in px; strain sigmas dimensionless, assuming independent point noise",
-                   "frames": "noise sigma as a fraction of full scale; min_texture in (full scale/px)^2; excluded_share of the reference's pixels" },
-        "points": n,
-        "valid": valid,
-        "status_counts": counts,
-        "strain": strain_json(&strain, a.px_per_mm),
-        "uncertainty": UncertaintySummary::of(&c.field, &strain),
-        "formats": formats,
-        "solver": c.stats,
-        "timings": { "load_s": load_s, "correlation": c.timings, "strain_s": strain_s, "write_s": write_s,
-                     "points_per_s": n as f64 / c.timings.total_s.max(1e-12),
-                     "threads": rayon::current_num_threads() },
-    });
-    write_atomic(
-        &a.output.join("field.json"),
-        serde_json::to_string_pretty(&sidecar)?.as_bytes(),
-    )?;
+        deformed: Source {
+            file: a.deformed.display().to_string(),
+            frame: &d,
+        },
+        mask: a.mask.as_ref().map(|p| p.display().to_string()),
+        settings: &opts,
+        correlation: &c,
+        strain: &strain,
+        px_per_mm: a.px_per_mm,
+        formats: &formats,
+    };
+    write_field_set(&a.output, &run, load_s, strain_s)?;
+    let (n, valid) = (c.field.points.len(), c.field.valid_count());
     println!(
         "{} of {} points valid ({:.1} %); correlation {:.3} s ({:.0} points/s, {} threads); wrote {}",
         valid,
@@ -1069,20 +1035,6 @@ fn write_outputs(dir: &std::path::Path, o: &Outputs) -> Result<()> {
         write_atomic(&dir.join(&name), &bytes).with_context(|| format!("writing {name}"))?;
     }
     Ok(())
-}
-
-fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> serde_json::Value {
-    let counts: serde_json::Map<String, serde_json::Value> = s
-        .status_counts()
-        .into_iter()
-        .map(|(st, k)| (st.name().to_string(), k.into()))
-        .collect();
-    serde_json::json!({
-        "window": s.window, "order": s.order,
-        "method": "least-squares polynomial over window x window grid points, derivative at the centre; Green-Lagrange",
-        "vsg_px": s.vsg_px, "vsg_mm": px_per_mm.map(|p| s.vsg_px / p), "px_per_mm": px_per_mm,
-        "status_counts": counts,
-    })
 }
 
 fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
@@ -1120,7 +1072,7 @@ fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
         "field": a.field.display().to_string(),
         "grid": table.field.grid,
         "subset_px": a.subset,
-        "strain": strain_json(&strain, a.px_per_mm),
+        "strain": dicurve::output::sidecar::strain_json(&strain, a.px_per_mm),
         "uncertainty": UncertaintySummary::of(&table.field, &strain),
         "formats": formats,
     });
@@ -1141,7 +1093,7 @@ fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
 }
 
 fn cmd_profile(a: &ProfileArgs) -> Result<bool> {
-    use dicurve::strain::profile::{line_profile, ProfileComponent};
+    use dicurve::strain::profile::{line_profile, profile_csv, MmColumn, ProfileComponent};
     check_scale(a.px_per_mm)?;
     let comp: ProfileComponent = a.component.parse()?;
     let text = std::fs::read_to_string(&a.field)
@@ -1150,22 +1102,7 @@ fn cmd_profile(a: &ProfileArgs) -> Result<bool> {
         parse_field_table(&text, None).with_context(|| format!("parsing {}", a.field.display()))?;
     let values = comp.values(&table.field, &table.strain);
     let prof = line_profile(&table.field.grid, &values, a.from, a.to, a.width)?;
-    let mut out = String::from(if a.px_per_mm.is_some() {
-        "distance_px,distance_mm,value\n"
-    } else {
-        "distance_px,value\n"
-    });
-    for (d, v) in prof {
-        let v = if v.is_finite() {
-            format!("{v:.8}")
-        } else {
-            "NaN".into()
-        };
-        match a.px_per_mm {
-            Some(s) => out.push_str(&format!("{d:.3},{:.5},{v}\n", d / s)),
-            None => out.push_str(&format!("{d:.3},{v}\n")),
-        }
-    }
+    let out = profile_csv(&prof, a.px_per_mm, "value", MmColumn::WithScale);
     print!("{out}");
     Ok(true)
 }

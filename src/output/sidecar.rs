@@ -1,0 +1,131 @@
+//! The JSON sidecars that say how a result was made.
+//!
+//! `field.json` sits beside the exports of one correlated frame pair. `dicurve correlate`
+//! writes it, and so does `process` for every front frame: the same keys, from the same
+//! function ([`field_json`]). Only what a capture alone knows differs between the two: the file
+//! names (as given on the command line, or relative to the capture folder) and the timings.
+//! Keys:
+//!
+//! | key | content |
+//! |---|---|
+//! | `reference`, `deformed` | `file`, `frame` (container, bit depth and how it was found), `stats` ([`crate::image::inspect::FrameStats`], texture judged on subsets of the correlation's size) |
+//! | `mask` | the mask file, or null |
+//! | `settings` | the [`CorrelateOptions`] used |
+//! | `frames` | the frames' estimated noise, the derived texture threshold, the excluded share ([`crate::correlate::FrameFacts`]) |
+//! | `grid`, `points`, `valid`, `status_counts` | the grid and how many points ended in each status |
+//! | `strain` | window, order, method, VSG (px, and mm with a scale), strain status counts ([`strain_json`]) |
+//! | `uncertainty` | medians of the predicted σ ([`UncertaintySummary`]) |
+//! | `formats`, `solver`, `timings` | the exports written, solver statistics, seconds per stage |
+//! | `units` | the unit of every quantity above |
+//!
+//! `strain.json` is the sidecar of `dicurve strain` (a strain recomputed from a `field.csv`).
+
+use crate::correlate::{CorrelateOptions, Correlation};
+use crate::field::Field;
+use crate::image::inspect::frame_stats;
+use crate::image::Frame;
+use crate::output::export::Format;
+use crate::strain::{StrainField, UncertaintySummary};
+use serde_json::{json, Map, Value};
+
+/// One input frame of a correlation: how the user named it, and what was read.
+pub struct Source<'a> {
+    /// The file as the user gave it (command line) or relative to the capture folder.
+    pub file: String,
+    /// The decoded frame.
+    pub frame: &'a Frame,
+}
+
+/// Everything `field.json` describes: the inputs, the settings and the results of one pair.
+pub struct FieldRun<'a> {
+    /// The reference frame.
+    pub reference: Source<'a>,
+    /// The deformed frame.
+    pub deformed: Source<'a>,
+    /// The mask file, if one was used.
+    pub mask: Option<String>,
+    /// The correlation settings.
+    pub settings: &'a CorrelateOptions,
+    /// The correlation's result.
+    pub correlation: &'a Correlation,
+    /// The strain computed from it.
+    pub strain: &'a StrainField,
+    /// Image scale (px per mm), if known.
+    pub px_per_mm: Option<f64>,
+    /// The exports written beside the sidecar.
+    pub formats: &'a [Format],
+}
+
+/// Wall-clock seconds of the stages around the correlation (which times itself).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunTimes {
+    /// Reading and decoding the frames (and the mask).
+    pub load_s: f64,
+    /// The strain fit.
+    pub strain_s: f64,
+    /// Writing the exports.
+    pub write_s: f64,
+}
+
+/// The point (or strain) status counts as a JSON object, status name → count, in the order of
+/// the statuses.
+pub fn status_counts_json<S: Into<String>>(counts: impl IntoIterator<Item = (S, usize)>) -> Value {
+    let map: Map<String, Value> = counts
+        .into_iter()
+        .map(|(s, k)| (s.into(), k.into()))
+        .collect();
+    Value::Object(map)
+}
+
+/// The point status counts of a field (see [`status_counts_json`]).
+pub fn field_status_json(field: &Field) -> Value {
+    status_counts_json(field.status_counts().into_iter().map(|(s, k)| (s.name(), k)))
+}
+
+/// The `strain` part of the sidecars: window, order, method, VSG, scale and status counts.
+pub fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> Value {
+    json!({
+        "window": s.window, "order": s.order,
+        "method": "least-squares polynomial over window x window grid points, derivative at the centre; Green-Lagrange",
+        "vsg_px": s.vsg_px, "vsg_mm": px_per_mm.map(|p| s.vsg_px / p), "px_per_mm": px_per_mm,
+        "status_counts": status_counts_json(s.status_counts().into_iter().map(|(st, k)| (st.name(), k))),
+    })
+}
+
+/// One input frame: its file, what was read, and its statistics.
+fn source_json(s: &Source, stats: crate::image::inspect::FrameStats) -> Value {
+    json!({ "file": s.file, "frame": s.frame.info, "stats": stats })
+}
+
+/// The content of `field.json` for one correlated pair (keys in the module docs).
+pub fn field_json(run: &FieldRun, times: &RunTimes) -> Value {
+    let c = run.correlation;
+    let subset = run.settings.subset;
+    let (ref_stats, def_stats) = rayon::join(
+        || frame_stats(&run.reference.frame.image, subset),
+        || frame_stats(&run.deformed.frame.image, subset),
+    );
+    let n = c.field.points.len();
+    json!({
+        "dicurve_version": env!("CARGO_PKG_VERSION"),
+        "reference": source_json(&run.reference, ref_stats),
+        "deformed": source_json(&run.deformed, def_stats),
+        "mask": run.mask,
+        "settings": run.settings,
+        "frames": c.frames,
+        "grid": c.field.grid,
+        "units": { "positions": "px (reference frame)", "displacements": "px", "strain": "dimensionless Green-Lagrange (tensor shear)", "times": "s",
+                   "uncertainty": "predicted standard deviations from the frames' estimated noise: sigma_u, sigma_v in px; strain sigmas dimensionless, assuming independent point noise",
+                   "frames": "noise sigma as a fraction of full scale; min_texture in (full scale/px)^2; excluded_share of the reference's pixels" },
+        "points": n,
+        "valid": c.field.valid_count(),
+        "status_counts": field_status_json(&c.field),
+        "strain": strain_json(run.strain, run.px_per_mm),
+        "uncertainty": UncertaintySummary::of(&c.field, run.strain),
+        "formats": run.formats,
+        "solver": c.stats,
+        "timings": { "load_s": times.load_s, "correlation": c.timings, "strain_s": times.strain_s, "write_s": times.write_s,
+                     "points_per_s": n as f64 / c.timings.total_s.max(1e-12),
+                     "threads": rayon::current_num_threads() },
+    })
+}
