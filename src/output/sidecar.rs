@@ -79,7 +79,12 @@ pub fn status_counts_json<S: Into<String>>(counts: impl IntoIterator<Item = (S, 
 
 /// The point status counts of a field (see [`status_counts_json`]).
 pub fn field_status_json(field: &Field) -> Value {
-    status_counts_json(field.status_counts().into_iter().map(|(s, k)| (s.name(), k)))
+    status_counts_json(
+        field
+            .status_counts()
+            .into_iter()
+            .map(|(s, k)| (s.name(), k)),
+    )
 }
 
 /// The `strain` part of the sidecars: window, order, method, VSG, scale and status counts.

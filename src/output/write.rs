@@ -13,7 +13,12 @@ use std::time::Instant;
 /// Writes the exports of `run` and its `field.json` into `dir` (created if missing); `load_s`
 /// and `strain_s` are the caller's seconds for reading the frames and fitting the strain.
 /// Returns the names of the files written, in order.
-pub fn write_field_set(dir: &Path, run: &FieldRun, load_s: f64, strain_s: f64) -> Result<Vec<String>> {
+pub fn write_field_set(
+    dir: &Path,
+    run: &FieldRun,
+    load_s: f64,
+    strain_s: f64,
+) -> Result<Vec<String>> {
     let t = Instant::now();
     create_dir(dir)?;
     let mut names = Vec::new();

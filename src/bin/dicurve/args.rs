@@ -1,0 +1,520 @@
+//! The command line: clap definitions of every command and option, and the parsers of
+//! option values (sizes, pairs, shards, ROI).
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use dicurve::correlate::CorrelateOptions;
+use dicurve::strain::StrainOptions;
+use dicurve::synth::SpeckleParams;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "dicurve",
+    version,
+    about = "Digital image correlation and side-view curvature for dielectric-elastomer actuators"
+)]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    pub(crate) command: Command,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum Command {
+    /// Print size, bit depth, intensity statistics, saturation, texture and a view guess per frame.
+    Info {
+        /// Frames to inspect (TIFF, PNG, PGM/PPM, BMP, JPEG).
+        #[arg(required = true)]
+        images: Vec<PathBuf>,
+        /// Bit depth: auto, N (as-is) or Nmsb (MSB-aligned), e.g. 14msb.
+        #[arg(long, default_value = "auto")]
+        bit_depth: String,
+        /// Subset size for the texture measure (px).
+        #[arg(long, default_value_t = CorrelateOptions::DEFAULT.subset)]
+        subset: usize,
+        /// Print one JSON object per frame instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Render analytic synthetic images with exact ground truth (truth.json).
+    Synth(SynthArgs),
+    /// Correlate a deformed frame against a reference: displacement field on a grid.
+    Correlate(CorrelateArgs),
+    /// Recompute strain from an existing field.csv; writes the exports to OUTDIR.
+    Strain(StrainCmdArgs),
+    /// Sample a field component along a line (CSV distance_px,value on stdout).
+    Profile(ProfileArgs),
+    /// Process a capture folder: DIC on front frames, curvature on side frames, model fit,
+    /// FE comparison, summary.json and report.html.
+    Process(ProcessArgs),
+    /// Synthesise a realistic capture with known truth into DIR, then process it.
+    Demo {
+        /// Where to write the capture (the results go to DIR/out).
+        #[arg(default_value = "dicurve-demo")]
+        dir: PathBuf,
+        /// A 400 x 300 px capture (quick).
+        #[arg(long)]
+        small: bool,
+        /// Only synthesise, do not process.
+        #[arg(long)]
+        no_process: bool,
+        #[command(flatten)]
+        progress: ProgressArgs,
+    },
+    /// Join the outputs of `process --shard` runs into one summary and report.
+    Merge {
+        /// Shard output folders; the first receives the merged results.
+        #[arg(required = true)]
+        outputs: Vec<PathBuf>,
+    },
+    /// Run time versus error of the settings on analytic images: sweep.csv, charts, summary.md.
+    ///
+    /// The lists replace the levels of the chosen grid (the default grid, or --quick); each
+    /// factor is varied one at a time around the defaults (subset 15 px, step 7 px, cubic,
+    /// pre-filter 0.7 px, tolerance 1e-3 px, shape order 1, strain window 5, order 3), plus
+    /// subset x step and window x order. The defaults row is always measured, listed or not; a
+    /// level equal to the default adds no row, every other level adds one. The timing rounds
+    /// correlate the 0.5 %-noise translation frame, which is rendered and timed even when
+    /// --cases leaves `noise` out (its errors are then not reported). Metrics of cases not run
+    /// are NaN in sweep.csv and get no column, front check or chart in summary.md and no PNG;
+    /// with no strain case (strain, layer, sine) the strain window and order are not swept.
+    Sweep(SweepArgs),
+    /// Measure chord, dome height and curvature of the strip in side views; writes CSV.
+    Curvature {
+        /// Side-view frames.
+        #[arg(required = true)]
+        images: Vec<PathBuf>,
+        /// Image scale (px per mm) for the mm columns.
+        #[arg(long)]
+        px_per_mm: Option<f64>,
+        /// Output CSV file (default: stdout).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Segmentation threshold, fraction of full scale (default: Otsu).
+        #[arg(long)]
+        threshold: Option<f64>,
+        /// Side of the image holding the clamped end: left, right, top or bottom.
+        #[arg(long)]
+        root_side: Option<dicurve::curvature::RootSide>,
+        /// Directory for one overlay PNG per image.
+        #[arg(long)]
+        overlay: Option<PathBuf>,
+    },
+}
+
+#[derive(clap::Args)]
+pub(crate) struct SweepArgs {
+    /// Output directory.
+    #[arg(short, long, default_value = "sweep")]
+    pub(crate) output: PathBuf,
+    /// The reduced grid on 400 x 300 px frames (under a minute) instead of the default
+    /// grid on 800 x 600 px frames.
+    #[arg(long)]
+    pub(crate) quick: bool,
+    /// Render the cases from a speckle model fitted to this reference frame (blob size,
+    /// coverage, intensities); the frame itself is not warped.
+    #[arg(long)]
+    pub(crate) like: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',',
+          help = sweep_help("subsets", "Subset sizes (px, odd, 7..61)"))]
+    pub(crate) subsets: Option<Vec<usize>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',',
+          help = sweep_help("steps", "Grid steps (px, 1..1000)"))]
+    pub(crate) steps: Option<Vec<usize>>,
+    #[arg(long, value_name = "N,...", value_delimiter = ',',
+          help = sweep_help("windows", "Strain windows (grid points, odd, 3..15)"))]
+    pub(crate) windows: Option<Vec<usize>>,
+    #[arg(long, value_name = "N,...", value_delimiter = ',',
+          help = sweep_help("orders", "Strain fit orders (1, 2 or 3)"))]
+    pub(crate) orders: Option<Vec<usize>>,
+    #[arg(long, value_name = "NAME,...", value_delimiter = ',', value_parser = parse_kernel,
+          help = sweep_help("kernels", "Interpolation kernels (bilinear, cubic, quintic; as correlate --interp)"))]
+    pub(crate) kernels: Option<Vec<dicurve::image::interp::Kernel>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
+          help = sweep_help("prefilters", "Gaussian pre-filter σ (px, 0..5; 0 = off)"))]
+    pub(crate) prefilters: Option<Vec<f64>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
+          help = sweep_help("tolerances", "Convergence tolerances (px, in (0, 1))"))]
+    pub(crate) tolerances: Option<Vec<f64>>,
+    #[arg(long, value_name = "N,...", value_delimiter = ',',
+          help = sweep_help("shape-orders", "Shape-function orders (1 or 2)"))]
+    pub(crate) shape_orders: Option<Vec<u8>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
+          help = sweep_help("shifts", "Diagonal shifts (s, s) of the bias cases (px, -1..1)"))]
+    pub(crate) shifts: Option<Vec<f64>>,
+    #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
+          help = sweep_help("periods", "Periods of the sinusoid cases (px, >= 4)"))]
+    pub(crate) periods: Option<Vec<f64>>,
+    #[arg(long, value_name = "PX", allow_hyphen_values = true,
+          help = sweep_help("band-width", "Band width of the boundary-layer case (px, > 0, below the frame height)"))]
+    pub(crate) band_width: Option<f64>,
+    #[arg(long, value_name = "WxH", value_parser = parse_size,
+          help = sweep_help("size", "Frame size (px, 100..10000 a side)"))]
+    pub(crate) size: Option<(usize, usize)>,
+    #[arg(long, value_name = "N",
+          help = sweep_help("rounds", "Interleaved timing rounds (the least time is kept, >= 1)"))]
+    pub(crate) rounds: Option<usize>,
+    #[arg(long, value_name = "NAME,...", value_delimiter = ',',
+          help = sweep_help("cases", "Analytic cases: bias (sub-pixel shifts), noise (0.5 % and 2 % noise), strain (uniform), layer (boundary layer), sine (periods)"))]
+    pub(crate) cases: Option<Vec<dicurve::sweep::CaseKind>>,
+}
+
+/// Help of a sweep option: `text` and the levels of both presets.
+pub(crate) fn sweep_help(option: &str, text: &str) -> String {
+    use dicurve::sweep::SweepGrid;
+    let levels = |g: SweepGrid| {
+        g.option_levels()
+            .into_iter()
+            .find(|(o, _)| *o == option)
+            .map_or_else(String::new, |(_, v)| v)
+    };
+    format!(
+        "{text} [default grid: {}; --quick: {}]",
+        levels(SweepGrid::full()),
+        levels(SweepGrid::quick())
+    )
+}
+
+pub(crate) fn parse_kernel(s: &str) -> std::result::Result<dicurve::image::interp::Kernel, String> {
+    dicurve::sweep::kernel_from_name(s.trim())
+        .ok_or_else(|| format!("'{s}': expected cubic, quintic or bilinear"))
+}
+
+pub(crate) fn parse_size(s: &str) -> std::result::Result<(usize, usize), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}': expected WxH in px, e.g. 800x600"))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("'{s}': expected WxH in px, e.g. 800x600"))
+    };
+    Ok((num(w)?, num(h)?))
+}
+
+#[derive(clap::Args)]
+pub(crate) struct ProgressArgs {
+    /// No progress on stderr.
+    #[arg(long)]
+    pub(crate) quiet: bool,
+    /// Progress as one JSON object per line on stderr.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct ProcessArgs {
+    /// The capture folder.
+    pub(crate) dir: PathBuf,
+    /// Output folder (default DIR/out).
+    #[arg(short, long)]
+    pub(crate) output: Option<PathBuf>,
+    /// Recompute every frame, even when its outputs are up to date.
+    #[arg(long)]
+    pub(crate) force: bool,
+    /// Process only share K of N (1-based), e.g. 2/8; join with `dicurve merge`.
+    #[arg(long, value_parser = parse_shard)]
+    pub(crate) shard: Option<(usize, usize)>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    #[command(flatten)]
+    pub(crate) progress: ProgressArgs,
+}
+
+pub(crate) fn parse_shard(s: &str) -> std::result::Result<(usize, usize), String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("'{s}': expected K/N, e.g. 1/4"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': K is not a number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': N is not a number"))?;
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("'{s}': expected 1 <= K <= N"));
+    }
+    Ok((k, n))
+}
+
+#[derive(clap::Args)]
+pub(crate) struct CorrelateArgs {
+    /// Reference (undeformed) frame.
+    pub(crate) reference: PathBuf,
+    /// Deformed frame.
+    pub(crate) deformed: PathBuf,
+    /// Output directory (field.csv, field.json and the other exports are written there).
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    /// Subset side (px, odd, 7..61).
+    #[arg(long, default_value_t = CorrelateOptions::DEFAULT.subset)]
+    pub(crate) subset: usize,
+    /// Grid step (px).
+    #[arg(long, default_value_t = CorrelateOptions::DEFAULT.step)]
+    pub(crate) step: usize,
+    /// Region of interest X0,Y0,X1,Y1 (px, X1/Y1 exclusive).
+    #[arg(long)]
+    pub(crate) roi: Option<String>,
+    /// Mask image (same size; pixels brighter than half scale are measured).
+    #[arg(long)]
+    pub(crate) mask: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    /// Interpolation: cubic or quintic B-spline, or bilinear.
+    #[arg(long, default_value = "cubic")]
+    pub(crate) interp: String,
+    /// Gaussian pre-filter σ applied to both frames (px; 0 = off).
+    #[arg(long = "prefilter", value_name = "PREFILTER", default_value_t = CorrelateOptions::DEFAULT.prefilter_sigma)]
+    pub(crate) prefilter_sigma: f64,
+    /// Convergence tolerance: largest move of the subset edge by the last update (px).
+    #[arg(long, default_value_t = CorrelateOptions::DEFAULT.tolerance)]
+    pub(crate) tolerance: f64,
+    /// Fixed minimum ZNCC: points with a lower one are reported invalid. Default: each match
+    /// is judged against the residual the frames' estimated noise predicts (at least ZNCC 0.9
+    /// is always accepted).
+    #[arg(long)]
+    pub(crate) min_zncc: Option<f64>,
+    /// Share of a subset's pixels that must remain once saturated pixels (either frame) are
+    /// left out; below it the point is `saturated`.
+    #[arg(long, default_value_t = CorrelateOptions::DEFAULT.min_valid_share)]
+    pub(crate) min_valid_share: f64,
+    /// Largest predicted σ of u or v (px) of a point reported ok; less precise points are
+    /// `no-texture`.
+    #[arg(long, default_value_t = CorrelateOptions::DEFAULT.max_sigma)]
+    pub(crate) max_sigma: f64,
+    /// Shape function order: 1 (affine subsets) or 2 (adds second derivatives of the
+    /// displacement, for curved fields; about 1.3x the correlation time with AVX-512).
+    #[arg(long, default_value_t = CorrelateOptions::DEFAULT.shape_order)]
+    pub(crate) shape_order: u8,
+    /// Fixed texture threshold: subsets whose mean squared gradient in x or y is below it are
+    /// `no-texture` ((full scale/px)²). Default: derived from the frames' estimated noise, so
+    /// that a subset's predicted displacement σ stays below 0.1 px.
+    #[arg(long)]
+    pub(crate) min_texture: Option<f64>,
+    /// Bit depth of both frames: auto, N or Nmsb.
+    #[arg(long, default_value = "auto")]
+    pub(crate) bit_depth: String,
+    #[command(flatten)]
+    pub(crate) strain: StrainArgs,
+    /// Outputs to write: comma-separated csv, npy, vtk, png (the strain and status maps) or all.
+    #[arg(long, default_value = "all")]
+    pub(crate) formats: String,
+    /// Image scale (px per mm): VSG in mm and a scale bar on the PNG maps.
+    #[arg(long)]
+    pub(crate) px_per_mm: Option<f64>,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct StrainArgs {
+    /// Strain window side in grid points (odd, 3..15).
+    #[arg(long, default_value_t = StrainOptions::DEFAULT.window)]
+    pub(crate) strain_window: usize,
+    /// Order of the polynomial fitted over the window (1, 2 or 3).
+    #[arg(long, default_value_t = StrainOptions::DEFAULT.order)]
+    pub(crate) strain_order: usize,
+}
+
+impl StrainArgs {
+    pub(crate) fn options(&self) -> StrainOptions {
+        StrainOptions {
+            window: self.strain_window,
+            order: self.strain_order,
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub(crate) struct StrainCmdArgs {
+    /// A field.csv written by `dicurve correlate`.
+    pub(crate) field: PathBuf,
+    /// Output directory.
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    #[command(flatten)]
+    pub(crate) strain: StrainArgs,
+    /// Grid step (px): auto (inferred from the positions) or a number.
+    #[arg(long, default_value = "auto")]
+    pub(crate) step: String,
+    /// Subset size used for the correlation (px; enters the reported VSG only).
+    #[arg(long, default_value_t = CorrelateOptions::DEFAULT.subset)]
+    pub(crate) subset: usize,
+    /// Outputs: comma-separated csv, npy, vtk, png (strain and status maps; needs --reference).
+    #[arg(long, default_value = "csv,npy,vtk")]
+    pub(crate) formats: String,
+    /// Reference image for the PNG maps.
+    #[arg(long)]
+    pub(crate) reference: Option<PathBuf>,
+    /// Image scale (px per mm).
+    #[arg(long)]
+    pub(crate) px_per_mm: Option<f64>,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct ProfileArgs {
+    /// A field.csv written by `dicurve correlate` or `dicurve strain`.
+    pub(crate) field: PathBuf,
+    /// Start point X0,Y0 (px).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    pub(crate) from: (f64, f64),
+    /// End point X1,Y1 (px).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    pub(crate) to: (f64, f64),
+    /// Band width across the line over which values are averaged (px).
+    #[arg(long, default_value_t = 0.0)]
+    pub(crate) width: f64,
+    /// Component: u, v, exx, eyy, exy or zncc.
+    #[arg(long, default_value = "eyy")]
+    pub(crate) component: String,
+    /// Image scale (px per mm): adds a distance_mm column.
+    #[arg(long)]
+    pub(crate) px_per_mm: Option<f64>,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum Case {
+    /// Rigid translation by --shift.
+    Translation,
+    /// Uniform stretch --strain SX,SY plus --shift.
+    Strain,
+    /// Rigid rotation by --rotation degrees about the centre, plus --shift.
+    Rotation,
+    /// Stiffener boundary layer (band along x at mid-height).
+    Layer,
+    /// Sinusoidal v(x) of --period and --amplitude.
+    Sine,
+    /// Side view of a bent strip with a clamp block.
+    Side,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct SynthArgs {
+    /// What to render.
+    #[arg(long, value_enum, default_value = "translation")]
+    pub(crate) case: Case,
+    /// Output directory.
+    #[arg(short, long, default_value = "synth")]
+    pub(crate) output: PathBuf,
+    #[arg(long, default_value_t = 1624)]
+    pub(crate) width: usize,
+    #[arg(long, default_value_t = 1224)]
+    pub(crate) height: usize,
+    /// Supersampling per axis (each pixel is the mean of N x N exact samples).
+    #[arg(long, default_value_t = 4)]
+    pub(crate) supersample: usize,
+    /// Gaussian noise σ as a fraction of full scale, independent per image.
+    #[arg(long, default_value_t = 0.0)]
+    pub(crate) noise: f64,
+    /// Output bit depth (8, 14 or 16).
+    #[arg(long, default_value_t = 14)]
+    pub(crate) bits: u8,
+    /// Store codes MSB-aligned in 16-bit words (14-bit data x 4).
+    #[arg(long)]
+    pub(crate) msb: bool,
+    /// Output container.
+    #[arg(long, default_value = "tiff")]
+    pub(crate) format: String,
+    /// Random seed of the speckle pattern and noise.
+    #[arg(long, default_value_t = SpeckleParams::default().seed)]
+    pub(crate) seed: u64,
+    /// Mean speckle blob σ (px).
+    #[arg(long, default_value_t = SpeckleParams::default().sigma)]
+    pub(crate) sigma: f64,
+    /// Mean optical density of the speckle (sets the blob count); with --dots the area
+    /// fraction covered by dots (0 < coverage < 1).
+    #[arg(long, default_value_t = SpeckleParams::default().coverage)]
+    pub(crate) coverage: f64,
+    /// Speckle intensity where there is no blob (fraction of full scale): the background.
+    #[arg(long, default_value_t = SpeckleParams::default().low, allow_hyphen_values = true)]
+    pub(crate) low: f64,
+    /// Intensity under dense blobs; the dot intensity with --dots (below --low: dark dots).
+    #[arg(long, default_value_t = SpeckleParams::default().high, allow_hyphen_values = true)]
+    pub(crate) high: f64,
+    /// Sparse flat-topped dots (sprayed pattern) on a flat background instead of dense speckle.
+    #[arg(long)]
+    pub(crate) dots: bool,
+    /// Bright saturating spots on the surface: the area fraction of saturated pixels (0 = none).
+    #[arg(long, default_value_t = SpeckleParams::default().spots, allow_hyphen_values = true)]
+    pub(crate) spots: f64,
+    /// Spot σ (px).
+    #[arg(long, default_value_t = SpeckleParams::default().spot_sigma, allow_hyphen_values = true)]
+    pub(crate) spot_sigma: f64,
+    /// Spot peak as a fraction of full scale (> 1; 2 = twice full scale).
+    #[arg(long, default_value_t = SpeckleParams::default().spot_peak, allow_hyphen_values = true)]
+    pub(crate) spot_peak: f64,
+    /// Displacement U,V (px).
+    #[arg(long, value_parser = parse_pair, default_value = "0.5,0.25", allow_hyphen_values = true)]
+    pub(crate) shift: (f64, f64),
+    /// Displacement gradients u_x,v_y of the strain case.
+    #[arg(long, value_parser = parse_pair, default_value = "0.004,0.012", allow_hyphen_values = true)]
+    pub(crate) strain: (f64, f64),
+    /// Rotation angle (degrees) of the rotation case.
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+    pub(crate) rotation: f64,
+    /// Boundary layer: band width (px).
+    #[arg(long, default_value_t = 165.0)]
+    pub(crate) band_width: f64,
+    /// Boundary layer: far-field E_yy.
+    #[arg(long, default_value_t = 0.01)]
+    pub(crate) e_far: f64,
+    /// Boundary layer: peak-to-far ratio k.
+    #[arg(long, default_value_t = 3.0)]
+    pub(crate) peak_ratio: f64,
+    /// Boundary layer: decay length δ (px).
+    #[arg(long, default_value_t = 55.0)]
+    pub(crate) decay: f64,
+    /// Sine: period (px) and amplitude (px).
+    #[arg(long, default_value_t = 100.0)]
+    pub(crate) period: f64,
+    #[arg(long, default_value_t = 0.5)]
+    pub(crate) amplitude: f64,
+    /// Side view: signed radius of curvature (px; positive bows toward the top; 0 = flat).
+    #[arg(long, default_value_t = 2000.0, allow_hyphen_values = true)]
+    pub(crate) radius: f64,
+    /// Side view: curvature rate dκ/ds (1/px²) for a non-circular (clothoid) strip.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub(crate) curvature_rate: f64,
+    /// Side view: strip thickness and arc length (px).
+    #[arg(long, default_value_t = 22.0)]
+    pub(crate) thickness: f64,
+    #[arg(long, default_value_t = 1375.0)]
+    pub(crate) arc_length: f64,
+}
+
+pub(crate) fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    match parts.as_slice() {
+        [a, b] => Ok((
+            a.trim()
+                .parse()
+                .map_err(|_| format!("'{a}' is not a number"))?,
+            b.trim()
+                .parse()
+                .map_err(|_| format!("'{b}' is not a number"))?,
+        )),
+        _ => Err(format!("expected two comma-separated numbers, got '{s}'")),
+    }
+}
+
+pub(crate) fn parse_roi(s: &str) -> Result<dicurve::correlate::Roi> {
+    let v: Vec<usize> = s
+        .split(',')
+        .map(|t| t.trim().parse::<usize>())
+        .collect::<std::result::Result<_, _>>()
+        .with_context(|| format!("--roi '{s}': expected X0,Y0,X1,Y1 in px"))?;
+    match v.as_slice() {
+        [x0, y0, x1, y1] => Ok(dicurve::correlate::Roi {
+            x0: *x0,
+            y0: *y0,
+            x1: *x1,
+            y1: *y1,
+        }),
+        _ => bail!("--roi '{s}': expected four numbers X0,Y0,X1,Y1"),
+    }
+}

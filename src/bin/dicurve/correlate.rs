@@ -1,0 +1,176 @@
+//! `correlate`, `strain` and `profile`: a displacement and strain field from a frame pair,
+//! strain recomputed from a `field.csv`, and a line profile through one.
+
+use crate::args::*;
+use anyhow::{bail, Context, Result};
+use dicurve::image::DepthOverride;
+use dicurve::io::{create_dir, read_frame, write_atomic};
+use dicurve::output::export::{render_outputs, Format, Outputs};
+use dicurve::output::fieldio::parse_field_table;
+use dicurve::output::sidecar::{FieldRun, Source};
+use dicurve::output::write::write_field_set;
+use dicurve::strain::{compute_strain, UncertaintySummary};
+
+pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
+    use dicurve::correlate::{correlate, CorrelateOptions, Mask};
+    let t0 = std::time::Instant::now();
+    let depth: DepthOverride = a.bit_depth.parse()?;
+    let opts = CorrelateOptions {
+        subset: a.subset,
+        step: a.step,
+        roi: a.roi.as_deref().map(parse_roi).transpose()?,
+        kernel: match dicurve::sweep::kernel_from_name(&a.interp) {
+            Some(k) => k,
+            None => bail!(
+                "--interp '{}': expected cubic, quintic or bilinear",
+                a.interp
+            ),
+        },
+        tolerance: a.tolerance,
+        min_zncc: a.min_zncc,
+        min_valid_share: a.min_valid_share,
+        max_sigma: a.max_sigma,
+        min_texture: a.min_texture,
+        shape_order: a.shape_order,
+        prefilter_sigma: a.prefilter_sigma,
+        ..Default::default()
+    };
+    opts.validate()?;
+    let (r, d) = rayon::join(
+        || read_frame(&a.reference, depth),
+        || read_frame(&a.deformed, depth),
+    );
+    let (r, d) = (r?, d?);
+    let mask = match &a.mask {
+        Some(p) => Some(Mask::from_image(&read_frame(p, DepthOverride::Auto)?.image)),
+        None => None,
+    };
+    let load_s = t0.elapsed().as_secs_f64();
+    let c = correlate(&r.image, &d.image, &opts, mask.as_ref(), None).with_context(|| {
+        format!(
+            "correlating {} against {}",
+            a.deformed.display(),
+            a.reference.display()
+        )
+    })?;
+    let formats = Format::parse_list(&a.formats)?;
+    check_scale(a.px_per_mm)?;
+    let t1 = std::time::Instant::now();
+    let strain = compute_strain(&c.field, &a.strain.options(), a.subset)?;
+    let strain_s = t1.elapsed().as_secs_f64();
+    let run = FieldRun {
+        reference: Source {
+            file: a.reference.display().to_string(),
+            frame: &r,
+        },
+        deformed: Source {
+            file: a.deformed.display().to_string(),
+            frame: &d,
+        },
+        mask: a.mask.as_ref().map(|p| p.display().to_string()),
+        settings: &opts,
+        correlation: &c,
+        strain: &strain,
+        px_per_mm: a.px_per_mm,
+        formats: &formats,
+    };
+    write_field_set(&a.output, &run, load_s, strain_s)?;
+    let (n, valid) = (c.field.points.len(), c.field.valid_count());
+    println!(
+        "{} of {} points valid ({:.1} %); correlation {:.3} s ({:.0} points/s, {} threads); wrote {}",
+        valid,
+        n,
+        100.0 * valid as f64 / n.max(1) as f64,
+        c.timings.total_s,
+        n as f64 / c.timings.total_s.max(1e-12),
+        rayon::current_num_threads(),
+        a.output.display()
+    );
+    Ok(true)
+}
+
+pub(crate) fn check_scale(px_per_mm: Option<f64>) -> Result<()> {
+    if let Some(s) = px_per_mm {
+        if !(s > 0.0 && s.is_finite()) {
+            bail!("--px-per-mm {s}: expected a positive number");
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn write_outputs(dir: &std::path::Path, o: &Outputs) -> Result<()> {
+    for (name, bytes) in render_outputs(o)? {
+        write_atomic(&dir.join(&name), &bytes).with_context(|| format!("writing {name}"))?;
+    }
+    Ok(())
+}
+
+pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
+    let step = match a.step.as_str() {
+        "auto" => None,
+        s => Some(
+            s.parse::<usize>()
+                .with_context(|| format!("--step '{s}': expected auto or a number of px"))?,
+        ),
+    };
+    let formats = Format::parse_list(&a.formats)?;
+    check_scale(a.px_per_mm)?;
+    let text = std::fs::read_to_string(&a.field)
+        .with_context(|| format!("reading {}", a.field.display()))?;
+    let table =
+        parse_field_table(&text, step).with_context(|| format!("parsing {}", a.field.display()))?;
+    let strain = compute_strain(&table.field, &a.strain.options(), a.subset)?;
+    let reference = match &a.reference {
+        Some(p) => Some(read_frame(p, DepthOverride::Auto)?.image),
+        None => None,
+    };
+    create_dir(&a.output)?;
+    write_outputs(
+        &a.output,
+        &Outputs {
+            field: &table.field,
+            strain: Some(&strain),
+            reference: reference.as_ref(),
+            px_per_mm: a.px_per_mm,
+            formats: &formats,
+        },
+    )?;
+    let json = serde_json::json!({
+        "dicurve_version": env!("CARGO_PKG_VERSION"),
+        "field": a.field.display().to_string(),
+        "grid": table.field.grid,
+        "subset_px": a.subset,
+        "strain": dicurve::output::sidecar::strain_json(&strain, a.px_per_mm),
+        "uncertainty": UncertaintySummary::of(&table.field, &strain),
+        "formats": formats,
+    });
+    write_atomic(
+        &a.output.join("strain.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    let ok = strain.status_counts()[0].1;
+    println!(
+        "strain at {ok} of {} points (window {}, order {}, VSG {:.0} px); wrote {}",
+        strain.status.len(),
+        strain.window,
+        strain.order,
+        strain.vsg_px,
+        a.output.display()
+    );
+    Ok(true)
+}
+
+pub(crate) fn cmd_profile(a: &ProfileArgs) -> Result<bool> {
+    use dicurve::strain::profile::{line_profile, profile_csv, MmColumn, ProfileComponent};
+    check_scale(a.px_per_mm)?;
+    let comp: ProfileComponent = a.component.parse()?;
+    let text = std::fs::read_to_string(&a.field)
+        .with_context(|| format!("reading {}", a.field.display()))?;
+    let table =
+        parse_field_table(&text, None).with_context(|| format!("parsing {}", a.field.display()))?;
+    let values = comp.values(&table.field, &table.strain);
+    let prof = line_profile(&table.field.grid, &values, a.from, a.to, a.width)?;
+    let out = profile_csv(&prof, a.px_per_mm, "value", MmColumn::WithScale);
+    print!("{out}");
+    Ok(true)
+}

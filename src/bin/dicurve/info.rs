@@ -1,0 +1,103 @@
+//! `info`: what dicurve reads from a frame (size, bit depth, intensities, texture, noise).
+
+use anyhow::{bail, Result};
+use dicurve::image::inspect::frame_stats;
+use dicurve::image::DepthOverride;
+use dicurve::io::read_frame;
+use std::path::PathBuf;
+
+pub(crate) fn cmd_info(
+    images: &[PathBuf],
+    bit_depth: &str,
+    subset: usize,
+    json: bool,
+) -> Result<bool> {
+    let depth: DepthOverride = bit_depth.parse()?;
+    if !(3..=301).contains(&subset) {
+        bail!("--subset {subset}: expected 3..301 px");
+    }
+    let mut all_ok = true;
+    for path in images {
+        let frame = match read_frame(path, depth) {
+            Ok(f) => f,
+            Err(e) => {
+                eprintln!("error: {e}");
+                all_ok = false;
+                continue;
+            }
+        };
+        let stats = frame_stats(&frame.image, subset);
+        if json {
+            let v = serde_json::json!({
+                "file": path.display().to_string(),
+                "frame": frame.info,
+                "stats": stats,
+            });
+            println!("{v}");
+            continue;
+        }
+        let i = &frame.info;
+        println!("{}", path.display());
+        println!(
+            "  size            {} x {} px, {} {}-bit words",
+            i.width,
+            i.height,
+            i.container.name(),
+            i.word_bits
+        );
+        println!(
+            "  bit depth       {} ({}, from {})",
+            i.bit_depth,
+            match i.storage {
+                dicurve::image::Storage::AsIs => "as-is",
+                dicurve::image::Storage::MsbAligned => "MSB-aligned",
+            },
+            match i.depth_source {
+                dicurve::image::DepthSource::User => "--bit-depth",
+                dicurve::image::DepthSource::Metadata => "file metadata",
+                dicurve::image::DepthSource::Values => "pixel values",
+                dicurve::image::DepthSource::WordSize => "word size",
+            }
+        );
+        for n in &i.notes {
+            println!("  note            {n}");
+        }
+        let fs = f64::from(i.max_code);
+        println!(
+            "  intensity       min {:.0}  max {:.0}  mean {:.1} (codes of {})",
+            stats.min * fs,
+            stats.max * fs,
+            stats.mean * fs,
+            i.max_code
+        );
+        println!(
+            "  saturated       {:.4} % of pixels at code {}",
+            100.0 * stats.saturated_fraction,
+            i.max_code
+        );
+        println!(
+            "  texture         mean squared gradient {:.3e} (full scale/px)^2; {:.1} % of {}x{} subsets below {:.1e} (noise-derived)",
+            stats.mean_sq_gradient,
+            100.0 * stats.low_texture_fraction,
+            stats.tile,
+            stats.tile,
+            stats.texture_threshold
+        );
+        println!(
+            "  noise           σ {:.4} % of full scale ({:.1} codes), from {} of {} blocks",
+            100.0 * stats.noise.sigma,
+            stats.noise.sigma * fs,
+            stats.noise.blocks_used,
+            stats.noise.blocks
+        );
+        println!(
+            "  view guess      {}",
+            match stats.view {
+                dicurve::image::inspect::ViewGuess::Front => "front (speckle)",
+                dicurve::image::inspect::ViewGuess::Side => "side (feature on plain background)",
+                dicurve::image::inspect::ViewGuess::Unknown => "unclear",
+            }
+        );
+    }
+    Ok(all_ok)
+}

@@ -1,0 +1,137 @@
+//! `process`, `demo` and `merge`: a capture folder end to end, with progress on stderr.
+
+use crate::args::*;
+use anyhow::Result;
+use std::path::PathBuf;
+
+pub(crate) fn progress_printer(p: &ProgressArgs) -> impl FnMut(&dicurve::process::Progress) + '_ {
+    move |e| {
+        if p.quiet {
+            return;
+        }
+        if p.json {
+            if let Ok(s) = serde_json::to_string(e) {
+                eprintln!("{s}");
+            }
+            return;
+        }
+        if e.stage == "finalise" {
+            eprintln!("summary, curvature table and report ...");
+            return;
+        }
+        let t = e
+            .seconds
+            .map(|s| format!(" ({s:.2} s)"))
+            .unwrap_or_default();
+        let m = e
+            .message
+            .as_deref()
+            .map(|m| format!(": {m}"))
+            .unwrap_or_default();
+        eprintln!(
+            "[{}/{}] {} {} {} {}{t}{m}",
+            e.index,
+            e.total,
+            e.view.name(),
+            e.file,
+            e.stage,
+            e.state
+        );
+    }
+}
+
+pub(crate) fn run_process(
+    dir: &std::path::Path,
+    o: &dicurve::process::ProcessOptions,
+    p: &ProgressArgs,
+) -> Result<bool> {
+    let capture = dicurve::process::capture::resolve(dir)?;
+    if !p.quiet && !p.json {
+        for w in &capture.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    let mut printer = progress_printer(p);
+    let s = dicurve::process::process(&capture, o, &mut printer)?;
+    println!(
+        "{} frames ({} computed, {} failed) in {:.2} s; {}",
+        s.frames,
+        s.recomputed,
+        s.failed,
+        s.total_s,
+        where_written(&s)
+    );
+    Ok(s.failed == 0)
+}
+
+pub(crate) fn cmd_process(a: &ProcessArgs) -> Result<bool> {
+    let o = dicurve::process::ProcessOptions {
+        out: a.output.clone().unwrap_or_else(|| a.dir.join("out")),
+        force: a.force,
+        shard: a.shard,
+    };
+    run_process(&a.dir, &o, &a.progress)
+}
+
+pub(crate) fn cmd_demo(
+    dir: &std::path::Path,
+    small: bool,
+    no_process: bool,
+    p: &ProgressArgs,
+) -> Result<bool> {
+    let opts = if small {
+        dicurve::demo::DemoOptions::small()
+    } else {
+        dicurve::demo::DemoOptions::full()
+    };
+    let t0 = std::time::Instant::now();
+    if !p.quiet {
+        eprintln!(
+            "synthesising a {} x {} capture into {} ...",
+            opts.width,
+            opts.height,
+            dir.display()
+        );
+    }
+    dicurve::demo::synthesise(dir, &opts)?;
+    println!(
+        "synthesised {} in {:.1} s",
+        dir.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    if no_process {
+        return Ok(true);
+    }
+    let o = dicurve::process::ProcessOptions {
+        out: dir.join("out"),
+        force: false,
+        shard: None,
+    };
+    let ok = run_process(dir, &o, p)?;
+    println!(
+        "open {} in a browser",
+        dir.join("out").join("report.html").display()
+    );
+    Ok(ok)
+}
+
+/// "summary PATH[, report PATH]" for a run's closing line.
+pub(crate) fn where_written(s: &dicurve::process::RunSummary) -> String {
+    let report = s
+        .report
+        .as_ref()
+        .map(|r| format!(", report {}", r.display()))
+        .unwrap_or_default();
+    format!("summary {}{report}", s.summary.display())
+}
+
+pub(crate) fn cmd_merge(outputs: &[PathBuf]) -> Result<bool> {
+    let s = dicurve::process::merge(&outputs[0], &outputs[1..])?;
+    println!(
+        "{} frames ({} failed); {}",
+        s.frames,
+        s.failed,
+        where_written(&s)
+    );
+    Ok(s.failed == 0)
+}

@@ -1,0 +1,135 @@
+//! `synth`: analytic synthetic frames with their exact ground truth.
+
+use crate::args::*;
+use anyhow::{bail, Context, Result};
+use dicurve::image::{quantise, OutputFormat};
+use dicurve::io::{create_dir, write_atomic};
+use dicurve::synth::{
+    add_noise, render_side_view, Axis, Component, Deformation, SideViewParams, SpeckleCase,
+    SpeckleParams,
+};
+use std::path::PathBuf;
+
+pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
+    if ![8u8, 14, 16].contains(&a.bits) {
+        bail!("--bits {}: expected 8, 14 or 16", a.bits);
+    }
+    if a.msb && a.bits != 14 {
+        bail!("--msb applies to 14-bit output only");
+    }
+    let format: OutputFormat = a.format.parse()?;
+    let speckle = SpeckleParams {
+        sigma: a.sigma,
+        coverage: a.coverage,
+        low: a.low,
+        high: a.high,
+        seed: a.seed,
+        dots: a.dots,
+        spots: a.spots,
+        spot_sigma: a.spot_sigma,
+        spot_peak: a.spot_peak,
+        ..Default::default()
+    };
+    if let Case::Side = a.case {
+        if a.dots || a.spots != 0.0 {
+            bail!("--dots and --spots apply to the speckle cases, not to --case side");
+        }
+    } else {
+        speckle.validate().with_context(|| {
+            "speckle options (--sigma, --coverage, --low, --high, --dots, --spots, \
+             --spot-sigma, --spot-peak)"
+        })?;
+    }
+    create_dir(&a.output)?;
+    let max_sample = (a.bits == 14 && !a.msb).then_some(16383u16);
+    let save = |name: &str, img: &dicurve::image::Image| -> Result<PathBuf> {
+        let stored = quantise(img, a.bits, a.msb)?;
+        let bytes = dicurve::image::encode(&stored, format, max_sample)?;
+        let path = a.output.join(format!("{name}.{}", format.extension()));
+        write_atomic(&path, &bytes)?;
+        Ok(path)
+    };
+    let truth = if let Case::Side = a.case {
+        let p = SideViewParams {
+            width: a.width,
+            height: a.height,
+            thickness: a.thickness,
+            arc_length: a.arc_length,
+            curvature: if a.radius == 0.0 { 0.0 } else { 1.0 / a.radius },
+            curvature_rate: a.curvature_rate,
+            supersample: a.supersample,
+            ..Default::default()
+        };
+        let mut img = render_side_view(&p)?;
+        add_noise(&mut img, a.noise, a.seed)?;
+        let path = save("side", &img)?;
+        println!("wrote {}", path.display());
+        serde_json::json!({ "case": "side", "bits": a.bits, "msb_aligned": a.msb, "noise": a.noise,
+            "params": p, "truth": p.truth()? })
+    } else {
+        let (cx, cy) = (0.5 * (a.width as f64 - 1.0), 0.5 * (a.height as f64 - 1.0));
+        let shift = [a.shift.0, a.shift.1];
+        let deformation = match a.case {
+            Case::Translation => Deformation::translation(shift[0], shift[1]),
+            Case::Strain => Deformation::uniform_strain(a.strain.0, a.strain.1, shift, [cx, cy]),
+            Case::Rotation => Deformation::rotation(a.rotation, shift, [cx, cy]),
+            Case::Layer => Deformation::BoundaryLayer {
+                band_centre_y: cy,
+                band_width: a.band_width,
+                e_band: 0.0,
+                e_far: a.e_far,
+                peak_ratio: a.peak_ratio,
+                decay_length: a.decay,
+                e_xx: 0.0,
+                cx,
+            },
+            Case::Sine => Deformation::Sinusoid {
+                component: Component::V,
+                along: Axis::X,
+                amplitude: a.amplitude,
+                period: a.period,
+                phase: 0.0,
+            },
+            Case::Side => unreachable!("handled above"),
+        };
+        let case = SpeckleCase {
+            width: a.width,
+            height: a.height,
+            supersample: a.supersample,
+            speckle,
+            deformation,
+            noise: a.noise,
+        };
+        let t0 = std::time::Instant::now();
+        let (reference, deformed) = case.render()?;
+        let r = save("ref", &reference)?;
+        let d = save("def", &deformed)?;
+        println!(
+            "wrote {} and {} ({:.2} s)",
+            r.display(),
+            d.display(),
+            t0.elapsed().as_secs_f64()
+        );
+        let centre = case.deformation.strain(cx, cy);
+        let [u, v] = case.deformation.displacement(cx, cy);
+        serde_json::json!({ "case": case_name(a.case), "bits": a.bits, "msb_aligned": a.msb,
+            "units": "px; strains dimensionless Green-Lagrange; noise fraction of full scale",
+            "render": case, "at_centre": { "x": cx, "y": cy, "u": u, "v": v, "strain": centre } })
+    };
+    let path = a.output.join("truth.json");
+    write_atomic(&path, serde_json::to_string_pretty(&truth)?.as_bytes())
+        .with_context(|| "writing truth.json")?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+pub(crate) fn case_name(c: Case) -> &'static str {
+    match c {
+        Case::Translation => "translation",
+        Case::Strain => "strain",
+        Case::Rotation => "rotation",
+        Case::Layer => "layer",
+        Case::Sine => "sine",
+        Case::Side => "side",
+    }
+}
