@@ -29,6 +29,7 @@ pub mod process;
 pub mod render;
 pub mod report;
 pub mod rng;
+pub mod scale;
 pub mod stats;
 pub mod strain;
 pub mod sweep;

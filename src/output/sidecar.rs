@@ -97,6 +97,26 @@ pub fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> Value {
     })
 }
 
+/// The content of `strain.json`: the strain recomputed from the field file `field_file`.
+pub fn strain_sidecar(
+    field_file: &str,
+    field: &Field,
+    strain: &StrainField,
+    subset: usize,
+    px_per_mm: Option<f64>,
+    formats: &[Format],
+) -> Value {
+    json!({
+        "dicurve_version": env!("CARGO_PKG_VERSION"),
+        "field": field_file,
+        "grid": field.grid,
+        "subset_px": subset,
+        "strain": strain_json(strain, px_per_mm),
+        "uncertainty": UncertaintySummary::of(field, strain),
+        "formats": formats,
+    })
+}
+
 /// One input frame: its file, what was read, and its statistics.
 fn source_json(s: &Source, stats: crate::image::inspect::FrameStats) -> Value {
     json!({ "file": s.file, "frame": s.frame.info, "stats": stats })

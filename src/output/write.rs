@@ -4,9 +4,12 @@
 //! `process` (per front frame) both call [`write_field_set`], so they write the same files.
 
 use crate::error::{Error, Result};
+use crate::field::Field;
+use crate::image::Image;
 use crate::io::{create_dir, write_atomic};
-use crate::output::export::{render_outputs, Outputs};
-use crate::output::sidecar::{field_json, FieldRun, RunTimes};
+use crate::output::export::{render_outputs, Files, Format, Outputs};
+use crate::output::sidecar::{field_json, strain_sidecar, FieldRun, RunTimes};
+use crate::strain::StrainField;
 use std::path::Path;
 use std::time::Instant;
 
@@ -21,28 +24,86 @@ pub fn write_field_set(
 ) -> Result<Vec<String>> {
     let t = Instant::now();
     create_dir(dir)?;
-    let mut names = Vec::new();
-    for (name, bytes) in render_outputs(&Outputs {
-        field: &run.correlation.field,
-        strain: Some(run.strain),
-        reference: Some(&run.reference.frame.image),
-        px_per_mm: run.px_per_mm,
-        formats: run.formats,
-    })? {
-        write_atomic(&dir.join(&name), &bytes)?;
-        names.push(name);
-    }
+    let mut names = write_files(
+        dir,
+        render_outputs(&Outputs {
+            field: &run.correlation.field,
+            strain: Some(run.strain),
+            reference: Some(&run.reference.frame.image),
+            px_per_mm: run.px_per_mm,
+            formats: run.formats,
+        })?,
+    )?;
     let times = RunTimes {
         load_s,
         strain_s,
         write_s: t.elapsed().as_secs_f64(),
     };
-    let json = field_json(run, &times);
-    let text = serde_json::to_string_pretty(&json).map_err(|e| Error::Encode {
-        what: "field.json".into(),
-        reason: e.to_string(),
-    })?;
-    write_atomic(&dir.join("field.json"), text.as_bytes())?;
+    write_json(&dir.join("field.json"), &field_json(run, &times))?;
     names.push("field.json".to_string());
     Ok(names)
+}
+
+/// The strain recomputed from a field table (`dicurve strain`): its exports and `strain.json`.
+pub struct StrainSet<'a> {
+    /// The field file the strain was computed from, as the user named it.
+    pub field_file: String,
+    /// The field read from it.
+    pub field: &'a Field,
+    /// The strain.
+    pub strain: &'a StrainField,
+    /// The subset size of the correlation (px; enters the VSG only).
+    pub subset: usize,
+    /// The reference image, for the PNG maps.
+    pub reference: Option<&'a Image>,
+    /// Image scale (px per mm), if known.
+    pub px_per_mm: Option<f64>,
+    /// The exports to write.
+    pub formats: &'a [Format],
+}
+
+/// Writes the exports of a recomputed strain and its `strain.json` into `dir` (created if
+/// missing); returns the names of the files written.
+pub fn write_strain_set(dir: &Path, s: &StrainSet) -> Result<Vec<String>> {
+    create_dir(dir)?;
+    let mut names = write_files(
+        dir,
+        render_outputs(&Outputs {
+            field: s.field,
+            strain: Some(s.strain),
+            reference: s.reference,
+            px_per_mm: s.px_per_mm,
+            formats: s.formats,
+        })?,
+    )?;
+    let json = strain_sidecar(
+        &s.field_file,
+        s.field,
+        s.strain,
+        s.subset,
+        s.px_per_mm,
+        s.formats,
+    );
+    write_json(&dir.join("strain.json"), &json)?;
+    names.push("strain.json".to_string());
+    Ok(names)
+}
+
+/// Writes named files into `dir`, each atomically; returns their names.
+pub fn write_files(dir: &Path, files: Files) -> Result<Vec<String>> {
+    let mut names = Vec::with_capacity(files.len());
+    for (name, bytes) in files {
+        write_atomic(&dir.join(&name), &bytes)?;
+        names.push(name);
+    }
+    Ok(names)
+}
+
+/// Writes a JSON value, pretty-printed, atomically.
+pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Encode {
+        what: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    write_atomic(path, text.as_bytes())
 }

@@ -8,6 +8,7 @@
 pub mod deform;
 pub mod side;
 pub mod speckle;
+pub mod truth;
 
 pub use deform::{Axis, Component, Deformation};
 pub use side::{render_side_view, SideViewParams, SideViewTruth};

@@ -4,12 +4,12 @@
 use crate::args::*;
 use anyhow::{bail, Context, Result};
 use dicurve::image::DepthOverride;
-use dicurve::io::{create_dir, read_frame, write_atomic};
-use dicurve::output::export::{render_outputs, Format, Outputs};
+use dicurve::io::read_frame;
+use dicurve::output::export::Format;
 use dicurve::output::fieldio::parse_field_table;
 use dicurve::output::sidecar::{FieldRun, Source};
-use dicurve::output::write::write_field_set;
-use dicurve::strain::{compute_strain, UncertaintySummary};
+use dicurve::output::write::{write_field_set, write_strain_set, StrainSet};
+use dicurve::strain::compute_strain;
 
 pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     use dicurve::correlate::{correlate, CorrelateOptions, Mask};
@@ -89,20 +89,12 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     Ok(true)
 }
 
+/// The library's scale check, in the words of the `--px-per-mm` option.
 pub(crate) fn check_scale(px_per_mm: Option<f64>) -> Result<()> {
-    if let Some(s) = px_per_mm {
-        if !(s > 0.0 && s.is_finite()) {
-            bail!("--px-per-mm {s}: expected a positive number");
-        }
-    }
-    Ok(())
-}
-
-pub(crate) fn write_outputs(dir: &std::path::Path, o: &Outputs) -> Result<()> {
-    for (name, bytes) in render_outputs(o)? {
-        write_atomic(&dir.join(&name), &bytes).with_context(|| format!("writing {name}"))?;
-    }
-    Ok(())
+    dicurve::scale::check(px_per_mm).map_err(|e| match e {
+        dicurve::Error::InvalidParameter { reason, .. } => anyhow::anyhow!("--px-per-mm {reason}"),
+        e => e.into(),
+    })
 }
 
 pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
@@ -124,29 +116,17 @@ pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
         Some(p) => Some(read_frame(p, DepthOverride::Auto)?.image),
         None => None,
     };
-    create_dir(&a.output)?;
-    write_outputs(
+    write_strain_set(
         &a.output,
-        &Outputs {
+        &StrainSet {
+            field_file: a.field.display().to_string(),
             field: &table.field,
-            strain: Some(&strain),
+            strain: &strain,
+            subset: a.subset,
             reference: reference.as_ref(),
             px_per_mm: a.px_per_mm,
             formats: &formats,
         },
-    )?;
-    let json = serde_json::json!({
-        "dicurve_version": env!("CARGO_PKG_VERSION"),
-        "field": a.field.display().to_string(),
-        "grid": table.field.grid,
-        "subset_px": a.subset,
-        "strain": dicurve::output::sidecar::strain_json(&strain, a.px_per_mm),
-        "uncertainty": UncertaintySummary::of(&table.field, &strain),
-        "formats": formats,
-    });
-    write_atomic(
-        &a.output.join("strain.json"),
-        serde_json::to_string_pretty(&json)?.as_bytes(),
     )?;
     let ok = strain.status_counts()[0].1;
     println!(

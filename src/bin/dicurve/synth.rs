@@ -4,6 +4,8 @@ use crate::args::*;
 use anyhow::{bail, Context, Result};
 use dicurve::image::{quantise, OutputFormat};
 use dicurve::io::{create_dir, write_atomic};
+use dicurve::output::write::write_json;
+use dicurve::synth::truth::{side_truth, speckle_truth, Storage};
 use dicurve::synth::{
     add_noise, render_side_view, Axis, Component, Deformation, SideViewParams, SpeckleCase,
     SpeckleParams,
@@ -49,6 +51,10 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
         write_atomic(&path, &bytes)?;
         Ok(path)
     };
+    let storage = Storage {
+        bits: a.bits,
+        msb_aligned: a.msb,
+    };
     let truth = if let Case::Side = a.case {
         let p = SideViewParams {
             width: a.width,
@@ -64,8 +70,7 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
         add_noise(&mut img, a.noise, a.seed)?;
         let path = save("side", &img)?;
         println!("wrote {}", path.display());
-        serde_json::json!({ "case": "side", "bits": a.bits, "msb_aligned": a.msb, "noise": a.noise,
-            "params": p, "truth": p.truth()? })
+        side_truth(&p, a.noise, storage)?
     } else {
         let (cx, cy) = (0.5 * (a.width as f64 - 1.0), 0.5 * (a.height as f64 - 1.0));
         let shift = [a.shift.0, a.shift.1];
@@ -110,15 +115,10 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
             d.display(),
             t0.elapsed().as_secs_f64()
         );
-        let centre = case.deformation.strain(cx, cy);
-        let [u, v] = case.deformation.displacement(cx, cy);
-        serde_json::json!({ "case": case_name(a.case), "bits": a.bits, "msb_aligned": a.msb,
-            "units": "px; strains dimensionless Green-Lagrange; noise fraction of full scale",
-            "render": case, "at_centre": { "x": cx, "y": cy, "u": u, "v": v, "strain": centre } })
+        speckle_truth(case_name(a.case), &case, storage)
     };
     let path = a.output.join("truth.json");
-    write_atomic(&path, serde_json::to_string_pretty(&truth)?.as_bytes())
-        .with_context(|| "writing truth.json")?;
+    write_json(&path, &truth)?;
     println!("wrote {}", path.display());
     Ok(())
 }
