@@ -11,23 +11,37 @@ pub enum Error {
     /// Reading or writing a file failed at the operating-system level.
     #[error("{path}: {source}")]
     Io {
+        /// The file or folder the operation was on.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
     /// The bytes are not a frame dicurve can decode (empty, truncated, wrong magic, ...).
     #[error("{name}: cannot decode image: {reason}")]
-    Decode { name: String, reason: String },
+    Decode {
+        /// The frame's name (usually its file name), as given by the caller.
+        name: String,
+        /// What is wrong with the bytes.
+        reason: String,
+    },
     /// The file decodes but holds a pixel format dicurve does not measure on.
     #[error("{name}: unsupported image format: {reason}")]
-    Unsupported { name: String, reason: String },
+    Unsupported {
+        /// The frame's name (usually its file name), as given by the caller.
+        name: String,
+        /// Which part of the format is not supported.
+        reason: String,
+    },
     /// An option or parameter is out of its valid range. `key` names the setting when the
     /// check is about one: the field of the options struct (`subset`, `prefilter_sigma`,
     /// `strain_window`, ...), so that a caller can point at its own name for it (a manifest
     /// key, a command-line flag) without reading the message.
     #[error("invalid parameter: {reason}")]
     InvalidParameter {
+        /// The options-struct field the check is about; None when it is about no single one.
         key: Option<&'static str>,
+        /// What is wrong, in words.
         reason: String,
     },
     /// Two inputs that must agree (e.g. reference and deformed frame sizes) do not.
@@ -38,12 +52,20 @@ pub enum Error {
     Measurement(String),
     /// A text input (e.g. field.csv) is malformed; `line` is 1-based.
     #[error("line {line}: {reason}")]
-    Parse { line: usize, reason: String },
+    Parse {
+        /// The offending line, 1-based.
+        line: usize,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// The capture manifest (`capture.toml`) is malformed; `line` is 1-based (0 = not located).
     #[error("capture.toml line {line}, key `{key}`: {reason}")]
     Manifest {
+        /// The offending line, 1-based; 0 when it could not be located.
         line: usize,
+        /// The dotted key (`table.key`) at fault; empty when not known.
         key: String,
+        /// What is wrong, in words.
         reason: String,
     },
     /// The capture folder cannot be processed as a whole (no frames, no reference, ...).
@@ -51,7 +73,12 @@ pub enum Error {
     Capture(String),
     /// Encoding an output failed.
     #[error("cannot encode {what}: {reason}")]
-    Encode { what: String, reason: String },
+    Encode {
+        /// The output being encoded (e.g. `"JSON"`, `"truth.json"`).
+        what: String,
+        /// The encoder's error.
+        reason: String,
+    },
 }
 
 /// Shorthand used across the crate.

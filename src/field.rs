@@ -9,17 +9,24 @@ use serde::Serialize;
 /// A regular grid of points of interest, in reference pixel coordinates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Grid {
+    /// Reference pixel column of point (0, 0) (px).
     pub x0: usize,
+    /// Reference pixel row of point (0, 0) (px).
     pub y0: usize,
+    /// Spacing between neighbouring points, the same along x and y (px).
     pub step: usize,
+    /// Number of points along x (columns).
     pub nx: usize,
+    /// Number of points along y (rows).
     pub ny: usize,
 }
 
 impl Grid {
+    /// Number of points, `nx · ny`.
     pub fn len(&self) -> usize {
         self.nx * self.ny
     }
+    /// True when the grid has no points.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -58,6 +65,7 @@ pub enum Status {
 }
 
 impl Status {
+    /// Every status, in [`Status::code`] order (`Ok` = 0 … `Unreached` = 8).
     pub const ALL: [Status; 9] = [
         Status::Ok,
         Status::OutsideMask,
@@ -73,6 +81,7 @@ impl Status {
     pub fn code(self) -> u8 {
         self as u8
     }
+    /// Kebab-case name, as written to files and reports (`"ok"`, `"outside-mask"`, ...).
     pub fn name(self) -> &'static str {
         match self {
             Status::Ok => "ok",
@@ -93,17 +102,27 @@ impl Status {
 }
 
 /// The first-order shape-function parameters of one point: displacement (px) and its gradient.
+///
+/// The warp maps a reference point to its position in the deformed frame; x runs along image
+/// columns (rightwards), y along image rows (downwards).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Warp {
+    /// Displacement along x (px).
     pub u: f64,
+    /// ∂u/∂x (dimensionless).
     pub ux: f64,
+    /// ∂u/∂y (dimensionless).
     pub uy: f64,
+    /// Displacement along y (px).
     pub v: f64,
+    /// ∂v/∂x (dimensionless).
     pub vx: f64,
+    /// ∂v/∂y (dimensionless).
     pub vy: f64,
 }
 
 impl Warp {
+    /// The identity: no displacement, no gradient.
     pub const ZERO: Warp = Warp {
         u: 0.0,
         ux: 0.0,
@@ -112,6 +131,7 @@ impl Warp {
         vx: 0.0,
         vy: 0.0,
     };
+    /// All six parameters NaN: the warp of a point that was not measured.
     pub const NAN: Warp = Warp {
         u: f64::NAN,
         ux: f64::NAN,
@@ -120,6 +140,7 @@ impl Warp {
         vx: f64::NAN,
         vy: f64::NAN,
     };
+    /// A pure translation by (u, v) px, with zero gradient.
     pub fn translation(u: f64, v: f64) -> Warp {
         Warp { u, v, ..Warp::ZERO }
     }
@@ -131,6 +152,7 @@ impl Warp {
             ..*self
         }
     }
+    /// True when all six parameters are finite.
     pub fn is_finite(&self) -> bool {
         [self.u, self.ux, self.uy, self.v, self.vx, self.vy]
             .iter()
@@ -141,18 +163,23 @@ impl Warp {
 /// The result at one grid point.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Point {
+    /// The measured shape-function parameters; [`Warp::NAN`] when not measured.
     pub warp: Warp,
     /// Zero-normalised cross-correlation of the final match (1 = perfect); NaN if not solved.
     pub zncc: f64,
+    /// IC-GN iterations of the final solve; 0 when none was run.
     pub iterations: u32,
+    /// Why the point has (or has no) a measurement; only [`Status::Ok`] points carry values.
     pub status: Status,
-    /// Predicted standard deviation of `u` and `v` (px) from the frames' noise and the subset's
+    /// Predicted standard deviation of `u` (px) from the frames' noise and the subset's
     /// Gauss–Newton matrix ([`crate::correlate::uncertainty`]); NaN when not measured.
     pub sigma_u: f64,
+    /// Predicted standard deviation of `v` (px), as [`Point::sigma_u`]; NaN when not measured.
     pub sigma_v: f64,
 }
 
 impl Point {
+    /// A point without a measurement: NaN warp, ZNCC and sigmas, 0 iterations, the given status.
     pub fn invalid(status: Status) -> Point {
         Point {
             warp: Warp::NAN,
@@ -163,6 +190,7 @@ impl Point {
             sigma_v: f64::NAN,
         }
     }
+    /// True when the status is [`Status::Ok`].
     pub fn is_ok(&self) -> bool {
         self.status == Status::Ok
     }
@@ -171,7 +199,9 @@ impl Point {
 /// A displacement field on a grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Field {
+    /// Where the points sit.
     pub grid: Grid,
+    /// One result per grid point, row-major (`j · nx + i`); `grid.len()` of them.
     pub points: Vec<Point>,
 }
 
@@ -183,6 +213,7 @@ impl Field {
             .map(|&s| (s, self.points.iter().filter(|p| p.status == s).count()))
             .collect()
     }
+    /// Number of points with [`Status::Ok`].
     pub fn valid_count(&self) -> usize {
         self.points.iter().filter(|p| p.is_ok()).count()
     }

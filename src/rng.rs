@@ -10,6 +10,7 @@ pub struct Rng {
 }
 
 impl Rng {
+    /// A generator whose state starts at `seed`.
     pub fn new(seed: u64) -> Self {
         Rng { state: seed }
     }
@@ -19,6 +20,7 @@ impl Rng {
         r.next_u64();
         r
     }
+    /// Advances the state and returns the next 64 uniformly distributed bits.
     pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;

@@ -21,8 +21,9 @@
 //! 4. Chord and dome: `c = |tip − root|`; the dome `h` is the largest distance of the centre line
 //!    from the chord line, signed positive toward the top (the chord is oriented left to right,
 //!    as in [`crate::synth::SideViewTruth`]); it is read from a quadratic fit of the distance
-//!    against arc length over ±[`DOME_WINDOW`] px around the farthest point, so noise does not
-//!    bias the maximum. Then `R = c²/(8h) + h/2` (signed like h) and
+//!    against arc length over ±[`DOME_WINDOW`] px (capped at a quarter of the centre line's
+//!    length, at least 3 px) around the farthest point, so noise does not bias the maximum.
+//!    Then `R = c²/(8h) + h/2` (signed like h) and
 //!    `κ = 1/R = 8h/(c² + 4h²)`, which is exactly 0 for a flat strip (R reported as infinite).
 //! 5. [`circle`]: least-squares circle (algebraic, then geometric Levenberg–Marquardt) through
 //!    the centre line, with its rms residual; `non_circular` flags a residual above
@@ -53,9 +54,13 @@ pub const DEFAULT_MAX_CIRCLE_RMS_PX: f64 = 0.5;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RootSide {
+    /// The strip end with the smaller x (left in the image).
     Left,
+    /// The strip end with the larger x (right in the image).
     Right,
+    /// The strip end with the smaller y (top of the image).
     Top,
+    /// The strip end with the larger y (bottom of the image).
     Bottom,
 }
 
@@ -112,6 +117,7 @@ pub struct CircleFit {
     pub curvature_per_px: f64,
     /// RMS geometric distance of the centre-line points from the circle (px).
     pub rms_residual_px: f64,
+    /// Levenberg–Marquardt iterations of the geometric fit (at most 50).
     pub iterations: usize,
 }
 
@@ -126,13 +132,16 @@ pub struct Curvature {
     pub radius_px: f64,
     /// `1/R` (1/px); 0 when flat.
     pub curvature_per_px: f64,
+    /// The least-squares circle through the centre line, signed the same way.
     pub circle: CircleFit,
     /// The circle fit's residual exceeds [`CurvatureOptions::max_circle_rms_px`].
     pub non_circular: bool,
-    /// Centre-line points at the clamp face and at the free end (px).
+    /// Centre-line point at the clamp face (px).
     pub root: [f64; 2],
+    /// Centre-line point at the free end (px).
     pub tip: [f64; 2],
-    /// Centre-line point farthest from the chord.
+    /// Centre-line point at the dome: the one nearest in arc length to the vertex of the dome
+    /// fit (px).
     pub dome_point: [f64; 2],
     /// A clamp block was found at the root (else the root is just the chosen strip end).
     pub clamp_found: bool,

@@ -1,7 +1,8 @@
 //! Overlay picture of a side-view measurement: the image in grey (8-bit, `round(255 · p)`
 //! clipped), the two detected edges (red, green), the centre line (yellow), the chord (cyan),
-//! the dome height as a segment from the chord to the farthest centre-line point (magenta) and
-//! crosses at the root (blue) and free end (white). Lines are drawn by stepping every 0.5 px.
+//! the dome height as a segment from the chord to the dome point
+//! ([`crate::curvature::Curvature::dome_point`], magenta) and crosses at the root (blue) and free
+//! end (white). Lines are drawn by stepping every 0.5 px.
 
 use super::Curvature;
 use crate::error::{Error, Result};

@@ -1,17 +1,21 @@
 //! Frame checks: intensity statistics, saturation, texture and a front/side view guess.
 //!
 //! Texture is the squared intensity gradient by central differences,
-//! `f_x = (f(x+1, y) − f(x−1, y))/2` (full-scale units per px), averaged over the image and over
-//! square tiles of the subset size. A tile whose mean `min(f_x², f_y²)` is below
-//! [`LOW_TEXTURE_MSG`] (an rms gradient of 1 % of full scale per px) is called low-texture: DIC
-//! cannot measure there. A frame that is mostly low-texture (a strip on a plain background) is
-//! guessed to be a side view; one that is mostly textured, a speckle front view.
+//! `f_x = (f(x+1, y) − f(x−1, y))/2` (full-scale units per px; one-sided on the image border),
+//! averaged per square tile of the subset size and over all whole tiles of the frame. A tile
+//! whose mean `min(f_x², f_y²)` is below the texture threshold the frame's own noise implies for
+//! a subset of the tile's size ([`crate::correlate::texture_threshold`], the same noise assumed
+//! in both frames) is called low-texture: DIC cannot measure there. A frame with at least 80 %
+//! low-texture tiles (a strip on a plain background) is guessed to be a side view; one with at
+//! most 50 %, a speckle front view; anything between, or a frame smaller than one tile, unknown.
 
 use crate::image::Image;
 use rayon::prelude::*;
 use serde::Serialize;
 
-/// Mean squared gradient (full scale² / px²) below which a subset is too plain to correlate.
+/// The fixed texture threshold of earlier versions: a mean squared gradient (full scale² / px²)
+/// of 1e-4, an rms gradient of 1 % of full scale per px. [`frame_stats`] no longer uses it; the
+/// threshold is now derived from the noise ([`crate::correlate::texture_threshold`]).
 pub const LOW_TEXTURE_MSG: f64 = 1e-4;
 
 /// What kind of frame this looks like.
@@ -29,20 +33,25 @@ pub enum ViewGuess {
 /// Statistics of a normalised frame.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FrameStats {
+    /// Smallest pixel value (fraction of full scale).
     pub min: f64,
+    /// Largest pixel value (fraction of full scale).
     pub max: f64,
+    /// Mean pixel value (fraction of full scale).
     pub mean: f64,
     /// Fraction of pixels at the top code (value 1.0).
     pub saturated_fraction: f64,
-    /// Mean of `f_x² + f_y²` over the frame (full scale² / px²).
+    /// Mean of `f_x² + f_y²` over the pixels of the whole tiles (full scale² / px²); 0 when the
+    /// frame is smaller than one tile.
     pub mean_sq_gradient: f64,
-    /// Tile size used for the texture fraction (px).
+    /// Tile size used for the texture fraction (px; the requested size, at least 3).
     pub tile: usize,
     /// Fraction of tiles with mean `min(f_x², f_y²)` below `texture_threshold`.
     pub low_texture_fraction: f64,
     /// The texture threshold the correlation derives from this noise for subsets of `tile` px
     /// ([`crate::correlate::texture_threshold`], the same noise assumed in both frames).
     pub texture_threshold: f64,
+    /// What kind of frame this looks like, from `low_texture_fraction`.
     pub view: ViewGuess,
     /// Pixel noise estimated from the frame ([`crate::image::noise`]; fraction of full scale).
     pub noise: crate::image::noise::NoiseEstimate,

@@ -11,7 +11,7 @@
 //! and the noise is read off the blocks with the least residual: σ² = (mean `r²` of the lowest
 //! [`LOW_SHARE`] of blocks) / 70² / `κ`, where `κ` (< 1) is the expected ratio of that low mean
 //! to the overall mean for pure noise (the blocks' means are scaled χ² variables,
-//! [`low_share_ratio`]). Measured: within +2 % on speckle of blob σ 1.5–3 px at 0.25–2 % noise;
+//! `low_share_ratio`). Measured: within +2 % on speckle of blob σ 1.5–3 px at 0.25–2 % noise;
 //! finer speckle (σ 0.8 px) leaks and is over-estimated (σ 0.013 of full scale without noise). Pixels whose 5 x 5 neighbourhood touches the top code (saturated) or
 //! is exactly zero are left out (clipping removes noise there), and so are blocks with fewer
 //! than half their pixels left. Values are fractions of full scale. The estimate is linear in
@@ -44,6 +44,7 @@ pub struct NoiseEstimate {
     pub sigma: f64,
     /// Blocks the estimate was read from, out of the blocks with enough usable pixels.
     pub blocks_used: usize,
+    /// Examined blocks (at most [`MAX_BLOCKS`]) with at least half their pixels usable.
     pub blocks: usize,
 }
 

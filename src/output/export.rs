@@ -134,7 +134,9 @@ pub fn npy_u8(shape: (usize, usize), values: &[u8]) -> Vec<u8> {
 
 /// One named per-point array of the exports.
 pub struct Column {
+    /// Array name: the `.npy` file stem and the VTK scalar name (`u`, `sigma_exx`, ...).
     pub name: &'static str,
+    /// One value per grid point, row-major (units in [`columns`]).
     pub values: Vec<f64>,
 }
 
@@ -322,13 +324,18 @@ pub fn vtk_structured_grid(field: &Field, strain: Option<&StrainField>) -> Vec<u
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Format {
+    /// `field.csv`.
     Csv,
+    /// The NumPy arrays ([`npy_files`]).
     Npy,
+    /// `field.vtk` ([`vtk_structured_grid`]).
     Vtk,
+    /// The strain maps `exx.png`, `eyy.png`, `exy.png` and the status map `status.png`.
     Png,
 }
 
 impl Format {
+    /// Every format, in the order [`Format::parse_list`] returns them.
     pub const ALL: [Format; 4] = [Format::Csv, Format::Npy, Format::Vtk, Format::Png];
     /// Parses a comma-separated list such as `csv,npy,vtk,png` (or `all`).
     pub fn parse_list(s: &str) -> Result<Vec<Format>> {
@@ -362,11 +369,16 @@ impl Format {
 
 /// What to export.
 pub struct Outputs<'a> {
+    /// The displacement field.
     pub field: &'a Field,
+    /// Its strain, if computed (on the field's grid); without it the strain columns are NaN.
+    /// Required for PNG.
     pub strain: Option<&'a StrainField>,
     /// Reference image for the PNG maps (required for PNG).
     pub reference: Option<&'a Image>,
+    /// Image scale (px/mm) for the strain maps' scale bar; None draws no scale bar.
     pub px_per_mm: Option<f64>,
+    /// The formats to write; the files come out in this order.
     pub formats: &'a [Format],
 }
 

@@ -25,7 +25,11 @@ pub const FIELD_CSV_HEADER_V1: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,vali
 /// absent or invalid).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldTable {
+    /// The displacement field; an ok point's warp is the stored (u, v) as a pure translation
+    /// (the file holds no gradient) and its iteration count is 0.
     pub field: Field,
+    /// Green–Lagrange strain per grid point as stored (row-major over `field.grid`; NaN where
+    /// absent or invalid).
     pub strain: Vec<GreenLagrange>,
     /// Predicted standard deviation of the strain components as stored (NaN where absent,
     /// invalid, or the file has the earlier header).

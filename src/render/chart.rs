@@ -15,34 +15,47 @@ use crate::render::font::{draw_text, text_height, text_width};
 /// A named colour group of points.
 #[derive(Clone, Debug)]
 pub struct Series {
+    /// Legend text (drawn upper case).
     pub name: String,
+    /// Fill colour of its points (RGB).
     pub colour: [u8; 3],
 }
 
 /// One point of a chart.
 #[derive(Clone, Copy, Debug)]
 pub struct ChartPoint {
+    /// Value on the x axis (drawn only when positive and finite).
     pub x: f64,
+    /// Value on the y axis (drawn only when positive and finite).
     pub y: f64,
     /// Index into [`Chart::series`].
     pub series: usize,
+    /// On the Pareto front: joined by the staircase and ringed in black.
     pub front: bool,
+    /// Ringed in red and named by [`Chart::highlight_label`] in the legend.
     pub highlight: bool,
 }
 
 /// A log-log scatter chart.
 #[derive(Clone, Debug)]
 pub struct Chart {
+    /// Title above the plot (drawn upper case).
     pub title: String,
+    /// Label under the x axis (drawn upper case).
     pub x_label: String,
+    /// Label beside the y axis (drawn upper case, rotated to read bottom to top).
     pub y_label: String,
+    /// The colour groups; only those with a drawn point appear in the legend.
     pub series: Vec<Series>,
+    /// The points, drawn in this order.
     pub points: Vec<ChartPoint>,
     /// Legend text of the highlighted points.
     pub highlight_label: String,
 }
 
+/// Width of the rendered chart (px).
 pub const WIDTH: usize = 960;
+/// Height of the rendered chart (px).
 pub const HEIGHT: usize = 600;
 const LEFT: usize = 120;
 const RIGHT: usize = 660;

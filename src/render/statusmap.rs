@@ -7,7 +7,8 @@
 //! exactly its colour. Every point is painted, whatever its status; the reference shows only
 //! outside the grid. A panel on the right holds the title `STATUS` and the legend: one swatch
 //! per status that occurs, in [`Status::ALL`] order, with its name (upper case, as the bitmap
-//! font [`crate::render::font`] has capitals only) and below it the count and share of all grid points.
+//! font [`crate::render::font`] has no lower case beyond `e m x`) and below it the count and share
+//! of all grid points.
 //! There is no scale bar, so that no point is hidden.
 //!
 //! The colours are the Okabe–Ito palette (told apart with the common colour-vision deficiencies)
@@ -60,7 +61,9 @@ pub fn status_named(name: &str) -> Option<Status> {
 /// One line of the legend.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LegendEntry {
+    /// The status this line shows.
     pub status: Status,
+    /// Number of grid points with that status.
     pub count: usize,
     /// Share of all grid points, in percent.
     pub percent: f64,

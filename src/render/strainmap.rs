@@ -18,17 +18,22 @@ use crate::strain::{StrainField, StrainStatus};
 /// A strain component.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StrainComponent {
+    /// `E_xx`, normal strain along x.
     Exx,
+    /// `E_yy`, normal strain along y.
     Eyy,
+    /// `E_xy`, tensor shear.
     Exy,
 }
 
 impl StrainComponent {
+    /// The three components, in the order `exx`, `eyy`, `exy`.
     pub const ALL: [StrainComponent; 3] = [
         StrainComponent::Exx,
         StrainComponent::Eyy,
         StrainComponent::Exy,
     ];
+    /// Lower-case name (`"exx"`, `"eyy"`, `"exy"`); the map's file is `<name>.png`.
     pub fn name(self) -> &'static str {
         match self {
             StrainComponent::Exx => "exx",
@@ -43,6 +48,7 @@ impl StrainComponent {
             StrainComponent::Exy => "EXY (%)",
         }
     }
+    /// This component of `e` (dimensionless).
     pub fn of(self, e: &GreenLagrange) -> f64 {
         match self {
             StrainComponent::Exx => e.exx,

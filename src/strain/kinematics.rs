@@ -31,17 +31,24 @@ use serde::Serialize;
 /// The displacement gradient `∇u` at a point (dimensionless).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Gradient {
+    /// ∂u/∂x.
     pub ux: f64,
+    /// ∂u/∂y.
     pub uy: f64,
+    /// ∂v/∂x.
     pub vx: f64,
+    /// ∂v/∂y.
     pub vy: f64,
 }
 
 /// Green–Lagrange strain components (dimensionless, tensor shear).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct GreenLagrange {
+    /// The xx component: normal strain along x.
     pub exx: f64,
+    /// The yy component: normal strain along y.
     pub eyy: f64,
+    /// The xy component: tensor shear (half the engineering shear).
     pub exy: f64,
 }
 
@@ -50,11 +57,17 @@ pub struct GreenLagrange {
 /// (u and v noise taken as independent, so no u–v covariance).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct GradientVariance {
+    /// `V(u_x)`.
     pub ux: f64,
+    /// `V(u_y)`.
     pub uy: f64,
+    /// `C(u_x, u_y)`.
     pub ux_uy: f64,
+    /// `V(v_x)`.
     pub vx: f64,
+    /// `V(v_y)`.
     pub vy: f64,
+    /// `C(v_x, v_y)`.
     pub vx_vy: f64,
 }
 

@@ -117,6 +117,8 @@ impl StrainOptions {
         (self.order + 1) * (self.order + 2) / 2
     }
 
+    /// Checks the settings: window odd in 3..=15 with at least `terms() + 2` points, order
+    /// 1..=3; the error's key is `strain_window` or `strain_order`.
     pub fn validate(&self) -> Result<()> {
         if self.window.is_multiple_of(2) || !(3..=15).contains(&self.window) {
             return Err(Error::setting(
@@ -164,6 +166,7 @@ pub enum StrainStatus {
 }
 
 impl StrainStatus {
+    /// Every status, in [`StrainStatus::code`] order (`Ok` = 0 … `TooFewNeighbours` = 2).
     pub const ALL: [StrainStatus; 3] = [
         StrainStatus::Ok,
         StrainStatus::NoDisplacement,
@@ -173,6 +176,7 @@ impl StrainStatus {
     pub fn code(self) -> u8 {
         self as u8
     }
+    /// Kebab-case name, as written to files and reports (`"ok"`, `"no-displacement"`, ...).
     pub fn name(self) -> &'static str {
         match self {
             StrainStatus::Ok => "ok",
@@ -185,8 +189,11 @@ impl StrainStatus {
 /// Strain on the grid of a displacement field.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StrainField {
+    /// The displacement field's grid; every per-point vector is row-major over it.
     pub grid: Grid,
+    /// Fit window side (grid points).
     pub window: usize,
+    /// Polynomial order of the fit.
     pub order: usize,
     /// Virtual strain gauge (px).
     pub vsg_px: f64,
@@ -198,6 +205,7 @@ pub struct StrainField {
     /// the points' `sigma_u`, `sigma_v` under independent point noise (module docs); NaN where
     /// the status is not ok or a point of the window has no finite σ.
     pub sigma: Vec<GreenLagrange>,
+    /// Why each point has (or has no) strain.
     pub status: Vec<StrainStatus>,
 }
 
@@ -217,14 +225,19 @@ impl StrainField {
 /// JSON) when none remains.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct UncertaintySummary {
+    /// Median `σ_u` (px).
     #[serde(deserialize_with = "serde_nan::f64")]
     pub median_sigma_u_px: f64,
+    /// Median `σ_v` (px).
     #[serde(deserialize_with = "serde_nan::f64")]
     pub median_sigma_v_px: f64,
+    /// Median `σ(E_xx)` (dimensionless).
     #[serde(deserialize_with = "serde_nan::f64")]
     pub median_sigma_exx: f64,
+    /// Median `σ(E_yy)` (dimensionless).
     #[serde(deserialize_with = "serde_nan::f64")]
     pub median_sigma_eyy: f64,
+    /// Median `σ(E_xy)` (dimensionless, tensor shear).
     #[serde(deserialize_with = "serde_nan::f64")]
     pub median_sigma_exy: f64,
 }

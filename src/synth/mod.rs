@@ -46,10 +46,16 @@ pub fn add_noise(image: &mut Image, sigma: f64, seed: u64) -> Result<()> {
 /// A reference/deformed speckle pair with everything needed to reproduce it.
 #[derive(Clone, Debug, Serialize)]
 pub struct SpeckleCase {
+    /// Image width (px).
     pub width: usize,
+    /// Image height (px).
     pub height: usize,
+    /// Samples per pixel side: each pixel is the mean of `supersample x supersample` exact
+    /// samples (1..=16).
     pub supersample: usize,
+    /// The random speckle pattern's parameters.
     pub speckle: SpeckleParams,
+    /// The deformation the deformed image shows (the reference is undeformed).
     pub deformation: Deformation,
     /// Noise σ as a fraction of full scale, independent in both images.
     pub noise: f64,
