@@ -13,11 +13,6 @@ use crate::image::Image;
 use rayon::prelude::*;
 use serde::Serialize;
 
-/// The fixed texture threshold of earlier versions: a mean squared gradient (full scale² / px²)
-/// of 1e-4, an rms gradient of 1 % of full scale per px. [`frame_stats`] no longer uses it; the
-/// threshold is now derived from the noise ([`crate::correlate::texture_threshold`]).
-pub const LOW_TEXTURE_MSG: f64 = 1e-4;
-
 /// What kind of frame this looks like.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
