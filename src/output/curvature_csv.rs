@@ -7,30 +7,11 @@
 //! strip are written `inf`. Fields holding commas, quotes or line breaks are quoted (RFC 4180).
 
 use crate::curvature::Curvature;
+use crate::output::number::{csv_field, shortest};
 
 /// The header line (without newline).
 pub const HEADER: &str = "file,chord_px,dome_px,radius_px,curvature_per_px,chord_mm,dome_mm,\
 curvature_per_mm,circle_radius_px,circle_curvature_per_px,circle_rms_px,non_circular,error";
-
-fn quote(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-fn num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else if v.is_nan() {
-        String::new()
-    } else if v > 0.0 {
-        "inf".into()
-    } else {
-        "-inf".into()
-    }
-}
 
 /// One CSV row (without newline) for a measured or failed image.
 pub fn csv_row(
@@ -38,30 +19,30 @@ pub fn csv_row(
     result: &std::result::Result<Curvature, String>,
     px_per_mm: Option<f64>,
 ) -> String {
-    let mut f: Vec<String> = vec![quote(file)];
+    let mut f: Vec<String> = vec![csv_field(file)];
     match result {
         Ok(m) => {
-            f.push(num(m.chord_px));
-            f.push(num(m.dome_px));
-            f.push(num(m.radius_px));
-            f.push(num(m.curvature_per_px));
+            f.push(shortest(m.chord_px));
+            f.push(shortest(m.dome_px));
+            f.push(shortest(m.radius_px));
+            f.push(shortest(m.curvature_per_px));
             match px_per_mm {
                 Some(s) => {
-                    f.push(num(m.chord_px / s));
-                    f.push(num(m.dome_px / s));
-                    f.push(num(m.curvature_per_px * s));
+                    f.push(shortest(m.chord_px / s));
+                    f.push(shortest(m.dome_px / s));
+                    f.push(shortest(m.curvature_per_px * s));
                 }
                 None => f.extend([String::new(), String::new(), String::new()]),
             }
-            f.push(num(m.circle.radius_px));
-            f.push(num(m.circle.curvature_per_px));
-            f.push(num(m.circle.rms_residual_px));
+            f.push(shortest(m.circle.radius_px));
+            f.push(shortest(m.circle.curvature_per_px));
+            f.push(shortest(m.circle.rms_residual_px));
             f.push(m.non_circular.to_string());
             f.push(String::new());
         }
         Err(e) => {
             f.extend(std::iter::repeat_n(String::new(), 11));
-            f.push(quote(e));
+            f.push(csv_field(e));
         }
     }
     f.join(",")

@@ -30,6 +30,7 @@
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::image::Image;
+use crate::output::number::{fixed, scientific};
 use crate::render::statusmap::status_map_png;
 use crate::render::strainmap::{strain_map_png, StrainComponent};
 use crate::strain::kinematics::GreenLagrange;
@@ -40,21 +41,14 @@ use std::fmt::Write;
 /// The CSV header of `field.csv` (columns and units in the module docs).
 pub const FIELD_CSV_HEADER: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid,status,sigma_u_px,sigma_v_px,sigma_exx,sigma_eyy,sigma_exy";
 
+/// Displacements, strains and ZNCC: 6 decimals, or `NaN`.
 fn num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.6}")
-    } else {
-        "NaN".to_string()
-    }
+    fixed(v, 6, "NaN")
 }
 
 /// A σ value: scientific notation with 7 significant digits, or `NaN`.
 fn sig(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.6e}")
-    } else {
-        "NaN".to_string()
-    }
+    scientific(v, 6, "NaN")
 }
 
 const NAN_STRAIN: GreenLagrange = GreenLagrange {

@@ -4,5 +4,7 @@
 pub mod curvature_csv;
 pub mod export;
 pub mod fieldio;
+pub mod number;
+pub mod profile_csv;
 pub mod sidecar;
 pub mod write;

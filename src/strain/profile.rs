@@ -6,10 +6,7 @@
 //! sample on the line when `W < step/2`). Bilinear sampling ignores invalid (NaN) grid points by
 //! renormalising the weights of the valid corners; a sample with no valid corner, or outside the
 //! grid, is skipped. The station value is the mean of its samples, NaN when there are none.
-//!
-//! One CSV writer serves `dicurve profile` and the stiffener-line profiles of `process`
-//! ([`profile_csv`]): `distance_px` with 3 decimals, `distance_mm` with 5 (with a scale), the
-//! value with 8 decimals or `NaN`.
+//! Written as CSV by [`crate::output::profile_csv`].
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid};
@@ -192,45 +189,6 @@ pub fn line_profile(
         out.push((d, if n > 0 { s / n as f64 } else { f64::NAN }));
     }
     Ok(out)
-}
-
-/// Whether a profile CSV has the `distance_mm` column.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MmColumn {
-    /// Only when a scale is known (`dicurve profile`).
-    WithScale,
-    /// Always; empty without a scale (the `process` profiles, so that every frame's file has
-    /// the same columns).
-    Always,
-}
-
-/// A profile as CSV: header `distance_px[,distance_mm],<value>` and one row per station
-/// (see the module docs for the number formats).
-pub fn profile_csv(
-    points: &[(f64, f64)],
-    px_per_mm: Option<f64>,
-    value: &str,
-    mm: MmColumn,
-) -> String {
-    let with_mm = mm == MmColumn::Always || px_per_mm.is_some();
-    let mut out = if with_mm {
-        format!("distance_px,distance_mm,{value}\n")
-    } else {
-        format!("distance_px,{value}\n")
-    };
-    for &(d, v) in points {
-        let v = if v.is_finite() {
-            format!("{v:.8}")
-        } else {
-            "NaN".into()
-        };
-        match (with_mm, px_per_mm) {
-            (true, Some(s)) => out.push_str(&format!("{d:.3},{:.5},{v}\n", d / s)),
-            (true, None) => out.push_str(&format!("{d:.3},,{v}\n")),
-            (false, _) => out.push_str(&format!("{d:.3},{v}\n")),
-        }
-    }
-    out
 }
 
 #[cfg(test)]

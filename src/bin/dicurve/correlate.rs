@@ -141,7 +141,8 @@ pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
 }
 
 pub(crate) fn cmd_profile(a: &ProfileArgs) -> Result<bool> {
-    use dicurve::strain::profile::{line_profile, profile_csv, MmColumn, ProfileComponent};
+    use dicurve::output::profile_csv::{profile_csv, MmColumn};
+    use dicurve::strain::profile::{line_profile, ProfileComponent};
     check_scale(a.px_per_mm)?;
     let comp: ProfileComponent = a.component.parse()?;
     let text = std::fs::read_to_string(&a.field)
