@@ -1,0 +1,96 @@
+//! `dicurve correlate` and `dicurve process` write the same result set for the same frame pair
+//! and settings: the same bytes of `field.csv` and of every other export, and the same
+//! `field.json` apart from what only a capture knows (the file names, relative to the capture
+//! folder or as given on the command line, and the timings).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn dicurve(args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_dicurve"))
+        .args(args)
+        .output()
+        .expect("dicurve runs");
+    assert!(
+        out.status.success(),
+        "dicurve {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dicurve-parity-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `field.json` without the parts only one of the two callers can know.
+fn comparable(path: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let o = v.as_object_mut().unwrap();
+    assert!(o.remove("timings").is_some(), "{}: no timings", path.display());
+    for side in ["reference", "deformed"] {
+        let s = o[side].as_object_mut().unwrap();
+        assert!(s.remove("file").is_some(), "{}: no {side}.file", path.display());
+    }
+    v
+}
+
+#[test]
+fn correlate_and_process_write_the_same_field_set() {
+    let dir = scratch("capture");
+    let cap = dir.join("cap");
+    let cap_s = cap.to_str().unwrap();
+    dicurve(&["demo", cap_s, "--small", "--no-process", "--quiet"]);
+    let out = dir.join("out");
+    dicurve(&["process", cap_s, "-o", out.to_str().unwrap(), "--quiet"]);
+    // the first loaded frame: correlated from the reference without a starting guess, as
+    // `correlate` does
+    let frame = out.join("front").join("front_0.80kV");
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(frame.join("done.json")).unwrap()).unwrap();
+    assert!(
+        record["front"]["guess_from"].is_null(),
+        "the frame was seeded: {}",
+        record["front"]["guess_from"]
+    );
+    let manifest = std::fs::read_to_string(cap.join("capture.toml")).unwrap();
+    let scale = manifest
+        .lines()
+        .find_map(|l| l.strip_prefix("scale_px_per_mm = "))
+        .expect("the demo manifest has a scale")
+        .trim()
+        .to_string();
+    let single = dir.join("single");
+    dicurve(&[
+        "correlate",
+        cap.join("front/front_0.00kV.tif").to_str().unwrap(),
+        cap.join("front/front_0.80kV.tif").to_str().unwrap(),
+        "-o",
+        single.to_str().unwrap(),
+        "--px-per-mm",
+        &scale,
+        "--formats",
+        "csv,npy,vtk,png",
+    ]);
+    let mut compared = 0;
+    for e in std::fs::read_dir(&single).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        let (a, b) = (single.join(&name), frame.join(&name));
+        assert!(b.exists(), "process did not write {name}");
+        if name == "field.json" {
+            assert_eq!(comparable(&a), comparable(&b), "field.json differs");
+        } else {
+            assert!(
+                std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
+                "{name} differs"
+            );
+        }
+        compared += 1;
+    }
+    // field.csv, field.json, field.vtk, 16 NPY arrays, 4 PNG maps
+    assert!(compared >= 23, "only {compared} files compared");
+    let _ = std::fs::remove_dir_all(&dir);
+}
