@@ -17,10 +17,12 @@ use serde::{Deserialize, Serialize};
 pub mod serde_nan {
     use serde::{Deserialize, Deserializer};
 
+    /// An `f64` that may be `null` (read as NaN).
     pub fn f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
     }
 
+    /// Pairs of `f64` that may be `null` (read as NaN).
     pub fn pairs<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<(f64, f64)>, D::Error> {
         Ok(Vec::<(Option<f64>, Option<f64>)>::deserialize(d)?
             .into_iter()
@@ -32,14 +34,19 @@ pub mod serde_nan {
 /// Localisation metrics of one profile (NaN where undefined).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ProfileMetrics {
+    /// The peak `E_peak`: the largest finite value.
     #[serde(deserialize_with = "serde_nan::f64")]
     pub peak: f64,
+    /// Its distance `d_peak`.
     #[serde(deserialize_with = "serde_nan::f64")]
     pub peak_at: f64,
+    /// The far field `E_far`: mean of the finite values with `d ≥ d_far`.
     #[serde(deserialize_with = "serde_nan::f64")]
     pub far: f64,
+    /// `E_peak / E_far`.
     #[serde(deserialize_with = "serde_nan::f64")]
     pub peak_to_far: f64,
+    /// Boundary-layer decay length δ (unit of the distances).
     #[serde(deserialize_with = "serde_nan::f64")]
     pub decay_length: f64,
     /// Points used for the decay fit.
@@ -143,16 +150,24 @@ pub fn rms_difference(a: &[(f64, f64)], b: &[(f64, f64)]) -> (f64, usize) {
 /// DIC and FE side by side on one line.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Comparison {
+    /// The stiffener line.
     pub line: String,
+    /// The FE profile's file.
     pub fe_file: String,
-    /// The front frame compared (its id) and fields of both.
+    /// The front frame compared (its file).
     pub frame: String,
+    /// The front frame's field (MV/m).
     pub frame_field_mv_per_m: Option<f64>,
+    /// The FE load case's field (MV/m).
     pub fe_field_mv_per_m: Option<f64>,
+    /// Metrics of the DIC profile.
     pub dic: ProfileMetrics,
+    /// Metrics of the FE profile.
     pub fe: ProfileMetrics,
+    /// RMS of DIC − FE ([`rms_difference`]).
     #[serde(deserialize_with = "serde_nan::f64")]
     pub rms_difference: f64,
+    /// Points in that RMS.
     pub rms_points: usize,
     /// Unit of distances and decay lengths: "mm" or "px".
     pub distance_unit: String,

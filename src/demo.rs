@@ -30,15 +30,25 @@ pub const DEMO_ALPHA: f64 = 0.55;
 /// What to synthesise.
 #[derive(Clone, Debug, Serialize)]
 pub struct DemoOptions {
+    /// Image width (px).
     pub width: usize,
+    /// Image height (px).
     pub height: usize,
+    /// Image scale (px/mm).
     pub scale_px_per_mm: f64,
+    /// Voltages (kV) of the front frames; 0 kV is the reference.
     pub front_kv: Vec<f64>,
+    /// Voltages (kV) of the side frames.
     pub side_kv: Vec<f64>,
+    /// Thickness of the strip in the side views (px).
     pub strip_thickness_px: f64,
+    /// Samples per pixel along each axis when rendering.
     pub supersample: usize,
+    /// Noise σ of the front frames (fraction of full scale).
     pub front_noise: f64,
+    /// Noise σ of the side frames (fraction of full scale).
     pub side_noise: f64,
+    /// Seed of the speckle pattern and the noise.
     pub seed: u64,
 }
 
@@ -75,15 +85,21 @@ impl DemoOptions {
 /// The exact values of a synthesised capture.
 #[derive(Clone, Debug, Serialize)]
 pub struct DemoTruth {
+    /// The knock-down factor the side views follow ([`DEMO_ALPHA`]).
     pub alpha: f64,
+    /// Image scale (px/mm).
     pub scale_px_per_mm: f64,
     /// (voltage kV, field MV/m, κ 1/mm) of each side frame.
     pub side: Vec<(f64, f64, f64)>,
     /// (voltage kV, e_far) of each front frame.
     pub front: Vec<(f64, f64)>,
+    /// y of the stiffener band's centre line (px).
     pub band_centre_y: f64,
+    /// Width of the stiffener band (px).
     pub band_width_px: f64,
+    /// Decay length δ of the boundary layer (px).
     pub decay_length_px: f64,
+    /// Peak-to-far ratio of E_yy beside the band.
     pub peak_ratio: f64,
 }
 

@@ -166,6 +166,18 @@ impl Point {
     pub fn is_ok(&self) -> bool {
         self.status == Status::Ok
     }
+    /// An ok point whose warp is given rather than measured (an initial guess, a known truth):
+    /// ZNCC 1, no iterations, σ unknown (NaN).
+    pub fn from_warp(warp: Warp) -> Point {
+        Point {
+            warp,
+            zncc: 1.0,
+            iterations: 0,
+            status: Status::Ok,
+            sigma_u: f64::NAN,
+            sigma_v: f64::NAN,
+        }
+    }
 }
 
 /// A displacement field on a grid.

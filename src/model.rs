@@ -40,21 +40,29 @@ pub enum WidthModel {
 pub struct Actuator {
     /// Number of active cells n.
     pub cells: usize,
+    /// Thickness of one cell t_cell (mm).
     pub cell_thickness_mm: f64,
+    /// Thickness of each passive cover layer t_cover (mm).
     pub cover_thickness_mm: f64,
     /// Actuator (elastomer) width (mm).
     pub width_mm: f64,
+    /// Young's modulus of the elastomer E_DE (MPa).
     pub elastomer_modulus_mpa: f64,
     /// Relative permittivity ε_r of the elastomer.
     pub permittivity: f64,
+    /// Stiffener thickness a1 (mm).
     pub stiffener_thickness_mm: f64,
     /// Total stiffener width (mm; the sum over the segments).
     pub stiffener_width_mm: f64,
+    /// Young's modulus of the stiffener E1 (MPa).
     pub stiffener_modulus_mpa: f64,
     /// Number of stiffener segments s.
     pub stiffener_segments: usize,
+    /// Width of the sealing rim w_sealing (mm).
     pub sealing_width_mm: f64,
+    /// Width of the localisation zone beside each segment edge w_loc (mm).
     pub localisation_width_mm: f64,
+    /// The width model whose fit is reported first.
     pub width_model: WidthModel,
 }
 
@@ -180,7 +188,9 @@ impl Actuator {
 /// A fitted knock-down factor.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AlphaFit {
+    /// The width model fitted.
     pub width_model: WidthModel,
+    /// The knock-down factor α.
     pub alpha: f64,
     /// Standard error of α (NaN with fewer than two points).
     pub alpha_sigma: f64,

@@ -4,3 +4,4 @@
 pub mod curvature_csv;
 pub mod export;
 pub mod fieldio;
+pub mod status_counts;

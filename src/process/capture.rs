@@ -15,6 +15,15 @@
 //! Frames are ordered by view (front, then side), then by field (unknown last), then by file
 //! name; this order is the processing order and the order of every output table.
 //! Manifest errors carry the 1-based line and the dotted key ([`Error::Manifest`]).
+//!
+//! The manifest's tables and checks are in `manifest.rs` and the file-name parser in
+//! `file_names.rs`; both are re-exported here.
+
+pub use super::file_names::parse_field_from_name;
+pub use super::manifest::{
+    find_key, parse_manifest, DicSettings, FeProfileSpec, FeSpec, FrameEntry, Manifest,
+    StiffenerLine,
+};
 
 use crate::error::{Error, Result};
 use crate::model::Actuator;
@@ -30,414 +39,20 @@ pub const IMAGE_EXTENSIONS: [&str; 9] = [
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum View {
+    /// The speckled surface, seen from the front: DIC and strain.
     Front,
+    /// The bent strip, seen from the side: curvature.
     Side,
 }
 
 impl View {
+    /// `front` or `side` (also the name of the view's output folder).
     pub fn name(self) -> &'static str {
         match self {
             View::Front => "front",
             View::Side => "side",
         }
     }
-}
-
-/// DIC and strain settings (`[dic]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DicSettings {
-    pub subset: usize,
-    pub step: usize,
-    pub strain_window: usize,
-    pub strain_order: usize,
-    /// X0, Y0, X1, Y1 (px, X1/Y1 exclusive).
-    pub roi: Option<[usize; 4]>,
-    /// Mask image relative to the capture folder (brighter than half scale = measured).
-    pub mask: Option<PathBuf>,
-    /// Gaussian pre-filter σ (px).
-    pub prefilter: f64,
-    /// Fixed minimum ZNCC; absent: each match is judged against the noise of the frames.
-    pub min_zncc: Option<f64>,
-    /// Share of a subset's pixels that must remain when saturated pixels are left out.
-    pub min_valid_share: f64,
-    /// Largest predicted σ (px) of an ok point.
-    pub max_sigma: f64,
-    /// Texture threshold ((full scale/px)², see `CorrelateOptions::min_texture`); absent:
-    /// derived from the frames' noise.
-    pub min_texture: Option<f64>,
-    /// Per-frame exports: csv, npy, vtk, png.
-    pub formats: Vec<String>,
-}
-
-impl Default for DicSettings {
-    fn default() -> Self {
-        let c = crate::correlate::CorrelateOptions::DEFAULT;
-        let s = crate::strain::StrainOptions::DEFAULT;
-        DicSettings {
-            subset: c.subset,
-            step: c.step,
-            strain_window: s.window,
-            strain_order: s.order,
-            roi: None,
-            mask: None,
-            prefilter: c.prefilter_sigma,
-            min_zncc: c.min_zncc,
-            min_valid_share: c.min_valid_share,
-            max_sigma: c.max_sigma,
-            min_texture: c.min_texture,
-            formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
-        }
-    }
-}
-
-/// A line along which E_yy profiles are taken (`[[stiffener_lines]]`): it starts at the
-/// stiffener edge (`from`, distance 0) and runs away from it, normal to the stiffener.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StiffenerLine {
-    pub name: String,
-    /// Start (on the stiffener edge) and end points (px).
-    pub from: [f64; 2],
-    pub to: [f64; 2],
-    /// Band width across the line over which values are averaged (px).
-    #[serde(default)]
-    pub width_px: f64,
-    /// Distance from `from` beyond which the profile counts as far field (mm; default: the
-    /// last 40 % of the line).
-    #[serde(default)]
-    pub far_from_mm: Option<f64>,
-}
-
-/// An FE strain profile to compare (`[[fe.profiles]]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FeProfileSpec {
-    /// The stiffener line it belongs to.
-    pub line: String,
-    /// CSV or whitespace table (ABAQUS report): distance (mm) from the line start, E_yy.
-    pub file: PathBuf,
-    /// The voltage (kV) or field (MV/m) of the FE load case; compared with the front frame
-    /// nearest in field.
-    pub voltage_kv: Option<f64>,
-    pub field_mv_per_m: Option<f64>,
-}
-
-/// FE results (`[fe]`).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FeSpec {
-    pub profiles: Vec<FeProfileSpec>,
-    /// Table of field (MV/m) and curvature (1/mm).
-    pub curvature: Option<PathBuf>,
-}
-
-/// One `[[frames]]` entry as written.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FrameEntry {
-    pub file: PathBuf,
-    pub view: Option<View>,
-    pub voltage_kv: Option<f64>,
-    pub field_mv_per_m: Option<f64>,
-    #[serde(default)]
-    pub reference: bool,
-}
-
-/// The manifest as written.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Manifest {
-    /// Image scale (px/mm).
-    pub scale_px_per_mm: Option<f64>,
-    pub dic: DicSettings,
-    pub actuator: Actuator,
-    pub stiffener_lines: Vec<StiffenerLine>,
-    pub fe: FeSpec,
-    pub frames: Vec<FrameEntry>,
-}
-
-/// Line (1-based) of byte `offset` and the dotted key path in effect there.
-fn locate(text: &str, offset: usize) -> (usize, String) {
-    let before = text.get(..offset.min(text.len())).unwrap_or(text);
-    let line_no = before.matches('\n').count() + 1;
-    let mut table = String::new();
-    let mut counts: std::collections::HashMap<String, usize> = Default::default();
-    for l in before.lines() {
-        let t = l.trim();
-        if let Some(h) = t.strip_prefix("[[").and_then(|h| h.split("]]").next()) {
-            let h = h.trim().to_string();
-            let c = counts.entry(h.clone()).or_insert(0);
-            table = format!("{h}[{c}]");
-            *c += 1;
-        } else if let Some(h) = t.strip_prefix('[').and_then(|h| h.split(']').next()) {
-            table = h.trim().to_string();
-        }
-    }
-    let line = text.lines().nth(line_no - 1).unwrap_or("");
-    let key = line
-        .split_once('=')
-        .map(|(k, _)| k.trim().trim_matches('"').to_string())
-        .unwrap_or_default();
-    let path = match (table.is_empty(), key.is_empty()) {
-        (true, _) => key,
-        (false, true) => table,
-        (false, false) => format!("{table}.{key}"),
-    };
-    (line_no, path)
-}
-
-/// The line (1-based; 0 when absent) where `key` is set in table `table` (`""` = top level,
-/// `frames[2]` = the third `[[frames]]`).
-pub fn find_key(text: &str, table: &str, key: &str) -> usize {
-    let mut current = String::new();
-    let mut counts: std::collections::HashMap<String, usize> = Default::default();
-    let mut header_line = 0;
-    for (i, l) in text.lines().enumerate() {
-        let t = l.trim();
-        if let Some(h) = t.strip_prefix("[[").and_then(|h| h.split("]]").next()) {
-            let h = h.trim().to_string();
-            let c = counts.entry(h.clone()).or_insert(0);
-            current = format!("{h}[{c}]");
-            *c += 1;
-            header_line = i + 1;
-            continue;
-        } else if let Some(h) = t.strip_prefix('[').and_then(|h| h.split(']').next()) {
-            current = h.trim().to_string();
-            header_line = i + 1;
-            continue;
-        }
-        if current == table {
-            if let Some((k, _)) = t.split_once('=') {
-                if k.trim().trim_matches('"') == key {
-                    return i + 1;
-                }
-            }
-        }
-    }
-    if !table.is_empty() && current == table {
-        return header_line;
-    }
-    0
-}
-
-/// The message of a library error without its kind prefix.
-fn bare(e: &Error) -> String {
-    match e {
-        Error::InvalidParameter { reason, .. } => reason.clone(),
-        e => e.to_string(),
-    }
-}
-
-/// The `[dic]` key of a settings error: the manifest names the options' fields the same,
-/// except the pre-filter.
-fn dic_key(e: &Error) -> &'static str {
-    match e.key() {
-        Some("prefilter_sigma") => "prefilter",
-        Some(k) => k,
-        None => "dic",
-    }
-}
-
-fn manifest_err(text: &str, table: &str, key: &str, reason: impl Into<String>) -> Error {
-    Error::Manifest {
-        line: find_key(text, table, key),
-        key: if table.is_empty() {
-            key.to_string()
-        } else {
-            format!("{table}.{key}")
-        },
-        reason: reason.into(),
-    }
-}
-
-/// Parses and checks a manifest's text.
-pub fn parse_manifest(text: &str) -> Result<Manifest> {
-    let m: Manifest = toml::from_str(text).map_err(|e| {
-        let (line, key) = match e.span() {
-            Some(s) => locate(text, s.start),
-            None => (0, String::new()),
-        };
-        Error::Manifest {
-            line,
-            key,
-            reason: e.message().trim().to_string(),
-        }
-    })?;
-    if let Some(s) = m.scale_px_per_mm {
-        if !(s > 0.0 && s.is_finite()) {
-            return Err(manifest_err(
-                text,
-                "",
-                "scale_px_per_mm",
-                format!("{s}: expected a positive number of px per mm"),
-            ));
-        }
-    }
-    let d = &m.dic;
-    let opts = crate::correlate::CorrelateOptions {
-        subset: d.subset,
-        step: d.step,
-        prefilter_sigma: d.prefilter,
-        min_zncc: d.min_zncc,
-        min_valid_share: d.min_valid_share,
-        max_sigma: d.max_sigma,
-        min_texture: d.min_texture,
-        ..Default::default()
-    };
-    if let Err(e) = opts.validate() {
-        return Err(manifest_err(text, "dic", dic_key(&e), bare(&e)));
-    }
-    let so = crate::strain::StrainOptions {
-        window: d.strain_window,
-        order: d.strain_order,
-    };
-    if let Err(e) = so.validate() {
-        return Err(manifest_err(text, "dic", dic_key(&e), bare(&e)));
-    }
-    if let Some(r) = d.roi {
-        if r[0] >= r[2] || r[1] >= r[3] {
-            return Err(manifest_err(
-                text,
-                "dic",
-                "roi",
-                "expected [x0, y0, x1, y1] with x0 < x1 and y0 < y1",
-            ));
-        }
-    }
-    if let Err(e) = crate::output::export::Format::parse_list(&d.formats.join(",")) {
-        return Err(manifest_err(text, "dic", "formats", bare(&e)));
-    }
-    if let Err(e) = m.actuator.validate() {
-        let s = bare(&e);
-        let key = s
-            .split("actuator.")
-            .nth(1)
-            .and_then(|r| r.split([' ', '=']).next())
-            .unwrap_or("cells")
-            .to_string();
-        return Err(manifest_err(text, "actuator", &key, s));
-    }
-    let mut names = std::collections::HashSet::new();
-    for (i, l) in m.stiffener_lines.iter().enumerate() {
-        let t = format!("stiffener_lines[{i}]");
-        if !names.insert(l.name.clone()) {
-            return Err(manifest_err(text, &t, "name", "duplicate line name"));
-        }
-        if !l.from.iter().chain(&l.to).all(|v| v.is_finite()) || l.from == l.to {
-            return Err(manifest_err(
-                text,
-                &t,
-                "to",
-                "the line needs two distinct finite end points",
-            ));
-        }
-        if !(l.width_px >= 0.0 && l.width_px.is_finite()) {
-            return Err(manifest_err(text, &t, "width_px", "expected >= 0 px"));
-        }
-    }
-    for (i, p) in m.fe.profiles.iter().enumerate() {
-        if !names.contains(&p.line) {
-            return Err(manifest_err(
-                text,
-                &format!("fe.profiles[{i}]"),
-                "line",
-                format!("no stiffener line named '{}'", p.line),
-            ));
-        }
-    }
-    let mut refs = 0;
-    for (i, f) in m.frames.iter().enumerate() {
-        let t = format!("frames[{i}]");
-        if f.voltage_kv.is_some() && f.field_mv_per_m.is_some() {
-            return Err(manifest_err(
-                text,
-                &t,
-                "field_mv_per_m",
-                "give voltage_kv or field_mv_per_m, not both",
-            ));
-        }
-        for (k, v) in [
-            ("voltage_kv", f.voltage_kv),
-            ("field_mv_per_m", f.field_mv_per_m),
-        ] {
-            if let Some(v) = v {
-                if !(v >= 0.0 && v.is_finite()) {
-                    return Err(manifest_err(text, &t, k, format!("{v}: expected >= 0")));
-                }
-            }
-        }
-        if f.reference {
-            refs += 1;
-            if f.view == Some(View::Side) {
-                return Err(manifest_err(
-                    text,
-                    &t,
-                    "reference",
-                    "the reference must be a front frame",
-                ));
-            }
-            if refs > 1 {
-                return Err(manifest_err(
-                    text,
-                    &t,
-                    "reference",
-                    "more than one frame is marked as the reference",
-                ));
-            }
-        }
-    }
-    Ok(m)
-}
-
-/// Voltage (kV) or field (MV/m) read from a file name: `0.80kV` → 0.80 kV, `V800` and `1600V`
-/// → volts, `E16.0` → 16.0 MV/m (case-insensitive; the letter must not follow another letter,
-/// and a unit must not be followed by a letter). Returns `(voltage_kv, field_mv_per_m)` with
-/// one of them set, or `None`.
-pub fn parse_field_from_name(name: &str) -> Option<(Option<f64>, Option<f64>)> {
-    let stem = match name.rfind('.') {
-        Some(i) if IMAGE_EXTENSIONS.contains(&name[i + 1..].to_ascii_lowercase().as_str()) => {
-            &name[..i]
-        }
-        _ => name,
-    };
-    let b = stem.as_bytes();
-    let lower: Vec<u8> = b.iter().map(|c| c.to_ascii_lowercase()).collect();
-    let is_letter = |i: usize| lower.get(i).is_some_and(|c| c.is_ascii_alphabetic());
-    let mut i = 0;
-    while i < b.len() {
-        if !b[i].is_ascii_digit() {
-            i += 1;
-            continue;
-        }
-        let start = i;
-        while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
-            i += 1;
-        }
-        let mut end = i;
-        while end > start && b[end - 1] == b'.' {
-            end -= 1;
-        }
-        let Ok(v) = stem[start..end].parse::<f64>() else {
-            continue;
-        };
-        // suffix units
-        if lower[end..].starts_with(b"kv") && !is_letter(end + 2) {
-            return Some((Some(v), None));
-        }
-        if lower.get(end) == Some(&b'v') && !is_letter(end + 1) && end == i {
-            return Some((Some(v / 1000.0), None));
-        }
-        // prefix letters
-        if start > 0 && !(start >= 2 && is_letter(start - 2)) {
-            match lower[start - 1] {
-                b'v' => return Some((Some(v / 1000.0), None)),
-                b'e' => return Some((None, Some(v))),
-                _ => {}
-            }
-        }
-    }
-    None
 }
 
 /// A frame of the resolved capture.
@@ -447,8 +62,11 @@ pub struct CaptureFrame {
     pub file: String,
     /// Output folder name, unique within the view.
     pub id: String,
+    /// Front or side view.
     pub view: View,
+    /// Applied voltage (kV), when known (given, or from the field).
     pub voltage_kv: Option<f64>,
+    /// Nominal field Φ0 (MV/m), when known (given, or from the voltage).
     pub field_mv_per_m: Option<f64>,
     /// Where the field came from: manifest, file name or none.
     pub field_source: String,
@@ -459,8 +77,11 @@ pub struct CaptureFrame {
 /// Parsed FE profile data.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FeProfile {
+    /// The stiffener line it belongs to.
     pub line: String,
+    /// Its table, as given in the manifest.
     pub file: String,
+    /// The field of the FE load case (MV/m), given or from its voltage.
     pub field_mv_per_m: Option<f64>,
     /// (distance mm, E_yy).
     pub points: Vec<(f64, f64)>,
@@ -469,21 +90,31 @@ pub struct FeProfile {
 /// The resolved capture: everything processing needs besides the frame bytes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Capture {
+    /// The capture folder.
     pub dir: PathBuf,
+    /// Whether it has a manifest (`capture.toml`).
     pub manifest: bool,
+    /// Image scale (px/mm), when given.
     pub scale_px_per_mm: Option<f64>,
+    /// DIC and strain settings.
     pub dic: DicSettings,
+    /// The actuator's layers and materials.
     pub actuator: Actuator,
+    /// The lines along which E_yy profiles are taken.
     pub stiffener_lines: Vec<StiffenerLine>,
+    /// FE strain profiles to compare with.
     pub fe_profiles: Vec<FeProfile>,
     /// FE curvature: (field MV/m, κ 1/mm).
     pub fe_curvature: Vec<(f64, f64)>,
+    /// Every frame, in processing order.
     pub frames: Vec<CaptureFrame>,
     /// Index into `frames` of the reference (None when there is no front frame).
     pub reference: Option<usize>,
+    /// Problems that do not stop processing.
     pub warnings: Vec<String>,
 }
 
+/// A visible file with an image extension.
 fn is_image(p: &Path) -> bool {
     p.is_file()
         && p.extension()
@@ -495,6 +126,7 @@ fn is_image(p: &Path) -> bool {
             .is_some_and(|n| n.starts_with('.'))
 }
 
+/// The images in `dir`, sorted by path.
 fn images_in(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
@@ -505,6 +137,7 @@ fn images_in(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(v)
 }
 
+/// `p` relative to `dir`, with forward slashes.
 fn rel(dir: &Path, p: &Path) -> String {
     p.strip_prefix(dir)
         .unwrap_or(p)
@@ -805,60 +438,4 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
         reference,
         warnings,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names_give_voltage_or_field() {
-        assert_eq!(
-            parse_field_from_name("f_0.80kV.tif"),
-            Some((Some(0.8), None))
-        );
-        assert_eq!(
-            parse_field_from_name("dea3_V800.png"),
-            Some((Some(0.8), None))
-        );
-        assert_eq!(
-            parse_field_from_name("side-1600V.tif"),
-            Some((Some(1.6), None))
-        );
-        assert_eq!(
-            parse_field_from_name("run2_E16.0.tif"),
-            Some((None, Some(16.0)))
-        );
-        assert_eq!(parse_field_from_name("img_0001.tif"), None);
-        assert_eq!(
-            parse_field_from_name("FRONT_2.24KV.TIF"),
-            Some((Some(2.24), None))
-        );
-    }
-
-    #[test]
-    fn manifest_errors_name_line_and_key() {
-        let e = parse_manifest("scale_px_per_mm = 55\n[dic]\nsubset = 14\n").unwrap_err();
-        match e {
-            Error::Manifest { line, key, .. } => {
-                assert_eq!((line, key.as_str()), (3, "dic.subset"))
-            }
-            e => panic!("{e}"),
-        }
-        let e = parse_manifest("[dic]\nstep = \"seven\"\n").unwrap_err();
-        match e {
-            Error::Manifest { line, key, .. } => assert_eq!((line, key.as_str()), (2, "dic.step")),
-            e => panic!("{e}"),
-        }
-        let e = parse_manifest(
-            "[[frames]]\nfile = \"a.tif\"\n[[frames]]\nfile = \"b.tif\"\nvoltge_kv = 1\n",
-        )
-        .unwrap_err();
-        match e {
-            Error::Manifest { line, key, reason } => {
-                assert_eq!((line, key.as_str()), (5, "frames[1].voltge_kv"), "{reason}")
-            }
-            e => panic!("{e}"),
-        }
-    }
 }

@@ -1,0 +1,281 @@
+//! Finishing a capture from its frame records alone: the model fit, the FE comparisons,
+//! `curvature.csv`, `summary.json` and `report.html`.
+//!
+//! - Model fit: α by least squares through the origin ([`fit_alpha`]) on the side frames'
+//!   (Φ0, κ) with κ = chord/dome curvature (1/px) × scale (px/mm), for both width models; the
+//!   capture's `width_model` is the primary one, whose curve and residuals are reported. Without
+//!   a scale nothing is fitted.
+//! - `curvature.csv`: one row per side frame ([`CurvatureRow`]), numbers with 9 decimals, empty
+//!   where unknown, text fields quoted when they hold a comma, quote or line break.
+//! - FE comparisons: each FE profile against the front frame whose field is nearest to the FE
+//!   load case among those with its line (without an FE field: the frame with the largest
+//!   field), far field from `far_from_mm`, else the last 40 % of the line; needs a scale.
+//! - `summary.json`: settings, actuator, model fits, curvature rows, comparisons, every frame's
+//!   record and timings, warnings and units. Wall-clock times appear only in `timings` and the
+//!   frames' timings.
+
+use super::capture::{Capture, View};
+use super::record::{correlate_options, js, strain_options, FrameRecord, FrameRun};
+use super::report_data::report_data;
+use crate::compare::{metrics, rms_difference, Comparison};
+use crate::error::Result;
+use crate::io::write_atomic;
+use crate::model::{fit_alpha, AlphaFit, WidthModel};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// A row of `curvature.csv`.
+#[derive(Clone, Debug, Serialize)]
+pub struct CurvatureRow {
+    /// The side frame's file.
+    pub file: String,
+    /// Applied voltage (kV), when known.
+    pub voltage_kv: Option<f64>,
+    /// Nominal field Φ0 (MV/m), when known.
+    pub field_mv_per_m: Option<f64>,
+    /// Chord/dome curvature (1/px; NaN for a failed frame).
+    pub kappa_per_px: f64,
+    /// Circle-fit curvature (1/px; NaN for a failed frame).
+    pub kappa_circle_per_px: f64,
+    /// Chord/dome curvature (1/mm), with a scale.
+    pub kappa_per_mm: Option<f64>,
+    /// Circle-fit curvature (1/mm), with a scale.
+    pub kappa_circle_per_mm: Option<f64>,
+    /// The model at the fitted α (1/mm).
+    pub kappa_model_per_mm: Option<f64>,
+    /// Chord/dome curvature − model (1/mm).
+    pub residual_per_mm: Option<f64>,
+    /// Circle-fit curvature − model (1/mm).
+    pub residual_circle_per_mm: Option<f64>,
+    /// Why the frame failed.
+    pub error: Option<String>,
+}
+
+/// A number of `curvature.csv`: 9 decimals, empty when unknown or not finite.
+fn opt(v: Option<f64>) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.9}"),
+        _ => String::new(),
+    }
+}
+
+/// A text field of `curvature.csv`, quoted when it holds a comma, quote or line break.
+fn quote(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Model fits, comparisons, `curvature.csv`, `summary.json` and `report.html` from records;
+/// returns the paths of the summary and the report.
+pub fn finalise(
+    c: &Capture,
+    out: &Path,
+    runs: &[FrameRun],
+    process_s: f64,
+) -> Result<(PathBuf, PathBuf)> {
+    let scale = c.scale_px_per_mm;
+    let mut warnings = c.warnings.clone();
+    let side: Vec<&FrameRecord> = runs
+        .iter()
+        .map(|r| &r.record)
+        .filter(|r| r.view == View::Side)
+        .collect();
+    let primary = c.actuator.width_model;
+    let fits = model_fits(c, &side, &mut warnings);
+    let fit = fits.iter().find(|f| f.width_model == primary).cloned();
+    let rows = curvature_rows(c, &side, fit.as_ref());
+    write_atomic(&out.join("curvature.csv"), curvature_csv(&rows).as_bytes())?;
+    let comparisons = fe_comparisons(c, runs, &mut warnings);
+    let failed = runs.iter().filter(|r| r.record.status == "failed").count();
+    let summary = serde_json::json!({
+        "dicurve_version": env!("CARGO_PKG_VERSION"),
+        "capture": c.dir.display().to_string(),
+        "manifest": c.manifest,
+        "settings": { "scale_px_per_mm": scale, "dic": c.dic, "correlate": correlate_options(c),
+                      "strain": strain_options(c), "stiffener_lines": c.stiffener_lines },
+        "actuator": c.actuator,
+        "reference": c.reference.map(|r| c.frames[r].file.clone()),
+        "model": { "width_model": primary, "fits": fits, "beta": c.actuator.beta(),
+                   "bending_length_mm": c.actuator.bending_length_mm(primary) },
+        "curvature": rows,
+        "fe_curvature": c.fe_curvature,
+        "comparisons": comparisons,
+        "frames": runs,
+        "failed": failed,
+        "warnings": warnings,
+        "timings": { "process_s": process_s },
+        "units": { "curvature": "1/px and 1/mm (positive bows toward the top of the image)",
+                   "field": "MV/m", "voltage": "kV", "strain": "Green-Lagrange, dimensionless",
+                   "times": "s" },
+    });
+    let sp = out.join("summary.json");
+    write_atomic(&sp, &js(&summary)?)?;
+    let html = crate::report::render(&report_data(
+        c,
+        out,
+        runs,
+        &rows,
+        fit.as_ref(),
+        &comparisons,
+        &warnings,
+    ))?;
+    let rp = out.join("report.html");
+    write_atomic(&rp, html.as_bytes())?;
+    Ok((sp, rp))
+}
+
+/// α for each width model (actuator, then effective) from the side frames with a field, when
+/// the capture has a scale; a failed fit is a warning and ends the fitting.
+fn model_fits(c: &Capture, side: &[&FrameRecord], warnings: &mut Vec<String>) -> Vec<AlphaFit> {
+    let pts: Vec<(f64, f64)> = match c.scale_px_per_mm {
+        Some(s) => side
+            .iter()
+            .filter_map(|r| Some((r.field_mv_per_m?, r.side.as_ref()?.curvature_per_px * s)))
+            .collect(),
+        None => Vec::new(),
+    };
+    let mut fits: Vec<AlphaFit> = Vec::new();
+    if !pts.is_empty() {
+        for m in [WidthModel::Actuator, WidthModel::Effective] {
+            match fit_alpha(&c.actuator, &pts, m) {
+                Ok(f) => fits.push(f),
+                Err(e) => {
+                    warnings.push(format!("model fit: {e}"));
+                    break;
+                }
+            }
+        }
+    }
+    fits
+}
+
+/// The curvature row of each side frame, with the model at the primary fit.
+fn curvature_rows(c: &Capture, side: &[&FrameRecord], fit: Option<&AlphaFit>) -> Vec<CurvatureRow> {
+    let scale = c.scale_px_per_mm;
+    let primary = c.actuator.width_model;
+    let mut rows = Vec::new();
+    for r in side {
+        let s = r.side.as_ref();
+        let model = match (fit, r.field_mv_per_m) {
+            (Some(f), Some(phi)) => Some(c.actuator.curvature(phi, f.alpha, primary)),
+            _ => None,
+        };
+        let kmm = s.and_then(|s| scale.map(|k| s.curvature_per_px * k));
+        let kcmm = s.and_then(|s| scale.map(|k| s.circle_curvature_per_px * k));
+        rows.push(CurvatureRow {
+            file: r.file.clone(),
+            voltage_kv: r.voltage_kv,
+            field_mv_per_m: r.field_mv_per_m,
+            kappa_per_px: s.map_or(f64::NAN, |s| s.curvature_per_px),
+            kappa_circle_per_px: s.map_or(f64::NAN, |s| s.circle_curvature_per_px),
+            kappa_per_mm: kmm,
+            kappa_circle_per_mm: kcmm,
+            kappa_model_per_mm: model,
+            residual_per_mm: kmm.zip(model).map(|(a, b)| a - b),
+            residual_circle_per_mm: kcmm.zip(model).map(|(a, b)| a - b),
+            error: r.error.clone(),
+        });
+    }
+    rows
+}
+
+/// The text of `curvature.csv`.
+fn curvature_csv(rows: &[CurvatureRow]) -> String {
+    let mut csv = String::from(
+        "file,voltage_kv,field_mv_per_m,kappa_per_px,kappa_circle_per_px,kappa_per_mm,\
+         kappa_circle_per_mm,kappa_model_per_mm,residual_per_mm,residual_circle_per_mm,error\n",
+    );
+    for r in rows {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{}\n",
+            quote(&r.file),
+            opt(r.voltage_kv),
+            opt(r.field_mv_per_m),
+            opt(Some(r.kappa_per_px)),
+            opt(Some(r.kappa_circle_per_px)),
+            opt(r.kappa_per_mm),
+            opt(r.kappa_circle_per_mm),
+            opt(r.kappa_model_per_mm),
+            opt(r.residual_per_mm),
+            opt(r.residual_circle_per_mm),
+            quote(r.error.as_deref().unwrap_or(""))
+        ));
+    }
+    csv
+}
+
+/// Each FE profile against the front frame nearest in field that has its line; what cannot be
+/// compared is a warning.
+fn fe_comparisons(c: &Capture, runs: &[FrameRun], warnings: &mut Vec<String>) -> Vec<Comparison> {
+    let fronts: Vec<&FrameRecord> = runs
+        .iter()
+        .map(|r| &r.record)
+        .filter(|r| r.front.is_some())
+        .collect();
+    let mut comparisons = Vec::new();
+    for fe in &c.fe_profiles {
+        let Some(s) = c.scale_px_per_mm else {
+            warnings.push(format!(
+                "FE profile {}: no scale_px_per_mm, cannot compare in mm",
+                fe.file
+            ));
+            continue;
+        };
+        let pick = fronts
+            .iter()
+            .filter(|r| {
+                r.front
+                    .as_ref()
+                    .is_some_and(|f| f.profiles.iter().any(|p| p.line == fe.line))
+            })
+            .min_by(|a, b| {
+                let d = |r: &FrameRecord| match (fe.field_mv_per_m, r.field_mv_per_m) {
+                    (Some(x), Some(y)) => (x - y).abs(),
+                    (None, Some(y)) => -y,
+                    _ => f64::INFINITY,
+                };
+                d(a).total_cmp(&d(b))
+            });
+        let Some(r) = pick else {
+            warnings.push(format!(
+                "FE profile {}: no processed front frame has line '{}'",
+                fe.file, fe.line
+            ));
+            continue;
+        };
+        let Some(p) = r
+            .front
+            .as_ref()
+            .and_then(|f| f.profiles.iter().find(|p| p.line == fe.line))
+        else {
+            continue;
+        };
+        let far_from = c
+            .stiffener_lines
+            .iter()
+            .find(|l| l.name == fe.line)
+            .map(|l| {
+                l.far_from_mm.unwrap_or_else(|| {
+                    0.6 * ((l.to[0] - l.from[0]).powi(2) + (l.to[1] - l.from[1]).powi(2)).sqrt() / s
+                })
+            })
+            .unwrap_or(f64::INFINITY);
+        let (rms, n) = rms_difference(&p.points, &fe.points);
+        comparisons.push(Comparison {
+            line: fe.line.clone(),
+            fe_file: fe.file.clone(),
+            frame: r.file.clone(),
+            frame_field_mv_per_m: r.field_mv_per_m,
+            fe_field_mv_per_m: fe.field_mv_per_m,
+            dic: p.metrics.clone(),
+            fe: metrics(&fe.points, far_from),
+            rms_difference: rms,
+            rms_points: n,
+            distance_unit: "mm".into(),
+        });
+    }
+    comparisons
+}

@@ -1,0 +1,343 @@
+//! One front frame: correlation against the reference, strain, the exports, the E_yy profiles
+//! along the stiffener lines, the report's preview maps, and the frame's sidecars.
+//!
+//! The frame is correlated with the settings of the capture ([`correlate_options`]) and, when
+//! its grid matches, the previous front frame's displacement as the initial guess
+//! ([`super::guess`]). Every file goes into the frame's folder, written atomically, and is listed
+//! in the record's `outputs`: the strain exports ([`render_outputs`]), `eyy_preview.png` and
+//! `status_preview.png` (at most 1000 px wide), `guess.bin`, and `profile_<line>.csv` per
+//! stiffener line (`distance_px,distance_mm,eyy`). Profile distances run from the line's start
+//! on the stiffener edge, in mm with a scale, else in px; the far field starts at
+//! `far_from_mm`, else at 60 % of the line's length.
+//!
+//! The sidecars (the record for `done.json` and `timings.json`) are assembled in one place,
+//! [`front_sidecars`]; the caller writes them.
+
+use super::capture::{Capture, CaptureFrame, StiffenerLine};
+use super::guess::{guess_bytes, load_guess};
+use super::record::{base_record, correlate_options, read_bytes, strain_options, FrameRecord};
+use crate::compare::{metrics, serde_nan, ProfileMetrics};
+use crate::correlate::{correlate, Correlation, Mask};
+use crate::error::{Error, Result};
+use crate::field::Grid;
+use crate::image::{DepthOverride, Image};
+use crate::io::write_atomic;
+use crate::output::export::{render_outputs, Format, Outputs};
+use crate::output::status_counts::status_counts_named;
+use crate::render::statusmap::status_map_rgb;
+use crate::render::strainmap::{strain_map_rgb, StrainComponent};
+use crate::stats::median;
+use crate::strain::profile::{line_profile, ProfileComponent};
+use crate::strain::{compute_strain, StrainField, StrainStatus, UncertaintySummary};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+
+/// Results of a front frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrontResult {
+    /// Grid points.
+    pub points: usize,
+    /// Points with status ok.
+    pub valid: usize,
+    /// Points with a strain value.
+    pub strain_ok: usize,
+    /// Grid points per point status ([`crate::field::Status::name`], count), in
+    /// [`crate::field::Status::ALL`] order.
+    pub status_counts: Vec<(String, usize)>,
+    /// Virtual strain gauge size (px).
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub vsg_px: f64,
+    /// Median E_yy over the points with strain.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub median_eyy: f64,
+    /// Median E_xx over the points with strain.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub median_exx: f64,
+    /// Medians of the predicted σ of u, v (px) and of the strains (all NaN in a record written
+    /// before they existed).
+    #[serde(default)]
+    pub uncertainty: UncertaintySummary,
+    /// The frame whose displacement seeded this one.
+    pub guess_from: Option<String>,
+    /// The E_yy profile along each stiffener line.
+    pub profiles: Vec<LineProfile>,
+}
+
+/// An E_yy profile along a stiffener line.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LineProfile {
+    /// The stiffener line's name.
+    pub line: String,
+    /// The profile's CSV in the frame's folder.
+    pub file: String,
+    /// "mm" with a scale, else "px".
+    pub unit: String,
+    /// (distance, E_yy) in `unit`.
+    #[serde(deserialize_with = "serde_nan::pairs")]
+    pub points: Vec<(f64, f64)>,
+    /// Localisation metrics of the profile (distances in `unit`).
+    pub metrics: ProfileMetrics,
+}
+
+/// Stage progress callback: (stage, state, seconds, message).
+pub(super) type Emit<'a> = dyn FnMut(&str, &str, Option<f64>, Option<String>) + 'a;
+
+/// Inputs shared by the front frames of a run: the reference's bytes (decoded on first use) and
+/// the mask's bytes and mask.
+pub(super) struct Shared {
+    pub(super) reference: Option<(Vec<u8>, Option<Image>)>,
+    pub(super) mask: Option<(Vec<u8>, Mask)>,
+}
+
+/// Wall-clock seconds of a front frame's stages, for `timings.json`.
+struct FrontTimes {
+    /// When the frame started.
+    start: Instant,
+    read_s: f64,
+    strain_s: f64,
+    write_s: f64,
+}
+
+/// Processes one front frame; returns the record (written) and timings.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn front_frame(
+    c: &Capture,
+    f: &CaptureFrame,
+    dir: &Path,
+    shared: &mut Shared,
+    guess: Option<(&str, &[u8], f64)>,
+    hash: &str,
+    emit: &mut Emit,
+) -> Result<(FrameRecord, serde_json::Value)> {
+    let t0 = Instant::now();
+    let reference_file = c
+        .reference
+        .map(|r| c.frames[r].file.clone())
+        .unwrap_or_default();
+    // decode the reference once
+    let (rbytes, rimg) = shared
+        .reference
+        .as_mut()
+        .ok_or_else(|| Error::Capture("no reference frame".into()))?;
+    if rimg.is_none() {
+        *rimg = Some(crate::image::decode(&reference_file, rbytes, DepthOverride::Auto)?.image);
+    }
+    let reference = rimg
+        .as_ref()
+        .ok_or_else(|| Error::Capture("reference not decoded".into()))?;
+    let bytes = read_bytes(&c.dir.join(&f.file))?;
+    let img = crate::image::decode(&f.file, &bytes, DepthOverride::Auto)?.image;
+    if (img.width(), img.height()) != (reference.width(), reference.height()) {
+        return Err(Error::Mismatch(format!(
+            "{} is {} x {} px but the reference {} is {} x {} px",
+            f.file,
+            img.width(),
+            img.height(),
+            reference_file,
+            reference.width(),
+            reference.height()
+        )));
+    }
+    let read_s = t0.elapsed().as_secs_f64();
+    emit("correlate", "start", None, None);
+    let opts = correlate_options(c);
+    let init = guess.and_then(|(id, b, r)| load_guess(b, r).map(|g| (id.to_string(), g)));
+    let mask = shared.mask.as_ref().map(|m| &m.1);
+    let init = init.filter(|(_, g)| {
+        crate::correlate::make_grid(img.width(), img.height(), &opts)
+            .map(|grid| grid == g.grid)
+            .unwrap_or(false)
+    });
+    let cor = correlate(reference, &img, &opts, mask, init.as_ref().map(|g| &g.1))?;
+    emit("correlate", "done", Some(cor.timings.total_s), None);
+    let t1 = Instant::now();
+    let strain = compute_strain(&cor.field, &strain_options(c), opts.subset)?;
+    let strain_s = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let formats = Format::parse_list(&c.dic.formats.join(","))?;
+    let mut outputs = Vec::new();
+    for (name, b) in render_outputs(&Outputs {
+        field: &cor.field,
+        strain: Some(&strain),
+        reference: Some(reference),
+        px_per_mm: c.scale_px_per_mm,
+        formats: &formats,
+    })? {
+        put(dir, &name, &b, &mut outputs)?;
+    }
+    put(
+        dir,
+        "eyy_preview.png",
+        &preview_png(
+            strain_map_rgb(reference, &strain, StrainComponent::Eyy, c.scale_px_per_mm)?,
+            "E_yy preview PNG",
+        )?,
+        &mut outputs,
+    )?;
+    put(
+        dir,
+        "status_preview.png",
+        &preview_png(status_map_rgb(reference, &cor.field)?, "status preview PNG")?,
+        &mut outputs,
+    )?;
+    put(dir, "guess.bin", &guess_bytes(&cor.field), &mut outputs)?;
+    let eyy = ProfileComponent::Eyy.values_from_strain(&cor.field, &strain);
+    let mut profiles = Vec::new();
+    for l in &c.stiffener_lines {
+        let (name, csv, profile) = stiffener_profile(l, &cor.field.grid, &eyy, c.scale_px_per_mm)?;
+        put(dir, &name, csv.as_bytes(), &mut outputs)?;
+        profiles.push(profile);
+    }
+    let write_s = t2.elapsed().as_secs_f64();
+    Ok(front_sidecars(
+        f,
+        hash,
+        &cor,
+        &strain,
+        init.map(|g| g.0),
+        profiles,
+        outputs,
+        FrontTimes {
+            start: t0,
+            read_s,
+            strain_s,
+            write_s,
+        },
+    ))
+}
+
+/// Writes `bytes` atomically as `dir/name` and lists `name` in `outputs`.
+fn put(dir: &Path, name: &str, bytes: &[u8], outputs: &mut Vec<String>) -> Result<()> {
+    write_atomic(&dir.join(name), bytes)?;
+    outputs.push(name.to_string());
+    Ok(())
+}
+
+/// The E_yy profile along one stiffener line: its CSV's file name, the CSV text and the
+/// profile with its metrics.
+fn stiffener_profile(
+    l: &StiffenerLine,
+    grid: &Grid,
+    eyy: &[f64],
+    scale_px_per_mm: Option<f64>,
+) -> Result<(String, String, LineProfile)> {
+    let p = line_profile(
+        grid,
+        eyy,
+        (l.from[0], l.from[1]),
+        (l.to[0], l.to[1]),
+        l.width_px,
+    )?;
+    let len = ((l.to[0] - l.from[0]).powi(2) + (l.to[1] - l.from[1]).powi(2)).sqrt();
+    let (unit, k) = match scale_px_per_mm {
+        Some(s) => ("mm", 1.0 / s),
+        None => ("px", 1.0),
+    };
+    let far_from = match (l.far_from_mm, scale_px_per_mm) {
+        (Some(mm), Some(_)) => mm,
+        (Some(mm), None) => mm, // no scale: taken as px
+        (None, _) => 0.6 * len * k,
+    };
+    let pts: Vec<(f64, f64)> = p.iter().map(|&(d, v)| (d * k, v)).collect();
+    let name = format!("profile_{}.csv", sanitize(&l.name));
+    let profile = LineProfile {
+        line: l.name.clone(),
+        file: name.clone(),
+        unit: unit.into(),
+        metrics: metrics(&pts, far_from),
+        points: pts,
+    };
+    Ok((name, profile_csv(&p, scale_px_per_mm), profile))
+}
+
+/// `profile_<line>.csv`: `distance_px,distance_mm,eyy` per profile point (mm empty without a
+/// scale, E_yy `NaN` where undefined).
+fn profile_csv(p: &[(f64, f64)], scale_px_per_mm: Option<f64>) -> String {
+    let mut csv = String::from("distance_px,distance_mm,eyy\n");
+    for &(d, v) in p {
+        let mm = scale_px_per_mm
+            .map(|s| format!("{:.5}", d / s))
+            .unwrap_or_default();
+        let v = if v.is_finite() {
+            format!("{v:.8}")
+        } else {
+            "NaN".into()
+        };
+        csv.push_str(&format!("{d:.3},{mm},{v}\n"));
+    }
+    csv
+}
+
+/// The front frame's sidecars: its record (for `done.json`, with the results and `outputs`) and
+/// its timings (for `timings.json`).
+#[allow(clippy::too_many_arguments)]
+fn front_sidecars(
+    f: &CaptureFrame,
+    hash: &str,
+    cor: &Correlation,
+    strain: &StrainField,
+    guess_from: Option<String>,
+    profiles: Vec<LineProfile>,
+    outputs: Vec<String>,
+    times: FrontTimes,
+) -> (FrameRecord, serde_json::Value) {
+    let ok: Vec<usize> = (0..strain.status.len())
+        .filter(|&k| strain.status[k] == StrainStatus::Ok)
+        .collect();
+    let mut rec = base_record(f, "ok", hash);
+    rec.front = Some(FrontResult {
+        points: cor.field.points.len(),
+        valid: cor.field.valid_count(),
+        strain_ok: ok.len(),
+        status_counts: status_counts_named(&cor.field.status_counts()),
+        vsg_px: strain.vsg_px,
+        median_eyy: median(ok.iter().map(|&k| strain.values[k].eyy).collect()),
+        median_exx: median(ok.iter().map(|&k| strain.values[k].exx).collect()),
+        uncertainty: UncertaintySummary::of(&cor.field, strain),
+        guess_from,
+        profiles,
+    });
+    let timings = serde_json::json!({
+        "read_s": times.read_s, "correlation": cor.timings, "strain_s": times.strain_s,
+        "write_s": times.write_s, "total_s": times.start.elapsed().as_secs_f64(),
+        "solver": cor.stats,
+    });
+    rec.outputs = outputs;
+    (rec, timings)
+}
+
+/// A map's RGB bytes reduced to at most 1000 px wide (box average) as a PNG, for the report;
+/// `what` names it in the error.
+fn preview_png((w, h, rgb): (usize, usize, Vec<u8>), what: &str) -> Result<Vec<u8>> {
+    let f = w.div_ceil(1000).max(1);
+    let (ow, oh) = (w / f, h / f);
+    let mut out = vec![0u8; ow * oh * 3];
+    for j in 0..oh {
+        for i in 0..ow {
+            for c in 0..3 {
+                let mut s = 0u32;
+                for b in 0..f {
+                    for a in 0..f {
+                        s += u32::from(rgb[((j * f + b) * w + i * f + a) * 3 + c]);
+                    }
+                }
+                out[(j * ow + i) * 3 + c] = (s / (f * f) as u32) as u8;
+            }
+        }
+    }
+    crate::render::strainmap::encode_rgb_png(ow, oh, &out, what)
+}
+
+/// A line name as a file-name part: ASCII letters, digits, `-` and `_` kept, others `_`.
+fn sanitize(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,414 @@
+//! The manifest `capture.toml`: its tables as written, and their checks.
+//!
+//! Every table is optional and every key has a default (the settings' defaults:
+//! [`crate::correlate::CorrelateOptions::DEFAULT`], [`crate::strain::StrainOptions::DEFAULT`],
+//! the default [`Actuator`]); unknown keys are errors. [`parse_manifest`] checks the values with
+//! the same rules as the library (correlation and strain options, export formats, actuator) and
+//! the manifest's own (positive scale, ordered ROI, distinct stiffener lines with distinct
+//! finite ends, FE profiles on known lines, one voltage or field per frame, at most one front
+//! reference). Errors carry the 1-based line and the dotted key ([`Error::Manifest`]):
+//! `dic.subset`, `frames[1].voltage_kv` (the second `[[frames]]`).
+
+use super::capture::View;
+use crate::error::{Error, Result};
+use crate::model::Actuator;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// DIC and strain settings (`[dic]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DicSettings {
+    /// Subset size (px, odd).
+    pub subset: usize,
+    /// Grid step (px).
+    pub step: usize,
+    /// Strain window (grid points across).
+    pub strain_window: usize,
+    /// Order of the strain fit's polynomial.
+    pub strain_order: usize,
+    /// X0, Y0, X1, Y1 (px, X1/Y1 exclusive).
+    pub roi: Option<[usize; 4]>,
+    /// Mask image relative to the capture folder (brighter than half scale = measured).
+    pub mask: Option<PathBuf>,
+    /// Gaussian pre-filter σ (px).
+    pub prefilter: f64,
+    /// Fixed minimum ZNCC; absent: each match is judged against the noise of the frames.
+    pub min_zncc: Option<f64>,
+    /// Share of a subset's pixels that must remain when saturated pixels are left out.
+    pub min_valid_share: f64,
+    /// Largest predicted σ (px) of an ok point.
+    pub max_sigma: f64,
+    /// Texture threshold ((full scale/px)², see `CorrelateOptions::min_texture`); absent:
+    /// derived from the frames' noise.
+    pub min_texture: Option<f64>,
+    /// Per-frame exports: csv, npy, vtk, png.
+    pub formats: Vec<String>,
+}
+
+impl Default for DicSettings {
+    fn default() -> Self {
+        let c = crate::correlate::CorrelateOptions::DEFAULT;
+        let s = crate::strain::StrainOptions::DEFAULT;
+        DicSettings {
+            subset: c.subset,
+            step: c.step,
+            strain_window: s.window,
+            strain_order: s.order,
+            roi: None,
+            mask: None,
+            prefilter: c.prefilter_sigma,
+            min_zncc: c.min_zncc,
+            min_valid_share: c.min_valid_share,
+            max_sigma: c.max_sigma,
+            min_texture: c.min_texture,
+            formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
+        }
+    }
+}
+
+/// A line along which E_yy profiles are taken (`[[stiffener_lines]]`): it starts at the
+/// stiffener edge (`from`, distance 0) and runs away from it, normal to the stiffener.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffenerLine {
+    /// The line's name (unique).
+    pub name: String,
+    /// Start point, on the stiffener edge (px).
+    pub from: [f64; 2],
+    /// End point (px).
+    pub to: [f64; 2],
+    /// Band width across the line over which values are averaged (px).
+    #[serde(default)]
+    pub width_px: f64,
+    /// Distance from `from` beyond which the profile counts as far field (mm; default: the
+    /// last 40 % of the line).
+    #[serde(default)]
+    pub far_from_mm: Option<f64>,
+}
+
+/// An FE strain profile to compare (`[[fe.profiles]]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeProfileSpec {
+    /// The stiffener line it belongs to.
+    pub line: String,
+    /// CSV or whitespace table (ABAQUS report): distance (mm) from the line start, E_yy.
+    pub file: PathBuf,
+    /// The voltage (kV) or field (MV/m) of the FE load case; compared with the front frame
+    /// nearest in field.
+    pub voltage_kv: Option<f64>,
+    /// The field (MV/m) of the FE load case (instead of `voltage_kv`).
+    pub field_mv_per_m: Option<f64>,
+}
+
+/// FE results (`[fe]`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeSpec {
+    /// The strain profiles (`[[fe.profiles]]`).
+    pub profiles: Vec<FeProfileSpec>,
+    /// Table of field (MV/m) and curvature (1/mm).
+    pub curvature: Option<PathBuf>,
+}
+
+/// One `[[frames]]` entry as written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrameEntry {
+    /// The image, relative to the capture folder.
+    pub file: PathBuf,
+    /// Its view (absent: classified by content).
+    pub view: Option<View>,
+    /// Applied voltage (kV).
+    pub voltage_kv: Option<f64>,
+    /// Nominal field (MV/m; instead of `voltage_kv`).
+    pub field_mv_per_m: Option<f64>,
+    /// This front frame is the reference.
+    #[serde(default)]
+    pub reference: bool,
+}
+
+/// The manifest as written.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Manifest {
+    /// Image scale (px/mm).
+    pub scale_px_per_mm: Option<f64>,
+    /// `[dic]`.
+    pub dic: DicSettings,
+    /// `[actuator]`.
+    pub actuator: Actuator,
+    /// `[[stiffener_lines]]`.
+    pub stiffener_lines: Vec<StiffenerLine>,
+    /// `[fe]`.
+    pub fe: FeSpec,
+    /// `[[frames]]` (empty: the frames are discovered).
+    pub frames: Vec<FrameEntry>,
+}
+
+/// Line (1-based) of byte `offset` and the dotted key path in effect there.
+fn locate(text: &str, offset: usize) -> (usize, String) {
+    let before = text.get(..offset.min(text.len())).unwrap_or(text);
+    let line_no = before.matches('\n').count() + 1;
+    let mut table = String::new();
+    let mut counts: std::collections::HashMap<String, usize> = Default::default();
+    for l in before.lines() {
+        let t = l.trim();
+        if let Some(h) = t.strip_prefix("[[").and_then(|h| h.split("]]").next()) {
+            let h = h.trim().to_string();
+            let c = counts.entry(h.clone()).or_insert(0);
+            table = format!("{h}[{c}]");
+            *c += 1;
+        } else if let Some(h) = t.strip_prefix('[').and_then(|h| h.split(']').next()) {
+            table = h.trim().to_string();
+        }
+    }
+    let line = text.lines().nth(line_no - 1).unwrap_or("");
+    let key = line
+        .split_once('=')
+        .map(|(k, _)| k.trim().trim_matches('"').to_string())
+        .unwrap_or_default();
+    let path = match (table.is_empty(), key.is_empty()) {
+        (true, _) => key,
+        (false, true) => table,
+        (false, false) => format!("{table}.{key}"),
+    };
+    (line_no, path)
+}
+
+/// The line (1-based; 0 when absent) where `key` is set in table `table` (`""` = top level,
+/// `frames[2]` = the third `[[frames]]`).
+pub fn find_key(text: &str, table: &str, key: &str) -> usize {
+    let mut current = String::new();
+    let mut counts: std::collections::HashMap<String, usize> = Default::default();
+    let mut header_line = 0;
+    for (i, l) in text.lines().enumerate() {
+        let t = l.trim();
+        if let Some(h) = t.strip_prefix("[[").and_then(|h| h.split("]]").next()) {
+            let h = h.trim().to_string();
+            let c = counts.entry(h.clone()).or_insert(0);
+            current = format!("{h}[{c}]");
+            *c += 1;
+            header_line = i + 1;
+            continue;
+        } else if let Some(h) = t.strip_prefix('[').and_then(|h| h.split(']').next()) {
+            current = h.trim().to_string();
+            header_line = i + 1;
+            continue;
+        }
+        if current == table {
+            if let Some((k, _)) = t.split_once('=') {
+                if k.trim().trim_matches('"') == key {
+                    return i + 1;
+                }
+            }
+        }
+    }
+    if !table.is_empty() && current == table {
+        return header_line;
+    }
+    0
+}
+
+/// The message of a library error without its kind prefix.
+fn bare(e: &Error) -> String {
+    match e {
+        Error::InvalidParameter { reason, .. } => reason.clone(),
+        e => e.to_string(),
+    }
+}
+
+/// The `[dic]` key of a settings error: the manifest names the options' fields the same,
+/// except the pre-filter.
+fn dic_key(e: &Error) -> &'static str {
+    match e.key() {
+        Some("prefilter_sigma") => "prefilter",
+        Some(k) => k,
+        None => "dic",
+    }
+}
+
+/// A manifest error at `key` of `table` (its line from [`find_key`]).
+fn manifest_err(text: &str, table: &str, key: &str, reason: impl Into<String>) -> Error {
+    Error::Manifest {
+        line: find_key(text, table, key),
+        key: if table.is_empty() {
+            key.to_string()
+        } else {
+            format!("{table}.{key}")
+        },
+        reason: reason.into(),
+    }
+}
+
+/// Parses and checks a manifest's text.
+pub fn parse_manifest(text: &str) -> Result<Manifest> {
+    let m: Manifest = toml::from_str(text).map_err(|e| {
+        let (line, key) = match e.span() {
+            Some(s) => locate(text, s.start),
+            None => (0, String::new()),
+        };
+        Error::Manifest {
+            line,
+            key,
+            reason: e.message().trim().to_string(),
+        }
+    })?;
+    if let Some(s) = m.scale_px_per_mm {
+        if !(s > 0.0 && s.is_finite()) {
+            return Err(manifest_err(
+                text,
+                "",
+                "scale_px_per_mm",
+                format!("{s}: expected a positive number of px per mm"),
+            ));
+        }
+    }
+    let d = &m.dic;
+    let opts = crate::correlate::CorrelateOptions {
+        subset: d.subset,
+        step: d.step,
+        prefilter_sigma: d.prefilter,
+        min_zncc: d.min_zncc,
+        min_valid_share: d.min_valid_share,
+        max_sigma: d.max_sigma,
+        min_texture: d.min_texture,
+        ..Default::default()
+    };
+    if let Err(e) = opts.validate() {
+        return Err(manifest_err(text, "dic", dic_key(&e), bare(&e)));
+    }
+    let so = crate::strain::StrainOptions {
+        window: d.strain_window,
+        order: d.strain_order,
+    };
+    if let Err(e) = so.validate() {
+        return Err(manifest_err(text, "dic", dic_key(&e), bare(&e)));
+    }
+    if let Some(r) = d.roi {
+        if r[0] >= r[2] || r[1] >= r[3] {
+            return Err(manifest_err(
+                text,
+                "dic",
+                "roi",
+                "expected [x0, y0, x1, y1] with x0 < x1 and y0 < y1",
+            ));
+        }
+    }
+    if let Err(e) = crate::output::export::Format::parse_list(&d.formats.join(",")) {
+        return Err(manifest_err(text, "dic", "formats", bare(&e)));
+    }
+    if let Err(e) = m.actuator.validate() {
+        let s = bare(&e);
+        let key = s
+            .split("actuator.")
+            .nth(1)
+            .and_then(|r| r.split([' ', '=']).next())
+            .unwrap_or("cells")
+            .to_string();
+        return Err(manifest_err(text, "actuator", &key, s));
+    }
+    let mut names = std::collections::HashSet::new();
+    for (i, l) in m.stiffener_lines.iter().enumerate() {
+        let t = format!("stiffener_lines[{i}]");
+        if !names.insert(l.name.clone()) {
+            return Err(manifest_err(text, &t, "name", "duplicate line name"));
+        }
+        if !l.from.iter().chain(&l.to).all(|v| v.is_finite()) || l.from == l.to {
+            return Err(manifest_err(
+                text,
+                &t,
+                "to",
+                "the line needs two distinct finite end points",
+            ));
+        }
+        if !(l.width_px >= 0.0 && l.width_px.is_finite()) {
+            return Err(manifest_err(text, &t, "width_px", "expected >= 0 px"));
+        }
+    }
+    for (i, p) in m.fe.profiles.iter().enumerate() {
+        if !names.contains(&p.line) {
+            return Err(manifest_err(
+                text,
+                &format!("fe.profiles[{i}]"),
+                "line",
+                format!("no stiffener line named '{}'", p.line),
+            ));
+        }
+    }
+    let mut refs = 0;
+    for (i, f) in m.frames.iter().enumerate() {
+        let t = format!("frames[{i}]");
+        if f.voltage_kv.is_some() && f.field_mv_per_m.is_some() {
+            return Err(manifest_err(
+                text,
+                &t,
+                "field_mv_per_m",
+                "give voltage_kv or field_mv_per_m, not both",
+            ));
+        }
+        for (k, v) in [
+            ("voltage_kv", f.voltage_kv),
+            ("field_mv_per_m", f.field_mv_per_m),
+        ] {
+            if let Some(v) = v {
+                if !(v >= 0.0 && v.is_finite()) {
+                    return Err(manifest_err(text, &t, k, format!("{v}: expected >= 0")));
+                }
+            }
+        }
+        if f.reference {
+            refs += 1;
+            if f.view == Some(View::Side) {
+                return Err(manifest_err(
+                    text,
+                    &t,
+                    "reference",
+                    "the reference must be a front frame",
+                ));
+            }
+            if refs > 1 {
+                return Err(manifest_err(
+                    text,
+                    &t,
+                    "reference",
+                    "more than one frame is marked as the reference",
+                ));
+            }
+        }
+    }
+    Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::Error;
+
+    #[test]
+    fn manifest_errors_name_line_and_key() {
+        let e = parse_manifest("scale_px_per_mm = 55\n[dic]\nsubset = 14\n").unwrap_err();
+        match e {
+            Error::Manifest { line, key, .. } => {
+                assert_eq!((line, key.as_str()), (3, "dic.subset"))
+            }
+            e => panic!("{e}"),
+        }
+        let e = parse_manifest("[dic]\nstep = \"seven\"\n").unwrap_err();
+        match e {
+            Error::Manifest { line, key, .. } => assert_eq!((line, key.as_str()), (2, "dic.step")),
+            e => panic!("{e}"),
+        }
+        let e = parse_manifest(
+            "[[frames]]\nfile = \"a.tif\"\n[[frames]]\nfile = \"b.tif\"\nvoltge_kv = 1\n",
+        )
+        .unwrap_err();
+        match e {
+            Error::Manifest { line, key, reason } => {
+                assert_eq!((line, key.as_str()), (5, "frames[1].voltge_kv"), "{reason}")
+            }
+            e => panic!("{e}"),
+        }
+    }
+}

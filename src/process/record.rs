@@ -1,0 +1,198 @@
+//! The per-frame record and what decides whether a frame is up to date.
+//!
+//! Every frame's outputs go to `OUT/<view>/<id>/`; the record `done.json` ([`FrameRecord`]) is
+//! written last and holds the frame's results and a 64-bit FNV-1a hash ([`Fnv`]) of the settings
+//! that enter the frame (as JSON: [`front_settings`], [`side_settings`]) and its input bytes. A
+//! frame is up to date ([`up_to_date`]) when its record has the same hash and every output it
+//! lists is present. A frame that fails leaves `failed.json` instead (never trusted for
+//! skipping). Files are written atomically through `.name.tmp-PID` temporaries, which
+//! [`clean_temps`] removes after an interrupted run.
+
+use super::capture::{Capture, CaptureFrame, View};
+use super::front::FrontResult;
+use super::side::SideResult;
+use crate::correlate::{CorrelateOptions, Roi};
+use crate::error::{Error, Result};
+use crate::strain::StrainOptions;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// 64-bit FNV-1a, the hash of a frame's settings and inputs.
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv(
+    /// The state (the hash so far); starts at the FNV offset basis.
+    pub u64,
+);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    /// Hashes `bytes` in (xor, then multiply by the FNV prime, per byte).
+    pub fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    /// Writes the length first, so that concatenations are unambiguous.
+    pub fn part(&mut self, bytes: &[u8]) {
+        self.write(&(bytes.len() as u64).to_le_bytes());
+        self.write(bytes);
+    }
+    /// The hash as 16 lower-case hex digits.
+    pub fn hex(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
+/// The per-frame record (`done.json` / `failed.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameRecord {
+    /// The frame's path relative to the capture folder.
+    pub file: String,
+    /// Its output folder name (`OUT/<view>/<id>/`).
+    pub id: String,
+    /// Front or side view.
+    pub view: View,
+    /// Applied voltage (kV), when known.
+    pub voltage_kv: Option<f64>,
+    /// Nominal field Φ0 (MV/m), when known.
+    pub field_mv_per_m: Option<f64>,
+    /// ok, reference or failed.
+    pub status: String,
+    /// Why the frame failed.
+    pub error: Option<String>,
+    /// [`Fnv`] hash (hex) of the settings and inputs the outputs were made from (empty when
+    /// failed).
+    pub hash: String,
+    /// The files written into the frame's folder.
+    pub outputs: Vec<String>,
+    /// Results of a front frame.
+    pub front: Option<FrontResult>,
+    /// Results of a side frame.
+    pub side: Option<SideResult>,
+}
+
+/// What happened to a frame in this run.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameRun {
+    /// The frame's record.
+    pub record: FrameRecord,
+    /// Computed in this run (false: up to date from an earlier run, or another shard).
+    pub recomputed: bool,
+    /// The frame's `timings.json` (none for the reference and failed frames).
+    pub timings: Option<serde_json::Value>,
+}
+
+/// A record of `f` with `status` and `hash` and no results yet.
+pub(super) fn base_record(f: &CaptureFrame, status: &str, hash: &str) -> FrameRecord {
+    FrameRecord {
+        file: f.file.clone(),
+        id: f.id.clone(),
+        view: f.view,
+        voltage_kv: f.voltage_kv,
+        field_mv_per_m: f.field_mv_per_m,
+        status: status.into(),
+        error: None,
+        hash: hash.into(),
+        outputs: Vec::new(),
+        front: None,
+        side: None,
+    }
+}
+
+/// The output folder of a frame: `OUT/<view>/<id>/`.
+pub(super) fn frame_dir(out: &Path, f: &CaptureFrame) -> PathBuf {
+    out.join(f.view.name()).join(&f.id)
+}
+
+/// Pretty JSON bytes.
+pub(super) fn js<T: Serialize>(v: &T) -> Result<Vec<u8>> {
+    serde_json::to_vec_pretty(v).map_err(|e| Error::Encode {
+        what: "JSON".into(),
+        reason: e.to_string(),
+    })
+}
+
+/// A JSON file read back, or `None` when it is missing or unreadable.
+pub(super) fn read_json<T: for<'de> Deserialize<'de>>(p: &Path) -> Option<T> {
+    let b = std::fs::read(p).ok()?;
+    serde_json::from_slice(&b).ok()
+}
+
+/// The correlation settings of a capture.
+pub fn correlate_options(c: &Capture) -> CorrelateOptions {
+    CorrelateOptions {
+        subset: c.dic.subset,
+        step: c.dic.step,
+        roi: c.dic.roi.map(|r| Roi {
+            x0: r[0],
+            y0: r[1],
+            x1: r[2],
+            y1: r[3],
+        }),
+        prefilter_sigma: c.dic.prefilter,
+        min_zncc: c.dic.min_zncc,
+        min_valid_share: c.dic.min_valid_share,
+        max_sigma: c.dic.max_sigma,
+        min_texture: c.dic.min_texture,
+        ..Default::default()
+    }
+}
+
+/// The strain settings of a capture.
+pub(super) fn strain_options(c: &Capture) -> StrainOptions {
+    StrainOptions {
+        window: c.dic.strain_window,
+        order: c.dic.strain_order,
+    }
+}
+
+/// Settings that enter the hash of front frames.
+pub(super) fn front_settings(c: &Capture) -> Result<Vec<u8>> {
+    js(&serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "correlate": correlate_options(c),
+        "strain": strain_options(c),
+        "formats": c.dic.formats,
+        "scale": c.scale_px_per_mm,
+        "lines": c.stiffener_lines,
+    }))
+}
+
+/// Settings that enter the hash of side frames.
+pub(super) fn side_settings(c: &Capture) -> Result<Vec<u8>> {
+    js(&serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "curvature": "default options",
+        "scale": c.scale_px_per_mm,
+    }))
+}
+
+/// A file's bytes.
+pub(super) fn read_bytes(p: &Path) -> Result<Vec<u8>> {
+    std::fs::read(p).map_err(|e| Error::io(p, e))
+}
+
+/// Removes temporary files (`.name.tmp-PID`) left by an interrupted run in `dir`.
+pub(super) fn clean_temps(dir: &Path) {
+    if let Ok(rd) = std::fs::read_dir(dir) {
+        for e in rd.flatten() {
+            let n = e.file_name().to_string_lossy().to_string();
+            if n.starts_with('.') && n.contains(".tmp-") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// The frame's record when it is up to date: `done.json` with this hash and every listed
+/// output present.
+pub(super) fn up_to_date(dir: &Path, hash: &str) -> Option<FrameRecord> {
+    let r: FrameRecord = read_json(&dir.join("done.json"))?;
+    (r.hash == hash && r.outputs.iter().all(|o| dir.join(o).is_file())).then_some(r)
+}

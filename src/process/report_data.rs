@@ -1,0 +1,240 @@
+//! The report's data ([`crate::report::ReportData`]) from a capture's records: the measured
+//! curvatures and the model curve at the fitted α (61 points from 0 to the largest field of the
+//! measurements and the FE curve), each front frame's E_yy and status previews with their
+//! captions, the E_yy profiles per stiffener line (one curve per frame, the compared FE
+//! profiles dashed), the frame table, the settings and the warnings.
+
+use super::capture::{Capture, CaptureFrame};
+use super::finalise::CurvatureRow;
+use super::front::FrontResult;
+use super::record::{frame_dir, FrameRun};
+use crate::compare::Comparison;
+use crate::model::AlphaFit;
+use std::path::Path;
+
+/// The report of a finished capture (`out` holds the frames' preview maps).
+pub(super) fn report_data(
+    c: &Capture,
+    out: &Path,
+    runs: &[FrameRun],
+    rows: &[CurvatureRow],
+    fit: Option<&AlphaFit>,
+    comparisons: &[Comparison],
+    warnings: &[String],
+) -> crate::report::ReportData {
+    use crate::report::*;
+    let measured: Vec<KappaPoint> = rows
+        .iter()
+        .filter_map(|r| {
+            Some(KappaPoint {
+                field: r.field_mv_per_m?,
+                chord_dome: r.kappa_per_mm?,
+                circle: r.kappa_circle_per_mm.unwrap_or(f64::NAN),
+            })
+        })
+        .collect();
+    let fmax = measured
+        .iter()
+        .map(|p| p.field)
+        .chain(c.fe_curvature.iter().map(|p| p.0))
+        .fold(0.0f64, f64::max);
+    let model_curve = fit
+        .map(|f| {
+            (0..=60)
+                .map(|k| {
+                    let phi = fmax * k as f64 / 60.0;
+                    (phi, c.actuator.curvature(phi, f.alpha, f.width_model))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut maps = Vec::new();
+    let mut profiles = Vec::new();
+    for r in runs.iter().map(|r| &r.record) {
+        let Some(fr) = &r.front else { continue };
+        let dir = frame_dir(
+            out,
+            &CaptureFrame {
+                file: r.file.clone(),
+                id: r.id.clone(),
+                view: r.view,
+                voltage_kv: None,
+                field_mv_per_m: None,
+                field_source: String::new(),
+                error: None,
+            },
+        );
+        if let Ok(png) = std::fs::read(dir.join("eyy_preview.png")) {
+            let status = std::fs::read(dir.join("status_preview.png"))
+                .ok()
+                .map(|png| MapImage {
+                    title: format!("{}: point status, {}", r.file, counts_text(fr)),
+                    png,
+                });
+            maps.push(FrameMaps {
+                eyy: MapImage {
+                    title: format!(
+                        "{} ({} kV, {} MV/m): E_yy, median {:.4}",
+                        r.file,
+                        fmt_opt(r.voltage_kv, 2),
+                        fmt_opt(r.field_mv_per_m, 1),
+                        fr.median_eyy
+                    ),
+                    png,
+                },
+                status,
+            });
+        }
+        for p in &fr.profiles {
+            let k = match profiles.iter().position(|q: &ProfilePlot| q.line == p.line) {
+                Some(k) => k,
+                None => {
+                    profiles.push(ProfilePlot {
+                        line: p.line.clone(),
+                        title: format!("E_yy along '{}'", p.line),
+                        unit: p.unit.clone(),
+                        series: Vec::new(),
+                    });
+                    profiles.len() - 1
+                }
+            };
+            profiles[k].series.push(ProfileSeries {
+                name: format!(
+                    "{} kV: peak/far {:.2}, decay {:.3} {}",
+                    fmt_opt(r.voltage_kv, 2),
+                    p.metrics.peak_to_far,
+                    p.metrics.decay_length,
+                    p.unit
+                ),
+                points: p.points.clone(),
+                fe: false,
+            });
+        }
+    }
+    for cm in comparisons {
+        if let (Some(k), Some(fe)) = (
+            profiles.iter().position(|q| q.line == cm.line),
+            c.fe_profiles.iter().find(|f| f.file == cm.fe_file),
+        ) {
+            profiles[k].series.push(ProfileSeries {
+                name: format!(
+                    "FE {} ({} MV/m): peak/far {:.2}, decay {:.3} {}",
+                    fe.file,
+                    fmt_opt(fe.field_mv_per_m, 1),
+                    cm.fe.peak_to_far,
+                    cm.fe.decay_length,
+                    cm.distance_unit
+                ),
+                points: fe.points.clone(),
+                fe: true,
+            });
+        }
+    }
+    let frames = runs
+        .iter()
+        .map(|r| FrameRow {
+            file: r.record.file.clone(),
+            view: r.record.view.name().into(),
+            voltage_kv: r.record.voltage_kv,
+            field_mv_per_m: r.record.field_mv_per_m,
+            status: r.record.status.clone(),
+            detail: match (&r.record.front, &r.record.side, &r.record.error) {
+                (_, _, Some(e)) => e.clone(),
+                (Some(f), _, _) => format!(
+                    "{} of {} points valid, strain at {}, median E_yy {:.5}",
+                    f.valid, f.points, f.strain_ok, f.median_eyy
+                ),
+                (_, Some(s), _) => match c.scale_px_per_mm {
+                    Some(k) => format!(
+                        "κ {:.5} 1/mm (circle {:.5}), chord {:.1} px, dome {:.1} px",
+                        s.curvature_per_px * k,
+                        s.circle_curvature_per_px * k,
+                        s.chord_px,
+                        s.dome_px
+                    ),
+                    None => format!("κ {:.3e} 1/px", s.curvature_per_px),
+                },
+                _ => String::new(),
+            },
+            status_counts: r
+                .record
+                .front
+                .as_ref()
+                .map(|f| f.status_counts.clone())
+                .unwrap_or_default(),
+        })
+        .collect();
+    ReportData {
+        title: format!("dicurve report: {}", c.dir.display()),
+        settings: vec![
+            (
+                "scale".into(),
+                c.scale_px_per_mm
+                    .map_or("none".into(), |s| format!("{s} px/mm")),
+            ),
+            (
+                "DIC".into(),
+                format!(
+                    "subset {} px, step {} px, strain window {} x {}, order {}",
+                    c.dic.subset,
+                    c.dic.step,
+                    c.dic.strain_window,
+                    c.dic.strain_window,
+                    c.dic.strain_order
+                ),
+            ),
+            (
+                "reference".into(),
+                c.reference
+                    .map_or("none".into(), |r| c.frames[r].file.clone()),
+            ),
+            (
+                "actuator".into(),
+                format!(
+                    "{} cells x {} mm, stiffener {} mm x {} mm at {} MPa, {} segment(s)",
+                    c.actuator.cells,
+                    c.actuator.cell_thickness_mm,
+                    c.actuator.stiffener_thickness_mm,
+                    c.actuator.stiffener_width_mm,
+                    c.actuator.stiffener_modulus_mpa,
+                    c.actuator.stiffener_segments
+                ),
+            ),
+        ],
+        measured,
+        model_curve,
+        fit: fit.map(|f| {
+            (
+                f.alpha,
+                f.alpha_sigma,
+                format!("{:?}", f.width_model).to_lowercase(),
+            )
+        }),
+        fe_curvature: c.fe_curvature.clone(),
+        comparisons: comparisons.to_vec(),
+        maps,
+        profiles,
+        frames,
+        warnings: warnings.to_vec(),
+    }
+}
+
+/// The nonzero point-status counts of a front frame: `ok 1196, no-texture 104`.
+fn counts_text(f: &FrontResult) -> String {
+    let parts: Vec<String> = f
+        .status_counts
+        .iter()
+        .filter(|(_, k)| *k > 0)
+        .map(|(n, k)| format!("{n} {k}"))
+        .collect();
+    if parts.is_empty() {
+        "no points".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
+/// An optional number with `d` decimals, `?` when unknown.
+fn fmt_opt(v: Option<f64>, d: usize) -> String {
+    v.map_or("?".into(), |x| format!("{x:.d$}"))
+}

@@ -1,0 +1,107 @@
+//! The plain data `report.html` shows ([`ReportData`]): settings, curvatures with the model
+//! curve and fit, FE comparisons, per-frame maps, E_yy profiles, the frame table and warnings.
+//! Units: fields in MV/m, curvatures in 1/mm, voltages in kV; profile distances in their
+//! plot's `unit`.
+
+use crate::compare::Comparison;
+
+/// A measured curvature point: field (MV/m), chord/dome and circle-fit κ (1/mm).
+#[derive(Clone, Debug)]
+pub struct KappaPoint {
+    /// Nominal field Φ0 (MV/m).
+    pub field: f64,
+    /// Chord/dome curvature (1/mm).
+    pub chord_dome: f64,
+    /// Circle-fit curvature (1/mm; NaN when unknown).
+    pub circle: f64,
+}
+
+/// An inline image.
+#[derive(Clone, Debug)]
+pub struct MapImage {
+    /// Caption and alt text.
+    pub title: String,
+    /// The PNG bytes.
+    pub png: Vec<u8>,
+}
+
+/// The maps of one front frame, shown side by side: E_yy and the point status
+/// ([`crate::render::statusmap`]; none for a frame processed before status maps were written).
+#[derive(Clone, Debug)]
+pub struct FrameMaps {
+    /// The E_yy map.
+    pub eyy: MapImage,
+    /// The point-status map.
+    pub status: Option<MapImage>,
+}
+
+/// One curve of a profile chart.
+#[derive(Clone, Debug)]
+pub struct ProfileSeries {
+    /// Legend text.
+    pub name: String,
+    /// (distance, E_yy) in the plot's unit.
+    pub points: Vec<(f64, f64)>,
+    /// FE curves are drawn dashed.
+    pub fe: bool,
+}
+
+/// The DIC profiles of one line (one curve per frame) with FE overlays.
+#[derive(Clone, Debug)]
+pub struct ProfilePlot {
+    /// The stiffener line's name.
+    pub line: String,
+    /// The chart's title.
+    pub title: String,
+    /// Distance unit: "mm" or "px".
+    pub unit: String,
+    /// The curves.
+    pub series: Vec<ProfileSeries>,
+}
+
+/// A row of the frame table.
+#[derive(Clone, Debug)]
+pub struct FrameRow {
+    /// The frame's file.
+    pub file: String,
+    /// `front` or `side`.
+    pub view: String,
+    /// Applied voltage (kV).
+    pub voltage_kv: Option<f64>,
+    /// Nominal field Φ0 (MV/m).
+    pub field_mv_per_m: Option<f64>,
+    /// ok, reference or failed (failed rows are highlighted).
+    pub status: String,
+    /// The result in words, or the error.
+    pub detail: String,
+    /// Grid points per point status ([`crate::field::Status::name`], count) of a front frame;
+    /// empty for other frames.
+    pub status_counts: Vec<(String, usize)>,
+}
+
+/// Everything the report shows.
+#[derive(Clone, Debug)]
+pub struct ReportData {
+    /// Page title and heading.
+    pub title: String,
+    /// (name, value) rows of the settings table.
+    pub settings: Vec<(String, String)>,
+    /// The measured curvatures.
+    pub measured: Vec<KappaPoint>,
+    /// (field MV/m, κ 1/mm) of the model at the fitted α.
+    pub model_curve: Vec<(f64, f64)>,
+    /// (α, σ_α, width model).
+    pub fit: Option<(f64, f64, String)>,
+    /// FE curvature (field MV/m, κ 1/mm).
+    pub fe_curvature: Vec<(f64, f64)>,
+    /// DIC-versus-FE rows.
+    pub comparisons: Vec<Comparison>,
+    /// The maps of each front frame.
+    pub maps: Vec<FrameMaps>,
+    /// One chart per stiffener line.
+    pub profiles: Vec<ProfilePlot>,
+    /// The frame table.
+    pub frames: Vec<FrameRow>,
+    /// Warnings, listed near the top.
+    pub warnings: Vec<String>,
+}

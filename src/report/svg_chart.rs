@@ -1,0 +1,180 @@
+//! The report's inline SVG charts: a 720 x 380 px plot with linear axes, "nice" ticks
+//! (1, 2, 5 x 10^k steps spanning the data; the y range always includes 0), data mapped to a
+//! fixed plot box with y up, lines and/or circle markers per series, and a legend.
+
+use super::esc;
+
+/// Axis ends and ticks spanning `lo..hi` at a step of 1, 2 or 5 x 10^k (about five steps);
+/// an empty range is widened to `lo ± 1`.
+fn nice_ticks(lo: f64, hi: f64) -> (f64, f64, Vec<f64>) {
+    let (lo, hi) = if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 1.0, lo + 1.0)
+    };
+    let raw = (hi - lo) / 5.0;
+    let p = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * p);
+    let a = (lo / step).floor() * step;
+    let b = (hi / step).ceil() * step;
+    let n = ((b - a) / step).round() as usize;
+    (a, b, (0..=n).map(|k| a + k as f64 * step).collect())
+}
+
+/// A tick label: at most 6 decimals, trailing zeros dropped, never `-0`.
+fn fmt_tick(v: f64) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// A series on a chart.
+pub(super) struct Series<'a> {
+    /// Legend text.
+    pub(super) name: &'a str,
+    /// (x, y) in data units; non-finite points are left out.
+    pub(super) points: &'a [(f64, f64)],
+    /// CSS colour.
+    pub(super) colour: &'a str,
+    /// Joined by a line.
+    pub(super) line: bool,
+    /// Drawn as circles.
+    pub(super) marker: bool,
+    /// The line is dashed.
+    pub(super) dashed: bool,
+}
+
+/// A chart as an `<svg>` element; the legend sits top left, or top right with `legend_right`.
+pub(super) fn chart(
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Series],
+    legend_right: bool,
+) -> String {
+    let (w, h) = (720.0, 380.0);
+    let (l, r, t, b) = (80.0, 20.0, 30.0, 50.0);
+    let all: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    let mut svg = format!(
+        "<svg width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" \
+         font-family=\"sans-serif\" font-size=\"12\"><rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\
+         <text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"14\">{}</text>",
+        w / 2.0,
+        esc(title)
+    );
+    if all.is_empty() {
+        svg.push_str("<text x=\"360\" y=\"190\" text-anchor=\"middle\">no data</text></svg>");
+        return svg;
+    }
+    let fold = |f: fn(&(f64, f64)) -> f64, init: f64, m: fn(f64, f64) -> f64| {
+        all.iter().map(f).fold(init, m)
+    };
+    let (x0, x1, xt) = nice_ticks(
+        fold(|p| p.0, f64::INFINITY, f64::min),
+        fold(|p| p.0, f64::NEG_INFINITY, f64::max),
+    );
+    let (y0, y1, yt) = nice_ticks(
+        fold(|p| p.1, f64::INFINITY, f64::min).min(0.0),
+        fold(|p| p.1, f64::NEG_INFINITY, f64::max),
+    );
+    let px = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
+    let py = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
+    for &x in &xt {
+        svg.push_str(&format!(
+            "<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"#ddd\"/>\
+             <text x=\"{0:.1}\" y=\"{3}\" text-anchor=\"middle\">{4}</text>",
+            px(x),
+            t,
+            h - b,
+            h - b + 16.0,
+            fmt_tick(x)
+        ));
+    }
+    for &y in &yt {
+        svg.push_str(&format!(
+            "<line x1=\"{0}\" y1=\"{1:.1}\" x2=\"{2}\" y2=\"{1:.1}\" stroke=\"#ddd\"/>\
+             <text x=\"{3}\" y=\"{4:.1}\" text-anchor=\"end\">{5}</text>",
+            l,
+            py(y),
+            w - r,
+            l - 6.0,
+            py(y) + 4.0,
+            fmt_tick(y)
+        ));
+    }
+    svg.push_str(&format!(
+        "<rect x=\"{l}\" y=\"{t}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#333\"/>\
+         <text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\
+         <text transform=\"translate(18 {}) rotate(-90)\" text-anchor=\"middle\">{}</text>",
+        w - l - r,
+        h - t - b,
+        l + (w - l - r) / 2.0,
+        h - 10.0,
+        esc(xlabel),
+        t + (h - t - b) / 2.0,
+        esc(ylabel)
+    ));
+    for (k, s) in series.iter().enumerate() {
+        let fin: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .collect();
+        if s.line && fin.len() > 1 {
+            let d: Vec<String> = fin
+                .iter()
+                .map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
+                .collect();
+            svg.push_str(&format!(
+                "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"2\"{} points=\"{}\"/>",
+                s.colour,
+                if s.dashed {
+                    " stroke-dasharray=\"6 3\""
+                } else {
+                    ""
+                },
+                d.join(" ")
+            ));
+        }
+        if s.marker {
+            for &(x, y) in &fin {
+                svg.push_str(&format!(
+                    "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"/>",
+                    px(x),
+                    py(y),
+                    s.colour
+                ));
+            }
+        }
+        let ly = t + 14.0 + 16.0 * k as f64;
+        let (lx0, anchor, tx) = if legend_right {
+            (w - r - 40.0, "end", w - r - 46.0)
+        } else {
+            (l + 10.0, "start", l + 36.0)
+        };
+        svg.push_str(&format!(
+            "<line x1=\"{lx0}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{}\" stroke-width=\"2\"{}/>\
+             <text x=\"{tx}\" y=\"{}\" text-anchor=\"{anchor}\">{}</text>",
+            lx0 + 20.0,
+            s.colour,
+            if s.dashed { " stroke-dasharray=\"6 3\"" } else { "" },
+            ly + 4.0,
+            esc(s.name)
+        ));
+    }
+    svg.push_str("</svg>");
+    svg
+}
