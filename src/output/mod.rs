@@ -1,5 +1,6 @@
 //! What dicurve writes and reads back: the field table (`field.csv`), NumPy and VTK exports, the
-//! per-file output set of a correlation and its JSON sidecar, and the side-view CSV rows.
+//! per-file output set of a correlation and its JSON sidecar, line profiles, status counts, and
+//! the side-view CSV rows.
 
 pub mod curvature_csv;
 pub mod export;
@@ -7,4 +8,5 @@ pub mod fieldio;
 pub mod number;
 pub mod profile_csv;
 pub mod sidecar;
+pub mod status_counts;
 pub mod write;
