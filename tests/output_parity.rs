@@ -30,10 +30,22 @@ fn comparable(path: &Path) -> serde_json::Value {
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let o = v.as_object_mut().unwrap();
-    assert!(o.remove("timings").is_some(), "{}: no timings", path.display());
+    assert!(
+        o.remove("timings").is_some(),
+        "{}: no timings",
+        path.display()
+    );
+    // the solver's CPU seconds are timings too
+    let solver = o["solver"].as_object_mut().unwrap();
+    solver.retain(|k, _| !k.ends_with("_s"));
+    assert!(!solver.is_empty(), "{}: no solver statistics", path.display());
     for side in ["reference", "deformed"] {
         let s = o[side].as_object_mut().unwrap();
-        assert!(s.remove("file").is_some(), "{}: no {side}.file", path.display());
+        assert!(
+            s.remove("file").is_some(),
+            "{}: no {side}.file",
+            path.display()
+        );
     }
     v
 }
@@ -90,7 +102,7 @@ fn correlate_and_process_write_the_same_field_set() {
         }
         compared += 1;
     }
-    // field.csv, field.json, field.vtk, 16 NPY arrays, 4 PNG maps
-    assert!(compared >= 23, "only {compared} files compared");
+    // field.csv, field.json, field.vtk, 15 NPY arrays, 4 PNG maps
+    assert_eq!(compared, 22, "files compared");
     let _ = std::fs::remove_dir_all(&dir);
 }

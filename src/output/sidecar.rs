@@ -25,8 +25,9 @@ use crate::field::Field;
 use crate::image::inspect::frame_stats;
 use crate::image::Frame;
 use crate::output::export::Format;
+use crate::output::status_counts::status_counts_json;
 use crate::strain::{StrainField, UncertaintySummary};
-use serde_json::{json, Map, Value};
+use serde_json::{json, Value};
 
 /// One input frame of a correlation: how the user named it, and what was read.
 pub struct Source<'a> {
@@ -67,33 +68,13 @@ pub struct RunTimes {
     pub write_s: f64,
 }
 
-/// The point (or strain) status counts as a JSON object, status name → count, in the order of
-/// the statuses.
-pub fn status_counts_json<S: Into<String>>(counts: impl IntoIterator<Item = (S, usize)>) -> Value {
-    let map: Map<String, Value> = counts
-        .into_iter()
-        .map(|(s, k)| (s.into(), k.into()))
-        .collect();
-    Value::Object(map)
-}
-
-/// The point status counts of a field (see [`status_counts_json`]).
-pub fn field_status_json(field: &Field) -> Value {
-    status_counts_json(
-        field
-            .status_counts()
-            .into_iter()
-            .map(|(s, k)| (s.name(), k)),
-    )
-}
-
 /// The `strain` part of the sidecars: window, order, method, VSG, scale and status counts.
 pub fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> Value {
     json!({
         "window": s.window, "order": s.order,
         "method": "least-squares polynomial over window x window grid points, derivative at the centre; Green-Lagrange",
         "vsg_px": s.vsg_px, "vsg_mm": px_per_mm.map(|p| s.vsg_px / p), "px_per_mm": px_per_mm,
-        "status_counts": status_counts_json(s.status_counts().into_iter().map(|(st, k)| (st.name(), k))),
+        "status_counts": status_counts_json(&s.status_counts()),
     })
 }
 
@@ -144,7 +125,7 @@ pub fn field_json(run: &FieldRun, times: &RunTimes) -> Value {
                    "frames": "noise sigma as a fraction of full scale; min_texture in (full scale/px)^2; excluded_share of the reference's pixels" },
         "points": n,
         "valid": c.field.valid_count(),
-        "status_counts": field_status_json(&c.field),
+        "status_counts": status_counts_json(&c.field.status_counts()),
         "strain": strain_json(run.strain, run.px_per_mm),
         "uncertainty": UncertaintySummary::of(&c.field, run.strain),
         "formats": run.formats,

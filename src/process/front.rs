@@ -4,7 +4,8 @@
 //! The frame is correlated with the settings of the capture ([`correlate_options`]) and, when
 //! its grid matches, the previous front frame's displacement as the initial guess
 //! ([`super::guess`]). Every file goes into the frame's folder, written atomically, and is listed
-//! in the record's `outputs`: the strain exports ([`render_outputs`]), `eyy_preview.png` and
+//! in the record's `outputs`: the exports and `field.json`, exactly as `dicurve correlate` writes
+//! them ([`write_field_set`]), `eyy_preview.png` and
 //! `status_preview.png` (at most 1000 px wide), `guess.bin`, and `profile_<line>.csv` per
 //! stiffener line (`distance_px,distance_mm,eyy`). Profile distances run from the line's start
 //! on the stiffener edge, in mm with a scale, else in px; the far field starts at
@@ -20,10 +21,13 @@ use crate::compare::{metrics, serde_nan, ProfileMetrics};
 use crate::correlate::{correlate, Correlation, Mask};
 use crate::error::{Error, Result};
 use crate::field::Grid;
-use crate::image::{DepthOverride, Image};
+use crate::image::{DepthOverride, Frame};
 use crate::io::write_atomic;
-use crate::output::export::{render_outputs, Format, Outputs};
+use crate::output::export::Format;
+use crate::output::profile_csv::{profile_csv, MmColumn};
+use crate::output::sidecar::{FieldRun, Source};
 use crate::output::status_counts::status_counts_named;
+use crate::output::write::write_field_set;
 use crate::render::statusmap::status_map_rgb;
 use crate::render::strainmap::{strain_map_rgb, StrainComponent};
 use crate::stats::median;
@@ -86,7 +90,7 @@ pub(super) type Emit<'a> = dyn FnMut(&str, &str, Option<f64>, Option<String>) + 
 /// Inputs shared by the front frames of a run: the reference's bytes (decoded on first use) and
 /// the mask's bytes and mask.
 pub(super) struct Shared {
-    pub(super) reference: Option<(Vec<u8>, Option<Image>)>,
+    pub(super) reference: Option<(Vec<u8>, Option<Frame>)>,
     pub(super) mask: Option<(Vec<u8>, Mask)>,
 }
 
@@ -121,13 +125,19 @@ pub(super) fn front_frame(
         .as_mut()
         .ok_or_else(|| Error::Capture("no reference frame".into()))?;
     if rimg.is_none() {
-        *rimg = Some(crate::image::decode(&reference_file, rbytes, DepthOverride::Auto)?.image);
+        *rimg = Some(crate::image::decode(
+            &reference_file,
+            rbytes,
+            DepthOverride::Auto,
+        )?);
     }
-    let reference = rimg
+    let reference_frame = rimg
         .as_ref()
         .ok_or_else(|| Error::Capture("reference not decoded".into()))?;
+    let reference = &reference_frame.image;
     let bytes = read_bytes(&c.dir.join(&f.file))?;
-    let img = crate::image::decode(&f.file, &bytes, DepthOverride::Auto)?.image;
+    let frame = crate::image::decode(&f.file, &bytes, DepthOverride::Auto)?;
+    let img = &frame.image;
     if (img.width(), img.height()) != (reference.width(), reference.height()) {
         return Err(Error::Mismatch(format!(
             "{} is {} x {} px but the reference {} is {} x {} px",
@@ -149,23 +159,30 @@ pub(super) fn front_frame(
             .map(|grid| grid == g.grid)
             .unwrap_or(false)
     });
-    let cor = correlate(reference, &img, &opts, mask, init.as_ref().map(|g| &g.1))?;
+    let cor = correlate(reference, img, &opts, mask, init.as_ref().map(|g| &g.1))?;
     emit("correlate", "done", Some(cor.timings.total_s), None);
     let t1 = Instant::now();
     let strain = compute_strain(&cor.field, &strain_options(c), opts.subset)?;
     let strain_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
     let formats = Format::parse_list(&c.dic.formats.join(","))?;
-    let mut outputs = Vec::new();
-    for (name, b) in render_outputs(&Outputs {
-        field: &cor.field,
-        strain: Some(&strain),
-        reference: Some(reference),
+    let run = FieldRun {
+        reference: Source {
+            file: reference_file.clone(),
+            frame: reference_frame,
+        },
+        deformed: Source {
+            file: f.file.clone(),
+            frame: &frame,
+        },
+        mask: c.dic.mask.as_ref().map(|p| p.display().to_string()),
+        settings: &opts,
+        correlation: &cor,
+        strain: &strain,
         px_per_mm: c.scale_px_per_mm,
         formats: &formats,
-    })? {
-        put(dir, &name, &b, &mut outputs)?;
-    }
+    };
+    let mut outputs = write_field_set(dir, &run, read_s, strain_s)?;
     put(
         dir,
         "eyy_preview.png",
@@ -248,25 +265,11 @@ fn stiffener_profile(
         metrics: metrics(&pts, far_from),
         points: pts,
     };
-    Ok((name, profile_csv(&p, scale_px_per_mm), profile))
-}
-
-/// `profile_<line>.csv`: `distance_px,distance_mm,eyy` per profile point (mm empty without a
-/// scale, E_yy `NaN` where undefined).
-fn profile_csv(p: &[(f64, f64)], scale_px_per_mm: Option<f64>) -> String {
-    let mut csv = String::from("distance_px,distance_mm,eyy\n");
-    for &(d, v) in p {
-        let mm = scale_px_per_mm
-            .map(|s| format!("{:.5}", d / s))
-            .unwrap_or_default();
-        let v = if v.is_finite() {
-            format!("{v:.8}")
-        } else {
-            "NaN".into()
-        };
-        csv.push_str(&format!("{d:.3},{mm},{v}\n"));
-    }
-    csv
+    Ok((
+        name,
+        profile_csv(&p, scale_px_per_mm, "eyy", MmColumn::Always),
+        profile,
+    ))
 }
 
 /// The front frame's sidecars: its record (for `done.json`, with the results and `outputs`) and
