@@ -6,98 +6,33 @@
 //! Interior points: the reference subset and its deformed position (true field, subset corners)
 //! stay 2 px inside the image.
 
+#[path = "../tests/common/frames.rs"]
+mod frames;
+#[path = "../tests/common/truth.rs"]
+mod truth;
+
 use dicurve::correlate::{correlate, CorrelateOptions, Correlation};
-use dicurve::image::interp::{BSpline, Kernel};
 use dicurve::image::Image;
-use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
+use dicurve::synth::{add_noise, Deformation, SpecklePattern};
+use frames::{blobs, identity};
 use std::time::Instant;
+use truth::{evaluate, noise_ratio_std, Eval};
 
 const W: usize = 1624;
 const H: usize = 1224;
-const MARGIN: f64 = 2.0;
 
+/// A speckle pattern of blobs σ 2 px covering the frame moved by up to `reach` px.
 fn pattern(reach: f64, seed: u64) -> SpecklePattern {
-    let params = SpeckleParams {
-        sigma: 2.0,
-        seed,
-        ..Default::default()
-    };
-    let m = reach + 8.0 * params.sigma + 4.0;
-    SpecklePattern::random(&params, [-m, -m, W as f64 + m, H as f64 + m]).unwrap()
+    frames::pattern(W, H, &blobs(2.0, seed), reach)
 }
 
 fn draw(p: &SpecklePattern, d: &Deformation) -> Image {
-    render(p, d, W, H, 4).unwrap()
+    frames::draw(p, d, W, H)
 }
 
-fn identity() -> Deformation {
-    Deformation::translation(0.0, 0.0)
-}
-
-fn inside(d: &Deformation, x: f64, y: f64, hs: f64) -> bool {
-    let ok = |a: f64, b: f64| {
-        a >= MARGIN && b >= MARGIN && a <= W as f64 - 1.0 - MARGIN && b <= H as f64 - 1.0 - MARGIN
-    };
-    [(-hs, -hs), (hs, -hs), (-hs, hs), (hs, hs)]
-        .iter()
-        .all(|&(sx, sy)| {
-            let (a, b) = (x + sx, y + sy);
-            let [u, v] = d.displacement(a, b);
-            ok(a, b) && ok(a + u, b + v)
-        })
-}
-
-struct Stats {
-    interior: usize,
-    valid: usize,
-    max_err: f64,
-    /// (grid index, du, dv) of valid interior points.
-    errs: Vec<(usize, f64, f64)>,
-}
-
-impl Stats {
-    fn new(c: &Correlation, d: &Deformation, hs: f64) -> Stats {
-        let g = c.field.grid;
-        let mut s = Stats {
-            interior: 0,
-            valid: 0,
-            max_err: 0.0,
-            errs: Vec::new(),
-        };
-        for (k, p) in c.field.points.iter().enumerate() {
-            let (x, y) = g.position_of(k);
-            let (x, y) = (x as f64, y as f64);
-            let [u, v] = d.displacement(x, y);
-            let interior = inside(d, x, y, hs);
-            if p.is_ok() {
-                let (du, dv) = (p.warp.u - u, p.warp.v - v);
-                s.max_err = s.max_err.max(du.abs()).max(dv.abs());
-                if interior {
-                    s.errs.push((k, du, dv));
-                }
-            }
-            if interior {
-                s.interior += 1;
-                s.valid += usize::from(p.is_ok());
-            }
-        }
-        s
-    }
-    fn fraction(&self) -> f64 {
-        self.valid as f64 / self.interior.max(1) as f64
-    }
-    fn mean_std(&self) -> [f64; 4] {
-        let n = self.errs.len() as f64;
-        let mu = self.errs.iter().map(|e| e.1).sum::<f64>() / n;
-        let mv = self.errs.iter().map(|e| e.2).sum::<f64>() / n;
-        let su = (self.errs.iter().map(|e| (e.1 - mu).powi(2)).sum::<f64>() / n).sqrt();
-        let sv = (self.errs.iter().map(|e| (e.2 - mv).powi(2)).sum::<f64>() / n).sqrt();
-        [mu, mv, su, sv]
-    }
-    fn rms(&self) -> f64 {
-        let n = self.errs.len() as f64;
-        (self.errs.iter().map(|e| e.1 * e.1 + e.2 * e.2).sum::<f64>() / n).sqrt()
-    }
+/// The errors of `c` against `d` over the whole frame.
+fn stats(c: &Correlation, d: &Deformation, hs: f64) -> Eval {
+    evaluate(c, d, W, H, hs, |_, _| false)
 }
 
 fn run(r: &Image, d: &Image, opts: &CorrelateOptions) -> (Correlation, f64) {
@@ -131,13 +66,13 @@ fn main() {
         let s = i as f64 / 10.0;
         let d = Deformation::translation(s, s);
         let (c, t) = run(&r, &draw(&p, &d), &opts);
-        let st = Stats::new(&c, &d, hs);
-        let [mu, mv, su, sv] = st.mean_std();
+        let st = stats(&c, &d, hs);
+        let ((mu, mv), (su, sv)) = (st.mean(), st.std());
         worst_bias = worst_bias.max(mu.abs()).max(mv.abs());
         worst_std = worst_std.max(su).max(sv);
         println!(
             "| {s:.1}, {s:.1} | {mu:+.5} | {mv:+.5} | {su:.5} | {sv:.5} | {:.2} % of {} | {:.4} | {t:.2} |",
-            100.0 * st.fraction(),
+            100.0 * st.valid_fraction(),
             st.interior,
             st.max_err
         );
@@ -152,42 +87,17 @@ fn main() {
     add_noise(&mut rn, 0.01, 101).unwrap();
     add_noise(&mut dn, 0.01, 202).unwrap();
     let (c, t) = run(&rn, &dn, &opts);
-    let st = Stats::new(&c, &d, hs);
-    let (gx, gy) = BSpline::new(&clean, Kernel::CubicBSpline).gradients_at_pixels();
-    let g = c.field.grid;
-    let h = opts.subset / 2;
-    let ratios: Vec<(f64, f64)> = st
-        .errs
-        .iter()
-        .map(|&(k, du, dv)| {
-            let (x, y) = g.position_of(k);
-            let (mut ex, mut ey) = (0.0f64, 0.0f64);
-            for yy in y - h..=y + h {
-                for xx in x - h..=x + h {
-                    ex += f64::from(gx[yy * W + xx]).powi(2);
-                    ey += f64::from(gy[yy * W + xx]).powi(2);
-                }
-            }
-            (
-                du / (2f64.sqrt() * 0.01 / ex.sqrt()),
-                dv / (2f64.sqrt() * 0.01 / ey.sqrt()),
-            )
-        })
-        .collect();
-    let n = ratios.len() as f64;
-    let sd = |f: &dyn Fn(&(f64, f64)) -> f64| {
-        let m = ratios.iter().map(f).sum::<f64>() / n;
-        (ratios.iter().map(|r| (f(r) - m).powi(2)).sum::<f64>() / n).sqrt()
-    };
-    let [_, _, su, sv] = st.mean_std();
+    let st = stats(&c, &d, hs);
+    let (ru, rv) = noise_ratio_std(&c, &st, &clean, opts.subset / 2, 0.01);
+    let (su, sv) = st.std();
     println!();
     println!("| case | figure | target | valid interior | max abs err | corr (s) |");
     println!("|---|---|---|---|---|---|");
     println!(
         "| noise 1 %, shift (0.3, 0.6) | std u {su:.4} v {sv:.4} px; error/bound std u {:.3} v {:.3} | <= 1.2 | {:.2} % | {:.3} | {t:.2} |",
-        sd(&|r| r.0),
-        sd(&|r| r.1),
-        100.0 * st.fraction(),
+        ru,
+        rv,
+        100.0 * st.valid_fraction(),
         st.max_err
     );
 
@@ -214,11 +124,11 @@ fn main() {
         let reach = d.max_displacement(W as f64, H as f64);
         let p = pattern(reach, 10 + seed as u64);
         let (c, t) = run(&draw(&p, &identity()), &draw(&p, &d), &opts);
-        let st = Stats::new(&c, &d, hs);
+        let st = stats(&c, &d, hs);
         let figure = if rms {
             format!("rms {:.5} px", st.rms())
         } else {
-            format!("valid {:.3} %", 100.0 * st.fraction())
+            format!("valid {:.3} %", 100.0 * st.valid_fraction())
         };
         let target = if rms {
             "rms <= 0.01"
@@ -227,7 +137,7 @@ fn main() {
         };
         println!(
             "| {name} | {figure} | {target} | {:.2} % of {} | {:.4} | {t:.2} |",
-            100.0 * st.fraction(),
+            100.0 * st.valid_fraction(),
             st.interior,
             st.max_err
         );

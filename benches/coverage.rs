@@ -8,6 +8,8 @@
 
 #[path = "../tests/common/coverage.rs"]
 mod coverage;
+#[path = "../tests/common/truth.rs"]
+mod truth;
 
 use coverage::*;
 use dicurve::correlate::CorrelateOptions;
@@ -34,13 +36,11 @@ fn coverage_table(opts: &CorrelateOptions) {
             for m in Motion::ALL {
                 let o = run(p, m, noise, 7, SIZE, opts);
                 println!(
-                    "| {} | {:.1} % | {} | {}/{} ({:.2} %) | {} | {:.4} | {:.3} | {:.1} | {} | {} |",
+                    "| {} | {:.1} % | {} | {} | {} | {:.4} | {:.3} | {:.1} | {} | {} |",
                     p.name,
                     noise * 100.0,
                     m.name(),
-                    o.ok,
-                    o.interior,
-                    100.0 * o.ok_share(),
+                    o.ok_of_interior(),
                     o.failed_line(),
                     o.rms,
                     o.max_err,

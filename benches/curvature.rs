@@ -1,18 +1,19 @@
 //! Side-view curvature timing: one full-size (1624 x 1224) synthetic view, 1 % noise, 14-bit,
 //! measured 20 times; prints median, min and max in ms.
 
+#[path = "../tests/common/frames.rs"]
+mod frames;
+
 use dicurve::curvature::{measure_side_view, CurvatureOptions};
-use dicurve::image::{quantise, Image};
 use dicurve::synth::{add_noise, render_side_view, SideViewParams};
+use frames::to_14_bit;
 use std::time::Instant;
 
 fn main() {
     let p = SideViewParams::default();
     let mut img = render_side_view(&p).expect("render");
     add_noise(&mut img, 0.01, 1).expect("noise");
-    let st = quantise(&img, 14, false).expect("quantise");
-    let data = st.words.iter().map(|&w| f32::from(w) / 16383.0).collect();
-    let img = Image::new(p.width, p.height, data).expect("image");
+    let img = to_14_bit(&img);
     let opts = CurvatureOptions::default();
     let runs = 20;
     let mut ms = Vec::with_capacity(runs);

@@ -6,12 +6,19 @@
 //! (same stations, same metric); the processing time under 20 s; a rerun recomputing nothing in
 //! under 1 s; `force` recomputing all. Exits non-zero when a check fails.
 
+#[path = "../tests/common/fields.rs"]
+mod fields;
+#[path = "../tests/common/truth.rs"]
+mod truth;
+
 use dicurve::compare::metrics;
 use dicurve::demo::{layer, synthesise, DemoOptions, DEMO_ALPHA};
 use dicurve::model::Actuator;
 use dicurve::process::capture::resolve;
 use dicurve::process::{process, ProcessOptions};
+use fields::{field_from, ok_point};
 use std::time::Instant;
+use truth::{box_mean, row_mean_displacement};
 
 fn main() {
     let dir = std::env::temp_dir().join(format!("dicurve-demo-bench-{}", std::process::id()));
@@ -116,14 +123,7 @@ fn main() {
         .iter()
         .map(|&(d, _)| {
             let y = line.from[1] + d * sc;
-            let n = 430;
-            let v = (0..n)
-                .map(|k| {
-                    def.layer_eyy(y - 0.5 * vsg + vsg * (k as f64 + 0.5) / n as f64)
-                        .unwrap_or(f64::NAN)
-                })
-                .sum::<f64>()
-                / n as f64;
+            let v = box_mean(|y| def.layer_eyy(y).unwrap_or(f64::NAN), y, vsg, 430);
             (d, v)
         })
         .collect();
@@ -145,31 +145,13 @@ fn main() {
     // the exact equivalent filter: the true displacement averaged over the subset's 15 px
     // along y, then the same strain fit and the same profile
     let filtered = {
-        use dicurve::field::{Field, Point, Status, Warp};
         let opts = dicurve::process::correlate_options(&c);
         let grid = dicurve::correlate::make_grid(o.width, o.height, &opts).expect("grid");
         let half = (opts.subset / 2) as i64;
-        let points = (0..grid.len())
-            .map(|k| {
-                let (x, y) = grid.position_of(k);
-                let (mut su, mut sv) = (0.0, 0.0);
-                for t in -half..=half {
-                    let [u, v] = def.displacement(x as f64, y as f64 + t as f64);
-                    su += u;
-                    sv += v;
-                }
-                let n = (2 * half + 1) as f64;
-                Point {
-                    warp: Warp::translation(su / n, sv / n),
-                    zncc: 1.0,
-                    iterations: 0,
-                    status: Status::Ok,
-                    sigma_u: f64::NAN,
-                    sigma_v: f64::NAN,
-                }
-            })
-            .collect();
-        let f = Field { grid, points };
+        let f = field_from(grid, |x, y| {
+            let (u, v) = row_mean_displacement(&def, x, y, half);
+            ok_point(dicurve::field::Warp::translation(u, v))
+        });
         let st =
             dicurve::strain::compute_strain(&f, &Default::default(), opts.subset).expect("strain");
         let eyy = dicurve::strain::profile::ProfileComponent::Eyy.values_from_strain(&f, &st);

@@ -5,12 +5,15 @@
 //!
 //! `cargo bench --bench floor` prints the table. Times are minima over repeats (robust to a busy
 //! machine), one thread.
+
+#[path = "common/workload.rs"]
+mod workload;
+
 use dicurve::correlate::icgn::first_order::{solve, Stopping};
 use dicurve::correlate::subset::{Reference, Subset};
 use dicurve::field::Warp;
 use dicurve::image::interp::{BSpline, Kernel};
 use dicurve::image::smooth::gaussian;
-use dicurve::synth::{Deformation, SpeckleCase};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -79,13 +82,7 @@ fn fma256(n: usize) -> (f64, f64) {
 }
 
 fn main() {
-    let mut case = SpeckleCase::new(
-        600,
-        400,
-        Deformation::uniform_strain(0.004, 0.012, [0.3, -0.2], [300.0, 200.0]),
-    );
-    case.noise = 0.005;
-    case.supersample = 2;
+    let case = workload::workload();
     let (r, d) = case.render().expect("render");
     let (r, d) = (gaussian(&r, 0.7), gaussian(&d, 0.7));
     let rs = BSpline::new(&r, Kernel::CubicBSpline);

@@ -10,22 +10,19 @@
 //! correlating, "per point" the rest divided by the number of grid points.
 //! `DICURVE_LIMITS_FRAMES` shortens the sequence (default 500).
 
+#[path = "common/memory.rs"]
+mod memory;
+
 use dicurve::correlate::{correlate, CorrelateOptions};
 use dicurve::field::Field;
 use dicurve::image::Image;
 use dicurve::strain::{compute_strain, StrainOptions};
 use dicurve::synth::{render, Deformation, SpeckleParams, SpecklePattern};
+use memory::status_kb;
 use std::process::Command;
 use std::time::Instant;
 
 const CASE_VAR: &str = "DICURVE_LIMITS_CASE";
-
-/// A field of /proc/self/status in kB.
-fn status_kb(key: &str) -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with(key))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
 
 fn peak_mb() -> f64 {
     status_kb("VmHWM:").map_or(f64::NAN, |k| k as f64 / 1024.0)
@@ -35,11 +32,9 @@ fn rss_mb() -> f64 {
     status_kb("VmRSS:").map_or(f64::NAN, |k| k as f64 / 1024.0)
 }
 
-/// Reference and deformed frame of `w x h` px: default speckle, 1 %/0.5 % strain plus a
-/// sub-pixel shift, `supersample`² samples per pixel.
-fn frames(w: usize, h: usize, supersample: usize) -> (Image, Image, Deformation) {
-    let c = [0.5 * w as f64, 0.5 * h as f64];
-    let d = Deformation::uniform_strain(0.01, 0.005, [0.37, -0.21], c);
+/// The default speckle covering a `w x h` frame and 20 px beyond the largest displacement of
+/// `d`, and its undeformed frame rendered with `supersample`² samples per pixel.
+fn speckle(w: usize, h: usize, d: &Deformation, supersample: usize) -> (SpecklePattern, Image) {
     let m = d.max_displacement(w as f64, h as f64) + 20.0;
     let p = SpecklePattern::random(
         &SpeckleParams::default(),
@@ -47,6 +42,15 @@ fn frames(w: usize, h: usize, supersample: usize) -> (Image, Image, Deformation)
     )
     .expect("pattern");
     let r = render(&p, &Deformation::translation(0.0, 0.0), w, h, supersample).expect("render");
+    (p, r)
+}
+
+/// Reference and deformed frame of `w x h` px: default speckle, 1 %/0.5 % strain plus a
+/// sub-pixel shift, `supersample`² samples per pixel.
+fn frames(w: usize, h: usize, supersample: usize) -> (Image, Image, Deformation) {
+    let c = [0.5 * w as f64, 0.5 * h as f64];
+    let d = Deformation::uniform_strain(0.01, 0.005, [0.37, -0.21], c);
+    let (p, r) = speckle(w, h, &d, supersample);
     let def = render(&p, &d, w, h, supersample).expect("render");
     (r, def, d)
 }
@@ -101,14 +105,8 @@ fn sequence_case(frames_n: usize) {
     let (w, h) = (400, 300);
     let c = [0.5 * w as f64, 0.5 * h as f64];
     let last = Deformation::uniform_strain(0.02, 0.01, [3.0, -2.0], c);
-    let m = last.max_displacement(w as f64, h as f64) + 20.0;
-    let p = SpecklePattern::random(
-        &SpeckleParams::default(),
-        [-m, -m, w as f64 + m, h as f64 + m],
-    )
-    .expect("pattern");
     let ss = 2;
-    let r = render(&p, &Deformation::translation(0.0, 0.0), w, h, ss).expect("render");
+    let (p, r) = speckle(w, h, &last, ss);
     let opts = CorrelateOptions::default();
     let sopts = StrainOptions::default();
     let mut prev: Option<Field> = None;

@@ -5,36 +5,19 @@
 //! repeated runs (after one warm-up run), and the ratio of dicurve's decode to plain
 //! `image::load_from_memory` on the same 16-bit TIFF.
 
+#[path = "common/memory.rs"]
+mod memory;
+#[path = "common/timing.rs"]
+mod timing;
+
 use dicurve::image::{decode, encode, quantise, DepthOverride, OutputFormat};
 use dicurve::synth::{render, Deformation, SpeckleCase};
 use std::hint::black_box;
 use std::time::Instant;
+use timing::{median, time_runs};
 
 const WIDTH: usize = 1624;
 const HEIGHT: usize = 1224;
-
-/// Times `f` once for warm-up and then `runs` times; returns the times in ms, sorted.
-fn time_runs<T>(runs: usize, mut f: impl FnMut() -> T) -> Vec<f64> {
-    black_box(f());
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| {
-            let t0 = Instant::now();
-            black_box(f());
-            t0.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t
-}
-
-fn median(sorted: &[f64]) -> f64 {
-    let n = sorted.len();
-    if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-    }
-}
 
 fn row(name: &str, t: &[f64]) {
     println!(
@@ -136,13 +119,6 @@ fn main() {
     correlation_bench();
 }
 
-/// Peak resident memory of this process so far (kB), from /proc/self/status.
-fn peak_rss_kb() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
-
 fn correlation_bench() {
     use dicurve::correlate::{correlate, CorrelateOptions};
     println!();
@@ -154,7 +130,7 @@ fn correlation_bench() {
     );
     case.noise = 0.005;
     let (r, d) = case.render().expect("render");
-    let before = peak_rss_kb();
+    let before = memory::status_kb("VmHWM:");
     let opts = CorrelateOptions::default();
     println!(
         "correlation, default settings (subset {}, step {}, cubic B-spline, pre-filter σ {} px), 0.4 %/1.2 % strain + shift, 0.5 % noise",
@@ -214,7 +190,7 @@ fn correlation_bench() {
             n, c.stats.guess_cpu_s, c.stats.icgn_cpu_s, c.stats.solves
         );
     }
-    if let (Some(b), Some(a)) = (before, peak_rss_kb()) {
+    if let (Some(b), Some(a)) = (before, memory::status_kb("VmHWM:")) {
         println!(
             "peak resident memory: {:.0} MB before correlating (renderer, frames), {:.0} MB after",
             b as f64 / 1024.0,

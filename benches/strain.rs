@@ -6,6 +6,9 @@
 //! times the 5 x 5 cubic strain computation (median of 20 runs, all threads and one thread), and
 //! times one full-frame correlation of a rendered speckle pair for the ratio.
 
+#[path = "common/timing.rs"]
+mod timing;
+
 use dicurve::correlate::{correlate, CorrelateOptions};
 use dicurve::field::{Field, Grid, Point, Status, Warp};
 use dicurve::rng::Rng;
@@ -17,16 +20,9 @@ use std::time::Instant;
 const WIDTH: usize = 1624;
 const HEIGHT: usize = 1224;
 
-fn median_ms(runs: usize, mut f: impl FnMut()) -> (f64, f64, f64) {
-    f();
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| {
-            let t0 = Instant::now();
-            f();
-            t0.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
+/// (middle, min, max) of `runs` timed runs of `f` (ms) after a warm-up run.
+fn median_ms(runs: usize, f: impl FnMut()) -> (f64, f64, f64) {
+    let t = timing::time_runs(runs, f);
     (t[runs / 2], t[0], t[runs - 1])
 }
 

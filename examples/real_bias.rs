@@ -8,7 +8,10 @@
 //!
 //! `cargo run --release --example real_bias [REAL_DIR]`
 
-use dicurve::correlate::{correlate, CorrelateOptions, Roi};
+#[path = "../tests/common/real.rs"]
+mod real;
+
+use dicurve::correlate::correlate;
 use dicurve::image::{DepthOverride, Image};
 use dicurve::io::read_frame;
 use rustfft::num_complex::Complex;
@@ -74,22 +77,12 @@ fn main() {
     let dir = PathBuf::from(
         std::env::args()
             .nth(1)
-            .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/real").into()),
+            .unwrap_or_else(|| real::REAL_DIR.into()),
     );
-    let r = read_frame(&dir.join("oht_cfrp_0.bmp"), DepthOverride::Auto)
+    let r = read_frame(&dir.join(real::REFERENCE_FRAME), DepthOverride::Auto)
         .unwrap()
         .image;
-    let opts = CorrelateOptions {
-        subset: 33,
-        step: 2,
-        roi: Some(Roi {
-            x0: 30,
-            y0: 30,
-            x1: 229,
-            y1: 629,
-        }),
-        ..Default::default()
-    };
+    let opts = real::options();
     for (name, ax, ay) in [("v", 0.0, 1.0), ("u", 1.0, 0.0)] {
         let mut row = Vec::new();
         for i in 0..=10 {

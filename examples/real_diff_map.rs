@@ -9,7 +9,10 @@
 //!
 //! `cargo run --release --example real_diff_map [REAL_DIR] [OUT_DIR]`
 
-use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Roi};
+#[path = "../tests/common/real.rs"]
+mod real;
+
+use dicurve::correlate::{correlate, make_grid};
 use dicurve::image::DepthOverride;
 use dicurve::io::read_frame;
 use std::path::PathBuf;
@@ -32,38 +35,25 @@ fn main() {
     let dir = PathBuf::from(
         args.get(1)
             .cloned()
-            .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/real").into()),
+            .unwrap_or_else(|| real::REAL_DIR.into()),
     );
     let out = PathBuf::from(
         args.get(2)
             .cloned()
             .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/docs").into()),
     );
-    let r = read_frame(&dir.join("oht_cfrp_0.bmp"), DepthOverride::Auto).unwrap();
-    let d = read_frame(&dir.join("oht_cfrp_4.bmp"), DepthOverride::Auto).unwrap();
-    let opts = CorrelateOptions {
-        subset: 33,
-        step: 2,
-        roi: Some(Roi {
-            x0: 30,
-            y0: 30,
-            x1: 229,
-            y1: 629,
-        }),
-        ..Default::default()
-    };
+    let r = read_frame(&dir.join(real::REFERENCE_FRAME), DepthOverride::Auto).unwrap();
+    let d = read_frame(&dir.join(real::DEFORMED_FRAME), DepthOverride::Auto).unwrap();
+    let opts = real::options();
     let grid = make_grid(r.image.width(), r.image.height(), &opts).unwrap();
     let c = correlate(&r.image, &d.image, &opts, None, None).unwrap();
-    let text = std::fs::read_to_string(dir.join("oht_cfrp_4_fftcc_icgn1_r16.csv")).unwrap();
     // (du, dv, ref u, ref v) per grid point; None where not comparable
     let mut diff: Vec<Option<[f64; 4]>> = vec![None; grid.len()];
-    for l in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
-        let v: Vec<f64> = l.split(',').map(|t| t.trim().parse().unwrap()).collect();
-        let (x, y) = (v[0] as usize, v[1] as usize);
-        let k = (y - grid.y0) / grid.step * grid.nx + (x - grid.x0) / grid.step;
+    for q in real::read_reference(&dir.join(real::OPENCORR_CSV)) {
+        let k = (q.y - grid.y0) / grid.step * grid.nx + (q.x - grid.x0) / grid.step;
         let p = c.field.points[k];
-        if p.is_ok() && v[6] >= 0.9 {
-            diff[k] = Some([p.warp.u - v[2], p.warp.v - v[3], v[2], v[3]]);
+        if p.is_ok() && q.zncc >= 0.9 {
+            diff[k] = Some([p.warp.u - q.u, p.warp.v - q.v, q.u, q.v]);
         }
     }
     std::fs::create_dir_all(&out).unwrap();

@@ -4,9 +4,14 @@
 //! command stops. The bad-file fixtures themselves live in `fixtures/` (see tests/foundation.rs);
 //! the files made here are the classes a fixture cannot hold (permissions, sizes, folders).
 
-use dicurve::image::{encode, quantise, Image, OutputFormat};
+mod common;
+
+use common::cli::{dicurve as run, os};
+use common::frames::uniform_frame;
+use common::scratch::{fresh, temp_path};
+use dicurve::image::{encode, quantise, OutputFormat};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -17,13 +22,11 @@ fn fixture(name: &str) -> PathBuf {
 fn scratch(name: &str) -> PathBuf {
     // under the system temporary folder (TMPDIR), so that the test can also be run by an
     // unprivileged user where permissions apply
-    let d = std::env::temp_dir().join(format!("dicurve-bad-input-{}-{name}", std::process::id()));
+    let d = temp_path("bad-input", name);
     if d.exists() {
         make_writable(&d);
-        let _ = std::fs::remove_dir_all(&d);
     }
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    fresh(d)
 }
 
 #[cfg(unix)]
@@ -49,22 +52,20 @@ fn walk(d: &Path) -> Vec<PathBuf> {
     v
 }
 
-fn run(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dicurve"))
-        .args(args)
-        .output()
-        .expect("run dicurve")
-}
-
-fn os<P: AsRef<std::ffi::OsStr> + ?Sized>(p: &P) -> &std::ffi::OsStr {
-    p.as_ref()
+/// `dicurve correlate reference deformed -o out`.
+fn correlate_into(reference: &Path, deformed: &Path, out: &Path) -> Output {
+    run(&[
+        os("correlate"),
+        reference.as_os_str(),
+        deformed.as_os_str(),
+        os("-o"),
+        out.as_os_str(),
+    ])
 }
 
 /// A deterministic speckle-like 14-bit TIFF of `w` x `h` px.
 fn frame(path: &Path, w: usize, h: usize, seed: u64) {
-    let mut r = dicurve::rng::Rng::new(seed);
-    let img = Image::new(w, h, (0..w * h).map(|_| r.uniform() as f32).collect()).unwrap();
-    let st = quantise(&img, 14, false).unwrap();
+    let st = quantise(&uniform_frame(w, h, seed), 14, false).unwrap();
     std::fs::write(path, encode(&st, OutputFormat::Tiff, Some(16383)).unwrap()).unwrap();
 }
 
@@ -117,39 +118,33 @@ fn bad_input_files_give_one_message_naming_the_file_and_the_problem() {
     let dir = scratch("files");
     let good = dir.join("good.tif");
     frame(&good, 64, 48, 1);
-    let mut cases: Vec<(&str, PathBuf, Vec<&str>)> = vec![
-        (
-            "0-byte",
-            fixture("empty.tif"),
-            vec!["cannot decode image", "empty (0 bytes)"],
-        ),
-        (
-            "truncated TIFF",
-            fixture("truncated.tif"),
-            vec!["cannot decode image", "truncated"],
-        ),
-        (
-            "truncated PNG",
-            fixture("truncated.png"),
-            vec!["cannot decode image", "truncated"],
-        ),
+    let decode = "cannot decode image";
+    // (class, fixture file, words of the message)
+    let fixtures: [(&str, &str, &[&str]); 5] = [
+        ("0-byte", "empty.tif", &[decode, "empty (0 bytes)"]),
+        ("truncated TIFF", "truncated.tif", &[decode, "truncated"]),
+        ("truncated PNG", "truncated.png", &[decode, "truncated"]),
         (
             "wrong magic",
-            fixture("not_an_image.tif"),
-            vec!["cannot decode image", "unrecognised file signature"],
+            "not_an_image.tif",
+            &[decode, "unrecognised file signature"],
         ),
         (
             "32-bit float TIFF",
-            fixture("float32.tif"),
-            vec!["unsupported image format", "floating-point"],
+            "float32.tif",
+            &["unsupported image format", "floating-point"],
         ),
-        (
-            "missing",
-            dir.join("no_such_frame.tif"),
-            vec!["No such file or directory"],
-        ),
-        ("a folder", dir.clone(), vec!["Is a directory"]),
     ];
+    let mut cases: Vec<(&str, PathBuf, Vec<&str>)> = fixtures
+        .iter()
+        .map(|&(class, file, words)| (class, fixture(file), words.to_vec()))
+        .collect();
+    cases.push((
+        "missing",
+        dir.join("no_such_frame.tif"),
+        vec!["No such file or directory"],
+    ));
+    cases.push(("a folder", dir.clone(), vec!["Is a directory"]));
     #[cfg(unix)]
     {
         let locked = dir.join("locked.tif");
@@ -176,13 +171,7 @@ fn bad_input_files_give_one_message_naming_the_file_and_the_problem() {
         one_error(&o, path, words);
 
         let out = dir.join(format!("out-{}", class.replace(' ', "_")));
-        let o = run(&[
-            os("correlate"),
-            good.as_os_str(),
-            path.as_os_str(),
-            os("-o"),
-            out.as_os_str(),
-        ]);
+        let o = correlate_into(&good, path, &out);
         code(&o, 2);
         let line = one_error(&o, path, words);
         assert!(!out.exists(), "{class}: correlate wrote {}", out.display());
@@ -218,13 +207,7 @@ fn mismatched_reference_and_deformed_sizes_stop_correlate() {
     frame(&r, 64, 48, 1);
     frame(&d, 60, 48, 2);
     let out = dir.join("out");
-    let o = run(&[
-        os("correlate"),
-        r.as_os_str(),
-        d.as_os_str(),
-        os("-o"),
-        out.as_os_str(),
-    ]);
+    let o = correlate_into(&r, &d, &out);
     code(&o, 2);
     let line = one_error(&o, &d, &["mismatched inputs", "64 x 48", "60 x 48"]);
     assert!(line.contains(&r.display().to_string()), "{line}");
@@ -266,13 +249,7 @@ fn unwritable_output_folders_stop_the_command_naming_the_folder() {
         }
     }
     for (out, why) in &targets {
-        let o = run(&[
-            os("correlate"),
-            r.as_os_str(),
-            d.as_os_str(),
-            os("-o"),
-            out.as_os_str(),
-        ]);
+        let o = correlate_into(&r, &d, out);
         code(&o, 2);
         let line = one_error(&o, out, &[why]);
         eprintln!("correlate -o {}: exit 2: {line}", out.display());

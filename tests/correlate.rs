@@ -6,47 +6,30 @@
 //! it is and the test is marked `#[ignore = "target not met: measured ..."]`.
 //!
 //! "Interior" points: the reference subset and its deformed position (true deformation, subset
-//! corners) lie inside the image with at least [`MARGIN`] px to spare, away from patches.
+//! corners) lie inside the image with at least `common::truth::MARGIN` (2) px to spare, away from
+//! patches.
 
+mod common;
+
+use common::cli::dicurve;
+use common::fields::{first_difference, status_line};
+use common::frames::{blobs, draw, frame_pair, identity, pattern};
+use common::scratch::scratch;
+use common::threads::in_pool;
+use common::truth::{evaluate, inside, noise_ratio_std, Eval, MARGIN};
 use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Correlation, Mask, Roi};
-use dicurve::field::{Field, Status};
-use dicurve::image::interp::{BSpline, Kernel};
+use dicurve::field::Status;
 use dicurve::image::{encode, quantise, Image, OutputFormat};
-use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
+use dicurve::synth::{add_noise, Deformation};
 use dicurve::Error;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-const MARGIN: f64 = 2.0;
-const SUPERSAMPLE: usize = 4;
+use std::path::Path;
 
 // ---------------------------------------------------------------------------------------------
 // helpers
 
-/// A speckle pattern of blob size `sigma` covering a `w x h` image moved by up to `reach` px.
-fn pattern(w: usize, h: usize, sigma: f64, reach: f64, seed: u64) -> SpecklePattern {
-    let params = SpeckleParams {
-        sigma,
-        seed,
-        ..Default::default()
-    };
-    let m = reach + 8.0 * sigma + 4.0;
-    SpecklePattern::random(&params, [-m, -m, w as f64 + m, h as f64 + m]).unwrap()
-}
-
-fn draw(p: &SpecklePattern, d: &Deformation, w: usize, h: usize) -> Image {
-    render(p, d, w, h, SUPERSAMPLE).unwrap()
-}
-
-fn identity() -> Deformation {
-    Deformation::translation(0.0, 0.0)
-}
-
-/// Reference and deformed image of one case, noise-free.
+/// Reference and deformed image of one case, noise-free (speckle seed 1).
 fn pair(w: usize, h: usize, sigma: f64, d: &Deformation) -> (Image, Image) {
-    let reach = d.max_displacement(w as f64, h as f64);
-    let p = pattern(w, h, sigma, reach, 1);
-    (draw(&p, &identity(), w, h), draw(&p, d, w, h))
+    frame_pair(w, h, &blobs(sigma, 1), d)
 }
 
 fn run(r: &Image, d: &Image, opts: &CorrelateOptions) -> Correlation {
@@ -55,108 +38,6 @@ fn run(r: &Image, d: &Image, opts: &CorrelateOptions) -> Correlation {
 
 fn half(opts: &CorrelateOptions) -> f64 {
     (opts.subset / 2) as f64
-}
-
-/// True when the subset of half-size `hs` at (x, y) and its deformed position stay `MARGIN` px
-/// inside the `w x h` image.
-fn inside(d: &Deformation, x: f64, y: f64, hs: f64, w: usize, h: usize) -> bool {
-    let ok = |a: f64, b: f64| {
-        a >= MARGIN && b >= MARGIN && a <= w as f64 - 1.0 - MARGIN && b <= h as f64 - 1.0 - MARGIN
-    };
-    [(-hs, -hs), (hs, -hs), (-hs, hs), (hs, hs)]
-        .iter()
-        .all(|&(sx, sy)| {
-            let (a, b) = (x + sx, y + sy);
-            let [u, v] = d.displacement(a, b);
-            ok(a, b) && ok(a + u, b + v)
-        })
-}
-
-/// Errors of one correlation against the truth.
-struct Eval {
-    /// Interior points (after the caller's exclusion) and how many of them are valid.
-    interior: usize,
-    interior_valid: usize,
-    /// Errors (du, dv) of the valid interior points, with their grid index.
-    errs: Vec<(usize, f64, f64)>,
-    /// Largest |error| component over every valid point not excluded (interior or not).
-    max_err: f64,
-    valid: usize,
-}
-
-impl Eval {
-    fn valid_fraction(&self) -> f64 {
-        self.interior_valid as f64 / self.interior.max(1) as f64
-    }
-    fn mean(&self) -> (f64, f64) {
-        let n = self.errs.len() as f64;
-        (
-            self.errs.iter().map(|e| e.1).sum::<f64>() / n,
-            self.errs.iter().map(|e| e.2).sum::<f64>() / n,
-        )
-    }
-    fn std(&self) -> (f64, f64) {
-        let (mu, mv) = self.mean();
-        let n = self.errs.len() as f64;
-        (
-            (self.errs.iter().map(|e| (e.1 - mu).powi(2)).sum::<f64>() / n).sqrt(),
-            (self.errs.iter().map(|e| (e.2 - mv).powi(2)).sum::<f64>() / n).sqrt(),
-        )
-    }
-    /// RMS of the displacement error vector.
-    fn rms(&self) -> f64 {
-        let n = self.errs.len() as f64;
-        (self.errs.iter().map(|e| e.1 * e.1 + e.2 * e.2).sum::<f64>() / n).sqrt()
-    }
-    fn line(&self) -> String {
-        format!(
-            "interior {} valid {} ({:.2} %), all valid {}, max |err| {:.4} px",
-            self.interior,
-            self.interior_valid,
-            100.0 * self.valid_fraction(),
-            self.valid,
-            self.max_err
-        )
-    }
-}
-
-/// Compares the field with the truth `d`; points with `exclude(x, y)` are left out.
-fn evaluate(
-    c: &Correlation,
-    d: &Deformation,
-    w: usize,
-    h: usize,
-    hs: f64,
-    exclude: impl Fn(f64, f64) -> bool,
-) -> Eval {
-    let g = c.field.grid;
-    let mut e = Eval {
-        interior: 0,
-        interior_valid: 0,
-        errs: Vec::new(),
-        max_err: 0.0,
-        valid: 0,
-    };
-    for (k, p) in c.field.points.iter().enumerate() {
-        let (x, y) = g.position_of(k);
-        let (x, y) = (x as f64, y as f64);
-        let [u, v] = d.displacement(x, y);
-        let excluded = exclude(x, y);
-        let interior = inside(d, x, y, hs, w, h) && !excluded;
-        if p.is_ok() && !excluded {
-            let (du, dv) = (p.warp.u - u, p.warp.v - v);
-            e.valid += 1;
-            e.max_err = e.max_err.max(du.abs()).max(dv.abs());
-            if interior {
-                e.errs.push((k, du, dv));
-            }
-        }
-        if interior {
-            e.interior += 1;
-            e.interior_valid += usize::from(p.is_ok());
-        }
-    }
-    e
 }
 
 /// The bounds every case shares: >= 99 % of interior points valid, no valid point off by more
@@ -177,22 +58,6 @@ fn assert_common(what: &str, e: &Eval) {
     );
 }
 
-fn status_line(f: &Field) -> String {
-    f.status_counts()
-        .iter()
-        .filter(|(_, n)| *n > 0)
-        .map(|(s, n)| format!("{}:{n}", s.name()))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("correlate-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 // ---------------------------------------------------------------------------------------------
 // sub-pixel translation, noise-free
 
@@ -200,7 +65,7 @@ fn scratch(name: &str) -> PathBuf {
 /// `sigma` on a 320 x 240 image. Returns (largest |mean error|, largest per-shift std).
 fn translation_sweep(sigma: f64) -> (f64, f64) {
     let (w, h) = (320, 240);
-    let p = pattern(w, h, sigma, 1.0, 7);
+    let p = pattern(w, h, &blobs(sigma, 7), 1.0);
     let r = draw(&p, &identity(), w, h);
     let opts = CorrelateOptions::default();
     let (mut worst_bias, mut worst_std) = (0.0f64, 0.0f64);
@@ -264,7 +129,7 @@ fn noise_error_is_near_the_noise_bound() {
     let (w, h) = (400, 300);
     let noise = 0.01;
     let d = Deformation::translation(0.3, 0.6);
-    let p = pattern(w, h, 2.0, 1.0, 3);
+    let p = pattern(w, h, &blobs(2.0, 3), 1.0);
     let clean = draw(&p, &identity(), w, h);
     let mut r = clean.clone();
     let mut def = draw(&p, &d, w, h);
@@ -275,38 +140,13 @@ fn noise_error_is_near_the_noise_bound() {
     let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
     println!("noise 1 %: {} [{}]", e.line(), status_line(&c.field));
     assert_common("noise 1 %", &e);
-    let (gx, gy) = BSpline::new(&clean, Kernel::CubicBSpline).gradients_at_pixels();
-    let hs = opts.subset / 2;
-    let g = c.field.grid;
-    let ratios: Vec<(f64, f64)> = e
-        .errs
-        .iter()
-        .map(|&(k, du, dv)| {
-            let (x, y) = g.position_of(k);
-            let (mut ex, mut ey) = (0.0f64, 0.0f64);
-            for yy in y - hs..=y + hs {
-                for xx in x - hs..=x + hs {
-                    ex += f64::from(gx[yy * w + xx]).powi(2);
-                    ey += f64::from(gy[yy * w + xx]).powi(2);
-                }
-            }
-            let bu = 2f64.sqrt() * noise / ex.sqrt();
-            let bv = 2f64.sqrt() * noise / ey.sqrt();
-            (du / bu, dv / bv)
-        })
-        .collect();
-    let n = ratios.len() as f64;
-    let std_of = |f: &dyn Fn(&(f64, f64)) -> f64| {
-        let m = ratios.iter().map(f).sum::<f64>() / n;
-        (ratios.iter().map(|r| (f(r) - m).powi(2)).sum::<f64>() / n).sqrt()
-    };
-    let (ru, rv) = (std_of(&|r| r.0), std_of(&|r| r.1));
+    let (ru, rv) = noise_ratio_std(&c, &e, &clean, opts.subset / 2, noise);
     let (su, sv) = e.std();
     let (mu, mv) = e.mean();
     println!(
         "noise 1 %: plain std u {su:.5} v {sv:.5} px, bias u {mu:+.5} v {mv:+.5} px; \
          std of error/bound u {ru:.3} v {rv:.3} (target <= 1.2) over {} points",
-        ratios.len()
+        e.errs.len()
     );
     assert!(ru <= 1.2, "u noise ratio {ru:.3} > 1.2");
     assert!(rv <= 1.2, "v noise ratio {rv:.3} > 1.2");
@@ -451,7 +291,7 @@ fn patch_scene() -> &'static PatchScene {
         let d = Deformation::translation(1.4, -0.8);
         let flat = Rect(100.0, 150.0, 400.0, 450.0);
         let sat = Rect(550.0, 250.0, 750.0, 450.0);
-        let p = pattern(w, h, 2.0, 2.0, 5);
+        let p = pattern(w, h, &blobs(2.0, 5), 2.0);
         let (r0, d0) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
         let (mut r, mut def) = (r0.clone(), d0.clone());
         for img in [&mut r, &mut def] {
@@ -530,7 +370,7 @@ fn check_patch(name: &str, patch: Rect, other: Rect) -> (usize, usize, f64, f64,
             }
         }
         let q = s.without.field.points[k];
-        if !near(x, y) && inside(&s.d, x, y, hs, s.w, s.h) && p.is_ok() && q.is_ok() {
+        if !near(x, y) && inside(&s.d, x, y, hs, MARGIN, s.w, s.h) && p.is_ok() && q.is_ok() {
             clear_both += 1;
             changed = changed
                 .max((p.warp.u - q.warp.u).abs())
@@ -656,19 +496,6 @@ fn textureless_patch_is_rejected() {
 // ---------------------------------------------------------------------------------------------
 // determinism
 
-fn same_field(a: &Field, b: &Field) -> Option<usize> {
-    assert_eq!(a.grid, b.grid);
-    let bits = |p: &dicurve::field::Point| {
-        let w = p.warp;
-        (
-            [w.u, w.ux, w.uy, w.v, w.vx, w.vy, p.zncc].map(f64::to_bits),
-            p.iterations,
-            p.status,
-        )
-    };
-    (0..a.points.len()).find(|&k| bits(&a.points[k]) != bits(&b.points[k]))
-}
-
 /// A case with several tiles, failures and re-solves: rotation, grid step 4, a flat patch.
 fn busy_case() -> (Image, Image, Deformation) {
     let (w, h) = (400, 300);
@@ -687,14 +514,10 @@ fn field_is_identical_with_1_and_2_threads() {
         step: 4,
         ..Default::default()
     };
-    let in_pool = |n: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-            .install(|| run(&r, &def, &opts))
-    };
-    let (a, b) = (in_pool(1), in_pool(2));
+    let (a, b) = (
+        in_pool(1, || run(&r, &def, &opts)),
+        in_pool(2, || run(&r, &def, &opts)),
+    );
     println!(
         "threads: {} points, {} x {} grid, [{}], seeds {} / {}",
         a.field.points.len(),
@@ -706,7 +529,7 @@ fn field_is_identical_with_1_and_2_threads() {
     );
     assert!(a.field.grid.nx > opts.tile && a.field.grid.ny > opts.tile);
     assert!(a.field.valid_count() > 0 && a.field.valid_count() < a.field.points.len());
-    if let Some(k) = same_field(&a.field, &b.field) {
+    if let Some(k) = first_difference(&a.field, &b.field) {
         panic!(
             "point {k} differs: {:?} vs {:?}",
             a.field.points[k], b.field.points[k]
@@ -719,16 +542,9 @@ fn write_png(img: &Image, path: &Path) {
     std::fs::write(path, bytes).unwrap();
 }
 
-fn dicurve(args: &[&std::ffi::OsStr]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dicurve"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
 #[test]
 fn cli_field_csv_is_identical_with_1_and_2_threads() {
-    let dir = scratch("threads");
+    let dir = scratch("correlate", "threads");
     let (r, def, _) = busy_case();
     let (rp, dp) = (dir.join("ref.png"), dir.join("def.png"));
     write_png(&r, &rp);
@@ -776,7 +592,7 @@ fn cli_field_csv_is_identical_with_1_and_2_threads() {
 
 #[test]
 fn cli_missing_file_is_named() {
-    let dir = scratch("missing");
+    let dir = scratch("correlate", "missing");
     let rp = dir.join("ref.png");
     write_png(&Image::filled(64, 64, 0.5).unwrap(), &rp);
     let missing = dir.join("no_such_deformed_frame.png");
@@ -807,7 +623,7 @@ fn initial_field_is_used() {
     let c0 = [200.0, 150.0];
     let d1 = Deformation::uniform_strain(0.004, 0.012, [1.3, -0.6], c0);
     let d2 = Deformation::uniform_strain(0.005, 0.013, [1.45, -0.5], c0);
-    let p = pattern(w, h, 2.0, 4.0, 9);
+    let p = pattern(w, h, &blobs(2.0, 9), 4.0);
     let r = draw(&p, &identity(), w, h);
     let (def1, def2) = (draw(&p, &d1, w, h), draw(&p, &d2, w, h));
     let opts = CorrelateOptions::default();

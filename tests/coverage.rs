@@ -66,18 +66,12 @@ fn sparse_and_dense_patterns_are_measured_honestly() {
             for m in Motion::ALL {
                 let o = run(&ex.pattern, m, noise, 3, SIZE, &opts);
                 println!(
-                    "{} (subset {}), noise {:.1} %, {}: ok {}/{} ({:.2} %) [{}], rms {:.4}, worst {:.3} px ({:.1} σ)",
+                    "{} (subset {}), noise {:.1} %, {}: {}",
                     ex.pattern.name,
                     ex.subset,
                     100.0 * noise,
                     m.name(),
-                    o.ok,
-                    o.interior,
-                    100.0 * o.ok_share(),
-                    o.failed_line(),
-                    o.rms,
-                    o.max_err,
-                    o.max_z
+                    o.summary(3)
                 );
                 let name = format!("{} noise {noise} {}", ex.pattern.name, m.name());
                 if o.over_half > 0 {
@@ -138,17 +132,10 @@ fn saturated_spots_leave_their_subsets_measured() {
                 }
             }
             println!(
-                "spots {:.0} %, noise {:.1} %: ok {}/{} ({:.2} %) [{}], rms {:.4}, worst {:.4} px ({:.1} σ); \
-                 subsets 0–20 % saturated: {light_ok}/{light} ok",
+                "spots {:.0} %, noise {:.1} %: {}; subsets 0–20 % saturated: {light_ok}/{light} ok",
                 100.0 * spots,
                 100.0 * noise,
-                o.ok,
-                o.interior,
-                100.0 * o.ok_share(),
-                o.failed_line(),
-                o.rms,
-                o.max_err,
-                o.max_z
+                o.summary(4)
             );
             assert!(light > 50, "only {light} partly saturated subsets");
             assert!(

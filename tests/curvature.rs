@@ -1,17 +1,15 @@
 //! Side-view curvature against the synthetic renderer's exact geometry: 22 px strip, 1375 px
 //! arc, clamp block at the root, 4 x 4 supersampling, 1 % noise, 14-bit quantisation.
 
+mod common;
+
+use common::cli::dicurve_command;
+use common::frames::to_14_bit;
+use common::scratch::fresh;
 use dicurve::curvature::{measure_side_view, Curvature, CurvatureOptions, RootSide};
 use dicurve::image::{quantise, Image};
 use dicurve::synth::{add_noise, render_side_view, SideViewParams, SideViewTruth};
 use dicurve::Error;
-
-/// 14-bit codes back to fractions of full scale.
-fn to_14_bit(img: &Image) -> Image {
-    let st = quantise(img, 14, false).unwrap();
-    let data = st.words.iter().map(|&w| f32::from(w) / 16383.0).collect();
-    Image::new(img.width(), img.height(), data).unwrap()
-}
 
 fn noisy(p: &SideViewParams, seed: u64) -> Image {
     let mut img = render_side_view(p).unwrap();
@@ -286,9 +284,7 @@ fn strip_touching_the_border_is_refused() {
 #[test]
 fn cli_measures_the_good_images_and_reports_the_bad_ones() {
     use dicurve::image::{encode, OutputFormat};
-    let dir = std::env::temp_dir().join(format!("dicurve-curv-cli-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = fresh(std::env::temp_dir().join(format!("dicurve-curv-cli-{}", std::process::id())));
     let save = |name: &str, img: &Image| {
         let st = quantise(img, 14, false).unwrap();
         let path = dir.join(name);
@@ -304,7 +300,7 @@ fn cli_measures_the_good_images_and_reports_the_bad_ones() {
     let border = save("border.tif", &touching_border());
     let csv = dir.join("out.csv");
     let ov = dir.join("overlays");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dicurve"))
+    let out = dicurve_command()
         .arg("curvature")
         .args([&blank, &good, &two, &border])
         .args(["--px-per-mm", "40", "-o"])
@@ -343,7 +339,7 @@ fn cli_measures_the_good_images_and_reports_the_bad_ones() {
     }
     assert!(ov.join("good.overlay.png").is_file());
     // stdout without -o
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dicurve"))
+    let out = dicurve_command()
         .arg("curvature")
         .arg(&good)
         .output()

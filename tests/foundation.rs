@@ -4,27 +4,23 @@
 //! The bad-file fixtures in `fixtures/` are written by [`regenerate_fixtures`]
 //! (`cargo test --release --test foundation -- --ignored regenerate_fixtures`) and committed.
 
+mod common;
+
+use common::cli::dicurve as run_cli;
+use common::scratch::scratch;
+use common::threads::in_pool;
 use dicurve::image::{
     codes, decode, encode, quantise, Container, DepthOverride, DepthSource, Frame, Image,
     OutputFormat, Storage, StoredFrame,
 };
 use dicurve::synth::{render, Deformation, SpeckleCase};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 // ---------------------------------------------------------------------------------------------
 // helpers
 
 fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
-}
-
-/// A fresh, empty scratch directory under Cargo's per-target temporary directory.
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("foundation-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn max_abs_diff(a: &Image, b: &Image) -> f64 {
@@ -92,13 +88,6 @@ fn stored(words: Vec<u16>, like: &StoredFrame) -> StoredFrame {
         words,
         word_bits: like.word_bits,
     }
-}
-
-fn run_cli(args: &[&std::ffi::OsStr]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dicurve"))
-        .args(args)
-        .output()
-        .expect("run dicurve")
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -261,13 +250,7 @@ fn render_does_not_depend_on_the_thread_count() {
     let field = Deformation::rotation(3.0, [0.4, -0.3], [47.5, 31.5]);
     let case = SpeckleCase::new(w, h, field.clone());
     let pattern = case.pattern().unwrap();
-    let with = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| render(&pattern, &field, w, h, 4).unwrap())
-    };
+    let with = |threads: usize| in_pool(threads, || render(&pattern, &field, w, h, 4).unwrap());
     let one = with(1);
     let two = with(2);
     assert_same(one.data(), two.data(), "1 vs 2 threads");
@@ -763,7 +746,7 @@ fn every_truncation_of_a_valid_file_is_an_error_or_the_whole_image() {
 
 #[test]
 fn cli_info_reports_bad_files_on_stderr_and_still_prints_the_good_ones() {
-    let dir = scratch("info");
+    let dir = scratch("foundation", "info");
     let img = speckle_image(64, 48);
     let good14 = dir.join("good14.tif");
     let st14 = quantise(&img, 14, false).unwrap();
@@ -876,7 +859,7 @@ fn cli_synth_writes_images_and_a_truth_file_that_match_the_request() {
         "--noise",
         "0.002",
     ];
-    let d_as_is = scratch("synth-as-is");
+    let d_as_is = scratch("foundation", "synth-as-is");
     let truth = synth(&d_as_is, &common);
     let close = |v: &serde_json::Value, want: f64| {
         let got = v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"));
@@ -948,10 +931,10 @@ fn cli_synth_writes_images_and_a_truth_file_that_match_the_request() {
     }
 
     // the same request MSB-aligned, and as PNG, load to the identical images
-    let d_msb = scratch("synth-msb");
+    let d_msb = scratch("foundation", "synth-msb");
     let t_msb = synth(&d_msb, &[&common[..], &["--msb"]].concat());
     assert_eq!(t_msb["msb_aligned"], true);
-    let d_png = scratch("synth-png");
+    let d_png = scratch("foundation", "synth-png");
     synth(&d_png, &[&common[..], &["--format", "png"]].concat());
     for name in ["ref", "def"] {
         let a = read(d_as_is.join(format!("{name}.tif")));
@@ -964,7 +947,7 @@ fn cli_synth_writes_images_and_a_truth_file_that_match_the_request() {
     }
 
     // an invalid request fails with a message and writes nothing
-    let d_bad = scratch("synth-bad");
+    let d_bad = scratch("foundation", "synth-bad");
     let out = run_cli(&[
         "synth".as_ref(),
         "-o".as_ref(),

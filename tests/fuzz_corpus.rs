@@ -6,7 +6,10 @@
 //! The seed inputs the corpora started from are written by [`write_seed_corpora`]
 //! (`cargo test --release --test fuzz_corpus -- --ignored write_seed_corpora`).
 
-use dicurve::image::{decode, encode, quantise, DepthOverride, Image, OutputFormat, Storage};
+mod common;
+
+use common::frames::uniform_frame;
+use dicurve::image::{decode, encode, quantise, DepthOverride, OutputFormat, Storage};
 use std::path::{Path, PathBuf};
 
 fn fuzz_dir() -> PathBuf {
@@ -111,13 +114,6 @@ fn parse_manifest_corpus_replays_without_panic() {
     assert!(ok > 0 && ok < n, "{ok} of {n} parsed");
 }
 
-/// A small speckle-like test image (deterministic, all codes used).
-fn small_image(w: usize, h: usize) -> Image {
-    let mut r = dicurve::rng::Rng::new(11);
-    let data = (0..w * h).map(|_| r.uniform() as f32).collect();
-    Image::new(w, h, data).unwrap()
-}
-
 /// Writes the seed inputs into `fuzz/corpus/<target>/seed-*` (then `cargo fuzz cmin` them).
 #[test]
 #[ignore]
@@ -129,7 +125,7 @@ fn write_seed_corpora() {
         let name = format!("seed-fixture-{}", e.file_name().to_string_lossy());
         std::fs::copy(e.path(), dec.join(name)).unwrap();
     }
-    let img = small_image(12, 9);
+    let img = uniform_frame(12, 9, 11);
     let put = |name: &str, b: &[u8]| std::fs::write(dec.join(format!("seed-{name}")), b).unwrap();
     for (bits, msb) in [(8u8, false), (14, false), (14, true), (16, false)] {
         let st = quantise(&img, bits, msb).unwrap();

@@ -5,38 +5,17 @@
 //! replayed; they are drawn over the duration of an uninterrupted run measured first (only to
 //! spread the kills, nothing is asserted about time).
 
+mod common;
+
+use common::cli::dicurve_command;
+use common::scratch::{assert_same_files, files, scratch};
 use dicurve::demo::{synthesise, DemoOptions};
 use dicurve::process::Fnv;
 use dicurve::rng::Rng;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Instant;
-
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("interrupt-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Every file under `root` by relative path (hidden temporary files included).
-fn files(root: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut m = BTreeMap::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(root).unwrap().to_string_lossy().to_string();
-                m.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    m
-}
 
 fn hashes(root: &Path) -> BTreeMap<String, String> {
     files(root)
@@ -69,7 +48,7 @@ fn comparable(out: &Path) -> BTreeMap<String, Vec<u8>> {
 }
 
 fn process(cap: &Path, out: &Path) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_dicurve"));
+    let mut c = dicurve_command();
     c.arg("process")
         .arg(cap)
         .arg("-o")
@@ -95,7 +74,7 @@ fn state(out: &Path) -> (usize, bool) {
 
 #[test]
 fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
-    let root = scratch("loop");
+    let root = scratch("interrupt", "loop");
     let cap = root.join("capture");
     synthesise(&cap, &DemoOptions::small()).unwrap();
     let inputs_before = hashes(&cap);
@@ -142,18 +121,11 @@ fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
         }
         let st = process(&cap, &out).status().unwrap();
         assert!(st.success(), "trial {trials} ({log:?}): rerun failed");
-        let got = comparable(&out);
-        assert_eq!(
-            got.keys().collect::<Vec<_>>(),
-            want.keys().collect::<Vec<_>>(),
-            "trial {trials} ({log:?}): different files"
+        assert_same_files(
+            &comparable(&out),
+            &want,
+            &format!("trial {trials} ({log:?})"),
         );
-        for (name, bytes) in &want {
-            assert!(
-                got[name] == *bytes,
-                "trial {trials} ({log:?}): {name} differs"
-            );
-        }
         eprintln!("trial {trials}: {}; rerun identical", log.join("; "));
         let _ = std::fs::remove_dir_all(&out);
     }
@@ -172,7 +144,7 @@ fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
 /// reference's record, a finished frame) is removed by the next run.
 #[test]
 fn stale_temporary_files_are_removed_on_rerun() {
-    let root = scratch("stale");
+    let root = scratch("interrupt", "stale");
     let cap = root.join("capture");
     synthesise(&cap, &DemoOptions::small()).unwrap();
     let want_dir = root.join("want");

@@ -1,29 +1,22 @@
 //! `dicurve process` / `demo` / `merge` end to end on small synthetic captures.
 
+mod common;
+
+use common::cli::dicurve_command as bin;
+use common::scratch::{assert_same_files, temp_scratch};
 use dicurve::demo::{synthesise, DemoOptions, DEMO_ALPHA};
 use dicurve::process::capture::{parse_manifest, resolve, View};
 use dicurve::process::{process, ProcessOptions};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::Instant;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dicurve-process-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn small_capture(name: &str) -> PathBuf {
-    let d = tmp(name);
+    let d = temp_scratch("process", name);
     synthesise(&d, &DemoOptions::small()).unwrap();
     d
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dicurve"))
 }
 
 fn summary(out: &Path) -> serde_json::Value {
@@ -32,23 +25,11 @@ fn summary(out: &Path) -> serde_json::Value {
 
 /// Every file under `root` except timings (summary.json, timings.json), by relative path.
 fn files(root: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut m = BTreeMap::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-                continue;
-            }
-            let rel = p.strip_prefix(root).unwrap().to_string_lossy().to_string();
-            let n = p.file_name().unwrap().to_string_lossy().to_string();
-            if n == "summary.json" || n == "timings.json" {
-                continue;
-            }
-            m.insert(rel, std::fs::read(&p).unwrap());
-        }
-    }
+    let mut m = common::scratch::files(root);
+    m.retain(|rel, _| {
+        let n = Path::new(rel).file_name().unwrap().to_string_lossy();
+        n != "summary.json" && n != "timings.json"
+    });
     m
 }
 
@@ -339,15 +320,7 @@ fn killed_run_then_rerun_matches_an_uninterrupted_run() {
             .status()
             .unwrap();
         assert!(st.success());
-        let got = files(&out);
-        assert_eq!(
-            got.keys().collect::<Vec<_>>(),
-            want.keys().collect::<Vec<_>>(),
-            "kill after {n} events"
-        );
-        for (name, bytes) in &want {
-            assert!(got[name] == *bytes, "kill after {n} events: {name} differs");
-        }
+        assert_same_files(&files(&out), &want, &format!("kill after {n} events"));
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -423,7 +396,7 @@ fn discovery_from_folders_names_and_content() {
     );
     assert_eq!(c.frames[3].field_mv_per_m, Some(22.400000000000002));
     // flat folder: views from content, names in other patterns
-    let flat = tmp("flat");
+    let flat = temp_scratch("process", "flat");
     for (from, to) in [
         ("front/front_0.00kV.tif", "a_V0.tif"),
         ("front/front_0.80kV.tif", "a_800V.tif"),
@@ -476,7 +449,7 @@ fn clear_messages_for_manifest_errors_missing_reference_and_empty_folder() {
         .to_string();
     assert!(e.contains("line 1") && e.contains("scale_px_per_mm"), "{e}");
     // through the CLI: exit code 2 and one line
-    let dir = tmp("errors");
+    let dir = temp_scratch("process", "errors");
     std::fs::write(dir.join("capture.toml"), "[dic]\nsubset = 16\n").unwrap();
     let o = bin().arg("process").arg(&dir).output().unwrap();
     assert_eq!(o.status.code(), Some(2));

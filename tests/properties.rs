@@ -13,18 +13,24 @@
 
 #![allow(clippy::needless_range_loop)] // parallel arrays indexed by grid point
 
+mod common;
+
+use common::fields::{
+    exact_warp, field_from, first_difference, ok_point, status_line, window_points,
+};
+use common::frames::{blobs, draw, frame_pair, identity, pattern};
+use common::threads::in_pool;
+use common::truth::inside;
 use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Correlation, Mask};
 use dicurve::field::{Field, Grid, Point, Status, Warp};
 use dicurve::image::{decode, encode, quantise, DepthOverride, Image, OutputFormat, Storage};
 use dicurve::output::export::{field_csv, npy_files};
 use dicurve::strain::{compute_strain, StrainOptions, StrainStatus};
-use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
+use dicurve::synth::{add_noise, Deformation, SpeckleParams};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use proptest::test_runner::{Config as ProptestConfig, RngSeed};
 use std::sync::Mutex;
-
-const SUPERSAMPLE: usize = 4;
 
 // ---------------------------------------------------------------------------------------------
 // helpers
@@ -64,35 +70,6 @@ impl Worst {
     }
 }
 
-/// A speckle pattern of blob size `sigma` (intensities `low..high`) covering a `w x h` image
-/// moved by up to `reach` px.
-fn pattern(
-    w: usize,
-    h: usize,
-    sigma: f64,
-    range: (f64, f64),
-    reach: f64,
-    seed: u64,
-) -> SpecklePattern {
-    let params = SpeckleParams {
-        sigma,
-        seed,
-        low: range.0,
-        high: range.1,
-        ..Default::default()
-    };
-    let m = reach + 8.0 * sigma + 4.0;
-    SpecklePattern::random(&params, [-m, -m, w as f64 + m, h as f64 + m]).unwrap()
-}
-
-fn draw(p: &SpecklePattern, d: &Deformation, w: usize, h: usize) -> Image {
-    render(p, d, w, h, SUPERSAMPLE).unwrap()
-}
-
-fn identity() -> Deformation {
-    Deformation::translation(0.0, 0.0)
-}
-
 /// An affine deformation about the image centre: translation `t`, stretch `e` (u_x, v_y) and
 /// rotation `rot` (degrees).
 fn affine(t: [f64; 2], e: [f64; 2], rot: f64, w: usize, h: usize) -> Deformation {
@@ -106,54 +83,6 @@ fn affine(t: [f64; 2], e: [f64; 2], rot: f64, w: usize, h: usize) -> Deformation
 
 fn run(r: &Image, d: &Image, opts: &CorrelateOptions) -> Correlation {
     correlate(r, d, opts, None, None).unwrap()
-}
-
-/// Runs `f` in a rayon pool of `n` threads.
-fn in_pool<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .unwrap()
-        .install(f)
-}
-
-/// Every bit of a point (warp, ZNCC, iterations, status).
-fn point_bits(p: &Point) -> ([u64; 7], u32, Status) {
-    let w = p.warp;
-    (
-        [w.u, w.ux, w.uy, w.v, w.vx, w.vy, p.zncc].map(f64::to_bits),
-        p.iterations,
-        p.status,
-    )
-}
-
-/// First point where two fields differ in any bit.
-fn first_difference(a: &Field, b: &Field) -> Option<usize> {
-    assert_eq!(a.grid, b.grid);
-    (0..a.points.len()).find(|&k| point_bits(&a.points[k]) != point_bits(&b.points[k]))
-}
-
-fn status_line(f: &Field) -> String {
-    f.status_counts()
-        .iter()
-        .filter(|(_, n)| *n > 0)
-        .map(|(s, n)| format!("{}:{n}", s.name()))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-/// True when the square of half-size `hs` around (x, y) and its position under `d` stay `m` px
-/// inside the `w x h` image.
-fn inside(d: &Deformation, x: f64, y: f64, hs: f64, m: f64, w: usize, h: usize) -> bool {
-    let ok =
-        |a: f64, b: f64| a >= m && b >= m && a <= w as f64 - 1.0 - m && b <= h as f64 - 1.0 - m;
-    [(-hs, -hs), (hs, -hs), (-hs, hs), (hs, hs)]
-        .iter()
-        .all(|&(sx, sy)| {
-            let (a, b) = (x + sx, y + sy);
-            let [u, v] = d.displacement(a, b);
-            ok(a, b) && ok(a + u, b + v)
-        })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -180,11 +109,10 @@ struct Invariance {
     pow2_mismatch: Option<usize>,
 }
 
-/// Correlates a reference against a deformed frame `g`, against `a·g + b` and against `s·g`
-/// (`s` a power of two). `b` is capped so that the brightest pixel stays below full scale (a
-/// saturated pixel is excluded by design, which would change statuses on purpose).
-#[allow(clippy::too_many_arguments)]
-fn invariance_case(
+/// One drawn invariance case: speckle seed and blob size, the affine motion (translation `t`,
+/// stretch `e`, rotation `rot` in degrees), noise σ and the intensity change `a·g + b`.
+#[derive(Clone, Copy, Debug)]
+struct IntensityCase {
     seed: u64,
     sigma: f64,
     t: (f64, f64),
@@ -193,20 +121,54 @@ fn invariance_case(
     noise: f64,
     a: f64,
     b: f64,
-    pow2: f64,
-) -> Invariance {
+}
+
+/// The invariance cases: a in [0.3, 3], b in [-0.5, 0.5], motions up to 2 px, 1 % and 1°.
+fn intensity_cases() -> impl Strategy<Value = IntensityCase> {
+    (
+        1u64..1_000_000,
+        1.5f64..3.0,
+        (-2.0f64..2.0, -2.0f64..2.0),
+        (-0.01f64..0.01, -0.01f64..0.01),
+        -1.0f64..1.0,
+        prop_oneof![Just(0.0), 0.001f64..0.01],
+        0.3f64..3.0,
+        -0.5f64..0.5,
+    )
+        .prop_map(|(seed, sigma, t, e, rot, noise, a, b)| IntensityCase {
+            seed,
+            sigma,
+            t,
+            e,
+            rot,
+            noise,
+            a,
+            b,
+        })
+}
+
+/// Correlates a reference against a deformed frame `g`, against `a·g + b` and against `s·g`
+/// (`s` = `pow2`, a power of two). `b` is capped so that the brightest pixel stays below full
+/// scale (a saturated pixel is excluded by design, which would change statuses on purpose).
+fn invariance_case(c: &IntensityCase, pow2: f64) -> Invariance {
+    let IntensityCase {
+        seed,
+        sigma,
+        t,
+        e,
+        rot,
+        noise,
+        a,
+        b,
+    } = *c;
     let (w, h) = (144, 136);
     let d = affine([t.0, t.1], [e.0, e.1], rot, w, h);
-    let p = pattern(
-        w,
-        h,
-        sigma,
-        DIM,
-        d.max_displacement(w as f64, h as f64),
-        seed,
-    );
-    let mut r = draw(&p, &identity(), w, h);
-    let mut g = draw(&p, &d, w, h);
+    let dim = SpeckleParams {
+        low: DIM.0,
+        high: DIM.1,
+        ..blobs(sigma, seed)
+    };
+    let (mut r, mut g) = frame_pair(w, h, &dim, &d);
     add_noise(&mut r, noise, seed ^ 1).unwrap();
     add_noise(&mut g, noise, seed ^ 2).unwrap();
     let hi = g.data().iter().fold(f32::MIN, |m, &v| m.max(v)) as f64;
@@ -272,20 +234,13 @@ proptest! {
     /// the tolerance (the issue's 1e-6 px is the ignored test below).
     #[test]
     fn znssd_ignores_intensity_scale_and_offset(
-        seed in 1u64..1_000_000,
-        sigma in 1.5f64..3.0,
-        t in (-2.0f64..2.0, -2.0f64..2.0),
-        e in (-0.01f64..0.01, -0.01f64..0.01),
-        rot in -1.0f64..1.0,
-        noise in prop_oneof![Just(0.0), 0.001f64..0.01],
-        a in 0.3f64..3.0,
-        b in -0.5f64..0.5,
+        c in intensity_cases(),
         pow2 in prop_oneof![Just(0.5), Just(2.0)],
     ) {
-        let m = invariance_case(seed, sigma, t, e, rot, noise, a, b, pow2);
+        let m = invariance_case(&c, pow2);
         INVARIANCE.update("invariance max |Δu|, |Δv| (px)", m.max_diff);
         prop_assert!(m.valid > m.points / 2, "only {} valid", m.valid);
-        prop_assert_eq!(m.status_mismatch, None, "status changed (a {}, b {})", a, b);
+        prop_assert_eq!(m.status_mismatch, None, "status changed (a {}, b {})", c.a, c.b);
         prop_assert_eq!(m.pow2_mismatch, None, "scaling by {} changed the field", pow2);
         let tol = CorrelateOptions::default().tolerance;
         prop_assert!(m.max_diff <= 2.0 * tol, "displacement changed by {:.3e} px", m.max_diff);
@@ -297,17 +252,8 @@ proptest! {
                 iteration counts): the f32 rounding of a·g + b changes where the 1e-3 px \
                 stopping rule ends a point and which neighbour's warp starts it; scaling by a \
                 power of two changes no bit; see README, Properties tested"]
-    fn znssd_invariance_within_1e_6_px(
-        seed in 1u64..1_000_000,
-        sigma in 1.5f64..3.0,
-        t in (-2.0f64..2.0, -2.0f64..2.0),
-        e in (-0.01f64..0.01, -0.01f64..0.01),
-        rot in -1.0f64..1.0,
-        noise in prop_oneof![Just(0.0), 0.001f64..0.01],
-        a in 0.3f64..3.0,
-        b in -0.5f64..0.5,
-    ) {
-        let m = invariance_case(seed, sigma, t, e, rot, noise, a, b, 2.0);
+    fn znssd_invariance_within_1e_6_px(c in intensity_cases()) {
+        let m = invariance_case(&c, 2.0);
         INVARIANCE_ISSUE.update("invariance max |Δu|, |Δv| (px)", m.max_diff);
         prop_assert_eq!(m.status_mismatch, None);
         prop_assert!(
@@ -338,7 +284,7 @@ proptest! {
     ) {
         let (w, h) = (128, 120);
         let d = Deformation::translation(t.0, t.1);
-        let p = pattern(w, h, 2.0, (0.1, 0.9), 4.0, seed);
+        let p = pattern(w, h, &blobs(2.0, seed), 4.0);
         let mut frames = [draw(&p, &identity(), w, h), draw(&p, &d, w, h)];
         for (i, f) in frames.iter_mut().enumerate() {
             add_noise(f, noise, seed.wrapping_add(i as u64)).unwrap();
@@ -400,29 +346,12 @@ proptest! {
         let d1 = affine([t.0, t.1], [e.0, e.1], rot, w, h);
         let (sx, sy) = (f64::from(s.0), f64::from(s.1));
         let d2 = affine([t.0 + sx, t.1 + sy], [e.0, e.1], rot, w, h);
-        let p = pattern(w, h, 2.0, (0.1, 0.9), d2.max_displacement(w as f64, h as f64) + 2.0, seed);
+        let p = pattern(w, h, &blobs(2.0, seed), d2.max_displacement(w as f64, h as f64) + 2.0);
         let r = draw(&p, &identity(), w, h);
         let (g1, g2) = (draw(&p, &d1, w, h), draw(&p, &d2, w, h));
         let opts = CorrelateOptions::default();
         let grid = make_grid(w, h, &opts).unwrap();
-        let truth = |d: &Deformation| Field {
-            grid,
-            points: (0..grid.len())
-                .map(|k| {
-                    let (x, y) = grid.position_of(k);
-                    let [u, v] = d.displacement(x as f64, y as f64);
-                    let gr = d.gradient(x as f64, y as f64);
-                    Point {
-                        warp: Warp { u, ux: gr.ux, uy: gr.uy, v, vx: gr.vx, vy: gr.vy },
-                        zncc: 1.0,
-                        iterations: 0,
-                        status: Status::Ok,
-                        sigma_u: f64::NAN,
-                        sigma_v: f64::NAN,
-                    }
-                })
-                .collect(),
-        };
+        let truth = |d: &Deformation| field_from(grid, |x, y| ok_point(exact_warp(d, x, y)));
         let hinted = [
             correlate(&r, &g1, &opts, None, Some(&truth(&d1))).unwrap().field,
             correlate(&r, &g2, &opts, None, Some(&truth(&d2))).unwrap().field,
@@ -468,8 +397,7 @@ proptest! {
     ) {
         let (w, h) = (160, 152);
         let d = affine([t.0, t.1], [e.0, e.1], rot, w, h);
-        let p = pattern(w, h, 2.0, (0.1, 0.9), d.max_displacement(w as f64, h as f64), seed);
-        let (r, g) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
+        let (r, g) = frame_pair(w, h, &blobs(2.0, seed), &d);
         let opts = CorrelateOptions::default();
         let fwd = run(&r, &g, &opts).field;
         let back = run(&g, &r, &opts).field;
@@ -531,8 +459,7 @@ proptest! {
     ) {
         let (w, h) = (160, 144);
         let d = affine([t.0, t.1], [0.004, -0.003], rot, w, h);
-        let p = pattern(w, h, 2.0, (0.1, 0.9), d.max_displacement(w as f64, h as f64), seed);
-        let (mut r, mut g) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
+        let (mut r, mut g) = frame_pair(w, h, &blobs(2.0, seed), &d);
         add_noise(&mut r, noise, seed ^ 3).unwrap();
         add_noise(&mut g, noise, seed ^ 4).unwrap();
         let mask = masked.then(|| Mask {
@@ -581,27 +508,17 @@ enum Holes {
 /// Returns the points used, σmin/σmax of the design matrix and (u_x, u_y, v_x, v_y) (1/px).
 fn dense_fit(field: &Field, i: usize, j: usize, w: usize, order: usize) -> (usize, f64, [f64; 4]) {
     let g = field.grid;
-    let h = (w / 2) as i64;
     let exps: Vec<(i32, i32)> = (0..=order as i32)
         .flat_map(|d| (0..=d).map(move |b| (d - b, b)))
         .collect();
     let (mut rows, mut us, mut vs) = (Vec::new(), Vec::new(), Vec::new());
-    for dj in -h..=h {
-        for di in -h..=h {
-            let (x, y) = (i as i64 + di, j as i64 + dj);
-            if x < 0 || y < 0 || x >= g.nx as i64 || y >= g.ny as i64 {
-                continue;
-            }
-            let p = field.points[y as usize * g.nx + x as usize];
-            if p.is_ok() {
-                rows.extend(
-                    exps.iter()
-                        .map(|&(a, b)| (di as f64).powi(a) * (dj as f64).powi(b)),
-                );
-                us.push(p.warp.u);
-                vs.push(p.warp.v);
-            }
-        }
+    for (di, dj, p) in window_points(field, i, j, w) {
+        rows.extend(
+            exps.iter()
+                .map(|&(a, b)| (di as f64).powi(a) * (dj as f64).powi(b)),
+        );
+        us.push(p.warp.u);
+        vs.push(p.warp.v);
     }
     let n = us.len();
     if n == 0 {
@@ -655,7 +572,7 @@ proptest! {
                     Holes::Line(a, b, c) => a * i + b * j == c,
                 };
                 if keep {
-                    Point { warp: Warp::translation(u, v), zncc: 1.0, iterations: 1, status: Status::Ok, sigma_u: f64::NAN, sigma_v: f64::NAN }
+                    Point { iterations: 1, ..ok_point(Warp::translation(u, v)) }
                 } else {
                     Point::invalid(Status::LowCorrelation)
                 }
@@ -753,8 +670,7 @@ proptest! {
     ) {
         let (w, h) = (136, 128);
         let d = affine([t.0, t.1], [e.0, e.1], rot, w, h);
-        let p = pattern(w, h, 2.0, (0.1, 0.9), d.max_displacement(w as f64, h as f64), seed);
-        let (mut r, mut g) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
+        let (mut r, mut g) = frame_pair(w, h, &blobs(2.0, seed), &d);
         if let Some((pr, value)) = plain {
             pr.fill(&mut r, value);
             pr.fill(&mut g, value);
@@ -879,7 +795,7 @@ fn ill_conditioned_case(
     let (w, h) = (144, 144);
     let reg = Rect(bounds.0, bounds.1, bounds.0 + bounds.2, bounds.1 + bounds.3);
     let d = Deformation::translation(t.0, t.1);
-    let p = pattern(w, h, 2.0, (0.1, 0.9), 3.0, seed);
+    let p = pattern(w, h, &blobs(2.0, seed), 3.0);
     let (mut r, mut g) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
     // the region, point-sampled from its closed form at the reference point each pixel shows
     let in_reg = |x: f64, y: f64| {

@@ -3,60 +3,24 @@
 //! x 30..228, y 30..628). See `../shared/real/README.md`. Skipped (with a message) when the folder
 //! is missing.
 
-use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Correlation, Roi};
+mod common;
+
+use common::fields::status_line;
+use common::real::{
+    options, read_reference, DEFORMED_FRAME, OPENCORR_CSV, REAL_DIR, REFERENCE_FRAME,
+};
+use dicurve::correlate::{correlate, make_grid, Correlation};
 use dicurve::image::DepthOverride;
 use dicurve::io::read_frame;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 fn real_dir() -> Option<PathBuf> {
-    let d = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/real"));
-    if d.join("oht_cfrp_4_fftcc_icgn1_r16.csv").exists() {
+    let d = PathBuf::from(REAL_DIR);
+    if d.join(OPENCORR_CSV).exists() {
         Some(d)
     } else {
         println!("{}: not found, skipping the real-image test", d.display());
         None
-    }
-}
-
-/// One row of the reference CSV: x, y, u, v, ZNCC.
-struct RefPoint {
-    x: usize,
-    y: usize,
-    u: f64,
-    v: f64,
-    zncc: f64,
-}
-
-fn read_reference(path: &Path) -> Vec<RefPoint> {
-    let text = std::fs::read_to_string(path).unwrap();
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
-            let f = |i: usize| c[i].trim().parse::<f64>().unwrap();
-            RefPoint {
-                x: f(0) as usize,
-                y: f(1) as usize,
-                u: f(2),
-                v: f(3),
-                zncc: f(6),
-            }
-        })
-        .collect()
-}
-
-fn options() -> CorrelateOptions {
-    CorrelateOptions {
-        subset: 33,
-        step: 2,
-        roi: Some(Roi {
-            x0: 30,
-            y0: 30,
-            x1: 229,
-            y1: 629,
-        }),
-        ..Default::default()
     }
 }
 
@@ -68,9 +32,9 @@ fn percentile(v: &mut [f64], q: f64) -> f64 {
 #[test]
 fn oht_cfrp_agrees_with_opencorr() {
     let Some(dir) = real_dir() else { return };
-    let r = read_frame(&dir.join("oht_cfrp_0.bmp"), DepthOverride::Auto).unwrap();
-    let d = read_frame(&dir.join("oht_cfrp_4.bmp"), DepthOverride::Auto).unwrap();
-    let reference = read_reference(&dir.join("oht_cfrp_4_fftcc_icgn1_r16.csv"));
+    let r = read_frame(&dir.join(REFERENCE_FRAME), DepthOverride::Auto).unwrap();
+    let d = read_frame(&dir.join(DEFORMED_FRAME), DepthOverride::Auto).unwrap();
+    let reference = read_reference(&dir.join(OPENCORR_CSV));
     let opts = options();
     let (w, h) = (r.image.width(), r.image.height());
     let grid = make_grid(w, h, &opts).unwrap();
@@ -110,18 +74,11 @@ fn oht_cfrp_agrees_with_opencorr() {
     let frac = within as f64 / n as f64;
     let (mu, mv) = (percentile(&mut du, 0.5), percentile(&mut dv, 0.5));
     let (pu, pv) = (percentile(&mut du, 0.95), percentile(&mut dv, 0.95));
-    let statuses: Vec<String> = c
-        .field
-        .status_counts()
-        .iter()
-        .filter(|(_, k)| *k > 0)
-        .map(|(s, k)| format!("{}:{k}", s.name()))
-        .collect();
     println!(
         "real: {} points, ours valid {} [{}], reference ZNCC >= 0.9: {}; compared {n}",
         reference.len(),
         c.field.valid_count(),
-        statuses.join(" "),
+        status_line(&c.field),
         reference.len() - low_ref
     );
     println!("real: |du| median {mu:.4} p95 {pu:.4}; |dv| median {mv:.4} p95 {pv:.4} px");

@@ -3,6 +3,13 @@
 
 #![allow(clippy::needless_range_loop)] // parallel arrays indexed by grid point
 
+mod common;
+
+use common::cli::dicurve_command;
+use common::fields::{field_from, ok_point, window_points};
+use common::scratch::fresh;
+use common::threads::in_pool;
+use common::truth::{box_mean, row_mean_displacement};
 use dicurve::correlate::{correlate, CorrelateOptions};
 use dicurve::field::{Field, Grid, Point, Status, Warp};
 use dicurve::output::export::{field_csv, npy_files, vtk_structured_grid};
@@ -173,25 +180,10 @@ fn stiffener_boundary_layer_peak_and_decay() {
     // subset's 15 x 15 pixels (what a first-order subset sees of a field varying along y), then
     // the same window fit
     let half = (SUBSET / 2) as i64;
-    let mut filtered = field.clone();
-    for (k, p) in filtered.points.iter_mut().enumerate() {
-        let (x, y) = g.position_of(k);
-        let (mut su, mut sv) = (0.0, 0.0);
-        for t in -half..=half {
-            let [u, v] = def.displacement(x as f64, y as f64 + t as f64);
-            su += u;
-            sv += v;
-        }
-        let n = (2 * half + 1) as f64;
-        *p = Point {
-            warp: Warp::translation(su / n, sv / n),
-            zncc: 1.0,
-            iterations: 0,
-            status: Status::Ok,
-            sigma_u: f64::NAN,
-            sigma_v: f64::NAN,
-        };
-    }
+    let filtered = field_from(field.grid, |x, y| {
+        let (u, v) = row_mean_displacement(&def, x, y, half);
+        ok_point(Warp::translation(u, v))
+    });
     let sf = compute_strain(&filtered, &StrainOptions::default(), SUBSET).unwrap();
     // profile normal to the band: median over x of each grid row
     type Row = (f64, f64, f64, f64, f64, f64);
@@ -213,14 +205,7 @@ fn stiffener_boundary_layer_peak_and_decay() {
         let y = g.position(0, j).1 as f64;
         let truth = def.layer_eyy(y).unwrap();
         // closed form smoothed by a box of the VSG width
-        let n = 430;
-        let smooth = (0..n)
-            .map(|k| {
-                def.layer_eyy(y - 0.5 * vsg + vsg * (k as f64 + 0.5) / n as f64)
-                    .unwrap()
-            })
-            .sum::<f64>()
-            / n as f64;
+        let smooth = box_mean(|y| def.layer_eyy(y).unwrap(), y, vsg, 430);
         let d = (y - band_centre_y).abs() - 0.5 * band_width;
         rows.push((y, d, median(vals), truth, smooth, median(fit)));
     }
@@ -270,44 +255,33 @@ fn stiffener_boundary_layer_peak_and_decay() {
 /// points' σ_u, σ_v vary with u, v (0.01–0.015 px).
 fn random_field(grid: Grid, holes: f64, seed: u64) -> Field {
     let mut rng = Rng::new(seed);
-    let points = (0..grid.len())
-        .map(|_| {
-            let u = 2.0 * rng.uniform() - 1.0;
-            let v = 2.0 * rng.uniform() - 1.0;
-            if rng.uniform() < holes {
-                Point::invalid(Status::LowCorrelation)
-            } else {
-                Point {
-                    warp: Warp::translation(u, v),
-                    zncc: 1.0,
-                    iterations: 1,
-                    status: Status::Ok,
-                    sigma_u: 0.01 + 0.005 * u.abs(),
-                    sigma_v: 0.01 + 0.005 * v.abs(),
-                }
+    field_from(grid, |_, _| {
+        let u = 2.0 * rng.uniform() - 1.0;
+        let v = 2.0 * rng.uniform() - 1.0;
+        if rng.uniform() < holes {
+            Point::invalid(Status::LowCorrelation)
+        } else {
+            Point {
+                iterations: 1,
+                sigma_u: 0.01 + 0.005 * u.abs(),
+                sigma_v: 0.01 + 0.005 * v.abs(),
+                ..ok_point(Warp::translation(u, v))
             }
-        })
-        .collect();
-    Field { grid, points }
+        }
+    })
 }
 
 /// Every point ok, displacement `f(x, y)`, σ_u = σ_v = `sigma` px.
 fn field_with_sigma(grid: Grid, sigma: f64, f: impl Fn(f64, f64) -> (f64, f64)) -> Field {
-    let points = (0..grid.len())
-        .map(|k| {
-            let (x, y) = grid.position_of(k);
-            let (u, v) = f(x as f64, y as f64);
-            Point {
-                warp: Warp::translation(u, v),
-                zncc: 1.0,
-                iterations: 1,
-                status: Status::Ok,
-                sigma_u: sigma,
-                sigma_v: sigma,
-            }
-        })
-        .collect();
-    Field { grid, points }
+    field_from(grid, |x, y| {
+        let (u, v) = f(x, y);
+        Point {
+            iterations: 1,
+            sigma_u: sigma,
+            sigma_v: sigma,
+            ..ok_point(Warp::translation(u, v))
+        }
+    })
 }
 
 #[test]
@@ -550,23 +524,13 @@ fn dense_fit(field: &Field, i: usize, j: usize, w: usize, order: usize) -> Optio
         }
     }
     let (mut rows, mut us, mut vs) = (Vec::new(), Vec::new(), Vec::new());
-    for dj in -h..=h {
-        for di in -h..=h {
-            let (x, y) = (i as i64 + di, j as i64 + dj);
-            if x < 0 || y < 0 || x >= g.nx as i64 || y >= g.ny as i64 {
-                continue;
-            }
-            let p = field.points[y as usize * g.nx + x as usize];
-            if !p.is_ok() {
-                continue;
-            }
-            let (xi, eta) = (di as f64 / h as f64, dj as f64 / h as f64);
-            for &(a, b) in &exps {
-                rows.push(xi.powi(a as i32) * eta.powi(b as i32));
-            }
-            us.push(p.warp.u);
-            vs.push(p.warp.v);
+    for (di, dj, p) in window_points(field, i, j, w) {
+        let (xi, eta) = (di as f64 / h as f64, dj as f64 / h as f64);
+        for &(a, b) in &exps {
+            rows.push(xi.powi(a as i32) * eta.powi(b as i32));
         }
+        us.push(p.warp.u);
+        vs.push(p.warp.v);
     }
     let n = us.len();
     let t = exps.len();
@@ -714,11 +678,9 @@ fn strain_is_identical_for_any_thread_count() {
     };
     let f = random_field(grid, 0.05, 4);
     let run = |n: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-            .install(|| compute_strain(&f, &StrainOptions::default(), SUBSET).unwrap())
+        in_pool(n, || {
+            compute_strain(&f, &StrainOptions::default(), SUBSET).unwrap()
+        })
     };
     let (a, b) = (run(1), run(2));
     assert_eq!(format!("{:?}", a), format!("{:?}", b));
@@ -1040,13 +1002,12 @@ fn field_csv_round_trips_through_the_parser() {
 #[test]
 fn cli_strain_and_profile_work_on_a_field_csv() {
     let (f, s) = smooth_field();
-    let dir = std::env::temp_dir().join(format!("dicurve-strain-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir =
+        fresh(std::env::temp_dir().join(format!("dicurve-strain-cli-{}", std::process::id())));
     let csv = dir.join("field.csv");
     std::fs::write(&csv, field_csv(&f, Some(&s))).unwrap();
     let out = dir.join("out");
-    let exe = env!("CARGO_BIN_EXE_dicurve");
-    let r = std::process::Command::new(exe)
+    let r = dicurve_command()
         .args(["strain", csv.to_str().unwrap(), "-o", out.to_str().unwrap()])
         .output()
         .unwrap();
@@ -1090,7 +1051,7 @@ fn cli_strain_and_profile_work_on_a_field_csv() {
     let bad = f.points.iter().filter(|p| !p.is_ok()).count();
     assert!(bad > 0);
     assert_eq!(rewritten.matches(",0,low-correlation,").count(), bad);
-    let r = std::process::Command::new(exe)
+    let r = dicurve_command()
         .args([
             "profile",
             out.join("field.csv").to_str().unwrap(),
@@ -1129,7 +1090,7 @@ fn cli_strain_and_profile_work_on_a_field_csv() {
         "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid\n1,2,oops,0,0,0,0,1,1\n",
     )
     .unwrap();
-    let r = std::process::Command::new(exe)
+    let r = dicurve_command()
         .args(["strain", csv.to_str().unwrap(), "-o", out.to_str().unwrap()])
         .output()
         .unwrap();

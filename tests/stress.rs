@@ -13,16 +13,20 @@
 //! inside the image; only they count in the valid fraction. Errors are taken over every valid
 //! point, interior or not.
 
+mod common;
+
+use common::fields::{exact_warp, field_from, ok_point, status_line};
+use common::frames::{draw, identity};
+use common::truth::{inside, MARGIN};
 use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Correlation, Mask, Roi};
-use dicurve::field::{Field, Point, Status, Warp};
+use dicurve::field::{Field, Status, Warp};
 use dicurve::image::Image;
-use dicurve::synth::{add_noise, render, Blob, Deformation, SpeckleParams, SpecklePattern};
+use dicurve::synth::{add_noise, Blob, Deformation, SpeckleParams, SpecklePattern};
 use dicurve::Error;
 
 const W: usize = 400;
 const H: usize = 300;
 const CENTRE: [f64; 2] = [200.0, 150.0];
-const SUPERSAMPLE: usize = 4;
 /// Sub-pixel shift added to every deformation, so no case sits on integer pixels.
 const SHIFT: [f64; 2] = [0.3, -0.2];
 
@@ -83,8 +87,8 @@ impl Scene {
     /// (reference, deformed).
     fn render(&self) -> (Image, Image) {
         let p = self.pattern();
-        let mut r = render(&p, &Deformation::translation(0.0, 0.0), W, H, SUPERSAMPLE).unwrap();
-        let mut d = render(&p, &self.deformation, W, H, SUPERSAMPLE).unwrap();
+        let mut r = draw(&p, &identity(), W, H);
+        let mut d = draw(&p, &self.deformation, W, H);
         add_noise(&mut r, self.noise, 11).unwrap();
         add_noise(&mut d, self.noise, 12).unwrap();
         if let Some(bits) = self.bits {
@@ -159,15 +163,6 @@ impl Eval {
     }
 }
 
-fn status_line(f: &Field) -> String {
-    f.status_counts()
-        .iter()
-        .filter(|(_, n)| *n > 0)
-        .map(|(s, n)| format!("{}:{n}", s.name()))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
 /// Every point is either ok with finite values or not ok with NaN values.
 #[track_caller]
 fn assert_statuses_sound(what: &str, f: &Field) {
@@ -189,19 +184,6 @@ fn assert_statuses_sound(what: &str, f: &Field) {
     }
 }
 
-fn inside(d: &Deformation, x: f64, y: f64, hs: f64) -> bool {
-    let m = 2.0;
-    let ok =
-        |a: f64, b: f64| a >= m && b >= m && a <= W as f64 - 1.0 - m && b <= H as f64 - 1.0 - m;
-    [(-hs, -hs), (hs, -hs), (-hs, hs), (hs, hs)]
-        .iter()
-        .all(|&(sx, sy)| {
-            let (a, b) = (x + sx, y + sy);
-            let [u, v] = d.displacement(a, b);
-            ok(a, b) && ok(a + u, b + v)
-        })
-}
-
 fn evaluate(name: &str, c: &Correlation, d: &Deformation, opts: &CorrelateOptions) -> Eval {
     let f = &c.field;
     assert_statuses_sound(name, f);
@@ -213,7 +195,7 @@ fn evaluate(name: &str, c: &Correlation, d: &Deformation, opts: &CorrelateOption
     let mut isolated = 0;
     for (k, p) in f.points.iter().enumerate() {
         let (x, y) = g.position_of(k);
-        let int = inside(d, x as f64, y as f64, hs);
+        let int = inside(d, x as f64, y as f64, hs, MARGIN, W, H);
         interior += usize::from(int);
         if !p.is_ok() {
             continue;
@@ -276,6 +258,17 @@ struct Limit {
     max_rms: f64,
 }
 
+impl Limit {
+    /// The limit (min_valid, max_err px, max_rms px).
+    const fn new(min_valid: f64, max_err: f64, max_rms: f64) -> Limit {
+        Limit {
+            min_valid,
+            max_err,
+            max_rms,
+        }
+    }
+}
+
 /// Runs every case, prints all figures, then asserts every limit.
 #[track_caller]
 fn check_all(cases: &[(Scene, Limit)], opts: &CorrelateOptions) {
@@ -330,16 +323,8 @@ fn shear(g: f64) -> Deformation {
 /// Default settings (pre-filter σ 0.7 px on both frames).
 #[test]
 fn large_strain_up_to_20_percent() {
-    let moderate = Limit {
-        min_valid: 0.99,
-        max_err: 0.04,
-        max_rms: 0.01,
-    };
-    let large = Limit {
-        min_valid: 0.99,
-        max_err: 0.1,
-        max_rms: 0.025,
-    };
+    let moderate = Limit::new(0.99, 0.04, 0.01);
+    let large = Limit::new(0.99, 0.1, 0.025);
     let cases = [
         (Scene::new("strain u_x 5 %", strain(0.05, 0.0)), moderate),
         (Scene::new("strain u_x 10 %", strain(0.1, 0.0)), moderate),
@@ -363,11 +348,7 @@ fn large_strain_up_to_20_percent() {
 /// the error above.
 #[test]
 fn large_strain_without_prefilter() {
-    let limit = Limit {
-        min_valid: 0.99,
-        max_err: 0.02,
-        max_rms: 0.005,
-    };
+    let limit = Limit::new(0.99, 0.02, 0.005);
     let cases = [
         (
             Scene::new("no pre-filter: strain u_x 20 %", strain(0.2, 0.0)),
@@ -402,19 +383,19 @@ fn rotation(deg: f64, seed: u64) -> Scene {
     s
 }
 
-const ROTATION: Limit = Limit {
-    min_valid: 0.99,
-    max_err: 0.005,
-    max_rms: 0.001,
-};
+/// The rotations by each of `angles` (degrees) on patterns 1 and 2, all held to `limit`.
+fn rotations(angles: &[f64], limit: Limit) -> Vec<(Scene, Limit)> {
+    angles
+        .iter()
+        .flat_map(|&a| (1..=2).map(move |seed| (rotation(a, seed), limit)))
+        .collect()
+}
+
+const ROTATION: Limit = Limit::new(0.99, 0.005, 0.001);
 
 #[test]
 fn rotation_up_to_12_degrees() {
-    let cases: Vec<(Scene, Limit)> = [5.0, 10.0, 12.0, -12.0]
-        .iter()
-        .flat_map(|&a| (1..=2).map(move |seed| (rotation(a, seed), ROTATION)))
-        .collect();
-    check_all(&cases, &defaults());
+    check_all(&rotations(&[5.0, 10.0, 12.0, -12.0], ROTATION), &defaults());
 }
 
 /// Beyond about 12 degrees the FFT seeds (pure translation) start to fail, and a frame may
@@ -428,11 +409,7 @@ fn rotation_15_to_30_degrees() {
         min_valid: 0.0,
         ..ROTATION
     };
-    let cases: Vec<(Scene, Limit)> = [15.0, 20.0, 25.0, 30.0]
-        .iter()
-        .flat_map(|&a| (1..=2).map(move |seed| (rotation(a, seed), limit)))
-        .collect();
-    check_all(&cases, &defaults());
+    check_all(&rotations(&[15.0, 20.0, 25.0, 30.0], limit), &defaults());
 }
 
 /// With a starting field (as a sequence supplies from the previous frame) IC-GN itself
@@ -444,29 +421,14 @@ fn rotation_30_degrees_with_initial_field() {
     let (r, d) = s.render();
     let grid = make_grid(W, H, &opts).unwrap();
     // the truth rounded to whole pixels, gradient included (what a previous frame gives)
-    let points = (0..grid.len())
-        .map(|k| {
-            let (x, y) = grid.position_of(k);
-            let [u, v] = s.deformation.displacement(x as f64, y as f64);
-            let g = s.deformation.gradient(x as f64, y as f64);
-            Point {
-                warp: Warp {
-                    u: u.round(),
-                    ux: g.ux,
-                    uy: g.uy,
-                    v: v.round(),
-                    vx: g.vx,
-                    vy: g.vy,
-                },
-                zncc: 1.0,
-                iterations: 0,
-                status: Status::Ok,
-                sigma_u: f64::NAN,
-                sigma_v: f64::NAN,
-            }
+    let initial = field_from(grid, |x, y| {
+        let w = exact_warp(&s.deformation, x, y);
+        ok_point(Warp {
+            u: w.u.round(),
+            v: w.v.round(),
+            ..w
         })
-        .collect();
-    let initial = Field { grid, points };
+    });
     let c = correlate(&r, &d, &opts, None, Some(&initial)).unwrap();
     let e = evaluate("rotation 30 deg, initial field", &c, &s.deformation, &opts);
     e.print();
@@ -481,16 +443,8 @@ fn rotation_30_degrees_with_initial_field() {
 #[test]
 fn blurred_and_coarse_speckle() {
     let t = Deformation::translation(0.37, -0.21);
-    let sharp = Limit {
-        min_valid: 0.99,
-        max_err: 0.005,
-        max_rms: 0.001,
-    };
-    let coarse = Limit {
-        min_valid: 0.70,
-        max_err: 0.05,
-        max_rms: 0.002,
-    };
+    let sharp = Limit::new(0.99, 0.005, 0.001);
+    let coarse = Limit::new(0.70, 0.05, 0.002);
     let blur = |b: f64| {
         let mut s = Scene::new(
             format!("blur {b} px (blob sigma 2 -> {:.1})", (4.0 + b * b).sqrt()),
@@ -528,32 +482,12 @@ fn low_contrast_with_default_threshold_follows_the_noise() {
     let mut s = Scene::new("contrast 20 %, 14-bit", t.clone());
     s.speckle = contrast(0.2, 1);
     s.bits = Some(14);
-    check_all(
-        &[(
-            s,
-            Limit {
-                min_valid: 0.95,
-                max_err: 0.005,
-                max_rms: 0.001,
-            },
-        )],
-        &defaults(),
-    );
+    check_all(&[(s, Limit::new(0.95, 0.005, 0.001))], &defaults());
     for c in [0.1, 0.05, 0.02] {
         let mut s = Scene::new(format!("contrast {} %, 14-bit", 100.0 * c), t.clone());
         s.speckle = contrast(c, 1);
         s.bits = Some(14);
-        check_all(
-            &[(
-                s.clone(),
-                Limit {
-                    min_valid: 0.99,
-                    max_err: 0.01,
-                    max_rms: 0.002,
-                },
-            )],
-            &defaults(),
-        );
+        check_all(&[(s.clone(), Limit::new(0.99, 0.01, 0.002))], &defaults());
         let fixed = CorrelateOptions {
             min_texture: Some(1e-4),
             ..defaults()
@@ -600,24 +534,12 @@ fn low_contrast_down_to_2_percent_with_scaled_threshold() {
         };
         (s, l, opts)
     };
-    let clean = Limit {
-        min_valid: 0.99,
-        max_err: 0.01,
-        max_rms: 0.002,
-    };
+    let clean = Limit::new(0.99, 0.01, 0.002);
     // noise at 1 % of the contrast: the same relative noise as 1 % at full contrast (below)
-    let noisy = Limit {
-        min_valid: 0.99,
-        max_err: 0.1,
-        max_rms: 0.025,
-    };
+    let noisy = Limit::new(0.99, 0.1, 0.025);
     // 8 bits: the 2 % contrast spans 5 codes; quantisation acts as noise (predicted σ above the
     // default 0.1 px limit: the case raises it, below)
-    let coarse = Limit {
-        min_valid: 0.98,
-        max_err: 0.5,
-        max_rms: 0.12,
-    };
+    let coarse = Limit::new(0.98, 0.5, 0.12);
     let cases = [
         case(0.1, 14, 0.0, clean),
         case(0.05, 14, 0.0, clean),
@@ -671,17 +593,7 @@ fn noise_up_to_5_percent() {
         max_sigma: 0.5,
         ..defaults()
     };
-    check_all(
-        &[(
-            s.clone(),
-            Limit {
-                min_valid: 0.90,
-                max_err: 0.5,
-                max_rms: 0.125,
-            },
-        )],
-        &permissive,
-    );
+    check_all(&[(s.clone(), Limit::new(0.90, 0.5, 0.125))], &permissive);
     let (r, d) = s.render();
     let c = correlate(&r, &d, &defaults(), None, None).unwrap();
     evaluate("noise 5 %, default max σ", &c, &s.deformation, &defaults()).print();
@@ -702,10 +614,7 @@ fn speckle_pair(w: usize, h: usize) -> (Image, Image) {
     )
     .unwrap();
     let t = Deformation::translation(0.37, -0.21);
-    (
-        render(&p, &Deformation::translation(0.0, 0.0), w, h, SUPERSAMPLE).unwrap(),
-        render(&p, &t, w, h, SUPERSAMPLE).unwrap(),
-    )
+    (draw(&p, &identity(), w, h), draw(&p, &t, w, h))
 }
 
 #[track_caller]

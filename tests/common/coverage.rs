@@ -14,6 +14,9 @@ use dicurve::field::Status;
 use dicurve::image::Image;
 use dicurve::synth::{Deformation, SpeckleCase, SpeckleParams};
 
+// the interior test of `truth.rs` (a bench including this file includes that one beside it)
+use super::truth::{inside, MARGIN};
+
 /// The deformations of the matrix.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Motion {
@@ -115,6 +118,26 @@ impl Outcome {
             .collect::<Vec<_>>()
             .join(", ")
     }
+    /// `ok/interior (share %)`.
+    pub fn ok_of_interior(&self) -> String {
+        format!(
+            "{}/{} ({:.2} %)",
+            self.ok,
+            self.interior,
+            100.0 * self.ok_share()
+        )
+    }
+    /// `ok n/m (share %) [not ok], rms r, worst e px (z σ)`, the worst error to `digits` decimals.
+    pub fn summary(&self, digits: usize) -> String {
+        format!(
+            "ok {} [{}], rms {:.4}, worst {:.digits$} px ({:.1} σ)",
+            self.ok_of_interior(),
+            self.failed_line(),
+            self.rms,
+            self.max_err,
+            self.max_z
+        )
+    }
 }
 
 /// 14-bit quantisation of a normalised frame (codes 0..=16383, clipped).
@@ -152,18 +175,6 @@ pub fn run(
 /// The outcome of a correlation against the exact deformation.
 pub fn evaluate(c: Correlation, d: &Deformation, w: usize, h: usize, subset: usize) -> Outcome {
     let hs = (subset / 2) as f64;
-    let m = 2.0;
-    let inside = |x: f64, y: f64| {
-        [(-hs, -hs), (hs, -hs), (-hs, hs), (hs, hs)]
-            .iter()
-            .all(|&(dx, dy)| {
-                let (a, b) = (x + dx, y + dy);
-                let [u, v] = d.displacement(a, b);
-                [(a, b), (a + u, b + v)].iter().all(|&(p, q)| {
-                    p >= m && q >= m && p <= w as f64 - 1.0 - m && q <= h as f64 - 1.0 - m
-                })
-            })
-    };
     let g = c.field.grid;
     let mut o = Outcome {
         interior: 0,
@@ -182,7 +193,7 @@ pub fn evaluate(c: Correlation, d: &Deformation, w: usize, h: usize, subset: usi
     for (k, p) in c.field.points.iter().enumerate() {
         let (x, y) = g.position_of(k);
         let (x, y) = (x as f64, y as f64);
-        if !inside(x, y) {
+        if !inside(d, x, y, hs, MARGIN, w, h) {
             continue;
         }
         o.interior += 1;

@@ -1,0 +1,59 @@
+//! Analytic frames of the tests and benches: a random speckle pattern covering a `w x h` frame
+//! and everything a deformation of reach `reach` px brings into it (a margin of
+//! `reach + 8σ + 4` px), rendered from the continuous speckle function with 4 x 4
+//! supersampling (never by resampling an image); and a frame stored as 14-bit codes and read
+//! back.
+
+#![allow(dead_code)]
+
+use dicurve::image::{quantise, Image};
+use dicurve::synth::{render, Deformation, SpeckleParams, SpecklePattern};
+
+/// Samples per pixel along each axis when rendering.
+pub const SUPERSAMPLE: usize = 4;
+
+/// Default speckle with blob size `sigma` (px) and `seed`.
+pub fn blobs(sigma: f64, seed: u64) -> SpeckleParams {
+    SpeckleParams {
+        sigma,
+        seed,
+        ..Default::default()
+    }
+}
+
+/// A speckle pattern of `params` covering a `w x h` frame moved by up to `reach` px.
+pub fn pattern(w: usize, h: usize, params: &SpeckleParams, reach: f64) -> SpecklePattern {
+    let m = reach + 8.0 * params.sigma + 4.0;
+    SpecklePattern::random(params, [-m, -m, w as f64 + m, h as f64 + m]).unwrap()
+}
+
+/// The `w x h` frame of `p` under `d`.
+pub fn draw(p: &SpecklePattern, d: &Deformation, w: usize, h: usize) -> Image {
+    render(p, d, w, h, SUPERSAMPLE).unwrap()
+}
+
+/// The undeformed state.
+pub fn identity() -> Deformation {
+    Deformation::translation(0.0, 0.0)
+}
+
+/// Reference and deformed frame (noise-free) of one speckle pattern of `params` under `d`.
+pub fn frame_pair(w: usize, h: usize, params: &SpeckleParams, d: &Deformation) -> (Image, Image) {
+    let p = pattern(w, h, params, d.max_displacement(w as f64, h as f64));
+    (draw(&p, &identity(), w, h), draw(&p, d, w, h))
+}
+
+/// `img` quantised to 14-bit codes (as stored) and turned back into fractions of full scale.
+pub fn to_14_bit(img: &Image) -> Image {
+    let st = quantise(img, 14, false).unwrap();
+    let data = st.words.iter().map(|&w| f32::from(w) / 16383.0).collect();
+    Image::new(img.width(), img.height(), data).unwrap()
+}
+
+/// A deterministic `w x h` frame of independent values uniform in [0, 1) drawn from `seed`
+/// (speckle-like, every code used).
+pub fn uniform_frame(w: usize, h: usize, seed: u64) -> Image {
+    let mut r = dicurve::rng::Rng::new(seed);
+    let data = (0..w * h).map(|_| r.uniform() as f32).collect();
+    Image::new(w, h, data).unwrap()
+}
