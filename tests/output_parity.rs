@@ -3,26 +3,20 @@
 //! `field.json` apart from what only a capture knows (the file names, relative to the capture
 //! folder or as given on the command line, and the timings).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn dicurve(args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dicurve"))
-        .args(args)
-        .output()
-        .expect("dicurve runs");
+use common::cli::{dicurve, os};
+use common::scratch::scratch;
+use std::path::Path;
+
+/// Runs `dicurve` and insists that it succeeds.
+fn run(args: &[&std::ffi::OsStr]) {
+    let out = dicurve(args);
     assert!(
         out.status.success(),
         "dicurve {args:?} failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dicurve-parity-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// `field.json` without the parts only one of the two callers can know.
@@ -38,7 +32,11 @@ fn comparable(path: &Path) -> serde_json::Value {
     // the solver's CPU seconds are timings too
     let solver = o["solver"].as_object_mut().unwrap();
     solver.retain(|k, _| !k.ends_with("_s"));
-    assert!(!solver.is_empty(), "{}: no solver statistics", path.display());
+    assert!(
+        !solver.is_empty(),
+        "{}: no solver statistics",
+        path.display()
+    );
     for side in ["reference", "deformed"] {
         let s = o[side].as_object_mut().unwrap();
         assert!(
@@ -52,12 +50,17 @@ fn comparable(path: &Path) -> serde_json::Value {
 
 #[test]
 fn correlate_and_process_write_the_same_field_set() {
-    let dir = scratch("capture");
+    let dir = scratch("output_parity", "capture");
     let cap = dir.join("cap");
-    let cap_s = cap.to_str().unwrap();
-    dicurve(&["demo", cap_s, "--small", "--no-process", "--quiet"]);
+    run(&[
+        os("demo"),
+        os(&cap),
+        os("--small"),
+        os("--no-process"),
+        os("--quiet"),
+    ]);
     let out = dir.join("out");
-    dicurve(&["process", cap_s, "-o", out.to_str().unwrap(), "--quiet"]);
+    run(&[os("process"), os(&cap), os("-o"), os(&out), os("--quiet")]);
     // the first loaded frame: correlated from the reference without a starting guess, as
     // `correlate` does
     let frame = out.join("front").join("front_0.80kV");
@@ -76,16 +79,16 @@ fn correlate_and_process_write_the_same_field_set() {
         .trim()
         .to_string();
     let single = dir.join("single");
-    dicurve(&[
-        "correlate",
-        cap.join("front/front_0.00kV.tif").to_str().unwrap(),
-        cap.join("front/front_0.80kV.tif").to_str().unwrap(),
-        "-o",
-        single.to_str().unwrap(),
-        "--px-per-mm",
-        &scale,
-        "--formats",
-        "csv,npy,vtk,png",
+    run(&[
+        os("correlate"),
+        os(&cap.join("front/front_0.00kV.tif")),
+        os(&cap.join("front/front_0.80kV.tif")),
+        os("-o"),
+        os(&single),
+        os("--px-per-mm"),
+        os(&scale),
+        os("--formats"),
+        os("csv,npy,vtk,png"),
     ]);
     let mut compared = 0;
     for e in std::fs::read_dir(&single).unwrap() {
@@ -104,5 +107,4 @@ fn correlate_and_process_write_the_same_field_set() {
     }
     // field.csv, field.json, field.vtk, 15 NPY arrays, 4 PNG maps
     assert_eq!(compared, 22, "files compared");
-    let _ = std::fs::remove_dir_all(&dir);
 }
