@@ -21,6 +21,7 @@ use crate::compare::{metrics, rms_difference, Comparison};
 use crate::error::Result;
 use crate::io::write_atomic;
 use crate::model::{fit_alpha, AlphaFit, WidthModel};
+use crate::output::number::{csv_field, fixed};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -51,21 +52,9 @@ pub struct CurvatureRow {
     pub error: Option<String>,
 }
 
-/// A number of `curvature.csv`: 9 decimals, empty when unknown or not finite.
+/// A CSV number: 9 decimals, empty when absent or not finite.
 fn opt(v: Option<f64>) -> String {
-    match v {
-        Some(x) if x.is_finite() => format!("{x:.9}"),
-        _ => String::new(),
-    }
-}
-
-/// A text field of `curvature.csv`, quoted when it holds a comma, quote or line break.
-fn quote(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
+    fixed(v.unwrap_or(f64::NAN), 9, "")
 }
 
 /// Model fits, comparisons, `curvature.csv`, `summary.json` and `report.html` from records;
@@ -191,7 +180,7 @@ fn curvature_csv(rows: &[CurvatureRow]) -> String {
     for r in rows {
         csv.push_str(&format!(
             "{},{},{},{},{},{},{},{},{},{},{}\n",
-            quote(&r.file),
+            csv_field(&r.file),
             opt(r.voltage_kv),
             opt(r.field_mv_per_m),
             opt(Some(r.kappa_per_px)),
@@ -201,7 +190,7 @@ fn curvature_csv(rows: &[CurvatureRow]) -> String {
             opt(r.kappa_model_per_mm),
             opt(r.residual_per_mm),
             opt(r.residual_circle_per_mm),
-            quote(r.error.as_deref().unwrap_or(""))
+            csv_field(r.error.as_deref().unwrap_or(""))
         ));
     }
     csv

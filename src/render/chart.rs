@@ -10,6 +10,7 @@
 //! rotated by 90°.
 
 use crate::error::{Error, Result};
+use crate::render::axis::{log_label, log_ticks};
 use crate::render::font::{draw_text, text_height, text_width};
 
 /// A named colour group of points.
@@ -170,42 +171,6 @@ fn log_range(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     Some((mid - half, mid + half))
 }
 
-/// Tick values inside the log range.
-fn ticks((lo, hi): (f64, f64)) -> Vec<f64> {
-    let decades = (hi - lo) / 10f64.ln();
-    let mantissas: &[f64] = if decades > 2.0 {
-        &[1.0]
-    } else {
-        &[1.0, 2.0, 5.0]
-    };
-    let (k0, k1) = (
-        (lo / 10f64.ln()).floor() as i32,
-        (hi / 10f64.ln()).ceil() as i32,
-    );
-    let mut out = Vec::new();
-    for k in k0..=k1 {
-        for &m in mantissas {
-            let v = m * 10f64.powi(k);
-            if v.ln() >= lo && v.ln() <= hi {
-                out.push(v);
-            }
-        }
-    }
-    out
-}
-
-/// A tick label: decimal notation from 1e-4 to 1e5, `me-k` / `meK` beyond.
-pub fn tick_label(v: f64) -> String {
-    let k = v.log10().floor() as i32;
-    if (-4..5).contains(&k) {
-        let d = (-k).max(0) as usize;
-        format!("{v:.d$}")
-    } else {
-        let m = (v / 10f64.powi(k)).round();
-        format!("{m}e{k}")
-    }
-}
-
 /// Draws the chart; returns the RGB buffer (WIDTH x HEIGHT).
 pub fn render_rgb(chart: &Chart) -> Vec<u8> {
     let mut cv = Canvas::new(WIDTH, HEIGHT);
@@ -217,11 +182,11 @@ pub fn render_rgb(chart: &Chart) -> Vec<u8> {
     let px = |v: f64| LEFT as f64 + (v.ln() - xr.0) / (xr.1 - xr.0) * pw;
     let py = |v: f64| BOTTOM as f64 - (v.ln() - yr.0) / (yr.1 - yr.0) * ph;
     // grid and ticks
-    for t in ticks(xr) {
+    for t in log_ticks(xr) {
         let x = px(t);
         cv.line((x, TOP as f64), (x, BOTTOM as f64), grey, 1);
         cv.line((x, BOTTOM as f64), (x, BOTTOM as f64 + 6.0), black, 1);
-        let s = tick_label(t);
+        let s = log_label(t);
         let tw = text_width(&s, SCALE);
         cv.text(
             ((x as usize).saturating_sub(tw / 2), BOTTOM + 10),
@@ -229,11 +194,11 @@ pub fn render_rgb(chart: &Chart) -> Vec<u8> {
             black,
         );
     }
-    for t in ticks(yr) {
+    for t in log_ticks(yr) {
         let y = py(t);
         cv.line((LEFT as f64, y), (RIGHT as f64, y), grey, 1);
         cv.line((LEFT as f64 - 6.0, y), (LEFT as f64, y), black, 1);
-        let s = tick_label(t);
+        let s = log_label(t);
         let tw = text_width(&s, SCALE);
         cv.text(
             (
@@ -344,18 +309,4 @@ pub fn render_png(chart: &Chart) -> Result<Vec<u8>> {
             reason: e.to_string(),
         })?;
     Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ticks_and_labels() {
-        let t = ticks((0.01f64.ln(), 1.0f64.ln()));
-        assert_eq!(t.len(), 7); // 0.01 0.02 0.05 0.1 0.2 0.5 1
-        assert_eq!(tick_label(0.05), "0.05");
-        assert_eq!(tick_label(200.0), "200");
-        assert_eq!(tick_label(1e-5), "1e-5");
-    }
 }

@@ -11,6 +11,7 @@ mod svg_chart;
 pub use data::{FrameMaps, FrameRow, KappaPoint, MapImage, ProfilePlot, ProfileSeries, ReportData};
 
 use crate::error::Result;
+use crate::output::number::fixed;
 use svg_chart::{chart, Series};
 
 /// Colours of the DIC curves of a profile chart, in turn.
@@ -56,13 +57,9 @@ fn sig(v: f64) -> String {
     format!("{v:.d$}")
 }
 
-/// `d` decimals, `–` when not finite.
+/// `v` with `d` decimals, `–` when not finite.
 fn num(v: f64, d: usize) -> String {
-    if v.is_finite() {
-        format!("{v:.d$}")
-    } else {
-        "–".into()
-    }
+    fixed(v, d, "–")
 }
 
 /// Width in px of a PNG from its header (IHDR), if the bytes are a PNG.

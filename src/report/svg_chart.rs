@@ -1,40 +1,9 @@
 //! The report's inline SVG charts: a 720 x 380 px plot with linear axes, "nice" ticks
-//! (1, 2, 5 x 10^k steps spanning the data; the y range always includes 0), data mapped to a
+//! ([`crate::render::axis::linear_ticks`]; the y range always includes 0), data mapped to a
 //! fixed plot box with y up, lines and/or circle markers per series, and a legend.
 
 use super::esc;
-
-/// Axis ends and ticks spanning `lo..hi` at a step of 1, 2 or 5 x 10^k (about five steps);
-/// an empty range is widened to `lo ± 1`.
-fn nice_ticks(lo: f64, hi: f64) -> (f64, f64, Vec<f64>) {
-    let (lo, hi) = if hi > lo {
-        (lo, hi)
-    } else {
-        (lo - 1.0, lo + 1.0)
-    };
-    let raw = (hi - lo) / 5.0;
-    let p = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * p)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * p);
-    let a = (lo / step).floor() * step;
-    let b = (hi / step).ceil() * step;
-    let n = ((b - a) / step).round() as usize;
-    (a, b, (0..=n).map(|k| a + k as f64 * step).collect())
-}
-
-/// A tick label: at most 6 decimals, trailing zeros dropped, never `-0`.
-fn fmt_tick(v: f64) -> String {
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
-}
+use crate::render::axis::{linear_label, linear_ticks};
 
 /// A series on a chart.
 pub(super) struct Series<'a> {
@@ -81,11 +50,11 @@ pub(super) fn chart(
     let fold = |f: fn(&(f64, f64)) -> f64, init: f64, m: fn(f64, f64) -> f64| {
         all.iter().map(f).fold(init, m)
     };
-    let (x0, x1, xt) = nice_ticks(
+    let (x0, x1, xt) = linear_ticks(
         fold(|p| p.0, f64::INFINITY, f64::min),
         fold(|p| p.0, f64::NEG_INFINITY, f64::max),
     );
-    let (y0, y1, yt) = nice_ticks(
+    let (y0, y1, yt) = linear_ticks(
         fold(|p| p.1, f64::INFINITY, f64::min).min(0.0),
         fold(|p| p.1, f64::NEG_INFINITY, f64::max),
     );
@@ -99,7 +68,7 @@ pub(super) fn chart(
             t,
             h - b,
             h - b + 16.0,
-            fmt_tick(x)
+            linear_label(x)
         ));
     }
     for &y in &yt {
@@ -111,7 +80,7 @@ pub(super) fn chart(
             w - r,
             l - 6.0,
             py(y) + 4.0,
-            fmt_tick(y)
+            linear_label(y)
         ));
     }
     svg.push_str(&format!(
