@@ -216,11 +216,9 @@ mod tests {
         m.iter().filter(|&&p| p).count()
     }
 
-    #[test]
-    fn opening_keeps_large_plain_areas_only() {
-        // textured checker everywhere except a 40 x 40 plain square and a 4 x 4 plain gap
-        let (w, h) = (120, 100);
-        let mut data: Vec<f32> = (0..w * h)
+    /// A `w x h` checker of 2 x 2 px squares, 0.3 and 0.7.
+    fn checker(w: usize, h: usize) -> Vec<f32> {
+        (0..w * h)
             .map(|i| {
                 if ((i % w) / 2 + (i / w) / 2) % 2 == 0 {
                     0.3
@@ -228,7 +226,14 @@ mod tests {
                     0.7
                 }
             })
-            .collect();
+            .collect()
+    }
+
+    #[test]
+    fn opening_keeps_large_plain_areas_only() {
+        // textured checker everywhere except a 40 x 40 plain square and a 4 x 4 plain gap
+        let (w, h) = (120, 100);
+        let mut data = checker(w, h);
         for y in 30..70 {
             for x in 20..60 {
                 data[y * w + x] = 0.5;
@@ -251,15 +256,6 @@ mod tests {
         assert!(!m[50 * w + 57 + EDGE_MARGIN]);
         assert!(disk_count(&m) < 60 * 60);
         // a fully textured frame has no plain region
-        let checker: Vec<f32> = (0..w * h)
-            .map(|i| {
-                if ((i % w) / 2 + (i / w) / 2) % 2 == 0 {
-                    0.3
-                } else {
-                    0.7
-                }
-            })
-            .collect();
-        assert!(plain_regions(&Image::new(w, h, checker).unwrap(), 0.0, 7, 15).is_none());
+        assert!(plain_regions(&Image::new(w, h, checker(w, h)).unwrap(), 0.0, 7, 15).is_none());
     }
 }

@@ -18,6 +18,9 @@
 
 use crate::field::Status;
 
+/// What loading a subset tells: `Err` with the status that forbids solving it (no texture).
+pub type Loaded = Result<(), Status>;
+
 /// Gradient images and intensities of the reference frame.
 #[derive(Clone, Copy)]
 pub struct Reference<'a> {
@@ -227,13 +230,7 @@ impl Subset {
     /// One pass accumulates, per subset row (offset dy), the sums of `q ∈ {f_x², f_x f_y, f_y²}`
     /// times `1, dx, dx²` and of `J`-terms times `f`; the Hessian entries are the moments
     /// `Σ q dxᵐ dyⁿ` (m + n <= 2) assembled from them.
-    pub fn load(
-        &mut self,
-        r: &Reference,
-        cx: usize,
-        cy: usize,
-        min_texture: f64,
-    ) -> Result<(), Status> {
+    pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Loaded {
         self.load_weighted(r, cx, cy, min_texture, None)
     }
 
@@ -246,7 +243,7 @@ impl Subset {
         cy: usize,
         min_texture: f64,
         excluded: Option<&[bool]>,
-    ) -> Result<(), Status> {
+    ) -> Loaded {
         let h = self.half;
         let side = 2 * h + 1;
         debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);

@@ -107,15 +107,21 @@ pub fn linear_weight_derivs(_t: f64) -> [f64; 2] {
     [-1.0, 1.0]
 }
 
-/// Quintic B-spline weights for taps at offsets −2..=3 from `floor(x)`.
+/// The powers of `t` and of `s = 1 − t` the quintic weights and their derivatives are made of:
+/// `(t², t³, t⁴, t⁵, s, s²)`.
 #[inline(always)]
-pub fn quintic_weights(t: f64) -> [f64; 6] {
+fn quintic_powers(t: f64) -> (f64, f64, f64, f64, f64, f64) {
     let t2 = t * t;
     let t3 = t2 * t;
     let t4 = t3 * t;
-    let t5 = t4 * t;
     let s = 1.0 - t;
-    let s2 = s * s;
+    (t2, t3, t4, t4 * t, s, s * s)
+}
+
+/// Quintic B-spline weights for taps at offsets −2..=3 from `floor(x)`.
+#[inline(always)]
+pub fn quintic_weights(t: f64) -> [f64; 6] {
+    let (t2, t3, t4, t5, s, s2) = quintic_powers(t);
     const K: f64 = 1.0 / 120.0;
     [
         s2 * s2 * s * K,
@@ -130,11 +136,7 @@ pub fn quintic_weights(t: f64) -> [f64; 6] {
 /// Derivatives of [`quintic_weights`] with respect to t.
 #[inline(always)]
 pub fn quintic_weight_derivs(t: f64) -> [f64; 6] {
-    let t2 = t * t;
-    let t3 = t2 * t;
-    let t4 = t3 * t;
-    let s = 1.0 - t;
-    let s2 = s * s;
+    let (t2, t3, t4, _, _, s2) = quintic_powers(t);
     const K: f64 = 1.0 / 120.0;
     [
         -5.0 * s2 * s2 * K,
@@ -489,9 +491,9 @@ impl BSpline {
     #[inline(always)]
     pub fn value_unchecked(&self, x: f64, y: f64) -> f64 {
         match self.kernel {
-            Kernel::CubicBSpline => self.eval::<4>(x, y, 1, cubic_weights),
-            Kernel::QuinticBSpline => self.eval::<6>(x, y, 2, quintic_weights),
-            Kernel::Bilinear => self.eval::<2>(x, y, 0, linear_weights),
+            Kernel::CubicBSpline => self.eval_taps::<4>(x, y, 1, cubic_weights),
+            Kernel::QuinticBSpline => self.eval_taps::<6>(x, y, 2, quintic_weights),
+            Kernel::Bilinear => self.eval_taps::<2>(x, y, 0, linear_weights),
         }
     }
 
@@ -569,17 +571,6 @@ impl BSpline {
     /// `T` taps from `back` before `floor(x)`, weights from `weights`. The point must be valid.
     #[inline(always)]
     pub fn eval_taps<const T: usize>(
-        &self,
-        x: f64,
-        y: f64,
-        back: usize,
-        weights: fn(f64) -> [f64; T],
-    ) -> f64 {
-        self.eval::<T>(x, y, back, weights)
-    }
-
-    #[inline(always)]
-    fn eval<const T: usize>(
         &self,
         x: f64,
         y: f64,

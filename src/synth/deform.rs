@@ -69,7 +69,52 @@ pub enum Deformation {
     },
 }
 
+/// The parameters of a [`Deformation`] by position, so that a method binds those it uses in one
+/// pattern: `Affine(t, A, c)` for `u = t + A·(X − c)`; `Layer([y_b, w, e_band, e_far, k, δ],
+/// [e_xx, c_x])` for the boundary layer (band centre and width, band and far strain, peak ratio,
+/// decay length; the uniform E_xx and its centre); `Sine(component, along, [A, P, φ])`.
+#[derive(Clone, Copy)]
+enum Parts {
+    Affine([f64; 2], [[f64; 2]; 2], [f64; 2]),
+    Layer([f64; 6], [f64; 2]),
+    Sine(Component, Axis, [f64; 3]),
+}
+
 impl Deformation {
+    /// The field's parameters as [`Parts`].
+    #[inline]
+    fn parts(&self) -> Parts {
+        match *self {
+            Deformation::Affine {
+                u0,
+                v0,
+                ux,
+                uy,
+                vx,
+                vy,
+                cx,
+                cy,
+            } => Parts::Affine([u0, v0], [[ux, uy], [vx, vy]], [cx, cy]),
+            Deformation::BoundaryLayer {
+                band_centre_y: y_b,
+                band_width: w,
+                e_band,
+                e_far,
+                peak_ratio: k,
+                decay_length: delta,
+                e_xx,
+                cx,
+            } => Parts::Layer([y_b, w, e_band, e_far, k, delta], [e_xx, cx]),
+            Deformation::Sinusoid {
+                component,
+                along,
+                amplitude,
+                period,
+                phase,
+            } => Parts::Sine(component, along, [amplitude, period, phase]),
+        }
+    }
+
     /// A rigid translation.
     pub fn translation(u: f64, v: f64) -> Self {
         Self::affine([u, v], [[0.0; 2]; 2], [0.0, 0.0])
@@ -100,17 +145,8 @@ impl Deformation {
     /// Checks parameters for sense (finite, positive lengths, no folding).
     pub fn validate(&self) -> Result<()> {
         let finite = |vals: &[f64]| vals.iter().all(|v| v.is_finite());
-        match *self {
-            Deformation::Affine {
-                u0,
-                v0,
-                ux,
-                uy,
-                vx,
-                vy,
-                cx,
-                cy,
-            } => {
+        match self.parts() {
+            Parts::Affine([u0, v0], [[ux, uy], [vx, vy]], [cx, cy]) => {
                 if !finite(&[u0, v0, ux, uy, vx, vy, cx, cy]) {
                     return Err(Error::param("affine field: non-finite parameter"));
                 }
@@ -119,46 +155,24 @@ impl Deformation {
                     return Err(Error::param("affine field folds or collapses the image"));
                 }
             }
-            Deformation::BoundaryLayer {
-                band_centre_y,
-                band_width,
-                e_band,
-                e_far,
-                peak_ratio,
-                decay_length,
-                e_xx,
-                cx,
-            } => {
-                if !finite(&[
-                    band_centre_y,
-                    band_width,
-                    e_band,
-                    e_far,
-                    peak_ratio,
-                    decay_length,
-                    e_xx,
-                    cx,
-                ]) || band_width < 0.0
-                    || decay_length <= 0.0
-                    || peak_ratio <= 0.0
+            Parts::Layer([y_b, w, e_band, e_far, k, delta], [e_xx, cx]) => {
+                if !finite(&[y_b, w, e_band, e_far, k, delta, e_xx, cx])
+                    || w < 0.0
+                    || delta <= 0.0
+                    || k <= 0.0
                 {
                     return Err(Error::param(
                         "boundary layer: width >= 0, decay length > 0 and peak ratio > 0 needed",
                     ));
                 }
-                let lo = e_band.min(e_far).min(e_far * peak_ratio).min(e_xx);
+                let lo = e_band.min(e_far).min(e_far * k).min(e_xx);
                 if lo <= -0.45 {
                     return Err(Error::param(
                         "boundary layer: strain below -0.45 folds the image",
                     ));
                 }
             }
-            Deformation::Sinusoid {
-                amplitude,
-                period,
-                phase,
-                ..
-            } => {
+            Parts::Sine(_, _, [amplitude, period, phase]) => {
                 if !finite(&[amplitude, period, phase]) || period <= 0.0 {
                     return Err(Error::param("sinusoid: period must be > 0"));
                 }
@@ -189,31 +203,16 @@ impl Deformation {
 
     /// Displacement (u, v) in px at reference point (x, y).
     pub fn displacement(&self, x: f64, y: f64) -> [f64; 2] {
-        match *self {
-            Deformation::Affine {
-                u0,
-                v0,
-                ux,
-                uy,
-                vx,
-                vy,
-                cx,
-                cy,
-            } => {
+        match self.parts() {
+            Parts::Affine([u0, v0], [[ux, uy], [vx, vy]], [cx, cy]) => {
                 let (dx, dy) = (x - cx, y - cy);
                 [u0 + ux * dx + uy * dy, v0 + vx * dx + vy * dy]
             }
-            Deformation::BoundaryLayer { e_xx, cx, .. } => {
+            Parts::Layer(_, [e_xx, cx]) => {
                 let gx = (1.0 + 2.0 * e_xx).sqrt() - 1.0;
                 [gx * (x - cx), self.layer_v(y).0]
             }
-            Deformation::Sinusoid {
-                component,
-                along,
-                amplitude,
-                period,
-                phase,
-            } => {
+            Parts::Sine(component, along, [amplitude, period, phase]) => {
                 let s = if along == Axis::X { x } else { y };
                 let d = amplitude * (std::f64::consts::TAU * s / period + phase).sin();
                 match component {
@@ -226,21 +225,15 @@ impl Deformation {
 
     /// Displacement gradient at reference point (x, y).
     pub fn gradient(&self, x: f64, y: f64) -> Gradient {
-        match *self {
-            Deformation::Affine { ux, uy, vx, vy, .. } => Gradient { ux, uy, vx, vy },
-            Deformation::BoundaryLayer { e_xx, .. } => Gradient {
+        match self.parts() {
+            Parts::Affine(_, [[ux, uy], [vx, vy]], _) => Gradient { ux, uy, vx, vy },
+            Parts::Layer(_, [e_xx, _]) => Gradient {
                 ux: (1.0 + 2.0 * e_xx).sqrt() - 1.0,
                 uy: 0.0,
                 vx: 0.0,
                 vy: self.layer_v(y).1,
             },
-            Deformation::Sinusoid {
-                component,
-                along,
-                amplitude,
-                period,
-                phase,
-            } => {
+            Parts::Sine(component, along, [amplitude, period, phase]) => {
                 let w = std::f64::consts::TAU / period;
                 let s = if along == Axis::X { x } else { y };
                 let d = amplitude * w * (w * s + phase).cos();
@@ -263,26 +256,17 @@ impl Deformation {
 
     /// Boundary layer: v(Y) and v_y(Y).
     fn layer_v(&self, y: f64) -> (f64, f64) {
-        let Deformation::BoundaryLayer {
-            band_centre_y,
-            band_width,
-            e_band,
-            e_far,
-            peak_ratio,
-            decay_length,
-            ..
-        } = *self
-        else {
+        let Parts::Layer([y_b, w, e_band, e_far, k, delta], _) = self.parts() else {
             return (0.0, 0.0);
         };
         let gb = (1.0 + 2.0 * e_band).sqrt() - 1.0;
-        let half = 0.5 * band_width;
-        let dy = y - band_centre_y;
+        let half = 0.5 * w;
+        let dy = y - y_b;
         if dy.abs() <= half {
             return (gb * dy, gb);
         }
         let d = dy.abs() - half;
-        let (vd, g) = layer_integral(d, e_far, peak_ratio, decay_length);
+        let (vd, g) = layer_integral(d, e_far, k, delta);
         let v = gb * half + vd;
         if dy > 0.0 {
             (v, g)
@@ -293,23 +277,14 @@ impl Deformation {
 
     /// The Green–Lagrange E_yy of the boundary layer in closed form (the defining profile).
     pub fn layer_eyy(&self, y: f64) -> Option<f64> {
-        let Deformation::BoundaryLayer {
-            band_centre_y,
-            band_width,
-            e_band,
-            e_far,
-            peak_ratio,
-            decay_length,
-            ..
-        } = *self
-        else {
+        let Parts::Layer([y_b, w, e_band, e_far, k, delta], _) = self.parts() else {
             return None;
         };
-        let d = (y - band_centre_y).abs() - 0.5 * band_width;
+        let d = (y - y_b).abs() - 0.5 * w;
         Some(if d <= 0.0 {
             e_band
         } else {
-            e_far * (1.0 + (peak_ratio - 1.0) * (-d / decay_length).exp())
+            e_far * (1.0 + (k - 1.0) * (-d / delta).exp())
         })
     }
 
@@ -329,17 +304,7 @@ impl Deformation {
     /// Solves `X + u(X) = x` for the reference point `X` of image point `x`.
     /// Returns `X` and the final residual |X + u(X) − x| in px.
     pub fn inverse(&self, x: f64, y: f64) -> Result<([f64; 2], f64)> {
-        if let Deformation::Affine {
-            u0,
-            v0,
-            ux,
-            uy,
-            vx,
-            vy,
-            cx,
-            cy,
-        } = *self
-        {
+        if let Parts::Affine([u0, v0], [[ux, uy], [vx, vy]], [cx, cy]) = self.parts() {
             // (I + A)(X − c) = x − c − t
             let (a, b, c, d) = (1.0 + ux, uy, vx, 1.0 + vy);
             let det = a * d - b * c;

@@ -8,6 +8,8 @@
 pub mod deform;
 pub mod side;
 pub mod speckle;
+mod speckle_blobs;
+mod speckle_params;
 
 pub use deform::{Axis, Component, Deformation};
 pub use side::{render_side_view, SideViewParams, SideViewTruth};

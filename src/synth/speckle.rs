@@ -7,32 +7,14 @@
 //! ```
 //!
 //! so intensities stay inside `[lo, hi]` however blobs overlap. Blob centres are uniform
-//! (Poisson) over the domain; σ_k is uniform in `σ(1 ± p)`, so `⟨σ²⟩ = σ²(1 + p²/3)`.
-//!
-//! **Dense mode** (default): `a_k` uniform in [0.5, 1.5] and `coverage` is the mean optical
-//! density `⟨S⟩ = ρ · 2π⟨σ²⟩ · ⟨a⟩`, so `ρ = coverage / (2π⟨σ²⟩)` blobs per px².
-//!
-//! **Dot mode** (`dots`): sprayed dots on a flat background. Every blob has `a = A =`
+//! (Poisson) over the domain; σ_k is uniform in `σ(1 ± p)`. In the dense mode (default) the
+//! amplitudes are uniform in [0.5, 1.5] and `coverage` is the mean optical density; in the dot
+//! mode (`dots`), sprayed dots on a flat background, every blob has amplitude
 //! [`DOT_AMPLITUDE`] (4), so `1 − e^{−S}` is nearly flat (≥ 0.98) over a dot's core, and
-//! `coverage = c` (0 < c < 1) is the area fraction *in a dot*, i.e. beyond the midpoint
-//! `(lo + hi)/2` (`S > ln 2`). `low` is the background and `high` the dot intensity
-//! (`high < low`: dark dots on a bright background).
-//!
-//! A lone dot is beyond the midpoint where `A·exp(−r²/2σ²) ≥ ln 2`, a disk of area
-//! `a_d = 2π⟨σ²⟩ ln(A / ln 2)`; Poisson centres and disks that ignore how overlapping tails raise
-//! S give `c = 1 − exp(−ρ a_d)`. That is only first order in the density (it renders 0.433 for
-//! c = 0.4), so the density solves the exact law instead. With λ = 2πρ⟨σ²⟩, the number of blobs
-//! whose term at a point exceeds s is Poisson with mean `ρ·2π⟨σ²⟩ ln(A/s) = λ ln(A/s)`: S is a
-//! Poisson sum with Lévy measure `λ ds/s` on (0, A], i.e. `S/A` follows the generalised Dickman
-//! law, `S/A = U^{1/λ}(1 + S'/A)`, whose CDF on [0, 1] is
-//!
-//! ```text
-//! F_λ(θ) = P(S < θA) = e^{−γλ} θ^λ / Γ(1 + λ)            (γ: Euler's constant)
-//! ```
-//!
-//! (`θ^λ·E[(1 + S'/A)^{−λ}]` by the fixed point; the constant from `E e^{−uS/A} =
-//! e^{−λ Ein(u)} ~ e^{−γλ} u^{−λ}`). So `c = 1 − F_λ(ln 2 / A)`, solved for λ (F decreases in
-//! λ; bisection), and `ρ = λ / (2π⟨σ²⟩)`. The first-order form is `F ≈ (ln 2/A)^λ`.
+//! `coverage` is the area fraction beyond the midpoint `(lo + hi)/2`; `low` is the background
+//! and `high` the dot intensity (`high < low`: dark dots on a bright background). How a
+//! coverage becomes a density of blobs (the generalised Dickman law) is in
+//! `speckle_params.rs` ([`SpeckleParams::density`], [`dickman_cdf`]).
 //!
 //! **Saturated spots** (`spots > 0`): bright Gaussian spots that belong to the surface (they
 //! move with it like the speckle). Spot k at `s_k` with σ_s and peak P (fraction of full scale)
@@ -43,413 +25,33 @@
 //! ```
 //!
 //! i.e. the spot fills the fraction T of the headroom above the speckle: the intensity exceeds
-//! full scale exactly where `T ≥ 1`, whatever the speckle underneath. A lone spot saturates the
-//! disk `P·exp(−r²/2σ_s²) ≥ 1`, area `a_s = 2πσ_s² ln P` (P > 1); overlaps are handled as for
-//! dots: with `λ_s = 2πρ_s σ_s²`, the saturated fraction is `spots = 1 − F_{λ_s}(1/P)` (first
-//! order: `1 − exp(−ρ_s a_s)`), and `ρ_s = λ_s / (2πσ_s²)`. Spot centres come from their own
-//! random stream (`Rng::stream(seed, SPOT_STREAM)`), so adding spots leaves the speckle blobs
-//! where they were. A *pixel* is the mean of its samples clipped to 1.0 (the sensor saturates per
-//! pixel, not per sample), so saturated pixels are exactly 1.0.
+//! full scale exactly where `T ≥ 1`, whatever the speckle underneath; their density gives the
+//! wanted saturated fraction ([`SpeckleParams::spot_density`]). Spot centres come from their
+//! own random stream (`Rng::stream(seed, SPOT_STREAM)`), so adding spots leaves the speckle
+//! blobs where they were. A *pixel* is the mean of its samples clipped to 1.0 (the sensor
+//! saturates per pixel, not per sample), so saturated pixels are exactly 1.0.
 //!
-//! Cut-off: a blob's term is dropped where it falls below a truncation level. Dropping δS changes
-//! the intensity by `|hi − lo|·e^{−S}(1 − e^{−δS}) ≤ δS` and dropping δT changes it by
-//! `(1 − I_speckle)·δT ≤ δT`, so the error per blob is at most its term at the cut-off radius.
-//! Blobs with `|a| ≤ 1.5` (the dense mode's amplitudes) keep the historic cut-off
-//! `|X − b|² < 32σ²` (term `≤ a·e^{−16} ≤ 1.7e-7` of full scale; kept so existing images stay
-//! bit-identical). Larger amplitudes, and every spot, are cut where `a·exp(−r²/2σ²) = 1e-7`:
-//! `r² = 2σ² ln(a / 1e-7)` (35.0σ² for a dot, 33.6σ² for a spot of peak 2), at least 32σ².
+//! Blob terms are cut off where they fall below 1e-7 of full scale (the dense mode keeps its
+//! historic 32σ²; [`cutoff_sigma2`]), and a cell index sums the blobs near a point
+//! (`speckle_blobs.rs`).
 //!
 //! Rendering: pixel (i, j) of the deformed image is the mean of `n x n` samples at
 //! `x = (i − ½ + (p + ½)/n, j − ½ + (q + ½)/n)`; each sample shows the pattern at the reference
 //! point `X` with `X + u(X) = x` (solved exactly, [`Deformation::inverse`]). The reference image is
 //! the same with `u = 0`. No image is ever made by resampling another image.
 
+pub use super::speckle_blobs::{cutoff_sigma2, Blob, TRUNCATION};
+pub use super::speckle_params::{dickman_cdf, SpeckleParams, DOT_AMPLITUDE};
+
 use super::deform::Deformation;
+use super::speckle_blobs::{check_blobs, BlobIndex};
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::rng::Rng;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
-use std::f64::consts::{LN_2, TAU};
 
-/// Historic cut-off of a blob, in units of its σ²: |X − b|² < CUTOFF_SIGMA2 · σ².
-const CUTOFF_SIGMA2: f64 = 32.0;
-/// Largest |amplitude| that keeps the historic cut-off (the dense mode's random amplitudes).
-const HISTORIC_MAX_AMPLITUDE: f64 = 1.5;
-/// Truncation level (fraction of full scale) of a blob's term for larger amplitudes and spots.
-pub const TRUNCATION: f64 = 1e-7;
-/// Amplitude of every blob in dot mode.
-pub const DOT_AMPLITUDE: f64 = 4.0;
 /// Random stream of the spot centres (`Rng::stream(seed, SPOT_STREAM)`), "SPOT".
 pub const SPOT_STREAM: u64 = 0x5350_4F54;
-
-/// Cut-off radius² of a blob of amplitude `a`, in units of its σ² (module docs).
-/// `historic`: |a| ≤ 1.5 keeps 32σ²; otherwise `max(32, 2 ln(|a| / 1e-7))`.
-pub fn cutoff_sigma2(amplitude: f64, historic: bool) -> f64 {
-    let a = amplitude.abs();
-    if historic && a <= HISTORIC_MAX_AMPLITUDE {
-        CUTOFF_SIGMA2
-    } else {
-        (2.0 * (a / TRUNCATION).ln()).max(CUTOFF_SIGMA2)
-    }
-}
-
-fn default_spot_sigma() -> f64 {
-    2.0
-}
-fn default_spot_peak() -> f64 {
-    2.0
-}
-
-/// Parameters of a random speckle pattern.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SpeckleParams {
-    /// Mean blob standard deviation (px).
-    pub sigma: f64,
-    /// Relative spread of σ: each blob's σ is uniform in `sigma·(1 ± spread)`.
-    pub sigma_spread: f64,
-    /// Dense mode: mean optical density `⟨S⟩` (`⟨S⟩ = ρ · 2π⟨σ²⟩ · ⟨a⟩`, 0 < coverage ≤ 20).
-    /// Dot mode: area fraction beyond the midpoint intensity, 0 < coverage < 1
-    /// (`1 − coverage = F_λ(ln 2 / 4)`, `ρ = λ / (2π⟨σ²⟩)`, module docs).
-    pub coverage: f64,
-    /// Intensity where there is no blob (fraction of full scale); the background in dot mode.
-    pub low: f64,
-    /// Intensity approached under dense blobs; the dot intensity in dot mode.
-    pub high: f64,
-    /// Seed of the blob positions, sizes and amplitudes (and, through [`SPOT_STREAM`], spots).
-    pub seed: u64,
-    /// Dot mode: flat-topped dots of amplitude [`DOT_AMPLITUDE`] on a flat background.
-    #[serde(default)]
-    pub dots: bool,
-    /// Area fraction of saturated pixels wanted from bright spots, 0 ≤ spots < 1 (0 = none).
-    #[serde(default)]
-    pub spots: f64,
-    /// Spot standard deviation σ_s (px).
-    #[serde(default = "default_spot_sigma")]
-    pub spot_sigma: f64,
-    /// Spot peak P as a fraction of full scale (> 1; 2 = twice full scale).
-    #[serde(default = "default_spot_peak")]
-    pub spot_peak: f64,
-}
-
-impl Default for SpeckleParams {
-    fn default() -> Self {
-        SpeckleParams {
-            sigma: 2.0,
-            sigma_spread: 0.25,
-            coverage: 0.8,
-            low: 0.1,
-            high: 0.9,
-            seed: 1,
-            dots: false,
-            spots: 0.0,
-            spot_sigma: default_spot_sigma(),
-            spot_peak: default_spot_peak(),
-        }
-    }
-}
-
-impl SpeckleParams {
-    pub fn validate(&self) -> Result<()> {
-        if self.dots && !(self.coverage > 0.0 && self.coverage < 1.0) {
-            return Err(Error::param(format!(
-                "speckle: in dot mode coverage is the area fraction covered by dots, \
-                 need 0 < coverage < 1 (got {})",
-                self.coverage
-            )));
-        }
-        let ok = self.sigma.is_finite()
-            && self.sigma >= 0.3
-            && self.sigma <= 50.0
-            && (0.0..0.9).contains(&self.sigma_spread)
-            && self.coverage.is_finite()
-            && self.coverage > 0.0
-            && self.coverage <= 20.0
-            && (0.0..=1.0).contains(&self.low)
-            && (0.0..=1.0).contains(&self.high);
-        if !ok {
-            return Err(Error::param(format!(
-                "speckle: need 0.3 <= sigma <= 50, 0 <= spread < 0.9, 0 < coverage <= 20, \
-                 low and high in [0, 1] (got {self:?})"
-            )));
-        }
-        if !(self.spots.is_finite() && (0.0..1.0).contains(&self.spots)) {
-            return Err(Error::param(format!(
-                "speckle: spots is the area fraction of saturated pixels, need 0 <= spots < 1 \
-                 (got {})",
-                self.spots
-            )));
-        }
-        if !(self.spot_sigma.is_finite() && (0.3..=50.0).contains(&self.spot_sigma)) {
-            return Err(Error::param(format!(
-                "speckle: need 0.3 <= spot sigma <= 50 px (got {})",
-                self.spot_sigma
-            )));
-        }
-        if !(self.spot_peak.is_finite() && self.spot_peak > 1.0 && self.spot_peak <= 100.0) {
-            return Err(Error::param(format!(
-                "speckle: the spot peak is a fraction of full scale and must exceed it to \
-                 saturate, need 1 < spot peak <= 100 (got {})",
-                self.spot_peak
-            )));
-        }
-        Ok(())
-    }
-
-    /// Blobs per px² implied by the coverage (module docs: dense and dot mode).
-    pub fn density(&self) -> f64 {
-        // ⟨σ²⟩ for σ uniform in s(1 ± p): s²(1 + p²/3); ⟨a⟩ = 1.
-        let mean_s2 = self.sigma * self.sigma * (1.0 + self.sigma_spread.powi(2) / 3.0);
-        if self.dots {
-            // 1 − c = F_λ(ln 2 / A), ρ = λ / (2π⟨σ²⟩)
-            lambda_for_fraction(self.coverage, LN_2 / DOT_AMPLITUDE) / (TAU * mean_s2)
-        } else {
-            self.coverage / (TAU * mean_s2)
-        }
-    }
-
-    /// Spots per px² implied by `spots`: `1 − spots = F_λ(1/P)`, `ρ_s = λ / (2πσ_s²)` (0 if none).
-    pub fn spot_density(&self) -> f64 {
-        if self.spots <= 0.0 {
-            return 0.0;
-        }
-        lambda_for_fraction(self.spots, 1.0 / self.spot_peak)
-            / (TAU * self.spot_sigma * self.spot_sigma)
-    }
-}
-
-/// Euler's constant γ.
-const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
-
-/// ln Γ(x) for x > 0 (Lanczos, g = 7, 9 coefficients; relative error about 1e-15).
-fn ln_gamma(x: f64) -> f64 {
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        // reflection: Γ(x)Γ(1 − x) = π / sin(πx)
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let t = x + 7.5;
-    let mut a = C[0];
-    for (k, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + k as f64);
-    }
-    0.5 * TAU.ln() + (x + 0.5) * t.ln() - t + a.ln()
-}
-
-/// The generalised Dickman CDF `F_λ(θ) = e^{−γλ} θ^λ / Γ(1 + λ)` for 0 < θ ≤ 1 (module docs):
-/// the probability that a Poisson sum of Gaussian blobs of peak A and intensity λ = 2πρ⟨σ²⟩
-/// stays below θA.
-pub fn dickman_cdf(lambda: f64, theta: f64) -> f64 {
-    (lambda * (theta.ln() - EULER_GAMMA) - ln_gamma(1.0 + lambda)).exp()
-}
-
-/// λ with `1 − F_λ(θ) = fraction` (0 < fraction < 1, 0 < θ < 1). `ln F_λ` decreases in λ and
-/// `F_λ ≤ θ^λ`, so λ lies in `[0, ln(1 − fraction)/ln θ]`; bisection to the last bit.
-fn lambda_for_fraction(fraction: f64, theta: f64) -> f64 {
-    let target = (-fraction).ln_1p();
-    let ln_f = |l: f64| l * (theta.ln() - EULER_GAMMA) - ln_gamma(1.0 + l);
-    let (mut lo, mut hi) = (0.0, target / theta.ln());
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        if ln_f(mid) > target {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
-/// One Gaussian blob (a speckle blob, a dot or a spot; a spot's amplitude is its peak P).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Blob {
-    pub x: f64,
-    pub y: f64,
-    pub sigma: f64,
-    pub amplitude: f64,
-}
-
-/// Blob data laid out for evaluation: sorted into square cells.
-#[derive(Clone, Debug)]
-struct Packed {
-    x: f64,
-    y: f64,
-    /// 1 / (2σ²)
-    k: f64,
-    amp: f64,
-    /// cut-off radius²
-    r2: f64,
-}
-
-/// Blobs sorted into square cells at least as large as the largest cut-off radius.
-#[derive(Clone, Debug)]
-struct BlobIndex {
-    origin: [f64; 2],
-    cell: f64,
-    ncx: usize,
-    ncy: usize,
-    /// `cell_start[c]..cell_start[c + 1]` indexes `packed` for cell c.
-    cell_start: Vec<u32>,
-    packed: Vec<Packed>,
-}
-
-impl BlobIndex {
-    /// `historic`: blobs with |a| ≤ 1.5 keep the 32σ² cut-off ([`cutoff_sigma2`]).
-    fn new(blobs: &[Blob], historic: bool) -> Self {
-        let cut = |b: &Blob| cutoff_sigma2(b.amplitude, historic);
-        // max over blobs of √cut·σ (√32·0.5 at least); with cut = 32 for every blob this is
-        // exactly √32 · max(0.5, max σ).
-        let reach = blobs
-            .iter()
-            .map(|b| cut(b).sqrt() * b.sigma)
-            .fold(CUTOFF_SIGMA2.sqrt() * 0.5, f64::max);
-        let cell = reach.max(1.0);
-        let (mut x0, mut y0, mut x1, mut y1) = (0.0f64, 0.0f64, 1.0f64, 1.0f64);
-        if let Some(b) = blobs.first() {
-            (x0, y0, x1, y1) = (b.x, b.y, b.x, b.y);
-        }
-        for b in blobs {
-            x0 = x0.min(b.x);
-            y0 = y0.min(b.y);
-            x1 = x1.max(b.x);
-            y1 = y1.max(b.y);
-        }
-        let ncx = ((x1 - x0) / cell).floor() as usize + 1;
-        let ncy = ((y1 - y0) / cell).floor() as usize + 1;
-        let cell_of = |b: &Blob| {
-            let cx = (((b.x - x0) / cell) as usize).min(ncx - 1);
-            let cy = (((b.y - y0) / cell) as usize).min(ncy - 1);
-            cy * ncx + cx
-        };
-        let mut counts = vec![0u32; ncx * ncy + 1];
-        for b in blobs {
-            counts[cell_of(b) + 1] += 1;
-        }
-        for i in 1..counts.len() {
-            counts[i] += counts[i - 1];
-        }
-        let cell_start = counts.clone();
-        let mut fill = counts;
-        let mut packed = vec![
-            Packed {
-                x: 0.0,
-                y: 0.0,
-                k: 0.0,
-                amp: 0.0,
-                r2: 0.0
-            };
-            blobs.len()
-        ];
-        for b in blobs {
-            let c = cell_of(b);
-            packed[fill[c] as usize] = Packed {
-                x: b.x,
-                y: b.y,
-                k: 0.5 / (b.sigma * b.sigma),
-                amp: b.amplitude,
-                r2: cut(b) * b.sigma * b.sigma,
-            };
-            fill[c] += 1;
-        }
-        BlobIndex {
-            origin: [x0, y0],
-            cell,
-            ncx,
-            ncy,
-            cell_start,
-            packed,
-        }
-    }
-
-    /// `Σ a·exp(−|X − b|²/2σ²)` at (x, y) over the blobs in range (brute force over nearby cells).
-    fn sum_at(&self, x: f64, y: f64) -> f64 {
-        let mut cand = Vec::new();
-        self.gather(x, y, 0.0, &mut cand);
-        cand.iter()
-            .map(|&i| {
-                let b = &self.packed[i as usize];
-                let r2 = (x - b.x).powi(2) + (y - b.y).powi(2);
-                if r2 < b.r2 {
-                    b.amp * (-b.k * r2).exp()
-                } else {
-                    0.0
-                }
-            })
-            .sum()
-    }
-
-    /// `Σ a·exp(−|X − b|²/2σ²)` at `pt` over the candidates `cand` (from [`Self::gather`]).
-    #[inline]
-    fn sum_over(&self, cand: &[u32], pt: [f64; 2]) -> f64 {
-        let mut s = 0.0;
-        for &c in cand {
-            let b = &self.packed[c as usize];
-            let dx = pt[0] - b.x;
-            let dy = pt[1] - b.y;
-            let r2 = dx * dx + dy * dy;
-            if r2 < b.r2 {
-                s += b.amp * (-b.k * r2).exp();
-            }
-        }
-        s
-    }
-
-    /// Indices of blobs whose cut-off disk may reach within `radius` of (x, y).
-    fn gather(&self, x: f64, y: f64, radius: f64, out: &mut Vec<u32>) {
-        out.clear();
-        let reach = self.cell + radius;
-        let fx0 = ((x - reach - self.origin[0]) / self.cell).floor();
-        let fx1 = ((x + reach - self.origin[0]) / self.cell).floor();
-        let fy0 = ((y - reach - self.origin[1]) / self.cell).floor();
-        let fy1 = ((y + reach - self.origin[1]) / self.cell).floor();
-        if fx1 < 0.0 || fy1 < 0.0 || fx0 >= self.ncx as f64 || fy0 >= self.ncy as f64 {
-            return;
-        }
-        let cx0 = fx0.max(0.0) as usize;
-        let cy0 = fy0.max(0.0) as usize;
-        let cx1 = (fx1 as usize).min(self.ncx - 1);
-        let cy1 = (fy1 as usize).min(self.ncy - 1);
-        for cy in cy0..=cy1 {
-            let row = cy * self.ncx;
-            let s = self.cell_start[row + cx0] as usize;
-            let e = self.cell_start[row + cx1 + 1] as usize;
-            for i in s..e {
-                let b = &self.packed[i];
-                let d = ((x - b.x).powi(2) + (y - b.y).powi(2)).sqrt();
-                if d < b.r2.sqrt() + radius {
-                    out.push(i as u32);
-                }
-            }
-        }
-    }
-}
-
-fn check_blobs(blobs: &[Blob], what: &str) -> Result<()> {
-    if blobs
-        .iter()
-        .any(|b| !(b.x.is_finite() && b.y.is_finite() && b.sigma > 0.0 && b.amplitude.is_finite()))
-    {
-        return Err(Error::param(format!(
-            "speckle: {what} with non-finite position or sigma <= 0"
-        )));
-    }
-    Ok(())
-}
 
 /// A speckle pattern: blobs (and optional saturating spots) over a rectangular domain, indexed
 /// by cells for fast evaluation.
@@ -701,6 +303,8 @@ pub fn render(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::synth::speckle_blobs::CUTOFF_SIGMA2;
+    use std::f64::consts::LN_2;
 
     #[test]
     fn brute_force_agrees_with_cell_index() {
@@ -905,14 +509,18 @@ mod tests {
                 sigma,
                 amplitude: amp,
             };
-            let pat = if spot {
-                SpecklePattern::from_blobs(Vec::new(), lo, hi)
-                    .unwrap()
-                    .with_spots(vec![one])
-                    .unwrap()
-            } else {
-                SpecklePattern::from_blobs(vec![one], lo, hi).unwrap()
+            // the pattern of this one blob, as a spot or as a dot
+            let alone = |b: Blob| {
+                if spot {
+                    SpecklePattern::from_blobs(Vec::new(), lo, hi)
+                        .unwrap()
+                        .with_spots(vec![b])
+                        .unwrap()
+                } else {
+                    SpecklePattern::from_blobs(vec![b], lo, hi).unwrap()
+                }
             };
+            let pat = alone(one);
             let rc2 = cutoff_sigma2(amp, !spot);
             assert!((rc2 - 2.0 * (amp / 1e-7).ln()).abs() < 1e-12 && rc2 > 33.0);
             // continuous: |value − exact| ≤ 1e-7 of full scale along a ray through the cut-off
@@ -929,14 +537,7 @@ mod tests {
                 x: 31.0 - r_in,
                 ..one
             };
-            let pat = if spot {
-                SpecklePattern::from_blobs(Vec::new(), lo, hi)
-                    .unwrap()
-                    .with_spots(vec![dot])
-                    .unwrap()
-            } else {
-                SpecklePattern::from_blobs(vec![dot], lo, hi).unwrap()
-            };
+            let pat = alone(dot);
             let img = render(&pat, &identity(), 64, 48, 1).unwrap();
             let r2 = (31.0 - dot.x).powi(2);
             let want = exact(spot, r2, sigma, amp, lo, hi);
@@ -968,35 +569,10 @@ mod tests {
         }
     }
 
+    /// Monte Carlo: the fraction of points with S > ln 2 of a dot pattern is the coverage
+    /// (the law of [`dickman_cdf`] that sets the density).
     #[test]
-    fn ln_gamma_and_the_dickman_law() {
-        // Γ(1) = Γ(2) = 1, Γ(1/2) = √π, Γ(5) = 24, Γ(1.3) = 0.897470696306277
-        for (x, g) in [
-            (1.0, 1.0),
-            (2.0, 1.0),
-            (0.5, std::f64::consts::PI.sqrt()),
-            (5.0, 24.0),
-            (1.3, 0.897_470_696_306_277),
-            (0.1, 9.513_507_698_668_732),
-        ] {
-            assert!((ln_gamma(x).exp() / g - 1.0).abs() < 1e-13, "Γ({x})");
-        }
-        // λ = 1: Dickman's ρ is 1 on [0, 1], F(θ) = e^{−γ} θ
-        assert!((dickman_cdf(1.0, 0.3) - (-EULER_GAMMA).exp() * 0.3).abs() < 1e-14);
-        // first order: F ≈ θ^λ for small λ (F/θ^λ = 1 − ζ(2)λ²/2 + …)
-        let l = 1e-3;
-        let r = dickman_cdf(l, 0.2) / 0.2f64.powf(l);
-        assert!((r - (1.0 - std::f64::consts::PI.powi(2) / 12.0 * l * l)).abs() < 1e-8);
-        for (c, th) in [
-            (0.25, LN_2 / 4.0),
-            (0.6, LN_2 / 4.0),
-            (0.15, 0.5),
-            (0.999, 0.01),
-        ] {
-            let l = lambda_for_fraction(c, th);
-            assert!((1.0 - dickman_cdf(l, th) - c).abs() < 1e-12, "{c} {th}");
-        }
-        // Monte Carlo: the fraction of points with S > ln 2 of a dot pattern is c
+    fn dot_pattern_exceeds_ln2_on_the_coverage_fraction() {
         let p = SpeckleParams {
             dots: true,
             sigma: 2.0,
@@ -1013,76 +589,5 @@ mod tests {
         let f = hits as f64 / n as f64;
         println!("dots 0.5: fraction of random points with S > ln 2: {f:.4}");
         assert!((f - 0.5).abs() < 0.015, "{f}");
-    }
-
-    #[test]
-    fn nonsense_parameters_are_errors() {
-        let d = SpeckleParams::default();
-        let bad = [
-            SpeckleParams {
-                dots: true,
-                coverage: 1.0,
-                ..d.clone()
-            },
-            SpeckleParams {
-                dots: true,
-                coverage: 0.0,
-                ..d.clone()
-            },
-            SpeckleParams {
-                spots: 1.0,
-                ..d.clone()
-            },
-            SpeckleParams {
-                spots: -0.1,
-                ..d.clone()
-            },
-            SpeckleParams {
-                spots: f64::NAN,
-                ..d.clone()
-            },
-            SpeckleParams {
-                spots: 0.1,
-                spot_peak: 1.0,
-                ..d.clone()
-            },
-            SpeckleParams {
-                spots: 0.1,
-                spot_sigma: 0.0,
-                ..d.clone()
-            },
-            SpeckleParams {
-                spot_peak: f64::INFINITY,
-                ..d.clone()
-            },
-        ];
-        for p in bad {
-            assert!(p.validate().is_err(), "{p:?}");
-            assert!(SpecklePattern::random(&p, [0.0, 0.0, 10.0, 10.0]).is_err());
-        }
-        for p in [
-            d.clone(),
-            SpeckleParams {
-                dots: true,
-                coverage: 0.5,
-                spots: 0.2,
-                spot_sigma: 1.0,
-                spot_peak: 3.0,
-                ..d.clone()
-            },
-        ] {
-            assert!(p.validate().is_ok(), "{p:?}");
-        }
-    }
-
-    #[test]
-    fn params_without_the_new_fields_deserialize_to_the_defaults() {
-        let json =
-            r#"{"sigma":2.0,"sigma_spread":0.25,"coverage":0.8,"low":0.1,"high":0.9,"seed":1}"#;
-        let p: SpeckleParams = serde_json::from_str(json).unwrap();
-        assert_eq!(p, SpeckleParams::default());
-        let back: SpeckleParams =
-            serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();
-        assert_eq!(back, p);
     }
 }

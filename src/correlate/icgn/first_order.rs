@@ -17,13 +17,58 @@ use crate::field::{Point, Status, Warp};
 use crate::image::interp::{quintic_weights, BSpline, Kernel};
 
 /// The sums of one pass over the subset for a warp, with `g' = g − f_m`: `Σ g'`, `Σ g'²`,
-/// `Σ f̃ g'` and `Σ J g'`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Sums {
+/// `Σ f̃ g'` and `Σ J g'` for the `N` rows of `J` (6 here, 12 for the second-order warp,
+/// [`crate::correlate::icgn::second_order::Sums2`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sums<const N: usize = 6> {
+    /// `Σ g'`.
     pub sg: f64,
+    /// `Σ g'²`.
     pub sgg: f64,
+    /// `Σ f̃ g'`.
     pub sfg: f64,
-    pub sjg: [f64; 6],
+    /// `Σ J g'`, one entry per warp parameter.
+    pub sjg: [f64; N],
+}
+
+impl<const N: usize> Default for Sums<N> {
+    fn default() -> Self {
+        Sums {
+            sg: 0.0,
+            sgg: 0.0,
+            sfg: 0.0,
+            sjg: [0.0; N],
+        }
+    }
+}
+
+impl<const N: usize> Sums<N> {
+    /// The ZNCC of the pass and the right-hand side of the Gauss–Newton update,
+    /// `−(Σ J f̃ − (Δf/Δg) Σ J (g − g_m))`, for a reference subset of `n` pixels with `Δf`,
+    /// `Σ J` and `Σ J f̃`. With `g' = g − f_m`: `g_m − f_m = Σg'/N`,
+    /// `Δg² = Σg'² − N (g_m − f_m)²`, `Σ f̃ g = Σ f̃ g'` and
+    /// `Σ J (g − g_m) = Σ J g' − (g_m − f_m) Σ J`. `None` when `Δg² <= 1e-18` (the warped
+    /// subset is flat: the solve has diverged).
+    #[inline(always)]
+    pub(crate) fn gauss_newton(
+        &self,
+        n: f64,
+        df: f64,
+        sum_j: &[f64; N],
+        sum_jf: &[f64; N],
+    ) -> Option<(f64, [f64; N])> {
+        let gm = self.sg / n;
+        let dg2 = self.sgg - n * gm * gm;
+        if !(dg2 > 1e-18) {
+            return None;
+        }
+        let dg = dg2.sqrt();
+        // (rounding in the f32 sums can push a perfect match a few 1e-8 above 1)
+        let zncc = (self.sfg / (df * dg)).min(1.0);
+        let ratio = df / dg;
+        let rhs = std::array::from_fn(|k| -(sum_jf[k] - ratio * (self.sjg[k] - gm * sum_j[k])));
+        Some((zncc, rhs))
+    }
 }
 
 /// IC-GN stopping rules.
@@ -217,19 +262,10 @@ fn iterate(
             }
         }
         let sums = pass(&p);
-        // with g' = g − f_m: g_m − f_m = Σg'/N, Δg² = Σg'² − N (g_m − f_m)²,
-        // Σ f̃ g = Σ f̃ g', Σ J (g − g_m) = Σ J g' − (g_m − f_m) Σ J
-        let gm = sums.sg / n;
-        let dg2 = sums.sgg - n * gm * gm;
-        if !(dg2 > 1e-18) {
+        let Some((z, rhs)) = sums.gauss_newton(n, s.df, &s.sum_j, &s.sum_jf) else {
             return fail(Status::Diverged, it);
-        }
-        let dg = dg2.sqrt();
-        // (rounding in the f32 sums can push a perfect match a few 1e-8 above 1)
-        zncc = (sums.sfg / (s.df * dg)).min(1.0);
-        let ratio = s.df / dg;
-        let rhs: [f64; 6] =
-            std::array::from_fn(|k| -(s.sum_jf[k] - ratio * (sums.sjg[k] - gm * s.sum_j[k])));
+        };
+        zncc = z;
         let dp = s.solve(&rhs);
         let Some(next) = compose_inverse(&p, &dp) else {
             return fail(Status::Diverged, it);
@@ -288,32 +324,13 @@ pub(crate) fn capped(zncc: f64, stop: &Stopping) -> Point {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::correlate::subset::{Reference, Subset};
-    use crate::image::interp::BSpline;
-    use crate::synth::{Deformation, SpeckleCase};
+    use crate::correlate::subset::Subset;
+    use crate::correlate::testing::Frames;
 
     #[test]
     fn vector_and_baseline_paths_agree_bit_for_bit() {
-        let case = SpeckleCase::new(
-            120,
-            100,
-            Deformation::affine(
-                [0.37, -0.61],
-                [[0.01, -0.004], [0.006, -0.008]],
-                [60.0, 50.0],
-            ),
-        );
-        let (r, d) = case.render().unwrap();
-        let rs = BSpline::new(&r, Kernel::CubicBSpline);
-        let (fx, fy) = rs.gradients_at_pixels();
-        let ds = BSpline::new(&d, Kernel::CubicBSpline);
-        let refs = Reference {
-            width: 120,
-            height: 100,
-            f: r.data(),
-            fx: &fx,
-            fy: &fy,
-        };
+        let fr = Frames::affine(120, 100);
+        let (refs, ds, case) = (fr.refs(), &fr.ds, &fr.case);
         let stop = Stopping {
             tolerance: 1e-4,
             max_iterations: 60,
@@ -324,7 +341,7 @@ mod tests {
         for cy in (20..80).step_by(9) {
             for cx in (20..100).step_by(11) {
                 s.load(&refs, cx, cy, 1e-4).unwrap();
-                let a = solve_cubic(&s, &ds, Warp::ZERO, &stop);
+                let a = solve_cubic(&s, ds, Warp::ZERO, &stop);
                 let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
                 assert!(
                     a.is_ok() && (a.warp.u - u).abs() < 0.01 && (a.warp.v - v).abs() < 0.01,
@@ -333,7 +350,7 @@ mod tests {
                 #[cfg(target_arch = "x86_64")]
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: AVX2 is available.
-                    let b = unsafe { solve_cubic_avx2(&s, &ds, Warp::ZERO, &stop) };
+                    let b = unsafe { solve_cubic_avx2(&s, ds, Warp::ZERO, &stop) };
                     assert_eq!(a.warp.u.to_bits(), b.warp.u.to_bits());
                     assert_eq!(a.warp.vy.to_bits(), b.warp.vy.to_bits());
                     assert_eq!(a.zncc.to_bits(), b.zncc.to_bits());

@@ -20,8 +20,8 @@
 //! [`crate::correlate::simd::second_order`] (`f32` lanes) when [`crate::correlate::simd::first_order::available`] (`DICURVE_SCALAR`
 //! forces the scalar one); otherwise, and for the other kernels, a scalar `f64` pass.
 
-use crate::correlate::icgn::first_order::{capped, converged, fail, Stopping};
-use crate::correlate::subset::{cholesky, cholesky_solve, Reference};
+use crate::correlate::icgn::first_order::{capped, converged, fail, Stopping, Sums};
+use crate::correlate::subset::{cholesky, cholesky_solve, Loaded, Reference};
 use crate::field::{Point, Status, Warp};
 use crate::image::interp::{quintic_weights, BSpline, Kernel};
 
@@ -53,15 +53,9 @@ pub struct Subset2 {
 }
 
 /// The sums of one pass over the subset for a warp, with `g' = g − f_m` (as in
-/// [`crate::correlate::icgn::first_order::Sums`]): `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for the 12 rows
-/// `J = (f_x q, f_y q)`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Sums2 {
-    pub sg: f64,
-    pub sgg: f64,
-    pub sfg: f64,
-    pub sjg: [f64; P],
-}
+/// [`crate::correlate::icgn::first_order::Sums`]): `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for
+/// the 12 rows `J = (f_x q, f_y q)`.
+pub type Sums2 = Sums<P>;
 
 #[inline(always)]
 fn q_terms(dx: f64, dy: f64) -> [f64; 6] {
@@ -98,13 +92,7 @@ impl Subset2 {
     /// `min_texture`, a non-zero `Δf`, a positive definite Hessian). `H`, `Σ J` and `Σ J f̃` are
     /// assembled from the subset's [`Moments2`] (in `f64`, AVX-512 lanes when
     /// [`crate::correlate::simd::first_order::available`]).
-    pub fn load(
-        &mut self,
-        r: &Reference,
-        cx: usize,
-        cy: usize,
-        min_texture: f64,
-    ) -> Result<(), Status> {
+    pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Loaded {
         let h = self.half;
         debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
         self.cx = cx;
@@ -411,19 +399,10 @@ fn iterate(
         let Some(sums) = pass(&p) else {
             return fail(Status::LeavesImage, it);
         };
-        // with g' = g − f_m: g_m − f_m = Σg'/N, Δg² = Σg'² − N (g_m − f_m)²,
-        // Σ J (g − g_m) = Σ J g' − (g_m − f_m) Σ J
-        let gm = sums.sg / n;
-        let dg2 = sums.sgg - n * gm * gm;
-        if !(dg2 > 1e-18) {
+        let Some((z, rhs)) = sums.gauss_newton(n, s.df, &s.sum_j, &s.sum_jf) else {
             return fail(Status::Diverged, it);
-        }
-        let dg = dg2.sqrt();
-        // (rounding in the f32 sums can push a perfect match a few 1e-8 above 1)
-        zncc = (sums.sfg / (s.df * dg)).min(1.0);
-        let ratio = s.df / dg;
-        let rhs: [f64; P] =
-            std::array::from_fn(|k| -(s.sum_jf[k] - ratio * (sums.sjg[k] - gm * s.sum_j[k])));
+        };
+        zncc = z;
         let dp = cholesky_solve(&s.chol, &rhs);
         p = compose(&p, &dp);
         let h2 = h * h;
@@ -443,18 +422,20 @@ fn iterate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::correlate::testing::Frames;
+    use crate::synth::Deformation;
 
     #[cfg(target_arch = "x86_64")]
     mod vector {
         use super::super::*;
         use crate::correlate::simd::first_order::{available, Reads};
-        use crate::correlate::subset::Reference;
+        use crate::correlate::testing::Frames;
         use crate::rng::Rng;
-        use crate::synth::{Axis, Component, Deformation, SpeckleCase};
+        use crate::synth::{Axis, Component, Deformation};
 
         /// A curved field (v = 0.5 px · sin(2πx/60 + 0.3)), rendered analytically.
-        fn frames(w: usize, h: usize) -> (SpeckleCase, Vec<f32>, Vec<f32>, BSpline, Vec<f32>) {
-            let case = SpeckleCase::new(
+        fn frames(w: usize, h: usize) -> Frames {
+            Frames::new(
                 w,
                 h,
                 Deformation::Sinusoid {
@@ -464,13 +445,7 @@ mod tests {
                     period: 60.0,
                     phase: 0.3,
                 },
-            );
-            let (r, d) = case.render().unwrap();
-            let rs = BSpline::new(&r, Kernel::CubicBSpline);
-            let (fx, fy) = rs.gradients_at_pixels();
-            let ds = BSpline::new(&d, Kernel::CubicBSpline);
-            let f = r.data().to_vec();
-            (case, fx, fy, ds, f)
+            )
         }
 
         /// `Σ J_k²` of the loaded subset (the Cauchy–Schwarz scale of `Σ J_k g'`).
@@ -506,14 +481,8 @@ mod tests {
                 eprintln!("AVX-512F not available (or DICURVE_SCALAR set): vector pass not tested");
                 return;
             }
-            let (_, fx, fy, ds, f) = frames(200, 180);
-            let refs = Reference {
-                width: 200,
-                height: 180,
-                f: &f,
-                fx: &fx,
-                fy: &fy,
-            };
+            let fr = frames(200, 180);
+            let (refs, ds) = (fr.refs(), &fr.ds);
             let mut rng = Rng::new(7);
             let mut uni = |a: f64| a * (2.0 * rng.uniform() - 1.0);
             let mut reads = [0usize; 3];
@@ -544,16 +513,10 @@ mod tests {
                         }
                         // SAFETY: AVX-512F checked, cubic spline.
                         let a = unsafe {
-                            crate::correlate::simd::second_order::pass(
-                                &s,
-                                &ds,
-                                &p,
-                                Some(&mut reads),
-                            )
+                            crate::correlate::simd::second_order::pass(&s, ds, &p, Some(&mut reads))
                         };
                         // SAFETY: scalar_pass checks the range, cubic spline.
-                        let b =
-                            scalar_pass(&s, &ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
+                        let b = scalar_pass(&s, ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
                         let (Some(a), Some(b)) = (a, b) else {
                             assert_eq!(a.is_some(), b.is_some(), "{p:?}");
                             continue;
@@ -588,14 +551,8 @@ mod tests {
             if !available() {
                 return;
             }
-            let (_, fx, fy, ds, f) = frames(120, 100);
-            let refs = Reference {
-                width: 120,
-                height: 100,
-                f: &f,
-                fx: &fx,
-                fy: &fy,
-            };
+            let fr = frames(120, 100);
+            let (refs, ds) = (fr.refs(), &fr.ds);
             let mut s = Subset2::new(10);
             // bottom row at y = 98 + v(dx), v(dx) = v0 + 2 − 0.02 dx²: the corners at 98 + v0,
             // the middle at 100 + v0, against the limit 98.01
@@ -605,8 +562,8 @@ mod tests {
                 p[6] = v0 + 2.0;
                 p[9] = -0.04;
                 // SAFETY: AVX-512F checked, cubic spline.
-                let a = unsafe { crate::correlate::simd::second_order::pass(&s, &ds, &p, None) };
-                let b = scalar_pass(&s, &ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
+                let a = unsafe { crate::correlate::simd::second_order::pass(&s, ds, &p, None) };
+                let b = scalar_pass(&s, ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
                 assert_eq!(a.is_some(), ok, "vector, v0 {v0}");
                 assert_eq!(b.is_some(), ok, "scalar, v0 {v0}");
             }
@@ -624,14 +581,8 @@ mod tests {
                 );
                 return;
             }
-            let (case, fx, fy, ds, f) = frames(200, 160);
-            let refs = Reference {
-                width: 200,
-                height: 160,
-                f: &f,
-                fx: &fx,
-                fy: &fy,
-            };
+            let fr = frames(200, 160);
+            let (refs, ds, case) = (fr.refs(), &fr.ds, &fr.case);
             let stop = Stopping {
                 tolerance: 1e-5,
                 max_iterations: 60,
@@ -649,8 +600,8 @@ mod tests {
                             v: v.round(),
                             ..Warp::ZERO
                         };
-                        let a = solve(&s, &ds, p0, &stop);
-                        let b = solve_cubic(&s, &ds, p0, &stop);
+                        let a = solve(&s, ds, p0, &stop);
+                        let b = solve_cubic(&s, ds, p0, &stop);
                         assert!(a.is_ok() && b.is_ok(), "{a:?} {b:?}");
                         let d = (a.warp.u - b.warp.u).abs().max((a.warp.v - b.warp.v).abs());
                         worst = worst.max(d);
@@ -677,18 +628,8 @@ mod tests {
     /// their scale.
     #[test]
     fn load_moments_match_the_direct_sums() {
-        use crate::synth::{Deformation, SpeckleCase};
-        let case = SpeckleCase::new(100, 90, Deformation::translation(0.0, 0.0));
-        let (r, _) = case.render().unwrap();
-        let rs = BSpline::new(&r, Kernel::CubicBSpline);
-        let (fx, fy) = rs.gradients_at_pixels();
-        let refs = Reference {
-            width: 100,
-            height: 90,
-            f: r.data(),
-            fx: &fx,
-            fy: &fy,
-        };
+        let fr = Frames::new(100, 90, Deformation::translation(0.0, 0.0));
+        let refs = fr.refs();
         for half in [3, 7, 15, 30] {
             let mut s = Subset2::new(half);
             s.load(&refs, 50, 45, 1e-5).unwrap();
@@ -731,22 +672,12 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn vector_moments_match_the_scalar_moments() {
-        use crate::synth::{Deformation, SpeckleCase};
         if !crate::correlate::simd::first_order::available() {
             eprintln!("AVX-512F not available (or DICURVE_SCALAR set): vector moments not tested");
             return;
         }
-        let case = SpeckleCase::new(100, 90, Deformation::translation(0.0, 0.0));
-        let (r, _) = case.render().unwrap();
-        let rs = BSpline::new(&r, Kernel::CubicBSpline);
-        let (fx, fy) = rs.gradients_at_pixels();
-        let refs = Reference {
-            width: 100,
-            height: 90,
-            f: r.data(),
-            fx: &fx,
-            fy: &fy,
-        };
+        let fr = Frames::new(100, 90, Deformation::translation(0.0, 0.0));
+        let refs = fr.refs();
         for half in [3, 4, 7, 15, 30] {
             let mut s = Subset2::new(half);
             s.load(&refs, 50, 45, 1e-5).unwrap();

@@ -407,9 +407,7 @@ pub unsafe fn load(s: &mut Subset, r: &Reference) -> Moments {
 mod tests {
     use super::*;
     use crate::correlate::icgn::first_order::{scalar_pass, solve, Stopping};
-    use crate::correlate::subset::Reference;
-    use crate::image::interp::Kernel;
-    use crate::synth::{Deformation, SpeckleCase};
+    use crate::correlate::testing::Frames;
 
     /// The vector pass against the scalar `f64` pass, for warps that use each read strategy:
     /// sums agree to `f32` precision and the solved displacements to 2e-5 px.
@@ -419,26 +417,8 @@ mod tests {
             eprintln!("AVX-512F not available: vector pass not tested on this CPU");
             return;
         }
-        let case = SpeckleCase::new(
-            140,
-            120,
-            Deformation::affine(
-                [0.37, -0.61],
-                [[0.01, -0.004], [0.006, -0.008]],
-                [70.0, 60.0],
-            ),
-        );
-        let (r, d) = case.render().unwrap();
-        let rs = BSpline::new(&r, Kernel::CubicBSpline);
-        let (fx, fy) = rs.gradients_at_pixels();
-        let ds = BSpline::new(&d, Kernel::CubicBSpline);
-        let refs = Reference {
-            width: 140,
-            height: 120,
-            f: r.data(),
-            fx: &fx,
-            fy: &fy,
-        };
+        let fr = Frames::affine(140, 120);
+        let (refs, ds) = (fr.refs(), &fr.ds);
         let shift = |u, v| Warp { u, v, ..Warp::ZERO };
         let rot = |deg: f64| {
             let (s, c) = deg.to_radians().sin_cos();
@@ -474,7 +454,7 @@ mod tests {
                 s.load(&refs, cx, cy, 1e-5).unwrap();
                 for w in &warps {
                     // SAFETY: AVX-512F checked; every warp keeps the subset well inside.
-                    let a = unsafe { pass(&s, &ds, w, Some(&mut reads)) };
+                    let a = unsafe { pass(&s, ds, w, Some(&mut reads)) };
                     let b = scalar_pass(&s, w, |x, y| unsafe { ds.cubic_unchecked(x, y) });
                     let scale = b.sgg.max(1e-3);
                     let mut diff = (a.sg - b.sg).abs().max((a.sgg - b.sgg).abs());
@@ -535,9 +515,8 @@ mod tests {
         for cy in (20..100).step_by(13) {
             for cx in (20..120).step_by(11) {
                 s.load(&refs, cx, cy, 1e-4).unwrap();
-                let a = solve(&s, &ds, Warp::ZERO, &stop);
-                let b =
-                    crate::correlate::icgn::first_order::solve_cubic(&s, &ds, Warp::ZERO, &stop);
+                let a = solve(&s, ds, Warp::ZERO, &stop);
+                let b = crate::correlate::icgn::first_order::solve_cubic(&s, ds, Warp::ZERO, &stop);
                 assert!(a.is_ok() && b.is_ok());
                 assert!(
                     (a.warp.u - b.warp.u).abs() < 2e-5 && (a.warp.v - b.warp.v).abs() < 2e-5,

@@ -1,0 +1,198 @@
+//! Which pixels a subset leaves out, as maps of codes over a frame (0: the pixel has weight 1).
+//!
+//! The reference's map ([`exclusion_map`]) marks saturated pixels (at full scale) and their
+//! 8-neighbours, pixels outside the mask and the plain regions of the frame
+//! ([`super::plain`]); the deformed frame's ([`deformed_map`]) marks its saturated and plain
+//! pixels. A deformed-frame exclusion reaches a subset through the solved warp
+//! ([`mark_deformed`]): a subset pixel whose warped position has such a pixel among its four
+//! neighbours is left out too, and [`warped_box`] tells cheaply (from the map's summed-area
+//! table, [`super::occupancy`]) whether the warped subset can meet one at all.
+
+use super::occupancy::Occupancy;
+use super::plain::plain_regions;
+use super::worker::Ctx;
+use super::{CorrelateOptions, Mask};
+use crate::field::Warp;
+use crate::image::Image;
+use rayon::prelude::*;
+
+/// Reasons for a reference pixel's weight 0: saturated (at full scale; in the deformed map also
+/// what counts against the valid share), outside the mask, in a plain region, next to a
+/// saturated pixel. The pre-check counts them in this order (`code − 1`).
+pub(super) const EX_SATURATED: u8 = 1;
+pub(super) const EX_MASK: u8 = 2;
+pub(super) const EX_PLAIN: u8 = 3;
+pub(super) const EX_NEAR_SATURATED: u8 = 4;
+
+/// The reference's exclusion map ([`Ctx::excluded`]): saturated pixels and those next to one
+/// ([`EX_SATURATED`]; only the saturated pixels themselves count against the valid share, as
+/// [`EX_NEAR_SATURATED`] marks the ring), pixels outside the mask, and the plain regions of the
+/// frame; `None` when nothing is excluded.
+pub(super) fn exclusion_map(
+    reference: &Image,
+    mask: Option<&Mask>,
+    noise: f64,
+    opts: &CorrelateOptions,
+) -> Option<Vec<u8>> {
+    let plain = plain_regions(reference, noise, (opts.subset / 2) | 1, opts.subset);
+    let saturated = has_saturated(reference).then(|| saturated_map(reference));
+    if plain.is_none() && saturated.is_none() && mask.is_none() {
+        return None;
+    }
+    let (w, h) = (reference.width(), reference.height());
+    let d = reference.data();
+    let mut ex = vec![0u8; w * h];
+    ex.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let k0 = y * w;
+        // lowest priority first: plain, mask, near-saturated, saturated
+        if let Some(p) = plain.as_ref() {
+            for (e, &q) in row.iter_mut().zip(&p[k0..k0 + w]) {
+                *e = if q { EX_PLAIN } else { 0 };
+            }
+        }
+        if let Some(m) = mask {
+            for (e, &inside) in row.iter_mut().zip(&m.inside[k0..k0 + w]) {
+                if !inside {
+                    *e = EX_MASK;
+                }
+            }
+        }
+        if let Some(sat) = saturated.as_ref() {
+            for ((e, &c), &v) in row.iter_mut().zip(&sat[k0..k0 + w]).zip(&d[k0..k0 + w]) {
+                if v >= 1.0 {
+                    *e = EX_SATURATED;
+                } else if c != 0 {
+                    *e = EX_NEAR_SATURATED;
+                }
+            }
+        }
+    });
+    Some(ex)
+}
+
+/// The deformed frame's exclusions: [`EX_SATURATED`] and [`EX_PLAIN`] pixels ([`super::plain`]);
+/// `None` when there are none.
+pub(super) fn deformed_map(
+    deformed: &Image,
+    noise: f64,
+    opts: &CorrelateOptions,
+) -> Option<Vec<u8>> {
+    let plain = plain_regions(deformed, noise, (opts.subset / 2) | 1, opts.subset);
+    if plain.is_none() && !has_saturated(deformed) {
+        return None;
+    }
+    let (w, d) = (deformed.width(), deformed.data());
+    let mut ex = vec![0u8; d.len()];
+    ex.par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            let k0 = y * w;
+            if let Some(p) = plain.as_ref() {
+                for (e, &q) in row.iter_mut().zip(&p[k0..k0 + w]) {
+                    *e = if q { EX_PLAIN } else { 0 };
+                }
+            }
+            for (e, &v) in row.iter_mut().zip(&d[k0..k0 + w]) {
+                if v >= 1.0 {
+                    *e = EX_SATURATED;
+                }
+            }
+        });
+    Some(ex)
+}
+
+/// Saturated pixels of `img` (1) and the pixels of their 8-neighbourhood (2); 0 elsewhere.
+fn saturated_map(img: &Image) -> Vec<u8> {
+    let (w, h) = (img.width(), img.height());
+    let d = img.data();
+    let mut out = vec![0u8; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, o) in row.iter_mut().enumerate() {
+            if d[y * w + x] >= 1.0 {
+                *o = 1;
+                continue;
+            }
+            let near = (y.saturating_sub(1)..(y + 2).min(h)).any(|yy| {
+                d[yy * w + x.saturating_sub(1)..yy * w + (x + 2).min(w)]
+                    .iter()
+                    .any(|&v| v >= 1.0)
+            });
+            *o = if near { 2 } else { 0 };
+        }
+    });
+    out
+}
+
+/// True when some pixel of the frame is at full scale (saturated), checked in parallel rows.
+fn has_saturated(img: &Image) -> bool {
+    img.data()
+        .par_chunks(img.width().max(1))
+        .any(|r| r.iter().any(|&v| v >= 1.0))
+}
+
+/// True when the bounding box of the subset at (cx, cy) warped by `p`, grown by 2 px, meets a
+/// set pixel of `o`.
+pub(super) fn warped_box(ctx: &Ctx, cx: usize, cy: usize, p: &Warp, o: &Occupancy) -> bool {
+    let h = (ctx.opts.subset / 2) as f64;
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for (sx, sy) in [(-h, -h), (h, -h), (-h, h), (h, h)] {
+        let x = cx as f64 + p.u + (1.0 + p.ux) * sx + p.uy * sy;
+        let y = cy as f64 + p.v + p.vx * sx + (1.0 + p.vy) * sy;
+        x0 = x0.min(x);
+        y0 = y0.min(y);
+        x1 = x1.max(x);
+        y1 = y1.max(y);
+    }
+    if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite()) {
+        return true;
+    }
+    o.any(
+        x0.floor() as i64 - 2,
+        y0.floor() as i64 - 2,
+        x1.ceil() as i64 + 2,
+        y1.ceil() as i64 + 2,
+    )
+}
+
+/// Excludes the subset pixels (not yet excluded) whose position under `p` has a saturated or
+/// plain pixel of the deformed frame ([`deformed_map`]) among its four neighbours; returns how
+/// many of them are nearest to a saturated pixel (those count against the valid share).
+pub(super) fn mark_deformed(
+    excluded: &mut [bool],
+    map: &[u8],
+    ctx: &Ctx,
+    cx: usize,
+    cy: usize,
+    p: &Warp,
+) -> usize {
+    let h = (ctx.opts.subset / 2) as i64;
+    let side = 2 * h + 1;
+    let (w, hh) = (ctx.refs.width as i64, ctx.refs.height as i64);
+    let mut added = 0;
+    for dy in -h..=h {
+        for dx in -h..=h {
+            let q = ((dy + h) * side + dx + h) as usize;
+            if excluded[q] {
+                continue;
+            }
+            let (fx, fy) = (dx as f64, dy as f64);
+            let x = cx as f64 + p.u + (1.0 + p.ux) * fx + p.uy * fy;
+            let y = cy as f64 + p.v + p.vx * fx + (1.0 + p.vy) * fy;
+            let code = |xx: i64, yy: i64| {
+                if xx >= 0 && yy >= 0 && xx < w && yy < hh {
+                    map[(yy * w + xx) as usize]
+                } else {
+                    0
+                }
+            };
+            let (x0, y0) = (x.floor() as i64, y.floor() as i64);
+            let hit = (y0..=y0 + 1)
+                .any(|yy| (x0..=x0 + 1).any(|xx| matches!(code(xx, yy), EX_SATURATED | EX_PLAIN)));
+            if hit {
+                excluded[q] = true;
+                added += usize::from(code(x.round() as i64, y.round() as i64) == EX_SATURATED);
+            }
+        }
+    }
+    added
+}

@@ -1,0 +1,197 @@
+//! The settings of a correlation: [`CorrelateOptions`] (with its one set of defaults,
+//! [`CorrelateOptions::DEFAULT`], and the range checks of [`CorrelateOptions::validate`]), the
+//! region of interest [`Roi`] and the pixel [`Mask`].
+//!
+//! Lengths are in px of the reference frame; intensities in fractions of full scale.
+
+use crate::error::{Error, Result};
+use crate::image::interp::Kernel;
+use crate::image::Image;
+use serde::Serialize;
+
+/// A rectangle of the reference frame, `x0 <= x < x1`, `y0 <= y < y1` (px).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Roi {
+    /// Left edge (first column inside).
+    pub x0: usize,
+    /// Top edge (first row inside).
+    pub y0: usize,
+    /// Right edge (first column past the rectangle).
+    pub x1: usize,
+    /// Bottom edge (first row past the rectangle).
+    pub y1: usize,
+}
+
+/// Which pixels of the reference frame may be measured (`true` = inside).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mask {
+    /// Width (px), that of the frames.
+    pub width: usize,
+    /// Height (px), that of the frames.
+    pub height: usize,
+    /// Per pixel, row-major (`inside[y * width + x]`): may it be measured.
+    pub inside: Vec<bool>,
+}
+
+impl Mask {
+    /// Pixels brighter than half scale are inside.
+    pub fn from_image(img: &Image) -> Mask {
+        Mask {
+            width: img.width(),
+            height: img.height(),
+            inside: img.data().iter().map(|&v| v > 0.5).collect(),
+        }
+    }
+}
+
+/// Correlation settings.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CorrelateOptions {
+    /// Subset side (px, odd, 7..=61).
+    pub subset: usize,
+    /// Grid step (px).
+    pub step: usize,
+    /// Region of the reference whose points are measured; `None`: the whole frame.
+    pub roi: Option<Roi>,
+    /// Interpolation kernel of the deformed frame and of the reference's gradients.
+    pub kernel: Kernel,
+    /// Convergence: largest displacement of the subset edge by the last update (px).
+    pub tolerance: f64,
+    /// IC-GN iterations at most per solve; a solve that reaches the cap has diverged.
+    pub max_iterations: u32,
+    /// Points with a lower ZNCC are reported as low-correlation; `None` (the default) judges
+    /// each match against the residual the frames' noise predicts ([`super::uncertainty`]).
+    pub min_zncc: Option<f64>,
+    /// Share of a subset's pixels that must remain when saturated pixels (either frame) are
+    /// left out; below it the point is `saturated`.
+    pub min_valid_share: f64,
+    /// Largest predicted σ of u or v (px) of an ok point; a point measured less precisely is
+    /// `no-texture` (judged at no less than [`ACCEPTANCE_NOISE`](super::ACCEPTANCE_NOISE)). The noise-derived texture
+    /// threshold uses it too ([`texture_threshold`](super::texture_threshold)).
+    pub max_sigma: f64,
+    /// Mean squared gradient (full scale²/px²) a subset needs in both x and y; `None` (the
+    /// default) derives it from the frames' noise ([`texture_threshold`](super::texture_threshold)).
+    pub min_texture: Option<f64>,
+    /// Largest disagreement (px) with the neighbours' prediction before a point is re-solved.
+    pub max_mismatch: f64,
+    /// FFT window for seeds (px, power of two); finds shifts up to a quarter of it.
+    pub seed_window: usize,
+    /// Tile side in grid points.
+    pub tile: usize,
+    /// Gaussian pre-filter σ (px) applied to both frames before interpolation; 0 = off.
+    pub prefilter_sigma: f64,
+    /// Shape function order: 1 (affine subsets, the vector path) or 2 (adds the second
+    /// derivatives of the displacement, [`super::icgn::second_order`]).
+    pub shape_order: u8,
+}
+
+impl Default for CorrelateOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+impl CorrelateOptions {
+    /// The defaults: the one place every caller (the library, `capture.toml`, the command
+    /// line, the sweep) takes them from.
+    pub const DEFAULT: CorrelateOptions = CorrelateOptions {
+        subset: 15,
+        step: 7,
+        roi: None,
+        kernel: Kernel::CubicBSpline,
+        tolerance: 1e-3,
+        max_iterations: 30,
+        min_zncc: None,
+        min_valid_share: 0.75,
+        max_sigma: 0.1,
+        min_texture: None,
+        max_mismatch: 0.25,
+        seed_window: 128,
+        tile: 32,
+        prefilter_sigma: 0.7,
+        shape_order: 1,
+    };
+
+    /// Checks every setting's range; the error names the setting that is wrong.
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=2).contains(&self.shape_order) {
+            return Err(Error::setting(
+                "shape_order",
+                format!("shape function order {}: expected 1 or 2", self.shape_order),
+            ));
+        }
+        if self.subset.is_multiple_of(2) || !(7..=61).contains(&self.subset) {
+            return Err(Error::setting(
+                "subset",
+                format!("subset {}: must be odd, 7..61 px", self.subset),
+            ));
+        }
+        if self.step == 0 || self.step > 1000 {
+            return Err(Error::setting(
+                "step",
+                format!("step {}: must be 1..1000 px", self.step),
+            ));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(Error::setting(
+                "tolerance",
+                format!("tolerance {}: must be in (0, 1) px", self.tolerance),
+            ));
+        }
+        if self.max_iterations == 0 || self.max_iterations > 1000 {
+            return Err(Error::setting(
+                "max_iterations",
+                "max iterations must be 1..1000",
+            ));
+        }
+        if self.min_zncc.is_some_and(|z| !(-1.0..=1.0).contains(&z)) {
+            return Err(Error::setting("min_zncc", "min ZNCC must be in [-1, 1]"));
+        }
+        if !(self.max_sigma > 0.0 && self.max_sigma.is_finite()) {
+            return Err(Error::setting(
+                "max_sigma",
+                format!(
+                    "max sigma {}: expected a positive number of px",
+                    self.max_sigma
+                ),
+            ));
+        }
+        if !(self.min_valid_share > 0.0 && self.min_valid_share <= 1.0) {
+            return Err(Error::setting(
+                "min_valid_share",
+                format!(
+                    "min valid share {}: expected a share in (0, 1]",
+                    self.min_valid_share
+                ),
+            ));
+        }
+        if let Some(t) = self.min_texture.filter(|t| !(*t >= 0.0 && t.is_finite())) {
+            return Err(Error::setting(
+                "min_texture",
+                format!("min texture {t}: expected a finite number >= 0 ((full scale/px)²)"),
+            ));
+        }
+        if !(self.max_mismatch > 0.0) {
+            return Err(Error::setting(
+                "max_mismatch",
+                "mismatch tolerance must be > 0",
+            ));
+        }
+        if !(16..=1024).contains(&self.seed_window) || !self.seed_window.is_power_of_two() {
+            return Err(Error::setting(
+                "seed_window",
+                "seed window must be a power of two, 16..1024",
+            ));
+        }
+        if !(0.0..=5.0).contains(&self.prefilter_sigma) {
+            return Err(Error::setting(
+                "prefilter_sigma",
+                "pre-filter sigma must be 0..5 px",
+            ));
+        }
+        if self.tile == 0 {
+            return Err(Error::setting("tile", "tile must be >= 1"));
+        }
+        Ok(())
+    }
+}
