@@ -204,10 +204,10 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// Quadrant check of a solved point with uneven texture ([`super::precheck::precheck`]). Such a subset (e.g.
-/// one straddling the edge of a plain region) can match a compromise of two motions with a high
-/// overall ZNCC, so the ZNCC of each quadrant (centre row and column excluded) at the solved
-/// warp must also reach the threshold.
+/// Quadrant check of a solved point with uneven texture ([`super::precheck::precheck`]). Such
+/// a subset (e.g. one straddling the edge of a plain region) can match a compromise of two
+/// motions with a high overall ZNCC, so the ZNCC of each quadrant (centre row and column
+/// excluded) at the solved warp must also reach the threshold.
 pub(super) fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
     let (cx, cy) = ctx.grid.position_of(k);
     let h = (ctx.opts.subset / 2) as i64;

@@ -26,8 +26,11 @@ pub struct FftCc {
 /// The best integer shift found and its normalised score.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shift {
+    /// Shift in x (px) of the deformed window's content against the reference's.
     pub u: i64,
+    /// Shift in y (px).
     pub v: i64,
+    /// Normalised correlation score of the peak.
     pub score: f64,
 }
 

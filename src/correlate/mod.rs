@@ -1,32 +1,30 @@
 //! Subset DIC: displacement fields from a reference and a deformed frame.
 //!
-//! Pipeline per frame pair ([`correlate`]):
-//! 1. Both frames standardised (`(I − mean)/s`) and pre-filtered; the deformed frame's B-spline
-//!    ([`crate::image::interp`]), the reference's gradients at its pixels, both frames' noise
-//!    ([`crate::image::noise`]) and exclusion maps ([`exclusion`]: saturated, masked, plain).
-//! 2. The grid of points (step, ROI, mask; [`grid`]) and, before any solving, each point's
-//!    texture and saturation check ([`precheck`]).
+//! Pipeline per frame pair ([`correlate`], in this file):
+//! 1. Both frames standardised (`(I − mean)/s`) and pre-filtered ([`crate::image::smooth`]);
+//!    the deformed frame's B-spline ([`crate::image::interp`]), the reference's gradients at
+//!    its pixels, both frames' noise ([`crate::image::noise`]) and their exclusion maps
+//!    (`exclusion.rs`: saturated, masked and plain pixels, [`plain`], [`occupancy`]).
+//! 2. The grid of points (step, ROI; `grid.rs`, [`make_grid`]) and, before any solving, each
+//!    point's mask, saturation and texture check (`precheck.rs`, [`texture_threshold`]).
 //! 3. Reliability-guided IC-GN ([`icgn`], on the reference subsets of [`subset`]) in fixed
-//!    tiles of grid points, solved in parallel ([`propagate`]): in each tile a seed gets its
+//!    tiles of grid points, solved in parallel (`propagate.rs`): in each tile a seed gets its
 //!    integer guess from FFT cross-correlation ([`fftcc`]) (or every point from a supplied
 //!    initial field), then the best-correlated solved point hands its warp, extrapolated, to
-//!    its unsolved 4-neighbours (Pan 2009). Pixels saturated or plain in the deformed frame
-//!    are left out of a subset through its solved warp ([`worker`]).
+//!    its unsolved 4-neighbours (Pan 2009). One point's solve, with the pixels saturated or
+//!    plain in the deformed frame left out through its warp, is `worker.rs`.
 //! 4. A global fill of points no tile reached, then up to two consistency passes
-//!    ([`consistency`]): a point whose displacement disagrees with what its neighbours predict
-//!    (or that failed next to solved neighbours) is re-solved from the neighbours' prediction
-//!    and kept only if it then agrees.
-//! 5. Final checks: the quadrants of unevenly textured subsets, and each ok point's predicted
-//!    σ of u and v from the noise ([`uncertainty`]); a point measured less precisely than
-//!    `max_sigma` is `no-texture`.
+//!    (`consistency.rs`): a point whose displacement disagrees with what its neighbours
+//!    predict (or that failed next to solved neighbours) is re-solved from the neighbours'
+//!    prediction and kept only if it then agrees.
+//! 5. Final checks: the quadrants of unevenly textured subsets (`consistency.rs`), and each ok
+//!    point's predicted σ of u and v from the noise ([`uncertainty`]); a point measured less
+//!    precisely than `max_sigma` is `no-texture`.
 //!
 //! Tiles, seeds and passes are fixed by the grid alone, so the field is identical for any
-//! thread count.
-//!
-//! Files: `options.rs` (settings, ROI, mask), `result.rs` (what [`correlate`] returns),
-//! `grid.rs`, `exclusion.rs`, `precheck.rs`, `worker.rs` (the per-point solver and its
-//! context), `propagate.rs`, `consistency.rs`; the building blocks `subset.rs`, `icgn/`,
-//! `simd/` (the AVX-512 passes), `fftcc.rs`, `plain.rs`, `occupancy.rs`, `uncertainty.rs`.
+//! thread count. The settings are in `options.rs` ([`CorrelateOptions`], [`Roi`], [`Mask`]),
+//! what comes back in `result.rs` ([`Correlation`]); the vector kernels of the IC-GN passes
+//! are in [`simd`].
 
 mod consistency;
 mod exclusion;

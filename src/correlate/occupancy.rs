@@ -16,6 +16,7 @@ pub struct Occupancy {
 }
 
 impl Occupancy {
+    /// The table of `map` (row-major, `w x h`; an entry counts when it is not 0).
     pub fn new(map: &[u8], w: usize, h: usize) -> Occupancy {
         let stride = w + 1;
         // per-row prefix counts in parallel, then the column accumulation row by row

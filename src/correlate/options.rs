@@ -60,17 +60,19 @@ pub struct CorrelateOptions {
     /// IC-GN iterations at most per solve; a solve that reaches the cap has diverged.
     pub max_iterations: u32,
     /// Points with a lower ZNCC are reported as low-correlation; `None` (the default) judges
-    /// each match against the residual the frames' noise predicts ([`super::uncertainty`]).
+    /// each match against the residual the frames' noise predicts ([`uncertainty`](super::uncertainty)).
     pub min_zncc: Option<f64>,
     /// Share of a subset's pixels that must remain when saturated pixels (either frame) are
     /// left out; below it the point is `saturated`.
     pub min_valid_share: f64,
     /// Largest predicted σ of u or v (px) of an ok point; a point measured less precisely is
-    /// `no-texture` (judged at no less than [`ACCEPTANCE_NOISE`](super::ACCEPTANCE_NOISE)). The noise-derived texture
-    /// threshold uses it too ([`texture_threshold`](super::texture_threshold)).
+    /// `no-texture` (judged at no less than [`ACCEPTANCE_NOISE`](super::ACCEPTANCE_NOISE)).
+    /// The noise-derived texture threshold uses it too
+    /// ([`texture_threshold`](super::texture_threshold)).
     pub max_sigma: f64,
     /// Mean squared gradient (full scale²/px²) a subset needs in both x and y; `None` (the
-    /// default) derives it from the frames' noise ([`texture_threshold`](super::texture_threshold)).
+    /// default) derives it from the frames' noise
+    /// ([`texture_threshold`](super::texture_threshold)).
     pub min_texture: Option<f64>,
     /// Largest disagreement (px) with the neighbours' prediction before a point is re-solved.
     pub max_mismatch: f64,

@@ -126,8 +126,8 @@ pub const MIN_TEXTURE_FLOOR: f64 = 1e-8;
 
 /// The texture threshold the frames' noise implies: a subset of `N = subset²` pixels whose
 /// mean squared gradient is `t` in x has a displacement noise of about `√((σ_r² + σ_d²) / (N t))`
-/// (the bound of [`uncertainty`] without pre-filter), so `t = (σ_r² + σ_d²) / (N σ_max²)` with
-/// `σ_max` the largest predicted σ allowed ([`CorrelateOptions::max_sigma`]), and at least
+/// (the bound of [`uncertainty`](super::uncertainty) without pre-filter), so `t = (σ_r² + σ_d²) / (N σ_max²)` with
+/// `σ_max` the largest predicted σ allowed ([`CorrelateOptions::max_sigma`](super::CorrelateOptions::max_sigma)), and at least
 /// [`MIN_TEXTURE_FLOOR`]. With 1 % noise in both frames, 15 px subsets and 0.1 px this is
 /// 8.9e-5, close to the fixed 1e-4 of earlier versions.
 pub fn texture_threshold(sigma_ref: f64, sigma_def: f64, subset: usize, max_sigma: f64) -> f64 {

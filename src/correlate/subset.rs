@@ -24,10 +24,15 @@ pub type Loaded = Result<(), Status>;
 /// Gradient images and intensities of the reference frame.
 #[derive(Clone, Copy)]
 pub struct Reference<'a> {
+    /// Frame width (px).
     pub width: usize,
+    /// Frame height (px).
     pub height: usize,
+    /// Intensities, row-major.
     pub f: &'a [f32],
+    /// `∂f/∂x` of the frame's interpolant at the pixel centres, row-major.
     pub fx: &'a [f32],
+    /// `∂f/∂y` at the pixel centres, row-major.
     pub fy: &'a [f32],
 }
 
@@ -36,52 +41,70 @@ pub struct Reference<'a> {
 /// and `Σ J f`, with `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)`.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Moments {
+    /// `Σ f`.
     pub sf: f64,
+    /// `Σ f²`.
     pub sff: f64,
+    /// `Σ q dxᵐ dyⁿ`: `m[q][k]` for `q` in `f_x², f_x f_y, f_y²` and `k` the `(m, n)` above.
     pub m: [[f64; 6]; 3],
+    /// `Σ J`.
     pub sj: [f64; 6],
+    /// `Σ J f`.
     pub sjf: [f64; 6],
 }
 
 /// A reference subset with everything IC-GN needs (scratch reused between points).
 #[derive(Clone, Debug)]
 pub struct Subset {
+    /// Half the subset side `h` (the side is `2h + 1` px).
     pub half: usize,
     /// Pixels of the square (`(2h + 1)²`).
     pub n: usize,
     /// Pixels with weight 1 (all `n` unless some are excluded), as `f64`.
     pub count: f64,
-    /// Per-pixel weights (1 or 0, row-major) and whether any is 0.
+    /// Per-pixel weights (1 or 0, row-major).
     pub w: Vec<f64>,
+    /// Whether any weight is 0.
     pub weighted: bool,
     /// Per subset row, one 16-lane mask per chunk of 16 columns: the pixels of the chunk with
     /// weight 1 ([`crate::correlate::simd::first_order`]).
     pub lane_masks: Vec<u16>,
+    /// Centre pixel of the loaded subset, x.
     pub cx: usize,
+    /// Centre pixel of the loaded subset, y.
     pub cy: usize,
-    /// `f` (raw intensities), `f_x`, `f_y` row-major over the subset, and the mean `f_m`.
+    /// `f` (raw intensities) row-major over the subset.
     pub f0: Vec<f64>,
+    /// The mean `f_m` of the pixels of weight 1.
     pub fm: f64,
+    /// `f_x` row-major over the subset (0 where the weight is 0).
     pub fx: Vec<f64>,
+    /// `f_y` row-major over the subset (0 where the weight is 0).
     pub fy: Vec<f64>,
 
+    /// `Δf = √Σ f̃²`.
     pub df: f64,
-    /// `Σ J` and `Σ J f̃`.
+    /// `Σ J`.
     pub sum_j: [f64; 6],
+    /// `Σ J f̃`.
     pub sum_jf: [f64; 6],
     /// Lower Cholesky factor of `H` (reciprocal diagonal, as `cholesky` stores it).
     pub chol: [[f64; 6]; 6],
     /// `Σ f_x²` and `Σ f_y²`.
     pub energy: (f64, f64),
-    /// Lane-packed `f32` copies for the vector pass ([`crate::correlate::simd::first_order`]): `f̃ = f − f_m`,
-    /// `f_x`, `f_y`, each subset row padded with zeros to `lanes` (a multiple of 16) entries.
+    /// Entries per subset row of the lane-packed `f32` copies for the vector pass
+    /// ([`crate::correlate::simd::first_order`]): the row padded with zeros to a multiple of 16.
     pub lanes: usize,
+    /// Lane-packed `f̃ = f − f_m` (0 where the weight is 0).
     pub vf: Vec<f32>,
+    /// Lane-packed `f_x`.
     pub vfx: Vec<f32>,
+    /// Lane-packed `f_y`.
     pub vfy: Vec<f32>,
 }
 
 impl Subset {
+    /// Scratch for subsets of side `2·half + 1`, every pixel of weight 1.
     pub fn new(half: usize) -> Self {
         let side = 2 * half + 1;
         let n = side * side;

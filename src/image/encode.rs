@@ -11,8 +11,11 @@ use crate::error::{Error, Result};
 /// Output containers for [`encode`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OutputFormat {
+    /// Baseline TIFF, 8- or 16-bit grey.
     Tiff,
+    /// PNG, 8- or 16-bit grey.
     Png,
+    /// Binary PGM (P5).
     Pgm,
 }
 
@@ -31,6 +34,7 @@ impl std::str::FromStr for OutputFormat {
 }
 
 impl OutputFormat {
+    /// The file extension written (`tif`, `png`, `pgm`).
     pub fn extension(self) -> &'static str {
         match self {
             OutputFormat::Tiff => "tif",

@@ -440,12 +440,15 @@ impl BSpline {
     /// Columns per strip of the column prefilter (a strip of a full-height frame fits in L2).
     const STRIP: usize = 64;
 
+    /// The kernel of the interpolant.
     pub fn kernel(&self) -> Kernel {
         self.kernel
     }
+    /// Width (px) of the interpolated image.
     pub fn width(&self) -> usize {
         self.width
     }
+    /// Height (px) of the interpolated image.
     pub fn height(&self) -> usize {
         self.height
     }

@@ -59,9 +59,11 @@ impl Image {
         Self::new(width, height, vec![value; width * height])
     }
 
+    /// Width (px).
     pub fn width(&self) -> usize {
         self.width
     }
+    /// Height (px).
     pub fn height(&self) -> usize {
         self.height
     }
@@ -69,6 +71,7 @@ impl Image {
     pub fn data(&self) -> &[f32] {
         &self.data
     }
+    /// All pixels, row-major, to change in place (the size stays).
     pub fn data_mut(&mut self) -> &mut [f32] {
         &mut self.data
     }
@@ -86,10 +89,15 @@ impl Image {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Container {
+    /// TIFF (classic or BigTIFF).
     Tiff,
+    /// PNG.
     Png,
+    /// Netpbm (PGM/PPM).
     Pnm,
+    /// Windows bitmap.
     Bmp,
+    /// JPEG.
     Jpeg,
 }
 
@@ -106,6 +114,7 @@ impl Container {
             _ => None,
         }
     }
+    /// The container's name as messages write it (`TIFF`, `PNG`, ...).
     pub fn name(self) -> &'static str {
         match self {
             Container::Tiff => "TIFF",
@@ -131,9 +140,13 @@ pub enum Storage {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum DepthSource {
+    /// The user said so ([`DepthOverride`]).
     User,
+    /// Container metadata (TIFF `MaxSampleValue`, PNG `sBIT`, PNM `maxval`).
     Metadata,
+    /// The pixel values (their common trailing zero bits, or none above 16383).
     Values,
+    /// Nothing better: the storage word size.
     WordSize,
 }
 
@@ -181,7 +194,9 @@ impl std::str::FromStr for DepthOverride {
 /// What is stored in a file, before interpretation: the words as written.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct StoredFrame {
+    /// Width (px).
     pub width: usize,
+    /// Height (px).
     pub height: usize,
     /// Row-major storage words (8-bit words are held in `u16` too).
     pub words: Vec<u16>,
@@ -192,22 +207,33 @@ pub struct StoredFrame {
 /// Facts about a decoded frame.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FrameInfo {
+    /// The file format.
     pub container: Container,
+    /// Width (px).
     pub width: usize,
+    /// Height (px).
     pub height: usize,
+    /// Bits of a storage word: 8 or 16.
     pub word_bits: u8,
+    /// Bits of the sensor's codes (detected or given).
     pub bit_depth: u8,
+    /// How the codes sit in the words.
     pub storage: Storage,
+    /// Where the bit depth came from.
     pub depth_source: DepthSource,
     /// Highest code of the detected bit depth, `2^bit_depth − 1`.
     pub max_code: u32,
+    /// Whether a colour frame was converted to grey.
     pub colour_converted: bool,
+    /// What detection noticed, for the user (e.g. how the bit depth was decided).
     pub notes: Vec<String>,
 }
 
 /// A decoded, normalised frame with its facts.
 #[derive(Clone, Debug)]
 pub struct Frame {
+    /// The normalised pixels.
     pub image: Image,
+    /// What is known about the frame.
     pub info: FrameInfo,
 }

@@ -21,7 +21,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Component {
+    /// The x displacement u.
     U,
+    /// The y displacement v.
     V,
 }
 
@@ -29,7 +31,9 @@ pub enum Component {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Axis {
+    /// Along x (a function of X).
     X,
+    /// Along y (a function of Y).
     Y,
 }
 
@@ -39,32 +43,53 @@ pub enum Axis {
 pub enum Deformation {
     /// `u = t + A·(X − c)` with `A = [[ux, uy], [vx, vy]]`.
     Affine {
+        /// Translation in x (px): u at the centre.
         u0: f64,
+        /// Translation in y (px): v at the centre.
         v0: f64,
+        /// `∂u/∂x`.
         ux: f64,
+        /// `∂u/∂y`.
         uy: f64,
+        /// `∂v/∂x`.
         vx: f64,
+        /// `∂v/∂y`.
         vy: f64,
+        /// Centre of the map, x (px).
         cx: f64,
+        /// Centre of the map, y (px).
         cy: f64,
     },
     /// The stiffener boundary layer (see module docs).
     BoundaryLayer {
+        /// The band's centre line `y_b` (px).
         band_centre_y: f64,
+        /// The band's width `w` (px).
         band_width: f64,
+        /// Green–Lagrange `E_yy` inside the band.
         e_band: f64,
+        /// `E_yy` far from the band.
         e_far: f64,
+        /// `k`: `E_yy` at the band edge over `e_far`.
         peak_ratio: f64,
+        /// `δ`: decay length (px) of the excess strain away from the band.
         decay_length: f64,
+        /// The uniform Green–Lagrange `E_xx`.
         e_xx: f64,
+        /// Where u = 0 (px).
         cx: f64,
     },
     /// One component `A·sin(2π·s/P + φ)` with `s` the X or Y coordinate.
     Sinusoid {
+        /// The displacement component that varies.
         component: Component,
+        /// The coordinate it varies along.
         along: Axis,
+        /// `A` (px).
         amplitude: f64,
+        /// `P` (px).
         period: f64,
+        /// `φ` (radians).
         phase: f64,
     },
 }

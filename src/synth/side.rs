@@ -21,7 +21,9 @@ use serde::{Deserialize, Serialize};
 /// Parameters of a synthetic side view.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SideViewParams {
+    /// Image width (px).
     pub width: usize,
+    /// Image height (px).
     pub height: usize,
     /// Strip thickness (px).
     pub thickness: f64,
@@ -39,12 +41,17 @@ pub struct SideViewParams {
     /// Clamp block behind the root: length along the root tangent and height across it (px);
     /// a length of 0 draws no clamp.
     pub clamp_length: f64,
+    /// The clamp block's height across the root tangent (px).
     pub clamp_height: f64,
+    /// Intensity of the background (fraction of full scale).
     pub background: f64,
+    /// Intensity of the strip.
     pub strip_level: f64,
+    /// Intensity of the clamp block.
     pub clamp_level: f64,
     /// Optical edge blur σ (px).
     pub edge_blur: f64,
+    /// Samples per pixel side (each pixel is the mean of `supersample²` samples, 1..=16).
     pub supersample: usize,
 }
 
@@ -73,8 +80,9 @@ impl Default for SideViewParams {
 /// The exact geometry of a rendered side view.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SideViewTruth {
-    /// Root (clamp face) and free-end centre-line points (px).
+    /// Root (clamp face) centre-line point (px).
     pub root: [f64; 2],
+    /// Free-end centre-line point (px).
     pub tip: [f64; 2],
     /// Tangent angle at the root (radians, counter-clockwise on screen).
     pub root_angle: f64,
@@ -83,8 +91,9 @@ pub struct SideViewTruth {
     /// Largest distance of the centre line from the chord line, signed positive toward the top of
     /// the image (px).
     pub dome: f64,
-    /// Curvature at the root and its rate (the arc's curvature when the rate is 0).
+    /// Curvature at the root (1/px; the arc's curvature when the rate is 0).
     pub curvature: f64,
+    /// Curvature rate dκ/ds (1/px²).
     pub curvature_rate: f64,
     /// `R = c²/(8h) + h/2` from the true chord and dome (infinite when flat).
     pub chord_dome_radius: f64,
@@ -128,6 +137,8 @@ fn phi_cdf(z: f64) -> f64 {
 }
 
 impl SideViewParams {
+    /// Checks the parameters for sense: finite lengths, thickness > 0.5 px, arc length above
+    /// the thickness, blur and clamp sizes >= 0, image sides 8..=20000 px, supersample 1..=16.
     pub fn validate(&self) -> Result<()> {
         let finite = [
             self.thickness,

@@ -37,9 +37,13 @@ pub fn cutoff_sigma2(amplitude: f64, historic: bool) -> f64 {
 /// One Gaussian blob (a speckle blob, a dot or a spot; a spot's amplitude is its peak P).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Blob {
+    /// Centre, x (reference px).
     pub x: f64,
+    /// Centre, y (reference px).
     pub y: f64,
+    /// Standard deviation σ (px).
     pub sigma: f64,
+    /// Peak `a` of its term (optical density; a spot's peak P in fractions of full scale).
     pub amplitude: f64,
 }
 

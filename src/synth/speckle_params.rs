@@ -59,7 +59,8 @@ pub struct SpeckleParams {
     pub low: f64,
     /// Intensity approached under dense blobs; the dot intensity in dot mode.
     pub high: f64,
-    /// Seed of the blob positions, sizes and amplitudes (and, through [`SPOT_STREAM`](super::speckle::SPOT_STREAM), spots).
+    /// Seed of the blob positions, sizes and amplitudes (and, through
+    /// [`SPOT_STREAM`](super::speckle::SPOT_STREAM), spots).
     pub seed: u64,
     /// Dot mode: flat-topped dots of amplitude [`DOT_AMPLITUDE`] on a flat background.
     #[serde(default)]
@@ -93,6 +94,7 @@ impl Default for SpeckleParams {
 }
 
 impl SpeckleParams {
+    /// Checks the ranges given with each field; the error says which is wrong.
     pub fn validate(&self) -> Result<()> {
         if self.dots && !(self.coverage > 0.0 && self.coverage < 1.0) {
             return Err(Error::param(format!(

@@ -74,8 +74,11 @@ impl<const N: usize> Sums<N> {
 /// IC-GN stopping rules.
 #[derive(Clone, Copy, Debug)]
 pub struct Stopping {
+    /// Converged when the last update moves the subset edge by less than this (px).
     pub tolerance: f64,
+    /// Iterations at most; a solve that reaches them has diverged.
     pub max_iterations: u32,
+    /// A converged solve with a lower ZNCC is `low-correlation`.
     pub min_zncc: f64,
 }
 

@@ -30,6 +30,7 @@ const P: usize = 12;
 /// The reference subset of one point for second-order IC-GN (scratch reused between points).
 #[derive(Clone, Debug)]
 pub struct Subset2 {
+    /// Half the subset side `h` (the side is `2h + 1` px).
     pub half: usize,
     pub(crate) cx: usize,
     pub(crate) cy: usize,
@@ -63,6 +64,7 @@ fn q_terms(dx: f64, dy: f64) -> [f64; 6] {
 }
 
 impl Subset2 {
+    /// Scratch for subsets of side `2·half + 1`.
     pub fn new(half: usize) -> Self {
         let side = 2 * half + 1;
         let n = side * side;
@@ -237,8 +239,11 @@ impl Subset2 {
 /// `Σ f̃²`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Moments2 {
+    /// `Σ w dxᵐ dyⁿ` for `w ∈ {f_x², f_x f_y, f_y²}`, `m + n <= 4`.
     pub q: [[[f64; 5]; 5]; 3],
+    /// `Σ w dxᵐ dyⁿ` for `w ∈ {f_x, f_y, f_x f̃, f_y f̃}`, `m + n <= 2`.
     pub j: [[[f64; 3]; 3]; 4],
+    /// `Σ f̃²`.
     pub sff: f64,
 }
 

@@ -36,8 +36,13 @@ pub const FLOPS_PER_PIXEL: usize = 109;
 /// Which tap-read strategy a row chunk used (for tests and counters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Reads {
+    /// Every lane's taps sit at the same offset from the lane (e.g. a pure shift): four
+    /// unaligned loads per tap row.
     Contiguous,
+    /// The lanes' taps differ by at most one column and one row: five loads per row over five
+    /// rows, blended per lane.
     Blended,
+    /// Anything else (e.g. a rotation): the taps are gathered lane by lane.
     Gathered,
 }
 
