@@ -142,9 +142,9 @@ pub(super) fn consistency_pass(
                     })
                     .map(|(w, _)| *w)
                     .unwrap_or(Warp::translation(mu, mv));
-                let before = worker.icgn_s;
+                let before = worker.work.icgn_cpu_s;
                 let q = worker.solve(ctx, k, guess);
-                let spent = worker.icgn_s - before;
+                let spent = worker.work.icgn_cpu_s - before;
                 let work = [1, q.iterations as usize];
                 if q.is_ok() && agrees(&q.warp) {
                     (q, true, work, spent)

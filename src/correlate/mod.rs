@@ -229,7 +229,7 @@ pub fn correlate(
     };
     let mut stats = SolverStats::default();
     for (out, w) in tile_results {
-        stats.add(&w);
+        stats.merge(&w.work);
         for (k, slot) in out {
             slots[k] = slot;
         }
@@ -255,7 +255,7 @@ pub fn correlate(
             Slot::Pending => Point::invalid(Status::Unreached),
         })
         .collect();
-    stats.add(&worker);
+    stats.merge(&worker.work);
     timings.propagate_s = tp.elapsed().as_secs_f64();
     let tp = Instant::now();
     // consistency passes; a point's check depends only on itself and its 8-neighbours, so

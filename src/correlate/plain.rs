@@ -220,7 +220,7 @@ mod tests {
     fn checker(w: usize, h: usize) -> Vec<f32> {
         (0..w * h)
             .map(|i| {
-                if ((i % w) / 2 + (i / w) / 2) % 2 == 0 {
+                if ((i % w) / 2 + (i / w) / 2).is_multiple_of(2) {
                     0.3
                 } else {
                     0.7

@@ -4,7 +4,6 @@
 //! Times are in seconds (wall clock unless named CPU, which sums over threads); the noise is in
 //! fractions of full scale, the texture threshold in (full scale / px)².
 
-use super::worker::Worker;
 use crate::field::Field;
 use serde::Serialize;
 
@@ -52,14 +51,6 @@ pub struct SolverStats {
 }
 
 impl SolverStats {
-    /// Adds a worker's counters.
-    pub(super) fn add(&mut self, w: &Worker) {
-        self.seeds_tried += w.seeds;
-        self.solves += w.solves;
-        self.iterations += w.iterations;
-        self.guess_cpu_s += w.guess_s;
-        self.icgn_cpu_s += w.icgn_s;
-    }
     /// Adds another count's solver work (not its `re_solved`).
     pub(super) fn merge(&mut self, o: &SolverStats) {
         self.seeds_tried += o.seeds_tried;

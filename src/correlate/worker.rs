@@ -10,6 +10,7 @@ use super::fftcc::FftCc;
 use super::icgn::first_order::Stopping;
 use super::icgn::second_order::Subset2;
 use super::occupancy::Occupancy;
+use super::result::SolverStats;
 use super::subset::{Reference, Subset};
 use super::uncertainty::{self, NoiseModel};
 use super::{icgn, CorrelateOptions};
@@ -64,13 +65,9 @@ pub(super) struct Worker {
     pub(super) excluded: Vec<bool>,
     /// The FFT seeder, made on the first seed.
     pub(super) fft: Option<FftCc>,
-    /// CPU seconds in FFT seeding and in IC-GN.
-    pub(super) guess_s: f64,
-    pub(super) icgn_s: f64,
-    /// Seeds tried, IC-GN runs and their iterations.
-    pub(super) seeds: usize,
-    pub(super) solves: usize,
-    pub(super) iterations: usize,
+    /// This worker's work: seeds tried, IC-GN runs and their iterations, CPU seconds in FFT
+    /// seeding and in IC-GN (`re_solved` stays 0).
+    pub(super) work: SolverStats,
 }
 
 impl Worker {
@@ -81,11 +78,7 @@ impl Worker {
             subset2: (ctx.opts.shape_order == 2).then(|| Subset2::new(ctx.opts.subset / 2)),
             excluded: vec![false; ctx.opts.subset * ctx.opts.subset],
             fft: None,
-            guess_s: 0.0,
-            icgn_s: 0.0,
-            seeds: 0,
-            solves: 0,
-            iterations: 0,
+            work: SolverStats::default(),
         }
     }
 
@@ -179,9 +172,9 @@ impl Worker {
                 break pt;
             }
         };
-        self.icgn_s += t.elapsed().as_secs_f64();
-        self.solves += 1;
-        self.iterations += pt.iterations as usize;
+        self.work.icgn_cpu_s += t.elapsed().as_secs_f64();
+        self.work.solves += 1;
+        self.work.iterations += pt.iterations as usize;
         pt
     }
 
@@ -227,7 +220,7 @@ impl Worker {
     /// FFT seed at point k, then IC-GN.
     pub(super) fn seed(&mut self, ctx: &Ctx, k: usize) -> Option<Point> {
         let t = Instant::now();
-        self.seeds += 1;
+        self.work.seeds_tried += 1;
         let fft = self.fft.get_or_insert_with(|| FftCc::new(ctx.seed_window));
         let (cx, cy) = ctx.grid.position_of(k);
         // near the border the window is moved inward until it fits: the guess is the
@@ -242,7 +235,7 @@ impl Worker {
         };
         let (wx, wy) = (fit(cx, ctx.refs.width), fit(cy, ctx.refs.height));
         let shift = fft.estimate(ctx.reference, ctx.deformed, wx, wy);
-        self.guess_s += t.elapsed().as_secs_f64();
+        self.work.guess_cpu_s += t.elapsed().as_secs_f64();
         let s = shift?;
         let pt = self.solve(ctx, k, Warp::translation(s.u as f64, s.v as f64));
         pt.is_ok().then_some(pt)

@@ -536,24 +536,23 @@ mod tests {
         }
     }
 
+    /// What detection makes of `stored` in `container` without metadata or override.
+    fn detected(stored: &StoredFrame, container: Container) -> FrameInfo {
+        interpret(
+            stored,
+            container,
+            ContainerHint::default(),
+            DepthOverride::Auto,
+        )
+        .unwrap()
+    }
+
     #[test]
     fn detects_msb_aligned_and_as_is_14_bit() {
         let as_is = frame(vec![0, 1, 5000, 16383, 77], 16);
         let msb = frame(as_is.words.iter().map(|v| v << 2).collect(), 16);
-        let a = interpret(
-            &as_is,
-            Container::Png,
-            ContainerHint::default(),
-            DepthOverride::Auto,
-        )
-        .unwrap();
-        let m = interpret(
-            &msb,
-            Container::Png,
-            ContainerHint::default(),
-            DepthOverride::Auto,
-        )
-        .unwrap();
+        let a = detected(&as_is, Container::Png);
+        let m = detected(&msb, Container::Png);
         assert_eq!((a.bit_depth, a.storage), (14, Storage::AsIs));
         assert_eq!((m.bit_depth, m.storage), (14, Storage::MsbAligned));
         assert_eq!(normalise(&as_is, &a), normalise(&msb, &m));
@@ -563,22 +562,10 @@ mod tests {
     #[test]
     fn full_16_bit_and_8_bit() {
         let f = frame(vec![1, 40000, 65535], 16);
-        let i = interpret(
-            &f,
-            Container::Tiff,
-            ContainerHint::default(),
-            DepthOverride::Auto,
-        )
-        .unwrap();
+        let i = detected(&f, Container::Tiff);
         assert_eq!(i.bit_depth, 16);
         let f8 = frame(vec![4, 8, 252], 8);
-        let i8 = interpret(
-            &f8,
-            Container::Tiff,
-            ContainerHint::default(),
-            DepthOverride::Auto,
-        )
-        .unwrap();
+        let i8 = detected(&f8, Container::Tiff);
         assert_eq!(i8.bit_depth, 8);
     }
 

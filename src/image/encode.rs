@@ -63,32 +63,16 @@ pub fn encode(
     match format {
         OutputFormat::Tiff => {
             use tiff::encoder::{colortype, TiffEncoder};
-            use tiff::tags::Tag;
             let mut cur = std::io::Cursor::new(&mut out);
             let mut enc = TiffEncoder::new(&mut cur).map_err(|e| enc_err(e.to_string()))?;
+            let (w, h) = (w as u32, h as u32);
             if stored.word_bits == 8 {
                 let data: Vec<u8> = stored.words.iter().map(|&v| v.min(255) as u8).collect();
-                let mut im = enc
-                    .new_image::<colortype::Gray8>(w as u32, h as u32)
-                    .map_err(|e| enc_err(e.to_string()))?;
-                if let Some(m) = max_sample {
-                    im.encoder()
-                        .write_tag(Tag::MaxSampleValue, m)
-                        .map_err(|e| enc_err(e.to_string()))?;
-                }
-                im.write_data(&data).map_err(|e| enc_err(e.to_string()))?;
+                write_tiff::<colortype::Gray8, _>(&mut enc, w, h, &data, max_sample)
             } else {
-                let mut im = enc
-                    .new_image::<colortype::Gray16>(w as u32, h as u32)
-                    .map_err(|e| enc_err(e.to_string()))?;
-                if let Some(m) = max_sample {
-                    im.encoder()
-                        .write_tag(Tag::MaxSampleValue, m)
-                        .map_err(|e| enc_err(e.to_string()))?;
-                }
-                im.write_data(&stored.words)
-                    .map_err(|e| enc_err(e.to_string()))?;
+                write_tiff::<colortype::Gray16, _>(&mut enc, w, h, &stored.words, max_sample)
             }
+            .map_err(|e| enc_err(e.to_string()))?;
         }
         OutputFormat::Png => {
             use image::ImageEncoder;
@@ -114,6 +98,27 @@ pub fn encode(
         }
     }
     Ok(out)
+}
+
+/// Writes one grey image of colour type `C` (8- or 16-bit samples) into a TIFF, with the
+/// `MaxSampleValue` tag when `max_sample` is given.
+fn write_tiff<C, W>(
+    enc: &mut tiff::encoder::TiffEncoder<W>,
+    width: u32,
+    height: u32,
+    data: &[C::Inner],
+    max_sample: Option<u16>,
+) -> tiff::TiffResult<()>
+where
+    C: tiff::encoder::colortype::ColorType,
+    W: std::io::Write + std::io::Seek,
+    [C::Inner]: tiff::encoder::TiffValue,
+{
+    let mut im = enc.new_image::<C>(width, height)?;
+    if let Some(m) = max_sample {
+        im.encoder().write_tag(tiff::tags::Tag::MaxSampleValue, m)?;
+    }
+    im.write_data(data)
 }
 
 /// Quantises an image to `bits`-bit codes (`round(pixel · (2^bits − 1))`, clipped to the code

@@ -695,36 +695,32 @@ mod tests {
                 s.fx.iter().zip(&s.fy).map(|(u, v)| (u * v).abs()).sum(),
                 s.fy.iter().map(|v| v * v).sum(),
             ];
-            for (w, sw) in sq.iter().enumerate() {
-                for m in 0..5 {
-                    for n in 0..5 {
-                        let scale = sw * h.powi((m + n) as i32);
-                        let d = (a.q[w][m][n] - b.q[w][m][n]).abs();
-                        assert!(
-                            d <= 1e-12 * scale,
-                            "{half} q {w} {m} {n}: {d:e} of {scale:e}"
-                        );
+            // every moment of one kind (`sums`: each weight's Σ|w|) to 1e-12 of its scale
+            let check = |kind: &str,
+                         sums: &[f64],
+                         powers: usize,
+                         diff: &dyn Fn(usize, usize, usize) -> f64| {
+                for (w, sw) in sums.iter().enumerate() {
+                    for m in 0..powers {
+                        for n in 0..powers {
+                            let scale = sw * h.powi((m + n) as i32);
+                            let d = diff(w, m, n);
+                            assert!(
+                                d <= 1e-12 * scale,
+                                "{half} {kind} {w} {m} {n}: {d:e} of {scale:e}"
+                            );
+                        }
                     }
                 }
-            }
+            };
+            check("q", &sq, 5, &|w, m, n| (a.q[w][m][n] - b.q[w][m][n]).abs());
             let sj = [
                 s.fx.iter().map(|v| v.abs()).sum::<f64>(),
                 s.fy.iter().map(|v| v.abs()).sum(),
                 s.fx.iter().zip(&s.f).map(|(u, v)| (u * v).abs()).sum(),
                 s.fy.iter().zip(&s.f).map(|(u, v)| (u * v).abs()).sum(),
             ];
-            for (w, sw) in sj.iter().enumerate() {
-                for m in 0..3 {
-                    for n in 0..3 {
-                        let scale = sw * h.powi((m + n) as i32);
-                        let d = (a.j[w][m][n] - b.j[w][m][n]).abs();
-                        assert!(
-                            d <= 1e-12 * scale,
-                            "{half} j {w} {m} {n}: {d:e} of {scale:e}"
-                        );
-                    }
-                }
-            }
+            check("j", &sj, 3, &|w, m, n| (a.j[w][m][n] - b.j[w][m][n]).abs());
             assert!((a.sff - b.sff).abs() <= 1e-12 * a.sff);
         }
     }
