@@ -8,6 +8,8 @@
 pub mod deform;
 pub mod side;
 pub mod speckle;
+mod speckle_blobs;
+mod speckle_params;
 pub mod truth;
 
 pub use deform::{Axis, Component, Deformation};
