@@ -36,3 +36,8 @@ pub mod sweep;
 pub mod synth;
 
 pub use error::{Error, Result};
+
+/// The README's Rust examples, compiled as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
