@@ -1,5 +1,5 @@
 //! The physical floor of IC-GN on this machine: the flops of one iteration per subset pixel,
-//! counted from the code (`icgn_simd::FLOPS_PER_PIXEL`), against the machine's measured
+//! counted from the code (`correlate::simd::first_order::FLOPS_PER_PIXEL`), against the machine's measured
 //! single-core flop rate (a loop of independent fused multiply-adds in the widest vectors the
 //! CPU runs), and the ratio of the measured IC-GN time to that floor.
 //!

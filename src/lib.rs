@@ -14,6 +14,7 @@
 
 // `!(x > t)` is used on purpose: it is true for NaN, which must fail every such check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![warn(missing_docs)]
 
 pub mod compare;
 pub mod correlate;

@@ -15,11 +15,17 @@ use crate::strain::StrainField;
 /// A field component a profile can follow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ProfileComponent {
+    /// Displacement along x (px).
     U,
+    /// Displacement along y (px).
     V,
+    /// Green–Lagrange E_xx.
     Exx,
+    /// Green–Lagrange E_yy.
     Eyy,
+    /// Green–Lagrange E_xy (tensor shear).
     Exy,
+    /// ZNCC of the match.
     Zncc,
 }
 
