@@ -10,7 +10,11 @@ fn rust_files(dir: &Path, root: &Path, out: &mut BTreeSet<String>) {
         if p.is_dir() {
             rust_files(&p, root, out);
         } else if p.extension().is_some_and(|x| x == "rs") {
-            let rel = p.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/");
+            let rel = p
+                .strip_prefix(root)
+                .unwrap()
+                .to_string_lossy()
+                .replace('\\', "/");
             out.insert(rel);
         }
     }
@@ -20,7 +24,9 @@ fn rust_files(dir: &Path, root: &Path, out: &mut BTreeSet<String>) {
 fn the_readme_layout_lists_every_source_file() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
-    let start = readme.find("\n## Architecture").expect("README has an Architecture section");
+    let start = readme
+        .find("\n## Architecture")
+        .expect("README has an Architecture section");
     let section = &readme[start + 1..];
     let section = &section[..section[3..].find("\n## ").map_or(section.len(), |k| k + 3)];
     let listed: BTreeSet<String> = section

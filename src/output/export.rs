@@ -163,59 +163,21 @@ pub fn columns(field: &Field, strain: Option<&StrainField>) -> Vec<Column> {
     };
     let val: fn(&StrainField) -> &[GreenLagrange] = |s| &s.values;
     let sig: fn(&StrainField) -> &[GreenLagrange] = |s| &s.sigma;
+    let col = |name: &'static str, values: Vec<f64>| Column { name, values };
     vec![
-        Column {
-            name: "x",
-            values: (0..n).map(|k| g.position_of(k).0 as f64).collect(),
-        },
-        Column {
-            name: "y",
-            values: (0..n).map(|k| g.position_of(k).1 as f64).collect(),
-        },
-        Column {
-            name: "u",
-            values: take(&|p| p.warp.u),
-        },
-        Column {
-            name: "v",
-            values: take(&|p| p.warp.v),
-        },
-        Column {
-            name: "exx",
-            values: st(val, &|e| e.exx),
-        },
-        Column {
-            name: "eyy",
-            values: st(val, &|e| e.eyy),
-        },
-        Column {
-            name: "exy",
-            values: st(val, &|e| e.exy),
-        },
-        Column {
-            name: "zncc",
-            values: take(&|p| p.zncc),
-        },
-        Column {
-            name: "sigma_u",
-            values: take(&|p| p.sigma_u),
-        },
-        Column {
-            name: "sigma_v",
-            values: take(&|p| p.sigma_v),
-        },
-        Column {
-            name: "sigma_exx",
-            values: st(sig, &|e| e.exx),
-        },
-        Column {
-            name: "sigma_eyy",
-            values: st(sig, &|e| e.eyy),
-        },
-        Column {
-            name: "sigma_exy",
-            values: st(sig, &|e| e.exy),
-        },
+        col("x", (0..n).map(|k| g.position_of(k).0 as f64).collect()),
+        col("y", (0..n).map(|k| g.position_of(k).1 as f64).collect()),
+        col("u", take(&|p| p.warp.u)),
+        col("v", take(&|p| p.warp.v)),
+        col("exx", st(val, &|e| e.exx)),
+        col("eyy", st(val, &|e| e.eyy)),
+        col("exy", st(val, &|e| e.exy)),
+        col("zncc", take(&|p| p.zncc)),
+        col("sigma_u", take(&|p| p.sigma_u)),
+        col("sigma_v", take(&|p| p.sigma_v)),
+        col("sigma_exx", st(sig, &|e| e.exx)),
+        col("sigma_eyy", st(sig, &|e| e.eyy)),
+        col("sigma_exy", st(sig, &|e| e.exy)),
     ]
 }
 

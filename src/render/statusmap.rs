@@ -169,19 +169,24 @@ pub fn status_map_png(reference: &Image, field: &Field) -> Result<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The grid of `nx` x `ny` points from (x0, y0) at `step` px.
+    fn grid(x0: usize, y0: usize, step: usize, nx: usize, ny: usize) -> Grid {
+        Grid {
+            x0,
+            y0,
+            step,
+            nx,
+            ny,
+        }
+    }
     use crate::field::{Grid, Point};
 
     /// A 60 x 50 reference of grey 0.5 and a 5 x 4 grid (step 10 from (10, 10)) whose point k
     /// has status `pick(k)`.
     fn setup(pick: impl Fn(usize) -> Status) -> (Image, Field) {
         let img = Image::filled(60, 50, 0.5).unwrap();
-        let grid = Grid {
-            x0: 10,
-            y0: 10,
-            step: 10,
-            nx: 5,
-            ny: 4,
-        };
+        let grid = grid(10, 10, 10, 5, 4);
         let points = (0..grid.len()).map(|k| Point::invalid(pick(k))).collect();
         (img, Field { grid, points })
     }
@@ -304,13 +309,7 @@ mod tests {
     #[test]
     fn empty_grid_and_mismatched_points() {
         let img = Image::filled(30, 20, 0.0).unwrap();
-        let grid = Grid {
-            x0: 0,
-            y0: 0,
-            step: 5,
-            nx: 0,
-            ny: 0,
-        };
+        let grid = grid(0, 0, 5, 0, 0);
         let (w, h, _) = status_map_rgb(
             &img,
             &Field {
@@ -338,13 +337,7 @@ mod tests {
     fn points_past_the_image_are_clipped() {
         // a grid that runs past a smaller reference paints nothing outside the image
         let img = Image::filled(25, 25, 0.5).unwrap();
-        let grid = Grid {
-            x0: 10,
-            y0: 10,
-            step: 10,
-            nx: 5,
-            ny: 4,
-        };
+        let grid = grid(10, 10, 10, 5, 4);
         let field = Field {
             grid,
             points: vec![Point::invalid(Status::Saturated); grid.len()],

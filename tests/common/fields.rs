@@ -11,14 +11,7 @@ use dicurve::synth::Deformation;
 /// An ok point with `warp`, ZNCC 1, 0 iterations and σ_u = σ_v = NaN (what a starting field or
 /// a made-up field holds).
 pub fn ok_point(warp: Warp) -> Point {
-    Point {
-        warp,
-        zncc: 1.0,
-        iterations: 0,
-        status: Status::Ok,
-        sigma_u: f64::NAN,
-        sigma_v: f64::NAN,
-    }
+    Point::from_warp(warp)
 }
 
 /// The field on `grid` whose point at pixel (x, y) is `f(x, y)`, the points taken in grid order.
