@@ -5,9 +5,9 @@
 
 use dicurve::image::interp::Kernel;
 use dicurve::image::Image;
-use dicurve::sweep::{
-    expected_rows, fit_speckle, front_gap, pareto_front, CaseKind, SweepGrid, CSV_COLUMNS, METRICS,
-};
+use dicurve::stats::{front_gap, pareto_front};
+use dicurve::sweep::{expected_rows, CaseKind, SweepGrid, CSV_COLUMNS, METRICS};
+use dicurve::synth::fit::fit_speckle;
 use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
 use std::path::PathBuf;
 use std::process::Command;
@@ -348,6 +348,47 @@ fn cell(header: &[String], row: &[String], name: &str) -> f64 {
         .unwrap_or_else(|_| panic!("{name} = '{}' is not a number", row[k]))
 }
 
+/// What a run of the [`TINY`] grid that leaves only the defaults row must show: the CSV
+/// columns that are NaN (not measured) and those finite and positive, and the metrics (by key)
+/// that get a readable chart (the others none).
+struct Expect {
+    unmeasured: &'static [&'static str],
+    measured: &'static [&'static str],
+    charted: &'static [&'static str],
+}
+
+impl Expect {
+    /// Runs `dicurve sweep` on the [`TINY`] grid with `extra` options into `dir` and checks.
+    fn check(&self, extra: &[&str], dir: &std::path::Path) {
+        let mut args = TINY.to_vec();
+        args.extend_from_slice(extra);
+        let out = sweep(&args, dir);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (h, rows) = read_csv(dir);
+        assert_eq!(rows.len(), 1);
+        for c in self.unmeasured {
+            let v = cell(&h, &rows[0], c);
+            assert!(v.is_nan(), "{c} = {v}");
+        }
+        for c in self.measured {
+            let v = cell(&h, &rows[0], c);
+            assert!(v.is_finite() && v > 0.0, "{c} = {v}");
+        }
+        for m in METRICS {
+            let path = dir.join(m.chart_file());
+            let want = self.charted.contains(&m.key);
+            assert_eq!(path.exists(), want, "{}", path.display());
+            if want {
+                image::open(&path).unwrap();
+            }
+        }
+    }
+}
+
 #[test]
 fn cli_rejects_bad_levels_naming_the_option() {
     let bad: [(&[&str], &str); 21] = [
@@ -389,21 +430,40 @@ fn cli_rejects_bad_levels_naming_the_option() {
         // checked before anything is rendered or written
         assert!(!dir.exists(), "{args:?} created {}", dir.display());
     }
-    // the library's own message names the option, on one line
+    // the library's own error: keyed by the grid field, its one-line message names the field
+    // and no command-line option
     let g = SweepGrid {
         windows: vec![5, 6],
         ..SweepGrid::quick()
     };
-    let e = g.validate().unwrap_err().to_string();
+    let e = g.validate().unwrap_err();
+    let m = e.to_string();
+    assert_eq!(e.key(), Some("windows"));
     assert!(
-        e.contains("--windows") && e.contains('6') && !e.contains('\n'),
-        "{e}"
+        m.contains("windows: ") && m.contains('6') && !m.contains("--") && !m.contains('\n'),
+        "{m}"
     );
     let g = SweepGrid {
         cases: vec![],
         ..SweepGrid::quick()
     };
-    assert!(g.validate().unwrap_err().to_string().contains("--cases"));
+    let e = g.validate().unwrap_err();
+    assert_eq!(e.key(), Some("cases"));
+    assert_eq!(
+        e.to_string(),
+        "invalid parameter: cases: needs at least one level"
+    );
+    let g = SweepGrid {
+        timing_rounds: 0,
+        shape_orders: vec![1, 1],
+        ..SweepGrid::quick()
+    };
+    assert_eq!(g.validate().unwrap_err().key(), Some("timing_rounds"));
+    let g = SweepGrid {
+        shape_orders: vec![1, 1],
+        ..SweepGrid::quick()
+    };
+    assert_eq!(g.validate().unwrap_err().key(), Some("shape_orders"));
     assert!(SweepGrid::quick().validate().is_ok() && SweepGrid::full().validate().is_ok());
 }
 
@@ -414,54 +474,34 @@ fn cases_not_run_are_not_measured_and_not_charted() {
     // a chart left by an earlier run of a metric this run does not measure
     let stale = dir.join("time_vs_strain_noise_ustrain.png");
     std::fs::write(&stale, b"stale").unwrap();
-    let mut args = TINY.to_vec();
-    args.extend(["--cases", "bias,noise", "--windows", "3,7", "--orders", "1"]);
-    let out = sweep(&args, &dir);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let (h, rows) = read_csv(&dir);
     // no strain case: the strain levels are not swept, only the defaults row is left
-    assert_eq!(rows.len(), 1);
-    let r = &rows[0];
-    for c in [
-        "strain_bias_1e-6",
-        "strain_noise_1e-6",
-        "layer_peak_err_pct",
-        "min_period_strain_px",
-        "min_period_disp_px",
-        "time_strain_s",
-        "time_per_frame_s",
-    ] {
-        assert!(cell(&h, r, c).is_nan(), "{c} = {}", cell(&h, r, c));
-    }
-    for c in [
-        "disp_bias_px",
-        "disp_noise_05pct_px",
-        "disp_noise_2pct_px",
-        "disp_converge_p99_px",
-        "time_correlate_s",
-        "points_per_s",
-    ] {
-        let v = cell(&h, r, c);
-        assert!(v.is_finite() && v > 0.0, "{c} = {v}");
-    }
-    for m in METRICS {
-        let path = dir.join(m.chart_file());
-        let measured = [
+    let no_strain = Expect {
+        unmeasured: &[
+            "strain_bias_1e-6",
+            "strain_noise_1e-6",
+            "layer_peak_err_pct",
+            "min_period_strain_px",
+            "min_period_disp_px",
+            "time_strain_s",
+            "time_per_frame_s",
+        ],
+        measured: &[
+            "disp_bias_px",
+            "disp_noise_05pct_px",
+            "disp_noise_2pct_px",
+            "disp_converge_p99_px",
+            "time_correlate_s",
+            "points_per_s",
+        ],
+        charted: &[
             "disp_bias_px",
             "disp_noise_05_px",
             "disp_noise_2_px",
             "disp_converge_px",
-        ]
-        .contains(&m.key);
-        assert_eq!(path.exists(), measured, "{}", path.display());
-        if measured {
-            image::open(&path).unwrap();
-        }
-    }
+        ],
+    };
+    let args = ["--cases", "bias,noise", "--windows", "3,7", "--orders", "1"];
+    no_strain.check(&args, &dir);
     let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
     assert!(summary.contains("noise 2 % px |") && !summary.contains("strain noise 1e-6"));
     assert!(summary.contains("ms/frame (correlation only)"));
@@ -472,43 +512,42 @@ fn cases_not_run_are_not_measured_and_not_charted() {
 
     // the other way round: only the uniform-strain case; the timing frame is still timed and its
     // valid points counted
-    let mut args = TINY.to_vec();
-    args.extend(["--cases", "strain", "--windows", "5", "--orders", "3"]);
-    let out = sweep(&args, &dir);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let strain_only = Expect {
+        unmeasured: &[
+            "disp_bias_px",
+            "disp_noise_05pct_px",
+            "disp_noise_2pct_px",
+            "disp_converge_p99_px",
+        ],
+        measured: &[
+            "strain_noise_1e-6",
+            "time_strain_s",
+            "time_per_frame_s",
+            "points_per_s",
+        ],
+        charted: &["strain_noise_ustrain"],
+    };
+    strain_only.check(
+        &["--cases", "strain", "--windows", "5", "--orders", "3"],
+        &dir,
     );
-    let (h, rows) = read_csv(&dir);
-    assert_eq!(rows.len(), 1);
-    let r = &rows[0];
-    for c in [
-        "disp_bias_px",
-        "disp_noise_05pct_px",
-        "disp_noise_2pct_px",
-        "disp_converge_p99_px",
-    ] {
-        assert!(cell(&h, r, c).is_nan(), "{c}");
-    }
-    for c in [
-        "strain_noise_1e-6",
-        "time_strain_s",
-        "time_per_frame_s",
-        "points_per_s",
-    ] {
-        let v = cell(&h, r, c);
-        assert!(v.is_finite() && v > 0.0, "{c} = {v}");
-    }
-    for m in METRICS {
-        let path = dir.join(m.chart_file());
-        assert_eq!(
-            path.exists(),
-            m.key == "strain_noise_ustrain",
-            "{}",
-            path.display()
-        );
-    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_stale_chart_that_cannot_be_removed_is_an_error_naming_it() {
+    let dir = tmp_dir("stale");
+    // a folder where the chart of a metric this run does not measure would be
+    let stale = dir.join("time_vs_strain_noise_ustrain.png");
+    std::fs::create_dir_all(stale.join("x")).unwrap();
+    let mut args = TINY.to_vec();
+    args.extend(["--cases", "bias"]);
+    let out = sweep(&args, &dir);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let last = err.lines().last().unwrap_or("");
+    let want = format!("error: removing {}: ", stale.display());
+    assert!(last.starts_with(&want), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -54,6 +54,49 @@ impl Kernel {
     }
 }
 
+impl Kernel {
+    /// Every kernel, in the order the command line lists them.
+    pub const ALL: [Kernel; 3] = [
+        Kernel::CubicBSpline,
+        Kernel::QuinticBSpline,
+        Kernel::Bilinear,
+    ];
+
+    /// The kernel's short name as the command line (`correlate --interp`, `sweep --kernels`)
+    /// and `sweep.csv` write it: `cubic`, `quintic` or `bilinear`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::CubicBSpline => "cubic",
+            Kernel::QuinticBSpline => "quintic",
+            Kernel::Bilinear => "bilinear",
+        }
+    }
+}
+
+/// Writes [`Kernel::name`].
+impl std::fmt::Display for Kernel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A name that is not a [`Kernel::name`]. Like the standard library's number parse errors it
+/// does not repeat the input: the caller quotes it where it knows it.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("expected cubic, quintic or bilinear")]
+pub struct ParseKernelError;
+
+/// The kernel of a [`Kernel::name`], exactly as written (case and spaces count).
+impl std::str::FromStr for Kernel {
+    type Err = ParseKernelError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Kernel::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or(ParseKernelError)
+    }
+}
+
 /// Cubic B-spline weights for taps at offsets −1..=2 from `floor(x)`, `t = x − floor(x)`.
 #[inline(always)]
 pub fn cubic_weights(t: f64) -> [f64; 4] {

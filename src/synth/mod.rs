@@ -6,6 +6,7 @@
 //! count. Quantisation to 8/14/16-bit codes is [`crate::image::quantise`].
 
 pub mod deform;
+pub mod fit;
 pub mod side;
 pub mod speckle;
 

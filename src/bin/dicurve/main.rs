@@ -768,12 +768,53 @@ fn sweep_grid(a: &SweepArgs) -> dicurve::sweep::SweepGrid {
 
 fn cmd_sweep(a: &SweepArgs) -> Result<bool> {
     use dicurve::sweep;
+    /// A grid error in the command line's words: the name of the grid field the message starts
+    /// with (`width x height` for the frame size) becomes `sweep` and the option that sets it,
+    /// `subsets: 11 is listed twice` -> `sweep --subsets: 11 is listed twice`.
+    fn with_option(e: dicurve::Error) -> dicurve::Error {
+        // (grid field, option)
+        const OPTIONS: [(&str, &str); 15] = [
+            ("subsets", "--subsets"),
+            ("steps", "--steps"),
+            ("windows", "--windows"),
+            ("orders", "--orders"),
+            ("kernels", "--kernels"),
+            ("prefilters", "--prefilters"),
+            ("tolerances", "--tolerances"),
+            ("shape_orders", "--shape-orders"),
+            ("shifts", "--shifts"),
+            ("periods", "--periods"),
+            ("band_width", "--band-width"),
+            ("width", "--size"),
+            ("height", "--size"),
+            ("timing_rounds", "--rounds"),
+            ("cases", "--cases"),
+        ];
+        if let dicurve::Error::InvalidParameter {
+            key: Some(key),
+            reason,
+        } = &e
+        {
+            let name = match *key {
+                "width" | "height" => "width x height",
+                k => k,
+            };
+            let option = OPTIONS.iter().find(|o| o.0 == *key);
+            if let (Some((_, option)), Some(rest)) = (option, reason.strip_prefix(name)) {
+                return dicurve::Error::InvalidParameter {
+                    key: Some(key),
+                    reason: format!("sweep {option}{rest}"),
+                };
+            }
+        }
+        e
+    }
     let dir = a.output.as_path();
     let mut grid = sweep_grid(a);
-    grid.validate()?;
+    grid.validate().map_err(with_option)?;
     if let Some(path) = &a.like {
         let frame = read_frame(path, DepthOverride::Auto)?.image;
-        let fit = sweep::fit_speckle(&frame)
+        let fit = dicurve::synth::fit::fit_speckle(&frame)
             .with_context(|| format!("fitting a speckle model to {}", path.display()))?;
         let p = &fit.params;
         println!(
@@ -786,35 +827,10 @@ fn cmd_sweep(a: &SweepArgs) -> Result<bool> {
         );
         grid.speckle = fit.params;
     }
+    // made before the long run, so that a folder that cannot be made fails at once
     create_dir(dir)?;
     let report = sweep::run_sweep(&grid, |line| eprintln!("{line}"))?;
-    write_atomic(
-        &dir.join("sweep.csv"),
-        sweep::sweep_csv(&report.rows).as_bytes(),
-    )?;
-    let charts = sweep::charts(&report.rows)?;
-    for m in &sweep::METRICS {
-        // a chart of an earlier run that this one does not measure would be stale
-        let name = m.chart_file();
-        if !charts.iter().any(|(n, _)| *n == name) {
-            match std::fs::remove_file(dir.join(&name)) {
-                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                    return Err(e)
-                        .with_context(|| format!("removing {}", dir.join(&name).display()))
-                }
-                _ => {}
-            }
-        }
-    }
-    for (name, png) in charts {
-        write_atomic(&dir.join(name), &png)?;
-    }
-    let summary = sweep::summary_markdown(&report);
-    write_atomic(&dir.join("summary.md"), summary.as_bytes())?;
-    write_atomic(
-        &dir.join("sweep.json"),
-        serde_json::to_string_pretty(&report)?.as_bytes(),
-    )?;
+    let summary = sweep::write_outputs(dir, &report)?;
     println!("{summary}");
     println!("wrote {}", dir.display());
     Ok(true)
