@@ -23,9 +23,9 @@ pub const FACTORS: [&str; 11] = [
     "window x order",
 ];
 
-/// One chart per metric of [`METRICS`] that has a point to draw ([`Metric::chartable`]; the
-/// metrics of cases not run have none): run time against the error, the front marked and the
-/// defaults highlighted. Returns `(file name, PNG bytes)`.
+/// One chart per metric of [`METRICS`] that has a point to draw
+/// ([`super::Metric::chartable`]; the metrics of cases not run have none): run time against the
+/// error, the front marked and the defaults highlighted. Returns `(file name, PNG bytes)`.
 pub fn charts(rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>> {
     let series: Vec<Series> = FACTORS
         .iter()

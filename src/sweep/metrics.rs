@@ -186,7 +186,7 @@ impl Metric {
     }
 
     /// True when some point can be drawn on the log-log chart (finite and positive time and
-    /// error); [`charts`] writes no chart otherwise.
+    /// error); [`super::charts()`] writes no chart otherwise.
     pub fn chartable(&self, rows: &[Row]) -> bool {
         self.points(rows)
             .iter()
