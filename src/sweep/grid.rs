@@ -455,116 +455,29 @@ mod tests {
 
     #[test]
     fn errors_are_keyed_by_the_field_their_message_starts_with() {
-        let q = SweepGrid::quick;
-        let bad = [
-            ("width", SweepGrid { width: 50, ..q() }),
-            (
-                "height",
-                SweepGrid {
-                    height: 20_000,
-                    ..q()
-                },
-            ),
-            (
-                "supersample",
-                SweepGrid {
-                    supersample: 0,
-                    ..q()
-                },
-            ),
-            (
-                "timing_rounds",
-                SweepGrid {
-                    timing_rounds: 0,
-                    ..q()
-                },
-            ),
-            (
-                "cases",
-                SweepGrid {
-                    cases: vec![],
-                    ..q()
-                },
-            ),
-            (
-                "subsets",
-                SweepGrid {
-                    subsets: vec![4],
-                    ..q()
-                },
-            ),
-            (
-                "steps",
-                SweepGrid {
-                    steps: vec![7, 7],
-                    ..q()
-                },
-            ),
-            (
-                "kernels",
-                SweepGrid {
-                    kernels: vec![],
-                    ..q()
-                },
-            ),
-            (
-                "prefilters",
-                SweepGrid {
-                    prefilters: vec![9.0],
-                    ..q()
-                },
-            ),
-            (
-                "tolerances",
-                SweepGrid {
-                    tolerances: vec![f64::NAN],
-                    ..q()
-                },
-            ),
-            (
-                "shape_orders",
-                SweepGrid {
-                    shape_orders: vec![3],
-                    ..q()
-                },
-            ),
-            (
-                "windows",
-                SweepGrid {
-                    windows: vec![4],
-                    ..q()
-                },
-            ),
-            (
-                "orders",
-                SweepGrid {
-                    orders: vec![5],
-                    ..q()
-                },
-            ),
-            (
-                "shifts",
-                SweepGrid {
-                    shifts: vec![2.5],
-                    ..q()
-                },
-            ),
-            (
-                "periods",
-                SweepGrid {
-                    periods: vec![2.0],
-                    ..q()
-                },
-            ),
-            (
-                "band_width",
-                SweepGrid {
-                    band_width: 0.0,
-                    ..q()
-                },
-            ),
+        // (the key of the error, what spoils the quick grid)
+        type Spoil = fn(&mut SweepGrid);
+        let bad: [(&str, Spoil); 16] = [
+            ("width", |g| g.width = 50),
+            ("height", |g| g.height = 20_000),
+            ("supersample", |g| g.supersample = 0),
+            ("timing_rounds", |g| g.timing_rounds = 0),
+            ("cases", |g| g.cases.clear()),
+            ("subsets", |g| g.subsets = vec![4]),
+            ("steps", |g| g.steps = vec![7, 7]),
+            ("kernels", |g| g.kernels.clear()),
+            ("prefilters", |g| g.prefilters = vec![9.0]),
+            ("tolerances", |g| g.tolerances = vec![f64::NAN]),
+            ("shape_orders", |g| g.shape_orders = vec![3]),
+            ("windows", |g| g.windows = vec![4]),
+            ("orders", |g| g.orders = vec![5]),
+            ("shifts", |g| g.shifts = vec![2.5]),
+            ("periods", |g| g.periods = vec![2.0]),
+            ("band_width", |g| g.band_width = 0.0),
         ];
-        for (key, g) in bad {
+        for (key, spoil) in bad {
+            let mut g = SweepGrid::quick();
+            spoil(&mut g);
             let e = g.validate().unwrap_err();
             assert_eq!(e.key(), Some(key), "{e}");
             let Error::InvalidParameter { reason, .. } = &e else {
