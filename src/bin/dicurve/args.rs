@@ -179,8 +179,7 @@ pub(crate) fn sweep_help(option: &str, text: &str) -> String {
 }
 
 pub(crate) fn parse_kernel(s: &str) -> std::result::Result<dicurve::image::interp::Kernel, String> {
-    dicurve::sweep::kernel_from_name(s.trim())
-        .ok_or_else(|| format!("'{s}': expected cubic, quintic or bilinear"))
+    s.trim().parse().map_err(|e| format!("'{s}': {e}"))
 }
 
 pub(crate) fn parse_size(s: &str) -> std::result::Result<(usize, usize), String> {

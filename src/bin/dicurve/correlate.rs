@@ -19,12 +19,9 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         subset: a.subset,
         step: a.step,
         roi: a.roi.as_deref().map(parse_roi).transpose()?,
-        kernel: match dicurve::sweep::kernel_from_name(&a.interp) {
-            Some(k) => k,
-            None => bail!(
-                "--interp '{}': expected cubic, quintic or bilinear",
-                a.interp
-            ),
+        kernel: match a.interp.parse::<dicurve::image::interp::Kernel>() {
+            Ok(k) => k,
+            Err(e) => bail!("--interp '{}': {e}", a.interp),
         },
         tolerance: a.tolerance,
         min_zncc: a.min_zncc,
