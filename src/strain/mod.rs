@@ -667,14 +667,7 @@ mod tests {
             .map(|k| {
                 let (x, y) = grid.position_of(k);
                 let (u, v) = f(x as f64, y as f64);
-                Point {
-                    warp: Warp::translation(u, v),
-                    zncc: 1.0,
-                    iterations: 1,
-                    status: Status::Ok,
-                    sigma_u: f64::NAN,
-                    sigma_v: f64::NAN,
-                }
+                Point::from_warp(Warp::translation(u, v))
             })
             .collect();
         Field { grid, points }

@@ -555,14 +555,7 @@ mod tests {
             ny: 1,
             step: 1,
         };
-        let pt = |u: f64, v: f64| Point {
-            warp: Warp::translation(u, v),
-            zncc: 1.0,
-            iterations: 1,
-            status: Status::Ok,
-            sigma_u: f64::NAN,
-            sigma_v: f64::NAN,
-        };
+        let pt = |u: f64, v: f64| Point::from_warp(Warp::translation(u, v));
         let a = Field {
             grid,
             points: (0..200).map(|_| pt(0.0, 0.0)).collect(),

@@ -1,5 +1,7 @@
 //! Analytic synthetic images with exact ground truth: speckle front views under known
-//! deformations ([`speckle`], [`deform`]) and side views of a bent strip ([`side`]).
+//! deformations ([`speckle`], [`deform`]) and side views of a bent strip ([`side`]), their
+//! `truth.json` ([`truth`]), and a speckle model fitted to a real frame ([`fit`]) so that the
+//! sweep can render cases that look like the user's pattern.
 //!
 //! Noise is independent Gaussian noise of a given standard deviation (fraction of full scale),
 //! drawn per pixel from a stream seeded by `(seed, row)`, so images do not depend on the thread
