@@ -7,6 +7,7 @@ mod common;
 
 use common::cli::{dicurve, os};
 use common::scratch::scratch;
+use common::sidecar::field_json_without_timings;
 use std::path::Path;
 
 /// Runs `dicurve` and insists that it succeeds.
@@ -19,26 +20,12 @@ fn run(args: &[&std::ffi::OsStr]) {
     );
 }
 
-/// `field.json` without the parts only one of the two callers can know.
+/// `field.json` without the parts only one of the two callers can know: the timings and the
+/// file names.
 fn comparable(path: &Path) -> serde_json::Value {
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let o = v.as_object_mut().unwrap();
-    assert!(
-        o.remove("timings").is_some(),
-        "{}: no timings",
-        path.display()
-    );
-    // the solver's CPU seconds are timings too
-    let solver = o["solver"].as_object_mut().unwrap();
-    solver.retain(|k, _| !k.ends_with("_s"));
-    assert!(
-        !solver.is_empty(),
-        "{}: no solver statistics",
-        path.display()
-    );
+    let mut v = field_json_without_timings(&std::fs::read(path).unwrap());
     for side in ["reference", "deformed"] {
-        let s = o[side].as_object_mut().unwrap();
+        let s = v[side].as_object_mut().unwrap();
         assert!(
             s.remove("file").is_some(),
             "{}: no {side}.file",

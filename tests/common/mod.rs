@@ -8,5 +8,6 @@ pub mod fields;
 pub mod frames;
 pub mod real;
 pub mod scratch;
+pub mod sidecar;
 pub mod threads;
 pub mod truth;
