@@ -17,6 +17,16 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// Removing a stale output file (one that an earlier run wrote and this one does not)
+    /// failed.
+    #[error("removing {}: {source}", path.display())]
+    Remove {
+        /// The file that could not be removed.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
     /// The bytes are not a frame dicurve can decode (empty, truncated, wrong magic, ...).
     #[error("{name}: cannot decode image: {reason}")]
     Decode {

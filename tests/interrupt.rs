@@ -9,7 +9,6 @@ mod common;
 
 use common::cli::dicurve_command;
 use common::scratch::{assert_same_files, files, scratch};
-use common::sidecar::field_json_without_timings;
 use dicurve::demo::{synthesise, DemoOptions};
 use dicurve::process::Fnv;
 use dicurve::rng::Rng;
@@ -44,11 +43,6 @@ fn comparable(out: &Path) -> BTreeMap<String, Vec<u8>> {
             f.remove("recomputed");
         }
         *b = serde_json::to_vec_pretty(&j).unwrap();
-    }
-    for (k, b) in m.iter_mut() {
-        if k.ends_with("field.json") {
-            *b = serde_json::to_vec_pretty(&field_json_without_timings(b)).unwrap();
-        }
     }
     m
 }

@@ -83,6 +83,13 @@ fn correlate_and_process_write_the_same_field_set() {
         let (a, b) = (single.join(&name), frame.join(&name));
         assert!(b.exists(), "process did not write {name}");
         if name == "field.json" {
+            let timings = |p: &Path| {
+                let v: serde_json::Value =
+                    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+                v.get("timings").is_some()
+            };
+            assert!(timings(&a), "correlate's field.json has no timings");
+            assert!(!timings(&b), "process's field.json has timings");
             assert_eq!(comparable(&a), comparable(&b), "field.json differs");
         } else {
             assert!(

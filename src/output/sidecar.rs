@@ -15,7 +15,7 @@
 //! | `grid`, `points`, `valid`, `status_counts` | the grid and how many points ended in each status |
 //! | `strain` | window, order, method, VSG (px, and mm with a scale), strain status counts ([`strain_json`]) |
 //! | `uncertainty` | medians of the predicted σ ([`UncertaintySummary`]) |
-//! | `formats`, `solver`, `timings` | the exports written, solver statistics, seconds per stage |
+//! | `formats`, `solver`, `timings` | the exports written, solver statistics, seconds per stage (`process` leaves the seconds out: they are in the frame's `timings.json`) |
 //! | `units` | the unit of every quantity above |
 //!
 //! `strain.json` is the sidecar of `dicurve strain` (a strain recomputed from a `field.csv`).
@@ -103,8 +103,11 @@ fn source_json(s: &Source, stats: crate::image::inspect::FrameStats) -> Value {
     json!({ "file": s.file, "frame": s.frame.info, "stats": stats })
 }
 
-/// The content of `field.json` for one correlated pair (keys in the module docs).
-pub fn field_json(run: &FieldRun, times: &RunTimes) -> Value {
+/// The content of `field.json` for one correlated pair (keys in the module docs). Without
+/// `times` the sidecar leaves out every timing (the `timings` object and the solver's CPU
+/// seconds), so that the same work gives the same bytes on every run: `process` keeps its
+/// timings in each frame's `timings.json` instead.
+pub fn field_json(run: &FieldRun, times: Option<&RunTimes>) -> Value {
     let c = run.correlation;
     let subset = run.settings.subset;
     let (ref_stats, def_stats) = rayon::join(
@@ -112,7 +115,7 @@ pub fn field_json(run: &FieldRun, times: &RunTimes) -> Value {
         || frame_stats(&run.deformed.frame.image, subset),
     );
     let n = c.field.points.len();
-    json!({
+    let mut v = json!({
         "dicurve_version": env!("CARGO_PKG_VERSION"),
         "reference": source_json(&run.reference, ref_stats),
         "deformed": source_json(&run.deformed, def_stats),
@@ -130,8 +133,18 @@ pub fn field_json(run: &FieldRun, times: &RunTimes) -> Value {
         "uncertainty": UncertaintySummary::of(&c.field, run.strain),
         "formats": run.formats,
         "solver": c.stats,
-        "timings": { "load_s": times.load_s, "correlation": c.timings, "strain_s": times.strain_s, "write_s": times.write_s,
-                     "points_per_s": n as f64 / c.timings.total_s.max(1e-12),
-                     "threads": rayon::current_num_threads() },
-    })
+    });
+    match times {
+        Some(t) => {
+            v["timings"] = json!({ "load_s": t.load_s, "correlation": c.timings, "strain_s": t.strain_s, "write_s": t.write_s,
+                                   "points_per_s": n as f64 / c.timings.total_s.max(1e-12),
+                                   "threads": rayon::current_num_threads() });
+        }
+        None => {
+            if let Some(solver) = v["solver"].as_object_mut() {
+                solver.retain(|k, _| !k.ends_with("_s"));
+            }
+        }
+    }
+    v
 }

@@ -13,14 +13,14 @@ use crate::strain::StrainField;
 use std::path::Path;
 use std::time::Instant;
 
-/// Writes the exports of `run` and its `field.json` into `dir` (created if missing); `load_s`
-/// and `strain_s` are the caller's seconds for reading the frames and fitting the strain.
-/// Returns the names of the files written, in order.
+/// Writes the exports of `run` and its `field.json` into `dir` (created if missing).
+/// `times` are the caller's seconds for reading the frames and fitting the strain, written
+/// into `field.json` with the seconds of the writing; `None` leaves every timing out of it
+/// ([`field_json`]). Returns the names of the files written, in order.
 pub fn write_field_set(
     dir: &Path,
     run: &FieldRun,
-    load_s: f64,
-    strain_s: f64,
+    times: Option<(f64, f64)>,
 ) -> Result<Vec<String>> {
     let t = Instant::now();
     create_dir(dir)?;
@@ -34,12 +34,12 @@ pub fn write_field_set(
             formats: run.formats,
         })?,
     )?;
-    let times = RunTimes {
+    let times = times.map(|(load_s, strain_s)| RunTimes {
         load_s,
         strain_s,
         write_s: t.elapsed().as_secs_f64(),
-    };
-    write_json(&dir.join("field.json"), &field_json(run, &times))?;
+    });
+    write_json(&dir.join("field.json"), &field_json(run, times.as_ref()))?;
     names.push("field.json".to_string());
     Ok(names)
 }

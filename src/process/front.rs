@@ -182,7 +182,8 @@ pub(super) fn front_frame(
         px_per_mm: c.scale_px_per_mm,
         formats: &formats,
     };
-    let mut outputs = write_field_set(dir, &run, read_s, strain_s)?;
+    // the timings go into timings.json, so that a frame's results are the same bytes on every run
+    let mut outputs = write_field_set(dir, &run, None)?;
     put(
         dir,
         "eyy_preview.png",

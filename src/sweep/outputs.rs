@@ -24,7 +24,7 @@ pub fn write_outputs(dir: &Path, report: &SweepReport) -> Result<String> {
             let path = dir.join(&name);
             match std::fs::remove_file(&path) {
                 Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                    return Err(Error::io(path, e));
+                    return Err(Error::Remove { path, source: e });
                 }
                 _ => {}
             }

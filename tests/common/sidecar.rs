@@ -1,5 +1,6 @@
 //! The parts of a `field.json` that two runs of the same work share: everything but the
-//! timings (the `timings` object and the solver's CPU seconds, keys ending in `_s`).
+//! timings (the `timings` object and the solver's CPU seconds, keys ending in `_s`), which
+//! `correlate` writes and `process` leaves out.
 
 #![allow(dead_code)]
 
@@ -7,7 +8,7 @@
 pub fn field_json_without_timings(bytes: &[u8]) -> serde_json::Value {
     let mut v: serde_json::Value = serde_json::from_slice(bytes).expect("field.json parses");
     let o = v.as_object_mut().expect("field.json is an object");
-    assert!(o.remove("timings").is_some(), "field.json has no timings");
+    o.remove("timings");
     let solver = o["solver"]
         .as_object_mut()
         .expect("field.json has solver statistics");

@@ -71,7 +71,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         px_per_mm: a.px_per_mm,
         formats: &formats,
     };
-    write_field_set(&a.output, &run, load_s, strain_s)?;
+    write_field_set(&a.output, &run, Some((load_s, strain_s)))?;
     let (n, valid) = (c.field.points.len(), c.field.valid_count());
     println!(
         "{} of {} points valid ({:.1} %); correlation {:.3} s ({:.0} points/s, {} threads); wrote {}",
