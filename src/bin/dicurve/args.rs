@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use dicurve::correlate::CorrelateOptions;
 use dicurve::strain::StrainOptions;
-use dicurve::synth::SpeckleParams;
+use dicurve::synth::{SideViewParams, SpeckleParams};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -477,12 +477,12 @@ pub(crate) struct SynthArgs {
     #[arg(long, default_value_t = 2000.0, allow_hyphen_values = true)]
     pub(crate) radius: f64,
     /// Side view: curvature rate dκ/ds (1/px²) for a non-circular (clothoid) strip.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = SideViewParams::default().curvature_rate, allow_hyphen_values = true)]
     pub(crate) curvature_rate: f64,
     /// Side view: strip thickness and arc length (px).
-    #[arg(long, default_value_t = 22.0)]
+    #[arg(long, default_value_t = SideViewParams::default().thickness)]
     pub(crate) thickness: f64,
-    #[arg(long, default_value_t = 1375.0)]
+    #[arg(long, default_value_t = SideViewParams::default().arc_length)]
     pub(crate) arc_length: f64,
 }
 
