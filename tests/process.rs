@@ -537,3 +537,69 @@ fn readme_manifest_example_parses() {
     assert_eq!(m.stiffener_lines[0].far_from_mm, Some(5.0));
     assert_eq!(m.fe.profiles.len(), 1);
 }
+
+/// File names as labs write them, in folders of any letter case: decimal commas, `p`, spaces,
+/// `V=`, and a name that cannot be read unambiguously (a warning naming it, no voltage).
+#[test]
+fn capitalised_folders_and_lab_file_names() {
+    let dir = small_capture("lab-names");
+    std::fs::remove_file(dir.join("capture.toml")).unwrap();
+    std::fs::rename(dir.join("front"), dir.join("Front")).unwrap();
+    std::fs::rename(dir.join("side"), dir.join("SIDE")).unwrap();
+    let renames = [
+        ("Front/front_0.00kV.tif", "Front/ref 0 kV.tif"),
+        ("Front/front_0.80kV.tif", "Front/act_0,80kV.tif"),
+        ("Front/front_1.60kV.tif", "Front/act_V=1600.tif"),
+        ("Front/front_2.24kV.tif", "Front/act_2p24kV.tif"),
+        ("SIDE/side_0.80kV.tif", "SIDE/b_800 V.tif"),
+        ("SIDE/side_1.60kV.tif", "SIDE/s_1.6 kV.tif"),
+        ("SIDE/side_2.24kV.tif", "SIDE/e_2-24kV.tif"),
+    ];
+    for (a, b) in renames {
+        std::fs::rename(dir.join(a), dir.join(b)).unwrap();
+    }
+    let c = resolve(&dir).unwrap();
+    let got: BTreeMap<String, (View, Option<f64>, String)> = c
+        .frames
+        .iter()
+        .map(|f| {
+            (
+                f.file.clone(),
+                (f.view, f.voltage_kv, f.field_source.clone()),
+            )
+        })
+        .collect();
+    let want = [
+        ("Front/ref 0 kV.tif", View::Front, Some(0.0)),
+        ("Front/act_0,80kV.tif", View::Front, Some(0.8)),
+        ("Front/act_V=1600.tif", View::Front, Some(1.6)),
+        ("Front/act_2p24kV.tif", View::Front, Some(2.24)),
+        ("SIDE/b_800 V.tif", View::Side, Some(0.8)),
+        ("SIDE/s_1.6 kV.tif", View::Side, Some(1.6)),
+        ("SIDE/e_2-24kV.tif", View::Side, None),
+    ];
+    assert_eq!(got.len(), want.len(), "{got:?}");
+    for (file, view, kv) in want {
+        let (v, k, source) = &got[file];
+        assert_eq!((*v, *k), (view, kv), "{file}");
+        let expected = if kv.is_some() { "file name" } else { "none" };
+        assert_eq!(source, expected, "{file}");
+    }
+    // the reference is the 0 V front frame, read from "ref 0 kV"
+    let r = c.reference.expect("a reference");
+    assert_eq!(c.frames[r].file, "Front/ref 0 kV.tif");
+    let refused: Vec<&String> = c
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with("SIDE/e_2-24kV.tif: no voltage read from the file name"))
+        .collect();
+    assert_eq!(refused.len(), 1, "{:?}", c.warnings);
+    assert!(refused[0].contains("joined to it by '-'"), "{}", refused[0]);
+    // and only that name is refused
+    let all_refused = c
+        .warnings
+        .iter()
+        .filter(|w| w.contains("no voltage read"))
+        .count();
+    assert_eq!(all_refused, 1, "{:?}", c.warnings);
+}

@@ -2,12 +2,13 @@
 //!
 //! A capture is resolved from an optional manifest `capture.toml` (see README for a full
 //! example) or, without one (or without `[[frames]]` in it), by discovery:
-//! - images in `front/` and `side/` subfolders take their view from the folder;
+//! - images in `front/` and `side/` subfolders (any letter case) take their view from the folder;
 //! - otherwise the images at the top of the folder are classified by content
 //!   ([`crate::image::inspect::frame_stats`]: speckle = front, a strip on a plain background = side).
 //!
 //! The applied voltage or nominal field of a frame comes from the manifest or its file name
-//! ([`parse_field_from_name`]): `0.80kV` (kV), `V800` or `1600V` (volts), `E16.0` (MV/m).
+//! ([`read_file_name`]: `0.80kV`, `1,60kV`, `2p24 kV` in kV, `V=800` or `1600V` in volts,
+//! `E16.0` or `16MVm` in MV/m; an ambiguous name is a warning and gives no value).
 //! Voltage and field are related through one cell: `Φ0 [MV/m] = V [kV] / t_cell [mm]`.
 //! The reference is the front frame marked `reference = true`, else the front frame at 0 V,
 //! else the first front frame (with a warning).
@@ -19,7 +20,7 @@
 //! The manifest's tables and checks are in `manifest.rs` and the file-name parser in
 //! `file_names.rs`; both are re-exported here.
 
-pub use super::file_names::parse_field_from_name;
+pub use super::file_names::{parse_field_from_name, read_file_name, NameReading};
 pub use super::manifest::{
     find_key, parse_manifest, DicSettings, FeProfileSpec, FeSpec, FrameEntry, Manifest,
     StiffenerLine,
@@ -138,6 +139,36 @@ fn images_in(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// `p` relative to `dir`, with forward slashes.
+/// The subfolder of `dir` named `name` in any letter case (`front/`, `Front/`, `FRONT/`), if
+/// there is one; two of them (on a case-sensitive file system) are an error.
+fn view_folder(dir: &Path, name: &str) -> Result<Option<PathBuf>> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mut found: Vec<PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.is_dir()
+                && p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.eq_ignore_ascii_case(name))
+        })
+        .collect();
+    found.sort();
+    match found.len() {
+        0 | 1 => Ok(found.pop()),
+        _ => Err(Error::Capture(format!(
+            "{} has {} folders named {name} in different letter case ({}): keep one",
+            dir.display(),
+            found.len(),
+            found
+                .iter()
+                .map(|p| rel(dir, p))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))),
+    }
+}
+
 fn rel(dir: &Path, p: &Path) -> String {
     p.strip_prefix(dir)
         .unwrap_or(p)
@@ -202,16 +233,23 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
         error: Option<String>,
     }
     let mut raw: Vec<Raw> = Vec::new();
-    let from_name = |p: &Path| -> (Option<f64>, Option<f64>, &'static str) {
-        match p
-            .file_name()
-            .and_then(|n| n.to_str())
-            .and_then(parse_field_from_name)
-        {
-            Some((kv, f)) => (kv, f, "file name"),
-            None => (None, None, "none"),
-        }
-    };
+    // the voltage or field a file name gives; a refused name is a warning naming the file
+    let from_name =
+        |p: &Path, warnings: &mut Vec<String>| -> (Option<f64>, Option<f64>, &'static str) {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            match read_file_name(name) {
+                NameReading::Voltage(kv) => (Some(kv), None, "file name"),
+                NameReading::Field(e) => (None, Some(e), "file name"),
+                NameReading::Nothing => (None, None, "none"),
+                NameReading::Refused(why) => {
+                    warnings.push(format!(
+                        "{}: no voltage read from the file name: {why}; give it in capture.toml",
+                        rel(dir, p)
+                    ));
+                    (None, None, "none")
+                }
+            }
+        };
     let mask = m.dic.mask.as_ref().map(|p| dir.join(p));
     if !m.frames.is_empty() {
         for (i, f) in m.frames.iter().enumerate() {
@@ -219,7 +257,7 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
             let (kv, field, source) = if f.voltage_kv.is_some() || f.field_mv_per_m.is_some() {
                 (f.voltage_kv, f.field_mv_per_m, "manifest")
             } else {
-                from_name(&path)
+                from_name(&path, &mut warnings)
             };
             if f.reference && !path.is_file() {
                 return Err(Error::Capture(format!(
@@ -240,12 +278,12 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
             });
         }
     } else {
-        let (fd, sd) = (dir.join("front"), dir.join("side"));
-        if fd.is_dir() || sd.is_dir() {
+        let (fd, sd) = (view_folder(dir, "front")?, view_folder(dir, "side")?);
+        if fd.is_some() || sd.is_some() {
             for (d, v) in [(fd, View::Front), (sd, View::Side)] {
-                if d.is_dir() {
+                if let Some(d) = d {
                     for p in images_in(&d)? {
-                        let (kv, field, source) = from_name(&p);
+                        let (kv, field, source) = from_name(&p, &mut warnings);
                         raw.push(Raw {
                             path: p,
                             view: Some(v),
@@ -265,7 +303,7 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
                 {
                     continue;
                 }
-                let (kv, field, source) = from_name(&p);
+                let (kv, field, source) = from_name(&p, &mut warnings);
                 raw.push(Raw {
                     path: p,
                     view: None,
