@@ -99,7 +99,7 @@ fn interpret(
             }
             (b, storage, DepthSource::User)
         }
-        DepthOverride::Auto => detect(wb, or_all, max, hint, &mut notes),
+        DepthOverride::Auto => detect(wb, or_all, max, &stored.words, hint, &mut notes),
     };
     let max_code = (1u32 << bits) - 1;
     Ok(FrameInfo {
@@ -116,10 +116,38 @@ fn interpret(
     })
 }
 
+/// Smallest number of pixels at the top code of a clump ([`saturation_clump`]).
+const CLUMP_MIN: usize = 16;
+/// How many times the mean count of the [`CLUMP_SPAN`] codes below it the top code must hold.
+const CLUMP_RATIO: usize = 8;
+/// Codes below the maximum that a clump is compared with.
+const CLUMP_SPAN: u16 = 16;
+
+/// The bit depth `b` (8, 10 or 12) of a frame stored as-is whose maximum is exactly `2^b − 1`
+/// with a clump of pixels there: at least [`CLUMP_MIN`] of them, and at least [`CLUMP_RATIO`]
+/// times the mean count of the [`CLUMP_SPAN`] codes below. That is what a camera of that depth
+/// shows where it saturates; a deeper frame whose maximum merely happens to be `2^b − 1` has
+/// about as many pixels there as at the codes below it. Returns `(b, pixels at the top code)`.
+fn saturation_clump(words: &[u16], max: u16) -> Option<(u8, usize)> {
+    let b = [8u8, 10, 12]
+        .into_iter()
+        .find(|&b| u32::from(max) == (1u32 << b) - 1)?;
+    let (mut at, mut below) = (0usize, 0usize);
+    for &w in words {
+        if w == max {
+            at += 1;
+        } else if w >= max - CLUMP_SPAN {
+            below += 1;
+        }
+    }
+    (at >= CLUMP_MIN && at * usize::from(CLUMP_SPAN) >= CLUMP_RATIO * below).then_some((b, at))
+}
+
 fn detect(
     wb: u8,
     or_all: u16,
     max: u16,
+    words: &[u16],
     hint: ContainerHint,
     notes: &mut Vec<String>,
 ) -> (u8, Storage, DepthSource) {
@@ -158,6 +186,14 @@ fn detect(
             1u32 << shift
         ));
         return (bits, Storage::MsbAligned, DepthSource::Values);
+    }
+    if let Some((b, at)) = saturation_clump(words, max) {
+        notes.push(format!(
+            "maximum {max} = 2^{b} - 1 held by {at} pixels ({:.2} %), far more than the codes just \
+             below it: {b}-bit data stored as-is, saturated at {max}; pass --bit-depth to override",
+            100.0 * at as f64 / words.len().max(1) as f64
+        ));
+        return (b, Storage::AsIs, DepthSource::Values);
     }
     if max <= 16383 {
         notes.push(format!(
@@ -545,6 +581,71 @@ mod tests {
             DepthOverride::Auto,
         )
         .unwrap()
+    }
+
+    /// Words of a `b`-bit camera stored as-is: a ramp over the lower codes and `at_top`
+    /// pixels at `2^b − 1` (saturated), `n` in all.
+    fn camera(b: u8, n: usize, at_top: usize) -> StoredFrame {
+        let top = (1u32 << b) - 1;
+        let words = (0..n)
+            .map(|k| {
+                if k < at_top {
+                    top as u16
+                } else {
+                    ((k * 7919) % (top as usize - 40)) as u16
+                }
+            })
+            .collect();
+        frame(words, 16)
+    }
+
+    #[test]
+    fn ten_and_twelve_bit_cameras_saturate_at_their_top_code() {
+        for b in [10u8, 12] {
+            let top = (1u32 << b) - 1;
+            let n = 40_000;
+            // saturated: 18 % of the pixels at the top code
+            let f = camera(b, n, n * 18 / 100);
+            let i = detected(&f, Container::Tiff);
+            assert_eq!(
+                (i.bit_depth, i.storage, i.max_code),
+                (b, Storage::AsIs, top),
+                "{b}"
+            );
+            assert!(
+                i.notes.iter().any(|t| t.contains("saturated at")),
+                "{:?}",
+                i.notes
+            );
+            let img = normalise(&f, &i);
+            let saturated = img.data().iter().filter(|&&v| v >= 1.0).count();
+            assert_eq!(saturated, n * 18 / 100, "{b}-bit");
+            // the same camera MSB-aligned: found by the trailing zeros
+            let msb = frame(f.words.iter().map(|w| w << (16 - b)).collect(), 16);
+            let m = detected(&msb, Container::Tiff);
+            assert_eq!((m.bit_depth, m.storage), (b, Storage::MsbAligned), "{b}");
+            assert_eq!(normalise(&msb, &m), img);
+        }
+    }
+
+    #[test]
+    fn a_deeper_frame_whose_maximum_is_4095_by_chance_stays_14_bit() {
+        // a dark 14-bit frame: its brightest pixel happens to be 4095, held by a few pixels
+        // like the codes below it
+        let mut words: Vec<u16> = (0..40_000u32).map(|k| (k * 7919 % 4096) as u16).collect();
+        assert_eq!(words.iter().max(), Some(&4095));
+        let i = detected(&frame(words.clone(), 16), Container::Tiff);
+        assert_eq!((i.bit_depth, i.storage), (14, Storage::AsIs));
+        // below 4095 and no clump anywhere: 14-bit too
+        words.iter_mut().for_each(|w| *w = (*w).min(4000));
+        let i = detected(&frame(words, 16), Container::Tiff);
+        assert_eq!(i.bit_depth, 14);
+        // a 12-bit camera whose frame holds no saturated pixel cannot be told from a dark
+        // 14-bit one: it is read as 14-bit, and no pixel is saturated either way
+        let f = camera(12, 40_000, 0);
+        let i = detected(&f, Container::Tiff);
+        assert_eq!(i.bit_depth, 14);
+        assert!(normalise(&f, &i).data().iter().all(|&v| v < 1.0));
     }
 
     #[test]

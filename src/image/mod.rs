@@ -144,7 +144,8 @@ pub enum DepthSource {
     User,
     /// Container metadata (TIFF `MaxSampleValue`, PNG `sBIT`, PNM `maxval`).
     Metadata,
-    /// The pixel values (their common trailing zero bits, or none above 16383).
+    /// The pixel values: their common trailing zero bits, a clump of saturated pixels at
+    /// `2^b − 1` for b = 8, 10, 12, or none above 16383.
     Values,
     /// Nothing better: the storage word size.
     WordSize,
