@@ -603,3 +603,43 @@ fn capitalised_folders_and_lab_file_names() {
         .count();
     assert_eq!(all_refused, 1, "{:?}", c.warnings);
 }
+
+/// `bit_depth` in `capture.toml`: for the capture in `[dic]`, overridden per frame; a bad value
+/// is an error naming its line and key.
+#[test]
+fn bit_depth_from_the_manifest() {
+    use dicurve::image::DepthOverride;
+    use dicurve::Error;
+    let dir = small_capture("bit-depth");
+    let m = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
+    let m = m.replace("[dic]\n", "[dic]\nbit_depth = \"16\"\n");
+    std::fs::write(dir.join("capture.toml"), &m).unwrap();
+    let c = resolve(&dir).unwrap();
+    assert!(!c.frames.is_empty());
+    assert!(c
+        .frames
+        .iter()
+        .all(|f| f.depth() == DepthOverride::AsIs(16)));
+    // the demo frames are 14-bit: read as 16-bit they are darker, and still processed
+    let frame = c.frames.iter().find(|f| f.view == View::Front).unwrap();
+    let bytes = std::fs::read(dir.join(&frame.file)).unwrap();
+    let read = dicurve::image::decode(&frame.file, &bytes, frame.depth()).unwrap();
+    assert_eq!(read.info.bit_depth, 16);
+    for (text, key) in [
+        ("[dic]\nbit_depth = \"13x\"\n", "dic.bit_depth"),
+        (
+            "[[frames]]\nfile = \"a.tif\"\nbit_depth = \"99\"\n",
+            "frames[0].bit_depth",
+        ),
+    ] {
+        match parse_manifest(text) {
+            Err(Error::Manifest { key: k, line, .. }) => {
+                assert_eq!(k, key, "{text}");
+                assert!(line > 0, "{text}");
+            }
+            other => panic!("{text}: {other:?}"),
+        }
+    }
+    let ok = parse_manifest("[[frames]]\nfile = \"a.tif\"\nbit_depth = \"12msb\"\n").unwrap();
+    assert_eq!(ok.frames[0].bit_depth.as_deref(), Some("12msb"));
+}

@@ -73,6 +73,20 @@ pub struct CaptureFrame {
     pub field_source: String,
     /// A problem found while resolving (the frame is reported as failed).
     pub error: Option<String>,
+    /// The bit depth the manifest gives this frame (`[[frames]] bit_depth`, else
+    /// `[dic] bit_depth`); absent: detected ([`CaptureFrame::depth`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bit_depth: Option<String>,
+}
+
+impl CaptureFrame {
+    /// How to read this frame's bit depth (checked when the manifest was parsed).
+    pub fn depth(&self) -> crate::image::DepthOverride {
+        self.bit_depth
+            .as_deref()
+            .and_then(|d| d.parse().ok())
+            .unwrap_or_default()
+    }
 }
 
 /// Parsed FE profile data.
@@ -231,6 +245,7 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
         source: &'static str,
         reference: bool,
         error: Option<String>,
+        bit_depth: Option<String>,
     }
     let mut raw: Vec<Raw> = Vec::new();
     // the voltage or field a file name gives; a refused name is a warning naming the file
@@ -275,6 +290,7 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
                 source,
                 reference: f.reference,
                 error,
+                bit_depth: f.bit_depth.clone().or(m.dic.bit_depth.clone()),
             });
         }
     } else {
@@ -292,6 +308,7 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
                             source,
                             reference: false,
                             error: None,
+                            bit_depth: m.dic.bit_depth.clone(),
                         });
                     }
                 }
@@ -312,6 +329,7 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
                     source,
                     reference: false,
                     error: None,
+                    bit_depth: m.dic.bit_depth.clone(),
                 });
             }
         }
@@ -328,7 +346,12 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
         .iter_mut()
         .filter(|r| r.view.is_none() && r.error.is_none())
     {
-        match crate::io::read_frame(&r.path, crate::image::DepthOverride::Auto) {
+        let depth = r
+            .bit_depth
+            .as_deref()
+            .and_then(|d| d.parse().ok())
+            .unwrap_or_default();
+        match crate::io::read_frame(&r.path, depth) {
             Ok(f) => match crate::image::inspect::frame_stats(&f.image, m.dic.subset).view {
                 crate::image::inspect::ViewGuess::Front => r.view = Some(View::Front),
                 crate::image::inspect::ViewGuess::Side => r.view = Some(View::Side),
@@ -357,6 +380,7 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
                     field_mv_per_m: field,
                     field_source: r.source.to_string(),
                     error: r.error,
+                    bit_depth: r.bit_depth,
                 },
                 r.reference,
             )

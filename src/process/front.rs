@@ -21,7 +21,7 @@ use crate::compare::{metrics, serde_nan, ProfileMetrics};
 use crate::correlate::{correlate, Correlation, Mask};
 use crate::error::{Error, Result};
 use crate::field::Grid;
-use crate::image::{DepthOverride, Frame};
+use crate::image::Frame;
 use crate::io::write_atomic;
 use crate::output::export::Format;
 use crate::output::profile_csv::{profile_csv, MmColumn};
@@ -119,6 +119,7 @@ pub(super) fn front_frame(
         .reference
         .map(|r| c.frames[r].file.clone())
         .unwrap_or_default();
+    let reference_depth = c.reference.map(|r| c.frames[r].depth()).unwrap_or_default();
     // decode the reference once
     let (rbytes, rimg) = shared
         .reference
@@ -128,7 +129,7 @@ pub(super) fn front_frame(
         *rimg = Some(crate::image::decode(
             &reference_file,
             rbytes,
-            DepthOverride::Auto,
+            reference_depth,
         )?);
     }
     let reference_frame = rimg
@@ -136,7 +137,7 @@ pub(super) fn front_frame(
         .ok_or_else(|| Error::Capture("reference not decoded".into()))?;
     let reference = &reference_frame.image;
     let bytes = read_bytes(&c.dir.join(&f.file))?;
-    let frame = crate::image::decode(&f.file, &bytes, DepthOverride::Auto)?;
+    let frame = crate::image::decode(&f.file, &bytes, f.depth())?;
     let img = &frame.image;
     if (img.width(), img.height()) != (reference.width(), reference.height()) {
         return Err(Error::Mismatch(format!(

@@ -11,6 +11,7 @@
 
 use super::capture::View;
 use crate::error::{Error, Result};
+use crate::image::DepthOverride;
 use crate::model::Actuator;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -44,6 +45,10 @@ pub struct DicSettings {
     pub min_texture: Option<f64>,
     /// Per-frame exports: csv, npy, vtk, png.
     pub formats: Vec<String>,
+    /// Bit depth of every frame: `auto` (detected, the default), `N` (as-is) or `Nmsb`
+    /// (MSB-aligned); a frame's own `bit_depth` overrides it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bit_depth: Option<String>,
 }
 
 impl Default for DicSettings {
@@ -63,6 +68,7 @@ impl Default for DicSettings {
             max_sigma: c.max_sigma,
             min_texture: c.min_texture,
             formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
+            bit_depth: None,
         }
     }
 }
@@ -127,6 +133,9 @@ pub struct FrameEntry {
     /// This front frame is the reference.
     #[serde(default)]
     pub reference: bool,
+    /// Bit depth of this frame (as `[dic] bit_depth`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bit_depth: Option<String>,
 }
 
 /// The manifest as written.
@@ -298,6 +307,19 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
     }
     if let Err(e) = crate::output::export::Format::parse_list(&d.formats.join(",")) {
         return Err(manifest_err(text, "dic", "formats", bare(&e)));
+    }
+    if let Some(Err(e)) = d.bit_depth.as_deref().map(str::parse::<DepthOverride>) {
+        return Err(manifest_err(text, "dic", "bit_depth", bare(&e)));
+    }
+    for (i, f) in m.frames.iter().enumerate() {
+        if let Some(Err(e)) = f.bit_depth.as_deref().map(str::parse::<DepthOverride>) {
+            return Err(manifest_err(
+                text,
+                &format!("frames[{i}]"),
+                "bit_depth",
+                bare(&e),
+            ));
+        }
     }
     if let Err(e) = m.actuator.validate() {
         let s = bare(&e);

@@ -226,6 +226,16 @@ pub fn process(
             }
             h.part(&bytes);
             drop(bytes);
+            // a bit depth the manifest states is an input too (the reference's for a front frame)
+            if let Some(d) = &f.bit_depth {
+                h.part(d.as_bytes());
+            }
+            if f.view == View::Front {
+                if let Some(d) = c.reference.and_then(|r| c.frames[r].bit_depth.as_ref()) {
+                    h.part(b"reference depth");
+                    h.part(d.as_bytes());
+                }
+            }
             let hash = h.hex();
             if !o.force {
                 if let Some(r) = up_to_date(&dir, &hash) {

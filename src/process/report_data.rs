@@ -62,6 +62,7 @@ pub(super) fn report_data(
                 field_mv_per_m: None,
                 field_source: String::new(),
                 error: None,
+                bit_depth: None,
             },
         );
         if let Ok(png) = std::fs::read(dir.join("eyy_preview.png")) {

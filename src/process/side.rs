@@ -9,7 +9,6 @@ use super::record::{base_record, FrameRecord};
 use crate::compare::serde_nan;
 use crate::curvature::{measure_side_view, overlay::overlay_png, CurvatureOptions};
 use crate::error::Result;
-use crate::image::DepthOverride;
 use crate::io::write_atomic;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -48,7 +47,7 @@ pub(super) fn side_frame(
     hash: &str,
 ) -> Result<(FrameRecord, serde_json::Value)> {
     let t0 = Instant::now();
-    let img = crate::image::decode(&f.file, bytes, DepthOverride::Auto)?.image;
+    let img = crate::image::decode(&f.file, bytes, f.depth())?.image;
     let m = measure_side_view(&img, &CurvatureOptions::default())?;
     let measure_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
