@@ -643,3 +643,53 @@ fn bit_depth_from_the_manifest() {
     let ok = parse_manifest("[[frames]]\nfile = \"a.tif\"\nbit_depth = \"12msb\"\n").unwrap();
     assert_eq!(ok.frames[0].bit_depth.as_deref(), Some("12msb"));
 }
+
+/// Without a manifest and without a front frame at 0 V no loaded frame becomes the reference:
+/// the capture is refused (exit 2) with a message saying how to name one, and `--reference`
+/// names it.
+#[test]
+fn the_reference_is_never_a_guess_without_a_manifest() {
+    use dicurve::process::capture::resolve_with;
+    let dir = small_capture("no-reference");
+    std::fs::remove_file(dir.join("capture.toml")).unwrap();
+    std::fs::rename(
+        dir.join("front/front_0.00kV.tif"),
+        dir.join("front/unloaded.tif"),
+    )
+    .unwrap();
+    let e = resolve(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("no front frame at 0 V") && e.contains("reference = true"),
+        "{e}"
+    );
+    let out = bin()
+        .arg("process")
+        .arg(&dir)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--reference FILE"), "{err}");
+    // named: that frame is the reference
+    let c = resolve_with(&dir, Some(Path::new("front/unloaded.tif"))).unwrap();
+    let r = c.reference.unwrap();
+    assert_eq!(c.frames[r].file, "front/unloaded.tif");
+    // also with the capture folder in the path
+    let c = resolve_with(&dir, Some(&dir.join("front/unloaded.tif"))).unwrap();
+    assert_eq!(c.frames[c.reference.unwrap()].file, "front/unloaded.tif");
+    // a file that is not a front frame of the capture is an error
+    assert!(resolve_with(&dir, Some(Path::new("side/side_0.80kV.tif"))).is_err());
+    let out = bin()
+        .arg("process")
+        .arg(&dir)
+        .args(["--quiet", "--reference", "front/unloaded.tif", "-o"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -10,8 +10,9 @@
 //! ([`read_file_name`]: `0.80kV`, `1,60kV`, `2p24 kV` in kV, `V=800` or `1600V` in volts,
 //! `E16.0` or `16MVm` in MV/m; an ambiguous name is a warning and gives no value).
 //! Voltage and field are related through one cell: `Φ0 [MV/m] = V [kV] / t_cell [mm]`.
-//! The reference is the front frame marked `reference = true`, else the front frame at 0 V,
-//! else the first front frame (with a warning).
+//! The reference is the front frame the caller names ([`resolve_with`]), else the one marked
+//! `reference = true`, else the front frame at 0 V; then, with a manifest, the first front
+//! frame (with a warning), and without one an error that says how to name the reference.
 //!
 //! Frames are ordered by view (front, then side), then by field (unknown last), then by file
 //! name; this order is the processing order and the order of every output table.
@@ -220,6 +221,12 @@ pub fn parse_table(text: &str) -> Vec<(f64, f64)> {
 
 /// Resolves the capture in `dir` (see the module docs).
 pub fn resolve(dir: &Path) -> Result<Capture> {
+    resolve_with(dir, None)
+}
+
+/// [`resolve`], with the reference front frame named by the caller (a path relative to the
+/// capture folder, or one that starts with it), over any manifest flag or 0 V frame.
+pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
     if !dir.is_dir() {
         return Err(Error::Capture(format!(
             "{}: not a folder (point dicurve at the capture folder)",
@@ -430,8 +437,28 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
     let fronts: Vec<usize> = (0..frames.len())
         .filter(|&i| frames[i].0.view == View::Front)
         .collect();
+    let named = match reference {
+        None => None,
+        Some(p) => {
+            let want = rel(dir, p);
+            let i = fronts
+                .iter()
+                .copied()
+                .find(|&i| frames[i].0.file == want)
+                .ok_or_else(|| {
+                    Error::Capture(format!(
+                        "the reference {} is not a front frame of the capture in {}",
+                        p.display(),
+                        dir.display()
+                    ))
+                })?;
+            Some(i)
+        }
+    };
     let reference = if fronts.is_empty() {
         None
+    } else if named.is_some() {
+        named
     } else if let Some(&i) = fronts.iter().find(|&&i| frames[i].1) {
         Some(i)
     } else if let Some(&i) = fronts
@@ -439,6 +466,14 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
         .find(|&&i| frames[i].0.field_mv_per_m == Some(0.0) && frames[i].0.error.is_none())
     {
         Some(i)
+    } else if manifest.is_none() {
+        // without a manifest, a loaded frame must never become the reference silently
+        return Err(Error::Capture(format!(
+            "no front frame at 0 V in {}: name the reference in its file name (e.g. \
+             front_0kV.tif), mark it `reference = true` in a [[frames]] entry of capture.toml, \
+             or pass --reference FILE",
+            dir.display()
+        )));
     } else {
         let i = fronts
             .iter()

@@ -214,6 +214,10 @@ pub(crate) struct ProcessArgs {
     /// Recompute every frame, even when its outputs are up to date.
     #[arg(long)]
     pub(crate) force: bool,
+    /// The reference front frame (a path inside the capture folder, e.g. front/ref.tif), over
+    /// a `reference = true` in capture.toml or a frame at 0 V.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) reference: Option<PathBuf>,
     /// Process only share K of N (1-based), e.g. 2/8; join with `dicurve merge`.
     #[arg(long, value_parser = parse_shard)]
     pub(crate) shard: Option<(usize, usize)>,

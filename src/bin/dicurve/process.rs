@@ -42,10 +42,11 @@ pub(crate) fn progress_printer(p: &ProgressArgs) -> impl FnMut(&dicurve::process
 
 pub(crate) fn run_process(
     dir: &std::path::Path,
+    reference: Option<&std::path::Path>,
     o: &dicurve::process::ProcessOptions,
     p: &ProgressArgs,
 ) -> Result<bool> {
-    let capture = dicurve::process::capture::resolve(dir)?;
+    let capture = dicurve::process::capture::resolve_with(dir, reference)?;
     if !p.quiet && !p.json {
         for w in &capture.warnings {
             eprintln!("warning: {w}");
@@ -70,7 +71,7 @@ pub(crate) fn cmd_process(a: &ProcessArgs) -> Result<bool> {
         force: a.force,
         shard: a.shard,
     };
-    run_process(&a.dir, &o, &a.progress)
+    run_process(&a.dir, a.reference.as_deref(), &o, &a.progress)
 }
 
 pub(crate) fn cmd_demo(
@@ -107,7 +108,7 @@ pub(crate) fn cmd_demo(
         force: false,
         shard: None,
     };
-    let ok = run_process(dir, &o, p)?;
+    let ok = run_process(dir, None, &o, p)?;
     println!(
         "open {} in a browser",
         dir.join("out").join("report.html").display()
