@@ -693,3 +693,44 @@ fn the_reference_is_never_a_guess_without_a_manifest() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// A file name that reads as a field beyond dielectric breakdown (`60kV` over a 0.1 mm cell:
+/// 600 MV/m) is a warning in `summary.json` and stays out of the model fit.
+#[test]
+fn an_implausible_field_from_a_file_name_is_left_out_of_the_fit() {
+    let dir = small_capture("implausible");
+    let m = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
+    // keep the settings, drop the frame list: voltages come from the file names
+    let m = &m[..m.find("[[frames]]").unwrap()];
+    std::fs::write(dir.join("capture.toml"), m).unwrap();
+    std::fs::rename(
+        dir.join("side/side_2.24kV.tif"),
+        dir.join("side/side_60kV.tif"),
+    )
+    .unwrap();
+    let c = resolve(&dir).unwrap();
+    let warned: Vec<&String> = c
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with("side/side_60kV.tif") && w.contains("200 MV/m"))
+        .collect();
+    assert_eq!(warned.len(), 1, "{:?}", c.warnings);
+    let out = dir.join("out");
+    let o = ProcessOptions {
+        out: out.clone(),
+        force: false,
+        shard: None,
+    };
+    process(&c, &o, &mut |_| {}).unwrap();
+    let j = summary(&out);
+    let fits = j["model"]["fits"].as_array().unwrap();
+    assert!(!fits.is_empty(), "{}", j["model"]);
+    for f in fits {
+        assert_eq!(f["points"], 2, "{f}");
+    }
+    assert!(j["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().starts_with("side/side_60kV.tif")));
+}

@@ -57,6 +57,23 @@ impl View {
     }
 }
 
+/// The largest nominal field (MV/m) a file name may give without confirmation: far above the
+/// dielectric breakdown of the elastomers these actuators are made of (about 20–150 MV/m). A
+/// frame whose name reads higher is a warning and stays out of the model fit unless the
+/// manifest gives its voltage.
+pub const MAX_PLAUSIBLE_FIELD_MV_PER_M: f64 = 200.0;
+
+impl CaptureFrame {
+    /// Whether the frame's field came from its file name and is above
+    /// [`MAX_PLAUSIBLE_FIELD_MV_PER_M`] (a misread name, most likely).
+    pub fn implausible_field(&self) -> bool {
+        self.field_source == "file name"
+            && self
+                .field_mv_per_m
+                .is_some_and(|e| e > MAX_PLAUSIBLE_FIELD_MV_PER_M)
+    }
+}
+
 /// A frame of the resolved capture.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CaptureFrame {
@@ -426,6 +443,16 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
             k += 1;
         }
         f.id = id;
+        if f.implausible_field() {
+            warnings.push(format!(
+                "{}: the file name gives {:.4} kV, a nominal field of {:.1} MV/m, above the \
+                 {MAX_PLAUSIBLE_FIELD_MV_PER_M} MV/m that these elastomers can hold: left out of \
+                 the model fit; give its voltage in capture.toml to confirm it",
+                f.file,
+                f.voltage_kv.unwrap_or(f64::NAN),
+                f.field_mv_per_m.unwrap_or(f64::NAN)
+            ));
+        }
         if f.field_mv_per_m.is_none() && f.error.is_none() {
             warnings.push(format!(
                 "{}: no voltage or field (manifest or file name); it is processed but not \

@@ -122,6 +122,12 @@ fn model_fits(c: &Capture, side: &[&FrameRecord], warnings: &mut Vec<String>) ->
     let pts: Vec<(f64, f64)> = match c.scale_px_per_mm {
         Some(s) => side
             .iter()
+            // a field misread from a file name stays out of the fit
+            .filter(|r| {
+                !c.frames
+                    .iter()
+                    .any(|f| f.file == r.file && f.implausible_field())
+            })
             .filter_map(|r| Some((r.field_mv_per_m?, r.side.as_ref()?.curvature_per_px * s)))
             .collect(),
         None => Vec::new(),
