@@ -138,6 +138,11 @@ pub(super) fn report_data(
             view: r.record.view.name().into(),
             voltage_kv: r.record.voltage_kv,
             field_mv_per_m: r.record.field_mv_per_m,
+            voltage_source: c
+                .frames
+                .iter()
+                .find(|f| f.file == r.record.file)
+                .map_or_else(|| "none".to_string(), |f| f.field_source.clone()),
             status: r.record.status.clone(),
             detail: match (&r.record.front, &r.record.side, &r.record.error) {
                 (_, _, Some(e)) => e.clone(),

@@ -70,6 +70,8 @@ pub struct FrameRow {
     pub voltage_kv: Option<f64>,
     /// Nominal field Φ0 (MV/m).
     pub field_mv_per_m: Option<f64>,
+    /// Where the voltage or field came from: `manifest`, `file name` or `none`.
+    pub voltage_source: String,
     /// ok, reference or failed (failed rows are highlighted).
     pub status: String,
     /// The result in words, or the error.

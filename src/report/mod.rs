@@ -285,7 +285,7 @@ pub fn render(d: &ReportData) -> Result<String> {
     };
     h.push_str(&format!(
         "<h2 id=\"frames\">Frames</h2>\n<table><tr><th{rs}>file</th><th{rs}>view</th>\
-         <th{rs}>V (kV)</th><th{rs}>Φ0 (MV/m)</th><th{rs}>status</th>"
+         <th{rs}>V (kV)</th><th{rs}>Φ0 (MV/m)</th><th{rs}>V from</th><th{rs}>status</th>"
     ));
     if !statuses.is_empty() {
         h.push_str(&format!(
@@ -310,11 +310,12 @@ pub fn render(d: &ReportData) -> Result<String> {
     for f in &d.frames {
         let cls = if f.status == "failed" { "failed" } else { "ok" };
         h.push_str(&format!(
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{cls}\">{}</td>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{cls}\">{}</td>",
             esc(&f.file),
             esc(&f.view),
             f.voltage_kv.map_or("–".into(), |v| format!("{v:.3}")),
             f.field_mv_per_m.map_or("–".into(), |v| format!("{v:.2}")),
+            esc(&f.voltage_source),
             esc(&f.status),
         ));
         if !statuses.is_empty() {
