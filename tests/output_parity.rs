@@ -5,19 +5,14 @@
 
 mod common;
 
-use common::cli::{dicurve, os};
+use common::cli::{assert_success, dicurve, os};
 use common::scratch::scratch;
 use common::sidecar::field_json_without_timings;
 use std::path::Path;
 
 /// Runs `dicurve` and insists that it succeeds.
 fn run(args: &[&std::ffi::OsStr]) {
-    let out = dicurve(args);
-    assert!(
-        out.status.success(),
-        "dicurve {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&dicurve(args));
 }
 
 /// `field.json` without the parts only one of the two callers can know: the timings and the

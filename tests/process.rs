@@ -687,11 +687,7 @@ fn the_reference_is_never_a_guess_without_a_manifest() {
         .arg(dir.join("out"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::cli::assert_success(&out);
 }
 
 /// A file name that reads as a field beyond dielectric breakdown (`60kV` over a 0.1 mm cell:

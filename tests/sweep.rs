@@ -3,6 +3,8 @@
 //! rendered with known parameters, and the level and case options on tiny grids (bad lists
 //! rejected, cases not run left unmeasured and uncharted, the rows an override gives).
 
+mod common;
+
 use dicurve::image::interp::Kernel;
 use dicurve::image::Image;
 use dicurve::stats::{front_gap, pareto_front};
@@ -249,11 +251,7 @@ fn cli_like_fits_a_frame_and_runs_the_quick_sweep_on_it() {
         .arg(dir.join("out"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::cli::assert_success(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let line = stdout
         .lines()

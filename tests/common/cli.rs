@@ -19,3 +19,14 @@ pub fn dicurve(args: &[&OsStr]) -> Output {
 pub fn os<P: AsRef<OsStr> + ?Sized>(p: &P) -> &OsStr {
     p.as_ref()
 }
+
+/// Asserts that a run of `dicurve` succeeded, showing its stderr when it did not.
+#[track_caller]
+pub fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "dicurve failed ({}): {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
