@@ -16,7 +16,8 @@
 //! One space or `=` may stand between the number and its unit or key. A unit must not be
 //! followed by a letter and a key must not follow a letter (`dev800` is no voltage). The name is
 //! refused — no value, and the reason — when a number with a unit or key
-//! - follows digits joined to it by `-` or `_` (`2-24kV`, `3_5kV`: one number or two?), or
+//! - is a whole number that follows digits joined to it by `-` or `_` (`2-24kV`, `3_5kV`: 2.24
+//!   and 3.5, or 24 and 5?; `img_001_0.80kV` is read, its number has its own decimal point), or
 //! - disagrees with another one in the same name (`0.8kV_1600V`).
 //!
 //! Numbers without a unit or key (`img_0001`) are ignored.
@@ -71,7 +72,8 @@ pub fn read_file_name(name: &str) -> NameReading {
         while digit(i) {
             i += 1;
         }
-        if matches!(s.get(i), Some(b'.' | b',' | b'p')) && digit(i + 1) {
+        let decimal = matches!(s.get(i), Some(b'.' | b',' | b'p')) && digit(i + 1);
+        if decimal {
             i += 1;
             while digit(i) {
                 i += 1;
@@ -112,7 +114,7 @@ pub fn read_file_name(name: &str) -> NameReading {
             continue;
         };
         let form = &stem[start..end];
-        if start >= 2 && matches!(s[start - 1], b'-' | b'_') && digit(start - 2) {
+        if !decimal && start >= 2 && matches!(s[start - 1], b'-' | b'_') && digit(start - 2) {
             return NameReading::Refused(format!(
                 "'{form}' follows digits joined to it by '{}': one number or two?",
                 s[start - 1] as char
@@ -159,7 +161,7 @@ mod tests {
 
     #[test]
     fn every_form_reads_or_is_refused() {
-        let cases: [(&str, NameReading); 34] = [
+        let cases: [(&str, NameReading); 36] = [
             ("f_0.80kV.tif", Voltage(0.8)),
             ("dea3_V800.png", Voltage(0.8)),
             ("side-1600V.tif", Voltage(1.6)),
@@ -187,6 +189,8 @@ mod tests {
             ("1600v", Voltage(1.6)),
             ("front_0.80kV_repeat.tif", Voltage(0.8)),
             ("frame_0.8kV_800V.tif", Voltage(0.8)),
+            ("img_001_0.80kV.tif", Voltage(0.8)),
+            ("run-3-0,8kV.tif", Voltage(0.8)),
             // no value
             ("dev800.tif", Nothing),
             ("a_800vx.tif", Nothing),
