@@ -100,11 +100,14 @@ pub struct CaptureFrame {
 impl CaptureFrame {
     /// How to read this frame's bit depth (checked when the manifest was parsed).
     pub fn depth(&self) -> crate::image::DepthOverride {
-        self.bit_depth
-            .as_deref()
-            .and_then(|d| d.parse().ok())
-            .unwrap_or_default()
+        depth_of(self.bit_depth.as_deref())
     }
+}
+
+/// A manifest's `bit_depth` text as a [`crate::image::DepthOverride`] (auto when absent; the
+/// text was checked when the manifest was parsed).
+fn depth_of(bit_depth: Option<&str>) -> crate::image::DepthOverride {
+    bit_depth.and_then(|d| d.parse().ok()).unwrap_or_default()
 }
 
 /// Parsed FE profile data.
@@ -318,22 +321,27 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
             });
         }
     } else {
+        // a frame found without a manifest entry: view from its folder (or its content later),
+        // load from its name, the capture's bit depth
+        let discovered = |p: PathBuf, view: Option<View>, warnings: &mut Vec<String>| {
+            let (kv, field, source) = from_name(&p, warnings);
+            Raw {
+                path: p,
+                view,
+                kv,
+                field,
+                source,
+                reference: false,
+                error: None,
+                bit_depth: m.dic.bit_depth.clone(),
+            }
+        };
         let (fd, sd) = (view_folder(dir, "front")?, view_folder(dir, "side")?);
         if fd.is_some() || sd.is_some() {
             for (d, v) in [(fd, View::Front), (sd, View::Side)] {
                 if let Some(d) = d {
                     for p in images_in(&d)? {
-                        let (kv, field, source) = from_name(&p, &mut warnings);
-                        raw.push(Raw {
-                            path: p,
-                            view: Some(v),
-                            kv,
-                            field,
-                            source,
-                            reference: false,
-                            error: None,
-                            bit_depth: m.dic.bit_depth.clone(),
-                        });
+                        raw.push(discovered(p, Some(v), &mut warnings));
                     }
                 }
             }
@@ -344,17 +352,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
                 {
                     continue;
                 }
-                let (kv, field, source) = from_name(&p, &mut warnings);
-                raw.push(Raw {
-                    path: p,
-                    view: None,
-                    kv,
-                    field,
-                    source,
-                    reference: false,
-                    error: None,
-                    bit_depth: m.dic.bit_depth.clone(),
-                });
+                raw.push(discovered(p, None, &mut warnings));
             }
         }
     }
@@ -370,12 +368,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         .iter_mut()
         .filter(|r| r.view.is_none() && r.error.is_none())
     {
-        let depth = r
-            .bit_depth
-            .as_deref()
-            .and_then(|d| d.parse().ok())
-            .unwrap_or_default();
-        match crate::io::read_frame(&r.path, depth) {
+        match crate::io::read_frame(&r.path, depth_of(r.bit_depth.as_deref())) {
             Ok(f) => match crate::image::inspect::frame_stats(&f.image, m.dic.subset).view {
                 crate::image::inspect::ViewGuess::Front => r.view = Some(View::Front),
                 crate::image::inspect::ViewGuess::Side => r.view = Some(View::Side),
