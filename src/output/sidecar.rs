@@ -22,7 +22,7 @@
 
 use crate::correlate::{CorrelateOptions, Correlation};
 use crate::field::Field;
-use crate::image::inspect::frame_stats;
+use crate::image::inspect::{frame_stats, FrameStats};
 use crate::image::Frame;
 use crate::output::export::Format;
 use crate::output::status_counts::status_counts_json;
@@ -35,6 +35,27 @@ pub struct Source<'a> {
     pub file: String,
     /// The decoded frame.
     pub frame: &'a Frame,
+    /// Its statistics with texture judged on subsets of the correlation's size, when the
+    /// caller has them already (a reference shared by many frames); computed otherwise.
+    pub stats: Option<FrameStats>,
+}
+
+impl<'a> Source<'a> {
+    /// A frame named `file`, its statistics to be computed.
+    pub fn new(file: impl Into<String>, frame: &'a Frame) -> Self {
+        Source {
+            file: file.into(),
+            frame,
+            stats: None,
+        }
+    }
+
+    /// The frame's statistics for subsets of `subset` px: the given ones, or computed.
+    fn stats(&self, subset: usize) -> FrameStats {
+        self.stats
+            .clone()
+            .unwrap_or_else(|| frame_stats(&self.frame.image, subset))
+    }
 }
 
 /// Everything `field.json` describes: the inputs, the settings and the results of one pair.
@@ -99,7 +120,7 @@ pub fn strain_sidecar(
 }
 
 /// One input frame: its file, what was read, and its statistics.
-fn source_json(s: &Source, stats: crate::image::inspect::FrameStats) -> Value {
+fn source_json(s: &Source, stats: FrameStats) -> Value {
     json!({ "file": s.file, "frame": s.frame.info, "stats": stats })
 }
 
@@ -111,8 +132,8 @@ pub fn field_json(run: &FieldRun, times: Option<&RunTimes>) -> Value {
     let c = run.correlation;
     let subset = run.settings.subset;
     let (ref_stats, def_stats) = rayon::join(
-        || frame_stats(&run.reference.frame.image, subset),
-        || frame_stats(&run.deformed.frame.image, subset),
+        || run.reference.stats(subset),
+        || run.deformed.stats(subset),
     );
     let n = c.field.points.len();
     let mut v = json!({

@@ -21,6 +21,7 @@ use crate::compare::{metrics, serde_nan, ProfileMetrics};
 use crate::correlate::{correlate, Correlation, Mask};
 use crate::error::{Error, Result};
 use crate::field::Grid;
+use crate::image::inspect::{frame_stats, FrameStats};
 use crate::image::Frame;
 use crate::io::write_atomic;
 use crate::output::export::Format;
@@ -91,6 +92,8 @@ pub(super) type Emit<'a> = dyn FnMut(&str, &str, Option<f64>, Option<String>) + 
 /// the mask's bytes and mask.
 pub(super) struct Shared {
     pub(super) reference: Option<(Vec<u8>, Option<Frame>)>,
+    /// The reference's statistics for `field.json`, computed for the first front frame.
+    pub(super) reference_stats: Option<FrameStats>,
     pub(super) mask: Option<(Vec<u8>, Mask)>,
 }
 
@@ -171,11 +174,14 @@ pub(super) fn front_frame(
         reference: Source {
             file: reference_file.clone(),
             frame: reference_frame,
+            stats: Some(
+                shared
+                    .reference_stats
+                    .get_or_insert_with(|| frame_stats(reference, opts.subset))
+                    .clone(),
+            ),
         },
-        deformed: Source {
-            file: f.file.clone(),
-            frame: &frame,
-        },
+        deformed: Source::new(f.file.clone(), &frame),
         mask: c.dic.mask.as_ref().map(|p| p.display().to_string()),
         settings: &opts,
         correlation: &cor,

@@ -142,6 +142,7 @@ pub fn process(
     let ss = side_settings(c)?;
     let mut shared = Shared {
         reference: None,
+        reference_stats: None,
         mask: None,
     };
     let needs_front = mine.iter().any(|&i| c.frames[i].view == View::Front);

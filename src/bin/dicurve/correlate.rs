@@ -56,14 +56,8 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     let strain = compute_strain(&c.field, &a.strain.options(), a.subset)?;
     let strain_s = t1.elapsed().as_secs_f64();
     let run = FieldRun {
-        reference: Source {
-            file: a.reference.display().to_string(),
-            frame: &r,
-        },
-        deformed: Source {
-            file: a.deformed.display().to_string(),
-            frame: &d,
-        },
+        reference: Source::new(a.reference.display().to_string(), &r),
+        deformed: Source::new(a.deformed.display().to_string(), &d),
         mask: a.mask.as_ref().map(|p| p.display().to_string()),
         settings: &opts,
         correlation: &c,
