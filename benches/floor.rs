@@ -135,13 +135,10 @@ fn main() {
     let n = pts.len() as f64;
     let pixels = (iters as f64) * 225.0;
     let per_px = (best_all - best_load) / pixels;
-    #[cfg(target_arch = "x86_64")]
     let (flops, simd) = (
         dicurve::correlate::simd::first_order::FLOPS_PER_PIXEL as f64,
-        dicurve::correlate::simd::first_order::available(),
+        dicurve::simd::Isa::best() != dicurve::simd::Isa::Scalar,
     );
-    #[cfg(not(target_arch = "x86_64"))]
-    let (flops, simd) = (f64::NAN, false);
     let floor = flops / rate;
     println!(
         "IC-GN floor, one thread: {} points of a 600 x 400 frame (subset 15, 0.4 %/1.2 % strain, 0.5 % noise), {:.2} iterations/point",

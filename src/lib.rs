@@ -31,6 +31,7 @@ pub mod render;
 pub mod report;
 pub mod rng;
 pub mod scale;
+pub mod simd;
 pub mod stats;
 pub mod strain;
 pub mod sweep;

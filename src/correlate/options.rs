@@ -7,6 +7,7 @@
 use crate::error::{Error, Result};
 use crate::image::interp::Kernel;
 use crate::image::Image;
+use crate::simd::Isa;
 use serde::Serialize;
 
 /// A rectangle of the reference frame, `x0 <= x < x1`, `y0 <= y < y1` (px).
@@ -85,6 +86,19 @@ pub struct CorrelateOptions {
     /// Shape function order: 1 (affine subsets, the vector path) or 2 (adds the second
     /// derivatives of the displacement, [`super::icgn::second_order`]).
     pub shape_order: u8,
+    /// Instruction set of the vector kernels ([`crate::simd`]); `None` (the default): the
+    /// fastest this CPU runs. Every variant gives the same numbers; recorded in outputs as the
+    /// one that ran ([`CorrelateOptions::isa`]).
+    #[serde(rename = "simd", serialize_with = "serialize_isa")]
+    pub simd: Option<Isa>,
+}
+
+/// The instruction set that runs, by name.
+fn serialize_isa<S: serde::Serializer>(
+    isa: &Option<Isa>,
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(isa.unwrap_or_else(Isa::best).name())
 }
 
 impl Default for CorrelateOptions {
@@ -112,10 +126,19 @@ impl CorrelateOptions {
         tile: 32,
         prefilter_sigma: 0.7,
         shape_order: 1,
+        simd: None,
     };
+
+    /// The instruction set the kernels run on: [`CorrelateOptions::simd`] or the fastest.
+    pub fn isa(&self) -> Isa {
+        self.simd.unwrap_or_else(Isa::best)
+    }
 
     /// Checks every setting's range; the error names the setting that is wrong.
     pub fn validate(&self) -> Result<()> {
+        if let Some(isa) = self.simd {
+            isa.check()?;
+        }
         if !(1..=2).contains(&self.shape_order) {
             return Err(Error::setting(
                 "shape_order",

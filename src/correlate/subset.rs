@@ -17,6 +17,7 @@
 //! hold zeros there and the per-chunk lane masks leave them out of the vector pass.
 
 use crate::field::Status;
+use crate::simd::{Isa, Kernel, Lanes};
 
 /// What loading a subset tells: `Err` with the status that forbids solving it (no texture).
 pub type Loaded = Result<(), Status>;
@@ -101,11 +102,23 @@ pub struct Subset {
     pub vfx: Vec<f32>,
     /// Lane-packed `f_y`.
     pub vfy: Vec<f32>,
+    /// The instruction set of the load and the IC-GN pass ([`crate::simd`]).
+    pub isa: Isa,
 }
 
 impl Subset {
-    /// Scratch for subsets of side `2·half + 1`, every pixel of weight 1.
+    /// Scratch for subsets of side `2·half + 1`, every pixel of weight 1, on the fastest
+    /// instruction set of this CPU ([`Isa::best`]).
     pub fn new(half: usize) -> Self {
+        Self::with_isa(half, Isa::best())
+    }
+
+    /// [`Subset::new`] on the instruction set `isa`.
+    ///
+    /// # Panics
+    /// When this CPU does not run `isa` ([`Isa::is_available`]).
+    pub fn with_isa(half: usize, isa: Isa) -> Self {
+        assert!(isa.is_available(), "{isa} kernel on a CPU without it");
         let side = 2 * half + 1;
         let n = side * side;
         let lanes = side.div_ceil(16) * 16;
@@ -135,26 +148,14 @@ impl Subset {
             vf: vec![0.0; side * lanes],
             vfx: vec![0.0; side * lanes],
             vfy: vec![0.0; side * lanes],
-        }
-    }
-
-    /// Fills the lane-packed copies from `f0`, `fx`, `fy` and `f_m` (padding stays zero, and so
-    /// do pixels of weight 0).
-    fn pack_lanes(&mut self) {
-        let side = 2 * self.half + 1;
-        let fm = self.fm;
-        for j in 0..side {
-            let (src, dst) = (j * side..(j + 1) * side, j * self.lanes);
-            for (k, i) in src.enumerate() {
-                self.vf[dst + k] = ((self.f0[i] - fm) * self.w[i]) as f32;
-                self.vfx[dst + k] = self.fx[i] as f32;
-                self.vfy[dst + k] = self.fy[i] as f32;
-            }
+            isa,
         }
     }
 
     /// The moments of the subset at (`cx`, `cy`) in `f64`, filling `f0`, `fx`, `fy`; with
-    /// `WEIGHTED`, pixels of weight 0 add nothing and get `f_x = f_y = 0`.
+    /// `WEIGHTED`, pixels of weight 0 add nothing and get `f_x = f_y = 0` (the reference of the
+    /// vector load in tests).
+    #[cfg(test)]
     pub(super) fn moments<const WEIGHTED: bool>(&mut self, r: &Reference) -> Moments {
         let (h, cx, cy) = (self.half, self.cx, self.cy);
         let side = 2 * h + 1;
@@ -302,29 +303,13 @@ impl Subset {
             }
             None => {}
         }
-        #[cfg(target_arch = "x86_64")]
-        let packed = crate::correlate::simd::first_order::available() && !self.weighted;
-        #[cfg(not(target_arch = "x86_64"))]
-        let packed = false;
         let Moments {
             sf,
             sff,
             m,
             sj,
             mut sjf,
-        } = if packed {
-            // SAFETY: AVX-512F is available; the subset lies inside the frame (precondition).
-            #[cfg(target_arch = "x86_64")]
-            unsafe {
-                crate::correlate::simd::first_order::load(self, r)
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            unreachable!()
-        } else if self.weighted {
-            self.moments::<true>(r)
-        } else {
-            self.moments::<false>(r)
-        };
+        } = self.isa.run(LoadKernel { s: self, r });
         let n = self.count;
         if !(n >= 7.0) {
             return Err(Status::NoTexture);
@@ -372,16 +357,19 @@ impl Subset {
         match cholesky(&hm) {
             Some(l) => {
                 self.chol = l;
-                if packed {
-                    // the vector load stored raw f: make it f̃ (padding stays zero)
-                    let side = 2 * self.half + 1;
-                    for j in 0..side {
-                        for v in &mut self.vf[j * self.lanes..j * self.lanes + side] {
+                // the vector load stored raw f: make it f̃ (padding and pixels of weight 0 stay
+                // zero)
+                let side = 2 * self.half + 1;
+                for j in 0..side {
+                    let w = &self.w[j * side..(j + 1) * side];
+                    for (v, &w) in self.vf[j * self.lanes..j * self.lanes + side]
+                        .iter_mut()
+                        .zip(w)
+                    {
+                        if w != 0.0 {
                             *v -= fm as f32;
                         }
                     }
-                } else {
-                    self.pack_lanes();
                 }
                 Ok(())
             }
@@ -394,6 +382,29 @@ impl Subset {
     pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
         cholesky_solve(&self.chol, b)
     }
+}
+
+/// [`crate::correlate::simd::first_order::load`] as a [`Kernel`].
+struct LoadKernel<'s, 'r, 'a> {
+    s: &'s mut Subset,
+    r: &'r Reference<'a>,
+}
+
+impl Kernel for LoadKernel<'_, '_, '_> {
+    type Output = Moments;
+    #[inline(always)]
+    fn run<L: Lanes>(self, l: L) -> Moments {
+        crate::correlate::simd::first_order::load(l, self.s, self.r)
+    }
+}
+
+/// The vector load of `s` as a kernel (for the tests of the load).
+#[cfg(test)]
+pub(crate) fn tests_load_kernel<'s, 'r, 'a>(
+    s: &'s mut Subset,
+    r: &'r Reference<'a>,
+) -> impl Kernel<Output = Moments> + use<'s, 'r, 'a> {
+    LoadKernel { s, r }
 }
 
 /// The lanes of chunk `c` (columns `16c..`) that lie inside a subset row of `side` pixels.

@@ -55,3 +55,54 @@ impl Frames {
         }
     }
 }
+
+/// The instruction sets this CPU runs, each to be tested; the others are named as skipped.
+pub(crate) fn isas() -> Vec<crate::simd::Isa> {
+    let mut out = Vec::new();
+    for isa in crate::simd::Isa::ALL {
+        if isa.is_available() {
+            out.push(isa);
+        } else {
+            eprintln!("simd variant {isa} skipped: not supported by this CPU");
+        }
+    }
+    out
+}
+
+/// One first-order vector pass ([`crate::correlate::simd::first_order::pass`]) as a kernel.
+pub(crate) struct Pass1<'a> {
+    pub(crate) s: &'a crate::correlate::subset::Subset,
+    pub(crate) g: &'a BSpline,
+    pub(crate) p: crate::field::Warp,
+    pub(crate) reads: &'a mut [usize; 3],
+}
+
+impl crate::simd::Kernel for Pass1<'_> {
+    type Output = crate::correlate::icgn::first_order::Sums;
+    #[inline(always)]
+    fn run<L: crate::simd::Lanes>(self, l: L) -> Self::Output {
+        // SAFETY: the tests keep the warped subsets well inside, on cubic splines.
+        unsafe {
+            crate::correlate::simd::first_order::pass(l, self.s, self.g, &self.p, Some(self.reads))
+        }
+    }
+}
+
+/// One second-order vector pass ([`crate::correlate::simd::second_order::pass`]) as a kernel.
+pub(crate) struct Pass2<'a> {
+    pub(crate) s: &'a crate::correlate::icgn::second_order::Subset2,
+    pub(crate) g: &'a BSpline,
+    pub(crate) p: [f64; 12],
+    pub(crate) reads: &'a mut [usize; 3],
+}
+
+impl crate::simd::Kernel for Pass2<'_> {
+    type Output = Option<crate::correlate::icgn::second_order::Sums2>;
+    #[inline(always)]
+    fn run<L: crate::simd::Lanes>(self, l: L) -> Self::Output {
+        // SAFETY: cubic splines; the pass checks every warped pixel.
+        unsafe {
+            crate::correlate::simd::second_order::pass(l, self.s, self.g, &self.p, Some(self.reads))
+        }
+    }
+}

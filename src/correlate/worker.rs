@@ -74,8 +74,9 @@ impl Worker {
     /// A worker for the subsets of `ctx`'s options.
     pub(super) fn new(ctx: &Ctx) -> Self {
         Worker {
-            subset: Subset::new(ctx.opts.subset / 2),
-            subset2: (ctx.opts.shape_order == 2).then(|| Subset2::new(ctx.opts.subset / 2)),
+            subset: Subset::with_isa(ctx.opts.subset / 2, ctx.opts.isa()),
+            subset2: (ctx.opts.shape_order == 2)
+                .then(|| Subset2::with_isa(ctx.opts.subset / 2, ctx.opts.isa())),
             excluded: vec![false; ctx.opts.subset * ctx.opts.subset],
             fft: None,
             work: SolverStats::default(),

@@ -23,6 +23,10 @@ use rayon::prelude::*;
 /// Width of the mirrored coefficient margin on each side (enough for the quintic kernel).
 pub const MARGIN: usize = 3;
 
+/// Zeros after the last coefficient row, so that a vector load of up to 16 lanes that starts at
+/// any coefficient stays inside the allocation (the vector passes mask such lanes out).
+pub const TAIL: usize = 16;
+
 /// The B-spline degree used for interpolation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -397,7 +401,7 @@ impl BSpline {
         let poles = kernel.poles();
         let stride = w + 2 * MARGIN;
         let rows = h + 2 * MARGIN;
-        let mut coeffs = vec![0f32; stride * rows];
+        let mut coeffs = vec![0f32; stride * rows + TAIL];
         let interior = &mut coeffs[MARGIN * stride..(MARGIN + h) * stride];
         let horizon = poles.iter().map(|&z| pole_horizon(z)).max().unwrap_or(0);
         if w > horizon.max(2) {
@@ -496,7 +500,7 @@ impl BSpline {
         self.height
     }
     /// The margin-padded coefficients, row-major with [`BSpline::stride`]: pixel (x, y) is at
-    /// `(y + MARGIN) * stride + x + MARGIN`.
+    /// `(y + MARGIN) * stride + x + MARGIN`; followed by [`TAIL`] zeros.
     pub(crate) fn coefficients(&self) -> &[f32] {
         &self.coeffs
     }

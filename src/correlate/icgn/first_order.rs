@@ -11,7 +11,6 @@
 //! iteration cap. One pass over the subset per iteration accumulates `Σg, Σg², Σ f̃ g` and
 //! `Σ J g`, so no per-pixel buffer is needed.
 
-#[cfg(target_arch = "x86_64")]
 use crate::correlate::subset::Subset;
 use crate::field::{Point, Status, Warp};
 use crate::image::interp::{quintic_weights, BSpline, Kernel};
@@ -108,55 +107,104 @@ fn compose_inverse(p: &Warp, d: &[f64; 6]) -> Option<Warp> {
     })
 }
 
-/// Runs IC-GN for the loaded subset from the initial warp `p0`.
+/// Runs IC-GN for the loaded subset from the initial warp `p0`. On the cubic spline the pass
+/// is the vector one ([`crate::correlate::simd::first_order::pass`]) on the subset's
+/// instruction set ([`Subset::isa`]); on the other kernels a scalar `f64` pass.
 pub fn solve(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     match g.kernel() {
-        Kernel::CubicBSpline => {
-            #[cfg(target_arch = "x86_64")]
-            {
-                if crate::correlate::simd::first_order::available() {
-                    // SAFETY: AVX-512F is available and `iterate` calls the pass only with the
-                    // warped corners inside the checked range, on this cubic spline.
-                    return iterate(s, g, p0, stop, |p| unsafe {
-                        crate::correlate::simd::first_order::pass(s, g, p, None)
-                    });
-                }
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the CPU supports AVX2 (checked above).
-                    return unsafe { solve_cubic_avx2(s, g, p0, stop) };
-                }
-            }
-            solve_cubic(s, g, p0, stop)
-        }
-        Kernel::QuinticBSpline => iterate(s, g, p0, stop, |p| {
-            scalar_pass(s, p, |x, y| g.eval_taps::<6>(x, y, 2, quintic_weights))
-        }),
-        // SAFETY: as above, on a bilinear spline.
-        Kernel::Bilinear => iterate(s, g, p0, stop, |p| {
-            scalar_pass(s, p, |x, y| unsafe { g.linear_unchecked(x, y) })
-        }),
+        Kernel::CubicBSpline => s.isa.run(CubicSolve { s, g, p0, stop }),
+        Kernel::QuinticBSpline => iterate(s, g, p0, stop, &QuinticPass { s, g }),
+        Kernel::Bilinear => iterate(s, g, p0, stop, &BilinearPass { s, g }),
     }
 }
 
-/// The scalar cubic path, compiled for the baseline target.
-pub(crate) fn solve_cubic(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
-    // SAFETY: `iterate` calls the pass only with the warped corners inside the checked range,
-    // on a cubic spline.
-    iterate(s, g, p0, stop, |p| {
-        scalar_pass(s, p, |x, y| unsafe { g.cubic_unchecked(x, y) })
-    })
+/// A pass over the subset for a warp `W`: the sums `S` that the Gauss–Newton iterations need.
+pub(crate) trait Pass<W, S> {
+    /// The sums for the warp `p` (first order: called only with the warped corners inside the
+    /// interpolation range).
+    fn sums(&self, p: &W) -> S;
 }
 
-/// The same scalar code compiled with AVX2 enabled (wider registers, three-operand forms). No
-/// fused multiply-add is introduced (Rust does not contract `a * b + c`), so both paths compute
-/// bit-identical results.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn solve_cubic_avx2(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
-    // SAFETY: as in `solve_cubic`.
-    iterate(s, g, p0, stop, |p| {
-        scalar_pass(s, p, |x, y| unsafe { g.cubic_unchecked(x, y) })
-    })
+/// The IC-GN solve on the cubic spline with the vector pass, as a [`crate::simd::Kernel`].
+struct CubicSolve<'a> {
+    s: &'a Subset,
+    g: &'a BSpline,
+    p0: Warp,
+    stop: &'a Stopping,
+}
+
+impl crate::simd::Kernel for CubicSolve<'_> {
+    type Output = Point;
+    #[inline(always)]
+    fn run<L: crate::simd::Lanes>(self, l: L) -> Point {
+        iterate(
+            self.s,
+            self.g,
+            self.p0,
+            self.stop,
+            &VectorPass {
+                l,
+                s: self.s,
+                g: self.g,
+            },
+        )
+    }
+}
+
+/// [`crate::correlate::simd::first_order::pass`] with the lanes `l`.
+struct VectorPass<'a, L> {
+    l: L,
+    s: &'a Subset,
+    g: &'a BSpline,
+}
+
+impl<L: crate::simd::Lanes> Pass<Warp, Sums> for VectorPass<'_, L> {
+    #[inline(always)]
+    fn sums(&self, p: &Warp) -> Sums {
+        // SAFETY: the spline is cubic (`solve`) and `iterate` calls this only with the warped
+        // corners inside the checked range.
+        unsafe { crate::correlate::simd::first_order::pass(self.l, self.s, self.g, p, None) }
+    }
+}
+
+/// The scalar `f64` pass on the quintic spline.
+struct QuinticPass<'a> {
+    s: &'a Subset,
+    g: &'a BSpline,
+}
+
+impl Pass<Warp, Sums> for QuinticPass<'_> {
+    fn sums(&self, p: &Warp) -> Sums {
+        scalar_pass(self.s, p, |x, y| {
+            self.g.eval_taps::<6>(x, y, 2, quintic_weights)
+        })
+    }
+}
+
+/// The scalar `f64` pass on the bilinear interpolant.
+struct BilinearPass<'a> {
+    s: &'a Subset,
+    g: &'a BSpline,
+}
+
+impl Pass<Warp, Sums> for BilinearPass<'_> {
+    fn sums(&self, p: &Warp) -> Sums {
+        // SAFETY: `iterate` keeps the warped corners inside the valid range.
+        scalar_pass(self.s, p, |x, y| unsafe { self.g.linear_unchecked(x, y) })
+    }
+}
+
+/// The scalar `f64` pass on the cubic spline (the reference of the vector pass in tests).
+#[cfg(test)]
+pub(crate) fn solve_cubic_f64(s: &Subset, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+    struct CubicF64<'a>(&'a Subset, &'a BSpline);
+    impl Pass<Warp, Sums> for CubicF64<'_> {
+        fn sums(&self, p: &Warp) -> Sums {
+            // SAFETY: `iterate` keeps the warped corners inside the valid range.
+            scalar_pass(self.0, p, |x, y| unsafe { self.1.cubic_unchecked(x, y) })
+        }
+    }
+    iterate(s, g, p0, stop, &CubicF64(s, g))
 }
 
 /// One pass over the subset in `f64` with a scalar interpolant: the [`Sums`] of
@@ -240,7 +288,7 @@ fn iterate(
     g: &BSpline,
     p0: Warp,
     stop: &Stopping,
-    pass: impl Fn(&Warp) -> Sums,
+    pass: &impl Pass<Warp, Sums>,
 ) -> Point {
     let h = s.half as f64;
     let n = s.count;
@@ -264,7 +312,7 @@ fn iterate(
                 return fail(Status::LeavesImage, it);
             }
         }
-        let sums = pass(&p);
+        let sums = pass.sums(&p);
         let Some((z, rhs)) = sums.gauss_newton(n, s.df, &s.sum_j, &s.sum_jf) else {
             return fail(Status::Diverged, it);
         };
@@ -321,47 +369,5 @@ pub(crate) fn capped(zncc: f64, stop: &Stopping) -> Point {
     Point {
         zncc,
         ..fail(Status::Diverged, stop.max_iterations)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::correlate::subset::Subset;
-    use crate::correlate::testing::Frames;
-
-    #[test]
-    fn vector_and_baseline_paths_agree_bit_for_bit() {
-        let fr = Frames::affine(120, 100);
-        let (refs, ds, case) = (fr.refs(), &fr.ds, &fr.case);
-        let stop = Stopping {
-            tolerance: 1e-4,
-            max_iterations: 60,
-            min_zncc: 0.9,
-        };
-        let mut s = Subset::new(7);
-        let mut checked = 0;
-        for cy in (20..80).step_by(9) {
-            for cx in (20..100).step_by(11) {
-                s.load(&refs, cx, cy, 1e-4).unwrap();
-                let a = solve_cubic(&s, ds, Warp::ZERO, &stop);
-                let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
-                assert!(
-                    a.is_ok() && (a.warp.u - u).abs() < 0.01 && (a.warp.v - v).abs() < 0.01,
-                    "{a:?} vs ({u}, {v})"
-                );
-                #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: AVX2 is available.
-                    let b = unsafe { solve_cubic_avx2(&s, ds, Warp::ZERO, &stop) };
-                    assert_eq!(a.warp.u.to_bits(), b.warp.u.to_bits());
-                    assert_eq!(a.warp.vy.to_bits(), b.warp.vy.to_bits());
-                    assert_eq!(a.zncc.to_bits(), b.zncc.to_bits());
-                    assert_eq!(a.iterations, b.iterations);
-                    checked += 1;
-                }
-            }
-        }
-        eprintln!("{checked} subsets compared bit for bit");
     }
 }

@@ -16,14 +16,15 @@
 //! gradients), which is exact there.
 //!
 //! One pass over the subset per iteration returns the [`Sums2`] (`Σ g'`, `Σ g'²`, `Σ f̃ g'`,
-//! `Σ J g'` with `g' = g − f_m`). On the cubic spline it is the AVX-512 pass of
-//! [`crate::correlate::simd::second_order`] (`f32` lanes) when [`crate::correlate::simd::first_order::available`] (`DICURVE_SCALAR`
-//! forces the scalar one); otherwise, and for the other kernels, a scalar `f64` pass.
+//! `Σ J g'` with `g' = g − f_m`). On the cubic spline it is the vector pass of
+//! [`crate::correlate::simd::second_order`] (`f32` lanes, the same bits on every instruction
+//! set); for the other kernels a scalar `f64` pass.
 
-use crate::correlate::icgn::first_order::{capped, converged, fail, Stopping, Sums};
+use crate::correlate::icgn::first_order::{capped, converged, fail, Pass, Stopping, Sums};
 use crate::correlate::subset::{cholesky, cholesky_solve, Loaded, Reference};
 use crate::field::{Point, Status, Warp};
 use crate::image::interp::{quintic_weights, BSpline, Kernel};
+use crate::simd::Isa;
 
 const P: usize = 12;
 
@@ -51,6 +52,8 @@ pub struct Subset2 {
     pub(crate) vf: Vec<f32>,
     pub(crate) vfx: Vec<f32>,
     pub(crate) vfy: Vec<f32>,
+    /// The instruction set of the IC-GN pass ([`crate::simd`]).
+    pub isa: Isa,
 }
 
 /// The sums of one pass over the subset for a warp, with `g' = g − f_m` (as in
@@ -64,8 +67,18 @@ fn q_terms(dx: f64, dy: f64) -> [f64; 6] {
 }
 
 impl Subset2 {
-    /// Scratch for subsets of side `2·half + 1`.
+    /// Scratch for subsets of side `2·half + 1`, on the fastest instruction set of this CPU
+    /// ([`Isa::best`]).
     pub fn new(half: usize) -> Self {
+        Self::with_isa(half, Isa::best())
+    }
+
+    /// [`Subset2::new`] on the instruction set `isa`.
+    ///
+    /// # Panics
+    /// When this CPU does not run `isa` ([`Isa::is_available`]).
+    pub fn with_isa(half: usize, isa: Isa) -> Self {
+        assert!(isa.is_available(), "{isa} kernel on a CPU without it");
         let side = 2 * half + 1;
         let n = side * side;
         let lanes = side.div_ceil(16) * 16;
@@ -86,14 +99,14 @@ impl Subset2 {
             vf: vec![0.0; side * lanes],
             vfx: vec![0.0; side * lanes],
             vfy: vec![0.0; side * lanes],
+            isa,
         }
     }
 
     /// Loads the subset at (cx, cy), which must lie `half` px inside the image; the texture
     /// rules are those of [`crate::correlate::subset::Subset::load`] (`min(Σf_x², Σf_y²)/N` against
     /// `min_texture`, a non-zero `Δf`, a positive definite Hessian). `H`, `Σ J` and `Σ J f̃` are
-    /// assembled from the subset's [`Moments2`] (in `f64`, AVX-512 lanes when
-    /// [`crate::correlate::simd::first_order::available`]).
+    /// assembled from the subset's [`Moments2`] (in scalar `f64`, the same on every CPU).
     pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Loaded {
         let h = self.half;
         debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
@@ -131,14 +144,6 @@ impl Subset2 {
                 *d = *v as f32;
             }
         }
-        #[cfg(target_arch = "x86_64")]
-        let m = if crate::correlate::simd::first_order::available() {
-            // SAFETY: AVX-512F is available (checked just above).
-            unsafe { crate::correlate::simd::second_order::moments(self) }
-        } else {
-            self.moments()
-        };
-        #[cfg(not(target_arch = "x86_64"))]
         let m = self.moments();
         let Moments2 { q: mq, j: mj, sff } = m;
         // q_t = c_t dx^m_t dy^n_t
@@ -292,39 +297,91 @@ fn first_order(p: &[f64; P]) -> Warp {
 }
 
 /// Runs second-order IC-GN for the loaded subset from the first-order warp `p0` (second
-/// derivatives start at zero). On the cubic spline the pass is the AVX-512 one
-/// ([`crate::correlate::simd::second_order`]) when [`crate::correlate::simd::first_order::available`], else scalar.
+/// derivatives start at zero). On the cubic spline the pass is the vector one
+/// ([`crate::correlate::simd::second_order::pass`]) on the subset's instruction set
+/// ([`Subset2::isa`]); on the other kernels a scalar `f64` pass.
 pub fn solve(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     match g.kernel() {
-        Kernel::CubicBSpline => {
-            #[cfg(target_arch = "x86_64")]
-            if crate::correlate::simd::first_order::available() {
-                // SAFETY: AVX-512F is available and the spline is cubic; the pass checks every
-                // warped pixel against the valid range before reading its taps.
-                return iterate(s, p0, stop, |p| unsafe {
-                    crate::correlate::simd::second_order::pass(s, g, p, None)
-                });
-            }
-            solve_cubic(s, g, p0, stop)
-        }
-        Kernel::QuinticBSpline => iterate(s, p0, stop, |p| {
-            scalar_pass(s, g, p, |x, y| g.eval_taps::<6>(x, y, 2, quintic_weights))
-        }),
+        Kernel::CubicBSpline => s.isa.run(CubicSolve2 { s, g, p0, stop }),
+        Kernel::QuinticBSpline => iterate(
+            s,
+            p0,
+            stop,
+            &ScalarPass2(s, g, |x: f64, y: f64| {
+                g.eval_taps::<6>(x, y, 2, quintic_weights)
+            }),
+        ),
         // SAFETY: `scalar_pass` checks every warped pixel against the valid range before
         // evaluating, on a bilinear spline.
-        Kernel::Bilinear => iterate(s, p0, stop, |p| {
-            scalar_pass(s, g, p, |x, y| unsafe { g.linear_unchecked(x, y) })
-        }),
+        Kernel::Bilinear => iterate(
+            s,
+            p0,
+            stop,
+            &ScalarPass2(s, g, |x: f64, y: f64| unsafe { g.linear_unchecked(x, y) }),
+        ),
     }
 }
 
-/// The scalar cubic path (the fallback, and the reference of the vector one in tests).
-pub(crate) fn solve_cubic(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+/// The second-order solve on the cubic spline with the vector pass, as a [`crate::simd::Kernel`].
+struct CubicSolve2<'a> {
+    s: &'a Subset2,
+    g: &'a BSpline,
+    p0: Warp,
+    stop: &'a Stopping,
+}
+
+impl crate::simd::Kernel for CubicSolve2<'_> {
+    type Output = Point;
+    #[inline(always)]
+    fn run<L: crate::simd::Lanes>(self, l: L) -> Point {
+        iterate(
+            self.s,
+            self.p0,
+            self.stop,
+            &VectorPass2 {
+                l,
+                s: self.s,
+                g: self.g,
+            },
+        )
+    }
+}
+
+/// [`crate::correlate::simd::second_order::pass`] with the lanes `l`.
+struct VectorPass2<'a, L> {
+    l: L,
+    s: &'a Subset2,
+    g: &'a BSpline,
+}
+
+impl<L: crate::simd::Lanes> Pass<[f64; P], Option<Sums2>> for VectorPass2<'_, L> {
+    #[inline(always)]
+    fn sums(&self, p: &[f64; P]) -> Option<Sums2> {
+        // SAFETY: the spline is cubic (`solve`); the pass checks every warped pixel.
+        unsafe { crate::correlate::simd::second_order::pass(self.l, self.s, self.g, p, None) }
+    }
+}
+
+/// The scalar `f64` pass with the interpolant `F`.
+struct ScalarPass2<'a, F>(&'a Subset2, &'a BSpline, F);
+
+impl<F: Fn(f64, f64) -> f64> Pass<[f64; P], Option<Sums2>> for ScalarPass2<'_, F> {
+    fn sums(&self, p: &[f64; P]) -> Option<Sums2> {
+        scalar_pass(self.0, self.1, p, &self.2)
+    }
+}
+
+/// The scalar `f64` cubic path (the reference of the vector one in tests).
+#[cfg(test)]
+pub(crate) fn solve_cubic_f64(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     // SAFETY: `scalar_pass` checks every warped pixel against the valid range before
     // evaluating, on a cubic spline.
-    iterate(s, p0, stop, |p| {
-        scalar_pass(s, g, p, |x, y| unsafe { g.cubic_unchecked(x, y) })
-    })
+    iterate(
+        s,
+        p0,
+        stop,
+        &ScalarPass2(s, g, |x: f64, y: f64| unsafe { g.cubic_unchecked(x, y) }),
+    )
 }
 
 /// Pixel centres `[0.99, w − 1.99] x [0.99, h − 1.99]`: the valid interpolation range less the
@@ -389,7 +446,7 @@ fn iterate(
     s: &Subset2,
     p0: Warp,
     stop: &Stopping,
-    pass: impl Fn(&[f64; P]) -> Option<Sums2>,
+    pass: &impl Pass<[f64; P], Option<Sums2>>,
 ) -> Point {
     let h = s.half as f64;
     let side = 2 * s.half + 1;
@@ -401,7 +458,7 @@ fn iterate(
         if p.iter().any(|v| !v.is_finite()) {
             return fail(Status::Diverged, it);
         }
-        let Some(sums) = pass(&p) else {
+        let Some(sums) = pass.sums(&p) else {
             return fail(Status::LeavesImage, it);
         };
         let Some((z, rhs)) = sums.gauss_newton(n, s.df, &s.sum_j, &s.sum_jf) else {
@@ -430,11 +487,10 @@ mod tests {
     use crate::correlate::testing::Frames;
     use crate::synth::Deformation;
 
-    #[cfg(target_arch = "x86_64")]
     mod vector {
         use super::super::*;
-        use crate::correlate::simd::first_order::{available, Reads};
-        use crate::correlate::testing::Frames;
+        use crate::correlate::simd::first_order::Reads;
+        use crate::correlate::testing::{isas, Frames, Pass2};
         use crate::rng::Rng;
         use crate::synth::{Axis, Component, Deformation};
 
@@ -482,10 +538,12 @@ mod tests {
         /// the same scale. Measured worst, printed: about 4e-7 (the roundings are not aligned).
         #[test]
         fn vector_pass_matches_the_scalar_pass() {
-            if !available() {
-                eprintln!("AVX-512F not available (or DICURVE_SCALAR set): vector pass not tested");
-                return;
+            for isa in isas() {
+                vector_pass_on(isa);
             }
+        }
+
+        fn vector_pass_on(isa: Isa) {
             let fr = frames(200, 180);
             let (refs, ds) = (fr.refs(), &fr.ds);
             let mut rng = Rng::new(7);
@@ -493,7 +551,7 @@ mod tests {
             let mut reads = [0usize; 3];
             let (mut worst, mut compared) = (0.0f64, 0);
             for half in [3, 7, 10, 16, 30] {
-                let mut s = Subset2::new(half);
+                let mut s = Subset2::with_isa(half, isa);
                 let hh = (half * half) as f64;
                 for (cx, cy) in [(45, 45), (100, 90), (150, 130)] {
                     s.load(&refs, cx, cy, 1e-5).unwrap();
@@ -516,10 +574,19 @@ mod tests {
                                 p[k] = uni(1.5) / hh;
                             }
                         }
-                        // SAFETY: AVX-512F checked, cubic spline.
-                        let a = unsafe {
-                            crate::correlate::simd::second_order::pass(&s, ds, &p, Some(&mut reads))
-                        };
+                        let a = isa.run(Pass2 {
+                            s: &s,
+                            g: ds,
+                            p,
+                            reads: &mut reads,
+                        });
+                        let z = Isa::Scalar.run(Pass2 {
+                            s: &s,
+                            g: ds,
+                            p,
+                            reads: &mut [0; 3],
+                        });
+                        assert_eq!(format!("{a:?}"), format!("{z:?}"), "{isa}: {p:?}");
                         // SAFETY: scalar_pass checks the range, cubic spline.
                         let b = scalar_pass(&s, ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
                         let (Some(a), Some(b)) = (a, b) else {
@@ -540,11 +607,14 @@ mod tests {
                 }
             }
             eprintln!(
-                "{compared} passes; read strategies {reads:?} (contiguous, blended, gathered); \
-                 worst relative sum difference {worst:.2e}"
+                "{isa}: {compared} passes; read strategies {reads:?} (contiguous, blended, \
+                 gathered); worst relative sum difference {worst:.2e}"
             );
             assert!(compared > 300, "{compared}");
-            assert!(reads[Reads::Blended as usize] > 0 && reads[Reads::Gathered as usize] > 0);
+            // (one lane is always a contiguous read)
+            if isa.lanes() > 1 {
+                assert!(reads[Reads::Blended as usize] > 0 && reads[Reads::Gathered as usize] > 0);
+            }
             assert!(reads[Reads::Contiguous as usize] > 0, "{reads:?}");
             assert!(worst < 5e-6, "{worst:e}");
         }
@@ -553,12 +623,15 @@ mod tests {
         /// while the corners stay inside: both passes refuse it; moved 2 px up, both accept.
         #[test]
         fn every_pixel_is_checked_against_the_range() {
-            if !available() {
-                return;
+            for isa in isas() {
+                range_check_on(isa);
             }
+        }
+
+        fn range_check_on(isa: Isa) {
             let fr = frames(120, 100);
             let (refs, ds) = (fr.refs(), &fr.ds);
-            let mut s = Subset2::new(10);
+            let mut s = Subset2::with_isa(10, isa);
             // bottom row at y = 98 + v(dx), v(dx) = v0 + 2 − 0.02 dx²: the corners at 98 + v0,
             // the middle at 100 + v0, against the limit 98.01
             s.load(&refs, 60, 88, 1e-5).unwrap();
@@ -566,8 +639,12 @@ mod tests {
                 let mut p = [0.0; P];
                 p[6] = v0 + 2.0;
                 p[9] = -0.04;
-                // SAFETY: AVX-512F checked, cubic spline.
-                let a = unsafe { crate::correlate::simd::second_order::pass(&s, ds, &p, None) };
+                let a = isa.run(Pass2 {
+                    s: &s,
+                    g: ds,
+                    p,
+                    reads: &mut [0; 3],
+                });
                 let b = scalar_pass(&s, ds, &p, |x, y| unsafe { ds.cubic_unchecked(x, y) });
                 assert_eq!(a.is_some(), ok, "vector, v0 {v0}");
                 assert_eq!(b.is_some(), ok, "scalar, v0 {v0}");
@@ -580,12 +657,12 @@ mod tests {
         /// find the true field.
         #[test]
         fn vector_and_scalar_solves_agree() {
-            if !available() {
-                eprintln!(
-                    "AVX-512F not available (or DICURVE_SCALAR set): vector solve not tested"
-                );
-                return;
+            for isa in isas() {
+                solves_on(isa);
             }
+        }
+
+        fn solves_on(isa: Isa) {
             let fr = frames(200, 160);
             let (refs, ds, case) = (fr.refs(), &fr.ds, &fr.case);
             let stop = Stopping {
@@ -595,10 +672,12 @@ mod tests {
             };
             let (mut worst, mut worst_truth, mut n) = (0.0f64, 0.0f64, 0);
             for half in [7, 10, 15] {
-                let mut s = Subset2::new(half);
+                let mut s = Subset2::with_isa(half, isa);
+                let mut s0 = Subset2::with_isa(half, Isa::Scalar);
                 for cy in (30..130).step_by(17) {
                     for cx in (30..170).step_by(13) {
                         s.load(&refs, cx, cy, 1e-4).unwrap();
+                        s0.load(&refs, cx, cy, 1e-4).unwrap();
                         let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
                         let p0 = Warp {
                             u: u.round(),
@@ -606,7 +685,9 @@ mod tests {
                             ..Warp::ZERO
                         };
                         let a = solve(&s, ds, p0, &stop);
-                        let b = solve_cubic(&s, ds, p0, &stop);
+                        let z = solve(&s0, ds, p0, &stop);
+                        assert_eq!(format!("{a:?}"), format!("{z:?}"), "{isa}");
+                        let b = solve_cubic_f64(&s, ds, p0, &stop);
                         assert!(a.is_ok() && b.is_ok(), "{a:?} {b:?}");
                         let d = (a.warp.u - b.warp.u).abs().max((a.warp.v - b.warp.v).abs());
                         worst = worst.max(d);
@@ -618,7 +699,7 @@ mod tests {
                 }
             }
             eprintln!(
-                "{n} solves: worst vector-scalar difference {worst:.2e} px, \
+                "{isa}: {n} solves: worst vector-scalar difference {worst:.2e} px, \
                  scalar against the truth {worst_truth:.2e} px"
             );
             assert!(worst < 1e-5, "{worst:e}");
@@ -672,62 +753,6 @@ mod tests {
         }
     }
 
-    /// The vector moments against the scalar ones (both `f64`, different summation order):
-    /// to 1e-12 of each moment's scale `Σ |w| |dx|ᵐ |dy|ⁿ` bound `Σ|w| hᵐ⁺ⁿ`.
-    #[cfg(target_arch = "x86_64")]
-    #[test]
-    fn vector_moments_match_the_scalar_moments() {
-        if !crate::correlate::simd::first_order::available() {
-            eprintln!("AVX-512F not available (or DICURVE_SCALAR set): vector moments not tested");
-            return;
-        }
-        let fr = Frames::new(100, 90, Deformation::translation(0.0, 0.0));
-        let refs = fr.refs();
-        for half in [3, 4, 7, 15, 30] {
-            let mut s = Subset2::new(half);
-            s.load(&refs, 50, 45, 1e-5).unwrap();
-            let a = s.moments();
-            // SAFETY: AVX-512F checked.
-            let b = unsafe { crate::correlate::simd::second_order::moments(&s) };
-            let h = half as f64;
-            let sq = [
-                s.fx.iter().map(|v| v * v).sum::<f64>(),
-                s.fx.iter().zip(&s.fy).map(|(u, v)| (u * v).abs()).sum(),
-                s.fy.iter().map(|v| v * v).sum(),
-            ];
-            // every moment of one kind (`sums`: each weight's Σ|w|) to 1e-12 of its scale
-            let check = |kind: &str,
-                         sums: &[f64],
-                         powers: usize,
-                         diff: &dyn Fn(usize, usize, usize) -> f64| {
-                for (w, sw) in sums.iter().enumerate() {
-                    for m in 0..powers {
-                        for n in 0..powers {
-                            let scale = sw * h.powi((m + n) as i32);
-                            let d = diff(w, m, n);
-                            assert!(
-                                d <= 1e-12 * scale,
-                                "{half} {kind} {w} {m} {n}: {d:e} of {scale:e}"
-                            );
-                        }
-                    }
-                }
-            };
-            check("q", &sq, 5, &|w, m, n| (a.q[w][m][n] - b.q[w][m][n]).abs());
-            let sj = [
-                s.fx.iter().map(|v| v.abs()).sum::<f64>(),
-                s.fy.iter().map(|v| v.abs()).sum(),
-                s.fx.iter().zip(&s.f).map(|(u, v)| (u * v).abs()).sum(),
-                s.fy.iter().zip(&s.f).map(|(u, v)| (u * v).abs()).sum(),
-            ];
-            check("j", &sj, 3, &|w, m, n| (a.j[w][m][n] - b.j[w][m][n]).abs());
-            assert!((a.sff - b.sff).abs() <= 1e-12 * a.sff);
-        }
-    }
-
-    /// The composed warp applied to ξ against W(p)(W(Δp)⁻¹(ξ)) with a numerical inverse: its
-    /// error is under a tenth of that of the naive update `p − Δp` (both are first order in Δp;
-    /// the composed one drops only terms of order |Δp|² and |Δp|·|∇²d|·|ξ|³).
     #[test]
     fn composition_matches_the_warps_to_first_order() {
         let p = [

@@ -1,29 +1,34 @@
-//! The per-iteration pass of IC-GN on a cubic B-spline, written with AVX-512 intrinsics: up to
-//! 16 pixels of one subset row per vector.
+//! The per-iteration pass of IC-GN on a cubic B-spline and the subset load, written once over
+//! [`Lanes`] (AVX2 + FMA, AVX-512F, NEON or scalar, [`crate::simd`]): the lanes of a vector are
+//! consecutive pixels of one subset row, in blocks of 16 columns.
 //!
 //! For the warp `p` the pass evaluates `g` at every warped pixel of the subset and returns, with
 //! `g' = g − f_m` (the reference mean, which keeps the `f32` sums free of cancellation),
 //! `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for the six steepest-descent rows
-//! `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)` ([`crate::correlate::subset`]). Each lane sums one
-//! pixel column of the subset (at most one term per row) in `f32`; lanes are added at the end.
+//! `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)` ([`crate::correlate::subset`]). Each of the 16
+//! columns of a block has its own `f32` running sum (at most one term per row and block); the 16
+//! are added at the end by [`crate::simd::reduce`], so every instruction set gives the same bits.
 //!
 //! Positions are offsets from the subset centre moved by the integer parts `⌊u⌋, ⌊v⌋`,
 //! `x = dx + (u_x dx + u_y dy + {u})` and `y = dy + (v_x dx + v_y dy + {v})`, in `f32`: the
-//! rounding is under 4e-6 px for subsets up to 61 px and does not depend on the integer shift. The tap reads use the structure of a near-identity warp: along a row, lane `l` has
+//! rounding is under 4e-6 px for subsets up to 61 px and does not depend on the integer shift.
+//! The tap reads use the structure of a near-identity warp: along a row, lane `l` has
 //! `floor(x) = e₀ + l + e_l` and `floor(y) = f₀ + f_l`. When every `e_l` and `f_l` is 0 each of the
-//! 16 taps is one contiguous 16-wide load; when they are 0 or 1 the 5 x 5 contiguous loads around
-//! the row are blended per lane; larger spreads (strong rotation or strain) use gathers. The
-//! three give bit-identical values: every lane combines its own 16 coefficients in the same order,
-//! `Σ_r w_y[r] (Σ_c w_x[c] c_rc)`, with fused multiply-adds. The reads are the macro `sample!`,
-//! shared with the second-order pass ([`crate::correlate::simd::second_order`]).
-
-#![cfg(target_arch = "x86_64")]
+//! 16 taps is one contiguous load; when they are 0 or 1 the 5 x 5 contiguous loads around the
+//! vector are blended per lane; larger spreads (strong rotation or strain) use gathers. The three
+//! give bit-identical values: every lane combines its own 16 coefficients in the same order,
+//! `Σ_r w_y[r] (Σ_c w_x[c] c_rc)`, with fused multiply-adds. The reads are [`sample`], shared
+//! with the second-order pass ([`crate::correlate::simd::second_order`]).
+//!
+//! Lanes outside the subset row or of weight 0 are masked: they read coefficients (the
+//! contiguous loads may run up to [`crate::image::interp::TAIL`] values past the last tap, into
+//! the spline's tail padding) but add exact zeros to every sum.
 
 use crate::correlate::icgn::first_order::Sums;
 use crate::correlate::subset::{Moments, Reference, Subset};
 use crate::field::Warp;
 use crate::image::interp::{BSpline, MARGIN};
-use std::arch::x86_64::*;
+use crate::simd::{first_bits, reduce, Lanes, BLOCK};
 
 /// Floating-point operations per subset pixel and iteration of [`pass`] (contiguous reads),
 /// counted from the code with a fused multiply-add as 2: positions 6 (`x`, `y`: an FMA and an
@@ -33,7 +38,7 @@ use std::arch::x86_64::*;
 /// iteration and point, under 1 % for a 15 px subset.
 pub const FLOPS_PER_PIXEL: usize = 109;
 
-/// Which tap-read strategy a row chunk used (for tests and counters).
+/// Which tap-read strategy a vector used (for tests and counters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Reads {
     /// Every lane's taps sit at the same offset from the lane (e.g. a pure shift): four
@@ -46,176 +51,179 @@ pub enum Reads {
     Gathered,
 }
 
-/// True when the CPU runs this pass and the environment variable `DICURVE_SCALAR` is not set
-/// (it forces the scalar path, e.g. to test it on an AVX-512 machine); read once per process.
-pub fn available() -> bool {
-    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ON.get_or_init(|| {
-        std::arch::is_x86_feature_detected!("avx512f")
-            && std::env::var_os("DICURVE_SCALAR").is_none()
-    })
-}
-
 const A3: [f32; 4] = [-1.0 / 6.0, 0.5, -0.5, 1.0 / 6.0];
 const A2: [f32; 4] = [0.5, -1.0, 0.5, 0.0];
 const A1: [f32; 4] = [-0.5, 0.0, 0.5, 0.0];
 const A0: [f32; 4] = [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0, 0.0];
 
 /// Cubic B-spline weights of the taps −1..=2 for fractional parts `t`.
-#[inline]
-#[target_feature(enable = "avx512f")]
-pub(crate) fn weights(t: __m512) -> [__m512; 4] {
-    let mut w = [_mm512_setzero_ps(); 4];
+#[inline(always)]
+fn weights<L: Lanes>(l: L, t: L::F) -> [L::F; 4] {
+    let mut w = [l.splat(0.0); 4];
     for i in 0..4 {
-        let a = _mm512_fmadd_ps(_mm512_set1_ps(A3[i]), t, _mm512_set1_ps(A2[i]));
-        let a = _mm512_fmadd_ps(a, t, _mm512_set1_ps(A1[i]));
-        w[i] = _mm512_fmadd_ps(a, t, _mm512_set1_ps(A0[i]));
+        let a = l.fma(l.splat(A3[i]), t, l.splat(A2[i]));
+        let a = l.fma(a, t, l.splat(A1[i]));
+        w[i] = l.fma(a, t, l.splat(A0[i]));
     }
     w
 }
 
-/// The spread of the lanes' integer values `v` (under `mask`) about lane 0: `Some((min, sel))`
+/// The spread of the lanes' integer values `v` (in `bits`) about lane 0: `Some((min, sel))`
 /// when they take at most two consecutive values, `min` and `min + 1`, with `sel` the lanes at
 /// `min + 1`; `None` for a wider spread.
-#[inline]
-#[target_feature(enable = "avx512f")]
-pub(crate) fn spread(mask: __mmask16, v: __m512i) -> Option<(i32, __mmask16)> {
-    let v0 = _mm_cvtsi128_si32(_mm512_castsi512_si128(v));
-    let d = _mm512_sub_epi32(v, _mm512_set1_epi32(v0));
-    let at0 = _mm512_mask_cmpeq_epi32_mask(mask, d, _mm512_setzero_si512());
-    if at0 == mask {
+#[inline(always)]
+fn spread<L: Lanes>(l: L, bits: u32, v: L::I) -> Option<(i32, u32)> {
+    let v0 = l.first_i(v);
+    let d = l.sub_i(v, l.splat_i(v0));
+    let at0 = l.eq_bits(d, l.splat_i(0)) & bits;
+    if at0 == bits {
         return Some((v0, 0));
     }
-    let up = _mm512_mask_cmpeq_epi32_mask(mask, d, _mm512_set1_epi32(1));
-    if at0 | up == mask {
+    let up = l.eq_bits(d, l.splat_i(1)) & bits;
+    if at0 | up == bits {
         return Some((v0, up));
     }
-    let down = _mm512_mask_cmpeq_epi32_mask(mask, d, _mm512_set1_epi32(-1));
-    if at0 | down == mask {
+    let down = l.eq_bits(d, l.splat_i(-1)) & bits;
+    if at0 | down == bits {
         return Some((v0 - 1, at0));
     }
     None
 }
 
 /// `Σ_c w[c] v[c]` in a fixed order.
-#[inline]
-#[target_feature(enable = "avx512f")]
-pub(crate) fn dot4(w: &[__m512; 4], v: [__m512; 4]) -> __m512 {
-    let s = _mm512_mul_ps(w[0], v[0]);
-    let s = _mm512_fmadd_ps(w[1], v[1], s);
-    let s = _mm512_fmadd_ps(w[2], v[2], s);
-    _mm512_fmadd_ps(w[3], v[3], s)
+#[inline(always)]
+fn dot4<L: Lanes>(l: L, w: &[L::F; 4], v: [L::F; 4]) -> L::F {
+    let s = l.mul(w[0], v[0]);
+    let s = l.fma(w[1], v[1], s);
+    let s = l.fma(w[2], v[2], s);
+    l.fma(w[3], v[3], s)
 }
 
-/// The cubic B-spline interpolant at the lanes' positions `(ox, oy)` under `mask` (offsets from
-/// the point whose tap (−1, −1) has coefficient index `base`, lane `l` of the chunk starting at
-/// subset column `k0`), and the read strategy used ([module docs](self)); masked-off lanes are
-/// 0. A macro, so that it is expanded inside each pass (a shared `#[target_feature]` function is
-/// not reliably inlined, and a call per chunk costs the first-order pass several per cent).
+/// The cubic B-spline interpolant at the lanes' positions `(ox, oy)` (offsets from the point
+/// whose tap (−1, −1) has coefficient index `base`; lane `l` is subset column `k0 + l`), for the
+/// lanes in `bits` (the others are 0), and the read strategy used ([module docs](self)).
 ///
-/// Safety: to be expanded only inside an AVX-512F function; `ptr` (`*const f32`) must point to
-/// cubic coefficients of row length `stride` (`usize`), and for every lane under `mask` the taps
-/// of its position, and the 5 x 5 neighbourhood a blend reads (the union of the lanes' taps
+/// # Safety
+/// `bits` must not be empty; `ptr` must point to cubic coefficients of row length `stride`
+/// followed by [`crate::image::interp::TAIL`] readable values; for every lane in `bits` the
+/// taps of its position, and the 5 x 5 neighbourhood a blend reads (the union of the lanes' taps
 /// extended by one column and row), must lie inside the coefficients: true for positions in
-/// `[0.99, w − 1.99] x [0.99, h − 1.99]` with the margin of 3.
-macro_rules! sample {
-    ($ptr:expr, $base:expr, $stride:expr, $k0:expr, $mask:expr, $ox:expr, $oy:expr) => {{
-        use ::std::arch::x86_64::*;
-        let (ptr, base, stride, k0, mask, ox, oy): (*const f32, i32, usize, usize, __mmask16, __m512, __m512) =
-            ($ptr, $base, $stride, $k0, $mask, $ox, $oy);
-            let zero = _mm512_setzero_ps();
-            let stride_i = stride as i32;
-            let iota_i = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-            let ixv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(ox);
-            let iyv = _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(oy);
-            let wx = $crate::correlate::simd::first_order::weights(_mm512_sub_ps(ox, _mm512_cvtepi32_ps(ixv)));
-            let wy = $crate::correlate::simd::first_order::weights(_mm512_sub_ps(oy, _mm512_cvtepi32_ps(iyv)));
-            // column of lane l's first tap, minus l: constant along a row of a pure shift
-            let ex = _mm512_sub_epi32(ixv, _mm512_add_epi32(iota_i, _mm512_set1_epi32(k0 as i32)));
-            let ex_sel = $crate::correlate::simd::first_order::spread(mask, ex);
-            let ey_sel = $crate::correlate::simd::first_order::spread(mask, iyv);
-            if let (Some((emin, esel)), Some((fmin, fsel))) = (ex_sel, ey_sel) {
-                // lane l reads row0 + r·stride + c + l (+1 column where esel, +1 row where fsel)
-                let off = base + fmin * stride_i + emin + k0 as i32;
-                // SAFETY: off + l is lane l's tap (−1, −1) or one column/row before it, inside the
-                // coefficients by the precondition.
-                let row0 = unsafe { ptr.offset(off as isize) };
-                if esel == 0 && fsel == 0 {
-                    let mut rows = [zero; 4];
-                    for (r, row) in rows.iter_mut().enumerate() {
-                        // SAFETY: masked lanes read nothing; the others are taps (see above).
-                        let q = unsafe { row0.add(r * stride) };
-                        let l = unsafe {
-                            [
-                                _mm512_maskz_loadu_ps(mask, q),
-                                _mm512_maskz_loadu_ps(mask, q.add(1)),
-                                _mm512_maskz_loadu_ps(mask, q.add(2)),
-                                _mm512_maskz_loadu_ps(mask, q.add(3)),
-                            ]
-                        };
-                        *row = $crate::correlate::simd::first_order::dot4(&wx, l);
-                    }
-                    ($crate::correlate::simd::first_order::dot4(&wy, rows), $crate::correlate::simd::first_order::Reads::Contiguous)
-                } else {
-                    let mut rows = [zero; 5];
-                    for (r, row) in rows.iter_mut().enumerate() {
-                        // SAFETY: as above; the extra column and row stay within the 5 x 5
-                        // neighbourhood of each lane's taps, inside the margin.
-                        let q = unsafe { row0.add(r * stride) };
-                        let l = unsafe {
-                            [
-                                _mm512_maskz_loadu_ps(mask, q),
-                                _mm512_maskz_loadu_ps(mask, q.add(1)),
-                                _mm512_maskz_loadu_ps(mask, q.add(2)),
-                                _mm512_maskz_loadu_ps(mask, q.add(3)),
-                                _mm512_maskz_loadu_ps(mask, q.add(4)),
-                            ]
-                        };
-                        let x = [
-                            _mm512_mask_blend_ps(esel, l[0], l[1]),
-                            _mm512_mask_blend_ps(esel, l[1], l[2]),
-                            _mm512_mask_blend_ps(esel, l[2], l[3]),
-                            _mm512_mask_blend_ps(esel, l[3], l[4]),
-                        ];
-                        *row = $crate::correlate::simd::first_order::dot4(&wx, x);
-                    }
-                    let y = [
-                        _mm512_mask_blend_ps(fsel, rows[0], rows[1]),
-                        _mm512_mask_blend_ps(fsel, rows[1], rows[2]),
-                        _mm512_mask_blend_ps(fsel, rows[2], rows[3]),
-                        _mm512_mask_blend_ps(fsel, rows[3], rows[4]),
-                    ];
-                    ($crate::correlate::simd::first_order::dot4(&wy, y), $crate::correlate::simd::first_order::Reads::Blended)
-                }
-            } else {
-                let idx = _mm512_add_epi32(
-                    _mm512_set1_epi32(base),
-                    _mm512_add_epi32(_mm512_mullo_epi32(iyv, _mm512_set1_epi32(stride_i)), ixv),
-                );
-                let mut rows = [zero; 4];
-                for (r, row) in rows.iter_mut().enumerate() {
-                    let mut l = [zero; 4];
-                    for (c, lc) in l.iter_mut().enumerate() {
-                        let o = _mm512_add_epi32(idx, _mm512_set1_epi32(r as i32 * stride_i + c as i32));
-                        // SAFETY: unmasked lanes index their own taps, inside the coefficients (precondition).
-                        *lc = unsafe { _mm512_mask_i32gather_ps::<4>(zero, mask, o, ptr) };
-                    }
-                    *row = $crate::correlate::simd::first_order::dot4(&wx, l);
-                }
-                ($crate::correlate::simd::first_order::dot4(&wy, rows), $crate::correlate::simd::first_order::Reads::Gathered)
+/// `[0.99, w − 1.99] x [0.99, h − 1.99]` with the margin of 3; and lane 0's position must be
+/// such a position too, or lie on the same subset row between in-range lanes.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn sample<L: Lanes>(
+    l: L,
+    ptr: *const f32,
+    base: i32,
+    stride: usize,
+    k0: usize,
+    bits: u32,
+    ox: L::F,
+    oy: L::F,
+) -> (L::F, Reads) {
+    let stride_i = stride as i32;
+    let ixv = l.floor(ox);
+    let iyv = l.floor(oy);
+    let wx = weights(l, l.sub(ox, l.to_f32(ixv)));
+    let wy = weights(l, l.sub(oy, l.to_f32(iyv)));
+    let mask = l.mask(bits);
+    // column of lane l's first tap, minus l: constant along a row of a pure shift
+    let ex = l.sub_i(ixv, l.add_i(l.iota_i(), l.splat_i(k0 as i32)));
+    let (ex_sel, ey_sel) = (spread(l, bits, ex), spread(l, bits, iyv));
+    if let (Some((emin, esel)), Some((fmin, fsel))) = (ex_sel, ey_sel) {
+        // lane l reads row0 + r·stride + c + l (+1 column where esel, +1 row where fsel)
+        let off = base + fmin * stride_i + emin + k0 as i32;
+        // SAFETY: off + l is lane l's tap (−1, −1) or one column/row before it, inside the
+        // coefficients by the precondition; lanes past the last in `bits` read into the tail.
+        let row0 = unsafe { ptr.offset(off as isize) };
+        if esel == 0 && fsel == 0 {
+            let mut rows = [l.splat(0.0); 4];
+            for (r, row) in rows.iter_mut().enumerate() {
+                // SAFETY: as above.
+                let v = unsafe {
+                    let q = row0.add(r * stride);
+                    [
+                        l.load(q),
+                        l.load(q.add(1)),
+                        l.load(q.add(2)),
+                        l.load(q.add(3)),
+                    ]
+                };
+                *row = dot4(l, &wx, v);
             }
-    }};
+            (l.keep(mask, dot4(l, &wy, rows)), Reads::Contiguous)
+        } else {
+            let (es, fs) = (l.mask(esel), l.mask(fsel));
+            let mut rows = [l.splat(0.0); 5];
+            for (r, row) in rows.iter_mut().enumerate() {
+                // SAFETY: as above; the extra column and row stay within the 5 x 5
+                // neighbourhood of each lane's taps, inside the margin.
+                let v = unsafe {
+                    let q = row0.add(r * stride);
+                    [
+                        l.load(q),
+                        l.load(q.add(1)),
+                        l.load(q.add(2)),
+                        l.load(q.add(3)),
+                        l.load(q.add(4)),
+                    ]
+                };
+                let x = [
+                    l.select(es, v[0], v[1]),
+                    l.select(es, v[1], v[2]),
+                    l.select(es, v[2], v[3]),
+                    l.select(es, v[3], v[4]),
+                ];
+                *row = dot4(l, &wx, x);
+            }
+            let y = [
+                l.select(fs, rows[0], rows[1]),
+                l.select(fs, rows[1], rows[2]),
+                l.select(fs, rows[2], rows[3]),
+                l.select(fs, rows[3], rows[4]),
+            ];
+            (l.keep(mask, dot4(l, &wy, y)), Reads::Blended)
+        }
+    } else {
+        let idx = l.add_i(
+            l.splat_i(base),
+            l.add_i(l.mul_i(iyv, l.splat_i(stride_i)), ixv),
+        );
+        let mut rows = [l.splat(0.0); 4];
+        for (r, row) in rows.iter_mut().enumerate() {
+            let mut v = [l.splat(0.0); 4];
+            for (c, vc) in v.iter_mut().enumerate() {
+                let o = l.add_i(idx, l.splat_i(r as i32 * stride_i + c as i32));
+                // SAFETY: lanes in `bits` index their own taps, inside the coefficients.
+                *vc = unsafe { l.gather(ptr, o, mask) };
+            }
+            *row = dot4(l, &wx, v);
+        }
+        (dot4(l, &wy, rows), Reads::Gathered)
+    }
 }
-pub(crate) use sample;
+
+/// The lanes of vector `v` of a block whose 16-column mask is `m16` (bit `c` for column `c`).
+#[inline(always)]
+pub(crate) fn vector_bits<L: Lanes>(m16: u16, v: usize) -> u32 {
+    (u32::from(m16) >> (v * L::W)) & first_bits(L::W)
+}
 
 /// One IC-GN pass for the warp `p`; `reads` counts the strategies used, if given.
 ///
 /// # Safety
-/// AVX-512F must be available ([`available`]), the spline must be cubic, and the corners of the
-/// warped subset must lie in `[0.99, w − 1.99] x [0.99, h − 1.99]` (then every pixel of it does,
-/// and all taps, including the blend's extra row and column, fall inside the coefficient margin).
-#[target_feature(enable = "avx512f")]
-pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [usize; 3]>) -> Sums {
+/// The spline must be cubic, and the corners of the warped subset must lie in
+/// `[0.99, w − 1.99] x [0.99, h − 1.99]` (then every pixel of it does, and all taps, including
+/// the blend's extra row and column, fall inside the coefficient margin).
+#[inline(always)]
+pub unsafe fn pass<L: Lanes>(
+    l: L,
+    s: &Subset,
+    g: &BSpline,
+    p: &Warp,
+    mut reads: Option<&mut [usize; 3]>,
+) -> Sums {
     const { assert!(MARGIN >= 3) };
     let h = s.half as i32;
     let side = 2 * s.half + 1;
@@ -231,61 +239,71 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
     let base = ((s.cy + MARGIN - 1) * stride + s.cx + MARGIN - 1) as i32
         + iv as i32 * stride_i
         + iu as i32;
-    let iota = _mm512_setr_ps(
-        0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
-    );
-    let (ux, vx) = (_mm512_set1_ps(p.ux as f32), _mm512_set1_ps(p.vx as f32));
-    let fm = _mm512_set1_ps(s.fm as f32);
-    let zero = _mm512_setzero_ps();
-    let mut acc = [zero; 9];
-    let chunks = side.div_ceil(16);
+    let iota = l.iota();
+    let (ux, vx) = (l.splat(p.ux as f32), l.splat(p.vx as f32));
+    let fm = l.splat(s.fm as f32);
+    let mut acc = [l.zero_block(); 9];
+    let blocks = side.div_ceil(BLOCK);
+    let per_block = BLOCK / L::W;
     for j in 0..side {
         let dy = j as i32 - h;
-        let dyv = _mm512_set1_ps(dy as f32);
-        let row_u = _mm512_set1_ps((fu + p.uy * f64::from(dy)) as f32);
-        let row_v = _mm512_set1_ps((fv + p.vy * f64::from(dy)) as f32);
-        let mut k0 = 0;
-        let masks = &s.lane_masks[j * chunks..(j + 1) * chunks];
-        while k0 < side {
-            // the chunk's pixels of weight 1 (all inside the row unless some are excluded)
-            let mask: __mmask16 = masks[k0 / 16];
-            let dxv = _mm512_add_ps(iota, _mm512_set1_ps((k0 as i32 - h) as f32));
-            let ox = _mm512_add_ps(dxv, _mm512_fmadd_ps(ux, dxv, row_u));
-            let oy = _mm512_add_ps(dyv, _mm512_fmadd_ps(vx, dxv, row_v));
-            // SAFETY: the corner precondition keeps every lane's taps inside the margin.
-            let (val, kind) = sample!(ptr, base, stride, k0, mask, ox, oy);
-            if let Some(r) = reads.as_deref_mut() {
-                r[kind as usize] += 1;
+        let dyv = l.splat(dy as f32);
+        let row_u = l.splat((fu + p.uy * f64::from(dy)) as f32);
+        let row_v = l.splat((fv + p.vy * f64::from(dy)) as f32);
+        let masks = &s.lane_masks[j * blocks..(j + 1) * blocks];
+        for (b, &m16) in masks.iter().enumerate() {
+            for v in 0..per_block {
+                let k0 = b * BLOCK + v * L::W;
+                // the vector's pixels of weight 1 (none past the row)
+                let bits = vector_bits::<L>(m16, v);
+                if bits == 0 {
+                    continue;
+                }
+                let dxv = l.add(iota, l.splat((k0 as i32 - h) as f32));
+                let ox = l.add(dxv, l.fma(ux, dxv, row_u));
+                let oy = l.add(dyv, l.fma(vx, dxv, row_v));
+                // SAFETY: the corner precondition keeps every lane's taps inside the margin.
+                let (val, kind) = unsafe { sample(l, ptr, base, stride, k0, bits, ox, oy) };
+                if let Some(r) = reads.as_deref_mut() {
+                    r[kind as usize] += 1;
+                }
+                let gp = l.keep(l.mask(bits), l.sub(val, fm));
+                let o = j * s.lanes + k0;
+                debug_assert!(o + L::W <= s.vf.len());
+                // SAFETY: rows are padded to `lanes`, a multiple of 16, so o..o + W is in bounds.
+                let (fv, fxv, fyv) = unsafe {
+                    (
+                        l.load(s.vf.as_ptr().add(o)),
+                        l.load(s.vfx.as_ptr().add(o)),
+                        l.load(s.vfy.as_ptr().add(o)),
+                    )
+                };
+                let s0 = l.add(acc[0].as_ref()[v], gp);
+                acc[0].as_mut()[v] = s0;
+                let s1 = l.fma(gp, gp, acc[1].as_ref()[v]);
+                acc[1].as_mut()[v] = s1;
+                let s2 = l.fma(fv, gp, acc[2].as_ref()[v]);
+                acc[2].as_mut()[v] = s2;
+                let ax = l.mul(fxv, gp);
+                let s3 = l.add(acc[3].as_ref()[v], ax);
+                acc[3].as_mut()[v] = s3;
+                let s4 = l.fma(ax, dxv, acc[4].as_ref()[v]);
+                acc[4].as_mut()[v] = s4;
+                let s5 = l.fma(ax, dyv, acc[5].as_ref()[v]);
+                acc[5].as_mut()[v] = s5;
+                let ay = l.mul(fyv, gp);
+                let s6 = l.add(acc[6].as_ref()[v], ay);
+                acc[6].as_mut()[v] = s6;
+                let s7 = l.fma(ay, dxv, acc[7].as_ref()[v]);
+                acc[7].as_mut()[v] = s7;
+                let s8 = l.fma(ay, dyv, acc[8].as_ref()[v]);
+                acc[8].as_mut()[v] = s8;
             }
-            let gp = _mm512_maskz_sub_ps(mask, val, fm);
-            let o = j * s.lanes + k0;
-            debug_assert!(o + 16 <= s.vf.len());
-            // SAFETY: rows are padded to `lanes`, a multiple of 16, so o..o + 16 is in bounds.
-            let (fv, fxv, fyv) = unsafe {
-                (
-                    _mm512_loadu_ps(s.vf.as_ptr().add(o)),
-                    _mm512_loadu_ps(s.vfx.as_ptr().add(o)),
-                    _mm512_loadu_ps(s.vfy.as_ptr().add(o)),
-                )
-            };
-            acc[0] = _mm512_add_ps(acc[0], gp);
-            acc[1] = _mm512_fmadd_ps(gp, gp, acc[1]);
-            acc[2] = _mm512_fmadd_ps(fv, gp, acc[2]);
-            let ax = _mm512_mul_ps(fxv, gp);
-            acc[3] = _mm512_add_ps(acc[3], ax);
-            acc[4] = _mm512_fmadd_ps(ax, dxv, acc[4]);
-            acc[5] = _mm512_fmadd_ps(ax, dyv, acc[5]);
-            let ay = _mm512_mul_ps(fyv, gp);
-            acc[6] = _mm512_add_ps(acc[6], ay);
-            acc[7] = _mm512_fmadd_ps(ay, dxv, acc[7]);
-            acc[8] = _mm512_fmadd_ps(ay, dyv, acc[8]);
-            k0 += 16;
         }
     }
-    // lane sums in a plain loop: a closure would not inherit this function's target feature
     let mut r = [0.0f64; 9];
-    for (r, &v) in r.iter_mut().zip(&acc) {
-        *r = f64::from(_mm512_reduce_add_ps(v));
+    for (r, b) in r.iter_mut().zip(&acc) {
+        *r = f64::from(reduce(l, b));
     }
     Sums {
         sg: r[0],
@@ -296,105 +314,117 @@ pub unsafe fn pass(s: &Subset, g: &BSpline, p: &Warp, mut reads: Option<&mut [us
 }
 
 /// The vector counterpart of `Subset::moments` for the subset at `(s.cx, s.cy)`: fills the
-/// lane-packed arrays with raw `f`, `f_x`, `f_y` (the caller turns `f` into `f̃` once `f_m` is
-/// known) and the `f64` copies, and returns the moments. Lanes sum in `f32`; `f` enters the
-/// sums as `f − f_c` (`f_c` the centre pixel) so that `Σ f²` and `Σ J f` keep their precision.
+/// lane-packed arrays with raw `f`, `f_x`, `f_y` (0 at pixels of weight 0; the caller turns `f`
+/// into `f̃` once `f_m` is known) and the `f64` copies, and returns the moments over the pixels
+/// of weight 1. Columns sum in `f32` (blocks of 16, as the pass); `f` enters the sums as
+/// `f − f_c` (`f_c` the centre pixel) so that `Σ f²` and `Σ J f` keep their precision.
 ///
-/// # Safety
-/// AVX-512F must be available and the subset must lie inside the frame.
-#[target_feature(enable = "avx512f")]
-pub unsafe fn load(s: &mut Subset, r: &Reference) -> Moments {
+/// # Panics
+/// When the subset does not lie inside the frame.
+#[inline(always)]
+pub fn load<L: Lanes>(l: L, s: &mut Subset, r: &Reference) -> Moments {
     let h = s.half;
     let side = 2 * h + 1;
     assert!(s.cx >= h && s.cy >= h && s.cx + h < r.width && s.cy + h < r.height);
     assert!(r.f.len() >= r.width * r.height && r.fx.len() == r.f.len() && r.fy.len() == r.f.len());
-    let iota = _mm512_setr_ps(
-        0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
-    );
+    assert!(s.f0.len() == side * side && s.vf.len() == side * s.lanes);
+    let iota = l.iota();
     let fc = r.f[s.cy * r.width + s.cx];
-    let fcv = _mm512_set1_ps(fc);
-    let zero = _mm512_setzero_ps();
-    // [Σf', Σf'²], [q][moment], Σ J, Σ J f'
-    let mut sf = [zero; 2];
-    let mut mq = [[zero; 6]; 3];
-    let mut sj = [zero; 6];
-    let mut sjf = [zero; 6];
+    let fcv = l.splat(fc);
+    // [Σf', Σf'²], [q][moment] (18), Σ J (6), Σ J f' (6)
+    let mut acc = [l.zero_block(); 32];
+    let blocks = side.div_ceil(BLOCK);
+    let per_block = BLOCK / L::W;
     for j in 0..side {
         let dy = j as f32 - h as f32;
-        let (dyv, dy2v) = (_mm512_set1_ps(dy), _mm512_set1_ps(dy * dy));
+        let (dyv, dy2v) = (l.splat(dy), l.splat(dy * dy));
         let row = (s.cy + j - h) * r.width + s.cx - h;
-        let mut k0 = 0;
-        while k0 < side {
-            let m = (side - k0).min(16);
-            let mask: __mmask16 = if m == 16 { 0xffff } else { (1u16 << m) - 1 };
-            // SAFETY: lanes below m read pixels row + k0 .. row + side of this subset row.
-            let (f, a, b) = unsafe {
-                (
-                    _mm512_maskz_loadu_ps(mask, r.f.as_ptr().add(row + k0)),
-                    _mm512_maskz_loadu_ps(mask, r.fx.as_ptr().add(row + k0)),
-                    _mm512_maskz_loadu_ps(mask, r.fy.as_ptr().add(row + k0)),
-                )
-            };
-            let o = j * s.lanes + k0;
-            let o64 = j * side + k0;
-            debug_assert!(o + 16 <= s.vf.len() && o64 + m <= s.f0.len());
-            // SAFETY: rows are padded to `lanes` (a multiple of 16); the f64 copies take the m
-            // lanes of this chunk, inside the row of `side` entries.
-            unsafe {
-                _mm512_storeu_ps(s.vf.as_mut_ptr().add(o), f);
-                _mm512_storeu_ps(s.vfx.as_mut_ptr().add(o), a);
-                _mm512_storeu_ps(s.vfy.as_mut_ptr().add(o), b);
-                let (lo, hi) = ((mask & 0xff) as u8, (mask >> 8) as u8);
-                for (dst, v) in [(&mut s.f0, f), (&mut s.fx, a), (&mut s.fy, b)] {
-                    let p = dst.as_mut_ptr().add(o64);
-                    _mm512_mask_storeu_pd(p, lo, _mm512_cvtps_pd(_mm512_castps512_ps256(v)));
-                    let upper = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(v)));
-                    _mm512_mask_storeu_pd(p.add(8), hi, _mm512_cvtps_pd(upper));
+        for b in 0..blocks {
+            let m16 = s.lane_masks[j * blocks + b];
+            for v in 0..per_block {
+                let k0 = b * BLOCK + v * L::W;
+                if k0 >= side {
+                    break;
+                }
+                let n = (side - k0).min(L::W);
+                // SAFETY: lanes below n read pixels row + k0 .. row + side of this subset row
+                // (asserted inside the frame).
+                let (f, fx, fy) = unsafe {
+                    if n == L::W {
+                        (
+                            l.load(r.f.as_ptr().add(row + k0)),
+                            l.load(r.fx.as_ptr().add(row + k0)),
+                            l.load(r.fy.as_ptr().add(row + k0)),
+                        )
+                    } else {
+                        (
+                            l.load_first(r.f.as_ptr().add(row + k0), n),
+                            l.load_first(r.fx.as_ptr().add(row + k0), n),
+                            l.load_first(r.fy.as_ptr().add(row + k0), n),
+                        )
+                    }
+                };
+                let mask = l.mask(vector_bits::<L>(m16, v));
+                let (f, a, bb) = (l.keep(mask, f), l.keep(mask, fx), l.keep(mask, fy));
+                let o = j * s.lanes + k0;
+                let o64 = j * side + k0;
+                // SAFETY: rows are padded to `lanes` (a multiple of 16), so o .. o + W is inside.
+                unsafe {
+                    l.store(s.vf.as_mut_ptr().add(o), f);
+                    l.store(s.vfx.as_mut_ptr().add(o), a);
+                    l.store(s.vfy.as_mut_ptr().add(o), bb);
+                }
+                // the f64 copies: raw f, and the gradients (0 at pixels of weight 0)
+                for i in 0..n {
+                    s.f0[o64 + i] = f64::from(r.f[row + k0 + i]);
+                    s.fx[o64 + i] = f64::from(s.vfx[o + i]);
+                    s.fy[o64 + i] = f64::from(s.vfy[o + i]);
+                }
+                let dx = l.add(iota, l.splat(k0 as f32 - h as f32));
+                let dx2 = l.mul(dx, dx);
+                let dxdy = l.mul(dx, dyv);
+                let fp = l.keep(mask, l.sub(f, fcv));
+                let t = l.add(acc[0].as_ref()[v], fp);
+                acc[0].as_mut()[v] = t;
+                let t = l.fma(fp, fp, acc[1].as_ref()[v]);
+                acc[1].as_mut()[v] = t;
+                let qs = [l.mul(a, a), l.mul(a, bb), l.mul(bb, bb)];
+                for (qi, q) in qs.into_iter().enumerate() {
+                    let k = 2 + 6 * qi;
+                    let t0 = l.add(acc[k].as_ref()[v], q);
+                    let t1 = l.fma(q, dx, acc[k + 1].as_ref()[v]);
+                    let t2 = l.fma(q, dyv, acc[k + 2].as_ref()[v]);
+                    let t3 = l.fma(q, dx2, acc[k + 3].as_ref()[v]);
+                    let t4 = l.fma(q, dxdy, acc[k + 4].as_ref()[v]);
+                    let t5 = l.fma(q, dy2v, acc[k + 5].as_ref()[v]);
+                    for (d, t) in [t0, t1, t2, t3, t4, t5].into_iter().enumerate() {
+                        acc[k + d].as_mut()[v] = t;
+                    }
+                }
+                let (af, bf) = (l.mul(a, fp), l.mul(bb, fp));
+                for (c, (t, tf)) in [(a, af), (bb, bf)].into_iter().enumerate() {
+                    let (k, kf) = (20 + 3 * c, 26 + 3 * c);
+                    let t0 = l.add(acc[k].as_ref()[v], t);
+                    let t1 = l.fma(t, dx, acc[k + 1].as_ref()[v]);
+                    let t2 = l.fma(t, dyv, acc[k + 2].as_ref()[v]);
+                    let f0 = l.add(acc[kf].as_ref()[v], tf);
+                    let f1 = l.fma(tf, dx, acc[kf + 1].as_ref()[v]);
+                    let f2 = l.fma(tf, dyv, acc[kf + 2].as_ref()[v]);
+                    for (d, t) in [t0, t1, t2].into_iter().enumerate() {
+                        acc[k + d].as_mut()[v] = t;
+                    }
+                    for (d, t) in [f0, f1, f2].into_iter().enumerate() {
+                        acc[kf + d].as_mut()[v] = t;
+                    }
                 }
             }
-            let dx = _mm512_add_ps(iota, _mm512_set1_ps(k0 as f32 - h as f32));
-            let dx2 = _mm512_mul_ps(dx, dx);
-            let dxdy = _mm512_mul_ps(dx, dyv);
-            let fp = _mm512_maskz_sub_ps(mask, f, fcv);
-            sf[0] = _mm512_add_ps(sf[0], fp);
-            sf[1] = _mm512_fmadd_ps(fp, fp, sf[1]);
-            for (q, acc) in [
-                _mm512_mul_ps(a, a),
-                _mm512_mul_ps(a, b),
-                _mm512_mul_ps(b, b),
-            ]
-            .into_iter()
-            .zip(mq.iter_mut())
-            {
-                acc[0] = _mm512_add_ps(acc[0], q);
-                acc[1] = _mm512_fmadd_ps(q, dx, acc[1]);
-                acc[2] = _mm512_fmadd_ps(q, dyv, acc[2]);
-                acc[3] = _mm512_fmadd_ps(q, dx2, acc[3]);
-                acc[4] = _mm512_fmadd_ps(q, dxdy, acc[4]);
-                acc[5] = _mm512_fmadd_ps(q, dy2v, acc[5]);
-            }
-            let (af, bf) = (_mm512_mul_ps(a, fp), _mm512_mul_ps(b, fp));
-            for (t, (acc, accf)) in [(a, af), (b, bf)]
-                .into_iter()
-                .zip(sj.chunks_exact_mut(3).zip(sjf.chunks_exact_mut(3)))
-            {
-                acc[0] = _mm512_add_ps(acc[0], t.0);
-                acc[1] = _mm512_fmadd_ps(t.0, dx, acc[1]);
-                acc[2] = _mm512_fmadd_ps(t.0, dyv, acc[2]);
-                accf[0] = _mm512_add_ps(accf[0], t.1);
-                accf[1] = _mm512_fmadd_ps(t.1, dx, accf[1]);
-                accf[2] = _mm512_fmadd_ps(t.1, dyv, accf[2]);
-            }
-            k0 += 16;
         }
     }
-    // lane sums in plain loops: a closure would not inherit this function's target feature
     let mut sums = [0.0f64; 32];
-    let lanes = sf.iter().chain(mq.iter().flatten()).chain(&sj).chain(&sjf);
-    for (r, &v) in sums.iter_mut().zip(lanes) {
-        *r = f64::from(_mm512_reduce_add_ps(v));
+    for (r, b) in sums.iter_mut().zip(&acc) {
+        *r = f64::from(reduce(l, b));
     }
-    let n = s.n as f64;
+    let n = s.count;
     let fc = f64::from(fc);
     let (s1, s2) = (sums[0], sums[1]);
     let m: [[f64; 6]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| sums[2 + 6 * i + j]));
@@ -411,19 +441,11 @@ pub unsafe fn load(s: &mut Subset, r: &Reference) -> Moments {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::correlate::icgn::first_order::{scalar_pass, solve, Stopping};
-    use crate::correlate::testing::Frames;
+    use crate::correlate::icgn::first_order::{solve, solve_cubic_f64, Stopping};
+    use crate::correlate::testing::{isas, Frames, Pass1};
+    use crate::simd::Isa;
 
-    /// The vector pass against the scalar `f64` pass, for warps that use each read strategy:
-    /// sums agree to `f32` precision and the solved displacements to 2e-5 px.
-    #[test]
-    fn vector_pass_matches_the_scalar_pass() {
-        if !available() {
-            eprintln!("AVX-512F not available: vector pass not tested on this CPU");
-            return;
-        }
-        let fr = Frames::affine(140, 120);
-        let (refs, ds) = (fr.refs(), &fr.ds);
+    fn warps() -> Vec<Warp> {
         let shift = |u, v| Warp { u, v, ..Warp::ZERO };
         let rot = |deg: f64| {
             let (s, c) = deg.to_radians().sin_cos();
@@ -436,7 +458,7 @@ mod tests {
                 vy: c - 1.0,
             }
         };
-        let warps = [
+        vec![
             shift(0.0, 0.0),
             shift(0.37, -0.61),
             shift(-3.49, 2.02),
@@ -450,84 +472,158 @@ mod tests {
             },
             rot(2.0),
             rot(15.0),
-        ];
-        let mut reads = [0usize; 3];
-        let mut worst: f64 = 0.0;
-        for half in [3, 7, 10, 16] {
-            let mut s = Subset::new(half);
-            for (cx, cy) in [(40, 40), (70, 60), (95, 75)] {
-                s.load(&refs, cx, cy, 1e-5).unwrap();
-                for w in &warps {
-                    // SAFETY: AVX-512F checked; every warp keeps the subset well inside.
-                    let a = unsafe { pass(&s, ds, w, Some(&mut reads)) };
-                    let b = scalar_pass(&s, w, |x, y| unsafe { ds.cubic_unchecked(x, y) });
-                    let scale = b.sgg.max(1e-3);
-                    let mut diff = (a.sg - b.sg).abs().max((a.sgg - b.sgg).abs());
-                    diff = diff.max((a.sfg - b.sfg).abs());
-                    for k in 0..6 {
-                        diff = diff.max((a.sjg[k] - b.sjg[k]).abs() / (1.0 + half as f64));
+        ]
+    }
+
+    /// Every instruction set's pass against the scalar `f64` pass, for warps that use each read
+    /// strategy, subsets 7..33 px, with and without excluded pixels: sums agree to `f32`
+    /// precision; and every variant gives the bits of the scalar variant.
+    #[test]
+    fn every_variant_matches_the_scalar_pass() {
+        let fr = Frames::affine(140, 120);
+        let (refs, ds) = (fr.refs(), &fr.ds);
+        for isa in isas() {
+            let mut reads = [0usize; 3];
+            let mut worst: f64 = 0.0;
+            for half in [3, 7, 10, 16] {
+                let side = 2 * half + 1;
+                let mut s = Subset::with_isa(half, isa);
+                let mut s0 = Subset::with_isa(half, Isa::Scalar);
+                // a diagonal band of excluded pixels, or none
+                let band: Vec<bool> = (0..side * side)
+                    .map(|k| (k / side + k % side) % 7 == 3)
+                    .collect();
+                for (cx, cy) in [(40, 40), (70, 60), (95, 75)] {
+                    for ex in [None, Some(&band[..])] {
+                        s.load_weighted(&refs, cx, cy, 1e-5, ex).unwrap();
+                        s0.load_weighted(&refs, cx, cy, 1e-5, ex).unwrap();
+                        assert_eq!(s.vf, s0.vf, "{isa}: load");
+                        assert_eq!(s.chol, s0.chol, "{isa}: load");
+                        for w in &warps() {
+                            let a = isa.run(Pass1 {
+                                s: &s,
+                                g: ds,
+                                p: *w,
+                                reads: &mut reads,
+                            });
+                            let z = Isa::Scalar.run(Pass1 {
+                                s: &s0,
+                                g: ds,
+                                p: *w,
+                                reads: &mut [0; 3],
+                            });
+                            assert_eq!(a, z, "{isa}: half {half} warp {w:?}");
+                            let b = crate::correlate::icgn::first_order::scalar_pass(
+                                &s,
+                                w,
+                                |x, y| unsafe {
+                                    // SAFETY: every warp keeps the subset well inside.
+                                    ds.cubic_unchecked(x, y)
+                                },
+                            );
+                            let scale = b.sgg.max(1e-3);
+                            let mut diff = (a.sg - b.sg).abs().max((a.sgg - b.sgg).abs());
+                            diff = diff.max((a.sfg - b.sfg).abs());
+                            for k in 0..6 {
+                                diff = diff.max((a.sjg[k] - b.sjg[k]).abs() / (1.0 + half as f64));
+                            }
+                            worst = worst.max(diff / scale);
+                        }
                     }
-                    worst = worst.max(diff / scale);
                 }
             }
+            eprintln!(
+                "{isa}: read strategies used {reads:?}; worst relative sum difference {worst:.2e}"
+            );
+            // (one lane is always a contiguous read)
+            if isa.lanes() > 1 {
+                assert!(reads.iter().all(|&n| n > 0), "{isa}: {reads:?}");
+            } else {
+                assert!(reads[0] > 0 && reads[1] + reads[2] == 0, "{isa}: {reads:?}");
+            }
+            assert!(worst < 2e-5, "{isa}: {worst}");
         }
-        eprintln!("read strategies used {reads:?}; worst relative sum difference {worst:.2e}");
-        assert!(reads.iter().all(|&n| n > 0), "{reads:?}");
-        assert!(worst < 2e-5, "{worst}");
-        // solved displacements: vector path (through `solve`) against the scalar path
+    }
+
+    /// The vector load against the `f64` moments, all subset sizes in use, on every variant.
+    #[test]
+    fn every_variant_loads_the_f64_moments() {
+        let fr = Frames::affine(140, 120);
+        let refs = fr.refs();
+        for isa in isas() {
+            let mut worst: f64 = 0.0;
+            for half in [3, 7, 10, 15, 30] {
+                let mut s = Subset::with_isa(half, isa);
+                for (cx, cy) in [(31, 31), (70, 60), (100, 88)] {
+                    s.cx = cx;
+                    s.cy = cy;
+                    let b = s.moments::<false>(&refs);
+                    let (f0, fx) = (s.f0.clone(), s.fx.clone());
+                    let a = isa.run(super::super::super::subset::tests_load_kernel(
+                        &mut s, &refs,
+                    ));
+                    assert_eq!(f0, s.f0);
+                    assert_eq!(fx, s.fx);
+                    let rel = |x: f64, y: f64, scale: f64| (x - y).abs() / scale;
+                    let scale_m = b.m[0][0].max(b.m[2][0]) * (half * half) as f64;
+                    worst = worst.max(rel(a.sf, b.sf, b.sf.abs()));
+                    worst = worst.max(rel(
+                        a.sff - a.sf * a.sf / s.n as f64,
+                        b.sff - b.sf * b.sf / s.n as f64,
+                        b.sff - b.sf * b.sf / s.n as f64,
+                    ));
+                    for q in 0..3 {
+                        for k in 0..6 {
+                            worst = worst.max(rel(a.m[q][k], b.m[q][k], scale_m));
+                        }
+                    }
+                    let fm = b.sf / s.n as f64;
+                    for k in 0..6 {
+                        let scale = b.sj[0].abs().max(b.m[0][0]) * half as f64;
+                        worst = worst.max(rel(a.sj[k], b.sj[k], scale));
+                        worst =
+                            worst.max(rel(a.sjf[k] - fm * a.sj[k], b.sjf[k] - fm * b.sj[k], scale));
+                    }
+                }
+            }
+            eprintln!("{isa}: worst relative moment difference {worst:.2e}");
+            assert!(worst < 1e-5, "{isa}: {worst}");
+        }
+    }
+
+    /// Solved displacements on every variant: the same bits as the scalar variant, and within
+    /// 2e-5 px of the `f64` scalar path.
+    #[test]
+    fn every_variant_solves_as_the_f64_path() {
+        let fr = Frames::affine(140, 120);
+        let (refs, ds) = (fr.refs(), &fr.ds);
         let stop = Stopping {
             tolerance: 1e-5,
             max_iterations: 60,
             min_zncc: 0.9,
         };
-        // the vector load against the scalar moments, all subset sizes in use
-        let mut worst: f64 = 0.0;
-        for half in [3, 7, 10, 15, 30] {
-            let mut s = Subset::new(half);
-            for (cx, cy) in [(31, 31), (70, 60), (100, 88)] {
-                s.cx = cx;
-                s.cy = cy;
-                let b = s.moments::<false>(&refs);
-                let (f0, fx) = (s.f0.clone(), s.fx.clone());
-                // SAFETY: AVX-512F checked; the subset lies inside the frame.
-                let a = unsafe { load(&mut s, &refs) };
-                assert_eq!(f0, s.f0);
-                assert_eq!(fx, s.fx);
-                let rel = |x: f64, y: f64, scale: f64| (x - y).abs() / scale;
-                let scale_m = b.m[0][0].max(b.m[2][0]) * (half * half) as f64;
-                worst = worst.max(rel(a.sf, b.sf, b.sf.abs()));
-                worst = worst.max(rel(
-                    a.sff - a.sf * a.sf / s.n as f64,
-                    b.sff - b.sf * b.sf / s.n as f64,
-                    b.sff - b.sf * b.sf / s.n as f64,
-                ));
-                for q in 0..3 {
-                    for k in 0..6 {
-                        worst = worst.max(rel(a.m[q][k], b.m[q][k], scale_m));
-                    }
-                }
-                let fm = b.sf / s.n as f64;
-                for k in 0..6 {
-                    let scale = b.sj[0].abs().max(b.m[0][0]) * half as f64;
-                    worst = worst.max(rel(a.sj[k], b.sj[k], scale));
-                    worst = worst.max(rel(a.sjf[k] - fm * a.sj[k], b.sjf[k] - fm * b.sj[k], scale));
+        let mut s0 = Subset::with_isa(7, Isa::Scalar);
+        for isa in isas() {
+            let mut s = Subset::with_isa(7, isa);
+            let mut n = 0;
+            for cy in (20..100).step_by(13) {
+                for cx in (20..120).step_by(11) {
+                    s.load(&refs, cx, cy, 1e-4).unwrap();
+                    s0.load(&refs, cx, cy, 1e-4).unwrap();
+                    let a = solve(&s, ds, Warp::ZERO, &stop);
+                    let z = solve(&s0, ds, Warp::ZERO, &stop);
+                    let b = solve_cubic_f64(&s, ds, Warp::ZERO, &stop);
+                    assert!(a.is_ok() && b.is_ok());
+                    assert_eq!(format!("{a:?}"), format!("{z:?}"), "{isa}");
+                    assert!(
+                        (a.warp.u - b.warp.u).abs() < 2e-5 && (a.warp.v - b.warp.v).abs() < 2e-5,
+                        "{isa}: {a:?} vs {b:?}"
+                    );
+                    n += 1;
                 }
             }
-        }
-        eprintln!("worst relative moment difference {worst:.2e}");
-        assert!(worst < 1e-5, "{worst}");
-        let mut s = Subset::new(7);
-        for cy in (20..100).step_by(13) {
-            for cx in (20..120).step_by(11) {
-                s.load(&refs, cx, cy, 1e-4).unwrap();
-                let a = solve(&s, ds, Warp::ZERO, &stop);
-                let b = crate::correlate::icgn::first_order::solve_cubic(&s, ds, Warp::ZERO, &stop);
-                assert!(a.is_ok() && b.is_ok());
-                assert!(
-                    (a.warp.u - b.warp.u).abs() < 2e-5 && (a.warp.v - b.warp.v).abs() < 2e-5,
-                    "{a:?} vs {b:?}"
-                );
-            }
+            eprintln!("{isa}: {n} solves compared");
+            assert!(n > 50);
         }
     }
 }
