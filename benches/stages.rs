@@ -121,6 +121,7 @@ fn main() {
 
 fn correlation_bench() {
     use dicurve::correlate::{correlate, CorrelateOptions};
+    use dicurve::simd::Isa;
     println!();
     let (cx, cy) = (0.5 * (WIDTH as f64 - 1.0), 0.5 * (HEIGHT as f64 - 1.0));
     let mut case = SpeckleCase::new(
@@ -130,14 +131,25 @@ fn correlation_bench() {
     );
     case.noise = 0.005;
     let (r, d) = case.render().expect("render");
+    // a small frame (487 x 325 px, about 3k points) cut from the same pair
+    let crop = |img: &dicurve::image::Image| {
+        let (w, h) = (487, 325);
+        let data: Vec<f32> = (0..h)
+            .flat_map(|y| img.data()[(400 + y) * WIDTH + 500..][..w].to_vec())
+            .collect();
+        dicurve::image::Image::new(w, h, data).expect("crop")
+    };
+    let (rs, ds) = (crop(&r), crop(&d));
     let before = memory::status_kb("VmHWM:");
-    let opts = CorrelateOptions::default();
+    let base = CorrelateOptions::default();
     println!(
-        "correlation, default settings (subset {}, step {}, cubic B-spline, pre-filter σ {} px), 0.4 %/1.2 % strain + shift, 0.5 % noise",
-        opts.subset, opts.step, opts.prefilter_sigma
+        "correlation, default settings (subset {}, step {}, cubic B-spline, pre-filter σ {} px), 0.4 %/1.2 % strain + shift, 0.5 % noise; each vector kernel forced",
+        base.subset, base.step, base.prefilter_sigma
     );
     println!(
-        "{:<8} {:>5} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9} {:>8}",
+        "{:<22} {:<7} {:>7} {:>5} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9} {:>8}",
+        "frame",
+        "simd",
         "threads",
         "runs",
         "median s",
@@ -149,46 +161,61 @@ fn correlation_bench() {
         "iters/pt",
         "valid %"
     );
-    for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        let mut runs = Vec::new();
-        let mut last = None;
-        pool.install(|| {
-            black_box(correlate(&r, &d, &opts, None, None).expect("correlate"));
-            for _ in 0..5 {
-                let c = correlate(&r, &d, &opts, None, None).expect("correlate");
-                runs.push(c.timings.clone());
-                last = Some(c);
-            }
-        });
-        let mut tot: Vec<f64> = runs.iter().map(|t| t.total_s).collect();
-        tot.sort_by(f64::total_cmp);
-        let mut pre: Vec<f64> = runs.iter().map(|t| t.prefilter_s).collect();
-        pre.sort_by(f64::total_cmp);
-        let mut sol: Vec<f64> = runs.iter().map(|t| t.solve_s).collect();
-        sol.sort_by(f64::total_cmp);
-        let c = last.expect("a run");
-        let n = c.field.points.len();
-        println!(
-            "{:<8} {:>5} {:>9.3} {:>9.3} {:>9.3} {:>10.0} {:>10.3} {:>10.3} {:>9.2} {:>8.2}",
-            threads,
-            tot.len(),
-            median(&tot),
-            tot[0],
-            tot[tot.len() - 1],
-            n as f64 / median(&tot),
-            median(&pre),
-            median(&sol),
-            c.stats.iterations as f64 / n as f64,
-            100.0 * c.field.valid_count() as f64 / n as f64
-        );
-        println!(
-            "         {} points; CPU split inside solve: seeds {:.3} s, IC-GN {:.3} s ({} solves)",
-            n, c.stats.guess_cpu_s, c.stats.icgn_cpu_s, c.stats.solves
-        );
+    for isa in Isa::available() {
+        if isa == Isa::Scalar {
+            // (the scalar variant is the portable fallback: fused multiply-adds in software on
+            // x86-64, about 10x slower; tested, not benchmarked)
+            continue;
+        }
+        for (frame, order, threads, runs, refs, defs) in [
+            ("1624 x 1224", 1u8, 1usize, 5usize, &r, &d),
+            ("1624 x 1224", 1, 2, 5, &r, &d),
+            ("1624 x 1224, order 2", 2, 2, 5, &r, &d),
+            ("487 x 325", 1, 2, 21, &rs, &ds),
+        ] {
+            let opts = CorrelateOptions {
+                shape_order: order,
+                simd: Some(isa),
+                ..base.clone()
+            };
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            let mut times = Vec::new();
+            let mut last = None;
+            pool.install(|| {
+                black_box(correlate(refs, defs, &opts, None, None).expect("correlate"));
+                for _ in 0..runs {
+                    let c = correlate(refs, defs, &opts, None, None).expect("correlate");
+                    times.push(c.timings.clone());
+                    last = Some(c);
+                }
+            });
+            let sorted = |f: &dyn Fn(&dicurve::correlate::Timings) -> f64| {
+                let mut v: Vec<f64> = times.iter().map(f).collect();
+                v.sort_by(f64::total_cmp);
+                v
+            };
+            let tot = sorted(&|t| t.total_s);
+            let c = last.expect("a run");
+            let n = c.field.points.len();
+            println!(
+                "{:<22} {:<7} {:>7} {:>5} {:>9.4} {:>9.4} {:>9.4} {:>10.0} {:>10.4} {:>10.4} {:>9.2} {:>8.2}",
+                frame,
+                isa.name(),
+                threads,
+                tot.len(),
+                median(&tot),
+                tot[0],
+                tot[tot.len() - 1],
+                n as f64 / median(&tot),
+                median(&sorted(&|t| t.prefilter_s)),
+                median(&sorted(&|t| t.solve_s)),
+                c.stats.iterations as f64 / n as f64,
+                100.0 * c.field.valid_count() as f64 / n as f64
+            );
+        }
     }
     if let (Some(b), Some(a)) = (before, memory::status_kb("VmHWM:")) {
         println!(

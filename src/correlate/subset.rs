@@ -17,7 +17,7 @@
 //! hold zeros there and the per-chunk lane masks leave them out of the vector pass.
 
 use crate::field::Status;
-use crate::simd::{Isa, Kernel, Lanes};
+use crate::simd::{Isa, Lanes, WithLanes};
 
 /// What loading a subset tells: `Err` with the status that forbids solving it (no texture).
 pub type Loaded = Result<(), Status>;
@@ -104,6 +104,9 @@ pub struct Subset {
     pub vfy: Vec<f32>,
     /// The instruction set of the load and the IC-GN pass ([`crate::simd`]).
     pub isa: Isa,
+    /// Whether the load fills the `f64` copies `f0`, `fx`, `fy` (the scalar passes of the
+    /// quintic and bilinear kernels read them; the cubic vector pass does not). Default true.
+    pub f64_copies: bool,
 }
 
 impl Subset {
@@ -149,6 +152,7 @@ impl Subset {
             vfx: vec![0.0; side * lanes],
             vfy: vec![0.0; side * lanes],
             isa,
+            f64_copies: true,
         }
     }
 
@@ -384,13 +388,13 @@ impl Subset {
     }
 }
 
-/// [`crate::correlate::simd::first_order::load`] as a [`Kernel`].
+/// [`crate::correlate::simd::first_order::load`] as a [`WithLanes`].
 struct LoadKernel<'s, 'r, 'a> {
     s: &'s mut Subset,
     r: &'r Reference<'a>,
 }
 
-impl Kernel for LoadKernel<'_, '_, '_> {
+impl WithLanes for LoadKernel<'_, '_, '_> {
     type Output = Moments;
     #[inline(always)]
     fn run<L: Lanes>(self, l: L) -> Moments {
@@ -403,7 +407,7 @@ impl Kernel for LoadKernel<'_, '_, '_> {
 pub(crate) fn tests_load_kernel<'s, 'r, 'a>(
     s: &'s mut Subset,
     r: &'r Reference<'a>,
-) -> impl Kernel<Output = Moments> + use<'s, 'r, 'a> {
+) -> impl WithLanes<Output = Moments> + use<'s, 'r, 'a> {
     LoadKernel { s, r }
 }
 

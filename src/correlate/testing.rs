@@ -77,7 +77,7 @@ pub(crate) struct Pass1<'a> {
     pub(crate) reads: &'a mut [usize; 3],
 }
 
-impl crate::simd::Kernel for Pass1<'_> {
+impl crate::simd::WithLanes for Pass1<'_> {
     type Output = crate::correlate::icgn::first_order::Sums;
     #[inline(always)]
     fn run<L: crate::simd::Lanes>(self, l: L) -> Self::Output {
@@ -96,7 +96,7 @@ pub(crate) struct Pass2<'a> {
     pub(crate) reads: &'a mut [usize; 3],
 }
 
-impl crate::simd::Kernel for Pass2<'_> {
+impl crate::simd::WithLanes for Pass2<'_> {
     type Output = Option<crate::correlate::icgn::second_order::Sums2>;
     #[inline(always)]
     fn run<L: crate::simd::Lanes>(self, l: L) -> Self::Output {

@@ -95,8 +95,9 @@ pub fn filter_gain(s: &Subset, k: &[f64]) -> (f64, f64) {
             for i in 0..side {
                 let dx = i as f64 - h;
                 let q = j * side + i;
-                a[q] = s.fx[q] * (c[0] + c[1] * dx + c[2] * dy)
-                    + s.fy[q] * (c[3] + c[4] * dx + c[5] * dy);
+                let l = j * s.lanes + i;
+                a[q] = f64::from(s.vfx[l]) * (c[0] + c[1] * dx + c[2] * dy)
+                    + f64::from(s.vfy[l]) * (c[3] + c[4] * dx + c[5] * dy);
             }
         }
         let norm: f64 = a.iter().map(|v| v * v).sum();

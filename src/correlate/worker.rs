@@ -73,8 +73,10 @@ pub(super) struct Worker {
 impl Worker {
     /// A worker for the subsets of `ctx`'s options.
     pub(super) fn new(ctx: &Ctx) -> Self {
+        let mut subset = Subset::with_isa(ctx.opts.subset / 2, ctx.opts.isa());
+        subset.f64_copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
         Worker {
-            subset: Subset::with_isa(ctx.opts.subset / 2, ctx.opts.isa()),
+            subset,
             subset2: (ctx.opts.shape_order == 2)
                 .then(|| Subset2::with_isa(ctx.opts.subset / 2, ctx.opts.isa())),
             excluded: vec![false; ctx.opts.subset * ctx.opts.subset],

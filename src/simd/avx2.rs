@@ -19,7 +19,7 @@ pub fn detected() -> bool {
 /// The CPU must have AVX2 and FMA ([`detected`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-pub(super) unsafe fn run<K: super::Kernel>(k: K) -> K::Output {
+pub(super) unsafe fn run<K: super::WithLanes>(k: K) -> K::Output {
     k.run(Avx2(()))
 }
 
@@ -28,7 +28,7 @@ pub(super) unsafe fn run<K: super::Kernel>(k: K) -> K::Output {
 /// # Safety
 /// Never called ([`detected`] is false).
 #[cfg(not(target_arch = "x86_64"))]
-pub(super) unsafe fn run<K: super::Kernel>(_k: K) -> K::Output {
+pub(super) unsafe fn run<K: super::WithLanes>(_k: K) -> K::Output {
     unreachable!("AVX2 on a CPU without it")
 }
 

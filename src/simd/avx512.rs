@@ -19,7 +19,7 @@ pub fn detected() -> bool {
 /// The CPU must have AVX-512F ([`detected`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-pub(super) unsafe fn run<K: super::Kernel>(k: K) -> K::Output {
+pub(super) unsafe fn run<K: super::WithLanes>(k: K) -> K::Output {
     k.run(Avx512(()))
 }
 
@@ -28,7 +28,7 @@ pub(super) unsafe fn run<K: super::Kernel>(k: K) -> K::Output {
 /// # Safety
 /// Never called ([`detected`] is false).
 #[cfg(not(target_arch = "x86_64"))]
-pub(super) unsafe fn run<K: super::Kernel>(_k: K) -> K::Output {
+pub(super) unsafe fn run<K: super::WithLanes>(_k: K) -> K::Output {
     unreachable!("AVX-512F on a CPU without it")
 }
 

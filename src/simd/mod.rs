@@ -3,7 +3,7 @@
 //! (16 lanes), NEON (4 lanes) and plain scalar code (1 lane); and [`Isa`], the run-time choice
 //! among them.
 //!
-//! A kernel is written once, generic over `L: Lanes`, as a [`Kernel`]; [`Isa::run`] calls it
+//! A kernel is written once, generic over `L: Lanes`, as a [`WithLanes`]; [`Isa::run`] calls it
 //! inside a function compiled for that instruction set, so that every lane operation, marked
 //! `#[inline(always)]`, is inlined there and becomes the instruction itself.
 //!
@@ -134,7 +134,7 @@ pub fn first_bits(n: usize) -> u32 {
 }
 
 /// A computation written once for every instruction set.
-pub trait Kernel {
+pub trait WithLanes {
     /// What it returns.
     type Output;
     /// Runs it with the lanes `l` (to be marked `#[inline(always)]`, so that it is compiled for
@@ -229,7 +229,7 @@ impl Isa {
     /// When the CPU does not support it ([`Isa::is_available`]; options are checked before, so
     /// this is a programming error).
     #[inline]
-    pub fn run<K: Kernel>(self, k: K) -> K::Output {
+    pub fn run<K: WithLanes>(self, k: K) -> K::Output {
         assert!(
             self.is_available(),
             "{} kernel on a CPU without it",
@@ -267,7 +267,7 @@ mod tests {
 
     /// Runs every lane operation on fixed inputs and returns the results as plain numbers.
     struct Exercise;
-    impl Kernel for Exercise {
+    impl WithLanes for Exercise {
         type Output = Vec<f64>;
         #[inline(always)]
         fn run<L: Lanes>(self, l: L) -> Vec<f64> {
@@ -381,7 +381,7 @@ mod tests {
     #[test]
     fn reduce_is_the_same_for_every_width() {
         struct Sum(Vec<f32>);
-        impl Kernel for Sum {
+        impl WithLanes for Sum {
             type Output = u32;
             #[inline(always)]
             fn run<L: Lanes>(self, l: L) -> u32 {

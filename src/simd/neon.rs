@@ -20,7 +20,7 @@ pub fn detected() -> bool {
 /// The CPU must have NEON ([`detected`]).
 #[cfg(target_arch = "aarch64")]
 #[target_feature(enable = "neon")]
-pub(super) unsafe fn run<K: super::Kernel>(k: K) -> K::Output {
+pub(super) unsafe fn run<K: super::WithLanes>(k: K) -> K::Output {
     k.run(Neon(()))
 }
 
@@ -29,7 +29,7 @@ pub(super) unsafe fn run<K: super::Kernel>(k: K) -> K::Output {
 /// # Safety
 /// Never called ([`detected`] is false).
 #[cfg(not(target_arch = "aarch64"))]
-pub(super) unsafe fn run<K: super::Kernel>(_k: K) -> K::Output {
+pub(super) unsafe fn run<K: super::WithLanes>(_k: K) -> K::Output {
     unreachable!("NEON on a CPU without it")
 }
 

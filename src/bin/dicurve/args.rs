@@ -270,6 +270,11 @@ pub(crate) struct CorrelateArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub(crate) threads: Option<usize>,
+    /// Instruction set of the vector kernels: auto (the fastest this CPU runs), avx512, avx2,
+    /// neon or scalar. Every variant gives the same numbers; `dicurve info` lists those this
+    /// CPU runs.
+    #[arg(long, default_value = "auto")]
+    pub(crate) simd: String,
     /// Interpolation: cubic or quintic B-spline, or bilinear.
     #[arg(long, default_value = "cubic")]
     pub(crate) interp: String,

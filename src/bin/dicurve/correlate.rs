@@ -30,6 +30,13 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         min_texture: a.min_texture,
         shape_order: a.shape_order,
         prefilter_sigma: a.prefilter_sigma,
+        simd: match a.simd.as_str() {
+            "auto" => None,
+            name => match name.parse() {
+                Ok(isa) => Some(isa),
+                Err(e) => bail!("--simd '{name}': {e}, or auto"),
+            },
+        },
         ..Default::default()
     };
     opts.validate()?;

@@ -4,6 +4,7 @@ use anyhow::{bail, Result};
 use dicurve::image::inspect::frame_stats;
 use dicurve::image::DepthOverride;
 use dicurve::io::read_frame;
+use dicurve::simd::Isa;
 use std::path::PathBuf;
 
 pub(crate) fn cmd_info(
@@ -17,6 +18,17 @@ pub(crate) fn cmd_info(
         bail!("--subset {subset}: expected 3..301 px");
     }
     let mut all_ok = true;
+    let available: Vec<&str> = Isa::available().iter().map(|i| i.name()).collect();
+    if json {
+        let v = serde_json::json!({ "simd": Isa::best().name(), "simd_available": available });
+        println!("{v}");
+    } else {
+        println!(
+            "kernel          {} (this CPU runs: {})",
+            Isa::best(),
+            available.join(", ")
+        );
+    }
     for path in images {
         let frame = match read_frame(path, depth) {
             Ok(f) => f,

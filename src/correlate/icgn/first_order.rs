@@ -125,7 +125,7 @@ pub(crate) trait Pass<W, S> {
     fn sums(&self, p: &W) -> S;
 }
 
-/// The IC-GN solve on the cubic spline with the vector pass, as a [`crate::simd::Kernel`].
+/// The IC-GN solve on the cubic spline with the vector pass, as a [`crate::simd::WithLanes`].
 struct CubicSolve<'a> {
     s: &'a Subset,
     g: &'a BSpline,
@@ -133,7 +133,7 @@ struct CubicSolve<'a> {
     stop: &'a Stopping,
 }
 
-impl crate::simd::Kernel for CubicSolve<'_> {
+impl crate::simd::WithLanes for CubicSolve<'_> {
     type Output = Point;
     #[inline(always)]
     fn run<L: crate::simd::Lanes>(self, l: L) -> Point {

@@ -322,7 +322,7 @@ pub fn solve(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     }
 }
 
-/// The second-order solve on the cubic spline with the vector pass, as a [`crate::simd::Kernel`].
+/// The second-order solve on the cubic spline with the vector pass, as a [`crate::simd::WithLanes`].
 struct CubicSolve2<'a> {
     s: &'a Subset2,
     g: &'a BSpline,
@@ -330,7 +330,7 @@ struct CubicSolve2<'a> {
     stop: &'a Stopping,
 }
 
-impl crate::simd::Kernel for CubicSolve2<'_> {
+impl crate::simd::WithLanes for CubicSolve2<'_> {
     type Output = Point;
     #[inline(always)]
     fn run<L: crate::simd::Lanes>(self, l: L) -> Point {

@@ -5,9 +5,12 @@
 //! For the warp `p` the pass evaluates `g` at every warped pixel of the subset and returns, with
 //! `g' = g − f_m` (the reference mean, which keeps the `f32` sums free of cancellation),
 //! `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for the six steepest-descent rows
-//! `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)` ([`crate::correlate::subset`]). Each of the 16
-//! columns of a block has its own `f32` running sum (at most one term per row and block); the 16
-//! are added at the end by [`crate::simd::reduce`], so every instruction set gives the same bits.
+//! `J = (f_x, f_x dx, f_x dy, f_y, f_y dx, f_y dy)` ([`crate::correlate::subset`]). One vector of
+//! columns is summed over all rows at a time, with the row weights `1, dy` only
+//! (`S_k = Σ_rows f_x g' dyᵏ`); the column weight `dx` is applied once per column at the end
+//! (`Σ f_x g' dx = Σ_columns dx S₀`). Each of the 16 columns of a block has its own `f32` sums,
+//! added over the blocks, then across the 16 columns by [`crate::simd::reduce`], so every
+//! instruction set gives the same bits.
 //!
 //! Positions are offsets from the subset centre moved by the integer parts `⌊u⌋, ⌊v⌋`,
 //! `x = dx + (u_x dx + u_y dy + {u})` and `y = dy + (v_x dx + v_y dy + {v})`, in `f32`: the
@@ -33,10 +36,11 @@ use crate::simd::{first_bits, reduce, Lanes, BLOCK};
 /// Floating-point operations per subset pixel and iteration of [`pass`] (contiguous reads),
 /// counted from the code with a fused multiply-add as 2: positions 6 (`x`, `y`: an FMA and an
 /// add each), fractional parts 2, cubic weights 48 (8 weights, 3 FMAs each), interpolation 35
-/// (5 four-term dot products: a multiply and 3 FMAs), `g − f_m` 1, sums 17 (`Σg'`, `Σg'²`,
-/// `Σf̃g'` and the six `Σ J g'`). The 6 x 6 solve and the warp update add about 150 per
-/// iteration and point, under 1 % for a 15 px subset.
-pub const FLOPS_PER_PIXEL: usize = 109;
+/// (5 four-term dot products: a multiply and 3 FMAs), `g − f_m` 1, sums 13 (`Σg'` 1, `Σg'²` 2,
+/// `Σf̃g'` 2, `f_x g'` and `f_y g'` 1 each, their sums with the row weights `1, dy` 3 each).
+/// The column weights, the 6 x 6 solve and the warp update add about 200 per iteration and
+/// point, about 1 % for a 15 px subset.
+pub const FLOPS_PER_PIXEL: usize = 105;
 
 /// Which tap-read strategy a vector used (for tests and counters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -242,24 +246,29 @@ pub unsafe fn pass<L: Lanes>(
     let iota = l.iota();
     let (ux, vx) = (l.splat(p.ux as f32), l.splat(p.vx as f32));
     let fm = l.splat(s.fm as f32);
-    let mut acc = [l.zero_block(); 9];
+    // totals per column of a block: Σg', Σg'², Σf̃g', then Σ f_x g' (1, dx, dy), Σ f_y g' (…)
+    let mut tot = [l.zero_block(); 9];
     let blocks = side.div_ceil(BLOCK);
     let per_block = BLOCK / L::W;
-    for j in 0..side {
-        let dy = j as i32 - h;
-        let dyv = l.splat(dy as f32);
-        let row_u = l.splat((fu + p.uy * f64::from(dy)) as f32);
-        let row_v = l.splat((fv + p.vy * f64::from(dy)) as f32);
-        let masks = &s.lane_masks[j * blocks..(j + 1) * blocks];
-        for (b, &m16) in masks.iter().enumerate() {
-            for v in 0..per_block {
-                let k0 = b * BLOCK + v * L::W;
+    // one column vector at a time (its sums stay in registers), all rows
+    for b in 0..blocks {
+        for v in 0..per_block {
+            let k0 = b * BLOCK + v * L::W;
+            if k0 >= side {
+                break;
+            }
+            let dxv = l.add(iota, l.splat((k0 as i32 - h) as f32));
+            let mut acc = [l.splat(0.0); 7];
+            for j in 0..side {
                 // the vector's pixels of weight 1 (none past the row)
-                let bits = vector_bits::<L>(m16, v);
+                let bits = vector_bits::<L>(s.lane_masks[j * blocks + b], v);
                 if bits == 0 {
                     continue;
                 }
-                let dxv = l.add(iota, l.splat((k0 as i32 - h) as f32));
+                let dy = j as i32 - h;
+                let dyv = l.splat(dy as f32);
+                let row_u = l.splat((fu + p.uy * f64::from(dy)) as f32);
+                let row_v = l.splat((fv + p.vy * f64::from(dy)) as f32);
                 let ox = l.add(dxv, l.fma(ux, dxv, row_u));
                 let oy = l.add(dyv, l.fma(vx, dxv, row_v));
                 // SAFETY: the corner precondition keeps every lane's taps inside the margin.
@@ -278,31 +287,35 @@ pub unsafe fn pass<L: Lanes>(
                         l.load(s.vfy.as_ptr().add(o)),
                     )
                 };
-                let s0 = l.add(acc[0].as_ref()[v], gp);
-                acc[0].as_mut()[v] = s0;
-                let s1 = l.fma(gp, gp, acc[1].as_ref()[v]);
-                acc[1].as_mut()[v] = s1;
-                let s2 = l.fma(fv, gp, acc[2].as_ref()[v]);
-                acc[2].as_mut()[v] = s2;
+                acc[0] = l.add(acc[0], gp);
+                acc[1] = l.fma(gp, gp, acc[1]);
+                acc[2] = l.fma(fv, gp, acc[2]);
                 let ax = l.mul(fxv, gp);
-                let s3 = l.add(acc[3].as_ref()[v], ax);
-                acc[3].as_mut()[v] = s3;
-                let s4 = l.fma(ax, dxv, acc[4].as_ref()[v]);
-                acc[4].as_mut()[v] = s4;
-                let s5 = l.fma(ax, dyv, acc[5].as_ref()[v]);
-                acc[5].as_mut()[v] = s5;
+                acc[3] = l.add(acc[3], ax);
+                acc[4] = l.fma(ax, dyv, acc[4]);
                 let ay = l.mul(fyv, gp);
-                let s6 = l.add(acc[6].as_ref()[v], ay);
-                acc[6].as_mut()[v] = s6;
-                let s7 = l.fma(ay, dxv, acc[7].as_ref()[v]);
-                acc[7].as_mut()[v] = s7;
-                let s8 = l.fma(ay, dyv, acc[8].as_ref()[v]);
-                acc[8].as_mut()[v] = s8;
+                acc[5] = l.add(acc[5], ay);
+                acc[6] = l.fma(ay, dyv, acc[6]);
+            }
+            // the column weights, once per column: Σ f_x g' dx = Σ_columns dx Σ_rows f_x g'
+            let t = [
+                acc[0],
+                acc[1],
+                acc[2],
+                acc[3],
+                l.mul(acc[3], dxv),
+                acc[4],
+                acc[5],
+                l.mul(acc[5], dxv),
+                acc[6],
+            ];
+            for (tk, t) in tot.iter_mut().zip(t) {
+                tk.as_mut()[v] = l.add(tk.as_ref()[v], t);
             }
         }
     }
     let mut r = [0.0f64; 9];
-    for (r, b) in r.iter_mut().zip(&acc) {
+    for (r, b) in r.iter_mut().zip(&tot) {
         *r = f64::from(reduce(l, b));
     }
     Sums {
@@ -315,9 +328,11 @@ pub unsafe fn pass<L: Lanes>(
 
 /// The vector counterpart of `Subset::moments` for the subset at `(s.cx, s.cy)`: fills the
 /// lane-packed arrays with raw `f`, `f_x`, `f_y` (0 at pixels of weight 0; the caller turns `f`
-/// into `f̃` once `f_m` is known) and the `f64` copies, and returns the moments over the pixels
-/// of weight 1. Columns sum in `f32` (blocks of 16, as the pass); `f` enters the sums as
-/// `f − f_c` (`f_c` the centre pixel) so that `Σ f²` and `Σ J f` keep their precision.
+/// into `f̃` once `f_m` is known) and, if [`Subset::f64_copies`], the `f64` copies, and returns the moments over the pixels
+/// of weight 1. Columns sum in `f32` (one vector of columns over all rows at a time, with the
+/// row weights `1, dy, dy²`; the column weights `dx, dx²` once per column, as the pass); `f`
+/// enters the sums as `f − f_c` (`f_c` the centre pixel) so that `Σ f²` and `Σ J f` keep their
+/// precision.
 ///
 /// # Panics
 /// When the subset does not lie inside the frame.
@@ -331,97 +346,102 @@ pub fn load<L: Lanes>(l: L, s: &mut Subset, r: &Reference) -> Moments {
     let iota = l.iota();
     let fc = r.f[s.cy * r.width + s.cx];
     let fcv = l.splat(fc);
-    // [Σf', Σf'²], [q][moment] (18), Σ J (6), Σ J f' (6)
-    let mut acc = [l.zero_block(); 32];
+    // totals per column of a block: [Σf', Σf'²], [q][moment] (18), Σ J (6), Σ J f' (6)
+    let mut tot = [l.zero_block(); 32];
     let blocks = side.div_ceil(BLOCK);
     let per_block = BLOCK / L::W;
-    for j in 0..side {
-        let dy = j as f32 - h as f32;
-        let (dyv, dy2v) = (l.splat(dy), l.splat(dy * dy));
-        let row = (s.cy + j - h) * r.width + s.cx - h;
-        for b in 0..blocks {
-            let m16 = s.lane_masks[j * blocks + b];
-            for v in 0..per_block {
-                let k0 = b * BLOCK + v * L::W;
-                if k0 >= side {
-                    break;
-                }
-                let n = (side - k0).min(L::W);
-                // SAFETY: lanes below n read pixels row + k0 .. row + side of this subset row
-                // (asserted inside the frame).
+    // one column vector at a time (its sums stay in registers), all rows, with the row
+    // weights 1, dy, dy² only; the column weights dx, dx² once per column at the end
+    for b in 0..blocks {
+        for v in 0..per_block {
+            let k0 = b * BLOCK + v * L::W;
+            if k0 >= side {
+                break;
+            }
+            let n = (side - k0).min(L::W);
+            // Σf', Σf'², Q[q][dyᵏ] (9), A, B, AF, BF x [1, dy] (8)
+            let mut acc = [l.splat(0.0); 19];
+            for j in 0..side {
+                let dy = j as f32 - h as f32;
+                let (dyv, dy2v) = (l.splat(dy), l.splat(dy * dy));
+                let row = (s.cy + j - h) * r.width + s.cx - h + k0;
+                // SAFETY: lanes below n read pixels row .. row + n of this subset row (asserted
+                // inside the frame).
                 let (f, fx, fy) = unsafe {
                     if n == L::W {
                         (
-                            l.load(r.f.as_ptr().add(row + k0)),
-                            l.load(r.fx.as_ptr().add(row + k0)),
-                            l.load(r.fy.as_ptr().add(row + k0)),
+                            l.load(r.f.as_ptr().add(row)),
+                            l.load(r.fx.as_ptr().add(row)),
+                            l.load(r.fy.as_ptr().add(row)),
                         )
                     } else {
                         (
-                            l.load_first(r.f.as_ptr().add(row + k0), n),
-                            l.load_first(r.fx.as_ptr().add(row + k0), n),
-                            l.load_first(r.fy.as_ptr().add(row + k0), n),
+                            l.load_first(r.f.as_ptr().add(row), n),
+                            l.load_first(r.fx.as_ptr().add(row), n),
+                            l.load_first(r.fy.as_ptr().add(row), n),
                         )
                     }
                 };
-                let mask = l.mask(vector_bits::<L>(m16, v));
+                let mask = l.mask(vector_bits::<L>(s.lane_masks[j * blocks + b], v));
                 let (f, a, bb) = (l.keep(mask, f), l.keep(mask, fx), l.keep(mask, fy));
                 let o = j * s.lanes + k0;
-                let o64 = j * side + k0;
                 // SAFETY: rows are padded to `lanes` (a multiple of 16), so o .. o + W is inside.
                 unsafe {
                     l.store(s.vf.as_mut_ptr().add(o), f);
                     l.store(s.vfx.as_mut_ptr().add(o), a);
                     l.store(s.vfy.as_mut_ptr().add(o), bb);
                 }
-                // the f64 copies: raw f, and the gradients (0 at pixels of weight 0)
-                for i in 0..n {
-                    s.f0[o64 + i] = f64::from(r.f[row + k0 + i]);
-                    s.fx[o64 + i] = f64::from(s.vfx[o + i]);
-                    s.fy[o64 + i] = f64::from(s.vfy[o + i]);
+                if s.f64_copies {
+                    // raw f, and the gradients (0 at pixels of weight 0)
+                    let o64 = j * side + k0;
+                    for i in 0..n {
+                        s.f0[o64 + i] = f64::from(r.f[row + i]);
+                        s.fx[o64 + i] = f64::from(s.vfx[o + i]);
+                        s.fy[o64 + i] = f64::from(s.vfy[o + i]);
+                    }
                 }
-                let dx = l.add(iota, l.splat(k0 as f32 - h as f32));
-                let dx2 = l.mul(dx, dx);
-                let dxdy = l.mul(dx, dyv);
                 let fp = l.keep(mask, l.sub(f, fcv));
-                let t = l.add(acc[0].as_ref()[v], fp);
-                acc[0].as_mut()[v] = t;
-                let t = l.fma(fp, fp, acc[1].as_ref()[v]);
-                acc[1].as_mut()[v] = t;
+                acc[0] = l.add(acc[0], fp);
+                acc[1] = l.fma(fp, fp, acc[1]);
                 let qs = [l.mul(a, a), l.mul(a, bb), l.mul(bb, bb)];
                 for (qi, q) in qs.into_iter().enumerate() {
-                    let k = 2 + 6 * qi;
-                    let t0 = l.add(acc[k].as_ref()[v], q);
-                    let t1 = l.fma(q, dx, acc[k + 1].as_ref()[v]);
-                    let t2 = l.fma(q, dyv, acc[k + 2].as_ref()[v]);
-                    let t3 = l.fma(q, dx2, acc[k + 3].as_ref()[v]);
-                    let t4 = l.fma(q, dxdy, acc[k + 4].as_ref()[v]);
-                    let t5 = l.fma(q, dy2v, acc[k + 5].as_ref()[v]);
-                    for (d, t) in [t0, t1, t2, t3, t4, t5].into_iter().enumerate() {
-                        acc[k + d].as_mut()[v] = t;
-                    }
+                    let k = 2 + 3 * qi;
+                    acc[k] = l.add(acc[k], q);
+                    acc[k + 1] = l.fma(q, dyv, acc[k + 1]);
+                    acc[k + 2] = l.fma(q, dy2v, acc[k + 2]);
                 }
-                let (af, bf) = (l.mul(a, fp), l.mul(bb, fp));
-                for (c, (t, tf)) in [(a, af), (bb, bf)].into_iter().enumerate() {
-                    let (k, kf) = (20 + 3 * c, 26 + 3 * c);
-                    let t0 = l.add(acc[k].as_ref()[v], t);
-                    let t1 = l.fma(t, dx, acc[k + 1].as_ref()[v]);
-                    let t2 = l.fma(t, dyv, acc[k + 2].as_ref()[v]);
-                    let f0 = l.add(acc[kf].as_ref()[v], tf);
-                    let f1 = l.fma(tf, dx, acc[kf + 1].as_ref()[v]);
-                    let f2 = l.fma(tf, dyv, acc[kf + 2].as_ref()[v]);
-                    for (d, t) in [t0, t1, t2].into_iter().enumerate() {
-                        acc[k + d].as_mut()[v] = t;
-                    }
-                    for (d, t) in [f0, f1, f2].into_iter().enumerate() {
-                        acc[kf + d].as_mut()[v] = t;
-                    }
+                let ts = [a, bb, l.mul(a, fp), l.mul(bb, fp)];
+                for (ti, t) in ts.into_iter().enumerate() {
+                    let k = 11 + 2 * ti;
+                    acc[k] = l.add(acc[k], t);
+                    acc[k + 1] = l.fma(t, dyv, acc[k + 1]);
                 }
+            }
+            let dx = l.add(iota, l.splat(k0 as f32 - h as f32));
+            let dx2 = l.mul(dx, dx);
+            let mut t = [l.splat(0.0); 32];
+            t[0] = acc[0];
+            t[1] = acc[1];
+            for qi in 0..3 {
+                let (q0, q1, q2) = (acc[2 + 3 * qi], acc[3 + 3 * qi], acc[4 + 3 * qi]);
+                // moments (0,0), (1,0), (0,1), (2,0), (1,1), (0,2)
+                let m = [q0, l.mul(dx, q0), q1, l.mul(dx2, q0), l.mul(dx, q1), q2];
+                t[2 + 6 * qi..8 + 6 * qi].copy_from_slice(&m);
+            }
+            for c in 0..2 {
+                // Σ J: (a, a dx, a dy), (b, b dx, b dy); Σ J f' likewise
+                let (a0, a1) = (acc[11 + 2 * c], acc[12 + 2 * c]);
+                let (f0, f1) = (acc[15 + 2 * c], acc[16 + 2 * c]);
+                t[20 + 3 * c..23 + 3 * c].copy_from_slice(&[a0, l.mul(dx, a0), a1]);
+                t[26 + 3 * c..29 + 3 * c].copy_from_slice(&[f0, l.mul(dx, f0), f1]);
+            }
+            for (tk, t) in tot.iter_mut().zip(t) {
+                tk.as_mut()[v] = l.add(tk.as_ref()[v], t);
             }
         }
     }
     let mut sums = [0.0f64; 32];
-    for (r, b) in sums.iter_mut().zip(&acc) {
+    for (r, b) in sums.iter_mut().zip(&tot) {
         *r = f64::from(reduce(l, b));
     }
     let n = s.count;
@@ -472,6 +492,8 @@ mod tests {
             },
             rot(2.0),
             rot(15.0),
+            // (4 lanes spread over 3 rows only past about 30°)
+            rot(40.0),
         ]
     }
 
