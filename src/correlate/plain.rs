@@ -39,33 +39,7 @@ pub fn plain_regions(img: &Image, sigma: f64, core: usize, large: usize) -> Opti
     if w < 3 || h < 3 {
         return None;
     }
-    let d = img.data();
-    // f_x² + f_y² (0 on the outermost pixels), rows in parallel
-    let mut e = vec![0.0f32; w * h];
-    e.par_chunks_mut(w)
-        .enumerate()
-        .skip(1)
-        .take(h - 2)
-        .for_each(|(y, row)| {
-            let (up, mid, down) = (
-                &d[(y - 1) * w..y * w],
-                &d[y * w..(y + 1) * w],
-                &d[(y + 1) * w..(y + 2) * w],
-            );
-            for x in 1..w - 1 {
-                let gx = 0.5 * (mid[x + 1] - mid[x - 1]);
-                let gy = 0.5 * (down[x] - up[x]);
-                row[x] = gx * gx + gy * gy;
-            }
-        });
-    let mean = e
-        .par_chunks(w)
-        .map(|r| r.iter().map(|&v| f64::from(v)).sum::<f64>())
-        .sum::<f64>()
-        / (w * h) as f64;
-    let threshold = ((NOISE_FACTOR * sigma * sigma).max(QUIET_SHARE * mean) * 25.0) as f32;
-    let sums = box_sum(&e, w, h, 2);
-    let quiet: Vec<bool> = sums.par_iter().map(|&s| s < threshold).collect();
+    let quiet = quiet_map(img, sigma);
     if !quiet.par_iter().any(|&q| q) {
         return None;
     }
@@ -85,115 +59,117 @@ pub fn plain_regions(img: &Image, sigma: f64, core: usize, large: usize) -> Opti
     Some(gaps)
 }
 
-/// Sums over the `(2r + 1)²` box around each pixel (the box clipped at the frame's edge), by
-/// running sums along rows, then along columns.
-fn box_sum(v: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
+/// The quiet pixels of `img` ([module docs](self)): `f_x² + f_y²` (0 on the outermost pixels)
+/// is summed over the 5 x 5 box around each pixel (clipped at the frame's edge) and compared
+/// with 25 times the threshold. One frame-sized buffer (the row sums of the box); the energy is
+/// computed on the fly and the column sums row by row.
+fn quiet_map(img: &Image, sigma: f64) -> Vec<bool> {
+    const R: usize = 2;
+    let (w, h) = (img.width(), img.height());
+    let d = img.data();
+    // row sums of the energy over x − R ..= x + R, and each row's total energy
     let mut rows = vec![0.0f32; w * h];
-    rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
-        let src = &v[y * w..(y + 1) * w];
-        let mut acc: f32 = src[..r.min(w)].iter().sum();
-        for x in 0..w {
-            if x + r < w {
-                acc += src[x + r];
+    let totals: Vec<f64> = rows
+        .par_chunks_mut(w)
+        .enumerate()
+        .map_init(
+            || vec![0.0f32; w],
+            |e, (y, out)| {
+                if y == 0 || y + 1 == h {
+                    return 0.0;
+                }
+                let (up, mid, down) = (
+                    &d[(y - 1) * w..y * w],
+                    &d[y * w..(y + 1) * w],
+                    &d[(y + 1) * w..(y + 2) * w],
+                );
+                for x in 1..w - 1 {
+                    let gx = 0.5 * (mid[x + 1] - mid[x - 1]);
+                    let gy = 0.5 * (down[x] - up[x]);
+                    e[x] = gx * gx + gy * gy;
+                }
+                out.copy_from_slice(e);
+                for k in 1..=R.min(w - 1) {
+                    for (o, &v) in out[k..].iter_mut().zip(e.iter()) {
+                        *o += v;
+                    }
+                    for (o, &v) in out.iter_mut().zip(&e[k..]) {
+                        *o += v;
+                    }
+                }
+                e.iter().map(|&v| f64::from(v)).sum::<f64>()
+            },
+        )
+        .collect();
+    let mean = totals.iter().sum::<f64>() / (w * h) as f64;
+    let threshold = ((NOISE_FACTOR * sigma * sigma).max(QUIET_SHARE * mean) * 25.0) as f32;
+    let mut quiet = vec![false; w * h];
+    quiet.par_chunks_mut(w).enumerate().for_each_init(
+        || vec![0.0f32; w],
+        |col, (y, q)| {
+            col.fill(0.0);
+            for yy in y.saturating_sub(R)..(y + R + 1).min(h) {
+                for (a, &b) in col.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
+                    *a += b;
+                }
             }
-            if x > r {
-                acc -= src[x - r - 1];
+            for (q, &s) in q.iter_mut().zip(col.iter()) {
+                *q = s < threshold;
             }
-            out[x] = acc;
-        }
-    });
-    let mut out = vec![0.0f32; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
-        for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
-            for (a, &b) in o.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
-                *a += b;
-            }
-        }
-    });
-    out
+        },
+    );
+    quiet
 }
 
-/// Pixels whose whole `(2r + 1)²` square lies inside the frame and in `m`.
+/// Pixels whose whole `(2r + 1)²` square lies inside the frame and in `m`: the AND of the
+/// `2r + 1` shifted rows, then of the `2r + 1` rows around each row (byte loops the compiler
+/// vectorises).
 fn erode(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
-    // run lengths: a row pass keeps pixels with r set pixels on each side, then a column pass
     let side = 2 * r + 1;
+    let mut out = vec![false; w * h];
+    if w < side || h < side {
+        return out;
+    }
     let mut rows = vec![false; w * h];
     rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
         let src = &m[y * w..(y + 1) * w];
-        let mut run = 0usize;
-        for x in 0..w {
-            run = if src[x] { run + 1 } else { 0 };
-            if run >= side {
-                out[x - r] = true;
+        let acc = &mut out[r..w - r];
+        acc.copy_from_slice(&src[r..w - r]);
+        for k in 1..=r {
+            let (left, right) = (&src[r - k..w - r - k], &src[r + k..w - r + k]);
+            for ((a, &p), &q) in acc.iter_mut().zip(left).zip(right) {
+                *a &= p & q;
             }
         }
     });
-    // columns: a running count of set pixels over `side` rows, per column (in column strips,
-    // in parallel)
-    let mut out = vec![false; w * h];
-    if h < side {
-        return out;
-    }
-    let strip = 64;
-    let cols: Vec<(usize, Vec<bool>)> = (0..w.div_ceil(strip))
-        .into_par_iter()
-        .map(|s| {
-            let (x0, x1) = (s * strip, ((s + 1) * strip).min(w));
-            let n = x1 - x0;
-            let mut count = vec![0usize; n];
-            let mut col = vec![false; n * h];
-            for y in 0..h {
-                let row = &rows[y * w + x0..y * w + x1];
-                for (c, &p) in count.iter_mut().zip(row) {
-                    *c += usize::from(p);
-                }
-                if y >= side {
-                    let old = &rows[(y - side) * w + x0..(y - side) * w + x1];
-                    for (c, &p) in count.iter_mut().zip(old) {
-                        *c -= usize::from(p);
-                    }
-                }
-                if y + 1 >= side {
-                    let dst = &mut col[(y - r) * n..(y - r + 1) * n];
-                    for (o, &c) in dst.iter_mut().zip(&count) {
-                        *o = c == side;
-                    }
+    out.par_chunks_mut(w)
+        .enumerate()
+        .skip(r)
+        .take(h - 2 * r)
+        .for_each(|(y, o)| {
+            o.copy_from_slice(&rows[(y - r) * w..(y - r + 1) * w]);
+            for yy in y - r + 1..=y + r {
+                for (a, &b) in o.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
+                    *a &= b;
                 }
             }
-            (x0, col)
-        })
-        .collect();
-    for (x0, col) in cols {
-        let n = col.len() / h;
-        for y in 0..h {
-            out[y * w + x0..y * w + x0 + n].copy_from_slice(&col[y * n..(y + 1) * n]);
-        }
-    }
+        });
     out
 }
 
-/// Pixels within Chebyshev distance `r` of a set pixel of `m`.
+/// Pixels within Chebyshev distance `r` of a set pixel of `m`: the OR of the shifted rows
+/// (clipped at the edges), then of the rows around each row.
 fn dilate(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
     let mut rows = vec![false; w * h];
     rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
         let src = &m[y * w..(y + 1) * w];
-        // distance to the last set pixel on the left and the next on the right
-        let mut last: Option<usize> = None;
-        for x in 0..w {
-            if src[x] {
-                last = Some(x);
+        out.copy_from_slice(src);
+        for k in 1..=r.min(w.saturating_sub(1)) {
+            for (o, &s) in out[k..].iter_mut().zip(src) {
+                *o |= s;
             }
-            if last.is_some_and(|l| x - l <= r) {
-                out[x] = true;
-            }
-        }
-        let mut next: Option<usize> = None;
-        for x in (0..w).rev() {
-            if src[x] {
-                next = Some(x);
-            }
-            if next.is_some_and(|n| n - x <= r) {
-                out[x] = true;
+            for (o, &s) in out.iter_mut().zip(&src[k..]) {
+                *o |= s;
             }
         }
     });
@@ -211,6 +187,30 @@ fn dilate(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The summed-area erosion and dilation against their definitions, on random maps.
+    #[test]
+    fn erosion_and_dilation_follow_their_definitions() {
+        let mut rng = crate::rng::Rng::new(3);
+        for (w, h, share) in [(37, 23, 0.9), (50, 41, 0.5), (8, 5, 0.97)] {
+            let m: Vec<bool> = (0..w * h).map(|_| rng.uniform() < share).collect();
+            for r in [0usize, 1, 2, 4] {
+                let (e, d) = (erode(&m, w, h, r), dilate(&m, w, h, r));
+                for y in 0..h {
+                    for x in 0..w {
+                        let inside = x >= r && y >= r && x + r < w && y + r < h;
+                        let all = inside
+                            && (y - r..=y + r).all(|yy| (x - r..=x + r).all(|xx| m[yy * w + xx]));
+                        assert_eq!(e[y * w + x], all, "erode {w}x{h} r {r} at ({x}, {y})");
+                        let any = (y.saturating_sub(r)..(y + r + 1).min(h)).any(|yy| {
+                            (x.saturating_sub(r)..(x + r + 1).min(w)).any(|xx| m[yy * w + xx])
+                        });
+                        assert_eq!(d[y * w + x], any, "dilate {w}x{h} r {r} at ({x}, {y})");
+                    }
+                }
+            }
+        }
+    }
 
     fn disk_count(m: &[bool]) -> usize {
         m.iter().filter(|&&p| p).count()
