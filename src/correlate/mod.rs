@@ -114,25 +114,20 @@ pub fn correlate(
         crate::image::smooth::gaussian_in_place(&mut std, opts.prefilter_sigma);
         (std, s)
     };
-    let tt = Instant::now();
     let ((sref, ref_scale), (sdef, def_scale)) =
         rayon::join(|| prepare(reference), || prepare(deformed));
-    eprintln!("T prepare {:.4}", tt.elapsed().as_secs_f64()); let tt = Instant::now();
     let (spline, (fx, fy)) = rayon::join(
         || BSpline::new(&sdef, opts.kernel),
         || BSpline::new(&sref, opts.kernel).gradients_at_pixels(),
     );
-    eprintln!("T spline {:.4}", tt.elapsed().as_secs_f64()); let tt = Instant::now();
     let (noise_ref, noise_def) = rayon::join(
         || crate::image::noise::estimate(reference),
         || crate::image::noise::estimate(deformed),
     );
-    eprintln!("T noise {:.4}", tt.elapsed().as_secs_f64()); let tt = Instant::now();
     let (excluded, excluded_def) = rayon::join(
         || exclusion_map(reference, mask, noise_ref.sigma, opts),
         || deformed_map(deformed, noise_def.sigma, opts),
     );
-    eprintln!("T exclusion {:.4}", tt.elapsed().as_secs_f64());
     let kernel = crate::image::smooth::kernel(opts.prefilter_sigma);
     let noise = NoiseModel {
         white: (noise_ref.sigma / ref_scale).powi(2) + (noise_def.sigma / def_scale).powi(2),
