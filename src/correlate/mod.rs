@@ -109,11 +109,7 @@ pub fn correlate(
         }
         None => None,
     };
-    let prepare = |img: &Image| {
-        let (mut std, s) = standardise(img);
-        crate::image::smooth::gaussian_in_place(&mut std, opts.prefilter_sigma);
-        (std, s)
-    };
+    let prepare = |img: &Image| standardise(img, opts.prefilter_sigma);
     let ((sref, ref_scale), (sdef, def_scale)) =
         rayon::join(|| prepare(reference), || prepare(deformed));
     let (spline, (fx, fy)) = rayon::join(
@@ -326,8 +322,9 @@ pub fn correlate(
 /// Frame standardised for correlation, `(I − mean) / s` with the frame's standard deviation
 /// `s` (1 for a constant frame), computed in `f64`. ZNSSD is blind to gain and offset; doing
 /// this before the `f32` pre-filter and spline makes the stored values blind to them too, so
-/// `a·I + b` gives the same field as `I`. Returns the image and `s`.
-pub(super) fn standardise(img: &Image) -> (Image, f64) {
+/// `a·I + b` gives the same field as `I`. The Gaussian pre-filter of σ `sigma` px follows in
+/// the same pass ([`crate::image::smooth::gaussian_mapped`]). Returns the image and `s`.
+pub(super) fn standardise(img: &Image, sigma: f64) -> (Image, f64) {
     let w = img.width().max(1);
     // per-row sums in parallel, added in row order: the same result for any thread count
     let rows: Vec<(f64, f64)> = img
@@ -347,11 +344,8 @@ pub(super) fn standardise(img: &Image) -> (Image, f64) {
     let mean = sum / n;
     let var = (sq / n - mean * mean).max(0.0);
     let s = if var > 1e-24 { var.sqrt() } else { 1.0 };
-    let mut out = img.clone();
-    out.data_mut().par_chunks_mut(w).for_each(|r| {
-        for v in r {
-            *v = ((f64::from(*v) - mean) / s) as f32;
-        }
+    let out = crate::image::smooth::gaussian_mapped(img, sigma, |v| {
+        ((f64::from(v) - mean) / s) as f32
     });
     (out, s)
 }

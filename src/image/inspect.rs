@@ -77,6 +77,16 @@ pub fn gradient_energy(img: &Image, x0: usize, y0: usize, size: usize) -> (f64, 
 
 /// Statistics, texture and view guess; `tile` is the subset size (15 by default in the CLI).
 pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
+    frame_stats_with_noise(img, tile, crate::image::noise::estimate(img))
+}
+
+/// [`frame_stats`] with the frame's noise already estimated ([`crate::image::noise::estimate`]
+/// of the same frame, e.g. by the correlation).
+pub fn frame_stats_with_noise(
+    img: &Image,
+    tile: usize,
+    noise: crate::image::noise::NoiseEstimate,
+) -> FrameStats {
     let d = img.data();
     let n = d.len() as f64;
     // per-row (min, max, sum, saturated) in parallel, combined in row order
@@ -101,7 +111,6 @@ pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
         sat += k;
     }
     let tile = tile.max(3);
-    let noise = crate::image::noise::estimate(img);
     let threshold = crate::correlate::texture_threshold(
         noise.sigma,
         noise.sigma,

@@ -42,61 +42,93 @@ pub fn kernel(sigma: f64) -> Vec<f64> {
 
 /// Smooths `img` with a Gaussian of standard deviation `sigma` px (returns a copy if σ <= 0).
 pub fn gaussian(img: &Image, sigma: f64) -> Image {
-    let mut out = img.clone();
-    gaussian_in_place(&mut out, sigma);
-    out
+    gaussian_mapped(img, sigma, |v| v)
 }
 
-/// [`gaussian`] in place (nothing happens if σ <= 0): the row pass goes into one temporary
-/// frame, the column pass back into `img`.
+/// [`gaussian`] in place (nothing happens if σ <= 0).
 pub fn gaussian_in_place(img: &mut Image, sigma: f64) {
+    if sigma > 0.0 {
+        *img = gaussian_mapped(img, sigma, |v| v);
+    }
+}
+
+/// Rows per band of [`gaussian_mapped`] (a band's row-filtered rows fit in L2).
+const BAND: usize = 32;
+
+/// `gaussian(map(img))`: each pixel value goes through `map` before it is filtered, so that a
+/// pointwise transform (e.g. a standardisation) costs no pass of its own. The frame is filtered
+/// in bands of [`BAND`] rows, in parallel: a band's rows (and the `r` rows either side that
+/// its columns reach) are filtered along x into a band-sized buffer, then along y into the
+/// output, so that no frame-sized temporary is written. Taps are added in a fixed order (the
+/// kernel's), interior and mirrored borders alike: the same values for any band or thread.
+pub fn gaussian_mapped(img: &Image, sigma: f64, map: impl Fn(f32) -> f32 + Sync) -> Image {
+    let (w, h) = (img.width(), img.height());
+    let src = img.data();
+    let mut out = img.clone();
     if !(sigma > 0.0) {
-        return;
+        out.data_mut().par_iter_mut().for_each(|v| *v = map(*v));
+        return out;
     }
     let k = kernel(sigma);
     let r = (k.len() / 2) as isize;
-    let (w, h) = (img.width(), img.height());
-    let kf: Vec<f32> = k.iter().map(|&v| v as f32).collect();
     let ru = r as usize;
-    let mut tmp = vec![0f32; w * h];
-    {
-        let src = img.data();
-        tmp.par_chunks_mut(w.max(1))
-            .zip(src.par_chunks(w.max(1)))
-            .for_each(|(row, line)| {
-                // interior: one pass per tap over the row (vectorises), the taps added in the
-                // same order as at the borders
-                if w > 2 * ru {
-                    let inner = &mut row[ru..w - ru];
-                    inner.fill(0.0);
+    let kf: Vec<f32> = k.iter().map(|&v| v as f32).collect();
+    let row_pass = |line: &[f32], mapped: &mut [f32], row: &mut [f32]| {
+        for (m, &v) in mapped.iter_mut().zip(line) {
+            *m = map(v);
+        }
+        // interior: one pass per tap over the row (vectorises), the taps added in the
+        // same order as at the borders
+        if w > 2 * ru {
+            let inner = &mut row[ru..w - ru];
+            inner.fill(0.0);
+            for (t, kv) in kf.iter().enumerate() {
+                for (o, v) in inner.iter_mut().zip(&mapped[t..]) {
+                    *o += kv * v;
+                }
+            }
+        }
+        for x in (0..ru.min(w)).chain(ru.max(w.saturating_sub(ru))..w) {
+            let mut acc = 0f32;
+            for (t, kv) in kf.iter().enumerate() {
+                acc += kv * mapped[reflect(x as isize + t as isize - r, w)];
+            }
+            row[x] = acc;
+        }
+    };
+    out.data_mut()
+        .par_chunks_mut(BAND * w.max(1))
+        .enumerate()
+        .for_each_init(
+            || (vec![0f32; w], Vec::new()),
+            |(mapped, rows), (b, band)| {
+                let y0 = b * BAND;
+                let n = band.len() / w.max(1);
+                // the rows this band's columns read (mirrored at the frame's edges)
+                let (mut lo, mut hi) = (usize::MAX, 0);
+                for y in y0..y0 + n {
+                    for t in 0..kf.len() {
+                        let yy = reflect(y as isize + t as isize - r, h);
+                        lo = lo.min(yy);
+                        hi = hi.max(yy);
+                    }
+                }
+                rows.resize((hi - lo + 1) * w, 0.0);
+                for (yy, row) in (lo..=hi).zip(rows.chunks_mut(w)) {
+                    row_pass(&src[yy * w..(yy + 1) * w], mapped, row);
+                }
+                for (y, row) in (y0..y0 + n).zip(band.chunks_mut(w)) {
+                    row.fill(0.0);
                     for (t, kv) in kf.iter().enumerate() {
-                        for (o, v) in inner.iter_mut().zip(&line[t..]) {
+                        let yy = reflect(y as isize + t as isize - r, h) - lo;
+                        for (o, v) in row.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
                             *o += kv * v;
                         }
                     }
                 }
-                for x in (0..ru.min(w)).chain(ru.max(w.saturating_sub(ru))..w) {
-                    let mut acc = 0f32;
-                    for (t, kv) in kf.iter().enumerate() {
-                        acc += kv * line[reflect(x as isize + t as isize - r, w)];
-                    }
-                    row[x] = acc;
-                }
-            });
-    }
-    img.data_mut()
-        .par_chunks_mut(w.max(1))
-        .enumerate()
-        .for_each(|(y, row)| {
-            row.fill(0.0);
-            for (t, kv) in kf.iter().enumerate() {
-                let yy = reflect(y as isize + t as isize - r, h);
-                let src_row = &tmp[yy * w..(yy + 1) * w];
-                for (o, v) in row.iter_mut().zip(src_row) {
-                    *o += kv * v;
-                }
-            }
-        });
+            },
+        );
+    out
 }
 
 #[cfg(test)]

@@ -30,7 +30,6 @@
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::image::Image;
-use crate::output::number::{fixed, scientific};
 use crate::render::statusmap::status_map_png;
 use crate::render::strainmap::{strain_map_png, StrainComponent};
 use crate::strain::kinematics::GreenLagrange;
@@ -41,16 +40,6 @@ use std::fmt::Write;
 /// The CSV header of `field.csv` (columns and units in the module docs).
 pub const FIELD_CSV_HEADER: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid,status,sigma_u_px,sigma_v_px,sigma_exx,sigma_eyy,sigma_exy";
 
-/// Displacements, strains and ZNCC: 6 decimals, or `NaN`.
-fn num(v: f64) -> String {
-    fixed(v, 6, "NaN")
-}
-
-/// A σ value: scientific notation with 7 significant digits, or `NaN`.
-fn sig(v: f64) -> String {
-    scientific(v, 6, "NaN")
-}
-
 const NAN_STRAIN: GreenLagrange = GreenLagrange {
     exx: f64::NAN,
     eyy: f64::NAN,
@@ -60,40 +49,65 @@ const NAN_STRAIN: GreenLagrange = GreenLagrange {
 /// `field.csv` text (module docs); `strain` (on the field's grid) fills the strain and strain-σ
 /// columns where its status is ok.
 pub fn field_csv(field: &Field, strain: Option<&StrainField>) -> String {
-    let mut s = String::with_capacity(field.points.len() * 150);
+    use rayon::prelude::*;
+    // rows formatted in parallel blocks, joined in order
+    const ROWS: usize = 2048;
+    let n = field.points.len();
+    let blocks: Vec<String> = (0..n.div_ceil(ROWS))
+        .into_par_iter()
+        .map(|b| {
+            let mut s = String::with_capacity(ROWS * 150);
+            for k in b * ROWS..((b + 1) * ROWS).min(n) {
+                field_csv_row(&mut s, field, strain, k);
+            }
+            s
+        })
+        .collect();
+    let mut s = String::with_capacity(FIELD_CSV_HEADER.len() + 1 + blocks.iter().map(String::len).sum::<usize>());
     s.push_str(FIELD_CSV_HEADER);
     s.push('\n');
-    for (k, p) in field.points.iter().enumerate() {
-        let (x, y) = field.grid.position_of(k);
-        let (e, se) = match strain {
-            Some(st) if st.status.get(k) == Some(&StrainStatus::Ok) => (
-                st.values.get(k).copied().unwrap_or(NAN_STRAIN),
-                st.sigma.get(k).copied().unwrap_or(NAN_STRAIN),
-            ),
-            _ => (NAN_STRAIN, NAN_STRAIN),
-        };
-        let ok = p.is_ok();
-        let val = |v: f64| if ok { num(v) } else { "NaN".to_string() };
-        let sg = |v: f64| if ok { sig(v) } else { "NaN".to_string() };
-        let _ = writeln!(
-            s,
-            "{x},{y},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            val(p.warp.u),
-            val(p.warp.v),
-            val(e.exx),
-            val(e.eyy),
-            val(e.exy),
-            val(p.zncc),
-            u8::from(ok),
-            p.status.name(),
-            sg(p.sigma_u),
-            sg(p.sigma_v),
-            sg(se.exx),
-            sg(se.eyy),
-            sg(se.exy),
-        );
+    for b in &blocks {
+        s.push_str(b);
     }
     s
+}
+
+/// Row `k` of [`field_csv`], appended to `s` (numbers written in place, no allocation).
+fn field_csv_row(s: &mut String, field: &Field, strain: Option<&StrainField>, k: usize) {
+    let p = &field.points[k];
+    let (x, y) = field.grid.position_of(k);
+    let (e, se) = match strain {
+        Some(st) if st.status.get(k) == Some(&StrainStatus::Ok) => (
+            st.values.get(k).copied().unwrap_or(NAN_STRAIN),
+            st.sigma.get(k).copied().unwrap_or(NAN_STRAIN),
+        ),
+        _ => (NAN_STRAIN, NAN_STRAIN),
+    };
+    let ok = p.is_ok();
+    // a value (6 decimals) or a σ (7 significant digits); NaN for a failed point
+    let val = |s: &mut String, v: f64| {
+        if ok && v.is_finite() {
+            let _ = write!(s, ",{v:.6}");
+        } else {
+            s.push_str(",NaN");
+        }
+    };
+    let sg = |s: &mut String, v: f64| {
+        if ok && v.is_finite() {
+            let _ = write!(s, ",{v:.6e}");
+        } else {
+            s.push_str(",NaN");
+        }
+    };
+    let _ = write!(s, "{x},{y}");
+    for v in [p.warp.u, p.warp.v, e.exx, e.eyy, e.exy, p.zncc] {
+        val(s, v);
+    }
+    let _ = write!(s, ",{},{}", u8::from(ok), p.status.name());
+    for v in [p.sigma_u, p.sigma_v, se.exx, se.eyy, se.exy] {
+        sg(s, v);
+    }
+    s.push('\n');
 }
 
 /// A NumPy `.npy` file (format version 1.0, C order) of `shape` from its dtype descriptor and

@@ -22,7 +22,8 @@
 
 use crate::correlate::{CorrelateOptions, Correlation};
 use crate::field::Field;
-use crate::image::inspect::{frame_stats, FrameStats};
+use crate::image::inspect::{frame_stats_with_noise, FrameStats};
+use crate::image::noise::NoiseEstimate;
 use crate::image::Frame;
 use crate::output::export::Format;
 use crate::output::status_counts::status_counts_json;
@@ -51,10 +52,10 @@ impl<'a> Source<'a> {
     }
 
     /// The frame's statistics for subsets of `subset` px: the given ones, or computed.
-    fn stats(&self, subset: usize) -> FrameStats {
+    fn stats(&self, subset: usize, noise: NoiseEstimate) -> FrameStats {
         self.stats
             .clone()
-            .unwrap_or_else(|| frame_stats(&self.frame.image, subset))
+            .unwrap_or_else(|| frame_stats_with_noise(&self.frame.image, subset, noise))
     }
 }
 
@@ -129,12 +130,27 @@ fn source_json(s: &Source, stats: FrameStats) -> Value {
 /// seconds), so that the same work gives the same bytes on every run: `process` keeps its
 /// timings in each frame's `timings.json` instead.
 pub fn field_json(run: &FieldRun, times: Option<&RunTimes>) -> Value {
+    field_json_with(run, times, source_stats(run))
+}
+
+/// The statistics of the run's two frames (computed side by side where the sources do not
+/// carry them), texture judged on subsets of the correlation's size.
+pub fn source_stats(run: &FieldRun) -> (FrameStats, FrameStats) {
+    // (the correlation estimated both frames' noise already)
+    let (subset, f) = (run.settings.subset, &run.correlation.frames);
+    rayon::join(
+        || run.reference.stats(subset, f.noise_reference),
+        || run.deformed.stats(subset, f.noise_deformed),
+    )
+}
+
+/// [`field_json`] with the frames' statistics given ([`source_stats`]).
+pub fn field_json_with(
+    run: &FieldRun,
+    times: Option<&RunTimes>,
+    (ref_stats, def_stats): (FrameStats, FrameStats),
+) -> Value {
     let c = run.correlation;
-    let subset = run.settings.subset;
-    let (ref_stats, def_stats) = rayon::join(
-        || run.reference.stats(subset),
-        || run.deformed.stats(subset),
-    );
     let n = c.field.points.len();
     let mut v = json!({
         "dicurve_version": env!("CARGO_PKG_VERSION"),

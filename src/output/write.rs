@@ -8,7 +8,7 @@ use crate::field::Field;
 use crate::image::Image;
 use crate::io::{create_dir, write_atomic};
 use crate::output::export::{render_outputs, Files, Format, Outputs};
-use crate::output::sidecar::{field_json, strain_sidecar, FieldRun, RunTimes};
+use crate::output::sidecar::{field_json_with, source_stats, strain_sidecar, FieldRun, RunTimes};
 use crate::strain::StrainField;
 use std::path::Path;
 use std::time::Instant;
@@ -24,22 +24,29 @@ pub fn write_field_set(
 ) -> Result<Vec<String>> {
     let t = Instant::now();
     create_dir(dir)?;
-    let mut names = write_files(
-        dir,
-        render_outputs(&Outputs {
-            field: &run.correlation.field,
-            strain: Some(run.strain),
-            reference: Some(&run.reference.frame.image),
-            px_per_mm: run.px_per_mm,
-            formats: run.formats,
-        })?,
-    )?;
+    // the exports and the frames' statistics for the sidecar, side by side
+    let (files, stats) = rayon::join(
+        || {
+            render_outputs(&Outputs {
+                field: &run.correlation.field,
+                strain: Some(run.strain),
+                reference: Some(&run.reference.frame.image),
+                px_per_mm: run.px_per_mm,
+                formats: run.formats,
+            })
+        },
+        || source_stats(run),
+    );
+    let mut names = write_files(dir, files?)?;
     let times = times.map(|(load_s, strain_s)| RunTimes {
         load_s,
         strain_s,
         write_s: t.elapsed().as_secs_f64(),
     });
-    write_json(&dir.join("field.json"), &field_json(run, times.as_ref()))?;
+    write_json(
+        &dir.join("field.json"),
+        &field_json_with(run, times.as_ref(), stats),
+    )?;
     names.push("field.json".to_string());
     Ok(names)
 }
@@ -91,12 +98,12 @@ pub fn write_strain_set(dir: &Path, s: &StrainSet) -> Result<Vec<String>> {
 
 /// Writes named files into `dir`, each atomically; returns their names.
 pub fn write_files(dir: &Path, files: Files) -> Result<Vec<String>> {
-    let mut names = Vec::with_capacity(files.len());
-    for (name, bytes) in files {
-        write_atomic(&dir.join(&name), &bytes)?;
-        names.push(name);
-    }
-    Ok(names)
+    use rayon::prelude::*;
+    // side by side: each file waits for its own flush to the disk
+    files
+        .into_par_iter()
+        .map(|(name, bytes)| write_atomic(&dir.join(&name), &bytes).map(|()| name))
+        .collect()
 }
 
 /// Writes a JSON value, pretty-printed, atomically.
