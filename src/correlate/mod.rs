@@ -36,6 +36,7 @@ mod options;
 pub mod plain;
 mod precheck;
 mod propagate;
+mod reference;
 mod result;
 pub mod simd;
 pub mod subset;
@@ -47,6 +48,7 @@ mod worker;
 pub use grid::{make_grid, BORDER};
 pub use options::{CorrelateOptions, Mask, Roi};
 pub use precheck::{texture_threshold, ACCEPTANCE_NOISE, MIN_TEXTURE_FLOOR};
+pub use reference::PreparedReference;
 pub use result::{Correlation, FrameFacts, SolverStats, Timings};
 
 use crate::error::{Error, Result};
@@ -54,7 +56,7 @@ use crate::field::{Field, Point, Status};
 use crate::image::interp::BSpline;
 use crate::image::Image;
 use consistency::{consistency_pass, dilate8, quadrants_agree};
-use exclusion::{deformed_map, exclusion_map};
+use exclusion::deformed_map;
 use icgn::first_order::Stopping;
 use precheck::precheck;
 use propagate::{propagate, Slot};
@@ -75,7 +77,35 @@ pub fn correlate(
 ) -> Result<Correlation> {
     opts.validate()?;
     let t0 = Instant::now();
-    let (w, h) = (reference.width(), reference.height());
+    check_sizes(reference.width(), reference.height(), deformed)?;
+    let (prepared, def) = rayon::join(
+        || PreparedReference::new(reference, opts, mask),
+        || Deformed::new(deformed, opts),
+    );
+    correlate_with(&prepared?, &def?, initial, t0)
+}
+
+/// Correlates `deformed` against a reference prepared once ([`PreparedReference::new`]), with
+/// the options and mask it was prepared with: the same field as [`correlate`], without the
+/// reference's share of the pre-processing.
+pub fn correlate_prepared(
+    reference: &PreparedReference,
+    deformed: &Image,
+    initial: Option<&Field>,
+) -> Result<Correlation> {
+    let t0 = Instant::now();
+    let (w, h) = reference.size();
+    check_sizes(w, h, deformed)?;
+    correlate_with(
+        reference,
+        &Deformed::new(deformed, &reference.opts)?,
+        initial,
+        t0,
+    )
+}
+
+/// An error unless `deformed` is `w x h` px.
+fn check_sizes(w: usize, h: usize, deformed: &Image) -> Result<()> {
     if deformed.width() != w || deformed.height() != h {
         return Err(Error::Mismatch(format!(
             "reference is {w} x {h} px but the deformed frame is {} x {} px",
@@ -83,22 +113,61 @@ pub fn correlate(
             deformed.height()
         )));
     }
-    if let Some(m) = mask {
-        if m.width != w || m.height != h || m.inside.len() != w * h {
-            return Err(Error::Mismatch(format!(
-                "mask is {} x {} px but the frames are {w} x {h} px",
-                m.width, m.height
-            )));
-        }
+    Ok(())
+}
+
+/// An error when the frame has a NaN or infinite pixel.
+fn check_finite(name: &str, img: &Image) -> Result<()> {
+    let bad = img.data().iter().filter(|v| !v.is_finite()).count();
+    if bad > 0 {
+        return Err(Error::Measurement(format!(
+            "cannot correlate: the {name} frame has {bad} non-finite pixel(s) (NaN or infinity)"
+        )));
     }
-    for (name, img) in [("reference", reference), ("deformed", deformed)] {
-        let bad = img.data().iter().filter(|v| !v.is_finite()).count();
-        if bad > 0 {
-            return Err(Error::Measurement(format!(
-                "cannot correlate: the {name} frame has {bad} non-finite pixel(s) (NaN or infinity)"
-            )));
-        }
+    Ok(())
+}
+
+/// What a correlation computes from the deformed frame alone: standardised and pre-filtered,
+/// its B-spline, its noise and its exclusion map.
+struct Deformed {
+    image: Image,
+    scale: f64,
+    spline: BSpline,
+    noise: crate::image::noise::NoiseEstimate,
+    excluded: Option<Vec<u8>>,
+}
+
+impl Deformed {
+    fn new(deformed: &Image, opts: &CorrelateOptions) -> Result<Deformed> {
+        check_finite("deformed", deformed)?;
+        let (image, scale) = standardise(deformed, opts.prefilter_sigma);
+        let (spline, (noise, excluded)) = rayon::join(
+            || BSpline::new(&image, opts.kernel),
+            || {
+                let noise = crate::image::noise::estimate(deformed);
+                (noise, deformed_map(deformed, noise.sigma, opts))
+            },
+        );
+        Ok(Deformed {
+            image,
+            scale,
+            spline,
+            noise,
+            excluded,
+        })
     }
+}
+
+/// The correlation proper, from the two prepared frames; `t0` is when the preparation began.
+fn correlate_with(
+    prepared: &PreparedReference,
+    def: &Deformed,
+    initial: Option<&Field>,
+    t0: Instant,
+) -> Result<Correlation> {
+    let opts = &prepared.opts;
+    let mask = prepared.mask.as_ref();
+    let (w, h) = prepared.size();
     let grid = make_grid(w, h, opts)?;
     let initial = match initial {
         Some(f) if f.grid == grid => Some(f),
@@ -109,21 +178,15 @@ pub fn correlate(
         }
         None => None,
     };
-    let prepare = |img: &Image| standardise(img, opts.prefilter_sigma);
-    let ((sref, ref_scale), (sdef, def_scale)) =
-        rayon::join(|| prepare(reference), || prepare(deformed));
-    let (spline, (fx, fy)) = rayon::join(
-        || BSpline::new(&sdef, opts.kernel),
-        || BSpline::new(&sref, opts.kernel).gradients_at_pixels(),
+    let (sref, ref_scale, fx, fy) = (
+        &prepared.image,
+        prepared.scale,
+        &prepared.fx[..],
+        &prepared.fy[..],
     );
-    let (noise_ref, noise_def) = rayon::join(
-        || crate::image::noise::estimate(reference),
-        || crate::image::noise::estimate(deformed),
-    );
-    let (excluded, excluded_def) = rayon::join(
-        || exclusion_map(reference, mask, noise_ref.sigma, opts),
-        || deformed_map(deformed, noise_def.sigma, opts),
-    );
+    let (sdef, def_scale, spline) = (&def.image, def.scale, &def.spline);
+    let (noise_ref, noise_def) = (prepared.noise, def.noise);
+    let (excluded, excluded_def) = (prepared.excluded.as_deref(), def.excluded.as_deref());
     let kernel = crate::image::smooth::kernel(opts.prefilter_sigma);
     let noise = NoiseModel {
         white: (noise_ref.sigma / ref_scale).powi(2) + (noise_def.sigma / def_scale).powi(2),
@@ -133,14 +196,10 @@ pub fn correlate(
     let prefilter_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let ctx = Ctx {
-        reference: &sref,
-        deformed: &sdef,
-        occupancy: excluded
-            .as_deref()
-            .map(|e| occupancy::Occupancy::new(e, w, h)),
-        occupancy_def: excluded_def
-            .as_deref()
-            .map(|e| occupancy::Occupancy::new(e, w, h)),
+        reference: sref,
+        deformed: sdef,
+        occupancy: excluded.map(|e| occupancy::Occupancy::new(e, w, h)),
+        occupancy_def: excluded_def.map(|e| occupancy::Occupancy::new(e, w, h)),
         excluded,
         excluded_def,
         noise,
@@ -150,10 +209,10 @@ pub fn correlate(
             width: w,
             height: h,
             f: sref.data(),
-            fx: &fx,
-            fy: &fy,
+            fx,
+            fy,
         },
-        spline: &spline,
+        spline,
         grid,
         opts,
         stop: Stopping {
@@ -344,9 +403,8 @@ pub(super) fn standardise(img: &Image, sigma: f64) -> (Image, f64) {
     let mean = sum / n;
     let var = (sq / n - mean * mean).max(0.0);
     let s = if var > 1e-24 { var.sqrt() } else { 1.0 };
-    let out = crate::image::smooth::gaussian_mapped(img, sigma, |v| {
-        ((f64::from(v) - mean) / s) as f32
-    });
+    let out =
+        crate::image::smooth::gaussian_mapped(img, sigma, |v| ((f64::from(v) - mean) / s) as f32);
     (out, s)
 }
 

@@ -45,7 +45,7 @@ pub(super) fn precheck(
     let mut wt = [1.0f64; 61];
     for y in cy - h..=cy + h {
         let o = y * w + cx - h;
-        if let Some(ex) = ctx.excluded.as_deref() {
+        if let Some(ex) = ctx.excluded {
             for (d, &e) in wt.iter_mut().zip(&ex[o..o + side]) {
                 *d = f64::from(u8::from(e == 0));
                 if e != 0 {

@@ -27,10 +27,10 @@ pub(super) struct Ctx<'a> {
     /// Why a reference pixel has weight 0 (a code of [`super::exclusion`]: saturated, masked,
     /// plain, next to a saturated pixel; 0: it has weight 1); `None` when every pixel has
     /// weight 1 ([`super::exclusion::exclusion_map`]).
-    pub(super) excluded: Option<Vec<u8>>,
+    pub(super) excluded: Option<&'a [u8]>,
     /// The deformed frame's exclusions ([`super::exclusion::deformed_map`]); `None` when it has
     /// none.
-    pub(super) excluded_def: Option<Vec<u8>>,
+    pub(super) excluded_def: Option<&'a [u8]>,
     /// Summed-area tables of the two maps (which subsets meet an excluded pixel at all).
     pub(super) occupancy: Option<Occupancy>,
     pub(super) occupancy_def: Option<Occupancy>,
@@ -151,7 +151,7 @@ impl Worker {
                         .occupancy_def
                         .as_ref()
                         .is_some_and(|o| warped_box(ctx, cx, cy, &pt.warp, o));
-                    if let (true, Some(map)) = (meets, ctx.excluded_def.as_deref()) {
+                    if let (true, Some(map)) = (meets, ctx.excluded_def) {
                         let before = self.excluded.iter().filter(|&&e| e).count();
                         let added = mark_deformed(&mut self.excluded, map, ctx, cx, cy, &pt.warp);
                         if self.excluded.iter().filter(|&&e| e).count() > before {
@@ -189,7 +189,7 @@ impl Worker {
         cx: usize,
         cy: usize,
     ) -> (bool, usize) {
-        let Some(ex) = ctx.excluded.as_deref() else {
+        let Some(ex) = ctx.excluded else {
             if self.excluded.iter().any(|&e| e) {
                 self.excluded.fill(false);
             }

@@ -63,7 +63,9 @@ pub fn field_csv(field: &Field, strain: Option<&StrainField>) -> String {
             s
         })
         .collect();
-    let mut s = String::with_capacity(FIELD_CSV_HEADER.len() + 1 + blocks.iter().map(String::len).sum::<usize>());
+    let mut s = String::with_capacity(
+        FIELD_CSV_HEADER.len() + 1 + blocks.iter().map(String::len).sum::<usize>(),
+    );
     s.push_str(FIELD_CSV_HEADER);
     s.push('\n');
     for b in &blocks {

@@ -18,10 +18,10 @@ use super::capture::{Capture, CaptureFrame, StiffenerLine};
 use super::guess::{guess_bytes, load_guess};
 use super::record::{base_record, correlate_options, read_bytes, strain_options, FrameRecord};
 use crate::compare::{metrics, serde_nan, ProfileMetrics};
-use crate::correlate::{correlate, Correlation, Mask};
+use crate::correlate::{correlate_prepared, Correlation, Mask, PreparedReference};
 use crate::error::{Error, Result};
 use crate::field::Grid;
-use crate::image::inspect::{frame_stats, FrameStats};
+use crate::image::inspect::{frame_stats_with_noise, FrameStats};
 use crate::image::Frame;
 use crate::io::write_atomic;
 use crate::output::export::Format;
@@ -95,6 +95,9 @@ pub(super) struct Shared {
     /// The reference's statistics for `field.json`, computed for the first front frame.
     pub(super) reference_stats: Option<FrameStats>,
     pub(super) mask: Option<(Vec<u8>, Mask)>,
+    /// The reference prepared for correlation (pre-filter, gradients, noise, exclusions),
+    /// made for the first front frame and reused for the others.
+    pub(super) prepared: Option<PreparedReference>,
 }
 
 /// Wall-clock seconds of a front frame's stages, for `timings.json`.
@@ -163,7 +166,14 @@ pub(super) fn front_frame(
             .map(|grid| grid == g.grid)
             .unwrap_or(false)
     });
-    let cor = correlate(reference, img, &opts, mask, init.as_ref().map(|g| &g.1))?;
+    if shared.prepared.is_none() {
+        shared.prepared = Some(PreparedReference::new(reference, &opts, mask)?);
+    }
+    let prepared = shared
+        .prepared
+        .as_ref()
+        .ok_or_else(|| Error::Capture("reference not prepared".into()))?;
+    let cor = correlate_prepared(prepared, img, init.as_ref().map(|g| &g.1))?;
     emit("correlate", "done", Some(cor.timings.total_s), None);
     let t1 = Instant::now();
     let strain = compute_strain(&cor.field, &strain_options(c), opts.subset)?;
@@ -177,7 +187,9 @@ pub(super) fn front_frame(
             stats: Some(
                 shared
                     .reference_stats
-                    .get_or_insert_with(|| frame_stats(reference, opts.subset))
+                    .get_or_insert_with(|| {
+                        frame_stats_with_noise(reference, opts.subset, prepared.noise())
+                    })
                     .clone(),
             ),
         },

@@ -144,6 +144,7 @@ pub fn process(
         reference: None,
         reference_stats: None,
         mask: None,
+        prepared: None,
     };
     let needs_front = mine.iter().any(|&i| c.frames[i].view == View::Front);
     if needs_front {

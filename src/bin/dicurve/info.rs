@@ -19,16 +19,7 @@ pub(crate) fn cmd_info(
     }
     let mut all_ok = true;
     let available: Vec<&str> = Isa::available().iter().map(|i| i.name()).collect();
-    if json {
-        let v = serde_json::json!({ "simd": Isa::best().name(), "simd_available": available });
-        println!("{v}");
-    } else {
-        println!(
-            "kernel          {} (this CPU runs: {})",
-            Isa::best(),
-            available.join(", ")
-        );
-    }
+    let mut kernel_told = false;
     for path in images {
         let frame = match read_frame(path, depth) {
             Ok(f) => f,
@@ -44,9 +35,19 @@ pub(crate) fn cmd_info(
                 "file": path.display().to_string(),
                 "frame": frame.info,
                 "stats": stats,
+                "simd": Isa::best().name(),
+                "simd_available": available,
             });
             println!("{v}");
             continue;
+        }
+        if !kernel_told {
+            println!(
+                "kernel: {} (the vector kernels this CPU runs: {})",
+                Isa::best(),
+                available.join(", ")
+            );
+            kernel_told = true;
         }
         let i = &frame.info;
         println!("{}", path.display());

@@ -1,0 +1,88 @@
+//! What a correlation computes from the reference frame alone: the standardised and
+//! pre-filtered reference (`(I − mean)/s`, then the Gaussian pre-filter), the gradients of its
+//! B-spline at the pixel centres, its noise estimate and its exclusion map (saturated, masked
+//! and plain pixels). A sequence of deformed frames against one reference computes this once
+//! ([`PreparedReference::new`]) and passes it to [`super::correlate_prepared`] for every frame;
+//! [`super::correlate`] builds it beside the deformed frame's own preparation.
+//!
+//! The options and the mask it was built with are kept inside, so that a prepared reference
+//! cannot be used with settings it does not match.
+
+use super::exclusion::exclusion_map;
+use super::{standardise, CorrelateOptions, Mask};
+use crate::error::{Error, Result};
+use crate::image::interp::BSpline;
+use crate::image::noise::NoiseEstimate;
+use crate::image::Image;
+
+/// The reference frame, prepared for correlating any number of deformed frames against it.
+#[derive(Clone, Debug)]
+pub struct PreparedReference {
+    pub(super) opts: CorrelateOptions,
+    pub(super) mask: Option<Mask>,
+    /// Standardised, pre-filtered reference.
+    pub(super) image: Image,
+    /// Its standard deviation `s` (the standardisation's scale).
+    pub(super) scale: f64,
+    /// `∂f/∂x`, `∂f/∂y` of its B-spline at the pixel centres.
+    pub(super) fx: Vec<f32>,
+    pub(super) fy: Vec<f32>,
+    /// The raw frame's noise.
+    pub(super) noise: NoiseEstimate,
+    /// Exclusion codes per pixel ([`super::exclusion`]), `None` when nothing is excluded.
+    pub(super) excluded: Option<Vec<u8>>,
+}
+
+impl PreparedReference {
+    /// Prepares `reference` for correlations with `opts` (checked) and `mask`.
+    pub fn new(
+        reference: &Image,
+        opts: &CorrelateOptions,
+        mask: Option<&Mask>,
+    ) -> Result<PreparedReference> {
+        opts.validate()?;
+        let (w, h) = (reference.width(), reference.height());
+        if let Some(m) = mask {
+            if m.width != w || m.height != h || m.inside.len() != w * h {
+                return Err(Error::Mismatch(format!(
+                    "mask is {} x {} px but the frames are {w} x {h} px",
+                    m.width, m.height
+                )));
+            }
+        }
+        super::check_finite("reference", reference)?;
+        let (image, scale) = standardise(reference, opts.prefilter_sigma);
+        let ((fx, fy), (noise, excluded)) = rayon::join(
+            || BSpline::new(&image, opts.kernel).gradients_at_pixels(),
+            || {
+                let noise = crate::image::noise::estimate(reference);
+                (noise, exclusion_map(reference, mask, noise.sigma, opts))
+            },
+        );
+        Ok(PreparedReference {
+            opts: opts.clone(),
+            mask: mask.cloned(),
+            image,
+            scale,
+            fx,
+            fy,
+            noise,
+            excluded,
+        })
+    }
+
+    /// The options it was prepared with (and that its correlations use).
+    pub fn options(&self) -> &CorrelateOptions {
+        &self.opts
+    }
+
+    /// The raw reference frame's noise estimate.
+    pub fn noise(&self) -> NoiseEstimate {
+        self.noise
+    }
+
+    /// Width and height (px).
+    pub fn size(&self) -> (usize, usize) {
+        (self.image.width(), self.image.height())
+    }
+}
