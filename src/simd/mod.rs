@@ -12,7 +12,7 @@
 //! `c mod W` of vector `c / W`, and every lane operation is exactly rounded (`fma` is fused on
 //! every variant, the scalar one included), so each column's value and its running sums are the
 //! same on every variant. Sums across a block are formed by [`reduce`] in one fixed order, the
-//! halving tree `s_c ← s_c + s_{c+8}`, then `+4`, `+2`, `+1`. A kernel built this way gives
+//! halving tree `s_c ← s_c + s_{c+8}`, then `+4`, `+2`, `+1` (in `f64`). A kernel built this way gives
 //! bit-identical results on all four variants.
 
 pub mod avx2;
@@ -104,23 +104,25 @@ pub trait Lanes: Copy {
     unsafe fn gather(self, p: *const f32, idx: Self::I, m: Self::M) -> Self::F;
 }
 
-/// The sum of a block's [`BLOCK`] columns in the fixed halving order of the
-/// [module docs](self) (the same value for every lane width).
+/// The sum of a block's [`BLOCK`] columns, in `f64`, in the fixed halving order of the
+/// [module docs](self) (the same value for every lane width; the `f64` adds cost nothing
+/// beside a pass and add no rounding of their own at `f32` precision).
 #[inline(always)]
-pub fn reduce<L: Lanes>(l: L, b: &L::Block) -> f32 {
+pub fn reduce<L: Lanes>(l: L, b: &L::Block) -> f64 {
     let mut c = [0.0f32; BLOCK];
     for (k, v) in b.as_ref().iter().enumerate() {
         // SAFETY: vector k fills columns kW .. (k + 1)W of the 16.
         unsafe { l.store(c.as_mut_ptr().add(k * L::W), *v) };
     }
+    let mut d = c.map(f64::from);
     let mut half = BLOCK / 2;
     while half > 0 {
         for i in 0..half {
-            c[i] += c[i + half];
+            d[i] += d[i + half];
         }
         half /= 2;
     }
-    c[0]
+    d[0]
 }
 
 /// Lanes `l ≥ n` cleared from `bits` (the lanes of a vector inside a row of `n` columns).
@@ -382,9 +384,9 @@ mod tests {
     fn reduce_is_the_same_for_every_width() {
         struct Sum(Vec<f32>);
         impl WithLanes for Sum {
-            type Output = u32;
+            type Output = u64;
             #[inline(always)]
-            fn run<L: Lanes>(self, l: L) -> u32 {
+            fn run<L: Lanes>(self, l: L) -> u64 {
                 let mut b = l.zero_block();
                 for (k, v) in b.as_mut().iter_mut().enumerate() {
                     // SAFETY: 16 values, vector k reads kW .. (k + 1)W.

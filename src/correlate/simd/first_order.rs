@@ -316,7 +316,7 @@ pub unsafe fn pass<L: Lanes>(
     }
     let mut r = [0.0f64; 9];
     for (r, b) in r.iter_mut().zip(&tot) {
-        *r = f64::from(reduce(l, b));
+        *r = reduce(l, b);
     }
     Sums {
         sg: r[0],
@@ -442,7 +442,7 @@ pub fn load<L: Lanes>(l: L, s: &mut Subset, r: &Reference) -> Moments {
     }
     let mut sums = [0.0f64; 32];
     for (r, b) in sums.iter_mut().zip(&tot) {
-        *r = f64::from(reduce(l, b));
+        *r = reduce(l, b);
     }
     let n = s.count;
     let fc = f64::from(fc);

@@ -184,7 +184,7 @@ pub unsafe fn pass<L: Lanes>(
     }
     let mut r = [0.0f64; 15];
     for (r, b) in r.iter_mut().zip(&tot) {
-        *r = f64::from(reduce(l, b));
+        *r = reduce(l, b);
     }
     Some(Sums2 {
         sg: r[0],
