@@ -12,6 +12,84 @@
 use super::worker::Ctx;
 use super::Mask;
 use crate::field::Status;
+use crate::simd::{reduce, Lanes, WithLanes, BLOCK};
+
+/// The sums of a subset without excluded pixels, in `f32` lanes (one vector of columns over all
+/// rows at a time, as the IC-GN load): `Σ f_x²`, `Σ f_y²`, `Σ f_x f_y` (added in the fixed
+/// order of [`reduce`]) and the quadrants' `Σ (f_x² + f_y²)`, per column, then added in `f64`.
+struct Energy<'a> {
+    fx: &'a [f32],
+    fy: &'a [f32],
+    width: usize,
+    x0: usize,
+    y0: usize,
+    half: usize,
+}
+
+impl WithLanes for Energy<'_> {
+    type Output = ([f64; 3], [f64; 4]);
+    #[inline(always)]
+    fn run<L: Lanes>(self, l: L) -> ([f64; 3], [f64; 4]) {
+        let (h, w) = (self.half, self.width);
+        let side = 2 * h + 1;
+        assert!(side <= 64 && (self.y0 + side - 1) * w + self.x0 + side <= self.fx.len());
+        assert!(self.fy.len() == self.fx.len());
+        let mut tot = [l.zero_block(); 3];
+        // per column: the energy of the rows above and below the centre
+        let (mut top, mut bottom) = ([0.0f32; 64 + BLOCK], [0.0f32; 64 + BLOCK]);
+        let per_block = BLOCK / L::W;
+        for b in 0..side.div_ceil(BLOCK) {
+            for v in 0..per_block {
+                let k0 = b * BLOCK + v * L::W;
+                if k0 >= side {
+                    break;
+                }
+                let n = (side - k0).min(L::W);
+                let mut acc = [l.splat(0.0); 5];
+                for j in 0..side {
+                    let o = (self.y0 + j) * w + self.x0 + k0;
+                    // SAFETY: lanes below n read o .. o + n, inside the frame (asserted).
+                    let (a, c) = unsafe {
+                        if n == L::W {
+                            (l.load(self.fx.as_ptr().add(o)), l.load(self.fy.as_ptr().add(o)))
+                        } else {
+                            (
+                                l.load_first(self.fx.as_ptr().add(o), n),
+                                l.load_first(self.fy.as_ptr().add(o), n),
+                            )
+                        }
+                    };
+                    acc[0] = l.fma(a, a, acc[0]);
+                    acc[1] = l.fma(c, c, acc[1]);
+                    acc[2] = l.fma(a, c, acc[2]);
+                    let e = l.fma(a, a, l.mul(c, c));
+                    if j < h {
+                        acc[3] = l.add(acc[3], e);
+                    } else if j > h {
+                        acc[4] = l.add(acc[4], e);
+                    }
+                }
+                for (t, a) in tot.iter_mut().zip(acc) {
+                    t.as_mut()[v] = l.add(t.as_ref()[v], a);
+                }
+                // SAFETY: k0 + W <= 64 + 16 entries.
+                unsafe {
+                    l.store(top.as_mut_ptr().add(k0), acc[3]);
+                    l.store(bottom.as_mut_ptr().add(k0), acc[4]);
+                }
+            }
+        }
+        let sums = [reduce(l, &tot[0]), reduce(l, &tot[1]), reduce(l, &tot[2])];
+        let part = |c: &[f32]| c.iter().map(|&v| f64::from(v)).sum::<f64>();
+        let quad = [
+            part(&top[..h]),
+            part(&top[h + 1..side]),
+            part(&bottom[..h]),
+            part(&bottom[h + 1..side]),
+        ];
+        (sums, quad)
+    }
+}
 
 /// Pre-check of point k before solving: the centre inside the mask; saturated reference pixels
 /// at most `1 − min_valid_share` of the subset (else `saturated`); at least
@@ -37,10 +115,26 @@ pub(super) fn precheck(
     let w = ctx.refs.width;
     let side = 2 * h + 1;
     let total = (side * side) as f64;
+    // a subset that meets no excluded pixel: its sums in vector lanes
+    let clear = ctx.occupancy.as_ref().is_none_or(|o| {
+        let (x0, y0) = ((cx - h) as i64, (cy - h) as i64);
+        !o.any(x0, y0, x0 + side as i64 - 1, y0 + side as i64 - 1)
+    });
     let (mut ex, mut ey, mut exy) = (0.0f64, 0.0f64, 0.0f64);
     let mut quad = [0.0f64; 4];
     // excluded pixels by cause: saturated, mask, plain
     let mut causes = [0usize; 4];
+    if clear {
+        ([ex, ey, exy], quad) = ctx.opts.isa().run(Energy {
+            fx: ctx.refs.fx,
+            fy: ctx.refs.fy,
+            width: w,
+            x0: cx - h,
+            y0: cy - h,
+            half: h,
+        });
+        return judge(ctx, total, [ex, ey, exy], quad, causes);
+    }
     // weight of one row's pixels (written before it is read: no clearing per row)
     let mut wt = [1.0f64; 61];
     for y in cy - h..=cy + h {
@@ -77,6 +171,19 @@ pub(super) fn precheck(
             quad[qy + 1] += right;
         }
     }
+    judge(ctx, total, [ex, ey, exy], quad, causes)
+}
+
+/// The verdict from a subset's sums: `Σ f_x²`, `Σ f_y²`, `Σ f_x f_y`, the gradient energy of its
+/// four quadrants (top left, top right, bottom left, bottom right; the centre row and column
+/// left out) and its excluded pixels by cause.
+fn judge(
+    ctx: &Ctx,
+    total: f64,
+    [ex, ey, exy]: [f64; 3],
+    quad: [f64; 4],
+    causes: [usize; 4],
+) -> std::result::Result<bool, Status> {
     let [sat, masked, plain, near] = causes;
     if sat as f64 > (1.0 - ctx.opts.min_valid_share) * total {
         return Err(Status::Saturated);
