@@ -34,13 +34,27 @@ pub struct Shift {
     pub score: f64,
 }
 
+/// The forward and inverse plans of length `n`, planned once per process and shared (a plan
+/// costs more than the seeds of a small frame; every tile of every frame uses the same).
+fn plans(n: usize) -> (Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>) {
+    type Plans = std::collections::HashMap<usize, (Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>)>;
+    static PLANS: std::sync::Mutex<Option<Plans>> = std::sync::Mutex::new(None);
+    // (a poisoned lock only means a panic elsewhere while planning: the map is still sound)
+    let mut guard = PLANS.lock().unwrap_or_else(|e| e.into_inner());
+    let map = guard.get_or_insert_with(Plans::new);
+    map.entry(n)
+        .or_insert_with(|| {
+            let mut planner = FftPlanner::new();
+            (planner.plan_fft_forward(n), planner.plan_fft_inverse(n))
+        })
+        .clone()
+}
+
 impl FftCc {
     /// `n` is the deformed window side (rounded up to a power of two, at least 16).
     pub fn new(n: usize) -> Self {
         let n = n.max(16).next_power_of_two();
-        let mut planner = FftPlanner::new();
-        let fwd = planner.plan_fft_forward(n);
-        let inv = planner.plan_fft_inverse(n);
+        let (fwd, inv) = plans(n);
         let s = fwd
             .get_inplace_scratch_len()
             .max(inv.get_inplace_scratch_len());

@@ -273,7 +273,6 @@ fn correlate_with(
             let mut local: Vec<Slot> = keys.iter().map(|&k| slots[k]).collect();
             propagate(&ctx, &mut worker, &mut local, rect, initial, true);
             let out = keys.into_iter().zip(local).collect();
-            worker.fft = None; // free the FFT buffers before the tile's result is kept
             (out, worker)
         })
         .collect();

@@ -51,7 +51,10 @@ impl WithLanes for Energy<'_> {
                     // SAFETY: lanes below n read o .. o + n, inside the frame (asserted).
                     let (a, c) = unsafe {
                         if n == L::W {
-                            (l.load(self.fx.as_ptr().add(o)), l.load(self.fy.as_ptr().add(o)))
+                            (
+                                l.load(self.fx.as_ptr().add(o)),
+                                l.load(self.fy.as_ptr().add(o)),
+                            )
                         } else {
                             (
                                 l.load_first(self.fx.as_ptr().add(o), n),

@@ -63,11 +63,14 @@ pub(super) struct Worker {
     subset2: Option<Subset2>,
     /// Per-pixel exclusion of the current subset (row-major, `subset²` entries).
     pub(super) excluded: Vec<bool>,
-    /// The FFT seeder, made on the first seed.
-    pub(super) fft: Option<FftCc>,
     /// This worker's work: seeds tried, IC-GN runs and their iterations, CPU seconds in FFT
     /// seeding and in IC-GN (`re_solved` stays 0).
     pub(super) work: SolverStats,
+}
+
+thread_local! {
+    /// This thread's FFT seeder (made on its first seed).
+    static SEEDER: std::cell::RefCell<Option<FftCc>> = const { std::cell::RefCell::new(None) };
 }
 
 impl Worker {
@@ -80,7 +83,6 @@ impl Worker {
             subset2: (ctx.opts.shape_order == 2)
                 .then(|| Subset2::with_isa(ctx.opts.subset / 2, ctx.opts.isa())),
             excluded: vec![false; ctx.opts.subset * ctx.opts.subset],
-            fft: None,
             work: SolverStats::default(),
         }
     }
@@ -224,7 +226,25 @@ impl Worker {
     pub(super) fn seed(&mut self, ctx: &Ctx, k: usize) -> Option<Point> {
         let t = Instant::now();
         self.work.seeds_tried += 1;
-        let fft = self.fft.get_or_insert_with(|| FftCc::new(ctx.seed_window));
+        let shift = SEEDER.with_borrow_mut(|cached| {
+            // one seeder per thread, its buffers reused by every tile and frame
+            if cached
+                .as_ref()
+                .is_none_or(|f| f.window() != ctx.seed_window.max(16).next_power_of_two())
+            {
+                *cached = Some(FftCc::new(ctx.seed_window));
+            }
+            let fft = cached.as_mut()?;
+            Self::seed_shift(ctx, k, fft)
+        });
+        self.work.guess_cpu_s += t.elapsed().as_secs_f64();
+        let s = shift?;
+        let pt = self.solve(ctx, k, Warp::translation(s.u as f64, s.v as f64));
+        pt.is_ok().then_some(pt)
+    }
+
+    /// The FFT seed's integer shift at point k.
+    fn seed_shift(ctx: &Ctx, k: usize, fft: &mut FftCc) -> Option<super::fftcc::Shift> {
         let (cx, cy) = ctx.grid.position_of(k);
         // near the border the window is moved inward until it fits: the guess is the
         // displacement a little further in, which IC-GN then refines at the point itself
@@ -237,10 +257,6 @@ impl Worker {
             }
         };
         let (wx, wy) = (fit(cx, ctx.refs.width), fit(cy, ctx.refs.height));
-        let shift = fft.estimate(ctx.reference, ctx.deformed, wx, wy);
-        self.work.guess_cpu_s += t.elapsed().as_secs_f64();
-        let s = shift?;
-        let pt = self.solve(ctx, k, Warp::translation(s.u as f64, s.v as f64));
-        pt.is_ok().then_some(pt)
+        fft.estimate(ctx.reference, ctx.deformed, wx, wy)
     }
 }
