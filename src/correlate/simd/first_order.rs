@@ -208,6 +208,52 @@ pub(crate) unsafe fn sample<L: Lanes>(
     }
 }
 
+/// Where a cubic spline's coefficients are: the first one, the index of tap (−1, −1) of the
+/// pixel the offsets start from, and the row length.
+#[derive(Clone, Copy)]
+pub(crate) struct Taps {
+    pub(crate) ptr: *const f32,
+    pub(crate) base: i32,
+    pub(crate) stride: usize,
+}
+
+/// One vector of a pass: `g' = g − f_m` at the lanes' positions `(ox, oy)` ([`sample`]; 0
+/// outside `bits`), and the reference's lane-packed `f̃`, `f_x`, `f_y` (`packed`) at offset `o`;
+/// the read strategy is counted in `reads`, if given.
+///
+/// # Safety
+/// As [`sample`]; and `o + W` must not exceed the packed arrays' length.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn residual<L: Lanes>(
+    l: L,
+    taps: Taps,
+    k0: usize,
+    bits: u32,
+    (ox, oy): (L::F, L::F),
+    fm: L::F,
+    packed: [&[f32]; 3],
+    o: usize,
+    reads: &mut Option<&mut [usize; 3]>,
+) -> [L::F; 4] {
+    // SAFETY: the caller's precondition.
+    let (val, kind) = unsafe { sample(l, taps.ptr, taps.base, taps.stride, k0, bits, ox, oy) };
+    if let Some(r) = reads.as_deref_mut() {
+        r[kind as usize] += 1;
+    }
+    let gp = l.keep(l.mask(bits), l.sub(val, fm));
+    assert!(packed.iter().all(|p| o + L::W <= p.len()));
+    // SAFETY: o..o + W is inside each packed array (asserted).
+    unsafe {
+        [
+            gp,
+            l.load(packed[0].as_ptr().add(o)),
+            l.load(packed[1].as_ptr().add(o)),
+            l.load(packed[2].as_ptr().add(o)),
+        ]
+    }
+}
+
 /// The lanes of vector `v` of a block whose 16-column mask is `m16` (bit `c` for column `c`).
 #[inline(always)]
 pub(crate) fn vector_bits<L: Lanes>(m16: u16, v: usize) -> u32 {
@@ -271,20 +317,20 @@ pub unsafe fn pass<L: Lanes>(
                 let row_v = l.splat((fv + p.vy * f64::from(dy)) as f32);
                 let ox = l.add(dxv, l.fma(ux, dxv, row_u));
                 let oy = l.add(dyv, l.fma(vx, dxv, row_v));
+                let taps = Taps { ptr, base, stride };
+                let packed = [&s.vf[..], &s.vfx[..], &s.vfy[..]];
                 // SAFETY: the corner precondition keeps every lane's taps inside the margin.
-                let (val, kind) = unsafe { sample(l, ptr, base, stride, k0, bits, ox, oy) };
-                if let Some(r) = reads.as_deref_mut() {
-                    r[kind as usize] += 1;
-                }
-                let gp = l.keep(l.mask(bits), l.sub(val, fm));
-                let o = j * s.lanes + k0;
-                debug_assert!(o + L::W <= s.vf.len());
-                // SAFETY: rows are padded to `lanes`, a multiple of 16, so o..o + W is in bounds.
-                let (fv, fxv, fyv) = unsafe {
-                    (
-                        l.load(s.vf.as_ptr().add(o)),
-                        l.load(s.vfx.as_ptr().add(o)),
-                        l.load(s.vfy.as_ptr().add(o)),
+                let [gp, fv, fxv, fyv] = unsafe {
+                    residual(
+                        l,
+                        taps,
+                        k0,
+                        bits,
+                        (ox, oy),
+                        fm,
+                        packed,
+                        j * s.lanes + k0,
+                        &mut reads,
                     )
                 };
                 acc[0] = l.add(acc[0], gp);

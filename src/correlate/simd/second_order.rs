@@ -30,7 +30,7 @@
 //! instruction set gives the same bits.
 
 use crate::correlate::icgn::second_order::{warp_range, Subset2, Sums2};
-use crate::correlate::simd::first_order::sample;
+use crate::correlate::simd::first_order::{residual, Taps};
 use crate::image::interp::{BSpline, MARGIN};
 use crate::simd::{first_bits, reduce, Lanes, BLOCK};
 
@@ -114,22 +114,22 @@ pub unsafe fn pass<L: Lanes>(
                 if inside != bits {
                     return None;
                 }
+                let taps = Taps { ptr, base, stride };
+                let packed = [&s.vf[..], &s.vfx[..], &s.vfy[..]];
                 // SAFETY: every lane in `bits` (lane 0 included) lies in the range checked
                 // above, so its taps and the blend's neighbourhood are inside the
-                // margin-padded coefficients (MARGIN >= 3).
-                let (val, kind) = unsafe { sample(l, ptr, base, stride, k0, bits, ox, oy) };
-                if let Some(r) = reads.as_deref_mut() {
-                    r[kind as usize] += 1;
-                }
-                let gp = l.keep(l.mask(bits), l.sub(val, fm));
-                let o = j * s.lanes + k0;
-                debug_assert!(o + L::W <= s.vf.len());
-                // SAFETY: rows are padded to `lanes`, a multiple of 16, so o..o + W is in bounds.
-                let (fv, fxv, fyv) = unsafe {
-                    (
-                        l.load(s.vf.as_ptr().add(o)),
-                        l.load(s.vfx.as_ptr().add(o)),
-                        l.load(s.vfy.as_ptr().add(o)),
+                // margin-padded coefficients (MARGIN >= 3); rows are padded to `lanes`.
+                let [gp, fv, fxv, fyv] = unsafe {
+                    residual(
+                        l,
+                        taps,
+                        k0,
+                        bits,
+                        (ox, oy),
+                        fm,
+                        packed,
+                        j * s.lanes + k0,
+                        &mut reads,
                     )
                 };
                 let t0 = l.add(acc[0].as_ref()[v], gp);
