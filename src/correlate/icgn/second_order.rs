@@ -189,9 +189,89 @@ impl Subset2 {
         (u, cholesky_solve(&self.chol, &e)[6])
     }
 
-    /// The [`Moments2`] of the loaded subset (`f̃`, `f_x`, `f_y` filled), in scalar `f64`:
-    /// each row sums its dx powers, which are then weighted by the dy powers once per row.
+    /// The [`Moments2`] of the loaded subset (`f̃`, `f_x`, `f_y` filled), in `f64`, on the
+    /// subset's instruction set ([`moments_by_columns`]: the same bits on every one).
     pub(crate) fn moments(&self) -> Moments2 {
+        self.isa.run(MomentsKernel(self))
+    }
+}
+
+/// [`moments_by_columns`] as a [`crate::simd::WithLanes`] kernel (its loops are compiled for
+/// the chosen instruction set; the arithmetic is the same `f64` on every one).
+struct MomentsKernel<'a>(&'a Subset2);
+
+impl crate::simd::WithLanes for MomentsKernel<'_> {
+    type Output = Moments2;
+    #[inline(always)]
+    fn run<L: crate::simd::Lanes>(self, _l: L) -> Moments2 {
+        moments_by_columns(self.0)
+    }
+}
+
+/// The [`Moments2`] of a loaded subset, each column summed over the rows with the row weights
+/// `dyⁿ` (element-wise over the columns, which the compiler vectorises without reordering any
+/// sum), then the column weights `dxᵐ` applied once per column. Plain `f64` multiplies and
+/// adds, no fused operations: the same bits for any vector width.
+#[inline(always)]
+fn moments_by_columns(s: &Subset2) -> Moments2 {
+    let h = s.half as f64;
+    let side = 2 * s.half + 1;
+    assert!(side <= 61 && s.f.len() >= side * side);
+    assert!(s.fx.len() == s.f.len() && s.fy.len() == s.f.len());
+    // per column: [f_x², f_x f_y, f_y²] x dy⁰..⁴, [f_x, f_y, f_x f̃, f_y f̃] x dy⁰..², f̃²
+    let mut cq = [[[0.0f64; 64]; 5]; 3];
+    let mut cj = [[[0.0f64; 64]; 3]; 4];
+    let mut cff = [0.0f64; 64];
+    for j in 0..side {
+        let dy = j as f64 - h;
+        let y = [1.0, dy, dy * dy, dy * dy * dy, dy * dy * dy * dy];
+        let o = j * side;
+        let (f, a, b) = (&s.f[o..o + side], &s.fx[o..o + side], &s.fy[o..o + side]);
+        for i in 0..side {
+            let (fi, ai, bi) = (f[i], a[i], b[i]);
+            cff[i] += fi * fi;
+            let wq = [ai * ai, ai * bi, bi * bi];
+            for (c, w) in cq.iter_mut().zip(wq) {
+                for n in 0..5 {
+                    c[n][i] += w * y[n];
+                }
+            }
+            let wj = [ai, bi, ai * fi, bi * fi];
+            for (c, w) in cj.iter_mut().zip(wj) {
+                for n in 0..3 {
+                    c[n][i] += w * y[n];
+                }
+            }
+        }
+    }
+    let mut out = Moments2::default();
+    for i in 0..side {
+        let dx = i as f64 - h;
+        let x = [1.0, dx, dx * dx, dx * dx * dx, dx * dx * dx * dx];
+        out.sff += cff[i];
+        for (q, c) in out.q.iter_mut().zip(&cq) {
+            for m in 0..5 {
+                for n in 0..5 - m {
+                    q[m][n] += c[n][i] * x[m];
+                }
+            }
+        }
+        for (q, c) in out.j.iter_mut().zip(&cj) {
+            for m in 0..3 {
+                for n in 0..3 - m {
+                    q[m][n] += c[n][i] * x[m];
+                }
+            }
+        }
+    }
+    out
+}
+
+impl Subset2 {
+    /// The moments in the order of the definition (rows, then columns), the reference of
+    /// [`moments_by_columns`] in the tests.
+    #[cfg(test)]
+    pub(crate) fn moments_by_rows(&self) -> Moments2 {
         let h = self.half as f64;
         let side = 2 * self.half + 1;
         let mut mq = [[[0.0f64; 5]; 5]; 3];
@@ -706,6 +786,39 @@ mod tests {
             // (the quadratic model's error on a sinusoid, third derivative times h³/6, plus
             // interpolation bias)
             assert!(worst_truth < 0.05, "{worst_truth}");
+        }
+    }
+
+    /// The column-ordered moments against the row-ordered definition (to 1e-12 of each
+    /// moment's scale `Σ|w| h^(m+n)`), and the same bits on every instruction set.
+    #[test]
+    fn column_moments_match_the_row_moments_on_every_variant() {
+        let fr = Frames::new(100, 90, Deformation::translation(0.0, 0.0));
+        let refs = fr.refs();
+        for half in [3, 4, 7, 15, 30] {
+            let mut s = Subset2::with_isa(half, Isa::Scalar);
+            s.load(&refs, 50, 45, 1e-5).unwrap();
+            let (a, b) = (s.moments(), s.moments_by_rows());
+            let h = half as f64;
+            let sw = [
+                s.fx.iter().map(|v| v * v).sum::<f64>(),
+                s.fx.iter().zip(&s.fy).map(|(u, v)| (u * v).abs()).sum(),
+                s.fy.iter().map(|v| v * v).sum(),
+            ];
+            for (w, sw) in sw.iter().enumerate() {
+                for m in 0..5 {
+                    for n in 0..5 - m {
+                        let scale = sw * h.powi((m + n) as i32);
+                        let d = (a.q[w][m][n] - b.q[w][m][n]).abs();
+                        assert!(d <= 1e-12 * scale, "half {half} q[{w}][{m}][{n}]: {d:e}");
+                    }
+                }
+            }
+            assert!((a.sff - b.sff).abs() <= 1e-12 * b.sff);
+            for isa in crate::correlate::testing::isas() {
+                s.isa = isa;
+                assert_eq!(format!("{:?}", s.moments()), format!("{a:?}"), "{isa}");
+            }
         }
     }
 
