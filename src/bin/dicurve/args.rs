@@ -298,7 +298,7 @@ pub(crate) struct CorrelateArgs {
     #[arg(long, default_value_t = CorrelateOptions::DEFAULT.max_sigma)]
     pub(crate) max_sigma: f64,
     /// Shape function order: 1 (affine subsets) or 2 (adds second derivatives of the
-    /// displacement, for curved fields; about 1.8x the correlation time, BENCHMARKS.md).
+    /// displacement, for curved fields; about 1.6x the correlation time, BENCHMARKS.md).
     #[arg(long, default_value_t = CorrelateOptions::DEFAULT.shape_order)]
     pub(crate) shape_order: u8,
     /// Fixed texture threshold: subsets whose mean squared gradient in x or y is below it are
