@@ -30,6 +30,7 @@
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::image::Image;
+use crate::output::number::push_fixed;
 use crate::render::statusmap::status_map_png;
 use crate::render::strainmap::{strain_map_png, StrainComponent};
 use crate::strain::kinematics::GreenLagrange;
@@ -89,7 +90,8 @@ fn field_csv_row(s: &mut String, field: &Field, strain: Option<&StrainField>, k:
     // a value (6 decimals) or a σ (7 significant digits); NaN for a failed point
     let val = |s: &mut String, v: f64| {
         if ok && v.is_finite() {
-            let _ = write!(s, ",{v:.6}");
+            s.push(',');
+            push_fixed(s, v, 6);
         } else {
             s.push_str(",NaN");
         }

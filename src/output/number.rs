@@ -11,6 +11,55 @@ pub fn fixed(v: f64, decimals: usize, missing: &str) -> String {
     }
 }
 
+/// Appends `v` with `decimals` (at most 9) digits after the point, exactly as `{v:.decimals$}`
+/// writes it (the exact binary value rounded half to even), without going through the
+/// formatter: `v = m·2ᵉ`, so `v·10ᵈ = m·10ᵈ·2ᵉ` is an exact `u128` shifted right by `−e` bits,
+/// and the bits shifted out decide the rounding. Values of `|v| ≥ 2⁵²` and non-finite ones go
+/// through `write!`.
+pub fn push_fixed(s: &mut String, v: f64, decimals: u32) {
+    use std::fmt::Write;
+    debug_assert!(decimals <= 9);
+    let bits = v.to_bits();
+    let negative = bits >> 63 == 1;
+    let exp = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1u64 << 52) - 1);
+    // v = m · 2^e with m an integer
+    let (m, e) = if exp == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), exp - 1075)
+    };
+    if exp == 0x7ff || e >= 0 || decimals > 9 {
+        let d = decimals as usize;
+        let _ = write!(s, "{v:.d$}");
+        return;
+    }
+    let scale = 10u128.pow(decimals);
+    let n = u128::from(m) * scale;
+    let shift = (-e) as u32;
+    let q = if shift >= 128 {
+        // below 2^-75 · 10^-9 the value rounds to 0 (n < 2^73 < 2^(shift-1))
+        0
+    } else {
+        let q = n >> shift;
+        let r = n & ((1u128 << shift) - 1);
+        let half = 1u128 << (shift - 1);
+        if r > half || (r == half && q & 1 == 1) {
+            q + 1
+        } else {
+            q
+        }
+    };
+    if negative {
+        s.push('-');
+    }
+    let (int, fr) = (q / scale, q % scale);
+    let _ = write!(s, "{int}");
+    if decimals > 0 {
+        let _ = write!(s, ".{fr:0width$}", width = decimals as usize);
+    }
+}
+
 /// `v` in scientific notation with `decimals` digits after the point of the mantissa
 /// (`decimals + 1` significant digits); `missing` when `v` is not finite.
 pub fn scientific(v: f64, decimals: usize, missing: &str) -> String {
@@ -48,6 +97,50 @@ pub fn csv_field(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`push_fixed`] writes what the formatter writes: random values over many magnitudes,
+    /// halfway cases (dyadic values with more digits than kept), subnormals, zeros of both
+    /// signs, and values that round up to the next integer.
+    #[test]
+    fn push_fixed_matches_the_formatter() {
+        let mut rng = crate::rng::Rng::new(11);
+        let mut values = vec![
+            0.0,
+            -0.0,
+            1.0 / 128.0,
+            -3.0 / 128.0,
+            0.5,
+            2.5,
+            0.9999995,
+            5e-324,
+        ];
+        values.extend(
+            (1..2000).map(|k| k as f64 / 1024.0 / 1024.0 * if k % 2 == 0 { 1.0 } else { -1.0 }),
+        );
+        // exact ties: k/128 at 6 decimals, k/1024 at 9, k/2 at 0 (odd k)
+        values.extend(
+            (1..1000).flat_map(|k| [k as f64 / 128.0, -(k as f64) / 1024.0, k as f64 / 2.0]),
+        );
+        for _ in 0..200_000 {
+            let mag = 10f64.powf(rng.uniform() * 24.0 - 14.0);
+            values.push(if rng.uniform() < 0.5 { -mag } else { mag });
+        }
+        values.extend([
+            1e15,
+            -4.5e15,
+            9.007_199_254_740_993e15,
+            f64::NAN,
+            f64::INFINITY,
+        ]);
+        for d in [0u32, 1, 3, 6, 9] {
+            for &v in &values {
+                let mut s = String::new();
+                push_fixed(&mut s, v, d);
+                let want = format!("{v:.*}", d as usize);
+                assert_eq!(s, want, "{v:e} with {d} decimals");
+            }
+        }
+    }
 
     #[test]
     fn formats() {

@@ -98,12 +98,22 @@ pub fn write_strain_set(dir: &Path, s: &StrainSet) -> Result<Vec<String>> {
 
 /// Writes named files into `dir`, each atomically; returns their names.
 pub fn write_files(dir: &Path, files: Files) -> Result<Vec<String>> {
-    use rayon::prelude::*;
-    // side by side: each file waits for its own flush to the disk
-    files
-        .into_par_iter()
-        .map(|(name, bytes)| write_atomic(&dir.join(&name), &bytes).map(|()| name))
-        .collect()
+    // one I/O thread per file (a set of exports is a dozen files): each waits for its own
+    // flush to the disk, and the flushes overlap instead of queueing behind the compute threads
+    std::thread::scope(|scope| {
+        let jobs: Vec<_> = files
+            .into_iter()
+            .map(|(name, bytes)| {
+                scope.spawn(move || write_atomic(&dir.join(&name), &bytes).map(|()| name))
+            })
+            .collect();
+        jobs.into_iter()
+            .map(|j| {
+                j.join()
+                    .unwrap_or_else(|_| Err(Error::param("a file writer thread panicked")))
+            })
+            .collect()
+    })
 }
 
 /// Writes a JSON value, pretty-printed, atomically.
