@@ -51,9 +51,15 @@ fn plans(n: usize) -> (Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>) {
 }
 
 impl FftCc {
-    /// `n` is the deformed window side (rounded up to a power of two, at least 16).
+    /// The window side a correlator made for `n` uses: `n` rounded up to a power of two, at
+    /// least 16.
+    pub fn window_for(n: usize) -> usize {
+        n.max(16).next_power_of_two()
+    }
+
+    /// `n` is the deformed window side (rounded up by [`FftCc::window_for`]).
     pub fn new(n: usize) -> Self {
-        let n = n.max(16).next_power_of_two();
+        let n = Self::window_for(n);
         let (fwd, inv) = plans(n);
         let s = fwd
             .get_inplace_scratch_len()

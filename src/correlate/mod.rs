@@ -4,7 +4,9 @@
 //! 1. Both frames standardised (`(I − mean)/s`) and pre-filtered ([`crate::image::smooth`]);
 //!    the deformed frame's B-spline ([`crate::image::interp`]), the reference's gradients at
 //!    its pixels, both frames' noise ([`crate::image::noise`]) and their exclusion maps
-//!    (`exclusion.rs`: saturated, masked and plain pixels, [`plain`], [`occupancy`]).
+//!    (`exclusion.rs`: saturated, masked and plain pixels, [`plain`], [`occupancy`]). The
+//!    reference's half is a [`PreparedReference`] (`reference.rs`), which a sequence computes
+//!    once and passes to [`correlate_prepared`] for every frame.
 //! 2. The grid of points (step, ROI; `grid.rs`, [`make_grid`]) and, before any solving, each
 //!    point's mask, saturation and texture check (`precheck.rs`, [`texture_threshold`]).
 //! 3. Reliability-guided IC-GN ([`icgn`], on the reference subsets of [`subset`]) in fixed

@@ -230,7 +230,7 @@ impl Worker {
             // one seeder per thread, its buffers reused by every tile and frame
             if cached
                 .as_ref()
-                .is_none_or(|f| f.window() != ctx.seed_window.max(16).next_power_of_two())
+                .is_none_or(|f| f.window() != FftCc::window_for(ctx.seed_window))
             {
                 *cached = Some(FftCc::new(ctx.seed_window));
             }
