@@ -730,3 +730,86 @@ fn an_implausible_field_from_a_file_name_is_left_out_of_the_fit() {
         .iter()
         .any(|w| w.as_str().unwrap().starts_with("side/side_60kV.tif")));
 }
+
+/// A file-name voltage that stands out of its view's frame order (`side_16.0kV` after 0.8 and
+/// 2.24 kV: 160 MV/m, below the breakdown check) is a warning, is marked in the report's frame
+/// table and stays out of the model fit; the same frame confirmed by the manifest is fitted.
+#[test]
+fn a_voltage_out_of_frame_order_is_left_out_of_the_fit_unless_confirmed() {
+    let dir = small_capture("sequence");
+    let full = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
+    let settings = &full[..full.find("[[frames]]").unwrap()];
+    std::fs::write(dir.join("capture.toml"), settings).unwrap();
+    std::fs::rename(
+        dir.join("side/side_1.60kV.tif"),
+        dir.join("side/side_16.0kV.tif"),
+    )
+    .unwrap();
+    let c = resolve(&dir).unwrap();
+    let flagged: Vec<&str> = c
+        .frames
+        .iter()
+        .filter(|f| f.out_of_sequence)
+        .map(|f| f.file.as_str())
+        .collect();
+    assert_eq!(flagged, ["side/side_16.0kV.tif"]);
+    let warned: Vec<&String> = c
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with("side/side_16.0kV.tif") && w.contains("out of line"))
+        .collect();
+    assert_eq!(warned.len(), 1, "{:?}", c.warnings);
+    assert!(
+        warned[0].contains("side/side_2.24kV.tif at 2.2400 kV"),
+        "{}",
+        warned[0]
+    );
+    assert!(
+        !c.warnings.iter().any(|w| w.contains("200 MV/m")),
+        "{:?}",
+        c.warnings
+    );
+    let out = dir.join("out");
+    let o = ProcessOptions {
+        out: out.clone(),
+        ..Default::default()
+    };
+    process(&c, &o, &mut |_| {}).unwrap();
+    let j = summary(&out);
+    let fits = j["model"]["fits"].as_array().unwrap();
+    assert!(!fits.is_empty(), "{}", j["model"]);
+    for f in fits {
+        assert_eq!(f["points"], 2, "{f}");
+    }
+    assert!(j["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("out of line")));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("in doubt, not fitted"));
+
+    // confirmed: the manifest lists the frames and gives this one's voltage
+    let confirmed = full.replace(
+        "file = \"side/side_1.60kV.tif\"\nview = \"side\"\nvoltage_kv = 1.6\n",
+        "file = \"side/side_16.0kV.tif\"\nview = \"side\"\nvoltage_kv = 16.0\n",
+    );
+    assert_ne!(confirmed, full);
+    std::fs::write(dir.join("capture.toml"), &confirmed).unwrap();
+    let c = resolve(&dir).unwrap();
+    assert!(c.frames.iter().all(|f| !f.out_of_sequence));
+    assert!(!c.warnings.iter().any(|w| w.contains("out of line")));
+    process(
+        &c,
+        &ProcessOptions {
+            out: out.clone(),
+            force: true,
+            ..Default::default()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    for f in summary(&out)["model"]["fits"].as_array().unwrap() {
+        assert_eq!(f["points"], 3, "{f}");
+    }
+}

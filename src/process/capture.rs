@@ -14,6 +14,10 @@
 //! `reference = true`, else the front frame at 0 V; then, with a manifest, the first front
 //! frame (with a warning), and without one an error that says how to name the reference.
 //!
+//! A file-name voltage that is implausible — a field above [`MAX_PLAUSIBLE_FIELD_MV_PER_M`], or
+//! a spike in its view's frame order ([`super::sequence`]) — is a warning, and the frame stays
+//! out of the model fit unless the manifest gives its voltage.
+//!
 //! Frames are ordered by view (front, then side), then by field (unknown last), then by file
 //! name; this order is the processing order and the order of every output table.
 //! Manifest errors carry the 1-based line and the dotted key ([`Error::Manifest`]).
@@ -26,6 +30,7 @@ pub use super::manifest::{
     find_key, parse_manifest, DicSettings, FeProfileSpec, FeSpec, FrameEntry, Manifest,
     StiffenerLine,
 };
+pub use super::sequence::{natural_cmp, spikes};
 
 use crate::error::{Error, Result};
 use crate::model::Actuator;
@@ -72,6 +77,12 @@ impl CaptureFrame {
                 .field_mv_per_m
                 .is_some_and(|e| e > MAX_PLAUSIBLE_FIELD_MV_PER_M)
     }
+
+    /// Whether its voltage is in doubt and unconfirmed: above the plausible field, or out of its
+    /// frame order. Such a frame stays out of the model fit.
+    pub fn doubtful_voltage(&self) -> bool {
+        self.implausible_field() || self.out_of_sequence
+    }
 }
 
 /// A frame of the resolved capture.
@@ -91,6 +102,10 @@ pub struct CaptureFrame {
     pub field_source: String,
     /// A problem found while resolving (the frame is reported as failed).
     pub error: Option<String>,
+    /// Whether its voltage came from its file name and stands out of its view's frame order as
+    /// a spike ([`super::sequence`]; a misread name, most likely).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub out_of_sequence: bool,
     /// The bit depth the manifest gives this frame (`[[frames]] bit_depth`, else
     /// `[dic] bit_depth`); absent: detected ([`CaptureFrame::depth`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -237,6 +252,51 @@ pub fn parse_table(text: &str) -> Vec<(f64, f64)> {
             (a.is_finite() && b.is_finite()).then_some((a, b))
         })
         .collect()
+}
+
+/// Marks the frames whose file-name voltage is a spike in their view's frame order
+/// ([`super::sequence`]): `frames` are in manifest order when `listed`, else in discovery order
+/// and put in natural file-name order here. Each one is a warning naming the neighbours.
+fn flag_out_of_sequence(
+    frames: &mut [(CaptureFrame, bool)],
+    listed: bool,
+    warnings: &mut Vec<String>,
+) {
+    for view in [View::Front, View::Side] {
+        let mut order: Vec<usize> = (0..frames.len())
+            .filter(|&i| frames[i].0.view == view && frames[i].0.error.is_none())
+            .collect();
+        if !listed {
+            order.sort_by(|&a, &b| natural_cmp(&frames[a].0.file, &frames[b].0.file));
+        }
+        let values: Vec<Option<f64>> = order.iter().map(|&i| frames[i].0.field_mv_per_m).collect();
+        let known: Vec<usize> = (0..order.len()).filter(|&k| values[k].is_some()).collect();
+        for (k, spike) in spikes(&values).into_iter().enumerate() {
+            let f = &frames[order[k]].0;
+            // a field beyond breakdown has its own warning
+            if !spike || f.field_source != "file name" || f.implausible_field() {
+                continue;
+            }
+            let at = known.iter().position(|&j| j == k).unwrap_or(0);
+            let near: Vec<String> = [at.checked_sub(1), known.get(at + 1).map(|_| at + 1)]
+                .into_iter()
+                .flatten()
+                .map(|j| {
+                    let g = &frames[order[known[j]]].0;
+                    format!("{} at {:.4} kV", g.file, g.voltage_kv.unwrap_or(f64::NAN))
+                })
+                .collect();
+            warnings.push(format!(
+                "{}: the file name gives {:.4} kV ({:.1} MV/m), out of line with the frames next                  to it in {} order ({}): left out of the model fit; give its voltage in                  capture.toml to confirm it",
+                f.file,
+                f.voltage_kv.unwrap_or(f64::NAN),
+                f.field_mv_per_m.unwrap_or(f64::NAN),
+                if listed { "capture.toml" } else { "file-name" },
+                near.join(", ")
+            ));
+            frames[order[k]].0.out_of_sequence = true;
+        }
+    }
 }
 
 /// Resolves the capture in `dir` (see the module docs).
@@ -397,12 +457,14 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
                     field_mv_per_m: field,
                     field_source: r.source.to_string(),
                     error: r.error,
+                    out_of_sequence: false,
                     bit_depth: r.bit_depth,
                 },
                 r.reference,
             )
         })
         .collect();
+    flag_out_of_sequence(&mut frames, !m.frames.is_empty(), &mut warnings);
     frames.sort_by(|(a, _), (b, _)| {
         a.view
             .cmp(&b.view)

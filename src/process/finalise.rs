@@ -122,11 +122,11 @@ fn model_fits(c: &Capture, side: &[&FrameRecord], warnings: &mut Vec<String>) ->
     let pts: Vec<(f64, f64)> = match c.scale_px_per_mm {
         Some(s) => side
             .iter()
-            // a field misread from a file name stays out of the fit
+            // a voltage in doubt (misread from a file name, most likely) stays out of the fit
             .filter(|r| {
                 !c.frames
                     .iter()
-                    .any(|f| f.file == r.file && f.implausible_field())
+                    .any(|f| f.file == r.file && f.doubtful_voltage())
             })
             .filter_map(|r| Some((r.field_mv_per_m?, r.side.as_ref()?.curvature_per_px * s)))
             .collect(),

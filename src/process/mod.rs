@@ -42,6 +42,7 @@ mod manifest;
 mod merge;
 mod record;
 mod report_data;
+mod sequence;
 mod side;
 
 pub use finalise::{finalise, CurvatureRow};

@@ -62,6 +62,7 @@ pub(super) fn report_data(
                 field_mv_per_m: None,
                 field_source: String::new(),
                 error: None,
+                out_of_sequence: false,
                 bit_depth: None,
             },
         );
@@ -142,7 +143,16 @@ pub(super) fn report_data(
                 .frames
                 .iter()
                 .find(|f| f.file == r.record.file)
-                .map_or_else(|| "none".to_string(), |f| f.field_source.clone()),
+                .map_or_else(
+                    || "none".to_string(),
+                    |f| {
+                        if f.doubtful_voltage() {
+                            format!("{} (in doubt, not fitted)", f.field_source)
+                        } else {
+                            f.field_source.clone()
+                        }
+                    },
+                ),
             status: r.record.status.clone(),
             detail: match (&r.record.front, &r.record.side, &r.record.error) {
                 (_, _, Some(e)) => e.clone(),
