@@ -53,6 +53,7 @@ fn synthetic_field() -> Field {
                 status: Status::Ok,
                 sigma_u: 0.01,
                 sigma_v: 0.01,
+                subset_px: 15,
             }
         })
         .collect();

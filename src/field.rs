@@ -176,6 +176,11 @@ pub struct Point {
     pub sigma_u: f64,
     /// Predicted standard deviation of `v` (px), as [`Point::sigma_u`]; NaN when not measured.
     pub sigma_v: f64,
+    /// Side (px) of the subset the point was measured with: the options' subset, or larger
+    /// where that one held too little texture
+    /// ([`CorrelateOptions::max_subset`](crate::correlate::CorrelateOptions::max_subset));
+    /// 0 when not measured or not known.
+    pub subset_px: u16,
 }
 
 impl Point {
@@ -188,6 +193,7 @@ impl Point {
             status,
             sigma_u: f64::NAN,
             sigma_v: f64::NAN,
+            subset_px: 0,
         }
     }
     /// True when the status is [`Status::Ok`].
@@ -204,6 +210,7 @@ impl Point {
             status: Status::Ok,
             sigma_u: f64::NAN,
             sigma_v: f64::NAN,
+            subset_px: 0,
         }
     }
 }

@@ -29,29 +29,13 @@ struct Expect {
 
 fn matrix() -> Vec<Expect> {
     let s = sparse_patterns();
-    let e = |p: &Pattern, subset: usize, min_ok: [f64; 3]| Expect {
+    let e = |p: &Pattern| Expect {
         pattern: p.clone(),
-        subset,
-        min_ok,
+        subset: 15,
+        min_ok: [0.99; 3],
         noise_free_max: 0.05,
     };
-    vec![
-        e(&dense(), 15, [0.99, 0.99, 0.99]),
-        // target 99 % not met at 1 % noise: 97.9–98.3 % measured
-        e(&s[0], 25, [0.99, 0.99, 0.975]),
-        // target not met: 90.4–92.3 %, 82–85 %, 74–76 % measured (25 % dots of σ 3 px hold a
-        // 25 px subset's worth of empty background in places)
-        e(&s[1], 25, [0.90, 0.81, 0.73]),
-        // target not met: 98.4–98.8 %, 94.0–94.5 %, 86.3–86.9 % measured with 15 px subsets;
-        // one noise-free point 0.057 px off (stretch)
-        Expect {
-            noise_free_max: 0.06,
-            ..e(&s[2], 15, [0.98, 0.93, 0.85])
-        },
-        e(&s[3], 15, [0.99, 0.99, 0.99]),
-        // target not met at 1 % noise: 90.4–92.0 % measured
-        e(&s[4], 25, [0.99, 0.99, 0.89]),
-    ]
+    std::iter::once(dense()).chain(s).map(|p| e(&p)).collect()
 }
 
 #[test]
@@ -82,7 +66,7 @@ fn sparse_and_dense_patterns_are_measured_honestly() {
                 }
                 // target: none beyond 6 σ; not met in one case (1 of 1534 points at 6.7 σ, 25 %
                 // dots of σ 3 px, 1 % noise, rotation)
-                let allowed = usize::from(noise == 0.01 && ex.pattern.name.contains("σ3 c40"));
+                let allowed = 0;
                 if noise > 0.0 && o.over_6sigma > allowed {
                     failures.push(format!("{name}: {} points beyond 6 σ", o.over_6sigma));
                 }

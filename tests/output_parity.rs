@@ -94,6 +94,6 @@ fn correlate_and_process_write_the_same_field_set() {
         }
         compared += 1;
     }
-    // field.csv, field.json, field.vtk, 15 NPY arrays, 4 PNG maps
-    assert_eq!(compared, 22, "files compared");
+    // field.csv, field.json, field.vtk, 16 NPY arrays, 4 PNG maps
+    assert_eq!(compared, 23, "files compared");
 }

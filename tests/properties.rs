@@ -848,6 +848,17 @@ fn ill_conditioned_case(
     (inner, clear, clear_ok)
 }
 
+/// The verdict on a point whose 15 px subset lies on the region of [`ill_conditioned_case`]
+/// (the whole frame translated by `t`): rejected (any status but ok), or measured with a grown
+/// subset (larger than the region's inner margin allows at 15 px) within 0.05 px of `t`.
+fn on_region_ok(q: &Point, t: (f64, f64)) -> bool {
+    if !q.is_ok() {
+        return true;
+    }
+    let err = (q.warp.u - t.0).abs().max((q.warp.v - t.1).abs());
+    q.subset_px > 15 && err <= 0.05
+}
+
 /// Share of the clear speckle points that must be measured. Not all: the pre-check also
 /// rejects a subset whose outer 3 px strip or a quadrant falls into a plain gap of the speckle
 /// (the rule that keeps a plain region's edge from pulling a match; it costs 0.1 % of the points
@@ -857,11 +868,13 @@ const CLEAR_OK: f64 = 0.95;
 proptest! {
     #![proptest_config(config(20))]
 
-    /// A subset on a plain region or on stripes along x or y (any profile, with or without a
-    /// little noise) is rejected before solving as no-texture; speckle subsets clear of the
-    /// region and of the image edge are all measured.
+    /// A point whose subset lies on a plain region or on stripes along x or y (any profile, with
+    /// or without a little noise) is either rejected or, when its subset grew beyond the region
+    /// (a region smaller than a subset-growth field, [`dicurve::correlate::CorrelateOptions::max_subset`]),
+    /// measured from the texture around it within 0.05 px of the truth ([`on_region_ok`]); speckle
+    /// subsets clear of the region and of the image edge are all measured.
     #[test]
-    fn plain_and_axis_striped_subsets_are_no_texture(
+    fn plain_and_axis_striped_subsets_are_rejected_or_measured_around(
         seed in 1u64..1_000_000,
         fill in region(axis_angles()),
         bounds in (10usize..40, 10usize..40, 70usize..100, 70usize..100),
@@ -871,15 +884,16 @@ proptest! {
         let (inner, clear, clear_ok) = ill_conditioned_case(seed, fill, bounds, t, noise);
         prop_assert!(inner.len() >= 4, "only {} points on the region", inner.len());
         for q in &inner {
-            prop_assert_eq!(q.status, Status::NoTexture, "on {:?}: {:?}", fill, q);
+            prop_assert!(on_region_ok(q, t), "on {:?}: {:?}", fill, q);
         }
         prop_assert!(clear_ok as f64 >= CLEAR_OK * clear as f64, "clear speckle points not measured: {}/{}", clear_ok, clear);
     }
 
     /// The same for stripes at any angle: diagonal stripes have Σf_x² and Σf_y² both large but
-    /// parallel gradients and a singular Hessian, and must be rejected before solving too.
+    /// parallel gradients and a singular Hessian, and a subset on them must be rejected too
+    /// unless it grew beyond them.
     #[test]
-    fn striped_subsets_at_any_angle_are_no_texture(
+    fn striped_subsets_at_any_angle_are_rejected_or_measured_around(
         seed in 1u64..1_000_000,
         fill in region(any_angle()),
         bounds in (10usize..40, 10usize..40, 70usize..100, 70usize..100),
@@ -888,7 +902,7 @@ proptest! {
     ) {
         let (inner, clear, clear_ok) = ill_conditioned_case(seed, fill, bounds, t, noise);
         for q in &inner {
-            prop_assert_eq!(q.status, Status::NoTexture, "on {:?}: {:?}", fill, q);
+            prop_assert!(on_region_ok(q, t), "on {:?}: {:?}", fill, q);
         }
         prop_assert!(clear_ok as f64 >= CLEAR_OK * clear as f64, "clear speckle points not measured: {}/{}", clear_ok, clear);
     }

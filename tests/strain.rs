@@ -265,6 +265,7 @@ fn random_field(grid: Grid, holes: f64, seed: u64) -> Field {
                 iterations: 1,
                 sigma_u: 0.01 + 0.005 * u.abs(),
                 sigma_v: 0.01 + 0.005 * v.abs(),
+                subset_px: if u > 0.5 { 21 } else { 15 },
                 ..ok_point(Warp::translation(u, v))
             }
         }
@@ -753,6 +754,7 @@ fn npy_files_have_the_documented_shapes_and_dtypes() {
             "sigma_exx.npy",
             "sigma_eyy.npy",
             "sigma_exy.npy",
+            "subset.npy",
             "status.npy",
             "strain_status.npy"
         ]
@@ -791,6 +793,8 @@ fn npy_files_have_the_documented_shapes_and_dtypes() {
                 "zncc.npy" => p.zncc,
                 "sigma_u.npy" => p.sigma_u,
                 "sigma_v.npy" => p.sigma_v,
+                "subset.npy" if p.is_ok() => f64::from(p.subset_px),
+                "subset.npy" => f64::NAN,
                 "exx.npy" if ok => s.values[k].exx,
                 "eyy.npy" if ok => s.values[k].eyy,
                 "exy.npy" if ok => s.values[k].exy,
@@ -917,6 +921,7 @@ fn vtk_file_parses_back_to_the_arrays() {
             "sigma_v",
             "status",
             "strain_status",
+            "subset",
             "u",
             "v",
             "zncc"
@@ -945,7 +950,11 @@ fn vtk_file_parses_back_to_the_arrays() {
             arrays["exy"][k],
             if ok { s.values[k].exy } else { nan }
         ));
-        for (name, want) in [("sigma_u", p.sigma_u), ("sigma_v", p.sigma_v)] {
+        for (name, want) in [
+            ("sigma_u", p.sigma_u),
+            ("sigma_v", p.sigma_v),
+            ("subset", f64::from(p.subset_px)),
+        ] {
             assert!(same(arrays[name][k], if p.is_ok() { want } else { nan }));
         }
         for (name, want) in [

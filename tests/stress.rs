@@ -19,7 +19,7 @@ use common::fields::{exact_warp, field_from, ok_point, status_line};
 use common::frames::{draw, identity};
 use common::truth::{inside, MARGIN};
 use dicurve::correlate::{correlate, make_grid, CorrelateOptions, Correlation, Mask, Roi};
-use dicurve::field::{Field, Status, Warp};
+use dicurve::field::{Field, Point, Status, Warp};
 use dicurve::image::Image;
 use dicurve::synth::{add_noise, Blob, Deformation, SpeckleParams, SpecklePattern};
 use dicurve::Error;
@@ -475,7 +475,10 @@ fn blurred_and_coarse_speckle() {
 /// The default texture threshold follows the frames' noise: noise-free low-contrast speckle down
 /// to 2 % is measured (it was `no-texture` as a whole under the fixed 1e-4 full scale²/px² of
 /// earlier versions, which an explicit `min_texture` still gives), while the same speckle under
-/// 1 % noise, whose subsets would be measured to no better than 0.1 px, is `no-texture`.
+/// 1 % noise, whose 15 px subsets would be measured to no better than 0.1 px, is `no-texture`
+/// at that size (`max_subset = subset`). With subset growth (the default) the 10 % contrast
+/// speckle under 1 % noise is measured instead, from larger subsets, each point within its
+/// predicted σ (at most `max_sigma`): no point off by more than 0.5 px.
 #[test]
 fn low_contrast_with_default_threshold_follows_the_noise() {
     let t = Deformation::translation(0.37, -0.21);
@@ -483,9 +486,9 @@ fn low_contrast_with_default_threshold_follows_the_noise() {
     s.speckle = contrast(0.2, 1);
     s.bits = Some(14);
     check_all(&[(s, Limit::new(0.95, 0.005, 0.001))], &defaults());
-    for c in [0.1, 0.05, 0.02] {
-        let mut s = Scene::new(format!("contrast {} %, 14-bit", 100.0 * c), t.clone());
-        s.speckle = contrast(c, 1);
+    for share in [0.1, 0.05, 0.02] {
+        let mut s = Scene::new(format!("contrast {} %, 14-bit", 100.0 * share), t.clone());
+        s.speckle = contrast(share, 1);
         s.bits = Some(14);
         check_all(&[(s.clone(), Limit::new(0.99, 0.01, 0.002))], &defaults());
         let fixed = CorrelateOptions {
@@ -494,8 +497,12 @@ fn low_contrast_with_default_threshold_follows_the_noise() {
         };
         s.noise = 0.01;
         s.name = format!("{}, noise 1 %", s.name);
-        for opts in [fixed, defaults()] {
-            let (r, d) = s.render();
+        let fixed_size = |o: CorrelateOptions| CorrelateOptions {
+            max_subset: Some(o.subset),
+            ..o
+        };
+        let (r, d) = s.render();
+        for opts in [fixed_size(fixed), fixed_size(defaults())] {
             let c = correlate(&r, &d, &opts, None, None).unwrap();
             evaluate(&s.name, &c, &s.deformation, &opts).print();
             // (a lone subset above the threshold may be measured, or stay unreached)
@@ -506,6 +513,52 @@ fn low_contrast_with_default_threshold_follows_the_noise() {
                 opts.min_texture,
                 status_line(&c.field)
             );
+        }
+        // grown subsets: measured where larger subsets reach 0.1 px (84.6 % of the interior
+        // points at 10 % contrast, measured; the rest stay no-texture at 81 px)
+        let c = correlate(&r, &d, &defaults(), None, None).unwrap();
+        let e = evaluate(&s.name, &c, &s.deformation, &defaults());
+        e.print();
+        let ok: Vec<(usize, &Point)> = c
+            .field
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.is_ok())
+            .collect();
+        let small = ok.iter().filter(|(_, p)| p.subset_px <= 15).count();
+        assert!(
+            small * 100 <= ok.len(),
+            "{}: {small} ungrown ok points",
+            s.name
+        );
+        assert!(e.wrong.is_empty(), "{}: {:?}", s.name, e.wrong);
+        if share >= 0.1 {
+            assert!(
+                e.interior_valid * 5 >= e.interior * 4,
+                "{}: [{}]",
+                s.name,
+                e.statuses
+            );
+        }
+        let beyond = ok
+            .iter()
+            .filter(|(k, p)| {
+                let (x, y) = c.field.grid.position_of(*k);
+                let [u, v] = s.deformation.displacement(x as f64, y as f64);
+                ((p.warp.u - u) / p.sigma_u)
+                    .abs()
+                    .max(((p.warp.v - v) / p.sigma_v).abs())
+                    > 6.0
+            })
+            .count();
+        assert!(
+            beyond * 1000 <= ok.len(),
+            "{}: {beyond} points beyond 6 σ",
+            s.name
+        );
+        for (_, p) in &ok {
+            assert!(p.sigma_u.max(p.sigma_v) <= 0.1, "{}: {p:?}", s.name);
         }
     }
 }

@@ -208,9 +208,10 @@ fn median(v: &mut [f64]) -> f64 {
 /// a subset (e.g. one straddling the edge of a plain region) can match a compromise of two
 /// motions with a high overall ZNCC, so the ZNCC of each quadrant (centre row and column
 /// excluded) at the solved warp must also reach the threshold.
-pub(super) fn quadrants_agree(ctx: &Ctx, k: usize, p: &Warp) -> bool {
+pub(super) fn quadrants_agree(ctx: &Ctx, k: usize, point: &Point) -> bool {
     let (cx, cy) = ctx.grid.position_of(k);
-    let h = (ctx.opts.subset / 2) as i64;
+    let p = &point.warp;
+    let h = (usize::from(point.subset_px) / 2).max(ctx.opts.subset / 2) as i64;
     let w = ctx.refs.width;
     let quadrant = |dx: i64, dy: i64| usize::from(dx > 0) + 2 * usize::from(dy > 0);
     let cubic = ctx.spline.kernel() == Kernel::CubicBSpline;

@@ -9,7 +9,7 @@
 //! table, [`super::occupancy`]) whether the warped subset can meet one at all.
 
 use super::occupancy::Occupancy;
-use super::plain::plain_regions;
+use super::plain::{plain_regions, PLAIN_FIELD, PLAIN_PATCH};
 use super::worker::Ctx;
 use super::{CorrelateOptions, Mask};
 use crate::field::Warp;
@@ -17,12 +17,33 @@ use crate::image::Image;
 use rayon::prelude::*;
 
 /// Reasons for a reference pixel's weight 0: saturated (at full scale; in the deformed map also
-/// what counts against the valid share), outside the mask, in a plain region, next to a
-/// saturated pixel. The pre-check counts them in this order (`code − 1`).
+/// what counts against the valid share), outside the mask, in a gap-sized plain region, next to
+/// a saturated pixel, in a subset-sized plain region (a patch), in a plain region that holds a
+/// largest-subset square (a patch too, where no subset grows). The pre-check counts them in
+/// this order (`code − 1`).
 pub(super) const EX_SATURATED: u8 = 1;
 pub(super) const EX_MASK: u8 = 2;
 pub(super) const EX_PLAIN: u8 = 3;
 pub(super) const EX_NEAR_SATURATED: u8 = 4;
+pub(super) const EX_PATCH: u8 = 5;
+pub(super) const EX_FIELD: u8 = 6;
+
+/// The side (px, odd) of the square a plain region must hold for no subset to grow in it
+/// ([`super::plain::PLAIN_FIELD`]): half the largest subset, at least the subset itself. Gaps
+/// of a sparse pattern are smaller; a hole or a static patch is larger.
+fn field_side(opts: &CorrelateOptions) -> usize {
+    (opts.largest_subset() / 2).max(opts.subset) | 1
+}
+
+/// The exclusion code of a plain-region map's value ([`super::plain`]): gap or patch.
+fn plain_code(q: u8) -> u8 {
+    match q {
+        0 => 0,
+        PLAIN_PATCH => EX_PATCH,
+        PLAIN_FIELD => EX_FIELD,
+        _ => EX_PLAIN,
+    }
+}
 
 /// The reference's exclusion map ([`Ctx::excluded`]): saturated pixels and those next to one
 /// ([`EX_SATURATED`]; only the saturated pixels themselves count against the valid share, as
@@ -34,7 +55,13 @@ pub(super) fn exclusion_map(
     noise: f64,
     opts: &CorrelateOptions,
 ) -> Option<Vec<u8>> {
-    let plain = plain_regions(reference, noise, (opts.subset / 2) | 1, opts.subset);
+    let plain = plain_regions(
+        reference,
+        noise,
+        (opts.subset / 2) | 1,
+        opts.subset,
+        field_side(opts),
+    );
     let saturated = has_saturated(reference).then(|| saturated_map(reference));
     if plain.is_none() && saturated.is_none() && mask.is_none() {
         return None;
@@ -47,7 +74,7 @@ pub(super) fn exclusion_map(
         // lowest priority first: plain, mask, near-saturated, saturated
         if let Some(p) = plain.as_ref() {
             for (e, &q) in row.iter_mut().zip(&p[k0..k0 + w]) {
-                *e = if q { EX_PLAIN } else { 0 };
+                *e = plain_code(q);
             }
         }
         if let Some(m) = mask {
@@ -70,14 +97,21 @@ pub(super) fn exclusion_map(
     Some(ex)
 }
 
-/// The deformed frame's exclusions: [`EX_SATURATED`] and [`EX_PLAIN`] pixels ([`super::plain`]);
+/// The deformed frame's exclusions: [`EX_SATURATED`], [`EX_PLAIN`] and [`EX_PATCH`] pixels
+/// ([`super::plain`]);
 /// `None` when there are none.
 pub(super) fn deformed_map(
     deformed: &Image,
     noise: f64,
     opts: &CorrelateOptions,
 ) -> Option<Vec<u8>> {
-    let plain = plain_regions(deformed, noise, (opts.subset / 2) | 1, opts.subset);
+    let plain = plain_regions(
+        deformed,
+        noise,
+        (opts.subset / 2) | 1,
+        opts.subset,
+        field_side(opts),
+    );
     if plain.is_none() && !has_saturated(deformed) {
         return None;
     }
@@ -89,7 +123,7 @@ pub(super) fn deformed_map(
             let k0 = y * w;
             if let Some(p) = plain.as_ref() {
                 for (e, &q) in row.iter_mut().zip(&p[k0..k0 + w]) {
-                    *e = if q { EX_PLAIN } else { 0 };
+                    *e = plain_code(q);
                 }
             }
             for (e, &v) in row.iter_mut().zip(&d[k0..k0 + w]) {
@@ -130,10 +164,10 @@ fn has_saturated(img: &Image) -> bool {
         .any(|r| r.iter().any(|&v| v >= 1.0))
 }
 
-/// True when the bounding box of the subset at (cx, cy) warped by `p`, grown by 2 px, meets a
-/// set pixel of `o`.
-pub(super) fn warped_box(ctx: &Ctx, cx: usize, cy: usize, p: &Warp, o: &Occupancy) -> bool {
-    let h = (ctx.opts.subset / 2) as f64;
+/// True when the bounding box of the subset of half side `h` at (cx, cy) warped by `p`, grown
+/// by 2 px, meets a set pixel of `o`.
+pub(super) fn warped_box(cx: usize, cy: usize, h: usize, p: &Warp, o: &Occupancy) -> bool {
+    let h = h as f64;
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for (sx, sy) in [(-h, -h), (h, -h), (-h, h), (h, h)] {
         let x = cx as f64 + p.u + (1.0 + p.ux) * sx + p.uy * sy;
@@ -154,18 +188,18 @@ pub(super) fn warped_box(ctx: &Ctx, cx: usize, cy: usize, p: &Warp, o: &Occupanc
     )
 }
 
-/// Excludes the subset pixels (not yet excluded) whose position under `p` has a saturated or
-/// plain pixel of the deformed frame ([`deformed_map`]) among its four neighbours; returns how
-/// many of them are nearest to a saturated pixel (those count against the valid share).
+/// Excludes the pixels (not yet excluded) of the subset of half side `h` at (cx, cy) whose
+/// position under `p` has a saturated or plain pixel of the deformed frame ([`deformed_map`])
+/// among its four neighbours; returns how many of them are nearest to a saturated pixel (those
+/// count against the valid share).
 pub(super) fn mark_deformed(
     excluded: &mut [bool],
     map: &[u8],
     ctx: &Ctx,
-    cx: usize,
-    cy: usize,
+    (cx, cy, h): (usize, usize, usize),
     p: &Warp,
 ) -> usize {
-    let h = (ctx.opts.subset / 2) as i64;
+    let h = h as i64;
     let side = 2 * h + 1;
     let (w, hh) = (ctx.refs.width as i64, ctx.refs.height as i64);
     let mut added = 0;
@@ -186,8 +220,10 @@ pub(super) fn mark_deformed(
                 }
             };
             let (x0, y0) = (x.floor() as i64, y.floor() as i64);
-            let hit = (y0..=y0 + 1)
-                .any(|yy| (x0..=x0 + 1).any(|xx| matches!(code(xx, yy), EX_SATURATED | EX_PLAIN)));
+            let hit = (y0..=y0 + 1).any(|yy| {
+                (x0..=x0 + 1)
+                    .any(|xx| matches!(code(xx, yy), EX_SATURATED | EX_PLAIN | EX_PATCH | EX_FIELD))
+            });
             if hit {
                 excluded[q] = true;
                 added += usize::from(code(x.round() as i64, y.round() as i64) == EX_SATURATED);

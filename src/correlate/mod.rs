@@ -60,7 +60,7 @@ use crate::image::Image;
 use consistency::{consistency_pass, dilate8, quadrants_agree};
 use exclusion::deformed_map;
 use icgn::first_order::Stopping;
-use precheck::precheck;
+use precheck::{precheck, Passed};
 use propagate::{propagate, Slot};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -197,7 +197,7 @@ fn correlate_with(
     };
     let prefilter_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let ctx = Ctx {
+    let mut ctx = Ctx {
         reference: sref,
         deformed: sdef,
         occupancy: excluded.map(|e| occupancy::Occupancy::new(e, w, h)),
@@ -234,14 +234,22 @@ fn correlate_with(
             opts.subset,
             opts.max_sigma,
         )) / (ref_scale * ref_scale),
+        halves: Vec::new(),
+        gains: (1.0, 1.0),
     };
     let n = grid.len();
     // pre-checks
     let tp = Instant::now();
-    let checks: Vec<std::result::Result<bool, Status>> = (0..n)
+    let checks: Vec<std::result::Result<Passed, Status>> = (0..n)
         .into_par_iter()
         .map(|k| precheck(&ctx, mask, k))
         .collect();
+    ctx.halves = checks
+        .iter()
+        .map(|c| c.map_or(opts.subset / 2, |p| p.half) as u8)
+        .collect();
+    // the pre-filter's gains on the displacement noise, from a sample of the subsets to solve
+    ctx.gains = filter_gains(&ctx, &checks, &kernel);
     let mut slots: Vec<Slot> = checks
         .iter()
         .map(|c| match c {
@@ -333,25 +341,24 @@ fn correlate_with(
     let tp = Instant::now();
     // local agreement of unevenly textured subsets
     points.par_iter_mut().enumerate().for_each(|(k, p)| {
-        if p.is_ok() && checks[k] == Ok(true) && !quadrants_agree(&ctx, k, &p.warp) {
+        let uneven = checks[k].is_ok_and(|c| c.uneven);
+        if p.is_ok() && uneven && !quadrants_agree(&ctx, k, p) {
             *p = Point::invalid(Status::LowCorrelation);
         }
     });
-    // predicted σ of u and v: the filter gains of a sample of solved subsets, then each ok
-    // point's (H⁻¹)_uu, (H⁻¹)_vv scaled by the noise
-    let (gain_u, gain_v) = filter_gains(&ctx, &points, &kernel);
-    // the precision rule assumes at least ACCEPTANCE_NOISE in each frame: an ill-conditioned
-    // subset (one dot, whose shift trades off against its stretch) is not trusted on a
-    // noise-free frame either
-    let floor = 2.0 * ACCEPTANCE_NOISE * ACCEPTANCE_NOISE;
-    let judged = noise.white.max(floor);
+    // predicted σ of u and v: each ok point's (H⁻¹)_uu, (H⁻¹)_vv scaled by the noise and the
+    // pre-filter's gains. The precision rule assumes at least ACCEPTANCE_NOISE in each frame
+    // (Ctx::judged_noise): an ill-conditioned subset (one dot, whose shift trades off against
+    // its stretch) is not trusted on a noise-free frame either
+    let (gain_u, gain_v) = ctx.gains;
     for p in &mut points {
         if p.is_ok() {
-            let worst = (judged * (gain_u * p.sigma_u).max(gain_v * p.sigma_v)).sqrt();
+            let precise = ctx.precise_enough(p.sigma_u, p.sigma_v);
             p.sigma_u = (noise.white * gain_u * p.sigma_u).sqrt();
             p.sigma_v = (noise.white * gain_v * p.sigma_v).sqrt();
-            // too little texture for the noise in one direction at least
-            if !(worst <= opts.max_sigma) {
+            // too little texture for the noise in one direction at least, at the largest
+            // subset that fits
+            if !precise {
                 *p = Point::invalid(Status::NoTexture);
             }
         } else {
@@ -412,10 +419,15 @@ pub(super) fn standardise(img: &Image, sigma: f64) -> (Image, f64) {
 /// Subsets sampled for the pre-filter's gain on the displacement noise.
 const GAIN_SAMPLES: usize = 64;
 
-/// Median `(γ_u, γ_v)` ([`uncertainty::filter_gain`]) over up to [`GAIN_SAMPLES`] ok points
-/// spread evenly over the field; `(1, 1)` without pre-filter or ok point.
-fn filter_gains(ctx: &Ctx, points: &[Point], kernel: &[f64]) -> (f64, f64) {
-    let ok: Vec<usize> = (0..points.len()).filter(|&k| points[k].is_ok()).collect();
+/// Median `(γ_u, γ_v)` ([`uncertainty::filter_gain`]) over the subsets of up to
+/// [`GAIN_SAMPLES`] points that passed their pre-check, spread evenly over the grid, each at
+/// its pre-check size; `(1, 1)` without pre-filter or such a point.
+fn filter_gains(
+    ctx: &Ctx,
+    checks: &[std::result::Result<Passed, Status>],
+    kernel: &[f64],
+) -> (f64, f64) {
+    let ok: Vec<usize> = (0..checks.len()).filter(|&k| checks[k].is_ok()).collect();
     if kernel.len() == 1 || ok.is_empty() {
         return (1.0, 1.0);
     }
@@ -427,10 +439,12 @@ fn filter_gains(ctx: &Ctx, points: &[Point], kernel: &[f64]) -> (f64, f64) {
             || Worker::new(ctx),
             |w, &k| {
                 let (cx, cy) = ctx.grid.position_of(k);
-                let (any, _) = w.reference_exclusions(ctx, cx, cy);
-                let ex = any.then_some(&w.excluded[..]);
-                match w.subset.load_weighted(&ctx.refs, cx, cy, 0.0, ex) {
-                    Ok(()) => uncertainty::filter_gain(&w.subset, kernel),
+                let h = ctx.start_half(k);
+                let (any, _) = w.reference_exclusions(ctx, cx, cy, h);
+                let ex = any.then(|| w.excluded.clone());
+                let s = w.subset(ctx, h);
+                match s.load_weighted(&ctx.refs, cx, cy, 0.0, ex.as_deref()) {
+                    Ok(()) => uncertainty::filter_gain(s, kernel),
                     Err(_) => (f64::NAN, f64::NAN),
                 }
             },

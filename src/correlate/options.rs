@@ -45,11 +45,27 @@ impl Mask {
     }
 }
 
+/// Largest subset side (px) of any point, grown or not.
+pub const MAX_SUBSET: usize = 81;
+
+/// The automatic largest subset, in multiples of the subset ([`CorrelateOptions::max_subset`]).
+pub const AUTO_GROWTH: usize = 6;
+
+/// How much (px) a point's subset side grows at a time (3 px on each side).
+pub const SUBSET_GROWTH: usize = 6;
+
 /// Correlation settings.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CorrelateOptions {
     /// Subset side (px, odd, 7..=61).
     pub subset: usize,
+    /// Largest subset side (px, odd, `subset..=81`) a point's subset may grow to where the
+    /// `subset` px square holds too little texture for `max_sigma` (a sparse pattern's gaps):
+    /// the subset grows by [`SUBSET_GROWTH`] px at a time until it does
+    /// ([`super::precheck`], [`super::worker`]); each point reports the side it was measured
+    /// with. `None` (the default): 6 × `subset`, at most [`MAX_SUBSET`]; `Some(subset)`: no
+    /// growth.
+    pub max_subset: Option<usize>,
     /// Grid step (px).
     pub step: usize,
     /// Region of the reference whose points are measured; `None`: the whole frame.
@@ -112,6 +128,7 @@ impl CorrelateOptions {
     /// line, the sweep) takes them from.
     pub const DEFAULT: CorrelateOptions = CorrelateOptions {
         subset: 15,
+        max_subset: None,
         step: 7,
         roi: None,
         kernel: Kernel::CubicBSpline,
@@ -128,6 +145,14 @@ impl CorrelateOptions {
         shape_order: 1,
         simd: None,
     };
+
+    /// The largest subset side a point may grow to ([`CorrelateOptions::max_subset`], the
+    /// automatic 6 × `subset` capped at [`MAX_SUBSET`] px when it is `None`).
+    pub fn largest_subset(&self) -> usize {
+        self.max_subset
+            .unwrap_or((AUTO_GROWTH * self.subset).min(MAX_SUBSET))
+            .max(self.subset)
+    }
 
     /// The instruction set the kernels run on: [`CorrelateOptions::simd`] or the fastest.
     pub fn isa(&self) -> Isa {
@@ -150,6 +175,17 @@ impl CorrelateOptions {
                 "subset",
                 format!("subset {}: must be odd, 7..61 px", self.subset),
             ));
+        }
+        if let Some(m) = self.max_subset {
+            if m.is_multiple_of(2) || m < self.subset || m > MAX_SUBSET {
+                return Err(Error::setting(
+                    "max_subset",
+                    format!(
+                        "largest subset {m}: must be odd, from the subset ({}) to {MAX_SUBSET} px",
+                        self.subset
+                    ),
+                ));
+            }
         }
         if self.step == 0 || self.step > 1000 {
             return Err(Error::setting(

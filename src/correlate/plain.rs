@@ -31,10 +31,28 @@ pub const QUIET_SHARE: f64 = 1e-3;
 /// Dilation (px) of a subset-sized opened region.
 pub const EDGE_MARGIN: usize = 5;
 
-/// The plain-region map of `img` (`true` = plain), or `None` when the frame has none.
-/// `sigma` is the frame's noise (fraction of full scale), `core` and `large` the sides of the
-/// gap-sized and subset-sized squares (px, odd).
-pub fn plain_regions(img: &Image, sigma: f64, core: usize, large: usize) -> Option<Vec<bool>> {
+/// A pixel of a gap-sized plain region ([`plain_regions`]).
+pub const PLAIN_GAP: u8 = 1;
+
+/// A pixel of a subset-sized plain region (a patch; it wins over [`PLAIN_GAP`]).
+pub const PLAIN_PATCH: u8 = 2;
+
+/// A pixel of a plain region that holds a square of side `largest` (half the largest grown
+/// subset, in the correlation), dilated like a patch: a hole, a static patch or background that
+/// no grown subset may measure from its surroundings (it wins over [`PLAIN_PATCH`]).
+pub const PLAIN_FIELD: u8 = 3;
+
+/// The plain-region map of `img` (0: not plain, else [`PLAIN_GAP`], [`PLAIN_PATCH`] or
+/// [`PLAIN_FIELD`]), or `None` when the frame has none. `sigma` is the frame's noise (fraction
+/// of full scale), `core`, `large` and `largest` the sides of the gap-sized, subset-sized and
+/// field-sized squares (px, odd).
+pub fn plain_regions(
+    img: &Image,
+    sigma: f64,
+    core: usize,
+    large: usize,
+    largest: usize,
+) -> Option<Vec<u8>> {
     let (w, h) = (img.width(), img.height());
     if w < 3 || h < 3 {
         return None;
@@ -48,15 +66,27 @@ pub fn plain_regions(img: &Image, sigma: f64, core: usize, large: usize) -> Opti
     if !cores.par_iter().any(|&p| p) {
         return None;
     }
-    let mut gaps = dilate(&cores, w, h, r + 2);
+    let gaps = dilate(&cores, w, h, r + 2);
+    let mut out: Vec<u8> = gaps.par_iter().map(|&g| u8::from(g) * PLAIN_GAP).collect();
     let large_cores = erode(&quiet, w, h, big);
     if large_cores.par_iter().any(|&p| p) {
         let patches = dilate(&large_cores, w, h, big + EDGE_MARGIN);
-        gaps.par_iter_mut()
-            .zip(&patches)
-            .for_each(|(g, p)| *g |= *p);
+        out.par_iter_mut().zip(&patches).for_each(|(g, &p)| {
+            if p {
+                *g = PLAIN_PATCH;
+            }
+        });
+        let field_cores = erode(&quiet, w, h, largest / 2);
+        if largest > large && field_cores.par_iter().any(|&p| p) {
+            let fields = dilate(&field_cores, w, h, largest / 2 + EDGE_MARGIN);
+            out.par_iter_mut().zip(&fields).for_each(|(g, &p)| {
+                if p {
+                    *g = PLAIN_FIELD;
+                }
+            });
+        }
     }
-    Some(gaps)
+    Some(out)
 }
 
 /// The quiet pixels of `img` ([module docs](self)): `f_x² + f_y²` (0 on the outermost pixels)
@@ -245,17 +275,19 @@ mod tests {
             }
         }
         let img = Image::new(w, h, data).unwrap();
-        let m = plain_regions(&img, 0.0, 7, 15).unwrap();
-        // the square's centre is plain, the small gap is not, nor is texture far from both
-        assert!(m[50 * w + 40]);
-        assert!(!m[42 * w + 92]);
-        assert!(!m[10 * w + 100]);
+        let m = plain_regions(&img, 0.0, 7, 15, 15).unwrap();
+        // the square's centre is a plain patch, the small gap is not plain, nor is texture far
+        // from both
+        assert_eq!(m[50 * w + 40], PLAIN_PATCH);
+        assert_eq!(m[42 * w + 92], 0);
+        assert_eq!(m[10 * w + 100], 0);
         // the square holds a subset-sized square: its region reaches EDGE_MARGIN − 2 = 3 px
         // past the first textured pixel (x = 60 sees texture in its 5 x 5 box from x = 58 on)
-        assert!(m[50 * w + 57 + EDGE_MARGIN - 2]);
-        assert!(!m[50 * w + 57 + EDGE_MARGIN]);
-        assert!(disk_count(&m) < 60 * 60);
+        assert_eq!(m[50 * w + 57 + EDGE_MARGIN - 2], PLAIN_PATCH);
+        assert_eq!(m[50 * w + 57 + EDGE_MARGIN], 0);
+        let plain: Vec<bool> = m.iter().map(|&c| c != 0).collect();
+        assert!(disk_count(&plain) < 60 * 60);
         // a fully textured frame has no plain region
-        assert!(plain_regions(&Image::new(w, h, checker(w, h)).unwrap(), 0.0, 7, 15).is_none());
+        assert!(plain_regions(&Image::new(w, h, checker(w, h)).unwrap(), 0.0, 7, 15, 31).is_none());
     }
 }

@@ -32,11 +32,11 @@ impl WithLanes for Energy<'_> {
     fn run<L: Lanes>(self, l: L) -> ([f64; 3], [f64; 4]) {
         let (h, w) = (self.half, self.width);
         let side = 2 * h + 1;
-        assert!(side <= 64 && (self.y0 + side - 1) * w + self.x0 + side <= self.fx.len());
+        assert!(side <= 96 && (self.y0 + side - 1) * w + self.x0 + side <= self.fx.len());
         assert!(self.fy.len() == self.fx.len());
         let mut tot = [l.zero_block(); 3];
         // per column: the energy of the rows above and below the centre
-        let (mut top, mut bottom) = ([0.0f32; 64 + BLOCK], [0.0f32; 64 + BLOCK]);
+        let (mut top, mut bottom) = ([0.0f32; 96 + BLOCK], [0.0f32; 96 + BLOCK]);
         let per_block = BLOCK / L::W;
         for b in 0..side.div_ceil(BLOCK) {
             for v in 0..per_block {
@@ -75,7 +75,7 @@ impl WithLanes for Energy<'_> {
                 for (t, a) in tot.iter_mut().zip(acc) {
                     t.as_mut()[v] = l.add(t.as_ref()[v], a);
                 }
-                // SAFETY: k0 + W <= 64 + 16 entries.
+                // SAFETY: k0 + W <= 96 + 16 entries.
                 unsafe {
                     l.store(top.as_mut_ptr().add(k0), acc[3]);
                     l.store(bottom.as_mut_ptr().add(k0), acc[4]);
@@ -94,30 +94,101 @@ impl WithLanes for Energy<'_> {
     }
 }
 
+/// A pre-check's verdict on a point that may be solved: the half side its subset starts from
+/// and whether its texture is uneven across its quadrants (one holds less than
+/// [`QUADRANT_RATIO`] of another's gradient energy), which earns a quadrant check after solving.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Passed {
+    /// Half side (px) of the subset the point starts from: the options' subset, grown.
+    pub half: usize,
+    /// Whether the solved point's quadrants are checked one by one.
+    pub uneven: bool,
+}
+
 /// Pre-check of point k before solving: the centre inside the mask; saturated reference pixels
 /// at most `1 − min_valid_share` of the subset (else `saturated`); at least
 /// [`MIN_USABLE_SHARE`] of the subset usable once saturated, masked and plain-region pixels
 /// ([`super::plain`]) are left out (else the status of the largest cause); texture of the usable
-/// pixels (`min(Σ f_x², Σ f_y²)/N` with `N` the whole square's pixel count
-/// above the threshold and the gradient matrix's eigenvalue ratio above [`MIN_ISOTROPY`]: plain
-/// or one-directional subsets fail). On success it tells whether the subset's texture is uneven
-/// across its quadrants (one holds less than [`QUADRANT_RATIO`] of another's gradient energy),
-/// which earns a quadrant check after solving.
+/// pixels: `min(Σ f_x², Σ f_y²)` at least the threshold times the options' subset's pixel
+/// count `N₀` (the information a subset of the chosen size must hold whatever its size) and the
+/// gradient matrix's eigenvalue ratio above [`MIN_ISOTROPY`] (else `no-texture`, a grown
+/// subset would match along stripes). A subset that fails only the energy test grows by [`SUBSET_GROWTH`](super::options::SUBSET_GROWTH) px at a time up to
+/// [`CorrelateOptions::largest_subset`](super::CorrelateOptions::largest_subset) (and
+/// [`super::BORDER`] px inside the frame), judged anew at each size; the gaps of a sparse
+/// pattern are measured from the dots around them. So does a subset left with too few usable
+/// pixels by plain regions. A subset that is saturated, outside the mask, or centred in a plain
+/// region that holds a square of the largest subset ([`largest_half`]) does not grow: a point on
+/// a static plain patch is never measured from the texture around it.
 pub(super) fn precheck(
     ctx: &Ctx,
     mask: Option<&Mask>,
     k: usize,
-) -> std::result::Result<bool, Status> {
+) -> std::result::Result<Passed, Status> {
     let (cx, cy) = ctx.grid.position_of(k);
     if let Some(m) = mask {
         if !m.inside[cy * m.width + cx] {
             return Err(Status::OutsideMask);
         }
     }
-    let h = ctx.opts.subset / 2;
+    let h_max = largest_half(ctx, cx, cy);
+    let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
+    let mut h = ctx.opts.subset / 2;
+    loop {
+        let (sums, quad, causes) = subset_sums(ctx, cx, cy, h);
+        let side = 2 * h + 1;
+        match judge(ctx, (side * side) as f64, n0, sums, quad, causes) {
+            Err(Verdict::Thin) if h + super::options::SUBSET_GROWTH / 2 <= h_max => {
+                h += super::options::SUBSET_GROWTH / 2;
+            }
+            Err(Verdict::Thin) => return Err(Status::NoTexture),
+            Err(Verdict::Fails(s)) => return Err(s),
+            Ok(uneven) => return Ok(Passed { half: h, uneven }),
+        }
+    }
+}
+
+/// Whether the subset of half side `h` at (cx, cy) may be solved as grown: its pre-check does
+/// not fail for a reason growth cannot cure (saturation, the mask, too few usable pixels
+/// outside plain regions, one-directional texture); too little texture is fine, the solve
+/// judges the precision.
+pub(super) fn may_grow_to(ctx: &Ctx, cx: usize, cy: usize, h: usize) -> bool {
+    let (sums, quad, causes) = subset_sums(ctx, cx, cy, h);
+    let side = 2 * h + 1;
+    let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
+    !matches!(
+        judge(ctx, (side * side) as f64, n0, sums, quad, causes),
+        Err(Verdict::Fails(_))
+    )
+}
+
+/// The largest half side the subset at (cx, cy) can grow to: the options' largest subset, and
+/// [`super::BORDER`] px inside the frame; the options' own when (cx, cy) lies in a plain region
+/// that holds a square of the largest subset ([`super::plain::PLAIN_FIELD`]: a point inside a
+/// static patch is not measured from the texture around it).
+pub(super) fn largest_half(ctx: &Ctx, cx: usize, cy: usize) -> usize {
+    let w = ctx.refs.width;
+    if ctx
+        .excluded
+        .is_some_and(|e| e[cy * w + cx] == super::exclusion::EX_FIELD)
+    {
+        return ctx.opts.subset / 2;
+    }
+    let room = cx
+        .min(cy)
+        .min(ctx.refs.width - 1 - cx)
+        .min(ctx.refs.height - 1 - cy)
+        .saturating_sub(super::BORDER);
+    (ctx.opts.largest_subset() / 2)
+        .min(room)
+        .max(ctx.opts.subset / 2)
+}
+
+/// The sums of the subset of half side `h` at (cx, cy) over its usable pixels: `Σ f_x²`,
+/// `Σ f_y²`, `Σ f_x f_y`, the gradient energy of its four quadrants, and its excluded pixels
+/// by cause (saturated, masked, plain gap, next to saturated, plain patch, large plain patch).
+fn subset_sums(ctx: &Ctx, cx: usize, cy: usize, h: usize) -> ([f64; 3], [f64; 4], [usize; 6]) {
     let w = ctx.refs.width;
     let side = 2 * h + 1;
-    let total = (side * side) as f64;
     // a subset that meets no excluded pixel: its sums in vector lanes
     let clear = ctx.occupancy.as_ref().is_none_or(|o| {
         let (x0, y0) = ((cx - h) as i64, (cy - h) as i64);
@@ -125,10 +196,9 @@ pub(super) fn precheck(
     });
     let (mut ex, mut ey, mut exy) = (0.0f64, 0.0f64, 0.0f64);
     let mut quad = [0.0f64; 4];
-    // excluded pixels by cause: saturated, mask, plain
-    let mut causes = [0usize; 4];
+    let mut causes = [0usize; 6];
     if clear {
-        ([ex, ey, exy], quad) = ctx.opts.isa().run(Energy {
+        let (sums, quad) = ctx.opts.isa().run(Energy {
             fx: ctx.refs.fx,
             fy: ctx.refs.fy,
             width: w,
@@ -136,10 +206,10 @@ pub(super) fn precheck(
             y0: cy - h,
             half: h,
         });
-        return judge(ctx, total, [ex, ey, exy], quad, causes);
+        return (sums, quad, causes);
     }
     // weight of one row's pixels (written before it is read: no clearing per row)
-    let mut wt = [1.0f64; 61];
+    let mut wt = [1.0f64; super::options::MAX_SUBSET];
     for y in cy - h..=cy + h {
         let o = y * w + cx - h;
         if let Some(ex) = ctx.excluded {
@@ -174,31 +244,41 @@ pub(super) fn precheck(
             quad[qy + 1] += right;
         }
     }
-    judge(ctx, total, [ex, ey, exy], quad, causes)
+    ([ex, ey, exy], quad, causes)
 }
 
-/// The verdict from a subset's sums: `Σ f_x²`, `Σ f_y²`, `Σ f_x f_y`, the gradient energy of its
-/// four quadrants (top left, top right, bottom left, bottom right; the centre row and column
-/// left out) and its excluded pixels by cause.
+/// Why a pre-check fails: too little texture (the subset may grow), or a status that stands.
+enum Verdict {
+    Thin,
+    Fails(Status),
+}
+
+/// The verdict from a subset's sums of `total` pixels: `Σ f_x²`, `Σ f_y²`, `Σ f_x f_y`, the
+/// gradient energy of its four quadrants (top left, top right, bottom left, bottom right; the
+/// centre row and column left out) and its excluded pixels by cause; the texture threshold
+/// applies to `n0` pixels (the options' subset).
 fn judge(
     ctx: &Ctx,
     total: f64,
+    n0: f64,
     [ex, ey, exy]: [f64; 3],
     quad: [f64; 4],
-    causes: [usize; 4],
-) -> std::result::Result<bool, Status> {
-    let [sat, masked, plain, near] = causes;
+    causes: [usize; 6],
+) -> std::result::Result<bool, Verdict> {
+    let [sat, masked, gaps, near, patch, field] = causes;
+    let plain = gaps + patch + field;
     if sat as f64 > (1.0 - ctx.opts.min_valid_share) * total {
-        return Err(Status::Saturated);
+        return Err(Verdict::Fails(Status::Saturated));
     }
     let n = total - (sat + masked + plain + near) as f64;
     if n < MIN_USABLE_SHARE * total {
         return Err(if sat + near >= masked.max(plain) {
-            Status::Saturated
+            Verdict::Fails(Status::Saturated)
         } else if masked >= plain {
-            Status::OutsideMask
+            Verdict::Fails(Status::OutsideMask)
         } else {
-            Status::NoTexture
+            // mostly plain: a larger subset may reach the texture around the gaps
+            Verdict::Thin
         });
     }
     // eigenvalues mean ± r of the gradient matrix [ex, exy; exy, ey]: a one-directional
@@ -207,8 +287,13 @@ fn judge(
         0.5 * (ex + ey),
         (0.25 * (ex - ey).powi(2) + exy * exy).sqrt(),
     );
-    if ex.min(ey) / total < ctx.min_texture || !(mean - r >= MIN_ISOTROPY * (mean + r)) {
-        return Err(Status::NoTexture);
+    // one-directional texture does not become two-directional in a larger subset: it stays
+    // no-texture (a subset grown over stripes would match along them)
+    if !(mean - r >= MIN_ISOTROPY * (mean + r)) {
+        return Err(Verdict::Fails(Status::NoTexture));
+    }
+    if ex.min(ey) < ctx.min_texture * n0 {
+        return Err(Verdict::Thin);
     }
     let (lo, hi) = quad
         .iter()
@@ -228,7 +313,7 @@ const MIN_ISOTROPY: f64 = 0.01;
 /// Least noise the precision rule assumes in each frame, as a share of the frame's standard
 /// deviation (0.3 % of full scale for speckle of standard deviation 0.25): a point is
 /// `no-texture` when its predicted σ at `max(estimated noise, this)` exceeds `max_sigma`.
-pub const ACCEPTANCE_NOISE: f64 = 1.2e-2;
+pub const ACCEPTANCE_NOISE: f64 = 2.4e-2;
 
 /// Smallest noise-derived texture threshold ((full scale / px)²: an rms gradient of 0.01 % of
 /// full scale per px, 1.6 codes per px at 14 bits).

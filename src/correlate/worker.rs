@@ -53,15 +53,45 @@ pub(super) struct Ctx<'a> {
     /// The texture threshold in the units of the standardised reference
     /// ([`super::standardise`]): `min_texture / s²` for the reference's standard deviation `s`.
     pub(super) min_texture: f64,
+    /// Per point, the half side its subset starts from (the pre-check's, [`Ctx::start_half`]);
+    /// empty until the pre-checks are done.
+    pub(super) halves: Vec<u8>,
+    /// The pre-filter's gains `(γ_u, γ_v)` on the displacement variance
+    /// ([`uncertainty::filter_gain`], the median over a sample of subsets).
+    pub(super) gains: (f64, f64),
+}
+
+impl Ctx<'_> {
+    /// The half side point k's subset starts from: the pre-check's, else the options'.
+    pub(super) fn start_half(&self, k: usize) -> usize {
+        self.halves
+            .get(k)
+            .map_or(self.opts.subset / 2, |&h| usize::from(h))
+    }
+
+    /// The noise variance the precision rule judges by: the frames' (standardised), at least
+    /// [`ACCEPTANCE_NOISE`](super::ACCEPTANCE_NOISE) in each.
+    pub(super) fn judged_noise(&self) -> f64 {
+        let floor = 2.0 * super::ACCEPTANCE_NOISE * super::ACCEPTANCE_NOISE;
+        self.noise.white.max(floor)
+    }
+
+    /// Whether a subset whose scaled inverse diagonal (`(H⁻¹)_uu`, `(H⁻¹)_vv` times the signal
+    /// share) is `(du, dv)` measures its point within `max_sigma` at the judged noise.
+    pub(super) fn precise_enough(&self, du: f64, dv: f64) -> bool {
+        let worst = (self.judged_noise() * (self.gains.0 * du).max(self.gains.1 * dv)).sqrt();
+        worst <= self.opts.max_sigma
+    }
 }
 
 /// Per-thread solver with timing.
 pub(super) struct Worker {
-    /// The first-order subset (scratch reused between points).
-    pub(super) subset: Subset,
-    /// The second-order subset, when the options ask for it.
-    subset2: Option<Subset2>,
-    /// Per-pixel exclusion of the current subset (row-major, `subset²` entries).
+    /// First-order subsets by growth level (level `i`: half side `subset/2 + 3i`), each made
+    /// when first needed and reused between points.
+    subsets: Vec<Option<Subset>>,
+    /// Second-order subsets likewise, when the options ask for them.
+    subsets2: Vec<Option<Subset2>>,
+    /// Per-pixel exclusion of the current subset (row-major, `side²` entries).
     pub(super) excluded: Vec<bool>,
     /// This worker's work: seeds tried, IC-GN runs and their iterations, CPU seconds in FFT
     /// seeding and in IC-GN (`re_solved` stays 0).
@@ -73,89 +103,159 @@ thread_local! {
     static SEEDER: std::cell::RefCell<Option<FftCc>> = const { std::cell::RefCell::new(None) };
 }
 
+/// Half-side growth per step (px).
+const GROW: usize = super::options::SUBSET_GROWTH / 2;
+
+/// The next half side above `h`, [`GROW`] px larger, when it is at most `h_max` and the
+/// subset at (cx, cy) may be solved at that size ([`super::precheck::may_grow_to`]).
+fn next_half(ctx: &Ctx, (cx, cy): (usize, usize), h: usize, h_max: usize) -> Option<usize> {
+    let g = h + GROW;
+    (g <= h_max && super::precheck::may_grow_to(ctx, cx, cy, g)).then_some(g)
+}
+
 impl Worker {
     /// A worker for the subsets of `ctx`'s options.
     pub(super) fn new(ctx: &Ctx) -> Self {
-        let mut subset = Subset::with_isa(ctx.opts.subset / 2, ctx.opts.isa());
-        subset.f64_copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
+        let levels = (ctx.opts.largest_subset() - ctx.opts.subset) / (2 * GROW) + 1;
         Worker {
-            subset,
-            subset2: (ctx.opts.shape_order == 2)
-                .then(|| Subset2::with_isa(ctx.opts.subset / 2, ctx.opts.isa())),
-            excluded: vec![false; ctx.opts.subset * ctx.opts.subset],
+            subsets: (0..levels).map(|_| None).collect(),
+            subsets2: (0..levels).map(|_| None).collect(),
+            excluded: Vec::with_capacity(ctx.opts.largest_subset().pow(2)),
             work: SolverStats::default(),
         }
     }
 
-    /// Solves point k from warp `p0` (the subset passed its pre-check). Pixels excluded in the
-    /// reference have weight 0; when the deformed frame has saturated pixels, those the solved
-    /// warp puts next to one are excluded too and the point is solved again from its result
-    /// (twice at most). An ok point carries `(H⁻¹)_uu` and `(H⁻¹)_vv` in `sigma_u`, `sigma_v`
-    /// until [`super::correlate`] scales them by the noise.
+    /// The first-order subset scratch of half side `half` (a growth level of `ctx`).
+    pub(super) fn subset(&mut self, ctx: &Ctx, half: usize) -> &mut Subset {
+        Self::first(&mut self.subsets, ctx, half)
+    }
+
+    fn first<'s>(subsets: &'s mut [Option<Subset>], ctx: &Ctx, half: usize) -> &'s mut Subset {
+        let level = (half - ctx.opts.subset / 2) / GROW;
+        subsets[level].get_or_insert_with(|| {
+            let mut s = Subset::with_isa(half, ctx.opts.isa());
+            s.f64_copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
+            s
+        })
+    }
+
+    /// Solves point k from warp `p0` (the subset passed its pre-check). The subset starts at
+    /// the pre-check's size and grows by [`GROW`] px a side while its Gauss–Newton matrix
+    /// predicts a σ above `max_sigma` ([`Ctx::precise_enough`]), up to the largest size that
+    /// fits; the size depends on the reference alone, so every solve of the point uses the same
+    /// one. Pixels excluded in the reference have weight 0; when the deformed frame has
+    /// saturated pixels, those the solved warp puts next to one are excluded too and the point
+    /// is solved again from its result (twice at most). An ok point carries `(H⁻¹)_uu` and
+    /// `(H⁻¹)_vv` (times the signal share) in `sigma_u`, `sigma_v` until
+    /// [`super::correlate`] scales them by the noise, and its subset side in `subset_px`.
     pub(super) fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
         let t = Instant::now();
         let (cx, cy) = ctx.grid.position_of(k);
-        let (any, saturated) = self.reference_exclusions(ctx, cx, cy);
-        let n = self.excluded.len() as f64;
-        let pt = if let Some(s2) = self.subset2.as_mut() {
-            // the second-order subset has no pixel weights: a subset with an excluded pixel
-            // is not solved
-            if any {
-                Point::invalid(if saturated > 0 {
-                    Status::Saturated
-                } else {
-                    Status::NoTexture
-                })
-            } else {
-                match s2.load(&ctx.refs, cx, cy, ctx.min_texture) {
+        let h_max = super::precheck::largest_half(ctx, cx, cy);
+        let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
+        let mut h = ctx.start_half(k);
+        let mut pt = if ctx.opts.shape_order == 2 {
+            loop {
+                let (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                // the second-order subset has no pixel weights: a subset with an excluded
+                // pixel is not solved
+                if any {
+                    break Point::invalid(if saturated > 0 {
+                        Status::Saturated
+                    } else {
+                        Status::NoTexture
+                    });
+                }
+                let level = (h - ctx.opts.subset / 2) / GROW;
+                let s2 = self.subsets2[level]
+                    .get_or_insert_with(|| Subset2::with_isa(h, ctx.opts.isa()));
+                let n = ((2 * h + 1) * (2 * h + 1)) as f64;
+                let loaded = s2.load(&ctx.refs, cx, cy, ctx.min_texture * n0 / n);
+                let grown = || next_half(ctx, (cx, cy), h, h_max);
+                match loaded {
                     Ok(()) => {
+                        let (du, dv) = s2.inverse_diagonal();
+                        let (ex, ey) = s2.energy;
+                        let noise = n * ctx.gradient_noise;
+                        let du = du * uncertainty::signal_share(ex, noise);
+                        let dv = dv * uncertainty::signal_share(ey, noise);
+                        if let Some(g) = (!ctx.precise_enough(du, dv)).then(grown).flatten() {
+                            h = g;
+                            continue;
+                        }
                         let mut pt = icgn::second_order::solve(s2, ctx.spline, p0, &ctx.stop);
                         if pt.is_ok() {
-                            let (du, dv) = s2.inverse_diagonal();
-                            let (ex, ey) = s2.energy;
-                            let noise =
-                                (ctx.opts.subset * ctx.opts.subset) as f64 * ctx.gradient_noise;
-                            pt.sigma_u = du * uncertainty::signal_share(ex, noise);
-                            pt.sigma_v = dv * uncertainty::signal_share(ey, noise);
+                            (pt.sigma_u, pt.sigma_v) = (du, dv);
                         }
-                        pt
+                        break pt;
                     }
-                    Err(s) => Point::invalid(s),
+                    Err(Status::NoTexture) => match grown() {
+                        Some(g) => h = g,
+                        None => break Point::invalid(Status::NoTexture),
+                    },
+                    Err(s) => break Point::invalid(s),
                 }
             }
         } else {
-            let mut saturated = saturated;
             let mut warp = p0;
             let mut rounds = 0;
+            let (mut any, mut saturated) = self.reference_exclusions(ctx, cx, cy, h);
             loop {
+                let n = self.excluded.len() as f64;
                 let excluded = any || rounds > 0;
-                let loaded = self.subset.load_weighted(
+                let subset = Self::first(&mut self.subsets, ctx, h);
+                let loaded = subset.load_weighted(
                     &ctx.refs,
                     cx,
                     cy,
-                    ctx.min_texture,
+                    ctx.min_texture * n0 / n,
                     excluded.then_some(&self.excluded[..]),
                 );
+                // the next larger subset, if it fits
+                let grown = || next_half(ctx, (cx, cy), h, h_max);
                 let mut pt = match loaded {
                     Ok(()) => {
+                        let (du, dv) = uncertainty::inverse_diagonal(subset);
+                        let (ex, ey) = subset.energy;
+                        let noise = subset.count * ctx.gradient_noise;
+                        let du = du * uncertainty::signal_share(ex, noise);
+                        let dv = dv * uncertainty::signal_share(ey, noise);
+                        let imprecise = rounds == 0 && !ctx.precise_enough(du, dv);
+                        if let Some(g) = imprecise.then(grown).flatten() {
+                            h = g;
+                            (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                            continue;
+                        }
                         let stop = Stopping {
-                            min_zncc: ctx
-                                .noise
-                                .min_zncc(self.subset.count, self.subset.df * self.subset.df),
+                            min_zncc: ctx.noise.min_zncc(subset.count, subset.df * subset.df),
                             ..ctx.stop
                         };
-                        icgn::first_order::solve(&self.subset, ctx.spline, warp, &stop)
+                        let mut pt = icgn::first_order::solve(subset, ctx.spline, warp, &stop);
+                        (pt.sigma_u, pt.sigma_v) = (du, dv);
+                        pt
                     }
+                    // too little texture, before solving or once the deformed frame's
+                    // exclusions are added: a larger subset (from the warp solved so far)
+                    Err(Status::NoTexture) => match grown() {
+                        Some(g) => {
+                            h = g;
+                            (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                            rounds = 0;
+                            continue;
+                        }
+                        None => Point::invalid(Status::NoTexture),
+                    },
                     Err(s) => Point::invalid(s),
                 };
                 if pt.is_ok() && rounds < 2 {
                     let meets = ctx
                         .occupancy_def
                         .as_ref()
-                        .is_some_and(|o| warped_box(ctx, cx, cy, &pt.warp, o));
+                        .is_some_and(|o| warped_box(cx, cy, h, &pt.warp, o));
                     if let (true, Some(map)) = (meets, ctx.excluded_def) {
                         let before = self.excluded.iter().filter(|&&e| e).count();
-                        let added = mark_deformed(&mut self.excluded, map, ctx, cx, cy, &pt.warp);
+                        let added =
+                            mark_deformed(&mut self.excluded, map, ctx, (cx, cy, h), &pt.warp);
                         if self.excluded.iter().filter(|&&e| e).count() > before {
                             saturated += added;
                             if saturated as f64 > (1.0 - ctx.opts.min_valid_share) * n {
@@ -167,38 +267,62 @@ impl Worker {
                         }
                     }
                 }
-                if pt.is_ok() {
-                    let (du, dv) = uncertainty::inverse_diagonal(&self.subset);
-                    let (ex, ey) = self.subset.energy;
-                    let noise = self.subset.count * ctx.gradient_noise;
-                    pt.sigma_u = du * uncertainty::signal_share(ex, noise);
-                    pt.sigma_v = dv * uncertainty::signal_share(ey, noise);
+                // a solve that ran away or crawled (more than half the iteration cap: a flat
+                // valley of the ZNSSD, the subset's texture barely fixes the warp): a larger
+                // subset, from the starting warp
+                let slow = pt.iterations > ctx.opts.max_iterations / 2;
+                let ran_away = pt.status == Status::Diverged || (pt.is_ok() && slow);
+                if let Some(g) = ran_away.then(grown).flatten() {
+                    h = g;
+                    (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                    (warp, rounds) = (p0, 0);
+                    continue;
+                }
+                // the deformed frame's exclusions left too few pixels: a larger subset, from
+                // this solution
+                let thinned =
+                    pt.is_ok() && rounds > 0 && !ctx.precise_enough(pt.sigma_u, pt.sigma_v);
+                if let Some(g) = thinned.then(grown).flatten() {
+                    h = g;
+                    (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                    (warp, rounds) = (pt.warp, 0);
+                    continue;
+                }
+                if !pt.is_ok() {
+                    (pt.sigma_u, pt.sigma_v) = (f64::NAN, f64::NAN);
                 }
                 break pt;
             }
         };
+        if pt.is_ok() {
+            pt.subset_px = (2 * h + 1) as u16;
+        }
         self.work.icgn_cpu_s += t.elapsed().as_secs_f64();
         self.work.solves += 1;
         self.work.iterations += pt.iterations as usize;
         pt
     }
 
-    /// Fills `excluded` with the reference exclusions of the subset at (cx, cy); returns
-    /// whether any pixel is excluded and how many of them are saturated.
+    /// Fills `excluded` with the reference exclusions of the subset of half side `h` at
+    /// (cx, cy); returns whether any pixel is excluded and how many of them are saturated.
     pub(super) fn reference_exclusions(
         &mut self,
         ctx: &Ctx,
         cx: usize,
         cy: usize,
+        h: usize,
     ) -> (bool, usize) {
+        let (w, side) = (ctx.refs.width, 2 * h + 1);
+        if self.excluded.len() != side * side {
+            self.excluded.clear();
+            self.excluded.resize(side * side, false);
+        }
         let Some(ex) = ctx.excluded else {
             if self.excluded.iter().any(|&e| e) {
                 self.excluded.fill(false);
             }
             return (false, 0);
         };
-        let h = ctx.opts.subset / 2;
-        let (w, side) = (ctx.refs.width, 2 * h + 1);
         let (x, y, hi) = (cx as i64, cy as i64, h as i64);
         if ctx
             .occupancy

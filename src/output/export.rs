@@ -12,17 +12,18 @@
 //! | `status` | name | the point's status ([`crate::field::Status::name`]: `ok`, `no-texture`, ...) |
 //! | `sigma_u_px`, `sigma_v_px` | px | predicted standard deviation of u, v from the frames' estimated noise ([`crate::field::Point::sigma_u`]) |
 //! | `sigma_exx`, `sigma_eyy`, `sigma_exy` | 1 | predicted standard deviation of the strains, propagated from the points' σ under independent point noise ([`crate::strain`]) |
+//! | `subset_px` | px | side of the subset the point was measured with: the chosen subset, or larger where that one held too little texture ([`crate::field::Point::subset_px`]) |
 //!
 //! Every value column of an invalid point is `NaN`, the strain columns also where the strain is
 //! not ok, the σ columns also where no σ is known. Displacements, strains and ZNCC are written
 //! with 6 decimals, the σ columns in scientific notation with 7 significant digits (a strain σ
 //! is often below 1e-4).
-//! Files with the earlier header `x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid` are still read
+//! Files with the earlier headers (without `subset_px`; without status and σ) are still read
 //! ([`crate::output::fieldio`]).
 //!
 //! NumPy arrays (`x.npy`, `y.npy`, `u.npy`, `v.npy`, `exx.npy`, `eyy.npy`, `exy.npy`,
 //! `zncc.npy`, `sigma_u.npy`, `sigma_v.npy` (px), `sigma_exx.npy`, `sigma_eyy.npy`,
-//! `sigma_exy.npy` as `<f8`; `status.npy`, `strain_status.npy` as `|u1`), each of shape
+//! `sigma_exy.npy`, `subset.npy` (px) as `<f8`; `status.npy`, `strain_status.npy` as `|u1`), each of shape
 //! (ny, nx), C order, row j = grid row (y), column i = grid column (x); legacy binary VTK
 //! structured grid `field.vtk` with the same arrays; PNG strain maps ([`crate::render::strainmap`]) and
 //! the status map `status.png` ([`crate::render::statusmap`]).
@@ -39,7 +40,7 @@ use serde::Serialize;
 use std::fmt::Write;
 
 /// The CSV header of `field.csv` (columns and units in the module docs).
-pub const FIELD_CSV_HEADER: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid,status,sigma_u_px,sigma_v_px,sigma_exx,sigma_eyy,sigma_exy";
+pub const FIELD_CSV_HEADER: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid,status,sigma_u_px,sigma_v_px,sigma_exx,sigma_eyy,sigma_exy,subset_px";
 
 const NAN_STRAIN: GreenLagrange = GreenLagrange {
     exx: f64::NAN,
@@ -111,6 +112,11 @@ fn field_csv_row(s: &mut String, field: &Field, strain: Option<&StrainField>, k:
     for v in [p.sigma_u, p.sigma_v, se.exx, se.eyy, se.exy] {
         sg(s, v);
     }
+    if ok && p.subset_px > 0 {
+        let _ = write!(s, ",{}", p.subset_px);
+    } else {
+        s.push_str(",NaN");
+    }
     s.push('\n');
 }
 
@@ -155,8 +161,9 @@ pub struct Column {
 /// The per-point value arrays shared by the NPY and VTK writers, row-major: positions `x`, `y`
 /// (px), displacements `u`, `v` (px), strains `exx`, `eyy`, `exy` (dimensionless), `zncc`, the
 /// predicted standard deviations `sigma_u`, `sigma_v` (px) of the displacement and `sigma_exx`,
-/// `sigma_eyy`, `sigma_exy` (dimensionless) of the strain. NaN where the point (or its strain)
-/// is not ok, or no σ is known.
+/// `sigma_eyy`, `sigma_exy` (dimensionless) of the strain, and the side `subset` (px) of the
+/// subset each point was measured with. NaN where the point (or its strain) is not ok, or no σ
+/// (no subset side) is known.
 pub fn columns(field: &Field, strain: Option<&StrainField>) -> Vec<Column> {
     let g = field.grid;
     let n = g.len();
@@ -196,6 +203,13 @@ pub fn columns(field: &Field, strain: Option<&StrainField>) -> Vec<Column> {
         col("sigma_exx", st(sig, &|e| e.exx)),
         col("sigma_eyy", st(sig, &|e| e.eyy)),
         col("sigma_exy", st(sig, &|e| e.exy)),
+        col(
+            "subset",
+            take(&|p| match p.subset_px {
+                0 => f64::NAN,
+                s => f64::from(s),
+            }),
+        ),
     ]
 }
 
@@ -210,7 +224,7 @@ fn strain_codes(field: &Field, strain: Option<&StrainField>) -> Vec<u8> {
 }
 
 /// The NPY exports as (file name, bytes): one `<name>.npy` per [`columns`] entry (`x, y, u, v,
-/// exx, eyy, exy, zncc, sigma_u, sigma_v, sigma_exx, sigma_eyy, sigma_exy`, `<f8`) and
+/// exx, eyy, exy, zncc, sigma_u, sigma_v, sigma_exx, sigma_eyy, sigma_exy, subset`, `<f8`) and
 /// `status` (field status code, [`crate::field::Status::code`]), `strain_status`
 /// ([`StrainStatus::code`]) (`|u1`), each of shape (ny, nx), C order.
 pub fn npy_files(field: &Field, strain: Option<&StrainField>) -> Vec<(String, Vec<u8>)> {
@@ -231,7 +245,8 @@ pub fn npy_files(field: &Field, strain: Option<&StrainField>) -> Vec<(String, Ve
 /// Legacy binary VTK (`.vtk`, version 3.0, `BINARY`: big-endian arrays, each after its
 /// header line and followed by a newline) STRUCTURED_GRID of dimensions `nx ny 1` with points
 /// at the reference pixel positions (z = 0) and POINT_DATA scalars: every [`columns`] entry but
-/// `x`, `y` (`u, v, exx, eyy, exy, zncc, sigma_u, sigma_v, sigma_exx, sigma_eyy, sigma_exy`,
+/// `x`, `y` (`u, v, exx, eyy, exy, zncc, sigma_u, sigma_v, sigma_exx, sigma_eyy, sigma_exy,
+/// subset`,
 /// double; NaN where not ok), `status`, `strain_status` (int codes) and the vector
 /// `displacement` (u, v, 0). Binary keeps every double exactly and is what ParaView reads
 /// fastest.

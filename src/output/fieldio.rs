@@ -9,14 +9,19 @@
 //! [`Point::sigma_u`], [`Point::sigma_v`] (NaN or non-negative), the strain columns into
 //! [`FieldTable::strain`] and the strain σ columns into [`FieldTable::strain_sigma`].
 //!
-//! Files with the earlier header [`FIELD_CSV_HEADER_V1`] (no status, no σ) are read too: their
-//! invalid points get the status [`Status::Unreached`] (that file does not store why a point is
-//! invalid) and every σ is NaN.
+//! The `subset_px` column is read into [`Point::subset_px`] (a positive integer for a valid
+//! point, or NaN: unknown or invalid, read as 0). Files with the earlier headers are read too: [`FIELD_CSV_HEADER_V2`] (no
+//! `subset_px`: every point's is 0, unknown) and [`FIELD_CSV_HEADER_V1`] (no status, no σ: their
+//! invalid points get the status [`Status::Unreached`], as that file does not store why a point
+//! is invalid, and every σ is NaN).
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid, Point, Status, Warp};
 use crate::output::export::FIELD_CSV_HEADER;
 use crate::strain::kinematics::GreenLagrange;
+
+/// The header of `field.csv` before the `subset_px` column: still read.
+pub const FIELD_CSV_HEADER_V2: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid,status,sigma_u_px,sigma_v_px,sigma_exx,sigma_eyy,sigma_exy";
 
 /// The header of `field.csv` before the status and σ columns: still read.
 pub const FIELD_CSV_HEADER_V1: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid";
@@ -68,6 +73,8 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
     };
     // the current header has the 9 earlier columns first, then status and the 5 σ columns
     let ncols = if header.1 == FIELD_CSV_HEADER {
+        16
+    } else if header.1 == FIELD_CSV_HEADER_V2 {
         15
     } else if header.1 == FIELD_CSV_HEADER_V1 {
         9
@@ -75,7 +82,7 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
         return Err(perr(
             header.0,
             format!(
-                "expected the header '{FIELD_CSV_HEADER}' (or the earlier '{FIELD_CSV_HEADER_V1}'), found '{}'",
+                "expected the header '{FIELD_CSV_HEADER}' (or an earlier one, '{FIELD_CSV_HEADER_V2}' or '{FIELD_CSV_HEADER_V1}'), found '{}'",
                 header.1
             ),
         ));
@@ -88,6 +95,7 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
         valid: bool,
         status: Status,
         sigma: [f64; 5],
+        subset_px: u16,
     }
     let mut rows = Vec::new();
     for (n, l) in lines {
@@ -135,6 +143,22 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
             return Err(perr(line, "valid point without a finite displacement"));
         }
         let mut sigma = [f64::NAN; 5];
+        let subset_px = match cols.get(15) {
+            Some(&"NaN") => 0,
+            Some(c) => match c.parse::<u16>() {
+                Ok(s) if s > 0 && valid => s,
+                _ => {
+                    return Err(perr(
+                        line,
+                        format!(
+                            "subset_px '{c}' is not a positive integer (or NaN: unknown, or an \
+                             invalid point)"
+                        ),
+                    ))
+                }
+            },
+            None => 0,
+        };
         let status = if ncols == 9 {
             if valid {
                 Status::Ok
@@ -190,6 +214,7 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
             valid,
             status,
             sigma,
+            subset_px,
         });
     }
     if rows.is_empty() {
@@ -260,6 +285,7 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
                 status: Status::Ok,
                 sigma_u: r.sigma[0],
                 sigma_v: r.sigma[1],
+                subset_px: r.subset_px,
             };
             strain[k] = GreenLagrange {
                 exx: r.vals[2],
@@ -289,23 +315,37 @@ mod tests {
     #[test]
     fn errors_name_the_line() {
         let h = FIELD_CSV_HEADER;
-        let ok = "1,2,0,0,0,0,0,1,1,ok,0.01,0.01,1e-4,1e-4,1e-4";
+        let ok = "1,2,0,0,0,0,0,1,1,ok,0.01,0.01,1e-4,1e-4,1e-4,15";
         let bad = [
             // unknown status, status against valid, bad and negative σ, old column count
             (
-                &format!("{h}\n{ok}\n3,2,0,0,0,0,0,1,1,fine,1,1,1,1,1\n") as &str,
+                &format!("{h}\n{ok}\n3,2,0,0,0,0,0,1,1,fine,1,1,1,1,1,15\n") as &str,
                 3,
             ),
-            (&format!("{h}\n1,2,0,0,0,0,0,1,1,no-texture,1,1,1,1,1\n"), 2),
             (
-                &format!("{h}\n1,2,NaN,NaN,NaN,NaN,NaN,NaN,0,ok,NaN,NaN,NaN,NaN,NaN\n"),
+                &format!("{h}\n1,2,0,0,0,0,0,1,1,no-texture,1,1,1,1,1,15\n"),
                 2,
             ),
-            (&format!("{h}\n{ok}\n8,2,0,0,0,0,0,1,1,ok,x,1,1,1,1\n"), 3),
-            (&format!("{h}\n1,2,0,0,0,0,0,1,1,ok,-0.1,1,1,1,1\n"), 2),
-            (&format!("{h}\n1,2,0,0,0,0,0,1,1,ok,0.1,1,1,1,inf\n"), 2),
+            (
+                &format!("{h}\n1,2,NaN,NaN,NaN,NaN,NaN,NaN,0,ok,NaN,NaN,NaN,NaN,NaN,NaN\n"),
+                2,
+            ),
+            (
+                &format!("{h}\n{ok}\n8,2,0,0,0,0,0,1,1,ok,x,1,1,1,1,15\n"),
+                3,
+            ),
+            (&format!("{h}\n1,2,0,0,0,0,0,1,1,ok,-0.1,1,1,1,1,15\n"), 2),
+            (&format!("{h}\n1,2,0,0,0,0,0,1,1,ok,0.1,1,1,1,inf,15\n"), 2),
             (&format!("{h}\n1,2,0,0,0,0,0,1,1\n"), 2),
             (&format!("{FIELD_CSV_HEADER_V1}\n{ok}\n"), 2),
+            (&format!("{FIELD_CSV_HEADER_V2}\n{ok}\n"), 2),
+            // subset side: zero, not a number, given on an invalid point
+            (&format!("{h}\n1,2,0,0,0,0,0,1,1,ok,0.1,1,1,1,1,0\n"), 2),
+            (&format!("{h}\n1,2,0,0,0,0,0,1,1,ok,0.1,1,1,1,1,x\n"), 2),
+            (
+                &format!("{h}\n1,2,NaN,NaN,NaN,NaN,NaN,NaN,0,diverged,NaN,NaN,NaN,NaN,NaN,15\n"),
+                2,
+            ),
         ];
         for (text, line) in bad {
             match parse_field_csv(text) {
@@ -316,7 +356,7 @@ mod tests {
                 other => panic!("{text}: {other:?}"),
             }
         }
-        let unknown = parse_field_csv(&format!("{h}\n1,2,0,0,0,0,0,1,0,fine,1,1,1,1,1\n"));
+        let unknown = parse_field_csv(&format!("{h}\n1,2,0,0,0,0,0,1,0,fine,1,1,1,1,1,NaN\n"));
         let msg = unknown.unwrap_err().to_string();
         assert!(
             msg.contains("line 2") && msg.contains("'fine'") && msg.contains("no-texture"),
@@ -374,6 +414,7 @@ mod round_trip {
                         status: Status::Ok,
                         sigma_u: 0.004 + 1e-5 * x,
                         sigma_v: if k == 22 { f64::NAN } else { 0.006 + 1e-5 * y },
+                        subset_px: if k == 23 { 21 } else { 15 },
                     },
                 }
             })
@@ -414,8 +455,10 @@ mod round_trip {
                     b.sigma_v
                 );
                 assert!((a.warp.u - b.warp.u).abs() <= 5e-7);
+                assert_eq!(a.subset_px, b.subset_px, "{k}");
             } else {
                 assert!(b.sigma_u.is_nan() && b.sigma_v.is_nan() && b.warp.u.is_nan());
+                assert_eq!(b.subset_px, 0, "{k}");
             }
             let (ea, eb) = (s.sigma[k], t.strain_sigma[k]);
             if s.status[k] == StrainStatus::Ok && a.is_ok() {
@@ -464,5 +507,21 @@ mod round_trip {
         let st = |t: &FieldTable| t.strain.iter().filter(|e| e.exx.is_finite()).count();
         let t_new = parse_field_table(&text, None).unwrap();
         assert_eq!(st(&t), st(&t_new));
+        // the format before the subset side: everything but it, which is unknown (0)
+        let v2: String = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').take(15).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        let t2 = parse_field_table(&format!("{FIELD_CSV_HEADER_V2}\n{v2}"), None).unwrap();
+        for (k, (a, b)) in t_new.field.points.iter().zip(&t2.field.points).enumerate() {
+            // (Debug text: NaN fields compare equal)
+            assert_eq!(
+                format!("{:?}", Point { subset_px: 0, ..*a }),
+                format!("{b:?}"),
+                "{k}"
+            );
+        }
+        assert!(t_new.field.points.iter().any(|p| p.subset_px == 21));
     }
 }

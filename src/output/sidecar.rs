@@ -15,6 +15,7 @@
 //! | `grid`, `points`, `valid`, `status_counts` | the grid and how many points ended in each status |
 //! | `strain` | window, order, method, VSG (px, and mm with a scale), strain status counts ([`strain_json`]) |
 //! | `uncertainty` | medians of the predicted σ ([`UncertaintySummary`]) |
+//! | `subsets` | `subset_px` and `largest_px` (the settings' subset and the largest it may grow to), `grown` (ok points measured with a larger subset), `median_px`, `max_px` (of the ok points' sides) |
 //! | `formats`, `solver`, `timings` | the exports written, solver statistics, seconds per stage (`process` leaves the seconds out: they are in the frame's `timings.json`) |
 //! | `units` | the unit of every quantity above |
 //!
@@ -100,6 +101,25 @@ pub fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> Value {
     })
 }
 
+/// The subset sides of the ok points: the options' subset and largest, how many points grew,
+/// the median and largest side used (px; `null` without an ok point).
+fn subsets_json(field: &Field, settings: &CorrelateOptions) -> Value {
+    let mut sides: Vec<u16> = field
+        .points
+        .iter()
+        .filter(|p| p.is_ok() && p.subset_px > 0)
+        .map(|p| p.subset_px)
+        .collect();
+    sides.sort_unstable();
+    json!({
+        "subset_px": settings.subset,
+        "largest_px": settings.largest_subset(),
+        "grown": sides.iter().filter(|&&s| usize::from(s) > settings.subset).count(),
+        "median_px": sides.get(sides.len() / 2),
+        "max_px": sides.last(),
+    })
+}
+
 /// The content of `strain.json`: the strain recomputed from the field file `field_file`.
 pub fn strain_sidecar(
     field_file: &str,
@@ -168,6 +188,7 @@ pub fn field_json_with(
         "status_counts": status_counts_json(&c.field.status_counts()),
         "strain": strain_json(run.strain, run.px_per_mm),
         "uncertainty": UncertaintySummary::of(&c.field, run.strain),
+        "subsets": subsets_json(&c.field, run.settings),
         "formats": run.formats,
         "solver": c.stats,
     });

@@ -40,6 +40,10 @@ pub struct DicSettings {
     pub min_valid_share: f64,
     /// Largest predicted σ (px) of an ok point.
     pub max_sigma: f64,
+    /// Largest side (px) a point's subset may grow to (see `CorrelateOptions::max_subset`);
+    /// absent: 6 × the subset, at most 81.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_subset: Option<usize>,
     /// Texture threshold ((full scale/px)², see `CorrelateOptions::min_texture`); absent:
     /// derived from the frames' noise.
     pub min_texture: Option<f64>,
@@ -66,6 +70,7 @@ impl Default for DicSettings {
             min_zncc: c.min_zncc,
             min_valid_share: c.min_valid_share,
             max_sigma: c.max_sigma,
+            max_subset: c.max_subset,
             min_texture: c.min_texture,
             formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
             bit_depth: None,
@@ -282,6 +287,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
         min_zncc: d.min_zncc,
         min_valid_share: d.min_valid_share,
         max_sigma: d.max_sigma,
+        max_subset: d.max_subset,
         min_texture: d.min_texture,
         ..Default::default()
     };

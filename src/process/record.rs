@@ -139,6 +139,7 @@ pub fn correlate_options(c: &Capture) -> CorrelateOptions {
         min_zncc: c.dic.min_zncc,
         min_valid_share: c.dic.min_valid_share,
         max_sigma: c.dic.max_sigma,
+        max_subset: c.dic.max_subset,
         min_texture: c.dic.min_texture,
         ..Default::default()
     }

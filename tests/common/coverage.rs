@@ -4,8 +4,11 @@
 //! independent Gaussian noise in both frames, under a translation, a 2° rotation or a 1 %
 //! stretch, correlated with the default settings (or the case's subset).
 //!
-//! Interior points: the reference subset and its deformed position (true field, subset corners)
-//! stay 2 px inside the frame. Errors are against the exact field of the deformation.
+//! Interior points: the largest subset a point may grow to (`CorrelateOptions::largest_subset`)
+//! and its deformed position (true field, subset corners) stay 2 px inside the frame. The
+//! border band, where the options' subset fits but the largest does not (a subset there
+//! cannot grow fully), is counted apart. Errors are against the exact field of the
+//! deformation, over every ok point (interior and border band).
 
 #![allow(dead_code)]
 
@@ -90,10 +93,17 @@ pub fn sparse_patterns() -> Vec<Pattern> {
 pub struct Outcome {
     pub interior: usize,
     pub ok: usize,
-    /// Largest error (px, larger of |Δu|, |Δv|) of an ok interior point, and its |error|/σ.
+    /// Points of the border band, and how many of them are ok.
+    pub border: usize,
+    pub border_ok: usize,
+    /// Ok points measured with a subset larger than the options' one.
+    pub grown: usize,
+    /// Largest error (px, larger of |Δu|, |Δv|) of an ok point, and its |error|/σ.
     pub max_err: f64,
     pub max_z: f64,
-    /// Ok interior points off by more than 0.5 px and by more than 6 σ_predicted.
+    /// The subset side (px) of the point with the largest error.
+    pub worst_subset: u16,
+    /// Ok points off by more than 0.5 px and by more than 6 σ_predicted.
     pub over_half: usize,
     pub over_6sigma: usize,
     pub rms: f64,
@@ -127,15 +137,28 @@ impl Outcome {
             100.0 * self.ok_share()
         )
     }
-    /// `ok n/m (share %) [not ok], rms r, worst e px (z σ)`, the worst error to `digits` decimals.
+    /// `ok/border (share %)` of the border band.
+    pub fn border_line(&self) -> String {
+        format!(
+            "{}/{} ({:.1} %)",
+            self.border_ok,
+            self.border,
+            100.0 * self.border_ok as f64 / self.border.max(1) as f64
+        )
+    }
+    /// `ok n/m (share %) [not ok], border band, grown, rms r, worst e px (z σ)`, the worst
+    /// error to `digits` decimals.
     pub fn summary(&self, digits: usize) -> String {
         format!(
-            "ok {} [{}], rms {:.4}, worst {:.digits$} px ({:.1} σ)",
+            "ok {} [{}], border {}, grown {}, rms {:.4}, worst {:.digits$} px ({:.1} σ, subset {})",
             self.ok_of_interior(),
             self.failed_line(),
+            self.border_line(),
+            self.grown,
             self.rms,
             self.max_err,
-            self.max_z
+            self.max_z,
+            self.worst_subset
         )
     }
 }
@@ -168,19 +191,30 @@ pub fn run(
     let c = correlate(&r, &d, opts, None, None).expect("correlate");
     Outcome {
         reference: Some(r),
-        ..evaluate(c, &case.deformation, w, h, opts.subset)
+        ..evaluate(c, &case.deformation, w, h, opts)
     }
 }
 
 /// The outcome of a correlation against the exact deformation.
-pub fn evaluate(c: Correlation, d: &Deformation, w: usize, h: usize, subset: usize) -> Outcome {
-    let hs = (subset / 2) as f64;
+pub fn evaluate(
+    c: Correlation,
+    d: &Deformation,
+    w: usize,
+    h: usize,
+    opts: &CorrelateOptions,
+) -> Outcome {
+    let hs = (opts.largest_subset() / 2) as f64;
+    let nominal = (opts.subset / 2) as f64;
     let g = c.field.grid;
     let mut o = Outcome {
         interior: 0,
         ok: 0,
+        border: 0,
+        border_ok: 0,
+        grown: 0,
         max_err: 0.0,
         max_z: 0.0,
+        worst_subset: 0,
         over_half: 0,
         over_6sigma: 0,
         rms: 0.0,
@@ -193,21 +227,33 @@ pub fn evaluate(c: Correlation, d: &Deformation, w: usize, h: usize, subset: usi
     for (k, p) in c.field.points.iter().enumerate() {
         let (x, y) = g.position_of(k);
         let (x, y) = (x as f64, y as f64);
-        if !inside(d, x, y, hs, MARGIN, w, h) {
+        if !inside(d, x, y, nominal, MARGIN, w, h) {
             continue;
         }
-        o.interior += 1;
-        if !p.is_ok() {
-            if let Some(f) = o.failed.iter_mut().find(|f| f.0 == p.status) {
-                f.1 += 1;
+        if inside(d, x, y, hs, MARGIN, w, h) {
+            o.interior += 1;
+            if !p.is_ok() {
+                if let Some(f) = o.failed.iter_mut().find(|f| f.0 == p.status) {
+                    f.1 += 1;
+                }
+                continue;
             }
-            continue;
+            o.ok += 1;
+        } else {
+            o.border += 1;
+            if !p.is_ok() {
+                continue;
+            }
+            o.border_ok += 1;
         }
-        o.ok += 1;
+        o.grown += usize::from(usize::from(p.subset_px) > opts.subset);
         let [u, v] = d.displacement(x, y);
         let (eu, ev) = (p.warp.u - u, p.warp.v - v);
         let err = eu.abs().max(ev.abs());
         let z = (eu / p.sigma_u).abs().max((ev / p.sigma_v).abs());
+        if err > o.max_err {
+            o.worst_subset = p.subset_px;
+        }
         o.max_err = o.max_err.max(err);
         o.max_z = o.max_z.max(z);
         o.over_half += usize::from(err > 0.5);
@@ -215,7 +261,7 @@ pub fn evaluate(c: Correlation, d: &Deformation, w: usize, h: usize, subset: usi
         se += eu * eu + ev * ev;
         o.pairs.push((p.sigma_u, eu));
     }
-    o.rms = (se / o.ok.max(1) as f64).sqrt();
+    o.rms = (se / (o.ok + o.border_ok).max(1) as f64).sqrt();
     o
 }
 

@@ -297,6 +297,12 @@ pub(crate) struct CorrelateArgs {
     /// `no-texture`.
     #[arg(long, default_value_t = CorrelateOptions::DEFAULT.max_sigma)]
     pub(crate) max_sigma: f64,
+    /// Largest subset side (px, odd) a point's subset may grow to where the --subset square
+    /// holds too little texture for --max-sigma (the gaps of a sparse pattern); each point's
+    /// side is in field.csv (`subset_px`). Default: 6 × the subset, at most 81; equal to
+    /// --subset: no growth.
+    #[arg(long)]
+    pub(crate) max_subset: Option<usize>,
     /// Shape function order: 1 (affine subsets) or 2 (adds second derivatives of the
     /// displacement, for curved fields; about 1.6x the correlation time, BENCHMARKS.md).
     #[arg(long, default_value_t = CorrelateOptions::DEFAULT.shape_order)]

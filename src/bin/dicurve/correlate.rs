@@ -27,6 +27,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         min_zncc: a.min_zncc,
         min_valid_share: a.min_valid_share,
         max_sigma: a.max_sigma,
+        max_subset: a.max_subset,
         min_texture: a.min_texture,
         shape_order: a.shape_order,
         prefilter_sigma: a.prefilter_sigma,

@@ -361,6 +361,7 @@ pub(crate) fn converged(warp: Option<Warp>, zncc: f64, it: u32, stop: &Stopping)
         status: Status::Ok,
         sigma_u: f64::NAN,
         sigma_v: f64::NAN,
+        subset_px: 0,
     }
 }
 

@@ -216,12 +216,12 @@ impl crate::simd::WithLanes for MomentsKernel<'_> {
 fn moments_by_columns(s: &Subset2) -> Moments2 {
     let h = s.half as f64;
     let side = 2 * s.half + 1;
-    assert!(side <= 61 && s.f.len() >= side * side);
+    assert!(side <= 96 && s.f.len() >= side * side);
     assert!(s.fx.len() == s.f.len() && s.fy.len() == s.f.len());
     // per column: [f_x², f_x f_y, f_y²] x dy⁰..⁴, [f_x, f_y, f_x f̃, f_y f̃] x dy⁰..², f̃²
-    let mut cq = [[[0.0f64; 64]; 5]; 3];
-    let mut cj = [[[0.0f64; 64]; 3]; 4];
-    let mut cff = [0.0f64; 64];
+    let mut cq = [[[0.0f64; 96]; 5]; 3];
+    let mut cj = [[[0.0f64; 96]; 3]; 4];
+    let mut cff = [0.0f64; 96];
     for j in 0..side {
         let dy = j as f64 - h;
         let y = [1.0, dy, dy * dy, dy * dy * dy, dy * dy * dy * dy];
