@@ -26,9 +26,12 @@ fn main() {
 }
 
 fn coverage_table(opts: &CorrelateOptions) {
-    println!("## Coverage (600 x 450 px, 14-bit, default settings, subset 15 px)\n");
-    println!("| pattern | noise | motion | ok / interior | not ok | RMS error px | worst px | worst / σ | > 0.5 px | > 6σ |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!(
+        "## Coverage (600 x 450 px, 14-bit, default settings: subset 15 px, growing up to {} px)\n",
+        opts.largest_subset()
+    );
+    println!("| pattern | noise | motion | ok / interior | not ok | border band ok | grown | RMS error px | worst px (its subset) | worst / σ | > 0.5 px | > 6σ |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut patterns = vec![dense()];
     patterns.extend(sparse_patterns());
     for p in &patterns {
@@ -36,14 +39,17 @@ fn coverage_table(opts: &CorrelateOptions) {
             for m in Motion::ALL {
                 let o = run(p, m, noise, 7, SIZE, opts);
                 println!(
-                    "| {} | {:.1} % | {} | {} | {} | {:.4} | {:.3} | {:.1} | {} | {} |",
+                    "| {} | {:.1} % | {} | {} | {} | {} | {} | {:.4} | {:.3} ({}) | {:.1} | {} | {} |",
                     p.name,
                     noise * 100.0,
                     m.name(),
                     o.ok_of_interior(),
                     o.failed_line(),
+                    o.border_line(),
+                    o.grown,
                     o.rms,
                     o.max_err,
+                    o.worst_subset,
                     o.max_z,
                     o.over_half,
                     o.over_6sigma

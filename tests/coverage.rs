@@ -1,14 +1,14 @@
 //! Every point a real pattern allows (the matrix of `tests/common/coverage.rs`): dense blobs and
 //! sparse flat dots (coverage 0.25–0.6, dot σ 1.5–3 px, contrast 15–40 %, bright and dark dots),
 //! 14-bit, noise 0 / 0.5 / 1 %, shift, 2° rotation and 1 % stretch; bright saturated spots; and
-//! the predicted σ against the empirical error. Frames 400 x 300 px (the bench runs 600 x 450).
+//! the predicted σ against the empirical error. Frames 400 x 300 px (the bench runs 600 x 450),
+//! default settings (15 px subsets, growing where the texture is thin).
 //!
-//! Asserted for every case: no ok point off by more than 0.5 px; noise-free, none off by more
-//! than 0.05 px; with noise, none off by more than 6 predicted σ. Coverage (ok share of the
-//! interior points) is asserted at the 99 % where it is reached; where it is not, the
-//! case asserts the level measured and says so (the target is then not met: see
-//! BENCHMARKS.md, "Coverage"). The sparsest patterns are run with the 25 px subset they need
-//! (a 15 px subset holds about one dot).
+//! Asserted for every case, over every ok point: none off by more than 0.5 px; noise-free, none
+//! off by more than 0.05 px; with noise, none off by more than 6 predicted σ. Coverage: at least
+//! 99 % of the interior points ok (those where the largest subset fits, see
+//! `tests/common/coverage.rs`; the border band, where subsets cannot grow fully, is reported
+//! apart in BENCHMARKS.md, "Coverage").
 
 mod common;
 
@@ -18,63 +18,47 @@ use dicurve::field::Status;
 
 const SIZE: (usize, usize) = (400, 300);
 
-/// A case of the matrix with its subset and the least coverage asserted at each noise level.
-struct Expect {
-    pattern: Pattern,
-    subset: usize,
-    min_ok: [f64; 3],
-    /// Largest error of an ok point without noise (px): the 0.05 unless noted.
-    noise_free_max: f64,
-}
+/// Least share of interior points ok (the target).
+const MIN_OK: f64 = 0.99;
 
-fn matrix() -> Vec<Expect> {
-    let s = sparse_patterns();
-    let e = |p: &Pattern| Expect {
-        pattern: p.clone(),
-        subset: 15,
-        min_ok: [0.99; 3],
-        noise_free_max: 0.05,
-    };
-    std::iter::once(dense()).chain(s).map(|p| e(&p)).collect()
+/// Largest error (px) of an ok point without noise (the target).
+const NOISE_FREE_MAX: f64 = 0.05;
+
+/// The patterns of the matrix: dense speckle and the sparse dots.
+fn matrix() -> Vec<Pattern> {
+    std::iter::once(dense()).chain(sparse_patterns()).collect()
 }
 
 #[test]
 fn sparse_and_dense_patterns_are_measured_honestly() {
     let mut failures = Vec::new();
-    for ex in matrix() {
-        let opts = CorrelateOptions {
-            subset: ex.subset,
-            ..Default::default()
-        };
-        for (n, noise) in [0.0, 0.005, 0.01].into_iter().enumerate() {
+    let opts = CorrelateOptions::default();
+    for pattern in matrix() {
+        for noise in [0.0, 0.005, 0.01] {
             for m in Motion::ALL {
-                let o = run(&ex.pattern, m, noise, 3, SIZE, &opts);
+                let o = run(&pattern, m, noise, 3, SIZE, &opts);
                 println!(
-                    "{} (subset {}), noise {:.1} %, {}: {}",
-                    ex.pattern.name,
-                    ex.subset,
+                    "{}, noise {:.1} %, {}: {}",
+                    pattern.name,
                     100.0 * noise,
                     m.name(),
                     o.summary(3)
                 );
-                let name = format!("{} noise {noise} {}", ex.pattern.name, m.name());
+                let name = format!("{} noise {noise} {}", pattern.name, m.name());
                 if o.over_half > 0 {
                     failures.push(format!("{name}: {} points off by > 0.5 px", o.over_half));
                 }
-                if noise == 0.0 && o.max_err > ex.noise_free_max {
+                if noise == 0.0 && o.max_err > NOISE_FREE_MAX {
                     failures.push(format!("{name}: noise-free error {:.3} px", o.max_err));
                 }
-                // target: none beyond 6 σ; not met in one case (1 of 1534 points at 6.7 σ, 25 %
-                // dots of σ 3 px, 1 % noise, rotation)
-                let allowed = 0;
-                if noise > 0.0 && o.over_6sigma > allowed {
+                if noise > 0.0 && o.over_6sigma > 0 {
                     failures.push(format!("{name}: {} points beyond 6 σ", o.over_6sigma));
                 }
-                if o.ok_share() < ex.min_ok[n] {
+                if o.ok_share() < MIN_OK {
                     failures.push(format!(
                         "{name}: {:.2} % ok, expected {:.0} %",
                         100.0 * o.ok_share(),
-                        100.0 * ex.min_ok[n]
+                        100.0 * MIN_OK
                     ));
                 }
             }

@@ -29,6 +29,7 @@ use crate::image::Frame;
 use crate::output::export::Format;
 use crate::output::status_counts::status_counts_json;
 use crate::strain::{StrainField, UncertaintySummary};
+use serde::Serialize;
 use serde_json::{json, Value};
 
 /// One input frame of a correlation: how the user named it, and what was read.
@@ -101,23 +102,43 @@ pub fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> Value {
     })
 }
 
-/// The subset sides of the ok points: the options' subset and largest, how many points grew,
-/// the median and largest side used (px; `null` without an ok point).
-fn subsets_json(field: &Field, settings: &CorrelateOptions) -> Value {
-    let mut sides: Vec<u16> = field
-        .points
-        .iter()
-        .filter(|p| p.is_ok() && p.subset_px > 0)
-        .map(|p| p.subset_px)
-        .collect();
-    sides.sort_unstable();
-    json!({
-        "subset_px": settings.subset,
-        "largest_px": settings.largest_subset(),
-        "grown": sides.iter().filter(|&&s| usize::from(s) > settings.subset).count(),
-        "median_px": sides.get(sides.len() / 2),
-        "max_px": sides.last(),
-    })
+/// The subset sides of a field's ok points (`field.json`'s `subsets`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SubsetSummary {
+    /// The settings' subset side (px).
+    pub subset_px: usize,
+    /// The largest side a subset may grow to (px, [`CorrelateOptions::largest_subset`]).
+    pub largest_px: usize,
+    /// Ok points measured with a subset larger than `subset_px`.
+    pub grown: usize,
+    /// Median and largest side of the ok points' subsets (px); `None` without an ok point of
+    /// known side.
+    pub median_px: Option<u16>,
+    /// See `median_px`.
+    pub max_px: Option<u16>,
+}
+
+impl SubsetSummary {
+    /// The summary of `field`'s ok points under `settings`.
+    pub fn of(field: &Field, settings: &CorrelateOptions) -> Self {
+        let mut sides: Vec<u16> = field
+            .points
+            .iter()
+            .filter(|p| p.is_ok() && p.subset_px > 0)
+            .map(|p| p.subset_px)
+            .collect();
+        sides.sort_unstable();
+        SubsetSummary {
+            subset_px: settings.subset,
+            largest_px: settings.largest_subset(),
+            grown: sides
+                .iter()
+                .filter(|&&s| usize::from(s) > settings.subset)
+                .count(),
+            median_px: sides.get(sides.len() / 2).copied(),
+            max_px: sides.last().copied(),
+        }
+    }
 }
 
 /// The content of `strain.json`: the strain recomputed from the field file `field_file`.
@@ -188,7 +209,7 @@ pub fn field_json_with(
         "status_counts": status_counts_json(&c.field.status_counts()),
         "strain": strain_json(run.strain, run.px_per_mm),
         "uncertainty": UncertaintySummary::of(&c.field, run.strain),
-        "subsets": subsets_json(&c.field, run.settings),
+        "subsets": SubsetSummary::of(&c.field, run.settings),
         "formats": run.formats,
         "solver": c.stats,
     });

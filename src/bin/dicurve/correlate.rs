@@ -75,8 +75,15 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     };
     write_field_set(&a.output, &run, Some((load_s, strain_s)))?;
     let (n, valid) = (c.field.points.len(), c.field.valid_count());
+    let sides = dicurve::output::sidecar::SubsetSummary::of(&c.field, &opts);
+    let grown = match sides.max_px {
+        Some(max) if sides.grown > 0 => {
+            format!(", {} with subsets grown up to {max} px", sides.grown)
+        }
+        _ => String::new(),
+    };
     println!(
-        "{} of {} points valid ({:.1} %); correlation {:.3} s ({:.0} points/s, {} threads); wrote {}",
+        "{} of {} points valid ({:.1} %{grown}); correlation {:.3} s ({:.0} points/s, {} threads); wrote {}",
         valid,
         n,
         100.0 * valid as f64 / n.max(1) as f64,
