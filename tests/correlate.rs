@@ -493,6 +493,51 @@ fn textureless_patch_is_rejected() {
     );
 }
 
+/// The same static texture-less patch (200 x 200 px) without noise: no point whose 15 px subset
+/// lies wholly on it is ok, and every ok point whose subset (of its own, possibly grown, side)
+/// reaches into it is within 0.05 px of the speckle's motion; says how many are measured and
+/// how many rejected.
+#[test]
+fn textureless_patch_without_noise_gives_no_compromise_match() {
+    let (w, h) = (500, 400);
+    let d = Deformation::translation(1.4, -0.8);
+    let flat = Rect(150.0, 100.0, 350.0, 300.0);
+    let p = pattern(w, h, &blobs(2.0, 5), 2.0);
+    let (mut r, mut def) = (draw(&p, &identity(), w, h), draw(&p, &d, w, h));
+    for img in [&mut r, &mut def] {
+        flat.fill(img, 0.5);
+    }
+    let c = run(&r, &def, &CorrelateOptions::default());
+    let g = c.field.grid;
+    let (mut over, mut measured, mut worst) = (0, 0, 0.0f64);
+    for (k, q) in c.field.points.iter().enumerate() {
+        let (x, y) = g.position_of(k);
+        let (x, y) = (x as f64, y as f64);
+        let wholly = x - 7.0 >= flat.0 && x + 7.0 < flat.2 && y - 7.0 >= flat.1 && y + 7.0 < flat.3;
+        assert!(
+            !(wholly && q.is_ok()),
+            "ok point on the patch at ({x}, {y}): {q:?}"
+        );
+        let hs = (usize::from(q.subset_px).max(15) / 2) as f64;
+        if !flat.meets(x, y, hs, 0.0) {
+            continue;
+        }
+        over += 1;
+        if q.is_ok() {
+            measured += 1;
+            let [u, v] = d.displacement(x, y);
+            worst = worst.max((q.warp.u - u).abs().max((q.warp.v - v).abs()));
+        }
+    }
+    println!(
+        "noise-free texture-less patch: {measured} of {over} overlapping subsets measured, \
+         worst {worst:.4} px; {} rejected",
+        over - measured
+    );
+    assert!(over > 300, "{over}");
+    assert!(worst <= 0.05, "an overlapping point is {worst:.4} px off");
+}
+
 // ---------------------------------------------------------------------------------------------
 // determinism
 
