@@ -690,27 +690,51 @@ fn the_reference_is_never_a_guess_without_a_manifest() {
     common::cli::assert_success(&out);
 }
 
+/// The small demo capture named `name` with its manifest's frame list dropped (the voltages
+/// then come from the file names) and the side frame `from` renamed to `to` (both under
+/// `side/`); returns the folder and the full manifest text.
+fn named_capture(name: &str, from: &str, to: &str) -> (PathBuf, String) {
+    let dir = small_capture(name);
+    let full = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
+    let settings = &full[..full.find("[[frames]]").unwrap()];
+    std::fs::write(dir.join("capture.toml"), settings).unwrap();
+    std::fs::rename(dir.join("side").join(from), dir.join("side").join(to)).unwrap();
+    (dir, full)
+}
+
+/// How many of the capture's warnings start with `file` and contain `text`.
+fn warnings_about(c: &dicurve::process::capture::Capture, file: &str, text: &str) -> usize {
+    c.warnings
+        .iter()
+        .filter(|w| w.starts_with(file) && w.contains(text))
+        .count()
+}
+
+/// Whether a warning of the processed capture's `summary.json` contains `text`.
+fn summary_warns(out: &Path, text: &str) -> bool {
+    summary(out)["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains(text))
+}
+
+/// The number of points of each model fit of a processed capture (at least one fit).
+fn fit_points(out: &Path) -> Vec<u64> {
+    let j = summary(out);
+    let fits = j["model"]["fits"].as_array().unwrap().clone();
+    assert!(!fits.is_empty(), "{}", j["model"]);
+    fits.iter().map(|f| f["points"].as_u64().unwrap()).collect()
+}
+
 /// A file name that reads as a field beyond dielectric breakdown (`60kV` over a 0.1 mm cell:
 /// 600 MV/m) is a warning in `summary.json` and stays out of the model fit.
 #[test]
 fn an_implausible_field_from_a_file_name_is_left_out_of_the_fit() {
-    let dir = small_capture("implausible");
-    let m = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
-    // keep the settings, drop the frame list: voltages come from the file names
-    let m = &m[..m.find("[[frames]]").unwrap()];
-    std::fs::write(dir.join("capture.toml"), m).unwrap();
-    std::fs::rename(
-        dir.join("side/side_2.24kV.tif"),
-        dir.join("side/side_60kV.tif"),
-    )
-    .unwrap();
+    let (dir, _) = named_capture("implausible", "side_2.24kV.tif", "side_60kV.tif");
     let c = resolve(&dir).unwrap();
-    let warned: Vec<&String> = c
-        .warnings
-        .iter()
-        .filter(|w| w.starts_with("side/side_60kV.tif") && w.contains("200 MV/m"))
-        .collect();
-    assert_eq!(warned.len(), 1, "{:?}", c.warnings);
+    let warned = warnings_about(&c, "side/side_60kV.tif", "200 MV/m");
+    assert_eq!(warned, 1, "{:?}", c.warnings);
     let out = dir.join("out");
     let o = ProcessOptions {
         out: out.clone(),
@@ -718,17 +742,8 @@ fn an_implausible_field_from_a_file_name_is_left_out_of_the_fit() {
         shard: None,
     };
     process(&c, &o, &mut |_| {}).unwrap();
-    let j = summary(&out);
-    let fits = j["model"]["fits"].as_array().unwrap();
-    assert!(!fits.is_empty(), "{}", j["model"]);
-    for f in fits {
-        assert_eq!(f["points"], 2, "{f}");
-    }
-    assert!(j["warnings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .any(|w| w.as_str().unwrap().starts_with("side/side_60kV.tif")));
+    assert!(fit_points(&out).iter().all(|&n| n == 2));
+    assert!(summary_warns(&out, "side/side_60kV.tif"));
 }
 
 /// A file-name voltage that stands out of its view's frame order (`side_16.0kV` after 0.8 and
@@ -736,15 +751,7 @@ fn an_implausible_field_from_a_file_name_is_left_out_of_the_fit() {
 /// table and stays out of the model fit; the same frame confirmed by the manifest is fitted.
 #[test]
 fn a_voltage_out_of_frame_order_is_left_out_of_the_fit_unless_confirmed() {
-    let dir = small_capture("sequence");
-    let full = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
-    let settings = &full[..full.find("[[frames]]").unwrap()];
-    std::fs::write(dir.join("capture.toml"), settings).unwrap();
-    std::fs::rename(
-        dir.join("side/side_1.60kV.tif"),
-        dir.join("side/side_16.0kV.tif"),
-    )
-    .unwrap();
+    let (dir, full) = named_capture("sequence", "side_1.60kV.tif", "side_16.0kV.tif");
     let c = resolve(&dir).unwrap();
     let flagged: Vec<&str> = c
         .frames
@@ -775,17 +782,8 @@ fn a_voltage_out_of_frame_order_is_left_out_of_the_fit_unless_confirmed() {
         ..Default::default()
     };
     process(&c, &o, &mut |_| {}).unwrap();
-    let j = summary(&out);
-    let fits = j["model"]["fits"].as_array().unwrap();
-    assert!(!fits.is_empty(), "{}", j["model"]);
-    for f in fits {
-        assert_eq!(f["points"], 2, "{f}");
-    }
-    assert!(j["warnings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .any(|w| w.as_str().unwrap().contains("out of line")));
+    assert!(fit_points(&out).iter().all(|&n| n == 2));
+    assert!(summary_warns(&out, "out of line"));
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("in doubt, not fitted"));
 
@@ -809,7 +807,5 @@ fn a_voltage_out_of_frame_order_is_left_out_of_the_fit_unless_confirmed() {
         &mut |_| {},
     )
     .unwrap();
-    for f in summary(&out)["model"]["fits"].as_array().unwrap() {
-        assert_eq!(f["points"], 3, "{f}");
-    }
+    assert!(fit_points(&out).iter().all(|&n| n == 3));
 }

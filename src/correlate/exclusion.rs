@@ -35,6 +35,18 @@ fn field_side(opts: &CorrelateOptions) -> usize {
     (opts.largest_subset() / 2).max(opts.subset) | 1
 }
 
+/// The plain regions of a frame for the correlation's subsets: gaps of half a subset, patches
+/// of a subset, fields of [`field_side`].
+fn plain_map(img: &Image, noise: f64, opts: &CorrelateOptions) -> Option<Vec<u8>> {
+    plain_regions(
+        img,
+        noise,
+        (opts.subset / 2) | 1,
+        opts.subset,
+        field_side(opts),
+    )
+}
+
 /// The exclusion code of a plain-region map's value ([`super::plain`]): gap or patch.
 fn plain_code(q: u8) -> u8 {
     match q {
@@ -55,13 +67,7 @@ pub(super) fn exclusion_map(
     noise: f64,
     opts: &CorrelateOptions,
 ) -> Option<Vec<u8>> {
-    let plain = plain_regions(
-        reference,
-        noise,
-        (opts.subset / 2) | 1,
-        opts.subset,
-        field_side(opts),
-    );
+    let plain = plain_map(reference, noise, opts);
     let saturated = has_saturated(reference).then(|| saturated_map(reference));
     if plain.is_none() && saturated.is_none() && mask.is_none() {
         return None;
@@ -105,13 +111,7 @@ pub(super) fn deformed_map(
     noise: f64,
     opts: &CorrelateOptions,
 ) -> Option<Vec<u8>> {
-    let plain = plain_regions(
-        deformed,
-        noise,
-        (opts.subset / 2) | 1,
-        opts.subset,
-        field_side(opts),
-    );
+    let plain = plain_map(deformed, noise, opts);
     if plain.is_none() && !has_saturated(deformed) {
         return None;
     }
