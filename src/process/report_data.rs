@@ -1,5 +1,6 @@
 //! The report's data ([`crate::report::ReportData`]) from a capture's records: the measured
-//! curvatures and the model curve at the fitted α (61 points from 0 to the largest field of the
+//! curvatures (without the frames whose voltage is in doubt; the frame table lists them) and the
+//! model curve at the fitted α (61 points from 0 to the largest field of the
 //! measurements and the FE curve), each front frame's E_yy and status previews with their
 //! captions, the E_yy profiles per stiffener line (one curve per frame, the compared FE
 //! profiles dashed), the frame table, the settings and the warnings.
@@ -23,8 +24,16 @@ pub(super) fn report_data(
     warnings: &[String],
 ) -> crate::report::ReportData {
     use crate::report::*;
+    // a frame whose voltage is in doubt (left out of the fit) is not charted either: its field
+    // is most likely misread, and would stretch the field axis
+    let doubtful = |file: &str| {
+        c.frames
+            .iter()
+            .any(|f| f.file == file && f.doubtful_voltage())
+    };
     let measured: Vec<KappaPoint> = rows
         .iter()
+        .filter(|r| !doubtful(&r.file))
         .filter_map(|r| {
             Some(KappaPoint {
                 field: r.field_mv_per_m?,
