@@ -24,6 +24,7 @@ pub mod error;
 pub mod field;
 pub mod image;
 pub mod io;
+pub mod metrology;
 pub mod model;
 pub mod output;
 pub mod process;

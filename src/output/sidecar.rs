@@ -141,6 +141,37 @@ impl SubsetSummary {
     }
 }
 
+/// The content of `noise.json` (`dicurve noise`): the still frames (the first is the
+/// reference), the settings, the scale, and the noise floor per pair and pooled
+/// ([`crate::metrology::noise_floor`]), with the pooled displacements also in mm when the scale
+/// is known.
+pub fn noise_json(
+    frames: &[String],
+    settings: &CorrelateOptions,
+    strain: &crate::strain::StrainOptions,
+    px_per_mm: Option<f64>,
+    floor: &crate::metrology::NoiseFloor,
+) -> Value {
+    let p = &floor.pooled;
+    json!({
+        "dicurve_version": env!("CARGO_PKG_VERSION"),
+        "frames": frames,
+        "settings": settings,
+        "strain": { "window": strain.window, "order": strain.order },
+        "px_per_mm": px_per_mm,
+        "units": { "displacements": "px (and mm in pooled_mm)", "strain": "dimensionless Green-Lagrange (tensor shear)",
+                   "mean": "systematic part: mean over the ok points", "std": "random part: standard deviation about the mean",
+                   "predicted": "root mean square of the points' predicted sigma" },
+        "pairs": floor.pairs,
+        "pooled": p,
+        "pooled_mm": px_per_mm.map(|s| json!({
+            "mean_u_mm": p.mean_u_px / s, "mean_v_mm": p.mean_v_px / s,
+            "std_u_mm": p.std_u_px / s, "std_v_mm": p.std_v_px / s,
+            "predicted_sigma_u_mm": p.predicted_sigma_u_px / s, "predicted_sigma_v_mm": p.predicted_sigma_v_px / s,
+        })),
+    })
+}
+
 /// The content of `strain.json`: the strain recomputed from the field file `field_file`.
 pub fn strain_sidecar(
     field_file: &str,

@@ -40,6 +40,10 @@ pub(crate) enum Command {
     Synth(SynthArgs),
     /// Correlate a deformed frame against a reference: displacement field on a grid.
     Correlate(CorrelateArgs),
+    /// The noise floor of a setup from still frames of the unloaded specimen: the systematic
+    /// (mean) and random (std) parts of u, v and the strains against their predicted σ;
+    /// noise.json.
+    Noise(NoiseArgs),
     /// Recompute strain from an existing field.csv; writes the exports to OUTDIR.
     Strain(StrainCmdArgs),
     /// Sample a field component along a line (CSV distance_px,value on stdout).
@@ -255,6 +259,30 @@ pub(crate) struct CorrelateArgs {
     /// Output directory (field.csv, field.json and the other exports are written there).
     #[arg(short, long)]
     pub(crate) output: PathBuf,
+    #[command(flatten)]
+    pub(crate) dic: DicArgs,
+    /// Mask image (same size; pixels brighter than half scale are measured).
+    #[arg(long)]
+    pub(crate) mask: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    /// Bit depth of both frames: auto, N or Nmsb.
+    #[arg(long, default_value = "auto")]
+    pub(crate) bit_depth: String,
+    #[command(flatten)]
+    pub(crate) strain: StrainArgs,
+    /// Outputs to write: comma-separated csv, npy, vtk, png (the strain and status maps) or all.
+    #[arg(long, default_value = "all")]
+    pub(crate) formats: String,
+    /// Image scale (px per mm): VSG in mm and a scale bar on the PNG maps.
+    #[arg(long)]
+    pub(crate) px_per_mm: Option<f64>,
+}
+
+/// The correlation settings of `correlate` and `noise`.
+#[derive(clap::Args)]
+pub(crate) struct DicArgs {
     /// Subset side (px, odd, 7..61).
     #[arg(long, default_value_t = CorrelateOptions::DEFAULT.subset)]
     pub(crate) subset: usize,
@@ -264,12 +292,6 @@ pub(crate) struct CorrelateArgs {
     /// Region of interest X0,Y0,X1,Y1 (px, X1/Y1 exclusive).
     #[arg(long)]
     pub(crate) roi: Option<String>,
-    /// Mask image (same size; pixels brighter than half scale are measured).
-    #[arg(long)]
-    pub(crate) mask: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub(crate) threads: Option<usize>,
     /// Instruction set of the vector kernels: auto (the fastest this CPU runs), avx512, avx2,
     /// neon or scalar. Every variant gives the same numbers; `dicurve info` lists those this
     /// CPU runs.
@@ -312,15 +334,64 @@ pub(crate) struct CorrelateArgs {
     /// that a subset's predicted displacement σ stays below 0.1 px.
     #[arg(long)]
     pub(crate) min_texture: Option<f64>,
-    /// Bit depth of both frames: auto, N or Nmsb.
+}
+
+impl DicArgs {
+    /// The correlation options these arguments give (checked).
+    pub(crate) fn options(&self) -> anyhow::Result<CorrelateOptions> {
+        let opts = CorrelateOptions {
+            subset: self.subset,
+            step: self.step,
+            roi: self.roi.as_deref().map(parse_roi).transpose()?,
+            kernel: match self.interp.parse::<dicurve::image::interp::Kernel>() {
+                Ok(k) => k,
+                Err(e) => anyhow::bail!("--interp '{}': {e}", self.interp),
+            },
+            tolerance: self.tolerance,
+            min_zncc: self.min_zncc,
+            min_valid_share: self.min_valid_share,
+            max_sigma: self.max_sigma,
+            max_subset: self.max_subset,
+            min_texture: self.min_texture,
+            shape_order: self.shape_order,
+            prefilter_sigma: self.prefilter_sigma,
+            simd: match self.simd.as_str() {
+                "auto" => None,
+                name => match name.parse() {
+                    Ok(isa) => Some(isa),
+                    Err(e) => anyhow::bail!("--simd '{name}': {e}, or auto"),
+                },
+            },
+            ..Default::default()
+        };
+        opts.validate()?;
+        Ok(opts)
+    }
+}
+
+/// `dicurve noise`: the noise floor from still frames.
+#[derive(clap::Args)]
+pub(crate) struct NoiseArgs {
+    /// Two or more still frames of the unloaded specimen; each is correlated against the first.
+    #[arg(required = true, num_args = 2..)]
+    pub(crate) frames: Vec<PathBuf>,
+    /// Output directory (noise.json).
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    #[command(flatten)]
+    pub(crate) dic: DicArgs,
+    /// Mask image (same size; pixels brighter than half scale are measured).
+    #[arg(long)]
+    pub(crate) mask: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    /// Bit depth of every frame: auto, N or Nmsb.
     #[arg(long, default_value = "auto")]
     pub(crate) bit_depth: String,
     #[command(flatten)]
     pub(crate) strain: StrainArgs,
-    /// Outputs to write: comma-separated csv, npy, vtk, png (the strain and status maps) or all.
-    #[arg(long, default_value = "all")]
-    pub(crate) formats: String,
-    /// Image scale (px per mm): VSG in mm and a scale bar on the PNG maps.
+    /// Image scale (px per mm): displacements also in mm.
     #[arg(long)]
     pub(crate) px_per_mm: Option<f64>,
 }

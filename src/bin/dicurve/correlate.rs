@@ -2,7 +2,7 @@
 //! strain recomputed from a `field.csv`, and a line profile through one.
 
 use crate::args::*;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use dicurve::image::DepthOverride;
 use dicurve::io::read_frame;
 use dicurve::output::export::Format;
@@ -12,35 +12,10 @@ use dicurve::output::write::{write_field_set, write_strain_set, StrainSet};
 use dicurve::strain::compute_strain;
 
 pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
-    use dicurve::correlate::{correlate, CorrelateOptions, Mask};
+    use dicurve::correlate::{correlate, Mask};
     let t0 = std::time::Instant::now();
     let depth: DepthOverride = a.bit_depth.parse()?;
-    let opts = CorrelateOptions {
-        subset: a.subset,
-        step: a.step,
-        roi: a.roi.as_deref().map(parse_roi).transpose()?,
-        kernel: match a.interp.parse::<dicurve::image::interp::Kernel>() {
-            Ok(k) => k,
-            Err(e) => bail!("--interp '{}': {e}", a.interp),
-        },
-        tolerance: a.tolerance,
-        min_zncc: a.min_zncc,
-        min_valid_share: a.min_valid_share,
-        max_sigma: a.max_sigma,
-        max_subset: a.max_subset,
-        min_texture: a.min_texture,
-        shape_order: a.shape_order,
-        prefilter_sigma: a.prefilter_sigma,
-        simd: match a.simd.as_str() {
-            "auto" => None,
-            name => match name.parse() {
-                Ok(isa) => Some(isa),
-                Err(e) => bail!("--simd '{name}': {e}, or auto"),
-            },
-        },
-        ..Default::default()
-    };
-    opts.validate()?;
+    let opts = a.dic.options()?;
     let (r, d) = rayon::join(
         || read_frame(&a.reference, depth),
         || read_frame(&a.deformed, depth),
@@ -61,7 +36,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     let formats = Format::parse_list(&a.formats)?;
     check_scale(a.px_per_mm)?;
     let t1 = std::time::Instant::now();
-    let strain = compute_strain(&c.field, &a.strain.options(), a.subset)?;
+    let strain = compute_strain(&c.field, &a.strain.options(), opts.subset)?;
     let strain_s = t1.elapsed().as_secs_f64();
     let run = FieldRun {
         reference: Source::new(a.reference.display().to_string(), &r),

@@ -4,6 +4,7 @@ mod args;
 mod correlate;
 mod curvature;
 mod info;
+mod noise;
 mod process;
 mod sweep;
 mod synth;
@@ -43,6 +44,7 @@ fn main() -> ExitCode {
         } => info::cmd_info(&images, &bit_depth, subset, json),
         Command::Synth(args) => synth::cmd_synth(&args).map(|_| true),
         Command::Correlate(args) => with_threads(args.threads, || correlate::cmd_correlate(&args)),
+        Command::Noise(args) => with_threads(args.threads, || noise::cmd_noise(&args)),
         Command::Strain(args) => correlate::cmd_strain(&args),
         Command::Profile(args) => correlate::cmd_profile(&args),
         Command::Process(args) => with_threads(args.threads, || process::cmd_process(&args)),

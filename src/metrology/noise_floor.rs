@@ -1,0 +1,228 @@
+//! The noise floor of a setup from still frames: two or more frames of the unloaded, unmoving
+//! specimen, each still correlated against the first with the analysis settings.
+//!
+//! Every pair k gives, over its ok points i, the displacements `u_ki` (px) and, over its points
+//! with strain, the strains `E_ki`. Per pair:
+//! - the **systematic** part is the mean over the points, `ū_k = (1/n) Σ_i u_ki` (a rigid drift
+//!   of the camera or the specimen, or a bias of the method);
+//! - the **random** part is the standard deviation about it,
+//!   `s_k = √(Σ_i (u_ki − ū_k)² / n)` (likewise v and each strain component).
+//!
+//! Pooled over the pairs: the systematic part is the mean of the `ū_k`, the random part
+//! `√(mean of s_k²)`. Each is set beside the **predicted** σ, the root mean square of the
+//! points' own predictions `√(Σ_i σ_i² / n)`: the points' `sigma_u`, `sigma_v` (frames' noise
+//! through each subset's Gauss–Newton matrix, [`crate::correlate::uncertainty`]) and the strain
+//! σ propagated through the strain-fit kernel ([`crate::strain`]). Points of different σ scatter
+//! by their own σ, so the spread over the points is expected to be that RMS (not the median,
+//! which a sparse pattern's few imprecise points leave below it); the ratio measured /
+//! predicted is 1 when the noise is what the frames' own noise explains. Every still's noise enters a pair once, the first frame's in every
+//! pair: the pairs share the reference's noise, so their random parts are not independent
+//! (the pooled figure is not a standard error).
+//!
+//! Units: displacements in px (and mm with a scale), strains dimensionless.
+
+use crate::correlate::{
+    correlate_prepared, CorrelateOptions, Correlation, Mask, PreparedReference,
+};
+use crate::error::{Error, Result};
+use crate::field::Field;
+use crate::image::Image;
+use crate::stats::mean_std;
+use crate::strain::{compute_strain, StrainField, StrainOptions, StrainStatus};
+use serde::Serialize;
+
+/// Means, standard deviations and predictions of one pair or of the pooled pairs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct NoiseStats {
+    /// Ok points (summed over the pairs when pooled).
+    pub points: usize,
+    /// Points with strain (likewise).
+    pub strain_points: usize,
+    /// Systematic part: mean u, v (px).
+    pub mean_u_px: f64,
+    /// See `mean_u_px`.
+    pub mean_v_px: f64,
+    /// Random part: standard deviation of u, v about their mean (px).
+    pub std_u_px: f64,
+    /// See `std_u_px`.
+    pub std_v_px: f64,
+    /// Predicted σ of u, v: the RMS of the points' `sigma_u`, `sigma_v` (px).
+    pub predicted_sigma_u_px: f64,
+    /// See `predicted_sigma_u_px`.
+    pub predicted_sigma_v_px: f64,
+    /// Systematic part of E_xx, E_yy, E_xy (mean over the points with strain).
+    pub mean_exx: f64,
+    /// See `mean_exx`.
+    pub mean_eyy: f64,
+    /// See `mean_exx`.
+    pub mean_exy: f64,
+    /// Random part of E_xx, E_yy, E_xy (standard deviation about the mean).
+    pub std_exx: f64,
+    /// See `std_exx`.
+    pub std_eyy: f64,
+    /// See `std_exx`.
+    pub std_exy: f64,
+    /// Predicted σ of E_xx, E_yy, E_xy (RMS of the points' propagated σ).
+    pub predicted_sigma_exx: f64,
+    /// See `predicted_sigma_exx`.
+    pub predicted_sigma_eyy: f64,
+    /// See `predicted_sigma_exx`.
+    pub predicted_sigma_exy: f64,
+}
+
+/// The noise floor of a set of stills.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NoiseFloor {
+    /// Each still against the first, in order.
+    pub pairs: Vec<NoiseStats>,
+    /// Pooled over the pairs (module docs).
+    pub pooled: NoiseStats,
+}
+
+/// √(mean of v²) over the finite values (NaN for none).
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for x in v.filter(|x| x.is_finite()) {
+        s += x * x;
+        n += 1;
+    }
+    (s / n as f64).sqrt()
+}
+
+/// The statistics of one pair: its field and strain.
+fn pair_stats(field: &Field, strain: &StrainField) -> NoiseStats {
+    let ok: Vec<&crate::field::Point> = field.points.iter().filter(|p| p.is_ok()).collect();
+    let col = |f: &dyn Fn(&crate::field::Point) -> f64| -> Vec<f64> {
+        ok.iter().map(|p| f(p)).filter(|v| v.is_finite()).collect()
+    };
+    let (mean_u, std_u) = mean_std(&col(&|p| p.warp.u));
+    let (mean_v, std_v) = mean_std(&col(&|p| p.warp.v));
+    let with: Vec<usize> = (0..strain.status.len())
+        .filter(|&k| strain.status[k] == StrainStatus::Ok)
+        .collect();
+    let comp = |f: &dyn Fn(&crate::strain::kinematics::GreenLagrange) -> f64, sigma: bool| {
+        with.iter()
+            .map(|&k| {
+                f(if sigma {
+                    &strain.sigma[k]
+                } else {
+                    &strain.values[k]
+                })
+            })
+            .filter(|v| v.is_finite())
+            .collect::<Vec<f64>>()
+    };
+    let (mean_exx, std_exx) = mean_std(&comp(&|e| e.exx, false));
+    let (mean_eyy, std_eyy) = mean_std(&comp(&|e| e.eyy, false));
+    let (mean_exy, std_exy) = mean_std(&comp(&|e| e.exy, false));
+    NoiseStats {
+        points: ok.len(),
+        strain_points: with.len(),
+        mean_u_px: mean_u,
+        mean_v_px: mean_v,
+        std_u_px: std_u,
+        std_v_px: std_v,
+        predicted_sigma_u_px: rms(col(&|p| p.sigma_u).into_iter()),
+        predicted_sigma_v_px: rms(col(&|p| p.sigma_v).into_iter()),
+        mean_exx,
+        mean_eyy,
+        mean_exy,
+        std_exx,
+        std_eyy,
+        std_exy,
+        predicted_sigma_exx: rms(comp(&|e| e.exx, true).into_iter()),
+        predicted_sigma_eyy: rms(comp(&|e| e.eyy, true).into_iter()),
+        predicted_sigma_exy: rms(comp(&|e| e.exy, true).into_iter()),
+    }
+}
+
+/// The noise floor from the fields and strains of each still against the first (module docs).
+///
+/// # Errors
+/// When no pair is given, or a pair has fewer than two ok points.
+pub fn noise_floor(pairs: &[(Field, StrainField)]) -> Result<NoiseFloor> {
+    if pairs.is_empty() {
+        return Err(Error::param(
+            "a noise floor needs two or more still frames (one pair at least)",
+        ));
+    }
+    let stats: Vec<NoiseStats> = pairs.iter().map(|(f, s)| pair_stats(f, s)).collect();
+    if let Some(k) = stats.iter().position(|s| s.points < 2) {
+        return Err(Error::Measurement(format!(
+            "still {} against the first has {} ok points: no noise floor can be measured",
+            k + 2,
+            stats[k].points
+        )));
+    }
+    let m = stats.len() as f64;
+    let mean = |f: fn(&NoiseStats) -> f64| stats.iter().map(f).sum::<f64>() / m;
+    let pooled_rms = |f: fn(&NoiseStats) -> f64| rms(stats.iter().map(f));
+    let all_sigma = |f: fn(&crate::field::Point) -> f64| {
+        rms(pairs
+            .iter()
+            .flat_map(|(fd, _)| fd.points.iter().filter(|p| p.is_ok()).map(f)))
+    };
+    let all_strain_sigma = |f: fn(&crate::strain::kinematics::GreenLagrange) -> f64| {
+        rms(pairs.iter().flat_map(|(_, s)| {
+            (0..s.status.len())
+                .filter(|&k| s.status[k] == StrainStatus::Ok)
+                .map(|k| f(&s.sigma[k]))
+        }))
+    };
+    let pooled = NoiseStats {
+        points: stats.iter().map(|s| s.points).sum(),
+        strain_points: stats.iter().map(|s| s.strain_points).sum(),
+        mean_u_px: mean(|s| s.mean_u_px),
+        mean_v_px: mean(|s| s.mean_v_px),
+        std_u_px: pooled_rms(|s| s.std_u_px),
+        std_v_px: pooled_rms(|s| s.std_v_px),
+        predicted_sigma_u_px: all_sigma(|p| p.sigma_u),
+        predicted_sigma_v_px: all_sigma(|p| p.sigma_v),
+        mean_exx: mean(|s| s.mean_exx),
+        mean_eyy: mean(|s| s.mean_eyy),
+        mean_exy: mean(|s| s.mean_exy),
+        std_exx: pooled_rms(|s| s.std_exx),
+        std_eyy: pooled_rms(|s| s.std_eyy),
+        std_exy: pooled_rms(|s| s.std_exy),
+        predicted_sigma_exx: all_strain_sigma(|e| e.exx),
+        predicted_sigma_eyy: all_strain_sigma(|e| e.eyy),
+        predicted_sigma_exy: all_strain_sigma(|e| e.exy),
+    };
+    Ok(NoiseFloor {
+        pairs: stats,
+        pooled,
+    })
+}
+
+/// Correlates every still against the first (`stills[0]`, prepared once) with `opts` and
+/// `mask`, computes each pair's strain with `strain`, and returns the correlations and the
+/// noise floor ([`noise_floor`]).
+///
+/// # Errors
+/// Fewer than two stills, settings out of range, frames of different sizes, or a pair without
+/// ok points.
+pub fn measure_noise_floor(
+    stills: &[&Image],
+    opts: &CorrelateOptions,
+    strain: &StrainOptions,
+    mask: Option<&Mask>,
+) -> Result<(Vec<Correlation>, NoiseFloor)> {
+    if stills.len() < 2 {
+        return Err(Error::param(format!(
+            "a noise floor needs two or more still frames, {} given",
+            stills.len()
+        )));
+    }
+    opts.validate()?;
+    strain.validate()?;
+    let reference = PreparedReference::new(stills[0], opts, mask)?;
+    let mut correlations = Vec::with_capacity(stills.len() - 1);
+    let mut pairs = Vec::with_capacity(stills.len() - 1);
+    for still in &stills[1..] {
+        let c = correlate_prepared(&reference, still, None)?;
+        let s = compute_strain(&c.field, strain, opts.subset)?;
+        pairs.push((c.field.clone(), s));
+        correlations.push(c);
+    }
+    Ok((correlations, noise_floor(&pairs)?))
+}
