@@ -196,12 +196,58 @@ fn the_noise_command_writes_noise_json() {
     );
     let j: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("noise.json")).unwrap()).unwrap();
-    assert_eq!(j["pairs"].as_array().unwrap().len(), 2);
-    let std_u = j["pooled"]["std_u_px"].as_f64().unwrap();
+    assert_eq!(j["noise_floor"]["pairs"].as_array().unwrap().len(), 2);
+    let std_u = j["noise_floor"]["pooled"]["std_u_px"].as_f64().unwrap();
     let lib = floor(&images).pooled.std_u_px;
     // (16-bit storage re-quantises the 14-bit stills: the same up to a hair)
     assert!((std_u / lib - 1.0).abs() < 0.02, "{std_u} {lib}");
-    assert!((j["pooled_mm"]["std_u_mm"].as_f64().unwrap() - std_u / 50.0).abs() < 1e-12);
+    assert!(
+        (j["noise_floor"]["pooled_mm"]["std_u_mm"].as_f64().unwrap() - std_u / 50.0).abs() < 1e-12
+    );
     let o = dicurve(&[os("noise"), os(&paths[0]), os("-o"), os(&out)]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// `process` of a capture whose front frames are three stills at 0 V (no manifest): the first is
+/// the reference, the other two give the noise floor in `summary.json` (with the stills named)
+/// and a "Noise floor" section in the report, with the random part as predicted.
+#[test]
+fn process_measures_the_noise_floor_of_its_stills() {
+    use dicurve::image::{encode, quantise, OutputFormat};
+    use dicurve::process::capture::resolve;
+    use dicurve::process::{process, ProcessOptions};
+    let dir = common::scratch::temp_scratch("noise_floor", "process");
+    std::fs::create_dir_all(dir.join("front")).unwrap();
+    for (k, img) in stills(&dense(), &[(0.0, 0.0); 3], 0.005).iter().enumerate() {
+        let bytes = encode(&quantise(img, 16, false).unwrap(), OutputFormat::Tiff, None).unwrap();
+        let name = ["a", "b", "c"][k];
+        std::fs::write(dir.join(format!("front/still_{name}_0kV.tif")), bytes).unwrap();
+    }
+    let c = resolve(&dir).unwrap();
+    let stills: Vec<&str> = c
+        .frames
+        .iter()
+        .filter(|f| f.still)
+        .map(|f| f.file.as_str())
+        .collect();
+    assert_eq!(stills, ["front/still_b_0kV.tif", "front/still_c_0kV.tif"]);
+    let out = dir.join("out");
+    let o = ProcessOptions {
+        out: out.clone(),
+        ..Default::default()
+    };
+    process(&c, &o, &mut |_| {}).unwrap();
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let n = &j["noise_floor"];
+    assert_eq!(n["stills"].as_array().unwrap().len(), 2, "{n}");
+    let p = &n["pooled"];
+    let ratio = p["std_u_px"].as_f64().unwrap() / p["predicted_sigma_u_px"].as_f64().unwrap();
+    println!(
+        "process: pooled std u {} px, ratio {ratio:.3}",
+        p["std_u_px"]
+    );
+    assert!((0.85..=1.15).contains(&ratio), "{ratio}");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("Noise floor") && html.contains("front/still_c_0kV.tif"));
 }

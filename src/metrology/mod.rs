@@ -3,4 +3,4 @@
 
 pub mod noise_floor;
 
-pub use noise_floor::{measure_noise_floor, noise_floor, NoiseFloor, NoiseStats};
+pub use noise_floor::{measure_noise_floor, noise_floor, NoiseFloor, NoiseStats, PairFields};

@@ -28,7 +28,8 @@ use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::image::Image;
 use crate::stats::mean_std;
-use crate::strain::{compute_strain, StrainField, StrainOptions, StrainStatus};
+use crate::strain::kinematics::GreenLagrange;
+use crate::strain::{compute_strain, StrainField, StrainOptions};
 use serde::Serialize;
 
 /// Means, standard deviations and predictions of one pair or of the pooled pairs.
@@ -89,24 +90,55 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
     (s / n as f64).sqrt()
 }
 
-/// The statistics of one pair: its field and strain.
-fn pair_stats(field: &Field, strain: &StrainField) -> NoiseStats {
-    let ok: Vec<&crate::field::Point> = field.points.iter().filter(|p| p.is_ok()).collect();
+/// One still against the first: its field and, per grid point, its strain and the strain's
+/// predicted σ (non-finite where the point has no strain).
+#[derive(Clone, Copy, Debug)]
+pub struct PairFields<'a> {
+    /// The displacement field.
+    pub field: &'a Field,
+    /// Strain per grid point (row-major over the field's grid).
+    pub strain: &'a [GreenLagrange],
+    /// Predicted σ of the strain per grid point.
+    pub strain_sigma: &'a [GreenLagrange],
+}
+
+impl<'a> PairFields<'a> {
+    /// A pair from a field and its computed strain (points whose strain is not ok have none).
+    pub fn new(field: &'a Field, strain: &'a StrainField) -> Self {
+        PairFields {
+            field,
+            strain: &strain.values,
+            strain_sigma: &strain.sigma,
+        }
+    }
+
+    /// The grid points with a strain (every component finite).
+    fn with_strain(&self) -> Vec<usize> {
+        (0..self.strain.len().min(self.field.points.len()))
+            .filter(|&k| {
+                let e = self.strain[k];
+                e.exx.is_finite() && e.eyy.is_finite() && e.exy.is_finite()
+            })
+            .collect()
+    }
+}
+
+/// The statistics of one pair.
+fn pair_stats(pair: &PairFields) -> NoiseStats {
+    let ok: Vec<&crate::field::Point> = pair.field.points.iter().filter(|p| p.is_ok()).collect();
     let col = |f: &dyn Fn(&crate::field::Point) -> f64| -> Vec<f64> {
         ok.iter().map(|p| f(p)).filter(|v| v.is_finite()).collect()
     };
     let (mean_u, std_u) = mean_std(&col(&|p| p.warp.u));
     let (mean_v, std_v) = mean_std(&col(&|p| p.warp.v));
-    let with: Vec<usize> = (0..strain.status.len())
-        .filter(|&k| strain.status[k] == StrainStatus::Ok)
-        .collect();
-    let comp = |f: &dyn Fn(&crate::strain::kinematics::GreenLagrange) -> f64, sigma: bool| {
+    let with = pair.with_strain();
+    let comp = |f: &dyn Fn(&GreenLagrange) -> f64, sigma: bool| {
         with.iter()
             .map(|&k| {
                 f(if sigma {
-                    &strain.sigma[k]
+                    &pair.strain_sigma[k]
                 } else {
-                    &strain.values[k]
+                    &pair.strain[k]
                 })
             })
             .filter(|v| v.is_finite())
@@ -140,13 +172,13 @@ fn pair_stats(field: &Field, strain: &StrainField) -> NoiseStats {
 ///
 /// # Errors
 /// When no pair is given, or a pair has fewer than two ok points.
-pub fn noise_floor(pairs: &[(Field, StrainField)]) -> Result<NoiseFloor> {
+pub fn noise_floor(pairs: &[PairFields]) -> Result<NoiseFloor> {
     if pairs.is_empty() {
         return Err(Error::param(
             "a noise floor needs two or more still frames (one pair at least)",
         ));
     }
-    let stats: Vec<NoiseStats> = pairs.iter().map(|(f, s)| pair_stats(f, s)).collect();
+    let stats: Vec<NoiseStats> = pairs.iter().map(pair_stats).collect();
     if let Some(k) = stats.iter().position(|s| s.points < 2) {
         return Err(Error::Measurement(format!(
             "still {} against the first has {} ok points: no noise floor can be measured",
@@ -160,13 +192,14 @@ pub fn noise_floor(pairs: &[(Field, StrainField)]) -> Result<NoiseFloor> {
     let all_sigma = |f: fn(&crate::field::Point) -> f64| {
         rms(pairs
             .iter()
-            .flat_map(|(fd, _)| fd.points.iter().filter(|p| p.is_ok()).map(f)))
+            .flat_map(|p| p.field.points.iter().filter(|q| q.is_ok()).map(f)))
     };
-    let all_strain_sigma = |f: fn(&crate::strain::kinematics::GreenLagrange) -> f64| {
-        rms(pairs.iter().flat_map(|(_, s)| {
-            (0..s.status.len())
-                .filter(|&k| s.status[k] == StrainStatus::Ok)
-                .map(|k| f(&s.sigma[k]))
+    let all_strain_sigma = |f: fn(&GreenLagrange) -> f64| {
+        rms(pairs.iter().flat_map(|p| {
+            p.with_strain()
+                .into_iter()
+                .map(|k| f(&p.strain_sigma[k]))
+                .collect::<Vec<f64>>()
         }))
     };
     let pooled = NoiseStats {
@@ -217,12 +250,17 @@ pub fn measure_noise_floor(
     strain.validate()?;
     let reference = PreparedReference::new(stills[0], opts, mask)?;
     let mut correlations = Vec::with_capacity(stills.len() - 1);
-    let mut pairs = Vec::with_capacity(stills.len() - 1);
+    let mut strains = Vec::with_capacity(stills.len() - 1);
     for still in &stills[1..] {
         let c = correlate_prepared(&reference, still, None)?;
-        let s = compute_strain(&c.field, strain, opts.subset)?;
-        pairs.push((c.field.clone(), s));
+        strains.push(compute_strain(&c.field, strain, opts.subset)?);
         correlations.push(c);
     }
-    Ok((correlations, noise_floor(&pairs)?))
+    let pairs: Vec<PairFields> = correlations
+        .iter()
+        .zip(&strains)
+        .map(|(c, s)| PairFields::new(&c.field, s))
+        .collect();
+    let floor = noise_floor(&pairs)?;
+    Ok((correlations, floor))
 }

@@ -152,7 +152,6 @@ pub fn noise_json(
     px_per_mm: Option<f64>,
     floor: &crate::metrology::NoiseFloor,
 ) -> Value {
-    let p = &floor.pooled;
     json!({
         "dicurve_version": env!("CARGO_PKG_VERSION"),
         "frames": frames,
@@ -162,6 +161,16 @@ pub fn noise_json(
         "units": { "displacements": "px (and mm in pooled_mm)", "strain": "dimensionless Green-Lagrange (tensor shear)",
                    "mean": "systematic part: mean over the ok points", "std": "random part: standard deviation about the mean",
                    "predicted": "root mean square of the points' predicted sigma" },
+        "noise_floor": noise_floor_json(floor, px_per_mm),
+    })
+}
+
+/// A noise floor as JSON: `pairs`, `pooled` ([`crate::metrology::NoiseStats`]) and, with a
+/// scale, `pooled_mm` (the pooled displacement figures in mm); `noise.json` and `process`'s
+/// `summary.json` share it.
+pub fn noise_floor_json(floor: &crate::metrology::NoiseFloor, px_per_mm: Option<f64>) -> Value {
+    let p = &floor.pooled;
+    json!({
         "pairs": floor.pairs,
         "pooled": p,
         "pooled_mm": px_per_mm.map(|s| json!({

@@ -102,6 +102,10 @@ pub struct CaptureFrame {
     pub field_source: String,
     /// A problem found while resolving (the frame is reported as failed).
     pub error: Option<String>,
+    /// Whether it is a still of the unloaded specimen besides the reference (a front frame marked
+    /// `static = true` or at 0 V): correlated against the reference, it measures the noise floor.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub still: bool,
     /// Whether its voltage came from its file name and stands out of its view's frame order as
     /// a spike ([`super::sequence`]; a misread name, most likely).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
@@ -331,6 +335,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         field: Option<f64>,
         source: &'static str,
         reference: bool,
+        still: bool,
         error: Option<String>,
         bit_depth: Option<String>,
     }
@@ -376,6 +381,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
                 field,
                 source,
                 reference: f.reference,
+                still: f.still,
                 error,
                 bit_depth: f.bit_depth.clone().or(m.dic.bit_depth.clone()),
             });
@@ -392,6 +398,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
                 field,
                 source,
                 reference: false,
+                still: false,
                 error: None,
                 bit_depth: m.dic.bit_depth.clone(),
             }
@@ -457,6 +464,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
                     field_mv_per_m: field,
                     field_source: r.source.to_string(),
                     error: r.error,
+                    still: r.still,
                     out_of_sequence: false,
                     bit_depth: r.bit_depth,
                 },
@@ -574,6 +582,13 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         ));
         Some(i)
     };
+    // stills: marked, or front frames at 0 V, besides the reference
+    for (i, (f, _)) in frames.iter_mut().enumerate() {
+        f.still = f.view == View::Front
+            && Some(i) != reference
+            && f.error.is_none()
+            && (f.still || f.field_mv_per_m == Some(0.0));
+    }
     if let Some(r) = reference {
         if let Some(e) = &frames[r].0.error {
             return Err(Error::Capture(format!(

@@ -78,6 +78,7 @@ pub fn finalise(
     let rows = curvature_rows(c, &side, fit.as_ref());
     write_atomic(&out.join("curvature.csv"), curvature_csv(&rows).as_bytes())?;
     let comparisons = fe_comparisons(c, runs, &mut warnings);
+    let noise = still_noise_floor(c, out, runs, &mut warnings);
     let failed = runs.iter().filter(|r| r.record.status == "failed").count();
     let summary = serde_json::json!({
         "dicurve_version": env!("CARGO_PKG_VERSION"),
@@ -92,6 +93,11 @@ pub fn finalise(
         "curvature": rows,
         "fe_curvature": c.fe_curvature,
         "comparisons": comparisons,
+        "noise_floor": noise.as_ref().map(|(files, f)| {
+            let mut v = crate::output::sidecar::noise_floor_json(f, scale);
+            v["stills"] = serde_json::json!(files);
+            v
+        }),
         "frames": runs,
         "failed": failed,
         "warnings": warnings,
@@ -102,18 +108,64 @@ pub fn finalise(
     });
     let sp = out.join("summary.json");
     write_atomic(&sp, &js(&summary)?)?;
-    let html = crate::report::render(&report_data(
-        c,
-        out,
-        runs,
-        &rows,
-        fit.as_ref(),
-        &comparisons,
-        &warnings,
-    ))?;
+    let mut data = report_data(c, out, runs, &rows, fit.as_ref(), &comparisons, &warnings);
+    data.noise = noise
+        .as_ref()
+        .map(|(files, f)| crate::report::NoiseTable::new(files.clone(), f, scale));
+    let html = crate::report::render(&data)?;
     let rp = out.join("report.html");
     write_atomic(&rp, html.as_bytes())?;
     Ok((sp, rp))
+}
+
+/// The noise floor of the capture's stills ([`crate::process::capture::CaptureFrame::still`])
+/// against the reference, from their `field.csv`: the stills' files and the floor, or `None`
+/// without a still. A still whose field cannot be read (failed, or no csv export) is a warning
+/// and left out.
+fn still_noise_floor(
+    c: &Capture,
+    out: &Path,
+    runs: &[FrameRun],
+    warnings: &mut Vec<String>,
+) -> Option<(Vec<String>, crate::metrology::NoiseFloor)> {
+    use crate::output::fieldio::parse_field_table;
+    let mut tables = Vec::new();
+    for f in c.frames.iter().filter(|f| f.still) {
+        let ran = runs
+            .iter()
+            .any(|r| r.record.file == f.file && r.record.status != "failed");
+        let path = super::record::frame_dir(out, f).join("field.csv");
+        let table = ran
+            .then(|| std::fs::read_to_string(&path).ok())
+            .flatten()
+            .and_then(|text| parse_field_table(&text, None).ok());
+        match table {
+            Some(t) => tables.push((f.file.clone(), t)),
+            None => warnings.push(format!(
+                "{}: a still (0 V or `static = true`), but its field could not be read from \
+                 field.csv (failed, or csv not among the formats): left out of the noise floor",
+                f.file
+            )),
+        }
+    }
+    if tables.is_empty() {
+        return None;
+    }
+    let pairs: Vec<crate::metrology::PairFields> = tables
+        .iter()
+        .map(|(_, t)| crate::metrology::PairFields {
+            field: &t.field,
+            strain: &t.strain,
+            strain_sigma: &t.strain_sigma,
+        })
+        .collect();
+    match crate::metrology::noise_floor(&pairs) {
+        Ok(floor) => Some((tables.iter().map(|t| t.0.clone()).collect(), floor)),
+        Err(e) => {
+            warnings.push(format!("noise floor: {e}"));
+            None
+        }
+    }
 }
 
 /// α for each width model (actuator, then effective) from the side frames with a field, when

@@ -138,6 +138,11 @@ pub struct FrameEntry {
     /// This front frame is the reference.
     #[serde(default)]
     pub reference: bool,
+    /// This front frame is a still of the unloaded specimen (`static = true`): with the
+    /// reference it gives the noise floor ([`crate::metrology::noise_floor`]). Front frames at
+    /// 0 V other than the reference are stills too.
+    #[serde(default, rename = "static")]
+    pub still: bool,
     /// Bit depth of this frame (as `[dic] bit_depth`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bit_depth: Option<String>,

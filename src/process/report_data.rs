@@ -71,6 +71,7 @@ pub(super) fn report_data(
                 field_mv_per_m: None,
                 field_source: String::new(),
                 error: None,
+                still: false,
                 out_of_sequence: false,
                 bit_depth: None,
             },
@@ -241,6 +242,7 @@ pub(super) fn report_data(
         profiles,
         frames,
         warnings: warnings.to_vec(),
+        noise: None,
     }
 }
 

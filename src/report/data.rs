@@ -106,4 +106,69 @@ pub struct ReportData {
     pub frames: Vec<FrameRow>,
     /// Warnings, listed near the top.
     pub warnings: Vec<String>,
+    /// The noise floor of the capture's stills, when it has any.
+    pub noise: Option<NoiseTable>,
+}
+
+/// The noise floor section: the stills and one row per quantity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoiseTable {
+    /// The still frames (each correlated against the reference).
+    pub stills: Vec<String>,
+    /// (quantity, unit, systematic part, random part, predicted σ), formatted.
+    pub rows: Vec<[String; 5]>,
+}
+
+impl NoiseTable {
+    /// The table of a noise floor: u and v in px (and mm with `px_per_mm`), the strains.
+    pub fn new(
+        stills: Vec<String>,
+        f: &crate::metrology::NoiseFloor,
+        px_per_mm: Option<f64>,
+    ) -> Self {
+        let p = &f.pooled;
+        let px = |v: f64| format!("{v:.5}");
+        let mut rows = vec![
+            [
+                "u".into(),
+                "px".into(),
+                px(p.mean_u_px),
+                px(p.std_u_px),
+                px(p.predicted_sigma_u_px),
+            ],
+            [
+                "v".into(),
+                "px".into(),
+                px(p.mean_v_px),
+                px(p.std_v_px),
+                px(p.predicted_sigma_v_px),
+            ],
+        ];
+        if let Some(s) = px_per_mm {
+            let mm = |v: f64| format!("{:.6}", v / s);
+            rows.push([
+                "u".into(),
+                "mm".into(),
+                mm(p.mean_u_px),
+                mm(p.std_u_px),
+                mm(p.predicted_sigma_u_px),
+            ]);
+            rows.push([
+                "v".into(),
+                "mm".into(),
+                mm(p.mean_v_px),
+                mm(p.std_v_px),
+                mm(p.predicted_sigma_v_px),
+            ]);
+        }
+        let e = |v: f64| format!("{v:.2e}");
+        for (name, m, sd, pr) in [
+            ("E_xx", p.mean_exx, p.std_exx, p.predicted_sigma_exx),
+            ("E_yy", p.mean_eyy, p.std_eyy, p.predicted_sigma_eyy),
+            ("E_xy", p.mean_exy, p.std_exy, p.predicted_sigma_exy),
+        ] {
+            rows.push([name.into(), "1".into(), e(m), e(sd), e(pr)]);
+        }
+        NoiseTable { stills, rows }
+    }
 }

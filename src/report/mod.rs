@@ -8,7 +8,9 @@
 mod data;
 mod svg_chart;
 
-pub use data::{FrameMaps, FrameRow, KappaPoint, MapImage, ProfilePlot, ProfileSeries, ReportData};
+pub use data::{
+    FrameMaps, FrameRow, KappaPoint, MapImage, NoiseTable, ProfilePlot, ProfileSeries, ReportData,
+};
 
 use crate::error::Result;
 use crate::output::number::fixed;
@@ -134,6 +136,29 @@ pub fn render(d: &ReportData) -> Result<String> {
             h.push_str(&format!("<li class=\"warn\">{}</li>", esc(w)));
         }
         h.push_str("</ul>\n");
+    }
+    if let Some(n) = &d.noise {
+        h.push_str("<h2 id=\"noise\">Noise floor</h2>\n<p>");
+        h.push_str(&esc(&format!(
+            "{} still(s) of the unloaded specimen ({}) correlated against the reference with the \
+             analysis settings: the systematic part is the mean over the ok points, the random \
+             part the standard deviation about it, the prediction the RMS of the points' own σ.",
+            n.stills.len(),
+            n.stills.join(", ")
+        )));
+        h.push_str(
+            "</p>\n<table><tr><th>quantity</th><th>unit</th><th>systematic (mean)</th>\
+                    <th>random (std)</th><th>predicted σ</th></tr>",
+        );
+        for r in &n.rows {
+            h.push_str("<tr>");
+            for (i, c) in r.iter().enumerate() {
+                let class = if i >= 2 { " class=\"n\"" } else { "" };
+                h.push_str(&format!("<td{class}>{}</td>", esc(c)));
+            }
+            h.push_str("</tr>");
+        }
+        h.push_str("</table>\n");
     }
     // curvature
     h.push_str("<h2 id=\"curvature\">Curvature versus nominal field</h2>\n");
