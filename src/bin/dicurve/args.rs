@@ -261,15 +261,8 @@ pub(crate) struct CorrelateArgs {
     pub(crate) output: PathBuf,
     #[command(flatten)]
     pub(crate) dic: DicArgs,
-    /// Mask image (same size; pixels brighter than half scale are measured).
-    #[arg(long)]
-    pub(crate) mask: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub(crate) threads: Option<usize>,
-    /// Bit depth of both frames: auto, N or Nmsb.
-    #[arg(long, default_value = "auto")]
-    pub(crate) bit_depth: String,
+    #[command(flatten)]
+    pub(crate) input: InputArgs,
     #[command(flatten)]
     pub(crate) strain: StrainArgs,
     /// Outputs to write: comma-separated csv, npy, vtk, png (the strain and status maps) or all.
@@ -278,6 +271,20 @@ pub(crate) struct CorrelateArgs {
     /// Image scale (px per mm): VSG in mm and a scale bar on the PNG maps.
     #[arg(long)]
     pub(crate) px_per_mm: Option<f64>,
+}
+
+/// The mask, threads and bit depth of `correlate` and `noise`.
+#[derive(clap::Args)]
+pub(crate) struct InputArgs {
+    /// Mask image (same size; pixels brighter than half scale are measured).
+    #[arg(long)]
+    pub(crate) mask: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    /// Bit depth of every frame: auto, N or Nmsb.
+    #[arg(long, default_value = "auto")]
+    pub(crate) bit_depth: String,
 }
 
 /// The correlation settings of `correlate` and `noise`.
@@ -380,15 +387,8 @@ pub(crate) struct NoiseArgs {
     pub(crate) output: PathBuf,
     #[command(flatten)]
     pub(crate) dic: DicArgs,
-    /// Mask image (same size; pixels brighter than half scale are measured).
-    #[arg(long)]
-    pub(crate) mask: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub(crate) threads: Option<usize>,
-    /// Bit depth of every frame: auto, N or Nmsb.
-    #[arg(long, default_value = "auto")]
-    pub(crate) bit_depth: String,
+    #[command(flatten)]
+    pub(crate) input: InputArgs,
     #[command(flatten)]
     pub(crate) strain: StrainArgs,
     /// Image scale (px per mm): displacements also in mm.

@@ -12,19 +12,16 @@ use dicurve::output::write::{write_field_set, write_strain_set, StrainSet};
 use dicurve::strain::compute_strain;
 
 pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
-    use dicurve::correlate::{correlate, Mask};
+    use dicurve::correlate::correlate;
     let t0 = std::time::Instant::now();
-    let depth: DepthOverride = a.bit_depth.parse()?;
+    let depth: DepthOverride = a.input.bit_depth.parse()?;
     let opts = a.dic.options()?;
     let (r, d) = rayon::join(
         || read_frame(&a.reference, depth),
         || read_frame(&a.deformed, depth),
     );
     let (r, d) = (r?, d?);
-    let mask = match &a.mask {
-        Some(p) => Some(Mask::from_image(&read_frame(p, DepthOverride::Auto)?.image)),
-        None => None,
-    };
+    let mask = read_mask(a.input.mask.as_deref())?;
     let load_s = t0.elapsed().as_secs_f64();
     let c = correlate(&r.image, &d.image, &opts, mask.as_ref(), None).with_context(|| {
         format!(
@@ -41,7 +38,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     let run = FieldRun {
         reference: Source::new(a.reference.display().to_string(), &r),
         deformed: Source::new(a.deformed.display().to_string(), &d),
-        mask: a.mask.as_ref().map(|p| p.display().to_string()),
+        mask: a.input.mask.as_ref().map(|p| p.display().to_string()),
         settings: &opts,
         correlation: &c,
         strain: &strain,
@@ -68,6 +65,18 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         a.output.display()
     );
     Ok(true)
+}
+
+/// The mask image at `path`, if one is given (pixels brighter than half scale are measured).
+pub(crate) fn read_mask(
+    path: Option<&std::path::Path>,
+) -> Result<Option<dicurve::correlate::Mask>> {
+    Ok(match path {
+        Some(p) => Some(dicurve::correlate::Mask::from_image(
+            &read_frame(p, DepthOverride::Auto)?.image,
+        )),
+        None => None,
+    })
 }
 
 /// The library's scale check, in the words of the `--px-per-mm` option.

@@ -43,8 +43,10 @@ fn main() -> ExitCode {
             json,
         } => info::cmd_info(&images, &bit_depth, subset, json),
         Command::Synth(args) => synth::cmd_synth(&args).map(|_| true),
-        Command::Correlate(args) => with_threads(args.threads, || correlate::cmd_correlate(&args)),
-        Command::Noise(args) => with_threads(args.threads, || noise::cmd_noise(&args)),
+        Command::Correlate(args) => {
+            with_threads(args.input.threads, || correlate::cmd_correlate(&args))
+        }
+        Command::Noise(args) => with_threads(args.input.threads, || noise::cmd_noise(&args)),
         Command::Strain(args) => correlate::cmd_strain(&args),
         Command::Profile(args) => correlate::cmd_profile(&args),
         Command::Process(args) => with_threads(args.threads, || process::cmd_process(&args)),

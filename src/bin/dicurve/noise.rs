@@ -2,7 +2,6 @@
 
 use crate::args::*;
 use anyhow::{Context, Result};
-use dicurve::correlate::Mask;
 use dicurve::image::DepthOverride;
 use dicurve::io::read_frame;
 use dicurve::metrology::measure_noise_floor;
@@ -14,16 +13,13 @@ pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
     let opts = a.dic.options()?;
     let strain = a.strain.options();
     crate::correlate::check_scale(a.px_per_mm)?;
-    let depth: DepthOverride = a.bit_depth.parse()?;
+    let depth: DepthOverride = a.input.bit_depth.parse()?;
     let frames: Vec<_> = a
         .frames
         .par_iter()
         .map(|p| read_frame(p, depth))
         .collect::<dicurve::Result<_>>()?;
-    let mask = match &a.mask {
-        Some(p) => Some(Mask::from_image(&read_frame(p, DepthOverride::Auto)?.image)),
-        None => None,
-    };
+    let mask = crate::correlate::read_mask(a.input.mask.as_deref())?;
     let images: Vec<_> = frames.iter().map(|f| &f.image).collect();
     let (_, floor) = measure_noise_floor(&images, &opts, &strain, mask.as_ref())
         .with_context(|| format!("noise floor of {} stills", a.frames.len()))?;
