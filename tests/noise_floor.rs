@@ -76,6 +76,7 @@ fn static_stills_give_the_predicted_noise_and_no_systematic_part() {
             p.std_eyy / p.predicted_sigma_eyy,
         );
         assert_eq!(f.pairs.len(), 2);
+        assert!(f.warnings.is_empty(), "{:?}", f.warnings);
         assert!(p.points > 3000, "{}", p.points);
         for (std, predicted) in [
             (p.std_u_px, p.predicted_sigma_u_px),
@@ -144,6 +145,8 @@ fn a_rigid_drift_is_the_systematic_part() {
     );
     assert!((drift.mean_v_px + 0.1).abs() < 0.002, "{}", drift.mean_v_px);
     assert!(still.mean_u_px.abs() < 0.002 && still.mean_v_px.abs() < 0.002);
+    // a rigid drift is not a deformation: no warning
+    assert!(f.warnings.is_empty(), "{:?}", f.warnings);
     // the drift moves the field rigidly: its random part is that of the still pair
     assert!((drift.std_u_px / still.std_u_px - 1.0).abs() < 0.15);
     // pooled: the mean of the pairs' means
@@ -250,4 +253,34 @@ fn process_measures_the_noise_floor_of_its_stills() {
     assert!((0.85..=1.15).contains(&ratio), "{ratio}");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("Noise floor") && html.contains("front/still_c_0kV.tif"));
+}
+
+/// Frames that deform relative to each other are no stills: a 1 % stretch between them scatters
+/// the displacement far beyond the noise, which is a warning naming the pair.
+#[test]
+fn deforming_frames_are_a_warning() {
+    let mut case = SpeckleCase::new(W, H, Deformation::translation(0.6, 0.6));
+    case.speckle = dense().speckle;
+    let p = case.pattern().unwrap();
+    let centre = [0.5 * W as f64, 0.5 * H as f64];
+    let mut images = Vec::new();
+    for (k, d) in [
+        Deformation::translation(0.0, 0.0),
+        Deformation::uniform_strain(0.0, 0.01, [0.0, 0.0], centre),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let mut img = render(&p, d, W, H, 4).unwrap();
+        add_noise(&mut img, 0.005, 300 + k as u64).unwrap();
+        quantise14(&mut img);
+        images.push(img);
+    }
+    let f = floor(&images);
+    assert_eq!(f.warnings.len(), 1, "{:?}", f.warnings);
+    assert!(
+        f.warnings[0].starts_with("still 2 against the first"),
+        "{}",
+        f.warnings[0]
+    );
 }

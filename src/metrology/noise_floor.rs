@@ -78,7 +78,14 @@ pub struct NoiseFloor {
     pub pairs: Vec<NoiseStats>,
     /// Pooled over the pairs (module docs).
     pub pooled: NoiseStats,
+    /// Pairs whose random part exceeds [`NOT_STILL_RATIO`] times the prediction: frames that
+    /// deform relative to each other (not stills), or noise the frames' own does not explain
+    /// (vibration, heat shimmer, a loose lens), one line each.
+    pub warnings: Vec<String>,
 }
+
+/// Ratio of the measured to the predicted random part above which a pair is a warning.
+pub const NOT_STILL_RATIO: f64 = 3.0;
 
 /// √(mean of v²) over the finite values (NaN for none).
 fn rms(v: impl Iterator<Item = f64>) -> f64 {
@@ -221,9 +228,30 @@ pub fn noise_floor(pairs: &[PairFields]) -> Result<NoiseFloor> {
         predicted_sigma_eyy: all_strain_sigma(|e| e.eyy),
         predicted_sigma_exy: all_strain_sigma(|e| e.exy),
     };
+    let warnings = stats
+        .iter()
+        .enumerate()
+        .filter_map(|(k, s)| {
+            let ratio =
+                (s.std_u_px / s.predicted_sigma_u_px).max(s.std_v_px / s.predicted_sigma_v_px);
+            (ratio > NOT_STILL_RATIO).then(|| {
+                format!(
+                    "still {} against the first: its displacement scatters {ratio:.1} times more \
+                     than the frames' noise predicts (std u {:.4}, v {:.4} px; mean u {:+.4}, v \
+                     {:+.4} px): are these stills of an unloaded, unmoving specimen?",
+                    k + 2,
+                    s.std_u_px,
+                    s.std_v_px,
+                    s.mean_u_px,
+                    s.mean_v_px
+                )
+            })
+        })
+        .collect();
     Ok(NoiseFloor {
         pairs: stats,
         pooled,
+        warnings,
     })
 }
 

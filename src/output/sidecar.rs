@@ -173,6 +173,7 @@ pub fn noise_floor_json(floor: &crate::metrology::NoiseFloor, px_per_mm: Option<
     json!({
         "pairs": floor.pairs,
         "pooled": p,
+        "warnings": floor.warnings,
         "pooled_mm": px_per_mm.map(|s| json!({
             "mean_u_mm": p.mean_u_px / s, "mean_v_mm": p.mean_v_px / s,
             "std_u_mm": p.std_u_px / s, "std_v_mm": p.std_v_px / s,

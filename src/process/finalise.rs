@@ -160,7 +160,10 @@ fn still_noise_floor(
         })
         .collect();
     match crate::metrology::noise_floor(&pairs) {
-        Ok(floor) => Some((tables.iter().map(|t| t.0.clone()).collect(), floor)),
+        Ok(floor) => {
+            warnings.extend(floor.warnings.iter().map(|w| format!("noise floor: {w}")));
+            Some((tables.iter().map(|t| t.0.clone()).collect(), floor))
+        }
         Err(e) => {
             warnings.push(format!("noise floor: {e}"));
             None

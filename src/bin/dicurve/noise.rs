@@ -35,9 +35,10 @@ pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
         a.px_per_mm
             .map_or(String::new(), |s| format!(" ({:.5} mm)", px / s))
     };
+    let n = a.frames.len() - 1;
     println!(
-        "{} stills against {}: {} ok points",
-        a.frames.len() - 1,
+        "{n} still{} against {}: {} ok points",
+        if n == 1 { "" } else { "s" },
         names[0],
         p.points
     );
@@ -63,6 +64,9 @@ pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
         ("E_xy", p.mean_exy, p.std_exy, p.predicted_sigma_exy),
     ] {
         println!("{name}: mean {mean:+.2e}, std {std:.2e} (predicted {predicted:.2e})");
+    }
+    for w in &floor.warnings {
+        eprintln!("warning: {w}");
     }
     println!("wrote {}", path.display());
     Ok(true)
