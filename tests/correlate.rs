@@ -582,6 +582,53 @@ fn field_is_identical_with_1_and_2_threads() {
     }
 }
 
+/// Sparse dots under 1 % noise, where most subsets grow (by texture, precision, slow or
+/// diverged solves and deformed-frame exclusions): the field, σ and subset sides are identical
+/// with 1 and 2 threads.
+#[test]
+fn grown_subsets_are_identical_with_1_and_2_threads() {
+    use dicurve::synth::{SpeckleCase, SpeckleParams};
+    let (w, h) = (300, 220);
+    let mut case = SpeckleCase::new(
+        w,
+        h,
+        Deformation::rotation(2.0, [0.3, -0.2], [150.0, 110.0]),
+    );
+    case.speckle = SpeckleParams {
+        dots: true,
+        coverage: 0.25,
+        sigma: 3.0,
+        low: 0.3,
+        high: 0.7,
+        ..Default::default()
+    };
+    case.noise = 0.01;
+    let (r, def) = case.render().unwrap();
+    let opts = CorrelateOptions::default();
+    let (a, b) = (
+        in_pool(1, || run(&r, &def, &opts)),
+        in_pool(2, || run(&r, &def, &opts)),
+    );
+    let grown = a
+        .field
+        .points
+        .iter()
+        .filter(|p| usize::from(p.subset_px) > opts.subset)
+        .count();
+    println!(
+        "grown subsets: {grown} of {} points [{}]",
+        a.field.points.len(),
+        status_line(&a.field)
+    );
+    assert!(grown * 2 > a.field.valid_count(), "{grown}");
+    if let Some(k) = first_difference(&a.field, &b.field) {
+        panic!(
+            "point {k} differs: {:?} vs {:?}",
+            a.field.points[k], b.field.points[k]
+        );
+    }
+}
+
 fn write_png(img: &Image, path: &Path) {
     let bytes = encode(&quantise(img, 16, false).unwrap(), OutputFormat::Png, None).unwrap();
     std::fs::write(path, bytes).unwrap();

@@ -70,13 +70,17 @@ pub fn status_line(f: &Field) -> String {
         .join(" ")
 }
 
-/// Every bit of a point (warp, ZNCC, iterations, status).
-pub fn point_bits(p: &Point) -> ([u64; 7], u32, Status) {
+/// Every bit of a point (warp, ZNCC, predicted σ, iterations, status, subset side).
+pub fn point_bits(p: &Point) -> ([u64; 9], u32, Status, u16) {
     let w = p.warp;
     (
-        [w.u, w.ux, w.uy, w.v, w.vx, w.vy, p.zncc].map(f64::to_bits),
+        [
+            w.u, w.ux, w.uy, w.v, w.vx, w.vy, p.zncc, p.sigma_u, p.sigma_v,
+        ]
+        .map(f64::to_bits),
         p.iterations,
         p.status,
+        p.subset_px,
     )
 }
 
