@@ -16,6 +16,7 @@ pub mod inspect;
 pub mod interp;
 pub mod noise;
 pub mod smooth;
+pub mod speckle_size;
 
 pub use decode::{codes, decode, normalise};
 pub use encode::{encode, quantise, OutputFormat};

@@ -2,6 +2,7 @@
 
 use anyhow::{bail, Result};
 use dicurve::image::inspect::frame_stats;
+use dicurve::image::speckle_size::{speckle_advice, speckle_size};
 use dicurve::image::DepthOverride;
 use dicurve::io::read_frame;
 use dicurve::simd::Isa;
@@ -30,11 +31,15 @@ pub(crate) fn cmd_info(
             }
         };
         let stats = frame_stats(&frame.image, subset);
+        let speckle = speckle_size(&frame.image, stats.noise.sigma);
+        let advice = speckle.as_ref().and_then(|s| speckle_advice(s, subset));
         if json {
             let v = serde_json::json!({
                 "file": path.display().to_string(),
                 "frame": frame.info,
                 "stats": stats,
+                "speckle_size": speckle,
+                "speckle_advice": advice,
                 "simd": Isa::best().name(),
                 "simd_available": available,
             });
@@ -103,6 +108,19 @@ pub(crate) fn cmd_info(
             stats.noise.blocks_used,
             stats.noise.blocks
         );
+        match &speckle {
+            Some(s) => println!(
+                "  speckle         {:.1} px (x {:.1}, y {:.1}; autocorrelation FWHM / √2), {:.1} across a {subset} px subset",
+                s.mean_px,
+                s.x_px,
+                s.y_px,
+                subset as f64 / s.mean_px
+            ),
+            None => println!("  speckle         no size (no texture, or larger than 90 px)"),
+        }
+        if let Some(a) = &advice {
+            println!("  note            {a}");
+        }
         println!(
             "  view guess      {}",
             match stats.view {
