@@ -441,9 +441,8 @@ fn filter_gains(
                 let (cx, cy) = ctx.grid.position_of(k);
                 let h = ctx.start_half(k);
                 let (any, _) = w.reference_exclusions(ctx, cx, cy, h);
-                let ex = any.then(|| w.excluded.clone());
-                let s = w.subset(ctx, h);
-                match s.load_weighted(&ctx.refs, cx, cy, 0.0, ex.as_deref()) {
+                let (s, excluded) = w.subset_and_exclusions(ctx, h);
+                match s.load_weighted(&ctx.refs, cx, cy, 0.0, any.then_some(excluded)) {
                     Ok(()) => uncertainty::filter_gain(s, kernel),
                     Err(_) => (f64::NAN, f64::NAN),
                 }

@@ -125,9 +125,14 @@ impl Worker {
         }
     }
 
-    /// The first-order subset scratch of half side `half` (a growth level of `ctx`).
-    pub(super) fn subset(&mut self, ctx: &Ctx, half: usize) -> &mut Subset {
-        Self::first(&mut self.subsets, ctx, half)
+    /// The first-order subset scratch of half side `half` (a growth level of `ctx`), beside the
+    /// exclusions [`Worker::reference_exclusions`] last filled (no copy).
+    pub(super) fn subset_and_exclusions(
+        &mut self,
+        ctx: &Ctx,
+        half: usize,
+    ) -> (&mut Subset, &[bool]) {
+        (Self::first(&mut self.subsets, ctx, half), &self.excluded)
     }
 
     fn first<'s>(subsets: &'s mut [Option<Subset>], ctx: &Ctx, half: usize) -> &'s mut Subset {
