@@ -1,8 +1,13 @@
 //! Checks of solved points against their neighbours and within themselves.
 //!
 //! [`consistency_pass`] compares every point with what its ok 8-neighbours predict: each
-//! neighbour's displacement extrapolated to the point with the neighbours' median gradient,
-//! `u_pred = u_n − ∇u_med · (x_n − x)`. A point farther than `max_mismatch` px (in u or v) from
+//! neighbour's displacement carried to the point by the trapezoid rule, with the mean of the
+//! neighbour's own gradient and the neighbours' median gradient,
+//! `u_pred = u_n − ½(∇u_n + ∇u_med) · (x_n − x)`. The rule is exact for a quadratic field (its
+//! error is third order in the step), so a field that curves over the step, such as a short
+//! sinusoid, is not mistaken for a wrong match; a straight extrapolation
+//! `u_n − ∇u_med · (x_n − x)` is off by `½ u'' step²`, which passes 0.25 px at a step of 7 px
+//! where a 0.5 px sinusoid is shorter than about 40 px. A point farther than `max_mismatch` px (in u or v) from
 //! the median prediction, or a failed point next to ok ones, is re-solved from the prediction
 //! closest to the median and kept only if it then agrees; an ok point none of whose tried
 //! neighbours converged becomes `inconsistent`. The pass is Jacobi-style (it reads only the
@@ -96,8 +101,10 @@ pub(super) fn consistency_pass(
                 }
                 let nbs = &nbs[..count];
                 let mut buf = [0.0f64; 8];
-                // predictions extrapolate each neighbour with the neighbours' median gradient
-                // (robust to one neighbour's gradient being wrong)
+                // predictions integrate from each neighbour with the mean of its own gradient
+                // and the neighbours' median gradient (trapezoid rule: exact to second order in
+                // the offset, so a curved field does not trip the check; the median keeps one
+                // neighbour's wrong gradient from deciding)
                 let mut mg = |f: fn(&Warp) -> f64| {
                     for (b, n) in buf.iter_mut().zip(nbs) {
                         *b = f(&n.0);
@@ -109,8 +116,8 @@ pub(super) fn consistency_pass(
                 for (pr, (w, ox, oy)) in preds.iter_mut().zip(nbs) {
                     *pr = (
                         Warp {
-                            u: w.u - gux * ox - guy * oy,
-                            v: w.v - gvx * ox - gvy * oy,
+                            u: w.u - 0.5 * ((w.ux + gux) * ox + (w.uy + guy) * oy),
+                            v: w.v - 0.5 * ((w.vx + gvx) * ox + (w.vy + gvy) * oy),
                             ux: gux,
                             uy: guy,
                             vx: gvx,

@@ -6,7 +6,8 @@
 //! scripts, fonts, style sheets or links), so a browser shows it offline.
 
 mod data;
-mod svg_chart;
+pub mod resolution_chart;
+pub mod svg_chart;
 
 pub use data::{
     FrameMaps, FrameRow, KappaPoint, MapImage, NoiseTable, ProfilePlot, ProfileSeries, ReportData,

@@ -1,28 +1,29 @@
 //! The report's inline SVG charts: a 720 x 380 px plot with linear axes, "nice" ticks
 //! ([`crate::render::axis::linear_ticks`]; the y range always includes 0), data mapped to a
-//! fixed plot box with y up, lines and/or circle markers per series, and a legend.
+//! fixed plot box with y up, lines and/or circle markers per series, and a legend. Also used for
+//! the chart of `dicurve resolution`.
 
 use super::esc;
 use crate::render::axis::{linear_label, linear_ticks};
 
 /// A series on a chart.
-pub(super) struct Series<'a> {
+pub struct Series<'a> {
     /// Legend text.
-    pub(super) name: &'a str,
+    pub name: &'a str,
     /// (x, y) in data units; non-finite points are left out.
-    pub(super) points: &'a [(f64, f64)],
+    pub points: &'a [(f64, f64)],
     /// CSS colour.
-    pub(super) colour: &'a str,
+    pub colour: &'a str,
     /// Joined by a line.
-    pub(super) line: bool,
+    pub line: bool,
     /// Drawn as circles.
-    pub(super) marker: bool,
+    pub marker: bool,
     /// The line is dashed.
-    pub(super) dashed: bool,
+    pub dashed: bool,
 }
 
 /// A chart as an `<svg>` element; the legend sits top left, or top right with `legend_right`.
-pub(super) fn chart(
+pub fn chart(
     title: &str,
     xlabel: &str,
     ylabel: &str,

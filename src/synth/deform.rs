@@ -11,7 +11,12 @@
 //!   outside it `E_yy(d) = e_far·(1 + (k − 1)·exp(−d/δ))` at distance `d` from the band edge,
 //!   `v` depending on `Y` only (`v_y = √(1 + 2E_yy) − 1`, integrated in closed form) and a uniform
 //!   `E_xx` from `u = (√(1 + 2 e_xx) − 1)(X − c_x)`; `E_xy = 0`;
-//! - a sinusoid: one displacement component `A·sin(2π s / P + φ)` along x or y.
+//! - a sinusoid: one displacement component `A·sin(2π s / P + φ)` along x or y;
+//! - the star of the DIC Challenge 2.0: `v = A·cos θ`, `θ = 2π(Y − y_c)/p(X)`, with the period
+//!   growing linearly across the width, `p(X) = p₀ + (p₁ − p₀)·X/W`, so that the centre line
+//!   `Y = y_c` carries `v = A` at every period; `v_x = A·θ·sin θ·p'/p`, `v_y = −A·(2π/p)·sin θ`.
+//!   Its strain variant `v = (ε·p/2π)·sin θ` has `v_y = ε·cos θ` (ε on the centre line at every
+//!   period) and `v_x = (ε·p'/2π)(sin θ − θ·cos θ)`. u = 0 in both.
 
 use crate::error::{Error, Result};
 use crate::strain::kinematics::{Gradient, GreenLagrange};
@@ -92,17 +97,34 @@ pub enum Deformation {
         /// `φ` (radians).
         phase: f64,
     },
+    /// The DIC Challenge 2.0 star (see module docs).
+    Star {
+        /// `A` (px), or the strain amplitude ε when `strain` is set.
+        amplitude: f64,
+        /// `p₀`: the period (px) at X = 0.
+        period_min: f64,
+        /// `p₁`: the period (px) at X = W.
+        period_max: f64,
+        /// `W` (px): the width over which the period grows from `p₀` to `p₁`.
+        span: f64,
+        /// `y_c` (px): the centre line.
+        centre_y: f64,
+        /// The strain variant: ε on the centre line instead of A.
+        strain: bool,
+    },
 }
 
 /// The parameters of a [`Deformation`] by position, so that a method binds those it uses in one
 /// pattern: `Affine(t, A, c)` for `u = t + A·(X − c)`; `Layer([y_b, w, e_band, e_far, k, δ],
 /// [e_xx, c_x])` for the boundary layer (band centre and width, band and far strain, peak ratio,
-/// decay length; the uniform E_xx and its centre); `Sine(component, along, [A, P, φ])`.
+/// decay length; the uniform E_xx and its centre); `Sine(component, along, [A, P, φ])`;
+/// `Star([A or ε, p₀, p₁, W, y_c], strain)`.
 #[derive(Clone, Copy)]
 enum Parts {
     Affine([f64; 2], [[f64; 2]; 2], [f64; 2]),
     Layer([f64; 6], [f64; 2]),
     Sine(Component, Axis, [f64; 3]),
+    Star([f64; 5], bool),
 }
 
 impl Deformation {
@@ -137,6 +159,40 @@ impl Deformation {
                 period,
                 phase,
             } => Parts::Sine(component, along, [amplitude, period, phase]),
+            Deformation::Star {
+                amplitude,
+                period_min,
+                period_max,
+                span,
+                centre_y,
+                strain,
+            } => Parts::Star([amplitude, period_min, period_max, span, centre_y], strain),
+        }
+    }
+
+    /// The star's period `p(X)` (px) at column `x`; `None` for other fields.
+    pub fn star_period(&self, x: f64) -> Option<f64> {
+        let Parts::Star([_, p0, p1, w, _], _) = self.parts() else {
+            return None;
+        };
+        Some(p0 + (p1 - p0) * x / w)
+    }
+
+    /// The star's v and its gradient (v_x, v_y) at (x, y).
+    fn star_v(a: f64, [p0, p1, w, yc]: [f64; 4], strain: bool, x: f64, y: f64) -> [f64; 3] {
+        let p = p0 + (p1 - p0) * x / w;
+        let dp = (p1 - p0) / w;
+        let theta = std::f64::consts::TAU * (y - yc) / p;
+        let (s, c) = theta.sin_cos();
+        if strain {
+            let k = a / std::f64::consts::TAU;
+            [k * p * s, k * dp * (s - theta * c), a * c]
+        } else {
+            [
+                a * c,
+                a * theta * s * dp / p,
+                -a * std::f64::consts::TAU / p * s,
+            ]
         }
     }
 
@@ -207,6 +263,23 @@ impl Deformation {
                     ));
                 }
             }
+            Parts::Star([a, p0, p1, w, yc], strain) => {
+                if !finite(&[a, p0, p1, w, yc]) || p0 <= 0.0 || p1 <= 0.0 || w <= 0.0 {
+                    return Err(Error::param(
+                        "star: periods and width must be finite and > 0",
+                    ));
+                }
+                let peak = if strain {
+                    a.abs()
+                } else {
+                    a.abs() * std::f64::consts::TAU / p0.min(p1)
+                };
+                if peak >= 0.9 {
+                    return Err(Error::param(
+                        "star: a strain amplitude (or A·2π/period) of 0.9 or more folds the image",
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -223,6 +296,7 @@ impl Deformation {
                 (component, along),
                 (Component::U, Axis::X) | (Component::V, Axis::Y)
             ),
+            Deformation::Star { .. } => false,
         }
     }
 
@@ -244,6 +318,9 @@ impl Deformation {
                     Component::U => [d, 0.0],
                     Component::V => [0.0, d],
                 }
+            }
+            Parts::Star([a, p0, p1, w, yc], strain) => {
+                [0.0, Self::star_v(a, [p0, p1, w, yc], strain, x, y)[0]]
             }
         }
     }
@@ -270,6 +347,15 @@ impl Deformation {
                     (Component::V, Axis::Y) => g.vy = d,
                 }
                 g
+            }
+            Parts::Star([a, p0, p1, w, yc], strain) => {
+                let [_, vx, vy] = Self::star_v(a, [p0, p1, w, yc], strain, x, y);
+                Gradient {
+                    ux: 0.0,
+                    uy: 0.0,
+                    vx,
+                    vy,
+                }
             }
         }
     }
@@ -460,6 +546,53 @@ mod tests {
         assert!((g - ((1.02f64).sqrt() - 1.0)).abs() < 1e-12);
     }
 
+    fn stars() -> [Deformation; 2] {
+        [false, true].map(|strain| Deformation::Star {
+            amplitude: if strain { 0.05 } else { 0.5 },
+            period_min: 10.0,
+            period_max: 150.0,
+            span: 2000.0,
+            centre_y: 250.0,
+            strain,
+        })
+    }
+
+    #[test]
+    fn star_gradient_matches_finite_differences_and_centre_line_carries_the_amplitude() {
+        let h = 1e-4;
+        for f in stars() {
+            f.validate().unwrap();
+            for i in 0..300 {
+                let (x, y) = (6.7 * i as f64 + 0.3, 1.7 * i as f64);
+                let d = |dx: f64, dy: f64| f.displacement(x + dx, y + dy)[1];
+                let g = f.gradient(x, y);
+                let vx = (d(h, 0.0) - d(-h, 0.0)) / (2.0 * h);
+                let vy = (d(0.0, h) - d(0.0, -h)) / (2.0 * h);
+                assert!(
+                    (g.vx - vx).abs() < 1e-6 && (g.vy - vy).abs() < 1e-6,
+                    "{f:?} at {x},{y}"
+                );
+                assert_eq!(f.displacement(x, y)[0], 0.0);
+                // on the centre line: v = A (displacement star) or v_y = ε (strain star)
+                let c = f.gradient(x, 250.0);
+                let Deformation::Star { strain, .. } = f else {
+                    unreachable!()
+                };
+                if strain {
+                    assert!((c.vy - 0.05).abs() < 1e-15 && c.vx.abs() < 1e-15);
+                } else {
+                    assert!((f.displacement(x, 250.0)[1] - 0.5).abs() < 1e-15);
+                }
+            }
+            assert_eq!(f.star_period(1000.0), Some(80.0));
+        }
+        let mut bad = stars()[0].clone();
+        if let Deformation::Star { period_min, .. } = &mut bad {
+            *period_min = 3.0; // A·2π/p = 1.05 folds
+        }
+        assert!(bad.validate().is_err());
+    }
+
     #[test]
     fn inverse_map_converges_for_gradients_up_to_0_3() {
         let fields = [
@@ -489,6 +622,8 @@ mod tests {
                 e_xx: 0.3,
                 cx: 0.0,
             },
+            stars()[0].clone(),
+            stars()[1].clone(),
         ];
         for f in &fields {
             f.validate().unwrap();

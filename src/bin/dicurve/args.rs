@@ -44,6 +44,9 @@ pub(crate) enum Command {
     /// (mean) and random (std) parts of u, v and the strains against their predicted σ;
     /// noise.json.
     Noise(NoiseArgs),
+    /// Spatial resolution ℓ10 %, noise and MEI of the settings from a star pair (`synth --case
+    /// star`), as the DIC Challenge 2.0 reports them; resolution.json, .csv and .svg.
+    Resolution(ResolutionArgs),
     /// Recompute strain from an existing field.csv; writes the exports to OUTDIR.
     Strain(StrainCmdArgs),
     /// Sample a field component along a line (CSV distance_px,value on stdout).
@@ -396,6 +399,27 @@ pub(crate) struct NoiseArgs {
     pub(crate) px_per_mm: Option<f64>,
 }
 
+/// `dicurve resolution`: ℓ10 %, n and MEI from a star pair.
+#[derive(clap::Args)]
+pub(crate) struct ResolutionArgs {
+    /// Reference frame of the star.
+    pub(crate) reference: PathBuf,
+    /// Deformed frame of the star.
+    pub(crate) deformed: PathBuf,
+    /// The star's truth.json (from `synth --case star`) [default: truth.json beside REFERENCE].
+    #[arg(long)]
+    pub(crate) truth: Option<PathBuf>,
+    /// Output directory (resolution.json, resolution.csv, resolution.svg).
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    #[command(flatten)]
+    pub(crate) dic: DicArgs,
+    #[command(flatten)]
+    pub(crate) input: InputArgs,
+    #[command(flatten)]
+    pub(crate) strain: StrainArgs,
+}
+
 #[derive(clap::Args)]
 pub(crate) struct StrainArgs {
     /// Strain window side in grid points (odd, 3..15).
@@ -476,6 +500,9 @@ pub(crate) enum Case {
     Sine,
     /// Side view of a bent strip with a clamp block.
     Side,
+    /// DIC Challenge 2.0 star: v = A·cos(2π(y − y_c)/p(x)), p growing linearly across the
+    /// width over --periods (default size 2000 x 501); with --star-strain, the strain variant.
+    Star,
 }
 
 #[derive(clap::Args)]
@@ -486,10 +513,12 @@ pub(crate) struct SynthArgs {
     /// Output directory.
     #[arg(short, long, default_value = "synth")]
     pub(crate) output: PathBuf,
-    #[arg(long, default_value_t = 1624)]
-    pub(crate) width: usize,
-    #[arg(long, default_value_t = 1224)]
-    pub(crate) height: usize,
+    /// Frame width (px) [default: 1624; 2000 for --case star].
+    #[arg(long)]
+    pub(crate) width: Option<usize>,
+    /// Frame height (px) [default: 1224; 501 for --case star].
+    #[arg(long)]
+    pub(crate) height: Option<usize>,
     /// Supersampling per axis (each pixel is the mean of N x N exact samples).
     #[arg(long, default_value_t = 4)]
     pub(crate) supersample: usize,
@@ -554,11 +583,18 @@ pub(crate) struct SynthArgs {
     /// Boundary layer: decay length δ (px).
     #[arg(long, default_value_t = 55.0)]
     pub(crate) decay: f64,
-    /// Sine: period (px) and amplitude (px).
+    /// Sine: period (px) and amplitude (px); the star's amplitude too.
     #[arg(long, default_value_t = 100.0)]
     pub(crate) period: f64,
     #[arg(long, default_value_t = 0.5)]
     pub(crate) amplitude: f64,
+    /// Star: the period (px) at the left and at the right edge.
+    #[arg(long, value_parser = parse_pair, default_value = "10,150")]
+    pub(crate) periods: (f64, f64),
+    /// Star: the strain variant, v = (ε·p/2π)·sin(2π(y − y_c)/p), with this ε on the centre
+    /// line (e.g. 0.05) instead of the displacement amplitude.
+    #[arg(long)]
+    pub(crate) star_strain: Option<f64>,
     /// Side view: signed radius of curvature (px; positive bows toward the top; 0 = flat).
     #[arg(long, default_value_t = 2000.0, allow_hyphen_values = true)]
     pub(crate) radius: f64,

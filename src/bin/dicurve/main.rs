@@ -6,6 +6,7 @@ mod curvature;
 mod info;
 mod noise;
 mod process;
+mod resolution;
 mod sweep;
 mod synth;
 
@@ -47,6 +48,9 @@ fn main() -> ExitCode {
             with_threads(args.input.threads, || correlate::cmd_correlate(&args))
         }
         Command::Noise(args) => with_threads(args.input.threads, || noise::cmd_noise(&args)),
+        Command::Resolution(args) => {
+            with_threads(args.input.threads, || resolution::cmd_resolution(&args))
+        }
         Command::Strain(args) => correlate::cmd_strain(&args),
         Command::Profile(args) => correlate::cmd_profile(&args),
         Command::Process(args) => with_threads(args.threads, || process::cmd_process(&args)),

@@ -42,6 +42,12 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
              --spot-sigma, --spot-peak)"
         })?;
     }
+    let star = matches!(a.case, Case::Star);
+    let width = a.width.unwrap_or(if star { 2000 } else { 1624 });
+    let height = a.height.unwrap_or(if star { 501 } else { 1224 });
+    if a.star_strain.is_some() && !star {
+        bail!("--star-strain applies to --case star only");
+    }
     create_dir(&a.output)?;
     let max_sample = (a.bits == 14 && !a.msb).then_some(16383u16);
     let save = |name: &str, img: &dicurve::image::Image| -> Result<PathBuf> {
@@ -57,8 +63,8 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
     };
     let truth = if let Case::Side = a.case {
         let p = SideViewParams {
-            width: a.width,
-            height: a.height,
+            width,
+            height,
             thickness: a.thickness,
             arc_length: a.arc_length,
             curvature: if a.radius == 0.0 { 0.0 } else { 1.0 / a.radius },
@@ -72,7 +78,7 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
         println!("wrote {}", path.display());
         side_truth(&p, a.noise, storage)?
     } else {
-        let (cx, cy) = (0.5 * (a.width as f64 - 1.0), 0.5 * (a.height as f64 - 1.0));
+        let (cx, cy) = (0.5 * (width as f64 - 1.0), 0.5 * (height as f64 - 1.0));
         let shift = [a.shift.0, a.shift.1];
         let deformation = match a.case {
             Case::Translation => Deformation::translation(shift[0], shift[1]),
@@ -95,11 +101,19 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
                 period: a.period,
                 phase: 0.0,
             },
+            Case::Star => Deformation::Star {
+                amplitude: a.star_strain.unwrap_or(a.amplitude),
+                period_min: a.periods.0,
+                period_max: a.periods.1,
+                span: width as f64,
+                centre_y: (0.5 * (height as f64 - 1.0)).floor(),
+                strain: a.star_strain.is_some(),
+            },
             Case::Side => unreachable!("handled above"),
         };
         let case = SpeckleCase {
-            width: a.width,
-            height: a.height,
+            width,
+            height,
             supersample: a.supersample,
             speckle,
             deformation,
@@ -131,5 +145,6 @@ pub(crate) fn case_name(c: Case) -> &'static str {
         Case::Layer => "layer",
         Case::Sine => "sine",
         Case::Side => "side",
+        Case::Star => "star",
     }
 }

@@ -1,0 +1,156 @@
+//! Spatial resolution ℓ10 %, noise n and MEI = n·ℓ10 % on analytic DIC Challenge 2.0 style star
+//! images ([`dicurve::metrology::resolution`]), for several settings, patterns, noise levels and
+//! seeds.
+//!
+//! Stars: 2000 x 501 px, period 10 → 150 px across the width, 4 x 4 supersampling; the
+//! displacement star has A = 0.5 px, the strain star ε = 5 %. Patterns: the default dense
+//! speckle (blob σ 2 px, 80 % coverage) and a fine one (σ 1.2 px). Noise: 0, 0.5 and 1 % of full
+//! scale, independent in both frames. Each row is the median over 3 seeds, with the spread
+//! (max − min) / median of ℓ10 % and n.
+//!
+//! `cargo bench --bench resolution` prints the table (a few minutes on 2 cores: the rendering
+//! dominates). `DICURVE_BENCH_QUICK=1`: one seed, 1 % noise only.
+
+use dicurve::correlate::CorrelateOptions;
+use dicurve::metrology::resolution::Bound;
+use dicurve::metrology::{measure_star, uniform_subset_l10};
+use dicurve::strain::StrainOptions;
+use dicurve::synth::{add_noise, Deformation, SpeckleCase};
+
+fn star(strain: bool) -> Deformation {
+    Deformation::Star {
+        amplitude: if strain { 0.05 } else { 0.5 },
+        period_min: 10.0,
+        period_max: 150.0,
+        span: 2000.0,
+        centre_y: 250.0,
+        strain,
+    }
+}
+
+struct Setting {
+    name: &'static str,
+    subset: usize,
+    order: u8,
+    growth: bool,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn spread(v: &[f64]) -> f64 {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (hi - lo) / median(v.to_vec())
+}
+
+fn main() {
+    let quick = std::env::var_os("DICURVE_BENCH_QUICK").is_some();
+    let seeds: &[u64] = if quick { &[1] } else { &[1, 2, 3] };
+    let noises: &[f64] = if quick { &[0.01] } else { &[0.0, 0.005, 0.01] };
+    let settings = [
+        Setting {
+            name: "default (15 px, 1st order, growth)",
+            subset: 15,
+            order: 1,
+            growth: true,
+        },
+        Setting {
+            name: "15 px, 1st order, no growth",
+            subset: 15,
+            order: 1,
+            growth: false,
+        },
+        Setting {
+            name: "21 px, 2nd order",
+            subset: 21,
+            order: 2,
+            growth: false,
+        },
+        Setting {
+            name: "31 px, 2nd order",
+            subset: 31,
+            order: 2,
+            growth: false,
+        },
+        Setting {
+            name: "41 px, 2nd order",
+            subset: 41,
+            order: 2,
+            growth: false,
+        },
+    ];
+    let strain_opts = StrainOptions::DEFAULT;
+    println!("| star | pattern | noise | setting | ℓ10 % (px) | spread | n | spread | MEI | theory ℓ10 % |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for strain in [false, true] {
+        for (pattern, sigma) in [("dense σ 2 px", 2.0), ("fine σ 1.2 px", 1.2)] {
+            // noise-free renders per seed, noise added per level
+            let clean: Vec<_> = seeds
+                .iter()
+                .map(|&seed| {
+                    let mut case = SpeckleCase::new(2000, 501, star(strain));
+                    case.speckle.sigma = sigma;
+                    case.speckle.seed = seed;
+                    case.render().expect("render")
+                })
+                .collect();
+            for &noise in noises {
+                let frames: Vec<_> = clean
+                    .iter()
+                    .zip(seeds)
+                    .map(|((r, d), &seed)| {
+                        let (mut r, mut d) = (r.clone(), d.clone());
+                        add_noise(&mut r, noise, 1000 + seed).unwrap();
+                        add_noise(&mut d, noise, 2000 + seed).unwrap();
+                        (r, d)
+                    })
+                    .collect();
+                for s in &settings {
+                    let opts = CorrelateOptions {
+                        subset: s.subset,
+                        shape_order: s.order,
+                        max_subset: (!s.growth).then_some(s.subset),
+                        ..CorrelateOptions::DEFAULT
+                    };
+                    let mut l10 = Vec::new();
+                    let mut n = Vec::new();
+                    let mut mei = Vec::new();
+                    let mut bounded = false;
+                    for (r, d) in &frames {
+                        let m = measure_star(r, d, &star(strain), &opts, &strain_opts, None)
+                            .expect("star");
+                        let res = m.resolution;
+                        bounded |= res.bound != Bound::Measured;
+                        l10.push(res.l10_px);
+                        n.push(res.noise);
+                        mei.push(res.mei);
+                    }
+                    let theory = if s.order == 1 && !strain {
+                        format!("{:.1}", uniform_subset_l10(s.subset))
+                    } else {
+                        "–".into()
+                    };
+                    println!(
+                        "| {} | {pattern} | {:.1} % | {} | {:.1}{} | {:.1} % | {:.3e} | {:.1} % | {} | {theory} |",
+                        if strain { "strain 5 %" } else { "disp. 0.5 px" },
+                        noise * 100.0,
+                        s.name,
+                        median(l10.clone()),
+                        if bounded { " (bound)" } else { "" },
+                        100.0 * spread(&l10),
+                        median(n.clone()),
+                        100.0 * spread(&n),
+                        if noise > 0.0 {
+                            format!("{:.3}", median(mei))
+                        } else {
+                            "–".into()
+                        },
+                    );
+                }
+            }
+        }
+    }
+}
