@@ -5,8 +5,8 @@
 //! Stars: 2000 x 501 px, period 10 → 150 px across the width, 4 x 4 supersampling; the
 //! displacement star has A = 0.5 px, the strain star ε = 5 %. Patterns: the default dense
 //! speckle (blob σ 2 px, 80 % coverage) and a fine one (σ 1.2 px). Noise: 0, 0.5 and 1 % of full
-//! scale, independent in both frames. Each row is the median over 3 seeds, with the spread
-//! (max − min) / median of ℓ10 % and n.
+//! scale, independent in both frames. Each row is the median over 3 seeds, with the spread of
+//! ℓ10 % and n: the largest deviation of a seed from the seeds' mean.
 //!
 //! `cargo bench --bench resolution` prints the table (a few minutes on 2 cores: the rendering
 //! dominates). `DICURVE_BENCH_QUICK=1`: one seed, 1 % noise only.
@@ -40,10 +40,10 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The largest deviation of a seed's value from the seeds' mean, relative to the mean.
 fn spread(v: &[f64]) -> f64 {
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (hi - lo) / median(v.to_vec())
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    v.iter().map(|x| (x / mean - 1.0).abs()).fold(0.0, f64::max)
 }
 
 fn main() {
@@ -128,8 +128,8 @@ fn main() {
                         n.push(res.noise);
                         mei.push(res.mei);
                     }
-                    let theory = if s.order == 1 && !strain {
-                        format!("{:.1}", uniform_subset_l10(s.subset))
+                    let theory = if !strain {
+                        format!("{:.1}", uniform_subset_l10(s.subset, s.order))
                     } else {
                         "–".into()
                     };

@@ -2,9 +2,10 @@
 //! stars rendered from one continuous speckle function (2000 x 501 px, period 10 → 150 px,
 //! 4 x 4 supersampling), three seeds, noise-free and at 1 % noise.
 //!
-//! - First order without growth, on fine speckle (blob σ 1.2 px; 17 and 21 px subsets) and on
-//!   the default dense speckle (σ 2 px; 15 and 17 px): ℓ10 % within 5 % of the uniform-subset
-//!   transfer function's prediction, every seed's ℓ10 % and n within 3 % of the seeds' mean, and
+//! - Fixed subsets (no growth), first order on fine speckle (blob σ 1.2 px; 17 and 21 px) and on
+//!   the default dense speckle (σ 2 px; 15 and 17 px), second order at 31 px on the fine one
+//!   (on the dense one its seeds spread by ±6 % noise-free, BENCHMARKS.md): ℓ10 %
+//!   within 5 % of the uniform-subset transfer function's prediction, every seed's ℓ10 % and n within 3 % of the seeds' mean, and
 //!   n within 10 % of what the frames' noise predicts (at 1 % noise). The one exception is the
 //!   dense speckle at 1 % noise, whose n is twice the fine speckle's: its seeds spread by 4.2 %
 //!   (ℓ10 %) and 3.2 % (n) at 15 px, short of the 3 % target, and they are held to 5 %.
@@ -56,10 +57,12 @@ fn noisy(pair: &(Image, Image), noise: f64, seed: u64) -> (Image, Image) {
     (r, d)
 }
 
-fn first_order(subset: usize) -> CorrelateOptions {
+/// A fixed subset (no growth) of side `subset` and shape-function order `order`.
+fn fixed(subset: usize, order: u8) -> CorrelateOptions {
     CorrelateOptions {
         subset,
         max_subset: Some(subset),
+        shape_order: order,
         ..CorrelateOptions::DEFAULT
     }
 }
@@ -85,23 +88,28 @@ fn spread(v: &[f64]) -> f64 {
 }
 
 #[test]
-fn first_order_l10_follows_the_subset_transfer_function_and_is_reproducible() {
-    for (pattern, sigma, subsets) in [("fine", 1.2, [17, 21]), ("dense", 2.0, [15, 17])] {
+fn l10_follows_the_subset_transfer_function_and_is_reproducible() {
+    let cases: [(&str, f64, &[(usize, u8)]); 2] = [
+        ("fine", 1.2, &[(17, 1), (21, 1), (31, 2)]),
+        ("dense", 2.0, &[(15, 1), (17, 1)]),
+    ];
+    for (pattern, sigma, settings) in &cases {
+        let (pattern, sigma) = (*pattern, *sigma);
         let clean = stars(false, sigma);
-        for subset in subsets {
-            let theory = uniform_subset_l10(subset);
+        for &(subset, order) in settings.iter() {
+            let theory = uniform_subset_l10(subset, order);
             for noise in [0.0, 0.01] {
                 let res: Vec<Resolution> = clean
                     .iter()
                     .zip(SEEDS)
                     .map(|(pair, seed)| {
-                        measure(&noisy(pair, noise, seed), false, &first_order(subset))
+                        measure(&noisy(pair, noise, seed), false, &fixed(subset, order))
                     })
                     .collect();
                 let l10: Vec<f64> = res.iter().map(|r| r.l10_px).collect();
                 let n: Vec<f64> = res.iter().map(|r| r.noise).collect();
                 println!(
-                    "{pattern} σ {sigma} px, {subset} px, noise {noise}: l10 {l10:.1?} (theory \
+                    "{pattern} σ {sigma} px, {subset} px order {order}, noise {noise}: l10 {l10:.1?} (theory \
                      {theory:.1}, spread {:.1} %), n {n:.5?} (spread {:.1} %), predicted {:.5?}",
                     100.0 * spread(&l10),
                     100.0 * spread(&n),
@@ -194,7 +202,7 @@ fn resolution_command_writes_its_files_and_rejects_what_is_not_a_star() {
     // 1000 px wide: the period grows 10 → 150 px over 1000 px, the default subset resolves
     // about 60 px
     assert!((40.0..80.0).contains(&l10), "{l10}");
-    assert!(json["first_order_theory_l10_px"].as_f64().is_some());
+    assert!(json["uniform_subset_theory_l10_px"].as_f64().is_some());
     let csv = std::fs::read_to_string(out.join("resolution.csv")).unwrap();
     assert!(csv.starts_with("x_px,y_px,period_px,centre,measured,truth,ratio,fit\n"));
     assert!(csv.lines().count() > 100);

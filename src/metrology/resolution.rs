@@ -35,7 +35,7 @@
 //! displacement would be the mean of the field over its L × L pixels (the linear terms are
 //! orthogonal to the constant on a symmetric window), so across a sinusoid of period p the
 //! ratio is the discrete sinc `H(p) = sin(πL/p) / (L·sin(π/p))`, and ℓ10 % solves `H = 0.9`:
-//! about 3.99·L ([`uniform_subset_l10`]; 17 px → 67.7 px). A pixel in fact weighs its squared
+//! about 3.99·L ([`uniform_subset_l10`]; 17 px → 67.7 px; second order, about 1.3·L). A pixel in fact weighs its squared
 //! intensity gradient, which is random; summed over a subset's rows the weights are nearly
 //! even, and the measured ℓ10 % stays within 5 % of H's on fine and on dense speckle
 //! (`tests/resolution.rs`).
@@ -166,19 +166,39 @@ impl Resolution {
     }
 }
 
-/// The ℓ10 % of a first-order subset of side `subset` (px) from its transfer function,
-/// `sin(πL/p) / (L·sin(π/p)) = 0.9` (module docs), solved by bisection.
-pub fn uniform_subset_l10(subset: usize) -> f64 {
+/// The ℓ10 % (px) that a subset of side `subset` (px) and shape-function order `shape_order`
+/// (1 or 2) would have if every pixel weighed the same (module docs): the transfer function
+/// `H(p) = Σ_j h_j cos(2πj/p)` of the constant term of a least-squares polynomial of that
+/// degree in the offset `j = −L/2 … L/2` (the uniform mean `1/L` for first order;
+/// `(m₄ − m₂ j²) / (L (m₄ − m₂²))` with `m_k` the mean of `j^k` for second order), scanned from
+/// 100 L down for the first period with `|H − 1| > 0.1`.
+pub fn uniform_subset_l10(subset: usize, shape_order: u8) -> f64 {
+    let half = (subset / 2) as i64;
     let l = subset as f64;
-    let h = |p: f64| {
-        let a = std::f64::consts::PI / p;
-        (l * a).sin() / (l * a.sin())
+    let offsets = || (-half..=half).map(|j| j as f64);
+    let m2 = offsets().map(|j| j * j).sum::<f64>() / l;
+    let m4 = offsets().map(|j| j.powi(4)).sum::<f64>() / l;
+    let h = |j: f64| {
+        if shape_order >= 2 {
+            (m4 - m2 * j * j) / (l * (m4 - m2 * m2))
+        } else {
+            1.0 / l
+        }
     };
-    // H rises monotonically from 0 at p = L to 1 as p grows
-    let (mut lo, mut hi) = (l, 100.0 * l);
-    for _ in 0..200 {
+    let transfer = |p: f64| {
+        let k = std::f64::consts::TAU / p;
+        offsets().map(|j| h(j) * (k * j).cos()).sum::<f64>()
+    };
+    let off = |p: f64| (transfer(p) - 1.0).abs() - LOSS;
+    let (mut p, dp) = (100.0 * l, 0.01 * l);
+    while p > dp && off(p - dp) <= 0.0 {
+        p -= dp;
+    }
+    // refine the crossing between p − dp (off) and p (within) by bisection
+    let (mut lo, mut hi) = (p - dp, p);
+    for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if h(mid) < 1.0 - LOSS {
+        if off(mid) > 0.0 {
             lo = mid;
         } else {
             hi = mid;
@@ -484,12 +504,20 @@ mod tests {
 
     #[test]
     fn uniform_subset_theory_matches_the_issue_figure() {
-        let l = uniform_subset_l10(17);
+        let l = uniform_subset_l10(17, 1);
         assert!((l - 67.7).abs() < 0.1, "{l}");
+        // the discrete sinc sin(πL/p) / (L sin(π/p)) is 0.9 there
+        let a = std::f64::consts::PI / l;
+        assert!(((17.0 * a).sin() / (17.0 * a.sin()) - 0.9).abs() < 1e-9);
         // about 3.99 L at any size
         for s in [11, 21, 41] {
-            let r = uniform_subset_l10(s) / s as f64;
+            let r = uniform_subset_l10(s, 1) / s as f64;
             assert!((r - 3.99).abs() < 0.02, "{s}: {r}");
+        }
+        // second order: the quadratic term absorbs the field's curvature, ℓ10 % about 1.3 L
+        for s in [15, 31] {
+            let r = uniform_subset_l10(s, 2) / s as f64;
+            assert!((1.2..1.35).contains(&r), "{s}: {r}");
         }
     }
 

@@ -166,7 +166,8 @@ pub fn noise_json(
 }
 
 /// The content of `resolution.json` (`dicurve resolution`): the frames, the star, the settings
-/// (with the centre-line ROI), the first-order theory where it applies, and ℓ10 %, n and MEI.
+/// (with the centre-line ROI), the uniform-subset theory (displacement stars), and ℓ10 %, n and
+/// MEI.
 pub fn resolution_json(
     frames: [&str; 2],
     star: &crate::synth::Deformation,
@@ -176,7 +177,7 @@ pub fn resolution_json(
     let r = &m.resolution;
     let theory = (m.options.shape_order == 1
         && r.quantity == crate::metrology::resolution::Quantity::Displacement)
-        .then(|| crate::metrology::uniform_subset_l10(m.options.subset));
+        .then(|| crate::metrology::uniform_subset_l10(m.options.subset, 1));
     json!({
         "dicurve_version": env!("CARGO_PKG_VERSION"),
         "frames": frames,
@@ -184,7 +185,7 @@ pub fn resolution_json(
         "settings": m.options,
         "strain": { "window": strain.window, "order": strain.order },
         "resolution": r,
-        "first_order_theory_l10_px": theory,
+        "uniform_subset_theory_l10_px": theory,
         "solver": m.correlation.stats,
         "units": { "l10_px": "px", "noise": if r.quantity == crate::metrology::resolution::Quantity::Displacement { "px" } else { "strain" },
                    "mei": if r.quantity == crate::metrology::resolution::Quantity::Displacement { "px^2 (noise px x l10 px)" } else { "px (noise x l10 px)" } },

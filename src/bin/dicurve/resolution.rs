@@ -91,11 +91,12 @@ pub(crate) fn cmd_resolution(a: &ResolutionArgs) -> Result<bool> {
         ),
     };
     println!("ℓ10 %: {l10}");
-    if m.options.shape_order == 1 {
+    if res.quantity == dicurve::metrology::resolution::Quantity::Displacement {
         println!(
-            "  first-order theory for a {} px subset: {:.1} px",
+            "  uniform-subset theory for a {} px subset, order {}: {:.1} px",
             m.options.subset,
-            uniform_subset_l10(m.options.subset)
+            m.options.shape_order,
+            uniform_subset_l10(m.options.subset, m.options.shape_order)
         );
     }
     println!(
