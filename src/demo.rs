@@ -230,6 +230,11 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
     let mut m = format!(
         "# dicurve capture manifest (written by `dicurve demo`)\n\
          scale_px_per_mm = {s}\n\n\
+         # the hardware, for the specification table; a typical stand-off distance (the\n\
+         # rendered front frames carry no out-of-plane pseudo-strain, the bound says what a real\n\
+         # camera there would see)\n\
+         [setup]\ncamera = \"synthetic (dicurve demo renderer)\"\nlens = \"none: rendered\"\n\
+         front_standoff_mm = 300\n\n\
          [dic]\nsubset = 15\nstep = 7\nstrain_window = 5\nstrain_order = 3\n\
          formats = [\"csv\", \"npy\", \"vtk\", \"png\"]\n\n\
          [actuator]\ncells = {}\ncell_thickness_mm = {}\ncover_thickness_mm = {}\nwidth_mm = {}\n\

@@ -77,6 +77,18 @@ fn static_stills_give_the_predicted_noise_and_no_systematic_part() {
         );
         assert_eq!(f.pairs.len(), 2);
         assert!(f.warnings.is_empty(), "{:?}", f.warnings);
+        // the map's RMS over the points is the pooled random part of u and v
+        let m: Vec<f64> = f.map.iter().copied().filter(|v| v.is_finite()).collect();
+        let map_rms = (m.iter().map(|v| v * v).sum::<f64>() / m.len() as f64).sqrt();
+        let pooled = ((p.std_u_px.powi(2) + p.std_v_px.powi(2)) / 2.0).sqrt();
+        assert_eq!(f.map.len(), f.grid.len());
+        assert!(
+            m.len() * 100 >= 99 * f.grid.len(),
+            "{} of {}",
+            m.len(),
+            f.grid.len()
+        );
+        assert!((map_rms / pooled - 1.0).abs() < 0.02, "{map_rms} {pooled}");
         assert!(p.points > 3000, "{}", p.points);
         for (std, predicted) in [
             (p.std_u_px, p.predicted_sigma_u_px),
@@ -151,6 +163,14 @@ fn a_rigid_drift_is_the_systematic_part() {
     assert!((drift.std_u_px / still.std_u_px - 1.0).abs() < 0.15);
     // pooled: the mean of the pairs' means
     assert!((f.pooled.mean_u_px - 0.125).abs() < 0.002);
+    // the map holds the random part only: no point near the 0.27 px drift
+    let worst = f
+        .map
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.05, "{worst}");
 }
 
 #[test]
@@ -200,6 +220,8 @@ fn the_noise_command_writes_noise_json() {
     let j: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("noise.json")).unwrap()).unwrap();
     assert_eq!(j["noise_floor"]["pairs"].as_array().unwrap().len(), 2);
+    let png = std::fs::read(out.join("noise_map.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"));
     let std_u = j["noise_floor"]["pooled"]["std_u_px"].as_f64().unwrap();
     let lib = floor(&images).pooled.std_u_px;
     // (16-bit storage re-quantises the 14-bit stills: the same up to a hair)
@@ -253,6 +275,26 @@ fn process_measures_the_noise_floor_of_its_stills() {
     assert!((0.85..=1.15).contains(&ratio), "{ratio}");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("Noise floor") && html.contains("front/still_c_0kV.tif"));
+    assert!(html.contains("noise map: the random part"));
+    assert!(std::fs::read(out.join("noise_map.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+    // the specification table takes the measured floor, not the prediction
+    let floor = j["specification"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["item"] == "displacement noise floor")
+        .unwrap()
+        .clone();
+    assert!(
+        floor["source"].as_str().unwrap().starts_with("measured"),
+        "{floor}"
+    );
+    let expected =
+        ((p["std_u_px"].as_f64().unwrap().powi(2) + p["std_v_px"].as_f64().unwrap().powi(2)) / 2.0)
+            .sqrt();
+    assert!((floor["value"].as_f64().unwrap() - expected).abs() < 1e-12);
 }
 
 /// Frames that deform relative to each other are no stills: a 1 % stretch between them scatters

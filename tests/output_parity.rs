@@ -27,6 +27,15 @@ fn comparable(path: &Path) -> serde_json::Value {
             path.display()
         );
     }
+    // the specification table: `process` knows the capture's [setup] and where its scale came
+    // from, `correlate` does not; every other line must agree
+    let spec = v["specification"].as_array_mut().unwrap();
+    spec.retain(|e| !e["source"].as_str().unwrap().contains("[setup]"));
+    for e in spec.iter_mut() {
+        if e["item"] == "scale" {
+            e["source"] = serde_json::json!("");
+        }
+    }
     v
 }
 
@@ -84,6 +93,13 @@ fn correlate_and_process_write_the_same_field_set() {
                 v.get("timings").is_some()
             };
             assert!(timings(&a), "correlate's field.json has no timings");
+            let camera = |p: &Path| {
+                let v: serde_json::Value =
+                    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+                v["specification"][0]["value"].clone()
+            };
+            assert_eq!(camera(&a), "not given");
+            assert_eq!(camera(&b), "synthetic (dicurve demo renderer)");
             assert!(!timings(&b), "process's field.json has timings");
             assert_eq!(comparable(&a), comparable(&b), "field.json differs");
         } else {

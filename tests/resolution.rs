@@ -89,7 +89,9 @@ fn spread(v: &[f64]) -> f64 {
 
 #[test]
 fn l10_follows_the_subset_transfer_function_and_is_reproducible() {
-    let cases: [(&str, f64, &[(usize, u8)]); 2] = [
+    // (pattern, blob σ px, [(subset px, shape-function order)])
+    type Case<'a> = (&'a str, f64, &'a [(usize, u8)]);
+    let cases: [Case; 2] = [
         ("fine", 1.2, &[(17, 1), (21, 1), (31, 2)]),
         ("dense", 2.0, &[(15, 1), (17, 1)]),
     ];

@@ -13,7 +13,6 @@
 //! (three, less the estimate's margin) and below 3 px.
 
 use crate::image::Image;
-use rayon::prelude::*;
 use serde::Serialize;
 
 /// Fewest speckles across a subset before [`speckle_advice`] calls the speckle coarse.
@@ -33,51 +32,50 @@ pub struct SpeckleSize {
     pub mean_px: f64,
 }
 
-/// Autocovariances `C(0..=MAX_LAG)` along x (`along_x`) or y, about `mean`.
-fn autocovariance(img: &Image, mean: f64, along_x: bool) -> Vec<f64> {
+/// The autocovariance `C(lag)` along x (`along_x`) or y, about `mean`.
+fn autocovariance(img: &Image, mean: f64, along_x: bool, lag: usize) -> f64 {
     let (w, h) = (img.width(), img.height());
     let d = img.data();
-    let lags = MAX_LAG.min(if along_x { w } else { h }.saturating_sub(1));
-    let sums: Vec<(f64, usize)> = (0..=lags)
-        .into_par_iter()
-        .map(|lag| {
-            let mut s = 0.0f64;
-            let mut n = 0usize;
-            if along_x {
-                for y in 0..h {
-                    let r = &d[y * w..(y + 1) * w];
-                    for x in 0..w - lag {
-                        s += (f64::from(r[x]) - mean) * (f64::from(r[x + lag]) - mean);
-                    }
-                    n += w - lag;
-                }
-            } else {
-                for y in 0..h - lag {
-                    let (a, b) = (&d[y * w..(y + 1) * w], &d[(y + lag) * w..(y + lag + 1) * w]);
-                    for x in 0..w {
-                        s += (f64::from(a[x]) - mean) * (f64::from(b[x]) - mean);
-                    }
-                    n += w;
-                }
+    let mut s = 0.0f64;
+    let mut n = 0usize;
+    if along_x {
+        for y in 0..h {
+            let r = &d[y * w..(y + 1) * w];
+            for x in 0..w - lag {
+                s += (f64::from(r[x]) - mean) * (f64::from(r[x + lag]) - mean);
             }
-            (s, n)
-        })
-        .collect();
-    sums.iter().map(|&(s, n)| s / n.max(1) as f64).collect()
+            n += w - lag;
+        }
+    } else {
+        for y in 0..h - lag {
+            let (a, b) = (&d[y * w..(y + 1) * w], &d[(y + lag) * w..(y + lag + 1) * w]);
+            for x in 0..w {
+                s += (f64::from(a[x]) - mean) * (f64::from(b[x]) - mean);
+            }
+            n += w;
+        }
+    }
+    s / n.max(1) as f64
 }
 
-/// Twice the lag where `c[d] / (c[0] − noise²)` falls to ½, or `None` when it does not within
-/// the lags given (or the frame has no texture above the noise).
-fn fwhm(c: &[f64], noise: f64) -> Option<f64> {
-    let signal = c.first()? - noise * noise;
+/// Twice the lag where `C(d) / (C(0) − noise²)` falls to ½ (linearly interpolated), the lags
+/// computed one at a time until it does; `None` when it does not by [`MAX_LAG`] (or the frame
+/// has no texture above the noise).
+fn fwhm(img: &Image, mean: f64, along_x: bool, noise: f64) -> Option<f64> {
+    let lags = MAX_LAG.min(if along_x { img.width() } else { img.height() }.saturating_sub(1));
+    let signal = autocovariance(img, mean, along_x, 0) - noise * noise;
     if !(signal > 0.0) {
         return None;
     }
-    let r = |d: usize| if d == 0 { 1.0 } else { c[d] / signal };
-    (1..c.len()).find(|&d| r(d) <= 0.5).map(|d| {
-        let (a, b) = (r(d - 1), r(d));
-        2.0 * ((d - 1) as f64 + (a - 0.5) / (a - b))
-    })
+    let mut before = 1.0;
+    for d in 1..=lags {
+        let r = autocovariance(img, mean, along_x, d) / signal;
+        if r <= 0.5 {
+            return Some(2.0 * ((d - 1) as f64 + (before - 0.5) / (before - r)));
+        }
+        before = r;
+    }
+    None
 }
 
 /// Side (px) of the central square a larger frame is measured on.
@@ -98,13 +96,13 @@ pub fn speckle_size(img: &Image, noise: f64) -> Option<SpeckleSize> {
     let img = &Image::new(w, h, crop).ok()?;
     let n = img.data().len();
     let mean = img.data().iter().map(|&v| f64::from(v)).sum::<f64>() / n as f64;
-    let (cx, cy) = rayon::join(
-        || autocovariance(img, mean, true),
-        || autocovariance(img, mean, false),
+    let (fx, fy) = rayon::join(
+        || fwhm(img, mean, true, noise),
+        || fwhm(img, mean, false, noise),
     );
     let (x, y) = (
-        fwhm(&cx, noise)? / std::f64::consts::SQRT_2,
-        fwhm(&cy, noise)? / std::f64::consts::SQRT_2,
+        fx? / std::f64::consts::SQRT_2,
+        fy? / std::f64::consts::SQRT_2,
     );
     Some(SpeckleSize {
         x_px: x,

@@ -1,10 +1,16 @@
 //! What a reviewer asks of a DIC measurement besides the field itself: the noise floor of the
 //! setup, measured from still frames of the unloaded specimen ([`noise_floor`]), and the
 //! spatial resolution, noise and metrological efficiency of the settings, measured on a star
-//! ([`resolution`]).
+//! ([`resolution`]), the measurement specification table that states them with the hardware
+//! and the settings ([`specification`]), and the pseudo-strain that out-of-plane motion puts into
+//! a front view ([`out_of_plane`]).
 
 pub mod noise_floor;
+pub mod out_of_plane;
 pub mod resolution;
+pub mod specification;
 
-pub use noise_floor::{measure_noise_floor, noise_floor, NoiseFloor, NoiseStats, PairFields};
+pub use noise_floor::{
+    measure_noise_floor, noise_floor, noise_map, NoiseFloor, NoiseStats, PairFields,
+};
 pub use resolution::{measure_star, uniform_subset_l10, Resolution, StarMeasurement};

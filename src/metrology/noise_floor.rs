@@ -82,6 +82,12 @@ pub struct NoiseFloor {
     /// deform relative to each other (not stills), or noise the frames' own does not explain
     /// (vibration, heat shimmer, a loose lens), one line each.
     pub warnings: Vec<String>,
+    /// The grid of the stills' fields.
+    #[serde(skip)]
+    pub grid: crate::field::Grid,
+    /// The noise map over `grid` ([`noise_map`]; px, NaN where no pair has the point).
+    #[serde(skip)]
+    pub map: Vec<f64>,
 }
 
 /// Ratio of the measured to the predicted random part above which a pair is a warning.
@@ -252,7 +258,52 @@ pub fn noise_floor(pairs: &[PairFields]) -> Result<NoiseFloor> {
         pairs: stats,
         pooled,
         warnings,
+        grid: pairs[0].field.grid,
+        map: noise_map(pairs)?,
     })
+}
+
+/// The noise map: per grid point, the displacement's random part over the pairs,
+/// `√(Σ_k ((u_ki − ū_k)² + (v_ki − v̄_k)²) / (2 n_i))` (px) over the `n_i` pairs in which point i
+/// is ok, about each pair's mean `ū_k, v̄_k`; NaN where it is ok in none. Every pair must be on
+/// the same grid (the stills share the reference and the settings).
+///
+/// # Errors
+/// When no pair is given or the pairs' grids differ.
+pub fn noise_map(pairs: &[PairFields]) -> Result<Vec<f64>> {
+    let Some(first) = pairs.first() else {
+        return Err(Error::param(
+            "a noise map needs one pair of stills at least",
+        ));
+    };
+    let grid = first.field.grid;
+    if pairs.iter().any(|p| p.field.grid != grid) {
+        return Err(Error::Mismatch(
+            "the stills' fields are on different grids".into(),
+        ));
+    }
+    let mut sum = vec![0.0f64; grid.len()];
+    let mut count = vec![0usize; grid.len()];
+    for p in pairs {
+        let s = pair_stats(p);
+        for (k, q) in p.field.points.iter().enumerate() {
+            if q.is_ok() {
+                sum[k] += (q.warp.u - s.mean_u_px).powi(2) + (q.warp.v - s.mean_v_px).powi(2);
+                count[k] += 1;
+            }
+        }
+    }
+    Ok(sum
+        .iter()
+        .zip(&count)
+        .map(|(&s, &n)| {
+            if n > 0 {
+                (s / (2 * n) as f64).sqrt()
+            } else {
+                f64::NAN
+            }
+        })
+        .collect())
 }
 
 /// Correlates every still against the first (`stills[0]`, prepared once) with `opts` and

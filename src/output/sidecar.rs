@@ -79,6 +79,9 @@ pub struct FieldRun<'a> {
     pub px_per_mm: Option<f64>,
     /// The exports written beside the sidecar.
     pub formats: &'a [Format],
+    /// The hardware as a capture states it (`process`); `None` for `correlate`, whose
+    /// specification table then says "not given".
+    pub setup: Option<&'a crate::metrology::specification::Setup>,
 }
 
 /// Wall-clock seconds of the stages around the correlation (which times itself).
@@ -253,6 +256,61 @@ pub fn source_stats(run: &FieldRun) -> (FrameStats, FrameStats) {
     )
 }
 
+/// The specification table of one correlation ([`crate::metrology::specification`]) with what
+/// is known there: the frames, the settings, the scale, the points' predicted σ and, from
+/// `process`, the capture's `[setup]`.
+fn field_specification(
+    run: &FieldRun,
+    reference_noise: f64,
+) -> Vec<crate::metrology::specification::Entry> {
+    use crate::metrology::specification::{specification, Setup, SpecInputs};
+    let none = Setup::default();
+    let frame = run.reference.frame;
+    let strain = crate::strain::StrainOptions {
+        window: run.strain.window,
+        order: run.strain.order,
+    };
+    let predicted = UncertaintySummary::of(&run.correlation.field, run.strain);
+    let speckle = crate::image::speckle_size::speckle_size(&frame.image, reference_noise);
+    specification(&SpecInputs {
+        setup: run.setup.unwrap_or(&none),
+        setup_source: if run.setup.is_some() {
+            "capture.toml [setup]"
+        } else {
+            "correlate takes no capture.toml: [setup]"
+        },
+        scale: run.px_per_mm.map(|s| {
+            (
+                s,
+                if run.setup.is_some() {
+                    "capture.toml scale_px_per_mm"
+                } else {
+                    "--px-per-mm"
+                },
+            )
+        }),
+        frame_size: (frame.image.width(), frame.image.height()),
+        bit_depth: Some((
+            frame.info.bit_depth,
+            format!(
+                "reference frame ({})",
+                format!("{:?}", frame.info.depth_source).to_lowercase()
+            ),
+        )),
+        image_noise: Some(reference_noise),
+        speckle_px: speckle.map(|s| s.mean_px),
+        correlate: run.settings,
+        strain: &strain,
+        vsg_px: run.strain.vsg_px,
+        floor: None,
+        predicted: predicted
+            .median_sigma_u_px
+            .is_finite()
+            .then_some(&predicted),
+        resolution: None,
+    })
+}
+
 /// [`field_json`] with the frames' statistics given ([`source_stats`]).
 pub fn field_json_with(
     run: &FieldRun,
@@ -261,6 +319,7 @@ pub fn field_json_with(
 ) -> Value {
     let c = run.correlation;
     let n = c.field.points.len();
+    let reference_noise = ref_stats.noise.sigma;
     let mut v = json!({
         "dicurve_version": env!("CARGO_PKG_VERSION"),
         "reference": source_json(&run.reference, ref_stats),
@@ -280,6 +339,7 @@ pub fn field_json_with(
         "subsets": SubsetSummary::of(&c.field, run.settings),
         "formats": run.formats,
         "solver": c.stats,
+        "specification": field_specification(run, reference_noise),
     });
     match times {
         Some(t) => {

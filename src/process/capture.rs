@@ -151,6 +151,8 @@ pub struct Capture {
     pub manifest: bool,
     /// Image scale (px/mm), when given.
     pub scale_px_per_mm: Option<f64>,
+    /// Camera, lens and stand-off distance as stated (`[setup]`).
+    pub setup: crate::process::manifest::SetupSpec,
     /// DIC and strain settings.
     pub dic: DicSettings,
     /// The actuator's layers and materials.
@@ -613,6 +615,13 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         Some(p) => read_table(&dir.join(p))?,
         None => Vec::new(),
     };
+    if m.setup.front_standoff_mm.is_some() && m.scale_px_per_mm.is_none() {
+        warnings.push(
+            "setup.front_standoff_mm without scale_px_per_mm: the out-of-plane bound needs the \
+             dome height in mm and is not computed"
+                .into(),
+        );
+    }
     if m.scale_px_per_mm.is_none() && frames.iter().any(|(f, _)| f.view == View::Side) {
         warnings.push(
             "no scale_px_per_mm: curvatures stay in 1/px and are not compared with the model"
@@ -623,6 +632,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         dir: dir.to_path_buf(),
         manifest: manifest.is_some(),
         scale_px_per_mm: m.scale_px_per_mm,
+        setup: m.setup.clone(),
         dic: m.dic.clone(),
         actuator: m.actuator.clone(),
         stiffener_lines: m.stiffener_lines.clone(),

@@ -79,6 +79,30 @@ pub fn finalise(
     write_atomic(&out.join("curvature.csv"), curvature_csv(&rows).as_bytes())?;
     let comparisons = fe_comparisons(c, runs, &mut warnings);
     let noise = still_noise_floor(c, out, runs, &mut warnings);
+    let out_of_plane = super::metrology::out_of_plane_bounds(c, runs, &mut warnings);
+    let reference = super::metrology::reference_frame(c, &mut warnings);
+    let spec = super::metrology::capture_specification(
+        c,
+        runs,
+        noise.as_ref().map(|(_, f)| f),
+        reference.as_ref(),
+    );
+    // the noise map over the reference, written beside the summary and shown in the report
+    let noise_map = match (&noise, &reference) {
+        (Some((_, f)), Some(r)) => {
+            let png = crate::render::strainmap::value_map_png(
+                &r.image,
+                &f.grid,
+                &f.map,
+                "NOISE (PX)",
+                1.0,
+                scale,
+            )?;
+            write_atomic(&out.join("noise_map.png"), &png)?;
+            Some(png)
+        }
+        _ => None,
+    };
     let failed = runs.iter().filter(|r| r.record.status == "failed").count();
     let summary = serde_json::json!({
         "dicurve_version": env!("CARGO_PKG_VERSION"),
@@ -98,20 +122,54 @@ pub fn finalise(
             v["stills"] = serde_json::json!(files);
             v
         }),
+        "specification": spec,
+        "out_of_plane": out_of_plane.iter().map(|(front, b)| {
+            let mut v = serde_json::json!(b);
+            v["front_frame"] = serde_json::json!(front);
+            v
+        }).collect::<Vec<_>>(),
         "frames": runs,
         "failed": failed,
         "warnings": warnings,
         "timings": { "process_s": process_s },
         "units": { "curvature": "1/px and 1/mm (positive bows toward the top of the image)",
                    "field": "MV/m", "voltage": "kV", "strain": "Green-Lagrange, dimensionless",
+                   "out_of_plane": "w_mm: the side view's dome height (mm); pseudo_strain = |w| / standoff (dimensionless); share_of_eyy: over the front frame's median |E_yy|",
                    "times": "s" },
     });
     let sp = out.join("summary.json");
     write_atomic(&sp, &js(&summary)?)?;
-    let mut data = report_data(c, out, runs, &rows, fit.as_ref(), &comparisons, &warnings);
-    data.noise = noise
-        .as_ref()
-        .map(|(files, f)| crate::report::NoiseTable::new(files.clone(), f, scale));
+    let mut data = report_data(
+        c,
+        out,
+        runs,
+        &rows,
+        fit.as_ref(),
+        &comparisons,
+        &out_of_plane,
+    );
+    data.warnings = warnings.clone();
+    data.specification = spec
+        .iter()
+        .map(|e| {
+            [
+                format!("{:?}", e.part).to_lowercase(),
+                e.item.to_string(),
+                e.value_text(),
+                e.source.clone(),
+            ]
+        })
+        .collect();
+    data.noise = noise.as_ref().map(|(files, f)| {
+        let mut t = crate::report::NoiseTable::new(files.clone(), f, scale);
+        t.map = noise_map.map(|png| crate::report::MapImage {
+            title: "noise map: the random part of the displacement per point over the stills \
+                    (px)"
+                .into(),
+            png,
+        });
+        t
+    });
     let html = crate::report::render(&data)?;
     let rp = out.join("report.html");
     write_atomic(&rp, html.as_bytes())?;

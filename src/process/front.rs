@@ -180,6 +180,7 @@ pub(super) fn front_frame(
     let strain_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
     let formats = Format::parse_list(&c.dic.formats.join(","))?;
+    let setup = c.setup.to_setup();
     let run = FieldRun {
         reference: Source {
             file: reference_file.clone(),
@@ -200,6 +201,7 @@ pub(super) fn front_frame(
         strain: &strain,
         px_per_mm: c.scale_px_per_mm,
         formats: &formats,
+        setup: Some(&setup),
     };
     // the timings go into timings.json, so that a frame's results are the same bytes on every run
     let mut outputs = write_field_set(dir, &run, None)?;

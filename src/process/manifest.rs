@@ -148,12 +148,38 @@ pub struct FrameEntry {
     pub bit_depth: Option<String>,
 }
 
+/// `[setup]`: what the user states about the hardware.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SetupSpec {
+    /// Camera make and model.
+    pub camera: Option<String>,
+    /// Lens (focal length, aperture).
+    pub lens: Option<String>,
+    /// Distance from the front camera to the specimen (mm).
+    pub front_standoff_mm: Option<f64>,
+}
+
+impl SetupSpec {
+    /// As the specification table takes it.
+    pub fn to_setup(&self) -> crate::metrology::specification::Setup {
+        crate::metrology::specification::Setup {
+            camera: self.camera.clone(),
+            lens: self.lens.clone(),
+            front_standoff_mm: self.front_standoff_mm,
+        }
+    }
+}
+
 /// The manifest as written.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Manifest {
     /// Image scale (px/mm).
     pub scale_px_per_mm: Option<f64>,
+    /// `[setup]`: camera, lens and the front camera's stand-off distance, for the measurement
+    /// specification table and the out-of-plane bound.
+    pub setup: SetupSpec,
     /// `[dic]`.
     pub dic: DicSettings,
     /// `[actuator]`.
@@ -281,6 +307,16 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
                 "",
                 "scale_px_per_mm",
                 format!("{s}: expected a positive number of px per mm"),
+            ));
+        }
+    }
+    if let Some(z) = m.setup.front_standoff_mm {
+        if !(z > 0.0 && z.is_finite()) {
+            return Err(manifest_err(
+                text,
+                "setup",
+                "front_standoff_mm",
+                format!("{z}: expected a positive distance in mm"),
             ));
         }
     }
@@ -421,6 +457,11 @@ mod tests {
 
     #[test]
     fn manifest_errors_name_line_and_key() {
+        let e = parse_manifest("[setup]\ncamera = \"x\"\nfront_standoff_mm = -3\n").unwrap_err();
+        assert!(
+            e.to_string().contains("line 3") && e.to_string().contains("setup.front_standoff_mm"),
+            "{e}"
+        );
         let e = parse_manifest("scale_px_per_mm = 55\n[dic]\nsubset = 14\n").unwrap_err();
         match e {
             Error::Manifest { line, key, .. } => {

@@ -29,7 +29,8 @@
 //! The parts: [`capture`] (the capture folder: discovery, manifest, fields from file names),
 //! `record` (the frame record, the settings and input hash, up-to-date checks), `guess` (the
 //! initial guess between front frames), `front` and `side` (one frame of each view), `finalise`
-//! (model fit, FE comparison, `curvature.csv`, `summary.json`, `report.html`), `report_data`
+//! (model fit, FE comparison, `curvature.csv`, `summary.json`, `report.html`), `metrology`
+//! (the specification table and the out-of-plane bounds), `report_data`
 //! (the report's data from the records) and `merge` (joining shards). [`process`] here runs
 //! the frames in order.
 
@@ -40,6 +41,7 @@ mod front;
 mod guess;
 mod manifest;
 mod merge;
+mod metrology;
 mod record;
 mod report_data;
 mod sequence;

@@ -3,7 +3,7 @@
 //! model curve at the fitted α (61 points from 0 to the largest field of the
 //! measurements and the FE curve), each front frame's E_yy and status previews with their
 //! captions, the E_yy profiles per stiffener line (one curve per frame, the compared FE
-//! profiles dashed), the frame table, the settings and the warnings.
+//! profiles dashed), the frame table and the settings (the caller adds the warnings).
 
 use super::capture::{Capture, CaptureFrame};
 use super::finalise::CurvatureRow;
@@ -21,7 +21,7 @@ pub(super) fn report_data(
     rows: &[CurvatureRow],
     fit: Option<&AlphaFit>,
     comparisons: &[Comparison],
-    warnings: &[String],
+    out_of_plane: &[(String, crate::metrology::out_of_plane::OutOfPlane)],
 ) -> crate::report::ReportData {
     use crate::report::*;
     // a frame whose voltage is in doubt (left out of the fit) is not charted either: its field
@@ -76,6 +76,12 @@ pub(super) fn report_data(
                 bit_depth: None,
             },
         );
+        let bound = out_of_plane
+            .iter()
+            .find(|(f, _)| *f == r.file)
+            .map_or(String::new(), |(_, b)| {
+                format!(", out-of-plane pseudo-strain ≤ {:.1e}", b.pseudo_strain)
+            });
         if let Ok(png) = std::fs::read(dir.join("eyy_preview.png")) {
             let status = std::fs::read(dir.join("status_preview.png"))
                 .ok()
@@ -86,7 +92,7 @@ pub(super) fn report_data(
             maps.push(FrameMaps {
                 eyy: MapImage {
                     title: format!(
-                        "{} ({} kV, {} MV/m): E_yy, median {:.4}",
+                        "{} ({} kV, {} MV/m): E_yy, median {:.4}{bound}",
                         r.file,
                         fmt_opt(r.voltage_kv, 2),
                         fmt_opt(r.field_mv_per_m, 1),
@@ -112,7 +118,7 @@ pub(super) fn report_data(
             };
             profiles[k].series.push(ProfileSeries {
                 name: format!(
-                    "{} kV: peak/far {:.2}, decay {:.3} {}",
+                    "{} kV: peak/far {:.2}, decay {:.3} {}{bound}",
                     fmt_opt(r.voltage_kv, 2),
                     p.metrics.peak_to_far,
                     p.metrics.decay_length,
@@ -241,8 +247,9 @@ pub(super) fn report_data(
         maps,
         profiles,
         frames,
-        warnings: warnings.to_vec(),
+        warnings: Vec::new(),
         noise: None,
+        specification: Vec::new(),
     }
 }
 

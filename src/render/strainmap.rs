@@ -1,4 +1,5 @@
-//! PNG strain maps: one strain component as a colour map over the grey reference image.
+//! PNG strain maps: one strain component (or any per-point value, [`value_map_rgb`]) as a colour
+//! map over the grey reference image.
 //!
 //! The reference is drawn in grey (`round(255 · p)`, clipped). Each grid point with ok strain
 //! paints the `step x step` square centred on it with the colour of its value (viridis-like
@@ -142,16 +143,12 @@ pub fn strain_map_rgb(
     component: StrainComponent,
     px_per_mm: Option<f64>,
 ) -> Result<(usize, usize, Vec<u8>)> {
-    let (iw, ih) = (reference.width(), reference.height());
     let g = strain.grid;
     if strain.values.len() != g.len() || strain.status.len() != g.len() {
         return Err(Error::Mismatch(
             "strain arrays do not match the grid".into(),
         ));
     }
-    let w = iw + PANEL;
-    let h = ih.max(260);
-    let mut rgb = grey_canvas(reference, w, h);
     let vals: Vec<f64> = (0..g.len())
         .map(|k| {
             if strain.status[k] == StrainStatus::Ok {
@@ -161,7 +158,33 @@ pub fn strain_map_rgb(
             }
         })
         .collect();
-    let range = colour_range(&vals);
+    value_map_rgb(reference, &g, &vals, component.title(), 100.0, px_per_mm)
+}
+
+/// A map of any per-point value (NaN: none) drawn the same way as a strain map: the colour
+/// bar titled `title`, its labels the values times `label_factor` (100 for strain in percent,
+/// 1 for a value in its own unit). Returns (width, height, bytes).
+pub fn value_map_rgb(
+    reference: &Image,
+    g: &Grid,
+    vals: &[f64],
+    title: &str,
+    label_factor: f64,
+    px_per_mm: Option<f64>,
+) -> Result<(usize, usize, Vec<u8>)> {
+    if vals.len() != g.len() {
+        return Err(Error::Mismatch(format!(
+            "{} map values for a grid of {} points",
+            vals.len(),
+            g.len()
+        )));
+    }
+    let (iw, ih) = (reference.width(), reference.height());
+    let g = *g;
+    let w = iw + PANEL;
+    let h = ih.max(260);
+    let mut rgb = grey_canvas(reference, w, h);
+    let range = colour_range(vals);
     if let Some((lo, hi)) = range {
         for (k, &v) in vals.iter().enumerate() {
             if !v.is_finite() {
@@ -184,15 +207,7 @@ pub fn strain_map_rgb(
     // colour bar panel
     let bx = iw + 16;
     let (by0, by1) = (40, h - 30);
-    draw_text(
-        &mut rgb,
-        w,
-        h,
-        (iw + 10, 12),
-        component.title(),
-        SCALE,
-        WHITE,
-    );
+    draw_text(&mut rgb, w, h, (iw + 10, 12), title, SCALE, WHITE);
     match range {
         Some((lo, hi)) => {
             let n = by1 - by0;
@@ -200,12 +215,12 @@ pub fn strain_map_rgb(
                 let t = 1.0 - (y - by0) as f64 / (n - 1).max(1) as f64;
                 fill(&mut rgb, w, bx..bx + 20, y..y + 1, colour(t));
             }
-            let dec = decimals(100.0 * (hi - lo));
+            let dec = decimals(label_factor * (hi - lo));
             for i in 0..5 {
                 let t = i as f64 / 4.0;
                 let y = by1 - 1 - ((n - 1) as f64 * t).round() as usize;
                 fill(&mut rgb, w, bx + 20..bx + 26, y..y + 1, WHITE);
-                let label = format!("{:+.*}", dec, 100.0 * (lo + t * (hi - lo)));
+                let label = format!("{:+.*}", dec, label_factor * (lo + t * (hi - lo)));
                 let ty = y.saturating_sub(text_height(SCALE) / 2);
                 draw_text(&mut rgb, w, h, (bx + 30, ty), &label, SCALE, WHITE);
             }
@@ -300,6 +315,19 @@ pub(crate) fn encode_rgb_png(w: usize, h: usize, rgb: &[u8], what: &str) -> Resu
             reason: e.to_string(),
         })?;
     Ok(out)
+}
+
+/// A [`value_map_rgb`] map encoded as an 8-bit RGB PNG.
+pub fn value_map_png(
+    reference: &Image,
+    g: &Grid,
+    vals: &[f64],
+    title: &str,
+    label_factor: f64,
+    px_per_mm: Option<f64>,
+) -> Result<Vec<u8>> {
+    let (w, h, rgb) = value_map_rgb(reference, g, vals, title, label_factor, px_per_mm)?;
+    encode_rgb_png(w, h, &rgb, &format!("{title} map PNG"))
 }
 
 /// The map encoded as an 8-bit RGB PNG.

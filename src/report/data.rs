@@ -17,7 +17,7 @@ pub struct KappaPoint {
 }
 
 /// An inline image.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MapImage {
     /// Caption and alt text.
     pub title: String,
@@ -108,6 +108,9 @@ pub struct ReportData {
     pub warnings: Vec<String>,
     /// The noise floor of the capture's stills, when it has any.
     pub noise: Option<NoiseTable>,
+    /// The measurement specification table: (part, item, value with unit, source) per line
+    /// ([`crate::metrology::specification`]).
+    pub specification: Vec<[String; 4]>,
 }
 
 /// The noise floor section: the stills and one row per quantity.
@@ -117,6 +120,8 @@ pub struct NoiseTable {
     pub stills: Vec<String>,
     /// (quantity, unit, systematic part, random part, predicted σ), formatted.
     pub rows: Vec<[String; 5]>,
+    /// The noise map ([`crate::metrology::noise_map`]) over the reference, when drawn.
+    pub map: Option<MapImage>,
 }
 
 impl NoiseTable {
@@ -169,6 +174,10 @@ impl NoiseTable {
         ] {
             rows.push([name.into(), "1".into(), e(m), e(sd), e(pr)]);
         }
-        NoiseTable { stills, rows }
+        NoiseTable {
+            stills,
+            rows,
+            map: None,
+        }
     }
 }

@@ -160,6 +160,24 @@ pub fn render(d: &ReportData) -> Result<String> {
             h.push_str("</tr>");
         }
         h.push_str("</table>\n");
+        if let Some(m) = &n.map {
+            h.push_str(&format!("<div class=\"maps\">{}</div>\n", figure(m)));
+        }
+    }
+    if !d.specification.is_empty() {
+        h.push_str(
+            "<h2 id=\"specification\">Measurement specification</h2>\n<p>In the layout of the \
+             iDICs Good Practices Guide: what is not given is said so, and every line names its \
+             source.</p>\n<table><tr><th>part</th><th>item</th><th>value</th><th>source</th></tr>",
+        );
+        for row in &d.specification {
+            h.push_str("<tr>");
+            for c in row {
+                h.push_str(&format!("<td>{}</td>", esc(c)));
+            }
+            h.push_str("</tr>");
+        }
+        h.push_str("</table>\n");
     }
     // curvature
     h.push_str("<h2 id=\"curvature\">Curvature versus nominal field</h2>\n");

@@ -44,6 +44,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         strain: &strain,
         px_per_mm: a.px_per_mm,
         formats: &formats,
+        setup: None,
     };
     write_field_set(&a.output, &run, Some((load_s, strain_s)))?;
     let (n, valid) = (c.field.points.len(), c.field.valid_count());

@@ -23,6 +23,14 @@ pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
     let images: Vec<_> = frames.iter().map(|f| &f.image).collect();
     let (_, floor) = measure_noise_floor(&images, &opts, &strain, mask.as_ref())
         .with_context(|| format!("noise floor of {} stills", a.frames.len()))?;
+    let map = dicurve::render::strainmap::value_map_png(
+        images[0],
+        &floor.grid,
+        &floor.map,
+        "NOISE (PX)",
+        1.0,
+        a.px_per_mm,
+    )?;
     let names: Vec<String> = a.frames.iter().map(|p| p.display().to_string()).collect();
     dicurve::io::create_dir(&a.output)?;
     let path = a.output.join("noise.json");
@@ -68,6 +76,8 @@ pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
     for w in &floor.warnings {
         eprintln!("warning: {w}");
     }
-    println!("wrote {}", path.display());
+    let map_path = a.output.join("noise_map.png");
+    dicurve::io::write_atomic(&map_path, &map)?;
+    println!("wrote {} and {}", path.display(), map_path.display());
     Ok(true)
 }

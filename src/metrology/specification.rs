@@ -1,0 +1,530 @@
+//! The measurement specification table in the layout of the iDICs Good Practices Guide (2018):
+//! a **hardware** part (camera, lens, image size and depth, scale, field of view, stand-off
+//! distance, pattern feature size, image noise) and an **analysis** part (software, image
+//! filtering, subset, step, shape function, matching criterion, interpolant, strain window and
+//! formulation, virtual strain gauge, displacement and strain noise floor, spatial resolution).
+//!
+//! Every entry is a value with its unit, or "not given", and says where it came from: the
+//! manifest, the command line, the frames (measured), the settings, still frames, a star
+//! measurement or a theory. Derived lengths in mm need a scale: `x_mm = x_px / (px/mm)`; the
+//! field of view is the frame size over the scale.
+
+use super::noise_floor::NoiseStats;
+use super::resolution::{uniform_subset_l10, Bound, Resolution};
+use crate::correlate::CorrelateOptions;
+use crate::image::interp::Kernel;
+use crate::strain::{StrainOptions, UncertaintySummary};
+use serde::Serialize;
+use serde_json::{json, Value};
+
+/// What the table says where nothing is known.
+pub const NOT_GIVEN: &str = "not given";
+
+/// Which part of the table an entry belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Part {
+    /// Camera, optics, pattern and images.
+    Hardware,
+    /// Software and settings, noise floor and resolution.
+    Analysis,
+}
+
+/// One line of the table.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Entry {
+    /// Hardware or analysis.
+    pub part: Part,
+    /// What the line states ("subset", "stand-off distance", ...).
+    pub item: &'static str,
+    /// A number, a text, or [`NOT_GIVEN`].
+    pub value: Value,
+    /// The unit of a number (`None` for texts).
+    pub unit: Option<&'static str>,
+    /// Where the value came from (or how to give it).
+    pub source: String,
+}
+
+impl Entry {
+    /// The value and unit as one text (numbers with 4 significant digits).
+    pub fn value_text(&self) -> String {
+        match (&self.value, self.unit) {
+            (Value::Number(n), u) => {
+                let v = n.as_f64().unwrap_or(f64::NAN);
+                let t = if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
+                    format!("{v:.3e}")
+                } else {
+                    format!("{}", (v * 1e4).round() / 1e4)
+                };
+                match u {
+                    Some(u) => format!("{t} {u}"),
+                    None => t,
+                }
+            }
+            (Value::String(s), _) => s.clone(),
+            (v, _) => v.to_string(),
+        }
+    }
+}
+
+/// The hardware facts a user states (`capture.toml` `[setup]`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Setup {
+    /// Camera make and model.
+    pub camera: Option<String>,
+    /// Lens (focal length, aperture).
+    pub lens: Option<String>,
+    /// Distance from the front camera to the specimen (mm).
+    pub front_standoff_mm: Option<f64>,
+}
+
+/// A noise floor as the table reports it: the pooled figures and how many stills.
+#[derive(Clone, Copy, Debug)]
+pub struct FloorFacts<'a> {
+    /// The pooled figures.
+    pub pooled: &'a NoiseStats,
+    /// Still frames besides the first.
+    pub pairs: usize,
+}
+
+/// Everything the table is made from.
+#[derive(Clone, Debug)]
+pub struct SpecInputs<'a> {
+    /// What the user stated about the hardware.
+    pub setup: &'a Setup,
+    /// Where `setup` came from ("capture.toml [setup]"), or why there is none.
+    pub setup_source: &'a str,
+    /// Image scale (px/mm) and where it came from.
+    pub scale: Option<(f64, &'a str)>,
+    /// Frame size (px).
+    pub frame_size: (usize, usize),
+    /// Bit depth of the frames and how it was found.
+    pub bit_depth: Option<(u8, String)>,
+    /// The reference frame's noise σ (fraction of full scale).
+    pub image_noise: Option<f64>,
+    /// The reference frame's mean speckle size (px).
+    pub speckle_px: Option<f64>,
+    /// The correlation settings.
+    pub correlate: &'a CorrelateOptions,
+    /// The strain settings.
+    pub strain: &'a StrainOptions,
+    /// Virtual strain gauge (px).
+    pub vsg_px: f64,
+    /// The noise floor from stills, when measured.
+    pub floor: Option<FloorFacts<'a>>,
+    /// The points' predicted σ (medians), when known.
+    pub predicted: Option<&'a UncertaintySummary>,
+    /// A star measurement of these settings, when made.
+    pub resolution: Option<&'a Resolution>,
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        json!(NOT_GIVEN)
+    }
+}
+
+/// The specification table (module docs).
+pub fn specification(s: &SpecInputs) -> Vec<Entry> {
+    use Part::{Analysis, Hardware};
+    let mut t = Vec::new();
+    let mut add = |part, item, value: Value, unit, source: String| {
+        let given = value != json!(NOT_GIVEN);
+        t.push(Entry {
+            part,
+            item,
+            value,
+            unit: if given { unit } else { None },
+            source,
+        })
+    };
+    let text = |v: &Option<String>| v.as_deref().map_or(json!(NOT_GIVEN), |s| json!(s));
+    add(
+        Hardware,
+        "camera",
+        text(&s.setup.camera),
+        None,
+        format!("{} camera", s.setup_source),
+    );
+    add(
+        Hardware,
+        "lens",
+        text(&s.setup.lens),
+        None,
+        format!("{} lens", s.setup_source),
+    );
+    let (w, h) = s.frame_size;
+    add(
+        Hardware,
+        "image size",
+        json!(format!("{w} x {h} px")),
+        None,
+        "frames".into(),
+    );
+    match &s.bit_depth {
+        Some((b, how)) => add(Hardware, "bit depth", json!(b), Some("bit"), how.clone()),
+        None => add(
+            Hardware,
+            "bit depth",
+            json!(NOT_GIVEN),
+            None,
+            "frames".into(),
+        ),
+    }
+    let mm = |px: f64| s.scale.map(|(k, _)| px / k);
+    match s.scale {
+        Some((k, src)) => {
+            add(Hardware, "scale", json!(k), Some("px/mm"), src.into());
+            add(
+                Hardware,
+                "field of view",
+                json!(format!("{:.2} x {:.2} mm", w as f64 / k, h as f64 / k)),
+                None,
+                "image size / scale".into(),
+            );
+        }
+        None => {
+            add(
+                Hardware,
+                "scale",
+                json!(NOT_GIVEN),
+                None,
+                "scale_px_per_mm (capture.toml) or --px-per-mm".into(),
+            );
+            add(
+                Hardware,
+                "field of view",
+                json!(NOT_GIVEN),
+                None,
+                "needs a scale".into(),
+            );
+        }
+    }
+    add(
+        Hardware,
+        "stand-off distance (front camera)",
+        s.setup.front_standoff_mm.map_or(json!(NOT_GIVEN), num),
+        Some("mm"),
+        format!("{} front_standoff_mm", s.setup_source),
+    );
+    let speckle_src = "reference frame: autocorrelation FWHM / √2".to_string();
+    add(
+        Hardware,
+        "pattern feature size",
+        s.speckle_px.map_or(json!(NOT_GIVEN), num),
+        Some("px"),
+        speckle_src.clone(),
+    );
+    if let Some(v) = s.speckle_px.and_then(mm) {
+        add(
+            Hardware,
+            "pattern feature size (mm)",
+            num(v),
+            Some("mm"),
+            speckle_src,
+        );
+    }
+    add(
+        Hardware,
+        "image noise",
+        s.image_noise.map_or(json!(NOT_GIVEN), |n| num(100.0 * n)),
+        Some("% of full scale"),
+        "reference frame: σ from its fourth differences".into(),
+    );
+
+    let c = s.correlate;
+    let settings = "settings".to_string();
+    add(
+        Analysis,
+        "software",
+        json!(format!("dicurve {}", env!("CARGO_PKG_VERSION"))),
+        None,
+        "build".into(),
+    );
+    add(
+        Analysis,
+        "image filtering",
+        json!(if c.prefilter_sigma > 0.0 {
+            format!("Gaussian, σ = {} px", c.prefilter_sigma)
+        } else {
+            "none".into()
+        }),
+        None,
+        settings.clone(),
+    );
+    add(
+        Analysis,
+        "subset",
+        json!(c.subset),
+        Some("px"),
+        settings.clone(),
+    );
+    add(
+        Analysis,
+        "largest grown subset",
+        json!(c.largest_subset()),
+        Some("px"),
+        "settings (max_subset): where the texture is too thin".into(),
+    );
+    add(
+        Analysis,
+        "step",
+        json!(c.step),
+        Some("px"),
+        settings.clone(),
+    );
+    add(
+        Analysis,
+        "shape function",
+        json!(if c.shape_order >= 2 {
+            "second order (quadratic)"
+        } else {
+            "first order (affine)"
+        }),
+        None,
+        settings.clone(),
+    );
+    add(
+        Analysis,
+        "matching criterion",
+        json!("ZNSSD (zero-normalised sum of squared differences), IC-GN"),
+        None,
+        "method".into(),
+    );
+    add(
+        Analysis,
+        "interpolant",
+        json!(match c.kernel {
+            Kernel::CubicBSpline => "bicubic B-spline",
+            Kernel::QuinticBSpline => "biquintic B-spline",
+            Kernel::Bilinear => "bilinear",
+        }),
+        None,
+        settings.clone(),
+    );
+    add(
+        Analysis,
+        "strain window",
+        json!(format!(
+            "{0} x {0} points ({1} px)",
+            s.strain.window,
+            (s.strain.window - 1) * c.step + 1
+        )),
+        None,
+        settings.clone(),
+    );
+    add(
+        Analysis,
+        "strain formulation",
+        json!(format!(
+            "Green–Lagrange, from a polynomial of order {} fitted over the window",
+            s.strain.order
+        )),
+        None,
+        settings.clone(),
+    );
+    add(
+        Analysis,
+        "virtual strain gauge",
+        num(s.vsg_px),
+        Some("px"),
+        "strain window span + subset".into(),
+    );
+    let (u_noise, strain_noise, noise_src) = match (s.floor, s.predicted) {
+        (Some(f), _) => (
+            (f.pooled.std_u_px.powi(2) + f.pooled.std_v_px.powi(2)).sqrt() / 2f64.sqrt(),
+            ((f.pooled.std_exx.powi(2) + f.pooled.std_eyy.powi(2) + f.pooled.std_exy.powi(2))
+                / 3.0)
+                .sqrt(),
+            format!(
+                "measured: std over {} still pair{} (RMS of u, v and of the three strains)",
+                f.pairs,
+                if f.pairs == 1 { "" } else { "s" }
+            ),
+        ),
+        (None, Some(p)) => (
+            (p.median_sigma_u_px.powi(2) + p.median_sigma_v_px.powi(2)).sqrt() / 2f64.sqrt(),
+            ((p.median_sigma_exx.powi(2)
+                + p.median_sigma_eyy.powi(2)
+                + p.median_sigma_exy.powi(2))
+                / 3.0)
+                .sqrt(),
+            "predicted from the frames' noise (median point σ; no stills: see dicurve noise)"
+                .into(),
+        ),
+        (None, None) => (
+            f64::NAN,
+            f64::NAN,
+            "no stills (dicurve noise, or static = true frames)".into(),
+        ),
+    };
+    add(
+        Analysis,
+        "displacement noise floor",
+        num(u_noise),
+        Some("px"),
+        noise_src.clone(),
+    );
+    if let Some(v) = mm(u_noise).filter(|v| v.is_finite()) {
+        add(
+            Analysis,
+            "displacement noise floor (mm)",
+            num(v),
+            Some("mm"),
+            noise_src.clone(),
+        );
+    }
+    add(
+        Analysis,
+        "strain noise floor",
+        num(strain_noise),
+        Some("strain"),
+        noise_src,
+    );
+    match s.resolution {
+        Some(r) => {
+            let bound = match r.bound {
+                Bound::Measured => "",
+                Bound::BelowRange => " (at most)",
+                Bound::AboveRange => " (more than)",
+            };
+            add(
+                Analysis,
+                "spatial resolution ℓ10 %",
+                num(r.l10_px),
+                Some("px"),
+                format!("measured on a star (dicurve resolution){bound}"),
+            );
+            add(
+                Analysis,
+                "metrological efficiency indicator (MEI)",
+                num(r.mei),
+                Some(if r.quantity.unit() == "px" {
+                    "px²"
+                } else {
+                    "px"
+                }),
+                "measured on a star: noise × ℓ10 %".into(),
+            );
+        }
+        None => add(
+            Analysis,
+            "spatial resolution ℓ10 %",
+            num(uniform_subset_l10(c.subset, c.shape_order)),
+            Some("px"),
+            "predicted: transfer function of a uniform subset (measure with dicurve resolution)"
+                .into(),
+        ),
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inputs<'a>(
+        setup: &'a Setup,
+        c: &'a CorrelateOptions,
+        s: &'a StrainOptions,
+    ) -> SpecInputs<'a> {
+        SpecInputs {
+            setup,
+            setup_source: "capture.toml [setup]",
+            scale: None,
+            frame_size: (1624, 1224),
+            bit_depth: Some((14, "file metadata".into())),
+            image_noise: Some(0.005),
+            speckle_px: Some(4.7),
+            correlate: c,
+            strain: s,
+            vsg_px: 43.0,
+            floor: None,
+            predicted: None,
+            resolution: None,
+        }
+    }
+
+    fn entry<'a>(t: &'a [Entry], item: &str) -> &'a Entry {
+        t.iter()
+            .find(|e| e.item == item)
+            .unwrap_or_else(|| panic!("{item}"))
+    }
+
+    #[test]
+    fn every_entry_is_a_value_or_not_given_with_a_source() {
+        let (c, s) = (CorrelateOptions::DEFAULT, StrainOptions::DEFAULT);
+        let setup = Setup::default();
+        let t = specification(&inputs(&setup, &c, &s));
+        for e in &t {
+            assert!(!e.source.is_empty(), "{e:?}");
+            match &e.value {
+                Value::Number(_) => assert!(e.unit.is_some(), "{e:?}"),
+                Value::String(_) => {}
+                v => panic!("{}: {v}", e.item),
+            }
+        }
+        assert_eq!(entry(&t, "camera").value, json!(NOT_GIVEN));
+        assert_eq!(entry(&t, "scale").value, json!(NOT_GIVEN));
+        assert_eq!(
+            entry(&t, "displacement noise floor").value,
+            json!(NOT_GIVEN)
+        );
+        assert_eq!(entry(&t, "subset").value, json!(15));
+        assert_eq!(entry(&t, "image noise").value_text(), "0.5 % of full scale");
+        // no star: the theory, said to be one
+        let l10 = entry(&t, "spatial resolution ℓ10 %");
+        assert!(l10.source.starts_with("predicted"));
+        assert!((l10.value.as_f64().unwrap() - uniform_subset_l10(15, 1)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn given_facts_and_a_scale_fill_the_table() {
+        let (c, s) = (CorrelateOptions::DEFAULT, StrainOptions::DEFAULT);
+        let setup = Setup {
+            camera: Some("Basler acA1600".into()),
+            lens: None,
+            front_standoff_mm: Some(350.0),
+        };
+        let mut i = inputs(&setup, &c, &s);
+        i.scale = Some((20.0, "capture.toml scale_px_per_mm"));
+        let summary = UncertaintySummary {
+            median_sigma_u_px: 0.01,
+            median_sigma_v_px: 0.01,
+            median_sigma_exx: 1e-4,
+            median_sigma_eyy: 1e-4,
+            median_sigma_exy: 1e-4,
+        };
+        i.predicted = Some(&summary);
+        let t = specification(&i);
+        assert_eq!(entry(&t, "camera").value, json!("Basler acA1600"));
+        assert_eq!(entry(&t, "field of view").value, json!("81.20 x 61.20 mm"));
+        assert_eq!(
+            entry(&t, "stand-off distance (front camera)").value,
+            json!(350.0)
+        );
+        assert!(
+            (entry(&t, "pattern feature size (mm)")
+                .value
+                .as_f64()
+                .unwrap()
+                - 0.235)
+                .abs()
+                < 1e-12
+        );
+        let floor = entry(&t, "displacement noise floor");
+        assert!((floor.value.as_f64().unwrap() - 0.01).abs() < 1e-12);
+        assert!(floor.source.starts_with("predicted"));
+        assert!(
+            (entry(&t, "displacement noise floor (mm)")
+                .value
+                .as_f64()
+                .unwrap()
+                - 5e-4)
+                .abs()
+                < 1e-12
+        );
+    }
+}
