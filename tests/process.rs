@@ -809,3 +809,97 @@ fn a_voltage_out_of_frame_order_is_left_out_of_the_fit_unless_confirmed() {
     .unwrap();
     assert!(fit_points(&out).iter().all(|&n| n == 3));
 }
+
+/// The small demo states `[setup]` (camera, lens, a 300 mm stand-off): `summary.json` carries the
+/// specification table with them and the out-of-plane bound of every measured front frame, exactly
+/// |dome| / scale / 300 mm of the side frame at its voltage, each over a tenth of the strain and
+/// so a warning; the report shows both. Without the stand-off there is no bound and the table
+/// says "not given".
+#[test]
+fn specification_table_and_out_of_plane_bound() {
+    let dir = small_capture("spec");
+    let out = dir.join("out");
+    let c = resolve(&dir).unwrap();
+    let o = ProcessOptions {
+        out: out.clone(),
+        ..Default::default()
+    };
+    process(&c, &o, &mut |_| {}).unwrap();
+    let s = summary(&out);
+    let spec = s["specification"].as_array().unwrap();
+    let item = |name: &str| {
+        spec.iter()
+            .find(|e| e["item"] == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+            .clone()
+    };
+    assert_eq!(item("camera")["value"], "synthetic (dicurve demo renderer)");
+    assert_eq!(item("stand-off distance (front camera)")["value"], 300.0);
+    assert_eq!(item("scale")["value"], 13.75);
+    let speckle = item("pattern feature size")["value"].as_f64().unwrap();
+    assert!((3.0..8.0).contains(&speckle), "{speckle}");
+    assert!(item("spatial resolution ℓ10 %")["source"]
+        .as_str()
+        .unwrap()
+        .starts_with("predicted"));
+    let frames = s["frames"].as_array().unwrap();
+    let dome = |voltage: f64| {
+        frames
+            .iter()
+            .map(|f| &f["record"])
+            .find(|r| r["view"] == "side" && r["voltage_kv"].as_f64() == Some(voltage))
+            .map(|r| r["side"]["dome_px"].as_f64().unwrap())
+            .unwrap()
+    };
+    let bounds = s["out_of_plane"].as_array().unwrap();
+    assert_eq!(bounds.len(), 3, "{bounds:?}");
+    for b in bounds {
+        let front = b["front_frame"].as_str().unwrap();
+        let v = frames
+            .iter()
+            .map(|f| &f["record"])
+            .find(|r| r["file"] == front)
+            .unwrap()["voltage_kv"]
+            .as_f64()
+            .unwrap();
+        let expected = dome(v).abs() / 13.75 / 300.0;
+        let got = b["pseudo_strain"].as_f64().unwrap();
+        assert!(
+            (got - expected).abs() < 1e-15,
+            "{front}: {got} against {expected}"
+        );
+        assert!(b["share_of_eyy"].as_f64().unwrap() > 0.1);
+    }
+    let warned = s["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|w| w.as_str().unwrap().contains("out-of-plane motion"))
+        .count();
+    assert_eq!(warned, 3);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("Measurement specification"));
+    assert!(html.contains("out-of-plane pseudo-strain ≤"));
+
+    // without the stand-off: no bound, "not given"
+    let manifest = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
+    let without: String = manifest
+        .lines()
+        .filter(|l| !l.starts_with("front_standoff_mm"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(without, manifest);
+    std::fs::write(dir.join("capture.toml"), without).unwrap();
+    let c = resolve(&dir).unwrap();
+    process(&c, &o, &mut |_| {}).unwrap();
+    let s = summary(&out);
+    assert!(s["out_of_plane"].as_array().unwrap().is_empty());
+    let standoff = s["specification"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["item"] == "stand-off distance (front camera)")
+        .unwrap()
+        .clone();
+    assert_eq!(standoff["value"], "not given");
+}
