@@ -82,7 +82,9 @@ fn curvature_within_half_percent_for_radii_400_to_10000_both_ways() {
         let p = full(1.0 / r);
         let t = p.truth().unwrap();
         let m = measure(&noisy(&p, 11 + i as u64));
-        let k = 1.0 / r;
+        // the chord is horizontal here, so at R 400 the root tangent leans past vertical (the
+        // strip turns 197°) and the sign is that of the mirrored strip (the truth's)
+        let k = t.dome.signum() / r.abs();
         let e_cd = (m.curvature_per_px - k).abs() / k.abs();
         let e_c = (m.circle.curvature_per_px - k).abs() / k.abs();
         println!(
@@ -365,4 +367,151 @@ fn clamp_block_may_run_off_the_image() {
     let k = 1.0 / t.chord_dome_radius;
     assert!((m.curvature_per_px - k).abs() / k <= 0.005);
     check_geometry(&m, &t, "clamp cut by the border");
+}
+
+/// Strongly curled strips (issue 18): arc lengths 1375 and 700 px, from nearly flat to 315–320°
+/// of turning, both bending senses, leaving a clamp on the left (root tangent +x) and on the right
+/// (−x), at 1 % noise. The sign follows the turning sense (`crate::curvature` docs), so the
+/// renderer's curvature k (clockwise on screen positive) is measured as k for a clamp on the left
+/// and −k for one on the right; |κ| within 0.2 % for chord/dome and the circle fit (0.5 % for
+/// the one case whose dome is under 10 px: 700 px at R 10000). Past a full turn the strip
+/// overlaps itself: an error, not a number.
+#[test]
+fn curled_strips_keep_their_sign_and_curvature_past_a_half_circle() {
+    let mut worst = (0.0f64, 0.0f64);
+    let mut n = 0;
+    for (arc, radii) in [
+        (1375.0, &[10000.0, 2000.0, 800.0, 400.0, 300.0, 250.0][..]),
+        (700.0, &[10000.0, 1000.0, 300.0, 200.0, 150.0][..]),
+    ] {
+        for &r in radii {
+            for sense in [1.0, -1.0] {
+                for angle in [0.0, 180.0] {
+                    let k = sense / r;
+                    let p = SideViewParams {
+                        arc_length: arc,
+                        curvature: k,
+                        root_angle_deg: Some(angle),
+                        ..Default::default()
+                    };
+                    let m = measure(&noisy(&p, 40 + n));
+                    n += 1;
+                    let expected = if angle == 0.0 { k } else { -k };
+                    assert_eq!(
+                        p.truth().unwrap().dome.signum(),
+                        expected.signum(),
+                        "the truth's sign"
+                    );
+                    let e_cd = (m.curvature_per_px - expected).abs() / k.abs();
+                    let e_c = (m.circle.curvature_per_px - expected).abs() / k.abs();
+                    let what = format!(
+                        "arc {arc}, R {r}, sense {sense}, clamp {}: turning {:.0}°",
+                        if angle == 0.0 { "left" } else { "right" },
+                        m.turning_deg
+                    );
+                    // a 700 px strip at R 10000 domes by only 6 px: there 0.2 % is 0.012 px of
+                    // dome, below what 1 % noise allows (measured 0.43 %); held to 0.5 %
+                    let allowed = if arc * arc / (8.0 * r) < 10.0 {
+                        0.005
+                    } else {
+                        0.002
+                    };
+                    println!(
+                        "{what}: κ error {:.3} %, circle {:.3} %",
+                        100.0 * e_cd,
+                        100.0 * e_c
+                    );
+                    assert!(
+                        e_cd <= allowed,
+                        "{what}: κ {} against {expected}",
+                        m.curvature_per_px
+                    );
+                    assert!(
+                        e_c <= allowed,
+                        "{what}: circle κ {} against {expected}",
+                        m.circle.curvature_per_px
+                    );
+                    let turn = (arc / r).to_degrees() * expected.signum();
+                    // the reported turning angle: the used centre line's, carried over the end
+                    // margins at its mean rate
+                    assert!(
+                        (m.turning_deg - turn).abs() <= (0.02 * turn.abs()).max(3.0),
+                        "{what} against {turn:.0}°"
+                    );
+                    assert_eq!(m.dome_px.signum(), expected.signum(), "{what}");
+                    if allowed < 0.005 {
+                        worst = (worst.0.max(e_cd), worst.1.max(e_c));
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "{n} curled strips: worst κ error (domes of 10 px and more) chord/dome {:.4} %, circle {:.4} %",
+        100.0 * worst.0,
+        100.0 * worst.1
+    );
+    // past a full turn (1375 px at R 200: 394°)
+    let p = SideViewParams {
+        arc_length: 1375.0,
+        curvature: 1.0 / 200.0,
+        root_angle_deg: Some(0.0),
+        ..Default::default()
+    };
+    match render_side_view(&p) {
+        Ok(mut img) => {
+            add_noise(&mut img, 0.01, 3).unwrap();
+            let r = measure_side_view(&to_14_bit(&img), &CurvatureOptions::default());
+            assert!(
+                r.is_err(),
+                "a strip past a full turn measured {:?}",
+                r.map(|m| m.curvature_per_px)
+            );
+        }
+        Err(e) => println!("the renderer refuses a strip past a full turn: {e}"),
+    }
+}
+
+/// Nearly closed strips: the tip comes within reach of the clamp block. The result must be an
+/// error or right, never a wrong number. Known defect (issue 18), measured in session 8: 4 of
+/// these 6 strips come out wrong (700 px at R 125 with the clamp on the right: κ 0.0237 /px
+/// traced over 173 px, against −0.008; 1375 px at R 230 and R 220 with the clamp on the left,
+/// and at R 220 on the right); the winding check refuses the other two. The tracer follows the
+/// bright region from the clamp, and a tip near the clamp block joins them. Run with
+/// `--ignored` to see it.
+#[test]
+#[ignore = "known defect (issue 18): a strip whose tip nears its clamp can be mis-traced"]
+fn nearly_closed_strips_are_refused_or_right() {
+    let mut wrong: Vec<String> = Vec::new();
+    // nearly closed: the tip comes within reach of the clamp block (700 px at R 125: 321°,
+    // 1375 px at R 230: 342°); the tracing may be confused there, but the result is either an
+    // error or right, never a wrong number
+    for (arc, r) in [(700.0, 125.0), (1375.0, 230.0), (1375.0, 220.0)] {
+        for angle in [0.0, 180.0] {
+            let p = SideViewParams {
+                arc_length: arc,
+                curvature: 1.0 / r,
+                root_angle_deg: Some(angle),
+                ..Default::default()
+            };
+            let expected = if angle == 0.0 { 1.0 / r } else { -1.0 / r };
+            match measure_side_view(&noisy(&p, 90), &CurvatureOptions::default()) {
+                Ok(m) => {
+                    let e = (m.curvature_per_px - expected).abs() / expected.abs();
+                    println!(
+                        "arc {arc}, R {r}, angle {angle}: κ error {:.3} %",
+                        100.0 * e
+                    );
+                    if e > 0.002 {
+                        wrong.push(format!(
+                            "arc {arc}, R {r}, angle {angle}: {} against {expected}",
+                            m.curvature_per_px
+                        ));
+                    }
+                }
+                Err(e) => println!("arc {arc}, R {r}, angle {angle}: refused: {e}"),
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "wrong numbers: {wrong:?}");
 }

@@ -34,11 +34,6 @@ impl Fit {
         let [a, b, c, _] = self.abcd;
         (a != 0.0).then(|| [-b / (2.0 * a), -c / (2.0 * a)])
     }
-    /// Gradient of `P` at a point (points away from the centre when `A > 0`).
-    pub fn gradient(&self, p: [f64; 2]) -> [f64; 2] {
-        let [a, b, c, _] = self.abcd;
-        [2.0 * a * p[0] + b, 2.0 * a * p[1] + c]
-    }
 }
 
 /// Signed distance and its derivatives with respect to (A, D, θ).

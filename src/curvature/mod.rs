@@ -2,7 +2,16 @@
 //!
 //! Conventions: image coordinates in px, pixel (i, j) centred at (i, j), y down; intensities
 //! are fractions of full scale. **Positive curvature = the strip bows toward the top of the
-//! image** (the dome lies above the chord), as in [`crate::synth::side`].
+//! image** (the dome lies above the chord) when it leaves its clamp horizontally toward +x, as in
+//! [`crate::synth::side`]. The sign is read from the **turning sense**, which stays meaningful
+//! past a half circle: followed from the root to the tip, a strip whose root tangent points
+//! toward +x has κ > 0 when it turns clockwise on screen; one whose root tangent points toward −x
+//! (a clamp on the right), when it turns counter-clockwise ([`leaving_sense`]: a root tangent
+//! within 5° of vertical counts as +x). The turning is measured on the used centre line and
+//! carried over the end margins at its mean curvature. The dome height carries the same sign.
+//! A strip that turns through more than a full circle is refused, and so is a measurement whose
+//! curvature would wind the traced strip through more than a full turn (a strip touching itself
+//! or its clamp confuses the tracing).
 //!
 //! Steps (each in its own file):
 //! 1. [`segment`]: Otsu threshold (or the user's), connected bright regions; exactly one strip
@@ -19,11 +28,11 @@
 //!    (the clamp is wider than the strip there). Centre-line points closer than the end margin
 //!    `max(8, 0.6 t)` px (t the strip thickness) to either end are not used for the fits.
 //! 4. Chord and dome: `c = |tip − root|`; the dome `h` is the largest distance of the centre line
-//!    from the chord line, signed positive toward the top (the chord is oriented left to right,
-//!    as in [`crate::synth::SideViewTruth`]); it is read from a quadratic fit of the distance
+//!    from the chord line, signed by the turning sense (above); it is read from a quadratic fit
+//!    of the distance
 //!    against arc length over ±[`DOME_WINDOW`] px (capped at a quarter of the centre line's
 //!    length, at least 3 px) around the farthest point, so noise does not bias the maximum.
-//!    Then `R = c²/(8h) + h/2` (signed like h) and
+//!    Then `R = c²/(8h) + h/2` (signed like h; it holds for major arcs too, where h > c/2) and
 //!    `κ = 1/R = 8h/(c² + 4h²)`, which is exactly 0 for a flat strip (R reported as infinite).
 //! 5. [`circle`]: least-squares circle (algebraic, then geometric Levenberg–Marquardt) through
 //!    the centre line, with its rms residual; `non_circular` flags a residual above
@@ -132,6 +141,9 @@ pub struct Curvature {
     pub radius_px: f64,
     /// `1/R` (1/px); 0 when flat.
     pub curvature_per_px: f64,
+    /// The angle the centre line turns through from root to tip (degrees), signed like the
+    /// curvature.
+    pub turning_deg: f64,
     /// The least-squares circle through the centre line, signed the same way.
     pub circle: CircleFit,
     /// The circle fit's residual exceeds [`CurvatureOptions::max_circle_rms_px`].
@@ -207,10 +219,40 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
         ));
     }
     let (ux, uy) = (cx / chord, cy / chord);
-    let sgn = if ux >= 0.0 { 1.0 } else { -1.0 };
-    let toward_top = [sgn * uy, -sgn * ux];
-    let dist = |q: &[f64; 2]| (q[0] - root[0]) * toward_top[0] + (q[1] - root[1]) * toward_top[1];
-    let (dome, dome_idx) = dome_height(pts, &line.s, &dist)?;
+    // the distance from the chord line, positive on its left side; its sign is set below
+    let dist = |q: &[f64; 2]| (q[0] - root[0]) * uy - (q[1] - root[1]) * ux;
+    let (h, dome_idx) = dome_height(pts, &line.s, &dist)?;
+    // the turning between the first and last tangents, carried over the rest of the strip (the
+    // end margins and half a tangent at each end) at its mean rate; the root tangent turned back
+    // the same way from the first tangent
+    let tr = turning(pts, line.thickness);
+    let to_root = tr.first_mid + dist_px(root, pts[0]);
+    let whole = line.s.last().copied().unwrap_or(0.0) - line.s.first().copied().unwrap_or(0.0)
+        + dist_px(root, pts[0])
+        + dist_px(tip, pts[pts.len() - 1]);
+    let rate = if tr.covered > 0.0 {
+        tr.angle / tr.covered
+    } else {
+        0.0
+    };
+    let turn = rate * whole;
+    let back = -rate * to_root; // clockwise positive, so turning back is counter-clockwise
+    let (sb, cb) = back.sin_cos();
+    let root_dir = [
+        tr.first[0] * cb - tr.first[1] * sb,
+        tr.first[0] * sb + tr.first[1] * cb,
+    ];
+    if turn.abs() > std::f64::consts::TAU {
+        return Err(Error::Measurement(format!(
+            "the strip turns through {:.0}°, past a full circle: chord and dome do not \
+             describe it",
+            turn.abs().to_degrees()
+        )));
+    }
+    // the sign convention (module docs): the turning sense, read for a strip leaving its clamp
+    // toward +x, mirrored for one leaving toward −x
+    let sense = turn.signum() * leaving_sense(root_dir);
+    let dome = h.abs() * sense;
     let radius = if dome == 0.0 {
         f64::INFINITY
     } else {
@@ -221,13 +263,7 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
     let fit = circle::fit(pts).ok_or_else(|| {
         Error::Measurement("circle fit failed on the centre line (degenerate points)".into())
     })?;
-    let g = fit.gradient(dome_point);
-    let side = g[0] * toward_top[0] + g[1] * toward_top[1];
-    let ck = if side == 0.0 {
-        0.0
-    } else {
-        fit.curvature_abs() * (fit.abcd[0] * side).signum()
-    };
+    let ck = fit.curvature_abs() * sense;
     let circle = CircleFit {
         centre: fit.centre(),
         radius_px: if ck == 0.0 { f64::INFINITY } else { 1.0 / ck },
@@ -235,6 +271,18 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
         rms_residual_px: fit.rms,
         iterations: fit.iterations,
     };
+    // a strip that does not overlap itself turns through at most a full circle: a curvature that
+    // would wind its traced length around more than that means the tracing went wrong (the
+    // strip touches itself or its clamp) or the strip is past a full turn
+    let winding = kappa.abs().max(ck.abs()) * whole;
+    if winding > 1.02 * std::f64::consts::TAU {
+        return Err(Error::Measurement(format!(
+            "the curvature ({kappa:.3e} /px chord/dome, {ck:.3e} /px circle) would wind the \
+             traced {whole:.0} px of strip through {:.0}°, more than a full turn: the strip \
+             touches itself or its clamp, or turns past a full circle",
+            winding.to_degrees()
+        )));
+    }
     let finite = [chord, dome, kappa, ck, fit.rms, line.thickness]
         .iter()
         .all(|v| v.is_finite());
@@ -248,6 +296,7 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
         dome_px: dome,
         radius_px: radius,
         curvature_per_px: kappa,
+        turning_deg: turn.abs().to_degrees() * sense,
         non_circular: circle.rms_residual_px > opts.max_circle_rms_px,
         circle,
         root,
@@ -259,6 +308,89 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
         centre_line: line.centre,
         edges: line.edges,
     })
+}
+
+/// Distance between two points (px).
+fn dist_px(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Root tangents within this angle (degrees) of vertical count as pointing toward +x.
+pub const VERTICAL_ROOT_DEG: f64 = 5.0;
+
+/// +1 for a root tangent `dir` pointing toward +x (or within [`VERTICAL_ROOT_DEG`] of
+/// vertical), −1 toward −x: the mirror that maps a strip onto one leaving its clamp toward +x.
+pub fn leaving_sense(dir: [f64; 2]) -> f64 {
+    let len = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
+    if dir[0] >= -len * VERTICAL_ROOT_DEG.to_radians().sin() {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
+/// How the centre line turns: the angle (rad, clockwise on screen positive: the image's y
+/// points down) between its first and last tangents, the arc length (px) between their
+/// mid-points, and the first tangent with its mid-point's arc length from the first point.
+/// Tangents are chords over `max(3, thickness)` px of arc (a few points each, so the pixel
+/// noise of the mid-points does not add up); the turning is the sum of the signed angles
+/// between consecutive tangents.
+struct Turning {
+    angle: f64,
+    covered: f64,
+    first: [f64; 2],
+    first_mid: f64,
+}
+
+fn turning(pts: &[[f64; 2]], thickness: f64) -> Turning {
+    let flat = Turning {
+        angle: 0.0,
+        covered: 0.0,
+        first: [1.0, 0.0],
+        first_mid: 0.0,
+    };
+    if pts.len() < 3 {
+        return flat;
+    }
+    // stations about `span` px apart along the polyline, with their arc lengths
+    let span = thickness.max(3.0);
+    let (mut stations, mut at) = (vec![pts[0]], vec![0.0]);
+    let (mut total, mut since) = (0.0, 0.0);
+    for w in pts.windows(2) {
+        let d = dist_px(w[0], w[1]);
+        total += d;
+        since += d;
+        if since >= span {
+            stations.push(w[1]);
+            at.push(total);
+            since = 0.0;
+        }
+    }
+    if since > 0.0 {
+        stations.push(pts[pts.len() - 1]);
+        at.push(total);
+    }
+    if stations.len() < 3 {
+        return flat;
+    }
+    let tangent = |k: usize| {
+        let (a, b) = (stations[k], stations[k + 1]);
+        [b[0] - a[0], b[1] - a[1]]
+    };
+    let n = stations.len() - 1; // tangents
+    let mut angle = 0.0;
+    for k in 0..n - 1 {
+        let (a, b) = (tangent(k), tangent(k + 1));
+        // y down: a positive cross product turns clockwise on screen
+        angle += (a[0] * b[1] - a[1] * b[0]).atan2(a[0] * b[0] + a[1] * b[1]);
+    }
+    let mid = |k: usize| 0.5 * (at[k] + at[k + 1]);
+    Turning {
+        angle,
+        covered: mid(n - 1) - mid(0),
+        first: tangent(0),
+        first_mid: mid(0),
+    }
 }
 
 /// Dome height from a quadratic fit of the distance around its extreme; returns (h, index).

@@ -88,8 +88,9 @@ pub struct SideViewTruth {
     pub root_angle: f64,
     /// Chord length |tip − root| (px).
     pub chord: f64,
-    /// Largest distance of the centre line from the chord line, signed positive toward the top of
-    /// the image (px).
+    /// Largest distance of the centre line from the chord line (px), signed by the turning sense
+    /// as [`crate::curvature`] signs it: positive toward the top of the image for a strip leaving
+    /// its clamp toward +x.
     pub dome: f64,
     /// Curvature at the root (1/px; the arc's curvature when the rate is 0).
     pub curvature: f64,
@@ -217,17 +218,19 @@ impl SideViewParams {
         let tip = line[line.len() - 1];
         let (cx, cy) = (tip[0] - root[0], tip[1] - root[1]);
         let chord = (cx * cx + cy * cy).sqrt();
-        // signed distance from the chord, positive toward the top (−y side after orienting the
-        // chord left to right)
+        // the largest distance from the chord, signed by the turning sense as the measurement
+        // signs it (crate::curvature): clockwise on screen positive for a root tangent toward
+        // +x, mirrored toward −x; the tangent angle falls by κs + ½κ's² along the strip
         let (ux, uy) = (cx / chord, cy / chord);
-        let sgn = if ux >= 0.0 { 1.0 } else { -1.0 };
+        let l = self.arc_length;
+        let turn = self.curvature * l + 0.5 * self.curvature_rate * l * l;
+        let sense = turn.signum() * crate::curvature::leaving_sense([phi0.cos(), -phi0.sin()]);
         let mut dome: f64 = 0.0;
         for q in &line {
-            let d = sgn * ((q[0] - root[0]) * uy - (q[1] - root[1]) * ux);
-            if d.abs() > dome.abs() {
-                dome = d;
-            }
+            let d = (q[0] - root[0]) * uy - (q[1] - root[1]) * ux;
+            dome = dome.max(d.abs());
         }
+        let dome = if turn == 0.0 { 0.0 } else { dome * sense };
         let r = if dome.abs() < 1e-12 {
             f64::INFINITY
         } else {
