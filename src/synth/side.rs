@@ -360,14 +360,19 @@ mod tests {
             let r = 1.0 / k;
             let half = 0.5 * p.arc_length / r.abs();
             let chord = 2.0 * r.abs() * half.sin();
-            let dome = r.abs() * (1.0 - half.cos()) * k.signum();
+            // signed by the turning sense: at R 400 the 197° arc, placed with its chord
+            // horizontal, leaves its root toward −x and so reads mirrored (crate::curvature)
+            let sign = k.signum()
+                * crate::curvature::leaving_sense([t.root_angle.cos(), -t.root_angle.sin()]);
+            assert_eq!(sign < 0.0, k == 1.0 / 400.0 || k < 0.0);
+            let dome = r.abs() * (1.0 - half.cos()) * sign;
             assert!(
                 (t.chord - chord).abs() < 1e-6,
                 "chord {} vs {chord}",
                 t.chord
             );
             assert!((t.dome - dome).abs() < 1e-3, "dome {} vs {dome}", t.dome);
-            assert!((t.chord_dome_radius - r).abs() / r.abs() < 1e-5);
+            assert!((t.chord_dome_radius - r.abs() * sign).abs() / r.abs() < 1e-5);
         }
     }
 
