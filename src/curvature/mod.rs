@@ -9,9 +9,9 @@
 //! (a clamp on the right), when it turns counter-clockwise ([`leaving_sense`]: a root tangent
 //! within 5° of vertical counts as +x). The turning is measured on the used centre line and
 //! carried over the end margins at its mean curvature. The dome height carries the same sign.
-//! A strip that turns through more than a full circle is refused, and so is a measurement whose
-//! curvature would wind the traced strip through more than a full turn (a strip touching itself
-//! or its clamp confuses the tracing).
+//! A traced strip that turns through more than a full circle is refused, and so is a
+//! measurement whose curvature would wind the traced strip through more than a full turn. (A
+//! strip touching itself or its clamp can still confuse the tracing: a known defect.)
 //!
 //! Steps (each in its own file):
 //! 1. [`segment`]: Otsu threshold (or the user's), connected bright regions; exactly one strip
