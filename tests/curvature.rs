@@ -453,17 +453,14 @@ fn curled_strips_keep_their_sign_and_curvature_past_a_half_circle() {
     );
 }
 
-/// Nearly closed strips: the tip comes within reach of the clamp block. The result must be an
-/// error or right, never a wrong number; past a full turn (1375 px at R 200, 394°), an error.
-/// Known defect (issue 18), measured in session 8: of the 6 nearly closed strips 4 come out
-/// wrong (700 px at R 125 with the clamp on the right: κ 0.0237 /px traced over 173 px,
-/// against −0.008; 1375 px at R 230 and R 220 with the clamp on the left, and at R 220 on the
-/// right), the winding check refuses the other two; the strip past a full turn is measured
-/// wrong with the clamp on either side (κ off by 127 % and 412 %). The tracer follows the
-/// bright region from the clamp, and a tip near the clamp block joins them. Run with
-/// `--ignored` to see it.
+/// Nearly closed strips: the tip comes within reach of the clamp block (700 px at R 125: 321°;
+/// 1375 px at R 230 and 220: 342° and 358°) and a strip past a full turn (1375 px at R 200:
+/// 394°), clamp on either side. The result must be an error or right, never a wrong number. Where
+/// the tip touches the clamp or the strip overlaps itself, the region encloses a patch of
+/// background and is refused. (Before that check, session 8 measured 6 of these 8 wrong, e.g.
+/// κ 0.0237 /px against −0.008.) A dark speck inside a strip encloses a small patch and is not
+/// refused.
 #[test]
-#[ignore = "known defect (issue 18): a strip whose tip nears its clamp can be mis-traced"]
 fn nearly_closed_strips_are_refused_or_right() {
     let mut wrong: Vec<String> = Vec::new();
     // nearly closed: the tip comes within reach of the clamp block (700 px at R 125: 321°,
@@ -503,4 +500,22 @@ fn nearly_closed_strips_are_refused_or_right() {
         }
     }
     assert!(wrong.is_empty(), "wrong numbers: {wrong:?}");
+    // a 5 x 5 px dark speck inside an ordinary strip: measured as usual
+    let p = full(1.0 / 800.0);
+    let t = p.truth().unwrap();
+    let mut img = noisy(&p, 91);
+    let mid = t.centre_line[t.centre_line.len() / 2];
+    let (w, data) = (img.width(), img.data_mut());
+    for dy in -2..=2i64 {
+        for dx in -2..=2i64 {
+            let (x, y) = (mid[0].round() as i64 + dx, mid[1].round() as i64 + dy);
+            data[y as usize * w + x as usize] = 0.05;
+        }
+    }
+    let m = measure_side_view(&img, &CurvatureOptions::default()).unwrap();
+    assert!(
+        (m.curvature_per_px - 1.0 / 800.0).abs() * 800.0 < 0.005,
+        "{}",
+        m.curvature_per_px
+    );
 }

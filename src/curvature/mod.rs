@@ -9,9 +9,10 @@
 //! (a clamp on the right), when it turns counter-clockwise ([`leaving_sense`]: a root tangent
 //! within 5° of vertical counts as +x). The turning is measured on the used centre line and
 //! carried over the end margins at its mean curvature. The dome height carries the same sign.
-//! A traced strip that turns through more than a full circle is refused, and so is a
-//! measurement whose curvature would wind the traced strip through more than a full turn. (A
-//! strip touching itself or its clamp can still confuse the tracing: a known defect.)
+//! A strip region that encloses a patch of background (the strip touches itself or its clamp,
+//! or overlaps itself past a full turn) is refused, and so are a traced strip that turns
+//! through more than a full circle and a measurement whose curvature would wind the traced
+//! strip through more than a full turn.
 //!
 //! Steps (each in its own file):
 //! 1. [`segment`]: Otsu threshold (or the user's), connected bright regions; exactly one strip
@@ -51,6 +52,13 @@ pub mod segment;
 use crate::error::{Error, Result};
 use crate::image::Image;
 use serde::Serialize;
+
+/// A background patch enclosed by the strip region of at least this share of the region's
+/// area (and [`MIN_HOLE_PX`]) means the strip closes a loop: it touches itself or its clamp. A
+/// dark speck inside a strip is far smaller.
+pub const MIN_HOLE_SHARE: f64 = 0.05;
+/// See [`MIN_HOLE_SHARE`] (px).
+pub const MIN_HOLE_PX: f64 = 50.0;
 
 /// Width over median strip thickness above which a profile is taken to cross the clamp.
 pub const THICK_RATIO: f64 = 1.5;
@@ -196,6 +204,14 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
     opts.validate()?;
     let th = segment::threshold(img, opts.threshold)?;
     let region = segment::strip_region(img, th.value, opts.min_strip_area_px.max(1))?;
+    let hole = region.largest_hole();
+    if hole as f64 >= (MIN_HOLE_SHARE * region.area as f64).max(MIN_HOLE_PX) {
+        return Err(Error::Measurement(format!(
+            "the strip's outline encloses a {hole} px patch of background: the strip touches \
+             itself or its clamp (or turns past a full circle), and chord and dome would be \
+             wrong"
+        )));
+    }
     let line = ends::trace(img, &region, &th, opts).map_err(|e| {
         // a strip cut by the border confuses the tracing; say so rather than what broke
         match region.border_pixels.first() {

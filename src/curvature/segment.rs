@@ -44,6 +44,62 @@ pub(crate) struct Region {
     pub border_pixels: Vec<[usize; 2]>,
 }
 
+impl Region {
+    /// The area (px) of the largest background patch the region encloses: the pixels outside
+    /// the mask that no 4-connected path of outside pixels joins to the bounding box's edge.
+    /// A strip that touches itself or its clamp closes such a loop.
+    pub fn largest_hole(&self) -> usize {
+        let (w, h) = (self.w, self.h);
+        // 0 = not yet seen, 1 = reached from the edge, 2.. = hole labels
+        let mut seen = vec![0u32; w * h];
+        let mut stack = Vec::new();
+        let mut fill = |start: usize, label: u32, seen: &mut Vec<u32>| -> usize {
+            let mut n = 0;
+            stack.push(start);
+            seen[start] = label;
+            while let Some(k) = stack.pop() {
+                n += 1;
+                let (x, y) = (k % w, k / w);
+                let mut visit = |q: usize| {
+                    if !self.mask[q] && seen[q] == 0 {
+                        seen[q] = label;
+                        stack.push(q);
+                    }
+                };
+                if x > 0 {
+                    visit(k - 1);
+                }
+                if x + 1 < w {
+                    visit(k + 1);
+                }
+                if y > 0 {
+                    visit(k - w);
+                }
+                if y + 1 < h {
+                    visit(k + w);
+                }
+            }
+            n
+        };
+        for k in 0..w * h {
+            let (x, y) = (k % w, k / w);
+            let edge = x == 0 || y == 0 || x + 1 == w || y + 1 == h;
+            if edge && !self.mask[k] && seen[k] == 0 {
+                fill(k, 1, &mut seen);
+            }
+        }
+        let mut largest = 0;
+        let mut label = 2;
+        for k in 0..w * h {
+            if !self.mask[k] && seen[k] == 0 {
+                largest = largest.max(fill(k, label, &mut seen));
+                label += 1;
+            }
+        }
+        largest
+    }
+}
+
 /// Otsu threshold (or the user's), with the class means.
 pub(crate) fn threshold(img: &Image, user: Option<f64>) -> Result<Threshold> {
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
