@@ -18,14 +18,7 @@ use dicurve::strain::StrainOptions;
 use dicurve::synth::{add_noise, Deformation, SpeckleCase};
 
 fn star(strain: bool) -> Deformation {
-    Deformation::Star {
-        amplitude: if strain { 0.05 } else { 0.5 },
-        period_min: 10.0,
-        period_max: 150.0,
-        span: 2000.0,
-        centre_y: 250.0,
-        strain,
-    }
+    Deformation::challenge_star(strain)
 }
 
 struct Setting {

@@ -27,14 +27,7 @@ use dicurve::synth::{add_noise, Deformation, SpeckleCase};
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 fn star(strain: bool) -> Deformation {
-    Deformation::Star {
-        amplitude: if strain { 0.05 } else { 0.5 },
-        period_min: 10.0,
-        period_max: 150.0,
-        span: 2000.0,
-        centre_y: 250.0,
-        strain,
-    }
+    Deformation::challenge_star(strain)
 }
 
 /// Noise-free star pairs, one per seed, of blob σ `sigma`.

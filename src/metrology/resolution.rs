@@ -578,14 +578,7 @@ mod tests {
 
     #[test]
     fn star_options_put_a_grid_row_on_the_centre_line() {
-        let star = Deformation::Star {
-            amplitude: 0.5,
-            period_min: 10.0,
-            period_max: 150.0,
-            span: 2000.0,
-            centre_y: 250.0,
-            strain: false,
-        };
+        let star = Deformation::challenge_star(false);
         for (subset, step) in [(15, 7), (21, 5), (31, 3), (41, 11)] {
             let opts = CorrelateOptions {
                 subset,

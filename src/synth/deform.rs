@@ -170,6 +170,20 @@ impl Deformation {
         }
     }
 
+    /// The DIC Challenge 2.0 star as `dicurve synth --case star` renders it by default: 2000 x 501
+    /// px, period 10 → 150 px across the width, centre line y = 250, amplitude 0.5 px (or, for
+    /// the strain variant, ε = 5 %).
+    pub fn challenge_star(strain: bool) -> Self {
+        Deformation::Star {
+            amplitude: if strain { 0.05 } else { 0.5 },
+            period_min: 10.0,
+            period_max: 150.0,
+            span: 2000.0,
+            centre_y: 250.0,
+            strain,
+        }
+    }
+
     /// The star's period `p(X)` (px) at column `x`; `None` for other fields.
     pub fn star_period(&self, x: f64) -> Option<f64> {
         let Parts::Star([_, p0, p1, w, _], _) = self.parts() else {
@@ -547,14 +561,7 @@ mod tests {
     }
 
     fn stars() -> [Deformation; 2] {
-        [false, true].map(|strain| Deformation::Star {
-            amplitude: if strain { 0.05 } else { 0.5 },
-            period_min: 10.0,
-            period_max: 150.0,
-            span: 2000.0,
-            centre_y: 250.0,
-            strain,
-        })
+        [false, true].map(Deformation::challenge_star)
     }
 
     #[test]
