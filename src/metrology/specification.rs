@@ -46,7 +46,8 @@ pub struct Entry {
 }
 
 impl Entry {
-    /// The value and unit as one text (numbers with 4 significant digits).
+    /// The value and unit as one text (numbers with 4 significant digits, trailing zeros dropped;
+    /// below 1e-3 or from 1e5 in exponent form).
     pub fn value_text(&self) -> String {
         match (&self.value, self.unit) {
             (Value::Number(n), u) => {
@@ -54,7 +55,14 @@ impl Entry {
                 let t = if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
                     format!("{v:.3e}")
                 } else {
-                    format!("{}", (v * 1e4).round() / 1e4)
+                    // 4 significant digits, trailing zeros dropped
+                    let d = (3 - v.abs().max(1e-300).log10().floor() as i32).max(0) as usize;
+                    let t = format!("{v:.d$}");
+                    if t.contains('.') {
+                        t.trim_end_matches('0').trim_end_matches('.').to_string()
+                    } else {
+                        t
+                    }
                 };
                 match u {
                     Some(u) => format!("{t} {u}"),
@@ -474,6 +482,12 @@ mod tests {
         );
         assert_eq!(entry(&t, "subset").value, json!(15));
         assert_eq!(entry(&t, "image noise").value_text(), "0.5 % of full scale");
+        assert_eq!(
+            entry(&t, "spatial resolution ℓ10 %").value_text(),
+            "59.77 px"
+        );
+        assert_eq!(entry(&t, "subset").value_text(), "15 px");
+        assert_eq!(entry(&t, "pattern feature size").value_text(), "4.7 px");
         // no star: the theory, said to be one
         let l10 = entry(&t, "spatial resolution ℓ10 %");
         assert!(l10.source.starts_with("predicted"));
