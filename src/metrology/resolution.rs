@@ -207,20 +207,16 @@ pub fn uniform_subset_l10(subset: usize, shape_order: u8) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// `Σ c_k P_k(t)` (Legendre polynomials by their recurrence).
+/// `Σ c_k P_k(t)` (Legendre polynomials by their recurrence, [`legendre_row`]).
 fn legendre_sum(c: &[f64], t: f64) -> f64 {
-    let (mut p0, mut p1) = (1.0, t);
-    let mut s = c.first().copied().unwrap_or(0.0);
-    if c.len() > 1 {
-        s += c[1] * t;
+    if c.is_empty() {
+        return 0.0;
     }
-    for (k, ck) in c.iter().enumerate().skip(2) {
-        let kf = k as f64;
-        let p2 = ((2.0 * kf - 1.0) * t * p1 - (kf - 1.0) * p0) / kf;
-        s += ck * p2;
-        (p0, p1) = (p1, p2);
-    }
-    s
+    legendre_row(c.len() - 1, t)
+        .iter()
+        .zip(c)
+        .map(|(p, ck)| p * ck)
+        .sum()
 }
 
 /// `P_0(t) … P_n(t)`.
@@ -259,9 +255,11 @@ pub fn resolution(samples: &[StarSample], quantity: Quantity) -> Result<Resoluti
     }
     let t_of = |p: f64| (2.0 * p - p0 - p1) / (p1 - p0);
     let n = usable.len();
-    let a = DMatrix::from_fn(n, FIT_DEGREE + 1, |i, k| {
-        usable[i].truth * legendre_row(FIT_DEGREE, t_of(usable[i].period_px))[k]
-    });
+    let rows: Vec<Vec<f64>> = usable
+        .iter()
+        .map(|s| legendre_row(FIT_DEGREE, t_of(s.period_px)))
+        .collect();
+    let a = DMatrix::from_fn(n, FIT_DEGREE + 1, |i, k| usable[i].truth * rows[i][k]);
     let b = DVector::from_iterator(n, usable.iter().map(|s| s.measured));
     let coeffs = a
         .svd(true, true)
