@@ -41,13 +41,22 @@
 //!    mid-point noise of a well-focused strip is a few hundredths of a px, so an rms of half a
 //!    pixel means the strip is not bent uniformly).
 //!
+//! 6. [`profile`]: the curvature along the arc κ(s), a local parabola over a window of
+//!    [`CurvatureOptions::kappa_window_px`] at every centre-line point, and the mean curvature
+//!    of stated segments ([`segment_means`]: stiffeners and the strip between them).
+//!
 //! A strip touching the image border is refused; the clamp block may touch it.
 
 pub mod centreline;
 pub mod circle;
 mod ends;
 pub mod overlay;
+pub mod profile;
 pub mod segment;
+
+pub use profile::{
+    check_stiffeners, segment_means, SegmentCurvature, SegmentKind, DEFAULT_KAPPA_WINDOW_PX,
+};
 
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -109,6 +118,8 @@ pub struct CurvatureOptions {
     pub max_circle_rms_px: f64,
     /// Least area (px) of a bright region to count as a strip.
     pub min_strip_area_px: usize,
+    /// Smoothing length of the curvature along the arc, κ(s) (px of arc length).
+    pub kappa_window_px: f64,
 }
 
 impl Default for CurvatureOptions {
@@ -119,6 +130,7 @@ impl Default for CurvatureOptions {
             root_region: None,
             max_circle_rms_px: DEFAULT_MAX_CIRCLE_RMS_PX,
             min_strip_area_px: 200,
+            kappa_window_px: DEFAULT_KAPPA_WINDOW_PX,
         }
     }
 }
@@ -158,6 +170,9 @@ pub struct Curvature {
     pub non_circular: bool,
     /// Centre-line point at the clamp face (px).
     pub root: [f64; 2],
+    /// Unit tangent of the centre line at the root, pointing along the strip (image
+    /// coordinates): its x sign says which way the strip leaves the clamp ([`leaving_sense`]).
+    pub root_tangent: [f64; 2],
     /// Centre-line point at the free end (px).
     pub tip: [f64; 2],
     /// Centre-line point at the dome: the one nearest in arc length to the vertex of the dome
@@ -169,8 +184,18 @@ pub struct Curvature {
     pub thickness_px: f64,
     /// Threshold used (fraction of full scale).
     pub threshold: f64,
+    /// Arc length of the strip from the clamp face to the free end along the centre line (px).
+    pub length_px: f64,
     /// Centre-line points used for the fits, root to tip.
     pub centre_line: Vec<[f64; 2]>,
+    /// Arc length of each centre-line point from the clamp face (px).
+    pub arc_px: Vec<f64>,
+    /// The curvature along the arc, κ(s), at each centre-line point (1/px, signed like
+    /// `curvature_per_px`; NaN where its window holds too few points), smoothed over
+    /// `kappa_window_px` ([`profile`]).
+    pub kappa_profile_per_px: Vec<f64>,
+    /// Smoothing length of `kappa_profile_per_px` (px of arc length).
+    pub kappa_window_px: f64,
     /// The two edges at the same stations (one side, other side).
     pub edges: [Vec<[f64; 2]>; 2],
 }
@@ -186,6 +211,12 @@ impl CurvatureOptions {
             return Err(Error::param(format!(
                 "circle rms limit {}: expected a positive number of px",
                 self.max_circle_rms_px
+            )));
+        }
+        if !(self.kappa_window_px > 0.0 && self.kappa_window_px.is_finite()) {
+            return Err(Error::param(format!(
+                "curvature window {}: expected a positive length in px",
+                self.kappa_window_px
             )));
         }
         if let Some(r) = self.root_region {
@@ -267,7 +298,8 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
     }
     // the sign convention (module docs): the turning sense, read for a strip leaving its clamp
     // toward +x, mirrored for one leaving toward −x
-    let sense = turn.signum() * leaving_sense(root_dir);
+    let mirror = leaving_sense(root_dir);
+    let sense = turn.signum() * mirror;
     let dome = h.abs() * sense;
     let radius = if dome == 0.0 {
         f64::INFINITY
@@ -307,7 +339,19 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
             "the measurement produced a non-finite number".into(),
         ));
     }
+    // arc lengths from the clamp face: the gap to the first used point, then the stations'
+    let s0 = line.s.first().copied().unwrap_or(0.0);
+    let arc_px: Vec<f64> = line
+        .s
+        .iter()
+        .map(|s| s - s0 + dist_px(root, pts[0]))
+        .collect();
+    let kappa_profile = profile::kappa_along(pts, &arc_px, opts.kappa_window_px, mirror);
     Ok(Curvature {
+        length_px: whole,
+        arc_px,
+        kappa_profile_per_px: kappa_profile,
+        kappa_window_px: opts.kappa_window_px,
         chord_px: chord,
         dome_px: dome,
         radius_px: radius,
@@ -318,6 +362,14 @@ pub fn measure_side_view(img: &Image, opts: &CurvatureOptions) -> Result<Curvatu
         root,
         tip,
         dome_point,
+        root_tangent: {
+            let l = (root_dir[0] * root_dir[0] + root_dir[1] * root_dir[1]).sqrt();
+            if l > 0.0 {
+                [root_dir[0] / l, root_dir[1] / l]
+            } else {
+                [1.0, 0.0]
+            }
+        },
         clamp_found: line.clamp_found,
         thickness_px: line.thickness,
         threshold: th.value,

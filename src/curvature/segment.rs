@@ -10,6 +10,14 @@
 //! of bright pixels per row, joined with a union–find when they touch a run of the previous
 //! row). Components smaller than `max(min_area, MIN_AREA_FRACTION · largest)` are dust and are
 //! ignored; more than one remaining component means more than one strip.
+//!
+//! Thin parts: a wire or lead joined to the strip or its clamp would lead the centre line astray,
+//! so the strip's region is opened (eroded, then dilated) with a square of side `2r + 1`,
+//! `r = ⌊t̂ / 5⌋`, where `t̂` is the median over the region's pixels of the shorter of the
+//! horizontal and vertical bright runs through the pixel (about the strip thickness, √2 times it
+//! at 45°, where the square still fits across the strip). What is thinner than the square goes;
+//! the largest 8-connected part that remains is the strip. Strips under 5 px thick are not
+//! opened.
 
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -45,6 +53,147 @@ pub(crate) struct Region {
 }
 
 impl Region {
+    /// The median over the region's pixels of the shorter of the horizontal and vertical runs
+    /// of region pixels through it (px).
+    fn run_thickness(&self) -> f64 {
+        let (w, h) = (self.w, self.h);
+        let mut hrun = vec![0u32; w * h];
+        for y in 0..h {
+            let mut x = 0;
+            while x < w {
+                if self.mask[y * w + x] {
+                    let x0 = x;
+                    while x < w && self.mask[y * w + x] {
+                        x += 1;
+                    }
+                    hrun[y * w + x0..y * w + x].fill((x - x0) as u32);
+                } else {
+                    x += 1;
+                }
+            }
+        }
+        let mut counts: Vec<usize> = Vec::new();
+        for x in 0..w {
+            let mut y = 0;
+            while y < h {
+                if self.mask[y * w + x] {
+                    let y0 = y;
+                    while y < h && self.mask[y * w + x] {
+                        y += 1;
+                    }
+                    let v = y - y0;
+                    for yy in y0..y {
+                        let m = (hrun[yy * w + x] as usize).min(v);
+                        if counts.len() <= m {
+                            counts.resize(m + 1, 0);
+                        }
+                        counts[m] += 1;
+                    }
+                } else {
+                    y += 1;
+                }
+            }
+        }
+        let total: usize = counts.iter().sum();
+        let mut acc = 0;
+        for (m, c) in counts.iter().enumerate() {
+            acc += c;
+            if 2 * acc >= total {
+                return m as f64;
+            }
+        }
+        0.0
+    }
+
+    /// The region opened with a square of side `2r + 1` (module docs), its largest remaining
+    /// 8-connected part; the region itself when it is too thin to open or nothing would remain.
+    /// `img_w`, `img_h`: the image size, for the border pixels.
+    fn without_thin_parts(self, img_w: usize, img_h: usize) -> Region {
+        let r = (self.run_thickness() / 5.0).floor() as usize;
+        if r == 0 {
+            return self;
+        }
+        let (w, h) = (self.w, self.h);
+        let side = 2 * r + 1;
+        // integral image of a mask: sums over [0, x) x [0, y)
+        let integral = |m: &[bool]| {
+            let mut s = vec![0u32; (w + 1) * (h + 1)];
+            for y in 0..h {
+                let mut row = 0u32;
+                for x in 0..w {
+                    row += u32::from(m[y * w + x]);
+                    s[(y + 1) * (w + 1) + x + 1] = s[y * (w + 1) + x + 1] + row;
+                }
+            }
+            s
+        };
+        let box_sum = |s: &[u32], x: usize, y: usize| {
+            // the square centred on (x, y), clipped to the box
+            let (xa, ya) = (x.saturating_sub(r), y.saturating_sub(r));
+            let (xb, yb) = ((x + r + 1).min(w), (y + r + 1).min(h));
+            s[yb * (w + 1) + xb] + s[ya * (w + 1) + xa]
+                - s[ya * (w + 1) + xb]
+                - s[yb * (w + 1) + xa]
+        };
+        // erosion: the whole square inside the region (outside the box is outside)
+        let full = (side * side) as u32;
+        let s = integral(&self.mask);
+        let eroded: Vec<bool> = (0..w * h)
+            .map(|k| self.mask[k] && box_sum(&s, k % w, k / w) == full)
+            .collect();
+        // dilation of the eroded mask by the same square
+        let s = integral(&eroded);
+        let opened: Vec<bool> = (0..w * h)
+            .map(|k| self.mask[k] && box_sum(&s, k % w, k / w) > 0)
+            .collect();
+        // the largest 8-connected part
+        let mut label = vec![0u32; w * h];
+        let (mut best, mut best_area, mut next) = (0u32, 0usize, 1u32);
+        let mut stack = Vec::new();
+        for start in 0..w * h {
+            if !opened[start] || label[start] != 0 {
+                continue;
+            }
+            let mut n = 0;
+            label[start] = next;
+            stack.push(start);
+            while let Some(k) = stack.pop() {
+                n += 1;
+                let (x, y) = (k % w, k / w);
+                for ny in y.saturating_sub(1)..(y + 2).min(h) {
+                    for nx in x.saturating_sub(1)..(x + 2).min(w) {
+                        let q = ny * w + nx;
+                        if opened[q] && label[q] == 0 {
+                            label[q] = next;
+                            stack.push(q);
+                        }
+                    }
+                }
+            }
+            if n > best_area {
+                (best, best_area) = (next, n);
+            }
+            next += 1;
+        }
+        if best_area == 0 {
+            return self;
+        }
+        let mask: Vec<bool> = label.iter().map(|&l| l == best).collect();
+        let mut border_pixels = Vec::new();
+        for (k, _) in mask.iter().enumerate().filter(|(_, &m)| m) {
+            let (x, y) = (self.x0 + k % w, self.y0 + k / w);
+            if x == 0 || y == 0 || x + 1 == img_w || y + 1 == img_h {
+                border_pixels.push([x, y]);
+            }
+        }
+        Region {
+            mask,
+            area: best_area,
+            border_pixels,
+            ..self
+        }
+    }
+
     /// The area (px) of the largest background patch the region encloses: the pixels outside
     /// the mask that no 4-connected path of outside pixels joins to the bounding box's edge.
     /// A strip that touches itself or its clamp closes such a loop.
@@ -286,7 +435,10 @@ pub(crate) fn strip_region(img: &Image, t: f64, min_area: usize) -> Result<Regio
             "no strip found: no bright region above the threshold {t:.4} of full scale \
              (largest {largest} px, at least {min_area} px needed)"
         ))),
-        [one] => Ok(region_of(&runs, &mut parent, *one as u32, area[*one], w, h)),
+        [one] => {
+            let region = region_of(&runs, &mut parent, *one as u32, area[*one], w, h);
+            Ok(region.without_thin_parts(w, h))
+        }
         many => {
             let sizes: Vec<String> = many.iter().map(|&i| area[i].to_string()).collect();
             Err(Error::Measurement(format!(

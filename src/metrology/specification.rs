@@ -51,19 +51,7 @@ impl Entry {
     pub fn value_text(&self) -> String {
         match (&self.value, self.unit) {
             (Value::Number(n), u) => {
-                let v = n.as_f64().unwrap_or(f64::NAN);
-                let t = if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
-                    format!("{v:.3e}")
-                } else {
-                    // 4 significant digits, trailing zeros dropped
-                    let d = (3 - v.abs().max(1e-300).log10().floor() as i32).max(0) as usize;
-                    let t = format!("{v:.d$}");
-                    if t.contains('.') {
-                        t.trim_end_matches('0').trim_end_matches('.').to_string()
-                    } else {
-                        t
-                    }
-                };
+                let t = crate::output::number::sig4(n.as_f64().unwrap_or(f64::NAN));
                 match u {
                     Some(u) => format!("{t} {u}"),
                     None => t,

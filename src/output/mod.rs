@@ -1,13 +1,15 @@
 //! What dicurve writes and reads back: the field table (`field.csv`), NumPy and VTK exports, the
 //! per-file output set of a correlation and its JSON sidecar, line profiles, status counts, the
-//! side-view CSV rows and a star's centre line.
+//! side-view CSV rows, κ(s) profiles and segment means, and a star's centre line.
 
 pub mod curvature_csv;
 pub mod export;
 pub mod fieldio;
+pub mod kappa_profile_csv;
 pub mod number;
 pub mod profile_csv;
 pub mod resolution_csv;
+pub mod segments_csv;
 pub mod sidecar;
 pub mod status_counts;
 pub mod write;

@@ -84,6 +84,21 @@ pub fn shortest(v: f64) -> String {
     }
 }
 
+/// Four significant digits for people to read: trailing zeros dropped, `1.234e-4` style below
+/// 1e-3 and from 1e5 on.
+pub fn sig4(v: f64) -> String {
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
+        return format!("{v:.3e}");
+    }
+    let d = (3 - v.abs().max(1e-300).log10().floor() as i32).max(0) as usize;
+    let t = format!("{v:.d$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    }
+}
+
 /// A CSV field (RFC 4180): quoted, with inner quotes doubled, when it holds a comma, a quote
 /// or a line break; as it is otherwise.
 pub fn csv_field(s: &str) -> String {

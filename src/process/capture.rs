@@ -155,6 +155,9 @@ pub struct Capture {
     pub setup: crate::process::manifest::SetupSpec,
     /// DIC and strain settings.
     pub dic: DicSettings,
+    /// The side views' κ(s) window and stiffener segments, in px.
+    #[serde(default)]
+    pub side: crate::process::manifest::SideSpec,
     /// The actuator's layers and materials.
     pub actuator: Actuator,
     /// The lines along which E_yy profiles are taken.
@@ -634,6 +637,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         scale_px_per_mm: m.scale_px_per_mm,
         setup: m.setup.clone(),
         dic: m.dic.clone(),
+        side: m.side.to_spec(m.scale_px_per_mm),
         actuator: m.actuator.clone(),
         stiffener_lines: m.stiffener_lines.clone(),
         fe_profiles,

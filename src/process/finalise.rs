@@ -1,5 +1,5 @@
 //! Finishing a capture from its frame records alone: the model fit, the FE comparisons,
-//! `curvature.csv`, `summary.json` and `report.html`.
+//! `curvature.csv`, `segments.csv`, `summary.json` and `report.html`.
 //!
 //! - Model fit: α by least squares through the origin ([`fit_alpha`]) on the side frames'
 //!   (Φ0, κ) with κ = chord/dome curvature (1/px) × scale (px/mm), for both width models; the
@@ -7,6 +7,8 @@
 //!   a scale nothing is fitted.
 //! - `curvature.csv`: one row per side frame ([`CurvatureRow`]), numbers with 9 decimals, empty
 //!   where unknown, text fields quoted when they hold a comma, quote or line break.
+//! - `segments.csv` (when `[side]` gives stiffeners): the mean curvature of each segment of each
+//!   side frame ([`crate::output::segments_csv`]).
 //! - FE comparisons: each FE profile against the front frame whose field is nearest to the FE
 //!   load case among those with its line (without an FE field: the frame with the largest
 //!   field), far field from `far_from_mm`, else the last 40 % of the line; needs a scale.
@@ -77,6 +79,22 @@ pub fn finalise(
     let fit = fits.iter().find(|f| f.width_model == primary).cloned();
     let rows = curvature_rows(c, &side, fit.as_ref());
     write_atomic(&out.join("curvature.csv"), curvature_csv(&rows).as_bytes())?;
+    if !c.side.stiffeners_px.is_empty() {
+        let mut text = format!("{}\n", crate::output::segments_csv::HEADER);
+        for r in &side {
+            if let Some(sd) = &r.side {
+                text.push_str(&crate::output::segments_csv::segment_rows(
+                    &r.file,
+                    &sd.segments,
+                    scale,
+                ));
+            }
+        }
+        write_atomic(&out.join("segments.csv"), text.as_bytes())?;
+    } else {
+        // a stale table from a run with stiffeners would read as current
+        let _ = std::fs::remove_file(out.join("segments.csv"));
+    }
     let comparisons = fe_comparisons(c, runs, &mut warnings);
     let noise = still_noise_floor(c, out, runs, &mut warnings);
     let out_of_plane = super::metrology::out_of_plane_bounds(c, runs, &mut warnings);
@@ -109,7 +127,8 @@ pub fn finalise(
         "capture": c.dir.display().to_string(),
         "manifest": c.manifest,
         "settings": { "scale_px_per_mm": scale, "dic": c.dic, "correlate": correlate_options(c),
-                      "strain": strain_options(c), "stiffener_lines": c.stiffener_lines },
+                      "strain": strain_options(c), "stiffener_lines": c.stiffener_lines,
+                      "side": c.side },
         "actuator": c.actuator,
         "reference": c.reference.map(|r| c.frames[r].file.clone()),
         "model": { "width_model": primary, "fits": fits, "beta": c.actuator.beta(),
@@ -133,6 +152,8 @@ pub fn finalise(
         "warnings": warnings,
         "timings": { "process_s": process_s },
         "units": { "curvature": "1/px and 1/mm (positive bows toward the top of the image)",
+                   "kappa_profile": "frames[].record.side.kappa_profile: [s px of arc from the clamp face, κ 1/px]; side/<frame>/kappa_profile.csv has px and mm",
+                   "segments": "s_start_px, s_end_px: arc length from the clamp face (px); kappa_per_px (1/px)",
                    "field": "MV/m", "voltage": "kV", "strain": "Green-Lagrange, dimensionless",
                    "out_of_plane": "w_mm: the side view's dome height (mm); pseudo_strain = |w| / standoff (dimensionless); share_of_eyy: over the front frame's median |E_yy|",
                    "times": "s" },

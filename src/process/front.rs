@@ -335,23 +335,7 @@ fn front_sidecars(
 /// A map's RGB bytes reduced to at most 1000 px wide (box average) as a PNG, for the report;
 /// `what` names it in the error.
 fn preview_png((w, h, rgb): (usize, usize, Vec<u8>), what: &str) -> Result<Vec<u8>> {
-    let f = w.div_ceil(1000).max(1);
-    let (ow, oh) = (w / f, h / f);
-    let mut out = vec![0u8; ow * oh * 3];
-    for j in 0..oh {
-        for i in 0..ow {
-            for c in 0..3 {
-                let mut s = 0u32;
-                for b in 0..f {
-                    for a in 0..f {
-                        s += u32::from(rgb[((j * f + b) * w + i * f + a) * 3 + c]);
-                    }
-                }
-                out[(j * ow + i) * 3 + c] = (s / (f * f) as u32) as u8;
-            }
-        }
-    }
-    crate::render::strainmap::encode_rgb_png(ow, oh, &out, what)
+    crate::render::thumbnail::shrink_png(w, h, &rgb, 1000, what)
 }
 
 /// A line name as a file-name part: ASCII letters, digits, `-` and `_` kept, others `_`.

@@ -171,6 +171,62 @@ impl SetupSpec {
     }
 }
 
+/// `[side]`: the side views' curvature along the arc, κ(s), and the stiffener segments whose
+/// mean curvature is reported. Lengths are arc lengths along the strip, in mm (needs
+/// `scale_px_per_mm`) or in px, one or the other.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SideSettings {
+    /// Smoothing length of κ(s) (mm).
+    pub kappa_window_mm: Option<f64>,
+    /// Smoothing length of κ(s) (px).
+    pub kappa_window_px: Option<f64>,
+    /// Stiffeners as `[start, end]` distances from the clamp face along the strip (mm).
+    pub stiffeners_mm: Vec<[f64; 2]>,
+    /// Stiffeners as `[start, end]` distances from the clamp face along the strip (px).
+    pub stiffeners_px: Vec<[f64; 2]>,
+}
+
+/// [`SideSettings`] in px, as the side frames use them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SideSpec {
+    /// Smoothing length of κ(s) (px).
+    pub kappa_window_px: f64,
+    /// Stiffener spans along the strip from the clamp face (px).
+    pub stiffeners_px: Vec<[f64; 2]>,
+}
+
+impl Default for SideSpec {
+    fn default() -> Self {
+        SideSpec {
+            kappa_window_px: crate::curvature::DEFAULT_KAPPA_WINDOW_PX,
+            stiffeners_px: Vec::new(),
+        }
+    }
+}
+
+impl SideSettings {
+    /// In px with the capture's scale (checked by [`parse_manifest`]: mm values come with a
+    /// scale).
+    pub fn to_spec(&self, px_per_mm: Option<f64>) -> SideSpec {
+        let s = px_per_mm.unwrap_or(f64::NAN);
+        SideSpec {
+            kappa_window_px: self
+                .kappa_window_px
+                .or(self.kappa_window_mm.map(|w| w * s))
+                .unwrap_or(crate::curvature::DEFAULT_KAPPA_WINDOW_PX),
+            stiffeners_px: if self.stiffeners_mm.is_empty() {
+                self.stiffeners_px.clone()
+            } else {
+                self.stiffeners_mm
+                    .iter()
+                    .map(|[a, b]| [a * s, b * s])
+                    .collect()
+            },
+        }
+    }
+}
+
 /// The manifest as written.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -182,6 +238,8 @@ pub struct Manifest {
     pub setup: SetupSpec,
     /// `[dic]`.
     pub dic: DicSettings,
+    /// `[side]`.
+    pub side: SideSettings,
     /// `[actuator]`.
     pub actuator: Actuator,
     /// `[[stiffener_lines]]`.
@@ -287,6 +345,66 @@ fn manifest_err(text: &str, table: &str, key: &str, reason: impl Into<String>) -
     }
 }
 
+/// The checks of `[side]`: one unit per quantity, mm only with a scale, positive window,
+/// ordered stiffeners.
+fn check_side(text: &str, m: &Manifest) -> Result<()> {
+    let sd = &m.side;
+    if sd.kappa_window_mm.is_some() && sd.kappa_window_px.is_some() {
+        return Err(manifest_err(
+            text,
+            "side",
+            "kappa_window_px",
+            "give kappa_window_mm or kappa_window_px, not both",
+        ));
+    }
+    if !sd.stiffeners_mm.is_empty() && !sd.stiffeners_px.is_empty() {
+        return Err(manifest_err(
+            text,
+            "side",
+            "stiffeners_px",
+            "give stiffeners_mm or stiffeners_px, not both",
+        ));
+    }
+    for (key, w) in [
+        ("kappa_window_mm", sd.kappa_window_mm),
+        ("kappa_window_px", sd.kappa_window_px),
+    ] {
+        if let Some(w) = w {
+            if !(w > 0.0 && w.is_finite()) {
+                return Err(manifest_err(
+                    text,
+                    "side",
+                    key,
+                    format!("{w}: expected a positive length"),
+                ));
+            }
+        }
+    }
+    let mm_used = sd.kappa_window_mm.is_some() || !sd.stiffeners_mm.is_empty();
+    if mm_used && m.scale_px_per_mm.is_none() {
+        let key = if sd.kappa_window_mm.is_some() {
+            "kappa_window_mm"
+        } else {
+            "stiffeners_mm"
+        };
+        return Err(manifest_err(
+            text,
+            "side",
+            key,
+            "lengths in mm need scale_px_per_mm (or give them in px)",
+        ));
+    }
+    for (key, list) in [
+        ("stiffeners_mm", &sd.stiffeners_mm),
+        ("stiffeners_px", &sd.stiffeners_px),
+    ] {
+        if let Err(e) = crate::curvature::check_stiffeners(list) {
+            return Err(manifest_err(text, "side", key, bare(&e)));
+        }
+    }
+    Ok(())
+}
+
 /// Parses and checks a manifest's text.
 pub fn parse_manifest(text: &str) -> Result<Manifest> {
     let m: Manifest = toml::from_str(text).map_err(|e| {
@@ -320,6 +438,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
             ));
         }
     }
+    check_side(text, &m)?;
     let d = &m.dic;
     let opts = crate::correlate::CorrelateOptions {
         subset: d.subset,

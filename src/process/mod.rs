@@ -262,7 +262,7 @@ pub fn process(
                 View::Side => {
                     emit("curvature", "start", None, None);
                     let bytes = read_bytes(&c.dir.join(&f.file))?;
-                    side_frame(f, &dir, &bytes, &hash)?
+                    side_frame(c, f, &dir, &bytes, &hash)?
                 }
             };
             write_atomic(&dir.join("timings.json"), &js(&timings)?)?;

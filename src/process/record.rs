@@ -110,6 +110,11 @@ pub(super) fn frame_dir(out: &Path, f: &CaptureFrame) -> PathBuf {
     out.join(f.view.name()).join(&f.id)
 }
 
+/// The folder of a recorded frame, relative to the output folder (as [`frame_dir`]).
+pub(super) fn record_dir(r: &FrameRecord) -> PathBuf {
+    Path::new(r.view.name()).join(&r.id)
+}
+
 /// Pretty JSON bytes.
 pub(super) fn js<T: Serialize>(v: &T) -> Result<Vec<u8>> {
     serde_json::to_vec_pretty(v).map_err(|e| Error::Encode {
@@ -170,6 +175,7 @@ pub(super) fn side_settings(c: &Capture) -> Result<Vec<u8>> {
     js(&serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "curvature": "default options",
+        "side": c.side,
         "scale": c.scale_px_per_mm,
     }))
 }

@@ -5,10 +5,10 @@
 //! captions, the E_yy profiles per stiffener line (one curve per frame, the compared FE
 //! profiles dashed), the frame table and the settings (the caller adds the warnings).
 
-use super::capture::{Capture, CaptureFrame};
+use super::capture::Capture;
 use super::finalise::CurvatureRow;
 use super::front::FrontResult;
-use super::record::{frame_dir, FrameRun};
+use super::record::{record_dir, FrameRun};
 use crate::compare::Comparison;
 use crate::model::AlphaFit;
 use std::path::Path;
@@ -61,21 +61,7 @@ pub(super) fn report_data(
     let mut profiles = Vec::new();
     for r in runs.iter().map(|r| &r.record) {
         let Some(fr) = &r.front else { continue };
-        let dir = frame_dir(
-            out,
-            &CaptureFrame {
-                file: r.file.clone(),
-                id: r.id.clone(),
-                view: r.view,
-                voltage_kv: None,
-                field_mv_per_m: None,
-                field_source: String::new(),
-                error: None,
-                still: false,
-                out_of_sequence: false,
-                bit_depth: None,
-            },
-        );
+        let dir = out.join(record_dir(r));
         let bound = out_of_plane
             .iter()
             .find(|(f, _)| *f == r.file)
@@ -148,6 +134,7 @@ pub(super) fn report_data(
             });
         }
     }
+    let side = side_section(c, out, runs);
     let frames = runs
         .iter()
         .map(|r| FrameRow {
@@ -250,7 +237,89 @@ pub(super) fn report_data(
         warnings: Vec::new(),
         noise: None,
         specification: Vec::new(),
+        side,
     }
+}
+
+/// The side views' section: κ(s) of every measured side frame (in mm with a scale, else px),
+/// the segment means and the overlay thumbnails; `None` without a measured side frame.
+fn side_section(c: &Capture, out: &Path, runs: &[FrameRun]) -> Option<crate::report::SideSection> {
+    use crate::output::number::sig4;
+    use crate::report::{MapImage, ProfileSeries, SideOverlay, SideSection};
+    let (unit, f) = match c.scale_px_per_mm {
+        Some(s) => ("mm", s),
+        None => ("px", 1.0),
+    };
+    let mut sec = SideSection {
+        length_unit: unit.into(),
+        kappa_window: c.side.kappa_window_px / f,
+        stiffeners: c
+            .side
+            .stiffeners_px
+            .iter()
+            .map(|[a, b]| [a / f, b / f])
+            .collect(),
+        profiles: Vec::new(),
+        segment_heads: Vec::new(),
+        segment_rows: Vec::new(),
+        overlays: Vec::new(),
+    };
+    for r in runs.iter().map(|r| &r.record) {
+        let Some(sd) = &r.side else { continue };
+        let label = match r.voltage_kv {
+            Some(v) => format!("{v:.2} kV"),
+            None => r.file.clone(),
+        };
+        sec.profiles.push(ProfileSeries {
+            name: format!("{label} ({})", r.file),
+            points: sd
+                .kappa_profile
+                .iter()
+                .map(|[s, k]| (s / f, k * f))
+                .collect(),
+            fe: false,
+        });
+        if sec.segment_heads.is_empty() {
+            let n = sd.segments.len();
+            sec.segment_heads = sd
+                .segments
+                .iter()
+                .enumerate()
+                .map(|(i, g)| {
+                    let kind = g.kind.name();
+                    let end = if i + 1 == n && g.kind == crate::curvature::SegmentKind::Between {
+                        "tip".to_string()
+                    } else {
+                        sig4(g.s_end_px / f)
+                    };
+                    format!("{kind} {}–{end}", sig4(g.s_start_px / f))
+                })
+                .collect();
+        }
+        if !sd.segments.is_empty() {
+            let mut row = vec![r.file.clone(), fmt_opt(r.voltage_kv, 2)];
+            row.extend(sd.segments.iter().map(|g| match g.kappa_per_px {
+                Some(k) => format!("{:.5}", k * f),
+                None => "–".into(),
+            }));
+            sec.segment_rows.push(row);
+        }
+        let dir = record_dir(r);
+        if let Ok(png) = std::fs::read(out.join(&dir).join("overlay_thumb.png")) {
+            sec.overlays.push(SideOverlay {
+                thumb: MapImage {
+                    title: format!(
+                        "{} ({label}): κ {} 1/{unit}",
+                        r.file,
+                        sig4(sd.curvature_per_px * f)
+                    ),
+                    png,
+                },
+                link: dir.join("overlay.png").to_string_lossy().replace('\\', "/"),
+            });
+        }
+    }
+    (!sec.profiles.is_empty()).then_some(sec)
 }
 
 /// The nonzero point-status counts of a front frame: `ok 1196, no-texture 104`.

@@ -1,13 +1,18 @@
 //! One side frame: the curvature of the bent strip ([`measure_side_view`] with the default
-//! options) and its overlay (`overlay.png`).
+//! options and the capture's κ(s) window), the mean curvature of the stated stiffener segments,
+//! and its outputs: `overlay.png` (with the curvature comb and the segment joints),
+//! `overlay_thumb.png` (at most [`THUMB_WIDTH`] px wide, for the report) and
+//! `kappa_profile.csv` ([`crate::output::kappa_profile_csv`]).
 //!
 //! Curvatures are in 1/px here, positive when the strip bows toward the top of the image; the
-//! capture's scale turns them into 1/mm when the capture is finished ([`super::finalise`]).
+//! capture's scale turns them into 1/mm when the capture is finished ([`super::finalise`]). The
+//! record keeps κ(s) every [`PROFILE_STEP_PX`] px of arc for the report's chart.
 
-use super::capture::CaptureFrame;
+use super::capture::{Capture, CaptureFrame};
 use super::record::{base_record, FrameRecord};
 use crate::compare::serde_nan;
-use crate::curvature::{measure_side_view, overlay::overlay_png, CurvatureOptions};
+use crate::curvature::overlay::overlay_rgb;
+use crate::curvature::{measure_side_view, segment_means, CurvatureOptions, SegmentCurvature};
 use crate::error::Result;
 use crate::io::write_atomic;
 use serde::{Deserialize, Serialize};
@@ -37,10 +42,28 @@ pub struct SideResult {
     /// Median strip thickness (px).
     #[serde(deserialize_with = "serde_nan::f64")]
     pub thickness_px: f64,
+    /// Arc length of the strip from the clamp face to the free end (px).
+    #[serde(default, deserialize_with = "serde_nan::f64")]
+    pub length_px: f64,
+    /// Smoothing length of κ(s) (px of arc).
+    #[serde(default, deserialize_with = "serde_nan::f64")]
+    pub kappa_window_px: f64,
+    /// κ(s) every [`PROFILE_STEP_PX`] px of arc: (s px from the clamp face, κ 1/px).
+    #[serde(default)]
+    pub kappa_profile: Vec<[f64; 2]>,
+    /// Mean curvature of the stiffeners and the strip between them (when stiffeners are given).
+    #[serde(default)]
+    pub segments: Vec<SegmentCurvature>,
 }
+
+/// Width limit of the overlay thumbnail (px).
+pub const THUMB_WIDTH: usize = 480;
+/// Arc length between the κ(s) samples the record keeps (px).
+pub const PROFILE_STEP_PX: f64 = 5.0;
 
 /// Processes one side frame from its bytes; returns the record (written) and timings.
 pub(super) fn side_frame(
+    c: &Capture,
     f: &CaptureFrame,
     dir: &Path,
     bytes: &[u8],
@@ -48,12 +71,46 @@ pub(super) fn side_frame(
 ) -> Result<(FrameRecord, serde_json::Value)> {
     let t0 = Instant::now();
     let img = crate::image::decode(&f.file, bytes, f.depth())?.image;
-    let m = measure_side_view(&img, &CurvatureOptions::default())?;
+    let opts = CurvatureOptions {
+        kappa_window_px: c.side.kappa_window_px,
+        ..Default::default()
+    };
+    let m = measure_side_view(&img, &opts)?;
+    let segments = if c.side.stiffeners_px.is_empty() {
+        Vec::new()
+    } else {
+        segment_means(&m, &c.side.stiffeners_px)?
+    };
     let measure_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    write_atomic(&dir.join("overlay.png"), &overlay_png(&img, &m)?)?;
+    let joints: Vec<f64> = c.side.stiffeners_px.iter().flatten().copied().collect();
+    let (w, h, rgb) = (img.width(), img.height(), overlay_rgb(&img, &m, &joints));
+    let png = crate::render::strainmap::encode_rgb_png(w, h, &rgb, "overlay PNG")?;
+    write_atomic(&dir.join("overlay.png"), &png)?;
+    // the thumbnail's grey levels in steps of 8 (the noise left after the box filter would
+    // otherwise keep it from compressing)
+    let (tw, th, mut small) = crate::render::thumbnail::shrink_rgb(w, h, &rgb, THUMB_WIDTH);
+    for v in &mut small {
+        *v &= !7;
+    }
+    let thumb = crate::render::strainmap::encode_rgb_png(tw, th, &small, "overlay thumbnail")?;
+    write_atomic(&dir.join("overlay_thumb.png"), &thumb)?;
+    let profile_csv = crate::output::kappa_profile_csv::kappa_profile_csv(&m, c.scale_px_per_mm);
+    write_atomic(&dir.join("kappa_profile.csv"), profile_csv.as_bytes())?;
+    let mut kappa_profile = Vec::new();
+    let mut next = f64::NEG_INFINITY;
+    for (&s, &k) in m.arc_px.iter().zip(&m.kappa_profile_per_px) {
+        if s >= next && k.is_finite() {
+            kappa_profile.push([s, k]);
+            next = s + PROFILE_STEP_PX;
+        }
+    }
     let mut rec = base_record(f, "ok", hash);
-    rec.outputs = vec!["overlay.png".into()];
+    rec.outputs = vec![
+        "overlay.png".into(),
+        "overlay_thumb.png".into(),
+        "kappa_profile.csv".into(),
+    ];
     rec.side = Some(SideResult {
         chord_px: m.chord_px,
         dome_px: m.dome_px,
@@ -62,6 +119,10 @@ pub(super) fn side_frame(
         circle_rms_px: m.circle.rms_residual_px,
         non_circular: m.non_circular,
         thickness_px: m.thickness_px,
+        length_px: m.length_px,
+        kappa_window_px: m.kappa_window_px,
+        kappa_profile,
+        segments,
     });
     Ok((
         rec,

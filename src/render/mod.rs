@@ -1,8 +1,9 @@
-//! Pictures: axis ticks, log-log charts, strain and status maps as PNG, and the bitmap font
-//! they label with.
+//! Pictures: axis ticks, log-log charts, strain and status maps as PNG, the bitmap font they
+//! label with, and thumbnails.
 
 pub mod axis;
 pub mod chart;
 pub mod font;
 pub mod statusmap;
 pub mod strainmap;
+pub mod thumbnail;

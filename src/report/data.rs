@@ -1,5 +1,6 @@
 //! The plain data `report.html` shows ([`ReportData`]): settings, curvatures with the model
-//! curve and fit, FE comparisons, per-frame maps, E_yy profiles, the frame table and warnings.
+//! curve and fit, FE comparisons, per-frame maps, E_yy profiles, the side views' κ(s), the frame
+//! table and warnings.
 //! Units: fields in MV/m, curvatures in 1/mm, voltages in kV; profile distances in their
 //! plot's `unit`.
 
@@ -36,7 +37,7 @@ pub struct FrameMaps {
 }
 
 /// One curve of a profile chart.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ProfileSeries {
     /// Legend text.
     pub name: String,
@@ -111,6 +112,37 @@ pub struct ReportData {
     /// The measurement specification table: (part, item, value with unit, source) per line
     /// ([`crate::metrology::specification`]).
     pub specification: Vec<[String; 4]>,
+    /// The side views: κ(s), segment means, overlays (none without a measured side frame).
+    pub side: Option<SideSection>,
+}
+
+/// A side frame's overlay thumbnail and the relative path of the full picture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SideOverlay {
+    /// The thumbnail with its caption.
+    pub thumb: MapImage,
+    /// Path of the full-size overlay PNG relative to the report.
+    pub link: String,
+}
+
+/// The side views' section: curvature along the arc of every side frame on one chart, the mean
+/// curvature of the stated segments, and the overlays.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SideSection {
+    /// Unit of arc length: "mm" (curvatures in 1/mm) or "px" (1/px).
+    pub length_unit: String,
+    /// Smoothing length of κ(s), in `length_unit`.
+    pub kappa_window: f64,
+    /// Stiffener spans from the clamp face, in `length_unit`.
+    pub stiffeners: Vec<[f64; 2]>,
+    /// One curve per side frame: (s, κ).
+    pub profiles: Vec<ProfileSeries>,
+    /// The segments' names with their spans (`stiffener 4.5–8.2`, `between 8.2–tip`).
+    pub segment_heads: Vec<String>,
+    /// Per side frame with segments: file, voltage, then each segment's mean κ, formatted.
+    pub segment_rows: Vec<Vec<String>>,
+    /// The overlays, in frame order.
+    pub overlays: Vec<SideOverlay>,
 }
 
 /// The noise floor section: the stills and one row per quantity.

@@ -11,6 +11,7 @@ pub mod svg_chart;
 
 pub use data::{
     FrameMaps, FrameRow, KappaPoint, MapImage, NoiseTable, ProfilePlot, ProfileSeries, ReportData,
+    SideOverlay, SideSection,
 };
 
 use crate::error::Result;
@@ -105,6 +106,98 @@ fn occurring_statuses(frames: &[FrameRow]) -> Vec<String> {
     names
 }
 
+/// The side views: κ(s) chart, segment table, overlay thumbnails linking to the full pictures.
+fn side_section(h: &mut String, sd: &SideSection) {
+    let u = esc(&sd.length_unit);
+    h.push_str("<h2 id=\"side\">Side views: curvature along the arc</h2>\n<p>");
+    let spans: Vec<String> = sd
+        .stiffeners
+        .iter()
+        .map(|[a, b]| {
+            format!(
+                "{}–{}",
+                crate::output::number::sig4(*a),
+                crate::output::number::sig4(*b)
+            )
+        })
+        .collect();
+    h.push_str(&esc(&format!(
+        "κ(s) of each side frame against the arc length s from the clamp face, from a local \
+         cubic fit over {} {} of arc (a step in κ is spread over about that length). {}",
+        crate::output::number::sig4(sd.kappa_window),
+        sd.length_unit,
+        if spans.is_empty() {
+            "No stiffener segments are given ([side] stiffeners_mm in capture.toml).".to_string()
+        } else {
+            format!(
+                "Stiffeners at {} {} from the clamp face.",
+                spans.join(", "),
+                sd.length_unit
+            )
+        }
+    )));
+    h.push_str("</p>\n");
+    let s: Vec<Series> = sd
+        .profiles
+        .iter()
+        .enumerate()
+        .map(|(k, q)| Series {
+            name: &q.name,
+            points: &q.points,
+            colour: PALETTE[k % PALETTE.len()],
+            line: true,
+            marker: false,
+            dashed: false,
+        })
+        .collect();
+    h.push_str(&chart(
+        "κ(s)",
+        &format!("arc length from the clamp face s ({u})"),
+        &format!("curvature κ (1/{u})"),
+        &s,
+        true,
+    ));
+    h.push('\n');
+    if !sd.segment_rows.is_empty() {
+        h.push_str(&format!(
+            "<p>Mean curvature (1/{u}) of each stiffener and of the strip between them (a circle \
+             fitted to the centre line of the segment, half a strip thickness kept clear of its \
+             ends).</p>\n<table><tr><th>file</th><th>V (kV)</th>"
+        ));
+        for hd in &sd.segment_heads {
+            h.push_str(&format!("<th>{} {u}</th>", esc(hd)));
+        }
+        h.push_str("</tr>");
+        for row in &sd.segment_rows {
+            h.push_str("<tr>");
+            for (i, c) in row.iter().enumerate() {
+                let class = if i >= 1 { " class=\"n\"" } else { "" };
+                h.push_str(&format!("<td{class}>{}</td>", esc(c)));
+            }
+            h.push_str("</tr>");
+        }
+        h.push_str("</table>\n");
+    }
+    if !sd.overlays.is_empty() {
+        h.push_str(
+            "<p>Overlays (click for the full picture): edges red and green, centre line yellow, \
+             chord cyan, dome magenta, root blue, free end white; the orange comb's teeth are \
+             proportional to κ(s), on the strip's convex side; white ticks mark the stiffener \
+             ends.</p>\n<div class=\"thumbs\">",
+        );
+        for o in &sd.overlays {
+            h.push_str(&format!(
+                "<figure><a href=\"{}\"><img alt=\"{1}\" src=\"data:image/png;base64,{2}\"></a>\
+                 <figcaption>{1}</figcaption></figure>",
+                esc(&o.link),
+                esc(&o.thumb.title),
+                base64(&o.thumb.png)
+            ));
+        }
+        h.push_str("</div>\n");
+    }
+}
+
 /// The whole page.
 pub fn render(d: &ReportData) -> Result<String> {
     let mut h = String::new();
@@ -116,7 +209,8 @@ pub fn render(d: &ReportData) -> Result<String> {
          text-align:left;font-size:13px}th{background:#eee}.failed{color:#b00;font-weight:bold}\
          .ok{color:#070}img{max-width:100%;border:1px solid #ccc}figure{margin:1em 0}\
          .warn{color:#a60}.maps{display:flex;gap:1em;align-items:flex-start;margin:1em 0}\
-         .maps figure{margin:0;min-width:0}td.n{text-align:right}td.zero{color:#aaa}\
+         .maps figure{margin:0;min-width:0}\
+         .thumbs{display:flex;flex-wrap:wrap;gap:1em}.thumbs figure{margin:0;width:360px}td.n{text-align:right}td.zero{color:#aaa}\
          .sw{display:inline-block;width:10px;height:10px;margin-right:4px;border:1px solid #666;\
          vertical-align:-1px}</style>\n</head>\n<body>\n",
     );
@@ -242,6 +336,9 @@ pub fn render(d: &ReportData) -> Result<String> {
             d.measured.len()
         )),
         None => h.push_str("<p>No model fit (no side frames with a field and a scale).</p>\n"),
+    }
+    if let Some(sd) = &d.side {
+        side_section(&mut h, sd);
     }
     // comparisons
     if !d.comparisons.is_empty() {

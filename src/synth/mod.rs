@@ -16,7 +16,7 @@ mod speckle_params;
 pub mod truth;
 
 pub use deform::{Axis, Component, Deformation};
-pub use side::{render_side_view, SideViewParams, SideViewTruth};
+pub use side::{render_side_view, KappaPiece, SideViewParams, SideViewTruth, Wire};
 pub use speckle::{render, Blob, SpeckleParams, SpecklePattern};
 
 use crate::error::{Error, Result};

@@ -2,16 +2,23 @@
 //! curvature, held in a clamp block at its root, on a dark background.
 //!
 //! Centre line, arc length `s ∈ [0, L]` from the root: tangent angle (counter-clockwise on
-//! screen) `φ(s) = φ₀ − (κ₀ s + ½ κ₁ s²)` and position `p(s) = p₀ + ∫ (cos φ, −sin φ) ds` in image
+//! screen) `φ(s) = φ₀ − ∫₀ˢ κ(σ) dσ` and position `p(s) = p₀ + ∫ (cos φ, −sin φ) ds` in image
 //! coordinates (y down). So κ > 0 turns the strip clockwise on screen and makes it **bow toward
-//! the top of the image** (the dome lies above the chord): dicurve's sign convention. `κ₁ = 0` is
-//! a circular arc (`κ₀ = 0` a flat strip); `κ₁ ≠ 0` a clothoid, bent non-uniformly.
+//! the top of the image** (the dome lies above the chord): dicurve's sign convention. The
+//! curvature is `κ(s) = κ₀ + κ₁ s` (`κ₁ = 0` a circular arc, `κ₀ = 0` too a flat strip, `κ₁ ≠ 0`
+//! a clothoid), or piecewise linear over [`KappaPiece`]s (straight stiffener segments joined by
+//! arcs, clothoid pieces), with `∫κ` in closed form.
 //!
-//! Intensity: `bg + max((strip − bg)·c_s, (clamp − bg)·c_c)` with smooth coverages
-//! `c_s = Φ((t/2 − |n|)/σ_e)·Φ(s/σ_e)·Φ((L − s)/σ_e)` in the strip's own (s, n) coordinates (the
-//! strip ends are cut square) and likewise for the clamp rectangle behind the root, Φ the normal
-//! CDF and σ_e the optical edge blur; each pixel is the mean of `n x n` samples. The edges are
-//! symmetric about the centre line, so the centre line is exactly the truth.
+//! Intensity: `g(x, y)·(bg + max((strip − bg)·c_s, (clamp − bg)·c_c) + wire)` with
+//! smooth coverages `c_s = Φ((t/2 − |n|)/σ_e)·Φ(s/σ_e)·Φ((L − s)/σ_e)` in the strip's own (s, n)
+//! coordinates (the strip ends are cut square), likewise for the clamp rectangle behind the root,
+//! plus an optional straight wire behind both, `(wire − bg)·c_w·(1 − max(c_s, c_c))` with
+//! `c_w = Φ((w/2 − d)/σ_e)` (d the distance from its segment), Φ the
+//! normal CDF and σ_e the optical edge blur. `g = 1 + γ·((p − c)·e)/D` is an illumination
+//! gradient: a change of γ (a fraction) from one side of the frame to the other along the unit
+//! direction `e`, c the frame centre and D the frame's extent along `e`. Each pixel is the mean
+//! of `n x n` samples. The edges are symmetric about the centre line, so the centre line is
+//! exactly the truth.
 
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -53,6 +60,46 @@ pub struct SideViewParams {
     pub edge_blur: f64,
     /// Samples per pixel side (each pixel is the mean of `supersample²` samples, 1..=16).
     pub supersample: usize,
+    /// Piecewise-linear curvature from the root; when not empty it replaces `curvature` and
+    /// `curvature_rate`, and the pieces' lengths must add up to `arc_length`.
+    #[serde(default)]
+    pub kappa_pieces: Vec<KappaPiece>,
+    /// Illumination gradient γ: the brightness changes by this fraction across the frame
+    /// (0 = even lighting; 0.3 = 30 %), along `illumination_angle_deg`.
+    #[serde(default)]
+    pub illumination_gradient: f64,
+    /// Direction of the illumination gradient (degrees from +x, counter-clockwise on screen).
+    #[serde(default)]
+    pub illumination_angle_deg: f64,
+    /// A straight wire drawn on the background (under the strip and the clamp).
+    #[serde(default)]
+    pub wire: Option<Wire>,
+}
+
+/// One piece of a piecewise-linear curvature: `length` px of arc over which κ goes linearly
+/// from `kappa_start` to `kappa_end` (1/px).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KappaPiece {
+    /// Arc length of the piece (px).
+    pub length: f64,
+    /// Curvature at the piece's start (1/px).
+    pub kappa_start: f64,
+    /// Curvature at the piece's end (1/px).
+    pub kappa_end: f64,
+}
+
+/// A straight wire on the background: the segment from `from` to `to` (px; put an end outside
+/// the frame for a wire that leaves it), `width` px wide with round ends, at intensity `level`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Wire {
+    /// A point of the wire (px).
+    pub from: [f64; 2],
+    /// A second point of the wire (px).
+    pub to: [f64; 2],
+    /// Width (px).
+    pub width: f64,
+    /// Intensity (fraction of full scale).
+    pub level: f64,
 }
 
 impl Default for SideViewParams {
@@ -73,6 +120,10 @@ impl Default for SideViewParams {
             clamp_level: 0.6,
             edge_blur: 1.0,
             supersample: 4,
+            kappa_pieces: Vec::new(),
+            illumination_gradient: 0.0,
+            illumination_angle_deg: 0.0,
+            wire: None,
         }
     }
 }
@@ -105,11 +156,49 @@ pub struct SideViewTruth {
 /// Step of the dense centre-line polyline (px of arc length).
 const STEP: f64 = 0.25;
 
+impl SideViewParams {
+    /// The curvature κ(s) at arc length `s` from the root (1/px).
+    pub fn kappa_at(&self, s: f64) -> f64 {
+        if self.kappa_pieces.is_empty() {
+            return self.curvature + self.curvature_rate * s;
+        }
+        let mut start = 0.0;
+        for (i, q) in self.kappa_pieces.iter().enumerate() {
+            let last = i + 1 == self.kappa_pieces.len();
+            if s < start + q.length || last {
+                let t = ((s - start) / q.length).clamp(0.0, 1.0);
+                return q.kappa_start + (q.kappa_end - q.kappa_start) * t;
+            }
+            start += q.length;
+        }
+        0.0
+    }
+
+    /// The turning `∫₀ˢ κ` (rad, clockwise on screen positive) from the root to arc length `s`.
+    pub fn turning_at(&self, s: f64) -> f64 {
+        if self.kappa_pieces.is_empty() {
+            return self.curvature * s + 0.5 * self.curvature_rate * s * s;
+        }
+        let (mut start, mut acc) = (0.0, 0.0);
+        for (i, q) in self.kappa_pieces.iter().enumerate() {
+            let last = i + 1 == self.kappa_pieces.len();
+            let rate = (q.kappa_end - q.kappa_start) / q.length;
+            if s < start + q.length || last {
+                let t = s - start;
+                return acc + q.kappa_start * t + 0.5 * rate * t * t;
+            }
+            acc += 0.5 * (q.kappa_start + q.kappa_end) * q.length;
+            start += q.length;
+        }
+        acc
+    }
+}
+
 /// Centre line sampled every `STEP` from `p0` with tangent `phi0`.
 fn centre_line(p: &SideViewParams, p0: [f64; 2], phi0: f64) -> Vec<[f64; 2]> {
     let n = (p.arc_length / STEP).ceil() as usize;
     let h = p.arc_length / n as f64;
-    let phi = |s: f64| phi0 - (p.curvature * s + 0.5 * p.curvature_rate * s * s);
+    let phi = |s: f64| phi0 - p.turning_at(s);
     let mut pts = Vec::with_capacity(n + 1);
     let mut cur = p0;
     pts.push(cur);
@@ -163,11 +252,38 @@ impl SideViewParams {
             || self.width > 20_000
             || self.height > 20_000
             || !(1..=16).contains(&self.supersample)
+            || !(self.illumination_gradient.is_finite()
+                && self.illumination_gradient.abs() < 2.0
+                && self.illumination_angle_deg.is_finite())
         {
             return Err(Error::param(format!(
                 "side view: thickness > 0.5, arc length > thickness, blur >= 0, sizes 8..20000, \
-                 supersample 1..16 (got {self:?})"
+                 supersample 1..16, illumination gradient within ±2 (got {self:?})"
             )));
+        }
+        if !self.kappa_pieces.is_empty() {
+            let ok = self.kappa_pieces.iter().all(|q| {
+                q.length > 0.0
+                    && q.length.is_finite()
+                    && q.kappa_start.is_finite()
+                    && q.kappa_end.is_finite()
+            });
+            let total: f64 = self.kappa_pieces.iter().map(|q| q.length).sum();
+            if !ok || (total - self.arc_length).abs() > 1e-6 * self.arc_length {
+                return Err(Error::param(format!(
+                    "side view: curvature pieces need positive finite lengths adding up to the                      arc length {} px (they add up to {total} px) and finite curvatures",
+                    self.arc_length
+                )));
+            }
+        }
+        if let Some(w) = self.wire {
+            let finite = w.from.iter().chain(&w.to).all(|v| v.is_finite());
+            let len = ((w.to[0] - w.from[0]).powi(2) + (w.to[1] - w.from[1]).powi(2)).sqrt();
+            if !finite || len <= 0.0 || !(w.width > 0.0) || !w.level.is_finite() {
+                return Err(Error::param(format!(
+                    "side view: the wire needs two distinct finite points, a positive width and                      a finite level (got {w:?})"
+                )));
+            }
         }
         Ok(())
     }
@@ -222,8 +338,7 @@ impl SideViewParams {
         // signs it (crate::curvature): clockwise on screen positive for a root tangent toward
         // +x, mirrored toward −x; the tangent angle falls by κs + ½κ's² along the strip
         let (ux, uy) = (cx / chord, cy / chord);
-        let l = self.arc_length;
-        let turn = self.curvature * l + 0.5 * self.curvature_rate * l * l;
+        let turn = self.turning_at(self.arc_length);
         let sense = turn.signum() * crate::curvature::leaving_sense([phi0.cos(), -phi0.sin()]);
         let mut dome: f64 = 0.0;
         for q in &line {
@@ -278,6 +393,22 @@ pub fn render_side_view(p: &SideViewParams) -> Result<Image> {
     let len_total = p.arc_length;
     let seg_len = len_total / (line.len() - 1) as f64;
     let (tc, ts) = (phi0.cos(), -phi0.sin()); // root tangent in image coordinates
+                                              // illumination: g = 1 + γ (p − c)·e / D
+    let (ec, es) = {
+        let a = p.illumination_angle_deg.to_radians();
+        (a.cos(), -a.sin())
+    };
+    let extent = (w as f64 * ec.abs() + h as f64 * es.abs()).max(1.0);
+    let centre = [0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)];
+    let gain = |x: f64, y: f64| {
+        1.0 + p.illumination_gradient * ((x - centre[0]) * ec + (y - centre[1]) * es) / extent
+    };
+    // the wire: its segment's direction over its squared length
+    let wire = p.wire.map(|wr| {
+        let (dx, dy) = (wr.to[0] - wr.from[0], wr.to[1] - wr.from[1]);
+        let l2 = dx * dx + dy * dy;
+        (wr, [dx / l2, dy / l2])
+    });
     let mut data = vec![0f32; w * h];
     data.par_chunks_mut(w).enumerate().for_each(|(j, row)| {
         for (i, out) in row.iter_mut().enumerate() {
@@ -306,10 +437,19 @@ pub fn render_side_view(p: &SideViewParams) -> Result<Image> {
                             * phi_cdf((a + p.clamp_length) / sigma)
                             * phi_cdf((0.5 * p.clamp_height - b.abs()) / sigma);
                     }
-                    let v = p.background
-                        + ((p.strip_level - p.background) * cs)
-                            .max((p.clamp_level - p.background) * cc);
-                    acc += v;
+                    let mut cover = ((p.strip_level - p.background) * cs)
+                        .max((p.clamp_level - p.background) * cc);
+                    if let Some((wr, dir)) = wire {
+                        // distance from the segment
+                        let (rx, ry) = (x - wr.from[0], y - wr.from[1]);
+                        let t = (rx * dir[0] + ry * dir[1]).clamp(0.0, 1.0);
+                        let (ex, ey) = (wr.to[0] - wr.from[0], wr.to[1] - wr.from[1]);
+                        let d = ((rx - t * ex).powi(2) + (ry - t * ey).powi(2)).sqrt();
+                        let cw = phi_cdf((0.5 * wr.width - d.abs()) / sigma);
+                        // under the strip and the clamp
+                        cover += (wr.level - p.background) * cw * (1.0 - cs.max(cc));
+                    }
+                    acc += gain(x, y) * (p.background + cover);
                 }
             }
             *out = (acc / (n * n) as f64) as f32;

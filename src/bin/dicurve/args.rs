@@ -87,26 +87,66 @@ pub(crate) enum Command {
     /// with no strain case (strain, layer, sine) the strain window and order are not swept.
     Sweep(SweepArgs),
     /// Measure chord, dome height and curvature of the strip in side views; writes CSV.
-    Curvature {
-        /// Side-view frames.
-        #[arg(required = true)]
-        images: Vec<PathBuf>,
-        /// Image scale (px per mm) for the mm columns.
-        #[arg(long)]
-        px_per_mm: Option<f64>,
-        /// Output CSV file (default: stdout).
-        #[arg(short, long)]
-        output: Option<PathBuf>,
-        /// Segmentation threshold, fraction of full scale (default: Otsu).
-        #[arg(long)]
-        threshold: Option<f64>,
-        /// Side of the image holding the clamped end: left, right, top or bottom.
-        #[arg(long)]
-        root_side: Option<dicurve::curvature::RootSide>,
-        /// Directory for one overlay PNG per image.
-        #[arg(long)]
-        overlay: Option<PathBuf>,
-    },
+    Curvature(CurvatureArgs),
+}
+
+#[derive(clap::Args)]
+pub(crate) struct CurvatureArgs {
+    /// Side-view frames.
+    #[arg(required = true)]
+    pub(crate) images: Vec<PathBuf>,
+    /// Image scale (px per mm) for the mm columns.
+    #[arg(long)]
+    pub(crate) px_per_mm: Option<f64>,
+    /// Output CSV file (default: stdout).
+    #[arg(short, long)]
+    pub(crate) output: Option<PathBuf>,
+    /// Segmentation threshold, fraction of full scale (default: Otsu).
+    #[arg(long)]
+    pub(crate) threshold: Option<f64>,
+    /// Side of the image holding the clamped end: left, right, top or bottom.
+    #[arg(long)]
+    pub(crate) root_side: Option<dicurve::curvature::RootSide>,
+    /// Directory for one overlay PNG per image (centre line, chord, dome, curvature comb).
+    #[arg(long)]
+    pub(crate) overlay: Option<PathBuf>,
+    /// Directory for one curvature-along-the-arc CSV per image (`STEM.kappa_profile.csv`:
+    /// s, x, y, κ(s)).
+    #[arg(long)]
+    pub(crate) profiles: Option<PathBuf>,
+    /// Smoothing length of κ(s): the window of arc length of its local fit (px).
+    #[arg(long, default_value_t = dicurve::curvature::DEFAULT_KAPPA_WINDOW_PX)]
+    pub(crate) kappa_window: f64,
+    /// Stiffener segments as arc lengths from the clamp face in px, `START:END,START:END`; the
+    /// mean curvature of each and of the strip between them goes to --segments.
+    #[arg(long, requires = "segments", conflicts_with = "stiffeners_mm")]
+    pub(crate) stiffeners: Option<String>,
+    /// Stiffener segments as for --stiffeners, in mm (needs --px-per-mm).
+    #[arg(long, requires_all = ["segments", "px_per_mm"])]
+    pub(crate) stiffeners_mm: Option<String>,
+    /// Output CSV of the segment means (one row per segment of each image).
+    #[arg(long)]
+    pub(crate) segments: Option<PathBuf>,
+}
+
+/// `START:END,START:END` as pairs.
+pub(crate) fn parse_spans(s: &str) -> Result<Vec<[f64; 2]>> {
+    s.split(',')
+        .filter(|t| !t.trim().is_empty())
+        .map(|t| {
+            let (a, b) = t
+                .split_once(':')
+                .with_context(|| format!("stiffener '{t}': expected START:END"))?;
+            let num = |v: &str| {
+                v.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .with_context(|| format!("stiffener '{t}': '{v}' is not a number"))
+            };
+            Ok([num(a)?, num(b)?])
+        })
+        .collect()
 }
 
 #[derive(clap::Args)]
@@ -606,6 +646,38 @@ pub(crate) struct SynthArgs {
     pub(crate) thickness: f64,
     #[arg(long, default_value_t = SideViewParams::default().arc_length)]
     pub(crate) arc_length: f64,
+    /// Side view: piecewise-linear curvature from the root instead of --radius, as
+    /// `LENGTH:KAPPA` or `LENGTH:KAPPA_START:KAPPA_END` pieces (px, 1/px), comma-separated; the
+    /// lengths add up to the arc length (e.g. stiffeners: `250:0.002,200:0,300:0.003,...`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub(crate) pieces: Option<String>,
+}
+
+/// `LENGTH:KAPPA[:KAPPA_END],...` as curvature pieces.
+pub(crate) fn parse_pieces(s: &str) -> Result<Vec<dicurve::synth::KappaPiece>> {
+    s.split(',')
+        .filter(|t| !t.trim().is_empty())
+        .map(|t| {
+            let v: Vec<f64> = t
+                .split(':')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<std::result::Result<_, _>>()
+                .with_context(|| format!("--pieces '{t}': expected numbers"))?;
+            match v.as_slice() {
+                [l, k] => Ok(dicurve::synth::KappaPiece {
+                    length: *l,
+                    kappa_start: *k,
+                    kappa_end: *k,
+                }),
+                [l, k0, k1] => Ok(dicurve::synth::KappaPiece {
+                    length: *l,
+                    kappa_start: *k0,
+                    kappa_end: *k1,
+                }),
+                _ => bail!("--pieces '{t}': expected LENGTH:KAPPA or LENGTH:KAPPA_START:KAPPA_END"),
+            }
+        })
+        .collect()
 }
 
 pub(crate) fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {

@@ -1,52 +1,70 @@
-//! `curvature`: chord, dome height and curvature of side views.
+//! `curvature`: chord, dome height, curvature and κ(s) of side views.
 
+use crate::args::{parse_spans, CurvatureArgs};
 use crate::named;
 use anyhow::{bail, Context, Result};
 use dicurve::image::DepthOverride;
 use dicurve::io::{create_dir, read_frame, write_atomic};
-use std::path::PathBuf;
 
 /// Returns Ok(false) when some image could not be measured (its row carries the error).
-pub(crate) fn cmd_curvature(
-    images: &[PathBuf],
-    px_per_mm: Option<f64>,
-    output: Option<&std::path::Path>,
-    threshold: Option<f64>,
-    root_side: Option<dicurve::curvature::RootSide>,
-    overlay: Option<&std::path::Path>,
-) -> Result<bool> {
-    use dicurve::curvature::{measure_side_view, overlay::overlay_png, CurvatureOptions};
-    use dicurve::output::curvature_csv as report;
-    if let Some(s) = px_per_mm {
+pub(crate) fn cmd_curvature(a: &CurvatureArgs) -> Result<bool> {
+    use dicurve::curvature::{measure_side_view, overlay::overlay_png, segment_means};
+    use dicurve::output::{curvature_csv as report, kappa_profile_csv, segments_csv};
+    if let Some(s) = a.px_per_mm {
         if !(s > 0.0 && s.is_finite()) {
             bail!("--px-per-mm {s}: expected a positive number");
         }
     }
-    if let Some(dir) = overlay {
+    let stiffeners: Vec<[f64; 2]> = match (&a.stiffeners, &a.stiffeners_mm, a.px_per_mm) {
+        (Some(s), _, _) => parse_spans(s).context("--stiffeners")?,
+        (None, Some(s), Some(scale)) => parse_spans(s)
+            .context("--stiffeners-mm")?
+            .into_iter()
+            .map(|[p, q]| [p * scale, q * scale])
+            .collect(),
+        _ => Vec::new(),
+    };
+    dicurve::curvature::check_stiffeners(&stiffeners).context("--stiffeners")?;
+    for dir in [&a.overlay, &a.profiles].into_iter().flatten() {
         create_dir(dir)?;
     }
-    let opts = CurvatureOptions {
-        threshold,
-        root_side,
+    let opts = dicurve::curvature::CurvatureOptions {
+        threshold: a.threshold,
+        root_side: a.root_side,
+        kappa_window_px: a.kappa_window,
         ..Default::default()
     };
+    let joints: Vec<f64> = stiffeners.iter().flatten().copied().collect();
     let mut csv = format!("{}\n", report::HEADER);
+    let mut seg_csv = format!("{}\n", segments_csv::HEADER);
     let mut all_ok = true;
     let mut used = std::collections::HashSet::new();
-    for path in images {
+    for path in &a.images {
         let name = path.display().to_string();
         let stem = path.file_stem().unwrap_or_default().to_string_lossy();
-        let mut png = format!("{stem}.overlay.png");
+        let mut base = stem.to_string();
         for k in 2.. {
-            if used.insert(png.clone()) {
+            if used.insert(base.clone()) {
                 break;
             }
-            png = format!("{stem}-{k}.overlay.png");
+            base = format!("{stem}-{k}");
         }
         let result = read_frame(path, DepthOverride::Auto).and_then(|f| {
             let m = measure_side_view(&f.image, &opts)?;
-            if let Some(dir) = overlay {
-                write_atomic(&dir.join(&png), &overlay_png(&f.image, &m)?)?;
+            if let Some(dir) = &a.overlay {
+                let png = overlay_png(&f.image, &m, &joints)?;
+                write_atomic(&dir.join(format!("{base}.overlay.png")), &png)?;
+            }
+            if let Some(dir) = &a.profiles {
+                let text = kappa_profile_csv::kappa_profile_csv(&m, a.px_per_mm);
+                write_atomic(
+                    &dir.join(format!("{base}.kappa_profile.csv")),
+                    text.as_bytes(),
+                )?;
+            }
+            if a.segments.is_some() {
+                let segs = segment_means(&m, &stiffeners)?;
+                seg_csv.push_str(&segments_csv::segment_rows(&name, &segs, a.px_per_mm));
             }
             Ok(m)
         });
@@ -54,11 +72,14 @@ pub(crate) fn cmd_curvature(
             eprintln!("error: {}", named(&name, e));
             all_ok = false;
         }
-        let row = report::csv_row(&name, &result.map_err(|e| e.to_string()), px_per_mm);
+        let row = report::csv_row(&name, &result.map_err(|e| e.to_string()), a.px_per_mm);
         csv.push_str(&row);
         csv.push('\n');
     }
-    match output {
+    if let Some(p) = &a.segments {
+        write_atomic(p, seg_csv.as_bytes()).with_context(|| "writing the segments CSV")?;
+    }
+    match &a.output {
         Some(p) => write_atomic(p, csv.as_bytes()).with_context(|| "writing the CSV")?,
         None => print!("{csv}"),
     }

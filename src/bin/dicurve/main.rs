@@ -62,21 +62,7 @@ fn main() -> ExitCode {
         } => process::cmd_demo(&dir, small, no_process, &progress),
         Command::Merge { outputs } => process::cmd_merge(&outputs),
         Command::Sweep(args) => with_threads(args.threads, || sweep::cmd_sweep(&args)),
-        Command::Curvature {
-            images,
-            px_per_mm,
-            output,
-            threshold,
-            root_side,
-            overlay,
-        } => curvature::cmd_curvature(
-            &images,
-            px_per_mm,
-            output.as_deref(),
-            threshold,
-            root_side,
-            overlay.as_deref(),
-        ),
+        Command::Curvature(args) => curvature::cmd_curvature(&args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

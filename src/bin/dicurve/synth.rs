@@ -37,6 +37,9 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
             bail!("--dots and --spots apply to the speckle cases, not to --case side");
         }
     } else {
+        if a.pieces.is_some() {
+            bail!("--pieces applies to --case side");
+        }
         speckle.validate().with_context(|| {
             "speckle options (--sigma, --coverage, --low, --high, --dots, --spots, \
              --spot-sigma, --spot-peak)"
@@ -62,7 +65,12 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
         msb_aligned: a.msb,
     };
     let truth = if let Case::Side = a.case {
+        let kappa_pieces = match &a.pieces {
+            Some(t) => crate::args::parse_pieces(t)?,
+            None => Vec::new(),
+        };
         let p = SideViewParams {
+            kappa_pieces,
             width,
             height,
             thickness: a.thickness,
