@@ -309,7 +309,7 @@ fn side_section(c: &Capture, out: &Path, runs: &[FrameRun]) -> Option<crate::rep
             sec.overlays.push(SideOverlay {
                 thumb: MapImage {
                     title: format!(
-                        "{} ({label}): κ {} 1/{unit}",
+                        "{} ({label}): chord/dome κ {} 1/{unit}",
                         r.file,
                         sig4(sd.curvature_per_px * f)
                     ),

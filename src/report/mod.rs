@@ -122,8 +122,10 @@ fn side_section(h: &mut String, sd: &SideSection) {
         })
         .collect();
     h.push_str(&esc(&format!(
-        "κ(s) of each side frame against the arc length s from the clamp face, from a local \
-         cubic fit over {} {} of arc (a step in κ is spread over about that length). {}",
+        "κ(s) of each side frame against the arc length s from the clamp face, from a \
+         parabola fitted over {} {} of arc around each point (a step in κ is spread over about \
+         that length; within half of it from either end κ holds the last full window's value). \
+         {}",
         crate::output::number::sig4(sd.kappa_window),
         sd.length_unit,
         if spans.is_empty() {
