@@ -579,7 +579,11 @@ proptest! {
             })
             .collect();
         let field = Field { grid, points };
-        let s = compute_strain(&field, &StrainOptions { window: w, order }, 15).unwrap();
+        let s = compute_strain(&field, &StrainOptions {
+                    window: w,
+                    order,
+                    ..StrainOptions::DEFAULT
+                }, 15).unwrap();
         let (mut fitted, mut reported, mut worst) = (0, 0, 0.0f64);
         for k in 0..grid.len() {
             let (i, j) = (k % grid.nx, k / grid.nx);
@@ -696,7 +700,11 @@ proptest! {
             ..Default::default()
         };
         let c = correlate(&r, &g, &opts, mask.as_ref(), None).unwrap();
-        let sopts = StrainOptions { window: strain.0, order: strain.1 };
+        let sopts = StrainOptions {
+            window: strain.0,
+            order: strain.1,
+            ..StrainOptions::DEFAULT
+        };
         let s = compute_strain(&c.field, &sopts, subset).unwrap();
         println!("finite: [{}]", status_line(&c.field));
         for (k, q) in c.field.points.iter().enumerate() {

@@ -566,7 +566,11 @@ fn window_fits_agree_with_a_dense_least_squares_solve() {
     for (seed, holes) in [(1u64, 0.0), (2, 0.15), (3, 0.35)] {
         for (w, order) in [(5, 3), (5, 2), (7, 3), (3, 1), (9, 2)] {
             let field = random_field(grid, holes, seed);
-            let opts = StrainOptions { window: w, order };
+            let opts = StrainOptions {
+                window: w,
+                order,
+                ..StrainOptions::DEFAULT
+            };
             let s = compute_strain(&field, &opts, SUBSET).unwrap();
             let terms = (order + 1) * (order + 2) / 2;
             for j in 0..grid.ny {
@@ -632,6 +636,7 @@ fn collinear_or_too_few_points_are_reported_not_solved() {
         &StrainOptions {
             window: 15,
             order: 1,
+            ..StrainOptions::DEFAULT
         },
         SUBSET,
     )

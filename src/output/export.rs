@@ -6,7 +6,7 @@
 //! |---|---|---|
 //! | `x_px`, `y_px` | px | reference position of the grid point |
 //! | `u_px`, `v_px` | px | displacement |
-//! | `exx`, `eyy`, `exy` | 1 | Green–Lagrange strain (tensor shear) |
+//! | `exx`, `eyy`, `exy` | 1 | strain of the chosen measure (`field.json` `strain.measure`; default Green–Lagrange), tensor shear |
 //! | `zncc` | 1 | zero-normalised cross-correlation of the match |
 //! | `valid` | 0/1 | 1 for status ok, else 0 |
 //! | `status` | name | the point's status ([`crate::field::Status::name`]: `ok`, `no-texture`, ...) |
@@ -26,7 +26,8 @@
 //! `sigma_exy.npy`, `subset.npy` (px) as `<f8`; `status.npy`, `strain_status.npy` as `|u1`), each of shape
 //! (ny, nx), C order, row j = grid row (y), column i = grid column (x); legacy binary VTK
 //! structured grid `field.vtk` with the same arrays; PNG strain maps ([`crate::render::strainmap`]) and
-//! the status map `status.png` ([`crate::render::statusmap`]).
+//! the status map `status.png` ([`crate::render::statusmap`]). Other `field.csv` columns (mm,
+//! gradient, principal strains, ...) are chosen with [`crate::output::columns`].
 
 use crate::error::{Error, Result};
 use crate::field::Field;
@@ -369,6 +370,8 @@ pub struct Outputs<'a> {
     pub px_per_mm: Option<f64>,
     /// The formats to write; the files come out in this order.
     pub formats: &'a [Format],
+    /// The columns of `field.csv`; `None` = the standard set ([`field_csv`]).
+    pub columns: Option<&'a [crate::output::columns::FieldColumn]>,
 }
 
 /// Named output files as bytes.
@@ -413,7 +416,16 @@ pub fn render_outputs(o: &Outputs) -> Result<Files> {
             Ok(match *job {
                 Job::Csv => vec![(
                     "field.csv".to_string(),
-                    field_csv(o.field, o.strain).into_bytes(),
+                    match o.columns {
+                        None => field_csv(o.field, o.strain),
+                        Some(c) => crate::output::columns::field_csv_columns(
+                            o.field,
+                            o.strain,
+                            c,
+                            o.px_per_mm,
+                        )?,
+                    }
+                    .into_bytes(),
                 )],
                 Job::Npy => npy_files(o.field, o.strain),
                 Job::Vtk => vec![(

@@ -9,7 +9,8 @@
 //! [`Point::sigma_u`], [`Point::sigma_v`] (NaN or non-negative), the strain columns into
 //! [`FieldTable::strain`] and the strain σ columns into [`FieldTable::strain_sigma`].
 //!
-//! The `subset_px` column is read into [`Point::subset_px`] (a positive integer for a valid
+//! A header that is the current one followed by more columns (`--fields default,e1,...`) is
+//! read the same way, the extra columns skipped. The `subset_px` column is read into [`Point::subset_px`] (a positive integer for a valid
 //! point, or NaN: unknown or invalid, read as 0). Files with the earlier headers are read too: [`FIELD_CSV_HEADER_V2`] (no
 //! `subset_px`: every point's is 0, unknown) and [`FIELD_CSV_HEADER_V1`] (no status, no σ: their
 //! invalid points get the status [`Status::Unreached`], as that file does not store why a point
@@ -72,7 +73,13 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
         }
     };
     // the current header has the 9 earlier columns first, then status and the 5 σ columns
-    let ncols = if header.1 == FIELD_CSV_HEADER {
+    // a file written with `--fields default,...` has extra columns after the standard ones:
+    // they are not read back
+    let width = header.1.split(',').count();
+    let extended = header.1.len() > FIELD_CSV_HEADER.len()
+        && header.1.starts_with(FIELD_CSV_HEADER)
+        && header.1.as_bytes()[FIELD_CSV_HEADER.len()] == b',';
+    let ncols = if header.1 == FIELD_CSV_HEADER || extended {
         16
     } else if header.1 == FIELD_CSV_HEADER_V2 {
         15
@@ -82,7 +89,9 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
         return Err(perr(
             header.0,
             format!(
-                "expected the header '{FIELD_CSV_HEADER}' (or an earlier one, '{FIELD_CSV_HEADER_V2}' or '{FIELD_CSV_HEADER_V1}'), found '{}'",
+                "expected the header '{FIELD_CSV_HEADER}' (or it followed by more columns, as \
+                 --fields default,... writes; or an earlier one, '{FIELD_CSV_HEADER_V2}' or \
+                 '{FIELD_CSV_HEADER_V1}'), found '{}'",
                 header.1
             ),
         ));
@@ -105,11 +114,11 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
             continue;
         }
         let cols: Vec<&str> = l.split(',').map(str::trim).collect();
-        if cols.len() != ncols {
+        if cols.len() != width {
             return Err(perr(
                 line,
                 format!(
-                    "expected {ncols} comma-separated columns, found {}",
+                    "expected {width} comma-separated columns, found {}",
                     cols.len()
                 ),
             ));
@@ -423,6 +432,7 @@ mod round_trip {
         let opts = StrainOptions {
             window: 3,
             order: 1,
+            ..StrainOptions::DEFAULT
         };
         let s = compute_strain(&f, &opts, 15).unwrap();
         (f, s)

@@ -2,6 +2,7 @@
 //! per-file output set of a correlation and its JSON sidecar, line profiles, status counts, the
 //! side-view CSV rows, κ(s) profiles and segment means, and a star's centre line.
 
+pub mod columns;
 pub mod curvature_csv;
 pub mod export;
 pub mod fieldio;

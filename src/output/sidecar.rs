@@ -79,6 +79,9 @@ pub struct FieldRun<'a> {
     pub px_per_mm: Option<f64>,
     /// The exports written beside the sidecar.
     pub formats: &'a [Format],
+    /// The columns of `field.csv`; `None` = the standard set
+    /// ([`crate::output::columns::FieldColumn::DEFAULT`]).
+    pub columns: Option<&'a [crate::output::columns::FieldColumn]>,
     /// The hardware as a capture states it (`process`); `None` for `correlate`, whose
     /// specification table then says "not given".
     pub setup: Option<&'a crate::metrology::specification::Setup>,
@@ -99,7 +102,8 @@ pub struct RunTimes {
 pub fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> Value {
     json!({
         "window": s.window, "order": s.order,
-        "method": "least-squares polynomial over window x window grid points, derivative at the centre; Green-Lagrange",
+        "method": "least-squares polynomial over window x window grid points, derivative at the centre",
+        "measure": s.measure.name(),
         "vsg_px": s.vsg_px, "vsg_mm": px_per_mm.map(|p| s.vsg_px / p), "px_per_mm": px_per_mm,
         "status_counts": status_counts_json(&s.status_counts()),
     })
@@ -269,6 +273,7 @@ fn field_specification(
     let strain = crate::strain::StrainOptions {
         window: run.strain.window,
         order: run.strain.order,
+        measure: run.strain.measure,
     };
     let predicted = UncertaintySummary::of(&run.correlation.field, run.strain);
     let speckle = crate::image::speckle_size::speckle_size(&frame.image, reference_noise);

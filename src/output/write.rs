@@ -33,6 +33,7 @@ pub fn write_field_set(
                 reference: Some(&run.reference.frame.image),
                 px_per_mm: run.px_per_mm,
                 formats: run.formats,
+                columns: run.columns,
             })
         },
         || source_stats(run),
@@ -67,6 +68,8 @@ pub struct StrainSet<'a> {
     pub px_per_mm: Option<f64>,
     /// The exports to write.
     pub formats: &'a [Format],
+    /// The columns of `field.csv`; `None` = the standard set.
+    pub columns: Option<&'a [crate::output::columns::FieldColumn]>,
 }
 
 /// Writes the exports of a recomputed strain and its `strain.json` into `dir` (created if
@@ -81,6 +84,7 @@ pub fn write_strain_set(dir: &Path, s: &StrainSet) -> Result<Vec<String>> {
             reference: s.reference,
             px_per_mm: s.px_per_mm,
             formats: s.formats,
+            columns: s.columns,
         })?,
     )?;
     let json = strain_sidecar(

@@ -180,6 +180,14 @@ pub(super) fn front_frame(
     let strain_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
     let formats = Format::parse_list(&c.dic.formats.join(","))?;
+    let columns = match &c.dic.fields {
+        Some(f) => {
+            let cols = crate::output::columns::parse_columns(&f.join(","))?;
+            crate::output::columns::check_columns(&cols, c.scale_px_per_mm)?;
+            Some(cols)
+        }
+        None => None,
+    };
     let setup = c.setup.to_setup();
     let run = FieldRun {
         reference: Source {
@@ -201,6 +209,7 @@ pub(super) fn front_frame(
         strain: &strain,
         px_per_mm: c.scale_px_per_mm,
         formats: &formats,
+        columns: columns.as_deref(),
         setup: Some(&setup),
     };
     // the timings go into timings.json, so that a frame's results are the same bytes on every run

@@ -28,6 +28,11 @@ pub struct DicSettings {
     pub strain_window: usize,
     /// Order of the strain fit's polynomial.
     pub strain_order: usize,
+    /// Strain measure: green, engineering, log or almansi.
+    pub strain_measure: crate::strain::StrainMeasure,
+    /// The columns of each front frame's `field.csv` (default: the standard set).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fields: Option<Vec<String>>,
     /// X0, Y0, X1, Y1 (px, X1/Y1 exclusive).
     pub roi: Option<[usize; 4]>,
     /// Mask image relative to the capture folder (brighter than half scale = measured).
@@ -64,6 +69,8 @@ impl Default for DicSettings {
             step: c.step,
             strain_window: s.window,
             strain_order: s.order,
+            strain_measure: s.measure,
+            fields: None,
             roi: None,
             mask: None,
             prefilter: c.prefilter_sigma,
@@ -457,6 +464,7 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
     let so = crate::strain::StrainOptions {
         window: d.strain_window,
         order: d.strain_order,
+        measure: d.strain_measure,
     };
     if let Err(e) = so.validate() {
         return Err(manifest_err(text, "dic", dic_key(&e), bare(&e)));
@@ -469,6 +477,13 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
                 "roi",
                 "expected [x0, y0, x1, y1] with x0 < x1 and y0 < y1",
             ));
+        }
+    }
+    if let Some(f) = &d.fields {
+        let checked = crate::output::columns::parse_columns(&f.join(","))
+            .and_then(|c| crate::output::columns::check_columns(&c, m.scale_px_per_mm).map(|_| c));
+        if let Err(e) = checked {
+            return Err(manifest_err(text, "dic", "fields", bare(&e)));
         }
     }
     if let Err(e) = crate::output::export::Format::parse_list(&d.formats.join(",")) {

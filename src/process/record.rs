@@ -155,6 +155,7 @@ pub(super) fn strain_options(c: &Capture) -> StrainOptions {
     StrainOptions {
         window: c.dic.strain_window,
         order: c.dic.strain_order,
+        measure: c.dic.strain_measure,
     }
 }
 
@@ -165,6 +166,7 @@ pub(super) fn front_settings(c: &Capture) -> Result<Vec<u8>> {
         "correlate": correlate_options(c),
         "strain": strain_options(c),
         "formats": c.dic.formats,
+        "fields": c.dic.fields,
         "scale": c.scale_px_per_mm,
         "lines": c.stiffener_lines,
     }))

@@ -71,12 +71,14 @@
 //! identical for any thread count (rows run in parallel with rayon).
 
 pub mod kinematics;
+pub mod measure;
 pub mod profile;
 
 use crate::compare::serde_nan;
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid};
 use crate::strain::kinematics::{Gradient, GradientVariance, GreenLagrange};
+pub use crate::strain::measure::StrainMeasure;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -97,6 +99,8 @@ pub struct StrainOptions {
     pub window: usize,
     /// Polynomial order (1, 2 or 3).
     pub order: usize,
+    /// The strain tensor of the strain values and their σ ([`measure`]).
+    pub measure: StrainMeasure,
 }
 
 impl Default for StrainOptions {
@@ -110,6 +114,7 @@ impl StrainOptions {
     pub const DEFAULT: StrainOptions = StrainOptions {
         window: 5,
         order: 3,
+        measure: StrainMeasure::Green,
     };
 
     /// Number of polynomial terms, `(p + 1)(p + 2)/2`.
@@ -195,9 +200,12 @@ pub struct StrainField {
     pub window: usize,
     /// Polynomial order of the fit.
     pub order: usize,
+    /// The strain measure of `values` and `sigma`.
+    pub measure: StrainMeasure,
     /// Virtual strain gauge (px).
     pub vsg_px: f64,
-    /// Green–Lagrange strain per point (NaN where the status is not ok).
+    /// Strain per point in `measure` (Green–Lagrange by default; NaN where the status is not
+    /// ok).
     pub values: Vec<GreenLagrange>,
     /// Displacement gradient per point (NaN where the status is not ok).
     pub gradients: Vec<Gradient>,
@@ -210,6 +218,13 @@ pub struct StrainField {
 }
 
 impl StrainField {
+    /// Everything derived at point `k` ([`measure::derive`]): gradient, principal strains and
+    /// angle, maximum shear, equivalent strain, rotation; `None` where the strain is not ok.
+    pub fn derived(&self, k: usize) -> Option<measure::Derived> {
+        (self.status.get(k) == Some(&StrainStatus::Ok))
+            .then(|| measure::derive(&self.gradients[k], self.measure))
+    }
+
     /// Number of points with each status, in [`StrainStatus::ALL`] order.
     pub fn status_counts(&self) -> Vec<(StrainStatus, usize)> {
         StrainStatus::ALL
@@ -493,7 +508,7 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
             vy: a[8] * scale2,
             vx_vy: a[9] * scale2,
         };
-        (g, g.green_lagrange_sigma(&var), StrainStatus::Ok)
+        (g, opts.measure.sigma(&g, &var), StrainStatus::Ok)
     };
     // full windows of a row: interior columns lo..hi of interior rows
     let (lo, hi) = (hu, nx.saturating_sub(hu));
@@ -644,11 +659,12 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
         sigma.push(e);
         status.push(s);
     }
-    let values = gradients.iter().map(Gradient::green_lagrange).collect();
+    let values = gradients.iter().map(|g| opts.measure.of(g)).collect();
     Ok(StrainField {
         grid,
         window: opts.window,
         order: opts.order,
+        measure: opts.measure,
         vsg_px: opts.vsg_px(grid.step, subset),
         values,
         gradients,
@@ -810,14 +826,16 @@ mod tests {
         for (w, o) in [(4, 3), (3, 3), (17, 1), (5, 0), (5, 4)] {
             assert!(StrainOptions {
                 window: w,
-                order: o
+                order: o,
+                ..StrainOptions::DEFAULT
             }
             .validate()
             .is_err());
         }
         assert!(StrainOptions {
             window: 3,
-            order: 2
+            order: 2,
+            ..StrainOptions::DEFAULT
         }
         .validate()
         .is_ok());

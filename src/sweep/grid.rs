@@ -225,11 +225,21 @@ impl SweepGrid {
         // each level on its own: a window with the plainest fit, an order with the widest window
         check_levels("windows", &self.windows)?;
         check_each("windows", &self.windows, |window| {
-            StrainOptions { window, order: 1 }.validate()
+            StrainOptions {
+                window,
+                order: 1,
+                ..StrainOptions::DEFAULT
+            }
+            .validate()
         })?;
         check_levels("orders", &self.orders)?;
         check_each("orders", &self.orders, |order| {
-            StrainOptions { window: 15, order }.validate()
+            StrainOptions {
+                window: 15,
+                order,
+                ..StrainOptions::DEFAULT
+            }
+            .validate()
         })?;
         check_real_levels("shifts", &self.shifts)?;
         if let Some(s) = self.shifts.iter().find(|s| s.abs() > 1.0) {
@@ -408,6 +418,7 @@ pub(super) fn strain_settings(g: &SweepGrid) -> (Vec<(&'static str, StrainOption
             let s = StrainOptions {
                 window: w,
                 order: o,
+                ..StrainOptions::DEFAULT
             };
             if s == d {
                 continue;

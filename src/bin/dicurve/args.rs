@@ -311,6 +311,11 @@ pub(crate) struct CorrelateArgs {
     /// Outputs to write: comma-separated csv, npy, vtk, png (the strain and status maps) or all.
     #[arg(long, default_value = "all")]
     pub(crate) formats: String,
+    /// Columns of field.csv, comma-separated: `default` (the standard set), `all`, or names
+    /// (x_mm, y_mm, u_mm, v_mm with --px-per-mm; ux, uy, vx, vy; e1, e2, angle_deg, max_shear,
+    /// eq_strain, rotation_deg; the standard ones), e.g. `default,e1,e2,rotation_deg`.
+    #[arg(long)]
+    pub(crate) fields: Option<String>,
     /// Image scale (px per mm): VSG in mm and a scale bar on the PNG maps.
     #[arg(long)]
     pub(crate) px_per_mm: Option<f64>,
@@ -468,6 +473,10 @@ pub(crate) struct StrainArgs {
     /// Order of the polynomial fitted over the window (1, 2 or 3).
     #[arg(long, default_value_t = StrainOptions::DEFAULT.order)]
     pub(crate) strain_order: usize,
+    /// Strain measure of the exx, eyy, exy columns: green (Green–Lagrange), engineering (Biot,
+    /// U − I), log (Hencky, ln U) or almansi (Euler–Almansi, on the deformed axes).
+    #[arg(long, default_value = "green")]
+    pub(crate) strain_measure: dicurve::strain::StrainMeasure,
 }
 
 impl StrainArgs {
@@ -475,6 +484,7 @@ impl StrainArgs {
         StrainOptions {
             window: self.strain_window,
             order: self.strain_order,
+            measure: self.strain_measure,
         }
     }
 }
@@ -497,6 +507,11 @@ pub(crate) struct StrainCmdArgs {
     /// Outputs: comma-separated csv, npy, vtk, png (strain and status maps; needs --reference).
     #[arg(long, default_value = "csv,npy,vtk")]
     pub(crate) formats: String,
+    /// Columns of field.csv, comma-separated: `default` (the standard set), `all`, or names
+    /// (x_mm, y_mm, u_mm, v_mm with --px-per-mm; ux, uy, vx, vy; e1, e2, angle_deg, max_shear,
+    /// eq_strain, rotation_deg; the standard ones), e.g. `default,e1,e2,rotation_deg`.
+    #[arg(long)]
+    pub(crate) fields: Option<String>,
     /// Reference image for the PNG maps.
     #[arg(long)]
     pub(crate) reference: Option<PathBuf>,

@@ -32,6 +32,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     })?;
     let formats = Format::parse_list(&a.formats)?;
     check_scale(a.px_per_mm)?;
+    let columns = field_columns(a.fields.as_deref(), a.px_per_mm)?;
     let t1 = std::time::Instant::now();
     let strain = compute_strain(&c.field, &a.strain.options(), opts.subset)?;
     let strain_s = t1.elapsed().as_secs_f64();
@@ -44,6 +45,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         strain: &strain,
         px_per_mm: a.px_per_mm,
         formats: &formats,
+        columns: columns.as_deref(),
         setup: None,
     };
     write_field_set(&a.output, &run, Some((load_s, strain_s)))?;
@@ -98,6 +100,7 @@ pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
     };
     let formats = Format::parse_list(&a.formats)?;
     check_scale(a.px_per_mm)?;
+    let columns = field_columns(a.fields.as_deref(), a.px_per_mm)?;
     let text = std::fs::read_to_string(&a.field)
         .with_context(|| format!("reading {}", a.field.display()))?;
     let table =
@@ -117,6 +120,7 @@ pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
             reference: reference.as_ref(),
             px_per_mm: a.px_per_mm,
             formats: &formats,
+            columns: columns.as_deref(),
         },
     )?;
     let ok = strain.status_counts()[0].1;
@@ -145,4 +149,20 @@ pub(crate) fn cmd_profile(a: &ProfileArgs) -> Result<bool> {
     let out = profile_csv(&prof, a.px_per_mm, "value", MmColumn::WithScale);
     print!("{out}");
     Ok(true)
+}
+
+/// The `--fields` columns (checked against the scale), `None` for the standard set.
+fn field_columns(
+    fields: Option<&str>,
+    px_per_mm: Option<f64>,
+) -> Result<Option<Vec<dicurve::output::columns::FieldColumn>>> {
+    use dicurve::output::columns::{check_columns, parse_columns};
+    match fields {
+        None => Ok(None),
+        Some(s) => {
+            let cols = parse_columns(s).context("--fields")?;
+            check_columns(&cols, px_per_mm).context("--fields")?;
+            Ok(Some(cols))
+        }
+    }
 }
