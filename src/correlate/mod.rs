@@ -40,6 +40,7 @@ mod precheck;
 mod propagate;
 mod reference;
 mod result;
+pub mod shapes;
 pub mod simd;
 pub mod subset;
 #[cfg(test)]

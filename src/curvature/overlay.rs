@@ -12,6 +12,7 @@
 use super::Curvature;
 use crate::error::Result;
 use crate::image::Image;
+use crate::render::canvas::Canvas;
 
 const RED: [u8; 3] = [255, 40, 40];
 const GREEN: [u8; 3] = [40, 220, 40];
@@ -24,42 +25,6 @@ const ORANGE: [u8; 3] = [255, 140, 0];
 
 /// Arc length between the teeth of the curvature comb (px).
 pub const COMB_STEP_PX: f64 = 10.0;
-
-struct Canvas {
-    w: usize,
-    h: usize,
-    rgb: Vec<u8>,
-}
-
-impl Canvas {
-    fn dot(&mut self, p: [f64; 2], c: [u8; 3]) {
-        let (x, y) = (p[0].round(), p[1].round());
-        if x >= 0.0 && y >= 0.0 && (x as usize) < self.w && (y as usize) < self.h {
-            let k = 3 * (y as usize * self.w + x as usize);
-            self.rgb[k..k + 3].copy_from_slice(&c);
-        }
-    }
-    fn line(&mut self, a: [f64; 2], b: [f64; 2], c: [u8; 3]) {
-        let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
-        if !l.is_finite() {
-            return;
-        }
-        let n = (2.0 * l).ceil().min(1e6) as usize;
-        for k in 0..=n {
-            let t = if n == 0 { 0.0 } else { k as f64 / n as f64 };
-            self.dot([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])], c);
-        }
-    }
-    fn polyline(&mut self, pts: &[[f64; 2]], c: [u8; 3]) {
-        for s in pts.windows(2) {
-            self.line(s[0], s[1], c);
-        }
-    }
-    fn cross(&mut self, p: [f64; 2], r: f64, c: [u8; 3]) {
-        self.line([p[0] - r, p[1]], [p[0] + r, p[1]], c);
-        self.line([p[0], p[1] - r], [p[0], p[1] + r], c);
-    }
-}
 
 /// The centre-line index nearest arc length `s`, and the unit tangent there.
 fn station(m: &Curvature, s: f64) -> Option<(usize, [f64; 2])> {
@@ -127,7 +92,7 @@ pub fn overlay_rgb(img: &Image, m: &Curvature, joints_px: &[f64]) -> Vec<u8> {
         let g = (f64::from(p) * 255.0).round().clamp(0.0, 255.0) as u8;
         rgb.extend_from_slice(&[g, g, g]);
     }
-    let mut cv = Canvas { w, h, rgb };
+    let mut cv = Canvas::new(w, h, rgb);
     comb(&mut cv, m);
     cv.polyline(&m.edges[0], RED);
     cv.polyline(&m.edges[1], GREEN);

@@ -1,12 +1,13 @@
 //! One front frame: correlation against the reference, strain, the exports, the E_yy profiles
 //! along the stiffener lines, the report's preview maps, and the frame's sidecars.
 //!
-//! The frame is correlated with the settings of the capture ([`correlate_options`]) and, when
+//! The frame is correlated with the settings of the capture ([`correlate_options`]) over the
+//! region of its mask image and ROI shapes ([`crate::correlate::shapes`]) and, when
 //! its grid matches, the previous front frame's displacement as the initial guess
 //! ([`super::guess`]). Every file goes into the frame's folder, written atomically, and is listed
 //! in the record's `outputs`: the exports and `field.json`, exactly as `dicurve correlate` writes
-//! them ([`write_field_set`]), `eyy_preview.png` and
-//! `status_preview.png` (at most 1000 px wide), `guess.bin`, and `profile_<line>.csv` per
+//! them ([`write_field_set`]), `eyy_preview.png` (with the outlines of the `[[dic.shapes]]` ROI
+//! shapes: white added, black cut) and `status_preview.png` (at most 1000 px wide), `guess.bin`, and `profile_<line>.csv` per
 //! stiffener line (`distance_px,distance_mm,eyy`). Profile distances run from the line's start
 //! on the stiffener edge, in mm with a scale, else in px; the far field starts at
 //! `far_from_mm`, else at 60 % of the line's length.
@@ -166,8 +167,17 @@ pub(super) fn front_frame(
             .map(|grid| grid == g.grid)
             .unwrap_or(false)
     });
+    // the ROI shapes, over the mask image and drawn on the E_yy preview
+    let shapes = crate::correlate::shapes::resolve_shapes(&c.dic.shapes, c.scale_px_per_mm)
+        .map_err(|(i, e)| Error::Capture(format!("dic.shapes[{i}].{}: {}", e.key, e.reason)))?;
     if shared.prepared.is_none() {
-        shared.prepared = Some(PreparedReference::new(reference, &opts, mask)?);
+        let region = crate::correlate::shapes::region_mask(
+            &shapes,
+            mask,
+            reference.width(),
+            reference.height(),
+        )?;
+        shared.prepared = Some(PreparedReference::new(reference, &opts, region.as_ref())?);
     }
     let prepared = shared
         .prepared
@@ -218,7 +228,10 @@ pub(super) fn front_frame(
         dir,
         "eyy_preview.png",
         &preview_png(
-            strain_map_rgb(reference, &strain, StrainComponent::Eyy, c.scale_px_per_mm)?,
+            with_outlines(
+                strain_map_rgb(reference, &strain, StrainComponent::Eyy, c.scale_px_per_mm)?,
+                &shapes,
+            ),
             "E_yy preview PNG",
         )?,
         &mut outputs,
@@ -339,6 +352,24 @@ fn front_sidecars(
     });
     rec.outputs = outputs;
     (rec, timings)
+}
+
+/// The outlines of the ROI shapes drawn on a map (3 px wide: white for an added shape, black
+/// for a cut one).
+fn with_outlines(
+    (w, h, rgb): (usize, usize, Vec<u8>),
+    shapes: &[crate::correlate::shapes::RoiShape],
+) -> (usize, usize, Vec<u8>) {
+    if shapes.is_empty() {
+        return (w, h, rgb);
+    }
+    let mut cv = crate::render::canvas::Canvas::new(w, h, rgb);
+    cv.pen = 1;
+    for sh in shapes {
+        let c = if sh.cut { [0, 0, 0] } else { [255, 255, 255] };
+        cv.polyline(&sh.geometry.outline(), c);
+    }
+    (w, h, cv.rgb)
 }
 
 /// A map's RGB bytes reduced to at most 1000 px wide (box average) as a PNG, for the report;

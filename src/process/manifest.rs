@@ -37,6 +37,9 @@ pub struct DicSettings {
     pub roi: Option<[usize; 4]>,
     /// Mask image relative to the capture folder (brighter than half scale = measured).
     pub mask: Option<PathBuf>,
+    /// ROI shapes (`[[dic.shapes]]`), added or cut in order ([`crate::correlate::shapes`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub shapes: Vec<crate::correlate::shapes::ShapeSpec>,
     /// Gaussian pre-filter σ (px).
     pub prefilter: f64,
     /// Fixed minimum ZNCC; absent: each match is judged against the noise of the frames.
@@ -73,6 +76,7 @@ impl Default for DicSettings {
             fields: None,
             roi: None,
             mask: None,
+            shapes: Vec::new(),
             prefilter: c.prefilter_sigma,
             min_zncc: c.min_zncc,
             min_valid_share: c.min_valid_share,
@@ -478,6 +482,14 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
                 "expected [x0, y0, x1, y1] with x0 < x1 and y0 < y1",
             ));
         }
+    }
+    if let Err((i, e)) = crate::correlate::shapes::resolve_shapes(&d.shapes, m.scale_px_per_mm) {
+        return Err(manifest_err(
+            text,
+            &format!("dic.shapes[{i}]"),
+            e.key,
+            e.reason,
+        ));
     }
     if let Some(f) = &d.fields {
         let checked = crate::output::columns::parse_columns(&f.join(","))

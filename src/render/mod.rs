@@ -2,6 +2,7 @@
 //! label with, and thumbnails.
 
 pub mod axis;
+pub mod canvas;
 pub mod chart;
 pub mod font;
 pub mod statusmap;

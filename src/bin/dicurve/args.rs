@@ -327,6 +327,11 @@ pub(crate) struct InputArgs {
     /// Mask image (same size; pixels brighter than half scale are measured).
     #[arg(long)]
     pub(crate) mask: Option<PathBuf>,
+    /// ROI shapes: a TOML file of `[[shapes]]` tables (shape = rectangle, polygon or circle;
+    /// mode = add or cut; unit = px or mm; rect, points, centre, radius), applied in order
+    /// and combined with --mask.
+    #[arg(long)]
+    pub(crate) roi_file: Option<PathBuf>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub(crate) threads: Option<usize>,

@@ -21,7 +21,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         || read_frame(&a.deformed, depth),
     );
     let (r, d) = (r?, d?);
-    let mask = read_mask(a.input.mask.as_deref())?;
+    let mask = read_mask(&a.input, a.px_per_mm, (r.image.width(), r.image.height()))?;
     let load_s = t0.elapsed().as_secs_f64();
     let c = correlate(&r.image, &d.image, &opts, mask.as_ref(), None).with_context(|| {
         format!(
@@ -70,16 +70,39 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     Ok(true)
 }
 
-/// The mask image at `path`, if one is given (pixels brighter than half scale are measured).
+/// The region to measure on `width x height` frames: the mask image (pixels brighter than half
+/// scale are measured) and the shapes of the ROI file, when given.
 pub(crate) fn read_mask(
-    path: Option<&std::path::Path>,
+    input: &InputArgs,
+    px_per_mm: Option<f64>,
+    (width, height): (usize, usize),
 ) -> Result<Option<dicurve::correlate::Mask>> {
-    Ok(match path {
+    use dicurve::correlate::shapes::{region_mask, resolve_shapes, RoiFile};
+    let mask = match &input.mask {
         Some(p) => Some(dicurve::correlate::Mask::from_image(
             &read_frame(p, DepthOverride::Auto)?.image,
         )),
         None => None,
-    })
+    };
+    let shapes = match &input.roi_file {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("reading --roi-file {}", p.display()))?;
+            let file: RoiFile =
+                toml::from_str(&text).with_context(|| format!("--roi-file {}", p.display()))?;
+            resolve_shapes(&file.shapes, px_per_mm).map_err(|(i, e)| {
+                anyhow::anyhow!(
+                    "--roi-file {}: [[shapes]] {}, key `{}`: {}",
+                    p.display(),
+                    i + 1,
+                    e.key,
+                    e.reason
+                )
+            })?
+        }
+        None => Vec::new(),
+    };
+    Ok(region_mask(&shapes, mask.as_ref(), width, height).context("--mask")?)
 }
 
 /// The library's scale check, in the words of the `--px-per-mm` option.

@@ -19,7 +19,10 @@ pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
         .par_iter()
         .map(|p| read_frame(p, depth))
         .collect::<dicurve::Result<_>>()?;
-    let mask = crate::correlate::read_mask(a.input.mask.as_deref())?;
+    let size = frames
+        .first()
+        .map_or((0, 0), |f| (f.image.width(), f.image.height()));
+    let mask = crate::correlate::read_mask(&a.input, a.px_per_mm, size)?;
     let images: Vec<_> = frames.iter().map(|f| &f.image).collect();
     let (_, floor) = measure_noise_floor(&images, &opts, &strain, mask.as_ref())
         .with_context(|| format!("noise floor of {} stills", a.frames.len()))?;

@@ -45,7 +45,7 @@ pub(crate) fn cmd_resolution(a: &ResolutionArgs) -> Result<bool> {
         || read_frame(&a.deformed, depth),
     );
     let (r, d) = (r?, d?);
-    let mask = crate::correlate::read_mask(a.input.mask.as_deref())?;
+    let mask = crate::correlate::read_mask(&a.input, None, (r.image.width(), r.image.height()))?;
     let m = measure_star(&r.image, &d.image, &star, &opts, &strain, mask.as_ref())
         .context("measuring the star")?;
     let res = &m.resolution;
