@@ -181,11 +181,32 @@ fn check_status_maps(out: &Path, frames: &[serde_json::Value], html: &str) {
             .iter()
             .filter_map(|o| o.as_str())
             .collect();
-        for name in ["status.png", "status_preview.png"] {
+        // the export has the 230 px legend panel beside the 400 x 300 frame; the report's
+        // previews are the map alone (the report draws their legends)
+        for (name, size) in [
+            ("status.png", (630, 300)),
+            ("status_preview.png", (400, 300)),
+            ("eyy_preview.png", (400, 300)),
+            ("u_preview.png", (400, 300)),
+            ("v_preview.png", (400, 300)),
+        ] {
             assert!(outputs.contains(&name), "{name} not in {outputs:?}");
             let img = image::open(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
-            // the 400 x 300 frame plus the 230 px legend panel
-            assert_eq!((img.width(), img.height()), (630, 300), "{name}");
+            assert_eq!((img.width(), img.height()), size, "{name}");
+        }
+        // the record lists the previews with their colour ranges
+        let maps = r["front"]["maps"].as_array().unwrap();
+        assert_eq!(maps.len(), 4);
+        for m in maps {
+            let range = &m["range"];
+            if m["kind"] == "status" {
+                assert!(range.is_null());
+            } else {
+                assert!(
+                    range[0].as_f64().unwrap() < range[1].as_f64().unwrap(),
+                    "{m}"
+                );
+            }
         }
         let c = counts(r);
         assert_eq!(
@@ -219,13 +240,27 @@ fn check_status_maps(out: &Path, frames: &[serde_json::Value], html: &str) {
             .filter(|x| x.1 > 0)
             .map(|(n, k)| format!("{n} {k}"))
             .collect();
+        let at = html
+            .find(&format!("<h3>{file} ("))
+            .unwrap_or_else(|| panic!("no maps heading for {file}"));
+        let section = &html[at..at + html[at..].find("</div>\n").unwrap()];
         assert!(
-            html.contains(&format!(
-                "{file}: point status, {}</figcaption>",
+            section.contains(&format!(
+                "point status: {}</figcaption>",
                 caption.join(", ")
             )),
             "status map caption of {file}"
         );
+        // the legends are text: the statuses with their counts, and four colour bars' worth
+        // of SVG labels (E_yy, u, v)
+        for (n, k) in c.iter().filter(|x| x.1 > 0) {
+            assert!(
+                section.contains(&format!("</span>{n} {k} (")),
+                "legend {n} of {file}"
+            );
+        }
+        assert_eq!(section.matches("<svg class=\"bar\"").count(), 3, "{file}");
+        assert!(section.contains(">E_yy (%)</text>") && section.contains(">u (px)</text>"));
     }
     assert_eq!(
         html.matches("<div class=\"maps\">").count(),

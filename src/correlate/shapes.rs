@@ -167,7 +167,7 @@ impl ShapeSpec {
                     };
                     return err(key, "a circle needs centre = [x, y] and radius = r".into());
                 };
-                if !finite(&c) || !(r > 0.0 && r.is_finite()) {
+                if !(finite(&c) && r > 0.0 && r.is_finite()) {
                     return err(
                         "radius",
                         format!("centre {c:?}, radius {r}: expected a finite centre and r > 0"),

@@ -117,7 +117,17 @@ pub fn finalise(
                 scale,
             )?;
             write_atomic(&out.join("noise_map.png"), &png)?;
-            Some(png)
+            // the report's preview: the map alone, its colour bar drawn by the report
+            let (w, h, rgb, range) =
+                crate::render::preview::value_preview_rgb(&r.image, &f.grid, &f.map)?;
+            let preview = crate::render::thumbnail::shrink_png(
+                w,
+                h,
+                &rgb,
+                super::front::PREVIEW_WIDTH,
+                "noise map preview",
+            )?;
+            Some((preview, range, w))
         }
         _ => None,
     };
@@ -183,11 +193,23 @@ pub fn finalise(
         .collect();
     data.noise = noise.as_ref().map(|(files, f)| {
         let mut t = crate::report::NoiseTable::new(files.clone(), f, scale);
-        t.map = noise_map.map(|png| crate::report::MapImage {
-            title: "noise map: the random part of the displacement per point over the stills \
-                    (px)"
-                .into(),
-            png,
+        t.map = noise_map.map(|(png, range, width)| crate::report::MapPanel {
+            image: crate::report::MapImage {
+                title: "noise map: the random part of the displacement per point over the \
+                        stills (px)"
+                    .into(),
+                png,
+            },
+            legend: match range {
+                Some((lo, hi)) => crate::report::MapLegend::ColourBar {
+                    lo,
+                    hi,
+                    factor: 1.0,
+                    label: "noise (px)".into(),
+                },
+                None => crate::report::MapLegend::None,
+            },
+            scale_bar: scale.and_then(|s| crate::report::ScaleBar::new(width, s)),
         });
         t
     });

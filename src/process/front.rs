@@ -6,8 +6,10 @@
 //! its grid matches, the previous front frame's displacement as the initial guess
 //! ([`super::guess`]). Every file goes into the frame's folder, written atomically, and is listed
 //! in the record's `outputs`: the exports and `field.json`, exactly as `dicurve correlate` writes
-//! them ([`write_field_set`]), `eyy_preview.png` (with the outlines of the `[[dic.shapes]]` ROI
-//! shapes: white added, black cut) and `status_preview.png` (at most 1000 px wide), `guess.bin`, and `profile_<line>.csv` per
+//! them ([`write_field_set`]); the report's previews `eyy_preview.png`, `u_preview.png`,
+//! `v_preview.png` and `status_preview.png` ([`crate::render::preview`], at most
+//! [`PREVIEW_WIDTH`] px wide, with the outlines of the `[[dic.shapes]]` ROI shapes: white added,
+//! black cut; their colour ranges in the record); `guess.bin`, and `profile_<line>.csv` per
 //! stiffener line (`distance_px,distance_mm,eyy`). Profile distances run from the line's start
 //! on the stiffener edge, in mm with a scale, else in px; the far field starts at
 //! `far_from_mm`, else at 60 % of the line's length.
@@ -30,8 +32,7 @@ use crate::output::profile_csv::{profile_csv, MmColumn};
 use crate::output::sidecar::{FieldRun, Source};
 use crate::output::status_counts::status_counts_named;
 use crate::output::write::write_field_set;
-use crate::render::statusmap::status_map_rgb;
-use crate::render::strainmap::{strain_map_rgb, StrainComponent};
+use crate::render::preview::{status_preview_rgb, value_preview_rgb};
 use crate::stats::median;
 use crate::strain::profile::{line_profile, ProfileComponent};
 use crate::strain::{compute_strain, StrainField, StrainStatus, UncertaintySummary};
@@ -68,6 +69,49 @@ pub struct FrontResult {
     pub guess_from: Option<String>,
     /// The E_yy profile along each stiffener line.
     pub profiles: Vec<LineProfile>,
+    /// The report's preview maps (none in a record written before they were listed).
+    #[serde(default)]
+    pub maps: Vec<MapPreview>,
+}
+
+/// What a preview map shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapKind {
+    /// E_yy of the capture's strain measure (dimensionless).
+    Eyy,
+    /// u (px).
+    U,
+    /// v (px).
+    V,
+    /// The point statuses.
+    Status,
+}
+
+impl MapKind {
+    /// `eyy`, `u`, `v`, `status`: the file-name stem.
+    pub fn name(self) -> &'static str {
+        match self {
+            MapKind::Eyy => "eyy",
+            MapKind::U => "u",
+            MapKind::V => "v",
+            MapKind::Status => "status",
+        }
+    }
+}
+
+/// A preview map in the frame's folder ([`crate::render::preview`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapPreview {
+    /// What it shows.
+    pub kind: MapKind,
+    /// Its file in the frame's folder.
+    pub file: String,
+    /// The colour range (the quantity's unit: dimensionless strain, px), low to high; `None`
+    /// for the status map or without a value.
+    pub range: Option<[f64; 2]>,
+    /// Width of the full-size map (px), before the preview was shrunk (for the scale bar).
+    pub width_px: usize,
 }
 
 /// An E_yy profile along a stiffener line.
@@ -224,26 +268,45 @@ pub(super) fn front_frame(
     };
     // the timings go into timings.json, so that a frame's results are the same bytes on every run
     let mut outputs = write_field_set(dir, &run, None)?;
-    put(
-        dir,
-        "eyy_preview.png",
-        &preview_png(
-            with_outlines(
-                strain_map_rgb(reference, &strain, StrainComponent::Eyy, c.scale_px_per_mm)?,
-                &shapes,
-            ),
-            "E_yy preview PNG",
-        )?,
-        &mut outputs,
-    )?;
-    put(
-        dir,
-        "status_preview.png",
-        &preview_png(status_map_rgb(reference, &cor.field)?, "status preview PNG")?,
-        &mut outputs,
-    )?;
-    put(dir, "guess.bin", &guess_bytes(&cor.field), &mut outputs)?;
+    // the report's previews: E_yy, u, v and the point status, their legends drawn by the report
     let eyy = ProfileComponent::Eyy.values_from_strain(&cor.field, &strain);
+    let grid = cor.field.grid;
+    let disp = |f: fn(&crate::field::Point) -> f64| -> Vec<f64> {
+        cor.field
+            .points
+            .iter()
+            .map(|p| if p.is_ok() { f(p) } else { f64::NAN })
+            .collect()
+    };
+    let mut maps = Vec::new();
+    for (kind, vals) in [
+        (MapKind::Eyy, eyy.clone()),
+        (MapKind::U, disp(|p| p.warp.u)),
+        (MapKind::V, disp(|p| p.warp.v)),
+    ] {
+        let (w, h, rgb, range) = value_preview_rgb(reference, &grid, &vals)?;
+        let name = format!("{}_preview.png", kind.name());
+        let png = preview_png(with_outlines((w, h, rgb), &shapes), &name)?;
+        put(dir, &name, &png, &mut outputs)?;
+        maps.push(MapPreview {
+            kind,
+            file: name,
+            range: range.map(|(a, b)| [a, b]),
+            width_px: w,
+        });
+    }
+    let png = preview_png(
+        with_outlines(status_preview_rgb(reference, &cor.field)?, &shapes),
+        "status preview PNG",
+    )?;
+    put(dir, "status_preview.png", &png, &mut outputs)?;
+    maps.push(MapPreview {
+        kind: MapKind::Status,
+        file: "status_preview.png".into(),
+        range: None,
+        width_px: reference.width(),
+    });
+    put(dir, "guess.bin", &guess_bytes(&cor.field), &mut outputs)?;
     let mut profiles = Vec::new();
     for l in &c.stiffener_lines {
         let (name, csv, profile) = stiffener_profile(l, &cor.field.grid, &eyy, c.scale_px_per_mm)?;
@@ -258,6 +321,7 @@ pub(super) fn front_frame(
         &strain,
         init.map(|g| g.0),
         profiles,
+        maps,
         outputs,
         FrontTimes {
             start: t0,
@@ -326,6 +390,7 @@ fn front_sidecars(
     strain: &StrainField,
     guess_from: Option<String>,
     profiles: Vec<LineProfile>,
+    maps: Vec<MapPreview>,
     outputs: Vec<String>,
     times: FrontTimes,
 ) -> (FrameRecord, serde_json::Value) {
@@ -344,6 +409,7 @@ fn front_sidecars(
         uncertainty: UncertaintySummary::of(&cor.field, strain),
         guess_from,
         profiles,
+        maps,
     });
     let timings = serde_json::json!({
         "read_s": times.read_s, "correlation": cor.timings, "strain_s": times.strain_s,
@@ -372,11 +438,14 @@ fn with_outlines(
     (w, h, cv.rgb)
 }
 
-/// A map's RGB bytes reduced to at most 1000 px wide (box average) as a PNG, for the report;
+/// A map's RGB bytes reduced to at most [`PREVIEW_WIDTH`] px wide (box average) as a PNG;
 /// `what` names it in the error.
 fn preview_png((w, h, rgb): (usize, usize, Vec<u8>), what: &str) -> Result<Vec<u8>> {
-    crate::render::thumbnail::shrink_png(w, h, &rgb, 1000, what)
+    crate::render::thumbnail::shrink_png(w, h, &rgb, PREVIEW_WIDTH, what)
 }
+
+/// Width limit of the report's preview maps (px).
+pub const PREVIEW_WIDTH: usize = 820;
 
 /// A line name as a file-name part: ASCII letters, digits, `-` and `_` kept, others `_`.
 fn sanitize(s: &str) -> String {

@@ -7,7 +7,7 @@
 
 use super::capture::Capture;
 use super::finalise::CurvatureRow;
-use super::front::FrontResult;
+use super::front::{FrontResult, MapKind};
 use super::record::{record_dir, FrameRun};
 use crate::compare::Comparison;
 use crate::model::AlphaFit;
@@ -68,25 +68,65 @@ pub(super) fn report_data(
             .map_or(String::new(), |(_, b)| {
                 format!(", out-of-plane pseudo-strain ≤ {:.1e}", b.pseudo_strain)
             });
-        if let Ok(png) = std::fs::read(dir.join("eyy_preview.png")) {
-            let status = std::fs::read(dir.join("status_preview.png"))
-                .ok()
-                .map(|png| MapImage {
-                    title: format!("{}: point status, {}", r.file, counts_text(fr)),
-                    png,
-                });
-            maps.push(FrameMaps {
-                eyy: MapImage {
-                    title: format!(
-                        "{} ({} kV, {} MV/m): E_yy, median {:.4}{bound}",
-                        r.file,
-                        fmt_opt(r.voltage_kv, 2),
-                        fmt_opt(r.field_mv_per_m, 1),
-                        fr.median_eyy
+        let mut panels = Vec::new();
+        // two by two: E_yy beside the statuses, u beside v
+        let mut order = fr.maps.clone();
+        order.sort_by_key(|m| match m.kind {
+            MapKind::Eyy => 0,
+            MapKind::Status => 1,
+            MapKind::U => 2,
+            MapKind::V => 3,
+        });
+        for m in &order {
+            let Ok(png) = std::fs::read(dir.join(&m.file)) else {
+                continue;
+            };
+            let measure = c.dic.strain_measure.description();
+            let (title, legend) = match m.kind {
+                MapKind::Eyy => (
+                    format!("E_yy ({measure}), median {:.4}{bound}", fr.median_eyy),
+                    colour_bar(m.range, 100.0, "E_yy (%)"),
+                ),
+                MapKind::U => (
+                    "u, displacement along x (px)".to_string(),
+                    colour_bar(m.range, 1.0, "u (px)"),
+                ),
+                MapKind::V => (
+                    "v, displacement along y (px)".to_string(),
+                    colour_bar(m.range, 1.0, "v (px)"),
+                ),
+                MapKind::Status => (
+                    format!("point status: {}", counts_text(fr)),
+                    MapLegend::Statuses(
+                        fr.status_counts
+                            .iter()
+                            .filter(|(_, k)| *k > 0)
+                            .map(|(n, k)| {
+                                let css = crate::render::statusmap::status_named(n).map_or(
+                                    "#000".to_string(),
+                                    crate::render::statusmap::css_colour,
+                                );
+                                (n.clone(), css, *k)
+                            })
+                            .collect(),
                     ),
-                    png,
-                },
-                status,
+                ),
+            };
+            panels.push(MapPanel {
+                image: MapImage { title, png },
+                legend,
+                scale_bar: c.scale_px_per_mm.and_then(|s| ScaleBar::new(m.width_px, s)),
+            });
+        }
+        if !panels.is_empty() {
+            maps.push(FrameMaps {
+                title: format!(
+                    "{} ({} kV, {} MV/m)",
+                    r.file,
+                    fmt_opt(r.voltage_kv, 2),
+                    fmt_opt(r.field_mv_per_m, 1)
+                ),
+                panels,
             });
         }
         for p in &fr.profiles {
@@ -320,6 +360,19 @@ fn side_section(c: &Capture, out: &Path, runs: &[FrameRun]) -> Option<crate::rep
         }
     }
     (!sec.profiles.is_empty()).then_some(sec)
+}
+
+/// A colour-bar legend over `range` (or none without one).
+fn colour_bar(range: Option<[f64; 2]>, factor: f64, label: &str) -> crate::report::MapLegend {
+    match range {
+        Some([lo, hi]) => crate::report::MapLegend::ColourBar {
+            lo,
+            hi,
+            factor,
+            label: label.into(),
+        },
+        None => crate::report::MapLegend::None,
+    }
 }
 
 /// The nonzero point-status counts of a front frame: `ok 1196, no-texture 104`.

@@ -5,6 +5,7 @@ pub mod axis;
 pub mod canvas;
 pub mod chart;
 pub mod font;
+pub mod preview;
 pub mod statusmap;
 pub mod strainmap;
 pub mod thumbnail;

@@ -59,29 +59,16 @@ impl StrainComponent {
     }
 }
 
-const RAMP: [[f64; 3]; 5] = [
-    [68.0, 1.0, 84.0],
-    [59.0, 82.0, 139.0],
-    [33.0, 145.0, 140.0],
-    [94.0, 201.0, 98.0],
-    [253.0, 231.0, 37.0],
-];
-
-/// Colour of `t` in [0, 1] on the ramp.
+/// Colour of `t` in [0, 1] on the viridis map (perceptually uniform, readable in grey and by
+/// colour-blind readers; `colorous`); NaN is the low end.
 pub fn colour(t: f64) -> [u8; 3] {
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let s = t * (RAMP.len() - 1) as f64;
-    let i = (s.floor() as usize).min(RAMP.len() - 2);
-    let f = s - i as f64;
-    let mut c = [0u8; 3];
-    for k in 0..3 {
-        c[k] = (RAMP[i][k] + f * (RAMP[i + 1][k] - RAMP[i][k])).round() as u8;
-    }
-    c
+    let c = colorous::VIRIDIS.eval_continuous(t);
+    [c.r, c.g, c.b]
 }
 
 /// The 1st and 99th percentile of the finite values, widened when (nearly) equal; None if none.

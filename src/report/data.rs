@@ -26,14 +26,75 @@ pub struct MapImage {
     pub png: Vec<u8>,
 }
 
-/// The maps of one front frame, shown side by side: E_yy and the point status
-/// ([`crate::render::statusmap`]; none for a frame processed before status maps were written).
+/// The maps of one front frame, shown two by two: E_yy and the point status, u and v.
 #[derive(Clone, Debug)]
 pub struct FrameMaps {
-    /// The E_yy map.
-    pub eyy: MapImage,
-    /// The point-status map.
-    pub status: Option<MapImage>,
+    /// The frame, for the heading of its maps.
+    pub title: String,
+    /// The maps, in order.
+    pub panels: Vec<MapPanel>,
+}
+
+/// One map with the legend the report draws beside it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapPanel {
+    /// The map (a preview without legend, [`crate::render::preview`]) and its caption.
+    pub image: MapImage,
+    /// Its legend.
+    pub legend: MapLegend,
+    /// A scale bar under it, when the scale is known.
+    pub scale_bar: Option<ScaleBar>,
+}
+
+/// The legend of a map.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MapLegend {
+    /// A viridis colour bar from `lo` to `hi` (the quantity's own unit), labelled with the
+    /// values times `factor` under the heading `label` (e.g. `E_yy (%)` with factor 100).
+    ColourBar {
+        /// Low end.
+        lo: f64,
+        /// High end.
+        hi: f64,
+        /// Label factor.
+        factor: f64,
+        /// Heading.
+        label: String,
+    },
+    /// Status swatches: (name, CSS colour, count).
+    Statuses(Vec<(String, String, usize)>),
+    /// Nothing to show (no value on the map).
+    None,
+}
+
+/// A scale bar: `mm` long, `share` of the map's width.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScaleBar {
+    /// Its length (mm).
+    pub mm: f64,
+    /// Its length over the map's width.
+    pub share: f64,
+}
+
+impl ScaleBar {
+    /// A bar of a round length (1, 2 or 5 × 10^k mm) near a fifth of a `width_px` wide map at
+    /// `px_per_mm`.
+    pub fn new(width_px: usize, px_per_mm: f64) -> Option<ScaleBar> {
+        if !(px_per_mm > 0.0 && px_per_mm.is_finite()) || width_px == 0 {
+            return None;
+        }
+        let target = width_px as f64 / 5.0 / px_per_mm;
+        let p10 = 10f64.powf(target.log10().floor());
+        let mm = [5.0, 2.0, 1.0]
+            .iter()
+            .map(|m| m * p10)
+            .find(|&v| v <= target)
+            .unwrap_or(p10);
+        Some(ScaleBar {
+            mm,
+            share: mm * px_per_mm / width_px as f64,
+        })
+    }
 }
 
 /// One curve of a profile chart.
@@ -153,7 +214,7 @@ pub struct NoiseTable {
     /// (quantity, unit, systematic part, random part, predicted σ), formatted.
     pub rows: Vec<[String; 5]>,
     /// The noise map ([`crate::metrology::noise_map`]) over the reference, when drawn.
-    pub map: Option<MapImage>,
+    pub map: Option<MapPanel>,
 }
 
 impl NoiseTable {

@@ -10,8 +10,8 @@ pub mod resolution_chart;
 pub mod svg_chart;
 
 pub use data::{
-    FrameMaps, FrameRow, KappaPoint, MapImage, NoiseTable, ProfilePlot, ProfileSeries, ReportData,
-    SideOverlay, SideSection,
+    FrameMaps, FrameRow, KappaPoint, MapImage, MapLegend, MapPanel, NoiseTable, ProfilePlot,
+    ProfileSeries, ReportData, ScaleBar, SideOverlay, SideSection,
 };
 
 use crate::error::Result;
@@ -66,24 +66,112 @@ fn num(v: f64, d: usize) -> String {
     fixed(v, d, "–")
 }
 
-/// Width in px of a PNG from its header (IHDR), if the bytes are a PNG.
-fn png_width(png: &[u8]) -> Option<u32> {
-    let head = png.get(..24)?;
-    if head[..8] != *b"\x89PNG\r\n\x1a\n" || head[12..16] != *b"IHDR" {
-        return None;
-    }
-    Some(u32::from_be_bytes([head[16], head[17], head[18], head[19]]))
+/// Labels of a colour bar: `n` values from `lo` to `hi` times `factor`, with as many decimals
+/// as the range needs (three significant digits across it).
+fn bar_labels(lo: f64, hi: f64, factor: f64, n: usize) -> Vec<String> {
+    let span = (factor * (hi - lo)).abs();
+    let d = if span > 0.0 {
+        (2 - span.log10().floor() as i32).clamp(0, 8) as usize
+    } else {
+        3
+    };
+    (0..n)
+        .map(|i| {
+            let t = i as f64 / (n - 1).max(1) as f64;
+            let v = factor * (lo + t * (hi - lo));
+            let text = format!("{v:+.d$}");
+            // a value that rounds to zero is written 0, without a sign
+            if text[1..].chars().all(|c| c == '0' || c == '.') {
+                "0".to_string()
+            } else {
+                text
+            }
+        })
+        .collect()
 }
 
-/// A figure whose flex grow is the image's pixel width, so that the maps of a row are drawn at
-/// one scale.
-fn figure(m: &MapImage) -> String {
+/// An SVG colour bar (viridis in 40 bands, high end on top) with five labels; text in CSS px,
+/// so it reads the same at any page size.
+fn colour_bar_svg(lo: f64, hi: f64, factor: f64, label: &str) -> String {
+    let (top, len) = (24.0, 200.0);
+    let mut s = format!(
+        "<svg class=\"bar\" width=\"96\" height=\"236\" role=\"img\" aria-label=\"{0}\">\
+         <text x=\"2\" y=\"14\" font-size=\"13\">{0}</text>",
+        esc(label)
+    );
+    // 40 bands, the high end on top
+    const BANDS: usize = 40;
+    let step = len / BANDS as f64;
+    for b in 0..BANDS {
+        let c = crate::render::strainmap::colour((b as f64 + 0.5) / BANDS as f64);
+        s.push_str(&format!(
+            "<rect x=\"4\" y=\"{:.2}\" width=\"18\" height=\"{:.2}\" fill=\"rgb({},{},{})\"/>",
+            top + len - (b + 1) as f64 * step,
+            step + 0.3,
+            c[0],
+            c[1],
+            c[2]
+        ));
+    }
+    s.push_str(&format!(
+        "<rect x=\"4\" y=\"{top}\" width=\"18\" height=\"{len}\" fill=\"none\" stroke=\"#555\"/>"
+    ));
+    for (i, l) in bar_labels(lo, hi, factor, 5).iter().enumerate() {
+        let y = top + len - len * i as f64 / 4.0;
+        s.push_str(&format!(
+            "<line x1=\"22\" x2=\"27\" y1=\"{y}\" y2=\"{y}\" stroke=\"#333\"/>\
+             <text x=\"30\" y=\"{:.1}\" font-size=\"12\">{}</text>",
+            y + 4.0,
+            esc(l)
+        ));
+    }
+    s.push_str("</svg>");
+    s
+}
+
+/// One map with its legend beside it and its scale bar under it.
+fn map_panel(p: &MapPanel) -> String {
+    let legend = match &p.legend {
+        MapLegend::ColourBar {
+            lo,
+            hi,
+            factor,
+            label,
+        } => colour_bar_svg(*lo, *hi, *factor, label),
+        MapLegend::Statuses(items) => {
+            let total: usize = items.iter().map(|(_, _, k)| k).sum();
+            let mut s = String::from("<div class=\"legend\">");
+            for (name, css, k) in items {
+                s.push_str(&format!(
+                    "<div><span class=\"sw\" style=\"background:{}\"></span>{} {} ({:.1} %)</div>",
+                    esc(css),
+                    esc(name),
+                    k,
+                    100.0 * *k as f64 / total.max(1) as f64
+                ));
+            }
+            s.push_str("</div>");
+            s
+        }
+        MapLegend::None => String::from("<div class=\"legend\">no values</div>"),
+    };
+    let bar = p.scale_bar.map_or(String::new(), |b| {
+        let mm = if b.mm >= 1.0 {
+            format!("{:.0}", b.mm)
+        } else {
+            format!("{}", b.mm)
+        };
+        format!(
+            "<div class=\"sbar\"><span style=\"width:{:.2}%\"></span> {mm} mm</div>",
+            100.0 * b.share
+        )
+    });
     format!(
-        "<figure style=\"flex:{2} 1 0\"><img alt=\"{0}\" src=\"data:image/png;base64,{1}\">\
-         <figcaption>{0}</figcaption></figure>",
-        esc(&m.title),
-        base64(&m.png),
-        png_width(&m.png).unwrap_or(1).max(1)
+        "<figure class=\"panel\"><div class=\"mp\"><div class=\"pic\"><img alt=\"{0}\" \
+         src=\"data:image/png;base64,{1}\">{bar}</div>{legend}</div><figcaption>{0}</figcaption>\
+         </figure>",
+        esc(&p.image.title),
+        base64(&p.image.png)
     )
 }
 
@@ -212,7 +300,11 @@ pub fn render(d: &ReportData) -> Result<String> {
          .ok{color:#070}img{max-width:100%;border:1px solid #ccc}figure{margin:1em 0}\
          .warn{color:#a60}.maps{display:flex;gap:1em;align-items:flex-start;margin:1em 0}\
          .maps figure{margin:0;min-width:0}\
-         .thumbs{display:flex;flex-wrap:wrap;gap:1em}.thumbs figure{margin:0;width:360px}td.n{text-align:right}td.zero{color:#aaa}\
+         .thumbs{display:flex;flex-wrap:wrap;gap:1em}\
+         .maps{flex-wrap:wrap}.panel{flex:1 1 46%;margin:0;min-width:0}.mp{display:flex;gap:6px;\
+         align-items:flex-start}.pic{flex:1 1 auto;min-width:0}.pic img{width:100%}\
+         .legend{font-size:13px;line-height:1.6}.bar{flex:0 0 auto}.sbar{font-size:13px}\
+         .sbar span{display:inline-block;height:6px;background:#222;vertical-align:middle}.thumbs figure{margin:0;width:360px}td.n{text-align:right}td.zero{color:#aaa}\
          .sw{display:inline-block;width:10px;height:10px;margin-right:4px;border:1px solid #666;\
          vertical-align:-1px}</style>\n</head>\n<body>\n",
     );
@@ -257,7 +349,7 @@ pub fn render(d: &ReportData) -> Result<String> {
         }
         h.push_str("</table>\n");
         if let Some(m) = &n.map {
-            h.push_str(&format!("<div class=\"maps\">{}</div>\n", figure(m)));
+            h.push_str(&format!("<div class=\"maps\">{}</div>\n", map_panel(m)));
         }
     }
     if !d.specification.is_empty() {
@@ -400,21 +492,15 @@ pub fn render(d: &ReportData) -> Result<String> {
     // maps
     if !d.maps.is_empty() {
         h.push_str(
-            "<h2 id=\"maps\">E_yy and point-status maps</h2>\n<p>Left: E_yy in % over the grey \
-             reference (points without strain show the reference). Right: the status of every grid \
-             point (why it has or has no measurement), with the count of each.</p>\n",
+            "<h2 id=\"maps\">Maps</h2>\n<p>Per front frame: E_yy and the status of every grid point \
+             (why it has or has no measurement), u and v. Colours are viridis over the 1st to \
+             99th percentile of the frame's values; where a point has no value the grey reference \
+             shows.</p>\n",
         );
         for m in &d.maps {
-            h.push_str("<div class=\"maps\">");
-            h.push_str(&figure(&m.eyy));
-            match &m.status {
-                Some(s) => h.push_str(&figure(s)),
-                None => h.push_str(&format!(
-                    "<figure style=\"flex:{} 1 0\"><figcaption>no status map: this frame was \
-                     processed before status maps were written (process --force redraws it)\
-                     </figcaption></figure>",
-                    png_width(&m.eyy.png).unwrap_or(1).max(1)
-                )),
+            h.push_str(&format!("<h3>{}</h3>\n<div class=\"maps\">", esc(&m.title)));
+            for p in &m.panels {
+                h.push_str(&map_panel(p));
             }
             h.push_str("</div>\n");
         }

@@ -102,7 +102,7 @@ pub(crate) fn read_mask(
         }
         None => Vec::new(),
     };
-    Ok(region_mask(&shapes, mask.as_ref(), width, height).context("--mask")?)
+    region_mask(&shapes, mask.as_ref(), width, height).context("--mask")
 }
 
 /// The library's scale check, in the words of the `--px-per-mm` option.
