@@ -4,7 +4,8 @@
 //! checks: the fitted α within 2 % of 0.55; every side-frame κ within 1 % of the truth; the E_yy
 //! peak-to-far ratio at 2.24 kV within 10 % of the truth smoothed by a box of the VSG width
 //! (same stations, same metric); the processing time under 20 s; a rerun recomputing nothing in
-//! under 1 s; `force` recomputing all. Exits non-zero when a check fails.
+//! under 1 s; `force` recomputing all; `report.html` within its 3.5 MB budget. Exits non-zero when
+//! a check fails.
 
 #[path = "../tests/common/fields.rs"]
 mod fields;
@@ -19,6 +20,9 @@ use dicurve::process::{process, ProcessOptions};
 use fields::{field_from, ok_point};
 use std::time::Instant;
 use truth::{box_mean, row_mean_displacement};
+
+/// The size the full demo's report must stay within.
+const REPORT_BUDGET_BYTES: u64 = 3_500_000;
 
 fn main() {
     let dir = std::env::temp_dir().join(format!("dicurve-demo-bench-{}", std::process::id()));
@@ -54,6 +58,15 @@ fn main() {
             "process (resolve + {} frames, {} threads): {run_s:.2} s (target < 20 s)",
             s.frames,
             rayon::current_num_threads()
+        ),
+    );
+    let report_bytes = std::fs::metadata(out.join("report.html")).map_or(0, |m| m.len());
+    check(
+        report_bytes > 0 && report_bytes <= REPORT_BUDGET_BYTES,
+        format!(
+            "report.html {:.2} MB (budget {:.1} MB: 3 front frames x 4 maps, 6 side thumbnails)",
+            report_bytes as f64 / 1e6,
+            REPORT_BUDGET_BYTES as f64 / 1e6
         ),
     );
     let j: serde_json::Value =

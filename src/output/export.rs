@@ -34,7 +34,7 @@ use crate::field::Field;
 use crate::image::Image;
 use crate::output::number::push_fixed;
 use crate::render::statusmap::status_map_png;
-use crate::render::strainmap::{strain_map_png, StrainComponent};
+use crate::render::strainmap::{strain_map_png, MapBase, StrainComponent};
 use crate::strain::kinematics::GreenLagrange;
 use crate::strain::{StrainField, StrainStatus};
 use serde::Serialize;
@@ -372,6 +372,37 @@ pub struct Outputs<'a> {
     pub formats: &'a [Format],
     /// The columns of `field.csv`; `None` = the standard set ([`field_csv`]).
     pub columns: Option<&'a [crate::output::columns::FieldColumn]>,
+    /// Which frame the strain maps are drawn over.
+    pub maps_on: MapsOn,
+    /// The deformed frame (required for maps on it).
+    pub deformed: Option<&'a Image>,
+}
+
+/// Which frame the PNG strain maps are drawn over: the reference at the grid points (the
+/// default) or the deformed frame at the points' deformed positions
+/// ([`crate::render::strainmap::MapBase`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapsOn {
+    /// The reference frame.
+    #[default]
+    Reference,
+    /// The deformed frame.
+    Deformed,
+}
+
+impl std::str::FromStr for MapsOn {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "reference" => Ok(MapsOn::Reference),
+            "deformed" => Ok(MapsOn::Deformed),
+            _ => Err(Error::setting(
+                "maps_on",
+                format!("maps on '{s}': expected reference or deformed"),
+            )),
+        }
+    }
 }
 
 /// Named output files as bytes.
@@ -433,10 +464,24 @@ pub fn render_outputs(o: &Outputs) -> Result<Files> {
                     vtk_structured_grid(o.field, o.strain),
                 )],
                 Job::Png(c) => match (o.strain, o.reference) {
-                    (Some(s), Some(img)) => vec![(
-                        format!("{}.png", c.name()),
-                        strain_map_png(img, s, c, o.px_per_mm)?,
-                    )],
+                    (Some(s), Some(img)) => {
+                        let base = match (o.maps_on, o.deformed) {
+                            (MapsOn::Reference, _) => MapBase::Reference(img),
+                            (MapsOn::Deformed, Some(d)) => MapBase::Deformed {
+                                image: d,
+                                field: o.field,
+                            },
+                            (MapsOn::Deformed, None) => {
+                                return Err(Error::param(
+                                    "strain maps over the deformed frame need the deformed frame",
+                                ))
+                            }
+                        };
+                        vec![(
+                            format!("{}.png", c.name()),
+                            strain_map_png(base, s, c, o.px_per_mm)?,
+                        )]
+                    }
                     _ => Vec::new(),
                 },
                 Job::StatusPng => match o.reference {

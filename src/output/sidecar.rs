@@ -82,6 +82,8 @@ pub struct FieldRun<'a> {
     /// The columns of `field.csv`; `None` = the standard set
     /// ([`crate::output::columns::FieldColumn::DEFAULT`]).
     pub columns: Option<&'a [crate::output::columns::FieldColumn]>,
+    /// Which frame the PNG strain maps are drawn over.
+    pub maps_on: crate::output::export::MapsOn,
     /// The hardware as a capture states it (`process`); `None` for `correlate`, whose
     /// specification table then says "not given".
     pub setup: Option<&'a crate::metrology::specification::Setup>,
@@ -343,6 +345,8 @@ pub fn field_json_with(
         "uncertainty": UncertaintySummary::of(&c.field, run.strain),
         "subsets": SubsetSummary::of(&c.field, run.settings),
         "formats": run.formats,
+        "maps_on": run.maps_on,
+        "fields": run.columns.map(|c| c.iter().map(|k| k.name()).collect::<Vec<_>>()),
         "solver": c.stats,
         "specification": field_specification(run, reference_noise),
     });

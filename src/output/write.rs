@@ -34,6 +34,8 @@ pub fn write_field_set(
                 px_per_mm: run.px_per_mm,
                 formats: run.formats,
                 columns: run.columns,
+                maps_on: run.maps_on,
+                deformed: Some(&run.deformed.frame.image),
             })
         },
         || source_stats(run),
@@ -85,6 +87,8 @@ pub fn write_strain_set(dir: &Path, s: &StrainSet) -> Result<Vec<String>> {
             px_per_mm: s.px_per_mm,
             formats: s.formats,
             columns: s.columns,
+            maps_on: crate::output::export::MapsOn::Reference,
+            deformed: None,
         })?,
     )?;
     let json = strain_sidecar(

@@ -264,6 +264,7 @@ pub(super) fn front_frame(
         px_per_mm: c.scale_px_per_mm,
         formats: &formats,
         columns: columns.as_deref(),
+        maps_on: c.dic.maps_on,
         setup: Some(&setup),
     };
     // the timings go into timings.json, so that a frame's results are the same bytes on every run

@@ -57,6 +57,8 @@ pub struct DicSettings {
     pub min_texture: Option<f64>,
     /// Per-frame exports: csv, npy, vtk, png.
     pub formats: Vec<String>,
+    /// The frame the PNG strain maps are drawn over: reference or deformed.
+    pub maps_on: crate::output::export::MapsOn,
     /// Bit depth of every frame: `auto` (detected, the default), `N` (as-is) or `Nmsb`
     /// (MSB-aligned); a frame's own `bit_depth` overrides it.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -84,6 +86,7 @@ impl Default for DicSettings {
             max_subset: c.max_subset,
             min_texture: c.min_texture,
             formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
+            maps_on: Default::default(),
             bit_depth: None,
         }
     }

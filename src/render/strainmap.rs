@@ -130,6 +130,32 @@ pub fn strain_map_rgb(
     component: StrainComponent,
     px_per_mm: Option<f64>,
 ) -> Result<(usize, usize, Vec<u8>)> {
+    strain_map_rgb_on(MapBase::Reference(reference), strain, component, px_per_mm)
+}
+
+/// Where a map is drawn: over the reference at the grid points, or over the deformed frame at
+/// the points' deformed positions `(x + u, y + v)` (rounded to the pixel), where the material
+/// is in that frame.
+#[derive(Clone, Copy)]
+pub enum MapBase<'a> {
+    /// The reference frame.
+    Reference(&'a Image),
+    /// The deformed frame and the field that carries the points there.
+    Deformed {
+        /// The deformed frame.
+        image: &'a Image,
+        /// The displacement field (on the strain's grid).
+        field: &'a crate::field::Field,
+    },
+}
+
+/// [`strain_map_rgb`] over the reference or over the deformed frame ([`MapBase`]).
+pub fn strain_map_rgb_on(
+    base: MapBase,
+    strain: &StrainField,
+    component: StrainComponent,
+    px_per_mm: Option<f64>,
+) -> Result<(usize, usize, Vec<u8>)> {
     let g = strain.grid;
     if strain.values.len() != g.len() || strain.status.len() != g.len() {
         return Err(Error::Mismatch(
@@ -145,7 +171,37 @@ pub fn strain_map_rgb(
             }
         })
         .collect();
-    value_map_rgb(reference, &g, &vals, component.title(), 100.0, px_per_mm)
+    let (image, shifts) = match base {
+        MapBase::Reference(img) => (img, None),
+        MapBase::Deformed { image, field } => {
+            if field.grid != g {
+                return Err(Error::Mismatch(
+                    "the field and the strain are on different grids".into(),
+                ));
+            }
+            let s: Vec<[f64; 2]> = field
+                .points
+                .iter()
+                .map(|p| {
+                    if p.is_ok() {
+                        [p.warp.u, p.warp.v]
+                    } else {
+                        [f64::NAN, f64::NAN]
+                    }
+                })
+                .collect();
+            (image, Some(s))
+        }
+    };
+    value_map_rgb_shifted(
+        image,
+        &g,
+        &vals,
+        shifts.as_deref(),
+        component.title(),
+        100.0,
+        px_per_mm,
+    )
 }
 
 /// A map of any per-point value (NaN: none) drawn the same way as a strain map: the colour
@@ -159,7 +215,21 @@ pub fn value_map_rgb(
     label_factor: f64,
     px_per_mm: Option<f64>,
 ) -> Result<(usize, usize, Vec<u8>)> {
-    if vals.len() != g.len() {
+    value_map_rgb_shifted(reference, g, vals, None, title, label_factor, px_per_mm)
+}
+
+/// [`value_map_rgb`] with each point's square moved by `shifts[k]` (px; a point with a
+/// non-finite shift is not drawn).
+fn value_map_rgb_shifted(
+    reference: &Image,
+    g: &Grid,
+    vals: &[f64],
+    shifts: Option<&[[f64; 2]]>,
+    title: &str,
+    label_factor: f64,
+    px_per_mm: Option<f64>,
+) -> Result<(usize, usize, Vec<u8>)> {
+    if vals.len() != g.len() || shifts.is_some_and(|s| s.len() != g.len()) {
         return Err(Error::Mismatch(format!(
             "{} map values for a grid of {} points",
             vals.len(),
@@ -178,7 +248,13 @@ pub fn value_map_rgb(
                 continue;
             }
             let c = colour((v - lo) / (hi - lo));
-            let (xs, ys) = footprint(&g, k, iw, ih);
+            let (xs, ys) = match shifts {
+                None => footprint(&g, k, iw, ih),
+                Some(s) => match shifted_footprint(&g, k, s[k], iw, ih) {
+                    Some(f) => f,
+                    None => continue,
+                },
+            };
             let (x0, x1) = (xs.start, xs.end);
             // 35 % image, 65 % colour, rounded half up, in integers
             let c65 = c.map(|v| 65 * u32::from(v) + 50);
@@ -250,6 +326,29 @@ pub(crate) fn footprint(
     (x0..x1, y0..y1)
 }
 
+/// The `step x step` square of point k moved by `shift` (rounded), clipped to the image; `None`
+/// when the shift is not finite.
+fn shifted_footprint(
+    g: &Grid,
+    k: usize,
+    shift: [f64; 2],
+    iw: usize,
+    ih: usize,
+) -> Option<(std::ops::Range<usize>, std::ops::Range<usize>)> {
+    if !(shift[0].is_finite() && shift[1].is_finite()) {
+        return None;
+    }
+    let half = (g.step / 2) as i64;
+    let (cx, cy) = g.position_of(k);
+    let cx = cx as i64 + shift[0].round() as i64;
+    let cy = cy as i64 + shift[1].round() as i64;
+    let step = g.step as i64;
+    let clip = |v: i64, n: usize| v.clamp(0, n as i64) as usize;
+    let (x0, x1) = (clip(cx - half, iw), clip(cx - half + step, iw));
+    let (y0, y1) = (clip(cy - half, ih), clip(cy - half + step, ih));
+    Some((x0..x1, y0..y1))
+}
+
 /// With a known scale (px/mm), a white bar of a round length in mm and its label in the
 /// bottom-left corner of the `iw x ih` image inside the `w x h` buffer.
 fn draw_scale_bar(
@@ -319,11 +418,80 @@ pub fn value_map_png(
 
 /// The map encoded as an 8-bit RGB PNG.
 pub fn strain_map_png(
-    reference: &Image,
+    base: MapBase,
     strain: &StrainField,
     component: StrainComponent,
     px_per_mm: Option<f64>,
 ) -> Result<Vec<u8>> {
-    let (w, h, rgb) = strain_map_rgb(reference, strain, component, px_per_mm)?;
+    let (w, h, rgb) = strain_map_rgb_on(base, strain, component, px_per_mm)?;
     encode_rgb_png(w, h, &rgb, &format!("{} strain map PNG", component.name()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::{Field, Point, Warp};
+    use crate::strain::{compute_strain, StrainOptions};
+
+    /// Bounding box (x0, y0, x1, y1) of the coloured (not grey) pixels of the map's image area.
+    fn coloured_box(w: usize, iw: usize, ih: usize, rgb: &[u8]) -> [usize; 4] {
+        let mut b = [usize::MAX, usize::MAX, 0, 0];
+        for y in 0..ih {
+            for x in 0..iw {
+                let p = &rgb[3 * (y * w + x)..3 * (y * w + x) + 3];
+                if p[0] != p[1] || p[1] != p[2] {
+                    b = [b[0].min(x), b[1].min(y), b[2].max(x + 1), b[3].max(y + 1)];
+                }
+            }
+        }
+        b
+    }
+
+    #[test]
+    fn maps_on_the_deformed_frame_sit_at_the_deformed_positions() {
+        let (iw, ih) = (200, 150);
+        let img = Image::new(iw, ih, vec![0.5; iw * ih]).unwrap();
+        let grid = Grid {
+            x0: 40,
+            y0: 40,
+            step: 10,
+            nx: 8,
+            ny: 6,
+        };
+        let (u, v) = (12.4, -7.3);
+        let field = Field {
+            grid,
+            points: (0..grid.len())
+                .map(|_| Point::from_warp(Warp::translation(u, v)))
+                .collect(),
+        };
+        let strain = compute_strain(&field, &StrainOptions::DEFAULT, 15).unwrap();
+        let on_ref = strain_map_rgb(&img, &strain, StrainComponent::Exx, None).unwrap();
+        let on_def = strain_map_rgb_on(
+            MapBase::Deformed {
+                image: &img,
+                field: &field,
+            },
+            &strain,
+            StrainComponent::Exx,
+            None,
+        )
+        .unwrap();
+        let a = coloured_box(on_ref.0, iw, ih, &on_ref.2);
+        let b = coloured_box(on_def.0, iw, ih, &on_def.2);
+        assert!(a[0] < a[2], "nothing drawn");
+        // every edge moves by the rounded displacement
+        assert_eq!([b[0] - a[0], b[2] - a[2]], [12, 12]);
+        assert_eq!([a[1] - b[1], a[3] - b[3]], [7, 7]);
+        // a field on another grid is refused
+        let other = Field {
+            grid: Grid { nx: 7, ..grid },
+            points: vec![Point::from_warp(Warp::translation(u, v)); 7 * 6],
+        };
+        let base = MapBase::Deformed {
+            image: &img,
+            field: &other,
+        };
+        assert!(strain_map_rgb_on(base, &strain, StrainComponent::Exx, None).is_err());
+    }
 }

@@ -311,6 +311,10 @@ pub(crate) struct CorrelateArgs {
     /// Outputs to write: comma-separated csv, npy, vtk, png (the strain and status maps) or all.
     #[arg(long, default_value = "all")]
     pub(crate) formats: String,
+    /// The frame the PNG strain maps are drawn over: reference (at the grid points) or deformed
+    /// (at the points' deformed positions).
+    #[arg(long, default_value = "reference")]
+    pub(crate) maps_on: dicurve::output::export::MapsOn,
     /// Columns of field.csv, comma-separated: `default` (the standard set), `all`, or names
     /// (x_mm, y_mm, u_mm, v_mm with --px-per-mm; ux, uy, vx, vy; e1, e2, angle_deg, max_shear,
     /// eq_strain, rotation_deg; the standard ones), e.g. `default,e1,e2,rotation_deg`.

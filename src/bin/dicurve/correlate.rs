@@ -46,6 +46,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         px_per_mm: a.px_per_mm,
         formats: &formats,
         columns: columns.as_deref(),
+        maps_on: a.maps_on,
         setup: None,
     };
     write_field_set(&a.output, &run, Some((load_s, strain_s)))?;
