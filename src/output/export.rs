@@ -465,18 +465,17 @@ pub fn render_outputs(o: &Outputs) -> Result<Files> {
                 )],
                 Job::Png(c) => match (o.strain, o.reference) {
                     (Some(s), Some(img)) => {
-                        let base = match (o.maps_on, o.deformed) {
-                            (MapsOn::Reference, _) => MapBase::Reference(img),
-                            (MapsOn::Deformed, Some(d)) => MapBase::Deformed {
-                                image: d,
-                                field: o.field,
-                            },
-                            (MapsOn::Deformed, None) => {
-                                return Err(Error::param(
+                        let base =
+                            match (o.maps_on, o.deformed) {
+                                (MapsOn::Reference, _) => MapBase::Reference(img),
+                                (MapsOn::Deformed, Some(d)) => MapBase::Deformed {
+                                    image: d,
+                                    field: o.field,
+                                },
+                                (MapsOn::Deformed, None) => return Err(Error::param(
                                     "strain maps over the deformed frame need the deformed frame",
-                                ))
-                            }
-                        };
+                                )),
+                            };
                         vec![(
                             format!("{}.png", c.name()),
                             strain_map_png(base, s, c, o.px_per_mm)?,
