@@ -14,23 +14,15 @@ use dicurve::synth::{add_noise, render_side_view, KappaPiece, SideViewParams, Wi
 use frames::to_14_bit;
 use std::time::Instant;
 
-fn piece(length: f64, kappa: f64) -> KappaPiece {
-    KappaPiece {
-        length,
-        kappa_start: kappa,
-        kappa_end: kappa,
-    }
-}
-
 fn main() {
     let arc = SideViewParams::default();
     let mut stiffened = SideViewParams {
         kappa_pieces: vec![
-            piece(250.0, 1.0 / 500.0),
-            piece(200.0, 0.0),
-            piece(300.0, 1.0 / 350.0),
-            piece(200.0, 0.0),
-            piece(425.0, 1.0 / 500.0),
+            KappaPiece::constant(250.0, 1.0 / 500.0),
+            KappaPiece::constant(200.0, 0.0),
+            KappaPiece::constant(300.0, 1.0 / 350.0),
+            KappaPiece::constant(200.0, 0.0),
+            KappaPiece::constant(425.0, 1.0 / 500.0),
         ],
         ..Default::default()
     };

@@ -18,24 +18,16 @@ fn noisy(p: &SideViewParams, seed: u64) -> Image {
     to_14_bit(&img)
 }
 
-fn piece(length: f64, kappa: f64) -> KappaPiece {
-    KappaPiece {
-        length,
-        kappa_start: kappa,
-        kappa_end: kappa,
-    }
-}
-
 /// Arcs of curvature `a`, `b`, `a` joined by two 200 px straight stiffeners (at 250–450 and
 /// 750–950 px from the clamp).
 fn stiffened(a: f64, b: f64) -> SideViewParams {
     SideViewParams {
         kappa_pieces: vec![
-            piece(250.0, a),
-            piece(200.0, 0.0),
-            piece(300.0, b),
-            piece(200.0, 0.0),
-            piece(425.0, a),
+            KappaPiece::constant(250.0, a),
+            KappaPiece::constant(200.0, 0.0),
+            KappaPiece::constant(300.0, b),
+            KappaPiece::constant(200.0, 0.0),
+            KappaPiece::constant(425.0, a),
         ],
         ..Default::default()
     }

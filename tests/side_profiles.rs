@@ -14,14 +14,6 @@ use std::path::Path;
 
 const SCALE: f64 = 20.0; // px/mm
 
-fn piece(length: f64, kappa: f64) -> KappaPiece {
-    KappaPiece {
-        length,
-        kappa_start: kappa,
-        kappa_end: kappa,
-    }
-}
-
 /// A 700 px strip: arcs of `a`, `b`, `a` joined by straight stiffeners at 150–300 and 500–600 px.
 fn view(a: f64, b: f64) -> SideViewParams {
     SideViewParams {
@@ -32,11 +24,11 @@ fn view(a: f64, b: f64) -> SideViewParams {
         clamp_length: 60.0,
         clamp_height: 60.0,
         kappa_pieces: vec![
-            piece(150.0, a),
-            piece(150.0, 0.0),
-            piece(200.0, b),
-            piece(100.0, 0.0),
-            piece(100.0, a),
+            KappaPiece::constant(150.0, a),
+            KappaPiece::constant(150.0, 0.0),
+            KappaPiece::constant(200.0, b),
+            KappaPiece::constant(100.0, 0.0),
+            KappaPiece::constant(100.0, a),
         ],
         ..Default::default()
     }

@@ -88,6 +88,17 @@ pub struct KappaPiece {
     pub kappa_end: f64,
 }
 
+impl KappaPiece {
+    /// A piece of constant curvature `kappa` (1/px) over `length` px (0: straight).
+    pub fn constant(length: f64, kappa: f64) -> KappaPiece {
+        KappaPiece {
+            length,
+            kappa_start: kappa,
+            kappa_end: kappa,
+        }
+    }
+}
+
 /// A straight wire on the background: the segment from `from` to `to` (px; put an end outside
 /// the frame for a wire that leaves it), `width` px wide with round ends, at intensity `level`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
