@@ -45,6 +45,7 @@ pub mod simd;
 pub mod subset;
 #[cfg(test)]
 mod testing;
+pub mod tracking;
 pub mod uncertainty;
 mod worker;
 
