@@ -131,17 +131,7 @@ impl Tracker {
         }
         let reference = PreparedReference::new(first, opts, mask)?;
         let grid = super::make_grid(first.width(), first.height(), opts)?;
-        let zero = Field {
-            grid,
-            points: vec![
-                Point {
-                    sigma_u: 0.0,
-                    sigma_v: 0.0,
-                    ..Point::from_warp(Warp::ZERO)
-                };
-                grid.len()
-            ],
-        };
+        let zero = zero_field(grid);
         Ok(Tracker {
             mode,
             limits,
@@ -164,7 +154,9 @@ impl Tracker {
         let guess = self.guess.as_ref().filter(|g| g.grid == grid);
         let inc = correlate_prepared(&self.reference, frame, guess)?;
         let mut result = (inc, self.reference_index);
-        if self.mode == ReferenceMode::Auto && self.degraded(&result.0) {
+        if self.mode == ReferenceMode::Auto
+            && degraded(&self.reference_field, &result.0, &self.limits)
+        {
             if let Some((img, li, lf)) = self.last.take() {
                 if li != self.reference_index {
                     // move the reference to the last good frame and correlate again
@@ -192,52 +184,80 @@ impl Tracker {
         })
     }
 
-    /// Makes `img` (frame `index`, accumulated field `field`) the reference. Its grid covers
-    /// where the tracked points are now (their bounding box, a grid step and half a subset to
-    /// spare, within the frame), with the options' step, so it follows the material wherever it
-    /// has moved.
+    /// Makes `img` (frame `index`, accumulated field `field`) the reference ([`prepare_at`]).
     fn adopt(&mut self, img: &Image, index: usize, field: Field) -> Result<()> {
-        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-        for (k, p) in field.points.iter().enumerate().filter(|(_, p)| p.is_ok()) {
-            let (x, y) = field.grid.position_of(k);
-            let (px, py) = (x as f64 + p.warp.u, y as f64 + p.warp.v);
-            (x0, y0, x1, y1) = (x0.min(px), y0.min(py), x1.max(px), y1.max(py));
-        }
-        if x0 > x1 {
-            return Err(Error::Measurement(format!(
-                "frame {index}: no point of the sequence is tracked any more"
-            )));
-        }
-        let pad = (self.opts.step + self.opts.subset / 2 + 1) as f64;
-        let clip = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
-        let (w, h) = (img.width(), img.height());
-        let mut opts = self.opts.clone();
-        opts.roi = Some(super::Roi {
-            x0: clip((x0 - pad).floor(), w),
-            y0: clip((y0 - pad).floor(), h),
-            x1: clip((x1 + pad).ceil() + 1.0, w),
-            y1: clip((y1 + pad).ceil() + 1.0, h),
-        });
-        self.reference = PreparedReference::new(img, &opts, None)?;
+        self.reference = prepare_at(img, &field, &self.opts).map_err(|e| match e {
+            Error::Measurement(m) => Error::Measurement(format!("frame {index}: {m}")),
+            e => e,
+        })?;
         self.reference_index = index;
         self.reference_field = field;
         Ok(())
     }
+}
 
-    /// Whether a correlation falls below the auto limits over the still-tracked points.
-    fn degraded(&self, c: &Correlation) -> bool {
-        let tracked = self.reference_field.valid_count().max(1);
-        let mut z: Vec<f64> = c
-            .field
-            .points
-            .iter()
-            .filter(|p| p.is_ok())
-            .map(|p| p.zncc)
-            .collect();
-        let ok_share = z.len() as f64 / tracked as f64;
-        z.sort_by(f64::total_cmp);
-        let median = z.get(z.len() / 2).copied().unwrap_or(f64::NAN);
-        !(ok_share >= self.limits.min_ok_share && median >= self.limits.min_median_zncc)
+/// `img` prepared as the reference of the points of `field` (its accumulated displacements at
+/// the original grid points): the grid covers where the tracked points are now (their bounding
+/// box, a grid step and half a subset to spare, within the frame), with the options' step, so it
+/// follows the material wherever it has moved; no mask (the material itself is the region).
+pub fn prepare_at(
+    img: &Image,
+    field: &Field,
+    opts: &CorrelateOptions,
+) -> Result<PreparedReference> {
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for (k, p) in field.points.iter().enumerate().filter(|(_, p)| p.is_ok()) {
+        let (x, y) = field.grid.position_of(k);
+        let (px, py) = (x as f64 + p.warp.u, y as f64 + p.warp.v);
+        (x0, y0, x1, y1) = (x0.min(px), y0.min(py), x1.max(px), y1.max(py));
+    }
+    if x0 > x1 {
+        return Err(Error::Measurement(
+            "no point of the sequence is tracked any more".into(),
+        ));
+    }
+    let pad = (opts.step + opts.subset / 2 + 1) as f64;
+    let clip = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
+    let (w, h) = (img.width(), img.height());
+    let mut o = opts.clone();
+    o.roi = Some(super::Roi {
+        x0: clip((x0 - pad).floor(), w),
+        y0: clip((y0 - pad).floor(), h),
+        x1: clip((x1 + pad).ceil() + 1.0, w),
+        y1: clip((y1 + pad).ceil() + 1.0, h),
+    });
+    PreparedReference::new(img, &o, None)
+}
+
+/// Whether correlation `c` falls below `limits` over the points `base` still tracks.
+pub fn degraded(base: &Field, c: &Correlation, limits: &AutoLimits) -> bool {
+    let tracked = base.valid_count().max(1);
+    let mut z: Vec<f64> = c
+        .field
+        .points
+        .iter()
+        .filter(|p| p.is_ok())
+        .map(|p| p.zncc)
+        .collect();
+    let ok_share = z.len() as f64 / tracked as f64;
+    z.sort_by(f64::total_cmp);
+    let median = z.get(z.len() / 2).copied().unwrap_or(f64::NAN);
+    !(ok_share >= limits.min_ok_share && median >= limits.min_median_zncc)
+}
+
+/// The zero field on `grid`: every point ok, no displacement, σ 0 (the first frame's own
+/// accumulated field).
+pub fn zero_field(grid: Grid) -> Field {
+    Field {
+        grid,
+        points: vec![
+            Point {
+                sigma_u: 0.0,
+                sigma_v: 0.0,
+                ..Point::from_warp(Warp::ZERO)
+            };
+            grid.len()
+        ],
     }
 }
 

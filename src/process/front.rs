@@ -19,8 +19,13 @@
 
 use super::capture::{Capture, CaptureFrame, StiffenerLine};
 use super::guess::{guess_bytes, load_guess};
-use super::record::{base_record, correlate_options, read_bytes, strain_options, FrameRecord};
+use super::record::{
+    base_record, correlate_options, frame_dir, read_bytes, strain_options, FrameRecord,
+};
 use crate::compare::{metrics, serde_nan, ProfileMetrics};
+use crate::correlate::tracking::{
+    compose, degraded, prepare_at, zero_field, AutoLimits, ReferenceMode,
+};
 use crate::correlate::{correlate_prepared, Correlation, Mask, PreparedReference};
 use crate::error::{Error, Result};
 use crate::field::Grid;
@@ -67,6 +72,11 @@ pub struct FrontResult {
     pub uncertainty: UncertaintySummary,
     /// The frame whose displacement seeded this one.
     pub guess_from: Option<String>,
+    /// The front frame this one was correlated against, when not the capture's reference (an
+    /// incremental or auto sequence); its field is given at the reference's grid points all the
+    /// same.
+    #[serde(default)]
+    pub correlated_against: Option<String>,
     /// The E_yy profile along each stiffener line.
     pub profiles: Vec<LineProfile>,
     /// The report's preview maps (none in a record written before they were listed).
@@ -162,6 +172,7 @@ pub(super) fn front_frame(
     dir: &Path,
     shared: &mut Shared,
     guess: Option<(&str, &[u8], f64)>,
+    prior: Option<&PriorFront>,
     hash: &str,
     emit: &mut Emit,
 ) -> Result<(FrameRecord, serde_json::Value)> {
@@ -227,7 +238,8 @@ pub(super) fn front_frame(
         .prepared
         .as_ref()
         .ok_or_else(|| Error::Capture("reference not prepared".into()))?;
-    let cor = correlate_prepared(prepared, img, init.as_ref().map(|g| &g.1))?;
+    let (cor, against) =
+        correlate_in_sequence(c, dir, prepared, img, init.as_ref().map(|g| &g.1), prior)?;
     emit("correlate", "done", Some(cor.timings.total_s), None);
     let t1 = Instant::now();
     let strain = compute_strain(&cor.field, &strain_options(c), opts.subset)?;
@@ -308,6 +320,14 @@ pub(super) fn front_frame(
         width_px: reference.width(),
     });
     put(dir, "guess.bin", &guess_bytes(&cor.field), &mut outputs)?;
+    if c.dic.reference != ReferenceMode::Fixed {
+        put(
+            dir,
+            "chain.bin",
+            &super::chain::chain_bytes(&cor.field),
+            &mut outputs,
+        )?;
+    }
     let mut profiles = Vec::new();
     for l in &c.stiffener_lines {
         let (name, csv, profile) = stiffener_profile(l, &cor.field.grid, &eyy, c.scale_px_per_mm)?;
@@ -321,6 +341,7 @@ pub(super) fn front_frame(
         &cor,
         &strain,
         init.map(|g| g.0),
+        against,
         profiles,
         maps,
         outputs,
@@ -331,6 +352,99 @@ pub(super) fn front_frame(
             write_s,
         },
     ))
+}
+
+/// The previous successful front frame of a sequence, for the next to be correlated against:
+/// its file, its folder (with `chain.bin`) and the frame it was itself correlated against.
+pub(super) struct PriorFront {
+    /// Its file, relative to the capture folder.
+    pub(super) file: String,
+    /// Its output folder.
+    pub(super) dir: std::path::PathBuf,
+    /// The front frame it was correlated against (`None`: the capture's reference).
+    pub(super) against: Option<String>,
+}
+
+/// The frame's field at the reference's grid points, and the frame it was correlated against
+/// (`None`: the capture's reference): with `fixed` (or no earlier frame) against the reference;
+/// with `incremental` against the previous frame, composed onto its accumulated field; with
+/// `auto` against the frame the previous one was correlated against, moved to the previous
+/// frame when that correlation falls below the [`AutoLimits`].
+fn correlate_in_sequence(
+    c: &Capture,
+    dir: &Path,
+    prepared: &PreparedReference,
+    img: &crate::image::Image,
+    init: Option<&crate::field::Field>,
+    prior: Option<&PriorFront>,
+) -> Result<(Correlation, Option<String>)> {
+    let direct = || correlate_prepared(prepared, img, init);
+    let Some(prior) = prior.filter(|_| c.dic.reference != ReferenceMode::Fixed) else {
+        return Ok((direct()?, None));
+    };
+    let out = dir.parent().and_then(Path::parent).unwrap_or(dir);
+    // against an earlier front frame `file` whose folder is `fdir`
+    let against_frame = |file: &str, fdir: &Path| -> Result<Correlation> {
+        let chain = std::fs::read(fdir.join("chain.bin")).map_err(|e| Error::io(fdir, e))?;
+        let base = super::chain::load_chain(&chain).ok_or_else(|| {
+            Error::Capture(format!(
+                "{}: chain.bin is not a sequence field",
+                fdir.display()
+            ))
+        })?;
+        let depth = c
+            .frames
+            .iter()
+            .find(|g| g.file == file)
+            .map(|g| g.depth())
+            .unwrap_or_default();
+        let frame = crate::image::decode(file, &read_bytes(&c.dir.join(file))?, depth)?;
+        let reference = prepare_at(&frame.image, &base, &correlate_options(c))?;
+        let mut inc = correlate_prepared(&reference, img, None)?;
+        inc.field = compose(&base, &inc.field, false)?;
+        Ok(inc)
+    };
+    let dir_of = |file: &str| -> std::path::PathBuf {
+        match c.frames.iter().find(|g| g.file == file) {
+            Some(g) => frame_dir(out, g),
+            None => out.join("front").join("missing"),
+        }
+    };
+    match c.dic.reference {
+        ReferenceMode::Fixed => Ok((direct()?, None)),
+        ReferenceMode::Incremental => Ok((
+            against_frame(&prior.file, &prior.dir)?,
+            Some(prior.file.clone()),
+        )),
+        ReferenceMode::Auto => {
+            let current = prior.against.clone();
+            let (first, base) = match &current {
+                None => {
+                    let g =
+                        crate::correlate::make_grid(img.width(), img.height(), prepared.options())?;
+                    (direct()?, zero_field(g))
+                }
+                Some(file) => {
+                    let d = dir_of(file);
+                    let base = std::fs::read(d.join("chain.bin"))
+                        .ok()
+                        .and_then(|b| super::chain::load_chain(&b))
+                        .ok_or_else(|| Error::Capture(format!("{}: no chain.bin", d.display())))?;
+                    (against_frame(file, &d)?, base)
+                }
+            };
+            // the share of the still-tracked points that this correlation keeps, and its ZNCC
+            let moved = current.as_deref() != Some(prior.file.as_str());
+            if moved && degraded(&base, &first, &AutoLimits::default()) {
+                Ok((
+                    against_frame(&prior.file, &prior.dir)?,
+                    Some(prior.file.clone()),
+                ))
+            } else {
+                Ok((first, current))
+            }
+        }
+    }
 }
 
 /// Writes `bytes` atomically as `dir/name` and lists `name` in `outputs`.
@@ -390,6 +504,7 @@ fn front_sidecars(
     cor: &Correlation,
     strain: &StrainField,
     guess_from: Option<String>,
+    correlated_against: Option<String>,
     profiles: Vec<LineProfile>,
     maps: Vec<MapPreview>,
     outputs: Vec<String>,
@@ -409,6 +524,7 @@ fn front_sidecars(
         median_exx: median(ok.iter().map(|&k| strain.values[k].exx).collect()),
         uncertainty: UncertaintySummary::of(&cor.field, strain),
         guess_from,
+        correlated_against,
         profiles,
         maps,
     });

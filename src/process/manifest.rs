@@ -30,6 +30,9 @@ pub struct DicSettings {
     pub strain_order: usize,
     /// Strain measure: green, engineering, log or almansi.
     pub strain_measure: crate::strain::StrainMeasure,
+    /// How the reference moves through the front frames: fixed, incremental or auto
+    /// ([`crate::correlate::tracking`]).
+    pub reference: crate::correlate::tracking::ReferenceMode,
     /// The columns of each front frame's `field.csv` (default: the standard set).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fields: Option<Vec<String>>,
@@ -75,6 +78,7 @@ impl Default for DicSettings {
             strain_window: s.window,
             strain_order: s.order,
             strain_measure: s.measure,
+            reference: Default::default(),
             fields: None,
             roi: None,
             mask: None,

@@ -24,7 +24,10 @@
 //! Sharding: `shard = (k, n)` (1-based k) processes the frames whose index in the capture
 //! order is `≡ k − 1 (mod n)`, writes `shard-k-of-n.json` instead of the summary and report,
 //! and [`merge`] joins shard outputs. Within a shard the initial guess comes from the previous
-//! front frame of the same shard.
+//! front frame of the same shard. With `[dic] reference = "incremental"` or `"auto"` every front
+//! frame may be correlated against an earlier one ([`crate::correlate::tracking`]; its field is
+//! still given at the reference's grid points, and its `chain.bin` carries it to the next), so
+//! such a capture is one chain and is refused with `--shard`.
 //!
 //! The parts: [`capture`] (the capture folder: discovery, manifest, fields from file names),
 //! `record` (the frame record, the settings and input hash, up-to-date checks), `guess` (the
@@ -35,6 +38,7 @@
 //! the frames in order.
 
 pub mod capture;
+mod chain;
 mod file_names;
 mod finalise;
 mod front;
@@ -131,6 +135,18 @@ pub fn process(
                 "shard {k}/{n}: expected K/N with 1 <= K <= N"
             )));
         }
+        // a shard holds every n-th frame: it would cut the chain of an updated reference
+        if n > 1 && c.dic.reference != crate::correlate::tracking::ReferenceMode::Fixed {
+            return Err(Error::param(format!(
+                "--shard with [dic] reference = \"{}\": an incremental or auto sequence is one \
+                 chain of frames, each correlated against an earlier one, and a shard would \
+                 split it; process it without --shard",
+                serde_json::to_value(c.dic.reference)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default()
+            )));
+        }
     }
     create_dir(&o.out)?;
     if o.shard.is_none() {
@@ -163,6 +179,8 @@ pub fn process(
     }
     let mut runs: Vec<FrameRun> = Vec::new();
     let mut last_ok_front: Option<(String, PathBuf, Option<f64>)> = None;
+    // the previous successful front frame, for an incremental or auto sequence
+    let mut prior: Option<front::PriorFront> = None;
     for (pos, &i) in mine.iter().enumerate() {
         let f = &c.frames[i];
         let dir = frame_dir(&o.out, f);
@@ -216,6 +234,18 @@ pub fn process(
                     if let Some((b, _)) = &shared.mask {
                         h.part(b);
                     }
+                    // in a sequence, the frame it is correlated against and its field are
+                    // inputs too
+                    if c.dic.reference != crate::correlate::tracking::ReferenceMode::Fixed {
+                        match &prior {
+                            Some(p) => {
+                                h.part(p.file.as_bytes());
+                                h.part(p.against.as_deref().unwrap_or("").as_bytes());
+                                h.part(&std::fs::read(p.dir.join("chain.bin")).unwrap_or_default());
+                            }
+                            None => h.part(b"first of the sequence"),
+                        }
+                    }
                     // the initial guess is an input too: a changed previous frame recomputes
                     // this one
                     match &guess {
@@ -257,7 +287,7 @@ pub fn process(
                     let g = guess
                         .as_ref()
                         .map(|(id, b, r)| (id.as_str(), b.as_slice(), *r));
-                    front_frame(c, f, &dir, &mut shared, g, &hash, &mut emit)?
+                    front_frame(c, f, &dir, &mut shared, g, prior.as_ref(), &hash, &mut emit)?
                 }
                 View::Side => {
                     emit("curvature", "start", None, None);
@@ -275,6 +305,14 @@ pub fn process(
                 if rec.view == View::Front && rec.status == "ok" {
                     last_ok_front =
                         Some((rec.id.clone(), dir.join("guess.bin"), rec.field_mv_per_m));
+                    prior = Some(front::PriorFront {
+                        file: rec.file.clone(),
+                        dir: dir.clone(),
+                        against: rec
+                            .front
+                            .as_ref()
+                            .and_then(|fr| fr.correlated_against.clone()),
+                    });
                 }
                 let state = if recomputed || rec.status == "reference" {
                     "done"

@@ -167,6 +167,7 @@ pub(super) fn front_settings(c: &Capture) -> Result<Vec<u8>> {
         "strain": strain_options(c),
         "formats": c.dic.formats,
         "fields": c.dic.fields,
+        "reference_mode": c.dic.reference,
         "maps_on": c.dic.maps_on,
         "shapes": c.dic.shapes,
         "scale": c.scale_px_per_mm,

@@ -1,0 +1,168 @@
+//! `process` with `[dic] reference = "incremental"` and `"auto"`: a 10-frame rigid rotation to
+//! 60° (0.5 % noise) as a capture; every frame's field is given at the reference's grid points
+//! and matches the truth, each frame records what it was correlated against, a rerun recomputes
+//! nothing, and `--shard` is refused for such a chain.
+
+mod common;
+
+use common::frames::{blobs, draw, identity, pattern};
+use common::scratch::temp_scratch;
+use dicurve::image::{encode, quantise, OutputFormat};
+use dicurve::process::capture::resolve;
+use dicurve::process::{process, ProcessOptions};
+use dicurve::synth::{add_noise, Deformation};
+use std::path::Path;
+
+const N: usize = 10;
+const STEP_DEG: f64 = 6.0;
+const SIZE: usize = 300;
+
+fn rotation(k: usize) -> Deformation {
+    let c = 0.5 * (SIZE as f64 - 1.0);
+    Deformation::rotation(STEP_DEG * k as f64, [0.0, 0.0], [c, c])
+}
+
+fn write_capture(dir: &Path, mode: &str) {
+    std::fs::create_dir_all(dir.join("front")).unwrap();
+    let p = pattern(SIZE, SIZE, &blobs(2.0, 5), 0.0);
+    let mut manifest = format!(
+        "scale_px_per_mm = 10\n\n[dic]\nreference = \"{mode}\"\nroi = [100, 100, 200, 200]\n\
+         formats = [\"csv\"]\n"
+    );
+    for k in 0..=N {
+        let mut img = if k == 0 {
+            draw(&p, &identity(), SIZE, SIZE)
+        } else {
+            draw(&p, &rotation(k), SIZE, SIZE)
+        };
+        add_noise(&mut img, 0.005, 300 + k as u64).unwrap();
+        let tif = encode(
+            &quantise(&img, 14, false).unwrap(),
+            OutputFormat::Tiff,
+            Some(16383),
+        );
+        std::fs::write(dir.join(format!("front/f{k:02}.tif")), tif.unwrap()).unwrap();
+        manifest.push_str(&format!(
+            "\n[[frames]]\nfile = \"front/f{k:02}.tif\"\nview = \"front\"\nvoltage_kv = {:.1}\n{}",
+            0.1 * k as f64,
+            if k == 0 { "reference = true\n" } else { "" }
+        ));
+    }
+    std::fs::write(dir.join("capture.toml"), manifest).unwrap();
+}
+
+/// (points lost among the grid's interior, RMS displacement error px) of a frame's field.csv.
+fn check_field(csv: &Path, k: usize) -> (usize, f64) {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .take(4)
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let (xs, ys): (Vec<f64>, Vec<f64>) = rows.iter().map(|r| (r[0], r[1])).unzip();
+    let (x0, x1) = (
+        xs.iter().cloned().fold(f64::MAX, f64::min),
+        xs.iter().cloned().fold(f64::MIN, f64::max),
+    );
+    let (y0, y1) = (
+        ys.iter().cloned().fold(f64::MAX, f64::min),
+        ys.iter().cloned().fold(f64::MIN, f64::max),
+    );
+    let (mut lost, mut e2, mut n) = (0, 0.0, 0usize);
+    for r in &rows {
+        if r[0] == x0 || r[0] == x1 || r[1] == y0 || r[1] == y1 {
+            continue;
+        }
+        if !r[2].is_finite() {
+            lost += 1;
+            continue;
+        }
+        let [u, v] = rotation(k).displacement(r[0], r[1]);
+        e2 += (r[2] - u).powi(2) + (r[3] - v).powi(2);
+        n += 1;
+    }
+    (lost, (e2 / (2 * n.max(1)) as f64).sqrt())
+}
+
+fn run(mode: &str) -> (std::path::PathBuf, serde_json::Value) {
+    let dir = temp_scratch("process_sequence", mode);
+    write_capture(&dir, mode);
+    let c = resolve(&dir).unwrap();
+    let o = ProcessOptions {
+        out: dir.join("out"),
+        ..Default::default()
+    };
+    let s = process(&c, &o, &mut |_| {}).unwrap();
+    assert_eq!(s.failed, 0);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("out/summary.json")).unwrap()).unwrap();
+    (dir, summary)
+}
+
+fn against(summary: &serde_json::Value) -> Vec<Option<String>> {
+    summary["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| &f["record"])
+        .filter(|r| !r["front"].is_null())
+        .map(|r| r["front"]["correlated_against"].as_str().map(String::from))
+        .collect()
+}
+
+#[test]
+fn incremental_capture_tracks_a_60_degree_turn() {
+    let (dir, summary) = run("incremental");
+    let mut worst: f64 = 0.0;
+    for k in 1..=N {
+        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
+        println!("frame {k}: {lost} interior points lost, rms error {rms:.4} px");
+        assert_eq!(lost, 0, "frame {k}");
+        worst = worst.max(rms);
+    }
+    assert!(worst <= 0.05, "{worst}");
+    // the first deformed frame against the reference, each later one against its predecessor
+    let a = against(&summary);
+    assert_eq!(a[0], None);
+    for k in 2..=N {
+        assert_eq!(
+            a[k - 1].as_deref(),
+            Some(format!("front/f{:02}.tif", k - 1).as_str())
+        );
+    }
+    // a rerun recomputes nothing
+    let c = resolve(&dir).unwrap();
+    let o = ProcessOptions {
+        out: dir.join("out"),
+        ..Default::default()
+    };
+    let again = process(&c, &o, &mut |_| {}).unwrap();
+    assert_eq!(again.recomputed, 0);
+    // a shard would cut the chain
+    let o = ProcessOptions {
+        out: dir.join("out_shard"),
+        shard: Some((1, 2)),
+        ..Default::default()
+    };
+    let e = process(&c, &o, &mut |_| {}).unwrap_err().to_string();
+    assert!(e.contains("--shard") && e.contains("incremental"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn auto_capture_keeps_the_reference_while_it_holds() {
+    let (dir, summary) = run("auto");
+    for k in 1..=N {
+        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
+        println!("auto frame {k}: {lost} lost, rms {rms:.4} px");
+        assert_eq!(lost, 0, "frame {k}");
+        assert!(rms <= 0.05, "frame {k}: {rms}");
+    }
+    println!("correlated against: {:?}", against(&summary));
+    let _ = std::fs::remove_dir_all(&dir);
+}
