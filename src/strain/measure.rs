@@ -93,7 +93,7 @@ impl StrainMeasure {
             StrainMeasure::Engineering => (right_cauchy_green(&f), |l2| l2.sqrt() - 1.0),
             StrainMeasure::Log => (right_cauchy_green(&f), |l2| 0.5 * l2.ln()),
             StrainMeasure::Almansi => (left_cauchy_green(&f), |l2| 0.5 * (1.0 - 1.0 / l2)),
-            StrainMeasure::Green => unreachable!(),
+            StrainMeasure::Green => return g.green_lagrange(),
         };
         let t = s.map_eigen(fun);
         GreenLagrange {
