@@ -27,7 +27,7 @@ fn write_capture(dir: &Path, mode: &str) {
     let p = pattern(SIZE, SIZE, &blobs(2.0, 5), 0.0);
     let mut manifest = format!(
         "scale_px_per_mm = 10\n\n[dic]\nreference = \"{mode}\"\nroi = [100, 100, 200, 200]\n\
-         formats = [\"csv\"]\n"
+         formats = [\"csv\", \"vtk\"]\n"
     );
     for k in 0..=N {
         let mut img = if k == 0 {
@@ -135,6 +135,19 @@ fn incremental_capture_tracks_a_60_degree_turn() {
             Some(format!("front/f{:02}.tif", k - 1).as_str())
         );
     }
+    // the ParaView series: one step per deformed frame, time = voltage, each a legacy VTK file
+    let series: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("out/front.vtk.series")).unwrap()).unwrap();
+    let files = series["files"].as_array().unwrap();
+    assert_eq!(files.len(), N);
+    for (k, f) in files.iter().enumerate() {
+        let name = f["name"].as_str().unwrap();
+        assert_eq!(name, format!("front/f{:02}/field.vtk", k + 1));
+        assert!((f["time"].as_f64().unwrap() - 0.1 * (k + 1) as f64).abs() < 1e-12);
+        let head = std::fs::read(dir.join("out").join(name)).unwrap();
+        assert!(head.starts_with(b"# vtk DataFile"), "{name}");
+    }
+    assert_eq!(summary["vtk_series"]["time"], "voltage");
     // a rerun recomputes nothing
     let c = resolve(&dir).unwrap();
     let o = ProcessOptions {

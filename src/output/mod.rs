@@ -11,6 +11,7 @@ pub mod number;
 pub mod profile_csv;
 pub mod resolution_csv;
 pub mod segments_csv;
+pub mod series;
 pub mod sidecar;
 pub mod status_counts;
 pub mod write;

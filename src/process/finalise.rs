@@ -95,6 +95,24 @@ pub fn finalise(
         // a stale table from a run with stiffeners would read as current
         let _ = std::fs::remove_file(out.join("segments.csv"));
     }
+    // the front frames' field.vtk as one ParaView time series
+    let vtk: Vec<(String, Option<f64>)> = runs
+        .iter()
+        .map(|r| &r.record)
+        .filter(|r| r.view == View::Front && r.outputs.iter().any(|o| o == "field.vtk"))
+        .map(|r| {
+            let name = super::record::record_dir(r).join("field.vtk");
+            (name.to_string_lossy().replace('\\', "/"), r.voltage_kv)
+        })
+        .collect();
+    let series_time = if vtk.is_empty() {
+        let _ = std::fs::remove_file(out.join("front.vtk.series"));
+        None
+    } else {
+        let (text, kind) = crate::output::series::vtk_series(&vtk);
+        write_atomic(&out.join("front.vtk.series"), text.as_bytes())?;
+        Some(kind)
+    };
     let comparisons = fe_comparisons(c, runs, &mut warnings);
     let noise = still_noise_floor(c, out, runs, &mut warnings);
     let out_of_plane = super::metrology::out_of_plane_bounds(c, runs, &mut warnings);
@@ -158,6 +176,7 @@ pub fn finalise(
             v
         }).collect::<Vec<_>>(),
         "frames": runs,
+        "vtk_series": series_time.map(|t| serde_json::json!({ "file": "front.vtk.series", "time": t })),
         "failed": failed,
         "warnings": warnings,
         "timings": { "process_s": process_s },
