@@ -179,3 +179,121 @@ fn auto_capture_keeps_the_reference_while_it_holds() {
     println!("correlated against: {:?}", against(&summary));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn probes_and_extensometers_follow_a_stretch() {
+    let dir = temp_scratch("process_sequence", "probes");
+    std::fs::create_dir_all(dir.join("front")).unwrap();
+    let (n, size) = (5, 300usize);
+    let c = 0.5 * (size as f64 - 1.0);
+    let d = |k: usize| Deformation::uniform_strain(0.0, 0.02 * k as f64, [0.0, 0.0], [c, c]);
+    let p = pattern(size, size, &blobs(2.0, 9), 0.2 * c);
+    let mut manifest = String::from(
+        "scale_px_per_mm = 10\n\n[dic]\nroi = [60, 60, 240, 240]\nformats = [\"csv\"]\n\n\
+         [[probes]]\nname = \"centre\"\nat = [150, 150]\n\n\
+         [[probes]]\nname = \"off centre\"\nunit = \"mm\"\nat = [12.0, 18.5]\n\n\
+         [[probes]]\nname = \"gauge\"\nfrom = [150, 100]\nto = [150, 200]\n",
+    );
+    for k in 0..=n {
+        let mut img = if k == 0 {
+            draw(&p, &identity(), size, size)
+        } else {
+            draw(&p, &d(k), size, size)
+        };
+        add_noise(&mut img, 0.005, 700 + k as u64).unwrap();
+        let tif = encode(
+            &quantise(&img, 14, false).unwrap(),
+            OutputFormat::Tiff,
+            Some(16383),
+        );
+        std::fs::write(dir.join(format!("front/s{k}.tif")), tif.unwrap()).unwrap();
+        manifest.push_str(&format!(
+            "\n[[frames]]\nfile = \"front/s{k}.tif\"\nview = \"front\"\nvoltage_kv = {:.1}\n{}",
+            0.2 * k as f64,
+            if k == 0 { "reference = true\n" } else { "" }
+        ));
+    }
+    std::fs::write(dir.join("capture.toml"), &manifest).unwrap();
+    let cap = resolve(&dir).unwrap();
+    assert_eq!(cap.probes.len(), 3);
+    let o = ProcessOptions {
+        out: dir.join("out"),
+        ..Default::default()
+    };
+    process(&cap, &o, &mut |_| {}).unwrap();
+    let text = std::fs::read_to_string(dir.join("out/probes.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 3 * n);
+    let num = |r: &Vec<String>, n: &str| r[col(n)].parse::<f64>().unwrap();
+    for (i, r) in rows.iter().enumerate() {
+        let k = i / 3 + 1;
+        let eps = 0.02 * k as f64;
+        let (x, y) = match r[col("probe")].as_str() {
+            "centre" => (150.0, 150.0),
+            "off centre" => (120.0, 185.0),
+            "gauge" => {
+                let g = num(r, "gauge_strain");
+                println!("frame {k}: gauge strain {g:.5} against {eps}");
+                assert_eq!(r[col("kind")], "extensometer");
+                assert!(
+                    (g - eps).abs() <= 1e-3,
+                    "frame {k}: gauge {g} against {eps}"
+                );
+                assert!(r[col("eyy")].is_empty());
+                continue;
+            }
+            other => panic!("probe {other}"),
+        };
+        let [u, v] = d(k).displacement(x, y);
+        let (pu, pv, eyy) = (num(r, "u_px"), num(r, "v_px"), num(r, "eyy"));
+        println!(
+            "frame {k} {}: u {pu:.4} ({u:.4}), v {pv:.4} ({v:.4}), E_yy {eyy:.5}",
+            r[col("probe")]
+        );
+        assert!(
+            (pu - u).abs() <= 0.05 && (pv - v).abs() <= 0.05,
+            "frame {k}"
+        );
+        assert!(
+            (eyy - (eps + 0.5 * eps * eps)).abs() <= 3e-3,
+            "frame {k}: E_yy {eyy}"
+        );
+        assert!((num(r, "v_mm") - pv / 10.0).abs() < 1e-9);
+    }
+    let html = std::fs::read_to_string(dir.join("out/report.html")).unwrap();
+    assert!(
+        html.contains("<h2 id=\"probes\">Probes</h2>")
+            && html.contains("gauge: extensometer strain")
+    );
+    // probe errors in the manifest name line and key
+    for (bad, key) in [
+        ("[[probes]]\nname = \"a\"\n", "probes[0].from"),
+        (
+            "[[probes]]\nname = \"a\"\nat = [1, 2]\nfrom = [1, 2]\nto = [3, 4]\n",
+            "probes[0].at",
+        ),
+        (
+            "[[probes]]\nname = \"a\"\nfrom = [1, 2]\nto = [1, 2]\n",
+            "probes[0].to",
+        ),
+        (
+            "[[probes]]\nname = \"a\"\nunit = \"mm\"\nat = [1, 2]\n",
+            "probes[0].unit",
+        ),
+        (
+            "[[probes]]\nname = \"a\"\nat = [1, 2]\n\n[[probes]]\nname = \"a\"\nat = [3, 4]\n",
+            "probes[1].name",
+        ),
+    ] {
+        let e = dicurve::process::capture::parse_manifest(bad)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key) && e.contains("line"), "{bad:?}: {e}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

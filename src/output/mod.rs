@@ -8,6 +8,7 @@ pub mod export;
 pub mod fieldio;
 pub mod kappa_profile_csv;
 pub mod number;
+pub mod probes_csv;
 pub mod profile_csv;
 pub mod resolution_csv;
 pub mod segments_csv;

@@ -22,7 +22,8 @@ pub enum SeriesTime {
 /// values are.
 pub fn vtk_series(entries: &[(String, Option<f64>)]) -> (String, SeriesTime) {
     let volts: Option<Vec<f64>> = entries.iter().map(|e| e.1).collect();
-    let rising = |v: &Vec<f64>| v.windows(2).all(|w| w[1] > w[0]) && v.iter().all(|x| x.is_finite());
+    let rising =
+        |v: &Vec<f64>| v.windows(2).all(|w| w[1] > w[0]) && v.iter().all(|x| x.is_finite());
     let (times, kind): (Vec<f64>, SeriesTime) = match volts {
         Some(v) if rising(&v) => (v, SeriesTime::Voltage),
         _ => (

@@ -162,6 +162,9 @@ pub struct Capture {
     pub actuator: Actuator,
     /// The lines along which E_yy profiles are taken.
     pub stiffener_lines: Vec<StiffenerLine>,
+    /// Points and virtual extensometers read in every front frame (px).
+    #[serde(default)]
+    pub probes: Vec<crate::strain::probes::Probe>,
     /// FE strain profiles to compare with.
     pub fe_profiles: Vec<FeProfile>,
     /// FE curvature: (field MV/m, κ 1/mm).
@@ -640,6 +643,11 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         side: m.side.to_spec(m.scale_px_per_mm),
         actuator: m.actuator.clone(),
         stiffener_lines: m.stiffener_lines.clone(),
+        probes: m
+            .probes
+            .iter()
+            .filter_map(|p| p.resolve(m.scale_px_per_mm).ok())
+            .collect(),
         fe_profiles,
         fe_curvature,
         frames: frames.into_iter().map(|(f, _)| f).collect(),

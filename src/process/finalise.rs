@@ -95,6 +95,30 @@ pub fn finalise(
         // a stale table from a run with stiffeners would read as current
         let _ = std::fs::remove_file(out.join("segments.csv"));
     }
+    // what the probes read, frame by frame
+    if c.probes.is_empty() {
+        let _ = std::fs::remove_file(out.join("probes.csv"));
+    } else {
+        let gauge = |name: &str| {
+            c.probes.iter().any(|p| {
+                p.name == name && matches!(p.at, crate::strain::probes::ProbeAt::Extensometer(..))
+            })
+        };
+        let mut text = format!("{}\n", crate::output::probes_csv::HEADER);
+        for r in runs.iter().map(|r| &r.record) {
+            if let Some(fr) = &r.front {
+                text.push_str(&crate::output::probes_csv::probe_rows(
+                    &r.file,
+                    r.voltage_kv,
+                    r.field_mv_per_m,
+                    &fr.probes,
+                    &gauge,
+                    scale,
+                ));
+            }
+        }
+        write_atomic(&out.join("probes.csv"), text.as_bytes())?;
+    }
     // the front frames' field.vtk as one ParaView time series
     let vtk: Vec<(String, Option<f64>)> = runs
         .iter()

@@ -82,6 +82,9 @@ pub struct FrontResult {
     /// The report's preview maps (none in a record written before they were listed).
     #[serde(default)]
     pub maps: Vec<MapPreview>,
+    /// What each `[[probes]]` probe read ([`crate::strain::probes`]).
+    #[serde(default)]
+    pub probes: Vec<crate::strain::probes::ProbeReading>,
 }
 
 /// What a preview map shows.
@@ -344,6 +347,10 @@ pub(super) fn front_frame(
         against,
         profiles,
         maps,
+        c.probes
+            .iter()
+            .map(|p| p.read(&cor.field, &strain))
+            .collect(),
         outputs,
         FrontTimes {
             start: t0,
@@ -507,6 +514,7 @@ fn front_sidecars(
     correlated_against: Option<String>,
     profiles: Vec<LineProfile>,
     maps: Vec<MapPreview>,
+    probes: Vec<crate::strain::probes::ProbeReading>,
     outputs: Vec<String>,
     times: FrontTimes,
 ) -> (FrameRecord, serde_json::Value) {
@@ -527,6 +535,7 @@ fn front_sidecars(
         correlated_against,
         profiles,
         maps,
+        probes,
     });
     let timings = serde_json::json!({
         "read_s": times.read_s, "correlation": cor.timings, "strain_s": times.strain_s,

@@ -245,6 +245,69 @@ impl SideSettings {
     }
 }
 
+/// A probe as written (`[[probes]]`): a point (`at`) or a virtual extensometer (`from`, `to`),
+/// in px or mm (`unit`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeSpec {
+    /// Its name (unique), for the CSV and the report.
+    pub name: String,
+    /// A point probe's position.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at: Option<[f64; 2]>,
+    /// An extensometer's first end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<[f64; 2]>,
+    /// An extensometer's second end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to: Option<[f64; 2]>,
+    /// px (default) or mm (needs scale_px_per_mm).
+    #[serde(default)]
+    pub unit: crate::correlate::shapes::ShapeUnit,
+}
+
+impl ProbeSpec {
+    /// The probe in px, or (key, reason).
+    pub fn resolve(
+        &self,
+        px_per_mm: Option<f64>,
+    ) -> std::result::Result<crate::strain::probes::Probe, (&'static str, String)> {
+        use crate::strain::probes::{Probe, ProbeAt};
+        let s = match self.unit {
+            crate::correlate::shapes::ShapeUnit::Px => 1.0,
+            crate::correlate::shapes::ShapeUnit::Mm => {
+                px_per_mm.ok_or(("unit", "a probe in mm needs scale_px_per_mm".to_string()))?
+            }
+        };
+        let sc = |p: [f64; 2]| [p[0] * s, p[1] * s];
+        let at = match (self.at, self.from, self.to) {
+            (Some(p), None, None) => ProbeAt::Point(sc(p)),
+            (None, Some(a), Some(b)) => ProbeAt::Extensometer(sc(a), sc(b)),
+            (Some(_), _, _) => {
+                return Err((
+                    "at",
+                    "a probe is a point (at) or a gauge (from, to), not both".into(),
+                ))
+            }
+            (None, _, _) => {
+                return Err((
+                    "from",
+                    "a probe needs at = [x, y], or from = [x, y] and to = [x, y]".into(),
+                ))
+            }
+        };
+        let p = Probe {
+            name: self.name.clone(),
+            at,
+        };
+        p.validate().map_err(|e| {
+            let key = if self.at.is_some() { "at" } else { "to" };
+            (key, bare(&e))
+        })?;
+        Ok(p)
+    }
+}
+
 /// The manifest as written.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -262,6 +325,8 @@ pub struct Manifest {
     pub actuator: Actuator,
     /// `[[stiffener_lines]]`.
     pub stiffener_lines: Vec<StiffenerLine>,
+    /// `[[probes]]`: points and virtual extensometers read in every front frame.
+    pub probes: Vec<ProbeSpec>,
     /// `[fe]`.
     pub fe: FeSpec,
     /// `[[frames]]` (empty: the frames are discovered).
@@ -530,6 +595,21 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
             .unwrap_or("cells")
             .to_string();
         return Err(manifest_err(text, "actuator", &key, s));
+    }
+    let mut probe_names = std::collections::HashSet::new();
+    for (i, p) in m.probes.iter().enumerate() {
+        let table = format!("probes[{i}]");
+        if let Err((key, reason)) = p.resolve(m.scale_px_per_mm) {
+            return Err(manifest_err(text, &table, key, reason));
+        }
+        if !probe_names.insert(p.name.clone()) {
+            return Err(manifest_err(
+                text,
+                &table,
+                "name",
+                format!("probe '{}' is named twice", p.name),
+            ));
+        }
     }
     let mut names = std::collections::HashSet::new();
     for (i, l) in m.stiffener_lines.iter().enumerate() {

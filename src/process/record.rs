@@ -172,6 +172,7 @@ pub(super) fn front_settings(c: &Capture) -> Result<Vec<u8>> {
         "shapes": c.dic.shapes,
         "scale": c.scale_px_per_mm,
         "lines": c.stiffener_lines,
+        "probes": c.probes,
     }))
 }
 

@@ -175,6 +175,7 @@ pub(super) fn report_data(
         }
     }
     let side = side_section(c, out, runs);
+    let probes = probe_series(c, runs);
     let frames = runs
         .iter()
         .map(|r| FrameRow {
@@ -278,6 +279,7 @@ pub(super) fn report_data(
         noise: None,
         specification: Vec::new(),
         side,
+        probes,
     }
 }
 
@@ -360,6 +362,60 @@ fn side_section(c: &Capture, out: &Path, runs: &[FrameRun]) -> Option<crate::rep
         }
     }
     (!sec.profiles.is_empty()).then_some(sec)
+}
+
+/// One curve per probe against the frames' voltage (their position when a voltage is missing):
+/// E_yy of a point probe, the gauge strain of an extensometer.
+fn probe_series(
+    c: &Capture,
+    runs: &[FrameRun],
+) -> Option<(String, Vec<crate::report::ProfileSeries>)> {
+    use crate::strain::probes::ProbeAt;
+    if c.probes.is_empty() {
+        return None;
+    }
+    let fronts: Vec<&super::record::FrameRecord> = runs
+        .iter()
+        .map(|r| &r.record)
+        .filter(|r| r.front.is_some())
+        .collect();
+    let by_voltage = fronts.iter().all(|r| r.voltage_kv.is_some());
+    let series = c
+        .probes
+        .iter()
+        .map(|p| {
+            let gauge = matches!(p.at, ProbeAt::Extensometer(..));
+            let points = fronts
+                .iter()
+                .enumerate()
+                .filter_map(|(k, r)| {
+                    let x = if by_voltage {
+                        r.voltage_kv?
+                    } else {
+                        (k + 1) as f64
+                    };
+                    let rd = r.front.as_ref()?.probes.iter().find(|q| q.name == p.name)?;
+                    let y = if gauge { rd.gauge_strain } else { rd.eyy };
+                    y.is_finite().then_some((x, y))
+                })
+                .collect();
+            crate::report::ProfileSeries {
+                name: if gauge {
+                    format!("{}: extensometer strain", p.name)
+                } else {
+                    format!("{}: E_yy", p.name)
+                },
+                points,
+                fe: false,
+            }
+        })
+        .collect();
+    let x = if by_voltage {
+        "applied voltage (kV)"
+    } else {
+        "front frame (position in the sequence)"
+    };
+    Some((x.to_string(), series))
 }
 
 /// A colour-bar legend over `range` (or none without one).

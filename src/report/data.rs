@@ -175,6 +175,9 @@ pub struct ReportData {
     pub specification: Vec<[String; 4]>,
     /// The side views: κ(s), segment means, overlays (none without a measured side frame).
     pub side: Option<SideSection>,
+    /// The probes against voltage (or frame position): E_yy of a point probe, the gauge strain
+    /// of an extensometer; with the x axis's label.
+    pub probes: Option<(String, Vec<ProfileSeries>)>,
 }
 
 /// A side frame's overlay thumbnail and the relative path of the full picture.

@@ -489,6 +489,28 @@ pub fn render(d: &ReportData) -> Result<String> {
             h.push('\n');
         }
     }
+    // probes
+    if let Some((xlabel, series)) = &d.probes {
+        h.push_str(
+            "<h2 id=\"probes\">Probes</h2>\n<p>The [[probes]] of capture.toml in every front \
+             frame: E_yy at each point probe, the change of length over length of each virtual \
+             extensometer (probes.csv has u, v and every strain).</p>\n",
+        );
+        let s: Vec<Series> = series
+            .iter()
+            .enumerate()
+            .map(|(k, q)| Series {
+                name: &q.name,
+                points: &q.points,
+                colour: PALETTE[k % PALETTE.len()],
+                line: true,
+                marker: true,
+                dashed: false,
+            })
+            .collect();
+        h.push_str(&chart("probes", xlabel, "strain", &s, true));
+        h.push('\n');
+    }
     // maps
     if !d.maps.is_empty() {
         h.push_str(

@@ -72,6 +72,7 @@
 
 pub mod kinematics;
 pub mod measure;
+pub mod probes;
 pub mod profile;
 
 use crate::compare::serde_nan;
