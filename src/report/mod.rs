@@ -66,6 +66,42 @@ fn num(v: f64, d: usize) -> String {
     fixed(v, d, "–")
 }
 
+/// Chart curves of `series`, in the palette's colours in turn (FE curves red and dashed).
+fn curves(series: &[ProfileSeries], marker: bool) -> Vec<Series<'_>> {
+    series
+        .iter()
+        .enumerate()
+        .map(|(k, q)| Series {
+            name: &q.name,
+            points: &q.points,
+            colour: if q.fe {
+                "#d62728"
+            } else {
+                PALETTE[k % PALETTE.len()]
+            },
+            line: true,
+            marker,
+            dashed: q.fe,
+        })
+        .collect()
+}
+
+/// Table rows of escaped cells; the cells from column `first_numeric` on are right-aligned.
+fn push_rows<'a>(h: &mut String, rows: impl Iterator<Item = &'a [String]>, first_numeric: usize) {
+    for row in rows {
+        h.push_str("<tr>");
+        for (i, c) in row.iter().enumerate() {
+            let class = if i >= first_numeric {
+                " class=\"n\""
+            } else {
+                ""
+            };
+            h.push_str(&format!("<td{class}>{}</td>", esc(c)));
+        }
+        h.push_str("</tr>");
+    }
+}
+
 /// Labels of a colour bar: `n` values from `lo` to `hi` times `factor`, with as many decimals
 /// as the range needs (three significant digits across it).
 fn bar_labels(lo: f64, hi: f64, factor: f64, n: usize) -> Vec<String> {
@@ -227,19 +263,7 @@ fn side_section(h: &mut String, sd: &SideSection) {
         }
     )));
     h.push_str("</p>\n");
-    let s: Vec<Series> = sd
-        .profiles
-        .iter()
-        .enumerate()
-        .map(|(k, q)| Series {
-            name: &q.name,
-            points: &q.points,
-            colour: PALETTE[k % PALETTE.len()],
-            line: true,
-            marker: false,
-            dashed: false,
-        })
-        .collect();
+    let s = curves(&sd.profiles, false);
     h.push_str(&chart(
         "κ(s)",
         &format!("arc length from the clamp face s ({u})"),
@@ -258,14 +282,7 @@ fn side_section(h: &mut String, sd: &SideSection) {
             h.push_str(&format!("<th>{} {u}</th>", esc(hd)));
         }
         h.push_str("</tr>");
-        for row in &sd.segment_rows {
-            h.push_str("<tr>");
-            for (i, c) in row.iter().enumerate() {
-                let class = if i >= 1 { " class=\"n\"" } else { "" };
-                h.push_str(&format!("<td{class}>{}</td>", esc(c)));
-            }
-            h.push_str("</tr>");
-        }
+        push_rows(h, sd.segment_rows.iter().map(Vec::as_slice), 1);
         h.push_str("</table>\n");
     }
     if !sd.overlays.is_empty() {
@@ -339,14 +356,7 @@ pub fn render(d: &ReportData) -> Result<String> {
             "</p>\n<table><tr><th>quantity</th><th>unit</th><th>systematic (mean)</th>\
                     <th>random (std)</th><th>predicted σ</th></tr>",
         );
-        for r in &n.rows {
-            h.push_str("<tr>");
-            for (i, c) in r.iter().enumerate() {
-                let class = if i >= 2 { " class=\"n\"" } else { "" };
-                h.push_str(&format!("<td{class}>{}</td>", esc(c)));
-            }
-            h.push_str("</tr>");
-        }
+        push_rows(&mut h, n.rows.iter().map(|r| r.as_slice()), 2);
         h.push_str("</table>\n");
         if let Some(m) = &n.map {
             h.push_str(&format!("<div class=\"maps\">{}</div>\n", map_panel(m)));
@@ -462,23 +472,7 @@ pub fn render(d: &ReportData) -> Result<String> {
     if !d.profiles.is_empty() {
         h.push_str("<h2 id=\"profiles\">E_yy profiles normal to the stiffener</h2>\n");
         for p in &d.profiles {
-            let s: Vec<Series> = p
-                .series
-                .iter()
-                .enumerate()
-                .map(|(k, q)| Series {
-                    name: &q.name,
-                    points: &q.points,
-                    colour: if q.fe {
-                        "#d62728"
-                    } else {
-                        PALETTE[k % PALETTE.len()]
-                    },
-                    line: true,
-                    marker: false,
-                    dashed: q.fe,
-                })
-                .collect();
+            let s = curves(&p.series, false);
             h.push_str(&chart(
                 &p.title,
                 &format!("distance from the stiffener edge ({})", p.unit),
@@ -496,18 +490,7 @@ pub fn render(d: &ReportData) -> Result<String> {
              frame: E_yy at each point probe, the change of length over length of each virtual \
              extensometer (probes.csv has u, v and every strain).</p>\n",
         );
-        let s: Vec<Series> = series
-            .iter()
-            .enumerate()
-            .map(|(k, q)| Series {
-                name: &q.name,
-                points: &q.points,
-                colour: PALETTE[k % PALETTE.len()],
-                line: true,
-                marker: true,
-                dashed: false,
-            })
-            .collect();
+        let s = curves(series, true);
         h.push_str(&chart("probes", xlabel, "strain", &s, true));
         h.push('\n');
     }
