@@ -4,7 +4,8 @@
 //! point of the reference grid, with the accumulated displacement within 0.05 px RMS and E_yy
 //! within 2e-3 at the last frame; its error must grow no faster than the random walk of the
 //! increments' predicted noise; `fixed` must say which points it lost (a status, never a silent
-//! number).
+//! number). A patch occluded in one frame of a sparse-dot sequence loses its points there, and
+//! the next frame re-finds them against the original reference.
 
 mod common;
 
@@ -14,7 +15,7 @@ use dicurve::correlate::{CorrelateOptions, Roi};
 use dicurve::field::Status;
 use dicurve::image::Image;
 use dicurve::strain::{compute_strain, StrainOptions, StrainStatus};
-use dicurve::synth::{add_noise, Deformation};
+use dicurve::synth::{add_noise, Deformation, SpeckleParams};
 
 const NOISE: f64 = 0.005;
 
@@ -255,4 +256,114 @@ fn rotation_to_90_degrees_incremental_keeps_every_interior_point() {
         assert_eq!(auto.last.field, fixed.last.field);
     }
     assert!(a_lost <= f_lost);
+}
+
+#[test]
+fn points_lost_under_a_passing_occluder_are_re_found_against_the_original_reference() {
+    // sparse flat dots (40 % cover, σ 2 px, 25 % contrast), stretched 5 % a frame to 40 %;
+    // frame 4 has a flat grey patch over the middle (a passing shadow, a hand)
+    let (w, h, n, occluded) = (240, 400, 8, 4);
+    let c = [0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)];
+    let d = |k: usize| Deformation::uniform_strain(0.0, 0.05 * k as f64, [0.0, 0.0], c);
+    let params = SpeckleParams {
+        dots: true,
+        coverage: 0.4,
+        sigma: 2.0,
+        low: 0.25,
+        high: 0.5,
+        seed: 7,
+        ..Default::default()
+    };
+    let reach = d(n).max_displacement(w as f64, h as f64);
+    let p = pattern(w, h, &params, reach);
+    let patch = (100..140, 180..220);
+    let fs: Vec<Image> = (0..=n)
+        .map(|k| {
+            let mut img = draw(&p, &if k == 0 { identity() } else { d(k) }, w, h);
+            if k == occluded {
+                let mut data = img.data().to_vec();
+                for y in patch.1.clone() {
+                    for x in patch.0.clone() {
+                        data[y * w + x] = 0.4;
+                    }
+                }
+                img = Image::new(w, h, data).unwrap();
+            }
+            add_noise(&mut img, NOISE, 300 + k as u64).unwrap();
+            img
+        })
+        .collect();
+    let half = ((0.5 * h as f64 - 20.0) / 1.4) as usize;
+    let opts = CorrelateOptions {
+        roi: Some(Roi {
+            x0: 20,
+            y0: h / 2 - half,
+            x1: w - 20,
+            y1: h / 2 + half,
+        }),
+        ..CorrelateOptions::DEFAULT
+    };
+    let mut t = Tracker::new(
+        &fs[0],
+        &opts,
+        None,
+        ReferenceMode::Incremental,
+        AutoLimits::default(),
+    )
+    .unwrap();
+    let mut lost_at_occlusion = 0;
+    let mut refound_after = 0;
+    let mut last = None;
+    for (k, f) in fs.iter().enumerate().skip(1) {
+        let r = t.next(f).unwrap();
+        let (lost_now, by) = lost(&r);
+        println!(
+            "frame {k}: {lost_now} interior points lost {by:?}, {} re-found",
+            r.refound
+        );
+        if k < occluded {
+            assert_eq!(lost_now, 0, "frame {k}: {by:?}");
+        }
+        if k == occluded {
+            lost_at_occlusion = lost_now;
+        }
+        if k == occluded + 1 {
+            refound_after = r.refound;
+        }
+        last = Some(r);
+    }
+    let last = last.unwrap();
+    // the occluder took points in its frame, which came back in the next one
+    assert!(lost_at_occlusion >= 10, "{lost_at_occlusion}");
+    assert!(
+        refound_after >= lost_at_occlusion,
+        "{refound_after} of {lost_at_occlusion}"
+    );
+    let (n_lost, by) = lost(&last);
+    assert_eq!(n_lost, 0, "{by:?}");
+    // and every interior point carries a number within its predicted σ: this low-contrast
+    // sparse pattern measures 0.05–0.25 px at 40 % stretch, so the error is judged against σ
+    let g = last.field.grid;
+    let (mut e2, mut s2, mut m, mut worst_z) = (0.0, 0.0, 0usize, 0.0f64);
+    for (q, pt) in last.field.points.iter().enumerate() {
+        let (i, j) = (q % g.nx, q / g.nx);
+        if i == 0 || j == 0 || i + 1 == g.nx || j + 1 == g.ny {
+            continue;
+        }
+        let (x, y) = g.position_of(q);
+        let [u, v] = d(n).displacement(x as f64, y as f64);
+        let (du, dv) = (pt.warp.u - u, pt.warp.v - v);
+        worst_z = worst_z.max((du / pt.sigma_u).abs().max((dv / pt.sigma_v).abs()));
+        e2 += du * du + dv * dv;
+        s2 += pt.sigma_u.powi(2) + pt.sigma_v.powi(2);
+        m += 1;
+    }
+    let (rms, pred) = ((e2 / (2 * m) as f64).sqrt(), (s2 / (2 * m) as f64).sqrt());
+    println!(
+        "last frame: rms error {rms:.4} px, predicted {pred:.4} px, worst |error|/σ {worst_z:.2} over {m} points"
+    );
+    assert!(
+        rms <= 1.5 * pred && worst_z <= 6.0,
+        "{rms} {pred} {worst_z}"
+    );
 }

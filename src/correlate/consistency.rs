@@ -33,7 +33,6 @@ pub(super) fn consistency_pass(
     only: Option<&[bool]>,
 ) -> (Vec<Point>, Vec<bool>, SolverStats) {
     let grid = ctx.grid;
-    let step = grid.step as f64;
     let tol = ctx.opts.max_mismatch;
     let results: Vec<(Point, bool, [usize; 2], f64)> = (0..points.len())
         .into_par_iter()
@@ -69,7 +68,8 @@ pub(super) fn consistency_pass(
                         }
                         let q = points[b as usize * grid.nx + a as usize];
                         if q.is_ok() {
-                            nbs[count] = (q.warp, di as f64 * step, dj as f64 * step);
+                            let (ox, oy) = ctx.offset(k, b as usize * grid.nx + a as usize);
+                            nbs[count] = (q.warp, ox, oy);
                             count += 1;
                         }
                     }
@@ -216,7 +216,7 @@ fn median(v: &mut [f64]) -> f64 {
 /// motions with a high overall ZNCC, so the ZNCC of each quadrant (centre row and column
 /// excluded) at the solved warp must also reach the threshold.
 pub(super) fn quadrants_agree(ctx: &Ctx, k: usize, point: &Point) -> bool {
-    let (cx, cy) = ctx.grid.position_of(k);
+    let (cx, cy) = ctx.centre(k);
     let p = &point.warp;
     let h = (usize::from(point.subset_px) / 2).max(ctx.opts.subset / 2) as i64;
     let w = ctx.refs.width;

@@ -49,7 +49,7 @@ pub mod tracking;
 pub mod uncertainty;
 mod worker;
 
-pub use grid::{make_grid, BORDER};
+pub use grid::{make_grid, Placement, BORDER};
 pub use options::{CorrelateOptions, Mask, Roi};
 pub use precheck::{texture_threshold, ACCEPTANCE_NOISE, MIN_TEXTURE_FLOOR};
 pub use reference::PreparedReference;
@@ -86,7 +86,7 @@ pub fn correlate(
         || PreparedReference::new(reference, opts, mask),
         || Deformed::new(deformed, opts),
     );
-    correlate_with(&prepared?, &def?, initial, t0)
+    correlate_with(&prepared?, &def?, None, initial, t0)
 }
 
 /// Correlates `deformed` against a reference prepared once ([`PreparedReference::new`]), with
@@ -103,6 +103,32 @@ pub fn correlate_prepared(
     correlate_with(
         reference,
         &Deformed::new(deformed, &reference.opts)?,
+        None,
+        initial,
+        t0,
+    )
+}
+
+/// Correlates `deformed` against a prepared reference at the points of `at` (each at its own
+/// pixel of the reference, [`Placement`]) instead of the options' grid: the same per-point
+/// solve, propagation between `at.grid`'s neighbours (the starting warp handed on is shifted by
+/// the two points' actual offset), seeds, consistency passes and acceptance rules. `initial`,
+/// on `at.grid`, supplies starting warps. The field comes back on `at.grid`; point k is the
+/// motion of the reference subset at `at.centres[k]`. A point not placed, or whose subset does
+/// not fit, is `leaves-image`.
+pub fn correlate_at(
+    reference: &PreparedReference,
+    deformed: &Image,
+    at: &Placement,
+    initial: Option<&Field>,
+) -> Result<Correlation> {
+    let t0 = Instant::now();
+    let (w, h) = reference.size();
+    check_sizes(w, h, deformed)?;
+    correlate_with(
+        reference,
+        &Deformed::new(deformed, &reference.opts)?,
+        Some(at),
         initial,
         t0,
     )
@@ -166,13 +192,37 @@ impl Deformed {
 fn correlate_with(
     prepared: &PreparedReference,
     def: &Deformed,
+    placed: Option<&Placement>,
     initial: Option<&Field>,
     t0: Instant,
 ) -> Result<Correlation> {
     let opts = &prepared.opts;
     let mask = prepared.mask.as_ref();
     let (w, h) = prepared.size();
-    let grid = make_grid(w, h, opts)?;
+    let grid = match placed {
+        Some(p) if p.centres.len() == p.grid.len() => p.grid,
+        Some(p) => {
+            return Err(Error::Mismatch(format!(
+                "a placement of {} points on a grid of {}",
+                p.centres.len(),
+                p.grid.len()
+            )))
+        }
+        None => make_grid(w, h, opts)?,
+    };
+    // the placed points' pixels, and which of them cannot be measured
+    let (centres, unplaced): (Vec<(usize, usize)>, Vec<bool>) = placed.map_or_else(
+        || (Vec::new(), Vec::new()),
+        |p| {
+            p.centres
+                .iter()
+                .map(|c| match c {
+                    Some(c) if Placement::fits(opts.subset, *c, w, h) => (*c, false),
+                    _ => ((0, 0), true),
+                })
+                .unzip()
+        },
+    );
     let initial = match initial {
         Some(f) if f.grid == grid => Some(f),
         Some(_) => {
@@ -218,6 +268,7 @@ fn correlate_with(
         },
         spline,
         grid,
+        centres: placed.map(|_| &centres[..]),
         opts,
         stop: Stopping {
             tolerance: opts.tolerance,
@@ -244,7 +295,13 @@ fn correlate_with(
     let tp = Instant::now();
     let checks: Vec<std::result::Result<Passed, Status>> = (0..n)
         .into_par_iter()
-        .map(|k| precheck(&ctx, mask, k))
+        .map(|k| {
+            if unplaced.get(k).copied().unwrap_or(false) {
+                Err(Status::LeavesImage)
+            } else {
+                precheck(&ctx, mask, k)
+            }
+        })
         .collect();
     ctx.halves = checks
         .iter()
@@ -440,7 +497,7 @@ fn filter_gains(
         .map_init(
             || Worker::new(ctx),
             |w, &k| {
-                let (cx, cy) = ctx.grid.position_of(k);
+                let (cx, cy) = ctx.centre(k);
                 let h = ctx.start_half(k);
                 let (any, _) = w.reference_exclusions(ctx, cx, cy, h);
                 let (s, excluded) = w.subset_and_exclusions(ctx, h);

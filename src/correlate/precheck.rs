@@ -124,7 +124,7 @@ pub(super) fn precheck(
     mask: Option<&Mask>,
     k: usize,
 ) -> std::result::Result<Passed, Status> {
-    let (cx, cy) = ctx.grid.position_of(k);
+    let (cx, cy) = ctx.centre(k);
     if let Some(m) = mask {
         if !m.inside[cy * m.width + cx] {
             return Err(Status::OutsideMask);

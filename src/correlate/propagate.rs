@@ -71,7 +71,6 @@ pub(super) fn propagate(
     let nx = ctx.grid.nx;
     let rw = rect[2] - rect[0];
     let loc = |k: usize| (k / nx - rect[1]) * rw + (k % nx - rect[0]);
-    let step = ctx.grid.step as f64;
     let mut heap = BinaryHeap::new();
     let idx: Vec<usize> = (rect[1]..rect[3])
         .flat_map(|j| (rect[0]..rect[2]).map(move |i| j * nx + i))
@@ -126,9 +125,8 @@ pub(super) fn propagate(
                     Slot::Failed(_, t) if allow_seeds && t < MAX_TRIES => t,
                     _ => continue,
                 };
-                let di = (nb % nx) as f64 - (k % nx) as f64;
-                let dj = (nb / nx) as f64 - (k / nx) as f64;
-                let p = worker.solve(ctx, nb, src.warp.shifted(di * step, dj * step));
+                let (ox, oy) = ctx.offset(k, nb);
+                let p = worker.solve(ctx, nb, src.warp.shifted(ox, oy));
                 slots[loc(nb)] = record(p, tries + 1);
                 if p.is_ok() {
                     heap.push(Entry(p.zncc, nb));

@@ -5,32 +5,45 @@
 //! `fixed`; the previous frame for `incremental`; for `auto` the first frame until the share of
 //! ok points or the median ZNCC of a correlation falls below the [`AutoLimits`], when the frame
 //! is correlated again against the previous frame and that becomes the reference). The result is
-//! always given at the original grid points X (Lagrangian): with `U_r(X)` the accumulated
-//! displacement of the reference frame and Δ the increment field on frame r's grid,
+//! always given at the original grid points X (Lagrangian). Against a later reference r the
+//! points are measured where the material points are in frame r: point k's subset is centred
+//! at `c = round(p)`, `p = X + U_r(X)` ([`Placement`]; the original grid's rows and columns still
+//! say which points are neighbours), so every frame solves the same points, whatever the
+//! material has done, and nothing is interpolated. With Δ the increment at c (its first-order
+//! warp, `Δ(p) = Δ_c + ∇Δ_c · (p − c)`, exact for an affine increment over the subset),
 //!
 //! ```text
-//! U_k(X) = U_r(X) + Δ(p),   F_k(X) = (I + ∇Δ(p)) · F_r(X),   p = X + U_r(X)
+//! U_k(X) = U_r(X) + Δ(p),   F_k(X) = (I + ∇Δ) · F_r(X)
 //! ```
 //!
-//! where `Δ(p)` is the bilinear blend, over the four grid points around p, of each point's own
-//! first-order warp evaluated at p (`Δ_g + ∇Δ_g · (p − x_g)`): exact for an affine increment,
-//! continuous across cells, with no smoothing beyond a cell (a corner that is not ok is left
-//! out and the weights renormalised when the ok corners hold at least half the weight; else the
-//! point is lost with the status of the nearest corner, or `leaves-image` when p is off the
-//! grid). `∇Δ(p)` is blended the same way. The predicted σ adds up as a random walk:
-//! `σ_k² = σ_r² + σ_Δ(p)²` (the increments' noises are independent). A point lost once stays
-//! lost. With `fixed`, `U_r = 0` and p = X: the field is the direct correlation's, bit for bit.
+//! and the predicted σ adds up as a random walk, `σ_k² = σ_r² + σ_Δ²` (the increments' noises
+//! are independent). With `fixed`, `U_r = 0` and p = X: the field is the direct correlation's,
+//! bit for bit.
+//!
+//! A point lost on the way stays lost unless it is **re-found** against the original reference
+//! ([`refind`], every frame of `incremental` and `auto` whose reference is not the original):
+//! the lost points are solved directly from frame 0 to frame k, together with the ok points
+//! next to them; those start from their accumulated warps, a lost point next to one from the
+//! best-correlated ok neighbour's accumulated warp moved to it, and the propagation carries
+//! the motion on into a lost patch. A lost point is kept when it comes out ok: the
+//! correlation's consistency passes have then judged it against neighbours measured the same
+//! way (the ok neighbours keep their accumulated values). A re-found
+//! point carries the direct correlation's values and σ, and its accumulation starts anew there.
 //!
 //! The first frame's [`PreparedReference`] is kept; in `incremental` and `auto` each new
-//! reference is prepared when it is adopted (one pre-filter, spline and gradient pass per
-//! frame), and the previous increment seeds the next correlation (same grid, nearly the same
-//! motion in a steady ramp).
+//! reference is prepared whole when it is adopted (one pre-filter, spline and gradient pass per
+//! frame, no mask: the placed points are the material), and the previous increment seeds the
+//! next correlation (the same points, nearly the same motion in a steady ramp). Memory does not
+//! grow with the sequence: two prepared frames and three fields of the original grid's size.
 
-use super::{correlate_prepared, CorrelateOptions, Correlation, Mask, PreparedReference};
+use super::{
+    correlate_with, CorrelateOptions, Correlation, Deformed, Mask, Placement, PreparedReference,
+};
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid, Point, Status, Warp};
 use crate::image::Image;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// How the reference moves through a sequence (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -89,17 +102,22 @@ pub struct Tracked {
     /// Index (0-based, in the order frames were given) of the frame this one was correlated
     /// against.
     pub reference_index: usize,
-    /// The correlation against that frame (on its grid).
+    /// The correlation against that frame, on the original grid's topology (point k measured
+    /// where the material point was in the reference frame, module docs).
     pub increment: Correlation,
+    /// Points lost earlier and re-found against the original reference in this frame.
+    pub refound: usize,
 }
 
 /// The state of a sequence being tracked (module docs).
 pub struct Tracker {
     mode: ReferenceMode,
     limits: AutoLimits,
-    opts: CorrelateOptions,
-    /// The reference the next frame is correlated against, its index and accumulated field.
-    reference: PreparedReference,
+    /// The original reference (frame 0, with the mask).
+    original: PreparedReference,
+    /// The reference the next frame is correlated against when it is not the original, its
+    /// index and accumulated field.
+    reference: Option<PreparedReference>,
     reference_index: usize,
     reference_field: Field,
     /// The last frame (for `auto`), its index and accumulated field.
@@ -112,7 +130,7 @@ pub struct Tracker {
 impl Tracker {
     /// Starts a sequence at `first` (the reference of the original grid). The mask applies to
     /// the original reference only; later references are the deformed material and are not
-    /// masked (their grid points outside the material are simply not used).
+    /// masked (the points placed on them are the material, module docs).
     pub fn new(
         first: &Image,
         opts: &CorrelateOptions,
@@ -129,16 +147,15 @@ impl Tracker {
                 "auto reference limits {limits:?}: expected shares and ZNCC in 0..1"
             )));
         }
-        let reference = PreparedReference::new(first, opts, mask)?;
+        let original = PreparedReference::new(first, opts, mask)?;
         let grid = super::make_grid(first.width(), first.height(), opts)?;
-        let zero = zero_field(grid);
         Ok(Tracker {
             mode,
             limits,
-            opts: opts.clone(),
-            reference,
+            original,
+            reference: None,
             reference_index: 0,
-            reference_field: zero,
+            reference_field: zero_field(grid),
             last: None,
             guess: None,
             frames_seen: 1,
@@ -149,29 +166,35 @@ impl Tracker {
     pub fn next(&mut self, frame: &Image) -> Result<Tracked> {
         let index = self.frames_seen;
         self.frames_seen += 1;
-        // the last increment seeds this one when it is on this reference's grid
-        let grid = super::make_grid(frame.width(), frame.height(), &self.reference.opts)?;
-        let guess = self.guess.as_ref().filter(|g| g.grid == grid);
-        let inc = correlate_prepared(&self.reference, frame, guess)?;
-        let mut result = (inc, self.reference_index);
-        if self.mode == ReferenceMode::Auto
-            && degraded(&self.reference_field, &result.0, &self.limits)
-        {
+        let (w, h) = self.original.size();
+        super::check_sizes(w, h, frame)?;
+        let def = Deformed::new(frame, &self.original.opts)?;
+        let guess = self.guess.take();
+        let mut inc = self.against_reference(&def, guess.as_ref())?;
+        if self.mode == ReferenceMode::Auto && degraded(&self.reference_field, &inc, &self.limits) {
             if let Some((img, li, lf)) = self.last.take() {
                 if li != self.reference_index {
                     // move the reference to the last good frame and correlate again
                     self.adopt(&img, li, lf)?;
-                    self.guess = None;
-                    result = (
-                        correlate_prepared(&self.reference, frame, None)?,
-                        self.reference_index,
-                    );
+                    inc = self.against_reference(&def, None)?;
                 }
             }
         }
-        let (inc, reference_index) = result;
-        let field = compose(&self.reference_field, &inc.field, self.reference_index == 0)?;
+        let mut field = match &self.reference {
+            None => inc.field.clone(),
+            Some(_) => compose(
+                &self.reference_field,
+                &inc.field,
+                &placement(&self.reference_field),
+            )?,
+        };
+        let refound = if self.reference.is_some() {
+            refind_with(&self.original, &def, &mut field)?
+        } else {
+            0
+        };
         self.guess = Some(inc.field.clone());
+        let reference_index = self.reference_index;
         match self.mode {
             ReferenceMode::Fixed => {}
             ReferenceMode::Incremental => self.adopt(frame, index, field.clone())?,
@@ -181,52 +204,145 @@ impl Tracker {
             field,
             reference_index,
             increment: inc,
+            refound,
         })
     }
 
-    /// Makes `img` (frame `index`, accumulated field `field`) the reference ([`prepare_at`]).
+    /// The correlation of `def` against the current reference: on the original grid against
+    /// the original, else at the tracked points' places in the current reference.
+    fn against_reference(&self, def: &Deformed, guess: Option<&Field>) -> Result<Correlation> {
+        let t0 = Instant::now();
+        match &self.reference {
+            None => correlate_with(&self.original, def, None, guess, t0),
+            Some(r) => correlate_with(r, def, Some(&placement(&self.reference_field)), guess, t0),
+        }
+    }
+
+    /// Makes `img` (frame `index`, accumulated field `field`) the reference.
     fn adopt(&mut self, img: &Image, index: usize, field: Field) -> Result<()> {
-        self.reference = prepare_at(img, &field, &self.opts).map_err(|e| match e {
-            Error::Measurement(m) => Error::Measurement(format!("frame {index}: {m}")),
-            e => e,
-        })?;
+        if field.valid_count() == 0 {
+            return Err(Error::Measurement(format!(
+                "frame {index}: no point of the sequence is tracked any more"
+            )));
+        }
+        self.reference = Some(PreparedReference::new(img, &self.original.opts, None)?);
         self.reference_index = index;
         self.reference_field = field;
         Ok(())
     }
 }
 
-/// `img` prepared as the reference of the points of `field` (its accumulated displacements at
-/// the original grid points): the grid covers where the tracked points are now (their bounding
-/// box, a grid step and half a subset to spare, within the frame), with the options' step, so it
-/// follows the material wherever it has moved; no mask (the material itself is the region).
-pub fn prepare_at(
-    img: &Image,
-    field: &Field,
-    opts: &CorrelateOptions,
-) -> Result<PreparedReference> {
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for (k, p) in field.points.iter().enumerate().filter(|(_, p)| p.is_ok()) {
-        let (x, y) = field.grid.position_of(k);
-        let (px, py) = (x as f64 + p.warp.u, y as f64 + p.warp.v);
-        (x0, y0, x1, y1) = (x0.min(px), y0.min(py), x1.max(px), y1.max(py));
-    }
-    if x0 > x1 {
-        return Err(Error::Measurement(
-            "no point of the sequence is tracked any more".into(),
+/// Where the points of `field` (accumulated displacements at the original grid points) are in
+/// its frame, rounded to pixels ([`Placement::rounded`]); a point that is not ok is not placed.
+pub fn placement(field: &Field) -> Placement {
+    Placement::rounded(field.grid, |k| {
+        let p = &field.points[k];
+        p.is_ok().then(|| {
+            let (x, y) = field.grid.position_of(k);
+            [x as f64 + p.warp.u, y as f64 + p.warp.v]
+        })
+    })
+}
+
+/// `frame` correlated against `against` (an earlier frame of the sequence, prepared whole with
+/// the sequence's options and no mask) at the places of `base`'s points in it, composed onto
+/// `base` (its accumulated field): the increment (on `base`'s grid) and the frame's accumulated
+/// field. `guess` (on `base`'s grid) supplies starting warps.
+pub fn step(
+    against: &PreparedReference,
+    base: &Field,
+    frame: &Image,
+    guess: Option<&Field>,
+) -> Result<(Correlation, Field)> {
+    let at = placement(base);
+    let inc = super::correlate_at(against, frame, &at, guess)?;
+    let field = compose(base, &inc.field, &at)?;
+    Ok((inc, field))
+}
+
+/// Re-finds the lost points of `field` (frame `frame`'s accumulated field) against the
+/// original reference `original` (module docs); returns how many it re-found.
+pub fn refind(original: &PreparedReference, frame: &Image, field: &mut Field) -> Result<usize> {
+    let (w, h) = original.size();
+    super::check_sizes(w, h, frame)?;
+    refind_with(original, &Deformed::new(frame, &original.opts)?, field)
+}
+
+/// [`refind`] on a prepared deformed frame.
+fn refind_with(original: &PreparedReference, def: &Deformed, field: &mut Field) -> Result<usize> {
+    let g = field.grid;
+    if field.points.len() != g.len() {
+        return Err(Error::Mismatch(
+            "a field whose points do not fill its grid".into(),
         ));
     }
-    let pad = (opts.step + opts.subset / 2 + 1) as f64;
-    let clip = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
-    let (w, h) = (img.width(), img.height());
-    let mut o = opts.clone();
-    o.roi = Some(super::Roi {
-        x0: clip((x0 - pad).floor(), w),
-        y0: clip((y0 - pad).floor(), h),
-        x1: clip((x1 + pad).ceil() + 1.0, w),
-        y1: clip((y1 + pad).ceil() + 1.0, h),
-    });
-    PreparedReference::new(img, &o, None)
+    // each lost point with an ok 8-neighbour: the best-correlated one's warp moved to it
+    let step = g.step as f64;
+    let neighbours = |k: usize| {
+        let (i, j) = ((k % g.nx) as i64, (k / g.nx) as i64);
+        (-1..=1i64)
+            .flat_map(move |dj| (-1..=1i64).map(move |di| (di, dj)))
+            .filter_map(move |(di, dj)| {
+                let (a, b) = (i + di, j + dj);
+                ((di, dj) != (0, 0) && a >= 0 && b >= 0 && a < g.nx as i64 && b < g.ny as i64)
+                    .then(|| (b as usize * g.nx + a as usize, di as f64, dj as f64))
+            })
+    };
+    let mut guesses: Vec<Option<Warp>> = vec![None; g.len()];
+    let mut any = false;
+    for (k, p) in field.points.iter().enumerate() {
+        if p.is_ok() {
+            continue;
+        }
+        let best = neighbours(k)
+            .filter(|&(n, _, _)| field.points[n].is_ok())
+            .max_by(|a, b| field.points[a.0].zncc.total_cmp(&field.points[b.0].zncc));
+        if let Some((n, di, dj)) = best {
+            // the neighbour is at X_k − (di, dj)·step
+            guesses[k] = Some(field.points[n].warp.shifted(-di * step, -dj * step));
+            any = true;
+        }
+    }
+    if !any {
+        return Ok(0);
+    }
+    // every lost point and the ok 8-neighbours of those with a guess (from their own
+    // accumulated warps) are solved the same way: the propagation carries the motion from the
+    // edge of a lost patch into it, and the consistency passes judge each lost point against
+    // neighbours measured like it
+    let mut solve = field.points.iter().map(|p| !p.is_ok()).collect::<Vec<_>>();
+    for (k, _) in guesses.iter().enumerate().filter(|(_, w)| w.is_some()) {
+        for (n, _, _) in neighbours(k) {
+            if field.points[n].is_ok() {
+                solve[n] = true;
+            }
+        }
+    }
+    let at = Placement {
+        grid: g,
+        centres: (0..g.len())
+            .map(|k| solve[k].then(|| g.position_of(k)))
+            .collect(),
+    };
+    let initial = Field {
+        grid: g,
+        points: (0..g.len())
+            .map(|k| match guesses[k] {
+                Some(w) => Point::from_warp(w),
+                None if solve[k] => Point::from_warp(field.points[k].warp),
+                None => Point::invalid(Status::Unreached),
+            })
+            .collect(),
+    };
+    let direct = correlate_with(original, def, Some(&at), Some(&initial), Instant::now())?;
+    let mut refound = 0;
+    for (k, q) in direct.field.points.iter().enumerate() {
+        if !field.points[k].is_ok() && q.is_ok() {
+            field.points[k] = *q;
+            refound += 1;
+        }
+    }
+    Ok(refound)
 }
 
 /// Whether correlation `c` falls below `limits` over the points `base` still tracks.
@@ -261,18 +377,16 @@ pub fn zero_field(grid: Grid) -> Field {
     }
 }
 
-/// `U_k = U_r + Δ(X + U_r)` at every point of `base` (module docs); `direct` (the reference is
-/// the original frame, `U_r = 0`) takes the increment's points as they are.
-pub fn compose(base: &Field, inc: &Field, direct: bool) -> Result<Field> {
-    if direct {
-        if inc.grid != base.grid {
-            return Err(Error::Mismatch(
-                "the increment is not on the original grid".into(),
-            ));
-        }
-        return Ok(inc.clone());
+/// `U_k = U_r + Δ(p)` at every point of `base` (module docs): `inc` is the increment measured
+/// at the places `at` of the points of `base` (both on `base`'s grid). A point lost in the
+/// increment is lost with its status; one already lost stays as it is.
+pub fn compose(base: &Field, inc: &Field, at: &Placement) -> Result<Field> {
+    let g = base.grid;
+    if inc.grid != g || at.grid != g || inc.points.len() != g.len() || at.centres.len() != g.len() {
+        return Err(Error::Mismatch(
+            "the increment is not on the sequence's grid".into(),
+        ));
     }
-    let g = inc.grid;
     let points = base
         .points
         .iter()
@@ -281,118 +395,40 @@ pub fn compose(base: &Field, inc: &Field, direct: bool) -> Result<Field> {
             if !b.is_ok() {
                 return *b;
             }
-            let (x, y) = base.grid.position_of(k);
+            let q = &inc.points[k];
+            let Some((cx, cy)) = at.centres[k].filter(|_| q.is_ok()) else {
+                return Point::invalid(if q.is_ok() {
+                    Status::LeavesImage
+                } else {
+                    q.status
+                });
+            };
+            let (x, y) = g.position_of(k);
             let p = [x as f64 + b.warp.u, y as f64 + b.warp.v];
-            match sample(&g, &inc.points, p) {
-                Err(status) => Point::invalid(status),
-                Ok((d, var_u, var_v, zncc)) => {
-                    // F_k = (I + ∇Δ) F_r
-                    let (a11, a12, a21, a22) = (1.0 + d.ux, d.uy, d.vx, 1.0 + d.vy);
-                    let (b11, b12, b21, b22) =
-                        (1.0 + b.warp.ux, b.warp.uy, b.warp.vx, 1.0 + b.warp.vy);
-                    let warp = Warp {
-                        u: b.warp.u + d.u,
-                        v: b.warp.v + d.v,
-                        ux: a11 * b11 + a12 * b21 - 1.0,
-                        uy: a11 * b12 + a12 * b22,
-                        vx: a21 * b11 + a22 * b21,
-                        vy: a21 * b12 + a22 * b22 - 1.0,
-                    };
-                    Point {
-                        warp,
-                        zncc,
-                        iterations: 0,
-                        status: Status::Ok,
-                        sigma_u: (b.sigma_u * b.sigma_u + var_u).sqrt(),
-                        sigma_v: (b.sigma_v * b.sigma_v + var_v).sqrt(),
-                        subset_px: b.subset_px,
-                    }
-                }
+            let d = q.warp.shifted(p[0] - cx as f64, p[1] - cy as f64);
+            // F_k = (I + ∇Δ) F_r
+            let (a11, a12, a21, a22) = (1.0 + d.ux, d.uy, d.vx, 1.0 + d.vy);
+            let (b11, b12, b21, b22) = (1.0 + b.warp.ux, b.warp.uy, b.warp.vx, 1.0 + b.warp.vy);
+            let warp = Warp {
+                u: b.warp.u + d.u,
+                v: b.warp.v + d.v,
+                ux: a11 * b11 + a12 * b21 - 1.0,
+                uy: a11 * b12 + a12 * b22,
+                vx: a21 * b11 + a22 * b21,
+                vy: a21 * b12 + a22 * b22 - 1.0,
+            };
+            Point {
+                warp,
+                zncc: q.zncc,
+                iterations: q.iterations,
+                status: Status::Ok,
+                sigma_u: b.sigma_u.hypot(q.sigma_u),
+                sigma_v: b.sigma_v.hypot(q.sigma_v),
+                subset_px: q.subset_px,
             }
         })
         .collect();
-    Ok(Field {
-        grid: base.grid,
-        points,
-    })
-}
-
-/// The increment at position `p`: the blend of the four surrounding points' own warps at p
-/// (module docs), with the blended σ² of u and v and the lowest corner ZNCC; the status of the
-/// point lost otherwise.
-fn sample(
-    g: &Grid,
-    pts: &[Point],
-    p: [f64; 2],
-) -> std::result::Result<(Warp, f64, f64, f64), Status> {
-    let step = g.step as f64;
-    let fx = (p[0] - g.x0 as f64) / step;
-    let fy = (p[1] - g.y0 as f64) / step;
-    if !(fx.is_finite() && fy.is_finite())
-        || fx < 0.0
-        || fy < 0.0
-        || fx > (g.nx - 1) as f64
-        || fy > (g.ny - 1) as f64
-    {
-        return Err(Status::LeavesImage);
-    }
-    let (i0, j0) = (
-        (fx.floor() as usize).min(g.nx.saturating_sub(2)),
-        (fy.floor() as usize).min(g.ny.saturating_sub(2)),
-    );
-    let (tx, ty) = (fx - i0 as f64, fy - j0 as f64);
-    let mut acc = Warp::ZERO;
-    let (mut wsum, mut vu, mut vv, mut zmin) = (0.0, 0.0, 0.0, f64::INFINITY);
-    let mut nearest = (f64::INFINITY, Status::Unreached);
-    for (di, dj, w) in [
-        (0, 0, (1.0 - tx) * (1.0 - ty)),
-        (1, 0, tx * (1.0 - ty)),
-        (0, 1, (1.0 - tx) * ty),
-        (1, 1, tx * ty),
-    ] {
-        let (i, j) = ((i0 + di).min(g.nx - 1), (j0 + dj).min(g.ny - 1));
-        let q = &pts[j * g.nx + i];
-        let d = (tx - di as f64).powi(2) + (ty - dj as f64).powi(2);
-        if d < nearest.0 {
-            nearest = (d, q.status);
-        }
-        if !q.is_ok() || w == 0.0 {
-            continue;
-        }
-        let (gx, gy) = g.position(i, j);
-        let at = q.warp.shifted(p[0] - gx as f64, p[1] - gy as f64);
-        acc.u += w * at.u;
-        acc.v += w * at.v;
-        acc.ux += w * at.ux;
-        acc.uy += w * at.uy;
-        acc.vx += w * at.vx;
-        acc.vy += w * at.vy;
-        vu += w * q.sigma_u * q.sigma_u;
-        vv += w * q.sigma_v * q.sigma_v;
-        zmin = zmin.min(q.zncc);
-        wsum += w;
-    }
-    if wsum < 0.5 {
-        return Err(if nearest.1 == Status::Ok {
-            Status::Unreached
-        } else {
-            nearest.1
-        });
-    }
-    let s = 1.0 / wsum;
-    Ok((
-        Warp {
-            u: acc.u * s,
-            v: acc.v * s,
-            ux: acc.ux * s,
-            uy: acc.uy * s,
-            vx: acc.vx * s,
-            vy: acc.vy * s,
-        },
-        vu * s,
-        vv * s,
-        zmin,
-    ))
+    Ok(Field { grid: g, points })
 }
 
 #[cfg(test)]
@@ -426,10 +462,10 @@ mod tests {
         };
         // U_r: a stretch of 10 % in x about (100, 80); Δ: a rotation-like affine map
         let a = |x: f64, y: f64| Warp {
-            u: 0.1 * (x - 100.0),
+            u: 0.1 * (x - 100.0) + 0.3,
             ux: 0.1,
             uy: 0.0,
-            v: 0.02 * (y - 80.0),
+            v: 0.02 * (y - 80.0) - 0.4,
             vx: 0.0,
             vy: 0.02,
         };
@@ -442,20 +478,32 @@ mod tests {
             vy: 0.01,
         };
         let base = field(g, a);
-        let inc = field(g, b);
-        let out = compose(&base, &inc, false).unwrap();
-        let mut checked = 0;
+        let at = placement(&base);
+        // the increment measured at the rounded places
+        let inc = Field {
+            grid: g,
+            points: (0..g.len())
+                .map(|k| {
+                    let (cx, cy) = at.centres[k].unwrap();
+                    Point {
+                        sigma_u: 0.01,
+                        sigma_v: 0.02,
+                        ..Point::from_warp(b(cx as f64, cy as f64))
+                    }
+                })
+                .collect(),
+        };
+        let out = compose(&base, &inc, &at).unwrap();
         for (k, p) in out.points.iter().enumerate() {
             let (x, y) = g.position_of(k);
             let (x, y) = (x as f64, y as f64);
             let ua = a(x, y);
             let (px, py) = (x + ua.u, y + ua.v);
-            if !p.is_ok() {
-                // only where the moved point left the increment's grid
-                assert_eq!(p.status, Status::LeavesImage);
-                continue;
-            }
+            // the place is the position rounded, not the position
+            let (cx, cy) = at.centres[k].unwrap();
+            assert!((cx as f64 - px).abs() <= 0.5 && (cy as f64 - py).abs() <= 0.5);
             let ub = b(px, py);
+            assert!(p.is_ok());
             assert!((p.warp.u - (ua.u + ub.u)).abs() < 1e-9);
             assert!((p.warp.v - (ua.v + ub.v)).abs() < 1e-9);
             // F = (I + B)(I + A)
@@ -465,18 +513,12 @@ mod tests {
             assert!((p.warp.vy - (1.01 * 1.02 - 1.0)).abs() < 1e-12);
             // σ adds as a random walk
             assert!((p.sigma_u - (2.0f64 * 1e-4).sqrt()).abs() < 1e-12);
-            checked += 1;
+            assert!((p.sigma_v - (2.0f64 * 4e-4).sqrt()).abs() < 1e-12);
         }
-        assert!(checked > 400, "{checked}");
-        // a direct composition is the increment itself
-        assert_eq!(
-            compose(&field(g, |_, _| Warp::ZERO), &inc, true).unwrap(),
-            inc
-        );
     }
 
     #[test]
-    fn a_lost_corner_is_left_out_or_loses_the_point() {
+    fn a_point_lost_in_the_increment_or_not_placed_is_lost_with_its_status() {
         let g = Grid {
             x0: 0,
             y0: 0,
@@ -484,19 +526,24 @@ mod tests {
             nx: 3,
             ny: 3,
         };
-        let mut inc = field(g, |_, _| Warp::translation(1.0, 2.0));
-        inc.points[4] = Point::invalid(Status::Diverged); // the centre (10, 10)
-                                                          // near (0, 0): the centre's weight is small, the others carry it
-        let s = sample(&g, &inc.points, [2.0, 2.0]).unwrap();
-        assert!((s.0.u - 1.0).abs() < 1e-12 && (s.0.v - 2.0).abs() < 1e-12);
-        // at the centre: the point is lost with the centre's status
-        assert_eq!(
-            sample(&g, &inc.points, [10.0, 10.0]).unwrap_err(),
-            Status::Diverged
-        );
-        assert_eq!(
-            sample(&g, &inc.points, [25.0, 1.0]).unwrap_err(),
-            Status::LeavesImage
-        );
+        let mut base = field(g, |_, _| Warp::translation(1.0, 2.0));
+        base.points[8] = Point::invalid(Status::NoTexture);
+        let mut at = placement(&base);
+        assert_eq!(at.centres[8], None);
+        assert_eq!(at.centres[4], Some((11, 12)));
+        at.centres[5] = None;
+        let mut inc = field(g, |_, _| Warp::translation(0.5, 0.5));
+        inc.points[4] = Point::invalid(Status::Diverged);
+        let out = compose(&base, &inc, &at).unwrap();
+        assert_eq!(out.points[4].status, Status::Diverged);
+        assert_eq!(out.points[5].status, Status::LeavesImage);
+        // a point lost before stays as it was
+        assert_eq!(out.points[8].status, Status::NoTexture);
+        assert!(out.points[8].warp.u.is_nan());
+        assert!(out.points[4].warp.u.is_nan() && out.points[5].warp.v.is_nan());
+        assert!((out.points[0].warp.u - 1.5).abs() < 1e-12);
+        // an increment on another grid is refused
+        let other = field(Grid { nx: 2, ..g }, |_, _| Warp::ZERO);
+        assert!(compose(&base, &other, &at).is_err());
     }
 }

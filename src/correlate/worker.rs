@@ -43,6 +43,8 @@ pub(super) struct Ctx<'a> {
     /// The deformed frame's interpolant.
     pub(super) spline: &'a BSpline,
     pub(super) grid: Grid,
+    /// The points' pixels when they are not the grid's own positions ([`super::Placement`]).
+    pub(super) centres: Option<&'a [(usize, usize)]>,
     pub(super) opts: &'a CorrelateOptions,
     /// IC-GN stopping rules (the ZNCC threshold is replaced per subset by the noise-derived
     /// one unless the options fix it).
@@ -62,6 +64,22 @@ pub(super) struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// The pixel point k is measured at.
+    #[inline]
+    pub(super) fn centre(&self, k: usize) -> (usize, usize) {
+        match self.centres {
+            Some(c) => c[k],
+            None => self.grid.position_of(k),
+        }
+    }
+
+    /// The offset (px) of point `to` from point `from`.
+    #[inline]
+    pub(super) fn offset(&self, from: usize, to: usize) -> (f64, f64) {
+        let (a, b) = (self.centre(from), self.centre(to));
+        (b.0 as f64 - a.0 as f64, b.1 as f64 - a.1 as f64)
+    }
+
     /// The half side point k's subset starts from: the pre-check's, else the options'.
     pub(super) fn start_half(&self, k: usize) -> usize {
         self.halves
@@ -159,7 +177,7 @@ impl Worker {
     /// [`super::correlate`] scales them by the noise, and its subset side in `subset_px`.
     pub(super) fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
         let t = Instant::now();
-        let (cx, cy) = ctx.grid.position_of(k);
+        let (cx, cy) = ctx.centre(k);
         let h_max = super::precheck::largest_half(ctx, cx, cy);
         let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
         let mut h = ctx.start_half(k);
@@ -378,7 +396,7 @@ impl Worker {
 
     /// The FFT seed's integer shift at point k.
     fn seed_shift(ctx: &Ctx, k: usize, fft: &mut FftCc) -> Option<super::fftcc::Shift> {
-        let (cx, cy) = ctx.grid.position_of(k);
+        let (cx, cy) = ctx.centre(k);
         // near the border the window is moved inward until it fits: the guess is the
         // displacement a little further in, which IC-GN then refines at the point itself
         let n = fft.window();

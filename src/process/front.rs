@@ -23,9 +23,7 @@ use super::record::{
     base_record, correlate_options, frame_dir, read_bytes, strain_options, FrameRecord,
 };
 use crate::compare::{metrics, serde_nan, ProfileMetrics};
-use crate::correlate::tracking::{
-    compose, degraded, prepare_at, zero_field, AutoLimits, ReferenceMode,
-};
+use crate::correlate::tracking::{degraded, refind, step, zero_field, AutoLimits, ReferenceMode};
 use crate::correlate::{correlate_prepared, Correlation, Mask, PreparedReference};
 use crate::error::{Error, Result};
 use crate::field::Grid;
@@ -406,9 +404,10 @@ fn correlate_in_sequence(
             .map(|g| g.depth())
             .unwrap_or_default();
         let frame = crate::image::decode(file, &read_bytes(&c.dir.join(file))?, depth)?;
-        let reference = prepare_at(&frame.image, &base, &correlate_options(c))?;
-        let mut inc = correlate_prepared(&reference, img, None)?;
-        inc.field = compose(&base, &inc.field, false)?;
+        let reference = PreparedReference::new(&frame.image, &correlate_options(c), None)?;
+        let (mut inc, mut field) = step(&reference, &base, img, None)?;
+        refind(prepared, img, &mut field)?;
+        inc.field = field;
         Ok(inc)
     };
     let dir_of = |file: &str| -> std::path::PathBuf {
