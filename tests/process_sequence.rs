@@ -1,7 +1,9 @@
 //! `process` with `[dic] reference = "incremental"` and `"auto"`: a 10-frame rigid rotation to
 //! 60° (0.5 % noise) as a capture; every frame's field is given at the reference's grid points
 //! and matches the truth, each frame records what it was correlated against, a rerun recomputes
-//! nothing, and `--shard` is refused for such a chain.
+//! nothing, `--shard` is refused for such a chain, and the ParaView series lists one step per
+//! frame whose legacy VTK file reads back (`common::vtk`) to that frame's field. A listed
+//! load–unload cycle is tracked in its listed (time) order.
 
 mod common;
 
@@ -22,7 +24,8 @@ fn rotation(k: usize) -> Deformation {
     Deformation::rotation(STEP_DEG * k as f64, [0.0, 0.0], [c, c])
 }
 
-fn write_capture(dir: &Path, mode: &str) {
+/// A capture of the rotation with frame k at voltage `volt(k)` kV.
+fn write_capture(dir: &Path, mode: &str, volt: &dyn Fn(usize) -> f64) {
     std::fs::create_dir_all(dir.join("front")).unwrap();
     let p = pattern(SIZE, SIZE, &blobs(2.0, 5), 0.0);
     let mut manifest = format!(
@@ -43,8 +46,8 @@ fn write_capture(dir: &Path, mode: &str) {
         );
         std::fs::write(dir.join(format!("front/f{k:02}.tif")), tif.unwrap()).unwrap();
         manifest.push_str(&format!(
-            "\n[[frames]]\nfile = \"front/f{k:02}.tif\"\nview = \"front\"\nvoltage_kv = {:.1}\n{}",
-            0.1 * k as f64,
+            "\n[[frames]]\nfile = \"front/f{k:02}.tif\"\nview = \"front\"\nvoltage_kv = {:.2}\n{}",
+            volt(k),
             if k == 0 { "reference = true\n" } else { "" }
         ));
     }
@@ -90,8 +93,16 @@ fn check_field(csv: &Path, k: usize) -> (usize, f64) {
 }
 
 fn run(mode: &str) -> (std::path::PathBuf, serde_json::Value) {
-    let dir = temp_scratch("process_sequence", mode);
-    write_capture(&dir, mode);
+    run_with(mode, mode, &|k| 0.1 * k as f64)
+}
+
+fn run_with(
+    mode: &str,
+    name: &str,
+    volt: &dyn Fn(usize) -> f64,
+) -> (std::path::PathBuf, serde_json::Value) {
+    let dir = temp_scratch("process_sequence", name);
+    write_capture(&dir, mode, volt);
     let c = resolve(&dir).unwrap();
     let o = ProcessOptions {
         out: dir.join("out"),
@@ -144,8 +155,24 @@ fn incremental_capture_tracks_a_60_degree_turn() {
         let name = f["name"].as_str().unwrap();
         assert_eq!(name, format!("front/f{:02}/field.vtk", k + 1));
         assert!((f["time"].as_f64().unwrap() - 0.1 * (k + 1) as f64).abs() < 1e-12);
-        let head = std::fs::read(dir.join("out").join(name)).unwrap();
-        assert!(head.starts_with(b"# vtk DataFile"), "{name}");
+        // each step reads back as a structured grid whose displacements are that frame's
+        let vtk =
+            common::vtk::read_structured_grid(&std::fs::read(dir.join("out").join(name)).unwrap());
+        let (mut e2, mut m) = (0.0, 0usize);
+        for (p, d) in vtk.points.iter().zip(&vtk.vectors["displacement"]) {
+            if d[0].is_finite() {
+                let [u, v] = rotation(k + 1).displacement(p[0], p[1]);
+                e2 += (d[0] - u).powi(2) + (d[1] - v).powi(2);
+                m += 1;
+            }
+        }
+        assert!(
+            m >= vtk.points.len() / 2,
+            "{name}: {m} of {}",
+            vtk.points.len()
+        );
+        let rms = (e2 / (2 * m) as f64).sqrt();
+        assert!(rms <= 0.05, "{name}: {rms}");
     }
     assert_eq!(summary["vtk_series"]["time"], "voltage");
     // a rerun recomputes nothing
@@ -164,6 +191,36 @@ fn incremental_capture_tracks_a_60_degree_turn() {
     };
     let e = process(&c, &o, &mut |_| {}).unwrap_err().to_string();
     assert!(e.contains("--shard") && e.contains("incremental"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_listed_load_unload_cycle_is_tracked_in_its_listed_order() {
+    // the voltage rises to 0.5 kV and falls again while the turn goes on: the chain follows
+    // the listing (time), not the voltage
+    let volt = |k: usize| {
+        if k <= 5 {
+            0.1 * k as f64
+        } else {
+            1.05 - 0.1 * k as f64
+        }
+    };
+    let (dir, summary) = run_with("incremental", "cycle", &volt);
+    let a = against(&summary);
+    assert_eq!(a.len(), N);
+    assert_eq!(a[0], None);
+    for k in 2..=N {
+        assert_eq!(
+            a[k - 1].as_deref(),
+            Some(format!("front/f{:02}.tif", k - 1).as_str()),
+            "frame {k}"
+        );
+        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
+        assert_eq!(lost, 0, "frame {k}");
+        assert!(rms <= 0.05, "frame {k}: {rms}");
+    }
+    // the series' time is the frame's position when the voltages do not rise throughout
+    assert_eq!(summary["vtk_series"]["time"], "index");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

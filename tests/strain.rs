@@ -823,94 +823,23 @@ fn vtk_file_parses_back_to_the_arrays() {
     let (f, s) = smooth_field();
     let g = f.grid;
     let bytes = vtk_structured_grid(&f, Some(&s));
-    // a reader of legacy binary VTK: text lines, each array as big-endian values + '\n'
-    fn line(b: &[u8], pos: &mut usize) -> Option<String> {
-        if *pos >= b.len() {
-            return None;
-        }
-        let end = *pos + b[*pos..].iter().position(|&c| c == b'\n').unwrap();
-        let l = String::from_utf8(b[*pos..end].to_vec()).unwrap();
-        *pos = end + 1;
-        Some(l)
-    }
-    fn array(b: &[u8], pos: &mut usize, count: usize, size: usize) -> Vec<u64> {
-        let v = (0..count)
-            .map(|i| {
-                b[*pos + i * size..*pos + (i + 1) * size]
-                    .iter()
-                    .fold(0u64, |a, &x| (a << 8) | u64::from(x))
-            })
-            .collect();
-        *pos += count * size;
-        assert_eq!(b[*pos], b'\n', "array not followed by a newline");
-        *pos += 1;
-        v
-    }
-    let doubles = |v: Vec<u64>| -> Vec<f64> { v.into_iter().map(f64::from_bits).collect() };
-    let mut pos = 0;
-    assert_eq!(
-        line(&bytes, &mut pos).as_deref(),
-        Some("# vtk DataFile Version 3.0")
-    );
-    line(&bytes, &mut pos);
-    assert_eq!(line(&bytes, &mut pos).as_deref(), Some("BINARY"));
-    assert_eq!(
-        line(&bytes, &mut pos).as_deref(),
-        Some("DATASET STRUCTURED_GRID")
-    );
-    assert_eq!(
-        line(&bytes, &mut pos),
-        Some(format!("DIMENSIONS {} {} 1", g.nx, g.ny))
-    );
-    assert_eq!(
-        line(&bytes, &mut pos),
-        Some(format!("POINTS {} double", g.len()))
-    );
-    let pts = doubles(array(&bytes, &mut pos, 3 * g.len(), 8));
+    let vtk = common::vtk::read_structured_grid(&bytes);
+    assert_eq!(vtk.dims, (g.nx, g.ny));
     for k in 0..g.len() {
         let (x, y) = g.position_of(k);
-        assert_eq!(pts[3 * k..3 * k + 3], [x as f64, y as f64, 0.0]);
+        assert_eq!(vtk.points[k], [x as f64, y as f64, 0.0]);
     }
-    assert_eq!(
-        line(&bytes, &mut pos),
-        Some(format!("POINT_DATA {}", g.len()))
-    );
-    let mut arrays = std::collections::BTreeMap::new();
-    while let Some(l) = line(&bytes, &mut pos) {
-        let t: Vec<&str> = l.split(' ').collect();
-        match t[0] {
-            "SCALARS" => {
-                assert_eq!(
-                    line(&bytes, &mut pos).as_deref(),
-                    Some("LOOKUP_TABLE default")
-                );
-                let v: Vec<f64> = match t[2] {
-                    "double" => doubles(array(&bytes, &mut pos, g.len(), 8)),
-                    "int" => array(&bytes, &mut pos, g.len(), 4)
-                        .into_iter()
-                        .map(|b| f64::from(b as u32 as i32))
-                        .collect(),
-                    other => panic!("unexpected type {other}"),
-                };
-                arrays.insert(t[1].to_string(), v);
-            }
-            "VECTORS" => {
-                assert_eq!(t[1], "displacement");
-                let v = doubles(array(&bytes, &mut pos, 3 * g.len(), 8));
-                for k in 0..g.len() {
-                    let p = f.points[k];
-                    let uv = &v[3 * k..3 * k + 3];
-                    if p.is_ok() {
-                        assert_eq!(uv, [p.warp.u, p.warp.v, 0.0]);
-                    } else {
-                        assert!(uv[0].is_nan() && uv[1].is_nan() && uv[2] == 0.0);
-                    }
-                }
-                arrays.insert("displacement".into(), vec![]);
-            }
-            other => panic!("unexpected line '{other}'"),
+    assert_eq!(vtk.vectors.keys().collect::<Vec<_>>(), ["displacement"]);
+    for (k, uv) in vtk.vectors["displacement"].iter().enumerate() {
+        let p = f.points[k];
+        if p.is_ok() {
+            assert_eq!(*uv, [p.warp.u, p.warp.v, 0.0]);
+        } else {
+            assert!(uv[0].is_nan() && uv[1].is_nan() && uv[2] == 0.0);
         }
     }
+    let mut arrays = vtk.scalars;
+    arrays.insert("displacement".into(), vec![]);
     let names: Vec<&str> = arrays.keys().map(String::as_str).collect();
     assert_eq!(
         names,

@@ -18,12 +18,17 @@
 //! a spike in its view's frame order ([`super::sequence`]) — is a warning, and the frame stays
 //! out of the model fit unless the manifest gives its voltage.
 //!
-//! Frames are ordered by view (front, then side), then by field (unknown last), then by file
-//! name; this order is the processing order and the order of every output table.
+//! Frames are ordered by view (front, then side), then, within a view, as the manifest's
+//! `[[frames]]` list them, or without a listing by field (unknown last) and then by the natural
+//! order of the file names ([`natural_cmp`]: `img_2` before `img_10`). This order is the
+//! processing order, the order of a sequence's chain (`[dic] reference`: a load–unload cycle
+//! listed in time order stays in time order) and the order of every output table.
 //! Manifest errors carry the 1-based line and the dotted key ([`Error::Manifest`]).
 //!
 //! The manifest's tables and checks are in `manifest.rs` and the file-name parser in
 //! `file_names.rs`; both are re-exported here.
+
+use std::cmp::Ordering;
 
 pub use super::file_names::{parse_field_from_name, read_file_name, NameReading};
 pub use super::manifest::{
@@ -481,15 +486,21 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         })
         .collect();
     flag_out_of_sequence(&mut frames, !m.frames.is_empty(), &mut warnings);
+    // a listing is the frames' order; else the field, then the natural order of the names
+    let listed = !m.frames.is_empty();
     frames.sort_by(|(a, _), (b, _)| {
-        a.view
-            .cmp(&b.view)
-            .then(
-                a.field_mv_per_m
-                    .unwrap_or(f64::INFINITY)
-                    .total_cmp(&b.field_mv_per_m.unwrap_or(f64::INFINITY)),
-            )
-            .then(a.file.cmp(&b.file))
+        let by_field = || {
+            a.field_mv_per_m
+                .unwrap_or(f64::INFINITY)
+                .total_cmp(&b.field_mv_per_m.unwrap_or(f64::INFINITY))
+                .then_with(|| natural_cmp(&a.file, &b.file))
+                .then_with(|| a.file.cmp(&b.file))
+        };
+        match a.view.cmp(&b.view) {
+            Ordering::Equal if listed => Ordering::Equal,
+            Ordering::Equal => by_field(),
+            o => o,
+        }
     });
     let mut used = std::collections::HashSet::new();
     for (f, _) in frames.iter_mut() {

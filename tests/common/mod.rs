@@ -11,3 +11,4 @@ pub mod scratch;
 pub mod sidecar;
 pub mod threads;
 pub mod truth;
+pub mod vtk;
