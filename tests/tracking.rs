@@ -4,7 +4,8 @@
 //! point of the reference grid, with the accumulated displacement within 0.05 px RMS and E_yy
 //! within 2e-3 at the last frame; its error must grow no faster than the random walk of the
 //! increments' predicted noise; `fixed` must say which points it lost (a status, never a silent
-//! number). A patch occluded in one frame of a sparse-dot sequence loses its points there, and
+//! number). The demo's stiffener boundary layer ramped to 5x (E_yy 0.15 beside the band) is
+//! held to the same targets away from the band's edges, where E_yy jumps. A patch occluded in one frame of a sparse-dot sequence loses its points there, and
 //! the next frame re-finds them against the original reference.
 
 mod common;
@@ -366,4 +367,104 @@ fn points_lost_under_a_passing_occluder_are_re_found_against_the_original_refere
         rms <= 1.5 * pred && worst_z <= 6.0,
         "{rms} {pred} {worst_z}"
     );
+}
+
+#[test]
+fn stiffener_layer_ramped_to_5x_the_demo_keeps_every_interior_point() {
+    // the demo's full-size layer (band 165 px wide, δ 55 px, E_yy 3x e_far at its edge), with
+    // e_far ramped to 5x the demo's 0.01 in 12 frames; a 300 x 480 crop across the band
+    let (w, h, n) = (300, 480, 12);
+    let (yb, band) = (0.5 * (h as f64 - 1.0), 165.0);
+    let d = |k: usize| {
+        let e_far = 0.05 * k as f64 / n as f64;
+        Deformation::BoundaryLayer {
+            band_centre_y: yb,
+            band_width: band,
+            e_band: 0.0,
+            e_far,
+            peak_ratio: 3.0,
+            decay_length: 55.0,
+            e_xx: 0.5 * e_far,
+            cx: 0.5 * (w as f64 - 1.0),
+        }
+    };
+    let fs = frames(w, h, n, &d);
+    // the rows that stay in view (v at the top and bottom edges of the crop, a subset to spare)
+    let reach = d(n).displacement(0.0, 0.0)[1].abs();
+    let margin = (reach + 12.0).ceil() as usize;
+    let opts = CorrelateOptions {
+        roi: Some(Roi {
+            x0: 30,
+            y0: margin,
+            x1: w - 30,
+            y1: h - margin,
+        }),
+        ..CorrelateOptions::DEFAULT
+    };
+    let inc = track(&fs, &opts, ReferenceMode::Incremental, &d);
+    let (n_lost, by) = lost(&inc.last);
+    println!(
+        "layer incremental: lost {n_lost} {by:?}, last rms {:.4} px",
+        inc.rms[n - 1]
+    );
+    assert_eq!(n_lost, 0, "{by:?}");
+    assert!(inc.rms[n - 1] <= 0.05, "{}", inc.rms[n - 1]);
+    check_random_walk("layer", &inc);
+    let fixed = track(&fs, &opts, ReferenceMode::Fixed, &d);
+    let (f_lost, f_by) = lost(&fixed.last);
+    println!(
+        "layer fixed: lost {f_lost} {f_by:?}, last rms {:.4} px",
+        fixed.rms[n - 1]
+    );
+    // E_yy against the closed form, away from the band's edges (the strain window and the
+    // subset straddle the jump of E_yy from 0 to 0.15 within half a window and half a subset)
+    let truth = d(n);
+    for (name, run) in [("incremental", &inc.last), ("fixed", &fixed.last)] {
+        for so in [
+            StrainOptions::DEFAULT,
+            StrainOptions {
+                window: 9,
+                order: 2,
+                ..StrainOptions::DEFAULT
+            },
+        ] {
+            let keep = (so.window / 2 * opts.step + opts.subset / 2 + 1) as f64;
+            let s = compute_strain(&run.field, &so, opts.subset).unwrap();
+            let g = run.field.grid;
+            let (mut e2, mut e1, mut p2, mut m) = (0.0, 0.0, 0.0, 0usize);
+            for (k, st) in s.status.iter().enumerate() {
+                let (_, y) = g.position_of(k);
+                let edge = ((y as f64 - yb).abs() - 0.5 * band).abs();
+                if *st != StrainStatus::Ok || edge < keep {
+                    continue;
+                }
+                let e = s.values[k].eyy - truth.layer_eyy(y as f64).unwrap();
+                e2 += e * e;
+                e1 += e;
+                p2 += s.sigma[k].eyy.powi(2);
+                m += 1;
+            }
+            let (rms, mean, pred) = (
+                (e2 / m as f64).sqrt(),
+                e1 / m as f64,
+                (p2 / m as f64).sqrt(),
+            );
+            println!(
+                "layer {name}: E_yy ({0} x {0}, order {1}) rms error {rms:.2e}, mean {mean:+.1e}, predicted σ {pred:.2e}, {m} points",
+                so.window, so.order
+            );
+            assert!(m > 300, "{m}");
+            // the default window: no bias beyond 2e-4, the 2e-3, and (incremental,
+            // whose σ is the random walk) no excess over the predicted scatter; the 9 x 9
+            // quadratic is printed only: over 56 px it smooths the layer's exponential decay
+            // (δ 55 px), a bias of the window, not of the tracking
+            if so.window == StrainOptions::DEFAULT.window {
+                assert!(mean.abs() <= 2e-4, "layer {name}: E_yy bias {mean}");
+                assert!(rms <= 2e-3, "layer {name}: E_yy {rms}");
+                if name == "incremental" {
+                    assert!(rms <= 1.5 * pred, "layer {name}: {rms} against {pred}");
+                }
+            }
+        }
+    }
 }

@@ -71,6 +71,32 @@ impl PreparedReference {
         })
     }
 
+    /// `raw` prepared as a reference without a mask, from its own preparation as a deformed
+    /// frame `def` with the same options (a sequence's frame that becomes the next reference):
+    /// the standardised frame and its B-spline are the same, so only the gradients at the
+    /// pixels and the reference's exclusion map are computed.
+    pub(super) fn from_deformed(
+        raw: &Image,
+        def: super::Deformed,
+        opts: &CorrelateOptions,
+    ) -> PreparedReference {
+        let noise = def.noise;
+        let ((fx, fy), excluded) = rayon::join(
+            || def.spline.gradients_at_pixels(),
+            || exclusion_map(raw, None, noise.sigma, opts),
+        );
+        PreparedReference {
+            opts: opts.clone(),
+            mask: None,
+            image: def.image,
+            scale: def.scale,
+            fx,
+            fy,
+            noise,
+            excluded,
+        }
+    }
+
     /// The options it was prepared with (and that its correlations use).
     pub fn options(&self) -> &CorrelateOptions {
         &self.opts

@@ -197,7 +197,18 @@ impl Tracker {
         let reference_index = self.reference_index;
         match self.mode {
             ReferenceMode::Fixed => {}
-            ReferenceMode::Incremental => self.adopt(frame, index, field.clone())?,
+            ReferenceMode::Incremental => {
+                // this frame's preparation as a deformed frame is most of its preparation as
+                // the next reference
+                check_tracked(index, &field)?;
+                self.reference = Some(PreparedReference::from_deformed(
+                    frame,
+                    def,
+                    &self.original.opts,
+                ));
+                self.reference_index = index;
+                self.reference_field = field.clone();
+            }
             ReferenceMode::Auto => self.last = Some((frame.clone(), index, field.clone())),
         }
         Ok(Tracked {
@@ -220,16 +231,22 @@ impl Tracker {
 
     /// Makes `img` (frame `index`, accumulated field `field`) the reference.
     fn adopt(&mut self, img: &Image, index: usize, field: Field) -> Result<()> {
-        if field.valid_count() == 0 {
-            return Err(Error::Measurement(format!(
-                "frame {index}: no point of the sequence is tracked any more"
-            )));
-        }
+        check_tracked(index, &field)?;
         self.reference = Some(PreparedReference::new(img, &self.original.opts, None)?);
         self.reference_index = index;
         self.reference_field = field;
         Ok(())
     }
+}
+
+/// An error when frame `index`'s accumulated field has no ok point left to track.
+fn check_tracked(index: usize, field: &Field) -> Result<()> {
+    if field.valid_count() == 0 {
+        return Err(Error::Measurement(format!(
+            "frame {index}: no point of the sequence is tracked any more"
+        )));
+    }
+    Ok(())
 }
 
 /// Where the points of `field` (accumulated displacements at the original grid points) are in
