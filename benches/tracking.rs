@@ -3,15 +3,16 @@
 //! when it is needed and dropped after)
 //! through `correlate::tracking::Tracker` in `incremental` mode. Prints the median time per
 //! frame (new reference prepared, correlation, composition, re-finding) against a single
-//! pair's `correlate` (reference prepared, correlation) of the same size, timed after every
-//! frame of the sequence (so that the shared machine's load falls on both alike), the resident
+//! pair's `correlate` (reference prepared, correlation) of the same size: the frame before and
+//! this one, timed beside every frame of the sequence (before it on even frames, after it on odd
+//! ones, so that the shared machine's load and the caches treat both alike), the resident
 //! memory
 //! (`VmRSS`) and the heap in use (counted by a wrapping allocator) after frames 20, 100 and
 //! 200 (and after which frames it grew at all), and the last frame's error against the truth.
 //! Exits non-zero when the heap in use after any frame from 100 to 200 is more than 1 % above
 //! its size after frame 100 (the resident size is printed only: it also holds what the
 //! allocator keeps for later) or the median time per frame is more than 10 % above the
-//! pair's (frames 0 and 1: one increment's motion).
+//! pair's.
 
 #[path = "../tests/common/frames.rs"]
 mod frames;
@@ -106,15 +107,16 @@ fn main() {
         ..CorrelateOptions::DEFAULT
     };
     let first = frame(0);
-    // a single pair of the same size and settings, one increment apart, timed after every
-    // frame of the sequence, so that the shared machine's load falls on both alike
-    let second = frame(1);
-    let time_pair = || {
+    // a single pair of the same size and settings: the frame before and this one (one
+    // increment apart), timed beside every frame of the sequence, before it on even frames and
+    // after it on odd ones, so that the shared machine's load and the caches treat both alike
+    let time_pair = |a: &dicurve::image::Image, b: &dicurve::image::Image| {
         let t = Instant::now();
-        correlate(&first, &second, &opts, None, None).expect("pair");
+        correlate(a, b, &opts, None, None).expect("pair");
         t.elapsed().as_secs_f64() * 1e3
     };
-    let mut pair: Vec<f64> = vec![time_pair()];
+    let mut pair: Vec<f64> = Vec::with_capacity(n);
+    let mut prev = first.clone();
     let mut t = Tracker::new(
         &first,
         &opts,
@@ -128,10 +130,17 @@ fn main() {
     let (mut rss20, mut rss100, mut field) = (0, 0, None);
     for k in 1..=n {
         let img = frame(k);
+        if k % 2 == 0 {
+            pair.push(time_pair(&prev, &img));
+        }
         let t0 = Instant::now();
         let r = t.next(&img).expect("frame");
         ms.push(t0.elapsed().as_secs_f64() * 1e3);
         live.push(live_kb());
+        if k % 2 == 1 {
+            pair.push(time_pair(&prev, &img));
+        }
+        prev = img;
         if k == 20 {
             rss20 = rss_kb();
         }
