@@ -24,8 +24,9 @@ fn rotation(k: usize) -> Deformation {
     Deformation::rotation(STEP_DEG * k as f64, [0.0, 0.0], [c, c])
 }
 
-/// A capture of the rotation with frame k at voltage `volt(k)` kV.
-fn write_capture(dir: &Path, mode: &str, volt: &dyn Fn(usize) -> f64) {
+/// A capture of the rotation with frame k at voltage `volt(k)` kV; frame `occluded` (if any)
+/// with a flat grey square over the middle of the ROI.
+fn write_capture(dir: &Path, mode: &str, volt: &dyn Fn(usize) -> f64, occluded: Option<usize>) {
     std::fs::create_dir_all(dir.join("front")).unwrap();
     let p = pattern(SIZE, SIZE, &blobs(2.0, 5), 0.0);
     let mut manifest = format!(
@@ -38,6 +39,15 @@ fn write_capture(dir: &Path, mode: &str, volt: &dyn Fn(usize) -> f64) {
         } else {
             draw(&p, &rotation(k), SIZE, SIZE)
         };
+        if occluded == Some(k) {
+            let mut data = img.data().to_vec();
+            for y in 130..170 {
+                for x in 130..170 {
+                    data[y * SIZE + x] = 0.4;
+                }
+            }
+            img = dicurve::image::Image::new(SIZE, SIZE, data).unwrap();
+        }
         add_noise(&mut img, 0.005, 300 + k as u64).unwrap();
         let tif = encode(
             &quantise(&img, 14, false).unwrap(),
@@ -93,16 +103,17 @@ fn check_field(csv: &Path, k: usize) -> (usize, f64) {
 }
 
 fn run(mode: &str) -> (std::path::PathBuf, serde_json::Value) {
-    run_with(mode, mode, &|k| 0.1 * k as f64)
+    run_with(mode, mode, &|k| 0.1 * k as f64, None)
 }
 
 fn run_with(
     mode: &str,
     name: &str,
     volt: &dyn Fn(usize) -> f64,
+    occluded: Option<usize>,
 ) -> (std::path::PathBuf, serde_json::Value) {
     let dir = temp_scratch("process_sequence", name);
-    write_capture(&dir, mode, volt);
+    write_capture(&dir, mode, volt, occluded);
     let c = resolve(&dir).unwrap();
     let o = ProcessOptions {
         out: dir.join("out"),
@@ -113,6 +124,18 @@ fn run_with(
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("out/summary.json")).unwrap()).unwrap();
     (dir, summary)
+}
+
+/// Each front frame's count of re-found points.
+fn refound(summary: &serde_json::Value) -> Vec<u64> {
+    summary["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| &f["record"])
+        .filter(|r| !r["front"].is_null())
+        .map(|r| r["front"]["refound"].as_u64().unwrap())
+        .collect()
 }
 
 fn against(summary: &serde_json::Value) -> Vec<Option<String>> {
@@ -137,6 +160,7 @@ fn incremental_capture_tracks_a_60_degree_turn() {
         worst = worst.max(rms);
     }
     assert!(worst <= 0.05, "{worst}");
+    assert!(refound(&summary).iter().all(|&n| n == 0));
     // the first deformed frame against the reference, each later one against its predecessor
     let a = against(&summary);
     assert_eq!(a[0], None);
@@ -205,7 +229,7 @@ fn a_listed_load_unload_cycle_is_tracked_in_its_listed_order() {
             1.05 - 0.1 * k as f64
         }
     };
-    let (dir, summary) = run_with("incremental", "cycle", &volt);
+    let (dir, summary) = run_with("incremental", "cycle", &volt, None);
     let a = against(&summary);
     assert_eq!(a.len(), N);
     assert_eq!(a[0], None);
@@ -221,6 +245,26 @@ fn a_listed_load_unload_cycle_is_tracked_in_its_listed_order() {
     }
     // the series' time is the frame's position when the voltages do not rise throughout
     assert_eq!(summary["vtk_series"]["time"], "index");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn points_lost_under_an_occluder_come_back_in_the_capture() {
+    // frame 4 has a flat patch over the middle of the ROI: the points it covers are lost there
+    // and re-found against the reference in frame 5
+    let (dir, summary) = run_with("incremental", "occluded", &|k| 0.1 * k as f64, Some(4));
+    let r = refound(&summary);
+    println!("re-found per frame: {r:?}");
+    let (lost4, _) = check_field(&dir.join("out/front/f04/field.csv"), 4);
+    // only the points the patch covers: the rest of the frame is tracked from the increment
+    // into the frame before (an FFT seed in the patch would find nothing)
+    assert!((10..=100).contains(&lost4), "{lost4}");
+    assert!(r[4] as usize >= lost4, "{r:?} against {lost4} lost");
+    for k in 5..=N {
+        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
+        assert_eq!(lost, 0, "frame {k}");
+        assert!(rms <= 0.05, "frame {k}: {rms}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

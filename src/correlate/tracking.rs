@@ -25,7 +25,8 @@
 //! the lost points are solved directly from frame 0 to frame k, together with the ok points
 //! next to them; those start from their accumulated warps, a lost point next to one from the
 //! best-correlated ok neighbour's accumulated warp moved to it, and the propagation carries
-//! the motion on into a lost patch. A lost point is kept when it comes out ok: the
+//! the motion on into a lost patch (with no ok point left, FFT seeds start it, as in any
+//! correlation). A lost point is kept when it comes out ok: the
 //! correlation's consistency passes have then judged it against neighbours measured the same
 //! way (the ok neighbours keep their accumulated values). A re-found
 //! point carries the direct correlation's values and σ, and its accumulation starts anew there.
@@ -277,6 +278,49 @@ pub fn step(
     Ok((inc, field))
 }
 
+/// A starting field for the increment out of frame k−1, from the accumulated fields of frames
+/// k−1 (`last`) and k−2 (`before`, the zero field when k−2 is the original reference), both on
+/// the original grid: the increment into k−1 again, `U_{k−1} − U_{k−2}` with the gradient
+/// `F_{k−1}·F_{k−2}⁻¹ − I` (a steady ramp moves about as much each frame). A point not ok in
+/// both is left without a guess.
+pub fn increment_guess(last: &Field, before: &Field) -> Result<Field> {
+    if last.grid != before.grid || last.points.len() != before.points.len() {
+        return Err(Error::Mismatch(
+            "the two frames' fields are on different grids".into(),
+        ));
+    }
+    let points = last
+        .points
+        .iter()
+        .zip(&before.points)
+        .map(|(a, b)| {
+            if !(a.is_ok() && b.is_ok()) {
+                return Point::invalid(Status::Unreached);
+            }
+            let (a11, a12, a21, a22) = (1.0 + a.warp.ux, a.warp.uy, a.warp.vx, 1.0 + a.warp.vy);
+            let (b11, b12, b21, b22) = (1.0 + b.warp.ux, b.warp.uy, b.warp.vx, 1.0 + b.warp.vy);
+            let det = b11 * b22 - b12 * b21;
+            if !(det.is_finite() && det.abs() > 1e-9) {
+                return Point::invalid(Status::Unreached);
+            }
+            // F_b⁻¹ = [b22, −b12; −b21, b11] / det
+            let (i11, i12, i21, i22) = (b22 / det, -b12 / det, -b21 / det, b11 / det);
+            Point::from_warp(Warp {
+                u: a.warp.u - b.warp.u,
+                v: a.warp.v - b.warp.v,
+                ux: a11 * i11 + a12 * i21 - 1.0,
+                uy: a11 * i12 + a12 * i22,
+                vx: a21 * i11 + a22 * i21,
+                vy: a21 * i12 + a22 * i22 - 1.0,
+            })
+        })
+        .collect();
+    Ok(Field {
+        grid: last.grid,
+        points,
+    })
+}
+
 /// Re-finds the lost points of `field` (frame `frame`'s accumulated field) against the
 /// original reference `original` (module docs); returns how many it re-found.
 pub fn refind(original: &PreparedReference, frame: &Image, field: &mut Field) -> Result<usize> {
@@ -305,8 +349,10 @@ fn refind_with(original: &PreparedReference, def: &Deformed, field: &mut Field) 
                     .then(|| (b as usize * g.nx + a as usize, di as f64, dj as f64))
             })
     };
+    if field.points.iter().all(Point::is_ok) {
+        return Ok(0);
+    }
     let mut guesses: Vec<Option<Warp>> = vec![None; g.len()];
-    let mut any = false;
     for (k, p) in field.points.iter().enumerate() {
         if p.is_ok() {
             continue;
@@ -317,11 +363,7 @@ fn refind_with(original: &PreparedReference, def: &Deformed, field: &mut Field) 
         if let Some((n, di, dj)) = best {
             // the neighbour is at X_k − (di, dj)·step
             guesses[k] = Some(field.points[n].warp.shifted(-di * step, -dj * step));
-            any = true;
         }
-    }
-    if !any {
-        return Ok(0);
     }
     // every lost point and the ok 8-neighbours of those with a guess (from their own
     // accumulated warps) are solved the same way: the propagation carries the motion from the
@@ -532,6 +574,42 @@ mod tests {
             assert!((p.sigma_u - (2.0f64 * 1e-4).sqrt()).abs() < 1e-12);
             assert!((p.sigma_v - (2.0f64 * 4e-4).sqrt()).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn the_increment_guess_undoes_the_earlier_frame() {
+        let g = Grid {
+            x0: 0,
+            y0: 0,
+            step: 10,
+            nx: 3,
+            ny: 2,
+        };
+        // U_{k−2}: a 10 % stretch in x; U_{k−1}: that followed by a small rotation-like map
+        let b = field(g, |x, _| Warp {
+            u: 0.1 * x,
+            ux: 0.1,
+            ..Warp::ZERO
+        });
+        let a = field(g, |x, _| Warp {
+            u: 0.1 * x + 0.5,
+            ux: 1.1 * 1.02 - 1.0,
+            uy: -0.03,
+            v: 0.2,
+            vx: 0.04 * 1.1,
+            vy: 0.01,
+        });
+        let mut before = b.clone();
+        before.points[5] = Point::invalid(Status::Diverged);
+        let guess = increment_guess(&a, &before).unwrap();
+        let p = guess.points[0].warp;
+        // F_a F_b⁻¹ = [[1.02, −0.03], [0.04, 1.01]]
+        assert!((p.ux - 0.02).abs() < 1e-12 && (p.uy + 0.03).abs() < 1e-12);
+        assert!((p.vx - 0.04).abs() < 1e-12 && (p.vy - 0.01).abs() < 1e-12);
+        assert!((p.u - 0.5).abs() < 1e-12 && (p.v - 0.2).abs() < 1e-12);
+        assert!(!guess.points[5].is_ok());
+        let other = field(Grid { nx: 2, ..g }, |_, _| Warp::ZERO);
+        assert!(increment_guess(&a, &other).is_err());
     }
 
     #[test]

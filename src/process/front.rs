@@ -23,7 +23,9 @@ use super::record::{
     base_record, correlate_options, frame_dir, read_bytes, strain_options, FrameRecord,
 };
 use crate::compare::{metrics, serde_nan, ProfileMetrics};
-use crate::correlate::tracking::{degraded, refind, step, zero_field, AutoLimits, ReferenceMode};
+use crate::correlate::tracking::{
+    degraded, increment_guess, refind, step, zero_field, AutoLimits, ReferenceMode,
+};
 use crate::correlate::{correlate_prepared, Correlation, Mask, PreparedReference};
 use crate::error::{Error, Result};
 use crate::field::Grid;
@@ -75,6 +77,10 @@ pub struct FrontResult {
     /// same.
     #[serde(default)]
     pub correlated_against: Option<String>,
+    /// Points lost earlier in such a sequence and re-found against the capture's reference in
+    /// this frame.
+    #[serde(default)]
+    pub refound: usize,
     /// The E_yy profile along each stiffener line.
     pub profiles: Vec<LineProfile>,
     /// The report's preview maps (none in a record written before they were listed).
@@ -239,7 +245,7 @@ pub(super) fn front_frame(
         .prepared
         .as_ref()
         .ok_or_else(|| Error::Capture("reference not prepared".into()))?;
-    let (cor, against) =
+    let (cor, against, refound) =
         correlate_in_sequence(c, dir, prepared, img, init.as_ref().map(|g| &g.1), prior)?;
     emit("correlate", "done", Some(cor.timings.total_s), None);
     let t1 = Instant::now();
@@ -343,6 +349,7 @@ pub(super) fn front_frame(
         &strain,
         init.map(|g| g.0),
         against,
+        refound,
         profiles,
         maps,
         c.probes
@@ -370,12 +377,33 @@ pub(super) struct PriorFront {
     pub(super) against: Option<String>,
 }
 
-/// The frame's field at the reference's grid points, and the frame it was correlated against
-/// (`None`: the capture's reference): with `fixed` (or no earlier frame) against the reference;
+/// The frame's field at the reference's grid points, the frame it was correlated against
+/// (`None`: the capture's reference) and how many points lost earlier in the chain were
+/// re-found against the reference ([`refind`]): with `fixed` (or no earlier frame) against the reference;
 /// with `incremental` against the previous frame, composed onto its accumulated field; with
 /// `auto` against the frame the previous one was correlated against, moved to the previous
 /// frame when that correlation falls below the [`AutoLimits`].
 fn correlate_in_sequence(
+    c: &Capture,
+    dir: &Path,
+    prepared: &PreparedReference,
+    img: &crate::image::Image,
+    init: Option<&crate::field::Field>,
+    prior: Option<&PriorFront>,
+) -> Result<(Correlation, Option<String>, usize)> {
+    let (mut cor, against) = correlate_against_chain(c, dir, prepared, img, init, prior)?;
+    // against an earlier frame, the points lost on the way are looked for against the
+    // reference itself
+    let refound = match against {
+        Some(_) => refind(prepared, img, &mut cor.field)?,
+        None => 0,
+    };
+    Ok((cor, against, refound))
+}
+
+/// [`correlate_in_sequence`] before the lost points are re-found: the correlation (its field
+/// composed onto the chain) and the frame it was against.
+fn correlate_against_chain(
     c: &Capture,
     dir: &Path,
     prepared: &PreparedReference,
@@ -389,14 +417,34 @@ fn correlate_in_sequence(
     };
     let out = dir.parent().and_then(Path::parent).unwrap_or(dir);
     // against an earlier front frame `file` whose folder is `fdir`
-    let against_frame = |file: &str, fdir: &Path| -> Result<Correlation> {
+    let load = |fdir: &Path| -> Result<crate::field::Field> {
         let chain = std::fs::read(fdir.join("chain.bin")).map_err(|e| Error::io(fdir, e))?;
-        let base = super::chain::load_chain(&chain).ok_or_else(|| {
+        super::chain::load_chain(&chain).ok_or_else(|| {
             Error::Capture(format!(
                 "{}: chain.bin is not a sequence field",
                 fdir.display()
             ))
-        })?;
+        })
+    };
+    let dir_of = |file: &str| -> std::path::PathBuf {
+        match c.frames.iter().find(|g| g.file == file) {
+            Some(g) => frame_dir(out, g),
+            None => out.join("front").join("missing"),
+        }
+    };
+    // against an earlier front frame `file` whose folder is `fdir`; `guess`: start from the
+    // increment into that frame (the previous one of an incremental chain)
+    let against_frame = |file: &str, fdir: &Path, guess: bool| -> Result<Correlation> {
+        let base = load(fdir)?;
+        let guess = if guess {
+            let before = match &prior.against {
+                Some(f) => load(&dir_of(f)).ok(),
+                None => Some(zero_field(base.grid)),
+            };
+            before.and_then(|b| increment_guess(&base, &b).ok())
+        } else {
+            None
+        };
         let depth = c
             .frames
             .iter()
@@ -405,21 +453,14 @@ fn correlate_in_sequence(
             .unwrap_or_default();
         let frame = crate::image::decode(file, &read_bytes(&c.dir.join(file))?, depth)?;
         let reference = PreparedReference::new(&frame.image, &correlate_options(c), None)?;
-        let (mut inc, mut field) = step(&reference, &base, img, None)?;
-        refind(prepared, img, &mut field)?;
+        let (mut inc, field) = step(&reference, &base, img, guess.as_ref())?;
         inc.field = field;
         Ok(inc)
-    };
-    let dir_of = |file: &str| -> std::path::PathBuf {
-        match c.frames.iter().find(|g| g.file == file) {
-            Some(g) => frame_dir(out, g),
-            None => out.join("front").join("missing"),
-        }
     };
     match c.dic.reference {
         ReferenceMode::Fixed => Ok((direct()?, None)),
         ReferenceMode::Incremental => Ok((
-            against_frame(&prior.file, &prior.dir)?,
+            against_frame(&prior.file, &prior.dir, true)?,
             Some(prior.file.clone()),
         )),
         ReferenceMode::Auto => {
@@ -436,14 +477,14 @@ fn correlate_in_sequence(
                         .ok()
                         .and_then(|b| super::chain::load_chain(&b))
                         .ok_or_else(|| Error::Capture(format!("{}: no chain.bin", d.display())))?;
-                    (against_frame(file, &d)?, base)
+                    (against_frame(file, &d, false)?, base)
                 }
             };
             // the share of the still-tracked points that this correlation keeps, and its ZNCC
             let moved = current.as_deref() != Some(prior.file.as_str());
             if moved && degraded(&base, &first, &AutoLimits::default()) {
                 Ok((
-                    against_frame(&prior.file, &prior.dir)?,
+                    against_frame(&prior.file, &prior.dir, false)?,
                     Some(prior.file.clone()),
                 ))
             } else {
@@ -511,6 +552,7 @@ fn front_sidecars(
     strain: &StrainField,
     guess_from: Option<String>,
     correlated_against: Option<String>,
+    refound: usize,
     profiles: Vec<LineProfile>,
     maps: Vec<MapPreview>,
     probes: Vec<crate::strain::probes::ProbeReading>,
@@ -532,6 +574,7 @@ fn front_sidecars(
         uncertainty: UncertaintySummary::of(&cor.field, strain),
         guess_from,
         correlated_against,
+        refound,
         profiles,
         maps,
         probes,
