@@ -161,6 +161,11 @@ fn incremental_capture_tracks_a_60_degree_turn() {
     }
     assert!(worst <= 0.05, "{worst}");
     assert!(refound(&summary).iter().all(|&n| n == 0));
+    // the report says how the reference moved and what each frame was against
+    let html = std::fs::read_to_string(dir.join("out/report.html")).unwrap();
+    assert!(html.contains("incremental: each front frame against the one before"));
+    assert!(html.contains("correlated against front/f01.tif"));
+    assert!(html.contains("<td>reference</td><td>incremental: each frame against the one before"));
     // the first deformed frame against the reference, each later one against its predecessor
     let a = against(&summary);
     assert_eq!(a[0], None);
@@ -255,6 +260,8 @@ fn points_lost_under_an_occluder_come_back_in_the_capture() {
     let (dir, summary) = run_with("incremental", "occluded", &|k| 0.1 * k as f64, Some(4));
     let r = refound(&summary);
     println!("re-found per frame: {r:?}");
+    let html = std::fs::read_to_string(dir.join("out/report.html")).unwrap();
+    assert!(html.contains("lost point(s) re-found against the reference"));
     let (lost4, _) = check_field(&dir.join("out/front/f04/field.csv"), 4);
     // only the points the patch covers: the rest of the frame is tracked from the increment
     // into the frame before (an FFT seed in the patch would find nothing)

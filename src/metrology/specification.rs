@@ -1,8 +1,9 @@
 //! The measurement specification table in the layout of the iDICs Good Practices Guide (2018):
 //! a **hardware** part (camera, lens, image size and depth, scale, field of view, stand-off
 //! distance, pattern feature size, image noise) and an **analysis** part (software, image
-//! filtering, subset, step, shape function, matching criterion, interpolant, strain window and
-//! formulation, virtual strain gauge, displacement and strain noise floor, spatial resolution).
+//! filtering, subset, step, shape function, reference (fixed or updated), matching criterion,
+//! interpolant, strain window and formulation, virtual strain gauge, displacement and strain
+//! noise floor, spatial resolution).
 //!
 //! Every entry is a value with its unit, or "not given", and says where it came from: the
 //! manifest, the command line, the frames (measured), the settings, still frames, a star
@@ -11,6 +12,7 @@
 
 use super::noise_floor::NoiseStats;
 use super::resolution::{uniform_subset_l10, Bound, Resolution};
+use crate::correlate::tracking::ReferenceMode;
 use crate::correlate::CorrelateOptions;
 use crate::image::interp::Kernel;
 use crate::strain::{StrainOptions, UncertaintySummary};
@@ -104,6 +106,8 @@ pub struct SpecInputs<'a> {
     pub correlate: &'a CorrelateOptions,
     /// The strain settings.
     pub strain: &'a StrainOptions,
+    /// How the reference moves through a sequence, and where that was set.
+    pub reference_mode: (ReferenceMode, &'a str),
     /// Virtual strain gauge (px).
     pub vsg_px: f64,
     /// The noise floor from stills, when measured.
@@ -284,6 +288,21 @@ pub fn specification(s: &SpecInputs) -> Vec<Entry> {
     );
     add(
         Analysis,
+        "reference",
+        json!(match s.reference_mode.0 {
+            ReferenceMode::Fixed => "fixed: every deformed frame against the reference",
+            ReferenceMode::Incremental =>
+                "incremental: each frame against the one before, accumulated at the reference's \
+                 grid points (Lagrangian)",
+            ReferenceMode::Auto =>
+                "auto: against the reference until the correlation degrades, then against the \
+                 last good frame, accumulated at the reference's grid points (Lagrangian)",
+        }),
+        None,
+        s.reference_mode.1.to_string(),
+    );
+    add(
+        Analysis,
         "matching criterion",
         json!("ZNSSD (zero-normalised sum of squared differences), IC-GN"),
         None,
@@ -436,6 +455,7 @@ mod tests {
             speckle_px: Some(4.7),
             correlate: c,
             strain: s,
+            reference_mode: (ReferenceMode::Fixed, "a single pair"),
             vsg_px: 43.0,
             floor: None,
             predicted: None,

@@ -308,6 +308,10 @@ fn field_specification(
         speckle_px: speckle.map(|s| s.mean_px),
         correlate: run.settings,
         strain: &strain,
+        reference_mode: (
+            crate::correlate::tracking::ReferenceMode::Fixed,
+            "correlate: one pair",
+        ),
         vsg_px: run.strain.vsg_px,
         floor: None,
         predicted: predicted

@@ -113,6 +113,14 @@ pub(super) fn capture_specification(
         speckle_px: speckle,
         correlate: &opts,
         strain: &strain,
+        reference_mode: (
+            c.dic.reference,
+            if c.manifest {
+                "capture.toml [dic] reference"
+            } else {
+                "default (no capture.toml)"
+            },
+        ),
         vsg_px: strain.vsg_px(opts.step, opts.subset),
         floor: floor.map(|f| FloorFacts {
             pooled: &f.pooled,

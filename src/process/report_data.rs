@@ -10,6 +10,7 @@ use super::finalise::CurvatureRow;
 use super::front::{FrontResult, MapKind};
 use super::record::{record_dir, FrameRun};
 use crate::compare::Comparison;
+use crate::correlate::tracking::ReferenceMode;
 use crate::model::AlphaFit;
 use std::path::Path;
 
@@ -200,10 +201,23 @@ pub(super) fn report_data(
             status: r.record.status.clone(),
             detail: match (&r.record.front, &r.record.side, &r.record.error) {
                 (_, _, Some(e)) => e.clone(),
-                (Some(f), _, _) => format!(
-                    "{} of {} points valid, strain at {}, median E_yy {:.5}",
-                    f.valid, f.points, f.strain_ok, f.median_eyy
-                ),
+                (Some(f), _, _) => {
+                    let mut d = format!(
+                        "{} of {} points valid, strain at {}, median E_yy {:.5}",
+                        f.valid, f.points, f.strain_ok, f.median_eyy
+                    );
+                    // a frame of an incremental or auto sequence says what it was against
+                    if let Some(a) = &f.correlated_against {
+                        d.push_str(&format!("; correlated against {a}"));
+                    }
+                    if f.refound > 0 {
+                        d.push_str(&format!(
+                            "; {} lost point(s) re-found against the reference",
+                            f.refound
+                        ));
+                    }
+                    d
+                }
                 (_, Some(s), _) => match c.scale_px_per_mm {
                     Some(k) => format!(
                         "κ {:.5} 1/mm (circle {:.5}), chord {:.1} px, dome {:.1} px",
@@ -245,8 +259,21 @@ pub(super) fn report_data(
             ),
             (
                 "reference".into(),
-                c.reference
-                    .map_or("none".into(), |r| c.frames[r].file.clone()),
+                format!(
+                    "{}; {}",
+                    c.reference
+                        .map_or("none".into(), |r| c.frames[r].file.clone()),
+                    match c.dic.reference {
+                        ReferenceMode::Fixed => "fixed: every front frame against it",
+                        ReferenceMode::Incremental =>
+                            "incremental: each front frame against the one before, \
+                             accumulated at the reference's grid points",
+                        ReferenceMode::Auto =>
+                            "auto: front frames against it until the correlation \
+                             degrades, then against the last good frame, accumulated at the \
+                             reference's grid points",
+                    }
+                ),
             ),
             (
                 "actuator".into(),
