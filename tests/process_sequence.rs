@@ -126,26 +126,30 @@ fn run_with(
     (dir, summary)
 }
 
-/// Each front frame's count of re-found points.
-fn refound(summary: &serde_json::Value) -> Vec<u64> {
+/// The `front` part of each front frame's record, in frame order.
+fn fronts(summary: &serde_json::Value) -> Vec<&serde_json::Value> {
     summary["frames"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|f| &f["record"])
-        .filter(|r| !r["front"].is_null())
-        .map(|r| r["front"]["refound"].as_u64().unwrap())
+        .map(|f| &f["record"]["front"])
+        .filter(|f| !f.is_null())
         .collect()
 }
 
-fn against(summary: &serde_json::Value) -> Vec<Option<String>> {
-    summary["frames"]
-        .as_array()
-        .unwrap()
+/// Each front frame's count of re-found points.
+fn refound(summary: &serde_json::Value) -> Vec<u64> {
+    fronts(summary)
         .iter()
-        .map(|f| &f["record"])
-        .filter(|r| !r["front"].is_null())
-        .map(|r| r["front"]["correlated_against"].as_str().map(String::from))
+        .map(|f| f["refound"].as_u64().unwrap())
+        .collect()
+}
+
+/// What each front frame was correlated against (`None`: the reference).
+fn against(summary: &serde_json::Value) -> Vec<Option<String>> {
+    fronts(summary)
+        .iter()
+        .map(|f| f["correlated_against"].as_str().map(String::from))
         .collect()
 }
 

@@ -84,6 +84,24 @@ fn track(
     }
 }
 
+/// Tracks `frames` incrementally and holds the run to the targets: every interior point
+/// kept, the last frame within 0.05 px RMS, the error within the random walk.
+fn track_incremental(
+    name: &str,
+    frames: &[Image],
+    opts: &CorrelateOptions,
+    d: &dyn Fn(usize) -> Deformation,
+) -> Run {
+    let inc = track(frames, opts, ReferenceMode::Incremental, d);
+    let last = inc.rms[inc.rms.len() - 1];
+    let (n_lost, by) = lost(&inc.last);
+    println!("{name} incremental: lost {n_lost} {by:?}, last rms {last:.4} px");
+    assert_eq!(n_lost, 0, "{name}: {by:?}");
+    assert!(last <= 0.05, "{name}: {last}");
+    check_random_walk(name, &inc);
+    inc
+}
+
 /// Interior points that are not ok, and the status counts of the lost ones.
 fn lost(r: &Tracked) -> (usize, Vec<(Status, usize)>) {
     let g = r.field.grid;
@@ -183,12 +201,7 @@ fn stretch_to_60_percent_incremental_keeps_every_interior_point() {
         }),
         ..CorrelateOptions::DEFAULT
     };
-    let inc = track(&fs, &opts, ReferenceMode::Incremental, &d);
-    let (n_lost, by) = lost(&inc.last);
-    println!(
-        "incremental: lost {n_lost} {by:?}, last rms {:.4} px",
-        inc.rms[n - 1]
-    );
+    let inc = track_incremental("stretch", &fs, &opts, &d);
     // fixed: whatever it keeps carries numbers, what it loses says why
     let fixed = track(&fs, &opts, ReferenceMode::Fixed, &d);
     let (f_lost, f_by) = lost(&fixed.last);
@@ -196,9 +209,6 @@ fn stretch_to_60_percent_incremental_keeps_every_interior_point() {
         "fixed: lost {f_lost} {f_by:?}, last rms {:.4} px",
         fixed.rms[n - 1]
     );
-    assert_eq!(n_lost, 0, "{by:?}");
-    assert!(inc.rms[n - 1] <= 0.05, "{}", inc.rms[n - 1]);
-    check_random_walk("stretch", &inc);
     check_eyy("stretch incremental", &inc.last, 0.78, opts.subset);
     // fixed keeps every point here too (seeded by the previous frame), with less displacement
     // noise; its predicted σ, taken from the reference subsets, understates the scatter of a
@@ -227,15 +237,7 @@ fn rotation_to_90_degrees_incremental_keeps_every_interior_point() {
         }),
         ..CorrelateOptions::DEFAULT
     };
-    let inc = track(&fs, &opts, ReferenceMode::Incremental, &d);
-    let (n_lost, by) = lost(&inc.last);
-    println!(
-        "incremental: lost {n_lost} {by:?}, last rms {:.4} px",
-        inc.rms[n - 1]
-    );
-    assert_eq!(n_lost, 0, "{by:?}");
-    assert!(inc.rms[n - 1] <= 0.05, "{}", inc.rms[n - 1]);
-    check_random_walk("rotation", &inc);
+    let inc = track_incremental("rotation", &fs, &opts, &d);
     check_eyy("rotation incremental", &inc.last, 0.0, opts.subset);
     let fixed = track(&fs, &opts, ReferenceMode::Fixed, &d);
     let (f_lost, f_by) = lost(&fixed.last);
@@ -401,15 +403,7 @@ fn stiffener_layer_ramped_to_5x_the_demo_keeps_every_interior_point() {
         }),
         ..CorrelateOptions::DEFAULT
     };
-    let inc = track(&fs, &opts, ReferenceMode::Incremental, &d);
-    let (n_lost, by) = lost(&inc.last);
-    println!(
-        "layer incremental: lost {n_lost} {by:?}, last rms {:.4} px",
-        inc.rms[n - 1]
-    );
-    assert_eq!(n_lost, 0, "{by:?}");
-    assert!(inc.rms[n - 1] <= 0.05, "{}", inc.rms[n - 1]);
-    check_random_walk("layer", &inc);
+    let inc = track_incremental("layer", &fs, &opts, &d);
     let fixed = track(&fs, &opts, ReferenceMode::Fixed, &d);
     let (f_lost, f_by) = lost(&fixed.last);
     println!(

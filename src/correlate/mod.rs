@@ -97,16 +97,7 @@ pub fn correlate_prepared(
     deformed: &Image,
     initial: Option<&Field>,
 ) -> Result<Correlation> {
-    let t0 = Instant::now();
-    let (w, h) = reference.size();
-    check_sizes(w, h, deformed)?;
-    correlate_with(
-        reference,
-        &Deformed::new(deformed, &reference.opts)?,
-        None,
-        initial,
-        t0,
-    )
+    correlate_prepared_at(reference, deformed, None, initial)
 }
 
 /// Correlates `deformed` against a prepared reference at the points of `at` (each at its own
@@ -122,13 +113,23 @@ pub fn correlate_at(
     at: &Placement,
     initial: Option<&Field>,
 ) -> Result<Correlation> {
+    correlate_prepared_at(reference, deformed, Some(at), initial)
+}
+
+/// [`correlate_prepared`] on the options' grid (`at` = `None`) or at placed points.
+fn correlate_prepared_at(
+    reference: &PreparedReference,
+    deformed: &Image,
+    at: Option<&Placement>,
+    initial: Option<&Field>,
+) -> Result<Correlation> {
     let t0 = Instant::now();
     let (w, h) = reference.size();
     check_sizes(w, h, deformed)?;
     correlate_with(
         reference,
         &Deformed::new(deformed, &reference.opts)?,
-        Some(at),
+        at,
         initial,
         t0,
     )
