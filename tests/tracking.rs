@@ -55,7 +55,18 @@ fn track(
     mode: ReferenceMode,
     d: &dyn Fn(usize) -> Deformation,
 ) -> Run {
-    let mut t = Tracker::new(&frames[0], opts, None, mode, AutoLimits::default()).unwrap();
+    track_with(frames, opts, mode, AutoLimits::default(), d)
+}
+
+/// [`track`] with `auto`'s limits given.
+fn track_with(
+    frames: &[Image],
+    opts: &CorrelateOptions,
+    mode: ReferenceMode,
+    limits: AutoLimits,
+    d: &dyn Fn(usize) -> Deformation,
+) -> Run {
+    let mut t = Tracker::new(&frames[0], opts, None, mode, limits).unwrap();
     let (mut rms, mut predicted) = (Vec::new(), Vec::new());
     let mut last = None;
     for (k, f) in frames.iter().enumerate().skip(1) {
@@ -259,6 +270,23 @@ fn rotation_to_90_degrees_incremental_keeps_every_interior_point() {
         assert_eq!(auto.last.field, fixed.last.field);
     }
     assert!(a_lost <= f_lost);
+    // limits no correlation meets move auto's reference to the frame before at every frame:
+    // each frame is correlated against the current reference, found degraded, and correlated
+    // again from scratch (FFT seeds) against the frame before, which it adopts
+    let strict = AutoLimits {
+        min_ok_share: 1.0,
+        min_median_zncc: 1.0,
+    };
+    let moving = track_with(&fs, &opts, ReferenceMode::Auto, strict, &d);
+    let (m_lost, m_by) = lost(&moving.last);
+    println!(
+        "auto, moving every frame: lost {m_lost} {m_by:?}, last rms {:.4} px, last reference frame {}",
+        moving.rms[n - 1],
+        moving.last.reference_index
+    );
+    assert_eq!(moving.last.reference_index, n - 1);
+    assert_eq!(m_lost, 0, "{m_by:?}");
+    assert!(moving.rms[n - 1] <= 0.05, "{}", moving.rms[n - 1]);
 }
 
 #[test]
