@@ -280,6 +280,31 @@ fn points_lost_under_an_occluder_come_back_in_the_capture() {
 }
 
 #[test]
+fn auto_moves_its_reference_when_an_occluder_costs_points() {
+    // the patch on frame 4 costs more than 5 % of the points against the reference: auto moves
+    // its reference to frame 3 there, and every later frame is correlated against frame 3
+    // (starting from the frame before) with the lost points re-found against the reference
+    let (dir, summary) = run_with("auto", "auto_occluded", &|k| 0.1 * k as f64, Some(4));
+    let a = against(&summary);
+    println!(
+        "correlated against: {a:?}, re-found {:?}",
+        refound(&summary)
+    );
+    for (k, aa) in a.iter().enumerate().take(3) {
+        assert_eq!(aa, &None, "frame {}", k + 1);
+    }
+    for aa in &a[3..] {
+        assert_eq!(aa.as_deref(), Some("front/f03.tif"));
+    }
+    for k in 5..=N {
+        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
+        assert_eq!(lost, 0, "frame {k}");
+        assert!(rms <= 0.05, "frame {k}: {rms}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn auto_capture_keeps_the_reference_while_it_holds() {
     let (dir, summary) = run("auto");
     for k in 1..=N {

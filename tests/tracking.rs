@@ -272,7 +272,8 @@ fn rotation_to_90_degrees_incremental_keeps_every_interior_point() {
     assert!(a_lost <= f_lost);
     // limits no correlation meets move auto's reference to the frame before at every frame:
     // each frame is correlated against the current reference, found degraded, and correlated
-    // again from scratch (FFT seeds) against the frame before, which it adopts
+    // again against the frame before (which it adopts), starting from where the degraded
+    // correlation put the points
     let strict = AutoLimits {
         min_ok_share: 1.0,
         min_median_zncc: 1.0,

@@ -4,7 +4,8 @@
 //! Each frame k is correlated against the current reference frame r (the first frame for
 //! `fixed`; the previous frame for `incremental`; for `auto` the first frame until the share of
 //! ok points or the median ZNCC of a correlation falls below the [`AutoLimits`], when the frame
-//! is correlated again against the previous frame and that becomes the reference). The result is
+//! is correlated again against the previous frame and that becomes the reference, starting
+//! from the increment the degraded correlation implies, [`increment_guess`]). The result is
 //! always given at the original grid points X (Lagrangian). Against a later reference r the
 //! points are measured where the material points are in frame r: point k's subset is centred
 //! at `c = round(p)`, `p = X + U_r(X)` ([`Placement`]; the original grid's rows and columns still
@@ -175,20 +176,16 @@ impl Tracker {
         if self.mode == ReferenceMode::Auto && degraded(&self.reference_field, &inc, &self.limits) {
             if let Some((img, li, lf)) = self.last.take() {
                 if li != self.reference_index {
-                    // move the reference to the last good frame and correlate again
+                    // move the reference to the last good frame and correlate again, starting
+                    // where the degraded correlation put the points it kept
+                    let old = self.accumulated(&inc)?;
+                    let guess = increment_guess(&old, &lf)?;
                     self.adopt(&img, li, lf)?;
-                    inc = self.against_reference(&def, None)?;
+                    inc = self.against_reference(&def, Some(&guess))?;
                 }
             }
         }
-        let mut field = match &self.reference {
-            None => inc.field.clone(),
-            Some(_) => compose(
-                &self.reference_field,
-                &inc.field,
-                &placement(&self.reference_field),
-            )?,
-        };
+        let mut field = self.accumulated(&inc)?;
         let refound = if self.reference.is_some() {
             refind_with(&self.original, &def, &mut field)?
         } else {
@@ -227,6 +224,18 @@ impl Tracker {
         match &self.reference {
             None => correlate_with(&self.original, def, None, guess, t0),
             Some(r) => correlate_with(r, def, Some(&placement(&self.reference_field)), guess, t0),
+        }
+    }
+
+    /// The accumulated field of a correlation `inc` against the current reference.
+    fn accumulated(&self, inc: &Correlation) -> Result<Field> {
+        match &self.reference {
+            None => Ok(inc.field.clone()),
+            Some(_) => compose(
+                &self.reference_field,
+                &inc.field,
+                &placement(&self.reference_field),
+            ),
         }
     }
 

@@ -432,18 +432,21 @@ fn correlate_against_chain(
             None => out.join("front").join("missing"),
         }
     };
-    // against an earlier front frame `file` whose folder is `fdir`; `guess`: start from the
-    // increment into that frame (the previous one of an incremental chain)
-    let against_frame = |file: &str, fdir: &Path, guess: bool| -> Result<Correlation> {
+    // against an earlier front frame `file` whose folder is `fdir`, starting from `start`
+    let against_frame = |file: &str, fdir: &Path, start: Start| -> Result<Correlation> {
         let base = load(fdir)?;
-        let guess = if guess {
-            let before = match &prior.against {
-                Some(f) => load(&dir_of(f)).ok(),
-                None => Some(zero_field(base.grid)),
-            };
-            before.and_then(|b| increment_guess(&base, &b).ok())
-        } else {
-            None
+        let guess = match start {
+            Start::Seeds => None,
+            // the increment into that frame (the previous one of an incremental chain)
+            Start::LastIncrement => {
+                let before = match &prior.against {
+                    Some(f) => load(&dir_of(f)).ok(),
+                    None => Some(zero_field(base.grid)),
+                };
+                before.and_then(|b| increment_guess(&base, &b).ok())
+            }
+            // from that frame to where another correlation put this one's points
+            Start::Estimate(e) => increment_guess(e, &base).ok(),
         };
         let depth = c
             .frames
@@ -460,7 +463,7 @@ fn correlate_against_chain(
     match c.dic.reference {
         ReferenceMode::Fixed => Ok((direct()?, None)),
         ReferenceMode::Incremental => Ok((
-            against_frame(&prior.file, &prior.dir, true)?,
+            against_frame(&prior.file, &prior.dir, Start::LastIncrement)?,
             Some(prior.file.clone()),
         )),
         ReferenceMode::Auto => {
@@ -477,14 +480,20 @@ fn correlate_against_chain(
                         .ok()
                         .and_then(|b| super::chain::load_chain(&b))
                         .ok_or_else(|| Error::Capture(format!("{}: no chain.bin", d.display())))?;
-                    (against_frame(file, &d, false)?, base)
+                    // from where the previous frame was (as `fixed` starts from the previous
+                    // frame's field)
+                    let start = match load(&prior.dir) {
+                        Ok(previous) => against_frame(file, &d, Start::Estimate(&previous))?,
+                        Err(_) => against_frame(file, &d, Start::Seeds)?,
+                    };
+                    (start, base)
                 }
             };
             // the share of the still-tracked points that this correlation keeps, and its ZNCC
             let moved = current.as_deref() != Some(prior.file.as_str());
             if moved && degraded(&base, &first, &AutoLimits::default()) {
                 Ok((
-                    against_frame(&prior.file, &prior.dir, false)?,
+                    against_frame(&prior.file, &prior.dir, Start::Estimate(&first.field))?,
                     Some(prior.file.clone()),
                 ))
             } else {
@@ -492,6 +501,17 @@ fn correlate_against_chain(
             }
         }
     }
+}
+
+/// Where a correlation against an earlier frame of a sequence starts.
+enum Start<'a> {
+    /// FFT seeds.
+    Seeds,
+    /// The increment into that frame, again.
+    LastIncrement,
+    /// The increment from that frame to this frame's accumulated field as estimated otherwise
+    /// (the degraded correlation that moved `auto`'s reference).
+    Estimate(&'a crate::field::Field),
 }
 
 /// Writes `bytes` atomically as `dir/name` and lists `name` in `outputs`.
