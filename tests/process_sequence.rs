@@ -102,6 +102,16 @@ fn check_field(csv: &Path, k: usize) -> (usize, f64) {
     (lost, (e2 / (2 * n.max(1)) as f64).sqrt())
 }
 
+/// Frames `ks` of the capture in `dir` each keep every interior point within 0.05 px RMS.
+fn assert_tracked(dir: &Path, ks: std::ops::RangeInclusive<usize>) {
+    for k in ks {
+        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
+        println!("frame {k}: {lost} interior points lost, rms error {rms:.4} px");
+        assert_eq!(lost, 0, "frame {k}");
+        assert!(rms <= 0.05, "frame {k}: {rms}");
+    }
+}
+
 fn run(mode: &str) -> (std::path::PathBuf, serde_json::Value) {
     run_with(mode, mode, &|k| 0.1 * k as f64, None)
 }
@@ -248,10 +258,8 @@ fn a_listed_load_unload_cycle_is_tracked_in_its_listed_order() {
             Some(format!("front/f{:02}.tif", k - 1).as_str()),
             "frame {k}"
         );
-        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
-        assert_eq!(lost, 0, "frame {k}");
-        assert!(rms <= 0.05, "frame {k}: {rms}");
     }
+    assert_tracked(&dir, 2..=N);
     // the series' time is the frame's position when the voltages do not rise throughout
     assert_eq!(summary["vtk_series"]["time"], "index");
     let _ = std::fs::remove_dir_all(&dir);
@@ -271,11 +279,7 @@ fn points_lost_under_an_occluder_come_back_in_the_capture() {
     // into the frame before (an FFT seed in the patch would find nothing)
     assert!((10..=100).contains(&lost4), "{lost4}");
     assert!(r[4] as usize >= lost4, "{r:?} against {lost4} lost");
-    for k in 5..=N {
-        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
-        assert_eq!(lost, 0, "frame {k}");
-        assert!(rms <= 0.05, "frame {k}: {rms}");
-    }
+    assert_tracked(&dir, 5..=N);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -296,23 +300,14 @@ fn auto_moves_its_reference_when_an_occluder_costs_points() {
     for aa in &a[3..] {
         assert_eq!(aa.as_deref(), Some("front/f03.tif"));
     }
-    for k in 5..=N {
-        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
-        assert_eq!(lost, 0, "frame {k}");
-        assert!(rms <= 0.05, "frame {k}: {rms}");
-    }
+    assert_tracked(&dir, 5..=N);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn auto_capture_keeps_the_reference_while_it_holds() {
     let (dir, summary) = run("auto");
-    for k in 1..=N {
-        let (lost, rms) = check_field(&dir.join(format!("out/front/f{k:02}/field.csv")), k);
-        println!("auto frame {k}: {lost} lost, rms {rms:.4} px");
-        assert_eq!(lost, 0, "frame {k}");
-        assert!(rms <= 0.05, "frame {k}: {rms}");
-    }
+    assert_tracked(&dir, 1..=N);
     println!("correlated against: {:?}", against(&summary));
     let _ = std::fs::remove_dir_all(&dir);
 }
