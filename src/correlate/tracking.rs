@@ -347,7 +347,7 @@ fn refind_with(original: &PreparedReference, def: &Deformed, field: &mut Field) 
         ));
     }
     // each lost point with an ok 8-neighbour: the best-correlated one's warp moved to it
-    let step = g.step as f64;
+    let pitch = g.step as f64;
     let neighbours = |k: usize| {
         let (i, j) = ((k % g.nx) as i64, (k / g.nx) as i64);
         (-1..=1i64)
@@ -370,8 +370,8 @@ fn refind_with(original: &PreparedReference, def: &Deformed, field: &mut Field) 
             .filter(|&(n, _, _)| field.points[n].is_ok())
             .max_by(|a, b| field.points[a.0].zncc.total_cmp(&field.points[b.0].zncc));
         if let Some((n, di, dj)) = best {
-            // the neighbour is at X_k − (di, dj)·step
-            guesses[k] = Some(field.points[n].warp.shifted(-di * step, -dj * step));
+            // the neighbour is at X_k − (di, dj)·pitch
+            guesses[k] = Some(field.points[n].warp.shifted(-di * pitch, -dj * pitch));
         }
     }
     // every lost point and the ok 8-neighbours of those with a guess (from their own
