@@ -245,8 +245,14 @@ pub(super) fn front_frame(
         .prepared
         .as_ref()
         .ok_or_else(|| Error::Capture("reference not prepared".into()))?;
-    let (cor, against, refound) =
-        correlate_in_sequence(c, dir, prepared, img, init.as_ref().map(|g| &g.1), prior)?;
+    let (mut cor, against) =
+        correlate_against_chain(c, dir, prepared, img, init.as_ref().map(|g| &g.1), prior)?;
+    // against an earlier frame, the points lost on the way are looked for against the
+    // reference itself
+    let refound = match against {
+        Some(_) => refind(prepared, img, &mut cor.field)?,
+        None => 0,
+    };
     emit("correlate", "done", Some(cor.timings.total_s), None);
     let t1 = Instant::now();
     let strain = compute_strain(&cor.field, &strain_options(c), opts.subset)?;
@@ -377,32 +383,12 @@ pub(super) struct PriorFront {
     pub(super) against: Option<String>,
 }
 
-/// The frame's field at the reference's grid points, the frame it was correlated against
-/// (`None`: the capture's reference) and how many points lost earlier in the chain were
-/// re-found against the reference ([`refind`]): with `fixed` (or no earlier frame) against the reference;
+/// The frame's field at the reference's grid points and the frame it was correlated against
+/// (`None`: the capture's reference): with `fixed` (or no earlier frame) against the reference;
 /// with `incremental` against the previous frame, composed onto its accumulated field; with
 /// `auto` against the frame the previous one was correlated against, moved to the previous
-/// frame when that correlation falls below the [`AutoLimits`].
-fn correlate_in_sequence(
-    c: &Capture,
-    dir: &Path,
-    prepared: &PreparedReference,
-    img: &crate::image::Image,
-    init: Option<&crate::field::Field>,
-    prior: Option<&PriorFront>,
-) -> Result<(Correlation, Option<String>, usize)> {
-    let (mut cor, against) = correlate_against_chain(c, dir, prepared, img, init, prior)?;
-    // against an earlier frame, the points lost on the way are looked for against the
-    // reference itself
-    let refound = match against {
-        Some(_) => refind(prepared, img, &mut cor.field)?,
-        None => 0,
-    };
-    Ok((cor, against, refound))
-}
-
-/// [`correlate_in_sequence`] before the lost points are re-found: the correlation (its field
-/// composed onto the chain) and the frame it was against.
+/// frame when that correlation falls below the [`AutoLimits`]. The caller re-finds the points
+/// lost on the way ([`refind`]).
 fn correlate_against_chain(
     c: &Capture,
     dir: &Path,
