@@ -194,8 +194,11 @@ impl Worker {
                     });
                 }
                 let level = (h - ctx.opts.subset / 2) / GROW;
-                let s2 = self.subsets2[level]
-                    .get_or_insert_with(|| Subset2::with_isa(h, ctx.opts.isa()));
+                let s2 = self.subsets2[level].get_or_insert_with(|| {
+                    let mut s = Subset2::with_isa(h, ctx.opts.isa());
+                    s.f64_copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
+                    s
+                });
                 let n = ((2 * h + 1) * (2 * h + 1)) as f64;
                 let loaded = s2.load(&ctx.refs, cx, cy, ctx.min_texture * n0 / n);
                 let grown = || next_half(ctx, (cx, cy), h, h_max);

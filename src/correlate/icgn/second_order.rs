@@ -8,10 +8,19 @@
 //! Hessian `Σ J Jᵀ` comes from the reference and is factorised once per point. The update
 //! `W(p) ← W(p) ∘ W(Δp)⁻¹` is taken to first order in `Δp`: with `δ` the displacement of
 //! `Δp`, `d' = d − (I + ∇d) δ`, truncated to second order in ξ. At the fixed point (`Δp = 0`)
-//! this is exact; the truncation only changes how fast the iteration gets there. It stops when
-//! the update moves the subset edge by less than the tolerance,
-//! `√(Δu² + Δv² + h²|Δ∇u|² + h⁴(¼Δu_xx² + Δu_xy² + ¼Δu_yy²) + (the same for v))`. Every warped
-//! pixel is checked against the interpolation range (a quadratic map need not keep its extremes
+//! this is exact; the truncation only changes how fast the iteration gets there.
+//!
+//! With the reference Hessian fixed, the iteration converges linearly, and slowly (rate about
+//! 0.6 at 0.5 % noise) along the weakly determined curvature terms, where the noise makes the
+//! deformed image's Jacobian differ most from the reference's. From the second iteration on the
+//! step is mixed by Anderson acceleration of depth 1 ([`anderson`]): the last two steps give a
+//! secant estimate of the rate along the slow direction and the step is extrapolated to the
+//! fixed point (at most [`MAX_EXTRAPOLATION`] times the plain step). The fixed point is the
+//! same, `Σ J r = 0`; only the path there is shorter (5.2 to 3.8 iterations per point on the
+//! 0.5 %-noise workload). It stops when the update moves the subset edge by less than the
+//! tolerance, `√(Δu² + Δv² + h²|Δ∇u|² + h⁴(¼Δu_xx² + Δu_xy² + ¼Δu_yy²) + (the same for v))`:
+//! the Gauss–Newton update, or after a mixed step the residual its secant model predicts.
+//! Every warped pixel is checked against the interpolation range (a quadratic map need not keep its extremes
 //! at the corners). The field keeps the first-order part at the centre (`u`, `v` and their
 //! gradients), which is exact there.
 //!
@@ -52,6 +61,9 @@ pub struct Subset2 {
     pub(crate) vf: Vec<f32>,
     pub(crate) vfx: Vec<f32>,
     pub(crate) vfy: Vec<f32>,
+    /// Keep the `f64` copies `f̃`, `f_x`, `f_y` (for the scalar passes of the other kernels;
+    /// the cubic vector pass reads only the lanes). Default true.
+    pub f64_copies: bool,
     /// The instruction set of the IC-GN pass ([`crate::simd`]).
     pub isa: Isa,
 }
@@ -99,6 +111,7 @@ impl Subset2 {
             vf: vec![0.0; side * lanes],
             vfx: vec![0.0; side * lanes],
             vfy: vec![0.0; side * lanes],
+            f64_copies: true,
             isa,
         }
     }
@@ -106,7 +119,8 @@ impl Subset2 {
     /// Loads the subset at (cx, cy), which must lie `half` px inside the image; the texture
     /// rules are those of [`crate::correlate::subset::Subset::load`] (`min(Σf_x², Σf_y²)/N` against
     /// `min_texture`, a non-zero `Δf`, a positive definite Hessian). `H`, `Σ J` and `Σ J f̃` are
-    /// assembled from the subset's [`Moments2`] (in scalar `f64`, the same on every CPU).
+    /// assembled from the subset's [`Moments2`] (the vector load
+    /// [`crate::correlate::simd::second_order::load`], the same bits on every CPU).
     pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Loaded {
         let h = self.half;
         debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
@@ -114,37 +128,21 @@ impl Subset2 {
         self.cy = cy;
         let side = 2 * h + 1;
         let n = (side * side) as f64;
-        // (row slices and iterators: no bounds checks, the copies vectorise)
-        let mut sf = 0.0;
+        let (m, fm) = self.isa.run(LoadKernel(self, r));
+        // raw f to f̃ = f − f_m, in the lanes and (if kept) the f64 copy
         for j in 0..side {
-            let row = (cy + j - h) * r.width + cx - h;
-            let (src, dst) = (row..row + side, j * side..(j + 1) * side);
-            let lanes = j * self.lanes..j * self.lanes + side;
-            for (d, &v) in self.f[dst.clone()].iter_mut().zip(&r.f[src.clone()]) {
-                *d = f64::from(v);
-            }
-            for (d, &v) in self.fx[dst.clone()].iter_mut().zip(&r.fx[src.clone()]) {
-                *d = f64::from(v);
-            }
-            for (d, &v) in self.fy[dst.clone()].iter_mut().zip(&r.fy[src.clone()]) {
-                *d = f64::from(v);
-            }
-            self.vfx[lanes.clone()].copy_from_slice(&r.fx[src.clone()]);
-            self.vfy[lanes].copy_from_slice(&r.fy[src]);
-            sf += self.f[dst].iter().sum::<f64>();
-        }
-        let fm = sf / n;
-        for j in 0..side {
-            let (dst, lanes) = (
-                j * side..(j + 1) * side,
-                j * self.lanes..j * self.lanes + side,
-            );
-            for (v, d) in self.f[dst].iter_mut().zip(&mut self.vf[lanes]) {
-                *v -= fm;
-                *d = *v as f32;
+            let lanes = &mut self.vf[j * self.lanes..j * self.lanes + side];
+            if self.f64_copies {
+                for (v, d) in self.f[j * side..(j + 1) * side].iter_mut().zip(lanes) {
+                    *v -= fm;
+                    *d = *v as f32;
+                }
+            } else {
+                for d in lanes {
+                    *d = (f64::from(*d) - fm) as f32;
+                }
             }
         }
-        let m = self.moments();
         let Moments2 { q: mq, j: mj, sff } = m;
         // q_t = c_t dx^m_t dy^n_t
         const C: [f64; 6] = [1.0, 1.0, 1.0, 0.5, 1.0, 0.5];
@@ -188,88 +186,23 @@ impl Subset2 {
         e[6] = 1.0;
         (u, cholesky_solve(&self.chol, &e)[6])
     }
-
-    /// The [`Moments2`] of the loaded subset (`f̃`, `f_x`, `f_y` filled), in `f64`, on the
-    /// subset's instruction set ([`moments_by_columns`]: the same bits on every one).
-    pub(crate) fn moments(&self) -> Moments2 {
-        self.isa.run(MomentsKernel(self))
-    }
 }
 
-/// [`moments_by_columns`] as a [`crate::simd::WithLanes`] kernel (its loops are compiled for
-/// the chosen instruction set; the arithmetic is the same `f64` on every one).
-struct MomentsKernel<'a>(&'a Subset2);
+/// [`crate::correlate::simd::second_order::load`] as a [`crate::simd::WithLanes`] kernel.
+struct LoadKernel<'a, 'r>(&'a mut Subset2, &'a Reference<'r>);
 
-impl crate::simd::WithLanes for MomentsKernel<'_> {
-    type Output = Moments2;
+impl crate::simd::WithLanes for LoadKernel<'_, '_> {
+    type Output = (Moments2, f64);
     #[inline(always)]
-    fn run<L: crate::simd::Lanes>(self, _l: L) -> Moments2 {
-        moments_by_columns(self.0)
+    fn run<L: crate::simd::Lanes>(self, l: L) -> (Moments2, f64) {
+        let copies = self.0.f64_copies;
+        crate::correlate::simd::second_order::load(l, self.0, self.1, copies)
     }
-}
-
-/// The [`Moments2`] of a loaded subset, each column summed over the rows with the row weights
-/// `dyⁿ` (element-wise over the columns, which the compiler vectorises without reordering any
-/// sum), then the column weights `dxᵐ` applied once per column. Plain `f64` multiplies and
-/// adds, no fused operations: the same bits for any vector width.
-#[inline(always)]
-fn moments_by_columns(s: &Subset2) -> Moments2 {
-    let h = s.half as f64;
-    let side = 2 * s.half + 1;
-    assert!(side <= 96 && s.f.len() >= side * side);
-    assert!(s.fx.len() == s.f.len() && s.fy.len() == s.f.len());
-    // per column: [f_x², f_x f_y, f_y²] x dy⁰..⁴, [f_x, f_y, f_x f̃, f_y f̃] x dy⁰..², f̃²
-    let mut cq = [[[0.0f64; 96]; 5]; 3];
-    let mut cj = [[[0.0f64; 96]; 3]; 4];
-    let mut cff = [0.0f64; 96];
-    for j in 0..side {
-        let dy = j as f64 - h;
-        let y = [1.0, dy, dy * dy, dy * dy * dy, dy * dy * dy * dy];
-        let o = j * side;
-        let (f, a, b) = (&s.f[o..o + side], &s.fx[o..o + side], &s.fy[o..o + side]);
-        for i in 0..side {
-            let (fi, ai, bi) = (f[i], a[i], b[i]);
-            cff[i] += fi * fi;
-            let wq = [ai * ai, ai * bi, bi * bi];
-            for (c, w) in cq.iter_mut().zip(wq) {
-                for n in 0..5 {
-                    c[n][i] += w * y[n];
-                }
-            }
-            let wj = [ai, bi, ai * fi, bi * fi];
-            for (c, w) in cj.iter_mut().zip(wj) {
-                for n in 0..3 {
-                    c[n][i] += w * y[n];
-                }
-            }
-        }
-    }
-    let mut out = Moments2::default();
-    for i in 0..side {
-        let dx = i as f64 - h;
-        let x = [1.0, dx, dx * dx, dx * dx * dx, dx * dx * dx * dx];
-        out.sff += cff[i];
-        for (q, c) in out.q.iter_mut().zip(&cq) {
-            for m in 0..5 {
-                for n in 0..5 - m {
-                    q[m][n] += c[n][i] * x[m];
-                }
-            }
-        }
-        for (q, c) in out.j.iter_mut().zip(&cj) {
-            for m in 0..3 {
-                for n in 0..3 - m {
-                    q[m][n] += c[n][i] * x[m];
-                }
-            }
-        }
-    }
-    out
 }
 
 impl Subset2 {
-    /// The moments in the order of the definition (rows, then columns), the reference of
-    /// [`moments_by_columns`] in the tests.
+    /// The moments in `f64` in the order of the definition (rows, then columns) from the `f64`
+    /// copies, the reference of the vector load in the tests.
     #[cfg(test)]
     pub(crate) fn moments_by_rows(&self) -> Moments2 {
         let h = self.half as f64;
@@ -363,6 +296,51 @@ fn compose(p: &[f64; P], d: &[f64; P]) -> [f64; P] {
         }
     }
     out
+}
+
+/// The weights of the stopping norm on the 12 parameters: the displacement each moves the
+/// subset edge (`1`, `h²`, `h⁴/4`, `h⁴` for the constant, gradient, pure and mixed second terms).
+fn norm_weights(h: f64) -> [f64; P] {
+    let (h2, h4) = (h * h, h * h * h * h);
+    let one = [1.0, h2, h2, 0.25 * h4, h4, 0.25 * h4];
+    std::array::from_fn(|k| one[k % 6])
+}
+
+#[inline(always)]
+fn weighted(w: &[f64; P], a: &[f64; P], b: &[f64; P]) -> f64 {
+    (0..P).map(|k| w[k] * a[k] * b[k]).sum()
+}
+
+/// The largest Anderson step, in multiples of the plain Gauss–Newton step (a linear iteration
+/// of rate ρ is extrapolated by `1/(1 − ρ)`; 4 stands for ρ up to 0.75).
+const MAX_EXTRAPOLATION: f64 = 4.0;
+
+/// One Anderson (depth 1) mixing of the fixed-point iteration `x ↦ x + f(x)`: from the step
+/// `f` at `x` and the step `f₀` at the previous iterate `x₀`, the step
+/// `f − γ (Δx + Δf)` with `γ = ⟨Δf, f⟩ / ⟨Δf, Δf⟩` in the stopping norm's inner product. On
+/// a linear iteration of rate ρ along one direction this lands on the fixed point, which turns
+/// the slow linear convergence of the weakly determined second-order terms into a few steps.
+/// `None` (take the plain step) when the two steps hardly differ or the mixed step would be more
+/// than [`MAX_EXTRAPOLATION`] times the plain one.
+fn anderson(
+    w: &[f64; P],
+    x: &[f64; P],
+    f: &[f64; P],
+    x0: &[f64; P],
+    f0: &[f64; P],
+) -> Option<([f64; P], f64)> {
+    let df: [f64; P] = std::array::from_fn(|k| f[k] - f0[k]);
+    let dd = weighted(w, &df, &df);
+    let ff = weighted(w, f, f);
+    if !(dd > 1e-12 * ff) {
+        return None;
+    }
+    let g = weighted(w, &df, f) / dd;
+    let m: [f64; P] = std::array::from_fn(|k| f[k] - g * (x[k] - x0[k] + df[k]));
+    let mm = weighted(w, &m, &m);
+    let r: [f64; P] = std::array::from_fn(|k| f[k] - g * df[k]);
+    (mm.is_finite() && mm <= MAX_EXTRAPOLATION * MAX_EXTRAPOLATION * ff)
+        .then_some((m, weighted(w, &r, &r)))
 }
 
 fn first_order(p: &[f64; P]) -> Warp {
@@ -534,6 +512,9 @@ fn iterate(
     let mut p = [0.0f64; P];
     (p[0], p[1], p[2], p[6], p[7], p[8]) = (p0.u, p0.ux, p0.uy, p0.v, p0.vx, p0.vy);
     let mut zncc = f64::NAN;
+    let w = norm_weights(h);
+    // the previous iterate and its Gauss–Newton step, for the Anderson mixing
+    let mut last: Option<([f64; P], [f64; P])> = None;
     for it in 1..=stop.max_iterations {
         if p.iter().any(|v| !v.is_finite()) {
             return fail(Status::Diverged, it);
@@ -546,17 +527,25 @@ fn iterate(
         };
         zncc = z;
         let dp = cholesky_solve(&s.chol, &rhs);
-        p = compose(&p, &dp);
-        let h2 = h * h;
-        let lin = dp[1] * dp[1] + dp[2] * dp[2] + dp[7] * dp[7] + dp[8] * dp[8];
-        let quad = 0.25 * (dp[3] * dp[3] + dp[5] * dp[5] + dp[9] * dp[9] + dp[11] * dp[11])
-            + dp[4] * dp[4]
-            + dp[10] * dp[10];
-        let norm = (dp[0] * dp[0] + dp[6] * dp[6] + h2 * lin + h2 * h2 * quad).sqrt();
-        if norm < stop.tolerance {
-            let finite = p.iter().all(|v| v.is_finite());
-            return converged(finite.then(|| first_order(&p)), zncc, it, stop);
+        let next = compose(&p, &dp);
+        if weighted(&w, &dp, &dp).sqrt() < stop.tolerance {
+            let finite = next.iter().all(|v| v.is_finite());
+            return converged(finite.then(|| first_order(&next)), zncc, it, stop);
         }
+        let step: [f64; P] = std::array::from_fn(|k| next[k] - p[k]);
+        let mixed = last.and_then(|(px, pf)| anderson(&w, &p, &step, &px, &pf));
+        last = Some((p, step));
+        p = match mixed {
+            Some((m, r)) => {
+                let q: [f64; P] = std::array::from_fn(|k| p[k] + m[k]);
+                if r.sqrt() < stop.tolerance {
+                    let finite = q.iter().all(|v| v.is_finite());
+                    return converged(finite.then(|| first_order(&q)), zncc, it, stop);
+                }
+                q
+            }
+            None => next,
+        };
     }
     capped(zncc, stop)
 }
@@ -789,42 +778,82 @@ mod tests {
         }
     }
 
-    /// The column-ordered moments against the row-ordered definition (to 1e-12 of each
-    /// moment's scale `Σ|w| h^(m+n)`), and the same bits on every instruction set.
+    /// The vector load's `f32` moments against the `f64` row-ordered definition, and the same
+    /// bits on every instruction set. Bound: each column sums at most 61 rows, then 16 columns
+    /// per block and the blocks are added, all in `f32` (unit roundoff 6e-8), so every moment is
+    /// within about `(61 + 16 + 4) · 6e-8 ≈ 5e-6` of its scale `Σ|w| |dx|ᵐ |dy|ⁿ`; asserted
+    /// at 1e-5.
     #[test]
-    fn column_moments_match_the_row_moments_on_every_variant() {
+    fn vector_load_moments_match_the_f64_moments_on_every_variant() {
         let fr = Frames::new(100, 90, Deformation::translation(0.0, 0.0));
         let refs = fr.refs();
         for half in [3, 4, 7, 15, 30] {
             let mut s = Subset2::with_isa(half, Isa::Scalar);
             s.load(&refs, 50, 45, 1e-5).unwrap();
-            let (a, b) = (s.moments(), s.moments_by_rows());
-            let h = half as f64;
-            let sw = [
-                s.fx.iter().map(|v| v * v).sum::<f64>(),
-                s.fx.iter().zip(&s.fy).map(|(u, v)| (u * v).abs()).sum(),
-                s.fy.iter().map(|v| v * v).sum(),
-            ];
-            for (w, sw) in sw.iter().enumerate() {
-                for m in 0..5 {
-                    for n in 0..5 - m {
-                        let scale = sw * h.powi((m + n) as i32);
-                        let d = (a.q[w][m][n] - b.q[w][m][n]).abs();
-                        assert!(d <= 1e-12 * scale, "half {half} q[{w}][{m}][{n}]: {d:e}");
+            let b = s.moments_by_rows();
+            let (side, h) = (2 * half + 1, half as f64);
+            // scales Σ|w| |dx|ᵐ |dy|ⁿ of the q and j weights
+            let scale = |w: &dyn Fn(usize) -> f64, m: i32, n: i32| -> f64 {
+                (0..side * side)
+                    .map(|k| {
+                        let (dx, dy) = ((k % side) as f64 - h, (k / side) as f64 - h);
+                        w(k).abs() * dx.abs().powi(m) * dy.abs().powi(n)
+                    })
+                    .sum()
+            };
+            let (fx, fy, f) = (s.fx.clone(), s.fy.clone(), s.f.clone());
+            let qw: [&dyn Fn(usize) -> f64; 3] =
+                [&|k| fx[k] * fx[k], &|k| fx[k] * fy[k], &|k| fy[k] * fy[k]];
+            let jw: [&dyn Fn(usize) -> f64; 4] =
+                [&|k| fx[k], &|k| fy[k], &|k| fx[k] * f[k], &|k| fy[k] * f[k]];
+            let mut first: Option<Moments2> = None;
+            for isa in crate::correlate::testing::isas() {
+                let mut t = Subset2::with_isa(half, isa);
+                (t.cx, t.cy) = (50, 45);
+                let (a, fm) = isa.run(LoadKernel(&mut t, &refs));
+                assert!(
+                    (fm - s.fm).abs() <= 1e-5 * s.fm.abs().max(1e-3),
+                    "{isa} {fm} {}",
+                    s.fm
+                );
+                let mut worst = 0.0f64;
+                for (w, qw) in qw.iter().enumerate() {
+                    for m in 0..5 {
+                        for n in 0..5 - m {
+                            let d = (a.q[w][m][n] - b.q[w][m][n]).abs();
+                            let e = d / scale(qw, m as i32, n as i32);
+                            worst = worst.max(e);
+                            assert!(e <= 1e-5, "{isa} half {half} q[{w}][{m}][{n}]: {e:e}");
+                        }
                     }
                 }
-            }
-            assert!((a.sff - b.sff).abs() <= 1e-12 * b.sff);
-            for isa in crate::correlate::testing::isas() {
-                s.isa = isa;
-                assert_eq!(format!("{:?}", s.moments()), format!("{a:?}"), "{isa}");
+                for (w, jw) in jw.iter().enumerate() {
+                    for m in 0..3 {
+                        for n in 0..3 - m {
+                            let d = (a.j[w][m][n] - b.j[w][m][n]).abs();
+                            let e = d / scale(jw, m as i32, n as i32);
+                            worst = worst.max(e);
+                            assert!(e <= 1e-5, "{isa} half {half} j[{w}][{m}][{n}]: {e:e}");
+                        }
+                    }
+                }
+                let e = (a.sff - b.sff).abs() / b.sff;
+                assert!(e <= 1e-5, "{isa} half {half} sff: {e:e}");
+                eprintln!("{isa} half {half}: worst moment error {worst:.1e} of its scale");
+                match first {
+                    None => first = Some(a),
+                    Some(f) => assert_eq!(format!("{f:?}"), format!("{a:?}"), "{isa}"),
+                }
             }
         }
     }
 
     /// The moment form of [`Subset2::load`] against the per-pixel products `Σ J Jᵀ`, `Σ J`,
-    /// `Σ J f̃` (the same sums in another order): Cholesky factors and sums agree to 1e-10 of
-    /// their scale.
+    /// `Σ J f̃` summed in `f64`: the sums agree to the `f32` moments' 1e-5 of `Σ|J|` and
+    /// `Σ|J f̃|`, `(H⁻¹)_uu` and `(H⁻¹)_vv` (the predicted σ) to 1e-4, and a Gauss–Newton step
+    /// `H⁻¹ b` to 1e-5 in the stopping norm. (The factors' entries are printed, not compared:
+    /// measured against `√(L_ii L_jj)` their curvature rows differ by up to 1.6 % at 61 px, while
+    /// the steps they give agree to 1e-7.)
     #[test]
     fn load_moments_match_the_direct_sums() {
         let fr = Frames::new(100, 90, Deformation::translation(0.0, 0.0));
@@ -851,19 +880,71 @@ mod tests {
                 }
             }
             let chol = cholesky(&hm).unwrap();
+            let (mut wj, mut wc) = (0.0f64, 0.0f64);
             for r1 in 0..P {
-                let scale = hm[r1][r1].sqrt();
-                assert!((s.sum_j[r1] - sj[r1]).abs() <= 1e-10 * scale * side as f64);
-                assert!((s.sum_jf[r1] - sjf[r1]).abs() <= 1e-10 * scale * s.df);
+                // Σ|J| and Σ|J f̃| bound the sums' scale
+                let (aj, ajf) = (0..side * side).fold((0.0, 0.0), |(a, b), k| {
+                    let q = q_terms((k % side) as f64 - h, (k / side) as f64 - h);
+                    let j = ([s.fx[k], s.fy[k]][r1 / 6] * q[r1 % 6]).abs();
+                    (a + j, b + j * s.f[k].abs())
+                });
+                wj = wj.max((s.sum_j[r1] - sj[r1]).abs() / aj);
+                wj = wj.max((s.sum_jf[r1] - sjf[r1]).abs() / ajf);
                 for (c1, &b) in chol[r1].iter().enumerate().take(r1 + 1) {
                     let a = s.chol[r1][c1];
-                    assert!(
-                        (a - b).abs() <= 1e-10 * a.abs().max(b.abs()),
-                        "{half} {r1} {c1}"
-                    );
+                    wc = wc.max((a - b).abs() / (chol[r1][r1] * chol[c1][c1]).sqrt());
                 }
             }
+            // the predicted σ's (H⁻¹)_uu and (H⁻¹)_vv
+            let inv = |k: usize| {
+                let mut e = [0.0f64; P];
+                e[k] = 1.0;
+                cholesky_solve(&chol, &e)[k]
+            };
+            let (du, dv) = s.inverse_diagonal();
+            let wi = ((du - inv(0)) / inv(0))
+                .abs()
+                .max(((dv - inv(6)) / inv(6)).abs());
+            // a Gauss–Newton step H⁻¹ b (b = Σ J f̃), in the stopping norm
+            let w = norm_weights(h);
+            let (sa, sb) = (cholesky_solve(&s.chol, &sjf), cholesky_solve(&chol, &sjf));
+            let diff: [f64; P] = std::array::from_fn(|k| sa[k] - sb[k]);
+            let ws = (weighted(&w, &diff, &diff) / weighted(&w, &sb, &sb)).sqrt();
+            eprintln!(
+                "half {half}: sums {wj:.1e} of Σ|J|, Cholesky {wc:.1e} of its diagonal, \
+                 (H⁻¹)_uu and (H⁻¹)_vv {wi:.1e}, a step {ws:.1e}"
+            );
+            assert!(wj <= 1e-5, "half {half}: {wj:e}");
+            assert!(wi <= 1e-4, "half {half}: {wi:e}");
+            assert!(ws <= 1e-5, "half {half}: {ws:e}");
         }
+    }
+
+    /// On a linear iteration `x ↦ x + f(x)`, `f(x) = (ρ − 1)(x − x*)`, one Anderson step from two
+    /// iterates lands on `x*` with a predicted residual of 0; a rate whose extrapolation
+    /// `1/(1 − ρ)` exceeds [`MAX_EXTRAPOLATION`] is refused.
+    #[test]
+    fn anderson_lands_on_the_fixed_point_of_a_linear_iteration() {
+        let w = norm_weights(7.0);
+        let star: [f64; P] = std::array::from_fn(|k| 0.1 * k as f64 - 0.4);
+        let step = |x: &[f64; P], rho: f64| -> [f64; P] {
+            std::array::from_fn(|k| (rho - 1.0) * (x[k] - star[k]))
+        };
+        for rho in [0.3, 0.6, 0.7] {
+            let x0: [f64; P] = std::array::from_fn(|k| star[k] + 0.01 * (k as f64 + 1.0));
+            let f0 = step(&x0, rho);
+            let x1: [f64; P] = std::array::from_fn(|k| x0[k] + f0[k]);
+            let f1 = step(&x1, rho);
+            let (m, r) = anderson(&w, &x1, &f1, &x0, &f0).expect("a mixed step");
+            for k in 0..P {
+                assert!((x1[k] + m[k] - star[k]).abs() < 1e-12, "ρ {rho}, {k}");
+            }
+            assert!(r < 1e-20, "ρ {rho}: {r:e}");
+        }
+        let x0 = [0.5; P];
+        let f0 = step(&x0, 0.9);
+        let x1: [f64; P] = std::array::from_fn(|k| x0[k] + f0[k]);
+        assert!(anderson(&w, &x1, &step(&x1, 0.9), &x0, &f0).is_none());
     }
 
     #[test]

@@ -29,8 +29,9 @@
 //! ½ΣS₂)`. The 16 columns are added at the end by [`crate::simd::reduce`], so every
 //! instruction set gives the same bits.
 
-use crate::correlate::icgn::second_order::{warp_range, Subset2, Sums2};
+use crate::correlate::icgn::second_order::{warp_range, Moments2, Subset2, Sums2};
 use crate::correlate::simd::first_order::{residual, Taps};
+use crate::correlate::subset::Reference;
 use crate::image::interp::{BSpline, MARGIN};
 use crate::simd::{first_bits, reduce, Lanes, BLOCK};
 
@@ -192,4 +193,173 @@ pub unsafe fn pass<L: Lanes>(
         sfg: r[2],
         sjg: std::array::from_fn(|k| r[3 + k]),
     })
+}
+
+/// The vector load of a second-order subset (the counterpart of the first-order
+/// [`crate::correlate::simd::first_order::load`]): fills the lane-packed `f32` arrays with raw
+/// `f`, `f_x`, `f_y` (the caller turns `f` into `f̃` once `f_m` is known) and, if
+/// `f64_copies`, the `f64` copies (raw `f`), and returns the [`Moments2`] of the subset and
+/// its mean `f_m`. Columns
+/// sum in `f32`, one vector of columns over all rows at a time with the row weights `dy⁰..⁴`
+/// (29 running sums), then the column weights `dx⁰..⁴` once per column; the 16 columns of a
+/// block are added by [`crate::simd::reduce`], so every instruction set gives the same bits. `f`
+/// enters the sums as `f − f_c` (`f_c` the centre pixel), which keeps `Σ f̃²` and `Σ J f̃` free
+/// of cancellation.
+///
+/// # Panics
+/// When the subset does not lie inside the frame.
+#[inline(always)]
+pub fn load<L: Lanes>(
+    l: L,
+    s: &mut Subset2,
+    r: &Reference<'_>,
+    f64_copies: bool,
+) -> (Moments2, f64) {
+    let h = s.half;
+    let side = 2 * h + 1;
+    assert!(s.cx >= h && s.cy >= h && s.cx + h < r.width && s.cy + h < r.height);
+    assert!(r.f.len() >= r.width * r.height && r.fx.len() == r.f.len() && r.fy.len() == r.f.len());
+    assert!(s.f.len() == side * side && s.fx.len() == s.f.len() && s.fy.len() == s.f.len());
+    assert!(s.vf.len() == side * s.lanes && s.vfx.len() == s.vf.len() && s.vfy.len() == s.vf.len());
+    let iota = l.iota();
+    let fc = r.f[s.cy * r.width + s.cx];
+    let fcv = l.splat(fc);
+    // totals per column of a block: Σf', Σf'², q[w][m][n] (m + n <= 4: 15 per w), j[t][m][n]
+    // (m + n <= 2: 6 per t)
+    const T: usize = 2 + 3 * 15 + 4 * 6;
+    let mut tot = [l.zero_block(); T];
+    let per_block = BLOCK / L::W;
+    let blocks = side.div_ceil(BLOCK);
+    for b in 0..blocks {
+        for v in 0..per_block {
+            let k0 = b * BLOCK + v * L::W;
+            if k0 >= side {
+                break;
+            }
+            let n = (side - k0).min(L::W);
+            // Σf', Σf'², Q[w][dy⁰..⁴] (15), [a, b, a f', b f'] x dy⁰..² (12)
+            let mut acc = [l.splat(0.0); 29];
+            for j in 0..side {
+                let dy = j as f32 - h as f32;
+                let y = [dy, dy * dy, dy * dy * dy, dy * dy * dy * dy].map(|p| l.splat(p));
+                let row = (s.cy + j - h) * r.width + s.cx - h + k0;
+                // SAFETY: lanes below n read pixels row .. row + n of this subset row (asserted
+                // inside the frame).
+                let (f, a, bb) = unsafe {
+                    if n == L::W {
+                        (
+                            l.load(r.f.as_ptr().add(row)),
+                            l.load(r.fx.as_ptr().add(row)),
+                            l.load(r.fy.as_ptr().add(row)),
+                        )
+                    } else {
+                        (
+                            l.load_first(r.f.as_ptr().add(row), n),
+                            l.load_first(r.fx.as_ptr().add(row), n),
+                            l.load_first(r.fy.as_ptr().add(row), n),
+                        )
+                    }
+                };
+                let o = j * s.lanes + k0;
+                // SAFETY: rows are padded to `lanes` (a multiple of 16), so o .. o + W is inside.
+                unsafe {
+                    l.store(s.vf.as_mut_ptr().add(o), f);
+                    l.store(s.vfx.as_mut_ptr().add(o), a);
+                    l.store(s.vfy.as_mut_ptr().add(o), bb);
+                }
+                if f64_copies {
+                    let o64 = j * side + k0;
+                    for i in 0..n {
+                        s.f[o64 + i] = f64::from(r.f[row + i]);
+                        s.fx[o64 + i] = f64::from(r.fx[row + i]);
+                        s.fy[o64 + i] = f64::from(r.fy[row + i]);
+                    }
+                }
+                // (lanes past the row's end loaded 0 for f, so f' is masked to 0 there)
+                let fp = l.keep(l.mask(first_bits(n)), l.sub(f, fcv));
+                acc[0] = l.add(acc[0], fp);
+                acc[1] = l.fma(fp, fp, acc[1]);
+                let qs = [l.mul(a, a), l.mul(a, bb), l.mul(bb, bb)];
+                for (qi, q) in qs.into_iter().enumerate() {
+                    let k = 2 + 5 * qi;
+                    acc[k] = l.add(acc[k], q);
+                    for (p, &yp) in y.iter().enumerate() {
+                        acc[k + 1 + p] = l.fma(q, yp, acc[k + 1 + p]);
+                    }
+                }
+                let ts = [a, bb, l.mul(a, fp), l.mul(bb, fp)];
+                for (ti, t) in ts.into_iter().enumerate() {
+                    let k = 17 + 3 * ti;
+                    acc[k] = l.add(acc[k], t);
+                    acc[k + 1] = l.fma(t, y[0], acc[k + 1]);
+                    acc[k + 2] = l.fma(t, y[1], acc[k + 2]);
+                }
+            }
+            let dx1 = l.add(iota, l.splat(k0 as f32 - h as f32));
+            let dx2 = l.mul(dx1, dx1);
+            let x = [dx1, dx2, l.mul(dx2, dx1), l.mul(dx2, dx2)];
+            let mut t = [l.splat(0.0); T];
+            t[0] = acc[0];
+            t[1] = acc[1];
+            let mut k = 2;
+            for qi in 0..3 {
+                for m in 0..5 {
+                    for nn in 0..5 - m {
+                        let c = acc[2 + 5 * qi + nn];
+                        t[k] = if m == 0 { c } else { l.mul(x[m - 1], c) };
+                        k += 1;
+                    }
+                }
+            }
+            for ti in 0..4 {
+                for m in 0..3 {
+                    for nn in 0..3 - m {
+                        let c = acc[17 + 3 * ti + nn];
+                        t[k] = if m == 0 { c } else { l.mul(x[m - 1], c) };
+                        k += 1;
+                    }
+                }
+            }
+            for (tk, t) in tot.iter_mut().zip(t) {
+                tk.as_mut()[v] = l.add(tk.as_ref()[v], t);
+            }
+        }
+    }
+    let mut sums = [0.0f64; T];
+    for (r, b) in sums.iter_mut().zip(&tot) {
+        *r = reduce(l, b);
+    }
+    // back from f' = f − f_c to f̃ = f − f_m: with d = Σf'/N, Σf̃² = Σf'² − N d² and
+    // Σ J f̃ = Σ J f' − d Σ J
+    let count = (side * side) as f64;
+    let d = sums[0] / count;
+    let mut out = Moments2 {
+        sff: sums[1] - count * d * d,
+        ..Moments2::default()
+    };
+    let mut next = sums[2..].iter().copied();
+    for q in out.q.iter_mut() {
+        for (m, row) in q.iter_mut().enumerate() {
+            for e in row.iter_mut().take(5 - m) {
+                *e = next.next().expect("T sums");
+            }
+        }
+    }
+    for jt in out.j.iter_mut() {
+        for (m, row) in jt.iter_mut().enumerate() {
+            for e in row.iter_mut().take(3 - m) {
+                *e = next.next().expect("T sums");
+            }
+        }
+    }
+    // (entries with m + n > 2 are 0 in both)
+    let (g, gf) = out.j.split_at_mut(2);
+    for (jf, j) in gf.iter_mut().zip(g.iter()) {
+        for (rf, r) in jf.iter_mut().zip(j) {
+            for (e, g) in rf.iter_mut().zip(r) {
+                *e -= d * g;
+            }
+        }
+    }
+    (out, f64::from(fc) + d)
 }
