@@ -217,6 +217,55 @@ fn correlation_bench() {
             );
         }
     }
+    // The second order against the first, run in alternation (a drift of the machine's speed
+    // between the two rows above does not enter the ratio): the median of 9 pair ratios.
+    println!();
+    println!(
+        "second-order / first-order correlation time, 1624 x 1224, 2 threads, 9 alternating pairs:"
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("pool");
+    for isa in Isa::available() {
+        if isa == Isa::Scalar {
+            continue;
+        }
+        let opts = |order| CorrelateOptions {
+            shape_order: order,
+            simd: Some(isa),
+            ..base.clone()
+        };
+        let (o1, o2) = (opts(1), opts(2));
+        let time = |o: &CorrelateOptions| {
+            let c = correlate(&r, &d, o, None, None).expect("correlate");
+            c.timings.total_s
+        };
+        let mut ratios = pool.install(|| {
+            black_box(time(&o2));
+            (0..9)
+                .map(|k| {
+                    // (which order goes first alternates too)
+                    let (a, b) = if k % 2 == 0 {
+                        let a = time(&o1);
+                        (a, time(&o2))
+                    } else {
+                        let b = time(&o2);
+                        (time(&o1), b)
+                    };
+                    b / a
+                })
+                .collect::<Vec<f64>>()
+        });
+        ratios.sort_by(f64::total_cmp);
+        println!(
+            "  {:<7} median {:.3}x (min {:.3}, max {:.3})",
+            isa.name(),
+            median(&ratios),
+            ratios[0],
+            ratios[ratios.len() - 1]
+        );
+    }
     if let (Some(b), Some(a)) = (before, memory::status_kb("VmHWM:")) {
         println!(
             "peak resident memory: {:.0} MB before correlating (renderer, frames), {:.0} MB after",
