@@ -817,23 +817,23 @@ mod tests {
                     s.fm
                 );
                 let mut worst = 0.0f64;
+                // (moment, its f64 value, its weight, m, n) for q (degree 4) and j (degree 2)
+                let mut check = |name: &str, x: f64, y: f64, w: &dyn Fn(usize) -> f64, m, n| {
+                    let e = (x - y).abs() / scale(w, m as i32, n as i32);
+                    worst = worst.max(e);
+                    assert!(e <= 1e-5, "{isa} half {half} {name}[{m}][{n}]: {e:e}");
+                };
                 for (w, qw) in qw.iter().enumerate() {
                     for m in 0..5 {
                         for n in 0..5 - m {
-                            let d = (a.q[w][m][n] - b.q[w][m][n]).abs();
-                            let e = d / scale(qw, m as i32, n as i32);
-                            worst = worst.max(e);
-                            assert!(e <= 1e-5, "{isa} half {half} q[{w}][{m}][{n}]: {e:e}");
+                            check("q", a.q[w][m][n], b.q[w][m][n], qw, m, n);
                         }
                     }
                 }
                 for (w, jw) in jw.iter().enumerate() {
                     for m in 0..3 {
                         for n in 0..3 - m {
-                            let d = (a.j[w][m][n] - b.j[w][m][n]).abs();
-                            let e = d / scale(jw, m as i32, n as i32);
-                            worst = worst.max(e);
-                            assert!(e <= 1e-5, "{isa} half {half} j[{w}][{m}][{n}]: {e:e}");
+                            check("j", a.j[w][m][n], b.j[w][m][n], jw, m, n);
                         }
                     }
                 }

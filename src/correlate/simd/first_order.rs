@@ -372,6 +372,34 @@ pub unsafe fn pass<L: Lanes>(
     }
 }
 
+/// The `n ≤ W` pixels from index `row` of the reference's `f`, `f_x`, `f_y` as vectors (lanes
+/// past `n` are 0): the subset loads' reads, first and second order.
+///
+/// # Safety
+/// `row + n` must not pass the end of the reference arrays.
+#[inline(always)]
+pub(crate) unsafe fn reference_row<L: Lanes>(
+    l: L,
+    r: &Reference,
+    row: usize,
+    n: usize,
+) -> (L::F, L::F, L::F) {
+    debug_assert!(n <= L::W && row + n <= r.f.len() && r.f.len() == r.fx.len());
+    if n == L::W {
+        (
+            l.load(r.f.as_ptr().add(row)),
+            l.load(r.fx.as_ptr().add(row)),
+            l.load(r.fy.as_ptr().add(row)),
+        )
+    } else {
+        (
+            l.load_first(r.f.as_ptr().add(row), n),
+            l.load_first(r.fx.as_ptr().add(row), n),
+            l.load_first(r.fy.as_ptr().add(row), n),
+        )
+    }
+}
+
 /// The vector counterpart of `Subset::moments` for the subset at `(s.cx, s.cy)`: fills the
 /// lane-packed arrays with raw `f`, `f_x`, `f_y` (0 at pixels of weight 0; the caller turns `f`
 /// into `f̃` once `f_m` is known) and, if [`Subset::f64_copies`], the `f64` copies, and returns the moments over the pixels
@@ -411,23 +439,8 @@ pub fn load<L: Lanes>(l: L, s: &mut Subset, r: &Reference) -> Moments {
                 let dy = j as f32 - h as f32;
                 let (dyv, dy2v) = (l.splat(dy), l.splat(dy * dy));
                 let row = (s.cy + j - h) * r.width + s.cx - h + k0;
-                // SAFETY: lanes below n read pixels row .. row + n of this subset row (asserted
-                // inside the frame).
-                let (f, fx, fy) = unsafe {
-                    if n == L::W {
-                        (
-                            l.load(r.f.as_ptr().add(row)),
-                            l.load(r.fx.as_ptr().add(row)),
-                            l.load(r.fy.as_ptr().add(row)),
-                        )
-                    } else {
-                        (
-                            l.load_first(r.f.as_ptr().add(row), n),
-                            l.load_first(r.fx.as_ptr().add(row), n),
-                            l.load_first(r.fy.as_ptr().add(row), n),
-                        )
-                    }
-                };
+                // SAFETY: pixels row .. row + n lie on this subset row (asserted inside the frame).
+                let (f, fx, fy) = unsafe { reference_row(l, r, row, n) };
                 let mask = l.mask(vector_bits::<L>(s.lane_masks[j * blocks + b], v));
                 let (f, a, bb) = (l.keep(mask, f), l.keep(mask, fx), l.keep(mask, fy));
                 let o = j * s.lanes + k0;

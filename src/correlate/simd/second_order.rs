@@ -30,7 +30,7 @@
 //! instruction set gives the same bits.
 
 use crate::correlate::icgn::second_order::{warp_range, Moments2, Subset2, Sums2};
-use crate::correlate::simd::first_order::{residual, Taps};
+use crate::correlate::simd::first_order::{reference_row, residual, Taps};
 use crate::correlate::subset::Reference;
 use crate::image::interp::{BSpline, MARGIN};
 use crate::simd::{first_bits, reduce, Lanes, BLOCK};
@@ -243,23 +243,8 @@ pub fn load<L: Lanes>(
                 let dy = j as f32 - h as f32;
                 let y = [dy, dy * dy, dy * dy * dy, dy * dy * dy * dy].map(|p| l.splat(p));
                 let row = (s.cy + j - h) * r.width + s.cx - h + k0;
-                // SAFETY: lanes below n read pixels row .. row + n of this subset row (asserted
-                // inside the frame).
-                let (f, a, bb) = unsafe {
-                    if n == L::W {
-                        (
-                            l.load(r.f.as_ptr().add(row)),
-                            l.load(r.fx.as_ptr().add(row)),
-                            l.load(r.fy.as_ptr().add(row)),
-                        )
-                    } else {
-                        (
-                            l.load_first(r.f.as_ptr().add(row), n),
-                            l.load_first(r.fx.as_ptr().add(row), n),
-                            l.load_first(r.fy.as_ptr().add(row), n),
-                        )
-                    }
-                };
+                // SAFETY: pixels row .. row + n lie on this subset row (asserted inside the frame).
+                let (f, a, bb) = unsafe { reference_row(l, r, row, n) };
                 let o = j * s.lanes + k0;
                 // SAFETY: rows are padded to `lanes` (a multiple of 16), so o .. o + W is inside.
                 unsafe {
