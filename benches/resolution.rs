@@ -26,6 +26,8 @@ struct Setting {
     subset: usize,
     order: u8,
     growth: bool,
+    /// The pre-filter σ (px); `None`: the default.
+    prefilter: Option<f64>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -49,30 +51,63 @@ fn main() {
             subset: 15,
             order: 1,
             growth: true,
+            prefilter: None,
         },
         Setting {
             name: "15 px, 1st order, no growth",
             subset: 15,
             order: 1,
             growth: false,
+            prefilter: None,
         },
         Setting {
             name: "21 px, 2nd order",
             subset: 21,
             order: 2,
             growth: false,
+            prefilter: None,
         },
         Setting {
             name: "31 px, 2nd order",
             subset: 31,
             order: 2,
             growth: false,
+            prefilter: None,
         },
         Setting {
             name: "41 px, 2nd order",
             subset: 41,
             order: 2,
             growth: false,
+            prefilter: None,
+        },
+        Setting {
+            name: "31 px, 2nd order, no pre-filter",
+            subset: 31,
+            order: 2,
+            growth: false,
+            prefilter: Some(0.0),
+        },
+        Setting {
+            name: "41 px, 4th order",
+            subset: 41,
+            order: 4,
+            growth: false,
+            prefilter: None,
+        },
+        Setting {
+            name: "41 px, 4th order, no pre-filter",
+            subset: 41,
+            order: 4,
+            growth: false,
+            prefilter: Some(0.0),
+        },
+        Setting {
+            name: "51 px, 4th order, no pre-filter",
+            subset: 51,
+            order: 4,
+            growth: false,
+            prefilter: Some(0.0),
         },
     ];
     let strain_opts = StrainOptions::DEFAULT;
@@ -106,6 +141,9 @@ fn main() {
                         subset: s.subset,
                         shape_order: s.order,
                         max_subset: (!s.growth).then_some(s.subset),
+                        prefilter_sigma: s
+                            .prefilter
+                            .unwrap_or(CorrelateOptions::DEFAULT.prefilter_sigma),
                         ..CorrelateOptions::DEFAULT
                     };
                     let mut l10 = Vec::new();

@@ -199,7 +199,8 @@ fn large_displacement_without_hint() {
 
 /// Second-order shape function: on a sinusoidal field whose curvature a 21 px subset sees
 /// (v = 0.5 px · sin(2πx / 60 px), v'' up to 0.0055 /px), it removes most of the first order's
-/// error; on an affine field it is as accurate as the first order.
+/// error; the fourth order removes most of what is left; on an affine field the second and
+/// fourth orders are as accurate as the first.
 #[test]
 fn second_order_shape_function_follows_curvature() {
     let (w, h) = (300, 200);
@@ -211,16 +212,17 @@ fn second_order_shape_function_follows_curvature() {
         phase: 0.3,
     };
     let (r, def) = pair(w, h, 2.0, &d);
-    let rms = |order: u8| {
+    let rms = |order: u8, subset: usize| {
         let opts = CorrelateOptions {
-            subset: 21,
+            subset,
+            max_subset: Some(subset),
             shape_order: order,
             ..Default::default()
         };
         let c = run(&r, &def, &opts);
         let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
         println!(
-            "sinusoid, shape order {order}: {} rms {:.5} px [{}]",
+            "sinusoid, shape order {order}, {subset} px: {} rms {:.5} px [{}]",
             e.line(),
             e.rms(),
             status_line(&c.field)
@@ -228,23 +230,40 @@ fn second_order_shape_function_follows_curvature() {
         assert_common("sinusoid", &e);
         e.rms()
     };
-    let (first, second) = (rms(1), rms(2));
+    let (first, second) = (rms(1, 21), rms(2, 21));
     assert!(
         second < 0.25 * first,
         "second order rms {second:.5} px vs first order {first:.5} px"
     );
-    // affine field: the second-order terms must come out zero, not add error
+    // over 31 px the quadratic model's error dominates: the sinusoid's third- and
+    // fourth-derivative terms reach A(2π/60)³·15³/6 = 0.32 px and A(2π/60)⁴·15⁴/24 = 0.13 px at
+    // the subset edge. The cubic holds the quadratic and follows the odd part (which enters the
+    // centre's u through the uneven pixel weights), so it is no worse; the quartic follows the
+    // even part too
+    let (second, third, fourth) = (rms(2, 31), rms(3, 31), rms(4, 31));
+    assert!(
+        third <= second && fourth < 0.3 * second,
+        "31 px: rms second {second:.5}, third {third:.5}, fourth {fourth:.5} px"
+    );
+    // affine field: the higher-order terms must come out zero, not add error
     let d = Deformation::uniform_strain(0.004, 0.012, [1.3, -0.6], [150.0, 100.0]);
     let (r, def) = pair(w, h, 2.0, &d);
-    let opts = CorrelateOptions {
-        shape_order: 2,
-        ..Default::default()
-    };
-    let c = run(&r, &def, &opts);
-    let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
-    println!("strain, shape order 2: {} rms {:.5} px", e.line(), e.rms());
-    assert_common("strain, shape order 2", &e);
-    assert!(e.rms() <= 0.002, "rms {:.5}", e.rms());
+    for order in [2u8, 4] {
+        let opts = CorrelateOptions {
+            shape_order: order,
+            subset: if order == 4 { 21 } else { 15 },
+            ..Default::default()
+        };
+        let c = run(&r, &def, &opts);
+        let e = evaluate(&c, &d, w, h, half(&opts), |_, _| false);
+        println!(
+            "strain, shape order {order}: {} rms {:.5} px",
+            e.line(),
+            e.rms()
+        );
+        assert_common("strain, higher shape order", &e);
+        assert!(e.rms() <= 0.002, "order {order}: rms {:.5}", e.rms());
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -403,7 +403,7 @@ fn cli_rejects_bad_levels_naming_the_option() {
         (&["--tolerances", "0"], "--tolerances"),
         (&["--tolerances", "1e-3,0.001"], "--tolerances"),
         (&["--tolerances", "NaN"], "--tolerances"),
-        (&["--shape-orders", "3"], "--shape-orders"),
+        (&["--shape-orders", "5"], "--shape-orders"),
         (&["--shifts", "2.5"], "--shifts"),
         (&["--periods", "2"], "--periods"),
         (&["--band-width", "0"], "--band-width"),

@@ -99,8 +99,9 @@ pub struct CorrelateOptions {
     pub tile: usize,
     /// Gaussian pre-filter σ (px) applied to both frames before interpolation; 0 = off.
     pub prefilter_sigma: f64,
-    /// Shape function order: 1 (affine subsets, the vector path) or 2 (adds the second
-    /// derivatives of the displacement, [`super::icgn::second_order`]).
+    /// Shape function order: 1 (affine subsets, the vector path), 2 (adds the second
+    /// derivatives of the displacement, [`super::icgn::second_order`]), 3 or 4 (polynomials of
+    /// that degree, [`super::icgn::polynomial`]).
     pub shape_order: u8,
     /// Instruction set of the vector kernels ([`crate::simd`]); `None` (the default): the
     /// fastest this CPU runs. Every variant gives the same numbers; recorded in outputs as the
@@ -164,10 +165,13 @@ impl CorrelateOptions {
         if let Some(isa) = self.simd {
             isa.check()?;
         }
-        if !(1..=2).contains(&self.shape_order) {
+        if !(1..=crate::correlate::icgn::polynomial::MAX_ORDER).contains(&self.shape_order) {
             return Err(Error::setting(
                 "shape_order",
-                format!("shape function order {}: expected 1 or 2", self.shape_order),
+                format!(
+                    "shape function order {}: expected 1, 2, 3 or 4",
+                    self.shape_order
+                ),
             ));
         }
         if self.subset.is_multiple_of(2) || !(7..=61).contains(&self.subset) {

@@ -8,6 +8,7 @@
 use super::exclusion::{mark_deformed, warped_box, EX_SATURATED};
 use super::fftcc::FftCc;
 use super::icgn::first_order::Stopping;
+use super::icgn::polynomial::SubsetN;
 use super::icgn::second_order::Subset2;
 use super::occupancy::Occupancy;
 use super::result::SolverStats;
@@ -109,6 +110,8 @@ pub(super) struct Worker {
     subsets: Vec<Option<Subset>>,
     /// Second-order subsets likewise, when the options ask for them.
     subsets2: Vec<Option<Subset2>>,
+    /// Third- and fourth-order subsets likewise.
+    subsets_n: Vec<Option<SubsetN>>,
     /// Per-pixel exclusion of the current subset (row-major, `side²` entries).
     pub(super) excluded: Vec<bool>,
     /// This worker's work: seeds tried, IC-GN runs and their iterations, CPU seconds in FFT
@@ -138,6 +141,7 @@ impl Worker {
         Worker {
             subsets: (0..levels).map(|_| None).collect(),
             subsets2: (0..levels).map(|_| None).collect(),
+            subsets_n: (0..levels).map(|_| None).collect(),
             excluded: Vec::with_capacity(ctx.opts.largest_subset().pow(2)),
             work: SolverStats::default(),
         }
@@ -175,6 +179,61 @@ impl Worker {
     /// is solved again from its result (twice at most). An ok point carries `(H⁻¹)_uu` and
     /// `(H⁻¹)_vv` (times the signal share) in `sigma_u`, `sigma_v` until
     /// [`super::correlate`] scales them by the noise, and its subset side in `subset_px`.
+    /// Solves the point at (cx, cy) with a subset without pixel weights (second and higher
+    /// orders), from half side `h` growing up to `h_max` as [`Worker::solve`] describes: a subset
+    /// with an excluded pixel is not solved (`saturated` or `no-texture`).
+    #[allow(clippy::too_many_arguments)]
+    fn solve_unweighted<S: Unweighted>(
+        &mut self,
+        ctx: &Ctx,
+        (cx, cy): (usize, usize),
+        mut h: usize,
+        h_max: usize,
+        p0: Warp,
+        pick: fn(&mut Worker) -> &mut Vec<Option<S>>,
+        make: impl Fn(usize) -> S,
+    ) -> Point {
+        let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
+        loop {
+            let (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+            if any {
+                return Point::invalid(if saturated > 0 {
+                    Status::Saturated
+                } else {
+                    Status::NoTexture
+                });
+            }
+            let level = (h - ctx.opts.subset / 2) / GROW;
+            let s = pick(self)[level].get_or_insert_with(|| make(h));
+            let n = ((2 * h + 1) * (2 * h + 1)) as f64;
+            let loaded = s.load(&ctx.refs, cx, cy, ctx.min_texture * n0 / n);
+            let grown = || next_half(ctx, (cx, cy), h, h_max);
+            match loaded {
+                Ok(()) => {
+                    let (du, dv) = s.inverse_diagonal();
+                    let (ex, ey) = s.energy();
+                    let noise = n * ctx.gradient_noise;
+                    let du = du * uncertainty::signal_share(ex, noise);
+                    let dv = dv * uncertainty::signal_share(ey, noise);
+                    if let Some(g) = (!ctx.precise_enough(du, dv)).then(grown).flatten() {
+                        h = g;
+                        continue;
+                    }
+                    let mut pt = s.solve(ctx.spline, p0, &ctx.stop);
+                    if pt.is_ok() {
+                        (pt.sigma_u, pt.sigma_v) = (du, dv);
+                    }
+                    return pt;
+                }
+                Err(Status::NoTexture) => match grown() {
+                    Some(g) => h = g,
+                    None => return Point::invalid(Status::NoTexture),
+                },
+                Err(s) => return Point::invalid(s),
+            }
+        }
+    }
+
     pub(super) fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
         let t = Instant::now();
         let (cx, cy) = ctx.centre(k);
@@ -182,50 +241,32 @@ impl Worker {
         let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
         let mut h = ctx.start_half(k);
         let mut pt = if ctx.opts.shape_order == 2 {
-            loop {
-                let (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
-                // the second-order subset has no pixel weights: a subset with an excluded
-                // pixel is not solved
-                if any {
-                    break Point::invalid(if saturated > 0 {
-                        Status::Saturated
-                    } else {
-                        Status::NoTexture
-                    });
-                }
-                let level = (h - ctx.opts.subset / 2) / GROW;
-                let s2 = self.subsets2[level].get_or_insert_with(|| {
-                    let mut s = Subset2::with_isa(h, ctx.opts.isa());
-                    s.f64_copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
+            let isa = ctx.opts.isa();
+            let copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
+            self.solve_unweighted(
+                ctx,
+                (cx, cy),
+                h,
+                h_max,
+                p0,
+                |w| &mut w.subsets2,
+                |h| {
+                    let mut s = Subset2::with_isa(h, isa);
+                    s.f64_copies = copies;
                     s
-                });
-                let n = ((2 * h + 1) * (2 * h + 1)) as f64;
-                let loaded = s2.load(&ctx.refs, cx, cy, ctx.min_texture * n0 / n);
-                let grown = || next_half(ctx, (cx, cy), h, h_max);
-                match loaded {
-                    Ok(()) => {
-                        let (du, dv) = s2.inverse_diagonal();
-                        let (ex, ey) = s2.energy;
-                        let noise = n * ctx.gradient_noise;
-                        let du = du * uncertainty::signal_share(ex, noise);
-                        let dv = dv * uncertainty::signal_share(ey, noise);
-                        if let Some(g) = (!ctx.precise_enough(du, dv)).then(grown).flatten() {
-                            h = g;
-                            continue;
-                        }
-                        let mut pt = icgn::second_order::solve(s2, ctx.spline, p0, &ctx.stop);
-                        if pt.is_ok() {
-                            (pt.sigma_u, pt.sigma_v) = (du, dv);
-                        }
-                        break pt;
-                    }
-                    Err(Status::NoTexture) => match grown() {
-                        Some(g) => h = g,
-                        None => break Point::invalid(Status::NoTexture),
-                    },
-                    Err(s) => break Point::invalid(s),
-                }
-            }
+                },
+            )
+        } else if ctx.opts.shape_order > 2 {
+            let order = ctx.opts.shape_order;
+            self.solve_unweighted(
+                ctx,
+                (cx, cy),
+                h,
+                h_max,
+                p0,
+                |w| &mut w.subsets_n,
+                |h| SubsetN::new(h, order),
+            )
         } else {
             let mut warp = p0;
             let mut rounds = 0;
@@ -412,5 +453,62 @@ impl Worker {
         };
         let (wx, wy) = (fit(cx, ctx.refs.width), fit(cy, ctx.refs.height));
         fft.estimate(ctx.reference, ctx.deformed, wx, wy)
+    }
+}
+
+/// A subset solved without pixel weights: the second-order [`Subset2`] and the higher-order
+/// [`SubsetN`].
+trait Unweighted {
+    fn load(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+    ) -> super::subset::Loaded;
+    fn inverse_diagonal(&self) -> (f64, f64);
+    fn energy(&self) -> (f64, f64);
+    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> Point;
+}
+
+impl Unweighted for Subset2 {
+    fn load(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+    ) -> super::subset::Loaded {
+        Subset2::load(self, r, cx, cy, min_texture)
+    }
+    fn inverse_diagonal(&self) -> (f64, f64) {
+        Subset2::inverse_diagonal(self)
+    }
+    fn energy(&self) -> (f64, f64) {
+        self.energy
+    }
+    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+        icgn::second_order::solve(self, g, p0, stop)
+    }
+}
+
+impl Unweighted for SubsetN {
+    fn load(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+    ) -> super::subset::Loaded {
+        SubsetN::load(self, r, cx, cy, min_texture)
+    }
+    fn inverse_diagonal(&self) -> (f64, f64) {
+        SubsetN::inverse_diagonal(self)
+    }
+    fn energy(&self) -> (f64, f64) {
+        self.energy
+    }
+    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+        SubsetN::solve(self, g, p0, stop)
     }
 }

@@ -35,7 +35,8 @@
 //! displacement would be the mean of the field over its L × L pixels (the linear terms are
 //! orthogonal to the constant on a symmetric window), so across a sinusoid of period p the
 //! ratio is the discrete sinc `H(p) = sin(πL/p) / (L·sin(π/p))`, and ℓ10 % solves `H = 0.9`:
-//! about 3.99·L ([`uniform_subset_l10`]; 17 px → 67.7 px; second order, about 1.3·L). A pixel in fact weighs its squared
+//! about 3.99·L ([`uniform_subset_l10`]; 17 px → 67.7 px; second and third order, about 1.3·L;
+//! fourth order, about 0.74·L). A pixel in fact weighs its squared
 //! intensity gradient, which is random; summed over a subset's rows the weights are nearly
 //! even, and the measured ℓ10 % stays within 5 % of H's on fine and on dense speckle
 //! (`tests/resolution.rs`).
@@ -167,24 +168,32 @@ impl Resolution {
 }
 
 /// The ℓ10 % (px) that a subset of side `subset` (px) and shape-function order `shape_order`
-/// (1 or 2) would have if every pixel weighed the same (module docs): the transfer function
+/// (1 to 4) would have if every pixel weighed the same (module docs): the transfer function
 /// `H(p) = Σ_j h_j cos(2πj/p)` of the constant term of a least-squares polynomial of that
-/// degree in the offset `j = −L/2 … L/2` (the uniform mean `1/L` for first order;
-/// `(m₄ − m₂ j²) / (L (m₄ − m₂²))` with `m_k` the mean of `j^k` for second order), scanned from
-/// 100 L down for the first period with `|H − 1| > 0.1`.
+/// degree in the offset `j = −L/2 … L/2`, `h_j = e₀ᵀ (VᵀV)⁻¹ v(j)` with `v(j) = (1, j, …, jᴺ)`
+/// (the uniform mean `1/L` for first order; `(m₄ − m₂ j²) / (L (m₄ − m₂²))` with `m_k` the mean
+/// of `j^k` for second order, and the same for third: odd powers do not enter the constant on
+/// a symmetric window), scanned from 100 L down for the first period with `|H − 1| > 0.1`.
+/// (A field that varies along y alone sees, in a 2-D total-degree fit, the 1-D fit of degree N
+/// in y averaged over x.)
 pub fn uniform_subset_l10(subset: usize, shape_order: u8) -> f64 {
     let half = (subset / 2) as i64;
     let l = subset as f64;
     let offsets = || (-half..=half).map(|j| j as f64);
-    let m2 = offsets().map(|j| j * j).sum::<f64>() / l;
-    let m4 = offsets().map(|j| j.powi(4)).sum::<f64>() / l;
-    let h = |j: f64| {
-        if shape_order >= 2 {
-            (m4 - m2 * j * j) / (l * (m4 - m2 * m2))
-        } else {
-            1.0 / l
-        }
-    };
+    let degree = usize::from(shape_order.max(1));
+    // the constant term's weights: first row of (VᵀV)⁻¹ times v(j), in offsets scaled by L/2
+    let scale = (l / 2.0).max(1.0);
+    let v = |j: f64| DVector::from_fn(degree + 1, |k, _| (j / scale).powi(k as i32));
+    let mut vtv = DMatrix::<f64>::zeros(degree + 1, degree + 1);
+    for j in offsets() {
+        let r = v(j);
+        vtv += &r * r.transpose();
+    }
+    let row = vtv
+        .try_inverse()
+        .map(|m| m.row(0).transpose())
+        .unwrap_or_else(|| DVector::from_element(degree + 1, f64::NAN));
+    let h = |j: f64| row.dot(&v(j));
     let transfer = |p: f64| {
         let k = std::f64::consts::TAU / p;
         offsets().map(|j| h(j) * (k * j).cos()).sum::<f64>()

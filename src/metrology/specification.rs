@@ -278,10 +278,11 @@ pub fn specification(s: &SpecInputs) -> Vec<Entry> {
     add(
         Analysis,
         "shape function",
-        json!(if c.shape_order >= 2 {
-            "second order (quadratic)"
-        } else {
-            "first order (affine)"
+        json!(match c.shape_order {
+            1 => "first order (affine)",
+            2 => "second order (quadratic)",
+            3 => "third order (cubic)",
+            _ => "fourth order (quartic)",
         }),
         None,
         settings.clone(),

@@ -479,7 +479,7 @@ mod tests {
             ("kernels", |g| g.kernels.clear()),
             ("prefilters", |g| g.prefilters = vec![9.0]),
             ("tolerances", |g| g.tolerances = vec![f64::NAN]),
-            ("shape_orders", |g| g.shape_orders = vec![3]),
+            ("shape_orders", |g| g.shape_orders = vec![5]),
             ("windows", |g| g.windows = vec![4]),
             ("orders", |g| g.orders = vec![5]),
             ("shifts", |g| g.shifts = vec![2.5]),

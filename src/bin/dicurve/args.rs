@@ -187,7 +187,7 @@ pub(crate) struct SweepArgs {
           help = sweep_help("tolerances", "Convergence tolerances (px, in (0, 1))"))]
     pub(crate) tolerances: Option<Vec<f64>>,
     #[arg(long, value_name = "N,...", value_delimiter = ',',
-          help = sweep_help("shape-orders", "Shape-function orders (1 or 2)"))]
+          help = sweep_help("shape-orders", "Shape-function orders (1 to 4)"))]
     pub(crate) shape_orders: Option<Vec<u8>>,
     #[arg(long, value_name = "PX,...", value_delimiter = ',', allow_hyphen_values = true,
           help = sweep_help("shifts", "Diagonal shifts (s, s) of the bias cases (px, -1..1)"))]
@@ -389,8 +389,10 @@ pub(crate) struct DicArgs {
     /// --subset: no growth.
     #[arg(long)]
     pub(crate) max_subset: Option<usize>,
-    /// Shape function order: 1 (affine subsets) or 2 (adds second derivatives of the
-    /// displacement, for curved fields; about 1.6x the correlation time, BENCHMARKS.md).
+    /// Shape function order: 1 (affine subsets), 2 (adds second derivatives of the
+    /// displacement, for curved fields; about 1.35x the correlation time, BENCHMARKS.md), 3 or
+    /// 4 (polynomials of that degree: strongly curved fields and resolution measurements; a
+    /// scalar path, several times slower).
     #[arg(long, default_value_t = CorrelateOptions::DEFAULT.shape_order)]
     pub(crate) shape_order: u8,
     /// Fixed texture threshold: subsets whose mean squared gradient in x or y is below it are

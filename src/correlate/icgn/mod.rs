@@ -5,4 +5,5 @@
 //! [`super::simd`].
 
 pub mod first_order;
+pub mod polynomial;
 pub mod second_order;

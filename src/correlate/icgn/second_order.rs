@@ -307,8 +307,8 @@ fn norm_weights(h: f64) -> [f64; P] {
 }
 
 #[inline(always)]
-fn weighted(w: &[f64; P], a: &[f64; P], b: &[f64; P]) -> f64 {
-    (0..P).map(|k| w[k] * a[k] * b[k]).sum()
+fn weighted<const N: usize>(w: &[f64; N], a: &[f64; N], b: &[f64; N]) -> f64 {
+    (0..N).map(|k| w[k] * a[k] * b[k]).sum()
 }
 
 /// The largest Anderson step, in multiples of the plain Gauss–Newton step (a linear iteration
@@ -322,23 +322,23 @@ const MAX_EXTRAPOLATION: f64 = 4.0;
 /// the slow linear convergence of the weakly determined second-order terms into a few steps.
 /// `None` (take the plain step) when the two steps hardly differ or the mixed step would be more
 /// than [`MAX_EXTRAPOLATION`] times the plain one.
-fn anderson(
-    w: &[f64; P],
-    x: &[f64; P],
-    f: &[f64; P],
-    x0: &[f64; P],
-    f0: &[f64; P],
-) -> Option<([f64; P], f64)> {
-    let df: [f64; P] = std::array::from_fn(|k| f[k] - f0[k]);
+pub(crate) fn anderson<const N: usize>(
+    w: &[f64; N],
+    x: &[f64; N],
+    f: &[f64; N],
+    x0: &[f64; N],
+    f0: &[f64; N],
+) -> Option<([f64; N], f64)> {
+    let df: [f64; N] = std::array::from_fn(|k| f[k] - f0[k]);
     let dd = weighted(w, &df, &df);
     let ff = weighted(w, f, f);
     if !(dd > 1e-12 * ff) {
         return None;
     }
     let g = weighted(w, &df, f) / dd;
-    let m: [f64; P] = std::array::from_fn(|k| f[k] - g * (x[k] - x0[k] + df[k]));
+    let m: [f64; N] = std::array::from_fn(|k| f[k] - g * (x[k] - x0[k] + df[k]));
     let mm = weighted(w, &m, &m);
-    let r: [f64; P] = std::array::from_fn(|k| f[k] - g * df[k]);
+    let r: [f64; N] = std::array::from_fn(|k| f[k] - g * df[k]);
     (mm.is_finite() && mm <= MAX_EXTRAPOLATION * MAX_EXTRAPOLATION * ff)
         .then_some((m, weighted(w, &r, &r)))
 }
