@@ -22,6 +22,22 @@ use crate::simd::{Isa, Lanes, WithLanes};
 /// What loading a subset tells: `Err` with the status that forbids solving it (no texture).
 pub type Loaded = Result<(), Status>;
 
+/// The texture rules of an unweighted subset of `n` pixels (second and higher orders):
+/// `min(Σf_x², Σf_y²)/N` at least `min_texture` and a non-zero `Δf = √Σf̃²`, which it returns;
+/// `no-texture` otherwise.
+pub(crate) fn textured(
+    energy: (f64, f64),
+    n: f64,
+    min_texture: f64,
+    sff: f64,
+) -> Result<f64, Status> {
+    let df = sff.max(0.0).sqrt();
+    if energy.0.min(energy.1) / n < min_texture || !(df > 1e-9) {
+        return Err(Status::NoTexture);
+    }
+    Ok(df)
+}
+
 /// Gradient images and intensities of the reference frame.
 #[derive(Clone, Copy)]
 pub struct Reference<'a> {

@@ -4,6 +4,7 @@
 //! Hessian of the reference subset, fixed across iterations; the vector passes they call are in
 //! [`super::simd`].
 
+pub(crate) mod anderson;
 pub mod first_order;
 pub mod polynomial;
 pub mod second_order;

@@ -18,9 +18,10 @@
 //! Every warped pixel is checked against the interpolation range. Parameters are stored in
 //! arrays of [`P`] with the unused tail held at 0 (its Hessian block is the identity).
 
-use crate::correlate::icgn::first_order::{capped, converged, fail, Stopping, Sums};
-use crate::correlate::icgn::second_order::{anderson, warp_range};
-use crate::correlate::subset::{cholesky, cholesky_solve, Loaded, Reference};
+use crate::correlate::icgn::anderson::System;
+use crate::correlate::icgn::first_order::{Pass, Stopping, Sums};
+use crate::correlate::icgn::second_order::warp_range;
+use crate::correlate::subset::{cholesky, cholesky_solve, textured, Loaded, Reference};
 use crate::field::{Point, Status, Warp};
 use crate::image::interp::{quintic_weights, BSpline, Kernel};
 
@@ -169,14 +170,8 @@ impl SubsetN {
             }
         }
         self.energy = (ex, ey);
-        if ex.min(ey) / n < min_texture {
-            return Err(Status::NoTexture);
-        }
+        self.df = textured(self.energy, n, min_texture, sff)?;
         self.fm = fm;
-        self.df = sff.max(0.0).sqrt();
-        if !(self.df > 1e-9) {
-            return Err(Status::NoTexture);
-        }
         // the unused parameters: an identity block, so that they solve to 0
         for t in (nt..TERMS).chain(TERMS + nt..P) {
             hm[t][t] = 1.0;
@@ -332,42 +327,25 @@ impl SubsetN {
             vx: p[TERMS + sx] / h,
             vy: p[TERMS + sy] / h,
         };
-        let w = [1.0f64; P];
-        let mut zncc = f64::NAN;
-        let mut last: Option<([f64; P], [f64; P])> = None;
-        for it in 1..=stop.max_iterations {
-            if p.iter().any(|v| !v.is_finite()) {
-                return fail(Status::Diverged, it);
-            }
-            let Some(sums) = self.pass(g, &p, interp) else {
-                return fail(Status::LeavesImage, it);
-            };
-            let Some((z, rhs)) = sums.gauss_newton(n, self.df, &self.sum_j, &self.sum_jf) else {
-                return fail(Status::Diverged, it);
-            };
-            zncc = z;
-            let dp = cholesky_solve(&self.chol, &rhs);
-            let next = self.compose(&p, &dp);
-            if dp.iter().map(|v| v * v).sum::<f64>().sqrt() < stop.tolerance {
-                let finite = next.iter().all(|v| v.is_finite());
-                return converged(finite.then(|| warp(&next)), zncc, it, stop);
-            }
-            let step: [f64; P] = std::array::from_fn(|k| next[k] - p[k]);
-            let mixed = last.and_then(|(px, pf)| anderson(&w, &p, &step, &px, &pf));
-            last = Some((p, step));
-            p = match mixed {
-                Some((m, r)) => {
-                    let q: [f64; P] = std::array::from_fn(|k| p[k] + m[k]);
-                    if r.sqrt() < stop.tolerance {
-                        let finite = q.iter().all(|v| v.is_finite());
-                        return converged(finite.then(|| warp(&q)), zncc, it, stop);
-                    }
-                    q
-                }
-                None => next,
-            };
-        }
-        capped(zncc, stop)
+        let system = System {
+            n,
+            df: self.df,
+            sum_j: &self.sum_j,
+            sum_jf: &self.sum_jf,
+            chol: &self.chol,
+            weights: [1.0; P],
+        };
+        let pass = ScalarPassN(self, g, interp);
+        system.iterate(p, stop, &pass, |p, d| self.compose(p, d), warp)
+    }
+}
+
+/// [`SubsetN::pass`] with the interpolant `F`, as a [`Pass`].
+struct ScalarPassN<'a, F>(&'a SubsetN, &'a BSpline, &'a F);
+
+impl<F: Fn(f64, f64) -> f64> Pass<[f64; P], Option<Sums<P>>> for ScalarPassN<'_, F> {
+    fn sums(&self, p: &[f64; P]) -> Option<Sums<P>> {
+        self.0.pass(self.1, p, self.2)
     }
 }
 

@@ -13,9 +13,9 @@
 //! With the reference Hessian fixed, the iteration converges linearly, and slowly (rate about
 //! 0.6 at 0.5 % noise) along the weakly determined curvature terms, where the noise makes the
 //! deformed image's Jacobian differ most from the reference's. From the second iteration on the
-//! step is mixed by Anderson acceleration of depth 1 ([`anderson`]): the last two steps give a
+//! step is mixed by Anderson acceleration of depth 1 ([`crate::correlate::icgn::anderson`]): the last two steps give a
 //! secant estimate of the rate along the slow direction and the step is extrapolated to the
-//! fixed point (at most [`MAX_EXTRAPOLATION`] times the plain step). The fixed point is the
+//! fixed point (at most 4 times the plain step). The fixed point is the
 //! same, `Σ J r = 0`; only the path there is shorter (5.2 to 3.8 iterations per point on the
 //! 0.5 %-noise workload). It stops when the update moves the subset edge by less than the
 //! tolerance, `√(Δu² + Δv² + h²|Δ∇u|² + h⁴(¼Δu_xx² + Δu_xy² + ¼Δu_yy²) + (the same for v))`:
@@ -29,8 +29,9 @@
 //! [`crate::correlate::simd::second_order`] (`f32` lanes, the same bits on every instruction
 //! set); for the other kernels a scalar `f64` pass.
 
-use crate::correlate::icgn::first_order::{capped, converged, fail, Pass, Stopping, Sums};
-use crate::correlate::subset::{cholesky, cholesky_solve, Loaded, Reference};
+use crate::correlate::icgn::anderson::System;
+use crate::correlate::icgn::first_order::{Pass, Stopping, Sums};
+use crate::correlate::subset::{cholesky, cholesky_solve, textured, Loaded, Reference};
 use crate::field::{Point, Status, Warp};
 use crate::image::interp::{quintic_weights, BSpline, Kernel};
 use crate::simd::Isa;
@@ -161,14 +162,8 @@ impl Subset2 {
             std::array::from_fn(|k| C[k % 6] * mj[2 + k / 6][E[k % 6].0][E[k % 6].1]);
         let (ex, ey) = (mq[0][0][0], mq[2][0][0]);
         self.energy = (ex, ey);
-        if ex.min(ey) / n < min_texture {
-            return Err(Status::NoTexture);
-        }
+        self.df = textured(self.energy, n, min_texture, sff)?;
         self.fm = fm;
-        self.df = sff.max(0.0).sqrt();
-        if !(self.df > 1e-9) {
-            return Err(Status::NoTexture);
-        }
         self.sum_j = sj;
         self.sum_jf = sjf;
         self.chol = cholesky(&hm).ok_or(Status::NoTexture)?;
@@ -304,43 +299,6 @@ fn norm_weights(h: f64) -> [f64; P] {
     let (h2, h4) = (h * h, h * h * h * h);
     let one = [1.0, h2, h2, 0.25 * h4, h4, 0.25 * h4];
     std::array::from_fn(|k| one[k % 6])
-}
-
-#[inline(always)]
-fn weighted<const N: usize>(w: &[f64; N], a: &[f64; N], b: &[f64; N]) -> f64 {
-    (0..N).map(|k| w[k] * a[k] * b[k]).sum()
-}
-
-/// The largest Anderson step, in multiples of the plain Gauss–Newton step (a linear iteration
-/// of rate ρ is extrapolated by `1/(1 − ρ)`; 4 stands for ρ up to 0.75).
-const MAX_EXTRAPOLATION: f64 = 4.0;
-
-/// One Anderson (depth 1) mixing of the fixed-point iteration `x ↦ x + f(x)`: from the step
-/// `f` at `x` and the step `f₀` at the previous iterate `x₀`, the step
-/// `f − γ (Δx + Δf)` with `γ = ⟨Δf, f⟩ / ⟨Δf, Δf⟩` in the stopping norm's inner product. On
-/// a linear iteration of rate ρ along one direction this lands on the fixed point, which turns
-/// the slow linear convergence of the weakly determined second-order terms into a few steps.
-/// `None` (take the plain step) when the two steps hardly differ or the mixed step would be more
-/// than [`MAX_EXTRAPOLATION`] times the plain one.
-pub(crate) fn anderson<const N: usize>(
-    w: &[f64; N],
-    x: &[f64; N],
-    f: &[f64; N],
-    x0: &[f64; N],
-    f0: &[f64; N],
-) -> Option<([f64; N], f64)> {
-    let df: [f64; N] = std::array::from_fn(|k| f[k] - f0[k]);
-    let dd = weighted(w, &df, &df);
-    let ff = weighted(w, f, f);
-    if !(dd > 1e-12 * ff) {
-        return None;
-    }
-    let g = weighted(w, &df, f) / dd;
-    let m: [f64; N] = std::array::from_fn(|k| f[k] - g * (x[k] - x0[k] + df[k]));
-    let mm = weighted(w, &m, &m);
-    let r: [f64; N] = std::array::from_fn(|k| f[k] - g * df[k]);
-    (mm.is_finite() && mm <= MAX_EXTRAPOLATION * MAX_EXTRAPOLATION * ff)
-        .then_some((m, weighted(w, &r, &r)))
 }
 
 fn first_order(p: &[f64; P]) -> Warp {
@@ -511,43 +469,15 @@ fn iterate(
     let n = (side * side) as f64;
     let mut p = [0.0f64; P];
     (p[0], p[1], p[2], p[6], p[7], p[8]) = (p0.u, p0.ux, p0.uy, p0.v, p0.vx, p0.vy);
-    let mut zncc = f64::NAN;
-    let w = norm_weights(h);
-    // the previous iterate and its Gauss–Newton step, for the Anderson mixing
-    let mut last: Option<([f64; P], [f64; P])> = None;
-    for it in 1..=stop.max_iterations {
-        if p.iter().any(|v| !v.is_finite()) {
-            return fail(Status::Diverged, it);
-        }
-        let Some(sums) = pass.sums(&p) else {
-            return fail(Status::LeavesImage, it);
-        };
-        let Some((z, rhs)) = sums.gauss_newton(n, s.df, &s.sum_j, &s.sum_jf) else {
-            return fail(Status::Diverged, it);
-        };
-        zncc = z;
-        let dp = cholesky_solve(&s.chol, &rhs);
-        let next = compose(&p, &dp);
-        if weighted(&w, &dp, &dp).sqrt() < stop.tolerance {
-            let finite = next.iter().all(|v| v.is_finite());
-            return converged(finite.then(|| first_order(&next)), zncc, it, stop);
-        }
-        let step: [f64; P] = std::array::from_fn(|k| next[k] - p[k]);
-        let mixed = last.and_then(|(px, pf)| anderson(&w, &p, &step, &px, &pf));
-        last = Some((p, step));
-        p = match mixed {
-            Some((m, r)) => {
-                let q: [f64; P] = std::array::from_fn(|k| p[k] + m[k]);
-                if r.sqrt() < stop.tolerance {
-                    let finite = q.iter().all(|v| v.is_finite());
-                    return converged(finite.then(|| first_order(&q)), zncc, it, stop);
-                }
-                q
-            }
-            None => next,
-        };
-    }
-    capped(zncc, stop)
+    let system = System {
+        n,
+        df: s.df,
+        sum_j: &s.sum_j,
+        sum_jf: &s.sum_jf,
+        chol: &s.chol,
+        weights: norm_weights(h),
+    };
+    system.iterate(p, stop, pass, compose, first_order)
 }
 
 #[cfg(test)]
@@ -909,7 +839,9 @@ mod tests {
             let w = norm_weights(h);
             let (sa, sb) = (cholesky_solve(&s.chol, &sjf), cholesky_solve(&chol, &sjf));
             let diff: [f64; P] = std::array::from_fn(|k| sa[k] - sb[k]);
-            let ws = (weighted(&w, &diff, &diff) / weighted(&w, &sb, &sb)).sqrt();
+            let ws = (crate::correlate::icgn::anderson::weighted(&w, &diff, &diff)
+                / crate::correlate::icgn::anderson::weighted(&w, &sb, &sb))
+            .sqrt();
             eprintln!(
                 "half {half}: sums {wj:.1e} of Σ|J|, Cholesky {wc:.1e} of its diagonal, \
                  (H⁻¹)_uu and (H⁻¹)_vv {wi:.1e}, a step {ws:.1e}"
@@ -918,33 +850,6 @@ mod tests {
             assert!(wi <= 1e-4, "half {half}: {wi:e}");
             assert!(ws <= 1e-5, "half {half}: {ws:e}");
         }
-    }
-
-    /// On a linear iteration `x ↦ x + f(x)`, `f(x) = (ρ − 1)(x − x*)`, one Anderson step from two
-    /// iterates lands on `x*` with a predicted residual of 0; a rate whose extrapolation
-    /// `1/(1 − ρ)` exceeds [`MAX_EXTRAPOLATION`] is refused.
-    #[test]
-    fn anderson_lands_on_the_fixed_point_of_a_linear_iteration() {
-        let w = norm_weights(7.0);
-        let star: [f64; P] = std::array::from_fn(|k| 0.1 * k as f64 - 0.4);
-        let step = |x: &[f64; P], rho: f64| -> [f64; P] {
-            std::array::from_fn(|k| (rho - 1.0) * (x[k] - star[k]))
-        };
-        for rho in [0.3, 0.6, 0.7] {
-            let x0: [f64; P] = std::array::from_fn(|k| star[k] + 0.01 * (k as f64 + 1.0));
-            let f0 = step(&x0, rho);
-            let x1: [f64; P] = std::array::from_fn(|k| x0[k] + f0[k]);
-            let f1 = step(&x1, rho);
-            let (m, r) = anderson(&w, &x1, &f1, &x0, &f0).expect("a mixed step");
-            for k in 0..P {
-                assert!((x1[k] + m[k] - star[k]).abs() < 1e-12, "ρ {rho}, {k}");
-            }
-            assert!(r < 1e-20, "ρ {rho}: {r:e}");
-        }
-        let x0 = [0.5; P];
-        let f0 = step(&x0, 0.9);
-        let x1: [f64; P] = std::array::from_fn(|k| x0[k] + f0[k]);
-        assert!(anderson(&w, &x1, &step(&x1, 0.9), &x0, &f0).is_none());
     }
 
     #[test]
