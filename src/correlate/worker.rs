@@ -166,19 +166,6 @@ impl Worker {
         })
     }
 
-    /// Solves point k from warp `p0` (the subset passed its pre-check). The subset starts at
-    /// the pre-check's size and grows by [`GROW`] px a side, up to the largest size that fits
-    /// ([`super::precheck::largest_half`]) and as long as the grown subset may be solved
-    /// ([`super::precheck::may_grow_to`]): while its Gauss–Newton matrix predicts a σ above
-    /// `max_sigma` ([`Ctx::precise_enough`]) or its texture fails the load, when the solve
-    /// diverges or takes more than half the iteration cap (again from `p0`), and when the
-    /// deformed frame's exclusions leave it imprecise (from the warp solved so far). Every
-    /// decision depends on the point and its starting warp only, so the field is the same for
-    /// any thread count. Pixels excluded in the reference have weight 0; when the deformed frame has
-    /// saturated pixels, those the solved warp puts next to one are excluded too and the point
-    /// is solved again from its result (twice at most). An ok point carries `(H⁻¹)_uu` and
-    /// `(H⁻¹)_vv` (times the signal share) in `sigma_u`, `sigma_v` until
-    /// [`super::correlate`] scales them by the noise, and its subset side in `subset_px`.
     /// Solves the point at (cx, cy) with a subset without pixel weights (second and higher
     /// orders), from half side `h` growing up to `h_max` as [`Worker::solve`] describes: a subset
     /// with an excluded pixel is not solved (`saturated` or `no-texture`).
@@ -234,6 +221,19 @@ impl Worker {
         }
     }
 
+    /// Solves point k from warp `p0` (the subset passed its pre-check). The subset starts at
+    /// the pre-check's size and grows by [`GROW`] px a side, up to the largest size that fits
+    /// ([`super::precheck::largest_half`]) and as long as the grown subset may be solved
+    /// ([`super::precheck::may_grow_to`]): while its Gauss–Newton matrix predicts a σ above
+    /// `max_sigma` ([`Ctx::precise_enough`]) or its texture fails the load, when the solve
+    /// diverges or takes more than half the iteration cap (again from `p0`), and when the
+    /// deformed frame's exclusions leave it imprecise (from the warp solved so far). Every
+    /// decision depends on the point and its starting warp only, so the field is the same for
+    /// any thread count. Pixels excluded in the reference have weight 0; when the deformed frame has
+    /// saturated pixels, those the solved warp puts next to one are excluded too and the point
+    /// is solved again from its result (twice at most). An ok point carries `(H⁻¹)_uu` and
+    /// `(H⁻¹)_vv` (times the signal share) in `sigma_u`, `sigma_v` until
+    /// [`super::correlate`] scales them by the noise, and its subset side in `subset_px`.
     pub(super) fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
         let t = Instant::now();
         let (cx, cy) = ctx.centre(k);
