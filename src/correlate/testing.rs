@@ -44,6 +44,31 @@ impl Frames {
         Self::new(w, h, Deformation::affine([0.37, -0.61], a, centre))
     }
 
+    /// A curved field, v = 0.5 px · sin(2πx/60 + 0.3), rendered analytically.
+    pub(crate) fn sinusoid(w: usize, h: usize) -> Self {
+        Self::new(
+            w,
+            h,
+            Deformation::Sinusoid {
+                component: crate::synth::Component::V,
+                along: crate::synth::Axis::X,
+                amplitude: 0.5,
+                period: 60.0,
+                phase: 0.3,
+            },
+        )
+    }
+
+    /// A start for a solve at (cx, cy): the true displacement rounded to whole pixels.
+    pub(crate) fn rounded_start(&self, cx: usize, cy: usize) -> crate::field::Warp {
+        let [u, v] = self.case.deformation.displacement(cx as f64, cy as f64);
+        crate::field::Warp {
+            u: u.round(),
+            v: v.round(),
+            ..crate::field::Warp::ZERO
+        }
+    }
+
     /// The reference as the subsets read it.
     pub(crate) fn refs(&self) -> Reference<'_> {
         Reference {

@@ -354,7 +354,6 @@ mod tests {
     use super::*;
     use crate::correlate::icgn::second_order::Subset2;
     use crate::correlate::testing::Frames;
-    use crate::synth::{Axis, Component, Deformation};
 
     fn stop() -> Stopping {
         Stopping {
@@ -426,11 +425,7 @@ mod tests {
                     s.load(&refs, cx, cy, 1e-4).unwrap();
                     s2.load(&refs, cx, cy, 1e-4).unwrap();
                     let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
-                    let p0 = Warp {
-                        u: u.round(),
-                        v: v.round(),
-                        ..Warp::ZERO
-                    };
+                    let p0 = fr.rounded_start(cx, cy);
                     let a = s.solve(ds, p0, &stop());
                     let b = crate::correlate::icgn::second_order::solve(&s2, ds, p0, &stop());
                     assert!(a.is_ok() && b.is_ok(), "{a:?} {b:?}");
@@ -451,17 +446,7 @@ mod tests {
     /// order's worst error is under a quarter of the second order's.
     #[test]
     fn higher_orders_follow_a_sinusoid_more_closely() {
-        let fr = Frames::new(
-            220,
-            120,
-            Deformation::Sinusoid {
-                component: Component::V,
-                along: Axis::X,
-                amplitude: 0.5,
-                period: 60.0,
-                phase: 0.3,
-            },
-        );
+        let fr = Frames::sinusoid(220, 120);
         let (refs, ds, case) = (fr.refs(), &fr.ds, &fr.case);
         let half = 15;
         let (mut e2, mut e4) = (0.0f64, 0.0f64);
@@ -471,12 +456,8 @@ mod tests {
             let cy = 60;
             s2.load(&refs, cx, cy, 1e-4).unwrap();
             s4.load(&refs, cx, cy, 1e-4).unwrap();
-            let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
-            let p0 = Warp {
-                u: u.round(),
-                v: v.round(),
-                ..Warp::ZERO
-            };
+            let [_, v] = case.deformation.displacement(cx as f64, cy as f64);
+            let p0 = fr.rounded_start(cx, cy);
             let a = crate::correlate::icgn::second_order::solve(&s2, ds, p0, &stop());
             let b = s4.solve(ds, p0, &stop());
             assert!(a.is_ok() && b.is_ok(), "{a:?} {b:?}");

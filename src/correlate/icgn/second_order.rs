@@ -491,21 +491,10 @@ mod tests {
         use crate::correlate::simd::first_order::Reads;
         use crate::correlate::testing::{isas, Frames, Pass2};
         use crate::rng::Rng;
-        use crate::synth::{Axis, Component, Deformation};
 
-        /// A curved field (v = 0.5 px · sin(2πx/60 + 0.3)), rendered analytically.
+        /// The curved field of [`Frames::sinusoid`].
         fn frames(w: usize, h: usize) -> Frames {
-            Frames::new(
-                w,
-                h,
-                Deformation::Sinusoid {
-                    component: Component::V,
-                    along: Axis::X,
-                    amplitude: 0.5,
-                    period: 60.0,
-                    phase: 0.3,
-                },
-            )
+            Frames::sinusoid(w, h)
         }
 
         /// `Σ J_k²` of the loaded subset (the Cauchy–Schwarz scale of `Σ J_k g'`).
@@ -678,11 +667,7 @@ mod tests {
                         s.load(&refs, cx, cy, 1e-4).unwrap();
                         s0.load(&refs, cx, cy, 1e-4).unwrap();
                         let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
-                        let p0 = Warp {
-                            u: u.round(),
-                            v: v.round(),
-                            ..Warp::ZERO
-                        };
+                        let p0 = fr.rounded_start(cx, cy);
                         let a = solve(&s, ds, p0, &stop);
                         let z = solve(&s0, ds, p0, &stop);
                         assert_eq!(format!("{a:?}"), format!("{z:?}"), "{isa}");
