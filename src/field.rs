@@ -4,10 +4,10 @@
 //! row-major (`j · nx + i`). A point that could not be measured carries a [`Status`] other than
 //! `Ok` and NaN values: it is never a zero.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A regular grid of points of interest, in reference pixel coordinates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Grid {
     /// Reference pixel column of point (0, 0) (px).
     pub x0: usize,

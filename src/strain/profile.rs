@@ -136,6 +136,36 @@ pub fn sample(grid: &Grid, values: &[f64], x: f64, y: f64) -> f64 {
     }
 }
 
+/// A profile's line: from `from` (distance 0) to `to`, averaged across a band of `width` (all
+/// px, reference frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProfileLine {
+    /// Start point (px).
+    pub from: (f64, f64),
+    /// End point (px).
+    pub to: (f64, f64),
+    /// Band width across the line (px).
+    pub width: f64,
+}
+
+impl ProfileLine {
+    /// Length of the line (px).
+    pub fn length(&self) -> f64 {
+        (self.to.0 - self.from.0).hypot(self.to.1 - self.from.1)
+    }
+
+    /// Unit vector from `from` toward `to` (NaN for a line of zero length).
+    pub fn direction(&self) -> (f64, f64) {
+        let l = self.length();
+        ((self.to.0 - self.from.0) / l, (self.to.1 - self.from.1) / l)
+    }
+
+    /// [`line_profile`] of `values` on `grid` along this line.
+    pub fn sample(&self, grid: &Grid, values: &[f64]) -> Result<Vec<(f64, f64)>> {
+        line_profile(grid, values, self.from, self.to, self.width)
+    }
+}
+
 /// (distance along the line in px, band-averaged value) pairs; see the module docs.
 pub fn line_profile(
     grid: &Grid,

@@ -1,4 +1,6 @@
-//! DIC versus FE along a stiffener line: localisation metrics of an E_yy profile.
+//! DIC versus FE along a stiffener line: localisation metrics of an E_yy profile, the FE
+//! profile levelled through dicurve's own filter ([`levelling`]), the metrics' uncertainty
+//! ([`profile_sigma`]) and the verdict on each difference ([`verdict`]).
 //!
 //! A profile is `(d, E_yy)` with `d` the distance (mm, or px when no scale is known) from the
 //! line start on the stiffener edge, running away from the stiffener. Metrics:
@@ -10,6 +12,11 @@
 //! - RMS difference between two profiles: the second interpolated linearly at the first's
 //!   distances, over the distances both cover.
 
+pub mod footprint;
+pub mod levelling;
+pub mod profile_sigma;
+pub mod verdict;
+
 use serde::{Deserialize, Serialize};
 
 /// JSON has no NaN: serde_json writes it as `null`. These read `null` back as NaN, so records
@@ -20,6 +27,14 @@ pub mod serde_nan {
     /// An `f64` that may be `null` (read as NaN).
     pub fn f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+
+    /// A vector of `f64` that may hold `null` (read as NaN).
+    pub fn vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<Option<f64>>::deserialize(d)?
+            .into_iter()
+            .map(|a| a.unwrap_or(f64::NAN))
+            .collect())
     }
 
     /// Pairs of `f64` that may be `null` (read as NaN).

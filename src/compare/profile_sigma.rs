@@ -1,0 +1,311 @@
+//! The uncertainty of a DIC line profile and of its localisation metrics, by a parametric
+//! bootstrap with the points' own noise.
+//!
+//! The metrics (peak, its position, far field, peak-to-far ratio, decay length; [`super::metrics`])
+//! are non-linear in the profile (a maximum, a selection of points, a log fit), so their σ is
+//! not propagated by formula: the measured field is perturbed `N` times ([`SAMPLES`]) by
+//! simulated displacement noise with the statistics the correlation predicts, and each perturbed
+//! field goes through the same strain fit, profile and metrics; σ of a station or a metric is the
+//! standard deviation over the samples (n − 1; over the samples where the metric is defined,
+//! NaN when fewer than half are).
+//!
+//! **The simulated noise.** A first-order subset of side L measures the displacement as the
+//! gradient-weighted mean of its pixels' residuals, so two subsets that share pixels share noise:
+//! for an even texture the correlation of their errors is their overlap fraction,
+//! `ρ = (1 − |Δx|/L)(1 − |Δy|/L)` (0 beyond L). The noise of point k is therefore simulated as
+//! `σ_k · S_k / L_k`, with `S_k` the sum over the point's subset of independent ±1 pixel values
+//! (each draw one random bit; the sum of L² of them is Gaussian to a good approximation and has
+//! variance L²), `σ_k` the point's predicted σ_u or σ_v ([`crate::field::Point::sigma_u`]) and
+//! `L_k` its own subset side; u and v get independent pixel fields. This is the correlation the
+//! strain's own σ leaves out ([`crate::strain`]: there the points are taken as independent, which
+//! at step 7 px and subset 15 px under-predicts the strain noise by about 1.3x); through the
+//! bootstrap it is carried into every station and metric. Points without a finite σ are left
+//! unperturbed and counted ([`ProfileSigma::unperturbed`]).
+//!
+//! Only the region of the field that the profile reads is perturbed and refitted
+//! ([`super::footprint::region`]). Each sample draws from its own stream `(seed, sample)`, so the
+//! result is the same for every thread count.
+
+use super::footprint::{crop, region};
+use super::{serde_nan, ProfileMetrics};
+use crate::error::{Error, Result};
+use crate::field::Field;
+use crate::rng::Rng;
+use crate::strain::profile::{ProfileComponent, ProfileLine};
+use crate::strain::{compute_strain, StrainOptions};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Bootstrap samples per profile: the relative standard error of a σ from N samples is about
+/// `1/√(2N)`, 5 % here.
+pub const SAMPLES: usize = 200;
+
+/// Standard deviation of each localisation metric (units of the metrics; NaN where undefined).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MetricSigma {
+    /// σ of the peak.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub peak: f64,
+    /// σ of the peak's position.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub peak_at: f64,
+    /// σ of the far field.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub far: f64,
+    /// σ of the peak-to-far ratio.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub peak_to_far: f64,
+    /// σ of the decay length.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub decay_length: f64,
+}
+
+/// The bootstrap's result for one profile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProfileSigma {
+    /// σ of each station's value, in the profile's order.
+    #[serde(deserialize_with = "serde_nan::vec")]
+    pub stations: Vec<f64>,
+    /// σ of each metric.
+    pub metrics: MetricSigma,
+    /// Bootstrap samples.
+    pub samples: usize,
+    /// Measured points of the region that had no finite σ and were not perturbed.
+    pub unperturbed: usize,
+}
+
+/// A ±1 pixel field's summed-area table over a `w x h` pixel box.
+fn summed_signs(rng: &mut Rng, w: usize, h: usize, table: &mut Vec<i32>) {
+    let stride = w + 1;
+    table.clear();
+    table.resize(stride * (h + 1), 0);
+    for y in 0..h {
+        let mut run = 0i32;
+        let mut bits = 0u64;
+        for x in 0..w {
+            if x % 64 == 0 {
+                bits = rng.next_u64();
+            }
+            run += if bits & 1 == 1 { 1 } else { -1 };
+            bits >>= 1;
+            let above = table[y * stride + x + 1];
+            table[(y + 1) * stride + x + 1] = above + run;
+        }
+    }
+}
+
+/// Sum of the table's pixels over columns `x0..x1`, rows `y0..y1` (box-relative).
+#[inline]
+fn box_sum(table: &[i32], stride: usize, x0: usize, y0: usize, x1: usize, y1: usize) -> i32 {
+    table[y1 * stride + x1] - table[y0 * stride + x1] - table[y1 * stride + x0]
+        + table[y0 * stride + x0]
+}
+
+/// Standard deviation (n − 1) of the finite values; NaN when fewer than `min` are finite.
+fn std_of(values: impl Iterator<Item = f64>, min: usize) -> f64 {
+    let v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
+    if v.len() < min.max(2) {
+        return f64::NAN;
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+}
+
+/// The σ of the E_yy profile of `field` along `line` (strain options `strain`, options' subset
+/// `subset` px for points whose own side is unknown) and of the metrics `metric_of` computes from
+/// it, by `samples` bootstrap samples from `seed` (module docs).
+pub fn profile_sigma(
+    field: &Field,
+    line: &ProfileLine,
+    strain: &StrainOptions,
+    subset: usize,
+    metric_of: &(dyn Fn(&[(f64, f64)]) -> ProfileMetrics + Sync),
+    samples: usize,
+    seed: u64,
+) -> Result<ProfileSigma> {
+    if samples < 2 {
+        return Err(Error::param("profile σ: at least 2 bootstrap samples"));
+    }
+    let (sub, i0, j0) = region(&field.grid, line, strain.window)
+        .ok_or_else(|| Error::param("profile σ: the line's band misses the grid"))?;
+    let base = crop(field, &sub, i0, j0);
+    // the pixel box the region's subsets cover
+    let side = |p: &crate::field::Point| -> usize {
+        let s = if p.subset_px > 0 {
+            usize::from(p.subset_px)
+        } else {
+            subset
+        };
+        (s / 2) * 2 + 1
+    };
+    let (mut x_lo, mut y_lo, mut x_hi, mut y_hi) = (usize::MAX, usize::MAX, 0usize, 0usize);
+    let mut unperturbed = 0;
+    for (k, p) in base.points.iter().enumerate() {
+        if !p.is_ok() {
+            continue;
+        }
+        if !(p.sigma_u.is_finite() && p.sigma_v.is_finite()) {
+            unperturbed += 1;
+            continue;
+        }
+        let (x, y) = sub.position_of(k);
+        let h = side(p) / 2;
+        x_lo = x_lo.min(x.saturating_sub(h));
+        y_lo = y_lo.min(y.saturating_sub(h));
+        x_hi = x_hi.max(x + h + 1);
+        y_hi = y_hi.max(y + h + 1);
+    }
+    if x_hi == 0 {
+        return Err(Error::Measurement(
+            "profile σ: no measured point with a σ near the line".into(),
+        ));
+    }
+    let (bw, bh) = (x_hi - x_lo, y_hi - y_lo);
+    if bw.saturating_mul(bh) > 200_000_000 {
+        return Err(Error::param("profile σ: the line's band is too large"));
+    }
+    let draws: Vec<(Vec<f64>, ProfileMetrics)> = (0..samples)
+        .into_par_iter()
+        .map(|s| -> Result<(Vec<f64>, ProfileMetrics)> {
+            let mut rng = Rng::stream(seed, s as u64);
+            let (mut tu, mut tv) = (Vec::new(), Vec::new());
+            summed_signs(&mut rng, bw, bh, &mut tu);
+            summed_signs(&mut rng, bw, bh, &mut tv);
+            let mut f = base.clone();
+            for (k, p) in f.points.iter_mut().enumerate() {
+                if !p.is_ok() || !(p.sigma_u.is_finite() && p.sigma_v.is_finite()) {
+                    continue;
+                }
+                let (x, y) = sub.position_of(k);
+                let l = side(p);
+                let h = l / 2;
+                let (bx, by) = (x - h - x_lo, y - h - y_lo);
+                let (ex, ey) = (bx + l, by + l);
+                let su = f64::from(box_sum(&tu, bw + 1, bx, by, ex, ey));
+                let sv = f64::from(box_sum(&tv, bw + 1, bx, by, ex, ey));
+                p.warp.u += p.sigma_u * su / l as f64;
+                p.warp.v += p.sigma_v * sv / l as f64;
+            }
+            let e = compute_strain(&f, strain, subset)?;
+            let eyy = ProfileComponent::Eyy.values_from_strain(&f, &e);
+            let prof = line.sample(&sub, &eyy)?;
+            let m = metric_of(&prof);
+            Ok((prof.into_iter().map(|p| p.1).collect(), m))
+        })
+        .collect::<Result<_>>()?;
+    let stations = draws.first().map_or(0, |d| d.0.len());
+    let half = samples.div_ceil(2);
+    let metric = |f: fn(&ProfileMetrics) -> f64| std_of(draws.iter().map(|d| f(&d.1)), half);
+    Ok(ProfileSigma {
+        stations: (0..stations)
+            .map(|i| std_of(draws.iter().map(|d| d.0[i]), half))
+            .collect(),
+        metrics: MetricSigma {
+            peak: metric(|m| m.peak),
+            peak_at: metric(|m| m.peak_at),
+            far: metric(|m| m.far),
+            peak_to_far: metric(|m| m.peak_to_far),
+            decay_length: metric(|m| m.decay_length),
+        },
+        samples,
+        unperturbed,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compare::metrics;
+    use crate::field::{Grid, Point, Warp};
+
+    fn uniform_field(sigma: f64, step: usize, subset: u16) -> Field {
+        let grid = Grid {
+            x0: 20,
+            y0: 20,
+            step,
+            nx: 12,
+            ny: 40,
+        };
+        let points = (0..grid.len())
+            .map(|k| {
+                let (_, y) = grid.position_of(k);
+                let mut p = Point::from_warp(Warp::translation(0.0, 0.01 * y as f64));
+                p.sigma_u = sigma;
+                p.sigma_v = sigma;
+                p.subset_px = subset;
+                p
+            })
+            .collect();
+        Field { grid, points }
+    }
+
+    #[test]
+    fn simulated_point_noise_has_the_overlap_correlation() {
+        // the box sums of neighbouring points at Δ = 7 px, L = 15 px share 8/15 of their columns
+        let (w, h) = (200, 40);
+        let mut t = Vec::new();
+        let (mut s00, mut s01, mut s11) = (0.0, 0.0, 0.0);
+        let n = 400;
+        for s in 0..n {
+            let mut rng = Rng::stream(3, s);
+            summed_signs(&mut rng, w, h, &mut t);
+            for x in (0..w - 30).step_by(23) {
+                let a = f64::from(box_sum(&t, w + 1, x, 5, x + 15, 20)) / 15.0;
+                let b = f64::from(box_sum(&t, w + 1, x + 7, 5, x + 22, 20)) / 15.0;
+                s00 += a * a;
+                s11 += b * b;
+                s01 += a * b;
+            }
+        }
+        let m = (n * ((w - 30) as u64).div_ceil(23)) as f64;
+        let (va, vb, r) = (s00 / m, s11 / m, s01 / (s00 * s11).sqrt());
+        assert!((va - 1.0).abs() < 0.05 && (vb - 1.0).abs() < 0.05, "{va} {vb}");
+        assert!((r - 8.0 / 15.0).abs() < 0.04, "{r}");
+    }
+
+    #[test]
+    fn station_sigma_follows_the_point_sigma_and_the_overlap() {
+        let line = ProfileLine {
+            from: (62.0, 48.0),
+            to: (62.0, 260.0),
+            width: 0.0,
+        };
+        let opts = StrainOptions::DEFAULT;
+        let m = |p: &[(f64, f64)]| metrics(p, 150.0);
+        // independent points (step = subset): the strain σ of the strain module is exact
+        let f = uniform_field(0.01, 15, 15);
+        let line15 = ProfileLine {
+            from: (95.0, 80.0),
+            to: (95.0, 500.0),
+            width: 0.0,
+        };
+        let ps = profile_sigma(&f, &line15, &opts, 15, &m, 400, 1).unwrap();
+        let e = compute_strain(&f, &opts, 15).unwrap();
+        let k = f.grid.nx * 20 + 5;
+        let want = e.sigma[k].eyy;
+        // the station on grid point (5, 20): y = 20 + 300 = 320, d = 240
+        let st = ps.stations[(240.0f64 / 7.5).round() as usize];
+        assert!((st / want - 1.0).abs() < 0.12, "{st} {want}");
+        // overlapping subsets (step 7, L 15): more than the independent prediction
+        let f = uniform_field(0.01, 7, 15);
+        let ps = profile_sigma(&f, &line, &opts, 15, &m, 400, 1).unwrap();
+        let e = compute_strain(&f, &opts, 15).unwrap();
+        let want = e.sigma[f.grid.nx * 20 + 6].eyy;
+        let st = ps.stations[(112.0f64 / 3.5).round() as usize];
+        assert!(st / want > 1.15 && st / want < 1.6, "{st} {want}");
+        assert_eq!(ps.unperturbed, 0);
+        // thread counts do not change it
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| profile_sigma(&f, &line, &opts, 15, &m, 50, 9).unwrap());
+        let two = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap()
+            .install(|| profile_sigma(&f, &line, &opts, 15, &m, 50, 9).unwrap());
+        assert_eq!(one, two);
+    }
+}
