@@ -15,9 +15,9 @@
 //!    `w(d) = ∫₀ᵈ g`, integrated by the trapezoid rule on a 1/8 px lattice (the start of the line
 //!    does not move; a constant offset does not change any strain).
 //! 2. **The subsets.** At every grid point of the measurement's [`Footprint`] that was measured,
-//!    the displacement is what the linear-filter model of its own subset side and the settings'
-//!    shape-function order measures ([`UniformSubset::response`]); points that were not measured
-//!    stay unmeasured.
+//!    the displacement is what a subset of its own side and the settings' shape-function order
+//!    measures of that field ([`super::subset_response`]: the reference frame's own gradient
+//!    weights, or uniform weights); points that were not measured stay unmeasured.
 //! 3. **The strain window and the profile**: [`compute_strain`] with the frame's strain options
 //!    on that field, and the profile along the same line and band ([`ProfileLine::sample`]) of
 //!    the component the DIC profile reads (E_yy).
@@ -29,9 +29,7 @@
 //! The pre-filter (a Gaussian of σ_p ≤ 1 px on both frames) is left out: it blurs the pattern,
 //! not the motion; it changes the measured displacement by the change of the warp across the
 //! kernel, `O(σ_p²·∂²u)`, which is 4e-7 px for the steepest layer tested (`E_yy` excess 0.03,
-//! δ = 20 px). Nor are the subset's pixel weights modelled (a real subset weighs each pixel by
-//! its squared intensity gradient, which is random; averaged over a band the weights are even):
-//! `tests/fe_levelling.rs` measures how closely real correlations follow this model.
+//! δ = 20 px). `tests/fe_levelling.rs` measures how closely real correlations follow the model.
 //!
 //! **Reach.** The filter reads the field up to `L/2 + h·step + step` px beyond each end of the
 //! line (h = (window − 1)/2, the bilinear corner). Where the FE table stops short of that at the
@@ -42,7 +40,7 @@
 use super::footprint::Footprint;
 use crate::error::{Error, Result};
 use crate::field::{Field, Point, Status, Warp};
-use crate::metrology::uniform_subset::UniformSubset;
+use super::subset_response::{Responder, SubsetModel};
 use crate::strain::profile::{ProfileComponent, ProfileLine};
 use crate::strain::{compute_strain, StrainMeasure, StrainOptions};
 
@@ -132,12 +130,13 @@ impl AlongLine {
 }
 
 /// The FE profile `table` (distance from the line start px, strain in `strain.measure`) as the
-/// measurement of `footprint` along `line` would read it with shape-function order
-/// `shape_order` and strain options `strain` (module docs).
+/// measurement of `footprint` along `line` would read it with subsets of `model`, shape-function
+/// order `shape_order` and strain options `strain` (module docs).
 pub fn levelled_profile(
     table: &[(f64, f64)],
     line: &ProfileLine,
     footprint: &Footprint,
+    model: SubsetModel<'_>,
     shape_order: u8,
     strain: &StrainOptions,
 ) -> Result<Levelled> {
@@ -182,7 +181,11 @@ pub fn levelled_profile(
     }
     let (lo, hi) = (lo.min(0.0), hi.max(0.0));
     let w = AlongLine::new(&table, strain.measure, lo, hi)?;
-    let mut models: Vec<UniformSubset> = Vec::new();
+    let mut responder = Responder::new(model, shape_order);
+    let field_at = |x: f64, y: f64| {
+        let s = w.at(along(x, y));
+        [tx * s, ty * s]
+    };
     let mut points = Vec::with_capacity(sides.len());
     for (k, &s) in sides.iter().enumerate() {
         if s == 0 {
@@ -190,16 +193,9 @@ pub fn levelled_profile(
             continue;
         }
         let side = (s / 2) * 2 + 1;
-        let m = match models.iter().position(|m| m.side() == side) {
-            Some(i) => &models[i],
-            None => {
-                models.push(UniformSubset::new(side, shape_order));
-                &models[models.len() - 1]
-            }
-        };
         let (x, y) = grid.position_of(k);
-        let mean = m.response(|x, y| w.at(along(x, y)), x as f64, y as f64);
-        let mut p = Point::from_warp(Warp::translation(mean * tx, mean * ty));
+        let [u, v] = responder.response(&field_at, x, y, side);
+        let mut p = Point::from_warp(Warp::translation(u, v));
         p.subset_px = side as u16;
         points.push(p);
     }
@@ -246,7 +242,7 @@ mod tests {
                 ..StrainOptions::DEFAULT
             };
             let table = vec![(-100.0, 0.02), (0.0, 0.02), (400.0, 0.02)];
-            let l = levelled_profile(&table, &line, &full_footprint(grid, 15), 1, &opts).unwrap();
+            let l = levelled_profile(&table, &line, &full_footprint(grid, 15), SubsetModel::Uniform, 1, &opts).unwrap();
             assert!(l.points.len() > 50);
             let ok: Vec<f64> = l
                 .points
@@ -280,7 +276,7 @@ mod tests {
         // VSG (43 px) and is exact far from the step
         let table = vec![(-200.0, 0.01), (50.0, 0.01), (50.001, 0.03), (400.0, 0.03)];
         let opts = StrainOptions::DEFAULT;
-        let l = levelled_profile(&table, &line, &full_footprint(grid, 15), 1, &opts).unwrap();
+        let l = levelled_profile(&table, &line, &full_footprint(grid, 15), SubsetModel::Uniform, 1, &opts).unwrap();
         let at = |d: f64| crate::compare::interpolate(&l.points, d);
         assert!((at(0.0) - 0.01).abs() < 1e-6, "{}", at(0.0));
         assert!((at(140.0) - 0.03).abs() < 1e-6, "{}", at(140.0));
@@ -303,7 +299,7 @@ mod tests {
         assert_eq!(l.extrapolated_px, 0.0);
         // a table that starts at the line's start: the filter reads 7.5 + 21 px before it
         let short = vec![(0.0, 0.01), (50.0, 0.01), (50.001, 0.03), (400.0, 0.03)];
-        let l = levelled_profile(&short, &line, &full_footprint(grid, 15), 1, &opts).unwrap();
+        let l = levelled_profile(&short, &line, &full_footprint(grid, 15), SubsetModel::Uniform, 1, &opts).unwrap();
         assert!(
             (l.extrapolated_px - (8.0 + 21.0)).abs() < 1.01,
             "{}",

@@ -15,6 +15,7 @@
 pub mod footprint;
 pub mod levelling;
 pub mod profile_sigma;
+pub mod subset_response;
 pub mod verdict;
 
 use serde::{Deserialize, Serialize};

@@ -111,4 +111,16 @@ impl PreparedReference {
     pub fn size(&self) -> (usize, usize) {
         (self.image.width(), self.image.height())
     }
+
+    /// `∂f/∂x` and `∂f/∂y` of the standardised, pre-filtered reference at every pixel centre
+    /// (row-major), the gradients a subset's Gauss–Newton matrix is built from.
+    pub fn gradients(&self) -> (&[f32], &[f32]) {
+        (&self.fx, &self.fy)
+    }
+
+    /// Per-pixel exclusion codes (0 = used; saturated, masked or plain otherwise), `None`
+    /// when no pixel is excluded.
+    pub fn exclusions(&self) -> Option<&[u8]> {
+        self.excluded.as_deref()
+    }
 }
