@@ -205,12 +205,14 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
         "********************************************************************************\n\
          Report: synthetic FE result (closed-form boundary layer), load case 2.24 kV\n\
          ********************************************************************************\n\n\
-         \x20          X         E22 (path: lower stiffener edge, normal)\n\n",
+         \x20          X         E22 (path: normal to the lower stiffener edge; X from the edge, negative inside the stiffener)\n\n",
     );
     let len_mm = (line_end - edge) / s;
-    let n = (len_mm / 0.05).floor() as usize;
+    // the path starts 1 mm inside the stiffener, as an FE path across it would: the levelling
+    // reads the field there (half a subset and the strain window before the line's start)
+    let n = (len_mm / 0.05).floor() as usize + 20;
     for k in 0..=n {
-        let d = k as f64 * 0.05;
+        let d = k as f64 * 0.05 - 1.0;
         let e = last.layer_eyy(edge + d * s + 1e-9).unwrap_or(f64::NAN);
         rpt.push_str(&format!("{d:14.6e}  {e:14.6e}\n"));
     }

@@ -187,7 +187,10 @@ mod tests {
             let (x, y) = sub.position_of(k);
             let kk = ((y - 10) / 5) * 40 + (x - 10) / 5;
             assert_eq!(p.warp.u.to_bits(), f.points[kk].warp.u.to_bits());
-            assert_eq!((p.status, p.subset_px), (f.points[kk].status, f.points[kk].subset_px));
+            assert_eq!(
+                (p.status, p.subset_px),
+                (f.points[kk].status, f.points[kk].subset_px)
+            );
         }
         // a band that leaves the grid is clipped to it; one outside it is none
         let edge = ProfileLine {

@@ -38,9 +38,9 @@
 //! the table).
 
 use super::footprint::Footprint;
+use super::subset_response::{Responder, SubsetModel};
 use crate::error::{Error, Result};
 use crate::field::{Field, Point, Status, Warp};
-use super::subset_response::{Responder, SubsetModel};
 use crate::strain::profile::{ProfileComponent, ProfileLine};
 use crate::strain::{compute_strain, StrainMeasure, StrainOptions};
 
@@ -158,7 +158,8 @@ pub fn levelled_profile(
         return Err(Error::param("levelling: the line has zero length"));
     }
     let largest = sides.iter().copied().max().unwrap_or(0);
-    let reach = largest as f64 / 2.0 + ((strain.window.max(1) - 1) / 2 + 1) as f64 * grid.step as f64;
+    let reach =
+        largest as f64 / 2.0 + ((strain.window.max(1) - 1) / 2 + 1) as f64 * grid.step as f64;
     // the distances the subsets of the region read, along the line
     let along = |x: f64, y: f64| (x - line.from.0) * tx + (y - line.from.1) * ty;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -242,7 +243,15 @@ mod tests {
                 ..StrainOptions::DEFAULT
             };
             let table = vec![(-100.0, 0.02), (0.0, 0.02), (400.0, 0.02)];
-            let l = levelled_profile(&table, &line, &full_footprint(grid, 15), SubsetModel::Uniform, 1, &opts).unwrap();
+            let l = levelled_profile(
+                &table,
+                &line,
+                &full_footprint(grid, 15),
+                SubsetModel::Uniform,
+                1,
+                &opts,
+            )
+            .unwrap();
             assert!(l.points.len() > 50);
             let ok: Vec<f64> = l
                 .points
@@ -276,7 +285,15 @@ mod tests {
         // VSG (43 px) and is exact far from the step
         let table = vec![(-200.0, 0.01), (50.0, 0.01), (50.001, 0.03), (400.0, 0.03)];
         let opts = StrainOptions::DEFAULT;
-        let l = levelled_profile(&table, &line, &full_footprint(grid, 15), SubsetModel::Uniform, 1, &opts).unwrap();
+        let l = levelled_profile(
+            &table,
+            &line,
+            &full_footprint(grid, 15),
+            SubsetModel::Uniform,
+            1,
+            &opts,
+        )
+        .unwrap();
         let at = |d: f64| crate::compare::interpolate(&l.points, d);
         assert!((at(0.0) - 0.01).abs() < 1e-6, "{}", at(0.0));
         assert!((at(140.0) - 0.03).abs() < 1e-6, "{}", at(140.0));
@@ -299,7 +316,15 @@ mod tests {
         assert_eq!(l.extrapolated_px, 0.0);
         // a table that starts at the line's start: the filter reads 7.5 + 21 px before it
         let short = vec![(0.0, 0.01), (50.0, 0.01), (50.001, 0.03), (400.0, 0.03)];
-        let l = levelled_profile(&short, &line, &full_footprint(grid, 15), SubsetModel::Uniform, 1, &opts).unwrap();
+        let l = levelled_profile(
+            &short,
+            &line,
+            &full_footprint(grid, 15),
+            SubsetModel::Uniform,
+            1,
+            &opts,
+        )
+        .unwrap();
         assert!(
             (l.extrapolated_px - (8.0 + 21.0)).abs() < 1.01,
             "{}",

@@ -8,7 +8,10 @@
 //! - peak `E_peak` = largest finite value, at `d_peak`; peak-to-far ratio `E_peak / E_far`;
 //! - boundary-layer decay length δ: least-squares fit of `ln(E − E_far) = a − d/δ` over the
 //!   points beyond the peak and before `d_far` whose excess `E − E_far` is at least 10 % of the
-//!   peak excess (the exponential `E_far(1 + (k − 1) e^{−d/δ})` of the boundary layer);
+//!   peak excess (the exponential `E_far(1 + (k − 1) e^{−d/δ})` of the boundary layer), each
+//!   point weighted by its squared excess: under an even strain error σ the log of an excess x
+//!   has the error σ/x, so the small excesses of the tail, whose logs a ripple of the far field
+//!   or noise would swing most, weigh least;
 //! - RMS difference between two profiles: the second interpolated linearly at the first's
 //!   distances, over the distances both cover.
 
@@ -100,16 +103,19 @@ pub fn metrics(profile: &[(f64, f64)], far_from: f64) -> ProfileMetrics {
     let pts: Vec<(f64, f64)> = fin
         .iter()
         .filter(|(d, v)| *d >= peak_at && *d < far_from && v - far >= 0.1 * excess)
-        .map(|&(d, v)| (d, (v - far).ln()))
+        .map(|&(d, v)| (d, v - far))
         .collect();
     let decay_length = if pts.len() >= 3 && excess > 0.0 {
-        let n = pts.len() as f64;
+        let sw: f64 = pts.iter().map(|p| p.1 * p.1).sum();
         let (mx, my) = (
-            pts.iter().map(|p| p.0).sum::<f64>() / n,
-            pts.iter().map(|p| p.1).sum::<f64>() / n,
+            pts.iter().map(|p| p.1 * p.1 * p.0).sum::<f64>() / sw,
+            pts.iter().map(|p| p.1 * p.1 * p.1.ln()).sum::<f64>() / sw,
         );
-        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-        let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+        let sxy: f64 = pts
+            .iter()
+            .map(|p| p.1 * p.1 * (p.0 - mx) * (p.1.ln() - my))
+            .sum();
+        let sxx: f64 = pts.iter().map(|p| p.1 * p.1 * (p.0 - mx).powi(2)).sum();
         let slope = sxy / sxx;
         if slope < 0.0 {
             -1.0 / slope
@@ -163,7 +169,62 @@ pub fn rms_difference(a: &[(f64, f64)], b: &[(f64, f64)]) -> (f64, usize) {
     )
 }
 
-/// DIC and FE side by side on one line.
+/// The difference of each DIC metric from the levelled FE's, with the DIC's σ
+/// ([`verdict::Difference`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MetricDifferences {
+    /// Peak.
+    pub peak: verdict::Difference,
+    /// Peak position.
+    pub peak_at: verdict::Difference,
+    /// Far field.
+    pub far: verdict::Difference,
+    /// Peak-to-far ratio.
+    pub peak_to_far: verdict::Difference,
+    /// Decay length.
+    pub decay_length: verdict::Difference,
+}
+
+impl MetricDifferences {
+    /// `dic − levelled` per metric with the DIC's σ.
+    pub fn of(
+        dic: &ProfileMetrics,
+        sigma: &profile_sigma::MetricSigma,
+        levelled: &ProfileMetrics,
+    ) -> MetricDifferences {
+        use verdict::Difference as D;
+        MetricDifferences {
+            peak: D::of(dic.peak, levelled.peak, sigma.peak),
+            peak_at: D::of(dic.peak_at, levelled.peak_at, sigma.peak_at),
+            far: D::of(dic.far, levelled.far, sigma.far),
+            peak_to_far: D::of(dic.peak_to_far, levelled.peak_to_far, sigma.peak_to_far),
+            decay_length: D::of(dic.decay_length, levelled.decay_length, sigma.decay_length),
+        }
+    }
+}
+
+/// One distance of a comparison: the DIC profile with its σ, the levelled and the raw FE.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ComparisonRow {
+    /// Distance from the line's start (the comparison's unit).
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub distance: f64,
+    /// The DIC value.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub dic: f64,
+    /// Its σ.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub dic_sigma: f64,
+    /// The levelled FE value.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub levelled: f64,
+    /// The raw FE value (the table interpolated linearly; NaN outside it).
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub raw: f64,
+}
+
+/// DIC and FE side by side on one line: the raw FE, the FE levelled through the frame's own
+/// filter, the DIC with its σ, and the verdicts.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Comparison {
     /// The stiffener line.
@@ -178,15 +239,55 @@ pub struct Comparison {
     pub fe_field_mv_per_m: Option<f64>,
     /// Metrics of the DIC profile.
     pub dic: ProfileMetrics,
-    /// Metrics of the FE profile.
+    /// Their σ ([`profile_sigma`], a parametric bootstrap).
+    pub dic_sigma: profile_sigma::MetricSigma,
+    /// Metrics of the raw FE profile (over the line's own distances).
     pub fe: ProfileMetrics,
-    /// RMS of DIC − FE ([`rms_difference`]).
+    /// Metrics of the levelled FE profile ([`levelling`]).
+    pub levelled: ProfileMetrics,
+    /// DIC − levelled FE per metric, with σ and verdict.
+    pub differences: MetricDifferences,
+    /// DIC − raw FE of the peak-to-far ratio, with σ: what a comparison without levelling
+    /// would conclude.
+    pub raw_peak_to_far: verdict::Difference,
+    /// "consistent" when the peak-to-far ratio and the decay length both are, "differs" when
+    /// either differs, else "undetermined".
+    pub verdict: verdict::Verdict,
+    /// One sentence for people.
+    pub sentence: String,
+    /// The subset weights of the levelling: "reference gradients" or "uniform".
+    pub subset_model: String,
+    /// How far (unit) before the FE table's first row the levelling held its first value.
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub extrapolated: f64,
+    /// RMS of DIC − levelled FE over the stations both have.
     #[serde(deserialize_with = "serde_nan::f64")]
     pub rms_difference: f64,
-    /// Points in that RMS.
+    /// RMS of (DIC − levelled FE) / σ over those stations (near 1 for a right model; the
+    /// stations' errors are correlated, so read it as a summary, not a test).
+    #[serde(deserialize_with = "serde_nan::f64")]
+    pub rms_z: f64,
+    /// Stations in those RMS.
     pub rms_points: usize,
+    /// The profiles side by side.
+    pub rows: Vec<ComparisonRow>,
     /// Unit of distances and decay lengths: "mm" or "px".
     pub distance_unit: String,
+}
+
+impl Comparison {
+    /// The overall verdict of the peak-to-far and decay-length differences.
+    pub fn overall(d: &MetricDifferences) -> verdict::Verdict {
+        use verdict::Verdict as V;
+        let v = [d.peak_to_far.verdict, d.decay_length.verdict];
+        if v.contains(&V::Differs) {
+            V::Differs
+        } else if v.iter().all(|x| *x == V::Consistent) {
+            V::Consistent
+        } else {
+            V::Undetermined
+        }
+    }
 }
 
 #[cfg(test)]

@@ -74,6 +74,9 @@ pub struct ProfileSigma {
     pub unperturbed: usize,
 }
 
+/// The metrics of a profile `(d px, value)`, as the caller defines them (unit, far field).
+pub type MetricsOf<'a> = dyn Fn(&[(f64, f64)]) -> ProfileMetrics + Sync + 'a;
+
 /// A ±1 pixel field's summed-area table over a `w x h` pixel box.
 fn summed_signs(rng: &mut Rng, w: usize, h: usize, table: &mut Vec<i32>) {
     let stride = w + 1;
@@ -120,7 +123,7 @@ pub fn profile_sigma(
     line: &ProfileLine,
     strain: &StrainOptions,
     subset: usize,
-    metric_of: &(dyn Fn(&[(f64, f64)]) -> ProfileMetrics + Sync),
+    metric_of: &MetricsOf<'_>,
     samples: usize,
     seed: u64,
 ) -> Result<ProfileSigma> {
@@ -174,7 +177,7 @@ pub fn profile_sigma(
             summed_signs(&mut rng, bw, bh, &mut tv);
             let mut f = base.clone();
             for (k, p) in f.points.iter_mut().enumerate() {
-                if !p.is_ok() || !(p.sigma_u.is_finite() && p.sigma_v.is_finite()) {
+                if !(p.is_ok() && p.sigma_u.is_finite() && p.sigma_v.is_finite()) {
                     continue;
                 }
                 let (x, y) = sub.position_of(k);
@@ -260,7 +263,10 @@ mod tests {
         }
         let m = (n * ((w - 30) as u64).div_ceil(23)) as f64;
         let (va, vb, r) = (s00 / m, s11 / m, s01 / (s00 * s11).sqrt());
-        assert!((va - 1.0).abs() < 0.05 && (vb - 1.0).abs() < 0.05, "{va} {vb}");
+        assert!(
+            (va - 1.0).abs() < 0.05 && (vb - 1.0).abs() < 0.05,
+            "{va} {vb}"
+        );
         assert!((r - 8.0 / 15.0).abs() < 0.04, "{r}");
     }
 

@@ -154,10 +154,9 @@ mod tests {
 
     #[test]
     fn weighted_response_reproduces_polynomials_and_differs_from_uniform_on_a_kink() {
-        let p = SpecklePattern::random(&SpeckleParams::default(), [-10.0, -10.0, 90.0, 90.0])
-            .unwrap();
-        let img = crate::synth::render(&p, &Deformation::translation(0.0, 0.0), 80, 80, 2)
-            .unwrap();
+        let p =
+            SpecklePattern::random(&SpeckleParams::default(), [-10.0, -10.0, 90.0, 90.0]).unwrap();
+        let img = crate::synth::render(&p, &Deformation::translation(0.0, 0.0), 80, 80, 2).unwrap();
         let prep = PreparedReference::new(&img, &CorrelateOptions::default(), None).unwrap();
         let mut weighted = Responder::new(SubsetModel::Reference(&prep), 1);
         let mut uniform = Responder::new(SubsetModel::Uniform, 1);

@@ -3,6 +3,7 @@
 //! side-view CSV rows, κ(s) profiles and segment means, and a star's centre line.
 
 pub mod columns;
+pub mod comparison_csv;
 pub mod curvature_csv;
 pub mod export;
 pub mod fieldio;

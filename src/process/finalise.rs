@@ -19,7 +19,10 @@
 use super::capture::{Capture, View};
 use super::record::{correlate_options, js, strain_options, FrameRecord, FrameRun};
 use super::report_data::report_data;
-use crate::compare::{metrics, rms_difference, Comparison};
+use crate::compare::levelling::levelled_profile;
+use crate::compare::subset_response::SubsetModel;
+use crate::compare::verdict::{Difference, Verdict};
+use crate::compare::{interpolate, metrics, Comparison, ComparisonRow, MetricDifferences};
 use crate::error::Result;
 use crate::io::write_atomic;
 use crate::model::{fit_alpha, AlphaFit, WidthModel};
@@ -147,10 +150,17 @@ pub fn finalise(
         write_atomic(&out.join("front.vtk.series"), text.as_bytes())?;
         Some(kind)
     };
-    let comparisons = fe_comparisons(c, runs, &mut warnings);
+    let reference = super::metrology::reference_frame(c, &mut warnings);
+    let comparisons = fe_comparisons(c, runs, reference.as_ref(), &mut warnings);
+    for cm in &comparisons {
+        let name = format!("comparison_{}.csv", super::front::sanitize(&cm.line));
+        write_atomic(
+            &out.join(name),
+            crate::output::comparison_csv::comparison_csv(cm).as_bytes(),
+        )?;
+    }
     let noise = still_noise_floor(c, out, runs, &mut warnings);
     let out_of_plane = super::metrology::out_of_plane_bounds(c, runs, &mut warnings);
-    let reference = super::metrology::reference_frame(c, &mut warnings);
     let spec = super::metrology::capture_specification(
         c,
         runs,
@@ -411,14 +421,39 @@ fn curvature_csv(rows: &[CurvatureRow]) -> String {
     csv
 }
 
-/// Each FE profile against the front frame nearest in field that has its line; what cannot be
-/// compared is a warning.
-fn fe_comparisons(c: &Capture, runs: &[FrameRun], warnings: &mut Vec<String>) -> Vec<Comparison> {
+/// Each FE profile against the front frame nearest in field that has its line, levelled through
+/// that frame's filter (the subsets weighted by the `reference` frame's gradients, uniform
+/// without it); what cannot be compared is a warning.
+fn fe_comparisons(
+    c: &Capture,
+    runs: &[FrameRun],
+    reference: Option<&crate::image::Frame>,
+    warnings: &mut Vec<String>,
+) -> Vec<Comparison> {
     let fronts: Vec<&FrameRecord> = runs
         .iter()
         .map(|r| &r.record)
         .filter(|r| r.front.is_some())
         .collect();
+    let opts = correlate_options(c);
+    let strain = strain_options(c);
+    let prepared = match (c.fe_profiles.is_empty(), reference) {
+        (true, _) | (_, None) => None,
+        (false, Some(f)) => match crate::correlate::PreparedReference::new(&f.image, &opts, None) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                warnings.push(format!(
+                    "FE levelling: the reference could not be prepared ({e}); uniform subset \
+                     weights are used"
+                ));
+                None
+            }
+        },
+    };
+    let model = match &prepared {
+        Some(p) => SubsetModel::Reference(p),
+        None => SubsetModel::Uniform,
+    };
     let mut comparisons = Vec::new();
     for fe in &c.fe_profiles {
         let Some(s) = c.scale_px_per_mm else {
@@ -450,24 +485,107 @@ fn fe_comparisons(c: &Capture, runs: &[FrameRun], warnings: &mut Vec<String>) ->
             ));
             continue;
         };
-        let Some(p) = r
-            .front
-            .as_ref()
-            .and_then(|f| f.profiles.iter().find(|p| p.line == fe.line))
-        else {
+        let (Some(p), Some(l)) = (
+            r.front
+                .as_ref()
+                .and_then(|f| f.profiles.iter().find(|p| p.line == fe.line)),
+            c.stiffener_lines.iter().find(|l| l.name == fe.line),
+        ) else {
             continue;
         };
-        let far_from = c
-            .stiffener_lines
+        let line = super::front::profile_line(l);
+        let far = super::front::far_from(l, Some(s));
+        let table_px: Vec<(f64, f64)> = fe.points.iter().map(|&(d, e)| (d * s, e)).collect();
+        let levelled = match levelled_profile(
+            &table_px,
+            &line,
+            &p.footprint,
+            model,
+            opts.shape_order,
+            &strain,
+        ) {
+            Ok(l) => l,
+            Err(e) => {
+                warnings.push(format!("FE profile {}: not levelled: {e}", fe.file));
+                continue;
+            }
+        };
+        let extrapolated = levelled.extrapolated_px / s;
+        if extrapolated > 0.5 / s {
+            warnings.push(format!(
+                "FE profile {}: the table starts {:.3} mm after where the DIC filter reads the \
+                 field at the line's start; the levelled FE holds its first value there (give the \
+                 FE path from inside the stiffener)",
+                fe.file, extrapolated
+            ));
+        }
+        let lev_pts: Vec<(f64, f64)> = levelled.points.iter().map(|&(d, v)| (d / s, v)).collect();
+        let lev_metrics = metrics(&lev_pts, far);
+        let len_mm = line.length() / s;
+        let mut table = fe.points.clone();
+        table.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let raw: Vec<(f64, f64)> = table
             .iter()
-            .find(|l| l.name == fe.line)
-            .map(|l| {
-                l.far_from_mm.unwrap_or_else(|| {
-                    0.6 * ((l.to[0] - l.from[0]).powi(2) + (l.to[1] - l.from[1]).powi(2)).sqrt() / s
-                })
+            .copied()
+            .filter(|&(d, _)| (0.0..=len_mm).contains(&d))
+            .collect();
+        let raw_metrics = metrics(&raw, far);
+        let rows: Vec<ComparisonRow> = p
+            .points
+            .iter()
+            .enumerate()
+            .map(|(i, &(d, v))| ComparisonRow {
+                distance: d,
+                dic: v,
+                dic_sigma: p.sigma.stations.get(i).copied().unwrap_or(f64::NAN),
+                levelled: interpolate(&lev_pts, d),
+                raw: interpolate(&table, d),
             })
-            .unwrap_or(f64::INFINITY);
-        let (rms, n) = rms_difference(&p.points, &fe.points);
+            .collect();
+        let diffs: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| (r.dic - r.levelled, r.dic_sigma))
+            .filter(|x| x.0.is_finite())
+            .collect();
+        let rms = |v: &mut dyn Iterator<Item = f64>| {
+            let (n, s2) = v.fold((0usize, 0.0), |(n, s2), x| (n + 1, s2 + x * x));
+            if n == 0 {
+                f64::NAN
+            } else {
+                (s2 / n as f64).sqrt()
+            }
+        };
+        let differences = MetricDifferences::of(&p.metrics, &p.sigma.metrics, &lev_metrics);
+        let raw_peak_to_far = Difference::of(
+            p.metrics.peak_to_far,
+            raw_metrics.peak_to_far,
+            p.sigma.metrics.peak_to_far,
+        );
+        let verdict = Comparison::overall(&differences);
+        let sentence = format!(
+            "{} in {}: DIC peak-to-far {} ± {} against levelled FE {} ({}); decay length {} ± {} \
+             mm against {} mm ({}); the raw FE's {} would read {}, a difference the DIC filter \
+             makes{}.",
+            fe.line,
+            r.file,
+            fmt_sig(p.metrics.peak_to_far, 3),
+            fmt_sig(p.sigma.metrics.peak_to_far, 2),
+            fmt_sig(lev_metrics.peak_to_far, 3),
+            differences.peak_to_far.phrase(),
+            fmt_sig(p.metrics.decay_length, 3),
+            fmt_sig(p.sigma.metrics.decay_length, 2),
+            fmt_sig(lev_metrics.decay_length, 3),
+            differences.decay_length.phrase(),
+            fmt_sig(raw_metrics.peak_to_far, 3),
+            raw_peak_to_far.phrase(),
+            if verdict == Verdict::Consistent {
+                ": the FE model agrees with the measurement"
+            } else if verdict == Verdict::Differs {
+                ": the FE model and the measurement differ beyond their uncertainty"
+            } else {
+                ""
+            }
+        );
         comparisons.push(Comparison {
             line: fe.line.clone(),
             fe_file: fe.file.clone(),
@@ -475,11 +593,38 @@ fn fe_comparisons(c: &Capture, runs: &[FrameRun], warnings: &mut Vec<String>) ->
             frame_field_mv_per_m: r.field_mv_per_m,
             fe_field_mv_per_m: fe.field_mv_per_m,
             dic: p.metrics.clone(),
-            fe: metrics(&fe.points, far_from),
-            rms_difference: rms,
-            rms_points: n,
+            dic_sigma: p.sigma.metrics.clone(),
+            fe: raw_metrics,
+            levelled: lev_metrics,
+            differences,
+            raw_peak_to_far,
+            verdict,
+            sentence,
+            subset_model: if prepared.is_some() {
+                "reference gradients".into()
+            } else {
+                "uniform".into()
+            },
+            extrapolated,
+            rms_difference: rms(&mut diffs.iter().map(|x| x.0)),
+            rms_z: rms(&mut diffs.iter().filter(|x| x.1 > 0.0).map(|x| x.0 / x.1)),
+            rms_points: diffs.len(),
+            rows,
             distance_unit: "mm".into(),
         });
     }
     comparisons
+}
+
+/// `v` with `digits` significant digits ("NaN" when not finite).
+fn fmt_sig(v: f64, digits: usize) -> String {
+    if !v.is_finite() {
+        return "NaN".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let mag = v.abs().log10().floor() as i32;
+    let decimals = (digits as i32 - 1 - mag).max(0) as usize;
+    format!("{v:.decimals$}")
 }

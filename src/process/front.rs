@@ -22,13 +22,14 @@ use super::guess::{guess_bytes, load_guess};
 use super::record::{
     base_record, correlate_options, frame_dir, read_bytes, strain_options, FrameRecord,
 };
+use crate::compare::footprint::Footprint;
+use crate::compare::profile_sigma::{profile_sigma, ProfileSigma, SAMPLES};
 use crate::compare::{metrics, serde_nan, ProfileMetrics};
 use crate::correlate::tracking::{
     degraded, increment_guess, refind, step, zero_field, AutoLimits, ReferenceMode,
 };
 use crate::correlate::{correlate_prepared, Correlation, Mask, PreparedReference};
 use crate::error::{Error, Result};
-use crate::field::Grid;
 use crate::image::inspect::{frame_stats_with_noise, FrameStats};
 use crate::image::Frame;
 use crate::io::write_atomic;
@@ -39,7 +40,7 @@ use crate::output::status_counts::status_counts_named;
 use crate::output::write::write_field_set;
 use crate::render::preview::{status_preview_rgb, value_preview_rgb};
 use crate::stats::median;
-use crate::strain::profile::{line_profile, ProfileComponent};
+use crate::strain::profile::{ProfileComponent, ProfileLine};
 use crate::strain::{compute_strain, StrainField, StrainStatus, UncertaintySummary};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -149,6 +150,12 @@ pub struct LineProfile {
     pub points: Vec<(f64, f64)>,
     /// Localisation metrics of the profile (distances in `unit`).
     pub metrics: ProfileMetrics,
+    /// The σ of every station and metric (parametric bootstrap,
+    /// [`crate::compare::profile_sigma`]; distances in `unit`).
+    pub sigma: ProfileSigma,
+    /// Which points near the line were measured, with which subsets: what a levelled FE
+    /// profile of this frame needs ([`crate::compare::levelling`]).
+    pub footprint: Footprint,
 }
 
 /// Stage progress callback: (stage, state, seconds, message).
@@ -347,7 +354,7 @@ pub(super) fn front_frame(
     }
     let mut profiles = Vec::new();
     for l in &c.stiffener_lines {
-        let (name, csv, profile) = stiffener_profile(l, &cor.field.grid, &eyy, c.scale_px_per_mm)?;
+        let (name, csv, profile) = stiffener_profile(l, &cor.field, &eyy, c)?;
         put(dir, &name, csv.as_bytes(), &mut outputs)?;
         profiles.push(profile);
     }
@@ -512,39 +519,66 @@ fn put(dir: &Path, name: &str, bytes: &[u8], outputs: &mut Vec<String>) -> Resul
     Ok(())
 }
 
+/// The line of a stiffener line's profile.
+pub(super) fn profile_line(l: &StiffenerLine) -> ProfileLine {
+    ProfileLine {
+        from: (l.from[0], l.from[1]),
+        to: (l.to[0], l.to[1]),
+        width: l.width_px,
+    }
+}
+
+/// Where a stiffener line's far field starts, in the profile's unit (mm with a scale, else px).
+pub(super) fn far_from(l: &StiffenerLine, scale_px_per_mm: Option<f64>) -> f64 {
+    let k = scale_px_per_mm.map_or(1.0, |s| 1.0 / s);
+    match l.far_from_mm {
+        Some(mm) => mm, // without a scale taken as px
+        None => 0.6 * profile_line(l).length() * k,
+    }
+}
+
 /// The E_yy profile along one stiffener line: its CSV's file name, the CSV text and the
-/// profile with its metrics.
+/// profile with its metrics, their σ and the footprint.
 fn stiffener_profile(
     l: &StiffenerLine,
-    grid: &Grid,
+    field: &crate::field::Field,
     eyy: &[f64],
-    scale_px_per_mm: Option<f64>,
+    c: &Capture,
 ) -> Result<(String, String, LineProfile)> {
-    let p = line_profile(
-        grid,
-        eyy,
-        (l.from[0], l.from[1]),
-        (l.to[0], l.to[1]),
-        l.width_px,
-    )?;
-    let len = ((l.to[0] - l.from[0]).powi(2) + (l.to[1] - l.from[1]).powi(2)).sqrt();
+    let line = profile_line(l);
+    let p = line.sample(&field.grid, eyy)?;
+    let scale_px_per_mm = c.scale_px_per_mm;
     let (unit, k) = match scale_px_per_mm {
         Some(s) => ("mm", 1.0 / s),
         None => ("px", 1.0),
     };
-    let far_from = match (l.far_from_mm, scale_px_per_mm) {
-        (Some(mm), Some(_)) => mm,
-        (Some(mm), None) => mm, // no scale: taken as px
-        (None, _) => 0.6 * len * k,
-    };
-    let pts: Vec<(f64, f64)> = p.iter().map(|&(d, v)| (d * k, v)).collect();
+    let far = far_from(l, scale_px_per_mm);
+    let in_unit =
+        |p: &[(f64, f64)]| -> Vec<(f64, f64)> { p.iter().map(|&(d, v)| (d * k, v)).collect() };
+    let pts = in_unit(&p);
+    let opts = correlate_options(c);
+    let strain = strain_options(c);
+    let of = |q: &[(f64, f64)]| metrics(&in_unit(q), far);
+    // one seed per line, so that a rerun gives the same σ
+    let seed = l.name.bytes().fold(0xD1CE_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01B3)
+    });
+    let sigma = profile_sigma(field, &line, &strain, opts.subset, &of, SAMPLES, seed)?;
+    let footprint = Footprint::of(field, &line, strain.window, opts.subset).ok_or_else(|| {
+        Error::Capture(format!(
+            "stiffener line '{}': its band misses the grid",
+            l.name
+        ))
+    })?;
     let name = format!("profile_{}.csv", sanitize(&l.name));
     let profile = LineProfile {
         line: l.name.clone(),
         file: name.clone(),
         unit: unit.into(),
-        metrics: metrics(&pts, far_from),
+        metrics: metrics(&pts, far),
         points: pts,
+        sigma,
+        footprint,
     };
     Ok((
         name,
@@ -629,7 +663,7 @@ fn preview_png((w, h, rgb): (usize, usize, Vec<u8>), what: &str) -> Result<Vec<u
 pub const PREVIEW_WIDTH: usize = 820;
 
 /// A line name as a file-name part: ASCII letters, digits, `-` and `_` kept, others `_`.
-fn sanitize(s: &str) -> String {
+pub(super) fn sanitize(s: &str) -> String {
     s.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || "-_".contains(c) {

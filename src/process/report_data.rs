@@ -145,33 +145,48 @@ pub(super) fn report_data(
             };
             profiles[k].series.push(ProfileSeries {
                 name: format!(
-                    "{} kV: peak/far {:.2}, decay {:.3} {}{bound}",
+                    "{} kV: peak/far {:.2} ± {:.2}, decay {:.3} ± {:.3} {}{bound}",
                     fmt_opt(r.voltage_kv, 2),
                     p.metrics.peak_to_far,
+                    p.sigma.metrics.peak_to_far,
                     p.metrics.decay_length,
+                    p.sigma.metrics.decay_length,
                     p.unit
                 ),
                 points: p.points.clone(),
                 fe: false,
+                band: p.sigma.stations.iter().map(|s| 2.0 * s).collect(),
+                colour: None,
             });
         }
     }
     for cm in comparisons {
-        if let (Some(k), Some(fe)) = (
-            profiles.iter().position(|q| q.line == cm.line),
-            c.fe_profiles.iter().find(|f| f.file == cm.fe_file),
-        ) {
+        if let Some(k) = profiles.iter().position(|q| q.line == cm.line) {
+            let field = fmt_opt(cm.fe_field_mv_per_m, 1);
             profiles[k].series.push(ProfileSeries {
                 name: format!(
-                    "FE {} ({} MV/m): peak/far {:.2}, decay {:.3} {}",
-                    fe.file,
-                    fmt_opt(fe.field_mv_per_m, 1),
-                    cm.fe.peak_to_far,
-                    cm.fe.decay_length,
-                    cm.distance_unit
+                    "FE {} ({field} MV/m) levelled: peak/far {:.2}, decay {:.3} {}",
+                    cm.fe_file, cm.levelled.peak_to_far, cm.levelled.decay_length, cm.distance_unit
                 ),
-                points: fe.points.clone(),
+                points: cm.rows.iter().map(|r| (r.distance, r.levelled)).collect(),
+                fe: false,
+                band: Vec::new(),
+                colour: Some("#000000"),
+            });
+            profiles[k].series.push(ProfileSeries {
+                name: format!(
+                    "FE {} ({field} MV/m) raw: peak/far {:.2}, decay {:.3} {}",
+                    cm.fe_file, cm.fe.peak_to_far, cm.fe.decay_length, cm.distance_unit
+                ),
+                points: c
+                    .fe_profiles
+                    .iter()
+                    .find(|f| f.file == cm.fe_file)
+                    .map(|f| f.points.clone())
+                    .unwrap_or_default(),
                 fe: true,
+                band: Vec::new(),
+                colour: None,
             });
         }
     }
@@ -347,6 +362,8 @@ fn side_section(c: &Capture, out: &Path, runs: &[FrameRun]) -> Option<crate::rep
                 .map(|[s, k]| (s / f, k * f))
                 .collect(),
             fe: false,
+            band: Vec::new(),
+            colour: None,
         });
         if sec.segment_heads.is_empty() {
             let n = sd.segments.len();
@@ -434,6 +451,8 @@ fn probe_series(
                 },
                 points,
                 fe: false,
+                band: Vec::new(),
+                colour: None,
             }
         })
         .collect();

@@ -106,6 +106,11 @@ pub struct ProfileSeries {
     pub points: Vec<(f64, f64)>,
     /// FE curves are drawn dashed.
     pub fe: bool,
+    /// Half-widths of a shaded band around the curve (2σ of a DIC profile), one per point;
+    /// empty for none.
+    pub band: Vec<f64>,
+    /// A colour of its own (CSS), instead of the palette's.
+    pub colour: Option<&'static str>,
 }
 
 /// The DIC profiles of one line (one curve per frame) with FE overlays.

@@ -73,11 +73,12 @@ fn curves(series: &[ProfileSeries], marker: bool) -> Vec<Series<'_>> {
         .enumerate()
         .map(|(k, q)| Series {
             name: &q.name,
+            band: &q.band,
             points: &q.points,
-            colour: if q.fe {
-                "#d62728"
-            } else {
-                PALETTE[k % PALETTE.len()]
+            colour: match (q.colour, q.fe) {
+                (Some(c), _) => c,
+                (None, true) => "#d62728",
+                (None, false) => PALETTE[k % PALETTE.len()],
             },
             line: true,
             marker,
@@ -391,6 +392,7 @@ pub fn render(d: &ReportData) -> Result<String> {
     let mut series = vec![
         Series {
             name: "measured κ (chord/dome)",
+            band: &[],
             points: &cd,
             colour: "#1f77b4",
             line: false,
@@ -399,6 +401,7 @@ pub fn render(d: &ReportData) -> Result<String> {
         },
         Series {
             name: "measured κ (circle fit)",
+            band: &[],
             points: &ci,
             colour: "#2ca02c",
             line: false,
@@ -407,6 +410,7 @@ pub fn render(d: &ReportData) -> Result<String> {
         },
         Series {
             name: &model_name,
+            band: &[],
             points: &d.model_curve,
             colour: "#d62728",
             line: true,
@@ -417,6 +421,7 @@ pub fn render(d: &ReportData) -> Result<String> {
     if !d.fe_curvature.is_empty() {
         series.push(Series {
             name: "FE",
+            band: &[],
             points: &d.fe_curvature,
             colour: "#9467bd",
             line: true,
@@ -447,26 +452,78 @@ pub fn render(d: &ReportData) -> Result<String> {
     // comparisons
     if !d.comparisons.is_empty() {
         h.push_str(
-            "<h2 id=\"fe\">DIC versus FE</h2>\n<table><tr><th>line</th><th>frame</th><th>FE file</th>\
-             <th>peak/far DIC</th><th>peak/far FE</th><th>decay DIC</th><th>decay FE</th>\
-             <th>RMS difference</th></tr>",
+            "<h2 id=\"fe\">DIC versus FE</h2>\n<p>DIC does not measure the strain at a point: \
+             each subset averages the displacement over its pixels and the strain window fits \
+             over its grid points. The FE profile is therefore compared <em>levelled</em>: \
+             passed through the same subsets (weighted by the reference frame's own \
+             gradients), step, strain window and profile band as the measurement. The raw FE is \
+             shown for reference; a difference between it and the DIC is the filter, not the \
+             model. Each DIC metric carries its σ (a parametric bootstrap with the points' \
+             predicted noise, correlated through their overlapping subsets); a difference \
+             within 2σ is consistent. The profile chart shades the DIC's 2σ band; \
+             <code>comparison_&lt;line&gt;.csv</code> holds the three profiles.</p>\n\
+             <table><tr><th>line</th><th>frame</th><th>FE file</th><th>metric</th>\
+             <th>DIC ± σ</th><th>levelled FE</th><th>DIC − levelled</th><th>raw FE</th></tr>",
         );
         for c in &d.comparisons {
-            h.push_str(&format!(
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} {u}</td>\
-                 <td>{} {u}</td><td>{}</td></tr>",
-                esc(&c.line),
-                esc(&c.frame),
-                esc(&c.fe_file),
-                num(c.dic.peak_to_far, 3),
-                num(c.fe.peak_to_far, 3),
-                num(c.dic.decay_length, 3),
-                num(c.fe.decay_length, 3),
-                num(c.rms_difference, 5),
-                u = esc(&c.distance_unit)
-            ));
+            let u = esc(&c.distance_unit);
+            let rows = [
+                (
+                    "peak-to-far",
+                    &c.differences.peak_to_far,
+                    c.fe.peak_to_far,
+                    String::new(),
+                ),
+                (
+                    "decay length",
+                    &c.differences.decay_length,
+                    c.fe.decay_length,
+                    format!(" {u}"),
+                ),
+                ("peak E_yy", &c.differences.peak, c.fe.peak, String::new()),
+                (
+                    "far-field E_yy",
+                    &c.differences.far,
+                    c.fe.far,
+                    String::new(),
+                ),
+            ];
+            for (i, (name, diff, raw, unit)) in rows.iter().enumerate() {
+                let head = if i == 0 {
+                    format!(
+                        "<td rowspan=\"4\">{}</td><td rowspan=\"4\">{}</td><td rowspan=\"4\">{}</td>",
+                        esc(&c.line),
+                        esc(&c.frame),
+                        esc(&c.fe_file)
+                    )
+                } else {
+                    String::new()
+                };
+                h.push_str(&format!(
+                    "<tr>{head}<td>{name}</td><td class=\"n\">{} ± {}{unit}</td>\
+                     <td class=\"n\">{}{unit}</td><td class=\"n\">{} ({})</td>\
+                     <td class=\"n\">{}{unit}</td></tr>",
+                    num(diff.measured, 4),
+                    num(diff.sigma, 4),
+                    num(diff.predicted, 4),
+                    num(diff.value, 4),
+                    esc(&diff.phrase()),
+                    num(*raw, 4),
+                ));
+            }
         }
         h.push_str("</table>\n");
+        for c in &d.comparisons {
+            h.push_str(&format!(
+                "<p class=\"verdict\"><b>{}:</b> {}</p>\n",
+                match c.verdict {
+                    crate::compare::verdict::Verdict::Consistent => "Consistent",
+                    crate::compare::verdict::Verdict::Differs => "Differs",
+                    crate::compare::verdict::Verdict::Undetermined => "Undetermined",
+                },
+                esc(&c.sentence)
+            ));
+        }
     }
     // profiles
     if !d.profiles.is_empty() {

@@ -47,6 +47,7 @@ pub fn resolution_svg(samples: &[StarSample], res: &Resolution) -> String {
     let series = [
         Series {
             name: "centre line: measured / true",
+            band: &[],
             points: &measured,
             colour: "#1f77b4",
             line: false,
@@ -55,6 +56,7 @@ pub fn resolution_svg(samples: &[StarSample], res: &Resolution) -> String {
         },
         Series {
             name: "all rows, per column",
+            band: &[],
             points: &columns,
             colour: "#ff7f0e",
             line: true,
@@ -63,6 +65,7 @@ pub fn resolution_svg(samples: &[StarSample], res: &Resolution) -> String {
         },
         Series {
             name: "degree-12 fit",
+            band: &[],
             points: &fit,
             colour: "#d62728",
             line: true,
@@ -71,6 +74,7 @@ pub fn resolution_svg(samples: &[StarSample], res: &Resolution) -> String {
         },
         Series {
             name: "10 % loss",
+            band: &[],
             points: &low,
             colour: "#555",
             line: true,
@@ -79,6 +83,7 @@ pub fn resolution_svg(samples: &[StarSample], res: &Resolution) -> String {
         },
         Series {
             name: "",
+            band: &[],
             points: &high,
             colour: "#555",
             line: true,
@@ -87,6 +92,7 @@ pub fn resolution_svg(samples: &[StarSample], res: &Resolution) -> String {
         },
         Series {
             name: &l10_name,
+            band: &[],
             points: &l10,
             colour: "#2ca02c",
             line: true,

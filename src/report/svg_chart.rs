@@ -20,6 +20,9 @@ pub struct Series<'a> {
     pub marker: bool,
     /// The line is dashed.
     pub dashed: bool,
+    /// Half-widths of a band drawn around the line (shaded, one per point; empty for none),
+    /// e.g. 2σ.
+    pub band: &'a [f64],
 }
 
 /// A chart as an `<svg>` element; the legend sits top left, or top right with `legend_right`.
@@ -34,7 +37,13 @@ pub fn chart(
     let (l, r, t, b) = (80.0, 20.0, 30.0, 50.0);
     let all: Vec<(f64, f64)> = series
         .iter()
-        .flat_map(|s| s.points.iter().copied())
+        .flat_map(|s| {
+            s.points.iter().enumerate().flat_map(move |(i, &(x, y))| {
+                let b = s.band.get(i).copied().unwrap_or(0.0);
+                let b = if b.is_finite() { b } else { 0.0 };
+                [(x, y - b), (x, y + b)]
+            })
+        })
         .filter(|(x, y)| x.is_finite() && y.is_finite())
         .collect();
     let mut svg = format!(
@@ -107,6 +116,26 @@ pub fn chart(
             .copied()
             .filter(|(x, y)| x.is_finite() && y.is_finite())
             .collect();
+        let banded: Vec<(f64, f64, f64)> = s
+            .points
+            .iter()
+            .zip(s.band)
+            .map(|(&(x, y), &b)| (x, y, b))
+            .filter(|(x, y, b)| x.is_finite() && y.is_finite() && b.is_finite())
+            .collect();
+        if banded.len() > 1 {
+            let upper = banded.iter().map(|&(x, y, b)| (x, y + b));
+            let lower = banded.iter().rev().map(|&(x, y, b)| (x, y - b));
+            let d: Vec<String> = upper
+                .chain(lower)
+                .map(|(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
+                .collect();
+            svg.push_str(&format!(
+                "<polygon fill=\"{}\" fill-opacity=\"0.2\" stroke=\"none\" points=\"{}\"/>",
+                s.colour,
+                d.join(" ")
+            ));
+        }
         if s.line && fin.len() > 1 {
             let d: Vec<String> = fin
                 .iter()

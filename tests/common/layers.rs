@@ -8,14 +8,14 @@
 //! 56 px band; the far field is its last 40 %. The frames are 4 x 4 supersampled, 14-bit
 //! quantised, with independent Gaussian noise in both; the correlation and strain use the
 //! default settings (subset 15 px, step 7 px, 5 x 5 cubic window). The FE table is the exact
-//! profile every 0.5 px from inside the band (d = −40 px) to past the line's end.
+//! profile every 0.5 px from inside the band (d = −80 px) to past the line's end.
 
 #![allow(dead_code)]
 
 use dicurve::compare::levelling::levelled_profile;
 use dicurve::compare::profile_sigma::{profile_sigma, ProfileSigma, SAMPLES};
-use dicurve::compare::{footprint::Footprint, metrics, ProfileMetrics};
 use dicurve::compare::subset_response::SubsetModel;
+use dicurve::compare::{footprint::Footprint, metrics, ProfileMetrics};
 use dicurve::correlate::{correlate, CorrelateOptions, PreparedReference};
 use dicurve::strain::profile::{ProfileComponent, ProfileLine};
 use dicurve::strain::{compute_strain, StrainOptions};
@@ -86,28 +86,39 @@ impl Layer {
         0.6 * self.length()
     }
 
-    /// The exact E_yy profile, every 0.5 px from d = −40 px to 60 px past the line's end.
+    /// The exact E_yy profile, every 0.5 px from d = −80 px to 60 px past the line's end.
     pub fn fe_table(&self) -> Vec<(f64, f64)> {
         let d = self.deformation();
-        let n = ((self.length() + 100.0) / 0.5) as usize;
+        let n = ((self.length() + 140.0) / 0.5) as usize;
         (0..=n)
             .map(|k| {
-                let s = -40.0 + 0.5 * k as f64;
+                let s = -80.0 + 0.5 * k as f64;
                 (s, d.layer_eyy(EDGE_Y + s).unwrap_or(f64::NAN))
             })
             .collect()
     }
 
-    /// Renders the pair with speckle seed `seed`, correlates it with the defaults and compares.
+    /// Renders the pair with speckle and noise seed `seed`, correlates it with the defaults and
+    /// compares.
     pub fn measure(&self, seed: u64) -> Measured {
+        self.measure_with(seed, seed)
+    }
+
+    /// As [`Layer::measure`] with the speckle of seed `speckle_seed` and the noise of
+    /// `noise_seed`.
+    pub fn measure_with(&self, speckle_seed: u64, noise_seed: u64) -> Measured {
+        let seed = noise_seed;
         let (w, h) = (120, (EDGE_Y + self.length() + 60.0) as usize);
         let mut case = SpeckleCase::new(w, h, self.deformation());
         case.speckle = SpeckleParams {
-            seed,
+            seed: speckle_seed,
             ..self.speckle.clone()
         };
-        case.noise = self.noise;
         let (mut r, mut d) = case.render().expect("render");
+        dicurve::synth::add_noise(&mut r, self.noise, seed.wrapping_mul(31).wrapping_add(1))
+            .expect("noise");
+        dicurve::synth::add_noise(&mut d, self.noise, seed.wrapping_mul(31).wrapping_add(2))
+            .expect("noise");
         quantise14(&mut r);
         quantise14(&mut d);
         let opts = CorrelateOptions::default();
@@ -181,5 +192,8 @@ pub fn mean_std(v: &[f64]) -> (f64, f64) {
     let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
-    (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
+    (
+        m,
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt(),
+    )
 }
