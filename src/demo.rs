@@ -213,6 +213,12 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
     let n = (len_mm / 0.05).floor() as usize + 20;
     for k in 0..=n {
         let d = k as f64 * 0.05 - 1.0;
+        if k == 20 {
+            // the node on the edge carries both sides' values, as an FE path across an
+            // interface does: the jump stays a jump
+            let inside = last.layer_eyy(edge - 1e-9).unwrap_or(f64::NAN);
+            rpt.push_str(&format!("{:14.6e}  {inside:14.6e}\n", 0.0));
+        }
         let e = last.layer_eyy(edge + d * s + 1e-9).unwrap_or(f64::NAN);
         rpt.push_str(&format!("{d:14.6e}  {e:14.6e}\n"));
     }

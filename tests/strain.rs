@@ -16,7 +16,7 @@ use dicurve::output::export::{field_csv, npy_files, vtk_structured_grid};
 use dicurve::output::fieldio::parse_field_table;
 use dicurve::rng::Rng;
 use dicurve::strain::{
-    compute_strain, full_window_kernels, StrainField, StrainOptions, StrainStatus,
+    compute_strain, full_window_kernels, overlap_factors, StrainField, StrainOptions, StrainStatus,
 };
 use dicurve::synth::{Deformation, SpeckleCase};
 use nalgebra::{DMatrix, DVector};
@@ -300,8 +300,16 @@ fn uniform_point_sigma_gives_the_kernel_norm_in_full_windows() {
     let sf = compute_strain(&f, &StrainOptions::default(), SUBSET).unwrap();
     let (kx, ky) = full_window_kernels(&StrainOptions::default()).unwrap();
     let step = grid.step as f64;
-    let nx_ = kx.iter().map(|k| k * k).sum::<f64>().sqrt() / step;
-    let ny_ = ky.iter().map(|k| k * k).sum::<f64>().sqrt() / step;
+    // 15 px subsets at step 7 overlap: the independent variances times the overlap factors,
+    // which are 1 without overlap and above 1 here
+    let (fx, fy) = overlap_factors(&kx, &ky, 5, grid.step, SUBSET);
+    assert_eq!(
+        overlap_factors(&kx, &ky, 5, grid.step, grid.step),
+        (1.0, 1.0)
+    );
+    assert!(fx > 1.2 && fy > 1.2, "{fx} {fy}");
+    let nx_ = kx.iter().map(|k| k * k).sum::<f64>().sqrt() / step * fx.sqrt();
+    let ny_ = ky.iter().map(|k| k * k).sum::<f64>().sqrt() / step * fy.sqrt();
     let want = [s * nx_, s * ny_, 0.5 * s * (nx_ * nx_ + ny_ * ny_).sqrt()];
     let mut checked = 0;
     for j in 2..grid.ny - 2 {
@@ -349,7 +357,7 @@ fn measured_and_predicted(step: usize) -> ([f64; 3], [f64; 3]) {
 }
 
 #[test]
-fn predicted_strain_sigma_matches_correlated_speckle_without_overlap() {
+fn predicted_strain_sigma_matches_correlated_speckle_with_and_without_overlap() {
     // step = subset: neighbouring subsets share no pixel, point noise is independent as the
     // propagation assumes, and the prediction (from the frames' estimated noise) holds
     let (meas, pred) = measured_and_predicted(SUBSET);
@@ -364,9 +372,8 @@ fn predicted_strain_sigma_matches_correlated_speckle_without_overlap() {
             "component {n}: measured/predicted {r}"
         );
     }
-    // step 7 < subset 15: overlapping subsets correlate the noise of vertically (horizontally)
-    // neighbouring points, where the ∂/∂x (∂/∂y) kernel has the same sign, so the scatter
-    // exceeds the independent-noise prediction (the documented limitation, about 1.3x here)
+    // step 7 < subset 15: overlapping subsets correlate the noise of neighbouring points, which
+    // the overlap factors carry into σ (without them the scatter was about 1.3x the prediction)
     let (meas, pred) = measured_and_predicted(7);
     for n in 0..3 {
         let r = meas[n] / pred[n];
@@ -374,7 +381,10 @@ fn predicted_strain_sigma_matches_correlated_speckle_without_overlap() {
             "step 7: component {n}: measured {:.3e}, predicted {:.3e}, ratio {r:.3}",
             meas[n], pred[n]
         );
-        assert!(r > 1.05 && r < 1.6, "component {n}: measured/predicted {r}");
+        assert!(
+            (r - 1.0).abs() < 0.15,
+            "component {n}: measured/predicted {r}"
+        );
     }
 }
 
@@ -396,7 +406,8 @@ fn predicted_strain_sigma_matches_monte_carlo() {
     let hole = 8 * grid.nx + 9; // (9, 8): inside the window of (8, 8)
     clean.points[hole] = Point::invalid(Status::LowCorrelation);
     let opts = StrainOptions::default();
-    let pred = compute_strain(&clean, &opts, SUBSET).unwrap();
+    // independent draws: subsets no larger than the step, so that none overlap
+    let pred = compute_strain(&clean, &opts, grid.step).unwrap();
     let centres: Vec<usize> = [3, 8, 13, 18]
         .iter()
         .flat_map(|&j| [3, 8, 13, 18].map(|i| j * grid.nx + i))
@@ -412,7 +423,7 @@ fn predicted_strain_sigma_matches_monte_carlo() {
             p.warp.u += sigma * rng.normal();
             p.warp.v += sigma * rng.normal();
         }
-        let s = compute_strain(&f, &opts, SUBSET).unwrap();
+        let s = compute_strain(&f, &opts, grid.step).unwrap();
         for (c, &k) in centres.iter().enumerate() {
             assert_eq!(s.status[k], StrainStatus::Ok);
             let e = s.values[k];

@@ -5,13 +5,18 @@
 //! A profile is `(d, E_yy)` with `d` the distance (mm, or px when no scale is known) from the
 //! line start on the stiffener edge, running away from the stiffener. Metrics:
 //! - far field `E_far` = mean of the finite values with `d ≥ d_far`;
-//! - peak `E_peak` = largest finite value, at `d_peak`; peak-to-far ratio `E_peak / E_far`;
-//! - boundary-layer decay length δ: least-squares fit of `ln(E − E_far) = a − d/δ` over the
-//!   points beyond the peak and before `d_far` whose excess `E − E_far` is at least 10 % of the
-//!   peak excess (the exponential `E_far(1 + (k − 1) e^{−d/δ})` of the boundary layer), each
-//!   point weighted by its squared excess: under an even strain error σ the log of an excess x
-//!   has the error σ/x, so the small excesses of the tail, whose logs a ripple of the far field
-//!   or noise would swing most, weigh least;
+//! - peak `E_peak`, at `d_peak`: the vertex of the parabola through the largest finite value
+//!   and its two neighbours (when both exist at distinct distances, the three are concave and
+//!   both neighbours lie within half the peak excess `E_peak − E_far` of the top, i.e. a rounded
+//!   top and not a kink; else the largest value itself): the vertex follows a noisy top smoothly, where the largest
+//!   value alone jumps from station to station and is biased up by the noise; peak-to-far ratio
+//!   `E_peak / E_far`;
+//! - boundary-layer decay length δ: least-squares fit of `E − E_far = A·e^{−(d − d_peak)/δ}` (the
+//!   exponential `E_far(1 + (k − 1) e^{−d/δ})` of the boundary layer) to the points with
+//!   `d_peak ≤ d < d_far`, on E itself, so that every point weighs by the same strain error
+//!   (no threshold, whose noisy crossing would decide which points count): for each δ the best
+//!   A is linear, δ is found on a log-spaced scan from 1/1000 to 100 times the fitted range and
+//!   refined by golden section; none (NaN) when the best δ is at the scan's end or A ≤ 0;
 //! - RMS difference between two profiles: the second interpolated linearly at the first's
 //!   distances, over the distances both cover.
 
@@ -89,39 +94,25 @@ pub fn metrics(profile: &[(f64, f64)], far_from: f64) -> ProfileMetrics {
     } else {
         far_v.iter().sum::<f64>() / far_v.len() as f64
     };
-    let (peak_at, peak) = fin
+    let top = fin
         .iter()
-        .copied()
-        .fold((f64::NAN, f64::NAN), |(pd, pv), (d, v)| {
-            if !(v <= pv) {
-                (d, v)
-            } else {
-                (pd, pv)
-            }
+        .enumerate()
+        .fold(None, |best: Option<usize>, (i, &(_, v))| match best {
+            Some(b) if !(v > fin[b].1) => Some(b),
+            _ => Some(i),
         });
+    let (peak_at, peak) = match top {
+        None => (f64::NAN, f64::NAN),
+        Some(i) => vertex(&fin, i, far),
+    };
     let excess = peak - far;
     let pts: Vec<(f64, f64)> = fin
         .iter()
-        .filter(|(d, v)| *d >= peak_at && *d < far_from && v - far >= 0.1 * excess)
-        .map(|&(d, v)| (d, v - far))
+        .filter(|(d, _)| *d >= peak_at && *d < far_from)
+        .map(|&(d, v)| (d - peak_at, v - far))
         .collect();
     let decay_length = if pts.len() >= 3 && excess > 0.0 {
-        let sw: f64 = pts.iter().map(|p| p.1 * p.1).sum();
-        let (mx, my) = (
-            pts.iter().map(|p| p.1 * p.1 * p.0).sum::<f64>() / sw,
-            pts.iter().map(|p| p.1 * p.1 * p.1.ln()).sum::<f64>() / sw,
-        );
-        let sxy: f64 = pts
-            .iter()
-            .map(|p| p.1 * p.1 * (p.0 - mx) * (p.1.ln() - my))
-            .sum();
-        let sxx: f64 = pts.iter().map(|p| p.1 * p.1 * (p.0 - mx).powi(2)).sum();
-        let slope = sxy / sxx;
-        if slope < 0.0 {
-            -1.0 / slope
-        } else {
-            f64::NAN
-        }
+        exponential_decay(&pts)
     } else {
         f64::NAN
     };
@@ -135,12 +126,91 @@ pub fn metrics(profile: &[(f64, f64)], far_from: f64) -> ProfileMetrics {
     }
 }
 
-/// Linear interpolation of a profile sorted by distance (NaN outside its range).
+/// The vertex (d, value) of the parabola through point `i` of `p` and its neighbours, or the
+/// point itself when that parabola does not exist, is not concave or the top is a kink above a
+/// far field `far` (module docs).
+fn vertex(p: &[(f64, f64)], i: usize, far: f64) -> (f64, f64) {
+    let own = p[i];
+    if i == 0 || i + 1 >= p.len() {
+        return own;
+    }
+    let ((x0, y0), (x1, y1), (x2, y2)) = (p[i - 1], own, p[i + 1]);
+    let floor = if far.is_finite() {
+        y1 - 0.5 * (y1 - far)
+    } else {
+        f64::NEG_INFINITY
+    };
+    if !(x0 < x1 && x1 < x2 && y0 >= floor && y2 >= floor) {
+        return own;
+    }
+    // y = a (x − x1)² + b (x − x1) + y1 through the three points
+    let (h0, h2) = (x0 - x1, x2 - x1);
+    let (r0, r2) = ((y0 - y1) / h0, (y2 - y1) / h2);
+    let a = (r2 - r0) / (h2 - h0);
+    let b = r0 - a * h0;
+    if !(a < 0.0) {
+        return own;
+    }
+    let t = (-b / (2.0 * a)).clamp(h0, h2);
+    (x1 + t, y1 + a * t * t + b * t)
+}
+
+/// δ of the least-squares fit `y = A e^{−x/δ}` to `(x, y)` (module docs); NaN without a decay.
+fn exponential_decay(pts: &[(f64, f64)]) -> f64 {
+    let range = pts.iter().map(|p| p.0).fold(0.0, f64::max);
+    if !(range > 0.0) {
+        return f64::NAN;
+    }
+    // the residual of the best A for a given ln δ, and that A
+    let fit = |ln_delta: f64| -> (f64, f64) {
+        let delta = ln_delta.exp();
+        let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+        for &(x, y) in pts {
+            let e = (-x / delta).exp();
+            sxy += e * y;
+            sxx += e * e;
+            syy += y * y;
+        }
+        let a = sxy / sxx;
+        (syy - a * sxy, a)
+    };
+    let (lo, hi) = ((range / 1000.0).ln(), (range * 100.0).ln());
+    let n = 80;
+    let at = |k: usize| lo + (hi - lo) * k as f64 / n as f64;
+    let best = (0..=n)
+        .min_by(|&a, &b| fit(at(a)).0.total_cmp(&fit(at(b)).0))
+        .unwrap_or(0);
+    if best == 0 || best == n {
+        return f64::NAN;
+    }
+    let (mut a, mut b) = (at(best - 1), at(best + 1));
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..60 {
+        let (c, d) = (b - g * (b - a), a + g * (b - a));
+        if fit(c).0 < fit(d).0 {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    let ln_delta = 0.5 * (a + b);
+    if fit(ln_delta).1 > 0.0 {
+        ln_delta.exp()
+    } else {
+        f64::NAN
+    }
+}
+
+/// Linear interpolation of a profile sorted by distance (NaN outside its range); at a distance
+/// given twice (a jump, as an FE node on an interface carries) the later value.
 pub fn interpolate(profile: &[(f64, f64)], d: f64) -> f64 {
     if profile.is_empty() || !(d >= profile[0].0) || !(d <= profile[profile.len() - 1].0) {
         return f64::NAN;
     }
-    let k = profile.partition_point(|p| p.0 < d);
+    let k = profile.partition_point(|p| p.0 <= d);
+    if k >= profile.len() {
+        return profile[profile.len() - 1].1;
+    }
     if k == 0 {
         return profile[0].1;
     }
@@ -307,5 +377,24 @@ mod tests {
         assert!((m.decay_length - 1.0).abs() < 0.02, "{m:?}");
         let (r, n) = rms_difference(&p, &p);
         assert!(r < 1e-15 && n == 400);
+        // a parabolic top: its vertex between the stations
+        let q: Vec<(f64, f64)> = (0..20)
+            .map(|k| {
+                let d = k as f64;
+                (d, 2.0 - 0.01 * (d - 7.3).powi(2))
+            })
+            .collect();
+        let m = metrics(&q, 15.0);
+        assert!(
+            (m.peak_at - 7.3).abs() < 1e-9 && (m.peak - 2.0).abs() < 1e-12,
+            "{m:?}"
+        );
+        // a jump: the later value at its distance, linear on either side
+        let j = [(0.0, 1.0), (1.0, 1.0), (1.0, 3.0), (2.0, 5.0)];
+        assert_eq!(interpolate(&j, 1.0), 3.0);
+        assert_eq!(interpolate(&j, 0.5), 1.0);
+        assert_eq!(interpolate(&j, 1.5), 4.0);
+        assert_eq!(interpolate(&j, 2.0), 5.0);
+        assert!(interpolate(&j, 2.5).is_nan() && interpolate(&j, -0.1).is_nan());
     }
 }

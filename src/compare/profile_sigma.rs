@@ -5,9 +5,10 @@
 //! are non-linear in the profile (a maximum, a selection of points, a log fit), so their σ is
 //! not propagated by formula: the measured field is perturbed `N` times ([`SAMPLES`]) by
 //! simulated displacement noise with the statistics the correlation predicts, and each perturbed
-//! field goes through the same strain fit, profile and metrics; σ of a station or a metric is the
-//! standard deviation over the samples (n − 1; over the samples where the metric is defined,
-//! NaN when fewer than half are).
+//! field goes through the same strain fit, profile and metrics; σ of a station or a metric is
+//! half the width of the central 68.3 % of the samples (the 15.87th to 84.13th percentile: the
+//! σ of a Gaussian, and unmoved by the rare sample whose fit runs off), over the samples where
+//! it is defined, NaN when fewer than half are.
 //!
 //! **The simulated noise.** A first-order subset of side L measures the displacement as the
 //! gradient-weighted mean of its pixels' residuals, so two subsets that share pixels share noise:
@@ -31,6 +32,7 @@ use super::{serde_nan, ProfileMetrics};
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::rng::Rng;
+use crate::stats::percentile;
 use crate::strain::profile::{ProfileComponent, ProfileLine};
 use crate::strain::{compute_strain, StrainOptions};
 use rayon::prelude::*;
@@ -104,15 +106,15 @@ fn box_sum(table: &[i32], stride: usize, x0: usize, y0: usize, x1: usize, y1: us
         + table[y0 * stride + x0]
 }
 
-/// Standard deviation (n − 1) of the finite values; NaN when fewer than `min` are finite.
+/// Half the central 68.3 % interval of the finite values (module docs); NaN when fewer than
+/// `min` are finite.
 fn std_of(values: impl Iterator<Item = f64>, min: usize) -> f64 {
     let v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
     if v.len() < min.max(2) {
         return f64::NAN;
     }
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    let mut v = v;
+    0.5 * (percentile(&mut v, 0.841_34) - percentile(&mut v, 0.158_66))
 }
 
 /// The σ of the E_yy profile of `field` along `line` (strain options `strain`, options' subset

@@ -11,7 +11,7 @@
 //! | `valid` | 0/1 | 1 for status ok, else 0 |
 //! | `status` | name | the point's status ([`crate::field::Status::name`]: `ok`, `no-texture`, ...) |
 //! | `sigma_u_px`, `sigma_v_px` | px | predicted standard deviation of u, v from the frames' estimated noise ([`crate::field::Point::sigma_u`]) |
-//! | `sigma_exx`, `sigma_eyy`, `sigma_exy` | 1 | predicted standard deviation of the strains, propagated from the points' σ under independent point noise ([`crate::strain`]) |
+//! | `sigma_exx`, `sigma_eyy`, `sigma_exy` | 1 | predicted standard deviation of the strains, propagated from the points' σ, correlated between overlapping subsets ([`crate::strain`]) |
 //! | `subset_px` | px | side of the subset the point was measured with: the chosen subset, or larger where that one held too little texture ([`crate::field::Point::subset_px`]) |
 //!
 //! Every value column of an invalid point is `NaN`, the strain columns also where the strain is

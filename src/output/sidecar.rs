@@ -339,7 +339,7 @@ pub fn field_json_with(
         "frames": c.frames,
         "grid": c.field.grid,
         "units": { "positions": "px (reference frame)", "displacements": "px", "strain": "dimensionless Green-Lagrange (tensor shear)", "times": "s",
-                   "uncertainty": "predicted standard deviations from the frames' estimated noise: sigma_u, sigma_v in px; strain sigmas dimensionless, assuming independent point noise",
+                   "uncertainty": "predicted standard deviations from the frames' estimated noise: sigma_u, sigma_v in px; strain sigmas dimensionless, with the noise of overlapping subsets correlated by their overlap",
                    "frames": "noise sigma as a fraction of full scale; min_texture in (full scale/px)^2; excluded_share of the reference's pixels" },
         "points": n,
         "valid": c.field.valid_count(),

@@ -58,14 +58,19 @@
 //! `σ(E_xx) = σ(u_x)`, `σ(E_yy) = σ(v_y)`, `σ(E_xy) = ½ √(V(u_y) + V(v_x))`. It is NaN where the
 //! strain is not ok or any point of the window lacks a finite σ.
 //!
-//! The independence assumption holds when the grid step is at least the subset size. With a
-//! smaller step, neighbouring subsets share pixels and their noise is positively correlated.
-//! Across the derivative direction the kernel is a difference (`k^x` changes sign with ξ), which
-//! cancels part of that correlated noise, but along it the weights share their sign (`k^x` on
-//! the columns next to the centre, ξ = ±1/h, has one sign for every η), which adds to it. For the 5 x 5 cubic fit the
-//! second effect wins: on synthetic speckle with the reference setting (subset 15 px, step 7 px)
-//! the measured strain scatter is about 1.3x the prediction, while with step = subset the two
-//! agree to a few percent. Read the σ as a lower bound of the noise when step < subset.
+//! **Overlapping subsets.** With a grid step below the subset side L, neighbouring subsets share
+//! pixels and their noise is correlated: for an even texture the errors of two first-order
+//! subsets at offset (Δx, Δy) correlate by their overlap fraction
+//! `ρ = max(0, 1 − |Δx|/L)·max(0, 1 − |Δy|/L)`. Along the derivative direction the kernel is a
+//! difference, which cancels part of that shared noise; across it the weights share their sign,
+//! which adds to it; for the 5 x 5 cubic fit at step 7 px and L = 15 px the second wins (the
+//! independent-noise variance is about 1.3² too small). The variances above are therefore
+//! multiplied by the full window's factors `F_x = Σ_ab k^x_a k^x_b ρ_ab / Σ_a (k^x_a)²` (and
+//! `F_y` with k^y; the covariance terms by `√(F_x F_y)`), computed once per setting
+//! ([`overlap_factors`]; L is the `subset` given to [`compute_strain`], 0 for none). This is
+//! exact for even σ and full windows; partial windows and grown subsets take the same factors.
+//! `tests/strain.rs` checks the result against the scatter of real correlations at step 7 and
+//! step 15.
 //!
 //! Each point is computed independently from its window in a fixed order, so results are
 //! identical for any thread count (rows run in parallel with rayon).
@@ -211,7 +216,8 @@ pub struct StrainField {
     /// Displacement gradient per point (NaN where the status is not ok).
     pub gradients: Vec<Gradient>,
     /// Predicted standard deviation of each strain component per point (dimensionless), from
-    /// the points' `sigma_u`, `sigma_v` under independent point noise (module docs); NaN where
+    /// the points' `sigma_u`, `sigma_v`, their noise correlated by the overlap of their subsets
+    /// (module docs); NaN where
     /// the status is not ok or a point of the window has no finite σ.
     pub sigma: Vec<GreenLagrange>,
     /// Why each point has (or has no) strain.
@@ -432,7 +438,38 @@ fn axpy(acc: &mut [f64], k: f64, x: &[f64]) {
     }
 }
 
-/// Strain of a displacement field; `subset` (px) only enters the reported VSG.
+/// The factors `(F_x, F_y)` by which subsets of side `subset` px that overlap at grid step
+/// `step` px multiply the independent-noise variances of the gradient of full windows with
+/// kernels `kx`, `ky` over `w x w` points (module docs); 1 without overlap.
+pub fn overlap_factors(kx: &[f64], ky: &[f64], w: usize, step: usize, subset: usize) -> (f64, f64) {
+    if subset == 0 || step >= subset {
+        return (1.0, 1.0);
+    }
+    let l = subset as f64;
+    let rho = |d: i64| (1.0 - (d.unsigned_abs() as f64 * step as f64) / l).max(0.0);
+    let factor = |k: &[f64]| {
+        let (mut num, mut den) = (0.0, 0.0);
+        for a in 0..w * w {
+            den += k[a] * k[a];
+            for b in 0..w * w {
+                let (di, dj) = (
+                    (a % w) as i64 - (b % w) as i64,
+                    (a / w) as i64 - (b / w) as i64,
+                );
+                num += k[a] * k[b] * rho(di) * rho(dj);
+            }
+        }
+        if den > 0.0 {
+            num / den
+        } else {
+            1.0
+        }
+    };
+    (factor(kx), factor(ky))
+}
+
+/// Strain of a displacement field; `subset` (px) enters the reported VSG and the correlation of
+/// overlapping subsets' noise in σ (module docs).
 pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Result<StrainField> {
     opts.validate()?;
     let grid = field.grid;
@@ -491,6 +528,8 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
         eyy: f64::NAN,
         exy: f64::NAN,
     };
+    let (f_x, f_y) = overlap_factors(&fkx, &fky, basis.w, grid.step, subset);
+    let f_xy = (f_x * f_y).sqrt();
     let scale2 = scale * scale;
     // the point's result from its 10 window sums: Σk^x u, Σk^y u, Σk^x v, Σk^y v and
     // Σ(k^x)²σ_u², Σ(k^y)²σ_u², Σk^x k^y σ_u², Σ(k^x)²σ_v², Σ(k^y)²σ_v², Σk^x k^y σ_v²
@@ -502,12 +541,12 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
             vy: a[3] * scale,
         };
         let var = GradientVariance {
-            ux: a[4] * scale2,
-            uy: a[5] * scale2,
-            ux_uy: a[6] * scale2,
-            vx: a[7] * scale2,
-            vy: a[8] * scale2,
-            vx_vy: a[9] * scale2,
+            ux: a[4] * scale2 * f_x,
+            uy: a[5] * scale2 * f_y,
+            ux_uy: a[6] * scale2 * f_xy,
+            vx: a[7] * scale2 * f_x,
+            vy: a[8] * scale2 * f_y,
+            vx_vy: a[9] * scale2 * f_xy,
         };
         (g, opts.measure.sigma(&g, &var), StrainStatus::Ok)
     };
