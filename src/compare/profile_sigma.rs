@@ -17,10 +17,9 @@
 //! `σ_k · S_k / L_k`, with `S_k` the sum over the point's subset of independent ±1 pixel values
 //! (each draw one random bit; the sum of L² of them is Gaussian to a good approximation and has
 //! variance L²), `σ_k` the point's predicted σ_u or σ_v ([`crate::field::Point::sigma_u`]) and
-//! `L_k` its own subset side; u and v get independent pixel fields. This is the correlation the
-//! strain's own σ leaves out ([`crate::strain`]: there the points are taken as independent, which
-//! at step 7 px and subset 15 px under-predicts the strain noise by about 1.3x); through the
-//! bootstrap it is carried into every station and metric. Points without a finite σ are left
+//! `L_k` its own subset side; u and v get independent pixel fields (the same correlation as
+//! the strain σ's overlap factors, [`crate::strain`], here with every point's own σ and side);
+//! through the bootstrap it is carried into every station and metric. Points without a finite σ are left
 //! unperturbed and counted ([`ProfileSigma::unperturbed`]).
 //!
 //! Only the region of the field that the profile reads is perturbed and refitted
@@ -295,13 +294,16 @@ mod tests {
         // the station on grid point (5, 20): y = 20 + 300 = 320, d = 240
         let st = ps.stations[(240.0f64 / 7.5).round() as usize];
         assert!((st / want - 1.0).abs() < 0.12, "{st} {want}");
-        // overlapping subsets (step 7, L 15): more than the independent prediction
+        // overlapping subsets (step 7, L 15): the strain σ's overlap factors model the same
+        // correlation (for even σ and full windows exactly)
         let f = uniform_field(0.01, 7, 15);
         let ps = profile_sigma(&f, &line, &opts, 15, &m, 400, 1).unwrap();
         let e = compute_strain(&f, &opts, 15).unwrap();
         let want = e.sigma[f.grid.nx * 20 + 6].eyy;
         let st = ps.stations[(112.0f64 / 3.5).round() as usize];
-        assert!(st / want > 1.15 && st / want < 1.6, "{st} {want}");
+        assert!((st / want - 1.0).abs() < 0.12, "{st} {want}");
+        let independent = compute_strain(&f, &opts, 7).unwrap().sigma[f.grid.nx * 20 + 6].eyy;
+        assert!(st / independent > 1.15, "{st} {independent}");
         assert_eq!(ps.unperturbed, 0);
         // thread counts do not change it
         let one = rayon::ThreadPoolBuilder::new()
