@@ -524,10 +524,14 @@ fn fe_comparisons(
         let len_mm = line.length() / s;
         let mut table = fe.points.clone();
         table.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // a distance given twice is a jump; on the line the later (outer) side counts
         let raw: Vec<(f64, f64)> = table
             .iter()
-            .copied()
-            .filter(|&(d, _)| (0.0..=len_mm).contains(&d))
+            .enumerate()
+            .filter(|&(i, &(d, _))| {
+                (0.0..=len_mm).contains(&d) && table.get(i + 1).is_none_or(|n| n.0 != d)
+            })
+            .map(|(_, &p)| p)
             .collect();
         let raw_metrics = metrics(&raw, far);
         let rows: Vec<ComparisonRow> = p

@@ -153,10 +153,11 @@ impl Layer {
         )
         .expect("levelled");
         assert_eq!(lev.extrapolated_px, 0.0);
+        // on the line, d = 0 is the layer's side of the edge
         let raw: Vec<(f64, f64)> = self
             .fe_table()
             .into_iter()
-            .filter(|p| p.0 >= 0.0 && p.0 <= self.length())
+            .filter(|p| p.0 > 0.0 && p.0 <= self.length())
             .collect();
         Measured {
             dic: of(&dic_points),
