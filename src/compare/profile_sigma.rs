@@ -17,7 +17,9 @@
 //! `σ_k · S_k / L_k`, with `S_k` the sum over the point's subset of independent ±1 pixel values
 //! (each draw one random bit; the sum of L² of them is Gaussian to a good approximation and has
 //! variance L²), `σ_k` the point's predicted σ_u or σ_v ([`crate::field::Point::sigma_u`]) and
-//! `L_k` its own subset side; u and v get independent pixel fields (the same correlation as
+//! `L_k` its own subset side. Only v is perturbed: u's noise enters E_yy only through
+//! `u_y·δu_y`, second order (below 1 % of v's share of the variance while |u_y| < 0.01), and
+//! leaving it out halves the work (the same correlation as
 //! the strain σ's overlap factors, [`crate::strain`], here with every point's own σ and side);
 //! through the bootstrap it is carried into every station and metric. Points without a finite σ are left
 //! unperturbed and counted ([`ProfileSigma::unperturbed`]).
@@ -173,8 +175,7 @@ pub fn profile_sigma(
         .into_par_iter()
         .map(|s| -> Result<(Vec<f64>, ProfileMetrics)> {
             let mut rng = Rng::stream(seed, s as u64);
-            let (mut tu, mut tv) = (Vec::new(), Vec::new());
-            summed_signs(&mut rng, bw, bh, &mut tu);
+            let mut tv = Vec::new();
             summed_signs(&mut rng, bw, bh, &mut tv);
             let mut f = base.clone();
             for (k, p) in f.points.iter_mut().enumerate() {
@@ -186,9 +187,7 @@ pub fn profile_sigma(
                 let h = l / 2;
                 let (bx, by) = (x - h - x_lo, y - h - y_lo);
                 let (ex, ey) = (bx + l, by + l);
-                let su = f64::from(box_sum(&tu, bw + 1, bx, by, ex, ey));
                 let sv = f64::from(box_sum(&tv, bw + 1, bx, by, ex, ey));
-                p.warp.u += p.sigma_u * su / l as f64;
                 p.warp.v += p.sigma_v * sv / l as f64;
             }
             let e = compute_strain(&f, strain, subset)?;
