@@ -232,6 +232,27 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
         ));
     }
     write_atomic(&dir.join("fe/curvature.csv"), fc.as_bytes())?;
+    // the FE displacement field of the last load case on a 0.1 mm lattice whose origin is the
+    // lower stiffener edge at mid-width, so that both band edges are node rows
+    let (cx_px, step) = (0.5 * (w - 1.0), 0.1);
+    let node = |px: f64, origin: f64| (px - origin) / s;
+    let (i0, i1) = (
+        (node(-8.0, cx_px) / step).floor() as i64,
+        (node(w + 8.0, cx_px) / step).ceil() as i64,
+    );
+    let (j0, j1) = (
+        (node(-8.0, edge) / step).floor() as i64,
+        (node(h + 8.0, edge) / step).ceil() as i64,
+    );
+    let mut disp = String::from("x_mm,y_mm,u_mm,v_mm\n");
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            let (x, y) = (i as f64 * step, j as f64 * step);
+            let [u, v] = last.displacement(cx_px + x * s, edge + y * s);
+            disp.push_str(&format!("{x:.4},{y:.4},{:.7},{:.7}\n", u / s, v / s));
+        }
+    }
+    write_atomic(&dir.join("fe/disp_2.24kV.csv"), disp.as_bytes())?;
     // manifest
     let cx = 0.5 * (w - 1.0);
     let top_edge = band_centre_y - 0.5 * band_width;
@@ -253,8 +274,11 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
          width_px = {:.0}\n\n\
          [[stiffener_lines]]\nname = \"upper\"\nfrom = [{cx:.1}, {top_edge:.1}]\nto = [{cx:.1}, {:.1}]\n\
          width_px = {:.0}\n\n\
-         [fe]\ncurvature = \"fe/curvature.csv\"\n\n\
-         [[fe.profiles]]\nline = \"lower\"\nfile = \"fe/eyy_2.24kV.rpt\"\nvoltage_kv = 2.24\n\n",
+         [fe]\ncurvature = \"fe/curvature.csv\"\norigin_px = [{cx:.1}, {edge:.1}]\n\n\
+         [[fe.profiles]]\nline = \"lower\"\nfile = \"fe/eyy_2.24kV.rpt\"\nvoltage_kv = 2.24\n\n\
+         # the FE displacement field, compared map to map by virtual DIC; x, y in mm from\n\
+         # origin_px (the lower stiffener edge at mid-width), image directions\n\
+         [[fe.fields]]\nfile = \"fe/disp_2.24kV.csv\"\nvoltage_kv = 2.24\n\n",
         act.cells,
         act.cell_thickness_mm,
         act.cover_thickness_mm,

@@ -196,7 +196,16 @@ fn check_status_maps(out: &Path, frames: &[serde_json::Value], html: &str) {
         }
         // the record lists the previews with their colour ranges
         let maps = r["front"]["maps"].as_array().unwrap();
-        assert_eq!(maps.len(), 4);
+        // the 2.24 kV frame also has its map against the demo's exact FE field (virtual DIC)
+        let fe = r["front"]["fe_maps"].as_array().unwrap();
+        assert_eq!(fe.len(), usize::from(r["voltage_kv"] == 2.24));
+        for x in fe {
+            let c = &x["comparison"];
+            assert_eq!(c["verdict"], "consistent", "{c}");
+            assert!((0.85..=1.15).contains(&c["rms_z"].as_f64().unwrap()), "{c}");
+            assert_eq!(c["beyond_5"], 0, "{c}");
+        }
+        assert_eq!(maps.len(), 4 + fe.len());
         for m in maps {
             let range = &m["range"];
             if m["kind"] == "status" {
@@ -259,7 +268,13 @@ fn check_status_maps(out: &Path, frames: &[serde_json::Value], html: &str) {
                 "legend {n} of {file}"
             );
         }
-        assert_eq!(section.matches("<svg class=\"bar\"").count(), 3, "{file}");
+        // (and the z map's against the FE field, on the frame that has one)
+        let bars = 3 + usize::from(file.ends_with("2.24kV.tif"));
+        assert_eq!(
+            section.matches("<svg class=\"bar\"").count(),
+            bars,
+            "{file}"
+        );
         assert!(section.contains(">E_yy (%)</text>") && section.contains(">u (px)</text>"));
     }
     assert_eq!(

@@ -20,11 +20,13 @@
 //! - RMS difference between two profiles: the second interpolated linearly at the first's
 //!   distances, over the distances both cover.
 
+pub mod fe_field;
 pub mod footprint;
 pub mod levelling;
 pub mod profile_sigma;
 pub mod subset_response;
 pub mod verdict;
+pub mod virtual_dic;
 
 use serde::{Deserialize, Serialize};
 

@@ -172,6 +172,12 @@ pub struct Capture {
     pub probes: Vec<crate::strain::probes::Probe>,
     /// FE strain profiles to compare with.
     pub fe_profiles: Vec<FeProfile>,
+    /// FE displacement fields to compare map to map.
+    #[serde(default)]
+    pub fe_fields: Vec<super::fe_fields::FeField>,
+    /// Image pixel of the FE fields' origin.
+    #[serde(default)]
+    pub fe_origin_px: [f64; 2],
     /// FE curvature: (field MV/m, κ 1/mm).
     pub fe_curvature: Vec<(f64, f64)>,
     /// Every frame, in processing order.
@@ -628,6 +634,16 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
             points,
         });
     }
+    let mut fe_fields = Vec::new();
+    for p in &m.fe.fields {
+        fe_fields.push(super::fe_fields::FeField {
+            file: p.file.to_string_lossy().to_string(),
+            field_mv_per_m: p
+                .field_mv_per_m
+                .or(p.voltage_kv.map(|v| act.field_of_voltage(v))),
+            rows: super::fe_fields::read_field_rows(&dir.join(&p.file))?,
+        });
+    }
     let fe_curvature = match &m.fe.curvature {
         Some(p) => read_table(&dir.join(p))?,
         None => Vec::new(),
@@ -660,6 +676,8 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
             .filter_map(|p| p.resolve(m.scale_px_per_mm).ok())
             .collect(),
         fe_profiles,
+        fe_fields,
+        fe_origin_px: m.fe.origin_px.unwrap_or([0.0, 0.0]),
         fe_curvature,
         frames: frames.into_iter().map(|(f, _)| f).collect(),
         reference,

@@ -22,8 +22,10 @@ use super::guess::{guess_bytes, load_guess};
 use super::record::{
     base_record, correlate_options, frame_dir, read_bytes, strain_options, FrameRecord,
 };
+use crate::compare::fe_field::GriddedField;
 use crate::compare::footprint::Footprint;
 use crate::compare::profile_sigma::{profile_sigma, ProfileSigma, SAMPLES};
+use crate::compare::virtual_dic::{compare_maps, virtual_dic, MapComparison};
 use crate::compare::{metrics, serde_nan, ProfileMetrics};
 use crate::correlate::tracking::{
     degraded, increment_guess, refind, step, zero_field, AutoLimits, ReferenceMode,
@@ -94,6 +96,21 @@ pub struct FrontResult {
     /// fewer than half of them; empty when nothing is amiss.
     #[serde(default)]
     pub warnings: Vec<String>,
+    /// This frame against each FE displacement field of its load case, map to map
+    /// ([`crate::compare::virtual_dic`]).
+    #[serde(default)]
+    pub fe_maps: Vec<FeMap>,
+}
+
+/// A front frame against an FE displacement field, map to map.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FeMap {
+    /// The FE field's table.
+    pub fe_file: String,
+    /// The z map's statistics and verdict.
+    pub comparison: MapComparison,
+    /// The z map's preview in the frame's folder.
+    pub map: String,
 }
 
 /// What a preview map shows.
@@ -108,6 +125,8 @@ pub enum MapKind {
     V,
     /// The point statuses.
     Status,
+    /// `(E_yy DIC − E_yy levelled FE) / σ` against an FE displacement field (dimensionless).
+    FeZ,
 }
 
 impl MapKind {
@@ -118,6 +137,7 @@ impl MapKind {
             MapKind::U => "u",
             MapKind::V => "v",
             MapKind::Status => "status",
+            MapKind::FeZ => "fe_z",
         }
     }
 }
@@ -343,6 +363,43 @@ pub(super) fn front_frame(
         range: None,
         width_px: reference.width(),
     });
+    // each FE displacement field of this load case, levelled by virtual DIC, map to map
+    let mut fe_maps = Vec::new();
+    let mut fe_warnings = Vec::new();
+    for fe in c.fe_fields.iter().filter(|fe| fe.matches(f.field_mv_per_m)) {
+        let Some(s) = c.scale_px_per_mm else {
+            fe_warnings.push(format!(
+                "FE field {}: no scale_px_per_mm, cannot place it on the frame",
+                fe.file
+            ));
+            continue;
+        };
+        let compared = GriddedField::from_rows(&fe.rows, s, c.fe_origin_px)
+            .and_then(|g| virtual_dic(reference, &g, &opts, &strain_options(c)))
+            .and_then(|v| compare_maps(&strain, &v.strain));
+        let (z, m) = match compared {
+            Ok(x) => x,
+            Err(e) => {
+                fe_warnings.push(format!("FE field {}: not compared: {e}", fe.file));
+                continue;
+            }
+        };
+        let name = format!("fe_z{}_preview.png", fe_maps.len());
+        let (w, h, rgb, range) = value_preview_rgb(reference, &grid, &z)?;
+        let png = preview_png(with_outlines((w, h, rgb), &shapes), &name)?;
+        put(dir, &name, &png, &mut outputs)?;
+        maps.push(MapPreview {
+            kind: MapKind::FeZ,
+            file: name.clone(),
+            range: range.map(|(a, b)| [a, b]),
+            width_px: w,
+        });
+        fe_maps.push(FeMap {
+            fe_file: fe.file.clone(),
+            comparison: m,
+            map: name,
+        });
+    }
     put(dir, "guess.bin", &guess_bytes(&cor.field), &mut outputs)?;
     if c.dic.reference != ReferenceMode::Fixed {
         put(
@@ -359,7 +416,7 @@ pub(super) fn front_frame(
         profiles.push(profile);
     }
     let write_s = t2.elapsed().as_secs_f64();
-    Ok(front_sidecars(
+    let (mut rec, timings) = front_sidecars(
         f,
         hash,
         &cor,
@@ -381,7 +438,12 @@ pub(super) fn front_frame(
             strain_s,
             write_s,
         },
-    ))
+    );
+    if let Some(fr) = rec.front.as_mut() {
+        fr.warnings.extend(fe_warnings);
+        fr.fe_maps = fe_maps;
+    }
+    Ok((rec, timings))
 }
 
 /// The previous successful front frame of a sequence, for the next to be correlated against:
@@ -625,6 +687,7 @@ fn front_sidecars(
         maps,
         probes,
         warnings,
+        fe_maps: Vec::new(),
     });
     let timings = serde_json::json!({
         "read_s": times.read_s, "correlation": cor.timings, "strain_s": times.strain_s,

@@ -131,12 +131,28 @@ pub struct FeProfileSpec {
     pub field_mv_per_m: Option<f64>,
 }
 
+/// An FE displacement field to compare map to map (`[[fe.fields]]`, [`crate::compare::virtual_dic`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeFieldSpec {
+    /// CSV or whitespace table: x, y, u, v (mm) on a regular lattice.
+    pub file: PathBuf,
+    /// The voltage (kV) of the FE load case; compared with the front frame at its field.
+    pub voltage_kv: Option<f64>,
+    /// The field (MV/m) of the FE load case (instead of `voltage_kv`).
+    pub field_mv_per_m: Option<f64>,
+}
+
 /// FE results (`[fe]`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FeSpec {
     /// The strain profiles (`[[fe.profiles]]`).
     pub profiles: Vec<FeProfileSpec>,
+    /// Displacement fields (`[[fe.fields]]`).
+    pub fields: Vec<FeFieldSpec>,
+    /// Image pixel (x, y) of the FE fields' origin (default [0, 0]).
+    pub origin_px: Option<[f64; 2]>,
     /// Table of field (MV/m) and curvature (1/mm).
     pub curvature: Option<PathBuf>,
 }

@@ -39,6 +39,7 @@
 
 pub mod capture;
 mod chain;
+pub mod fe_fields;
 mod file_names;
 mod finalise;
 mod front;

@@ -173,6 +173,8 @@ pub(super) fn front_settings(c: &Capture) -> Result<Vec<u8>> {
         "scale": c.scale_px_per_mm,
         "lines": c.stiffener_lines,
         "probes": c.probes,
+        "fe_fields": c.fe_fields,
+        "fe_origin_px": c.fe_origin_px,
     }))
 }
 

@@ -77,6 +77,7 @@ pub(super) fn report_data(
             MapKind::Status => 1,
             MapKind::U => 2,
             MapKind::V => 3,
+            MapKind::FeZ => 4,
         });
         for m in &order {
             let Ok(png) = std::fs::read(dir.join(&m.file)) else {
@@ -96,6 +97,31 @@ pub(super) fn report_data(
                     "v, displacement along y (px)".to_string(),
                     colour_bar(m.range, 1.0, "v (px)"),
                 ),
+                MapKind::FeZ => {
+                    let what =
+                        fr.fe_maps
+                            .iter()
+                            .find(|x| x.map == m.file)
+                            .map_or(String::new(), |x| {
+                                format!(
+                                    " against FE {}: RMS {:.2}, {:.1} % beyond 3σ, {}",
+                                    x.fe_file,
+                                    x.comparison.rms_z,
+                                    100.0 * x.comparison.beyond_3,
+                                    match x.comparison.verdict {
+                                        crate::compare::verdict::Verdict::Consistent =>
+                                            "consistent",
+                                        crate::compare::verdict::Verdict::Differs => "differs",
+                                        crate::compare::verdict::Verdict::Undetermined =>
+                                            "undetermined",
+                                    }
+                                )
+                            });
+                    (
+                        format!("(E_yy DIC − E_yy levelled FE) / σ{what}"),
+                        colour_bar(m.range, 1.0, "z (σ)"),
+                    )
+                }
                 MapKind::Status => (
                     format!("point status: {}", counts_text(fr)),
                     MapLegend::Statuses(

@@ -17,7 +17,7 @@ pub mod truth;
 
 pub use deform::{Axis, Component, Deformation};
 pub use side::{render_side_view, KappaPiece, SideViewParams, SideViewTruth, Wire};
-pub use speckle::{render, Blob, SpeckleParams, SpecklePattern};
+pub use speckle::{render, render_inverse, Blob, SpeckleParams, SpecklePattern};
 
 use crate::error::{Error, Result};
 use crate::image::Image;

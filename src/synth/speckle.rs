@@ -213,6 +213,28 @@ pub fn render(
     supersample: usize,
 ) -> Result<Image> {
     field.validate()?;
+    render_inverse(
+        pattern,
+        &|x, y| field.inverse(x, y).map(|r| r.0),
+        field.separable(),
+        width,
+        height,
+        supersample,
+    )
+}
+
+/// Renders the pattern as seen after a deformation given by its inverse map: `inverse(x, y)` is
+/// the reference point X that image point x shows (`X + u(X) = x`); `separable` when X depends
+/// on x only and Y on y only (solved once per sample column and row). Pixels and clipping as
+/// [`render`].
+pub fn render_inverse(
+    pattern: &SpecklePattern,
+    inverse: &(dyn Fn(f64, f64) -> Result<[f64; 2]> + Sync),
+    separable: bool,
+    width: usize,
+    height: usize,
+    supersample: usize,
+) -> Result<Image> {
     if width == 0 || height == 0 || width > 100_000 || height > 100_000 {
         return Err(Error::param(format!(
             "render size {width} x {height} out of range"
@@ -226,18 +248,17 @@ pub fn render(
     let n = supersample;
     let offsets: Vec<f64> = (0..n).map(|p| (p as f64 + 0.5) / n as f64 - 0.5).collect();
     // Separable fields: X depends on x only and Y on y only; solve once per sample column/row.
-    let separable = field.separable();
     let (col_x, row_y) = if separable {
         let mut cx = Vec::with_capacity(width * n);
         for i in 0..width {
             for o in &offsets {
-                cx.push(field.inverse(i as f64 + o, 0.0)?.0[0]);
+                cx.push(inverse(i as f64 + o, 0.0)?[0]);
             }
         }
         let mut ry = Vec::with_capacity(height * n);
         for j in 0..height {
             for o in &offsets {
-                ry.push(field.inverse(0.0, j as f64 + o)?.0[1]);
+                ry.push(inverse(0.0, j as f64 + o)?[1]);
             }
         }
         (cx, ry)
@@ -258,9 +279,7 @@ pub fn render(
                         pts[q * n + p] = if separable {
                             [col_x[i * n + p], row_y[j * n + q]]
                         } else {
-                            field
-                                .inverse(i as f64 + offsets[p], j as f64 + offsets[q])?
-                                .0
+                            inverse(i as f64 + offsets[p], j as f64 + offsets[q])?
                         };
                     }
                 }

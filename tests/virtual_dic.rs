@@ -1,0 +1,114 @@
+//! Virtual DIC against a capture whose truth is known: an analytic boundary layer filmed at
+//! 0.5 % noise, its FE field given as the exact displacement on a 2 px lattice. An FE field that
+//! is the truth is consistent with the measurement map to map; one whose decay length is 30 %
+//! too long differs on dense speckle. On sparse dots the point noise is 2–3x larger and the same
+//! wrong field stays within the map's allowance point by point (measured RMS z 1.04 against
+//! 0.94 for the exact one): there the band-averaged profile comparison is the one that finds it.
+
+mod common;
+
+use common::coverage::quantise14;
+use dicurve::compare::fe_field::GriddedField;
+use dicurve::compare::verdict::Verdict;
+use dicurve::compare::virtual_dic::{compare_maps, virtual_dic};
+use dicurve::correlate::{correlate, CorrelateOptions};
+use dicurve::strain::{compute_strain, StrainOptions};
+use dicurve::synth::{Deformation, SpeckleCase, SpeckleParams};
+
+fn layer(decay: f64) -> Deformation {
+    Deformation::BoundaryLayer {
+        band_centre_y: 50.0,
+        band_width: 40.0,
+        e_band: 0.0005,
+        e_far: 0.01,
+        peak_ratio: 3.0,
+        decay_length: decay,
+        e_xx: 0.002,
+        cx: 100.0,
+    }
+}
+
+/// The field of `d` on a 2 px lattice over the frame, as rows in mm at 1 px/mm.
+fn fe_rows(d: &Deformation, w: usize, h: usize) -> Vec<[f64; 4]> {
+    let mut rows = Vec::new();
+    for j in (0..=h + 8).step_by(2) {
+        for i in (0..=w + 8).step_by(2) {
+            let (x, y) = (i as f64 - 4.0, j as f64 - 4.0);
+            let [u, v] = d.displacement(x, y);
+            rows.push([x, y, u, v]);
+        }
+    }
+    rows
+}
+
+#[test]
+fn an_exact_fe_field_is_consistent_map_to_map_and_a_wrong_one_differs() {
+    for (name, speckle) in [
+        ("dense", SpeckleParams::default()),
+        (
+            "sparse dots",
+            SpeckleParams {
+                dots: true,
+                coverage: 0.3,
+                sigma: 2.0,
+                low: 0.3,
+                high: 0.55,
+                ..Default::default()
+            },
+        ),
+    ] {
+        let (w, h) = (200, 360);
+        let truth = layer(55.0);
+        let mut case = SpeckleCase::new(w, h, truth.clone());
+        case.speckle = SpeckleParams { seed: 3, ..speckle };
+        case.noise = 0.005;
+        let (mut r, mut d) = case.render().unwrap();
+        quantise14(&mut r);
+        quantise14(&mut d);
+        let opts = CorrelateOptions::default();
+        let sopts = StrainOptions::default();
+        let c = correlate(&r, &d, &opts, None, None).unwrap();
+        let measured = compute_strain(&c.field, &sopts, opts.subset).unwrap();
+        let wrong = if name == "dense" {
+            Some(Verdict::Differs)
+        } else {
+            None
+        };
+        let mut rms = Vec::new();
+        for (fe_name, fe, want) in [
+            ("exact", layer(55.0), Some(Verdict::Consistent)),
+            ("decay +30 %", layer(71.5), wrong),
+        ] {
+            let g = GriddedField::from_rows(&fe_rows(&fe, w, h), 1.0, [0.0, 0.0]).unwrap();
+            let v = virtual_dic(&r, &g, &opts, &sopts).unwrap();
+            let (z, m) = compare_maps(&measured, &v.strain).unwrap();
+            println!(
+                "{name}, FE {fe_name}: {} points, RMS z {:.3}, beyond 2σ {:.2} %, beyond 3σ {:.2} %, \
+                 beyond 5σ {}, max |z| {:.2}: {:?}",
+                m.points,
+                m.rms_z,
+                100.0 * m.beyond_2,
+                100.0 * m.beyond_3,
+                m.beyond_5,
+                m.max_abs_z,
+                m.verdict
+            );
+            assert_eq!(z.len(), measured.grid.len());
+            assert!(m.points > measured.grid.len() / 2, "{} points", m.points);
+            rms.push(m.rms_z);
+            if let Some(want) = want {
+                assert_eq!(m.verdict, want, "{name}, FE {fe_name}");
+            }
+            if want == Some(Verdict::Consistent) {
+                assert!(
+                    (0.85..=1.15).contains(&m.rms_z),
+                    "{name}: RMS z {}",
+                    m.rms_z
+                );
+                assert_eq!(m.beyond_5, 0, "{name}: max |z| {}", m.max_abs_z);
+            }
+        }
+        // the wrong field is further from the measurement than the exact one
+        assert!(rms[1] > rms[0] + 0.05, "{name}: RMS z {rms:?}");
+    }
+}
