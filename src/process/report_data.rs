@@ -340,6 +340,36 @@ pub(super) fn report_data(
         }),
         fe_curvature: c.fe_curvature.clone(),
         comparisons: comparisons.to_vec(),
+        fe_maps: runs
+            .iter()
+            .filter_map(|r| r.record.front.as_ref().map(|f| (&r.record.file, f)))
+            .flat_map(|(file, f)| {
+                f.fe_maps.iter().map(move |m| {
+                    let c = &m.comparison;
+                    format!(
+                        "{file} against FE field {}: {} points, RMS of (DIC − levelled FE)/σ \
+                         {:.2}, {:.1} % beyond 2σ, {:.2} % beyond 3σ, {} beyond 5σ (largest \
+                         {:.1}σ): {}.",
+                        m.fe_file,
+                        c.points,
+                        c.rms_z,
+                        100.0 * c.beyond_2,
+                        100.0 * c.beyond_3,
+                        c.beyond_5,
+                        c.max_abs_z,
+                        match c.verdict {
+                            crate::compare::verdict::Verdict::Consistent => {
+                                "consistent, the differences are the measurement's noise"
+                            }
+                            crate::compare::verdict::Verdict::Differs => {
+                                "differs beyond the measurement's noise"
+                            }
+                            crate::compare::verdict::Verdict::Undetermined => "undetermined",
+                        }
+                    )
+                })
+            })
+            .collect(),
         maps,
         profiles,
         frames,

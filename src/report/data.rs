@@ -165,6 +165,8 @@ pub struct ReportData {
     pub fe_curvature: Vec<(f64, f64)>,
     /// DIC-versus-FE rows.
     pub comparisons: Vec<Comparison>,
+    /// One sentence per front frame compared map to map with an FE displacement field.
+    pub fe_maps: Vec<String>,
     /// The maps of each front frame.
     pub maps: Vec<FrameMaps>,
     /// One chart per stiffener line.

@@ -450,7 +450,7 @@ pub fn render(d: &ReportData) -> Result<String> {
         side_section(&mut h, sd);
     }
     // comparisons
-    if !d.comparisons.is_empty() {
+    if !d.comparisons.is_empty() || !d.fe_maps.is_empty() {
         h.push_str(
             "<h2 id=\"fe\">DIC versus FE</h2>\n<p>DIC does not measure the strain at a point: \
              each subset averages the displacement over its pixels and the strain window fits \
@@ -523,6 +523,19 @@ pub fn render(d: &ReportData) -> Result<String> {
                 },
                 esc(&c.sentence)
             ));
+        }
+        if !d.fe_maps.is_empty() {
+            h.push_str(
+                "<h3>Map to map (virtual DIC)</h3>\n<p>Each FE displacement field is rendered \
+                 as the frames DIC would have seen (the reference's speckle statistics, exact \
+                 rendering, no noise), correlated with the capture's settings, and its E_yy map \
+                 compared point by point with the measured one in units of the point's σ; the \
+                 z map is among the frame's maps below. Consistent: RMS z at most 1.5 and at \
+                 most 1 % of the points beyond 3σ.</p>\n",
+            );
+            for m in &d.fe_maps {
+                h.push_str(&format!("<p class=\"verdict\">{}</p>\n", esc(m)));
+            }
         }
     }
     // profiles
