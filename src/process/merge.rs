@@ -76,6 +76,8 @@ pub fn merge(dest: &Path, others: &[PathBuf]) -> Result<RunSummary> {
     let failed = runs.iter().filter(|r| r.record.status == "failed").count();
     let (summary, report) = finalise(&c, dest, &runs, f64::NAN)?;
     Ok(RunSummary {
+        failures: super::failures(&runs),
+        warnings: super::summary_warnings(&summary),
         frames: runs.len(),
         recomputed: 0,
         failed,

@@ -95,9 +95,10 @@ pub struct Progress {
     pub file: String,
     /// The frame's view.
     pub view: View,
-    /// correlate, curvature, frame or finalise.
+    /// correlate, curvature, frame, warning or finalise.
     pub stage: String,
-    /// start, done, skipped (up to date), failed.
+    /// start, done, skipped (up to date), failed; for the stage `warning` (a frame's result is
+    /// written but poor, as in `summary.json`'s warnings) empty.
     pub state: String,
     /// How long the stage took (s), when done.
     pub seconds: Option<f64>,
@@ -120,6 +121,32 @@ pub struct RunSummary {
     pub report: Option<PathBuf>,
     /// `summary.json`, or a shard's `shard-k-of-n.json`.
     pub summary: PathBuf,
+    /// The warnings of `summary.json` (a shard: those of its frames), in its order.
+    pub warnings: Vec<String>,
+    /// `FILE: problem` of each failed frame.
+    pub failures: Vec<String>,
+}
+
+/// `FILE: problem` of each failed frame of `runs`.
+pub(crate) fn failures(runs: &[FrameRun]) -> Vec<String> {
+    runs.iter()
+        .filter(|r| r.record.status == "failed")
+        .map(|r| {
+            let e = r.record.error.as_deref().unwrap_or("failed");
+            if e.contains(&r.record.file) {
+                e.to_string()
+            } else {
+                format!("{}: {e}", r.record.file)
+            }
+        })
+        .collect()
+}
+
+/// The `warnings` of a written `summary.json`.
+pub(crate) fn summary_warnings(summary: &std::path::Path) -> Vec<String> {
+    read_json::<serde_json::Value>(summary)
+        .and_then(|j| serde_json::from_value(j["warnings"].clone()).ok())
+        .unwrap_or_default()
 }
 
 /// Runs `process` on a resolved capture. `progress` receives one event per stage.
@@ -178,6 +205,7 @@ pub fn process(
         }
     }
     let mut runs: Vec<FrameRun> = Vec::new();
+    let mut frame_warnings: Vec<String> = Vec::new();
     let mut last_ok_front: Option<(String, PathBuf, Option<f64>)> = None;
     // the previous successful front frame, for an incremental or auto sequence
     let mut prior: Option<front::PriorFront> = None;
@@ -321,6 +349,11 @@ pub fn process(
                 };
                 let msg = (rec.status == "reference").then(|| "reference frame".to_string());
                 emit("frame", state, Some(tf.elapsed().as_secs_f64()), msg);
+                for w in rec.front.iter().flat_map(|fr| &fr.warnings) {
+                    let w = format!("{}: {w}", rec.file);
+                    emit("warning", "", None, Some(w.clone()));
+                    frame_warnings.push(w);
+                }
                 runs.push(FrameRun {
                     record: rec,
                     recomputed,
@@ -361,6 +394,8 @@ pub fn process(
             total_s: t0.elapsed().as_secs_f64(),
             report: None,
             summary: p,
+            warnings: frame_warnings,
+            failures: failures(&runs),
         });
     }
     progress(&Progress {
@@ -380,6 +415,8 @@ pub fn process(
         failed,
         total_s: t0.elapsed().as_secs_f64(),
         report: Some(report),
+        warnings: summary_warnings(&summary),
+        failures: failures(&runs),
         summary,
     })
 }

@@ -69,7 +69,7 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         a.output.display()
     );
     for w in c.warnings(&opts) {
-        eprintln!("warning: {w}");
+        tell!("warning: {w}");
     }
     Ok(true)
 }

@@ -69,7 +69,7 @@ pub(crate) fn cmd_curvature(a: &CurvatureArgs) -> Result<bool> {
             Ok(m)
         });
         if let Err(e) = &result {
-            eprintln!("error: {}", named(&name, e));
+            tell!("error: {}", named(&name, e));
             all_ok = false;
         }
         let row = report::csv_row(&name, &result.map_err(|e| e.to_string()), a.px_per_mm);

@@ -25,7 +25,7 @@ pub(crate) fn cmd_info(
         let frame = match read_frame(path, depth) {
             Ok(f) => f,
             Err(e) => {
-                eprintln!("error: {e}");
+                tell!("error: {e}");
                 all_ok = false;
                 continue;
             }

@@ -9,6 +9,16 @@ macro_rules! say {
     }};
 }
 
+/// `eprintln!` that does not panic when stderr is gone (`dicurve process CAP 2>&1 | head -3`,
+/// a terminal that went away): progress and messages past the reader's end are dropped, the run
+/// goes on, writes all its files and exits as it would have.
+macro_rules! tell {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 /// `print!` with the same leniency as [`say!`].
 macro_rules! say_raw {
     ($($arg:tt)*) => {{
@@ -85,7 +95,7 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(e) => {
-            eprintln!("error: {}", one_line(&e));
+            tell!("error: {}", one_line(&e));
             ExitCode::from(2)
         }
     }

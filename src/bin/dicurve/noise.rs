@@ -77,7 +77,7 @@ pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
         say!("{name}: mean {mean:+.2e}, std {std:.2e} (predicted {predicted:.2e})");
     }
     for w in &floor.warnings {
-        eprintln!("warning: {w}");
+        tell!("warning: {w}");
     }
     let map_path = a.output.join("noise_map.png");
     dicurve::io::write_atomic(&map_path, &map)?;

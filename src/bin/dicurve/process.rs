@@ -4,19 +4,45 @@ use crate::args::*;
 use anyhow::Result;
 use std::path::PathBuf;
 
-pub(crate) fn progress_printer(p: &ProgressArgs) -> impl FnMut(&dicurve::process::Progress) + '_ {
+/// The progress printer of `process`: one line per event on stderr (one JSON object with
+/// `--json`). `--quiet` silences progress, never problems: a failed frame is always an
+/// `error: FILE: problem` line and a warning a `warning: ` line (JSON events with `--json`).
+/// The warnings it printed are collected in `printed`.
+pub(crate) fn progress_printer<'a>(
+    p: &'a ProgressArgs,
+    printed: &'a mut Vec<String>,
+) -> impl FnMut(&dicurve::process::Progress) + 'a {
     move |e| {
-        if p.quiet {
-            return;
+        if e.stage == "warning" {
+            if let Some(m) = &e.message {
+                printed.push(m.clone());
+            }
         }
         if p.json {
             if let Ok(s) = serde_json::to_string(e) {
-                eprintln!("{s}");
+                tell!("{s}");
             }
             return;
         }
+        let m = e.message.as_deref().unwrap_or("");
+        if e.stage == "warning" {
+            tell!("warning: {m}");
+            return;
+        }
+        if e.state == "failed" {
+            // the message names the file when it comes from reading it
+            if m.contains(&e.file) {
+                tell!("error: {m}");
+            } else {
+                tell!("error: {}: {m}", e.file);
+            }
+            return;
+        }
+        if p.quiet {
+            return;
+        }
         if e.stage == "finalise" {
-            eprintln!("summary, curvature table and report ...");
+            tell!("summary, curvature table and report ...");
             return;
         }
         let t = e
@@ -28,7 +54,7 @@ pub(crate) fn progress_printer(p: &ProgressArgs) -> impl FnMut(&dicurve::process
             .as_deref()
             .map(|m| format!(": {m}"))
             .unwrap_or_default();
-        eprintln!(
+        tell!(
             "[{}/{}] {} {} {} {}{t}{m}",
             e.index,
             e.total,
@@ -47,18 +73,28 @@ pub(crate) fn run_process(
     p: &ProgressArgs,
 ) -> Result<bool> {
     let capture = dicurve::process::capture::resolve_with(dir, reference)?;
-    if !p.quiet && !p.json {
+    let mut printed: Vec<String> = capture.warnings.clone();
+    if !p.json {
         for w in &capture.warnings {
-            eprintln!("warning: {w}");
+            tell!("warning: {w}");
         }
     }
-    let mut printer = progress_printer(p);
-    let s = dicurve::process::process(&capture, o, &mut printer)?;
+    let s = {
+        let mut printer = progress_printer(p, &mut printed);
+        dicurve::process::process(&capture, o, &mut printer)?
+    };
+    // the warnings of the summary that no event carried (model fit, FE, out-of-plane, ...)
+    if !p.json {
+        for w in s.warnings.iter().filter(|w| !printed.contains(w)) {
+            tell!("warning: {w}");
+        }
+    }
     say!(
-        "{} frames ({} computed, {} failed) in {:.2} s; {}",
+        "{} frames ({} computed, {} failed, {} warnings) in {:.2} s; {}",
         s.frames,
         s.recomputed,
         s.failed,
+        s.warnings.len(),
         s.total_s,
         where_written(&s)
     );
@@ -87,7 +123,7 @@ pub(crate) fn cmd_demo(
     };
     let t0 = std::time::Instant::now();
     if !p.quiet {
-        eprintln!(
+        tell!(
             "synthesising a {} x {} capture into {} ...",
             opts.width,
             opts.height,
@@ -128,6 +164,12 @@ pub(crate) fn where_written(s: &dicurve::process::RunSummary) -> String {
 
 pub(crate) fn cmd_merge(outputs: &[PathBuf]) -> Result<bool> {
     let s = dicurve::process::merge(&outputs[0], &outputs[1..])?;
+    for f in &s.failures {
+        tell!("error: {f}");
+    }
+    for w in &s.warnings {
+        tell!("warning: {w}");
+    }
     say!(
         "{} frames ({} failed); {}",
         s.frames,

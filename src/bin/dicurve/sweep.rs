@@ -99,7 +99,7 @@ pub(crate) fn cmd_sweep(a: &SweepArgs) -> Result<bool> {
     }
     // made before the long run, so that a folder that cannot be made fails at once
     create_dir(dir)?;
-    let report = sweep::run_sweep(&grid, |line| eprintln!("{line}"))?;
+    let report = sweep::run_sweep(&grid, |line| tell!("{line}"))?;
     let summary = sweep::write_outputs(dir, &report)?;
     say!("{summary}");
     say!("wrote {}", dir.display());
