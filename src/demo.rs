@@ -131,8 +131,28 @@ fn kv_name(kv: f64) -> String {
     format!("{kv:.2}kV")
 }
 
-/// Writes the capture into `dir`; returns the truth (also written as `truth.json`).
+/// Writes the capture into `dir`; returns the truth (also written as `truth.json`). An existing
+/// `dir` must be empty or an earlier demo (its marker, [`crate::output::guard::MARKER`], says
+/// `demo`): a capture is never overwritten.
 pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
+    use crate::output::guard::{claim, marker_command, Claim};
+    // an existing folder must be empty or an earlier demo: a capture is never overwritten
+    let empty = std::fs::read_dir(dir).map_or(true, |mut rd| rd.next().is_none());
+    if dir.exists() && !empty && marker_command(dir).as_deref() != Some("demo") {
+        return Err(crate::error::Error::Output(format!(
+            "{}: the folder is not empty and is not a dicurve demo; choose a new or empty folder",
+            dir.display()
+        )));
+    }
+    let _lock = claim(&Claim {
+        command: "demo",
+        out: dir,
+        inputs: Vec::new(),
+        scanned: Vec::new(),
+        names: Vec::new(),
+        force: true,
+        shard: None,
+    })?;
     let act = Actuator::default();
     create_dir(&dir.join("front"))?;
     create_dir(&dir.join("side"))?;

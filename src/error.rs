@@ -81,6 +81,16 @@ pub enum Error {
     /// The capture folder cannot be processed as a whole (no frames, no reference, ...).
     #[error("{0}")]
     Capture(String),
+    /// A frame (or a setting that sizes an allocation) is over dicurve's size limit
+    /// ([`crate::image::limits`]); the message gives the size, the limit and the flag that
+    /// raises it.
+    #[error("{0}")]
+    TooLarge(String),
+    /// The output folder may not be written: an output would replace an input, the folder is
+    /// one the command reads, is not empty and not a dicurve output folder, or another run
+    /// holds it.
+    #[error("{0}")]
+    Output(String),
     /// Encoding an output failed.
     #[error("cannot encode {what}: {reason}")]
     Encode {

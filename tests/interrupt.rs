@@ -141,7 +141,8 @@ fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
 }
 
 /// A temporary file left by a killed run next to an output that is not recomputed (the
-/// reference's record, a finished frame) is removed by the next run.
+/// reference's record, a finished frame) is removed by the next run; one of a process that
+/// still exists is left alone (it may be writing it).
 #[test]
 fn stale_temporary_files_are_removed_on_rerun() {
     let root = scratch("interrupt", "stale");
@@ -153,16 +154,27 @@ fn stale_temporary_files_are_removed_on_rerun() {
     let out = root.join("out");
     assert!(process(&cap, &out).status().unwrap().success());
     // as if killed while writing: the reference's done.json (rewritten without recomputing)
-    // and a finished frame's field.csv under an earlier run's process id
+    // and a finished frame's field.csv under the id of a process that cannot exist (above
+    // Linux's largest process id, 2^22)
+    let dead = 4_200_000;
     let reference = out.join("front").join("front_0.00kV");
     assert!(reference.join("done.json").is_file(), "{reference:?}");
     std::fs::remove_file(reference.join("done.json")).unwrap();
-    std::fs::write(reference.join(".done.json.tmp-1"), b"{\"fi").unwrap();
+    std::fs::write(reference.join(format!(".done.json.tmp-{dead}")), b"{\"fi").unwrap();
     let finished = out.join("front").join("front_2.24kV");
     assert!(finished.join("done.json").is_file(), "{finished:?}");
-    std::fs::write(finished.join(".field.csv.tmp-1"), b"x_px,y").unwrap();
-    std::fs::write(out.join(".summary.json.tmp-1"), b"{").unwrap();
+    std::fs::write(finished.join(format!(".field.csv.tmp-{dead}")), b"x_px,y").unwrap();
+    std::fs::write(out.join(format!(".summary.json.tmp-{dead}")), b"{").unwrap();
+    // a live process's temporary (this test's): kept
+    let live = finished.join(format!(".u.npy.tmp-{}", std::process::id()));
+    if cfg!(target_os = "linux") {
+        std::fs::write(&live, b"x").unwrap();
+    }
     assert!(process(&cap, &out).status().unwrap().success());
+    if cfg!(target_os = "linux") {
+        assert!(live.is_file(), "a live process's temporary was removed");
+        std::fs::remove_file(&live).unwrap();
+    }
     let got = comparable(&out);
     assert_eq!(
         got.keys().collect::<Vec<_>>(),

@@ -11,13 +11,22 @@ use dicurve::stats::{front_gap, pareto_front};
 use dicurve::sweep::{expected_rows, CaseKind, SweepGrid, CSV_COLUMNS, METRICS};
 use dicurve::synth::fit::fit_speckle;
 use dicurve::synth::{add_noise, render, Deformation, SpeckleParams, SpecklePattern};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn tmp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("dicurve-sweep-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
+}
+
+/// The marker an earlier `dicurve sweep` left in `dir`, which makes it a dicurve output folder.
+fn earlier_run_marker(dir: &Path) {
+    std::fs::write(
+        dir.join(".dicurve-output"),
+        "{\"command\":\"sweep\",\"version\":\"0\"}\n",
+    )
+    .unwrap();
 }
 
 fn col(header: &[&str], name: &str) -> usize {
@@ -469,9 +478,11 @@ fn cli_rejects_bad_levels_naming_the_option() {
 fn cases_not_run_are_not_measured_and_not_charted() {
     let dir = tmp_dir("cases");
     std::fs::create_dir_all(&dir).unwrap();
-    // a chart left by an earlier run of a metric this run does not measure
+    // a chart left by an earlier run of a metric this run does not measure (and that run's
+    // marker of a dicurve output folder)
     let stale = dir.join("time_vs_strain_noise_ustrain.png");
     std::fs::write(&stale, b"stale").unwrap();
+    earlier_run_marker(&dir);
     // no strain case: the strain levels are not swept, only the defaults row is left
     let no_strain = Expect {
         unmeasured: &[
@@ -538,6 +549,7 @@ fn a_stale_chart_that_cannot_be_removed_is_an_error_naming_it() {
     // a folder where the chart of a metric this run does not measure would be
     let stale = dir.join("time_vs_strain_noise_ustrain.png");
     std::fs::create_dir_all(stale.join("x")).unwrap();
+    earlier_run_marker(&dir);
     let mut args = TINY.to_vec();
     args.extend(["--cases", "bias"]);
     let out = sweep(&args, &dir);

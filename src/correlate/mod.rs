@@ -136,7 +136,7 @@ fn correlate_prepared_at(
 }
 
 /// An error unless `deformed` is `w x h` px.
-fn check_sizes(w: usize, h: usize, deformed: &Image) -> Result<()> {
+pub fn check_sizes(w: usize, h: usize, deformed: &Image) -> Result<()> {
     if deformed.width() != w || deformed.height() != h {
         return Err(Error::Mismatch(format!(
             "reference is {w} x {h} px but the deformed frame is {} x {} px",

@@ -13,6 +13,7 @@
 //!
 //! Decoding works on bytes; opening files is the caller's business (see [`crate::io`]).
 
+use super::limits::{check_size, max_alloc_bytes};
 use super::{Container, DepthOverride, DepthSource, Frame, FrameInfo, Image, Storage, StoredFrame};
 use crate::error::{Error, Result};
 
@@ -252,7 +253,17 @@ fn decode_with_image_crate(
     fmt: image::ImageFormat,
 ) -> Result<(StoredFrame, bool)> {
     use image::DynamicImage as D;
-    let img = image::load_from_memory_with_format(bytes, fmt)
+    // the size from the header, before any pixel is decoded
+    let (hw, hh) = image::ImageReader::with_format(std::io::Cursor::new(bytes), fmt)
+        .into_dimensions()
+        .map_err(|e| Error::decode(name, image_error_reason(&e)))?;
+    check_size(name, u64::from(hw), u64::from(hh))?;
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), fmt);
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(max_alloc_bytes());
+    reader.limits(limits);
+    let img = reader
+        .decode()
         .map_err(|e| Error::decode(name, image_error_reason(&e)))?;
     let (w, h) = (img.width() as usize, img.height() as usize);
     let (words, word_bits, colour): (Vec<u16>, u8, bool) = match img {
@@ -346,8 +357,13 @@ fn decode_tiff(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Cont
     use tiff::decoder::{Decoder, DecodingResult};
     use tiff::tags::Tag;
     use tiff::ColorType;
-    let mut dec = Decoder::new(std::io::Cursor::new(bytes)).map_err(|e| tiff_err(name, e))?;
+    let mut limits = tiff::decoder::Limits::default();
+    limits.decoding_buffer_size = usize::try_from(max_alloc_bytes()).unwrap_or(usize::MAX);
+    let mut dec = Decoder::new(std::io::Cursor::new(bytes))
+        .map_err(|e| tiff_err(name, e))?
+        .with_limits(limits);
     let (w, h) = dec.dimensions().map_err(|e| tiff_err(name, e))?;
+    check_size(name, u64::from(w), u64::from(h))?;
     let (w, h) = (w as usize, h as usize);
     let ct = dec.colortype().map_err(|e| tiff_err(name, e))?;
     // One value per sample (e.g. three for RGB); read them all and use the first.
@@ -471,6 +487,7 @@ fn decode_pnm(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Conta
             format!("PNM header: size {w} x {h}, maxval {maxval} out of range"),
         ));
     }
+    check_size(name, w as u64, h as u64)?;
     let n = w
         .checked_mul(h)
         .and_then(|p| p.checked_mul(channels))

@@ -14,6 +14,7 @@ pub mod decode;
 pub mod encode;
 pub mod inspect;
 pub mod interp;
+pub mod limits;
 pub mod noise;
 pub mod smooth;
 pub mod speckle_size;

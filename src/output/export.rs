@@ -405,6 +405,38 @@ impl std::str::FromStr for MapsOn {
     }
 }
 
+/// Every file name [`render_outputs`] may write for `formats` (whatever the field), and the
+/// sidecar `field.json`: what a correlation's output folder holds.
+pub fn file_names(formats: &[Format]) -> Vec<String> {
+    let empty = Field {
+        grid: crate::field::Grid {
+            x0: 0,
+            y0: 0,
+            step: 1,
+            nx: 0,
+            ny: 0,
+        },
+        points: Vec::new(),
+    };
+    let mut v = vec!["field.json".to_string()];
+    for f in formats {
+        match f {
+            Format::Csv => v.push("field.csv".into()),
+            Format::Npy => v.extend(npy_files(&empty, None).into_iter().map(|(n, _)| n)),
+            Format::Vtk => v.push("field.vtk".into()),
+            Format::Png => {
+                v.extend(
+                    StrainComponent::ALL
+                        .iter()
+                        .map(|c| format!("{}.png", c.name())),
+                );
+                v.push("status.png".into());
+            }
+        }
+    }
+    v
+}
+
 /// Named output files as bytes.
 pub type Files = Vec<(String, Vec<u8>)>;
 

@@ -1,12 +1,15 @@
 //! What dicurve writes and reads back: the field table (`field.csv`), NumPy and VTK exports, the
 //! per-file output set of a correlation and its JSON sidecar, line profiles, status counts, the
-//! side-view CSV rows, κ(s) profiles and segment means, and a star's centre line.
+//! side-view CSV rows, κ(s) profiles and segment means, a star's centre line, and the rules of
+//! an output folder (marker, lock, inputs untouchable).
 
 pub mod columns;
 pub mod curvature_csv;
 pub mod export;
 pub mod fieldio;
+pub mod guard;
 pub mod kappa_profile_csv;
+pub mod lock;
 pub mod number;
 pub mod probes_csv;
 pub mod profile_csv;

@@ -180,6 +180,25 @@ pub struct Capture {
     pub reference: Option<usize>,
     /// Problems that do not stop processing.
     pub warnings: Vec<String>,
+    /// Every file the capture reads (manifest, frames, mask, FE tables), for the rules of the
+    /// output folder ([`crate::output::guard`]); not written to `capture.json`.
+    #[serde(skip)]
+    pub inputs: Vec<PathBuf>,
+}
+
+impl Capture {
+    /// The folders whose images the capture lists: the capture folder and each frame's folder.
+    pub fn scanned_folders(&self) -> Vec<PathBuf> {
+        let mut v = vec![self.dir.clone()];
+        for f in &self.frames {
+            if let Some(p) = self.dir.join(&f.file).parent() {
+                if !v.iter().any(|x| x == p) {
+                    v.push(p.to_path_buf());
+                }
+            }
+        }
+        v
+    }
 }
 
 /// A visible file with an image extension.
@@ -304,7 +323,9 @@ fn flag_out_of_sequence(
                 })
                 .collect();
             warnings.push(format!(
-                "{}: the file name gives {:.4} kV ({:.1} MV/m), out of line with the frames next                  to it in {} order ({}): left out of the model fit; give its voltage in                  capture.toml to confirm it",
+                "{}: the file name gives {:.4} kV ({:.1} MV/m), out of line with the frames next \
+                 to it in {} order ({}): left out of the model fit; give its voltage in \
+                 capture.toml to confirm it",
                 f.file,
                 f.voltage_kv.unwrap_or(f64::NAN),
                 f.field_mv_per_m.unwrap_or(f64::NAN),
@@ -645,7 +666,17 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
                 .into(),
         );
     }
+    // every file the capture reads, for the output folder's rules
+    let mut inputs: Vec<PathBuf> = Vec::new();
+    if manifest.is_some() {
+        inputs.push(mpath.clone());
+    }
+    inputs.extend(frames.iter().map(|(f, _)| dir.join(&f.file)));
+    inputs.extend(mask.iter().cloned());
+    inputs.extend(m.fe.profiles.iter().map(|p| dir.join(&p.file)));
+    inputs.extend(m.fe.curvature.iter().map(|p| dir.join(p)));
     Ok(Capture {
+        inputs,
         dir: dir.to_path_buf(),
         manifest: manifest.is_some(),
         scale_px_per_mm: m.scale_px_per_mm,

@@ -19,6 +19,16 @@ use std::time::Instant;
 /// then the summary, curvature table and report are made from the records in `dest`.
 pub fn merge(dest: &Path, others: &[PathBuf]) -> Result<RunSummary> {
     let t0 = Instant::now();
+    // the destination is a process output (its capture.json is checked below): no marker rule
+    let _lock = crate::output::guard::claim(&crate::output::guard::Claim {
+        command: "merge",
+        out: dest,
+        inputs: Vec::new(),
+        scanned: Vec::new(),
+        names: super::output_names(None),
+        force: true,
+        shard: None,
+    })?;
     for o in others {
         if o == dest {
             continue;

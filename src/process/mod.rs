@@ -11,9 +11,11 @@
 //! Every frame's outputs go to `OUT/<view>/<id>/`, each written atomically, then `timings.json`,
 //! then the completion record `done.json` last, holding the frame's results and a 64-bit
 //! FNV-1a hash of the settings (as JSON) and the input bytes (frame, reference, mask, and the
-//! `guess.bin` it was seeded from, so a changed previous frame recomputes the next). A frame
-//! whose record exists with the same hash and all listed outputs present is not recomputed
-//! (unless `force`). A killed run therefore leaves only complete frames behind, and a rerun
+//! `guess.bin` it was seeded from, so a changed previous frame recomputes the next) and the size
+//! and content hash of every output ([`checks`]). A frame whose record exists with the same
+//! hash and whose outputs all match their size and hash is not recomputed (unless `force`); one
+//! whose outputs do not (0-byte, truncated, changed, among them the `guess.bin` the next frame
+//! is seeded from) is recomputed with a note. A killed run therefore leaves only complete frames behind, and a rerun
 //! finishes the rest. A frame that fails leaves `failed.json` (never trusted for skipping).
 //!
 //! Finishing ([`finalise`]) works from the records alone: model fit (α by least squares,
@@ -39,6 +41,7 @@
 
 pub mod capture;
 mod chain;
+pub mod checks;
 mod file_names;
 mod finalise;
 mod front;
@@ -62,23 +65,49 @@ use crate::correlate::Mask;
 use crate::error::{Error, Result};
 use crate::image::DepthOverride;
 use crate::io::{create_dir, write_atomic};
+use crate::output::guard::{claim, Claim};
+use crate::output::lock::remove_stale_temps;
 use capture::{Capture, View};
 use front::{front_frame, Shared};
 use record::{
-    base_record, clean_temps, frame_dir, front_settings, js, read_bytes, read_json, side_settings,
-    up_to_date,
+    base_record, done_bytes, frame_dir, front_settings, js, read_bytes, read_json, side_settings,
+    up_to_date, verify, Verdict,
 };
 use serde::Serialize;
 use side::side_frame;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// What `process` (and `merge`) write at the top of the output folder.
+pub const OUTPUT_NAMES: [&str; 10] = [
+    "capture.json",
+    "summary.json",
+    "report.html",
+    "curvature.csv",
+    "segments.csv",
+    "probes.csv",
+    "noise_map.png",
+    "front.vtk.series",
+    "front",
+    "side",
+];
+
+/// [`OUTPUT_NAMES`] and a shard's `shard-K-of-N.json`.
+pub(crate) fn output_names(shard: Option<(usize, usize)>) -> Vec<String> {
+    let mut v: Vec<String> = OUTPUT_NAMES.iter().map(|s| s.to_string()).collect();
+    if let Some((k, n)) = shard {
+        v.push(format!("shard-{k}-of-{n}.json"));
+    }
+    v
+}
+
 /// How `process` runs.
 #[derive(Clone, Debug, Default)]
 pub struct ProcessOptions {
     /// The output folder.
     pub out: PathBuf,
-    /// Recompute every frame, also those that are up to date.
+    /// Recompute every frame, also those that are up to date, and write into a non-empty
+    /// folder that is not a dicurve output folder ([`crate::output::guard`]).
     pub force: bool,
     /// (k, n), 1-based k: process only shard k of n.
     pub shard: Option<(usize, usize)>,
@@ -175,10 +204,15 @@ pub fn process(
             )));
         }
     }
-    create_dir(&o.out)?;
-    if o.shard.is_none() {
-        clean_temps(&o.out);
-    }
+    let _lock = claim(&Claim {
+        command: "process",
+        out: &o.out,
+        inputs: c.inputs.clone(),
+        scanned: c.scanned_folders(),
+        names: output_names(o.shard),
+        force: o.force,
+        shard: o.shard,
+    })?;
     write_atomic(&o.out.join("capture.json"), &js(c)?)?;
     let mine: Vec<usize> = (0..c.frames.len())
         .filter(|&i| o.shard.is_none_or(|(k, n)| i % n == k - 1))
@@ -228,7 +262,7 @@ pub fn process(
         let result: Result<(FrameRecord, Option<serde_json::Value>, bool)> = (|| {
             // temporary files of a killed run, also in folders whose frame is not recomputed
             // (the reference's done.json cut short is rewritten, not recomputed)
-            clean_temps(&dir);
+            remove_stale_temps(&dir);
             if let Some(e) = &f.error {
                 return Err(Error::Capture(e.clone()));
             }
@@ -241,7 +275,7 @@ pub fn process(
                 let rec = base_record(f, "reference", &h.hex());
                 if o.force || up_to_date(&dir, &rec.hash).is_none() {
                     create_dir(&dir)?;
-                    write_atomic(&dir.join("done.json"), &js(&rec)?)?;
+                    write_atomic(&dir.join("done.json"), &done_bytes(&dir, &rec)?)?;
                 }
                 return Ok((rec, None, false));
             }
@@ -301,13 +335,23 @@ pub fn process(
             }
             let hash = h.hex();
             if !o.force {
-                if let Some(r) = up_to_date(&dir, &hash) {
-                    let t = read_json(&dir.join("timings.json"));
-                    return Ok((r, t, false));
+                match verify(&dir, &hash) {
+                    Verdict::Fresh(r) => {
+                        let t = read_json(&dir.join("timings.json"));
+                        return Ok((*r, t, false));
+                    }
+                    // never trusted: recomputed, and the user told why
+                    Verdict::Changed(why) => emit(
+                        "frame",
+                        "recompute",
+                        None,
+                        Some(format!("{why}; recomputing the frame")),
+                    ),
+                    Verdict::Stale => {}
                 }
             }
             create_dir(&dir)?;
-            clean_temps(&dir);
+            remove_stale_temps(&dir);
             let _ = std::fs::remove_file(dir.join("done.json"));
             let _ = std::fs::remove_file(dir.join("failed.json"));
             let (mut rec, timings) = match f.view {
@@ -325,7 +369,7 @@ pub fn process(
             };
             write_atomic(&dir.join("timings.json"), &js(&timings)?)?;
             rec.outputs.push("timings.json".into());
-            write_atomic(&dir.join("done.json"), &js(&rec)?)?;
+            write_atomic(&dir.join("done.json"), &done_bytes(&dir, &rec)?)?;
             Ok((rec, Some(timings), true))
         })();
         match result {

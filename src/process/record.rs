@@ -3,12 +3,14 @@
 //! Every frame's outputs go to `OUT/<view>/<id>/`; the record `done.json` ([`FrameRecord`]) is
 //! written last and holds the frame's results and a 64-bit FNV-1a hash ([`Fnv`]) of the settings
 //! that enter the frame (as JSON: [`front_settings`], [`side_settings`]) and its input bytes. A
-//! frame is up to date ([`up_to_date`]) when its record has the same hash and every output it
-//! lists is present. A frame that fails leaves `failed.json` instead (never trusted for
+//! frame is up to date ([`verify`]) when its record has the same hash and every output it lists
+//! is present with the size and content hash recorded beside the record ([`Done`],
+//! [`super::checks`]). A frame that fails leaves `failed.json` instead (never trusted for
 //! skipping). Files are written atomically through `.name.tmp-PID` temporaries, which
-//! [`clean_temps`] removes after an interrupted run.
+//! [`crate::output::lock::remove_stale_temps`] removes after an interrupted run.
 
 use super::capture::{Capture, CaptureFrame, View};
+use super::checks::{mismatch, record_checks, OutputCheck};
 use super::front::FrontResult;
 use super::side::SideResult;
 use crate::correlate::{CorrelateOptions, Roi};
@@ -191,21 +193,61 @@ pub(super) fn read_bytes(p: &Path) -> Result<Vec<u8>> {
     std::fs::read(p).map_err(|e| Error::io(p, e))
 }
 
-/// Removes temporary files (`.name.tmp-PID`) left by an interrupted run in `dir`.
-pub(super) fn clean_temps(dir: &Path) {
-    if let Ok(rd) = std::fs::read_dir(dir) {
-        for e in rd.flatten() {
-            let n = e.file_name().to_string_lossy().to_string();
-            if n.starts_with('.') && n.contains(".tmp-") {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
+/// `done.json`: the frame's record and the size and hash of each output it lists
+/// ([`super::checks`]).
+#[derive(Serialize, Deserialize)]
+pub(super) struct Done {
+    /// The record (its fields at the top level of the file).
+    #[serde(flatten)]
+    pub record: FrameRecord,
+    /// Every listed output but `timings.json`, as written.
+    #[serde(default)]
+    pub checks: Vec<OutputCheck>,
+}
+
+/// `done.json` of `rec`, whose outputs are in `dir`: the record with the checks of its outputs
+/// read back from the disk.
+pub(super) fn done_bytes(dir: &Path, rec: &FrameRecord) -> Result<Vec<u8>> {
+    let checks = record_checks(dir, &rec.outputs).ok_or_else(|| {
+        Error::Capture(format!(
+            "{}: an output of the frame cannot be read back",
+            dir.display()
+        ))
+    })?;
+    js(&Done {
+        record: rec.clone(),
+        checks,
+    })
+}
+
+/// Whether a frame's earlier outputs can be kept.
+pub(super) enum Verdict {
+    /// `done.json` has this hash and every output matches its check.
+    Fresh(Box<FrameRecord>),
+    /// `done.json` has this hash but an output does not match: why.
+    Changed(String),
+    /// No record, or one of other settings or inputs.
+    Stale,
+}
+
+/// The verdict on the frame in `dir` for the settings and inputs `hash`.
+pub(super) fn verify(dir: &Path, hash: &str) -> Verdict {
+    let Some(d) = read_json::<Done>(&dir.join("done.json")) else {
+        return Verdict::Stale;
+    };
+    if d.record.hash != hash {
+        return Verdict::Stale;
+    }
+    match mismatch(dir, &d.record.outputs, &d.checks) {
+        None => Verdict::Fresh(Box::new(d.record)),
+        Some(why) => Verdict::Changed(why),
     }
 }
 
-/// The frame's record when it is up to date: `done.json` with this hash and every listed
-/// output present.
+/// The frame's record when it is up to date ([`verify`]).
 pub(super) fn up_to_date(dir: &Path, hash: &str) -> Option<FrameRecord> {
-    let r: FrameRecord = read_json(&dir.join("done.json"))?;
-    (r.hash == hash && r.outputs.iter().all(|o| dir.join(o).is_file())).then_some(r)
+    match verify(dir, hash) {
+        Verdict::Fresh(r) => Some(*r),
+        _ => None,
+    }
 }

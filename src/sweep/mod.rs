@@ -50,7 +50,7 @@ pub use charts::{charts, FACTORS};
 pub use fronts::{front_checks, joint_check, FrontCheck, JointCheck, JOINT};
 pub use grid::{expected_rows, SweepGrid};
 pub use metrics::{Metric, Row, CONVERGED_MAX_ITERATIONS, CONVERGED_TOLERANCE, METRICS};
-pub use outputs::write_outputs;
+pub use outputs::{file_names, write_outputs};
 pub use summary::{summary_markdown, sweep_csv, CSV_COLUMNS};
 
 use crate::error::{Error, Result};

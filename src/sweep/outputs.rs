@@ -11,6 +11,16 @@ use std::path::Path;
 
 use super::{charts, summary_markdown, sweep_csv, SweepReport, METRICS};
 
+/// The names [`write_outputs`] writes (the charts of every metric, measured or not).
+pub fn file_names() -> Vec<String> {
+    let mut v: Vec<String> = ["sweep.csv", "summary.md", "sweep.json"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    v.extend(METRICS.iter().map(|m| m.chart_file()));
+    v
+}
+
 /// Writes the sweep's outputs into `dir` (created if missing; module docs) and returns the
 /// text of `summary.md`.
 pub fn write_outputs(dir: &Path, report: &SweepReport) -> Result<String> {

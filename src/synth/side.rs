@@ -238,8 +238,10 @@ fn phi_cdf(z: f64) -> f64 {
 }
 
 impl SideViewParams {
-    /// Checks the parameters for sense: finite lengths, thickness > 0.5 px, arc length above
-    /// the thickness, blur and clamp sizes >= 0, image sides 8..=20000 px, supersample 1..=16.
+    /// Checks the parameters for sense: finite lengths, thickness > 0.5 px and at most the
+    /// larger image side, arc length above the thickness and at most 10 x (width + height) (a
+    /// longer strip leaves the frame many times over, and sizes the rendering's arrays), blur
+    /// and clamp sizes >= 0, image sides 8..=20000 px, supersample 1..=16.
     pub fn validate(&self) -> Result<()> {
         let finite = [
             self.thickness,
@@ -255,6 +257,8 @@ impl SideViewParams {
         if !finite
             || self.thickness <= 0.5
             || self.arc_length <= self.thickness
+            || self.arc_length > 10.0 * (self.width + self.height) as f64
+            || self.thickness > self.width.max(self.height) as f64
             || self.edge_blur < 0.0
             || self.clamp_length < 0.0
             || self.clamp_height < 0.0
@@ -268,7 +272,8 @@ impl SideViewParams {
                 && self.illumination_angle_deg.is_finite())
         {
             return Err(Error::param(format!(
-                "side view: thickness > 0.5, arc length > thickness, blur >= 0, sizes 8..20000, \
+                "side view: thickness 0.5..(the larger image side), arc length above the \
+                 thickness and at most 10 x (width + height), blur >= 0, sizes 8..20000, \
                  supersample 1..16, illumination gradient within ±2 (got {self:?})"
             )));
         }
@@ -282,7 +287,8 @@ impl SideViewParams {
             let total: f64 = self.kappa_pieces.iter().map(|q| q.length).sum();
             if !ok || (total - self.arc_length).abs() > 1e-6 * self.arc_length {
                 return Err(Error::param(format!(
-                    "side view: curvature pieces need positive finite lengths adding up to the                      arc length {} px (they add up to {total} px) and finite curvatures",
+                    "side view: curvature pieces need positive finite lengths adding up to the \
+                     arc length {} px (they add up to {total} px) and finite curvatures",
                     self.arc_length
                 )));
             }
@@ -292,7 +298,8 @@ impl SideViewParams {
             let len = ((w.to[0] - w.from[0]).powi(2) + (w.to[1] - w.from[1]).powi(2)).sqrt();
             if !finite || len <= 0.0 || !(w.width > 0.0) || !w.level.is_finite() {
                 return Err(Error::param(format!(
-                    "side view: the wire needs two distinct finite points, a positive width and                      a finite level (got {w:?})"
+                    "side view: the wire needs two distinct finite points, a positive width and \
+                     a finite level (got {w:?})"
                 )));
             }
         }

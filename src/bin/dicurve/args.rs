@@ -17,6 +17,11 @@ use std::path::PathBuf;
 pub(crate) struct Cli {
     #[command(subcommand)]
     pub(crate) command: Command,
+    /// The largest frame any command decodes or makes, in megapixels (checked from the file's
+    /// header before decoding; correlating takes about 60 bytes per pixel).
+    #[arg(long, global = true, value_name = "MP",
+          default_value_t = dicurve::image::limits::DEFAULT_MAX_MEGAPIXELS)]
+    pub(crate) max_megapixels: f64,
 }
 
 #[derive(Subcommand)]
@@ -154,6 +159,9 @@ pub(crate) struct SweepArgs {
     /// Output directory.
     #[arg(short, long, default_value = "sweep")]
     pub(crate) output: PathBuf,
+    /// Write into a non-empty folder that is not a dicurve output folder.
+    #[arg(long)]
+    pub(crate) force: bool,
     /// The reduced grid on 400 x 300 px frames (under a minute) instead of the default
     /// grid on 800 x 600 px frames.
     #[arg(long)]
@@ -302,6 +310,9 @@ pub(crate) struct CorrelateArgs {
     /// Output directory (field.csv, field.json and the other exports are written there).
     #[arg(short, long)]
     pub(crate) output: PathBuf,
+    /// Write into a non-empty folder that is not a dicurve output folder.
+    #[arg(long)]
+    pub(crate) force: bool,
     #[command(flatten)]
     pub(crate) dic: DicArgs,
     #[command(flatten)]
@@ -444,6 +455,9 @@ pub(crate) struct NoiseArgs {
     /// Output directory (noise.json).
     #[arg(short, long)]
     pub(crate) output: PathBuf,
+    /// Write into a non-empty folder that is not a dicurve output folder.
+    #[arg(long)]
+    pub(crate) force: bool,
     #[command(flatten)]
     pub(crate) dic: DicArgs,
     #[command(flatten)]
@@ -468,6 +482,9 @@ pub(crate) struct ResolutionArgs {
     /// Output directory (resolution.json, resolution.csv, resolution.svg).
     #[arg(short, long)]
     pub(crate) output: PathBuf,
+    /// Write into a non-empty folder that is not a dicurve output folder.
+    #[arg(long)]
+    pub(crate) force: bool,
     #[command(flatten)]
     pub(crate) dic: DicArgs,
     #[command(flatten)]

@@ -16,12 +16,37 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     let t0 = std::time::Instant::now();
     let depth: DepthOverride = a.input.bit_depth.parse()?;
     let opts = a.dic.options()?;
+    // every option before any work
+    let formats = Format::parse_list(&a.formats)?;
+    check_scale(a.px_per_mm)?;
+    let columns = field_columns(a.fields.as_deref(), a.px_per_mm)?;
+    let strain_options = a.strain.options();
+    strain_options.validate()?;
+    let claim = crate::output_claim(
+        "correlate",
+        &a.output,
+        input_files(&[&a.reference, &a.deformed], &a.input),
+        dicurve::output::export::file_names(&formats),
+        a.force,
+    );
+    dicurve::output::guard::check(&claim)?;
     let (r, d) = rayon::join(
         || read_frame(&a.reference, depth),
         || read_frame(&a.deformed, depth),
     );
     let (r, d) = (r?, d?);
+    dicurve::correlate::check_sizes(r.image.width(), r.image.height(), &d.image).with_context(
+        || {
+            format!(
+                "correlating {} against {}",
+                a.deformed.display(),
+                a.reference.display()
+            )
+        },
+    )?;
     let mask = read_mask(&a.input, a.px_per_mm, (r.image.width(), r.image.height()))?;
+    // the folder is taken (and made) once the inputs are known to be good
+    let _lock = dicurve::output::guard::claim(&claim)?;
     let load_s = t0.elapsed().as_secs_f64();
     let c = correlate(&r.image, &d.image, &opts, mask.as_ref(), None).with_context(|| {
         format!(
@@ -30,11 +55,8 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
             a.reference.display()
         )
     })?;
-    let formats = Format::parse_list(&a.formats)?;
-    check_scale(a.px_per_mm)?;
-    let columns = field_columns(a.fields.as_deref(), a.px_per_mm)?;
     let t1 = std::time::Instant::now();
-    let strain = compute_strain(&c.field, &a.strain.options(), opts.subset)?;
+    let strain = compute_strain(&c.field, &strain_options, opts.subset)?;
     let strain_s = t1.elapsed().as_secs_f64();
     let run = FieldRun {
         reference: Source::new(a.reference.display().to_string(), &r),
@@ -72,6 +94,17 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         tell!("warning: {w}");
     }
     Ok(true)
+}
+
+/// The frames, mask and ROI file a command reads.
+pub(crate) fn input_files(
+    frames: &[&std::path::PathBuf],
+    input: &InputArgs,
+) -> Vec<std::path::PathBuf> {
+    let mut v: Vec<std::path::PathBuf> = frames.iter().map(|p| p.to_path_buf()).collect();
+    v.extend(input.mask.iter().cloned());
+    v.extend(input.roi_file.iter().cloned());
+    v
 }
 
 /// The region to measure on `width x height` frames: the mask image (pixels brighter than half

@@ -63,6 +63,10 @@ fn keep_heap_slack() {}
 fn main() -> ExitCode {
     keep_heap_slack();
     let cli = Cli::parse();
+    if let Err(e) = dicurve::image::limits::set_max_megapixels(cli.max_megapixels) {
+        tell!("error: {e}");
+        return ExitCode::from(2);
+    }
     let result = match cli.command {
         Command::Info {
             images,
@@ -128,11 +132,41 @@ fn named(name: &str, e: &dicurve::Error) -> String {
     }
 }
 
+/// The output folder `out` of `command`, what the command reads and what it writes there.
+fn output_claim<'a>(
+    command: &'a str,
+    out: &'a std::path::Path,
+    inputs: Vec<std::path::PathBuf>,
+    names: Vec<String>,
+    force: bool,
+) -> dicurve::output::guard::Claim<'a> {
+    dicurve::output::guard::Claim {
+        command,
+        out,
+        inputs,
+        scanned: Vec::new(),
+        names,
+        force,
+        shard: None,
+    }
+}
+
+/// The most worker threads a command takes: 4 x the logical CPUs.
+fn max_threads() -> usize {
+    4 * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// Runs `f` in a rayon pool of `threads` workers (or the global pool).
 fn with_threads(threads: Option<usize>, f: impl FnOnce() -> Result<bool> + Send) -> Result<bool> {
     match threads {
         None => f(),
         Some(0) => bail!("--threads 0: need at least one thread"),
+        Some(n) if n > max_threads() => bail!(
+            "--threads {n}: at most {} (4 x the {} logical CPUs); more threads than that only \
+             wait for each other",
+            max_threads(),
+            max_threads() / 4
+        ),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()

@@ -13,7 +13,17 @@ pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
     let opts = a.dic.options()?;
     let strain = a.strain.options();
     crate::correlate::check_scale(a.px_per_mm)?;
+    strain.validate()?;
     let depth: DepthOverride = a.input.bit_depth.parse()?;
+    let inputs: Vec<&std::path::PathBuf> = a.frames.iter().collect();
+    let claim = crate::output_claim(
+        "noise",
+        &a.output,
+        crate::correlate::input_files(&inputs, &a.input),
+        vec!["noise.json".into(), "noise_map.png".into()],
+        a.force,
+    );
+    dicurve::output::guard::check(&claim)?;
     let frames: Vec<_> = a
         .frames
         .par_iter()
@@ -23,6 +33,7 @@ pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
         .first()
         .map_or((0, 0), |f| (f.image.width(), f.image.height()));
     let mask = crate::correlate::read_mask(&a.input, a.px_per_mm, size)?;
+    let _lock = dicurve::output::guard::claim(&claim)?;
     let images: Vec<_> = frames.iter().map(|f| &f.image).collect();
     let (_, floor) = measure_noise_floor(&images, &opts, &strain, mask.as_ref())
         .with_context(|| format!("noise floor of {} stills", a.frames.len()))?;

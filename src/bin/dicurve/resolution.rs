@@ -39,13 +39,28 @@ pub(crate) fn cmd_resolution(a: &ResolutionArgs) -> Result<bool> {
             truth_path.display()
         );
     }
+    strain.validate()?;
     let depth: DepthOverride = a.input.bit_depth.parse()?;
+    let mut inputs = crate::correlate::input_files(&[&a.reference, &a.deformed], &a.input);
+    inputs.push(truth_path.clone());
+    let claim = crate::output_claim(
+        "resolution",
+        &a.output,
+        inputs,
+        ["resolution.json", "resolution.csv", "resolution.svg"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        a.force,
+    );
+    dicurve::output::guard::check(&claim)?;
     let (r, d) = rayon::join(
         || read_frame(&a.reference, depth),
         || read_frame(&a.deformed, depth),
     );
     let (r, d) = (r?, d?);
     let mask = crate::correlate::read_mask(&a.input, None, (r.image.width(), r.image.height()))?;
+    let _lock = dicurve::output::guard::claim(&claim)?;
     let m = measure_star(&r.image, &d.image, &star, &opts, &strain, mask.as_ref())
         .context("measuring the star")?;
     let res = &m.resolution;

@@ -3,7 +3,7 @@
 use crate::args::*;
 use anyhow::{Context, Result};
 use dicurve::image::DepthOverride;
-use dicurve::io::{create_dir, read_frame};
+use dicurve::io::read_frame;
 
 /// The sweep's grid: the preset with the levels given on the command line.
 pub(crate) fn sweep_grid(a: &SweepArgs) -> dicurve::sweep::SweepGrid {
@@ -82,6 +82,15 @@ pub(crate) fn cmd_sweep(a: &SweepArgs) -> Result<bool> {
     let dir = a.output.as_path();
     let mut grid = sweep_grid(a);
     grid.validate().map_err(with_option)?;
+    // made and locked before the long run, so that a folder that cannot be written fails at
+    // once
+    let _lock = dicurve::output::guard::claim(&crate::output_claim(
+        "sweep",
+        dir,
+        a.like.iter().cloned().collect(),
+        sweep::file_names(),
+        a.force,
+    ))?;
     if let Some(path) = &a.like {
         let frame = read_frame(path, DepthOverride::Auto)?.image;
         let fit = dicurve::synth::fit::fit_speckle(&frame)
@@ -97,8 +106,6 @@ pub(crate) fn cmd_sweep(a: &SweepArgs) -> Result<bool> {
         );
         grid.speckle = fit.params;
     }
-    // made before the long run, so that a folder that cannot be made fails at once
-    create_dir(dir)?;
     let report = sweep::run_sweep(&grid, |line| tell!("{line}"))?;
     let summary = sweep::write_outputs(dir, &report)?;
     say!("{summary}");

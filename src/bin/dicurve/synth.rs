@@ -51,9 +51,18 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
     if a.star_strain.is_some() && !star {
         bail!("--star-strain applies to --case star only");
     }
-    create_dir(&a.output)?;
+    // every option that sizes the work, before any of it
+    dicurve::image::limits::check_size("synth --width x --height", width as u64, height as u64)?;
+    if !(0.0..=1.0).contains(&a.noise) {
+        bail!("--noise {}: expected 0..1 of full scale", a.noise);
+    }
+    if !(1..=16).contains(&a.supersample) {
+        bail!("--supersample {}: expected 1..16", a.supersample);
+    }
     let max_sample = (a.bits == 14 && !a.msb).then_some(16383u16);
+    // the folder is made with the first frame, once the rendering succeeded
     let save = |name: &str, img: &dicurve::image::Image| -> Result<PathBuf> {
+        create_dir(&a.output)?;
         let stored = quantise(img, a.bits, a.msb)?;
         let bytes = dicurve::image::encode(&stored, format, max_sample)?;
         let path = a.output.join(format!("{name}.{}", format.extension()));
