@@ -266,7 +266,8 @@ pub(crate) struct ProcessArgs {
     /// Output folder (default DIR/out).
     #[arg(short, long)]
     pub(crate) output: Option<PathBuf>,
-    /// Recompute every frame, even when its outputs are up to date.
+    /// Recompute every frame, even when its outputs are up to date, and write into a non-empty
+    /// folder that is not a dicurve output folder.
     #[arg(long)]
     pub(crate) force: bool,
     /// The reference front frame (a path inside the capture folder, e.g. front/ref.tif), over
