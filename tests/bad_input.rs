@@ -399,3 +399,49 @@ fn a_pair_no_seed_can_match_is_a_warning_not_a_silent_empty_field() {
     );
     assert!(dir.join("out").join("field.csv").is_file());
 }
+
+#[test]
+fn curvature_options_and_unwritable_overlays_are_exit_2() {
+    let dir = scratch("curvature-options");
+    let o = run(&[
+        os("synth"),
+        os("--case"),
+        os("side"),
+        os("-o"),
+        dir.as_os_str(),
+    ]);
+    code(&o, 0);
+    let img = dir.join("side.tif");
+    // bad options: usage errors before any image is read
+    for (flag, value, words) in [
+        ("--threshold", "nan", "--threshold NaN"),
+        ("--kappa-window", "0", "--kappa-window"),
+    ] {
+        let o = run(&[os("curvature"), img.as_os_str(), os(flag), os(value)]);
+        code(&o, 2);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.starts_with("error: ") && err.contains(words), "{err}");
+        assert!(
+            o.stdout.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+    }
+    // an overlay that cannot be written (a folder is in its place) stops the command; the CSV
+    // is not written with a blanked row
+    let overlays = dir.join("overlays");
+    std::fs::create_dir_all(overlays.join("side.overlay.png")).unwrap();
+    let csv = dir.join("k.csv");
+    let o = run(&[
+        os("curvature"),
+        img.as_os_str(),
+        os("--overlay"),
+        overlays.as_os_str(),
+        os("-o"),
+        csv.as_os_str(),
+    ]);
+    code(&o, 2);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("side.overlay.png"), "{err}");
+    assert!(!csv.exists());
+}

@@ -201,7 +201,10 @@ pub struct Curvature {
 }
 
 impl CurvatureOptions {
-    fn validate(&self) -> Result<()> {
+    /// Checks the options: a finite threshold, a positive circle-RMS limit and κ(s) window, an
+    /// ordered root region. [`measure_side_view`] checks them too; a caller checks them once
+    /// before any work.
+    pub fn validate(&self) -> Result<()> {
         if let Some(t) = self.threshold {
             if !t.is_finite() {
                 return Err(Error::param(format!("threshold {t}: expected a number")));

@@ -24,12 +24,20 @@ struct ContainerHint {
     bits: Option<u8>,
     /// Metadata says how codes are aligned (PNM maxval: as-is).
     storage: Option<Storage>,
+    /// The number of pages (images) of a TIFF, when more than one: the first is read.
+    pages: Option<usize>,
 }
 
 /// Decodes a frame from bytes. `name` is used in error messages (usually the file path).
 pub fn decode(name: &str, bytes: &[u8], depth: DepthOverride) -> Result<Frame> {
     let (stored, container, hint, colour) = decode_stored(name, bytes)?;
+    let pages = hint.pages;
     let mut info = interpret(&stored, container, hint, depth)?;
+    if let Some(n) = pages {
+        info.notes.push(format!(
+            "multipage TIFF ({n} pages): the first page is read, the others are ignored"
+        ));
+    }
     info.colour_converted = colour;
     if colour {
         info.notes
@@ -226,6 +234,7 @@ fn decode_stored(
             let hint = ContainerHint {
                 bits: png_sbit(bytes),
                 storage: None,
+                pages: None,
             };
             let (s, colour) = decode_with_image_crate(name, bytes, image::ImageFormat::Png)?;
             Ok((s, container, hint, colour))
@@ -430,11 +439,17 @@ fn decode_tiff(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Cont
             .collect(),
     };
     let word_max = if bps == 8 { 255 } else { 65535 };
+    // further pages are counted from their directories only (at most 10000 of them)
+    let mut pages = 1usize;
+    while dec.more_images() && pages < 10_000 && dec.next_image().is_ok() {
+        pages += 1;
+    }
     let hint = ContainerHint {
         bits: max_sample
             .filter(|&m| m < word_max && (m + 1).is_power_of_two())
             .map(|m| (m + 1).trailing_zeros() as u8),
         storage: None,
+        pages: (pages > 1).then_some(pages),
     };
     Ok((
         StoredFrame {
@@ -542,6 +557,7 @@ fn decode_pnm(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Conta
         bits: ((m + 1).is_power_of_two() && m != 255 && m != 65535)
             .then(|| (m + 1).trailing_zeros() as u8),
         storage: Some(Storage::AsIs),
+        pages: None,
     };
     Ok((
         StoredFrame {

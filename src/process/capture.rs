@@ -290,6 +290,45 @@ pub fn parse_table(text: &str) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The 1-based lines of a table text that hold two numbers of which one is not finite (`nan`,
+/// `inf`): rows [`parse_table`] drops.
+pub fn non_finite_rows(text: &str) -> Vec<usize> {
+    text.lines()
+        .enumerate()
+        .filter_map(|(k, l)| {
+            let mut it = l
+                .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+                .filter(|t| !t.is_empty());
+            let a = it.next()?.parse::<f64>().ok()?;
+            let b = it.next()?.parse::<f64>().ok()?;
+            (!(a.is_finite() && b.is_finite())).then_some(k + 1)
+        })
+        .collect()
+}
+
+/// A warning for each link in `folder` (shown relative to `dir`) that points at nothing: an
+/// image that would be skipped without a word.
+fn warn_dangling(dir: &Path, folder: &Path, warnings: &mut Vec<String>) {
+    let Ok(rd) = std::fs::read_dir(folder) else {
+        return;
+    };
+    let mut v: Vec<PathBuf> = rd
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink())
+                && std::fs::metadata(p).is_err()
+        })
+        .collect();
+    v.sort();
+    for p in v {
+        warnings.push(format!(
+            "{}: a link to a file that does not exist; skipped",
+            rel(dir, &p)
+        ));
+    }
+}
+
 /// Marks the frames whose file-name voltage is a spike in their view's frame order
 /// ([`super::sequence`]): `frames` are in manifest order when `listed`, else in discovery order
 /// and put in natural file-name order here. Each one is a warning naming the neighbours.
@@ -360,6 +399,16 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
     };
     let m = manifest.clone().unwrap_or_default();
     let mut warnings = Vec::new();
+    if manifest.is_none() && std::fs::symlink_metadata(&mpath).is_ok() {
+        warnings.push(format!(
+            "capture.toml is not a readable file ({}): ignored, the frames are discovered",
+            if mpath.is_dir() {
+                "a folder"
+            } else {
+                "a dangling link or special file"
+            }
+        ));
+    }
     let act = &m.actuator;
     // frames: (path, view or None, voltage, field, source, reference flag)
     struct Raw {
@@ -393,6 +442,29 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         };
     let mask = m.dic.mask.as_ref().map(|p| dir.join(p));
     if !m.frames.is_empty() {
+        // the same file twice (also through `./`, `../` or a link) is an error naming both
+        let mut seen: Vec<(PathBuf, usize)> = Vec::new();
+        for (i, f) in m.frames.iter().enumerate() {
+            let resolved = crate::output::guard::resolve_path(&dir.join(&f.file));
+            if let Some((_, j)) = seen.iter().find(|(p, _)| *p == resolved) {
+                let first = &m.frames[*j].file;
+                return Err(Error::Manifest {
+                    line: find_key(&text, &format!("frames[{i}]"), "file"),
+                    key: format!("frames[{i}].file"),
+                    reason: format!(
+                        "{} is {}, at line {} (frames[{j}]): list each frame once",
+                        f.file.display(),
+                        if first == &f.file {
+                            "listed twice, first".to_string()
+                        } else {
+                            format!("the file {} again, listed first", first.display())
+                        },
+                        find_key(&text, &format!("frames[{j}]"), "file")
+                    ),
+                });
+            }
+            seen.push((resolved, i));
+        }
         for (i, f) in m.frames.iter().enumerate() {
             let path = dir.join(&f.file);
             let (kv, field, source) = if f.voltage_kv.is_some() || f.field_mv_per_m.is_some() {
@@ -441,12 +513,14 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         if fd.is_some() || sd.is_some() {
             for (d, v) in [(fd, View::Front), (sd, View::Side)] {
                 if let Some(d) = d {
+                    warn_dangling(dir, &d, &mut warnings);
                     for p in images_in(&d)? {
                         raw.push(discovered(p, Some(v), &mut warnings));
                     }
                 }
             }
         } else {
+            warn_dangling(dir, dir, &mut warnings);
             for p in images_in(dir)? {
                 if Some(&p) == mask.as_ref()
                     || p.file_stem().and_then(|s| s.to_str()) == Some("mask")
@@ -675,6 +749,27 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
     inputs.extend(mask.iter().cloned());
     inputs.extend(m.fe.profiles.iter().map(|p| dir.join(&p.file)));
     inputs.extend(m.fe.curvature.iter().map(|p| dir.join(p)));
+    let fe_files = m.fe.profiles.iter().map(|p| &p.file).chain(&m.fe.curvature);
+    for f in fe_files {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap_or_default();
+        let lines = non_finite_rows(&text);
+        if !lines.is_empty() {
+            warnings.push(format!(
+                "{}: {} row{} with a value that is not a finite number dropped (line{} {})",
+                f.display(),
+                lines.len(),
+                if lines.len() == 1 { "" } else { "s" },
+                if lines.len() == 1 { "" } else { "s" },
+                lines
+                    .iter()
+                    .take(5)
+                    .map(|l| l.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+                    + if lines.len() > 5 { ", ..." } else { "" }
+            ));
+        }
+    }
     Ok(Capture {
         inputs,
         dir: dir.to_path_buf(),

@@ -161,6 +161,7 @@ pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
     let formats = Format::parse_list(&a.formats)?;
     check_scale(a.px_per_mm)?;
     let columns = field_columns(a.fields.as_deref(), a.px_per_mm)?;
+    a.strain.options().validate()?;
     let text = std::fs::read_to_string(&a.field)
         .with_context(|| format!("reading {}", a.field.display()))?;
     let table =

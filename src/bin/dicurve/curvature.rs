@@ -25,15 +25,27 @@ pub(crate) fn cmd_curvature(a: &CurvatureArgs) -> Result<bool> {
         _ => Vec::new(),
     };
     dicurve::curvature::check_stiffeners(&stiffeners).context("--stiffeners")?;
-    for dir in [&a.overlay, &a.profiles].into_iter().flatten() {
-        create_dir(dir)?;
-    }
     let opts = dicurve::curvature::CurvatureOptions {
         threshold: a.threshold,
         root_side: a.root_side,
         kappa_window_px: a.kappa_window,
         ..Default::default()
     };
+    // every option before any work: a bad one is a usage error (exit 2), not a failed image
+    opts.validate().map_err(|e| match e {
+        dicurve::Error::InvalidParameter { reason, .. } if reason.starts_with("threshold") => {
+            anyhow::anyhow!("--{reason}")
+        }
+        dicurve::Error::InvalidParameter { reason, .. }
+            if reason.starts_with("curvature window") =>
+        {
+            anyhow::anyhow!("--kappa-window: {reason}")
+        }
+        e => e.into(),
+    })?;
+    for dir in [&a.overlay, &a.profiles].into_iter().flatten() {
+        create_dir(dir)?;
+    }
     let joints: Vec<f64> = stiffeners.iter().flatten().copied().collect();
     let mut csv = format!("{}\n", report::HEADER);
     let mut seg_csv = format!("{}\n", segments_csv::HEADER);
@@ -49,25 +61,36 @@ pub(crate) fn cmd_curvature(a: &CurvatureArgs) -> Result<bool> {
             }
             base = format!("{stem}-{k}");
         }
-        let result = read_frame(path, DepthOverride::Auto).and_then(|f| {
+        let measured = read_frame(path, DepthOverride::Auto).and_then(|f| {
             let m = measure_side_view(&f.image, &opts)?;
-            if let Some(dir) = &a.overlay {
-                let png = overlay_png(&f.image, &m, &joints)?;
-                write_atomic(&dir.join(format!("{base}.overlay.png")), &png)?;
-            }
-            if let Some(dir) = &a.profiles {
-                let text = kappa_profile_csv::kappa_profile_csv(&m, a.px_per_mm);
-                write_atomic(
-                    &dir.join(format!("{base}.kappa_profile.csv")),
-                    text.as_bytes(),
-                )?;
-            }
-            if a.segments.is_some() {
-                let segs = segment_means(&m, &stiffeners)?;
-                seg_csv.push_str(&segments_csv::segment_rows(&name, &segs, a.px_per_mm));
-            }
-            Ok(m)
+            let segs = match a.segments {
+                Some(_) => Some(segment_means(&m, &stiffeners)?),
+                None => None,
+            };
+            Ok((f, m, segs))
         });
+        let result = match measured {
+            Ok((f, m, segs)) => {
+                // an overlay or profile that cannot be written stops the command (exit 2); the
+                // measurement is not a failed image
+                if let Some(dir) = &a.overlay {
+                    let png = overlay_png(&f.image, &m, &joints)?;
+                    write_atomic(&dir.join(format!("{base}.overlay.png")), &png)?;
+                }
+                if let Some(dir) = &a.profiles {
+                    let text = kappa_profile_csv::kappa_profile_csv(&m, a.px_per_mm);
+                    write_atomic(
+                        &dir.join(format!("{base}.kappa_profile.csv")),
+                        text.as_bytes(),
+                    )?;
+                }
+                if let Some(segs) = segs {
+                    seg_csv.push_str(&segments_csv::segment_rows(&name, &segs, a.px_per_mm));
+                }
+                Ok(m)
+            }
+            Err(e) => Err(e),
+        };
         if let Err(e) = &result {
             tell!("error: {}", named(&name, e));
             all_ok = false;
