@@ -84,6 +84,10 @@ fn correlate_and_process_write_the_same_field_set() {
     let mut compared = 0;
     for e in std::fs::read_dir(&single).unwrap() {
         let name = e.unwrap().file_name().into_string().unwrap();
+        // the output folder's marker and lock are the folder's, not the field set's
+        if name.starts_with(".dicurve-") {
+            continue;
+        }
         let (a, b) = (single.join(&name), frame.join(&name));
         assert!(b.exists(), "process did not write {name}");
         if name == "field.json" {

@@ -5,8 +5,8 @@
 //! on who wrote it). The shards of `process --shard K/N` write disjoint frame folders and may
 //! run side by side: each holds [`LOCK`] shared and its own `.dicurve-lock-K-of-N`
 //! exclusively ([`OutputLock::take_shard`]), so a shard excludes a whole run and a second run
-//! of the same shard, not the other shards. Under the lock, [`remove_stale_temps`] removes the temporaries
-//! (`.name.tmp-PID`) of runs that no longer exist.
+//! of the same shard, not the other shards. Under the lock, [`remove_stale_temps`] removes the
+//! temporaries (`.name.tmp-PID`) of runs that no longer exist.
 
 use crate::error::{Error, Result};
 use std::fs::{File, OpenOptions, TryLockError};

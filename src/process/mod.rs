@@ -15,8 +15,8 @@
 //! and content hash of every output ([`checks`]). A frame whose record exists with the same
 //! hash and whose outputs all match their size and hash is not recomputed (unless `force`); one
 //! whose outputs do not (0-byte, truncated, changed, among them the `guess.bin` the next frame
-//! is seeded from) is recomputed with a note. A killed run therefore leaves only complete frames behind, and a rerun
-//! finishes the rest. A frame that fails leaves `failed.json` (never trusted for skipping).
+//! is seeded from) is recomputed with a note. A killed run therefore leaves only complete
+//! frames behind, and a rerun finishes the rest. A frame that fails leaves `failed.json` (never trusted for skipping).
 //!
 //! Finishing ([`finalise`]) works from the records alone: model fit (α by least squares,
 //! [`crate::model`]), FE comparisons ([`crate::compare`]), `curvature.csv`, `summary.json` and
