@@ -13,6 +13,7 @@
 //!
 //! Decoding works on bytes; opening files is the caller's business (see [`crate::io`]).
 
+use super::limits::{check_size, max_alloc_bytes};
 use super::{Container, DepthOverride, DepthSource, Frame, FrameInfo, Image, Storage, StoredFrame};
 use crate::error::{Error, Result};
 
@@ -23,12 +24,20 @@ struct ContainerHint {
     bits: Option<u8>,
     /// Metadata says how codes are aligned (PNM maxval: as-is).
     storage: Option<Storage>,
+    /// The number of pages (images) of a TIFF, when more than one: the first is read.
+    pages: Option<usize>,
 }
 
 /// Decodes a frame from bytes. `name` is used in error messages (usually the file path).
 pub fn decode(name: &str, bytes: &[u8], depth: DepthOverride) -> Result<Frame> {
     let (stored, container, hint, colour) = decode_stored(name, bytes)?;
+    let pages = hint.pages;
     let mut info = interpret(&stored, container, hint, depth)?;
+    if let Some(n) = pages {
+        info.notes.push(format!(
+            "multipage TIFF ({n} pages): the first page is read, the others are ignored"
+        ));
+    }
     info.colour_converted = colour;
     if colour {
         info.notes
@@ -225,6 +234,7 @@ fn decode_stored(
             let hint = ContainerHint {
                 bits: png_sbit(bytes),
                 storage: None,
+                pages: None,
             };
             let (s, colour) = decode_with_image_crate(name, bytes, image::ImageFormat::Png)?;
             Ok((s, container, hint, colour))
@@ -252,7 +262,17 @@ fn decode_with_image_crate(
     fmt: image::ImageFormat,
 ) -> Result<(StoredFrame, bool)> {
     use image::DynamicImage as D;
-    let img = image::load_from_memory_with_format(bytes, fmt)
+    // the size from the header, before any pixel is decoded
+    let (hw, hh) = image::ImageReader::with_format(std::io::Cursor::new(bytes), fmt)
+        .into_dimensions()
+        .map_err(|e| Error::decode(name, image_error_reason(&e)))?;
+    check_size(name, u64::from(hw), u64::from(hh))?;
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), fmt);
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(max_alloc_bytes());
+    reader.limits(limits);
+    let img = reader
+        .decode()
         .map_err(|e| Error::decode(name, image_error_reason(&e)))?;
     let (w, h) = (img.width() as usize, img.height() as usize);
     let (words, word_bits, colour): (Vec<u16>, u8, bool) = match img {
@@ -346,8 +366,13 @@ fn decode_tiff(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Cont
     use tiff::decoder::{Decoder, DecodingResult};
     use tiff::tags::Tag;
     use tiff::ColorType;
-    let mut dec = Decoder::new(std::io::Cursor::new(bytes)).map_err(|e| tiff_err(name, e))?;
+    let mut limits = tiff::decoder::Limits::default();
+    limits.decoding_buffer_size = usize::try_from(max_alloc_bytes()).unwrap_or(usize::MAX);
+    let mut dec = Decoder::new(std::io::Cursor::new(bytes))
+        .map_err(|e| tiff_err(name, e))?
+        .with_limits(limits);
     let (w, h) = dec.dimensions().map_err(|e| tiff_err(name, e))?;
+    check_size(name, u64::from(w), u64::from(h))?;
     let (w, h) = (w as usize, h as usize);
     let ct = dec.colortype().map_err(|e| tiff_err(name, e))?;
     // One value per sample (e.g. three for RGB); read them all and use the first.
@@ -414,11 +439,17 @@ fn decode_tiff(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Cont
             .collect(),
     };
     let word_max = if bps == 8 { 255 } else { 65535 };
+    // further pages are counted from their directories only (at most 10000 of them)
+    let mut pages = 1usize;
+    while dec.more_images() && pages < 10_000 && dec.next_image().is_ok() {
+        pages += 1;
+    }
     let hint = ContainerHint {
         bits: max_sample
             .filter(|&m| m < word_max && (m + 1).is_power_of_two())
             .map(|m| (m + 1).trailing_zeros() as u8),
         storage: None,
+        pages: (pages > 1).then_some(pages),
     };
     Ok((
         StoredFrame {
@@ -471,6 +502,7 @@ fn decode_pnm(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Conta
             format!("PNM header: size {w} x {h}, maxval {maxval} out of range"),
         ));
     }
+    check_size(name, w as u64, h as u64)?;
     let n = w
         .checked_mul(h)
         .and_then(|p| p.checked_mul(channels))
@@ -525,6 +557,7 @@ fn decode_pnm(name: &str, bytes: &[u8]) -> Result<(StoredFrame, Container, Conta
         bits: ((m + 1).is_power_of_two() && m != 255 && m != 65535)
             .then(|| (m + 1).trailing_zeros() as u8),
         storage: Some(Storage::AsIs),
+        pages: None,
     };
     Ok((
         StoredFrame {

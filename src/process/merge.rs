@@ -19,6 +19,16 @@ use std::time::Instant;
 /// then the summary, curvature table and report are made from the records in `dest`.
 pub fn merge(dest: &Path, others: &[PathBuf]) -> Result<RunSummary> {
     let t0 = Instant::now();
+    // the destination is a process output (its capture.json is checked below): no marker rule
+    let _lock = crate::output::guard::claim(&crate::output::guard::Claim {
+        command: "merge",
+        out: dest,
+        inputs: Vec::new(),
+        scanned: Vec::new(),
+        names: super::OUTPUT_NAMES.iter().map(|s| s.to_string()).collect(),
+        force: true,
+        shard: None,
+    })?;
     for o in others {
         if o == dest {
             continue;
@@ -76,6 +86,8 @@ pub fn merge(dest: &Path, others: &[PathBuf]) -> Result<RunSummary> {
     let failed = runs.iter().filter(|r| r.record.status == "failed").count();
     let (summary, report) = finalise(&c, dest, &runs, f64::NAN)?;
     Ok(RunSummary {
+        failures: super::failures(&runs),
+        warnings: super::summary_warnings(&summary),
         frames: runs.len(),
         recomputed: 0,
         failed,

@@ -11,10 +11,12 @@
 //! Every frame's outputs go to `OUT/<view>/<id>/`, each written atomically, then `timings.json`,
 //! then the completion record `done.json` last, holding the frame's results and a 64-bit
 //! FNV-1a hash of the settings (as JSON) and the input bytes (frame, reference, mask, and the
-//! `guess.bin` it was seeded from, so a changed previous frame recomputes the next). A frame
-//! whose record exists with the same hash and all listed outputs present is not recomputed
-//! (unless `force`). A killed run therefore leaves only complete frames behind, and a rerun
-//! finishes the rest. A frame that fails leaves `failed.json` (never trusted for skipping).
+//! `guess.bin` it was seeded from, so a changed previous frame recomputes the next) and the size
+//! and content hash of every output ([`checks`]). A frame whose record exists with the same
+//! hash and whose outputs all match their size and hash is not recomputed (unless `force`); one
+//! whose outputs do not (0-byte, truncated, changed, among them the `guess.bin` the next frame
+//! is seeded from) is recomputed with a note. A killed run therefore leaves only complete
+//! frames behind, and a rerun finishes the rest. A frame that fails leaves `failed.json` (never trusted for skipping).
 //!
 //! Finishing ([`finalise`]) works from the records alone: model fit (α by least squares,
 //! [`crate::model`]), FE comparisons ([`crate::compare`]), `curvature.csv`, `summary.json` and
@@ -39,6 +41,7 @@
 
 pub mod capture;
 mod chain;
+pub mod checks;
 pub mod fe_fields;
 mod file_names;
 mod finalise;
@@ -63,23 +66,55 @@ use crate::correlate::Mask;
 use crate::error::{Error, Result};
 use crate::image::DepthOverride;
 use crate::io::{create_dir, write_atomic};
+use crate::output::guard::{claim, Claim};
+use crate::output::lock::remove_stale_temps;
 use capture::{Capture, View};
 use front::{front_frame, Shared};
 use record::{
-    base_record, clean_temps, frame_dir, front_settings, js, read_bytes, read_json, side_settings,
-    up_to_date,
+    base_record, done_bytes, frame_dir, front_settings, js, read_bytes, read_json, side_settings,
+    up_to_date, verify, Verdict,
 };
 use serde::Serialize;
 use side::side_frame;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// What `process` (and `merge`) write at the top of the output folder.
+pub const OUTPUT_NAMES: [&str; 10] = [
+    "capture.json",
+    "summary.json",
+    "report.html",
+    "curvature.csv",
+    "segments.csv",
+    "probes.csv",
+    "noise_map.png",
+    "front.vtk.series",
+    "front",
+    "side",
+];
+
+/// [`OUTPUT_NAMES`], the `comparison_<line>.csv` of each FE profile of `c` and a shard's
+/// `shard-K-of-N.json`.
+pub(crate) fn output_names(c: &Capture, shard: Option<(usize, usize)>) -> Vec<String> {
+    let mut v: Vec<String> = OUTPUT_NAMES.iter().map(|s| s.to_string()).collect();
+    v.extend(
+        c.fe_profiles
+            .iter()
+            .map(|p| format!("comparison_{}.csv", front::sanitize(&p.line))),
+    );
+    if let Some((k, n)) = shard {
+        v.push(format!("shard-{k}-of-{n}.json"));
+    }
+    v
+}
+
 /// How `process` runs.
 #[derive(Clone, Debug, Default)]
 pub struct ProcessOptions {
     /// The output folder.
     pub out: PathBuf,
-    /// Recompute every frame, also those that are up to date.
+    /// Recompute every frame, also those that are up to date, and write into a non-empty
+    /// folder that is not a dicurve output folder ([`crate::output::guard`]).
     pub force: bool,
     /// (k, n), 1-based k: process only shard k of n.
     pub shard: Option<(usize, usize)>,
@@ -96,9 +131,10 @@ pub struct Progress {
     pub file: String,
     /// The frame's view.
     pub view: View,
-    /// correlate, curvature, frame or finalise.
+    /// correlate, curvature, frame, warning or finalise.
     pub stage: String,
-    /// start, done, skipped (up to date), failed.
+    /// start, done, skipped (up to date), failed; for the stage `warning` (a frame's result is
+    /// written but poor, as in `summary.json`'s warnings) empty.
     pub state: String,
     /// How long the stage took (s), when done.
     pub seconds: Option<f64>,
@@ -121,6 +157,32 @@ pub struct RunSummary {
     pub report: Option<PathBuf>,
     /// `summary.json`, or a shard's `shard-k-of-n.json`.
     pub summary: PathBuf,
+    /// The warnings of `summary.json` (a shard: those of its frames), in its order.
+    pub warnings: Vec<String>,
+    /// `FILE: problem` of each failed frame.
+    pub failures: Vec<String>,
+}
+
+/// `FILE: problem` of each failed frame of `runs`.
+pub(crate) fn failures(runs: &[FrameRun]) -> Vec<String> {
+    runs.iter()
+        .filter(|r| r.record.status == "failed")
+        .map(|r| {
+            let e = r.record.error.as_deref().unwrap_or("failed");
+            if e.contains(&r.record.file) {
+                e.to_string()
+            } else {
+                format!("{}: {e}", r.record.file)
+            }
+        })
+        .collect()
+}
+
+/// The `warnings` of a written `summary.json`.
+pub(crate) fn summary_warnings(summary: &std::path::Path) -> Vec<String> {
+    read_json::<serde_json::Value>(summary)
+        .and_then(|j| serde_json::from_value(j["warnings"].clone()).ok())
+        .unwrap_or_default()
 }
 
 /// Runs `process` on a resolved capture. `progress` receives one event per stage.
@@ -149,10 +211,15 @@ pub fn process(
             )));
         }
     }
-    create_dir(&o.out)?;
-    if o.shard.is_none() {
-        clean_temps(&o.out);
-    }
+    let _lock = claim(&Claim {
+        command: "process",
+        out: &o.out,
+        inputs: c.inputs.clone(),
+        scanned: c.scanned_folders(),
+        names: output_names(c, o.shard),
+        force: o.force,
+        shard: o.shard,
+    })?;
     write_atomic(&o.out.join("capture.json"), &js(c)?)?;
     let mine: Vec<usize> = (0..c.frames.len())
         .filter(|&i| o.shard.is_none_or(|(k, n)| i % n == k - 1))
@@ -179,6 +246,7 @@ pub fn process(
         }
     }
     let mut runs: Vec<FrameRun> = Vec::new();
+    let mut frame_warnings: Vec<String> = Vec::new();
     let mut last_ok_front: Option<(String, PathBuf, Option<f64>)> = None;
     // the previous successful front frame, for an incremental or auto sequence
     let mut prior: Option<front::PriorFront> = None;
@@ -201,7 +269,7 @@ pub fn process(
         let result: Result<(FrameRecord, Option<serde_json::Value>, bool)> = (|| {
             // temporary files of a killed run, also in folders whose frame is not recomputed
             // (the reference's done.json cut short is rewritten, not recomputed)
-            clean_temps(&dir);
+            remove_stale_temps(&dir);
             if let Some(e) = &f.error {
                 return Err(Error::Capture(e.clone()));
             }
@@ -214,7 +282,7 @@ pub fn process(
                 let rec = base_record(f, "reference", &h.hex());
                 if o.force || up_to_date(&dir, &rec.hash).is_none() {
                     create_dir(&dir)?;
-                    write_atomic(&dir.join("done.json"), &js(&rec)?)?;
+                    write_atomic(&dir.join("done.json"), &done_bytes(&dir, &rec)?)?;
                 }
                 return Ok((rec, None, false));
             }
@@ -274,13 +342,23 @@ pub fn process(
             }
             let hash = h.hex();
             if !o.force {
-                if let Some(r) = up_to_date(&dir, &hash) {
-                    let t = read_json(&dir.join("timings.json"));
-                    return Ok((r, t, false));
+                match verify(&dir, &hash) {
+                    Verdict::Fresh(r) => {
+                        let t = read_json(&dir.join("timings.json"));
+                        return Ok((*r, t, false));
+                    }
+                    // never trusted: recomputed, and the user told why
+                    Verdict::Changed(why) => emit(
+                        "frame",
+                        "recompute",
+                        None,
+                        Some(format!("{why}; recomputing the frame")),
+                    ),
+                    Verdict::Stale => {}
                 }
             }
             create_dir(&dir)?;
-            clean_temps(&dir);
+            remove_stale_temps(&dir);
             let _ = std::fs::remove_file(dir.join("done.json"));
             let _ = std::fs::remove_file(dir.join("failed.json"));
             let (mut rec, timings) = match f.view {
@@ -298,7 +376,7 @@ pub fn process(
             };
             write_atomic(&dir.join("timings.json"), &js(&timings)?)?;
             rec.outputs.push("timings.json".into());
-            write_atomic(&dir.join("done.json"), &js(&rec)?)?;
+            write_atomic(&dir.join("done.json"), &done_bytes(&dir, &rec)?)?;
             Ok((rec, Some(timings), true))
         })();
         match result {
@@ -322,6 +400,11 @@ pub fn process(
                 };
                 let msg = (rec.status == "reference").then(|| "reference frame".to_string());
                 emit("frame", state, Some(tf.elapsed().as_secs_f64()), msg);
+                for w in rec.front.iter().flat_map(|fr| &fr.warnings) {
+                    let w = format!("{}: {w}", rec.file);
+                    emit("warning", "", None, Some(w.clone()));
+                    frame_warnings.push(w);
+                }
                 runs.push(FrameRun {
                     record: rec,
                     recomputed,
@@ -362,6 +445,8 @@ pub fn process(
             total_s: t0.elapsed().as_secs_f64(),
             report: None,
             summary: p,
+            warnings: frame_warnings,
+            failures: failures(&runs),
         });
     }
     progress(&Progress {
@@ -381,6 +466,8 @@ pub fn process(
         failed,
         total_s: t0.elapsed().as_secs_f64(),
         report: Some(report),
+        warnings: summary_warnings(&summary),
+        failures: failures(&runs),
         summary,
     })
 }

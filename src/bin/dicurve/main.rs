@@ -9,6 +9,16 @@ macro_rules! say {
     }};
 }
 
+/// `eprintln!` that does not panic when stderr is gone (`dicurve process CAP 2>&1 | head -3`,
+/// a terminal that went away): progress and messages past the reader's end are dropped, the run
+/// goes on, writes all its files and exits as it would have.
+macro_rules! tell {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 /// `print!` with the same leniency as [`say!`].
 macro_rules! say_raw {
     ($($arg:tt)*) => {{
@@ -53,6 +63,10 @@ fn keep_heap_slack() {}
 fn main() -> ExitCode {
     keep_heap_slack();
     let cli = Cli::parse();
+    if let Err(e) = dicurve::image::limits::set_max_megapixels(cli.max_megapixels) {
+        tell!("error: {e}");
+        return ExitCode::from(2);
+    }
     let result = match cli.command {
         Command::Info {
             images,
@@ -85,7 +99,7 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(e) => {
-            eprintln!("error: {}", one_line(&e));
+            tell!("error: {}", one_line(&e));
             ExitCode::from(2)
         }
     }
@@ -118,11 +132,41 @@ fn named(name: &str, e: &dicurve::Error) -> String {
     }
 }
 
+/// The output folder `out` of `command`, what the command reads and what it writes there.
+fn output_claim<'a>(
+    command: &'a str,
+    out: &'a std::path::Path,
+    inputs: Vec<std::path::PathBuf>,
+    names: Vec<String>,
+    force: bool,
+) -> dicurve::output::guard::Claim<'a> {
+    dicurve::output::guard::Claim {
+        command,
+        out,
+        inputs,
+        scanned: Vec::new(),
+        names,
+        force,
+        shard: None,
+    }
+}
+
+/// The most worker threads a command takes: 4 x the logical CPUs.
+fn max_threads() -> usize {
+    4 * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// Runs `f` in a rayon pool of `threads` workers (or the global pool).
 fn with_threads(threads: Option<usize>, f: impl FnOnce() -> Result<bool> + Send) -> Result<bool> {
     match threads {
         None => f(),
         Some(0) => bail!("--threads 0: need at least one thread"),
+        Some(n) if n > max_threads() => bail!(
+            "--threads {n}: at most {} (4 x the {} logical CPUs); more threads than that only \
+             wait for each other",
+            max_threads(),
+            max_threads() / 4
+        ),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
