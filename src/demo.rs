@@ -228,12 +228,14 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
          \x20          X         E22 (path: normal to the lower stiffener edge; X from the edge, negative inside the stiffener)\n\n",
     );
     let len_mm = (line_end - edge) / s;
-    // the path starts 1 mm inside the stiffener, as an FE path across it would: the levelling
-    // reads the field there (half a subset and the strain window before the line's start)
-    let n = (len_mm / 0.05).floor() as usize + 20;
+    // the path starts at the stiffener's far edge, as an FE path across it would: the
+    // levelling reads the field there (half a subset and the strain window before the line's
+    // start)
+    let across = (band_width / s / 0.05).round() as usize;
+    let n = (len_mm / 0.05).floor() as usize + across;
     for k in 0..=n {
-        let d = k as f64 * 0.05 - 1.0;
-        if k == 20 {
+        let d = (k as f64 - across as f64) * 0.05;
+        if k == across {
             // the node on the edge carries both sides' values, as an FE path across an
             // interface does: the jump stays a jump
             let inside = last.layer_eyy(edge - 1e-9).unwrap_or(f64::NAN);

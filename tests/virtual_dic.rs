@@ -8,6 +8,7 @@
 mod common;
 
 use common::coverage::quantise14;
+use common::layers::{dense, sparse};
 use dicurve::compare::fe_field::GriddedField;
 use dicurve::compare::verdict::Verdict;
 use dicurve::compare::virtual_dic::{compare_maps, virtual_dic};
@@ -43,20 +44,7 @@ fn fe_rows(d: &Deformation, w: usize, h: usize) -> Vec<[f64; 4]> {
 
 #[test]
 fn an_exact_fe_field_is_consistent_map_to_map_and_a_wrong_one_differs() {
-    for (name, speckle) in [
-        ("dense", SpeckleParams::default()),
-        (
-            "sparse dots",
-            SpeckleParams {
-                dots: true,
-                coverage: 0.3,
-                sigma: 2.0,
-                low: 0.3,
-                high: 0.55,
-                ..Default::default()
-            },
-        ),
-    ] {
+    for (name, speckle) in [("dense", dense()), ("sparse dots", sparse())] {
         let (w, h) = (200, 360);
         let truth = layer(55.0);
         let mut case = SpeckleCase::new(w, h, truth.clone());

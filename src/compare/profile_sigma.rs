@@ -80,6 +80,25 @@ pub struct ProfileSigma {
 /// The metrics of a profile `(d px, value)`, as the caller defines them (unit, far field).
 pub type MetricsOf<'a> = dyn Fn(&[(f64, f64)]) -> ProfileMetrics + Sync + 'a;
 
+impl ProfileSigma {
+    /// No σ known (NaN) for a profile of `stations` stations: what a profile without measured
+    /// points near its line has.
+    pub fn unknown(stations: usize) -> ProfileSigma {
+        ProfileSigma {
+            stations: vec![f64::NAN; stations],
+            metrics: MetricSigma {
+                peak: f64::NAN,
+                peak_at: f64::NAN,
+                far: f64::NAN,
+                peak_to_far: f64::NAN,
+                decay_length: f64::NAN,
+            },
+            samples: 0,
+            unperturbed: 0,
+        }
+    }
+}
+
 /// A ±1 pixel field's summed-area table over a `w x h` pixel box.
 fn summed_signs(rng: &mut Rng, w: usize, h: usize, table: &mut Vec<i32>) {
     let stride = w + 1;

@@ -496,10 +496,17 @@ fn fe_comparisons(
         let line = super::front::profile_line(l);
         let far = super::front::far_from(l, Some(s));
         let table_px: Vec<(f64, f64)> = fe.points.iter().map(|&(d, e)| (d * s, e)).collect();
+        let Some(footprint) = &p.footprint else {
+            warnings.push(format!(
+                "FE profile {}: not levelled: the line '{}' misses the grid of {}",
+                fe.file, fe.line, r.file
+            ));
+            continue;
+        };
         let levelled = match levelled_profile(
             &table_px,
             &line,
-            &p.footprint,
+            footprint,
             model,
             opts.shape_order,
             &strain,

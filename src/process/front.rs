@@ -174,8 +174,9 @@ pub struct LineProfile {
     /// [`crate::compare::profile_sigma`]; distances in `unit`).
     pub sigma: ProfileSigma,
     /// Which points near the line were measured, with which subsets: what a levelled FE
-    /// profile of this frame needs ([`crate::compare::levelling`]).
-    pub footprint: Footprint,
+    /// profile of this frame needs ([`crate::compare::levelling`]); none when the line's band
+    /// misses the grid.
+    pub footprint: Option<Footprint>,
 }
 
 /// Stage progress callback: (stage, state, seconds, message).
@@ -625,13 +626,10 @@ fn stiffener_profile(
     let seed = l.name.bytes().fold(0xD1CE_u64, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01B3)
     });
-    let sigma = profile_sigma(field, &line, &strain, opts.subset, &of, SAMPLES, seed)?;
-    let footprint = Footprint::of(field, &line, strain.window, opts.subset).ok_or_else(|| {
-        Error::Capture(format!(
-            "stiffener line '{}': its band misses the grid",
-            l.name
-        ))
-    })?;
+    // a frame without measured points near the line has a profile of NaN and no σ
+    let sigma = profile_sigma(field, &line, &strain, opts.subset, &of, SAMPLES, seed)
+        .unwrap_or_else(|_| ProfileSigma::unknown(pts.len()));
+    let footprint = Footprint::of(field, &line, strain.window, opts.subset);
     let name = format!("profile_{}.csv", sanitize(&l.name));
     let profile = LineProfile {
         line: l.name.clone(),

@@ -473,22 +473,31 @@ pub fn render(d: &ReportData) -> Result<String> {
                     &c.differences.peak_to_far,
                     c.fe.peak_to_far,
                     String::new(),
+                    4,
                 ),
                 (
                     "decay length",
                     &c.differences.decay_length,
                     c.fe.decay_length,
                     format!(" {u}"),
+                    4,
                 ),
-                ("peak E_yy", &c.differences.peak, c.fe.peak, String::new()),
+                (
+                    "peak E_yy",
+                    &c.differences.peak,
+                    c.fe.peak,
+                    String::new(),
+                    6,
+                ),
                 (
                     "far-field E_yy",
                     &c.differences.far,
                     c.fe.far,
                     String::new(),
+                    6,
                 ),
             ];
-            for (i, (name, diff, raw, unit)) in rows.iter().enumerate() {
+            for (i, (name, diff, raw, unit, dp)) in rows.iter().enumerate() {
                 let head = if i == 0 {
                     format!(
                         "<td rowspan=\"4\">{}</td><td rowspan=\"4\">{}</td><td rowspan=\"4\">{}</td>",
@@ -503,12 +512,12 @@ pub fn render(d: &ReportData) -> Result<String> {
                     "<tr>{head}<td>{name}</td><td class=\"n\">{} ± {}{unit}</td>\
                      <td class=\"n\">{}{unit}</td><td class=\"n\">{} ({})</td>\
                      <td class=\"n\">{}{unit}</td></tr>",
-                    num(diff.measured, 4),
-                    num(diff.sigma, 4),
-                    num(diff.predicted, 4),
-                    num(diff.value, 4),
+                    num(diff.measured, *dp),
+                    num(diff.sigma, *dp),
+                    num(diff.predicted, *dp),
+                    num(diff.value, *dp),
                     esc(&diff.phrase()),
-                    num(*raw, 4),
+                    num(*raw, *dp),
                 ));
             }
         }

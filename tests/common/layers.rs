@@ -23,6 +23,16 @@ use dicurve::synth::{Deformation, SpeckleCase, SpeckleParams};
 
 use super::coverage::quantise14;
 
+/// The (decay length px, peak-to-far ratio) cases of the noise-free comparison.
+pub const CASES: [(f64, f64); 6] = [
+    (20.0, 3.0),
+    (55.0, 1.5),
+    (55.0, 3.0),
+    (55.0, 4.0),
+    (100.0, 2.0),
+    (200.0, 3.0),
+];
+
 /// Far-field E_yy of every layer.
 pub const E_FAR: f64 = 0.01;
 /// The band's edge (px), where the profile starts.
