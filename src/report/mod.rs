@@ -461,10 +461,14 @@ pub fn render(d: &ReportData) -> Result<String> {
              model. Each DIC metric carries its σ (a parametric bootstrap with the points' \
              predicted noise, correlated through their overlapping subsets); a difference \
              within 2σ is consistent. The profile chart shades the DIC's 2σ band; \
-             <code>comparison_&lt;line&gt;.csv</code> holds the three profiles.</p>\n\
-             <table><tr><th>line</th><th>frame</th><th>FE file</th><th>metric</th>\
-             <th>DIC ± σ</th><th>levelled FE</th><th>DIC − levelled</th><th>raw FE</th></tr>",
+             <code>comparison_&lt;line&gt;.csv</code> holds the three profiles.</p>\n",
         );
+        if !d.comparisons.is_empty() {
+            h.push_str(
+                "<table><tr><th>line</th><th>frame</th><th>FE file</th><th>metric</th>\
+             <th>DIC ± σ</th><th>levelled FE</th><th>DIC − levelled</th><th>raw FE</th></tr>",
+            );
+        }
         for c in &d.comparisons {
             let u = esc(&c.distance_unit);
             let rows = [
@@ -521,7 +525,9 @@ pub fn render(d: &ReportData) -> Result<String> {
                 ));
             }
         }
-        h.push_str("</table>\n");
+        if !d.comparisons.is_empty() {
+            h.push_str("</table>\n");
+        }
         for c in &d.comparisons {
             h.push_str(&format!(
                 "<p class=\"verdict\"><b>{}:</b> {}</p>\n",
