@@ -25,6 +25,26 @@ pub enum Verdict {
     Undetermined,
 }
 
+impl Verdict {
+    /// `consistent`, `differs` or `undetermined` (its JSON name).
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Consistent => "consistent",
+            Verdict::Differs => "differs",
+            Verdict::Undetermined => "undetermined",
+        }
+    }
+
+    /// [`Verdict::name`] capitalised, to open a sentence.
+    pub fn title(self) -> &'static str {
+        match self {
+            Verdict::Consistent => "Consistent",
+            Verdict::Differs => "Differs",
+            Verdict::Undetermined => "Undetermined",
+        }
+    }
+}
+
 /// `measured − predicted` with its σ and verdict.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Difference {

@@ -84,6 +84,19 @@ pub fn shortest(v: f64) -> String {
     }
 }
 
+/// `v` with `digits` significant digits ("NaN" when not finite).
+pub fn significant(v: f64, digits: usize) -> String {
+    if !v.is_finite() {
+        return "NaN".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let mag = v.abs().log10().floor() as i32;
+    let decimals = (digits as i32 - 1 - mag).max(0) as usize;
+    format!("{v:.decimals$}")
+}
+
 /// Four significant digits for people to read: trailing zeros dropped, `1.234e-4` style below
 /// 1e-3 and from 1e5 on.
 pub fn sig4(v: f64) -> String {

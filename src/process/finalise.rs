@@ -579,15 +579,15 @@ fn fe_comparisons(
              makes{}.",
             fe.line,
             r.file,
-            fmt_sig(p.metrics.peak_to_far, 3),
-            fmt_sig(p.sigma.metrics.peak_to_far, 2),
-            fmt_sig(lev_metrics.peak_to_far, 3),
+            crate::output::number::significant(p.metrics.peak_to_far, 3),
+            crate::output::number::significant(p.sigma.metrics.peak_to_far, 2),
+            crate::output::number::significant(lev_metrics.peak_to_far, 3),
             differences.peak_to_far.phrase(),
-            fmt_sig(p.metrics.decay_length, 3),
-            fmt_sig(p.sigma.metrics.decay_length, 2),
-            fmt_sig(lev_metrics.decay_length, 3),
+            crate::output::number::significant(p.metrics.decay_length, 3),
+            crate::output::number::significant(p.sigma.metrics.decay_length, 2),
+            crate::output::number::significant(lev_metrics.decay_length, 3),
             differences.decay_length.phrase(),
-            fmt_sig(raw_metrics.peak_to_far, 3),
+            crate::output::number::significant(raw_metrics.peak_to_far, 3),
             raw_peak_to_far.phrase(),
             if verdict == Verdict::Consistent {
                 ": the FE model agrees with the measurement"
@@ -625,17 +625,4 @@ fn fe_comparisons(
         });
     }
     comparisons
-}
-
-/// `v` with `digits` significant digits ("NaN" when not finite).
-fn fmt_sig(v: f64, digits: usize) -> String {
-    if !v.is_finite() {
-        return "NaN".into();
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let mag = v.abs().log10().floor() as i32;
-    let decimals = (digits as i32 - 1 - mag).max(0) as usize;
-    format!("{v:.decimals$}")
 }

@@ -108,13 +108,7 @@ pub(super) fn report_data(
                                     x.fe_file,
                                     x.comparison.rms_z,
                                     100.0 * x.comparison.beyond_3,
-                                    match x.comparison.verdict {
-                                        crate::compare::verdict::Verdict::Consistent =>
-                                            "consistent",
-                                        crate::compare::verdict::Verdict::Differs => "differs",
-                                        crate::compare::verdict::Verdict::Undetermined =>
-                                            "undetermined",
-                                    }
+                                    x.comparison.verdict.name()
                                 )
                             });
                     (

@@ -531,11 +531,7 @@ pub fn render(d: &ReportData) -> Result<String> {
         for c in &d.comparisons {
             h.push_str(&format!(
                 "<p class=\"verdict\"><b>{}:</b> {}</p>\n",
-                match c.verdict {
-                    crate::compare::verdict::Verdict::Consistent => "Consistent",
-                    crate::compare::verdict::Verdict::Differs => "Differs",
-                    crate::compare::verdict::Verdict::Undetermined => "Undetermined",
-                },
+                c.verdict.title(),
                 esc(&c.sentence)
             ));
         }
