@@ -72,6 +72,18 @@ fn small_demo_fits_alpha_and_curvature_and_reruns_nothing() {
             100.0 * (k / kt - 1.0)
         );
         assert!((k / kt - 1.0).abs() < 0.01, "{r}");
+        // both curvatures within 3σ of the truth (the σ from the frame's own noise), and the
+        // model residual consistent with its σ
+        for (key, sk) in [
+            ("kappa_per_mm", "sigma_kappa_per_mm"),
+            ("kappa_circle_per_mm", "sigma_kappa_circle_per_mm"),
+        ] {
+            let (k, s) = (r[key].as_f64().unwrap(), r[sk].as_f64().unwrap());
+            println!("    {key} − truth = {:+.2} σ (σ {s:.2e})", (k - kt) / s);
+            assert!(s > 0.0 && (k - kt).abs() < 3.0 * s, "{key}: {r}");
+        }
+        assert!(r["sigma_residual_per_mm"].as_f64().unwrap() > 0.0, "{r}");
+        assert!(r["model"]["k"].as_f64().unwrap() < 3.0, "{r}");
     }
     // curvature.csv has the model and residual columns
     let csv = std::fs::read_to_string(out.join("curvature.csv")).unwrap();

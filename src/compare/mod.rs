@@ -22,6 +22,7 @@
 
 pub mod fe_field;
 pub mod footprint;
+pub mod kappa;
 pub mod levelling;
 pub mod profile_sigma;
 pub mod subset_response;

@@ -53,6 +53,7 @@ mod ends;
 pub mod overlay;
 pub mod profile;
 pub mod segment;
+pub mod uncertainty;
 
 pub use profile::{
     check_stiffeners, segment_means, SegmentCurvature, SegmentKind, DEFAULT_KAPPA_WINDOW_PX,

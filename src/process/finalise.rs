@@ -53,6 +53,20 @@ pub struct CurvatureRow {
     pub residual_per_mm: Option<f64>,
     /// Circle-fit curvature − model (1/mm).
     pub residual_circle_per_mm: Option<f64>,
+    /// σ of the chord/dome curvature from the frame's pixel noise (1/mm).
+    pub sigma_kappa_per_mm: Option<f64>,
+    /// σ of the circle-fit curvature from the frame's pixel noise (1/mm).
+    pub sigma_kappa_circle_per_mm: Option<f64>,
+    /// σ of the chord/dome residual, the fit of α included ([`crate::compare::kappa`]; 1/mm).
+    pub sigma_residual_per_mm: Option<f64>,
+    /// Chord/dome curvature against the model at the fitted α, with the residual's σ.
+    pub model: Option<Difference>,
+    /// The FE curvature at the frame's field (1/mm), inside the FE table's range.
+    pub kappa_fe_per_mm: Option<f64>,
+    /// Chord/dome curvature against the FE, with the measurement's σ.
+    pub fe: Option<Difference>,
+    /// Why the σ is unknown or larger than a repeat capture's scatter, when it is.
+    pub sigma_note: Option<String>,
     /// Why the frame failed.
     pub error: Option<String>,
 }
@@ -204,6 +218,7 @@ pub fn finalise(
         "actuator": c.actuator,
         "reference": c.reference.map(|r| c.frames[r].file.clone()),
         "model": { "width_model": primary, "fits": fits, "beta": c.actuator.beta(),
+                   "alpha_sigma_noise": fits.iter().map(|f| alpha_sigma_noise(c, &side, f.width_model)).collect::<Vec<_>>(),
                    "bending_length_mm": c.actuator.bending_length_mm(primary) },
         "curvature": rows,
         "fe_curvature": c.fe_curvature,
@@ -225,6 +240,7 @@ pub fn finalise(
         "warnings": warnings,
         "timings": { "process_s": process_s },
         "units": { "curvature": "1/px and 1/mm (positive bows toward the top of the image)",
+                   "sigma": "one standard deviation from the pixel noise; side views: a bootstrap over each frame's own noise (curvature::uncertainty); residual σ includes the fit of α; model and fe: measured − predicted, consistent within 2σ",
                    "kappa_profile": "frames[].record.side.kappa_profile: [s px of arc from the clamp face, κ 1/px]; side/<frame>/kappa_profile.csv has px and mm",
                    "segments": "s_start_px, s_end_px: arc length from the clamp face (px); kappa_per_px (1/px)",
                    "field": "MV/m", "voltage": "kV", "strain": "Green-Lagrange, dimensionless",
@@ -239,6 +255,8 @@ pub fn finalise(
         runs,
         &rows,
         fit.as_ref(),
+        fit.as_ref()
+            .map_or(f64::NAN, |f| alpha_sigma_noise(c, &side, f.width_model)),
         &comparisons,
         &out_of_plane,
     );
@@ -366,12 +384,66 @@ fn model_fits(c: &Capture, side: &[&FrameRecord], warnings: &mut Vec<String>) ->
     fits
 }
 
-/// The curvature row of each side frame, with the model at the primary fit.
+/// Whether a side frame entered the model fit ([`model_fits`]).
+fn in_fit(c: &Capture, r: &FrameRecord) -> bool {
+    let doubtful = c
+        .frames
+        .iter()
+        .any(|f| f.file == r.file && f.doubtful_voltage());
+    !doubtful
+        && r.field_mv_per_m.is_some()
+        && r.side
+            .as_ref()
+            .is_some_and(|s| s.curvature_per_px.is_finite())
+}
+
+/// The σ of each side frame's chord/dome curvature (1/mm; NaN when unknown).
+fn kappa_sigmas(side: &[&FrameRecord], scale: f64) -> Vec<f64> {
+    side.iter()
+        .map(|r| {
+            r.side
+                .as_ref()
+                .and_then(|s| s.sigma.as_ref())
+                .map_or(f64::NAN, |g| g.curvature_per_px * scale)
+        })
+        .collect()
+}
+
+/// The σ of α (width model `m`) that the side frames' measurement σ gives
+/// ([`crate::compare::kappa::alpha_sigma`]); NaN without a scale or a σ.
+fn alpha_sigma_noise(c: &Capture, side: &[&FrameRecord], m: WidthModel) -> f64 {
+    let Some(scale) = c.scale_px_per_mm else {
+        return f64::NAN;
+    };
+    let sig = kappa_sigmas(side, scale);
+    let (x, s): (Vec<f64>, Vec<f64>) = side
+        .iter()
+        .zip(&sig)
+        .filter(|(r, _)| in_fit(c, r))
+        .map(|(r, s)| (c.actuator.curvature(r.field_mv_per_m.unwrap(), 1.0, m), *s))
+        .unzip();
+    crate::compare::kappa::alpha_sigma(&x, &s)
+}
+
+/// The curvature row of each side frame, with the model at the primary fit, the σ of each
+/// curvature and residual, and the FE at the frame's field.
 fn curvature_rows(c: &Capture, side: &[&FrameRecord], fit: Option<&AlphaFit>) -> Vec<CurvatureRow> {
     let scale = c.scale_px_per_mm;
     let primary = c.actuator.width_model;
+    // the residuals' σ: the frames in the fit share it through α; a frame outside the fit gets
+    // its own σ and α's (from the fitted frames' σ) in quadrature
+    let sig = kappa_sigmas(side, scale.unwrap_or(f64::NAN));
+    let fitted: Vec<usize> = (0..side.len()).filter(|&i| in_fit(c, side[i])).collect();
+    let unit = |i: usize| {
+        c.actuator
+            .curvature(side[i].field_mv_per_m.unwrap(), 1.0, primary)
+    };
+    let x: Vec<f64> = fitted.iter().map(|&i| unit(i)).collect();
+    let xs: Vec<f64> = fitted.iter().map(|&i| sig[i]).collect();
+    let rsig = crate::compare::kappa::residual_sigmas(&x, &xs);
+    let asig = crate::compare::kappa::alpha_sigma(&x, &xs);
     let mut rows = Vec::new();
-    for r in side {
+    for (i, r) in side.iter().enumerate() {
         let s = r.side.as_ref();
         let model = match (fit, r.field_mv_per_m) {
             (Some(f), Some(phi)) => Some(c.actuator.curvature(phi, f.alpha, primary)),
@@ -379,7 +451,32 @@ fn curvature_rows(c: &Capture, side: &[&FrameRecord], fit: Option<&AlphaFit>) ->
         };
         let kmm = s.and_then(|s| scale.map(|k| s.curvature_per_px * k));
         let kcmm = s.and_then(|s| scale.map(|k| s.circle_curvature_per_px * k));
+        let sg = s.and_then(|s| s.sigma.as_ref());
+        let finite = |v: f64| v.is_finite().then_some(v);
+        let sk = sg.and_then(|g| scale.and_then(|k| finite(g.curvature_per_px * k)));
+        let skc = sg.and_then(|g| scale.and_then(|k| finite(g.circle_curvature_per_px * k)));
+        let sres = model.and_then(|_| match fitted.iter().position(|&j| j == i) {
+            Some(p) => finite(rsig[p]),
+            None => finite(
+                (sig[i].powi(2) + (r.field_mv_per_m.map_or(0.0, |_| unit(i)) * asig).powi(2))
+                    .sqrt(),
+            ),
+        });
+        let kfe = r
+            .field_mv_per_m
+            .and_then(|phi| crate::compare::kappa::fe_at(&c.fe_curvature, phi));
         rows.push(CurvatureRow {
+            sigma_kappa_per_mm: sk,
+            sigma_kappa_circle_per_mm: skc,
+            sigma_residual_per_mm: sres,
+            model: kmm
+                .zip(model)
+                .map(|(k, m)| Difference::of(k, m, sres.unwrap_or(f64::NAN))),
+            kappa_fe_per_mm: kfe,
+            fe: kmm
+                .zip(kfe)
+                .map(|(k, f)| Difference::of(k, f, sk.unwrap_or(f64::NAN))),
+            sigma_note: sg.and_then(|g| g.note.clone()),
             file: r.file.clone(),
             voltage_kv: r.voltage_kv,
             field_mv_per_m: r.field_mv_per_m,
@@ -400,11 +497,14 @@ fn curvature_rows(c: &Capture, side: &[&FrameRecord], fit: Option<&AlphaFit>) ->
 fn curvature_csv(rows: &[CurvatureRow]) -> String {
     let mut csv = String::from(
         "file,voltage_kv,field_mv_per_m,kappa_per_px,kappa_circle_per_px,kappa_per_mm,\
-         kappa_circle_per_mm,kappa_model_per_mm,residual_per_mm,residual_circle_per_mm,error\n",
+         kappa_circle_per_mm,kappa_model_per_mm,residual_per_mm,residual_circle_per_mm,\
+         sigma_kappa_per_mm,sigma_kappa_circle_per_mm,sigma_residual_per_mm,model_verdict,\
+         kappa_fe_per_mm,fe_difference_per_mm,fe_verdict,error\n",
     );
+    let verdict = |d: &Option<Difference>| d.map_or("", |d| d.verdict.name());
     for r in rows {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             csv_field(&r.file),
             opt(r.voltage_kv),
             opt(r.field_mv_per_m),
@@ -415,6 +515,13 @@ fn curvature_csv(rows: &[CurvatureRow]) -> String {
             opt(r.kappa_model_per_mm),
             opt(r.residual_per_mm),
             opt(r.residual_circle_per_mm),
+            opt(r.sigma_kappa_per_mm),
+            opt(r.sigma_kappa_circle_per_mm),
+            opt(r.sigma_residual_per_mm),
+            verdict(&r.model),
+            opt(r.kappa_fe_per_mm),
+            opt(r.fe.map(|d| d.value)),
+            verdict(&r.fe),
             csv_field(r.error.as_deref().unwrap_or(""))
         ));
     }

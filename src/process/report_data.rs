@@ -21,6 +21,7 @@ pub(super) fn report_data(
     runs: &[FrameRun],
     rows: &[CurvatureRow],
     fit: Option<&AlphaFit>,
+    fit_noise_sigma: f64,
     comparisons: &[Comparison],
     out_of_plane: &[(String, crate::metrology::out_of_plane::OutOfPlane)],
 ) -> crate::report::ReportData {
@@ -332,6 +333,26 @@ pub(super) fn report_data(
                 format!("{:?}", f.width_model).to_lowercase(),
             )
         }),
+        fit_noise_sigma,
+        kappa_rows: rows
+            .iter()
+            .filter(|r| r.kappa_per_mm.is_some())
+            .map(|r| KappaRow {
+                file: r.file.clone(),
+                field: r.field_mv_per_m,
+                kappa: (
+                    r.kappa_per_mm.unwrap_or(f64::NAN),
+                    r.sigma_kappa_per_mm.unwrap_or(f64::NAN),
+                ),
+                circle: (
+                    r.kappa_circle_per_mm.unwrap_or(f64::NAN),
+                    r.sigma_kappa_circle_per_mm.unwrap_or(f64::NAN),
+                ),
+                model: r.model,
+                fe: r.fe,
+                note: r.sigma_note.clone(),
+            })
+            .collect(),
         fe_curvature: c.fe_curvature.clone(),
         comparisons: comparisons.to_vec(),
         fe_maps: runs

@@ -1,5 +1,6 @@
 //! One side frame: the curvature of the bent strip ([`measure_side_view`] with the default
-//! options and the capture's κ(s) window), the mean curvature of the stated stiffener segments,
+//! options and the capture's κ(s) window) with its σ from the frame's pixel noise
+//! ([`curvature_sigma`], [`DEFAULT_SAMPLES`] replicas), the mean curvature of the stated stiffener segments,
 //! and its outputs: `overlay.png` (with the curvature comb and the segment joints),
 //! `overlay_thumb.png` (at most [`THUMB_WIDTH`] px wide, for the report) and
 //! `kappa_profile.csv` ([`crate::output::kappa_profile_csv`]).
@@ -12,6 +13,7 @@ use super::capture::{Capture, CaptureFrame};
 use super::record::{base_record, FrameRecord};
 use crate::compare::serde_nan;
 use crate::curvature::overlay::overlay_rgb;
+use crate::curvature::uncertainty::{curvature_sigma, CurvatureSigma, DEFAULT_SAMPLES};
 use crate::curvature::{measure_side_view, segment_means, CurvatureOptions, SegmentCurvature};
 use crate::error::Result;
 use crate::io::write_atomic;
@@ -54,7 +56,14 @@ pub struct SideResult {
     /// Mean curvature of the stiffeners and the strip between them (when stiffeners are given).
     #[serde(default)]
     pub segments: Vec<SegmentCurvature>,
+    /// σ of the curvatures from the frame's pixel noise
+    /// ([`crate::curvature::uncertainty`]); `None` in records written before it existed.
+    #[serde(default)]
+    pub sigma: Option<CurvatureSigma>,
 }
+
+/// Seed of the σ bootstrap's noise (the same for every frame: the σ is reproducible).
+pub const SIGMA_SEED: u64 = 0x51de_5eed;
 
 /// Width limit of the overlay thumbnail (px).
 pub const THUMB_WIDTH: usize = 480;
@@ -81,6 +90,7 @@ pub(super) fn side_frame(
     } else {
         segment_means(&m, &c.side.stiffeners_px)?
     };
+    let sigma = curvature_sigma(&img, &opts, &m, DEFAULT_SAMPLES, SIGMA_SEED)?;
     let measure_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let joints: Vec<f64> = c.side.stiffeners_px.iter().flatten().copied().collect();
@@ -123,6 +133,7 @@ pub(super) fn side_frame(
         kappa_window_px: m.kappa_window_px,
         kappa_profile,
         segments,
+        sigma: Some(sigma),
     });
     Ok((
         rec,

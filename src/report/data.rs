@@ -17,6 +17,26 @@ pub struct KappaPoint {
     pub circle: f64,
 }
 
+/// One side frame's curvature with its σ, against the model and the FE (the report's
+/// curvature table).
+#[derive(Clone, Debug, PartialEq)]
+pub struct KappaRow {
+    /// The side frame's file.
+    pub file: String,
+    /// Nominal field Φ0 (MV/m), when known.
+    pub field: Option<f64>,
+    /// Chord/dome curvature and its σ (1/mm).
+    pub kappa: (f64, f64),
+    /// Circle-fit curvature and its σ (1/mm).
+    pub circle: (f64, f64),
+    /// Chord/dome curvature against the model at the fitted α (σ of the residual).
+    pub model: Option<crate::compare::verdict::Difference>,
+    /// Chord/dome curvature against the FE at the frame's field.
+    pub fe: Option<crate::compare::verdict::Difference>,
+    /// Why the σ is unknown or too large, when it is.
+    pub note: Option<String>,
+}
+
 /// An inline image.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MapImage {
@@ -161,6 +181,10 @@ pub struct ReportData {
     pub model_curve: Vec<(f64, f64)>,
     /// (α, σ_α, width model).
     pub fit: Option<(f64, f64, String)>,
+    /// σ of α from the side frames' measurement σ (NaN when unknown).
+    pub fit_noise_sigma: f64,
+    /// Each side frame's curvature with σ, model and FE differences.
+    pub kappa_rows: Vec<KappaRow>,
     /// FE curvature (field MV/m, κ 1/mm).
     pub fe_curvature: Vec<(f64, f64)>,
     /// DIC-versus-FE rows.

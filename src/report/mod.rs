@@ -10,13 +10,69 @@ pub mod resolution_chart;
 pub mod svg_chart;
 
 pub use data::{
-    FrameMaps, FrameRow, KappaPoint, MapImage, MapLegend, MapPanel, NoiseTable, ProfilePlot,
-    ProfileSeries, ReportData, ScaleBar, SideOverlay, SideSection,
+    FrameMaps, FrameRow, KappaPoint, KappaRow, MapImage, MapLegend, MapPanel, NoiseTable,
+    ProfilePlot, ProfileSeries, ReportData, ScaleBar, SideOverlay, SideSection,
 };
 
 use crate::error::Result;
 use crate::output::number::fixed;
 use svg_chart::{chart, Series};
+
+/// The side frames' curvatures with σ against the model and the FE (nothing without rows).
+fn kappa_table(h: &mut String, rows: &[KappaRow]) {
+    if rows.is_empty() {
+        return;
+    }
+    let fe = rows.iter().any(|r| r.fe.is_some());
+    h.push_str(
+        "<p>Each curvature carries its σ from the frame's own pixel noise (a bootstrap: the \
+         frame measured again under 32 fresh draws of its noise); the residual's σ includes \
+         the fit of α, which pulls the residuals toward zero. A difference within 2σ is \
+         consistent. The σ covers the noise only: the scale, focus and lens are not in it.</p>\n\
+         <table><tr><th>side frame</th><th>Φ0 (MV/m)</th><th>κ chord/dome ± σ (1/mm)</th>\
+         <th>κ circle ± σ (1/mm)</th><th>κ − model ± σ (1/mm)</th><th>verdict</th>",
+    );
+    if fe {
+        h.push_str("<th>κ FE (1/mm)</th><th>κ − FE ± σ (1/mm)</th><th>verdict</th>");
+    }
+    h.push_str("</tr>\n");
+    let pm = |v: (f64, f64)| format!("{} ± {}", sig_at(v.0, v.1), sig(v.1));
+    let diff = |d: &Option<crate::compare::verdict::Difference>| match d {
+        Some(d) => (
+            format!("{} ± {}", sig_at(d.value, d.sigma), sig(d.sigma)),
+            d.phrase(),
+        ),
+        None => ("–".into(), "–".into()),
+    };
+    for r in rows {
+        let (m, mv) = diff(&r.model);
+        h.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{m}</td><td>{mv}</td>",
+            esc(&r.file),
+            r.field.map_or("–".into(), |f| format!("{f:.2}")),
+            pm(r.kappa),
+            pm(r.circle),
+        ));
+        if fe {
+            let (f, fv) = diff(&r.fe);
+            h.push_str(&format!(
+                "<td>{}</td><td>{f}</td><td>{fv}</td>",
+                r.fe.map_or("–".into(), |d| sig_at(d.predicted, r.kappa.1)),
+            ));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+    for r in rows {
+        if let Some(n) = &r.note {
+            h.push_str(&format!(
+                "<p class=\"note\">{}: {}</p>\n",
+                esc(&r.file),
+                esc(n)
+            ));
+        }
+    }
+}
 
 /// Colours of the DIC curves of a profile chart, in turn.
 const PALETTE: [&str; 8] = [
@@ -58,6 +114,18 @@ fn sig(v: f64) -> String {
         return "0".into();
     }
     let d = (1 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.d$}")
+}
+
+/// `v` with as many decimals as [`sig`] gives its σ `s` (6 significant digits without a σ).
+fn sig_at(v: f64, s: f64) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    if !(s.is_finite() && s > 0.0) {
+        return crate::output::number::significant(v, 6);
+    }
+    let d = (1 - s.abs().log10().floor() as i32).max(0) as usize;
     format!("{v:.d$}")
 }
 
@@ -439,13 +507,16 @@ pub fn render(d: &ReportData) -> Result<String> {
     h.push('\n');
     match &d.fit {
         Some((a, s, m)) => h.push_str(&format!(
-            "<p>Least-squares knock-down factor α = <b>{a:.4}</b> ± {} ({m} width model, \
-             {} side frames).</p>\n",
+            "<p>Least-squares knock-down factor α = <b>{a:.4}</b> ± {} from the residuals' \
+             scatter (± {} from the side views' pixel noise; {m} width model, {} side \
+             frames).</p>\n",
             sig(*s),
+            sig(d.fit_noise_sigma),
             d.measured.len()
         )),
         None => h.push_str("<p>No model fit (no side frames with a field and a scale).</p>\n"),
     }
+    kappa_table(&mut h, &d.kappa_rows);
     if let Some(sd) = &d.side {
         side_section(&mut h, sd);
     }
