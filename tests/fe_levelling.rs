@@ -109,6 +109,22 @@ fn scatter_against_sigma(layer: &Layer, seeds: u64) -> (f64, [f64; 2], [f64; 2])
             .count() as f64
             / v.len() as f64;
     }
+    // where the peak-to-far σ's excess comes from
+    for (what, get) in [
+        (
+            "peak",
+            (|m| (m.dic.peak, m.sigma.metrics.peak)) as fn(&common::layers::Measured) -> (f64, f64),
+        ),
+        ("far", |m| (m.dic.far, m.sigma.metrics.far)),
+        ("peak at", |m| (m.dic.peak_at, m.sigma.metrics.peak_at)),
+    ] {
+        let v: Vec<(f64, f64)> = runs.iter().map(get).collect();
+        let (_, sd) = mean_std(&v.iter().map(|x| x.0).collect::<Vec<_>>());
+        eprintln!(
+            "  {what}: std/σ {:.3}",
+            sd / median(v.iter().map(|x| x.1).collect())
+        );
+    }
     (stations, ratio, consistent)
 }
 
