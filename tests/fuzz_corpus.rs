@@ -162,7 +162,8 @@ fn write_seed_corpora() {
     let man = fuzz_dir().join("corpus").join("parse_manifest");
     std::fs::create_dir_all(&man).unwrap();
     let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/capture.md"))
+            .unwrap();
     let start = readme.find("```toml\n").unwrap() + 8;
     let end = start + readme[start..].find("```").unwrap();
     std::fs::write(man.join("seed-readme.toml"), &readme[start..end]).unwrap();

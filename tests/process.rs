@@ -591,8 +591,11 @@ fn shards_merge_into_one_summary_and_json_progress_parses() {
 #[test]
 fn readme_manifest_example_parses() {
     let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
-    let start = readme.find("```toml\n").expect("a toml block in README") + 8;
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/capture.md")).unwrap();
+    let start = readme
+        .find("```toml\n")
+        .expect("a toml block in docs/capture.md")
+        + 8;
     let end = start + readme[start..].find("```").unwrap();
     let m = parse_manifest(&readme[start..end]).unwrap();
     assert_eq!(m.frames.len(), 3);

@@ -1,6 +1,6 @@
 //! The capture folder: frames, their views and fields, and the processing settings.
 //!
-//! A capture is resolved from an optional manifest `capture.toml` (see README for a full
+//! A capture is resolved from an optional manifest `capture.toml` (see docs/capture.md for a full
 //! example) or, without one (or without `[[frames]]` in it), by discovery:
 //! - images in `front/` and `side/` subfolders (any letter case) take their view from the folder;
 //! - otherwise the images at the top of the folder are classified by content
