@@ -437,6 +437,7 @@ fn curvature_options_and_unwritable_overlays_are_exit_2() {
         img.as_os_str(),
         os("--overlay"),
         overlays.as_os_str(),
+        os("--force"),
         os("-o"),
         csv.as_os_str(),
     ]);
@@ -444,4 +445,108 @@ fn curvature_options_and_unwritable_overlays_are_exit_2() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("side.overlay.png"), "{err}");
     assert!(!csv.exists());
+}
+
+/// The one `error: ` line of a run that exited 2.
+#[track_caller]
+fn refused(o: &Output) -> String {
+    code(o, 2);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(lines[0].starts_with("error: "), "{err}");
+    lines[0].to_string()
+}
+
+/// Options and files that would size an allocation past reason are refused before any work,
+/// with the value, the limit and why: a profile band of 1e15 px, a sweep frame over the
+/// pixel limit, a `field.csv` whose few rows span a grid of millions of points.
+#[test]
+fn options_and_files_that_size_an_allocation_are_bounded() {
+    let dir = scratch("allocation-bounds");
+    let frames = dir.join("frames");
+    code(
+        &run(&[
+            os("synth"),
+            os("--width"),
+            os("64"),
+            os("--height"),
+            os("48"),
+            os("-o"),
+            frames.as_os_str(),
+        ]),
+        0,
+    );
+    let c = dir.join("c");
+    code(
+        &run(&[
+            os("correlate"),
+            frames.join("ref.tif").as_os_str(),
+            frames.join("def.tif").as_os_str(),
+            os("-o"),
+            c.as_os_str(),
+            os("--formats"),
+            os("csv"),
+        ]),
+        0,
+    );
+    let field = c.join("field.csv");
+    let t = std::time::Instant::now();
+    let line = refused(&run(&[
+        os("profile"),
+        field.as_os_str(),
+        os("--from"),
+        os("0,0"),
+        os("--to"),
+        os("40,30"),
+        os("--width"),
+        os("1e15"),
+    ]));
+    assert!(
+        line.contains("band 1000000000000000 px wide")
+            && line.contains("over the limit of 10000000"),
+        "{line}"
+    );
+    assert!(t.elapsed().as_secs_f64() < 5.0, "the profile ran before refusing");
+    let line = refused(&run(&[
+        os("sweep"),
+        os("--quick"),
+        os("--size"),
+        os("10000x10000"),
+        os("-o"),
+        dir.join("sweep").as_os_str(),
+    ]));
+    assert!(
+        line.contains("10000x10000")
+            && line.contains("100.0 megapixels is over the limit of 50 megapixels")
+            && line.contains("--max-megapixels"),
+        "{line}"
+    );
+    assert!(!dir.join("sweep").exists());
+    // three rows whose common step is 1 px, spanning 20001 x 20001 grid points
+    let header = std::fs::read_to_string(&field)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    let sparse = dir.join("sparse.csv");
+    let row = |x: u32, y: u32| format!("{x},{y},0,0,0,0,0,1,1,ok,0.01,0.01,1e-4,1e-4,1e-4,15\n");
+    std::fs::write(
+        &sparse,
+        format!("{header}\n{}{}{}", row(0, 0), row(1, 0), row(20000, 20000)),
+    )
+    .unwrap();
+    let out = dir.join("strain");
+    let t = std::time::Instant::now();
+    let o = run(&[os("strain"), sparse.as_os_str(), os("-o"), out.as_os_str()]);
+    let line = refused(&o);
+    assert!(
+        line.contains("sparse.csv")
+            && line.contains("20001 x 20001 points for 3 rows")
+            && line.contains("at most 16 grid points per row"),
+        "{line}"
+    );
+    assert!(t.elapsed().as_secs_f64() < 5.0);
+    assert!(!out.exists());
 }

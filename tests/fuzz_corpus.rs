@@ -79,6 +79,32 @@ fn check_manifest(name: &str, data: &[u8]) -> bool {
     }
 }
 
+/// What `fuzz/fuzz_targets/parse_field_csv.rs` checks. Returns whether it parsed (with the
+/// step inferred).
+fn check_field_csv(name: &str, data: &[u8]) -> bool {
+    let text = String::from_utf8_lossy(data);
+    let mut parsed = false;
+    for (k, step) in [None, Some(data.len() % 9)].into_iter().enumerate() {
+        match dicurve::output::fieldio::parse_field_table(&text, step) {
+            Ok(t) => {
+                let n = t.field.grid.len();
+                assert!(n > 0 && t.field.grid.step > 0, "{name}: empty grid");
+                assert_eq!(t.field.points.len(), n, "{name}");
+                assert_eq!(t.strain.len(), n, "{name}");
+                assert_eq!(t.strain_sigma.len(), n, "{name}");
+                for p in &t.field.points {
+                    if p.status == dicurve::field::Status::Ok {
+                        assert!(p.warp.u.is_finite() && p.warp.v.is_finite(), "{name}");
+                    }
+                }
+                parsed |= k == 0;
+            }
+            Err(e) => assert!(!e.to_string().trim().is_empty(), "{name}: empty message"),
+        }
+    }
+    parsed
+}
+
 fn replay(target: &str, check: fn(&str, &[u8]) -> bool) -> (usize, usize) {
     let files = inputs(target);
     assert!(
@@ -111,6 +137,12 @@ fn decode_frame_corpus_replays_without_panic() {
 #[test]
 fn parse_manifest_corpus_replays_without_panic() {
     let (n, ok) = replay("parse_manifest", check_manifest);
+    assert!(ok > 0 && ok < n, "{ok} of {n} parsed");
+}
+
+#[test]
+fn parse_field_csv_corpus_replays_without_panic() {
+    let (n, ok) = replay("parse_field_csv", check_field_csv);
     assert!(ok > 0 && ok < n, "{ok} of {n} parsed");
 }
 

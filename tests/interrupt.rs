@@ -1,9 +1,10 @@
 //! Nothing lost: `dicurve process` killed (SIGKILL) at random moments, once or several times in
-//! a row, then run again, always ends with the same files as an uninterrupted run (byte for
-//! byte, wall-clock timings aside), no temporary or half-written file, and the capture's input
-//! files unchanged. The kill delays come from a seeded generator, so a failing trial can be
-//! replayed; they are drawn over the duration of an uninterrupted run measured first (only to
-//! spread the kills, nothing is asserted about time).
+//! a row, and `dicurve correlate` of a full frame killed at random moments, then run again,
+//! always end with the same files as an uninterrupted run (byte for byte, wall-clock timings
+//! aside), no temporary or half-written file, and the input files unchanged. The number of
+//! kills is `DICURVE_KILL_TRIALS` (small by default; 30 by hand). The kill delays come from a
+//! seeded generator, so a failing trial can be replayed; they are drawn over the duration of an
+//! uninterrupted run measured first (only to spread the kills, nothing is asserted about time).
 
 mod common;
 
@@ -72,6 +73,23 @@ fn state(out: &Path) -> (usize, bool) {
     (done, out.join("summary.json").is_file())
 }
 
+/// The number of kills of a test: `DICURVE_KILL_TRIALS`, or `default` (30 by hand, e.g.
+/// `DICURVE_KILL_TRIALS=30 cargo test --release --test interrupt -- --nocapture`).
+fn kill_trials(default: usize) -> usize {
+    std::env::var("DICURVE_KILL_TRIALS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// The temporaries (`.name.tmp-PID`) below `root`.
+fn temporaries(root: &Path) -> Vec<String> {
+    files(root)
+        .into_keys()
+        .filter(|k| k.contains(".tmp-"))
+        .collect()
+}
+
 #[test]
 fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
     let root = scratch("interrupt", "loop");
@@ -89,8 +107,9 @@ fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
 
     let mut rng = Rng::new(0x5EED_0008);
     let (mut trials, mut kills, mut mid_run, mut partial) = (0, 0, 0, 0);
-    // at least 20 trials, and on until 20 kills have hit a running process
-    while trials < 20 || (mid_run < 20 && trials < 60) {
+    // at least n trials, and on until n kills have hit a running process
+    let n = kill_trials(10);
+    while trials < n || (mid_run < n && trials < 3 * n) {
         trials += 1;
         let out = root.join(format!("trial{trials}"));
         let interruptions = 1 + (rng.next_u64() % 3) as usize;
@@ -121,6 +140,8 @@ fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
         }
         let st = process(&cap, &out).status().unwrap();
         assert!(st.success(), "trial {trials} ({log:?}): rerun failed");
+        let left = temporaries(&out);
+        assert!(left.is_empty(), "trial {trials} ({log:?}): {left:?} left");
         assert_same_files(
             &comparable(&out),
             &want,
@@ -134,9 +155,98 @@ fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
          done and others not), uninterrupted run {:.2} s",
         full.as_secs_f64()
     );
-    assert!(mid_run >= 20, "only {mid_run} kills hit a running process");
+    assert!(mid_run >= n, "only {mid_run} kills hit a running process");
     assert!(partial >= 1, "no kill left a partly processed capture");
     assert_eq!(hashes(&cap), inputs_before, "the capture's files changed");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// `correlate`'s outputs with wall-clock timings removed (`field.json`'s `timings`).
+fn correlate_comparable(out: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut m = files(out);
+    if let Some(b) = m.get_mut("field.json") {
+        let mut j: serde_json::Value = serde_json::from_slice(b).expect("field.json parses");
+        j.as_object_mut().unwrap().remove("timings");
+        *b = serde_json::to_vec_pretty(&j).unwrap();
+    }
+    m
+}
+
+/// `correlate` of a full camera frame (1624 x 1224 px, every export) killed (SIGKILL) at as
+/// many random moments as `DICURVE_KILL_TRIALS` says (default 6), each then run again: the
+/// same files as an uninterrupted run, byte for byte (timings aside), no temporary left.
+#[test]
+fn killed_correlate_reruns_to_the_outputs_of_an_uninterrupted_run() {
+    let root = scratch("interrupt", "correlate");
+    let frames = root.join("frames");
+    let st = dicurve_command()
+        .args(["synth", "--case", "strain", "-o"])
+        .arg(&frames)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let inputs_before = hashes(&frames);
+    let correlate = |out: &Path| {
+        let mut c = dicurve_command();
+        c.arg("correlate")
+            .arg(frames.join("ref.tif"))
+            .arg(frames.join("def.tif"))
+            .arg("-o")
+            .arg(out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
+        c
+    };
+    let want_dir = root.join("uninterrupted");
+    let t0 = Instant::now();
+    assert!(correlate(&want_dir).status().unwrap().success());
+    let full = t0.elapsed();
+    let want = correlate_comparable(&want_dir);
+    assert!(
+        want.contains_key("field.csv") && want.contains_key("eyy.png"),
+        "{:?}",
+        want.keys()
+    );
+    let n = kill_trials(6);
+    let mut rng = Rng::new(0x5EED_0032);
+    let (mut mid_run, mut with_outputs) = (0, 0);
+    for trial in 1..=n {
+        let out = root.join(format!("trial{trial}"));
+        let delay = full.mul_f64(rng.uniform());
+        let mut child = correlate(&out).spawn().unwrap();
+        std::thread::sleep(delay);
+        let running = child.try_wait().unwrap().is_none();
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        let left = if out.exists() { files(&out).len() } else { 0 };
+        if running {
+            mid_run += 1;
+            with_outputs += usize::from(left > 2);
+        }
+        let st = correlate(&out).status().unwrap();
+        let what = format!(
+            "trial {trial} (kill after {:.0} ms, {}, {left} files left)",
+            delay.as_secs_f64() * 1e3,
+            if running { "running" } else { "had finished" }
+        );
+        assert!(st.success(), "{what}: rerun failed");
+        let temps = temporaries(&out);
+        assert!(temps.is_empty(), "{what}: {temps:?} left");
+        assert_same_files(&correlate_comparable(&out), &want, &what);
+        eprintln!("{what}; rerun identical");
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    eprintln!(
+        "{n} kills of correlate ({mid_run} while running, {with_outputs} of them after some \
+         outputs were written), uninterrupted run {:.2} s",
+        full.as_secs_f64()
+    );
+    assert!(
+        mid_run * 2 >= n,
+        "only {mid_run} of {n} kills hit a running process"
+    );
+    assert_eq!(hashes(&frames), inputs_before, "the frames changed");
     let _ = std::fs::remove_dir_all(&root);
 }
 

@@ -6,6 +6,7 @@ mod common;
 
 use common::cli::{dicurve, os};
 use common::scratch::temp_scratch;
+use image::ImageEncoder;
 use std::path::Path;
 use std::process::Output;
 use std::time::Instant;
@@ -139,6 +140,47 @@ fn frames_over_the_pixel_limit_are_refused_from_the_header() {
         let line = one_error_line(&o, 2);
         assert!(line.contains("--max-megapixels"), "{bad}: {line}");
     }
+}
+
+/// A real decompression bomb: a complete 15000 x 15000 px 8-bit PNG (every row's pixel data
+/// present, all zero) that compresses to well under 2 MB. `info` and `correlate` refuse it
+/// from its header (the decoder never inflates it), naming its size and the limit; a raised
+/// limit lets it through to the decoder's own allocation limit, which refuses it too.
+#[test]
+fn a_decompression_bomb_png_is_refused_before_it_is_inflated() {
+    let d = temp_scratch("limits", "bomb");
+    let png = d.join("bomb.png");
+    {
+        let img = image::GrayImage::new(15000, 15000);
+        let f = std::io::BufWriter::new(std::fs::File::create(&png).unwrap());
+        image::codecs::png::PngEncoder::new_with_quality(
+            f,
+            image::codecs::png::CompressionType::Best,
+            image::codecs::png::FilterType::NoFilter,
+        )
+        .write_image(img.as_raw(), 15000, 15000, image::ExtendedColorType::L8)
+        .unwrap();
+    }
+    let size = std::fs::metadata(&png).unwrap().len();
+    assert!(size < 2_000_000, "the bomb is {size} bytes");
+    let o = dicurve(&[os("info"), png.as_os_str()]);
+    let line = one_error_line(&o, 1);
+    assert!(
+        line.contains("15000 x 15000 px (225.0 megapixels)")
+            && line.contains("over the limit of 50 megapixels"),
+        "{line}"
+    );
+    let out = d.join("out");
+    let o = dicurve(&[
+        os("correlate"),
+        png.as_os_str(),
+        png.as_os_str(),
+        os("-o"),
+        out.as_os_str(),
+    ]);
+    let line = one_error_line(&o, 2);
+    assert!(line.contains("225.0 megapixels"), "{line}");
+    assert!(!out.exists(), "correlate made its output folder");
 }
 
 #[test]

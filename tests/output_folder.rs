@@ -2,7 +2,8 @@
 //! are compared before and after), a non-empty folder without the `.dicurve-output` marker is
 //! refused unless `--force`, `demo` never overwrites a capture, one run at a time holds a
 //! folder (a second exits 2 at once naming the first's process id, the first completes to the
-//! bytes of a lone run), and temporaries of dead runs are removed.
+//! bytes of a lone run; also when both start together), and temporaries of dead runs are
+//! removed.
 
 mod common;
 
@@ -286,6 +287,128 @@ fn a_second_run_on_a_folder_in_use_exits_at_once() {
     }
 }
 
+/// Outputs without wall-clock timings, `summary.json` kept (its timings and `recomputed`
+/// dropped): a wrong count of frames or failures shows.
+fn comparable_with_summary(out: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut m = files(out);
+    m.retain(|k, _| !k.ends_with("timings.json"));
+    if let Some(b) = m.get_mut("summary.json") {
+        let mut j: serde_json::Value = serde_json::from_slice(b).expect("summary.json parses");
+        j.as_object_mut().unwrap().remove("timings");
+        for f in j["frames"].as_array_mut().unwrap() {
+            let f = f.as_object_mut().unwrap();
+            f.remove("timings");
+            f.remove("recomputed");
+        }
+        *b = serde_json::to_vec_pretty(&j).unwrap();
+    }
+    m
+}
+
+/// The number of trials of a long test: the environment variable `var`, or `default`.
+fn trials(var: &str, default: usize) -> usize {
+    std::env::var(var)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// Two `process` runs started together on one new output folder, the second after a random
+/// delay of up to half a lone run (0 included: both claim the folder at the same moment), as
+/// many trials as `DICURVE_CONCURRENCY_TRIALS` says (default 4; 20 by hand): one completes to
+/// the bytes of a lone run (timings aside, `summary.json` included), the other exits 2 at once
+/// naming the first's process id; never a failed frame.
+#[cfg(unix)]
+#[test]
+fn two_runs_started_together_one_completes_the_other_exits() {
+    use std::time::{Duration, Instant};
+    let cap = small_capture("race");
+    let lone = cap.parent().unwrap().join("lone");
+    let t0 = Instant::now();
+    assert!(process(&cap, &lone, &[]).status.success());
+    let full = t0.elapsed();
+    let want = comparable_with_summary(&lone);
+    let n = trials("DICURVE_CONCURRENCY_TRIALS", 4);
+    let mut rng = dicurve::rng::Rng::new(0x5EED_0032);
+    let spawn = |out: &Path| {
+        bin()
+            .arg("process")
+            .arg(&cap)
+            .arg("-o")
+            .arg(out)
+            .arg("--quiet")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let mut slowest_refusal = Duration::ZERO;
+    for trial in 0..n {
+        let out = cap.parent().unwrap().join(format!("race{trial}"));
+        // every third trial at the same moment, the others a random delay apart
+        let delay = if trial % 3 == 0 {
+            Duration::ZERO
+        } else {
+            full.mul_f64(0.5 * rng.uniform())
+        };
+        let run = |child: std::process::Child| {
+            let t = Instant::now();
+            std::thread::spawn(move || {
+                let o = child.wait_with_output().unwrap();
+                (o, t.elapsed())
+            })
+        };
+        let a = spawn(&out);
+        let ida = a.id();
+        let wa = run(a);
+        std::thread::sleep(delay);
+        let b = spawn(&out);
+        let idb = b.id();
+        let wb = run(b);
+        let ((oa, took_a), (ob, took_b)) = (wa.join().unwrap(), wb.join().unwrap());
+        let what = format!("trial {trial} (second run {:.0} ms later)", delay.as_secs_f64() * 1e3);
+        let codes = (oa.status.code(), ob.status.code());
+        let (winner, loser, wid, took) = match codes {
+            (Some(0), Some(2)) => (&oa, &ob, ida, took_b),
+            // the second run took the folder first (both started together)
+            (Some(2), Some(0)) => (&ob, &oa, idb, took_a),
+            _ => panic!(
+                "{what}: exit codes {codes:?}, stderr {:?} / {:?}",
+                String::from_utf8_lossy(&oa.stderr),
+                String::from_utf8_lossy(&ob.stderr)
+            ),
+        };
+        let line = refused(loser);
+        assert!(
+            line.contains(&format!(
+                "{} is in use by another dicurve run (pid {wid})",
+                out.display()
+            )),
+            "{what}: {line}"
+        );
+        assert!(
+            took.as_secs_f64() < 2.0,
+            "{what}: the refused run took {:.2} s to give up",
+            took.as_secs_f64()
+        );
+        slowest_refusal = slowest_refusal.max(took);
+        let err = String::from_utf8_lossy(&winner.stderr);
+        assert!(!err.contains("error"), "{what}: {err}");
+        assert_same_files(&comparable_with_summary(&out), &want, &what);
+        let j: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(j["failed"].as_u64(), Some(0), "{what}");
+        eprintln!("{what}: exit codes {codes:?}, identical to the lone run");
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    eprintln!(
+        "{n} trials: one run completed identically, the other exited 2 (slowest refusal {:.0} \
+         ms); lone run {:.2} s",
+        slowest_refusal.as_secs_f64() * 1e3,
+        full.as_secs_f64()
+    );
+}
+
 #[test]
 fn correlate_removes_the_temporaries_of_a_dead_run() {
     let d = temp_scratch("output-folder", "correlate-temps");
@@ -319,4 +442,159 @@ fn correlate_removes_the_temporaries_of_a_dead_run() {
         .filter(|k| k.contains(".tmp-"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+}
+
+/// The writers of single commands follow the same rules: `strain -o` never replaces the
+/// field.csv it reads (not even with `--force`) and needs `--force` for a stranger's non-empty
+/// folder; `synth -o` never writes its frames over a folder of someone else's images without
+/// `--force`; `curvature -o` may not be one of its images, and its `--overlay` folder follows
+/// the marker rule. Every input's bytes are compared before and after.
+#[test]
+fn strain_synth_and_curvature_never_replace_inputs() {
+    let d = temp_scratch("output-folder", "writers");
+    let frames = d.join("frames");
+    let side = d.join("side");
+    let ok = |args: &[&std::ffi::OsStr]| {
+        let o = bin().args(args).output().unwrap();
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    let synth = |out: &Path, extra: &[&str]| {
+        bin()
+            .args(["synth", "--width", "64", "--height", "48"])
+            .args(extra)
+            .arg("-o")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    assert!(synth(&frames, &[]).status.success());
+    assert!(synth(&side, &["--case", "side", "--width", "300", "--height", "200"])
+        .status
+        .success());
+    let c = d.join("c");
+    ok(&[
+        "correlate".as_ref(),
+        frames.join("ref.tif").as_os_str(),
+        frames.join("def.tif").as_os_str(),
+        "-o".as_ref(),
+        c.as_os_str(),
+        "--formats".as_ref(),
+        "csv".as_ref(),
+    ]);
+    let inputs = [&frames, &side, &c];
+    let before: Vec<_> = inputs.iter().map(|p| files(p)).collect();
+    let field = c.join("field.csv");
+
+    // strain: into the folder of its field.csv, with and without --force
+    for force in [&[][..], &["--force"][..]] {
+        let o = bin()
+            .arg("strain")
+            .arg(&field)
+            .arg("-o")
+            .arg(&c)
+            .args(force)
+            .output()
+            .unwrap();
+        let line = refused(&o);
+        assert!(
+            line.contains("would replace the input file") && line.contains("field.csv"),
+            "{line}"
+        );
+    }
+    // a stranger's non-empty folder: refused, then written with --force (their file kept)
+    let theirs = d.join("theirs");
+    std::fs::create_dir_all(&theirs).unwrap();
+    std::fs::write(theirs.join("notes.txt"), b"mine").unwrap();
+    let strain_into = |out: &Path, force: bool| {
+        bin()
+            .arg("strain")
+            .arg(&field)
+            .arg("-o")
+            .arg(out)
+            .args(force.then_some("--force"))
+            .output()
+            .unwrap()
+    };
+    let line = refused(&strain_into(&theirs, false));
+    assert!(line.contains("is not a dicurve output folder"), "{line}");
+    assert!(!theirs.join("field.csv").exists());
+    assert!(strain_into(&theirs, true).status.success());
+    assert!(theirs.join("field.csv").is_file() && theirs.join(".dicurve-output").is_file());
+    assert_eq!(std::fs::read(theirs.join("notes.txt")).unwrap(), b"mine");
+    // and again: the marker makes it dicurve's
+    assert!(strain_into(&theirs, false).status.success());
+
+    // synth over a folder holding someone's ref.tif
+    let capture = d.join("capture");
+    std::fs::create_dir_all(&capture).unwrap();
+    std::fs::copy(side.join("side.tif"), capture.join("ref.tif")).unwrap();
+    let mine = files(&capture);
+    let line = refused(&synth(&capture, &[]));
+    assert!(line.contains("is not a dicurve output folder") && line.contains("--force"), "{line}");
+    assert_same_files(&files(&capture), &mine, "synth without --force");
+    assert!(synth(&capture, &["--force"]).status.success());
+    assert!(files(&capture)["ref.tif"] != mine["ref.tif"]);
+
+    // curvature: -o one of its images; an overlay folder of a stranger's
+    let img = side.join("side.tif");
+    for csv in [img.clone(), side.join(".").join("side.tif")] {
+        let o = bin()
+            .arg("curvature")
+            .arg(&img)
+            .arg("-o")
+            .arg(&csv)
+            .output()
+            .unwrap();
+        let line = refused(&o);
+        assert!(line.contains("would replace the input file"), "{line}");
+    }
+    let o = bin()
+        .arg("curvature")
+        .arg(&img)
+        .arg("--overlay")
+        .arg(&theirs)
+        .output()
+        .unwrap();
+    // theirs now carries strain's marker: a dicurve folder, written into
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(theirs.join("side.overlay.png").is_file());
+    let stranger = d.join("stranger");
+    std::fs::create_dir_all(&stranger).unwrap();
+    std::fs::write(stranger.join("notes.txt"), b"mine").unwrap();
+    for (dir_opt, name) in [("--overlay", "side.overlay.png"), ("--profiles", "side.kappa_profile.csv")] {
+        let run = |force: bool| {
+            bin()
+                .arg("curvature")
+                .arg(&img)
+                .arg(dir_opt)
+                .arg(&stranger)
+                .args(force.then_some("--force"))
+                .output()
+                .unwrap()
+        };
+        let line = refused(&run(false));
+        assert!(line.contains("is not a dicurve output folder"), "{dir_opt}: {line}");
+        assert!(!stranger.join(name).exists());
+        if dir_opt == "--overlay" {
+            assert!(run(true).status.success());
+            assert!(stranger.join(name).is_file());
+        }
+    }
+    // both folders the same: one claim, both written
+    let both = d.join("both");
+    let o = bin()
+        .arg("curvature")
+        .arg(&img)
+        .arg("--overlay")
+        .arg(&both)
+        .arg("--profiles")
+        .arg(both.join("."))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(both.join("side.overlay.png").is_file() && both.join("side.kappa_profile.csv").is_file());
+
+    for (p, b) in inputs.iter().zip(&before) {
+        assert_same_files(&files(p), b, &format!("{}", p.display()));
+    }
 }

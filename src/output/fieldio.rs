@@ -57,6 +57,36 @@ fn gcd(a: usize, b: usize) -> usize {
     }
 }
 
+/// At most this many grid points per data row: `field.csv` as dicurve writes it has a row for
+/// every grid point, and the grid (about 140 bytes a point) is allocated before the rows fill it.
+pub const MAX_POINTS_PER_ROW: usize = 16;
+
+/// Grids of up to this many points may have fewer rows than [`MAX_POINTS_PER_ROW`] asks.
+pub const MIN_POINTS_LIMIT: usize = 65_536;
+
+/// An error (the reason) unless an `nx x ny` grid for `rows` data rows is within the limits:
+/// at most [`MAX_POINTS_PER_ROW`] points per row (or [`MIN_POINTS_LIMIT`] points), and at most
+/// the pixel limit of the decoders ([`crate::image::limits::max_pixels`]).
+fn check_grid_size(nx: usize, ny: usize, rows: usize) -> std::result::Result<(), String> {
+    let n = nx.saturating_mul(ny);
+    let sparse = MIN_POINTS_LIMIT.max(rows.saturating_mul(MAX_POINTS_PER_ROW));
+    let max = crate::image::limits::max_pixels();
+    if n > sparse {
+        return Err(format!(
+            "the positions span a grid of {nx} x {ny} points for {rows} rows (at most \
+             {MAX_POINTS_PER_ROW} grid points per row, or {MIN_POINTS_LIMIT} in all, are \
+             read): rows too sparse for one grid, or positions that do not belong to it"
+        ));
+    }
+    if n as u64 > max {
+        return Err(format!(
+            "a grid of {nx} x {ny} points is over the limit of {max} points (the pixel limit; \
+             raise it with --max-megapixels)"
+        ));
+    }
+    Ok(())
+}
+
 /// Parses `field.csv` text into a field (see the module docs).
 pub fn parse_field_csv(text: &str) -> Result<Field> {
     parse_field_table(text, None).map(|t| t.field)
@@ -246,12 +276,7 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
         }
     };
     let (nx, ny) = ((x1 - x0) / step + 1, (y1 - y0) / step + 1);
-    if nx.saturating_mul(ny) > 50_000_000 {
-        return Err(perr(
-            rows[0].line,
-            format!("grid of {nx} x {ny} points is implausibly large"),
-        ));
-    }
+    check_grid_size(nx, ny, rows.len()).map_err(|reason| perr(rows[0].line, reason))?;
     let grid = Grid {
         x0,
         y0,
@@ -320,6 +345,22 @@ pub fn parse_field_table(text: &str, step: Option<usize>) -> Result<FieldTable> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_sparse_grid_is_refused_before_it_is_allocated() {
+        let h = FIELD_CSV_HEADER;
+        let row = |x: usize, y: usize| format!("{x},{y},0,0,0,0,0,1,1,ok,0.01,0.01,1e-4,1e-4,1e-4,15");
+        // three rows whose common step is 1 px spanning 5001 x 5001 points
+        let text = format!("{h}\n{}\n{}\n{}\n", row(0, 0), row(1, 0), row(5000, 5000));
+        let e = parse_field_table(&text, None).unwrap_err().to_string();
+        assert!(
+            e.contains("line 2") && e.contains("5001 x 5001 points for 3 rows"),
+            "{e}"
+        );
+        // far apart but on a coarse grid: read
+        let text = format!("{h}\n{}\n{}\n", row(0, 0), row(5000, 5000));
+        assert_eq!(parse_field_table(&text, None).unwrap().field.grid.len(), 4);
+    }
 
     #[test]
     fn errors_name_the_line() {

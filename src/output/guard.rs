@@ -6,7 +6,7 @@
 //! removed. Paths are compared resolved ([`resolve_path`]): links followed, `.` and `..` gone.
 
 use crate::error::{Error, Result};
-use crate::output::lock::{remove_stale_temps, OutputLock, LOCK};
+use crate::output::lock::{remove_stale_temps, temp_pid, OutputLock, LOCK};
 use std::path::{Component, Path, PathBuf};
 
 /// The marker file of an output folder.
@@ -62,12 +62,15 @@ pub fn resolve_path(p: &Path) -> PathBuf {
     abs
 }
 
-/// A folder's entries other than the marker and the lock.
+/// A folder's entries other than the marker, the lock and temporaries (`.name.tmp-PID`): a
+/// run that has just taken a new folder holds only its lock and its marker's temporary, and a
+/// second run started at the same moment must meet the lock (and be told the folder is in
+/// use), not be refused as if the folder were a stranger's.
 fn has_entries(dir: &Path) -> Result<bool> {
     let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
     Ok(rd.flatten().any(|e| {
         let n = e.file_name();
-        n != MARKER && n != LOCK
+        n != MARKER && n != LOCK && temp_pid(&n.to_string_lossy()).is_none()
     }))
 }
 
@@ -153,6 +156,35 @@ pub fn claim(c: &Claim) -> Result<OutputLock> {
     Ok(lock)
 }
 
+/// Checks the output files `outputs` (given by their options, e.g. `("-o", path)`) of a command
+/// that writes single files (not a folder): none may be, resolved, one of the `inputs` (exit 2,
+/// naming both), and no two may be the same file. Nothing is written.
+pub fn check_files(command: &str, outputs: &[(&str, &Path)], inputs: &[PathBuf]) -> Result<()> {
+    let resolved: Vec<PathBuf> = outputs.iter().map(|(_, p)| resolve_path(p)).collect();
+    for (k, ((option, path), r)) in outputs.iter().zip(&resolved).enumerate() {
+        if let Some(input) = inputs.iter().find(|i| resolve_path(i) == *r) {
+            return Err(Error::Output(format!(
+                "{}: {command} {option} would replace the input file {}; choose another \
+                 output file",
+                path.display(),
+                input.display()
+            )));
+        }
+        if let Some((other, _)) = outputs[..k]
+            .iter()
+            .zip(&resolved)
+            .find(|(_, q)| *q == r)
+            .map(|(o, _)| *o)
+        {
+            return Err(Error::Output(format!(
+                "{}: {command} {option} and {other} name the same file",
+                path.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The command named by the marker of `dir`, when it has one.
 pub fn marker_command(dir: &Path) -> Option<String> {
     let b = std::fs::read(dir.join(MARKER)).ok()?;
@@ -173,6 +205,44 @@ mod tests {
         assert_eq!(resolve_path(&d.join("a/./../a")), base.join("a"));
         assert_eq!(resolve_path(&d.join("a/x/../y/z")), base.join("a/y/z"));
         assert_eq!(resolve_path(&d.join("new/./b")), base.join("new/b"));
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_new_folder_being_taken_is_not_a_strangers() {
+        let d = std::env::temp_dir().join(format!("dicurve-guard-new-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        // what a run that has just taken the folder holds: its lock, its marker's temporary
+        std::fs::write(d.join(LOCK), b"123\n").unwrap();
+        std::fs::write(d.join(format!(".{MARKER}.tmp-123")), b"{").unwrap();
+        assert!(!has_entries(&d).unwrap());
+        std::fs::write(d.join("notes.txt"), b"mine").unwrap();
+        assert!(has_entries(&d).unwrap());
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_file_output_may_not_be_an_input() {
+        let d = std::env::temp_dir().join(format!("dicurve-guard-files-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        let input = d.join("side.png");
+        std::fs::write(&input, b"x").unwrap();
+        let inputs = vec![input.clone()];
+        let e = check_files("curvature", &[("-o", &d.join("./side.png"))], &inputs)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("would replace the input file") && e.contains(&input.display().to_string()),
+            "{e}"
+        );
+        let a = d.join("a.csv");
+        let e = check_files("curvature", &[("-o", &a), ("--segments", &a)], &inputs)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("name the same file"), "{e}");
+        assert!(check_files("curvature", &[("-o", &a)], &inputs).is_ok());
         let _ = std::fs::remove_dir_all(&d);
     }
 }

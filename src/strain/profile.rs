@@ -166,6 +166,9 @@ impl ProfileLine {
     }
 }
 
+/// The most samples (stations x samples across the band) a profile takes.
+pub const MAX_PROFILE_SAMPLES: usize = 10_000_000;
+
 /// (distance along the line in px, band-averaged value) pairs; see the module docs.
 pub fn line_profile(
     grid: &Grid,
@@ -199,13 +202,22 @@ pub fn line_profile(
         return Err(Error::param("profile: the line has zero length"));
     }
     let h = grid.step as f64 / 2.0;
-    let stations = (len / h).floor() as usize + 1;
-    if stations > 10_000_000 {
-        return Err(Error::param("profile: line too long"));
+    let stations = (len / h).floor() + 1.0;
+    let across = (width / 2.0 / h).floor();
+    let samples = stations * (2.0 * across + 1.0);
+    if samples > MAX_PROFILE_SAMPLES as f64 {
+        return Err(Error::param(format!(
+            "profile: a line of {len:.0} px with a band {width} px wide takes {samples:.3e} \
+             samples (every {h} px along and across), over the limit of {MAX_PROFILE_SAMPLES}; \
+             the grid spans {} x {} px",
+            (grid.nx - 1) * grid.step + 1,
+            (grid.ny - 1) * grid.step + 1
+        )));
     }
+    let stations = stations as usize;
+    let across = across as i64;
     let (tx, ty) = (dx / len, dy / len);
     let (nx, ny) = (-ty, tx);
-    let across = (width / 2.0 / h).floor() as i64;
     let mut out = Vec::with_capacity(stations + 1);
     let mut dists: Vec<f64> = (0..stations).map(|k| k as f64 * h).collect();
     if len - dists[stations - 1] > 1e-9 {

@@ -193,6 +193,24 @@ impl SweepGrid {
                 ),
             ));
         }
+        let (pixels, max) = (
+            (self.width * self.height) as u64,
+            crate::image::limits::max_pixels(),
+        );
+        if pixels > max {
+            return Err(Error::setting(
+                "width",
+                format!(
+                    "width x height {}x{}: {:.1} megapixels is over the limit of {} megapixels \
+                     of every frame (each case holds two such frames); raise it with \
+                     --max-megapixels",
+                    self.width,
+                    self.height,
+                    pixels as f64 / 1e6,
+                    max as f64 / 1e6
+                ),
+            ));
+        }
         if self.supersample == 0 {
             return Err(Error::setting("supersample", "supersample 0: must be >= 1"));
         }

@@ -132,6 +132,10 @@ pub(crate) struct CurvatureArgs {
     /// Output CSV of the segment means (one row per segment of each image).
     #[arg(long)]
     pub(crate) segments: Option<PathBuf>,
+    /// Write the --overlay and --profiles files into non-empty folders that are not dicurve
+    /// output folders.
+    #[arg(long)]
+    pub(crate) force: bool,
 }
 
 /// `START:END,START:END` as pairs.
@@ -525,6 +529,9 @@ pub(crate) struct StrainCmdArgs {
     /// Output directory.
     #[arg(short, long)]
     pub(crate) output: PathBuf,
+    /// Write into a non-empty folder that is not a dicurve output folder.
+    #[arg(long)]
+    pub(crate) force: bool,
     #[command(flatten)]
     pub(crate) strain: StrainArgs,
     /// Grid step (px): auto (inferred from the positions) or a number.
@@ -597,6 +604,9 @@ pub(crate) struct SynthArgs {
     /// Output directory.
     #[arg(short, long, default_value = "synth")]
     pub(crate) output: PathBuf,
+    /// Write into a non-empty folder that is not a dicurve output folder.
+    #[arg(long)]
+    pub(crate) force: bool,
     /// Frame width (px) [default: 1624; 2000 for --case star].
     #[arg(long)]
     pub(crate) width: Option<usize>,

@@ -162,6 +162,19 @@ pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
     check_scale(a.px_per_mm)?;
     let columns = field_columns(a.fields.as_deref(), a.px_per_mm)?;
     a.strain.options().validate()?;
+    let mut names = dicurve::output::export::file_names(&formats);
+    names.push("strain.json".to_string());
+    let claim = crate::output_claim(
+        "strain",
+        &a.output,
+        std::iter::once(&a.field)
+            .chain(&a.reference)
+            .cloned()
+            .collect(),
+        names,
+        a.force,
+    );
+    dicurve::output::guard::check(&claim)?;
     let text = std::fs::read_to_string(&a.field)
         .with_context(|| format!("reading {}", a.field.display()))?;
     let table =
@@ -171,6 +184,8 @@ pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
         Some(p) => Some(read_frame(p, DepthOverride::Auto)?.image),
         None => None,
     };
+    // the folder is taken (and made) once the inputs are known to be good
+    let _lock = dicurve::output::guard::claim(&claim)?;
     write_strain_set(
         &a.output,
         &StrainSet {

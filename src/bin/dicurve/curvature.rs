@@ -4,7 +4,7 @@ use crate::args::{parse_spans, CurvatureArgs};
 use crate::named;
 use anyhow::{bail, Context, Result};
 use dicurve::image::DepthOverride;
-use dicurve::io::{create_dir, read_frame, write_atomic};
+use dicurve::io::{read_frame, write_atomic};
 
 /// Returns Ok(false) when some image could not be measured (its row carries the error).
 pub(crate) fn cmd_curvature(a: &CurvatureArgs) -> Result<bool> {
@@ -43,24 +43,46 @@ pub(crate) fn cmd_curvature(a: &CurvatureArgs) -> Result<bool> {
         }
         e => e.into(),
     })?;
-    for dir in [&a.overlay, &a.profiles].into_iter().flatten() {
-        create_dir(dir)?;
+    let bases = base_names(&a.images);
+    // the outputs never replace an input; the folders follow the rules of an output folder
+    let files: Vec<(&str, &std::path::Path)> = [("-o", &a.output), ("--segments", &a.segments)]
+        .into_iter()
+        .filter_map(|(o, p)| p.as_deref().map(|p| (o, p)))
+        .collect();
+    dicurve::output::guard::check_files("curvature", &files, &a.images)?;
+    // one claim per folder (--overlay and --profiles may name the same one)
+    let mut claims: Vec<dicurve::output::guard::Claim> = Vec::new();
+    for (dir, ext) in [(&a.overlay, "overlay.png"), (&a.profiles, "kappa_profile.csv")] {
+        let Some(d) = dir.as_deref() else { continue };
+        let names = bases.iter().map(|b| format!("{b}.{ext}"));
+        let resolved = dicurve::output::guard::resolve_path(d);
+        match claims
+            .iter_mut()
+            .find(|c| dicurve::output::guard::resolve_path(c.out) == resolved)
+        {
+            Some(c) => c.names.extend(names),
+            None => claims.push(crate::output_claim(
+                "curvature",
+                d,
+                a.images.clone(),
+                names.collect(),
+                a.force,
+            )),
+        }
     }
+    for c in &claims {
+        dicurve::output::guard::check(c)?;
+    }
+    let _locks = claims
+        .iter()
+        .map(dicurve::output::guard::claim)
+        .collect::<dicurve::Result<Vec<_>>>()?;
     let joints: Vec<f64> = stiffeners.iter().flatten().copied().collect();
     let mut csv = format!("{}\n", report::HEADER);
     let mut seg_csv = format!("{}\n", segments_csv::HEADER);
     let mut all_ok = true;
-    let mut used = std::collections::HashSet::new();
-    for path in &a.images {
+    for (path, base) in a.images.iter().zip(&bases) {
         let name = path.display().to_string();
-        let stem = path.file_stem().unwrap_or_default().to_string_lossy();
-        let mut base = stem.to_string();
-        for k in 2.. {
-            if used.insert(base.clone()) {
-                break;
-            }
-            base = format!("{stem}-{k}");
-        }
         let measured = read_frame(path, DepthOverride::Auto).and_then(|f| {
             let m = measure_side_view(&f.image, &opts)?;
             let segs = match a.segments {
@@ -107,4 +129,24 @@ pub(crate) fn cmd_curvature(a: &CurvatureArgs) -> Result<bool> {
         None => say_raw!("{csv}"),
     }
     Ok(all_ok)
+}
+
+/// The base name of each image's overlay and profile files: its stem, with `-2`, `-3`, ...
+/// for a stem met before.
+fn base_names(images: &[std::path::PathBuf]) -> Vec<String> {
+    let mut used = std::collections::HashSet::new();
+    images
+        .iter()
+        .map(|path| {
+            let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+            let mut base = stem.to_string();
+            for k in 2.. {
+                if used.insert(base.clone()) {
+                    break;
+                }
+                base = format!("{stem}-{k}");
+            }
+            base
+        })
+        .collect()
 }

@@ -3,7 +3,7 @@
 use crate::args::*;
 use anyhow::{bail, Context, Result};
 use dicurve::image::{quantise, OutputFormat};
-use dicurve::io::{create_dir, write_atomic};
+use dicurve::io::write_atomic;
 use dicurve::output::write::write_json;
 use dicurve::synth::truth::{side_truth, speckle_truth, Storage};
 use dicurve::synth::{
@@ -60,9 +60,19 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
         bail!("--supersample {}: expected 1..16", a.supersample);
     }
     let max_sample = (a.bits == 14 && !a.msb).then_some(16383u16);
-    // the folder is made with the first frame, once the rendering succeeded
+    let names = ["ref", "def", "side"]
+        .iter()
+        .map(|n| format!("{n}.{}", format.extension()))
+        .chain(["truth.json".to_string()])
+        .collect();
+    let claim = crate::output_claim("synth", &a.output, Vec::new(), names, a.force);
+    dicurve::output::guard::check(&claim)?;
+    // the folder is taken (and made) with the first frame, once the rendering succeeded
+    let lock = std::cell::OnceCell::new();
     let save = |name: &str, img: &dicurve::image::Image| -> Result<PathBuf> {
-        create_dir(&a.output)?;
+        if lock.get().is_none() {
+            let _ = lock.set(dicurve::output::guard::claim(&claim)?);
+        }
         let stored = quantise(img, a.bits, a.msb)?;
         let bytes = dicurve::image::encode(&stored, format, max_sample)?;
         let path = a.output.join(format!("{name}.{}", format.extension()));
