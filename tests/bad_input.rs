@@ -507,7 +507,10 @@ fn options_and_files_that_size_an_allocation_are_bounded() {
             && line.contains("over the limit of 10000000"),
         "{line}"
     );
-    assert!(t.elapsed().as_secs_f64() < 5.0, "the profile ran before refusing");
+    assert!(
+        t.elapsed().as_secs_f64() < 5.0,
+        "the profile ran before refusing"
+    );
     let line = refused(&run(&[
         os("sweep"),
         os("--quick"),

@@ -217,4 +217,83 @@ fn write_seed_corpora() {
     {
         std::fs::write(man.join(format!("seed-case{k}.toml")), text).unwrap();
     }
+
+    // field.csv as correlate (standard and all columns, a step-3 ROI) and strain write it, the
+    // earlier headers, and bad files
+    let fc = fuzz_dir().join("corpus").join("parse_field_csv");
+    std::fs::create_dir_all(&fc).unwrap();
+    let tmp = std::env::temp_dir().join(format!("dicurve-seed-field-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let run = |args: &[&std::ffi::OsStr]| {
+        let o = common::cli::dicurve(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    use common::cli::os;
+    let frames = tmp.join("frames");
+    run(&[
+        os("synth"),
+        os("--width"),
+        os("64"),
+        os("--height"),
+        os("48"),
+        os("-o"),
+        frames.as_os_str(),
+    ]);
+    let (r, d) = (frames.join("ref.tif"), frames.join("def.tif"));
+    for (name, extra) in [
+        ("correlate", &[][..]),
+        ("fields-all", &["--fields", "all", "--px-per-mm", "20"][..]),
+        ("step3-roi", &["--step", "3", "--roi", "10,10,40,40"][..]),
+    ] {
+        let out = tmp.join(name);
+        let mut a = vec![
+            os("correlate"),
+            r.as_os_str(),
+            d.as_os_str(),
+            os("-o"),
+            out.as_os_str(),
+        ];
+        a.extend([os("--formats"), os("csv")]);
+        a.extend(extra.iter().map(os));
+        run(&a);
+        std::fs::copy(out.join("field.csv"), fc.join(format!("seed-{name}.csv"))).unwrap();
+    }
+    let st = tmp.join("strain");
+    let field = tmp.join("correlate").join("field.csv");
+    run(&[
+        os("strain"),
+        field.as_os_str(),
+        os("-o"),
+        st.as_os_str(),
+        os("--formats"),
+        os("csv"),
+    ]);
+    std::fs::copy(st.join("field.csv"), fc.join("seed-strain.csv")).unwrap();
+    let text = std::fs::read_to_string(&field).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    let cut = |n: usize| {
+        let v: Vec<String> = rows[..12]
+            .iter()
+            .map(|r| r.split(',').take(n).collect::<Vec<_>>().join(","))
+            .collect();
+        v.join("\n") + "\n"
+    };
+    let h = rows[0];
+    let zero = "0,0,0,0,0,1,1,ok,0,0,0,0,0,15";
+    for (name, body) in [
+        ("v2", cut(15)),
+        ("v1", cut(9)),
+        ("crlf", rows[..5].join("\r\n") + "\r\n"),
+        ("unordered", format!("{h}\n{}\n", rows[2..6].iter().rev().cloned().collect::<Vec<_>>().join("\n"))),
+        ("invalid-points", format!("{h}\n1,2,NaN,NaN,NaN,NaN,NaN,NaN,0,no-texture,NaN,NaN,NaN,NaN,NaN,NaN\n8,2,0.5,0.2,0.01,0.02,0,0.99,1,ok,0.01,0.01,1e-4,1e-4,1e-4,21\n")),
+        ("bad-status", format!("{h}\n1,2,0,0,0,0,0,1,1,fine,1,1,1,1,1,15\n")),
+        ("duplicate", format!("{h}\n{}\n{}\n", rows[1], rows[1])),
+        ("header-only", format!("{h}\n")),
+        ("sparse", format!("{h}\n0,0,{zero}\n1,0,{zero}\n900,900,{zero}\n")),
+        ("off-grid", format!("{h}\n0,0,{zero}\n4,0,{zero}\n6,0,{zero}\n")),
+        ("empty", String::new()),
+    ] {
+        std::fs::write(fc.join(format!("seed-{name}.csv")), body).unwrap();
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
 }

@@ -161,20 +161,32 @@ fn killed_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
-/// `correlate`'s outputs with wall-clock timings removed (`field.json`'s `timings`).
+/// `correlate`'s outputs with wall-clock timings removed (`field.json`'s `timings` and the
+/// solver's CPU seconds).
 fn correlate_comparable(out: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut m = files(out);
     if let Some(b) = m.get_mut("field.json") {
         let mut j: serde_json::Value = serde_json::from_slice(b).expect("field.json parses");
         j.as_object_mut().unwrap().remove("timings");
+        let solver = j["solver"].as_object_mut().expect("field.json has solver");
+        let cpu: Vec<String> = solver
+            .keys()
+            .filter(|k| k.ends_with("_cpu_s"))
+            .cloned()
+            .collect();
+        assert!(!cpu.is_empty(), "{solver:?}");
+        for k in cpu {
+            solver.remove(&k);
+        }
         *b = serde_json::to_vec_pretty(&j).unwrap();
     }
     m
 }
 
 /// `correlate` of a full camera frame (1624 x 1224 px, every export) killed (SIGKILL) at as
-/// many random moments as `DICURVE_KILL_TRIALS` says (default 6), each then run again: the
-/// same files as an uninterrupted run, byte for byte (timings aside), no temporary left.
+/// many random moments as `DICURVE_KILL_TRIALS` says (default 6; every other one in the
+/// run's second half), each then run again: the same files as an uninterrupted run, byte for
+/// byte (timings aside), no temporary left.
 #[test]
 fn killed_correlate_reruns_to_the_outputs_of_an_uninterrupted_run() {
     let root = scratch("interrupt", "correlate");
@@ -213,7 +225,9 @@ fn killed_correlate_reruns_to_the_outputs_of_an_uninterrupted_run() {
     let (mut mid_run, mut with_outputs) = (0, 0);
     for trial in 1..=n {
         let out = root.join(format!("trial{trial}"));
-        let delay = full.mul_f64(rng.uniform());
+        // every other kill in the later part of the run, where the exports are written
+        let u = rng.uniform();
+        let delay = full.mul_f64(if trial % 2 == 0 { 0.5 + 0.5 * u } else { u });
         let mut child = correlate(&out).spawn().unwrap();
         std::thread::sleep(delay);
         let running = child.try_wait().unwrap().is_none();

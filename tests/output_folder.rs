@@ -366,7 +366,10 @@ fn two_runs_started_together_one_completes_the_other_exits() {
         let idb = b.id();
         let wb = run(b);
         let ((oa, took_a), (ob, took_b)) = (wa.join().unwrap(), wb.join().unwrap());
-        let what = format!("trial {trial} (second run {:.0} ms later)", delay.as_secs_f64() * 1e3);
+        let what = format!(
+            "trial {trial} (second run {:.0} ms later)",
+            delay.as_secs_f64() * 1e3
+        );
         let codes = (oa.status.code(), ob.status.code());
         let (winner, loser, wid, took) = match codes {
             (Some(0), Some(2)) => (&oa, &ob, ida, took_b),
@@ -456,21 +459,24 @@ fn strain_synth_and_curvature_never_replace_inputs() {
     let side = d.join("side");
     let ok = |args: &[&std::ffi::OsStr]| {
         let o = bin().args(args).output().unwrap();
-        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     };
     let synth = |out: &Path, extra: &[&str]| {
         bin()
-            .args(["synth", "--width", "64", "--height", "48"])
+            .arg("synth")
             .args(extra)
             .arg("-o")
             .arg(out)
             .output()
             .unwrap()
     };
-    assert!(synth(&frames, &[]).status.success());
-    assert!(synth(&side, &["--case", "side", "--width", "300", "--height", "200"])
-        .status
-        .success());
+    let small = ["--width", "64", "--height", "48"];
+    assert!(synth(&frames, &small).status.success());
+    assert!(synth(&side, &["--case", "side"]).status.success());
     let c = d.join("c");
     ok(&[
         "correlate".as_ref(),
@@ -529,10 +535,15 @@ fn strain_synth_and_curvature_never_replace_inputs() {
     std::fs::create_dir_all(&capture).unwrap();
     std::fs::copy(side.join("side.tif"), capture.join("ref.tif")).unwrap();
     let mine = files(&capture);
-    let line = refused(&synth(&capture, &[]));
-    assert!(line.contains("is not a dicurve output folder") && line.contains("--force"), "{line}");
+    let line = refused(&synth(&capture, &small));
+    assert!(
+        line.contains("is not a dicurve output folder") && line.contains("--force"),
+        "{line}"
+    );
     assert_same_files(&files(&capture), &mine, "synth without --force");
-    assert!(synth(&capture, &["--force"]).status.success());
+    assert!(synth(&capture, &[&small[..], &["--force"]].concat())
+        .status
+        .success());
     assert!(files(&capture)["ref.tif"] != mine["ref.tif"]);
 
     // curvature: -o one of its images; an overlay folder of a stranger's
@@ -558,10 +569,13 @@ fn strain_synth_and_curvature_never_replace_inputs() {
     // theirs now carries strain's marker: a dicurve folder, written into
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(theirs.join("side.overlay.png").is_file());
-    let stranger = d.join("stranger");
-    std::fs::create_dir_all(&stranger).unwrap();
-    std::fs::write(stranger.join("notes.txt"), b"mine").unwrap();
-    for (dir_opt, name) in [("--overlay", "side.overlay.png"), ("--profiles", "side.kappa_profile.csv")] {
+    for (dir_opt, name) in [
+        ("--overlay", "side.overlay.png"),
+        ("--profiles", "side.kappa_profile.csv"),
+    ] {
+        let stranger = d.join(format!("stranger{dir_opt}"));
+        std::fs::create_dir_all(&stranger).unwrap();
+        std::fs::write(stranger.join("notes.txt"), b"mine").unwrap();
         let run = |force: bool| {
             bin()
                 .arg("curvature")
@@ -573,12 +587,14 @@ fn strain_synth_and_curvature_never_replace_inputs() {
                 .unwrap()
         };
         let line = refused(&run(false));
-        assert!(line.contains("is not a dicurve output folder"), "{dir_opt}: {line}");
+        assert!(
+            line.contains("is not a dicurve output folder"),
+            "{dir_opt}: {line}"
+        );
         assert!(!stranger.join(name).exists());
-        if dir_opt == "--overlay" {
-            assert!(run(true).status.success());
-            assert!(stranger.join(name).is_file());
-        }
+        assert!(run(true).status.success());
+        assert!(stranger.join(name).is_file());
+        assert_eq!(std::fs::read(stranger.join("notes.txt")).unwrap(), b"mine");
     }
     // both folders the same: one claim, both written
     let both = d.join("both");
@@ -592,7 +608,9 @@ fn strain_synth_and_curvature_never_replace_inputs() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(both.join("side.overlay.png").is_file() && both.join("side.kappa_profile.csv").is_file());
+    assert!(
+        both.join("side.overlay.png").is_file() && both.join("side.kappa_profile.csv").is_file()
+    );
 
     for (p, b) in inputs.iter().zip(&before) {
         assert_same_files(&files(p), b, &format!("{}", p.display()));

@@ -349,7 +349,8 @@ mod tests {
     #[test]
     fn a_sparse_grid_is_refused_before_it_is_allocated() {
         let h = FIELD_CSV_HEADER;
-        let row = |x: usize, y: usize| format!("{x},{y},0,0,0,0,0,1,1,ok,0.01,0.01,1e-4,1e-4,1e-4,15");
+        let row =
+            |x: usize, y: usize| format!("{x},{y},0,0,0,0,0,1,1,ok,0.01,0.01,1e-4,1e-4,1e-4,15");
         // three rows whose common step is 1 px spanning 5001 x 5001 points
         let text = format!("{h}\n{}\n{}\n{}\n", row(0, 0), row(1, 0), row(5000, 5000));
         let e = parse_field_table(&text, None).unwrap_err().to_string();

@@ -52,7 +52,10 @@ pub(crate) fn cmd_curvature(a: &CurvatureArgs) -> Result<bool> {
     dicurve::output::guard::check_files("curvature", &files, &a.images)?;
     // one claim per folder (--overlay and --profiles may name the same one)
     let mut claims: Vec<dicurve::output::guard::Claim> = Vec::new();
-    for (dir, ext) in [(&a.overlay, "overlay.png"), (&a.profiles, "kappa_profile.csv")] {
+    for (dir, ext) in [
+        (&a.overlay, "overlay.png"),
+        (&a.profiles, "kappa_profile.csv"),
+    ] {
         let Some(d) = dir.as_deref() else { continue };
         let names = bases.iter().map(|b| format!("{b}.{ext}"));
         let resolved = dicurve::output::guard::resolve_path(d);
