@@ -897,13 +897,23 @@ fn cli_synth_writes_images_and_a_truth_file_that_match_the_request() {
     close(&c["strain"]["eyy"], 0.02 + 0.5 * 0.02 * 0.02);
     close(&c["strain"]["exy"], 0.0);
 
-    // exactly the three outputs, no temporary files left behind
+    // exactly the three outputs beside the output folder's marker and lock, no temporary
+    // files left behind
     let mut names: Vec<String> = std::fs::read_dir(&d_as_is)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["def.tif", "ref.tif", "truth.json"]);
+    assert_eq!(
+        names,
+        [
+            ".dicurve-lock",
+            ".dicurve-output",
+            "def.tif",
+            "ref.tif",
+            "truth.json"
+        ]
+    );
 
     // the truth file suffices to reproduce both images exactly
     let case = SpeckleCase {
