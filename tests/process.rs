@@ -287,7 +287,7 @@ fn check_status_maps(out: &Path, frames: &[serde_json::Value], html: &str) {
             bars,
             "{file}"
         );
-        assert!(section.contains(">E_yy (%)</text>") && section.contains(">u (px)</text>"));
+        assert!(section.contains(">E_yy</text>") && section.contains(">u (px)</text>"));
     }
     assert_eq!(
         html.matches("<div class=\"maps\">").count(),

@@ -88,7 +88,7 @@ pub(super) fn report_data(
             let (title, legend) = match m.kind {
                 MapKind::Eyy => (
                     format!("E_yy ({measure}), median {:.4}{bound}", fr.median_eyy),
-                    colour_bar(m.range, 100.0, "E_yy (%)"),
+                    colour_bar(m.range, 1.0, "E_yy"),
                 ),
                 MapKind::U => (
                     "u, displacement along x (px)".to_string(),
@@ -159,6 +159,15 @@ pub(super) fn report_data(
                         line: p.line.clone(),
                         title: format!("E_yy along '{}'", p.line),
                         unit: p.unit.clone(),
+                        vsg_half: {
+                            let px = (c.dic.strain_window.saturating_sub(1) / 2 * c.dic.step)
+                                as f64
+                                + 0.5 * c.dic.subset as f64;
+                            match (p.unit.as_str(), c.scale_px_per_mm) {
+                                ("mm", Some(s)) => px / s,
+                                _ => px,
+                            }
+                        },
                         series: Vec::new(),
                     });
                     profiles.len() - 1

@@ -142,6 +142,9 @@ pub struct ProfilePlot {
     pub title: String,
     /// Distance unit: "mm" or "px".
     pub unit: String,
+    /// Half-width of the virtual strain gauge (half the strain window's extent plus half the
+    /// subset), in `unit`: within it of the line's start the DIC averages across the edge.
+    pub vsg_half: f64,
     /// The curves.
     pub series: Vec<ProfileSeries>,
 }

@@ -172,30 +172,25 @@ fn push_rows<'a>(h: &mut String, rows: impl Iterator<Item = &'a [String]>, first
 }
 
 /// Labels of a colour bar: `n` values from `lo` to `hi` times `factor`, with as many decimals
-/// as the range needs (three significant digits across it).
-fn bar_labels(lo: f64, hi: f64, factor: f64, n: usize) -> Vec<String> {
-    let span = (factor * (hi - lo)).abs();
-    let d = if span > 0.0 {
-        (2 - span.log10().floor() as i32).clamp(0, 8) as usize
-    } else {
-        3
-    };
-    (0..n)
-        .map(|i| {
-            let t = i as f64 / (n - 1).max(1) as f64;
-            let v = factor * (lo + t * (hi - lo));
-            let text = format!("{v:+.d$}");
-            // a value that rounds to zero is written 0, without a sign
-            if text[1..].chars().all(|c| c == '0' || c == '.') {
-                "0".to_string()
-            } else {
-                text
-            }
-        })
+/// Round ticks of a colour bar over `lo..hi` (values times `factor`): the steps of 1, 2 or 5 x
+/// 10^k of [`crate::render::axis::linear_ticks`] that fall inside the range, each with its
+/// position along the bar (0 at `lo`, 1 at `hi`) and its label.
+fn bar_ticks(lo: f64, hi: f64, factor: f64) -> Vec<(f64, String)> {
+    let (a, b) = (factor * lo, factor * hi);
+    let (a, b) = (a.min(b), a.max(b));
+    if !(b > a) {
+        return vec![(0.5, crate::render::axis::linear_label(a))];
+    }
+    let eps = 1e-9 * (b - a);
+    crate::render::axis::linear_ticks(a, b)
+        .2
+        .into_iter()
+        .filter(|v| *v >= a - eps && *v <= b + eps)
+        .map(|v| ((v - a) / (b - a), crate::render::axis::linear_label(v)))
         .collect()
 }
 
-/// An SVG colour bar (viridis in 40 bands, high end on top) with five labels; text in CSS px,
+/// An SVG colour bar (viridis in 40 bands, high end on top) with round ticks; text in CSS px,
 /// so it reads the same at any page size.
 fn colour_bar_svg(lo: f64, hi: f64, factor: f64, label: &str) -> String {
     let (top, len) = (24.0, 200.0);
@@ -221,13 +216,13 @@ fn colour_bar_svg(lo: f64, hi: f64, factor: f64, label: &str) -> String {
     s.push_str(&format!(
         "<rect x=\"4\" y=\"{top}\" width=\"18\" height=\"{len}\" fill=\"none\" stroke=\"#555\"/>"
     ));
-    for (i, l) in bar_labels(lo, hi, factor, 5).iter().enumerate() {
-        let y = top + len - len * i as f64 / 4.0;
+    for (t, l) in bar_ticks(lo, hi, factor) {
+        let y = top + len - len * t;
         s.push_str(&format!(
             "<line x1=\"22\" x2=\"27\" y1=\"{y}\" y2=\"{y}\" stroke=\"#333\"/>\
              <text x=\"30\" y=\"{:.1}\" font-size=\"12\">{}</text>",
             y + 4.0,
-            esc(l)
+            esc(&l)
         ));
     }
     s.push_str("</svg>");
@@ -338,7 +333,6 @@ fn side_section(h: &mut String, sd: &SideSection) {
         &format!("arc length from the clamp face s ({u})"),
         &format!("curvature κ (1/{u})"),
         &s,
-        true,
     ));
     h.push('\n');
     if !sd.segment_rows.is_empty() {
@@ -502,7 +496,6 @@ pub fn render(d: &ReportData) -> Result<String> {
         "nominal field Φ0 (MV/m)",
         "curvature κ (1/mm)",
         &series,
-        false,
     ));
     h.push('\n');
     match &d.fit {
@@ -625,12 +618,19 @@ pub fn render(d: &ReportData) -> Result<String> {
         h.push_str("<h2 id=\"profiles\">E_yy profiles normal to the stiffener</h2>\n");
         for p in &d.profiles {
             let s = curves(&p.series, false);
-            h.push_str(&chart(
+            let shade = format!(
+                "within {} {} of the edge the strain gauge (window + subset) averages across it",
+                sig(p.vsg_half),
+                p.unit
+            );
+            h.push_str(&svg_chart::chart_shaded(
                 &p.title,
                 &format!("distance from the stiffener edge ({})", p.unit),
                 "E_yy",
                 &s,
-                true,
+                p.vsg_half
+                    .is_finite()
+                    .then_some((0.0, p.vsg_half, shade.as_str())),
             ));
             h.push('\n');
         }
@@ -643,7 +643,7 @@ pub fn render(d: &ReportData) -> Result<String> {
              extensometer (probes.csv has u, v and every strain).</p>\n",
         );
         let s = curves(series, true);
-        h.push_str(&chart("probes", xlabel, "strain", &s, true));
+        h.push_str(&chart("probes", xlabel, "strain", &s));
         h.push('\n');
     }
     // maps

@@ -101,7 +101,7 @@ pub fn resolution_svg(samples: &[StarSample], res: &Resolution) -> String {
         },
     ];
     // a file of its own: the namespace makes it a standalone SVG document
-    chart(&title, "period (px)", "amplitude ratio", &series, false).replacen(
+    chart(&title, "period (px)", "amplitude ratio", &series).replacen(
         "<svg ",
         "<svg xmlns=\"http://www.w3.org/2000/svg\" ",
         1,

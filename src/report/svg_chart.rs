@@ -1,7 +1,10 @@
 //! The report's inline SVG charts: a 720 x 380 px plot with linear axes, "nice" ticks
 //! ([`crate::render::axis::linear_ticks`]; the y range always includes 0), data mapped to a
-//! fixed plot box with y up, lines and/or circle markers per series, and a legend. Also used for
-//! the chart of `dicurve resolution`.
+//! fixed plot box with y up, lines and/or markers per series, and a legend **under the plot**,
+//! so that it never covers data (one row per named series, its swatch drawn as the series is:
+//! line, dashes, marker). Marker series take turns in shape, so that series on the same points
+//! all show: a hollow circle (r 5), a filled dot (r 2.5), a hollow square, a cross. Also used
+//! for the chart of `dicurve resolution`.
 
 use super::esc;
 use crate::render::axis::{linear_label, linear_ticks};
@@ -25,15 +28,46 @@ pub struct Series<'a> {
     pub band: &'a [f64],
 }
 
-/// A chart as an `<svg>` element; the legend sits top left, or top right with `legend_right`.
-pub fn chart(
+/// The SVG of marker shape `k` (module docs) at `(x, y)`.
+fn marker(k: usize, x: f64, y: f64, colour: &str) -> String {
+    match k % 4 {
+        0 => format!(
+            "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"5\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"2\"/>"
+        ),
+        1 => format!("<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"2.5\" fill=\"{colour}\"/>"),
+        2 => format!(
+            "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"8\" height=\"8\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>",
+            x - 4.0,
+            y - 4.0
+        ),
+        _ => format!(
+            "<path d=\"M{:.1},{:.1}l8,8m0,-8l-8,8\" stroke=\"{colour}\" stroke-width=\"1.5\"/>",
+            x - 4.0,
+            y - 4.0
+        ),
+    }
+}
+
+/// Height of one legend row under the plot (px).
+const LEGEND_ROW: f64 = 18.0;
+
+/// A chart as an `<svg>` element, its legend under the plot (module docs).
+pub fn chart(title: &str, xlabel: &str, ylabel: &str, series: &[Series]) -> String {
+    chart_shaded(title, xlabel, ylabel, series, None)
+}
+
+/// [`chart`] with the x range `shade = (from, to, legend text)` shaded grey over the plot's
+/// height (clipped to the axis), with its own legend row.
+pub fn chart_shaded(
     title: &str,
     xlabel: &str,
     ylabel: &str,
     series: &[Series],
-    legend_right: bool,
+    shade: Option<(f64, f64, &str)>,
 ) -> String {
-    let (w, h) = (720.0, 380.0);
+    let named = series.iter().filter(|s| !s.name.is_empty()).count() + usize::from(shade.is_some());
+    let plot_h = 380.0;
+    let (w, h) = (720.0, plot_h + LEGEND_ROW * named as f64 + if named > 0 { 6.0 } else { 0.0 });
     let (l, r, t, b) = (80.0, 20.0, 30.0, 50.0);
     let all: Vec<(f64, f64)> = series
         .iter()
@@ -69,15 +103,15 @@ pub fn chart(
         fold(|p| p.1, f64::NEG_INFINITY, f64::max),
     );
     let px = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
-    let py = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
+    let py = |y: f64| plot_h - b - (y - y0) / (y1 - y0) * (plot_h - t - b);
     for &x in &xt {
         svg.push_str(&format!(
             "<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"#ddd\"/>\
              <text x=\"{0:.1}\" y=\"{3}\" text-anchor=\"middle\">{4}</text>",
             px(x),
             t,
-            h - b,
-            h - b + 16.0,
+            plot_h - b,
+            plot_h - b + 16.0,
             linear_label(x)
         ));
     }
@@ -98,18 +132,44 @@ pub fn chart(
          <text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\
          <text transform=\"translate(18 {}) rotate(-90)\" text-anchor=\"middle\">{}</text>",
         w - l - r,
-        h - t - b,
+        plot_h - t - b,
         l + (w - l - r) / 2.0,
-        h - 10.0,
+        plot_h - 10.0,
         esc(xlabel),
-        t + (h - t - b) / 2.0,
+        t + (plot_h - t - b) / 2.0,
         esc(ylabel)
     ));
-    // the legend's rows (named series only), drawn last on a white box over the data
+    // the legend's rows (named series only), under the plot
     let mut legend = String::new();
-    let mut widest = 0usize;
     let mut row = 0;
+    if let Some((a, b, text)) = shade {
+        let (xa, xb) = (px(a.max(x0).min(x1)), px(b.max(x0).min(x1)));
+        if xb > xa {
+            svg.push_str(&format!(
+                "<rect x=\"{xa:.1}\" y=\"{t}\" width=\"{:.1}\" height=\"{}\" fill=\"#888\" \
+                 fill-opacity=\"0.15\"/>",
+                xb - xa,
+                plot_h - t - b
+            ));
+        }
+        let ly = plot_h + 6.0 + LEGEND_ROW * 0.5;
+        row += 1;
+        legend.push_str(&format!(
+            "<rect x=\"{}\" y=\"{}\" width=\"24\" height=\"10\" fill=\"#888\" fill-opacity=\"0.3\"/>\
+             <text x=\"{}\" y=\"{}\">{}</text>",
+            l + 10.0,
+            ly - 5.0,
+            l + 44.0,
+            ly + 4.0,
+            esc(text)
+        ));
+    }
+    let mut shape = 0;
     for s in series {
+        let my_shape = shape;
+        if s.marker {
+            shape += 1;
+        }
         let fin: Vec<(f64, f64)> = s
             .points
             .iter()
@@ -154,51 +214,34 @@ pub fn chart(
         }
         if s.marker {
             for &(x, y) in &fin {
-                svg.push_str(&format!(
-                    "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"/>",
-                    px(x),
-                    py(y),
-                    s.colour
-                ));
+                svg.push_str(&marker(my_shape, px(x), py(y), s.colour));
             }
         }
         if s.name.is_empty() {
             continue;
         }
-        let ly = t + 14.0 + 16.0 * row as f64;
+        let ly = plot_h + 6.0 + LEGEND_ROW * (row as f64 + 0.5);
         row += 1;
-        let (lx0, anchor, tx) = if legend_right {
-            (w - r - 40.0, "end", w - r - 46.0)
-        } else {
-            (l + 10.0, "start", l + 36.0)
-        };
-        widest = widest.max(s.name.chars().count());
+        let lx0 = l + 10.0;
+        if s.line || !s.marker {
+            legend.push_str(&format!(
+                "<line x1=\"{lx0}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{}\" stroke-width=\"2\"{}/>",
+                lx0 + 24.0,
+                s.colour,
+                if s.dashed { " stroke-dasharray=\"6 3\"" } else { "" },
+            ));
+        }
+        if s.marker {
+            legend.push_str(&marker(my_shape, lx0 + 12.0, ly, s.colour));
+        }
         legend.push_str(&format!(
-            "<line x1=\"{lx0}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{}\" stroke-width=\"2\"{}/>\
-             <text x=\"{tx}\" y=\"{}\" text-anchor=\"{anchor}\">{}</text>",
-            lx0 + 20.0,
-            s.colour,
-            if s.dashed { " stroke-dasharray=\"6 3\"" } else { "" },
+            "<text x=\"{}\" y=\"{}\">{}</text>",
+            lx0 + 34.0,
             ly + 4.0,
             esc(s.name)
         ));
     }
-    if row > 0 {
-        // about 5.6 px a character at 12 px sans-serif, plus the swatch
-        let width = 5.6 * widest as f64 + 40.0;
-        let x = if legend_right {
-            w - r - 20.0 - width
-        } else {
-            l + 6.0
-        };
-        svg.push_str(&format!(
-            "<rect x=\"{x:.1}\" y=\"{:.1}\" width=\"{width:.1}\" height=\"{:.1}\" fill=\"white\" \
-             fill-opacity=\"0.85\"/>",
-            t + 5.0,
-            16.0 * row as f64 + 2.0
-        ));
-        svg.push_str(&legend);
-    }
+    svg.push_str(&legend);
     svg.push_str("</svg>");
     svg
 }
