@@ -147,6 +147,30 @@ pub fn check_sizes(w: usize, h: usize, deformed: &Image) -> Result<()> {
     Ok(())
 }
 
+/// What a user should hear about a reference/deformed pair before it is correlated: a colour
+/// frame converted to grey, and frames of different bit depths (each normalised to its own full
+/// scale, so an 8-bit frame beside a 14-bit one compares intensities only as fractions).
+pub fn pair_notes(
+    reference: (&str, &crate::image::FrameInfo),
+    deformed: (&str, &crate::image::FrameInfo),
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    for (name, info) in [reference, deformed] {
+        if info.colour_converted {
+            notes.push(format!(
+                "{name}: colour frame converted to grey (Rec. 709 luma)"
+            ));
+        }
+    }
+    if reference.1.bit_depth != deformed.1.bit_depth {
+        notes.push(format!(
+            "{} is {}-bit but {} is {}-bit: each is normalised to its own full scale",
+            reference.0, reference.1.bit_depth, deformed.0, deformed.1.bit_depth
+        ));
+    }
+    notes
+}
+
 /// An error when the frame has a NaN or infinite pixel.
 fn check_finite(name: &str, img: &Image) -> Result<()> {
     let bad = img.data().iter().filter(|v| !v.is_finite()).count();

@@ -67,7 +67,10 @@ pub fn chart_shaded(
 ) -> String {
     let named = series.iter().filter(|s| !s.name.is_empty()).count() + usize::from(shade.is_some());
     let plot_h = 380.0;
-    let (w, h) = (720.0, plot_h + LEGEND_ROW * named as f64 + if named > 0 { 6.0 } else { 0.0 });
+    let (w, h) = (
+        720.0,
+        plot_h + LEGEND_ROW * named as f64 + if named > 0 { 6.0 } else { 0.0 },
+    );
     let (l, r, t, b) = (80.0, 20.0, 30.0, 50.0);
     let all: Vec<(f64, f64)> = series
         .iter()

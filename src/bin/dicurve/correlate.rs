@@ -35,6 +35,12 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         || read_frame(&a.deformed, depth),
     );
     let (r, d) = (r?, d?);
+    for n in dicurve::correlate::pair_notes(
+        (&a.reference.display().to_string(), &r.info),
+        (&a.deformed.display().to_string(), &d.info),
+    ) {
+        tell!("note: {n}");
+    }
     dicurve::correlate::check_sizes(r.image.width(), r.image.height(), &d.image).with_context(
         || {
             format!(
