@@ -16,11 +16,11 @@
 //! Rendering is deterministic (fixed seeds per frame).
 
 use crate::error::Result;
-use crate::image::{encode, quantise, Image, OutputFormat};
+use crate::image::Image;
 use crate::io::{create_dir, write_atomic};
 use crate::model::{Actuator, WidthModel};
-use crate::synth::speckle::{render, SpecklePattern};
 use crate::synth::{add_noise, render_side_view, Deformation, SideViewParams, SpeckleParams};
+use crate::synth_capture::{frame_entry, kv_name, FrameFormat, FrontSequence};
 use serde::Serialize;
 use std::path::Path;
 
@@ -120,39 +120,14 @@ pub fn layer(o: &DemoOptions, act: &Actuator, kv: f64) -> Deformation {
 }
 
 fn save(dir: &Path, name: &str, img: &Image) -> Result<()> {
-    let stored = quantise(img, 14, false)?;
-    write_atomic(
-        &dir.join(name),
-        &encode(&stored, OutputFormat::Tiff, Some(16383))?,
-    )
-}
-
-fn kv_name(kv: f64) -> String {
-    format!("{kv:.2}kV")
+    FrameFormat::TIFF14.save(&dir.join(name), img)
 }
 
 /// Writes the capture into `dir`; returns the truth (also written as `truth.json`). An existing
 /// `dir` must be empty or an earlier demo (its marker, [`crate::output::guard::MARKER`], says
 /// `demo`): a capture is never overwritten.
 pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
-    use crate::output::guard::{claim, marker_command, Claim};
-    // an existing folder must be empty or an earlier demo: a capture is never overwritten
-    let empty = std::fs::read_dir(dir).map_or(true, |mut rd| rd.next().is_none());
-    if dir.exists() && !empty && marker_command(dir).as_deref() != Some("demo") {
-        return Err(crate::error::Error::Output(format!(
-            "{}: the folder is not empty and is not a dicurve demo; choose a new or empty folder",
-            dir.display()
-        )));
-    }
-    let _lock = claim(&Claim {
-        command: "demo",
-        out: dir,
-        inputs: Vec::new(),
-        scanned: Vec::new(),
-        names: Vec::new(),
-        force: true,
-        shard: None,
-    })?;
+    let _lock = crate::synth_capture::claim_capture(dir, "demo")?;
     let act = Actuator::default();
     create_dir(&dir.join("front"))?;
     create_dir(&dir.join("side"))?;
@@ -160,12 +135,17 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
     let (w, h) = (o.width as f64, o.height as f64);
     let s = o.scale_px_per_mm;
     let last = layer(o, &act, o.front_kv.iter().copied().fold(0.0, f64::max));
-    let margin = last.max_displacement(w, h) + 20.0;
-    let sp = SpeckleParams {
-        seed: o.seed,
-        ..Default::default()
+    let seq = FrontSequence {
+        width: o.width,
+        height: o.height,
+        supersample: o.supersample,
+        speckle: SpeckleParams {
+            seed: o.seed,
+            ..Default::default()
+        },
+        noise: o.front_noise,
     };
-    let pattern = SpecklePattern::random(&sp, [-margin, -margin, w + margin, h + margin])?;
+    let pattern = seq.pattern(&[&last])?;
     let mut front = Vec::new();
     for (k, &kv) in o.front_kv.iter().enumerate() {
         let d = layer(o, &act, kv);
@@ -174,8 +154,7 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
         } else {
             d.clone()
         };
-        let mut img = render(&pattern, &def, o.width, o.height, o.supersample)?;
-        add_noise(&mut img, o.front_noise, o.seed * 1000 + k as u64)?;
+        let img = seq.frame(&pattern, &def, k)?;
         save(
             &dir.join("front"),
             &format!("front_{}.tif", kv_name(kv)),
@@ -315,16 +294,19 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
         0.4 * w,
     );
     for &kv in &o.front_kv {
-        m.push_str(&format!(
-            "[[frames]]\nfile = \"front/front_{}.tif\"\nview = \"front\"\nvoltage_kv = {kv}\n{}\n",
-            kv_name(kv),
-            if kv == 0.0 { "reference = true\n" } else { "" }
+        m.push_str(&frame_entry(
+            &format!("front/front_{}.tif", kv_name(kv)),
+            "front",
+            kv,
+            kv == 0.0,
         ));
     }
     for &kv in &o.side_kv {
-        m.push_str(&format!(
-            "[[frames]]\nfile = \"side/side_{}.tif\"\nview = \"side\"\nvoltage_kv = {kv}\n\n",
-            kv_name(kv)
+        m.push_str(&frame_entry(
+            &format!("side/side_{}.tif", kv_name(kv)),
+            "side",
+            kv,
+            false,
         ));
     }
     write_atomic(&dir.join("capture.toml"), m.as_bytes())?;

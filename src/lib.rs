@@ -37,6 +37,7 @@ pub mod stats;
 pub mod strain;
 pub mod sweep;
 pub mod synth;
+pub mod synth_capture;
 
 pub use error::{Error, Result};
 

@@ -13,6 +13,7 @@ pub mod side;
 pub mod speckle;
 mod speckle_blobs;
 mod speckle_params;
+mod speckle_tiles;
 pub mod truth;
 
 pub use deform::{Axis, Component, Deformation};

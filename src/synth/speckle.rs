@@ -6,8 +6,9 @@
 //! S(X) = Σ_k a_k · exp(−|X − b_k|² / (2 σ_k²)),      I(X) = lo + (hi − lo)·(1 − e^{−S(X)})
 //! ```
 //!
-//! so intensities stay inside `[lo, hi]` however blobs overlap. Blob centres are uniform
-//! (Poisson) over the domain; σ_k is uniform in `σ(1 ± p)`. In the dense mode (default) the
+//! so intensities stay inside `[lo, hi]` however blobs overlap. Blob centres are a Poisson
+//! process over the plane, drawn tile by tile from streams of the seed (`speckle_tiles.rs`), so
+//! a pattern depends only on its parameters, never on the domain a deformation needs; σ_k is uniform in `σ(1 ± p)`. In the dense mode (default) the
 //! amplitudes are uniform in [0.5, 1.5] and `coverage` is the mean optical density; in the dot
 //! mode (`dots`), sprayed dots on a flat background, every blob has amplitude
 //! [`DOT_AMPLITUDE`] (4), so `1 − e^{−S}` is nearly flat (≥ 0.98) over a dot's core, and
@@ -27,7 +28,7 @@
 //! i.e. the spot fills the fraction T of the headroom above the speckle: the intensity exceeds
 //! full scale exactly where `T ≥ 1`, whatever the speckle underneath; their density gives the
 //! wanted saturated fraction ([`SpeckleParams::spot_density`]). Spot centres come from their
-//! own random stream (`Rng::stream(seed, SPOT_STREAM)`), so adding spots leaves the speckle
+//! own random streams (salted with [`SPOT_STREAM`]), so adding spots leaves the speckle
 //! blobs where they were. A *pixel* is the mean of its samples clipped to 1.0 (the sensor
 //! saturates per pixel, not per sample), so saturated pixels are exactly 1.0.
 //!
@@ -45,12 +46,12 @@ pub use super::speckle_params::{dickman_cdf, SpeckleParams, DOT_AMPLITUDE};
 
 use super::deform::Deformation;
 use super::speckle_blobs::{check_blobs, BlobIndex};
+use super::speckle_tiles::tiled_points;
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::rng::Rng;
 use rayon::prelude::*;
 
-/// Random stream of the spot centres (`Rng::stream(seed, SPOT_STREAM)`), "SPOT".
+/// Salt of the spot centres' random streams, "SPOT".
 pub const SPOT_STREAM: u64 = 0x5350_4F54;
 
 /// A speckle pattern: blobs (and optional saturating spots) over a rectangular domain, indexed
@@ -68,59 +69,46 @@ pub struct SpecklePattern {
 
 impl SpecklePattern {
     /// A random pattern covering `[x0, x1] x [y0, y1]` (reference px): blobs (dense or dot mode)
-    /// and, when `params.spots > 0`, spots, both with uniform centres over the domain.
+    /// and, when `params.spots > 0`, spots, both a Poisson process over the plane drawn tile by
+    /// tile (`speckle_tiles.rs`), so that the pattern depends only on `params` (its seed among
+    /// them), never on the domain: a larger domain adds blobs around, it moves none.
     pub fn random(params: &SpeckleParams, domain: [f64; 4]) -> Result<Self> {
         params.validate()?;
-        let [x0, y0, x1, y1] = domain;
-        if !(x1 > x0 && y1 > y0 && domain.iter().all(|v| v.is_finite())) {
-            return Err(Error::param("speckle domain is empty"));
-        }
-        let area = (x1 - x0) * (y1 - y0);
-        let n = (params.density() * area).round();
-        if n > 5e7 {
-            return Err(Error::param(format!(
-                "speckle: {n} blobs is too many (domain or density too large)"
-            )));
-        }
-        let mut rng = Rng::new(params.seed);
-        let blobs = if params.dots {
-            (0..n as usize)
-                .map(|_| Blob {
-                    x: x0 + (x1 - x0) * rng.uniform(),
-                    y: y0 + (y1 - y0) * rng.uniform(),
-                    sigma: params.sigma * (1.0 + params.sigma_spread * (2.0 * rng.uniform() - 1.0)),
-                    amplitude: DOT_AMPLITUDE,
-                })
-                .collect()
-        } else {
-            (0..n as usize)
-                .map(|_| Blob {
-                    x: x0 + (x1 - x0) * rng.uniform(),
-                    y: y0 + (y1 - y0) * rng.uniform(),
-                    sigma: params.sigma * (1.0 + params.sigma_spread * (2.0 * rng.uniform() - 1.0)),
-                    amplitude: 0.5 + rng.uniform(),
-                })
-                .collect()
-        };
+        let spread = params.sigma_spread;
+        let blobs = tiled_points(
+            params.seed,
+            0,
+            params.density(),
+            domain,
+            "blobs",
+            |x, y, rng| Blob {
+                x,
+                y,
+                sigma: params.sigma * (1.0 + spread * (2.0 * rng.uniform() - 1.0)),
+                amplitude: if params.dots {
+                    DOT_AMPLITUDE
+                } else {
+                    0.5 + rng.uniform()
+                },
+            },
+        )?;
         let pattern = Self::from_blobs(blobs, params.low, params.high)?;
         if params.spots <= 0.0 {
             return Ok(pattern);
         }
-        let ns = (params.spot_density() * area).round();
-        if ns > 5e7 {
-            return Err(Error::param(format!(
-                "speckle: {ns} spots is too many (domain or spot density too large)"
-            )));
-        }
-        let mut rng = Rng::stream(params.seed, SPOT_STREAM);
-        let spots = (0..ns as usize)
-            .map(|_| Blob {
-                x: x0 + (x1 - x0) * rng.uniform(),
-                y: y0 + (y1 - y0) * rng.uniform(),
+        let spots = tiled_points(
+            params.seed,
+            SPOT_STREAM,
+            params.spot_density(),
+            domain,
+            "spots",
+            |x, y, _| Blob {
+                x,
+                y,
                 sigma: params.spot_sigma,
                 amplitude: params.spot_peak,
-            })
-            .collect();
+            },
+        )?;
         pattern.with_spots(spots)
     }
 
@@ -322,6 +310,7 @@ pub fn render_inverse(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::Rng;
     use crate::synth::speckle_blobs::CUTOFF_SIGMA2;
     use std::f64::consts::LN_2;
 
