@@ -9,7 +9,8 @@
 //!   parameters) covering every frame's reach, each frame rendered exactly under its
 //!   deformation, with its own noise stream (frame k: seed `31·s + 1 + k`, so frame 0 is the
 //!   reference `synth` writes with the same options).
-//! - [`sequence`]: `synth --frames N`: N front frames at voltages `V_k = V_max·k/(N − 1)` whose
+//! - [`sequence`]: `synth --frames N`: N front frames at voltages `V_k = V_max·k/(N − 1)`
+//!   (rounded to 10 V, as the file names give them) whose
 //!   deformation is the case's scaled by `(V_k/V_max)²` (strain grows with the field squared),
 //!   optionally a side view at every loaded voltage bent to `κ_max·(V_k/V_max)²`, a
 //!   `capture.toml` listing them and `truth.json` with every frame's exact answer.
@@ -188,8 +189,9 @@ pub fn sequence(
             spec.max_kv
         )));
     }
+    // in 10 V steps, as the names give them, so that names, manifest and truth agree
     let kv: Vec<f64> = (0..n)
-        .map(|k| spec.max_kv * k as f64 / (n - 1) as f64)
+        .map(|k| (100.0 * spec.max_kv * k as f64 / (n - 1) as f64).round() / 100.0)
         .collect();
     let share = |v: f64| (v / spec.max_kv).powi(2);
     let defs: Vec<Deformation> = kv.iter().map(|&v| deformation(share(v))).collect();

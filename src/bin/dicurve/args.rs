@@ -695,6 +695,18 @@ pub(crate) struct SynthArgs {
     /// lengths add up to the arc length (e.g. stiffeners: `250:0.002,200:0,300:0.003,...`).
     #[arg(long, allow_hyphen_values = true)]
     pub(crate) pieces: Option<String>,
+    /// A capture folder instead of a pair: N front frames of one pattern at voltages ramped
+    /// from 0 to --max-kv, the case's deformation scaled by (V/V_max)² (not --case side or
+    /// star), with capture.toml and truth.json.
+    #[arg(long, value_name = "N")]
+    pub(crate) frames: Option<usize>,
+    /// With --frames: the voltage of the last frame (kV).
+    #[arg(long, default_value_t = dicurve::synth_capture::DEFAULT_MAX_KV)]
+    pub(crate) max_kv: f64,
+    /// With --frames: a side view at every loaded voltage too, bent to --radius at --max-kv
+    /// and to a curvature growing with the voltage squared below it.
+    #[arg(long)]
+    pub(crate) side_views: bool,
 }
 
 /// `LENGTH:KAPPA[:KAPPA_END],...` as curvature pieces.

@@ -59,6 +59,12 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
     if !(1..=16).contains(&a.supersample) {
         bail!("--supersample {}: expected 1..16", a.supersample);
     }
+    if let Some(n) = a.frames {
+        return synth_sequence(a, n, speckle, format, width, height);
+    }
+    if a.side_views {
+        bail!("--side-views applies with --frames");
+    }
     let max_sample = (a.bits == 14 && !a.msb).then_some(16383u16);
     // the folder is made with the first frame, once the rendering succeeded
     let save = |name: &str, img: &dicurve::image::Image| -> Result<PathBuf> {
@@ -95,39 +101,7 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
         say!("wrote {}", path.display());
         side_truth(&p, a.noise, storage)?
     } else {
-        let (cx, cy) = (0.5 * (width as f64 - 1.0), 0.5 * (height as f64 - 1.0));
-        let shift = [a.shift.0, a.shift.1];
-        let deformation = match a.case {
-            Case::Translation => Deformation::translation(shift[0], shift[1]),
-            Case::Strain => Deformation::uniform_strain(a.strain.0, a.strain.1, shift, [cx, cy]),
-            Case::Rotation => Deformation::rotation(a.rotation, shift, [cx, cy]),
-            Case::Layer => Deformation::BoundaryLayer {
-                band_centre_y: cy,
-                band_width: a.band_width,
-                e_band: 0.0,
-                e_far: a.e_far,
-                peak_ratio: a.peak_ratio,
-                decay_length: a.decay,
-                e_xx: 0.0,
-                cx,
-            },
-            Case::Sine => Deformation::Sinusoid {
-                component: Component::V,
-                along: Axis::X,
-                amplitude: a.amplitude,
-                period: a.period,
-                phase: 0.0,
-            },
-            Case::Star => Deformation::Star {
-                amplitude: a.star_strain.unwrap_or(a.amplitude),
-                period_min: a.periods.0,
-                period_max: a.periods.1,
-                span: width as f64,
-                centre_y: (0.5 * (height as f64 - 1.0)).floor(),
-                strain: a.star_strain.is_some(),
-            },
-            Case::Side => unreachable!("handled above"),
-        };
+        let deformation = deformation(a, width, height, 1.0);
         let case = SpeckleCase {
             width,
             height,
@@ -152,6 +126,116 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
     write_json(&path, &truth)?;
     say!("wrote {}", path.display());
     Ok(())
+}
+
+/// `synth --frames N`: a capture folder of one pattern under the case's deformation, ramped.
+fn synth_sequence(
+    a: &SynthArgs,
+    n: usize,
+    speckle: SpeckleParams,
+    format: OutputFormat,
+    width: usize,
+    height: usize,
+) -> Result<()> {
+    if matches!(a.case, Case::Side | Case::Star) {
+        bail!(
+            "--frames applies to --case translation, strain, rotation, layer or sine (side views \
+             come with --side-views)"
+        );
+    }
+    let side = a.side_views.then(|| {
+        (
+            SideViewParams {
+                width,
+                height,
+                thickness: a.thickness,
+                arc_length: a.arc_length,
+                curvature: if a.radius == 0.0 { 0.0 } else { 1.0 / a.radius },
+                curvature_rate: a.curvature_rate,
+                supersample: a.supersample,
+                // the clamp in proportion to the strip, as the demo's
+                clamp_length: 5.0 * a.thickness,
+                clamp_height: 4.0 * a.thickness,
+                ..Default::default()
+            },
+            a.noise,
+        )
+    });
+    let spec = dicurve::synth_capture::SequenceSpec {
+        front: dicurve::synth_capture::FrontSequence {
+            width,
+            height,
+            supersample: a.supersample,
+            speckle,
+            noise: a.noise,
+        },
+        frames: n,
+        max_kv: a.max_kv,
+        case: case_name(a.case).to_string(),
+        side,
+        format: dicurve::synth_capture::FrameFormat {
+            bits: a.bits,
+            msb: a.msb,
+            format,
+        },
+    };
+    let t0 = std::time::Instant::now();
+    let files =
+        dicurve::synth_capture::sequence(&a.output, &spec, &|f| deformation(a, width, height, f))?;
+    say!(
+        "wrote {} front frames{} into {} with capture.toml and truth.json ({:.2} s); process \
+         it with `dicurve process {}`",
+        files.len(),
+        if a.side_views {
+            " and their side views"
+        } else {
+            ""
+        },
+        a.output.display(),
+        t0.elapsed().as_secs_f64(),
+        a.output.display()
+    );
+    Ok(())
+}
+
+/// The deformation of the case at the fraction `f` of its size (the shift, strains, angle,
+/// layer strains, amplitude times `f`); the identity for `--case side`, which has none.
+fn deformation(a: &SynthArgs, width: usize, height: usize, f: f64) -> Deformation {
+    let (cx, cy) = (0.5 * (width as f64 - 1.0), 0.5 * (height as f64 - 1.0));
+    let shift = [f * a.shift.0, f * a.shift.1];
+    match a.case {
+        Case::Translation => Deformation::translation(shift[0], shift[1]),
+        Case::Strain => {
+            Deformation::uniform_strain(f * a.strain.0, f * a.strain.1, shift, [cx, cy])
+        }
+        Case::Rotation => Deformation::rotation(f * a.rotation, shift, [cx, cy]),
+        Case::Layer => Deformation::BoundaryLayer {
+            band_centre_y: cy,
+            band_width: a.band_width,
+            e_band: 0.0,
+            e_far: f * a.e_far,
+            peak_ratio: a.peak_ratio,
+            decay_length: a.decay,
+            e_xx: 0.0,
+            cx,
+        },
+        Case::Sine => Deformation::Sinusoid {
+            component: Component::V,
+            along: Axis::X,
+            amplitude: f * a.amplitude,
+            period: a.period,
+            phase: 0.0,
+        },
+        Case::Star => Deformation::Star {
+            amplitude: f * a.star_strain.unwrap_or(a.amplitude),
+            period_min: a.periods.0,
+            period_max: a.periods.1,
+            span: width as f64,
+            centre_y: (0.5 * (height as f64 - 1.0)).floor(),
+            strain: a.star_strain.is_some(),
+        },
+        Case::Side => Deformation::translation(0.0, 0.0),
+    }
 }
 
 pub(crate) fn case_name(c: Case) -> &'static str {
