@@ -644,7 +644,11 @@ fn capitalised_folders_and_lab_file_names() {
         .filter(|w| w.starts_with("SIDE/e_2-24kV.tif: no voltage read from the file name"))
         .collect();
     assert_eq!(refused.len(), 1, "{:?}", c.warnings);
-    assert!(refused[0].contains("joined to it by '-'"), "{}", refused[0]);
+    assert!(
+        refused[0].contains("joined by '-' (2-24)"),
+        "{}",
+        refused[0]
+    );
     // and only that name is refused
     let all_refused = c
         .warnings

@@ -1,10 +1,17 @@
 //! The capture folder: frames, their views and fields, and the processing settings.
 //!
-//! A capture is resolved from an optional manifest `capture.toml` (see README for a full
-//! example) or, without one (or without `[[frames]]` in it), by discovery:
-//! - images in `front/` and `side/` subfolders (any letter case) take their view from the folder;
-//! - otherwise the images at the top of the folder are classified by content
-//!   ([`crate::image::inspect::frame_stats`]: speckle = front, a strip on a plain background = side).
+//! Frames are discovered and listed together:
+//! - the images in `front/` and `side/` subfolders (any letter case) are always found, their
+//!   view from the folder; without those folders and without `[[frames]]`, the images at the top
+//!   of the folder, classified by content ([`crate::image::inspect::frame_stats`]: speckle =
+//!   front, a strip on a plain background = side);
+//! - each `[[frames]]` entry of the manifest `capture.toml` adds a frame or annotates the
+//!   discovered image it names (voltage or field, view, `reference`, `static`, `skip = true` to
+//!   leave it out); `discover = false` processes the listed frames alone, with one warning naming
+//!   every image of `front/` and `side/` left unlisted.
+//!
+//! Every frame records where its voltage (`capture.toml line N`, `file name`, `none`), view and
+//! role (reference, still, loaded, side) came from ([`CaptureFrame`]).
 //!
 //! The applied voltage or nominal field of a frame comes from the manifest or its file name
 //! ([`read_file_name`]: `0.80kV`, `1,60kV`, `2p24 kV` in kV, `V=800` or `1600V` in volts,
@@ -12,15 +19,18 @@
 //! Voltage and field are related through one cell: `Φ0 [MV/m] = V [kV] / t_cell [mm]`.
 //! The reference is the front frame the caller names ([`resolve_with`]), else the one marked
 //! `reference = true`, else the front frame at 0 V; then, with a manifest, the first front
-//! frame (with a warning), and without one an error that says how to name the reference.
+//! frame (with a warning), and without one an error that lists every front frame considered,
+//! what its name reads as, why a name was refused and the rename or `[[frames]]` entry that
+//! fixes it.
 //!
 //! A file-name voltage that is implausible — a field above [`MAX_PLAUSIBLE_FIELD_MV_PER_M`], or
 //! a spike in its view's frame order ([`super::sequence`]) — is a warning, and the frame stays
 //! out of the model fit unless the manifest gives its voltage.
 //!
 //! Frames are ordered by view (front, then side), then, within a view, as the manifest's
-//! `[[frames]]` list them, or without a listing by field (unknown last) and then by the natural
-//! order of the file names ([`natural_cmp`]: `img_2` before `img_10`). This order is the
+//! `[[frames]]` list them when every frame of the view is listed, else by field (unknown last)
+//! and then by the natural order of the file names ([`natural_cmp`]: `img_2` before `img_10`).
+//! This order is the
 //! processing order, the order of a sequence's chain (`[dic] reference`: a load–unload cycle
 //! listed in time order stays in time order) and the order of every output table.
 //! Manifest errors carry the 1-based line and the dotted key ([`Error::Manifest`]).
@@ -30,7 +40,7 @@
 
 use std::cmp::Ordering;
 
-pub use super::file_names::{parse_field_from_name, read_file_name, NameReading};
+pub use super::file_names::{decimal_rename, parse_field_from_name, read_file_name, NameReading};
 pub use super::manifest::{
     find_key, parse_manifest, DicSettings, FeProfileSpec, FeSpec, FrameEntry, Manifest,
     StiffenerLine,
@@ -103,8 +113,19 @@ pub struct CaptureFrame {
     pub voltage_kv: Option<f64>,
     /// Nominal field Φ0 (MV/m), when known (given, or from the voltage).
     pub field_mv_per_m: Option<f64>,
-    /// Where the field came from: manifest, file name or none.
+    /// Where the voltage or field came from: `capture.toml line N`, `file name` or `none`.
     pub field_source: String,
+    /// Where the view came from: `front/ folder`, `side/ folder`, `capture.toml line N` or
+    /// `content`.
+    #[serde(default)]
+    pub view_source: String,
+    /// reference, still, loaded (a front frame against the reference) or side.
+    #[serde(default)]
+    pub role: String,
+    /// Where the role came from: `--reference`, `capture.toml line N (reference = true)`,
+    /// `at 0 V (file name)`, `default: ...`, or the view's source for loaded and side frames.
+    #[serde(default)]
+    pub role_source: String,
     /// A problem found while resolving (the frame is reported as failed).
     pub error: Option<String>,
     /// Whether it is a still of the unloaded specimen besides the reference (a front frame marked
@@ -336,14 +357,15 @@ fn warn_dangling(dir: &Path, folder: &Path, warnings: &mut Vec<String>) {
 }
 
 /// Marks the frames whose file-name voltage is a spike in their view's frame order
-/// ([`super::sequence`]): `frames` are in manifest order when `listed`, else in discovery order
-/// and put in natural file-name order here. Each one is a warning naming the neighbours.
+/// ([`super::sequence`]): a view's frames are in manifest order when `listed[view]` (all of
+/// them listed), else put in natural file-name order here. Each one is a warning naming the neighbours.
 fn flag_out_of_sequence(
-    frames: &mut [(CaptureFrame, bool)],
-    listed: bool,
+    frames: &mut [(CaptureFrame, Option<usize>, Option<usize>)],
+    listed: [bool; 2],
     warnings: &mut Vec<String>,
 ) {
     for view in [View::Front, View::Side] {
+        let listed = listed[view as usize];
         let mut order: Vec<usize> = (0..frames.len())
             .filter(|&i| frames[i].0.view == view && frames[i].0.error.is_none())
             .collect();
@@ -382,6 +404,70 @@ fn flag_out_of_sequence(
     }
 }
 
+/// How to give the voltage of a frame whose name `name` (at `file` in the capture) is refused:
+/// the rename that reads ([`decimal_rename`]) and the `[[frames]]` entry.
+fn name_fix(file: &str, name: &str) -> String {
+    match decimal_rename(name) {
+        Some((renamed, NameReading::Voltage(kv))) => format!(
+            "rename to {renamed} or add [[frames]] file = \"{file}\" voltage_kv = {kv} to \
+             capture.toml"
+        ),
+        Some((renamed, NameReading::Field(e))) => format!(
+            "rename to {renamed} or add [[frames]] file = \"{file}\" field_mv_per_m = {e} to \
+             capture.toml"
+        ),
+        _ => format!(
+            "give it in capture.toml: [[frames]] file = \"{file}\" voltage_kv = ... (in kV)"
+        ),
+    }
+}
+
+/// The error of a capture without a manifest whose front frames (`considered`) hold none at
+/// 0 V: each candidate with what its name reads as, why it was refused and what fixes it.
+fn no_reference(dir: &Path, considered: &[&CaptureFrame]) -> String {
+    let name = |f: &CaptureFrame| {
+        Path::new(&f.file)
+            .file_name()
+            .map_or(f.file.clone(), |n| n.to_string_lossy().to_string())
+    };
+    let mut refused = Vec::new();
+    let mut unnamed = Vec::new();
+    let mut loaded = Vec::new();
+    for f in considered {
+        let n = name(f);
+        if let Some(e) = &f.error {
+            refused.push(format!("{n}: {e}"));
+            continue;
+        }
+        match read_file_name(&n) {
+            NameReading::Refused(why) => {
+                let why = why.trim_end_matches(": one number or two?");
+                refused.push(format!("{n}: {why}: {}", name_fix(&f.file, &n)));
+            }
+            NameReading::Nothing => unnamed.push(f.file.clone()),
+            _ => loaded.push(format!("{n} ({} kV)", f.voltage_kv.unwrap_or(f64::NAN))),
+        }
+    }
+    let mut parts = refused;
+    if let Some(first) = unnamed.first() {
+        parts.push(format!(
+            "{} without a voltage in the name: if {first} is the unloaded frame, add [[frames]] \
+             file = \"{first}\" reference = true to capture.toml",
+            unnamed.join(", ")
+        ));
+    }
+    if !loaded.is_empty() {
+        parts.push(format!("loaded by their names: {}", loaded.join(", ")));
+    }
+    format!(
+        "no front frame at 0 V in {} to serve as the reference; considered: {}; or name the \
+         reference in its file name (e.g. front_0.0kV.tif), mark it `reference = true` in a \
+         [[frames]] entry of capture.toml, or pass --reference FILE",
+        dir.display(),
+        parts.join("; ")
+    )
+}
+
 /// Resolves the capture in `dir` (see the module docs).
 pub fn resolve(dir: &Path) -> Result<Capture> {
     resolve_with(dir, None)
@@ -416,126 +502,181 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         ));
     }
     let act = &m.actuator;
-    // frames: (path, view or None, voltage, field, source, reference flag)
+    // a frame as found or listed, before its view is known from content
     struct Raw {
         path: PathBuf,
         view: Option<View>,
+        view_source: String,
         kv: Option<f64>,
         field: Option<f64>,
-        source: &'static str,
-        reference: bool,
-        still: bool,
+        source: String,
+        /// The line of its `reference = true`.
+        reference: Option<usize>,
+        /// The line of its `static = true`.
+        still: Option<usize>,
+        listed: bool,
         error: Option<String>,
         bit_depth: Option<String>,
     }
     let mut raw: Vec<Raw> = Vec::new();
     // the voltage or field a file name gives; a refused name is a warning naming the file
-    let from_name =
-        |p: &Path, warnings: &mut Vec<String>| -> (Option<f64>, Option<f64>, &'static str) {
-            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            match read_file_name(name) {
-                NameReading::Voltage(kv) => (Some(kv), None, "file name"),
-                NameReading::Field(e) => (None, Some(e), "file name"),
-                NameReading::Nothing => (None, None, "none"),
-                NameReading::Refused(why) => {
-                    warnings.push(format!(
-                        "{}: no voltage read from the file name: {why}; give it in capture.toml",
-                        rel(dir, p)
-                    ));
-                    (None, None, "none")
-                }
+    let from_name = |p: &Path, warnings: &mut Vec<String>| -> (Option<f64>, Option<f64>, String) {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        match read_file_name(name) {
+            NameReading::Voltage(kv) => (Some(kv), None, "file name".into()),
+            NameReading::Field(e) => (None, Some(e), "file name".into()),
+            NameReading::Nothing => (None, None, "none".into()),
+            NameReading::Refused(why) => {
+                warnings.push(format!(
+                    "{}: no voltage read from the file name: {why}; {}",
+                    rel(dir, p),
+                    name_fix(&rel(dir, p), name)
+                ));
+                (None, None, "none".into())
             }
-        };
-    let mask = m.dic.mask.as_ref().map(|p| dir.join(p));
-    if !m.frames.is_empty() {
-        // the same file twice (also through `./`, `../` or a link) is an error naming both
-        let mut seen: Vec<(PathBuf, usize)> = Vec::new();
-        for (i, f) in m.frames.iter().enumerate() {
-            let resolved = crate::output::guard::resolve_path(&dir.join(&f.file));
-            if let Some((_, j)) = seen.iter().find(|(p, _)| *p == resolved) {
-                let first = &m.frames[*j].file;
-                return Err(Error::Manifest {
-                    line: find_key(&text, &format!("frames[{i}]"), "file"),
-                    key: format!("frames[{i}].file"),
-                    reason: format!(
-                        "{} is {}, at line {} (frames[{j}]): list each frame once",
-                        f.file.display(),
-                        if first == &f.file {
-                            "listed twice, first".to_string()
-                        } else {
-                            format!("the file {} again, listed first", first.display())
-                        },
-                        find_key(&text, &format!("frames[{j}]"), "file")
-                    ),
-                });
-            }
-            seen.push((resolved, i));
         }
-        for (i, f) in m.frames.iter().enumerate() {
-            let path = dir.join(&f.file);
-            let (kv, field, source) = if f.voltage_kv.is_some() || f.field_mv_per_m.is_some() {
-                (f.voltage_kv, f.field_mv_per_m, "manifest")
-            } else {
-                from_name(&path, &mut warnings)
-            };
-            if f.reference && !path.is_file() {
-                return Err(Error::Capture(format!(
-                    "the reference frame {} (capture.toml line {}) does not exist",
+    };
+    let mask = m.dic.mask.as_ref().map(|p| dir.join(p));
+    // the same file twice (also through `./`, `../` or a link) is an error naming both
+    let mut seen: Vec<(PathBuf, usize)> = Vec::new();
+    for (i, f) in m.frames.iter().enumerate() {
+        let resolved = crate::output::guard::resolve_path(&dir.join(&f.file));
+        if let Some((_, j)) = seen.iter().find(|(p, _)| *p == resolved) {
+            let first = &m.frames[*j].file;
+            return Err(Error::Manifest {
+                line: find_key(&text, &format!("frames[{i}]"), "file"),
+                key: format!("frames[{i}].file"),
+                reason: format!(
+                    "{} is {}, at line {} (frames[{j}]): list each frame once",
                     f.file.display(),
-                    find_key(&text, &format!("frames[{i}]"), "file")
-                )));
-            }
-            let error = (!path.is_file()).then(|| format!("{}: file not found", f.file.display()));
-            raw.push(Raw {
-                path,
-                view: f.view,
-                kv,
-                field,
-                source,
-                reference: f.reference,
-                still: f.still,
-                error,
-                bit_depth: f.bit_depth.clone().or(m.dic.bit_depth.clone()),
+                    if first == &f.file {
+                        "listed twice, first".to_string()
+                    } else {
+                        format!("the file {} again, listed first", first.display())
+                    },
+                    find_key(&text, &format!("frames[{j}]"), "file")
+                ),
             });
         }
-    } else {
-        // a frame found without a manifest entry: view from its folder (or its content later),
-        // load from its name, the capture's bit depth
-        let discovered = |p: PathBuf, view: Option<View>, warnings: &mut Vec<String>| {
-            let (kv, field, source) = from_name(&p, warnings);
-            Raw {
-                path: p,
-                view,
+        seen.push((resolved, i));
+    }
+    // what discovery finds: the images in front/ and side/ (any letter case); without those
+    // folders and without a listing, the images at the top of the folder (views from content)
+    let mut found: Vec<(PathBuf, Option<View>, &'static str)> = Vec::new();
+    let (fd, sd) = (view_folder(dir, "front")?, view_folder(dir, "side")?);
+    if fd.is_some() || sd.is_some() {
+        for (d, v, from) in [
+            (fd, View::Front, "front/ folder"),
+            (sd, View::Side, "side/ folder"),
+        ] {
+            if let Some(d) = d {
+                warn_dangling(dir, &d, &mut warnings);
+                for p in images_in(&d)? {
+                    found.push((p, Some(v), from));
+                }
+            }
+        }
+    } else if m.frames.is_empty() {
+        warn_dangling(dir, dir, &mut warnings);
+        for p in images_in(dir)? {
+            if Some(&p) == mask.as_ref() || p.file_stem().and_then(|s| s.to_str()) == Some("mask") {
+                continue;
+            }
+            found.push((p, None, "content"));
+        }
+    }
+    let found_resolved: Vec<PathBuf> = found
+        .iter()
+        .map(|(p, _, _)| crate::output::guard::resolve_path(p))
+        .collect();
+    // the listed frames: added, or annotating the discovered image they name
+    for (i, f) in m.frames.iter().enumerate() {
+        let table = format!("frames[{i}]");
+        let line = |key: &str| find_key(&text, &table, key);
+        if f.skip {
+            continue;
+        }
+        let path = dir.join(&f.file);
+        let at = found_resolved
+            .iter()
+            .position(|r| *r == seen[i].0)
+            .map(|k| (found[k].1, found[k].2));
+        let (view, view_source) = match (f.view, at) {
+            (Some(v), _) => (Some(v), format!("capture.toml line {}", line("view"))),
+            (None, Some((Some(v), from))) => (Some(v), from.to_string()),
+            _ => (None, "content".to_string()),
+        };
+        let (kv, field, source) = if f.voltage_kv.is_some() || f.field_mv_per_m.is_some() {
+            let key = if f.voltage_kv.is_some() {
+                "voltage_kv"
+            } else {
+                "field_mv_per_m"
+            };
+            (
+                f.voltage_kv,
+                f.field_mv_per_m,
+                format!("capture.toml line {}", line(key)),
+            )
+        } else {
+            from_name(&path, &mut warnings)
+        };
+        if f.reference && !path.is_file() {
+            return Err(Error::Capture(format!(
+                "the reference frame {} (capture.toml line {}) does not exist",
+                f.file.display(),
+                line("file")
+            )));
+        }
+        let error = (!path.is_file()).then(|| format!("{}: file not found", f.file.display()));
+        raw.push(Raw {
+            path,
+            view,
+            view_source,
+            kv,
+            field,
+            source,
+            reference: f.reference.then(|| line("reference")),
+            still: f.still.then(|| line("static")),
+            listed: true,
+            error,
+            bit_depth: f.bit_depth.clone().or(m.dic.bit_depth.clone()),
+        });
+    }
+    // the discovered images no entry names
+    let unlisted: Vec<usize> = (0..found.len())
+        .filter(|&k| !seen.iter().any(|(r, _)| *r == found_resolved[k]))
+        .collect();
+    if m.discover.unwrap_or(true) {
+        for k in unlisted {
+            let (p, view, from) = &found[k];
+            let (kv, field, source) = from_name(p, &mut warnings);
+            raw.push(Raw {
+                path: p.clone(),
+                view: *view,
+                view_source: from.to_string(),
                 kv,
                 field,
                 source,
-                reference: false,
-                still: false,
+                reference: None,
+                still: None,
+                listed: false,
                 error: None,
                 bit_depth: m.dic.bit_depth.clone(),
-            }
-        };
-        let (fd, sd) = (view_folder(dir, "front")?, view_folder(dir, "side")?);
-        if fd.is_some() || sd.is_some() {
-            for (d, v) in [(fd, View::Front), (sd, View::Side)] {
-                if let Some(d) = d {
-                    warn_dangling(dir, &d, &mut warnings);
-                    for p in images_in(&d)? {
-                        raw.push(discovered(p, Some(v), &mut warnings));
-                    }
-                }
-            }
-        } else {
-            warn_dangling(dir, dir, &mut warnings);
-            for p in images_in(dir)? {
-                if Some(&p) == mask.as_ref()
-                    || p.file_stem().and_then(|s| s.to_str()) == Some("mask")
-                {
-                    continue;
-                }
-                raw.push(discovered(p, None, &mut warnings));
-            }
+            });
         }
+    } else if !unlisted.is_empty() {
+        warnings.push(format!(
+            "discover = false in capture.toml: {} image{} in front/ and side/ not listed in \
+             [[frames]] {} not processed: {}",
+            unlisted.len(),
+            if unlisted.len() == 1 { "" } else { "s" },
+            if unlisted.len() == 1 { "is" } else { "are" },
+            unlisted
+                .iter()
+                .map(|&k| rel(dir, &found[k].0))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
     }
     if raw.is_empty() {
         return Err(Error::Capture(format!(
@@ -564,7 +705,14 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
             Err(e) => r.error = Some(e.to_string()),
         }
     }
-    let mut frames: Vec<(CaptureFrame, bool)> = raw
+    // a view whose frames are all listed keeps the listing's order
+    let all_listed = |v: View| {
+        raw.iter()
+            .filter(|r| r.view.unwrap_or(View::Front) == v)
+            .all(|r| r.listed)
+    };
+    let listed = [all_listed(View::Front), all_listed(View::Side)];
+    let mut frames: Vec<(CaptureFrame, Option<usize>, Option<usize>)> = raw
         .into_iter()
         .map(|r| {
             let field = r.field.or(r.kv.map(|v| act.field_of_voltage(v)));
@@ -576,20 +724,23 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
                     view: r.view.unwrap_or(View::Front),
                     voltage_kv: kv,
                     field_mv_per_m: field,
-                    field_source: r.source.to_string(),
+                    field_source: r.source,
+                    view_source: r.view_source,
+                    role: String::new(),
+                    role_source: String::new(),
                     error: r.error,
-                    still: r.still,
+                    still: false,
                     out_of_sequence: false,
                     bit_depth: r.bit_depth,
                 },
                 r.reference,
+                r.still,
             )
         })
         .collect();
-    flag_out_of_sequence(&mut frames, !m.frames.is_empty(), &mut warnings);
+    flag_out_of_sequence(&mut frames, listed, &mut warnings);
     // a listing is the frames' order; else the field, then the natural order of the names
-    let listed = !m.frames.is_empty();
-    frames.sort_by(|(a, _), (b, _)| {
+    frames.sort_by(|(a, ..), (b, ..)| {
         let by_field = || {
             a.field_mv_per_m
                 .unwrap_or(f64::INFINITY)
@@ -598,13 +749,13 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
                 .then_with(|| a.file.cmp(&b.file))
         };
         match a.view.cmp(&b.view) {
-            Ordering::Equal if listed => Ordering::Equal,
+            Ordering::Equal if listed[a.view as usize] => Ordering::Equal,
             Ordering::Equal => by_field(),
             o => o,
         }
     });
     let mut used = std::collections::HashSet::new();
-    for (f, _) in frames.iter_mut() {
+    for (f, ..) in frames.iter_mut() {
         let stem = Path::new(&f.file)
             .file_stem()
             .map(|s| s.to_string_lossy().to_string())
@@ -665,25 +816,24 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
             Some(i)
         }
     };
-    let reference = if fronts.is_empty() {
-        None
-    } else if named.is_some() {
-        named
-    } else if let Some(&i) = fronts.iter().find(|&&i| frames[i].1) {
-        Some(i)
-    } else if let Some(&i) = fronts
-        .iter()
-        .find(|&&i| frames[i].0.field_mv_per_m == Some(0.0) && frames[i].0.error.is_none())
-    {
-        Some(i)
+    let at_zero = |f: &CaptureFrame| f.field_mv_per_m == Some(0.0) && f.error.is_none();
+    let (reference, reference_source) = if fronts.is_empty() {
+        (None, String::new())
+    } else if let Some(i) = named {
+        (Some(i), "--reference".to_string())
+    } else if let Some(&i) = fronts.iter().find(|&&i| frames[i].1.is_some()) {
+        let line = frames[i].1.unwrap_or(0);
+        (
+            Some(i),
+            format!("capture.toml line {line} (reference = true)"),
+        )
+    } else if let Some(&i) = fronts.iter().find(|&&i| at_zero(&frames[i].0)) {
+        let s = format!("at 0 V ({})", frames[i].0.field_source);
+        (Some(i), s)
     } else if manifest.is_none() {
         // without a manifest, a loaded frame must never become the reference silently
-        return Err(Error::Capture(format!(
-            "no front frame at 0 V in {}: name the reference in its file name (e.g. \
-             front_0kV.tif), mark it `reference = true` in a [[frames]] entry of capture.toml, \
-             or pass --reference FILE",
-            dir.display()
-        )));
+        let considered: Vec<&CaptureFrame> = fronts.iter().map(|&i| &frames[i].0).collect();
+        return Err(Error::Capture(no_reference(dir, &considered)));
     } else {
         let i = fronts
             .iter()
@@ -700,14 +850,32 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
             "no front frame at 0 V: the first front frame {} is the reference",
             frames[i].0.file
         ));
-        Some(i)
+        (
+            Some(i),
+            "default: the first front frame (none at 0 V)".to_string(),
+        )
     };
-    // stills: marked, or front frames at 0 V, besides the reference
-    for (i, (f, _)) in frames.iter_mut().enumerate() {
+    // stills: marked, or front frames at 0 V, besides the reference; every frame's role
+    for (i, (f, _, still)) in frames.iter_mut().enumerate() {
         f.still = f.view == View::Front
             && Some(i) != reference
             && f.error.is_none()
-            && (f.still || f.field_mv_per_m == Some(0.0));
+            && (still.is_some() || f.field_mv_per_m == Some(0.0));
+        (f.role, f.role_source) = if Some(i) == reference {
+            ("reference".into(), reference_source.clone())
+        } else if f.view == View::Side {
+            ("side".into(), f.view_source.clone())
+        } else if f.still {
+            (
+                "still".into(),
+                match still {
+                    Some(l) => format!("capture.toml line {l} (static = true)"),
+                    None => format!("at 0 V ({})", f.field_source),
+                },
+            )
+        } else {
+            ("loaded".into(), f.view_source.clone())
+        };
     }
     if let Some(r) = reference {
         if let Some(e) = &frames[r].0.error {
@@ -750,7 +918,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
                 .into(),
         );
     }
-    if m.scale_px_per_mm.is_none() && frames.iter().any(|(f, _)| f.view == View::Side) {
+    if m.scale_px_per_mm.is_none() && frames.iter().any(|(f, ..)| f.view == View::Side) {
         warnings.push(
             "no scale_px_per_mm: curvatures stay in 1/px and are not compared with the model"
                 .into(),
@@ -761,7 +929,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
     if manifest.is_some() {
         inputs.push(mpath.clone());
     }
-    inputs.extend(frames.iter().map(|(f, _)| dir.join(&f.file)));
+    inputs.extend(frames.iter().map(|(f, ..)| dir.join(&f.file)));
     inputs.extend(mask.iter().cloned());
     inputs.extend(m.fe.profiles.iter().map(|p| dir.join(&p.file)));
     inputs.extend(m.fe.fields.iter().map(|p| dir.join(&p.file)));
@@ -806,7 +974,7 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
         fe_fields,
         fe_origin_px: m.fe.origin_px.unwrap_or([0.0, 0.0]),
         fe_curvature,
-        frames: frames.into_iter().map(|(f, _)| f).collect(),
+        frames: frames.into_iter().map(|(f, ..)| f).collect(),
         reference,
         warnings,
     })

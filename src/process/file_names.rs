@@ -115,9 +115,15 @@ pub fn read_file_name(name: &str) -> NameReading {
         };
         let form = &stem[start..end];
         if !decimal && start >= 2 && matches!(s[start - 1], b'-' | b'_') && digit(start - 2) {
+            // the word the number is joined to: back over letters and digits
+            let mut w = start - 1;
+            while w > 0 && s[w - 1].is_ascii_alphanumeric() {
+                w -= 1;
+            }
             return NameReading::Refused(format!(
-                "'{form}' follows digits joined to it by '{}': one number or two?",
-                s[start - 1] as char
+                "'{form}' follows digits joined by '{}' ({}): one number or two?",
+                s[start - 1] as char,
+                &stem[w..end]
             ));
         }
         found.push((is_field, v / divisor, form.to_string()));
@@ -141,6 +147,33 @@ pub fn read_file_name(name: &str) -> NameReading {
             }
         }
     }
+}
+
+/// A name [`read_file_name`] refuses because a whole number is joined to digits before it,
+/// renamed so that it reads: the number written with a decimal point (`act1_0kV.tif` →
+/// `act1_0.0kV.tif`), and what the new name reads as; `None` for other names.
+pub fn decimal_rename(name: &str) -> Option<(String, NameReading)> {
+    if !matches!(read_file_name(name), NameReading::Refused(_)) {
+        return None;
+    }
+    let b = name.as_bytes();
+    // the first whole number right after `<digit>-` or `<digit>_` whose insertion of `.0` reads
+    for i in 2..b.len() {
+        if !(b[i].is_ascii_digit() && matches!(b[i - 1], b'-' | b'_') && b[i - 2].is_ascii_digit())
+        {
+            continue;
+        }
+        let mut end = i;
+        while end < b.len() && b[end].is_ascii_digit() {
+            end += 1;
+        }
+        let renamed = format!("{}.0{}", &name[..end], &name[end..]);
+        match read_file_name(&renamed) {
+            r @ (NameReading::Voltage(_) | NameReading::Field(_)) => return Some((renamed, r)),
+            _ => continue,
+        }
+    }
+    None
 }
 
 /// Voltage (kV) or field (MV/m) of a file name as `(voltage_kv, field_mv_per_m)` with one of
@@ -218,6 +251,24 @@ mod tests {
             Some((Some(2.24), None))
         );
         assert_eq!(parse_field_from_name("e_2-24kV.tif"), None);
+        // the refusal names the joined word, and the rename that reads
+        match read_file_name("act1_0kV.tif") {
+            Refused(why) => assert_eq!(
+                why,
+                "'0' follows digits joined by '_' (act1_0): one number or two?"
+            ),
+            r => panic!("{r:?}"),
+        }
+        assert_eq!(
+            decimal_rename("act1_0kV.tif"),
+            Some(("act1_0.0kV.tif".to_string(), Voltage(0.0)))
+        );
+        assert_eq!(
+            decimal_rename("e_2-24kV.tif"),
+            Some(("e_2-24.0kV.tif".to_string(), Voltage(24.0)))
+        );
+        assert_eq!(decimal_rename("a_0.8kV_1.6kV.tif"), None);
+        assert_eq!(decimal_rename("front_0.8kV.tif"), None);
     }
 
     /// Random values written in every accepted form read back exactly: the number as the

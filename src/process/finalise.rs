@@ -219,7 +219,7 @@ pub fn finalise(
             v["front_frame"] = serde_json::json!(front);
             v
         }).collect::<Vec<_>>(),
-        "frames": runs,
+        "frames": frames_with_sources(c, runs),
         "vtk_series": series_time.map(|t| serde_json::json!({ "file": "front.vtk.series", "time": t })),
         "failed": failed,
         "warnings": warnings,
@@ -280,6 +280,24 @@ pub fn finalise(
     let rp = out.join("report.html");
     write_atomic(&rp, html.as_bytes())?;
     Ok((sp, rp))
+}
+
+/// Every frame's run with where its voltage, view and role came from (`sources`: `voltage`
+/// `capture.toml line N`, `file name` or `none`; `view`; `role` reference, still, loaded or
+/// side; `role_source`), from the capture as resolved for this run.
+fn frames_with_sources(c: &Capture, runs: &[FrameRun]) -> Vec<serde_json::Value> {
+    runs.iter()
+        .map(|r| {
+            let mut v = serde_json::json!(r);
+            if let Some(f) = c.frames.iter().find(|f| f.file == r.record.file) {
+                v["sources"] = serde_json::json!({
+                    "voltage": f.field_source, "view": f.view_source,
+                    "role": f.role, "role_source": f.role_source,
+                });
+            }
+            v
+        })
+        .collect()
 }
 
 /// The noise floor of the capture's stills ([`crate::process::capture::CaptureFrame::still`])

@@ -180,6 +180,9 @@ pub struct FrameEntry {
     /// Bit depth of this frame (as `[dic] bit_depth`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bit_depth: Option<String>,
+    /// Leave this frame out (`skip = true`): a discovered image that is not to be processed.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub skip: bool,
 }
 
 /// `[setup]`: what the user states about the hardware.
@@ -345,7 +348,12 @@ pub struct Manifest {
     pub probes: Vec<ProbeSpec>,
     /// `[fe]`.
     pub fe: FeSpec,
-    /// `[[frames]]` (empty: the frames are discovered).
+    /// Whether the images in `front/` and `side/` are found besides the `[[frames]]` listed
+    /// (absent: yes); `discover = false` processes the listed frames alone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub discover: Option<bool>,
+    /// `[[frames]]`: frames added to the discovered ones, or annotating or overriding them
+    /// (voltage, view, reference, static, skip).
     pub frames: Vec<FrameEntry>,
 }
 
@@ -675,6 +683,14 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
                     return Err(manifest_err(text, &t, k, format!("{v}: expected >= 0")));
                 }
             }
+        }
+        if f.skip && (f.reference || f.still) {
+            return Err(manifest_err(
+                text,
+                &t,
+                "skip",
+                "a skipped frame cannot be the reference or a still",
+            ));
         }
         if f.reference {
             refs += 1;

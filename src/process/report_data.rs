@@ -226,10 +226,16 @@ pub(super) fn report_data(
                 .map_or_else(
                     || "none".to_string(),
                     |f| {
-                        if f.doubtful_voltage() {
+                        let voltage = if f.doubtful_voltage() {
                             format!("{} (in doubt, not fitted)", f.field_source)
                         } else {
                             f.field_source.clone()
+                        };
+                        // where the role came from too: `reference: at 0 V (file name)`
+                        if f.role.is_empty() {
+                            voltage
+                        } else {
+                            format!("{voltage}; {}: {}", f.role, f.role_source)
                         }
                     },
                 ),

@@ -6,6 +6,7 @@ pub mod cli;
 pub mod coverage;
 pub mod fields;
 pub mod frames;
+pub mod lab_capture;
 pub mod layers;
 pub mod real;
 pub mod scratch;
