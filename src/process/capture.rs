@@ -42,8 +42,8 @@ use std::cmp::Ordering;
 
 pub use super::file_names::{decimal_rename, parse_field_from_name, read_file_name, NameReading};
 pub use super::manifest::{
-    find_key, parse_manifest, DicSettings, FeProfileSpec, FeSpec, FrameEntry, Manifest,
-    StiffenerLine,
+    find_key, parse_manifest, parse_manifest_scaled, DicSettings, FeProfileSpec, FeSpec,
+    FrameEntry, Manifest, StiffenerLine,
 };
 pub use super::sequence::{natural_cmp, spikes};
 
@@ -207,6 +207,10 @@ pub struct Capture {
     pub reference: Option<usize>,
     /// Problems that do not stop processing.
     pub warnings: Vec<String>,
+    /// Every actuator and model parameter with its unit and source
+    /// ([`super::parameters::parameters`]).
+    #[serde(default)]
+    pub parameters: Vec<super::parameters::Parameter>,
     /// Every file the capture reads (manifest, frames, mask, FE tables), for the rules of the
     /// output folder ([`crate::output::guard`]); not written to `capture.json`.
     #[serde(skip)]
@@ -476,6 +480,23 @@ pub fn resolve(dir: &Path) -> Result<Capture> {
 /// [`resolve`], with the reference front frame named by the caller (a path relative to the
 /// capture folder, or one that starts with it), over any manifest flag or 0 V frame.
 pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
+    resolve_with_scale(dir, reference, None)
+}
+
+/// [`resolve_with`], with the image scale (px/mm) given by the caller (`--px-per-mm`) over
+/// the manifest's `scale_px_per_mm`; its source is recorded as `--px-per-mm`.
+pub fn resolve_with_scale(
+    dir: &Path,
+    reference: Option<&Path>,
+    px_per_mm: Option<f64>,
+) -> Result<Capture> {
+    if let Some(s) = px_per_mm {
+        if !(s > 0.0 && s.is_finite()) {
+            return Err(Error::param(format!(
+                "--px-per-mm {s}: expected a positive number of px per mm"
+            )));
+        }
+    }
     if !dir.is_dir() {
         return Err(Error::Capture(format!(
             "{}: not a folder (point dicurve at the capture folder)",
@@ -485,11 +506,14 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
     let mpath = dir.join("capture.toml");
     let (manifest, text) = if mpath.is_file() {
         let text = std::fs::read_to_string(&mpath).map_err(|e| Error::io(&mpath, e))?;
-        (Some(parse_manifest(&text)?), text)
+        (Some(parse_manifest_scaled(&text, px_per_mm)?), text)
     } else {
         (None, String::new())
     };
-    let m = manifest.clone().unwrap_or_default();
+    let mut m = manifest.clone().unwrap_or_default();
+    if px_per_mm.is_some() {
+        m.scale_px_per_mm = px_per_mm;
+    }
     let mut warnings = Vec::new();
     if manifest.is_none() && std::fs::symlink_metadata(&mpath).is_ok() {
         warnings.push(format!(
@@ -920,7 +944,8 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
     }
     if m.scale_px_per_mm.is_none() && frames.iter().any(|(f, ..)| f.view == View::Side) {
         warnings.push(
-            "no scale_px_per_mm: curvatures stay in 1/px and are not compared with the model"
+            "no scale: curvatures stay in 1/px and are not compared with the model; give it as \
+             scale_px_per_mm = N (px per mm) in capture.toml or with --px-per-mm N"
                 .into(),
         );
     }
@@ -955,7 +980,15 @@ pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
             ));
         }
     }
+    let parameters = super::parameters::parameters(
+        &text,
+        &m.actuator,
+        m.scale_px_per_mm,
+        px_per_mm.is_some(),
+        m.setup.front_standoff_mm,
+    );
     Ok(Capture {
+        parameters,
         inputs,
         dir: dir.to_path_buf(),
         manifest: manifest.is_some(),

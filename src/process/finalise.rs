@@ -12,8 +12,9 @@
 //! - FE comparisons: each FE profile against the front frame whose field is nearest to the FE
 //!   load case among those with its line (without an FE field: the frame with the largest
 //!   field), far field from `far_from_mm`, else the last 40 % of the line; needs a scale.
-//! - `summary.json`: settings, actuator, model fits, curvature rows, comparisons, every frame's
-//!   record and timings, warnings and units. Wall-clock times appear only in `timings` and the
+//! - `summary.json`: settings, every parameter with its source (`parameters`), actuator,
+//!   model fits with the defaults they assumed (`model.assumed`, also one warning), curvature
+//!   rows, comparisons, every frame's record, timings and sources, warnings and units. Wall-clock times appear only in `timings` and the
 //!   frames' timings.
 
 use super::capture::{Capture, View};
@@ -89,6 +90,17 @@ pub fn finalise(
         .collect();
     let primary = c.actuator.width_model;
     let fits = model_fits(c, &side, &mut warnings);
+    // the defaults the fit or the nominal fields rest on: one warning naming them
+    let field_from_voltage = c
+        .frames
+        .iter()
+        .any(|f| f.field_mv_per_m.is_some_and(|e| e > 0.0));
+    let assumed = super::parameters::assumed(&c.parameters, !fits.is_empty(), field_from_voltage);
+    warnings.extend(super::parameters::assumed_warning(
+        &c.parameters,
+        &assumed,
+        !fits.is_empty(),
+    ));
     let fit = fits.iter().find(|f| f.width_model == primary).cloned();
     let rows = curvature_rows(c, &side, fit.as_ref());
     write_atomic(&out.join("curvature.csv"), curvature_csv(&rows).as_bytes())?;
@@ -203,8 +215,10 @@ pub fn finalise(
                       "side": c.side },
         "actuator": c.actuator,
         "reference": c.reference.map(|r| c.frames[r].file.clone()),
+        "parameters": c.parameters,
         "model": { "width_model": primary, "fits": fits, "beta": c.actuator.beta(),
-                   "bending_length_mm": c.actuator.bending_length_mm(primary) },
+                   "bending_length_mm": c.actuator.bending_length_mm(primary),
+                   "assumed": assumed },
         "curvature": rows,
         "fe_curvature": c.fe_curvature,
         "comparisons": comparisons,
@@ -243,6 +257,7 @@ pub fn finalise(
         &out_of_plane,
     );
     data.warnings = warnings.clone();
+    data.assumed = assumed.clone();
     data.specification = spec
         .iter()
         .map(|e| {

@@ -514,7 +514,13 @@ fn check_side(text: &str, m: &Manifest) -> Result<()> {
 
 /// Parses and checks a manifest's text.
 pub fn parse_manifest(text: &str) -> Result<Manifest> {
-    let m: Manifest = toml::from_str(text).map_err(|e| {
+    parse_manifest_scaled(text, None)
+}
+
+/// [`parse_manifest`] with `scale_px_per_mm` replaced by `px_per_mm` when given (`--px-per-mm`),
+/// so that lengths in mm are checked against the scale in use.
+pub fn parse_manifest_scaled(text: &str, px_per_mm: Option<f64>) -> Result<Manifest> {
+    let mut m: Manifest = toml::from_str(text).map_err(|e| {
         let (line, key) = match e.span() {
             Some(s) => locate(text, s.start),
             None => (0, String::new()),
@@ -525,6 +531,9 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
             reason: e.message().trim().to_string(),
         }
     })?;
+    if px_per_mm.is_some() {
+        m.scale_px_per_mm = px_per_mm;
+    }
     if let Some(s) = m.scale_px_per_mm {
         if !(s > 0.0 && s.is_finite()) {
             return Err(manifest_err(

@@ -50,6 +50,7 @@ mod guess;
 mod manifest;
 mod merge;
 mod metrology;
+pub mod parameters;
 mod record;
 mod report_data;
 mod sequence;

@@ -328,7 +328,9 @@ pub(super) fn report_data(
                     c.actuator.stiffener_segments
                 ),
             ),
+            ("parameter sources".into(), parameter_sources(c)),
         ],
+        assumed: Vec::new(),
         measured,
         model_curve,
         fit: fit.map(|f| {
@@ -546,6 +548,23 @@ fn counts_text(f: &FrontResult) -> String {
     } else {
         parts.join(", ")
     }
+}
+
+/// Every parameter with its source, defaults marked: `actuator.permittivity 3.21 (default)`.
+fn parameter_sources(c: &Capture) -> String {
+    c.parameters
+        .iter()
+        .filter(|p| p.value.is_finite())
+        .map(|p| {
+            let unit = if p.unit == "1" {
+                String::new()
+            } else {
+                format!(" {}", p.unit)
+            };
+            format!("{} {}{unit} ({})", p.name, p.value, p.source)
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// An optional number with `d` decimals, `?` when unknown.

@@ -161,6 +161,9 @@ pub struct ReportData {
     pub model_curve: Vec<(f64, f64)>,
     /// (α, σ_α, width model).
     pub fit: Option<(f64, f64, String)>,
+    /// The default actuator values (`actuator.KEY`) the fit or the nominal fields assumed, not
+    /// stated in capture.toml; empty when all were given.
+    pub assumed: Vec<String>,
     /// FE curvature (field MV/m, κ 1/mm).
     pub fe_curvature: Vec<(f64, f64)>,
     /// DIC-versus-FE rows.

@@ -440,9 +440,17 @@ pub fn render(d: &ReportData) -> Result<String> {
     match &d.fit {
         Some((a, s, m)) => h.push_str(&format!(
             "<p>Least-squares knock-down factor α = <b>{a:.4}</b> ± {} ({m} width model, \
-             {} side frames).</p>\n",
+             {} side frames){}.</p>\n",
             sig(*s),
-            d.measured.len()
+            d.measured.len(),
+            if d.assumed.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; <b>assumed</b>: {} (defaults, not in capture.toml)",
+                    esc(&d.assumed.join(", "))
+                )
+            }
         )),
         None => h.push_str("<p>No model fit (no side frames with a field and a scale).</p>\n"),
     }

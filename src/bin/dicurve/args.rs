@@ -274,6 +274,10 @@ pub(crate) struct ProcessArgs {
     /// a `reference = true` in capture.toml or a frame at 0 V.
     #[arg(long, value_name = "FILE")]
     pub(crate) reference: Option<PathBuf>,
+    /// The image scale (px per mm), over capture.toml's scale_px_per_mm (its source is
+    /// recorded as --px-per-mm).
+    #[arg(long, value_name = "X")]
+    pub(crate) px_per_mm: Option<f64>,
     /// Process only share K of N (1-based), e.g. 2/8; join with `dicurve merge`.
     #[arg(long, value_parser = parse_shard)]
     pub(crate) shard: Option<(usize, usize)>,

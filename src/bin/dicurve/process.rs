@@ -69,10 +69,11 @@ pub(crate) fn progress_printer<'a>(
 pub(crate) fn run_process(
     dir: &std::path::Path,
     reference: Option<&std::path::Path>,
+    px_per_mm: Option<f64>,
     o: &dicurve::process::ProcessOptions,
     p: &ProgressArgs,
 ) -> Result<bool> {
-    let capture = dicurve::process::capture::resolve_with(dir, reference)?;
+    let capture = dicurve::process::capture::resolve_with_scale(dir, reference, px_per_mm)?;
     let mut printed: Vec<String> = capture.warnings.clone();
     if !p.json {
         for w in &capture.warnings {
@@ -107,7 +108,7 @@ pub(crate) fn cmd_process(a: &ProcessArgs) -> Result<bool> {
         force: a.force,
         shard: a.shard,
     };
-    run_process(&a.dir, a.reference.as_deref(), &o, &a.progress)
+    run_process(&a.dir, a.reference.as_deref(), a.px_per_mm, &o, &a.progress)
 }
 
 pub(crate) fn cmd_demo(
@@ -144,7 +145,7 @@ pub(crate) fn cmd_demo(
         force: false,
         shard: None,
     };
-    let ok = run_process(dir, None, &o, p)?;
+    let ok = run_process(dir, None, None, &o, p)?;
     say!(
         "open {} in a browser",
         dir.join("out").join("report.html").display()
