@@ -528,7 +528,14 @@ pub fn parse_manifest_scaled(text: &str, px_per_mm: Option<f64>) -> Result<Manif
         Error::Manifest {
             line,
             key,
-            reason: e.message().trim().to_string(),
+            // one line: the parser's message may hold several
+            reason: e
+                .message()
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect::<Vec<_>>()
+                .join(": "),
         }
     })?;
     if px_per_mm.is_some() {
@@ -728,6 +735,18 @@ pub fn parse_manifest_scaled(text: &str, px_per_mm: Option<f64>) -> Result<Manif
 mod tests {
     use super::*;
     use crate::error::Error;
+
+    #[test]
+    fn a_broken_header_is_a_one_line_error() {
+        for text in ["[actuator\ncells = 3\n", "[[frames]\nfile = \"a.tif\"\n"] {
+            let e = parse_manifest(text).unwrap_err().to_string();
+            assert_eq!(e.lines().count(), 1, "{e}");
+            assert!(
+                e.starts_with("capture.toml line 1") && e.contains("invalid table header: expected"),
+                "{e}"
+            );
+        }
+    }
 
     #[test]
     fn manifest_errors_name_line_and_key() {
