@@ -20,7 +20,9 @@
 //!   and 3.5, or 24 and 5?; `img_001_0.80kV` is read, its number has its own decimal point), or
 //! - disagrees with another one in the same name (`0.8kV_1600V`).
 //!
-//! Numbers without a unit or key (`img_0001`) are ignored.
+//! Numbers without a unit or key (`img_0001`) are ignored. A refusal names the joined word
+//! (`'0' follows digits joined by '_' (act1_0)`), and [`decimal_rename`] gives the name that
+//! reads (`act1_0.0kV.tif`), for the error that suggests the fix.
 
 use super::capture::IMAGE_EXTENSIONS;
 

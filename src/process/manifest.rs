@@ -742,7 +742,8 @@ mod tests {
             let e = parse_manifest(text).unwrap_err().to_string();
             assert_eq!(e.lines().count(), 1, "{e}");
             assert!(
-                e.starts_with("capture.toml line 1") && e.contains("invalid table header: expected"),
+                e.starts_with("capture.toml line 1")
+                    && e.contains("invalid table header: expected"),
                 "{e}"
             );
         }
