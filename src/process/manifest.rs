@@ -180,6 +180,9 @@ pub struct FrameEntry {
     /// Bit depth of this frame (as `[dic] bit_depth`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bit_depth: Option<String>,
+    /// Leave this frame out (`skip = true`): a discovered image that is not to be processed.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub skip: bool,
 }
 
 /// `[setup]`: what the user states about the hardware.
@@ -345,7 +348,12 @@ pub struct Manifest {
     pub probes: Vec<ProbeSpec>,
     /// `[fe]`.
     pub fe: FeSpec,
-    /// `[[frames]]` (empty: the frames are discovered).
+    /// Whether the images in `front/` and `side/` are found besides the `[[frames]]` listed
+    /// (absent: yes); `discover = false` processes the listed frames alone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub discover: Option<bool>,
+    /// `[[frames]]`: frames added to the discovered ones, or annotating or overriding them
+    /// (voltage, view, reference, static, skip).
     pub frames: Vec<FrameEntry>,
 }
 
@@ -506,7 +514,13 @@ fn check_side(text: &str, m: &Manifest) -> Result<()> {
 
 /// Parses and checks a manifest's text.
 pub fn parse_manifest(text: &str) -> Result<Manifest> {
-    let m: Manifest = toml::from_str(text).map_err(|e| {
+    parse_manifest_scaled(text, None)
+}
+
+/// [`parse_manifest`] with `scale_px_per_mm` replaced by `px_per_mm` when given (`--px-per-mm`),
+/// so that lengths in mm are checked against the scale in use.
+pub fn parse_manifest_scaled(text: &str, px_per_mm: Option<f64>) -> Result<Manifest> {
+    let mut m: Manifest = toml::from_str(text).map_err(|e| {
         let (line, key) = match e.span() {
             Some(s) => locate(text, s.start),
             None => (0, String::new()),
@@ -514,9 +528,19 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
         Error::Manifest {
             line,
             key,
-            reason: e.message().trim().to_string(),
+            // one line: the parser's message may hold several
+            reason: e
+                .message()
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect::<Vec<_>>()
+                .join(": "),
         }
     })?;
+    if px_per_mm.is_some() {
+        m.scale_px_per_mm = px_per_mm;
+    }
     if let Some(s) = m.scale_px_per_mm {
         if !(s > 0.0 && s.is_finite()) {
             return Err(manifest_err(
@@ -676,6 +700,14 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
                 }
             }
         }
+        if f.skip && (f.reference || f.still) {
+            return Err(manifest_err(
+                text,
+                &t,
+                "skip",
+                "a skipped frame cannot be the reference or a still",
+            ));
+        }
         if f.reference {
             refs += 1;
             if f.view == Some(View::Side) {
@@ -703,6 +735,19 @@ pub fn parse_manifest(text: &str) -> Result<Manifest> {
 mod tests {
     use super::*;
     use crate::error::Error;
+
+    #[test]
+    fn a_broken_header_is_a_one_line_error() {
+        for text in ["[actuator\ncells = 3\n", "[[frames]\nfile = \"a.tif\"\n"] {
+            let e = parse_manifest(text).unwrap_err().to_string();
+            assert_eq!(e.lines().count(), 1, "{e}");
+            assert!(
+                e.starts_with("capture.toml line 1")
+                    && e.contains("invalid table header: expected"),
+                "{e}"
+            );
+        }
+    }
 
     #[test]
     fn manifest_errors_name_line_and_key() {

@@ -236,10 +236,16 @@ pub(super) fn report_data(
                 .map_or_else(
                     || "none".to_string(),
                     |f| {
-                        if f.doubtful_voltage() {
+                        let voltage = if f.doubtful_voltage() {
                             format!("{} (in doubt, not fitted)", f.field_source)
                         } else {
                             f.field_source.clone()
+                        };
+                        // where the role came from too: `reference: at 0 V (file name)`
+                        if f.role.is_empty() {
+                            voltage
+                        } else {
+                            format!("{voltage}; {}: {}", f.role, f.role_source)
                         }
                     },
                 ),
@@ -332,7 +338,9 @@ pub(super) fn report_data(
                     c.actuator.stiffener_segments
                 ),
             ),
+            ("parameter sources".into(), parameter_sources(c)),
         ],
+        assumed: Vec::new(),
         measured,
         model_curve,
         fit: fit.map(|f| {
@@ -570,6 +578,23 @@ fn counts_text(f: &FrontResult) -> String {
     } else {
         parts.join(", ")
     }
+}
+
+/// Every parameter with its source, defaults marked: `actuator.permittivity 3.21 (default)`.
+fn parameter_sources(c: &Capture) -> String {
+    c.parameters
+        .iter()
+        .filter(|p| p.value.is_finite())
+        .map(|p| {
+            let unit = if p.unit == "1" {
+                String::new()
+            } else {
+                format!(" {}", p.unit)
+            };
+            format!("{} {}{unit} ({})", p.name, p.value, p.source)
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// An optional number with `d` decimals, `?` when unknown.

@@ -188,6 +188,9 @@ pub struct ReportData {
     pub fit_noise_sigma: f64,
     /// Each side frame's curvature with σ, model and FE differences.
     pub kappa_rows: Vec<KappaRow>,
+    /// The default actuator values (`actuator.KEY`) the fit or the nominal fields assumed, not
+    /// stated in capture.toml; empty when all were given.
+    pub assumed: Vec<String>,
     /// FE curvature (field MV/m, κ 1/mm).
     pub fe_curvature: Vec<(f64, f64)>,
     /// DIC-versus-FE rows.
