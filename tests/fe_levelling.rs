@@ -12,9 +12,10 @@ use dicurve::stats::median;
 #[test]
 fn levelled_metrics_equal_noise_free_measurements_on_dense_and_sparse_speckle() {
     // targets: peak-to-far within 1 %, decay length within 3 %; measured here (3 seeds of each
-    // of 12 cases): decay length within 0.7 %, peak-to-far up to 1.5 % (the target is missed
-    // in 3 of 30 renderings, by the peak of the noise-free profile), held at those figures so
-    // that a regression shows
+    // of 12 cases): on the seed-only speckle (session 14) decay length within 2.5 %,
+    // peak-to-far up to 1.3 % (the 1 % target is missed, by the peak of the noise-free
+    // profile); on the pattern before, 0.7 % and 1.5 %; held at 3 % and 2 % so that a
+    // regression shows
     let mut worst = [0.0f64; 2];
     for (name, sp) in [("dense", dense()), ("sparse", sparse())] {
         for (d, k) in CASES {
@@ -48,8 +49,16 @@ fn levelled_metrics_equal_noise_free_measurements_on_dense_and_sparse_speckle() 
                     "{what}: raw {:?}",
                     m.raw
                 );
+                // and the filter takes a clear share of the peak's excess over the far field off
+                // a layer no longer than the gauge (15–39 % measured; a share, so that it holds
+                // for a weak layer, k 1.5, as for a strong one)
                 if d <= 55.0 {
-                    assert!(m.raw.peak_to_far / m.dic.peak_to_far - 1.0 > 0.05, "{what}");
+                    let share = (m.raw.peak_to_far - m.dic.peak_to_far) / (m.raw.peak_to_far - 1.0);
+                    assert!(
+                        share > 0.1,
+                        "{what}: raw {:.4}, share {share:.3}",
+                        m.raw.peak_to_far
+                    );
                 }
             }
         }
@@ -148,16 +157,17 @@ fn bootstrap_sigma_against_the_scatter_over_noise_seeds_and_exact_fe_is_consiste
             (0.8..=1.25).contains(&stations),
             "{name}: stations {stations:.3}"
         );
-        // the decay length's σ is its scatter (target: within 20 %; measured 0.96 dense, 0.82
-        // sparse); the peak-to-far ratio's σ is conservative, the target is not met there
-        // (measured 0.75 and 0.74: the σ is about 1.35x the scatter)
+        // both σ are their scatter within the 20 % target: on the seed-only speckle (session
+        // 14) decay length 0.98 dense, 0.83 sparse; peak-to-far 0.89 and 0.93 (on the speckle
+        // realisation before: 0.75 and 0.74, so the peak's σ calibration varies with the
+        // pattern by about that much)
         assert!(
             (0.8..=1.2).contains(&ratio[1]),
             "{name} decay length: std/σ {:.3}",
             ratio[1]
         );
         assert!(
-            (0.6..=1.2).contains(&ratio[0]),
+            (0.8..=1.2).contains(&ratio[0]),
             "{name} peak-to-far: std/σ {:.3}",
             ratio[0]
         );

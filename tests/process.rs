@@ -972,3 +972,45 @@ fn specification_table_and_out_of_plane_bound() {
         .clone();
     assert_eq!(standoff["value"], "not given");
 }
+
+/// Without any scale the κ chart shows κ in 1/px against the voltage (not an empty chart), and
+/// the warning names both ways to give the scale.
+#[test]
+fn without_a_scale_the_kappa_chart_is_in_px_against_voltage() {
+    let dir = small_capture("no-scale");
+    let toml = std::fs::read_to_string(dir.join("capture.toml")).unwrap();
+    let kept: Vec<&str> = toml
+        .lines()
+        .filter(|l| !l.starts_with("scale_px_per_mm"))
+        .collect();
+    assert!(kept.len() < toml.lines().count(), "the demo states a scale");
+    std::fs::write(dir.join("capture.toml"), kept.join("\n") + "\n").unwrap();
+    let c = resolve(&dir).unwrap();
+    assert!(c.scale_px_per_mm.is_none());
+    let out = dir.join("out");
+    let o = ProcessOptions {
+        out: out.clone(),
+        ..Default::default()
+    };
+    process(&c, &o, &mut |_| {}).unwrap();
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let start = html.find("id=\"curvature\"").unwrap();
+    let section = &html[start..start + html[start..].find("<h2").unwrap_or(html.len() - start)];
+    assert!(section.contains("applied voltage (kV)"), "x axis");
+    assert!(section.contains("1/px: no scale_px_per_mm or --px-per-mm given"));
+    assert!(!section.contains(">no data<"), "an empty κ chart");
+    // one marker per side frame and series (hollow circles and dots)
+    let side = c.frames.iter().filter(|f| f.view == View::Side).count();
+    assert_eq!(
+        section.matches("r=\"5\"").count(),
+        side + 1,
+        "chord/dome markers + legend"
+    );
+    let j = summary(&out);
+    let warned = j["warnings"].as_array().unwrap().iter().any(|w| {
+        let w = w.as_str().unwrap();
+        w.contains("scale_px_per_mm") && w.contains("--px-per-mm")
+    });
+    assert!(warned, "{}", j["warnings"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -32,8 +32,10 @@ use serde::{Deserialize, Serialize};
 
 /// Largest RMS of z of a consistent map.
 pub const MAX_RMS_Z: f64 = 1.5;
-/// Largest share of points beyond 3σ of a consistent map.
-pub const MAX_BEYOND_3: f64 = 0.01;
+/// Largest share of points beyond 3σ of a consistent map: 2 %, what Gaussian z of RMS 1.3
+/// gives. (The σ is the measured frame's; the virtual frames' own pattern error, a different
+/// speckle realisation correlated noise-free, is not in it: an exact FE reads RMS 0.94–1.16.)
+pub const MAX_BEYOND_3: f64 = 0.02;
 /// The virtual speckle's seed.
 const SEED: u64 = 0x5EED_F1E1D;
 

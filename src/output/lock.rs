@@ -27,8 +27,18 @@ pub struct OutputLock {
 
 /// `DIR is in use by another dicurve run (pid N)`, the id read from the lock file.
 fn in_use(dir: &Path, file: &mut File) -> Error {
+    // the holder writes its id right after it takes the lock: a run started at the same moment
+    // may look before that, so it waits for the id a little (at most 0.2 s)
     let mut s = String::new();
-    let _ = file.read_to_string(&mut s);
+    for _ in 0..40 {
+        s.clear();
+        let _ = file.seek(std::io::SeekFrom::Start(0));
+        let _ = file.read_to_string(&mut s);
+        if !s.trim().is_empty() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     let pid = s.trim();
     let who = if pid.is_empty() {
         String::new()

@@ -33,17 +33,35 @@ pub(super) fn report_data(
             .iter()
             .any(|f| f.file == file && f.doubtful_voltage())
     };
+    // without a scale the chart still shows the measurement: κ in 1/px against the voltage
+    let scaled = c.scale_px_per_mm.is_some();
     let measured: Vec<KappaPoint> = rows
         .iter()
         .filter(|r| !doubtful(&r.file))
         .filter_map(|r| {
-            Some(KappaPoint {
-                field: r.field_mv_per_m?,
-                chord_dome: r.kappa_per_mm?,
-                circle: r.kappa_circle_per_mm.unwrap_or(f64::NAN),
+            Some(if scaled {
+                KappaPoint {
+                    field: r.field_mv_per_m?,
+                    chord_dome: r.kappa_per_mm?,
+                    circle: r.kappa_circle_per_mm.unwrap_or(f64::NAN),
+                }
+            } else {
+                KappaPoint {
+                    field: r.voltage_kv?,
+                    chord_dome: r.kappa_per_px.is_finite().then_some(r.kappa_per_px)?,
+                    circle: r.kappa_circle_per_px,
+                }
             })
         })
         .collect();
+    let kappa_axes = if scaled {
+        ("nominal field Φ0 (MV/m)", "curvature κ (1/mm)")
+    } else {
+        (
+            "applied voltage (kV)",
+            "curvature κ (1/px: no scale_px_per_mm or --px-per-mm given)",
+        )
+    };
     let fmax = measured
         .iter()
         .map(|p| p.field)
@@ -370,7 +388,13 @@ pub(super) fn report_data(
                 note: r.sigma_note.clone(),
             })
             .collect(),
-        fe_curvature: c.fe_curvature.clone(),
+        kappa_axes: (kappa_axes.0.into(), kappa_axes.1.into()),
+        // the FE table is in 1/mm against the field: charted only with a scale
+        fe_curvature: if scaled {
+            c.fe_curvature.clone()
+        } else {
+            Vec::new()
+        },
         comparisons: comparisons.to_vec(),
         fe_maps: runs
             .iter()

@@ -9,9 +9,10 @@ use crate::compare::Comparison;
 /// A measured curvature point: field (MV/m), chord/dome and circle-fit κ (1/mm).
 #[derive(Clone, Debug)]
 pub struct KappaPoint {
-    /// Nominal field Φ0 (MV/m).
+    /// Nominal field Φ0 (MV/m); the voltage (kV) on a capture without a scale
+    /// ([`ReportData::kappa_axes`]).
     pub field: f64,
-    /// Chord/dome curvature (1/mm).
+    /// Chord/dome curvature (1/mm; 1/px without a scale).
     pub chord_dome: f64,
     /// Circle-fit curvature (1/mm; NaN when unknown).
     pub circle: f64,
@@ -191,6 +192,8 @@ pub struct ReportData {
     /// The default actuator values (`actuator.KEY`) the fit or the nominal fields assumed, not
     /// stated in capture.toml; empty when all were given.
     pub assumed: Vec<String>,
+    /// The κ chart's x and y axis labels (field and 1/mm with a scale; voltage and 1/px without).
+    pub kappa_axes: (String, String),
     /// FE curvature (field MV/m, κ 1/mm).
     pub fe_curvature: Vec<(f64, f64)>,
     /// DIC-versus-FE rows.

@@ -492,9 +492,13 @@ pub fn render(d: &ReportData) -> Result<String> {
         });
     }
     h.push_str(&chart(
-        "κ(Φ0)",
-        "nominal field Φ0 (MV/m)",
-        "curvature κ (1/mm)",
+        if d.kappa_axes.0.starts_with("applied voltage") {
+            "κ(V)"
+        } else {
+            "κ(Φ0)"
+        },
+        &d.kappa_axes.0,
+        &d.kappa_axes.1,
         &series,
     ));
     h.push('\n');
