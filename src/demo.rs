@@ -270,7 +270,7 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
          [actuator]\ncells = {}\ncell_thickness_mm = {}\ncover_thickness_mm = {}\nwidth_mm = {}\n\
          elastomer_modulus_mpa = {}\npermittivity = {}\nstiffener_thickness_mm = {}\n\
          stiffener_width_mm = {}\nstiffener_modulus_mpa = {}\nstiffener_segments = 1\n\
-         width_model = \"actuator\"\n\n\
+         sealing_width_mm = {}\nlocalisation_width_mm = {}\nwidth_model = \"actuator\"\n\n\
          [[stiffener_lines]]\nname = \"lower\"\nfrom = [{cx:.1}, {edge:.1}]\nto = [{cx:.1}, {line_end:.1}]\n\
          width_px = {:.0}\n\n\
          [[stiffener_lines]]\nname = \"upper\"\nfrom = [{cx:.1}, {top_edge:.1}]\nto = [{cx:.1}, {:.1}]\n\
@@ -289,6 +289,8 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
         act.stiffener_thickness_mm,
         act.stiffener_width_mm,
         act.stiffener_modulus_mpa,
+        act.sealing_width_mm,
+        act.localisation_width_mm,
         0.4 * w,
         0.05 * h,
         0.4 * w,

@@ -612,14 +612,16 @@ pub fn render(d: &ReportData) -> Result<String> {
             ));
         }
         if !d.fe_maps.is_empty() {
-            h.push_str(
+            h.push_str(&format!(
                 "<h3>Map to map (virtual DIC)</h3>\n<p>Each FE displacement field is rendered \
                  as the frames DIC would have seen (the reference's speckle statistics, exact \
                  rendering, no noise), correlated with the capture's settings, and its E_yy map \
                  compared point by point with the measured one in units of the point's σ; the \
-                 z map is among the frame's maps below. Consistent: RMS z at most 1.5 and at \
-                 most 1 % of the points beyond 3σ.</p>\n",
-            );
+                 z map is among the frame's maps below. Consistent: RMS z at most {} and at \
+                 most {} % of the points beyond 3σ.</p>\n",
+                crate::compare::virtual_dic::MAX_RMS_Z,
+                100.0 * crate::compare::virtual_dic::MAX_BEYOND_3
+            ));
             for m in &d.fe_maps {
                 h.push_str(&format!("<p class=\"verdict\">{}</p>\n", esc(m)));
             }
