@@ -269,12 +269,13 @@ pub fn finalise(
         runs,
         &rows,
         fit.as_ref(),
-        fit.as_ref()
-            .map_or(f64::NAN, |f| alpha_sigma_noise(c, &side, f.width_model)),
         &comparisons,
         &out_of_plane,
     );
     data.warnings = warnings.clone();
+    data.fit_noise_sigma = fit
+        .as_ref()
+        .map_or(f64::NAN, |f| alpha_sigma_noise(c, &side, f.width_model));
     data.assumed = assumed.clone();
     data.specification = spec
         .iter()

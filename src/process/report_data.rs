@@ -21,7 +21,6 @@ pub(super) fn report_data(
     runs: &[FrameRun],
     rows: &[CurvatureRow],
     fit: Option<&AlphaFit>,
-    fit_noise_sigma: f64,
     comparisons: &[Comparison],
     out_of_plane: &[(String, crate::metrology::out_of_plane::OutOfPlane)],
 ) -> crate::report::ReportData {
@@ -368,7 +367,8 @@ pub(super) fn report_data(
                 format!("{:?}", f.width_model).to_lowercase(),
             )
         }),
-        fit_noise_sigma,
+        // the caller sets it (it needs the side records)
+        fit_noise_sigma: f64::NAN,
         kappa_rows: rows
             .iter()
             .filter(|r| r.kappa_per_mm.is_some())
