@@ -541,3 +541,39 @@ fn filter_gains(
         (1.0, 1.0)
     }
 }
+
+#[cfg(test)]
+mod pair_notes_tests {
+    use super::pair_notes;
+    use crate::image::{decode, DepthOverride};
+
+    fn png(img: image::DynamicImage) -> Vec<u8> {
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn colour_frames_and_mixed_depths_are_noted() {
+        let grey8 = image::GrayImage::from_fn(16, 16, |x, y| image::Luma([(x * 13 + y * 7) as u8]));
+        let rgb =
+            image::RgbImage::from_fn(16, 16, |x, y| image::Rgb([x as u8 * 9, y as u8 * 5, 40]));
+        let grey16 = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(16, 16, |x, y| {
+            image::Luma([((x * 997 + y * 331) % 16384) as u16])
+        });
+        let f = |name: &str, bytes: Vec<u8>| decode(name, &bytes, DepthOverride::Auto).unwrap();
+        let a = f("a.png", png(grey8.into()));
+        let b = f("b.png", png(rgb.into()));
+        let c = f("c.png", png(image::DynamicImage::ImageLuma16(grey16)));
+        assert!(pair_notes(("a.png", &a.info), ("a.png", &a.info)).is_empty());
+        let n = pair_notes(("a.png", &a.info), ("b.png", &b.info));
+        assert_eq!(n.len(), 1, "{n:?}");
+        assert!(
+            n[0].starts_with("b.png: colour frame converted to grey"),
+            "{n:?}"
+        );
+        let n = pair_notes(("a.png", &a.info), ("c.png", &c.info));
+        assert_eq!(n.len(), 1, "{n:?}");
+        assert!(n[0].contains("a.png is 8-bit but c.png is 14-bit"), "{n:?}");
+    }
+}

@@ -440,7 +440,18 @@ pub(super) fn front_frame(
             write_s,
         },
     );
+    // a colour frame or a bit depth unlike the reference's is said (the reference's own
+    // conversion once, in its own frame, not in every other)
+    let own = format!("{reference_file}:");
+    let notes: Vec<String> = crate::correlate::pair_notes(
+        (&reference_file, &reference_frame.info),
+        (&f.file, &frame.info),
+    )
+    .into_iter()
+    .filter(|n| !n.starts_with(&own))
+    .collect();
     if let Some(fr) = rec.front.as_mut() {
+        fr.warnings.extend(notes);
         fr.warnings.extend(fe_warnings);
         fr.fe_maps = fe_maps;
     }

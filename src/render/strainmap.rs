@@ -5,8 +5,9 @@
 //! paints the `step x step` square centred on it with the colour of its value (viridis-like
 //! ramp, 65 % opaque over the grey); invalid points leave the reference visible. The colour
 //! range is the 1st to 99th percentile of the valid values. A panel on the right holds the
-//! colour bar with its title (`EXX (%)` etc.: strain in percent, Green–Lagrange, tensor shear)
-//! and five labelled ticks; with a known scale (px/mm) a white scale bar with its length in mm
+//! colour bar with its title (`EXX` etc.: strain dimensionless, as everywhere in dicurve;
+//! Green–Lagrange by default, tensor shear) and ticks at round values (steps of 1, 2 or 5 x 10^k,
+//! [`crate::render::axis::linear_ticks`], each at its value's place on the bar); with a known scale (px/mm) a white scale bar with its length in mm
 //! is drawn in the bottom-left corner. Text uses the built-in bitmap font ([`crate::render::font`]).
 
 use crate::error::{Error, Result};
@@ -44,9 +45,9 @@ impl StrainComponent {
     }
     fn title(self) -> &'static str {
         match self {
-            StrainComponent::Exx => "EXX (%)",
-            StrainComponent::Eyy => "EYY (%)",
-            StrainComponent::Exy => "EXY (%)",
+            StrainComponent::Exx => "EXX",
+            StrainComponent::Eyy => "EYY",
+            StrainComponent::Exy => "EXY",
         }
     }
     /// This component of `e` (dimensionless).
@@ -89,16 +90,6 @@ pub fn colour_range(values: &[f64]) -> Option<(f64, f64)> {
         hi += d;
     }
     Some((lo, hi))
-}
-
-/// Decimals that resolve a fifth of `range`.
-fn decimals(range: f64) -> usize {
-    let d = 1.0 - (range / 4.0).log10().floor();
-    if d.is_finite() {
-        d.clamp(0.0, 6.0) as usize
-    } else {
-        2
-    }
 }
 
 /// Paints the pixels of `x x y` (clipped to the buffer) with `c`.
@@ -199,14 +190,14 @@ pub fn strain_map_rgb_on(
         &vals,
         shifts.as_deref(),
         component.title(),
-        100.0,
+        1.0,
         px_per_mm,
     )
 }
 
 /// A map of any per-point value (NaN: none) drawn the same way as a strain map: the colour
-/// bar titled `title`, its labels the values times `label_factor` (100 for strain in percent,
-/// 1 for a value in its own unit). Returns (width, height, bytes).
+/// bar titled `title`, its labels the values times `label_factor` (1 for a value in its own
+/// unit). Returns (width, height, bytes).
 pub fn value_map_rgb(
     reference: &Image,
     g: &Grid,
@@ -278,12 +269,17 @@ fn value_map_rgb_shifted(
                 let t = 1.0 - (y - by0) as f64 / (n - 1).max(1) as f64;
                 fill(&mut rgb, w, bx..bx + 20, y..y + 1, colour(t));
             }
-            let dec = decimals(label_factor * (hi - lo));
-            for i in 0..5 {
-                let t = i as f64 / 4.0;
+            let (a, b) = (label_factor * lo, label_factor * hi);
+            let eps = 1e-9 * (b - a).abs();
+            let ticks = crate::render::axis::linear_ticks(a.min(b), a.max(b)).2;
+            for v in ticks
+                .into_iter()
+                .filter(|v| *v >= a.min(b) - eps && *v <= a.max(b) + eps)
+            {
+                let t = if b != a { (v - a) / (b - a) } else { 0.5 };
                 let y = by1 - 1 - ((n - 1) as f64 * t).round() as usize;
                 fill(&mut rgb, w, bx + 20..bx + 26, y..y + 1, WHITE);
-                let label = format!("{:+.*}", dec, label_factor * (lo + t * (hi - lo)));
+                let label = crate::render::axis::linear_label(v);
                 let ty = y.saturating_sub(text_height(SCALE) / 2);
                 draw_text(&mut rgb, w, h, (bx + 30, ty), &label, SCALE, WHITE);
             }
