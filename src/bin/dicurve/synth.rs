@@ -96,14 +96,7 @@ pub(crate) fn cmd_synth(a: &SynthArgs) -> Result<()> {
         };
         let p = SideViewParams {
             kappa_pieces,
-            width,
-            height,
-            thickness: a.thickness,
-            arc_length: a.arc_length,
-            curvature: if a.radius == 0.0 { 0.0 } else { 1.0 / a.radius },
-            curvature_rate: a.curvature_rate,
-            supersample: a.supersample,
-            ..Default::default()
+            ..side_params(a, width, height)
         };
         let mut img = render_side_view(&p)?;
         add_noise(&mut img, a.noise, a.seed)?;
@@ -156,17 +149,10 @@ fn synth_sequence(
     let side = a.side_views.then(|| {
         (
             SideViewParams {
-                width,
-                height,
-                thickness: a.thickness,
-                arc_length: a.arc_length,
-                curvature: if a.radius == 0.0 { 0.0 } else { 1.0 / a.radius },
-                curvature_rate: a.curvature_rate,
-                supersample: a.supersample,
                 // the clamp in proportion to the strip, as the demo's
                 clamp_length: 5.0 * a.thickness,
                 clamp_height: 4.0 * a.thickness,
-                ..Default::default()
+                ..side_params(a, width, height)
             },
             a.noise,
         )
@@ -210,6 +196,20 @@ fn synth_sequence(
 
 /// The deformation of the case at the fraction `f` of its size (the shift, strains, angle,
 /// layer strains, amplitude times `f`); the identity for `--case side`, which has none.
+/// The side view the options describe (strip, bend, sampling), on a `width x height` frame.
+fn side_params(a: &SynthArgs, width: usize, height: usize) -> SideViewParams {
+    SideViewParams {
+        width,
+        height,
+        thickness: a.thickness,
+        arc_length: a.arc_length,
+        curvature: if a.radius == 0.0 { 0.0 } else { 1.0 / a.radius },
+        curvature_rate: a.curvature_rate,
+        supersample: a.supersample,
+        ..Default::default()
+    }
+}
+
 fn deformation(a: &SynthArgs, width: usize, height: usize, f: f64) -> Deformation {
     let (cx, cy) = (0.5 * (width as f64 - 1.0), 0.5 * (height as f64 - 1.0));
     let shift = [f * a.shift.0, f * a.shift.1];
