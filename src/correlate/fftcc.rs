@@ -116,11 +116,89 @@ impl FftCc {
             return None;
         }
         let (dx0, dy0, rx0, ry0) = (dx0 as usize, dy0 as usize, rx0 as usize, ry0 as usize);
-        // reference, zero-mean, in the top-left m x m corner
+        let rnorm =
+            self.fill_reference(|i, j| f64::from(reference.data()[(ry0 + j) * w + rx0 + i]))?;
+        self.correlate_filled(deformed, dx0, dy0, rnorm)
+    }
+
+    /// Best integer shift at reference pixel (cx, cy) when the deformed frame is known to map
+    /// the reference about that point by the linear map `m` (rotation, scale, strain) and to put
+    /// the point near `at` (deformed px): the reference window is resampled through `m`
+    /// (bilinear; the reference's mean outside it), so that it shows the patch as the deformed
+    /// frame would, and searched for around `at` as [`FftCc::estimate`] does. Returns the
+    /// displacement (u, v) of the point (px) and the score; `None` when the deformed window
+    /// cannot be placed or a window is flat.
+    pub fn estimate_warped(
+        &mut self,
+        reference: &Image,
+        deformed: &Image,
+        (cx, cy): (f64, f64),
+        m: [[f64; 2]; 2],
+        at: (f64, f64),
+    ) -> Option<(f64, f64, f64)> {
+        let n = self.n;
+        let half = (n / 2) as i64;
+        let (w, h) = (deformed.width() as i64, deformed.height() as i64);
+        if w < n as i64 || h < n as i64 || !at.0.is_finite() || !at.1.is_finite() {
+            return None;
+        }
+        // the deformed window's centre: the predicted position, moved inward until it fits
+        let qx = (at.0.round() as i64).clamp(half, w - half);
+        let qy = (at.1.round() as i64).clamp(half, h - half);
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        if !(det.abs() > 1e-6) {
+            return None;
+        }
+        let inv = [
+            [m[1][1] / det, -m[0][1] / det],
+            [-m[1][0] / det, m[0][0] / det],
+        ];
+        let q = (n / 4) as i64;
+        let (rw, rh) = (reference.width(), reference.height());
+        let data = reference.data();
+        // reference pixel (i, j) of the window sits at deformed (qx − n/4 + i, qy − n/4 + j)
+        let sample = |i: usize, j: usize| {
+            let yx = (qx - q + i as i64) as f64 - at.0;
+            let yy = (qy - q + j as i64) as f64 - at.1;
+            let x = cx + inv[0][0] * yx + inv[0][1] * yy;
+            let y = cy + inv[1][0] * yx + inv[1][1] * yy;
+            if !(x >= 0.0 && y >= 0.0 && x < (rw - 1) as f64 && y < (rh - 1) as f64) {
+                return None;
+            }
+            let (i0, j0) = (x as usize, y as usize);
+            let (a, b) = (x - i0 as f64, y - j0 as f64);
+            let p = |i: usize, j: usize| f64::from(data[j * rw + i]);
+            Some(
+                (1.0 - b) * ((1.0 - a) * p(i0, j0) + a * p(i0 + 1, j0))
+                    + b * ((1.0 - a) * p(i0, j0 + 1) + a * p(i0 + 1, j0 + 1)),
+            )
+        };
+        let m_side = n / 2;
+        let vals: Vec<Option<f64>> = (0..m_side * m_side)
+            .map(|k| sample(k % m_side, k / m_side))
+            .collect();
+        let known: Vec<f64> = vals.iter().flatten().copied().collect();
+        // most of the patch must lie in the reference
+        if known.len() * 2 < vals.len() {
+            return None;
+        }
+        let mean = known.iter().sum::<f64>() / known.len() as f64;
+        let rnorm = self.fill_reference(|i, j| vals[j * m_side + i].unwrap_or(mean))?;
+        let s =
+            self.correlate_filled(deformed, (qx - half) as usize, (qy - half) as usize, rnorm)?;
+        // the point (cx, cy) is shown at `at` in the window, found moved by the shift
+        Some((at.0 + s.u as f64 - cx, at.1 + s.v as f64 - cy, s.score))
+    }
+
+    /// Fills the reference buffer's top-left `n/2 x n/2` corner with `value(i, j)` less its
+    /// mean (the rest zero); returns its energy, `None` when flat.
+    fn fill_reference(&mut self, value: impl Fn(usize, usize) -> f64) -> Option<f64> {
+        let n = self.n;
+        let m = n / 2;
         let mut mean = 0.0;
         for j in 0..m {
             for i in 0..m {
-                mean += f64::from(reference.data()[(ry0 + j) * w + rx0 + i]);
+                mean += value(i, j);
             }
         }
         mean /= (m * m) as f64;
@@ -128,14 +206,26 @@ impl FftCc {
         self.a.fill(Complex::default());
         for j in 0..m {
             for i in 0..m {
-                let v = f64::from(reference.data()[(ry0 + j) * w + rx0 + i]) - mean;
+                let v = value(i, j) - mean;
                 rnorm += v * v;
                 self.a[j * n + i] = Complex::new(v, 0.0);
             }
         }
-        if rnorm < 1e-12 {
-            return None;
-        }
+        (rnorm >= 1e-12).then_some(rnorm)
+    }
+
+    /// The best shift of the deformed window at (dx0, dy0) (top-left, side n) against the
+    /// filled reference buffer of energy `rnorm`.
+    fn correlate_filled(
+        &mut self,
+        deformed: &Image,
+        dx0: usize,
+        dy0: usize,
+        rnorm: f64,
+    ) -> Option<Shift> {
+        let n = self.n;
+        let m = n / 2;
+        let w = deformed.width();
         // deformed window, and its integral images of d and d²
         let mut s1 = vec![0.0f64; (n + 1) * (n + 1)];
         let mut s2 = vec![0.0f64; (n + 1) * (n + 1)];

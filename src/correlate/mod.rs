@@ -31,6 +31,7 @@
 mod consistency;
 mod exclusion;
 pub mod fftcc;
+pub mod global_motion;
 mod grid;
 pub mod icgn;
 pub mod occupancy;
@@ -213,6 +214,21 @@ impl Deformed {
     }
 }
 
+/// Whether every seed of tile `r` failed: no point of it solved, and some open to solving
+/// (pending or failed, not blocked by its pre-check).
+fn tile_lost(slots: &[Slot], r: &[usize; 4], nx: usize) -> bool {
+    let tile = (r[1]..r[3]).flat_map(|j| (r[0]..r[2]).map(move |i| j * nx + i));
+    let (mut done, mut open) = (false, false);
+    for k in tile {
+        match slots[k] {
+            Slot::Done(_) => done = true,
+            Slot::Failed(..) | Slot::Pending => open = true,
+            Slot::Blocked(_) => {}
+        }
+    }
+    open && !done
+}
+
 /// The correlation proper, from the two prepared frames; `t0` is when the preparation began.
 fn correlate_with(
     prepared: &PreparedReference,
@@ -314,6 +330,7 @@ fn correlate_with(
         )) / (ref_scale * ref_scale),
         halves: Vec::new(),
         gains: (1.0, 1.0),
+        global: None,
     };
     let n = grid.len();
     // pre-checks
@@ -357,29 +374,63 @@ fn correlate_with(
             })
         })
         .collect();
-    let tile_results: Vec<(Vec<(usize, Slot)>, Worker)> = rects
-        .par_iter()
-        .map(|&rect| {
-            let mut worker = Worker::new(&ctx);
-            let keys: Vec<usize> = (rect[1]..rect[3])
-                .flat_map(|j| (rect[0]..rect[2]).map(move |i| j * grid.nx + i))
-                .collect();
-            let mut local: Vec<Slot> = keys.iter().map(|&k| slots[k]).collect();
-            propagate(&ctx, &mut worker, &mut local, rect, initial, true);
-            let out = keys.into_iter().zip(local).collect();
-            (out, worker)
-        })
-        .collect();
+    let run_tiles = |ctx: &Ctx, rects: &[[usize; 4]], slots: &[Slot]| {
+        rects
+            .par_iter()
+            .map(|&rect| {
+                let mut worker = Worker::new(ctx);
+                let keys: Vec<usize> = (rect[1]..rect[3])
+                    .flat_map(|j| (rect[0]..rect[2]).map(move |i| j * grid.nx + i))
+                    .collect();
+                let mut local: Vec<Slot> = keys.iter().map(|&k| slots[k]).collect();
+                propagate(ctx, &mut worker, &mut local, rect, initial, true);
+                let out: Vec<(usize, Slot)> = keys.into_iter().zip(local).collect();
+                (out, worker)
+            })
+            .collect::<Vec<_>>()
+    };
     let mut timings = Timings {
         prefilter_s,
         precheck_s,
         ..Default::default()
     };
     let mut stats = SolverStats::default();
-    for (out, w) in tile_results {
-        stats.merge(&w.work);
-        for (k, slot) in out {
-            slots[k] = slot;
+    let mut merge = |results: Vec<(Vec<(usize, Slot)>, Worker)>, slots: &mut [Slot]| {
+        for (out, w) in results {
+            stats.merge(&w.work);
+            for (k, slot) in out {
+                slots[k] = slot;
+            }
+        }
+    };
+    merge(run_tiles(&ctx, &rects, &slots), &mut slots);
+    // tiles whose every seed failed (none solved, some tried): the pair's global motion, and
+    // those tiles again from seeds it predicts; pairs the local seeds handle pay nothing
+    let lost: Vec<[usize; 4]> = if initial.is_none() {
+        rects
+            .iter()
+            .copied()
+            .filter(|r| tile_lost(&slots, r, grid.nx))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    if !lost.is_empty() {
+        let tg = Instant::now();
+        ctx.global = global_motion::estimate(sref, sdef).map(|g| g.motion);
+        timings.global_s = tg.elapsed().as_secs_f64();
+        if ctx.global.is_some() {
+            for r in &lost {
+                for j in r[1]..r[3] {
+                    for i in r[0]..r[2] {
+                        let s = &mut slots[j * grid.nx + i];
+                        if matches!(s, Slot::Failed(..)) {
+                            *s = Slot::Pending;
+                        }
+                    }
+                }
+            }
+            merge(run_tiles(&ctx, &lost, &slots), &mut slots);
         }
     }
     // global fill of points no tile reached (sequential, rare)
@@ -461,6 +512,7 @@ fn correlate_with(
         field: Field { grid, points },
         timings,
         stats,
+        global_motion: ctx.global,
         frames: FrameFacts {
             noise_reference: noise_ref,
             noise_deformed: noise_def,

@@ -5,11 +5,13 @@
 //! ([`crate::field::Warp::shifted`]), to each unsolved 4-neighbour as the starting guess; a
 //! neighbour that solves joins the heap. When the heap runs dry, a new seed is tried (FFT
 //! cross-correlation, [`super::fftcc`]) at the pending point nearest the rectangle's centre,
-//! at most 12 seed tries per rectangle. Failed points are retried from other neighbours up to
+//! at most 12 seed tries per rectangle. A seed stands when a subset about twice as large
+//! confirms its match ([`Worker::seed`]), or, where that one cannot judge, when at least
+//! [`NEIGHBOURS_TO_CONFIRM`] of its 4-neighbours solve from it and agree. Failed points are retried from other neighbours up to
 //! [`MAX_TRIES`] times within their tile; the global fill (no seeds) only reaches points no
 //! tile reached.
 
-use super::worker::{Ctx, Worker};
+use super::worker::{Confirmation, Ctx, Worker, NEIGHBOURS_TO_CONFIRM, SEED_AGREEMENT};
 use crate::field::{Field, Grid, Point, Status};
 use std::collections::BinaryHeap;
 
@@ -149,12 +151,37 @@ pub(super) fn propagate(
             };
             seed_tried.push(k);
             seeds_left -= 1;
-            if let Some(p) = worker.seed(ctx, k) {
-                slots[loc(k)] = Slot::Done(p);
-                heap.push(Entry(p.zncc, k));
-                seeded = true;
-                break;
+            let Some((p, c)) = worker.seed(ctx, k) else {
+                continue;
+            };
+            // an undecided seed stands only when its neighbours solve from it and agree
+            if c == Confirmation::Undecided {
+                let mut solved: Vec<(usize, Point)> = Vec::new();
+                for nb in neighbours4(&ctx.grid, k, rect) {
+                    if !matches!(slots[loc(nb)], Slot::Pending) {
+                        continue;
+                    }
+                    let (ox, oy) = ctx.offset(k, nb);
+                    let want = p.warp.shifted(ox, oy);
+                    let q = worker.solve(ctx, nb, want);
+                    let agrees = (q.warp.u - want.u).abs() <= SEED_AGREEMENT
+                        && (q.warp.v - want.v).abs() <= SEED_AGREEMENT;
+                    if q.is_ok() && agrees {
+                        solved.push((nb, q));
+                    }
+                }
+                if solved.len() < NEIGHBOURS_TO_CONFIRM {
+                    continue;
+                }
+                for (nb, q) in solved {
+                    slots[loc(nb)] = Slot::Done(q);
+                    heap.push(Entry(q.zncc, nb));
+                }
             }
+            slots[loc(k)] = Slot::Done(p);
+            heap.push(Entry(p.zncc, k));
+            seeded = true;
+            break;
         }
         if !seeded {
             break;

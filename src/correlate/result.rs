@@ -33,6 +33,8 @@ pub struct Timings {
     pub guess_cpu_s: f64,
     /// CPU seconds (summed over threads) in IC-GN.
     pub icgn_cpu_s: f64,
+    /// Estimating the pair's global motion (wall seconds; 0 when the local seeds sufficed).
+    pub global_s: f64,
 }
 
 /// Counters of the solver's work.
@@ -74,6 +76,9 @@ pub struct Correlation {
     pub stats: SolverStats,
     /// What the frames themselves told: their noise, and the texture threshold in force.
     pub frames: FrameFacts,
+    /// The pair's global motion, when tiles were seeded from it (some tile's local seeds all
+    /// failed; [`super::global_motion`]).
+    pub global_motion: Option<super::global_motion::Similarity>,
 }
 
 /// Share of the measurable points (those inside the ROI and mask) below which a correlation
@@ -101,10 +106,11 @@ impl Correlation {
             .count();
         if valid == 0 && unreached == measurable {
             return vec![format!(
-                "no point was measured: none of the {} seeds matched the deformed frame. The seed \
-                 search finds shifts up to {} px (a quarter of the {} px seed window) with small \
-                 rotations and strains (on speckle, rotations up to about 25°); larger motion, \
-                 or frames of different scenes, give this",
+                "no point was measured: none of the {} seeds matched the deformed frame, neither \
+                 around each point (shifts up to {} px, a quarter of the {} px seed window) nor \
+                 from the pair's global motion (any rotation, scale 0.5–2, translation up to \
+                 about half the frame's smaller side). Frames of different scenes, or a pattern changed beyond \
+                 recognition, give this",
                 self.stats.seeds_tried,
                 opts.seed_window / 4,
                 opts.seed_window
@@ -161,8 +167,15 @@ mod tests {
         let (r, d) = pair(Deformation::translation(1.3, -0.7));
         let c = correlate(&r, &d, &opts, None, None).unwrap();
         assert!(c.warnings(&opts).is_empty(), "{:?}", c.warnings(&opts));
-        // a 40° rotation: no seed matches, every point unreached
+        // a 40° rotation is found from the pair's global motion
         let (r, d) = pair(Deformation::rotation(40.0, [0.0, 0.0], [120.0, 90.0]));
+        let c = correlate(&r, &d, &opts, None, None).unwrap();
+        assert!(c.global_motion.is_some() && c.field.valid_count() > 0);
+        assert!(c.warnings(&opts).is_empty(), "{:?}", c.warnings(&opts));
+        // frames of two different patterns: no seed matches, every point unreached
+        let mut other = SpeckleCase::new(240, 180, Deformation::translation(0.0, 0.0));
+        other.speckle.seed += 1;
+        let (d, _) = other.render().unwrap();
         let c = correlate(&r, &d, &opts, None, None).unwrap();
         let w = c.warnings(&opts);
         assert_eq!(c.field.valid_count(), 0);

@@ -7,6 +7,7 @@
 
 use super::exclusion::{mark_deformed, warped_box, EX_SATURATED};
 use super::fftcc::FftCc;
+use super::global_motion::Similarity;
 use super::icgn::first_order::Stopping;
 use super::icgn::polynomial::SubsetN;
 use super::icgn::second_order::Subset2;
@@ -62,6 +63,10 @@ pub(super) struct Ctx<'a> {
     /// The pre-filter's gains `(γ_u, γ_v)` on the displacement variance
     /// ([`uncertainty::filter_gain`], the median over a sample of subsets).
     pub(super) gains: (f64, f64),
+    /// The pair's global motion, once the local seeds of a tile have failed and it was
+    /// estimated ([`super::global_motion`]): seeds then search around the position it
+    /// predicts, with the reference window warped by it.
+    pub(super) global: Option<Similarity>,
 }
 
 impl Ctx<'_> {
@@ -123,6 +128,24 @@ thread_local! {
     /// This thread's FFT seeder (made on its first seed).
     static SEEDER: std::cell::RefCell<Option<FftCc>> = const { std::cell::RefCell::new(None) };
 }
+
+/// Largest difference (px, in u and in v) between a seed and its confirmation by the larger
+/// subset ([`Worker::confirmed`]) or by a neighbour solved from it.
+pub(super) const SEED_AGREEMENT: f64 = 0.5;
+
+/// What checking a seed's match found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Confirmation {
+    /// A subset about twice as large found the same match.
+    Confirmed,
+    /// The larger subset could not judge: the seed's neighbours must.
+    Undecided,
+    /// The larger subset found no match, or another one.
+    Refuted,
+}
+
+/// Neighbours (of the 4) that must solve from an undecided seed and agree with it.
+pub(super) const NEIGHBOURS_TO_CONFIRM: usize = 2;
 
 /// Half-side growth per step (px).
 const GROW: usize = super::options::SUBSET_GROWTH / 2;
@@ -235,11 +258,15 @@ impl Worker {
     /// `(H⁻¹)_vv` (times the signal share) in `sigma_u`, `sigma_v` until
     /// [`super::correlate`] scales them by the noise, and its subset side in `subset_px`.
     pub(super) fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
+        self.solve_from(ctx, k, p0, ctx.start_half(k))
+    }
+
+    /// [`Worker::solve`] with the subset starting at half side `h` (on the growth lattice).
+    fn solve_from(&mut self, ctx: &Ctx, k: usize, p0: Warp, mut h: usize) -> Point {
         let t = Instant::now();
         let (cx, cy) = ctx.centre(k);
         let h_max = super::precheck::largest_half(ctx, cx, cy);
         let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
-        let mut h = ctx.start_half(k);
         let mut pt = if ctx.opts.shape_order == 2 {
             let isa = ctx.opts.isa();
             let copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
@@ -417,8 +444,13 @@ impl Worker {
         (any, saturated)
     }
 
-    /// FFT seed at point k, then IC-GN.
-    pub(super) fn seed(&mut self, ctx: &Ctx, k: usize) -> Option<Point> {
+    /// FFT seed at point k, then IC-GN: around the point itself, or, once the pair's global
+    /// motion is known, around the position it predicts with the reference window warped by it
+    /// (the seed's warp then carries its gradient).
+    pub(super) fn seed(&mut self, ctx: &Ctx, k: usize) -> Option<(Point, Confirmation)> {
+        if let Some(g) = ctx.global {
+            return self.seed_global(ctx, k, &g);
+        }
         let t = Instant::now();
         self.work.seeds_tried += 1;
         let shift = SEEDER.with_borrow_mut(|cached| {
@@ -435,7 +467,95 @@ impl Worker {
         self.work.guess_cpu_s += t.elapsed().as_secs_f64();
         let s = shift?;
         let pt = self.solve(ctx, k, Warp::translation(s.u as f64, s.v as f64));
-        pt.is_ok().then_some(pt)
+        self.confirm(ctx, k, pt)
+    }
+
+    /// The seed `pt` of point k with its confirmation, `None` when it failed or was refuted.
+    fn confirm(&mut self, ctx: &Ctx, k: usize, pt: Point) -> Option<(Point, Confirmation)> {
+        if !pt.is_ok() {
+            return None;
+        }
+        match self.confirmed(ctx, k, &pt) {
+            Confirmation::Refuted => None,
+            c => Some((pt, c)),
+        }
+    }
+
+    /// Whether the seed `pt` of point k is confirmed by a subset about twice as large (the
+    /// largest growth step up to twice the starting half side that fits), solved from the
+    /// seed's warp: it must be accepted by the same noise-aware rules as any point and land
+    /// within [`SEED_AGREEMENT`] px of the seed. A spurious match of a small subset (a wrong
+    /// peak that IC-GN polished to a high ZNCC) does not survive the larger one (it diverges
+    /// or correlates too little). When the larger subset cannot judge (no room to grow, or it
+    /// leaves the deformed frame or meets saturated or texture-less pixels), the seed's
+    /// neighbours must ([`Confirmation::Undecided`], `propagate.rs`).
+    fn confirmed(&mut self, ctx: &Ctx, k: usize, pt: &Point) -> Confirmation {
+        let (cx, cy) = ctx.centre(k);
+        let h0 = ctx.start_half(k);
+        let h_max = super::precheck::largest_half(ctx, cx, cy).min(2 * h0);
+        let h = h0 + (h_max.saturating_sub(h0) / GROW) * GROW;
+        if h == h0 {
+            return Confirmation::Undecided;
+        }
+        let big = self.solve_from(ctx, k, pt.warp, h);
+        match big.status {
+            Status::Ok
+                if (big.warp.u - pt.warp.u).abs() <= SEED_AGREEMENT
+                    && (big.warp.v - pt.warp.v).abs() <= SEED_AGREEMENT =>
+            {
+                Confirmation::Confirmed
+            }
+            Status::LeavesImage | Status::Saturated | Status::NoTexture | Status::OutsideMask => {
+                Confirmation::Undecided
+            }
+            _ => Confirmation::Refuted,
+        }
+    }
+
+    /// The seed of point k from the global motion `g`.
+    fn seed_global(
+        &mut self,
+        ctx: &Ctx,
+        k: usize,
+        g: &Similarity,
+    ) -> Option<(Point, Confirmation)> {
+        let t = Instant::now();
+        self.work.seeds_tried += 1;
+        let (cx, cy) = ctx.centre(k);
+        let (cx, cy) = (cx as f64, cy as f64);
+        let at = g.map(cx, cy);
+        let m = g.matrix();
+        // a point the motion takes out of the frame is not seeded
+        let inside = at.0 >= 0.0
+            && at.1 >= 0.0
+            && at.0 <= (ctx.refs.width - 1) as f64
+            && at.1 <= (ctx.refs.height - 1) as f64;
+        let found = inside
+            .then(|| {
+                SEEDER.with_borrow_mut(|cached| {
+                    if cached
+                        .as_ref()
+                        .is_none_or(|f| f.window() != FftCc::window_for(ctx.seed_window))
+                    {
+                        *cached = Some(FftCc::new(ctx.seed_window));
+                    }
+                    let fft = cached.as_mut()?;
+                    fft.estimate_warped(ctx.reference, ctx.deformed, (cx, cy), m, at)
+                })
+            })
+            .flatten();
+        self.work.guess_cpu_s += t.elapsed().as_secs_f64();
+        let (u, v, _) = found?;
+        let p0 = Warp {
+            u,
+            ux: m[0][0] - 1.0,
+            uy: m[0][1],
+            v,
+            vx: m[1][0],
+            vy: m[1][1] - 1.0,
+        };
+        let pt = self.solve(ctx, k, p0);
+        self.confirm(ctx, k, pt)
     }
 
     /// The FFT seed's integer shift at point k.
