@@ -1,9 +1,10 @@
 //! Virtual DIC against a capture whose truth is known: an analytic boundary layer filmed at
-//! 0.5 % noise, its FE field given as the exact displacement on a 2 px lattice. An FE field that
-//! is the truth is consistent with the measurement map to map; one whose decay length is 30 %
-//! too long differs on dense speckle. On sparse dots the point noise is 2–3x larger and the same
-//! wrong field stays within the map's allowance point by point (measured RMS z 1.04 against
-//! 0.94 for the exact one): there the band-averaged profile comparison is the one that finds it.
+//! 0.5 % noise, its FE field given as the exact displacement on a 2 px lattice, on dense
+//! speckle and on sparse dots, over five speckle and noise seeds. An FE field that is the truth
+//! is consistent with the measurement map to map (RMS z 0.85–1.15, no point beyond 5σ); one
+//! whose decay length is 30 % too long differs on both. On sparse dots the point noise is
+//! 2–3x larger and the wrong field stays within the point allowances (RMS z about 1.0): the
+//! block means of z find it.
 
 mod common;
 
@@ -42,61 +43,76 @@ fn fe_rows(d: &Deformation, w: usize, h: usize) -> Vec<[f64; 4]> {
     rows
 }
 
+/// The speckle and noise seeds of the measured frames.
+const SEEDS: [u64; 5] = [3, 11, 23, 37, 51];
+
 #[test]
 fn an_exact_fe_field_is_consistent_map_to_map_and_a_wrong_one_differs() {
     for (name, speckle) in [("dense", dense()), ("sparse dots", sparse())] {
-        let (w, h) = (200, 360);
-        let truth = layer(55.0);
-        let mut case = SpeckleCase::new(w, h, truth.clone());
-        case.speckle = SpeckleParams { seed: 3, ..speckle };
-        case.noise = 0.005;
-        let (mut r, mut d) = case.render().unwrap();
-        quantise14(&mut r);
-        quantise14(&mut d);
-        let opts = CorrelateOptions::default();
-        let sopts = StrainOptions::default();
-        let c = correlate(&r, &d, &opts, None, None).unwrap();
-        let measured = compute_strain(&c.field, &sopts, opts.subset).unwrap();
-        let wrong = if name == "dense" {
-            Some(Verdict::Differs)
-        } else {
-            None
-        };
-        let mut rms = Vec::new();
-        for (fe_name, fe, want) in [
-            ("exact", layer(55.0), Some(Verdict::Consistent)),
-            ("decay +30 %", layer(71.5), wrong),
-        ] {
-            let g = GriddedField::from_rows(&fe_rows(&fe, w, h), 1.0, [0.0, 0.0]).unwrap();
-            let v = virtual_dic(&r, &g, &opts, &sopts).unwrap();
-            let (z, m) = compare_maps(&measured, &v.strain).unwrap();
-            println!(
-                "{name}, FE {fe_name}: {} points, RMS z {:.3}, beyond 2σ {:.2} %, beyond 3σ {:.2} %, \
-                 beyond 5σ {}, max |z| {:.2}: {:?}",
-                m.points,
-                m.rms_z,
-                100.0 * m.beyond_2,
-                100.0 * m.beyond_3,
-                m.beyond_5,
-                m.max_abs_z,
-                m.verdict
+        for seed in SEEDS {
+            let (w, h) = (200, 360);
+            let truth = layer(55.0);
+            let mut case = SpeckleCase::new(w, h, truth.clone());
+            case.speckle = SpeckleParams { seed, ..speckle };
+            case.noise = 0.005;
+            let (mut r, mut d) = case.render().unwrap();
+            quantise14(&mut r);
+            quantise14(&mut d);
+            let opts = CorrelateOptions::default();
+            let sopts = StrainOptions::default();
+            let c = correlate(&r, &d, &opts, None, None).unwrap();
+            let measured = compute_strain(&c.field, &sopts, opts.subset).unwrap();
+            let mut seen = Vec::new();
+            for (fe_name, fe, want) in [
+                ("exact", layer(55.0), Verdict::Consistent),
+                ("decay +30 %", layer(71.5), Verdict::Differs),
+            ] {
+                let g = GriddedField::from_rows(&fe_rows(&fe, w, h), 1.0, [0.0, 0.0]).unwrap();
+                let v = virtual_dic(&r, &g, &opts, &sopts).unwrap();
+                let (z, m) = compare_maps(&measured, &v).unwrap();
+                println!(
+                    "{name} seed {seed}, FE {fe_name}: {} points, RMS z {:.3}, beyond 2σ \
+                     {:.2} %, beyond 3σ {:.2} %, beyond 5σ {}, max |z| {:.2}, block χ²/N {:.2} \
+                     over {} (limit {:.2}): {:?}",
+                    m.points,
+                    m.rms_z,
+                    100.0 * m.beyond_2,
+                    100.0 * m.beyond_3,
+                    m.beyond_5,
+                    m.max_abs_z,
+                    m.block_chi2,
+                    m.blocks,
+                    m.block_limit,
+                    m.verdict
+                );
+                assert_eq!(z.len(), measured.grid.len());
+                assert!(m.points > measured.grid.len() / 2, "{} points", m.points);
+                assert!(m.blocks >= 20, "{} blocks", m.blocks);
+                assert_eq!(m.verdict, want, "{name} seed {seed}, FE {fe_name}");
+                if want == Verdict::Consistent {
+                    assert!(
+                        (0.85..=1.15).contains(&m.rms_z),
+                        "{name} seed {seed}: RMS z {}",
+                        m.rms_z
+                    );
+                    assert_eq!(m.beyond_5, 0, "{name} seed {seed}: max |z| {}", m.max_abs_z);
+                }
+                seen.push(m);
+            }
+            // the wrong field is further from the measurement than the exact one, point by
+            // point and block by block
+            assert!(
+                seen[1].rms_z > seen[0].rms_z + 0.05,
+                "{name} seed {seed}: RMS z {} then {}",
+                seen[0].rms_z,
+                seen[1].rms_z
             );
-            assert_eq!(z.len(), measured.grid.len());
-            assert!(m.points > measured.grid.len() / 2, "{} points", m.points);
-            rms.push(m.rms_z);
-            if let Some(want) = want {
-                assert_eq!(m.verdict, want, "{name}, FE {fe_name}");
-            }
-            if want == Some(Verdict::Consistent) {
-                // target 0.85–1.15: missed on dense speckle since the speckle became a function
-                // of the seed alone (session 14: 1.162; 1.05 on the pattern before), because the
-                // virtual frames' own pattern error is not in σ; held at 1.2 so that a regression
-                // shows, and stated as a miss
-                assert!((0.85..=1.2).contains(&m.rms_z), "{name}: RMS z {}", m.rms_z);
-                assert_eq!(m.beyond_5, 0, "{name}: max |z| {}", m.max_abs_z);
-            }
+            assert!(
+                seen[1].block_chi2 > 2.0 * seen[0].block_chi2,
+                "{name} seed {seed}: block χ²/N {} then {}",
+                seen[0].block_chi2,
+                seen[1].block_chi2
+            );
         }
-        // the wrong field is further from the measurement than the exact one
-        assert!(rms[1] > rms[0] + 0.05, "{name}: RMS z {rms:?}");
     }
 }

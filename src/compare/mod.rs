@@ -24,6 +24,7 @@ pub mod fe_field;
 pub mod footprint;
 pub mod kappa;
 pub mod levelling;
+pub mod map_blocks;
 pub mod profile_sigma;
 pub mod subset_response;
 pub mod verdict;

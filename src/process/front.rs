@@ -377,7 +377,7 @@ pub(super) fn front_frame(
         };
         let compared = GriddedField::from_rows(&fe.rows, s, c.fe_origin_px)
             .and_then(|g| virtual_dic(reference, &g, &opts, &strain_options(c)))
-            .and_then(|v| compare_maps(&strain, &v.strain));
+            .and_then(|v| compare_maps(&strain, &v));
         let (z, m) = match compared {
             Ok(x) => x,
             Err(e) => {

@@ -122,10 +122,11 @@ pub(super) fn report_data(
                             .find(|x| x.map == m.file)
                             .map_or(String::new(), |x| {
                                 format!(
-                                    " against FE {}: RMS {:.2}, {:.1} % beyond 3σ, {}",
+                                    " against FE {}: RMS {:.2}, {:.1} % beyond 3σ{}, {}",
                                     x.fe_file,
                                     x.comparison.rms_z,
                                     100.0 * x.comparison.beyond_3,
+                                    block_text(&x.comparison),
                                     x.comparison.verdict.name()
                                 )
                             });
@@ -405,7 +406,7 @@ pub(super) fn report_data(
                     format!(
                         "{file} against FE field {}: {} points, RMS of (DIC − levelled FE)/σ \
                          {:.2}, {:.1} % beyond 2σ, {:.2} % beyond 3σ, {} beyond 5σ (largest \
-                         {:.1}σ): {}.",
+                         {:.1}σ){}: {}.",
                         m.fe_file,
                         c.points,
                         c.rms_z,
@@ -413,6 +414,7 @@ pub(super) fn report_data(
                         100.0 * c.beyond_3,
                         c.beyond_5,
                         c.max_abs_z,
+                        block_text(c),
                         match c.verdict {
                             crate::compare::verdict::Verdict::Consistent => {
                                 "consistent, the differences are the measurement's noise"
@@ -624,4 +626,16 @@ fn parameter_sources(c: &Capture) -> String {
 /// An optional number with `d` decimals, `?` when unknown.
 fn fmt_opt(v: Option<f64>, d: usize) -> String {
     v.map_or("?".into(), |x| format!("{x:.d$}"))
+}
+
+/// The block test of a map comparison as a clause (empty for a record without it).
+fn block_text(c: &crate::compare::virtual_dic::MapComparison) -> String {
+    if c.blocks == 0 {
+        String::new()
+    } else {
+        format!(
+            ", block means χ²/N {:.2} over {} blocks (limit {:.2})",
+            c.block_chi2, c.blocks, c.block_limit
+        )
+    }
 }

@@ -614,13 +614,17 @@ pub fn render(d: &ReportData) -> Result<String> {
         if !d.fe_maps.is_empty() {
             h.push_str(&format!(
                 "<h3>Map to map (virtual DIC)</h3>\n<p>Each FE displacement field is rendered \
-                 as the frames DIC would have seen (the reference's speckle statistics, exact \
-                 rendering, no noise), correlated with the capture's settings, and its E_yy map \
-                 compared point by point with the measured one in units of the point's σ; the \
-                 z map is among the frame's maps below. Consistent: RMS z at most {} and at \
-                 most {} % of the points beyond 3σ.</p>\n",
+                 as the frames DIC would have seen (the reference's speckle statistics, two \
+                 speckle realisations, exact rendering, no noise), correlated with the \
+                 capture's settings, and the mean of their E_yy maps compared point by point \
+                 with the measured one in units of the point's σ (the frame's noise and both \
+                 speckles' own pattern error, from the two realisations' difference); the z \
+                 map is among the frame's maps below. Consistent: RMS z at most {}, at most \
+                 {} % of the points beyond 3σ, and the means of z over blocks one strain gauge \
+                 wide within their χ² limit at {} % false alarm.</p>\n",
                 crate::compare::virtual_dic::MAX_RMS_Z,
-                100.0 * crate::compare::virtual_dic::MAX_BEYOND_3
+                100.0 * crate::compare::virtual_dic::MAX_BEYOND_3,
+                100.0 * crate::compare::map_blocks::FALSE_ALARM
             ));
             for m in &d.fe_maps {
                 h.push_str(&format!("<p class=\"verdict\">{}</p>\n", esc(m)));
