@@ -11,6 +11,7 @@ mod common;
 use common::coverage::quantise14;
 use common::layers::{dense, sparse};
 use dicurve::compare::fe_field::GriddedField;
+use dicurve::compare::map_blocks::chi2_quantile;
 use dicurve::compare::verdict::Verdict;
 use dicurve::compare::virtual_dic::{compare_maps, virtual_dic};
 use dicurve::correlate::{correlate, CorrelateOptions};
@@ -114,5 +115,22 @@ fn an_exact_fe_field_is_consistent_map_to_map_and_a_wrong_one_differs() {
                 seen[1].block_chi2
             );
         }
+    }
+}
+
+/// The block test's χ² limit at 0.1 % false alarm (Wilson–Hilferty) against the exact
+/// quantiles χ²_0.999(k) (regularised incomplete gamma): on the safe side, by at most 0.6 %.
+#[test]
+fn the_block_limit_is_the_chi2_quantile() {
+    for (k, exact, within) in [
+        (10.0, 29.588, 0.006),
+        (26.0, 54.052, 0.0021),
+        (48.0, 84.037, 0.001),
+    ] {
+        let q = chi2_quantile(k, 3.090_232);
+        assert!(
+            q >= exact && q <= exact * (1.0 + within),
+            "k {k}: {q} against {exact}"
+        );
     }
 }

@@ -24,14 +24,16 @@
 //! A systematic difference keeps its mean in every block while the noise shrinks (about as
 //! `1/√(n / correlation area)`), so Q grows where the points' RMS barely moves. The map
 //! **differs** when Q exceeds the χ² quantile at 1 − [`FALSE_ALARM`] (Wilson–Hilferty:
-//! `χ²_p(k) ≈ k·(1 − 2/(9k) + z_p·√(2/(9k)))³`, within 0.3 % of the tables for k ≥ 10).
+//! `χ²_p(k) ≈ k·(1 − 2/(9k) + z_p·√(2/(9k)))³`: at p = 0.999 above the exact quantile by
+//! 0.6 % at k = 10, 0.21 % at k = 26 and below 0.1 % from k = 48, on the safe side).
 //! Reported per block: `Q / N` against `χ²_p(N) / N`. The pattern part of the variance
 //! ([`super::virtual_dic`]) is taken to share R. Measured on the analytic boundary layer
-//! (`tests/virtual_dic.rs`, 15 px subsets at step 7 px, 5 x 5 cubic window): R is 0.85, 0.54,
-//! 0.27, 0.11 at lags 1–4 along x and 0.27, −0.46, −0.26, −0.04 along y; the noise-only map's
-//! autocorrelation reads 0.80–0.87, 0.51–0.60, 0.24–0.36 along x and 0.16–0.23, −0.46 to
-//! −0.50 along y; the difference of two virtual speckles' maps 0.81–0.92, 0.43–0.70,
-//! 0.12–0.45 along x and −0.06–0.07, −0.47 to −0.48 along y.
+//! (`tests/virtual_dic.rs`, seeds 3 and 11, 15 px subsets at step 7 px, 5 x 5 cubic window):
+//! R is 0.85, 0.54, 0.27, 0.11 at lags 1–4 along x and 0.27, −0.46, −0.26, −0.04 along y; the
+//! noise-only map's autocorrelation reads 0.80–0.87, 0.51–0.60, 0.24–0.36 along x and
+//! 0.16–0.23, −0.46 to −0.50 along y; the difference of two virtual speckles' maps 0.81–0.92,
+//! 0.43–0.70, 0.12–0.45 along x and −0.06–0.07, −0.47 to −0.48 along y. The block test's null
+//! over the five seeds of that test: Q/N 0.38–1.47 over 26 blocks, mean 0.96.
 
 use crate::error::Result;
 use crate::strain::{full_window_kernels, StrainField, StrainOptions};

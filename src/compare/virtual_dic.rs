@@ -18,8 +18,8 @@
 //! 0.2 σ a decay length away). The measured
 //! map carries a pattern error of the same size from its own speckle. With `a`, `b` the two
 //! virtual E_yy at a point, the **levelled FE** is their mean `(a + b)/2`, and the pattern
-//! error of one realisation has the variance `σ_pat² = E[(a − b)²]/2`, estimated as the mean of
-//! `(a − b)²/2` over the strain window (`w x w` grid points centred on the point, those where
+//! error of one realisation has the variance `σ_pat² = E[(a − b)²]/2`, estimated as the mean
+//! of `(a − b)²/2` over the strain window (`w x w` grid points centred on the point, those where
 //! both are measured; `(a − b)` is independent of `(a + b)` for equal Gaussian errors).
 //!
 //! **Map against map** ([`compare_maps`]): at every grid point where the measurement, both
@@ -40,8 +40,8 @@
 //! noise): an exact FE reads RMS z 1.03–1.10 on dense speckle (the strain σ of those frames is
 //! 4–10 % below their noise-only scatter) and 0.90–0.94 on sparse dots, 0.1–1.4 % beyond 3σ,
 //! none beyond 5σ, block Q/N 0.4–1.5 (26 blocks, limit 2.08); a decay length 30 % too long
-//! reads RMS z 1.9–2.0 on dense (Q/N 77–84), and on sparse dots RMS z 1.0–1.05 and at most
-//! 1.3 % beyond 3σ (no point test finds it) but Q/N 5.7–8.8. Before the second realisation
+//! reads RMS z 1.9–2.0 on dense (Q/N 77–84), and on sparse dots RMS z 0.99–1.05 and at most
+//! 1.3 % beyond 3σ (no point test finds it) but Q/N 5.6–8.8. Before the second realisation
 //! (σ_dic alone, one virtual map) the exact FE read RMS z 1.16 on dense speckle.
 
 use super::fe_field::GriddedField;
