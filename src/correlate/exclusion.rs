@@ -12,7 +12,6 @@ use super::occupancy::Occupancy;
 use super::plain::{plain_regions, PLAIN_FIELD, PLAIN_PATCH};
 use super::worker::Ctx;
 use super::{CorrelateOptions, Mask};
-use crate::field::Warp;
 use crate::image::Image;
 use rayon::prelude::*;
 
@@ -164,18 +163,34 @@ fn has_saturated(img: &Image) -> bool {
         .any(|r| r.iter().any(|&v| v >= 1.0))
 }
 
-/// True when the bounding box of the subset of half side `h` at (cx, cy) warped by `p`, grown
-/// by 2 px, meets a set pixel of `o`.
-pub(super) fn warped_box(cx: usize, cy: usize, h: usize, p: &Warp, o: &Occupancy) -> bool {
-    let h = h as f64;
+/// True when the bounding box of the subset of half side `h` warped by `pos` (the position of a
+/// subset offset `(dx, dy)`), grown by 2 px, meets a set pixel of `o`. The box is that of the
+/// corners for an `affine` warp, else of every pixel on the subset's edge (a smooth near-identity
+/// map keeps its extremes there).
+pub(super) fn warped_box(
+    h: usize,
+    affine: bool,
+    pos: impl Fn(f64, f64) -> (f64, f64),
+    o: &Occupancy,
+) -> bool {
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for (sx, sy) in [(-h, -h), (h, -h), (-h, h), (h, h)] {
-        let x = cx as f64 + p.u + (1.0 + p.ux) * sx + p.uy * sy;
-        let y = cy as f64 + p.v + p.vx * sx + (1.0 + p.vy) * sy;
+    let mut extend = |(x, y): (f64, f64)| {
         x0 = x0.min(x);
         y0 = y0.min(y);
         x1 = x1.max(x);
         y1 = y1.max(y);
+    };
+    let hf = h as f64;
+    for (sx, sy) in [(-hf, -hf), (hf, -hf), (-hf, hf), (hf, hf)] {
+        extend(pos(sx, sy));
+    }
+    if !affine {
+        for k in -(h as i64) + 1..h as i64 {
+            let t = k as f64;
+            for (sx, sy) in [(t, -hf), (t, hf), (-hf, t), (hf, t)] {
+                extend(pos(sx, sy));
+            }
+        }
     }
     if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite()) {
         return true;
@@ -188,16 +203,16 @@ pub(super) fn warped_box(cx: usize, cy: usize, h: usize, p: &Warp, o: &Occupancy
     )
 }
 
-/// Excludes the pixels (not yet excluded) of the subset of half side `h` at (cx, cy) whose
-/// position under `p` has a saturated or plain pixel of the deformed frame ([`deformed_map`])
-/// among its four neighbours; returns how many of them are nearest to a saturated pixel (those
-/// count against the valid share).
+/// Excludes the pixels (not yet excluded) of the subset of half side `h` whose position under
+/// the solved warp (`pos` of the subset offset `(dx, dy)`) has a saturated or plain pixel of the
+/// deformed frame ([`deformed_map`]) among its four neighbours; returns how many of them are
+/// nearest to a saturated pixel (those count against the valid share).
 pub(super) fn mark_deformed(
     excluded: &mut [bool],
     map: &[u8],
     ctx: &Ctx,
-    (cx, cy, h): (usize, usize, usize),
-    p: &Warp,
+    h: usize,
+    pos: impl Fn(f64, f64) -> (f64, f64),
 ) -> usize {
     let h = h as i64;
     let side = 2 * h + 1;
@@ -209,9 +224,7 @@ pub(super) fn mark_deformed(
             if excluded[q] {
                 continue;
             }
-            let (fx, fy) = (dx as f64, dy as f64);
-            let x = cx as f64 + p.u + (1.0 + p.ux) * fx + p.uy * fy;
-            let y = cy as f64 + p.v + p.vx * fx + (1.0 + p.vy) * fy;
+            let (x, y) = pos(dx as f64, dy as f64);
             let code = |xx: i64, yy: i64| {
                 if xx >= 0 && yy >= 0 && xx < w && yy < hh {
                     map[(yy * w + xx) as usize]

@@ -141,16 +141,13 @@ impl Subset {
         let side = 2 * half + 1;
         let n = side * side;
         let lanes = side.div_ceil(16) * 16;
-        let chunks = side.div_ceil(16);
         Subset {
             half,
             n,
             count: n as f64,
             w: vec![1.0; n],
             weighted: false,
-            lane_masks: (0..side * chunks)
-                .map(|c| chunk_mask(side, c % chunks))
-                .collect(),
+            lane_masks: full_lane_masks(side),
             cx: 0,
             cy: 0,
             f0: vec![0.0; n],
@@ -293,36 +290,16 @@ impl Subset {
         debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
         self.cx = cx;
         self.cy = cy;
-        let chunks = side.div_ceil(16);
-        match excluded.filter(|e| e.iter().any(|&x| x)) {
-            Some(e) => {
-                self.weighted = true;
-                for (w, &x) in self.w.iter_mut().zip(e) {
-                    *w = if x { 0.0 } else { 1.0 };
-                }
-                self.count = self.w.iter().sum();
-                for j in 0..side {
-                    for c in 0..chunks {
-                        let mut m = 0u16;
-                        for l in 0..(side - 16 * c).min(16) {
-                            if !e[j * side + 16 * c + l] {
-                                m |= 1 << l;
-                            }
-                        }
-                        self.lane_masks[j * chunks + c] = m;
-                    }
-                }
-            }
-            None if self.weighted => {
-                self.weighted = false;
-                self.w.fill(1.0);
-                self.count = self.n as f64;
-                for (i, m) in self.lane_masks.iter_mut().enumerate() {
-                    *m = chunk_mask(side, i % chunks);
-                }
-            }
-            None => {}
-        }
+        set_weights(
+            side,
+            excluded,
+            Weights {
+                weighted: &mut self.weighted,
+                count: &mut self.count,
+                w: &mut self.w,
+                lane_masks: &mut self.lane_masks,
+            },
+        );
         let Moments {
             sf,
             sff,
@@ -425,6 +402,60 @@ pub(crate) fn tests_load_kernel<'s, 'r, 'a>(
     r: &'r Reference<'a>,
 ) -> impl WithLanes<Output = Moments> + use<'s, 'r, 'a> {
     LoadKernel { s, r }
+}
+
+/// The per-pixel weights of a subset (first or higher order) as its load keeps them: whether
+/// any is 0, the count of pixels of weight 1, the weights (row-major) and the 16-lane masks of
+/// the pixels of weight 1 per subset row and chunk of 16 columns (`row · chunks + chunk`).
+pub(crate) struct Weights<'a> {
+    pub(crate) weighted: &'a mut bool,
+    pub(crate) count: &'a mut f64,
+    pub(crate) w: &'a mut [f64],
+    pub(crate) lane_masks: &'a mut [u16],
+}
+
+/// Sets the weights of a subset of `side` px: 0 where `excluded` (row-major, `side²` entries)
+/// is true, 1 elsewhere; `None` (or no pixel excluded) gives every pixel weight 1 (and leaves
+/// weights that are all 1 untouched).
+pub(crate) fn set_weights(side: usize, excluded: Option<&[bool]>, s: Weights) {
+    let chunks = side.div_ceil(16);
+    match excluded.filter(|e| e.iter().any(|&x| x)) {
+        Some(e) => {
+            *s.weighted = true;
+            for (w, &x) in s.w.iter_mut().zip(e) {
+                *w = if x { 0.0 } else { 1.0 };
+            }
+            *s.count = s.w.iter().sum();
+            for j in 0..side {
+                for c in 0..chunks {
+                    let mut m = 0u16;
+                    for l in 0..(side - 16 * c).min(16) {
+                        if !e[j * side + 16 * c + l] {
+                            m |= 1 << l;
+                        }
+                    }
+                    s.lane_masks[j * chunks + c] = m;
+                }
+            }
+        }
+        None if *s.weighted => {
+            *s.weighted = false;
+            s.w.fill(1.0);
+            *s.count = (side * side) as f64;
+            for (i, m) in s.lane_masks.iter_mut().enumerate() {
+                *m = chunk_mask(side, i % chunks);
+            }
+        }
+        None => {}
+    }
+}
+
+/// The lane masks of a subset of `side` px with every pixel of weight 1 (as [`Weights`]).
+pub(crate) fn full_lane_masks(side: usize) -> Vec<u16> {
+    let chunks = side.div_ceil(16);
+    (0..side * chunks)
+        .map(|c| chunk_mask(side, c % chunks))
+        .collect()
 }
 
 /// The lanes of chunk `c` (columns `16c..`) that lie inside a subset row of `side` pixels.

@@ -1,6 +1,9 @@
 //! The per-point work of a correlation: the shared, read-only context [`Ctx`] of one frame pair
-//! and the per-thread [`Worker`] that solves a point (first- or second-order IC-GN, pixel
-//! exclusions of both frames, predicted σ factors) or seeds one by FFT cross-correlation.
+//! and the per-thread [`Worker`] that solves a point (IC-GN of any shape order, pixel
+//! exclusions of both frames as weights, predicted σ factors) or seeds one by FFT
+//! cross-correlation. One solve path serves every order ([`Shape`]): the first order differs
+//! only in its noise-derived ZNCC threshold and in growing a subset without excluded pixels
+//! whose solve ran away.
 //!
 //! A solved ok point carries `(H⁻¹)_uu` and `(H⁻¹)_vv` (times the share of the gradient energy
 //! above the noise) in `sigma_u`, `sigma_v`; the driver scales them by the noise.
@@ -105,13 +108,8 @@ impl Ctx<'_> {
 
 /// Per-thread solver with timing.
 pub(super) struct Worker {
-    /// First-order subsets by growth level (level `i`: half side `subset/2 + 3i`), each made
-    /// when first needed and reused between points.
-    subsets: Vec<Option<Subset>>,
-    /// Second-order subsets likewise, when the options ask for them.
-    subsets2: Vec<Option<Subset2>>,
-    /// Third- and fourth-order subsets likewise.
-    subsets_n: Vec<Option<SubsetN>>,
+    /// The subsets of each shape order by growth level, each made when first needed.
+    levels: Levels,
     /// Per-pixel exclusion of the current subset (row-major, `side²` entries).
     pub(super) excluded: Vec<bool>,
     /// This worker's work: seeds tried, IC-GN runs and their iterations, CPU seconds in FFT
@@ -139,9 +137,11 @@ impl Worker {
     pub(super) fn new(ctx: &Ctx) -> Self {
         let levels = (ctx.opts.largest_subset() - ctx.opts.subset) / (2 * GROW) + 1;
         Worker {
-            subsets: (0..levels).map(|_| None).collect(),
-            subsets2: (0..levels).map(|_| None).collect(),
-            subsets_n: (0..levels).map(|_| None).collect(),
+            levels: Levels {
+                first: (0..levels).map(|_| None).collect(),
+                second: (0..levels).map(|_| None).collect(),
+                higher: (0..levels).map(|_| None).collect(),
+            },
             excluded: Vec::with_capacity(ctx.opts.largest_subset().pow(2)),
             work: SolverStats::default(),
         }
@@ -154,216 +154,38 @@ impl Worker {
         ctx: &Ctx,
         half: usize,
     ) -> (&mut Subset, &[bool]) {
-        (Self::first(&mut self.subsets, ctx, half), &self.excluded)
+        (
+            level_of::<Subset>(&mut self.levels, ctx, half),
+            &self.excluded,
+        )
     }
 
-    fn first<'s>(subsets: &'s mut [Option<Subset>], ctx: &Ctx, half: usize) -> &'s mut Subset {
-        let level = (half - ctx.opts.subset / 2) / GROW;
-        subsets[level].get_or_insert_with(|| {
-            let mut s = Subset::with_isa(half, ctx.opts.isa());
-            s.f64_copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
-            s
-        })
-    }
-
-    /// Solves the point at (cx, cy) with a subset without pixel weights (second and higher
-    /// orders), from half side `h` growing up to `h_max` as [`Worker::solve`] describes: a subset
-    /// with an excluded pixel is not solved (`saturated` or `no-texture`).
-    #[allow(clippy::too_many_arguments)]
-    fn solve_unweighted<S: Unweighted>(
-        &mut self,
-        ctx: &Ctx,
-        (cx, cy): (usize, usize),
-        mut h: usize,
-        h_max: usize,
-        p0: Warp,
-        pick: fn(&mut Worker) -> &mut Vec<Option<S>>,
-        make: impl Fn(usize) -> S,
-    ) -> Point {
-        let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
-        loop {
-            let (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
-            if any {
-                return Point::invalid(if saturated > 0 {
-                    Status::Saturated
-                } else {
-                    Status::NoTexture
-                });
-            }
-            let level = (h - ctx.opts.subset / 2) / GROW;
-            let s = pick(self)[level].get_or_insert_with(|| make(h));
-            let n = ((2 * h + 1) * (2 * h + 1)) as f64;
-            let loaded = s.load(&ctx.refs, cx, cy, ctx.min_texture * n0 / n);
-            let grown = || next_half(ctx, (cx, cy), h, h_max);
-            match loaded {
-                Ok(()) => {
-                    let (du, dv) = s.inverse_diagonal();
-                    let (ex, ey) = s.energy();
-                    let noise = n * ctx.gradient_noise;
-                    let du = du * uncertainty::signal_share(ex, noise);
-                    let dv = dv * uncertainty::signal_share(ey, noise);
-                    if let Some(g) = (!ctx.precise_enough(du, dv)).then(grown).flatten() {
-                        h = g;
-                        continue;
-                    }
-                    let mut pt = s.solve(ctx.spline, p0, &ctx.stop);
-                    if pt.is_ok() {
-                        (pt.sigma_u, pt.sigma_v) = (du, dv);
-                    }
-                    return pt;
-                }
-                Err(Status::NoTexture) => match grown() {
-                    Some(g) => h = g,
-                    None => return Point::invalid(Status::NoTexture),
-                },
-                Err(s) => return Point::invalid(s),
-            }
-        }
-    }
-
-    /// Solves point k from warp `p0` (the subset passed its pre-check). The subset starts at
-    /// the pre-check's size and grows by [`GROW`] px a side, up to the largest size that fits
-    /// ([`super::precheck::largest_half`]) and as long as the grown subset may be solved
-    /// ([`super::precheck::may_grow_to`]): while its Gauss–Newton matrix predicts a σ above
-    /// `max_sigma` ([`Ctx::precise_enough`]) or its texture fails the load, when the solve
-    /// diverges or takes more than half the iteration cap (again from `p0`), and when the
-    /// deformed frame's exclusions leave it imprecise (from the warp solved so far). Every
-    /// decision depends on the point and its starting warp only, so the field is the same for
-    /// any thread count. Pixels excluded in the reference have weight 0; when the deformed frame has
-    /// saturated pixels, those the solved warp puts next to one are excluded too and the point
-    /// is solved again from its result (twice at most). An ok point carries `(H⁻¹)_uu` and
-    /// `(H⁻¹)_vv` (times the signal share) in `sigma_u`, `sigma_v` until
-    /// [`super::correlate`] scales them by the noise, and its subset side in `subset_px`.
+    /// Solves point k from warp `p0` (the subset passed its pre-check) with the options' shape
+    /// order. The subset starts at the pre-check's size and grows by [`GROW`] px a side, up to
+    /// the largest size that fits ([`super::precheck::largest_half`]) and as long as the grown
+    /// subset may be solved ([`super::precheck::may_grow_to`]): while its Gauss–Newton matrix
+    /// predicts a σ above `max_sigma` ([`Ctx::precise_enough`]) or its texture fails the load,
+    /// when the solve diverges or takes more than half the iteration cap (again from `p0`; at
+    /// the higher orders only a subset with excluded pixels, as today's unweighted ones keep
+    /// their size), and when the deformed frame's exclusions leave it imprecise (from the warp
+    /// solved so far). Every decision depends on the point and its starting warp only, so the
+    /// field is the same for any thread count. Pixels excluded in the reference have weight 0,
+    /// at every shape order; when the deformed frame has saturated (or plain) pixels, those the
+    /// solved warp (all its terms) puts next to one are excluded too and the point is solved
+    /// again from its result (twice at most); when the saturated ones leave less than
+    /// `min_valid_share` of the subset it is `saturated`. An ok point carries `(H⁻¹)_uu` and
+    /// `(H⁻¹)_vv` of its weighted Gauss–Newton matrix (times the signal share) in `sigma_u`,
+    /// `sigma_v` until [`super::correlate`] scales them by the noise, and its subset side in
+    /// `subset_px`.
     pub(super) fn solve(&mut self, ctx: &Ctx, k: usize, p0: Warp) -> Point {
         let t = Instant::now();
         let (cx, cy) = ctx.centre(k);
         let h_max = super::precheck::largest_half(ctx, cx, cy);
-        let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
-        let mut h = ctx.start_half(k);
-        let mut pt = if ctx.opts.shape_order == 2 {
-            let isa = ctx.opts.isa();
-            let copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
-            self.solve_unweighted(
-                ctx,
-                (cx, cy),
-                h,
-                h_max,
-                p0,
-                |w| &mut w.subsets2,
-                |h| {
-                    let mut s = Subset2::with_isa(h, isa);
-                    s.f64_copies = copies;
-                    s
-                },
-            )
-        } else if ctx.opts.shape_order > 2 {
-            let order = ctx.opts.shape_order;
-            self.solve_unweighted(
-                ctx,
-                (cx, cy),
-                h,
-                h_max,
-                p0,
-                |w| &mut w.subsets_n,
-                |h| SubsetN::new(h, order),
-            )
-        } else {
-            let mut warp = p0;
-            let mut rounds = 0;
-            let (mut any, mut saturated) = self.reference_exclusions(ctx, cx, cy, h);
-            loop {
-                let n = self.excluded.len() as f64;
-                let excluded = any || rounds > 0;
-                let subset = Self::first(&mut self.subsets, ctx, h);
-                let loaded = subset.load_weighted(
-                    &ctx.refs,
-                    cx,
-                    cy,
-                    ctx.min_texture * n0 / n,
-                    excluded.then_some(&self.excluded[..]),
-                );
-                // the next larger subset, if it fits
-                let grown = || next_half(ctx, (cx, cy), h, h_max);
-                let mut pt = match loaded {
-                    Ok(()) => {
-                        let (du, dv) = uncertainty::inverse_diagonal(subset);
-                        let (ex, ey) = subset.energy;
-                        let noise = subset.count * ctx.gradient_noise;
-                        let du = du * uncertainty::signal_share(ex, noise);
-                        let dv = dv * uncertainty::signal_share(ey, noise);
-                        let imprecise = rounds == 0 && !ctx.precise_enough(du, dv);
-                        if let Some(g) = imprecise.then(grown).flatten() {
-                            h = g;
-                            (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
-                            continue;
-                        }
-                        let stop = Stopping {
-                            min_zncc: ctx.noise.min_zncc(subset.count, subset.df * subset.df),
-                            ..ctx.stop
-                        };
-                        let mut pt = icgn::first_order::solve(subset, ctx.spline, warp, &stop);
-                        (pt.sigma_u, pt.sigma_v) = (du, dv);
-                        pt
-                    }
-                    // too little texture, before solving or once the deformed frame's
-                    // exclusions are added: a larger subset (from the warp solved so far)
-                    Err(Status::NoTexture) => match grown() {
-                        Some(g) => {
-                            h = g;
-                            (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
-                            rounds = 0;
-                            continue;
-                        }
-                        None => Point::invalid(Status::NoTexture),
-                    },
-                    Err(s) => Point::invalid(s),
-                };
-                if pt.is_ok() && rounds < 2 {
-                    let meets = ctx
-                        .occupancy_def
-                        .as_ref()
-                        .is_some_and(|o| warped_box(cx, cy, h, &pt.warp, o));
-                    if let (true, Some(map)) = (meets, ctx.excluded_def) {
-                        let before = self.excluded.iter().filter(|&&e| e).count();
-                        let added =
-                            mark_deformed(&mut self.excluded, map, ctx, (cx, cy, h), &pt.warp);
-                        if self.excluded.iter().filter(|&&e| e).count() > before {
-                            saturated += added;
-                            if saturated as f64 > (1.0 - ctx.opts.min_valid_share) * n {
-                                break Point::invalid(Status::Saturated);
-                            }
-                            warp = pt.warp;
-                            rounds += 1;
-                            continue;
-                        }
-                    }
-                }
-                // a solve that ran away or crawled (more than half the iteration cap: a flat
-                // valley of the ZNSSD, the subset's texture barely fixes the warp): a larger
-                // subset, from the starting warp
-                let slow = pt.iterations > ctx.opts.max_iterations / 2;
-                let ran_away = pt.status == Status::Diverged || (pt.is_ok() && slow);
-                if let Some(g) = ran_away.then(grown).flatten() {
-                    h = g;
-                    (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
-                    (warp, rounds) = (p0, 0);
-                    continue;
-                }
-                // the deformed frame's exclusions left too few pixels: a larger subset, from
-                // this solution
-                let thinned =
-                    pt.is_ok() && rounds > 0 && !ctx.precise_enough(pt.sigma_u, pt.sigma_v);
-                if let Some(g) = thinned.then(grown).flatten() {
-                    h = g;
-                    (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
-                    (warp, rounds) = (pt.warp, 0);
-                    continue;
-                }
-                if !pt.is_ok() {
-                    (pt.sigma_u, pt.sigma_v) = (f64::NAN, f64::NAN);
-                }
-                break pt;
-            }
+        let h = ctx.start_half(k);
+        let (mut pt, h) = match ctx.opts.shape_order {
+            1 => self.solve_shape::<Subset>(ctx, (cx, cy), h, h_max, p0),
+            2 => self.solve_shape::<Subset2>(ctx, (cx, cy), h, h_max, p0),
+            _ => self.solve_shape::<SubsetN>(ctx, (cx, cy), h, h_max, p0),
         };
         if pt.is_ok() {
             pt.subset_px = (2 * h + 1) as u16;
@@ -372,6 +194,114 @@ impl Worker {
         self.work.solves += 1;
         self.work.iterations += pt.iterations as usize;
         pt
+    }
+
+    /// [`Worker::solve`] with the subsets of shape `S`, from half side `h` growing up to
+    /// `h_max`; returns the point and the half side it was solved at.
+    fn solve_shape<S: Shape>(
+        &mut self,
+        ctx: &Ctx,
+        (cx, cy): (usize, usize),
+        mut h: usize,
+        h_max: usize,
+        p0: Warp,
+    ) -> (Point, usize) {
+        let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
+        let mut warp = p0;
+        let mut rounds = 0;
+        let (mut any, mut saturated) = self.reference_exclusions(ctx, cx, cy, h);
+        let pt = loop {
+            let n = self.excluded.len() as f64;
+            let excluded = any || rounds > 0;
+            let subset = level_of::<S>(&mut self.levels, ctx, h);
+            let loaded = subset.load_weighted(
+                &ctx.refs,
+                cx,
+                cy,
+                ctx.min_texture * n0 / n,
+                excluded.then_some(&self.excluded[..]),
+            );
+            // the next larger subset, if it fits
+            let grown = || next_half(ctx, (cx, cy), h, h_max);
+            let (mut pt, params) = match loaded {
+                Ok(()) => {
+                    let (du, dv) = subset.inverse_diagonal();
+                    let (ex, ey) = subset.energy();
+                    let noise = subset.count() * ctx.gradient_noise;
+                    let du = du * uncertainty::signal_share(ex, noise);
+                    let dv = dv * uncertainty::signal_share(ey, noise);
+                    let imprecise = rounds == 0 && !ctx.precise_enough(du, dv);
+                    if let Some(g) = imprecise.then(grown).flatten() {
+                        h = g;
+                        (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                        continue;
+                    }
+                    let stop = subset.stopping(ctx);
+                    let (mut pt, params) = subset.solve(ctx.spline, warp, &stop);
+                    (pt.sigma_u, pt.sigma_v) = (du, dv);
+                    (pt, Some(params))
+                }
+                // too little texture, before solving or once the deformed frame's
+                // exclusions are added: a larger subset (from the warp solved so far)
+                Err(Status::NoTexture) => match grown() {
+                    Some(g) => {
+                        h = g;
+                        (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                        rounds = 0;
+                        continue;
+                    }
+                    None => (Point::invalid(Status::NoTexture), None),
+                },
+                Err(s) => (Point::invalid(s), None),
+            };
+            if let (true, Some(p)) = (pt.is_ok() && rounds < 2, params) {
+                let subset = &*subset;
+                let pos = |dx, dy| subset.position(&p, (cx as f64, cy as f64), dx, dy);
+                let meets = ctx
+                    .occupancy_def
+                    .as_ref()
+                    .is_some_and(|o| warped_box(h, S::AFFINE, pos, o));
+                if let (true, Some(map)) = (meets, ctx.excluded_def) {
+                    let before = self.excluded.iter().filter(|&&e| e).count();
+                    let added = mark_deformed(&mut self.excluded, map, ctx, h, pos);
+                    if self.excluded.iter().filter(|&&e| e).count() > before {
+                        saturated += added;
+                        if saturated as f64 > (1.0 - ctx.opts.min_valid_share) * n {
+                            break Point::invalid(Status::Saturated);
+                        }
+                        warp = pt.warp;
+                        rounds += 1;
+                        continue;
+                    }
+                }
+            }
+            // a solve that ran away or crawled (more than half the iteration cap: a flat valley
+            // of the ZNSSD, the subset's texture barely fixes the warp), at the first order or
+            // on a subset with excluded pixels: a larger subset, from the starting warp
+            let slow = pt.iterations > ctx.opts.max_iterations / 2;
+            let ran_away =
+                (S::REGROWS || excluded) && (pt.status == Status::Diverged || (pt.is_ok() && slow));
+            if let Some(g) = ran_away.then(grown).flatten() {
+                h = g;
+                (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                (warp, rounds) = (p0, 0);
+                continue;
+            }
+            // the deformed frame's exclusions left too few pixels: a larger subset, from
+            // this solution
+            let thinned = pt.is_ok() && rounds > 0 && !ctx.precise_enough(pt.sigma_u, pt.sigma_v);
+            if let Some(g) = thinned.then(grown).flatten() {
+                h = g;
+                (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                (warp, rounds) = (pt.warp, 0);
+                continue;
+            }
+            if !pt.is_ok() {
+                (pt.sigma_u, pt.sigma_v) = (f64::NAN, f64::NAN);
+            }
+            break pt;
+        };
+        (pt, h)
     }
 
     /// Fills `excluded` with the reference exclusions of the subset of half side `h` at
@@ -456,30 +386,124 @@ impl Worker {
     }
 }
 
-/// A subset solved without pixel weights: the second-order [`Subset2`] and the higher-order
-/// [`SubsetN`].
-trait Unweighted {
-    fn load(
-        &mut self,
-        r: &Reference,
-        cx: usize,
-        cy: usize,
-        min_texture: f64,
-    ) -> super::subset::Loaded;
-    fn inverse_diagonal(&self) -> (f64, f64);
-    fn energy(&self) -> (f64, f64);
-    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> Point;
+/// The subsets of each shape order by growth level (level `i`: half side `subset/2 + 3i`).
+struct Levels {
+    first: Vec<Option<Subset>>,
+    second: Vec<Option<Subset2>>,
+    higher: Vec<Option<SubsetN>>,
 }
 
-impl Unweighted for Subset2 {
-    fn load(
+/// The subset of shape `S` and half side `half` (a growth level of `ctx`), made when first
+/// needed and reused between points.
+fn level_of<'l, S: Shape>(levels: &'l mut Levels, ctx: &Ctx, half: usize) -> &'l mut S {
+    let level = (half - ctx.opts.subset / 2) / GROW;
+    S::levels(levels)[level].get_or_insert_with(|| S::make(ctx, half))
+}
+
+/// A weighted subset of one shape order as the solve path uses it: the first-order [`Subset`],
+/// the second-order [`Subset2`] and the higher-order [`SubsetN`].
+trait Shape: Sized {
+    /// The solved shape parameters (the warp of every subset pixel).
+    type Params: Copy;
+    /// Whether the warp is affine (its extremes over the square at the corners).
+    const AFFINE: bool;
+    /// Whether a solve that diverges or crawls is tried again on a larger subset even when no
+    /// pixel of it is excluded (one with excluded pixels always is).
+    const REGROWS: bool;
+    fn levels(l: &mut Levels) -> &mut Vec<Option<Self>>;
+    fn make(ctx: &Ctx, half: usize) -> Self;
+    fn load_weighted(
         &mut self,
         r: &Reference,
         cx: usize,
         cy: usize,
         min_texture: f64,
+        excluded: Option<&[bool]>,
+    ) -> super::subset::Loaded;
+    /// `((H⁻¹)_uu, (H⁻¹)_vv)` of the loaded (weighted) Gauss–Newton matrix.
+    fn inverse_diagonal(&self) -> (f64, f64);
+    /// `Σ f_x²` and `Σ f_y²` over the pixels of weight 1.
+    fn energy(&self) -> (f64, f64);
+    /// The pixels of weight 1.
+    fn count(&self) -> f64;
+    /// The stopping rules of a solve: the first order's ZNCC threshold comes from the noise
+    /// and the subset; the higher orders keep the context's.
+    fn stopping(&self, ctx: &Ctx) -> Stopping;
+    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> (Point, Self::Params);
+    /// The position of subset offset `(dx, dy)` of the subset centred at `c` under `p`.
+    fn position(&self, p: &Self::Params, c: (f64, f64), dx: f64, dy: f64) -> (f64, f64);
+}
+
+impl Shape for Subset {
+    type Params = Warp;
+    const AFFINE: bool = true;
+    const REGROWS: bool = true;
+    fn levels(l: &mut Levels) -> &mut Vec<Option<Self>> {
+        &mut l.first
+    }
+    fn make(ctx: &Ctx, half: usize) -> Self {
+        let mut s = Subset::with_isa(half, ctx.opts.isa());
+        s.f64_copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
+        s
+    }
+    fn load_weighted(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+        excluded: Option<&[bool]>,
     ) -> super::subset::Loaded {
-        Subset2::load(self, r, cx, cy, min_texture)
+        Subset::load_weighted(self, r, cx, cy, min_texture, excluded)
+    }
+    fn inverse_diagonal(&self) -> (f64, f64) {
+        uncertainty::inverse_diagonal(self)
+    }
+    fn energy(&self) -> (f64, f64) {
+        self.energy
+    }
+    fn count(&self) -> f64 {
+        self.count
+    }
+    fn stopping(&self, ctx: &Ctx) -> Stopping {
+        Stopping {
+            min_zncc: ctx.noise.min_zncc(self.count, self.df * self.df),
+            ..ctx.stop
+        }
+    }
+    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> (Point, Warp) {
+        let pt = icgn::first_order::solve(self, g, p0, stop);
+        (pt, pt.warp)
+    }
+    fn position(&self, p: &Warp, (cx, cy): (f64, f64), dx: f64, dy: f64) -> (f64, f64) {
+        (
+            cx + p.u + (1.0 + p.ux) * dx + p.uy * dy,
+            cy + p.v + p.vx * dx + (1.0 + p.vy) * dy,
+        )
+    }
+}
+
+impl Shape for Subset2 {
+    type Params = [f64; 12];
+    const AFFINE: bool = false;
+    const REGROWS: bool = false;
+    fn levels(l: &mut Levels) -> &mut Vec<Option<Self>> {
+        &mut l.second
+    }
+    fn make(ctx: &Ctx, half: usize) -> Self {
+        let mut s = Subset2::with_isa(half, ctx.opts.isa());
+        s.f64_copies = ctx.opts.kernel != crate::image::interp::Kernel::CubicBSpline;
+        s
+    }
+    fn load_weighted(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+        excluded: Option<&[bool]>,
+    ) -> super::subset::Loaded {
+        Subset2::load_weighted(self, r, cx, cy, min_texture, excluded)
     }
     fn inverse_diagonal(&self) -> (f64, f64) {
         Subset2::inverse_diagonal(self)
@@ -487,20 +511,39 @@ impl Unweighted for Subset2 {
     fn energy(&self) -> (f64, f64) {
         self.energy
     }
-    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
-        icgn::second_order::solve(self, g, p0, stop)
+    fn count(&self) -> f64 {
+        self.count
+    }
+    fn stopping(&self, ctx: &Ctx) -> Stopping {
+        ctx.stop
+    }
+    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> (Point, [f64; 12]) {
+        icgn::second_order::solve_with_params(self, g, p0, stop)
+    }
+    fn position(&self, p: &[f64; 12], c: (f64, f64), dx: f64, dy: f64) -> (f64, f64) {
+        icgn::second_order::position(p, c, dx, dy)
     }
 }
 
-impl Unweighted for SubsetN {
-    fn load(
+impl Shape for SubsetN {
+    type Params = [f64; icgn::polynomial::P];
+    const AFFINE: bool = false;
+    const REGROWS: bool = false;
+    fn levels(l: &mut Levels) -> &mut Vec<Option<Self>> {
+        &mut l.higher
+    }
+    fn make(ctx: &Ctx, half: usize) -> Self {
+        SubsetN::new(half, ctx.opts.shape_order)
+    }
+    fn load_weighted(
         &mut self,
         r: &Reference,
         cx: usize,
         cy: usize,
         min_texture: f64,
+        excluded: Option<&[bool]>,
     ) -> super::subset::Loaded {
-        SubsetN::load(self, r, cx, cy, min_texture)
+        SubsetN::load_weighted(self, r, cx, cy, min_texture, excluded)
     }
     fn inverse_diagonal(&self) -> (f64, f64) {
         SubsetN::inverse_diagonal(self)
@@ -508,7 +551,16 @@ impl Unweighted for SubsetN {
     fn energy(&self) -> (f64, f64) {
         self.energy
     }
-    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
-        SubsetN::solve(self, g, p0, stop)
+    fn count(&self) -> f64 {
+        self.count
+    }
+    fn stopping(&self, ctx: &Ctx) -> Stopping {
+        ctx.stop
+    }
+    fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> (Point, Self::Params) {
+        self.solve_with_params(g, p0, stop)
+    }
+    fn position(&self, p: &Self::Params, _c: (f64, f64), dx: f64, dy: f64) -> (f64, f64) {
+        SubsetN::position(self, p, (dx, dy))
     }
 }

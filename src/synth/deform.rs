@@ -11,6 +11,8 @@
 //!   outside it `E_yy(d) = e_far·(1 + (k − 1)·exp(−d/δ))` at distance `d` from the band edge,
 //!   `v` depending on `Y` only (`v_y = √(1 + 2E_yy) − 1`, integrated in closed form) and a uniform
 //!   `E_xx` from `u = (√(1 + 2 e_xx) − 1)(X − c_x)`; `E_xy = 0`;
+//! - a quadratic field about c: `u = t + A·ξ + ½ ξᵀ B_u ξ` (and v with `B_v`), ξ = X − c, whose
+//!   gradient is `A + B ξ` (exactly the second-order shape function's model);
 //! - a sinusoid: one displacement component `A·sin(2π s / P + φ)` along x or y;
 //! - the star of the DIC Challenge 2.0: `v = A·cos θ`, `θ = 2π(Y − y_c)/p(X)`, with the period
 //!   growing linearly across the width, `p(X) = p₀ + (p₁ − p₀)·X/W`, so that the centre line
@@ -60,6 +62,37 @@ pub enum Deformation {
         vx: f64,
         /// `∂v/∂y`.
         vy: f64,
+        /// Centre of the map, x (px).
+        cx: f64,
+        /// Centre of the map, y (px).
+        cy: f64,
+    },
+    /// `u = t + A·ξ + ½ ξᵀ B_u ξ`, `v = … + ½ ξᵀ B_v ξ` with `ξ = X − c` (see module docs).
+    Quadratic {
+        /// u at the centre (px).
+        u0: f64,
+        /// v at the centre (px).
+        v0: f64,
+        /// `∂u/∂x` at the centre.
+        ux: f64,
+        /// `∂u/∂y` at the centre.
+        uy: f64,
+        /// `∂v/∂x` at the centre.
+        vx: f64,
+        /// `∂v/∂y` at the centre.
+        vy: f64,
+        /// `∂²u/∂x²` (1/px).
+        uxx: f64,
+        /// `∂²u/∂x∂y` (1/px).
+        uxy: f64,
+        /// `∂²u/∂y²` (1/px).
+        uyy: f64,
+        /// `∂²v/∂x²` (1/px).
+        vxx: f64,
+        /// `∂²v/∂x∂y` (1/px).
+        vxy: f64,
+        /// `∂²v/∂y²` (1/px).
+        vyy: f64,
         /// Centre of the map, x (px).
         cx: f64,
         /// Centre of the map, y (px).
@@ -115,13 +148,15 @@ pub enum Deformation {
 }
 
 /// The parameters of a [`Deformation`] by position, so that a method binds those it uses in one
-/// pattern: `Affine(t, A, c)` for `u = t + A·(X − c)`; `Layer([y_b, w, e_band, e_far, k, δ],
+/// pattern: `Affine(t, A, c)` for `u = t + A·(X − c)`; `Quad(t, A, [B_u, B_v], c)` with
+/// `B = [∂²/∂x², ∂²/∂x∂y, ∂²/∂y²]`; `Layer([y_b, w, e_band, e_far, k, δ],
 /// [e_xx, c_x])` for the boundary layer (band centre and width, band and far strain, peak ratio,
 /// decay length; the uniform E_xx and its centre); `Sine(component, along, [A, P, φ])`;
 /// `Star([A or ε, p₀, p₁, W, y_c], strain)`.
 #[derive(Clone, Copy)]
 enum Parts {
     Affine([f64; 2], [[f64; 2]; 2], [f64; 2]),
+    Quad([f64; 2], [[f64; 2]; 2], [[f64; 3]; 2], [f64; 2]),
     Layer([f64; 6], [f64; 2]),
     Sine(Component, Axis, [f64; 3]),
     Star([f64; 5], bool),
@@ -142,6 +177,27 @@ impl Deformation {
                 cx,
                 cy,
             } => Parts::Affine([u0, v0], [[ux, uy], [vx, vy]], [cx, cy]),
+            Deformation::Quadratic {
+                u0,
+                v0,
+                ux,
+                uy,
+                vx,
+                vy,
+                uxx,
+                uxy,
+                uyy,
+                vxx,
+                vxy,
+                vyy,
+                cx,
+                cy,
+            } => Parts::Quad(
+                [u0, v0],
+                [[ux, uy], [vx, vy]],
+                [[uxx, uxy, uyy], [vxx, vxy, vyy]],
+                [cx, cy],
+            ),
             Deformation::BoundaryLayer {
                 band_centre_y: y_b,
                 band_width: w,
@@ -227,6 +283,26 @@ impl Deformation {
             cy: c[1],
         }
     }
+    /// The quadratic field about `c` with displacement `t`, gradient `a` (`[[u_x, u_y], [v_x,
+    /// v_y]]`) at `c` and second derivatives `b` (`[[u_xx, u_xy, u_yy], [v_xx, v_xy, v_yy]]`).
+    pub fn quadratic(t: [f64; 2], a: [[f64; 2]; 2], b: [[f64; 3]; 2], c: [f64; 2]) -> Self {
+        Deformation::Quadratic {
+            u0: t[0],
+            v0: t[1],
+            ux: a[0][0],
+            uy: a[0][1],
+            vx: a[1][0],
+            vy: a[1][1],
+            uxx: b[0][0],
+            uxy: b[0][1],
+            uyy: b[0][2],
+            vxx: b[1][0],
+            vxy: b[1][1],
+            vyy: b[1][2],
+            cx: c[0],
+            cy: c[1],
+        }
+    }
     /// Uniform stretch with displacement gradients `u_x = sx`, `v_y = sy`, plus a shift, about `c`.
     pub fn uniform_strain(sx: f64, sy: f64, shift: [f64; 2], c: [f64; 2]) -> Self {
         Self::affine(shift, [[sx, 0.0], [0.0, sy]], c)
@@ -248,6 +324,28 @@ impl Deformation {
                 let g = Gradient { ux, uy, vx, vy };
                 if g.jacobian() <= 0.05 {
                     return Err(Error::param("affine field folds or collapses the image"));
+                }
+            }
+            Parts::Quad(t, a, b, c) => {
+                let mut values = [t[0], t[1], c[0], c[1]]
+                    .into_iter()
+                    .chain(a.concat())
+                    .chain(b.concat());
+                if !values.all(f64::is_finite) {
+                    return Err(Error::param("quadratic field: non-finite parameter"));
+                }
+                // (where it folds away from the centre depends on the frame: rendering fails
+                // there)
+                let g = Gradient {
+                    ux: a[0][0],
+                    uy: a[0][1],
+                    vx: a[1][0],
+                    vy: a[1][1],
+                };
+                if g.jacobian() <= 0.05 {
+                    return Err(Error::param(
+                        "quadratic field folds or collapses the image at its centre",
+                    ));
                 }
             }
             Parts::Layer([y_b, w, e_band, e_far, k, delta], [e_xx, cx]) => {
@@ -303,6 +401,15 @@ impl Deformation {
     pub fn separable(&self) -> bool {
         match *self {
             Deformation::Affine { uy, vx, .. } => uy == 0.0 && vx == 0.0,
+            Deformation::Quadratic {
+                uy,
+                vx,
+                uxy,
+                uyy,
+                vxx,
+                vxy,
+                ..
+            } => [uy, vx, uxy, uyy, vxx, vxy].iter().all(|&g| g == 0.0),
             Deformation::BoundaryLayer { .. } => true,
             Deformation::Sinusoid {
                 component, along, ..
@@ -320,6 +427,17 @@ impl Deformation {
             Parts::Affine([u0, v0], [[ux, uy], [vx, vy]], [cx, cy]) => {
                 let (dx, dy) = (x - cx, y - cy);
                 [u0 + ux * dx + uy * dy, v0 + vx * dx + vy * dy]
+            }
+            Parts::Quad(t, a, b, [cx, cy]) => {
+                let (dx, dy) = (x - cx, y - cy);
+                let q = [0.5 * dx * dx, dx * dy, 0.5 * dy * dy];
+                std::array::from_fn(|c| {
+                    t[c] + a[c][0] * dx
+                        + a[c][1] * dy
+                        + b[c][0] * q[0]
+                        + b[c][1] * q[1]
+                        + b[c][2] * q[2]
+                })
             }
             Parts::Layer(_, [e_xx, cx]) => {
                 let gx = (1.0 + 2.0 * e_xx).sqrt() - 1.0;
@@ -343,6 +461,17 @@ impl Deformation {
     pub fn gradient(&self, x: f64, y: f64) -> Gradient {
         match self.parts() {
             Parts::Affine(_, [[ux, uy], [vx, vy]], _) => Gradient { ux, uy, vx, vy },
+            Parts::Quad(_, a, b, [cx, cy]) => {
+                let (dx, dy) = (x - cx, y - cy);
+                let d = |c: usize| {
+                    (
+                        a[c][0] + b[c][0] * dx + b[c][1] * dy,
+                        a[c][1] + b[c][1] * dx + b[c][2] * dy,
+                    )
+                };
+                let ((ux, uy), (vx, vy)) = (d(0), d(1));
+                Gradient { ux, uy, vx, vy }
+            }
             Parts::Layer(_, [e_xx, _]) => Gradient {
                 ux: (1.0 + 2.0 * e_xx).sqrt() - 1.0,
                 uy: 0.0,
@@ -631,6 +760,12 @@ mod tests {
             },
             stars()[0].clone(),
             stars()[1].clone(),
+            Deformation::quadratic(
+                [1.0, -0.5],
+                [[0.1, -0.05], [0.08, 0.12]],
+                [[0.002, -0.001, 0.0015], [-0.0015, 0.002, 0.001]],
+                [50.0, 55.0],
+            ),
         ];
         for f in &fields {
             f.validate().unwrap();
@@ -644,6 +779,48 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The quadratic field: its gradient against central differences of its displacement
+    /// (exact for a quadratic up to rounding), its second differences against the parameters,
+    /// and its separability.
+    #[test]
+    fn quadratic_gradient_matches_finite_differences() {
+        let b = [[0.002, -0.001, 0.0015], [-0.0015, 0.002, 0.001]];
+        let f = Deformation::quadratic([1.0, -0.5], [[0.1, -0.05], [0.08, 0.12]], b, [50.0, 55.0]);
+        f.validate().unwrap();
+        let h = 0.5;
+        for (x, y) in [(50.0, 55.0), (10.0, 90.0), (80.0, 20.0)] {
+            let d = |dx: f64, dy: f64| f.displacement(x + dx, y + dy);
+            let g = f.gradient(x, y);
+            let fd = |c: usize, ex: f64, ey: f64| {
+                (d(ex * h, ey * h)[c] - d(-ex * h, -ey * h)[c]) / (2.0 * h)
+            };
+            for (got, want) in [
+                (g.ux, fd(0, 1.0, 0.0)),
+                (g.uy, fd(0, 0.0, 1.0)),
+                (g.vx, fd(1, 1.0, 0.0)),
+                (g.vy, fd(1, 0.0, 1.0)),
+            ] {
+                assert!((got - want).abs() < 1e-12, "{got} vs {want} at ({x}, {y})");
+            }
+            for (c, bc) in b.iter().enumerate() {
+                let xx = (d(h, 0.0)[c] - 2.0 * d(0.0, 0.0)[c] + d(-h, 0.0)[c]) / (h * h);
+                let yy = (d(0.0, h)[c] - 2.0 * d(0.0, 0.0)[c] + d(0.0, -h)[c]) / (h * h);
+                let xy = (d(h, h)[c] - d(h, -h)[c] - d(-h, h)[c] + d(-h, -h)[c]) / (4.0 * h * h);
+                for (got, want) in [(xx, bc[0]), (xy, bc[1]), (yy, bc[2])] {
+                    assert!((got - want).abs() < 1e-10, "{got} vs {want}");
+                }
+            }
+        }
+        assert!(!f.separable());
+        let s = Deformation::quadratic(
+            [0.0; 2],
+            [[0.0; 2]; 2],
+            [[1e-3, 0.0, 0.0], [0.0, 0.0, 1e-3]],
+            [0.0; 2],
+        );
+        assert!(s.separable());
     }
 
     #[test]

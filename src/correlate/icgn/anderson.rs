@@ -69,7 +69,8 @@ pub(crate) struct System<'a, const P: usize> {
 impl<const P: usize> System<'_, P> {
     /// The mixed Gauss–Newton iterations from `p0`: `pass` gives the [`Sums`] for a warp (`None`
     /// when it leaves the interpolation range), `compose` applies an update, `warp` reads the
-    /// first-order warp at the centre. (The pass is a [`Pass`], not a closure: its
+    /// first-order warp at the centre. Returns the point and the parameters it ended at (those
+    /// of its warp when it converged). (The pass is a [`Pass`], not a closure: its
     /// `#[inline(always)]` keeps a vector pass inside the instruction set's compiled code.)
     #[inline(always)]
     pub(crate) fn iterate(
@@ -79,7 +80,7 @@ impl<const P: usize> System<'_, P> {
         pass: &impl Pass<[f64; P], Option<Sums<P>>>,
         compose: impl Fn(&[f64; P], &[f64; P]) -> [f64; P],
         warp: impl Fn(&[f64; P]) -> Warp,
-    ) -> Point {
+    ) -> (Point, [f64; P]) {
         let w = &self.weights;
         let mut p = p0;
         let mut zncc = f64::NAN;
@@ -87,20 +88,20 @@ impl<const P: usize> System<'_, P> {
         let mut last: Option<([f64; P], [f64; P])> = None;
         for it in 1..=stop.max_iterations {
             if p.iter().any(|v| !v.is_finite()) {
-                return fail(Status::Diverged, it);
+                return (fail(Status::Diverged, it), p);
             }
             let Some(sums) = pass.sums(&p) else {
-                return fail(Status::LeavesImage, it);
+                return (fail(Status::LeavesImage, it), p);
             };
             let Some((z, rhs)) = sums.gauss_newton(self.n, self.df, self.sum_j, self.sum_jf) else {
-                return fail(Status::Diverged, it);
+                return (fail(Status::Diverged, it), p);
             };
             zncc = z;
             let dp = cholesky_solve(self.chol, &rhs);
             let next = compose(&p, &dp);
             if weighted(w, &dp, &dp).sqrt() < stop.tolerance {
                 let finite = next.iter().all(|v| v.is_finite());
-                return converged(finite.then(|| warp(&next)), zncc, it, stop);
+                return (converged(finite.then(|| warp(&next)), zncc, it, stop), next);
             }
             let step: [f64; P] = std::array::from_fn(|k| next[k] - p[k]);
             let mixed = last.and_then(|(px, pf)| anderson(w, &p, &step, &px, &pf));
@@ -110,14 +111,14 @@ impl<const P: usize> System<'_, P> {
                     let q: [f64; P] = std::array::from_fn(|k| p[k] + m[k]);
                     if r.sqrt() < stop.tolerance {
                         let finite = q.iter().all(|v| v.is_finite());
-                        return converged(finite.then(|| warp(&q)), zncc, it, stop);
+                        return (converged(finite.then(|| warp(&q)), zncc, it, stop), q);
                     }
                     q
                 }
                 None => next,
             };
         }
-        capped(zncc, stop)
+        (capped(zncc, stop), p)
     }
 }
 

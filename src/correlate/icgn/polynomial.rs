@@ -15,7 +15,9 @@
 //! the centre (`c_00`, `c_10/h`, `c_01/h`). The pass and the load are scalar `f64` (one subset
 //! at a time, every interpolant): these orders are for strongly curved fields and for the
 //! spatial-resolution measurements, where the larger subsets they need cost more than speed.
-//! Every warped pixel is checked against the interpolation range. Parameters are stored in
+//! Every warped pixel is checked against the interpolation range. Pixels excluded by the caller
+//! have weight 0 and every sum (`N`, `f_m` and the pass's included) runs over the others, as at
+//! the lower orders. Parameters are stored in
 //! arrays of [`P`] with the unused tail held at 0 (its Hessian block is the identity).
 
 use crate::correlate::icgn::anderson::System;
@@ -60,6 +62,12 @@ pub struct SubsetN {
     idx: [[usize; TERMS]; TERMS],
     /// Monomial values at every subset pixel, row-major, `terms` per pixel.
     mono: Vec<f64>,
+    /// Per-pixel exclusion (row-major; true: weight 0), all false unless `weighted`.
+    excluded: Vec<bool>,
+    /// Whether any pixel has weight 0.
+    weighted: bool,
+    /// Pixels of weight 1, as `f64`.
+    pub(crate) count: f64,
     f: Vec<f64>,
     fx: Vec<f64>,
     fy: Vec<f64>,
@@ -108,6 +116,9 @@ impl SubsetN {
             exps,
             idx,
             mono,
+            excluded: vec![false; side * side],
+            weighted: false,
+            count: (side * side) as f64,
             f: vec![0.0; side * side],
             fx: vec![0.0; side * side],
             fy: vec![0.0; side * side],
@@ -124,33 +135,72 @@ impl SubsetN {
         self.exps.len()
     }
 
-    /// Loads the subset at (cx, cy), which must lie `half` px inside the image, with the texture
-    /// rules of [`crate::correlate::icgn::second_order::Subset2::load`]; `H`, `Σ J`, `Σ J f̃` are
-    /// summed pixel by pixel in `f64` (`J = (f_x m, f_y m)` over the monomials m).
+    /// Loads the subset at (cx, cy), which must lie `half` px inside the image, with every pixel
+    /// of weight 1 and the texture rules of
+    /// [`crate::correlate::icgn::second_order::Subset2::load`]; `H`, `Σ J`, `Σ J f̃` are summed
+    /// pixel by pixel in `f64` (`J = (f_x m, f_y m)` over the monomials m).
     pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Loaded {
+        self.load_weighted(r, cx, cy, min_texture, None)
+    }
+
+    /// [`SubsetN::load`] with the pixels where `excluded` (row-major over the subset) is true
+    /// given weight 0, as [`crate::correlate::icgn::second_order::Subset2::load_weighted`]: the
+    /// sums and `N` run over the others, the texture is judged per pixel of the square, and
+    /// fewer pixels of weight 1 than parameters and one are `no-texture`. `None` keeps them all.
+    pub fn load_weighted(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+        excluded: Option<&[bool]>,
+    ) -> Loaded {
         let h = self.half;
         debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
         (self.cx, self.cy) = (cx, cy);
         let side = 2 * h + 1;
         let n = (side * side) as f64;
         let nt = self.terms();
+        match excluded.filter(|e| e.iter().any(|&x| x)) {
+            Some(e) => {
+                self.excluded.copy_from_slice(e);
+                self.weighted = true;
+                self.count = e.iter().filter(|&&x| !x).count() as f64;
+            }
+            None if self.weighted => {
+                self.excluded.fill(false);
+                self.weighted = false;
+                self.count = n;
+            }
+            None => {}
+        }
+        if !(self.count > (2 * nt) as f64) {
+            return Err(Status::NoTexture);
+        }
         let mut sf = 0.0;
         for j in 0..side {
             let row = (cy + j - h) * r.width + cx - h;
             for i in 0..side {
                 let k = j * side + i;
+                if self.excluded[k] {
+                    (self.f[k], self.fx[k], self.fy[k]) = (0.0, 0.0, 0.0);
+                    continue;
+                }
                 self.f[k] = f64::from(r.f[row + i]);
                 self.fx[k] = f64::from(r.fx[row + i]);
                 self.fy[k] = f64::from(r.fy[row + i]);
                 sf += self.f[k];
             }
         }
-        let fm = sf / n;
+        let fm = sf / self.count;
         let mut hm = [[0.0f64; P]; P];
         let (mut sj, mut sjf) = ([0.0f64; P], [0.0f64; P]);
         let (mut sff, mut ex, mut ey) = (0.0, 0.0, 0.0);
         let mut jr = [0.0f64; P];
         for k in 0..side * side {
+            if self.excluded[k] {
+                continue;
+            }
             self.f[k] -= fm;
             let (f, a, b) = (self.f[k], self.fx[k], self.fy[k]);
             sff += f * f;
@@ -248,7 +298,7 @@ impl SubsetN {
     ) -> Option<Sums<P>> {
         let h = self.half;
         let side = 2 * h + 1;
-        let n = (side * side) as f64;
+        let n = self.count;
         let nt = self.terms();
         let (lo, wmax, hmax) = warp_range(g);
         let (mut sg, mut sgg, mut sfg) = (0.0, 0.0, 0.0);
@@ -265,8 +315,12 @@ impl SubsetN {
                     .sum();
                 let x = (self.cx + i) as f64 - h as f64 + du;
                 let y = (self.cy + j) as f64 - h as f64 + dv;
+                // (every pixel of the square is checked, whatever its weight)
                 if !(x >= lo && y >= lo && x <= wmax && y <= hmax) {
                     return None;
+                }
+                if self.excluded[k] {
+                    continue;
                 }
                 let gv = interp(x, y);
                 sg += gv;
@@ -290,6 +344,17 @@ impl SubsetN {
 
     /// Runs IC-GN for the loaded subset from the first-order warp `p0` (higher terms start at 0).
     pub fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+        self.solve_with_params(g, p0, stop).0
+    }
+
+    /// [`SubsetN::solve`], with the parameters it ended at (those of the point's warp when it
+    /// converged).
+    pub(crate) fn solve_with_params(
+        &self,
+        g: &BSpline,
+        p0: Warp,
+        stop: &Stopping,
+    ) -> (Point, [f64; P]) {
         match g.kernel() {
             // SAFETY (all three): `pass` checks every warped pixel against the valid range
             // before evaluating.
@@ -305,16 +370,29 @@ impl SubsetN {
         }
     }
 
+    /// The position of subset offset `(dx, dy)` under the parameters `p`:
+    /// `(cx + dx + u(ξ), cy + dy + v(ξ))` with the point's centre `(cx, cy)`.
+    pub(crate) fn position(&self, p: &[f64; P], (dx, dy): (f64, f64)) -> (f64, f64) {
+        let h = self.half as f64;
+        let (s, t) = (dx / h, dy / h);
+        let (mut du, mut dv) = (0.0, 0.0);
+        for (k, &(a, b)) in self.exps.iter().enumerate() {
+            let m = s.powi(a as i32) * t.powi(b as i32);
+            du += p[k] * m;
+            dv += p[TERMS + k] * m;
+        }
+        (self.cx as f64 + dx + du, self.cy as f64 + dy + dv)
+    }
+
     fn iterate(
         &self,
         g: &BSpline,
         p0: Warp,
         stop: &Stopping,
         interp: &impl Fn(f64, f64) -> f64,
-    ) -> Point {
+    ) -> (Point, [f64; P]) {
         let h = self.half as f64;
-        let side = 2 * self.half + 1;
-        let n = (side * side) as f64;
+        let n = self.count;
         let mut p = [0.0f64; P];
         let (sx, sy) = (self.idx[1][0], self.idx[0][1]);
         (p[0], p[sx], p[sy]) = (p0.u, p0.ux * h, p0.uy * h);
@@ -437,6 +515,48 @@ mod tests {
                     assert!((a.warp.ux - g.ux).abs() < 1e-3, "{a:?} {g:?}");
                     assert!((a.warp.vy - g.vy).abs() < 1e-3, "{a:?} {g:?}");
                 }
+            }
+        }
+    }
+
+    /// A subset with pixels of weight 0 (a band of one diagonal in 7, as the lower orders'
+    /// tests): orders 3 and 4 find the affine field as the full subset does (within 0.01 px of
+    /// the truth, the gradients within 1e-3), with `N` the count of the others, and the
+    /// predicted `(H⁻¹)_uu` grows (fewer pixels, less information); the second order with the
+    /// same weights reads the same displacement within 2e-3 px.
+    #[test]
+    fn weighted_subsets_find_affine_fields() {
+        let fr = Frames::affine(160, 140);
+        let (refs, ds, case) = (fr.refs(), &fr.ds, &fr.case);
+        let half = 10;
+        let side = 2 * half + 1;
+        let band: Vec<bool> = (0..side * side)
+            .map(|k| (k / side + k % side) % 7 == 3)
+            .collect();
+        let kept = band.iter().filter(|&&x| !x).count() as f64;
+        for order in [3u8, 4] {
+            let mut s = SubsetN::new(half, order);
+            let mut s2 = Subset2::new(half);
+            for (cx, cy) in [(50, 50), (80, 70), (100, 90)] {
+                s.load(&refs, cx, cy, 1e-4).unwrap();
+                let full = s.inverse_diagonal();
+                s.load_weighted(&refs, cx, cy, 1e-4, Some(&band)).unwrap();
+                assert_eq!(s.count, kept);
+                let part = s.inverse_diagonal();
+                assert!(part.0 > full.0 && part.1 > full.1, "{part:?} vs {full:?}");
+                s2.load_weighted(&refs, cx, cy, 1e-4, Some(&band)).unwrap();
+                let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
+                let p0 = fr.rounded_start(cx, cy);
+                let a = s.solve(ds, p0, &stop());
+                let b = crate::correlate::icgn::second_order::solve(&s2, ds, p0, &stop());
+                assert!(a.is_ok() && b.is_ok(), "{a:?} {b:?}");
+                let e = (a.warp.u - u).abs().max((a.warp.v - v).abs());
+                assert!(e < 0.01, "order {order}: {e}");
+                let d = (a.warp.u - b.warp.u).abs().max((a.warp.v - b.warp.v).abs());
+                assert!(d < 2e-3, "order {order}: {d}");
+                let g = case.deformation.gradient(cx as f64, cy as f64);
+                assert!((a.warp.ux - g.ux).abs() < 1e-3, "{a:?} {g:?}");
+                assert!((a.warp.vy - g.vy).abs() < 1e-3, "{a:?} {g:?}");
             }
         }
     }

@@ -24,6 +24,14 @@
 //! at the corners). The field keeps the first-order part at the centre (`u`, `v` and their
 //! gradients), which is exact there.
 //!
+//! A subset is a set of weighted pixels, as the first order's
+//! ([`crate::correlate::subset`]): pixels excluded by the caller (saturated in either frame,
+//! outside the mask, in a plain region) get weight 0, and every sum (`N`, `f_m`, `Δf`, `H`,
+//! `Σ J`, `Σ J f̃`, the pass's) runs over the others; the lane-packed copies hold zeros there
+//! and the per-chunk lane masks leave them out of the vector passes. Every pixel of the square
+//! is still checked against the interpolation range. With every weight 1 the sums are those of
+//! the unweighted subset, bit for bit.
+//!
 //! One pass over the subset per iteration returns the [`Sums2`] (`Σ g'`, `Σ g'²`, `Σ f̃ g'`,
 //! `Σ J g'` with `g' = g − f_m`). On the cubic spline it is the vector pass of
 //! [`crate::correlate::simd::second_order`] (`f32` lanes, the same bits on every instruction
@@ -31,7 +39,9 @@
 
 use crate::correlate::icgn::anderson::System;
 use crate::correlate::icgn::first_order::{Pass, Stopping, Sums};
-use crate::correlate::subset::{cholesky, cholesky_solve, textured, Loaded, Reference};
+use crate::correlate::subset::{
+    cholesky, cholesky_solve, full_lane_masks, set_weights, textured, Loaded, Reference, Weights,
+};
 use crate::field::{Point, Status, Warp};
 use crate::image::interp::{quintic_weights, BSpline, Kernel};
 use crate::simd::Isa;
@@ -45,7 +55,17 @@ pub struct Subset2 {
     pub half: usize,
     pub(crate) cx: usize,
     pub(crate) cy: usize,
-    /// `f̃ = f − f_m`, `f_x`, `f_y` row-major over the subset, and the mean `f_m`.
+    /// Pixels with weight 1 (all `(2h + 1)²` unless some are excluded), as `f64`.
+    pub count: f64,
+    /// Per-pixel weights (1 or 0, row-major).
+    pub(crate) w: Vec<f64>,
+    /// Whether any weight is 0.
+    pub weighted: bool,
+    /// Per subset row, one 16-lane mask per chunk of 16 columns: the pixels of weight 1
+    /// ([`crate::correlate::subset::Weights`]).
+    pub(crate) lane_masks: Vec<u16>,
+    /// `f̃ = f − f_m`, `f_x`, `f_y` row-major over the subset (0 where the weight is 0), and the
+    /// mean `f_m` of the pixels of weight 1.
     pub(crate) f: Vec<f64>,
     pub(crate) fx: Vec<f64>,
     pub(crate) fy: Vec<f64>,
@@ -99,6 +119,10 @@ impl Subset2 {
             half,
             cx: 0,
             cy: 0,
+            count: n as f64,
+            w: vec![1.0; n],
+            weighted: false,
+            lane_masks: full_lane_masks(side),
             f: vec![0.0; n],
             fx: vec![0.0; n],
             fy: vec![0.0; n],
@@ -117,30 +141,70 @@ impl Subset2 {
         }
     }
 
-    /// Loads the subset at (cx, cy), which must lie `half` px inside the image; the texture
-    /// rules are those of [`crate::correlate::subset::Subset::load`] (`min(Σf_x², Σf_y²)/N` against
+    /// Loads the subset at (cx, cy), which must lie `half` px inside the image, with every pixel
+    /// of weight 1; the texture rules are those of
+    /// [`crate::correlate::subset::Subset::load`] (`min(Σf_x², Σf_y²)/N` against
     /// `min_texture`, a non-zero `Δf`, a positive definite Hessian). `H`, `Σ J` and `Σ J f̃` are
     /// assembled from the subset's [`Moments2`] (the vector load
     /// [`crate::correlate::simd::second_order::load`], the same bits on every CPU).
     pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Loaded {
+        self.load_weighted(r, cx, cy, min_texture, None)
+    }
+
+    /// [`Subset2::load`] with the pixels where `excluded` (row-major over the subset, `(2h + 1)²`
+    /// entries) is true given weight 0, as the first order's
+    /// [`crate::correlate::subset::Subset::load_weighted`]: every sum runs over the pixels of
+    /// weight 1 (`N` in `f_m` and the pass is their count), the texture is judged per pixel of
+    /// the whole square, and fewer than 13 pixels of weight 1 (the 12 parameters and one) are
+    /// `no-texture`. `None` keeps them all.
+    pub fn load_weighted(
+        &mut self,
+        r: &Reference,
+        cx: usize,
+        cy: usize,
+        min_texture: f64,
+        excluded: Option<&[bool]>,
+    ) -> Loaded {
         let h = self.half;
         debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
         self.cx = cx;
         self.cy = cy;
         let side = 2 * h + 1;
         let n = (side * side) as f64;
+        set_weights(
+            side,
+            excluded,
+            Weights {
+                weighted: &mut self.weighted,
+                count: &mut self.count,
+                w: &mut self.w,
+                lane_masks: &mut self.lane_masks,
+            },
+        );
+        if !(self.count > P as f64) {
+            return Err(Status::NoTexture);
+        }
         let (m, fm) = self.isa.run(LoadKernel(self, r));
-        // raw f to f̃ = f − f_m, in the lanes and (if kept) the f64 copy
+        // raw f to f̃ = f − f_m, in the lanes and (if kept) the f64 copy; pixels of weight 0
+        // stay 0
         for j in 0..side {
             let lanes = &mut self.vf[j * self.lanes..j * self.lanes + side];
+            let w = &self.w[j * side..(j + 1) * side];
             if self.f64_copies {
-                for (v, d) in self.f[j * side..(j + 1) * side].iter_mut().zip(lanes) {
+                let row = self.f[j * side..(j + 1) * side].iter_mut().zip(lanes);
+                for ((v, d), &w) in row.zip(w) {
+                    if w == 0.0 {
+                        (*v, *d) = (0.0, 0.0);
+                        continue;
+                    }
                     *v -= fm;
                     *d = *v as f32;
                 }
             } else {
-                for d in lanes {
-                    *d = (f64::from(*d) - fm) as f32;
+                for (d, &w) in lanes.iter_mut().zip(w) {
+                    if w != 0.0 {
+                        *d = (f64::from(*d) - fm) as f32;
+                    }
                 }
             }
         }
@@ -317,6 +381,16 @@ fn first_order(p: &[f64; P]) -> Warp {
 /// ([`crate::correlate::simd::second_order::pass`]) on the subset's instruction set
 /// ([`Subset2::isa`]); on the other kernels a scalar `f64` pass.
 pub fn solve(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
+    solve_with_params(s, g, p0, stop).0
+}
+
+/// [`solve`], with the 12 parameters it ended at (those of the point's warp when it converged).
+pub(crate) fn solve_with_params(
+    s: &Subset2,
+    g: &BSpline,
+    p0: Warp,
+    stop: &Stopping,
+) -> (Point, [f64; P]) {
     match g.kernel() {
         Kernel::CubicBSpline => s.isa.run(CubicSolve2 { s, g, p0, stop }),
         Kernel::QuinticBSpline => iterate(
@@ -338,6 +412,15 @@ pub fn solve(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stopping) -> Point {
     }
 }
 
+/// The position of subset offset `(dx, dy)` of a subset centred at `(cx, cy)` under the 12
+/// parameters `p`: `(cx + dx + u(ξ), cy + dy + v(ξ))`, as the scalar pass evaluates it.
+pub(crate) fn position(p: &[f64; P], (cx, cy): (f64, f64), dx: f64, dy: f64) -> (f64, f64) {
+    let q = q_terms(dx, dy);
+    let du: f64 = (0..6).map(|t| p[t] * q[t]).sum();
+    let dv: f64 = (0..6).map(|t| p[6 + t] * q[t]).sum();
+    (cx + dx + du, cy + dy + dv)
+}
+
 /// The second-order solve on the cubic spline with the vector pass, as a [`crate::simd::WithLanes`].
 struct CubicSolve2<'a> {
     s: &'a Subset2,
@@ -347,9 +430,9 @@ struct CubicSolve2<'a> {
 }
 
 impl crate::simd::WithLanes for CubicSolve2<'_> {
-    type Output = Point;
+    type Output = (Point, [f64; P]);
     #[inline(always)]
-    fn run<L: crate::simd::Lanes>(self, l: L) -> Point {
+    fn run<L: crate::simd::Lanes>(self, l: L) -> (Point, [f64; P]) {
         iterate(
             self.s,
             self.p0,
@@ -398,6 +481,7 @@ pub(crate) fn solve_cubic_f64(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stoppin
         stop,
         &ScalarPass2(s, g, |x: f64, y: f64| unsafe { g.cubic_unchecked(x, y) }),
     )
+    .0
 }
 
 /// Pixel centres `[0.99, w − 1.99] x [0.99, h − 1.99]`: the valid interpolation range less the
@@ -417,7 +501,7 @@ pub(crate) fn scalar_pass(
 ) -> Option<Sums2> {
     let h = s.half as f64;
     let side = 2 * s.half + 1;
-    let n = (side * side) as f64;
+    let n = s.count;
     let (lo, wmax, hmax) = warp_range(g);
     let (cx, cy) = (s.cx as f64, s.cy as f64);
     let (mut sg, mut sgg, mut sfg) = (0.0, 0.0, 0.0);
@@ -433,8 +517,13 @@ pub(crate) fn scalar_pass(
             if !(x >= lo && y >= lo && x <= wmax && y <= hmax) {
                 return None;
             }
-            let gv = interp(x, y);
             let k = j * side + i;
+            // (a pixel of weight 0 reads as g = 0; its f̃, f_x, f_y are 0 in the subset)
+            let gv = if s.weighted {
+                interp(x, y) * s.w[k]
+            } else {
+                interp(x, y)
+            };
             sg += gv;
             sgg += gv * gv;
             sfg += s.f[k] * gv;
@@ -463,10 +552,9 @@ fn iterate(
     p0: Warp,
     stop: &Stopping,
     pass: &impl Pass<[f64; P], Option<Sums2>>,
-) -> Point {
+) -> (Point, [f64; P]) {
     let h = s.half as f64;
-    let side = 2 * s.half + 1;
-    let n = (side * side) as f64;
+    let n = s.count;
     let mut p = [0.0f64; P];
     (p[0], p[1], p[2], p[6], p[7], p[8]) = (p0.u, p0.ux, p0.uy, p0.v, p0.vx, p0.vy);
     let system = System {
@@ -497,6 +585,15 @@ mod tests {
             Frames::sinusoid(w, h)
         }
 
+        /// A diagonal band of excluded pixels over a subset of half side `half` (one in 7
+        /// diagonals, as the first order's tests).
+        pub(super) fn band(half: usize) -> Vec<bool> {
+            let side = 2 * half + 1;
+            (0..side * side)
+                .map(|k| (k / side + k % side) % 7 == 3)
+                .collect()
+        }
+
         /// `Σ J_k²` of the loaded subset (the Cauchy–Schwarz scale of `Σ J_k g'`).
         fn sum_j2(s: &Subset2) -> [f64; P] {
             let (h, side) = (s.half as f64, 2 * s.half + 1);
@@ -524,6 +621,8 @@ mod tests {
         /// positions (a few 1e-6 px times the gradient) and the interpolant's own `f32` rounding
         /// (both paths combine `f32` taps, in different orders) add errors of order 1e-7 of
         /// the same scale. Measured worst, printed: about 4e-7 (the roundings are not aligned).
+        /// Every subset is passed with every pixel of weight 1 and with a diagonal band of
+        /// pixels of weight 0 ([`band`]), where the sums run over the others.
         #[test]
         fn vector_pass_matches_the_scalar_pass() {
             for isa in isas() {
@@ -541,8 +640,13 @@ mod tests {
             for half in [3, 7, 10, 16, 30] {
                 let mut s = Subset2::with_isa(half, isa);
                 let hh = (half * half) as f64;
-                for (cx, cy) in [(45, 45), (100, 90), (150, 130)] {
-                    s.load(&refs, cx, cy, 1e-5).unwrap();
+                let band = band(half);
+                let cases = [(45, 45), (100, 90), (150, 130)]
+                    .into_iter()
+                    .flat_map(|c| [(c, None), (c, Some(&band[..]))]);
+                for ((cx, cy), ex) in cases {
+                    s.load_weighted(&refs, cx, cy, 1e-5, ex).unwrap();
+                    assert_eq!(s.weighted, ex.is_some());
                     let j2 = sum_j2(&s);
                     for trial in 0..24 {
                         let mut p = [0.0; P];
@@ -581,7 +685,7 @@ mod tests {
                             assert_eq!(a.is_some(), b.is_some(), "{p:?}");
                             continue;
                         };
-                        let n = ((2 * half + 1) * (2 * half + 1)) as f64;
+                        let n = s.count;
                         let g2 = b.sgg.max(1e-12);
                         let mut rel = ((a.sg - b.sg).abs() / (n * g2).sqrt())
                             .max((a.sgg - b.sgg).abs() / g2)
@@ -598,7 +702,7 @@ mod tests {
                 "{isa}: {compared} passes; read strategies {reads:?} (contiguous, blended, \
                  gathered); worst relative sum difference {worst:.2e}"
             );
-            assert!(compared > 300, "{compared}");
+            assert!(compared > 600, "{compared}");
             // (one lane is always a contiguous read)
             if isa.lanes() > 1 {
                 assert!(reads[Reads::Blended as usize] > 0 && reads[Reads::Gathered as usize] > 0);
@@ -640,7 +744,8 @@ mod tests {
         }
 
         /// Full solves through `solve` (vector) against the scalar path on the curved field, all
-        /// points of a grid, subsets 15..31 px: displacements agree to 1e-5 px (measured 2e-6;
+        /// points of a grid (every other one with a band of pixels of weight 0), subsets
+        /// 15..31 px: displacements agree to 1e-5 px (measured 2e-6;
         /// at the 1e-5 px tolerance both stop within the same iteration or next to it), and both
         /// find the true field.
         #[test]
@@ -662,10 +767,16 @@ mod tests {
             for half in [7, 10, 15] {
                 let mut s = Subset2::with_isa(half, isa);
                 let mut s0 = Subset2::with_isa(half, Isa::Scalar);
-                for cy in (30..130).step_by(17) {
-                    for cx in (30..170).step_by(13) {
-                        s.load(&refs, cx, cy, 1e-4).unwrap();
-                        s0.load(&refs, cx, cy, 1e-4).unwrap();
+                let band = band(half);
+                let points = (30..130)
+                    .step_by(17)
+                    .flat_map(|cy| (30..170).step_by(13).map(move |cx| (cx, cy)));
+                // every other point with the band of pixels of weight 0
+                for (i, (cx, cy)) in points.enumerate() {
+                    {
+                        let ex = (i % 2 == 1).then_some(&band[..]);
+                        s.load_weighted(&refs, cx, cy, 1e-4, ex).unwrap();
+                        s0.load_weighted(&refs, cx, cy, 1e-4, ex).unwrap();
                         let [u, v] = case.deformation.displacement(cx as f64, cy as f64);
                         let p0 = fr.rounded_start(cx, cy);
                         let a = solve(&s, ds, p0, &stop);
@@ -764,7 +875,8 @@ mod tests {
     }
 
     /// The moment form of [`Subset2::load`] against the per-pixel products `Σ J Jᵀ`, `Σ J`,
-    /// `Σ J f̃` summed in `f64`: the sums agree to the `f32` moments' 1e-5 of `Σ|J|` and
+    /// `Σ J f̃` summed in `f64`, with every pixel of weight 1 and with a band of pixels of
+    /// weight 0 (which hold `f̃ = f_x = f_y = 0`, and `f̃` sums to 0 over the others): the sums agree to the `f32` moments' 1e-5 of `Σ|J|` and
     /// `Σ|J f̃|`, `(H⁻¹)_uu` and `(H⁻¹)_vv` (the predicted σ) to 1e-4, and a Gauss–Newton step
     /// `H⁻¹ b` to 1e-5 in the stopping norm (1e-4 on the ill-conditioned 7 x 7 subset). (The factors' entries are printed, not compared:
     /// measured against `√(L_ii L_jj)` their curvature rows differ by up to 1.6 % at 61 px, while
@@ -773,10 +885,23 @@ mod tests {
     fn load_moments_match_the_direct_sums() {
         let fr = Frames::new(100, 90, Deformation::translation(0.0, 0.0));
         let refs = fr.refs();
-        for half in [3, 7, 15, 30] {
+        let cases = [3, 7, 15, 30]
+            .into_iter()
+            .flat_map(|half| [(half, None), (half, Some(vector::band(half)))]);
+        for (half, ex) in cases {
             let mut s = Subset2::new(half);
-            s.load(&refs, 50, 45, 1e-5).unwrap();
+            s.load_weighted(&refs, 50, 45, 1e-5, ex.as_deref()).unwrap();
             let (side, h) = (2 * half + 1, half as f64);
+            if let Some(e) = &ex {
+                // pixels of weight 0 hold f̃ = f_x = f_y = 0, so the sums below run over the
+                // others
+                assert!((0..side * side)
+                    .filter(|&k| e[k])
+                    .all(|k| s.f[k] == 0.0 && s.fx[k] == 0.0 && s.fy[k] == 0.0));
+                assert_eq!(s.count, e.iter().filter(|&&x| !x).count() as f64);
+                let mean: f64 = (0..side * side).map(|k| s.f[k]).sum::<f64>() / s.count;
+                assert!(mean.abs() < 1e-6 * s.df, "Σ f̃ / N = {mean:e}");
+            }
             let mut hm = [[0.0f64; P]; P];
             let (mut sj, mut sjf) = ([0.0f64; P], [0.0f64; P]);
             for j in 0..side {

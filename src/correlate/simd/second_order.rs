@@ -22,6 +22,11 @@
 //! row, but for the curvatures a subset can follow (`|u_xx| h² ≲ 1` px) the spread stays within
 //! two values, so the blends carry most chunks, as under first-order strain.
 //!
+//! Lanes of weight 0 ([`Subset2::lane_masks`]) are masked as in the first-order pass: the load
+//! stores zeros there and leaves them out of the moments, and the pass reads no taps for them
+//! and adds exact zeros (a vector with none of weight 1 is skipped), after checking their
+//! positions against the range with the rest of the row.
+//!
 //! Sums are `f32`, one running sum per pixel column of a 16-column block (at most one term per
 //! row): the block's rows are accumulated with the per-row weights `1, dy, dy²` only, as
 //! `S_k = Σ_rows (f_x g') dyᵏ` (and the same for `f_y`), and at the block's end the column
@@ -30,7 +35,7 @@
 //! instruction set gives the same bits.
 
 use crate::correlate::icgn::second_order::{warp_range, Moments2, Subset2, Sums2};
-use crate::correlate::simd::first_order::{reference_row, residual, Taps};
+use crate::correlate::simd::first_order::{reference_row, residual, vector_bits, Taps};
 use crate::correlate::subset::Reference;
 use crate::image::interp::{BSpline, MARGIN};
 use crate::simd::{first_bits, reduce, Lanes, BLOCK};
@@ -89,6 +94,7 @@ pub unsafe fn pass<L: Lanes>(
     // Σg', Σg'², Σf̃g', then [f_x, f_y] x q over all blocks
     let mut tot = [l.zero_block(); 15];
     let per_block = BLOCK / L::W;
+    let blocks = side.div_ceil(BLOCK);
     let mut b0 = 0;
     while b0 < side {
         // Σg', Σg'², Σf̃g', then f_x g' and f_y g' weighted by 1, dy, dy²
@@ -106,14 +112,20 @@ pub unsafe fn pass<L: Lanes>(
                 if k0 >= side {
                     break;
                 }
-                let bits = first_bits((side - k0).min(L::W));
+                let row_bits = first_bits((side - k0).min(L::W));
                 let dxv = l.add(iota, l.splat((k0 as i32 - h) as f32));
                 let ox = l.add(dxv, l.fma(l.fma(uxx, dxv, row_ux), dxv, row_u));
                 let oy = l.add(dyv, l.fma(l.fma(vxx, dxv, row_vx), dxv, row_v));
-                // ordered comparisons: a NaN position fails too
-                let inside = l.within_bits(ox, lox, hix) & l.within_bits(oy, loy, hiy) & bits;
-                if inside != bits {
+                // ordered comparisons: a NaN position fails too; every pixel of the square is
+                // checked, whatever its weight
+                let inside = l.within_bits(ox, lox, hix) & l.within_bits(oy, loy, hiy) & row_bits;
+                if inside != row_bits {
                     return None;
+                }
+                // the vector's pixels of weight 1 (all of the row's without exclusions)
+                let bits = vector_bits::<L>(s.lane_masks[j * blocks + b0 / BLOCK], v);
+                if bits == 0 {
+                    continue;
                 }
                 let taps = Taps { ptr, base, stride };
                 let packed = [&s.vf[..], &s.vfx[..], &s.vfy[..]];
@@ -245,6 +257,9 @@ pub fn load<L: Lanes>(
                 let row = (s.cy + j - h) * r.width + s.cx - h + k0;
                 // SAFETY: pixels row .. row + n lie on this subset row (asserted inside the frame).
                 let (f, a, bb) = unsafe { reference_row(l, r, row, n) };
+                // the pixels of weight 1 (lanes past the row's end loaded 0 and are not in it)
+                let mask = l.mask(vector_bits::<L>(s.lane_masks[j * blocks + b], v));
+                let (f, a, bb) = (l.keep(mask, f), l.keep(mask, a), l.keep(mask, bb));
                 let o = j * s.lanes + k0;
                 // SAFETY: rows are padded to `lanes` (a multiple of 16), so o .. o + W is inside.
                 unsafe {
@@ -254,14 +269,14 @@ pub fn load<L: Lanes>(
                 }
                 if f64_copies {
                     let o64 = j * side + k0;
+                    // raw f, and the gradients (0 at pixels of weight 0)
                     for i in 0..n {
                         s.f[o64 + i] = f64::from(r.f[row + i]);
-                        s.fx[o64 + i] = f64::from(r.fx[row + i]);
-                        s.fy[o64 + i] = f64::from(r.fy[row + i]);
+                        s.fx[o64 + i] = f64::from(s.vfx[o + i]);
+                        s.fy[o64 + i] = f64::from(s.vfy[o + i]);
                     }
                 }
-                // (lanes past the row's end loaded 0 for f, so f' is masked to 0 there)
-                let fp = l.keep(l.mask(first_bits(n)), l.sub(f, fcv));
+                let fp = l.keep(mask, l.sub(f, fcv));
                 acc[0] = l.add(acc[0], fp);
                 acc[1] = l.fma(fp, fp, acc[1]);
                 let qs = [l.mul(a, a), l.mul(a, bb), l.mul(bb, bb)];
@@ -316,7 +331,7 @@ pub fn load<L: Lanes>(
     }
     // back from f' = f − f_c to f̃ = f − f_m: with d = Σf'/N, Σf̃² = Σf'² − N d² and
     // Σ J f̃ = Σ J f' − d Σ J
-    let count = (side * side) as f64;
+    let count = s.count;
     let d = sums[0] / count;
     let mut out = Moments2 {
         sff: sums[1] - count * d * d,
