@@ -24,6 +24,7 @@ mod common;
 
 use common::fields::status_line;
 use common::frames::{blobs, frame_pair};
+use common::threads::in_pool;
 use common::truth::{inside, MARGIN};
 use dicurve::correlate::{correlate, CorrelateOptions, Mask};
 use dicurve::image::Image;
@@ -291,5 +292,31 @@ fn first_order_meets_the_same_bounds() {
         ("sparse dots, mask", true, false),
     ] {
         check_orders(name, dots, spots, &[1]);
+    }
+}
+
+/// Weighted higher-order subsets (spots on sparse dots, order 2; the mask on dense speckle,
+/// order 3) give the same field with 1 and 2 threads, bit for bit.
+#[test]
+fn weighted_fields_are_identical_with_1_and_2_threads() {
+    for (dots, spots, order) in [(true, true, 2u8), (false, false, 3)] {
+        let (r, def) = noisy_pair(&speckle(dots, spots));
+        let m = (!spots).then(mask);
+        let opts = CorrelateOptions {
+            shape_order: order,
+            subset: subset_of(order),
+            ..Default::default()
+        };
+        let run = || correlate(&r, &def, &opts, m.as_ref(), None).unwrap();
+        let (a, b) = (in_pool(1, run), in_pool(2, run));
+        println!(
+            "order {order}, 1 and 2 threads: [{}]",
+            status_line(&a.field)
+        );
+        assert!(a.field.valid_count() > 500);
+        assert_eq!(
+            format!("{:?}", a.field.points),
+            format!("{:?}", b.field.points)
+        );
     }
 }
