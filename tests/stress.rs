@@ -398,18 +398,13 @@ fn rotation_up_to_12_degrees() {
     check_all(&rotations(&[5.0, 10.0, 12.0, -12.0], ROTATION), &defaults());
 }
 
-/// Beyond about 12 degrees the FFT seeds (pure translation) start to fail, and a frame may
-/// come out with few or no valid points; a seed that converged to a wrong, strongly distorted
-/// match (ZNCC just above 0.9) with no ok 8-neighbour among tried ones is reported
-/// `inconsistent` by the consistency pass. So every valid point must still be accurate, but
-/// none needs to be valid.
+/// Beyond about 12 degrees the local FFT seeds (pure translation) start to fail; a tile whose
+/// seeds all fail is seeded from the pair's global motion (`correlate::global_motion`), so
+/// these rotations are held to the same limit as the small ones (`tests/global_seeds.rs`
+/// covers the full circle, scale and large shifts).
 #[test]
 fn rotation_15_to_30_degrees() {
-    let limit = Limit {
-        min_valid: 0.0,
-        ..ROTATION
-    };
-    check_all(&rotations(&[15.0, 20.0, 25.0, 30.0], limit), &defaults());
+    check_all(&rotations(&[15.0, 20.0, 25.0, 30.0], ROTATION), &defaults());
 }
 
 /// With a starting field (as a sequence supplies from the previous frame) IC-GN itself

@@ -62,6 +62,7 @@ use crate::image::interp::BSpline;
 use crate::image::Image;
 use consistency::{consistency_pass, dilate8, quadrants_agree};
 use exclusion::deformed_map;
+use fftcc::FftCc;
 use icgn::first_order::Stopping;
 use precheck::{precheck, Passed};
 use propagate::{propagate, Slot};
@@ -212,6 +213,24 @@ impl Deformed {
             excluded,
         })
     }
+}
+
+/// Rotation (radians) and scale change within which the local seeds are left to work when the
+/// probe seed failed: about 10° and 5 %.
+const LOCAL_ROTATION: f64 = 0.175;
+const LOCAL_SCALE: f64 = 0.05;
+
+/// The pending point nearest the grid's centre (lowest index on ties).
+fn probe_point(slots: &[Slot], grid: &crate::field::Grid) -> Option<usize> {
+    let (ci, cj) = ((grid.nx as f64 - 1.0) / 2.0, (grid.ny as f64 - 1.0) / 2.0);
+    (0..slots.len())
+        .filter(|&k| matches!(slots[k], Slot::Pending))
+        .min_by(|&a, &b| {
+            let d = |k: usize| {
+                ((k % grid.nx) as f64 - ci).powi(2) + ((k / grid.nx) as f64 - cj).powi(2)
+            };
+            d(a).total_cmp(&d(b)).then(a.cmp(&b))
+        })
 }
 
 /// Whether every seed of tile `r` failed: no point of it solved, and some open to solving
@@ -395,6 +414,28 @@ fn correlate_with(
         ..Default::default()
     };
     let mut stats = SolverStats::default();
+    // a probe seed at the point nearest the frame's centre: when it fails and the pair's
+    // global motion is large (beyond what the local seeds reach), every tile is seeded from
+    // that motion at once, sparing the local seeds that would all fail. Pairs whose probe
+    // succeeds pay one seed and go on as before.
+    if initial.is_none() {
+        if let Some(k) = probe_point(&slots, &grid) {
+            let mut probe = Worker::new(&ctx);
+            if probe.seed(&ctx, k).is_none() {
+                let tg = Instant::now();
+                let g = global_motion::estimate(sref, sdef).map(|g| g.motion);
+                timings.global_s = tg.elapsed().as_secs_f64();
+                let reach = (FftCc::window_for(ctx.seed_window) / 4) as f64;
+                ctx.global = g.filter(|g| {
+                    let (x, y) = ctx.centre(k);
+                    let u = g.warp_at(x as f64, y as f64);
+                    let far = u.u.hypot(u.v) > 0.5 * reach;
+                    far || g.angle.abs() > LOCAL_ROTATION || (g.scale - 1.0).abs() > LOCAL_SCALE
+                });
+            }
+            stats.merge(&probe.work);
+        }
+    }
     let mut merge = |results: Vec<(Vec<(usize, Slot)>, Worker)>, slots: &mut [Slot]| {
         for (out, w) in results {
             stats.merge(&w.work);
@@ -406,7 +447,7 @@ fn correlate_with(
     merge(run_tiles(&ctx, &rects, &slots), &mut slots);
     // tiles whose every seed failed (none solved, some tried): the pair's global motion, and
     // those tiles again from seeds it predicts; pairs the local seeds handle pay nothing
-    let lost: Vec<[usize; 4]> = if initial.is_none() {
+    let lost: Vec<[usize; 4]> = if initial.is_none() && ctx.global.is_none() {
         rects
             .iter()
             .copied()
@@ -418,7 +459,7 @@ fn correlate_with(
     if !lost.is_empty() {
         let tg = Instant::now();
         ctx.global = global_motion::estimate(sref, sdef).map(|g| g.motion);
-        timings.global_s = tg.elapsed().as_secs_f64();
+        timings.global_s += tg.elapsed().as_secs_f64();
         if ctx.global.is_some() {
             for r in &lost {
                 for j in r[1]..r[3] {
