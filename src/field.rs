@@ -172,7 +172,8 @@ pub struct Point {
     /// Why the point has (or has no) a measurement; only [`Status::Ok`] points carry values.
     pub status: Status,
     /// Predicted standard deviation of `u` (px) from the frames' noise and the subset's
-    /// Gauss–Newton matrix ([`crate::correlate::uncertainty`]); NaN when not measured.
+    /// Gauss–Newton matrix, widened where the converged residual exceeds the noise's
+    /// ([`crate::correlate::uncertainty`]); NaN when not measured.
     pub sigma_u: f64,
     /// Predicted standard deviation of `v` (px), as [`Point::sigma_u`]; NaN when not measured.
     pub sigma_v: f64,

@@ -7,7 +7,8 @@
 //! cross-correlation, [`super::fftcc`]) at the pending point nearest the rectangle's centre,
 //! at most 12 seed tries per rectangle. A seed stands when a subset about twice as large
 //! confirms its match ([`Worker::seed`]), or, where that one cannot judge, when at least
-//! [`NEIGHBOURS_TO_CONFIRM`] of its 4-neighbours solve from it and agree. Failed points are retried from other neighbours up to
+//! [`NEIGHBOURS_TO_CONFIRM`] of its pending 4-neighbours (all of them, when fewer are
+//! pending) solve from it and agree. Failed points are retried from other neighbours up to
 //! [`MAX_TRIES`] times within their tile; the global fill (no seeds) only reaches points no
 //! tile reached.
 
@@ -157,10 +158,12 @@ pub(super) fn propagate(
             // an undecided seed stands only when its neighbours solve from it and agree
             if c == Confirmation::Undecided {
                 let mut solved: Vec<(usize, Point)> = Vec::new();
+                let mut open = 0;
                 for nb in neighbours4(&ctx.grid, k, rect) {
                     if !matches!(slots[loc(nb)], Slot::Pending) {
                         continue;
                     }
+                    open += 1;
                     let (ox, oy) = ctx.offset(k, nb);
                     let want = p.warp.shifted(ox, oy);
                     let q = worker.solve(ctx, nb, want);
@@ -170,7 +173,9 @@ pub(super) fn propagate(
                         solved.push((nb, q));
                     }
                 }
-                if solved.len() < NEIGHBOURS_TO_CONFIRM {
+                // (a seed with fewer open neighbours, down to none on a one-point grid,
+                // needs only those)
+                if solved.len() < NEIGHBOURS_TO_CONFIRM.min(open) {
                     continue;
                 }
                 for (nb, q) in solved {

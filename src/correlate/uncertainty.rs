@@ -31,7 +31,37 @@
 //! ([`signal_share`]; likewise v with `Σ f_y²`): without it faint or noisy subsets were predicted
 //! up to 16 % too precise at 2 % noise.
 
+//!
+//! **Residual-aware σ.** The noise model assumes the converged residual is the noise's. Where it
+//! is larger (the shape function, the pixel footprint or the interpolation leave the warped
+//! subset unlike its reference: large strain, strong gradients), the least-squares estimate of
+//! the residual variance is the honest one: with `C = 2(1 − ZNCC)` and `C_exp` at the judged
+//! noise, the variance is scaled by `r = C / C_exp` once `r` exceeds what the residual's own
+//! scatter allows of a noise-limited match, `1 + `[`RESIDUAL_SIGMAS`]` · √(2/(N − 6))`
+//! ([`residual_factor`]); below that σ is the noise model's, unchanged. (At the judged noise,
+//! not the frames' own: a noise-free frame's tiny noise would make every interpolation residual
+//! look large.) The precision rule (`max_sigma`) keeps the noise model's σ: a widened point is
+//! reported with its larger σ, not dropped.
+
 use super::subset::Subset;
+
+/// Standard deviations of a noise-limited residual (χ² of `N − 6` degrees of freedom,
+/// relative spread `√(2/(N − 6))`) above its expectation before σ is widened.
+pub const RESIDUAL_SIGMAS: f64 = 4.0;
+
+/// The factor on the displacement variance for a converged ZNCC `zncc` of a subset of `count`
+/// usable pixels whose noise-limited residual is `expected` (module docs): `C / C_exp` when
+/// that exceeds `1 + RESIDUAL_SIGMAS·√(2/(count − 6))`, else 1.
+pub fn residual_factor(zncc: f64, expected: f64, count: f64) -> f64 {
+    let c = 2.0 * (1.0 - zncc);
+    let dof = (count - 6.0).max(1.0);
+    let r = c / expected;
+    if r.is_finite() && r > 1.0 + RESIDUAL_SIGMAS * (2.0 / dof).sqrt() {
+        r
+    } else {
+        1.0
+    }
+}
 
 /// Smallest residual allowance (ZNSSD): that of ZNCC 0.9.
 pub const C_FLOOR: f64 = 0.2;
