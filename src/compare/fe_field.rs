@@ -8,7 +8,8 @@
 //! (its gradient constant along each cell edge direction); outside the lattice the nearest
 //! node's cell is extended (the value is clamped to the lattice's border). The inverse map for
 //! rendering, `X + u(X) = x`, is found by Newton's method from `X₀ = x − u(x)` as for the closed
-//! forms ([`crate::synth::deform`]).
+//! forms ([`super::fe_displacement::newton_inverse`]). Nodes off a lattice are a
+//! [`super::nodal_field::NodalField`].
 
 use crate::error::{Error, Result};
 use crate::strain::kinematics::Gradient;
@@ -39,8 +40,8 @@ fn lattice_axis(values: &mut Vec<f64>, what: &str) -> Result<(f64, f64, usize)> 
     for (k, v) in values.iter().enumerate() {
         if (v - (values[0] + step * k as f64)).abs() > 1e-6 * step {
             return Err(Error::param(format!(
-                "FE field: the {what} values are not evenly spaced (a regular lattice is needed; \
-                 resample nodal results onto one)"
+                "FE field: the {what} values are not evenly spaced (a regular lattice is needed \
+                 here; scattered nodes are read as a nodal field)"
             )));
         }
     }
@@ -142,33 +143,12 @@ impl GriddedField {
     /// The reference point X (px) that image point (x, y) shows after the deformation:
     /// `X + u(X) = (x, y)` by Newton's method (module docs).
     pub fn inverse(&self, x: f64, y: f64) -> Result<[f64; 2]> {
-        let [u, v] = self.displacement(x, y);
-        let mut p = [x - u, y - v];
-        for _ in 0..50 {
-            let [u, v] = self.displacement(p[0], p[1]);
-            let (fx, fy) = (p[0] + u - x, p[1] + v - y);
-            if (fx * fx + fy * fy).sqrt() < 1e-10 {
-                return Ok(p);
-            }
-            let g = self.gradient(p[0], p[1]);
-            let (a, b, c, d) = (1.0 + g.ux, g.uy, g.vx, 1.0 + g.vy);
-            let det = a * d - b * c;
-            if !(det > 0.05) {
-                break;
-            }
-            p[0] -= (d * fx - b * fy) / det;
-            p[1] -= (a * fy - c * fx) / det;
-        }
-        let [u, v] = self.displacement(p[0], p[1]);
-        let res = ((p[0] + u - x).powi(2) + (p[1] + v - y).powi(2)).sqrt();
-        if res < 1e-6 {
-            Ok(p)
-        } else {
-            Err(Error::Measurement(format!(
-                "FE field: the inverse map does not converge at ({x:.1}, {y:.1}) px (the field \
-                 folds the image or moves more than it can be followed)"
-            )))
-        }
+        super::fe_displacement::newton_inverse(
+            |x, y| self.displacement(x, y),
+            |x, y| self.gradient(x, y),
+            x,
+            y,
+        )
     }
 }
 

@@ -20,13 +20,16 @@
 //! - RMS difference between two profiles: the second interpolated linearly at the first's
 //!   distances, over the distances both cover.
 
+pub mod fe_displacement;
 pub mod fe_field;
 pub mod footprint;
 pub mod kappa;
 pub mod levelling;
 pub mod map_blocks;
+pub mod nodal_field;
 pub mod profile_sigma;
 pub mod subset_response;
+pub mod triangulation;
 pub mod verdict;
 pub mod virtual_dic;
 

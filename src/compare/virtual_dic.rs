@@ -6,7 +6,7 @@
 //!    intensities: [`crate::synth::fit::fit_speckle`]) of the frame's size, in two
 //!    realisations (fixed seeds [`SEEDS`]).
 //! 2. **The frames.** For each, the reference is that pattern; the deformed frame shows it moved
-//!    by the FE field ([`GriddedField`], by its inverse map), both rendered exactly from the
+//!    by the FE field ([`FeDisplacement`], gridded or nodal, by its inverse map), both rendered exactly from the
 //!    continuous speckle function ([`render_inverse`]), 2 x 2 supersampled, without noise.
 //! 3. **The measurement.** [`correlate`] and [`compute_strain`] with the capture's options:
 //!    same subset, shape function, step, pre-filter, strain window and measure.
@@ -44,7 +44,7 @@
 //! 1.3 % beyond 3σ (no point test finds it) but Q/N 5.6–8.8. Before the second realisation
 //! (σ_dic alone, one virtual map) the exact FE read RMS z 1.16 on dense speckle.
 
-use super::fe_field::GriddedField;
+use super::fe_displacement::FeDisplacement;
 use super::map_blocks::block_test;
 use super::verdict::Verdict;
 use crate::correlate::{correlate, CorrelateOptions};
@@ -133,7 +133,7 @@ fn eyy(s: &StrainField, k: usize) -> f64 {
 /// docs).
 pub fn virtual_dic(
     reference: &Image,
-    fe: &GriddedField,
+    fe: &FeDisplacement,
     opts: &CorrelateOptions,
     strain: &StrainOptions,
 ) -> Result<VirtualDic> {

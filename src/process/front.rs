@@ -22,7 +22,7 @@ use super::guess::{guess_bytes, load_guess};
 use super::record::{
     base_record, correlate_options, frame_dir, read_bytes, strain_options, FrameRecord,
 };
-use crate::compare::fe_field::GriddedField;
+use crate::compare::fe_displacement::FeDisplacement;
 use crate::compare::footprint::Footprint;
 use crate::compare::profile_sigma::{profile_sigma, ProfileSigma, SAMPLES};
 use crate::compare::virtual_dic::{compare_maps, virtual_dic, MapComparison};
@@ -375,7 +375,7 @@ pub(super) fn front_frame(
             ));
             continue;
         };
-        let compared = GriddedField::from_rows(&fe.rows, s, c.fe_origin_px)
+        let compared = FeDisplacement::from_rows(&fe.rows, s, c.fe_origin_px)
             .and_then(|g| virtual_dic(reference, &g, &opts, &strain_options(c)))
             .and_then(|v| compare_maps(&strain, &v));
         let (z, m) = match compared {

@@ -135,7 +135,8 @@ pub struct FeProfileSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FeFieldSpec {
-    /// CSV or whitespace table: x, y, u, v (mm) on a regular lattice.
+    /// CSV or whitespace table of x, y, u, v (mm) per node, four columns or an ABAQUS-style
+    /// report with named columns ([`super::fe_fields`]); a regular lattice or scattered nodes.
     pub file: PathBuf,
     /// The voltage (kV) of the FE load case; compared with the front frame at its field.
     pub voltage_kv: Option<f64>,
