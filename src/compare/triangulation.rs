@@ -23,7 +23,10 @@
 //! are all ≥ −1e-12 (on a shared edge the first such triangle listed).
 //!
 //! **Border.** The edges that belong to one triangle only; [`Triangulation::nearest_on_border`]
-//! gives the nearest point of the border to a point outside (by a scan over the border edges).
+//! gives the nearest point of the border to a point outside: the border edges are listed in
+//! the same buckets, searched in square rings around the bucket nearest the point until the
+//! unvisited buckets are farther than the best edge found (for `p` outside the grid, `q` its
+//! clamp to the grid: `|p − z|² ≥ |p − q|² + |q − z|²` for every z in the grid).
 //!
 //! Errors: fewer than 3 points, non-finite coordinates, two points closer than 1e-9 of the
 //! extent, all points on one line (within 1e-9 of the extent).
@@ -48,6 +51,9 @@ pub struct Triangulation {
     /// Triangles per bucket (row-major), as offsets into `bucket_tris`.
     bucket_start: Vec<usize>,
     bucket_tris: Vec<usize>,
+    /// Border edges per bucket, likewise.
+    border_start: Vec<usize>,
+    border_edges: Vec<usize>,
 }
 
 /// A point of the border: the edge `(a, b)` and the fraction `t` from a to b.
@@ -360,6 +366,8 @@ impl Triangulation {
             nb: [1, 1],
             bucket_start: Vec::new(),
             bucket_tris: Vec::new(),
+            border_start: Vec::new(),
+            border_edges: Vec::new(),
         };
         tr.build_buckets(hi);
         Ok(tr)
@@ -373,23 +381,30 @@ impl Triangulation {
             ((w / cell).ceil() as usize).clamp(1, 4096),
             ((h / cell).ceil() as usize).clamp(1, 4096),
         ];
-        let cell = (w / nb[0] as f64).max(h / nb[1] as f64);
-        self.cell = cell;
+        self.cell = (w / nb[0] as f64).max(h / nb[1] as f64);
         self.nb = nb;
-        let range = |t: &[usize; 3], a: usize| {
-            let vals = t.map(|k| self.points[k][a]);
-            let (mn, mx) = (vals.iter().copied().fold(f64::INFINITY, f64::min), {
-                vals.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-            });
-            let to = |v: f64| (((v - self.lo[a]) / cell).floor().max(0.0) as usize).min(nb[a] - 1);
+        let tris: Vec<Vec<usize>> = self.triangles.iter().map(|t| t.to_vec()).collect();
+        (self.bucket_start, self.bucket_tris) = self.bucket(&tris);
+        let edges: Vec<Vec<usize>> = self.border.iter().map(|e| e.to_vec()).collect();
+        (self.border_start, self.border_edges) = self.bucket(&edges);
+    }
+
+    /// The buckets each item (a list of vertices) meets by its bounding box: per bucket
+    /// (row-major) offsets into the list of item indices.
+    fn bucket(&self, items: &[Vec<usize>]) -> (Vec<usize>, Vec<usize>) {
+        let nb = self.nb;
+        let range = |t: &[usize], a: usize| {
+            let (mn, mx) = t
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(m, x), &k| {
+                    (m.min(self.points[k][a]), x.max(self.points[k][a]))
+                });
+            let to =
+                |v: f64| (((v - self.lo[a]) / self.cell).floor().max(0.0) as usize).min(nb[a] - 1);
             (to(mn), to(mx))
         };
+        let spans: Vec<_> = items.iter().map(|t| (range(t, 0), range(t, 1))).collect();
         let mut count = vec![0usize; nb[0] * nb[1] + 1];
-        let spans: Vec<_> = self
-            .triangles
-            .iter()
-            .map(|t| (range(t, 0), range(t, 1)))
-            .collect();
         for &((x0, x1), (y0, y1)) in &spans {
             for y in y0..=y1 {
                 for x in x0..=x1 {
@@ -401,18 +416,17 @@ impl Triangulation {
             count[k] += count[k - 1];
         }
         let mut fill = count.clone();
-        let mut tris = vec![0; count[count.len() - 1]];
+        let mut list = vec![0; count[count.len() - 1]];
         for (t, &((x0, x1), (y0, y1))) in spans.iter().enumerate() {
             for y in y0..=y1 {
                 for x in x0..=x1 {
                     let b = y * nb[0] + x;
-                    tris[fill[b]] = t;
+                    list[fill[b]] = t;
                     fill[b] += 1;
                 }
             }
         }
-        self.bucket_start = count;
-        self.bucket_tris = tris;
+        (count, list)
     }
 
     /// The points.
@@ -459,18 +473,52 @@ impl Triangulation {
             .find(|(_, l)| l.iter().all(|&v| v >= INSIDE))
     }
 
-    /// The nearest point of the border to `p` (module docs).
+    /// The nearest point of border edge `e` to `p` and its squared distance.
+    fn on_edge(&self, e: usize, p: [f64; 2]) -> (f64, BorderPoint) {
+        let [a, b] = self.border[e];
+        let (pa, pb) = (self.points[a], self.points[b]);
+        let (ex, ey) = (pb[0] - pa[0], pb[1] - pa[1]);
+        let t = (((p[0] - pa[0]) * ex + (p[1] - pa[1]) * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0);
+        let (qx, qy) = (pa[0] + t * ex - p[0], pa[1] + t * ey - p[1]);
+        (qx * qx + qy * qy, BorderPoint { a, b, t })
+    }
+
+    /// The nearest point of the border to `p` (module docs): the border edges of the buckets
+    /// in rings around the bucket nearest `p`, until no unvisited bucket can be nearer.
     pub fn nearest_on_border(&self, p: [f64; 2]) -> BorderPoint {
+        let nb = self.nb;
+        let hi = [
+            self.lo[0] + self.cell * nb[0] as f64,
+            self.lo[1] + self.cell * nb[1] as f64,
+        ];
+        // q: p clamped to the grid; every grid point z has |p − z|² ≥ |p − q|² + |q − z|²
+        let q = [p[0].clamp(self.lo[0], hi[0]), p[1].clamp(self.lo[1], hi[1])];
+        let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+        let at = |v: f64, a: usize| {
+            (((v - self.lo[a]) / self.cell).floor().max(0.0) as usize).min(nb[a] - 1)
+        };
+        let (cx, cy) = (at(q[0], 0) as isize, at(q[1], 1) as isize);
         let mut best = (f64::INFINITY, BorderPoint { a: 0, b: 0, t: 0.0 });
-        for &[a, b] in &self.border {
-            let (pa, pb) = (self.points[a], self.points[b]);
-            let (ex, ey) = (pb[0] - pa[0], pb[1] - pa[1]);
-            let t =
-                (((p[0] - pa[0]) * ex + (p[1] - pa[1]) * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0);
-            let (qx, qy) = (pa[0] + t * ex - p[0], pa[1] + t * ey - p[1]);
-            let d = qx * qx + qy * qy;
-            if d < best.0 {
-                best = (d, BorderPoint { a, b, t });
+        for r in 0..=(nb[0].max(nb[1]) as isize) {
+            for y in (cy - r).max(0)..=(cy + r).min(nb[1] as isize - 1) {
+                let ring = (y - cy).abs() == r;
+                let mut x = (cx - r).max(0);
+                while x <= (cx + r).min(nb[0] as isize - 1) {
+                    let b = y as usize * nb[0] + x as usize;
+                    for &e in &self.border_edges[self.border_start[b]..self.border_start[b + 1]] {
+                        let c = self.on_edge(e, p);
+                        if c.0 < best.0 {
+                            best = c;
+                        }
+                    }
+                    // inside the ring's rows only its two ends
+                    x = if ring || x == cx + r { x + 1 } else { cx + r };
+                }
+            }
+            // the buckets not yet seen are at least r bucket widths from q
+            let bound = d2 + (r as f64 * self.cell).powi(2);
+            if best.0 <= bound {
+                break;
             }
         }
         best.1
@@ -530,6 +578,15 @@ mod tests {
         check(&t, 3.6 * 5.6, true);
         assert_eq!(t.triangles().len(), 2 * 12 * 8);
         assert_eq!(t.border().len(), 2 * (12 + 8));
+        // the lattice moved by 1e-13 at random: near-ties that rounding decides, still a
+        // valid triangulation of the (almost) same hull
+        let jit: Vec<[f64; 2]> = lat
+            .iter()
+            .map(|p| [p[0] + 1e-13 * r.normal(), p[1] + 1e-13 * r.normal()])
+            .collect();
+        let tj = Triangulation::new(&jit).unwrap();
+        check(&tj, 3.6 * 5.6, true);
+        assert_eq!(tj.triangles().len(), 2 * 12 * 8);
         // location: inside, on an edge, outside; the border point of an outside point
         let (k, l) = t.locate([0.05, 2.0]).unwrap();
         let q = t.triangles()[k].map(|v| lat[v]);
@@ -537,6 +594,25 @@ mod tests {
         assert!((back[0] - 0.05).abs() < 1e-12 && (back[1] - 2.0).abs() < 1e-12);
         assert!(t.locate([-0.7, 2.1]).is_some());
         assert!(t.locate([-1.01, 2.0]).is_none() && t.locate([0.0, 5.61]).is_none());
+        // the ring search gives the nearest border point a scan over all border edges gives
+        for _ in 0..2000 {
+            let p = [8.0 * r.uniform() - 5.0, 12.0 * r.uniform() - 3.0];
+            let (fast, slow) = (
+                {
+                    let b = tj.nearest_on_border(p);
+                    let (pa, pb) = (jit[b.a], jit[b.b]);
+                    let z = [pa[0] + b.t * (pb[0] - pa[0]), pa[1] + b.t * (pb[1] - pa[1])];
+                    (z[0] - p[0]).powi(2) + (z[1] - p[1]).powi(2)
+                },
+                (0..tj.border().len())
+                    .map(|e| tj.on_edge(e, p).0)
+                    .fold(f64::INFINITY, f64::min),
+            );
+            assert!(
+                (fast - slow).abs() <= 1e-12 * (1.0 + slow),
+                "{p:?}: {fast} {slow}"
+            );
+        }
         let bp = t.nearest_on_border([0.05, -1.0]);
         let (a, b) = (lat[bp.a], lat[bp.b]);
         assert!(a[1] == 0.0 && b[1] == 0.0);
