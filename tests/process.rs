@@ -1014,3 +1014,52 @@ fn without_a_scale_the_kappa_chart_is_in_px_against_voltage() {
     assert!(warned, "{}", j["warnings"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The demo's FE displacement field rewritten as an ABAQUS-style field report (banner, a
+/// `Node Label` column, `COORD-COOR1 … U-U2` in another order than x, y, u, v, the footer)
+/// reads as the same rows; a report without its U2 column, or with a short row, is refused
+/// naming the file and the line.
+#[test]
+fn fe_fields_read_from_an_abaqus_style_report() {
+    let dir = small_capture("fe_report");
+    let csv = resolve(&dir).unwrap().fe_fields[0].rows.clone();
+    assert!(csv.len() > 100);
+    let mut rpt = String::from(
+        "Field Output Report, written by hand for this test\n\n   Step: Step-1\n\n\
+         Field Output reported at nodes for part: DEA-1\n\n\
+         \x20 Node Label   U-U2   COORD-COOR1   COORD-COOR2   U-U1\n\
+         \x20            @Loc 1        @Loc 1        @Loc 1  @Loc 1\n\
+         -------------------------------------------------------\n",
+    );
+    for (k, r) in csv.iter().enumerate() {
+        rpt.push_str(&format!(
+            "{:>8} {:>14e} {:>12} {:>12} {:>14e}\n",
+            k + 1,
+            r[3],
+            r[0],
+            r[1],
+            r[2]
+        ));
+    }
+    rpt.push_str("\n  Minimum   -1.0E-03\n  At Node   3\n  Total     0.5\n");
+    std::fs::write(dir.join("fe/disp_2.24kV.csv"), &rpt).unwrap();
+    let c = resolve(&dir).unwrap();
+    assert_eq!(c.fe_fields[0].rows, csv);
+    // the header's U2 missing; a row short of one number
+    std::fs::write(dir.join("fe/disp_2.24kV.csv"), rpt.replace("U-U2", "U-MAG")).unwrap();
+    let e = resolve(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("disp_2.24kV.csv: line 7: the header has no U2 column"),
+        "{e}"
+    );
+    let mut lines: Vec<&str> = rpt.lines().collect();
+    let short = lines[12].rsplit_once(' ').unwrap().0.to_string();
+    lines[12] = &short;
+    std::fs::write(dir.join("fe/disp_2.24kV.csv"), lines.join("\n")).unwrap();
+    let e = resolve(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("disp_2.24kV.csv: line 13: 4 values where the rows above have 5"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
