@@ -4,7 +4,12 @@
 //! matches its reference by noise alone (the pixel footprint and the pre-filter act in the
 //! deformed frame's pixels), and the residual says so: the predicted σ is widened by it
 //! (`correlate::uncertainty`, residual-aware σ). Measured per case: the RMS of (error /
-//! predicted σ) of u and of v over the ok points in view (the truth is exact), over 4 seeds.
+//! predicted σ) of u and of v over the ok points (the truth is exact), over 4 seeds.
+//!
+//! Target (issue 34): 0.85–1.15 for u and v at every λ. Met for u (1.03–1.12) and, without
+//! strain, for v; **not met for v at large strain** (session 15: dense 1.30 / 1.45 / 1.58,
+//! dots 1.25 / 1.53 / 1.78 at λ 1.2 / 1.4 / 1.6, against 1.40 / 2.05 / 2.65 and 1.25 / 1.55 /
+//! 1.85 before the residual-aware σ): v is held to 1.9 so that a regression shows.
 
 mod common;
 
@@ -49,7 +54,11 @@ fn case(p: &Pattern, stretch: f64, seeds: &[u64]) -> (f64, f64, f64) {
         }
     }
     let n = n.max(1) as f64;
-    ((su / n).sqrt(), (sv / n).sqrt(), ok as f64 / inview.max(1) as f64)
+    (
+        (su / n).sqrt(),
+        (sv / n).sqrt(),
+        ok as f64 / inview.max(1) as f64,
+    )
 }
 
 #[test]
@@ -63,6 +72,19 @@ fn sigma_follows_the_residual_at_large_strain() {
                 p.name,
                 1.0 + stretch,
                 100.0 * share
+            );
+            assert!(
+                (0.85..=1.15).contains(&zu),
+                "{} λ {}: u {zu}",
+                p.name,
+                1.0 + stretch
+            );
+            let v_bound = if stretch == 0.0 { 1.15 } else { 1.9 };
+            assert!(
+                (0.85..=v_bound).contains(&zv),
+                "{} λ {}: v {zv}",
+                p.name,
+                1.0 + stretch
             );
         }
     }

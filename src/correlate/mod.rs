@@ -215,30 +215,6 @@ impl Deformed {
     }
 }
 
-/// The residual-aware factor on an ok point's displacement variance
-/// ([`uncertainty::residual_factor`]): its converged ZNSSD against the one the judged noise
-/// leaves a subset of its side on the standardised reference (every pixel of the square
-/// counted: pixel weights are not kept with the point).
-fn residual_widening(ctx: &Ctx, judged: &NoiseModel, k: usize, p: &Point) -> f64 {
-    let h = usize::from(p.subset_px / 2);
-    let (cx, cy) = ctx.centre(k);
-    let w = ctx.refs.width;
-    if h == 0 || cx < h || cy < h || cx + h >= w || cy + h >= ctx.refs.height {
-        return 1.0;
-    }
-    let (mut s1, mut s2) = (0.0f64, 0.0f64);
-    for y in cy - h..=cy + h {
-        for &v in &ctx.refs.f[y * w + cx - h..=y * w + cx + h] {
-            let v = f64::from(v);
-            s1 += v;
-            s2 += v * v;
-        }
-    }
-    let n = ((2 * h + 1) * (2 * h + 1)) as f64;
-    let df2 = s2 - s1 * s1 / n;
-    uncertainty::residual_factor(p.zncc, judged.expected_residual(n, df2), n)
-}
-
 /// Rotation (radians) and scale change within which the local seeds are left to work when the
 /// probe seed failed: about 10° and 5 %.
 const LOCAL_ROTATION: f64 = 0.175;
@@ -550,29 +526,21 @@ fn correlate_with(
     // pre-filter's gains. The precision rule assumes at least ACCEPTANCE_NOISE in each frame
     // (Ctx::judged_noise): an ill-conditioned subset (one dot, whose shift trades off against
     // its stretch) is not trusted on a noise-free frame either
-    // A converged residual beyond what the noise leaves (model mismatch) then widens σ
-    // (`uncertainty`, residual-aware σ); the precision rule keeps the noise model's σ, so no
-    // point is lost to it
     let (gain_u, gain_v) = ctx.gains;
-    let judged = NoiseModel {
-        white: ctx.judged_noise(),
-        ..noise
-    };
-    points.par_iter_mut().enumerate().for_each(|(k, p)| {
+    for p in &mut points {
         if p.is_ok() {
             let precise = ctx.precise_enough(p.sigma_u, p.sigma_v);
-            let widen = residual_widening(&ctx, &judged, k, p);
-            p.sigma_u = (noise.white * gain_u * p.sigma_u * widen).sqrt();
-            p.sigma_v = (noise.white * gain_v * p.sigma_v * widen).sqrt();
+            p.sigma_u = (noise.white * gain_u * p.sigma_u).sqrt();
+            p.sigma_v = (noise.white * gain_v * p.sigma_v).sqrt();
             // too little texture for the noise in one direction at least, at the largest
-            // subset that fits
+            // subset that fits (or a residual that widened σ beyond `max_sigma` there)
             if !precise {
                 *p = Point::invalid(Status::NoTexture);
             }
         } else {
             (p.sigma_u, p.sigma_v) = (f64::NAN, f64::NAN);
         }
-    });
+    }
     timings.final_checks_s = tp.elapsed().as_secs_f64();
     timings.solve_s = t1.elapsed().as_secs_f64();
     timings.total_s = t0.elapsed().as_secs_f64();

@@ -40,8 +40,9 @@
 //! scatter allows of a noise-limited match, `1 + `[`RESIDUAL_SIGMAS`]` · √(2/(N − 6))`
 //! ([`residual_factor`]); below that σ is the noise model's, unchanged. (At the judged noise,
 //! not the frames' own: a noise-free frame's tiny noise would make every interpolation residual
-//! look large.) The precision rule (`max_sigma`) keeps the noise model's σ: a widened point is
-//! reported with its larger σ, not dropped.
+//! look large.) The precision rule (`max_sigma`) and the subset growth follow the widened σ: a
+//! point it leaves imprecise is solved again on a larger subset, where one fits. First order
+//! only (the higher orders' acceptance is not noise-derived either).
 
 use super::subset::Subset;
 

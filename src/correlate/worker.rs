@@ -265,7 +265,15 @@ impl Worker {
                     }
                     let stop = subset.stopping(ctx);
                     let (mut pt, params) = subset.solve(ctx.spline, warp, &stop);
-                    (pt.sigma_u, pt.sigma_v) = (du, dv);
+                    // a converged residual beyond what the noise leaves (model mismatch)
+                    // widens σ (`uncertainty`, residual-aware σ)
+                    let widen = match subset.expected_residual(ctx) {
+                        Some(e) if pt.is_ok() => {
+                            uncertainty::residual_factor(pt.zncc, e, subset.count())
+                        }
+                        _ => 1.0,
+                    };
+                    (pt.sigma_u, pt.sigma_v) = (du * widen, dv * widen);
                     (pt, Some(params))
                 }
                 // too little texture, before solving or once the deformed frame's
@@ -309,6 +317,16 @@ impl Worker {
             let ran_away =
                 (S::REGROWS || excluded) && (pt.status == Status::Diverged || (pt.is_ok() && slow));
             if let Some(g) = ran_away.then(grown).flatten() {
+                h = g;
+                (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
+                (warp, rounds) = (p0, 0);
+                continue;
+            }
+            // a residual beyond the noise's left the point less precise than `max_sigma`:
+            // a larger subset, from the starting warp
+            let mismatched =
+                pt.is_ok() && rounds == 0 && !ctx.precise_enough(pt.sigma_u, pt.sigma_v);
+            if let Some(g) = mismatched.then(grown).flatten() {
                 h = g;
                 (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
                 (warp, rounds) = (p0, 0);
@@ -549,6 +567,10 @@ trait Shape: Sized {
     /// The stopping rules of a solve: the first order's ZNCC threshold comes from the noise
     /// and the subset; the higher orders keep the context's.
     fn stopping(&self, ctx: &Ctx) -> Stopping;
+    /// The ZNSSD a correct match of this loaded subset leaves at the judged noise
+    /// ([`Ctx::judged_noise`]), for the residual-aware σ; `None` at the higher orders (their
+    /// acceptance is not noise-derived either, and their σ is not widened).
+    fn expected_residual(&self, ctx: &Ctx) -> Option<f64>;
     fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> (Point, Self::Params);
     /// The position of subset offset `(dx, dy)` of the subset centred at `c` under `p`.
     fn position(&self, p: &Self::Params, c: (f64, f64), dx: f64, dy: f64) -> (f64, f64);
@@ -590,6 +612,13 @@ impl Shape for Subset {
             min_zncc: ctx.noise.min_zncc(self.count, self.df * self.df),
             ..ctx.stop
         }
+    }
+    fn expected_residual(&self, ctx: &Ctx) -> Option<f64> {
+        let judged = uncertainty::NoiseModel {
+            white: ctx.judged_noise(),
+            ..ctx.noise
+        };
+        Some(judged.expected_residual(self.count, self.df * self.df))
     }
     fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> (Point, Warp) {
         let pt = icgn::first_order::solve(self, g, p0, stop);
@@ -637,6 +666,9 @@ impl Shape for Subset2 {
     fn stopping(&self, ctx: &Ctx) -> Stopping {
         ctx.stop
     }
+    fn expected_residual(&self, _ctx: &Ctx) -> Option<f64> {
+        None
+    }
     fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> (Point, [f64; 12]) {
         icgn::second_order::solve_with_params(self, g, p0, stop)
     }
@@ -676,6 +708,9 @@ impl Shape for SubsetN {
     }
     fn stopping(&self, ctx: &Ctx) -> Stopping {
         ctx.stop
+    }
+    fn expected_residual(&self, _ctx: &Ctx) -> Option<f64> {
+        None
     }
     fn solve(&self, g: &BSpline, p0: Warp, stop: &Stopping) -> (Point, Self::Params) {
         self.solve_with_params(g, p0, stop)
