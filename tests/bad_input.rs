@@ -361,31 +361,35 @@ fn a_closed_stdout_neither_panics_nor_stops_the_outputs() {
 
 #[test]
 fn a_pair_no_seed_can_match_is_a_warning_not_a_silent_empty_field() {
-    // a 40° rotation: beyond the seed search, so no point is measured; the command says why
+    // no point can be measured; the command says why
     let dir = scratch("no-seed");
-    let pair = dir.join("pair");
-    let synth = run(&[
-        os("synth"),
-        os("--case"),
-        os("rotation"),
-        os("--rotation"),
-        os("40"),
-        os("--width"),
-        os("320"),
-        os("--height"),
-        os("240"),
-        os("--output"),
-        os(&pair),
-    ]);
-    assert!(
-        synth.status.success(),
-        "{}",
-        String::from_utf8_lossy(&synth.stderr)
-    );
+    // two frames of different speckle patterns (a rotation, however large, is now seeded from
+    // the pair's global motion): nothing to match
+    let render = |name: &str, seed: &str| {
+        let pair = dir.join(name);
+        let synth = run(&[
+            os("synth"),
+            os("--seed"),
+            os(seed),
+            os("--width"),
+            os("320"),
+            os("--height"),
+            os("240"),
+            os("--output"),
+            os(&pair),
+        ]);
+        assert!(
+            synth.status.success(),
+            "{}",
+            String::from_utf8_lossy(&synth.stderr)
+        );
+        pair.join("ref.tif")
+    };
+    let (a, b) = (render("a", "1"), render("b", "2"));
     let out = run(&[
         os("correlate"),
-        os(&pair.join("ref.tif")),
-        os(&pair.join("def.tif")),
+        os(&a),
+        os(&b),
         os("--formats"),
         os("csv"),
         os("--output"),
