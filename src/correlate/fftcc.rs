@@ -149,10 +149,7 @@ impl FftCc {
         if !(det.abs() > 1e-6) {
             return None;
         }
-        let inv = [
-            [m[1][1] / det, -m[0][1] / det],
-            [-m[1][0] / det, m[0][0] / det],
-        ];
+        let inv = super::global_motion::invert(m);
         let q = (n / 4) as i64;
         let (rw, rh) = (reference.width(), reference.height());
         let data = reference.data();

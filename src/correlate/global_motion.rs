@@ -471,7 +471,7 @@ fn smooth_at_most(n: usize) -> usize {
 }
 
 /// The inverse of a 2 x 2 matrix (identity when singular).
-fn invert(m: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+pub(super) fn invert(m: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
     let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
     if det.abs() < 1e-300 {
         return [[1.0, 0.0], [0.0, 1.0]];

@@ -82,12 +82,20 @@ impl Frames {
 }
 
 /// The instruction sets this CPU runs, each to be tested; the others are named as skipped.
+/// `DICURVE_REQUIRE_ISAS` (comma-separated names, e.g. `avx512,avx2`) turns a skip of a listed
+/// variant into a failure, for a machine that is known to have it.
 pub(crate) fn isas() -> Vec<crate::simd::Isa> {
+    let required = std::env::var("DICURVE_REQUIRE_ISAS").unwrap_or_default();
     let mut out = Vec::new();
     for isa in crate::simd::Isa::ALL {
         if isa.is_available() {
             out.push(isa);
         } else {
+            let name = isa.to_string();
+            assert!(
+                !required.split(',').any(|r| r.trim() == name),
+                "simd variant {isa} is required (DICURVE_REQUIRE_ISAS) but this CPU lacks it"
+            );
             eprintln!("simd variant {isa} skipped: not supported by this CPU");
         }
     }

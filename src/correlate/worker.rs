@@ -127,6 +127,20 @@ thread_local! {
     static SEEDER: std::cell::RefCell<Option<FftCc>> = const { std::cell::RefCell::new(None) };
 }
 
+/// Runs `f` on this thread's FFT seeder for the context's window (made on first use; its
+/// buffers are reused by every tile and frame).
+fn with_seeder<T>(ctx: &Ctx, f: impl FnOnce(&mut FftCc) -> Option<T>) -> Option<T> {
+    SEEDER.with_borrow_mut(|cached| {
+        if cached
+            .as_ref()
+            .is_none_or(|c| c.window() != FftCc::window_for(ctx.seed_window))
+        {
+            *cached = Some(FftCc::new(ctx.seed_window));
+        }
+        f(cached.as_mut()?)
+    })
+}
+
 /// Largest difference (px, in u and in v) between a seed and its confirmation by the larger
 /// subset ([`Worker::confirmed`]) or by a neighbour solved from it.
 pub(super) const SEED_AGREEMENT: f64 = 0.5;
@@ -401,17 +415,7 @@ impl Worker {
         }
         let t = Instant::now();
         self.work.seeds_tried += 1;
-        let shift = SEEDER.with_borrow_mut(|cached| {
-            // one seeder per thread, its buffers reused by every tile and frame
-            if cached
-                .as_ref()
-                .is_none_or(|f| f.window() != FftCc::window_for(ctx.seed_window))
-            {
-                *cached = Some(FftCc::new(ctx.seed_window));
-            }
-            let fft = cached.as_mut()?;
-            Self::seed_shift(ctx, k, fft)
-        });
+        let shift = with_seeder(ctx, |fft| Self::seed_shift(ctx, k, fft));
         self.work.guess_cpu_s += t.elapsed().as_secs_f64();
         let s = shift?;
         let pt = self.solve(ctx, k, Warp::translation(s.u as f64, s.v as f64));
@@ -480,14 +484,7 @@ impl Worker {
             && at.1 <= (ctx.refs.height - 1) as f64;
         let found = inside
             .then(|| {
-                SEEDER.with_borrow_mut(|cached| {
-                    if cached
-                        .as_ref()
-                        .is_none_or(|f| f.window() != FftCc::window_for(ctx.seed_window))
-                    {
-                        *cached = Some(FftCc::new(ctx.seed_window));
-                    }
-                    let fft = cached.as_mut()?;
+                with_seeder(ctx, |fft| {
                     fft.estimate_warped(ctx.reference, ctx.deformed, (cx, cy), m, at)
                 })
             })
