@@ -62,11 +62,15 @@ pub enum Status {
     Inconsistent,
     /// No seed or converged neighbour reached this point.
     Unreached,
+    /// Centred in a plain region of the reference large enough that no subset of any size
+    /// can be measured there (a hole, a texture-less surround or static patch: the
+    /// plain-region map's largest regions); judged from the map alone, never solved.
+    Plain,
 }
 
 impl Status {
-    /// Every status, in [`Status::code`] order (`Ok` = 0 … `Unreached` = 8).
-    pub const ALL: [Status; 9] = [
+    /// Every status, in [`Status::code`] order (`Ok` = 0 … `Plain` = 9).
+    pub const ALL: [Status; 10] = [
         Status::Ok,
         Status::OutsideMask,
         Status::NoTexture,
@@ -76,6 +80,7 @@ impl Status {
         Status::LowCorrelation,
         Status::Inconsistent,
         Status::Unreached,
+        Status::Plain,
     ];
     /// Stable numeric code (written to files).
     pub fn code(self) -> u8 {
@@ -93,6 +98,7 @@ impl Status {
             Status::LowCorrelation => "low-correlation",
             Status::Inconsistent => "inconsistent",
             Status::Unreached => "unreached",
+            Status::Plain => "plain",
         }
     }
     /// The status whose [`Status::name`] is `name`; None for an unknown name.

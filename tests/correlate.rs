@@ -863,7 +863,7 @@ fn bad_inputs_are_refused() {
 }
 
 #[test]
-fn constant_image_is_all_no_texture() {
+fn constant_image_is_all_plain() {
     let flat = Image::filled(200, 150, 0.5).unwrap();
     let c = correlate(&flat, &flat, &CorrelateOptions::default(), None, None).unwrap();
     println!("constant image: [{}]", status_line(&c.field));
@@ -872,13 +872,13 @@ fn constant_image_is_all_no_texture() {
         .field
         .points
         .iter()
-        .all(|p| p.status == Status::NoTexture && p.warp.u.is_nan()));
-    // the same with noise only: still no texture under the default threshold
+        .all(|p| p.status == Status::Plain && p.warp.u.is_nan()));
+    // the same with noise only: a plain region at the noise level
     let mut noisy = flat.clone();
     add_noise(&mut noisy, 0.002, 4).unwrap();
     let c = correlate(&noisy, &noisy, &CorrelateOptions::default(), None, None).unwrap();
     println!("noise-only image (0.2 %): [{}]", status_line(&c.field));
-    assert!(c.field.points.iter().all(|p| p.status == Status::NoTexture));
+    assert!(c.field.points.iter().all(|p| p.status == Status::Plain));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -756,15 +756,10 @@ fn constant_images_give_a_full_field_of_statuses() {
     let opts = defaults();
     let flat = |v: f32| Image::filled(w, h, v).unwrap();
     let cases = [
-        ("all zero", flat(0.0), flat(0.0), Status::NoTexture),
-        ("all mid-grey", flat(0.5), flat(0.5), Status::NoTexture),
+        ("all zero", flat(0.0), flat(0.0), Status::Plain),
+        ("all mid-grey", flat(0.5), flat(0.5), Status::Plain),
         ("all saturated", flat(1.0), flat(1.0), Status::Saturated),
-        (
-            "grey reference",
-            flat(0.5),
-            speckle.clone(),
-            Status::NoTexture,
-        ),
+        ("grey reference", flat(0.5), speckle.clone(), Status::Plain),
         (
             "saturated reference",
             flat(1.0),

@@ -27,6 +27,11 @@ pub(super) const EX_NEAR_SATURATED: u8 = 4;
 pub(super) const EX_PATCH: u8 = 5;
 pub(super) const EX_FIELD: u8 = 6;
 
+/// Whether an exclusion code is a plain region's (gap, patch or field).
+pub(super) fn is_plain(code: u8) -> bool {
+    matches!(code, EX_PLAIN | EX_PATCH | EX_FIELD)
+}
+
 /// The side (px, odd) of the square a plain region must hold for no subset to grow in it
 /// ([`super::plain::PLAIN_FIELD`]): half the largest subset, at least the subset itself. Gaps
 /// of a sparse pattern are smaller; a hole or a static patch is larger.

@@ -220,32 +220,73 @@ impl Deformed {
 const LOCAL_ROTATION: f64 = 0.175;
 const LOCAL_SCALE: f64 = 0.05;
 
-/// The pending point nearest the grid's centre (lowest index on ties).
-fn probe_point(slots: &[Slot], grid: &crate::field::Grid) -> Option<usize> {
+/// The pending point nearest the grid's centre (lowest index on ties), among those whose
+/// pre-check passed at the options' own subset when there are any: a point that passed only
+/// on a grown subset (the edge of a patch, a sparse gap) is a poor judge of whether the local
+/// seeds reach the pair's motion.
+fn probe_point(
+    slots: &[Slot],
+    checks: &[std::result::Result<Passed, Status>],
+    grid: &crate::field::Grid,
+    half: usize,
+) -> Option<usize> {
     let (ci, cj) = ((grid.nx as f64 - 1.0) / 2.0, (grid.ny as f64 - 1.0) / 2.0);
-    (0..slots.len())
-        .filter(|&k| matches!(slots[k], Slot::Pending))
-        .min_by(|&a, &b| {
-            let d = |k: usize| {
-                ((k % grid.nx) as f64 - ci).powi(2) + ((k / grid.nx) as f64 - cj).powi(2)
-            };
-            d(a).total_cmp(&d(b)).then(a.cmp(&b))
-        })
+    let nearest = |plain_only: bool| {
+        (0..slots.len())
+            .filter(|&k| matches!(slots[k], Slot::Pending))
+            .filter(|&k| !plain_only || checks[k].is_ok_and(|c| c.half == half))
+            .min_by(|&a, &b| {
+                let d = |k: usize| {
+                    ((k % grid.nx) as f64 - ci).powi(2) + ((k / grid.nx) as f64 - cj).powi(2)
+                };
+                d(a).total_cmp(&d(b)).then(a.cmp(&b))
+            })
+    };
+    nearest(true).or_else(|| nearest(false))
 }
 
-/// Whether every seed of tile `r` failed: no point of it solved, and some open to solving
-/// (pending or failed, not blocked by its pre-check).
-fn tile_lost(slots: &[Slot], r: &[usize; 4], nx: usize) -> bool {
-    let tile = (r[1]..r[3]).flat_map(|j| (r[0]..r[2]).map(move |i| j * nx + i));
-    let (mut done, mut open) = (false, false);
-    for k in tile {
-        match slots[k] {
-            Slot::Done(_) => done = true,
-            Slot::Failed(..) | Slot::Pending => open = true,
-            Slot::Blocked(_) => {}
+/// Open points (pending or failed, not blocked by its pre-check) that a tile whose every seed
+/// failed must hold to count as evidence of a motion beyond the local seeds' reach
+/// ([`lost_tiles`]).
+const MIN_LOST_OPEN: usize = 16;
+
+/// The tiles whose every seed failed (no point solved, some open to solving), when they are
+/// evidence of a motion beyond the local seeds' reach: together they hold at least
+/// [`MIN_LOST_OPEN`] open points or half the grid's open points. A few points on the edge of a
+/// textured patch that fail in an otherwise plain tile are no such evidence, and do not cost
+/// the pair a global estimate.
+fn lost_tiles(slots: &[Slot], rects: &[[usize; 4]], nx: usize) -> Vec<[usize; 4]> {
+    let open_in = |r: &[usize; 4]| {
+        let tile = (r[1]..r[3]).flat_map(|j| (r[0]..r[2]).map(move |i| j * nx + i));
+        let (mut done, mut open) = (false, 0usize);
+        for k in tile {
+            match slots[k] {
+                Slot::Done(_) => done = true,
+                Slot::Failed(..) | Slot::Pending => open += 1,
+                Slot::Blocked(_) => {}
+            }
         }
+        if done {
+            0
+        } else {
+            open
+        }
+    };
+    let lost: Vec<([usize; 4], usize)> = rects
+        .iter()
+        .map(|r| (*r, open_in(r)))
+        .filter(|&(_, o)| o > 0)
+        .collect();
+    let open_lost: usize = lost.iter().map(|l| l.1).sum();
+    let open_all = slots
+        .iter()
+        .filter(|s| matches!(s, Slot::Failed(..) | Slot::Pending))
+        .count();
+    if open_lost >= MIN_LOST_OPEN.min(open_all.div_ceil(2)) && open_lost > 0 {
+        lost.into_iter().map(|l| l.0).collect()
+    } else {
+        Vec::new()
     }
-    open && !done
 }
 
 /// The correlation proper, from the two prepared frames; `t0` is when the preparation began.
@@ -314,6 +355,10 @@ fn correlate_with(
         deformed: sdef,
         occupancy: excluded.map(|e| occupancy::Occupancy::new(e, w, h)),
         occupancy_def: excluded_def.map(|e| occupancy::Occupancy::new(e, w, h)),
+        // only the pre-check of points centred in a plain field reads it
+        occupancy_plain: excluded
+            .filter(|e| e.par_iter().any(|&c| c == exclusion::EX_FIELD))
+            .map(|e| occupancy::Occupancy::of(e, w, h, exclusion::is_plain)),
         excluded,
         excluded_def,
         noise,
@@ -419,7 +464,7 @@ fn correlate_with(
     // that motion at once, sparing the local seeds that would all fail. Pairs whose probe
     // succeeds pay one seed and go on as before.
     if initial.is_none() {
-        if let Some(k) = probe_point(&slots, &grid) {
+        if let Some(k) = probe_point(&slots, &checks, &grid, opts.subset / 2) {
             let mut probe = Worker::new(&ctx);
             if probe.seed(&ctx, k).is_none() {
                 let tg = Instant::now();
@@ -448,11 +493,7 @@ fn correlate_with(
     // tiles whose every seed failed (none solved, some tried): the pair's global motion, and
     // those tiles again from seeds it predicts; pairs the local seeds handle pay nothing
     let lost: Vec<[usize; 4]> = if initial.is_none() && ctx.global.is_none() {
-        rects
-            .iter()
-            .copied()
-            .filter(|r| tile_lost(&slots, r, grid.nx))
-            .collect()
+        lost_tiles(&slots, &rects, grid.nx)
     } else {
         Vec::new()
     };

@@ -1,4 +1,4 @@
-//! Whether a rectangle of a per-pixel map holds any set pixel, in constant time.
+//! How many pixels of a rectangle of a per-pixel map are set, in constant time.
 //!
 //! Summed-area table `S(x, y) = #{set pixels (i, j) : i < x, j < y}` of size (w + 1) x (h + 1);
 //! the count in `[x0, x1] x [y0, y1]` (inclusive) is
@@ -18,6 +18,11 @@ pub struct Occupancy {
 impl Occupancy {
     /// The table of `map` (row-major, `w x h`; an entry counts when it is not 0).
     pub fn new(map: &[u8], w: usize, h: usize) -> Occupancy {
+        Occupancy::of(map, w, h, |v| v != 0)
+    }
+
+    /// The table of the entries of `map` (row-major, `w x h`) for which `set` holds.
+    pub fn of(map: &[u8], w: usize, h: usize, set: impl Fn(u8) -> bool + Sync) -> Occupancy {
         let stride = w + 1;
         // per-row prefix counts in parallel, then the column accumulation row by row
         let mut sums = vec![0u32; stride * (h + 1)];
@@ -27,7 +32,7 @@ impl Occupancy {
             .for_each(|(out, row)| {
                 let mut acc = 0u32;
                 for (o, &v) in out[1..].iter_mut().zip(row) {
-                    acc += u32::from(v != 0);
+                    acc += u32::from(set(v));
                     *o = acc;
                 }
             });
@@ -43,15 +48,20 @@ impl Occupancy {
 
     /// True when some pixel of `[x0, x1] x [y0, y1]` (inclusive, clipped to the map) is set.
     pub fn any(&self, x0: i64, y0: i64, x1: i64, y1: i64) -> bool {
+        self.count(x0, y0, x1, y1) > 0
+    }
+
+    /// The number of set pixels of `[x0, x1] x [y0, y1]` (inclusive, clipped to the map).
+    pub fn count(&self, x0: i64, y0: i64, x1: i64, y1: i64) -> usize {
         let cx = |x: i64| x.clamp(0, self.w as i64) as usize;
         let cy = |y: i64| y.clamp(0, self.h as i64) as usize;
         let (a, b) = (cx(x0), cx(x1 + 1));
         let (c, d) = (cy(y0), cy(y1 + 1));
         if a >= b || c >= d {
-            return false;
+            return 0;
         }
         let s = |x: usize, y: usize| self.sums[y * (self.w + 1) + x];
-        s(b, d) + s(a, c) > s(a, d) + s(b, c)
+        (s(b, d) + s(a, c) - s(a, d) - s(b, c)) as usize
     }
 }
 
@@ -72,5 +82,25 @@ mod tests {
         assert!(!o.any(0, 5, 12, 8));
         assert!(!o.any(0, 0, 6, 8));
         assert!(!o.any(9, 9, 3, 3));
+    }
+
+    #[test]
+    fn counts_match_a_scan_of_the_rectangle() {
+        let (w, h) = (31, 17);
+        let mut rng = crate::rng::Rng::new(5);
+        let m: Vec<u8> = (0..w * h).map(|_| (rng.uniform() * 4.0) as u8).collect();
+        let o = Occupancy::of(&m, w, h, |v| v >= 2);
+        for (x0, y0, x1, y1) in [
+            (0, 0, 30, 16),
+            (-3, 2, 7, 40),
+            (5, 5, 5, 5),
+            (10, 3, 22, 11),
+        ] {
+            let want = (y0.max(0)..=y1.min(h as i64 - 1))
+                .flat_map(|y| (x0.max(0)..=x1.min(w as i64 - 1)).map(move |x| (x, y)))
+                .filter(|&(x, y)| m[y as usize * w + x as usize] >= 2)
+                .count();
+            assert_eq!(o.count(x0, y0, x1, y1), want, "({x0}, {y0}) – ({x1}, {y1})");
+        }
     }
 }

@@ -130,21 +130,65 @@ pub(super) fn precheck(
             return Err(Status::OutsideMask);
         }
     }
+    let in_field = in_plain_field(ctx, cx, cy);
+    if in_field && plain_at_every_size(ctx, cx, cy) {
+        return Err(Status::Plain);
+    }
     let h_max = largest_half(ctx, cx, cy);
     let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
     let mut h = ctx.opts.subset / 2;
+    let step = super::options::SUBSET_GROWTH / 2;
     loop {
         let (sums, quad, causes) = subset_sums(ctx, cx, cy, h);
         let side = 2 * h + 1;
         match judge(ctx, (side * side) as f64, n0, sums, quad, causes) {
-            Err(Verdict::Thin) if h + super::options::SUBSET_GROWTH / 2 <= h_max => {
-                h += super::options::SUBSET_GROWTH / 2;
+            // the texture energy of the usable pixels only grows with the subset: when even
+            // the largest holds too little, no size can pass and the sizes between are not
+            // tried (a texture-less surround costs two sums, not the whole ladder)
+            Err(Verdict::Thin)
+                if h == ctx.opts.subset / 2 && h + step <= h_max && {
+                    let (largest, _, _) = subset_sums(ctx, cx, cy, h_max);
+                    largest[0].min(largest[1]) < ctx.min_texture * n0
+                } =>
+            {
+                return Err(Status::NoTexture)
             }
+            Err(Verdict::Thin) if h + step <= h_max => h += step,
+            // a point centred in a plain region that holds the largest subset
+            Err(Verdict::Thin) if in_field => return Err(Status::Plain),
             Err(Verdict::Thin) => return Err(Status::NoTexture),
             Err(Verdict::Fails(s)) => return Err(s),
             Ok(uneven) => return Ok(Passed { half: h, uneven }),
         }
     }
+}
+
+/// Whether the options' subset at (cx, cy), centred in a plain field (which it cannot grow
+/// out of), fails for its plain pixels, judged from the summed-area tables alone: the same
+/// verdict as [`judge`] on its sums (too few usable pixels with plain regions the largest
+/// cause), without reading its pixels. A subset that keeps enough usable pixels (the field's
+/// edge), or one where another cause could decide, is judged in full.
+fn plain_at_every_size(ctx: &Ctx, cx: usize, cy: usize) -> bool {
+    let (Some(all), Some(plain)) = (ctx.occupancy.as_ref(), ctx.occupancy_plain.as_ref()) else {
+        return false;
+    };
+    let h = (ctx.opts.subset / 2) as i64;
+    let (x, y) = (cx as i64, cy as i64);
+    let total = ctx.opts.subset * ctx.opts.subset;
+    let excluded = all.count(x - h, y - h, x + h, y + h);
+    let plain = plain.count(x - h, y - h, x + h, y + h);
+    let other = excluded - plain;
+    let usable = total - excluded;
+    (usable as f64) < MIN_USABLE_SHARE * total as f64
+        && plain > other
+        && other as f64 <= (1.0 - ctx.opts.min_valid_share) * total as f64
+}
+
+/// Whether (cx, cy) lies in a plain region that holds a square of the largest subset
+/// ([`super::plain::PLAIN_FIELD`]).
+fn in_plain_field(ctx: &Ctx, cx: usize, cy: usize) -> bool {
+    ctx.excluded
+        .is_some_and(|e| e[cy * ctx.refs.width + cx] == super::exclusion::EX_FIELD)
 }
 
 /// Whether the subset of half side `h` at (cx, cy) may be solved as grown: its pre-check does
@@ -166,11 +210,7 @@ pub(super) fn may_grow_to(ctx: &Ctx, cx: usize, cy: usize, h: usize) -> bool {
 /// that holds a square of the largest subset ([`super::plain::PLAIN_FIELD`]: a point inside a
 /// static patch is not measured from the texture around it).
 pub(super) fn largest_half(ctx: &Ctx, cx: usize, cy: usize) -> usize {
-    let w = ctx.refs.width;
-    if ctx
-        .excluded
-        .is_some_and(|e| e[cy * w + cx] == super::exclusion::EX_FIELD)
-    {
+    if in_plain_field(ctx, cx, cy) {
         return ctx.opts.subset / 2;
     }
     let room = cx

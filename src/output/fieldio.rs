@@ -453,7 +453,7 @@ mod round_trip {
             .map(|k| {
                 let (x, y) = grid.position_of(k);
                 let (x, y) = (x as f64, y as f64);
-                match [10, 20, 30, 40, 50, 60, 64, 70]
+                match [10, 20, 30, 40, 50, 60, 64, 70, 71]
                     .iter()
                     .position(|&b| b == k)
                 {

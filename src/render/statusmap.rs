@@ -12,7 +12,7 @@
 //! There is no scale bar, so that no point is hidden.
 //!
 //! The colours are the Okabe–Ito palette (told apart with the common colour-vision deficiencies)
-//! plus grey; ok is the palette's bluish green and no invalid status shares a hue with it:
+//! plus two greys; ok is the palette's bluish green and no invalid status shares a hue with it:
 //!
 //! | status | colour | RGB |
 //! |---|---|---|
@@ -25,6 +25,7 @@
 //! | low-correlation | orange | 230, 159, 0 |
 //! | inconsistent | reddish purple | 204, 121, 167 |
 //! | unreached | black | 0, 0, 0 |
+//! | plain | light grey | 235, 235, 235 |
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Status};
@@ -44,6 +45,7 @@ pub fn colour_of(s: Status) -> [u8; 3] {
         Status::LowCorrelation => [230, 159, 0],
         Status::Inconsistent => [204, 121, 167],
         Status::Unreached => [0, 0, 0],
+        Status::Plain => [235, 235, 235],
     }
 }
 
@@ -217,8 +219,8 @@ mod tests {
         let (img, field) = setup(pick);
         let (w, h, rgb) = status_map_rgb(&img, &field).unwrap();
         assert_eq!(w, 60 + PANEL);
-        // nine legend entries need more than the 50 px image and the 260 px minimum
-        assert_eq!(h, LEGEND_TOP + 9 * PITCH + 10);
+        // ten legend entries need more than the 50 px image and the 260 px minimum
+        assert_eq!(h, LEGEND_TOP + Status::ALL.len() * PITCH + 10);
         assert_eq!(rgb.len(), 3 * w * h);
         for k in 0..field.grid.len() {
             let (x, y) = field.grid.position_of(k);

@@ -57,3 +57,31 @@ pub fn uniform_frame(w: usize, h: usize, seed: u64) -> Image {
     let data = (0..w * h).map(|_| r.uniform() as f32).collect();
     Image::new(w, h, data).unwrap()
 }
+
+/// Share of the pixel at `x` (covering [x − ½, x + ½]) inside [a, b] along one axis.
+fn overlap(x: f64, a: f64, b: f64) -> f64 {
+    ((x + 0.5).min(b) - (x - 0.5).max(a)).clamp(0.0, 1.0)
+}
+
+/// A frame of textured patches in a flat surround of intensity `surround`: patch `[x0, y0, w,
+/// h]` (px, reference frame) moved by `t` shows `source`'s pixels, and a pixel on a patch's edge
+/// mixes source and surround by the exact share of its area inside the moved patch (so the
+/// edge moves with the texture). All sources and the result are the same size.
+pub fn patches_in_surround(patches: &[([usize; 4], &Image)], t: [f64; 2], surround: f32) -> Image {
+    let (w, h) = (patches[0].1.width(), patches[0].1.height());
+    let mut data = vec![surround; w * h];
+    for (k, v) in data.iter_mut().enumerate() {
+        let (x, y) = ((k % w) as f64, (k / w) as f64);
+        let mut mixed = 0.0f64;
+        let mut covered = 0.0f64;
+        for (p, src) in patches {
+            let (a, b) = (p[0] as f64 - 0.5 + t[0], (p[0] + p[2]) as f64 - 0.5 + t[0]);
+            let (c, d) = (p[1] as f64 - 0.5 + t[1], (p[1] + p[3]) as f64 - 0.5 + t[1]);
+            let m = overlap(x, a, b) * overlap(y, c, d);
+            mixed += m * f64::from(src.data()[k]);
+            covered += m;
+        }
+        *v = (mixed + (1.0 - covered) * f64::from(surround)) as f32;
+    }
+    Image::new(w, h, data).unwrap()
+}
