@@ -152,113 +152,64 @@ fn quiet_map(img: &Image, sigma: f64) -> Vec<bool> {
     quiet
 }
 
-/// Columns per strip of the column passes (each strip walks all rows, its run counters in L1).
-const STRIP: usize = 512;
-
-/// Per pixel of a row, the length (saturating) of the run of pixels equal to `value` that ends
-/// at it (0 where the pixel differs).
-fn row_runs(src: &[bool], value: bool, out: &mut [u16]) {
-    let mut run = 0u16;
-    for (o, &p) in out.iter_mut().zip(src) {
-        run = if p == value { run.saturating_add(1) } else { 0 };
-        *o = run;
-    }
-}
-
-/// Per pixel of `m` (`w x h`), the length (saturating) of the run of pixels equal to `value`
-/// down its column that ends at it; column strips in parallel, rows in order within a strip
-/// (the counters of a row of the strip update together, a loop the compiler vectorises).
-fn column_runs(m: &[bool], w: usize, h: usize, value: bool) -> Vec<u16> {
-    let mut out = vec![0u16; w * h];
-    let strips: Vec<(usize, usize)> = (0..w)
-        .step_by(STRIP)
-        .map(|x0| (x0, (x0 + STRIP).min(w)))
-        .collect();
-    let parts: Vec<Vec<u16>> = strips
-        .par_iter()
-        .map(|&(x0, x1)| {
-            let n = x1 - x0;
-            let mut part = vec![0u16; n * h];
-            let mut run = vec![0u16; n];
-            for y in 0..h {
-                let row = &m[y * w + x0..y * w + x1];
-                for (r, &p) in run.iter_mut().zip(row) {
-                    *r = if p == value { r.saturating_add(1) } else { 0 };
-                }
-                part[y * n..(y + 1) * n].copy_from_slice(&run);
-            }
-            part
-        })
-        .collect();
-    for (&(x0, x1), part) in strips.iter().zip(&parts) {
-        let n = x1 - x0;
-        for (y, row) in out.chunks_mut(w).enumerate() {
-            row[x0..x1].copy_from_slice(&part[y * n..(y + 1) * n]);
-        }
-    }
-    out
-}
-
-/// Pixels whose whole `(2r + 1)²` square lies inside the frame and in `m`: along each row, the
-/// run of set pixels ending at `x + r` is at least `2r + 1` long; then the same down each
-/// column of that result. Constant work per pixel whatever `r`.
+/// Pixels whose whole `(2r + 1)²` square lies inside the frame and in `m`: the AND of the
+/// `2r + 1` shifted rows, then of the `2r + 1` rows around each row (byte loops the compiler
+/// vectorises).
 fn erode(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
     let side = 2 * r + 1;
     let mut out = vec![false; w * h];
     if w < side || h < side {
         return out;
     }
-    let full = |run: u16| usize::from(run) >= side;
     let mut rows = vec![false; w * h];
-    rows.par_chunks_mut(w).enumerate().for_each_init(
-        || vec![0u16; w],
-        |runs, (y, o)| {
-            row_runs(&m[y * w..(y + 1) * w], true, runs);
-            for (x, v) in o.iter_mut().enumerate().take(w - r).skip(r) {
-                *v = full(runs[x + r]);
+    rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        let src = &m[y * w..(y + 1) * w];
+        let acc = &mut out[r..w - r];
+        acc.copy_from_slice(&src[r..w - r]);
+        for k in 1..=r {
+            let (left, right) = (&src[r - k..w - r - k], &src[r + k..w - r + k]);
+            for ((a, &p), &q) in acc.iter_mut().zip(left).zip(right) {
+                *a &= p & q;
             }
-        },
-    );
-    let cols = column_runs(&rows, w, h, true);
+        }
+    });
     out.par_chunks_mut(w)
         .enumerate()
         .skip(r)
         .take(h - 2 * r)
         .for_each(|(y, o)| {
-            for (v, &run) in o.iter_mut().zip(&cols[(y + r) * w..(y + r + 1) * w]) {
-                *v = full(run);
+            o.copy_from_slice(&rows[(y - r) * w..(y - r + 1) * w]);
+            for yy in y - r + 1..=y + r {
+                for (a, &b) in o.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
+                    *a &= b;
+                }
             }
         });
     out
 }
 
-/// Pixels within Chebyshev distance `r` of a set pixel of `m` (the square clipped at the
-/// frame's edges): along each row, the run of unset pixels ending at `min(x + r, w − 1)` is
-/// shorter than the clipped window; then the same down each column of that result. Constant
-/// work per pixel whatever `r`.
+/// Pixels within Chebyshev distance `r` of a set pixel of `m`: the OR of the shifted rows
+/// (clipped at the edges), then of the rows around each row.
 fn dilate(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
-    // the clipped window [lo, hi] of position p along an axis of n pixels
-    let window = |p: usize, n: usize| (p.saturating_sub(r), (p + r).min(n - 1));
     let mut rows = vec![false; w * h];
-    if w == 0 || h == 0 {
-        return rows;
-    }
-    rows.par_chunks_mut(w).enumerate().for_each_init(
-        || vec![0u16; w],
-        |runs, (y, o)| {
-            row_runs(&m[y * w..(y + 1) * w], false, runs);
-            for (x, v) in o.iter_mut().enumerate() {
-                let (lo, hi) = window(x, w);
-                *v = usize::from(runs[hi]) < hi - lo + 1;
+    rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        let src = &m[y * w..(y + 1) * w];
+        out.copy_from_slice(src);
+        for k in 1..=r.min(w.saturating_sub(1)) {
+            for (o, &s) in out[k..].iter_mut().zip(src) {
+                *o |= s;
             }
-        },
-    );
-    let cols = column_runs(&rows, w, h, false);
+            for (o, &s) in out.iter_mut().zip(&src[k..]) {
+                *o |= s;
+            }
+        }
+    });
     let mut out = vec![false; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
-        let (lo, hi) = window(y, h);
-        for (v, &run) in o.iter_mut().zip(&cols[hi * w..(hi + 1) * w]) {
-            *v = usize::from(run) < hi - lo + 1;
+        for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+            for (a, &b) in o.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
+                *a |= b;
+            }
         }
     });
     out
@@ -268,7 +219,7 @@ fn dilate(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
 mod tests {
     use super::*;
 
-    /// The run-length erosion and dilation against their definitions, on random maps.
+    /// The erosion and dilation against their definitions, on random maps.
     #[test]
     fn erosion_and_dilation_follow_their_definitions() {
         let mut rng = crate::rng::Rng::new(3);
