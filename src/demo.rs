@@ -127,6 +127,37 @@ fn save(dir: &Path, name: &str, img: &Image) -> Result<()> {
 /// `dir` must be empty or an earlier demo (its marker, [`crate::output::guard::MARKER`], says
 /// `demo`): a capture is never overwritten.
 pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
+    synthesise_with(dir, o, &|_: &SynthProgress| {})
+}
+
+/// One frame of the demo capture written ([`synthesise_with`]).
+#[derive(Clone, Debug)]
+pub struct SynthProgress {
+    /// The frame's file, relative to the capture folder.
+    pub file: String,
+    /// Frames written so far, this one included.
+    pub done: usize,
+    /// Frames in all.
+    pub total: usize,
+}
+
+/// [`synthesise`], telling `progress` of each frame once it is written. The frames are
+/// rendered side by side (each from its own seeds, so every file is the same whatever the
+/// thread count and whatever order they finish in); `progress` is called from the thread that
+/// wrote the frame.
+pub fn synthesise_with(
+    dir: &Path,
+    o: &DemoOptions,
+    progress: &(dyn Fn(&SynthProgress) + Sync),
+) -> Result<DemoTruth> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let total = o.front_kv.len() + o.side_kv.len();
+    let done = AtomicUsize::new(0);
+    let tell = |file: String| {
+        let done = done.fetch_add(1, Ordering::SeqCst) + 1;
+        progress(&SynthProgress { file, done, total });
+    };
     let _lock = crate::synth_capture::claim_capture(dir, "demo")?;
     let act = Actuator::default();
     create_dir(&dir.join("front"))?;
@@ -146,49 +177,57 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
         noise: o.front_noise,
     };
     let pattern = seq.pattern(&[&last])?;
-    let mut front = Vec::new();
-    for (k, &kv) in o.front_kv.iter().enumerate() {
-        let d = layer(o, &act, kv);
-        let def = if kv == 0.0 {
-            Deformation::translation(0.0, 0.0)
-        } else {
-            d.clone()
-        };
-        let img = seq.frame(&pattern, &def, k)?;
-        save(
-            &dir.join("front"),
-            &format!("front_{}.tif", kv_name(kv)),
-            &img,
-        )?;
-        if let Deformation::BoundaryLayer { e_far, .. } = d {
-            front.push((kv, if kv == 0.0 { 0.0 } else { e_far }));
-        }
-    }
-    let mut side = Vec::new();
+    let front: Vec<Option<(f64, f64)>> = o
+        .front_kv
+        .par_iter()
+        .enumerate()
+        .map(|(k, &kv)| -> Result<Option<(f64, f64)>> {
+            let d = layer(o, &act, kv);
+            let def = if kv == 0.0 {
+                Deformation::translation(0.0, 0.0)
+            } else {
+                d.clone()
+            };
+            let img = seq.frame(&pattern, &def, k)?;
+            let name = format!("front_{}.tif", kv_name(kv));
+            save(&dir.join("front"), &name, &img)?;
+            tell(format!("front/{name}"));
+            Ok(match d {
+                Deformation::BoundaryLayer { e_far, .. } => {
+                    Some((kv, if kv == 0.0 { 0.0 } else { e_far }))
+                }
+                _ => None,
+            })
+        })
+        .collect::<Result<_>>()?;
+    let front: Vec<(f64, f64)> = front.into_iter().flatten().collect();
     let t = o.strip_thickness_px;
-    for (k, &kv) in o.side_kv.iter().enumerate() {
-        let phi = act.field_of_voltage(kv);
-        let kappa = act.curvature(phi, DEMO_ALPHA, WidthModel::Actuator);
-        let p = SideViewParams {
-            width: o.width,
-            height: o.height,
-            thickness: t,
-            arc_length: act.width_mm * s,
-            curvature: kappa / s,
-            clamp_length: 5.0 * t,
-            clamp_height: 4.0 * t,
-            supersample: o.supersample,
-            ..Default::default()
-        };
-        let mut img = render_side_view(&p)?;
-        add_noise(&mut img, o.side_noise, o.seed * 2000 + k as u64)?;
-        save(
-            &dir.join("side"),
-            &format!("side_{}.tif", kv_name(kv)),
-            &img,
-        )?;
-        side.push((kv, phi, kappa));
-    }
+    let side: Vec<(f64, f64, f64)> = o
+        .side_kv
+        .par_iter()
+        .enumerate()
+        .map(|(k, &kv)| -> Result<(f64, f64, f64)> {
+            let phi = act.field_of_voltage(kv);
+            let kappa = act.curvature(phi, DEMO_ALPHA, WidthModel::Actuator);
+            let p = SideViewParams {
+                width: o.width,
+                height: o.height,
+                thickness: t,
+                arc_length: act.width_mm * s,
+                curvature: kappa / s,
+                clamp_length: 5.0 * t,
+                clamp_height: 4.0 * t,
+                supersample: o.supersample,
+                ..Default::default()
+            };
+            let mut img = render_side_view(&p)?;
+            add_noise(&mut img, o.side_noise, o.seed * 2000 + k as u64)?;
+            let name = format!("side_{}.tif", kv_name(kv));
+            save(&dir.join("side"), &name, &img)?;
+            tell(format!("side/{name}"));
+            Ok((kv, phi, kappa))
+        })
+        .collect::<Result<_>>()?;
     // FE-like files
     let Deformation::BoundaryLayer {
         band_centre_y,
@@ -265,8 +304,7 @@ pub fn synthesise(dir: &Path, o: &DemoOptions) -> Result<DemoTruth> {
          # camera there would see)\n\
          [setup]\ncamera = \"synthetic (dicurve demo renderer)\"\nlens = \"none: rendered\"\n\
          front_standoff_mm = 300\n\n\
-         [dic]\nsubset = 15\nstep = 7\nstrain_window = 5\nstrain_order = 3\n\
-         formats = [\"csv\", \"npy\", \"vtk\", \"png\"]\n\n\
+         [dic]\nsubset = 15\nstep = 7\nstrain_window = 5\nstrain_order = 3\n\n\
          [actuator]\ncells = {}\ncell_thickness_mm = {}\ncover_thickness_mm = {}\nwidth_mm = {}\n\
          elastomer_modulus_mpa = {}\npermittivity = {}\nstiffener_thickness_mm = {}\n\
          stiffener_width_mm = {}\nstiffener_modulus_mpa = {}\nstiffener_segments = 1\n\

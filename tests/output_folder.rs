@@ -110,7 +110,8 @@ fn an_output_that_would_replace_an_input_is_refused_naming_both() {
         "{line}"
     );
     assert_same_files(&files(&elsewhere), &before, "the FE table's folder");
-    // correlate: a mask named like one of its PNG maps, in the output folder
+    // correlate: a mask named like one of its PNG maps (written with `--formats png`), in the
+    // output folder
     let d = temp_scratch("output-folder", "correlate-mask");
     let o = bin()
         .args(["synth", "--width", "64", "--height", "48", "-o"])
@@ -131,6 +132,7 @@ fn an_output_that_would_replace_an_input_is_refused_naming_both() {
         .arg(&d)
         .arg("--mask")
         .arg(&mask)
+        .args(["--formats", "csv,png"])
         .arg("--force")
         .output()
         .unwrap();

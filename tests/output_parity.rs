@@ -50,6 +50,17 @@ fn correlate_and_process_write_the_same_field_set() {
         os("--no-process"),
         os("--quiet"),
     ]);
+    // every format, as `correlate --formats all` below
+    let manifest = std::fs::read_to_string(cap.join("capture.toml")).unwrap();
+    assert!(
+        !manifest.contains("formats"),
+        "the demo writes the default outputs"
+    );
+    std::fs::write(
+        cap.join("capture.toml"),
+        manifest.replacen("[dic]\n", "[dic]\nformats = [\"all\"]\n", 1),
+    )
+    .unwrap();
     let out = dir.join("out");
     run(&[os("process"), os(&cap), os("-o"), os(&out), os("--quiet")]);
     // the first loaded frame: correlated from the reference without a starting guess, as
@@ -79,7 +90,7 @@ fn correlate_and_process_write_the_same_field_set() {
         os("--px-per-mm"),
         os(&scale),
         os("--formats"),
-        os("csv,npy,vtk,png"),
+        os("all"),
     ]);
     let mut compared = 0;
     for e in std::fs::read_dir(&single).unwrap() {

@@ -153,8 +153,9 @@ fn small_demo_fits_alpha_and_curvature_and_reruns_nothing() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Every front frame has `status.png` (with the PNG maps) and `status_preview.png` (the
-/// report's), both decodable and listed in its record; the report shows one status map per
+/// Every front frame has the report's previews (`status_preview.png` among them), decodable
+/// and listed in its record, and not the full-size maps (`status.png`: written on request,
+/// not by default); the report shows one status map per
 /// front frame and its point-status counts in the frame table.
 fn check_status_maps(out: &Path, frames: &[serde_json::Value], html: &str) {
     let fronts: Vec<&serde_json::Value> = frames
@@ -193,10 +194,14 @@ fn check_status_maps(out: &Path, frames: &[serde_json::Value], html: &str) {
             .iter()
             .filter_map(|o| o.as_str())
             .collect();
-        // the export has the 230 px legend panel beside the 400 x 300 frame; the report's
-        // previews are the map alone (the report draws their legends)
+        // the default outputs: field.csv, not the NPY arrays, field.vtk or the full-size maps
+        assert!(outputs.contains(&"field.csv"), "{outputs:?}");
+        for name in ["status.png", "exx.png", "u.npy", "field.vtk"] {
+            assert!(!outputs.contains(&name), "{name} in {outputs:?}");
+            assert!(!dir.join(name).exists(), "{name} written");
+        }
+        // the report's previews are the map alone (the report draws their legends)
         for (name, size) in [
-            ("status.png", (630, 300)),
             ("status_preview.png", (400, 300)),
             ("eyy_preview.png", (400, 300)),
             ("u_preview.png", (400, 300)),

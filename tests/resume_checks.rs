@@ -53,8 +53,8 @@ fn damaged_outputs_are_recomputed_with_a_note() {
     let u = f64::from_le_bytes(b[k..k + 8].try_into().unwrap());
     b[k..k + 8].copy_from_slice(&(u + 0.01).to_le_bytes());
     std::fs::write(&g, &b).unwrap();
-    // a truncated PNG map
-    let png = front.join("front_2.24kV/exx.png");
+    // a truncated PNG map (a preview: the full-size maps are written on request)
+    let png = front.join("front_2.24kV/eyy_preview.png");
     let b = std::fs::read(&png).unwrap();
     std::fs::write(&png, &b[..b.len() / 2]).unwrap();
     // a side view's overlay with one byte changed
@@ -71,7 +71,7 @@ fn damaged_outputs_are_recomputed_with_a_note() {
             "front/front_1.60kV.tif",
             "guess.bin changed since it was written",
         ),
-        ("front/front_2.24kV.tif", "exx.png is "),
+        ("front/front_2.24kV.tif", "eyy_preview.png is "),
         (
             "side/side_1.60kV.tif",
             "overlay.png changed since it was written",

@@ -32,13 +32,12 @@
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::image::Image;
-use crate::output::number::push_fixed;
+use crate::output::number::{push_fixed, push_scientific, push_uint};
 use crate::render::statusmap::status_map_png;
 use crate::render::strainmap::{strain_map_png, MapBase, StrainComponent};
 use crate::strain::kinematics::GreenLagrange;
 use crate::strain::{StrainField, StrainStatus};
 use serde::Serialize;
-use std::fmt::Write;
 
 /// The CSV header of `field.csv` (columns and units in the module docs).
 pub const FIELD_CSV_HEADER: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid,status,sigma_u_px,sigma_v_px,sigma_exx,sigma_eyy,sigma_exy,subset_px";
@@ -100,30 +99,35 @@ fn field_csv_row(s: &mut String, field: &Field, strain: Option<&StrainField>, k:
     };
     let sg = |s: &mut String, v: f64| {
         if ok && v.is_finite() {
-            let _ = write!(s, ",{v:.6e}");
+            s.push(',');
+            push_scientific(s, v, 6);
         } else {
             s.push_str(",NaN");
         }
     };
-    let _ = write!(s, "{x},{y}");
+    push_uint(s, x as u64);
+    s.push(',');
+    push_uint(s, y as u64);
     for v in [p.warp.u, p.warp.v, e.exx, e.eyy, e.exy, p.zncc] {
         val(s, v);
     }
-    let _ = write!(s, ",{},{}", u8::from(ok), p.status.name());
+    s.push_str(if ok { ",1," } else { ",0," });
+    s.push_str(p.status.name());
     for v in [p.sigma_u, p.sigma_v, se.exx, se.eyy, se.exy] {
         sg(s, v);
     }
     if ok && p.subset_px > 0 {
-        let _ = write!(s, ",{}", p.subset_px);
+        s.push(',');
+        push_uint(s, u64::from(p.subset_px));
     } else {
         s.push_str(",NaN");
     }
     s.push('\n');
 }
 
-/// A NumPy `.npy` file (format version 1.0, C order) of `shape` from its dtype descriptor and
-/// little-endian element bytes.
-fn npy(descr: &str, shape: (usize, usize), data: &[u8]) -> Vec<u8> {
+/// The header of a NumPy `.npy` file (format version 1.0, C order) of `shape` from its dtype
+/// descriptor, in a buffer with room for `data_len` more bytes (the elements, written after it).
+fn npy_header(descr: &str, shape: (usize, usize), data_len: usize) -> Vec<u8> {
     let mut header = format!(
         "{{'descr': '{descr}', 'fortran_order': False, 'shape': ({}, {}), }}",
         shape.0, shape.1
@@ -132,23 +136,28 @@ fn npy(descr: &str, shape: (usize, usize), data: &[u8]) -> Vec<u8> {
     let total = 10 + header.len() + 1;
     header.push_str(&" ".repeat((64 - total % 64) % 64));
     header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + data.len());
+    let mut out = Vec::with_capacity(10 + header.len() + data_len);
     out.extend_from_slice(b"\x93NUMPY\x01\x00");
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
-    out.extend_from_slice(data);
     out
 }
 
-/// `.npy` bytes of a `(ny, nx)` array of little-endian f64 (`<f8`).
+/// `.npy` bytes of a `(ny, nx)` array of little-endian f64 (`<f8`), the values written
+/// straight after the header.
 pub fn npy_f64(shape: (usize, usize), values: &[f64]) -> Vec<u8> {
-    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    npy("<f8", shape, &bytes)
+    let mut out = npy_header("<f8", shape, 8 * values.len());
+    for v in values {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
 }
 
 /// `.npy` bytes of a `(ny, nx)` array of bytes (`|u1`).
 pub fn npy_u8(shape: (usize, usize), values: &[u8]) -> Vec<u8> {
-    npy("|u1", shape, values)
+    let mut out = npy_header("|u1", shape, values.len());
+    out.extend_from_slice(values);
+    out
 }
 
 /// One named per-point array of the exports.
@@ -327,7 +336,26 @@ pub enum Format {
 impl Format {
     /// Every format, in the order [`Format::parse_list`] returns them.
     pub const ALL: [Format; 4] = [Format::Csv, Format::Npy, Format::Vtk, Format::Png];
-    /// Parses a comma-separated list such as `csv,npy,vtk,png` (or `all`).
+    /// What is written when no format is asked for (`default`; `dicurve correlate` and
+    /// `process`, capture.toml `[dic] formats`): `field.csv`, the one table of every value that
+    /// users open and that `dicurve strain`, `profile` and the noise floor of `process` read
+    /// back. The NPY arrays, `field.vtk` and the full-size PNG maps (each costs more to write
+    /// than a correlation's share of the frame) are written on request (`all`, or by name);
+    /// `process` writes the report's preview maps whatever the formats.
+    pub const DEFAULT: [Format; 1] = [Format::Csv];
+    /// The name of the format in a list (`csv`, `npy`, `vtk`, `png`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Csv => "csv",
+            Format::Npy => "npy",
+            Format::Vtk => "vtk",
+            Format::Png => "png",
+        }
+    }
+    /// The names [`Format::parse_list`] reads (besides `all` and `default`).
+    pub const NAMES: &'static str = "csv, npy, vtk or png";
+    /// Parses a comma-separated list such as `csv,npy,vtk,png`, `all` (every format) or
+    /// `default` ([`Format::DEFAULT`]).
     pub fn parse_list(s: &str) -> Result<Vec<Format>> {
         let mut out = Vec::new();
         for t in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
@@ -336,13 +364,18 @@ impl Format {
                     out.extend(Format::ALL);
                     continue;
                 }
+                "default" => {
+                    out.extend(Format::DEFAULT);
+                    continue;
+                }
                 "csv" => Format::Csv,
                 "npy" => Format::Npy,
                 "vtk" => Format::Vtk,
                 "png" => Format::Png,
                 other => {
                     return Err(Error::param(format!(
-                        "format '{other}': expected csv, npy, vtk or png"
+                        "format '{other}': expected {}, all or default",
+                        Format::NAMES
                     )))
                 }
             };

@@ -54,10 +54,118 @@ pub fn push_fixed(s: &mut String, v: f64, decimals: u32) {
         s.push('-');
     }
     let (int, fr) = (q / scale, q % scale);
-    let _ = write!(s, "{int}");
+    // |v| < 2^52, so the integer part fits a u64 (and the fraction is below 10^9)
+    push_uint(s, int as u64);
     if decimals > 0 {
-        let _ = write!(s, ".{fr:0width$}", width = decimals as usize);
+        s.push('.');
+        push_digits(s, fr as u64, decimals);
     }
+}
+
+/// Appends the decimal digits of `n`, exactly as `{n}` writes it.
+pub fn push_uint(s: &mut String, n: u64) {
+    let mut buf = [0u8; 20];
+    let mut i = buf.len();
+    let mut n = n;
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    // ASCII digits only
+    s.push_str(std::str::from_utf8(&buf[i..]).unwrap_or_default());
+}
+
+/// Appends `n` as exactly `width` (at most 20) digits, zero-padded on the left (`n` must have
+/// no more digits).
+fn push_digits(s: &mut String, n: u64, width: u32) {
+    let mut buf = [b'0'; 20];
+    let width = (width as usize).min(buf.len());
+    let mut n = n;
+    for d in buf[..width].iter_mut().rev() {
+        *d = b'0' + (n % 10) as u8;
+        n /= 10;
+    }
+    s.push_str(std::str::from_utf8(&buf[..width]).unwrap_or_default());
+}
+
+/// Appends `v` in scientific notation with `decimals` (at most 9) digits after the point of the
+/// mantissa, exactly as `{v:.decimals$e}` writes it (`1.234560e-5`: the exact binary value
+/// rounded half to even to `decimals + 1` significant digits, the exponent without a sign when
+/// not negative and without padding), without going through the formatter: with `d` the
+/// decimal exponent of `|v| = m·2ᵉ`, `|v|·10^(decimals − d) = m·10^(decimals − d)·2ᵉ` is an
+/// exact `u128` shifted right by `−e` bits. Zero, non-finite values and those whose scaled
+/// value does not fit (`|v| ≥ 10^(decimals+1)`, or below about 1e-16) go through `write!`.
+pub fn push_scientific(s: &mut String, v: f64, decimals: u32) {
+    use std::fmt::Write;
+    let bits = v.to_bits();
+    let negative = bits >> 63 == 1;
+    let exp = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1u64 << 52) - 1);
+    let (m, e) = if exp == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), exp - 1075)
+    };
+    let fallback = |s: &mut String| {
+        let d = decimals as usize;
+        let _ = write!(s, "{v:.d$e}");
+    };
+    if exp == 0x7ff || m == 0 || e >= 0 || decimals > 9 {
+        return fallback(s);
+    }
+    let p = decimals as i32;
+    let lo = 10u128.pow(decimals);
+    let hi = lo * 10;
+    // the decimal exponent: estimated, then corrected by the truncated scaled value
+    let mut d = v.abs().log10().floor() as i32;
+    let shift = (-e) as u32;
+    for _ in 0..3 {
+        let t = p - d;
+        // m < 2^53 and 10^t < 2^75 keep m·10^t below 2^128
+        if !(0..=22).contains(&t) || shift >= 128 {
+            return fallback(s);
+        }
+        let n = u128::from(m) * 10u128.pow(t as u32);
+        let q = n >> shift;
+        if q < lo {
+            d -= 1;
+            continue;
+        }
+        if q >= hi {
+            d += 1;
+            continue;
+        }
+        let r = n & ((1u128 << shift) - 1);
+        let half = 1u128 << (shift - 1);
+        let mut q = if r > half || (r == half && q & 1 == 1) {
+            q + 1
+        } else {
+            q
+        };
+        if q == hi {
+            q = lo;
+            d += 1;
+        }
+        if negative {
+            s.push('-');
+        }
+        push_uint(s, (q / lo) as u64);
+        if decimals > 0 {
+            s.push('.');
+            push_digits(s, (q % lo) as u64, decimals);
+        }
+        s.push('e');
+        if d < 0 {
+            s.push('-');
+        }
+        push_uint(s, u64::from(d.unsigned_abs()));
+        return;
+    }
+    fallback(s)
 }
 
 /// `v` in scientific notation with `decimals` digits after the point of the mantissa
@@ -167,6 +275,61 @@ mod tests {
                 let want = format!("{v:.*}", d as usize);
                 assert_eq!(s, want, "{v:e} with {d} decimals");
             }
+        }
+    }
+
+    /// [`push_scientific`] and [`push_uint`] write what the formatter writes: random values
+    /// over many magnitudes (σ of strains and of displacements among them), powers of ten and
+    /// the values just beside them, halfway cases, values that round up to the next power of
+    /// ten, subnormals, zeros and non-finite values.
+    #[test]
+    fn push_scientific_matches_the_formatter() {
+        let mut rng = crate::rng::Rng::new(12);
+        let mut values = vec![
+            0.0,
+            -0.0,
+            5e-324,
+            1.0,
+            0.5,
+            2.5,
+            9.9999995e-5,
+            9.99999949e-5,
+        ];
+        for k in -30..30 {
+            let p = 10f64.powi(k);
+            values.extend([
+                p,
+                -p,
+                f64::from_bits(p.to_bits() + 1),
+                f64::from_bits(p.to_bits() - 1),
+            ]);
+        }
+        // exact ties at few significant digits: k/2^j
+        values.extend((1..3000).map(|k| k as f64 / 1024.0));
+        values.extend((1..3000).map(|k| -(k as f64) / 64.0));
+        for _ in 0..200_000 {
+            let mag = 10f64.powf(rng.uniform() * 40.0 - 25.0);
+            values.push(if rng.uniform() < 0.5 { -mag } else { mag });
+        }
+        values.extend([
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+        ]);
+        for d in [0u32, 1, 3, 6, 9] {
+            for &v in &values {
+                let mut s = String::new();
+                push_scientific(&mut s, v, d);
+                let want = format!("{v:.*e}", d as usize);
+                assert_eq!(s, want, "{v:e} with {d} decimals");
+            }
+        }
+        for n in [0u64, 1, 9, 10, 99, 100, 12345, u64::MAX, u64::MAX / 7] {
+            let mut s = String::new();
+            push_uint(&mut s, n);
+            assert_eq!(s, n.to_string());
         }
     }
 

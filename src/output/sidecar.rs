@@ -325,12 +325,22 @@ fn field_specification(
 pub fn field_json_with(
     run: &FieldRun,
     times: Option<&RunTimes>,
+    stats: (FrameStats, FrameStats),
+) -> Value {
+    with_times(run, field_json_untimed(run, stats), times)
+}
+
+/// [`field_json_with`] before its timings are known: what takes the time (the frames'
+/// statistics, the specification table) is made here, side by side with the exports, and
+/// [`with_times`] adds the seconds of the writing once the exports are written.
+pub fn field_json_untimed(
+    run: &FieldRun,
     (ref_stats, def_stats): (FrameStats, FrameStats),
 ) -> Value {
     let c = run.correlation;
     let n = c.field.points.len();
     let reference_noise = ref_stats.noise.sigma;
-    let mut v = json!({
+    json!({
         "dicurve_version": env!("CARGO_PKG_VERSION"),
         "reference": source_json(&run.reference, ref_stats),
         "deformed": source_json(&run.deformed, def_stats),
@@ -352,7 +362,14 @@ pub fn field_json_with(
         "fields": run.columns.map(|c| c.iter().map(|k| k.name()).collect::<Vec<_>>()),
         "solver": c.stats,
         "specification": field_specification(run, reference_noise),
-    });
+    })
+}
+
+/// A [`field_json_untimed`] value completed: with `times`, the `timings` (load, correlation,
+/// strain, writing, points per second, threads); without, the solver's seconds left out.
+pub fn with_times(run: &FieldRun, mut v: Value, times: Option<&RunTimes>) -> Value {
+    let c = run.correlation;
+    let n = c.field.points.len();
     match times {
         Some(t) => {
             v["timings"] = json!({ "load_s": t.load_s, "correlation": c.timings, "strain_s": t.strain_s, "write_s": t.write_s,

@@ -8,7 +8,9 @@ use crate::field::Field;
 use crate::image::Image;
 use crate::io::{create_dir, write_atomic};
 use crate::output::export::{render_outputs, Files, Format, Outputs};
-use crate::output::sidecar::{field_json_with, source_stats, strain_sidecar, FieldRun, RunTimes};
+use crate::output::sidecar::{
+    field_json_untimed, source_stats, strain_sidecar, with_times, FieldRun, RunTimes,
+};
 use crate::strain::StrainField;
 use std::path::Path;
 use std::time::Instant;
@@ -24,8 +26,8 @@ pub fn write_field_set(
 ) -> Result<Vec<String>> {
     let t = Instant::now();
     create_dir(dir)?;
-    // the exports and the frames' statistics for the sidecar, side by side
-    let (files, stats) = rayon::join(
+    // the exports and the sidecar (the frames' statistics, the specification), side by side
+    let (files, json) = rayon::join(
         || {
             render_outputs(&Outputs {
                 field: &run.correlation.field,
@@ -38,7 +40,7 @@ pub fn write_field_set(
                 deformed: Some(&run.deformed.frame.image),
             })
         },
-        || source_stats(run),
+        || field_json_untimed(run, source_stats(run)),
     );
     let mut names = write_files(dir, files?)?;
     let times = times.map(|(load_s, strain_s)| RunTimes {
@@ -48,7 +50,7 @@ pub fn write_field_set(
     });
     write_json(
         &dir.join("field.json"),
-        &field_json_with(run, times.as_ref(), stats),
+        &with_times(run, json, times.as_ref()),
     )?;
     names.push("field.json".to_string());
     Ok(names)

@@ -34,12 +34,11 @@ use crate::correlate::{correlate_prepared, Correlation, Mask, PreparedReference}
 use crate::error::{Error, Result};
 use crate::image::inspect::{frame_stats_with_noise, FrameStats};
 use crate::image::Frame;
-use crate::io::write_atomic;
 use crate::output::export::Format;
 use crate::output::profile_csv::{profile_csv, MmColumn};
 use crate::output::sidecar::{FieldRun, Source};
 use crate::output::status_counts::status_counts_named;
-use crate::output::write::write_field_set;
+use crate::output::write::{write_field_set, write_files};
 use crate::render::preview::{status_preview_rgb, value_preview_rgb};
 use crate::stats::median;
 use crate::strain::profile::{ProfileComponent, ProfileLine};
@@ -324,46 +323,35 @@ pub(super) fn front_frame(
         maps_on: c.dic.maps_on,
         setup: Some(&setup),
     };
-    // the timings go into timings.json, so that a frame's results are the same bytes on every run
-    let mut outputs = write_field_set(dir, &run, None)?;
-    // the report's previews: E_yy, u, v and the point status, their legends drawn by the report
+    // the timings go into timings.json, so that a frame's results are the same bytes on every
+    // run; the exports and field.json are written while the report's previews and the
+    // stiffener profiles are made, then those (and guess.bin, chain.bin) are written in
+    // parallel, each atomically, listed in a fixed order after the exports
     let eyy = ProfileComponent::Eyy.values_from_strain(&cor.field, &strain);
     let grid = cor.field.grid;
-    let disp = |f: fn(&crate::field::Point) -> f64| -> Vec<f64> {
-        cor.field
-            .points
-            .iter()
-            .map(|p| if p.is_ok() { f(p) } else { f64::NAN })
-            .collect()
-    };
+    let (exports, made) = rayon::join(
+        || write_field_set(dir, &run, None),
+        || {
+            rayon::join(
+                || previews(reference, &cor.field, &eyy, &shapes),
+                || {
+                    use rayon::prelude::*;
+                    c.stiffener_lines
+                        .par_iter()
+                        .map(|l| stiffener_profile(l, &cor.field, &eyy, c))
+                        .collect::<Result<Vec<_>>>()
+                },
+            )
+        },
+    );
+    let mut outputs = exports?;
+    let (previews, lines) = (made.0?, made.1?);
+    let mut files: Vec<(String, Vec<u8>)> = Vec::new();
     let mut maps = Vec::new();
-    for (kind, vals) in [
-        (MapKind::Eyy, eyy.clone()),
-        (MapKind::U, disp(|p| p.warp.u)),
-        (MapKind::V, disp(|p| p.warp.v)),
-    ] {
-        let (w, h, rgb, range) = value_preview_rgb(reference, &grid, &vals)?;
-        let name = format!("{}_preview.png", kind.name());
-        let png = preview_png(with_outlines((w, h, rgb), &shapes), &name)?;
-        put(dir, &name, &png, &mut outputs)?;
-        maps.push(MapPreview {
-            kind,
-            file: name,
-            range: range.map(|(a, b)| [a, b]),
-            width_px: w,
-        });
+    for (map, png) in previews {
+        files.push((map.file.clone(), png));
+        maps.push(map);
     }
-    let png = preview_png(
-        with_outlines(status_preview_rgb(reference, &cor.field)?, &shapes),
-        "status preview PNG",
-    )?;
-    put(dir, "status_preview.png", &png, &mut outputs)?;
-    maps.push(MapPreview {
-        kind: MapKind::Status,
-        file: "status_preview.png".into(),
-        range: None,
-        width_px: reference.width(),
-    });
     // each FE displacement field of this load case, levelled by virtual DIC, map to map
     let mut fe_maps = Vec::new();
     let mut fe_warnings = Vec::new();
@@ -388,7 +376,7 @@ pub(super) fn front_frame(
         let name = format!("fe_z{}_preview.png", fe_maps.len());
         let (w, h, rgb, range) = value_preview_rgb(reference, &grid, &z)?;
         let png = preview_png(with_outlines((w, h, rgb), &shapes), &name)?;
-        put(dir, &name, &png, &mut outputs)?;
+        files.push((name.clone(), png));
         maps.push(MapPreview {
             kind: MapKind::FeZ,
             file: name.clone(),
@@ -401,21 +389,16 @@ pub(super) fn front_frame(
             map: name,
         });
     }
-    put(dir, "guess.bin", &guess_bytes(&cor.field), &mut outputs)?;
+    files.push(("guess.bin".into(), guess_bytes(&cor.field)));
     if c.dic.reference != ReferenceMode::Fixed {
-        put(
-            dir,
-            "chain.bin",
-            &super::chain::chain_bytes(&cor.field),
-            &mut outputs,
-        )?;
+        files.push(("chain.bin".into(), super::chain::chain_bytes(&cor.field)));
     }
     let mut profiles = Vec::new();
-    for l in &c.stiffener_lines {
-        let (name, csv, profile) = stiffener_profile(l, &cor.field, &eyy, c)?;
-        put(dir, &name, csv.as_bytes(), &mut outputs)?;
+    for (name, csv, profile) in lines {
+        files.push((name, csv.into_bytes()));
         profiles.push(profile);
     }
+    outputs.extend(write_files(dir, files)?);
     let write_s = t2.elapsed().as_secs_f64();
     let (mut rec, timings) = front_sidecars(
         f,
@@ -586,13 +569,6 @@ enum Start<'a> {
     Estimate(&'a crate::field::Field),
 }
 
-/// Writes `bytes` atomically as `dir/name` and lists `name` in `outputs`.
-fn put(dir: &Path, name: &str, bytes: &[u8], outputs: &mut Vec<String>) -> Result<()> {
-    write_atomic(&dir.join(name), bytes)?;
-    outputs.push(name.to_string());
-    Ok(())
-}
-
 /// The line of a stiffener line's profile.
 pub(super) fn profile_line(l: &StiffenerLine) -> ProfileLine {
     ProfileLine {
@@ -705,6 +681,57 @@ fn front_sidecars(
     });
     rec.outputs = outputs;
     (rec, timings)
+}
+
+/// The report's preview maps of a front frame, each with its PNG: E_yy, u, v (NaN where not
+/// measured) and the point status, with the outlines of the ROI shapes, made in parallel and
+/// returned in that order.
+fn previews(
+    reference: &crate::image::Image,
+    field: &crate::field::Field,
+    eyy: &[f64],
+    shapes: &[crate::correlate::shapes::RoiShape],
+) -> Result<Vec<(MapPreview, Vec<u8>)>> {
+    use rayon::prelude::*;
+    let disp = |f: fn(&crate::field::Point) -> f64| -> Vec<f64> {
+        field
+            .points
+            .iter()
+            .map(|p| if p.is_ok() { f(p) } else { f64::NAN })
+            .collect()
+    };
+    [MapKind::Eyy, MapKind::U, MapKind::V, MapKind::Status]
+        .par_iter()
+        .map(|&kind| -> Result<(MapPreview, Vec<u8>)> {
+            let name = format!("{}_preview.png", kind.name());
+            let (w, h, rgb, range) = match kind {
+                MapKind::Status => {
+                    let (w, h, rgb) = status_preview_rgb(reference, field)?;
+                    (w, h, rgb, None)
+                }
+                _ => {
+                    let vals = match kind {
+                        MapKind::U => disp(|p| p.warp.u),
+                        MapKind::V => disp(|p| p.warp.v),
+                        _ => eyy.to_vec(),
+                    };
+                    value_preview_rgb(reference, &field.grid, &vals)?
+                }
+            };
+            let what = match kind {
+                MapKind::Status => "status preview PNG".to_string(),
+                _ => name.clone(),
+            };
+            let png = preview_png(with_outlines((w, h, rgb), shapes), &what)?;
+            let map = MapPreview {
+                kind,
+                file: name,
+                range: range.map(|(a, b)| [a, b]),
+                width_px: w,
+            };
+            Ok((map, png))
+        })
+        .collect()
 }
 
 /// The outlines of the ROI shapes drawn on a map (3 px wide: white for an added shape, black

@@ -58,7 +58,8 @@ pub struct DicSettings {
     /// Texture threshold ((full scale/px)², see `CorrelateOptions::min_texture`); absent:
     /// derived from the frames' noise.
     pub min_texture: Option<f64>,
-    /// Per-frame exports: csv, npy, vtk, png.
+    /// Per-frame exports: csv, npy, vtk, png, `all` or `default`; absent: the default set
+    /// ([`crate::output::export::Format::DEFAULT`]).
     pub formats: Vec<String>,
     /// The frame the PNG strain maps are drawn over: reference or deformed.
     pub maps_on: crate::output::export::MapsOn,
@@ -89,7 +90,10 @@ impl Default for DicSettings {
             max_sigma: c.max_sigma,
             max_subset: c.max_subset,
             min_texture: c.min_texture,
-            formats: vec!["csv".into(), "npy".into(), "vtk".into(), "png".into()],
+            formats: crate::output::export::Format::DEFAULT
+                .iter()
+                .map(|f| f.name().to_string())
+                .collect(),
             maps_on: Default::default(),
             bit_depth: None,
         }

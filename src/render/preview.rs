@@ -18,14 +18,13 @@ use crate::render::strainmap::{colour, colour_range, footprint};
 
 /// The reference in coarse grey, `3 · w · h` bytes.
 fn coarse_grey(reference: &Image) -> Vec<u8> {
-    reference
-        .data()
-        .iter()
-        .flat_map(|&p| {
-            let g = ((f64::from(p) * 255.0).round().clamp(0.0, 255.0) as u8) & !7;
-            [g, g, g]
-        })
-        .collect()
+    let data = reference.data();
+    let mut rgb = vec![0u8; 3 * data.len()];
+    for (px, &p) in rgb.chunks_exact_mut(3).zip(data) {
+        let g = ((f64::from(p) * 255.0).round().clamp(0.0, 255.0) as u8) & !7;
+        px.copy_from_slice(&[g, g, g]);
+    }
+    rgb
 }
 
 fn paint(

@@ -328,8 +328,9 @@ pub(crate) struct CorrelateArgs {
     pub(crate) input: InputArgs,
     #[command(flatten)]
     pub(crate) strain: StrainArgs,
-    /// Outputs to write: comma-separated csv, npy, vtk, png (the strain and status maps) or all.
-    #[arg(long, default_value = "all")]
+    /// Outputs to write: comma-separated csv, npy, vtk, png (the strain and status maps), all,
+    /// or default (field.csv; the others on request).
+    #[arg(long, default_value = "default")]
     pub(crate) formats: String,
     /// The frame the PNG strain maps are drawn over: reference (at the grid points) or deformed
     /// (at the points' deformed positions).

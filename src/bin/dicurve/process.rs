@@ -131,7 +131,24 @@ pub(crate) fn cmd_demo(
             dir.display()
         );
     }
-    dicurve::demo::synthesise(dir, &opts)?;
+    let progress = |f: &dicurve::demo::SynthProgress| {
+        if p.json {
+            tell!(
+                "{}",
+                serde_json::json!({ "stage": "synthesise", "file": f.file, "done": f.done,
+                                    "total": f.total, "seconds": t0.elapsed().as_secs_f64() })
+            );
+        } else if !p.quiet {
+            tell!(
+                "  [{}/{}] {} ({:.1} s)",
+                f.done,
+                f.total,
+                f.file,
+                t0.elapsed().as_secs_f64()
+            );
+        }
+    };
+    dicurve::demo::synthesise_with(dir, &opts, &progress)?;
     say!(
         "synthesised {} in {:.1} s",
         dir.display(),
