@@ -42,6 +42,9 @@ use timing::{median, time_runs};
 /// Files of one kind: (name, bytes).
 type Files = Vec<(String, Vec<u8>)>;
 
+/// A kind of file and what makes its files.
+type Kind<'a> = (&'static str, Box<dyn Fn() -> Files + 'a>);
+
 fn main() {
     let runs: usize = std::env::var("RUNS")
         .ok()
@@ -123,7 +126,7 @@ fn kinds(demo: &Path, scratch: &Path, runs: usize) {
     let field = &cor.field;
     let img = &r.image;
     let maps = |c: StrainComponent| strain_map_png(MapBase::Reference(img), &strain, c, Some(55.0));
-    let kinds: Vec<(&str, Box<dyn Fn() -> Files + '_>)> = vec![
+    let kinds: Vec<Kind> = vec![
         (
             "field.csv",
             Box::new(|| {
