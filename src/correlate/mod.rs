@@ -38,6 +38,7 @@ pub mod occupancy;
 mod options;
 pub mod plain;
 mod precheck;
+pub mod prefilter_choice;
 mod propagate;
 mod reference;
 mod result;
