@@ -51,7 +51,8 @@ fn main() {
          prefilter {} px, {} threads",
         opts.subset,
         opts.step,
-        opts.prefilter_sigma,
+        opts.prefilter_sigma
+            .map_or("auto".to_string(), |s| s.to_string()),
         rayon::current_num_threads()
     );
 

@@ -78,7 +78,7 @@ fn six_seeds() {
                     subset,
                     shape_order: order,
                     max_subset: (!growth).then_some(subset),
-                    prefilter_sigma: prefilter.unwrap_or(CorrelateOptions::DEFAULT.prefilter_sigma),
+                    prefilter_sigma: prefilter.or(CorrelateOptions::DEFAULT.prefilter_sigma),
                     ..CorrelateOptions::DEFAULT
                 };
                 let (mut l10, mut n) = (Vec::new(), Vec::new());
@@ -213,9 +213,7 @@ fn main() {
                         subset: s.subset,
                         shape_order: s.order,
                         max_subset: (!s.growth).then_some(s.subset),
-                        prefilter_sigma: s
-                            .prefilter
-                            .unwrap_or(CorrelateOptions::DEFAULT.prefilter_sigma),
+                        prefilter_sigma: s.prefilter.or(CorrelateOptions::DEFAULT.prefilter_sigma),
                         ..CorrelateOptions::DEFAULT
                     };
                     let mut l10 = Vec::new();

@@ -144,7 +144,9 @@ fn correlation_bench() {
     let base = CorrelateOptions::default();
     println!(
         "correlation, default settings (subset {}, step {}, cubic B-spline, pre-filter σ {} px), 0.4 %/1.2 % strain + shift, 0.5 % noise; each vector kernel forced",
-        base.subset, base.step, base.prefilter_sigma
+        base.subset,
+        base.step,
+        base.prefilter_sigma.map_or("auto".to_string(), |s| s.to_string())
     );
     println!(
         "{:<22} {:<7} {:>7} {:>5} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9} {:>8}",

@@ -94,45 +94,29 @@ fn frames(f: &Family) -> (Image, Vec<(Image, [f64; 2])>) {
     (reference, deformed)
 }
 
-/// RMS error (px, one component) over the ok points of every pair with pre-filter σ `sigma`,
-/// and the number of ok points.
-fn rms(reference: &Image, deformed: &[(Image, [f64; 2])], sigma: f64) -> (f64, usize) {
+/// RMS error (px, one component) over the ok points of every pair with the pre-filter
+/// `prefilter` (`None`: chosen from the reference), the number of ok points, and the σ the
+/// correlations used (the same for every pair: the reference is the same).
+fn rms(
+    reference: &Image,
+    deformed: &[(Image, [f64; 2])],
+    prefilter: Option<f64>,
+) -> (f64, usize, f64) {
     let opts = CorrelateOptions {
-        prefilter_sigma: sigma,
+        prefilter_sigma: prefilter,
         ..CorrelateOptions::DEFAULT
     };
-    let (mut sum, mut n) = (0.0, 0usize);
-    let (mut bsum, mut psum, mut big) = (0.0, 0.0, 0usize);
-    let (mut errs, mut zs) = (Vec::new(), Vec::new());
+    let (mut sum, mut n, mut used) = (0.0, 0usize, Vec::new());
     for (d, t) in deformed {
         let c = correlate(reference, d, &opts, None, None).unwrap();
-        let (mut mu, mut mv, mut m) = (0.0, 0.0, 0.0);
+        used.push(c.frames.prefilter.sigma_px);
         for p in c.field.points.iter().filter(|p| p.status == Status::Ok) {
             sum += (p.warp.u - t[0]).powi(2) + (p.warp.v - t[1]).powi(2);
             n += 2;
-            errs.push((p.warp.u - t[0]).abs());
-            zs.push((p.warp.u - t[0]).abs() / p.sigma_u);
-            mu += p.warp.u - t[0];
-            mv += p.warp.v - t[1];
-            m += 1.0;
-            psum += p.sigma_u.powi(2) + p.sigma_v.powi(2);
-            big += (p.subset_px > 15) as usize;
         }
-        bsum += (mu / m).powi(2) + (mv / m).powi(2);
     }
-    if std::env::var("PF_DEBUG").is_ok() {
-        println!(
-            "   σ {sigma}: rms {:.5} bias {:.5} predicted σ {:.5} grown {big} robust {:.5} z50 {:.3} z99 {:.3} z999 {:.3}",
-            (sum / n as f64).sqrt(),
-            (bsum / (2 * deformed.len()) as f64).sqrt(),
-            (psum / n as f64).sqrt(),
-            { errs.sort_by(f64::total_cmp); 1.4826 * errs[errs.len() / 2] },
-            { zs.sort_by(f64::total_cmp); zs[zs.len() / 2] / 0.6745 },
-            zs[zs.len() * 99 / 100] / 2.576,
-            zs[zs.len() * 999 / 1000] / 3.29
-        );
-    }
-    ((sum / n as f64).sqrt(), n / 2)
+    assert!(used.iter().all(|&s| s == used[0]), "{used:?}");
+    ((sum / n as f64).sqrt(), n / 2, used[0])
 }
 
 #[test]
@@ -146,11 +130,22 @@ fn auto_is_within_5_percent_of_the_best_fixed_sigma_and_2_percent_of_the_default
         let noise = dicurve::image::noise::estimate(&reference).sigma;
         let choice: PrefilterChoice =
             choose(&reference, noise, &CorrelateOptions::DEFAULT).unwrap();
-        let fixed: Vec<(f64, usize)> = FIXED
+        let fixed: Vec<(f64, usize, f64)> = FIXED
             .iter()
-            .map(|&s| rms(&reference, &deformed, s))
+            .map(|&s| rms(&reference, &deformed, Some(s)))
             .collect();
-        let auto = rms(&reference, &deformed, choice.sigma_px);
+        // a given σ is used as given
+        assert!(fixed.iter().zip(FIXED).all(|(r, s)| r.2 == s));
+        // the default settings choose from the frame, and the correlation records the choice
+        assert_eq!(CorrelateOptions::DEFAULT.prefilter_sigma, None);
+        let auto = rms(&reference, &deformed, None);
+        assert_eq!(auto.2, choice.sigma_px, "{}", f.name);
+        let least = choice
+            .fixed
+            .iter()
+            .map(|p| p.total_px)
+            .fold(f64::INFINITY, f64::min);
+        assert!(choice.predicted.total_px <= least, "{}", f.name);
         let best = fixed.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
         let default = fixed[2].0;
         println!(
@@ -167,7 +162,7 @@ fn auto_is_within_5_percent_of_the_best_fixed_sigma_and_2_percent_of_the_default
             auto.0 / default
         );
         println!(
-            "|  predicted (noise {:.4}, used {:.4}) | {} | {:.5} |",
+            "| predicted (noise {:.4} estimated, {:.4} used) | {} | {:.5} | | |",
             noise,
             choice.noise_sigma,
             choice

@@ -703,7 +703,7 @@ proptest! {
             subset,
             step,
             kernel,
-            prefilter_sigma: prefilter,
+            prefilter_sigma: Some(prefilter),
             ..Default::default()
         };
         let c = correlate(&r, &g, &opts, mask.as_ref(), None).unwrap();

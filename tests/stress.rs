@@ -365,7 +365,7 @@ fn large_strain_without_prefilter() {
         (Scene::new("no pre-filter: shear 10 %", shear(0.1)), limit),
     ];
     let opts = CorrelateOptions {
-        prefilter_sigma: 0.0,
+        prefilter_sigma: Some(0.0),
         ..defaults()
     };
     check_all(&cases, &opts);

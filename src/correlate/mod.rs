@@ -52,7 +52,9 @@ pub mod uncertainty;
 mod worker;
 
 pub use grid::{make_grid, Placement, BORDER};
-pub use options::{CorrelateOptions, Mask, Roi};
+pub use options::{
+    parse_prefilter, prefilter_serde, CorrelateOptions, Mask, Roi, AUTO, FALLBACK_PREFILTER,
+};
 pub use precheck::{texture_threshold, ACCEPTANCE_NOISE, MIN_TEXTURE_FLOOR};
 pub use reference::PreparedReference;
 pub use result::{Correlation, FrameFacts, SolverStats, Timings};
@@ -85,8 +87,13 @@ pub fn correlate(
     opts.validate()?;
     let t0 = Instant::now();
     check_sizes(reference.width(), reference.height(), deformed)?;
+    check_finite("reference", reference)?;
+    // the pre-filter first (chosen from the reference when asked), both frames then with it
+    let noise = crate::image::noise::estimate(reference);
+    let (opts, prefilter) = prefilter_choice::resolve(reference, noise.sigma, opts);
+    let opts = &opts;
     let (prepared, def) = rayon::join(
-        || PreparedReference::new(reference, opts, mask),
+        || PreparedReference::with_prefilter(reference, opts, mask, noise, prefilter),
         || Deformed::new(deformed, opts),
     );
     correlate_with(&prepared?, &def?, None, initial, t0)
@@ -198,7 +205,7 @@ struct Deformed {
 impl Deformed {
     fn new(deformed: &Image, opts: &CorrelateOptions) -> Result<Deformed> {
         check_finite("deformed", deformed)?;
-        let (image, scale) = standardise(deformed, opts.prefilter_sigma);
+        let (image, scale) = standardise(deformed, opts.prefilter_px());
         let (spline, (noise, excluded)) = rayon::join(
             || BSpline::new(&image, opts.kernel),
             || {
@@ -302,7 +309,7 @@ fn correlate_with(
     let (sdef, def_scale, spline) = (&def.image, def.scale, &def.spline);
     let (noise_ref, noise_def) = (prepared.noise, def.noise);
     let (excluded, excluded_def) = (prepared.excluded.as_deref(), def.excluded.as_deref());
-    let kernel = crate::image::smooth::kernel(opts.prefilter_sigma);
+    let kernel = crate::image::smooth::kernel(opts.prefilter_px());
     let noise = NoiseModel {
         white: (noise_ref.sigma / ref_scale).powi(2) + (noise_def.sigma / def_scale).powi(2),
         kernel_norm2: kernel.iter().map(|k| k * k).sum::<f64>().powi(2),
@@ -319,7 +326,7 @@ fn correlate_with(
         excluded_def,
         noise,
         gradient_noise: (noise_ref.sigma / ref_scale).powi(2)
-            * uncertainty::gradient_noise_gain(opts.prefilter_sigma, opts.kernel),
+            * uncertainty::gradient_noise_gain(opts.prefilter_px(), opts.kernel),
         refs: Reference {
             width: w,
             height: h,
@@ -560,6 +567,7 @@ fn correlate_with(
             noise_deformed: noise_def,
             min_texture: ctx.min_texture * ref_scale * ref_scale,
             excluded_share,
+            prefilter: prepared.prefilter,
         },
     })
 }

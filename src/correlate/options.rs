@@ -54,6 +54,58 @@ pub const AUTO_GROWTH: usize = 6;
 /// How much (px) a point's subset side grows at a time (3 px on each side).
 pub const SUBSET_GROWTH: usize = 6;
 
+/// The pre-filter σ (px) of a frame too small to choose one from (at least a 16 px tile and a
+/// subset with its filter margin): the former fixed default.
+pub const FALLBACK_PREFILTER: f64 = 0.7;
+
+/// The word that asks for the pre-filter to be chosen from the frame (`--prefilter auto`,
+/// `prefilter = "auto"`).
+pub const AUTO: &str = "auto";
+
+/// A pre-filter setting as written (`auto`, or σ in px, 0..5): `None` for auto.
+pub fn parse_prefilter(text: &str) -> Result<Option<f64>> {
+    let t = text.trim();
+    if t.eq_ignore_ascii_case(AUTO) {
+        return Ok(None);
+    }
+    match t.parse::<f64>() {
+        Ok(s) if (0.0..=5.0).contains(&s) => Ok(Some(s)),
+        _ => Err(Error::setting(
+            "prefilter_sigma",
+            format!("pre-filter '{text}': expected \"auto\" or a σ of 0..5 px"),
+        )),
+    }
+}
+
+/// A pre-filter setting in a settings file or output: `"auto"` or σ (px).
+pub mod prefilter_serde {
+    use serde::de::Error as _;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// `"auto"` for `None`, the number otherwise.
+    pub fn serialize<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(x) => s.serialize_f64(*x),
+            None => s.serialize_str(super::AUTO),
+        }
+    }
+
+    /// `"auto"` or a σ of 0..5 px.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(f64),
+            Text(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Number(x) => super::parse_prefilter(&x.to_string()),
+            Raw::Text(t) => super::parse_prefilter(&t),
+        }
+        .map_err(|e| D::Error::custom(e.to_string()))
+    }
+}
+
 /// Correlation settings.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CorrelateOptions {
@@ -97,8 +149,12 @@ pub struct CorrelateOptions {
     pub seed_window: usize,
     /// Tile side in grid points.
     pub tile: usize,
-    /// Gaussian pre-filter σ (px) applied to both frames before interpolation; 0 = off.
-    pub prefilter_sigma: f64,
+    /// Gaussian pre-filter σ (px, 0..5; 0 = off) applied to both frames before interpolation.
+    /// `None` (the default, "auto"): the σ that minimises the displacement error predicted
+    /// from the reference frame's spectrum and noise ([`super::prefilter_choice`]); a
+    /// correlation's outputs record the σ it chose ([`super::FrameFacts::prefilter`]).
+    #[serde(serialize_with = "prefilter_serde::serialize")]
+    pub prefilter_sigma: Option<f64>,
     /// Shape function order: 1 (affine subsets, the vector path), 2 (adds the second
     /// derivatives of the displacement, [`super::icgn::second_order`]), 3 or 4 (polynomials of
     /// that degree, [`super::icgn::polynomial`]).
@@ -142,7 +198,7 @@ impl CorrelateOptions {
         max_mismatch: 0.25,
         seed_window: 128,
         tile: 32,
-        prefilter_sigma: 0.7,
+        prefilter_sigma: None,
         shape_order: 1,
         simd: None,
     };
@@ -153,6 +209,12 @@ impl CorrelateOptions {
         self.max_subset
             .unwrap_or((AUTO_GROWTH * self.subset).min(MAX_SUBSET))
             .max(self.subset)
+    }
+
+    /// The pre-filter σ (px) given, or [`FALLBACK_PREFILTER`] while it is to be chosen from a
+    /// frame (a correlation resolves it first, [`super::prefilter_choice::resolve`]).
+    pub fn prefilter_px(&self) -> f64 {
+        self.prefilter_sigma.unwrap_or(FALLBACK_PREFILTER)
     }
 
     /// The instruction set the kernels run on: [`CorrelateOptions::simd`] or the fastest.
@@ -248,7 +310,10 @@ impl CorrelateOptions {
                 "seed window must be a power of two, 16..1024",
             ));
         }
-        if !(0.0..=5.0).contains(&self.prefilter_sigma) {
+        if self
+            .prefilter_sigma
+            .is_some_and(|s| !(0.0..=5.0).contains(&s))
+        {
             return Err(Error::setting(
                 "prefilter_sigma",
                 "pre-filter sigma must be 0..5 px",

@@ -128,19 +128,7 @@ struct Spectrum {
 /// [`MIN_TILE`] px on a side, too small for one subset, or the noise is not a finite number
 /// `>= 0`.
 pub fn choose(img: &Image, noise_sigma: f64, opts: &CorrelateOptions) -> Result<PrefilterChoice> {
-    let model = Model::new(img, noise_sigma, opts)?;
-    let best = CANDIDATES
-        .iter()
-        .map(|&s| model.predict(s))
-        .min_by(|a, b| a.total_px.total_cmp(&b.total_px))
-        .expect("candidates are not empty");
-    Ok(PrefilterChoice {
-        sigma_px: best.sigma_px,
-        predicted: best,
-        fixed: REPORTED.map(|s| model.predict(s)),
-        noise_sigma: model.noise,
-        subset: opts.subset,
-    })
+    Ok(Model::new(img, noise_sigma, opts)?.choice())
 }
 
 /// The predicted error of `img` with the pre-filter σ `sigma` (px, 0..5; the model of
@@ -157,6 +145,64 @@ pub fn predict(
         )));
     }
     Ok(Model::new(img, noise_sigma, opts)?.predict(sigma))
+}
+
+/// How a correlation's pre-filter was set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PrefilterSource {
+    /// Chosen from the reference frame ([`choose`]).
+    Auto,
+    /// Given in the settings.
+    Given,
+    /// Asked to be chosen, but the frame was too small to judge:
+    /// [`FALLBACK_PREFILTER`](super::FALLBACK_PREFILTER).
+    Fallback,
+}
+
+/// The pre-filter a correlation used, how it was set, and what the reference frame predicts
+/// (recorded in `field.json` under `frames.prefilter`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PrefilterFacts {
+    /// The σ used (px; 0 = none).
+    pub sigma_px: f64,
+    /// How it was set.
+    pub source: PrefilterSource,
+    /// The predicted errors at the σ used (`None` when the frame was too small to judge).
+    pub predicted: Option<PredictedError>,
+    /// The frame's own choice and its predictions (`None` likewise).
+    pub suggestion: Option<PrefilterChoice>,
+}
+
+/// `opts` with the pre-filter resolved for `reference` (noise σ `noise_sigma`): the given σ,
+/// or the frame's choice ([`choose`]) when none is given, or
+/// [`FALLBACK_PREFILTER`](super::FALLBACK_PREFILTER) when the frame cannot be judged; with
+/// what was decided. The choice is made (and recorded) whether or not a σ is given.
+pub fn resolve(
+    reference: &Image,
+    noise_sigma: f64,
+    opts: &CorrelateOptions,
+) -> (CorrelateOptions, PrefilterFacts) {
+    let model = Model::new(reference, noise_sigma, opts).ok();
+    let suggestion = model.as_ref().map(|m| m.choice());
+    let (sigma, source) = match (opts.prefilter_sigma, suggestion) {
+        (Some(s), _) => (s, PrefilterSource::Given),
+        (None, Some(c)) => (c.sigma_px, PrefilterSource::Auto),
+        (None, None) => (super::FALLBACK_PREFILTER, PrefilterSource::Fallback),
+    };
+    let facts = PrefilterFacts {
+        sigma_px: sigma,
+        source,
+        predicted: model.map(|m| m.predict(sigma)),
+        suggestion,
+    };
+    (
+        CorrelateOptions {
+            prefilter_sigma: Some(sigma),
+            ..opts.clone()
+        },
+        facts,
+    )
 }
 
 /// The measured spectrum, the sampled subsets and the noise: everything a σ is judged on.
@@ -205,6 +251,22 @@ impl<'a> Model<'a> {
             noise,
             opts: opts.clone(),
         })
+    }
+
+    /// The candidate with the least predicted error (the first of equals).
+    fn choice(&self) -> PrefilterChoice {
+        let best = CANDIDATES
+            .iter()
+            .map(|&s| self.predict(s))
+            .min_by(|a, b| a.total_px.total_cmp(&b.total_px))
+            .expect("candidates are not empty");
+        PrefilterChoice {
+            sigma_px: best.sigma_px,
+            predicted: best,
+            fixed: REPORTED.map(|s| self.predict(s)),
+            noise_sigma: self.noise,
+            subset: self.opts.subset,
+        }
     }
 
     fn predict(&self, sigma: f64) -> PredictedError {
@@ -445,18 +507,22 @@ impl Spectrum {
             .collect();
         // along x (u) with the spectrum as is, along y (v) with it transposed
         let axis = |transposed: bool| {
-            // per f bin of the axis: Σ over the other axis of S G_other² and S G_other⁴
-            let mut m2 = vec![0.0f64; t];
-            for a in 0..t {
-                for o in 0..t {
-                    let s = if transposed {
-                        self.s[a * t + o]
-                    } else {
-                        self.s[o * t + a]
-                    };
-                    m2[a] += s * g[o] * g[o];
-                }
-            }
+            // per f bin of the axis: Σ over the other axis of S G_other²
+            let m2: Vec<f64> = (0..t)
+                .map(|a| {
+                    g.iter()
+                        .enumerate()
+                        .map(|(o, go)| {
+                            let s = if transposed {
+                                self.s[a * t + o]
+                            } else {
+                                self.s[o * t + a]
+                            };
+                            s * go * go
+                        })
+                        .sum()
+                })
+                .collect();
             // the slope of the residual against u: Σ W D 2πf
             let e2: f64 = (0..t)
                 .map(|a| m2[a] * g[a] * g[a] * self.d[a] * TAU * freq(a, t))

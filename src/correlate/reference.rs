@@ -9,6 +9,7 @@
 //! cannot be used with settings it does not match.
 
 use super::exclusion::exclusion_map;
+use super::prefilter_choice::{resolve, PrefilterFacts};
 use super::{standardise, CorrelateOptions, Mask};
 use crate::error::{Error, Result};
 use crate::image::interp::BSpline;
@@ -31,14 +32,34 @@ pub struct PreparedReference {
     pub(super) noise: NoiseEstimate,
     /// Exclusion codes per pixel ([`super::exclusion`]), `None` when nothing is excluded.
     pub(super) excluded: Option<Vec<u8>>,
+    /// The pre-filter in force and how it was set.
+    pub(super) prefilter: PrefilterFacts,
 }
 
 impl PreparedReference {
-    /// Prepares `reference` for correlations with `opts` (checked) and `mask`.
+    /// Prepares `reference` for correlations with `opts` (checked) and `mask`; an automatic
+    /// pre-filter is chosen from `reference` here ([`super::prefilter_choice`]) and kept for
+    /// every correlation against it.
     pub fn new(
         reference: &Image,
         opts: &CorrelateOptions,
         mask: Option<&Mask>,
+    ) -> Result<PreparedReference> {
+        opts.validate()?;
+        super::check_finite("reference", reference)?;
+        let noise = crate::image::noise::estimate(reference);
+        let (opts, prefilter) = resolve(reference, noise.sigma, opts);
+        Self::with_prefilter(reference, &opts, mask, noise, prefilter)
+    }
+
+    /// [`PreparedReference::new`] with the pre-filter resolved (`opts.prefilter_sigma` given)
+    /// and the reference's noise estimated already.
+    pub(super) fn with_prefilter(
+        reference: &Image,
+        opts: &CorrelateOptions,
+        mask: Option<&Mask>,
+        noise: NoiseEstimate,
+        prefilter: PrefilterFacts,
     ) -> Result<PreparedReference> {
         opts.validate()?;
         let (w, h) = (reference.width(), reference.height());
@@ -50,14 +71,10 @@ impl PreparedReference {
                 )));
             }
         }
-        super::check_finite("reference", reference)?;
-        let (image, scale) = standardise(reference, opts.prefilter_sigma);
-        let ((fx, fy), (noise, excluded)) = rayon::join(
+        let (image, scale) = standardise(reference, opts.prefilter_px());
+        let ((fx, fy), excluded) = rayon::join(
             || BSpline::new(&image, opts.kernel).gradients_at_pixels(),
-            || {
-                let noise = crate::image::noise::estimate(reference);
-                (noise, exclusion_map(reference, mask, noise.sigma, opts))
-            },
+            || exclusion_map(reference, mask, noise.sigma, opts),
         );
         Ok(PreparedReference {
             opts: opts.clone(),
@@ -68,17 +85,20 @@ impl PreparedReference {
             fy,
             noise,
             excluded,
+            prefilter,
         })
     }
 
     /// `raw` prepared as a reference without a mask, from its own preparation as a deformed
     /// frame `def` with the same options (a sequence's frame that becomes the next reference):
     /// the standardised frame and its B-spline are the same, so only the gradients at the
-    /// pixels and the reference's exclusion map are computed.
+    /// pixels and the reference's exclusion map are computed. The pre-filter stays the one of
+    /// the sequence's first reference (`prefilter`).
     pub(super) fn from_deformed(
         raw: &Image,
         def: super::Deformed,
         opts: &CorrelateOptions,
+        prefilter: PrefilterFacts,
     ) -> PreparedReference {
         let noise = def.noise;
         let ((fx, fy), excluded) = rayon::join(
@@ -94,7 +114,13 @@ impl PreparedReference {
             fy,
             noise,
             excluded,
+            prefilter,
         }
+    }
+
+    /// The pre-filter its correlations use, and how it was set.
+    pub fn prefilter(&self) -> PrefilterFacts {
+        self.prefilter
     }
 
     /// The options it was prepared with (and that its correlations use).

@@ -147,6 +147,9 @@ pub struct FrameFacts {
     pub min_texture: f64,
     /// Share of the reference's pixels excluded as plain region, saturated or masked.
     pub excluded_share: f64,
+    /// The Gaussian pre-filter used, how it was set, and the errors predicted from the
+    /// reference frame ([`super::prefilter_choice`]).
+    pub prefilter: super::prefilter_choice::PrefilterFacts,
 }
 
 #[cfg(test)]

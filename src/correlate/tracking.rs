@@ -203,6 +203,7 @@ impl Tracker {
                     frame,
                     def,
                     &self.original.opts,
+                    self.original.prefilter,
                 ));
                 self.reference_index = index;
                 self.reference_field = field.clone();

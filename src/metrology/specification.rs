@@ -117,6 +117,29 @@ pub struct SpecInputs<'a> {
     pub predicted: Option<&'a UncertaintySummary>,
     /// A star measurement of these settings, when made.
     pub resolution: Option<&'a Resolution>,
+    /// The pre-filter the correlation used and its predicted errors, when correlated.
+    pub prefilter: Option<crate::correlate::prefilter_choice::PrefilterFacts>,
+}
+
+/// The pre-filter as the table states it: the σ used (or asked for) and, when known, the
+/// displacement errors predicted with it.
+fn prefilter_text(
+    c: &CorrelateOptions,
+    facts: Option<&crate::correlate::prefilter_choice::PrefilterFacts>,
+) -> String {
+    let sigma = facts.map(|f| f.sigma_px).or(c.prefilter_sigma);
+    let mut t = match sigma {
+        None => "Gaussian, σ chosen from the reference frame".to_string(),
+        Some(s) if s > 0.0 => format!("Gaussian, σ = {s} px"),
+        Some(_) => "none".to_string(),
+    };
+    if let Some(p) = facts.and_then(|f| f.predicted) {
+        t += &format!(
+            " (predicted error {:.4} px: bias {:.4}, random {:.4})",
+            p.total_px, p.bias_px, p.random_px
+        );
+    }
+    t
 }
 
 fn num(v: f64) -> Value {
@@ -247,13 +270,14 @@ pub fn specification(s: &SpecInputs) -> Vec<Entry> {
     add(
         Analysis,
         "image filtering",
-        json!(if c.prefilter_sigma > 0.0 {
-            format!("Gaussian, σ = {} px", c.prefilter_sigma)
-        } else {
-            "none".into()
-        }),
+        json!(prefilter_text(c, s.prefilter.as_ref())),
         None,
-        settings.clone(),
+        match s.prefilter.map(|p| p.source) {
+            Some(crate::correlate::prefilter_choice::PrefilterSource::Auto) => {
+                "chosen from the reference frame (least predicted error)".into()
+            }
+            _ => settings.clone(),
+        },
     );
     add(
         Analysis,
@@ -462,6 +486,7 @@ mod tests {
             floor: None,
             predicted: None,
             resolution: None,
+            prefilter: None,
         }
     }
 

@@ -318,6 +318,7 @@ fn field_specification(
             .is_finite()
             .then_some(&predicted),
         resolution: None,
+        prefilter: Some(run.correlation.frames.prefilter),
     })
 }
 

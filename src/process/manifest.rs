@@ -43,8 +43,13 @@ pub struct DicSettings {
     /// ROI shapes (`[[dic.shapes]]`), added or cut in order ([`crate::correlate::shapes`]).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub shapes: Vec<crate::correlate::shapes::ShapeSpec>,
-    /// Gaussian pre-filter σ (px).
-    pub prefilter: f64,
+    /// Gaussian pre-filter σ (px), or `"auto"` (the default): chosen from the reference frame
+    /// (see `CorrelateOptions::prefilter_sigma`).
+    #[serde(
+        serialize_with = "crate::correlate::prefilter_serde::serialize",
+        deserialize_with = "crate::correlate::prefilter_serde::deserialize"
+    )]
+    pub prefilter: Option<f64>,
     /// Fixed minimum ZNCC; absent: each match is judged against the noise of the frames.
     pub min_zncc: Option<f64>,
     /// Share of a subset's pixels that must remain when saturated pixels are left out.

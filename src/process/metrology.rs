@@ -128,6 +128,10 @@ pub(super) fn capture_specification(
         }),
         predicted,
         resolution: None,
+        // the choice the correlations made on this reference (the same frame and settings)
+        prefilter: frame
+            .zip(noise)
+            .map(|(f, n)| crate::correlate::prefilter_choice::resolve(&f.image, n, &opts).1),
     };
     specification(&inputs)
 }

@@ -144,7 +144,7 @@ mod tests {
             strain_window: s.window,
             strain_order: s.order,
             interp: c.kernel,
-            prefilter_sigma_px: c.prefilter_sigma,
+            prefilter_sigma_px: c.prefilter_px(),
             tolerance_px: c.tolerance,
             shape_order: usize::from(c.shape_order),
             vsg_px: 43.0,

@@ -235,7 +235,9 @@ impl SweepGrid {
                 format!("prefilters: σ {p} px is outside 0..5 px"),
             ));
         }
-        check_option("prefilters", &self.prefilters, |o, v| o.prefilter_sigma = v)?;
+        check_option("prefilters", &self.prefilters, |o, v| {
+            o.prefilter_sigma = Some(v)
+        })?;
         check_real_levels("tolerances", &self.tolerances)?;
         check_option("tolerances", &self.tolerances, |o, v| o.tolerance = v)?;
         check_levels("shape_orders", &self.shape_orders)?;
@@ -383,11 +385,15 @@ pub(super) fn corr_settings(g: &SweepGrid) -> Vec<CorrSetting> {
             },
         );
     }
-    for &p in g.prefilters.iter().filter(|&&p| p != base.prefilter_sigma) {
+    for &p in g
+        .prefilters
+        .iter()
+        .filter(|&&p| Some(p) != base.prefilter_sigma)
+    {
         push(
             "prefilter",
             CorrelateOptions {
-                prefilter_sigma: p,
+                prefilter_sigma: Some(p),
                 ..base.clone()
             },
         );

@@ -518,7 +518,11 @@ pub(super) fn row(
         strain_window: s.window,
         strain_order: s.order,
         interp: opts.kernel,
-        prefilter_sigma_px: opts.prefilter_sigma,
+        // (an automatic pre-filter: the σ chosen on the first case)
+        prefilter_sigma_px: m
+            .results
+            .first()
+            .map_or(opts.prefilter_px(), |c| c.frames.prefilter.sigma_px),
         tolerance_px: opts.tolerance,
         shape_order: usize::from(opts.shape_order),
         vsg_px: s.vsg_px(opts.step, opts.subset),

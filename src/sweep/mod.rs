@@ -112,7 +112,9 @@ pub fn run_sweep(g: &SweepGrid, mut progress: impl FnMut(&str)) -> Result<SweepR
             cs.opts.subset,
             cs.opts.step,
             cs.opts.kernel,
-            cs.opts.prefilter_sigma,
+            cs.opts
+                .prefilter_sigma
+                .map_or(crate::correlate::AUTO.to_string(), |s| s.to_string()),
             cs.opts.tolerance,
             m.time_s
         ));

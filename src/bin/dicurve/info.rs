@@ -1,6 +1,8 @@
 //! `info`: what dicurve reads from a frame (size, bit depth, intensities, texture, noise).
 
 use anyhow::{bail, Result};
+use dicurve::correlate::prefilter_choice::choose;
+use dicurve::correlate::CorrelateOptions;
 use dicurve::image::inspect::frame_stats;
 use dicurve::image::speckle_size::{speckle_advice, speckle_size};
 use dicurve::image::DepthOverride;
@@ -33,6 +35,11 @@ pub(crate) fn cmd_info(
         let stats = frame_stats(&frame.image, subset);
         let speckle = speckle_size(&frame.image, stats.noise.sigma);
         let advice = speckle.as_ref().and_then(|s| speckle_advice(s, subset));
+        let opts = CorrelateOptions {
+            subset,
+            ..CorrelateOptions::DEFAULT
+        };
+        let prefilter = choose(&frame.image, stats.noise.sigma, &opts);
         if json {
             let v = serde_json::json!({
                 "file": path.display().to_string(),
@@ -40,6 +47,7 @@ pub(crate) fn cmd_info(
                 "stats": stats,
                 "speckle_size": speckle,
                 "speckle_advice": advice,
+                "prefilter_suggestion": prefilter.as_ref().ok(),
                 "simd": Isa::best().name(),
                 "simd_available": available,
             });
@@ -120,6 +128,18 @@ pub(crate) fn cmd_info(
         }
         if let Some(a) = &advice {
             say!("  note            {a}");
+        }
+        match &prefilter {
+            Ok(p) => say!(
+                "  pre-filter      σ {} px suggested for {subset} px subsets: predicted error {:.4} px (bias {:.4}, random {:.4}); at σ {}: {} px",
+                p.sigma_px,
+                p.predicted.total_px,
+                p.predicted.bias_px,
+                p.predicted.random_px,
+                p.fixed.map(|f| f.sigma_px.to_string()).join(" / "),
+                p.fixed.map(|f| format!("{:.4}", f.total_px)).join(" / ")
+            ),
+            Err(e) => say!("  pre-filter      no suggestion: {e}"),
         }
         say!(
             "  view guess      {}",
