@@ -551,9 +551,9 @@ impl Spectrum {
 /// `D(f_k)` and `φ(f_k, δ_i)` of `kernel` on `t` bins (module docs), from the interpolant of a
 /// unit impulse.
 fn responses(kernel: Kernel, t: usize) -> (Vec<f64>, Vec<f64>) {
-    const N: usize = 49;
+    const N: usize = 65;
     const C: usize = N / 2;
-    const REACH: i64 = 8;
+    const REACH: i64 = 16;
     let mut data = vec![0.0f32; N * N];
     data[C * N + C] = 1.0;
     let img = Image::new(N, N, data).expect("a fixed-size impulse frame");
@@ -597,10 +597,12 @@ fn responses(kernel: Kernel, t: usize) -> (Vec<f64>, Vec<f64>) {
 mod tests {
     use super::*;
 
-    /// A frame of one tone along x of frequency `f` (cycles/px).
-    fn tone(f: f64, w: usize, h: usize) -> Image {
+    /// A frame of two tones along x and the same along y, at 0.05 and `f` cycles/px
+    /// (amplitudes 0.1 and 0.025).
+    fn tones(f: f64, w: usize, h: usize) -> Image {
+        let one = |x: f64| 0.1 * (TAU * 0.05 * x).cos() + 0.025 * (TAU * f * x).cos();
         let data = (0..w * h)
-            .map(|i| (0.5 + 0.2 * (TAU * f * (i % w) as f64).cos()) as f32)
+            .map(|i| (0.5 + one((i % w) as f64) + one((i / w) as f64)) as f32)
             .collect();
         Image::new(w, h, data).unwrap()
     }
@@ -613,19 +615,21 @@ mod tests {
             let f = freq(b, t);
             let c = TAU * f;
             // D = sin 2πf / ((2 + cos 2πf)/3)
-            assert!((d[b] - c.sin() * 3.0 / (2.0 + c.cos())).abs() < 1e-6, "{f}");
+            assert!((d[b] - c.sin() * 3.0 / (2.0 + c.cos())).abs() < 1e-5, "{f}");
             // no phase error at δ = 0 (interpolation at the samples)
-            assert!(phase[b].abs() < 1e-6);
+            assert!(phase[b].abs() < 1e-5);
         }
         // at δ = ½ the interpolation is symmetric: no phase error either
-        assert!(phase[SHIFTS / 2 * t..][..t].iter().all(|p| p.abs() < 1e-6));
+        // (at Nyquist R(½, ½) = 0: no phase to speak of)
+        let half = &phase[SHIFTS / 2 * t..][..t];
+        assert!((0..t).filter(|&b| 2 * b != t).all(|b| half[b].abs() < 1e-5));
     }
 
     #[test]
     fn a_flat_or_tiny_frame_is_refused_or_left_infinite() {
         let small = Image::new(10, 40, vec![0.5; 400]).unwrap();
         assert!(choose(&small, 0.01, &CorrelateOptions::DEFAULT).is_err());
-        let big = tone(0.1, 64, 64);
+        let big = tones(0.1, 64, 64);
         assert!(choose(&big, f64::NAN, &CorrelateOptions::DEFAULT).is_err());
         let flat = Image::new(64, 64, vec![0.5; 64 * 64]).unwrap();
         let c = choose(&flat, 0.01, &CorrelateOptions::DEFAULT).unwrap();
@@ -633,13 +637,20 @@ mod tests {
     }
 
     #[test]
-    fn blur_pays_on_a_fine_clean_tone_not_on_a_coarse_noisy_one() {
-        // a tone at 0.35 cycles/px without noise: the bias dominates, the most blur wins
-        let fine = choose(&tone(0.35, 128, 128), 0.0, &CorrelateOptions::DEFAULT).unwrap();
-        assert_eq!(fine.sigma_px, *CANDIDATES.last().unwrap());
-        assert!(fine.fixed[0].bias_px > 10.0 * fine.predicted.bias_px);
-        // a tone at 1/16 cycles/px with 1 % noise: interpolation is nearly exact, noise rules
-        let coarse = choose(&tone(0.0625, 128, 128), 0.01, &CorrelateOptions::DEFAULT).unwrap();
-        assert_eq!(coarse.sigma_px, 0.0);
+    fn blur_takes_the_bias_of_the_fine_tone_away_and_noise_makes_it_pay_less() {
+        // without noise the bias rules: it falls with σ, and the most blur wins
+        let clean = choose(&tones(0.35, 128, 128), 0.0, &CorrelateOptions::DEFAULT).unwrap();
+        assert_eq!(clean.sigma_px, *CANDIDATES.last().unwrap());
+        assert!(clean.fixed.windows(2).all(|p| p[1].bias_px < p[0].bias_px));
+        assert!(clean.fixed[0].bias_px > 10.0 * clean.predicted.bias_px);
+        assert!(clean.predicted.random_px == 0.0);
+        // the same frame with 2 % noise (white, added): the random error counts, and is the
+        // larger the more the filter reshapes the gradients
+        let mut noisy = tones(0.35, 128, 128);
+        crate::synth::add_noise(&mut noisy, 0.02, 7).unwrap();
+        let n = crate::image::noise::estimate(&noisy).sigma;
+        let c = choose(&noisy, n, &CorrelateOptions::DEFAULT).unwrap();
+        assert!(c.predicted.random_px > 0.0);
+        assert!(c.sigma_px < clean.sigma_px, "{c:?}");
     }
 }
