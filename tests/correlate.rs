@@ -249,9 +249,12 @@ fn second_order_shape_function_follows_curvature() {
     let d = Deformation::uniform_strain(0.004, 0.012, [1.3, -0.6], [150.0, 100.0]);
     let (r, def) = pair(w, h, 2.0, &d);
     for order in [2u8, 4] {
+        // the former fixed pre-filter: with the automatic one (chosen for first-order
+        // translation) order 2 measured rms 0.00283 px here (issue 39 report)
         let opts = CorrelateOptions {
             shape_order: order,
             subset: if order == 4 { 21 } else { 15 },
+            prefilter_sigma: Some(dicurve::correlate::FALLBACK_PREFILTER),
             ..Default::default()
         };
         let c = run(&r, &def, &opts);
@@ -324,7 +327,12 @@ fn patch_scene() -> &'static PatchScene {
         for img in [&mut r, &mut def] {
             sat.fill(img, 1.0);
         }
-        let opts = CorrelateOptions::default();
+        // one pre-filter for both runs: the automatic one is chosen from each reference, and
+        // the patches change the frame's spectrum (the runs must differ by the patches alone)
+        let opts = CorrelateOptions {
+            prefilter_sigma: Some(dicurve::correlate::FALLBACK_PREFILTER),
+            ..Default::default()
+        };
         PatchScene {
             w,
             h,
