@@ -193,7 +193,10 @@ pub fn resolve(
     let facts = PrefilterFacts {
         sigma_px: sigma,
         source,
-        predicted: model.map(|m| m.predict(sigma)),
+        predicted: match (source, suggestion) {
+            (PrefilterSource::Auto, Some(c)) => Some(c.predicted),
+            _ => model.map(|m| m.predict(sigma)),
+        },
         suggestion,
     };
     (
@@ -255,15 +258,22 @@ impl<'a> Model<'a> {
 
     /// The candidate with the least predicted error (the first of equals).
     fn choice(&self) -> PrefilterChoice {
-        let best = CANDIDATES
+        let all: Vec<PredictedError> = CANDIDATES.iter().map(|&s| self.predict(s)).collect();
+        let best = *all
             .iter()
-            .map(|&s| self.predict(s))
             .min_by(|a, b| a.total_px.total_cmp(&b.total_px))
             .expect("candidates are not empty");
+        // (the reported σ are candidates: their predictions are at hand)
+        let at = |s: f64| {
+            all.iter()
+                .find(|p| p.sigma_px == s)
+                .copied()
+                .unwrap_or_else(|| self.predict(s))
+        };
         PrefilterChoice {
             sigma_px: best.sigma_px,
             predicted: best,
-            fixed: REPORTED.map(|s| self.predict(s)),
+            fixed: REPORTED.map(at),
             noise_sigma: self.noise,
             subset: self.opts.subset,
         }
