@@ -139,3 +139,24 @@ impl crate::simd::WithLanes for Pass2<'_> {
         }
     }
 }
+
+/// One higher-order vector pass ([`crate::correlate::simd::polynomial::pass`]) as a kernel.
+pub(crate) struct PassN<'a> {
+    pub(crate) s: &'a crate::correlate::icgn::polynomial::SubsetN,
+    pub(crate) g: &'a BSpline,
+    pub(crate) p: [f64; crate::correlate::icgn::polynomial::P],
+    pub(crate) reads: &'a mut [usize; 3],
+}
+
+impl crate::simd::WithLanes for PassN<'_> {
+    type Output = Option<
+        crate::correlate::icgn::first_order::Sums<{ crate::correlate::icgn::polynomial::P }>,
+    >;
+    #[inline(always)]
+    fn run<L: crate::simd::Lanes>(self, l: L) -> Self::Output {
+        // SAFETY: cubic splines; the pass checks every warped pixel.
+        unsafe {
+            crate::correlate::simd::polynomial::pass(l, self.s, self.g, &self.p, Some(self.reads))
+        }
+    }
+}

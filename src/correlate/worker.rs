@@ -682,7 +682,7 @@ impl Shape for SubsetN {
         &mut l.higher
     }
     fn make(ctx: &Ctx, half: usize) -> Self {
-        SubsetN::new(half, ctx.opts.shape_order)
+        SubsetN::with_isa(half, ctx.opts.shape_order, ctx.opts.isa())
     }
     fn load_weighted(
         &mut self,

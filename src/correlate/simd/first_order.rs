@@ -126,11 +126,34 @@ pub(crate) unsafe fn sample<L: Lanes>(
     ox: L::F,
     oy: L::F,
 ) -> (L::F, Reads) {
-    let stride_i = stride as i32;
     let ixv = l.floor(ox);
     let iyv = l.floor(oy);
-    let wx = weights(l, l.sub(ox, l.to_f32(ixv)));
-    let wy = weights(l, l.sub(oy, l.to_f32(iyv)));
+    let (tx, ty) = (l.sub(ox, l.to_f32(ixv)), l.sub(oy, l.to_f32(iyv)));
+    // SAFETY: the caller's precondition, for the positions (ixv + tx, iyv + ty) = (ox, oy).
+    unsafe { sample_at(l, ptr, base, stride, k0, bits, (ixv, tx), (iyv, ty)) }
+}
+
+/// [`sample`] at the positions given as integer and fractional parts, `(ix + tx, iy + ty)`
+/// (`0 ≤ t < 1`), for a caller that forms them apart (the higher-order pass, whose integer
+/// offsets are exact): the same reads and the same arithmetic from there on.
+///
+/// # Safety
+/// As [`sample`], for the positions `(ix + tx, iy + ty)`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn sample_at<L: Lanes>(
+    l: L,
+    ptr: *const f32,
+    base: i32,
+    stride: usize,
+    k0: usize,
+    bits: u32,
+    (ixv, tx): (L::I, L::F),
+    (iyv, ty): (L::I, L::F),
+) -> (L::F, Reads) {
+    let stride_i = stride as i32;
+    let wx = weights(l, tx);
+    let wy = weights(l, ty);
     let mask = l.mask(bits);
     // column of lane l's first tap, minus l: constant along a row of a pure shift
     let ex = l.sub_i(ixv, l.add_i(l.iota_i(), l.splat_i(k0 as i32)));
