@@ -10,7 +10,8 @@
 //! settings of the same frame (so that a drift of a shared machine's speed spreads over all of
 //! them), after one warm-up run each. Kernel: the fastest this CPU runs (or `DICURVE_SIMD`,
 //! e.g. `scalar`); `DICURVE_BENCH_RUNS` sets the runs (default 5); `DICURVE_BENCH_ONLY=star`
-//! or `frame` runs one of the two frames.
+//! or `frame` runs one of the two frames, `DICURVE_BENCH_SETTING=order 4` only the settings
+//! whose name contains it (for a profile).
 
 use dicurve::correlate::{correlate, CorrelateOptions};
 use dicurve::image::Image;
@@ -65,6 +66,11 @@ fn table(
     runs: usize,
 ) {
     let (r, d) = pair;
+    let filter = std::env::var("DICURVE_BENCH_SETTING").unwrap_or_default();
+    let settings: Vec<&Setting> = settings
+        .iter()
+        .filter(|s| s.name.contains(&filter))
+        .collect();
     let opts: Vec<CorrelateOptions> = settings
         .iter()
         .map(|s| {

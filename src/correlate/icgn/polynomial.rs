@@ -122,6 +122,18 @@ fn lane_masks(side: usize, excluded: &[bool]) -> impl Iterator<Item = u16> + '_ 
     })
 }
 
+/// The monomial moments `Σ w sᵐ tⁿ` of a loaded subset: `q[w][m][n]` for
+/// `w ∈ {f_x², f_x f_y, f_y²}` and `m + n ≤ 2N`, `j[w][a][b]` for
+/// `w ∈ {f_x, f_y, f_x f̃, f_y f̃, f_x φ, f_y φ}` (φ the lane-packed `f̃`) and `a + b ≤ N`; `Σ f̃²`,
+/// `Σ φ`, `Σ φ²`.
+struct Moments {
+    q: [[[f64; MOMENTS]; MOMENTS]; 3],
+    j: [[[f64; MAX_ORDER as usize + 1]; MAX_ORDER as usize + 1]; 6],
+    sff: f64,
+    sv: f64,
+    sv2: f64,
+}
+
 impl SubsetN {
     /// Scratch for subsets of side `2·half + 1` and degree `order`, on the fastest instruction
     /// set of this CPU ([`Isa::best`]).
@@ -271,59 +283,13 @@ impl SubsetN {
             }
         }
         let fm = sf / self.count;
-        // the moments Σ w sᵐ tⁿ, row by row: q[w][m][n] for w ∈ {f_x², f_x f_y, f_y²} and
-        // m + n <= 2N, j[w][a][b] for w ∈ {f_x, f_y, f_x f̃, f_y f̃} and a + b <= N
-        let order = usize::from(self.order);
-        let (dq, dj) = (2 * order, order);
-        let mut q = [[[0.0f64; MOMENTS]; MOMENTS]; 3];
-        let mut jm = [[[0.0f64; MAX_ORDER as usize + 1]; MAX_ORDER as usize + 1]; 4];
-        let mut sff = 0.0;
-        let hf = h as f64;
-        for j in 0..side {
-            let (mut rq, mut rj) = (
-                [[0.0f64; MOMENTS]; 3],
-                [[0.0f64; MAX_ORDER as usize + 1]; 4],
-            );
-            for i in 0..side {
-                let k = j * side + i;
-                if self.excluded[k] {
-                    continue;
-                }
-                self.f[k] -= fm;
-                let (f, a, b) = (self.f[k], self.fx[k], self.fy[k]);
-                sff += f * f;
-                let sp = &self.spow[i * MOMENTS..(i + 1) * MOMENTS];
-                for (r, w) in rq.iter_mut().zip([a * a, a * b, b * b]) {
-                    for m in 0..=dq {
-                        r[m] += w * sp[m];
-                    }
-                }
-                for (r, w) in rj.iter_mut().zip([a, b, a * f, b * f]) {
-                    for m in 0..=dj {
-                        r[m] += w * sp[m];
-                    }
-                }
-            }
-            let t = (j as f64 - hf) / hf;
-            let mut tp = [1.0f64; MOMENTS];
-            for n in 1..MOMENTS {
-                tp[n] = tp[n - 1] * t;
-            }
-            for (acc, r) in q.iter_mut().zip(&rq) {
-                for m in 0..=dq {
-                    for n in 0..=dq - m {
-                        acc[m][n] += r[m] * tp[n];
-                    }
-                }
-            }
-            for (acc, r) in jm.iter_mut().zip(&rj) {
-                for m in 0..=dj {
-                    for n in 0..=dj - m {
-                        acc[m][n] += r[m] * tp[n];
-                    }
-                }
-            }
-        }
+        // the moments, and the lane-packed copies
+        let m = if self.order == 3 {
+            self.moments::<3>(fm)
+        } else {
+            self.moments::<4>(fm)
+        };
+        let (q, jm, sff) = (&m.q, &m.j, m.sff);
         let mut hm = [[0.0f64; P]; P];
         let (mut sj, mut sjf) = ([0.0f64; P], [0.0f64; P]);
         for (k1, &(a1, b1)) in self.exps.iter().enumerate() {
@@ -343,28 +309,15 @@ impl SubsetN {
             }
         }
         let (ex, ey) = (q[0][0][0], q[2][0][0]);
-        // the lane-packed copies (0 at pixels of weight 0 and past the row), and the sums of
-        // the vector pass's φ
-        let (mut sv, mut sv2, mut sjv) = (0.0f64, 0.0f64, [0.0f64; P]);
-        for j in 0..side {
-            let o = j * self.lanes;
-            for i in 0..side {
-                let k = j * side + i;
-                let v = self.f[k] as f32;
-                self.vf[o + i] = v;
-                self.vfx[o + i] = self.fx[k] as f32;
-                self.vfy[o + i] = self.fy[k] as f32;
-                let v = f64::from(v);
-                sv += v;
-                sv2 += v * v;
-                let (a, b) = (self.fx[k] * v, self.fy[k] * v);
-                let m = &self.mono[k * nt..(k + 1) * nt];
-                for t in 0..nt {
-                    sjv[t] += a * m[t];
-                    sjv[TERMS + t] += b * m[t];
-                }
+        let sjv: [f64; P] = std::array::from_fn(|k| {
+            let (a, b) = self.exps.get(k % TERMS).map_or((0, 0), |&(a, b)| (a, b));
+            if k % TERMS < nt {
+                jm[4 + k / TERMS][a as usize][b as usize]
+            } else {
+                0.0
             }
-        }
+        });
+        let (sv, sv2) = (m.sv, m.sv2);
         (self.sum_vf, self.sum_jvf) = ((sv, sv2), sjv);
         self.energy = (ex, ey);
         self.df = textured(self.energy, n, min_texture, sff)?;
@@ -377,6 +330,86 @@ impl SubsetN {
         self.sum_jf = sjf;
         *self.chol = cholesky(&hm).ok_or(Status::NoTexture)?;
         Ok(())
+    }
+
+    /// The moments of the loaded subset at degree `N` (module docs), summed row by row: turns
+    /// `f` into `f̃ = f − f_m` at the pixels of weight 1 and fills the lane-packed copies (0 at
+    /// pixels of weight 0).
+    #[inline(always)]
+    fn moments<const N: usize>(&mut self, fm: f64) -> Moments {
+        const { assert!(N <= MAX_ORDER as usize) };
+        let (h, side) = (self.half as f64, 2 * self.half + 1);
+        let mut out = Moments {
+            q: [[[0.0; MOMENTS]; MOMENTS]; 3],
+            j: [[[0.0; MAX_ORDER as usize + 1]; MAX_ORDER as usize + 1]; 6],
+            sff: 0.0,
+            sv: 0.0,
+            sv2: 0.0,
+        };
+        assert!(
+            self.spow.len() == side * MOMENTS
+                && self.f.len() == side * side
+                && self.fx.len() == self.f.len()
+                && self.fy.len() == self.f.len()
+                && self.excluded.len() == self.f.len()
+                && self.vf.len() == side * self.lanes
+                && self.vfx.len() == self.vf.len()
+                && self.vfy.len() == self.vf.len()
+        );
+        for j in 0..side {
+            let mut rq = [[0.0f64; MOMENTS]; 3];
+            let mut rj = [[0.0f64; MAX_ORDER as usize + 1]; 6];
+            let (row, lanes) = (j * side, j * self.lanes);
+            for i in 0..side {
+                let k = row + i;
+                if self.excluded[k] {
+                    (self.vf[lanes + i], self.vfx[lanes + i], self.vfy[lanes + i]) =
+                        (0.0, 0.0, 0.0);
+                    continue;
+                }
+                self.f[k] -= fm;
+                let (f, a, b) = (self.f[k], self.fx[k], self.fy[k]);
+                let phi = f as f32;
+                self.vf[lanes + i] = phi;
+                self.vfx[lanes + i] = a as f32;
+                self.vfy[lanes + i] = b as f32;
+                let phi = f64::from(phi);
+                out.sff += f * f;
+                out.sv += phi;
+                out.sv2 += phi * phi;
+                let sp = &self.spow[i * MOMENTS..(i + 1) * MOMENTS];
+                for (r, w) in rq.iter_mut().zip([a * a, a * b, b * b]) {
+                    for m in 0..=2 * N {
+                        r[m] += w * sp[m];
+                    }
+                }
+                for (r, w) in rj.iter_mut().zip([a, b, a * f, b * f, a * phi, b * phi]) {
+                    for m in 0..=N {
+                        r[m] += w * sp[m];
+                    }
+                }
+            }
+            let t = (j as f64 - h) / h;
+            let mut tp = [1.0f64; MOMENTS];
+            for n in 1..MOMENTS {
+                tp[n] = tp[n - 1] * t;
+            }
+            for (acc, r) in out.q.iter_mut().zip(&rq) {
+                for m in 0..=2 * N {
+                    for n in 0..=2 * N - m {
+                        acc[m][n] += r[m] * tp[n];
+                    }
+                }
+            }
+            for (acc, r) in out.j.iter_mut().zip(&rj) {
+                for m in 0..=N {
+                    for n in 0..=N - m {
+                        acc[m][n] += r[m] * tp[n];
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// `((H⁻¹)_uu, (H⁻¹)_vv)` of the loaded subset: the constant coefficients are u and v (px).
