@@ -723,7 +723,7 @@ mod tests {
                 p[k] = uni(0.03) * h;
             }
         }
-        if trial % 3 != 0 {
+        if !trial.is_multiple_of(3) {
             for (k, &(a, b)) in s.exps.iter().enumerate() {
                 if a + b >= 2 {
                     p[k] = uni(1.0);

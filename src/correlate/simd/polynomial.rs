@@ -153,8 +153,8 @@ unsafe fn pass_n<L: Lanes, const N: usize>(
                 for (a, r) in row.iter_mut().enumerate().take(N + 1) {
                     let mut v = 0.0f64;
                     let mut dyb = 1.0f64;
-                    for b in 0..=N - a {
-                        v += cs[c][a][b] * dyb;
+                    for &cab in cs[c][a].iter().take(N - a + 1) {
+                        v += cab * dyb;
                         dyb *= dy;
                     }
                     if a == 0 {
