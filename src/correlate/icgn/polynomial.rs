@@ -334,7 +334,7 @@ impl SubsetN {
 
     /// The moments of the loaded subset at degree `N` (module docs), summed row by row: turns
     /// `f` into `f̃ = f − f_m` at the pixels of weight 1 and fills the lane-packed copies (0 at
-    /// pixels of weight 0).
+    /// pixels of weight 0). (Exclusive ranges: the inclusive ones' loops are not unrolled.)
     #[inline(always)]
     fn moments<const N: usize>(&mut self, fm: f64) -> Moments {
         const { assert!(N <= MAX_ORDER as usize) };
@@ -379,12 +379,12 @@ impl SubsetN {
                 out.sv2 += phi * phi;
                 let sp = &self.spow[i * MOMENTS..(i + 1) * MOMENTS];
                 for (r, w) in rq.iter_mut().zip([a * a, a * b, b * b]) {
-                    for m in 0..=2 * N {
+                    for m in 0..2 * N + 1 {
                         r[m] += w * sp[m];
                     }
                 }
                 for (r, w) in rj.iter_mut().zip([a, b, a * f, b * f, a * phi, b * phi]) {
-                    for m in 0..=N {
+                    for m in 0..N + 1 {
                         r[m] += w * sp[m];
                     }
                 }
@@ -395,15 +395,15 @@ impl SubsetN {
                 tp[n] = tp[n - 1] * t;
             }
             for (acc, r) in out.q.iter_mut().zip(&rq) {
-                for m in 0..=2 * N {
-                    for n in 0..=2 * N - m {
+                for m in 0..2 * N + 1 {
+                    for n in 0..2 * N + 1 - m {
                         acc[m][n] += r[m] * tp[n];
                     }
                 }
             }
             for (acc, r) in out.j.iter_mut().zip(&rj) {
-                for m in 0..=N {
-                    for n in 0..=N - m {
+                for m in 0..N + 1 {
+                    for n in 0..N + 1 - m {
                         acc[m][n] += r[m] * tp[n];
                     }
                 }

@@ -227,7 +227,7 @@ unsafe fn pass_n<L: Lanes, const N: usize>(
                 let (ax, ay) = (l.mul(fxv, e), l.mul(fyv, e));
                 t[3] = l.add(acc[3].as_ref()[v], ax);
                 t[3 + D] = l.add(acc[3 + D].as_ref()[v], ay);
-                for b in 1..=N {
+                for b in 1..N + 1 {
                     t[3 + b] = l.fma(ax, dyp[b], acc[3 + b].as_ref()[v]);
                     t[3 + D + b] = l.fma(ay, dyp[b], acc[3 + D + b].as_ref()[v]);
                 }
@@ -244,7 +244,7 @@ unsafe fn pass_n<L: Lanes, const N: usize>(
             }
             let dxv = l.add(iota, l.splat((k0 as i32 - h) as f32));
             let mut dxp = [l.splat(1.0); D];
-            for a in 1..=N {
+            for a in 1..N + 1 {
                 dxp[a] = l.mul(dxp[a - 1], dxv);
             }
             for k in 0..3 {
