@@ -27,7 +27,7 @@ struct Setting {
     order: u8,
     /// Fixed subset (no growth), or the default growth.
     fixed: bool,
-    /// The pre-filter σ (px), or the default.
+    /// The pre-filter σ (px), or the default (chosen from the frame).
     prefilter: Option<f64>,
 }
 
@@ -47,9 +47,7 @@ fn options(s: &Setting, isa: Isa) -> CorrelateOptions {
         subset: s.subset,
         max_subset: s.fixed.then_some(s.subset),
         shape_order: s.order,
-        prefilter_sigma: s
-            .prefilter
-            .unwrap_or(CorrelateOptions::DEFAULT.prefilter_sigma),
+        prefilter_sigma: s.prefilter.or(CorrelateOptions::DEFAULT.prefilter_sigma),
         simd: Some(isa),
         ..CorrelateOptions::DEFAULT
     }
