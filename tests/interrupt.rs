@@ -206,6 +206,7 @@ fn killed_correlate_reruns_to_the_outputs_of_an_uninterrupted_run() {
             .arg(frames.join("def.tif"))
             .arg("-o")
             .arg(out)
+            .args(["--formats", "all"])
             .stdout(Stdio::null())
             .stderr(Stdio::null());
         c

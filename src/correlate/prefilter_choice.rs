@@ -308,11 +308,17 @@ impl<'a> Model<'a> {
         let n2 = self.noise * self.noise;
         let nu = n2 * super::uncertainty::gradient_noise_gain(sigma, self.opts.kernel);
         let cap = self.opts.max_sigma * self.opts.max_sigma;
-        let (w, data) = (self.img.width(), self.img.data());
+        let (w, h, data) = (self.img.width(), self.img.height(), self.img.data());
         let big = side + 2 * r;
+        // a σ beyond the candidates' (a fixed one, recorded beside the choice) needs a wider
+        // window than the centres were placed for: the centres where it does not fit are skipped
+        let fits = |&&(cx, cy): &&(usize, usize)| {
+            cx >= half + o && cy >= half + o && cx + half + o < w && cy + half + o < h
+        };
         let vars: Vec<f64> = self
             .centres
             .par_iter()
+            .filter(fits)
             .map(|&(cx, cy)| {
                 let (x0, y0) = (cx - half - o, cy - half - o);
                 let win: Vec<f32> = (0..ws)
@@ -346,7 +352,10 @@ impl<'a> Model<'a> {
                 0.5 * var
             })
             .collect();
-        vars.iter().sum::<f64>() / vars.len().max(1) as f64
+        if vars.is_empty() {
+            return cap;
+        }
+        vars.iter().sum::<f64>() / vars.len() as f64
     }
 }
 
