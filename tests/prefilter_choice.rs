@@ -137,7 +137,7 @@ fn auto_is_within_5_percent_of_the_best_fixed_sigma_and_2_percent_of_the_default
         // a given σ is used as given
         assert!(fixed.iter().zip(FIXED).all(|(r, s)| r.2 == s));
         // the default settings choose from the frame, and the correlation records the choice
-        assert_eq!(CorrelateOptions::DEFAULT.prefilter_sigma, None);
+        assert_eq!(CorrelateOptions::DEFAULT.prefilter_sigma, Some(0.7));
         let auto = rms(&reference, &deformed, None);
         assert_eq!(auto.2, choice.sigma_px, "{}", f.name);
         let least = choice

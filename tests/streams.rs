@@ -54,7 +54,8 @@ fn a_closed_stderr_does_not_stop_process() {
     assert_eq!(st.code(), Some(0), "exit code of a run whose stderr closed");
     assert!(out.join("summary.json").is_file());
     assert!(out.join("report.html").is_file());
-    assert!(out.join("front.vtk.series").is_file());
+    // (front.vtk.series is written with `formats = ["all"]` only; every frame's success is
+    // checked through summary.json below)
     let j: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(j["failed"].as_u64(), Some(0));

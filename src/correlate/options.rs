@@ -149,10 +149,13 @@ pub struct CorrelateOptions {
     pub seed_window: usize,
     /// Tile side in grid points.
     pub tile: usize,
-    /// Gaussian pre-filter σ (px, 0..5; 0 = off) applied to both frames before interpolation.
-    /// `None` (the default, "auto"): the σ that minimises the displacement error predicted
-    /// from the reference frame's spectrum and noise ([`super::prefilter_choice`]); a
-    /// correlation's outputs record the σ it chose ([`super::FrameFacts::prefilter`]).
+    /// Gaussian pre-filter σ (px, 0..5; 0 = off) applied to both frames before interpolation;
+    /// default [`FALLBACK_PREFILTER`] (0.7 px). `None` ("auto"): the σ that minimises the
+    /// displacement error predicted from the reference frame's spectrum and noise
+    /// ([`super::prefilter_choice`]; its model assumes a locally uniform motion, and under
+    /// rotation, large strain or higher shape orders it has measured worse than 0.7, so it is
+    /// not the default); a correlation's outputs record the σ it used
+    /// ([`super::FrameFacts::prefilter`]).
     #[serde(serialize_with = "prefilter_serde::serialize")]
     pub prefilter_sigma: Option<f64>,
     /// Shape function order: 1 (affine subsets, the vector path), 2 (adds the second
@@ -198,7 +201,7 @@ impl CorrelateOptions {
         max_mismatch: 0.25,
         seed_window: 128,
         tile: 32,
-        prefilter_sigma: None,
+        prefilter_sigma: Some(FALLBACK_PREFILTER),
         shape_order: 1,
         simd: None,
     };

@@ -43,7 +43,7 @@ pub struct DicSettings {
     /// ROI shapes (`[[dic.shapes]]`), added or cut in order ([`crate::correlate::shapes`]).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub shapes: Vec<crate::correlate::shapes::ShapeSpec>,
-    /// Gaussian pre-filter σ (px), or `"auto"` (the default): chosen from the reference frame
+    /// Gaussian pre-filter σ (px, default 0.7), or `"auto"`: chosen from the reference frame
     /// (see `CorrelateOptions::prefilter_sigma`).
     #[serde(
         serialize_with = "crate::correlate::prefilter_serde::serialize",

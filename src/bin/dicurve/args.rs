@@ -385,11 +385,11 @@ pub(crate) struct DicArgs {
     /// Interpolation: cubic or quintic B-spline, or bilinear.
     #[arg(long, default_value = "cubic")]
     pub(crate) interp: String,
-    /// Gaussian pre-filter σ applied to both frames (px, 0..5; 0 = off), or auto: the σ with
-    /// the least displacement error predicted from the reference frame's spectrum and noise
-    /// (recorded in field.json; `dicurve info` prints the suggestion).
-    #[arg(long = "prefilter", value_name = "auto|σ", default_value = dicurve::correlate::AUTO)]
-    pub(crate) prefilter: String,
+    /// Gaussian pre-filter σ applied to both frames (px, 0..5; 0 = off; default 0.7), or auto:
+    /// the σ with the least displacement error predicted from the reference frame's spectrum
+    /// and noise (recorded in field.json; `dicurve info` prints the suggestion).
+    #[arg(long = "prefilter", value_name = "auto|σ")]
+    pub(crate) prefilter: Option<String>,
     /// Convergence tolerance: largest move of the subset edge by the last update (px).
     #[arg(long, default_value_t = CorrelateOptions::DEFAULT.tolerance)]
     pub(crate) tolerance: f64,
@@ -443,8 +443,11 @@ impl DicArgs {
             max_subset: self.max_subset,
             min_texture: self.min_texture,
             shape_order: self.shape_order,
-            prefilter_sigma: dicurve::correlate::parse_prefilter(&self.prefilter)
-                .map_err(|e| anyhow::anyhow!("--prefilter: {e}"))?,
+            prefilter_sigma: match &self.prefilter {
+                Some(p) => dicurve::correlate::parse_prefilter(p)
+                    .map_err(|e| anyhow::anyhow!("--prefilter: {e}"))?,
+                None => CorrelateOptions::DEFAULT.prefilter_sigma,
+            },
             simd: match self.simd.as_str() {
                 "auto" => None,
                 name => match name.parse() {
