@@ -21,7 +21,7 @@ mod timing;
 use dicurve::correlate::{correlate, CorrelateOptions, Correlation};
 use dicurve::image::Image;
 use dicurve::synth::{add_noise, Deformation};
-use frames::{blobs, identity, patches_in_surround, pattern};
+use frames::{blobs, crop, identity, patches_in_surround, pattern};
 use std::time::Instant;
 use timing::median;
 
@@ -38,14 +38,6 @@ const PATCHES: [[usize; 4]; 4] = [
 ];
 /// Margin (px) of a crop around its patch.
 const MARGIN: usize = 24;
-
-fn crop(img: &Image, x0: usize, y0: usize, w: usize, h: usize) -> Image {
-    let data = (y0..y0 + h)
-        .flat_map(|y| (x0..x0 + w).map(move |x| (x, y)))
-        .map(|(x, y)| img.data()[y * img.width() + x])
-        .collect();
-    Image::new(w, h, data).expect("crop")
-}
 
 fn timed(r: &Image, d: &Image, opts: &CorrelateOptions) -> (f64, Correlation) {
     let mut t = Vec::new();

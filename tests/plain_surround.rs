@@ -14,7 +14,7 @@
 
 mod common;
 
-use common::frames::{blobs, identity, patches_in_surround, pattern};
+use common::frames::{blobs, crop, identity, patches_in_surround, pattern};
 use dicurve::correlate::{correlate, CorrelateOptions, Correlation};
 use dicurve::field::Status;
 use dicurve::image::Image;
@@ -66,13 +66,6 @@ fn frames() -> (Image, Image) {
     add_noise(&mut r, 0.005, 1).unwrap();
     add_noise(&mut d, 0.005, 2).unwrap();
     (r, d)
-}
-
-fn crop(img: &Image, x0: usize, y0: usize, w: usize, h: usize) -> Image {
-    let data = (y0..y0 + h)
-        .flat_map(|y| (x0..x0 + w).map(move |x| img.data()[y * img.width() + x]))
-        .collect();
-    Image::new(w, h, data).unwrap()
 }
 
 #[test]

@@ -85,3 +85,11 @@ pub fn patches_in_surround(patches: &[([usize; 4], &Image)], t: [f64; 2], surrou
     }
     Image::new(w, h, data).unwrap()
 }
+
+/// The `w x h` px window of `img` whose top-left pixel is (x0, y0) (it must lie inside).
+pub fn crop(img: &Image, x0: usize, y0: usize, w: usize, h: usize) -> Image {
+    let data = (y0..y0 + h)
+        .flat_map(|y| img.row(y)[x0..x0 + w].iter().copied())
+        .collect();
+    Image::new(w, h, data).unwrap()
+}
