@@ -1,5 +1,6 @@
-//! The documentation stays true to the tree: the layout table of `docs/architecture.md` lists
-//! every file under `src/`, and only files that exist; the README stays short (at most 300
+//! The documentation stays true to the tree: the layout tables of `docs/architecture.md` list
+//! every file under `crates/dicurve/src/` (the library) and `src/` (the command line), and only
+//! files that exist; the README stays short (at most 300
 //! lines) with its two commands first, its minimal `capture.toml` parses, every `docs/` page is
 //! linked from it, and every relative link of the README and the pages reaches a file and, with
 //! a `#fragment`, a heading of that file.
@@ -23,27 +24,45 @@ fn rust_files(dir: &Path, root: &Path, out: &mut BTreeSet<String>) {
     }
 }
 
-#[test]
-fn the_readme_layout_lists_every_source_file() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let section = std::fs::read_to_string(root.join("docs/architecture.md")).unwrap();
-    let listed: BTreeSet<String> = section
-        .lines()
+/// The `.rs` files named in the first column of the markdown table rows of `text`.
+fn listed_files(text: &str) -> BTreeSet<String> {
+    text.lines()
         .filter_map(|l| l.strip_prefix("| `"))
         .filter_map(|l| l.split('`').next())
         .filter(|f| f.ends_with(".rs"))
         .map(str::to_string)
-        .collect();
-    let mut tree = BTreeSet::new();
-    let src = root.join("src");
-    rust_files(&src, &src, &mut tree);
-    assert!(tree.len() > 50, "only {} files under src/", tree.len());
-    let missing: Vec<_> = tree.difference(&listed).collect();
-    let stale: Vec<_> = listed.difference(&tree).collect();
-    assert!(
-        missing.is_empty() && stale.is_empty(),
-        "README layout: not listed {missing:?}; listed but absent {stale:?}"
-    );
+        .collect()
+}
+
+#[test]
+fn the_readme_layout_lists_every_source_file() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let page = std::fs::read_to_string(root.join("docs/architecture.md")).unwrap();
+    // the library's table, then the command line's
+    let split = page
+        .find("The command line, `src/`")
+        .expect("docs/architecture.md has the command line's table");
+    for (text, dir, least) in [
+        (&page[..split], root.join("crates/dicurve/src"), 50),
+        (&page[split..], root.join("src"), 5),
+    ] {
+        let listed = listed_files(text);
+        let mut tree = BTreeSet::new();
+        rust_files(&dir, &dir, &mut tree);
+        assert!(
+            tree.len() > least,
+            "only {} files under {}",
+            tree.len(),
+            dir.display()
+        );
+        let missing: Vec<_> = tree.difference(&listed).collect();
+        let stale: Vec<_> = listed.difference(&tree).collect();
+        assert!(
+            missing.is_empty() && stale.is_empty(),
+            "{}: not listed {missing:?}; listed but absent {stale:?}",
+            dir.display()
+        );
+    }
 }
 
 /// GitHub's anchor of a heading: lower case, backticks and punctuation other than `-` and `_`

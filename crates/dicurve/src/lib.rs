@@ -43,10 +43,10 @@ pub use error::{Error, Result};
 
 /// The README's Rust examples, compiled as doc tests.
 #[cfg(doctest)]
-#[doc = include_str!("../README.md")]
+#[doc = include_str!("../../../README.md")]
 pub struct ReadmeDoctests;
 
 /// The library page's Rust examples, compiled as doc tests.
 #[cfg(doctest)]
-#[doc = include_str!("../docs/library.md")]
+#[doc = include_str!("../../../docs/library.md")]
 pub struct LibraryDoctests;
