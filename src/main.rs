@@ -42,26 +42,7 @@ use args::*;
 use clap::Parser;
 use std::process::ExitCode;
 
-/// Asks glibc's allocator to keep 64 MB of slack at the top of its heaps instead of handing freed
-/// memory back at once. The correlation allocates and frees frame-sized buffers (8–16 MB
-/// each) in sequence; without the slack every one of them is faulted in afresh, which on this
-/// kind of virtual machine costs about as much as the pre-filter itself (BENCHMARKS.md: 50k
-/// against 30k page faults, 0.13 against 0.06 s of pre-filter per `correlate`). Resident
-/// memory grows by what is reused, not by the slack.
-#[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn keep_heap_slack() {
-    // SAFETY: mallopt only sets an allocator parameter; it is called before any other thread
-    // exists. A refusal (return value 0) leaves the default, which is merely slower.
-    unsafe {
-        libc::mallopt(libc::M_TOP_PAD, 64 << 20);
-    }
-}
-
-#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn keep_heap_slack() {}
-
 fn main() -> ExitCode {
-    keep_heap_slack();
     let cli = Cli::parse();
     if let Err(e) = dicurve::image::limits::set_max_megapixels(cli.max_megapixels) {
         tell!("error: {e}");

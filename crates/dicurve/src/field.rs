@@ -243,4 +243,16 @@ impl Field {
     pub fn valid_count(&self) -> usize {
         self.points.iter().filter(|p| p.is_ok()).count()
     }
+    /// Every point with its index `k` in [`Field::points`] and its pixel `(x, y)` in the
+    /// reference, in row-major order.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, (usize, usize), &Point)> + '_ {
+        self.points
+            .iter()
+            .enumerate()
+            .map(|(k, p)| (k, self.grid.position_of(k), p))
+    }
+    /// The [`Status::Ok`] points of [`Field::iter`].
+    pub fn ok_points(&self) -> impl Iterator<Item = (usize, (usize, usize), &Point)> + '_ {
+        self.iter().filter(|(_, _, p)| p.is_ok())
+    }
 }

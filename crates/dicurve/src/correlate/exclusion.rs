@@ -9,7 +9,7 @@
 //! table, [`super::occupancy`]) whether the warped subset can meet one at all.
 
 use super::occupancy::Occupancy;
-use super::plain::{plain_regions, PLAIN_FIELD, PLAIN_PATCH};
+use super::plain::{plain_regions_with, PlainScratch, PLAIN_FIELD, PLAIN_PATCH};
 use super::worker::Ctx;
 use super::{CorrelateOptions, Mask};
 use crate::image::Image;
@@ -41,13 +41,19 @@ fn field_side(opts: &CorrelateOptions) -> usize {
 
 /// The plain regions of a frame for the correlation's subsets: gaps of half a subset, patches
 /// of a subset, fields of [`field_side`].
-fn plain_map(img: &Image, noise: f64, opts: &CorrelateOptions) -> Option<Vec<u8>> {
-    plain_regions(
+fn plain_map<'s>(
+    img: &Image,
+    noise: f64,
+    opts: &CorrelateOptions,
+    scratch: &'s mut PlainScratch,
+) -> Option<&'s [u8]> {
+    plain_regions_with(
         img,
         noise,
         (opts.subset / 2) | 1,
         opts.subset,
         field_side(opts),
+        scratch,
     )
 }
 
@@ -71,7 +77,8 @@ pub(super) fn exclusion_map(
     noise: f64,
     opts: &CorrelateOptions,
 ) -> Option<Vec<u8>> {
-    let plain = plain_map(reference, noise, opts);
+    let mut scratch = PlainScratch::default();
+    let plain = plain_map(reference, noise, opts, &mut scratch);
     let saturated = has_saturated(reference).then(|| saturated_map(reference));
     if plain.is_none() && saturated.is_none() && mask.is_none() {
         return None;
@@ -110,17 +117,23 @@ pub(super) fn exclusion_map(
 /// The deformed frame's exclusions: [`EX_SATURATED`], [`EX_PLAIN`] and [`EX_PATCH`] pixels
 /// ([`super::plain`]);
 /// `None` when there are none.
+/// `ex` is the buffer to reuse (the previous frame's map of a sequence), `scratch` the
+/// quiet-pixel test's.
 pub(super) fn deformed_map(
     deformed: &Image,
     noise: f64,
     opts: &CorrelateOptions,
+    ex: Option<Vec<u8>>,
+    scratch: &mut PlainScratch,
 ) -> Option<Vec<u8>> {
-    let plain = plain_map(deformed, noise, opts);
+    let plain = plain_map(deformed, noise, opts, scratch);
     if plain.is_none() && !has_saturated(deformed) {
         return None;
     }
     let (w, d) = (deformed.width(), deformed.data());
-    let mut ex = vec![0u8; d.len()];
+    let mut ex = ex.unwrap_or_default();
+    ex.clear();
+    ex.resize(d.len(), 0);
     ex.par_chunks_mut(w.max(1))
         .enumerate()
         .for_each(|(y, row)| {

@@ -21,6 +21,10 @@ pub struct FftCc {
     b: Vec<Complex<f64>>,
     t: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
+    /// Integral images of the deformed window's `d` and `d²`, `(n + 1)²`; their first row and
+    /// column stay 0 (only the others are written), so they are reused without clearing.
+    s1: Vec<f64>,
+    s2: Vec<f64>,
 }
 
 /// The best integer shift found and its normalised score.
@@ -72,6 +76,8 @@ impl FftCc {
             b: vec![Complex::default(); n * n],
             t: vec![Complex::default(); n * n],
             scratch: vec![Complex::default(); s],
+            s1: vec![0.0; (n + 1) * (n + 1)],
+            s2: vec![0.0; (n + 1) * (n + 1)],
         }
     }
 
@@ -224,8 +230,7 @@ impl FftCc {
         let m = n / 2;
         let w = deformed.width();
         // deformed window, and its integral images of d and d²
-        let mut s1 = vec![0.0f64; (n + 1) * (n + 1)];
-        let mut s2 = vec![0.0f64; (n + 1) * (n + 1)];
+        let (s1, s2) = (&mut self.s1, &mut self.s2);
         for j in 0..n {
             let (mut r1, mut r2) = (0.0, 0.0);
             for i in 0..n {
@@ -257,8 +262,8 @@ impl FftCc {
         for ty in 0..=(n - m) {
             for tx in 0..=(n - m) {
                 let c = self.a[ty * n + tx].re * scale;
-                let sum = area(&s1, tx, ty);
-                let e = area(&s2, tx, ty) - sum * sum / (m * m) as f64;
+                let sum = area(&self.s1, tx, ty);
+                let e = area(&self.s2, tx, ty) - sum * sum / (m * m) as f64;
                 if e <= 1e-12 {
                     continue;
                 }

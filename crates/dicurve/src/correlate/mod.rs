@@ -29,6 +29,8 @@
 //! are in [`simd`].
 
 mod consistency;
+mod correlator;
+mod deformed;
 mod exclusion;
 pub mod fftcc;
 pub mod global_motion;
@@ -51,6 +53,7 @@ pub mod tracking;
 pub mod uncertainty;
 mod worker;
 
+pub use correlator::Correlator;
 pub use grid::{make_grid, Placement, BORDER};
 pub use options::{
     parse_prefilter, prefilter_serde, CorrelateOptions, Mask, Roi, AUTO, FALLBACK_PREFILTER,
@@ -61,10 +64,9 @@ pub use result::{Correlation, FrameFacts, SolverStats, Timings};
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Point, Status};
-use crate::image::interp::BSpline;
 use crate::image::Image;
 use consistency::{consistency_pass, dilate8, quadrants_agree};
-use exclusion::deformed_map;
+use deformed::Deformed;
 use fftcc::FftCc;
 use icgn::first_order::Stopping;
 use precheck::{precheck, Passed};
@@ -190,37 +192,6 @@ fn check_finite(name: &str, img: &Image) -> Result<()> {
         )));
     }
     Ok(())
-}
-
-/// What a correlation computes from the deformed frame alone: standardised and pre-filtered,
-/// its B-spline, its noise and its exclusion map.
-struct Deformed {
-    image: Image,
-    scale: f64,
-    spline: BSpline,
-    noise: crate::image::noise::NoiseEstimate,
-    excluded: Option<Vec<u8>>,
-}
-
-impl Deformed {
-    fn new(deformed: &Image, opts: &CorrelateOptions) -> Result<Deformed> {
-        check_finite("deformed", deformed)?;
-        let (image, scale) = standardise(deformed, opts.prefilter_px());
-        let (spline, (noise, excluded)) = rayon::join(
-            || BSpline::new(&image, opts.kernel),
-            || {
-                let noise = crate::image::noise::estimate(deformed);
-                (noise, deformed_map(deformed, noise.sigma, opts))
-            },
-        );
-        Ok(Deformed {
-            image,
-            scale,
-            spline,
-            noise,
-            excluded,
-        })
-    }
 }
 
 /// Rotation (radians) and scale change within which the local seeds are left to work when the
@@ -361,12 +332,9 @@ fn correlate_with(
     let mut ctx = Ctx {
         reference: sref,
         deformed: sdef,
-        occupancy: excluded.map(|e| occupancy::Occupancy::new(e, w, h)),
-        occupancy_def: excluded_def.map(|e| occupancy::Occupancy::new(e, w, h)),
-        // only the pre-check of points centred in a plain field reads it
-        occupancy_plain: excluded
-            .filter(|e| e.par_iter().any(|&c| c == exclusion::EX_FIELD))
-            .map(|e| occupancy::Occupancy::of(e, w, h, exclusion::is_plain)),
+        occupancy: prepared.occupancy.as_ref(),
+        occupancy_def: def.occupancy.as_ref(),
+        occupancy_plain: prepared.occupancy_plain.as_ref(),
         excluded,
         excluded_def,
         noise,
@@ -619,6 +587,13 @@ fn correlate_with(
 /// `a·I + b` gives the same field as `I`. The Gaussian pre-filter of σ `sigma` px follows in
 /// the same pass ([`crate::image::smooth::gaussian_mapped`]). Returns the image and `s`.
 pub(super) fn standardise(img: &Image, sigma: f64) -> (Image, f64) {
+    let mut out = Image::empty();
+    let s = standardise_into(img, sigma, &mut out);
+    (out, s)
+}
+
+/// [`standardise`] into `out`, reusing its buffer; returns `s`.
+pub(super) fn standardise_into(img: &Image, sigma: f64, out: &mut Image) -> f64 {
     let w = img.width().max(1);
     // per-row sums in parallel, added in row order: the same result for any thread count
     let rows: Vec<(f64, f64)> = img
@@ -638,9 +613,13 @@ pub(super) fn standardise(img: &Image, sigma: f64) -> (Image, f64) {
     let mean = sum / n;
     let var = (sq / n - mean * mean).max(0.0);
     let s = if var > 1e-24 { var.sqrt() } else { 1.0 };
-    let out =
-        crate::image::smooth::gaussian_mapped(img, sigma, |v| ((f64::from(v) - mean) / s) as f32);
-    (out, s)
+    crate::image::smooth::gaussian_mapped_into(
+        img,
+        sigma,
+        |v| ((f64::from(v) - mean) / s) as f32,
+        out,
+    );
+    s
 }
 
 /// Subsets sampled for the pre-filter's gain on the displacement noise.

@@ -23,9 +23,22 @@ impl Occupancy {
 
     /// The table of the entries of `map` (row-major, `w x h`) for which `set` holds.
     pub fn of(map: &[u8], w: usize, h: usize, set: impl Fn(u8) -> bool + Sync) -> Occupancy {
+        let mut o = Occupancy {
+            w,
+            h,
+            sums: Vec::new(),
+        };
+        o.refill_of(map, w, h, set);
+        o
+    }
+
+    /// [`Occupancy::of`] in place, reusing the table's buffer (a sequence's frames).
+    pub fn refill_of(&mut self, map: &[u8], w: usize, h: usize, set: impl Fn(u8) -> bool + Sync) {
         let stride = w + 1;
         // per-row prefix counts in parallel, then the column accumulation row by row
-        let mut sums = vec![0u32; stride * (h + 1)];
+        let mut sums = std::mem::take(&mut self.sums);
+        sums.clear();
+        sums.resize(stride * (h + 1), 0);
         sums[stride..]
             .par_chunks_mut(stride)
             .zip(map.par_chunks(w.max(1)))
@@ -43,7 +56,7 @@ impl Occupancy {
                 *o += p;
             }
         }
-        Occupancy { w, h, sums }
+        *self = Occupancy { w, h, sums };
     }
 
     /// True when some pixel of `[x0, x1] x [y0, y1]` (inclusive, clipped to the map) is set.

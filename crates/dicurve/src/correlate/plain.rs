@@ -53,52 +53,91 @@ pub fn plain_regions(
     large: usize,
     largest: usize,
 ) -> Option<Vec<u8>> {
+    let mut scratch = PlainScratch::default();
+    plain_regions_with(img, sigma, core, large, largest, &mut scratch)?;
+    Some(scratch.map)
+}
+
+/// The frame-sized buffers of the plain-region map, kept between the frames of a sequence so
+/// that the next frame allocates nothing: the quiet test's row sums and verdicts, the
+/// erosion's and dilation's results and their shared row pass, and the map itself.
+#[derive(Debug, Default)]
+pub(crate) struct PlainScratch {
+    rows: Vec<f32>,
+    quiet: Vec<bool>,
+    cores: Vec<bool>,
+    grown: Vec<bool>,
+    pass: Vec<bool>,
+    map: Vec<u8>,
+}
+
+/// [`plain_regions`] in the buffers of `scratch`: the map, when there is one, is borrowed
+/// from it.
+pub(crate) fn plain_regions_with<'s>(
+    img: &Image,
+    sigma: f64,
+    core: usize,
+    large: usize,
+    largest: usize,
+    scratch: &'s mut PlainScratch,
+) -> Option<&'s [u8]> {
     let (w, h) = (img.width(), img.height());
     if w < 3 || h < 3 {
         return None;
     }
-    let quiet = quiet_map(img, sigma);
+    quiet_map(img, sigma, scratch);
+    let PlainScratch {
+        quiet,
+        cores,
+        grown,
+        pass,
+        map,
+        ..
+    } = scratch;
     if !quiet.par_iter().any(|&q| q) {
         return None;
     }
     let (r, big) = (core / 2, large / 2);
-    let cores = erode(&quiet, w, h, r);
+    erode(quiet, w, h, r, pass, cores);
     if !cores.par_iter().any(|&p| p) {
         return None;
     }
-    let gaps = dilate(&cores, w, h, r + 2);
-    let mut out: Vec<u8> = gaps.par_iter().map(|&g| u8::from(g) * PLAIN_GAP).collect();
-    let large_cores = erode(&quiet, w, h, big);
-    if large_cores.par_iter().any(|&p| p) {
-        let patches = dilate(&large_cores, w, h, big + EDGE_MARGIN);
-        out.par_iter_mut().zip(&patches).for_each(|(g, &p)| {
+    dilate(cores, w, h, r + 2, pass, grown);
+    map.clear();
+    map.par_extend(grown.par_iter().map(|&g| u8::from(g) * PLAIN_GAP));
+    erode(quiet, w, h, big, pass, cores);
+    if cores.par_iter().any(|&p| p) {
+        dilate(cores, w, h, big + EDGE_MARGIN, pass, grown);
+        map.par_iter_mut().zip(&*grown).for_each(|(g, &p)| {
             if p {
                 *g = PLAIN_PATCH;
             }
         });
-        let field_cores = erode(&quiet, w, h, largest / 2);
-        if largest > large && field_cores.par_iter().any(|&p| p) {
-            let fields = dilate(&field_cores, w, h, largest / 2 + EDGE_MARGIN);
-            out.par_iter_mut().zip(&fields).for_each(|(g, &p)| {
+        erode(quiet, w, h, largest / 2, pass, cores);
+        if largest > large && cores.par_iter().any(|&p| p) {
+            dilate(cores, w, h, largest / 2 + EDGE_MARGIN, pass, grown);
+            map.par_iter_mut().zip(&*grown).for_each(|(g, &p)| {
                 if p {
                     *g = PLAIN_FIELD;
                 }
             });
         }
     }
-    Some(out)
+    Some(map)
 }
 
 /// The quiet pixels of `img` ([module docs](self)): `f_x² + f_y²` (0 on the outermost pixels)
 /// is summed over the 5 x 5 box around each pixel (clipped at the frame's edge) and compared
 /// with 25 times the threshold. One frame-sized buffer (the row sums of the box); the energy is
 /// computed on the fly and the column sums row by row.
-fn quiet_map(img: &Image, sigma: f64) -> Vec<bool> {
+fn quiet_map(img: &Image, sigma: f64, scratch: &mut PlainScratch) {
     const R: usize = 2;
     let (w, h) = (img.width(), img.height());
     let d = img.data();
     // row sums of the energy over x − R ..= x + R, and each row's total energy
-    let mut rows = vec![0.0f32; w * h];
+    let rows = &mut scratch.rows;
+    rows.clear();
+    rows.resize(w * h, 0.0);
     let totals: Vec<f64> = rows
         .par_chunks_mut(w)
         .enumerate()
@@ -133,7 +172,9 @@ fn quiet_map(img: &Image, sigma: f64) -> Vec<bool> {
         .collect();
     let mean = totals.iter().sum::<f64>() / (w * h) as f64;
     let threshold = ((NOISE_FACTOR * sigma * sigma).max(QUIET_SHARE * mean) * 25.0) as f32;
-    let mut quiet = vec![false; w * h];
+    let quiet = &mut scratch.quiet;
+    quiet.clear();
+    quiet.resize(w * h, false);
     quiet.par_chunks_mut(w).enumerate().for_each_init(
         || vec![0.0f32; w],
         |col, (y, q)| {
@@ -149,19 +190,21 @@ fn quiet_map(img: &Image, sigma: f64) -> Vec<bool> {
             }
         },
     );
-    quiet
 }
 
 /// Pixels whose whole `(2r + 1)²` square lies inside the frame and in `m`: the AND of the
 /// `2r + 1` shifted rows, then of the `2r + 1` rows around each row (byte loops the compiler
 /// vectorises).
-fn erode(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
+/// `rows` is the row pass's buffer, `out` the result's (both resized to the frame).
+fn erode(m: &[bool], w: usize, h: usize, r: usize, rows: &mut Vec<bool>, out: &mut Vec<bool>) {
     let side = 2 * r + 1;
-    let mut out = vec![false; w * h];
+    out.clear();
+    out.resize(w * h, false);
     if w < side || h < side {
-        return out;
+        return;
     }
-    let mut rows = vec![false; w * h];
+    rows.clear();
+    rows.resize(w * h, false);
     rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
         let src = &m[y * w..(y + 1) * w];
         let acc = &mut out[r..w - r];
@@ -185,13 +228,14 @@ fn erode(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
                 }
             }
         });
-    out
 }
 
 /// Pixels within Chebyshev distance `r` of a set pixel of `m`: the OR of the shifted rows
 /// (clipped at the edges), then of the rows around each row.
-fn dilate(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
-    let mut rows = vec![false; w * h];
+/// Buffers as [`erode`]'s.
+fn dilate(m: &[bool], w: usize, h: usize, r: usize, rows: &mut Vec<bool>, out: &mut Vec<bool>) {
+    rows.clear();
+    rows.resize(w * h, false);
     rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
         let src = &m[y * w..(y + 1) * w];
         out.copy_from_slice(src);
@@ -204,7 +248,8 @@ fn dilate(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
             }
         }
     });
-    let mut out = vec![false; w * h];
+    out.clear();
+    out.resize(w * h, false);
     out.par_chunks_mut(w).enumerate().for_each(|(y, o)| {
         for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
             for (a, &b) in o.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
@@ -212,7 +257,6 @@ fn dilate(m: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
             }
         }
     });
-    out
 }
 
 #[cfg(test)]
@@ -232,7 +276,10 @@ mod tests {
         ] {
             let m: Vec<bool> = (0..w * h).map(|_| rng.uniform() < share).collect();
             for r in [0usize, 1, 2, 4, 7] {
-                let (e, d) = (erode(&m, w, h, r), dilate(&m, w, h, r));
+                // into buffers holding a previous result, as in a sequence
+                let (mut pass, mut e, mut d) = (vec![true; 3], vec![true; w * h], Vec::new());
+                erode(&m, w, h, r, &mut pass, &mut e);
+                dilate(&m, w, h, r, &mut pass, &mut d);
                 for y in 0..h {
                     for x in 0..w {
                         let inside = x >= r && y >= r && x + r < w && y + r < h;

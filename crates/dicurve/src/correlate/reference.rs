@@ -8,13 +8,15 @@
 //! The options and the mask it was built with are kept inside, so that a prepared reference
 //! cannot be used with settings it does not match.
 
-use super::exclusion::exclusion_map;
+use super::exclusion::{exclusion_map, is_plain, EX_FIELD};
+use super::occupancy::Occupancy;
 use super::prefilter_choice::{resolve, PrefilterFacts};
 use super::{standardise, CorrelateOptions, Mask};
 use crate::error::{Error, Result};
 use crate::image::interp::BSpline;
 use crate::image::noise::NoiseEstimate;
 use crate::image::Image;
+use rayon::prelude::*;
 
 /// The reference frame, prepared for correlating any number of deformed frames against it.
 #[derive(Clone, Debug)]
@@ -34,6 +36,21 @@ pub struct PreparedReference {
     pub(super) excluded: Option<Vec<u8>>,
     /// The pre-filter in force and how it was set.
     pub(super) prefilter: PrefilterFacts,
+    /// The summed-area table of `excluded` ([`super::occupancy`]).
+    pub(super) occupancy: Option<Occupancy>,
+    /// The table of its plain pixels, when a plain field is present (only the pre-check of
+    /// points centred in one reads it).
+    pub(super) occupancy_plain: Option<Occupancy>,
+}
+
+/// The summed-area tables of a reference's exclusion map `excluded` (`w x h`): all excluded
+/// pixels, and the plain ones when the map holds a plain field.
+fn tables(excluded: Option<&[u8]>, w: usize, h: usize) -> (Option<Occupancy>, Option<Occupancy>) {
+    let all = excluded.map(|e| Occupancy::new(e, w, h));
+    let plain = excluded
+        .filter(|e| e.par_iter().any(|&c| c == EX_FIELD))
+        .map(|e| Occupancy::of(e, w, h, is_plain));
+    (all, plain)
 }
 
 impl PreparedReference {
@@ -76,6 +93,7 @@ impl PreparedReference {
             || BSpline::new(&image, opts.kernel).gradients_at_pixels(),
             || exclusion_map(reference, mask, noise.sigma, opts),
         );
+        let (occupancy, occupancy_plain) = tables(excluded.as_deref(), w, h);
         Ok(PreparedReference {
             opts: opts.clone(),
             mask: mask.cloned(),
@@ -86,6 +104,8 @@ impl PreparedReference {
             noise,
             excluded,
             prefilter,
+            occupancy,
+            occupancy_plain,
         })
     }
 
@@ -105,6 +125,7 @@ impl PreparedReference {
             || def.spline.gradients_at_pixels(),
             || exclusion_map(raw, None, noise.sigma, opts),
         );
+        let (occupancy, occupancy_plain) = tables(excluded.as_deref(), raw.width(), raw.height());
         PreparedReference {
             opts: opts.clone(),
             mask: None,
@@ -115,6 +136,8 @@ impl PreparedReference {
             noise,
             excluded,
             prefilter,
+            occupancy,
+            occupancy_plain,
         }
     }
 

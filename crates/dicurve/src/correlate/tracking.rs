@@ -127,6 +127,9 @@ pub struct Tracker {
     /// The last increment, the next correlation's starting field.
     guess: Option<Field>,
     frames_seen: usize,
+    /// The last frame's buffers as a deformed frame, refilled by the next (unless the last
+    /// frame became the reference).
+    spare: Option<Deformed>,
 }
 
 impl Tracker {
@@ -161,6 +164,7 @@ impl Tracker {
             last: None,
             guess: None,
             frames_seen: 1,
+            spare: None,
         })
     }
 
@@ -170,7 +174,11 @@ impl Tracker {
         self.frames_seen += 1;
         let (w, h) = self.original.size();
         super::check_sizes(w, h, frame)?;
-        let def = Deformed::new(frame, &self.original.opts)?;
+        let mut def = self
+            .spare
+            .take()
+            .unwrap_or_else(|| Deformed::empty(&self.original.opts));
+        def.refill(frame, &self.original.opts)?;
         let guess = self.guess.take();
         let mut inc = self.against_reference(&def, guess.as_ref())?;
         if self.mode == ReferenceMode::Auto && degraded(&self.reference_field, &inc, &self.limits) {
@@ -194,7 +202,7 @@ impl Tracker {
         self.guess = Some(inc.field.clone());
         let reference_index = self.reference_index;
         match self.mode {
-            ReferenceMode::Fixed => {}
+            ReferenceMode::Fixed => self.spare = Some(def),
             ReferenceMode::Incremental => {
                 // this frame's preparation as a deformed frame is most of its preparation as
                 // the next reference
@@ -208,7 +216,10 @@ impl Tracker {
                 self.reference_index = index;
                 self.reference_field = field.clone();
             }
-            ReferenceMode::Auto => self.last = Some((frame.clone(), index, field.clone())),
+            ReferenceMode::Auto => {
+                self.last = Some((frame.clone(), index, field.clone()));
+                self.spare = Some(def);
+            }
         }
         Ok(Tracked {
             field,

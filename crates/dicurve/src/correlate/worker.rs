@@ -37,10 +37,10 @@ pub(super) struct Ctx<'a> {
     /// none.
     pub(super) excluded_def: Option<&'a [u8]>,
     /// Summed-area tables of the two maps (which subsets meet an excluded pixel at all).
-    pub(super) occupancy: Option<Occupancy>,
-    pub(super) occupancy_def: Option<Occupancy>,
+    pub(super) occupancy: Option<&'a Occupancy>,
+    pub(super) occupancy_def: Option<&'a Occupancy>,
     /// The summed-area table of the reference's plain-region pixels alone (gap, patch, field).
-    pub(super) occupancy_plain: Option<Occupancy>,
+    pub(super) occupancy_plain: Option<&'a Occupancy>,
     /// The frames' noise, as the acceptance rules use it.
     pub(super) noise: NoiseModel,
     /// Noise variance of one reference gradient value in the standardised units.

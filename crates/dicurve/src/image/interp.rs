@@ -397,11 +397,32 @@ impl BSpline {
     /// `STRIP` (64) columns that fit in cache; last, the margins are mirrored in. No
     /// frame-sized temporary is allocated besides the result.
     pub fn new(img: &Image, kernel: Kernel) -> Self {
+        let mut spline = BSpline::empty(kernel);
+        spline.refill(img, kernel);
+        spline
+    }
+
+    /// A spline of no image holding no buffer, to be [`BSpline::refill`]ed.
+    pub(crate) fn empty(kernel: Kernel) -> Self {
+        BSpline {
+            kernel,
+            width: 0,
+            height: 0,
+            stride: 0,
+            coeffs: Vec::new(),
+        }
+    }
+
+    /// [`BSpline::new`] of `img` in place, reusing the coefficient buffer: the same
+    /// coefficients, without allocating a frame (a sequence's frames one after another).
+    pub fn refill(&mut self, img: &Image, kernel: Kernel) {
         let (w, h) = (img.width(), img.height());
         let poles = kernel.poles();
         let stride = w + 2 * MARGIN;
         let rows = h + 2 * MARGIN;
-        let mut coeffs = vec![0f32; stride * rows + TAIL];
+        let mut coeffs = std::mem::take(&mut self.coeffs);
+        coeffs.clear();
+        coeffs.resize(stride * rows + TAIL, 0.0);
         let interior = &mut coeffs[MARGIN * stride..(MARGIN + h) * stride];
         let horizon = poles.iter().map(|&z| pole_horizon(z)).max().unwrap_or(0);
         if w > horizon.max(2) {
@@ -475,13 +496,13 @@ impl BSpline {
             let y = mirror(r as isize - MARGIN as isize, h) + MARGIN;
             coeffs.copy_within(y * stride..(y + 1) * stride, r * stride);
         }
-        BSpline {
+        *self = BSpline {
             kernel,
             width: w,
             height: h,
             stride,
             coeffs,
-        }
+        };
     }
 
     /// Columns per strip of the column prefilter (a strip of a full-height frame fits in L2).

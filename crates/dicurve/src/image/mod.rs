@@ -56,6 +56,24 @@ impl Image {
         })
     }
 
+    /// A 0 x 0 image holding no buffer: the start of a buffer reused frame after frame
+    /// ([`Image::reshape`]); every public constructor refuses an empty size.
+    pub(crate) fn empty() -> Image {
+        Image {
+            width: 0,
+            height: 0,
+            data: Vec::new(),
+        }
+    }
+
+    /// Makes the image `width x height` px, keeping its buffer (grown when needed); the pixels'
+    /// values are then unspecified until written. For buffers reused frame after frame.
+    pub(crate) fn reshape(&mut self, width: usize, height: usize) {
+        self.width = width;
+        self.height = height;
+        self.data.resize(width * height, 0.0);
+    }
+
     /// A constant image.
     pub fn filled(width: usize, height: usize, value: f32) -> Result<Self> {
         Self::new(width, height, vec![value; width * height])

@@ -62,12 +62,28 @@ const BAND: usize = 32;
 /// output, so that no frame-sized temporary is written. Taps are added in a fixed order (the
 /// kernel's), interior and mirrored borders alike: the same values for any band or thread.
 pub fn gaussian_mapped(img: &Image, sigma: f64, map: impl Fn(f32) -> f32 + Sync) -> Image {
+    let mut out = img.clone();
+    gaussian_mapped_into(img, sigma, map, &mut out);
+    out
+}
+
+/// [`gaussian_mapped`] into `out`, whose buffer is reused (resized to `img`'s size when it is
+/// not): the same values, without allocating a frame.
+pub fn gaussian_mapped_into(
+    img: &Image,
+    sigma: f64,
+    map: impl Fn(f32) -> f32 + Sync,
+    out: &mut Image,
+) {
     let (w, h) = (img.width(), img.height());
     let src = img.data();
-    let mut out = img.clone();
+    out.reshape(w, h);
     if !(sigma > 0.0) {
-        out.data_mut().par_iter_mut().for_each(|v| *v = map(*v));
-        return out;
+        out.data_mut()
+            .par_iter_mut()
+            .zip(src.par_iter())
+            .for_each(|(o, &v)| *o = map(v));
+        return;
     }
     let k = kernel(sigma);
     let r = (k.len() / 2) as isize;
@@ -128,7 +144,6 @@ pub fn gaussian_mapped(img: &Image, sigma: f64, map: impl Fn(f32) -> f32 + Sync)
                 }
             },
         );
-    out
 }
 
 #[cfg(test)]

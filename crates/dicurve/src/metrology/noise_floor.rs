@@ -21,9 +21,7 @@
 //!
 //! Units: displacements in px (and mm with a scale), strains dimensionless.
 
-use crate::correlate::{
-    correlate_prepared, CorrelateOptions, Correlation, Mask, PreparedReference,
-};
+use crate::correlate::{CorrelateOptions, Correlation, Correlator, Mask, PreparedReference};
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::image::Image;
@@ -327,11 +325,11 @@ pub fn measure_noise_floor(
     }
     opts.validate()?;
     strain.validate()?;
-    let reference = PreparedReference::new(stills[0], opts, mask)?;
+    let correlator = Correlator::from_prepared(PreparedReference::new(stills[0], opts, mask)?);
     let mut correlations = Vec::with_capacity(stills.len() - 1);
     let mut strains = Vec::with_capacity(stills.len() - 1);
     for still in &stills[1..] {
-        let c = correlate_prepared(&reference, still, None)?;
+        let c = correlator.correlate(still)?;
         strains.push(compute_strain(&c.field, strain, opts.subset)?);
         correlations.push(c);
     }

@@ -30,7 +30,7 @@ use crate::compare::{metrics, serde_nan, ProfileMetrics};
 use crate::correlate::tracking::{
     degraded, increment_guess, refind, step, zero_field, AutoLimits, ReferenceMode,
 };
-use crate::correlate::{correlate_prepared, Correlation, Mask, PreparedReference};
+use crate::correlate::{Correlation, Correlator, Mask, PreparedReference};
 use crate::error::{Error, Result};
 use crate::image::inspect::{frame_stats_with_noise, FrameStats};
 use crate::image::Frame;
@@ -188,9 +188,10 @@ pub(super) struct Shared {
     /// The reference's statistics for `field.json`, computed for the first front frame.
     pub(super) reference_stats: Option<FrameStats>,
     pub(super) mask: Option<(Vec<u8>, Mask)>,
-    /// The reference prepared for correlation (pre-filter, gradients, noise, exclusions),
-    /// made for the first front frame and reused for the others.
-    pub(super) prepared: Option<PreparedReference>,
+    /// The correlator of the run: the reference prepared for correlation (pre-filter,
+    /// gradients, noise, exclusions) and the deformed frames' buffers, made for the first front
+    /// frame and reused for the others.
+    pub(super) prepared: Option<Correlator>,
 }
 
 /// Wall-clock seconds of a front frame's stages, for `timings.json`.
@@ -270,7 +271,11 @@ pub(super) fn front_frame(
             reference.width(),
             reference.height(),
         )?;
-        shared.prepared = Some(PreparedReference::new(reference, &opts, region.as_ref())?);
+        shared.prepared = Some(Correlator::from_prepared(PreparedReference::new(
+            reference,
+            &opts,
+            region.as_ref(),
+        )?));
     }
     let prepared = shared
         .prepared
@@ -281,7 +286,7 @@ pub(super) fn front_frame(
     // against an earlier frame, the points lost on the way are looked for against the
     // reference itself
     let refound = match against {
-        Some(_) => refind(prepared, img, &mut cor.field)?,
+        Some(_) => refind(prepared.reference(), img, &mut cor.field)?,
         None => 0,
     };
     emit("correlate", "done", Some(cor.timings.total_s), None);
@@ -307,7 +312,7 @@ pub(super) fn front_frame(
                 shared
                     .reference_stats
                     .get_or_insert_with(|| {
-                        frame_stats_with_noise(reference, opts.subset, prepared.noise())
+                        frame_stats_with_noise(reference, opts.subset, prepared.reference().noise())
                     })
                     .clone(),
             ),
@@ -461,12 +466,12 @@ pub(super) struct PriorFront {
 fn correlate_against_chain(
     c: &Capture,
     dir: &Path,
-    prepared: &PreparedReference,
+    prepared: &Correlator,
     img: &crate::image::Image,
     init: Option<&crate::field::Field>,
     prior: Option<&PriorFront>,
 ) -> Result<(Correlation, Option<String>)> {
-    let direct = || correlate_prepared(prepared, img, init);
+    let direct = || prepared.correlate_from(img, init);
     let Some(prior) = prior.filter(|_| c.dic.reference != ReferenceMode::Fixed) else {
         return Ok((direct()?, None));
     };

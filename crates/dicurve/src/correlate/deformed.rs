@@ -1,0 +1,93 @@
+//! What a correlation computes from the deformed frame alone: the frame standardised
+//! (`(I − mean)/s`) and pre-filtered as the reference is, its B-spline coefficients, its noise
+//! estimate and its exclusion map (saturated and plain pixels).
+//!
+//! Every buffer is the size of the frame; [`Deformed::refill`] computes the next frame of a
+//! sequence into the buffers of the previous one (same values as a fresh [`Deformed::new`]), so
+//! that a [`super::Correlator`] allocates nothing proportional to the frame after its first.
+
+use super::exclusion::deformed_map;
+use super::occupancy::Occupancy;
+use super::plain::PlainScratch;
+use super::{check_finite, standardise_into, CorrelateOptions};
+use crate::error::Result;
+use crate::image::interp::BSpline;
+use crate::image::noise::{estimate, NoiseEstimate};
+use crate::image::Image;
+
+/// The deformed frame, prepared for correlation against a reference.
+#[derive(Debug)]
+pub(super) struct Deformed {
+    /// Standardised, pre-filtered frame.
+    pub(super) image: Image,
+    /// Its standard deviation `s` (the standardisation's scale).
+    pub(super) scale: f64,
+    /// The B-spline of `image`.
+    pub(super) spline: BSpline,
+    /// The raw frame's noise.
+    pub(super) noise: NoiseEstimate,
+    /// Exclusion codes per pixel, `None` when nothing is excluded.
+    pub(super) excluded: Option<Vec<u8>>,
+    /// The summed-area table of `excluded` ([`super::occupancy`]), `None` with it.
+    pub(super) occupancy: Option<Occupancy>,
+    /// The quiet-pixel test's buffers, kept for the next frame.
+    plain: PlainScratch,
+    /// The table's buffer while `excluded` is `None`.
+    spare_table: Option<Occupancy>,
+}
+
+impl Deformed {
+    /// Prepares `deformed` with `opts`; an error when it has a non-finite pixel.
+    pub(super) fn new(deformed: &Image, opts: &CorrelateOptions) -> Result<Deformed> {
+        let mut d = Deformed::empty(opts);
+        d.refill(deformed, opts)?;
+        Ok(d)
+    }
+
+    /// Buffers for a first frame (nothing allocated yet).
+    pub(super) fn empty(opts: &CorrelateOptions) -> Deformed {
+        Deformed {
+            image: Image::empty(),
+            scale: 1.0,
+            spline: BSpline::empty(opts.kernel),
+            noise: NoiseEstimate {
+                sigma: 0.0,
+                blocks_used: 0,
+                blocks: 0,
+            },
+            excluded: None,
+            occupancy: None,
+            plain: PlainScratch::default(),
+            spare_table: None,
+        }
+    }
+
+    /// Prepares `deformed` in place of the frame these buffers held: the same values as
+    /// [`Deformed::new`], in buffers that are only grown, never re-allocated, for frames of
+    /// one size. On an error the buffers are left as they are, to be refilled.
+    pub(super) fn refill(&mut self, deformed: &Image, opts: &CorrelateOptions) -> Result<()> {
+        check_finite("deformed", deformed)?;
+        self.scale = standardise_into(deformed, opts.prefilter_px(), &mut self.image);
+        let (image, spline, plain) = (&self.image, &mut self.spline, &mut self.plain);
+        let old = self.excluded.take();
+        let ((), (noise, excluded)) = rayon::join(
+            || spline.refill(image, opts.kernel),
+            || {
+                let noise = estimate(deformed);
+                (noise, deformed_map(deformed, noise.sigma, opts, old, plain))
+            },
+        );
+        self.noise = noise;
+        let table = self.occupancy.take().or_else(|| self.spare_table.take());
+        match &excluded {
+            Some(e) => {
+                let mut o = table.unwrap_or_else(|| Occupancy::new(&[], 0, 0));
+                o.refill_of(e, deformed.width(), deformed.height(), |v| v != 0);
+                self.occupancy = Some(o);
+            }
+            None => self.spare_table = table,
+        }
+        self.excluded = excluded;
+        Ok(())
+    }
+}
