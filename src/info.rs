@@ -78,12 +78,7 @@ pub(crate) fn cmd_info(
                 dicurve::image::Storage::AsIs => "as-is",
                 dicurve::image::Storage::MsbAligned => "MSB-aligned",
             },
-            match i.depth_source {
-                dicurve::image::DepthSource::User => "--bit-depth",
-                dicurve::image::DepthSource::Metadata => "file metadata",
-                dicurve::image::DepthSource::Values => "pixel values",
-                dicurve::image::DepthSource::WordSize => "word size",
-            }
+            i.depth_source.describe()
         );
         for n in &i.notes {
             say!("  note            {n}");
@@ -141,14 +136,7 @@ pub(crate) fn cmd_info(
             ),
             Err(e) => say!("  pre-filter      no suggestion: {e}"),
         }
-        say!(
-            "  view guess      {}",
-            match stats.view {
-                dicurve::image::inspect::ViewGuess::Front => "front (speckle)",
-                dicurve::image::inspect::ViewGuess::Side => "side (feature on plain background)",
-                dicurve::image::inspect::ViewGuess::Unknown => "unclear",
-            }
-        );
+        say!("  view guess      {}", stats.view.describe());
     }
     Ok(all_ok)
 }

@@ -42,6 +42,7 @@ fn expected(f: [[f64; 2]; 2], m: StrainMeasure) -> [f64; 8] {
         StrainMeasure::Engineering => l - 1.0,
         StrainMeasure::Log => l.ln(),
         StrainMeasure::Almansi => 0.5 * (1.0 - 1.0 / (l * l)),
+        other => panic!("no closed form for the measure {other:?} in this test"),
     };
     let (e1, e2) = (fun(l1), fun(l2));
     // reference axes: C's eigenvectors; Euler–Almansi: b = FFᵀ's

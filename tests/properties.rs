@@ -620,6 +620,7 @@ proptest! {
                     reported += 1;
                 }
                 StrainStatus::NoDisplacement => prop_assert!(false, "valid point without strain"),
+                other => prop_assert!(false, "status {:?} this test does not know", other),
             }
         }
         println!("fits w {w} p {order} {holes:?}: {fitted} fitted, {reported} reported, max |Δ| {worst:.2e}");

@@ -614,6 +614,7 @@ fn window_fits_agree_with_a_dense_least_squares_solve() {
                             checked[1] += 1;
                         }
                         StrainStatus::NoDisplacement => panic!("valid point without strain"),
+                        other => panic!("status {other:?} this test does not know"),
                     }
                 }
             }

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 /// Everything that can go wrong in dicurve's library code.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// Reading or writing a file failed at the operating-system level.
     #[error("{path}: {source}")]

@@ -43,6 +43,7 @@ impl Grid {
 /// Why a grid point has (or has no) a measurement.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum Status {
     /// Measured and trusted.
     Ok,

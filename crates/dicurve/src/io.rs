@@ -16,6 +16,20 @@ pub fn read_frame(path: &Path, depth: DepthOverride) -> Result<Frame> {
     decode(&path.display().to_string(), &bytes, depth)
 }
 
+impl Frame {
+    /// Reads and decodes the frame file at `path` (TIFF, PNG, PGM/PPM, BMP, JPEG), its bit
+    /// depth detected from the codes ([`read_frame`] with [`DepthOverride::Auto`]).
+    ///
+    /// ```no_run
+    /// let frame = dicurve::Frame::open("ref.tif")?;
+    /// println!("{} x {} px, {}-bit", frame.image.width(), frame.image.height(), frame.info.bit_depth);
+    /// # Ok::<(), dicurve::Error>(())
+    /// ```
+    pub fn open(path: impl AsRef<Path>) -> Result<Frame> {
+        read_frame(path.as_ref(), DepthOverride::Auto)
+    }
+}
+
 /// Writes `bytes` to `path` atomically (temporary file, flush, rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic_with(path, |w| w.write_all(bytes))

@@ -23,13 +23,13 @@
 pub mod fe_displacement;
 pub mod fe_field;
 pub mod footprint;
-pub mod kappa;
+pub(crate) mod kappa;
 pub mod levelling;
 pub mod map_blocks;
-pub mod nodal_field;
+pub(crate) mod nodal_field;
 pub mod profile_sigma;
 pub mod subset_response;
-pub mod triangulation;
+pub(crate) mod triangulation;
 pub mod verdict;
 pub mod virtual_dic;
 

@@ -219,6 +219,7 @@ impl Mesh {
 
 impl Triangulation {
     /// The Delaunay triangulation of `points` (module docs).
+    #[cfg(test)]
     pub fn new(points: &[[f64; 2]]) -> Result<Triangulation> {
         Triangulation::named(points, "triangulation", "point")
     }
@@ -440,6 +441,7 @@ impl Triangulation {
     }
 
     /// The border edges (the region on their left).
+    #[cfg(test)]
     pub fn border(&self) -> &[[usize; 2]] {
         &self.border
     }

@@ -16,6 +16,7 @@ pub const CONSISTENT_K: f64 = 2.0;
 /// What the difference says.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum Verdict {
     /// Within [`CONSISTENT_K`] σ.
     Consistent,

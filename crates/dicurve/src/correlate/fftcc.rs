@@ -86,11 +86,6 @@ impl FftCc {
         self.n
     }
 
-    /// Largest shift this window can find (px).
-    pub fn reach(&self) -> usize {
-        self.n / 4
-    }
-
     fn fft2(&mut self, which: bool, inverse: bool) {
         let n = self.n;
         let plan = if inverse { &self.inv } else { &self.fwd };

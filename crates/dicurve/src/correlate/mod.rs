@@ -32,11 +32,11 @@ mod consistency;
 mod correlator;
 mod deformed;
 mod exclusion;
-pub mod fftcc;
-pub mod global_motion;
+pub(crate) mod fftcc;
+pub(crate) mod global_motion;
 mod grid;
 pub mod icgn;
-pub mod occupancy;
+pub(crate) mod occupancy;
 mod options;
 pub mod plain;
 mod precheck;
@@ -50,7 +50,7 @@ pub mod subset;
 #[cfg(test)]
 mod testing;
 pub mod tracking;
-pub mod uncertainty;
+pub(crate) mod uncertainty;
 mod worker;
 
 pub use correlator::Correlator;

@@ -150,6 +150,7 @@ pub fn predict(
 /// How a correlation's pre-filter was set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum PrefilterSource {
     /// Chosen from the reference frame ([`choose`]).
     Auto,

@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 /// The kind of a shape.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum ShapeKind {
     /// `rect = [x0, y0, x1, y1]` (x1, y1 exclusive).
     Rectangle,

@@ -50,6 +50,7 @@ use std::time::Instant;
 /// How the reference moves through a sequence (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum ReferenceMode {
     /// Every frame against the first.
     #[default]

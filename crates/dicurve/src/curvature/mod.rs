@@ -47,12 +47,12 @@
 //!
 //! A strip touching the image border is refused; the clamp block may touch it.
 
-pub mod centreline;
-pub mod circle;
+pub(crate) mod centreline;
+pub(crate) mod circle;
 mod ends;
 pub mod overlay;
-pub mod profile;
-pub mod segment;
+pub(crate) mod profile;
+pub(crate) mod segment;
 pub mod uncertainty;
 
 pub use profile::{

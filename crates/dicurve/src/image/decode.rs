@@ -28,6 +28,14 @@ struct ContainerHint {
     pages: Option<usize>,
 }
 
+impl Frame {
+    /// Decodes a frame file's bytes held in memory (`name` only names it in errors), its bit
+    /// depth detected ([`decode`] with [`DepthOverride::Auto`]).
+    pub fn from_bytes(name: &str, bytes: &[u8]) -> Result<Frame> {
+        decode(name, bytes, DepthOverride::Auto)
+    }
+}
+
 /// Decodes a frame from bytes. `name` is used in error messages (usually the file path).
 pub fn decode(name: &str, bytes: &[u8], depth: DepthOverride) -> Result<Frame> {
     let (stored, container, hint, colour) = decode_stored(name, bytes)?;

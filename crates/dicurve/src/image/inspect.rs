@@ -16,6 +16,7 @@ use serde::Serialize;
 /// What kind of frame this looks like.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum ViewGuess {
     /// Speckle over most of the frame.
     Front,
@@ -23,6 +24,17 @@ pub enum ViewGuess {
     Side,
     /// Neither clearly.
     Unknown,
+}
+
+impl ViewGuess {
+    /// The guess in words for a user (`info`).
+    pub fn describe(self) -> &'static str {
+        match self {
+            ViewGuess::Front => "front (speckle)",
+            ViewGuess::Side => "side (feature on plain background)",
+            ViewGuess::Unknown => "unclear",
+        }
+    }
 }
 
 /// Statistics of a normalised frame.

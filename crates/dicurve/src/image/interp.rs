@@ -30,6 +30,7 @@ pub const TAIL: usize = 16;
 /// The B-spline degree used for interpolation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum Kernel {
     /// Bicubic B-spline (4 x 4 support), the default.
     #[default]

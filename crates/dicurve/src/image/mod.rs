@@ -74,6 +74,34 @@ impl Image {
         self.data.resize(width * height, 0.0);
     }
 
+    /// An image from a sensor's codes of `bit_depth` bits (1–16), row-major: each code divided
+    /// by the top code `2^bit_depth − 1` (a camera SDK's buffer, a frame decoded elsewhere): the
+    /// pixels a file of these codes decodes to.
+    /// Fails on a size mismatch, a bit depth outside 1–16 or a code above the top code.
+    ///
+    /// ```
+    /// let img = dicurve::Image::from_codes(2, 1, &[0, 16383], 14)?;
+    /// assert_eq!(img.data(), &[0.0, 1.0]);
+    /// # Ok::<(), dicurve::Error>(())
+    /// ```
+    pub fn from_codes(width: usize, height: usize, codes: &[u16], bit_depth: u8) -> Result<Self> {
+        if !(1..=16).contains(&bit_depth) {
+            return Err(Error::param(format!(
+                "bit depth {bit_depth}: expected 1 to 16"
+            )));
+        }
+        let top = (1u32 << bit_depth) - 1;
+        if let Some((k, &c)) = codes.iter().enumerate().find(|(_, &c)| u32::from(c) > top) {
+            return Err(Error::param(format!(
+                "code {c} at pixel {k} is above the top code {top} of {bit_depth} bits"
+            )));
+        }
+        // as the decoder normalises, so that the same codes give the same pixels
+        let max = top as f32;
+        let data = codes.iter().map(|&c| f32::from(c) / max).collect();
+        Self::new(width, height, data)
+    }
+
     /// A constant image.
     pub fn filled(width: usize, height: usize, value: f32) -> Result<Self> {
         Self::new(width, height, vec![value; width * height])
@@ -108,6 +136,7 @@ impl Image {
 /// The file format a frame came in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum Container {
     /// TIFF (classic or BigTIFF).
     Tiff,
@@ -159,6 +188,7 @@ pub enum Storage {
 /// Where the bit depth came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum DepthSource {
     /// The user said so ([`DepthOverride`]).
     User,
@@ -169,6 +199,18 @@ pub enum DepthSource {
     Values,
     /// Nothing better: the storage word size.
     WordSize,
+}
+
+impl DepthSource {
+    /// Where the bit depth came from, in words for a user (`info`).
+    pub fn describe(self) -> &'static str {
+        match self {
+            DepthSource::User => "--bit-depth",
+            DepthSource::Metadata => "file metadata",
+            DepthSource::Values => "pixel values",
+            DepthSource::WordSize => "word size",
+        }
+    }
 }
 
 /// A user's statement about the bit depth, overriding detection.

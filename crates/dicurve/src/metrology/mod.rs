@@ -6,10 +6,10 @@
 //! a front view ([`out_of_plane`]).
 
 pub mod noise_floor;
-pub mod out_of_plane;
+pub(crate) mod out_of_plane;
 pub mod resolution;
-pub mod specification;
-pub mod uniform_subset;
+pub(crate) mod specification;
+pub(crate) mod uniform_subset;
 
 pub use noise_floor::{
     measure_noise_floor, noise_floor, noise_map, NoiseFloor, NoiseStats, PairFields,

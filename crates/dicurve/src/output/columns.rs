@@ -30,6 +30,7 @@ use std::fmt::Write;
 /// One column of `field.csv` (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[allow(missing_docs)]
+#[non_exhaustive]
 pub enum FieldColumn {
     XPx,
     YPx,

@@ -322,6 +322,7 @@ pub fn vtk_structured_grid(field: &Field, strain: Option<&StrainField>) -> Vec<u
 /// Output formats of `correlate` and `strain`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum Format {
     /// `field.csv`.
     Csv,

@@ -4,19 +4,19 @@
 //! an output folder (marker, lock, inputs untouchable).
 
 pub mod columns;
-pub mod comparison_csv;
+pub(crate) mod comparison_csv;
 pub mod curvature_csv;
 pub mod export;
 pub mod fieldio;
 pub mod guard;
 pub mod kappa_profile_csv;
-pub mod lock;
-pub mod number;
-pub mod probes_csv;
+pub(crate) mod lock;
+pub(crate) mod number;
+pub(crate) mod probes_csv;
 pub mod profile_csv;
 pub mod resolution_csv;
 pub mod segments_csv;
-pub mod series;
+pub(crate) mod series;
 pub mod sidecar;
-pub mod status_counts;
+pub(crate) mod status_counts;
 pub mod write;

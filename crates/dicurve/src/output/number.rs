@@ -170,6 +170,7 @@ pub fn push_scientific(s: &mut String, v: f64, decimals: u32) {
 
 /// `v` in scientific notation with `decimals` digits after the point of the mantissa
 /// (`decimals + 1` significant digits); `missing` when `v` is not finite.
+#[cfg(test)]
 pub fn scientific(v: f64, decimals: usize, missing: &str) -> String {
     if v.is_finite() {
         format!("{v:.decimals$e}")

@@ -41,8 +41,8 @@
 
 pub mod capture;
 mod chain;
-pub mod checks;
-pub mod fe_fields;
+pub(crate) mod checks;
+pub(crate) mod fe_fields;
 mod file_names;
 mod finalise;
 mod front;
@@ -50,7 +50,7 @@ mod guess;
 mod manifest;
 mod merge;
 mod metrology;
-pub mod parameters;
+pub(crate) mod parameters;
 mod record;
 mod report_data;
 mod sequence;

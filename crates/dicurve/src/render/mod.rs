@@ -1,10 +1,10 @@
 //! Pictures: axis ticks, log-log charts, strain and status maps as PNG, the bitmap font they
 //! label with, and thumbnails.
 
-pub mod axis;
-pub mod canvas;
-pub mod chart;
-pub mod font;
+pub(crate) mod axis;
+pub(crate) mod canvas;
+pub(crate) mod chart;
+pub(crate) mod font;
 pub mod preview;
 pub mod statusmap;
 pub mod strainmap;

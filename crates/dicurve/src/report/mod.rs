@@ -7,7 +7,7 @@
 
 mod data;
 pub mod resolution_chart;
-pub mod svg_chart;
+pub(crate) mod svg_chart;
 
 pub use data::{
     FrameMaps, FrameRow, KappaPoint, KappaRow, MapImage, MapLegend, MapPanel, NoiseTable,

@@ -15,10 +15,10 @@
 //! halving tree `s_c ← s_c + s_{c+8}`, then `+4`, `+2`, `+1` (in `f64`). A kernel built this way gives
 //! bit-identical results on all four variants.
 
-pub mod avx2;
-pub mod avx512;
-pub mod neon;
-pub mod scalar;
+pub(crate) mod avx2;
+pub(crate) mod avx512;
+pub(crate) mod neon;
+pub(crate) mod scalar;
 
 use crate::error::{Error, Result};
 

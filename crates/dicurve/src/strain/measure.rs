@@ -37,6 +37,7 @@ use serde::{Deserialize, Serialize};
 /// Which strain tensor the strain columns hold (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum StrainMeasure {
     /// Green–Lagrange `½(FᵀF − I)`.
     #[default]

@@ -77,7 +77,7 @@
 
 pub mod kinematics;
 pub mod measure;
-pub mod probes;
+pub(crate) mod probes;
 pub mod profile;
 
 use crate::compare::serde_nan;
@@ -167,6 +167,7 @@ impl StrainOptions {
 /// Why a grid point has (or has no) strain.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum StrainStatus {
     /// Fitted.
     Ok,

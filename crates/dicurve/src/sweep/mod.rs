@@ -37,13 +37,13 @@
 //! ([`mod@charts`]), all written into a folder by [`write_outputs`] ([`outputs`]). A speckle
 //! model fitted to a real frame (`dicurve sweep --like`) is [`crate::synth::fit`].
 
-pub mod cases;
-pub mod charts;
-pub mod fronts;
-pub mod grid;
-pub mod metrics;
-pub mod outputs;
-pub mod summary;
+pub(crate) mod cases;
+pub(crate) mod charts;
+pub(crate) mod fronts;
+pub(crate) mod grid;
+pub(crate) mod metrics;
+pub(crate) mod outputs;
+pub(crate) mod summary;
 
 pub use cases::CaseKind;
 pub use charts::{charts, FACTORS};

@@ -7,10 +7,10 @@
 //! drawn per pixel from a stream seeded by `(seed, row)`, so images do not depend on the thread
 //! count. Quantisation to 8/14/16-bit codes is [`crate::image::quantise`].
 
-pub mod deform;
+pub(crate) mod deform;
 pub mod fit;
-pub mod side;
-pub mod speckle;
+pub(crate) mod side;
+pub(crate) mod speckle;
 mod speckle_blobs;
 mod speckle_params;
 mod speckle_tiles;

@@ -41,8 +41,10 @@
 //! point `X` with `X + u(X) = x` (solved exactly, [`Deformation::inverse`]). The reference image is
 //! the same with `u = 0`. No image is ever made by resampling another image.
 
-pub use super::speckle_blobs::{cutoff_sigma2, Blob, TRUNCATION};
-pub use super::speckle_params::{dickman_cdf, SpeckleParams, DOT_AMPLITUDE};
+pub use super::speckle_blobs::Blob;
+#[cfg(test)]
+use super::speckle_blobs::{cutoff_sigma2, TRUNCATION};
+pub use super::speckle_params::{SpeckleParams, DOT_AMPLITUDE};
 
 use super::deform::Deformation;
 use super::speckle_blobs::{check_blobs, BlobIndex};

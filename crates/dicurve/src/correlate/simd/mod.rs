@@ -6,5 +6,5 @@
 //! [`super::icgn`].
 
 pub mod first_order;
-pub mod polynomial;
-pub mod second_order;
+pub(crate) mod polynomial;
+pub(crate) mod second_order;

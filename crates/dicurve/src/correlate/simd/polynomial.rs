@@ -52,6 +52,7 @@ const ACC: usize = 3 + 2 * D;
 /// 1, `Σe²` 2, `Σφe` 2, `f_x e` and `f_y e` 1 each, their sums weighted by `dy⁰..⁴` 9 each);
 /// the range check adds two adds (`dx + δx`, `dy + δy`). The per-block column weights and the 30 x 30 solve and update add a few % for a 31 px
 /// subset.
+#[allow(dead_code)] // the pass's arithmetic per pixel, for a floor bench of this order
 pub const FLOPS_PER_PIXEL: usize = 128;
 
 /// One higher-order IC-GN pass for the parameters `p` (layout of

@@ -47,6 +47,7 @@ use crate::simd::{first_bits, reduce, Lanes, BLOCK};
 /// 7 more), `g − f_m` 1, sums 17 (`Σg'`, `Σg'²`, `Σf̃g'`, `f_x g'`, `f_y g'` and their sums
 /// weighted by 1, dy, dy²). The per-chunk column weights and the 12 x 12 solve and update add
 /// under 2 % for a 15 px subset.
+#[allow(dead_code)] // the pass's arithmetic per pixel, for a floor bench of this order
 pub const FLOPS_PER_PIXEL: usize = 113;
 
 /// One second-order IC-GN pass for the warp `p`; `None` when a warped pixel leaves the
