@@ -205,3 +205,31 @@ fn principal_angle_is_the_stretch_direction() {
         assert!(d.e2.abs() < 1e-12);
     }
 }
+
+#[test]
+fn the_default_columns_column_by_column_are_the_fast_paths_bytes() {
+    // a field with NaN points and rows without strain, so every number format is met
+    let grid = Grid {
+        x0: 20,
+        y0: 20,
+        step: 7,
+        nx: 30,
+        ny: 25,
+    };
+    let mut field = field_from(grid, |x, y| {
+        ok_point(Warp::translation(
+            1e-3 * x + 2e-4 * (x * y).sqrt(),
+            -0.5 + 3e-5 * y * y,
+        ))
+    });
+    for k in [0, 17, 100, 101, 433] {
+        field.points[k] = dicurve::field::Point::invalid(dicurve::field::Status::NoTexture);
+    }
+    let st = compute_strain(&field, &StrainOptions::DEFAULT, 15).unwrap();
+    let default = dicurve::output::columns::FieldColumn::DEFAULT;
+    for strain in [None, Some(&st)] {
+        let slow = field_csv_columns(&field, strain, &default, None).unwrap();
+        let fast = dicurve::output::export::field_csv(&field, strain);
+        assert_eq!(slow, fast, "strain {}", strain.is_some());
+    }
+}

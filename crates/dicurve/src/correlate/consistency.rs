@@ -17,9 +17,10 @@
 //! [`quadrants_agree`] checks the ZNCC of each quadrant of a solved subset whose texture is
 //! uneven, against the noise-derived threshold of that quadrant.
 
+use super::context::Ctx;
 use super::result::SolverStats;
 use super::uncertainty;
-use super::worker::{Ctx, Worker};
+use super::worker::Worker;
 use crate::field::{Grid, Point, Status, Warp};
 use crate::image::interp::Kernel;
 use rayon::prelude::*;

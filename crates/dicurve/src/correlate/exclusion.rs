@@ -8,9 +8,9 @@
 //! neighbours is left out too, and [`warped_box`] tells cheaply (from the map's summed-area
 //! table, [`super::occupancy`]) whether the warped subset can meet one at all.
 
+use super::context::Ctx;
 use super::occupancy::Occupancy;
 use super::plain::{plain_regions_with, PlainScratch, PLAIN_FIELD, PLAIN_PATCH};
-use super::worker::Ctx;
 use super::{CorrelateOptions, Mask};
 use crate::image::Image;
 use rayon::prelude::*;

@@ -29,6 +29,7 @@
 //! are in [`simd`].
 
 mod consistency;
+mod context;
 mod correlator;
 mod deformed;
 mod exclusion;
@@ -53,12 +54,13 @@ pub mod tracking;
 pub(crate) mod uncertainty;
 mod worker;
 
+pub use context::ACCEPTANCE_NOISE;
 pub use correlator::Correlator;
 pub use grid::{make_grid, Placement, BORDER};
 pub use options::{
     parse_prefilter, prefilter_serde, CorrelateOptions, Mask, Roi, AUTO, FALLBACK_PREFILTER,
 };
-pub use precheck::{texture_threshold, ACCEPTANCE_NOISE, MIN_TEXTURE_FLOOR};
+pub use precheck::{texture_threshold, MIN_TEXTURE_FLOOR};
 pub use reference::PreparedReference;
 pub use result::{Correlation, FrameFacts, SolverStats, Timings};
 
@@ -66,6 +68,7 @@ use crate::error::{Error, Result};
 use crate::field::{Field, Point, Status};
 use crate::image::Image;
 use consistency::{consistency_pass, dilate8, quadrants_agree};
+use context::Ctx;
 use deformed::Deformed;
 use fftcc::FftCc;
 use icgn::first_order::Stopping;
@@ -75,7 +78,7 @@ use rayon::prelude::*;
 use std::time::Instant;
 use subset::Reference;
 use uncertainty::NoiseModel;
-use worker::{Ctx, Worker};
+use worker::Worker;
 
 /// Correlates `deformed` against `reference`. `mask` restricts the points; `initial` (e.g. the
 /// previous frame's field on the same grid) supplies starting warps where it is valid.

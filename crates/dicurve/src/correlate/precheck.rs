@@ -9,7 +9,7 @@
 //! Gradients are those of the standardised reference (unit standard deviation), so the
 //! threshold the driver passes in [`Ctx::min_texture`] is in those units.
 
-use super::worker::Ctx;
+use super::context::Ctx;
 use super::Mask;
 use crate::field::Status;
 use crate::simd::{reduce, Lanes, WithLanes, BLOCK};
@@ -349,11 +349,6 @@ const MIN_USABLE_SHARE: f64 = 0.125;
 /// subsets of 15 px measure 0.03 and more (blob σ 0.8–3 px); sampled sine stripes at any angle
 /// stay below 1e-4, stripes with mild harmonics below 2e-3.
 const MIN_ISOTROPY: f64 = 0.01;
-
-/// Least noise the precision rule assumes in each frame, as a share of the frame's standard
-/// deviation (0.3 % of full scale for speckle of standard deviation 0.25): a point is
-/// `no-texture` when its predicted σ at `max(estimated noise, this)` exceeds `max_sigma`.
-pub const ACCEPTANCE_NOISE: f64 = 2.4e-2;
 
 /// Smallest noise-derived texture threshold ((full scale / px)²: an rms gradient of 0.01 % of
 /// full scale per px, 1.6 codes per px at 14 bits).

@@ -12,7 +12,8 @@
 //! [`MAX_TRIES`] times within their tile; the global fill (no seeds) only reaches points no
 //! tile reached.
 
-use super::worker::{Confirmation, Ctx, Worker, NEIGHBOURS_TO_CONFIRM, SEED_AGREEMENT};
+use super::context::Ctx;
+use super::worker::{Confirmation, Worker, NEIGHBOURS_TO_CONFIRM, SEED_AGREEMENT};
 use crate::field::{Field, Grid, Point, Status};
 use std::collections::BinaryHeap;
 

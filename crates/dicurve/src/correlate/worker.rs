@@ -1,5 +1,5 @@
-//! The per-point work of a correlation: the shared, read-only context [`Ctx`] of one frame pair
-//! and the per-thread [`Worker`] that solves a point (IC-GN of any shape order, pixel
+//! The per-point work of a correlation: the per-thread [`Worker`] that solves a point, reading
+//! the shared context of the frame pair ([`super::context::Ctx`]) (IC-GN of any shape order, pixel
 //! exclusions of both frames as weights, predicted σ factors) or seeds one by FFT
 //! cross-correlation. One solve path serves every order ([`Shape`]): the first order differs
 //! only in its noise-derived ZNCC threshold and in growing a subset without excluded pixels
@@ -8,110 +8,20 @@
 //! A solved ok point carries `(H⁻¹)_uu` and `(H⁻¹)_vv` (times the share of the gradient energy
 //! above the noise) in `sigma_u`, `sigma_v`; the driver scales them by the noise.
 
+use super::context::Ctx;
 use super::exclusion::{mark_deformed, warped_box, EX_SATURATED};
 use super::fftcc::FftCc;
 use super::global_motion::Similarity;
+use super::icgn;
 use super::icgn::first_order::Stopping;
 use super::icgn::polynomial::SubsetN;
 use super::icgn::second_order::Subset2;
-use super::occupancy::Occupancy;
 use super::result::SolverStats;
 use super::subset::{Reference, Subset};
-use super::uncertainty::{self, NoiseModel};
-use super::{icgn, CorrelateOptions};
-use crate::field::{Grid, Point, Status, Warp};
+use super::uncertainty;
+use crate::field::{Point, Status, Warp};
 use crate::image::interp::BSpline;
-use crate::image::Image;
 use std::time::Instant;
-
-/// Everything the per-point work reads.
-pub(super) struct Ctx<'a> {
-    /// The frames as correlated (pre-filtered when asked): reference and deformed.
-    pub(super) reference: &'a Image,
-    pub(super) deformed: &'a Image,
-    /// Why a reference pixel has weight 0 (a code of [`super::exclusion`]: saturated, masked,
-    /// plain, next to a saturated pixel; 0: it has weight 1); `None` when every pixel has
-    /// weight 1 ([`super::exclusion::exclusion_map`]).
-    pub(super) excluded: Option<&'a [u8]>,
-    /// The deformed frame's exclusions ([`super::exclusion::deformed_map`]); `None` when it has
-    /// none.
-    pub(super) excluded_def: Option<&'a [u8]>,
-    /// Summed-area tables of the two maps (which subsets meet an excluded pixel at all).
-    pub(super) occupancy: Option<&'a Occupancy>,
-    pub(super) occupancy_def: Option<&'a Occupancy>,
-    /// The summed-area table of the reference's plain-region pixels alone (gap, patch, field).
-    pub(super) occupancy_plain: Option<&'a Occupancy>,
-    /// The frames' noise, as the acceptance rules use it.
-    pub(super) noise: NoiseModel,
-    /// Noise variance of one reference gradient value in the standardised units.
-    pub(super) gradient_noise: f64,
-    /// The standardised reference and its gradients at the pixels.
-    pub(super) refs: Reference<'a>,
-    /// The deformed frame's interpolant.
-    pub(super) spline: &'a BSpline,
-    pub(super) grid: Grid,
-    /// The points' pixels when they are not the grid's own positions ([`super::Placement`]).
-    pub(super) centres: Option<&'a [(usize, usize)]>,
-    pub(super) opts: &'a CorrelateOptions,
-    /// IC-GN stopping rules (the ZNCC threshold is replaced per subset by the noise-derived
-    /// one unless the options fix it).
-    pub(super) stop: Stopping,
-    /// FFT seed window: the option, shrunk to fit the frame (largest power of two <= its
-    /// smaller side, at least 16).
-    pub(super) seed_window: usize,
-    /// The texture threshold in the units of the standardised reference
-    /// ([`super::standardise`]): `min_texture / s²` for the reference's standard deviation `s`.
-    pub(super) min_texture: f64,
-    /// Per point, the half side its subset starts from (the pre-check's, [`Ctx::start_half`]);
-    /// empty until the pre-checks are done.
-    pub(super) halves: Vec<u8>,
-    /// The pre-filter's gains `(γ_u, γ_v)` on the displacement variance
-    /// ([`uncertainty::filter_gain`], the median over a sample of subsets).
-    pub(super) gains: (f64, f64),
-    /// The pair's global motion, once the local seeds of a tile have failed and it was
-    /// estimated ([`super::global_motion`]): seeds then search around the position it
-    /// predicts, with the reference window warped by it.
-    pub(super) global: Option<Similarity>,
-}
-
-impl Ctx<'_> {
-    /// The pixel point k is measured at.
-    #[inline]
-    pub(super) fn centre(&self, k: usize) -> (usize, usize) {
-        match self.centres {
-            Some(c) => c[k],
-            None => self.grid.position_of(k),
-        }
-    }
-
-    /// The offset (px) of point `to` from point `from`.
-    #[inline]
-    pub(super) fn offset(&self, from: usize, to: usize) -> (f64, f64) {
-        let (a, b) = (self.centre(from), self.centre(to));
-        (b.0 as f64 - a.0 as f64, b.1 as f64 - a.1 as f64)
-    }
-
-    /// The half side point k's subset starts from: the pre-check's, else the options'.
-    pub(super) fn start_half(&self, k: usize) -> usize {
-        self.halves
-            .get(k)
-            .map_or(self.opts.subset / 2, |&h| usize::from(h))
-    }
-
-    /// The noise variance the precision rule judges by: the frames' (standardised), at least
-    /// [`ACCEPTANCE_NOISE`](super::ACCEPTANCE_NOISE) in each.
-    pub(super) fn judged_noise(&self) -> f64 {
-        let floor = 2.0 * super::ACCEPTANCE_NOISE * super::ACCEPTANCE_NOISE;
-        self.noise.white.max(floor)
-    }
-
-    /// Whether a subset whose scaled inverse diagonal (`(H⁻¹)_uu`, `(H⁻¹)_vv` times the signal
-    /// share) is `(du, dv)` measures its point within `max_sigma` at the judged noise.
-    pub(super) fn precise_enough(&self, du: f64, dv: f64) -> bool {
-        let worst = (self.judged_noise() * (self.gains.0 * du).max(self.gains.1 * dv)).sqrt();
-        worst <= self.opts.max_sigma
-    }
-}
 
 /// Per-thread solver with timing.
 pub(super) struct Worker {

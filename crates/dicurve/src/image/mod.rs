@@ -300,3 +300,36 @@ pub struct Frame {
     /// What is known about the frame.
     pub info: FrameInfo,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Codes handed over in memory give the pixels a 14-bit TIFF of the same codes decodes to,
+    /// and codes that do not fit the bit depth, or a bit depth out of range, are refused.
+    #[test]
+    fn codes_in_memory_equal_the_decoded_file() {
+        let (w, h) = (37, 23);
+        let img = Image::new(
+            w,
+            h,
+            (0..w * h)
+                .map(|k| ((k * 7919) % 1009) as f32 / 1008.0)
+                .collect(),
+        )
+        .unwrap();
+        let stored = quantise(&img, 14, false).unwrap();
+        let tiff = encode(&stored, OutputFormat::Tiff, Some(16383)).unwrap();
+        let file = decode("codes.tif", &tiff, DepthOverride::Auto).unwrap();
+        assert_eq!(file.info.bit_depth, 14);
+        let memory = Image::from_codes(w, h, &stored.words, 14).unwrap();
+        assert_eq!(memory, file.image);
+        assert!(Image::from_codes(w, h, &stored.words, 12)
+            .unwrap_err()
+            .to_string()
+            .contains("above the top code 4095"));
+        assert!(Image::from_codes(2, 1, &[0, 1], 0).is_err());
+        assert!(Image::from_codes(2, 1, &[0, 1], 17).is_err());
+        assert!(Image::from_codes(3, 1, &[0, 1], 8).is_err());
+    }
+}

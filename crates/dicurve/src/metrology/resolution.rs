@@ -56,16 +56,13 @@ use crate::synth::Deformation;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-pub use super::uniform_subset::{uniform_subset_l10, UniformSubset};
+pub use super::uniform_subset::{uniform_subset_l10, UniformSubset, LOSS};
 
 /// Degree of the polynomial fitted to the amplitude ratio.
 pub const FIT_DEGREE: usize = 12;
 
 /// Least number of ok centre-line points a fit needs (twice the coefficients).
 pub const MIN_POINTS: usize = 2 * (FIT_DEGREE + 1);
-
-/// The loss of amplitude that defines the spatial resolution (10 %).
-pub const LOSS: f64 = 0.1;
 
 /// What a star measures on its centre line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

@@ -29,6 +29,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
+/// The loss of amplitude that defines the spatial resolution (10 %), of the star's fit
+/// ([`super::resolution`]) and of this model alike.
+pub const LOSS: f64 = 0.1;
+
 /// The least-squares constant-term weights of one subset side and shape-function order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct UniformSubset {
@@ -118,7 +122,7 @@ impl UniformSubset {
             let k = std::f64::consts::TAU / p;
             columns.iter().map(|(j, h)| h * (k * j).cos()).sum::<f64>()
         };
-        let off = |p: f64| (transfer(p) - 1.0).abs() - super::resolution::LOSS;
+        let off = |p: f64| (transfer(p) - 1.0).abs() - LOSS;
         let (mut p, dp) = (100.0 * l, 0.01 * l);
         while p > dp && off(p - dp) <= 0.0 {
             p -= dp;

@@ -211,17 +211,15 @@ pub fn check_columns(cols: &[FieldColumn], px_per_mm: Option<f64>) -> Result<()>
     Ok(())
 }
 
-/// `field.csv` text with the columns `cols` (module docs); the default set is written by the
-/// fast path, so its bytes are those of [`super::export::field_csv`].
+/// `field.csv` text with the columns `cols` (module docs), column by column; the writer of a
+/// field set takes the fast path [`super::export::field_csv`] for the default set instead (the
+/// same bytes, `tests/derived.rs`).
 pub fn field_csv_columns(
     field: &Field,
     strain: Option<&StrainField>,
     cols: &[FieldColumn],
     px_per_mm: Option<f64>,
 ) -> Result<String> {
-    if cols == FieldColumn::DEFAULT {
-        return Ok(super::export::field_csv(field, strain));
-    }
     check_columns(cols, px_per_mm)?;
     let scale = px_per_mm.unwrap_or(f64::NAN);
     let names: Vec<&str> = cols.iter().map(|c| c.name()).collect();

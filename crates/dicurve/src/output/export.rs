@@ -514,7 +514,11 @@ pub fn render_outputs(o: &Outputs) -> Result<Files> {
                 Job::Csv => vec![(
                     "field.csv".to_string(),
                     match o.columns {
+                        // the default set by the fast path (the same bytes)
                         None => field_csv(o.field, o.strain),
+                        Some(c) if c == crate::output::columns::FieldColumn::DEFAULT => {
+                            field_csv(o.field, o.strain)
+                        }
                         Some(c) => crate::output::columns::field_csv_columns(
                             o.field,
                             o.strain,

@@ -52,30 +52,8 @@ use crate::model::Actuator;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// File extensions treated as frames.
-pub const IMAGE_EXTENSIONS: [&str; 9] = [
-    "tif", "tiff", "png", "pgm", "ppm", "pnm", "bmp", "jpg", "jpeg",
-];
-
-/// Front (speckle, DIC) or side (curvature) view.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum View {
-    /// The speckled surface, seen from the front: DIC and strain.
-    Front,
-    /// The bent strip, seen from the side: curvature.
-    Side,
-}
-
-impl View {
-    /// `front` or `side` (also the name of the view's output folder).
-    pub fn name(self) -> &'static str {
-        match self {
-            View::Front => "front",
-            View::Side => "side",
-        }
-    }
-}
+pub use super::file_names::IMAGE_EXTENSIONS;
+pub use super::view::View;
 
 /// The largest nominal field (MV/m) a file name may give without confirmation: far above the
 /// dielectric breakdown of the elastomers these actuators are made of (about 20–150 MV/m). A

@@ -24,7 +24,10 @@
 //! (`'0' follows digits joined by '_' (act1_0)`), and [`decimal_rename`] gives the name that
 //! reads (`act1_0.0kV.tif`), for the error that suggests the fix.
 
-use super::capture::IMAGE_EXTENSIONS;
+/// File extensions treated as frames.
+pub const IMAGE_EXTENSIONS: [&str; 9] = [
+    "tif", "tiff", "png", "pgm", "ppm", "pnm", "bmp", "jpg", "jpeg",
+];
 
 /// What a file name says about the frame's load.
 #[derive(Clone, Debug, PartialEq)]

@@ -9,7 +9,7 @@
 //! reference). Errors carry the 1-based line and the dotted key ([`Error::Manifest`]):
 //! `dic.subset`, `frames[1].voltage_kv` (the second `[[frames]]`).
 
-use super::capture::View;
+use super::view::View;
 use crate::error::{Error, Result};
 use crate::image::DepthOverride;
 use crate::model::Actuator;

@@ -42,6 +42,7 @@
 pub mod capture;
 mod chain;
 pub(crate) mod checks;
+mod curvature_row;
 pub(crate) mod fe_fields;
 mod file_names;
 mod finalise;
@@ -53,15 +54,17 @@ mod metrology;
 pub(crate) mod parameters;
 mod record;
 mod report_data;
+mod results;
 mod sequence;
 mod side;
+mod view;
 
-pub use finalise::{finalise, CurvatureRow};
-pub use front::{FrontResult, LineProfile};
+pub use curvature_row::CurvatureRow;
+pub use finalise::finalise;
 pub use guess::guess_ratio;
 pub use merge::merge;
 pub use record::{correlate_options, Fnv, FrameRecord, FrameRun};
-pub use side::SideResult;
+pub use results::{FrontResult, LineProfile, SideResult};
 
 use crate::correlate::Mask;
 use crate::error::{Error, Result};

@@ -11,8 +11,7 @@
 
 use super::capture::{Capture, CaptureFrame, View};
 use super::checks::{mismatch, record_checks, OutputCheck};
-use super::front::FrontResult;
-use super::side::SideResult;
+use super::results::{FrontResult, SideResult};
 use crate::correlate::{CorrelateOptions, Roi};
 use crate::error::{Error, Result};
 use crate::strain::StrainOptions;

@@ -6,9 +6,9 @@
 //! profiles dashed), the frame table and the settings (the caller adds the warnings).
 
 use super::capture::Capture;
-use super::finalise::CurvatureRow;
-use super::front::{FrontResult, MapKind};
+use super::curvature_row::CurvatureRow;
 use super::record::{record_dir, FrameRun};
+use super::results::{FrontResult, MapKind};
 use crate::compare::Comparison;
 use crate::correlate::tracking::ReferenceMode;
 use crate::model::AlphaFit;

@@ -11,56 +11,14 @@
 
 use super::capture::{Capture, CaptureFrame};
 use super::record::{base_record, FrameRecord};
-use crate::compare::serde_nan;
+use super::results::SideResult;
 use crate::curvature::overlay::overlay_rgb;
-use crate::curvature::uncertainty::{curvature_sigma, CurvatureSigma, DEFAULT_SAMPLES};
-use crate::curvature::{measure_side_view, segment_means, CurvatureOptions, SegmentCurvature};
+use crate::curvature::uncertainty::{curvature_sigma, DEFAULT_SAMPLES};
+use crate::curvature::{measure_side_view, segment_means, CurvatureOptions};
 use crate::error::Result;
 use crate::io::write_atomic;
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
-
-/// Results of a side frame.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SideResult {
-    /// Chord between the root and the free end (px).
-    #[serde(deserialize_with = "serde_nan::f64")]
-    pub chord_px: f64,
-    /// Dome height, positive toward the top of the image (px).
-    #[serde(deserialize_with = "serde_nan::f64")]
-    pub dome_px: f64,
-    /// Curvature from chord and dome (1/px).
-    #[serde(deserialize_with = "serde_nan::f64")]
-    pub curvature_per_px: f64,
-    /// Curvature of the circle fitted to the centre line (1/px).
-    #[serde(deserialize_with = "serde_nan::f64")]
-    pub circle_curvature_per_px: f64,
-    /// RMS residual of the circle fit (px).
-    #[serde(deserialize_with = "serde_nan::f64")]
-    pub circle_rms_px: f64,
-    /// The circle fit's residual exceeds the curvature options' limit.
-    pub non_circular: bool,
-    /// Median strip thickness (px).
-    #[serde(deserialize_with = "serde_nan::f64")]
-    pub thickness_px: f64,
-    /// Arc length of the strip from the clamp face to the free end (px).
-    #[serde(default, deserialize_with = "serde_nan::f64")]
-    pub length_px: f64,
-    /// Smoothing length of κ(s) (px of arc).
-    #[serde(default, deserialize_with = "serde_nan::f64")]
-    pub kappa_window_px: f64,
-    /// κ(s) every [`PROFILE_STEP_PX`] px of arc: (s px from the clamp face, κ 1/px).
-    #[serde(default)]
-    pub kappa_profile: Vec<[f64; 2]>,
-    /// Mean curvature of the stiffeners and the strip between them (when stiffeners are given).
-    #[serde(default)]
-    pub segments: Vec<SegmentCurvature>,
-    /// σ of the curvatures from the frame's pixel noise
-    /// ([`crate::curvature::uncertainty`]); `None` in records written before it existed.
-    #[serde(default)]
-    pub sigma: Option<CurvatureSigma>,
-}
 
 /// Seed of the σ bootstrap's noise (the same for every frame: the σ is reproducible).
 pub const SIGMA_SEED: u64 = 0x51de_5eed;

@@ -37,6 +37,7 @@
 //! ([`mod@charts`]), all written into a folder by [`write_outputs`] ([`outputs`]). A speckle
 //! model fitted to a real frame (`dicurve sweep --like`) is [`crate::synth::fit`].
 
+mod case_kind;
 pub(crate) mod cases;
 pub(crate) mod charts;
 pub(crate) mod fronts;
@@ -45,7 +46,7 @@ pub(crate) mod metrics;
 pub(crate) mod outputs;
 pub(crate) mod summary;
 
-pub use cases::CaseKind;
+pub use case_kind::CaseKind;
 pub use charts::{charts, FACTORS};
 pub use fronts::{front_checks, joint_check, FrontCheck, JointCheck, JOINT};
 pub use grid::{expected_rows, SweepGrid};
