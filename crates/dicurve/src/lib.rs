@@ -58,6 +58,7 @@ pub mod render;
 pub mod report;
 pub mod rng;
 pub mod scale;
+mod serde_nan;
 pub mod simd;
 pub mod stats;
 pub mod strain;

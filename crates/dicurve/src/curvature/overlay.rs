@@ -124,5 +124,5 @@ pub fn overlay_rgb(img: &Image, m: &Curvature, joints_px: &[f64]) -> Vec<u8> {
 /// The overlay encoded as an 8-bit RGB PNG.
 pub fn overlay_png(img: &Image, m: &Curvature, joints_px: &[f64]) -> Result<Vec<u8>> {
     let rgb = overlay_rgb(img, m, joints_px);
-    crate::render::strainmap::encode_rgb_png(img.width(), img.height(), &rgb, "overlay PNG")
+    crate::image::encode::encode_rgb_png(img.width(), img.height(), &rgb, "overlay PNG")
 }

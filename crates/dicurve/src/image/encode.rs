@@ -143,6 +143,19 @@ pub fn quantise(image: &Image, bits: u8, msb_aligned: bool) -> Result<StoredFram
     })
 }
 
+/// `w x h` RGB bytes encoded as an 8-bit RGB PNG; `what` names the image in the error.
+pub(crate) fn encode_rgb_png(w: usize, h: usize, rgb: &[u8], what: &str) -> Result<Vec<u8>> {
+    use image::ImageEncoder;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(rgb, w as u32, h as u32, image::ExtendedColorType::Rgb8)
+        .map_err(|e| Error::Encode {
+            what: what.to_string(),
+            reason: e.to_string(),
+        })?;
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

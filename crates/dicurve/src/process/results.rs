@@ -5,9 +5,10 @@
 use crate::compare::footprint::Footprint;
 use crate::compare::profile_sigma::ProfileSigma;
 use crate::compare::virtual_dic::MapComparison;
-use crate::compare::{serde_nan, ProfileMetrics};
+use crate::compare::ProfileMetrics;
 use crate::curvature::uncertainty::CurvatureSigma;
 use crate::curvature::SegmentCurvature;
+use crate::serde_nan;
 use crate::strain::UncertaintySummary;
 use serde::{Deserialize, Serialize};
 

@@ -53,7 +53,7 @@ pub(super) fn side_frame(
     let t1 = Instant::now();
     let joints: Vec<f64> = c.side.stiffeners_px.iter().flatten().copied().collect();
     let (w, h, rgb) = (img.width(), img.height(), overlay_rgb(&img, &m, &joints));
-    let png = crate::render::strainmap::encode_rgb_png(w, h, &rgb, "overlay PNG")?;
+    let png = crate::image::encode::encode_rgb_png(w, h, &rgb, "overlay PNG")?;
     write_atomic(&dir.join("overlay.png"), &png)?;
     // the thumbnail's grey levels in steps of 8 (the noise left after the box filter would
     // otherwise keep it from compressing)
@@ -61,7 +61,7 @@ pub(super) fn side_frame(
     for v in &mut small {
         *v &= !7;
     }
-    let thumb = crate::render::strainmap::encode_rgb_png(tw, th, &small, "overlay thumbnail")?;
+    let thumb = crate::image::encode::encode_rgb_png(tw, th, &small, "overlay thumbnail")?;
     write_atomic(&dir.join("overlay_thumb.png"), &thumb)?;
     let profile_csv = crate::output::kappa_profile_csv::kappa_profile_csv(&m, c.scale_px_per_mm);
     write_atomic(&dir.join("kappa_profile.csv"), profile_csv.as_bytes())?;

@@ -29,9 +29,10 @@
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Status};
+use crate::image::encode::encode_rgb_png;
 use crate::image::Image;
 use crate::render::font::{draw_text, text_height};
-use crate::render::strainmap::{encode_rgb_png, fill, footprint, grey_canvas};
+use crate::render::strainmap::{fill, footprint, grey_canvas};
 
 /// The colour of a status on the map (see the table in the module documentation).
 pub fn colour_of(s: Status) -> [u8; 3] {

@@ -12,6 +12,7 @@
 
 use crate::error::{Error, Result};
 use crate::field::Grid;
+use crate::image::encode::encode_rgb_png;
 use crate::image::Image;
 use crate::render::font::{draw_text, text_height, text_width};
 use crate::strain::kinematics::GreenLagrange;
@@ -384,19 +385,6 @@ fn draw_scale_bar(
             draw_text(rgb, w, h, (x0, ty), &label, SCALE, WHITE);
         }
     }
-}
-
-/// `w x h` RGB bytes encoded as an 8-bit RGB PNG; `what` names the image in the error.
-pub(crate) fn encode_rgb_png(w: usize, h: usize, rgb: &[u8], what: &str) -> Result<Vec<u8>> {
-    use image::ImageEncoder;
-    let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(rgb, w as u32, h as u32, image::ExtendedColorType::Rgb8)
-        .map_err(|e| Error::Encode {
-            what: what.to_string(),
-            reason: e.to_string(),
-        })?;
-    Ok(out)
 }
 
 /// A [`value_map_rgb`] map encoded as an 8-bit RGB PNG.

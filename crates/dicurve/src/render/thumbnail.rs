@@ -38,7 +38,7 @@ pub fn shrink_rgb(w: usize, h: usize, rgb: &[u8], max_width: usize) -> (usize, u
 /// [`shrink_rgb`] encoded as an 8-bit RGB PNG; `what` names the picture in the error.
 pub fn shrink_png(w: usize, h: usize, rgb: &[u8], max_width: usize, what: &str) -> Result<Vec<u8>> {
     let (ow, oh, out) = shrink_rgb(w, h, rgb, max_width);
-    crate::render::strainmap::encode_rgb_png(ow, oh, &out, what)
+    crate::image::encode::encode_rgb_png(ow, oh, &out, what)
 }
 
 #[cfg(test)]

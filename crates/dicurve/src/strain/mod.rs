@@ -80,9 +80,9 @@ pub mod measure;
 pub(crate) mod probes;
 pub mod profile;
 
-use crate::compare::serde_nan;
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid};
+use crate::serde_nan;
 use crate::strain::kinematics::{Gradient, GradientVariance, GreenLagrange};
 pub use crate::strain::measure::StrainMeasure;
 use rayon::prelude::*;
