@@ -48,6 +48,8 @@ mod result;
 pub mod shapes;
 pub mod simd;
 pub mod subset;
+mod subset2;
+mod sums;
 #[cfg(test)]
 mod testing;
 pub mod tracking;

@@ -17,7 +17,7 @@
 //! hold zeros there and the per-chunk lane masks leave them out of the vector pass.
 
 use crate::field::Status;
-use crate::simd::{Isa, Lanes, WithLanes};
+use crate::simd::{reduce, vector_bits, Isa, Lanes, WithLanes, BLOCK};
 
 /// What loading a subset tells: `Err` with the status that forbids solving it (no texture).
 pub type Loaded = Result<(), Status>;
@@ -381,7 +381,152 @@ impl Subset {
     }
 }
 
-/// [`crate::correlate::simd::first_order::load`] as a [`WithLanes`].
+/// The `n ≤ W` pixels from index `row` of the reference's `f`, `f_x`, `f_y` as vectors (lanes
+/// past `n` are 0): the subset loads' reads, first and second order.
+///
+/// # Safety
+/// `row + n` must not pass the end of the reference arrays.
+#[inline(always)]
+pub(crate) unsafe fn reference_row<L: Lanes>(
+    l: L,
+    r: &Reference,
+    row: usize,
+    n: usize,
+) -> (L::F, L::F, L::F) {
+    debug_assert!(n <= L::W && row + n <= r.f.len() && r.f.len() == r.fx.len());
+    if n == L::W {
+        (
+            l.load(r.f.as_ptr().add(row)),
+            l.load(r.fx.as_ptr().add(row)),
+            l.load(r.fy.as_ptr().add(row)),
+        )
+    } else {
+        (
+            l.load_first(r.f.as_ptr().add(row), n),
+            l.load_first(r.fx.as_ptr().add(row), n),
+            l.load_first(r.fy.as_ptr().add(row), n),
+        )
+    }
+}
+
+/// The vector counterpart of `Subset::moments` for the subset at `(s.cx, s.cy)`: fills the
+/// lane-packed arrays with raw `f`, `f_x`, `f_y` (0 at pixels of weight 0; the caller turns `f`
+/// into `f̃` once `f_m` is known) and, if [`Subset::f64_copies`], the `f64` copies, and returns the moments over the pixels
+/// of weight 1. Columns sum in `f32` (one vector of columns over all rows at a time, with the
+/// row weights `1, dy, dy²`; the column weights `dx, dx²` once per column, as the pass); `f`
+/// enters the sums as `f − f_c` (`f_c` the centre pixel) so that `Σ f²` and `Σ J f` keep their
+/// precision.
+///
+/// # Panics
+/// When the subset does not lie inside the frame.
+#[inline(always)]
+pub fn load<L: Lanes>(l: L, s: &mut Subset, r: &Reference) -> Moments {
+    let h = s.half;
+    let side = 2 * h + 1;
+    assert!(s.cx >= h && s.cy >= h && s.cx + h < r.width && s.cy + h < r.height);
+    assert!(r.f.len() >= r.width * r.height && r.fx.len() == r.f.len() && r.fy.len() == r.f.len());
+    assert!(s.f0.len() == side * side && s.vf.len() == side * s.lanes);
+    let iota = l.iota();
+    let fc = r.f[s.cy * r.width + s.cx];
+    let fcv = l.splat(fc);
+    // totals per column of a block: [Σf', Σf'²], [q][moment] (18), Σ J (6), Σ J f' (6)
+    let mut tot = [l.zero_block(); 32];
+    let blocks = side.div_ceil(BLOCK);
+    let per_block = BLOCK / L::W;
+    // one column vector at a time (its sums stay in registers), all rows, with the row
+    // weights 1, dy, dy² only; the column weights dx, dx² once per column at the end
+    for b in 0..blocks {
+        for v in 0..per_block {
+            let k0 = b * BLOCK + v * L::W;
+            if k0 >= side {
+                break;
+            }
+            let n = (side - k0).min(L::W);
+            // Σf', Σf'², Q[q][dyᵏ] (9), A, B, AF, BF x [1, dy] (8)
+            let mut acc = [l.splat(0.0); 19];
+            for j in 0..side {
+                let dy = j as f32 - h as f32;
+                let (dyv, dy2v) = (l.splat(dy), l.splat(dy * dy));
+                let row = (s.cy + j - h) * r.width + s.cx - h + k0;
+                // SAFETY: pixels row .. row + n lie on this subset row (asserted inside the frame).
+                let (f, fx, fy) = unsafe { reference_row(l, r, row, n) };
+                let mask = l.mask(vector_bits::<L>(s.lane_masks[j * blocks + b], v));
+                let (f, a, bb) = (l.keep(mask, f), l.keep(mask, fx), l.keep(mask, fy));
+                let o = j * s.lanes + k0;
+                // SAFETY: rows are padded to `lanes` (a multiple of 16), so o .. o + W is inside.
+                unsafe {
+                    l.store(s.vf.as_mut_ptr().add(o), f);
+                    l.store(s.vfx.as_mut_ptr().add(o), a);
+                    l.store(s.vfy.as_mut_ptr().add(o), bb);
+                }
+                if s.f64_copies {
+                    // raw f, and the gradients (0 at pixels of weight 0)
+                    let o64 = j * side + k0;
+                    for i in 0..n {
+                        s.f0[o64 + i] = f64::from(r.f[row + i]);
+                        s.fx[o64 + i] = f64::from(s.vfx[o + i]);
+                        s.fy[o64 + i] = f64::from(s.vfy[o + i]);
+                    }
+                }
+                let fp = l.keep(mask, l.sub(f, fcv));
+                acc[0] = l.add(acc[0], fp);
+                acc[1] = l.fma(fp, fp, acc[1]);
+                let qs = [l.mul(a, a), l.mul(a, bb), l.mul(bb, bb)];
+                for (qi, q) in qs.into_iter().enumerate() {
+                    let k = 2 + 3 * qi;
+                    acc[k] = l.add(acc[k], q);
+                    acc[k + 1] = l.fma(q, dyv, acc[k + 1]);
+                    acc[k + 2] = l.fma(q, dy2v, acc[k + 2]);
+                }
+                let ts = [a, bb, l.mul(a, fp), l.mul(bb, fp)];
+                for (ti, t) in ts.into_iter().enumerate() {
+                    let k = 11 + 2 * ti;
+                    acc[k] = l.add(acc[k], t);
+                    acc[k + 1] = l.fma(t, dyv, acc[k + 1]);
+                }
+            }
+            let dx = l.add(iota, l.splat(k0 as f32 - h as f32));
+            let dx2 = l.mul(dx, dx);
+            let mut t = [l.splat(0.0); 32];
+            t[0] = acc[0];
+            t[1] = acc[1];
+            for qi in 0..3 {
+                let (q0, q1, q2) = (acc[2 + 3 * qi], acc[3 + 3 * qi], acc[4 + 3 * qi]);
+                // moments (0,0), (1,0), (0,1), (2,0), (1,1), (0,2)
+                let m = [q0, l.mul(dx, q0), q1, l.mul(dx2, q0), l.mul(dx, q1), q2];
+                t[2 + 6 * qi..8 + 6 * qi].copy_from_slice(&m);
+            }
+            for c in 0..2 {
+                // Σ J: (a, a dx, a dy), (b, b dx, b dy); Σ J f' likewise
+                let (a0, a1) = (acc[11 + 2 * c], acc[12 + 2 * c]);
+                let (f0, f1) = (acc[15 + 2 * c], acc[16 + 2 * c]);
+                t[20 + 3 * c..23 + 3 * c].copy_from_slice(&[a0, l.mul(dx, a0), a1]);
+                t[26 + 3 * c..29 + 3 * c].copy_from_slice(&[f0, l.mul(dx, f0), f1]);
+            }
+            for (tk, t) in tot.iter_mut().zip(t) {
+                tk.as_mut()[v] = l.add(tk.as_ref()[v], t);
+            }
+        }
+    }
+    let mut sums = [0.0f64; 32];
+    for (r, b) in sums.iter_mut().zip(&tot) {
+        *r = reduce(l, b);
+    }
+    let n = s.count;
+    let fc = f64::from(fc);
+    let (s1, s2) = (sums[0], sums[1]);
+    let m: [[f64; 6]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| sums[2 + 6 * i + j]));
+    let sj: [f64; 6] = std::array::from_fn(|k| sums[20 + k]);
+    Moments {
+        sf: s1 + n * fc,
+        sff: s2 + 2.0 * fc * s1 + n * fc * fc,
+        m,
+        sj,
+        sjf: std::array::from_fn(|k| sums[26 + k] + fc * sj[k]),
+    }
+}
+
+/// [`load`] as a [`WithLanes`].
 struct LoadKernel<'s, 'r, 'a> {
     s: &'s mut Subset,
     r: &'r Reference<'a>,
@@ -391,7 +536,7 @@ impl WithLanes for LoadKernel<'_, '_, '_> {
     type Output = Moments;
     #[inline(always)]
     fn run<L: Lanes>(self, l: L) -> Moments {
-        crate::correlate::simd::first_order::load(l, self.s, self.r)
+        load(l, self.s, self.r)
     }
 }
 

@@ -125,6 +125,12 @@ pub fn reduce<L: Lanes>(l: L, b: &L::Block) -> f64 {
     d[0]
 }
 
+/// The lanes of vector `v` of a block whose 16-column mask is `m16` (bit `c` for column `c`).
+#[inline(always)]
+pub fn vector_bits<L: Lanes>(m16: u16, v: usize) -> u32 {
+    (u32::from(m16) >> (v * L::W)) & first_bits(L::W)
+}
+
 /// Lanes `l ≥ n` cleared from `bits` (the lanes of a vector inside a row of `n` columns).
 #[inline(always)]
 pub fn first_bits(n: usize) -> u32 {

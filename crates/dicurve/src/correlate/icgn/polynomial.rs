@@ -29,8 +29,8 @@
 
 use crate::correlate::icgn::anderson::System;
 use crate::correlate::icgn::first_order::{Pass, Stopping, Sums};
-use crate::correlate::icgn::second_order::warp_range;
 use crate::correlate::subset::{cholesky, cholesky_solve, textured, Loaded, Reference};
+use crate::correlate::subset2::warp_range;
 use crate::field::{Point, Status, Warp};
 use crate::image::interp::{quintic_weights, BSpline, Kernel};
 use crate::simd::{Isa, BLOCK};

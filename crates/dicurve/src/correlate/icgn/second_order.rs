@@ -38,291 +38,11 @@
 //! set); for the other kernels a scalar `f64` pass.
 
 use crate::correlate::icgn::anderson::System;
-use crate::correlate::icgn::first_order::{Pass, Stopping, Sums};
-use crate::correlate::subset::{
-    cholesky, cholesky_solve, full_lane_masks, set_weights, textured, Loaded, Reference, Weights,
-};
-use crate::field::{Point, Status, Warp};
+use crate::correlate::icgn::first_order::{Pass, Stopping};
+use crate::correlate::subset2::{q_terms, warp_range, P};
+pub use crate::correlate::subset2::{Moments2, Subset2, Sums2};
+use crate::field::{Point, Warp};
 use crate::image::interp::{quintic_weights, BSpline, Kernel};
-use crate::simd::Isa;
-
-const P: usize = 12;
-
-/// The reference subset of one point for second-order IC-GN (scratch reused between points).
-#[derive(Clone, Debug)]
-pub struct Subset2 {
-    /// Half the subset side `h` (the side is `2h + 1` px).
-    pub half: usize,
-    pub(crate) cx: usize,
-    pub(crate) cy: usize,
-    /// Pixels with weight 1 (all `(2h + 1)²` unless some are excluded), as `f64`.
-    pub count: f64,
-    /// Per-pixel weights (1 or 0, row-major).
-    pub(crate) w: Vec<f64>,
-    /// Whether any weight is 0.
-    pub weighted: bool,
-    /// Per subset row, one 16-lane mask per chunk of 16 columns: the pixels of weight 1
-    /// ([`crate::correlate::subset::Weights`]).
-    pub(crate) lane_masks: Vec<u16>,
-    /// `f̃ = f − f_m`, `f_x`, `f_y` row-major over the subset (0 where the weight is 0), and the
-    /// mean `f_m` of the pixels of weight 1.
-    pub(crate) f: Vec<f64>,
-    pub(crate) fx: Vec<f64>,
-    pub(crate) fy: Vec<f64>,
-    pub(crate) fm: f64,
-    df: f64,
-    sum_j: [f64; P],
-    sum_jf: [f64; P],
-    chol: [[f64; P]; P],
-    /// `Σ f_x²` and `Σ f_y²`.
-    pub(crate) energy: (f64, f64),
-    /// Lane-packed `f32` copies of `f̃`, `f_x`, `f_y` for the vector pass
-    /// ([`crate::correlate::simd::second_order`]), each subset row padded with zeros to `lanes` (a multiple of 16).
-    pub(crate) lanes: usize,
-    pub(crate) vf: Vec<f32>,
-    pub(crate) vfx: Vec<f32>,
-    pub(crate) vfy: Vec<f32>,
-    /// Keep the `f64` copies `f̃`, `f_x`, `f_y` (for the scalar passes of the other kernels;
-    /// the cubic vector pass reads only the lanes). Default true.
-    pub f64_copies: bool,
-    /// The instruction set of the IC-GN pass ([`crate::simd`]).
-    pub isa: Isa,
-}
-
-/// The sums of one pass over the subset for a warp, with `g' = g − f_m` (as in
-/// [`crate::correlate::icgn::first_order::Sums`]): `Σ g'`, `Σ g'²`, `Σ f̃ g'` and `Σ J g'` for
-/// the 12 rows `J = (f_x q, f_y q)`.
-pub type Sums2 = Sums<P>;
-
-#[inline(always)]
-fn q_terms(dx: f64, dy: f64) -> [f64; 6] {
-    [1.0, dx, dy, 0.5 * dx * dx, dx * dy, 0.5 * dy * dy]
-}
-
-impl Subset2 {
-    /// Scratch for subsets of side `2·half + 1`, on the fastest instruction set of this CPU
-    /// ([`Isa::best`]).
-    pub fn new(half: usize) -> Self {
-        Self::with_isa(half, Isa::best())
-    }
-
-    /// [`Subset2::new`] on the instruction set `isa`.
-    ///
-    /// # Panics
-    /// When this CPU does not run `isa` ([`Isa::is_available`]).
-    pub fn with_isa(half: usize, isa: Isa) -> Self {
-        assert!(isa.is_available(), "{isa} kernel on a CPU without it");
-        let side = 2 * half + 1;
-        let n = side * side;
-        let lanes = side.div_ceil(16) * 16;
-        Subset2 {
-            half,
-            cx: 0,
-            cy: 0,
-            count: n as f64,
-            w: vec![1.0; n],
-            weighted: false,
-            lane_masks: full_lane_masks(side),
-            f: vec![0.0; n],
-            fx: vec![0.0; n],
-            fy: vec![0.0; n],
-            fm: 0.0,
-            df: 0.0,
-            sum_j: [0.0; P],
-            sum_jf: [0.0; P],
-            chol: [[0.0; P]; P],
-            energy: (0.0, 0.0),
-            lanes,
-            vf: vec![0.0; side * lanes],
-            vfx: vec![0.0; side * lanes],
-            vfy: vec![0.0; side * lanes],
-            f64_copies: true,
-            isa,
-        }
-    }
-
-    /// Loads the subset at (cx, cy), which must lie `half` px inside the image, with every pixel
-    /// of weight 1; the texture rules are those of
-    /// [`crate::correlate::subset::Subset::load`] (`min(Σf_x², Σf_y²)/N` against
-    /// `min_texture`, a non-zero `Δf`, a positive definite Hessian). `H`, `Σ J` and `Σ J f̃` are
-    /// assembled from the subset's [`Moments2`] (the vector load
-    /// [`crate::correlate::simd::second_order::load`], the same bits on every CPU).
-    pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Loaded {
-        self.load_weighted(r, cx, cy, min_texture, None)
-    }
-
-    /// [`Subset2::load`] with the pixels where `excluded` (row-major over the subset, `(2h + 1)²`
-    /// entries) is true given weight 0, as the first order's
-    /// [`crate::correlate::subset::Subset::load_weighted`]: every sum runs over the pixels of
-    /// weight 1 (`N` in `f_m` and the pass is their count), the texture is judged per pixel of
-    /// the whole square, and fewer than 13 pixels of weight 1 (the 12 parameters and one) are
-    /// `no-texture`. `None` keeps them all.
-    pub fn load_weighted(
-        &mut self,
-        r: &Reference,
-        cx: usize,
-        cy: usize,
-        min_texture: f64,
-        excluded: Option<&[bool]>,
-    ) -> Loaded {
-        let h = self.half;
-        debug_assert!(cx >= h && cy >= h && cx + h < r.width && cy + h < r.height);
-        self.cx = cx;
-        self.cy = cy;
-        let side = 2 * h + 1;
-        let n = (side * side) as f64;
-        set_weights(
-            side,
-            excluded,
-            Weights {
-                weighted: &mut self.weighted,
-                count: &mut self.count,
-                w: &mut self.w,
-                lane_masks: &mut self.lane_masks,
-            },
-        );
-        if !(self.count > P as f64) {
-            return Err(Status::NoTexture);
-        }
-        let (m, fm) = self.isa.run(LoadKernel(self, r));
-        // raw f to f̃ = f − f_m, in the lanes and (if kept) the f64 copy; pixels of weight 0
-        // stay 0
-        for j in 0..side {
-            let lanes = &mut self.vf[j * self.lanes..j * self.lanes + side];
-            let w = &self.w[j * side..(j + 1) * side];
-            if self.f64_copies {
-                let row = self.f[j * side..(j + 1) * side].iter_mut().zip(lanes);
-                for ((v, d), &w) in row.zip(w) {
-                    if w == 0.0 {
-                        (*v, *d) = (0.0, 0.0);
-                        continue;
-                    }
-                    *v -= fm;
-                    *d = *v as f32;
-                }
-            } else {
-                for (d, &w) in lanes.iter_mut().zip(w) {
-                    if w != 0.0 {
-                        *d = (f64::from(*d) - fm) as f32;
-                    }
-                }
-            }
-        }
-        let Moments2 { q: mq, j: mj, sff } = m;
-        // q_t = c_t dx^m_t dy^n_t
-        const C: [f64; 6] = [1.0, 1.0, 1.0, 0.5, 1.0, 0.5];
-        const E: [(usize, usize); 6] = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)];
-        let mut hm = [[0.0f64; P]; P];
-        for (r1, row) in hm.iter_mut().enumerate() {
-            for (c1, e) in row.iter_mut().enumerate().take(r1 + 1) {
-                // blocks: (x, x) f_x², (y, x) f_x f_y, (y, y) f_y²
-                let w = (r1 >= 6) as usize + (c1 >= 6) as usize;
-                let (t, u) = (r1 % 6, c1 % 6);
-                *e = C[t] * C[u] * mq[w][E[t].0 + E[u].0][E[t].1 + E[u].1];
-            }
-        }
-        let sj: [f64; P] = std::array::from_fn(|k| C[k % 6] * mj[k / 6][E[k % 6].0][E[k % 6].1]);
-        let sjf: [f64; P] =
-            std::array::from_fn(|k| C[k % 6] * mj[2 + k / 6][E[k % 6].0][E[k % 6].1]);
-        let (ex, ey) = (mq[0][0][0], mq[2][0][0]);
-        self.energy = (ex, ey);
-        self.df = textured(self.energy, n, min_texture, sff)?;
-        self.fm = fm;
-        self.sum_j = sj;
-        self.sum_jf = sjf;
-        self.chol = cholesky(&hm).ok_or(Status::NoTexture)?;
-        Ok(())
-    }
-}
-
-impl Subset2 {
-    /// `((H⁻¹)_uu, (H⁻¹)_vv)` of the loaded subset (as [`crate::correlate::uncertainty::inverse_diagonal`]).
-    pub(crate) fn inverse_diagonal(&self) -> (f64, f64) {
-        let mut e = [0.0f64; P];
-        e[0] = 1.0;
-        let u = cholesky_solve(&self.chol, &e)[0];
-        e = [0.0; P];
-        e[6] = 1.0;
-        (u, cholesky_solve(&self.chol, &e)[6])
-    }
-}
-
-/// [`crate::correlate::simd::second_order::load`] as a [`crate::simd::WithLanes`] kernel.
-struct LoadKernel<'a, 'r>(&'a mut Subset2, &'a Reference<'r>);
-
-impl crate::simd::WithLanes for LoadKernel<'_, '_> {
-    type Output = (Moments2, f64);
-    #[inline(always)]
-    fn run<L: crate::simd::Lanes>(self, l: L) -> (Moments2, f64) {
-        let copies = self.0.f64_copies;
-        crate::correlate::simd::second_order::load(l, self.0, self.1, copies)
-    }
-}
-
-impl Subset2 {
-    /// The moments in `f64` in the order of the definition (rows, then columns) from the `f64`
-    /// copies, the reference of the vector load in the tests.
-    #[cfg(test)]
-    pub(crate) fn moments_by_rows(&self) -> Moments2 {
-        let h = self.half as f64;
-        let side = 2 * self.half + 1;
-        let mut mq = [[[0.0f64; 5]; 5]; 3];
-        let mut mj = [[[0.0f64; 3]; 3]; 4];
-        let mut sff = 0.0;
-        for j in 0..side {
-            let dy = j as f64 - h;
-            let mut rq = [[0.0f64; 5]; 3];
-            let mut rj = [[0.0f64; 3]; 4];
-            for i in 0..side {
-                let dx = i as f64 - h;
-                let k = j * side + i;
-                let (f, a, b) = (self.f[k], self.fx[k], self.fy[k]);
-                sff += f * f;
-                let x = [1.0, dx, dx * dx, dx * dx * dx, dx * dx * dx * dx];
-                for (r, w) in rq.iter_mut().zip([a * a, a * b, b * b]) {
-                    for m in 0..5 {
-                        r[m] += w * x[m];
-                    }
-                }
-                for (r, w) in rj.iter_mut().zip([a, b, a * f, b * f]) {
-                    for m in 0..3 {
-                        r[m] += w * x[m];
-                    }
-                }
-            }
-            let y = [1.0, dy, dy * dy, dy * dy * dy, dy * dy * dy * dy];
-            for (acc, r) in mq.iter_mut().zip(&rq) {
-                for m in 0..5 {
-                    for n in 0..5 - m {
-                        acc[m][n] += r[m] * y[n];
-                    }
-                }
-            }
-            for (acc, r) in mj.iter_mut().zip(&rj) {
-                for m in 0..3 {
-                    for n in 0..3 - m {
-                        acc[m][n] += r[m] * y[n];
-                    }
-                }
-            }
-        }
-        Moments2 { q: mq, j: mj, sff }
-    }
-}
-
-/// Monomial moments of a subset, `Σ w dxᵐ dyⁿ`: every entry of `H`, `Σ J` and `Σ J f̃` is one
-/// (times the constants of `q`). `q[w][m][n]` for `w ∈ {f_x², f_x f_y, f_y²}` and `m + n <= 4`,
-/// `j[w][m][n]` for `w ∈ {f_x, f_y, f_x f̃, f_y f̃}` and `m + n <= 2` (other entries 0), and
-/// `Σ f̃²`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Moments2 {
-    /// `Σ w dxᵐ dyⁿ` for `w ∈ {f_x², f_x f_y, f_y²}`, `m + n <= 4`.
-    pub q: [[[f64; 5]; 5]; 3],
-    /// `Σ w dxᵐ dyⁿ` for `w ∈ {f_x, f_y, f_x f̃, f_y f̃}`, `m + n <= 2`.
-    pub j: [[[f64; 3]; 3]; 4],
-    /// `Σ f̃²`.
-    pub sff: f64,
-}
 
 /// `W(p) ∘ W(Δp)⁻¹` to first order in `Δp` (see the module docs), on the 12 parameters.
 fn compose(p: &[f64; P], d: &[f64; P]) -> [f64; P] {
@@ -484,12 +204,6 @@ pub(crate) fn solve_cubic_f64(s: &Subset2, g: &BSpline, p0: Warp, stop: &Stoppin
     .0
 }
 
-/// Pixel centres `[0.99, w − 1.99] x [0.99, h − 1.99]`: the valid interpolation range less the
-/// outermost pixel (its interpolant depends on the mirror boundary), with 0.01 px of slack.
-pub(crate) fn warp_range(g: &BSpline) -> (f64, f64, f64) {
-    (0.99, g.width() as f64 - 1.99, g.height() as f64 - 1.99)
-}
-
 /// One pass over the subset in `f64` with a scalar interpolant: the [`Sums2`] for the warp `p`,
 /// accumulated from raw sums; `None` when a warped pixel leaves [`warp_range`].
 #[inline(always)]
@@ -571,7 +285,10 @@ fn iterate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::correlate::subset::{cholesky, cholesky_solve};
+    use crate::correlate::subset2::LoadKernel;
     use crate::correlate::testing::Frames;
+    use crate::simd::Isa;
     use crate::synth::Deformation;
 
     mod vector {
@@ -579,6 +296,7 @@ mod tests {
         use crate::correlate::simd::first_order::Reads;
         use crate::correlate::testing::{isas, Frames, Pass2};
         use crate::rng::Rng;
+        use crate::simd::Isa;
 
         /// The curved field of [`Frames::sinusoid`].
         fn frames(w: usize, h: usize) -> Frames {
