@@ -49,6 +49,7 @@ pub mod shapes;
 pub mod simd;
 pub mod subset;
 mod subset2;
+mod subset_n;
 mod sums;
 #[cfg(test)]
 mod testing;

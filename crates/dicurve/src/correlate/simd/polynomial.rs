@@ -32,9 +32,9 @@
 //! columns are added by [`crate::simd::reduce`] in `f64`, where the scale `h^−(a+b)` is
 //! applied. Every instruction set gives the same bits.
 
-use crate::correlate::icgn::polynomial::{SubsetN, MAX_ORDER, P, TERMS};
 use crate::correlate::simd::first_order::sample_at;
 use crate::correlate::subset2::warp_range;
+use crate::correlate::subset_n::{SubsetN, MAX_ORDER, P, TERMS};
 use crate::correlate::sums::Sums;
 use crate::image::interp::{BSpline, MARGIN};
 use crate::simd::vector_bits;
