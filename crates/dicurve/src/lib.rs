@@ -3,7 +3,7 @@
 //!
 //! Front views of a speckled surface give in-plane displacement and Green–Lagrange strain; side
 //! views of the bent actuator give its curvature from chord and dome height. Every stage is a
-//! plain function on plain data ([`Image`], [`Field`], ...); only [`io`], [`process`], [`sweep`],
+//! plain function on plain data ([`Image`], [`Field`], ...); only [`io`], [`process`](mod@process), [`sweep`],
 //! [`demo`] and the command line touch files. [`synth`] renders analytic images with exact
 //! ground truth, against which everything is tested.
 //!
@@ -41,6 +41,9 @@
 // `!(x > t)` is used on purpose: it is true for NaN, which must fail every such check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 #![deny(missing_docs)]
+// The docs of public items name the internal files that implement them (for maintainers);
+// `cargo doc --document-private-items` resolves those links, the public docs show them as text.
+#![allow(rustdoc::private_intra_doc_links)]
 
 pub mod compare;
 pub mod correlate;

@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// Vacuum permittivity (F/m).
-pub const EPSILON_0: f64 = 8.854_187_812_8e-12;
+pub(crate) const EPSILON_0: f64 = 8.854_187_812_8e-12;
 
 /// Which elastomer width enters the model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -202,7 +202,7 @@ pub struct AlphaFit {
 
 /// Least-squares α through the origin from (Φ0 MV/m, κ 1/mm) pairs; non-finite pairs are
 /// skipped. Errors when no point with a non-zero model curvature remains.
-pub fn fit_alpha(act: &Actuator, points: &[(f64, f64)], m: WidthModel) -> Result<AlphaFit> {
+pub(crate) fn fit_alpha(act: &Actuator, points: &[(f64, f64)], m: WidthModel) -> Result<AlphaFit> {
     let pts: Vec<(f64, f64)> = points
         .iter()
         .filter(|(f, k)| f.is_finite() && k.is_finite())

@@ -29,14 +29,14 @@ use serde_json::json;
 use std::path::Path;
 
 /// The most front frames `synth --frames` writes.
-pub const MAX_FRAMES: usize = 1000;
+pub(crate) const MAX_FRAMES: usize = 1000;
 
 /// The voltage (kV) of the last frame of `synth --frames` unless given: the study's largest.
 pub const DEFAULT_MAX_KV: f64 = 2.24;
 
 /// Takes `dir` for a synthetic capture written by `command`: it must be new, empty or an earlier
 /// capture of the same command (its marker says so), and then goes through the output guard.
-pub fn claim_capture(dir: &Path, command: &str) -> Result<OutputLock> {
+pub(crate) fn claim_capture(dir: &Path, command: &str) -> Result<OutputLock> {
     let empty = std::fs::read_dir(dir).map_or(true, |mut rd| rd.next().is_none());
     if dir.exists() && !empty && marker_command(dir).as_deref() != Some(command) {
         return Err(Error::Output(format!(
@@ -137,7 +137,7 @@ impl FrontSequence {
 }
 
 /// The `[[frames]]` entry of a frame.
-pub fn frame_entry(file: &str, view: &str, kv: f64, reference: bool) -> String {
+pub(crate) fn frame_entry(file: &str, view: &str, kv: f64, reference: bool) -> String {
     format!(
         "[[frames]]\nfile = \"{file}\"\nview = \"{view}\"\nvoltage_kv = {kv}\n{}\n",
         if reference { "reference = true\n" } else { "" }
@@ -145,7 +145,7 @@ pub fn frame_entry(file: &str, view: &str, kv: f64, reference: bool) -> String {
 }
 
 /// A voltage as file names give it: `0.80kV`.
-pub fn kv_name(kv: f64) -> String {
+pub(crate) fn kv_name(kv: f64) -> String {
     format!("{kv:.2}kV")
 }
 

@@ -91,7 +91,7 @@ impl From<NodalField> for FeDisplacement {
 }
 
 /// `X` with `X + u(X) = (x, y)` for the displacement `u` with gradient `grad` (module docs).
-pub fn newton_inverse(
+pub(crate) fn newton_inverse(
     u: impl Fn(f64, f64) -> [f64; 2],
     grad: impl Fn(f64, f64) -> Gradient,
     x: f64,

@@ -19,7 +19,7 @@
 
 /// σ of each through-origin residual ([module docs](self)) for model values `x` (α = 1) and
 /// measurement σ `sigma`; all NaN when a σ is unknown or `x` is all zero.
-pub fn residual_sigmas(x: &[f64], sigma: &[f64]) -> Vec<f64> {
+pub(crate) fn residual_sigmas(x: &[f64], sigma: &[f64]) -> Vec<f64> {
     let sxx: f64 = x.iter().map(|v| v * v).sum();
     if !(sxx > 0.0) || sigma.iter().any(|s| !s.is_finite()) || x.len() != sigma.len() {
         return vec![f64::NAN; x.len()];
@@ -46,7 +46,7 @@ pub fn alpha_sigma(x: &[f64], sigma: &[f64]) -> f64 {
 
 /// The FE curvature at field `phi` by linear interpolation in `table` (field ascending or not);
 /// `None` outside the table's field range or for a table of fewer than 2 rows.
-pub fn fe_at(table: &[(f64, f64)], phi: f64) -> Option<f64> {
+pub(crate) fn fe_at(table: &[(f64, f64)], phi: f64) -> Option<f64> {
     let mut t: Vec<(f64, f64)> = table
         .iter()
         .copied()

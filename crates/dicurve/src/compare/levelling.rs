@@ -59,7 +59,7 @@ pub struct Levelled {
 
 /// The stretch minus one, `λ − 1`, of a uniaxial strain `e` in `measure` (module docs); NaN
 /// where no stretch has that strain.
-pub fn uniaxial_gradient(measure: StrainMeasure, e: f64) -> f64 {
+pub(crate) fn uniaxial_gradient(measure: StrainMeasure, e: f64) -> f64 {
     match measure {
         StrainMeasure::Green => (1.0 + 2.0 * e).sqrt() - 1.0,
         StrainMeasure::Engineering => e,

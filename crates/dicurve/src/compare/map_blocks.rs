@@ -39,7 +39,7 @@ use crate::error::Result;
 use crate::strain::{full_window_kernels, StrainField, StrainOptions};
 
 /// False-alarm probability of the block test for a right model.
-pub const FALSE_ALARM: f64 = 0.001;
+pub(crate) const FALSE_ALARM: f64 = 0.001;
 /// The standard normal quantile at 1 − [`FALSE_ALARM`].
 const Z_FALSE_ALARM: f64 = 3.090_232;
 
@@ -64,7 +64,7 @@ pub fn chi2_quantile(k: f64, z: f64) -> f64 {
 
 /// The block test of the z map `z` (row-major over `strain`'s grid, NaN where not compared) of
 /// a strain map measured like `strain` (module docs).
-pub fn block_test(z: &[f64], strain: &StrainField) -> Result<BlockTest> {
+pub(crate) fn block_test(z: &[f64], strain: &StrainField) -> Result<BlockTest> {
     let g = strain.grid;
     let w = strain.window;
     let (_, ky) = full_window_kernels(&StrainOptions {

@@ -185,7 +185,7 @@ fn exponential_decay(pts: &[(f64, f64)]) -> f64 {
 
 /// Linear interpolation of a profile sorted by distance (NaN outside its range); at a distance
 /// given twice (a jump, as an FE node on an interface carries) the later value.
-pub fn interpolate(profile: &[(f64, f64)], d: f64) -> f64 {
+pub(crate) fn interpolate(profile: &[(f64, f64)], d: f64) -> f64 {
     if profile.is_empty() || !(d >= profile[0].0) || !(d <= profile[profile.len() - 1].0) {
         return f64::NAN;
     }

@@ -11,7 +11,7 @@ use super::serde_nan;
 use serde::{Deserialize, Serialize};
 
 /// Largest `|difference| / σ` called consistent.
-pub const CONSISTENT_K: f64 = 2.0;
+pub(crate) const CONSISTENT_K: f64 = 2.0;
 
 /// What the difference says.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -57,11 +57,11 @@ use crate::synth::{render, render_inverse, Deformation, SpeckleParams, SpecklePa
 use serde::{Deserialize, Serialize};
 
 /// Largest RMS of z of a consistent map.
-pub const MAX_RMS_Z: f64 = 1.5;
+pub(crate) const MAX_RMS_Z: f64 = 1.5;
 /// Largest share of points beyond 3σ of a consistent map: 2 %, what Gaussian z of RMS 1.3
 /// gives. (An exact FE reads up to 1.4 % on dense speckle, where the strain σ is up to 10 %
 /// below the noise-only scatter and the correlated points cross 3σ in clumps: module docs.)
-pub const MAX_BEYOND_3: f64 = 0.02;
+pub(crate) const MAX_BEYOND_3: f64 = 0.02;
 /// The two virtual speckles' seeds.
 pub const SEEDS: [u64; 2] = [0x5EED_F1E1D, 0x5EED_F1E1E];
 

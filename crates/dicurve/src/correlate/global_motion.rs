@@ -36,9 +36,9 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 /// Largest window side (px, after binning).
-pub const MAX_WINDOW: usize = 512;
+pub(crate) const MAX_WINDOW: usize = 512;
 /// Log-polar peaks tried, each at θ and θ + π.
-pub const CANDIDATES: usize = 3;
+pub(crate) const CANDIDATES: usize = 3;
 /// Angular samples of the log-polar grid over [0, π).
 const N_ANGLE: usize = 360;
 /// Radial samples of the log-polar grid.
@@ -47,7 +47,7 @@ const N_RADIUS: usize = 256;
 /// samples to resolve an angle.
 const MIN_RADIUS: f64 = 3.0;
 /// Largest scale change searched (either way).
-pub const MAX_SCALE: f64 = 2.0;
+pub(crate) const MAX_SCALE: f64 = 2.0;
 
 /// A similarity map `x = s·R(θ)·X + t` of reference pixels X to deformed positions x.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -46,13 +46,13 @@ impl Mask {
 }
 
 /// Largest subset side (px) of any point, grown or not.
-pub const MAX_SUBSET: usize = 81;
+pub(crate) const MAX_SUBSET: usize = 81;
 
 /// The automatic largest subset, in multiples of the subset ([`CorrelateOptions::max_subset`]).
-pub const AUTO_GROWTH: usize = 6;
+pub(crate) const AUTO_GROWTH: usize = 6;
 
 /// How much (px) a point's subset side grows at a time (3 px on each side).
-pub const SUBSET_GROWTH: usize = 6;
+pub(crate) const SUBSET_GROWTH: usize = 6;
 
 /// The pre-filter σ (px) of a frame too small to choose one from (at least a 16 px tile and a
 /// subset with its filter margin): the former fixed default.

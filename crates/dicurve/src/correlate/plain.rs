@@ -23,24 +23,24 @@ use crate::image::Image;
 use rayon::prelude::*;
 
 /// Quiet threshold in units of the noise's expected gradient energy σ².
-pub const NOISE_FACTOR: f64 = 2.5;
+pub(crate) const NOISE_FACTOR: f64 = 2.5;
 
 /// Quiet threshold floor as a share of the frame's mean gradient energy.
-pub const QUIET_SHARE: f64 = 1e-3;
+pub(crate) const QUIET_SHARE: f64 = 1e-3;
 
 /// Dilation (px) of a subset-sized opened region.
-pub const EDGE_MARGIN: usize = 5;
+pub(crate) const EDGE_MARGIN: usize = 5;
 
 /// A pixel of a gap-sized plain region ([`plain_regions`]).
-pub const PLAIN_GAP: u8 = 1;
+pub(crate) const PLAIN_GAP: u8 = 1;
 
 /// A pixel of a subset-sized plain region (a patch; it wins over [`PLAIN_GAP`]).
-pub const PLAIN_PATCH: u8 = 2;
+pub(crate) const PLAIN_PATCH: u8 = 2;
 
 /// A pixel of a plain region that holds a square of side `largest` (half the largest grown
 /// subset, in the correlation), dilated like a patch: a hole, a static patch or background that
 /// no grown subset may measure from its surroundings (it wins over [`PLAIN_PATCH`]).
-pub const PLAIN_FIELD: u8 = 3;
+pub(crate) const PLAIN_FIELD: u8 = 3;
 
 /// The plain-region map of `img` (0: not plain, else [`PLAIN_GAP`], [`PLAIN_PATCH`] or
 /// [`PLAIN_FIELD`]), or `None` when the frame has none. `sigma` is the frame's noise (fraction

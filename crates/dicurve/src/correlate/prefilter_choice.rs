@@ -57,29 +57,29 @@ use serde::Serialize;
 use std::f64::consts::TAU;
 
 /// Tile side (px) of the spectrum estimate.
-pub const TILE: usize = 128;
+pub(crate) const TILE: usize = 128;
 /// Smallest tile; a frame smaller than this on either side cannot be judged.
-pub const MIN_TILE: usize = 16;
+pub(crate) const MIN_TILE: usize = 16;
 /// Most tiles averaged (evenly spread over the frame, overlapping by half where it is small).
-pub const MAX_TILES: usize = 64;
+pub(crate) const MAX_TILES: usize = 64;
 /// Sub-pixel positions over which the bias is averaged.
 pub const SHIFTS: usize = 16;
 /// σ (px) the choice is made from: 0 to 1 px in steps of 0.1 px. Beyond 1 px the filter
 /// costs spatial resolution and run time (a 9-tap kernel and more) for little: the bias is
 /// then under 0.001 px on the finest renderable pattern (`tests/prefilter_choice.rs`).
-pub const CANDIDATES: [f64; 11] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+pub(crate) const CANDIDATES: [f64; 11] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
 /// The fixed σ (px) whose predictions are reported beside the choice.
-pub const REPORTED: [f64; 4] = [0.0, 0.5, 0.7, 1.0];
+pub(crate) const REPORTED: [f64; 4] = [0.0, 0.5, 0.7, 1.0];
 /// The bias model's scale `c_b` (module docs).
-pub const BIAS_SCALE: f64 = 1.0;
+pub(crate) const BIAS_SCALE: f64 = 1.0;
 /// Subsets sampled per axis for the random error (at most this squared).
-pub const SUBSETS_PER_AXIS: usize = 12;
+pub(crate) const SUBSETS_PER_AXIS: usize = 12;
 /// Pixels around a sampled subset's filter reach taken into its window (the spline's
 /// prefilter and the Gaussian see the frame, not the window's mirrored border, there).
-pub const WINDOW_MARGIN: usize = 6;
+pub(crate) const WINDOW_MARGIN: usize = 6;
 /// The first two edges of the three equal bands of radial frequency (cycles/px) whose mean
 /// powers give the noise floor (module docs).
-pub const NOISE_BANDS: [f64; 2] = [0.42, 0.5];
+pub(crate) const NOISE_BANDS: [f64; 2] = [0.42, 0.5];
 
 /// The predicted displacement error of one component (px) with a pre-filter of σ `sigma_px`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

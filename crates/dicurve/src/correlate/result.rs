@@ -83,7 +83,7 @@ pub struct Correlation {
 
 /// Share of the measurable points (those inside the ROI and mask) below which a correlation
 /// is worth a warning ([`Correlation::warnings`]).
-pub const FEW_VALID: f64 = 0.5;
+pub(crate) const FEW_VALID: f64 = 0.5;
 
 impl Correlation {
     /// What a user should be told beside the counts, one sentence each (empty when nothing is

@@ -115,7 +115,7 @@ impl Subset2 {
     /// [`crate::correlate::subset::Subset::load`] (`min(Σf_x², Σf_y²)/N` against
     /// `min_texture`, a non-zero `Δf`, a positive definite Hessian). `H`, `Σ J` and `Σ J f̃` are
     /// assembled from the subset's [`Moments2`] (the vector load
-    /// [`crate::correlate::simd::second_order::load`], the same bits on every CPU).
+    /// [`load`], the same bits on every CPU).
     pub fn load(&mut self, r: &Reference, cx: usize, cy: usize, min_texture: f64) -> Loaded {
         self.load_weighted(r, cx, cy, min_texture, None)
     }

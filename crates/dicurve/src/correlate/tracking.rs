@@ -274,7 +274,7 @@ fn check_tracked(index: usize, field: &Field) -> Result<()> {
 
 /// Where the points of `field` (accumulated displacements at the original grid points) are in
 /// its frame, rounded to pixels ([`Placement::rounded`]); a point that is not ok is not placed.
-pub fn placement(field: &Field) -> Placement {
+pub(crate) fn placement(field: &Field) -> Placement {
     Placement::rounded(field.grid, |k| {
         let p = &field.points[k];
         p.is_ok().then(|| {
@@ -305,7 +305,7 @@ pub fn step(
 /// the original grid: the increment into k−1 again, `U_{k−1} − U_{k−2}` with the gradient
 /// `F_{k−1}·F_{k−2}⁻¹ − I` (a steady ramp moves about as much each frame). A point not ok in
 /// both is left without a guess.
-pub fn increment_guess(last: &Field, before: &Field) -> Result<Field> {
+pub(crate) fn increment_guess(last: &Field, before: &Field) -> Result<Field> {
     if last.grid != before.grid || last.points.len() != before.points.len() {
         return Err(Error::Mismatch(
             "the two frames' fields are on different grids".into(),
@@ -345,7 +345,11 @@ pub fn increment_guess(last: &Field, before: &Field) -> Result<Field> {
 
 /// Re-finds the lost points of `field` (frame `frame`'s accumulated field) against the
 /// original reference `original` (module docs); returns how many it re-found.
-pub fn refind(original: &PreparedReference, frame: &Image, field: &mut Field) -> Result<usize> {
+pub(crate) fn refind(
+    original: &PreparedReference,
+    frame: &Image,
+    field: &mut Field,
+) -> Result<usize> {
     let (w, h) = original.size();
     super::check_sizes(w, h, frame)?;
     refind_with(original, &Deformed::new(frame, &original.opts)?, field)
@@ -444,7 +448,7 @@ pub fn degraded(base: &Field, c: &Correlation, limits: &AutoLimits) -> bool {
 
 /// The zero field on `grid`: every point ok, no displacement, σ 0 (the first frame's own
 /// accumulated field).
-pub fn zero_field(grid: Grid) -> Field {
+pub(crate) fn zero_field(grid: Grid) -> Field {
     Field {
         grid,
         points: vec![
@@ -461,7 +465,7 @@ pub fn zero_field(grid: Grid) -> Field {
 /// `U_k = U_r + Δ(p)` at every point of `base` (module docs): `inc` is the increment measured
 /// at the places `at` of the points of `base` (both on `base`'s grid). A point lost in the
 /// increment is lost with its status; one already lost stays as it is.
-pub fn compose(base: &Field, inc: &Field, at: &Placement) -> Result<Field> {
+pub(crate) fn compose(base: &Field, inc: &Field, at: &Placement) -> Result<Field> {
     let g = base.grid;
     if inc.grid != g || at.grid != g || inc.points.len() != g.len() || at.centres.len() != g.len() {
         return Err(Error::Mismatch(

@@ -48,12 +48,12 @@ use super::subset::Subset;
 
 /// Standard deviations of a noise-limited residual (χ² of `N − 6` degrees of freedom,
 /// relative spread `√(2/(N − 6))`) above its expectation before σ is widened.
-pub const RESIDUAL_SIGMAS: f64 = 4.0;
+pub(crate) const RESIDUAL_SIGMAS: f64 = 4.0;
 
 /// The factor on the displacement variance for a converged ZNCC `zncc` of a subset of `count`
 /// usable pixels whose noise-limited residual is `expected` (module docs): `C / C_exp` when
 /// that exceeds `1 + RESIDUAL_SIGMAS·√(2/(count − 6))`, else 1.
-pub fn residual_factor(zncc: f64, expected: f64, count: f64) -> f64 {
+pub(crate) fn residual_factor(zncc: f64, expected: f64, count: f64) -> f64 {
     let c = 2.0 * (1.0 - zncc);
     let dof = (count - 6.0).max(1.0);
     let r = c / expected;
@@ -65,13 +65,13 @@ pub fn residual_factor(zncc: f64, expected: f64, count: f64) -> f64 {
 }
 
 /// Smallest residual allowance (ZNSSD): that of ZNCC 0.9.
-pub const C_FLOOR: f64 = 0.2;
+pub(crate) const C_FLOOR: f64 = 0.2;
 
 /// Multiple of the expected residual a correct match may leave.
-pub const NOISE_MARGIN: f64 = 3.0;
+pub(crate) const NOISE_MARGIN: f64 = 3.0;
 
 /// Largest residual ever accepted (ZNCC 0.5).
-pub const C_CAP: f64 = 1.0;
+pub(crate) const C_CAP: f64 = 1.0;
 
 /// Noise model of a frame pair, in the correlation's units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,7 +108,7 @@ impl NoiseModel {
 }
 
 /// `(γ_u, γ_v)` of a loaded subset for the separable kernel `k` (odd length, sum 1).
-pub fn filter_gain(s: &Subset, k: &[f64]) -> (f64, f64) {
+pub(crate) fn filter_gain(s: &Subset, k: &[f64]) -> (f64, f64) {
     let side = 2 * s.half + 1;
     let r = k.len() / 2;
     let big = side + 2 * r;
@@ -176,7 +176,7 @@ pub fn gradient_noise_gain(prefilter: f64, kernel: crate::image::interp::Kernel)
 
 /// The factor `e / (e − noise)` by which gradient noise energy `noise` in a gradient energy `e`
 /// understates `(H⁻¹)`; infinite when noise makes up half of `e` or more.
-pub fn signal_share(e: f64, noise: f64) -> f64 {
+pub(crate) fn signal_share(e: f64, noise: f64) -> f64 {
     if e > 2.0 * noise {
         e / (e - noise)
     } else {
@@ -185,7 +185,7 @@ pub fn signal_share(e: f64, noise: f64) -> f64 {
 }
 
 /// `((H⁻¹)_uu, (H⁻¹)_vv)` of a loaded subset.
-pub fn inverse_diagonal(s: &Subset) -> (f64, f64) {
+pub(crate) fn inverse_diagonal(s: &Subset) -> (f64, f64) {
     let mut e = [0.0f64; 6];
     e[0] = 1.0;
     let cu = s.solve(&e);

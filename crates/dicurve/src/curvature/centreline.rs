@@ -17,11 +17,11 @@
 use crate::image::Image;
 
 /// Geodesic distance steps per coarse bin.
-pub const BIN: u32 = 2;
+pub(crate) const BIN: u32 = 2;
 /// Station spacing along the line (px).
-pub const STATION_STEP: f64 = 1.0;
+pub(crate) const STATION_STEP: f64 = 1.0;
 /// Sampling step of the normal profiles (px).
-pub const PROFILE_STEP: f64 = 0.5;
+pub(crate) const PROFILE_STEP: f64 = 0.5;
 
 /// Bilinear sample at (x, y); `None` outside the pixel-centre hull of the image.
 #[inline]

@@ -25,7 +25,7 @@ use crate::image::Image;
 pub(crate) use super::circle::solve3;
 
 /// Length of the centre line fitted at each end (px).
-pub const END_FIT: f64 = 60.0;
+pub(crate) const END_FIT: f64 = 60.0;
 /// Step of the walks along and beside the centre line (px).
 const WALK_STEP: f64 = 0.25;
 

@@ -66,16 +66,16 @@ use serde::Serialize;
 /// A background patch enclosed by the strip region of at least this share of the region's
 /// area (and [`MIN_HOLE_PX`]) means the strip closes a loop: it touches itself or its clamp. A
 /// dark speck inside a strip is far smaller.
-pub const MIN_HOLE_SHARE: f64 = 0.05;
+pub(crate) const MIN_HOLE_SHARE: f64 = 0.05;
 /// See [`MIN_HOLE_SHARE`] (px).
-pub const MIN_HOLE_PX: f64 = 50.0;
+pub(crate) const MIN_HOLE_PX: f64 = 50.0;
 
 /// Width over median strip thickness above which a profile is taken to cross the clamp.
-pub const THICK_RATIO: f64 = 1.5;
+pub(crate) const THICK_RATIO: f64 = 1.5;
 /// Half-width of the quadratic fit at the dome (px of arc length).
-pub const DOME_WINDOW: f64 = 50.0;
+pub(crate) const DOME_WINDOW: f64 = 50.0;
 /// Default rms circle residual (px) above which the strip is flagged non-circular.
-pub const DEFAULT_MAX_CIRCLE_RMS_PX: f64 = 0.5;
+pub(crate) const DEFAULT_MAX_CIRCLE_RMS_PX: f64 = 0.5;
 
 /// Which side of the image the clamped end (root) is on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -388,7 +388,7 @@ fn dist_px(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// Root tangents within this angle (degrees) of vertical count as pointing toward +x.
-pub const VERTICAL_ROOT_DEG: f64 = 5.0;
+pub(crate) const VERTICAL_ROOT_DEG: f64 = 5.0;
 
 /// +1 for a root tangent `dir` pointing toward +x (or within [`VERTICAL_ROOT_DEG`] of
 /// vertical), −1 toward −x: the mirror that maps a strip onto one leaving its clamp toward +x.

@@ -24,7 +24,7 @@ const WHITE: [u8; 3] = [255, 255, 255];
 const ORANGE: [u8; 3] = [255, 140, 0];
 
 /// Arc length between the teeth of the curvature comb (px).
-pub const COMB_STEP_PX: f64 = 10.0;
+pub(crate) const COMB_STEP_PX: f64 = 10.0;
 
 /// The centre-line index nearest arc length `s`, and the unit tangent there.
 fn station(m: &Curvature, s: f64) -> Option<(usize, [f64; 2])> {
@@ -85,7 +85,7 @@ fn comb(cv: &mut Canvas, m: &Curvature) {
 
 /// Renders the overlay as RGB bytes (`3 · width · height`, row-major); `joints_px` are segment
 /// joints as arc lengths from the clamp face (px), drawn as ticks.
-pub fn overlay_rgb(img: &Image, m: &Curvature, joints_px: &[f64]) -> Vec<u8> {
+pub(crate) fn overlay_rgb(img: &Image, m: &Curvature, joints_px: &[f64]) -> Vec<u8> {
     let (w, h) = (img.width(), img.height());
     let mut rgb = Vec::with_capacity(3 * w * h);
     for &p in img.data() {

@@ -27,9 +27,9 @@ use serde::{Deserialize, Serialize};
 /// Default smoothing length of κ(s) (px of arc length).
 pub const DEFAULT_KAPPA_WINDOW_PX: f64 = 100.0;
 /// Least number of centre-line points in a κ(s) window or a segment.
-pub const MIN_POINTS: usize = 6;
+pub(crate) const MIN_POINTS: usize = 6;
 /// Points within this many strip thicknesses of a segment's ends are left out of its mean.
-pub const SEGMENT_TRIM_THICKNESS: f64 = 0.5;
+pub(crate) const SEGMENT_TRIM_THICKNESS: f64 = 0.5;
 
 /// κ at every point of `pts` (arc lengths `s`, increasing), smoothed over `window` px, clockwise
 /// on screen positive times `sense`. NaN where a window holds fewer than [`MIN_POINTS`] points.

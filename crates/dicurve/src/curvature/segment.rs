@@ -23,11 +23,11 @@ use crate::error::{Error, Result};
 use crate::image::Image;
 
 /// Histogram bins of the Otsu threshold.
-pub const BINS: usize = 4096;
+pub(crate) const BINS: usize = 4096;
 /// Least `(μ₁ − μ₀)/σ₀` of an automatic threshold for a strip to count as present.
-pub const MIN_SEPARATION: f64 = 6.0;
+pub(crate) const MIN_SEPARATION: f64 = 6.0;
 /// Components below this fraction of the largest are ignored as dust.
-pub const MIN_AREA_FRACTION: f64 = 0.2;
+pub(crate) const MIN_AREA_FRACTION: f64 = 0.2;
 
 /// The chosen threshold and the class statistics around it (fractions of full scale).
 #[derive(Clone, Copy, Debug)]

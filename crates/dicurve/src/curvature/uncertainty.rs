@@ -38,15 +38,15 @@ use serde::{Deserialize, Serialize};
 /// 13 % at 32).
 pub const DEFAULT_SAMPLES: usize = 32;
 /// The replicas' added noise as a share of the frame's own.
-pub const NOISE_SCALE: f64 = 0.5;
+pub(crate) const NOISE_SCALE: f64 = 0.5;
 /// A replica whose chord or dome lies more than this many robust spreads (1.4826 × median
 /// absolute deviation, the standard deviation for Gaussian scatter) from the replicas' median
 /// has jumped.
-pub const JUMP_SPREADS: f64 = 6.0;
+pub(crate) const JUMP_SPREADS: f64 = 6.0;
 /// Distance from the measured strip within which the replicas get noise (px).
-pub const MARGIN_PX: f64 = 128.0;
+pub(crate) const MARGIN_PX: f64 = 128.0;
 /// Share of failed replicas above which σ is left unknown.
-pub const MAX_FAILED_SHARE: f64 = 0.1;
+pub(crate) const MAX_FAILED_SHARE: f64 = 0.1;
 
 /// σ of a side view's curvatures (1/px), from the pixel noise. (The replicas' chord and dome
 /// serve only to tell a stable measurement from one whose ends jump.)

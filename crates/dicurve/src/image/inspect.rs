@@ -66,7 +66,7 @@ pub struct FrameStats {
 
 /// Squared-gradient sums `(Σ f_x², Σ f_y²)` over the `size x size` square with top-left (x0, y0);
 /// pixels on the image border use one-sided differences.
-pub fn gradient_energy(img: &Image, x0: usize, y0: usize, size: usize) -> (f64, f64) {
+pub(crate) fn gradient_energy(img: &Image, x0: usize, y0: usize, size: usize) -> (f64, f64) {
     let (w, h) = (img.width(), img.height());
     let d = img.data();
     let (mut sx, mut sy) = (0.0, 0.0);
@@ -94,7 +94,7 @@ pub fn frame_stats(img: &Image, tile: usize) -> FrameStats {
 
 /// [`frame_stats`] with the frame's noise already estimated ([`crate::image::noise::estimate`]
 /// of the same frame, e.g. by the correlation).
-pub fn frame_stats_with_noise(
+pub(crate) fn frame_stats_with_noise(
     img: &Image,
     tile: usize,
     noise: crate::image::noise::NoiseEstimate,

@@ -25,7 +25,7 @@ pub const MARGIN: usize = 3;
 
 /// Zeros after the last coefficient row, so that a vector load of up to 16 lanes that starts at
 /// any coefficient stays inside the allocation (the vector passes mask such lanes out).
-pub const TAIL: usize = 16;
+pub(crate) const TAIL: usize = 16;
 
 /// The B-spline degree used for interpolation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -104,7 +104,7 @@ impl std::str::FromStr for Kernel {
 
 /// Cubic B-spline weights for taps at offsets −1..=2 from `floor(x)`, `t = x − floor(x)`.
 #[inline(always)]
-pub fn cubic_weights(t: f64) -> [f64; 4] {
+pub(crate) fn cubic_weights(t: f64) -> [f64; 4] {
     let t2 = t * t;
     let t3 = t2 * t;
     let s = 1.0 - t;
@@ -118,7 +118,7 @@ pub fn cubic_weights(t: f64) -> [f64; 4] {
 
 /// [`cubic_weights`] in `f32`, written lane-wise (`w = ((a₃t + a₂)t + a₁)t + a₀` per tap).
 #[inline(always)]
-pub fn cubic_weights_f32(t: f32) -> [f32; 4] {
+pub(crate) fn cubic_weights_f32(t: f32) -> [f32; 4] {
     const A3: [f32; 4] = [-1.0 / 6.0, 0.5, -0.5, 1.0 / 6.0];
     const A2: [f32; 4] = [0.5, -1.0, 0.5, 0.0];
     const A1: [f32; 4] = [-0.5, 0.0, 0.5, 0.0];
@@ -132,7 +132,7 @@ pub fn cubic_weights_f32(t: f32) -> [f32; 4] {
 
 /// Derivatives of [`cubic_weights`] with respect to t.
 #[inline(always)]
-pub fn cubic_weight_derivs(t: f64) -> [f64; 4] {
+pub(crate) fn cubic_weight_derivs(t: f64) -> [f64; 4] {
     let t2 = t * t;
     let s = 1.0 - t;
     [
@@ -145,13 +145,13 @@ pub fn cubic_weight_derivs(t: f64) -> [f64; 4] {
 
 /// Linear (hat) weights for taps at offsets 0, 1 from `floor(x)`.
 #[inline(always)]
-pub fn linear_weights(t: f64) -> [f64; 2] {
+pub(crate) fn linear_weights(t: f64) -> [f64; 2] {
     [1.0 - t, t]
 }
 
 /// Derivatives of [`linear_weights`] with respect to t.
 #[inline(always)]
-pub fn linear_weight_derivs(_t: f64) -> [f64; 2] {
+pub(crate) fn linear_weight_derivs(_t: f64) -> [f64; 2] {
     [-1.0, 1.0]
 }
 
@@ -168,7 +168,7 @@ fn quintic_powers(t: f64) -> (f64, f64, f64, f64, f64, f64) {
 
 /// Quintic B-spline weights for taps at offsets −2..=3 from `floor(x)`.
 #[inline(always)]
-pub fn quintic_weights(t: f64) -> [f64; 6] {
+pub(crate) fn quintic_weights(t: f64) -> [f64; 6] {
     let (t2, t3, t4, t5, s, s2) = quintic_powers(t);
     const K: f64 = 1.0 / 120.0;
     [
@@ -183,7 +183,7 @@ pub fn quintic_weights(t: f64) -> [f64; 6] {
 
 /// Derivatives of [`quintic_weights`] with respect to t.
 #[inline(always)]
-pub fn quintic_weight_derivs(t: f64) -> [f64; 6] {
+pub(crate) fn quintic_weight_derivs(t: f64) -> [f64; 6] {
     let (t2, t3, t4, _, _, s2) = quintic_powers(t);
     const K: f64 = 1.0 / 120.0;
     [

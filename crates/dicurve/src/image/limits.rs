@@ -15,12 +15,12 @@ pub const DEFAULT_MAX_MEGAPIXELS: f64 = 50.0;
 
 /// The largest limit that can be set, in megapixels (a 2^32-pixel frame's words alone take
 /// 8 GB).
-pub const MAX_MEGAPIXELS: f64 = 4294.0;
+pub(crate) const MAX_MEGAPIXELS: f64 = 4294.0;
 
 static MAX_PIXELS: AtomicU64 = AtomicU64::new((DEFAULT_MAX_MEGAPIXELS * 1e6) as u64);
 
 /// The largest frame (pixels) any decoder accepts.
-pub fn max_pixels() -> u64 {
+pub(crate) fn max_pixels() -> u64 {
     MAX_PIXELS.load(Ordering::Relaxed)
 }
 
@@ -41,7 +41,7 @@ pub fn set_max_megapixels(megapixels: f64) -> Result<()> {
 
 /// The most bytes a decoder may allocate for one frame: 8 bytes (16-bit RGBA) per allowed
 /// pixel and 16 MB for headers and tables.
-pub fn max_alloc_bytes() -> u64 {
+pub(crate) fn max_alloc_bytes() -> u64 {
     max_pixels().saturating_mul(8).saturating_add(16 << 20)
 }
 

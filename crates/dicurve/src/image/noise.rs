@@ -29,13 +29,13 @@ const K2: f64 = 70.0;
 const R: usize = 2;
 
 /// Block side (px) for the low-residual selection.
-pub const BLOCK: usize = 16;
+pub(crate) const BLOCK: usize = 16;
 
 /// Most blocks examined (evenly spaced over the frame).
-pub const MAX_BLOCKS: usize = 512;
+pub(crate) const MAX_BLOCKS: usize = 512;
 
 /// Share of blocks (lowest mean residual) from which the noise is read.
-pub const LOW_SHARE: f64 = 0.25;
+pub(crate) const LOW_SHARE: f64 = 0.25;
 
 /// A frame's noise estimate.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

@@ -46,7 +46,7 @@ pub fn gaussian(img: &Image, sigma: f64) -> Image {
 }
 
 /// [`gaussian`] in place (nothing happens if σ <= 0).
-pub fn gaussian_in_place(img: &mut Image, sigma: f64) {
+pub(crate) fn gaussian_in_place(img: &mut Image, sigma: f64) {
     if sigma > 0.0 {
         *img = gaussian_mapped(img, sigma, |v| v);
     }
@@ -61,7 +61,7 @@ const BAND: usize = 32;
 /// its columns reach) are filtered along x into a band-sized buffer, then along y into the
 /// output, so that no frame-sized temporary is written. Taps are added in a fixed order (the
 /// kernel's), interior and mirrored borders alike: the same values for any band or thread.
-pub fn gaussian_mapped(img: &Image, sigma: f64, map: impl Fn(f32) -> f32 + Sync) -> Image {
+pub(crate) fn gaussian_mapped(img: &Image, sigma: f64, map: impl Fn(f32) -> f32 + Sync) -> Image {
     let mut out = img.clone();
     gaussian_mapped_into(img, sigma, map, &mut out);
     out
@@ -69,7 +69,7 @@ pub fn gaussian_mapped(img: &Image, sigma: f64, map: impl Fn(f32) -> f32 + Sync)
 
 /// [`gaussian_mapped`] into `out`, whose buffer is reused (resized to `img`'s size when it is
 /// not): the same values, without allocating a frame.
-pub fn gaussian_mapped_into(
+pub(crate) fn gaussian_mapped_into(
     img: &Image,
     sigma: f64,
     map: impl Fn(f32) -> f32 + Sync,

@@ -16,10 +16,10 @@ use crate::image::Image;
 use serde::Serialize;
 
 /// Fewest speckles across a subset before [`speckle_advice`] calls the speckle coarse.
-pub const MIN_ACROSS: f64 = 2.5;
+pub(crate) const MIN_ACROSS: f64 = 2.5;
 
 /// Largest lag (px) examined; a larger speckle reports `None`.
-pub const MAX_LAG: usize = 64;
+pub(crate) const MAX_LAG: usize = 64;
 
 /// A frame's mean speckle size (px).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -79,7 +79,7 @@ fn fwhm(img: &Image, mean: f64, along_x: bool, noise: f64) -> Option<f64> {
 }
 
 /// Side (px) of the central square a larger frame is measured on.
-pub const WINDOW: usize = 512;
+pub(crate) const WINDOW: usize = 512;
 
 /// The mean speckle size of `img` (of its central [`WINDOW`] x [`WINDOW`] px when it is
 /// larger), whose pixel noise is `noise` (fraction of full scale, [`crate::image::noise`]);

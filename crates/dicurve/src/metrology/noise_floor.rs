@@ -89,7 +89,7 @@ pub struct NoiseFloor {
 }
 
 /// Ratio of the measured to the predicted random part above which a pair is a warning.
-pub const NOT_STILL_RATIO: f64 = 3.0;
+pub(crate) const NOT_STILL_RATIO: f64 = 3.0;
 
 /// √(mean of v²) over the finite values (NaN for none).
 fn rms(v: impl Iterator<Item = f64>) -> f64 {

@@ -11,7 +11,7 @@
 use serde::Serialize;
 
 /// The share of the measured strain above which the pseudo-strain is a warning.
-pub const SMALL_SHARE: f64 = 0.1;
+pub(crate) const SMALL_SHARE: f64 = 0.1;
 
 /// The out-of-plane bound of one front frame.
 #[derive(Clone, Debug, PartialEq, Serialize)]

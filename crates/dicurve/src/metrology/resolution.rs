@@ -59,10 +59,10 @@ use serde::Serialize;
 pub use super::uniform_subset::{uniform_subset_l10, UniformSubset, LOSS};
 
 /// Degree of the polynomial fitted to the amplitude ratio.
-pub const FIT_DEGREE: usize = 12;
+pub(crate) const FIT_DEGREE: usize = 12;
 
 /// Least number of ok centre-line points a fit needs (twice the coefficients).
-pub const MIN_POINTS: usize = 2 * (FIT_DEGREE + 1);
+pub(crate) const MIN_POINTS: usize = 2 * (FIT_DEGREE + 1);
 
 /// What a star measures on its centre line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -103,11 +103,11 @@ impl Quantity {
 /// departs from the model: on a noise-free fine-speckle star at 31 px, second order, the RMS
 /// of `m − r·reference` is 3.6e-3 px where the fan-out is under 0.2 rad, 8.2e-3 at 0.2–0.4,
 /// 1.4e-2 at 0.4–0.6 and 1.8e-2 at 0.6–0.8, where the ratio is also biased by +1 %.
-pub const MAX_FAN_OUT: f64 = 0.4;
+pub(crate) const MAX_FAN_OUT: f64 = 0.4;
 
 /// Least response of the model subset on the centre line, as a share of the true value, for a
 /// period to be sampled off the centre line (module docs).
-pub const MIN_RESPONSE: f64 = 0.5;
+pub(crate) const MIN_RESPONSE: f64 = 0.5;
 
 /// One ok sample point (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

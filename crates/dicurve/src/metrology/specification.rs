@@ -21,7 +21,7 @@ use serde::Serialize;
 use serde_json::{json, Value};
 
 /// What the table says where nothing is known.
-pub const NOT_GIVEN: &str = "not given";
+pub(crate) const NOT_GIVEN: &str = "not given";
 
 /// Which part of the table an entry belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

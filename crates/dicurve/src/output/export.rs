@@ -145,7 +145,7 @@ fn npy_header(descr: &str, shape: (usize, usize), data_len: usize) -> Vec<u8> {
 
 /// `.npy` bytes of a `(ny, nx)` array of little-endian f64 (`<f8`), the values written
 /// straight after the header.
-pub fn npy_f64(shape: (usize, usize), values: &[f64]) -> Vec<u8> {
+pub(crate) fn npy_f64(shape: (usize, usize), values: &[f64]) -> Vec<u8> {
     let mut out = npy_header("<f8", shape, 8 * values.len());
     for v in values {
         out.extend_from_slice(&v.to_le_bytes());
@@ -154,7 +154,7 @@ pub fn npy_f64(shape: (usize, usize), values: &[f64]) -> Vec<u8> {
 }
 
 /// `.npy` bytes of a `(ny, nx)` array of bytes (`|u1`).
-pub fn npy_u8(shape: (usize, usize), values: &[u8]) -> Vec<u8> {
+pub(crate) fn npy_u8(shape: (usize, usize), values: &[u8]) -> Vec<u8> {
     let mut out = npy_header("|u1", shape, values.len());
     out.extend_from_slice(values);
     out
@@ -477,7 +477,7 @@ pub type Files = Vec<(String, Vec<u8>)>;
 /// All requested outputs as (file name, bytes): `field.csv`, the NPY arrays, `field.vtk` and
 /// the PNG maps `exx.png`, `eyy.png`, `exy.png`, `status.png` (PNG needs the strain and the
 /// reference image), each file rendered as its own parallel job.
-pub fn render_outputs(o: &Outputs) -> Result<Files> {
+pub(crate) fn render_outputs(o: &Outputs) -> Result<Files> {
     use rayon::prelude::*;
     if o.formats.contains(&Format::Png) && (o.strain.is_none() || o.reference.is_none()) {
         return Err(Error::param(

@@ -22,10 +22,10 @@ use crate::output::export::FIELD_CSV_HEADER;
 use crate::strain::kinematics::GreenLagrange;
 
 /// The header of `field.csv` before the `subset_px` column: still read.
-pub const FIELD_CSV_HEADER_V2: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid,status,sigma_u_px,sigma_v_px,sigma_exx,sigma_eyy,sigma_exy";
+pub(crate) const FIELD_CSV_HEADER_V2: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid,status,sigma_u_px,sigma_v_px,sigma_exx,sigma_eyy,sigma_exy";
 
 /// The header of `field.csv` before the status and σ columns: still read.
-pub const FIELD_CSV_HEADER_V1: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid";
+pub(crate) const FIELD_CSV_HEADER_V1: &str = "x_px,y_px,u_px,v_px,exx,eyy,exy,zncc,valid";
 
 /// A parsed `field.csv`: the displacement field and the strain columns as stored (NaN where
 /// absent or invalid).
@@ -59,10 +59,10 @@ fn gcd(a: usize, b: usize) -> usize {
 
 /// At most this many grid points per data row: `field.csv` as dicurve writes it has a row for
 /// every grid point, and the grid (about 140 bytes a point) is allocated before the rows fill it.
-pub const MAX_POINTS_PER_ROW: usize = 16;
+pub(crate) const MAX_POINTS_PER_ROW: usize = 16;
 
 /// Grids of up to this many points may have fewer rows than [`MAX_POINTS_PER_ROW`] asks.
-pub const MIN_POINTS_LIMIT: usize = 65_536;
+pub(crate) const MIN_POINTS_LIMIT: usize = 65_536;
 
 /// An error (the reason) unless an `nx x ny` grid for `rows` data rows is within the limits:
 /// at most [`MAX_POINTS_PER_ROW`] points per row (or [`MIN_POINTS_LIMIT`] points), and at most

@@ -10,7 +10,7 @@ use crate::output::lock::{remove_stale_temps, temp_pid, OutputLock, LOCK};
 use std::path::{Component, Path, PathBuf};
 
 /// The marker file of an output folder.
-pub const MARKER: &str = ".dicurve-output";
+pub(crate) const MARKER: &str = ".dicurve-output";
 
 /// What a command is about to write and what it reads.
 #[derive(Clone, Debug)]
@@ -186,7 +186,7 @@ pub fn check_files(command: &str, outputs: &[(&str, &Path)], inputs: &[PathBuf])
 }
 
 /// The command named by the marker of `dir`, when it has one.
-pub fn marker_command(dir: &Path) -> Option<String> {
+pub(crate) fn marker_command(dir: &Path) -> Option<String> {
     let b = std::fs::read(dir.join(MARKER)).ok()?;
     let j: serde_json::Value = serde_json::from_slice(&b).ok()?;
     j["command"].as_str().map(String::from)

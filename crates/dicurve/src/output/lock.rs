@@ -14,7 +14,7 @@ use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// The lock file of an output folder.
-pub const LOCK: &str = ".dicurve-lock";
+pub(crate) const LOCK: &str = ".dicurve-lock";
 
 /// The held lock of an output folder; released (and the file emptied) on drop.
 #[derive(Debug)]
@@ -141,7 +141,7 @@ fn process_exists(pid: u32) -> bool {
 }
 
 /// The process id of a temporary file's name `.name.tmp-PID`, if it is one.
-pub fn temp_pid(name: &str) -> Option<u32> {
+pub(crate) fn temp_pid(name: &str) -> Option<u32> {
     if !name.starts_with('.') {
         return None;
     }
@@ -151,7 +151,7 @@ pub fn temp_pid(name: &str) -> Option<u32> {
 
 /// Removes the temporaries (`.name.tmp-PID`) in `dir` whose process no longer exists; those of
 /// live processes are left alone.
-pub fn remove_stale_temps(dir: &Path) {
+pub(crate) fn remove_stale_temps(dir: &Path) {
     if let Ok(rd) = std::fs::read_dir(dir) {
         for e in rd.flatten() {
             let n = e.file_name().to_string_lossy().to_string();

@@ -16,7 +16,7 @@ pub fn fixed(v: f64, decimals: usize, missing: &str) -> String {
 /// formatter: `v = m·2ᵉ`, so `v·10ᵈ = m·10ᵈ·2ᵉ` is an exact `u128` shifted right by `−e` bits,
 /// and the bits shifted out decide the rounding. Values of `|v| ≥ 2⁵²` and non-finite ones go
 /// through `write!`.
-pub fn push_fixed(s: &mut String, v: f64, decimals: u32) {
+pub(crate) fn push_fixed(s: &mut String, v: f64, decimals: u32) {
     use std::fmt::Write;
     debug_assert!(decimals <= 9);
     let bits = v.to_bits();
@@ -63,7 +63,7 @@ pub fn push_fixed(s: &mut String, v: f64, decimals: u32) {
 }
 
 /// Appends the decimal digits of `n`, exactly as `{n}` writes it.
-pub fn push_uint(s: &mut String, n: u64) {
+pub(crate) fn push_uint(s: &mut String, n: u64) {
     let mut buf = [0u8; 20];
     let mut i = buf.len();
     let mut n = n;
@@ -99,7 +99,7 @@ fn push_digits(s: &mut String, n: u64, width: u32) {
 /// decimal exponent of `|v| = m·2ᵉ`, `|v|·10^(decimals − d) = m·10^(decimals − d)·2ᵉ` is an
 /// exact `u128` shifted right by `−e` bits. Zero, non-finite values and those whose scaled
 /// value does not fit (`|v| ≥ 10^(decimals+1)`, or below about 1e-16) go through `write!`.
-pub fn push_scientific(s: &mut String, v: f64, decimals: u32) {
+pub(crate) fn push_scientific(s: &mut String, v: f64, decimals: u32) {
     use std::fmt::Write;
     let bits = v.to_bits();
     let negative = bits >> 63 == 1;
@@ -208,7 +208,7 @@ pub fn significant(v: f64, digits: usize) -> String {
 
 /// Four significant digits for people to read: trailing zeros dropped, `1.234e-4` style below
 /// 1e-3 and from 1e5 on.
-pub fn sig4(v: f64) -> String {
+pub(crate) fn sig4(v: f64) -> String {
     if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
         return format!("{v:.3e}");
     }
@@ -223,7 +223,7 @@ pub fn sig4(v: f64) -> String {
 
 /// A CSV field (RFC 4180): quoted, with inner quotes doubled, when it holds a comma, a quote
 /// or a line break; as it is otherwise.
-pub fn csv_field(s: &str) -> String {
+pub(crate) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

@@ -15,7 +15,7 @@ pub const HEADER: &str =
 
 /// The rows (with newlines) of one frame's readings; `gauge(name)` says whether a probe is an
 /// extensometer.
-pub fn probe_rows(
+pub(crate) fn probe_rows(
     file: &str,
     voltage_kv: Option<f64>,
     field_mv_per_m: Option<f64>,

@@ -101,7 +101,7 @@ pub struct RunTimes {
 }
 
 /// The `strain` part of the sidecars: window, order, method, VSG, scale and status counts.
-pub fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> Value {
+pub(crate) fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> Value {
     json!({
         "window": s.window, "order": s.order,
         "method": "least-squares polynomial over window x window grid points, derivative at the centre",
@@ -203,7 +203,10 @@ pub fn resolution_json(
 /// A noise floor as JSON: `pairs`, `pooled` ([`crate::metrology::NoiseStats`]) and, with a
 /// scale, `pooled_mm` (the pooled displacement figures in mm); `noise.json` and `process`'s
 /// `summary.json` share it.
-pub fn noise_floor_json(floor: &crate::metrology::NoiseFloor, px_per_mm: Option<f64>) -> Value {
+pub(crate) fn noise_floor_json(
+    floor: &crate::metrology::NoiseFloor,
+    px_per_mm: Option<f64>,
+) -> Value {
     let p = &floor.pooled;
     json!({
         "pairs": floor.pairs,
@@ -218,7 +221,7 @@ pub fn noise_floor_json(floor: &crate::metrology::NoiseFloor, px_per_mm: Option<
 }
 
 /// The content of `strain.json`: the strain recomputed from the field file `field_file`.
-pub fn strain_sidecar(
+pub(crate) fn strain_sidecar(
     field_file: &str,
     field: &Field,
     strain: &StrainField,
@@ -334,7 +337,7 @@ pub fn field_json_with(
 /// [`field_json_with`] before its timings are known: what takes the time (the frames'
 /// statistics, the specification table) is made here, side by side with the exports, and
 /// [`with_times`] adds the seconds of the writing once the exports are written.
-pub fn field_json_untimed(
+pub(crate) fn field_json_untimed(
     run: &FieldRun,
     (ref_stats, def_stats): (FrameStats, FrameStats),
 ) -> Value {
@@ -368,7 +371,7 @@ pub fn field_json_untimed(
 
 /// A [`field_json_untimed`] value completed: with `times`, the `timings` (load, correlation,
 /// strain, writing, points per second, threads); without, the solver's seconds left out.
-pub fn with_times(run: &FieldRun, mut v: Value, times: Option<&RunTimes>) -> Value {
+pub(crate) fn with_times(run: &FieldRun, mut v: Value, times: Option<&RunTimes>) -> Value {
     let c = run.correlation;
     let n = c.field.points.len();
     match times {

@@ -31,7 +31,7 @@ impl NamedStatus for StrainStatus {
 }
 
 /// The counts as `(name, count)` pairs, in the order given (a frame record's `status_counts`).
-pub fn status_counts_named<S: NamedStatus>(counts: &[(S, usize)]) -> Vec<(String, usize)> {
+pub(crate) fn status_counts_named<S: NamedStatus>(counts: &[(S, usize)]) -> Vec<(String, usize)> {
     counts
         .iter()
         .map(|&(s, k)| (s.status_name().to_string(), k))
@@ -40,7 +40,7 @@ pub fn status_counts_named<S: NamedStatus>(counts: &[(S, usize)]) -> Vec<(String
 
 /// The counts as a JSON object from name to count, in the order given (the `status_counts` of
 /// `field.json` and of its `strain` part).
-pub fn status_counts_json<S: NamedStatus>(
+pub(crate) fn status_counts_json<S: NamedStatus>(
     counts: &[(S, usize)],
 ) -> serde_json::Map<String, serde_json::Value> {
     status_counts_named(counts)

@@ -1,5 +1,5 @@
 //! Writing the result set of one correlated frame pair into a folder: the exports of the
-//! chosen formats ([`render_outputs`]) and the `field.json` sidecar ([`field_json`]), each file
+//! chosen formats ([`render_outputs`]) and the `field.json` sidecar ([`field_json`](crate::output::sidecar::field_json)), each file
 //! written atomically ([`crate::io::write_atomic`]), the sidecar last. `dicurve correlate` and
 //! `process` (per front frame) both call [`write_field_set`], so they write the same files.
 
@@ -18,7 +18,7 @@ use std::time::Instant;
 /// Writes the exports of `run` and its `field.json` into `dir` (created if missing).
 /// `times` are the caller's seconds for reading the frames and fitting the strain, written
 /// into `field.json` with the seconds of the writing; `None` leaves every timing out of it
-/// ([`field_json`]). Returns the names of the files written, in order.
+/// ([`field_json`](crate::output::sidecar::field_json)). Returns the names of the files written, in order.
 pub fn write_field_set(
     dir: &Path,
     run: &FieldRun,
@@ -107,7 +107,7 @@ pub fn write_strain_set(dir: &Path, s: &StrainSet) -> Result<Vec<String>> {
 }
 
 /// Writes named files into `dir`, each atomically; returns their names.
-pub fn write_files(dir: &Path, files: Files) -> Result<Vec<String>> {
+pub(crate) fn write_files(dir: &Path, files: Files) -> Result<Vec<String>> {
     // one I/O thread per file (a set of exports is a dozen files): each waits for its own
     // flush to the disk, and the flushes overlap instead of queueing behind the compute threads
     std::thread::scope(|scope| {

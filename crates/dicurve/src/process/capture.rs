@@ -59,7 +59,7 @@ pub use super::view::View;
 /// dielectric breakdown of the elastomers these actuators are made of (about 20–150 MV/m). A
 /// frame whose name reads higher is a warning and stays out of the model fit unless the
 /// manifest gives its voltage.
-pub const MAX_PLAUSIBLE_FIELD_MV_PER_M: f64 = 200.0;
+pub(crate) const MAX_PLAUSIBLE_FIELD_MV_PER_M: f64 = 200.0;
 
 impl CaptureFrame {
     /// Whether the frame's field came from its file name and is above
@@ -273,7 +273,7 @@ fn rel(dir: &Path, p: &Path) -> String {
 
 /// Reads a two-column numeric table (CSV or whitespace separated; lines that do not start with
 /// two numbers, such as headers and ABAQUS report banners, are skipped).
-pub fn read_table(path: &Path) -> Result<Vec<(f64, f64)>> {
+pub(crate) fn read_table(path: &Path) -> Result<Vec<(f64, f64)>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let rows = parse_table(&text);
     if rows.is_empty() {
@@ -286,7 +286,7 @@ pub fn read_table(path: &Path) -> Result<Vec<(f64, f64)>> {
 }
 
 /// The numeric rows of a table text (see [`read_table`]).
-pub fn parse_table(text: &str) -> Vec<(f64, f64)> {
+pub(crate) fn parse_table(text: &str) -> Vec<(f64, f64)> {
     text.lines()
         .filter_map(|l| {
             let mut it = l
@@ -301,7 +301,7 @@ pub fn parse_table(text: &str) -> Vec<(f64, f64)> {
 
 /// The 1-based lines of a table text that hold two numbers of which one is not finite (`nan`,
 /// `inf`): rows [`parse_table`] drops.
-pub fn non_finite_rows(text: &str) -> Vec<usize> {
+pub(crate) fn non_finite_rows(text: &str) -> Vec<usize> {
     text.lines()
         .enumerate()
         .filter_map(|(k, l)| {

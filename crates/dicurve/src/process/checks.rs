@@ -21,7 +21,7 @@ pub struct OutputCheck {
 /// A 64-bit hash of `bytes` (16 hex digits): FNV-1a over 8-byte little-endian words (the tail
 /// zero-padded) with the length mixed in last, about eight times as fast as byte-wise FNV-1a.
 /// Not cryptographic: it finds truncation and corruption, not tampering.
-pub fn content_hash(bytes: &[u8]) -> String {
+pub(crate) fn content_hash(bytes: &[u8]) -> String {
     const PRIME: u64 = 0x0000_0100_0000_01b3;
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut chunks = bytes.chunks_exact(8);

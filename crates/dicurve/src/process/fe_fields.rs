@@ -60,7 +60,7 @@ fn column_name(word: &str) -> Option<usize> {
 }
 
 /// The rows of a field table's text (module docs); `what` names it in errors.
-pub fn parse_field_rows(text: &str, what: &str) -> Result<Vec<[f64; 4]>> {
+pub(crate) fn parse_field_rows(text: &str, what: &str) -> Result<Vec<[f64; 4]>> {
     let err = |line: usize, msg: String| Error::Capture(format!("{what}: line {line}: {msg}"));
     let mut rows = Vec::new();
     let mut lines = Vec::new();
@@ -204,7 +204,7 @@ fn duplicate_nodes(rows: &[[f64; 4]], lines: &[usize], what: &str) -> Result<()>
 }
 
 /// Reads a field table (module docs).
-pub fn read_field_rows(path: &Path) -> Result<Vec<[f64; 4]>> {
+pub(crate) fn read_field_rows(path: &Path) -> Result<Vec<[f64; 4]>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     parse_field_rows(&text, &path.display().to_string())
 }

@@ -633,7 +633,7 @@ fn preview_png((w, h, rgb): (usize, usize, Vec<u8>), what: &str) -> Result<Vec<u
 }
 
 /// Width limit of the report's preview maps (px).
-pub const PREVIEW_WIDTH: usize = 820;
+pub(crate) const PREVIEW_WIDTH: usize = 820;
 
 /// A line name as a file-name part: ASCII letters, digits, `-` and `_` kept, others `_`.
 pub(super) fn sanitize(s: &str) -> String {

@@ -84,7 +84,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// What `process` (and `merge`) write at the top of the output folder.
-pub const OUTPUT_NAMES: [&str; 10] = [
+pub(crate) const OUTPUT_NAMES: [&str; 10] = [
     "capture.json",
     "summary.json",
     "report.html",

@@ -27,7 +27,7 @@ pub struct Parameter {
 }
 
 /// The `[actuator]` values the model fit uses (both width models), with their units.
-pub const FIT_KEYS: [(&str, &str); 12] = [
+pub(crate) const FIT_KEYS: [(&str, &str); 12] = [
     ("cells", "1"),
     ("cell_thickness_mm", "mm"),
     ("cover_thickness_mm", "mm"),
@@ -159,7 +159,11 @@ pub fn assumed(params: &[Parameter], fitted: bool, field_from_voltage: bool) -> 
 }
 
 /// The one warning naming the `assumed` values (with their values and units), or `None`.
-pub fn assumed_warning(params: &[Parameter], assumed: &[String], fitted: bool) -> Option<String> {
+pub(crate) fn assumed_warning(
+    params: &[Parameter],
+    assumed: &[String],
+    fitted: bool,
+) -> Option<String> {
     if assumed.is_empty() {
         return None;
     }

@@ -56,7 +56,7 @@ pub struct FrontResult {
     /// What each `[[probes]]` probe read ([`crate::strain::probes`]).
     #[serde(default)]
     pub probes: Vec<crate::strain::probes::ProbeReading>,
-    /// What the correlation warns about ([`Correlation::warnings`]): no point measured, or
+    /// What the correlation warns about ([`Correlation::warnings`](crate::correlate::Correlation::warnings)): no point measured, or
     /// fewer than half of them; empty when nothing is amiss.
     #[serde(default)]
     pub warnings: Vec<String>,
@@ -172,7 +172,7 @@ pub struct SideResult {
     /// Smoothing length of κ(s) (px of arc).
     #[serde(default, deserialize_with = "serde_nan::f64")]
     pub kappa_window_px: f64,
-    /// κ(s) every [`PROFILE_STEP_PX`] px of arc: (s px from the clamp face, κ 1/px).
+    /// κ(s) every [`PROFILE_STEP_PX`](super::side::PROFILE_STEP_PX) px of arc: (s px from the clamp face, κ 1/px).
     #[serde(default)]
     pub kappa_profile: Vec<[f64; 2]>,
     /// Mean curvature of the stiffeners and the strip between them (when stiffeners are given).

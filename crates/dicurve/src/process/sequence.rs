@@ -18,7 +18,7 @@ use std::cmp::Ordering;
 
 /// How many times the rest of the sequence's largest step a frame's steps must exceed to be
 /// a spike. A lost decimal separator gives a step of at least 9 times the true value.
-pub const SPIKE_RATIO: f64 = 5.0;
+pub(crate) const SPIKE_RATIO: f64 = 5.0;
 
 /// One piece of a file name: a number (digits with at most one `.`, `,` or `p` between
 /// digits, as in [`super::file_names`]) or a run of other characters (lower case).

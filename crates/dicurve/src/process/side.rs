@@ -21,12 +21,12 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Seed of the σ bootstrap's noise (the same for every frame: the σ is reproducible).
-pub const SIGMA_SEED: u64 = 0x51de_5eed;
+pub(crate) const SIGMA_SEED: u64 = 0x51de_5eed;
 
 /// Width limit of the overlay thumbnail (px).
-pub const THUMB_WIDTH: usize = 480;
+pub(crate) const THUMB_WIDTH: usize = 480;
 /// Arc length between the κ(s) samples the record keeps (px).
-pub const PROFILE_STEP_PX: f64 = 5.0;
+pub(crate) const PROFILE_STEP_PX: f64 = 5.0;
 
 /// Processes one side frame from its bytes; returns the record (written) and timings.
 pub(super) fn side_frame(

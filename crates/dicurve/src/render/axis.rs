@@ -6,7 +6,7 @@
 
 /// Axis ends and ticks spanning `lo..hi` at a step of 1, 2 or 5 x 10^k (about five steps);
 /// an empty range is widened to `lo ± 1`.
-pub fn linear_ticks(lo: f64, hi: f64) -> (f64, f64, Vec<f64>) {
+pub(crate) fn linear_ticks(lo: f64, hi: f64) -> (f64, f64, Vec<f64>) {
     let (lo, hi) = if hi > lo {
         (lo, hi)
     } else {
@@ -26,7 +26,7 @@ pub fn linear_ticks(lo: f64, hi: f64) -> (f64, f64, Vec<f64>) {
 }
 
 /// A tick label: at most 6 decimals, trailing zeros dropped, never `-0`.
-pub fn linear_label(v: f64) -> String {
+pub(crate) fn linear_label(v: f64) -> String {
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
     if s == "-0" {
@@ -38,7 +38,7 @@ pub fn linear_label(v: f64) -> String {
 
 /// Tick values inside a log range `(ln lo, ln hi)`: 1, 2, 5 x 10^k, or only the decades when the
 /// range spans more than two.
-pub fn log_ticks((lo, hi): (f64, f64)) -> Vec<f64> {
+pub(crate) fn log_ticks((lo, hi): (f64, f64)) -> Vec<f64> {
     let decades = (hi - lo) / 10f64.ln();
     let mantissas: &[f64] = if decades > 2.0 {
         &[1.0]
@@ -62,7 +62,7 @@ pub fn log_ticks((lo, hi): (f64, f64)) -> Vec<f64> {
 }
 
 /// A tick label: decimal notation from 1e-4 to 1e5, `me-k` / `meK` beyond.
-pub fn log_label(v: f64) -> String {
+pub(crate) fn log_label(v: f64) -> String {
     let k = v.log10().floor() as i32;
     if (-4..5).contains(&k) {
         let d = (-k).max(0) as usize;

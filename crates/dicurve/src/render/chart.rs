@@ -65,7 +65,7 @@ const BOTTOM: usize = 520;
 const SCALE: usize = 2;
 
 /// A distinguishable palette (Tableau 10).
-pub const PALETTE: [[u8; 3]; 11] = [
+pub(crate) const PALETTE: [[u8; 3]; 11] = [
     [31, 119, 180],
     [255, 127, 14],
     [44, 160, 44],
@@ -172,7 +172,7 @@ fn log_range(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
 }
 
 /// Draws the chart; returns the RGB buffer (WIDTH x HEIGHT).
-pub fn render_rgb(chart: &Chart) -> Vec<u8> {
+pub(crate) fn render_rgb(chart: &Chart) -> Vec<u8> {
     let mut cv = Canvas::new(WIDTH, HEIGHT);
     let black = [0, 0, 0];
     let grey = [215, 215, 215];
@@ -293,7 +293,7 @@ pub fn render_rgb(chart: &Chart) -> Vec<u8> {
 }
 
 /// The chart as an 8-bit RGB PNG.
-pub fn render_png(chart: &Chart) -> Result<Vec<u8>> {
+pub(crate) fn render_png(chart: &Chart) -> Result<Vec<u8>> {
     use image::ImageEncoder;
     let rgb = render_rgb(chart);
     let mut out = Vec::new();

@@ -64,18 +64,18 @@ fn glyph(c: char) -> [u8; 7] {
 }
 
 /// Width in px of `text` drawn at integer `scale` (6 px advance per character at scale 1).
-pub fn text_width(text: &str, scale: usize) -> usize {
+pub(crate) fn text_width(text: &str, scale: usize) -> usize {
     (text.chars().count() * 6).saturating_sub(1) * scale
 }
 
 /// Height in px of a line at `scale`.
-pub fn text_height(scale: usize) -> usize {
+pub(crate) fn text_height(scale: usize) -> usize {
     7 * scale
 }
 
 /// Draws `text` with its top-left corner at `(x, y)` into an RGB buffer of `width x height`,
 /// clipped to the buffer.
-pub fn draw_text(
+pub(crate) fn draw_text(
     rgb: &mut [u8],
     width: usize,
     height: usize,

@@ -35,7 +35,7 @@ use crate::render::font::{draw_text, text_height};
 use crate::render::strainmap::{fill, footprint, grey_canvas};
 
 /// The colour of a status on the map (see the table in the module documentation).
-pub fn colour_of(s: Status) -> [u8; 3] {
+pub(crate) fn colour_of(s: Status) -> [u8; 3] {
     match s {
         Status::Ok => [0, 158, 115],
         Status::OutsideMask => [140, 140, 140],
@@ -51,13 +51,13 @@ pub fn colour_of(s: Status) -> [u8; 3] {
 }
 
 /// The colour of a status as a CSS hex colour (`#009e73`), for the HTML report.
-pub fn css_colour(s: Status) -> String {
+pub(crate) fn css_colour(s: Status) -> String {
     let [r, g, b] = colour_of(s);
     format!("#{r:02x}{g:02x}{b:02x}")
 }
 
 /// The status of a [`Status::name`] (`"no-texture"`), if it is one.
-pub fn status_named(name: &str) -> Option<Status> {
+pub(crate) fn status_named(name: &str) -> Option<Status> {
     Status::ALL.iter().copied().find(|s| s.name() == name)
 }
 
@@ -119,7 +119,7 @@ fn swatch_origin(iw: usize, row: usize) -> (usize, usize) {
 
 /// The map as RGB bytes; returns (width, height, bytes). Width is the reference width plus the
 /// legend panel; height the reference height, or more when the legend needs it.
-pub fn status_map_rgb(reference: &Image, field: &Field) -> Result<(usize, usize, Vec<u8>)> {
+pub(crate) fn status_map_rgb(reference: &Image, field: &Field) -> Result<(usize, usize, Vec<u8>)> {
     let (iw, ih) = (reference.width(), reference.height());
     let g = field.grid;
     if field.points.len() != g.len() {

@@ -74,7 +74,7 @@ pub fn colour(t: f64) -> [u8; 3] {
 }
 
 /// The 1st and 99th percentile of the finite values, widened when (nearly) equal; None if none.
-pub fn colour_range(values: &[f64]) -> Option<(f64, f64)> {
+pub(crate) fn colour_range(values: &[f64]) -> Option<(f64, f64)> {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
     if v.is_empty() {
         return None;
@@ -142,7 +142,7 @@ pub enum MapBase<'a> {
 }
 
 /// [`strain_map_rgb`] over the reference or over the deformed frame ([`MapBase`]).
-pub fn strain_map_rgb_on(
+pub(crate) fn strain_map_rgb_on(
     base: MapBase,
     strain: &StrainField,
     component: StrainComponent,
@@ -199,7 +199,7 @@ pub fn strain_map_rgb_on(
 /// A map of any per-point value (NaN: none) drawn the same way as a strain map: the colour
 /// bar titled `title`, its labels the values times `label_factor` (1 for a value in its own
 /// unit). Returns (width, height, bytes).
-pub fn value_map_rgb(
+pub(crate) fn value_map_rgb(
     reference: &Image,
     g: &Grid,
     vals: &[f64],

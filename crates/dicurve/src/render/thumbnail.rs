@@ -5,7 +5,12 @@
 use crate::error::Result;
 
 /// `(w, h, rgb)` shrunk to at most `max_width` px wide.
-pub fn shrink_rgb(w: usize, h: usize, rgb: &[u8], max_width: usize) -> (usize, usize, Vec<u8>) {
+pub(crate) fn shrink_rgb(
+    w: usize,
+    h: usize,
+    rgb: &[u8],
+    max_width: usize,
+) -> (usize, usize, Vec<u8>) {
     let f = w.div_ceil(max_width.max(1)).max(1);
     if f == 1 {
         return (w, h, rgb.to_vec());

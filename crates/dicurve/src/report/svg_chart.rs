@@ -58,7 +58,7 @@ pub fn chart(title: &str, xlabel: &str, ylabel: &str, series: &[Series]) -> Stri
 
 /// [`chart`] with the x range `shade = (from, to, legend text)` shaded grey over the plot's
 /// height (clipped to the axis), with its own legend row.
-pub fn chart_shaded(
+pub(crate) fn chart_shaded(
     title: &str,
     xlabel: &str,
     ylabel: &str,

@@ -23,7 +23,7 @@ pub(crate) mod scalar;
 use crate::error::{Error, Result};
 
 /// Columns per block: the widest vector (AVX-512F, 16 `f32` lanes).
-pub const BLOCK: usize = 16;
+pub(crate) const BLOCK: usize = 16;
 
 /// The lane operations of a vector instruction set; `Self` is a zero-sized token that proves the
 /// CPU supports it (made only by [`Isa::run`]).
@@ -108,7 +108,7 @@ pub trait Lanes: Copy {
 /// [module docs](self) (the same value for every lane width; the `f64` adds cost nothing
 /// beside a pass and add no rounding of their own at `f32` precision).
 #[inline(always)]
-pub fn reduce<L: Lanes>(l: L, b: &L::Block) -> f64 {
+pub(crate) fn reduce<L: Lanes>(l: L, b: &L::Block) -> f64 {
     let mut c = [0.0f32; BLOCK];
     for (k, v) in b.as_ref().iter().enumerate() {
         // SAFETY: vector k fills columns kW .. (k + 1)W of the 16.
@@ -127,13 +127,13 @@ pub fn reduce<L: Lanes>(l: L, b: &L::Block) -> f64 {
 
 /// The lanes of vector `v` of a block whose 16-column mask is `m16` (bit `c` for column `c`).
 #[inline(always)]
-pub fn vector_bits<L: Lanes>(m16: u16, v: usize) -> u32 {
+pub(crate) fn vector_bits<L: Lanes>(m16: u16, v: usize) -> u32 {
     (u32::from(m16) >> (v * L::W)) & first_bits(L::W)
 }
 
 /// Lanes `l ≥ n` cleared from `bits` (the lanes of a vector inside a row of `n` columns).
 #[inline(always)]
-pub fn first_bits(n: usize) -> u32 {
+pub(crate) fn first_bits(n: usize) -> u32 {
     if n >= 32 {
         u32::MAX
     } else {

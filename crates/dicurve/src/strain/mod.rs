@@ -96,7 +96,7 @@ const MAX_TERMS: usize = 10;
 const KERNEL_CACHE: usize = 1024;
 
 /// Smallest accepted Cholesky pivot of the normal matrix relative to its diagonal entry.
-pub const MIN_PIVOT: f64 = 1e-6;
+pub(crate) const MIN_PIVOT: f64 = 1e-6;
 
 /// Strain settings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

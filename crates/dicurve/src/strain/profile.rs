@@ -167,7 +167,7 @@ impl ProfileLine {
 }
 
 /// The most samples (stations x samples across the band) a profile takes.
-pub const MAX_PROFILE_SAMPLES: usize = 10_000_000;
+pub(crate) const MAX_PROFILE_SAMPLES: usize = 10_000_000;
 
 /// (distance along the line in px, band-averaged value) pairs; see the module docs.
 pub fn line_profile(

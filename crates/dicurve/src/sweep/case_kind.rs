@@ -8,7 +8,7 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CaseKind {
-    /// Noise-free sub-pixel translations ([`SweepGrid::shifts`]): displacement bias.
+    /// Noise-free sub-pixel translations ([`SweepGrid::shifts`](super::SweepGrid::shifts)): displacement bias.
     Bias,
     /// Translation (0.3, 0.6) px at 0.5 % and 2 % image noise: displacement noise.
     Noise,
@@ -16,7 +16,7 @@ pub enum CaseKind {
     Strain,
     /// The stiffener boundary layer at 0.5 % noise: peak error.
     Layer,
-    /// Noise-free sinusoids ([`SweepGrid::periods`]): smallest period resolved.
+    /// Noise-free sinusoids ([`SweepGrid::periods`](super::SweepGrid::periods)): smallest period resolved.
     Sine,
 }
 

@@ -33,7 +33,7 @@ pub struct PatternStats {
 }
 
 /// Statistics of the central (at most 1024 x 1024 px) part of an image.
-pub fn pattern_stats(img: &Image) -> Result<PatternStats> {
+pub(crate) fn pattern_stats(img: &Image) -> Result<PatternStats> {
     let (w, h) = (img.width(), img.height());
     if w < 16 || h < 16 {
         return Err(Error::param(format!(

@@ -54,7 +54,7 @@ use crate::image::Image;
 use rayon::prelude::*;
 
 /// Salt of the spot centres' random streams, "SPOT".
-pub const SPOT_STREAM: u64 = 0x5350_4F54;
+pub(crate) const SPOT_STREAM: u64 = 0x5350_4F54;
 
 /// A speckle pattern: blobs (and optional saturating spots) over a rectangular domain, indexed
 /// by cells for fast evaluation.

@@ -21,11 +21,11 @@ pub(super) const CUTOFF_SIGMA2: f64 = 32.0;
 /// Largest |amplitude| that keeps the historic cut-off (the dense mode's random amplitudes).
 const HISTORIC_MAX_AMPLITUDE: f64 = 1.5;
 /// Truncation level (fraction of full scale) of a blob's term for larger amplitudes and spots.
-pub const TRUNCATION: f64 = 1e-7;
+pub(crate) const TRUNCATION: f64 = 1e-7;
 
 /// Cut-off radius² of a blob of amplitude `a`, in units of its σ² (module docs).
 /// `historic`: |a| ≤ 1.5 keeps 32σ²; otherwise `max(32, 2 ln(|a| / 1e-7))`.
-pub fn cutoff_sigma2(amplitude: f64, historic: bool) -> f64 {
+pub(crate) fn cutoff_sigma2(amplitude: f64, historic: bool) -> f64 {
     let a = amplitude.abs();
     if historic && a <= HISTORIC_MAX_AMPLITUDE {
         CUTOFF_SIGMA2

@@ -197,7 +197,7 @@ fn ln_gamma(x: f64) -> f64 {
 /// the probability that a Poisson sum of Gaussian blobs of peak A and intensity λ = 2πρ⟨σ²⟩
 /// stays below θA.
 #[cfg(test)]
-pub fn dickman_cdf(lambda: f64, theta: f64) -> f64 {
+pub(crate) fn dickman_cdf(lambda: f64, theta: f64) -> f64 {
     (lambda * (theta.ln() - EULER_GAMMA) - ln_gamma(1.0 + lambda)).exp()
 }
 

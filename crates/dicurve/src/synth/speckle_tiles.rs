@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::rng::Rng;
 
 /// Side of a tile of the reference plane (px).
-pub const TILE_PX: f64 = 64.0;
+pub(crate) const TILE_PX: f64 = 64.0;
 
 /// The most points a domain may hold (about 5e7, several GB of blobs).
 const MAX_POINTS: f64 = 5e7;
@@ -39,7 +39,7 @@ fn poisson(rng: &mut Rng, lambda: f64) -> usize {
 /// The points of every tile that `domain = [x0, y0, x1, y1]` touches, at `density` per px²,
 /// tile by tile (rows of tiles top to bottom, left to right): `make(x, y, rng)` turns a point
 /// and its tile's stream (for further draws) into an item. `what` names the items in errors.
-pub fn tiled_points<T>(
+pub(crate) fn tiled_points<T>(
     seed: u64,
     salt: u64,
     density: f64,
