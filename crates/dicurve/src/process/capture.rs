@@ -450,24 +450,14 @@ fn no_reference(dir: &Path, considered: &[&CaptureFrame]) -> String {
     )
 }
 
-/// Resolves the capture in `dir` (see the module docs).
-pub fn resolve(dir: &Path) -> Result<Capture> {
-    resolve_with(dir, None)
-}
-
-/// [`resolve`], with the reference front frame named by the caller (a path relative to the
-/// capture folder, or one that starts with it), over any manifest flag or 0 V frame.
-pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
-    resolve_with_scale(dir, reference, None)
-}
-
-/// [`resolve_with`], with the image scale (px/mm) given by the caller (`--px-per-mm`) over
-/// the manifest's `scale_px_per_mm`; its source is recorded as `--px-per-mm`.
-pub fn resolve_with_scale(
+/// The capture's manifest as read (`None` without one) and its text (for line numbers); the
+/// settings in force (the manifest's, else the defaults; the caller's scale over its own); and
+/// the warning for a `capture.toml` that is not a readable file. An error for a nonsense scale,
+/// a `dir` that is not a folder or a manifest that does not parse.
+fn read_manifest(
     dir: &Path,
-    reference: Option<&Path>,
     px_per_mm: Option<f64>,
-) -> Result<Capture> {
+) -> Result<(Option<Manifest>, String, Manifest, Vec<String>)> {
     if let Some(s) = px_per_mm {
         if !(s > 0.0 && s.is_finite()) {
             return Err(Error::param(format!(
@@ -503,6 +493,94 @@ pub fn resolve_with_scale(
             }
         ));
     }
+    Ok((manifest, text, m, warnings))
+}
+
+/// Each `[[frames]]` entry's file resolved (links and `./`, `../` followed) with the entry's
+/// index; an error naming both entries when two list the same file.
+fn listed_once(dir: &Path, m: &Manifest, text: &str) -> Result<Vec<(PathBuf, usize)>> {
+    // the same file twice (also through `./`, `../` or a link) is an error naming both
+    let mut seen: Vec<(PathBuf, usize)> = Vec::new();
+    for (i, f) in m.frames.iter().enumerate() {
+        let resolved = crate::output::guard::resolve_path(&dir.join(&f.file));
+        if let Some((_, j)) = seen.iter().find(|(p, _)| *p == resolved) {
+            let first = &m.frames[*j].file;
+            return Err(Error::Manifest {
+                line: find_key(text, &format!("frames[{i}]"), "file"),
+                key: format!("frames[{i}].file"),
+                reason: format!(
+                    "{} is {}, at line {} (frames[{j}]): list each frame once",
+                    f.file.display(),
+                    if first == &f.file {
+                        "listed twice, first".to_string()
+                    } else {
+                        format!("the file {} again, listed first", first.display())
+                    },
+                    find_key(text, &format!("frames[{j}]"), "file")
+                ),
+            });
+        }
+        seen.push((resolved, i));
+    }
+    Ok(seen)
+}
+
+/// What discovery finds: the images in `front/` and `side/` (any letter case), with their view;
+/// without those folders and without a listing, the images at the top of the folder (views
+/// from content), the mask left out.
+fn discover(
+    dir: &Path,
+    m: &Manifest,
+    mask: Option<&PathBuf>,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<(PathBuf, Option<View>, &'static str)>> {
+    // what discovery finds: the images in front/ and side/ (any letter case); without those
+    // folders and without a listing, the images at the top of the folder (views from content)
+    let mut found: Vec<(PathBuf, Option<View>, &'static str)> = Vec::new();
+    let (fd, sd) = (view_folder(dir, "front")?, view_folder(dir, "side")?);
+    if fd.is_some() || sd.is_some() {
+        for (d, v, from) in [
+            (fd, View::Front, "front/ folder"),
+            (sd, View::Side, "side/ folder"),
+        ] {
+            if let Some(d) = d {
+                warn_dangling(dir, &d, warnings);
+                for p in images_in(&d)? {
+                    found.push((p, Some(v), from));
+                }
+            }
+        }
+    } else if m.frames.is_empty() {
+        warn_dangling(dir, dir, warnings);
+        for p in images_in(dir)? {
+            if Some(&p) == mask || p.file_stem().and_then(|s| s.to_str()) == Some("mask") {
+                continue;
+            }
+            found.push((p, None, "content"));
+        }
+    }
+    Ok(found)
+}
+
+/// Resolves the capture in `dir` (see the module docs).
+pub fn resolve(dir: &Path) -> Result<Capture> {
+    resolve_with(dir, None)
+}
+
+/// [`resolve`], with the reference front frame named by the caller (a path relative to the
+/// capture folder, or one that starts with it), over any manifest flag or 0 V frame.
+pub fn resolve_with(dir: &Path, reference: Option<&Path>) -> Result<Capture> {
+    resolve_with_scale(dir, reference, None)
+}
+
+/// [`resolve_with`], with the image scale (px/mm) given by the caller (`--px-per-mm`) over
+/// the manifest's `scale_px_per_mm`; its source is recorded as `--px-per-mm`.
+pub fn resolve_with_scale(
+    dir: &Path,
+    reference: Option<&Path>,
+    px_per_mm: Option<f64>,
+) -> Result<Capture> {
+    let (manifest, text, m, mut warnings) = read_manifest(dir, px_per_mm)?;
     let act = &m.actuator;
     // a frame as found or listed, before its view is known from content
     struct Raw {
@@ -539,54 +617,8 @@ pub fn resolve_with_scale(
         }
     };
     let mask = m.dic.mask.as_ref().map(|p| dir.join(p));
-    // the same file twice (also through `./`, `../` or a link) is an error naming both
-    let mut seen: Vec<(PathBuf, usize)> = Vec::new();
-    for (i, f) in m.frames.iter().enumerate() {
-        let resolved = crate::output::guard::resolve_path(&dir.join(&f.file));
-        if let Some((_, j)) = seen.iter().find(|(p, _)| *p == resolved) {
-            let first = &m.frames[*j].file;
-            return Err(Error::Manifest {
-                line: find_key(&text, &format!("frames[{i}]"), "file"),
-                key: format!("frames[{i}].file"),
-                reason: format!(
-                    "{} is {}, at line {} (frames[{j}]): list each frame once",
-                    f.file.display(),
-                    if first == &f.file {
-                        "listed twice, first".to_string()
-                    } else {
-                        format!("the file {} again, listed first", first.display())
-                    },
-                    find_key(&text, &format!("frames[{j}]"), "file")
-                ),
-            });
-        }
-        seen.push((resolved, i));
-    }
-    // what discovery finds: the images in front/ and side/ (any letter case); without those
-    // folders and without a listing, the images at the top of the folder (views from content)
-    let mut found: Vec<(PathBuf, Option<View>, &'static str)> = Vec::new();
-    let (fd, sd) = (view_folder(dir, "front")?, view_folder(dir, "side")?);
-    if fd.is_some() || sd.is_some() {
-        for (d, v, from) in [
-            (fd, View::Front, "front/ folder"),
-            (sd, View::Side, "side/ folder"),
-        ] {
-            if let Some(d) = d {
-                warn_dangling(dir, &d, &mut warnings);
-                for p in images_in(&d)? {
-                    found.push((p, Some(v), from));
-                }
-            }
-        }
-    } else if m.frames.is_empty() {
-        warn_dangling(dir, dir, &mut warnings);
-        for p in images_in(dir)? {
-            if Some(&p) == mask.as_ref() || p.file_stem().and_then(|s| s.to_str()) == Some("mask") {
-                continue;
-            }
-            found.push((p, None, "content"));
-        }
-    }
+    let seen = listed_once(dir, &m, &text)?;
+    let found = discover(dir, &m, mask.as_ref(), &mut warnings)?;
     let found_resolved: Vec<PathBuf> = found
         .iter()
         .map(|(p, _, _)| crate::output::guard::resolve_path(p))
@@ -930,7 +962,7 @@ pub fn resolve_with_scale(
     // every file the capture reads, for the output folder's rules
     let mut inputs: Vec<PathBuf> = Vec::new();
     if manifest.is_some() {
-        inputs.push(mpath.clone());
+        inputs.push(dir.join("capture.toml"));
     }
     inputs.extend(frames.iter().map(|(f, ..)| dir.join(&f.file)));
     inputs.extend(mask.iter().cloned());
