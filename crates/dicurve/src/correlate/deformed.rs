@@ -28,12 +28,11 @@ pub(super) struct Deformed {
     pub(super) noise: NoiseEstimate,
     /// Exclusion codes per pixel, `None` when nothing is excluded.
     pub(super) excluded: Option<Vec<u8>>,
-    /// The summed-area table of `excluded` ([`super::occupancy`]), `None` with it.
-    pub(super) occupancy: Option<Occupancy>,
+    /// The summed-area table of `excluded` ([`super::occupancy`]), current while `excluded`
+    /// is `Some` ([`Deformed::occupancy`]); its buffer is kept for the next frame.
+    table: Occupancy,
     /// The quiet-pixel test's buffers, kept for the next frame.
     plain: PlainScratch,
-    /// The table's buffer while `excluded` is `None`.
-    spare_table: Option<Occupancy>,
 }
 
 impl Deformed {
@@ -56,9 +55,8 @@ impl Deformed {
                 blocks: 0,
             },
             excluded: None,
-            occupancy: None,
+            table: Occupancy::new(&[], 0, 0),
             plain: PlainScratch::default(),
-            spare_table: None,
         }
     }
 
@@ -78,16 +76,16 @@ impl Deformed {
             },
         );
         self.noise = noise;
-        let table = self.occupancy.take().or_else(|| self.spare_table.take());
-        match &excluded {
-            Some(e) => {
-                let mut o = table.unwrap_or_else(|| Occupancy::new(&[], 0, 0));
-                o.refill_of(e, deformed.width(), deformed.height(), |v| v != 0);
-                self.occupancy = Some(o);
-            }
-            None => self.spare_table = table,
+        if let Some(e) = &excluded {
+            self.table
+                .refill_of(e, deformed.width(), deformed.height(), |v| v != 0);
         }
         self.excluded = excluded;
         Ok(())
+    }
+
+    /// The summed-area table of the exclusion map, `None` when nothing is excluded.
+    pub(super) fn occupancy(&self) -> Option<&Occupancy> {
+        self.excluded.as_ref().map(|_| &self.table)
     }
 }

@@ -115,10 +115,8 @@ pub(super) fn exclusion_map(
 }
 
 /// The deformed frame's exclusions: [`EX_SATURATED`], [`EX_PLAIN`] and [`EX_PATCH`] pixels
-/// ([`super::plain`]);
-/// `None` when there are none.
-/// `ex` is the buffer to reuse (the previous frame's map of a sequence), `scratch` the
-/// quiet-pixel test's.
+/// ([`super::plain`]); `None` when there are none. `ex` is the buffer to reuse (the previous
+/// frame's map of a sequence), `scratch` the plain-region map's.
 pub(super) fn deformed_map(
     deformed: &Image,
     noise: f64,

@@ -339,7 +339,7 @@ fn correlate_with(
         reference: sref,
         deformed: sdef,
         occupancy: prepared.occupancy.as_ref(),
-        occupancy_def: def.occupancy.as_ref(),
+        occupancy_def: def.occupancy(),
         occupancy_plain: prepared.occupancy_plain.as_ref(),
         excluded,
         excluded_def,
