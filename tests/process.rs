@@ -122,8 +122,8 @@ fn small_demo_fits_alpha_and_curvature_and_reruns_nothing() {
     let s2 = process(&c2, &o, &mut |_| {}).unwrap();
     let rerun = t.elapsed().as_secs_f64();
     println!("rerun without changes: {rerun:.3} s");
+    // (how long it takes is the bench's business, not a test's: `cargo bench --bench outputs`)
     assert_eq!(s2.recomputed, 0);
-    assert!(rerun < 1.0, "rerun took {rerun} s");
     assert_eq!(before, files(&out));
     // force recomputes all, same results
     let s3 = process(

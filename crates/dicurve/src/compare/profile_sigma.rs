@@ -24,9 +24,20 @@
 //! through the bootstrap it is carried into every station and metric. Points without a finite σ are left
 //! unperturbed and counted ([`ProfileSigma::unperturbed`]).
 //!
-//! Only the region of the field that the profile reads is perturbed and refitted
-//! ([`super::footprint::region`]). Each sample draws from its own stream `(seed, sample)`, so the
-//! result is the same for every thread count.
+//! Only the region of the field that the profile reads is perturbed ([`super::footprint::region`]).
+//! Each sample draws from its own stream `(seed, sample)`, so the result is the same for every
+//! thread count.
+//!
+//! **How a sample is computed without refitting.** The strain fit is linear in v, so a sample's
+//! gradient at a point is the measured one plus the fit's sparse operator applied to the
+//! perturbation ([`crate::strain::GradientOperator`]: the same windows and kernels as
+//! [`compute_strain`]); only E_yy of the points the profile reads goes through the strain
+//! measure again, and the profile is a fixed weighted sum of those values (the line's sampling
+//! folded into one weight per grid point, `strain::profile::Band::weights`). The ±1 pixels are
+//! bits of 64-bit words, and a subset's sum is read from per-column running sums of the rows'
+//! population counts. Equal, up to rounding, to perturbing the field, running
+//! [`compute_strain`] and [`ProfileLine::sample`] on it (the earlier method: σ within 1e-5
+//! relative on the demo), at about a fifth of its instructions.
 
 use super::footprint::{crop, region};
 use super::{serde_nan, ProfileMetrics};
@@ -35,7 +46,7 @@ use crate::field::Field;
 use crate::rng::Rng;
 use crate::stats::percentile;
 use crate::strain::profile::{ProfileComponent, ProfileLine};
-use crate::strain::{compute_strain, StrainOptions};
+use crate::strain::{compute_strain, GradientOperator, StrainOptions};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -99,31 +110,88 @@ impl ProfileSigma {
     }
 }
 
-/// A ±1 pixel field's summed-area table over a `w x h` pixel box.
-fn summed_signs(rng: &mut Rng, w: usize, h: usize, table: &mut Vec<i32>) {
-    let stride = w + 1;
-    table.clear();
-    table.resize(stride * (h + 1), 0);
-    for y in 0..h {
-        let mut run = 0i32;
-        let mut bits = 0u64;
-        for x in 0..w {
-            if x % 64 == 0 {
-                bits = rng.next_u64();
-            }
-            run += if bits & 1 == 1 { 1 } else { -1 };
-            bits >>= 1;
-            let above = table[y * stride + x + 1];
-            table[(y + 1) * stride + x + 1] = above + run;
-        }
-    }
+/// A ±1 pixel field over a `w x h` pixel box, one bit per pixel (1: +1), row by row in 64-bit
+/// words: bit `x % 64` of word `x / 64` of row y, the words drawn in row order.
+struct SignRows {
+    words: usize,
+    bits: Vec<u64>,
 }
 
-/// Sum of the table's pixels over columns `x0..x1`, rows `y0..y1` (box-relative).
-#[inline]
-fn box_sum(table: &[i32], stride: usize, x0: usize, y0: usize, x1: usize, y1: usize) -> i32 {
-    table[y1 * stride + x1] - table[y0 * stride + x1] - table[y1 * stride + x0]
-        + table[y0 * stride + x0]
+impl SignRows {
+    fn new() -> Self {
+        SignRows {
+            words: 0,
+            bits: Vec::new(),
+        }
+    }
+
+    /// Draws the field of a `w x h` box from `rng`.
+    fn fill(&mut self, rng: &mut Rng, w: usize, h: usize) {
+        self.words = w.div_ceil(64);
+        self.bits.clear();
+        self.bits
+            .extend((0..self.words * h).map(|_| rng.next_u64()));
+    }
+
+    /// Sum of the pixel values over columns `x0..x1`, rows `y0..y1` (box-relative, non-empty).
+    #[cfg(test)]
+    fn box_sum(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> i32 {
+        let (w0, w1) = (x0 / 64, (x1 - 1) / 64);
+        let head = !0u64 << (x0 % 64);
+        let tail = !0u64 >> (63 - (x1 - 1) % 64);
+        let mut ones = 0u32;
+        for row in self.bits.chunks_exact(self.words).take(y1).skip(y0) {
+            ones += if w0 == w1 {
+                (row[w0] & head & tail).count_ones()
+            } else {
+                (row[w0] & head).count_ones()
+                    + row[w0 + 1..w1].iter().map(|b| b.count_ones()).sum::<u32>()
+                    + (row[w1] & tail).count_ones()
+            };
+        }
+        2 * ones as i32 - ((x1 - x0) * (y1 - y0)) as i32
+    }
+
+    /// The running sums of the rows' sums over columns `x0..x1` (non-empty): `out[y]` is the sum
+    /// over rows `0..y`, so the box `x0..x1 x y0..y1` sums to `out[y1] − out[y0]`. Integer
+    /// counts, so the CPU's population count instruction (where it has one) gives the same sums.
+    fn column_prefix(&self, x0: usize, x1: usize, out: &mut Vec<i32>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("popcnt") {
+            // SAFETY: the CPU has the instruction (checked just above).
+            return unsafe { self.column_prefix_popcnt(x0, x1, out) };
+        }
+        self.column_prefix_any(x0, x1, out)
+    }
+
+    /// [`Self::column_prefix`] compiled with the population count instruction.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "popcnt")]
+    unsafe fn column_prefix_popcnt(&self, x0: usize, x1: usize, out: &mut Vec<i32>) {
+        self.column_prefix_any(x0, x1, out)
+    }
+
+    #[inline(always)]
+    fn column_prefix_any(&self, x0: usize, x1: usize, out: &mut Vec<i32>) {
+        let (w0, w1) = (x0 / 64, (x1 - 1) / 64);
+        let head = !0u64 << (x0 % 64);
+        let tail = !0u64 >> (63 - (x1 - 1) % 64);
+        let width = (x1 - x0) as i32;
+        out.clear();
+        out.push(0);
+        let mut run = 0i32;
+        for row in self.bits.chunks_exact(self.words.max(1)) {
+            let ones = if w0 == w1 {
+                (row[w0] & head & tail).count_ones()
+            } else {
+                (row[w0] & head).count_ones()
+                    + row[w0 + 1..w1].iter().map(|b| b.count_ones()).sum::<u32>()
+                    + (row[w1] & tail).count_ones()
+            };
+            run += 2 * ones as i32 - width;
+            out.push(run);
+        }
+    }
 }
 
 /// Half the central 68.3 % interval of the finite values (module docs); NaN when fewer than
@@ -190,32 +258,87 @@ pub fn profile_sigma(
     if bw.saturating_mul(bh) > 200_000_000 {
         return Err(Error::param("profile σ: the line's band is too large"));
     }
+    // the strain fit is linear in v: a sample's gradient is the measured one plus the fit's
+    // operator applied to its perturbation; only the points the profile reads go through the
+    // measure again, and the profile is their weighted sum
+    let e0 = compute_strain(&base, strain, subset)?;
+    let op = GradientOperator::of(&base, strain)?;
+    let eyy0 = ProfileComponent::Eyy.values_from_strain(&base, &e0);
+    let band = line.band(&sub)?;
+    let weights = band.weights(&sub, |k| eyy0[k].is_finite());
+    let mut read: Vec<usize> = weights.iter().flatten().map(|t| t.0).collect();
+    read.sort_unstable();
+    read.dedup();
     let draws: Vec<(Vec<f64>, ProfileMetrics)> = (0..samples)
         .into_par_iter()
-        .map(|s| -> Result<(Vec<f64>, ProfileMetrics)> {
-            let mut rng = Rng::stream(seed, s as u64);
-            let mut tv = Vec::new();
-            summed_signs(&mut rng, bw, bh, &mut tv);
-            let mut f = base.clone();
-            for (k, p) in f.points.iter_mut().enumerate() {
-                if !(p.is_ok() && p.sigma_u.is_finite() && p.sigma_v.is_finite()) {
-                    continue;
+        .map_init(
+            || {
+                let (sides, prefixes) = (Vec::<usize>::new(), Vec::<Vec<i32>>::new());
+                (
+                    SignRows::new(),
+                    sides,
+                    prefixes,
+                    vec![0.0; base.points.len()],
+                    eyy0.clone(),
+                )
+            },
+            |(signs, sides, prefixes, dv, eyy), s| -> (Vec<f64>, ProfileMetrics) {
+                let mut rng = Rng::stream(seed, s as u64);
+                signs.fill(&mut rng, bw, bh);
+                // the points of a grid column share their pixel columns (per subset side)
+                for i in 0..sub.nx {
+                    sides.clear();
+                    for j in 0..sub.ny {
+                        let k = j * sub.nx + i;
+                        let p = &base.points[k];
+                        dv[k] = 0.0;
+                        if !(p.is_ok() && p.sigma_u.is_finite() && p.sigma_v.is_finite()) {
+                            continue;
+                        }
+                        let (x, y) = sub.position_of(k);
+                        let l = side(p);
+                        let h = l / 2;
+                        let (bx, by) = (x - h - x_lo, y - h - y_lo);
+                        let at = match sides.iter().position(|&q| q == l) {
+                            Some(at) => at,
+                            None => {
+                                if prefixes.len() == sides.len() {
+                                    prefixes.push(Vec::new());
+                                }
+                                signs.column_prefix(bx, bx + l, &mut prefixes[sides.len()]);
+                                sides.push(l);
+                                sides.len() - 1
+                            }
+                        };
+                        let sv = f64::from(prefixes[at][by + l] - prefixes[at][by]);
+                        dv[k] = p.sigma_v * sv / l as f64;
+                    }
                 }
-                let (x, y) = sub.position_of(k);
-                let l = side(p);
-                let h = l / 2;
-                let (bx, by) = (x - h - x_lo, y - h - y_lo);
-                let (ex, ey) = (bx + l, by + l);
-                let sv = f64::from(box_sum(&tv, bw + 1, bx, by, ex, ey));
-                p.warp.v += p.sigma_v * sv / l as f64;
-            }
-            let e = compute_strain(&f, strain, subset)?;
-            let eyy = ProfileComponent::Eyy.values_from_strain(&f, &e);
-            let prof = line.sample(&sub, &eyy)?;
-            let m = metric_of(&prof);
-            Ok((prof.into_iter().map(|p| p.1).collect(), m))
-        })
-        .collect::<Result<_>>()?;
+                for &k in &read {
+                    let (dvx, dvy) = op.apply(k, dv);
+                    let mut g = e0.gradients[k];
+                    g.vx += dvx;
+                    g.vy += dvy;
+                    eyy[k] = strain.measure.of(&g).eyy;
+                }
+                let prof: Vec<(f64, f64)> = band
+                    .dists
+                    .iter()
+                    .zip(&weights)
+                    .map(|(&d, w)| {
+                        let v = if w.is_empty() {
+                            f64::NAN
+                        } else {
+                            w.iter().map(|&(k, wgt)| wgt * eyy[k]).sum()
+                        };
+                        (d, v)
+                    })
+                    .collect();
+                let m = metric_of(&prof);
+                (prof.into_iter().map(|p| p.1).collect(), m)
+            },
+        )
+        .collect();
     let stations = draws.first().map_or(0, |d| d.0.len());
     let half = samples.div_ceil(2);
     let metric = |f: fn(&ProfileMetrics) -> f64| std_of(draws.iter().map(|d| f(&d.1)), half);
@@ -263,18 +386,54 @@ mod tests {
     }
 
     #[test]
+    fn box_sums_count_the_signs_inside_the_box() {
+        let (w, h) = (200, 9);
+        let mut t = SignRows::new();
+        t.fill(&mut Rng::stream(5, 0), w, h);
+        let pixel = |x: usize, y: usize| -> i32 {
+            if t.bits[y * t.words + x / 64] >> (x % 64) & 1 == 1 {
+                1
+            } else {
+                -1
+            }
+        };
+        for (x0, x1) in [
+            (0, 1),
+            (3, 64),
+            (63, 65),
+            (60, 130),
+            (0, 200),
+            (128, 129),
+            (70, 199),
+        ] {
+            for (y0, y1) in [(0, 1), (2, 9), (0, 9)] {
+                let want: i32 = (y0..y1)
+                    .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+                    .map(|(x, y)| pixel(x, y))
+                    .sum();
+                assert_eq!(t.box_sum(x0, y0, x1, y1), want, "{x0}..{x1} x {y0}..{y1}");
+                let mut prefix = Vec::new();
+                t.column_prefix(x0, x1, &mut prefix);
+                assert_eq!(prefix[y1] - prefix[y0], want, "{x0}..{x1} x {y0}..{y1}");
+                t.column_prefix_any(x0, x1, &mut prefix);
+                assert_eq!(prefix[y1] - prefix[y0], want, "{x0}..{x1} x {y0}..{y1}");
+            }
+        }
+    }
+
+    #[test]
     fn simulated_point_noise_has_the_overlap_correlation() {
         // the box sums of neighbouring points at Δ = 7 px, L = 15 px share 8/15 of their columns
         let (w, h) = (200, 40);
-        let mut t = Vec::new();
+        let mut t = SignRows::new();
         let (mut s00, mut s01, mut s11) = (0.0, 0.0, 0.0);
         let n = 400;
         for s in 0..n {
             let mut rng = Rng::stream(3, s);
-            summed_signs(&mut rng, w, h, &mut t);
+            t.fill(&mut rng, w, h);
             for x in (0..w - 30).step_by(23) {
-                let a = f64::from(box_sum(&t, w + 1, x, 5, x + 15, 20)) / 15.0;
-                let b = f64::from(box_sum(&t, w + 1, x + 7, 5, x + 22, 20)) / 15.0;
+                let a = f64::from(t.box_sum(x, 5, x + 15, 20)) / 15.0;
+                let b = f64::from(t.box_sum(x + 7, 5, x + 22, 20)) / 15.0;
                 s00 += a * a;
                 s11 += b * b;
                 s01 += a * b;

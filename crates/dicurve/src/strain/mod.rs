@@ -79,6 +79,7 @@ pub mod kinematics;
 pub mod measure;
 pub(crate) mod probes;
 pub mod profile;
+mod window_fit;
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid};
@@ -87,13 +88,11 @@ use crate::strain::kinematics::{Gradient, GradientVariance, GreenLagrange};
 pub use crate::strain::measure::StrainMeasure;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+pub(crate) use window_fit::GradientOperator;
+use window_fit::{Basis, WindowCache};
 
 /// Largest polynomial order supported (10 terms).
 pub const MAX_ORDER: usize = 3;
-const MAX_TERMS: usize = 10;
-
-/// Partial-window kernels kept per worker (each at most 2 x 225 values).
-const KERNEL_CACHE: usize = 1024;
 
 /// Smallest accepted Cholesky pivot of the normal matrix relative to its diagonal entry.
 pub(crate) const MIN_PIVOT: f64 = 1e-6;
@@ -304,115 +303,6 @@ impl UncertaintySummary {
     }
 }
 
-/// The polynomial basis on one window: exponents and basis values at every window offset.
-struct Basis {
-    h: usize,
-    w: usize,
-    terms: usize,
-    /// Basis values per window position (row-major over dj, di).
-    phi: Vec<[f64; MAX_TERMS]>,
-}
-
-impl Basis {
-    fn new(opts: &StrainOptions) -> Basis {
-        let h = opts.window / 2;
-        let w = opts.window;
-        let mut exps = Vec::new();
-        for d in 0..=opts.order {
-            for b in 0..=d {
-                exps.push((d - b, b));
-            }
-        }
-        let s = h as f64;
-        let mut phi = Vec::with_capacity(w * w);
-        for dj in 0..w {
-            for di in 0..w {
-                let xi = (di as f64 - s) / s;
-                let eta = (dj as f64 - s) / s;
-                let mut row = [0.0; MAX_TERMS];
-                for (t, &(a, b)) in exps.iter().enumerate() {
-                    row[t] = xi.powi(a as i32) * eta.powi(b as i32);
-                }
-                phi.push(row);
-            }
-        }
-        Basis {
-            h,
-            w,
-            terms: exps.len(),
-            phi,
-        }
-    }
-
-    /// Derivative kernels (∂/∂ξ, ∂/∂η at the centre) over the window positions `present`, or
-    /// None when the points are too few or badly spread.
-    fn kernels(&self, present: &[usize], kx: &mut Vec<f64>, ky: &mut Vec<f64>) -> bool {
-        let t = self.terms;
-        kx.clear();
-        ky.clear();
-        if present.len() < t + 2 {
-            return false;
-        }
-        // normal matrix (lower triangle)
-        let mut m = [[0.0f64; MAX_TERMS]; MAX_TERMS];
-        for &p in present {
-            let f = &self.phi[p];
-            for r in 0..t {
-                for c in 0..=r {
-                    m[r][c] += f[r] * f[c];
-                }
-            }
-        }
-        // Cholesky M = L Lᵀ with a relative pivot check
-        let mut l = [[0.0f64; MAX_TERMS]; MAX_TERMS];
-        for i in 0..t {
-            for j in 0..=i {
-                let s = m[i][j]
-                    - l[i][..j]
-                        .iter()
-                        .zip(&l[j][..j])
-                        .map(|(a, b)| a * b)
-                        .sum::<f64>();
-                if i == j {
-                    if s.is_nan() || s <= MIN_PIVOT * m[i][i] {
-                        return false;
-                    }
-                    l[i][i] = s.sqrt();
-                } else {
-                    l[i][j] = s / l[j][j];
-                }
-            }
-        }
-        // z_r = M⁻¹ e_r for r = 1 (ξ) and 2 (η); kernel value at p is z_r · φ(p)
-        let solve = |r: usize| {
-            let mut y = [0.0f64; MAX_TERMS];
-            for i in 0..t {
-                let mut s = if i == r { 1.0 } else { 0.0 };
-                for k in 0..i {
-                    s -= l[i][k] * y[k];
-                }
-                y[i] = s / l[i][i];
-            }
-            let mut z = [0.0f64; MAX_TERMS];
-            for i in (0..t).rev() {
-                let mut s = y[i];
-                for k in i + 1..t {
-                    s -= l[k][i] * z[k];
-                }
-                z[i] = s / l[i][i];
-            }
-            z
-        };
-        let (zx, zy) = (solve(1), solve(2));
-        for &p in present {
-            let f = &self.phi[p];
-            kx.push((0..t).map(|i| zx[i] * f[i]).sum());
-            ky.push((0..t).map(|i| zy[i] * f[i]).sum());
-        }
-        true
-    }
-}
-
 /// The derivative kernels of a full window (∂/∂x, ∂/∂y at the centre, per px of grid step 1,
 /// i.e. to be divided by the step), row-major over the window: the fixed linear filter that a
 /// full-window fit amounts to.
@@ -516,7 +406,6 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
     }
     let (nx, ny) = (grid.nx, grid.ny);
     let hu = basis.h;
-    let h = hu as i64;
     let w = basis.w;
     let nan_g = Gradient {
         ux: f64::NAN,
@@ -554,21 +443,17 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
     // full windows of a row: interior columns lo..hi of interior rows
     let (lo, hi) = (hu, nx.saturating_sub(hu));
     let m = hi.saturating_sub(lo);
-    // kernels of partial windows by their pattern of present positions (a bit set over the
-    // at most 15 x 15 window): edges and hole borders repeat a few patterns many times, and a
-    // pattern's kernels are a pure function of it, so caching changes no value
-    type Kernels = Option<(Vec<f64>, Vec<f64>)>;
+    // each worker's window kernels (the full window's, partial ones cached by pattern)
     let rows: Vec<Vec<(Gradient, GreenLagrange, StrainStatus)>> = (0..ny)
         .into_par_iter()
         .map_init(
             || {
                 (
-                    std::collections::HashMap::<[u64; 4], Kernels>::new(),
-                    None,
+                    WindowCache::new(&basis, (&fkx, &fky)),
                     std::array::from_fn::<Vec<f64>, 10, _>(|_| vec![0.0; m]),
                 )
             },
-            |(cache, scratch, acc), j| {
+            |(windows, acc), j| {
                 // The full windows of the row as a correlation with the fixed kernels: the 10
                 // sums of every interior point, tap by tap in the window's row-major order (the
                 // order of the per-window sums below, so either way gives the same bits). A
@@ -603,8 +488,6 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
                         }
                     }
                 }
-                let mut present = Vec::with_capacity(w * w);
-                let mut at: Vec<usize> = Vec::with_capacity(w * w);
                 let mut out = Vec::with_capacity(nx);
                 for i in 0..nx {
                     if us[j * nx + i].is_nan() {
@@ -618,53 +501,10 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
                             continue;
                         }
                     }
-                    present.clear();
-                    at.clear();
-                    for dj in 0..w {
-                        let y = j as i64 + dj as i64 - h;
-                        if y < 0 || y >= ny as i64 {
-                            continue;
-                        }
-                        for di in 0..w {
-                            let x = i as i64 + di as i64 - h;
-                            if x < 0 || x >= nx as i64 {
-                                continue;
-                            }
-                            let q = y as usize * nx + x as usize;
-                            if us[q].is_nan() {
-                                continue;
-                            }
-                            present.push(dj * w + di);
-                            at.push(q);
-                        }
-                    }
-                    let (ax, ay) = if present.len() == w * w {
-                        (&fkx, &fky)
-                    } else {
-                        let mut key = [0u64; 4];
-                        for &p in &present {
-                            key[p / 64] |= 1 << (p % 64);
-                        }
-                        let fit = || {
-                            let (mut kx, mut ky) = (Vec::new(), Vec::new());
-                            basis
-                                .kernels(&present, &mut kx, &mut ky)
-                                .then_some((kx, ky))
-                        };
-                        // bounded: a field full of random holes would make every window new
-                        let entry = if cache.len() < KERNEL_CACHE || cache.contains_key(&key) {
-                            cache.entry(key).or_insert_with(fit)
-                        } else {
-                            *scratch = fit();
-                            &mut *scratch
-                        };
-                        match entry {
-                            Some((kx, ky)) => (&*kx, &*ky),
-                            None => {
-                                out.push((nan_g, nan_e, StrainStatus::TooFewNeighbours));
-                                continue;
-                            }
-                        }
+                    let Some((at, ax, ay)) = windows.window(|q| us[q].is_nan(), (nx, ny), (i, j))
+                    else {
+                        out.push((nan_g, nan_e, StrainStatus::TooFewNeighbours));
+                        continue;
                     };
                     // the same 10 sums over the points present, with this window's kernels
                     let mut a = [0.0f64; 10];
@@ -716,6 +556,7 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
 
 #[cfg(test)]
 mod tests {
+    use super::window_fit::KERNEL_CACHE;
     use super::*;
     use crate::field::{Point, Status, Warp};
 

@@ -99,34 +99,44 @@ impl ProfileComponent {
     }
 }
 
-/// Bilinear sample of `values` on `grid` at pixel (x, y), ignoring NaN corners.
-pub fn sample(grid: &Grid, values: &[f64], x: f64, y: f64) -> f64 {
+/// The bilinear cell of pixel (x, y) on `grid`: its lower corner (i0, j0) and the fractions
+/// (fx, fy) towards the next corners; None outside the grid (1e-9 grid units of slack).
+fn cell(grid: &Grid, x: f64, y: f64) -> Option<(usize, usize, f64, f64)> {
     let s = grid.step as f64;
     let gx = (x - grid.x0 as f64) / s;
     let gy = (y - grid.y0 as f64) / s;
     let (mx, my) = ((grid.nx - 1) as f64, (grid.ny - 1) as f64);
     if !(gx >= -1e-9 && gy >= -1e-9 && gx <= mx + 1e-9 && gy <= my + 1e-9) {
-        return f64::NAN;
+        return None;
     }
     let (gx, gy) = (gx.clamp(0.0, mx), gy.clamp(0.0, my));
     let (i0, j0) = (gx.floor() as usize, gy.floor() as usize);
-    let (fx, fy) = (gx - i0 as f64, gy - j0 as f64);
-    let (mut sw, mut sv) = (0.0, 0.0);
-    for (di, wx) in [(0, 1.0 - fx), (1, fx)] {
-        for (dj, wy) in [(0, 1.0 - fy), (1, fy)] {
-            let wgt = wx * wy;
-            if wgt <= 0.0 {
-                continue;
-            }
+    Some((i0, j0, gx - i0 as f64, gy - j0 as f64))
+}
+
+/// The corners of pixel (x, y)'s cell with a positive weight: (grid index, bilinear weight),
+/// in the order (i0, j0), (i0, j0 + 1), (i0 + 1, j0), (i0 + 1, j0 + 1).
+fn corners(grid: &Grid, x: f64, y: f64) -> impl Iterator<Item = (usize, f64)> {
+    let c = cell(grid, x, y);
+    let (nx, ny) = (grid.nx, grid.ny);
+    [(0, 0), (0, 1), (1, 0), (1, 1)]
+        .into_iter()
+        .filter_map(move |(di, dj)| {
+            let (i0, j0, fx, fy) = c?;
+            let wgt = [1.0 - fx, fx][di] * [1.0 - fy, fy][dj];
             let (i, j) = (i0 + di, j0 + dj);
-            if i >= grid.nx || j >= grid.ny {
-                continue;
-            }
-            let v = values.get(j * grid.nx + i).copied().unwrap_or(f64::NAN);
-            if v.is_finite() {
-                sw += wgt;
-                sv += wgt * v;
-            }
+            (wgt > 0.0 && i < nx && j < ny).then_some((j * nx + i, wgt))
+        })
+}
+
+/// Bilinear sample of `values` on `grid` at pixel (x, y), ignoring NaN corners.
+pub fn sample(grid: &Grid, values: &[f64], x: f64, y: f64) -> f64 {
+    let (mut sw, mut sv) = (0.0, 0.0);
+    for (k, wgt) in corners(grid, x, y) {
+        let v = values.get(k).copied().unwrap_or(f64::NAN);
+        if v.is_finite() {
+            sw += wgt;
+            sv += wgt * v;
         }
     }
     if sw > 1e-12 {
@@ -164,6 +174,11 @@ impl ProfileLine {
     pub fn sample(&self, grid: &Grid, values: &[f64]) -> Result<Vec<(f64, f64)>> {
         line_profile(grid, values, self.from, self.to, self.width)
     }
+
+    /// The line's band on `grid` (its stations and sample points).
+    pub(crate) fn band(&self, grid: &Grid) -> Result<Band> {
+        Band::new(grid, self.from, self.to, self.width)
+    }
 }
 
 /// The most samples (stations x samples across the band) a profile takes.
@@ -184,51 +199,12 @@ pub fn line_profile(
             grid.len()
         )));
     }
-    if ![from.0, from.1, to.0, to.1, width]
-        .iter()
-        .all(|v| v.is_finite())
-        || width < 0.0
-    {
-        return Err(Error::param(
-            "profile: finite end points and width >= 0 needed",
-        ));
-    }
-    if grid.step == 0 || grid.is_empty() {
-        return Err(Error::param("profile: empty grid"));
-    }
-    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
-    let len = (dx * dx + dy * dy).sqrt();
-    if len == 0.0 {
-        return Err(Error::param("profile: the line has zero length"));
-    }
-    let h = grid.step as f64 / 2.0;
-    let stations = (len / h).floor() + 1.0;
-    let across = (width / 2.0 / h).floor();
-    let samples = stations * (2.0 * across + 1.0);
-    if samples > MAX_PROFILE_SAMPLES as f64 {
-        return Err(Error::param(format!(
-            "profile: a line of {len:.0} px with a band {width} px wide takes {samples:.3e} \
-             samples (every {h} px along and across), over the limit of {MAX_PROFILE_SAMPLES}; \
-             the grid spans {} x {} px",
-            (grid.nx - 1) * grid.step + 1,
-            (grid.ny - 1) * grid.step + 1
-        )));
-    }
-    let stations = stations as usize;
-    let across = across as i64;
-    let (tx, ty) = (dx / len, dy / len);
-    let (nx, ny) = (-ty, tx);
-    let mut out = Vec::with_capacity(stations + 1);
-    let mut dists: Vec<f64> = (0..stations).map(|k| k as f64 * h).collect();
-    if len - dists[stations - 1] > 1e-9 {
-        dists.push(len);
-    }
-    for d in dists {
-        let (px, py) = (from.0 + tx * d, from.1 + ty * d);
+    let band = Band::new(grid, from, to, width)?;
+    let mut out = Vec::with_capacity(band.dists.len());
+    for &d in &band.dists {
         let (mut n, mut s) = (0usize, 0.0);
-        for a in -across..=across {
-            let o = a as f64 * h;
-            let v = sample(grid, values, px + nx * o, py + ny * o);
+        for (x, y) in band.points(d) {
+            let v = sample(grid, values, x, y);
             if v.is_finite() {
                 n += 1;
                 s += v;
@@ -237,6 +213,128 @@ pub fn line_profile(
         out.push((d, if n > 0 { s / n as f64 } else { f64::NAN }));
     }
     Ok(out)
+}
+
+/// A line's band on a grid: its stations and the sample points across each (module docs).
+pub(crate) struct Band {
+    /// Distance of each station from the start (px).
+    pub(crate) dists: Vec<f64>,
+    from: (f64, f64),
+    /// Unit vector along the line.
+    t: (f64, f64),
+    /// Samples on each side of the line.
+    across: i64,
+    /// Sample spacing (px): half the grid step.
+    h: f64,
+}
+
+impl Band {
+    /// The band of width `width` px along `from`→`to` on `grid`, checked: finite ends, non-zero
+    /// length, at most [`MAX_PROFILE_SAMPLES`] samples.
+    pub(crate) fn new(grid: &Grid, from: (f64, f64), to: (f64, f64), width: f64) -> Result<Band> {
+        if ![from.0, from.1, to.0, to.1, width]
+            .iter()
+            .all(|v| v.is_finite())
+            || width < 0.0
+        {
+            return Err(Error::param(
+                "profile: finite end points and width >= 0 needed",
+            ));
+        }
+        if grid.step == 0 || grid.is_empty() {
+            return Err(Error::param("profile: empty grid"));
+        }
+        let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+        let len = (dx * dx + dy * dy).sqrt();
+        if len == 0.0 {
+            return Err(Error::param("profile: the line has zero length"));
+        }
+        let h = grid.step as f64 / 2.0;
+        let stations = (len / h).floor() + 1.0;
+        let across = (width / 2.0 / h).floor();
+        let samples = stations * (2.0 * across + 1.0);
+        if samples > MAX_PROFILE_SAMPLES as f64 {
+            return Err(Error::param(format!(
+                "profile: a line of {len:.0} px with a band {width} px wide takes {samples:.3e} \
+                 samples (every {h} px along and across), over the limit of {MAX_PROFILE_SAMPLES}; \
+                 the grid spans {} x {} px",
+                (grid.nx - 1) * grid.step + 1,
+                (grid.ny - 1) * grid.step + 1
+            )));
+        }
+        let stations = stations as usize;
+        let mut dists: Vec<f64> = (0..stations).map(|k| k as f64 * h).collect();
+        if len - dists[stations - 1] > 1e-9 {
+            dists.push(len);
+        }
+        Ok(Band {
+            dists,
+            from,
+            t: (dx / len, dy / len),
+            across: across as i64,
+            h,
+        })
+    }
+
+    /// The sample points (px) across the band at the station `d` px along the line.
+    pub(crate) fn points(&self, d: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let (tx, ty) = self.t;
+        let (nx, ny) = (-ty, tx);
+        let (px, py) = (self.from.0 + tx * d, self.from.1 + ty * d);
+        (-self.across..=self.across).map(move |a| {
+            let o = a as f64 * self.h;
+            (px + nx * o, py + ny * o)
+        })
+    }
+
+    /// Each station's value as a weighted sum of grid values, for values finite exactly where
+    /// `finite(k)`: `(grid index, weight)` pairs (sorted by index; empty: the station is NaN).
+    /// The same sampling as [`line_profile`] (the mean over samples of each sample's bilinear
+    /// weights renormalised over its finite corners), folded into one weight per grid point.
+    pub(crate) fn weights(
+        &self,
+        grid: &Grid,
+        finite: impl Fn(usize) -> bool,
+    ) -> Vec<Vec<(usize, f64)>> {
+        let mut taps: Vec<(usize, f64)> = Vec::new();
+        self.dists
+            .iter()
+            .map(|&d| {
+                taps.clear();
+                let mut n = 0usize;
+                for (x, y) in self.points(d) {
+                    let start = taps.len();
+                    let mut sw = 0.0;
+                    for (k, wgt) in corners(grid, x, y) {
+                        if finite(k) {
+                            sw += wgt;
+                            taps.push((k, wgt));
+                        }
+                    }
+                    if sw > 1e-12 {
+                        n += 1;
+                        for t in &mut taps[start..] {
+                            t.1 /= sw;
+                        }
+                    } else {
+                        taps.truncate(start);
+                    }
+                }
+                taps.sort_by_key(|t| t.0);
+                let mut merged: Vec<(usize, f64)> = Vec::new();
+                for &(k, wgt) in &taps {
+                    match merged.last_mut() {
+                        Some(last) if last.0 == k => last.1 += wgt,
+                        _ => merged.push((k, wgt)),
+                    }
+                }
+                for t in &mut merged {
+                    t.1 /= n as f64;
+                }
+                merged
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]
