@@ -224,8 +224,19 @@ fn centre_line(p: &SideViewParams, p0: [f64; 2], phi0: f64) -> Vec<[f64; 2]> {
     pts
 }
 
+/// Beyond ±this the formula of [`phi_cdf`] gives exactly 0 or 1 (its exp term is below 1e-30
+/// there, far under half an ulp of 1), so it is returned without evaluating it: the same bits,
+/// and no exp for the samples far from an edge (most of a side view).
+const PHI_SATURATED: f64 = 12.0;
+
 /// Normal CDF via erf (Abramowitz & Stegun 7.1.26, |error| < 1.5e-7).
 fn phi_cdf(z: f64) -> f64 {
+    if z < -PHI_SATURATED {
+        return 0.0;
+    }
+    if z > PHI_SATURATED {
+        return 1.0;
+    }
     let x = z / std::f64::consts::SQRT_2;
     let t = 1.0 / (1.0 + 0.3275911 * x.abs());
     let y = 1.0
@@ -451,9 +462,13 @@ pub fn render_side_view(p: &SideViewParams) -> Result<Image> {
                         let (dx, dy) = (x - root[0], y - root[1]);
                         let a = dx * tc + dy * ts;
                         let b = -dx * ts + dy * tc;
-                        cc = phi_cdf(-a / sigma)
-                            * phi_cdf((a + p.clamp_length) / sigma)
-                            * phi_cdf((0.5 * p.clamp_height - b.abs()) / sigma);
+                        // a factor of 0 makes the product 0 whatever the others are
+                        let first = phi_cdf(-a / sigma);
+                        if first != 0.0 {
+                            cc = first
+                                * phi_cdf((a + p.clamp_length) / sigma)
+                                * phi_cdf((0.5 * p.clamp_height - b.abs()) / sigma);
+                        }
                     }
                     let mut cover = ((p.strip_level - p.background) * cs)
                         .max((p.clamp_level - p.background) * cc);
@@ -506,6 +521,34 @@ fn project(line: &[[f64; 2]], k0: usize, x: f64, y: f64, seg_len: f64) -> (f64, 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`phi_cdf`]'s formula itself, without the saturated shortcut.
+    fn phi_formula(z: f64) -> f64 {
+        let x = z / std::f64::consts::SQRT_2;
+        let t = 1.0 / (1.0 + 0.3275911 * x.abs());
+        let y = 1.0
+            - (((((1.061405429 * t - 1.453152027) * t) + 1.421413741) * t - 0.284496736) * t
+                + 0.254829592)
+                * t
+                * (-x * x).exp();
+        0.5 * (1.0 + if x >= 0.0 { y } else { -y })
+    }
+
+    #[test]
+    fn the_saturated_shortcut_gives_the_formulas_bits() {
+        // the formula is already exactly 0 and 1 well inside the shortcut's bound
+        for i in 0..=4000 {
+            let z = 9.0 + 30.0 * f64::from(i) / 4000.0;
+            assert_eq!(phi_formula(-z).to_bits(), 0.0f64.to_bits(), "{z}");
+            assert_eq!(phi_formula(z).to_bits(), 1.0f64.to_bits(), "{z}");
+            assert_eq!(phi_cdf(-z).to_bits(), phi_formula(-z).to_bits(), "{z}");
+            assert_eq!(phi_cdf(z).to_bits(), phi_formula(z).to_bits(), "{z}");
+        }
+        for i in 0..=4000 {
+            let z = -14.0 + 28.0 * f64::from(i) / 4000.0;
+            assert_eq!(phi_cdf(z).to_bits(), phi_formula(z).to_bits(), "{z}");
+        }
+    }
 
     #[test]
     fn arc_truth_matches_circle_geometry() {
