@@ -78,7 +78,7 @@ pub(crate) const DOME_WINDOW: f64 = 50.0;
 pub(crate) const DEFAULT_MAX_CIRCLE_RMS_PX: f64 = 0.5;
 
 /// Which side of the image the clamped end (root) is on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RootSide {
     /// The strip end with the smaller x (left in the image).
@@ -106,8 +106,10 @@ impl std::str::FromStr for RootSide {
     }
 }
 
-/// Options of [`measure_side_view`].
-#[derive(Clone, Debug, PartialEq)]
+/// Options of [`measure_side_view`] (deserialised with the field names as keys, absent ones at
+/// their defaults, unknown ones an error).
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct CurvatureOptions {
     /// Segmentation threshold (fraction of full scale); `None` = Otsu.
     pub threshold: Option<f64>,

@@ -36,6 +36,82 @@ impl Frame {
     }
 }
 
+impl Frame {
+    /// A frame of storage words held in memory (a camera's buffer, an array): `word_bits` 8 or
+    /// 16, row-major `width x height` words, the bit depth and storage decided as for a file's
+    /// words without metadata (`depth` overriding them, as for [`decode`]) and normalised the
+    /// same way, so that a file of these words without metadata gives the same frame.
+    pub fn from_words(
+        width: usize,
+        height: usize,
+        words: Vec<u16>,
+        word_bits: u8,
+        depth: DepthOverride,
+    ) -> Result<Frame> {
+        check_size("array", width as u64, height as u64)?;
+        if width.checked_mul(height) != Some(words.len()) || width == 0 || height == 0 {
+            return Err(Error::param(format!(
+                "{} words for a {width} x {height} px frame: expected {}",
+                words.len(),
+                width.saturating_mul(height)
+            )));
+        }
+        if word_bits != 8 && word_bits != 16 {
+            return Err(Error::param(format!(
+                "{word_bits}-bit words: expected 8 or 16"
+            )));
+        }
+        if word_bits == 8 {
+            if let Some(w) = words.iter().find(|&&w| w > 255) {
+                return Err(Error::param(format!("word {w} in 8-bit words")));
+            }
+        }
+        let stored = StoredFrame {
+            width,
+            height,
+            words,
+            word_bits,
+        };
+        let info = interpret(&stored, Container::Memory, ContainerHint::default(), depth)?;
+        let image = normalise(&stored, &info);
+        Ok(Frame { image, info })
+    }
+}
+
+impl Frame {
+    /// A frame of pixels already normalised to fractions of full scale (`0..=1`, row-major), as
+    /// an array of floats holds them: no codes and so no bit depth (`bit_depth` and `max_code`
+    /// 0, a note says so); a value outside `0..=1` or not finite is an error naming the pixel.
+    pub fn from_pixels(width: usize, height: usize, data: Vec<f32>) -> Result<Frame> {
+        check_size("array", width as u64, height as u64)?;
+        if let Some((k, v)) = data
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(0.0..=1.0).contains(*v))
+        {
+            return Err(Error::param(format!(
+                "pixel {v} at x = {}, y = {}: expected a fraction of full scale in 0..1",
+                k % width.max(1),
+                k / width.max(1)
+            )));
+        }
+        let image = Image::new(width, height, data)?;
+        let info = FrameInfo {
+            container: Container::Memory,
+            width,
+            height,
+            word_bits: 32,
+            bit_depth: 0,
+            storage: Storage::AsIs,
+            depth_source: DepthSource::User,
+            max_code: 0,
+            colour_converted: false,
+            notes: vec!["pixels given as fractions of full scale (floats): no bit depth".into()],
+        };
+        Ok(Frame { image, info })
+    }
+}
+
 /// Decodes a frame from bytes. `name` is used in error messages (usually the file path).
 pub fn decode(name: &str, bytes: &[u8], depth: DepthOverride) -> Result<Frame> {
     let (stored, container, hint, colour) = decode_stored(name, bytes)?;
@@ -247,6 +323,7 @@ fn decode_stored(
             let (s, colour) = decode_with_image_crate(name, bytes, image::ImageFormat::Png)?;
             Ok((s, container, hint, colour))
         }
+        Container::Memory => Err(Error::unsupported(name, "not a file format")),
         Container::Bmp | Container::Jpeg => {
             let fmt = if container == Container::Bmp {
                 image::ImageFormat::Bmp

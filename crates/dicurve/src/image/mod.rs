@@ -102,6 +102,12 @@ impl Image {
         Self::new(width, height, data)
     }
 
+    /// The saturated pixels, row-major: those at full scale (`>= 1`), which the correlation
+    /// leaves out of every subset.
+    pub fn saturated(&self) -> Vec<bool> {
+        self.data.iter().map(|&v| v >= 1.0).collect()
+    }
+
     /// A constant image.
     pub fn filled(width: usize, height: usize, value: f32) -> Result<Self> {
         Self::new(width, height, vec![value; width * height])
@@ -148,6 +154,8 @@ pub enum Container {
     Bmp,
     /// JPEG.
     Jpeg,
+    /// Words held in memory, no file ([`Frame::from_words`]).
+    Memory,
 }
 
 impl Container {
@@ -171,6 +179,7 @@ impl Container {
             Container::Pnm => "PNM",
             Container::Bmp => "BMP",
             Container::Jpeg => "JPEG",
+            Container::Memory => "memory",
         }
     }
 }

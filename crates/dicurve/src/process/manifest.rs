@@ -105,6 +105,112 @@ impl Default for DicSettings {
     }
 }
 
+impl DicSettings {
+    /// The correlation options of these settings (`roi` included; the options not in `[dic]`
+    /// at their defaults).
+    pub fn correlate_options(&self) -> crate::correlate::CorrelateOptions {
+        crate::correlate::CorrelateOptions {
+            subset: self.subset,
+            step: self.step,
+            roi: self.roi.map(|r| crate::correlate::Roi {
+                x0: r[0],
+                y0: r[1],
+                x1: r[2],
+                y1: r[3],
+            }),
+            prefilter_sigma: self.prefilter,
+            min_zncc: self.min_zncc,
+            min_valid_share: self.min_valid_share,
+            max_sigma: self.max_sigma,
+            max_subset: self.max_subset,
+            min_texture: self.min_texture,
+            ..Default::default()
+        }
+    }
+
+    /// The strain options of these settings.
+    pub fn strain_options(&self) -> crate::strain::StrainOptions {
+        crate::strain::StrainOptions {
+            window: self.strain_window,
+            order: self.strain_order,
+            measure: self.strain_measure,
+        }
+    }
+
+    /// The checks of `[dic]` (the library's rules for the correlation and strain options, an
+    /// ordered ROI, the shapes with the scale `px_per_mm`, the columns, formats and bit depth):
+    /// the first failure as (table, key, reason), the table `dic` or `dic.shapes[i]`.
+    pub fn check(
+        &self,
+        px_per_mm: Option<f64>,
+    ) -> std::result::Result<(), (String, &'static str, String)> {
+        let dic = |key: &'static str, reason: String| Err(("dic".to_string(), key, reason));
+        let opts = crate::correlate::CorrelateOptions {
+            roi: None,
+            ..self.correlate_options()
+        };
+        if let Err(e) = opts.validate() {
+            return dic(dic_key(&e), bare(&e));
+        }
+        if let Err(e) = self.strain_options().validate() {
+            return dic(dic_key(&e), bare(&e));
+        }
+        if let Some(r) = self.roi {
+            if r[0] >= r[2] || r[1] >= r[3] {
+                return dic(
+                    "roi",
+                    "expected [x0, y0, x1, y1] with x0 < x1 and y0 < y1".into(),
+                );
+            }
+        }
+        if let Err((i, e)) = crate::correlate::shapes::resolve_shapes(&self.shapes, px_per_mm) {
+            return Err((format!("dic.shapes[{i}]"), e.key, e.reason));
+        }
+        if let Some(f) = &self.fields {
+            let checked = crate::output::columns::parse_columns(&f.join(","))
+                .and_then(|c| crate::output::columns::check_columns(&c, px_per_mm).map(|_| c));
+            if let Err(e) = checked {
+                return dic("fields", bare(&e));
+            }
+        }
+        if let Err(e) = crate::output::export::Format::parse_list(&self.formats.join(",")) {
+            return dic("formats", bare(&e));
+        }
+        if let Some(Err(e)) = self.bit_depth.as_deref().map(str::parse::<DepthOverride>) {
+            return dic("bit_depth", bare(&e));
+        }
+        Ok(())
+    }
+
+    /// Settings from a JSON object with the keys of `[dic]` (absent keys at their defaults,
+    /// unknown keys an error), checked as [`DicSettings::check`]: how a program that is not a
+    /// manifest (the Python package's keyword arguments) states them. An error is one line,
+    /// `KEY: reason`.
+    pub fn from_json(value: serde_json::Value, px_per_mm: Option<f64>) -> Result<DicSettings> {
+        let d: DicSettings = serde_json::from_value(value).map_err(|e| {
+            // serde's message without its position (there is no text to point into)
+            let m = e.to_string();
+            let m = m.split(" at line ").next().unwrap_or(&m).to_string();
+            Error::param(m)
+        })?;
+        d.check(px_per_mm).map_err(|(table, key, reason)| {
+            let table = table.strip_prefix("dic").unwrap_or(&table).trim_start_matches('.');
+            let at = if table.is_empty() {
+                key.to_string()
+            } else {
+                format!("{table}.{key}")
+            };
+            // a reason that names its key already stands alone
+            if reason.starts_with(key) {
+                Error::param(reason)
+            } else {
+                Error::param(format!("{at}: {reason}"))
+            }
+        })?;
+        Ok(d)
+    }
+}
+
 /// A line along which E_yy profiles are taken (`[[stiffener_lines]]`): it starts at the
 /// stiffener edge (`from`, distance 0) and runs away from it, normal to the stiffener.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -572,59 +678,8 @@ pub fn parse_manifest_scaled(text: &str, px_per_mm: Option<f64>) -> Result<Manif
         }
     }
     check_side(text, &m)?;
-    let d = &m.dic;
-    let opts = crate::correlate::CorrelateOptions {
-        subset: d.subset,
-        step: d.step,
-        prefilter_sigma: d.prefilter,
-        min_zncc: d.min_zncc,
-        min_valid_share: d.min_valid_share,
-        max_sigma: d.max_sigma,
-        max_subset: d.max_subset,
-        min_texture: d.min_texture,
-        ..Default::default()
-    };
-    if let Err(e) = opts.validate() {
-        return Err(manifest_err(text, "dic", dic_key(&e), bare(&e)));
-    }
-    let so = crate::strain::StrainOptions {
-        window: d.strain_window,
-        order: d.strain_order,
-        measure: d.strain_measure,
-    };
-    if let Err(e) = so.validate() {
-        return Err(manifest_err(text, "dic", dic_key(&e), bare(&e)));
-    }
-    if let Some(r) = d.roi {
-        if r[0] >= r[2] || r[1] >= r[3] {
-            return Err(manifest_err(
-                text,
-                "dic",
-                "roi",
-                "expected [x0, y0, x1, y1] with x0 < x1 and y0 < y1",
-            ));
-        }
-    }
-    if let Err((i, e)) = crate::correlate::shapes::resolve_shapes(&d.shapes, m.scale_px_per_mm) {
-        return Err(manifest_err(
-            text,
-            &format!("dic.shapes[{i}]"),
-            e.key,
-            e.reason,
-        ));
-    }
-    if let Some(f) = &d.fields {
-        let checked = crate::output::columns::parse_columns(&f.join(","))
-            .and_then(|c| crate::output::columns::check_columns(&c, m.scale_px_per_mm).map(|_| c));
-        if let Err(e) = checked {
-            return Err(manifest_err(text, "dic", "fields", bare(&e)));
-        }
-    }
-    if let Err(e) = crate::output::export::Format::parse_list(&d.formats.join(",")) {
-        return Err(manifest_err(text, "dic", "formats", bare(&e)));
-    }
-    if let Some(Err(e)) = d.bit_depth.as_deref().map(str::parse::<DepthOverride>) {
-        return Err(manifest_err(text, "dic", "bit_depth", bare(&e)));
+    if let Err((table, key, reason)) = m.dic.check(m.scale_px_per_mm) {
+        return Err(manifest_err(text, &table, key, reason));
     }
     for (i, f) in m.frames.iter().enumerate() {
         if let Some(Err(e)) = f.bit_depth.as_deref().map(str::parse::<DepthOverride>) {

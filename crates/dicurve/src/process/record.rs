@@ -12,7 +12,7 @@
 use super::capture::{Capture, CaptureFrame, View};
 use super::checks::{mismatch, record_checks, OutputCheck};
 use super::results::{FrontResult, SideResult};
-use crate::correlate::{CorrelateOptions, Roi};
+use crate::correlate::CorrelateOptions;
 use crate::error::{Error, Result};
 use crate::strain::StrainOptions;
 use serde::{Deserialize, Serialize};
@@ -130,34 +130,16 @@ pub(super) fn read_json<T: for<'de> Deserialize<'de>>(p: &Path) -> Option<T> {
     serde_json::from_slice(&b).ok()
 }
 
-/// The correlation settings of a capture.
+/// The correlation settings of a capture ([`DicSettings::correlate_options`]).
+///
+/// [`DicSettings::correlate_options`]: super::manifest::DicSettings::correlate_options
 pub fn correlate_options(c: &Capture) -> CorrelateOptions {
-    CorrelateOptions {
-        subset: c.dic.subset,
-        step: c.dic.step,
-        roi: c.dic.roi.map(|r| Roi {
-            x0: r[0],
-            y0: r[1],
-            x1: r[2],
-            y1: r[3],
-        }),
-        prefilter_sigma: c.dic.prefilter,
-        min_zncc: c.dic.min_zncc,
-        min_valid_share: c.dic.min_valid_share,
-        max_sigma: c.dic.max_sigma,
-        max_subset: c.dic.max_subset,
-        min_texture: c.dic.min_texture,
-        ..Default::default()
-    }
+    c.dic.correlate_options()
 }
 
 /// The strain settings of a capture.
 pub(super) fn strain_options(c: &Capture) -> StrainOptions {
-    StrainOptions {
-        window: c.dic.strain_window,
-        order: c.dic.strain_order,
-        measure: c.dic.strain_measure,
-    }
+    c.dic.strain_options()
 }
 
 /// Settings that enter the hash of front frames.
