@@ -141,6 +141,7 @@ def defaults() -> dict[str, Any]:
 def correlate(
     reference: ImageInput,
     deformed: ImageInput,
+    /,
     *,
     mask: Optional[MaskInput] = None,
     px_per_mm: Optional[float] = None,
@@ -164,6 +165,7 @@ class Correlator:
     def __init__(
         self,
         reference: ImageInput,
+        /,
         *,
         mask: Optional[MaskInput] = None,
         px_per_mm: Optional[float] = None,

@@ -1,14 +1,16 @@
 //! `correlate(reference, deformed, **options) -> Field` for one pair, and `Correlator`, which
-//! prepares a reference once and follows a sequence of frames with the library's tracker
-//! ([`dicurve::correlate::tracking::Tracker`]: the `reference` setting fixed, incremental or
-//! auto). Options are the `[dic]` keys ([`crate::settings`]); `mask` (a mask image's path, or
+//! prepares a reference once and follows a sequence of frames: with the `reference` setting
+//! `fixed` as `process` does (each frame against the reference, starting from the previous
+//! frame's field scaled by `(Φ0/Φ0_prev)²` when the fields are given,
+//! [`dicurve::process::next_guess`]), with `incremental` or `auto` by the library's tracker
+//! ([`dicurve::correlate::tracking::Tracker`]). Options are the `[dic]` keys ([`crate::settings`]); `mask` (a mask image's path, or
 //! a bool array, true = measured), `px_per_mm` (for shapes in mm) and `threads` are the call's.
 
 use crate::arrays::{input, Input};
 use crate::errors::OrRaise;
 use crate::field::{Field, FieldData};
 use dicurve::correlate::shapes::{region_mask, resolve_shapes};
-use dicurve::correlate::tracking::{AutoLimits, Tracker};
+use dicurve::correlate::tracking::{AutoLimits, ReferenceMode, Tracker};
 use dicurve::process::capture::DicSettings;
 use dicurve::Mask;
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
@@ -86,7 +88,7 @@ fn bit_depth(s: &DicSettings) -> PyResult<dicurve::DepthOverride> {
 /// `correlate(reference, deformed, *, mask=None, px_per_mm=None, threads=None, **options)
 /// -> Field`: the displacement and strain field of a pair, as `dicurve correlate` computes it.
 #[pyfunction]
-#[pyo3(signature = (reference, deformed, *, mask = None, px_per_mm = None, threads = None, **options))]
+#[pyo3(signature = (reference, deformed, /, *, mask = None, px_per_mm = None, threads = None, **options))]
 pub(crate) fn correlate(
     py: Python<'_>,
     reference: &Bound<'_, PyAny>,
@@ -130,6 +132,14 @@ fn work_pair(ri: Input, di: Input, m: Option<MaskInput>, settings: DicSettings, 
     })
 }
 
+/// How a `Correlator` follows its frames.
+enum Sequence {
+    /// Against the reference, from the last ok frame's field and its nominal field.
+    Fixed(dicurve::Correlator, Option<(dicurve::Field, Option<f64>)>),
+    /// The tracker of an incremental or auto reference.
+    Tracked(Box<Tracker>),
+}
+
 /// A reference prepared once, and a sequence of frames followed against it (module docs):
 /// `Correlator(reference, *, mask=None, px_per_mm=None, threads=None, **options)`, then
 /// `correlate(frame) -> Field` for each frame in order. The `reference` option says how the
@@ -137,7 +147,7 @@ fn work_pair(ri: Input, di: Input, m: Option<MaskInput>, settings: DicSettings, 
 /// previous one), `auto` (against the first until the correlation degrades).
 #[pyclass(module = "dicurve", frozen)]
 pub struct Correlator {
-    tracker: Arc<Mutex<Tracker>>,
+    sequence: Arc<Mutex<Sequence>>,
     reference: (String, Arc<dicurve::Frame>),
     mask: Option<String>,
     settings: DicSettings,
@@ -148,7 +158,7 @@ pub struct Correlator {
 #[pymethods]
 impl Correlator {
     #[new]
-    #[pyo3(signature = (reference, *, mask = None, px_per_mm = None, threads = None, **options))]
+    #[pyo3(signature = (reference, /, *, mask = None, px_per_mm = None, threads = None, **options))]
     fn new(
         py: Python<'_>,
         reference: &Bound<'_, PyAny>,
@@ -163,16 +173,22 @@ impl Correlator {
         let ri = input(reference, "reference")?;
         let m = mask_input(mask)?;
         let s = settings.clone();
-        let (tracker, reference, mask) = crate::wait::run(py, threads, move || {
+        let (sequence, reference, mask) = crate::wait::run(py, threads, move || {
             let name = ri.name();
             let r = ri.load(depth).or_raise()?;
             let mask_name = m.as_ref().map(MaskInput::name);
             let region = region(m, &s, px_per_mm, (r.image.width(), r.image.height())).or_raise()?;
-            let t = Tracker::new(&r.image, &s.correlate_options(), region.as_ref(), s.reference, AutoLimits::default()).or_raise()?;
-            Ok((t, (name, r), mask_name))
+            let opts = s.correlate_options();
+            let seq = if s.reference == ReferenceMode::Fixed {
+                let prepared = dicurve::correlate::PreparedReference::new(&r.image, &opts, region.as_ref()).or_raise()?;
+                Sequence::Fixed(dicurve::Correlator::from_prepared(prepared), None)
+            } else {
+                Sequence::Tracked(Box::new(Tracker::new(&r.image, &opts, region.as_ref(), s.reference, AutoLimits::default()).or_raise()?))
+            };
+            Ok((seq, (name, r), mask_name))
         })?;
         Ok(Correlator {
-            tracker: Arc::new(Mutex::new(tracker)),
+            sequence: Arc::new(Mutex::new(sequence)),
             reference,
             mask,
             settings,
@@ -182,22 +198,39 @@ impl Correlator {
     }
 
     /// The next frame of the sequence: its field at the reference's grid points (the
-    /// displacement accumulated since the reference).
-    fn correlate(&self, py: Python<'_>, frame: &Bound<'_, PyAny>) -> PyResult<Field> {
+    /// displacement accumulated since the reference). `field`: the frame's nominal field Φ0
+    /// (MV/m, or any quantity proportional to it, the same for every frame): with `fixed`, the
+    /// previous frame's displacement times `(Φ0/Φ0_prev)²` starts this one, as in `process`.
+    #[pyo3(signature = (frame, *, field = None))]
+    fn correlate(&self, py: Python<'_>, frame: &Bound<'_, PyAny>, field: Option<f64>) -> PyResult<Field> {
         let fi = input(frame, "frame")?;
         let depth = bit_depth(&self.settings)?;
-        let tracker = self.tracker.clone();
+        let sequence = self.sequence.clone();
         let (settings, reference, mask, px_per_mm) = (self.settings.clone(), self.reference.clone(), self.mask.clone(), self.px_per_mm);
         let data = crate::wait::run(py, self.threads, move || {
             let name = fi.name();
             let d = fi.load(depth).or_raise()?;
-            let mut t = tracker
+            let mut seq = sequence
                 .lock()
-                .map_err(|_| crate::errors::raise(crate::errors::Kind::Base, "an earlier frame failed inside the tracker".into()))?;
-            let tracked = t.next(&d.image).or_raise()?;
-            drop(t);
-            let mut correlation = tracked.increment;
-            correlation.field = tracked.field;
+                .map_err(|_| crate::errors::raise(crate::errors::Kind::Base, "an earlier frame failed inside the sequence".into()))?;
+            let (correlation, reference_index) = match &mut *seq {
+                Sequence::Fixed(c, last) => {
+                    let guess = last.as_ref().and_then(|(f, prev)| {
+                        dicurve::process::next_guess(f, dicurve::process::guess_ratio(*prev, field))
+                    });
+                    let cor = c.correlate_from(&d.image, guess.as_ref()).or_raise()?;
+                    // the last frame correlated is the next one's start, as in `process`
+                    *last = Some((cor.field.clone(), field));
+                    (cor, 0)
+                }
+                Sequence::Tracked(t) => {
+                    let tracked = t.next(&d.image).or_raise()?;
+                    let mut cor = tracked.increment;
+                    cor.field = tracked.field;
+                    (cor, tracked.reference_index)
+                }
+            };
+            drop(seq);
             let opts = settings.correlate_options();
             let strain = dicurve::compute_strain(&correlation.field, &settings.strain_options(), opts.subset).or_raise()?;
             Ok(FieldData {
@@ -209,7 +242,7 @@ impl Correlator {
                 settings,
                 opts,
                 px_per_mm,
-                reference_index: Some(tracked.reference_index),
+                reference_index: Some(reference_index),
             })
         })?;
         Field::new(py, data)

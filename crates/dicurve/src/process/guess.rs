@@ -98,6 +98,13 @@ pub(super) fn load_guess(b: &[u8], scale: f64) -> Option<Field> {
     Some(Field { grid, points })
 }
 
+/// The initial guess of the next front frame from `previous` (the last front frame's field)
+/// scaled by `scale` ([`guess_ratio`]): what `process` reads back from `guess.bin`, for a
+/// program that follows a sequence in memory (the Python package's `Correlator`).
+pub fn next_guess(previous: &Field, scale: f64) -> Option<Field> {
+    load_guess(&guess_bytes(previous), scale)
+}
+
 /// The factor the previous frame's displacement is scaled by as this frame's guess: strains
 /// grow with ε_el ∝ Φ0², so `(Φ0 / Φ0_prev)²` when both fields are known and positive, else 1.
 pub fn guess_ratio(prev: Option<f64>, this: Option<f64>) -> f64 {

@@ -61,7 +61,7 @@ mod view;
 
 pub use curvature_row::CurvatureRow;
 pub use finalise::finalise;
-pub use guess::guess_ratio;
+pub use guess::{guess_ratio, next_guess};
 pub use merge::merge;
 pub use record::{correlate_options, Fnv, FrameRecord, FrameRun};
 pub use results::{FrontResult, LineProfile, SideResult};
