@@ -1,5 +1,6 @@
 //! The documentation stays true to the tree: the layout tables of `docs/architecture.md` list
-//! every file under `crates/dicurve/src/` (the library) and `src/` (the command line), and only
+//! every file under `crates/dicurve/src/` (the library), `src/` (the command line) and
+//! `python/src/` (the Python package's binding), and only
 //! files that exist; the README stays short (at most 300
 //! lines) with its two commands first, its minimal `capture.toml` parses, every `docs/` page is
 //! linked from it, and every relative link of the README and the pages reaches a file and, with
@@ -42,9 +43,18 @@ fn the_readme_layout_lists_every_source_file() {
     let split = page
         .find("The command line, `src/`")
         .expect("docs/architecture.md has the command line's table");
+    // then the Python package's
+    let py = page
+        .find("The Python package, `python/src/`")
+        .expect("docs/architecture.md has the Python package's table");
+    assert!(
+        split < py,
+        "the command line's table comes before the Python package's"
+    );
     for (text, dir, least) in [
         (&page[..split], root.join("crates/dicurve/src"), 50),
-        (&page[split..], root.join("src"), 5),
+        (&page[split..py], root.join("src"), 5),
+        (&page[py..], root.join("python/src"), 5),
     ] {
         let listed = listed_files(text);
         let mut tree = BTreeSet::new();

@@ -58,7 +58,12 @@ pub(crate) fn input(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Input> {
     }
     if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, u8>>() {
         let (h, w) = (a.shape()[0], a.shape()[1]);
-        return Ok(Input::Words(w, h, a.as_array().iter().map(|&v| u16::from(v)).collect(), 8));
+        return Ok(Input::Words(
+            w,
+            h,
+            a.as_array().iter().map(|&v| u16::from(v)).collect(),
+            8,
+        ));
     }
     if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, f32>>() {
         let (h, w) = (a.shape()[0], a.shape()[1]);
@@ -70,13 +75,21 @@ pub(crate) fn input(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Input> {
     }
     if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, f64>>() {
         let (h, w) = (a.shape()[0], a.shape()[1]);
-        return Ok(Input::Pixels(w, h, a.as_array().iter().map(|&v| v as f32).collect()));
+        return Ok(Input::Pixels(
+            w,
+            h,
+            a.as_array().iter().map(|&v| v as f32).collect(),
+        ));
     }
     if obj.hasattr("ndim")? {
         return Err(crate::errors::value(format!(
             "{what}: expected a 2-D array of uint8, uint16, float32 or float64, got {} of dtype {}",
-            obj.getattr("ndim").map(|n| format!("{n}-D")).unwrap_or_default(),
-            obj.getattr("dtype").map(|d| d.to_string()).unwrap_or_default()
+            obj.getattr("ndim")
+                .map(|n| format!("{n}-D"))
+                .unwrap_or_default(),
+            obj.getattr("dtype")
+                .map(|d| d.to_string())
+                .unwrap_or_default()
         )));
     }
     match obj.extract::<PathBuf>() {
@@ -172,7 +185,11 @@ impl Frame {
 /// as-is, `"14msb"` MSB-aligned).
 #[pyfunction]
 #[pyo3(signature = (path, *, bit_depth = None))]
-pub(crate) fn read_frame(py: Python<'_>, path: &Bound<'_, PyAny>, bit_depth: Option<&Bound<'_, PyAny>>) -> PyResult<Frame> {
+pub(crate) fn read_frame(
+    py: Python<'_>,
+    path: &Bound<'_, PyAny>,
+    bit_depth: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Frame> {
     let d = depth(bit_depth)?;
     let i = input(path, "path")?;
     let frame = crate::wait::run(py, None, move || i.load(d).or_raise())?;

@@ -31,11 +31,17 @@ fn mask_input(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<MaskInput>> {
     let Some(o) = obj else { return Ok(None) };
     if let Ok(a) = o.extract::<PyReadonlyArray2<'_, bool>>() {
         let (h, w) = (a.shape()[0], a.shape()[1]);
-        return Ok(Some(MaskInput::Inside(w, h, a.as_array().iter().copied().collect())));
+        return Ok(Some(MaskInput::Inside(
+            w,
+            h,
+            a.as_array().iter().copied().collect(),
+        )));
     }
     match o.extract::<PathBuf>() {
         Ok(p) => Ok(Some(MaskInput::Path(p))),
-        Err(_) => Err(crate::errors::value("mask: expected a mask image's path or a 2-D bool array")),
+        Err(_) => Err(crate::errors::value(
+            "mask: expected a mask image's path or a 2-D bool array",
+        )),
     }
 }
 
@@ -50,11 +56,22 @@ impl MaskInput {
 
 /// The region measured on `w x h` frames: the mask and the settings' shapes (as the CLI's
 /// `--mask` and `--roi-file`, the library's [`region_mask`]).
-fn region(m: Option<MaskInput>, s: &DicSettings, px_per_mm: Option<f64>, (w, h): (usize, usize)) -> dicurve::Result<Option<Mask>> {
+fn region(
+    m: Option<MaskInput>,
+    s: &DicSettings,
+    px_per_mm: Option<f64>,
+    (w, h): (usize, usize),
+) -> dicurve::Result<Option<Mask>> {
     let mask = match m {
         None => None,
-        Some(MaskInput::Path(p)) => Some(Mask::from_image(&dicurve::read_frame(&p, Default::default())?.image)),
-        Some(MaskInput::Inside(width, height, inside)) => Some(Mask { width, height, inside }),
+        Some(MaskInput::Path(p)) => Some(Mask::from_image(
+            &dicurve::read_frame(&p, Default::default())?.image,
+        )),
+        Some(MaskInput::Inside(width, height, inside)) => Some(Mask {
+            width,
+            height,
+            inside,
+        }),
     };
     let shapes = resolve_shapes(&s.shapes, px_per_mm).map_err(|(i, e)| {
         dicurve::Error::InvalidParameter {
@@ -67,7 +84,10 @@ fn region(m: Option<MaskInput>, s: &DicSettings, px_per_mm: Option<f64>, (w, h):
 
 /// The settings of the keyword arguments (a `bit_depth` given as a number made the text the
 /// setting takes).
-fn settings_of(options: Option<&Bound<'_, PyDict>>, px_per_mm: Option<f64>) -> PyResult<DicSettings> {
+fn settings_of(
+    options: Option<&Bound<'_, PyDict>>,
+    px_per_mm: Option<f64>,
+) -> PyResult<DicSettings> {
     if let Some(d) = options {
         if let Some(b) = d.get_item("bit_depth")? {
             if let Ok(n) = b.extract::<u32>() {
@@ -109,7 +129,14 @@ pub(crate) fn correlate(
     Field::new(py, data)
 }
 
-fn work_pair(ri: Input, di: Input, m: Option<MaskInput>, settings: DicSettings, px_per_mm: Option<f64>, depth: dicurve::DepthOverride) -> dicurve::Result<FieldData> {
+fn work_pair(
+    ri: Input,
+    di: Input,
+    m: Option<MaskInput>,
+    settings: DicSettings,
+    px_per_mm: Option<f64>,
+    depth: dicurve::DepthOverride,
+) -> dicurve::Result<FieldData> {
     let names = (ri.name(), di.name());
     let (r, d) = (ri.load(depth)?, di.load(depth)?);
     let (w, h) = (r.image.width(), r.image.height());
@@ -118,7 +145,8 @@ fn work_pair(ri: Input, di: Input, m: Option<MaskInput>, settings: DicSettings, 
     let region = region(m, &settings, px_per_mm, (w, h))?;
     let opts = settings.correlate_options();
     let correlation = dicurve::correlate(&r.image, &d.image, &opts, region.as_ref(), None)?;
-    let strain = dicurve::compute_strain(&correlation.field, &settings.strain_options(), opts.subset)?;
+    let strain =
+        dicurve::compute_strain(&correlation.field, &settings.strain_options(), opts.subset)?;
     Ok(FieldData {
         correlation,
         strain,
@@ -177,13 +205,25 @@ impl Correlator {
             let name = ri.name();
             let r = ri.load(depth).or_raise()?;
             let mask_name = m.as_ref().map(MaskInput::name);
-            let region = region(m, &s, px_per_mm, (r.image.width(), r.image.height())).or_raise()?;
+            let region =
+                region(m, &s, px_per_mm, (r.image.width(), r.image.height())).or_raise()?;
             let opts = s.correlate_options();
             let seq = if s.reference == ReferenceMode::Fixed {
-                let prepared = dicurve::correlate::PreparedReference::new(&r.image, &opts, region.as_ref()).or_raise()?;
+                let prepared =
+                    dicurve::correlate::PreparedReference::new(&r.image, &opts, region.as_ref())
+                        .or_raise()?;
                 Sequence::Fixed(dicurve::Correlator::from_prepared(prepared), None)
             } else {
-                Sequence::Tracked(Box::new(Tracker::new(&r.image, &opts, region.as_ref(), s.reference, AutoLimits::default()).or_raise()?))
+                Sequence::Tracked(Box::new(
+                    Tracker::new(
+                        &r.image,
+                        &opts,
+                        region.as_ref(),
+                        s.reference,
+                        AutoLimits::default(),
+                    )
+                    .or_raise()?,
+                ))
             };
             Ok((seq, (name, r), mask_name))
         })?;
@@ -202,17 +242,30 @@ impl Correlator {
     /// (MV/m, or any quantity proportional to it, the same for every frame): with `fixed`, the
     /// previous frame's displacement times `(Φ0/Φ0_prev)²` starts this one, as in `process`.
     #[pyo3(signature = (frame, *, field = None))]
-    fn correlate(&self, py: Python<'_>, frame: &Bound<'_, PyAny>, field: Option<f64>) -> PyResult<Field> {
+    fn correlate(
+        &self,
+        py: Python<'_>,
+        frame: &Bound<'_, PyAny>,
+        field: Option<f64>,
+    ) -> PyResult<Field> {
         let fi = input(frame, "frame")?;
         let depth = bit_depth(&self.settings)?;
         let sequence = self.sequence.clone();
-        let (settings, reference, mask, px_per_mm) = (self.settings.clone(), self.reference.clone(), self.mask.clone(), self.px_per_mm);
+        let (settings, reference, mask, px_per_mm) = (
+            self.settings.clone(),
+            self.reference.clone(),
+            self.mask.clone(),
+            self.px_per_mm,
+        );
         let data = crate::wait::run(py, self.threads, move || {
             let name = fi.name();
             let d = fi.load(depth).or_raise()?;
-            let mut seq = sequence
-                .lock()
-                .map_err(|_| crate::errors::raise(crate::errors::Kind::Base, "an earlier frame failed inside the sequence".into()))?;
+            let mut seq = sequence.lock().map_err(|_| {
+                crate::errors::raise(
+                    crate::errors::Kind::Base,
+                    "an earlier frame failed inside the sequence".into(),
+                )
+            })?;
             let (correlation, reference_index) = match &mut *seq {
                 Sequence::Fixed(c, last) => {
                     let guess = last.as_ref().and_then(|(f, prev)| {
@@ -232,7 +285,12 @@ impl Correlator {
             };
             drop(seq);
             let opts = settings.correlate_options();
-            let strain = dicurve::compute_strain(&correlation.field, &settings.strain_options(), opts.subset).or_raise()?;
+            let strain = dicurve::compute_strain(
+                &correlation.field,
+                &settings.strain_options(),
+                opts.subset,
+            )
+            .or_raise()?;
             Ok(FieldData {
                 correlation,
                 strain,

@@ -13,7 +13,12 @@ static NOT_FOUND: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static OS: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 /// A class `name` deriving from `bases`, of the module `dicurve`.
-fn class(py: Python<'_>, name: &str, bases: Vec<Bound<'_, PyType>>, doc: &str) -> PyResult<Py<PyType>> {
+fn class(
+    py: Python<'_>,
+    name: &str,
+    bases: Vec<Bound<'_, PyType>>,
+    doc: &str,
+) -> PyResult<Py<PyType>> {
     let d = PyDict::new(py);
     d.set_item("__module__", "dicurve")?;
     d.set_item("__doc__", doc)?;
@@ -26,12 +31,37 @@ fn class(py: Python<'_>, name: &str, bases: Vec<Bound<'_, PyType>>, doc: &str) -
 /// Makes the classes and adds them to the module.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    let base = class(py, "DicurveError", vec![py.get_type::<PyException>()], "Every error dicurve raises.")?;
+    let base = class(
+        py,
+        "DicurveError",
+        vec![py.get_type::<PyException>()],
+        "Every error dicurve raises.",
+    )?;
     let b = base.bind(py).clone();
-    let value = class(py, "DicurveValueError", vec![b.clone(), py.get_type::<PyValueError>()], "A bad option, setting or input (the library's message).")?;
-    let nf = class(py, "DicurveFileNotFoundError", vec![b.clone(), py.get_type::<PyFileNotFoundError>()], "A file that is not there.")?;
-    let os = class(py, "DicurveOSError", vec![b, py.get_type::<PyOSError>()], "A file that cannot be read, decoded or written.")?;
-    for (n, t) in [("DicurveError", &base), ("DicurveValueError", &value), ("DicurveFileNotFoundError", &nf), ("DicurveOSError", &os)] {
+    let value = class(
+        py,
+        "DicurveValueError",
+        vec![b.clone(), py.get_type::<PyValueError>()],
+        "A bad option, setting or input (the library's message).",
+    )?;
+    let nf = class(
+        py,
+        "DicurveFileNotFoundError",
+        vec![b.clone(), py.get_type::<PyFileNotFoundError>()],
+        "A file that is not there.",
+    )?;
+    let os = class(
+        py,
+        "DicurveOSError",
+        vec![b, py.get_type::<PyOSError>()],
+        "A file that cannot be read, decoded or written.",
+    )?;
+    for (n, t) in [
+        ("DicurveError", &base),
+        ("DicurveValueError", &value),
+        ("DicurveFileNotFoundError", &nf),
+        ("DicurveOSError", &os),
+    ] {
         m.add(n, t.bind(py))?;
     }
     let _ = BASE.set(py, base);
@@ -74,8 +104,16 @@ pub(crate) fn to_py(e: dicurve::Error) -> PyErr {
     use dicurve::Error as E;
     let kind = match &e {
         E::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => Kind::NotFound,
-        E::Io { .. } | E::Remove { .. } | E::Decode { .. } | E::Unsupported { .. } | E::Output(_) => Kind::Os,
-        E::InvalidParameter { .. } | E::Manifest { .. } | E::Parse { .. } | E::Mismatch(_) | E::TooLarge(_) => Kind::Value,
+        E::Io { .. }
+        | E::Remove { .. }
+        | E::Decode { .. }
+        | E::Unsupported { .. }
+        | E::Output(_) => Kind::Os,
+        E::InvalidParameter { .. }
+        | E::Manifest { .. }
+        | E::Parse { .. }
+        | E::Mismatch(_)
+        | E::TooLarge(_) => Kind::Value,
         _ => Kind::Base,
     };
     raise(kind, e.to_string())

@@ -41,13 +41,25 @@ impl Field {
         let shape = [f.grid.ny, f.grid.nx];
         let mut arrays = Vec::new();
         for c in dicurve::output::export::columns(f, Some(&data.strain)) {
-            let name = if c.name == "subset" { "subset_px" } else { c.name };
-            arrays.push((name, PyArray1::from_vec(py, c.values).reshape(shape)?.unbind()));
+            let name = if c.name == "subset" {
+                "subset_px"
+            } else {
+                c.name
+            };
+            arrays.push((
+                name,
+                PyArray1::from_vec(py, c.values).reshape(shape)?.unbind(),
+            ));
         }
         let codes: Vec<u8> = f.points.iter().map(|p| p.status.code()).collect();
         let status = PyArray1::from_vec(py, codes).reshape(shape)?.unbind();
         let sc: Vec<u8> = (0..f.grid.len())
-            .map(|k| data.strain.status.get(k).map_or(dicurve::StrainStatus::NoDisplacement.code(), |s| s.code()))
+            .map(|k| {
+                data.strain
+                    .status
+                    .get(k)
+                    .map_or(dicurve::StrainStatus::NoDisplacement.code(), |s| s.code())
+            })
             .collect();
         let strain_status = PyArray1::from_vec(py, sc).reshape(shape)?.unbind();
         Ok(Field {

@@ -16,7 +16,9 @@ pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
 }
 
 /// Keyword arguments as a JSON object (empty without any).
-pub(crate) fn kwargs(kw: Option<&Bound<'_, PyDict>>) -> PyResult<serde_json::Map<String, serde_json::Value>> {
+pub(crate) fn kwargs(
+    kw: Option<&Bound<'_, PyDict>>,
+) -> PyResult<serde_json::Map<String, serde_json::Value>> {
     match kw {
         None => Ok(Default::default()),
         Some(d) => match from_py(d.as_any())? {

@@ -30,7 +30,12 @@ pub(crate) fn process(
         shard,
     };
     let s = crate::wait::run(py, threads, move || {
-        let c = dicurve::process::capture::resolve_with_scale(&capture_dir, reference.as_deref(), px_per_mm).or_raise()?;
+        let c = dicurve::process::capture::resolve_with_scale(
+            &capture_dir,
+            reference.as_deref(),
+            px_per_mm,
+        )
+        .or_raise()?;
         let mut report = |e: &dicurve::process::Progress| {
             if let Some(cb) = &progress {
                 Python::attach(|py| {
@@ -51,6 +56,8 @@ pub(crate) fn process(
 /// shard's output folder), the summary and report written there.
 #[pyfunction]
 pub(crate) fn merge(py: Python<'_>, dest: PathBuf, others: Vec<PathBuf>) -> PyResult<Py<PyAny>> {
-    let s = crate::wait::run(py, None, move || dicurve::process::merge(&dest, &others).or_raise())?;
+    let s = crate::wait::run(py, None, move || {
+        dicurve::process::merge(&dest, &others).or_raise()
+    })?;
     crate::json::to_py(py, &s)
 }

@@ -51,7 +51,10 @@ where
             Ok(out) => return out,
             Err(mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
             Err(mpsc::RecvTimeoutError::Disconnected) => {
-                return Err(raise(Kind::Base, "the computation stopped without a result (a panic)".into()))
+                return Err(raise(
+                    Kind::Base,
+                    "the computation stopped without a result (a panic)".into(),
+                ))
             }
         }
     }

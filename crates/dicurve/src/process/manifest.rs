@@ -194,7 +194,10 @@ impl DicSettings {
             Error::param(m)
         })?;
         d.check(px_per_mm).map_err(|(table, key, reason)| {
-            let table = table.strip_prefix("dic").unwrap_or(&table).trim_start_matches('.');
+            let table = table
+                .strip_prefix("dic")
+                .unwrap_or(&table)
+                .trim_start_matches('.');
             let at = if table.is_empty() {
                 key.to_string()
             } else {

@@ -18,7 +18,9 @@ use serde::{Deserialize, Serialize};
 pub struct Parameter {
     /// The manifest key (`actuator.permittivity`, `scale_px_per_mm`) or derived quantity.
     pub name: String,
-    /// Its value (NaN when not given).
+    /// Its value (NaN when not given: `null` in `capture.json`, read back as NaN so that
+    /// `merge` reads the capture of a run without a scale).
+    #[serde(deserialize_with = "crate::serde_nan::f64")]
     pub value: f64,
     /// Its unit (`mm`, `MPa`, `px/mm`, `1` for a number).
     pub unit: String,
@@ -230,5 +232,21 @@ mod tests {
                 && w.contains("actuator.stiffener_modulus_mpa = 1800 MPa"),
             "{w}"
         );
+    }
+
+    #[test]
+    fn a_parameter_not_given_round_trips_through_json() {
+        // capture.json of a capture without a scale: `merge` reads it back
+        let none = parameters("", &Actuator::default(), None, false, None);
+        assert!(none.iter().any(|p| p.value.is_nan()));
+        let text = serde_json::to_string(&none).unwrap();
+        let back: Vec<Parameter> = serde_json::from_str(&text).unwrap();
+        assert_eq!(back.len(), none.len());
+        for (a, b) in none.iter().zip(&back) {
+            assert!(
+                a.value == b.value || (a.value.is_nan() && b.value.is_nan()),
+                "{a:?}"
+            );
+        }
     }
 }
