@@ -163,7 +163,10 @@ fn work_pair(
 /// How a `Correlator` follows its frames.
 enum Sequence {
     /// Against the reference, from the last ok frame's field and its nominal field.
-    Fixed(dicurve::Correlator, Option<(dicurve::Field, Option<f64>)>),
+    Fixed(
+        Box<dicurve::Correlator>,
+        Option<(dicurve::Field, Option<f64>)>,
+    ),
     /// The tracker of an incremental or auto reference.
     Tracked(Box<Tracker>),
 }
@@ -212,7 +215,7 @@ impl Correlator {
                 let prepared =
                     dicurve::correlate::PreparedReference::new(&r.image, &opts, region.as_ref())
                         .or_raise()?;
-                Sequence::Fixed(dicurve::Correlator::from_prepared(prepared), None)
+                Sequence::Fixed(Box::new(dicurve::Correlator::from_prepared(prepared)), None)
             } else {
                 Sequence::Tracked(Box::new(
                     Tracker::new(

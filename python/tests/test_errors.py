@@ -87,12 +87,12 @@ def test_ctrl_c_interrupts_within_a_second(full_frame):
         fired.append(time.perf_counter())
         _thread.interrupt_main()
 
-    timer = threading.Timer(0.3, interrupt)
+    # one thread: the correlation takes seconds, the interrupt comes 0.2 s into it
+    timer = threading.Timer(0.2, interrupt)
     t0 = time.perf_counter()
     timer.start()
     with pytest.raises(KeyboardInterrupt):
-        dicurve.correlate(*full_frame)
+        dicurve.correlate(*full_frame, threads=1)
     late = time.perf_counter() - fired[0]
     assert late < 1.0, late
-    # the correlation would have taken longer than that
-    assert time.perf_counter() - t0 < 0.3 + 1.0
+    assert time.perf_counter() - t0 < 0.2 + 1.0
