@@ -3,6 +3,7 @@
 //! not ok), its status codes, settings, and on request the `field.json` metadata (the
 //! specification table) and the `field.csv` text, exactly as `dicurve correlate` writes them.
 
+use crate::errors::OrRaise;
 use dicurve::output::sidecar::{field_json, FieldRun, Source};
 use dicurve::process::capture::DicSettings;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
@@ -179,9 +180,44 @@ getters! {
     fn metadata(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         crate::json::to_py(py, &self.sidecar())
     }
-    /// `field.csv` as `dicurve correlate` writes it (the standard columns).
-    fn to_csv(&self) -> String {
-        dicurve::output::export::field_csv(&self.data.correlation.field, Some(&self.data.strain))
+    /// `field.csv` as `dicurve correlate` writes it: the standard columns, or `columns` as its
+    /// `--fields` takes them (`"all"`, `"default,e1,e2"`, ...; mm columns need `px_per_mm`).
+    #[pyo3(signature = (columns = None))]
+    fn to_csv(&self, columns: Option<&str>) -> PyResult<String> {
+        let (f, s) = (&self.data.correlation.field, &self.data.strain);
+        match columns {
+            None => Ok(dicurve::output::export::field_csv(f, Some(s))),
+            Some(c) => {
+                use dicurve::output::columns::{field_csv_columns, parse_columns};
+                let cols = parse_columns(c).or_raise()?;
+                field_csv_columns(f, Some(s), &cols, self.data.px_per_mm).or_raise()
+            }
+        }
+    }
+    /// Derived quantities of the strain (the settings' measure), `(ny, nx)` arrays, NaN where the
+    /// strain is not ok: principal strains `e1` >= `e2` (dimensionless), `angle_deg` of e1 from
+    /// x, `max_shear`, `eq_strain` (von Mises equivalent), `rotation_deg` (rigid rotation).
+    #[getter]
+    fn derived<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (f, s) = (&self.data.correlation.field, &self.data.strain);
+        let shape = [f.grid.ny, f.grid.nx];
+        let d: Vec<Option<dicurve::strain::measure::Derived>> =
+            (0..f.grid.len()).map(|k| s.derived(k)).collect();
+        type Get = fn(&dicurve::strain::measure::Derived) -> f64;
+        let parts: [(&str, Get); 6] = [
+            ("e1", |x| x.e1),
+            ("e2", |x| x.e2),
+            ("angle_deg", |x| x.angle_deg),
+            ("max_shear", |x| x.max_shear),
+            ("eq_strain", |x| x.equivalent),
+            ("rotation_deg", |x| x.rotation_deg),
+        ];
+        let out = PyDict::new(py);
+        for (name, get) in parts {
+            let v: Vec<f64> = d.iter().map(|x| x.as_ref().map_or(f64::NAN, get)).collect();
+            out.set_item(name, PyArray1::from_vec(py, v).reshape(shape)?)?;
+        }
+        Ok(out)
     }
     /// Every array by name, with `status_names`, `grid`, `settings` and `metadata`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

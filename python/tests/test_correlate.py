@@ -111,3 +111,22 @@ def test_synth_arrays_correlate_to_their_truth():
     assert abs(np.median(f.u[ok]) - 1.25) < 0.01 and abs(np.median(f.v[ok]) + 0.5) < 0.01
     g = dicurve.correlate(s["reference_words"], s["deformed_words"])
     assert g.valid > 0.9 * ok.size
+
+
+def test_derived_quantities_and_all_columns_agree_with_the_cli(pair14, cli, tmp_path):
+    a = pair14 / "asis"
+    cli("correlate", a / "ref.tif", a / "def.tif", "--fields", "all", "--px-per-mm", 40,
+        "-o", tmp_path / "f")
+    f = dicurve.correlate(a / "ref.tif", a / "def.tif", px_per_mm=40)
+    text = (tmp_path / "f" / "field.csv").read_text()
+    assert f.to_csv("all") == text
+    # the derived arrays are the columns written (6 decimals: within half their last digit)
+    rows = [l.split(",") for l in text.splitlines()]
+    head, body = rows[0], rows[1:]
+    d = f.derived
+    for name in ["e1", "e2", "angle_deg", "max_shear", "eq_strain", "rotation_deg"]:
+        col = np.array([float(r[head.index(name)]) for r in body]).reshape(f.u.shape)
+        got = d[name]
+        assert same(np.isnan(col), np.isnan(got)), name
+        ok = ~np.isnan(col)
+        assert ok.sum() > 0.8 * ok.size and np.abs(got[ok] - col[ok]).max() <= 5e-7 + 1e-12, name
