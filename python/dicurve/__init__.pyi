@@ -112,8 +112,13 @@ class Field:
     """The measurement specification table: part, item, value, unit, source per row."""
     def metadata(self) -> dict[str, Any]:
         """field.json as `dicurve correlate` writes it (without its timings)."""
-    def to_csv(self) -> str:
-        """field.csv as `dicurve correlate` writes it (the standard columns)."""
+    derived: dict[str, npt.NDArray[np.float64]]
+    """Derived strain quantities, (ny, nx), NaN where the strain is not ok: e1 >= e2 principal
+    strains (dimensionless), angle_deg (of e1 from x, degrees), max_shear, eq_strain (von Mises
+    equivalent), rotation_deg (rigid rotation, degrees)."""
+    def to_csv(self, columns: Optional[str] = None) -> str:
+        """field.csv as `dicurve correlate` writes it: the standard columns, or ``columns`` as
+        its --fields takes them ("all", "default,e1,e2"; mm columns need px_per_mm)."""
     def to_dict(self) -> dict[str, Any]:
         """Every array by name, with status_names, grid, settings and metadata."""
 
@@ -172,8 +177,10 @@ class Correlator:
         threads: Optional[int] = None,
         **options: Any,
     ) -> None: ...
-    def correlate(self, frame: ImageInput) -> Field:
-        """The next frame of the sequence."""
+    def correlate(self, frame: ImageInput, *, field: Optional[float] = None) -> Field:
+        """The next frame of the sequence. ``field``: its nominal field (MV/m, or anything
+        proportional, the same for every frame); with "fixed" the previous frame's displacement
+        times (field / previous field)^2 starts this one, as in `dicurve process`."""
     @property
     def settings(self) -> dict[str, Any]:
         """The [dic] settings (every key)."""
