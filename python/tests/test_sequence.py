@@ -1,6 +1,7 @@
 """`Correlator` over a 6-frame capture equals `process`; `process` equals `dicurve process`."""
 
 import json
+import pathlib
 
 import numpy as np
 
@@ -27,12 +28,21 @@ def test_correlator_equals_process(capture6, tmp_path):
 
 def test_incremental_correlator_follows_the_sequence(capture6):
     frames = sorted((capture6 / "front").glob("*.tif"))
-    truth = json.loads((capture6 / "truth.json").read_text())
+    truth = {pathlib.Path(f["file"]).name: f["truth"]["at_centre"]["strain"]
+             for f in json.loads((capture6 / "truth.json").read_text())["frames"]}
     c = dicurve.Correlator(frames[0], reference="incremental")
     assert c.settings["reference"] == "incremental"
-    indices = [c.correlate(f).reference_index for f in frames[1:]]
-    assert indices == [0, 1, 2, 3, 4], indices
-    assert truth  # the ramp's truth is there to compare against by hand
+    for k, f in enumerate(frames[1:], start=1):
+        field = c.correlate(f)
+        assert field.reference_index == k - 1
+        ok = field.strain_status == 0
+        assert ok.sum() > 0.8 * ok.size
+        # the accumulated uniform strain against the analytic truth (within 5 median sigmas)
+        t = truth[f.name]
+        for comp in ("exx", "eyy"):
+            got = np.median(getattr(field, comp)[ok])
+            sigma = np.median(getattr(field, "sigma_" + comp)[ok])
+            assert abs(got - t[comp]) < 5 * sigma + 1e-5, (f.name, comp, got, t[comp], sigma)
 
 
 def test_process_equals_the_cli(capture6, cli, tmp_path):
