@@ -133,7 +133,7 @@ pub(crate) fn read_mask(
                 .with_context(|| format!("reading --roi-file {}", p.display()))?;
             let file: RoiFile =
                 toml::from_str(&text).with_context(|| format!("--roi-file {}", p.display()))?;
-            resolve_shapes(&file.shapes, px_per_mm).map_err(|(i, e)| {
+            resolve_shapes(&file.all_shapes(), px_per_mm).map_err(|(i, e)| {
                 anyhow::anyhow!(
                     "--roi-file {}: [[shapes]] {}, key `{}`: {}",
                     p.display(),

@@ -296,13 +296,35 @@ pub fn region_mask(
     }))
 }
 
-/// A `--roi-file`: `[[shapes]]` tables as in `capture.toml`'s `[[dic.shapes]]`.
+/// A `--roi-file`: `[[shapes]]` tables as in `capture.toml`'s `[[dic.shapes]]`, or
+/// `[[dic.shapes]]` tables themselves (what the report's ROI tool copies, so that one text
+/// serves both); both kinds may appear, `[[shapes]]` first.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RoiFile {
     /// The shapes, in order.
     #[serde(default)]
     pub shapes: Vec<ShapeSpec>,
+    /// `[[dic.shapes]]`, in order after [`RoiFile::shapes`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dic: Option<RoiDic>,
+}
+
+/// The `[dic]` table of a `--roi-file`: only its shapes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoiDic {
+    /// The shapes, in order.
+    #[serde(default)]
+    pub shapes: Vec<ShapeSpec>,
+}
+
+impl RoiFile {
+    /// Every shape of the file: `[[shapes]]`, then `[[dic.shapes]]`.
+    pub fn all_shapes(&self) -> Vec<ShapeSpec> {
+        let dic = self.dic.iter().flat_map(|d| d.shapes.iter());
+        self.shapes.iter().chain(dic).cloned().collect()
+    }
 }
 
 #[cfg(test)]

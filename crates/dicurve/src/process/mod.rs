@@ -54,6 +54,7 @@ mod metrology;
 pub(crate) mod parameters;
 mod record;
 mod report_data;
+mod report_fields;
 mod results;
 mod sequence;
 mod side;

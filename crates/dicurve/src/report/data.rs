@@ -218,6 +218,9 @@ pub struct ReportData {
     /// The probes against voltage (or frame position): E_yy of a point probe, the gauge strain
     /// of an extensometer; with the x axis's label.
     pub probes: Option<(String, Vec<ProfileSeries>)>,
+    /// The front frames' grid values for the interactive maps (none without a readable
+    /// `field.csv`).
+    pub interactive: Option<super::embedded_data::EmbeddedData>,
 }
 
 /// A side frame's overlay thumbnail and the relative path of the full picture.

@@ -6,6 +6,8 @@
 //! scripts, fonts, style sheets or links), so a browser shows it offline.
 
 mod data;
+pub mod embedded_data;
+mod interactive;
 pub mod resolution_chart;
 pub(crate) mod svg_chart;
 
@@ -663,6 +665,9 @@ pub fn render(d: &ReportData) -> Result<String> {
         let s = curves(series, true);
         h.push_str(&chart("probes", xlabel, "strain", &s));
         h.push('\n');
+    }
+    if let Some(e) = &d.interactive {
+        h.push_str(&interactive::section(e)?);
     }
     // maps
     if !d.maps.is_empty() {
