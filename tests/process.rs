@@ -302,6 +302,37 @@ fn check_status_maps(out: &Path, frames: &[serde_json::Value], html: &str) {
 }
 
 fn check_report(html: &str) {
+    // the interactive section's scripts are inline (no src) and fetch nothing; the rest of the
+    // page is checked with them cut out (their code has `//` comments)
+    let mut page = String::new();
+    let mut rest = html;
+    let mut scripts = 0;
+    while let Some(k) = rest.find("<script") {
+        page.push_str(&rest[..k]);
+        let open_end = k + rest[k..].find('>').unwrap();
+        let open = &rest[k..=open_end];
+        assert!(!open.contains("src"), "an external script: {open}");
+        let close = open_end + rest[open_end..].find("</script>").unwrap();
+        let code = &rest[open_end + 1..close];
+        for bad in [
+            "http:",
+            "https:",
+            "fetch(",
+            "XMLHttpRequest",
+            "import(",
+            "WebSocket",
+        ] {
+            assert!(!code.contains(bad), "a script contains {bad}");
+        }
+        scripts += 1;
+        rest = &rest[close + "</script>".len()..];
+    }
+    page.push_str(rest);
+    assert_eq!(
+        scripts, 3,
+        "the interactive section's data, colours and code"
+    );
+    let html = page.as_str();
     // base64 payloads may contain "//": check the page with them cut out
     let mut text = String::new();
     let mut rest = html;

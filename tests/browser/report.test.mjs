@@ -131,7 +131,7 @@ async function readoutMatches(fi) {
       continue;
     }
     const [want, csvHalf] = csvValue(r, key);
-    const b = data.frames[fi].quant[data.keys.indexOf(key)][1] / 2;
+    const b = await page.evaluate(([k, f, v]) => window.dicurveExplore.boundAt(k, f, v), [key, fi, want]);
     const tol = 0.5 * 10 ** -decimalsOf(shown) + b + csvHalf;
     const got = num(shown);
     const okv = Number.isNaN(want) ? Number.isNaN(got) : Math.abs(got - want) <= tol;
@@ -214,7 +214,7 @@ async function readoutMatches(fi) {
   const args = ['profile', field, '--from', from, '--to', to, '--width', '21', '--component', 'eyy'];
   if (data.pxPerMm) args.push('--px-per-mm', String(data.pxPerMm));
   const cli = execFileSync(BIN, args, { encoding: 'utf8' }).trim().split('\n');
-  const b2 = data.frames[frame].quant[data.keys.indexOf('eyy')][1] / 2;
+  const b2 = await page.evaluate((f) => window.dicurveExplore.boundAt('eyy', f, 0), frame);
   let bad = 0, nan = 0;
   if (csv[0] !== cli[0] || csv.length !== cli.length) bad++;
   for (let k = 1; k < Math.min(csv.length, cli.length); k++) {
@@ -226,29 +226,60 @@ async function readoutMatches(fi) {
     if (!same) { bad++; if (bad < 4) console.log(`  station ${k}: page ${csv[k]}, dicurve profile ${cli[k]}`); }
   }
   check(bad === 0 && cli.length > 10, `profile from ${from} to ${to}, band 21 px: ${csv.length - 1} stations (${nan} NaN) equal dicurve profile's (within the stored bound ${b2.toExponential(1)})`);
-  check((await page.$$('#ex-pf-chart path')).length >= 1, 'the profile is charted with its σ band');
+  check((await page.$$('#ex-pf-chart path')).length >= 1 && (await page.$$('#ex-pf-chart polygon')).length === 1, 'the profile is charted with its σ band');
   await shot('3-profile.png');
+  // along a stiffener line with an FE profile: the levelled and raw FE are charted, and the
+  // page's profile is the one process wrote for that line
+  const fe = await page.$('#ex-pf-lines button:has-text("(FE)")');
+  check(fe !== null, 'a stiffener line with an FE profile is offered');
+  if (fe) {
+    const name = (await fe.textContent()).match(/“(.*)”/)[1];
+    await fe.click();
+    check((await page.$$('#ex-pf-chart path')).length === 3, `along “${name}”: the DIC profile, the levelled and the raw FE are charted`);
+    const mine = (await page.inputValue('#ex-pf-csv')).trim().split('\n').slice(1);
+    const theirs = fs.readFileSync(path.join(frameDir(data.frames[frame].file), `profile_${name}.csv`), 'utf8').trim().split('\n').slice(1);
+    const same = mine.length === theirs.length && mine.every((l, k) => {
+      const p = l.split(','), q = theirs[k].split(',');
+      const a = num(p[p.length - 1]), b = num(q[q.length - 1]);
+      return p[0] === q[0] && (Number.isNaN(b) ? Number.isNaN(a) : Math.abs(a - b) <= b2 + 1e-8);
+    });
+    check(same, `along “${name}”: ${mine.length} stations equal process's profile_${name}.csv`);
+    await shot('3b-profile-fe.png');
+  }
 }
 
 // 4. a polygon drawn on the map through `dicurve correlate --roi-file`
 {
   await page.click('#ex-roi-clear');
   await page.check('input[name=ex-tool][value=polygon]');
-  const corners = [[0.15, 0.2], [0.7, 0.1], [0.85, 0.6], [0.45, 0.9], [0.3, 0.55]];
-  for (const [fx, fy] of corners) {
-    const p = await at(fx * (NX - 1), fy * (NY - 1));
-    await page.mouse.click(p.x + 1.3, p.y + 0.7);
+  // corners, circle and rectangle on grid points, so that the boundary rules decide points (a
+  // horizontal top edge: points on it are inside by the half-open crossing rule)
+  const g = (fx, fy) => [Math.round(fx * (NX - 1)), Math.round(fy * (NY - 1))];
+  const corners = [g(0.15, 0.1), g(0.7, 0.1), g(0.85, 0.6), g(0.45, 0.9), g(0.3, 0.55), g(0.1, 0.6)];
+  for (const [i, j] of corners) {
+    const p = await at(i, j);
+    await page.mouse.click(p.x, p.y);
   }
-  await page.focus('#ex-map-a canvas');
-  await page.keyboard.press('Enter');
+  const last = await at(...corners[corners.length - 1]);
+  await page.mouse.dblclick(last.x, last.y);
+  const drag = async (a, b) => {
+    const p = await at(...a), q = await at(...b);
+    await page.mouse.move(p.x, p.y); await page.mouse.down();
+    await page.mouse.move(q.x, q.y, { steps: 3 }); await page.mouse.up();
+  };
   await page.selectOption('#ex-roi-mode', 'cut');
   await page.check('input[name=ex-tool][value=circle]');
-  const c = await at(Math.floor(NX * 0.5), Math.floor(NY * 0.5)), e = await at(Math.floor(NX * 0.5) + 4, Math.floor(NY * 0.5));
-  await page.mouse.move(c.x, c.y); await page.mouse.down();
-  await page.mouse.move(e.x, e.y, { steps: 3 }); await page.mouse.up();
+  const mid = g(0.5, 0.5);
+  await drag(mid, [mid[0] + 4, mid[1]]);
+  await page.check('input[name=ex-tool][value=rect]');
+  await drag(g(0.6, 0.3), g(0.75, 0.45));
   const toml = await page.inputValue('#ex-roi-toml');
   const shown = JSON.parse(await page.getAttribute('#ex-roi-count', 'data-outside'));
-  check(toml.includes('shape = "polygon"') && toml.includes('shape = "circle"') && toml.includes('mode = "cut"'), 'the ROI text holds the polygon and the cut circle');
+  await page.fill('#ex-ref', '35');
+  await page.dispatchEvent('#ex-ref', 'input');
+  check((toml.match(/\[\[dic\.shapes\]\]/g) || []).length === 3 && toml.includes('shape = "polygon"') && toml.includes('shape = "circle"') &&
+    toml.includes('shape = "rectangle"') && toml.includes('radius = ' + (4 * STEP).toFixed(1)) && (toml.match(/mode = "cut"/g) || []).length === 2,
+    `the ROI text holds the polygon (${corners.length} corners), the cut circle and the cut rectangle`);
   await shot('4-roi.png');
   const roi = path.join(tmp, 'roi.toml');
   fs.writeFileSync(roi, toml);
@@ -261,14 +292,26 @@ async function readoutMatches(fi) {
   const page_ = shown.map(([x, y]) => x + ',' + y).sort();
   const sameGrid = rows.length === NX * NY;
   check(sameGrid && outside.length > 0 && outside.join(';') === page_.join(';'),
-    `polygon and cut circle through --roi-file: ${outside.length} outside-mask points in dicurve correlate's field.csv, ${page_.length} marked on the page, the same set`);
+    `polygon, cut circle and cut rectangle through --roi-file: ${outside.length} outside-mask points in dicurve correlate's field.csv, ${page_.length} marked on the page, the same set`);
+  // the same text pasted at the end of the capture's capture.toml, through `dicurve process`
+  const cap = path.join(tmp, 'capture');
+  for (const d of ['front', 'side', 'fe']) {
+    if (fs.existsSync(path.join(DEMO, d))) fs.cpSync(path.join(DEMO, d), path.join(cap, d), { recursive: true });
+  }
+  fs.writeFileSync(path.join(cap, 'capture.toml'), fs.readFileSync(path.join(DEMO, 'capture.toml'), 'utf8') + '\n' + toml);
+  const capOut = path.join(tmp, 'capture-out');
+  execFileSync(BIN, ['process', cap, '-o', capOut], { stdio: ['ignore', 'ignore', 'ignore'] });
+  const processed = [...readField(path.join(capOut, 'front', path.basename(data.frames[0].file).replace(/\.[^.]*$/, ''), 'field.csv')).values()]
+    .filter((r) => r.status === 'outside-mask').map((r) => r.x_px + ',' + r.y_px).sort();
+  check(processed.join(';') === page_.join(';'), `the same text appended to capture.toml: dicurve process marks the same ${processed.length} points outside-mask`);
 }
 
-// 5. zoom, smooth display, reference opacity (screenshot), then the page's traffic and console
+// 5. zoom, smooth display, the map's opacity over the reference (screenshot), print, then the
+// page's traffic and console
 {
   await page.check('input[name=ex-tool][value=probe]');
   await page.check('#ex-smooth');
-  await page.fill('#ex-ref', '40');
+  await page.fill('#ex-ref', '70');
   await page.dispatchEvent('#ex-ref', 'input');
   const p = await at(Math.floor(NX / 2), Math.floor(NY / 2));
   await page.mouse.move(p.x, p.y);

@@ -409,4 +409,23 @@ mod tests {
         assert_eq!(m.inside.iter().filter(|&&v| v).count(), 100);
         assert!(region_mask(&cut_first, Some(&half), 21, 20).is_err());
     }
+
+    #[test]
+    fn a_roi_file_reads_shapes_and_dic_shapes_in_order() {
+        let f: RoiFile = toml::from_str(
+            "[[shapes]]\nshape = \"circle\"\ncentre = [1.0, 2.0]\nradius = 3.0\n\n\
+             [[dic.shapes]]\nshape = \"polygon\"\nmode = \"cut\"\n\
+             points = [[0.0, 0.0], [4.5, 0.0], [0.0, 4.5]]\n",
+        )
+        .unwrap();
+        let all = f.all_shapes();
+        assert_eq!(all.len(), 2);
+        assert_eq!(all[0].shape, ShapeKind::Circle);
+        assert_eq!(
+            (all[1].shape, all[1].mode),
+            (ShapeKind::Polygon, ShapeMode::Cut)
+        );
+        // other keys of [dic] are not a ROI file's
+        assert!(toml::from_str::<RoiFile>("[dic]\nsubset = 15\n").is_err());
+    }
 }

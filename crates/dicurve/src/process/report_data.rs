@@ -436,7 +436,7 @@ pub(super) fn report_data(
         specification: Vec::new(),
         side,
         probes,
-        interactive: super::report_fields::embedded(c, out, runs),
+        interactive: super::report_fields::embedded(c, out, runs, comparisons),
     }
 }
 

@@ -1,27 +1,37 @@
 //! The interactive report's data: every front frame's grid values, packed compactly into the
 //! page for its script ([`super::interactive`]).
 //!
-//! **Quantisation.** Each component of each frame (u, v in px; E_xx, E_yy, E_xy and the
-//! principal strains e1 ≥ e2, dimensionless; ZNCC; the σ of u, v, E_xx, E_yy, E_xy) is stored
-//! as one unsigned 16-bit code per grid point: with `lo` and `hi` the smallest and largest finite
-//! value of that component in that frame, `scale = (hi − lo) / 65534` and `code = round((v − lo)
-//! / scale)` (0 when `hi = lo`); the code 65535 means no value (NaN). The page decodes
-//! `v = lo + code · scale`, so a decoded value is within **`scale / 2 = (hi − lo) / 131068`**
-//! of the stored one (plus the rounding of f64 arithmetic), about 7.6·10⁻⁶ of the frame's
-//! range; the page states this bound per component and frame. The point status is one byte, the
-//! index into [`EmbeddedData::statuses`].
+//! **Quantisation.** Each value component of each frame (u, v in px; E_xx, E_yy, E_xy,
+//! dimensionless) is stored as one unsigned 16-bit code per grid point: with `lo` and `hi` the
+//! smallest and largest finite value of that component in that frame, `scale = (hi − lo) /
+//! 65534` and `code = round((v − lo) / scale)` (0 when `hi = lo`); the code 65535 means no
+//! value (NaN). The page decodes `v = lo + code · scale`, so a decoded value is within
+//! **`scale / 2 = (hi − lo) / 131068`** of the stored one (plus the rounding of f64
+//! arithmetic), about 7.6·10⁻⁶ of the frame's range. The σ components (of u, v, E_xx, E_yy,
+//! E_xy) are stored as 8-bit codes of their logarithm: `lo`, `hi` the smallest and largest
+//! ln σ over the positive finite σ, `scale = (hi − lo) / 254`, `code = round((ln σ − lo) /
+//! scale)` (a σ ≤ 0 takes code 0), 255 for none; decoded `σ = exp(lo + code · scale)`, within
+//! a factor **`exp(± scale / 2)`** of the stored σ (0.9 % for σ spanning a factor 100): σ is
+//! read to two significant digits. The page derives the principal strains e1 ≥ e2 from the
+//! decoded tensor, within `b_xx + b_yy + b_xy` (the three components' bounds). The page states
+//! each bound in its read-out. The point status is one byte, the index into
+//! [`EmbeddedData::statuses`].
 //!
 //! **Layout.** A frame's bytes are byte planes, so that deflate finds the slowly varying high
-//! bytes together: for each component in [`COMPONENTS`] order the `nx · ny` high bytes then the
-//! `nx · ny` low bytes (row-major over the grid, x fastest), then the `nx · ny` status bytes;
-//! the whole compressed with zlib (RFC 1950, decompressed by the browser's own
-//! `DecompressionStream('deflate')`) and written as standard base64. The rest (grid, scale,
-//! frame names, voltages, `lo` and `scale` of each component) is JSON in a
-//! `<script type="application/json">` block ([`EmbeddedData::to_json`]).
+//! bytes together: for each 16-bit component in [`COMPONENTS`] order the `nx · ny` high bytes
+//! then the `nx · ny` low bytes (row-major over the grid, x fastest), for each 8-bit component
+//! its `nx · ny` codes, then the `nx · ny` status bytes; the whole compressed with zlib (RFC
+//! 1950, decompressed by the browser's own `DecompressionStream('deflate')`) and written as
+//! standard base64. The rest (grid, scale, frame names, voltages, `lo` and `scale` of each
+//! component) is JSON in a `<script type="application/json">` block
+//! ([`EmbeddedData::to_json`]).
 //!
-//! **Values.** u, v, the strains and ZNCC are those of the frame's `field.csv` as `dicurve
-//! profile` reads them ([`crate::strain::profile::ProfileComponent::values`]: NaN where the
-//! point is not ok); e1 and e2 are the eigenvalues of the stored (E_xx, E_yy, E_xy) tensor.
+//! **Size.** About 20 bytes per grid point and front frame in the page (measured: see the
+//! report's budget in `docs/outputs.md`), plus the reference frame as a JPEG and the script.
+//!
+//! **Values.** u, v and the strains are those of the frame's `field.csv` as `dicurve profile`
+//! reads them ([`crate::strain::profile::ProfileComponent::values`]: NaN where the point is not
+//! ok), the σ those of its σ columns (NaN where the point is not ok).
 
 use crate::error::{Error, Result};
 use crate::field::Grid;
@@ -29,7 +39,8 @@ use crate::output::fieldio::FieldTable;
 use crate::strain::profile::ProfileComponent;
 use serde::Serialize;
 
-/// A component the page shows: key, label, unit, the key of its σ (empty for none).
+/// A component the page shows: key, label, unit, the key of its σ (empty for none), and
+/// whether it is stored as the 8-bit code of its logarithm (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ComponentInfo {
     /// The key (the `field.csv` column's stem).
@@ -40,6 +51,8 @@ pub struct ComponentInfo {
     pub unit: &'static str,
     /// The key of the component that is its σ, empty for none.
     pub sigma: &'static str,
+    /// Stored as 8-bit codes of ln v (a σ), else 16-bit linear codes.
+    pub log8: bool,
 }
 
 const fn comp(
@@ -53,28 +66,39 @@ const fn comp(
         label,
         unit,
         sigma,
+        log8: false,
+    }
+}
+
+const fn sigma(key: &'static str, label: &'static str, unit: &'static str) -> ComponentInfo {
+    ComponentInfo {
+        key,
+        label,
+        unit,
+        sigma: "",
+        log8: true,
     }
 }
 
 /// The stored components, in the order of the byte planes.
-pub const COMPONENTS: [ComponentInfo; 13] = [
+pub const COMPONENTS: [ComponentInfo; 10] = [
     comp("u", "u", "px", "sigma_u"),
     comp("v", "v", "px", "sigma_v"),
     comp("exx", "E_xx", "1", "sigma_exx"),
     comp("eyy", "E_yy", "1", "sigma_eyy"),
     comp("exy", "E_xy", "1", "sigma_exy"),
-    comp("e1", "e1 (principal)", "1", ""),
-    comp("e2", "e2 (principal)", "1", ""),
-    comp("zncc", "ZNCC", "1", ""),
-    comp("sigma_u", "σ of u", "px", ""),
-    comp("sigma_v", "σ of v", "px", ""),
-    comp("sigma_exx", "σ of E_xx", "1", ""),
-    comp("sigma_eyy", "σ of E_yy", "1", ""),
-    comp("sigma_exy", "σ of E_xy", "1", ""),
+    sigma("sigma_u", "σ of u", "px"),
+    sigma("sigma_v", "σ of v", "px"),
+    sigma("sigma_exx", "σ of E_xx", "1"),
+    sigma("sigma_eyy", "σ of E_yy", "1"),
+    sigma("sigma_exy", "σ of E_xy", "1"),
 ];
 
 /// The code of a missing value.
 pub const NO_VALUE: u16 = u16::MAX;
+
+/// The 8-bit code of a missing σ.
+pub const NO_SIGMA: u8 = u8::MAX;
 
 /// One front frame's values: per component of [`COMPONENTS`], one value per grid point (NaN
 /// for none), and each point's status index.
@@ -107,8 +131,40 @@ pub struct EmbeddedData {
     pub status_colours: Vec<String>,
     /// The front frames, in sequence order.
     pub frames: Vec<EmbeddedFrame>,
-    /// The reference frame in grey (JPEG bytes, frame size), when readable.
+    /// The reference frame in grey (JPEG bytes, [`reference_jpeg`]), when readable.
     pub reference_jpeg: Option<Vec<u8>>,
+    /// The capture's stiffener lines, with the FE profiles compared along them.
+    pub lines: Vec<EmbeddedLine>,
+}
+
+/// A stiffener line of the capture (px) and the FE predictions along it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EmbeddedLine {
+    /// Its name.
+    pub name: String,
+    /// Start point (px).
+    pub from: [f64; 2],
+    /// End point (px).
+    pub to: [f64; 2],
+    /// Band width (px).
+    pub width: f64,
+    /// The FE profiles compared along it.
+    pub fe: Vec<EmbeddedFe>,
+}
+
+/// An FE profile along a stiffener line, as the comparison with one front frame holds it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EmbeddedFe {
+    /// The front frame it was compared with (its file).
+    pub frame: String,
+    /// Legend text.
+    pub label: String,
+    /// Distance from the line's start (px).
+    pub distance_px: Vec<f64>,
+    /// The levelled FE E_yy (passed through the DIC filter; NaN where none).
+    pub levelled: Vec<Option<f64>>,
+    /// The raw FE E_yy (NaN where none).
+    pub raw: Vec<Option<f64>>,
 }
 
 /// `lo` and `scale` of a component (module docs); `(NaN, 0)` without a finite value.
@@ -133,7 +189,9 @@ pub fn quantise(values: &[f64], (lo, scale): (f64, f64)) -> Vec<u16> {
             if !v.is_finite() {
                 NO_VALUE
             } else if scale > 0.0 {
-                ((v - lo) / scale).round().clamp(0.0, f64::from(NO_VALUE - 1)) as u16
+                ((v - lo) / scale)
+                    .round()
+                    .clamp(0.0, f64::from(NO_VALUE - 1)) as u16
             } else {
                 0
             }
@@ -155,11 +213,52 @@ pub fn dequantise(codes: &[u16], (lo, scale): (f64, f64)) -> Vec<f64> {
         .collect()
 }
 
-/// The larger and smaller eigenvalue of the symmetric tensor (xx, yy, xy).
-fn principal(xx: f64, yy: f64, xy: f64) -> (f64, f64) {
-    let m = 0.5 * (xx + yy);
-    let r = (0.5 * (xx - yy)).hypot(xy);
-    (m + r, m - r)
+/// `lo` and `scale` of a σ component's logarithm (module docs); `(NaN, 0)` without a
+/// positive finite σ.
+pub fn log_quantisation(values: &[f64]) -> (f64, f64) {
+    let logs: Vec<f64> = values
+        .iter()
+        .filter(|v| v.is_finite() && **v > 0.0)
+        .map(|v| v.ln())
+        .collect();
+    let (lo, _) = quantisation(&logs);
+    let hi = logs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if lo.is_nan() {
+        return (f64::NAN, 0.0);
+    }
+    (lo, (hi - lo) / f64::from(NO_SIGMA - 1))
+}
+
+/// The 8-bit codes of σ `values` under `(lo, scale)` of their logarithm.
+pub fn log_quantise(values: &[f64], (lo, scale): (f64, f64)) -> Vec<u8> {
+    values
+        .iter()
+        .map(|&v| {
+            if !v.is_finite() {
+                NO_SIGMA
+            } else if v > 0.0 && scale > 0.0 {
+                ((v.ln() - lo) / scale)
+                    .round()
+                    .clamp(0.0, f64::from(NO_SIGMA - 1)) as u8
+            } else {
+                0
+            }
+        })
+        .collect()
+}
+
+/// The σ of 8-bit `codes` (what the page computes).
+pub fn log_dequantise(codes: &[u8], (lo, scale): (f64, f64)) -> Vec<f64> {
+    codes
+        .iter()
+        .map(|&c| {
+            if c == NO_SIGMA {
+                f64::NAN
+            } else {
+                (lo + f64::from(c) * scale).exp()
+            }
+        })
+        .collect()
 }
 
 impl EmbeddedFrame {
@@ -173,15 +272,7 @@ impl EmbeddedFrame {
     ) -> EmbeddedFrame {
         let f = &t.field;
         let of = |c: ProfileComponent| c.values(f, &t.strain);
-        let (exx, eyy, exy) = (
-            of(ProfileComponent::Exx),
-            of(ProfileComponent::Eyy),
-            of(ProfileComponent::Exy),
-        );
-        let (e1, e2): (Vec<f64>, Vec<f64>) = (0..exx.len())
-            .map(|k| principal(exx[k], eyy[k], exy[k]))
-            .unzip();
-        let ok_sigma = |s: Vec<f64>| -> Vec<f64> {
+        let ok_only = |s: Vec<f64>| -> Vec<f64> {
             s.into_iter()
                 .zip(&f.points)
                 .map(|(v, p)| if p.is_ok() { v } else { f64::NAN })
@@ -190,17 +281,14 @@ impl EmbeddedFrame {
         let values = vec![
             of(ProfileComponent::U),
             of(ProfileComponent::V),
-            exx,
-            eyy,
-            exy,
-            e1,
-            e2,
-            of(ProfileComponent::Zncc),
-            ok_sigma(f.points.iter().map(|p| p.sigma_u).collect()),
-            ok_sigma(f.points.iter().map(|p| p.sigma_v).collect()),
-            t.strain_sigma.iter().map(|s| s.exx).collect(),
-            t.strain_sigma.iter().map(|s| s.eyy).collect(),
-            t.strain_sigma.iter().map(|s| s.exy).collect(),
+            of(ProfileComponent::Exx),
+            of(ProfileComponent::Eyy),
+            of(ProfileComponent::Exy),
+            ok_only(f.points.iter().map(|p| p.sigma_u).collect()),
+            ok_only(f.points.iter().map(|p| p.sigma_v).collect()),
+            ok_only(t.strain_sigma.iter().map(|s| s.exx).collect()),
+            ok_only(t.strain_sigma.iter().map(|s| s.eyy).collect()),
+            ok_only(t.strain_sigma.iter().map(|s| s.exy).collect()),
         ];
         let status = f
             .points
@@ -225,13 +313,20 @@ impl EmbeddedFrame {
     pub fn planes(&self) -> (Vec<u8>, Vec<(f64, f64)>) {
         let n = self.status.len();
         let mut out = Vec::with_capacity(n * (2 * self.values.len() + 1));
+        debug_assert_eq!(self.values.len(), COMPONENTS.len());
         let mut quant = Vec::new();
-        for v in &self.values {
-            let q = quantisation(v);
-            let codes = quantise(v, q);
-            out.extend(codes.iter().map(|c| (c >> 8) as u8));
-            out.extend(codes.iter().map(|c| (c & 0xff) as u8));
-            quant.push(q);
+        for (v, c) in self.values.iter().zip(&COMPONENTS) {
+            if c.log8 {
+                let q = log_quantisation(v);
+                out.extend(log_quantise(v, q));
+                quant.push(q);
+            } else {
+                let q = quantisation(v);
+                let codes = quantise(v, q);
+                out.extend(codes.iter().map(|c| (c >> 8) as u8));
+                out.extend(codes.iter().map(|c| (c & 0xff) as u8));
+                quant.push(q);
+            }
         }
         out.extend_from_slice(&self.status);
         (out, quant)
@@ -258,13 +353,17 @@ fn num(v: f64) -> serde_json::Value {
 impl EmbeddedData {
     /// The page's JSON (module docs): `grid [x0, y0, step, nx, ny]`, `size [w, h]`,
     /// `pxPerMm`, `components`, `statuses`, `statusColours`, `reference` (a `data:` URI or
-    /// null) and `frames` with `file`, `kv`, `mvm`, `quant [[lo, scale], ...]` and `data`.
+    /// null), `frames` with `file`, `kv`, `mvm`, `quant [[lo, scale], ...]` and `data`, and
+    /// `lines` ([`EmbeddedLine`]).
     pub fn to_json(&self) -> Result<String> {
         use serde_json::json;
         let g = &self.grid;
         let mut frames = Vec::new();
         for f in &self.frames {
-            if f.status.len() != g.len() || f.values.iter().any(|v| v.len() != g.len()) {
+            if f.status.len() != g.len()
+                || f.values.len() != COMPONENTS.len()
+                || f.values.iter().any(|v| v.len() != g.len())
+            {
                 return Err(Error::Mismatch(format!(
                     "report data of {}: values for a grid of {} points expected",
                     f.file,
@@ -291,27 +390,41 @@ impl EmbeddedData {
             "reference": self.reference_jpeg.as_ref()
                 .map(|b| format!("data:image/jpeg;base64,{}", super::base64(b))),
             "frames": frames,
+            "lines": self.lines,
         });
         // `</` may not appear inside a script element
         Ok(v.to_string().replace("</", "<\\/"))
     }
 }
 
-/// The reference frame (pixels 0..1) as a grey JPEG of quality 85.
+/// The widest reference picture the page embeds (px): the map is drawn 480 px wide, so this
+/// keeps the speckle sharp up to a zoom of about 2.
+pub const REFERENCE_MAX_WIDTH: usize = 1000;
+
+/// The reference frame (pixels 0..1) as a grey JPEG of quality 85, box-filtered over `f x f`
+/// blocks, `f = ⌈width / REFERENCE_MAX_WIDTH⌉` (the page stretches it over the frame).
 pub fn reference_jpeg(image: &crate::image::Image) -> Result<Vec<u8>> {
-    let grey: Vec<u8> = image
-        .data()
-        .iter()
-        .map(|&p| (f64::from(p) * 255.0 + 0.5).clamp(0.0, 255.0) as u8)
-        .collect();
+    let (w, h) = (image.width(), image.height());
+    let f = w.div_ceil(REFERENCE_MAX_WIDTH).max(1);
+    let (ow, oh) = ((w / f).max(1), (h / f).max(1));
+    let data = image.data();
+    let mut grey = vec![0u8; ow * oh];
+    for (j, row) in grey.chunks_exact_mut(ow).enumerate() {
+        for (i, g) in row.iter_mut().enumerate() {
+            let mut sum = 0.0f64;
+            for b in 0..f {
+                let line = &data[(j * f + b).min(h - 1) * w..][..w];
+                sum += line[(i * f).min(w - 1)..((i + 1) * f).min(w)]
+                    .iter()
+                    .map(|&p| f64::from(p))
+                    .sum::<f64>();
+            }
+            *g = (sum / (f * f) as f64 * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+        }
+    }
     let mut buf = Vec::new();
     image::codecs::jpeg::JpegEncoder::new_with_quality(&mut buf, 85)
-        .encode(
-            &grey,
-            image.width() as u32,
-            image.height() as u32,
-            image::ExtendedColorType::L8,
-        )
+        .encode(&grey, ow as u32, oh as u32, image::ExtendedColorType::L8)
         .map_err(|e| Error::Encode {
             what: "reference JPEG".into(),
             reason: e.to_string(),
@@ -352,14 +465,17 @@ mod tests {
             ny: 17,
         };
         let n = grid.len();
-        // values over several decades, a NaN hole, a constant component
+        // values over several decades, a NaN hole, a constant component; σ positive
         let values: Vec<Vec<f64>> = (0..COMPONENTS.len())
             .map(|c| {
                 (0..n)
                     .map(|k| match (c, k % 41) {
                         (_, 5) => f64::NAN,
-                        (7, _) => 0.25,
-                        _ => (k as f64 * 0.731 + c as f64).sin() * 10f64.powi(c as i32 - 6),
+                        (4, _) => 0.25,
+                        (c, _) if COMPONENTS[c].log8 => {
+                            1e-4 * (1.0 + 50.0 * (k as f64 * 0.37).sin().abs())
+                        }
+                        _ => (k as f64 * 0.731 + c as f64).sin() * 10f64.powi(c as i32 - 4),
                     })
                     .collect()
             })
@@ -379,6 +495,7 @@ mod tests {
             status_colours: vec!["#000".into(); 3],
             frames: vec![frame],
             reference_jpeg: None,
+            lines: Vec::new(),
         };
         let json: serde_json::Value = serde_json::from_str(&data.to_json().unwrap()).unwrap();
         let f = &json["frames"][0];
@@ -386,38 +503,47 @@ mod tests {
         flate2::read::ZlibDecoder::new(&unbase64(f["data"].as_str().unwrap())[..])
             .read_to_end(&mut bytes)
             .unwrap();
-        assert_eq!(bytes.len(), n * (2 * COMPONENTS.len() + 1));
+        let wide = COMPONENTS.iter().filter(|c| !c.log8).count();
+        let narrow = COMPONENTS.len() - wide;
+        assert_eq!(bytes.len(), n * (2 * wide + narrow + 1));
+        let mut at = 0;
         for (c, want) in values.iter().enumerate() {
             let q = &f["quant"][c];
             let (lo, scale) = (q[0].as_f64().unwrap(), q[1].as_f64().unwrap());
-            let bound = scale / 2.0;
-            let (hi, lo_b) = (&bytes[2 * c * n..][..n], &bytes[(2 * c + 1) * n..][..n]);
+            let got: Vec<f64> = if COMPONENTS[c].log8 {
+                let codes = &bytes[at..at + n];
+                at += n;
+                log_dequantise(codes, (lo, scale))
+            } else {
+                let (hi, lo_b) = (&bytes[at..at + n], &bytes[at + n..at + 2 * n]);
+                at += 2 * n;
+                let codes: Vec<u16> = (0..n)
+                    .map(|k| (u16::from(hi[k]) << 8) | u16::from(lo_b[k]))
+                    .collect();
+                dequantise(&codes, (lo, scale))
+            };
             for k in 0..n {
-                let code = (u16::from(hi[k]) << 8) | u16::from(lo_b[k]);
-                let got = dequantise(&[code], (lo, scale))[0];
                 if want[k].is_nan() {
-                    assert!(got.is_nan(), "component {c} point {k}");
-                } else {
-                    let err = (got - want[k]).abs();
-                    assert!(
-                        err <= bound * (1.0 + 1e-9) + 1e-15 * want[k].abs(),
-                        "component {c} point {k}: {got} vs {} (error {err}, bound {bound})",
-                        want[k]
-                    );
+                    assert!(got[k].is_nan(), "component {c} point {k}");
+                    continue;
                 }
+                let (err, bound) = if COMPONENTS[c].log8 {
+                    // within a factor exp(± scale / 2)
+                    ((got[k] / want[k]).ln().abs(), scale / 2.0)
+                } else {
+                    ((got[k] - want[k]).abs(), scale / 2.0)
+                };
+                assert!(
+                    err <= bound * (1.0 + 1e-9) + 1e-15 * want[k].abs().max(1.0),
+                    "component {c} point {k}: {} vs {} (error {err}, bound {bound})",
+                    got[k],
+                    want[k]
+                );
             }
         }
         // the constant component decodes exactly
-        assert_eq!(f["quant"][7][1].as_f64(), Some(0.0));
-        let status = &bytes[2 * COMPONENTS.len() * n..];
+        assert_eq!(f["quant"][4][1].as_f64(), Some(0.0));
+        let status = &bytes[at..];
         assert!(status.iter().enumerate().all(|(k, &s)| s == (k % 3) as u8));
-    }
-
-    #[test]
-    fn principal_strains_are_ordered_eigenvalues() {
-        let (a, b) = principal(0.01, -0.02, 0.005);
-        assert!(a >= b);
-        assert!((a + b - (0.01 - 0.02)).abs() < 1e-15);
-        assert!((a * b - (0.01 * -0.02 - 0.005 * 0.005)).abs() < 1e-15);
     }
 }

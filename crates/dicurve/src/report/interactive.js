@@ -12,7 +12,10 @@
   const [X0, Y0, STEP, NX, NY] = D.grid;
   const N = NX * NY;
   const SCALE = D.pxPerMm; // px per mm, or null
-  const COMPS = D.components;
+  // the stored components, then the principal strains the page derives from the tensor
+  const COMPS = D.components.concat([
+    { key: 'e1', label: 'e1 (principal)', unit: '1', sigma: '', derived: true },
+    { key: 'e2', label: 'e2 (principal)', unit: '1', sigma: '', derived: true }]);
   const CI = {};
   COMPS.forEach((c, k) => { CI[c.key] = k; });
   const W = D.size[0] || X0 + NX * STEP, H = D.size[1] || Y0 + NY * STEP;
@@ -20,10 +23,10 @@
   // the components the selector offers: every stored one, then the point status
   const CHOICES = COMPS.map((c) => c.key).concat(['status']);
   // `dicurve profile --component` names of the components it can follow
-  const PROFILE_CLI = { u: 'u', v: 'v', exx: 'exx', eyy: 'eyy', exy: 'exy', zncc: 'zncc' };
+  const PROFILE_CLI = { u: 'u', v: 'v', exx: 'exx', eyy: 'eyy', exy: 'exy' };
 
   const st = {
-    frame: 0, comp: 'eyy', frame2: 0, comp2: 'eyy', compare: false, smooth: false, refAlpha: 1,
+    frame: 0, comp: 'eyy', frame2: 0, comp2: 'eyy', compare: false, smooth: false, mapAlpha: 1,
     fixed: true, custom: {}, tool: 'probe', z: 1, vx: 0, vy: 0, cursor: -1, probes: [],
     profile: null, shapes: [], poly: null, drag: null,
   };
@@ -37,33 +40,57 @@
     return new Uint8Array(await new Response(stream).arrayBuffer());
   }
 
-  // v = lo + code · scale; code 65535 is no value (embedded_data.rs)
+  // embedded_data.rs: a 16-bit component v = lo + code · scale (65535: none), an 8-bit σ
+  // σ = exp(lo + code · scale) (255: none); e1, e2 the eigenvalues of (E_xx, E_yy, E_xy)
   async function decode(f) {
     const b = await inflate(f.data);
-    if (b.length !== N * (2 * COMPS.length + 1)) throw new Error('report data: wrong size');
-    const values = COMPS.map((c, k) => {
+    const size = D.components.reduce((a, c) => a + (c.log8 ? 1 : 2), 1) * N;
+    if (b.length !== size) throw new Error('report data: ' + b.length + ' bytes, ' + size + ' expected');
+    let at = 0;
+    const values = D.components.map((c, k) => {
       const [lo, scale] = f.quant[k];
-      const hi = b.subarray(2 * k * N, (2 * k + 1) * N), lb = b.subarray((2 * k + 1) * N, (2 * k + 2) * N);
       const out = new Float64Array(N);
-      for (let p = 0; p < N; p++) {
-        const code = (hi[p] << 8) | lb[p];
-        out[p] = code === NO_VALUE ? NaN : lo + code * (scale || 0);
+      if (c.log8) {
+        for (let p = 0; p < N; p++) out[p] = b[at + p] === 255 ? NaN : Math.exp(lo + b[at + p] * (scale || 0));
+        at += N;
+      } else {
+        const hi = b.subarray(at, at + N), lb = b.subarray(at + N, at + 2 * N);
+        for (let p = 0; p < N; p++) {
+          const code = (hi[p] << 8) | lb[p];
+          out[p] = code === NO_VALUE ? NaN : lo + code * (scale || 0);
+        }
+        at += 2 * N;
       }
       return out;
     });
-    return { values, status: b.slice(2 * COMPS.length * N) };
+    const [xx, yy, xy] = ['exx', 'eyy', 'exy'].map((c) => values[CI[c]]);
+    const e1 = new Float64Array(N), e2 = new Float64Array(N);
+    for (let p = 0; p < N; p++) {
+      const m = 0.5 * (xx[p] + yy[p]), r = Math.hypot(0.5 * (xx[p] - yy[p]), xy[p]);
+      e1[p] = m + r; e2[p] = m - r;
+    }
+    values.push(e1, e2);
+    return { values, status: b.slice(at) };
   }
 
   // ---- numbers -------------------------------------------------------------------------
-  // decimals shown for a component of a frame: the last digit is no finer than the
-  // quantisation step (scale), and no finer than field.csv's 6 decimals
-  function decimals(comp, fi) {
-    const s = D.frames[fi].quant[CI[comp]][1];
+  // the bound of a decoded value against field.csv's (embedded_data.rs): half the step of a
+  // 16-bit component, the sum of the tensor's bounds for e1, e2, a factor exp(± step / 2) of a σ
+  function bound(comp, fi) {
+    const c = COMPS[CI[comp]];
+    if (c.derived) return bound('exx', fi) + bound('eyy', fi) + bound('exy', fi);
+    return (D.frames[fi].quant[CI[comp]][1] || 0) / 2;
+  }
+  const boundAt = (comp, fi, v) => (COMPS[CI[comp]].log8 ? Math.abs(v) * Math.expm1(bound(comp, fi)) : bound(comp, fi));
+  // decimals shown: a σ to two significant digits; a value with its last digit no finer than
+  // twice its bound and no finer than field.csv's 6 decimals
+  function decimals(comp, fi, v) {
+    if (COMPS[CI[comp]].log8) return Number.isFinite(v) && v > 0 ? Math.max(0, 1 - Math.floor(Math.log10(v))) : 6;
+    const s = 2 * bound(comp, fi);
     if (!(s > 0)) return 6;
     return Math.max(0, Math.min(6, Math.floor(-Math.log10(s))));
   }
   const fmt = (v, d) => (Number.isFinite(v) ? v.toFixed(d) : '–');
-  const bound = (comp, fi) => D.frames[fi].quant[CI[comp]][1] / 2;
   const unitOf = (comp) => (comp === 'status' ? '' : COMPS[CI[comp]].unit === '1' ? '' : COMPS[CI[comp]].unit);
   const labelOf = (comp) => (comp === 'status' ? 'status' : COMPS[CI[comp]].label);
   const frameName = (fi) => {
@@ -250,13 +277,13 @@
     ctx.fillRect(0, 0, CW, CH);
     ctx.imageSmoothingEnabled = true;
     if (refImg.complete && refImg.naturalWidth) {
-      ctx.globalAlpha = st.refAlpha;
       const [sx, sy] = toScreen(-0.5, -0.5);
       ctx.drawImage(refImg, sx, sy, W * k(), H * k());
-      ctx.globalAlpha = 1;
     }
+    // the map over the reference, as opaque as the user sets it
     const L = layer(m, fi, comp);
     ctx.imageSmoothingEnabled = false;
+    ctx.globalAlpha = st.mapAlpha;
     if (L.smooth) {
       const [sx, sy] = toScreen(X0, Y0);
       ctx.drawImage(L.canvas, sx, sy, (NX - 1) * STEP * k(), (NY - 1) * STEP * k());
@@ -264,6 +291,7 @@
       const [sx, sy] = toScreen(X0 - STEP / 2, Y0 - STEP / 2);
       ctx.drawImage(L.canvas, sx, sy, NX * STEP * k(), NY * STEP * k());
     }
+    ctx.globalAlpha = 1;
     overlays(ctx);
     colourBar(m, fi, comp);
     m.cap.textContent = labelOf(comp) + (unitOf(comp) ? ' (' + unitOf(comp) + ')' : '') + ', ' + frameName(fi);
@@ -356,8 +384,11 @@
     const f = frames[fi];
     if (comp === 'status') return { v: D.statuses[f.status[p]], s: '–', b: '' };
     const c = COMPS[CI[comp]], v = f.values[CI[comp]][p];
-    const s = c.sigma ? fmt(f.values[CI[c.sigma]][p], decimals(c.sigma, fi)) : '–';
-    return { v: fmt(v, decimals(comp, fi)), s, b: 'stored to ±' + bound(comp, fi).toExponential(1) + (c.unit === '1' ? '' : ' ' + c.unit) };
+    const sv = c.sigma ? f.values[CI[c.sigma]][p] : NaN;
+    const s = c.sigma ? fmt(sv, decimals(c.sigma, fi, sv)) : '–';
+    const b = c.log8 ? 'stored to ±' + (100 * Math.expm1(bound(comp, fi))).toFixed(1) + ' %'
+      : 'stored to ±' + bound(comp, fi).toExponential(1) + (c.unit === '1' ? '' : ' ' + c.unit);
+    return { v: fmt(v, decimals(comp, fi, v)), s, b };
   }
   function readout() {
     const p = st.cursor;
@@ -421,7 +452,7 @@
         d += (pen ? 'L' : 'M') + X(x).toFixed(1) + ' ' + Y(y).toFixed(1);
         pen = true;
       });
-      s += '<path d="' + d + '" fill="none" stroke="' + col + '" stroke-width="1.5"/>';
+      s += '<path d="' + d + '" fill="none" stroke="' + col + '" stroke-width="1.5"' + (q.dash ? ' stroke-dasharray="5 3"' : '') + '/>';
       if (q.markers) q.points.forEach(([x, y]) => { if (Number.isFinite(y)) s += '<circle cx="' + X(x) + '" cy="' + Y(y) + '" r="3" fill="' + col + '"/>'; });
     });
     return s + '</svg>';
@@ -453,9 +484,22 @@
     const sig = c.sigma ? lineProfile(f.values[CI[c.sigma]], pf.from, pf.to, pf.width) : null;
     const unit = SCALE ? 'mm' : 'px', dv = (d) => (SCALE ? d / SCALE : d);
     const series = [{ points: prof.map(([d, v]) => [dv(d), v]), band: sig ? sig.map(([, s]) => 2 * s) : null }];
+    // the FE prediction: the capture's FE profiles compared along a stiffener line, when the
+    // drawn line is that line (same end points and band) and the component is E_yy
+    const line = (D.lines || []).find((l) => Math.hypot(l.from[0] - pf.from[0], l.from[1] - pf.from[1]) < 0.051 &&
+      Math.hypot(l.to[0] - pf.to[0], l.to[1] - pf.to[1]) < 0.051 && Math.abs(l.width - pf.width) < 1e-9);
+    const fe = line && st.comp === 'eyy' ? line.fe.filter((f) => f.frame === D.frames[st.frame].file) : [];
+    for (const f of fe) {
+      const pts = (ys) => f.distance_px.map((d, i) => [dv(d), ys[i] == null ? NaN : ys[i]]);
+      series.push({ points: pts(f.levelled), colour: '#000000' });
+      series.push({ points: pts(f.raw), colour: '#d62728', dash: true });
+    }
+    const feNote = fe.length ? '; black: ' + esc(fe.map((f) => f.label).join(', ')) + ' levelled (through the same subsets, step, window and band), red dashed: raw'
+      : line && st.comp === 'eyy' ? '; no FE profile compared with this frame along “' + esc(line.name) + '”'
+        : '; FE predictions are shown for E_yy along the stiffener lines (buttons above), where the capture has FE profiles';
     $('ex-pf-chart').innerHTML = chart(series, 'distance along the line (' + unit + ')', labelOf(st.comp) + (unitOf(st.comp) ? ' (' + unitOf(st.comp) + ')' : '')) +
       '<div class="ex-dim">' + esc(frameName(st.frame)) + (sig ? '; shaded: ±2σ, the band-averaged σ of the points (not reduced by the averaging: neighbouring points share pixels)' : '') +
-      '; the capture’s FE profiles are charted in the static section below (no FE prediction along a drawn line).</div>';
+      feNote + '.</div>';
     // the CSV of `dicurve profile` (output/profile_csv.rs): distance_px 3 decimals,
     // distance_mm 5 (with a scale), the value 8 decimals or NaN
     let csv = SCALE ? 'distance_px,distance_mm,value\n' : 'distance_px,value\n';
@@ -511,7 +555,9 @@
     return [e.clientX - r.left - e.target.clientLeft, e.clientY - r.top - e.target.clientTop];
   };
   function finishPolygon() {
-    if (st.poly && st.poly.points.length >= 3) st.shapes.push({ shape: 'polygon', mode: $('ex-roi-mode').value, points: st.poly.points });
+    // a double-click's two clicks leave the same corner twice: keep one
+    const pts = st.poly ? st.poly.points.filter((q, i, a) => !i || q[0] !== a[i - 1][0] || q[1] !== a[i - 1][1]) : [];
+    if (pts.length >= 3) st.shapes.push({ shape: 'polygon', mode: $('ex-roi-mode').value, points: pts });
     st.poly = null;
     roiPanel(); redraw();
   }
@@ -605,7 +651,7 @@
       redraw();
     });
     $('ex-smooth').addEventListener('change', (e) => { st.smooth = e.target.checked; redraw(); });
-    $('ex-ref').addEventListener('input', (e) => { st.refAlpha = +e.target.value / 100; redraw(); });
+    $('ex-ref').addEventListener('input', (e) => { st.mapAlpha = +e.target.value / 100; redraw(); });
     $('ex-fixed').addEventListener('change', (e) => { st.fixed = e.target.checked; refreshAll(); });
     const custom = () => {
       const lo = parseFloat($('ex-lo').value), hi = parseFloat($('ex-hi').value);
@@ -628,6 +674,14 @@
       const from = pair($('ex-pf-from').value), to = pair($('ex-pf-to').value), width = Math.max(0, +$('ex-pf-width').value || 0);
       if (from.length === 2 && to.length === 2 && from.concat(to).every(Number.isFinite)) { st.profile = { from, to, width }; profilePanel(); redraw(); }
     });
+    $('ex-pf-lines').innerHTML = (D.lines || []).map((l, i) => '<button type="button" data-line="' + i + '">along “' + esc(l.name) + '”' + (l.fe.length ? ' (FE)' : '') + '</button>').join(' ');
+    $('ex-pf-lines').addEventListener('click', (e) => {
+      const i = e.target.dataset ? e.target.dataset.line : undefined;
+      if (i === undefined) return;
+      const l = D.lines[+i];
+      st.profile = { from: l.from.slice(), to: l.to.slice(), width: l.width };
+      profilePanel(); redraw();
+    });
     $('ex-pf-width').addEventListener('change', () => { if (st.profile) { st.profile.width = Math.max(0, +$('ex-pf-width').value || 0); profilePanel(); redraw(); } });
     $('ex-roi-undo').addEventListener('click', () => { st.shapes.pop(); roiPanel(); redraw(); });
     $('ex-roi-clear').addEventListener('click', () => { st.shapes = []; st.poly = null; roiPanel(); redraw(); });
@@ -641,10 +695,11 @@
     for (const m of maps) {
       const c = m.canvas;
       c.width = CW; c.height = CH;
-      c.addEventListener('mousedown', onDown);
-      c.addEventListener('mousemove', onMove);
-      c.addEventListener('mouseup', onUp);
-      c.addEventListener('mouseleave', () => { st.drag = null; st.cursor = -1; if (st.poly) st.poly.hover = null; redraw(); });
+      // pointer events: fractional positions, and a drag keeps its map when it leaves it
+      c.addEventListener('pointerdown', (e) => { c.setPointerCapture(e.pointerId); onDown(e); });
+      c.addEventListener('pointermove', onMove);
+      c.addEventListener('pointerup', onUp);
+      c.addEventListener('pointerleave', () => { if (st.drag) return; st.cursor = -1; if (st.poly) st.poly.hover = null; redraw(); });
       c.addEventListener('dblclick', (e) => { if (st.tool === 'polygon') { e.preventDefault(); finishPolygon(); } });
       c.addEventListener('wheel', (e) => { e.preventDefault(); const [sx, sy] = pos(e); zoomAt(e.deltaY < 0 ? 1.25 : 0.8, sx, sy); }, { passive: false });
       c.addEventListener('keydown', onKey);
@@ -672,6 +727,6 @@
     refreshAll();
   }
   const ready = start();
-  window.dicurveExplore = { ready, gridToClient, state: st, grid: D.grid, frames: D.frames, outsidePoints };
+  window.dicurveExplore = { ready, gridToClient, state: st, grid: D.grid, frames: D.frames, outsidePoints, boundAt };
   ready.catch((e) => { $('ex-status').textContent = 'The interactive maps could not start: ' + e.message; });
 })();

@@ -3,7 +3,8 @@
 //! Images are inline `data:image/png;base64,` URIs (base64 written here, RFC 4648 with
 //! padding); charts are inline SVG drawn here: linear axes with "nice" ticks (1, 2, 5 x 10^k),
 //! data mapped to a fixed plot box, y up. The page references no external resource (no
-//! scripts, fonts, style sheets or links), so a browser shows it offline.
+//! external scripts, fonts, style sheets or links), so a browser shows it offline; its one
+//! script, the interactive section's ([`interactive`]), is inline and fetches nothing.
 
 mod data;
 pub mod embedded_data;
