@@ -4,7 +4,7 @@
 //! checks: the fitted α within 2 % of 0.55; every side-frame κ within 1 % of the truth; the E_yy
 //! peak-to-far ratio at 2.24 kV within 10 % of the truth smoothed by a box of the VSG width
 //! (same stations, same metric); the processing time under 20 s; a rerun recomputing nothing in
-//! under 1 s; `force` recomputing all; `report.html` within its 3.5 MB budget. Exits non-zero when
+//! under 1 s; `force` recomputing all; `report.html` within its 6 MB budget. Exits non-zero when
 //! a check fails.
 
 #[path = "../tests/common/fields.rs"]
@@ -21,8 +21,10 @@ use fields::{field_from, ok_point};
 use std::time::Instant;
 use truth::{box_mean, row_mean_displacement};
 
-/// The size the full demo's report must stay within.
-const REPORT_BUDGET_BYTES: u64 = 3_500_000;
+/// The size the full demo's report must stay within: 3.5 MB for the static page (maps, charts,
+/// thumbnails) and 2.5 MB for its interactive section (at most 20 bytes per grid point and
+/// front frame, the reference frame's JPEG and the script: 2.32 MB measured).
+const REPORT_BUDGET_BYTES: u64 = 6_000_000;
 
 fn main() {
     let dir = std::env::temp_dir().join(format!("dicurve-demo-bench-{}", std::process::id()));
@@ -64,7 +66,8 @@ fn main() {
     check(
         report_bytes > 0 && report_bytes <= REPORT_BUDGET_BYTES,
         format!(
-            "report.html {:.2} MB (budget {:.1} MB: 3 front frames x 4 maps, 6 side thumbnails)",
+            "report.html {:.2} MB (budget {:.1} MB: 3 front frames x 4 maps, 6 side thumbnails, the \
+             interactive maps' data)",
             report_bytes as f64 / 1e6,
             REPORT_BUDGET_BYTES as f64 / 1e6
         ),

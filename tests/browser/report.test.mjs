@@ -96,6 +96,15 @@ const data = await page.evaluate(() => ({
 }));
 const [X0, Y0, STEP, NX, NY] = data.grid;
 check(data.frames.length >= 2, `${data.frames.length} front frames embedded`);
+{
+  // the size budget of the interactive data (embedded_data.rs, docs/outputs.md): at most 20
+  // bytes per grid point and front frame
+  const html = fs.readFileSync(REPORT, 'utf8');
+  const json = JSON.parse(html.match(/id="dicurve-data">(.*?)<\/script>/s)[1]);
+  const bytes = json.frames.reduce((a, f) => a + f.data.length, 0);
+  const per = bytes / (json.grid[3] * json.grid[4] * json.frames.length);
+  check(per <= 20, `the packed arrays take ${per.toFixed(1)} bytes per grid point and front frame (budget 20); the page ${(Buffer.byteLength(html) / 1e6).toFixed(2)} MB`);
+}
 const shot = async (name, sel = '#explore') => {
   if (!SCREENS) return;
   fs.mkdirSync(SCREENS, { recursive: true });

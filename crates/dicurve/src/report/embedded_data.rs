@@ -26,8 +26,9 @@
 //! component) is JSON in a `<script type="application/json">` block
 //! ([`EmbeddedData::to_json`]).
 //!
-//! **Size.** About 20 bytes per grid point and front frame in the page (measured: see the
-//! report's budget in `docs/outputs.md`), plus the reference frame as a JPEG and the script.
+//! **Size.** Budget: 20 bytes per grid point and front frame in the page (measured 16.7 for the
+//! full demo, 18.6 for the small one; checked by `tests/browser`), plus the reference frame as
+//! a JPEG ([`reference_jpeg`]) and the script (`docs/capture.md`, `report.html`).
 //!
 //! **Values.** u, v and the strains are those of the frame's `field.csv` as `dicurve profile`
 //! reads them ([`crate::strain::profile::ProfileComponent::values`]: NaN where the point is not
