@@ -296,13 +296,35 @@ pub fn region_mask(
     }))
 }
 
-/// A `--roi-file`: `[[shapes]]` tables as in `capture.toml`'s `[[dic.shapes]]`.
+/// A `--roi-file`: `[[shapes]]` tables as in `capture.toml`'s `[[dic.shapes]]`, or
+/// `[[dic.shapes]]` tables themselves (what the report's ROI tool copies, so that one text
+/// serves both); both kinds may appear, `[[shapes]]` first.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RoiFile {
     /// The shapes, in order.
     #[serde(default)]
     pub shapes: Vec<ShapeSpec>,
+    /// `[[dic.shapes]]`, in order after [`RoiFile::shapes`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dic: Option<RoiDic>,
+}
+
+/// The `[dic]` table of a `--roi-file`: only its shapes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoiDic {
+    /// The shapes, in order.
+    #[serde(default)]
+    pub shapes: Vec<ShapeSpec>,
+}
+
+impl RoiFile {
+    /// Every shape of the file: `[[shapes]]`, then `[[dic.shapes]]`.
+    pub fn all_shapes(&self) -> Vec<ShapeSpec> {
+        let dic = self.dic.iter().flat_map(|d| d.shapes.iter());
+        self.shapes.iter().chain(dic).cloned().collect()
+    }
 }
 
 #[cfg(test)]
@@ -386,5 +408,24 @@ mod tests {
             .unwrap();
         assert_eq!(m.inside.iter().filter(|&&v| v).count(), 100);
         assert!(region_mask(&cut_first, Some(&half), 21, 20).is_err());
+    }
+
+    #[test]
+    fn a_roi_file_reads_shapes_and_dic_shapes_in_order() {
+        let f: RoiFile = toml::from_str(
+            "[[shapes]]\nshape = \"circle\"\ncentre = [1.0, 2.0]\nradius = 3.0\n\n\
+             [[dic.shapes]]\nshape = \"polygon\"\nmode = \"cut\"\n\
+             points = [[0.0, 0.0], [4.5, 0.0], [0.0, 4.5]]\n",
+        )
+        .unwrap();
+        let all = f.all_shapes();
+        assert_eq!(all.len(), 2);
+        assert_eq!(all[0].shape, ShapeKind::Circle);
+        assert_eq!(
+            (all[1].shape, all[1].mode),
+            (ShapeKind::Polygon, ShapeMode::Cut)
+        );
+        // other keys of [dic] are not a ROI file's
+        assert!(toml::from_str::<RoiFile>("[dic]\nsubset = 15\n").is_err());
     }
 }
