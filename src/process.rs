@@ -107,6 +107,7 @@ pub(crate) fn cmd_process(a: &ProcessArgs) -> Result<bool> {
         out: a.output.clone().unwrap_or_else(|| a.dir.join("out")),
         force: a.force,
         shard: a.shard,
+        cancel: None,
     };
     run_process(&a.dir, a.reference.as_deref(), a.px_per_mm, &o, &a.progress)
 }
@@ -161,6 +162,7 @@ pub(crate) fn cmd_demo(
         out: dir.join("out"),
         force: false,
         shard: None,
+        cancel: None,
     };
     let ok = run_process(dir, None, None, &o, p)?;
     say!(

@@ -845,6 +845,7 @@ fn an_implausible_field_from_a_file_name_is_left_out_of_the_fit() {
         out: out.clone(),
         force: false,
         shard: None,
+        cancel: None,
     };
     process(&c, &o, &mut |_| {}).unwrap();
     assert!(fit_points(&out).iter().all(|&n| n == 2));

@@ -24,12 +24,14 @@ pub(crate) fn process(
     progress: Option<Py<PyAny>>,
     threads: Option<usize>,
 ) -> PyResult<Py<PyAny>> {
+    let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let o = dicurve::ProcessOptions {
         out: out_dir,
         force,
         shard,
+        cancel: Some(cancel.clone()),
     };
-    let s = crate::wait::run(py, threads, move || {
+    let s = crate::wait::run_cancellable(py, threads, Some(cancel), move || {
         let c = dicurve::process::capture::resolve_with_scale(
             &capture_dir,
             reference.as_deref(),

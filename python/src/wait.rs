@@ -1,9 +1,10 @@
 //! Running library work off the GIL and interruptibly: the work runs on a thread of its own
 //! (in a rayon pool of `threads` workers when given), while the calling thread, with the GIL
 //! released, waits in slices of [`POLL`] and checks for signals between them, so that Ctrl-C
-//! raises `KeyboardInterrupt` within about 50 ms. An interrupted computation is not stopped: it
-//! finishes on its thread and its result is dropped (the library has no cancellation point
-//! inside a correlation).
+//! raises `KeyboardInterrupt` within about 50 ms. An interrupted `process` is told to stop
+//! ([`run_cancellable`]: the library's `ProcessOptions::cancel`) and does so before its next
+//! frame, releasing the output folder; other interrupted calls (one correlation, a curvature,
+//! a render: a few seconds at most) finish on their thread and their result is dropped.
 
 use crate::errors::{raise, Kind};
 use pyo3::prelude::*;
@@ -16,6 +17,20 @@ const POLL: Duration = Duration::from_millis(50);
 /// `work()` on its own thread (with `threads` rayon workers, or the global pool), the GIL
 /// released while waiting.
 pub(crate) fn run<T, F>(py: Python<'_>, threads: Option<usize>, work: F) -> PyResult<T>
+where
+    T: Send + 'static,
+    F: FnOnce() -> PyResult<T> + Send + 'static,
+{
+    run_cancellable(py, threads, None, work)
+}
+
+/// [`run`], setting `cancel` when the wait is interrupted, so that work which watches it stops.
+pub(crate) fn run_cancellable<T, F>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    work: F,
+) -> PyResult<T>
 where
     T: Send + 'static,
     F: FnOnce() -> PyResult<T> + Send + 'static,
@@ -49,7 +64,14 @@ where
             Err(_) => Err(mpsc::RecvTimeoutError::Disconnected),
         }) {
             Ok(out) => return out,
-            Err(mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if let Err(e) = py.check_signals() {
+                    if let Some(c) = &cancel {
+                        c.store(true, std::sync::atomic::Ordering::Relaxed);
+                    }
+                    return Err(e);
+                }
+            }
             Err(mpsc::RecvTimeoutError::Disconnected) => {
                 return Err(raise(
                     Kind::Base,

@@ -96,3 +96,31 @@ def test_ctrl_c_interrupts_within_a_second(full_frame):
     late = time.perf_counter() - fired[0]
     assert late < 1.0, late
     assert time.perf_counter() - t0 < 0.2 + 1.0
+
+
+def test_ctrl_c_stops_process_before_its_next_frame(capture6, tmp_path):
+    out = tmp_path / "out"
+    total = dicurve.process(capture6, tmp_path / "whole")["frames"]
+    done = []
+
+    def progress(e):
+        # Ctrl-C as the first computed frame finishes (on the worker thread, with the GIL)
+        if e["stage"] == "frame" and e["state"] == "done" and e["seconds"] > 0.05 and not done:
+            done.append(e["index"])
+            _thread.interrupt_main()
+
+    with pytest.raises(KeyboardInterrupt):
+        dicurve.process(capture6, out, progress=progress, threads=1)
+    # the run stops before its next frame and lets go of the folder; a rerun then computes
+    # what the interrupted one left
+    deadline = time.perf_counter() + 120
+    while True:
+        try:
+            s = dicurve.process(capture6, out)
+            break
+        except dicurve.DicurveOSError as e:
+            assert "is in use by another dicurve run" in str(e), e
+            assert time.perf_counter() < deadline, "the interrupted run never let go"
+            time.sleep(0.1)
+    assert s["failed"] == 0
+    assert 1 <= s["recomputed"] < total, (s["recomputed"], total, done)

@@ -92,6 +92,10 @@ pub enum Error {
     /// holds it.
     #[error("{0}")]
     Output(String),
+    /// The caller asked the run to stop ([`crate::process::ProcessOptions::cancel`]); the
+    /// frames finished before stay written.
+    #[error("{0}")]
+    Cancelled(String),
     /// Encoding an output failed.
     #[error("cannot encode {what}: {reason}")]
     Encode {

@@ -123,6 +123,10 @@ pub struct ProcessOptions {
     pub force: bool,
     /// (k, n), 1-based k: process only shard k of n.
     pub shard: Option<(usize, usize)>,
+    /// Set (from another thread) to stop the run before its next frame: `process` then
+    /// returns [`Error::Cancelled`], releases the output folder, and keeps the frames finished
+    /// so far, which a rerun skips as after a killed run. `None`: runs to the end.
+    pub cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// One progress event.
@@ -257,6 +261,15 @@ pub fn process(
     let mut prior: Option<front::PriorFront> = None;
     for (pos, &i) in mine.iter().enumerate() {
         let f = &c.frames[i];
+        if o.cancel
+            .as_ref()
+            .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            return Err(Error::Cancelled(format!(
+                "process cancelled before {} ({} of {total} frames done); a rerun finishes the rest",
+                f.file, pos
+            )));
+        }
         let dir = frame_dir(&o.out, f);
         let mut emit = |stage: &str, state: &str, seconds: Option<f64>, message: Option<String>| {
             progress(&Progress {
