@@ -7,7 +7,6 @@
 //! drawn per pixel from a stream seeded by `(seed, row)`, so images do not depend on the thread
 //! count. Quantisation to 8/14/16-bit codes is [`crate::image::quantise`].
 
-mod blob_exp;
 pub(crate) mod deform;
 pub mod fit;
 pub(crate) mod side;

@@ -47,7 +47,7 @@ use super::speckle_blobs::{cutoff_sigma2, TRUNCATION};
 pub use super::speckle_params::{SpeckleParams, DOT_AMPLITUDE};
 
 use super::deform::Deformation;
-use super::speckle_blobs::{check_blobs, BlobIndex, Candidates};
+use super::speckle_blobs::{check_blobs, BlobIndex};
 use super::speckle_tiles::tiled_points;
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -261,7 +261,7 @@ pub fn render_inverse(
         .enumerate()
         .try_for_each(|(j, row)| -> Result<()> {
             let mut cand: Vec<u32> = Vec::with_capacity(256);
-            let (mut blobs, mut spot_blobs) = (Candidates::default(), Candidates::default());
+            let mut spot_cand: Vec<u32> = Vec::new();
             let mut pts: Vec<[f64; 2]> = vec![[0.0; 2]; n * n];
             for (i, out) in row.iter_mut().enumerate() {
                 for q in 0..n {
@@ -286,22 +286,19 @@ pub fn render_inverse(
                     .fold(0.0, f64::max)
                     .sqrt();
                 pattern.index.gather(mx, my, spread, &mut cand);
-                pattern.index.load(&cand, &mut blobs);
                 let spots = match &pattern.spot_index {
                     Some(si) => {
-                        si.gather(mx, my, spread, &mut cand);
-                        si.load(&cand, &mut spot_blobs);
-                        !spot_blobs.is_empty()
+                        si.gather(mx, my, spread, &mut spot_cand);
+                        (!spot_cand.is_empty()).then_some(si)
                     }
-                    None => false,
+                    None => None,
                 };
                 let mut acc = 0.0;
                 for pt in &pts {
-                    let v = pattern.response(blobs.sum(*pt));
-                    acc += if spots {
-                        v + (1.0 - v) * spot_blobs.sum(*pt)
-                    } else {
-                        v
+                    let v = pattern.response(pattern.index.sum_over(&cand, *pt));
+                    acc += match spots {
+                        Some(si) => v + (1.0 - v) * si.sum_over(&spot_cand, *pt),
+                        None => v,
                     };
                 }
                 // The sensor saturates per pixel: the mean, not each sample, is clipped.

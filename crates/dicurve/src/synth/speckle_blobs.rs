@@ -143,28 +143,33 @@ impl BlobIndex {
     pub(super) fn sum_at(&self, x: f64, y: f64) -> f64 {
         let mut cand = Vec::new();
         self.gather(x, y, 0.0, &mut cand);
-        let mut c = Candidates::default();
-        self.load(&cand, &mut c);
-        c.sum([x, y])
+        cand.iter()
+            .map(|&i| {
+                let b = &self.packed[i as usize];
+                let r2 = (x - b.x).powi(2) + (y - b.y).powi(2);
+                if r2 < b.r2 {
+                    b.amp * (-b.k * r2).exp()
+                } else {
+                    0.0
+                }
+            })
+            .sum()
     }
 
-    /// Lays the blobs `cand` (from [`Self::gather`]) out for [`Candidates::sum`].
-    pub(super) fn load(&self, cand: &[u32], out: &mut Candidates) {
-        out.x.clear();
-        out.y.clear();
-        out.k.clear();
-        out.amp.clear();
-        out.r2.clear();
+    /// `Σ a·exp(−|X − b|²/2σ²)` at `pt` over the candidates `cand` (from [`Self::gather`]).
+    #[inline]
+    pub(super) fn sum_over(&self, cand: &[u32], pt: [f64; 2]) -> f64 {
+        let mut s = 0.0;
         for &c in cand {
             let b = &self.packed[c as usize];
-            out.x.push(b.x);
-            out.y.push(b.y);
-            out.k.push(b.k);
-            out.amp.push(b.amp);
-            out.r2.push(b.r2);
+            let dx = pt[0] - b.x;
+            let dy = pt[1] - b.y;
+            let r2 = dx * dx + dy * dy;
+            if r2 < b.r2 {
+                s += b.amp * (-b.k * r2).exp();
+            }
         }
-        out.arg.resize(cand.len(), 0.0);
-        out.w.resize(cand.len(), 0.0);
+        s
     }
 
     /// Indices of blobs whose cut-off disk may reach within `radius` of (x, y).
@@ -197,69 +202,6 @@ impl BlobIndex {
     }
 }
 
-/// The blobs that may reach one pixel, field by field, so that their terms at a point are
-/// evaluated as vector lanes ([`super::blob_exp`]); summed in their order, each blob beyond its
-/// cut-off adding exactly 0.
-#[derive(Clone, Debug, Default)]
-pub(super) struct Candidates {
-    x: Vec<f64>,
-    y: Vec<f64>,
-    k: Vec<f64>,
-    amp: Vec<f64>,
-    r2: Vec<f64>,
-    /// Scratch: each blob's exponent, then its exp.
-    arg: Vec<f64>,
-    /// Scratch: each blob's amplitude where it reaches the point, else 0.
-    w: Vec<f64>,
-}
-
-impl Candidates {
-    /// No blob loaded.
-    pub(super) fn is_empty(&self) -> bool {
-        self.x.is_empty()
-    }
-
-    /// `Σ a·exp(−|pt − b|²/2σ²)` over the loaded blobs within their cut-off.
-    #[inline]
-    pub(super) fn sum(&mut self, pt: [f64; 2]) -> f64 {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            return unsafe { self.sum_avx2(pt) };
-        }
-        self.sum_any(pt)
-    }
-
-    /// [`Self::sum`] compiled for AVX2 (4 lanes; the same operations, so the same bits).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn sum_avx2(&mut self, pt: [f64; 2]) -> f64 {
-        self.sum_any(pt)
-    }
-
-    #[inline(always)]
-    fn sum_any(&mut self, pt: [f64; 2]) -> f64 {
-        let n = self.x.len();
-        let (x, y, k) = (&self.x[..n], &self.y[..n], &self.k[..n]);
-        let (amp, r2) = (&self.amp[..n], &self.r2[..n]);
-        let (arg, w) = (&mut self.arg[..n], &mut self.w[..n]);
-        for i in 0..n {
-            let dx = pt[0] - x[i];
-            let dy = pt[1] - y[i];
-            let d2 = dx * dx + dy * dy;
-            let inside = d2 < r2[i];
-            arg[i] = if inside { -k[i] * d2 } else { 0.0 };
-            w[i] = if inside { amp[i] } else { 0.0 };
-        }
-        super::blob_exp::exp_in_place(arg);
-        let mut s = 0.0;
-        for i in 0..n {
-            s += w[i] * arg[i];
-        }
-        s
-    }
-}
-
 /// An error naming `what` (blob or spot) when a blob has a non-finite position or amplitude,
 /// or σ <= 0.
 pub(super) fn check_blobs(blobs: &[Blob], what: &str) -> Result<()> {
@@ -272,52 +214,4 @@ pub(super) fn check_blobs(blobs: &[Blob], what: &str) -> Result<()> {
         )));
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::rng::Rng;
-
-    #[test]
-    fn every_variant_sums_the_same_bits_as_the_scalar_terms() {
-        let mut rng = Rng::new(3);
-        let blobs: Vec<Blob> = (0..400)
-            .map(|_| Blob {
-                x: 60.0 * rng.uniform(),
-                y: 40.0 * rng.uniform(),
-                sigma: 0.8 + 2.0 * rng.uniform(),
-                amplitude: 0.5 + 3.5 * rng.uniform(),
-            })
-            .collect();
-        let index = BlobIndex::new(&blobs, true);
-        let (mut cand, mut c) = (Vec::new(), Candidates::default());
-        let mut reached = 0;
-        for i in 0..300 {
-            let pt = [0.2 * i as f64, (i * 13 % 40) as f64 + 0.37];
-            index.gather(pt[0], pt[1], 0.5, &mut cand);
-            index.load(&cand, &mut c);
-            let any = c.sum_any(pt);
-            assert_eq!(c.sum(pt).to_bits(), any.to_bits(), "at {pt:?}");
-            // against the terms with the standard library's exp: within rounding
-            let libm: f64 = cand
-                .iter()
-                .map(|&k| {
-                    let b = &index.packed[k as usize];
-                    let d2 = (pt[0] - b.x).powi(2) + (pt[1] - b.y).powi(2);
-                    if d2 < b.r2 {
-                        b.amp * (-b.k * d2).exp()
-                    } else {
-                        0.0
-                    }
-                })
-                .sum();
-            assert!(
-                (any - libm).abs() <= 1e-14 * libm.abs().max(1.0),
-                "{any} {libm}"
-            );
-            reached += usize::from(libm > 0.1);
-        }
-        assert!(reached > 100, "{reached} points reached by a blob");
-    }
 }
