@@ -309,11 +309,7 @@ impl UncertaintySummary {
 pub fn full_window_kernels(opts: &StrainOptions) -> Result<(Vec<f64>, Vec<f64>)> {
     opts.validate()?;
     let basis = Basis::new(opts);
-    let all: Vec<usize> = (0..basis.w * basis.w).collect();
-    let (mut kx, mut ky) = (Vec::new(), Vec::new());
-    if !basis.kernels(&all, &mut kx, &mut ky) {
-        return Err(Error::param("full window fit is singular"));
-    }
+    let (kx, ky) = basis.full_kernels()?;
     let s = basis.h as f64;
     Ok((
         kx.iter().map(|k| k / s).collect(),
@@ -377,11 +373,7 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
         return Err(Error::param("grid step 0"));
     }
     let basis = Basis::new(opts);
-    let all: Vec<usize> = (0..basis.w * basis.w).collect();
-    let (mut fkx, mut fky) = (Vec::new(), Vec::new());
-    if !basis.kernels(&all, &mut fkx, &mut fky) {
-        return Err(Error::param("full window fit is singular"));
-    }
+    let (fkx, fky) = basis.full_kernels()?;
     let scale = 1.0 / (basis.h as f64 * grid.step as f64);
     // displacements (NaN where invalid) and variances σ_u², σ_v² (NaN where σ is not finite),
     // one array each so that full windows run as contiguous correlations

@@ -30,6 +30,16 @@ pub(crate) struct Basis {
 }
 
 impl Basis {
+    /// The full window's kernels (every position present, scaled coordinates).
+    pub(crate) fn full_kernels(&self) -> crate::Result<(Vec<f64>, Vec<f64>)> {
+        let all: Vec<usize> = (0..self.w * self.w).collect();
+        let (mut kx, mut ky) = (Vec::new(), Vec::new());
+        if !self.kernels(&all, &mut kx, &mut ky) {
+            return Err(crate::Error::param("full window fit is singular"));
+        }
+        Ok((kx, ky))
+    }
+
     /// The basis of `opts`' window and order.
     pub(crate) fn new(opts: &StrainOptions) -> Basis {
         let h = opts.window / 2;
@@ -241,11 +251,7 @@ impl GradientOperator {
             ));
         }
         let basis = Basis::new(opts);
-        let all: Vec<usize> = (0..basis.w * basis.w).collect();
-        let (mut fkx, mut fky) = (Vec::new(), Vec::new());
-        if !basis.kernels(&all, &mut fkx, &mut fky) {
-            return Err(crate::Error::param("full window fit is singular"));
-        }
+        let (fkx, fky) = basis.full_kernels()?;
         let missing: Vec<bool> = field
             .points
             .iter()
