@@ -368,9 +368,11 @@ pub(crate) struct InputArgs {
 /// The correlation settings of `correlate` and `noise`.
 #[derive(clap::Args)]
 pub(crate) struct DicArgs {
-    /// Subset side (px, odd, 7..61).
-    #[arg(long, default_value_t = CorrelateOptions::DEFAULT.subset)]
-    pub(crate) subset: usize,
+    /// Subset side (px, odd, 7..61), or auto: each point's subset the smallest (from 9 px, in
+    /// steps of 2 px) whose predicted σ of u and v meets --target-sigma (each point's side in
+    /// field.csv, subset_px).
+    #[arg(long, value_name = "auto|N", default_value_t = CorrelateOptions::DEFAULT.subset.to_string())]
+    pub(crate) subset: String,
     /// Grid step (px).
     #[arg(long, default_value_t = CorrelateOptions::DEFAULT.step)]
     pub(crate) step: usize,
@@ -403,8 +405,9 @@ pub(crate) struct DicArgs {
     #[arg(long, default_value_t = CorrelateOptions::DEFAULT.min_valid_share)]
     pub(crate) min_valid_share: f64,
     /// Largest predicted σ of u or v (px) of a point reported ok; less precise points are
-    /// `no-texture`.
-    #[arg(long, default_value_t = CorrelateOptions::DEFAULT.max_sigma)]
+    /// `no-texture`. With --subset auto, the target σ each point's subset is chosen for
+    /// (--target-sigma is the same option).
+    #[arg(long, visible_alias = "target-sigma", default_value_t = CorrelateOptions::DEFAULT.max_sigma)]
     pub(crate) max_sigma: f64,
     /// Largest subset side (px, odd) a point's subset may grow to where the --subset square
     /// holds too little texture for --max-sigma (the gaps of a sparse pattern); each point's
@@ -428,8 +431,16 @@ pub(crate) struct DicArgs {
 impl DicArgs {
     /// The correlation options these arguments give (checked).
     pub(crate) fn options(&self) -> anyhow::Result<CorrelateOptions> {
+        let base = match dicurve::correlate::parse_subset(&self.subset)
+            .map_err(|e| anyhow::anyhow!("--subset: {e}"))?
+        {
+            Some(subset) => CorrelateOptions {
+                subset,
+                ..Default::default()
+            },
+            None => CorrelateOptions::auto(self.max_sigma),
+        };
         let opts = CorrelateOptions {
-            subset: self.subset,
             step: self.step,
             roi: self.roi.as_deref().map(parse_roi).transpose()?,
             kernel: match self.interp.parse::<dicurve::image::interp::Kernel>() {
@@ -455,7 +466,7 @@ impl DicArgs {
                     Err(e) => anyhow::bail!("--simd '{name}': {e}, or auto"),
                 },
             },
-            ..Default::default()
+            ..base
         };
         opts.validate()?;
         Ok(opts)
@@ -511,9 +522,14 @@ pub(crate) struct ResolutionArgs {
 
 #[derive(clap::Args)]
 pub(crate) struct StrainArgs {
-    /// Strain window side in grid points (odd, 3..15).
-    #[arg(long, default_value_t = StrainOptions::DEFAULT.window)]
-    pub(crate) strain_window: usize,
+    /// Strain window side in grid points (odd, 3..15), or auto: the smallest window whose
+    /// median predicted strain σ (each of E_xx, E_yy, E_xy) meets --target-strain-noise
+    /// (recorded in field.json; correlate, strain and process).
+    #[arg(long, value_name = "auto|N", default_value_t = StrainOptions::DEFAULT.window.to_string())]
+    pub(crate) strain_window: String,
+    /// The strain noise (dimensionless σ) --strain-window auto chooses the window for.
+    #[arg(long, default_value_t = dicurve::strain::window_choice::DEFAULT_TARGET_STRAIN_NOISE)]
+    pub(crate) target_strain_noise: f64,
     /// Order of the polynomial fitted over the window (1, 2 or 3).
     #[arg(long, default_value_t = StrainOptions::DEFAULT.order)]
     pub(crate) strain_order: usize,
@@ -524,12 +540,49 @@ pub(crate) struct StrainArgs {
 }
 
 impl StrainArgs {
-    pub(crate) fn options(&self) -> StrainOptions {
-        StrainOptions {
-            window: self.strain_window,
+    /// The window given, `None` for auto.
+    fn window(&self) -> anyhow::Result<Option<usize>> {
+        let t = self.strain_window.trim();
+        if t.eq_ignore_ascii_case(dicurve::correlate::AUTO) {
+            return Ok(None);
+        }
+        match t.parse::<usize>() {
+            Ok(w) => Ok(Some(w)),
+            Err(_) => anyhow::bail!(
+                "--strain-window '{t}': expected auto or an odd number of grid points, 3..15"
+            ),
+        }
+    }
+
+    /// The strain options these arguments give (checked; with `--strain-window auto` the
+    /// window is the default until it is chosen, [`StrainArgs::target`]).
+    pub(crate) fn options(&self) -> anyhow::Result<StrainOptions> {
+        let o = StrainOptions {
+            window: self.window()?.unwrap_or(StrainOptions::DEFAULT.window),
             order: self.strain_order,
             measure: self.strain_measure,
+        };
+        o.validate()?;
+        Ok(o)
+    }
+
+    /// The target strain noise with `--strain-window auto` (checked), else `None`.
+    pub(crate) fn target(&self) -> anyhow::Result<Option<f64>> {
+        let t = self.target_strain_noise;
+        if !(t > 0.0 && t.is_finite()) {
+            anyhow::bail!("--target-strain-noise {t}: expected a positive number");
         }
+        Ok(self.window()?.is_none().then_some(t))
+    }
+
+    /// [`StrainArgs::options`] for a command that takes a fixed window only.
+    pub(crate) fn fixed(&self, command: &str) -> anyhow::Result<StrainOptions> {
+        if self.window()?.is_none() {
+            anyhow::bail!(
+                "--strain-window auto: {command} takes a fixed window (auto is for correlate, strain and process)"
+            );
+        }
+        self.options()
     }
 }
 

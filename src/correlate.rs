@@ -9,7 +9,7 @@ use dicurve::output::export::Format;
 use dicurve::output::fieldio::parse_field_table;
 use dicurve::output::sidecar::{FieldRun, Source};
 use dicurve::output::write::{write_field_set, write_strain_set, StrainSet};
-use dicurve::strain::compute_strain;
+use dicurve::strain::window_choice::strain_with;
 
 pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     use dicurve::correlate::correlate;
@@ -20,8 +20,8 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     let formats = Format::parse_list(&a.formats)?;
     check_scale(a.px_per_mm)?;
     let columns = field_columns(a.fields.as_deref(), a.px_per_mm)?;
-    let strain_options = a.strain.options();
-    strain_options.validate()?;
+    let strain_options = a.strain.options()?;
+    let strain_target = a.strain.target()?;
     let claim = crate::output_claim(
         "correlate",
         &a.output,
@@ -62,7 +62,12 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
         )
     })?;
     let t1 = std::time::Instant::now();
-    let strain = compute_strain(&c.field, &strain_options, opts.subset)?;
+    let strain = strain_with(
+        &c.field,
+        &strain_options,
+        opts.subset_of(&c.field),
+        strain_target,
+    )?;
     let strain_s = t1.elapsed().as_secs_f64();
     let run = FieldRun {
         reference: Source::new(a.reference.display().to_string(), &r),
@@ -167,7 +172,8 @@ pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
     let formats = Format::parse_list(&a.formats)?;
     check_scale(a.px_per_mm)?;
     let columns = field_columns(a.fields.as_deref(), a.px_per_mm)?;
-    a.strain.options().validate()?;
+    let strain_options = a.strain.options()?;
+    let strain_target = a.strain.target()?;
     let mut names = dicurve::output::export::file_names(&formats);
     names.push("strain.json".to_string());
     let claim = crate::output_claim(
@@ -185,7 +191,7 @@ pub(crate) fn cmd_strain(a: &StrainCmdArgs) -> Result<bool> {
         .with_context(|| format!("reading {}", a.field.display()))?;
     let table =
         parse_field_table(&text, step).with_context(|| format!("parsing {}", a.field.display()))?;
-    let strain = compute_strain(&table.field, &a.strain.options(), a.subset)?;
+    let strain = strain_with(&table.field, &strain_options, a.subset, strain_target)?;
     let reference = match &a.reference {
         Some(p) => Some(read_frame(p, DepthOverride::Auto)?.image),
         None => None,

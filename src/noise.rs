@@ -11,9 +11,8 @@ use rayon::prelude::*;
 
 pub(crate) fn cmd_noise(a: &NoiseArgs) -> Result<bool> {
     let opts = a.dic.options()?;
-    let strain = a.strain.options();
+    let strain = a.strain.fixed("noise")?;
     crate::correlate::check_scale(a.px_per_mm)?;
-    strain.validate()?;
     let depth: DepthOverride = a.input.bit_depth.parse()?;
     let inputs: Vec<&std::path::PathBuf> = a.frames.iter().collect();
     let claim = crate::output_claim(

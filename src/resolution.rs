@@ -15,7 +15,7 @@ use dicurve::synth::Deformation;
 
 pub(crate) fn cmd_resolution(a: &ResolutionArgs) -> Result<bool> {
     let opts = a.dic.options()?;
-    let strain = a.strain.options();
+    let strain = a.strain.fixed("resolution")?;
     let truth_path = a.truth.clone().unwrap_or_else(|| {
         a.reference
             .parent()
@@ -39,7 +39,6 @@ pub(crate) fn cmd_resolution(a: &ResolutionArgs) -> Result<bool> {
             truth_path.display()
         );
     }
-    strain.validate()?;
     let depth: DepthOverride = a.input.bit_depth.parse()?;
     let mut inputs = crate::correlate::input_files(&[&a.reference, &a.deformed], &a.input);
     inputs.push(truth_path.clone());

@@ -2,6 +2,7 @@
 //! `mod common;`, a bench or an example includes the single files it needs with
 //! `#[path = "../tests/common/<file>.rs"] mod <file>;`.
 
+pub mod auto_subset;
 pub mod cli;
 pub mod coverage;
 pub mod fields;

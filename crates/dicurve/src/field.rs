@@ -244,6 +244,18 @@ impl Field {
     pub fn valid_count(&self) -> usize {
         self.points.iter().filter(|p| p.is_ok()).count()
     }
+    /// The median subset side (px) of the ok points of known side (the upper median of an
+    /// even count); `None` without one.
+    pub fn median_subset_px(&self) -> Option<usize> {
+        let mut sides: Vec<u16> = self
+            .points
+            .iter()
+            .filter(|p| p.is_ok() && p.subset_px > 0)
+            .map(|p| p.subset_px)
+            .collect();
+        sides.sort_unstable();
+        sides.get(sides.len() / 2).map(|&s| usize::from(s))
+    }
     /// Every point with its index `k` in [`Field::points`] and its pixel `(x, y)` in the
     /// reference, in row-major order.
     pub fn iter(&self) -> impl Iterator<Item = (usize, (usize, usize), &Point)> + '_ {

@@ -40,18 +40,19 @@ fn field_side(opts: &CorrelateOptions) -> usize {
 }
 
 /// The plain regions of a frame for the correlation's subsets: gaps of half a subset, patches
-/// of a subset, fields of [`field_side`].
+/// of a subset ([`CorrelateOptions::plain_subset`]), fields of [`field_side`].
 fn plain_map<'s>(
     img: &Image,
     noise: f64,
     opts: &CorrelateOptions,
     scratch: &'s mut PlainScratch,
 ) -> Option<&'s [u8]> {
+    let subset = opts.plain_subset();
     plain_regions_with(
         img,
         noise,
-        (opts.subset / 2) | 1,
-        opts.subset,
+        (subset / 2) | 1,
+        subset,
         field_side(opts),
         scratch,
     )

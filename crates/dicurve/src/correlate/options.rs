@@ -54,6 +54,69 @@ pub(crate) const AUTO_GROWTH: usize = 6;
 /// How much (px) a point's subset side grows at a time (3 px on each side).
 pub(crate) const SUBSET_GROWTH: usize = 6;
 
+/// The smallest subset side (px) an automatic subset ([`CorrelateOptions::auto_subset`]) is
+/// tried at: about three speckles of the finest pattern worth correlating.
+pub const AUTO_SMALLEST_SUBSET: usize = 9;
+
+/// How much (px) an automatic subset grows at a time (1 px on each side): the subset a point
+/// gets is within 2 px of the smallest that meets its target.
+pub(crate) const AUTO_SUBSET_GROWTH: usize = 2;
+
+/// The subset side (px) an automatic subset's plain regions are judged against (gaps of 13 px,
+/// patches of 25 px). The smallest automatic subset sits in ordinary gaps of a sparse pattern,
+/// which it is to grow out of; judged against it, the gaps (dilated by 2 px) took the dots'
+/// edges with them on a low-contrast pattern (dots of contrast 0.15 at 2 % noise: σ 0.045 px
+/// needed a 51 px subset with 7 px gaps, 37 px with 13 px gaps; 15 and 21: 75 and 10 interior
+/// points of 1836 that no size could measure, 25 and 31: 4).
+pub(crate) const AUTO_PLAIN_SUBSET: usize = 25;
+
+/// A subset setting as written (`auto`, or a side in px): `None` for auto.
+pub fn parse_subset(text: &str) -> Result<Option<usize>> {
+    let t = text.trim();
+    if t.eq_ignore_ascii_case(AUTO) {
+        return Ok(None);
+    }
+    match t.parse::<usize>() {
+        Ok(s) => Ok(Some(s)),
+        _ => Err(Error::setting(
+            "subset",
+            format!("subset '{text}': expected \"auto\" or an odd side of 7..61 px"),
+        )),
+    }
+}
+
+/// A size setting that may be `"auto"` in a settings file or output (the subset, the strain
+/// window): `"auto"` for `None`, the number otherwise.
+pub mod auto_size_serde {
+    use serde::de::Error as _;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// `"auto"` for `None`, the number otherwise.
+    pub fn serialize<S: Serializer>(v: &Option<usize>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(x) => s.serialize_u64(*x as u64),
+            None => s.serialize_str(super::AUTO),
+        }
+    }
+
+    /// `"auto"` or a whole number.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(u64),
+            Text(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Number(x) => Ok(Some(x as usize)),
+            Raw::Text(t) if t.trim().eq_ignore_ascii_case(super::AUTO) => Ok(None),
+            Raw::Text(t) => Err(D::Error::custom(format!(
+                "'{t}': expected \"auto\" or a whole number"
+            ))),
+        }
+    }
+}
+
 /// The pre-filter σ (px) of a frame too small to choose one from (at least a 16 px tile and a
 /// subset with its filter margin): the former fixed default.
 pub const FALLBACK_PREFILTER: f64 = 0.7;
@@ -109,8 +172,17 @@ pub mod prefilter_serde {
 /// Correlation settings.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CorrelateOptions {
-    /// Subset side (px, odd, 7..=61).
+    /// Subset side (px, odd, 7..=61); with [`CorrelateOptions::auto_subset`], the smallest
+    /// side a point is tried at.
     pub subset: usize,
+    /// Each point's subset chosen from the reference (`--subset auto`): the smallest side, from
+    /// `subset` up in steps of [`AUTO_SUBSET_GROWTH`] px to the largest
+    /// ([`CorrelateOptions::largest_subset`], by default [`MAX_SUBSET`]), whose Gauss–Newton
+    /// matrix predicts a σ of u and v of at most `max_sigma` (then the target σ) at the frames'
+    /// noise: the information criterion, with the shape function's coupling and the
+    /// pre-filter's gain in it. The same rule as growth, on a finer ladder from a smaller start
+    /// ([`CorrelateOptions::auto`]); each point reports its side (`subset_px`).
+    pub auto_subset: bool,
     /// Largest subset side (px, odd, `subset..=81`) a point's subset may grow to where the
     /// `subset` px square holds too little texture for `max_sigma` (a sparse pattern's gaps):
     /// the subset grows by [`SUBSET_GROWTH`] px at a time until it does
@@ -188,6 +260,7 @@ impl CorrelateOptions {
     /// line, the sweep) takes them from.
     pub const DEFAULT: CorrelateOptions = CorrelateOptions {
         subset: 15,
+        auto_subset: false,
         max_subset: None,
         step: 7,
         roi: None,
@@ -206,12 +279,61 @@ impl CorrelateOptions {
         simd: None,
     };
 
-    /// The largest subset side a point may grow to ([`CorrelateOptions::max_subset`], the
-    /// automatic 6 × `subset` capped at [`MAX_SUBSET`] px when it is `None`).
+    /// Options that choose each point's subset for a target σ of u and v (px): the defaults
+    /// with [`CorrelateOptions::auto_subset`], the smallest side [`AUTO_SMALLEST_SUBSET`] and
+    /// `max_sigma` the target.
+    pub fn auto(target_sigma: f64) -> CorrelateOptions {
+        CorrelateOptions {
+            subset: AUTO_SMALLEST_SUBSET,
+            auto_subset: true,
+            max_sigma: target_sigma,
+            ..Self::DEFAULT
+        }
+    }
+
+    /// The largest subset side a point may grow to ([`CorrelateOptions::max_subset`]; when it
+    /// is `None`, the automatic 6 × `subset` capped at [`MAX_SUBSET`] px, or [`MAX_SUBSET`]
+    /// with [`CorrelateOptions::auto_subset`]).
     pub fn largest_subset(&self) -> usize {
-        self.max_subset
-            .unwrap_or((AUTO_GROWTH * self.subset).min(MAX_SUBSET))
-            .max(self.subset)
+        let auto = if self.auto_subset {
+            MAX_SUBSET
+        } else {
+            (AUTO_GROWTH * self.subset).min(MAX_SUBSET)
+        };
+        self.max_subset.unwrap_or(auto).max(self.subset)
+    }
+
+    /// The subset side (px) that stands for a correlated field's points (the strain's overlap
+    /// correlation and VSG, the spatial resolution): `subset`, or with
+    /// [`CorrelateOptions::auto_subset`] the median side of the ok points (`subset` without
+    /// one).
+    pub fn subset_of(&self, field: &crate::field::Field) -> usize {
+        if self.auto_subset {
+            field.median_subset_px().unwrap_or(self.subset)
+        } else {
+            self.subset
+        }
+    }
+
+    /// The subset side (px) plain regions are judged against ([`super::plain`]: gaps of half
+    /// of it, patches of it): `subset`, or with [`CorrelateOptions::auto_subset`]
+    /// [`AUTO_PLAIN_SUBSET`] (at least `subset`).
+    pub(crate) fn plain_subset(&self) -> usize {
+        if self.auto_subset {
+            self.subset.max(AUTO_PLAIN_SUBSET)
+        } else {
+            self.subset
+        }
+    }
+
+    /// How much (px) a point's subset side grows at a time: [`SUBSET_GROWTH`], or
+    /// [`AUTO_SUBSET_GROWTH`] with [`CorrelateOptions::auto_subset`].
+    pub(crate) fn growth_step(&self) -> usize {
+        if self.auto_subset {
+            AUTO_SUBSET_GROWTH
+        } else {
+            SUBSET_GROWTH
+        }
     }
 
     /// The pre-filter σ (px) given, or [`FALLBACK_PREFILTER`] while it is to be chosen from a

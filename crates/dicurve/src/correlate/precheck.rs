@@ -112,7 +112,8 @@ pub(super) struct Passed {
 /// pixels: `min(Σ f_x², Σ f_y²)` at least the threshold times the options' subset's pixel
 /// count `N₀` (the information a subset of the chosen size must hold whatever its size) and the
 /// gradient matrix's eigenvalue ratio above [`MIN_ISOTROPY`] (else `no-texture`, a grown
-/// subset would match along stripes). A subset that fails only the energy test grows by [`SUBSET_GROWTH`](super::options::SUBSET_GROWTH) px at a time up to
+/// subset would match along stripes). A subset that fails only the energy test grows by [`SUBSET_GROWTH`](super::options::SUBSET_GROWTH) px at a time (2 px with an
+/// automatic subset) up to
 /// [`CorrelateOptions::largest_subset`](super::CorrelateOptions::largest_subset) (and
 /// [`super::BORDER`] px inside the frame), judged anew at each size; the gaps of a sparse
 /// pattern are measured from the dots around them. So does a subset left with too few usable
@@ -137,7 +138,7 @@ pub(super) fn precheck(
     let h_max = largest_half(ctx, cx, cy);
     let n0 = (ctx.opts.subset * ctx.opts.subset) as f64;
     let mut h = ctx.opts.subset / 2;
-    let step = super::options::SUBSET_GROWTH / 2;
+    let step = ctx.opts.growth_step() / 2;
     loop {
         let (sums, quad, causes) = subset_sums(ctx, cx, cy, h);
         let side = 2 * h + 1;
@@ -328,9 +329,15 @@ fn judge(
         (0.25 * (ex - ey).powi(2) + exy * exy).sqrt(),
     );
     // one-directional texture does not become two-directional in a larger subset: it stays
-    // no-texture (a subset grown over stripes would match along them)
+    // no-texture (a subset grown over stripes would match along them). An automatic subset
+    // starts so small that it may hold one edge of a dot: it grows, and stripes stay
+    // one-directional up to the largest size, where they are `no-texture` all the same
     if !(mean - r >= MIN_ISOTROPY * (mean + r)) {
-        return Err(Verdict::Fails(Status::NoTexture));
+        return Err(if ctx.opts.auto_subset {
+            Verdict::Thin
+        } else {
+            Verdict::Fails(Status::NoTexture)
+        });
     }
     if ex.min(ey) < ctx.min_texture * n0 {
         return Err(Verdict::Thin);

@@ -71,20 +71,22 @@ pub(super) enum Confirmation {
 /// Neighbours (of the 4) that must solve from an undecided seed and agree with it.
 pub(super) const NEIGHBOURS_TO_CONFIRM: usize = 2;
 
-/// Half-side growth per step (px).
-const GROW: usize = super::options::SUBSET_GROWTH / 2;
+/// Half-side growth per step (px) of `ctx`'s options.
+fn grow(ctx: &Ctx) -> usize {
+    ctx.opts.growth_step() / 2
+}
 
-/// The next half side above `h`, [`GROW`] px larger, when it is at most `h_max` and the
+/// The next half side above `h`, [`grow`] px larger, when it is at most `h_max` and the
 /// subset at (cx, cy) may be solved at that size ([`super::precheck::may_grow_to`]).
 fn next_half(ctx: &Ctx, (cx, cy): (usize, usize), h: usize, h_max: usize) -> Option<usize> {
-    let g = h + GROW;
+    let g = h + grow(ctx);
     (g <= h_max && super::precheck::may_grow_to(ctx, cx, cy, g)).then_some(g)
 }
 
 impl Worker {
     /// A worker for the subsets of `ctx`'s options.
     pub(super) fn new(ctx: &Ctx) -> Self {
-        let levels = (ctx.opts.largest_subset() - ctx.opts.subset) / (2 * GROW) + 1;
+        let levels = (ctx.opts.largest_subset() - ctx.opts.subset) / (2 * grow(ctx)) + 1;
         Worker {
             levels: Levels {
                 first: (0..levels).map(|_| None).collect(),
@@ -110,7 +112,7 @@ impl Worker {
     }
 
     /// Solves point k from warp `p0` (the subset passed its pre-check) with the options' shape
-    /// order. The subset starts at the pre-check's size and grows by [`GROW`] px a side, up to
+    /// order. The subset starts at the pre-check's size and grows by [`grow`] px a side, up to
     /// the largest size that fits ([`super::precheck::largest_half`]) and as long as the grown
     /// subset may be solved ([`super::precheck::may_grow_to`]): while its Gauss–Newton matrix
     /// predicts a σ above `max_sigma` ([`Ctx::precise_enough`]) or its texture fails the load,
@@ -357,7 +359,8 @@ impl Worker {
         let (cx, cy) = ctx.centre(k);
         let h0 = ctx.start_half(k);
         let h_max = super::precheck::largest_half(ctx, cx, cy).min(2 * h0);
-        let h = h0 + (h_max.saturating_sub(h0) / GROW) * GROW;
+        let g = grow(ctx);
+        let h = h0 + (h_max.saturating_sub(h0) / g) * g;
         if h == h0 {
             return Confirmation::Undecided;
         }
@@ -433,7 +436,8 @@ impl Worker {
     }
 }
 
-/// The subsets of each shape order by growth level (level `i`: half side `subset/2 + 3i`).
+/// The subsets of each shape order by growth level (level `i`: half side `subset/2 + g·i`, g
+/// the half-side growth [`grow`]).
 struct Levels {
     first: Vec<Option<Subset>>,
     second: Vec<Option<Subset2>>,
@@ -443,7 +447,7 @@ struct Levels {
 /// The subset of shape `S` and half side `half` (a growth level of `ctx`), made when first
 /// needed and reused between points.
 fn level_of<'l, S: Shape>(levels: &'l mut Levels, ctx: &Ctx, half: usize) -> &'l mut S {
-    let level = (half - ctx.opts.subset / 2) / GROW;
+    let level = (half - ctx.opts.subset / 2) / grow(ctx);
     S::levels(levels)[level].get_or_insert_with(|| S::make(ctx, half))
 }
 

@@ -119,6 +119,12 @@ pub struct SpecInputs<'a> {
     pub resolution: Option<&'a Resolution>,
     /// The pre-filter the correlation used and its predicted errors, when correlated.
     pub prefilter: Option<crate::correlate::prefilter_choice::PrefilterFacts>,
+    /// The median subset side of the ok points (px), when the subset was chosen per point
+    /// ([`CorrelateOptions::auto_subset`]) and correlated.
+    pub measured_subset: Option<usize>,
+    /// How the strain window was chosen for a target noise, when it was (`strain` then holds
+    /// the chosen window).
+    pub window_choice: Option<&'a crate::strain::window_choice::WindowChoice>,
 }
 
 /// The pre-filter as the table states it: the σ used (or asked for) and, when known, the
@@ -279,13 +285,34 @@ pub fn specification(s: &SpecInputs) -> Vec<Entry> {
             _ => settings.clone(),
         },
     );
-    add(
-        Analysis,
-        "subset",
-        json!(c.subset),
-        Some("px"),
-        settings.clone(),
-    );
+    if c.auto_subset {
+        add(
+            Analysis,
+            "subset",
+            json!(match s.measured_subset {
+                Some(m) => format!(
+                    "chosen per point for σ ≤ {} px: median {m} px (from {} px)",
+                    c.max_sigma, c.subset
+                ),
+                None => format!(
+                    "chosen per point for σ ≤ {} px (from {} px)",
+                    c.max_sigma, c.subset
+                ),
+            }),
+            None,
+            "settings (subset = auto): the smallest subset whose Gauss–Newton matrix predicts \
+             the target σ at the frames' noise; each point's side in field.csv (subset_px)"
+                .into(),
+        );
+    } else {
+        add(
+            Analysis,
+            "subset",
+            json!(c.subset),
+            Some("px"),
+            settings.clone(),
+        );
+    }
     add(
         Analysis,
         "largest grown subset",
@@ -345,17 +372,37 @@ pub fn specification(s: &SpecInputs) -> Vec<Entry> {
         None,
         settings.clone(),
     );
-    add(
-        Analysis,
-        "strain window",
-        json!(format!(
-            "{0} x {0} points ({1} px)",
-            s.strain.window,
-            (s.strain.window - 1) * c.step + 1
-        )),
-        None,
-        settings.clone(),
+    let window = format!(
+        "{0} x {0} points ({1} px)",
+        s.strain.window,
+        (s.strain.window - 1) * c.step + 1
     );
+    match s.window_choice {
+        Some(w) => add(
+            Analysis,
+            "strain window",
+            json!(format!(
+                "{window}, chosen for a strain noise of {}{}",
+                w.target,
+                if w.met {
+                    String::new()
+                } else {
+                    " (not met by the largest, 15 x 15)".into()
+                }
+            )),
+            None,
+            "settings (strain_window = auto): the smallest window whose median predicted \
+             strain σ meets the target"
+                .into(),
+        ),
+        None => add(
+            Analysis,
+            "strain window",
+            json!(window),
+            None,
+            settings.clone(),
+        ),
+    }
     add(
         Analysis,
         "strain formulation",
@@ -453,10 +500,18 @@ pub fn specification(s: &SpecInputs) -> Vec<Entry> {
         None => add(
             Analysis,
             "spatial resolution ℓ10 %",
-            num(uniform_subset_l10(c.subset, c.shape_order)),
+            num(uniform_subset_l10(
+                s.measured_subset.unwrap_or(c.subset),
+                c.shape_order,
+            )),
             Some("px"),
-            "predicted: transfer function of a uniform subset (measure with dicurve resolution)"
-                .into(),
+            if s.measured_subset.is_some() {
+                "predicted: transfer function of a uniform subset of the median side (measure \
+                 with dicurve resolution)"
+            } else {
+                "predicted: transfer function of a uniform subset (measure with dicurve resolution)"
+            }
+            .into(),
         ),
     }
     t
@@ -487,6 +542,8 @@ mod tests {
             predicted: None,
             resolution: None,
             prefilter: None,
+            measured_subset: None,
+            window_choice: None,
         }
     }
 

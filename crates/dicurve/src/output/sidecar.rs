@@ -108,6 +108,7 @@ pub(crate) fn strain_json(s: &StrainField, px_per_mm: Option<f64>) -> Value {
         "measure": s.measure.name(),
         "vsg_px": s.vsg_px, "vsg_mm": px_per_mm.map(|p| s.vsg_px / p), "px_per_mm": px_per_mm,
         "status_counts": status_counts_json(&s.status_counts()),
+        "window_choice": s.window_choice,
     })
 }
 
@@ -322,6 +323,11 @@ fn field_specification(
             .then_some(&predicted),
         resolution: None,
         prefilter: Some(run.correlation.frames.prefilter),
+        measured_subset: run
+            .settings
+            .auto_subset
+            .then(|| run.settings.subset_of(&run.correlation.field)),
+        window_choice: run.strain.window_choice.as_ref(),
     })
 }
 

@@ -725,7 +725,7 @@ pub fn resolve_with_scale(
         .filter(|r| r.view.is_none() && r.error.is_none())
     {
         match crate::io::read_frame(&r.path, depth_of(r.bit_depth.as_deref())) {
-            Ok(f) => match crate::image::inspect::frame_stats(&f.image, m.dic.subset).view {
+            Ok(f) => match crate::image::inspect::frame_stats(&f.image, m.dic.correlate_options().subset).view {
                 crate::image::inspect::ViewGuess::Front => r.view = Some(View::Front),
                 crate::image::inspect::ViewGuess::Side => r.view = Some(View::Side),
                 crate::image::inspect::ViewGuess::Unknown => {

@@ -43,7 +43,7 @@ use crate::output::write::{write_field_set, write_files};
 use crate::render::preview::{status_preview_rgb, value_preview_rgb};
 use crate::stats::median;
 use crate::strain::profile::{ProfileComponent, ProfileLine};
-use crate::strain::{compute_strain, StrainField, StrainStatus, UncertaintySummary};
+use crate::strain::{StrainField, StrainStatus, UncertaintySummary};
 use std::path::Path;
 use std::time::Instant;
 
@@ -160,7 +160,12 @@ pub(super) fn front_frame(
     };
     emit("correlate", "done", Some(cor.timings.total_s), None);
     let t1 = Instant::now();
-    let strain = compute_strain(&cor.field, &strain_options(c), opts.subset)?;
+    let strain = crate::strain::window_choice::strain_with(
+        &cor.field,
+        &strain_options(c),
+        opts.subset_of(&cor.field),
+        c.dic.strain_target(),
+    )?;
     let strain_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
     let formats = Format::parse_list(&c.dic.formats.join(","))?;
@@ -536,6 +541,8 @@ fn front_sidecars(
         strain_ok: ok.len(),
         status_counts: status_counts_named(&cor.field.status_counts()),
         vsg_px: strain.vsg_px,
+        strain_window: Some(strain.window),
+        median_subset_px: cor.field.median_subset_px(),
         median_eyy: median(ok.iter().map(|&k| strain.values[k].eyy).collect()),
         median_exx: median(ok.iter().map(|&k| strain.values[k].exx).collect()),
         uncertainty: UncertaintySummary::of(&cor.field, strain),

@@ -20,12 +20,19 @@ use std::path::PathBuf;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DicSettings {
-    /// Subset size (px, odd).
-    pub subset: usize,
+    /// Subset size (px, odd), or `"auto"`: each point's subset chosen for `max_sigma` (then
+    /// the target σ, key also `target_sigma`; see `CorrelateOptions::auto_subset`).
+    #[serde(with = "crate::correlate::auto_size_serde")]
+    pub subset: Option<usize>,
     /// Grid step (px).
     pub step: usize,
-    /// Strain window (grid points across).
-    pub strain_window: usize,
+    /// Strain window (grid points across), or `"auto"`: the smallest whose median predicted
+    /// strain σ meets `target_strain_noise` ([`crate::strain::window_choice`]).
+    #[serde(with = "crate::correlate::auto_size_serde")]
+    pub strain_window: Option<usize>,
+    /// The strain noise (dimensionless σ of each component, median over the points) an
+    /// automatic strain window is chosen for.
+    pub target_strain_noise: f64,
     /// Order of the strain fit's polynomial.
     pub strain_order: usize,
     /// Strain measure: green, engineering, log or almansi.
@@ -54,7 +61,9 @@ pub struct DicSettings {
     pub min_zncc: Option<f64>,
     /// Share of a subset's pixels that must remain when saturated pixels are left out.
     pub min_valid_share: f64,
-    /// Largest predicted σ (px) of an ok point.
+    /// Largest predicted σ (px) of an ok point: with `subset = "auto"` the target σ each
+    /// point's subset is chosen for (`target_sigma` is the same key).
+    #[serde(alias = "target_sigma")]
     pub max_sigma: f64,
     /// Largest side (px) a point's subset may grow to (see `CorrelateOptions::max_subset`);
     /// absent: 6 × the subset, at most 81.
@@ -79,9 +88,10 @@ impl Default for DicSettings {
         let c = crate::correlate::CorrelateOptions::DEFAULT;
         let s = crate::strain::StrainOptions::DEFAULT;
         DicSettings {
-            subset: c.subset,
+            subset: Some(c.subset),
             step: c.step,
-            strain_window: s.window,
+            strain_window: Some(s.window),
+            target_strain_noise: crate::strain::window_choice::DEFAULT_TARGET_STRAIN_NOISE,
             strain_order: s.order,
             strain_measure: s.measure,
             reference: Default::default(),
@@ -109,8 +119,14 @@ impl DicSettings {
     /// The correlation options of these settings (`roi` included; the options not in `[dic]`
     /// at their defaults).
     pub fn correlate_options(&self) -> crate::correlate::CorrelateOptions {
+        let base = match self.subset {
+            Some(subset) => crate::correlate::CorrelateOptions {
+                subset,
+                ..Default::default()
+            },
+            None => crate::correlate::CorrelateOptions::auto(self.max_sigma),
+        };
         crate::correlate::CorrelateOptions {
-            subset: self.subset,
             step: self.step,
             roi: self.roi.map(|r| crate::correlate::Roi {
                 x0: r[0],
@@ -124,17 +140,27 @@ impl DicSettings {
             max_sigma: self.max_sigma,
             max_subset: self.max_subset,
             min_texture: self.min_texture,
-            ..Default::default()
+            ..base
         }
     }
 
-    /// The strain options of these settings.
+    /// The strain options of these settings (with `strain_window = "auto"` the window is the
+    /// default until [`crate::strain::window_choice`] chooses it for [`DicSettings::strain_target`]).
     pub fn strain_options(&self) -> crate::strain::StrainOptions {
         crate::strain::StrainOptions {
-            window: self.strain_window,
+            window: self
+                .strain_window
+                .unwrap_or(crate::strain::StrainOptions::DEFAULT.window),
             order: self.strain_order,
             measure: self.strain_measure,
         }
+    }
+
+    /// The target strain noise when the window is chosen for it (`strain_window = "auto"`).
+    pub fn strain_target(&self) -> Option<f64> {
+        self.strain_window
+            .is_none()
+            .then_some(self.target_strain_noise)
     }
 
     /// The checks of `[dic]` (the library's rules for the correlation and strain options, an
@@ -154,6 +180,13 @@ impl DicSettings {
         }
         if let Err(e) = self.strain_options().validate() {
             return dic(dic_key(&e), bare(&e));
+        }
+        let t = self.target_strain_noise;
+        if !(t > 0.0 && t.is_finite()) {
+            return dic(
+                "target_strain_noise",
+                format!("target strain noise {t}: expected a positive number"),
+            );
         }
         if let Some(r) = self.roi {
             if r[0] >= r[2] || r[1] >= r[3] {

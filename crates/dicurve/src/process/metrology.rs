@@ -12,6 +12,8 @@ use crate::image::Frame;
 use crate::metrology::out_of_plane::OutOfPlane;
 use crate::metrology::specification::{specification, Entry, FloorFacts, SpecInputs};
 use crate::metrology::NoiseFloor;
+use crate::strain::window_choice::WindowChoice;
+use crate::strain::StrainOptions;
 
 /// Whether two optional values are the same (within 1e-6 relative).
 fn same(a: Option<f64>, b: Option<f64>) -> bool {
@@ -89,6 +91,26 @@ pub(super) fn capture_specification(
         .filter_map(|r| r.record.front.as_ref())
         .map(|f| &f.uncertainty)
         .find(|u| u.median_sigma_u_px.is_finite());
+    // an automatic subset or window as the first front frame measured it
+    let front = runs.iter().find_map(|r| r.record.front.as_ref());
+    let auto_window = c.dic.strain_target().zip(front).and_then(|(target, f)| {
+        let u = &f.uncertainty;
+        let worst = u.median_sigma_exx.max(u.median_sigma_eyy).max(u.median_sigma_exy);
+        f.strain_window.map(|window| WindowChoice {
+            target,
+            window,
+            met: worst <= target,
+            tried: Vec::new(),
+        })
+    });
+    let strain = match &auto_window {
+        Some(w) => StrainOptions {
+            window: w.window,
+            ..strain
+        },
+        None => strain,
+    };
+    let auto = opts.auto_subset || auto_window.is_some();
     let setup = c.setup.to_setup();
     let inputs = SpecInputs {
         setup: &setup,
@@ -121,7 +143,10 @@ pub(super) fn capture_specification(
                 "default (no capture.toml)"
             },
         ),
-        vsg_px: strain.vsg_px(opts.step, opts.subset),
+        vsg_px: match front {
+            Some(f) if auto => f.vsg_px,
+            _ => strain.vsg_px(opts.step, opts.subset),
+        },
         floor: floor.map(|f| FloorFacts {
             pooled: &f.pooled,
             pairs: f.pairs.len(),
@@ -132,6 +157,10 @@ pub(super) fn capture_specification(
         prefilter: frame
             .zip(noise)
             .map(|(f, n)| crate::correlate::prefilter_choice::resolve(&f.image, n, &opts).1),
+        measured_subset: front
+            .filter(|_| opts.auto_subset)
+            .and_then(|f| f.median_subset_px),
+        window_choice: auto_window.as_ref(),
     };
     specification(&inputs)
 }

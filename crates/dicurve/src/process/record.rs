@@ -148,6 +148,7 @@ pub(super) fn front_settings(c: &Capture) -> Result<Vec<u8>> {
         "version": env!("CARGO_PKG_VERSION"),
         "correlate": correlate_options(c),
         "strain": strain_options(c),
+        "strain_target": c.dic.strain_target(),
         "formats": c.dic.formats,
         "fields": c.dic.fields,
         "reference_mode": c.dic.reference,

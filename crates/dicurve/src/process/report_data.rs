@@ -178,9 +178,9 @@ pub(super) fn report_data(
                         title: format!("E_yy along '{}'", p.line),
                         unit: p.unit.clone(),
                         vsg_half: {
-                            let px = (c.dic.strain_window.saturating_sub(1) / 2 * c.dic.step)
-                                as f64
-                                + 0.5 * c.dic.subset as f64;
+                            // the frame's own VSG (an automatic subset or window is known
+                            // only from the frame)
+                            let px = 0.5 * fr.vsg_px;
                             match (p.unit.as_str(), c.scale_px_per_mm) {
                                 ("mm", Some(s)) => px / s,
                                 _ => px,
@@ -318,11 +318,16 @@ pub(super) fn report_data(
             (
                 "DIC".into(),
                 format!(
-                    "subset {} px, step {} px, strain window {} x {}, order {}",
-                    c.dic.subset,
+                    "subset {}, step {} px, strain window {}, order {}",
+                    match c.dic.subset {
+                        Some(s) => format!("{s} px"),
+                        None => format!("auto (σ ≤ {} px)", c.dic.max_sigma),
+                    },
                     c.dic.step,
-                    c.dic.strain_window,
-                    c.dic.strain_window,
+                    match c.dic.strain_window {
+                        Some(w) => format!("{w} x {w}"),
+                        None => format!("auto (strain σ ≤ {})", c.dic.target_strain_noise),
+                    },
                     c.dic.strain_order
                 ),
             ),

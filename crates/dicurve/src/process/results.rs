@@ -27,6 +27,13 @@ pub struct FrontResult {
     /// Virtual strain gauge size (px).
     #[serde(deserialize_with = "serde_nan::f64")]
     pub vsg_px: f64,
+    /// The strain window the frame used (grid points; chosen for a target with
+    /// `strain_window = "auto"`); `None` in a record written before it was kept.
+    #[serde(default)]
+    pub strain_window: Option<usize>,
+    /// The median subset side of the ok points (px; chosen per point with `subset = "auto"`).
+    #[serde(default)]
+    pub median_subset_px: Option<usize>,
     /// Median E_yy over the points with strain.
     #[serde(deserialize_with = "serde_nan::f64")]
     pub median_eyy: f64,

@@ -80,6 +80,7 @@ pub mod measure;
 pub(crate) mod probes;
 pub mod profile;
 mod window_fit;
+pub mod window_choice;
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid};
@@ -222,6 +223,9 @@ pub struct StrainField {
     pub sigma: Vec<GreenLagrange>,
     /// Why each point has (or has no) strain.
     pub status: Vec<StrainStatus>,
+    /// How the window was chosen for a target strain noise (`--strain-window auto`,
+    /// [`window_choice`]); `None` when it was given.
+    pub window_choice: Option<window_choice::WindowChoice>,
 }
 
 impl StrainField {
@@ -543,6 +547,7 @@ pub fn compute_strain(field: &Field, opts: &StrainOptions, subset: usize) -> Res
         gradients,
         sigma,
         status,
+        window_choice: None,
     })
 }
 
