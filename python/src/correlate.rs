@@ -145,8 +145,7 @@ fn work_pair(
     let region = region(m, &settings, px_per_mm, (w, h))?;
     let opts = settings.correlate_options();
     let correlation = dicurve::correlate(&r.image, &d.image, &opts, region.as_ref(), None)?;
-    let strain =
-        dicurve::compute_strain(&correlation.field, &settings.strain_options(), opts.subset)?;
+    let strain = settings.strain_of(&correlation.field, &opts)?;
     Ok(FieldData {
         correlation,
         strain,
@@ -288,12 +287,9 @@ impl Correlator {
             };
             drop(seq);
             let opts = settings.correlate_options();
-            let strain = dicurve::compute_strain(
-                &correlation.field,
-                &settings.strain_options(),
-                opts.subset,
-            )
-            .or_raise()?;
+            let strain = settings
+                .strain_of(&correlation.field, &opts)
+                .or_raise()?;
             Ok(FieldData {
                 correlation,
                 strain,

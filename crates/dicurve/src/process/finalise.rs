@@ -603,13 +603,22 @@ fn fe_comparisons(
             ));
             continue;
         };
+        // the strain window the frame used (chosen with `strain_window = "auto"`)
+        let used = crate::strain::StrainOptions {
+            window: r
+                .front
+                .as_ref()
+                .and_then(|f| f.strain_window)
+                .unwrap_or(strain.window),
+            ..strain
+        };
         let levelled = match levelled_profile(
             &table_px,
             &line,
             footprint,
             model,
             opts.shape_order,
-            &strain,
+            &used,
         ) {
             Ok(l) => l,
             Err(e) => {

@@ -43,7 +43,7 @@ use crate::output::write::{write_field_set, write_files};
 use crate::render::preview::{status_preview_rgb, value_preview_rgb};
 use crate::stats::median;
 use crate::strain::profile::{ProfileComponent, ProfileLine};
-use crate::strain::{StrainField, StrainStatus, UncertaintySummary};
+use crate::strain::{StrainField, StrainOptions, StrainStatus, UncertaintySummary};
 use std::path::Path;
 use std::time::Instant;
 
@@ -160,12 +160,7 @@ pub(super) fn front_frame(
     };
     emit("correlate", "done", Some(cor.timings.total_s), None);
     let t1 = Instant::now();
-    let strain = crate::strain::window_choice::strain_with(
-        &cor.field,
-        &strain_options(c),
-        opts.subset_of(&cor.field),
-        c.dic.strain_target(),
-    )?;
+    let strain = c.dic.strain_of(&cor.field, &opts)?;
     let strain_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
     let formats = Format::parse_list(&c.dic.formats.join(","))?;
@@ -217,7 +212,7 @@ pub(super) fn front_frame(
                     use rayon::prelude::*;
                     c.stiffener_lines
                         .par_iter()
-                        .map(|l| stiffener_profile(l, &cor.field, &eyy, c))
+                        .map(|l| stiffener_profile(l, &cor.field, &eyy, c, strain.window))
                         .collect::<Result<Vec<_>>>()
                 },
             )
@@ -243,7 +238,14 @@ pub(super) fn front_frame(
             continue;
         };
         let compared = FeDisplacement::from_rows(&fe.rows, s, c.fe_origin_px)
-            .and_then(|g| virtual_dic(reference, &g, &opts, &strain_options(c)))
+            .and_then(|g| {
+                // the strain window this frame used (chosen with `strain_window = "auto"`)
+                let used = StrainOptions {
+                    window: strain.window,
+                    ..strain_options(c)
+                };
+                virtual_dic(reference, &g, &opts, &used)
+            })
             .and_then(|v| compare_maps(&strain, &v));
         let (z, m) = match compared {
             Ok(x) => x,
@@ -467,12 +469,14 @@ pub(super) fn far_from(l: &StiffenerLine, scale_px_per_mm: Option<f64>) -> f64 {
 }
 
 /// The E_yy profile along one stiffener line: its CSV's file name, the CSV text and the
-/// profile with its metrics, their σ and the footprint.
+/// profile with its metrics, their σ and the footprint (`window`: the strain window the frame
+/// used).
 fn stiffener_profile(
     l: &StiffenerLine,
     field: &crate::field::Field,
     eyy: &[f64],
     c: &Capture,
+    window: usize,
 ) -> Result<(String, String, LineProfile)> {
     let line = profile_line(l);
     let p = line.sample(&field.grid, eyy)?;
@@ -486,16 +490,20 @@ fn stiffener_profile(
         |p: &[(f64, f64)]| -> Vec<(f64, f64)> { p.iter().map(|&(d, v)| (d * k, v)).collect() };
     let pts = in_unit(&p);
     let opts = correlate_options(c);
-    let strain = strain_options(c);
+    let strain = StrainOptions {
+        window,
+        ..strain_options(c)
+    };
+    let subset = opts.subset_of(field);
     let of = |q: &[(f64, f64)]| metrics(&in_unit(q), far);
     // one seed per line, so that a rerun gives the same σ
     let seed = l.name.bytes().fold(0xD1CE_u64, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01B3)
     });
     // a frame without measured points near the line has a profile of NaN and no σ
-    let sigma = profile_sigma(field, &line, &strain, opts.subset, &of, SAMPLES, seed)
+    let sigma = profile_sigma(field, &line, &strain, subset, &of, SAMPLES, seed)
         .unwrap_or_else(|_| ProfileSigma::unknown(pts.len()));
-    let footprint = Footprint::of(field, &line, strain.window, opts.subset);
+    let footprint = Footprint::of(field, &line, strain.window, subset);
     let name = format!("profile_{}.csv", sanitize(&l.name));
     let profile = LineProfile {
         line: l.name.clone(),

@@ -156,6 +156,22 @@ impl DicSettings {
         }
     }
 
+    /// The strain of a field these settings correlated with `opts`
+    /// ([`DicSettings::correlate_options`]): with the window given, or chosen for
+    /// [`DicSettings::strain_target`]; an automatic subset enters as its median side.
+    pub fn strain_of(
+        &self,
+        field: &crate::field::Field,
+        opts: &crate::correlate::CorrelateOptions,
+    ) -> Result<crate::strain::StrainField> {
+        crate::strain::window_choice::strain_with(
+            field,
+            &self.strain_options(),
+            opts.subset_of(field),
+            self.strain_target(),
+        )
+    }
+
     /// The target strain noise when the window is chosen for it (`strain_window = "auto"`).
     pub fn strain_target(&self) -> Option<f64> {
         self.strain_window
