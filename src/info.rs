@@ -6,6 +6,8 @@ use dicurve::correlate::CorrelateOptions;
 use dicurve::image::inspect::frame_stats;
 use dicurve::image::speckle_size::{speckle_advice, speckle_size};
 use dicurve::image::DepthOverride;
+use dicurve::metrology::settings_advice::settings_advice;
+use dicurve::strain::window_choice::DEFAULT_TARGET_STRAIN_NOISE;
 use dicurve::io::read_frame;
 use dicurve::simd::Isa;
 use std::path::PathBuf;
@@ -40,6 +42,8 @@ pub(crate) fn cmd_info(
             ..CorrelateOptions::DEFAULT
         };
         let prefilter = choose(&frame.image, stats.noise.sigma, &opts);
+        let advice_targets = [0.01, 0.02, 0.05, CorrelateOptions::DEFAULT.max_sigma];
+        let sizes = settings_advice(&frame.image, &advice_targets, DEFAULT_TARGET_STRAIN_NOISE);
         if json {
             let v = serde_json::json!({
                 "file": path.display().to_string(),
@@ -48,6 +52,7 @@ pub(crate) fn cmd_info(
                 "speckle_size": speckle,
                 "speckle_advice": advice,
                 "prefilter_suggestion": prefilter.as_ref().ok(),
+                "subset_suggestions": sizes.as_ref().ok(),
                 "simd": Isa::best().name(),
                 "simd_available": available,
             });
@@ -135,6 +140,36 @@ pub(crate) fn cmd_info(
                 p.fixed.map(|f| format!("{:.4}", f.total_px)).join(" / ")
             ),
             Err(e) => say!("  pre-filter      no suggestion: {e}"),
+        }
+        match &sizes {
+            Ok(list) => {
+                for a in list {
+                    let what = match a.subset_px {
+                        Some([lo, mid, hi]) => format!(
+                            "median {mid} px (10–90 %: {lo}–{hi}), ℓ10 % {:.1} px, {:.1} % of the points",
+                            a.l10_px.unwrap_or(f64::NAN),
+                            100.0 * a.measured_share
+                        ),
+                        None => "no point reaches it".into(),
+                    };
+                    let window = match a.strain_window {
+                        Some((w, true)) => format!(
+                            "; --strain-window auto: {w} x {w} for strain noise {}",
+                            a.target_strain_noise
+                        ),
+                        Some((_, false)) => format!(
+                            "; no strain window up to 15 x 15 meets strain noise {}",
+                            a.target_strain_noise
+                        ),
+                        None => String::new(),
+                    };
+                    say!(
+                        "  subset auto     --target-sigma {}: {what}{window}",
+                        a.target_sigma_px
+                    );
+                }
+            }
+            Err(e) => say!("  subset auto     no suggestion: {e}"),
         }
         say!("  view guess      {}", stats.view.describe());
     }

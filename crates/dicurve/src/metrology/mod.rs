@@ -3,11 +3,13 @@
 //! spatial resolution, noise and metrological efficiency of the settings, measured on a star
 //! ([`resolution`], with the linear-filter model of a subset, [`uniform_subset`]), the measurement specification table that states them with the hardware
 //! and the settings ([`specification`]), and the pseudo-strain that out-of-plane motion puts into
-//! a front view ([`out_of_plane`]).
+//! a front view ([`out_of_plane`]), and the subset and strain window a frame calls for
+//! ([`settings_advice`]).
 
 pub mod noise_floor;
 pub(crate) mod out_of_plane;
 pub mod resolution;
+pub mod settings_advice;
 pub(crate) mod specification;
 pub(crate) mod uniform_subset;
 
