@@ -87,7 +87,10 @@ pub(crate) fn cmd_correlate(a: &CorrelateArgs) -> Result<bool> {
     let sides = dicurve::output::sidecar::SubsetSummary::of(&c.field, &opts);
     let grown = match (sides.median_px, sides.max_px) {
         (Some(median), Some(max)) if opts.auto_subset => {
-            format!(", subsets chosen per point for σ ≤ {} px: median {median} px, largest {max} px", opts.max_sigma)
+            format!(
+                ", subsets chosen per point for σ ≤ {} px: median {median} px, largest {max} px",
+                opts.max_sigma
+            )
         }
         (_, Some(max)) if sides.grown > 0 => {
             format!(", {} with subsets grown up to {max} px", sides.grown)

@@ -6,10 +6,10 @@ use dicurve::correlate::CorrelateOptions;
 use dicurve::image::inspect::frame_stats;
 use dicurve::image::speckle_size::{speckle_advice, speckle_size};
 use dicurve::image::DepthOverride;
-use dicurve::metrology::settings_advice::settings_advice;
-use dicurve::strain::window_choice::DEFAULT_TARGET_STRAIN_NOISE;
 use dicurve::io::read_frame;
+use dicurve::metrology::settings_advice::settings_advice;
 use dicurve::simd::Isa;
+use dicurve::strain::window_choice::DEFAULT_TARGET_STRAIN_NOISE;
 use std::path::PathBuf;
 
 pub(crate) fn cmd_info(

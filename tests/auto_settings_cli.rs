@@ -30,7 +30,13 @@ fn ok_points(csv: &Path) -> Vec<(f64, f64, u32)> {
     lines
         .map(|l| l.split(',').collect::<Vec<_>>())
         .filter(|f| f[st] == "ok")
-        .map(|f| (f[su].parse().unwrap(), f[sv].parse().unwrap(), f[side].parse().unwrap()))
+        .map(|f| {
+            (
+                f[su].parse().unwrap(),
+                f[sv].parse().unwrap(),
+                f[side].parse().unwrap(),
+            )
+        })
         .collect()
 }
 
@@ -69,18 +75,27 @@ fn correlate_records_the_subsets_and_the_window_it_chose() {
     ]);
     assert_success(&o);
     let said = String::from_utf8_lossy(&o.stdout);
-    assert!(said.contains("subsets chosen per point for σ ≤ 0.02 px"), "{said}");
+    assert!(
+        said.contains("subsets chosen per point for σ ≤ 0.02 px"),
+        "{said}"
+    );
     let f = json(&out.join("field.json"));
     assert_eq!(f["settings"]["auto_subset"], Value::Bool(true));
     assert_eq!(f["settings"]["max_sigma"].as_f64(), Some(0.02));
     let pts = ok_points(&out.join("field.csv"));
     assert!(pts.len() > 1000, "{} ok points", pts.len());
-    assert!(pts.iter().all(|p| p.0 <= 0.02 && p.1 <= 0.02), "a point beyond its target");
+    assert!(
+        pts.iter().all(|p| p.0 <= 0.02 && p.1 <= 0.02),
+        "a point beyond its target"
+    );
     assert!(pts.iter().all(|p| p.2 % 2 == 1 && (9..=81).contains(&p.2)));
     let mut sides: Vec<u32> = pts.iter().map(|p| p.2).collect();
     sides.sort_unstable();
     sides.dedup();
-    assert!(sides.len() > 1, "one side for every point at 1 % noise: {sides:?}");
+    assert!(
+        sides.len() > 1,
+        "one side for every point at 1 % noise: {sides:?}"
+    );
     let median = f["subsets"]["median_px"].as_u64().unwrap();
     let choice = &f["strain"]["window_choice"];
     assert_eq!(choice["target"].as_f64(), Some(0.002));
@@ -102,7 +117,10 @@ fn correlate_records_the_subsets_and_the_window_it_chose() {
     let subset = item("subset")["value"].as_str().unwrap().to_string();
     assert!(subset.contains(&format!("median {median} px")), "{subset}");
     let w = item("strain window")["value"].as_str().unwrap().to_string();
-    assert!(w.starts_with(&format!("{window} x {window}")) && w.contains("0.002"), "{w}");
+    assert!(
+        w.starts_with(&format!("{window} x {window}")) && w.contains("0.002"),
+        "{w}"
+    );
     let vsg = item("virtual strain gauge")["value"].as_f64().unwrap();
     assert_eq!(vsg, ((window - 1) * 7 + median) as f64);
 }
@@ -132,7 +150,10 @@ fn nonsense_automatic_settings_are_refused_before_any_work() {
         let o = dicurve(&a);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(word) && !err.contains("missing.tif"), "{args:?}: {err}");
+        assert!(
+            err.contains(word) && !err.contains("missing.tif"),
+            "{args:?}: {err}"
+        );
     }
     let o = dicurve(&[
         os("noise"),
@@ -178,7 +199,12 @@ fn process_takes_automatic_settings_from_capture_toml() {
     assert!(!frames.is_empty());
     for fr in frames {
         let f = json(&fr.join("field.json"));
-        assert_eq!(f["settings"]["auto_subset"], Value::Bool(true), "{}", fr.display());
+        assert_eq!(
+            f["settings"]["auto_subset"],
+            Value::Bool(true),
+            "{}",
+            fr.display()
+        );
         assert_eq!(f["settings"]["max_sigma"].as_f64(), Some(0.03));
         assert_eq!(f["strain"]["window_choice"]["target"].as_f64(), Some(0.003));
         let pts = ok_points(&fr.join("field.csv"));
@@ -199,5 +225,8 @@ fn process_takes_automatic_settings_from_capture_toml() {
         dir.join("out2").as_os_str(),
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("dic.subset") && err.contains("huge"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("dic.subset") && err.contains("huge"),
+        "{err}"
+    );
 }

@@ -27,7 +27,11 @@ fn case(
     stretch: f64,
     noise: f64,
     target: f64,
-) -> (Vec<(usize, f64, f64)>, dicurve::strain::window_choice::WindowChoice, f64) {
+) -> (
+    Vec<(usize, f64, f64)>,
+    dicurve::strain::window_choice::WindowChoice,
+    f64,
+) {
     let centre = [0.5 * (W as f64 - 1.0), 0.5 * (H as f64 - 1.0)];
     let d = Deformation::uniform_strain(0.0, stretch, [0.3, -0.2], centre);
     let mut case = SpeckleCase::new(W, H, d);
@@ -43,7 +47,10 @@ fn case(
     let opts = CorrelateOptions::default();
     // seeded from the exact field: a similarity cannot seed a 60 % uniaxial stretch (the
     // subject here is the strain window, not the seeds; issue 34)
-    let grid = correlate(&r, &r, &opts, None, None).expect("grid").field.grid;
+    let grid = correlate(&r, &r, &opts, None, None)
+        .expect("grid")
+        .field
+        .grid;
     let seeds = Field {
         grid,
         points: (0..grid.len())
@@ -101,7 +108,10 @@ fn case(
         .collect();
     let s = strain_for_target(&c.field, &StrainOptions::DEFAULT, opts.subset, target).unwrap();
     let choice = s.window_choice.clone().unwrap();
-    println!("auto for {target}: {choice:?}, measured RMS {:.2e}", rms(&s));
+    println!(
+        "auto for {target}: {choice:?}, measured RMS {:.2e}",
+        rms(&s)
+    );
     (rows, choice, rms(&s))
 }
 
@@ -120,7 +130,11 @@ fn the_automatic_window_meets_its_target_at_small_strain() {
     let (rows, choice, measured) = case(0.02, 0.01, 1e-3);
     consistent(&rows, &choice);
     assert!(choice.window > 5, "{choice:?}");
-    assert!(measured <= choice.target, "measured {measured} at window {}", choice.window);
+    assert!(
+        measured <= choice.target,
+        "measured {measured} at window {}",
+        choice.window
+    );
 }
 
 /// At λ = 1.6 the points' σ of v is too small (issue 34: RMS error/σ 1.58 on dense speckle)
@@ -134,5 +148,9 @@ fn the_automatic_window_meets_its_target_at_small_strain() {
 fn at_a_60_percent_stretch_the_choice_follows_the_prediction() {
     let (rows, choice, measured) = case(STRETCH, 0.005, 1e-3);
     consistent(&rows, &choice);
-    assert!(measured <= 2.2 * choice.target, "measured {measured} at window {}", choice.window);
+    assert!(
+        measured <= 2.2 * choice.target,
+        "measured {measured} at window {}",
+        choice.window
+    );
 }

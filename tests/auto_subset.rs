@@ -21,7 +21,11 @@ fn automatic_subsets_meet_their_target_with_smaller_subsets_than_any_fixed_one()
         (dense(), 0.005, 0.02),
         (dense(), 0.02, 0.05),
         (dots("dots 40 % σ2 c25", 0.4, 2.0, 0.25, 0.5), 0.01, 0.02),
-        (dots("dots 25 % σ1.5 c15", 0.25, 1.5, 0.3, 0.45), 0.005, 0.05),
+        (
+            dots("dots 25 % σ1.5 c15", 0.25, 1.5, 0.3, 0.45),
+            0.005,
+            0.05,
+        ),
     ];
     for (p, noise, t) in cases {
         let (r, d, truth) = pair(&p, noise, 11);
@@ -36,7 +40,12 @@ fn automatic_subsets_meet_their_target_with_smaller_subsets_than_any_fixed_one()
         assert!(a.rms_over_t <= 1.0, "{}: {a:?}", p.name);
         assert!(a.worst_sigma_over_t <= 1.0 + 1e-9, "{}: {a:?}", p.name);
         let (side, _) = f.unwrap_or_else(|| panic!("{}: no fixed subset reaches {a:?}", p.name));
-        assert!(a.median_subset <= side as f64, "{}: median {} > {side}", p.name, a.median_subset);
+        assert!(
+            a.median_subset <= side as f64,
+            "{}: median {} > {side}",
+            p.name,
+            a.median_subset
+        );
     }
 }
 
@@ -53,7 +62,11 @@ fn a_target_out_of_reach_leaves_points_no_texture() {
         .iter()
         .filter(|q| q.status == Status::NoTexture)
         .count();
-    assert!(ok * 50 < c.field.points.len(), "{ok} of {} ok", c.field.points.len());
+    assert!(
+        ok * 50 < c.field.points.len(),
+        "{ok} of {} ok",
+        c.field.points.len()
+    );
     assert!(thin * 10 >= 9 * c.field.points.len(), "{thin} no-texture");
     assert!(c
         .field

@@ -124,9 +124,10 @@ class Field:
 
 class DicOptions(TypedDict, total=False):
     """The keys of capture.toml's [dic] table (defaults: ``defaults()``)."""
-    subset: int  # subset size (px, odd)
+    subset: Union[int, Literal["auto"]]  # subset size (px, odd), or "auto": per point for max_sigma
     step: int  # grid step (px)
-    strain_window: int  # strain fit window (grid points across)
+    strain_window: Union[int, Literal["auto"]]  # strain fit window (grid points), or "auto"
+    target_strain_noise: float  # strain sigma an "auto" window is chosen for (default 1e-3)
     strain_order: int  # order of the strain fit's polynomial
     strain_measure: Literal["green", "engineering", "log", "almansi"]
     reference: Literal["fixed", "incremental", "auto"]  # Correlator: how the reference moves
@@ -135,7 +136,8 @@ class DicOptions(TypedDict, total=False):
     prefilter: Union[float, Literal["auto"], None]  # Gaussian pre-filter sigma (px)
     min_zncc: Optional[float]  # fixed minimum ZNCC (absent: from the frames' noise)
     min_valid_share: float  # share of a subset's pixels that must remain unsaturated
-    max_sigma: float  # largest predicted sigma (px) of an ok point
+    max_sigma: float  # largest predicted sigma (px) of an ok point; the target of subset="auto"
+    target_sigma: float  # the same setting as max_sigma
     max_subset: Optional[int]  # largest side a subset may grow to (px)
     min_texture: Optional[float]  # texture threshold ((full scale/px)^2)
     bit_depth: Union[str, int, None]  # "auto", "14" (as-is), "14msb"
@@ -151,7 +153,7 @@ def correlate(
     mask: Optional[MaskInput] = None,
     px_per_mm: Optional[float] = None,
     threads: Optional[int] = None,
-    subset: int = ...,
+    subset: Union[int, Literal["auto"]] = ...,
     step: int = ...,
     roi: Optional[Tuple[int, int, int, int]] = ...,
     shapes: Sequence[dict[str, Any]] = ...,

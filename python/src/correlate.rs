@@ -287,9 +287,7 @@ impl Correlator {
             };
             drop(seq);
             let opts = settings.correlate_options();
-            let strain = settings
-                .strain_of(&correlation.field, &opts)
-                .or_raise()?;
+            let strain = settings.strain_of(&correlation.field, &opts).or_raise()?;
             Ok(FieldData {
                 correlation,
                 strain,

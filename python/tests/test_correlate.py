@@ -70,6 +70,21 @@ def test_options_agree_with_the_cli(pair14, cli, tmp_path):
     assert f.settings["subset"] == 21 and f.settings["strain_measure"] == "log"
 
 
+def test_automatic_subset_and_window_agree_with_the_cli(pair14, cli, tmp_path):
+    a = pair14 / "asis"
+    cli("correlate", a / "ref.tif", a / "def.tif", "--formats", "csv,npy", "--subset", "auto",
+        "--target-sigma", 0.02, "--strain-window", "auto", "--target-strain-noise", 0.002,
+        "-o", tmp_path / "f")
+    f = dicurve.correlate(a / "ref.tif", a / "def.tif", subset="auto", target_sigma=0.02,
+                          strain_window="auto", target_strain_noise=0.002)
+    assert_field_is_cli(f, tmp_path / "f")
+    assert f.settings["subset"] == "auto" and f.settings["max_sigma"] == 0.02
+    assert f.settings["strain_window"] == "auto"
+    ok = f.status == 0
+    assert ok.sum() > 100 and np.all(f.sigma_u[ok] <= 0.02) and np.all(f.sigma_v[ok] <= 0.02)
+    assert np.all(f.subset_px[ok] >= 9)
+
+
 def test_shapes_and_mask_agree_with_the_cli(pair14, cli, tmp_path):
     a = pair14 / "asis"
     roi = tmp_path / "roi.toml"

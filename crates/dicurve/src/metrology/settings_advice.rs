@@ -102,7 +102,10 @@ mod tests {
         let (l, t) = (loose.subset_px.unwrap(), tight.subset_px.unwrap());
         assert!(t[1] > l[1], "{a:?}");
         assert!(loose.measured_share > 0.95, "{a:?}");
-        assert!(tight.strain_window.unwrap().0 <= loose.strain_window.unwrap().0, "{a:?}");
+        assert!(
+            tight.strain_window.unwrap().0 <= loose.strain_window.unwrap().0,
+            "{a:?}"
+        );
         assert!(loose.l10_px.unwrap() < tight.l10_px.unwrap());
         let noisy = frame(0.02, SpeckleParams::default());
         let b = settings_advice(&noisy, &[0.05], 1e-3).unwrap();

@@ -725,17 +725,21 @@ pub fn resolve_with_scale(
         .filter(|r| r.view.is_none() && r.error.is_none())
     {
         match crate::io::read_frame(&r.path, depth_of(r.bit_depth.as_deref())) {
-            Ok(f) => match crate::image::inspect::frame_stats(&f.image, m.dic.correlate_options().subset).view {
-                crate::image::inspect::ViewGuess::Front => r.view = Some(View::Front),
-                crate::image::inspect::ViewGuess::Side => r.view = Some(View::Side),
-                crate::image::inspect::ViewGuess::Unknown => {
-                    r.error = Some(
-                        "cannot tell whether this is a front or a side view: put it in front/ \
+            Ok(f) => {
+                match crate::image::inspect::frame_stats(&f.image, m.dic.correlate_options().subset)
+                    .view
+                {
+                    crate::image::inspect::ViewGuess::Front => r.view = Some(View::Front),
+                    crate::image::inspect::ViewGuess::Side => r.view = Some(View::Side),
+                    crate::image::inspect::ViewGuess::Unknown => {
+                        r.error = Some(
+                            "cannot tell whether this is a front or a side view: put it in front/ \
                          or side/, or give its view in capture.toml"
-                            .into(),
-                    )
+                                .into(),
+                        )
+                    }
                 }
-            },
+            }
             Err(e) => r.error = Some(e.to_string()),
         }
     }

@@ -612,20 +612,14 @@ fn fe_comparisons(
                 .unwrap_or(strain.window),
             ..strain
         };
-        let levelled = match levelled_profile(
-            &table_px,
-            &line,
-            footprint,
-            model,
-            opts.shape_order,
-            &used,
-        ) {
-            Ok(l) => l,
-            Err(e) => {
-                warnings.push(format!("FE profile {}: not levelled: {e}", fe.file));
-                continue;
-            }
-        };
+        let levelled =
+            match levelled_profile(&table_px, &line, footprint, model, opts.shape_order, &used) {
+                Ok(l) => l,
+                Err(e) => {
+                    warnings.push(format!("FE profile {}: not levelled: {e}", fe.file));
+                    continue;
+                }
+            };
         let extrapolated = levelled.extrapolated_px / s;
         if extrapolated > 0.5 / s {
             warnings.push(format!(

@@ -95,7 +95,10 @@ pub(super) fn capture_specification(
     let front = runs.iter().find_map(|r| r.record.front.as_ref());
     let auto_window = c.dic.strain_target().zip(front).and_then(|(target, f)| {
         let u = &f.uncertainty;
-        let worst = u.median_sigma_exx.max(u.median_sigma_eyy).max(u.median_sigma_exy);
+        let worst = u
+            .median_sigma_exx
+            .max(u.median_sigma_eyy)
+            .max(u.median_sigma_exy);
         f.strain_window.map(|window| WindowChoice {
             target,
             window,

@@ -79,8 +79,8 @@ pub mod kinematics;
 pub mod measure;
 pub(crate) mod probes;
 pub mod profile;
-mod window_fit;
 pub mod window_choice;
+mod window_fit;
 
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid};

@@ -148,11 +148,24 @@ mod tests {
         assert!(c.tried.windows(2).all(|p| p[1].1 < p[0].1), "{c:?}");
         // what is recorded is the strain's own median σ
         let u = UncertaintySummary::of(&f, &s);
-        assert!((u.median_sigma_eyy.max(u.median_sigma_exx).max(u.median_sigma_exy) - last.1).abs() < 1e-15);
+        assert!(
+            (u.median_sigma_eyy
+                .max(u.median_sigma_exx)
+                .max(u.median_sigma_exy)
+                - last.1)
+                .abs()
+                < 1e-15
+        );
         // a noisier field needs a larger window; a quieter one a smaller one
         let noisy = strain_for_target(&field(0.08), &opts, 15, 1e-3).unwrap();
         let quiet = strain_for_target(&field(0.01), &opts, 15, 1e-3).unwrap();
-        assert!(noisy.window > s.window && quiet.window < s.window, "{} {} {}", quiet.window, s.window, noisy.window);
+        assert!(
+            noisy.window > s.window && quiet.window < s.window,
+            "{} {} {}",
+            quiet.window,
+            s.window,
+            noisy.window
+        );
     }
 
     #[test]
@@ -168,7 +181,10 @@ mod tests {
             assert!(e.to_string().contains("target strain noise"), "{e}");
         }
         // order 1 starts at 3 x 3
-        let o = StrainOptions { order: 1, ..StrainOptions::DEFAULT };
+        let o = StrainOptions {
+            order: 1,
+            ..StrainOptions::DEFAULT
+        };
         let s = strain_for_target(&field(0.01), &o, 15, 1.0).unwrap();
         assert_eq!(s.window, 3);
     }
