@@ -11,10 +11,10 @@
 
 #![allow(dead_code)]
 
-use super::coverage::{quantise14, Pattern};
+use super::coverage::{render_pair, Pattern};
 use dicurve::correlate::{correlate, CorrelateOptions};
 use dicurve::image::Image;
-use dicurve::synth::{Deformation, SpeckleCase, SpeckleParams};
+use dicurve::synth::Deformation;
 
 /// Frame size (px).
 pub const SIZE: (usize, usize) = (400, 300);
@@ -25,19 +25,11 @@ pub const EDGE: usize = 22;
 /// The 99 % band of a normal error, in σ.
 pub const BAND: f64 = 2.576;
 
-/// The rendered pair of a case.
+/// The rendered pair of a case ([`render_pair`]) and its deformation.
 pub fn pair(pattern: &Pattern, noise: f64, seed: u64) -> (Image, Image, Deformation) {
-    let (w, h) = SIZE;
-    let mut case = SpeckleCase::new(w, h, Deformation::translation(0.3, -0.2));
-    case.speckle = SpeckleParams {
-        seed,
-        ..pattern.speckle.clone()
-    };
-    case.noise = noise;
-    let (mut r, mut d) = case.render().expect("render");
-    quantise14(&mut r);
-    quantise14(&mut d);
-    (r, d, case.deformation)
+    let d = Deformation::translation(0.3, -0.2);
+    let (r, def) = render_pair(pattern, d.clone(), noise, seed, SIZE);
+    (r, def, d)
 }
 
 /// What a correlation of a pair measured for a target σ.

@@ -170,16 +170,16 @@ pub fn quantise14(img: &mut Image) {
     }
 }
 
-/// Renders a case (`w` x `h`, 4 x 4 supersampled, 14-bit) and correlates it.
-pub fn run(
+/// A pair of `pattern` (`w` x `h`, 4 x 4 supersampled, 14-bit) under `deformation`, with
+/// `noise` in each frame.
+pub fn render_pair(
     pattern: &Pattern,
-    motion: Motion,
+    deformation: Deformation,
     noise: f64,
     seed: u64,
     (w, h): (usize, usize),
-    opts: &CorrelateOptions,
-) -> Outcome {
-    let mut case = SpeckleCase::new(w, h, motion.deformation(w, h));
+) -> (Image, Image) {
+    let mut case = SpeckleCase::new(w, h, deformation);
     case.speckle = SpeckleParams {
         seed,
         ..pattern.speckle.clone()
@@ -188,10 +188,24 @@ pub fn run(
     let (mut r, mut d) = case.render().expect("render");
     quantise14(&mut r);
     quantise14(&mut d);
+    (r, d)
+}
+
+/// Renders a case ([`render_pair`]) and correlates it.
+pub fn run(
+    pattern: &Pattern,
+    motion: Motion,
+    noise: f64,
+    seed: u64,
+    (w, h): (usize, usize),
+    opts: &CorrelateOptions,
+) -> Outcome {
+    let deformation = motion.deformation(w, h);
+    let (r, d) = render_pair(pattern, deformation.clone(), noise, seed, (w, h));
     let c = correlate(&r, &d, opts, None, None).expect("correlate");
     Outcome {
         reference: Some(r),
-        ..evaluate(c, &case.deformation, w, h, opts)
+        ..evaluate(c, &deformation, w, h, opts)
     }
 }
 

@@ -244,9 +244,8 @@ impl Field {
     pub fn valid_count(&self) -> usize {
         self.points.iter().filter(|p| p.is_ok()).count()
     }
-    /// The median subset side (px) of the ok points of known side (the upper median of an
-    /// even count); `None` without one.
-    pub fn median_subset_px(&self) -> Option<usize> {
+    /// The subset sides (px) of the ok points of known side, in ascending order.
+    pub fn subset_sides(&self) -> Vec<u16> {
         let mut sides: Vec<u16> = self
             .points
             .iter()
@@ -254,6 +253,12 @@ impl Field {
             .map(|p| p.subset_px)
             .collect();
         sides.sort_unstable();
+        sides
+    }
+    /// The median of [`Field::subset_sides`] (the upper median of an even count); `None`
+    /// without an ok point of known side.
+    pub fn median_subset_px(&self) -> Option<usize> {
+        let sides = self.subset_sides();
         sides.get(sides.len() / 2).map(|&s| usize::from(s))
     }
     /// Every point with its index `k` in [`Field::points`] and its pixel `(x, y)` in the

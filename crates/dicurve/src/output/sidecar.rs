@@ -131,13 +131,7 @@ pub struct SubsetSummary {
 impl SubsetSummary {
     /// The summary of `field`'s ok points under `settings`.
     pub fn of(field: &Field, settings: &CorrelateOptions) -> Self {
-        let mut sides: Vec<u16> = field
-            .points
-            .iter()
-            .filter(|p| p.is_ok() && p.subset_px > 0)
-            .map(|p| p.subset_px)
-            .collect();
-        sides.sort_unstable();
+        let sides = field.subset_sides();
         SubsetSummary {
             subset_px: settings.subset,
             largest_px: settings.largest_subset(),

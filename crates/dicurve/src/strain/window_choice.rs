@@ -73,7 +73,7 @@ pub fn strain_for_target(
         let s = compute_strain(field, &o, subset)?;
         let worst = worst_median(field, &s);
         tried.push((w, worst));
-        let enough = s.status.iter().any(|&st| st == StrainStatus::Ok);
+        let enough = s.status.contains(&StrainStatus::Ok);
         if enough && worst <= target {
             return Ok(chosen(s, target, true, tried));
         }
