@@ -5,8 +5,8 @@
 //! ½(λ² − 1) over the points with strain whose window lies whole inside the grid (a uniform
 //! strain: the fit has no bias, every error is noise). Asserted: the automatic window for a
 //! target of 1e-3 is the smallest whose prediction meets it, the measured noise falls with the
-//! window, and at small strain the measured noise meets the target; at λ = 1.6 it does not (the
-//! points' σ of v is too small there, issue 34; see the second test).
+//! window, and at small strain the measured noise meets the target; at λ = 1.6 it does not
+//! (see the second test).
 
 mod common;
 
@@ -137,13 +137,15 @@ fn the_automatic_window_meets_its_target_at_small_strain() {
     );
 }
 
-/// At λ = 1.6 the points' σ of v is too small (issue 34: RMS error/σ 1.58 on dense speckle)
-/// and so is the strain σ through it: session 19 measured 2.89e-3 / 2.41e-3 / 1.97e-3 /
-/// 1.37e-3 / 1.04e-3 / 9.55e-4 at windows 5 / 7 / 9 / 11 / 13 / 15 against predicted medians
-/// of 1.89e-3 / 1.14e-3 / 7.43e-4 / 5.25e-4 / 3.95e-4 / 3.14e-4, so the window chosen for
-/// 1e-3 (9 x 9) measures 1.97e-3: **the target is not met at this strain** (only 15 x 15 does).
-/// Held: the choice follows the prediction, and the measured noise stays within 2.2x the target
-/// so that a regression shows.
+/// At λ = 1.6 the points' σ is honest since session 19 (taken through the warp's gradient,
+/// `tests/large_strain_sigma.rs`), but the strain's error is not all noise through the kernel:
+/// session 19 measured 2.89e-3 / 2.41e-3 / 1.97e-3 / 1.37e-3 / 1.04e-3 / 9.55e-4 at windows
+/// 5 / 7 / 9 / 11 / 13 / 15 against predicted medians of 3.03e-3 / 1.82e-3 / 1.19e-3 /
+/// 8.39e-4 / 6.31e-4 / 5.02e-4 (measured over predicted growing from 0.95 to 1.9 with the
+/// window: an error correlated over tens of px), so the window chosen for 1e-3 (11 x 11)
+/// measures 1.37e-3: **the target is not met at this strain** (only 15 x 15 does). Held: the
+/// choice follows the prediction, and the measured noise stays within 1.6x the target so that
+/// a regression shows.
 #[test]
 fn at_a_60_percent_stretch_the_choice_follows_the_prediction() {
     let (rows, choice, measured) = case(STRETCH, 0.005, 1e-3);

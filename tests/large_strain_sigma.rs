@@ -6,10 +6,10 @@
 //! (`correlate::uncertainty`, residual-aware σ). Measured per case: the RMS of (error /
 //! predicted σ) of u and of v over the ok points (the truth is exact), over 4 seeds.
 //!
-//! Target (issue 34): 0.85–1.15 for u and v at every λ. Met for u (1.03–1.12) and, without
-//! strain, for v; **not met for v at large strain** (session 15: dense 1.30 / 1.45 / 1.58,
-//! dots 1.25 / 1.53 / 1.78 at λ 1.2 / 1.4 / 1.6, against 1.40 / 2.05 / 2.65 and 1.25 / 1.55 /
-//! 1.85 before the residual-aware σ): v is held to 1.9 so that a regression shows.
+//! Target (issue 34): 0.85–1.15 for u and v at every λ. Met since session 19, when σ was
+//! taken through the warp's gradient (`correlate::uncertainty`, "Through the warp"): dense
+//! 1.00–1.12 (u) and 0.99–1.08 (v), dots 1.00–1.10 and 1.02–1.12 at λ 1.0 / 1.2 / 1.4 / 1.6;
+//! before it v read 1.30 / 1.45 / 1.58 (dense) and 1.25 / 1.53 / 1.78 (dots) at λ 1.2 / 1.4 / 1.6.
 
 mod common;
 
@@ -79,9 +79,8 @@ fn sigma_follows_the_residual_at_large_strain() {
                 p.name,
                 1.0 + stretch
             );
-            let v_bound = if stretch == 0.0 { 1.15 } else { 1.9 };
             assert!(
-                (0.85..=v_bound).contains(&zv),
+                (0.85..=1.15).contains(&zv),
                 "{} λ {}: v {zv}",
                 p.name,
                 1.0 + stretch

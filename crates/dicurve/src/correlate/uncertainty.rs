@@ -24,6 +24,17 @@
 //! position gives the deformed frame's noise is neglected (the prediction is then slightly
 //! conservative).
 //!
+//! **Through the warp.** The inverse-compositional update moves the parameters in the
+//! reference's coordinates; the displacement it reports is in the deformed frame's, where a
+//! parameter error δ becomes `F δ` with `F = I + ∇u` the warp's gradient at the centre (a
+//! subset stretched by λ along y shows its texture's y-gradients λ times weaker in the deformed
+//! frame, so the deformed-frame noise, and the reference's mapped through the warp, move v λ
+//! times further). The variance factors are therefore `F diag((H⁻¹)_uu, (H⁻¹)_vv) Fᵀ`'s
+//! diagonal ([`through_warp`]; the cross term of `H⁻¹` left out): 1 % strain changes σ by
+//! 1 %, a 60 % stretch σ_v by 1.6x (against the undeformed frame σ_v was 2.65x too small
+//! before the residual-aware σ and 1.58x after it, dense speckle, `tests/large_strain_sigma.rs`),
+//! and a rotation turns σ_u and σ_v into each other.
+//!
 //! The Gauss–Newton matrix is built from the reference's own noisy gradients: each pixel's
 //! `f_x²` carries the gradient noise variance `ν_g = (σ_r / s)² Σ d²` (`d` the impulse response
 //! of the pre-filter and the spline gradient, [`gradient_noise_gain`]), so `Σ f_x²` over `n`
@@ -193,6 +204,17 @@ pub(crate) fn inverse_diagonal(s: &Subset) -> (f64, f64) {
     e[3] = 1.0;
     let cv = s.solve(&e);
     (cu[0], cv[3])
+}
+
+/// The variance factors of the displacement in the deformed frame from those of the solve's
+/// parameters `(du, dv)` (reference coordinates): the diagonal of `F diag(du, dv) Fᵀ` with
+/// `F = I + ∇u` of the warp `w` at the subset's centre (module docs, "Through the warp").
+pub(super) fn through_warp(w: &crate::field::Warp, du: f64, dv: f64) -> (f64, f64) {
+    let (f11, f12, f21, f22) = (1.0 + w.ux, w.uy, w.vx, 1.0 + w.vy);
+    (
+        f11 * f11 * du + f12 * f12 * dv,
+        f21 * f21 * du + f22 * f22 * dv,
+    )
 }
 
 #[cfg(test)]

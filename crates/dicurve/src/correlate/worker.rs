@@ -185,7 +185,9 @@ impl Worker {
                     let noise = subset.count() * ctx.gradient_noise;
                     let du = du * uncertainty::signal_share(ex, noise);
                     let dv = dv * uncertainty::signal_share(ey, noise);
-                    let imprecise = rounds == 0 && !ctx.precise_enough(du, dv);
+                    // judged in the deformed frame, through the warp it starts from
+                    let (su, sv) = uncertainty::through_warp(&warp, du, dv);
+                    let imprecise = rounds == 0 && !ctx.precise_enough(su, sv);
                     if let Some(g) = imprecise.then(grown).flatten() {
                         h = g;
                         (any, saturated) = self.reference_exclusions(ctx, cx, cy, h);
@@ -201,7 +203,8 @@ impl Worker {
                         }
                         _ => 1.0,
                     };
-                    (pt.sigma_u, pt.sigma_v) = (du * widen, dv * widen);
+                    let (su, sv) = uncertainty::through_warp(&pt.warp, du, dv);
+                    (pt.sigma_u, pt.sigma_v) = (su * widen, sv * widen);
                     (pt, Some(params))
                 }
                 // too little texture, before solving or once the deformed frame's
