@@ -142,7 +142,9 @@ fn the_automatic_window_meets_its_target_at_small_strain() {
 /// session 19 measured 2.89e-3 / 2.41e-3 / 1.97e-3 / 1.37e-3 / 1.04e-3 / 9.55e-4 at windows
 /// 5 / 7 / 9 / 11 / 13 / 15 against predicted medians of 3.03e-3 / 1.82e-3 / 1.19e-3 /
 /// 8.39e-4 / 6.31e-4 / 5.02e-4 (measured over predicted growing from 0.95 to 1.9 with the
-/// window: an error correlated over tens of px), so the window chosen for 1e-3 (11 x 11)
+/// window: an error correlated over tens of px; the same pair without noise measures 2.45e-3 at
+/// 5 x 5 and 7.6e-4 at 15 x 15, a deterministic error of the pattern's pixel footprint and
+/// pre-filter at this stretch), so the window chosen for 1e-3 (11 x 11)
 /// measures 1.37e-3: **the target is not met at this strain** (only 15 x 15 does). Held: the
 /// choice follows the prediction, and the measured noise stays within 1.6x the target so that
 /// a regression shows.
@@ -151,7 +153,7 @@ fn at_a_60_percent_stretch_the_choice_follows_the_prediction() {
     let (rows, choice, measured) = case(STRETCH, 0.005, 1e-3);
     consistent(&rows, &choice);
     assert!(
-        measured <= 2.2 * choice.target,
+        measured <= 1.6 * choice.target,
         "measured {measured} at window {}",
         choice.window
     );
