@@ -45,8 +45,8 @@ fn case(
     quantise14(&mut r);
     quantise14(&mut def);
     let opts = CorrelateOptions::default();
-    // seeded from the exact field: a similarity cannot seed a 60 % uniaxial stretch (the
-    // subject here is the strain window, not the seeds; issue 34)
+    // seeded from the exact field, so that the strain window alone is under test (the seeds
+    // of such a stretch: tests/global_seeds.rs)
     let grid = correlate(&r, &r, &opts, None, None)
         .expect("grid")
         .field

@@ -183,3 +183,37 @@ fn unrelated_frames_give_no_point() {
     println!("{pairs} unrelated pairs: {ok} points ok, {global} seeded from a global motion");
     assert_eq!(ok, 0);
 }
+
+/// A 60 % uniaxial stretch is no similarity: on a 480 x 320 dense pair the probe seed (at the
+/// centre, where the displacement is small) failed, the pair's similarity estimate came out
+/// wrong (scale 1.26, and every tile seeded from it lost every point: session 19, before the
+/// fallback). Tiles the global motion loses are seeded again locally: most points in view are
+/// measured, each within 0.5 px of the truth.
+#[test]
+fn a_stretch_the_global_motion_cannot_seed_falls_back_to_local_seeds() {
+    let (w, h) = (480, 320);
+    let centre = [0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)];
+    let d = Deformation::uniform_strain(0.0, 0.6, [0.3, -0.2], centre);
+    let mut case = SpeckleCase::new(w, h, d.clone());
+    case.supersample = 2;
+    case.speckle = SpeckleParams {
+        seed: 21,
+        ..dense().speckle
+    };
+    case.noise = 0.005;
+    let (mut r, mut def) = case.render().expect("render");
+    quantise14(&mut r);
+    quantise14(&mut def);
+    let opts = CorrelateOptions::default();
+    let c = correlate(&r, &def, &opts, None, None).expect("correlate");
+    let o = evaluate(c, &d, w, h, &opts);
+    println!("{} of {} interior ok; {}", o.ok, o.interior, failed(&o));
+    assert!(
+        o.ok * 2 > o.interior,
+        "{} of {}: {}",
+        o.ok,
+        o.interior,
+        failed(&o)
+    );
+    assert!(o.max_err <= 0.5, "largest error {} px", o.max_err);
+}

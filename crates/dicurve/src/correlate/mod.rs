@@ -236,6 +236,20 @@ fn probe_point(
 /// ([`lost_tiles`]).
 const MIN_LOST_OPEN: usize = 16;
 
+/// The failed points of the tiles `rects` made pending again (to be seeded anew).
+fn reopen(slots: &mut [Slot], rects: &[[usize; 4]], nx: usize) {
+    for r in rects {
+        for j in r[1]..r[3] {
+            for i in r[0]..r[2] {
+                let s = &mut slots[j * nx + i];
+                if matches!(s, Slot::Failed(..)) {
+                    *s = Slot::Pending;
+                }
+            }
+        }
+    }
+}
+
 /// The tiles whose every seed failed (no point solved, some open to solving), when they are
 /// evidence of a motion beyond the local seeds' reach: together they hold at least
 /// [`MIN_LOST_OPEN`] open points or half the grid's open points. A few points on the edge of a
@@ -473,6 +487,20 @@ fn correlate_with(
         }
     };
     merge(run_tiles(&ctx, &rects, &slots), &mut slots);
+    // tiles the probe's global motion seeded and lost (the estimate may be wrong: a 60 %
+    // uniaxial stretch is no similarity): those tiles again from the local seeds, and the
+    // motion kept only if some tile measured with it
+    if initial.is_none() && ctx.global.is_some() {
+        let lost = lost_tiles(&slots, &rects, grid.nx);
+        if !lost.is_empty() {
+            let g = ctx.global.take();
+            reopen(&mut slots, &lost, grid.nx);
+            merge(run_tiles(&ctx, &lost, &slots), &mut slots);
+            if lost.len() < rects.len() {
+                ctx.global = g;
+            }
+        }
+    }
     // tiles whose every seed failed (none solved, some tried): the pair's global motion, and
     // those tiles again from seeds it predicts; pairs the local seeds handle pay nothing
     let lost: Vec<[usize; 4]> = if initial.is_none() && ctx.global.is_none() {
@@ -485,16 +513,7 @@ fn correlate_with(
         ctx.global = global_motion::estimate(sref, sdef).map(|g| g.motion);
         timings.global_s += tg.elapsed().as_secs_f64();
         if ctx.global.is_some() {
-            for r in &lost {
-                for j in r[1]..r[3] {
-                    for i in r[0]..r[2] {
-                        let s = &mut slots[j * grid.nx + i];
-                        if matches!(s, Slot::Failed(..)) {
-                            *s = Slot::Pending;
-                        }
-                    }
-                }
-            }
+            reopen(&mut slots, &lost, grid.nx);
             merge(run_tiles(&ctx, &lost, &slots), &mut slots);
         }
     }
