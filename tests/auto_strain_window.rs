@@ -67,6 +67,12 @@ fn case(
             .collect(),
     };
     let c = correlate(&r, &def, &opts, None, Some(&seeds)).expect("correlate");
+    // a pre-filter at large strain is told (library warnings, printed by the commands)
+    let told = c
+        .warnings(&opts)
+        .iter()
+        .any(|w| w.contains("--prefilter 0"));
+    assert_eq!(told, stretch >= 0.15, "{:?}", c.warnings(&opts));
     assert!(
         c.field.valid_count() * 2 > grid.len(),
         "{:?}",

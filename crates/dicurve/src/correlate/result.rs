@@ -89,7 +89,8 @@ impl Correlation {
     /// What a user should be told beside the counts, one sentence each (empty when nothing is
     /// amiss): no valid point because no seed found the deformed pattern (every measurable
     /// point unreached), or fewer than [`FEW_VALID`] of the measurable points valid, with the
-    /// commonest reason. `opts` are the settings the correlation ran with.
+    /// commonest reason; a pre-filter at large strain (a median principal stretch
+    /// [`LARGE_STRETCH`] or more from 1). `opts` are the settings the correlation ran with.
     pub fn warnings(&self, opts: &CorrelateOptions) -> Vec<String> {
         let points = &self.field.points;
         let measurable = points
@@ -116,9 +117,13 @@ impl Correlation {
                 opts.seed_window
             )];
         }
+        let mut told = self
+            .large_strain_prefilter()
+            .into_iter()
+            .collect::<Vec<_>>();
         let share = valid as f64 / measurable as f64;
         if share >= FEW_VALID {
-            return Vec::new();
+            return told;
         }
         let mut counts: Vec<(Status, usize)> = Status::ALL
             .iter()
@@ -127,14 +132,60 @@ impl Correlation {
             .collect();
         counts.sort_by_key(|c| std::cmp::Reverse(c.1));
         let (why, n) = counts[0];
-        vec![format!(
-            "only {valid} of the {measurable} measurable points are valid ({:.0} %); the commonest \
-             reason is '{}' ({n} points, field.json's status counts give them all)",
-            100.0 * share,
-            why.name()
-        )]
+        told.insert(
+            0,
+            format!(
+                "only {valid} of the {measurable} measurable points are valid ({:.0} %); the commonest \
+                 reason is '{}' ({n} points, field.json's status counts give them all)",
+                100.0 * share,
+                why.name()
+            ),
+        );
+        told
+    }
+
+    /// The warning of a pre-filter at large strain: with a median principal stretch at least
+    /// [`LARGE_STRETCH`] from 1 over the ok points and a pre-filter on, the two frames' filters
+    /// (each in its own pixels) no longer match through the warp.
+    fn large_strain_prefilter(&self) -> Option<String> {
+        let sigma = self.frames.prefilter.sigma_px;
+        let mut g: Vec<f64> = self
+            .field
+            .points
+            .iter()
+            .filter(|p| p.is_ok())
+            .map(|p| {
+                // principal stretches √eig(FᵀF): a rotation alone changes no filter
+                let w = &p.warp;
+                let (a, b, c, d) = (1.0 + w.ux, w.uy, w.vx, 1.0 + w.vy);
+                let (c11, c22, c12) = (a * a + c * c, b * b + d * d, a * b + c * d);
+                let (m, r) = (
+                    0.5 * (c11 + c22),
+                    (0.25 * (c11 - c22).powi(2) + c12 * c12).sqrt(),
+                );
+                let (l1, l2) = ((m + r).sqrt(), (m - r).max(0.0).sqrt());
+                (l1 - 1.0).abs().max((l2 - 1.0).abs())
+            })
+            .collect();
+        if sigma <= 0.0 || g.is_empty() {
+            return None;
+        }
+        let m = crate::stats::median(std::mem::take(&mut g));
+        (m >= LARGE_STRETCH).then(|| {
+            format!(
+                "the median principal stretch is {m:.2} from 1: the pre-filter (σ {sigma} px, in each \
+                 frame's own pixels) no longer matches between the frames at such strain and adds \
+                 a systematic error (a 60 % stretch without noise: E_yy off by 2.5e-3 with σ 0.7 \
+                 px, 2.7e-4 without); give --prefilter 0 (prefilter = 0), or follow the motion \
+                 with an incremental reference"
+            )
+        })
     }
 }
+
+/// How far from 1 the median principal stretch (the one further from 1, `√eig(FᵀF)`) may be
+/// before a pre-filter is warned about ([`Correlation::warnings`]).
+pub(crate) const LARGE_STRETCH: f64 = 0.15;
 
 /// Facts the correlation read off the frames.
 #[derive(Clone, Copy, Debug, Serialize)]
