@@ -431,15 +431,9 @@ pub(crate) struct DicArgs {
 impl DicArgs {
     /// The correlation options these arguments give (checked).
     pub(crate) fn options(&self) -> anyhow::Result<CorrelateOptions> {
-        let base = match dicurve::correlate::parse_subset(&self.subset)
-            .map_err(|e| anyhow::anyhow!("--subset: {e}"))?
-        {
-            Some(subset) => CorrelateOptions {
-                subset,
-                ..Default::default()
-            },
-            None => CorrelateOptions::auto(self.max_sigma),
-        };
+        let subset = dicurve::correlate::parse_subset(&self.subset)
+            .map_err(|e| anyhow::anyhow!("--subset: {e}"))?;
+        let base = CorrelateOptions::for_subset(subset, self.max_sigma);
         let opts = CorrelateOptions {
             step: self.step,
             roi: self.roi.as_deref().map(parse_roi).transpose()?,
@@ -542,14 +536,11 @@ pub(crate) struct StrainArgs {
 impl StrainArgs {
     /// The window given, `None` for auto.
     fn window(&self) -> anyhow::Result<Option<usize>> {
-        let t = self.strain_window.trim();
-        if t.eq_ignore_ascii_case(dicurve::correlate::AUTO) {
-            return Ok(None);
-        }
-        match t.parse::<usize>() {
-            Ok(w) => Ok(Some(w)),
-            Err(_) => anyhow::bail!(
-                "--strain-window '{t}': expected auto or an odd number of grid points, 3..15"
+        match dicurve::correlate::parse_auto_size(&self.strain_window) {
+            Some(w) => Ok(w),
+            None => anyhow::bail!(
+                "--strain-window '{}': expected auto or an odd number of grid points, 3..15",
+                self.strain_window.trim()
             ),
         }
     }
@@ -569,9 +560,8 @@ impl StrainArgs {
     /// The target strain noise with `--strain-window auto` (checked), else `None`.
     pub(crate) fn target(&self) -> anyhow::Result<Option<f64>> {
         let t = self.target_strain_noise;
-        if !(t > 0.0 && t.is_finite()) {
-            anyhow::bail!("--target-strain-noise {t}: expected a positive number");
-        }
+        dicurve::strain::window_choice::check_target(t)
+            .map_err(|e| anyhow::anyhow!("--target-strain-noise: {e}"))?;
         Ok(self.window()?.is_none().then_some(t))
     }
 

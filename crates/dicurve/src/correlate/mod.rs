@@ -61,8 +61,8 @@ pub use context::ACCEPTANCE_NOISE;
 pub use correlator::Correlator;
 pub use grid::{make_grid, Placement, BORDER};
 pub use options::{
-    auto_size_serde, parse_prefilter, parse_subset, prefilter_serde, CorrelateOptions, Mask, Roi,
-    AUTO, AUTO_SMALLEST_SUBSET, FALLBACK_PREFILTER,
+    auto_size_serde, parse_auto_size, parse_prefilter, parse_subset, prefilter_serde,
+    CorrelateOptions, Mask, Roi, AUTO, AUTO_SMALLEST_SUBSET, FALLBACK_PREFILTER,
 };
 pub use precheck::{texture_threshold, MIN_TEXTURE_FLOOR};
 pub use reference::PreparedReference;

@@ -70,19 +70,24 @@ pub(crate) const AUTO_SUBSET_GROWTH: usize = 2;
 /// points of 1836 that no size could measure, 25 and 31: 4).
 pub(crate) const AUTO_PLAIN_SUBSET: usize = 25;
 
-/// A subset setting as written (`auto`, or a side in px): `None` for auto.
-pub fn parse_subset(text: &str) -> Result<Option<usize>> {
+/// A size that may be `auto` as written (the subset, the strain window): `Some(None)` for
+/// auto, `Some(Some(n))` for a whole number, `None` for anything else.
+pub fn parse_auto_size(text: &str) -> Option<Option<usize>> {
     let t = text.trim();
     if t.eq_ignore_ascii_case(AUTO) {
-        return Ok(None);
+        return Some(None);
     }
-    match t.parse::<usize>() {
-        Ok(s) => Ok(Some(s)),
-        _ => Err(Error::setting(
+    t.parse::<usize>().ok().map(Some)
+}
+
+/// A subset setting as written (`auto`, or a side in px): `None` for auto.
+pub fn parse_subset(text: &str) -> Result<Option<usize>> {
+    parse_auto_size(text).ok_or_else(|| {
+        Error::setting(
             "subset",
             format!("subset '{text}': expected \"auto\" or an odd side of 7..61 px"),
-        )),
-    }
+        )
+    })
 }
 
 /// A size setting that may be `"auto"` in a settings file or output (the subset, the strain
@@ -109,10 +114,12 @@ pub mod auto_size_serde {
         }
         match Raw::deserialize(d)? {
             Raw::Number(x) => Ok(Some(x as usize)),
-            Raw::Text(t) if t.trim().eq_ignore_ascii_case(super::AUTO) => Ok(None),
-            Raw::Text(t) => Err(D::Error::custom(format!(
-                "'{t}': expected \"auto\" or a whole number"
-            ))),
+            Raw::Text(t) => match super::parse_auto_size(&t) {
+                Some(None) => Ok(None),
+                _ => Err(D::Error::custom(format!(
+                    "'{t}': expected \"auto\" or a whole number"
+                ))),
+            },
         }
     }
 }
@@ -288,6 +295,19 @@ impl CorrelateOptions {
             auto_subset: true,
             max_sigma: target_sigma,
             ..Self::DEFAULT
+        }
+    }
+
+    /// The defaults with the subset `Some(side)`, or (`None`) chosen per point for the target
+    /// `max_sigma` ([`CorrelateOptions::auto`]; a fixed subset keeps the default `max_sigma`):
+    /// what a `subset` setting written as a side or `auto` gives.
+    pub fn for_subset(subset: Option<usize>, max_sigma: f64) -> CorrelateOptions {
+        match subset {
+            Some(subset) => CorrelateOptions {
+                subset,
+                ..Self::DEFAULT
+            },
+            None => Self::auto(max_sigma),
         }
     }
 

@@ -149,7 +149,7 @@ impl Correlation {
     /// (each in its own pixels) no longer match through the warp.
     fn large_strain_prefilter(&self) -> Option<String> {
         let sigma = self.frames.prefilter.sigma_px;
-        let mut g: Vec<f64> = self
+        let g: Vec<f64> = self
             .field
             .points
             .iter()
@@ -170,7 +170,7 @@ impl Correlation {
         if sigma <= 0.0 || g.is_empty() {
             return None;
         }
-        let m = crate::stats::median(std::mem::take(&mut g));
+        let m = crate::stats::median(g);
         (m >= LARGE_STRETCH).then(|| {
             format!(
                 "the median principal stretch is {m:.2} from 1: the pre-filter (σ {sigma} px, in each \

@@ -46,14 +46,7 @@ pub fn settings_advice(
         .map(|&t| {
             let opts = CorrelateOptions::auto(t);
             let c = correlate(frame, frame, &opts, None, None)?;
-            let mut sides: Vec<u16> = c
-                .field
-                .points
-                .iter()
-                .filter(|p| p.is_ok())
-                .map(|p| p.subset_px)
-                .collect();
-            sides.sort_unstable();
+            let sides = c.field.subset_sides();
             let n = sides.len();
             let at = |q: usize| sides[(q * (n - 1)) / 100];
             let subset_px = (n > 0).then(|| [at(10), at(50), at(90)]);

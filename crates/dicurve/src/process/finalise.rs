@@ -19,7 +19,9 @@
 
 use super::capture::{Capture, View};
 use super::curvature_row::CurvatureRow;
-use super::record::{correlate_options, js, strain_options, FrameRecord, FrameRun};
+use super::record::{
+    correlate_options, js, strain_options, strain_options_at, FrameRecord, FrameRun,
+};
 use super::report_data::report_data;
 use crate::compare::levelling::levelled_profile;
 use crate::compare::subset_response::SubsetModel;
@@ -604,14 +606,8 @@ fn fe_comparisons(
             continue;
         };
         // the strain window the frame used (chosen with `strain_window = "auto"`)
-        let used = crate::strain::StrainOptions {
-            window: r
-                .front
-                .as_ref()
-                .and_then(|f| f.strain_window)
-                .unwrap_or(strain.window),
-            ..strain
-        };
+        let window = r.front.as_ref().and_then(|f| f.strain_window);
+        let used = strain_options_at(c, window.unwrap_or(strain.window));
         let levelled =
             match levelled_profile(&table_px, &line, footprint, model, opts.shape_order, &used) {
                 Ok(l) => l,

@@ -20,7 +20,7 @@
 use super::capture::{Capture, CaptureFrame, StiffenerLine};
 use super::guess::{guess_bytes, load_guess};
 use super::record::{
-    base_record, correlate_options, frame_dir, read_bytes, strain_options, FrameRecord,
+    base_record, correlate_options, frame_dir, read_bytes, strain_options_at, FrameRecord,
 };
 use super::results::{FeMap, FrontResult, LineProfile, MapKind, MapPreview};
 use crate::compare::fe_displacement::FeDisplacement;
@@ -43,7 +43,7 @@ use crate::output::write::{write_field_set, write_files};
 use crate::render::preview::{status_preview_rgb, value_preview_rgb};
 use crate::stats::median;
 use crate::strain::profile::{ProfileComponent, ProfileLine};
-use crate::strain::{StrainField, StrainOptions, StrainStatus, UncertaintySummary};
+use crate::strain::{StrainField, StrainStatus, UncertaintySummary};
 use std::path::Path;
 use std::time::Instant;
 
@@ -238,14 +238,7 @@ pub(super) fn front_frame(
             continue;
         };
         let compared = FeDisplacement::from_rows(&fe.rows, s, c.fe_origin_px)
-            .and_then(|g| {
-                // the strain window this frame used (chosen with `strain_window = "auto"`)
-                let used = StrainOptions {
-                    window: strain.window,
-                    ..strain_options(c)
-                };
-                virtual_dic(reference, &g, &opts, &used)
-            })
+            .and_then(|g| virtual_dic(reference, &g, &opts, &strain_options_at(c, strain.window)))
             .and_then(|v| compare_maps(&strain, &v));
         let (z, m) = match compared {
             Ok(x) => x,
@@ -490,10 +483,7 @@ fn stiffener_profile(
         |p: &[(f64, f64)]| -> Vec<(f64, f64)> { p.iter().map(|&(d, v)| (d * k, v)).collect() };
     let pts = in_unit(&p);
     let opts = correlate_options(c);
-    let strain = StrainOptions {
-        window,
-        ..strain_options(c)
-    };
+    let strain = strain_options_at(c, window);
     let subset = opts.subset_of(field);
     let of = |q: &[(f64, f64)]| metrics(&in_unit(q), far);
     // one seed per line, so that a rerun gives the same σ

@@ -119,13 +119,7 @@ impl DicSettings {
     /// The correlation options of these settings (`roi` included; the options not in `[dic]`
     /// at their defaults).
     pub fn correlate_options(&self) -> crate::correlate::CorrelateOptions {
-        let base = match self.subset {
-            Some(subset) => crate::correlate::CorrelateOptions {
-                subset,
-                ..Default::default()
-            },
-            None => crate::correlate::CorrelateOptions::auto(self.max_sigma),
-        };
+        let base = crate::correlate::CorrelateOptions::for_subset(self.subset, self.max_sigma);
         crate::correlate::CorrelateOptions {
             step: self.step,
             roi: self.roi.map(|r| crate::correlate::Roi {
@@ -197,12 +191,8 @@ impl DicSettings {
         if let Err(e) = self.strain_options().validate() {
             return dic(dic_key(&e), bare(&e));
         }
-        let t = self.target_strain_noise;
-        if !(t > 0.0 && t.is_finite()) {
-            return dic(
-                "target_strain_noise",
-                format!("target strain noise {t}: expected a positive number"),
-            );
+        if let Err(e) = crate::strain::window_choice::check_target(self.target_strain_noise) {
+            return dic(dic_key(&e), bare(&e));
         }
         if let Some(r) = self.roi {
             if r[0] >= r[2] || r[1] >= r[3] {

@@ -7,13 +7,12 @@
 //! no voltage, their nominal fields do).
 
 use super::capture::{Capture, View};
-use super::record::{correlate_options, strain_options, FrameRun};
+use super::record::{correlate_options, strain_options, strain_options_at, FrameRun};
 use crate::image::Frame;
 use crate::metrology::out_of_plane::OutOfPlane;
 use crate::metrology::specification::{specification, Entry, FloorFacts, SpecInputs};
 use crate::metrology::NoiseFloor;
 use crate::strain::window_choice::WindowChoice;
-use crate::strain::StrainOptions;
 
 /// Whether two optional values are the same (within 1e-6 relative).
 fn same(a: Option<f64>, b: Option<f64>) -> bool {
@@ -94,23 +93,15 @@ pub(super) fn capture_specification(
     // an automatic subset or window as the first front frame measured it
     let front = runs.iter().find_map(|r| r.record.front.as_ref());
     let auto_window = c.dic.strain_target().zip(front).and_then(|(target, f)| {
-        let u = &f.uncertainty;
-        let worst = u
-            .median_sigma_exx
-            .max(u.median_sigma_eyy)
-            .max(u.median_sigma_exy);
         f.strain_window.map(|window| WindowChoice {
             target,
             window,
-            met: worst <= target,
+            met: f.uncertainty.worst_strain_sigma() <= target,
             tried: Vec::new(),
         })
     });
     let strain = match &auto_window {
-        Some(w) => StrainOptions {
-            window: w.window,
-            ..strain
-        },
+        Some(w) => strain_options_at(c, w.window),
         None => strain,
     };
     let auto = opts.auto_subset || auto_window.is_some();

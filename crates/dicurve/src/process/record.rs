@@ -142,6 +142,15 @@ pub(super) fn strain_options(c: &Capture) -> StrainOptions {
     c.dic.strain_options()
 }
 
+/// The strain settings of a capture with the window a frame used (chosen for a target with
+/// `strain_window = "auto"`).
+pub(super) fn strain_options_at(c: &Capture, window: usize) -> StrainOptions {
+    StrainOptions {
+        window,
+        ..strain_options(c)
+    }
+}
+
 /// Settings that enter the hash of front frames.
 pub(super) fn front_settings(c: &Capture) -> Result<Vec<u8>> {
     js(&serde_json::json!({

@@ -182,36 +182,36 @@ pub fn quantisation(values: &[f64]) -> (f64, f64) {
     (lo, (hi - lo) / f64::from(NO_VALUE - 1))
 }
 
+/// The code of `x` under `(lo, scale)` with `none` the code of no value: `none` for `None`,
+/// else `(x − lo)/scale` rounded into `0..none`, 0 without a scale.
+fn code(x: Option<f64>, (lo, scale): (f64, f64), none: u16) -> u16 {
+    match x {
+        None => none,
+        Some(x) if scale > 0.0 => ((x - lo) / scale).round().clamp(0.0, f64::from(none - 1)) as u16,
+        Some(_) => 0,
+    }
+}
+
+/// The value of code `c` under `(lo, scale)`: NaN for `none`.
+fn value(c: u16, (lo, scale): (f64, f64), none: u16) -> f64 {
+    if c == none {
+        f64::NAN
+    } else {
+        lo + f64::from(c) * scale
+    }
+}
+
 /// The codes of `values` under `(lo, scale)`.
-pub fn quantise(values: &[f64], (lo, scale): (f64, f64)) -> Vec<u16> {
+pub fn quantise(values: &[f64], q: (f64, f64)) -> Vec<u16> {
     values
         .iter()
-        .map(|&v| {
-            if !v.is_finite() {
-                NO_VALUE
-            } else if scale > 0.0 {
-                ((v - lo) / scale)
-                    .round()
-                    .clamp(0.0, f64::from(NO_VALUE - 1)) as u16
-            } else {
-                0
-            }
-        })
+        .map(|&v| code(v.is_finite().then_some(v), q, NO_VALUE))
         .collect()
 }
 
 /// The values of `codes` (what the page computes).
-pub fn dequantise(codes: &[u16], (lo, scale): (f64, f64)) -> Vec<f64> {
-    codes
-        .iter()
-        .map(|&c| {
-            if c == NO_VALUE {
-                f64::NAN
-            } else {
-                lo + f64::from(c) * scale
-            }
-        })
-        .collect()
+pub fn dequantise(codes: &[u16], q: (f64, f64)) -> Vec<f64> {
+    codes.iter().map(|&c| value(c, q, NO_VALUE)).collect()
 }
 
 /// `lo` and `scale` of a σ component's logarithm (module docs); `(NaN, 0)` without a
@@ -230,35 +230,26 @@ pub fn log_quantisation(values: &[f64]) -> (f64, f64) {
     (lo, (hi - lo) / f64::from(NO_SIGMA - 1))
 }
 
-/// The 8-bit codes of σ `values` under `(lo, scale)` of their logarithm.
-pub fn log_quantise(values: &[f64], (lo, scale): (f64, f64)) -> Vec<u8> {
+/// The 8-bit codes of σ `values` under `(lo, scale)` of their logarithm (0 for σ ≤ 0).
+pub fn log_quantise(values: &[f64], q: (f64, f64)) -> Vec<u8> {
+    let none = u16::from(NO_SIGMA);
     values
         .iter()
         .map(|&v| {
-            if !v.is_finite() {
-                NO_SIGMA
-            } else if v > 0.0 && scale > 0.0 {
-                ((v.ln() - lo) / scale)
-                    .round()
-                    .clamp(0.0, f64::from(NO_SIGMA - 1)) as u8
-            } else {
-                0
-            }
+            let x = v
+                .is_finite()
+                .then_some(if v > 0.0 { v.ln() } else { f64::NEG_INFINITY });
+            code(x, q, none) as u8
         })
         .collect()
 }
 
 /// The σ of 8-bit `codes` (what the page computes).
-pub fn log_dequantise(codes: &[u8], (lo, scale): (f64, f64)) -> Vec<f64> {
+pub fn log_dequantise(codes: &[u8], q: (f64, f64)) -> Vec<f64> {
+    let none = u16::from(NO_SIGMA);
     codes
         .iter()
-        .map(|&c| {
-            if c == NO_SIGMA {
-                f64::NAN
-            } else {
-                (lo + f64::from(c) * scale).exp()
-            }
-        })
+        .map(|&c| value(u16::from(c), q, none).exp())
         .collect()
 }
 

@@ -282,6 +282,20 @@ impl Default for UncertaintySummary {
 }
 
 impl UncertaintySummary {
+    /// The largest of the three median strain σ (E_xx, E_yy, E_xy); NaN when one of them is
+    /// unknown.
+    pub fn worst_strain_sigma(&self) -> f64 {
+        let m = [
+            self.median_sigma_exx,
+            self.median_sigma_eyy,
+            self.median_sigma_exy,
+        ];
+        if m.iter().any(|v| !v.is_finite()) {
+            return f64::NAN;
+        }
+        m.into_iter().fold(0.0, f64::max)
+    }
+
     /// The medians of `field`'s point σ and of `strain`'s σ (see the type).
     pub fn of(field: &Field, strain: &StrainField) -> UncertaintySummary {
         use crate::stats::median;

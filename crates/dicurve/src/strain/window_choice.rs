@@ -37,14 +37,16 @@ pub struct WindowChoice {
     pub tried: Vec<(usize, f64)>,
 }
 
-/// The largest of the three median predicted strain σ of `strain` (NaN without an ok point).
-fn worst_median(field: &Field, strain: &StrainField) -> f64 {
-    let u = UncertaintySummary::of(field, strain);
-    let m = [u.median_sigma_exx, u.median_sigma_eyy, u.median_sigma_exy];
-    if m.iter().any(|v| !v.is_finite()) {
-        return f64::NAN;
+/// Checks a target strain noise: positive and finite (the error's key is
+/// `target_strain_noise`).
+pub fn check_target(target: f64) -> Result<()> {
+    if target > 0.0 && target.is_finite() {
+        return Ok(());
     }
-    m.into_iter().fold(0.0, f64::max)
+    Err(Error::setting(
+        "target_strain_noise",
+        format!("target strain noise {target}: expected a positive number"),
+    ))
 }
 
 /// The strain of `field` with the smallest window meeting `target` (module docs), the other
@@ -56,12 +58,7 @@ pub fn strain_for_target(
     subset: usize,
     target: f64,
 ) -> Result<StrainField> {
-    if !(target > 0.0 && target.is_finite()) {
-        return Err(Error::setting(
-            "target_strain_noise",
-            format!("target strain noise {target}: expected a positive number"),
-        ));
-    }
+    check_target(target)?;
     let smallest = (3..=LARGEST)
         .step_by(2)
         .find(|w| w * w >= opts.terms() + 2)
@@ -71,7 +68,7 @@ pub fn strain_for_target(
     for w in (smallest..=LARGEST).step_by(2) {
         let o = StrainOptions { window: w, ..*opts };
         let s = compute_strain(field, &o, subset)?;
-        let worst = worst_median(field, &s);
+        let worst = UncertaintySummary::of(field, &s).worst_strain_sigma();
         tried.push((w, worst));
         let enough = s.status.contains(&StrainStatus::Ok);
         if enough && worst <= target {
