@@ -2,15 +2,16 @@
 //! noise) and by λ = 1.6 (0.5 % noise) against the undeformed frame (what `reference =
 //! "fixed"` correlates), 14-bit, default correlation settings. Per window side: the median
 //! predicted σ(E_yy) and the measured RMS error of E_yy against the exact Green–Lagrange value
-//! ½(λ² − 1) over the points with strain whose window lies whole inside the grid (a uniform
+//! ½(λ² − 1) over the points whose whole strain window is ok points (a uniform
 //! strain: the fit has no bias, every error is noise). Asserted: the automatic window for a
 //! target of 1e-3 is the smallest whose prediction meets it, the measured noise falls with the
-//! window, and at small strain the measured noise meets the target; at λ = 1.6 it does not
-//! (see the second test).
+//! window, and the measured noise meets the target at both strains (at λ = 1.6 since the
+//! pre-filter is matched through the warp, session 20).
 
 mod common;
 
 use common::coverage::{dense, quantise14};
+use dicurve::correlate::matched_prefilter::MatchSource;
 use dicurve::correlate::{correlate, CorrelateOptions};
 use dicurve::field::{Field, Point, Warp};
 use dicurve::strain::window_choice::strain_for_target;
@@ -67,27 +68,36 @@ fn case(
             .collect(),
     };
     let c = correlate(&r, &def, &opts, None, Some(&seeds)).expect("correlate");
-    // a pre-filter at large strain is told (library warnings, printed by the commands)
-    let told = c
-        .warnings(&opts)
-        .iter()
-        .any(|w| w.contains("--prefilter 0"));
-    assert_eq!(told, stretch >= 0.15, "{:?}", c.warnings(&opts));
+    // at large strain the deformed frame's pre-filter is matched through the warp, from the
+    // initial field's median gradient (one pass), and nothing is left to warn about
+    let matched = c.frames.prefilter_match;
+    assert_eq!(matched.is_some(), stretch >= 0.05, "{matched:?}");
+    if let Some(m) = matched {
+        assert_eq!(m.source, MatchSource::InitialField);
+        assert!((m.gradient[3] - (1.0 + stretch)).abs() < 1e-9, "{m:?}");
+        assert_eq!(c.timings.rematch_s, 0.0);
+    }
+    assert!(c.warnings(&opts).is_empty(), "{:?}", c.warnings(&opts));
     assert!(
         c.field.valid_count() * 2 > grid.len(),
         "{:?}",
         c.field.status_counts()
     );
     let truth = 0.5 * ((1.0 + stretch) * (1.0 + stretch) - 1.0);
-    // over the points whose window lies whole inside the grid (a partial window at the edge
-    // has its own, larger σ; the target is the typical point's)
+    // over the points whose window lies whole inside the grid and holds ok points only (a
+    // partial window, at the grid's edge or at the edge of what stays in view at 60 %, has
+    // its own, larger σ; the target is the typical point's. Session 19 required only the
+    // window inside the grid, which at λ 1.6 took in partial windows at the view's edge)
     let rms = |s: &dicurve::strain::StrainField| {
         let (g, h) = (s.grid, s.window / 2);
         let e: Vec<f64> = (0..g.len())
             .filter(|&k| {
                 let (i, j) = (k % g.nx, k / g.nx);
                 let inside = i > h && j > h && i + h + 1 < g.nx && j + h + 1 < g.ny;
-                inside && s.status[k] == StrainStatus::Ok
+                let full = inside
+                    && (j - h..=j + h)
+                        .all(|b| (i - h..=i + h).all(|a| c.field.points[b * g.nx + a].is_ok()));
+                full && s.status[k] == StrainStatus::Ok
             })
             .map(|k| s.values[k].eyy - truth)
             .collect();
@@ -143,23 +153,20 @@ fn the_automatic_window_meets_its_target_at_small_strain() {
     );
 }
 
-/// At λ = 1.6 the points' σ is honest since session 19 (taken through the warp's gradient,
-/// `tests/large_strain_sigma.rs`), but the strain's error is not all noise through the kernel:
-/// session 19 measured 2.89e-3 / 2.41e-3 / 1.97e-3 / 1.37e-3 / 1.04e-3 / 9.55e-4 at windows
-/// 5 / 7 / 9 / 11 / 13 / 15 against predicted medians of 3.03e-3 / 1.82e-3 / 1.19e-3 /
-/// 8.39e-4 / 6.31e-4 / 5.02e-4 (measured over predicted growing from 0.95 to 1.9 with the
-/// window: an error correlated over tens of px; the same pair without noise measures 2.45e-3 at
-/// 5 x 5 and 7.6e-4 at 15 x 15, a deterministic error of the pattern's pixel footprint and
-/// pre-filter at this stretch), so the window chosen for 1e-3 (11 x 11)
-/// measures 1.37e-3: **the target is not met at this strain** (only 15 x 15 does). Held: the
-/// choice follows the prediction, and the measured noise stays within 1.6x the target so that
-/// a regression shows.
+/// At λ = 1.6 the deformed frame's pre-filter is matched through the warp (session 20,
+/// `correlate::matched_prefilter`); before, each frame was filtered in its own pixels and the
+/// strain error was not all noise through the kernel (the noise-free pair measured 2.45e-3 at
+/// 5 x 5), so the window chosen for 1e-3 (11 x 11) measured 1.37e-3. Session 20 measured,
+/// windows 5 / 7 / 9 / 11 / 13 / 15, RMS 1.51e-3 / 9.00e-4 / 5.88e-4 / 4.01e-4 / 2.80e-4 /
+/// 2.15e-4 against predicted medians of 1.54e-3 / 9.27e-4 / 6.08e-4 / 4.29e-4 / 3.26e-4 /
+/// 2.57e-4 (the same pair without noise: 1.0e-4 at 5 x 5): the choice for 1e-3 is 7 x 7 and
+/// meets it.
 #[test]
-fn at_a_60_percent_stretch_the_choice_follows_the_prediction() {
+fn at_a_60_percent_stretch_the_automatic_window_meets_its_target() {
     let (rows, choice, measured) = case(STRETCH, 0.005, 1e-3);
     consistent(&rows, &choice);
     assert!(
-        measured <= 1.6 * choice.target,
+        measured <= choice.target,
         "measured {measured} at window {}",
         choice.window
     );

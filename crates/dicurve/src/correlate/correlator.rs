@@ -11,7 +11,8 @@
 
 use super::deformed::Deformed;
 use super::{
-    check_sizes, correlate_with, CorrelateOptions, Correlation, Mask, Placement, PreparedReference,
+    check_sizes, correlate_matched, matched_prefilter, CorrelateOptions, Correlation, Mask,
+    Placement, PreparedReference,
 };
 use crate::error::Result;
 use crate::field::Field;
@@ -122,9 +123,10 @@ impl Correlator {
         let opts = self.reference.options();
         let taken = self.lock().pop();
         let mut def = taken.unwrap_or_else(|| Deformed::empty(opts));
+        let matched = matched_prefilter::for_initial(opts.prefilter_px(), initial);
         let out = def
-            .refill(frame, opts)
-            .and_then(|()| correlate_with(&self.reference, &def, at, initial, t0));
+            .refill(frame, opts, matched)
+            .and_then(|()| correlate_matched(&self.reference, &mut def, frame, at, initial, t0));
         self.lock().push(def);
         out
     }

@@ -2,14 +2,18 @@
 //! (`(I − mean)/s`) and pre-filtered as the reference is, its B-spline coefficients, its noise
 //! estimate and its exclusion map (saturated and plain pixels).
 //!
+//! With a pre-filter matched through the warp ([`super::matched_prefilter`]) the frame is
+//! filtered by the Gaussian of that match's covariance instead.
+//!
 //! Every buffer is the size of the frame; [`Deformed::refill`] computes the next frame of a
 //! sequence into the buffers of the previous one (same values as a fresh [`Deformed::new`]), so
 //! that a [`super::Correlator`] allocates nothing proportional to the frame after its first.
 
 use super::exclusion::deformed_map;
+use super::matched_prefilter::PrefilterMatch;
 use super::occupancy::Occupancy;
 use super::plain::PlainScratch;
-use super::{check_finite, standardise_into, CorrelateOptions};
+use super::{check_finite, standardise_covariance_into, standardise_into, CorrelateOptions};
 use crate::error::Result;
 use crate::image::interp::BSpline;
 use crate::image::noise::{estimate, NoiseEstimate};
@@ -33,13 +37,21 @@ pub(super) struct Deformed {
     table: Occupancy,
     /// The quiet-pixel test's buffers, kept for the next frame.
     plain: PlainScratch,
+    /// The pre-filter's match through the warp, `None` when the frame is filtered as the
+    /// reference is ([`super::matched_prefilter`]).
+    pub(super) matched: Option<PrefilterMatch>,
 }
 
 impl Deformed {
-    /// Prepares `deformed` with `opts`; an error when it has a non-finite pixel.
-    pub(super) fn new(deformed: &Image, opts: &CorrelateOptions) -> Result<Deformed> {
+    /// Prepares `deformed` with `opts`, its pre-filter matched to `matched` when given; an
+    /// error when it has a non-finite pixel.
+    pub(super) fn new(
+        deformed: &Image,
+        opts: &CorrelateOptions,
+        matched: Option<PrefilterMatch>,
+    ) -> Result<Deformed> {
         let mut d = Deformed::empty(opts);
-        d.refill(deformed, opts)?;
+        d.refill(deformed, opts, matched)?;
         Ok(d)
     }
 
@@ -57,15 +69,21 @@ impl Deformed {
             excluded: None,
             table: Occupancy::new(&[], 0, 0),
             plain: PlainScratch::default(),
+            matched: None,
         }
     }
 
     /// Prepares `deformed` in place of the frame these buffers held: the same values as
     /// [`Deformed::new`], in buffers that are only grown, never re-allocated, for frames of
     /// one size. On an error the buffers are left as they are, to be refilled.
-    pub(super) fn refill(&mut self, deformed: &Image, opts: &CorrelateOptions) -> Result<()> {
+    pub(super) fn refill(
+        &mut self,
+        deformed: &Image,
+        opts: &CorrelateOptions,
+        matched: Option<PrefilterMatch>,
+    ) -> Result<()> {
         check_finite("deformed", deformed)?;
-        self.scale = standardise_into(deformed, opts.prefilter_px(), &mut self.image);
+        self.filter(deformed, opts, matched);
         let (image, spline, plain) = (&self.image, &mut self.spline, &mut self.plain);
         let old = self.excluded.take();
         let ((), (noise, excluded)) = rayon::join(
@@ -82,6 +100,33 @@ impl Deformed {
         }
         self.excluded = excluded;
         Ok(())
+    }
+
+    /// Filters the frame again with its pre-filter matched to `matched` (`None`: as the
+    /// reference is), and its spline; noise and exclusion map (read off the raw frame) are
+    /// kept. `deformed` is the frame these buffers were filled from.
+    pub(super) fn rematch(
+        &mut self,
+        deformed: &Image,
+        opts: &CorrelateOptions,
+        matched: Option<PrefilterMatch>,
+    ) {
+        self.filter(deformed, opts, matched);
+        self.spline.refill(&self.image, opts.kernel);
+    }
+
+    /// The standardised, pre-filtered frame into `image` (and its scale).
+    fn filter(
+        &mut self,
+        deformed: &Image,
+        opts: &CorrelateOptions,
+        matched: Option<PrefilterMatch>,
+    ) {
+        self.scale = match &matched {
+            Some(m) => standardise_covariance_into(deformed, m.covariance_px2, &mut self.image),
+            None => standardise_into(deformed, opts.prefilter_px(), &mut self.image),
+        };
+        self.matched = matched;
     }
 
     /// The summed-area table of the exclusion map, `None` when nothing is excluded.

@@ -37,6 +37,7 @@ pub(crate) mod fftcc;
 pub(crate) mod global_motion;
 mod grid;
 pub mod icgn;
+pub mod matched_prefilter;
 pub(crate) mod occupancy;
 mod options;
 pub mod plain;
@@ -101,11 +102,12 @@ pub fn correlate(
     let noise = crate::image::noise::estimate(reference);
     let (opts, prefilter) = prefilter_choice::resolve(reference, noise.sigma, opts);
     let opts = &opts;
+    let matched = matched_prefilter::for_initial(opts.prefilter_px(), initial);
     let (prepared, def) = rayon::join(
         || PreparedReference::with_prefilter(reference, opts, mask, noise, prefilter),
-        || Deformed::new(deformed, opts),
+        || Deformed::new(deformed, opts, matched),
     );
-    correlate_with(&prepared?, &def?, None, initial, t0)
+    correlate_matched(&prepared?, &mut def?, deformed, None, initial, t0)
 }
 
 /// Correlates `deformed` against a reference prepared once ([`PreparedReference::new`]), with
@@ -145,13 +147,45 @@ fn correlate_prepared_at(
     let t0 = Instant::now();
     let (w, h) = reference.size();
     check_sizes(w, h, deformed)?;
-    correlate_with(
-        reference,
-        &Deformed::new(deformed, &reference.opts)?,
-        at,
-        initial,
-        t0,
-    )
+    let opts = &reference.opts;
+    let matched = matched_prefilter::for_initial(opts.prefilter_px(), initial);
+    let mut def = Deformed::new(deformed, opts, matched)?;
+    correlate_matched(reference, &mut def, deformed, at, initial, t0)
+}
+
+/// [`correlate_with`] with the deformed frame's pre-filter matched through the warp
+/// ([`matched_prefilter`]): `def` (prepared from `frame`) is filtered as `initial` calls for
+/// ([`matched_prefilter::for_initial`]) when it is not already, correlated, and, when the
+/// field's median gradient leaves a mismatch of [`matched_prefilter::MATCH_STRETCH`] or more,
+/// filtered again to match it and correlated once more from the first field. The time of the
+/// first pass and the second filter is `timings.rematch_s`, inside `total_s`.
+fn correlate_matched(
+    prepared: &PreparedReference,
+    def: &mut Deformed,
+    frame: &Image,
+    placed: Option<&Placement>,
+    initial: Option<&Field>,
+    t0: Instant,
+) -> Result<Correlation> {
+    let opts = &prepared.opts;
+    let sigma = opts.prefilter_px();
+    let want = matched_prefilter::for_initial(sigma, initial);
+    if def.matched != want {
+        def.rematch(frame, opts, want);
+    }
+    let first = correlate_with(prepared, def, placed, initial, t0)?;
+    let source = matched_prefilter::MatchSource::FirstPass;
+    let Some(m) = matched_prefilter::wanted(sigma, def.matched.as_ref(), &first.field, source)
+    else {
+        return Ok(first);
+    };
+    let t1 = Instant::now();
+    def.rematch(frame, opts, Some(m));
+    let mut second = correlate_with(prepared, def, placed, Some(&first.field), t1)?;
+    let rematch_s = t0.elapsed().as_secs_f64() - second.timings.total_s;
+    second.timings.rematch_s = rematch_s;
+    second.timings.total_s += rematch_s;
+    Ok(second)
 }
 
 /// An error unless `deformed` is `w x h` px.
@@ -343,8 +377,11 @@ fn correlate_with(
     let (noise_ref, noise_def) = (prepared.noise, def.noise);
     let (excluded, excluded_def) = (prepared.excluded.as_deref(), def.excluded.as_deref());
     let kernel = crate::image::smooth::kernel(opts.prefilter_px());
+    // a matched pre-filter passes the deformed frame's noise in its own share
+    let def_noise_share = def.matched.map_or(1.0, |m| m.noise_ratio);
     let noise = NoiseModel {
-        white: (noise_ref.sigma / ref_scale).powi(2) + (noise_def.sigma / def_scale).powi(2),
+        white: (noise_ref.sigma / ref_scale).powi(2)
+            + (noise_def.sigma / def_scale).powi(2) * def_noise_share,
         kernel_norm2: kernel.iter().map(|k| k * k).sum::<f64>().powi(2),
         fixed_min_zncc: opts.min_zncc,
     };
@@ -603,6 +640,7 @@ fn correlate_with(
             min_texture: ctx.min_texture * ref_scale * ref_scale,
             excluded_share,
             prefilter: prepared.prefilter,
+            prefilter_match: def.matched,
         },
     })
 }
@@ -620,6 +658,31 @@ pub(super) fn standardise(img: &Image, sigma: f64) -> (Image, f64) {
 
 /// [`standardise`] into `out`, reusing its buffer; returns `s`.
 pub(super) fn standardise_into(img: &Image, sigma: f64, out: &mut Image) -> f64 {
+    let (mean, s) = moments(img);
+    crate::image::smooth::gaussian_mapped_into(
+        img,
+        sigma,
+        |v| ((f64::from(v) - mean) / s) as f32,
+        out,
+    );
+    s
+}
+
+/// [`standardise_into`] with the Gaussian of covariance `cov` (px²) instead of the isotropic
+/// one: the deformed frame's pre-filter matched through the warp ([`matched_prefilter`]).
+pub(super) fn standardise_covariance_into(img: &Image, cov: [f64; 3], out: &mut Image) -> f64 {
+    let (mean, s) = moments(img);
+    crate::image::smooth::gaussian_covariance_mapped_into(
+        img,
+        cov,
+        |v| ((f64::from(v) - mean) / s) as f32,
+        out,
+    );
+    s
+}
+
+/// The frame's mean and standard deviation `s` (1 for a constant frame), in `f64`.
+fn moments(img: &Image) -> (f64, f64) {
     let w = img.width().max(1);
     // per-row sums in parallel, added in row order: the same result for any thread count
     let rows: Vec<(f64, f64)> = img
@@ -639,13 +702,7 @@ pub(super) fn standardise_into(img: &Image, sigma: f64, out: &mut Image) -> f64 
     let mean = sum / n;
     let var = (sq / n - mean * mean).max(0.0);
     let s = if var > 1e-24 { var.sqrt() } else { 1.0 };
-    crate::image::smooth::gaussian_mapped_into(
-        img,
-        sigma,
-        |v| ((f64::from(v) - mean) / s) as f32,
-        out,
-    );
-    s
+    (mean, s)
 }
 
 /// Subsets sampled for the pre-filter's gain on the displacement noise.

@@ -35,6 +35,10 @@ pub struct Timings {
     pub icgn_cpu_s: f64,
     /// Estimating the pair's global motion (wall seconds; 0 when the local seeds sufficed).
     pub global_s: f64,
+    /// A first pass and the deformed frame's second pre-filter, when the field called for the
+    /// pre-filter matched through the warp (wall seconds, inside `total_s`; the other parts
+    /// are the second pass's; 0 with one pass, [`super::matched_prefilter`]).
+    pub rematch_s: f64,
 }
 
 /// Counters of the solver's work.
@@ -144,28 +148,23 @@ impl Correlation {
         told
     }
 
-    /// The warning of a pre-filter at large strain: with a median principal stretch at least
-    /// [`LARGE_STRETCH`] from 1 over the ok points and a pre-filter on, the two frames' filters
-    /// (each in its own pixels) no longer match through the warp.
+    /// The warning of a pre-filter at large strain: a pre-filter on, and the ok points'
+    /// deformation left unmatched by the deformed frame's filter (`F_m⁻¹ F`, `F_m = I`
+    /// unmatched, [`super::matched_prefilter`]) with a median principal stretch at least
+    /// [`LARGE_STRETCH`] from 1: the two frames' filters do not match through the warp there.
     fn large_strain_prefilter(&self) -> Option<String> {
+        use super::matched_prefilter::{gradient_of, principal_deviation, relative};
         let sigma = self.frames.prefilter.sigma_px;
+        let fm = self
+            .frames
+            .prefilter_match
+            .map_or([1.0, 0.0, 0.0, 1.0], |m| m.gradient);
         let g: Vec<f64> = self
             .field
             .points
             .iter()
             .filter(|p| p.is_ok())
-            .map(|p| {
-                // principal stretches √eig(FᵀF): a rotation alone changes no filter
-                let w = &p.warp;
-                let (a, b, c, d) = (1.0 + w.ux, w.uy, w.vx, 1.0 + w.vy);
-                let (c11, c22, c12) = (a * a + c * c, b * b + d * d, a * b + c * d);
-                let (m, r) = (
-                    0.5 * (c11 + c22),
-                    (0.25 * (c11 - c22).powi(2) + c12 * c12).sqrt(),
-                );
-                let (l1, l2) = ((m + r).sqrt(), (m - r).max(0.0).sqrt());
-                (l1 - 1.0).abs().max((l2 - 1.0).abs())
-            })
+            .map(|p| principal_deviation(relative(fm, gradient_of(&p.warp))))
             .collect();
         if sigma <= 0.0 || g.is_empty() {
             return None;
@@ -173,11 +172,12 @@ impl Correlation {
         let m = crate::stats::median(g);
         (m >= LARGE_STRETCH).then(|| {
             format!(
-                "the median principal stretch is {m:.2} from 1: the pre-filter (σ {sigma} px, in each \
-                 frame's own pixels) no longer matches between the frames at such strain and adds \
-                 a systematic error (a 60 % stretch without noise: E_yy off by 2.5e-3 with σ 0.7 \
-                 px, 2.7e-4 without); give --prefilter 0 (prefilter = 0), or follow the motion \
-                 with an incremental reference"
+                "the points' deformation left unmatched by the deformed frame's pre-filter (σ \
+                 {sigma} px, matched through the warp to one gradient per frame, the median) has \
+                 a median principal stretch {m:.2} from 1: the frames' filters differ there and \
+                 add a systematic error (a 60 % stretch without noise, unmatched: E_yy off by \
+                 2.5e-3 with σ 0.7 px, 2.7e-4 without pre-filter); give --prefilter 0 \
+                 (prefilter = 0), or follow the motion with an incremental reference"
             )
         })
     }
@@ -201,6 +201,9 @@ pub struct FrameFacts {
     /// The Gaussian pre-filter used, how it was set, and the errors predicted from the
     /// reference frame ([`super::prefilter_choice`]).
     pub prefilter: super::prefilter_choice::PrefilterFacts,
+    /// The deformed frame's pre-filter matched through the warp, `None` when it was filtered
+    /// as the reference ([`super::matched_prefilter`]).
+    pub prefilter_match: Option<super::matched_prefilter::PrefilterMatch>,
 }
 
 #[cfg(test)]

@@ -32,6 +32,12 @@
 //! way (the ok neighbours keep their accumulated values). A re-found
 //! point carries the direct correlation's values and σ, and its accumulation starts anew there.
 //!
+//! Each correlation's deformed-frame pre-filter is matched through the warp its starting
+//! field implies ([`super::matched_prefilter`]): against the original the accumulated
+//! gradient (in `fixed` mode, and when re-finding), against a later reference the increment's
+//! (rarely beyond the 5 % that calls for it); a frame that becomes the next reference is
+//! filtered as the original was.
+//!
 //! The first frame's [`PreparedReference`] is kept; in `incremental` and `auto` each new
 //! reference is prepared whole when it is adopted (one pre-filter, spline and gradient pass per
 //! frame, no mask: the placed points are the material), and the previous increment seeds the
@@ -39,7 +45,7 @@
 //! grow with the sequence: two prepared frames and three fields of the original grid's size.
 
 use super::{
-    correlate_with, CorrelateOptions, Correlation, Deformed, Mask, Placement, PreparedReference,
+    correlate_matched, CorrelateOptions, Correlation, Deformed, Mask, Placement, PreparedReference,
 };
 use crate::error::{Error, Result};
 use crate::field::{Field, Grid, Point, Status, Warp};
@@ -179,9 +185,9 @@ impl Tracker {
             .spare
             .take()
             .unwrap_or_else(|| Deformed::empty(&self.original.opts));
-        def.refill(frame, &self.original.opts)?;
+        def.refill(frame, &self.original.opts, None)?;
         let guess = self.guess.take();
-        let mut inc = self.against_reference(&def, guess.as_ref())?;
+        let mut inc = self.against_reference(&mut def, frame, guess.as_ref())?;
         if self.mode == ReferenceMode::Auto && degraded(&self.reference_field, &inc, &self.limits) {
             if let Some((img, li, lf)) = self.last.take() {
                 if li != self.reference_index {
@@ -190,13 +196,13 @@ impl Tracker {
                     let old = self.accumulated(&inc)?;
                     let guess = increment_guess(&old, &lf)?;
                     self.adopt(&img, li, lf)?;
-                    inc = self.against_reference(&def, Some(&guess))?;
+                    inc = self.against_reference(&mut def, frame, Some(&guess))?;
                 }
             }
         }
         let mut field = self.accumulated(&inc)?;
         let refound = if self.reference.is_some() {
-            refind_with(&self.original, &def, &mut field)?
+            refind_with(&self.original, &mut def, frame, &mut field)?
         } else {
             0
         };
@@ -208,6 +214,10 @@ impl Tracker {
                 // this frame's preparation as a deformed frame is most of its preparation as
                 // the next reference
                 check_tracked(index, &field)?;
+                // the next reference is filtered as the original was, not through a warp
+                if def.matched.is_some() {
+                    def.rematch(frame, &self.original.opts, None);
+                }
                 self.reference = Some(PreparedReference::from_deformed(
                     frame,
                     def,
@@ -232,11 +242,19 @@ impl Tracker {
 
     /// The correlation of `def` against the current reference: on the original grid against
     /// the original, else at the tracked points' places in the current reference.
-    fn against_reference(&self, def: &Deformed, guess: Option<&Field>) -> Result<Correlation> {
+    fn against_reference(
+        &self,
+        def: &mut Deformed,
+        frame: &Image,
+        guess: Option<&Field>,
+    ) -> Result<Correlation> {
         let t0 = Instant::now();
         match &self.reference {
-            None => correlate_with(&self.original, def, None, guess, t0),
-            Some(r) => correlate_with(r, def, Some(&placement(&self.reference_field)), guess, t0),
+            None => correlate_matched(&self.original, def, frame, None, guess, t0),
+            Some(r) => {
+                let at = placement(&self.reference_field);
+                correlate_matched(r, def, frame, Some(&at), guess, t0)
+            }
         }
     }
 
@@ -352,11 +370,17 @@ pub(crate) fn refind(
 ) -> Result<usize> {
     let (w, h) = original.size();
     super::check_sizes(w, h, frame)?;
-    refind_with(original, &Deformed::new(frame, &original.opts)?, field)
+    let mut def = Deformed::new(frame, &original.opts, None)?;
+    refind_with(original, &mut def, frame, field)
 }
 
-/// [`refind`] on a prepared deformed frame.
-fn refind_with(original: &PreparedReference, def: &Deformed, field: &mut Field) -> Result<usize> {
+/// [`refind`] on a deformed frame prepared from `frame`.
+fn refind_with(
+    original: &PreparedReference,
+    def: &mut Deformed,
+    frame: &Image,
+    field: &mut Field,
+) -> Result<usize> {
     let g = field.grid;
     if field.points.len() != g.len() {
         return Err(Error::Mismatch(
@@ -419,7 +443,14 @@ fn refind_with(original: &PreparedReference, def: &Deformed, field: &mut Field) 
             })
             .collect(),
     };
-    let direct = correlate_with(original, def, Some(&at), Some(&initial), Instant::now())?;
+    let direct = correlate_matched(
+        original,
+        def,
+        frame,
+        Some(&at),
+        Some(&initial),
+        Instant::now(),
+    )?;
     let mut refound = 0;
     for (k, q) in direct.field.points.iter().enumerate() {
         if !field.points[k].is_ok() && q.is_ok() {

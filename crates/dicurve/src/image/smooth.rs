@@ -1,4 +1,6 @@
-//! Separable Gaussian smoothing of an image (optional DIC pre-filter).
+//! Gaussian smoothing of an image (the DIC pre-filter): separable and isotropic, or of any
+//! covariance (the deformed frame's pre-filter matched through the warp,
+//! [`crate::correlate::matched_prefilter`]).
 //!
 //! `g = I * G_σ` with the sampled kernel `G(k) ∝ exp(−k²/(2σ²))`, `|k| ≤ ⌈3σ⌉`, normalised to
 //! sum 1 (accumulated in `f32`, ~1e-7 of full scale), applied along rows then columns with
@@ -146,9 +148,175 @@ pub(crate) fn gaussian_mapped_into(
         );
 }
 
+/// A sampled 2-D Gaussian kernel ([`kernel_covariance`]): `taps[(j + ry)(2rx + 1) + i + rx]`
+/// is the weight of the pixel `(x + i, y + j)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Kernel2 {
+    /// The weights, row-major, summing to 1.
+    pub taps: Vec<f64>,
+    /// Reach along x (px).
+    pub rx: usize,
+    /// Reach along y (px).
+    pub ry: usize,
+}
+
+impl Kernel2 {
+    /// `Σ k²`, the share of white noise's variance the kernel passes.
+    pub fn norm2(&self) -> f64 {
+        self.taps.iter().map(|k| k * k).sum()
+    }
+}
+
+/// The normalised sampled kernel of a Gaussian of covariance `cov = [Σxx, Σxy, Σyy]` (px²):
+/// `G(i, j) ∝ exp(−½ (i, j) Σ⁻¹ (i, j)ᵀ)` over `|i| ≤ ⌈3√Σxx⌉`, `|j| ≤ ⌈3√Σyy⌉` (three
+/// marginal standard deviations each way). For `Σ = σ² I` it is the outer product of
+/// [`kernel`]`(σ)` with itself. A covariance that is not positive definite (or not finite)
+/// gives the identity `[1]`.
+pub fn kernel_covariance(cov: [f64; 3]) -> Kernel2 {
+    let [a, b, c] = cov;
+    let det = a * c - b * b;
+    if !(a > 0.0 && c > 0.0 && det > 1e-12 * a * c && det.is_finite()) {
+        return Kernel2 {
+            taps: vec![1.0],
+            rx: 0,
+            ry: 0,
+        };
+    }
+    let (rx, ry) = (
+        (3.0 * a.sqrt()).ceil() as usize,
+        (3.0 * c.sqrt()).ceil() as usize,
+    );
+    // Σ⁻¹ = [c, −b; −b, a] / det
+    let (ia, ib, ic) = (c / det, -b / det, a / det);
+    let mut taps = Vec::with_capacity((2 * rx + 1) * (2 * ry + 1));
+    for j in -(ry as isize)..=ry as isize {
+        for i in -(rx as isize)..=rx as isize {
+            let (x, y) = (i as f64, j as f64);
+            taps.push((-0.5 * (ia * x * x + 2.0 * ib * x * y + ic * y * y)).exp());
+        }
+    }
+    let s: f64 = taps.iter().sum();
+    for t in &mut taps {
+        *t /= s;
+    }
+    Kernel2 { taps, rx, ry }
+}
+
+/// `G_Σ * map(img)` into `out` (resized to `img`'s size): the 2-D Gaussian of covariance
+/// `cov` ([`kernel_covariance`]), not separable when `Σxy ≠ 0`, applied directly with
+/// mirror-symmetric borders (the same as [`gaussian_mapped_into`]'s). The mapped frame is
+/// first copied with its mirrored border into one padded buffer (allocated per call); each
+/// output row then adds the kernel's taps in a fixed order, one pass per tap over the row: the
+/// same values for any thread count.
+pub(crate) fn gaussian_covariance_mapped_into(
+    img: &Image,
+    cov: [f64; 3],
+    map: impl Fn(f32) -> f32 + Sync,
+    out: &mut Image,
+) {
+    let (w, h) = (img.width(), img.height());
+    let k = kernel_covariance(cov);
+    let (rx, ry) = (k.rx, k.ry);
+    let (pw, ph) = (w + 2 * rx, h + 2 * ry);
+    let src = img.data();
+    let mut padded = vec![0f32; pw * ph];
+    padded.par_chunks_mut(pw).enumerate().for_each(|(py, row)| {
+        let y = reflect(py as isize - ry as isize, h);
+        let line = &src[y * w..(y + 1) * w];
+        for (px, o) in row.iter_mut().enumerate() {
+            *o = map(line[reflect(px as isize - rx as isize, w)]);
+        }
+    });
+    let kf: Vec<f32> = k.taps.iter().map(|&v| v as f32).collect();
+    let side = 2 * rx + 1;
+    out.reshape(w, h);
+    out.data_mut()
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            row.fill(0.0);
+            for (j, taps) in kf.chunks(side).enumerate() {
+                let line = &padded[(y + j) * pw..(y + j + 1) * pw];
+                for (i, &kv) in taps.iter().enumerate() {
+                    for (o, &v) in row.iter_mut().zip(&line[i..i + w]) {
+                        *o += kv * v;
+                    }
+                }
+            }
+        });
+}
+
+/// Smooths `img` with a Gaussian of covariance `cov = [Σxx, Σxy, Σyy]` px²
+/// ([`gaussian_covariance_mapped_into`]).
+pub fn gaussian_covariance(img: &Image, cov: [f64; 3]) -> Image {
+    let mut out = Image::empty();
+    gaussian_covariance_mapped_into(img, cov, |v| v, &mut out);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_covariance_kernel_is_the_definition_and_the_isotropic_case_is_the_separable_one() {
+        let (w, h) = (23, 17);
+        let data: Vec<f32> = (0..w * h)
+            .map(|k| ((k * 7919) % 101) as f32 / 101.0)
+            .collect();
+        let img = Image::new(w, h, data.clone()).unwrap();
+        // σ² I: the separable filter's values
+        let iso = gaussian_covariance(&img, [0.49, 0.0, 0.49]);
+        let sep = gaussian(&img, 0.7);
+        for (a, b) in iso.data().iter().zip(sep.data()) {
+            assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+        }
+        // a sheared, stretched covariance against a direct evaluation, borders included
+        let cov = [0.49, 0.3, 1.2];
+        let got = gaussian_covariance(&img, cov);
+        let det = cov[0] * cov[2] - cov[1] * cov[1];
+        let (rx, ry) = (
+            (3.0 * cov[0].sqrt()).ceil() as isize,
+            (3.0 * cov[2].sqrt()).ceil() as isize,
+        );
+        assert_eq!((rx, ry), (3, 4));
+        let g = |i: isize, j: isize| {
+            let (x, y) = (i as f64, j as f64);
+            (-0.5 * (cov[2] * x * x - 2.0 * cov[1] * x * y + cov[0] * y * y) / det).exp()
+        };
+        let norm: f64 = (-ry..=ry)
+            .flat_map(|j| (-rx..=rx).map(move |i| g(i, j)))
+            .sum();
+        for y in 0..h {
+            for x in 0..w {
+                let mut want = 0.0;
+                for j in -ry..=ry {
+                    for i in -rx..=rx {
+                        let xx = reflect(x as isize + i, w);
+                        let yy = reflect(y as isize + j, h);
+                        want += g(i, j) * f64::from(data[yy * w + xx]);
+                    }
+                }
+                want /= norm;
+                let v = f64::from(got.get(x, y).unwrap());
+                assert!((v - want).abs() < 1e-6, "({x},{y}): {v} vs {want}");
+            }
+        }
+        // the tilt is the covariance's: the weight at (1, 1) exceeds the one at (1, −1)
+        let k = kernel_covariance(cov);
+        let at = |i: isize, j: isize| k.taps[((j + ry) * (2 * rx + 1) + i + rx) as usize];
+        assert!(at(1, 1) > 1.5 * at(1, -1));
+        // white noise's variance falls as 1/(4π √det Σ) (sampled: within 2 %)
+        let want = 1.0 / (4.0 * std::f64::consts::PI * det.sqrt());
+        assert!(
+            (k.norm2() / want - 1.0).abs() < 0.02,
+            "{} vs {want}",
+            k.norm2()
+        );
+        // not positive definite: the identity
+        assert_eq!(kernel_covariance([1.0, 1.0, 1.0]).taps, vec![1.0]);
+        assert_eq!(kernel_covariance([f64::NAN, 0.0, 1.0]).taps, vec![1.0]);
+    }
 
     #[test]
     fn matches_a_direct_evaluation_of_the_definition() {
