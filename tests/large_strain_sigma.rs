@@ -10,6 +10,9 @@
 //! taken through the warp's gradient (`correlate::uncertainty`, "Through the warp"): dense
 //! 1.00–1.12 (u) and 0.99–1.08 (v), dots 1.00–1.10 and 1.02–1.12 at λ 1.0 / 1.2 / 1.4 / 1.6;
 //! before it v read 1.30 / 1.45 / 1.58 (dense) and 1.25 / 1.53 / 1.78 (dots) at λ 1.2 / 1.4 / 1.6.
+//! Since session 20 the deformed frame's pre-filter is matched through the warp (from a first
+//! pass: these pairs have no initial field), and the deformed frame's noise is taken through
+//! its own kernel: dense 1.00–1.03 (u) and 1.02–1.06 (v), dots 1.00–1.03 and 1.02–1.04.
 
 mod common;
 

@@ -6,10 +6,16 @@
 //! `E = ½(FᵀF − I)` over the points whose whole strain window is ok (a uniform strain: the fit
 //! has no bias), and the RMS of (strain error / predicted σ) over every point with strain.
 //!
-//! Cases: a 60 % stretch along y (the matched Gaussian is separable) and a 30 % stretch along
-//! the diagonal turned by 20° (it is not), on dense speckle and on sparse dots; a 3 % stretch,
-//! which is not matched. Without the match (measured by disabling it, session 20) the
-//! noise-free 60 % stretch's E_yy is off by 2.45e-3 (dense) in RMS.
+//! Cases: a 60 % stretch along y (the matched covariance is diagonal), a 30 % stretch along the
+//! diagonal turned by 20° (it is not), compressions by 30 % and 15 % along x, on dense speckle
+//! and on sparse dots; a 3 % stretch and a turn, which are not matched; no pre-filter.
+//! Without the match (measured in session 20 with it disabled) the noise-free worst RMS
+//! strain error was, dense / dots: 60 % stretch 2.73e-3 / 6.36e-3, diagonal 7.39e-4 /
+//! 2.01e-3, 30 % compression 1.54e-3 / 2.23e-3, 15 % compression 5.81e-4 / 1.34e-3; with it
+//! 1.12e-4 / 2.66e-4, 4.13e-5 / 1.07e-4, 4.04e-4 / 7.08e-4, 6.5e-5 / 1.67e-4. The bounds
+//! (3e-4 for stretches, 1e-3 for compressions, which also squeeze the pattern toward the
+//! deformed frame's Nyquist frequency) fail without the match for every stretch and for the
+//! 30 % compressions.
 
 mod common;
 
@@ -96,7 +102,8 @@ fn case(p: &Pattern, a: [[f64; 2]; 2], noise: f64, seed: u64) -> Outcome {
     let z = (zz / nz.max(1) as f64).sqrt();
     println!(
         "{:<18} noise {noise}: F − I {a:.3?}: ok {} of {}, match {:?}, strain RMS error \
-         E_xx {:.2e} E_yy {:.2e} E_xy {:.2e} over {n} full windows, RMS z {z:.2}",
+         E_xx {:.2e} E_yy {:.2e} E_xy {:.2e} over {n} full windows, RMS z {z:.2}; \
+         correlation {:.3} s, of which first pass and second filter {:.3} s",
         p.name,
         c.field.valid_count(),
         g.len(),
@@ -104,6 +111,8 @@ fn case(p: &Pattern, a: [[f64; 2]; 2], noise: f64, seed: u64) -> Outcome {
         rms[0],
         rms[1],
         rms[2],
+        c.timings.total_s,
+        c.timings.rematch_s,
     );
     Outcome {
         correlation: c,
