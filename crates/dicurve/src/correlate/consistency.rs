@@ -25,6 +25,10 @@ use crate::field::{Grid, Point, Status, Warp};
 use crate::image::interp::Kernel;
 use rayon::prelude::*;
 
+/// One point's check: the point, whether it changed, `[solves, iterations]`, and the IC-GN
+/// seconds with the re-solve's residual ratio ([`super::residual_noise`]).
+type Checked = (Point, bool, [usize; 2], (f64, Option<f64>));
+
 /// One Jacobi-style pass: checks every point (only those set in `only`, when given) against
 /// its 8-neighbours' predictions; returns the new points, which of them changed, and the
 /// solver work.
@@ -35,21 +39,21 @@ pub(super) fn consistency_pass(
 ) -> (Vec<Point>, Vec<bool>, SolverStats) {
     let grid = ctx.grid;
     let tol = ctx.opts.max_mismatch;
-    let results: Vec<(Point, bool, [usize; 2], f64)> = (0..points.len())
+    let results: Vec<Checked> = (0..points.len())
         .into_par_iter()
         .map_init(
             || Worker::new(ctx),
             |worker, k| {
                 let p = points[k];
                 if only.is_some_and(|o| !o[k]) {
-                    return (p, false, [0, 0], 0.0);
+                    return (p, false, [0, 0], (0.0, None));
                 }
                 let retry = matches!(
                     p.status,
                     Status::Ok | Status::Diverged | Status::LowCorrelation | Status::Unreached
                 );
                 if !retry {
-                    return (p, false, [0, 0], 0.0);
+                    return (p, false, [0, 0], (0.0, None));
                 }
                 let (i, j) = ((k % grid.nx) as i64, (k / grid.nx) as i64);
                 // ok 8-neighbours and their offsets (px) from this point
@@ -96,9 +100,14 @@ pub(super) fn consistency_pass(
                         })
                     });
                     if p.is_ok() && tried {
-                        return (Point::invalid(Status::Inconsistent), true, [0, 0], 0.0);
+                        return (
+                            Point::invalid(Status::Inconsistent),
+                            true,
+                            [0, 0],
+                            (0.0, None),
+                        );
                     }
-                    return (p, false, [0, 0], 0.0);
+                    return (p, false, [0, 0], (0.0, None));
                 }
                 let nbs = &nbs[..count];
                 let mut buf = [0.0f64; 8];
@@ -138,7 +147,7 @@ pub(super) fn consistency_pass(
                 let (mu, mv) = (med(|w| w.u), med(|w| w.v));
                 let agrees = |w: &Warp| (w.u - mu).abs() <= tol && (w.v - mv).abs() <= tol;
                 if p.is_ok() && agrees(&p.warp) {
-                    return (p, false, [0, 0], 0.0);
+                    return (p, false, [0, 0], (0.0, None));
                 }
                 // re-solve from the neighbour prediction closest to the median
                 let guess = preds
@@ -150,16 +159,22 @@ pub(super) fn consistency_pass(
                     })
                     .map(|(w, _)| *w)
                     .unwrap_or(Warp::translation(mu, mv));
-                let before = worker.work.icgn_cpu_s;
+                let before = (worker.work.icgn_cpu_s, worker.work.residuals.len());
                 let q = worker.solve(ctx, k, guess);
-                let spent = worker.work.icgn_cpu_s - before;
+                let spent = worker.work.icgn_cpu_s - before.0;
+                let residual = worker.work.residuals.get(before.1).map(|r| r.1);
                 let work = [1, q.iterations as usize];
                 if q.is_ok() && agrees(&q.warp) {
-                    (q, true, work, spent)
+                    (q, true, work, (spent, residual))
                 } else if p.is_ok() {
-                    (Point::invalid(Status::Inconsistent), true, work, spent)
+                    (
+                        Point::invalid(Status::Inconsistent),
+                        true,
+                        work,
+                        (spent, residual),
+                    )
                 } else {
-                    (p, false, work, spent)
+                    (p, false, work, (spent, residual))
                 }
             },
         )
@@ -168,7 +183,12 @@ pub(super) fn consistency_pass(
     let stats = SolverStats {
         solves: results.iter().map(|r| r.2[0]).sum(),
         iterations: results.iter().map(|r| r.2[1]).sum(),
-        icgn_cpu_s: results.iter().map(|r| r.3).sum(),
+        icgn_cpu_s: results.iter().map(|r| r.3 .0).sum(),
+        residuals: results
+            .iter()
+            .enumerate()
+            .filter_map(|(k, r)| r.3 .1.map(|q| (k, q)))
+            .collect(),
         ..Default::default()
     };
     (results.into_iter().map(|r| r.0).collect(), changed, stats)

@@ -38,6 +38,12 @@ pub(super) struct Ctx<'a> {
     pub(super) occupancy_plain: Option<&'a Occupancy>,
     /// The frames' noise, as the acceptance rules use it.
     pub(super) noise: NoiseModel,
+    /// The residual variance per pixel a noise-limited match expects from each frame,
+    /// `(‖K‖² w_r, ‖K‖² w_d)` (the deformed share before interpolation,
+    /// [`super::residual_noise`]).
+    pub(super) residual_split: (f64, f64),
+    /// The share of the deformed frame's pre-filtered noise that interpolation keeps.
+    pub(super) interpolation: super::residual_noise::InterpolationShare,
     /// Noise variance of one reference gradient value in the standardised units.
     pub(super) gradient_noise: f64,
     /// The standardised reference and its gradients at the pixels.

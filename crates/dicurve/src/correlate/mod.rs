@@ -45,6 +45,7 @@ mod precheck;
 pub mod prefilter_choice;
 mod propagate;
 mod reference;
+pub mod residual_noise;
 mod result;
 pub mod shapes;
 pub mod simd;
@@ -379,10 +380,11 @@ fn correlate_with(
     let kernel = crate::image::smooth::kernel(opts.prefilter_px());
     // a matched pre-filter passes the deformed frame's noise in its own share
     let def_noise_share = def.matched.map_or(1.0, |m| m.noise_ratio);
+    let kernel_norm2 = kernel.iter().map(|k| k * k).sum::<f64>().powi(2);
     let noise = NoiseModel {
         white: (noise_ref.sigma / ref_scale).powi(2)
             + (noise_def.sigma / def_scale).powi(2) * def_noise_share,
-        kernel_norm2: kernel.iter().map(|k| k * k).sum::<f64>().powi(2),
+        kernel_norm2,
         fixed_min_zncc: opts.min_zncc,
     };
     let prefilter_s = t0.elapsed().as_secs_f64();
@@ -396,6 +398,11 @@ fn correlate_with(
         excluded,
         excluded_def,
         noise,
+        residual_split: (
+            (noise_ref.sigma / ref_scale).powi(2) * kernel_norm2,
+            (noise_def.sigma / def_scale).powi(2) * def_noise_share * kernel_norm2,
+        ),
+        interpolation: residual_noise::InterpolationShare::new(opts.kernel, &kernel),
         gradient_noise: (noise_ref.sigma / ref_scale).powi(2)
             * uncertainty::gradient_noise_gain(opts.prefilter_px(), opts.kernel),
         refs: Reference {
@@ -607,11 +614,24 @@ fn correlate_with(
     // (Ctx::judged_noise): an ill-conditioned subset (one dot, whose shift trades off against
     // its stretch) is not trusted on a noise-free frame either
     let (gain_u, gain_v) = ctx.gains;
+    // what the converged residuals say of the noise: each ok point's final solve's ratio
+    let residual_noise = {
+        let mut last = vec![f64::NAN; n];
+        for &(k, q) in &stats.residuals {
+            last[k] = q;
+        }
+        let ratios = (0..n)
+            .filter(|&k| points[k].is_ok())
+            .map(|k| last[k])
+            .collect();
+        residual_noise::calibrate(ratios)
+    };
+    let white = noise.white * residual_noise.map_or(1.0, |r| r.variance_factor);
     for p in &mut points {
         if p.is_ok() {
             let precise = ctx.precise_enough(p.sigma_u, p.sigma_v);
-            p.sigma_u = (noise.white * gain_u * p.sigma_u).sqrt();
-            p.sigma_v = (noise.white * gain_v * p.sigma_v).sqrt();
+            p.sigma_u = (white * gain_u * p.sigma_u).sqrt();
+            p.sigma_v = (white * gain_v * p.sigma_v).sqrt();
             // too little texture for the noise in one direction at least, at the largest
             // subset that fits (or a residual that widened σ beyond `max_sigma` there)
             if !precise {
@@ -641,6 +661,7 @@ fn correlate_with(
             excluded_share,
             prefilter: prepared.prefilter,
             prefilter_match: def.matched,
+            residual_noise,
         },
     })
 }

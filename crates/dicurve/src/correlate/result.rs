@@ -56,6 +56,10 @@ pub struct SolverStats {
     pub guess_cpu_s: f64,
     /// CPU seconds (summed over threads) in IC-GN.
     pub icgn_cpu_s: f64,
+    /// Per solved first-order point, in solve order, its residual's noise ratio
+    /// ([`super::residual_noise`]); the last entry of a point is its final solve's.
+    #[serde(skip)]
+    pub(crate) residuals: Vec<(usize, f64)>,
 }
 
 impl SolverStats {
@@ -66,6 +70,7 @@ impl SolverStats {
         self.iterations += o.iterations;
         self.guess_cpu_s += o.guess_cpu_s;
         self.icgn_cpu_s += o.icgn_cpu_s;
+        self.residuals.extend_from_slice(&o.residuals);
     }
 }
 
@@ -204,6 +209,10 @@ pub struct FrameFacts {
     /// The deformed frame's pre-filter matched through the warp, `None` when it was filtered
     /// as the reference ([`super::matched_prefilter`]).
     pub prefilter_match: Option<super::matched_prefilter::PrefilterMatch>,
+    /// What the converged residuals said of the frames' noise, and the factor it put on the
+    /// noise variance of the points' σ ([`super::residual_noise`]); `None` at the higher
+    /// shape orders or with too few ok points.
+    pub residual_noise: Option<super::residual_noise::ResidualNoise>,
 }
 
 #[cfg(test)]

@@ -144,11 +144,36 @@ impl Worker {
         };
         if pt.is_ok() {
             pt.subset_px = (2 * h + 1) as u16;
+            if let Some(q) = self.residual_ratio(ctx, (cx, cy), h, &pt) {
+                self.work.residuals.push((k, q));
+            }
         }
         self.work.icgn_cpu_s += t.elapsed().as_secs_f64();
         self.work.solves += 1;
         self.work.iterations += pt.iterations as usize;
         pt
+    }
+
+    /// The ratio of the noise the converged residual of first-order point `pt` (centre
+    /// `(cx, cy)`, solved at half side `h`, the subset last loaded there) shows to the
+    /// estimated noise ([`super::residual_noise`]); `None` at the higher orders.
+    fn residual_ratio(
+        &mut self,
+        ctx: &Ctx,
+        (cx, cy): (usize, usize),
+        h: usize,
+        pt: &Point,
+    ) -> Option<f64> {
+        if ctx.opts.shape_order != 1 {
+            return None;
+        }
+        let s = level_of::<Subset>(&mut self.levels, ctx, h);
+        let (er, ed) = ctx.residual_split;
+        let rho = ctx
+            .interpolation
+            .at(cx as f64 + pt.warp.u, cy as f64 + pt.warp.v);
+        let q = super::residual_noise::ratio(pt.zncc, s.count, s.df, er + ed * rho);
+        q.is_finite().then_some(q)
     }
 
     /// [`Worker::solve`] with the subsets of shape `S`, from half side `h` growing up to

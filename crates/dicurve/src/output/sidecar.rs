@@ -354,7 +354,7 @@ pub(crate) fn field_json_untimed(
         "grid": c.field.grid,
         "units": { "positions": "px (reference frame)", "displacements": "px", "strain": "dimensionless Green-Lagrange (tensor shear)", "times": "s",
                    "uncertainty": "predicted standard deviations from the frames' estimated noise: sigma_u, sigma_v in px; strain sigmas dimensionless, with the noise of overlapping subsets correlated by their overlap",
-                   "frames": "noise sigma as a fraction of full scale; min_texture in (full scale/px)^2; excluded_share of the reference's pixels; prefilter_match: the deformed frame's pre-filter matched through the warp (gradient F = [1+u_x, u_y, v_x, 1+v_y], covariance_px2 = [xx, xy, yy] in px^2), null when it was filtered as the reference" },
+                   "frames": "noise sigma as a fraction of full scale; min_texture in (full scale/px)^2; excluded_share of the reference's pixels; prefilter_match: the deformed frame's pre-filter matched through the warp (gradient F = [1+u_x, u_y, v_x, 1+v_y], covariance_px2 = [xx, xy, yy] in px^2), null when it was filtered as the reference; residual_noise: the median ratio of the noise the converged residuals show to the estimated noise and the factor it put on the noise variance of sigma_u, sigma_v (below 0.75)" },
         "points": n,
         "valid": c.field.valid_count(),
         "status_counts": status_counts_json(&c.field.status_counts()),
