@@ -153,7 +153,10 @@ mod tests {
             let s = InterpolationShare::new(Kernel::CubicBSpline, &prefilter);
             assert!((s.at(3.0, 7.0) - 1.0).abs() < 1e-6, "{}", s.at(3.0, 7.0));
             let half = s.one(0.5);
-            assert!(half < 0.9 && half > 0.3, "{half}");
+            // the pre-filter has taken most of what interpolation would smooth (σ 0.7 px:
+            // 0.96 kept half-way)
+            let most = if prefilter.len() == 1 { 0.9 } else { 0.99 };
+            assert!(half < most && half > 0.3, "{half}");
             for i in 1..STEPS {
                 let v = s.table[i];
                 assert!(v <= 1.0 + 1e-9 && v >= half - 1e-9, "{i}: {v}");
