@@ -25,7 +25,7 @@ use dicurve::correlate::{CorrelateOptions, Roi};
 use dicurve::field::Field;
 use dicurve::strain::{compute_strain, StrainOptions, StrainStatus};
 use dicurve::synth::{add_noise, Deformation, SpeckleParams};
-use frames::{blobs, draw, identity, pattern};
+use frames::{blobs, draw, identity, pattern, sparse_dots};
 
 const FRAMES: usize = 12;
 const NOISE: f64 = 0.005;
@@ -181,21 +181,8 @@ fn figures(seq: &Sequence, k: usize, field: &Field, subset: usize) -> FrameFigur
 }
 
 fn main() {
-    let patterns: [(&str, SpeckleParams); 2] = [
-        ("dense", blobs(2.0, 17)),
-        (
-            "dots",
-            SpeckleParams {
-                dots: true,
-                coverage: 0.4,
-                sigma: 2.0,
-                low: 0.25,
-                high: 0.5,
-                seed: 7,
-                ..Default::default()
-            },
-        ),
-    ];
+    let patterns: [(&str, SpeckleParams); 2] =
+        [("dense", blobs(2.0, 17)), ("dots", sparse_dots(7))];
     println!(
         "| sequence | pattern | mode | RMS error first → last (px) | ratio | E_yy error first → last | ratio | RMS z u / v / E_yy over the frames | lost at the end | ≤ 2x |"
     );

@@ -10,13 +10,13 @@
 
 mod common;
 
-use common::frames::{blobs, draw, identity, pattern};
+use common::frames::{blobs, draw, identity, pattern, sparse_dots};
 use dicurve::correlate::tracking::{AutoLimits, ReferenceMode, Tracked, Tracker};
 use dicurve::correlate::{CorrelateOptions, Roi};
 use dicurve::field::Status;
 use dicurve::image::Image;
 use dicurve::strain::{compute_strain, StrainOptions, StrainStatus};
-use dicurve::synth::{add_noise, Deformation, SpeckleParams};
+use dicurve::synth::{add_noise, Deformation};
 
 const NOISE: f64 = 0.005;
 
@@ -297,15 +297,7 @@ fn points_lost_under_a_passing_occluder_are_re_found_against_the_original_refere
     let (w, h, n, occluded) = (240, 400, 8, 4);
     let c = [0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)];
     let d = |k: usize| Deformation::uniform_strain(0.0, 0.05 * k as f64, [0.0, 0.0], c);
-    let params = SpeckleParams {
-        dots: true,
-        coverage: 0.4,
-        sigma: 2.0,
-        low: 0.25,
-        high: 0.5,
-        seed: 7,
-        ..Default::default()
-    };
+    let params = sparse_dots(7);
     let reach = d(n).max_displacement(w as f64, h as f64);
     let p = pattern(w, h, &params, reach);
     let patch = (100..140, 180..220);

@@ -21,6 +21,19 @@ pub fn blobs(sigma: f64, seed: u64) -> SpeckleParams {
     }
 }
 
+/// Sparse flat dots on a flat background: 40 % cover, σ 2 px, contrast 0.25–0.5, `seed`.
+pub fn sparse_dots(seed: u64) -> SpeckleParams {
+    SpeckleParams {
+        dots: true,
+        coverage: 0.4,
+        sigma: 2.0,
+        low: 0.25,
+        high: 0.5,
+        seed,
+        ..Default::default()
+    }
+}
+
 /// A speckle pattern of `params` covering a `w x h` frame moved by up to `reach` px.
 pub fn pattern(w: usize, h: usize, params: &SpeckleParams, reach: f64) -> SpecklePattern {
     let m = reach + 8.0 * params.sigma + 4.0;
