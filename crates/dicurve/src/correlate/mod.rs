@@ -617,7 +617,7 @@ fn correlate_with(
     // what the converged residuals say of the noise: each ok point's final solve's ratio
     let residual_noise = {
         let mut last = vec![f64::NAN; n];
-        for &(k, q) in &stats.residuals {
+        for (k, q) in std::mem::take(&mut stats.residuals) {
             last[k] = q;
         }
         let ratios = (0..n)
