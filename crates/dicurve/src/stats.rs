@@ -11,15 +11,20 @@
 
 /// Median of the finite values of a list (the mean of the two middle values for an even count);
 /// NaN when there is none.
+/// Found by selection (linear time), the same values as sorting.
 pub fn median(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());
-    v.sort_by(f64::total_cmp);
     let n = v.len();
-    match n {
-        0 => f64::NAN,
-        _ if n % 2 == 1 => v[n / 2],
-        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    if n == 0 {
+        return f64::NAN;
     }
+    let (below, &mut mid, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
+    if n % 2 == 1 {
+        return mid;
+    }
+    // the largest of the lower half is the other middle value
+    let low = below.iter().copied().max_by(f64::total_cmp).unwrap_or(mid);
+    0.5 * (low + mid)
 }
 
 /// Percentile `q` (0..=1) of the values (module docs), found by selection: `v` is reordered;
@@ -76,6 +81,23 @@ pub fn front_gap(points: &[(f64, f64)], k: usize) -> Option<(f64, usize)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_selected_median_is_the_sorted_one() {
+        let mut r = crate::rng::Rng::new(5);
+        for n in 1..60 {
+            // with ties: values on a coarse lattice
+            let v: Vec<f64> = (0..n).map(|_| (r.uniform() * 7.0).floor() - 3.0).collect();
+            let mut s = v.clone();
+            s.sort_by(f64::total_cmp);
+            let want = if n % 2 == 1 {
+                s[n / 2]
+            } else {
+                0.5 * (s[n / 2 - 1] + s[n / 2])
+            };
+            assert_eq!(median(v).to_bits(), want.to_bits(), "n {n}");
+        }
+    }
 
     #[test]
     fn median_skips_non_finite_values() {
